@@ -1,0 +1,178 @@
+"""Joint-space and operational-space dynamics: a thin facade over Pinocchio.
+
+    B(q) q̈ + C(q, q̇) q̇ + g(q) = τ
+
+Every function takes the ``Robot`` first and, optionally, a ``data`` to reuse (each user
+keeps its own). Names follow the textbook: ``mass_matrix`` is B(q), ``coriolis_matrix`` is
+C(q, q̇) built from Christoffel symbols of the first kind, ``gravity`` is g(q) = ∂U/∂q.
+Joint friction (``robot.damping``) is *not* part of these terms; the simulator adds it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from . import kinematics as kin
+from .errors import InputValueError
+from .robot import Robot
+
+
+def _data(robot: Robot, data: pin.Data | None) -> pin.Data:
+    return data if data is not None else robot.new_data()
+
+
+def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """B(q) (nv×nv), symmetric positive definite, by CRBA."""
+    q = robot.check_q(q)
+    data = _data(robot, data)
+    M = np.array(pin.crba(robot.model, data, q))
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def coriolis_matrix(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind)."""
+    q, v = robot.check_q(q), robot.check_v(v)
+    return np.array(pin.computeCoriolisMatrix(robot.model, _data(robot, data), q, v))
+
+
+def gravity(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """g(q) (nv,): joint torques that hold the arm still against gravity."""
+    q = robot.check_q(q)
+    return np.array(pin.computeGeneralizedGravity(robot.model, _data(robot, data), q))
+
+
+def nonlinear_effects(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """n(q, q̇) = C(q, q̇) q̇ + g(q) (nv,)."""
+    q, v = robot.check_q(q), robot.check_v(v)
+    return np.array(pin.nonLinearEffects(robot.model, _data(robot, data), q, v))
+
+
+def inverse_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *,
+                     data: pin.Data | None = None) -> NDArray[np.float64]:
+    """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm."""
+    q, v, a = robot.check_q(q), robot.check_v(v), robot.check_v(a, "a")
+    return np.array(pin.rnea(robot.model, _data(robot, data), q, v, a))
+
+
+def forward_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, tau: ArrayLike, *,
+                     data: pin.Data | None = None) -> NDArray[np.float64]:
+    """q̈ = B⁻¹ (τ − C q̇ − g) by the articulated-body algorithm."""
+    q, v, tau = robot.check_q(q), robot.check_v(v), robot.check_v(tau, "tau")
+    return np.array(pin.aba(robot.model, _data(robot, data), q, v, tau))
+
+
+def kinetic_energy(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> float:
+    """T = ½ q̇ᵀ B(q) q̇ [J]."""
+    q, v = robot.check_q(q), robot.check_v(v)
+    return float(pin.computeKineticEnergy(robot.model, _data(robot, data), q, v))
+
+
+def potential_energy(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> float:
+    """U(q) = −Σ m_i g·p_Ci [J], zero with every CoM at the world origin's height."""
+    q = robot.check_q(q)
+    return float(pin.computePotentialEnergy(robot.model, _data(robot, data), q))
+
+
+def mass_matrix_derivatives(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """``dB[i, j, k] = ∂B_ij / ∂q_k`` (nv×nv×nv), exact, from RNEA derivatives at q̇ = 0.
+
+    With q̇ = 0, ∂τ/∂q = ∂(B(q) a)/∂q + ∂g/∂q; taking ``a = e_j`` isolates column j of B.
+    """
+    q = robot.check_q(q)
+    data = _data(robot, data)
+    n = robot.nv
+    zero = np.zeros(n)
+    dg = np.array(pin.computeGeneralizedGravityDerivatives(robot.model, data, q))
+    out = np.empty((n, n, n))
+    for j in range(n):
+        a = np.zeros(n)
+        a[j] = 1.0
+        dtau_dq, _, _ = pin.computeRNEADerivatives(robot.model, data, q, zero, a)
+        out[:, j, :] = np.array(dtau_dq) - dg
+    return out
+
+
+def christoffel(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """Christoffel symbols of the first kind ``c[i, j, k] = ½ (∂B_ij/∂q_k + ∂B_ik/∂q_j − ∂B_jk/∂q_i)``.
+
+    ``C_ij(q, q̇) = Σ_k c[i, j, k] q̇_k``.
+    """
+    dB = mass_matrix_derivatives(robot, q, data=data)
+    return 0.5 * (dB + dB.transpose(0, 2, 1) - dB.transpose(1, 2, 0))
+
+
+@dataclass(frozen=True)
+class OperationalSpace:
+    """Operational-space model ``Λ ẍ + μ + η = F`` (Khatib's notation; the report's B_A, C_A ẋ, g_A).
+
+    Attributes
+    ----------
+    Lambda : (m, m)
+        Operational-space inertia ``(J B⁻¹ Jᵀ)⁻¹`` (damped near singularities).
+    mu : (m,)
+        Coriolis/centrifugal force ``Λ (J B⁻¹ C q̇ − J̇ q̇)``.
+    eta : (m,)
+        Gravity force ``Λ J B⁻¹ g``.
+    J : (m, nv)
+        The Jacobian used (analytical ZYZ or geometric, the selected rows).
+    jdot_v : (m,)
+        ``J̇ q̇`` of that Jacobian.
+    singular : bool
+        True when ``J B⁻¹ Jᵀ`` was ill conditioned and a damped inverse was used.
+    """
+
+    Lambda: NDArray[np.float64]
+    mu: NDArray[np.float64]
+    eta: NDArray[np.float64]
+    J: NDArray[np.float64]
+    jdot_v: NDArray[np.float64]
+    singular: bool
+
+
+def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *, kind: str = "analytical",
+                      rows: slice | list[int] | None = None, damping: float = 1e-6,
+                      frame: str | int | None = None) -> OperationalSpace:
+    """The operational-space model of ``frame`` at ``(q, q̇)``.
+
+    Parameters
+    ----------
+    kind : {"analytical", "geometric"}
+        Use the ZYZ analytical Jacobian ``J_A`` or the geometric ``J``.
+    rows : slice or list of int, optional
+        Task rows; default all six for a 6-DoF arm, position (0:3) for an arm with fewer joints.
+    damping : float
+        Relative damping λ² added to ``J B⁻¹ Jᵀ`` when its condition number exceeds 1e10.
+    """
+    q = robot.check_q(q)
+    v = np.zeros(robot.nv) if v is None else robot.check_v(v)
+    if kind not in {"analytical", "geometric"}:
+        raise InputValueError(f"kind: expected 'analytical' or 'geometric', got {kind!r}")
+    if rows is None:
+        rows = slice(0, 6) if robot.nv >= 6 else slice(0, 3)
+    if kind == "analytical":
+        J_full = kin.analytical_jacobian(robot, q, frame)
+        jdv_full = kin.analytical_jdot_v(robot, q, v, frame)
+    else:
+        J_full = kin.jacobian(robot, q, frame)
+        jdv_full = kin.jdot_v(robot, q, v, frame)
+    J, jdv = J_full[rows], jdv_full[rows]
+    data = robot.new_data()
+    B = mass_matrix(robot, q, data=data)
+    C = coriolis_matrix(robot, q, v, data=data)
+    g = gravity(robot, q, data=data)
+    Binv_JT = np.linalg.solve(B, J.T)
+    A = J @ Binv_JT
+    singular = bool(np.linalg.cond(A) > 1e10)
+    if singular:
+        lam2 = damping * max(1.0, float(np.trace(A)) / A.shape[0])
+        Lambda = np.linalg.solve(A + lam2 * np.eye(A.shape[0]), np.eye(A.shape[0]))
+    else:
+        Lambda = np.linalg.inv(A)
+    Lambda = 0.5 * (Lambda + Lambda.T)
+    JBinv = Binv_JT.T
+    mu = Lambda @ (JBinv @ (C @ v) - jdv)
+    eta = Lambda @ (JBinv @ g)
+    return OperationalSpace(Lambda, mu, eta, J, jdv, singular)

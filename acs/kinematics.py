@@ -1,0 +1,205 @@
+"""Forward kinematics, Jacobians (geometric and analytical ZYZ), J̇q̇.
+
+Conventions (``docs/notation.md``): poses are 4×4 homogeneous matrices ``T_WE`` (frame E in
+the world W); the geometric Jacobian ``J`` maps ``v`` to the twist ``[ṗ; ω]`` of the frame,
+both expressed in the world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``, the textbook's
+base-frame convention); the analytical Jacobian ``J_A`` maps ``v`` to ``[ṗ; φ̇]`` with
+``φ = (φ, ϑ, ψ)`` the ZYZ Euler angles, ``J = T_A(φ) J_A``.
+
+Inverse kinematics lives in :mod:`acs.ik` and is re-exported here as ``ik`` and
+``ik_numeric``.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import SingularityError, unknown_name
+from .robot import Robot
+
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: below this |sin ϑ| the ZYZ representation is treated as singular
+ZYZ_SINGULAR_TOL = 1e-6
+
+
+def frame_id(robot: Robot, frame: str | int | None) -> int:
+    """Pinocchio index of ``frame`` (a name, an index, or ``None`` for the end effector)."""
+    if frame is None:
+        return robot.ee_frame_id
+    if isinstance(frame, (int, np.integer)):
+        if not 0 <= int(frame) < robot.model.nframes:
+            raise unknown_name(f"frame index of {robot.name}", str(frame), [str(i) for i in range(robot.model.nframes)])
+        return int(frame)
+    if not robot.model.existFrame(frame):
+        raise unknown_name(f"frame of {robot.name}", frame, [f.name for f in robot.model.frames])
+    return robot.model.getFrameId(frame)
+
+
+def fk(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """Pose ``T_WF`` (4×4) of ``frame`` (default: the end effector) at ``q``."""
+    q = robot.check_q(q)
+    fid = frame_id(robot, frame)
+    data = data if data is not None else robot.new_data()
+    pin.forwardKinematics(robot.model, data, q)
+    return np.array(pin.updateFramePlacement(robot.model, data, fid).homogeneous)
+
+
+def dh_frames(robot: Robot, q: ArrayLike) -> list[NDArray[np.float64]]:
+    """``[H_0^0, H_1^0, …, H_n^0]``: every DH frame of a shipped arm, from Pinocchio's frames."""
+    if robot.definition is None:
+        raise unknown_name("DH arm", robot.name, ["rrr", "rpr", "irb1600", "link1"])
+    q = robot.check_q(q)
+    data = robot.new_data()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return [np.array(data.oMf[robot.model.getFrameId(f"link{i}")].homogeneous)
+            for i in range(len(robot.definition.rows) + 1)]
+
+
+def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """Geometric Jacobian (6×nv) of ``frame`` in the world axes: rows ``[ṗ; ω]``."""
+    q = robot.check_q(q)
+    fid = frame_id(robot, frame)
+    data = data if data is not None else robot.new_data()
+    return np.array(pin.computeFrameJacobian(robot.model, data, q, fid, WORLD_ALIGNED))
+
+
+def jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int | None = None,
+           *, data: pin.Data | None = None) -> NDArray[np.float64]:
+    """``J̇(q, v) v`` (6,): the classical acceleration ``[p̈; ω̇]`` of the frame at zero joint acceleration."""
+    q = robot.check_q(q)
+    v = robot.check_v(v)
+    fid = frame_id(robot, frame)
+    data = data if data is not None else robot.new_data()
+    pin.forwardKinematics(robot.model, data, q, v, np.zeros(robot.nv))
+    return np.array(pin.getFrameClassicalAcceleration(robot.model, data, fid, WORLD_ALIGNED).vector)
+
+
+# ------------------------------------------------------------------------------ ZYZ
+
+
+def zyz_from_rotation(R: ArrayLike, *, previous: ArrayLike | None = None) -> NDArray[np.float64]:
+    """ZYZ Euler angles ``(φ, ϑ, ψ)`` with ``R = Rz(φ) Ry(ϑ) Rz(ψ)``, ``ϑ ∈ [0, π]``.
+
+    At the singularity (``sin ϑ = 0``) only ``φ ± ψ`` is defined: ``ψ`` is then kept at its
+    ``previous`` value (or 0) and ``φ`` takes the rest.
+    """
+    R = np.asarray(R, dtype=float)
+    c = max(-1.0, min(1.0, R[2, 2]))
+    s = math.hypot(R[0, 2], R[1, 2])
+    theta = math.atan2(s, c)
+    if s > ZYZ_SINGULAR_TOL:
+        phi = math.atan2(R[1, 2], R[0, 2])
+        psi = math.atan2(R[2, 1], -R[2, 0])
+    else:
+        psi = float(previous[2]) if previous is not None else 0.0
+        if c > 0:  # R = Rz(φ + ψ)
+            phi = math.atan2(R[1, 0], R[0, 0]) - psi
+        else:  # R = Rz(φ − ψ) Ry(π)
+            phi = math.atan2(-R[0, 1], -R[0, 0]) + psi
+    return np.array([phi, theta, psi])
+
+
+def rotation_from_zyz(phi: ArrayLike) -> NDArray[np.float64]:
+    """``Rz(φ) Ry(ϑ) Rz(ψ)``."""
+    a, b, c = np.asarray(phi, dtype=float)
+    return _rz(a) @ _ry(b) @ _rz(c)
+
+
+def _rz(t: float) -> NDArray[np.float64]:
+    ct, st = math.cos(t), math.sin(t)
+    return np.array([[ct, -st, 0.0], [st, ct, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _ry(t: float) -> NDArray[np.float64]:
+    ct, st = math.cos(t), math.sin(t)
+    return np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
+
+
+def zyz_rate_matrix(phi: ArrayLike) -> NDArray[np.float64]:
+    """``T(φ)`` with ``ω = T(φ) φ̇`` for ZYZ angles (singular where ``sin ϑ = 0``)."""
+    a, b, _ = np.asarray(phi, dtype=float)
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    return np.array([[0.0, -sa, ca * sb], [0.0, ca, sa * sb], [1.0, 0.0, cb]])
+
+
+def zyz_rate_matrix_dot(phi: ArrayLike, phi_dot: ArrayLike) -> NDArray[np.float64]:
+    """``Ṫ(φ, φ̇)``, the time derivative of :func:`zyz_rate_matrix`."""
+    a, b, _ = np.asarray(phi, dtype=float)
+    da, db, _ = np.asarray(phi_dot, dtype=float)
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    return np.array([
+        [0.0, -ca * da, -sa * sb * da + ca * cb * db],
+        [0.0, -sa * da, ca * sb * da + sa * cb * db],
+        [0.0, 0.0, -sb * db],
+    ])
+
+
+def pose_vector(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
+                previous: ArrayLike | None = None) -> NDArray[np.float64]:
+    """``x = (p, φ)`` (6,): position and ZYZ angles of ``frame`` at ``q``."""
+    T = fk(robot, q, frame)
+    prev = None if previous is None else np.asarray(previous, dtype=float)[3:6]
+    return np.concatenate([T[:3, 3], zyz_from_rotation(T[:3, :3], previous=prev)])
+
+
+def _inverse_rate_matrix(phi: NDArray[np.float64], damping: float, warn: bool) -> NDArray[np.float64]:
+    T = zyz_rate_matrix(phi)
+    if abs(math.sin(phi[1])) > ZYZ_SINGULAR_TOL * 1e3:
+        return np.linalg.inv(T)
+    if warn:
+        warnings.warn(
+            f"ZYZ representation singular (sin ϑ = {math.sin(phi[1]):.2e}): analytical Jacobian computed "
+            f"with a damped inverse of T(φ) (damping {damping:g})", stacklevel=3)
+    return T.T @ np.linalg.inv(T @ T.T + damping**2 * np.eye(3))
+
+
+def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, damping: float = 1e-3,
+                        warn: bool = True, strict: bool = False) -> NDArray[np.float64]:
+    """Analytical Jacobian ``J_A = T_A(φ)⁻¹ J`` (6×nv) for ZYZ angles.
+
+    Near the representation singularity (``sin ϑ ≈ 0``) ``T(φ)`` is inverted with damping and
+    a warning is issued (never NaN); with ``strict=True`` a :class:`SingularityError` is raised.
+    """
+    J = jacobian(robot, q, frame)
+    T = fk(robot, q, frame)
+    phi = zyz_from_rotation(T[:3, :3])
+    if strict and abs(math.sin(phi[1])) <= ZYZ_SINGULAR_TOL * 1e3:
+        raise SingularityError(f"ZYZ representation singular at q = {np.round(robot.check_q(q), 6).tolist()} "
+                               f"(ϑ = {phi[1]:.3g} rad)")
+    JA = J.copy()
+    JA[3:] = _inverse_rate_matrix(phi, damping, warn) @ J[3:]
+    return JA
+
+
+def analytical_jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int | None = None) -> NDArray[np.float64]:
+    """``J̇_A v`` (6,): from ``ẍ_A = T_A⁻¹ (a − Ṫ_A ẋ_A)`` with ``a = J̇ v`` at zero joint acceleration."""
+    q = robot.check_q(q)
+    v = robot.check_v(v)
+    T = fk(robot, q, frame)
+    phi = zyz_from_rotation(T[:3, :3])
+    Tinv = _inverse_rate_matrix(phi, 1e-3, warn=False)
+    J = jacobian(robot, q, frame)
+    phi_dot = Tinv @ (J[3:] @ v)
+    acc = jdot_v(robot, q, v, frame)
+    out = acc.copy()
+    out[3:] = Tinv @ (acc[3:] - zyz_rate_matrix_dot(phi, phi_dot) @ phi_dot)
+    return out
+
+
+def manipulability(robot: Robot, q: ArrayLike, frame: str | int | None = None, rows: slice = slice(0, 6)) -> float:
+    """Yoshikawa's measure √det(J Jᵀ) of the chosen rows of the geometric Jacobian."""
+    J = jacobian(robot, q, frame)[rows]
+    return float(math.sqrt(max(0.0, np.linalg.det(J @ J.T))))
+
+
+def __getattr__(name: str):  # ik lives in acs.ik; re-exported lazily
+    if name in {"ik", "ik_numeric", "IKResult"}:
+        from . import ik as _ik
+
+        return getattr(_ik, name)
+    raise AttributeError(f"module 'acs.kinematics' has no attribute {name!r}")

@@ -1,0 +1,37 @@
+"""The arms acs ships: one definition each, and the DH → URDF writer.
+
+``DEFINITIONS`` maps a name to its :class:`~acs.robots.dh.ArmDefinition`;
+``write_all(urdf_dir)`` regenerates ``urdf/<name>.urdf`` from them.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import irb1600, link1, rpr, rrr
+from .dh import ArmDefinition, DHRow, Inertial, JointLimits, Motor, dh_matrix, write_urdf
+
+DEFINITIONS: dict[str, ArmDefinition] = {
+    d.name: d for d in (rrr.DEFINITION, rpr.DEFINITION, irb1600.DEFINITION, link1.DEFINITION)
+}
+
+URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+
+
+def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
+    """Write ``<name>.urdf`` for every definition into ``urdf_dir``; returns the paths."""
+    urdf_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, definition in DEFINITIONS.items():
+        path = urdf_dir / f"{name}.urdf"
+        path.write_text(write_urdf(definition))
+        paths.append(path)
+    return paths
+
+
+__all__ = ["DEFINITIONS", "ArmDefinition", "DHRow", "Inertial", "JointLimits", "Motor", "dh_matrix",
+           "write_urdf", "write_all", "URDF_DIR"]
+
+
+if __name__ == "__main__":  # python -m acs.robots
+    for p in write_all():
+        print(p)
