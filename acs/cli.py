@@ -1,0 +1,143 @@
+"""The ``acs`` command: one subcommand per registered experiment, plus ``list`` and ``report``.
+
+Every :class:`~acs.errors.AcsError` (and a few OS errors a user can cause) ends in one line
+on stderr and exit code 2; warnings are printed as one line each.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import warnings
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .errors import AcsError
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        f = float(x)
+        return f if np.isfinite(f) else str(f)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (np.bool_,)):
+        return bool(x)
+    if isinstance(x, Path):
+        return str(x)
+    return x
+
+
+def _add_common(p: argparse.ArgumentParser, exp) -> None:
+    robots = ", ".join(exp.robots)
+    p.add_argument("--robot", default=None, help=f"robot name or URDF path (report runs: {robots})")
+    p.add_argument("--q", type=float, nargs="+", default=None, metavar="Q", help="a joint configuration [rad, m]")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON instead of tables")
+    p.add_argument("--symbolic", action="store_true", help="print symbolic closed forms where available")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default out/<homework>/<robot>)")
+    p.add_argument("--quick", action="store_true", help="a shortened run (smoke test)")
+    p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
+    p.add_argument("--animate", action="store_true", help="write a self-contained meshcat HTML animation")
+    p.add_argument("--live", action="store_true", help="serve the animation with meshcat until Ctrl-C")
+    for arg in exp.arguments:
+        p.add_argument(*arg.flags, **arg.kwargs)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import experiments
+
+    parser = argparse.ArgumentParser(prog="acs", description="Dynamics and control of robot manipulators: "
+                                     "the Advanced Control Systems homeworks, computed and verified.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.add_parser("list", help="list the homeworks and studies")
+    rep = sub.add_parser("report", help="run everything and write the HTML report (the main job)")
+    rep.add_argument("--out", type=Path, default=Path("out/report"), help="report folder")
+    rep.add_argument("--docs", action="store_true", help="also refresh the figures and tables of docs/")
+    rep.add_argument("--quick", action="store_true", help="shortened runs (smoke test)")
+    rep.add_argument("--only", nargs="+", default=None, help="only these homeworks")
+    rep.add_argument("--no-animate", action="store_true", help="skip the meshcat pages")
+    for name, exp in experiments.load_all().items():
+        p = sub.add_parser(name, help=exp.title, description=exp.title)
+        _add_common(p, exp)
+    return parser
+
+
+def _run_experiment(args: argparse.Namespace) -> int:
+    from . import experiments
+
+    exp = experiments.get(args.command)
+    common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live"}
+    extra = {k: v for k, v in vars(args).items() if k not in common}
+    robot = args.robot or exp.default_robot or exp.robots[0]
+    opts = experiments.Options(q=args.q, symbolic=args.symbolic,
+                               out_dir=args.out or experiments.default_out_dir(exp.name, robot),
+                               quick=args.quick, animate=args.animate, live=args.live,
+                               plots=not args.no_plots, extra=extra)
+    out = exp.run(robot, opts)
+    if args.json:
+        payload = {"experiment": out.name, "robot": out.robot, "metrics": out.metrics,
+                   "comparisons": [{"quantity": c.quantity, "acs": c.acs, "published": c.published,
+                                    "deviation": c.deviation, "reason": c.reason} for c in out.comparisons],
+                   "files": out.files, "warnings": out.warnings}
+        print(json.dumps(_jsonable(payload), indent=2))
+    else:
+        if out.title:
+            print(f"== {out.name} ({out.robot}): {out.title}")
+        if out.text:
+            print(out.text.rstrip())
+        for f in out.files:
+            print(f"wrote {f}")
+    status = out.metrics.get("status", "ok") if isinstance(out.metrics, dict) else "ok"
+    if status not in ("ok", None):
+        print(f"acs: {out.name}: {status}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _showwarning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+    print(f"warning: {message}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``acs`` console script; returns the exit code."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    warnings.showwarning = _showwarning
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
+        if args.command == "list":
+            from . import experiments
+
+            for name, exp in experiments.load_all().items():
+                print(f"{name:<24} {exp.title}  [{', '.join(exp.robots)}]")
+            return 0
+        if args.command == "report":
+            from . import report
+
+            return report.main(args)
+        return _run_experiment(args)
+    except AcsError as exc:
+        print(f"acs: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("acs: interrupted", file=sys.stderr)
+        return 130
+    except (PermissionError, IsADirectoryError, NotADirectoryError, FileNotFoundError) as exc:
+        print(f"acs: error: {exc.strerror or exc}: {exc.filename}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
