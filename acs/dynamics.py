@@ -101,7 +101,7 @@ def christoffel(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> 
     ``C_ij(q, q̇) = Σ_k c[i, j, k] q̇_k``.
     """
     dB = mass_matrix_derivatives(robot, q, data=data)
-    return 0.5 * (dB + dB.transpose(0, 2, 1) - dB.transpose(1, 2, 0))
+    return 0.5 * (dB + dB.transpose(0, 2, 1) - dB.transpose(2, 0, 1))
 
 
 @dataclass(frozen=True)
