@@ -1,0 +1,674 @@
+"""References for the controllers: callables ``t -> Reference`` (joint space) or ``t -> PoseReference``.
+
+Every generator returns a :class:`Trajectory` (joint space) or a :class:`PoseTrajectory` (task
+space). Both are callables for :func:`acs.sim.simulate` (``ref = traj(t)``) and have a vectorised
+``sample(t)`` that returns the three arrays ``(N, n)`` at once (for plots and tests).
+
+Joint space
+    :func:`constant`, :func:`step`, :func:`cubic`, :func:`quintic` (rest to rest, or with given
+    boundary velocities and accelerations; :func:`quintic_coefficients` gives the table
+    ``a0 … a5`` of seed 002), :func:`trapezoidal` (trapezoidal velocity), :func:`sinusoid`
+    (``A sin(ωt + φ) + offset``) and :func:`square_wave_acceleration` (a periodic ``±A``
+    acceleration integrated exactly into ``q_d``, ``q̇_d``; seed 000 homework 8).
+Task space
+    :func:`pose_setpoint` (a constant pose, optionally with a desired force) and :func:`line`
+    (a straight line between two positions or poses with quintic timing).
+
+Planned motions (``cubic``, ``quintic``, ``trapezoidal``, ``line`` is left out: it has no joint
+velocities) take ``robot=`` or ``v_max=``: when the peak joint speed exceeds a joint's velocity
+limit a :class:`VelocityLimitWarning` names the joint and gives the minimum feasible duration
+(the peak speed of a time-scaled rest-to-rest motion is proportional to ``1/T``).
+
+Before its start time a planned motion holds its initial value, after its end its final value.
+Units: rad, rad/s, rad/s² for revolute joints, m, m/s, m/s² for prismatic ones; time in s.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .control.base import PoseReference, Reference
+from .errors import DimensionError, InputValueError, as_vector
+
+__all__ = [
+    "Trajectory", "PoseTrajectory", "VelocityLimitWarning",
+    "constant", "step", "cubic", "quintic", "quintic_coefficients", "trapezoidal", "sinusoid",
+    "square_wave_acceleration", "pose_setpoint", "line", "sample",
+]
+
+#: peak |q̇| of a rest-to-rest motion of amplitude Δ over a duration T is ``PEAK * |Δ| / T``
+PEAK_SPEED_CUBIC = 1.5
+PEAK_SPEED_QUINTIC = 15.0 / 8.0
+
+
+class VelocityLimitWarning(UserWarning):
+    """A planned trajectory exceeds a joint's velocity limit (the message gives the minimum duration)."""
+
+
+Arrays3 = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _vec(x: ArrayLike, name: str, n: int | None = None) -> NDArray[np.float64]:
+    """A finite 1-D float vector (a scalar becomes length 1, or length ``n`` when given)."""
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(1 if n is None else n, float(arr))
+    if arr.ndim != 1:
+        raise DimensionError(f"{name}: expected a vector, got shape {arr.shape}")
+    return as_vector(arr, arr.size if n is None else n, name)
+
+
+def _positive(x: float, name: str) -> float:
+    try:
+        val = float(x)
+    except (TypeError, ValueError) as exc:
+        raise InputValueError(f"{name}: expected a number, got {x!r}") from exc
+    if not math.isfinite(val) or val <= 0.0:
+        raise InputValueError(f"{name}: must be a finite number > 0, got {x!r}")
+    return val
+
+
+def _finite(x: float, name: str) -> float:
+    try:
+        val = float(x)
+    except (TypeError, ValueError) as exc:
+        raise InputValueError(f"{name}: expected a number, got {x!r}") from exc
+    if not math.isfinite(val):
+        raise InputValueError(f"{name}: must be finite, got {x!r}")
+    return val
+
+
+def _times(t: ArrayLike) -> NDArray[np.float64]:
+    arr = np.atleast_1d(np.asarray(t, dtype=float))
+    if arr.ndim != 1:
+        raise DimensionError(f"t: expected a scalar or a 1-D array of times, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputValueError("t: times must be finite")
+    return arr
+
+
+def _velocity_limits(robot, v_max: ArrayLike | None, n: int) -> NDArray[np.float64] | None:
+    if v_max is not None:
+        lim = _vec(v_max, "v_max", n)
+        if np.any(lim <= 0):
+            raise InputValueError(f"v_max: limits must be > 0, got {lim.tolist()}")
+        return lim
+    if robot is None:
+        return None
+    if robot.nv != n:
+        raise DimensionError(f"trajectory has {n} joints but robot {robot.name!r} has {robot.nv}")
+    lim = np.asarray(robot.velocity_limit, dtype=float)
+    return np.where(lim > 0, lim, np.inf)
+
+
+def _check_speed(kind: str, peak: NDArray[np.float64], duration: float, robot, v_max, *,
+                 q0: NDArray[np.float64] | None = None, qf: NDArray[np.float64] | None = None) -> float | None:
+    """Warn when ``peak`` (n,) exceeds the limits; return the minimum feasible duration (or None)."""
+    lim = _velocity_limits(robot, v_max, peak.size)
+    if robot is not None and q0 is not None and qf is not None:
+        robot.warn_limits(q0, "q0")
+        robot.warn_limits(qf, "qf")
+    if lim is None:
+        return None
+    ratio = peak / lim
+    t_min = duration * float(np.max(ratio)) if ratio.size else 0.0
+    bad = np.flatnonzero(ratio > 1.0 + 1e-12)
+    if bad.size:
+        joints = ", ".join(f"J{i + 1} ({peak[i]:.3f} > {lim[i]:.3f})" for i in bad)
+        warnings.warn(
+            f"{kind} over T = {duration:g} s exceeds the velocity limit of {joints} [rad/s or m/s]; "
+            f"the minimum feasible duration is {t_min:.4f} s",
+            VelocityLimitWarning, stacklevel=3)
+    return t_min
+
+
+# ----------------------------------------------------------------------------- joint space
+
+
+class Trajectory:
+    """A joint-space reference ``t -> Reference(q_d, q̇_d, q̈_d)``.
+
+    Subclasses implement :meth:`sample`. Attributes: ``n`` (number of joints), ``t0`` and
+    ``duration`` (the planned interval ``[t0, t0 + duration]``; ``inf`` for periodic ones),
+    ``t_min`` (minimum duration that respects the velocity limits, when they were given).
+    """
+
+    n: int
+    t0: float = 0.0
+    duration: float = math.inf
+    t_min: float | None = None
+    kind: str = "trajectory"
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        """``(q, v, a)``, each ``(N, n)``, at the times ``t`` (scalar or ``(N,)``) [s]."""
+        raise NotImplementedError
+
+    def __call__(self, t: float) -> Reference:
+        q, v, a = self.sample(t)
+        return Reference(q[0], v[0], a[0])
+
+    @property
+    def t_final(self) -> float:
+        return self.t0 + self.duration
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(kind={self.kind!r}, n={self.n}, t0={self.t0:g}, duration={self.duration:g})"
+
+
+class _Constant(Trajectory):
+    def __init__(self, q: NDArray[np.float64]) -> None:
+        self.q = q
+        self.n = q.size
+        self.kind = "constant"
+        self._ref = Reference(q.copy(), np.zeros(self.n), np.zeros(self.n))
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        N = _times(t).size
+        z = np.zeros((N, self.n))
+        return np.tile(self.q, (N, 1)), z, z.copy()
+
+    def __call__(self, t: float) -> Reference:
+        return self._ref
+
+
+def constant(q: ArrayLike) -> Trajectory:
+    """A constant set point ``q_d`` (zero velocity and acceleration)."""
+    return _Constant(_vec(q, "q"))
+
+
+class _Step(Trajectory):
+    def __init__(self, q0: NDArray[np.float64], q1: NDArray[np.float64], t_step: float) -> None:
+        self.q0, self.q1, self.t0 = q0, q1, t_step
+        self.n = q0.size
+        self.duration = 0.0
+        self.kind = "step"
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        t = _times(t)
+        q = np.where((t >= self.t0)[:, None], self.q1, self.q0)
+        z = np.zeros_like(q)
+        return q, z, z.copy()
+
+
+def step(q0: ArrayLike, q1: ArrayLike, t_step: float = 0.0) -> Trajectory:
+    """``q_d = q0`` for ``t < t_step``, ``q1`` from ``t_step`` on (velocity and acceleration zero).
+
+    Parameters
+    ----------
+    q0, q1 : (n,) array_like
+        Values before and after the step.
+    t_step : float
+        Time of the step [s] (the value at ``t_step`` is ``q1``).
+    """
+    q0 = _vec(q0, "q0")
+    q1 = _vec(q1, "q1", q0.size)
+    return _Step(q0, q1, _finite(t_step, "t_step"))
+
+
+class _Polynomial(Trajectory):
+    """``q(t0 + s) = Σ_k c[:, k] s^k`` for ``0 ≤ s ≤ T``; held constant outside."""
+
+    def __init__(self, coeffs: NDArray[np.float64], T: float, t0: float, kind: str) -> None:
+        self.coeffs = coeffs
+        self.n = coeffs.shape[0]
+        self.duration, self.t0, self.kind = T, t0, kind
+        k = np.arange(coeffs.shape[1])
+        self._d1 = coeffs[:, 1:] * k[1:]  # derivative coefficients
+        self._d2 = self._d1[:, 1:] * k[1:-1]
+        self._start = self._eval_at(0.0)
+        self._end = self._eval_at(T)
+
+    @staticmethod
+    def _horner(c: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
+        out = np.zeros((s.size, c.shape[0]))
+        for j in range(c.shape[1] - 1, -1, -1):
+            out = out * s[:, None] + c[:, j]
+        return out
+
+    def _eval_at(self, s: float) -> Arrays3:
+        s_arr = np.array([s])
+        return (self._horner(self.coeffs, s_arr)[0], self._horner(self._d1, s_arr)[0],
+                self._horner(self._d2, s_arr)[0])
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        t = _times(t)
+        s = np.clip(t - self.t0, 0.0, self.duration)
+        q = self._horner(self.coeffs, s)
+        v = self._horner(self._d1, s)
+        a = self._horner(self._d2, s)
+        before, after = t < self.t0, t > self.t0 + self.duration
+        # outside the interval the motion is held (rest-to-rest motions are at rest there)
+        if before.any():
+            q[before], v[before], a[before] = self._start[0], 0.0, 0.0
+        if after.any():
+            q[after], v[after], a[after] = self._end[0], 0.0, 0.0
+        return q, v, a
+
+    def __call__(self, t: float) -> Reference:
+        s = t - self.t0
+        if s < 0.0:
+            return Reference(self._start[0].copy(), np.zeros(self.n), np.zeros(self.n))
+        if s > self.duration:
+            return Reference(self._end[0].copy(), np.zeros(self.n), np.zeros(self.n))
+        q, v, a = self._eval_at(s)
+        return Reference(q, v, a)
+
+
+def _endpoints(q0: ArrayLike, qf: ArrayLike, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    q0 = _vec(q0, "q0")
+    qf = _vec(qf, "qf", q0.size)
+    return q0, qf, _positive(T, "T")
+
+
+def cubic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, robot=None,
+          v_max: ArrayLike | None = None) -> Trajectory:
+    """Rest-to-rest cubic ``q(s) = q0 + Δ (3 (s/T)² − 2 (s/T)³)``, ``s = t − t0 ∈ [0, T]``.
+
+    Its acceleration jumps at both ends (``±6Δ/T²``). Peak speed ``1.5 |Δ| / T``.
+
+    Parameters
+    ----------
+    q0, qf : (n,) array_like
+        Start and goal [rad or m].
+    T : float
+        Duration [s], > 0.
+    t0 : float
+        Start time [s].
+    robot : Robot, optional
+        Check the peak speeds against ``robot.velocity_limit`` (and the end points against
+        the joint limits).
+    v_max : (n,) array_like, optional
+        Velocity limits to check instead of the robot's.
+    """
+    q0, qf, T = _endpoints(q0, qf, T)
+    d = qf - q0
+    c = np.column_stack([q0, np.zeros_like(q0), 3.0 * d / T**2, -2.0 * d / T**3])
+    traj = _Polynomial(c, T, _finite(t0, "t0"), "cubic")
+    traj.t_min = _check_speed("cubic", PEAK_SPEED_CUBIC * np.abs(d) / T, T, robot, v_max, q0=q0, qf=qf)
+    return traj
+
+
+def quintic_coefficients(q0: ArrayLike, qf: ArrayLike, T: float, *, v0: ArrayLike = 0.0, vf: ArrayLike = 0.0,
+                         a0: ArrayLike = 0.0, af: ArrayLike = 0.0) -> NDArray[np.float64]:
+    """Coefficients ``a0 … a5`` (n×6) of ``q(t) = Σ a_k t^k`` meeting position, velocity and
+    acceleration at ``t = 0`` and ``t = T``.
+
+    Rest to rest (the default) gives ``a3 = 10Δ/T³``, ``a4 = −15Δ/T⁴``, ``a5 = 6Δ/T⁵`` with
+    ``Δ = qf − q0``: seed 002's table (its ``T = 1`` s).
+
+    Parameters
+    ----------
+    q0, qf : (n,) array_like
+        Positions at ``t = 0`` and ``t = T`` [rad or m].
+    T : float
+        Duration [s], > 0.
+    v0, vf, a0, af : scalar or (n,) array_like
+        Boundary velocities [rad/s] and accelerations [rad/s²] (default 0).
+    """
+    q0, qf, T = _endpoints(q0, qf, T)
+    n = q0.size
+    v0, vf = _vec(v0, "v0", n), _vec(vf, "vf", n)
+    a0, af = _vec(a0, "a0", n), _vec(af, "af", n)
+    # the three conditions at T on the unknowns a3, a4, a5
+    M = np.array([[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4], [6 * T, 12 * T**2, 20 * T**3]])
+    rhs = np.vstack([qf - q0 - v0 * T - 0.5 * a0 * T**2, vf - v0 - a0 * T, af - a0])
+    high = np.linalg.solve(M, rhs)  # (3, n)
+    return np.column_stack([q0, v0, 0.5 * a0, high.T])
+
+
+def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: ArrayLike = 0.0, vf: ArrayLike = 0.0,
+            a0: ArrayLike = 0.0, af: ArrayLike = 0.0, robot=None, v_max: ArrayLike | None = None) -> Trajectory:
+    """Quintic polynomial from ``q0`` at ``t0`` to ``qf`` at ``t0 + T`` (rest to rest by default).
+
+    Continuous acceleration; peak speed ``15 |Δ| / (8 T)`` for rest to rest, so the minimum
+    feasible duration is ``T_min = 1.875 max_i |Δ_i| / v_max,i``. Seed 002 plans its 1 s motion
+    with ``|Δ_1| = 2.98`` rad: J1 would need 5.58 rad/s against the IRB1600's 3.14 rad/s
+    (T_min ≈ 1.78 s), and :class:`VelocityLimitWarning` says so when ``robot`` is given.
+
+    Parameters
+    ----------
+    q0, qf : (n,) array_like
+        Start and goal [rad or m].
+    T : float
+        Duration [s], > 0.
+    t0 : float
+        Start time [s].
+    v0, vf, a0, af : scalar or (n,) array_like
+        Boundary velocities and accelerations (default 0: rest to rest). Outside the interval
+        the reference is held at ``q0`` / ``qf`` with zero velocity.
+    robot : Robot, optional
+        Check against its velocity limits (sampled peak speed) and joint limits.
+    v_max : (n,) array_like, optional
+        Velocity limits to check instead of the robot's.
+    """
+    c = quintic_coefficients(q0, qf, T, v0=v0, vf=vf, a0=a0, af=af)
+    T = float(T)
+    traj = _Polynomial(c, T, _finite(t0, "t0"), "quintic")
+    # peak speed, sampled (2001 points include the midpoint, where a rest-to-rest quintic peaks)
+    s = np.linspace(0.0, T, 2001)
+    peak = np.max(np.abs(_Polynomial._horner(traj._d1, s)), axis=0)
+    traj.t_min = _check_speed("quintic", peak, T, robot, v_max, q0=c[:, 0], qf=_vec(qf, "qf", c.shape[0]))
+    return traj
+
+
+class _Trapezoidal(Trajectory):
+    def __init__(self, q0: NDArray[np.float64], qf: NDArray[np.float64], T: float, tb: float, t0: float) -> None:
+        self.q0, self.qf, self.duration, self.tb, self.t0 = q0, qf, T, tb, t0
+        self.n = q0.size
+        self.kind = "trapezoidal"
+        self.v_cruise = (qf - q0) / (T - tb)
+        self.accel = self.v_cruise / tb
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        t = _times(t)
+        s = np.clip(t - self.t0, 0.0, self.duration)[:, None]
+        T, tb, vc, ac = self.duration, self.tb, self.v_cruise, self.accel
+        acc_phase = s < tb
+        dec_phase = s > T - tb
+        q = np.where(acc_phase, self.q0 + 0.5 * ac * s**2,
+                     np.where(dec_phase, self.qf - 0.5 * ac * (T - s) ** 2, self.q0 + vc * (s - 0.5 * tb)))
+        v = np.where(acc_phase, ac * s, np.where(dec_phase, ac * (T - s), vc))
+        a = np.where(acc_phase, ac, np.where(dec_phase, -ac, 0.0)) * np.ones_like(q)
+        outside = ((t < self.t0) | (t > self.t0 + T))[:, None]
+        v = np.where(outside, 0.0, v)
+        a = np.where(outside, 0.0, a)
+        return q, v, a
+
+
+def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 3.0, t0: float = 0.0, robot=None,
+                v_max: ArrayLike | None = None) -> Trajectory:
+    """Trapezoidal velocity profile, all joints synchronised over ``T``.
+
+    Each joint accelerates at a constant rate for ``t_b = blend · T``, cruises at
+    ``v_c = Δ / (T − t_b)`` and decelerates for ``t_b``. Peak speed ``|Δ| / (T (1 − blend))``.
+
+    Parameters
+    ----------
+    q0, qf : (n,) array_like
+        Start and goal [rad or m].
+    T : float
+        Duration [s], > 0.
+    blend : float
+        Fraction of ``T`` spent accelerating (and decelerating), in ``(0, 0.5]``; 0.5 is the
+        triangular (bang-bang) profile.
+    t0 : float
+        Start time [s].
+    robot, v_max
+        Velocity limits to check (see :func:`cubic`).
+    """
+    q0, qf, T = _endpoints(q0, qf, T)
+    blend = _finite(blend, "blend")
+    if not 0.0 < blend <= 0.5:
+        raise InputValueError(f"blend: the acceleration fraction must be in (0, 0.5], got {blend}")
+    traj = _Trapezoidal(q0, qf, T, blend * T, _finite(t0, "t0"))
+    traj.t_min = _check_speed("trapezoidal", np.abs(traj.v_cruise), T, robot, v_max, q0=q0, qf=qf)
+    return traj
+
+
+class _Sinusoid(Trajectory):
+    def __init__(self, A: NDArray[np.float64], w: NDArray[np.float64], offset: NDArray[np.float64],
+                 phase: NDArray[np.float64]) -> None:
+        self.A, self.omega, self.offset, self.phase = A, w, offset, phase
+        self.n = A.size
+        self.kind = "sinusoid"
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        t = _times(t)[:, None]
+        arg = self.omega * t + self.phase
+        s, c = np.sin(arg), np.cos(arg)
+        return (self.offset + self.A * s, self.A * self.omega * c, -self.A * self.omega**2 * s)
+
+    def __call__(self, t: float) -> Reference:
+        arg = self.omega * t + self.phase
+        s = np.sin(arg)
+        return Reference(self.offset + self.A * s, self.A * self.omega * np.cos(arg), -self.A * self.omega**2 * s)
+
+
+def sinusoid(amplitude: ArrayLike, omega: ArrayLike, *, offset: ArrayLike = 0.0, phase: ArrayLike = 0.0,
+             n: int | None = None) -> Trajectory:
+    """``q_d = offset + A sin(ω t + φ)`` per joint.
+
+    Parameters
+    ----------
+    amplitude : scalar or (n,)
+        ``A`` [rad or m].
+    omega : scalar or (n,)
+        Angular frequency ω [rad/s], > 0.
+    offset, phase : scalar or (n,)
+        Offset [rad or m] and phase φ [rad].
+    n : int, optional
+        Number of joints when every argument is a scalar (default: the longest argument).
+    """
+    sizes = [np.asarray(x, dtype=float).size for x in (amplitude, omega, offset, phase)]
+    m = n if n is not None else max(sizes)
+    A = _vec(amplitude, "amplitude", m)
+    w = _vec(omega, "omega", m)
+    if np.any(w <= 0):
+        raise InputValueError(f"omega: must be > 0, got {w.tolist()}")
+    return _Sinusoid(A, w, _vec(offset, "offset", m), _vec(phase, "phase", m))
+
+
+class _SquareWave(Trajectory):
+    def __init__(self, A: NDArray[np.float64], P: float, q0: NDArray[np.float64], v0: NDArray[np.float64],
+                 t0: float) -> None:
+        self.A, self.period, self.q0, self.v0, self.t0 = A, P, q0, v0, t0
+        self.n = A.size
+        self.kind = "square_wave_acceleration"
+        self.drift = v0 * P + A * P**2 / 4.0  # q(t + P) − q(t)
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        t = _times(t)
+        P, A, v0 = self.period, self.A, self.v0
+        s = np.maximum(t - self.t0, 0.0)
+        k = np.floor(s / P)
+        r = (s - k * P)[:, None]
+        first = r < 0.5 * P
+        h = 0.5 * P
+        q_h = v0 * h + 0.5 * A * h**2  # at the switch, relative to the period's start
+        v_h = v0 + A * h
+        dq = np.where(first, v0 * r + 0.5 * A * r**2, q_h + v_h * (r - h) - 0.5 * A * (r - h) ** 2)
+        v = np.where(first, v0 + A * r, v_h - A * (r - h))
+        a = np.where(first, A, -A) * np.ones_like(dq)
+        q = self.q0 + k[:, None] * self.drift + dq
+        before = (t < self.t0)[:, None]
+        if before.any():
+            q = np.where(before, self.q0, q)
+            v = np.where(before, v0, v)
+            a = np.where(before, 0.0, a)
+        return q, v, a
+
+
+def square_wave_acceleration(amplitude: ArrayLike, period: float, *, q0: ArrayLike = 0.0,
+                             v0: ArrayLike | None = None, t0: float = 0.0, n: int | None = None) -> Trajectory:
+    """``q̈_d`` a periodic square wave: ``+A`` over the first half of each period, ``−A`` over the
+    second; ``q̇_d`` and ``q_d`` are its exact integrals (a triangle wave and piecewise parabolas).
+
+    Over one period the velocity returns to ``v0`` and the position advances by
+    ``v0 P + A P²/4``. The default ``v0 = −A P/4`` makes that zero: ``q_d`` is then periodic,
+    oscillating about ``q0`` between ``q0 − A P²/32`` and ``q0 + A P²/32`` with ``q̇_d`` between
+    ``∓A P/4`` (seed 000 homework 8's reference; the report does not give its constants).
+
+    Parameters
+    ----------
+    amplitude : scalar or (n,)
+        ``A`` [rad/s²].
+    period : float
+        ``P`` [s], > 0.
+    q0 : scalar or (n,)
+        ``q_d(t0)`` [rad].
+    v0 : scalar or (n,), optional
+        ``q̇_d(t0)`` [rad/s]; default ``−A P / 4`` (periodic ``q_d``).
+    t0 : float
+        Start time [s]; before it ``q_d = q0``, ``q̇_d = v0``, ``q̈_d = 0``.
+    n : int, optional
+        Number of joints when every argument is a scalar.
+    """
+    P = _positive(period, "period")
+    sizes = [np.asarray(x, dtype=float).size for x in (amplitude, q0)] + ([np.asarray(v0).size] if v0 is not None else [])
+    m = n if n is not None else max(sizes)
+    A = _vec(amplitude, "amplitude", m)
+    v = -A * P / 4.0 if v0 is None else _vec(v0, "v0", m)
+    return _SquareWave(A, P, _vec(q0, "q0", m), v, _finite(t0, "t0"))
+
+
+def sample(traj: Callable[[float], Reference], t: ArrayLike) -> Arrays3:
+    """``(q, v, a)`` arrays ``(N, n)`` of any joint reference callable at the times ``t``."""
+    if isinstance(traj, Trajectory):
+        return traj.sample(t)
+    refs = [traj(float(ti)) for ti in _times(t)]
+    return (np.array([r.q for r in refs]), np.array([r.v for r in refs]), np.array([r.a for r in refs]))
+
+
+# ----------------------------------------------------------------------------- task space
+
+
+class PoseTrajectory:
+    """A task-space reference ``t -> PoseReference(x_d, ẋ_d, ẍ_d, force)``.
+
+    ``m`` is 3 (position [m]) or 6 (position then ZYZ angles [rad]); ``sample(t)`` returns
+    ``(x, xd, xdd)`` each ``(N, m)``.
+    """
+
+    m: int
+    t0: float = 0.0
+    duration: float = 0.0
+    kind: str = "pose"
+    force: NDArray[np.float64] | None = None
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        raise NotImplementedError
+
+    def __call__(self, t: float) -> PoseReference:
+        x, xd, xdd = self.sample(t)
+        return PoseReference(x[0], xd[0], xdd[0], None if self.force is None else self.force.copy())
+
+    @property
+    def t_final(self) -> float:
+        return self.t0 + self.duration
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(kind={self.kind!r}, m={self.m}, t0={self.t0:g}, duration={self.duration:g})"
+
+
+def _pose_vector(x: ArrayLike, name: str, previous: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """A 3-vector, a 6-vector ``(p, ZYZ)`` or a 4×4 pose, as a position or a ``(p, ZYZ)`` vector."""
+    arr = np.asarray(x, dtype=float)
+    if arr.shape == (4, 4):
+        from .kinematics import zyz_from_rotation
+
+        if not np.all(np.isfinite(arr)):
+            raise InputValueError(f"{name}: has non-finite entries")
+        phi = zyz_from_rotation(arr[:3, :3], previous=None if previous is None else previous[3:])
+        if previous is not None:  # the branch of the angles nearest the previous ones
+            phi = previous[3:] + (phi - previous[3:] + math.pi) % (2 * math.pi) - math.pi
+        return np.concatenate([arr[:3, 3], phi])
+    if arr.shape not in {(3,), (6,)}:
+        raise DimensionError(f"{name}: expected a position (3,), a pose vector (6,) [p; ZYZ] or a 4x4 pose, "
+                             f"got shape {arr.shape}")
+    return as_vector(arr, arr.size, name)
+
+
+class _PoseConstant(PoseTrajectory):
+    def __init__(self, x: NDArray[np.float64], force: NDArray[np.float64] | None) -> None:
+        self.x, self.m, self.force, self.kind = x, x.size, force, "pose_setpoint"
+        self._zero = np.zeros(self.m)
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        N = _times(t).size
+        z = np.zeros((N, self.m))
+        return np.tile(self.x, (N, 1)), z, z.copy()
+
+    def __call__(self, t: float) -> PoseReference:
+        return PoseReference(self.x.copy(), self._zero.copy(), self._zero.copy(),
+                             None if self.force is None else self.force.copy())
+
+
+def pose_setpoint(x: ArrayLike, *, force: ArrayLike | None = None) -> PoseTrajectory:
+    """A constant task-space set point.
+
+    Parameters
+    ----------
+    x : (3,), (6,) or (4, 4) array_like
+        Position [m], position + ZYZ angles [m, rad], or a homogeneous pose ``T_WE``.
+    force : (3,) or (6,) array_like, optional
+        Desired wrench ``[f; m]`` on the environment [N, N m] (interaction control).
+    """
+    xv = _pose_vector(x, "x")
+    f = None
+    if force is not None:
+        f = np.asarray(force, dtype=float)
+        if f.shape not in {(3,), (6,)}:
+            raise DimensionError(f"force: expected shape (3,) or (6,), got {f.shape}")
+        f = as_vector(f, f.size, "force")
+    return _PoseConstant(xv, f)
+
+
+class _PoseLine(PoseTrajectory):
+    def __init__(self, x0: NDArray[np.float64], x1: NDArray[np.float64], T: float, t0: float,
+                 force: NDArray[np.float64] | None) -> None:
+        self.x0, self.x1, self.duration, self.t0, self.force = x0, x1, T, t0, force
+        self.m = x0.size
+        self.kind = "line"
+
+    def sample(self, t: ArrayLike) -> Arrays3:
+        t = _times(t)
+        T = self.duration
+        tau = np.clip((t - self.t0) / T, 0.0, 1.0)[:, None]
+        s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
+        sd = 30.0 * tau**2 * (1.0 - tau) ** 2 / T
+        sdd = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / T**2
+        d = self.x1 - self.x0
+        return self.x0 + s * d, sd * d, sdd * d
+
+
+def line(x0: ArrayLike, x1: ArrayLike, T: float, *, t0: float = 0.0, force: ArrayLike | None = None) -> PoseTrajectory:
+    """A straight line from ``x0`` to ``x1`` with quintic timing ``s(τ) = 10τ³ − 15τ⁴ + 6τ⁵``, ``τ = (t − t0)/T``.
+
+    The position moves along the segment (at rest at both ends); for poses the ZYZ angles are
+    interpolated with the same ``s`` (a straight line in the ``(p, φ)`` coordinates that the
+    analytical-Jacobian controllers use, not the rotation geodesic). A 4×4 goal's angles are
+    taken on the branch nearest the start's, so the orientation does not unwind by 2π.
+
+    Parameters
+    ----------
+    x0, x1 : (3,), (6,) or (4, 4) array_like
+        Start and goal: positions [m], pose vectors ``[p; ZYZ]`` or homogeneous poses (both
+        of the same kind).
+    T : float
+        Duration [s], > 0.
+    t0 : float
+        Start time [s].
+    force : (3,) or (6,) array_like, optional
+        Desired wrench carried along (interaction control).
+    """
+    T = _positive(T, "T")
+    a = _pose_vector(x0, "x0")
+    b = _pose_vector(x1, "x1", previous=a if a.size == 6 else None)
+    if a.size != b.size:
+        raise DimensionError(f"x0 and x1 differ in kind: shapes {a.shape} and {b.shape}")
+    f = None if force is None else pose_setpoint(a, force=force).force
+    return _PoseLine(a, b, T, _finite(t0, "t0"), f)
+
+
+def pose_sample(traj: Callable[[float], PoseReference], t: ArrayLike) -> Arrays3:
+    """``(x, xd, xdd)`` arrays ``(N, m)`` of any pose reference callable at the times ``t``."""
+    if isinstance(traj, PoseTrajectory):
+        return traj.sample(t)
+    refs = [traj(float(ti)) for ti in _times(t)]
+    return (np.array([r.x for r in refs]), np.array([r.xd for r in refs]), np.array([r.xdd for r in refs]))
+
+
+def as_reference(ref: Reference | PoseReference | Callable | Sequence[float]):
+    """A callable reference from a callable, a constant :class:`Reference`/:class:`PoseReference`."""
+    if isinstance(ref, (Reference, PoseReference)):
+        return lambda t, _r=ref: _r
+    if callable(ref):
+        return ref
+    raise InputValueError(f"reference: expected a callable t -> Reference or a Reference, got {type(ref).__name__}")
