@@ -137,6 +137,9 @@ class Plant:
         self.joint_id = self.model.frames[self.frame_id].parentJoint
         self.has_wrench = environment is not None or external_wrench is not None
         self.data = self.model.createData()
+        self._rigid_model = robot.model.copy()
+        self._rigid_model.armature = np.zeros(n)
+        self._rigid_data = self._rigid_model.createData()
         self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
 
     @property
@@ -192,7 +195,9 @@ class Plant:
         """Kinetic (links and rotors) plus potential energy [J]."""
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
-        kinetic = pin.computeKineticEnergy(self.model, self.data, q, v)
+        # rigid links from a model without armature, rotors ½ Σ armature q̇² explicitly (Pinocchio
+        # versions differ on whether computeKineticEnergy includes the armature)
+        kinetic = pin.computeKineticEnergy(self._rigid_model, self._rigid_data, q, v)
         kinetic += 0.5 * float(np.sum(np.array(self.model.armature) * v * v))
         return float(kinetic + pin.computePotentialEnergy(self.model, self.data, q))
 
