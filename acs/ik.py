@@ -602,7 +602,7 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
             if err < tol:
                 break
             total_iter += 1
-            J = np.array(pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))[rows]
+            J = np.array(pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, robot.nv)[rows]
             merit = float(e @ e)
             improved = False
             for _ls in range(12):  # Levenberg–Marquardt: raise λ until the step lowers ‖e‖²

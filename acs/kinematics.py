@@ -65,7 +65,8 @@ def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, data
     q = robot.check_q(q)
     fid = frame_id(robot, frame)
     data = data if data is not None else robot.new_data()
-    return np.array(pin.computeFrameJacobian(robot.model, data, q, fid, WORLD_ALIGNED))
+    # reshape: Pinocchio returns a 6×1 Jacobian as a flat (6,) array
+    return np.array(pin.computeFrameJacobian(robot.model, data, q, fid, WORLD_ALIGNED)).reshape(6, robot.nv)
 
 
 def jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int | None = None,
