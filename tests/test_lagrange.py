@@ -1,0 +1,205 @@
+"""The hand-written Lagrangian (acs.lagrange, no Pinocchio) against Pinocchio (acs.dynamics).
+
+For each arm, 50 seeded random states (q inside the limits, v and a standard normal):
+RNEA τ = B q̈ + C q̇ + g of the Lagrangian, CRBA = B, C, g, T, U (up to the constant of the
+bodies fixed to the base, which Pinocchio leaves out of U) and ∂B/∂q. Tolerance: 1e-9
+relative to the ∞-norm of the Pinocchio value (the errors measured are ~1e-15).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import acs
+from acs import dynamics as dyn
+from acs.errors import DimensionError, URDFError
+from acs.lagrange import Lagrangian
+from acs.robots import DEFINITIONS, write_urdf
+from acs.robots.dh import Inertial
+
+ROBOTS = ["rrr", "rpr", "irb1600", "link1", "ur5", "panda"]
+N_STATES = 50
+RTOL = 1e-9
+
+
+def rel_err(x: np.ndarray, ref: np.ndarray, floor: float = 1e-300) -> float:
+    """max |x − ref| / max(‖ref‖∞, floor).
+
+    ``floor`` is the natural scale of a quantity that may vanish identically (∂B/∂q and C of
+    the 1-DoF link are zero): ‖B‖∞ for ∂B/∂q, ‖B‖∞ ‖q̇‖∞ for C.
+    """
+    x, ref = np.asarray(x, float), np.asarray(ref, float)
+    return float(np.max(np.abs(x - ref)) / max(float(np.max(np.abs(ref))), floor))
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def arm(request):
+    robot = acs.load(request.param)
+    return robot, Lagrangian(robot)
+
+
+def states(robot, seed: int = 7):
+    rng = np.random.default_rng(seed)
+    for _ in range(N_STATES):
+        yield robot.random_q(rng), rng.standard_normal(robot.nv), rng.standard_normal(robot.nv)
+
+
+def test_rnea_equals_lagrangian_b_c_g(arm):
+    robot, lag = arm
+    data = robot.new_data()
+    worst = 0.0
+    for q, v, a in states(robot):
+        tau_rnea = dyn.inverse_dynamics(robot, q, v, a, data=data)
+        B, C, g = lag.mass_matrix(q), lag.coriolis_matrix(q, v), lag.gravity(q)
+        worst = max(worst, rel_err(B @ a + C @ v + g, tau_rnea))
+        worst = max(worst, rel_err(lag.inverse_dynamics(q, v, a), tau_rnea))
+    assert worst < RTOL, f"{robot.name}: RNEA vs Lagrangian relative error {worst:.2e}"
+
+
+def test_crba_c_g_terms_equal_lagrangian(arm):
+    robot, lag = arm
+    data = robot.new_data()
+    errs = {"B": 0.0, "C": 0.0, "g": 0.0, "Cv": 0.0}
+    for q, v, _ in states(robot, seed=8):
+        errs["B"] = max(errs["B"], rel_err(lag.mass_matrix(q), dyn.mass_matrix(robot, q, data=data)))
+        # Pinocchio's computeCoriolisMatrix is the Christoffel factorisation too: equal entry by entry
+        floor = float(np.max(np.abs(lag.mass_matrix(q))) * np.max(np.abs(v)))
+        errs["C"] = max(errs["C"], rel_err(lag.coriolis_matrix(q, v), dyn.coriolis_matrix(robot, q, v, data=data),
+                                           floor))
+        errs["Cv"] = max(errs["Cv"], rel_err(lag.nonlinear_effects(q, v) - lag.gravity(q),
+                                             dyn.nonlinear_effects(robot, q, v, data=data)
+                                             - dyn.gravity(robot, q, data=data), floor * np.max(np.abs(v))))
+        g = dyn.gravity(robot, q, data=data)
+        if np.max(np.abs(g)) > 0:
+            errs["g"] = max(errs["g"], rel_err(lag.gravity(q), g))
+    assert max(errs.values()) < RTOL, f"{robot.name}: {errs}"
+
+
+def test_energies_equal(arm):
+    robot, lag = arm
+    data = robot.new_data()
+    ke, du = 0.0, []
+    for q, v, _ in states(robot, seed=9):
+        ref = dyn.kinetic_energy(robot, q, v, data=data)
+        ke = max(ke, abs(lag.kinetic_energy(q, v) - ref) / max(abs(ref), 1e-300))
+        du.append(lag.potential_energy(q) - dyn.potential_energy(robot, q, data=data))
+    assert ke < RTOL
+    # Pinocchio sums U over the moving bodies only; the Lagrangian includes the bodies fixed to
+    # the base, a constant: Σ m g z_C of those bodies
+    # bodies that do not move (both CoM Jacobians zero): their Σ −m g₀ᵀ p_C is the constant
+    fixed = sum(-m * float(lag.gravity_vector @ pc)
+                for _, m, pc, _, Jp, Jo in lag.com_jacobians(np.zeros(lag.n)) if not Jp.any() and not Jo.any())
+    assert np.ptp(du) < 1e-9 * max(1.0, abs(lag.potential_energy(np.zeros(lag.n))))
+    assert du[0] == pytest.approx(fixed, abs=1e-9)
+
+
+def test_mass_matrix_derivative_complex_step_equals_rnea_derivatives(arm):
+    robot, lag = arm
+    worst = 0.0
+    rng = np.random.default_rng(10)
+    for _ in range(10):
+        q = robot.random_q(rng)
+        ref = dyn.mass_matrix_derivatives(robot, q)
+        worst = max(worst, rel_err(lag.mass_matrix_derivatives(q), ref, float(np.max(np.abs(lag.mass_matrix(q))))))
+    assert worst < RTOL
+
+
+def test_facade_christoffel_equals_lagrangian(arm):
+    robot, lag = arm
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for _ in range(10):
+        q, v = robot.random_q(rng), rng.standard_normal(robot.nv)
+        c = dyn.christoffel(robot, q)
+        scale = float(np.max(np.abs(lag.mass_matrix(q))))
+        worst = max(worst, rel_err(c, lag.christoffel(q), scale))
+        # and the facade's Christoffel C equals Pinocchio's C q̇ (its columns may differ, not C q̇)
+        worst = max(worst, rel_err((c @ v) @ v, dyn.coriolis_matrix(robot, q, v) @ v, scale * np.max(np.abs(v)) ** 2))
+    assert worst < RTOL
+
+
+# ------------------------------------------------------------------- can it fail?
+
+
+def _wrong_rrr(tmp_path: Path, m4: float) -> Path:
+    d = DEFINITIONS["rrr"]
+    link4 = d.links[3]
+    links = d.links[:3] + (Inertial(m4, link4.com, link4.inertia),)
+    path = tmp_path / "rrr_wrong.urdf"
+    path.write_text(write_urdf(dataclasses.replace(d, links=links)))
+    return path
+
+
+def test_a_wrong_mass_makes_the_cross_check_fail(tmp_path):
+    """The RRR with link 4 at 3.7 kg instead of 8.2 kg: RNEA of the true arm ≠ Lagrangian of the wrong one."""
+    robot = acs.load("rrr")
+    right, wrong = Lagrangian(robot), Lagrangian(_wrong_rrr(tmp_path, 3.7))
+    worst_right, smallest_wrong = 0.0, np.inf
+    for q, v, a in states(robot, seed=12):
+        tau = dyn.inverse_dynamics(robot, q, v, a)
+        worst_right = max(worst_right, rel_err(right.inverse_dynamics(q, v, a), tau))
+        smallest_wrong = min(smallest_wrong, rel_err(wrong.inverse_dynamics(q, v, a), tau))
+    assert worst_right < RTOL
+    assert smallest_wrong > 1e-2, f"a 4.5 kg error went unnoticed (relative error only {smallest_wrong:.1e})"
+    # a mass change of one part in a million is still seen, far above the 1e-15 agreement
+    slight = Lagrangian(_wrong_rrr(tmp_path, 8.2 * (1 + 1e-6)))
+    q, v, a = next(states(robot, seed=13))
+    assert rel_err(slight.inverse_dynamics(q, v, a), dyn.inverse_dynamics(robot, q, v, a)) > 1e-8
+
+
+# ------------------------------------------------------------------- inputs and independence
+
+
+def test_from_urdf_path_default_gravity_and_order():
+    robot = acs.load("irb1600")
+    lag = Lagrangian(robot.urdf_path)
+    assert lag.joint_names == robot.joint_names
+    np.testing.assert_array_equal(lag.gravity_vector, [0.0, 0.0, -9.81])
+    q = np.linspace(-0.5, 0.5, 6)
+    assert rel_err(lag.gravity(q), dyn.gravity(robot, q)) < RTOL
+    up = Lagrangian(robot.urdf_path, gravity=[0.0, 0.0, 9.81])
+    np.testing.assert_allclose(up.gravity(q), -lag.gravity(q), rtol=1e-14, atol=1e-12)
+
+
+def test_bad_inputs(tmp_path):
+    lag = Lagrangian(acs.load("rrr"))
+    with pytest.raises(DimensionError, match=r"q: expected shape \(3,\), got \(2,\)"):
+        lag.mass_matrix([0.0, 1.0])
+    with pytest.raises(ValueError, match="not finite"):
+        lag.gravity([0.0, np.nan, 0.0])
+    with pytest.raises(DimensionError, match="v: expected shape"):
+        lag.coriolis_matrix([0, 0, 0], [1.0])
+    with pytest.raises(URDFError, match="no such URDF file"):
+        Lagrangian(tmp_path / "missing.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/><joint")
+    with pytest.raises(URDFError, match="bad.urdf"):
+        Lagrangian(bad)
+    with pytest.raises(URDFError, match="expected a Robot or a URDF path"):
+        Lagrangian(3.0)
+
+
+def test_lagrangian_runs_without_pinocchio():
+    """Import acs.lagrange with Pinocchio blocked and reproduce Pinocchio's numbers."""
+    robot = acs.load("rpr")
+    q, v, a = [0.3, 0.1, -0.7], [0.5, -0.2, 1.1], [0.2, 0.4, -0.3]
+    expected = dyn.inverse_dynamics(robot, q, v, a)
+    pkg = Path(acs.__file__).parent
+    code = f"""
+import json, sys, types
+sys.modules['pinocchio'] = None          # any 'import pinocchio' now raises ImportError
+pkg = types.ModuleType('acs'); pkg.__path__ = [{str(pkg)!r}]; sys.modules['acs'] = pkg
+from acs.lagrange import Lagrangian
+lag = Lagrangian({str(robot.urdf_path)!r})
+print(json.dumps(lag.inverse_dynamics({q}, {v}, {a}).tolist()))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert rel_err(np.array(json.loads(out.stdout)), expected) < RTOL
+    assert "import pinocchio" not in (pkg / "lagrange.py").read_text()
