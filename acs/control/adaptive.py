@@ -1,0 +1,261 @@
+"""Adaptive control (Slotine–Li) for the 1-DoF link of seed 000 homework 8 and for n-DoF arms.
+
+With ``e = q_d − q``, the reference velocity and acceleration and the sliding variable are::
+
+    q̇_r = q̇_d + Λ e,   q̈_r = q̈_d + Λ ė,   s = q̇_r − q̇ = ė + Λ e
+
+and the law is::
+
+    τ = W(q, q̇, q̇_r, q̈_r) θ̂ + K_D s,      dθ̂/dt = Γ Wᵀ s
+
+where ``W θ = B(q) q̈_r + C(q, q̇) q̇_r + F q̇_r + g(q)`` is linear in the parameters θ. The closed
+loop is ``B ṡ + (C + F + K_D) s = −W θ̃`` (θ̃ = θ̂ − θ), and ``V = ½ sᵀ B s + ½ θ̃ᵀ Γ⁻¹ θ̃`` has
+``V̇ = −sᵀ (F + K_D) s ≤ 0`` (Ḃ − 2C skew-symmetric): s → 0, hence e → 0, for any θ̂₀. θ̂ → θ only
+under persistent excitation (:func:`excitation`).
+
+Regressors
+----------
+:class:`Link1Regressor`
+    ``I q̈ + F q̇ + G sin q = τ``: ``W = [q̈_r, q̇_r, sin q]``, θ = (I, F, G).
+:class:`ArmRegressor`
+    Any Pinocchio model: θ = the 10 dynamic parameters of each joint body (Pinocchio order
+    ``m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz``, body frame) plus, optionally,
+    one viscous coefficient per joint. Pinocchio's joint torque regressor ``Y(q, v, a)`` is that
+    of ``B a + C(q, v) v + g``; the Christoffel term ``c(v, w) = C(q, v) w`` is a symmetric bilinear
+    form, so by polarization ``C(q, q̇) q̇_r = ¼ [c(q̇ + q̇_r, ·) − c(q̇ − q̇_r, ·)]`` and::
+
+        W = Y(q, 0, q̈_r) + ¼ [Y(q, q̇ + q̇_r, 0) − Y(q, q̇ − q̇_r, 0)]
+
+    (the gravity columns cancel in the difference and come once from the first call).
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Protocol, Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import DimensionError, InputValueError, as_vector
+from ..robot import Robot
+from .base import PoseReference, Reference, State
+from .joint import check_gain
+
+__all__ = ["Regressor", "Link1Regressor", "ArmRegressor", "SlotineLi", "excitation", "Excitation"]
+
+
+class Regressor(Protocol):
+    """``W(q, v, v_r, a_r)`` (n × p) with ``W θ = B a_r + C(q, v) v_r + F v_r + g``."""
+
+    n: int
+    names: list[str]
+
+    def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
+                 a_r: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+
+class Link1Regressor:
+    """The 1-DoF link of seed 000 hw8: ``W = [[q̈_r, q̇_r, sin q]]``, θ = (I, F, G).
+
+    ``q = 0`` is the link straight up, so gravity enters as ``G sin q`` with ``G = −m g l_c``
+    (−19.6 N m in the report).
+    """
+
+    n = 1
+    names = ["I", "F", "G"]
+
+    def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
+                 a_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([[a_r[0], v_r[0], math.sin(q[0])]])
+
+    @staticmethod
+    def parameters(robot: Robot) -> NDArray[np.float64]:
+        """θ of a 1-DoF revolute robot (e.g. ``link1``): I about the joint, viscous F, G = ∂U/∂(sin q).
+
+        I and G from Pinocchio (``B`` and ``g(π/2)``), F from the URDF damping.
+        """
+        if robot.nv != 1:
+            raise DimensionError(f"Link1Regressor: needs a 1-DoF robot, {robot.name} has {robot.nv}")
+        data = robot.new_data()
+        inertia = float(pin.crba(robot.model, data, np.zeros(1))[0, 0])
+        g_coef = float(pin.computeGeneralizedGravity(robot.model, data, np.array([math.pi / 2]))[0])
+        return np.array([inertia, float(robot.damping[0]), g_coef])
+
+
+_PARAM_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+class ArmRegressor:
+    """Slotine–Li regressor of an n-DoF arm from Pinocchio's joint torque regressor (polarization).
+
+    Parameters
+    ----------
+    robot : Robot
+        Gives the kinematics; its inertias give :meth:`parameters` (the true θ).
+    friction : bool
+        Append one viscous friction column per joint (``F_i q̇_r,i``).
+    """
+
+    def __init__(self, robot: Robot, *, friction: bool = True) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.new_data()
+        self.n = robot.nv
+        self.friction = friction
+        self.names = [f"{p}_{j}" for j in range(1, self.n + 1) for p in _PARAM_NAMES]
+        if friction:
+            self.names += [f"F_{j}" for j in range(1, self.n + 1)]
+        self._zero = np.zeros(self.n)
+
+    @property
+    def n_params(self) -> int:
+        return len(self.names)
+
+    def parameters(self, robot: Robot | None = None) -> NDArray[np.float64]:
+        """θ of ``robot`` (default: this regressor's): 10 per body, then the viscous damping."""
+        robot = robot or self.robot
+        pi = np.concatenate([np.array(robot.model.inertias[j].toDynamicParameters())
+                             for j in range(1, robot.model.njoints)])
+        if self.friction:
+            pi = np.concatenate([pi, np.array(robot.damping)])
+        return pi
+
+    def rnea_regressor(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
+        """Pinocchio's ``Y(q, v, a)``: ``Y π = B a + C(q, v) v + g`` (no friction columns)."""
+        Y = pin.computeJointTorqueRegressor(self.model, self.data, np.asarray(q, float),
+                                            np.asarray(v, float), np.asarray(a, float))
+        return np.array(Y).reshape(self.n, -1)  # a 1-row Eigen matrix comes back 1-D
+
+    def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
+                 a_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = self._zero
+        W = self.rnea_regressor(q, z, a_r)
+        W = W + 0.25 * (self.rnea_regressor(q, v + v_r, z) - self.rnea_regressor(q, v - v_r, z))
+        if self.friction:
+            W = np.hstack([W, np.diag(v_r)])
+        return W
+
+
+class SlotineLi:
+    """Slotine–Li adaptive controller ``τ = W θ̂ + K_D s``, ``dθ̂/dt = Γ Wᵀ s``.
+
+    The adaptation law is integrated by the controller with forward Euler at its call times
+    (the control period of the simulator): ``θ̂_k = θ̂_{k−1} + (t_k − t_{k−1}) Γ W_{k−1}ᵀ s_{k−1}``.
+    :attr:`history_t` and :attr:`history_theta` log θ̂ at every call (reset by :meth:`reset`).
+
+    Parameters
+    ----------
+    regressor : Regressor
+    theta0 : (p,)
+        Initial estimate θ̂₀.
+    kd : float or (n,)
+        K_D [N m s/rad].
+    lam : float or (n,)
+        Λ [1/s].
+    gamma : float or (p,)
+        Adaptation gain Γ (diagonal) — larger is faster adaptation.
+    """
+
+    def __init__(self, regressor: Regressor, theta0: ArrayLike, *, kd: ArrayLike, lam: ArrayLike,
+                 gamma: ArrayLike) -> None:
+        self.regressor = regressor
+        n = self.n = regressor.n
+        p = len(regressor.names)
+        self.theta0 = as_vector(theta0, p, "theta0")
+        self.kd = check_gain(kd, n, "kd")
+        self.lam = check_gain(lam, n, "lam")
+        self.gamma = check_gain(gamma, p, "gamma")
+        self.reset()
+
+    def reset(self) -> None:
+        self.theta_hat = self.theta0.copy()
+        self._t_prev: float | None = None
+        self._update = np.zeros_like(self.theta0)
+        self.history_t: list[float] = []
+        self.history_theta: list[NDArray[np.float64]] = []
+
+    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+        if not isinstance(ref, Reference):
+            raise InputValueError(f"SlotineLi is a joint-space law: it needs a joint Reference, got {type(ref).__name__}")
+        if self._t_prev is not None:
+            self.theta_hat = self.theta_hat + (t - self._t_prev) * self._update
+        q, v = state.q, state.v
+        e = ref.q - q
+        de = ref.v - v
+        v_r = ref.v + self.lam * e
+        a_r = ref.a + self.lam * de
+        s = v_r - v
+        W = self.regressor(q, v, v_r, a_r)
+        tau = W @ self.theta_hat + self.kd * s
+        self._update = self.gamma * (W.T @ s)
+        self._t_prev = t
+        self.history_t.append(t)
+        self.history_theta.append(self.theta_hat.copy())
+        return tau
+
+    @property
+    def theta_log(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(t (N,), θ̂ (N, p))`` logged at every call."""
+        return np.array(self.history_t), np.array(self.history_theta).reshape(len(self.history_t), -1)
+
+
+class Excitation:
+    """Persistent-excitation analysis of a reference for a regressor (see :func:`excitation`)."""
+
+    def __init__(self, R: NDArray[np.float64], eigenvalues: NDArray[np.float64],
+                 eigenvectors: NDArray[np.float64], rates: NDArray[np.float64]) -> None:
+        self.R = R
+        self.eigenvalues = eigenvalues
+        self.eigenvectors = eigenvectors
+        self.rates = rates
+
+    @property
+    def slowest_rate(self) -> float:
+        """Slowest predicted exponential rate of ‖θ̃‖ [1/s] (averaging; 0 if not exciting)."""
+        return float(self.rates.min())
+
+    @property
+    def condition(self) -> float:
+        return float(self.eigenvalues.max() / max(self.eigenvalues.min(), 1e-300))
+
+
+def excitation(regressor: Regressor, reference: Callable[[float], Reference], *, t0: float, period: float,
+               samples: int = 2000, kd: ArrayLike, lam: ArrayLike, gamma: ArrayLike,
+               friction: ArrayLike | None = None) -> Excitation:
+    """How persistently ``reference`` excites θ, and the predicted convergence rate of θ̂.
+
+    Along perfect tracking (``q = q_d``, ``q̇_r = q̇_d``, ``q̈_r = q̈_d``) the averaged information
+    matrix over one period is ``R = (1/T) ∫ Wᵀ (K_D + F)⁻¹ W dt``. When ``s`` is fast compared
+    with θ̂ (quasi-static ``s ≈ −(K_D + F)⁻¹ W θ̃``) the parameter error obeys on average
+    ``dθ̃/dt = −Γ R θ̃``: the rates are the eigenvalues of ``Γ^{½} R Γ^{½}``. The reference is
+    persistently exciting iff ``R`` is positive definite; a tiny smallest eigenvalue means a
+    direction of θ that is learnt only very slowly.
+
+    Parameters
+    ----------
+    t0, period : float
+        Averaging window ``[t0, t0 + period]`` [s] (one period of a periodic reference).
+    friction : (n,), optional
+        The plant's viscous friction F (it adds to K_D in the s dynamics).
+    """
+    n = regressor.n
+    kd = check_gain(kd, n, "kd")
+    check_gain(lam, n, "lam")
+    p = len(regressor.names)
+    gamma = check_gain(gamma, p, "gamma")
+    F = np.zeros(n) if friction is None else check_gain(friction, n, "friction")
+    if not (math.isfinite(period) and period > 0):
+        raise InputValueError(f"period: must be positive, got {period!r}")
+    ts = t0 + (np.arange(samples) + 0.5) * period / samples
+    R = np.zeros((p, p))
+    for t in ts:
+        r = reference(t)
+        W = regressor(np.asarray(r.q, float), np.asarray(r.v, float), np.asarray(r.v, float), np.asarray(r.a, float))
+        R += W.T @ (W / (kd + F)[:, None])
+    R /= samples
+    g_half = np.sqrt(gamma)
+    S = g_half[:, None] * R * g_half[None, :]
+    w_R, V_R = np.linalg.eigh(R)
+    rates = np.linalg.eigvalsh(S)
+    return Excitation(R, w_R, V_R, np.clip(rates, 0.0, None))

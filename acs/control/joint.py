@@ -1,0 +1,563 @@
+"""Joint-space control laws (seed 000 homeworks 6–7, seed 001 §4.1–4.2, seed 002's first two sections).
+
+Every law follows the one interface of :mod:`acs.control.base`: ``tau = law(t, state, ref)``,
+with ``ref`` a joint :class:`~acs.control.base.Reference` ``(q_d, q̇_d, q̈_d)`` and the error
+``e = q_d − q``. Each controller holds its own ``Robot`` (possibly a perturbed copy made by
+:func:`perturbed_robot`) and its own Pinocchio ``Data``.
+
+Laws
+----
+:class:`PD`
+    ``τ = Kp e + Kd ė``. At rest, the steady error solves ``Kp e = g(q_d − e)``
+    (:func:`pd_steady_state_error`).
+:class:`PDGravity`
+    ``τ = Kp e + Kd ė + ĝ(·)`` with ĝ at the measured ``q`` (``at="q"``), at the reference
+    ``q_d(t)`` (``at="q_d"``: the report's "constant g(q_d)" for a set point) or at a fixed
+    configuration (an array). Set point: the error tends to zero in each case.
+:class:`IndependentJoint`
+    Seed 002's decentralised PD on the motor model ``τ = K u``, ``u = Kp e + Kv ė`` with
+    ``Kp = ωn² J_eff / K`` and ``Kv = (2 ζ ωn J_eff − B_eff) / K`` (see the class).
+:class:`InverseDynamics`
+    ``τ = s_B B̂(q) y + s_C Ĉ(q, q̇) q̇ + s_g ĝ(q) + F̂ q̇``, ``y = q̈_d + Kd ė + Kp e``.
+    Nominal: ``ë + Kd ė + Kp e = 0``, n decoupled double integrators.
+
+Helpers: :class:`NoisyReference` (seeded noise on a reference), :func:`perturbed_robot`, and
+the closed-form steady states used by the tests and the homework tables.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import DimensionError, InputValueError, as_vector
+from ..robot import Robot
+from .base import PoseReference, Reference, State
+
+__all__ = [
+    "check_gain", "PD", "PDGravity", "IndependentJoint", "InverseDynamics", "NoisyReference",
+    "perturbed_robot", "solve_steady_state", "pd_steady_state_error", "inverse_dynamics_gravity_offset",
+    "critically_damped_gains", "second_order_error",
+]
+
+
+# ---------------------------------------------------------------------------- validation
+
+
+def check_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -> NDArray[np.float64]:
+    """A diagonal gain as an ``(n,)`` vector: a scalar is broadcast, a vector must have ``n`` entries.
+
+    Raises
+    ------
+    DimensionError
+        A vector (or matrix) of the wrong size. A square matrix is accepted only if diagonal.
+    InputValueError
+        A negative (or, with ``positive``, zero) or non-finite entry.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputValueError(f"{name}: expected a number or {n} numbers, got {value!r}") from exc
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    elif arr.ndim == 2:
+        if arr.shape != (n, n):
+            raise DimensionError(f"{name}: expected a scalar, shape ({n},) or ({n}, {n}), got {arr.shape}")
+        if np.any(arr - np.diag(np.diag(arr))):
+            raise InputValueError(f"{name}: only diagonal gain matrices are supported")
+        arr = np.diag(arr).copy()
+    elif arr.shape != (n,):
+        raise DimensionError(f"{name}: expected a scalar or shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputValueError(f"{name}: gains must be finite, got {arr.tolist()}")
+    if np.any(arr < 0) or (positive and np.any(arr <= 0)):
+        kind = "positive" if positive else "non-negative"
+        raise InputValueError(f"{name}: gains must be {kind}, got {arr.tolist()}")
+    return arr
+
+
+def _check_scale(value: float, name: str) -> float:
+    if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value >= 0):
+        raise InputValueError(f"{name}: must be a finite non-negative number, got {value!r}")
+    return float(value)
+
+
+def _joint_ref(ref: Reference | PoseReference, n: int, law: str) -> Reference:
+    if not isinstance(ref, Reference):
+        raise InputValueError(f"{law} is a joint-space law: it needs a joint Reference, got {type(ref).__name__}")
+    return ref
+
+
+def critically_damped_gains(wn: float | ArrayLike, zeta: float = 1.0) -> tuple[Any, Any]:
+    """``(Kp, Kd) = (ωn², 2 ζ ωn)`` for the double integrator ``ë + Kd ė + Kp e = 0``."""
+    wn_arr = np.asarray(wn, dtype=float)
+    if not np.all(np.isfinite(wn_arr)) or np.any(wn_arr <= 0):
+        raise InputValueError(f"wn: must be positive and finite, got {wn!r}")
+    if not (math.isfinite(zeta) and zeta >= 0):
+        raise InputValueError(f"zeta: must be non-negative and finite, got {zeta!r}")
+    return wn_arr**2, 2.0 * zeta * wn_arr
+
+
+# ---------------------------------------------------------------------------- PD laws
+
+
+class PD:
+    """Joint PD without gravity compensation: ``τ = Kp (q_d − q) + Kd (q̇_d − q̇)``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Only its size is used.
+    kp : float or (n,)
+        Proportional gains [N m/rad or N/m].
+    kd : float or (n,)
+        Derivative gains [N m s/rad or N s/m].
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike) -> None:
+        self.robot = robot
+        self.n = robot.nv
+        self.kp = check_gain(kp, self.n, "kp")
+        self.kd = check_gain(kd, self.n, "kd")
+
+    def reset(self) -> None:
+        """No internal state."""
+
+    def feedback(self, state: State, ref: Reference) -> NDArray[np.float64]:
+        return self.kp * (ref.q - state.q) + self.kd * (ref.v - state.v)
+
+    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+        return self.feedback(state, _joint_ref(ref, self.n, type(self).__name__))
+
+
+class PDGravity(PD):
+    """PD with gravity compensation ``τ = Kp e + Kd ė + s_g ĝ(q*)``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The controller's model (its masses and ``model.gravity`` give ĝ; a perturbed copy gives a
+        wrong compensation).
+    kp, kd : float or (n,)
+    at : {"q", "q_d"} or array_like (n,)
+        Where ĝ is evaluated: the measured ``q`` (seed 000 §6.2), the reference ``q_d(t)`` (§6.4:
+        constant once a set point is reached), or a fixed configuration (a constant torque).
+    gravity_scale : float
+        s_g, e.g. 0.95 for a 5 % underestimate.
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, at: str | ArrayLike = "q",
+                 gravity_scale: float = 1.0) -> None:
+        super().__init__(robot, kp, kd)
+        self.model = robot.model
+        self.data = robot.new_data()
+        self.gravity_scale = _check_scale(gravity_scale, "gravity_scale")
+        self._g_fixed: NDArray[np.float64] | None = None
+        if isinstance(at, str):
+            if at not in ("q", "q_d"):
+                raise InputValueError(f"at: expected 'q', 'q_d' or a configuration, got {at!r}")
+            self.at = at
+        else:
+            q_fixed = robot.check_q(at, "at")
+            self.at = "fixed"
+            self._g_fixed = self.gravity_scale * np.array(
+                pin.computeGeneralizedGravity(self.model, self.data, q_fixed))
+
+    def gravity_term(self, state: State, ref: Reference) -> NDArray[np.float64]:
+        """The compensation torque ``s_g ĝ(q*)`` [N m]."""
+        if self._g_fixed is not None:
+            return self._g_fixed
+        q = state.q if self.at == "q" else ref.q
+        return self.gravity_scale * pin.computeGeneralizedGravity(self.model, self.data, q)
+
+    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+        ref = _joint_ref(ref, self.n, type(self).__name__)
+        return self.feedback(state, ref) + self.gravity_term(state, ref)
+
+
+# ---------------------------------------------------------------------------- independent joint
+
+
+class IndependentJoint:
+    """Independent joint control on the motor model of seed 002 (a).
+
+    Model of joint i, joint side (angles and torques at the joint, after the gear)::
+
+        J_eff,i q̈_i + B_eff,i q̇_i = K_i u_i − d_i,     τ_i = K_i u_i
+
+    with ``J_eff,i = r_i² J_m,i + d_ii(q*)`` — the rotor inertia **reflected** through the gear
+    (the seed's "J_m + d_ii" is this sum written on the joint side; on the motor side it reads
+    J_m + d_ii / r²) — ``B_eff,i = r_i² b_m,i + F_i`` (zero in seed 002: friction off), ``K_i`` the
+    motor constant (seed 002: ``K = 10 √J_m / R``, R = 1 Ω) and ``d_i`` everything else: the
+    coupling ``Σ_{j≠i} d_ij q̈_j + (C q̇)_i`` and gravity ``g_i``. The PD ``u = Kp e + Kv ė`` with::
+
+        Kp_i = ωn² J_eff,i / K_i,     Kv_i = (2 ζ ωn J_eff,i − B_eff,i) / K_i
+
+    places the poles of ``J_eff s² + (B_eff + K Kv) s + K Kp`` at ``ωn² (s/ωn + ζ ± …)``.
+    ``d_ii`` is the diagonal of the controller's B(q) evaluated at ``q* = q`` every control period
+    (``inertia_at="q"``, as seed 002: "Kp and Kv get updated each iteration"), at ``q_d(t)``
+    (``"q_d"``), or once at a fixed configuration (an array).
+
+    Steady state (``q̇ = q̈ = 0``): the coupling vanishes and ``K_i Kp_i(q_ss) e_i = g_i(q_ss)``
+    with ``q_ss = q_d − e``, i.e. ``e_i = g_i(q_ss) / (ωn² J_eff,i(q_ss))`` — a nonlinear fixed
+    point solved by :meth:`steady_state_error`; to first order ``e_i ≈ g_i(q_d) / (K_i Kp_i(q_d))``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Gives d_ii(q) (and, for the predictions, g(q)).
+    wn : float or (n,)
+        Closed-loop natural frequency [rad/s] (seed 002: 10π).
+    zeta : float
+        Damping ratio (seed 002: 1).
+    rotor_inertia, gear_ratio, motor_constant : (n,), optional
+        J_m [kg m²], r, K [N m per unit u]; default from ``robot.motors`` (K = K_t / R), or a
+        direct drive (J_m = 0, r = 1, K = 1) for an arm without motor data.
+    viscous : (n,), optional
+        B_eff [N m s/rad] (default 0, seed 002's "friction zero").
+    inertia_at : {"q", "q_d"} or array_like
+        Where d_ii is evaluated (see above).
+    """
+
+    def __init__(self, robot: Robot, *, wn: float | ArrayLike = 10 * math.pi, zeta: float = 1.0,
+                 rotor_inertia: ArrayLike | None = None, gear_ratio: ArrayLike | None = None,
+                 motor_constant: ArrayLike | None = None, viscous: ArrayLike | None = None,
+                 inertia_at: str | ArrayLike = "q") -> None:
+        self.robot = robot
+        n = self.n = robot.nv
+        self.model = robot.model
+        self.data = robot.new_data()
+        self.wn = check_gain(wn, n, "wn", positive=True)
+        self.zeta = float(check_gain(zeta, 1, "zeta")[0])
+        motors = robot.motors
+        if motors is not None:
+            jm = [m.rotor_inertia for m in motors]
+            gr = [m.gear_ratio for m in motors]
+            kk = [m.torque_constant / m.resistance for m in motors]
+        else:
+            jm, gr, kk = [0.0] * n, [1.0] * n, [1.0] * n
+        self.rotor_inertia = check_gain(jm if rotor_inertia is None else rotor_inertia, n, "rotor_inertia")
+        self.gear_ratio = check_gain(gr if gear_ratio is None else gear_ratio, n, "gear_ratio", positive=True)
+        self.motor_constant = check_gain(kk if motor_constant is None else motor_constant, n, "motor_constant",
+                                         positive=True)
+        self.viscous = check_gain(0.0 if viscous is None else viscous, n, "viscous")
+        self.reflected_inertia = self.gear_ratio**2 * self.rotor_inertia
+        self._fixed: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        if isinstance(inertia_at, str):
+            if inertia_at not in ("q", "q_d"):
+                raise InputValueError(f"inertia_at: expected 'q', 'q_d' or a configuration, got {inertia_at!r}")
+            self.inertia_at = inertia_at
+        else:
+            self.inertia_at = "fixed"
+            self._fixed = self.gains(robot.check_q(inertia_at, "inertia_at"))
+        self.last_u = np.zeros(n)
+
+    def effective_inertia(self, q: ArrayLike) -> NDArray[np.float64]:
+        """``J_eff,i = r_i² J_m,i + d_ii(q)`` [kg m²] (joint side)."""
+        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))  # Pinocchio adds model.armature
+        return self.reflected_inertia + np.diag(M) - np.asarray(self.model.armature)
+
+    def gains(self, q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(Kp, Kv)`` at configuration ``q`` (units: u per rad and u s per rad)."""
+        J = self.effective_inertia(q)
+        kp = self.wn**2 * J / self.motor_constant
+        kv = (2.0 * self.zeta * self.wn * J - self.viscous) / self.motor_constant
+        if np.any(kv < 0):
+            raise InputValueError(f"IndependentJoint: B_eff exceeds 2 ζ ωn J_eff on joints "
+                                  f"{(np.flatnonzero(kv < 0) + 1).tolist()} (Kv would be negative)")
+        return kp, kv
+
+    def reset(self) -> None:
+        self.last_u = np.zeros(self.n)
+
+    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+        ref = _joint_ref(ref, self.n, "IndependentJoint")
+        if self._fixed is not None:
+            kp, kv = self._fixed
+        else:
+            kp, kv = self.gains(state.q if self.inertia_at == "q" else ref.q)
+        u = kp * (ref.q - state.q) + kv * (ref.v - state.v)
+        self.last_u = u
+        return self.motor_constant * u
+
+    # -- theory ------------------------------------------------------------------------
+    def stiffness(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Joint-side stiffness ``K_i Kp_i = ωn² J_eff,i`` [N m/rad] at ``q`` (or the fixed one)."""
+        kp = self._fixed[0] if self._fixed is not None else self.gains(q)[0]
+        return self.motor_constant * kp
+
+    def steady_state_error(self, q_d: ArrayLike, *, plant_robot: Robot | None = None) -> NDArray[np.float64]:
+        """Exact set-point error ``e`` solving ``K Kp(q_d − e) e = g(q_d − e)`` [rad].
+
+        ``plant_robot`` gives the true g (default: the controller's robot).
+        """
+        robot = plant_robot or self.robot
+        q_d = robot.check_q(q_d, "q_d")
+        model, data = robot.model, robot.new_data()
+
+        def residual(e: NDArray[np.float64]) -> NDArray[np.float64]:
+            q = q_d - e
+            return self.stiffness(q) * e - np.array(pin.computeGeneralizedGravity(model, data, q))
+
+        return solve_steady_state(residual, np.zeros(self.n))
+
+    def first_order_error(self, q_d: ArrayLike, *, plant_robot: Robot | None = None) -> NDArray[np.float64]:
+        """``e_i ≈ g_i(q_d) / (K_i Kp_i(q_d))`` [rad] (gravity and gains at the target)."""
+        robot = plant_robot or self.robot
+        q_d = robot.check_q(q_d, "q_d")
+        return np.array(pin.computeGeneralizedGravity(robot.model, robot.new_data(), q_d)) / self.stiffness(q_d)
+
+
+# ---------------------------------------------------------------------------- inverse dynamics
+
+
+class InverseDynamics:
+    """Joint-space inverse dynamics (computed torque).
+
+    ``τ = s_B B̂(q) y + s_C Ĉ(q, q̇) q̇ + s_g ĝ(q) + F̂ q̇`` with ``y = q̈_d + Kd ė + Kp e``;
+    B̂ includes the armature ``r² J_m`` when given. With a perfect model the closed loop is
+    ``ë + Kd ė + Kp e = 0`` per joint; with ``s_g ≠ 1`` and a set point it settles at
+    ``Kp e = (1 − s_g) B⁻¹(q) g(q)`` (:func:`inverse_dynamics_gravity_offset`).
+
+    Parameters
+    ----------
+    robot : Robot
+        The controller's model (a :func:`perturbed_robot` for wrong masses or gravity).
+    kp, kd : float or (n,)
+        Outer-loop gains [1/s², 1/s].
+    mass_matrix_scale, coriolis_scale, gravity_scale : float
+        s_B, s_C, s_g (seed 000 §7.4: B × 0.1, n = C q̇ + g × 0.2; seed 002 (e): g × 0.95).
+    armature : (n,), optional
+        Reflected rotor inertia added to B̂'s diagonal [kg m²] (the plant's ``motors``).
+    viscous : (n,), optional
+        Viscous friction compensated, F̂ [N m s/rad].
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, mass_matrix_scale: float = 1.0,
+                 coriolis_scale: float = 1.0, gravity_scale: float = 1.0, armature: ArrayLike | None = None,
+                 viscous: ArrayLike | None = None) -> None:
+        self.robot = robot
+        n = self.n = robot.nv
+        self.kp = check_gain(kp, n, "kp")
+        self.kd = check_gain(kd, n, "kd")
+        self.s_B = _check_scale(mass_matrix_scale, "mass_matrix_scale")
+        self.s_C = _check_scale(coriolis_scale, "coriolis_scale")
+        self.s_g = _check_scale(gravity_scale, "gravity_scale")
+        self.model = robot.model.copy()
+        if armature is not None:
+            self.model.armature = np.array(self.model.armature) + check_gain(armature, n, "armature")
+        self.viscous = check_gain(0.0 if viscous is None else viscous, n, "viscous")
+        self.data = self.model.createData()
+        self._nominal = self.s_B == 1.0 and self.s_C == 1.0 and self.s_g == 1.0
+        self._zero = np.zeros(n)
+
+    def reset(self) -> None:
+        """No internal state."""
+
+    def outer_loop(self, state: State, ref: Reference) -> NDArray[np.float64]:
+        """``y = q̈_d + Kd ė + Kp e`` [rad/s²]."""
+        return ref.a + self.kd * (ref.v - state.v) + self.kp * (ref.q - state.q)
+
+    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+        ref = _joint_ref(ref, self.n, "InverseDynamics")
+        y = self.outer_loop(state, ref)
+        model, data, q, v = self.model, self.data, state.q, state.v
+        if self._nominal:
+            tau = pin.rnea(model, data, q, v, y)  # includes the armature term
+        else:
+            M = pin.crba(model, data, q)  # includes the armature
+            M = np.triu(M) + np.triu(M, 1).T
+            g = pin.computeGeneralizedGravity(model, data, q)
+            c = pin.nonLinearEffects(model, data, q, v) - g
+            tau = self.s_B * (M @ y) + self.s_C * c + self.s_g * g
+        if self.viscous.any():
+            tau = tau + self.viscous * v
+        return np.asarray(tau)
+
+
+# ---------------------------------------------------------------------------- references and robots
+
+
+class NoisyReference:
+    """A joint reference with seeded Gaussian noise on ``q_d`` (seed 000 §6.5).
+
+    The noise is held over windows of ``period`` seconds; the value in window ``k = ⌊t / period⌋``
+    is drawn from ``numpy.random.default_rng([seed, k])``, so ``ref(t)`` is a pure function of t
+    (repeatable, independent of call order). ``q̇_d`` and ``q̈_d`` are passed through.
+
+    Parameters
+    ----------
+    reference : callable t -> Reference, or Reference
+    sigma : float or (n,)
+        Standard deviation of the noise [rad or m].
+    n : int
+        Number of joints.
+    seed : int
+    period : float
+        Hold time of one noise sample [s].
+    """
+
+    def __init__(self, reference: Callable[[float], Reference] | Reference, sigma: ArrayLike, n: int, *,
+                 seed: int = 0, period: float = 0.01) -> None:
+        if isinstance(reference, Reference):
+            self._ref: Callable[[float], Reference] = lambda t, _r=reference: _r
+        elif callable(reference):
+            self._ref = reference
+        else:
+            raise InputValueError(f"reference: expected a Reference or a callable, got {type(reference).__name__}")
+        self.sigma = check_gain(sigma, n, "sigma")
+        if not (math.isfinite(period) and period > 0):
+            raise InputValueError(f"period: must be positive, got {period!r}")
+        self.period, self.seed, self.n = float(period), int(seed), n
+
+    def noise(self, t: float) -> NDArray[np.float64]:
+        k = int(math.floor(t / self.period + 1e-9))
+        return self.sigma * np.random.default_rng([self.seed, k]).standard_normal(self.n)
+
+    def __call__(self, t: float) -> Reference:
+        r = self._ref(t)
+        return Reference(np.asarray(r.q, dtype=float) + self.noise(t), r.v, r.a)
+
+
+def perturbed_robot(robot: Robot, *, mass_scale: float | ArrayLike = 1.0, gravity_scale: float = 1.0,
+                    name: str | None = None) -> Robot:
+    """A copy of ``robot`` with every body's inertia (mass, first and second moments) scaled and/or
+    gravity scaled — the controller's wrong model. The original is untouched.
+
+    Parameters
+    ----------
+    mass_scale : float or (n,)
+        Factor per joint body (the body moved by joint i, fixed children merged).
+    gravity_scale : float
+        Factor on ``model.gravity`` (0.95: a 5 % underestimate of g(q)).
+    """
+    n = robot.nv
+    scales = check_gain(mass_scale, n, "mass_scale")
+    gs = _check_scale(gravity_scale, "gravity_scale")
+    model = robot.model.copy()
+    for j in range(1, model.njoints):
+        idx = model.joints[j].idx_v
+        Y = model.inertias[j]
+        model.inertias[j] = pin.Inertia(scales[idx] * Y.mass, Y.lever.copy(), scales[idx] * Y.inertia)
+    model.gravity = pin.Motion(gs * model.gravity.linear, model.gravity.angular)
+    return replace(robot, model=model, name=name or f"{robot.name}~")
+
+
+# ---------------------------------------------------------------------------- closed-form predictions
+
+
+def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.float64]], e0: ArrayLike, *,
+                       tol: float = 1e-13, max_iter: int = 50) -> NDArray[np.float64]:
+    """Newton's method on ``residual(e) = 0`` with a central-difference Jacobian.
+
+    Raises
+    ------
+    InputValueError
+        No convergence (e.g. gains too low to hold the arm: no equilibrium near ``e0``).
+    """
+    e = np.array(e0, dtype=float)
+    n = e.size
+    for _ in range(max_iter):
+        r = residual(e)
+        if np.max(np.abs(r)) < tol * max(1.0, float(np.max(np.abs(e)))):
+            return e
+        J = np.empty((n, n))
+        h = 1e-6
+        for j in range(n):
+            d = np.zeros(n)
+            d[j] = h
+            J[:, j] = (residual(e + d) - residual(e - d)) / (2 * h)
+        step = np.linalg.solve(J, -r)
+        e = e + step
+        if np.max(np.abs(step)) < 1e-15:
+            return e
+    r = residual(e)
+    if np.max(np.abs(r)) < 1e-9:
+        return e
+    raise InputValueError(f"steady state: Newton did not converge (residual {np.max(np.abs(r)):.3g})")
+
+
+def pd_steady_state_error(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, residual_gravity: float = 1.0,
+                          plant_robot: Robot | None = None) -> NDArray[np.float64]:
+    """Set-point error of a PD with uncompensated gravity: ``Kp e = ρ g(q_d − e)`` [rad].
+
+    ``ρ = residual_gravity`` is the uncompensated fraction (1 for PD without g, 0.05 for a PD with
+    0.95 ĝ(q)). ``plant_robot`` gives the true g (default ``robot``).
+    """
+    robot = plant_robot or robot
+    kp = check_gain(kp, robot.nv, "kp", positive=True)
+    q_d = robot.check_q(q_d, "q_d")
+    data = robot.new_data()
+
+    def residual(e: NDArray[np.float64]) -> NDArray[np.float64]:
+        return kp * e - residual_gravity * np.array(pin.computeGeneralizedGravity(robot.model, data, q_d - e))
+
+    return solve_steady_state(residual, np.zeros(robot.nv))
+
+
+def inverse_dynamics_gravity_offset(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, gravity_scale: float = 0.95,
+                                    exact: bool = True, armature: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Set-point offset of inverse dynamics with ĝ = s_g g: ``Kp e = (1 − s_g) B(q)⁻¹ g(q)``, q = q_d − e.
+
+    With ``exact=False`` the first-order value ``(B(q_d) Kp)⁻¹ (1 − s_g) g(q_d)`` (Kp diagonal,
+    so ``Kp⁻¹ B⁻¹ = (B Kp)⁻¹``). ``armature`` is the plant's r² J_m (it enters B).
+    """
+    n = robot.nv
+    kp = check_gain(kp, n, "kp", positive=True)
+    q_d = robot.check_q(q_d, "q_d")
+    arm = np.zeros(n) if armature is None else check_gain(armature, n, "armature")
+    data = robot.new_data()
+    rho = 1.0 - gravity_scale
+
+    def offset_rhs(q: NDArray[np.float64]) -> NDArray[np.float64]:
+        M = pin.crba(robot.model, data, q)  # includes robot.model.armature
+        M = np.triu(M) + np.triu(M, 1).T + np.diag(arm)
+        return rho * np.linalg.solve(M, pin.computeGeneralizedGravity(robot.model, data, q))
+
+    if not exact:
+        return offset_rhs(q_d) / kp
+    return solve_steady_state(lambda e: kp * e - offset_rhs(q_d - e), np.zeros(n))
+
+
+def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLike, kd: ArrayLike) -> NDArray[np.float64]:
+    """Analytic solution ``e(t)`` (len(t), n) of ``ë + Kd ė + Kp e = 0`` per joint.
+
+    Handles under-, critically and over-damped joints (critical when ``|Kd² − 4 Kp| ≤ 1e-12 Kd²``).
+    """
+    t = np.asarray(t, dtype=float)[:, None]
+    e0, de0 = np.atleast_1d(np.asarray(e0, float)), np.atleast_1d(np.asarray(de0, float))
+    kp, kd = np.broadcast_to(np.asarray(kp, float), e0.shape), np.broadcast_to(np.asarray(kd, float), e0.shape)
+    out = np.empty((t.shape[0], e0.size))
+    for i in range(e0.size):
+        a, b = kd[i] / 2.0, kp[i]
+        disc = a * a - b
+        tt = t[:, 0]
+        if abs(disc) <= 1e-12 * max(a * a, 1e-300):
+            out[:, i] = (e0[i] + (de0[i] + a * e0[i]) * tt) * np.exp(-a * tt)
+        elif disc > 0:
+            r = math.sqrt(disc)
+            s1, s2 = -a + r, -a - r
+            c1 = (de0[i] - s2 * e0[i]) / (s1 - s2)
+            c2 = e0[i] - c1
+            out[:, i] = c1 * np.exp(s1 * tt) + c2 * np.exp(s2 * tt)
+        else:
+            w = math.sqrt(-disc)
+            out[:, i] = np.exp(-a * tt) * (e0[i] * np.cos(w * tt) + (de0[i] + a * e0[i]) / w * np.sin(w * tt))
+    return out
+
+
+def steady_state_table(names: Sequence[str], columns: Sequence[tuple[str, ArrayLike]], *, fmt: str = "{:>12.6g}") -> str:
+    """A plain-text table: one row per joint, one column per (header, values)."""
+    head = f"{'joint':<7}" + "".join(f"{h:>14}" for h, _ in columns)
+    rows = [head]
+    for i, nm in enumerate(names):
+        cells = []
+        for _, vals in columns:
+            v = np.asarray(vals)[i]
+            cells.append(f"{v:>14.6g}" if isinstance(v, (float, np.floating, int, np.integer)) else f"{str(v):>14}")
+        rows.append(f"{nm:<7}" + "".join(cells))
+    return "\n".join(rows)
