@@ -1,0 +1,233 @@
+"""Interaction control: compliance, impedance, force control with inner position loop, parallel force/position.
+
+Wrench convention (``docs/notation.md``): ``h = [f; m]`` is the wrench exerted *by the
+environment on the end effector* (world axes, moment about the ee origin), as measured in
+``State.wrench``; the joint torque it produces is ``τ_ext = Jᵀ h`` (J geometric), so the arm obeys
+``B q̈ + n = τ + Jᵀ h``. Siciliano's ``h_e`` (the end effector on the environment) is ``−h``.
+A desired force (``PoseReference.force``) uses the same convention as ``h``: a floor that must
+push the end effector up with 50 N is ``force = (0, 0, 50, 0, 0, 0)``.
+
+Laws (Siciliano et al., *Robotics*, ch. 9; the report's homeworks 11–14), position tasks of
+dimension m on the rows ``rows`` of the pose vector (default: position):
+
+* :class:`ComplianceControl` — the operational-space PD with gravity compensation,
+  ``τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇)``; at rest in contact ``K_P x̃ + h_A = 0``, i.e. along the
+  surface normal ``x = (K_P + K_e)⁻¹ (K_P x_d + K_e x_r)`` (:func:`compliance_equilibrium`).
+* :class:`ImpedanceControl` — ``τ = B y + n − Jᵀ h``,
+  ``y = J_A⁻¹ M_d⁻¹ (M_d ẍ_d + K_D x̃̇ + K_P x̃ + h_A − M_d J̇_A q̇)``: the end effector behaves as
+  ``M_d x̃̈ + K_D x̃̇ + K_P x̃ = −h_A`` (a mass–damper–spring pulled to x_d and pushed by h).
+* :class:`ParallelForcePosition` — ``τ = B y + n − Jᵀ h``,
+  ``y = J_A⁻¹ M_d⁻¹ (M_d ẍ_d + K_D (ẋ_d − ẋ) + K_P (x̃ + x_F) − M_d J̇_A q̇)``,
+  ``x_F = C_F(f_d − f) = −(K_F e_h + K_I ∫ e_h dt)`` with ``e_h = h_d − h`` on the force rows: the
+  PI wins along the constrained direction (``h → h_d``), the position loop in the free ones.
+* :class:`ForceControlInnerPosition` — the same loops with the position reference made entirely
+  by the force controller, ``x_ref = x₀ + x_F`` (x₀ the start position; seed 000 §13).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import InputValueError, as_vector
+from ..robot import Robot
+from .base import PoseReference, State
+from .task import (OperationalSpaceInverseDynamics, OperationalSpacePD, TaskState, gain_matrix, pose_error,
+                   reference_rows, task_rows)
+
+
+def task_wrench(h: ArrayLike, ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
+    """``h_A`` on the task rows: ``[f; T(φ)ᵀ m]`` (so that ``J_Aᵀ h_A = Jᵀ h``)."""
+    from .. import kinematics as kin
+
+    h = as_vector(h, 6, "wrench")
+    hA = h.copy()
+    if any(r >= 3 for r in rows):
+        hA[3:] = kin.zyz_rate_matrix(ts.x[3:]).T @ h[3:]
+    return hA[list(rows)]
+
+
+def compliance_equilibrium(kp: ArrayLike, ke: ArrayLike, x_d: ArrayLike, x_r: ArrayLike) -> NDArray[np.float64]:
+    """``x = (K_P + K_e)⁻¹ (K_P x_d + K_e x_r)``: where the task spring and the environment balance.
+
+    ``kp`` and ``ke`` are (m, m) matrices, (m,) diagonals or scalars; for a planar surface with
+    normal n, ``K_e = k_e n nᵀ`` (its entries along the free directions are zero, and there
+    ``x = x_d``). Valid while in contact.
+    """
+    x_d = np.asarray(x_d, dtype=float).reshape(-1)
+    m = x_d.size
+    Kp = gain_matrix(kp, m, "kp")
+    Ke = gain_matrix(ke, m, "ke")
+    x_r = as_vector(x_r, m, "x_r")
+    return np.linalg.solve(Kp + Ke, Kp @ x_d + Ke @ x_r)
+
+
+class ComplianceControl(OperationalSpacePD):
+    """Compliance control (seed 000 §11): the operational-space PD with gravity compensation.
+
+    No force measurement: the contact is felt through the position error. In contact at rest
+    ``K_P x̃ = −h_A`` and the end effector settles at :func:`compliance_equilibrium`.
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, task: str | Sequence[int] | None = "position",
+                 frame: str | int | None = None) -> None:
+        super().__init__(robot, kp, kd, gravity_compensation=True, task=task, frame=frame)
+        self.name = "compliance control"
+        self.kin.owner = self.name
+
+
+class ImpedanceControl(OperationalSpaceInverseDynamics):
+    """Impedance control in the operational space (seed 000 §12), with the measured wrench.
+
+    ``τ = B y + n − Jᵀ h``, ``y = J_A⁻¹ M_d⁻¹ (M_d ẍ_d + K_D x̃̇ + K_P x̃ + h_A − M_d J̇_A q̇)``,
+    giving ``M_d x̃̈ + K_D x̃̇ + K_P x̃ = −h_A``: in free space a second-order response with
+    ω_n² = K_P/M_d; in contact at rest ``K_P x̃ = −h_A``, the same equilibrium as compliance
+    control.
+
+    Parameters
+    ----------
+    md : float, (m,) or (m, m)
+        Desired (apparent) mass M_d [kg, kg m²], positive definite.
+    kd, kp : float, (m,) or (m, m)
+        Desired damping K_D [N s/m] and stiffness K_P [N/m].
+    use_wrench : bool
+        Use the measured wrench (default); without it the law reduces to inverse dynamics with
+        gains M_d⁻¹K_D, M_d⁻¹K_P and the contact force is not decoupled.
+    """
+
+    def __init__(self, robot: Robot, md: ArrayLike, kd: ArrayLike, kp: ArrayLike, *,
+                 task: str | Sequence[int] | None = "position", frame: str | int | None = None,
+                 armature: ArrayLike | None = None, joint_damping: ArrayLike | None = None,
+                 use_wrench: bool = True, name: str = "impedance control") -> None:
+        rows_m = len(task_rows(robot, task))
+        Md = gain_matrix(md, rows_m, "md")
+        if np.min(np.linalg.eigvalsh(0.5 * (Md + Md.T))) <= 0:
+            raise InputValueError("md: the desired mass M_d must be positive definite")
+        self.md = Md
+        self.md_inv = np.linalg.inv(Md)
+        super().__init__(robot, self.md_inv @ gain_matrix(kp, rows_m, "kp"), self.md_inv @ gain_matrix(kd, rows_m, "kd"),
+                         task=task, frame=frame, armature=armature, joint_damping=joint_damping, name=name)
+        self.kp_task = gain_matrix(kp, rows_m, "kp")
+        self.kd_task = gain_matrix(kd, rows_m, "kd")
+        self.use_wrench = bool(use_wrench)
+
+    def _wrench(self, state: State) -> NDArray[np.float64]:
+        return as_vector(state.wrench, 6, "state.wrench") if self.use_wrench else np.zeros(6)
+
+    def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        a = super().task_acceleration(ts, state, ref)  # ẍ_d + M_d⁻¹(K_D x̃̇ + K_P x̃)
+        return a + self.md_inv @ task_wrench(self._wrench(state), ts, self.rows)
+
+    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        tau = super().__call__(t, state, ref)
+        return tau - self.last.J.T @ self._wrench(state)
+
+
+class ParallelForcePosition(ImpedanceControl):
+    """Parallel force/position control (seed 000 §14).
+
+    ``y = J_A⁻¹ M_d⁻¹ (M_d ẍ_d + K_D (ẋ_d − ẋ) + K_P (x̃ + x_F) − M_d J̇_A q̇)``, ``τ = B y + n − Jᵀ h``,
+    ``x_F = −(K_F e_h + K_I ∫ e_h dt)`` on ``force_rows`` with ``e_h = h_d − h`` (``h_d`` from
+    ``PoseReference.force``, zero if absent). With the integral, at rest ``h = h_d`` along the
+    force rows whatever the stiffness; the other rows track x_d.
+
+    Parameters
+    ----------
+    kf : float or (k,)
+        Proportional force gain K_F [m/N].
+    ki : float or (k,)
+        Integral force gain K_I [m/(N s)].
+    force_rows : sequence of int
+        Task rows under force control (default: all position rows, as in Siciliano's law; on
+        a frictionless surface only the normal carries force).
+    """
+
+    def __init__(self, robot: Robot, md: ArrayLike, kd: ArrayLike, kp: ArrayLike, kf: ArrayLike, ki: ArrayLike, *,
+                 force_rows: Sequence[int] | None = None, task: str | Sequence[int] | None = "position",
+                 frame: str | int | None = None, armature: ArrayLike | None = None,
+                 joint_damping: ArrayLike | None = None, name: str = "parallel force/position control") -> None:
+        super().__init__(robot, md, kd, kp, task=task, frame=frame, armature=armature,
+                         joint_damping=joint_damping, use_wrench=True, name=name)
+        fr = tuple(r for r in self.rows if r < 3) if force_rows is None else tuple(int(r) for r in force_rows)
+        if not fr or any(r not in self.rows or r >= 3 for r in fr):
+            raise InputValueError(f"force_rows: must be position rows of the task {list(self.rows)}, got {list(fr)}")
+        self.force_rows = fr
+        self._idx = [self.rows.index(r) for r in fr]
+        k = len(fr)
+        self.kf = np.broadcast_to(np.asarray(kf, dtype=float), (k,)).copy()
+        self.ki = np.broadcast_to(np.asarray(ki, dtype=float), (k,)).copy()
+        if np.any(~np.isfinite(self.kf)) or np.any(~np.isfinite(self.ki)) or np.any(self.kf < 0) or np.any(self.ki < 0):
+            raise InputValueError(f"kf, ki: force gains must be finite and ≥ 0, got {self.kf.tolist()}, {self.ki.tolist()}")
+        self.reset()
+
+    def reset(self) -> None:
+        super().reset()
+        self.integral = np.zeros(len(self.force_rows))
+        self._t_prev: float | None = None
+        self.x_F = np.zeros(self.m)
+
+    def force_error(self, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        h_d = np.zeros(6) if ref.force is None else as_vector(ref.force, 6, "PoseReference.force")
+        h = as_vector(state.wrench, 6, "state.wrench")
+        return (h_d - h)[list(self.force_rows)]
+
+    def _update_force_loop(self, t: float, state: State, ref: PoseReference) -> None:
+        e = self.force_error(state, ref)
+        if self._t_prev is not None:
+            self.integral = self.integral + e * (t - self._t_prev)
+        self._t_prev = float(t)
+        xf = np.zeros(self.m)
+        xf[self._idx] = -(self.kf * e + self.ki * self.integral)
+        self.x_F = xf
+
+    def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        x_d, xd_d, xdd_d = self.position_reference(ts, ref)
+        e = pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        self.last_error = e
+        return xdd_d + self.md_inv @ (self.kd_task @ (xd_d - ts.xdot) + self.kp_task @ (e + self.x_F))
+
+    def position_reference(self, ts: TaskState, ref: PoseReference) -> tuple[NDArray, NDArray, NDArray]:
+        return reference_rows(ref, self.rows)
+
+    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        self._update_force_loop(t, state, ref)
+        ts = self.kin(state.q, state.v)
+        self.last = ts
+        a_x = self.task_acceleration(ts, state, ref)
+        v = np.asarray(state.v, dtype=float)
+        y = self.joint_acceleration(ts, a_x, v)
+        tau = self.joint_torque(np.asarray(state.q, dtype=float), v, y)
+        return tau - ts.J.T @ as_vector(state.wrench, 6, "state.wrench")
+
+
+class ForceControlInnerPosition(ParallelForcePosition):
+    """Force control with inner position loop (seed 000 §13).
+
+    The position reference of the inner (inverse-dynamics) loop is made by the force
+    controller alone: ``x_ref = x₀ + x_F`` with x₀ the end-effector position at the first call
+    after :meth:`reset`; only ``PoseReference.force`` of the reference is used.
+    """
+
+    def __init__(self, robot: Robot, md: ArrayLike, kd: ArrayLike, kp: ArrayLike, kf: ArrayLike, ki: ArrayLike, *,
+                 force_rows: Sequence[int] | None = None, task: str | Sequence[int] | None = "position",
+                 frame: str | int | None = None, armature: ArrayLike | None = None,
+                 joint_damping: ArrayLike | None = None) -> None:
+        super().__init__(robot, md, kd, kp, kf, ki, force_rows=force_rows, task=task, frame=frame,
+                         armature=armature, joint_damping=joint_damping,
+                         name="force control with inner position loop")
+
+    def reset(self) -> None:
+        super().reset()
+        self.x0: NDArray[np.float64] | None = None
+
+    def position_reference(self, ts: TaskState, ref: PoseReference) -> tuple[NDArray, NDArray, NDArray]:
+        if self.x0 is None:
+            self.x0 = ts.x[list(self.rows)].copy()
+        z = np.zeros(self.m)
+        return self.x0, z, z
+
+    @property
+    def x_ref(self) -> NDArray[np.float64] | None:
+        """The inner loop's current position reference ``x₀ + x_F``."""
+        return None if self.x0 is None else self.x0 + self.x_F

@@ -1,0 +1,556 @@
+"""Operational-space (task-space) control: errors, PD ± gravity, inverse dynamics, nonlinear decoupling.
+
+Conventions (``docs/notation.md``): the pose vector of the end effector is
+``x = (p, φ)`` — position [m] in the world and ZYZ Euler angles ``φ = (φ, ϑ, ψ)`` [rad] —
+its rate ``ẋ = J_A(q) q̇`` with the analytical Jacobian ``J_A = T_A(φ)⁻¹ J`` (``J`` the
+geometric Jacobian, LOCAL_WORLD_ALIGNED, rows ``[v; ω]``). A *task* selects rows of x:
+``"position"`` (0:3, the default for arms with fewer than 6 joints), ``"pose"`` (0:6, the
+default for 6-joint arms) or ``"orientation"``. The task error is
+
+    x̃ = x_d − x        (angle differences wrapped to (−π, π])
+
+and a controller receives a :class:`~acs.control.base.PoseReference` whose ``x`` has either
+6 entries (the task rows are taken) or exactly the task's entries.
+
+Control laws (Siciliano et al., *Robotics*, §8.6; the reports' homeworks 9–10, seed 001 §4.3,
+seed 002 task space):
+
+* :class:`OperationalSpacePD` — ``τ = g(q) + J_Aᵀ (K_P x̃ + K_D (ẋ_d − J_A q̇))`` (gravity
+  compensation optional); for a set point ``ẋ_d = 0`` this is ``τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇)``.
+* :class:`OperationalSpaceInverseDynamics` — ``y = J_A⁻¹ (ẍ_d + K_D x̃̇ + K_P x̃ − J̇_A q̇)``,
+  ``τ = B(q) y + n(q, q̇)``: the error obeys ``x̃̈ + K_D x̃̇ + K_P x̃ = 0``.
+* :class:`NonlinearDecoupling` — ``F = Λ a_x + μ + η``, ``τ = J_Aᵀ F`` (seed 002 (a)), the same
+  torque as the inverse dynamics law when J_A is square (:func:`task_inverse_dynamics_torque`
+  vs :func:`decoupling_torque`).
+
+Singular cases never produce NaN: a rank-deficient J_A is inverted with damped least squares
+and a ZYZ singularity (sin ϑ ≈ 0) with a damped T(φ)⁻¹, each with one warning per controller.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .. import dynamics as dyn
+from .. import kinematics as kin
+from ..errors import DimensionError, InputValueError, SingularityError, UnreachableError, as_matrix, as_vector, unknown_name
+from ..robot import Robot
+from .base import PoseReference, Reference, State
+
+TASKS: dict[str, tuple[int, ...]] = {"position": (0, 1, 2), "pose": (0, 1, 2, 3, 4, 5), "orientation": (3, 4, 5)}
+ROW_NAMES = ("x", "y", "z", "phi", "theta", "psi")
+
+#: |sin ϑ| below which T(φ) is inverted with damping
+ZYZ_TOL = 1e-3
+#: σ_min/σ_max of J_A below which the task Jacobian is treated as singular
+RANK_TOL = 1e-6
+
+
+# ------------------------------------------------------------------------------ tasks and errors
+
+
+def task_rows(robot: Robot, task: str | Sequence[int] | None = None) -> tuple[int, ...]:
+    """Rows of the pose vector ``x = (x, y, z, φ, ϑ, ψ)`` a task controls.
+
+    Parameters
+    ----------
+    task : {"position", "pose", "orientation"} or sequence of int, optional
+        Default: ``"pose"`` for arms with 6 or more joints, else ``"position"``.
+
+    Raises
+    ------
+    DimensionError
+        The task has more dimensions than the arm has joints (it cannot control them all).
+    """
+    if task is None:
+        task = "pose" if robot.nv >= 6 else "position"
+    if isinstance(task, str):
+        if task not in TASKS:
+            raise unknown_name("task", task, TASKS)
+        rows = TASKS[task]
+    else:
+        try:
+            rows = tuple(int(r) for r in task)
+        except (TypeError, ValueError):
+            raise InputValueError(f"task: expected a name or row indices 0..5, got {task!r}") from None
+        if not rows or len(set(rows)) != len(rows) or any(r < 0 or r > 5 for r in rows):
+            raise InputValueError(f"task: rows must be distinct indices in 0..5, got {list(rows)}")
+    if len(rows) > robot.nv:
+        names = ", ".join(ROW_NAMES[r] for r in rows)
+        raise DimensionError(f"task {task!r} has {len(rows)} dimensions ({names}) but {robot.name} has only "
+                             f"{robot.nv} joints: it cannot control them all; use task='position'"
+                             + (" (3 rows)" if robot.nv >= 3 else f" or at most {robot.nv} rows"))
+    return rows
+
+
+def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
+    """Angles wrapped to (−π, π]."""
+    a = np.asarray(a, dtype=float)
+    return np.pi - np.mod(np.pi - a, 2 * np.pi)
+
+
+def pose_error(x_d: ArrayLike, x: ArrayLike, rows: Sequence[int] = TASKS["pose"]) -> NDArray[np.float64]:
+    """``x̃ = x_d − x`` for the task rows; the Euler-angle entries (rows 3..5) are wrapped to (−π, π]."""
+    rows = tuple(rows)
+    x_d = np.asarray(x_d, dtype=float)
+    x = np.asarray(x, dtype=float)
+    e = x_d - x
+    ang = np.array([r >= 3 for r in rows])
+    if ang.any():
+        e = e.copy()
+        e[ang] = wrap_angle(e[ang])
+    return e
+
+
+def gain_matrix(k: ArrayLike, m: int, name: str) -> NDArray[np.float64]:
+    """A gain as an (m, m) matrix (scalar → k I, vector → diag), symmetric part positive semidefinite."""
+    K = as_matrix(k, (m, m), name)
+    sym = 0.5 * (K + K.T)
+    lo = float(np.min(np.linalg.eigvalsh(sym))) if m else 0.0
+    if lo < -1e-12 * max(1.0, float(np.max(np.abs(sym)))):
+        raise InputValueError(f"{name}: gains must be ≥ 0 (positive semidefinite); smallest eigenvalue {lo:g}")
+    return K
+
+
+def reference_rows(ref: PoseReference, rows: Sequence[int]) -> tuple[NDArray, NDArray, NDArray]:
+    """``(x_d, ẋ_d, ẍ_d)`` of the task rows from a :class:`PoseReference` of 6 entries or of the task's."""
+    if not isinstance(ref, PoseReference):
+        raise InputValueError(f"a task-space controller needs a PoseReference, got {type(ref).__name__} "
+                              "(use a joint-space controller for joint references)")
+    rows = tuple(rows)
+    out = []
+    for name in ("x", "xd", "xdd"):
+        arr = np.asarray(getattr(ref, name), dtype=float).reshape(-1)
+        if arr.size == 6:
+            arr = arr[list(rows)]
+        elif arr.size != len(rows):
+            raise DimensionError(f"PoseReference.{name}: expected 6 entries or the task's {len(rows)}, got {arr.size}")
+        out.append(arr)
+    return out[0], out[1], out[2]
+
+
+# ------------------------------------------------------------------------------ task kinematics
+
+
+@dataclass(frozen=True)
+class TaskState:
+    """Task-space quantities at one (q, q̇).
+
+    Attributes
+    ----------
+    x : (6,)
+        Pose vector (p [m], ZYZ φ [rad]) on a continuous branch.
+    xdot : (m,)
+        ``J_A q̇`` of the task rows.
+    J_A : (m, n)
+        Analytical Jacobian, task rows.
+    jdot_v : (m,)
+        ``J̇_A q̇``, task rows.
+    J : (6, n)
+        Geometric Jacobian ``[J_p; J_o]`` (world axes).
+    T : (4, 4)
+        Pose ``T_WE``.
+    zyz_singular : bool
+        ``|sin ϑ| < ZYZ_TOL`` (T(φ) inverted with damping).
+    """
+
+    x: NDArray[np.float64]
+    xdot: NDArray[np.float64]
+    J_A: NDArray[np.float64]
+    jdot_v: NDArray[np.float64]
+    J: NDArray[np.float64]
+    T: NDArray[np.float64]
+    zyz_singular: bool
+
+
+class TaskKinematics:
+    """Evaluates x, J_A, J̇_A q̇ of a task with its own Pinocchio Data; keeps the ZYZ branch continuous."""
+
+    def __init__(self, robot: Robot, rows: Sequence[int], frame: str | int | None = None, *,
+                 zyz_damping: float = 1e-2, owner: str = "controller") -> None:
+        self.robot = robot
+        self.rows = tuple(rows)
+        self.frame = frame
+        self.zyz_damping = float(zyz_damping)
+        self.owner = owner
+        self._data = robot.new_data()
+        self._orient = any(r >= 3 for r in self.rows)
+        self._prev: NDArray[np.float64] | None = None
+        self.warned: set[str] = set()
+
+    def reset(self) -> None:
+        self._prev = None
+
+    def warn_once(self, key: str, message: str) -> None:
+        if key not in self.warned:
+            self.warned.add(key)
+            warnings.warn(f"{self.owner}: {message}", UserWarning, stacklevel=4)
+
+    def __call__(self, q: ArrayLike, v: ArrayLike) -> TaskState:
+        robot, data = self.robot, self._data
+        q = robot.check_q(q)
+        v = robot.check_v(v)
+        T = kin.fk(robot, q, self.frame, data=data)
+        J = kin.jacobian(robot, q, self.frame, data=data)
+        acc = kin.jdot_v(robot, q, v, self.frame, data=data)
+        phi = kin.zyz_from_rotation(T[:3, :3], previous=self._prev)
+        if self._prev is not None:  # continuous branch of φ and ψ
+            phi = self._prev + wrap_angle(phi - self._prev)
+        self._prev = phi
+        JA = J.copy()
+        jdA = acc.copy()
+        sing = abs(math.sin(phi[1])) < ZYZ_TOL
+        if self._orient:
+            Tm = kin.zyz_rate_matrix(phi)
+            if not sing:
+                Tinv = np.linalg.inv(Tm)
+            else:
+                self.warn_once("zyz", f"ZYZ representation singular (sin ϑ = {math.sin(phi[1]):.1e}): T(φ) "
+                               f"inverted with damping {self.zyz_damping:g}; the orientation task is ill defined here")
+                lam2 = self.zyz_damping ** 2
+                Tinv = Tm.T @ np.linalg.inv(Tm @ Tm.T + lam2 * np.eye(3))
+            JA[3:] = Tinv @ J[3:]
+            phidot = JA[3:] @ v
+            jdA[3:] = Tinv @ (acc[3:] - kin.zyz_rate_matrix_dot(phi, phidot) @ phidot)
+        rows = list(self.rows)
+        x = np.concatenate([T[:3, 3], phi])
+        JAr = JA[rows]
+        return TaskState(x, JAr @ v, JAr, jdA[rows], J, T, bool(sing))
+
+
+def solve_task(J_A: NDArray[np.float64], rhs: NDArray[np.float64], *, damping: float = 1e-2,
+               warn: Callable[[str, str], None] | None = None) -> NDArray[np.float64]:
+    """``J_A⁻¹ rhs`` (square), ``J_A⁺ rhs`` (redundant); damped least squares when rank-deficient.
+
+    The damping is ``λ = damping · σ_max`` and is used only when ``σ_min < RANK_TOL σ_max`` (or
+    J_A has more rows than columns); ``warn(key, message)`` is told once per cause.
+    """
+    m, n = J_A.shape
+    s = np.linalg.svd(J_A, compute_uv=False)
+    smax = float(s[0]) if s.size else 0.0
+    smin = float(s[min(m, n) - 1]) if s.size else 0.0
+    if smax == 0.0:
+        if warn:
+            warn("zeroJ", "the task Jacobian is zero: no joint moves the task coordinates; no task torque applied")
+        return np.zeros(n)
+    if m <= n and smin > RANK_TOL * smax:
+        if m == n:
+            return np.linalg.solve(J_A, rhs)
+        return J_A.T @ np.linalg.solve(J_A @ J_A.T, rhs)
+    lam = damping * smax
+    if warn:
+        warn("rank", f"task Jacobian rank-deficient (σ_min/σ_max = {smin / smax:.1e}): used the damped inverse "
+                     f"J_Aᵀ(J_A J_Aᵀ + λ²I)⁻¹ with λ = {lam:.3g}")
+    return J_A.T @ np.linalg.solve(J_A @ J_A.T + lam**2 * np.eye(m), rhs)
+
+
+# ------------------------------------------------------------------------------ controllers
+
+
+class _TaskController:
+    def __init__(self, robot: Robot, task: str | Sequence[int] | None, frame: str | int | None, name: str) -> None:
+        self.robot = robot
+        self.rows = task_rows(robot, task)
+        self.m = len(self.rows)
+        self.frame = frame
+        self.name = name
+        self.kin = TaskKinematics(robot, self.rows, frame, owner=name)
+        self._data = robot.new_data()
+        self.last: TaskState | None = None
+        self.last_error: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        self.kin.reset()
+        self.last = None
+        self.last_error = None
+
+    def _warn(self, key: str, message: str) -> None:
+        self.kin.warn_once(key, message)
+
+
+class OperationalSpacePD(_TaskController):
+    """Operational-space PD, optionally with gravity compensation (seed 000 §9, seed 001 §4.3, seed 002 (b)).
+
+    ``τ = g(q) + J_Aᵀ (K_P x̃ + K_D (ẋ_d − J_A q̇))``; ``ẋ_d`` is zero for a set point, giving the
+    textbook ``τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇)``. With g and a full-rank J_A the end effector
+    comes to rest at ``x_d``; without g it rests where ``J_Aᵀ K_P x̃ = g(q)``
+    (:func:`pd_equilibrium_without_gravity`).
+
+    Parameters
+    ----------
+    robot : Robot
+        The model the controller uses (may differ from the plant's).
+    kp : float, (m,) or (m, m)
+        K_P [N/m for position rows, N m/rad for angle rows].
+    kd : float, (m,) or (m, m)
+        K_D [N s/m, N m s/rad].
+    gravity_compensation : bool
+        Add g(q).
+    task : str or rows, optional
+        See :func:`task_rows`.
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, gravity_compensation: bool = True,
+                 task: str | Sequence[int] | None = None, frame: str | int | None = None) -> None:
+        super().__init__(robot, task, frame, "operational-space PD" + (" + g" if gravity_compensation else ""))
+        self.kp = gain_matrix(kp, self.m, "kp")
+        self.kd = gain_matrix(kd, self.m, "kd")
+        self.gravity_compensation = bool(gravity_compensation)
+
+    def task_force(self, ts: TaskState, x_d: NDArray, xd_d: NDArray) -> NDArray[np.float64]:
+        e = pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        self.last_error = e
+        return self.kp @ e + self.kd @ (xd_d - ts.xdot)
+
+    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        x_d, xd_d, _ = reference_rows(ref, self.rows)
+        ts = self.kin(state.q, state.v)
+        self.last = ts
+        tau = ts.J_A.T @ self.task_force(ts, x_d, xd_d)
+        if self.gravity_compensation:
+            tau = tau + dyn.gravity(self.robot, state.q, data=self._data)
+        return tau
+
+
+class OperationalSpaceInverseDynamics(_TaskController):
+    """Operational-space inverse dynamics (seed 000 §10; seed 002 task space, eq. (1)–(2)).
+
+    ``y = J_A⁻¹ (ẍ_d + K_D (ẋ_d − ẋ) + K_P x̃ − J̇_A q̇)``, ``τ = B(q) y + n(q, q̇)``; the task error
+    then obeys ``x̃̈ + K_D x̃̇ + K_P x̃ = 0``. A redundant arm uses ``J_A⁺`` and damps its
+    null-space motion: ``y += −k_N (I − J_A⁺ J_A) q̇``.
+
+    Parameters
+    ----------
+    kp, kd : float, (m,) or (m, m)
+        K_P [1/s²], K_D [1/s] (accelerations per unit error).
+    armature : (n,), optional
+        Reflected rotor inertias r² J_m added to B's diagonal (match a plant with motors).
+    joint_damping : (n,), optional
+        Viscous joint friction compensated in n [N m s/rad] (the plant's robot.damping plus r² b_m).
+    null_damping : float
+        k_N [1/s] for redundant arms.
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, task: str | Sequence[int] | None = None,
+                 frame: str | int | None = None, armature: ArrayLike | None = None,
+                 joint_damping: ArrayLike | None = None, null_damping: float = 1.0,
+                 name: str = "operational-space inverse dynamics") -> None:
+        super().__init__(robot, task, frame, name)
+        self.kp = gain_matrix(kp, self.m, "kp")
+        self.kd = gain_matrix(kd, self.m, "kd")
+        n = robot.nv
+        self.armature = np.zeros(n) if armature is None else as_vector(armature, n, "armature")
+        self.joint_damping = np.zeros(n) if joint_damping is None else as_vector(joint_damping, n, "joint_damping")
+        if np.any(self.armature < 0) or np.any(self.joint_damping < 0):
+            raise InputValueError("armature and joint_damping must be ≥ 0")
+        if null_damping < 0:
+            raise InputValueError(f"null_damping: must be ≥ 0, got {null_damping:g}")
+        self.null_damping = float(null_damping)
+
+    def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        """The commanded task acceleration ``a_x = ẍ_d + K_D (ẋ_d − ẋ) + K_P x̃``."""
+        x_d, xd_d, xdd_d = reference_rows(ref, self.rows)
+        e = pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        self.last_error = e
+        return xdd_d + self.kd @ (xd_d - ts.xdot) + self.kp @ e
+
+    def joint_acceleration(self, ts: TaskState, a_x: NDArray, v: NDArray) -> NDArray[np.float64]:
+        y = solve_task(ts.J_A, a_x - ts.jdot_v, warn=self._warn)
+        if self.m < self.robot.nv and self.null_damping > 0:
+            N = np.eye(self.robot.nv) - solve_task_matrix(ts.J_A) @ ts.J_A
+            y = y - self.null_damping * (N @ v)
+        return y
+
+    def joint_torque(self, q: NDArray, v: NDArray, y: NDArray) -> NDArray[np.float64]:
+        B = dyn.mass_matrix(self.robot, q, data=self._data) + np.diag(self.armature)
+        n = dyn.nonlinear_effects(self.robot, q, v, data=self._data) + self.joint_damping * v
+        return B @ y + n
+
+    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        ts = self.kin(state.q, state.v)
+        self.last = ts
+        a_x = self.task_acceleration(ts, state, ref)
+        y = self.joint_acceleration(ts, a_x, np.asarray(state.v, dtype=float))
+        return self.joint_torque(np.asarray(state.q, dtype=float), np.asarray(state.v, dtype=float), y)
+
+
+def solve_task_matrix(J_A: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``J_A⁺`` (n, m), the right pseudo-inverse (damped when rank-deficient), without warnings."""
+    m = J_A.shape[0]
+    return np.column_stack([solve_task(J_A, e) for e in np.eye(m)])
+
+
+class NonlinearDecoupling(OperationalSpaceInverseDynamics):
+    """Task-space nonlinear decoupling (seed 002 (a), "slide 27"): ``F = Λ a_x + μ + η``, ``τ = J_Aᵀ F``.
+
+    Λ, μ, η from :func:`acs.dynamics.operational_space` (analytical Jacobian, the task rows);
+    ``a_x`` as in :class:`OperationalSpaceInverseDynamics`. Equal to it when J_A is square.
+    """
+
+    def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, task: str | Sequence[int] | None = None,
+                 frame: str | int | None = None) -> None:
+        super().__init__(robot, kp, kd, task=task, frame=frame, name="task-space nonlinear decoupling")
+
+    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+        ts = self.kin(state.q, state.v)
+        self.last = ts
+        a_x = self.task_acceleration(ts, state, ref)
+        return decoupling_torque(self.robot, state.q, state.v, a_x, rows=self.rows, frame=self.frame)
+
+
+# ------------------------------------------------------------------------------ torques as functions
+
+
+def task_inverse_dynamics_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: ArrayLike, *,
+                                 rows: Sequence[int] | None = None, frame: str | int | None = None) -> NDArray[np.float64]:
+    """``τ = B(q) J_A⁻¹ (a_x − J̇_A q̇) + C(q, q̇) q̇ + g(q)`` (seed 002 eq. (1)).
+
+    Uses the analytical Jacobian and ``J̇_A q̇`` of :mod:`acs.kinematics` and B, n of
+    :mod:`acs.dynamics`. Raises :class:`SingularityError` if J_A (task rows) is not square and
+    invertible.
+    """
+    rows = tuple(task_rows(robot, None) if rows is None else rows)
+    q, v = robot.check_q(q), robot.check_v(v)
+    a_x = as_vector(a_x, len(rows), "a_x")
+    JA = kin.analytical_jacobian(robot, q, frame)[list(rows)]
+    jdv = kin.analytical_jdot_v(robot, q, v, frame)[list(rows)]
+    if JA.shape[0] != JA.shape[1]:
+        raise SingularityError(f"J_A has shape {JA.shape}: the inverse-dynamics torque needs a square J_A")
+    if np.linalg.cond(JA) > 1e12:
+        raise SingularityError(f"J_A is singular at q = {np.round(q, 6).tolist()} (cond {np.linalg.cond(JA):.1e})")
+    y = np.linalg.solve(JA, a_x - jdv)
+    data = robot.new_data()
+    return dyn.mass_matrix(robot, q, data=data) @ y + dyn.nonlinear_effects(robot, q, v, data=data)
+
+
+def decoupling_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: ArrayLike, *,
+                      rows: Sequence[int] | None = None, frame: str | int | None = None) -> NDArray[np.float64]:
+    """``τ = J_Aᵀ (Λ a_x + μ + η)`` with Λ, μ, η of :func:`acs.dynamics.operational_space` (seed 002 eq. (8))."""
+    rows = tuple(task_rows(robot, None) if rows is None else rows)
+    a_x = as_vector(a_x, len(rows), "a_x")
+    os_ = dyn.operational_space(robot, q, v, kind="analytical", rows=list(rows), frame=frame)
+    return os_.J.T @ (os_.Lambda @ a_x + os_.mu + os_.eta)
+
+
+# ------------------------------------------------------------------------------ predictions
+
+
+def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, q0: ArrayLike, *,
+                                   task: str | Sequence[int] | None = None, frame: str | int | None = None,
+                                   tol: float = 1e-12) -> NDArray[np.float64]:
+    """Rest configuration of the operational-space PD *without* gravity compensation.
+
+    At rest ``J_A(q)ᵀ K_P (x_d − k(q)) = g(q)`` (n equations in q), solved by Newton's method
+    (``scipy.optimize.root``) from ``q0`` (use the simulation's start or its end).
+
+    Raises
+    ------
+    UnreachableError
+        No solution found near ``q0``.
+    """
+    from scipy.optimize import root
+
+    rows = task_rows(robot, task)
+    Kp = gain_matrix(kp, len(rows), "kp")
+    x_d = as_vector(x_d, 6, "x_d")[list(rows)] if np.size(x_d) == 6 else as_vector(x_d, len(rows), "x_d")
+    tk = TaskKinematics(robot, rows, frame, owner="pd_equilibrium_without_gravity")
+    data = robot.new_data()
+    zero = np.zeros(robot.nv)
+
+    def residual(q: NDArray) -> NDArray:
+        ts = tk(q, zero)
+        e = pose_error(x_d, ts.x[list(rows)], rows)
+        return ts.J_A.T @ (Kp @ e) - dyn.gravity(robot, q, data=data)
+
+    q0 = robot.check_q(q0, "q0")
+    sol = root(residual, q0, method="hybr", tol=tol)
+    r = residual(sol.x)
+    if not np.all(np.isfinite(sol.x)) or np.linalg.norm(r) > 1e-6 * max(1.0, float(np.linalg.norm(residual(q0)))):
+        raise UnreachableError(f"no rest configuration of the PD without gravity compensation found near "
+                               f"q0 = {np.round(q0, 4).tolist()} (residual {np.linalg.norm(r):.2e} N m)")
+    return np.array(sol.x)
+
+
+def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence[int] | None = None,
+            frame: str | int | None = None, tol: float = 1e-10, max_iter: int = 200) -> NDArray[np.float64]:
+    """A configuration with ``x(q)`` = ``x_d`` on the task rows, by damped Gauss–Newton from ``q0``.
+
+    Used to check that a task-space target is reachable. Raises :class:`UnreachableError` with
+    the closest distance reached when it is not.
+    """
+    rows = task_rows(robot, task)
+    x_d = np.asarray(x_d, dtype=float).reshape(-1)
+    x_d = x_d[list(rows)] if x_d.size == 6 else as_vector(x_d, len(rows), "x_d")
+    tk = TaskKinematics(robot, rows, frame, owner="task_ik")
+    zero = np.zeros(robot.nv)
+    q = robot.check_q(q0, "q0").copy()
+    best = (math.inf, q.copy())
+    for _ in range(max_iter):
+        ts = tk(q, zero)
+        e = pose_error(x_d, ts.x[list(rows)], rows)
+        ne = float(np.linalg.norm(e))
+        if ne < best[0]:
+            best = (ne, q.copy())
+        if ne < tol:
+            return q
+        lam2 = 1e-6 + 1e-2 * min(1.0, ne) ** 2
+        J = ts.J_A
+        dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(rows)), e)
+        step = float(np.linalg.norm(dq))
+        if step > 0.5:
+            dq *= 0.5 / step
+        q = q + dq
+    if best[0] < 1e-6:
+        return best[1]
+    raise UnreachableError(f"target {np.round(x_d, 4).tolist()} ({', '.join(ROW_NAMES[r] for r in rows)}) is not "
+                           f"reachable by {robot.name}: the closest pose found is {best[0]:.3g} away "
+                           f"(at q = {np.round(best[1], 4).tolist()})")
+
+
+# ------------------------------------------------------------------------------ references
+
+
+class JointPathPoseReference:
+    """A task-space reference traced by a joint path: ``x_d = k(q_d)``, ``ẋ_d = J_A q̇_d``, ``ẍ_d = J_A q̈_d + J̇_A q̇_d``.
+
+    This is how the report builds its contact scenarios (joint 3 moves, the end effector's
+    desired position follows). ``joint_reference(t)`` returns a :class:`Reference`.
+    """
+
+    def __init__(self, robot: Robot, joint_reference: Callable[[float], Reference], *,
+                 frame: str | int | None = None) -> None:
+        self.robot = robot
+        self.joint_reference = joint_reference
+        self._kin = TaskKinematics(robot, TASKS["pose"], frame, owner="joint-path pose reference")
+        self._cache: dict[float, PoseReference] = {}
+
+    def __call__(self, t: float) -> PoseReference:
+        key = float(t)
+        if key in self._cache:
+            return self._cache[key]
+        r = self.joint_reference(t)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            ts = self._kin(r.q, r.v)
+        xdd = ts.J_A @ np.asarray(r.a, dtype=float) + ts.jdot_v
+        out = PoseReference(ts.x.copy(), ts.xdot.copy(), xdd)
+        if len(self._cache) > 4096:
+            self._cache.clear()
+        self._cache[key] = out
+        return out
+
+
+def setpoint(x_d: ArrayLike, force: ArrayLike | None = None) -> PoseReference:
+    """A constant :class:`PoseReference` (zero rate and acceleration)."""
+    x = np.asarray(x_d, dtype=float).reshape(-1)
+    if x.size not in (3, 6):
+        raise DimensionError(f"x_d: expected 3 (position) or 6 (pose) entries, got {x.size}")
+    if not np.all(np.isfinite(x)):
+        raise InputValueError(f"x_d: not finite ({x.tolist()})")
+    f = None if force is None else as_vector(force, 6, "force")
+    return PoseReference(x, np.zeros(x.size), np.zeros(x.size), f)
