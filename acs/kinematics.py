@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import SingularityError, unknown_name
+from .errors import InputValueError, SingularityError, as_vector, unknown_name
 from .robot import Robot
 
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -109,6 +109,35 @@ def rotation_from_zyz(phi: ArrayLike) -> NDArray[np.float64]:
     """``Rz(φ) Ry(ϑ) Rz(ψ)``."""
     a, b, c = np.asarray(phi, dtype=float)
     return _rz(a) @ _ry(b) @ _rz(c)
+
+
+def rotation_from_euler(angles: ArrayLike, axes: str = "zyz") -> NDArray[np.float64]:
+    """``R = R_{a1}(θ1) R_{a2}(θ2) R_{a3}(θ3)`` for ``axes = "a1a2a3"`` (intrinsic / moving axes).
+
+    ``"zyz"`` is :func:`rotation_from_zyz`; ``"xyz"`` is the Robotics Toolbox's classic
+    roll-pitch-yaw ``rotx(r) roty(p) rotz(y)``; ``"zyx"`` is ``rotz(a) roty(b) rotx(c)`` (MATLAB's
+    ``eul2tform`` default and the toolbox's later ``rpy2r`` default).
+    """
+    a = as_vector(angles, 3, "angles")
+    axes = str(axes).lower()
+    if len(axes) != 3 or any(c not in "xyz" for c in axes):
+        raise InputValueError(f"axes: expected three letters of x, y, z (e.g. 'zyz'), got {axes!r}")
+    rot = {"x": _rx, "y": _ry, "z": _rz}
+    return rot[axes[0]](a[0]) @ rot[axes[1]](a[1]) @ rot[axes[2]](a[2])
+
+
+def pose_from_position_euler(x: ArrayLike, axes: str = "zyz") -> NDArray[np.float64]:
+    """4×4 pose from ``x = (px, py, pz, θ1, θ2, θ3)`` [m, rad] (see :func:`rotation_from_euler`)."""
+    x = as_vector(x, 6, "x")
+    T = np.eye(4)
+    T[:3, :3] = rotation_from_euler(x[3:], axes)
+    T[:3, 3] = x[:3]
+    return T
+
+
+def _rx(t: float) -> NDArray[np.float64]:
+    ct, st = math.cos(t), math.sin(t)
+    return np.array([[1.0, 0.0, 0.0], [0.0, ct, -st], [0.0, st, ct]])
 
 
 def _rz(t: float) -> NDArray[np.float64]:
