@@ -1,0 +1,931 @@
+"""Watch a run: a :class:`~acs.sim.Result` (or one configuration) played in meshcat.
+
+Two ways out, both built from one list of meshcat commands (a :class:`Scene`):
+
+* :func:`write_html` / :func:`animation_html` — a self-contained HTML page (meshcat's viewer
+  script inlined, the scene and its looping animation embedded as msgpack commands) that plays
+  offline in any browser with WebGL. It is the page meshcat's ``static_html()`` exports, written
+  here without starting meshcat's server (the commands are the same msgpack messages, decoded
+  synchronously and in order).
+* :func:`serve` — meshcat's own server (its websocket bridge) on a free local port; it prints
+  nothing and opens no browser by itself: the caller prints :attr:`LiveServer.urls` and keeps
+  serving until Ctrl-C (:meth:`LiveServer.serve_forever`).
+
+What a scene shows
+------------------
+* the arm, from the visual geometry of its URDF (``pin.buildGeomFromUrdf``; cylinders, boxes,
+  spheres, capsules). Arms drawn with meshes (ur5, panda) are drawn as a skeleton of capsules
+  between the joint origins instead, to keep the page small;
+* the reference: a translucent ghost arm for joint-space runs (``Result.ref_kind == "joint"``),
+  a target frame marker (a triad and a sphere) for task-space runs (``"pose"``);
+* for interaction runs (a non-zero ``Result.wrench``): the environment surface, the horizontal
+  plane ``z = Result.meta["surface_z"]`` [m] in the world (when the key is absent, the height of
+  the end effector at first contact), and the contact force as an arrow at the end effector;
+* the end-effector path as a line (and the reference path for task-space runs);
+* the camera framed on the volume the arm sweeps.
+
+The animation is sampled at ``fps`` frames per second of simulated time (linear interpolation
+between the Result's samples), plays in real time and loops. Transforms are stored in single
+precision. A 10 s run of the 6-DoF IRB1600 at 25 fps is about 1.3 MB (0.85 MB of it meshcat's
+viewer script).
+
+meshcat is imported inside the functions that need it, so ``import acs`` never requires it.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import math
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import AcsError, InputValueError
+from .robot import Robot, load
+
+#: frames per second of simulated time in the exported animations
+DEFAULT_FPS = 25.0
+#: first port tried by :func:`serve` (meshcat's own default); a port in use → the next free one
+DEFAULT_PORT = 7000
+#: most points drawn in a path line
+MAX_PATH_POINTS = 2000
+
+_ARM_COLOR = 0xD9731A
+_GHOST_COLOR = 0x3F8FD9
+_GHOST_OPACITY = 0.3
+_PATH_COLOR = 0xE0301E
+_REF_PATH_COLOR = 0x2060D0
+_SURFACE_COLOR = 0x6E8CA8
+_FORCE_COLOR = 0x1FA33A
+
+
+class VizError(AcsError):
+    """The viewer cannot do what was asked (meshcat missing, no free port, ...)."""
+
+
+# ------------------------------------------------------------------------------ geometry
+
+
+@dataclass(frozen=True)
+class _Part:
+    """One visual of the arm: a meshcat geometry rigidly attached to joint ``joint``'s frame."""
+
+    name: str
+    joint: int                       # Pinocchio joint index (0 = the world)
+    placement: NDArray[np.float64]   # 4x4 pose of the geometry in the joint frame
+    geometry: Any                    # meshcat geometry
+    color: int
+    opacity: float = 1.0
+
+
+def _rgb_int(rgba: Sequence[float]) -> int:
+    r, g, b = (int(round(255 * min(max(float(c), 0.0), 1.0))) for c in rgba[:3])
+    return (r << 16) | (g << 8) | b
+
+
+def _cylinder_z(length: float, radius: float, radius_top: float | None = None):
+    """A meshcat cylinder (or cone) whose axis is z, centred on its origin (meshcat's is y)."""
+    import meshcat.geometry as mg
+
+    class _CylinderZ(mg.Cylinder):
+        def intrinsic_transform(self):  # noqa: D401 - meshcat hook
+            # three.js reads the matrix column-major: this is R_x(+90 deg), y -> z
+            return np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0], [0, -1.0, 0, 0], [0, 0, 0, 1.0]])
+
+    if radius_top is None:
+        return _CylinderZ(length, radius)
+    return _CylinderZ(length, radius=radius, radiusTop=radius_top, radiusBottom=radius)
+
+
+def _primitive(geom: Any):
+    """meshcat geometry of a coal/hpp-fcl primitive, or None for a mesh or an unknown shape."""
+    import meshcat.geometry as mg
+
+    try:
+        import coal as fcl  # type: ignore[import-not-found]
+    except ImportError:  # older Pinocchio
+        import hppfcl as fcl  # type: ignore[import-not-found,no-redef]
+    if isinstance(geom, fcl.Box):
+        return mg.Box([float(v) for v in 2.0 * np.asarray(geom.halfSide)])
+    if isinstance(geom, fcl.Sphere):
+        return mg.Sphere(float(geom.radius))
+    if isinstance(geom, fcl.Cylinder):
+        return _cylinder_z(2.0 * float(geom.halfLength), float(geom.radius))
+    if isinstance(geom, fcl.Capsule):  # drawn as its cylinder (the caps are small)
+        return _cylinder_z(2.0 * float(geom.halfLength) + float(geom.radius), float(geom.radius))
+    if isinstance(geom, fcl.Cone):
+        return _cylinder_z(2.0 * float(geom.halfLength), float(geom.radius), radius_top=0.0)
+    return None
+
+
+def _segment_part(name: str, joint: int, a: NDArray, b: NDArray, radius: float, color: int) -> _Part | None:
+    """A cylinder from point ``a`` to ``b`` (joint-frame coordinates)."""
+    d = np.asarray(b, float) - np.asarray(a, float)
+    length = float(np.linalg.norm(d))
+    if length < 1e-6:
+        return None
+    z = d / length
+    helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, y, z])
+    T[:3, 3] = (np.asarray(a, float) + np.asarray(b, float)) / 2
+    return _Part(name, joint, T, _cylinder_z(length, radius), color)
+
+
+def _skeleton_parts(robot: Robot) -> list[_Part]:
+    """Capsule-like skeleton: a cylinder from each joint origin to the next, spheres at the joints."""
+    import meshcat.geometry as mg
+
+    model = robot.model
+    data = model.createData()
+    q0 = pin.neutral(model)
+    pin.forwardKinematics(model, data, q0)
+    pin.updateFramePlacements(model, data)
+    reach = max(_reach(robot), 0.2)
+    radius = 0.025 * reach
+    parts: list[_Part] = [_Part("base", 0, _translation(0, 0, -radius), mg.Box([4 * radius, 4 * radius, 2 * radius]),
+                                0x666673)]
+    for j in range(1, model.njoints):
+        parts.append(_Part(f"joint{j}", j, np.eye(4), mg.Sphere(1.25 * radius), 0x33333F))
+        if j + 1 < model.njoints:
+            end = np.array(model.jointPlacements[j + 1].translation)
+        else:
+            ee = model.frames[robot.ee_frame_id]
+            end = np.array((data.oMi[j].inverse() * data.oMf[robot.ee_frame_id]).translation) \
+                if ee.parentJoint == j else np.zeros(3)
+        seg = _segment_part(f"link{j}", j, np.zeros(3), end, radius, _ARM_COLOR)
+        if seg is not None:
+            parts.append(seg)
+    first = np.array(model.jointPlacements[1].translation)
+    seg0 = _segment_part("link0", 0, np.zeros(3), first, radius, _ARM_COLOR)
+    if seg0 is not None:
+        parts.append(seg0)
+    return parts
+
+
+def arm_parts(robot: Robot) -> list[_Part]:
+    """The visuals of ``robot``: URDF primitives, or a skeleton if the URDF draws with meshes."""
+    try:
+        gmodel = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
+                                       package_dirs=list(robot.package_dirs))
+    except (RuntimeError, ValueError):
+        return _skeleton_parts(robot)
+    parts: list[_Part] = []
+    for obj in gmodel.geometryObjects:
+        geom = _primitive(obj.geometry)
+        if geom is None:  # a mesh: keep the page small, draw the skeleton instead
+            return _skeleton_parts(robot)
+        parts.append(_Part(obj.name, int(obj.parentJoint), np.array(obj.placement.homogeneous), geom,
+                           _rgb_int(obj.meshColor), float(obj.meshColor[3])))
+    return parts or _skeleton_parts(robot)
+
+
+def _translation(x: float, y: float, z: float) -> NDArray[np.float64]:
+    T = np.eye(4)
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def _reach(robot: Robot) -> float:
+    """Sum of the joint offsets and the ee offset [m]: a length scale of the arm."""
+    model = robot.model
+    total = sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(1, model.njoints))
+    total += float(np.linalg.norm(model.frames[robot.ee_frame_id].placement.translation))
+    # prismatic joints extend the arm up to their upper limit
+    for j, kind in enumerate(robot.joint_types):
+        if kind == "prismatic" and np.isfinite(robot.upper[j]) and robot.upper[j] < 1e3:
+            total += abs(float(robot.upper[j]))
+    return total
+
+
+# ------------------------------------------------------------------------------ kinematics
+
+
+def _joint_poses(robot: Robot, qs: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """World poses of every joint frame ``(F, njoints, 4, 4)`` and of the ee ``(F, 4, 4)``."""
+    model = robot.model
+    data = model.createData()
+    F = qs.shape[0]
+    joints = np.empty((F, model.njoints, 4, 4))
+    ee = np.empty((F, 4, 4))
+    for k in range(F):
+        pin.forwardKinematics(model, data, qs[k])
+        for j in range(model.njoints):
+            joints[k, j] = data.oMi[j].homogeneous
+        ee[k] = pin.updateFramePlacement(model, data, robot.ee_frame_id).homogeneous
+    return joints, ee
+
+
+def _quaternion_xyzw(R: NDArray[np.float64]) -> list[float]:
+    quat = pin.Quaternion(np.asarray(R, float))
+    quat.normalize()
+    return [float(quat.x), float(quat.y), float(quat.z), float(quat.w)]
+
+
+def _rotation_y_to(d: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A rotation taking the y axis onto the unit vector ``d``."""
+    y = d / np.linalg.norm(d)
+    helper = np.array([0, 0, 1.0]) if abs(y[2]) < 0.9 else np.array([1.0, 0, 0])
+    x = np.cross(y, helper)
+    x /= np.linalg.norm(x)
+    z = np.cross(x, y)
+    return np.column_stack([x, y, z])
+
+
+def _rotation_from_zyz(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+    a, b, c = (float(v) for v in phi)
+    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+    rz1 = np.array([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1.0]])
+    ry = np.array([[cb, 0, sb], [0, 1.0, 0], [-sb, 0, cb]])
+    rz2 = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1.0]])
+    return rz1 @ ry @ rz2
+
+
+def _resample(t: NDArray, y: NDArray, ts: NDArray) -> NDArray:
+    """Columns of ``y`` (N, m) sampled at ``ts`` by linear interpolation."""
+    return np.column_stack([np.interp(ts, t, y[:, i]) for i in range(y.shape[1])]) if y.shape[1] else \
+        np.zeros((ts.size, 0))
+
+
+def _decimate_points(p: NDArray, most: int = MAX_PATH_POINTS) -> NDArray:
+    if p.shape[0] <= most:
+        return p
+    idx = np.unique(np.linspace(0, p.shape[0] - 1, most).round().astype(int))
+    return p[idx]
+
+
+# ------------------------------------------------------------------------------ the scene
+
+
+@dataclass
+class Scene:
+    """Meshcat commands that draw (and animate) one run; rendered by :func:`animation_html` or :func:`serve`.
+
+    Attributes
+    ----------
+    title : str
+    commands : list
+        meshcat command objects (``SetObject``, ``SetTransform``, ``SetProperty``,
+        ``SetAnimation``) in the order they must be applied.
+    n_frames : int
+        Animation frames (1 for a still configuration).
+    duration : float
+        Simulated time the animation spans [s].
+    fps : float
+    center, radius :
+        The sphere the camera is framed on (world, [m]).
+    """
+
+    title: str
+    commands: list = field(default_factory=list)
+    n_frames: int = 1
+    duration: float = 0.0
+    fps: float = DEFAULT_FPS
+    center: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    radius: float = 1.0
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class _Builder:
+    """Collects meshcat commands and the per-node animation tracks."""
+
+    def __init__(self) -> None:
+        from meshcat.path import Path as MPath
+
+        self._MPath = MPath
+        self.commands: list = []
+        self.clips: dict[tuple[str, ...], dict[str, tuple[str, list]]] = {}
+
+    def path(self, name: str):
+        """meshcat path of ``name``: relative names go under ``/meshcat``, ``/...`` is absolute."""
+        parts = tuple(p for p in name.split("/") if p)
+        return self._MPath(parts if name.startswith("/") else ("meshcat", *parts))
+
+    def set_object(self, path: str, obj: Any, material: Any = None) -> None:
+        from meshcat.commands import SetObject
+
+        self.commands.append(SetObject(obj, material, self.path(path)))
+
+    def set_transform(self, path: str, T: NDArray) -> None:
+        from meshcat.commands import SetTransform
+
+        self.commands.append(SetTransform(np.asarray(T, float), self.path(path)))
+
+    def set_property(self, path: str, key: str, value: Any) -> None:
+        from meshcat.commands import SetProperty
+
+        self.commands.append(SetProperty(key, value, self.path(path)))
+
+    def track(self, path: str, prop: str, jstype: str, values: list) -> None:
+        self.clips.setdefault(tuple(self.path(path).entries), {})[prop] = (jstype, values)
+
+    def animate_poses(self, path: str, T: NDArray) -> None:
+        """Position and quaternion tracks of node ``path`` from poses ``T`` (F, 4, 4)."""
+        self.track(path, "position", "vector3", [[float(v) for v in Tk[:3, 3]] for Tk in T])
+        self.track(path, "quaternion", "quaternion", [_quaternion_xyzw(Tk[:3, :3]) for Tk in T])
+        self.set_transform(path, T[0])
+
+    def finish(self, fps: float, n_frames: int) -> None:
+        """Append the ``SetAnimation`` (looping forever) if anything moves."""
+        if n_frames < 2 or not self.clips:
+            return
+        from meshcat.animation import Animation, AnimationClip, AnimationTrack
+        from meshcat.commands import SetAnimation
+
+        anim = Animation(default_framerate=fps)
+        frames = list(range(n_frames))
+        for entries, tracks in self.clips.items():
+            clip = AnimationClip(fps=fps)
+            for prop, (jstype, values) in tracks.items():
+                clip.tracks[prop] = AnimationTrack(prop, jstype, frames=list(frames), values=values)
+            anim.clips[self._MPath(entries)] = clip
+        cmd = SetAnimation(anim, play=True, repetitions=1)
+        self.commands.append(_LoopingAnimation(cmd))
+
+
+class _LoopingAnimation:
+    """A ``SetAnimation`` whose options ask three.js to repeat forever and not to clamp."""
+
+    def __init__(self, cmd: Any) -> None:
+        self.cmd = cmd
+
+    def lower(self) -> dict:
+        data = self.cmd.lower()
+        data["options"] = {"play": True, "repetitions": 1e9, "clampWhenFinished": False}
+        return data
+
+
+def _add_arm(b: _Builder, prefix: str, parts: list[_Part], joint_T: NDArray, *, opacity: float | None = None,
+             color: int | None = None) -> None:
+    import meshcat.geometry as mg
+
+    animated = joint_T.shape[0] > 1
+    for j in range(joint_T.shape[1]):
+        node = f"{prefix}/j{j}"
+        if j == 0:
+            b.set_transform(node, joint_T[0, 0])
+        elif animated:
+            b.animate_poses(node, joint_T[:, j])
+        else:
+            b.set_transform(node, joint_T[0, j])
+    for i, part in enumerate(parts):
+        op = part.opacity if opacity is None else opacity
+        mat = mg.MeshPhongMaterial(color=part.color if color is None else color, opacity=op,
+                                   transparent=op < 1.0, depthWrite=op >= 1.0)
+        node = f"{prefix}/j{part.joint}/{i:02d}_{part.name}"
+        b.set_object(node, part.geometry, mat)
+        b.set_transform(node, part.placement)
+
+
+def _frame_camera(b: _Builder, center: NDArray, radius: float) -> None:
+    """Frame the camera on the sphere (``center``, ``radius``) [m, world].
+
+    meshcat's orbit controls look at the world origin, so the scene (``/meshcat``, the grid and
+    the axes) is shifted by ``-center`` and the camera put on a diagonal at a distance that
+    shows the whole sphere.
+    """
+    shift = _translation(*(-np.asarray(center, float)))
+    for node in ("/meshcat", "/Grid", "/Axes"):
+        b.set_transform(node, shift)
+    direction = np.array([1.0, -1.35, 0.75])
+    direction /= np.linalg.norm(direction)
+    offset = direction * radius / math.sin(math.radians(75.0 / 2)) * 1.4
+    # the camera lives in meshcat's y-up "rotated" node: world (x, y, z) -> rotated (x, z, -y)
+    b.set_property("/Cameras/default/rotated/<object>", "position",
+                   [float(offset[0]), float(offset[2]), float(-offset[1])])
+    b.set_property("/Cameras/default/rotated/<object>", "far", float(max(100.0, 20 * radius)))
+
+
+def _line(points: NDArray, color: int, width: float = 2.0):
+    import meshcat.geometry as mg
+
+    pts = np.asarray(points, dtype=np.float32).T
+    return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=color, linewidth=width))
+
+
+def _result_robot(result: Any, robot: Robot | str | None) -> Robot:
+    if isinstance(robot, Robot):
+        return robot
+    name = robot or getattr(result, "robot_name", "") or (getattr(result, "meta", {}) or {}).get("robot")
+    if not name:
+        raise InputValueError("the Result names no robot: pass robot=")
+    return load(name)
+
+
+def _check_result(result: Any, robot: Robot) -> None:
+    for attr in ("t", "q"):
+        if not hasattr(result, attr):
+            raise InputValueError(f"not a Result: no attribute {attr!r}")
+    t = np.asarray(result.t, float)
+    q = np.asarray(result.q, float)
+    if t.ndim != 1 or t.size < 1 or q.shape != (t.size, robot.nq):
+        raise InputValueError(f"Result.q: expected shape ({t.size}, {robot.nq}), got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise InputValueError("Result.q holds NaN or inf")
+
+
+def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = DEFAULT_FPS,
+                 title: str | None = None, ghost: bool = True) -> Scene:
+    """The meshcat scene of a simulation run.
+
+    Parameters
+    ----------
+    result : acs.sim.Result
+        The run (``t`` [s], ``q``; ``q_ref``, ``x``, ``x_ref``, ``x_ref_mask``, ``wrench``,
+        ``ref_kind``, ``meta`` are used when present).
+    robot : Robot or str, optional
+        The arm (default: ``load(result.robot_name)``).
+    fps : float
+        Animation frames per second of simulated time (the page plays in real time).
+    title : str, optional
+        Shown in the page's corner (default: the run's name).
+    ghost : bool
+        Draw the reference (ghost arm or target marker).
+    """
+    import meshcat.geometry as mg
+
+    robot = _result_robot(result, robot)
+    _check_result(result, robot)
+    if not (fps > 0 and math.isfinite(fps)):
+        raise InputValueError(f"fps must be positive, got {fps}")
+    t = np.asarray(result.t, float)
+    q = np.asarray(result.q, float)
+    meta = dict(getattr(result, "meta", {}) or {})
+    duration = float(t[-1] - t[0])
+    n_frames = max(1, int(math.floor(duration * fps + 1e-9)) + 1)
+    ts = t[0] + np.arange(n_frames) / fps
+    qs = _resample(t, q, ts)
+
+    b = _Builder()
+    parts = arm_parts(robot)
+    joint_T, ee_T = _joint_poses(robot, qs)
+    _add_arm(b, "robot", parts, joint_T)
+
+    ref_kind = getattr(result, "ref_kind", "joint")
+    points = [joint_T[:, :, :3, 3].reshape(-1, 3), ee_T[:, :3, 3]]
+    info: dict[str, Any] = {"ref_kind": ref_kind, "ghost": False, "target": False, "surface": False, "force": False}
+
+    # reference
+    q_ref = getattr(result, "q_ref", None)
+    if ghost and ref_kind == "joint" and q_ref is not None and np.all(np.isfinite(q_ref)) and \
+            np.asarray(q_ref).shape == q.shape:
+        qr = _resample(t, np.asarray(q_ref, float), ts)
+        ghost_T, _ = _joint_poses(robot, qr)
+        _add_arm(b, "reference", parts, ghost_T, opacity=_GHOST_OPACITY, color=_GHOST_COLOR)
+        info["ghost"] = True
+    x_ref = getattr(result, "x_ref", None)
+    reach = max(_reach(robot), 0.1)
+    if ghost and ref_kind == "pose" and x_ref is not None and np.asarray(x_ref).shape == (t.size, 6):
+        xr = _resample(t, np.asarray(x_ref, float), ts)
+        T_ref = np.repeat(np.eye(4)[None], n_frames, axis=0)
+        for k in range(n_frames):
+            T_ref[k, :3, :3] = _rotation_from_zyz(xr[k, 3:])
+            T_ref[k, :3, 3] = xr[k, :3]
+        b.set_object("target/triad", mg.triad(0.15 * reach))
+        b.set_object("target/ball", mg.Sphere(0.025 * reach),
+                     mg.MeshPhongMaterial(color=_GHOST_COLOR, opacity=0.6, transparent=True))
+        if n_frames > 1:
+            b.animate_poses("target", T_ref)
+        else:
+            b.set_transform("target", T_ref[0])
+        xr_full = np.asarray(x_ref, float)[:, :3]
+        b.set_object("paths/reference", _line(_decimate_points(xr_full), _REF_PATH_COLOR))
+        points.append(xr[:, :3])
+        info["target"] = True
+
+    # end-effector path (from the logged pose when there is one, else from q)
+    x = getattr(result, "x", None)
+    if x is not None and np.asarray(x).shape == (t.size, 6) and np.all(np.isfinite(x)):
+        path, path_t = np.asarray(x, float)[:, :3], t
+    else:
+        path, path_t = ee_T[:, :3, 3], ts
+    if path.shape[0] > 1:
+        b.set_object("paths/ee", _line(_decimate_points(path), _PATH_COLOR))
+
+    # interaction: surface and contact force
+    wrench = getattr(result, "wrench", None)
+    if wrench is not None and np.asarray(wrench).shape == (t.size, 6):
+        w = np.nan_to_num(np.asarray(wrench, float))
+        fmag = np.linalg.norm(w[:, :3], axis=1)
+        if fmag.max() > 1e-9:
+            t_contact = t[int(np.argmax(fmag > 1e-9))]
+            z_contact = float(np.interp(t_contact, path_t, path[:, 2]))
+            surface_z = float(meta.get("surface_z", z_contact))
+            span = np.ptp(path[:, :2], axis=0).max() if path.shape[0] > 1 else 0.0
+            width = max(0.8 * reach, 1.5 * span + 0.2 * reach)
+            thick = 0.01 * reach
+            cxy = path[:, :2].mean(axis=0)
+            b.set_object("environment/surface", mg.Box([width, width, thick]),
+                         mg.MeshPhongMaterial(color=_SURFACE_COLOR, opacity=0.45, transparent=True))
+            b.set_transform("environment/surface", _translation(cxy[0], cxy[1], surface_z - thick / 2))
+            info["surface"] = True
+            info["surface_z"] = surface_z
+            # force arrow: a unit arrow along the node's y axis, scaled by |f| * scale
+            ws = _resample(t, w[:, :3], ts)
+            scale = 0.3 * reach / fmag.max()
+            shaft = _cylinder_y(0.8, 0.012 * reach)
+            head = _cylinder_y(0.2, 0.03 * reach, radius_top=0.0)
+            mat = mg.MeshPhongMaterial(color=_FORCE_COLOR)
+            b.set_object("force/shaft", shaft, mat)
+            b.set_transform("force/shaft", _translation(0, 0.4, 0))
+            b.set_object("force/head", head, mat)
+            b.set_transform("force/head", _translation(0, 0.9, 0))
+            T_f = np.repeat(np.eye(4)[None], n_frames, axis=0)
+            scales = []
+            last_dir = np.array([0, 0, 1.0])
+            for k in range(n_frames):
+                f = ws[k]
+                n = float(np.linalg.norm(f))
+                if n > 1e-9 * fmag.max():
+                    last_dir = f / n
+                T_f[k, :3, :3] = _rotation_y_to(last_dir)
+                T_f[k, :3, 3] = ee_T[k, :3, 3]
+                scales.append([1.0, max(n * scale, 1e-4), 1.0])
+            if n_frames > 1:
+                b.animate_poses("force", T_f)
+                b.track("force", "scale", "vector3", scales)
+            else:
+                b.set_transform("force", T_f[0])
+            b.set_property("force", "scale", scales[0])
+            info["force"] = True
+            info["force_max"] = float(fmag.max())
+
+    pts = np.vstack(points)
+    center, radius = _bounding_sphere(pts, reach)
+    _frame_camera(b, center, radius)
+    b.finish(fps, n_frames)
+    name = title or meta.get("name") or getattr(result, "name", "") or robot.name
+    status = getattr(result, "status", "ok")
+    info.update(status=status, message=getattr(result, "message", ""))
+    return Scene(str(name), b.commands, n_frames, (n_frames - 1) / fps, fps, center, radius, info)
+
+
+def _cylinder_y(length: float, radius: float, radius_top: float | None = None):
+    import meshcat.geometry as mg
+
+    if radius_top is None:
+        return mg.Cylinder(length, radius)
+    return mg.Cylinder(length, radius=radius, radiusTop=radius_top, radiusBottom=radius)
+
+
+def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    center = (lo + hi) / 2
+    radius = float(np.linalg.norm(points - center, axis=1).max())
+    return center, max(radius, 0.1 * reach, 0.05)
+
+
+def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None) -> Scene:
+    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m]."""
+    robot = robot if isinstance(robot, Robot) else load(robot)
+    q = robot.check_q(q)
+    b = _Builder()
+    joint_T, ee_T = _joint_poses(robot, q[None, :])
+    _add_arm(b, "robot", arm_parts(robot), joint_T)
+    import meshcat.geometry as mg
+
+    reach = max(_reach(robot), 0.1)
+    b.set_object("ee_frame", mg.triad(0.12 * reach))
+    b.set_transform("ee_frame", ee_T[0])
+    pts = np.vstack([joint_T[0, :, :3, 3], ee_T[:, :3, 3], np.zeros((1, 3))])
+    center, radius = _bounding_sphere(pts, reach)
+    _frame_camera(b, center, radius)
+    qs = ", ".join(f"{v:.4g}" for v in q)
+    return Scene(title or f"{robot.name} at q = [{qs}]", b.commands, 1, 0.0, DEFAULT_FPS, center, radius,
+                 {"ref_kind": "pose-still"})
+
+
+# ------------------------------------------------------------------------------ static HTML
+
+
+def _meshcat_js_path() -> Path:
+    try:
+        import meshcat  # noqa: F401
+    except ImportError as exc:
+        raise VizError("meshcat is not installed (pip install meshcat): it draws the animations") from exc
+    import meshcat.servers.zmqserver as zs
+
+    path = Path(zs.VIEWER_ROOT) / "main.min.js"
+    if not path.is_file():
+        raise VizError(f"meshcat's viewer script is missing: {path}")
+    return path
+
+
+def meshcat_js() -> str:
+    """meshcat's viewer script (three.js included), the one file a page needs."""
+    return _meshcat_js_path().read_text(encoding="utf-8")
+
+
+def _pack(cmd: Any) -> bytes:
+    import umsgpack
+
+    return umsgpack.packb(cmd.lower(), force_float_precision="single")
+
+
+def _page(scene: Scene, script_tag: str) -> str:
+    cmds = ",\n".join(f'"{base64.b64encode(_pack(c)).decode("ascii")}"' for c in scene.commands)
+    status = scene.info.get("status", "ok")
+    subtitle = f"{scene.duration:.2f} s at {scene.fps:g} fps, looping" if scene.n_frames > 1 else "still"
+    if status not in ("ok", None):
+        subtitle += f" — run {html.escape(str(status))}: {html.escape(str(scene.info.get('message', '')))}"
+    legend = []
+    if scene.info.get("ghost"):
+        legend.append('<span style="color:#3f8fd9">■</span> reference (ghost)')
+    if scene.info.get("target"):
+        legend.append('<span style="color:#2060d0">■</span> target frame and path')
+    legend.append('<span style="color:#e0301e">■</span> end-effector path') if scene.n_frames > 1 else None
+    if scene.info.get("force"):
+        legend.append(f'<span style="color:#1fa33a">■</span> contact force (max {scene.info["force_max"]:.3g} N)')
+    if scene.info.get("surface"):
+        legend.append(f'<span style="color:#6e8ca8">■</span> surface z = {scene.info["surface_z"]:.4g} m')
+    return f"""<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>acs · {html.escape(scene.title)}</title>
+<style>
+body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
+#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#acs-caption {{ position: absolute; left: 8px; top: 6px; color: #222; background: rgba(255,255,255,0.75);
+  padding: 4px 8px; border-radius: 4px; font-size: 13px; pointer-events: none; }}
+</style></head>
+<body>
+<div id="meshcat-pane"></div>
+<div id="acs-caption"><b>{html.escape(scene.title)}</b><br>{subtitle}<br>{' · '.join(legend)}</div>
+{script_tag}
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+(function () {{
+  var commands = [
+{cmds}
+  ];
+  function bytes(b64) {{
+    var s = atob(b64), a = new Uint8Array(s.length);
+    for (var i = 0; i < s.length; i++) a[i] = s.charCodeAt(i);
+    return a;
+  }}
+  for (var i = 0; i < commands.length; i++) viewer.handle_command_bytearray(bytes(commands[i]));
+  if (viewer.gui) viewer.gui.close();
+  document.body.setAttribute("data-acs-commands", String(commands.length));
+}})();
+</script>
+</body>
+</html>
+"""
+
+
+def animation_html(scene_or_result: Any, robot: Robot | str | None = None, *, fps: float = DEFAULT_FPS,
+                   title: str | None = None, script_src: str | None = None) -> str:
+    """A self-contained HTML page that plays a run (or shows a :class:`Scene`) offline, looping.
+
+    Parameters
+    ----------
+    scene_or_result : Scene or acs.sim.Result
+    robot, fps, title :
+        As :func:`result_scene` (ignored for a Scene).
+    script_src : str, optional
+        Reference meshcat's viewer script at this URL instead of inlining it (the report shares
+        one copy among its pages; the page is then not self-contained).
+    """
+    scene = scene_or_result if isinstance(scene_or_result, Scene) else \
+        result_scene(scene_or_result, robot, fps=fps, title=title)
+    if script_src is None:
+        tag = f"<script>\n{meshcat_js()}\n</script>"
+    else:
+        tag = f'<script src="{html.escape(script_src)}"></script>'
+    return _page(scene, tag)
+
+
+def write_html(scene_or_result: Any, path: str | Path, robot: Robot | str | None = None, *,
+               fps: float = DEFAULT_FPS, title: str | None = None, script_src: str | None = None) -> Path:
+    """Write :func:`animation_html` to ``path`` (folders created); returns the path."""
+    text = animation_html(scene_or_result, robot, fps=fps, title=title, script_src=script_src)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None = None,
+              fps: float = DEFAULT_FPS) -> Scene | None:
+    """A scene for one entry of ``Output.results``: a Result (animated) or a configuration ``q``.
+
+    The convention of the experiments: ``Output.results[name]`` is an ``acs.sim.Result``, or
+    a joint configuration (a sequence of ``nq`` numbers, e.g. ``results["pose"] = q`` in
+    hw1/hw3) shown still. Anything else gives ``None``.
+    """
+    if isinstance(item, Scene):
+        return item
+    if hasattr(item, "t") and hasattr(item, "q"):
+        return result_scene(item, robot, fps=fps, title=title)
+    try:
+        q = np.asarray(item, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if q.ndim == 1 and robot is not None:
+        rob = robot if isinstance(robot, Robot) else load(robot)
+        if q.size == rob.nq:
+            return pose_scene(rob, q, title=title)
+    return None
+
+
+# ------------------------------------------------------------------------------ live server
+
+
+def port_is_free(port: int, host: str = "127.0.0.1") -> bool:
+    """True if a TCP server can listen on ``host:port`` now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
+
+
+def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", attempts: int = 50) -> int:
+    """``preferred`` if free, else the next free port above it, else one the OS picks."""
+    if preferred is not None:
+        if not 0 < int(preferred) < 65536:
+            raise InputValueError(f"port must be in 1..65535, got {preferred}")
+        for p in range(int(preferred), min(int(preferred) + attempts, 65536)):
+            if port_is_free(p, host):
+                return p
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, 0))
+        except OSError as exc:
+            raise VizError(f"no free local port on {host}: {exc}") from None
+        return int(s.getsockname()[1])
+
+
+class LiveServer:
+    """meshcat's server (its tornado websocket bridge) serving one or more scenes, one port each.
+
+    Built by :func:`serve`; runs in a background thread. ``urls`` maps each scene's name to the
+    page to open. ``serve_forever()`` blocks until Ctrl-C, ``close()`` stops the server.
+    """
+
+    def __init__(self, scenes: Mapping[str, Scene], *, host: str = "127.0.0.1", port: int | None = DEFAULT_PORT):
+        try:
+            import meshcat.servers.zmqserver  # noqa: F401
+        except ImportError as exc:
+            raise VizError("meshcat is not installed (pip install meshcat): it serves the live viewer") from exc
+        if not scenes:
+            raise InputValueError("nothing to serve: no scene")
+        self.host = host
+        self.scenes = dict(scenes)
+        self.urls: dict[str, str] = {}
+        self.ports: dict[str, int] = {}
+        self.notes: list[str] = []
+        self._preferred = port
+        self._ready = threading.Event()
+        self._error: BaseException | None = None
+        self._loop = None
+        self._bridges: list = []
+        self._thread = threading.Thread(target=self._run, name="acs-meshcat", daemon=True)
+
+    def start(self, timeout: float = 20.0) -> "LiveServer":
+        self._thread.start()
+        if not self._ready.wait(timeout):
+            raise VizError("the meshcat server did not start within {timeout:.0f} s")
+        if self._error is not None:
+            err = self._error
+            raise err if isinstance(err, AcsError) else VizError(f"the meshcat server failed: {err}")
+        return self
+
+    def _run(self) -> None:
+        import asyncio
+
+        try:
+            asyncio.set_event_loop(asyncio.new_event_loop())
+            import tornado.ioloop
+            from meshcat.servers.tree import find_node
+            from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+            self._loop = tornado.ioloop.IOLoop.current()
+            next_port = self._preferred
+            for name, scene in self.scenes.items():
+                bridge = None
+                for _ in range(20):
+                    port = free_port(next_port, self.host)
+                    if next_port is not None and port != next_port and next_port == self._preferred:
+                        self.notes.append(f"port {next_port} is in use; serving on {port}")
+                    try:
+                        bridge = ZMQWebSocketBridge(zmq_url=f"tcp://{self.host}:*", host=self.host, port=port)
+                        break
+                    except OSError:  # taken between the check and the listen: try the next one
+                        next_port = port + 1
+                if bridge is None:
+                    raise VizError(f"no free local port for the meshcat server near {next_port}")
+                for cmd in scene.commands:
+                    data = _pack(cmd)
+                    lowered = cmd.lower()
+                    path = [p for p in lowered.get("path", "").split("/") if p]
+                    kind = lowered["type"]
+                    if kind == "set_animation":
+                        find_node(bridge.tree, ["zz_acs_animation"]).animation = data
+                    elif kind == "set_object":
+                        node = find_node(bridge.tree, path)
+                        node.object = data
+                        node.properties = []
+                    elif kind == "set_transform":
+                        find_node(bridge.tree, path).transform = data
+                    elif kind == "set_property":
+                        find_node(bridge.tree, path).properties.append(data)
+                self._bridges.append(bridge)
+                self.ports[name] = bridge.fileserver_port
+                self.urls[name] = bridge.web_url
+                next_port = bridge.fileserver_port + 1
+        except BaseException as exc:  # reported to the caller of start()
+            self._error = exc
+            self._ready.set()
+            return
+        self._ready.set()
+        self._loop.start()
+        try:
+            for bridge in self._bridges:
+                bridge.zmq_socket.close(linger=0)
+            self._loop.close(all_fds=True)
+        except Exception:  # noqa: BLE001 - best-effort cleanup at shutdown
+            pass
+
+    def close(self) -> None:
+        """Stop serving (idempotent)."""
+        if self._loop is not None and self._thread.is_alive():
+            self._loop.add_callback(self._loop.stop)
+            self._thread.join(timeout=10)
+
+    def serve_forever(self) -> None:
+        """Block until Ctrl-C (KeyboardInterrupt), then stop the server."""
+        try:
+            while self._thread.is_alive():
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
+    def __enter__(self) -> "LiveServer":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None = None, *,
+          port: int | None = DEFAULT_PORT, host: str = "127.0.0.1") -> LiveServer:
+    """Start meshcat's server on free local port(s) with ``scenes``; returns the running :class:`LiveServer`.
+
+    ``scenes`` is a Scene, a Result, or a mapping of names to Scenes. ``port`` is the first
+    port tried (``None``: one the OS picks); a port in use is skipped. No browser is opened.
+    """
+    if isinstance(scenes, Mapping):
+        mapping = dict(scenes)
+    elif isinstance(scenes, Scene):
+        mapping = {scenes.title: scenes}
+    else:
+        sc = result_scene(scenes, robot)
+        mapping = {sc.title: sc}
+    return LiveServer(mapping, host=host, port=port).start()
+
+
+def scenes_from_results(results: Mapping[str, Any], robot: Robot | str | None, *, fps: float = DEFAULT_FPS,
+                        title_prefix: str = "") -> dict[str, Scene]:
+    """Scenes for every entry of ``Output.results`` that can be drawn (see :func:`scene_for`)."""
+    out: dict[str, Scene] = {}
+    rob = robot if isinstance(robot, Robot) or robot is None else None
+    for name, item in results.items():
+        r = rob
+        if r is None:
+            r_name = getattr(item, "robot_name", None) or (robot if isinstance(robot, str) else None)
+            r = load(r_name) if r_name else None
+        sc = scene_for(item, r, title=f"{title_prefix}{name}", fps=fps)
+        if sc is not None:
+            out[str(name)] = sc
+    return out
+
+
+def _safe_name(name: str) -> str:
+    keep = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name))
+    return keep.strip("._") or "run"
+
+
+def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src: str | None = None,
+                prefix: str = "") -> list[Path]:
+    """Write one page ``<out_dir>/<prefix><name>.html`` per scene; returns the paths."""
+    out_dir = Path(out_dir)
+    return [write_html(sc, out_dir / f"{prefix}{_safe_name(name)}.html", script_src=script_src)
+            for name, sc in scenes.items()]
+
+
+__all__ = ["DEFAULT_FPS", "DEFAULT_PORT", "LiveServer", "Scene", "VizError", "animation_html", "arm_parts",
+           "free_port", "meshcat_js", "pose_scene", "port_is_free", "result_scene", "scene_for",
+           "scenes_from_results", "serve", "write_html", "write_pages"]
