@@ -468,7 +468,7 @@ def test_seed002_goal_poses_solved_for_each_euler_convention(robots, axes):
 
 
 def test_seed002_report_configurations_do_not_reach_its_goal_poses_on_our_model(robots):
-    """FK of the report's q_i, q_f on the ABB kinematics is far (0.97 m, 0.64 m) from the goal positions."""
+    """FK of the report's q_i, q_f on the ABB kinematics is far (1.03 m, 0.64 m) from the goal positions."""
     robot = robots["irb1600"]
     for q, x in zip((SEED002_QI, SEED002_QF), SEED002_POSES):
         assert np.linalg.norm(kin.fk(robot, q)[:3, 3] - x[:3]) > 0.6
