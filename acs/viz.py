@@ -39,6 +39,7 @@ import math
 import socket
 import threading
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
@@ -73,6 +74,20 @@ class VizError(AcsError):
 # ------------------------------------------------------------------------------ geometry
 
 
+def _meshcat():
+    """Import meshcat (quietly: it imports pyzmq's deprecated ``zmq.eventloop.ioloop``) or say how to get it."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
+            import meshcat.servers.zmqserver  # noqa: F401
+    except ImportError as exc:
+        raise VizError(f"meshcat is not installed (pip install meshcat): it draws the animations ({exc})") from None
+    return meshcat
+
+
+
+
 @dataclass(frozen=True)
 class _Part:
     """One visual of the arm: a meshcat geometry rigidly attached to joint ``joint``'s frame."""
@@ -92,7 +107,7 @@ def _rgb_int(rgba: Sequence[float]) -> int:
 
 def _cylinder_z(length: float, radius: float, radius_top: float | None = None):
     """A meshcat cylinder (or cone) whose axis is z, centred on its origin (meshcat's is y)."""
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     class _CylinderZ(mg.Cylinder):
         def intrinsic_transform(self):  # noqa: D401 - meshcat hook
@@ -106,7 +121,7 @@ def _cylinder_z(length: float, radius: float, radius_top: float | None = None):
 
 def _primitive(geom: Any):
     """meshcat geometry of a coal/hpp-fcl primitive, or None for a mesh or an unknown shape."""
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     try:
         import coal as fcl  # type: ignore[import-not-found]
@@ -144,7 +159,7 @@ def _segment_part(name: str, joint: int, a: NDArray, b: NDArray, radius: float, 
 
 def _skeleton_parts(robot: Robot) -> list[_Part]:
     """Capsule-like skeleton: a cylinder from each joint origin to the next, spheres at the joints."""
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     model = robot.model
     data = model.createData()
@@ -300,6 +315,7 @@ class _Builder:
     """Collects meshcat commands and the per-node animation tracks."""
 
     def __init__(self) -> None:
+        _meshcat()
         from meshcat.path import Path as MPath
 
         self._MPath = MPath
@@ -367,7 +383,7 @@ class _LoopingAnimation:
 
 def _add_arm(b: _Builder, prefix: str, parts: list[_Part], joint_T: NDArray, *, opacity: float | None = None,
              color: int | None = None) -> None:
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     animated = joint_T.shape[0] > 1
     for j in range(joint_T.shape[1]):
@@ -407,7 +423,7 @@ def _frame_camera(b: _Builder, center: NDArray, radius: float) -> None:
 
 
 def _line(points: NDArray, color: int, width: float = 2.0):
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     pts = np.asarray(points, dtype=np.float32).T
     return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=color, linewidth=width))
@@ -452,7 +468,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
     ghost : bool
         Draw the reference (ghost arm or target marker).
     """
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     robot = _result_robot(result, robot)
     _check_result(result, robot)
@@ -527,7 +543,8 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
             cxy = path[:, :2].mean(axis=0)
             b.set_object("environment/surface", mg.Box([width, width, thick]),
                          mg.MeshPhongMaterial(color=_SURFACE_COLOR, opacity=0.45, transparent=True))
-            b.set_transform("environment/surface", _translation(cxy[0], cxy[1], surface_z - thick / 2))
+            side = -1.0 if meta.get("surface_side", "below") == "below" else 1.0
+            b.set_transform("environment/surface", _translation(cxy[0], cxy[1], surface_z + side * thick / 2))
             info["surface"] = True
             info["surface_z"] = surface_z
             # force arrow: a unit arrow along the node's y axis, scaled by |f| * scale
@@ -571,7 +588,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
 
 
 def _cylinder_y(length: float, radius: float, radius_top: float | None = None):
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     if radius_top is None:
         return mg.Cylinder(length, radius)
@@ -592,7 +609,7 @@ def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None) ->
     b = _Builder()
     joint_T, ee_T = _joint_poses(robot, q[None, :])
     _add_arm(b, "robot", arm_parts(robot), joint_T)
-    import meshcat.geometry as mg
+    mg = _meshcat().geometry
 
     reach = max(_reach(robot), 0.1)
     b.set_object("ee_frame", mg.triad(0.12 * reach))
@@ -609,13 +626,8 @@ def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None) ->
 
 
 def _meshcat_js_path() -> Path:
-    try:
-        import meshcat  # noqa: F401
-    except ImportError as exc:
-        raise VizError("meshcat is not installed (pip install meshcat): it draws the animations") from exc
-    import meshcat.servers.zmqserver as zs
-
-    path = Path(zs.VIEWER_ROOT) / "main.min.js"
+    meshcat = _meshcat()
+    path = Path(meshcat.__file__).resolve().parent / "viewer" / "dist" / "main.min.js"
     if not path.is_file():
         raise VizError(f"meshcat's viewer script is missing: {path}")
     return path
@@ -680,6 +692,23 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 </body>
 </html>
 """
+
+
+def page_commands(page: str) -> list[dict]:
+    """The meshcat commands embedded in a page written by :func:`animation_html`, decoded.
+
+    For inspection and tests: each is the msgpack message meshcat's viewer receives
+    (``{"type": "set_object", "path": ..., ...}``).
+    """
+    import re
+
+    import umsgpack
+
+    m = re.search(r"var commands = \[\n(.*?)\n  \];", page, re.S)
+    if m is None:
+        raise InputValueError("not an acs animation page: no embedded meshcat commands")
+    blobs = re.findall(r'"([A-Za-z0-9+/=]+)"', m.group(1))
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
 
 
 def animation_html(scene_or_result: Any, robot: Robot | str | None = None, *, fps: float = DEFAULT_FPS,
@@ -774,10 +803,7 @@ class LiveServer:
     """
 
     def __init__(self, scenes: Mapping[str, Scene], *, host: str = "127.0.0.1", port: int | None = DEFAULT_PORT):
-        try:
-            import meshcat.servers.zmqserver  # noqa: F401
-        except ImportError as exc:
-            raise VizError("meshcat is not installed (pip install meshcat): it serves the live viewer") from exc
+        _meshcat()
         if not scenes:
             raise InputValueError("nothing to serve: no scene")
         self.host = host
@@ -927,5 +953,5 @@ def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src:
 
 
 __all__ = ["DEFAULT_FPS", "DEFAULT_PORT", "LiveServer", "Scene", "VizError", "animation_html", "arm_parts",
-           "free_port", "meshcat_js", "pose_scene", "port_is_free", "result_scene", "scene_for",
+           "free_port", "meshcat_js", "page_commands", "pose_scene", "port_is_free", "result_scene", "scene_for",
            "scenes_from_results", "serve", "write_html", "write_pages"]

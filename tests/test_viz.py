@@ -1,0 +1,196 @@
+"""acs.viz: the meshcat pages and the live server.
+
+The animated joint poses in a page are compared with forward kinematics of the run's ``q``
+at the page's frame times (an independent path: ``acs.kinematics.fk`` on the URDF's frames);
+the size bound of the issue (a 10 s run under 5 MB) is measured on the 6-DoF IRB1600.
+"""
+from __future__ import annotations
+
+import dataclasses
+import socket
+import urllib.request
+
+import numpy as np
+import pytest
+
+import acs
+from acs import viz
+from acs.control.base import Reference
+from acs.control.joint import PDGravity
+from acs.errors import InputValueError
+from acs.dynamics import mass_matrix
+from acs.kinematics import fk
+from acs.sim import Plant, simulate
+
+
+def _run(name: str, t_final: float, dt: float = 0.01):
+    robot = acs.load(name)
+    q0 = robot.neutral() if "home" not in robot.named_poses else robot.pose("home")
+    q_d = q0 + 0.4
+    m = np.diag(mass_matrix(robot, q0))  # gains for a 4 rad/s, critically damped loop per joint
+    ctrl = PDGravity(robot, kp=16.0 * m, kd=8.0 * m)
+    res = simulate(Plant(robot), ctrl, q0=q0, reference=Reference(q_d, np.zeros(robot.nv), np.zeros(robot.nv)),
+                   t_final=t_final, dt=dt, name=f"pd {name}")
+    assert res.status == "ok", res.message
+    return robot, res
+
+
+def _animation(cmds: list[dict]) -> dict:
+    anims = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anims) == 1
+    return anims[0]
+
+
+def _track(anim: dict, path: str, prop: str) -> tuple[np.ndarray, np.ndarray]:
+    for a in anim["animations"]:
+        if a["path"] == path:
+            for tr in a["clip"]["tracks"]:
+                if tr["name"] == "." + prop:
+                    keys = tr["keys"]
+                    return np.array([k["time"] for k in keys]), np.array([k["value"] for k in keys])
+    raise AssertionError(f"no {prop} track for {path}")
+
+
+@pytest.mark.parametrize("name", ["rrr", "irb1600"])
+def test_page_animates_the_run_with_fk_poses(name: str) -> None:
+    robot, res = _run(name, t_final=1.0)
+    page = viz.animation_html(res, fps=25)
+    cmds = viz.page_commands(page)
+    anim = _animation(cmds)
+    assert anim["options"]["repetitions"] >= 1e6 and anim["options"]["play"] is True  # loops
+    assert anim["options"]["clampWhenFinished"] is False
+    n_frames = 26  # 1 s at 25 fps, both ends included
+    ts = np.arange(n_frames) / 25.0
+    # the last joint's frame = the body frame of link{n}_motion in the shipped URDFs
+    child = robot.model.names[robot.model.njoints - 1].replace("joint", "link") + "_motion"
+    frames, pos = _track(anim, f"/meshcat/robot/j{robot.model.njoints - 1}", "position")
+    np.testing.assert_array_equal(frames, np.arange(n_frames))
+    q_at = np.column_stack([np.interp(ts, res.t, res.q[:, i]) for i in range(robot.nq)])
+    expect = np.array([fk(robot, q, child)[:3, 3] for q in q_at])
+    np.testing.assert_allclose(pos, expect, atol=2e-6 * max(1.0, np.abs(expect).max()))  # float32 storage
+    _, quat = _track(anim, f"/meshcat/robot/j{robot.model.njoints - 1}", "quaternion")
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=1), 1.0, atol=1e-6)
+    # a joint-space run draws the ghost of q_ref: its last joint at fk(q_ref)
+    _, gpos = _track(anim, f"/meshcat/reference/j{robot.model.njoints - 1}", "position")
+    qr_at = np.column_stack([np.interp(ts, res.t, res.q_ref[:, i]) for i in range(robot.nq)])
+    np.testing.assert_allclose(gpos, [fk(robot, q, child)[:3, 3] for q in qr_at], atol=1e-5)
+    # every visual of the URDF is drawn, on the arm and on the ghost; the ee path is a line
+    objects = [c["path"] for c in cmds if c["type"] == "set_object"]
+    n_visuals = len(viz.arm_parts(robot))
+    assert sum(p.startswith("/meshcat/robot/") for p in objects) == n_visuals
+    assert sum(p.startswith("/meshcat/reference/") for p in objects) == n_visuals
+    assert "/meshcat/paths/ee" in objects
+    assert "MeshCat.Viewer" in page and "<script src=" not in page  # self-contained
+
+
+def test_ten_second_irb1600_page_is_below_5_mb(tmp_path) -> None:
+    robot, res = _run("irb1600", t_final=10.0, dt=0.01)
+    path = viz.write_html(res, tmp_path / "irb.html")
+    size = path.stat().st_size
+    script = len(viz.meshcat_js().encode())
+    assert size < 5e6, f"{size / 1e6:.2f} MB"
+    assert size > script  # the viewer inlined
+    cmds = viz.page_commands(path.read_text())
+    _, pos = _track(_animation(cmds), "/meshcat/robot/j6", "position")
+    assert pos.shape == (251, 3)  # 10 s at 25 fps
+    # the shared-script variant (used by the report) holds only the scene
+    shared = viz.animation_html(res, script_src="meshcat.min.js")
+    assert len(shared.encode()) < size - script + 10_000
+
+
+def test_pose_run_draws_target_and_interaction_draws_surface_and_force() -> None:
+    robot, res = _run("rrr", t_final=0.5, dt=0.01)
+    n = res.t.size
+    x_ref = res.x.copy()
+    x_ref[:, 2] += 0.1
+    wrench = np.zeros((n, 6))
+    wrench[n // 2:, 2] = 80.0  # the surface pushes up once touched
+    pose_res = dataclasses.replace(res, ref_kind="pose", x_ref=x_ref, wrench=wrench,
+                                   meta={**res.meta, "surface_z": 1.25})
+    scene = viz.result_scene(pose_res)
+    assert scene.info["target"] and not scene.info["ghost"]
+    assert scene.info["surface"] and scene.info["force"]
+    assert scene.info["surface_z"] == 1.25 and scene.info["force_max"] == pytest.approx(80.0)
+    page = viz.animation_html(scene)
+    cmds = viz.page_commands(page)
+    surf = [c for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/environment/surface"]
+    assert len(surf) == 1
+    top = surf[0]["matrix"][14] + 0.5 * [c for c in cmds if c["type"] == "set_object" and
+                                       c["path"] == "/meshcat/environment/surface"][0]["object"]["geometries"][0]["depth"]
+    assert top == pytest.approx(1.25, abs=1e-6)  # the box's top face is the surface
+    anim = _animation(cmds)
+    frames, scale = _track(anim, "/meshcat/force", "scale")
+    ts = frames / 25.0
+    f_at = np.interp(ts, res.t, wrench[:, 2])
+    reach = viz._reach(robot)
+    np.testing.assert_allclose(scale[:, 1], np.maximum(f_at * 0.3 * reach / 80.0, 1e-4), rtol=1e-6)
+    _, tpos = _track(anim, "/meshcat/target", "position")
+    np.testing.assert_allclose(tpos, np.column_stack([np.interp(ts, res.t, x_ref[:, i]) for i in range(3)]),
+                               atol=1e-5)
+    # without meta["surface_z"], the surface is put at the ee height at first contact
+    no_meta = dataclasses.replace(pose_res, meta={})
+    z_contact = np.interp(res.t[n // 2], res.t, res.x[:, 2])
+    assert viz.result_scene(no_meta).info["surface_z"] == pytest.approx(z_contact, abs=1e-12)
+
+
+def test_pose_scene_is_still_and_places_the_ee_triad() -> None:
+    robot = acs.load("irb1600")
+    q = np.array([0.2, -0.3, 0.4, 0.1, 0.5, -0.2])
+    page = viz.animation_html(viz.pose_scene(robot, q))
+    cmds = viz.page_commands(page)
+    assert not [c for c in cmds if c["type"] == "set_animation"]
+    ee = [c for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/ee_frame"][0]
+    T = np.array(ee["matrix"]).reshape(4, 4).T  # meshcat sends column-major
+    np.testing.assert_allclose(T, fk(robot, q), atol=1e-6)
+    # scene_for: the Output.results convention (a Result animates, a q vector stands still)
+    assert viz.scene_for(q, robot).n_frames == 1
+    assert viz.scene_for("not a q", robot) is None
+
+
+def test_mesh_arm_falls_back_to_a_small_skeleton() -> None:
+    try:
+        robot = acs.load("ur5")
+    except acs.errors.URDFError as exc:
+        pytest.skip(f"example-robot-data not installed: {exc}")
+    parts = viz.arm_parts(robot)
+    assert {type(p.geometry).__name__ for p in parts} <= {"Box", "Sphere", "_CylinderZ"}
+    page = viz.animation_html(viz.pose_scene(robot, robot.pose("home")))
+    assert len(page.encode()) < len(viz.meshcat_js().encode()) + 200_000
+
+
+def test_bad_input_is_refused() -> None:
+    robot, res = _run("rrr", t_final=0.1)
+    with pytest.raises(InputValueError, match="Result.q: expected shape"):
+        viz.result_scene(dataclasses.replace(res, q=res.q[:, :2]), robot)
+    with pytest.raises(InputValueError, match="fps must be positive"):
+        viz.result_scene(res, robot, fps=0)
+    with pytest.raises(InputValueError, match="NaN"):
+        bad = res.q.copy()
+        bad[3, 1] = np.nan
+        viz.result_scene(dataclasses.replace(res, q=bad), robot)
+    with pytest.raises(InputValueError, match="port must be"):
+        viz.free_port(70000)
+    with pytest.raises(InputValueError, match="no embedded meshcat commands"):
+        viz.page_commands("<html></html>")
+
+
+def test_live_server_skips_a_busy_port_and_serves() -> None:
+    robot, res = _run("rrr", t_final=0.2)
+    blocker = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    blocker.bind(("127.0.0.1", 0))
+    blocker.listen(1)
+    busy = blocker.getsockname()[1]
+    try:
+        with viz.serve(res, port=busy) as server:
+            (url,) = server.urls.values()
+            (port,) = server.ports.values()
+            assert port != busy and url == f"http://127.0.0.1:{port}/static/"
+            assert any(str(busy) in note for note in server.notes)
+            index = urllib.request.urlopen(url, timeout=5).read().decode()
+            assert "main.min.js" in index
+            script = urllib.request.urlopen(url + "main.min.js", timeout=5).read()
+            assert len(script) == len(viz.meshcat_js().encode())
+        with pytest.raises(OSError):
+            urllib.request.urlopen(url, timeout=2)
+    finally:
+        blocker.close()
