@@ -19,7 +19,7 @@ symbols for every non-zero value of the definition, so the closed forms are para
 
 Simplification is selective (``trigsimp`` of kinematic entries, ``expand`` + ``trigsimp`` of
 the energies after substitution) and every result is cached per arm: the RRR and RPR models
-build in a few seconds; for the IRB1600 use ``frames`` and ``jacobian`` (``simplify=False``).
+build in a few seconds; for larger arms (the IRB1600) the kinematics are not simplified by default.
 """
 from __future__ import annotations
 
@@ -80,6 +80,9 @@ class SymbolicArm:
     ----------
     definition : ArmDefinition
         The arm (rows, inertials, end-effector pose).
+    simplify : bool, optional
+        ``trigsimp`` the kinematic entries (frames, Jacobians); default: for arms of at most
+        three joints (the IRB1600's simplified J takes ~20 s, its raw one 0.1 s).
 
     Attributes
     ----------
@@ -91,9 +94,10 @@ class SymbolicArm:
         Every parameter symbol → its value in the definition (SI units).
     """
 
-    def __init__(self, definition: ArmDefinition) -> None:
+    def __init__(self, definition: ArmDefinition, *, simplify: bool | None = None) -> None:
         self.definition = definition
         n = definition.n_joints
+        self.simplify = n <= 3 if simplify is None else bool(simplify)
         prefix = JOINT_PREFIX.get(definition.name, "q")
         self.q = list(sp.symbols(f"{prefix}_1:{n + 1}", real=True))
         self.qd = list(sp.symbols(f"{prefix}dot_1:{n + 1}", real=True))
@@ -179,8 +183,9 @@ class SymbolicArm:
         return sp.latex(expr, mat_str="pmatrix", mat_delim="")
 
     # --------------------------------------------------------------- kinematics
-    def frames(self, *, simplify: bool = True) -> list[sp.Matrix]:
+    def frames(self, *, simplify: bool | None = None) -> list[sp.Matrix]:
         """``[H_0^0, H_1^0, …, H_n^0]`` (4×4 each), products of the DH rows."""
+        simplify = self.simplify if simplify is None else simplify
 
         def build() -> list[sp.Matrix]:
             out = [sp.eye(4)]
@@ -191,8 +196,9 @@ class SymbolicArm:
 
         return self._cached(f"frames{simplify}", build)
 
-    def ee_pose(self, *, simplify: bool = True) -> sp.Matrix:
+    def ee_pose(self, *, simplify: bool | None = None) -> sp.Matrix:
         """End-effector pose ``H_n^0 · H_ee^n``."""
+        simplify = self.simplify if simplify is None else simplify
         E = sp.Matrix(self.definition.ee).applyfunc(lambda x: sp.nsimplify(x, [sp.pi]))
         H = self.frames(simplify=simplify)[-1] * E
         return H.applyfunc(sp.trigsimp) if simplify else H
@@ -221,8 +227,9 @@ class SymbolicArm:
             k += 1
         return Jp, Jo
 
-    def jacobian(self, *, simplify: bool = True) -> sp.Matrix:
+    def jacobian(self, *, simplify: bool | None = None) -> sp.Matrix:
         """Geometric Jacobian (6×n) of the end effector in the base axes, rows ``[ṗ; ω]``."""
+        simplify = self.simplify if simplify is None else simplify
 
         def build() -> sp.Matrix:
             p = self.ee_pose(simplify=simplify)[:3, 3]
@@ -232,8 +239,9 @@ class SymbolicArm:
 
         return self._cached(f"J{simplify}", build)
 
-    def analytical_jacobian(self, *, simplify: bool = True) -> sp.Matrix:
+    def analytical_jacobian(self, *, simplify: bool | None = None) -> sp.Matrix:
         """``J_A = T_A(φ)⁻¹ J`` (6×n) in q and the ZYZ angles (φ, ϑ, ψ) of the end effector."""
+        simplify = self.simplify if simplify is None else simplify
 
         def build() -> sp.Matrix:
             T = zyz_rate_matrix()
@@ -255,7 +263,7 @@ class SymbolicArm:
                 H = frames[frame]
                 R = H[:3, :3]
                 pc = R * c + H[:3, 3]
-                Jp, Jo = self._point_jacobian(pc, frame, True)
+                Jp, Jo = self._point_jacobian(pc, frame, self.simplify)
                 out.append((m, pc, R * I * R.T, Jp, Jo, R))
             return out
 
@@ -274,7 +282,7 @@ class SymbolicArm:
             B = sp.zeros(n, n)
             for m, _, Iw, Jp, Jo, _ in self.com_jacobians():
                 B += m * Jp.T * Jp + Jo.T * Iw * Jo
-            return B.applyfunc(lambda e: sp.trigsimp(sp.expand(e)))
+            return B.applyfunc(lambda e: sp.trigsimp(sp.expand(e))) if self.simplify else B
 
         return self._cached("B", build)
 
