@@ -103,7 +103,7 @@ def pose_error(x_d: ArrayLike, x: ArrayLike, rows: Sequence[int] = TASKS["pose"]
     ang = np.array([r >= 3 for r in rows])
     if ang.any():
         e = e.copy()
-        e[ang] = wrap_angle(e[ang])
+        e[..., ang] = wrap_angle(e[..., ang])
     return e
 
 

@@ -1,0 +1,718 @@
+"""Operational-space control: homeworks 9–10 (seed 000), seed 001 §4.3, seed 002's task-space study.
+
+* ``hw9`` — operational-space PD with and without gravity compensation; the offset without g
+  is checked against the solution of ``J_Aᵀ K_P x̃ = g(q)``.
+* ``hw10`` — operational-space inverse dynamics: a set point with an initial error (the error
+  against the analytic second-order response) and a straight-line quintic tracking run.
+* ``seed001_os_pd`` — the RPR arm's operational-space PD with gravity compensation.
+* ``seed002_ts_equivalence`` — (a) task-space inverse dynamics vs nonlinear decoupling torques.
+* ``seed002_ts_pd`` — (b) task-space PD + g moving the IRB1600's end effector (position only)
+  between the report's poses with its gains (ω_n = 4π, ζ = 5: K_p = 16π², K_v = 40π), α = 0.1.
+* ``seed002_motor_damping`` — (c) motor damping b = α J_m for several α: steady-state error and
+  settling time per α.
+
+The helpers at the top (scenarios, tables, plots) are shared with
+:mod:`acs.experiments.interaction`.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import dynamics as dyn
+from .. import kinematics as kin
+from ..control import task as tc
+from ..control.base import PoseReference
+from ..errors import InputValueError, SingularityError
+from ..robot import Robot, load
+from . import Arg, Comparison, Options, Output, register
+
+# ------------------------------------------------------------------------------ shared helpers
+
+GROUP = "operational space"
+
+
+def table(headers: Sequence[str], rows: Sequence[Sequence[Any]], *, fmt: str = "{:.6g}") -> str:
+    """A plain-text table (numbers formatted with ``fmt``)."""
+    def cell(v: Any) -> str:
+        if isinstance(v, (float, np.floating)):
+            return fmt.format(float(v))
+        if isinstance(v, (list, tuple, np.ndarray)):
+            return "(" + ", ".join(fmt.format(float(x)) for x in np.asarray(v).reshape(-1)) + ")"
+        return str(v)
+
+    body = [[cell(v) for v in r] for r in rows]
+    widths = [max(len(h), *(len(r[i]) for r in body)) if body else len(h) for i, h in enumerate(headers)]
+    line = "  ".join(h.ljust(w) for h, w in zip(headers, widths))
+    sep = "  ".join("-" * w for w in widths)
+    return "\n".join([line, sep] + ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in body])
+
+
+def vec(x: Any, digits: int = 5) -> list[float]:
+    return [round(float(v), digits) for v in np.asarray(x).reshape(-1)]
+
+
+def pose_of(robot: Robot, q: Sequence[float]) -> NDArray[np.float64]:
+    """``x = (p, ZYZ)`` (6,) of the end effector at q (no warnings)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return kin.pose_vector(robot, q)
+
+
+def check_target(robot: Robot, x_d: NDArray, rows: Sequence[int], q_guess: NDArray, warn: list[str]) -> NDArray:
+    """Reachability (raises UnreachableError) and singularity (warns) of a task target; returns an IK solution."""
+    q_t = tc.task_ik(robot, x_d, q_guess, task=list(rows))
+    ts = tc.TaskKinematics(robot, rows, owner="target check")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        st = ts(q_t, np.zeros(robot.nv))
+    s = np.linalg.svd(st.J_A, compute_uv=False)
+    if s[-1] < 1e-3 * s[0] or st.zyz_singular:
+        msg = (f"target {vec(x_d, 4)} is at or near a singular configuration (σ_min/σ_max = {s[-1] / s[0]:.1e}"
+               + (", ZYZ singular" if st.zyz_singular else "") + "): the controllers use a damped inverse there "
+               "and the error may not vanish")
+        warnings.warn(msg, UserWarning, stacklevel=2)
+        warn.append(msg)
+    return q_t
+
+
+def settling_time(t: NDArray, err: NDArray, band: float) -> float:
+    """First time after which ``err`` stays ≤ ``band`` (inf if it never does)."""
+    outside = np.flatnonzero(err > band)
+    if outside.size == 0:
+        return 0.0
+    k = outside[-1] + 1
+    return float(t[k]) if k < t.size else math.inf
+
+
+def second_order_response(e0: NDArray, ed0: NDArray, wn: float, zeta: float, t: NDArray) -> NDArray:
+    """Solution of ``ë + 2ζω_n ė + ω_n² e = 0`` from ``(e0, ė0)``, (N, m)."""
+    t = np.asarray(t, dtype=float)[:, None]
+    e0 = np.asarray(e0, dtype=float)[None, :]
+    ed0 = np.asarray(ed0, dtype=float)[None, :]
+    if abs(zeta - 1.0) < 1e-12:
+        return (e0 + (ed0 + wn * e0) * t) * np.exp(-wn * t)
+    if zeta < 1.0:
+        wd = wn * math.sqrt(1 - zeta**2)
+        return np.exp(-zeta * wn * t) * (e0 * np.cos(wd * t) + (ed0 + zeta * wn * e0) / wd * np.sin(wd * t))
+    s = wn * math.sqrt(zeta**2 - 1)
+    r1, r2 = -zeta * wn + s, -zeta * wn - s
+    c1 = (ed0 - r2 * e0) / (r1 - r2)
+    c2 = e0 - c1
+    return c1 * np.exp(r1 * t) + c2 * np.exp(r2 * t)
+
+
+def _plotting():
+    try:
+        from .. import plotting  # type: ignore[attr-defined]
+
+        return plotting
+    except ImportError:
+        return None
+
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    plotting = _plotting()
+    if plotting is not None and hasattr(plotting, "save"):
+        out = plotting.save(fig, path)
+        path = Path(out) if out is not None else path
+    else:
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def task_figure(res, title: str, rows: Sequence[int]):
+    """End-effector position, orientation (ZYZ), task error and joint torques of a run."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    t = res.t
+    labels = ("x", "y", "z", "φ", "ϑ", "ψ")
+    colors = ("C0", "C1", "C2")
+    for i in range(3):
+        ax[0, 0].plot(t, res.x[:, i], color=colors[i], label=f"{labels[i]}")
+        if i in rows or res.x_ref_mask[i]:
+            ax[0, 0].plot(t, res.x_ref[:, i], "--", color=colors[i], label=f"{labels[i]}_d")
+        ax[0, 1].plot(t, res.x[:, 3 + i], color=colors[i], label=labels[3 + i])
+        if (3 + i) in rows:
+            ax[0, 1].plot(t, res.x_ref[:, 3 + i], "--", color=colors[i], label=f"{labels[3 + i]}_d")
+    ax[0, 0].set_ylabel("position [m]")
+    ax[0, 1].set_ylabel("ZYZ angles [rad]" + ("" if any(r >= 3 for r in rows) else " (not controlled)"))
+    err = tc.pose_error(res.x_ref[:, list(rows)], res.x[:, list(rows)], rows)
+    for j, r in enumerate(rows):
+        ax[1, 0].plot(t, err[:, j], label=f"x̃_{labels[r]}")
+    ax[1, 0].set_ylabel("task error x̃ = x_d − x [m, rad]")
+    for j in range(res.tau.shape[1]):
+        ax[1, 1].plot(t, res.tau[:, j], label=f"τ{j + 1}")
+    ax[1, 1].set_ylabel("τ [N m, N]")
+    for a in ax.flat:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=7, ncol=2)
+    ax[1, 0].set_xlabel("t [s]")
+    ax[1, 1].set_xlabel("t [s]")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def wrench_figure(res, robot: Robot, title: str):
+    """Contact wrench in Cartesian space (top) and in joint space τ_ext = Jᵀ h (bottom)."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    t = res.t
+    for i, lab in enumerate(("f_x", "f_y", "f_z")):
+        ax[0].plot(t, res.wrench[:, i], label=lab)
+    if np.any(res.force_ref != 0):
+        ax[0].plot(t, res.force_ref[:, 2], "k--", label="f_z desired")
+    ax[0].set_ylabel("force on the ee [N]")
+    for i, lab in enumerate(("m_x", "m_y", "m_z")):
+        ax[1].plot(t, res.wrench[:, 3 + i], label=lab)
+    ax[1].set_ylabel("moment [N m]")
+    tau_ext = joint_wrench(robot, res.q, res.wrench)
+    for j in range(tau_ext.shape[1]):
+        ax[2].plot(t, tau_ext[:, j], label=f"τ_ext,{j + 1}")
+    ax[2].set_ylabel("τ_ext = Jᵀ h [N m]")
+    ax[2].set_xlabel("t [s]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=7, ncol=3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def joint_wrench(robot: Robot, Q: NDArray, W: NDArray) -> NDArray:
+    """``τ_ext[k] = J(q_k)ᵀ h_k`` for every sample (the environment's wrench seen at the joints)."""
+    data = robot.new_data()
+    return np.array([kin.jacobian(robot, q, data=data).T @ w for q, w in zip(Q, W)])
+
+
+def write_plots(out: Output, opts: Options, res, robot: Robot, tag: str, title: str, rows: Sequence[int], *,
+                wrench: bool = False) -> None:
+    """Task (and wrench) PNGs of one run into ``opts.out_dir``, listed in ``out.files``."""
+    if not opts.plots or opts.out_dir is None:
+        return
+    d = Path(opts.out_dir)
+    fig = task_figure(res, f"{title} ({robot.name})", rows)
+    out.files.append(_save(fig, d / f"{tag}_task.png"))
+    if wrench:
+        fig = wrench_figure(res, robot, f"{title}: contact wrench ({robot.name})")
+        out.files.append(_save(fig, d / f"{tag}_wrench.png"))
+
+
+def collect_warnings(out: Output, caught: list) -> None:
+    for w in caught:
+        msg = str(w.message)
+        if msg not in out.warnings:
+            out.warnings.append(msg)
+
+
+def robot_of(robot_name: str) -> Robot:
+    return load(robot_name)
+
+
+def extra(opts: Options, key: str, default: Any = None) -> Any:
+    v = opts.extra.get(key)
+    return default if v is None else v
+
+
+# ------------------------------------------------------------------------------ scenarios
+
+IRB_SEED_START = (0.5, 1.0, 0.5, math.pi / 3, math.pi / 6, math.pi / 4)
+IRB_SEED_GOAL = (-0.5, 0.5, 0.5, math.pi / 3, math.pi / 6, math.pi / 4)
+SEED002_WN, SEED002_ZETA = 4 * math.pi, 5.0
+
+
+def irb_seed_start(robot: Robot) -> NDArray[np.float64]:
+    """The IRB1600 configuration of seed 002's initial end-effector pose (closed-form IK, nearest zero)."""
+    from ..ik import ik
+
+    T = np.eye(4)
+    T[:3, :3] = kin.rotation_from_zyz(IRB_SEED_START[3:])
+    T[:3, 3] = IRB_SEED_START[:3]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        res = ik(robot, T)
+    if not res:
+        res = __import__("acs.ik", fromlist=["ik_numeric"]).ik_numeric(robot, T, np.zeros(robot.nq))
+    if not res:
+        raise InputValueError(f"seed 002's initial pose is not reachable by {robot.name}: {res.reason}")
+    return res.best
+
+
+@dataclass
+class Scenario:
+    """Start, target and gains of a task-space run on one arm."""
+
+    q0: NDArray[np.float64]
+    q_target: NDArray[np.float64]
+    task: str
+    kp: NDArray[np.float64]          # PD gains [N/m, N m/rad]
+    kd: NDArray[np.float64]
+    t_final: float
+    dt: float = 1e-3
+    wn: float = 10.0                  # inverse dynamics
+    zeta: float = 1.0
+    offset: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))  # hw10 initial task error
+    note: str = ""
+    motors: bool = False              # plant with the arm's motors (armature r²J_m, no friction)
+
+    def plant(self, robot: Robot, environment=None):
+        """The plant: rigid body (+ the motors' reflected inertia when the arm has motors), no friction."""
+        from ..sim import MotorModel, Plant
+
+        motors = MotorModel.from_robot(robot, alpha=0.0) if self.motors else None
+        return Plant(robot, motors=motors, joint_friction=False, environment=environment)
+
+    def armature(self, robot: Robot):
+        from ..sim import MotorModel
+
+        return MotorModel.from_robot(robot, alpha=0.0).reflected_inertia if self.motors else None
+
+
+def scenario(robot: Robot, opts: Options) -> Scenario:
+    """The report's (or a sensible) task-space scenario for ``robot``."""
+    name = robot.name
+    if name == "rrr":
+        sc = Scenario(np.array([0.0, math.pi / 2, -math.pi / 2]), np.array([0.4, 0.8, -1.2]), "position",
+                      np.full(3, 1000.0), np.full(3, 300.0), 5.0,
+                      offset=np.array([0.05, -0.04, 0.03, 0, 0, 0]),
+                      note="start q0 = (0, π/2, −π/2) (seed 000 §13's, away from singularities); target x_d = k(0.4, 0.8, −1.2)")
+    elif name == "rpr":
+        sc = Scenario(np.array([0.3, 0.0, 0.8]), np.array([0.6, 0.1, 1.2]), "position",
+                      np.full(3, 400.0), np.full(3, 60.0), 5.0,
+                      offset=np.array([0.01, -0.01, 0.01, 0, 0, 0]),
+                      note="start q0 = (0.3, 0, 0.8), target x_d = k(0.6, 0.1, 1.2) (both away from the q3 = 0 singularity)")
+    elif name == "irb1600":
+        q0 = irb_seed_start(robot)
+        sc = Scenario(q0, q0 + np.array([-0.3, -0.2, 0.2, 0.2, 0.3, 0.2]), "pose",
+                      np.array([3000.0, 3000.0, 3000.0, 300.0, 300.0, 300.0]),
+                      np.array([1200.0, 1200.0, 1200.0, 60.0, 60.0, 60.0]), 5.0,
+                      offset=np.array([0.02, -0.02, 0.02, 0.03, -0.03, 0.03]),
+                      note="start: IK of seed 002's initial pose (0.5, 1, 0.5, π/3, π/6, π/4); target x_d = k(q0 + Δq); "
+                           "plant with the motors' reflected inertia r²J_m (friction zero, seed 002's guideline)",
+                      motors=True)
+    else:  # any other arm: a small move from its home/neutral configuration
+        q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
+        q0 = np.clip(q0 + 0.3, robot.lower, robot.upper)
+        task = "pose" if robot.nv >= 6 else "position"
+        m = 6 if task == "pose" else 3
+        kp = np.array([1000.0] * 3 + [100.0] * 3)[:m]
+        kd = np.array([200.0] * 3 + [20.0] * 3)[:m]
+        sc = Scenario(q0, np.clip(q0 + 0.2, robot.lower, robot.upper), task, kp, kd, 5.0,
+                      offset=np.array([0.02, -0.02, 0.02, 0.02, -0.02, 0.02]), note="generic scenario: q0 = home + 0.3 rad")
+    if opts.q is not None:
+        sc.q0 = robot.check_q(opts.q, "--q")
+    task = extra(opts, "task")
+    if task is not None and task != sc.task:
+        m_new = len(tc.task_rows(robot, task))  # raises DimensionError for a task the arm cannot control
+        base_p = float(sc.kp[0]), float(sc.kd[0])
+        sc.kp = np.array([base_p[0]] * 3 + [base_p[0] / 10] * 3)[:m_new] if m_new in (3, 6) else np.full(m_new, base_p[0])
+        sc.kd = np.array([base_p[1]] * 3 + [base_p[1] / 20] * 3)[:m_new] if m_new in (3, 6) else np.full(m_new, base_p[1])
+        sc.task = task
+    if opts.quick:
+        sc.t_final = min(sc.t_final, 2.0)
+        sc.dt = 2e-3
+    tf = extra(opts, "t_final")
+    if tf is not None:
+        if not (tf > 0):
+            raise InputValueError(f"--t-final: must be > 0 s, got {tf}")
+        sc.t_final = float(tf)
+    return sc
+
+
+def target_of(robot: Robot, sc: Scenario, opts: Options, rows: Sequence[int], warn: list[str]) -> tuple[NDArray, NDArray]:
+    """Task target (the task rows) and a configuration reaching it; ``--target`` overrides the scenario's."""
+    user = extra(opts, "target")
+    if user is not None:
+        arr = np.asarray(user, dtype=float)
+        if arr.size == 6:
+            x_d = arr[list(rows)]
+        elif arr.size == len(rows):
+            x_d = arr
+        else:
+            raise InputValueError(f"--target: expected {len(rows)} numbers ({', '.join(tc.ROW_NAMES[r] for r in rows)}) "
+                                  f"or 6, got {arr.size}")
+        q_t = check_target(robot, x_d, rows, sc.q_target, warn)
+        return x_d, q_t
+    x_full = pose_of(robot, sc.q_target)
+    x_d = x_full[list(rows)]
+    q_t = check_target(robot, x_d, rows, sc.q_target, warn)
+    return x_d, q_t
+
+
+COMMON_ARGS = (
+    Arg(("--target",), dict(type=float, nargs="+", default=None, metavar="X",
+                            help="task target: x y z (position) or x y z φ ϑ ψ (pose, ZYZ) [m, rad]")),
+    Arg(("--task",), dict(default=None, choices=sorted(tc.TASKS), help="task rows (default: position for 3-DoF arms, pose for 6)")),
+    Arg(("--t-final",), dict(type=float, default=None, dest="t_final", help="duration [s]")),
+)
+
+
+def simulate_task(robot: Robot, controller, *, q0, reference, t_final: float, dt: float, plant=None,
+                  substeps: int = 1, name: str = ""):
+    from ..sim import Plant, simulate
+
+    plant = plant if plant is not None else Plant(robot)
+    return simulate(plant, controller, q0=q0, reference=reference, t_final=t_final, dt=dt, substeps=substeps,
+                    name=name)
+
+
+def status_of(results: dict[str, Any]) -> str:
+    bad = [k for k, r in results.items() if getattr(r, "status", "ok") != "ok"]
+    return "ok" if not bad else "diverged: " + ", ".join(f"{k} ({results[k].message})" for k in bad)
+
+
+# ------------------------------------------------------------------------------ hw9
+
+
+def _os_pd(robot_name: str, opts: Options, *, name: str, with_no_gravity: bool = True) -> Output:
+    robot = robot_of(robot_name)
+    sc = scenario(robot, opts)
+    rows = tc.task_rows(robot, sc.task)
+    out = Output(name, robot.name, "Operational-space PD with and without gravity compensation")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        x_d, q_t = target_of(robot, sc, opts, rows, out.warnings)
+        ref = PoseReference(x_d, np.zeros(len(rows)), np.zeros(len(rows)))
+        cases = [("pd_g", True)] + ([("pd_no_g", False)] if with_no_gravity else [])
+        lines = []
+        metrics: dict[str, Any] = {"task": sc.task, "rows": [tc.ROW_NAMES[r] for r in rows], "x_d": vec(x_d, 6),
+                                   "kp": vec(sc.kp), "kd": vec(sc.kd), "q0": vec(sc.q0), "t_final": sc.t_final,
+                                   "dt": sc.dt}
+        for tag, grav in cases:
+            ctl = tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=grav, task=rows)
+            res = simulate_task(robot, ctl, q0=sc.q0, reference=ref, t_final=sc.t_final, dt=sc.dt, name=tag,
+                                plant=sc.plant(robot))
+            out.results[tag] = res
+            x_end = res.x[-1, list(rows)]
+            e_end = tc.pose_error(x_d, x_end, rows)
+            if grav:
+                pred_e = np.zeros(len(rows))
+                how = "0 (g compensated, J_A full rank)"
+            else:
+                q_eq = tc.pd_equilibrium_without_gravity(robot, x_d, sc.kp, q_t, task=rows)
+                pred_e = tc.pose_error(x_d, pose_of(robot, q_eq)[list(rows)], rows)
+                how = "solution of J_Aᵀ K_P x̃ = g(q)"
+                metrics[f"{tag}_q_equilibrium"] = vec(q_eq, 8)
+            dev = float(np.max(np.abs(e_end - pred_e)))
+            metrics[tag] = {"x_final": vec(x_end, 8), "error": vec(e_end, 8), "error_norm": float(np.linalg.norm(e_end)),
+                            "predicted_error": vec(pred_e, 8), "deviation_from_prediction": dev,
+                            "final_speed": float(np.max(np.abs(res.v[-1]))), "status": res.status}
+            lines.append((("PD + g" if grav else "PD, no g"), x_end, e_end, pred_e, dev, how))
+            out.comparisons.append(Comparison(f"{tag}: max |x̃ − x̃_predicted|", dev, 0.0, how, 1e-4))
+            write_plots(out, opts, res, robot, tag, "Operational-space PD" + (" + gravity compensation" if grav
+                                                                              else " without gravity compensation"), rows)
+    collect_warnings(out, caught)
+    head = [f"{sc.note}",
+            f"task: {sc.task} ({', '.join(tc.ROW_NAMES[r] for r in rows)}), K_P = {vec(sc.kp)}, K_D = {vec(sc.kd)}, "
+            f"t = {sc.t_final:g} s, dt = {sc.dt:g} s",
+            f"x_d = {vec(x_d, 5)}", ""]
+    tab = table(["law", "x(t_f)", "x̃(t_f)", "x̃ predicted", "|x̃ − pred|", "prediction"], lines, fmt="{:.5g}")
+    out.text = "\n".join(head) + tab
+    metrics["status"] = status_of(out.results)
+    out.metrics = metrics
+    return out
+
+
+@register("hw9", "Operational-space PD with and without gravity compensation", robots=("rrr", "rpr", "irb1600"),
+          group=GROUP, arguments=COMMON_ARGS, default_robot="rrr")
+def hw9(robot_name: str, opts: Options) -> Output:
+    """Seed 000 §9: τ = g(q) + J_Aᵀ(K_P x̃ − K_D J_A q̇), then without g(q)."""
+    return _os_pd(robot_name, opts, name="hw9")
+
+
+@register("seed001_os_pd", "RPR: operational-space PD with gravity compensation (seed 001 §4.3)", robots=("rpr",),
+          group=GROUP, arguments=COMMON_ARGS, default_robot="rpr", seed="001")
+def seed001_os_pd(robot_name: str, opts: Options) -> Output:
+    """Seed 001 §4.3: the RPR arm's operational-space PD with gravity compensation (and, for contrast, without)."""
+    out = _os_pd(robot_name, opts, name="seed001_os_pd")
+    out.title = "Operational-space PD with gravity compensation (seed 001 §4.3)"
+    out.text += ("\n\nSeed 001 shows only the scheme and a plot; with g(q) compensated and J_A of full rank the end "
+                 "effector reaches x_d (the error above is the simulation's residual at t_f).")
+    return out
+
+
+# ------------------------------------------------------------------------------ hw10
+
+
+@register("hw10", "Operational-space inverse dynamics", robots=("rrr", "rpr", "irb1600"), group=GROUP,
+          arguments=COMMON_ARGS, default_robot="rrr")
+def hw10(robot_name: str, opts: Options) -> Output:
+    """Seed 000 §10: y = J_A⁻¹(ẍ_d + K_D x̃̇ + K_P x̃ − J̇_A q̇), τ = B y + n.
+
+    (1) a set point with an initial error x̃(0): the error against the analytic response of
+    x̃̈ + K_D x̃̇ + K_P x̃ = 0 (the run at dt and at dt/2, and their Richardson extrapolation
+    2 x̃(dt/2) − x̃(dt), which removes the O(dt) effect of the zero-order hold);
+    (2) a straight line with quintic timing from the start to the target.
+    """
+    from ..trajectory import line
+
+    robot = robot_of(robot_name)
+    sc = scenario(robot, opts)
+    rows = tc.task_rows(robot, sc.task)
+    m = len(rows)
+    out = Output("hw10", robot.name, "Operational-space inverse dynamics")
+    wn, zeta = sc.wn, sc.zeta
+    kp, kd = wn**2, 2 * zeta * wn
+    metrics: dict[str, Any] = {"task": sc.task, "wn": wn, "zeta": zeta, "kp": kp, "kd": kd, "dt": sc.dt}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        x_d, q_t = target_of(robot, sc, opts, rows, out.warnings)
+        x0 = pose_of(robot, sc.q0)[list(rows)]
+        # (1) set point with an initial error
+        e0 = sc.offset[list(rows)]
+        x_sp = x0 + e0
+        ref_sp = PoseReference(x_sp, np.zeros(m), np.zeros(m))
+        t_sp = 1.0 if opts.quick else 2.0
+        runs = {}
+        for label, dt in (("dt", sc.dt), ("dt/2", sc.dt / 2)):
+            ctl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
+            runs[label] = simulate_task(robot, ctl, q0=sc.q0, reference=ref_sp, t_final=t_sp, dt=dt, name=f"setpoint {label}",
+                                        plant=sc.plant(robot))
+        r1, r2 = runs["dt"], runs["dt/2"]
+        out.results["setpoint"] = r1
+        e1 = tc.pose_error(x_sp, r1.x[:, list(rows)], rows)
+        e2 = tc.pose_error(x_sp, r2.x[::2, list(rows)], rows)
+        ea = second_order_response(e0, np.zeros(m), wn, zeta, r1.t)
+        d1 = float(np.max(np.abs(e1 - ea)))
+        d2 = float(np.max(np.abs(e2 - ea)))
+        dR = float(np.max(np.abs(2 * e2 - e1 - ea)))
+        metrics["setpoint"] = {"e0": vec(e0), "max_dev_dt": d1, "max_dev_dt2": d2, "max_dev_richardson": dR,
+                               "final_error": vec(e1[-1], 10)}
+        out.comparisons.append(Comparison("set point: max |x̃ − x̃_analytic| (Richardson)", dR, 0.0,
+                                          "x̃̈ + K_D x̃̇ + K_P x̃ = 0", 1e-6))
+        write_plots(out, opts, r1, robot, "setpoint", "Operational-space inverse dynamics, set point", rows)
+        # (2) straight-line tracking
+        T_move = 0.6 * sc.t_final
+        traj = line(x0, x_d, T_move) if m in (3, 6) else None
+        ref_line = traj if traj is not None else PoseReference(x_d, np.zeros(m), np.zeros(m))
+        ctl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
+        r3 = simulate_task(robot, ctl, q0=sc.q0, reference=ref_line, t_final=sc.t_final, dt=sc.dt, name="line",
+                           plant=sc.plant(robot))
+        out.results["line"] = r3
+        e3 = tc.pose_error(r3.x_ref[:, list(rows)], r3.x[:, list(rows)], rows)
+        metrics["line"] = {"T_move": T_move, "max_tracking_error": float(np.max(np.abs(e3))),
+                           "final_error": vec(e3[-1], 10), "final_error_norm": float(np.linalg.norm(e3[-1]))}
+        write_plots(out, opts, r3, robot, "line", "Operational-space inverse dynamics, straight line", rows)
+    collect_warnings(out, caught)
+    metrics["status"] = status_of(out.results)
+    out.metrics = metrics
+    lines = [
+        ("set point, dt", vec(e0), d1, "O(dt): zero-order hold"),
+        ("set point, dt/2", vec(e0), d2, "halves with dt"),
+        ("Richardson 2e(dt/2) − e(dt)", vec(e0), dR, "< 1e-6 expected"),
+    ]
+    out.text = "\n".join([
+        sc.note,
+        f"task {sc.task}; K_P = ω_n² = {kp:g}, K_D = 2ζω_n = {kd:g} (ω_n = {wn:g} rad/s, ζ = {zeta:g}); dt = {sc.dt:g} s",
+        "", "(1) set point x_d = x(0) + x̃(0): x̃(t) against the analytic response of x̃̈ + K_D x̃̇ + K_P x̃ = 0",
+        table(["run", "x̃(0)", "max |x̃ − x̃_analytic|", "note"], lines, fmt="{:.3g}"),
+        "", f"(2) straight line with quintic timing to x_d = {vec(x_d, 4)} in {T_move:g} s: max tracking error "
+        f"{metrics['line']['max_tracking_error']:.3g}, final error {metrics['line']['final_error_norm']:.3g}",
+    ])
+    return out
+
+
+# ------------------------------------------------------------------------------ seed 002 (a)
+
+
+@register("seed002_ts_equivalence", "IRB1600: task-space inverse dynamics = nonlinear decoupling torque (seed 002 (a))",
+          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002",
+          arguments=(Arg(("--samples",), dict(type=int, default=None, help="random states (default 200, quick 20)")),))
+def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
+    """τ_ID = B J_A⁻¹(a_x − J̇_A q̇) + n against τ_ND = J_Aᵀ(Λ a_x + μ + η) at random states."""
+    robot = robot_of(robot_name)
+    rows = tc.task_rows(robot, None)
+    if len(rows) != robot.nv:
+        raise SingularityError(f"{robot.name}: the comparison needs a square J_A (a 6-joint arm with the full pose task); "
+                               f"it has {robot.nv} joints")
+    n_samples = int(extra(opts, "samples", 20 if opts.quick else 200))
+    if n_samples < 1:
+        raise InputValueError(f"--samples: must be ≥ 1, got {n_samples}")
+    rng = np.random.default_rng(2)
+    rel = []
+    skipped = 0
+    worst = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        states = [(irb_seed_start(robot) if robot.name == "irb1600" else robot.neutral(), np.zeros(robot.nv))]
+        while len(states) < n_samples + 1:
+            states.append((robot.random_q(rng, 0.02), rng.normal(size=robot.nv)))
+        for q, v in states:
+            JA = kin.analytical_jacobian(robot, q, warn=False)
+            if np.linalg.cond(JA) > 1e3:  # near a kinematic or ZYZ singularity Λ is computed with damping
+                skipped += 1
+                continue
+            a = rng.normal(size=len(rows))
+            t1 = tc.task_inverse_dynamics_torque(robot, q, v, a, rows=rows)
+            t2 = tc.decoupling_torque(robot, q, v, a, rows=rows)
+            r = float(np.max(np.abs(t1 - t2)) / max(1e-12, float(np.max(np.abs(t1)))))
+            rel.append(r)
+            if worst is None or r > worst[0]:
+                worst = (r, q, t1, t2)
+    out = Output("seed002_ts_equivalence", robot.name, "Task-space inverse dynamics vs nonlinear decoupling (seed 002 (a))")
+    rel_a = np.array(rel)
+    out.metrics = {"samples": len(rel), "skipped_near_singular": skipped, "max_relative_difference": float(rel_a.max()),
+                   "median_relative_difference": float(np.median(rel_a)), "status": "ok"}
+    out.comparisons.append(Comparison("max relative |τ_ID − τ_ND|", float(rel_a.max()), 0.0,
+                                      "identical when J_A is square: Jᵀ Λ = B J_A⁻¹", 1e-9))
+    out.text = "\n".join([
+        "τ_ID = B(q) J_A⁻¹ (a_x − J̇_A q̇) + C q̇ + g   (seed 002 eq. (1))",
+        "τ_ND = J_Aᵀ (Λ a_x + μ + η),  Λ = (J_A B⁻¹ J_Aᵀ)⁻¹, μ = Λ(J_A B⁻¹ C q̇ − J̇_A q̇), η = Λ J_A B⁻¹ g   (eq. (8))",
+        "With J_A square, J_Aᵀ Λ = B J_A⁻¹, so τ_ND = B J_A⁻¹ a_x + C q̇ − B J_A⁻¹ J̇_A q̇ + g = τ_ID.",
+        "",
+        table(["states", "skipped (cond J_A > 1e3)", "max rel. diff", "median rel. diff"],
+              [(len(rel), skipped, float(rel_a.max()), float(np.median(rel_a)))], fmt="{:.3g}"),
+        "",
+        "States near a singularity are skipped: there acs.dynamics.operational_space damps Λ and the two "
+        "torques differ by design (the report's derivation assumes J⁻¹ exists).",
+        "The report also concludes that both equal the *joint-space* inverse dynamics with a_q = K_p(q_d − q) − K_v q̇; "
+        "that holds only for the structure τ = B a_q + C q̇ + g with a_q = J_A⁻¹(a_x − J̇_A q̇): the task-space "
+        "gains act on x̃, not on q̃, so the closed loops differ (straight in x vs in q).",
+    ])
+    return out
+
+
+# ------------------------------------------------------------------------------ seed 002 (b), (c)
+
+
+def _seed002_run(robot: Robot, alpha: float, t_final: float, dt: float, *, law: str = "pd"):
+    from ..sim import MotorModel, Plant
+
+    q0 = irb_seed_start(robot)
+    x_goal = np.array(IRB_SEED_GOAL[:3])
+    kp, kv = SEED002_WN**2, 2 * SEED002_ZETA * SEED002_WN
+    if law == "pd":
+        ctl = tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position")
+    else:
+        motors = MotorModel.from_robot(robot, alpha=alpha)
+        ctl = tc.OperationalSpaceInverseDynamics(robot, kp, kv, task="position", armature=motors.reflected_inertia)
+    plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=alpha))
+    ref = PoseReference(x_goal, np.zeros(3), np.zeros(3))
+    res = simulate_task(robot, ctl, q0=q0, reference=ref, t_final=t_final, dt=dt, plant=plant, name=f"alpha={alpha:g}")
+    err = np.linalg.norm(res.x[:, :3] - x_goal, axis=1)
+    e0 = float(err[0])
+    return res, {
+        "alpha": alpha, "final_error": vec(x_goal - res.x[-1, :3], 6), "final_error_norm": float(err[-1]),
+        "settling_2pct": settling_time(res.t, err, 0.02 * e0), "settling_1mm": settling_time(res.t, err, 1e-3),
+        "final_speed": float(np.max(np.abs(res.v[-1]))),
+        "reflected_damping": vec(MotorModel.from_robot(robot, alpha=alpha).reflected_damping, 4),
+        "wrist_travel": float(np.max(np.abs(res.q[:, 3:] - res.q[0, 3:]))),
+        "status": res.status,
+    }
+
+
+def _seed002_intro(robot: Robot) -> list[str]:
+    from ..ik import ik
+
+    T = np.eye(4)
+    T[:3, :3] = kin.rotation_from_zyz(IRB_SEED_GOAL[3:])
+    T[:3, 3] = IRB_SEED_GOAL[:3]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        goal_ik = ik(robot, T)
+    q0 = irb_seed_start(robot)
+    return [
+        f"start: seed 002's initial pose {vec(IRB_SEED_START, 4)} → q0 = {vec(q0, 4)} (closed-form IK, nearest zero)",
+        f"goal: position {vec(IRB_SEED_GOAL[:3])} only (the report: 'you need not control the orientation'); "
+        + ("its full goal pose is " + ("reachable" if goal_ik else f"outside the joint limits ({goal_ik.reason.split(':')[0]})")),
+        f"gains: ω_n = 4π, ζ = 5 → K_p = 16π² = {SEED002_WN**2:.4f} N/m, K_v = 40π = {2 * SEED002_ZETA * SEED002_WN:.4f} N s/m "
+        "(τ = g + J_pᵀ(K_p x̃ − K_v J_p q̇)); motors: armature r²J_m, damping r² α J_m",
+    ]
+
+
+@register("seed002_ts_pd", "IRB1600: task-space PD + g between the report's poses, α = 0.1 (seed 002 (b))",
+          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002",
+          arguments=(Arg(("--t-final",), dict(type=float, default=None, dest="t_final", help="duration [s]")),))
+def seed002_ts_pd(robot_name: str, opts: Options) -> Output:
+    """Seed 002 (b): the end effector moved from (0.5, 1, 0.5) to (−0.5, 0.5, 0.5), position only."""
+    robot = robot_of(robot_name)
+    if robot.name != "irb1600":
+        raise InputValueError("seed002_ts_pd reproduces the IRB1600 study (its poses and motors); use --robot irb1600")
+    t_final = float(extra(opts, "t_final", 3.0 if opts.quick else 20.0))
+    dt = 2e-3
+    out = Output("seed002_ts_pd", robot.name, "Task-space PD with gravity compensation, α = 0.1 (seed 002 (b))")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        res, m = _seed002_run(robot, 0.1, t_final, dt)
+    collect_warnings(out, caught)
+    out.results["alpha_0.1"] = res
+    goal = np.array(IRB_SEED_GOAL[:3])
+    x_end = res.x[-1, :3]
+    published = [(-0.5, -0.5004, 0.0004), (0.5, 0.4989, 0.0011), (0.5, -0.4986, -0.0014)]
+    rows_t = []
+    for i, lab in enumerate("xyz"):
+        rows_t.append((lab, goal[i], x_end[i], goal[i] - x_end[i], published[i][1], published[i][2]))
+        out.comparisons.append(Comparison(f"{lab}(t_f) [m]", float(x_end[i]), published[i][1],
+                                          "PD + g has no steady-state error; the report's residual is its run's end", None))
+    out.metrics = {**m, "t_final": t_final, "dt": dt, "status": "ok" if res.status == "ok" else res.status}
+    write_plots(out, opts, res, robot, "ts_pd", "Task-space PD + g (seed 002 (b)), α = 0.1", (0, 1, 2))
+    out.text = "\n".join(_seed002_intro(robot) + ["", table(
+        ["axis", "x_desired", "x(t_f)", "error", "report x", "report error"], rows_t, fmt="{:.5f}"),
+        "", f"after {t_final:g} s: ‖x̃‖ = {m['final_error_norm']:.3g} m; settling (2 % of the initial 1.118 m) "
+        f"{m['settling_2pct']:.3g} s, to 1 mm {m['settling_1mm']:.3g} s",
+        "The report prints −0.5 as the desired z although the goal is z = 0.5 (transcription note in published.json)."])
+    return out
+
+
+@register("seed002_motor_damping", "IRB1600: motor damping b = αJ and the task-space PD (seed 002 (c))",
+          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002",
+          arguments=(Arg(("--alphas",), dict(type=float, nargs="+", default=None, help="values of α (default 0.1 1 10 100)")),
+                     Arg(("--t-final",), dict(type=float, default=None, dest="t_final", help="duration [s]"))))
+def seed002_motor_damping(robot_name: str, opts: Options) -> Output:
+    """Seed 002 (c): steady-state error and settling time of the task-space PD + g per α."""
+    robot = robot_of(robot_name)
+    if robot.name != "irb1600":
+        raise InputValueError("seed002_motor_damping needs the IRB1600's motors; use --robot irb1600")
+    alphas = [float(a) for a in extra(opts, "alphas", [0.1, 1.0, 10.0, 100.0])]
+    if any(not (math.isfinite(a) and a >= 0) for a in alphas):
+        raise InputValueError(f"--alphas: every α must be ≥ 0, got {alphas}")
+    t_final = float(extra(opts, "t_final", 3.0 if opts.quick else 30.0))
+    dt = 2e-3
+    out = Output("seed002_motor_damping", robot.name, "Motor damping b = αJ with the task-space PD + g (seed 002 (c))")
+    rows_t, per = [], {}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        for a in alphas:
+            res, m = _seed002_run(robot, a, t_final, dt)
+            out.results[f"alpha_{a:g}"] = res
+            per[f"{a:g}"] = m
+            rows_t.append((f"{a:g}", m["reflected_damping"][0], m["final_error_norm"], m["settling_2pct"],
+                           m["settling_1mm"], m["final_speed"], m["wrist_travel"]))
+            write_plots(out, opts, res, robot, f"alpha_{a:g}", f"Task-space PD + g, motor damping α = {a:g}", (0, 1, 2))
+    collect_warnings(out, caught)
+    bad = [k for k, m in per.items() if m["status"] != "ok"]
+    out.metrics = {"alphas": alphas, "t_final": t_final, "dt": dt, "runs": per,
+                   "status": "ok" if not bad else "diverged: α = " + ", ".join(bad)}
+    for k, m in per.items():
+        out.comparisons.append(Comparison(f"α = {k}: ‖x̃(t_f)‖ [m]", m["final_error_norm"], 0.0014 if k in ("0.1", "1") else None,
+                                          "report: same 0.0004/0.0011/0.0014 for α = 0.1 and 1", None))
+    out.text = "\n".join(_seed002_intro(robot) + ["", table(
+        ["α [1/s]", "r²αJ_m joint 1 [N m s/rad]", "‖x̃(t_f)‖ [m]", "t_s 2 % [s]", "t_s 1 mm [s]", "max|q̇(t_f)|", "wrist travel [rad]"],
+        rows_t, fmt="{:.4g}"), "",
+        "Why the steady state does not change: b = αJ_m is *viscous* damping, a torque r²αJ_m q̇ that vanishes at rest, so",
+        "the equilibrium J_pᵀ K_p x̃ = 0 (g compensated) is the same for every α: x̃ = 0 for a full-rank J_p. α changes the",
+        "transient. Small α leaves the 3-dimensional null space of the position task (the wrist, whose orientation is not",
+        "controlled) almost undamped: the wrist keeps turning, couples back into the position and the error decays slowly",
+        "and not monotonically. Moderate α damps that self-motion and settles fastest. Large α makes the joints so viscous",
+        "(r²αJ_m ≫ the PD's J_pᵀK_vJ_p) that the motion becomes overdamped and the settling time grows with α: a run",
+        "that stops early then shows an apparent 'steady-state' error that is only an unfinished transient. Coulomb",
+        "friction (not modelled by b = αJ) would, in contrast, leave a true steady-state error (a dead band).",
+        "(The simulator does not model joint limits: the wrist travel column shows how far the free wrist turns.)",
+    ])
+    return out
