@@ -330,3 +330,13 @@ def test_bad_inputs_name_the_problem(robots):
         kin.fk(robot, np.zeros(6), "no_such_frame")
     with pytest.raises(UnknownNameError, match="DH arm"):
         kin.dh_frames(robots["ur5"], np.zeros(6))
+
+
+def test_rrr_analytical_jacobian_angular_rows_are_constant(robots, rng):
+    """With ϑ ≡ π/2 and φ ≡ θ1 (z_4 horizontal), T(φ)⁻¹ ω gives φ̇ = θ̇1, ϑ̇ = 0, ψ̇ = θ̇2 + θ̇3: the
+    report's J_A (§1.5.2), whose cos(φ − θ1)/sin ϑ entries are then 1 and cos ϑ/sin ϑ entries 0."""
+    robot = robots["rrr"]
+    for q, _ in random_states(robot, rng, 30):
+        JA = kin.analytical_jacobian(robot, q)
+        np.testing.assert_allclose(JA[3:], [[1, 0, 0], [0, 0, 0], [0, 1, 1]], atol=1e-12)
+        np.testing.assert_allclose(JA[:3], rrr_jacobian_printed(*q)[:3], atol=1e-12)
