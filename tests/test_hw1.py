@@ -55,6 +55,7 @@ def test_hw1_singular_configuration_warns():
     assert len(out.metrics["ik"]["solutions"]) == 1  # the elbow pair coincides; the other branch is out of reach
 
 
+@pytest.mark.filterwarnings("ignore:irb1600 IK")
 def test_hw1_out_of_limits_q_warns():
     robot = acs.load("irb1600")
     q = [0.0, 0.0, 2.0, 0.0, 1.0, 0.0]  # J3 above +65°

@@ -264,6 +264,7 @@ def test_irb1600_wrist_singularity(robots):
     check_solutions(robot, res, T[:3, 3], T, q)
 
 
+@pytest.mark.filterwarnings("ignore:irb1600 IK. 2 of 4")
 def test_irb1600_shoulder_singularity(robots):
     robot = robots["irb1600"]
     T = np.eye(4)
@@ -275,6 +276,7 @@ def test_irb1600_shoulder_singularity(robots):
     check_solutions(robot, res, T[:3, 3], T, np.array([0.4, 0, 0, 0, 0, 0]))
 
 
+@pytest.mark.filterwarnings("ignore:irb1600 IK. wrist centre on the axis")
 def test_irb1600_outside_joint_limits_gives_reason_and_warning(robots):
     robot = robots["irb1600"]
     T = np.eye(4)  # flange at the base origin: reachable only with J2, J5 out of range
@@ -304,6 +306,7 @@ def test_irb1600_limit_filter_warns(robots):
     ("rpr", [0.0, 0.0, 0.15]),  # on joint 1's axis: w = 0 < 0.24
     ("rpr", [1.0, 0.0, 0.15]),
 ])
+@pytest.mark.filterwarnings("ignore:rrr IK. target on the axis")
 def test_unreachable_position_targets(robots, name, target):
     robot = robots[name]
     with pytest.warns(UserWarning, match="unreachable"):
