@@ -191,6 +191,18 @@ class Plant:
             return pin.aba(self.model, self.data, q, v, tau, self._joint_forces(w))
         return pin.aba(self.model, self.data, q, v, tau)
 
+    def _fast_acceleration(self) -> Callable[[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+                                             NDArray[np.float64]]:
+        """``acc(t, q, v, tau)`` for the integrator: :meth:`acceleration` without its branches when the
+        plant is plain rigid-body dynamics (or has only viscous friction)."""
+        model, data, aba = self.model, self.data, pin.aba
+        if self.has_wrench or self.has_coulomb:
+            return self.acceleration
+        if self.has_friction:
+            viscous = self.viscous
+            return lambda t, q, v, tau: aba(model, data, q, v, tau - viscous * v)
+        return lambda t, q, v, tau: aba(model, data, q, v, tau)
+
     def energy(self, q: ArrayLike, v: ArrayLike) -> float:
         """Kinetic (links and rotors) plus potential energy [J]."""
         q = np.asarray(q, dtype=float)
@@ -389,20 +401,28 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     ref_kind = "joint"
 
     h = dt / substeps
-    acc = plant.acceleration
+    hh, h6, hh6 = 0.5 * h, h / 6.0, h * h / 6.0
+    acc = plant._fast_acceleration()
     has_wrench = plant.has_wrench
     rk4 = method == "rk4"
+    vmax2 = v_max * v_max
+    zero6 = np.zeros(6)
     status, message, fail_time, fail_joint = "ok", "", None, None
     last = N - 1
+    # the hot loop: every numpy call on a 6-vector costs ~0.3-1 µs, so the RK4 update is written with
+    # the fewest operations (q⁺ = q + h v + h²/6 (a1 + a2 + a3), from v2, v3, v4 eliminated) and the
+    # guards are single dot products (NaN and inf propagate into them); benchmarks/sim_speed.py
     for k in range(N):
         t = k * dt
-        wrench = plant.wrench(t, q, v) if has_wrench else np.zeros(6)
+        wrench = plant.wrench(t, q, v) if has_wrench else zero6
         ref = ref_fn(t)
         tau = np.asarray(controller(t, State(q, v, wrench), ref), dtype=float)
         if tau.shape != (n,):
             raise SimulationError(f"controller {type(controller).__name__} returned shape {tau.shape}, expected ({n},)")
-        Q[k] = q; V[k] = v; TAU[k] = tau; W[k] = wrench
-        if isinstance(ref, Reference):
+        Q[k] = q; V[k] = v; TAU[k] = tau
+        if has_wrench:
+            W[k] = wrench
+        if type(ref) is Reference or isinstance(ref, Reference):
             QR[k] = ref.q; VR[k] = ref.v; AR[k] = ref.a
         else:
             ref_kind = "pose"
@@ -410,40 +430,44 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
             XDR[k], _ = _pad6(ref.xd)
             if ref.force is not None:
                 FR[k], _ = _pad6(ref.force)
-        if not np.all(np.isfinite(tau)):
+        tt = float(tau.dot(tau))
+        if tt != tt or tt == math.inf:
             bad = int(np.flatnonzero(~np.isfinite(tau))[0])
             status, fail_time, fail_joint = "diverged", t, bad
             message = f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}"
             last = k
             break
-        A[k] = acc(t, q, v, tau)
+        a1 = A[k] = acc(t, q, v, tau)
         if k == N - 1:
             break
-        for s in range(substeps):
-            ts = t + s * h
+        for sub in range(substeps):
+            ts = t + sub * h
+            if sub:
+                a1 = acc(ts, q, v, tau)
             if rk4:
-                a1 = acc(ts, q, v, tau) if s else A[k]
-                q2 = q + 0.5 * h * v; v2 = v + 0.5 * h * a1
-                a2 = acc(ts + 0.5 * h, q2, v2, tau)
-                q3 = q + 0.5 * h * v2; v3 = v + 0.5 * h * a2
-                a3 = acc(ts + 0.5 * h, q3, v3, tau)
-                q4 = q + h * v3; v4 = v + h * a3
-                a4 = acc(ts + h, q4, v4, tau)
-                q = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-                v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+                v2 = v + hh * a1
+                a2 = acc(ts + hh, q + hh * v, v2, tau)
+                v3 = v + hh * a2
+                a3 = acc(ts + hh, q + hh * v2, v3, tau)
+                v4 = v + h * a3
+                a4 = acc(ts + h, q + h * v3, v4, tau)
+                s123 = a1 + a2 + a3
+                q = q + h * v + hh6 * s123
+                v = v + h6 * (s123 + a2 + a3 + a4)
             else:
-                a1 = acc(ts, q, v, tau) if s else A[k]
                 v = v + h * a1
                 q = q + h * v
-        vmax_now = float(np.max(np.abs(v)))
-        if not (np.all(np.isfinite(q)) and vmax_now <= v_max):
+        vv = float(v.dot(v))
+        if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
             bad_mask = ~np.isfinite(v) | ~np.isfinite(q) | (np.abs(v) > v_max)
-            bad = int(np.flatnonzero(bad_mask)[0])
-            status, fail_time, fail_joint = "diverged", (k + 1) * dt, bad
-            message = (f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
-                       f"(|q̇| = {abs(v[bad]):.3g} > v_max = {v_max:g}, or not finite); unstable gains or too large a step?")
-            last = k
-            break
+            if bad_mask.any():
+                bad = int(np.flatnonzero(bad_mask)[0])
+                status, fail_time, fail_joint = "diverged", (k + 1) * dt, bad
+                message = (f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
+                           f"(|q̇| = {abs(v[bad]):.3g} > v_max = {v_max:g}, or not finite); unstable gains or too "
+                           "large a step?")
+                last = k
+                break
     rows = slice(0, last + 1)
     Q, V, A, TAU = Q[rows], V[rows], A[rows], TAU[rows]
     QR, VR, AR, XR, XDR, FR, W = QR[rows], VR[rows], AR[rows], XR[rows], XDR[rows], FR[rows], W[rows]
@@ -461,7 +485,46 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
 
 
 def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """End-effector pose (p, ZYZ on a continuous branch) and rate (ṗ, φ̇) for every sample."""
+    """End-effector pose (p, ZYZ on a continuous branch) and rate (ṗ, φ̇) for every sample.
+
+    Pinocchio gives the frame placement and twist per sample; the ZYZ angles, their unwrapping and
+    φ̇ = T(φ)⁻¹ ω are computed for all samples at once. If any sample is at the ZYZ singularity
+    (sin ϑ ≈ 0) the sequential path (:func:`_pose_log_sequential`) is used for the whole run.
+    """
+    model, data, fid = robot.model, robot.new_data(), robot.ee_frame_id
+    N = Q.shape[0]
+    P = np.empty((N, 3))
+    R = np.empty((N, 3, 3))
+    LIN = np.empty((N, 3))
+    ANG = np.empty((N, 3))
+    fk, place, vel = pin.forwardKinematics, pin.updateFramePlacement, pin.getFrameVelocity
+    for k in range(N):
+        fk(model, data, Q[k], V[k])
+        T = place(model, data, fid)
+        P[k] = T.translation
+        R[k] = T.rotation
+        tw = vel(model, data, fid, _LWA)
+        LIN[k] = tw.linear
+        ANG[k] = tw.angular
+    s = np.hypot(R[:, 0, 2], R[:, 1, 2])
+    if N == 0 or np.any(s <= kin.ZYZ_SINGULAR_TOL * 1e3):
+        return _pose_log_sequential(robot, Q, V)
+    c = np.clip(R[:, 2, 2], -1.0, 1.0)
+    phi = np.column_stack([np.arctan2(R[:, 1, 2], R[:, 0, 2]), np.arctan2(s, c), np.arctan2(R[:, 2, 1], -R[:, 2, 0])])
+    phi = np.unwrap(phi, axis=0)  # the branch nearest the previous sample
+    X = np.hstack([P, phi])
+    ca, sa, cb, sb = np.cos(phi[:, 0]), np.sin(phi[:, 0]), np.cos(phi[:, 1]), np.sin(phi[:, 1])
+    # φ̇ = T(φ)⁻¹ ω in closed form: T = [[0, −sa, ca sb], [0, ca, sa sb], [1, 0, cb]]
+    wx, wy, wz = ANG[:, 0], ANG[:, 1], ANG[:, 2]
+    psi_dot = (ca * wx + sa * wy) / sb
+    theta_dot = -sa * wx + ca * wy
+    phi_dot = wz - cb * psi_dot
+    XD = np.column_stack([LIN, phi_dot, theta_dot, psi_dot])
+    return X, XD
+
+
+def _pose_log_sequential(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The per-sample version of :func:`_pose_log` (handles the ZYZ singularity sample by sample)."""
     model, data, fid = robot.model, robot.new_data(), robot.ee_frame_id
     N = Q.shape[0]
     X = np.empty((N, 6))

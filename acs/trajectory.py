@@ -222,6 +222,12 @@ class _Polynomial(Trajectory):
         k = np.arange(coeffs.shape[1])
         self._d1 = coeffs[:, 1:] * k[1:]  # derivative coefficients
         self._d2 = self._d1[:, 1:] * k[1:-1]
+        # zero-padded to the full width: q, q̇, q̈ are three dot products with one power vector
+        self._deg = coeffs.shape[1] - 1
+        self._d1_full = np.zeros_like(coeffs)
+        self._d1_full[:, :-1] = self._d1
+        self._d2_full = np.zeros_like(coeffs)
+        self._d2_full[:, :-2] = self._d2
         self._start = self._eval_at(0.0)
         self._end = self._eval_at(T)
 
@@ -252,13 +258,17 @@ class _Polynomial(Trajectory):
         return q, v, a
 
     def __call__(self, t: float) -> Reference:
+        # the simulator's hot path: one small matrix-vector product per quantity (~3 µs), not Horner
         s = t - self.t0
         if s < 0.0:
             return Reference(self._start[0].copy(), np.zeros(self.n), np.zeros(self.n))
         if s > self.duration:
             return Reference(self._end[0].copy(), np.zeros(self.n), np.zeros(self.n))
-        q, v, a = self._eval_at(s)
-        return Reference(q, v, a)
+        powers = [1.0]
+        for _ in range(self._deg):
+            powers.append(powers[-1] * s)
+        p = np.array(powers)
+        return Reference(self.coeffs.dot(p), self._d1_full.dot(p), self._d2_full.dot(p))
 
 
 def _endpoints(q0: ArrayLike, qf: ArrayLike, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
@@ -380,6 +390,20 @@ class _Trapezoidal(Trajectory):
         v = np.where(outside, 0.0, v)
         a = np.where(outside, 0.0, a)
         return q, v, a
+
+    def __call__(self, t: float) -> Reference:
+        s = t - self.t0
+        T, tb, vc, ac = self.duration, self.tb, self.v_cruise, self.accel
+        if s <= 0.0:
+            return Reference(self.q0.copy(), np.zeros(self.n), np.zeros(self.n))
+        if s >= T:
+            return Reference(self.qf.copy(), np.zeros(self.n), np.zeros(self.n))
+        if s < tb:
+            return Reference(self.q0 + (0.5 * s * s) * ac, s * ac, ac.copy())
+        if s > T - tb:
+            r = T - s
+            return Reference(self.qf - (0.5 * r * r) * ac, r * ac, -ac)
+        return Reference(self.q0 + (s - 0.5 * tb) * vc, vc.copy(), np.zeros(self.n))
 
 
 def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 3.0, t0: float = 0.0, robot=None,
