@@ -21,7 +21,7 @@ kept only if its residual is below ``tol``.
 
 ``ik_numeric(robot, target, q0)`` is damped least squares (Levenberg–Marquardt with an
 adaptive damping, joint limits by clamping and an active set) for any URDF, position-only or
-full pose, with optional random restarts.
+full pose, with seeded random restarts.
 
 Neither function returns NaN: an unreachable target gives an empty :class:`IKResult` with a
 ``reason`` (and a ``UserWarning``); solutions dropped for joint limits give a warning.
@@ -516,11 +516,11 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     """Damped least-squares IK with joint limits, for any serial URDF.
 
     Iterates ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` on the world-frame error ``e = [p* − p; log(R* Rᵀ)]``
-    (or its position part), with ``λ² = damping² · ‖e‖`` (Levenberg–Marquardt-like: small near
-    the solution, so convergence is quadratic), a backtracking step that never increases the
-    error, and the joint limits imposed by clamping plus an active set (a joint at a limit whose
-    step points outward is frozen for that iteration). If a start does not converge, up to
-    ``restarts`` random starts inside the limits are tried.
+    (or its position part) with ``λ² = damping² ‖e‖ μ`` (Levenberg–Marquardt: ``μ`` is raised ×10
+    until the step lowers ``‖e‖²`` and lowered ÷10 after a success, so convergence is quadratic
+    near the solution and robust far from it). Joint limits: the iterate is clamped, and a joint
+    at a limit whose step points outward is frozen for that iteration. If a start does not
+    converge, up to ``restarts`` random starts inside the limits are tried.
 
     Parameters
     ----------
@@ -540,7 +540,7 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     max_iter : int
         Iterations per start.
     damping : float
-        ``λ² = damping² ‖e‖``; larger is more robust near singularities, slower.
+        Scale of ``λ² = damping² ‖e‖ μ``; larger is more robust near singularities, slower.
     restarts : int
         Random restarts after a failed start.
     rng : Generator or int or None
