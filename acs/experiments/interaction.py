@@ -201,10 +201,10 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
                          m_ref={"rpr": 2.0, "irb1600": 40.0}.get(robot.name, 10.0))
     sc.single = lambda: PiecewiseTaskPath([xs, xA], [(0.0, 2.0)])
     sc.double = lambda: PiecewiseTaskPath([xs, xA, xs, xB], [(0.0, 1.5), (3.0, 4.0), (4.5, 6.0)])
-    sc.gap = min(0.05, below)
+    sc.gap = {"rpr": 0.01}.get(robot.name, min(0.05, below))
     sc.slide = np.array([0.5, -0.5, 0.0]) * below
     sc.ke_force = 1e4
-    sc.h_d = {"rpr": 20.0}.get(robot.name, 100.0)
+    sc.h_d = {"rpr": 50.0}.get(robot.name, 100.0)
     sc.q_contact = tc.task_ik(robot, xA, q0, task=rows)
     return _override(sc, opts)
 
