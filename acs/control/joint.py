@@ -291,7 +291,8 @@ class IndependentJoint:
         return self.motor_constant * kp
 
     def steady_state_error(self, q_d: ArrayLike, *, plant_robot: Robot | None = None) -> NDArray[np.float64]:
-        """Exact set-point error ``e`` solving ``K Kp(q_d − e) e = g(q_d − e)`` [rad].
+        """Exact set-point error ``e`` solving ``K Kp(q*) e = g(q_d − e)`` [rad], with ``q* = q_d − e``
+        (gains updated at q), ``q_d`` (gains at the reference) or the fixed configuration.
 
         ``plant_robot`` gives the true g (default: the controller's robot).
         """
@@ -301,7 +302,8 @@ class IndependentJoint:
 
         def residual(e: NDArray[np.float64]) -> NDArray[np.float64]:
             q = q_d - e
-            return self.stiffness(q) * e - np.array(pin.computeGeneralizedGravity(model, data, q))
+            k = self.stiffness(q if self.inertia_at == "q" else q_d)  # "q_d": gains at the target
+            return k * e - np.array(pin.computeGeneralizedGravity(model, data, q))
 
         return solve_steady_state(residual, np.zeros(self.n))
 
@@ -451,18 +453,18 @@ def perturbed_robot(robot: Robot, *, mass_scale: float | ArrayLike = 1.0, gravit
 
 
 def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.float64]], e0: ArrayLike, *,
-                       tol: float = 1e-13, max_iter: int = 50) -> NDArray[np.float64]:
-    """Newton's method on ``residual(e) = 0`` with a central-difference Jacobian.
+                       tol: float = 1e-13, max_iter: int = 100) -> NDArray[np.float64]:
+    """Damped Newton's method on ``residual(e) = 0`` (central-difference Jacobian, backtracking on ‖r‖).
 
     Raises
     ------
     InputValueError
-        No convergence (e.g. gains too low to hold the arm: no equilibrium near ``e0``).
+        No convergence (e.g. gains too low to hold the arm: no equilibrium reachable from ``e0``).
     """
     e = np.array(e0, dtype=float)
     n = e.size
+    r = residual(e)
     for _ in range(max_iter):
-        r = residual(e)
         if np.max(np.abs(r)) < tol * max(1.0, float(np.max(np.abs(e)))):
             return e
         J = np.empty((n, n))
@@ -471,14 +473,24 @@ def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.floa
             d = np.zeros(n)
             d[j] = h
             J[:, j] = (residual(e + d) - residual(e - d)) / (2 * h)
-        step = np.linalg.solve(J, -r)
-        e = e + step
-        if np.max(np.abs(step)) < 1e-15:
-            return e
-    r = residual(e)
+        try:
+            step = np.linalg.solve(J, -r)
+        except np.linalg.LinAlgError:
+            step = np.linalg.lstsq(J, -r, rcond=None)[0]
+        alpha, norm0 = 1.0, float(np.linalg.norm(r))
+        while alpha > 1e-6:
+            e_new = e + alpha * step
+            r_new = residual(e_new)
+            if np.linalg.norm(r_new) < (1 - 1e-4 * alpha) * norm0:
+                break
+            alpha *= 0.5
+        e, r = e_new, r_new
+        if np.max(np.abs(alpha * step)) < 1e-15:
+            break
     if np.max(np.abs(r)) < 1e-9:
         return e
-    raise InputValueError(f"steady state: Newton did not converge (residual {np.max(np.abs(r)):.3g})")
+    raise InputValueError(f"steady state: Newton did not converge (residual {np.max(np.abs(r)):.3g}); "
+                          "the gains may be too low to hold the arm near the target")
 
 
 def pd_steady_state_error(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, residual_gravity: float = 1.0,
@@ -500,18 +512,25 @@ def pd_steady_state_error(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, residu
 
 
 def inverse_dynamics_gravity_offset(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, gravity_scale: float = 0.95,
-                                    exact: bool = True, armature: ArrayLike | None = None) -> NDArray[np.float64]:
-    """Set-point offset of inverse dynamics with ĝ = s_g g: ``Kp e = (1 − s_g) B(q)⁻¹ g(q)``, q = q_d − e.
+                                    mass_matrix_scale: float = 1.0, exact: bool = True,
+                                    armature: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Set-point offset of inverse dynamics with B̂ = s_B B, ĝ = s_g g (true model otherwise).
 
-    With ``exact=False`` the first-order value ``(B(q_d) Kp)⁻¹ (1 − s_g) g(q_d)`` (Kp diagonal,
-    so ``Kp⁻¹ B⁻¹ = (B Kp)⁻¹``). ``armature`` is the plant's r² J_m (it enters B).
+    At rest the plant gives ``s_B B Kp e + s_g g = g``, so ``Kp e = ((1 − s_g)/s_B) B(q)⁻¹ g(q)``
+    with ``q = q_d − e`` (solved by Newton). With ``exact=False`` the first-order value
+    ``(B(q_d) Kp)⁻¹ ((1 − s_g)/s_B) g(q_d)`` (Kp diagonal, so ``Kp⁻¹ B⁻¹ = (B Kp)⁻¹``): for
+    s_B = 1, s_g = 0.95 this is the ``(B Kp)⁻¹ · 0.05 g`` of the issue. ``armature`` is the
+    plant's r² J_m (it enters B).
     """
     n = robot.nv
     kp = check_gain(kp, n, "kp", positive=True)
     q_d = robot.check_q(q_d, "q_d")
     arm = np.zeros(n) if armature is None else check_gain(armature, n, "armature")
     data = robot.new_data()
-    rho = 1.0 - gravity_scale
+    s_B = _check_scale(mass_matrix_scale, "mass_matrix_scale")
+    if s_B == 0:
+        raise InputValueError("mass_matrix_scale: must be positive for a set-point offset to exist")
+    rho = (1.0 - _check_scale(gravity_scale, "gravity_scale")) / s_B
 
     def offset_rhs(q: NDArray[np.float64]) -> NDArray[np.float64]:
         M = pin.crba(robot.model, data, q)  # includes robot.model.armature

@@ -1,0 +1,2 @@
+import sys; from acs.cli import main  # noqa: E702  seed 002 (b)-(e): IRB1600 PD + g, quintic, inverse dynamics, 0.95 g (see acs/experiments/joint_control.py)
+sys.exit(main(["seed002_jsid", *sys.argv[1:]]))
