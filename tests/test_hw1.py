@@ -43,6 +43,8 @@ def test_hw1_default_configuration(name, n_solutions):
         np.testing.assert_allclose(kin.fk(robot, s)[:3, 3], kin.fk(robot, q)[:3, 3], atol=1e-9)
     assert ik["max_residual"] < 1e-9
     assert not m["singular"] and m["ta_ja_minus_j"] < 1e-12
+    J = np.array(m["jacobian"])[: 3 if robot.nq <= 3 else 6]
+    assert m["manipulability"] == pytest.approx(math.sqrt(np.linalg.det(J @ J.T)), rel=1e-9)
     # readable tables
     assert "DH table" in out.text and "FK residual" in out.text
 

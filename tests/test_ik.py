@@ -383,6 +383,19 @@ def test_numeric_position_only_and_agrees_with_closed_form(robots, rng):
             assert contains(closed.solutions, num.solutions[0], atol=1e-6)
 
 
+def test_numeric_position_only_on_a_six_dof_arm(robots, rng):
+    robot = robots["irb1600"]
+    for i in range(10):
+        q = robot.random_q(rng, margin=0.02)
+        p = kin.fk(robot, q)[:3, 3]
+        res = ik_numeric(robot, p, rng=i, warn=False)
+        assert res.mode == "position" and len(res) == 1
+        assert np.linalg.norm(kin.fk(robot, res.solutions[0])[:3, 3] - p) < 1e-9
+    T = kin.fk(robot, robot.random_q(rng))
+    res = ik_numeric(robot, T, position_only=True, warn=False)
+    assert res.mode == "position" and res.position_errors[0] < 1e-9 and res.residuals[0] == res.position_errors[0]
+
+
 def test_numeric_irb1600_solution_is_among_the_closed_form_ones(robots, rng):
     robot = robots["irb1600"]
     for i in range(20):

@@ -314,8 +314,10 @@ def hw1(robot_name: str, opts: Options) -> Output:
         text.append("analytical Jacobian J_A (rows ṗ, ZYZ rates φ̇ ϑ̇ ψ̇):")
         text.append(fmt_matrix(JA))
         label = "position rows of J" if robot.nq <= 3 else "J"
+        # Yoshikawa's √det(J Jᵀ) = product of the singular values (also when J has fewer columns than rows)
+        manip = float(np.prod(sv))
         text.append(f"  smallest singular value of the {label}: {sigma_min:.4g}; manipulability "
-                    f"{kin.manipulability(robot, q, rows=rows_used):.4g}")
+                    f"(product of the singular values) {manip:.4g}")
         singular = sigma_min < SINGULAR_SIGMA
         if singular:
             warnings.warn(f"{robot.name}: J is singular at q = {fmt_vector(q)} (σ_min = {sigma_min:.2e})",
@@ -323,6 +325,7 @@ def hw1(robot_name: str, opts: Options) -> Output:
         metrics["jacobian"] = J.tolist()
         metrics["analytical_jacobian"] = JA.tolist()
         metrics["sigma_min"] = sigma_min
+        metrics["manipulability"] = manip
         metrics["singular"] = singular
         metrics["zyz_singular"] = bool(abs(math.sin(x[4])) < 1e-3)
 
