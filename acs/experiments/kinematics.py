@@ -97,13 +97,18 @@ def dh_table_rows(robot: Robot) -> list[dict[str, Any]]:
         else:
             k += 1
             var = f"q{k}"
-        theta = f"{var} + {r.theta:.4f}" if r.joint == "revolute" and abs(r.theta) > 1e-12 else (
-            var if r.joint == "revolute" else fmt_num(r.theta))
-        d = f"{var} + {r.d:.4f}" if r.joint == "prismatic" and abs(r.d) > 1e-12 else (
-            var if r.joint == "prismatic" else fmt_num(r.d))
+        theta = _with_offset(var, r.theta) if r.joint == "revolute" else fmt_num(r.theta)
+        d = _with_offset(var, r.d) if r.joint == "prismatic" else fmt_num(r.d)
         rows.append({"row": f"{i - 1}-{i}", "joint": r.joint, "a": r.a, "alpha": r.alpha, "d": r.d, "theta": r.theta,
                      "a_text": fmt_num(r.a), "alpha_text": fmt_num(r.alpha), "d_text": d, "theta_text": theta})
     return rows
+
+
+def _with_offset(var: str, offset: float) -> str:
+    """``q2 − 1.5708``, ``q2 + 0.3000`` or ``q2``."""
+    if abs(offset) < 1e-12:
+        return var
+    return f"{var} {'−' if offset < 0 else '+'} {abs(offset):.4f}"
 
 
 def joint_frames(robot: Robot, q: np.ndarray) -> tuple[list[str], list[np.ndarray]]:
@@ -245,6 +250,11 @@ def hw1(robot_name: str, opts: Options) -> Output:
                                   [[r["row"], r["joint"], r["a_text"], r["alpha_text"], r["d_text"], r["theta_text"]]
                                    for r in rows]))
             metrics["dh_table"] = [{k: r[k] for k in ("row", "joint", "a", "alpha", "d", "theta")} for r in rows]
+            E = np.array(robot.definition.ee, dtype=float)
+            metrics["ee_in_last_dh_frame"] = E.tolist()
+            if not np.allclose(E, np.eye(4)):
+                text.append(f"end-effector frame in DH frame {len(rows)}:")
+                text.append(fmt_matrix(E, indent="    "))
         else:
             text.append(f"no DH table: {robot.urdf_path} is a plain URDF; its joints:")
             jrows = [[robot.model.names[i + 1], t, fmt_num(lo), fmt_num(hi)]
@@ -338,6 +348,7 @@ def hw1(robot_name: str, opts: Options) -> Output:
         if robot.definition is not None and robot.definition.name == "irb1600":
             text.append("")
             text.extend(_seed002_text(robot, out))
+            metrics["seed002"] = out.results["seed002"]
 
         if opts.symbolic:
             text.append("")
