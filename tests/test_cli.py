@@ -107,8 +107,14 @@ def test_non_finite_q_exits_2(capsys):
     assert code == 2 and "--q" in err and "not finite" in err
 
 
+def acs_command() -> list[str]:
+    """The installed ``acs`` console script next to this Python, else ``python -m acs``."""
+    script = Path(sys.executable).parent / "acs"
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "acs"]
+
+
 def test_hw1_rrr_end_to_end_in_a_subprocess():
-    proc = subprocess.run([sys.executable, "-m", "acs", "hw1", "--robot", "rrr"], capture_output=True, text=True,
+    proc = subprocess.run([*acs_command(), "hw1", "--robot", "rrr"], capture_output=True, text=True,
                           env=ENV, cwd=REPO, timeout=120)
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout
