@@ -373,9 +373,14 @@ def _turn_variants(robot: Robot, q: NDArray[np.float64], q_ref: NDArray[np.float
             choices.append([qj] if lo[j] - 1e-9 <= qj <= hi[j] + 1e-9 else [])
             continue
         base = _wrap(qj)
+        if not (math.isfinite(lo[j]) and math.isfinite(hi[j])) or hi[j] - lo[j] > 8 * TWO_PI:
+            # unlimited (continuous) joint: the multiple nearest q_ref, else the principal value
+            k = round((q_ref[j] - base) / TWO_PI) if q_ref is not None else 0
+            choices.append([base + k * TWO_PI])
+            continue
         kmin = math.ceil((lo[j] - 1e-9 - base) / TWO_PI)
         kmax = math.floor((hi[j] + 1e-9 - base) / TWO_PI)
-        cands = [base + k * TWO_PI for k in range(kmin, kmax + 1)] if kmax - kmin < 100 else []
+        cands = [base + k * TWO_PI for k in range(kmin, kmax + 1)]
         if not cands:
             choices.append([])
             continue
