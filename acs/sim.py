@@ -345,6 +345,31 @@ def _pad6(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_
     return out, mask
 
 
+def _torque_failure(tau: NDArray[np.float64], t: float) -> tuple[str, str, float, int]:
+    bad = int(np.flatnonzero(~np.isfinite(tau))[0])
+    return "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad
+
+
+def _rk4_tables(h: float) -> tuple[NDArray[np.float64], ...]:
+    """Classical RK4 for q̈ = f(q, q̇) as linear maps of ``Z = [q, v, a1, a2, a3, a4]`` (rows).
+
+    Stage k evaluates ``a_k = f(q_k, v_k)`` with ``(q_k, v_k) = C_k Z``::
+
+        q2 = q + h/2 v,              v2 = v + h/2 a1
+        q3 = q + h/2 v2 = q + h/2 v + h²/4 a1,   v3 = v + h/2 a2
+        q4 = q + h v3  = q + h v + h²/2 a2,      v4 = v + h a3
+        q⁺ = q + h/6 (v + 2 v2 + 2 v3 + v4) = q + h v + h²/6 (a1 + a2 + a3)
+        v⁺ = v + h/6 (a1 + 2 a2 + 2 a3 + a4)
+    """
+    hh = 0.5 * h
+    C2 = np.zeros((2, 6)); C2[0, 0] = 1; C2[0, 1] = hh; C2[1, 1] = 1; C2[1, 2] = hh
+    C3 = np.zeros((2, 6)); C3[0, 0] = 1; C3[0, 1] = hh; C3[0, 2] = hh * hh; C3[1, 1] = 1; C3[1, 3] = hh
+    C4 = np.zeros((2, 6)); C4[0, 0] = 1; C4[0, 1] = h; C4[0, 3] = h * hh; C4[1, 1] = 1; C4[1, 4] = h
+    CF = np.zeros((2, 6)); CF[0, 0] = 1; CF[0, 1] = h; CF[0, 2:5] = h * h / 6.0
+    CF[1, 1] = 1; CF[1, 2:6] = (h / 6.0) * np.array([1.0, 2.0, 2.0, 1.0])
+    return C2, C3, C4, CF
+
+
 def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLike | None = None,
              reference: Any, t_final: float, dt: float, substeps: int = 1, method: str = "rk4",
              v_max: float = 1e3, name: str = "", log_pose: bool = True) -> Result:
@@ -401,7 +426,9 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     ref_kind = "joint"
 
     h = dt / substeps
-    hh, h6, hh6 = 0.5 * h, h / 6.0, h * h / 6.0
+    hh = 0.5 * h
+    Z = np.zeros((6, n))
+    C2, C3, C4, CF = _rk4_tables(h)
     acc = plant._fast_acceleration()
     has_wrench = plant.has_wrench
     rk4 = method == "rk4"
@@ -409,9 +436,10 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     zero6 = np.zeros(6)
     status, message, fail_time, fail_joint = "ok", "", None, None
     last = N - 1
-    # the hot loop: every numpy call on a 6-vector costs ~0.3-1 µs, so the RK4 update is written with
-    # the fewest operations (q⁺ = q + h v + h²/6 (a1 + a2 + a3), from v2, v3, v4 eliminated) and the
-    # guards are single dot products (NaN and inf propagate into them); benchmarks/sim_speed.py
+    # the hot loop: every numpy call on a 6-vector costs ~0.3-1 µs, so RK4 is written as four 2×6
+    # matrix products on the stacked Z = [q, v, a1, a2, a3, a4] (see _rk4_tables) instead of ~23
+    # vector operations, and the guards are single dot products (NaN and inf propagate into them).
+    # benchmarks/sim_speed.py measures the result against a bare loop and MuJoCo.
     for k in range(N):
         t = k * dt
         wrench = plant.wrench(t, q, v) if has_wrench else zero6
@@ -430,36 +458,38 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
             XDR[k], _ = _pad6(ref.xd)
             if ref.force is not None:
                 FR[k], _ = _pad6(ref.force)
-        tt = float(tau.dot(tau))
-        if tt != tt or tt == math.inf:
-            bad = int(np.flatnonzero(~np.isfinite(tau))[0])
-            status, fail_time, fail_joint = "diverged", t, bad
-            message = f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}"
-            last = k
-            break
-        a1 = A[k] = acc(t, q, v, tau)
+        a1 = A[k] = acc(t, q, v, tau)  # a non-finite τ shows up in a1, then in v: one guard below
         if k == N - 1:
+            tt = float(tau.dot(tau))
+            if tt != tt or tt == math.inf:
+                status, message, fail_time, fail_joint = _torque_failure(tau, t)
             break
         for sub in range(substeps):
             ts = t + sub * h
             if sub:
                 a1 = acc(ts, q, v, tau)
             if rk4:
-                v2 = v + hh * a1
-                a2 = acc(ts + hh, q + hh * v, v2, tau)
-                v3 = v + hh * a2
-                a3 = acc(ts + hh, q + hh * v2, v3, tau)
-                v4 = v + h * a3
-                a4 = acc(ts + h, q + h * v3, v4, tau)
-                s123 = a1 + a2 + a3
-                q = q + h * v + hh6 * s123
-                v = v + h6 * (s123 + a2 + a3 + a4)
+                # Z = [q, v, a1, a2, a3, a4]; each stage's (q, v) and the update are one 2×6 product
+                Z[0] = q; Z[1] = v; Z[2] = a1
+                S = C2.dot(Z)
+                Z[3] = acc(ts + hh, S[0], S[1], tau)
+                S = C3.dot(Z)
+                Z[4] = acc(ts + hh, S[0], S[1], tau)
+                S = C4.dot(Z)
+                Z[5] = acc(ts + h, S[0], S[1], tau)
+                S = CF.dot(Z)
+                q = S[0]; v = S[1]
             else:
                 v = v + h * a1
                 q = q + h * v
         vv = float(v.dot(v))
         if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
             bad_mask = ~np.isfinite(v) | ~np.isfinite(q) | (np.abs(v) > v_max)
+            if not np.all(np.isfinite(tau)):  # the controller's torque was the cause
+                status, message, fail_time, fail_joint = _torque_failure(tau, t)
+                A[k] = np.nan
+                last = k
+                break
             if bad_mask.any():
                 bad = int(np.flatnonzero(bad_mask)[0])
                 status, fail_time, fail_joint = "diverged", (k + 1) * dt, bad

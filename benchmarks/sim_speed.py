@@ -15,8 +15,10 @@ with ``Kp = ωn² diag B(q0)``, ``Kd = 2 ωn diag B(q0)`` (PD) or ``Kp = ωn²``
                    t, q, v, a, τ and the reference; ``log_pose=False`` (the end-effector pose log is a
                    post-pass, timed separately as ``acs + pose log``).
 ``acs (minimal)``  the same simulator with the in-file controller the other rows use.
-``bare``           a hand-written loop: the in-file controller, RK4 on ``pin.aba``, q, v, τ logged —
-                   the floor for a Python loop on Pinocchio.
+``bare loop``      a hand-written loop: the in-file controller, RK4 on ``pin.aba`` written as four
+                   2×6 matrix products (the form acs.sim uses), q, v, τ logged — the floor for a
+                   Python loop on Pinocchio. ``bare loop, vector RK4`` is the textbook form with ~23
+                   vector operations per step (what acs.sim did first).
 ``MuJoCo``         the same URDF loaded by MuJoCo (meshes, collisions stripped; contacts and limits
                    disabled), ``integrator = RK4``, ``timestep = 1 ms``, the in-file (Pinocchio)
                    controller called from Python before each ``mj_step``, τ through ``qfrc_applied``.
@@ -26,7 +28,7 @@ with ``Kp = ωn² diag B(q0)``, ``Kd = 2 ωn diag B(q0)`` (PD) or ``Kp = ωn²``
 ``RTB fdyn``       ``robot.fdyn`` as the toolbox intends it (SciPy RK45, ``max_step = 1 ms``, the
                    torque function called at every stage — no zero-order hold). Shorter horizon, scaled.
 
-Each row reports wall time per control step and the real-time factor (simulated / wall time); the
+Each row reports CPU time (``time.process_time``: the machine is shared) per control step and the real-time factor (simulated / wall time); the
 ``vs bare`` column is the ratio to the bare loop; ``Δq`` is the final-configuration difference to
 the bare loop (the same computation must give the same answer).
 """
@@ -120,8 +122,45 @@ def run_acs(robot, law, traj, q0, T, *, minimal: bool, log_pose: bool = False):
     return wall, res.q[-1]
 
 
+def run_bare_matrix(robot, law, traj, q0, T):
+    """The Python floor: RK4 on pin.aba as four 2×6 products on Z = [q, v, a1..a4] (acs.sim's form),
+    ZOH, the in-file controller, q, v, τ logged."""
+    from acs.sim import _rk4_tables
+
+    kp, kd = gains(robot, law, q0)
+    f = minimal_controller(robot, law, kp, kd)
+    model, data = robot.model, robot.model.createData()
+    aba = pin.aba
+    steps = int(round(T / DT))
+    n = robot.nv
+    Q = np.empty((steps + 1, n)); V = np.empty((steps + 1, n)); TAU = np.empty((steps + 1, n))
+    q, v = q0.copy(), np.zeros(n)
+    C2, C3, C4, CF = _rk4_tables(DT)
+    Z = np.zeros((6, n))
+    t0 = time.process_time()
+    for k in range(steps + 1):
+        ref = traj(k * DT)
+        tau = f(q, v, ref.q, ref.v, ref.a)
+        Q[k] = q; V[k] = v; TAU[k] = tau
+        if k == steps:
+            break
+        Z[0] = q; Z[1] = v
+        Z[2] = aba(model, data, q, v, tau)
+        S = C2.dot(Z)
+        Z[3] = aba(model, data, S[0], S[1], tau)
+        S = C3.dot(Z)
+        Z[4] = aba(model, data, S[0], S[1], tau)
+        S = C4.dot(Z)
+        Z[5] = aba(model, data, S[0], S[1], tau)
+        S = CF.dot(Z)
+        q = S[0]; v = S[1]
+    wall = time.process_time() - t0
+    return wall, q
+
+
 def run_bare(robot, law, traj, q0, T):
-    """The Python floor: RK4 on pin.aba, ZOH, the in-file controller, q, v, τ logged."""
+    """A plain hand-written loop: RK4 on pin.aba with vector operations, ZOH, the in-file controller,
+    q, v, τ logged."""
     kp, kd = gains(robot, law, q0)
     f = minimal_controller(robot, law, kp, kd)
     model, data = robot.model, robot.model.createData()
@@ -268,6 +307,62 @@ def run_rtb_fdyn(robot, law, traj, q0, T, bot):
     return time.process_time() - t0, np.asarray(out.q)[-1]
 
 
+# ----------------------------------------------------------------------------- where the time goes
+
+
+def breakdown(robot, m=None, number: int = 20000) -> list[tuple[str, float]]:
+    """CPU µs per call of the pieces of one control step (IRB1600-sized arrays)."""
+    import timeit
+
+    from acs.control.base import State
+
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(0)
+    q, v, tau = robot.random_q(rng), rng.normal(size=robot.nv), rng.normal(size=robot.nv)
+    q0, qf = STARTS[robot.name]
+    traj = tr.quintic(q0, qf, 2.0)
+    kp, kd = gains(robot, "pd_g", q0)
+    f = minimal_controller(robot, "pd_g", kp, kd)
+    ctrl = PDGravity(robot, kp, kd)
+    ref = traj(0.7)
+    h, hh, h6, hh6 = DT, 0.5 * DT, DT / 6, DT * DT / 6
+    aba = pin.aba
+
+    def rk4_arith():
+        a1 = a2 = a3 = a4 = tau
+        v2 = v + hh * a1
+        _ = q + hh * v
+        v3 = v + hh * a2
+        _ = q + hh * v2
+        _ = v + h * a3
+        _ = q + h * v3
+        s = a1 + a2 + a3
+        _ = q + h * v + hh6 * s
+        _ = v + h6 * (s + a2 + a3 + a4)
+        return v3
+
+    g = {"aba": aba, "model": model, "data": data, "q": q, "v": v, "tau": tau, "traj": traj, "f": f, "ref": ref,
+         "ctrl": ctrl, "State": State, "rk4_arith": rk4_arith}
+    items = [("pin.aba (one call)", "aba(model, data, q, v, tau)"),
+             ("RK4 numpy arithmetic (23 ops)", "rk4_arith()"),
+             ("reference traj(t) (quintic)", "traj(0.7)"),
+             ("minimal PD+g controller", "f(q, v, ref.q, ref.v, ref.a)"),
+             ("acs PDGravity controller", "ctrl(0.0, State(q, v), ref)"),
+             ("State(q, v, w) record", "State(q, v, tau)")]
+    if m is not None:
+        import mujoco
+
+        d = mujoco.MjData(m)
+        d.qpos[:] = q
+        g.update({"mujoco": mujoco, "m": m, "d": d})
+        items.append(("mujoco.mj_step (RK4: 4 stages in C)", "mujoco.mj_step(m, d); d.qpos[:] = q; d.qvel[:] = v"))
+    out = []
+    for label, stmt in items:
+        t = min(timeit.repeat(stmt, globals=g, number=number, repeat=3, timer=time.process_time)) / number * 1e6
+        out.append((label, t))
+    return out
+
+
 # ----------------------------------------------------------------------------- driver
 
 
@@ -327,8 +422,10 @@ def main(argv=None) -> int:
                          "models.DH.UR5 has different inertial parameters)")
         for law in ("pd_g", "inverse_dynamics"):
             label = f"{robot_name} {'PD+g' if law == 'pd_g' else 'inv. dyn.'}"
-            bare_wall, q_bare = best_of(lambda: run_bare(robot, law, traj, q0, T), args.repeat)
-            entries = [("bare Pinocchio loop", bare_wall, steps, q_bare)]
+            bare_wall, q_bare = best_of(lambda: run_bare_matrix(robot, law, traj, q0, T), args.repeat)
+            entries = [("bare loop (the floor)", bare_wall, steps, q_bare)]
+            w, q = best_of(lambda: run_bare(robot, law, traj, q0, T), args.repeat)
+            entries.append(("bare loop, vector RK4", w, steps, q))
             w, q = best_of(lambda: run_acs(robot, law, traj, q0, T, minimal=False), args.repeat)
             entries.append(("acs.sim + acs.control", w, steps, q))
             w, q = best_of(lambda: run_acs(robot, law, traj, q0, T, minimal=True), args.repeat)
@@ -353,6 +450,8 @@ def main(argv=None) -> int:
                              float(np.abs(q_end - q_bare).max())))
             sys.stdout.flush()
 
+    robot = load(args.robots[0])
+    parts = breakdown(robot, mujoco_model(robot) if have_mujoco else None)
     hdr = ("case", "implementation", "µs / step", "real-time ×", "vs bare", "Δq [rad]")
     if args.markdown:
         print("| " + " | ".join(hdr) + " |")
@@ -369,6 +468,10 @@ def main(argv=None) -> int:
           "loop's short run).")
     for n in notes:
         print(n)
+    print()
+    print(f"where the time goes ({robot.name}, CPU µs per call):")
+    for label, t in parts:
+        print(f"  {label:40} {t:7.2f}")
     import platform
 
     print(f"python {platform.python_version()}, pinocchio {pin.__version__}, numpy {np.__version__}"

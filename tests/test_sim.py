@@ -350,3 +350,16 @@ def test_link1_viscous_damping_free_decay_matches_ode():
         -G_GRAVITY * math.sin(0.7) / I_JOINT, rel=1e-9)
     undamped = simulate(plant, Zero(1), q0=[q0], v0=[0.5], reference=_rest([q0]), t_final=3.0, dt=1e-3, log_pose=False)
     assert np.abs(undamped.q[:, 0] - res.q[:, 0]).max() > 0.1
+
+
+def test_pose_log_matches_kinematics(irb):
+    """Result.x is (p, ZYZ) on a continuous branch and Result.xd = J_A(q) q̇ (vectorised post-pass)."""
+    res = simulate(Plant(irb, joint_friction=False), Recorder(6, 30.0), q0=Q0, v0=V0, reference=_rest(Q0),
+                   t_final=0.5, dt=0.01)
+    for k in (0, 17, 50):
+        x = kin.pose_vector(irb, res.q[k])
+        np.testing.assert_allclose(res.x[k, :3], x[:3], atol=1e-12)
+        # same rotation (the logged angles may differ by 2π: continuous branch)
+        np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.rotation_from_zyz(x[3:]), atol=1e-12)
+        np.testing.assert_allclose(res.xd[k], kin.analytical_jacobian(irb, res.q[k]) @ res.v[k], rtol=1e-9, atol=1e-9)
+    assert np.abs(np.diff(res.x[:, 3:], axis=0)).max() < np.pi  # no 2π jumps
