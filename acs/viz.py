@@ -403,6 +403,17 @@ def _add_arm(b: _Builder, prefix: str, parts: list[_Part], joint_T: NDArray, *, 
         b.set_transform(node, part.placement)
 
 
+#: field of view of meshcat's default camera, vertical [deg]
+CAMERA_FOV = 75.0
+
+
+def camera_offset(radius: float) -> NDArray[np.float64]:
+    """Where the camera sits relative to the framed sphere's centre [m, world axes]; it looks at the centre, z up."""
+    direction = np.array([1.0, -1.35, 0.75])
+    direction /= np.linalg.norm(direction)
+    return direction * radius / math.sin(math.radians(CAMERA_FOV / 2)) * 1.4
+
+
 def _frame_camera(b: _Builder, center: NDArray, radius: float) -> None:
     """Frame the camera on the sphere (``center``, ``radius``) [m, world].
 
@@ -413,9 +424,7 @@ def _frame_camera(b: _Builder, center: NDArray, radius: float) -> None:
     shift = _translation(*(-np.asarray(center, float)))
     for node in ("/meshcat", "/Grid", "/Axes"):
         b.set_transform(node, shift)
-    direction = np.array([1.0, -1.35, 0.75])
-    direction /= np.linalg.norm(direction)
-    offset = direction * radius / math.sin(math.radians(75.0 / 2)) * 1.4
+    offset = camera_offset(radius)
     # the camera lives in meshcat's y-up "rotated" node: world (x, y, z) -> rotated (x, z, -y)
     b.set_property("/Cameras/default/rotated/<object>", "position",
                    [float(offset[0]), float(offset[2]), float(-offset[1])])
