@@ -147,14 +147,42 @@ class SymbolicArm:
             self._cache[key] = build()
         return self._cache[key]
 
+    def _exact_values(self) -> dict[sp.Symbol, sp.Rational]:
+        return {s: sp.Rational(repr(v)) for s, v in self.values.items()}
+
     def evaluate(self, expr: Any, *, simplify: bool = True) -> Any:
-        """``expr`` with the definition's parameter values substituted (floats, q kept symbolic)."""
-        subs = {s: sp.Float(v) for s, v in self.values.items()}
-        out = sp.sympify(expr).xreplace(subs)
+        """``expr`` with the definition's parameter values substituted (q kept symbolic).
+
+        The values go in as exact rationals (the decimal expansion of each float), so that
+        sin² + cos² and the other cancellations are exact; the result is shown in floats.
+        """
+        out = sp.sympify(expr).xreplace(self._exact_values())
         if simplify:
             f = lambda e: sp.trigsimp(sp.expand(e))  # noqa: E731
             out = out.applyfunc(f) if isinstance(out, sp.MatrixBase) else f(out)
-        return out
+        return _tidy(out)
+
+    def closed_forms(self) -> dict[str, Any]:
+        """U, g, B, C, T with the definition's values: the homeworks' printed closed forms.
+
+        Faster than ``evaluate`` of each parametric form: B is simplified once with exact
+        values and C is differentiated from that simplified B. Cached.
+        """
+
+        def build() -> dict[str, Any]:
+            vals = self._exact_values()
+            n = len(self.q)
+            U = sp.trigsimp(sp.expand(self.potential_energy().xreplace(vals)))
+            g = sp.Matrix([sp.trigsimp(sp.diff(U, s)) for s in self.q])
+            B = self.mass_matrix().xreplace(vals).applyfunc(lambda e: sp.trigsimp(sp.expand(e)))
+            dB = [[[sp.diff(B[i, j], self.q[k]) for k in range(n)] for j in range(n)] for i in range(n)]
+            C = sp.Matrix(n, n, lambda i, j: sp.expand(sum(
+                sp.Rational(1, 2) * (dB[i][j][k] + dB[i][k][j] - dB[j][k][i]) * self.qd[k] for k in range(n))))
+            qd = sp.Matrix(self.qd)
+            T = sp.expand((qd.T * B * qd)[0, 0] / 2)
+            return {"U": _tidy(U), "g": _tidy(g), "B": _tidy(B), "C": _tidy(C), "T": _tidy(T)}
+
+        return self._cached("closed_forms", build)
 
     def numeric(self, expr: Any, q: Sequence[float], qd: Sequence[float] | None = None) -> np.ndarray:
         """Value of ``expr`` at the definition's parameters and the joint state ``(q, q̇)``."""
@@ -275,14 +303,14 @@ class SymbolicArm:
                                                        sp.Integer(0))))
 
     def mass_matrix(self) -> sp.Matrix:
-        """B(q) = Σ m Jpᵀ Jp + Joᵀ R I Rᵀ Jo (n×n), parametric, expanded."""
+        """B(q) = Σ m Jpᵀ Jp + Joᵀ R I Rᵀ Jo (n×n), parametric, expanded (not trigsimp-ed: slow with symbols)."""
 
         def build() -> sp.Matrix:
             n = len(self.q)
             B = sp.zeros(n, n)
             for m, _, Iw, Jp, Jo, _ in self.com_jacobians():
                 B += m * Jp.T * Jp + Jo.T * Iw * Jo
-            return B.applyfunc(lambda e: sp.trigsimp(sp.expand(e))) if self.simplify else B
+            return B.applyfunc(sp.expand)
 
         return self._cached("B", build)
 
@@ -318,13 +346,37 @@ class SymbolicArm:
         qd = sp.Matrix(self.qd)
         return self._cached("T", lambda: sp.expand((qd.T * self.mass_matrix() * qd)[0, 0] / 2))
 
-    def summary(self, *, numeric: bool = True) -> dict[str, sp.Expr]:
-        """The closed forms a homework prints (``numeric``: with the definition's values)."""
-        out: dict[str, Any] = {"H": self.frames()[-1], "J": self.jacobian(), "U": self.potential_energy(),
-                               "g": self.gravity(), "B": self.mass_matrix()}
+    def summary(self, *, numeric: bool = True) -> dict[str, Any]:
+        """The closed forms a homework prints: H_n^0, J, U, g, B (``numeric``: with the definition's values)."""
         if numeric:
-            out = {k: (v if k in {"H", "J"} else self.evaluate(v)) for k, v in out.items()}
-        return out
+            cf = self.closed_forms()
+            return {"H": self.frames()[-1], "J": self.jacobian(), "U": cf["U"], "g": cf["g"], "B": cf["B"]}
+        return {"H": self.frames()[-1], "J": self.jacobian(), "U": self.potential_energy(), "g": self.gravity(),
+                "B": self.mass_matrix()}
+
+
+def _sin2_to_cos2(e: sp.Expr) -> sp.Expr:
+    return e.replace(lambda x: x.is_Pow and x.exp == 2 and isinstance(x.base, sp.sin),
+                     lambda x: 1 - sp.cos(x.base.args[0]) ** 2)
+
+
+def _tidy_one(e: sp.Expr) -> sp.Expr:
+    """The shortest of: cos² form, as is, expanded (ties: in that order); floats with 15 digits."""
+    f = sp.sympify(e).evalf(15)
+    cands = []
+    c = _sin2_to_cos2(f)
+    cands.append(sp.expand(c).evalf(15) if c != f else f)
+    cands.append(f)
+    cands.append(sp.expand(f))
+    # a rational prefactor like 1e-17 * (1e17 x + …) is an artefact: prefer the expanded form then
+    ok = [x for x in cands if all(1e-9 < abs(a) < 1e9 for a in x.atoms(sp.Float) if a != 0)] or cands
+    return min(ok, key=sp.count_ops)
+
+
+def _tidy(e: Any) -> Any:
+    if isinstance(e, sp.MatrixBase):
+        return e.applyfunc(_tidy_one)
+    return _tidy_one(e)
 
 
 @functools.lru_cache(maxsize=8)

@@ -206,3 +206,30 @@ def test_latex_and_cache(rrr):
     with pytest.raises(acs.errors.DimensionError):
         rrr.numeric(rrr.gravity(), [0.0, 1.0])
     np.testing.assert_allclose(rrr.numeric(rrr.gravity(), [0, 0, 0]).ravel(), [0, 358.7517, 148.8177], atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["rrr", "rpr"])
+def test_closed_forms_with_values_equal_lagrangian(name):
+    """The printed closed forms (exact values, simplified, shown in floats) against acs.lagrange."""
+    arm = symbolic_arm(name)
+    cf = arm.closed_forms()
+    robot = acs.load(name)
+    lag = Lagrangian(robot)
+    f = {k: sp.lambdify([arm.q, arm.qd], v) for k, v in cf.items()}
+    rng = np.random.default_rng(35)
+    for _ in range(10):
+        q, v = robot.random_q(rng), rng.standard_normal(3)
+        args = (list(q), list(v))
+        B = lag.mass_matrix(q)
+        assert rel_err(np.array(f["B"](*args), dtype=float), B) < RTOL
+        assert rel_err(np.array(f["C"](*args), dtype=float), lag.coriolis_matrix(q, v), np.abs(B).max()) < RTOL
+        assert rel_err(np.array(f["g"](*args), dtype=float).ravel(), lag.gravity(q)) < RTOL
+        assert float(f["U"](*args)) == pytest.approx(lag.potential_energy(q), rel=RTOL)
+        assert float(f["T"](*args)) == pytest.approx(lag.kinetic_energy(q, v), rel=RTOL)
+    # no round-off residue in the printed forms (exact cancellation)
+    for e in cf.values():
+        for x in sp.sympify(e).atoms(sp.Float):
+            assert x == 0 or abs(x) > 1e-9
+    if name == "rpr":  # the printed layout of (14) and (16)
+        assert sp.sstr(cf["B"][0, 0]) == "0.019*cos(q_3)**2 + 0.064*cos(q_3) + 0.4552"
+        assert sp.sstr(cf["g"][0]) == "0.3924*(2.0*cos(q_3) + 25.0)*cos(q_1)"

@@ -71,6 +71,11 @@ def _state(robot: Robot, opts: Options) -> tuple[np.ndarray, np.ndarray]:
     return q, v
 
 
+def _arm(robot: Robot) -> str | None:
+    """The shipped arm's name (``rrr``, ``rpr``, …) or None for a plain URDF (even one named rrr)."""
+    return robot.definition.name if robot.definition is not None else None
+
+
 def _symbolic_arm(robot: Robot):
     """The cached SymbolicArm of a shipped DH arm, or None (plain URDF)."""
     if robot.definition is None:
@@ -181,7 +186,7 @@ def hw2(robot_name: str, opts: Options) -> Output:
 
         arm = _symbolic_arm(robot)
         if arm is not None:
-            U = arm.evaluate(arm.potential_energy())
+            U = arm.closed_forms()["U"] if robot.nq <= 3 else arm.evaluate(arm.potential_energy())
             coeffs = _coefficients(U)
             metrics["U_closed_form"] = _sstr(U)
             metrics["U_coefficients"] = coeffs
@@ -192,7 +197,7 @@ def hw2(robot_name: str, opts: Options) -> Output:
                 text.append("  parametric: U = " + _sstr(arm.potential_energy()))
                 metrics["U_latex"] = arm.latex(U)
                 if robot.nq <= 3:
-                    T = arm.evaluate(arm.kinetic_energy())
+                    T = arm.closed_forms()["T"]
                     text.append("  T(q, q̇) = " + _sstr(T))
                     metrics["T_closed_form"] = _sstr(T)
                     metrics["T_latex"] = arm.latex(T)
@@ -217,7 +222,7 @@ def hw2(robot_name: str, opts: Options) -> Output:
         scale = max(abs(T_pin), 1e-12)
         if abs(T_pin - T_lag) > RTOL * scale or abs(U_pin - U_lag + fixed) > RTOL * max(abs(U_pin), 1.0):
             problems.append("Pinocchio and Lagrangian energies disagree")
-        if robot.name == "rpr":
+        if _arm(robot) == "rpr":
             T13 = _rpr_t13(q, v)
             out.comparisons.append(Comparison("T(q, q̇) at the state [J] vs (13)", round(T_lag, 6), round(T13, 6),
                                               "(13) = ½ q̇ᵀ B(14) q̇; (14) is not reproducible from Table 1 "
@@ -231,7 +236,7 @@ def hw2(robot_name: str, opts: Options) -> Output:
         text.append("")
         text.append(f"maximum of U inside the joint limits ({starts} starts): U = {u_max:.4f} J at q = "
                     f"{fmt_vector(_wrap(q_max))}")
-        if robot.name == "rrr":
+        if _arm(robot) == "rrr":
             u_claim = dyn.potential_energy(robot, RRR_U_MAX_AT)
             verdict = ("confirmed; θ1 is free (U does not depend on it): a line of maxima"
                        if abs(u_claim - u_max) < 1e-6 else f"NOT confirmed: the search found {u_max:.4f} J")
@@ -260,7 +265,7 @@ def _rpr_t13(q: np.ndarray, v: np.ndarray) -> float:
 def _hw2_published(robot: Robot, arm: Any, U: Any, out: Output, text: list[str], metrics: dict[str, Any]) -> None:
     import sympy as sp
 
-    if robot.name == "rrr":
+    if _arm(robot) == "rrr":
         t1, t2, t3 = arm.q
         acs_c = {"sin(θ2+θ3)": float(sp.expand(U).coeff(sp.sin(t2 + t3))), "sin θ2": float(sp.expand(U).coeff(sp.sin(t2)))}
         text.append("  seed 000 §2.5: U(θ) = 148.8 sin(θ2+θ3) + 209.9 sin θ2 (+ a constant: the report's zero is Σ1)")
@@ -273,7 +278,7 @@ def _hw2_published(robot: Robot, arm: Any, U: Any, out: Output, text: list[str],
                     "§2.3 prints 3.7 kg, which would put the CoM "
                     f"{RRR_U_PRINTED['sin(θ2+θ3)'] / (3.7 * G):.2f} m from joint 3, beyond the 3.7 m link")
         metrics["m4_implied_kg"] = [m4_a, m4_b]
-    elif robot.name == "rpr":
+    elif _arm(robot) == "rpr":
         q1, q2, q3 = arm.q
         e = sp.expand(U)
         acs_c = {"sin q1": float(e.coeff(sp.sin(q1)).subs(sp.cos(q3), 0)),
@@ -331,12 +336,12 @@ def hw3(robot_name: str, opts: Options) -> Output:
             if arm is None:
                 text.append("symbolic: only for DH arms (rrr, rpr, irb1600, link1)")
             else:
-                gs = arm.evaluate(arm.gravity())
+                gs = arm.closed_forms()["g"] if robot.nq <= 3 else arm.evaluate(arm.gravity())
                 text.append("g(q) closed form (definition's values):")
                 text.extend(_matrix_lines("g", gs))
                 sym: dict[str, Any] = {"g": [_sstr(e) for e in gs], "g_latex": arm.latex(gs)}
                 if robot.nq <= 3:
-                    Bs, Cs = arm.evaluate(arm.mass_matrix()), arm.evaluate(arm.coriolis_matrix())
+                    Bs, Cs = arm.closed_forms()["B"], arm.closed_forms()["C"]
                     text.append("B(q) closed form:")
                     text.extend(_matrix_lines("B", Bs))
                     text.append("C(q, q̇) closed form (Christoffel symbols of the first kind):")
@@ -349,9 +354,9 @@ def hw3(robot_name: str, opts: Options) -> Output:
                 metrics["symbolic"] = sym
 
         text.append("")
-        if robot.name == "rrr":
+        if _arm(robot) == "rrr":
             _hw3_rrr_table(robot, lag, out, text, metrics, problems)
-        elif robot.name == "rpr":
+        elif _arm(robot) == "rpr":
             _hw3_rpr(robot, lag, out, text, metrics, problems)
         else:
             poses = robot.named_poses or {"neutral": tuple(robot.neutral())}
