@@ -83,6 +83,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
                                quick=args.quick, animate=args.animate, live=args.live,
                                plots=not args.no_plots, extra=extra)
     out = exp.run(robot, opts)
+    scenes = _animations(out, opts) if (args.animate or args.live) else {}
     if args.json:
         payload = {"experiment": out.name, "robot": out.robot, "metrics": out.metrics,
                    "comparisons": [{"quantity": c.quantity, "acs": c.acs, "published": c.published,
@@ -97,10 +98,50 @@ def _run_experiment(args: argparse.Namespace) -> int:
         for f in out.files:
             print(f"wrote {f}")
     status = out.metrics.get("status", "ok") if isinstance(out.metrics, dict) else "ok"
+    if args.live and scenes:
+        _serve_live(scenes)
     if status not in ("ok", None):
         print(f"acs: {out.name}: {status}", file=sys.stderr)
         return 1
     return 0
+
+
+#: most scenes ``--live`` serves (one local port each)
+MAX_LIVE_SCENES = 12
+
+
+def _animations(out: Any, opts: Any) -> dict:
+    """Scenes of ``out.results`` (Results animate; a configuration ``q`` stands still, e.g. hw1's ``results["pose"]``).
+
+    With ``--animate`` each is written to ``<out_dir>/<result>.html`` (a self-contained page) and
+    listed in ``out.files``.
+    """
+    from . import viz
+
+    scenes = viz.scenes_from_results(out.results, out.robot, title_prefix=f"{out.name} ({Path(str(out.robot)).stem}): ")
+    if not scenes:
+        print(f"warning: {out.name} produced no run or configuration to animate", file=sys.stderr)
+        return scenes
+    if opts.animate:
+        out.files.extend(viz.write_pages(scenes, opts.out_dir))
+    return scenes
+
+
+def _serve_live(scenes: dict) -> None:
+    """Serve the scenes with meshcat until Ctrl-C (never opens a browser)."""
+    from . import viz
+
+    if len(scenes) > MAX_LIVE_SCENES:
+        print(f"warning: serving the first {MAX_LIVE_SCENES} of {len(scenes)} runs live "
+              "(--animate writes a page for every run)", file=sys.stderr)
+        scenes = dict(list(scenes.items())[:MAX_LIVE_SCENES])
+    server = viz.serve(scenes)
+    for note in server.notes:
+        print(f"note: {note}", file=sys.stderr)
+    for name, url in server.urls.items():
+        print(f"live: {name}: {url}")
+    print("serving until Ctrl-C", flush=True)
+    server.serve_forever()
 
 
 def _showwarning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
