@@ -197,7 +197,7 @@ class SlotineLi:
     @property
     def theta_log(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(t (N,), θ̂ (N, p))`` logged at every call."""
-        return np.array(self.history_t), np.array(self.history_theta).reshape(len(self.history_t), -1)
+        return np.array(self.history_t), np.array(self.history_theta).reshape(len(self.history_t), self.theta0.size)
 
 
 class Excitation:
