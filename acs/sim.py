@@ -518,8 +518,8 @@ def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> t
     """End-effector pose (p, ZYZ on a continuous branch) and rate (ṗ, φ̇) for every sample.
 
     Pinocchio gives the frame placement and twist per sample; the ZYZ angles, their unwrapping and
-    φ̇ = T(φ)⁻¹ ω are computed for all samples at once. If any sample is at the ZYZ singularity
-    (sin ϑ ≈ 0) the sequential path (:func:`_pose_log_sequential`) is used for the whole run.
+    φ̇ = T(φ)⁻¹ ω are computed for all samples at once; samples at the ZYZ singularity (sin ϑ ≈ 0)
+    are patched one by one (ψ kept from the previous sample, least-squares rates).
     """
     model, data, fid = robot.model, robot.new_data(), robot.ee_frame_id
     N = Q.shape[0]
@@ -537,43 +537,22 @@ def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> t
         LIN[k] = tw.linear
         ANG[k] = tw.angular
     s = np.hypot(R[:, 0, 2], R[:, 1, 2])
-    if N == 0 or np.any(s <= kin.ZYZ_SINGULAR_TOL * 1e3):
-        return _pose_log_sequential(robot, Q, V)
     c = np.clip(R[:, 2, 2], -1.0, 1.0)
     phi = np.column_stack([np.arctan2(R[:, 1, 2], R[:, 0, 2]), np.arctan2(s, c), np.arctan2(R[:, 2, 1], -R[:, 2, 0])])
+    singular = np.flatnonzero(s <= kin.ZYZ_SINGULAR_TOL)
+    for k in singular:  # only φ ± ψ is defined there: keep ψ from the previous sample (zyz_from_rotation)
+        phi[k] = kin.zyz_from_rotation(R[k], previous=phi[k - 1] if k > 0 else None)
     phi = np.unwrap(phi, axis=0)  # the branch nearest the previous sample
     X = np.hstack([P, phi])
     ca, sa, cb, sb = np.cos(phi[:, 0]), np.sin(phi[:, 0]), np.cos(phi[:, 1]), np.sin(phi[:, 1])
     # φ̇ = T(φ)⁻¹ ω in closed form: T = [[0, −sa, ca sb], [0, ca, sa sb], [1, 0, cb]]
     wx, wy, wz = ANG[:, 0], ANG[:, 1], ANG[:, 2]
-    psi_dot = (ca * wx + sa * wy) / sb
+    rate_singular = np.abs(sb) <= kin.ZYZ_SINGULAR_TOL
+    sb_safe = np.where(rate_singular, 1.0, sb)
+    psi_dot = (ca * wx + sa * wy) / sb_safe
     theta_dot = -sa * wx + ca * wy
     phi_dot = wz - cb * psi_dot
     XD = np.column_stack([LIN, phi_dot, theta_dot, psi_dot])
-    return X, XD
-
-
-def _pose_log_sequential(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The per-sample version of :func:`_pose_log` (handles the ZYZ singularity sample by sample)."""
-    model, data, fid = robot.model, robot.new_data(), robot.ee_frame_id
-    N = Q.shape[0]
-    X = np.empty((N, 6))
-    XD = np.empty((N, 6))
-    prev = None
-    for k in range(N):
-        pin.forwardKinematics(model, data, Q[k], V[k])
-        T = pin.updateFramePlacement(model, data, fid)
-        phi = kin.zyz_from_rotation(T.rotation, previous=prev)
-        if prev is not None:  # unwrap onto the branch nearest the previous sample
-            phi = prev + (phi - prev + np.pi) % (2 * np.pi) - np.pi
-        prev = phi
-        X[k, :3] = T.translation
-        X[k, 3:] = phi
-        tw = pin.getFrameVelocity(model, data, fid, _LWA)
-        XD[k, :3] = tw.linear
-        Tm = kin.zyz_rate_matrix(phi)
-        if abs(math.sin(phi[1])) > 1e-6:
-            XD[k, 3:] = np.linalg.solve(Tm, tw.angular)
-        else:
-            XD[k, 3:] = np.linalg.lstsq(Tm, tw.angular, rcond=None)[0]
+    for k in np.flatnonzero(rate_singular):  # least-squares rates at the singularity
+        XD[k, 3:] = np.linalg.lstsq(kin.zyz_rate_matrix(phi[k]), ANG[k], rcond=None)[0]
     return X, XD

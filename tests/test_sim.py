@@ -363,3 +363,23 @@ def test_pose_log_matches_kinematics(irb):
         np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.rotation_from_zyz(x[3:]), atol=1e-12)
         np.testing.assert_allclose(res.xd[k], kin.analytical_jacobian(irb, res.q[k]) @ res.v[k], rtol=1e-9, atol=1e-9)
     assert np.abs(np.diff(res.x[:, 3:], axis=0)).max() < np.pi  # no 2π jumps
+
+
+def test_pose_log_at_the_zyz_singularity():
+    """UR5 at home (exact multiples of π/2): the tool axis is vertical (sin ϑ = 0); the log stays finite, keeps ψ from the
+    previous sample and reproduces the rotation."""
+    robot = load("ur5")
+    q_home = np.array([0.0, -0.5, 0.5, -0.5, -0.5, 0.0]) * math.pi  # home, exactly
+    assert abs(math.sin(kin.pose_vector(robot, q_home)[4])) < 1e-6
+
+    class Hold:
+        def reset(self):
+            pass
+
+        def __call__(self, t, state, ref):
+            return dyn.gravity(robot, state.q) + 50.0 * (ref.q - state.q) - 5.0 * state.v
+
+    res = simulate(Plant(robot), Hold(), q0=q_home, reference=_rest(q_home), t_final=0.05, dt=0.01)
+    assert np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.xd))
+    for k in range(res.t.size):
+        np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.fk(robot, res.q[k])[:3, :3], atol=1e-9)
