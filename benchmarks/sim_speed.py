@@ -27,9 +27,11 @@ with ``Kp = ωn² diag B(q0)``, ``Kd = 2 ωn diag B(q0)`` (PD) or ``Kp = ωn²``
                    ``rne``. A shorter horizon, scaled.
 ``RTB fdyn``       ``robot.fdyn`` as the toolbox intends it (SciPy RK45, ``max_step = 1 ms``, the
                    torque function called at every stage — no zero-order hold). Shorter horizon, scaled.
+``RTB pure-Python`` the RK4 loop with the toolbox's pure-Python ``rne_python`` (what it falls back to
+                   without its C extension ``frne``). 20 ms horizon, scaled.
 
 Each row reports CPU time (``time.process_time``: the machine is shared) per control step and the real-time factor (simulated / wall time); the
-``vs bare`` column is the ratio to the bare loop; ``Δq`` is the final-configuration difference to
+``vs bare`` column is the ratio to the bare loop, ``vs acs`` to ``acs.sim + acs.control``; ``Δq`` is the final-configuration difference to
 the bare loop (the same computation must give the same answer).
 """
 from __future__ import annotations
@@ -379,6 +381,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--horizon", type=float, default=10.0, help="simulated time per run [s] (default 10)")
     p.add_argument("--rtb-horizon", type=float, default=0.2, help="simulated time of the RTB runs [s] (scaled)")
+    p.add_argument("--rtb-python-horizon", type=float, default=0.02,
+                   help="simulated time of the pure-Python RTB run [s] (scaled)")
     p.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     p.add_argument("--robots", nargs="+", default=["irb1600", "ur5"])
     p.add_argument("--markdown", action="store_true", help="print the table as Markdown")
@@ -444,24 +448,32 @@ def main(argv=None) -> int:
                     entries.append(("RTB accel, RK4 loop", w, int(round(Tr / DT)), q - q_ref_short + q_bare))
                     w, q = run_rtb_fdyn(robot, law, traj, q0, Tr, bot)
                     entries.append(("RTB fdyn (RK45)", w, int(round(Tr / DT)), q - q_ref_short + q_bare))
+                    # without its C extension (frne): the toolbox's pure-Python RNE
+                    Tp = args.rtb_python_horizon
+                    slow = rtb_robot(robot)
+                    slow.rne = slow.rne_python
+                    w, q = run_rtb_rk4(robot, law, traj, q0, Tp, slow)
+                    _, q_short = run_bare(robot, law, traj, q0, Tp)
+                    entries.append(("RTB pure-Python rne, RK4", w, int(round(Tp / DT)), q - q_short + q_bare))
+            acs_per = entries[2][1] / entries[2][2]  # acs.sim + acs.control
             for impl, wall, n_steps, q_end in entries:
                 per = wall / n_steps
-                rows.append((label, impl, per * 1e6, DT / per, per / (bare_wall / steps),
+                rows.append((label, impl, per * 1e6, DT / per, per / (bare_wall / steps), per / acs_per,
                              float(np.abs(q_end - q_bare).max())))
             sys.stdout.flush()
 
     robot = load(args.robots[0])
     parts = breakdown(robot, mujoco_model(robot) if have_mujoco else None)
-    hdr = ("case", "implementation", "µs / step", "real-time ×", "vs bare", "Δq [rad]")
+    hdr = ("case", "implementation", "µs / step", "real-time ×", "vs bare", "vs acs", "Δq [rad]")
     if args.markdown:
         print("| " + " | ".join(hdr) + " |")
         print("|" + "---|" * len(hdr))
         for r in rows:
-            print(f"| {r[0]} | {r[1]} | {r[2]:.1f} | {r[3]:.1f} | {r[4]:.2f} | {r[5]:.1e} |")
+            print(f"| {r[0]} | {r[1]} | {r[2]:.1f} | {r[3]:.2f} | {r[4]:.2f} | {r[5]:.2f} | {r[6]:.1e} |")
     else:
-        print(f"{hdr[0]:20} {hdr[1]:26} {hdr[2]:>10} {hdr[3]:>12} {hdr[4]:>8} {hdr[5]:>10}")
+        print(f"{hdr[0]:20} {hdr[1]:26} {hdr[2]:>10} {hdr[3]:>12} {hdr[4]:>8} {hdr[5]:>8} {hdr[6]:>10}")
         for r in rows:
-            print(f"{r[0]:20} {r[1]:26} {r[2]:10.1f} {r[3]:12.1f} {r[4]:8.2f} {r[5]:10.1e}")
+            print(f"{r[0]:20} {r[1]:26} {r[2]:10.1f} {r[3]:12.2f} {r[4]:8.2f} {r[5]:8.2f} {r[6]:10.1e}")
     print()
     print(f"1 kHz control, RK4 at 1 ms, {T:g} s per run (RTB: {args.rtb_horizon:g} s, scaled per step), "
           f"best of {args.repeat}. Δq: final q minus the bare loop's (RTB: its short run minus the bare "
