@@ -210,15 +210,24 @@ def write_plots(out: Output, opts: Options, res, robot: Robot, tag: str, title: 
     fig = task_figure(res, f"{title} ({robot.name})", rows)
     out.files.append(_save(fig, d / f"{tag}_task.png"))
     if wrench:
-        fig = wrench_figure(res, robot, f"{title}: contact wrench ({robot.name})")
+        plotting = _plotting()
+        wt = f"{title}: contact wrench ({robot.name})"
+        fig = (plotting.wrench(res, robot=robot, title=wt) if plotting is not None and hasattr(plotting, "wrench")
+               else wrench_figure(res, robot, wt))
         out.files.append(_save(fig, d / f"{tag}_wrench.png"))
 
 
 def collect_warnings(out: Output, caught: list) -> None:
+    """Record the warnings a run raised in ``out.warnings`` (once each) and issue them again, once."""
+    seen: set[str] = set()
     for w in caught:
         msg = str(w.message)
+        if msg in seen:
+            continue
+        seen.add(msg)
         if msg not in out.warnings:
             out.warnings.append(msg)
+        warnings.warn(msg, w.category if issubclass(w.category, UserWarning) else UserWarning, stacklevel=3)
 
 
 def robot_of(robot_name: str) -> Robot:
