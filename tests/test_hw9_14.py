@@ -81,8 +81,8 @@ def test_seed002_ts_pd_and_seed001():
     assert out.metrics["pd_g"]["error_norm"] < 1e-4
 
 
-def test_hw11_rrr_report_scenario_equilibria(tmp_path):
-    out = _run("hw11", "rrr", tmp_path, plots=True)
+def test_hw11_rrr_report_scenario_equilibria():
+    out = _run("hw11", "rrr")
     assert out.metrics["status"] == "ok"
     cases = out.metrics["cases"]
     assert set(cases) == {"ke>>kp", "ke<<kp"}
@@ -92,7 +92,6 @@ def test_hw11_rrr_report_scenario_equilibria(tmp_path):
     hi, lo = cases["ke>>kp"], cases["ke<<kp"]
     assert hi["x_final"][2] > 2.59 and lo["x_final"][2] < 2.27   # stops at the surface vs sinks near z_d
     assert "substeps" in out.text
-    assert any(p.name.endswith("_wrench.png") for p in out.files)
 
 
 def test_hw12_impedance(tmp_path):
@@ -108,8 +107,10 @@ def test_hw12_impedance(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["hw13", "hw14"])
-def test_force_homeworks_regulate_the_force(name):
-    out = _run(name, "rrr")
+def test_force_homeworks_regulate_the_force(name, tmp_path):
+    out = _run(name, "rrr", tmp_path, plots=name == "hw13")
+    if name == "hw13":
+        assert {p.name for p in out.files} == {"hw13_task.png", "hw13_wrench.png"}
     m = out.metrics
     assert m["status"] == "ok" and m["contact"]
     assert m["force_relative_error"] < 0.01

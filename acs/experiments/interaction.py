@@ -109,7 +109,7 @@ class ContactScenario:
     rot: dict[str, float]               # rotational gains (pose tasks)
     motors: bool = False
     single: Callable[[], Any] | None = None     # hw11 reference
-    double: Callable[[], Any] | None = None     # hw12 reference
+    double: Callable[[float], Any] | None = None  # hw12 reference, times scaled by the argument
     t_single: float = 5.0
     t_double: float = 9.0
     q_contact: NDArray[np.float64] | None = None
@@ -159,8 +159,8 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
                              "(−0.2 rad), back up, contact 2 by joint 2 (−0.15 rad, desired z = 2.424 m)",
                              {}, {}, q_contact=qA)
         sc.single = lambda: tc.JointPathPoseReference(robot, PiecewiseJointPath([q0, qA], [(0.0, 2.0)]))
-        sc.double = lambda: tc.JointPathPoseReference(robot, PiecewiseJointPath(
-            [q0, qA, q0, qB], [(0.0, 1.5), (3.0, 4.0), (4.5, 6.0)]))
+        sc.double = lambda k=1.0: tc.JointPathPoseReference(robot, PiecewiseJointPath(
+            [q0, qA, q0, qB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)]))
         sc.slide = np.array([0.3, -0.4, 0.0])
         return _override(sc, opts)
     if robot.name == "irb1600":
@@ -200,7 +200,7 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
                          {}, {}, motors=motors, ke_hi=ke_hi, ke_lo=ke_lo, kp_hi=kp_hi, kp_lo=kp_lo, md=md,
                          m_ref={"rpr": 2.0, "irb1600": 40.0}.get(robot.name, 10.0))
     sc.single = lambda: PiecewiseTaskPath([xs, xA], [(0.0, 2.0)])
-    sc.double = lambda: PiecewiseTaskPath([xs, xA, xs, xB], [(0.0, 1.5), (3.0, 4.0), (4.5, 6.0)])
+    sc.double = lambda k=1.0: PiecewiseTaskPath([xs, xA, xs, xB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)])
     sc.gap = {"rpr": 0.01}.get(robot.name, min(0.05, below))
     sc.slide = np.array([0.5, -0.5, 0.0]) * below
     sc.ke_force = 1e4
@@ -356,7 +356,8 @@ def hw12(robot_name: str, opts: Options) -> Output:
     m = len(rows)
     out = Output("hw12", robot.name, "Impedance control")
     dt = _dt(opts)
-    t_final = 7.0 if opts.quick else sc.t_double
+    k_time = 0.6 if opts.quick else 1.0   # quick: the same schedule, faster
+    t_final = round(sc.t_double * k_time, 6)
     metrics: dict[str, Any] = {"task": sc.task, "rest": sc.rest, "md": sc.md, "cases": {}}
     text = [sc.note]
     lines = []
@@ -402,13 +403,13 @@ def hw12(robot_name: str, opts: Options) -> Output:
             Kp = sc.gains(kp, sc.kp_rot)
             Kd = 2 * np.sqrt(Kp * Md)  # critically damped in free space
             ctl = ic.ImpedanceControl(robot, Md, Kd, Kp, task=rows, armature=sc.armature())
-            ref = sc.double()
+            ref = sc.double(k_time)
             res = _sim(sc, ctl, surface, ref, t_final, choice, label)
             out.results[label] = res
             _contact_check(res, surface, out, label)
             case = {"ke": ke, "kp": kp, "substeps": choice.substeps, "h_safe": choice.h_safe, "status": res.status,
                     "contacts": []}
-            for i, t_hold in enumerate((3.0, t_final)):
+            for i, t_hold in enumerate((3.0 * k_time, t_final)):
                 k = int(round(t_hold / dt))
                 k = min(k, res.t.size - 1)
                 x_d = res.x_ref[k, list(rows)]
