@@ -1,0 +1,126 @@
+"""``acs report``: quick runs of a couple of homeworks into a temporary folder.
+
+Checks that the index and the homework pages hold what the runs produced (the comparison
+table of every Comparison an experiment returned, the plots it wrote, its animation pages
+with the shared viewer script), that a failing run is reported while the others still run,
+that ``--docs`` writes compressed figures and the results tables, and that bad input
+(an unwritable folder, an unknown homework) ends in one line and exit code 2.
+"""
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+import pytest
+
+from acs import cli, experiments, report, viz
+
+ONLY = ["hw3", "seed001_os_pd"]  # a table-only homework (3 arms) and a simulated study (1 arm)
+
+
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    rc = cli.main(["report", "--quick", "--only", *ONLY, "--out", str(out)])
+    summary = json.loads((out / "summary.json").read_text())
+    return rc, out, summary
+
+
+def test_report_writes_index_and_pages(quick_report, capsys) -> None:
+    rc, out, summary = quick_report
+    runs = summary["runs"]
+    reg = experiments.load_all()
+    assert [(r["name"], r["robot"]) for r in runs] == [(n, rob) for n in ONLY for rob in reg[n].robots]
+    assert rc == (0 if all(r["status"] == "ok" for r in runs) else 1)
+    index = (out / "index.html").read_text()
+    for r in runs:
+        assert f'href="{r["name"]}.html#{r["robot"]}"' in index
+    for name in ONLY:
+        page = (out / f"{name}.html").read_text()
+        for r in (r for r in runs if r["name"] == name):
+            assert f'<h2 id="{r["robot"]}">' in page
+            # every comparison is a row: quantity, acs value, published value
+            for c in r["comparisons"]:
+                assert html.escape(str(c["quantity"])) in page
+                assert report._fmt(c["acs"]) in page and report._fmt(c["published"]) in page
+            for fig in r["figures"]:
+                assert (out / fig).is_file() and fig.endswith(".png") and f'src="{fig}"' in page
+            for anim in r["pages"]:
+                text = (out / anim).read_text()
+                assert '<script src="../../meshcat.min.js">' in text
+                assert viz.page_commands(text)  # the scene is embedded
+                assert f'src="{anim}"' in page or f'href="{anim}"' in page
+    assert (out / "meshcat.min.js").stat().st_size == len(viz.meshcat_js().encode())
+
+
+def test_report_compares_against_published_values(quick_report) -> None:
+    _, out, summary = quick_report
+    comps = [c for r in summary["runs"] if r["name"] == "hw3" for c in r["comparisons"]]
+    assert comps, "hw3 sets acs's gravity table beside the report's"
+    for c in comps:
+        if isinstance(c["acs"], (int, float)) and isinstance(c["published"], (int, float)):
+            assert c["deviation"] == pytest.approx(c["acs"] - c["published"], abs=1e-12)
+    assert "<th>published</th>" in (out / "hw3.html").read_text()
+
+
+def test_simulated_homework_has_plots_and_animations(quick_report) -> None:
+    _, out, summary = quick_report
+    sim = [r for r in summary["runs"] if r["name"] == "seed001_os_pd" and r["status"] == "ok"]
+    assert sim, "seed001_os_pd did not run"
+    assert all(r["figures"] for r in sim) and all(r["pages"] for r in sim)
+
+
+def test_a_failing_run_is_reported_and_the_rest_still_run(tmp_path, monkeypatch) -> None:
+    def broken(robot_name: str, opts: experiments.Options) -> experiments.Output:
+        raise ZeroDivisionError("deliberately broken for the test")
+
+    reg = experiments.load_all()
+    monkeypatch.setitem(reg, "zz_broken", experiments.Experiment("zz_broken", "a broken experiment", broken,
+                                                                 ("rrr",), "test"))
+    monkeypatch.setattr(report, "JOBS", 1)
+    rc = cli.main(["report", "--quick", "--no-animate", "--only", "zz_broken", "hw3", "--out", str(tmp_path)])
+    assert rc == 1
+    runs = json.loads((tmp_path / "summary.json").read_text())["runs"]
+    status = {(r["name"], r["robot"]): r["status"] for r in runs}
+    assert status[("zz_broken", "rrr")] == "failed"
+    assert all(s == "ok" for (n, _), s in status.items() if n == "hw3")
+    page = (tmp_path / "zz_broken.html").read_text()
+    assert "ZeroDivisionError: deliberately broken for the test" in page and "Traceback" in page
+    assert "zz_broken/rrr" in (tmp_path / "index.html").read_text()
+
+
+def test_docs_refresh_writes_small_figures_and_tables(quick_report, tmp_path) -> None:
+    _, out, summary = quick_report
+    records = [report.RunRecord(**r) for r in summary["runs"]]
+    by_name: dict[str, list[report.RunRecord]] = {}
+    for r in records:
+        by_name.setdefault(r.name, []).append(r)
+    report.refresh_docs(by_name, out, tmp_path, quick=True)
+    md = (tmp_path / "results.md").read_text()
+    for r in records:
+        assert f"### {r.name} on {r.robot}" in md
+        for fig in r.figures:
+            dst = tmp_path / "figures" / f"{r.name}_{r.robot}_{Path(fig).stem}.png"
+            assert dst.is_file() and dst.stat().st_size < (out / fig).stat().st_size
+            assert f"](figures/{dst.name})" in md
+            from PIL import Image
+
+            with Image.open(dst) as im:
+                assert im.width <= report.DOCS_FIGURE_WIDTH and im.mode == "P"
+
+
+def test_unwritable_output_folder_exits_2(tmp_path, capsys) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(blocker / "report")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("acs: error: cannot write the report into")
+    assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(blocker)]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_unknown_homework_exits_2(tmp_path, capsys) -> None:
+    assert cli.main(["report", "--quick", "--only", "hw99", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "hw99" in err and "hw3" in err  # the valid names are listed
