@@ -648,6 +648,10 @@ def _hw8_arm(robot: Robot, opts: Options) -> Output:
             f"q_d = q_c + 0.3 + 0.5 sin(ω_i t), ω = {np.round(omega, 2).tolist()} rad/s; K_D = 10 B_ii, Λ = {lam:g}, "
             f"Γ_i = {rho:g} / max(R_ii, 0.01 max R), dt = {dt:g} s, horizon {t_final:g} s", "",
             _table(["case", "max|e| 2s", "max|e| last", "|θ̃|/|θ| 0", "|θ̃|/|θ| end", "max|Wθ̃| last"], rows, width=15),
+            "", "Per joint: max |e| over the first and the last 2 s [rad]",
+            _table(["joint", *[f"{k} first" for k in met], *[f"{k} last" for k in met]],
+                   [[f"J{i + 1}", *[met[k]["max_error_first_2s"][i] for k in met],
+                     *[met[k]["max_error_last_2s"][i] for k in met]] for i in range(n)], width=18),
             "", "The tracking error decreases with either θ̂₀ (V̇ = −sᵀ(K_D + F)s); θ̂ itself need not approach θ: "
             f"{int(np.sum(ex.eigenvalues < 1e-9 * ex.eigenvalues.max()))} of the {reg.n_params} directions of θ are "
             "not excited by this reference (only base-parameter combinations enter W θ)."]
@@ -883,8 +887,11 @@ def jsid(robot_name: str, opts: Options) -> Output:
     if pub_coef:
         for i in range(n):
             for j, lab in ((3, "a3"), (4, "a4"), (5, "a5")):
+                # the report printed q_i, q_f to 4 decimals: |ΔΔ| ≤ 1e-4 moves a3, a4, a5 = (10, −15, 6) Δ / T^k
+                tol = {3: 10.0, 4: 15.0, 5: 6.0}[j] * 1e-4 / T**j
                 comps.append(Comparison(f"quintic {lab} J{i + 1}", float(np.asarray(coeffs)[i][j]), pub_coef[i][j],
-                                        "", tolerance=1e-4))
+                                        "from the printed (4-decimal) q_i, q_f; the report used unrounded ones",
+                                        tolerance=tol))
     rows = pub.get("final_q_table", {}).get("rows")
     if rows:
         for i in range(n):
