@@ -111,17 +111,22 @@ MAX_LIVE_SCENES = 12
 
 
 def _animations(out: Any, opts: Any) -> dict:
-    """Scenes of ``out.results`` (Results animate; a configuration ``q`` stands still, e.g. hw1's ``results["pose"]``).
+    """Scenes of ``out.results``: a Result animates, a configuration ``q`` (``results["pose"] = q``) stands still.
 
-    With ``--animate`` each is written to ``<out_dir>/<result>.html`` (a self-contained page) and
-    listed in ``out.files``.
+    An experiment without either (hw1–hw5) shows the arm at ``--q`` (or its home pose). With
+    ``--animate`` each scene is written to ``<out_dir>/<result>.html`` (a self-contained page)
+    and listed in ``out.files``.
     """
     from . import viz
 
-    scenes = viz.scenes_from_results(out.results, out.robot, title_prefix=f"{out.name} ({Path(str(out.robot)).stem}): ")
-    if not scenes:
-        print(f"warning: {out.name} produced no run or configuration to animate", file=sys.stderr)
-        return scenes
+    from .robot import configuration_list, load
+
+    prefix = f"{out.name} ({Path(str(out.robot)).stem}): "
+    scenes = viz.scenes_from_results(out.results, out.robot, title_prefix=prefix)
+    if not scenes:  # no run: show the configuration the command was given (--q) or the arm's home pose
+        robot = load(out.robot)
+        q = configuration_list(robot, opts.q)
+        scenes = {"pose": viz.pose_scene(robot, q, title=f"{prefix}q = [{', '.join(f'{v:.4g}' for v in q)}]")}
     if opts.animate:
         out.files.extend(viz.write_pages(scenes, opts.out_dir))
     return scenes

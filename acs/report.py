@@ -150,7 +150,7 @@ def run_one(name: str, robot: str, out_root: str, quick: bool, animate: bool) ->
             (rec.figures if p.suffix.lower() == ".png" else rec.files).append(rel)
         for fig in list(out.figures.values()):  # experiments close them; make sure
             _close_figure(fig)
-        if animate and out.results:
+        if animate:
             rec.pages = _write_pages(out.results, robot, out_dir, root, f"{name} ({Path(robot).stem}): ")
         rec.files = [f for f in rec.files if f not in rec.pages]
     except Exception as exc:  # noqa: BLE001 - one failure is reported, the rest still run
@@ -186,8 +186,13 @@ def _close_all_figures() -> None:
 def _write_pages(results: dict[str, Any], robot: str, out_dir: Path, root: Path, prefix: str) -> list[str]:
     from . import viz
 
+    from .robot import configuration_list, load
+
     items = dict(list(results.items())[:MAX_PAGES_PER_RUN])
     scenes = viz.scenes_from_results(items, robot, fps=REPORT_FPS, title_prefix=prefix)
+    if not scenes:  # a kinematics/dynamics homework: the arm at its home pose
+        rob = load(robot)
+        scenes = {"pose": viz.pose_scene(rob, configuration_list(rob, None), title=f"{prefix}home pose")}
     depth = len(out_dir.resolve().relative_to(root.resolve()).parts)
     script = "/".join([".."] * depth + ["meshcat.min.js"])
     return [_relative(p, root) for p in viz.write_pages(scenes, out_dir, script_src=script)]
