@@ -165,16 +165,18 @@ class SymbolicArm:
     def closed_forms(self) -> dict[str, Any]:
         """U, g, B, C, T with the definition's values: the homeworks' printed closed forms.
 
-        Faster than ``evaluate`` of each parametric form: B is simplified once with exact
-        values and C is differentiated from that simplified B. Cached.
+        Exact values are substituted, each entry is brought to its canonical Fourier form
+        (products of sines and cosines turned into sums until none is left: exact
+        cancellation, fast), C is differentiated from that B, and each entry is shown in the
+        shortest of its Fourier, product (cos²) and factored forms. Cached.
         """
 
         def build() -> dict[str, Any]:
             vals = self._exact_values()
             n = len(self.q)
-            U = sp.trigsimp(sp.expand(self.potential_energy().xreplace(vals)))
-            g = sp.Matrix([sp.trigsimp(sp.diff(U, s)) for s in self.q])
-            B = self.mass_matrix().xreplace(vals).applyfunc(lambda e: sp.trigsimp(sp.expand(e)))
+            U = _fourier(self.potential_energy().xreplace(vals))
+            g = sp.Matrix([sp.expand(sp.diff(U, s)) for s in self.q])
+            B = self.mass_matrix().xreplace(vals).applyfunc(_fourier)
             dB = [[[sp.diff(B[i, j], self.q[k]) for k in range(n)] for j in range(n)] for i in range(n)]
             C = sp.Matrix(n, n, lambda i, j: sp.expand(sum(
                 sp.Rational(1, 2) * (dB[i][j][k] + dB[i][k][j] - dB[j][k][i]) * self.qd[k] for k in range(n))))
@@ -238,20 +240,22 @@ class SymbolicArm:
                 for i, row in enumerate(self.definition.rows) if row.joint != "fixed"]
 
     def _point_jacobian(self, p: sp.Matrix, upto: int, simplify: bool) -> tuple[sp.Matrix, sp.Matrix]:
-        """(Jp, Jo) of a point p attached to the body of DH frame ``upto``."""
+        """(Jp, Jo) of a point p attached to the body of DH frame ``upto``.
+
+        ``Jp = ∂p/∂q`` (the exact geometric position Jacobian, compact when p is simplified);
+        ``Jo`` has column z_{k−1} for each revolute joint before the body, 0 otherwise.
+        """
         n = len(self.q)
-        Jp, Jo = sp.zeros(3, n), sp.zeros(3, n)
+        Jp = p.jacobian(self.q)
+        Jo = sp.zeros(3, n)
         k = 0
         for i, row in enumerate(self.definition.rows):
             if row.joint == "fixed":
                 continue
             if i < upto:
-                kind, z, o = self._joint_axes(simplify)[k]
+                kind, z, _ = self._joint_axes(simplify)[k]
                 if kind == "revolute":
-                    Jp[:, k] = z.cross(p - o)
                     Jo[:, k] = z
-                else:
-                    Jp[:, k] = z
             k += 1
         return Jp, Jo
 
@@ -263,7 +267,7 @@ class SymbolicArm:
             p = self.ee_pose(simplify=simplify)[:3, 3]
             Jp, Jo = self._point_jacobian(p, len(self.definition.rows), simplify)
             J = Jp.col_join(Jo)
-            return J.applyfunc(sp.trigsimp) if simplify else J
+            return J.applyfunc(sp.factor_terms) if simplify else J
 
         return self._cached(f"J{simplify}", build)
 
@@ -273,10 +277,10 @@ class SymbolicArm:
 
         def build() -> sp.Matrix:
             T = zyz_rate_matrix()
-            Tinv = T.inv().applyfunc(sp.simplify)
+            Tinv = T.inv().applyfunc(sp.trigsimp)
             J = self.jacobian(simplify=simplify)
             JA = J[:3, :].col_join(Tinv * J[3:, :])
-            return JA.applyfunc(sp.simplify) if simplify else JA
+            return JA.applyfunc(sp.trigsimp) if simplify else JA
 
         return self._cached(f"JA{simplify}", build)
 
@@ -360,15 +364,27 @@ def _sin2_to_cos2(e: sp.Expr) -> sp.Expr:
                      lambda x: 1 - sp.cos(x.base.args[0]) ** 2)
 
 
+def _fourier(e: sp.Expr) -> sp.Expr:
+    """Canonical trigonometric-polynomial form: products of sin/cos → sums (TR8) to a fixed point."""
+    from sympy.simplify.fu import TR8
+
+    e = sp.expand(e)
+    for _ in range(8):
+        f = sp.expand(TR8(e))
+        if f == e:
+            break
+        e = f
+    return e
+
+
 def _tidy_one(e: sp.Expr) -> sp.Expr:
-    """The shortest of: cos² form, as is, expanded (ties: in that order); floats with 15 digits."""
-    f = sp.sympify(e).evalf(15)
-    cands = []
-    c = _sin2_to_cos2(f)
-    cands.append(sp.expand(c).evalf(15) if c != f else f)
-    cands.append(f)
-    cands.append(sp.expand(f))
-    # a rational prefactor like 1e-17 * (1e17 x + …) is an artefact: prefer the expanded form then
+    """The shortest of: factored product form, product (cos²) form, as is, expanded (ties: in that
+    order), in floats with 15 digits."""
+    e = sp.sympify(e)
+    prod = sp.expand(_sin2_to_cos2(sp.expand(sp.expand_trig(e))))
+    cands = [sp.factor_terms(prod), prod, e, sp.expand(e)]
+    cands = [c.evalf(15) for c in cands]
+    # a prefactor like 1e-17 * (1e17 x + …) is an artefact: prefer the other forms then
     ok = [x for x in cands if all(1e-9 < abs(a) < 1e9 for a in x.atoms(sp.Float) if a != 0)] or cands
     return min(ok, key=sp.count_ops)
 

@@ -30,7 +30,9 @@ def rel_err(x, ref, floor: float = 1e-300) -> float:
 
 
 def is_zero(e) -> bool:
-    return sp.simplify(sp.expand_trig(e)) == 0
+    """Exact zero test: expand the trig functions of sums, then the polynomial (simplify if needed)."""
+    z = sp.expand(sp.expand_trig(e))
+    return z == 0 or sp.simplify(z) == 0
 
 
 @pytest.fixture(scope="module")
