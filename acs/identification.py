@@ -383,26 +383,44 @@ class Estimate:
     samples: int
 
 
-def _estimate_from(Wb: NDArray[np.float64], y: NDArray[np.float64], samples: int) -> "Estimate":
-    beta, *_ = np.linalg.lstsq(Wb, y, rcond=None)
-    res = y - Wb @ beta
+@dataclass(frozen=True)
+class _Factor:
+    """Thin QR of W_b, reused for every right-hand side (noise draw) on the same samples."""
+
+    Wb: NDArray[np.float64]
+    Q: NDArray[np.float64]
+    R: NDArray[np.float64]
+    Rinv: NDArray[np.float64]
+    condition: float
+
+
+def _factor(Wb: NDArray[np.float64]) -> _Factor:
+    import scipy.linalg
+
+    Q, R = np.linalg.qr(Wb, mode="reduced")
+    sv = np.linalg.svd(R, compute_uv=False)  # the singular values of W_b, from the small R
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
+    if not np.isfinite(cond) or cond > 1e12:
+        raise InputValueError(f"the regressor of these samples is rank deficient (condition {cond:.3g}): "
+                              "the excitation does not excite every base parameter; use more samples or harmonics")
+    Rinv = scipy.linalg.solve_triangular(R, np.eye(R.shape[0]))
+    return _Factor(Wb, Q, R, Rinv, cond)
+
+
+def _estimate_from(f: _Factor, y: NDArray[np.float64], samples: int) -> "Estimate":
+    beta = f.Rinv @ (f.Q.T @ y)
+    res = y - f.Wb @ beta
     dof = max(1, y.size - beta.size)
     sigma2 = float(res @ res) / dof
-    try:
-        cov = sigma2 * np.linalg.inv(Wb.T @ Wb)
-        std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    except np.linalg.LinAlgError:
-        std = np.full(beta.size, np.inf)
-    sv = np.linalg.svd(Wb, compute_uv=False)
-    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf")
-    return Estimate(beta, std, float(np.sqrt(np.mean(res**2))), cond, samples)
+    std = np.sqrt(sigma2 * np.sum(f.Rinv**2, axis=1))  # diag of σ̂² (W_bᵀ W_b)⁻¹ = σ̂² R⁻¹ R⁻ᵀ
+    return Estimate(beta, std, float(np.sqrt(np.mean(res**2))), f.condition, samples)
 
 
 def estimate(robot: Robot, data: IdentificationData, base: BaseParameters) -> Estimate:
     """``β̂ = argmin ‖W_b β − τ‖²`` over the samples of ``data`` (with ``std`` from
     ``σ̂² (W_bᵀ W_b)⁻¹``, ``σ̂²`` the residual variance)."""
     W = stacked_regressor(robot, data.q, data.v, data.a)
-    return _estimate_from(base.reduce(W), data.tau.reshape(-1), data.q.shape[0])
+    return _estimate_from(_factor(base.reduce(W)), data.tau.reshape(-1), data.q.shape[0])
 
 
 def relative_error(beta_hat: ArrayLike, beta_true: ArrayLike) -> float:
@@ -428,13 +446,13 @@ def error_vs_samples(robot: Robot, base: BaseParameters, trajectory: Trajectory,
     errors, betas, stds = [], [], []
     for N in counts:
         clean = generate_data(robot, trajectory, samples=int(N), duration=duration, noise_std=0.0, source=source, dt=dt)
-        Wb = base.reduce(stacked_regressor(robot, clean.q, clean.v, clean.a))
+        fac = _factor(base.reduce(stacked_regressor(robot, clean.q, clean.v, clean.a)))
         errs, bs, ss = [], [], []
         for r in range(repeats):
             noise = noise_std * np.random.default_rng(seed + 1000 * r + int(N)).normal(size=clean.tau.shape)
             noisy = IdentificationData(clean.t, clean.q, clean.v, clean.a, clean.tau_true + noise, clean.tau_true,
                                        float(noise_std), source)
-            est = _estimate_from(Wb, noisy.tau.reshape(-1), int(N))
+            est = _estimate_from(fac, noisy.tau.reshape(-1), int(N))
             errs.append(relative_error(est.beta, beta_true))
             bs.append(est.beta)
             ss.append(est.std)

@@ -333,7 +333,10 @@ def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: Arra
     p = true.size
     cols = 3 if p > 6 else 2 if p > 2 else 1
     rows = int(np.ceil(p / cols))
-    fig = Figure(figsize=(4.3 * cols, 2.0 * rows + 0.8), layout="constrained")
+    # many small axes: fixed margins (constrained layout costs seconds for 36 axes)
+    fig = Figure(figsize=(4.3 * cols, 2.0 * rows + 0.8))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.6 / (2.0 * rows + 0.8) + 0.02,
+                        top=1 - 0.75 / (2.0 * rows + 0.8), hspace=0.5, wspace=0.25)
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
     sd = None if std is None else np.asarray(std, dtype=float)
     for i in range(p):
@@ -343,7 +346,7 @@ def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: Arra
             ax.fill_between(counts, beta[:, i] - 2 * sd[:, i], beta[:, i] + 2 * sd[:, i], color=COLORS[i % len(COLORS)],
                             alpha=0.2, label="±2σ")
         ax.axhline(true[i], label=f"true {true[i]:.4g}", **REF_STYLE)
-        ax.set_title(names[i], fontsize="small")
+        ax.set_title(names[i], fontsize="small" if len(names[i]) < 45 else "x-small")
         ax.grid(True, alpha=0.3, which="both")
         if i == 0:
             ax.legend(loc="best", fontsize="x-small")

@@ -64,6 +64,7 @@ def ident(robot_name: str, opts: Options) -> Output:
 
     base = idf.base_parameters(robot)
     beta_true = base.project(idf.dynamic_parameters(robot))
+    beta_true[np.abs(beta_true) < 1e-12 * np.abs(beta_true).max()] = 0.0  # rounding of zero combinations
     traj = idf.exciting_trajectory(robot, period=duration, rng=np.random.default_rng(seed))
     # simulated torques (RK4 at 1 ms, computed-torque tracking of the excitation)
     clean = idf.generate_data(robot, traj, samples=samples, duration=duration, source="simulation")
