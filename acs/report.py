@@ -64,7 +64,8 @@ class RunRecord:
     group: str = ""
     seed: str = ""
     status: str = "ok"          # "ok", "failed" (an exception), or the experiment's own status
-    seconds: float = 0.0
+    seconds: float = 0.0       # wall-clock time of the run [s]
+    cpu_seconds: float = 0.0   # CPU time of the run (its process) [s]
     text: str = ""
     metrics: dict[str, Any] = field(default_factory=dict)
     comparisons: list[dict[str, Any]] = field(default_factory=list)
@@ -129,7 +130,7 @@ def run_one(name: str, robot: str, out_root: str, quick: bool, animate: bool) ->
     root = Path(out_root)
     out_dir = root / name / Path(robot).stem
     rec = RunRecord(name, robot)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         exp = experiments.get(name)
         rec.title, rec.group, rec.seed = exp.title, exp.group, exp.seed
@@ -159,6 +160,7 @@ def run_one(name: str, robot: str, out_root: str, quick: bool, animate: bool) ->
     finally:
         _close_all_figures()
     rec.seconds = time.perf_counter() - t0
+    rec.cpu_seconds = time.process_time() - c0
     return rec
 
 
@@ -315,8 +317,10 @@ def _index_page(by_name: dict[str, list[RunRecord]], wall: float, quick: bool) -
     parts = ["<h1>acs report — the three course reports, recomputed</h1>",
              f"<p>{len(allrec)} runs of {len(by_name)} homeworks and studies in {wall:.1f} s "
              f"({'quick mode' if quick else 'normal mode'}, {JOBS} worker processes) · "
+             f"{sum(r.cpu_seconds for r in allrec):.1f} s of CPU in the runs · "
              f"{len(allrec) - len(failed)} ok, {len(failed)} not ok · comparisons with the reports: "
-             f"<span class=ok>{agree} agree</span>, <span class=other>{differ} differ</span> "
+             f"<span class=ok>{agree} agree</span> (within the comparison's tolerance, or 0.5 % when it gives none), "
+             f"<span class=other>{differ} differ</span> "
              f"(each with its reason), {other} not numeric.</p>",
              f'<p class="muted">acs {html.escape(str(acs_version))} · Python {platform.python_version()} · '
              f"Pinocchio {html.escape(pin.__version__)} · NumPy {np.__version__} · {time.strftime('%Y-%m-%d %H:%M:%S %Z')}</p>",
@@ -532,16 +536,19 @@ def main(args: Any) -> int:
         (out_root / f"{name}.html").write_text(_homework_page(name, recs, names), encoding="utf-8")
     index = out_root / "index.html"
     index.write_text(_index_page(by_name, wall, quick), encoding="utf-8")
-    summary = {"wall_seconds": wall, "quick": quick, "workers": JOBS,
+    summary = {"wall_seconds": wall, "cpu_seconds": sum(r.cpu_seconds for r in records), "quick": quick,
+               "workers": JOBS,
                "runs": [asdict(r) for r in records]}
     (out_root / "summary.json").write_text(json.dumps(_jsonable(summary), indent=1), encoding="utf-8")
     notes = refresh_docs(by_name, out_root, docs, quick) if docs is not None else []
     bad = [r for r in records if r.status != "ok"]
     agree, differ, _ = _counts(records)
-    slow = sorted(records, key=lambda r: -r.seconds)[:3]
-    print(f"acs report: {len(records) - len(bad)}/{len(records)} runs ok in {wall:.1f} s; "
+    slow = sorted(records, key=lambda r: -r.cpu_seconds)[:3]
+    cpu = sum(r.cpu_seconds for r in records)
+    print(f"acs report: {len(records) - len(bad)}/{len(records)} runs ok in {wall:.1f} s "
+          f"({cpu:.1f} s of CPU in the runs); "
           f"{agree} numbers agree with the reports, {differ} differ (with reasons); slowest: "
-          + ", ".join(f"{r.key} {r.seconds:.1f} s" for r in slow))
+          + ", ".join(f"{r.key} {r.cpu_seconds:.1f} s" for r in slow))
     for r in bad:
         print(f"acs report: not ok: {r.key}: {r.status}" + (f" — {r.error.splitlines()[0]}" if r.error else ""),
               file=sys.stderr)
