@@ -430,6 +430,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     Z = np.zeros((6, n))
     C2, C3, C4, CF = _rk4_tables(h)
     acc = plant._fast_acceleration()
+    model, data, aba = plant.model, plant.data, pin.aba
+    direct = method == "rk4" and substeps == 1 and not (plant.has_wrench or plant.has_coulomb or plant.has_friction)
     has_wrench = plant.has_wrench
     rk4 = method == "rk4"
     vmax2 = v_max * v_max
@@ -458,13 +460,26 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
             XDR[k], _ = _pad6(ref.xd)
             if ref.force is not None:
                 FR[k], _ = _pad6(ref.force)
-        a1 = A[k] = acc(t, q, v, tau)  # a non-finite τ shows up in a1, then in v: one guard below
         if k == N - 1:
+            A[k] = acc(t, q, v, tau)
             tt = float(tau.dot(tau))
             if tt != tt or tt == math.inf:
                 status, message, fail_time, fail_joint = _torque_failure(tau, t)
             break
-        for sub in range(substeps):
+        if direct:  # rigid-body plant, RK4, one step per period: Pinocchio called directly
+            Z[0] = q; Z[1] = v
+            A[k] = Z[2] = aba(model, data, q, v, tau)  # a non-finite τ shows up here, then in v
+            S = C2.dot(Z)
+            Z[3] = aba(model, data, S[0], S[1], tau)
+            S = C3.dot(Z)
+            Z[4] = aba(model, data, S[0], S[1], tau)
+            S = C4.dot(Z)
+            Z[5] = aba(model, data, S[0], S[1], tau)
+            S = CF.dot(Z)
+            q = S[0]; v = S[1]
+        else:
+            a1 = A[k] = acc(t, q, v, tau)
+        for sub in range(0 if direct else substeps):
             ts = t + sub * h
             if sub:
                 a1 = acc(ts, q, v, tau)
