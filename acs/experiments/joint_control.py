@@ -292,7 +292,7 @@ def hw6(robot_name: str, opts: Options) -> Output:
     kp = _gain_override(opts, "kp", n) if opts.extra.get("kp") is not None else kp
     kd = _gain_override(opts, "kd", n) if opts.extra.get("kd") is not None else kd
     t_step = 1.0
-    t_final = 5.0 if opts.quick else 12.0
+    t_final = 5.0 if opts.quick else 20.0
     dt = 2e-3 if opts.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
     plant = Plant(robot)
@@ -406,7 +406,7 @@ def hw7(robot_name: str, opts: Options) -> Output:
     acc_dev = float(np.max(np.abs(r_nom.a - y)))
 
     # wrong matrices (seed 000 §7.4) and the 5 % gravity underestimate (seed 002 (e))
-    t_long = 6.0 if opts.quick else 12.0
+    t_long = 6.0 if opts.quick else 30.0
     r_wrong = run.sim("wrong_matrices", plant, InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1,
                                                                coriolis_scale=0.2, gravity_scale=0.2),
                       t_final=t_long, **common)
