@@ -194,3 +194,53 @@ def test_live_server_skips_a_busy_port_and_serves() -> None:
             urllib.request.urlopen(url, timeout=2)
     finally:
         blocker.close()
+
+
+def test_cli_animate_writes_a_page_per_result_and_a_pose_page(tmp_path) -> None:
+    from acs import cli
+
+    q = [0.1, -0.2, 0.3, 0.0, 0.4, 0.0]
+    assert cli.main(["hw1", "--robot", "irb1600", "--q", *map(str, q), "--no-plots", "--animate",
+                     "--out", str(tmp_path / "hw1")]) == 0
+    cmds = viz.page_commands((tmp_path / "hw1" / "pose.html").read_text())
+    ee = [c for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/ee_frame"][0]
+    np.testing.assert_allclose(np.array(ee["matrix"]).reshape(4, 4).T, fk(acs.load("irb1600"), q), atol=1e-6)
+    assert cli.main(["seed001_os_pd", "--quick", "--no-plots", "--animate", "--out", str(tmp_path / "s1")]) == 0
+    out = experiments_output("seed001_os_pd", tmp_path / "s1b")
+    pages = sorted(p.stem for p in (tmp_path / "s1").glob("*.html"))
+    assert pages == sorted(viz._safe_name(k) for k in out.results) and pages
+
+
+def experiments_output(name: str, out_dir):
+    from acs import experiments
+
+    return experiments.get(name).run(None, experiments.Options(out_dir=out_dir, quick=True, plots=False))
+
+
+def test_cli_live_serves_until_ctrl_c(tmp_path) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    env = dict(os.environ, MPLBACKEND="Agg")
+    proc = subprocess.Popen([sys.executable, "-m", "acs", "seed001_os_pd", "--quick", "--no-plots", "--live",
+                             "--out", str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env)
+    try:
+        urls, deadline = [], time.monotonic() + 60
+        for line in proc.stdout:
+            if line.startswith("live: "):
+                urls.append(line.rsplit(" ", 1)[1].strip())
+            if line.startswith("serving until Ctrl-C") or time.monotonic() > deadline:
+                break
+        assert urls, proc.stderr.read() if proc.poll() is not None else "no URL printed"
+        for url in urls:
+            assert "main.min.js" in urllib.request.urlopen(url, timeout=5).read().decode()
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
