@@ -948,17 +948,35 @@ def scenes_from_results(results: Mapping[str, Any], robot: Robot | str | None, *
     return out
 
 
+_SYMBOLS = {"≫": "gg", "≪": "ll", "≥": "ge", "≤": "le", ">": "gt", "<": "lt", "=": "eq", "α": "alpha",
+            "θ": "theta", "σ": "sigma", "ω": "omega", "·": "x", "×": "x", "+": "plus", "%": "pct"}
+
+
 def _safe_name(name: str) -> str:
-    keep = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name))
+    """A file name for a result name: letters, digits, ``-_.``; a few symbols spelled out."""
+    text = str(name).replace(">>", "≫").replace("<<", "≪")
+    text = "".join(f"_{_SYMBOLS[c]}_" if c in _SYMBOLS else c for c in text)
+    keep = "".join(c if (c.isascii() and c.isalnum()) or c in "-_." else "_" for c in text)
+    while "__" in keep:
+        keep = keep.replace("__", "_")
     return keep.strip("._") or "run"
 
 
 def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src: str | None = None,
                 prefix: str = "") -> list[Path]:
-    """Write one page ``<out_dir>/<prefix><name>.html`` per scene; returns the paths."""
+    """Write one page ``<out_dir>/<prefix><name>.html`` per scene (distinct names); returns the paths."""
     out_dir = Path(out_dir)
-    return [write_html(sc, out_dir / f"{prefix}{_safe_name(name)}.html", script_src=script_src)
-            for name, sc in scenes.items()]
+    paths: list[Path] = []
+    used: set[str] = set()
+    for name, sc in scenes.items():
+        stem = base = f"{prefix}{_safe_name(name)}"
+        k = 2
+        while stem.lower() in used:
+            stem = f"{base}_{k}"
+            k += 1
+        used.add(stem.lower())
+        paths.append(write_html(sc, out_dir / f"{stem}.html", script_src=script_src))
+    return paths
 
 
 __all__ = ["DEFAULT_FPS", "DEFAULT_PORT", "LiveServer", "Scene", "VizError", "animation_html", "arm_parts",

@@ -244,3 +244,11 @@ def test_cli_live_serves_until_ctrl_c(tmp_path) -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_page_names_stay_distinct(tmp_path) -> None:
+    robot = acs.load("rrr")
+    sc = viz.pose_scene(robot, [0.0, 0.5, -0.5])
+    paths = viz.write_pages({"ke ≫ kp": sc, "ke ≪ kp": sc, "a b": sc, "a_b": sc}, tmp_path)
+    assert [p.name for p in paths] == ["ke_gg_kp.html", "ke_ll_kp.html", "a_b.html", "a_b_2.html"]
+    assert all(p.is_file() for p in paths)
