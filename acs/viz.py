@@ -20,9 +20,16 @@ What a scene shows
   a target frame marker (a triad and a sphere) for task-space runs (``"pose"``);
 * for interaction runs (a non-zero ``Result.wrench``): the environment surface, the horizontal
   plane ``z = Result.meta["surface_z"]`` [m] in the world (when the key is absent, the height of
-  the end effector at first contact), and the contact force as an arrow at the end effector;
+  the end effector at first contact; ``meta["surface_side"] = "above"`` for a ceiling), and the
+  contact force as an arrow at the end effector (length ∝ |f|, 0.3 × the arm's reach at the
+  run's largest force);
 * the end-effector path as a line (and the reference path for task-space runs);
 * the camera framed on the volume the arm sweeps.
+
+What the command line shows (``--animate``/``--live``, :func:`scenes_from_results`): each entry
+of an experiment's ``Output.results`` that is an ``acs.sim.Result`` (animated) or a joint
+configuration (``Output.results["pose"] = q``, shown still); without either, the arm at ``--q``
+or its home pose.
 
 The animation is sampled at ``fps`` frames per second of simulated time (linear interpolation
 between the Result's samples), plays in real time and loops. Transforms are stored in single
