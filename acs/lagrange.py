@@ -140,6 +140,10 @@ class Lagrangian:
                 a.append(lk.q_index)
             anc.append(a)
         self._ancestors = anc
+        self._kinds = [""] * self.n
+        for lk in self._links:
+            if lk.q_index >= 0:
+                self._kinds[lk.q_index] = lk.kind
 
     # ------------------------------------------------------------------ URDF reading
     @staticmethod
@@ -276,20 +280,13 @@ class Lagrangian:
             Jp = np.zeros((3, self.n), dtype=q.dtype)
             Jo = np.zeros((3, self.n), dtype=q.dtype)
             for j in self._ancestors[i]:
-                kind = self._kind_of(j)
-                if kind == "revolute":
+                if self._kinds[j] == "revolute":
                     Jp[:, j] = _cross(z[j], pc - p[j])
                     Jo[:, j] = z[j]
                 else:
                     Jp[:, j] = z[j]
             out.append((lk.name, lk.mass, pc, Iw, Jp, Jo))
         return out
-
-    def _kind_of(self, j: int) -> str:
-        for lk in self._links:
-            if lk.q_index == j:
-                return lk.kind
-        raise IndexError(j)  # pragma: no cover - q indices are dense by construction
 
     # ------------------------------------------------------------------- dynamics
     def _mass_matrix(self, q: NDArray[Any]) -> NDArray[Any]:

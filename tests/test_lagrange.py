@@ -203,3 +203,54 @@ print(json.dumps(lag.inverse_dynamics({q}, {v}, {a}).tolist()))
     assert out.returncode == 0, out.stderr
     assert rel_err(np.array(json.loads(out.stdout)), expected) < RTOL
     assert "import pinocchio" not in (pkg / "lagrange.py").read_text()
+
+
+def _random_chain_urdf(rng: np.random.Generator, n: int) -> str:
+    """A serial chain with random joint origins (xyz, rpy), random unit axes, revolute and
+    prismatic joints, fixed joints in between, inertial frames with rpy and full inertia tensors."""
+
+    def vec(x):
+        return " ".join(repr(float(v)) for v in x)
+
+    def inertial():
+        A = rng.standard_normal((3, 3))
+        I = (A @ A.T + 0.1 * np.eye(3)).tolist()  # symmetric positive definite, triangle inequalities hold
+        return (f'<inertial><origin xyz="{vec(rng.uniform(-0.3, 0.3, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/>'
+                f'<mass value="{float(rng.uniform(0.5, 5.0))!r}"/><inertia ixx="{I[0][0]!r}" ixy="{I[0][1]!r}" '
+                f'ixz="{I[0][2]!r}" iyy="{I[1][1]!r}" iyz="{I[1][2]!r}" izz="{I[2][2]!r}"/></inertial>')
+
+    parts = ['<?xml version="1.0"?>\n<robot name="chain">', f'<link name="l0">{inertial()}</link>']
+    prev = "l0"
+    for i in range(n):
+        kind = "prismatic" if rng.random() < 0.35 else "revolute"
+        axis = rng.standard_normal(3)
+        axis /= np.linalg.norm(axis)
+        parts.append(f'<joint name="j{i}" type="{kind}"><parent link="{prev}"/><child link="m{i}"/>'
+                     f'<origin xyz="{vec(rng.uniform(-0.5, 0.5, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/>'
+                     f'<axis xyz="{vec(axis)}"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>')
+        parts.append(f'<link name="m{i}">{inertial()}</link>')
+        prev = f"m{i}"
+        if rng.random() < 0.5:  # a fixed joint and a massive link behind it
+            parts.append(f'<joint name="f{i}" type="fixed"><parent link="{prev}"/><child link="x{i}"/>'
+                         f'<origin xyz="{vec(rng.uniform(-0.5, 0.5, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/></joint>')
+            parts.append(f'<link name="x{i}">{inertial()}</link>')
+            prev = f"x{i}"
+    parts.append("</robot>\n")
+    return "\n".join(parts)
+
+
+def test_any_serial_chain_random_urdfs(tmp_path):
+    """Five random chains (4–7 joints, general axes, mixed joint types, fixed links, rotated
+    inertial frames, full inertia tensors): Lagrangian = Pinocchio to 1e-9, 20 states each."""
+    rng = np.random.default_rng(14)
+    for c in range(5):
+        path = tmp_path / f"chain{c}.urdf"
+        path.write_text(_random_chain_urdf(rng, int(rng.integers(4, 8))))
+        robot = acs.load(path)
+        lag = Lagrangian(robot)
+        assert lag.joint_names == robot.joint_names
+        worst = 0.0
+        for q, v, a in list(states(robot, seed=c))[:20]:
+            worst = max(worst, rel_err(lag.inverse_dynamics(q, v, a), dyn.inverse_dynamics(robot, q, v, a)),
+                        rel_err(lag.mass_matrix(q), dyn.mass_matrix(robot, q)))
+        assert worst < RTOL, f"chain {c}: {worst:.1e}"
