@@ -343,10 +343,24 @@ def breakdown(robot, m=None, number: int = 20000) -> list[tuple[str, float]]:
         _ = v + h6 * (s + a2 + a3 + a4)
         return v3
 
+    from acs.sim import _rk4_tables
+
+    C2, C3, C4, CF = _rk4_tables(DT)
+    Z = np.zeros((6, robot.nv))
+
+    def rk4_matrix():
+        Z[0] = q; Z[1] = v; Z[2] = tau
+        S = C2.dot(Z); Z[3] = S[1]
+        S = C3.dot(Z); Z[4] = S[1]
+        S = C4.dot(Z); Z[5] = S[1]
+        S = CF.dot(Z)
+        return S[0], S[1]
+
     g = {"aba": aba, "model": model, "data": data, "q": q, "v": v, "tau": tau, "traj": traj, "f": f, "ref": ref,
-         "ctrl": ctrl, "State": State, "rk4_arith": rk4_arith}
+         "ctrl": ctrl, "State": State, "rk4_arith": rk4_arith, "rk4_matrix": rk4_matrix}
     items = [("pin.aba (one call)", "aba(model, data, q, v, tau)"),
              ("RK4 numpy arithmetic (23 ops)", "rk4_arith()"),
+             ("RK4 as four 2x6 products (acs.sim)", "rk4_matrix()"),
              ("reference traj(t) (quintic)", "traj(0.7)"),
              ("minimal PD+g controller", "f(q, v, ref.q, ref.v, ref.a)"),
              ("acs PDGravity controller", "ctrl(0.0, State(q, v), ref)"),
