@@ -383,3 +383,14 @@ def test_pose_log_at_the_zyz_singularity():
     assert np.all(np.isfinite(res.x)) and np.all(np.isfinite(res.xd))
     for k in range(res.t.size):
         np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.fk(robot, res.q[k])[:3, :3], atol=1e-9)
+
+
+def test_direct_and_general_paths_agree(irb):
+    """The common-path shortcut (rigid plant, RK4, one step) equals the general path (taken when a
+    zero external wrench is attached) to rounding."""
+    fast = simulate(Plant(irb, joint_friction=False), Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0),
+                    t_final=0.2, dt=0.01, log_pose=False)
+    general = simulate(Plant(irb, joint_friction=False, external_wrench=lambda t: np.zeros(6)), Recorder(6), q0=Q0,
+                       v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.01, log_pose=False)
+    np.testing.assert_allclose(fast.q, general.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.a, general.a, rtol=0, atol=1e-9)
