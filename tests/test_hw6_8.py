@@ -3,7 +3,6 @@ arm it applies to, its printed numbers agree with the theory computed here indep
 seed 002 comparisons are filled, and bad input ends in the right exit code and message."""
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 import warnings

@@ -31,7 +31,7 @@ Regressors
 from __future__ import annotations
 
 import math
-from typing import Callable, Protocol, Sequence
+from typing import Callable, Protocol
 
 import numpy as np
 import pinocchio as pin

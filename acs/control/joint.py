@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import DimensionError, InputValueError, as_vector
+from ..errors import DimensionError, InputValueError
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 
@@ -567,16 +567,3 @@ def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLik
             w = math.sqrt(-disc)
             out[:, i] = np.exp(-a * tt) * (e0[i] * np.cos(w * tt) + (de0[i] + a * e0[i]) / w * np.sin(w * tt))
     return out
-
-
-def steady_state_table(names: Sequence[str], columns: Sequence[tuple[str, ArrayLike]], *, fmt: str = "{:>12.6g}") -> str:
-    """A plain-text table: one row per joint, one column per (header, values)."""
-    head = f"{'joint':<7}" + "".join(f"{h:>14}" for h, _ in columns)
-    rows = [head]
-    for i, nm in enumerate(names):
-        cells = []
-        for _, vals in columns:
-            v = np.asarray(vals)[i]
-            cells.append(f"{v:>14.6g}" if isinstance(v, (float, np.floating, int, np.integer)) else f"{str(v):>14}")
-        rows.append(f"{nm:<7}" + "".join(cells))
-    return "\n".join(rows)

@@ -31,12 +31,12 @@ from .. import dynamics as dyn
 from .. import plotting
 from .. import trajectory as tr
 from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
-from ..control.base import Reference
+from ..control.base import Reference, State
 from ..control.joint import (PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity, check_gain,
                              critically_damped_gains, inverse_dynamics_gravity_offset, pd_steady_state_error,
                              perturbed_robot, second_order_error)
 from ..errors import InputValueError
-from ..robot import Robot, configuration_list, load
+from ..robot import Robot, load
 from ..sim import MotorModel, Plant, Result, simulate
 from . import Arg, Comparison, Options, Output, register
 
@@ -472,9 +472,7 @@ def hw7(robot_name: str, opts: Options) -> Output:
     return run.finish(text)
 
 
-def _state(res: Result, k: int):
-    from ..control.base import State
-
+def _state(res: Result, k: int) -> State:
     return State(res.q[k], res.v[k])
 
 
