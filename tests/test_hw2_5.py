@@ -214,3 +214,13 @@ def test_script_end_to_end():
                           "--json"], capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["metrics"]["gravity_table"][0]["published"] == [0.0, 358.7, 148.8]
+
+
+def test_vanishing_torque_is_not_a_disagreement(capsys):
+    """link1 pointing up at rest: τ = g = 0 up to 1e-15; the check is relative to max(‖τ‖, 1 N m)."""
+    for hw in ("hw3", "hw4"):
+        js = run_json(capsys, hw, "--robot", "link1", "--q", "0", "--quick")
+        assert js["metrics"]["status"] == "ok"
+    js = run_json(capsys, "hw3", "--robot", "link1", "--q", "0.7", "--v", "2")
+    np.testing.assert_allclose(js["metrics"]["B"], [[5.0]], atol=1e-12)
+    np.testing.assert_allclose(js["metrics"]["g"], [-19.6 * math.sin(0.7)], atol=1e-12)

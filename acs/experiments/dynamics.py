@@ -58,6 +58,9 @@ KIND_ARG = Arg(("--kind",), {"choices": ("analytical", "geometric"), "default": 
                              "help": "Jacobian of the operational space: ZYZ analytical J_A or geometric J"})
 
 RTOL = 1e-9
+#: torque differences are relative to max(‖τ‖∞, TAU_FLOOR) [N m or N]: a τ that vanishes (the
+#: link pointing up at rest) has no scale of its own
+TAU_FLOOR = 1.0
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -219,7 +222,7 @@ def hw2(robot_name: str, opts: Options) -> Output:
         if fixed:
             text.append(f"  (the bodies fixed to the base add a constant {fixed:.4f} J to the Lagrangian's U: {U_lag:.6f} J)")
         metrics.update(U=U_lag, U_pinocchio=U_pin, U_fixed_bodies=fixed, T=T_lag, T_pinocchio=T_pin)
-        scale = max(abs(T_pin), 1e-12)
+        scale = max(abs(T_pin), 1.0)  # relative, with a floor of 1 J
         if abs(T_pin - T_lag) > RTOL * scale or abs(U_pin - U_lag + fixed) > RTOL * max(abs(U_pin), 1.0):
             problems.append("Pinocchio and Lagrangian energies disagree")
         if _arm(robot) == "rpr":
@@ -312,7 +315,7 @@ def hw3(robot_name: str, opts: Options) -> Output:
         eig = np.linalg.eigvalsh(B)
         agree = max(float(np.abs(lag.mass_matrix(q) - B).max() / np.abs(B).max()),
                     float(np.abs(lag.coriolis_matrix(q, v) - C).max() / max(np.abs(C).max(), np.abs(B).max() * np.abs(v).max())),
-                    float(np.abs(lag.gravity(q) - g).max() / max(np.abs(g).max(), 1e-12)))
+                    float(np.abs(lag.gravity(q) - g).max() / max(np.abs(g).max(), TAU_FLOOR)))
         text.append(f"at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)} (Pinocchio: CRBA, Christoffel C, generalized gravity):")
         text.append("B(q) =")
         text.append(fmt_matrix(B))
@@ -464,7 +467,7 @@ def hw4(robot_name: str, opts: Options) -> Output:
         for label, qs, vs, as_ in states:
             t_rnea = dyn.inverse_dynamics(robot, qs, vs, as_)
             t_lag = lag.inverse_dynamics(qs, vs, as_)
-            rel = float(np.abs(t_rnea - t_lag).max() / max(np.abs(t_rnea).max(), 1e-12))
+            rel = float(np.abs(t_rnea - t_lag).max() / max(np.abs(t_rnea).max(), TAU_FLOOR))
             worst = max(worst, rel)
             text.append(f"state {label}: q = {fmt_vector(qs)}, q̇ = {fmt_vector(vs)}, q̈ = {fmt_vector(as_)}")
             rows = [[f"τ{j + 1}", f"{t_rnea[j]:.9f}", f"{t_lag[j]:.9f}", f"{t_rnea[j] - t_lag[j]:+.1e}"]
@@ -474,9 +477,10 @@ def hw4(robot_name: str, opts: Options) -> Output:
             text.append("")
             results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
                             "rnea": t_rnea.tolist(), "lagrangian": t_lag.tolist(), "relative_difference": rel})
-        text.append(f"largest relative difference over {len(states)} states: {worst:.1e} (tolerance {RTOL:g}); "
+        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: {worst:.1e} "
+                    f"(tolerance {RTOL:g}); "
                     "seed 000 §4.3: 'The output is the same'")
-        out.comparisons.append(Comparison("max |τ_RNEA − τ_Lagrange| / ‖τ‖∞", float(f"{worst:.3e}"), 0.0,
+        out.comparisons.append(Comparison("max |τ_RNEA − τ_Lagrange| / max(‖τ‖∞, 1)", float(f"{worst:.3e}"), 0.0,
                                           "seed 000 §4.3: 'The output is the same'", RTOL))
         metrics.update(states=results, max_relative_difference=worst)
         if worst > RTOL:
@@ -524,7 +528,7 @@ def hw5(robot_name: str, opts: Options) -> Output:
             xdd = op.J @ a + op.jdot_v
             tau_os = op.J.T @ (op.Lambda @ xdd + op.mu + op.eta)
             tau = dyn.inverse_dynamics(robot, q, v, a)
-            rel = float(np.abs(tau_os - tau).max() / max(np.abs(tau).max(), 1e-12))
+            rel = float(np.abs(tau_os - tau).max() / max(np.abs(tau).max(), TAU_FLOOR))
             cond = float(np.linalg.cond(op.J))
             text.append(f"check: Jᵀ(Λ ẍ + μ + η) = RNEA τ for a random q̈: relative difference {rel:.1e} "
                         f"(cond J = {cond:.1f})")
