@@ -356,6 +356,7 @@ class InverseDynamics:
         self.data = self.model.createData()
         self._nominal = self.s_B == 1.0 and self.s_C == 1.0 and self.s_g == 1.0
         self._zero = np.zeros(n)
+        self._has_viscous = bool(self.viscous.any())
 
     def reset(self) -> None:
         """No internal state."""
@@ -369,14 +370,13 @@ class InverseDynamics:
         y = self.outer_loop(state, ref)
         model, data, q, v = self.model, self.data, state.q, state.v
         if self._nominal:
-            tau = pin.rnea(model, data, q, v, y)  # includes the armature term
-        else:
-            M = pin.crba(model, data, q)  # includes the armature
-            M = np.triu(M) + np.triu(M, 1).T
-            g = pin.computeGeneralizedGravity(model, data, q)
-            c = pin.nonLinearEffects(model, data, q, v) - g
-            tau = self.s_B * (M @ y) + self.s_C * c + self.s_g * g
-        if self.viscous.any():
+            tau = pin.rnea(model, data, q, v, y)  # B y + C q̇ + g, armature included
+        else:  # from RNEA pieces: B y = rnea(q, 0, y) − g, C q̇ = nle(q, q̇) − g
+            g = pin.computeGeneralizedGravity(model, data, q).copy()
+            By = pin.rnea(model, data, q, self._zero, y) - g
+            Cv = pin.nonLinearEffects(model, data, q, v) - g
+            tau = self.s_B * By + self.s_C * Cv + self.s_g * g
+        if self._has_viscous:
             tau = tau + self.viscous * v
         return np.asarray(tau)
 
