@@ -21,7 +21,6 @@ from typing import Any, Sequence
 import numpy as np
 
 from .. import dynamics as dyn
-from .. import kinematics as kin
 from ..lagrange import Lagrangian
 from ..robot import Robot, load
 from . import Arg, Comparison, Options, Output, register
