@@ -197,7 +197,8 @@ class IndependentJoint:
 
         Kp_i = ωn² J_eff,i / K_i,     Kv_i = (2 ζ ωn J_eff,i − B_eff,i) / K_i
 
-    places the poles of ``J_eff s² + (B_eff + K Kv) s + K Kp`` at ``ωn² (s/ωn + ζ ± …)``.
+    turns the loop's characteristic polynomial ``J_eff s² + (B_eff + K Kv) s + K Kp`` into
+    ``J_eff (s² + 2 ζ ωn s + ωn²)`` (a double pole at −ωn for ζ = 1).
     ``d_ii`` is the diagonal of the controller's B(q) evaluated at ``q* = q`` every control period
     (``inertia_at="q"``, as seed 002: "Kp and Kv get updated each iteration"), at ``q_d(t)``
     (``"q_d"``), or once at a fixed configuration (an array).
