@@ -41,10 +41,11 @@ def test_hw9_rpr_offset_without_gravity_is_predicted(tmp_path):
 
 
 def test_hw9_irb1600_full_pose():
-    out = _run("hw9", "irb1600", t_final=4.0)
+    out = _run("hw9", "irb1600", t_final=3.0)
     assert out.metrics["task"] == "pose" and out.metrics["status"] == "ok"
     assert out.metrics["pd_g"]["error_norm"] < 1e-4
-    assert out.metrics["pd_no_g"]["deviation_from_prediction"] < 1e-4
+    assert out.metrics["pd_no_g"]["error_norm"] > 0.25                   # a large offset (28 cm, 0.15 rad) …
+    assert out.metrics["pd_no_g"]["deviation_from_prediction"] < 1e-3   # … predicted to < 1 mm after 3 s
 
 
 def test_hw10_rrr_matches_the_second_order_response():

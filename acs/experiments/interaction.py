@@ -108,7 +108,7 @@ class ContactScenario:
     lin: dict[str, float]               # linear gains per case name
     rot: dict[str, float]               # rotational gains (pose tasks)
     motors: bool = False
-    single: Callable[[], Any] | None = None     # hw11 reference
+    single: Callable[[float], Any] | None = None  # hw11 reference, times scaled by the argument
     double: Callable[[float], Any] | None = None  # hw12 reference, times scaled by the argument
     t_single: float = 5.0
     t_double: float = 9.0
@@ -158,7 +158,7 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
                              "moves by −0.2 rad (desired z = 2.265 m, beyond the surface); hw12: contact 1 by joint 3 "
                              "(−0.2 rad), back up, contact 2 by joint 2 (−0.15 rad, desired z = 2.424 m)",
                              {}, {}, q_contact=qA)
-        sc.single = lambda: tc.JointPathPoseReference(robot, PiecewiseJointPath([q0, qA], [(0.0, 2.0)]))
+        sc.single = lambda k=1.0: tc.JointPathPoseReference(robot, PiecewiseJointPath([q0, qA], [(0.0, 2.0 * k)]))
         sc.double = lambda k=1.0: tc.JointPathPoseReference(robot, PiecewiseJointPath(
             [q0, qA, q0, qB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)]))
         sc.slide = np.array([0.3, -0.4, 0.0])
@@ -199,7 +199,7 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
                          f"{0.5 * below:g} m aside" + ("; orientation held (pose task)" if task == "pose" else ""),
                          {}, {}, motors=motors, ke_hi=ke_hi, ke_lo=ke_lo, kp_hi=kp_hi, kp_lo=kp_lo, md=md,
                          m_ref={"rpr": 2.0, "irb1600": 40.0}.get(robot.name, 10.0))
-    sc.single = lambda: PiecewiseTaskPath([xs, xA], [(0.0, 2.0)])
+    sc.single = lambda k=1.0: PiecewiseTaskPath([xs, xA], [(0.0, 2.0 * k)])
     sc.double = lambda k=1.0: PiecewiseTaskPath([xs, xA, xs, xB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)])
     sc.gap = {"rpr": 0.01}.get(robot.name, min(0.05, below))
     sc.slide = np.array([0.5, -0.5, 0.0]) * below
@@ -298,7 +298,8 @@ def hw11(robot_name: str, opts: Options) -> Output:
     sc = contact_scenario(robot, opts)
     rows = sc.rows
     out = Output("hw11", robot.name, "Compliance control")
-    t_final = 3.0 if opts.quick else sc.t_single
+    k_time = 0.5 if opts.quick else 1.0   # quick: the same path, faster
+    t_final = round(sc.t_single * k_time, 6)
     dt = _dt(opts)
     lines, metrics, text = [], {"task": sc.task, "rest": sc.rest, "t_final": t_final, "cases": {}}, [sc.note]
     with warnings.catch_warnings(record=True) as caught:
@@ -310,7 +311,7 @@ def hw11(robot_name: str, opts: Options) -> Output:
             Kp = sc.gains(kp, sc.kp_rot)
             Kd = sc.gains(2.0 * math.sqrt(kp * sc.m_ref), sc.kd_rot)  # ≈ critically damped for a mass m_ref
             ctl = ic.ComplianceControl(robot, Kp, Kd, task=rows)
-            res = _sim(sc, ctl, surface, sc.single(), t_final, choice, label)
+            res = _sim(sc, ctl, surface, sc.single(k_time), t_final, choice, label)
             out.results[label] = res
             touched = _contact_check(res, surface, out, label)
             x_d = res.x_ref[-1, list(rows)]
@@ -356,7 +357,7 @@ def hw12(robot_name: str, opts: Options) -> Output:
     m = len(rows)
     out = Output("hw12", robot.name, "Impedance control")
     dt = _dt(opts)
-    k_time = 0.6 if opts.quick else 1.0   # quick: the same schedule, faster
+    k_time = 0.5 if opts.quick else 1.0   # quick: the same schedule, faster
     t_final = round(sc.t_double * k_time, 6)
     metrics: dict[str, Any] = {"task": sc.task, "rest": sc.rest, "md": sc.md, "cases": {}}
     text = [sc.note]
@@ -376,7 +377,7 @@ def hw12(robot_name: str, opts: Options) -> Output:
         free = env.PlanarSurface(0.0, sc.rest)
         ref = PoseReference(x0 + step, np.zeros(m), np.zeros(m))
         errs = []
-        t_step = 1.0
+        t_step = 0.6 if opts.quick else 1.0
         for ddt in (dt, dt / 2):
             ctl = ic.ImpedanceControl(robot, Md, Kd0, Kp0, task=rows, armature=sc.armature())
             r = _sim(sc, ctl, None, ref, t_step, env.StepChoice(ddt, 1, ddt, math.inf, 0.0, 0.0, 0.0), "free step")
