@@ -391,25 +391,26 @@ def hw7(robot_name: str, opts: Options) -> Output:
     dt = 2e-3 if opts.quick else 1e-3
     t_final = 2.0 if opts.quick else 4.0
     plant = Plant(robot)
+    F = robot.damping  # the URDF's viscous friction is part of the nominal model (link1 has F = 10)
     ref = tr.constant(q_d)
     common = dict(q0=q0, reference=ref, dt=dt)
-    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd), t_final=t_final, **common)
+    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd, viscous=F), t_final=t_final, **common)
     e_sim = r_nom.q_ref - r_nom.q
     e_cont = second_order_error(r_nom.t, q_d - q0, np.zeros(n), kp, kd)
     e_zoh = zoh_double_integrator(r_nom.t, q_d - q0, np.zeros(n), kp, kd, dt)
     dev_cont = np.max(np.abs(e_sim - e_cont), axis=0)
     dev_zoh = np.max(np.abs(e_sim - e_zoh), axis=0)
     # y = q̈ at every sample (seed 000 §7.5's check of the double integrators)
-    ctrl = InverseDynamics(robot, kp, kd)
+    ctrl = InverseDynamics(robot, kp, kd, viscous=F)
     y = np.array([ctrl.outer_loop(_state(r_nom, k), Reference(r_nom.q_ref[k], r_nom.v_ref[k], r_nom.a_ref[k]))
                   for k in range(len(r_nom.t))])
     acc_dev = float(np.max(np.abs(r_nom.a - y)))
 
     # wrong matrices (seed 000 §7.4) and the 5 % gravity underestimate (seed 002 (e))
     t_long = 6.0 if opts.quick else 30.0
-    r_wrong = run.sim("wrong_matrices", plant, InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1,
-                                                               coriolis_scale=0.2, gravity_scale=0.2),
-                      t_final=t_long, **common)
+    wrong = InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2,
+                            viscous=0.2 * F)
+    r_wrong = run.sim("wrong_matrices", plant, wrong, t_final=t_long, **common)
     e_wrong = r_wrong.final_error()
     try:
         e_wrong_th = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1)
@@ -418,8 +419,8 @@ def hw7(robot_name: str, opts: Options) -> Output:
         e_wrong_th = np.full(n, np.nan)
         wrong_note = ("  no equilibrium near q_d: Kp e = 8 B⁻¹ g(q_d − e) has no solution close to the target "
                       "(the arm is not held there; compare the plot)")
-    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95), t_final=t_final,
-                   **common)
+    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
+                   t_final=t_final, **common)
     e_95 = r_95.final_error()
     e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95)
     e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False)
@@ -432,7 +433,7 @@ def hw7(robot_name: str, opts: Options) -> Output:
             continue
         kp_w, kd_w = critically_damped_gains(np.full(n, w), 1.0)
         t_end = max(t_sweep, round(10.0 / w / dt) * dt)
-        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w), t_final=t_end, name=f"wn={w:g}", **common)
+        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F), t_final=t_end, name=f"wn={w:g}", **common)
         ts = _settling_time(r, 0.0)
         sweep.append((w, 5.8339 / w, float(np.max(ts)), np.max(np.abs(r.tau), axis=0)))
 
