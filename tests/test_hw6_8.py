@@ -55,9 +55,9 @@ def test_seed_tags():
 
 
 def test_hw6_table_matches_theory_on_the_rrr():
-    """Full-length run: PD without g settles where Kp e = g(q_d − e) (checked here with g at the
-    simulated rest state), PD + g(q) and PD + g(q_d) reach zero error."""
-    out = _run("hw6", "rrr", quick=False)
+    """The quick run (9 s after the step): PD without g settles where Kp e = g(q_d − e) (checked
+    here with g at the simulated rest state), PD + g(q) and PD + g(q_d) reach zero error."""
+    out = _run("hw6", "rrr")
     m = out.metrics
     robot = load("rrr")
     kp = np.asarray(m["kp"])

@@ -292,7 +292,7 @@ def hw6(robot_name: str, opts: Options) -> Output:
     kp = _gain_override(opts, "kp", n) if opts.extra.get("kp") is not None else kp
     kd = _gain_override(opts, "kd", n) if opts.extra.get("kd") is not None else kd
     t_step = 1.0
-    t_final = 5.0 if opts.quick else 20.0
+    t_final = 10.0 if opts.quick else 20.0
     dt = 2e-3 if opts.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
     plant = Plant(robot)
