@@ -148,3 +148,11 @@ def test_ident_experiment_quick(tmp_path):
     assert len(out.files) == 2 and all(f.stat().st_size > 10_000 for f in out.files)
     assert "m2 + m3" in out.text and len(out.comparisons) == 11
     assert all(abs(c.deviation) <= c.tolerance for c in out.comparisons)
+
+
+@pytest.mark.parametrize("extra", [{"samples": 0}, {"noise": -1.0}, {"duration": 0.0}])
+def test_ident_experiment_bad_flags(extra, tmp_path):
+    from acs.experiments import Options, get
+
+    with pytest.raises(AcsError):
+        get("ident").run("rpr", Options(quick=True, out_dir=tmp_path, plots=False, extra=extra))

@@ -16,6 +16,7 @@ import numpy as np
 
 from .. import identification as idf
 from .. import plotting
+from ..errors import InputValueError
 from ..robot import load
 from . import Arg, Comparison, Options, Output, register
 
@@ -54,9 +55,15 @@ def ident(robot_name: str, opts: Options) -> Output:
     extra = opts.extra
     noise = extra.get("noise")
     noise = float(noise) if noise is not None else (0.05 if robot.name == "rpr" else 1.0)
-    samples = int(extra.get("samples") or 2000)
-    duration = float(extra.get("duration") or 10.0)
-    seed = int(extra.get("seed") if extra.get("seed") is not None else 1)
+    samples = 2000 if extra.get("samples") is None else int(extra["samples"])
+    duration = 10.0 if extra.get("duration") is None else float(extra["duration"])
+    seed = 1 if extra.get("seed") is None else int(extra["seed"])
+    if samples < 20:
+        raise InputValueError(f"--samples: need at least 20 samples, got {samples}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputValueError(f"--duration: must be > 0 s, got {duration}")
+    if not (np.isfinite(noise) and noise >= 0):
+        raise InputValueError(f"--noise: must be >= 0, got {noise}")
     if opts.quick:
         samples, duration = min(samples, 500), min(duration, 2.0)
     counts = [20, 50, 100, 200, 500, 1000, 2000, 5000] if not opts.quick else [20, 100, 500]
