@@ -402,7 +402,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     q = robot.check_q(q0, "q0").copy()
     v = np.zeros(n) if v0 is None else robot.check_v(v0, "v0").copy()
     for val, label in ((t_final, "t_final"), (dt, "dt")):
-        if not (isinstance(val, (int, float, np.floating)) and math.isfinite(val) and val > 0):
+        if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, bool)
+                and math.isfinite(val) and val > 0):
             raise InputValueError(f"{label}: must be a positive number, got {val!r}")
     if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
         raise InputValueError(f"substeps: must be a whole number >= 1 (the integration step may not exceed the "
