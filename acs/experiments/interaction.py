@@ -29,7 +29,7 @@ from ..control.base import PoseReference, Reference
 from ..errors import InputValueError
 from ..robot import Robot
 from . import Arg, Comparison, Options, Output, register
-from .task_control import (collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_time,
+from .task_control import (apparent_inertia, collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_time,
                            status_of, table, vec, write_plots)
 
 GROUP = "interaction"
@@ -185,6 +185,10 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
         ke_hi, ke_lo = 1e5, 1e2
     x0 = pose_of(robot, q0)
     rows = tc.task_rows(robot, task)
+    rot = {}
+    if robot.name not in ("irb1600", "rpr") and len(rows) > 3:  # light wrists: rotational gains from Λ
+        lam_rot = float(np.mean(apparent_inertia(robot, q0, rows)[3:]))
+        rot = dict(md_rot=lam_rot, kp_rot=lam_rot * 100.0, kd_rot=2 * lam_rot * 10.0)
     xs = x0[list(rows)]
     down = np.zeros(len(rows))
     down[2] = -1.0
@@ -198,7 +202,7 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
                          f"hw11 target {depth:g} m beyond the surface; hw12 a second contact {0.5 * depth:g} m deep, "
                          f"{0.5 * below:g} m aside" + ("; orientation held (pose task)" if task == "pose" else ""),
                          {}, {}, motors=motors, ke_hi=ke_hi, ke_lo=ke_lo, kp_hi=kp_hi, kp_lo=kp_lo, md=md,
-                         m_ref={"rpr": 2.0, "irb1600": 40.0}.get(robot.name, 10.0))
+                         m_ref={"rpr": 2.0, "irb1600": 40.0}.get(robot.name, 10.0), **rot)
     sc.single = lambda k=1.0: PiecewiseTaskPath([xs, xA], [(0.0, 2.0 * k)])
     sc.double = lambda k=1.0: PiecewiseTaskPath([xs, xA, xs, xB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)])
     sc.gap = {"rpr": 0.01}.get(robot.name, min(0.05, below))

@@ -293,6 +293,14 @@ class Scenario:
         return MotorModel.from_robot(robot, alpha=0.0).reflected_inertia if self.motors else None
 
 
+def apparent_inertia(robot: Robot, q: NDArray, rows: Sequence[int]) -> NDArray[np.float64]:
+    """Diagonal of the task-space inertia Λ at q (kg, kg m²), floored at 1e-3 of its largest entry."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        lam = np.abs(np.diag(dyn.operational_space(robot, q, kind="analytical", rows=list(rows)).Lambda))
+    return np.maximum(lam, 1e-3 * float(np.max(lam)))
+
+
 def scenario(robot: Robot, opts: Options) -> Scenario:
     """The report's (or a sensible) task-space scenario for ``robot``."""
     name = robot.name
@@ -319,11 +327,11 @@ def scenario(robot: Robot, opts: Options) -> Scenario:
         q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
         q0 = np.clip(q0 + 0.3, robot.lower, robot.upper)
         task = "pose" if robot.nv >= 6 else "position"
-        m = 6 if task == "pose" else 3
-        kp = np.array([1000.0] * 3 + [100.0] * 3)[:m]
-        kd = np.array([200.0] * 3 + [20.0] * 3)[:m]
-        sc = Scenario(q0, np.clip(q0 + 0.2, robot.lower, robot.upper), task, kp, kd, 5.0,
-                      offset=np.array([0.02, -0.02, 0.02, 0.02, -0.02, 0.02]), note="generic scenario: q0 = home + 0.3 rad")
+        lam = apparent_inertia(robot, q0, tc.task_rows(robot, task))
+        w = 5.0  # PD gains from the arm's own apparent inertia: K_P = Λ_ii ω², K_D = 2 Λ_ii ω (ζ ≈ 1)
+        sc = Scenario(q0, np.clip(q0 + 0.2, robot.lower, robot.upper), task, lam * w**2, 2 * lam * w, 5.0,
+                      offset=np.array([0.02, -0.02, 0.02, 0.02, -0.02, 0.02]),
+                      note=f"generic scenario: q0 = home + 0.3 rad; gains K_P = Λ_ii ω², K_D = 2 Λ_ii ω, ω = {w:g} rad/s")
     if opts.q is not None:
         sc.q0 = robot.check_q(opts.q, "--q")
     task = extra(opts, "task")
