@@ -334,6 +334,9 @@ def scenario(robot: Robot, opts: Options) -> Scenario:
                       note=f"generic scenario: q0 = home + 0.3 rad; gains K_P = Λ_ii ω², K_D = 2 Λ_ii ω, ω = {w:g} rad/s")
     if opts.q is not None:
         sc.q0 = robot.check_q(opts.q, "--q")
+        sc.note += "; start overridden by --q"
+    if extra(opts, "target") is not None:
+        sc.note += "; target overridden by --target"
     task = extra(opts, "task")
     if task is not None and task != sc.task:
         m_new = len(tc.task_rows(robot, task))  # raises DimensionError for a task the arm cannot control
