@@ -142,7 +142,7 @@ class Robot:
     def check_v(self, v: ArrayLike, name: str = "v") -> NDArray[np.float64]:
         return as_vector(v, self.nv, name)
 
-    def within_limits(self, q: ArrayLike, *, tol: float = 1e-9) -> NDArray[np.bool_]:
+    def within_limits(self, q: ArrayLike, *, tol: float = 1e-6) -> NDArray[np.bool_]:
         q = self.check_q(q)
         return (q >= self.lower - tol) & (q <= self.upper + tol)
 
