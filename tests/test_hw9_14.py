@@ -1,10 +1,8 @@
 """Homeworks 9–14 and the task-space studies of seeds 001 and 002, run as commands in --quick mode."""
 from __future__ import annotations
 
-import math
 import warnings
 
-import numpy as np
 import pytest
 
 from acs import experiments
