@@ -622,7 +622,8 @@ def pose_setpoint(x: ArrayLike, *, force: ArrayLike | None = None) -> PoseTrajec
     x : (3,), (6,) or (4, 4) array_like
         Position [m], position + ZYZ angles [m, rad], or a homogeneous pose ``T_WE``.
     force : (3,) or (6,) array_like, optional
-        Desired wrench ``[f; m]`` on the environment [N, N m] (interaction control).
+        Desired wrench ``[f; m]`` exerted by the environment on the end effector [N, N m], the sign of
+        ``State.wrench`` (``docs/notation.md``; interaction control).
     """
     xv = _pose_vector(x, "x")
     f = None
