@@ -45,9 +45,13 @@ MAX_PAGES_PER_RUN = 8
 #: animation frame rate of the report's pages [frames per simulated second]
 REPORT_FPS = 25.0
 #: widest docs figure [px]
-DOCS_FIGURE_WIDTH = 900
+DOCS_FIGURE_WIDTH = 800
+#: colours of the docs figures' palette
+DOCS_FIGURE_COLORS = 128
+#: most figures a run contributes to docs/figures (the first ones it writes)
+DOCS_FIGURES_PER_RUN = 4
 #: the committed docs figures stop growing past this total [bytes]
-DOCS_FIGURE_BUDGET = 6_000_000
+DOCS_FIGURE_BUDGET = 5_000_000
 
 
 class ReportError(AcsError):
@@ -356,7 +360,7 @@ def _docs_dir() -> Path:
 
 
 def _compress_png(src: Path, dst: Path) -> None:
-    """Copy a plot into docs: at most DOCS_FIGURE_WIDTH px wide, 256-colour palette."""
+    """Copy a plot into docs: at most DOCS_FIGURE_WIDTH px wide, a DOCS_FIGURE_COLORS-colour palette."""
     try:
         from PIL import Image
     except ImportError:
@@ -366,7 +370,7 @@ def _compress_png(src: Path, dst: Path) -> None:
         im = im.convert("RGB")
         if im.width > DOCS_FIGURE_WIDTH:
             im = im.resize((DOCS_FIGURE_WIDTH, round(im.height * DOCS_FIGURE_WIDTH / im.width)), Image.LANCZOS)
-        im.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(dst, optimize=True)
+        im.quantize(colors=DOCS_FIGURE_COLORS, method=Image.Quantize.MEDIANCUT).save(dst, optimize=True)
 
 
 def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path, quick: bool) -> list[str]:
@@ -374,17 +378,18 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
     notes: list[str] = []
     figdir = docs / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
+    refreshed = [r for recs in by_name.values() for r in recs if r.status != "failed"]
+    for r in refreshed:  # a run that failed this time keeps its last good figures
+        for old in figdir.glob(f"{r.name}_{Path(r.robot).stem}_*.png"):
+            old.unlink()
     total = sum(p.stat().st_size for p in figdir.glob("*.png"))
     written: dict[str, list[str]] = {}
     for name, recs in by_name.items():
         for r in recs:
             if r.status == "failed":
-                continue  # keep the last good figures of a run that failed this time
+                continue
             stem = f"{name}_{Path(r.robot).stem}_"
-            for old in figdir.glob(f"{stem}*.png"):
-                total -= old.stat().st_size
-                old.unlink()
-            for fig in r.figures:
+            for fig in r.figures[:DOCS_FIGURES_PER_RUN]:
                 src = out_root / fig
                 if not src.is_file():
                     continue

@@ -100,7 +100,7 @@ def test_docs_refresh_writes_small_figures_and_tables(quick_report, tmp_path) ->
     md = (tmp_path / "results.md").read_text()
     for r in records:
         assert f"### {r.name} on {r.robot}" in md
-        for fig in r.figures:
+        for fig in r.figures[:report.DOCS_FIGURES_PER_RUN]:
             dst = tmp_path / "figures" / f"{r.name}_{r.robot}_{Path(fig).stem}.png"
             assert dst.is_file() and dst.stat().st_size < (out / fig).stat().st_size
             assert f"](figures/{dst.name})" in md
