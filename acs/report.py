@@ -463,10 +463,32 @@ def _jobs(names: Sequence[str] | None) -> list[tuple[str, str]]:
         for n in names:
             if n not in reg:
                 raise unknown_name("homework", n, reg)
-        chosen = [n for n in reg if n in set(names)]
-    else:
-        chosen = list(reg)
+    chosen = [n for n in homework_order(reg) if not names or n in set(names)]
     return [(n, r) for n in chosen for r in reg[n].robots]
+
+
+def homework_order(reg: dict[str, Any]) -> list[str]:
+    """hw1 … hw14 in number order; every other study right after the last homework of its group."""
+    import re
+
+    def number(name: str) -> int | None:
+        m = re.fullmatch(r"hw(\d+)", name)
+        return int(m.group(1)) if m else None
+
+    last_of_group: dict[str, int] = {}
+    for name, exp in reg.items():
+        k = number(name)
+        if k is not None:
+            last_of_group[exp.group] = max(last_of_group.get(exp.group, 0), k)
+    first_seen = {name: i for i, name in enumerate(reg)}
+
+    def key(name: str) -> tuple[float, int, int]:
+        k = number(name)
+        if k is not None:
+            return (float(k), 0, 0)
+        return (last_of_group.get(reg[name].group, 1000) + 0.5, 1, first_seen[name])
+
+    return sorted(reg, key=key)
 
 
 def run_all(jobs: list[tuple[str, str]], out_root: Path, *, quick: bool, animate: bool, workers: int | None = None,
