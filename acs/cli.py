@@ -37,6 +37,13 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error in one line (and exit code 2)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"acs: error: {message} (see '{self.prog} --help')\n")
+
+
 def _add_common(p: argparse.ArgumentParser, exp) -> None:
     robots = ", ".join(exp.robots)
     p.add_argument("--robot", default=None, help=f"robot name or URDF path (report runs: {robots})")
@@ -55,7 +62,7 @@ def _add_common(p: argparse.ArgumentParser, exp) -> None:
 def build_parser() -> argparse.ArgumentParser:
     from . import experiments
 
-    parser = argparse.ArgumentParser(prog="acs", description="Dynamics and control of robot manipulators: "
+    parser = _Parser(prog="acs", description="Dynamics and control of robot manipulators: "
                                      "the Advanced Control Systems homeworks, computed and verified.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the homeworks and studies")
@@ -101,7 +108,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
     if args.live and scenes:
         _serve_live(scenes)
     if status not in ("ok", None):
-        print(f"acs: {out.name}: {status}", file=sys.stderr)
+        message = out.metrics.get("message") if isinstance(out.metrics, dict) else None
+        print(f"acs: {out.name}: {status}" + (f": {message}" if message else ""), file=sys.stderr)
         return 1
     return 0
 
@@ -183,6 +191,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (PermissionError, IsADirectoryError, NotADirectoryError, FileNotFoundError) as exc:
         print(f"acs: error: {exc.strerror or exc}: {exc.filename}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `acs hw3 --json | head`: the reader left; say nothing more
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
+    except Exception as exc:  # a bug of acs: one line, the traceback only on request
+        if os.environ.get("ACS_DEBUG"):
+            raise
+        print(f"acs: internal error: {type(exc).__name__}: {exc} (set ACS_DEBUG=1 for the traceback; "
+              "please report it)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -525,6 +525,10 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     XDR = np.where(mask, XDR, XD)
     meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
             "method": method, "name": name, "t_final": t_final, "joint_types": robot.joint_types}
+    env = plant.environment
+    if env is not None and hasattr(env, "rest"):  # a planar surface: where the viewer draws it
+        meta["surface_z"] = float(env.rest)
+        meta["surface_side"] = str(getattr(env, "side", "below"))
     return Result(t_log, Q, V, A, TAU, QR, VR, AR, X, XD, XR, XDR, mask, FR, W, ref_kind=ref_kind,
                   status=status, message=message, fail_time=fail_time, fail_joint=fail_joint, meta=meta,
                   robot_name=robot.name)
