@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 from .errors import AcsError, unknown_name
+from .experiments import jsonable as _jsonable
 
 #: worker processes for the runs
 JOBS = max(1, min(2, os.cpu_count() or 1))
@@ -86,8 +87,6 @@ class RunRecord:
 
 # ------------------------------------------------------------------------------ running
 
-
-from .experiments import jsonable as _jsonable  # noqa: E402  (shared with the CLI)
 
 
 def _comparison_dict(c: Any) -> dict[str, Any]:
