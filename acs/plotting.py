@@ -2,55 +2,93 @@
 
 Every function *returns* a :class:`matplotlib.figure.Figure` built without pyplot (no global
 figure registry, nothing is ever shown); :func:`save` writes it as a PNG. Time is on the
-horizontal axis in seconds; joint quantities carry rad (revolute) or m (prismatic) units.
+horizontal axis in seconds; joint quantities carry rad (revolute) or m (prismatic) units, and
+efforts N m (revolute) or N (prismatic).
 
 - :func:`joint_tracking` — per joint: ``q`` and ``q_d``, the error ``q_d − q``, the torque ``τ``.
-- :func:`task_tracking` — end-effector position and ZYZ orientation against the reference, errors.
+- :func:`task_tracking` — end-effector position and ZYZ orientation against the reference, the
+  errors, the joint efforts.
 - :func:`wrench` — the environment's force and moment on the end effector (and ``τ_ext = Jᵀ h``
   per joint when the robot is given).
 - :func:`parameters` — estimated parameters ``θ̂(t)`` against the true ``θ`` (adaptive control).
 - :func:`compare` — several runs overlaid (e.g. PD + g(q) against PD + g(q_d)).
 - :func:`identification_estimates`, :func:`identification_error` — seed 001's Figures 3–4.
+- :func:`run_title` — the figure title every experiment uses: ``"hw6 · rrr — PD + g(q)"``.
+
+Conventions shared by all figures: the reference is dashed (black where one curve is drawn per
+axes, the curve's own colour otherwise, drawn on top of the measured curve); legends with more
+than three entries sit outside the data, at the right of the axes; errors are drawn in the
+SI-prefixed unit that makes them readable (mm, µrad, …), and a curve flat to within round-off is
+drawn flat (the y-range never shrinks below 0.1 % of the curve's magnitude, nor the error axes
+below ±1 n-unit) with its peak value written on the axes.
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import DimensionError, InputValueError
 
 #: longest series drawn; longer logs are decimated (every k-th sample) for speed and file size
 MAX_POINTS = 4000
-REF_STYLE = dict(color="k", linestyle="--", linewidth=1.0)
+REF_STYLE = dict(color="k", linestyle="--", linewidth=1.1, zorder=3)
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink")
+#: measured curves under a same-colour dashed reference: wider and lighter, so the dashes show
+UNDER_STYLE = dict(linewidth=2.2, alpha=0.55)
+#: a y-range never narrower than this fraction of the curve's largest magnitude (round-off stays flat)
+REL_SPAN = 1e-3
+#: errors whose peak is below this many base units are round-off: drawn flat on a ±1 n-unit axis
+ROUNDOFF = 1e-9
+_PREFIXES = ((1.0, ""), (1e3, "m"), (1e6, "µ"), (1e9, "n"))  # (factor, prefix)
+#: smallest peak [base unit] each prefix is used for: 0.01 m stays m, 4e-3 m → 4 mm, 5e-5 rad → 50 µrad
+_PREFIX_FROM = (1e-2, 1e-4, 1e-7, 0.0)
+_ANGLE_ROWS = (3, 4, 5)
+
+
+def run_title(experiment: str, robot: str, what: str) -> str:
+    """The title of an experiment's figure: ``"<experiment> · <robot> — <what>"``.
+
+    Parameters
+    ----------
+    experiment : str
+        The command (``hw6``, ``seed002_jsid``, …).
+    robot : str
+        The arm's name (``rrr``, ``irb1600``, …).
+    what : str
+        The run: control law and case (``PD + g(q)``).
+    """
+    head = " · ".join(p for p in (str(experiment), str(robot)) if p)
+    return f"{head} — {what}" if what else head
 
 
 def _stride(N: int) -> slice:
     return slice(None, None, max(1, int(np.ceil(N / MAX_POINTS))))
 
 
+def _joint_kinds(result: Any, n: int) -> list[str]:
+    types = list((getattr(result, "meta", {}) or {}).get("joint_types", []) or [])
+    return [types[i] if i < len(types) else "revolute" for i in range(n)]
+
+
 def _joint_units(result: Any, n: int) -> list[tuple[str, str, str]]:
     """(position, velocity, effort) units per joint from ``result.meta['joint_types']``."""
-    types = list(getattr(result, "meta", {}).get("joint_types", []) or [])
-    out = []
-    for i in range(n):
-        kind = types[i] if i < len(types) else "revolute"
-        out.append(("m", "m/s", "N") if kind == "prismatic" else ("rad", "rad/s", "N m"))
-    return out
+    return [("m", "m/s", "N") if k == "prismatic" else ("rad", "rad/s", "N m") for k in _joint_kinds(result, n)]
 
 
 def _title(result: Any, what: str, title: str | None) -> str:
-    if title:
-        return title
     meta = getattr(result, "meta", {}) or {}
+    status = getattr(result, "status", "ok")
+    tail = "" if status == "ok" else f"  [{status} at t = {getattr(result, 'fail_time', float('nan')):.3f} s]"
+    if title:
+        return f"{title}{tail}"
     parts = [p for p in (meta.get("name"), getattr(result, "robot_name", ""), meta.get("controller")) if p]
     head = " · ".join(str(p) for p in parts)
-    status = getattr(result, "status", "ok")
-    tail = "" if status == "ok" else f"  [{status} at t = {result.fail_time:.3f} s]"
     return f"{what}: {head}{tail}" if head else f"{what}{tail}"
 
 
@@ -64,8 +102,89 @@ def _joints(joints: Sequence[int] | None, n: int) -> list[int]:
     return js
 
 
+def _peak(y: ArrayLike) -> float:
+    a = np.asarray(y, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(np.max(np.abs(a))) if a.size else 0.0
+
+
+def error_scale(peak: float, unit: str) -> tuple[float, str]:
+    """The SI prefix that shows an error of magnitude ``peak`` [unit] readably: the base unit from
+    0.01 up, milli from 1e-4, micro from 1e-7, nano below (round-off).
+
+    Returns ``(factor, unit)``: multiply the data by ``factor`` and label the axis ``unit``
+    (e.g. ``(1e3, "mm")`` for a 4e-3 m peak).
+    """
+    for (factor, prefix), lowest in zip(_PREFIXES, _PREFIX_FROM):
+        if peak >= lowest:
+            return factor, f"{prefix}{unit}"
+    return 1.0, unit  # pragma: no cover (the last threshold is 0)
+
+
+def _flat_floor(ax: Any, ys: Sequence[ArrayLike], min_span: float = 0.0) -> None:
+    """Keep the y-range at least ``max(min_span, REL_SPAN · max|y|)`` wide (no offset notation), so a
+    constant curve with round-off wiggles is drawn flat instead of filling the axes as noise."""
+    vals = [np.asarray(y, dtype=float).ravel() for y in ys]
+    vals = [v[np.isfinite(v)] for v in vals]
+    vals = [v for v in vals if v.size]
+    try:
+        ax.ticklabel_format(axis="y", useOffset=False)
+    except AttributeError:  # a log or non-scalar axis
+        pass
+    if not vals:
+        return
+    lo = min(float(v.min()) for v in vals)
+    hi = max(float(v.max()) for v in vals)
+    span = max(min_span, REL_SPAN * max(abs(lo), abs(hi)))
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - 0.55 * span, mid + 0.55 * span)
+
+
+def _plot_error(ax: Any, t: NDArray, errs: Sequence[NDArray], labels: Sequence[str], colors: Sequence[str],
+                unit: str, symbol: str = "e") -> str:
+    """Draw error curves in the readable SI-prefixed ``unit``; returns the y-label unit used."""
+    peak = max((_peak(e) for e in errs), default=0.0)
+    factor, shown = error_scale(peak, unit)
+    for e, lab, c in zip(errs, labels, colors):
+        ax.plot(t, np.asarray(e) * factor, color=c, label=lab)
+    ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+    if peak < ROUNDOFF:
+        _flat_floor(ax, [np.asarray(e) * factor for e in errs], min_span=2.0)
+        ax.text(0.02, 0.95, f"max |{symbol}| = {peak:.1e} {unit}: zero to round-off", transform=ax.transAxes,
+                ha="left", va="top", fontsize="small", color="0.3")
+    else:
+        _flat_floor(ax, [np.asarray(e) * factor for e in errs])
+    return shown
+
+
+def _legend(ax: Any, *, outside: bool | None = None, ncol: int = 1, **kw: Any) -> Any:
+    """A small legend: inside ("best") for up to three entries, else outside at the right of the axes."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    if outside is None:
+        outside = len(handles) > 3
+    if outside:
+        return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small",
+                         ncol=ncol, **kw)
+    return ax.legend(loc="best", fontsize="small", ncol=ncol, **kw)
+
+
+def _wrap(e: NDArray, rows: Sequence[int]) -> NDArray:
+    """Wrap the Euler-angle columns (task rows 3..5) of an error to (−π, π]."""
+    e = np.array(e, dtype=float)
+    for k, r in enumerate(rows):
+        if r in _ANGLE_ROWS:
+            e[:, k] = np.pi - np.mod(np.pi - e[:, k], 2 * np.pi)
+    return e
+
+
 def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: str | None = None) -> Figure:
     """Per joint (one row each): ``q`` and ``q_d``, the error ``e = q_d − q``, the torque ``τ``.
+
+    The error column is drawn in the SI-prefixed unit that shows it (mrad, µm, …); a torque that is
+    constant to round-off is drawn flat.
 
     Parameters
     ----------
@@ -73,81 +192,149 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     joints : sequence of int, optional
         Joint indices (0-based) to draw; default all.
     title : str, optional
-        Figure title (default: run name, robot and controller).
+        Figure title (default: run name, robot and controller); see :func:`run_title`.
     """
     n = result.q.shape[1]
     js = _joints(joints, n)
     units = _joint_units(result, n)
     s = _stride(result.t.size)
     t = result.t[s]
-    fig = Figure(figsize=(13, 1.9 * len(js) + 1.0), layout="constrained")
+    fig = Figure(figsize=(13, 2.0 * len(js) + 1.1), layout="constrained")
     axes = fig.subplots(len(js), 3, sharex=True, squeeze=False)
     joint_ref = result.ref_kind == "joint"
     for row, j in enumerate(js):
         pu, _, eu = units[j]
         ax_q, ax_e, ax_t = axes[row]
-        ax_q.plot(t, result.q[s, j], color=COLORS[0], label="q")
+        ax_q.plot(t, result.q[s, j], color=COLORS[0], linewidth=1.6, label="q (measured)")
         if joint_ref:
-            ax_q.plot(t, result.q_ref[s, j], label="q_d", **REF_STYLE)
-            ax_e.plot(t, result.q_ref[s, j] - result.q[s, j], color=COLORS[3], label="q_d − q")
+            ax_q.plot(t, result.q_ref[s, j], label="q_d (reference)", **REF_STYLE)
+            shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu)
+            _flat_floor(ax_q, [result.q[s, j], result.q_ref[s, j]])
         else:
-            ax_e.text(0.5, 0.5, "task-space reference\n(see task_tracking)", ha="center", va="center",
+            shown = pu
+            ax_e.text(0.5, 0.5, "task-space reference\n(see the task-space figure)", ha="center", va="center",
                       transform=ax_e.transAxes, color="0.4")
+            _flat_floor(ax_q, [result.q[s, j]])
         ax_t.plot(t, result.tau[s, j], color=COLORS[2], drawstyle="steps-post", label="τ")
-        ax_q.set_ylabel(f"J{j + 1} [{pu}]")
-        ax_e.set_ylabel(f"e{j + 1} [{pu}]")
+        _flat_floor(ax_t, [result.tau[s, j]])
+        ax_q.set_ylabel(f"q{j + 1} [{pu}]")
+        ax_e.set_ylabel(f"e{j + 1} [{shown}]")
         ax_t.set_ylabel(f"τ{j + 1} [{eu}]")
         for ax in (ax_q, ax_e, ax_t):
             ax.grid(True, alpha=0.3)
         if row == 0:
-            ax_q.set_title("position: measured and reference")
-            ax_e.set_title("tracking error q_d − q")
-            ax_t.set_title("joint torque (held over each period)")
-            ax_q.legend(loc="best", fontsize="small")
-            if joint_ref:
-                ax_e.legend(loc="best", fontsize="small")
-            ax_t.legend(loc="best", fontsize="small")
+            ax_q.set_title("joint position: measured and reference")
+            ax_e.set_title("tracking error e = q_d − q")
+            ax_t.set_title("joint torque / force (held over each period)")
+            _legend(ax_q)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.suptitle(_title(result, "Joint tracking", title))
     return fig
 
 
-def task_tracking(result: Any, *, title: str | None = None) -> Figure:
-    """End-effector position [m] and ZYZ angles [rad] against the pose reference, and the errors.
+def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str | None = None) -> Figure:
+    """End-effector position [m] and ZYZ angles [rad] against the pose reference, the task errors
+    ``x̃ = x_d − x`` (position and orientation on separate axes, in readable units) and the joint
+    efforts (revolute torques [N m] and prismatic forces [N] on separate axes).
 
-    Reference curves are drawn only for the columns the reference sets (``result.x_ref_mask``);
-    for a joint-space run the pose is drawn alone.
+    Parameters
+    ----------
+    result : acs.sim.Result
+    rows : sequence of int, optional
+        The controlled task rows (0..2 position, 3..5 ZYZ angles); default the columns the
+        reference sets (``result.x_ref_mask``); none for a joint-space run.
+    title : str, optional
+        Figure title; see :func:`run_title`.
     """
     s = _stride(result.t.size)
     t = result.t[s]
-    mask = np.asarray(result.x_ref_mask, dtype=bool) if result.ref_kind == "pose" else np.zeros(6, dtype=bool)
-    fig = Figure(figsize=(12, 7), layout="constrained")
-    axes = fig.subplots(2, 2, sharex=True)
-    groups = ((slice(0, 3), ("x", "y", "z"), "m", "position"), (slice(3, 6), ("φ", "ϑ", "ψ"), "rad", "ZYZ orientation"))
-    for row, (cols, labels, unit, what) in enumerate(groups):
-        ax_x, ax_e = axes[row]
-        any_ref = False
-        for k, (c, lab) in enumerate(zip(range(cols.start, cols.stop), labels)):
-            ax_x.plot(t, result.x[s, c], color=COLORS[k], label=lab)
-            if mask[c]:
-                any_ref = True
-                ax_x.plot(t, result.x_ref[s, c], color=COLORS[k], linestyle="--", linewidth=1.0, label=f"{lab}_d")
-                ax_e.plot(t, result.x_ref[s, c] - result.x[s, c], color=COLORS[k], label=f"{lab}_d − {lab}")
-        ax_x.set_ylabel(f"{what} [{unit}]")
-        ax_e.set_ylabel(f"error [{unit}]")
-        ax_x.set_title(f"end-effector {what}" + ("" if any_ref else " (not referenced)"))
-        ax_e.set_title(f"{what} error")
-        ax_x.legend(loc="best", fontsize="small", ncol=2)
-        if any_ref:
-            ax_e.legend(loc="best", fontsize="small")
+    if rows is None:
+        mask = (np.asarray(result.x_ref_mask, dtype=bool) if result.ref_kind == "pose" else np.zeros(6, dtype=bool))
+        rows = [int(r) for r in np.flatnonzero(mask)]
+    rows = [int(r) for r in rows]
+    bad = [r for r in rows if not 0 <= r < 6]
+    if bad:
+        raise InputValueError(f"rows: task rows {bad} out of range 0..5")
+    n = result.tau.shape[1]
+    kinds = _joint_kinds(result, n)
+    rev = [j for j in range(n) if kinds[j] != "prismatic"]
+    pri = [j for j in range(n) if kinds[j] == "prismatic"]
+    pos_rows = [r for r in rows if r < 3]
+    ori_rows = [r for r in rows if r >= 3]
+    # rows: the pose; its errors (the norm on a log axis when the orientation is free); the efforts
+    # (the joint positions beside them when every joint is of one kind)
+    layout = [["pos", "ori"], ["pos_err", "ori_err" if ori_rows else "err_norm"],
+              ["tau_rev", "tau_pri"] if rev and pri else ["tau_rev" if rev else "tau_pri", "q"]]
+    fig = Figure(figsize=(13, 9.5), layout="constrained")
+    ax = fig.subplot_mosaic(layout, sharex=True)
+    names = ("x", "y", "z", "φ", "ϑ", "ψ")
+    for key, cols, unit, what in (("pos", range(0, 3), "m", "position"), ("ori", range(3, 6), "rad", "ZYZ angles")):
+        a = ax[key]
+        controlled = [c for c in cols if c in rows]
+        for k, c in enumerate(cols):
+            style = UNDER_STYLE if c in controlled else dict(linewidth=1.6)
+            a.plot(t, result.x[s, c], color=COLORS[k], label=names[c], **style)
+        for k, c in enumerate(cols):
+            if c in controlled:
+                a.plot(t, result.x_ref[s, c], color=COLORS[k], linestyle="--", linewidth=1.3, zorder=3,
+                       label=f"{names[c]}_d")
+        a.set_ylabel(f"{what} [{unit}]")
+        a.set_title(f"end-effector {what}" + (" (dashed: reference)" if controlled else " (not controlled)"))
+        _flat_floor(a, [result.x[s, c] for c in cols] + [result.x_ref[s, c] for c in controlled])
+        _legend(a, ncol=2 if len(controlled) else 1)
+    x_err = _wrap(result.x_ref[s][:, rows] - result.x[s][:, rows], rows) if rows else np.zeros((t.size, 0))
+    for key, sub, unit, what in (("pos_err", pos_rows, "m", "position"), ("ori_err", ori_rows, "rad", "orientation")):
+        if key not in ax:
+            continue
+        a = ax[key]
+        if sub:
+            errs = [x_err[:, rows.index(r)] for r in sub]
+            shown = _plot_error(a, t, errs, [f"x̃_{names[r]}" for r in sub], [COLORS[r % 3] for r in sub], unit,
+                                symbol="x̃")
+            _legend(a)
         else:
-            ax_e.text(0.5, 0.5, "no reference on these coordinates", ha="center", va="center",
-                      transform=ax_e.transAxes, color="0.4")
-        for ax in (ax_x, ax_e):
-            ax.grid(True, alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
+            shown = unit
+            a.text(0.5, 0.5, f"{what} not controlled", ha="center", va="center", transform=a.transAxes, color="0.4")
+        a.set_ylabel(f"{what} error [{shown}]")
+        a.set_title(f"{what} error x̃ = x_d − x")
+    if "err_norm" in ax:
+        a = ax["err_norm"]
+        if pos_rows:
+            norm = np.linalg.norm(x_err[:, [rows.index(r) for r in pos_rows]], axis=1)
+            a.semilogy(t, np.maximum(norm, 1e-16), color="0.2", label="‖x̃_p‖")
+            pos = norm[norm > 0]
+            if pos.size:  # eight decades below the peak at most (a zero start would stretch it to 1e-16)
+                a.set_ylim(bottom=max(float(pos.min()), 1e-8 * float(pos.max())) / 2)
+            a.set_ylabel("‖x̃_p‖ [m] (log)")
+            a.set_title("position error norm (log scale)")
+            a.grid(True, which="minor", alpha=0.15)
+        else:
+            a.text(0.5, 0.5, "position not controlled", ha="center", va="center", transform=a.transAxes, color="0.4")
+    if "q" in ax:
+        a = ax["q"]
+        pu = _joint_units(result, n)
+        for j in range(n):
+            a.plot(t, result.q[s, j], color=COLORS[j % len(COLORS)], label=f"q{j + 1}")
+        a.set_ylabel(f"q [{', '.join(sorted({u[0] for u in pu}, reverse=True))}]")
+        a.set_title("joint positions")
+        _flat_floor(a, [result.q[s]])
+        _legend(a)
+    for key, js, unit, what in (("tau_rev", rev, "N m", "joint torques"), ("tau_pri", pri, "N", "joint forces (prismatic)")):
+        if key not in ax:
+            continue
+        a = ax[key]
+        for j in js:
+            a.plot(t, result.tau[s, j], color=COLORS[j % len(COLORS)], drawstyle="steps-post", label=f"τ{j + 1}")
+        a.set_ylabel(f"τ [{unit}]")
+        a.set_title(what)
+        _flat_floor(a, [result.tau[s, j] for j in js])
+        _legend(a)
+    for a in ax.values():
+        a.grid(True, alpha=0.3)
+    for a in {id(v): v for v in ax.values()}.values():
+        if a.get_subplotspec().is_last_row():
+            a.set_xlabel("t [s]")
     fig.suptitle(_title(result, "Task-space tracking", title))
     return fig
 
@@ -163,34 +350,64 @@ def joint_wrench_torques(robot: Any, q: ArrayLike, wrenches: ArrayLike) -> NDArr
     return np.array([jacobian(robot, Q[k]).T @ H[k] for k in range(Q.shape[0])])
 
 
+def _nonzero(cols: Sequence[NDArray], floor: float = 1e-9) -> list[bool]:
+    return [_peak(c) > floor for c in cols]
+
+
 def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figure:
     """The environment's wrench on the end effector (world axes): force [N], moment [N m]; with
-    ``robot`` also the joint torques ``τ_ext = Jᵀ h`` it causes. The desired force
-    (``result.force_ref``) is drawn dashed where it is non-zero."""
+    ``robot`` also the joint torques ``τ_ext = Jᵀ h`` it causes [N m, N for prismatic joints].
+
+    The desired force (``result.force_ref``) is drawn dashed where it is non-zero. Components that
+    are identically zero (below 1e-9) are not drawn but named on the axes; the moment axes are left
+    out when the whole moment is zero (a point contact).
+    """
     s = _stride(result.t.size)
     t = result.t[s]
-    rows = 3 if robot is not None else 2
-    fig = Figure(figsize=(11, 2.8 * rows + 0.6), layout="constrained")
+    W = result.wrench[s]
+    FR = result.force_ref[s]
+    labels = ("f_x", "f_y", "f_z", "m_x", "m_y", "m_z")
+    live = [a or b for a, b in zip(_nonzero([W[:, c] for c in range(6)]), _nonzero([FR[:, c] for c in range(6)]))]
+    groups = [(range(0, 3), "N", "contact force")]
+    if any(live[3:]):
+        groups.append((range(3, 6), "N m", "contact moment"))
+    rows = len(groups) + (1 if robot is not None else 0)
+    fig = Figure(figsize=(12, 2.9 * rows + 0.8), layout="constrained")
     axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
-    for ax, cols, labels, unit, what in ((axes[0], range(0, 3), ("f_x", "f_y", "f_z"), "N", "contact force"),
-                                         (axes[1], range(3, 6), ("m_x", "m_y", "m_z"), "N m", "contact moment")):
-        for k, (c, lab) in enumerate(zip(cols, labels)):
-            ax.plot(t, result.wrench[s, c], color=COLORS[k], label=lab)
-            if np.any(result.force_ref[:, c] != 0):
-                ax.plot(t, result.force_ref[s, c], color=COLORS[k], linestyle="--", linewidth=1.0, label=f"{lab} desired")
+    for ax, (cols, unit, what) in zip(axes, groups):
+        zero = [labels[c] for c in cols if not live[c]]
+        for c in cols:
+            if not live[c]:
+                continue
+            k = c % 3
+            drawn_ref = np.any(FR[:, c] != 0)
+            ax.plot(t, W[:, c], color=COLORS[k], label=labels[c], **(UNDER_STYLE if drawn_ref else {}))
+            if drawn_ref:
+                ax.plot(t, FR[:, c], color=COLORS[k], linestyle="--", linewidth=1.3, zorder=3,
+                        label=f"{labels[c]} desired")
+        ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+        note = ""
+        if zero:
+            note = f"  ({' = '.join(zero)} ≡ 0)" if len(zero) < 3 else "  (≡ 0: no contact)"
+        if len(groups) == 1 and not any(live[3:]):
+            note += "; contact moment ≡ 0"
         ax.set_ylabel(f"{what} [{unit}]")
-        ax.set_title(f"{what} on the end effector (world axes)")
-        ax.legend(loc="best", fontsize="small", ncol=3)
+        ax.set_title(f"{what} of the environment on the end effector (world axes){note}")
+        _flat_floor(ax, [W[:, c] for c in cols] + [FR[:, c] for c in cols], min_span=1.0)
+        _legend(ax)
         ax.grid(True, alpha=0.3)
     if robot is not None:
-        tau_ext = joint_wrench_torques(robot, result.q[s], result.wrench[s])
+        a = axes[-1]
+        tau_ext = joint_wrench_torques(robot, result.q[s], W)
         units = _joint_units(result, tau_ext.shape[1])
         for j in range(tau_ext.shape[1]):
-            axes[2].plot(t, tau_ext[:, j], color=COLORS[j % len(COLORS)], label=f"J{j + 1} [{units[j][2]}]")
-        axes[2].set_ylabel("τ_ext = Jᵀ h [N m or N]")
-        axes[2].set_title("joint torques of the contact wrench")
-        axes[2].legend(loc="best", fontsize="small", ncol=3)
-        axes[2].grid(True, alpha=0.3)
+            a.plot(t, tau_ext[:, j], color=COLORS[j % len(COLORS)], label=f"J{j + 1} [{units[j][2]}]")
+        used = sorted({u[2] for u in units}, reverse=True)
+        a.set_ylabel(f"τ_ext = Jᵀ h [{', '.join(used)}]")
+        a.set_title("joint torques of the contact wrench")
+        _flat_floor(a, [tau_ext], min_span=1.0)
+        _legend(a)
+        a.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(_title(result, "Interaction wrench", title))
     return fig
@@ -210,6 +427,9 @@ def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None 
     theta_true : (p,), optional
         True values.
     names, units : sequences of p str, optional
+        Parameter names and units (``"kg m²"``); the unit goes into the y-label.
+    title : str
+        Figure title; see :func:`run_title`.
     """
     t = np.asarray(t, dtype=float)
     th = np.asarray(theta_hat, dtype=float)
@@ -223,26 +443,40 @@ def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None 
         raise DimensionError(f"theta_true: expected {p} values, got {true.size}")
     names = list(names) if names is not None else [f"θ{i + 1}" for i in range(p)]
     units = list(units) if units is not None else [""] * p
+    if len(names) != p or len(units) != p:
+        raise DimensionError(f"names and units: expected {p} each, got {len(names)} and {len(units)}")
     cols = 1 if p <= 4 else 2
     rows = int(np.ceil(p / cols))
-    fig = Figure(figsize=(6.5 * cols, 2.2 * rows + 0.8), layout="constrained")
+    fig = Figure(figsize=(6.5 * cols, 2.3 * rows + 0.9), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
     s = _stride(t.size)
     for i in range(p):
         ax = axes[i]
-        ax.plot(t[s], th[s, i], color=COLORS[i % len(COLORS)], label=f"{names[i]} estimate")
+        ax.plot(t[s], th[s, i], color=COLORS[i % len(COLORS)], linewidth=1.6, label=f"{names[i]} estimate θ̂")
+        ys = [th[s, i]]
         if true is not None:
-            ax.axhline(true[i], label=f"{names[i]} true = {true[i]:.4g}", **REF_STYLE)
+            ax.axhline(true[i], label=f"true {names[i]} = {true[i]:.4g}", **REF_STYLE)
+            ys.append([true[i]])
         unit = f" [{units[i]}]" if units[i] else ""
         ax.set_ylabel(f"{names[i]}{unit}")
-        ax.legend(loc="best", fontsize="small")
+        _flat_floor(ax, ys, min_span=1e-6)
+        _legend(ax)
         ax.grid(True, alpha=0.3)
     for ax in axes[p:]:
         ax.set_visible(False)
-    for ax in axes[max(0, p - cols):p]:
-        ax.set_xlabel(xlabel)
+    _bottom_tick_labels(axes, p, cols, xlabel)
     fig.suptitle(title)
     return fig
+
+
+def _bottom_tick_labels(axes: NDArray, p: int, cols: int, xlabel: str) -> None:
+    """x-label and tick labels on the lowest visible axes of each column (a grid's unused cells hidden)."""
+    for c in range(cols):
+        idx = [i for i in range(c, p, cols)]
+        if idx:
+            ax = axes[idx[-1]]
+            ax.set_xlabel(xlabel)
+            ax.tick_params(axis="x", labelbottom=True)
 
 
 _QUANTITIES = {
@@ -264,15 +498,20 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
     labels : sequence of str
         Legend entries, one per run.
     quantity : {"q", "v", "error", "tau", "x"}
-        What to overlay (``x``: the end-effector position, three subplots).
+        What to overlay (``x``: the end-effector position, three subplots). Errors are drawn in
+        the SI-prefixed unit of the largest one.
     reference : bool
-        Draw the first run's reference (``q_d``, or ``x_d`` for ``x``) dashed.
+        Draw the reference (``q_d``, or ``x_d`` for ``x``) dashed black, taken from the longest run
+        (so it spans the whole time axis when the runs' horizons differ).
+    title : str, optional
+        Figure title; see :func:`run_title`.
     """
     if len(results) == 0 or len(results) != len(labels):
         raise InputValueError(f"compare: need as many labels as results (got {len(results)} and {len(labels)})")
     if quantity not in (*_QUANTITIES, "x"):
         raise InputValueError(f"quantity: expected one of {sorted([*_QUANTITIES, 'x'])}, got {quantity!r}")
     first = results[0]
+    longest = max(results, key=lambda r: float(r.t[-1]) if r.t.size else 0.0)
     if quantity == "x":
         js, names = [0, 1, 2], ["x", "y", "z"]
         unit_of = lambda j: "m"  # noqa: E731
@@ -288,72 +527,125 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         unit_of = lambda j: units[j][ui]  # noqa: E731
     cols = 1 if len(js) <= 3 else 2
     rows = int(np.ceil(len(js) / cols))
-    fig = Figure(figsize=(6.5 * cols, 2.3 * rows + 0.8), layout="constrained")
+    fig = Figure(figsize=(6.8 * cols, 2.4 * rows + 1.0), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
     for k, j in enumerate(js):
         ax = axes[k]
-        for i, (res, lab) in enumerate(zip(results, labels)):
+        ys, ts = [], []
+        for res in results:
             s = _stride(res.t.size)
+            ts.append(res.t[s])
             if quantity == "x":
-                y = res.x[s, j]
+                ys.append(res.x[s, j])
             elif quantity == "error":
-                y = res.q_ref[s, j] - res.q[s, j]
+                ys.append(res.q_ref[s, j] - res.q[s, j])
             else:
-                y = getattr(res, quantity)[s, j]
+                ys.append(getattr(res, quantity)[s, j])
+        unit = unit_of(j)
+        if quantity == "error":
+            peak = max(_peak(y) for y in ys)
+            factor, unit = error_scale(peak, unit)
+        else:
+            factor = 1.0
+        for i, (tt, y, lab) in enumerate(zip(ts, ys, labels)):
             style = {"drawstyle": "steps-post"} if quantity == "tau" else {}
-            ax.plot(res.t[s], y, color=COLORS[i % len(COLORS)], label=lab, **style)
+            ax.plot(tt, y * factor, color=COLORS[i % len(COLORS)], linewidth=1.6, label=lab, **style)
+        if quantity == "error":
+            ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         if reference and quantity in ("q", "v", "x"):
-            s = _stride(first.t.size)
-            ref = {"q": first.q_ref, "v": first.v_ref, "x": first.x_ref}[quantity]
-            show = quantity != "x" or (first.ref_kind == "pose" and first.x_ref_mask[j])
-            if show and (quantity == "x" or first.ref_kind == "joint"):
-                ax.plot(first.t[s], ref[s, j], label="reference", **REF_STYLE)
-        ax.set_ylabel(f"{names[k]} [{unit_of(j)}]")
+            s = _stride(longest.t.size)
+            ref = {"q": longest.q_ref, "v": longest.v_ref, "x": longest.x_ref}[quantity]
+            show = (longest.ref_kind == "pose" and bool(longest.x_ref_mask[j])) if quantity == "x" \
+                else longest.ref_kind == "joint"
+            if show:
+                ax.plot(longest.t[s], ref[s, j], label="reference", **REF_STYLE)
+                ys.append(ref[s, j])
+        _flat_floor(ax, [y * factor for y in ys], min_span=2.0 if quantity == "error" and peak < ROUNDOFF else 0.0)
+        ax.set_ylabel(f"{names[k]} [{unit}]")
         ax.grid(True, alpha=0.3)
         if k == 0:
-            ax.legend(loc="best", fontsize="small")
+            _legend(ax, outside=len(labels) > 2 or None)
     for ax in axes[len(js):]:
         ax.set_visible(False)
-    for ax in axes[max(0, len(js) - cols):len(js)]:
-        ax.set_xlabel("t [s]")
+    _bottom_tick_labels(axes, len(js), cols, "t [s]")
     what = "end-effector position" if quantity == "x" else _QUANTITIES[quantity][1]
-    fig.suptitle(title or f"Comparison of {what}: " + " vs ".join(labels))
+    fig.suptitle(f"{title} ({what})" if title else f"Comparison of {what}: " + " vs ".join(labels))
     return fig
 
 
+#: units of the inertial symbols in base-parameter names (seed 001's notation)
+_PARAM_UNITS = (("I", "kg m²"), ("m[xyz]", "kg m"), ("m", "kg"), ("f[vc]?|F", "N m s"))
+
+
+def base_parameter_unit(name: str) -> str:
+    """The unit of a base parameter named like ``"β2 = Izz1 + 0.8 mx2 + Izz2"`` (from its first term):
+    ``I…`` → kg m², ``mx…`` → kg m, ``m…`` → kg; ``""`` when not recognised."""
+    expr = name.split("=", 1)[-1].strip()
+    term = re.sub(r"^[-+]?\s*[0-9.eE]*\s*\*?\s*", "", expr)
+    for pattern, unit in _PARAM_UNITS:
+        if re.match(pattern + r"(?![a-wA-Z])", term) if pattern != "m" else re.match(r"m\d", term):
+            return unit
+    return ""
+
+
+def _log_count_axis(ax: Any, counts: NDArray) -> None:
+    """A log x-axis labelled at the sample counts as plain integers (no overlapping minor labels)."""
+    ax.set_xscale("log")
+    ticks = np.unique(counts)
+    if ticks.size > 8:
+        ticks = ticks[np.unique(np.round(np.linspace(0, ticks.size - 1, 8)).astype(int))]
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}".replace(",", " ")))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: ArrayLike, names: Sequence[str], *,
-                             std: ArrayLike | None = None, title: str = "Base-parameter estimates vs number of samples") -> Figure:
+                             std: ArrayLike | None = None, units: Sequence[str] | None = None,
+                             title: str = "Base-parameter estimates vs number of samples") -> Figure:
     """Seed 001's Figure 3: each estimated base parameter against the number of samples N
-    (log axis), the true value dashed, ±2σ band when ``std`` is given."""
+    (log axis), the true value dashed, ±2σ band when ``std`` is given.
+
+    ``units`` (one per parameter) default to :func:`base_parameter_unit` of each name."""
     counts = np.asarray(counts, dtype=float)
     beta = np.asarray(beta, dtype=float)
     true = np.asarray(beta_true, dtype=float)
     if beta.shape != (counts.size, true.size):
         raise DimensionError(f"beta: expected shape ({counts.size}, {true.size}), got {beta.shape}")
     p = true.size
+    if len(names) != p:
+        raise DimensionError(f"names: expected {p}, got {len(names)}")
+    units = [base_parameter_unit(nm) for nm in names] if units is None else list(units)
     cols = 3 if p > 6 else 2 if p > 2 else 1
     rows = int(np.ceil(p / cols))
     # many small axes: fixed margins (constrained layout costs seconds for 36 axes)
-    fig = Figure(figsize=(4.3 * cols, 2.0 * rows + 0.8))
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.6 / (2.0 * rows + 0.8) + 0.02,
-                        top=1 - 0.75 / (2.0 * rows + 0.8), hspace=0.5, wspace=0.25)
+    import textwrap
+
+    wrapped = [textwrap.fill(nm, 46, subsequent_indent="   ") for nm in names]
+    lines = max(w.count("\n") + 1 for w in wrapped)
+    height = (2.0 + 0.17 * lines) * rows + 1.0
+    fig = Figure(figsize=(4.8 * cols, height))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.65 / height, top=1 - (0.75 + 0.17 * lines) / height,
+                        hspace=0.45 + 0.12 * lines, wspace=0.32)
     axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
     sd = None if std is None else np.asarray(std, dtype=float)
     for i in range(p):
         ax = axes[i]
-        ax.semilogx(counts, beta[:, i], "o-", color=COLORS[i % len(COLORS)], markersize=3, label="estimate")
+        c = COLORS[i % len(COLORS)]
+        ax.plot(counts, beta[:, i], "o-", color=c, markersize=3, label="estimate β̂")
         if sd is not None:
-            ax.fill_between(counts, beta[:, i] - 2 * sd[:, i], beta[:, i] + 2 * sd[:, i], color=COLORS[i % len(COLORS)],
-                            alpha=0.2, label="±2σ")
-        ax.axhline(true[i], label=f"true {true[i]:.4g}", **REF_STYLE)
-        ax.set_title(names[i], fontsize="small" if len(names[i]) < 45 else "x-small")
+            ax.fill_between(counts, beta[:, i] - 2 * sd[:, i], beta[:, i] + 2 * sd[:, i], color=c, alpha=0.2,
+                            label="±2σ")
+        ax.axhline(true[i], label="true β", **REF_STYLE)
+        _log_count_axis(ax, counts)
+        ax.set_title(wrapped[i], fontsize="small" if len(names[i]) < 30 else "x-small")
+        if units[i]:
+            ax.set_ylabel(f"[{units[i]}]", fontsize="small")
         ax.grid(True, alpha=0.3, which="both")
         if i == 0:
             ax.legend(loc="best", fontsize="x-small")
     for ax in axes[p:]:
         ax.set_visible(False)
-    for ax in axes[max(0, p - cols):p]:
-        ax.set_xlabel("number of samples N")
+    _bottom_tick_labels(axes, p, cols, "number of samples N")
     fig.suptitle(title)
     return fig
 
@@ -369,15 +661,16 @@ def identification_error(counts: ArrayLike, error: ArrayLike, *, slope: float | 
     if err.shape[1] != counts.size:
         raise DimensionError(f"error: expected {counts.size} values per curve, got shape {err.shape}")
     labels = list(labels) if labels is not None else ["relative error"] * err.shape[0]
-    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    fig = Figure(figsize=(7.5, 4.8), layout="constrained")
     ax = fig.subplots()
     for k in range(err.shape[0]):
         ax.loglog(counts, err[k], "o-", color=COLORS[k % len(COLORS)], label=labels[k])
     ref = err[0, 0] * np.sqrt(counts[0] / counts)
-    ax.loglog(counts, ref, label="∝ 1/√N", **REF_STYLE)
+    ax.loglog(counts, ref, label="∝ 1/√N (from the first point)", **REF_STYLE)
+    _log_count_axis(ax, counts)
     ax.set_xlabel("number of samples N")
     ax.set_ylabel("‖β̂ − β‖ / ‖β‖ [-]")
-    ax.set_title(title + (f" (fitted slope {slope:.2f})" if slope is not None else ""))
+    ax.set_title(title + (f" (fitted slope {slope:.2f}, ideal −0.5)" if slope is not None else ""))
     ax.grid(True, alpha=0.3, which="both")
     ax.legend(loc="best")
     return fig

@@ -194,13 +194,14 @@ def _tracking_figures(run: "_Run", key: str, results: Sequence[Result], labels: 
     several runs, :func:`acs.plotting.compare` overlays of q and of the error."""
     if not run.opts.plots or (run.opts.quick and len(run.out.figures) >= QUICK_FIGURES):
         return
+    title = plotting.run_title(run.out.name, run.robot.name, title)
     for res, lab in zip(results, labels):
         name = key if len(results) == 1 else f"{key}__{_slug(lab)}"
         run.figure(name, plotting.joint_tracking(res, title=f"{title}: {lab}" if len(results) > 1 else title))
     if len(results) > 1:
         run.figure(f"{key}__compare_q", plotting.compare(list(results), list(labels), quantity="q", title=title))
         run.figure(f"{key}__compare_error", plotting.compare(list(results), list(labels), quantity="error",
-                                                             reference=False, title=f"{title}: error"))
+                                                             reference=False, title=title))
 
 
 def _slug(label: str) -> str:
@@ -208,9 +209,30 @@ def _slug(label: str) -> str:
     return "".join(keep).strip("_").lower() or "run"
 
 
+#: units of the adaptive-control parameters by name prefix (link1's I, F, G; an arm's m_i, F_i, …)
+_THETA_UNITS = {"I": "kg m²", "F": "N m s", "G": "N m", "m": "kg", "mc": "kg m"}
+
+
+def _theta_unit(name: str) -> str:
+    head = name.split("_")[0]
+    return _THETA_UNITS.get(head) or _THETA_UNITS.get(head[:2]) or _THETA_UNITS.get(head[:1]) or ""
+
+
 def _theta_figure(t: NDArray[np.float64], theta_hat: NDArray[np.float64], theta: NDArray[np.float64],
-                  names: Sequence[str], title: str) -> Any:
-    return plotting.parameters(t, theta_hat, theta, list(names), title=title)
+                  names: Sequence[str], title: str, run: "_Run | None" = None) -> Any:
+    units = [_theta_unit(nm) for nm in names]
+    if run is not None:
+        title = plotting.run_title(run.out.name, run.robot.name, title)
+    return plotting.parameters(t, theta_hat, theta, list(names), units=units, title=title)
+
+
+def _hw8_case(key: str) -> str:
+    """A readable name of an hw8 case key (``sin_theta0_zero`` → ``sinusoid, θ̂(0) = 0``)."""
+    refs = {"sin": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
+    head, _, th0 = key.partition("theta0_")
+    ref = refs.get(head.rstrip("_"), head.rstrip("_"))
+    start = "θ̂(0) = 0" if th0 == "zero" else f"θ̂(0) = {th0} θ"
+    return f"{ref}, {start}" if ref else start
 
 
 def _gain_override(opts: Options, key: str, n: int) -> NDArray[np.float64] | None:
@@ -572,8 +594,9 @@ def _hw8_link(robot: Robot, opts: Options) -> Output:
         metrics[key] = {"theta_hat_final": TH[-1], "theta_error_final": float(err[-1]), "max_error_first_period": e_first,
                         "max_error_last_period": e_last, "predicted_slowest_rate": ex[exk].slowest_rate,
                         "measured_rate": rate}
-        _tracking_figures(run, key, [res], [key], f"Adaptive control: {key}")
-        run.figure(f"{key}_theta", lambda: _theta_figure(tt, TH, theta, reg.names, f"θ̂: {key}"))
+        _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
+        run.figure(f"{key}_theta", lambda: _theta_figure(tt, TH, theta, reg.names,
+                                                         f"θ̂ of Slotine–Li, {_hw8_case(key)}", run))
     ev = {k: v.eigenvalues for k, v in ex.items()}
     text = [f"link1: I q̈ + F q̇ + G sin q = τ, θ = (I, F, G) = {np.round(theta, 4).tolist()} (q = 0 up)",
             f"Slotine–Li: K_D = {kd:g}, Λ = {lam:g}, Γ = diag({', '.join(f'{g:.4g}' for g in gamma)}) "
@@ -638,10 +661,11 @@ def _hw8_arm(robot: Robot, opts: Options) -> Output:
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
         met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],
                     "max_torque_prediction_error_last_2s": tau_err}
-        _tracking_figures(run, key, [res], [key], f"Adaptive control ({robot.name}): {key}")
+        _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
         sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
         run.figure(f"{key}_theta", lambda: _theta_figure(tt, TH[:, sel], theta[sel], [reg.names[i] for i in sel],
-                                                 f"θ̂ (masses and friction): {key}"))
+                                                 f"θ̂ (masses and friction) of Slotine–Li, {_hw8_case(key)}",
+                                                 run))
     text = [f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in all);",
             "W = Y(q, 0, q̈_r) + ¼ [Y(q, q̇+q̇_r, 0) − Y(q, q̇−q̇_r, 0)] from Pinocchio's joint torque regressor",
             f"q_d = q_c + 0.3 + 0.5 sin(ω_i t), ω = {np.round(omega, 2).tolist()} rad/s; K_D = 10 B_ii, Λ = {lam:g}, "

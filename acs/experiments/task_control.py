@@ -132,40 +132,11 @@ def _save(fig, path: Path) -> Path:
 
 
 def task_figure(res, title: str, rows: Sequence[int]):
-    """End-effector position, orientation (ZYZ), task error and joint torques of a run."""
-    import matplotlib
+    """End-effector position, orientation (ZYZ), task error and joint torques of a run
+    (:func:`acs.plotting.task_tracking` with the controlled ``rows``)."""
+    from .. import plotting
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    t = res.t
-    labels = ("x", "y", "z", "φ", "ϑ", "ψ")
-    colors = ("C0", "C1", "C2")
-    for i in range(3):
-        ax[0, 0].plot(t, res.x[:, i], color=colors[i], label=f"{labels[i]}")
-        if i in rows or res.x_ref_mask[i]:
-            ax[0, 0].plot(t, res.x_ref[:, i], "--", color=colors[i], label=f"{labels[i]}_d")
-        ax[0, 1].plot(t, res.x[:, 3 + i], color=colors[i], label=labels[3 + i])
-        if (3 + i) in rows:
-            ax[0, 1].plot(t, res.x_ref[:, 3 + i], "--", color=colors[i], label=f"{labels[3 + i]}_d")
-    ax[0, 0].set_ylabel("position [m]")
-    ax[0, 1].set_ylabel("ZYZ angles [rad]" + ("" if any(r >= 3 for r in rows) else " (not controlled)"))
-    err = tc.pose_error(res.x_ref[:, list(rows)], res.x[:, list(rows)], rows)
-    for j, r in enumerate(rows):
-        ax[1, 0].plot(t, err[:, j], label=f"x̃_{labels[r]}")
-    ax[1, 0].set_ylabel("task error x̃ = x_d − x [m, rad]")
-    for j in range(res.tau.shape[1]):
-        ax[1, 1].plot(t, res.tau[:, j], label=f"τ{j + 1}")
-    ax[1, 1].set_ylabel("τ [N m, N]")
-    for a in ax.flat:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=7, ncol=2)
-    ax[1, 0].set_xlabel("t [s]")
-    ax[1, 1].set_xlabel("t [s]")
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
+    return plotting.task_tracking(res, rows=rows, title=title)
 
 
 def wrench_figure(res, robot: Robot, title: str):
@@ -206,12 +177,14 @@ def write_plots(out: Output, opts: Options, res, robot: Robot, tag: str, title: 
     """Task (and wrench) PNGs of one run into ``opts.out_dir``, listed in ``out.files``."""
     if not opts.plots or opts.out_dir is None:
         return
+    from .. import plotting as _p
+
     d = Path(opts.out_dir)
-    fig = task_figure(res, f"{title} ({robot.name})", rows)
+    fig = task_figure(res, _p.run_title(out.name, robot.name, title), rows)
     out.files.append(_save(fig, d / f"{tag}_task.png"))
     if wrench:
         plotting = _plotting()
-        wt = f"{title}: contact wrench ({robot.name})"
+        wt = _p.run_title(out.name, robot.name, f"{title}: contact wrench")
         fig = (plotting.wrench(res, robot=robot, title=wt) if plotting is not None and hasattr(plotting, "wrench")
                else wrench_figure(res, robot, wt))
         out.files.append(_save(fig, d / f"{tag}_wrench.png"))
