@@ -491,7 +491,10 @@ def hw7(robot_name: str, opts: Options) -> Output:
     _tracking_figures(run, "wrong_matrices", [r_nom, r_wrong], ["nominal", "B×0.1, n×0.2"],
                                                   "Inverse dynamics with wrong matrices")
     _tracking_figures(run, "gravity_095", [r_nom, r_95], ["nominal", "0.95 g"], "Inverse dynamics, 0.95 g")
-    run.figure("double_integrator", lambda: _double_integrator_figure(r_nom.t, e_sim, e_cont, e_zoh))
+    run.figure("double_integrator", lambda: _double_integrator_figure(
+        r_nom.t, e_sim, e_cont, e_zoh, plotting.run_title(run.out.name, robot.name, "inverse dynamics = double "
+                                                          "integrators (simulated error vs the closed-loop model)"),
+        ["m" if k == "prismatic" else "rad" for k in robot.joint_types]))
     return run.finish(text)
 
 
@@ -499,26 +502,34 @@ def _state(res: Result, k: int) -> State:
     return State(res.q[k], res.v[k])
 
 
-def _double_integrator_figure(t, e_sim, e_cont, e_zoh) -> Any:
-    """Simulated error vs the continuous and the sampled double integrators (seed 000 Fig. 13's check)."""
+def _double_integrator_figure(t, e_sim, e_cont, e_zoh, title: str = "Inverse dynamics = double integrators",
+                              units: Sequence[str] | None = None) -> Any:
+    """Simulated error vs the continuous and the sampled double integrators (seed 000 Fig. 13's check);
+    ``units`` per joint (rad or m)."""
     from matplotlib.figure import Figure
 
     n = e_sim.shape[1]
-    fig = Figure(figsize=(3.2 * n, 5))
+    units = list(units) if units is not None else ["rad"] * n
+    fig = Figure(figsize=(max(9.0, 3.4 * n), 5.6), layout="constrained")
     axes = fig.subplots(2, n, squeeze=False, sharex=True)
     for i in range(n):
-        axes[0, i].plot(t, e_sim[:, i], label="simulated")
-        axes[0, i].plot(t, e_cont[:, i], "--", label="ë + Kd ė + Kp e = 0")
-        axes[1, i].semilogy(t, np.abs(e_sim[:, i] - e_cont[:, i]) + 1e-16, label="vs continuous")
-        axes[1, i].semilogy(t, np.abs(e_sim[:, i] - e_zoh[:, i]) + 1e-16, label="vs sampled (ZOH)")
+        axes[0, i].plot(t, e_sim[:, i], linewidth=2.2, alpha=0.55, label="simulated")
+        axes[0, i].plot(t, e_cont[:, i], "k--", linewidth=1.1, label="ë + Kd ė + Kp e = 0")
+        d_cont = np.abs(e_sim[:, i] - e_cont[:, i])
+        d_zoh = np.abs(e_sim[:, i] - e_zoh[:, i])
+        axes[1, i].semilogy(t, np.maximum(d_cont, 1e-16), label="vs continuous")
+        axes[1, i].semilogy(t, np.maximum(d_zoh, 1e-16), label="vs sampled (ZOH)")
+        top = max(float(d_cont.max()), float(d_zoh.max()), 1e-15)
+        axes[1, i].set_ylim(bottom=max(1e-16, 1e-9 * top))  # the zero at t = 0 would stretch it to 1e-16
         axes[0, i].set_title(f"joint {i + 1}")
+        axes[0, i].set_ylabel(f"e{i + 1} = q_d − q [{units[i]}]")
+        axes[1, i].set_ylabel(f"|difference| [{units[i]}]")
         axes[1, i].set_xlabel("t [s]")
-    axes[0, 0].set_ylabel("e = q_d − q [rad | m]")
-    axes[1, 0].set_ylabel("|difference| [rad | m]")
-    axes[0, 0].legend(fontsize=7)
-    axes[1, 0].legend(fontsize=7)
-    fig.suptitle("Inverse dynamics = double integrators")
-    fig.tight_layout()
+        for a in axes[:, i]:
+            a.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    axes[1, 0].legend(fontsize="small")
+    fig.suptitle(title)
     return fig
 
 
