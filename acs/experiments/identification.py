@@ -132,10 +132,13 @@ def ident(robot_name: str, opts: Options) -> Output:
                                                        [f"{b} = {base.combination(j, digits=3)}"
                                                         for j, b in enumerate(base.base_names)],
                                                        std=sweep["std"],
-                                                       title=f"{robot.name}: base-parameter estimates vs number of "
-                                                             f"samples (σ = {noise:g})"),
+                                                       title=plotting.run_title(
+                                                           "ident", robot.name, "least-squares base-parameter "
+                                                           f"estimates vs number of samples (torque noise σ = "
+                                                           f"{noise:g} N m)")),
         "error": plotting.identification_error(sweep["counts"], sweep["error"], slope=sweep["slope"],
-                                               title=f"{robot.name}: relative estimation error"),
+                                               title=plotting.run_title("ident", robot.name,
+                                                                        "relative estimation error")),
     }
     if opts.plots:
         out_dir = Path(opts.out_dir) if opts.out_dir is not None else Path("out") / "ident" / robot.name
