@@ -51,6 +51,26 @@ _PREFIX_FROM = (1e-2, 1e-4, 1e-7, 0.0)
 _ANGLE_ROWS = (3, 4, 5)
 
 
+#: text sizes of every figure: large enough to stay legible when the docs shrink a figure to 800 px
+STYLE = {"font.size": 11.5, "axes.titlesize": "medium", "axes.labelsize": "medium", "xtick.labelsize": "small",
+         "ytick.labelsize": "small", "legend.fontsize": "small", "figure.titlesize": "large",
+         "lines.linewidth": 1.6}
+
+
+def _styled(func: Any) -> Any:
+    """Build the figure under :data:`STYLE` (text sizes are fixed when the artists are made)."""
+    import functools
+
+    import matplotlib
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Figure:
+        with matplotlib.rc_context(STYLE):
+            return func(*args, **kwargs)
+
+    return wrapper
+
+
 def run_title(experiment: str, robot: str, what: str) -> str:
     """The title of an experiment's figure: ``"<experiment> · <robot> — <what>"``.
 
@@ -180,6 +200,7 @@ def _wrap(e: NDArray, rows: Sequence[int]) -> NDArray:
     return e
 
 
+@_styled
 def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: str | None = None) -> Figure:
     """Per joint (one row each): ``q`` and ``q_d``, the error ``e = q_d − q``, the torque ``τ``.
 
@@ -205,7 +226,8 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     for row, j in enumerate(js):
         pu, _, eu = units[j]
         ax_q, ax_e, ax_t = axes[row]
-        ax_q.plot(t, result.q[s, j], color=COLORS[0], linewidth=1.6, label="q (measured)")
+        ax_q.plot(t, result.q[s, j], color=COLORS[0], label="q (measured)",
+                  **(UNDER_STYLE if joint_ref else dict(linewidth=1.6)))
         if joint_ref:
             ax_q.plot(t, result.q_ref[s, j], label="q_d (reference)", **REF_STYLE)
             shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu)
@@ -233,6 +255,7 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     return fig
 
 
+@_styled
 def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str | None = None) -> Figure:
     """End-effector position [m] and ZYZ angles [rad] against the pose reference, the task errors
     ``x̃ = x_d − x`` (position and orientation on separate axes, in readable units) and the joint
@@ -282,7 +305,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
         a.set_ylabel(f"{what} [{unit}]")
         a.set_title(f"end-effector {what}" + (" (dashed: reference)" if controlled else " (not controlled)"))
         _flat_floor(a, [result.x[s, c] for c in cols] + [result.x_ref[s, c] for c in controlled])
-        _legend(a, ncol=2 if len(controlled) else 1)
+        _legend(a, outside=True, ncol=2 if len(controlled) else 1)
     x_err = _wrap(result.x_ref[s][:, rows] - result.x[s][:, rows], rows) if rows else np.zeros((t.size, 0))
     for key, sub, unit, what in (("pos_err", pos_rows, "m", "position"), ("ori_err", ori_rows, "rad", "orientation")):
         if key not in ax:
@@ -292,7 +315,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
             errs = [x_err[:, rows.index(r)] for r in sub]
             shown = _plot_error(a, t, errs, [f"x̃_{names[r]}" for r in sub], [COLORS[r % 3] for r in sub], unit,
                                 symbol="x̃")
-            _legend(a)
+            _legend(a, outside=True)
         else:
             shown = unit
             a.text(0.5, 0.5, f"{what} not controlled", ha="center", va="center", transform=a.transAxes, color="0.4")
@@ -319,7 +342,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
         a.set_ylabel(f"q [{', '.join(sorted({u[0] for u in pu}, reverse=True))}]")
         a.set_title("joint positions")
         _flat_floor(a, [result.q[s]])
-        _legend(a)
+        _legend(a, outside=True)
     for key, js, unit, what in (("tau_rev", rev, "N m", "joint torques"), ("tau_pri", pri, "N", "joint forces (prismatic)")):
         if key not in ax:
             continue
@@ -329,7 +352,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
         a.set_ylabel(f"τ [{unit}]")
         a.set_title(what)
         _flat_floor(a, [result.tau[s, j] for j in js])
-        _legend(a)
+        _legend(a, outside=True)
     for a in ax.values():
         a.grid(True, alpha=0.3)
     for a in {id(v): v for v in ax.values()}.values():
@@ -354,6 +377,7 @@ def _nonzero(cols: Sequence[NDArray], floor: float = 1e-9) -> list[bool]:
     return [_peak(c) > floor for c in cols]
 
 
+@_styled
 def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figure:
     """The environment's wrench on the end effector (world axes): force [N], moment [N m]; with
     ``robot`` also the joint torques ``τ_ext = Jᵀ h`` it causes [N m, N for prismatic joints].
@@ -394,7 +418,7 @@ def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figur
         ax.set_ylabel(f"{what} [{unit}]")
         ax.set_title(f"{what} of the environment on the end effector (world axes){note}")
         _flat_floor(ax, [W[:, c] for c in cols] + [FR[:, c] for c in cols], min_span=1.0)
-        _legend(ax)
+        _legend(ax, outside=True)
         ax.grid(True, alpha=0.3)
     if robot is not None:
         a = axes[-1]
@@ -406,13 +430,14 @@ def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figur
         a.set_ylabel(f"τ_ext = Jᵀ h [{', '.join(used)}]")
         a.set_title("joint torques of the contact wrench")
         _flat_floor(a, [tau_ext], min_span=1.0)
-        _legend(a)
+        _legend(a, outside=True)
         a.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(_title(result, "Interaction wrench", title))
     return fig
 
 
+@_styled
 def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None = None,
                names: Sequence[str] | None = None, *, units: Sequence[str] | None = None,
                title: str = "Parameter estimates", xlabel: str = "t [s]") -> Figure:
@@ -487,6 +512,7 @@ _QUANTITIES = {
 }
 
 
+@_styled
 def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q", joints: Sequence[int] | None = None,
             reference: bool = True, title: str | None = None) -> Figure:
     """Several runs overlaid, one subplot per joint.
@@ -599,6 +625,7 @@ def _log_count_axis(ax: Any, counts: NDArray) -> None:
     ax.xaxis.set_minor_formatter(NullFormatter())
 
 
+@_styled
 def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: ArrayLike, names: Sequence[str], *,
                              std: ArrayLike | None = None, units: Sequence[str] | None = None,
                              title: str = "Base-parameter estimates vs number of samples") -> Figure:
@@ -650,6 +677,7 @@ def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: Arra
     return fig
 
 
+@_styled
 def identification_error(counts: ArrayLike, error: ArrayLike, *, slope: float | None = None,
                          labels: Sequence[str] | None = None,
                          title: str = "Relative estimation error vs number of samples") -> Figure:

@@ -291,6 +291,11 @@ def _setup_text(sc: ContactScenario, choice: env.StepChoice, label: str) -> str:
     return f"[{label}] {choice.describe()}"
 
 
+def _pretty(label: str) -> str:
+    """A case label for a figure title: ``ke>>kp`` → ``k_e ≫ k_p``."""
+    return label.replace("ke", "k_e").replace("kp", "k_p").replace(">>", " ≫ ").replace("<<", " ≪ ")
+
+
 # ------------------------------------------------------------------------------ hw11
 
 
@@ -334,7 +339,7 @@ def hw11(robot_name: str, opts: Options) -> Output:
             out.comparisons.append(Comparison(f"{label}: z(t_f) − z_eq [m]", dz, 0.0,
                                               "x = (K_P + K_e)⁻¹(K_P x_d + K_e x_r)", 1e-4))
             write_plots(out, opts, res, robot, f"compliance_{label.replace('>>', '_gg_').replace('<<', '_ll_')}",
-                        f"Compliance control, {label}", rows, wrench=True)
+                        f"Compliance control, {_pretty(label)}", rows, wrench=True)
     collect_warnings(out, caught)
     metrics["status"] = status_of(out.results)
     out.metrics = metrics
@@ -430,7 +435,7 @@ def hw12(robot_name: str, opts: Options) -> Output:
                                                   "K_P x̃ = −h at rest", 1e-4))
             metrics["cases"][label] = case
             write_plots(out, opts, res, robot, f"impedance_{label.replace('>>', '_gg_').replace('<<', '_ll_')}",
-                        f"Impedance control, {label}", rows, wrench=True)
+                        f"Impedance control, {_pretty(label)}", rows, wrench=True)
     collect_warnings(out, caught)
     metrics["status"] = status_of(out.results)
     out.metrics = metrics

@@ -197,7 +197,7 @@ def _tracking_figures(run: "_Run", key: str, results: Sequence[Result], labels: 
     title = plotting.run_title(run.out.name, run.robot.name, title)
     for res, lab in zip(results, labels):
         name = key if len(results) == 1 else f"{key}__{_slug(lab)}"
-        run.figure(name, plotting.joint_tracking(res, title=f"{title}: {lab}" if len(results) > 1 else title))
+        run.figure(name, plotting.joint_tracking(res, title=f"{title}; this run: {lab}" if len(results) > 1 else title))
     if len(results) > 1:
         run.figure(f"{key}__compare_q", plotting.compare(list(results), list(labels), quantity="q", title=title))
         run.figure(f"{key}__compare_error", plotting.compare(list(results), list(labels), quantity="error",
@@ -845,7 +845,7 @@ def ijc(robot_name: str, opts: Options) -> Output:
                             "settling_ijc": ts_ijc, "settling_pd": ts_pd, "K": ctrl.motor_constant,
                             "J_eff_final": J_f, "kp_final": kp_f, "joint_limit_warnings": list(run.out.warnings)})
     _tracking_figures(run, "ijc_vs_pd", [r_ijc, r_pd], ["independent joint", "PD+g"],
-                                             "IRB1600: independent joint control vs PD + g")
+                                             "independent joint control vs PD + g")
     return run.finish(text)
 
 
@@ -947,5 +947,5 @@ def jsid(robot_name: str, opts: Options) -> Output:
                             "max_tracking_error_0.95g": track_95, "quintic_coefficients": np.asarray(coeffs),
                             "warnings": list(run.out.warnings)})
     _tracking_figures(run, "pd_vs_inverse_dynamics", [r_pd, r_id, r_95], ["PD+g", "inv. dyn.", "0.95 g"],
-                                                          "IRB1600: PD + g vs inverse dynamics")
+                                                          "PD + g vs inverse dynamics")
     return run.finish(text)
