@@ -104,7 +104,8 @@ def _joint_units(result: Any, n: int) -> list[tuple[str, str, str]]:
 def _title(result: Any, what: str, title: str | None) -> str:
     meta = getattr(result, "meta", {}) or {}
     status = getattr(result, "status", "ok")
-    tail = "" if status == "ok" else f"  [{status} at t = {getattr(result, 'fail_time', float('nan')):.3f} s]"
+    ft = getattr(result, "fail_time", None)
+    tail = "" if status == "ok" else f"  [{status}" + (f" at t = {ft:.3f} s]" if ft is not None else "]")
     if title:
         return f"{title}{tail}"
     parts = [p for p in (meta.get("name"), getattr(result, "robot_name", ""), meta.get("controller")) if p]
@@ -514,7 +515,7 @@ _QUANTITIES = {
 
 @_styled
 def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q", joints: Sequence[int] | None = None,
-            reference: bool = True, title: str | None = None) -> Figure:
+            reference: bool = True, difference: bool | None = None, title: str | None = None) -> Figure:
     """Several runs overlaid, one subplot per joint.
 
     Parameters
@@ -529,6 +530,9 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
     reference : bool
         Draw the reference (``q_d``, or ``x_d`` for ``x``) dashed black, taken from the longest run
         (so it spans the whole time axis when the runs' horizons differ).
+    difference : bool, optional
+        Add a column with the second run minus the first, in readable units (two runs that
+        overlay each other differ visibly there). Default: on for two runs on the same time grid.
     title : str, optional
         Figure title; see :func:`run_title`.
     """
@@ -551,10 +555,22 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         sym, _, ui = _QUANTITIES[quantity]
         names = [f"{sym}{j + 1}" for j in js]
         unit_of = lambda j: units[j][ui]  # noqa: E731
-    cols = 1 if len(js) <= 3 else 2
-    rows = int(np.ceil(len(js) / cols))
-    fig = Figure(figsize=(6.8 * cols, 2.4 * rows + 1.0), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
+    same_grid = len(results) == 2 and results[0].t.shape == results[1].t.shape \
+        and bool(np.array_equal(results[0].t, results[1].t))
+    if difference is None:
+        difference = same_grid
+    elif difference and not same_grid:
+        raise InputValueError("compare: difference=True needs two runs on the same time grid")
+    if difference:
+        cols, rows = 2, len(js)
+        fig = Figure(figsize=(13, 2.3 * rows + 1.0), layout="constrained")
+        grid = fig.subplots(rows, 2, sharex=True, squeeze=False)
+        axes, diff_axes = grid[:, 0], grid[:, 1]
+    else:
+        cols = 1 if len(js) <= 3 else 2
+        rows = int(np.ceil(len(js) / cols))
+        fig = Figure(figsize=(6.8 * cols, 2.4 * rows + 1.0), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
     for k, j in enumerate(js):
         ax = axes[k]
         ys, ts = [], []
@@ -591,9 +607,25 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         ax.grid(True, alpha=0.3)
         if k == 0:
             _legend(ax, outside=len(labels) > 2 or None)
-    for ax in axes[len(js):]:
-        ax.set_visible(False)
-    _bottom_tick_labels(axes, len(js), cols, "t [s]")
+        if difference:
+            base = unit_of(j)
+            s = _stride(results[0].t.size)
+            d = ys[1] - ys[0]
+            da = diff_axes[k]
+            shown = _plot_error(da, results[0].t[s], [d], [f"{labels[1]} − {labels[0]}"], [COLORS[2]], base,
+                                symbol="Δ")
+            da.set_ylabel(f"Δ{names[k]} [{shown}]")
+            da.grid(True, alpha=0.3)
+            if k == 0:
+                da.set_title(f"difference: {labels[1]} − {labels[0]}")
+                axes[0].set_title("overlay")
+    if difference:
+        axes[-1].set_xlabel("t [s]")
+        diff_axes[-1].set_xlabel("t [s]")
+    else:
+        for ax in axes[len(js):]:
+            ax.set_visible(False)
+        _bottom_tick_labels(axes, len(js), cols, "t [s]")
     what = "end-effector position" if quantity == "x" else _QUANTITIES[quantity][1]
     fig.suptitle(f"{title} ({what})" if title else f"Comparison of {what}: " + " vs ".join(labels))
     return fig

@@ -170,7 +170,7 @@ def test_parameters_and_compare(runs, tmp_path):
     with pytest.raises(DimensionError):
         P.parameters(t, th, [5, 10, -19.6], ["I", "F"])
     _check_png(P.save(fig, tmp_path / "theta.png"))
-    cmp = P.compare([a, b], ["PD + g(q)", "PD + g(q_d)"], quantity="error")
+    cmp = P.compare([a, b], ["PD + g(q)", "PD + g(q_d)"], quantity="error", difference=False)
     peak2 = max(np.max(np.abs(r.q_ref[:, 1] - r.q[:, 1])) for r in (a, b))
     assert len(cmp.axes) == 3 and cmp.axes[1].get_ylabel() == f"e2 [{P.error_scale(peak2, 'm')[1]}]"
     assert [t.get_text() for t in cmp.axes[0].get_legend().get_texts()] == ["PD + g(q)", "PD + g(q_d)"]
@@ -178,6 +178,15 @@ def test_parameters_and_compare(runs, tmp_path):
     np.testing.assert_allclose(cmp.axes[0].get_lines()[1].get_ydata(), f0 * (b.q_ref[:, 0] - b.q[:, 0]))
     _check_png(P.save(cmp, tmp_path / "compare.png"))
     assert len(P.compare([a, b], ["a", "b"], quantity="q").axes[0].get_lines()) == 3  # two runs + reference
+    # two runs on one grid: a difference column (b − a) beside the overlay, in readable units
+    dif = P.compare([a, b], ["g(q)", "g(q_d)"], quantity="q")
+    assert len(dif.axes) == 6 and dif.axes[1].get_title() == "difference: g(q_d) − g(q)"
+    d1 = b.q[:, 1] - a.q[:, 1]
+    factor, unit = P.error_scale(np.max(np.abs(d1)), "m")
+    assert dif.axes[3].get_ylabel() == f"Δq2 [{unit}]"
+    np.testing.assert_allclose(dif.axes[3].get_lines()[0].get_ydata(), factor * d1)
+    with pytest.raises(InputValueError):
+        P.compare([a, b, a], ["a", "b", "c"], difference=True)
     # horizons differ: the reference is the longest run's, over the whole time axis
     short = replace(a, **{k: getattr(a, k)[:20] for k in a._ARRAYS if k != "x_ref_mask"})
     ref_line = P.compare([short, b], ["short", "b"], quantity="q").axes[0].get_lines()[-1]
