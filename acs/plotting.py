@@ -485,6 +485,9 @@ def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None 
             ys.append([true[i]])
         unit = f" [{units[i]}]" if units[i] else ""
         ax.set_ylabel(f"{names[i]}{unit}")
+        if np.ptp(th[:, i]) <= 1e-12 * max(1.0, _peak(th[:, i])):
+            ax.text(0.02, 0.5, "θ̂ unchanged: the reference does not excite it", transform=ax.transAxes,
+                    ha="left", va="center", fontsize="small", color="0.3")
         _flat_floor(ax, ys, min_span=1e-6)
         _legend(ax)
         ax.grid(True, alpha=0.3)

@@ -166,6 +166,10 @@ def test_parameters_and_compare(runs, tmp_path):
     fig = P.parameters(t, th, [5, 10, -19.6], ["I", "F", "G"], units=["kg m²", "N m s", "N m"])
     assert len(fig.axes) == 3 and fig.axes[0].get_ylabel() == "I [kg m²]"
     assert fig.axes[1].get_ylabel() == "F [N m s]"
+    assert not fig.axes[0].texts
+    # an estimate that never moves is said to be unexcited, not left to look like a bug
+    frozen = P.parameters(t, np.column_stack([th[:, 0], np.full(t.size, 7.0)]), [5, 10], ["I", "m_1"])
+    assert [x.get_text() for x in frozen.axes[1].texts] == ["θ̂ unchanged: the reference does not excite it"]
     assert "true I = 5" in fig.axes[0].get_legend().get_texts()[1].get_text()
     with pytest.raises(DimensionError):
         P.parameters(t, th, [5, 10, -19.6], ["I", "F"])
