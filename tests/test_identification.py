@@ -11,8 +11,8 @@ import pytest
 import acs.identification as idf
 from acs.errors import AcsError
 from acs.robot import load
+from acs.experiments import published
 
-PUBLISHED = Path("/work/shared/seeds/published.json")
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +97,7 @@ def test_noisy_estimate_within_its_predicted_uncertainty(rpr):
 def test_seed001_table2_has_the_true_base_parameters(rpr):
     """Table 2 (masses and CoM inertias) differs from Table 1, yet projects on the same β."""
     robot, base = rpr
-    t2 = json.loads(PUBLISHED.read_text())["001_rpr"]["estimated_parameters_table2"]
+    t2 = published()["001_rpr"]["estimated_parameters_table2"]
     links = [link for link in robot.definition.links if link is not None]
     coms = np.array([link.com for link in links])
     pi2 = idf.parameters_from_links(robot, np.array(t2["mass_kg"], float), coms, np.array(t2["inertia_wrt_com"], float))

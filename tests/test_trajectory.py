@@ -13,14 +13,11 @@ import acs.trajectory as tr
 from acs.control.base import PoseReference, Reference
 from acs.errors import AcsError, DimensionError, InputValueError
 from acs.robot import load
-
-PUBLISHED = Path(__file__).resolve().parents[1] / "shared" / "seeds" / "published.json"
-if not PUBLISHED.is_file():
-    PUBLISHED = Path("/work/shared/seeds/published.json")
+from acs.experiments import published
 
 
 def _seed002():
-    d = json.loads(PUBLISHED.read_text())["002_irb1600"]["joint_space_inverse_dynamics"]
+    d = published()["002_irb1600"]["joint_space_inverse_dynamics"]
     return np.array(d["q_initial"]), np.array(d["q_final"]), float(d["T"]), np.array(d["quintic_coefficients"]["rows"])
 
 

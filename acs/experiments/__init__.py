@@ -167,5 +167,14 @@ def jsonable(x: Any) -> Any:
     return str(x)
 
 
+def published() -> dict[str, Any]:
+    """The numbers printed in the three reports (``acs/data/published.json``, a copy of the
+    transcription ``shared/seeds/published.json`` shipped with the package)."""
+    import json
+    from importlib import resources
+
+    return json.loads(resources.files("acs").joinpath("data/published.json").read_text(encoding="utf-8"))
+
+
 def default_out_dir(name: str, robot: str) -> Path:
     return Path("out") / name / Path(robot).stem

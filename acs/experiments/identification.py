@@ -18,17 +18,10 @@ from .. import identification as idf
 from .. import plotting
 from ..errors import InputValueError
 from ..robot import load
-from . import Arg, Comparison, Options, Output, register
+from . import Arg, Comparison, Options, Output, published, register
 
-_PUBLISHED = ("shared/seeds/published.json", "/work/shared/seeds/published.json")
-
-
-def _published_table2() -> dict | None:
-    here = Path(__file__).resolve()
-    for cand in (here.parents[3] / _PUBLISHED[0], here.parents[2] / _PUBLISHED[0], Path(_PUBLISHED[1])):
-        if cand.is_file():
-            return json.loads(cand.read_text())["001_rpr"]["estimated_parameters_table2"]
-    return None
+def _published_table2() -> dict:
+    return published()["001_rpr"]["estimated_parameters_table2"]
 
 
 def _table2_beta(robot, base: idf.BaseParameters) -> np.ndarray | None:

@@ -38,17 +38,10 @@ from ..control.joint import (PD, IndependentJoint, InverseDynamics, NoisyReferen
 from ..errors import InputValueError
 from ..robot import Robot, load
 from ..sim import MotorModel, Plant, Result, simulate
-from . import Arg, Comparison, Options, Output, register
-
-PUBLISHED = Path(__file__).resolve().parents[2] / "shared" / "seeds" / "published.json"
-_PUBLISHED_CANDIDATES = (PUBLISHED, Path("/work/shared/seeds/published.json"))
-
+from . import Arg, Comparison, Options, Output, published, register
 
 def _published() -> dict[str, Any]:
-    for p in _PUBLISHED_CANDIDATES:
-        if p.is_file():
-            return json.loads(p.read_text())
-    return {}
+    return published()
 
 
 # ----------------------------------------------------------------------------- helpers
