@@ -40,6 +40,7 @@ from ..robot import Robot, load
 from ..sim import MotorModel, Plant, Result, simulate
 from . import Arg, Comparison, Options, Output, published, register
 
+
 def _published() -> dict[str, Any]:
     return published()
 
