@@ -9,7 +9,6 @@ against the number of samples.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
