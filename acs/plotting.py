@@ -574,6 +574,12 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         rows = int(np.ceil(len(js) / cols))
         fig = Figure(figsize=(6.8 * cols, 2.4 * rows + 1.0), layout="constrained")
         axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
+    log_error = False
+    if quantity == "error":  # runs whose errors differ by > 100×: |e| on a log axis, or the small ones vanish
+        for j in js:
+            peaks = [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results]
+            small = min((p for p in peaks if p > 0), default=0.0)
+            log_error = log_error or (small > 0 and max(peaks) > 100 * small)
     for k, j in enumerate(js):
         ax = axes[k]
         ys, ts = [], []
@@ -587,15 +593,21 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             else:
                 ys.append(getattr(res, quantity)[s, j])
         unit = unit_of(j)
-        if quantity == "error":
-            peak = max(_peak(y) for y in ys)
-            factor, unit = error_scale(peak, unit)
-        else:
+        peak = max(_peak(y) for y in ys)
+        if log_error:
             factor = 1.0
-        for i, (tt, y, lab) in enumerate(zip(ts, ys, labels)):
-            style = {"drawstyle": "steps-post"} if quantity == "tau" else {}
-            ax.plot(tt, y * factor, color=COLORS[i % len(COLORS)], linewidth=1.6, label=lab, **style)
-        if quantity == "error":
+            floor = max(1e-10 * peak, 1e-300)
+            for i, (tt, y, lab) in enumerate(zip(ts, ys, labels)):
+                ax.semilogy(tt, np.maximum(np.abs(y), floor), color=COLORS[i % len(COLORS)], label=lab)
+            lowest = min((_peak(y) for y in ys if _peak(y) > 0), default=peak)
+            ax.set_ylim(bottom=max(floor, 1e-3 * lowest))  # each run's top three decades in view
+            ax.grid(True, which="minor", alpha=0.15)
+        else:
+            factor, unit = error_scale(peak, unit) if quantity == "error" else (1.0, unit)
+            for i, (tt, y, lab) in enumerate(zip(ts, ys, labels)):
+                style = {"drawstyle": "steps-post"} if quantity == "tau" else {}
+                ax.plot(tt, y * factor, color=COLORS[i % len(COLORS)], linewidth=1.6, label=lab, **style)
+        if quantity == "error" and not log_error:
             ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         if reference and quantity in ("q", "v", "x"):
             s = _stride(longest.t.size)
@@ -605,8 +617,11 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             if show:
                 ax.plot(longest.t[s], ref[s, j], label="reference", **REF_STYLE)
                 ys.append(ref[s, j])
-        _flat_floor(ax, [y * factor for y in ys], min_span=2.0 if quantity == "error" and peak < ROUNDOFF else 0.0)
-        ax.set_ylabel(f"{names[k]} [{unit}]")
+        if log_error:
+            ax.set_ylabel(f"|{names[k]}| [{unit}] (log)")
+        else:
+            _flat_floor(ax, [y * factor for y in ys], min_span=2.0 if quantity == "error" and peak < ROUNDOFF else 0.0)
+            ax.set_ylabel(f"{names[k]} [{unit}]")
         ax.grid(True, alpha=0.3)
         if k == 0:
             _legend(ax, outside=len(labels) > 2 or None)
@@ -630,6 +645,8 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             ax.set_visible(False)
         _bottom_tick_labels(axes, len(js), cols, "t [s]")
     what = "end-effector position" if quantity == "x" else _QUANTITIES[quantity][1]
+    if log_error:
+        what = "|error q_d − q|, log scale: the runs differ by over 100×"
     fig.suptitle(f"{title} ({what})" if title else f"Comparison of {what}: " + " vs ".join(labels))
     return fig
 

@@ -191,6 +191,14 @@ def test_parameters_and_compare(runs, tmp_path):
     np.testing.assert_allclose(dif.axes[3].get_lines()[0].get_ydata(), factor * d1)
     with pytest.raises(InputValueError):
         P.compare([a, b, a], ["a", "b", "c"], difference=True)
+    # errors 10⁴× apart: |e| on log axes (on a linear one the small run would be a flat line at 0)
+    tiny = replace(a, q=a.q_ref - 1e-4 * (a.q_ref - a.q))
+    lg = P.compare([a, tiny], ["PD", "ID"], quantity="error", difference=False)
+    assert [ax.get_yscale() for ax in lg.axes] == ["log"] * 3 and lg.axes[0].get_ylabel() == "|e1| [rad] (log)"
+    np.testing.assert_allclose(lg.axes[0].get_lines()[1].get_ydata()[1:], 1e-4 * np.abs(a.q_ref - a.q)[1:, 0])
+    assert "log scale" in lg._suptitle.get_text()
+    same_order = P.compare([a, b], ["g(q)", "g(q_d)"], quantity="error", difference=False)
+    assert same_order.axes[0].get_yscale() == "linear"  # errors of one order stay on linear axes
     # horizons differ: the reference is the longest run's, over the whole time axis
     short = replace(a, **{k: getattr(a, k)[:20] for k in a._ARRAYS if k != "x_ref_mask"})
     ref_line = P.compare([short, b], ["short", "b"], quantity="q").axes[0].get_lines()[-1]
