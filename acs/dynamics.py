@@ -71,9 +71,16 @@ def kinetic_energy(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data |
 
 
 def potential_energy(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> float:
-    """U(q) = −Σ m_i g·p_Ci [J], zero with every CoM at the world origin's height."""
+    """U(q) = −Σ m_i g·p_Ci [J] over every body, those fixed to the base included (zero with every
+    CoM at the world origin's height), so that it equals the hand-written Lagrangian's U.
+
+    Pinocchio's ``computePotentialEnergy`` leaves out the bodies merged into the universe (e.g. the
+    RRR's fixed column); their constant term is added here.
+    """
     q = robot.check_q(q)
-    return float(pin.computePotentialEnergy(robot.model, _data(robot, data), q))
+    fixed = robot.model.inertias[0]
+    u_fixed = -fixed.mass * float(np.dot(robot.model.gravity.linear, fixed.lever))
+    return float(pin.computePotentialEnergy(robot.model, _data(robot, data), q)) + u_fixed
 
 
 def mass_matrix_derivatives(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:

@@ -211,7 +211,9 @@ class Plant:
         # versions differ on whether computeKineticEnergy includes the armature)
         kinetic = pin.computeKineticEnergy(self._rigid_model, self._rigid_data, q, v)
         kinetic += 0.5 * float(np.sum(np.array(self.model.armature) * v * v))
-        return float(kinetic + pin.computePotentialEnergy(self.model, self.data, q))
+        from .dynamics import potential_energy  # bodies fixed to the base included
+
+        return float(kinetic + potential_energy(self.robot, q, data=self.data))
 
 
 # ----------------------------------------------------------------------------- result

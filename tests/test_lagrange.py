@@ -90,13 +90,18 @@ def test_energies_equal(arm):
         ke = max(ke, abs(lag.kinetic_energy(q, v) - ref) / max(abs(ref), 1e-300))
         du.append(lag.potential_energy(q) - dyn.potential_energy(robot, q, data=data))
     assert ke < RTOL
-    # Pinocchio sums U over the moving bodies only; the Lagrangian includes the bodies fixed to
-    # the base, a constant: Σ m g z_C of those bodies
-    # bodies that do not move (both CoM Jacobians zero): their Σ −m g₀ᵀ p_C is the constant
+    # U includes the bodies fixed to the base on both sides (acs.dynamics adds what Pinocchio's
+    # computePotentialEnergy leaves out): equal, not just equal up to a constant
+    scale = max(1.0, max(abs(lag.potential_energy(q)) for q, _, _ in states(robot, seed=9)))
+    assert max(abs(d) for d in du) < 1e-9 * scale
+    # and that constant is really there: bodies that do not move (both CoM Jacobians zero)
     fixed = sum(-m * float(lag.gravity_vector @ pc)
                 for _, m, pc, _, Jp, Jo in lag.com_jacobians(np.zeros(lag.n)) if not Jp.any() and not Jo.any())
-    assert np.ptp(du) < 1e-9 * max(1.0, abs(lag.potential_energy(np.zeros(lag.n))))
-    assert du[0] == pytest.approx(fixed, abs=1e-9)
+    import pinocchio as pin
+
+    q0 = np.zeros(lag.n)
+    added = dyn.potential_energy(robot, q0) - pin.computePotentialEnergy(robot.model, robot.new_data(), q0)
+    assert added == pytest.approx(fixed, abs=1e-9)
 
 
 def test_mass_matrix_derivative_complex_step_equals_rnea_derivatives(arm):

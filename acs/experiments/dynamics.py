@@ -214,15 +214,15 @@ def hw2(robot_name: str, opts: Options) -> Output:
         text.append("")
         text.append(f"at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)}:")
         text.append(fmt_table(["quantity", "Pinocchio", "Lagrangian", "difference"], [
-            ["U [J] (Pinocchio: moving bodies only)", f"{U_pin:.6f}", f"{U_lag - fixed:.6f}", f"{U_pin - U_lag + fixed:.1e}"],
+            ["U [J]", f"{U_pin:.6f}", f"{U_lag:.6f}", f"{U_pin - U_lag:.1e}"],
             ["T [J]", f"{T_pin:.6f}", f"{T_lag:.6f}", f"{T_pin - T_lag:.1e}"],
             ["½ q̇ᵀ B q̇ [J]", f"{T_b:.6f}", f"{T_lag:.6f}", f"{T_b - T_lag:.1e}"],
         ]))
         if fixed:
-            text.append(f"  (the bodies fixed to the base add a constant {fixed:.4f} J to the Lagrangian's U: {U_lag:.6f} J)")
+            text.append(f"  (U includes {fixed:.4f} J of the bodies fixed to the base, a constant)")
         metrics.update(U=U_lag, U_pinocchio=U_pin, U_fixed_bodies=fixed, T=T_lag, T_pinocchio=T_pin)
         scale = max(abs(T_pin), 1.0)  # relative, with a floor of 1 J
-        if abs(T_pin - T_lag) > RTOL * scale or abs(U_pin - U_lag + fixed) > RTOL * max(abs(U_pin), 1.0):
+        if abs(T_pin - T_lag) > RTOL * scale or abs(U_pin - U_lag) > RTOL * max(abs(U_pin), 1.0):
             problems.append("Pinocchio and Lagrangian energies disagree")
         if _arm(robot) == "rpr":
             T13 = _rpr_t13(q, v)
