@@ -647,12 +647,17 @@ def seed002_ts_pd(robot_name: str, opts: Options) -> Output:
     out.results["alpha_0.1"] = res
     goal = np.array(IRB_SEED_GOAL[:3])
     x_end = res.x[-1, :3]
-    published = [(-0.5, -0.5004, 0.0004), (0.5, 0.4989, 0.0011), (0.5, -0.4986, -0.0014)]
+    # the report's z row reads x_desired = −0.5, x = −0.4986 although the goal is z = +0.5: a sign slip,
+    # compared here as +0.4986 (its error −0.0014 has the sign of 0.5 − 0.5014, so |z| is what it meant)
+    published = [(-0.5, -0.5004, 0.0004), (0.5, 0.4989, 0.0011), (0.5, 0.4986, -0.0014)]
+    reason = "PD + g has no steady-state error; the report's residual is its run's end"
     rows_t = []
     for i, lab in enumerate("xyz"):
         rows_t.append((lab, goal[i], x_end[i], goal[i] - x_end[i], published[i][1], published[i][2]))
-        out.comparisons.append(Comparison(f"{lab}(t_f) [m]", float(x_end[i]), published[i][1],
-                                          "PD + g has no steady-state error; the report's residual is its run's end", None))
+        out.comparisons.append(Comparison(
+            f"{lab}(t_f) [m]", float(x_end[i]), published[i][1],
+            reason + ("; the report prints z = −0.4986 for a goal z = +0.5 (sign slip), compared as +0.4986"
+                      if lab == "z" else ""), None))
     out.metrics = {**m, "t_final": t_final, "dt": dt, "status": "ok" if res.status == "ok" else res.status}
     write_plots(out, opts, res, robot, "ts_pd", "Task-space PD + g (seed 002 (b)), α = 0.1", (0, 1, 2))
     out.text = "\n".join(_seed002_intro(robot) + ["", table(
@@ -661,6 +666,10 @@ def seed002_ts_pd(robot_name: str, opts: Options) -> Output:
         f"{m['settling_2pct']:.3g} s, to 1 mm {m['settling_1mm']:.3g} s",
         "The report prints −0.5 as the desired z although the goal is z = 0.5 (transcription note in published.json)."])
     return out
+
+
+#: norm of the report's error table for α = 0.1 and 1: ‖(0.0004, 0.0011, 0.0014)‖
+REPORT_ALPHA_NORM = round(math.sqrt(0.0004**2 + 0.0011**2 + 0.0014**2), 4)
 
 
 @register("seed002_motor_damping", "IRB1600: motor damping b = αJ and the task-space PD (seed 002 (c))",
@@ -693,8 +702,10 @@ def seed002_motor_damping(robot_name: str, opts: Options) -> Output:
     out.metrics = {"alphas": alphas, "t_final": t_final, "dt": dt, "runs": per,
                    "status": "ok" if not bad else "diverged: α = " + ", ".join(bad)}
     for k, m in per.items():
-        out.comparisons.append(Comparison(f"α = {k}: ‖x̃(t_f)‖ [m]", m["final_error_norm"], 0.0014 if k in ("0.1", "1") else None,
-                                          "report: same 0.0004/0.0011/0.0014 for α = 0.1 and 1", None))
+        out.comparisons.append(Comparison(
+            f"α = {k}: ‖x̃(t_f)‖ [m]", m["final_error_norm"], REPORT_ALPHA_NORM if k in ("0.1", "1") else None,
+            "report: the same errors (0.0004, 0.0011, 0.0014) for α = 0.1 and 1, norm 0.0018; viscous damping "
+            "does not move the equilibrium, only the transient (and the report's run had not settled)", None))
     out.text = "\n".join(_seed002_intro(robot) + ["", table(
         ["α [1/s]", "r²αJ_m joint 1 [N m s/rad]", "‖x̃(t_f)‖ [m]", "t_s 2 % [s]", "t_s 1 mm [s]", "max|q̇(t_f)|", "wrist travel [rad]"],
         rows_t, fmt="{:.4g}"), "",
