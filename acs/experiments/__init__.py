@@ -134,8 +134,18 @@ def load_all() -> dict[str, Experiment]:
         for mod in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
             if not mod.name.startswith("_"):
                 importlib.import_module(f"{__name__}.{mod.name}")
+        ordered = sorted(REGISTRY.items(), key=lambda kv: _order(kv[0]))
+        REGISTRY.clear()
+        REGISTRY.update(ordered)
         _LOADED = True
     return REGISTRY
+
+
+def _order(name: str) -> tuple[int, int, str]:
+    """Homeworks by number (hw1, hw2, …, hw14), then the other studies by name."""
+    if name.startswith("hw") and name[2:].isdigit():
+        return (0, int(name[2:]), "")
+    return (1, 0, name)
 
 
 def get(name: str) -> Experiment:
