@@ -249,7 +249,9 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
             ax_q.set_title("joint position: measured and reference")
             ax_e.set_title("tracking error e = q_d − q")
             ax_t.set_title("joint torque / force (held over each period)")
-            _legend(ax_q)
+    # one legend for the figure, below the axes (inside it would cover a curve of some joint)
+    handles, names = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncol=len(handles), fontsize="small", frameon=False)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.suptitle(_title(result, "Joint tracking", title))

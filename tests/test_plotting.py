@@ -65,7 +65,12 @@ def test_joint_tracking(runs, tmp_path):
     line = fig.axes[0].get_lines()[0]
     np.testing.assert_array_equal(line.get_ydata(), a.q[:, 0])
     np.testing.assert_array_equal(fig.axes[0].get_lines()[1].get_ydata(), a.q_ref[:, 0])
-    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["q (measured)", "q_d (reference)"]
+    # one figure legend, outside every axes (inside it would cover some joint's curve)
+    assert fig.axes[0].get_legend() is None and len(fig.legends) == 1
+    assert [t.get_text() for t in fig.legends[0].get_texts()] == ["q (measured)", "q_d (reference)"]
+    fig.canvas.draw()
+    leg = fig.legends[0].get_window_extent()
+    assert all(leg.y1 <= ax.get_window_extent().y0 for ax in fig.axes)
     assert fig.axes[0].get_lines()[1].get_linestyle() == "--"  # the reference is dashed
     path = P.save(fig, tmp_path / "joint.png")
     _check_png(path)
