@@ -108,27 +108,10 @@ def second_order_response(e0: NDArray, ed0: NDArray, wn: float, zeta: float, t: 
     return c1 * np.exp(r1 * t) + c2 * np.exp(r2 * t)
 
 
-def _plotting():
-    try:
-        from .. import plotting  # type: ignore[attr-defined]
-
-        return plotting
-    except ImportError:
-        return None
-
-
 def _save(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
+    from .. import plotting
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    plotting = _plotting()
-    if plotting is not None and hasattr(plotting, "save"):
-        out = plotting.save(fig, path)
-        path = Path(out) if out is not None else path
-    else:
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return plotting.save(fig, path)
 
 
 def task_figure(res, title: str, rows: Sequence[int]):
@@ -139,37 +122,11 @@ def task_figure(res, title: str, rows: Sequence[int]):
     return plotting.task_tracking(res, rows=rows, title=title)
 
 
-def wrench_figure(res, robot: Robot, title: str):
-    """Contact wrench in Cartesian space (top) and in joint space τ_ext = Jᵀ h (bottom)."""
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
-    t = res.t
-    for i, lab in enumerate(("f_x", "f_y", "f_z")):
-        ax[0].plot(t, res.wrench[:, i], label=lab)
-    if np.any(res.force_ref != 0):
-        ax[0].plot(t, res.force_ref[:, 2], "k--", label="f_z desired")
-    ax[0].set_ylabel("force on the ee [N]")
-    for i, lab in enumerate(("m_x", "m_y", "m_z")):
-        ax[1].plot(t, res.wrench[:, 3 + i], label=lab)
-    ax[1].set_ylabel("moment [N m]")
-    tau_ext = joint_wrench(robot, res.q, res.wrench)
-    for j in range(tau_ext.shape[1]):
-        ax[2].plot(t, tau_ext[:, j], label=f"τ_ext,{j + 1}")
-    ax[2].set_ylabel("τ_ext = Jᵀ h [N m]")
-    ax[2].set_xlabel("t [s]")
-    for a in ax:
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=7, ncol=3)
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
-
-
 def joint_wrench(robot: Robot, Q: NDArray, W: NDArray) -> NDArray:
     """``τ_ext[k] = J(q_k)ᵀ h_k`` for every sample (the environment's wrench seen at the joints)."""
-    data = robot.new_data()
-    return np.array([kin.jacobian(robot, q, data=data).T @ w for q, w in zip(Q, W)])
+    from .. import plotting
+
+    return plotting.joint_wrench_torques(robot, Q, W)
 
 
 def write_plots(out: Output, opts: Options, res, robot: Robot, tag: str, title: str, rows: Sequence[int], *,
@@ -183,11 +140,8 @@ def write_plots(out: Output, opts: Options, res, robot: Robot, tag: str, title: 
     fig = task_figure(res, _p.run_title(out.name, robot.name, title), rows)
     out.files.append(_save(fig, d / f"{tag}_task.png"))
     if wrench:
-        plotting = _plotting()
         wt = _p.run_title(out.name, robot.name, f"{title}: contact wrench")
-        fig = (plotting.wrench(res, robot=robot, title=wt) if plotting is not None and hasattr(plotting, "wrench")
-               else wrench_figure(res, robot, wt))
-        out.files.append(_save(fig, d / f"{tag}_wrench.png"))
+        out.files.append(_save(_p.wrench(res, robot=robot, title=wt), d / f"{tag}_wrench.png"))
 
 
 def collect_warnings(out: Output, caught: list) -> None:
