@@ -261,6 +261,24 @@ def _check_serial(model: pin.Model, path: Path | str) -> None:
                             "(continuous joints: declare them revolute with limits)")
 
 
+def _check_inertia(model: pin.Model, path: Path | str) -> None:
+    """Reject a chain whose mass matrix is singular: a joint that moves no mass (B(q) not invertible)."""
+    data = model.createData()
+    q = pin.neutral(model)
+    M = np.array(pin.crba(model, data, q))
+    M = np.triu(M) + np.triu(M, 1).T + np.diag(np.asarray(model.armature, dtype=float))
+    if not np.all(np.isfinite(M)):
+        raise URDFError(f"{path}: the inertial data give a non-finite mass matrix")
+    scale = max(1.0, float(np.max(np.abs(M))))
+    massless = [model.names[i + 1] for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
+    if massless:
+        raise URDFError(f"{path}: joint(s) {', '.join(map(repr, massless))} move no mass or inertia "
+                        "(add <inertial> to the links after them): the mass matrix B(q) is singular")
+    if float(np.min(np.linalg.eigvalsh(M))) <= 1e-12 * scale:
+        raise URDFError(f"{path}: the mass matrix B(q) is singular at the neutral configuration; "
+                        "check the links' <inertial> data")
+
+
 def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -> Robot:
     """Load a robot by name or URDF path.
 
@@ -311,6 +329,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     if model.nq == 0:
         raise URDFError(f"{path}: the URDF has no movable joint")
     _check_serial(model, path)
+    _check_inertia(model, path)
     frame = ee_frame or _guess_ee_frame(model, root)
     return Robot(root.get("name") or path.stem, model, path.resolve(), frame,
                  package_dirs=[str(path.resolve().parent)])
