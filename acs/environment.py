@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputValueError, as_vector
+from .errors import InputValueError, SimulationError, as_vector
 
 #: safe integration step as a fraction of 1/ω_c (ω_c = √(k_e/m_n)): ω_c h ≤ 0.2 keeps RK4
 #: (stable to ω h ≈ 2.8) accurate to ~1e-5 per period of the contact oscillation and
@@ -212,6 +212,10 @@ class StepChoice:
                 f"dt = {self.dt:g} s with {self.substeps} substeps (h = {self.h:.3g} s, ω_c h = {self.omega * self.h:.3f})")
 
 
+#: most integration substeps per control period :func:`plan_contact_steps` accepts (more would run for hours)
+MAX_SUBSTEPS = 200
+
+
 def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *, method: str = "rk4",
                        min_substeps: int = 1) -> StepChoice:
     """Substeps for a contact simulation at configuration ``q`` (the contact configuration).
@@ -222,6 +226,11 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
     w = contact_frequency(surface.stiffness, m, surface.damping)
     h_safe = safe_step(surface.stiffness, m, surface.damping, method=method)
     s = max(int(min_substeps), choose_substeps(dt, h_safe))
+    if s > MAX_SUBSTEPS:
+        k_max = surface.stiffness * (MAX_SUBSTEPS / s) ** 2
+        raise SimulationError(f"contact: k_e = {surface.stiffness:g} N/m (m_n = {m:.4g} kg, safe step {h_safe:.3g} s) "
+                              f"needs {s} substeps of the dt = {dt:g} s control period, more than {MAX_SUBSTEPS}; "
+                              f"use a stiffness below about {k_max:.3g} N/m")
     return StepChoice(dt, s, dt / s, h_safe, m, w, surface.stiffness)
 
 

@@ -249,6 +249,8 @@ def _steps(sc: ContactScenario, surface: env.PlanarSurface, dt: float, opts: Opt
     if user is not None:
         if user < 1:
             raise InputValueError(f"--substeps: must be ≥ 1, got {user}")
+        if user > env.MAX_SUBSTEPS:
+            raise InputValueError(f"--substeps: must be ≤ {env.MAX_SUBSTEPS}, got {user}")
         env.check_step(dt / user, surface, choice.mass)
         choice = env.StepChoice(dt, int(user), dt / user, choice.h_safe, choice.mass, choice.omega, choice.stiffness)
     return choice
