@@ -50,6 +50,8 @@ def ident(robot_name: str, opts: Options) -> Output:
     samples = 2000 if extra.get("samples") is None else int(extra["samples"])
     duration = 10.0 if extra.get("duration") is None else float(extra["duration"])
     seed = 1 if extra.get("seed") is None else int(extra["seed"])
+    if seed < 0:
+        raise InputValueError(f"--seed: must be a non-negative integer, got {seed}")
     if samples < 20:
         raise InputValueError(f"--samples: need at least 20 samples, got {samples}")
     if not (np.isfinite(duration) and duration > 0):

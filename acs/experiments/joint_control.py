@@ -700,6 +700,8 @@ def rpr_joint(robot_name: str, opts: Options) -> Output:
     (g′: masses × 0.8; inverse dynamics with every mass × 1.5)."""
     robot = load(robot_name)
     n = robot.nv
+    if n != 3:
+        raise InputValueError(f"seed001_joint: seed 001's study is for the 3-DoF RPR arm, {robot.name} has {n} joints")
     run = _Run("seed001_joint", robot, opts, "RPR joint-space control (seed 001 §4.1–4.2)")
     q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
     q_d = robot.check_q(opts.q if opts.q is not None else HW6_TARGETS.get(robot.name, q0 + 0.2), "q_d")
