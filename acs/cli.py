@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .errors import AcsError
+from .errors import AcsError, as_vector
 
 
 def _jsonable(x: Any) -> Any:
@@ -65,6 +65,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _tracked_options_class() -> type:
+    from . import experiments
+
+    class Tracked(experiments.Options):
+        """Options that remember whether the experiment looked at ``q`` (to warn about an ignored ``--q``)."""
+
+        q_was_read: bool = False
+
+        def __getattribute__(self, name: str) -> Any:
+            if name == "q":
+                object.__setattr__(self, "q_was_read", True)
+            return super().__getattribute__(name)
+
+    return Tracked
+
+
 def _run_experiment(args: argparse.Namespace) -> int:
     from . import experiments
 
@@ -72,11 +88,15 @@ def _run_experiment(args: argparse.Namespace) -> int:
     common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live"}
     extra = {k: v for k, v in vars(args).items() if k not in common}
     robot = args.robot or exp.default_robot or exp.robots[0]
-    opts = experiments.Options(q=args.q, symbolic=args.symbolic,
-                               out_dir=args.out or experiments.default_out_dir(exp.name, robot),
-                               quick=args.quick, animate=args.animate, live=args.live,
-                               plots=not args.no_plots, extra=extra)
+    if args.q is not None:  # NaN or infinity is wrong for every experiment, whatever its robot
+        as_vector(args.q, len(args.q), "--q")
+    opts = _tracked_options_class()(q=args.q, symbolic=args.symbolic,
+                                    out_dir=args.out or experiments.default_out_dir(exp.name, robot),
+                                    quick=args.quick, animate=args.animate, live=args.live,
+                                    plots=not args.no_plots, extra=extra)
     out = exp.run(robot, opts)
+    if args.q is not None and not opts.q_was_read:
+        warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored")
     scenes = _animations(out, opts) if (args.animate or args.live) else {}
     if args.json:
         payload = {"experiment": out.name, "robot": out.robot, "metrics": out.metrics,
