@@ -501,7 +501,7 @@ def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
         while len(states) < n_samples + 1:
             states.append((robot.random_q(rng, 0.02), rng.normal(size=robot.nv)))
         for q, v in states:
-            JA = kin.analytical_jacobian(robot, q, warn=False)
+            JA = kin.analytical_jacobian(robot, q, warn=False)[list(rows)]  # the task's rows: square
             if np.linalg.cond(JA) > 1e3:  # near a kinematic or ZYZ singularity Λ is computed with damping
                 skipped += 1
                 continue
@@ -512,6 +512,9 @@ def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
             rel.append(r)
             if worst is None or r > worst[0]:
                 worst = (r, q, t1, t2)
+    if not rel:
+        raise SingularityError(f"{robot.name}: all {len(states)} sampled states are near a singularity of J_A "
+                               "(cond > 1e3); nothing to compare")
     out = Output("seed002_ts_equivalence", robot.name, "Task-space inverse dynamics vs nonlinear decoupling (seed 002 (a))")
     rel_a = np.array(rel)
     out.metrics = {"samples": len(rel), "skipped_near_singular": skipped, "max_relative_difference": float(rel_a.max()),
