@@ -91,6 +91,11 @@ def settling_time(t: NDArray, err: NDArray, band: float) -> float:
     return float(t[k]) if k < t.size else math.inf
 
 
+def settling_text(ts: float, t_final: float) -> str:
+    """A settling time for a table: ``"> t_final"`` when the run never settled (``ts`` is inf)."""
+    return f"> {t_final:g}" if math.isinf(ts) else f"{ts:.4g}"
+
+
 def second_order_response(e0: NDArray, ed0: NDArray, wn: float, zeta: float, t: NDArray) -> NDArray:
     """Solution of ``ë + 2ζω_n ė + ω_n² e = 0`` from ``(e0, ė0)``, (N, m)."""
     t = np.asarray(t, dtype=float)[:, None]
@@ -620,7 +625,7 @@ def seed002_ts_pd(robot_name: str, opts: Options) -> Output:
     out.text = "\n".join(_seed002_intro(robot) + ["", table(
         ["axis", "x_desired", "x(t_f)", "error", "report x", "report error"], rows_t, fmt="{:.5f}"),
         "", f"after {t_final:g} s: ‖x̃‖ = {m['final_error_norm']:.3g} m; settling (2 % of the initial 1.118 m) "
-        f"{m['settling_2pct']:.3g} s, to 1 mm {m['settling_1mm']:.3g} s",
+        f"{settling_text(m['settling_2pct'], t_final)} s, to 1 mm {settling_text(m['settling_1mm'], t_final)} s",
         "The report prints −0.5 as the desired z although the goal is z = 0.5 (transcription note in published.json)."])
     return out
 
@@ -651,8 +656,9 @@ def seed002_motor_damping(robot_name: str, opts: Options) -> Output:
             res, m = _seed002_run(robot, a, t_final, dt)
             out.results[f"alpha_{a:g}"] = res
             per[f"{a:g}"] = m
-            rows_t.append((f"{a:g}", m["reflected_damping"][0], m["final_error_norm"], m["settling_2pct"],
-                           m["settling_1mm"], m["final_speed"], m["wrist_travel"]))
+            rows_t.append((f"{a:g}", m["reflected_damping"][0], m["final_error_norm"],
+                           settling_text(m["settling_2pct"], t_final), settling_text(m["settling_1mm"], t_final),
+                           m["final_speed"], m["wrist_travel"]))
             write_plots(out, opts, res, robot, f"alpha_{a:g}", f"Task-space PD + g, motor damping α = {a:g}", (0, 1, 2))
     collect_warnings(out, caught)
     bad = [k for k, m in per.items() if m["status"] != "ok"]
