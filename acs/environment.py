@@ -230,7 +230,8 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
         k_max = surface.stiffness * (MAX_SUBSTEPS / s) ** 2
         raise SimulationError(f"contact: k_e = {surface.stiffness:g} N/m (m_n = {m:.4g} kg, safe step {h_safe:.3g} s) "
                               f"needs {s} substeps of the dt = {dt:g} s control period, more than {MAX_SUBSTEPS}; "
-                              f"use a stiffness below about {k_max:.3g} N/m")
+                              + (f"use a stiffness below about {k_max:.3g} N/m" if surface.damping == 0
+                                 else "lower the stiffness or the damping d_e"))
     return StepChoice(dt, s, dt / s, h_safe, m, w, surface.stiffness)
 
 

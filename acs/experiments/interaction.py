@@ -26,7 +26,7 @@ from .. import environment as env
 from ..control import interaction as ic
 from ..control import task as tc
 from ..control.base import PoseReference, Reference
-from ..errors import InputValueError
+from ..errors import InputValueError, UnreachableError
 from ..robot import Robot
 from . import Arg, Comparison, Options, Output, register
 from .task_control import (apparent_inertia, collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_time,
@@ -479,6 +479,14 @@ def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
     x_c[2] = rest
     q_c = tc.task_ik(robot, x_c, sc.q0, task=rows)
     sc.q_contact = q_c
+    if ke > 0:  # the force equilibrium z_r − f_d/k_e must be reachable, or the force loop winds up without end
+        x_eq = x_c.copy()
+        x_eq[2] = z_eq
+        try:
+            tc.task_ik(robot, x_eq, q_c, task=rows)
+        except UnreachableError as exc:
+            raise UnreachableError(f"f_d = {sc.h_d:g} N against k_e = {ke:g} N/m needs a penetration f_d/k_e = "
+                                   f"{sc.h_d / ke:.3g} m: {exc}; use a stiffer surface (--ke)") from None
     choice = _steps(sc, surface, dt, opts, out)
     Md = sc.gains(sc.md, sc.md_rot)
     wn = 10.0
@@ -516,6 +524,8 @@ def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
                    "free_direction_error_final": free_err, "free_direction_max_tracking_error": track,
                    "kf": kf, "ki": ki, "md": sc.md, "wn_inner": wn, "substeps": choice.substeps, "h_safe": choice.h_safe,
                    "contact": touched, "status": "ok" if res.status == "ok" else res.status}
+    if res.status != "ok" and res.message:
+        out.metrics["message"] = res.message
     out.comparisons.append(Comparison("steady-state force error |f_z − f_d|/f_d", f_err, 0.0, "PI force loop", 0.01))
     out.comparisons.append(Comparison("z(t_f) − (z_r − f_d/k_e) [m]", float(res.x[-1, 2]) - z_eq, 0.0, "f = k_e δ", None))
     write_plots(out, opts, res, robot, name, out.title, rows, wrench=True)
@@ -532,7 +542,8 @@ def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
         f"inner loop: M_d = {sc.md:g} kg, ω_n = {wn:g} rad/s (K_P = {Kp[0]:g}, K_D = {Kd[0]:g}); force PI K_F = {kf:.3g} m/N, "
         f"K_I = {ki:.3g} m/(N s) (k_e K_F = 0.2, k_e K_I = 4 /s)", law, choice.describe(), "",
         table(["quantity", "desired / predicted", "t_f", "error"], lines, fmt="{:.6g}"), "",
-        f"force within 1 % of f_d from t = {t_f:.3g} s" + (f"; max tracking error along the surface {track:.3g} m"
+        (f"force within 1 % of f_d from t = {t_f:.3g} s" if math.isfinite(t_f)
+         else f"force not within 1 % of f_d by t_f = {t_final:g} s") + (f"; max tracking error along the surface {track:.3g} m"
                                                           if track is not None else ""),
     ])
     return out
