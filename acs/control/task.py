@@ -83,8 +83,10 @@ def task_rows(robot: Robot, task: str | Sequence[int] | None = None) -> tuple[in
     if len(rows) > robot.nv:
         names = ", ".join(ROW_NAMES[r] for r in rows)
         raise DimensionError(f"task {task!r} has {len(rows)} dimensions ({names}) but {robot.name} has only "
-                             f"{robot.nv} joints: it cannot control them all; use task='position'"
-                             + (" (3 rows)" if robot.nv >= 3 else f" or at most {robot.nv} rows"))
+                             f"{robot.nv} joints: it cannot control them all; "
+                             + ("use task='position' (3 rows)" if robot.nv >= 3
+                                else f"the task-space and interaction experiments need an arm with at least 3 joints "
+                                     f"(or a task of at most {robot.nv} row indices)"))
     return rows
 
 
