@@ -60,6 +60,7 @@ CASES = [
     (["seed002_motor_damping", "--robot", "panda"], 2, "use --robot irb1600"),
     (["seed002_ts_equivalence", "--robot", "panda"], 2, "square J_A"),
     (["seed002_ts_equivalence", "--robot", "rrr", "--samples", "3"], 0, "stdout:max rel. diff"),  # was "J_A singular"
+    (["hw6", "--robot", "panda"], 0, "no steady-state prediction for the PD without g"),  # was exit 2 on defaults
     # --- --q
     (["hw1", "--q", "1", "2"], 2, "--q: expected shape (3,), got (2,)"),
     (["hw3", "--q", "nan", "0", "0"], 2, "--q: entries [0] are not finite"),

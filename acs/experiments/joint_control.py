@@ -320,7 +320,11 @@ def hw6(robot_name: str, opts: Options) -> Output:
     noisy = NoisyReference(ref, sigma, n, seed=6, period=0.01)
     r_noise = run.sim("pd_gravity_noise", plant, PDGravity(robot, kp, kd), reference=noisy, **common)
 
-    e_pd_theory = pd_steady_state_error(robot, kp, q_d)
+    try:
+        e_pd_theory = pd_steady_state_error(robot, kp, q_d)
+    except InputValueError as exc:  # no equilibrium near q_d (gains too low for the arm): the runs still stand
+        warnings.warn(f"hw6: no steady-state prediction for the PD without g ({exc}); its column shows —")
+        e_pd_theory = None
     e_g, e_pd, e_gd = r_g.final_error(), r_pd.final_error(), r_gd.final_error()
     k_after = int(np.searchsorted(r_noise.t, t_step + 3.0)) if r_noise.t[-1] > t_step + 3 else 0
     clean = r_g.q[k_after: len(r_noise.t)]
@@ -342,7 +346,8 @@ def hw6(robot_name: str, opts: Options) -> Output:
             f"dt = {dt:g} s (RK4, torque held), horizon {t_final:g} s", "",
             "Steady-state error e = q_d − q(t_final) [rad | m]",
             _table(["joint", "Kp", "PD+g(q)", "theory", "PD (no g)", "theory*", "PD+g(q_d)", "theory"],
-                   [[names[i], kp[i], e_g[i], 0.0, e_pd[i], e_pd_theory[i], e_gd[i], 0.0] for i in range(n)]),
+                   [[names[i], kp[i], e_g[i], 0.0, e_pd[i], None if e_pd_theory is None else e_pd_theory[i], e_gd[i], 0.0]
+                    for i in range(n)]),
             "  * the solution of Kp e = g(q_d − e) (Newton)", "",
             f"PD + g(q_d) holds q_d iff Kp + ∂g/∂q(q_d) > 0: its smallest eigenvalue is {lam_qd:.4g} "
             f"({'stable' if lam_qd > 0 else 'NOT stable: the arm settles elsewhere'})", "",
@@ -357,7 +362,7 @@ def hw6(robot_name: str, opts: Options) -> Output:
     run.out.metrics.update({
         "q_d": q_d, "kp": kp, "kd": kd, "wn": wn,
         "error_pd_gravity": e_g, "error_pd": e_pd, "error_pd_theory": e_pd_theory, "error_pd_gravity_qd": e_gd,
-        "max_abs_error_pd_vs_theory": float(np.max(np.abs(e_pd - e_pd_theory))),
+        "max_abs_error_pd_vs_theory": None if e_pd_theory is None else float(np.max(np.abs(e_pd - e_pd_theory))),
         "transient_difference_g_vs_gqd": transient, "min_eig_kp_plus_dg": lam_qd, "settling_time_g": ts, "settling_time_gqd": ts_gd,
         "noise_sigma": sigma, "noise_rms_deviation": rms_dev, "noise_rms_torque": rms_tau,
     })
