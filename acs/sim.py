@@ -372,6 +372,10 @@ def _rk4_tables(h: float) -> tuple[NDArray[np.float64], ...]:
     return C2, C3, C4, CF
 
 
+#: most integration steps (control periods × substeps) one :func:`simulate` call accepts
+MAX_STEPS = 1_000_000
+
+
 def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLike | None = None,
              reference: Any, t_final: float, dt: float, substeps: int = 1, method: str = "rk4",
              v_max: float = 1e3, name: str = "", log_pose: bool = True) -> Result:
@@ -417,6 +421,10 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     if steps < 1 or abs(ratio - steps) > 1e-9 * max(1.0, ratio):
         raise InputValueError(f"t_final / dt = {t_final!r} / {dt!r} = {ratio:.6g} is not a whole number of control "
                               "periods; choose t_final as a multiple of dt")
+    if steps * substeps > MAX_STEPS:
+        raise InputValueError(f"t_final / dt = {t_final:g} s / {dt:g} s = {steps} control periods"
+                              + (f" × {substeps} substeps" if substeps > 1 else "")
+                              + f": more than {MAX_STEPS} integration steps (hours of run time); shorten t_final")
     ref_fn = _as_reference(reference)
     controller.reset()
 

@@ -87,11 +87,15 @@ CASES = [
     (["hw9", "--t-final", "0"], 2, "--t-final: must be > 0 s"),
     (["hw10", "--t-final", "0.0013"], 2, "not a whole number of control periods"),
     (["seed001_os_pd", "--t-final", "nan"], 2, "--t-final: must be > 0 s"),
+    (["hw9", "--t-final", "1e6"], 2, "more than 1000000 integration steps"),  # was a hang
+    (["seed002_ts_pd", "--t-final", "1e7"], 2, "more than 1000000 integration steps"),  # was a MemoryError
     (["hw9", "--target", "10", "10", "10"], 2, "is not reachable by rrr"),
     (["hw10", "--target", "1", "2"], 2, "--target: expected 3 numbers"),
     (["hw9", "--target", "nan", "0", "0"], 2, "not finite"),
     (["hw10", "--task", "pose"], 2, "cannot control them all"),
-    (["seed002_ts_equivalence", "--samples", "0"], 2, "--samples: must be ≥ 1"),
+    (["seed002_ts_equivalence", "--samples", "0"], 2, "--samples: must be between 1 and 100000"),
+    (["seed002_ts_equivalence", "--samples", "100000000"], 2, "--samples: must be between 1 and 100000"),
+    (["ident", "--samples", "100000000"], 2, "--samples: at most 100000"),
     (["seed002_ts_pd", "--t-final", "0.0013"], 2, "not a whole number of control periods"),
     (["seed002_motor_damping", "--alphas", "-1"], 2, "--alphas: every α must be ≥ 0"),
     (["seed002_motor_damping", "--t-final", "0"], 2, "t_final: must be a positive number"),

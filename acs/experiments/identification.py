@@ -54,6 +54,8 @@ def ident(robot_name: str, opts: Options) -> Output:
         raise InputValueError(f"--seed: must be a non-negative integer, got {seed}")
     if samples < 20:
         raise InputValueError(f"--samples: need at least 20 samples, got {samples}")
+    if samples > 100_000:
+        raise InputValueError(f"--samples: at most 100000 (the regressor stack grows with it), got {samples}")
     if not (np.isfinite(duration) and duration > 0):
         raise InputValueError(f"--duration: must be > 0 s, got {duration}")
     if not (np.isfinite(noise) and noise >= 0):

@@ -494,8 +494,8 @@ def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
         raise SingularityError(f"{robot.name}: the comparison needs a square J_A (a 6-joint arm with the full pose task); "
                                f"it has {robot.nv} joints")
     n_samples = int(extra(opts, "samples", 20 if opts.quick else 200))
-    if n_samples < 1:
-        raise InputValueError(f"--samples: must be ≥ 1, got {n_samples}")
+    if not 1 <= n_samples <= 100_000:
+        raise InputValueError(f"--samples: must be between 1 and 100000, got {n_samples}")
     rng = np.random.default_rng(2)
     rel = []
     skipped = 0
