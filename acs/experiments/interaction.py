@@ -26,7 +26,7 @@ from .. import environment as env
 from ..control import interaction as ic
 from ..control import task as tc
 from ..control.base import PoseReference, Reference
-from ..errors import InputValueError, UnreachableError
+from ..errors import InputValueError, SimulationError, UnreachableError
 from ..robot import Robot
 from . import Arg, Comparison, Options, Output, register
 from .task_control import (apparent_inertia, collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_time,
@@ -392,6 +392,9 @@ def hw12(robot_name: str, opts: Options) -> Output:
         for ddt in (dt, dt / 2):
             ctl = ic.ImpedanceControl(robot, Md, Kd0, Kp0, task=rows, armature=sc.armature())
             r = _sim(sc, ctl, None, ref, t_step, env.StepChoice(ddt, 1, ddt, math.inf, 0.0, 0.0, 0.0), "free step")
+            if r.status != "ok":  # e.g. --q at a singular configuration: the two runs end at different times
+                raise SimulationError(f"hw12: the free-space step from q0 = {np.round(sc.q0, 4).tolist()} failed "
+                                      f"({r.message or r.status}); start away from a singular configuration")
             errs.append(tc.pose_error(ref.x, r.x[:, list(rows)], rows))
         e_dt, e_dt2 = errs[0], errs[1][::2]
         wn0 = math.sqrt(kp0 / sc.md)

@@ -297,8 +297,8 @@ def target_of(robot: Robot, sc: Scenario, opts: Options, rows: Sequence[int], wa
         elif arr.size == len(rows):
             x_d = arr
         else:
-            raise InputValueError(f"--target: expected {len(rows)} numbers ({', '.join(tc.ROW_NAMES[r] for r in rows)}) "
-                                  f"or 6, got {arr.size}")
+            raise InputValueError(f"--target: expected {len(rows)} numbers ({', '.join(tc.ROW_NAMES[r] for r in rows)})"
+                                  + (" or 6" if len(rows) != 6 else "") + f", got {arr.size}")
         q_t = check_target(robot, x_d, rows, sc.q_target, warn)
         return x_d, q_t
     x_full = pose_of(robot, sc.q_target)
