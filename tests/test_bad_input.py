@@ -93,6 +93,8 @@ CASES = [
     (["hw10", "--target", "1", "2"], 2, "--target: expected 3 numbers"),
     (["hw9", "--robot", "irb1600", "--target", "1", "2", "3"], 2, "expected 6 numbers (x, y, z, phi, theta, psi), got 3"),
     (["hw12", "--q", "0", "0", "0"], 2, "the free-space step from q0 = [0.0, 0.0, 0.0] failed"),  # was internal error
+    (["hw10", "--q", "0", "0", "0"], 2, "the set-point run from q0 = [0.0, 0.0, 0.0] failed"),  # was internal error
+    (["hw10", "--robot", "ur5", "--q", "0", "0", "0", "0", "0", "0"], 2, "the set-point run from q0"),
     (["hw9", "--target", "nan", "0", "0"], 2, "not finite"),
     (["hw10", "--task", "pose"], 2, "cannot control them all"),
     (["seed002_ts_equivalence", "--samples", "0"], 2, "--samples: must be between 1 and 100000"),

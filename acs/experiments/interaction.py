@@ -394,7 +394,8 @@ def hw12(robot_name: str, opts: Options) -> Output:
             r = _sim(sc, ctl, None, ref, t_step, env.StepChoice(ddt, 1, ddt, math.inf, 0.0, 0.0, 0.0), "free step")
             if r.status != "ok":  # e.g. --q at a singular configuration: the two runs end at different times
                 raise SimulationError(f"hw12: the free-space step from q0 = {np.round(sc.q0, 4).tolist()} failed "
-                                      f"({r.message or r.status}); start away from a singular configuration")
+                                      f"({r.message or r.status}); start away from singular configurations and "
+                                      "joint limits (--q)")
             errs.append(tc.pose_error(ref.x, r.x[:, list(rows)], rows))
         e_dt, e_dt2 = errs[0], errs[1][::2]
         wn0 = math.sqrt(kp0 / sc.md)

@@ -29,7 +29,7 @@ from .. import dynamics as dyn
 from .. import kinematics as kin
 from ..control import task as tc
 from ..control.base import PoseReference
-from ..errors import InputValueError, SingularityError
+from ..errors import InputValueError, SimulationError, SingularityError
 from ..robot import Robot, load
 from . import Arg, Comparison, Options, Output, register
 
@@ -437,6 +437,11 @@ def hw10(robot_name: str, opts: Options) -> Output:
             runs[label] = simulate_task(robot, ctl, q0=sc.q0, reference=ref_sp, t_final=t_sp, dt=dt, name=f"setpoint {label}",
                                         plant=sc.plant(robot))
         r1, r2 = runs["dt"], runs["dt/2"]
+        for r in (r1, r2):
+            if r.status != "ok":  # e.g. --q at a singular configuration: the two runs end at different times
+                raise SimulationError(f"hw10: the set-point run from q0 = {np.round(sc.q0, 4).tolist()} failed "
+                                      f"({r.message or r.status}); start away from singular configurations and "
+                                      "joint limits (--q)")
         out.results["setpoint"] = r1
         e1 = tc.pose_error(x_sp, r1.x[:, list(rows)], rows)
         e2 = tc.pose_error(x_sp, r2.x[::2, list(rows)], rows)
