@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import AcsError, InputValueError
 from .robot import Robot, load
+from .robots.dh import segment_frame
 
 #: frames per second of simulated time in the exported animations
 DEFAULT_FPS = 25.0
@@ -149,18 +150,9 @@ def _primitive(geom: Any):
 
 def _segment_part(name: str, joint: int, a: NDArray, b: NDArray, radius: float, color: int) -> _Part | None:
     """A cylinder from point ``a`` to ``b`` (joint-frame coordinates)."""
-    d = np.asarray(b, float) - np.asarray(a, float)
-    length = float(np.linalg.norm(d))
+    T, length = segment_frame(a, b)
     if length < 1e-6:
         return None
-    z = d / length
-    helper = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, y, z])
-    T[:3, 3] = (np.asarray(a, float) + np.asarray(b, float)) / 2
     return _Part(name, joint, T, _cylinder_z(length, radius), color)
 
 

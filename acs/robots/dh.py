@@ -23,7 +23,7 @@ from typing import Literal, Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputValueError
 
@@ -247,20 +247,30 @@ def _origin(T: NDArray[np.float64]) -> str:
     return f'<origin xyz="{_vec(T[:3, 3])}" rpy="{_vec(_rpy(T[:3, :3]))}"/>'
 
 
-def _segment_visual(p0: NDArray[np.float64], p1: NDArray[np.float64], radius: float, colour: str) -> str:
-    """A cylinder from p0 to p1 (both in the link's frame); empty if they coincide."""
+def segment_frame(p0: ArrayLike, p1: ArrayLike) -> tuple[NDArray[np.float64], float]:
+    """The frame of a cylinder from ``p0`` to ``p1``: origin at the midpoint, z along ``p1 − p0``;
+    and its length. A zero-length segment gives the identity rotation and length 0."""
+    p0 = np.asarray(p0, dtype=float)
+    p1 = np.asarray(p1, dtype=float)
     d = p1 - p0
     length = float(np.linalg.norm(d))
-    if length < 1e-9:
-        return ""
+    T = np.eye(4)
+    T[:3, 3] = (p0 + p1) / 2
+    if length == 0.0:
+        return T, 0.0
     z = d / length
     helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     x = np.cross(helper, z)
     x /= np.linalg.norm(x)
-    y = np.cross(z, x)
-    T = np.eye(4)
-    T[:3, :3] = np.column_stack([x, y, z])
-    T[:3, 3] = (p0 + p1) / 2
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    return T, length
+
+
+def _segment_visual(p0: NDArray[np.float64], p1: NDArray[np.float64], radius: float, colour: str) -> str:
+    """A cylinder from p0 to p1 (both in the link's frame); empty if they coincide."""
+    T, length = segment_frame(p0, p1)
+    if length < 1e-9:
+        return ""
     return (
         f'    <visual>{_origin(T)}<geometry><cylinder radius="{_fmt(radius)}" length="{_fmt(length)}"/>'
         f'</geometry><material name="{colour}"/></visual>\n'
