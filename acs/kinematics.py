@@ -177,15 +177,23 @@ def pose_vector(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
     return np.concatenate([T[:3, 3], zyz_from_rotation(T[:3, :3], previous=prev)])
 
 
-def _inverse_rate_matrix(phi: NDArray[np.float64], damping: float, warn: bool) -> NDArray[np.float64]:
+def inverse_rate_matrix(phi: ArrayLike, damping: float, *, tol: float = 1e-3) -> tuple[NDArray[np.float64], bool]:
+    """``T(φ)⁻¹`` and whether the ZYZ representation is singular (``|sin ϑ| < tol``); there the damped
+    inverse ``Tᵀ (T Tᵀ + λ² I)⁻¹`` with ``λ = damping`` is returned instead (never NaN)."""
+    phi = np.asarray(phi, dtype=float)
     T = zyz_rate_matrix(phi)
-    if abs(math.sin(phi[1])) > ZYZ_SINGULAR_TOL * 1e3:
-        return np.linalg.inv(T)
-    if warn:
+    if not abs(math.sin(phi[1])) < tol:
+        return np.linalg.inv(T), False
+    return T.T @ np.linalg.inv(T @ T.T + damping**2 * np.eye(3)), True
+
+
+def _inverse_rate_matrix(phi: NDArray[np.float64], damping: float, warn: bool) -> NDArray[np.float64]:
+    Tinv, singular = inverse_rate_matrix(phi, damping, tol=ZYZ_SINGULAR_TOL * 1e3)
+    if singular and warn:
         warnings.warn(
             f"ZYZ representation singular (sin ϑ = {math.sin(phi[1]):.2e}): analytical Jacobian computed "
             f"with a damped inverse of T(φ) (damping {damping:g})", stacklevel=3)
-    return T.T @ np.linalg.inv(T @ T.T + damping**2 * np.eye(3))
+    return Tinv
 
 
 def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, damping: float = 1e-3,

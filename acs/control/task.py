@@ -208,14 +208,10 @@ class TaskKinematics:
         jdA = acc.copy()
         sing = abs(math.sin(phi[1])) < ZYZ_TOL
         if self._orient:
-            Tm = kin.zyz_rate_matrix(phi)
-            if not sing:
-                Tinv = np.linalg.inv(Tm)
-            else:
+            Tinv, _ = kin.inverse_rate_matrix(phi, self.zyz_damping, tol=ZYZ_TOL)
+            if sing:
                 self.warn_once("zyz", f"ZYZ representation singular (sin ϑ = {math.sin(phi[1]):.1e}): T(φ) "
                                f"inverted with damping {self.zyz_damping:g}; the orientation task is ill defined here")
-                lam2 = self.zyz_damping ** 2
-                Tinv = Tm.T @ np.linalg.inv(Tm @ Tm.T + lam2 * np.eye(3))
             JA[3:] = Tinv @ J[3:]
             phidot = JA[3:] @ v
             jdA[3:] = Tinv @ (acc[3:] - kin.zyz_rate_matrix_dot(phi, phidot) @ phidot)
