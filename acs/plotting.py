@@ -777,3 +777,71 @@ def save(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
             plt.close(fig)
         fig.clear()
     return path
+
+
+@_styled
+def arm_picture(robot: Any, q: ArrayLike | None = None, *, title: str | None = None) -> Figure:
+    """The arm at ``q`` (default: its ``home`` pose, else the neutral one) as a 3-D stick drawing.
+
+    Every joint and fixed frame of the model is joined to its parent frame by a segment, so a DH
+    arm's offsets ``a`` and ``d`` show as elbows; joints are dots (squares for prismatic ones),
+    the end-effector frame is drawn with its x (red), y (green) and z (blue) axes. Two views:
+    an oblique one and the side view (the vertical plane through the end effector). Lengths in metres.
+    """
+    import pinocchio as pin
+
+    from .errors import as_vector
+
+    if q is None:
+        q = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
+    q = as_vector(q, robot.nq, "q")
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    kinds = {pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT}
+    segments = []
+    for fid, frame in enumerate(model.frames):
+        if frame.type in kinds and fid != 0:
+            a = data.oMf[frame.parentFrame].translation
+            b = data.oMf[fid].translation
+            if np.linalg.norm(b - a) > 1e-9:
+                segments.append((a, b))
+    ee = data.oMf[robot.ee_frame_id]
+    pts = np.array([p for seg in segments for p in seg] + [ee.translation, np.zeros(3)])
+    span = float(np.max(np.ptp(pts, axis=0))) or 1.0
+    axis_len = 0.15 * span
+    joints = [(data.oMi[j].translation, model.joints[j].shortname()) for j in range(1, model.njoints)]
+    # the side view looks at the vertical plane through the end effector's azimuth
+    horizontal = ee.translation[:2]
+    u = np.append(horizontal / np.linalg.norm(horizontal), 0.0) if np.linalg.norm(horizontal) > 1e-6 \
+        else np.array([1.0, 0.0, 0.0])
+
+    def side(p: NDArray[np.float64]) -> tuple[float, float]:
+        return float(p @ u), float(p[2])
+
+    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    ax2 = fig.add_subplot(1, 2, 2)
+    for a, b in segments:
+        ax3.plot(*zip(a, b), color="0.35", linewidth=4, solid_capstyle="round")
+        ax2.plot(*zip(side(a), side(b)), color="0.35", linewidth=4, solid_capstyle="round")
+    for p, kind in joints:
+        marker = "s" if "P" in kind else "o"
+        ax3.scatter(*p, s=45, marker=marker, color="tab:orange", edgecolor="k", zorder=5, depthshade=False)
+        ax2.scatter(*side(p), s=45, marker=marker, color="tab:orange", edgecolor="k", zorder=5)
+    for k, color in enumerate(("tab:red", "tab:green", "tab:blue")):
+        tip = ee.translation + axis_len * ee.rotation[:, k]
+        ax3.plot(*zip(ee.translation, tip), color=color, linewidth=2)
+        ax2.plot(*zip(side(ee.translation), side(tip)), color=color, linewidth=2)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre, half = (lo + hi) / 2, 0.55 * span
+    ax3.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+            zlim=(min(0.0, lo[2]), min(0.0, lo[2]) + 2 * half), xlabel="x [m]", ylabel="y [m]", zlabel="z [m]")
+    ax3.set_box_aspect((1, 1, 1))
+    ax3.view_init(elev=22, azim=-55)
+    ax2.set_aspect("equal", adjustable="datalim")
+    ax2.set(xlabel="r [m] (horizontal, towards the end effector)", ylabel="z [m]", title="side view")
+    ax2.grid(True, alpha=0.3)
+    qtext = ", ".join(f"{v:.3g}" for v in q)
+    fig.suptitle(title or f"{robot.name} at q = ({qtext})")
+    return fig
