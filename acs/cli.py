@@ -51,6 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(prog="acs", description="Dynamics and control of robot manipulators: "
                                      "the Advanced Control Systems homeworks, computed and verified.")
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"acs {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the homeworks and studies")
     rep = sub.add_parser("report", help="run everything and write the HTML report (the main job)")

@@ -133,3 +133,21 @@ def test_hw1_script_and_json_in_a_subprocess():
     assert payload["experiment"] == "hw1" and payload["robot"] == "rpr"
     assert payload["metrics"]["status"] == "ok"
     assert len(payload["metrics"]["ik"]["solutions"]) == 2
+
+
+def test_version_is_the_package_version(capsys):
+    import acs
+    from acs.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"acs {acs.__version__}"
+
+
+def test_package_version_matches_the_installed_metadata():
+    from importlib.metadata import version
+
+    import acs
+
+    assert version("acs") == acs.__version__
