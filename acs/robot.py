@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import sys
-import tempfile
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -20,7 +19,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector, unknown_name
-from .robots import DEFINITIONS, URDF_DIR, write_urdf
+from .robots import DEFINITIONS, URDF_DIR
 from .robots.dh import ArmDefinition, Motor
 
 
@@ -202,16 +201,11 @@ def example_robot_data_dir() -> Path:
 
 
 def _shipped_urdf(definition: ArmDefinition) -> Path:
+    """The committed URDF of a shipped arm: package data in ``acs/urdf/``, installed with the wheel."""
     path = URDF_DIR / f"{definition.name}.urdf"
-    if path.is_file():
-        return path
-    # installed without the repository's urdf/ folder: generate into a cache
-    cache = Path(tempfile.gettempdir()) / "acs-urdf"
-    cache.mkdir(parents=True, exist_ok=True)
-    path = cache / f"{definition.name}.urdf"
-    text = write_urdf(definition)
-    if not path.is_file() or path.read_text() != text:
-        path.write_text(text)
+    if not path.is_file():
+        raise URDFError(f"{path}: the shipped URDF of {definition.name!r} is missing from the installation "
+                        "(reinstall acs; `python -m acs.robots` regenerates it in a source tree)")
     return path
 
 

@@ -139,7 +139,7 @@ def test_hw3_irb1600_and_urdf_path(capsys):
     robot = acs.load("irb1600")
     np.testing.assert_allclose(js["metrics"]["gravity_table"]["calibration"], dyn.gravity(robot, np.zeros(6)),
                                atol=1e-12)
-    code, out, _ = run(capsys, "hw3", "--robot", str(ROOT / "urdf" / "rrr.urdf"))
+    code, out, _ = run(capsys, "hw3", "--robot", str(ROOT / "acs" / "urdf" / "rrr.urdf"))
     assert code == 0 and "gravity torques at the named poses" in out
 
 

@@ -1,7 +1,7 @@
 """The arms acs ships: one definition each, and the DH → URDF writer.
 
 ``DEFINITIONS`` maps a name to its :class:`~acs.robots.dh.ArmDefinition`;
-``write_all(urdf_dir)`` regenerates ``urdf/<name>.urdf`` from them.
+``write_all(urdf_dir)`` regenerates ``acs/urdf/<name>.urdf`` from them.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ DEFINITIONS: dict[str, ArmDefinition] = {
     d.name: d for d in (rrr.DEFINITION, rpr.DEFINITION, irb1600.DEFINITION, link1.DEFINITION)
 }
 
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"  # package data: acs/urdf/<name>.urdf
 
 
 def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
