@@ -6,6 +6,7 @@ any URDF of a serial chain.
 """
 from __future__ import annotations
 
+import math
 import os
 import sys
 import warnings
@@ -175,6 +176,73 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, ee={self.ee_frame!r}, urdf={str(self.urdf_path)!r})"
+
+    def __str__(self) -> str:
+        """A readable summary, like Robotics Toolbox's: DH table, joints with limits and masses, named poses."""
+        return describe(self)
+
+
+def _fmt(x: float, unit: str = "") -> str:
+    if not math.isfinite(x) or abs(x) > 1e10:
+        return "∞" if x > 0 else "−∞"
+    text = f"{x:.4g}".replace("-", "−")
+    return "0" if text == "−0" else text + unit
+
+
+def _angle(x: float) -> str:
+    """An angle as a multiple of π where it is one (π/2, −π), else in rad."""
+    for den in (1, 2, 3, 4, 6):
+        k = x * den / math.pi
+        if abs(k - round(k)) < 1e-9 and round(k) != 0:
+            num = int(round(k))
+            frac = ("" if abs(num) == 1 else str(abs(num))) + "π" + ("" if den == 1 else f"/{den}")
+            return ("−" if num < 0 else "") + frac
+    return _fmt(x)
+
+
+def _plus(var: str, text: str, value: float) -> str:
+    """``q2 + offset`` written as ``q2−π/2`` or ``q2+0.3`` (just ``q2`` for a zero offset)."""
+    if value == 0:
+        return var
+    return var + (text if text.startswith("−") else "+" + text)
+
+
+def describe(robot: Robot) -> str:
+    """The text of ``print(robot)``: DH table (shipped arms), joints, limits, link masses, named poses."""
+    lines = [f"{robot.name}: {robot.nq}-DoF serial arm, end effector {robot.ee_frame!r}, URDF {robot.urdf_path}"]
+    if robot.definition is not None:
+        lines.append("standard DH (H = Rz(θ) Tz(d) Tx(a) Rx(α); q adds to θ (revolute) or d (prismatic)):")
+        lines.append(f"  {'row':>3}  {'joint':<9} {'a [m]':>8} {'α':>6} {'d [m]':>8} {'θ':>8}")
+        k = 0
+        for i, row in enumerate(robot.definition.rows, 1):
+            if row.joint == "fixed":
+                kind = "fixed"
+                d, theta = _fmt(row.d), _angle(row.theta)
+            else:
+                k += 1
+                kind = row.joint
+                d = _plus(f"q{k}", _fmt(row.d), row.d) if row.joint == "prismatic" else _fmt(row.d)
+                theta = _plus(f"q{k}", _angle(row.theta), row.theta) if row.joint == "revolute" else _angle(row.theta)
+            lines.append(f"  {i:>3}  {kind:<9} {_fmt(row.a):>8} {_angle(row.alpha):>6} {d:>8} {theta:>8}")
+    masses = [inertia.mass for inertia in robot.model.inertias][1:]
+    lines.append(f"  {'joint':<14} {'type':<9} {'lower':>11} {'upper':>11} {'v max':>12} {'link mass [kg]':>15}")
+    for j, (name, kind) in enumerate(zip(robot.joint_names, robot.joint_types)):
+        unit = " m" if kind == "prismatic" else " rad"
+        speed = " m/s" if kind == "prismatic" else " rad/s"
+        lines.append(f"  {name:<14} {kind:<9} {_fmt(robot.lower[j], unit):>11} {_fmt(robot.upper[j], unit):>11} "
+                     f"{_fmt(robot.velocity_limit[j], speed):>12} {_fmt(masses[j]):>15}")
+    fixed = sum(i.mass for i in robot.model.inertias[:1])
+    total = sum(masses) + fixed
+    gravity = ", ".join(_fmt(float(g)) for g in robot.gravity)
+    lines.append(f"  total mass {_fmt(total)} kg (bodies fixed to the base included); gravity ({gravity}) m/s²"
+                 + ("; a motor on every joint (gear ratio, rotor inertia)" if robot.motors else ""))
+    if robot.locked:
+        lines.append("  locked joints: " + ", ".join(f"{k} = {v:g}" for k, v in robot.locked.items()))
+    if robot.named_poses:
+        lines.append("named poses:")
+        for name, q in robot.named_poses.items():
+            lines.append(f"  {name:<18} (" + ", ".join(_fmt(v) for v in q) + ")")
+    return "\n".join(lines)
 
 
 # ------------------------------------------------------------------------------ loading
