@@ -3,8 +3,12 @@
 >>> import acs
 >>> robot = acs.load("rrr")
 >>> acs.dynamics.gravity(robot, [0, 0, 0])   # doctest: +SKIP
+
+The submodules (``acs.kinematics``, ``acs.ik``, ``acs.dynamics``, ``acs.sim``, ``acs.control``, ...)
+are imported on first use, so ``import acs`` stays quick; they are listed by ``dir(acs)``.
 """
-from __future__ import annotations
+import importlib as _importlib
+from importlib.util import find_spec as _find_spec
 
 from . import errors
 from .errors import AcsError, DimensionError
@@ -12,13 +16,25 @@ from .robot import Robot, known_robots, load
 
 __version__ = "0.1.0"
 
-__all__ = ["load", "Robot", "known_robots", "AcsError", "DimensionError", "errors", "__version__"]
+#: submodules imported on first attribute access (PEP 562)
+SUBMODULES = ("kinematics", "ik", "dynamics", "lagrange", "newton_euler", "symbolic", "trajectory", "control",
+              "environment", "sim", "batch", "sweep", "linear", "identification", "plotting", "viz", "report",
+              "experiments", "cli", "robots", "io")
+
+__all__ = ["load", "Robot", "known_robots", "AcsError", "DimensionError", "errors", "__version__", *SUBMODULES]
 
 
-def __getattr__(name: str):  # lazy submodules: acs.dynamics, acs.kinematics, ...
-    import importlib
-
-    if name in {"dynamics", "kinematics", "lagrange", "symbolic", "trajectory", "control", "sim",
-                "identification", "plotting", "viz", "report", "experiments", "cli"}:
-        return importlib.import_module(f".{name}", __name__)
+def __getattr__(name: str):
+    if name in SUBMODULES:
+        try:
+            return _importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as exc:
+            if exc.name == f"{__name__}.{name}":
+                raise AttributeError(f"module 'acs' has no attribute {name!r}") from None
+            raise
     raise AttributeError(f"module 'acs' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    present = [n for n in SUBMODULES if _find_spec(f"{__name__}.{n}") is not None]
+    return sorted({*globals(), *present} - {"_importlib", "_find_spec", "SUBMODULES"})

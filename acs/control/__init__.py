@@ -19,12 +19,28 @@ _LAZY = {
     "ForceControlInnerPosition": "interaction", "ParallelForcePosition": "interaction",
 }
 
+#: the submodules, imported on first use like the names above
+SUBMODULES = ("base", "joint", "adaptive", "task", "interaction", "batch")
+
 __all__ = ["Controller", "State", "Reference", "PoseReference", *_LAZY]
 
 
 def __getattr__(name: str):
-    if name in _LAZY:
-        import importlib
+    import importlib
 
+    if name in _LAZY:
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    if name in SUBMODULES:
+        try:
+            return importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
     raise AttributeError(f"module 'acs.control' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    from importlib.util import find_spec
+
+    present = [n for n in SUBMODULES if find_spec(f"{__name__}.{n}") is not None]
+    return sorted({*globals(), *_LAZY, *present})
