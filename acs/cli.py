@@ -31,17 +31,34 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"acs: error: {message} (see '{self.prog} --help')\n")
 
 
+def _robot_arg(text: str) -> str:
+    """``--robot``: a non-empty name or path (an empty one used to run the default arm)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty: give a robot name or the path of a URDF file")
+    return text
+
+
+def _out_arg(text: str) -> Path:
+    """``--out``: a non-empty folder (``''`` used to mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty: give an output folder ('.' for the current one)")
+    return Path(text)
+
+
 def _add_common(p: argparse.ArgumentParser, exp) -> None:
     robots = ", ".join(exp.robots)
-    p.add_argument("--robot", default=None, help=f"robot name or URDF path (report runs: {robots})")
+    p.add_argument("--robot", type=_robot_arg, default=None, help=f"robot name or URDF path (report runs: {robots})")
     p.add_argument("--q", type=float, nargs="+", default=None, metavar="Q", help="a joint configuration [rad, m]")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON instead of tables")
     p.add_argument("--symbolic", action="store_true", help="print symbolic closed forms where available")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default out/<homework>/<robot>)")
+    p.add_argument("--out", type=_out_arg, default=None, help="output folder (default out/<homework>/<robot>)")
     p.add_argument("--quick", action="store_true", help="a shortened run (smoke test)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--animate", action="store_true", help="write a self-contained meshcat HTML animation")
     p.add_argument("--live", action="store_true", help="serve the animation with meshcat until Ctrl-C")
+    p.add_argument("--host", default="127.0.0.1", metavar="ADDRESS",
+                   help="address the --live server binds (default 127.0.0.1, this machine only; 0.0.0.0 exposes "
+                        "it to the network, with a warning)")
     for arg in exp.arguments:
         p.add_argument(*arg.flags, **arg.kwargs)
 
@@ -54,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the homeworks and studies")
     rep = sub.add_parser("report", help="run everything and write the HTML report (the main job)")
-    rep.add_argument("--out", type=Path, default=Path("out/report"), help="report folder")
+    rep.add_argument("--out", type=_out_arg, default=Path("out/report"), help="report folder")
     rep.add_argument("--docs", action="store_true", help="also refresh the figures and tables of docs/")
     rep.add_argument("--quick", action="store_true", help="shortened runs (smoke test)")
     rep.add_argument("--only", nargs="+", default=None, help="only these homeworks")
@@ -85,11 +102,15 @@ def _run_experiment(args: argparse.Namespace) -> int:
     from . import experiments
 
     exp = experiments.get(args.command)
-    common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live"}
+    common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live", "host"}
     extra = {k: v for k, v in vars(args).items() if k not in common}
     robot = args.robot or exp.default_robot or exp.robots[0]
     if args.q is not None:  # NaN or infinity is wrong for every experiment, whatever its robot
         as_vector(args.q, len(args.q), "--q")
+    if args.live:
+        from .viz import check_host
+
+        args.host = check_host(args.host)  # refused before the run, not after it
     opts = _tracked_options_class()(q=args.q, symbolic=args.symbolic,
                                     out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                     quick=args.quick, animate=args.animate, live=args.live,
@@ -97,7 +118,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
     out = exp.run(robot, opts)
     if args.q is not None and not opts.q_was_read:
         warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored")
-    scenes = _animations(out, opts) if (args.animate or args.live) else {}
+    scenes = _animations(out, opts, robot) if (args.animate or args.live) else {}
     if args.json:
         payload = {"experiment": out.name, "robot": out.robot, "metrics": out.metrics,
                    "comparisons": [{"quantity": c.quantity, "acs": c.acs, "published": c.published,
@@ -113,7 +134,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
             print(f"wrote {f}")
     status = out.metrics.get("status", "ok") if isinstance(out.metrics, dict) else "ok"
     if args.live and scenes:
-        _serve_live(scenes)
+        _serve_live(scenes, args.host)
     if status not in ("ok", None):
         message = out.metrics.get("message") if isinstance(out.metrics, dict) else None
         print(f"acs: {out.name}: {status}" + (f": {message}" if message else ""), file=sys.stderr)
@@ -125,21 +146,24 @@ def _run_experiment(args: argparse.Namespace) -> int:
 MAX_LIVE_SCENES = 12
 
 
-def _animations(out: Any, opts: Any) -> dict:
+def _animations(out: Any, opts: Any, robot_arg: str) -> dict:
     """Scenes of ``out.results``: a Result animates, a configuration ``q`` (``results["pose"] = q``) stands still.
 
     An experiment without either (hw1–hw5) shows the arm at ``--q`` (or its home pose). With
     ``--animate`` each scene is written to ``<out_dir>/<result>.html`` (a self-contained page)
-    and listed in ``out.files``.
+    and listed in ``out.files``. The arm is the one the command was given (``robot_arg``, the
+    ``--robot`` name or URDF path), never re-loaded from the name inside a URDF.
     """
     from . import viz
 
     from .robot import configuration_list, load
 
+    robot = load(robot_arg)
+    if out.robot != robot.name:  # the experiment ran another arm than asked (one of its own)
+        robot = viz.robot_by_name(str(out.robot))
     prefix = f"{out.name} ({Path(str(out.robot)).stem}): "
-    scenes = viz.scenes_from_results(out.results, out.robot, title_prefix=prefix)
+    scenes = viz.scenes_from_results(out.results, robot, title_prefix=prefix)
     if not scenes:  # no run: show the configuration the command was given (--q) or the arm's home pose
-        robot = load(out.robot)
         q = configuration_list(robot, opts.q)
         scenes = {"pose": viz.pose_scene(robot, q, title=f"{prefix}q = [{', '.join(f'{v:.4g}' for v in q)}]")}
     if opts.animate:
@@ -147,19 +171,20 @@ def _animations(out: Any, opts: Any) -> dict:
     return scenes
 
 
-def _serve_live(scenes: dict) -> None:
-    """Serve the scenes with meshcat until Ctrl-C (never opens a browser)."""
+def _serve_live(scenes: dict, host: str = "127.0.0.1") -> None:
+    """Serve the scenes with meshcat until Ctrl-C (never opens a browser); print every port it opens."""
     from . import viz
 
     if len(scenes) > MAX_LIVE_SCENES:
         print(f"warning: serving the first {MAX_LIVE_SCENES} of {len(scenes)} runs live "
               "(--animate writes a page for every run)", file=sys.stderr)
         scenes = dict(list(scenes.items())[:MAX_LIVE_SCENES])
-    server = viz.serve(scenes)
+    server = viz.serve(scenes, host=host)
     for note in server.notes:
         print(f"note: {note}", file=sys.stderr)
     for name, url in server.urls.items():
         print(f"live: {name}: {url}")
+        print(f"zmq: {name}: {server.zmq_urls[name]} (meshcat's command socket)")
     print("serving until Ctrl-C", flush=True)
     server.serve_forever()
 

@@ -6,6 +6,9 @@ any URDF of a serial chain.
 """
 from __future__ import annotations
 
+import contextlib
+import copy
+import math
 import os
 import sys
 import tempfile
@@ -13,13 +16,13 @@ import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import URDFError, as_vector, unknown_name
+from .errors import InputValueError, URDFError, as_vector, unknown_name
 from .robots import DEFINITIONS, URDF_DIR, write_urdf
 from .robots.dh import ArmDefinition, Motor
 
@@ -215,30 +218,304 @@ def _shipped_urdf(definition: ArmDefinition) -> Path:
     return path
 
 
-def _check_urdf_file(path: Path) -> ET.Element:
+#: largest URDF file ``load`` reads [bytes] (10 MB): the XML parser's time grows faster than the size
+MAX_URDF_BYTES = 10_000_000
+#: most moving (revolute, continuous, prismatic) joints of a model ``load`` builds
+MAX_JOINTS = 64
+#: most ``<joint>`` (fixed ones included) and ``<link>`` elements of a URDF ``load`` reads
+MAX_ELEMENTS = 256
+#: relative tolerance of the inertia checks (positive semi-definite, triangle inequality), × the largest
+#: principal moment: room for the rounding of inertias printed with 5 significant digits
+INERTIA_RTOL = 1e-4
+
+_MOVING = {"revolute", "continuous", "prismatic"}
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _read_urdf(path: Path) -> bytes:
+    """The bytes of the URDF at ``path`` (at most :data:`MAX_URDF_BYTES`), or a clear error."""
     if not path.is_file():
         raise URDFError(f"{path}: no such URDF file")
     try:
-        root = ET.parse(path).getroot()
+        with open(path, "rb") as f:
+            data = f.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise URDFError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise URDFError(f"{path}: the file is larger than {MAX_URDF_BYTES // 1_000_000} MB, the most acs reads "
+                        "from a URDF")
+    return data
+
+
+def _number(text: str | None, what: str, path: Path | str, *, default: float | None = None) -> float:
+    """``text`` as a finite float, or a :class:`URDFError` naming ``what``."""
+    if text is None:
+        if default is None:
+            raise URDFError(f"{path}: {what} is missing")
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise URDFError(f"{path}: {what} = {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise URDFError(f"{path}: {what} = {text!r} is not finite")
+    return value
+
+
+def _vector(text: str | None, what: str, path: Path | str, default: str = "0 0 0") -> NDArray[np.float64]:
+    parts = (default if text is None else text).split()
+    if len(parts) != 3:
+        raise URDFError(f"{path}: {what} = {text!r}: expected 3 numbers")
+    return np.array([_number(p, what, path) for p in parts])
+
+
+def _check_origin(el: ET.Element, owner: str, path: Path | str) -> None:
+    origin = el.find("origin")
+    if origin is not None:
+        _vector(origin.get("xyz"), f"{owner}: <origin xyz>", path)
+        _vector(origin.get("rpy"), f"{owner}: <origin rpy>", path)
+
+
+def _check_inertial(link: ET.Element, path: Path | str) -> None:
+    """Mass and inertia of one link: numbers, finite, m ≥ 0, inertia positive semi-definite with
+    principal moments that satisfy the triangle inequality (the rotational inertia of a real body)."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    owner = f"link {link.get('name')!r}"
+    _check_origin(inertial, f"{owner} <inertial>", path)
+    mass_el = inertial.find("mass")
+    if mass_el is None:
+        raise URDFError(f"{path}: {owner}: <inertial> has no <mass value=...>")
+    mass = _number(mass_el.get("value"), f"{owner}: mass", path)
+    if mass < 0:
+        raise URDFError(f"{path}: {owner}: mass = {mass:g} kg is negative")
+    inertia_el = inertial.find("inertia")
+    if inertia_el is None:
+        raise URDFError(f"{path}: {owner}: <inertial> has no <inertia> (a URDF inertia needs all six of "
+                        f"{' '.join(_INERTIA_KEYS)})")
+    missing = [k for k in _INERTIA_KEYS if inertia_el.get(k) is None]
+    if missing:
+        raise URDFError(f"{path}: {owner}: <inertia> lacks {', '.join(missing)} (a URDF inertia needs all six of "
+                        f"{' '.join(_INERTIA_KEYS)})")
+    v = {k: _number(inertia_el.get(k), f"{owner}: inertia {k}", path) for k in _INERTIA_KEYS}
+    inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]],   # symmetric by construction: URDF gives 6 entries
+                        [v["ixy"], v["iyy"], v["iyz"]],
+                        [v["ixz"], v["iyz"], v["izz"]]])
+    moments = np.sort(np.linalg.eigvalsh(inertia))
+    scale = float(np.max(np.abs(moments)))
+    tol = INERTIA_RTOL * scale
+    shown = ", ".join(f"{m:.6g}" for m in moments)
+    if moments[0] < -tol:
+        raise URDFError(f"{path}: {owner}: the inertia is not positive semi-definite (principal moments "
+                        f"{shown} kg m²)")
+    if moments[0] + moments[1] < moments[2] - tol:
+        raise URDFError(f"{path}: {owner}: the inertia's principal moments {shown} kg m² violate the triangle "
+                        "inequality I1 + I2 ≥ I3 (no body has them)")
+
+
+def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()) -> None:
+    """Type, origin, axis and limits of one joint; mimic joints are refused (unless ``locked``)."""
+    name = joint.get("name")
+    owner = f"joint {name!r}"
+    jtype = joint.get("type")
+    if jtype not in _MOVING | {"fixed"}:
+        raise URDFError(f"{path}: {owner} has type {jtype!r}; acs handles serial chains "
+                        "of revolute, continuous, prismatic and fixed joints")
+    _check_origin(joint, owner, path)
+    if jtype == "fixed":
+        return
+    mimic = joint.find("mimic")
+    if mimic is not None and name not in locked:
+        raise URDFError(f"{path}: {owner} mimics joint {mimic.get('joint')!r}: mimic joints are not supported "
+                        "(acs treats every joint as independent); declare it as its own joint")
+    axis_el = joint.find("axis")
+    axis = _vector(axis_el.get("xyz") if axis_el is not None else None, f"{owner}: <axis xyz>", path,
+                   default="1 0 0")
+    if not np.linalg.norm(axis) > 1e-12:
+        raise URDFError(f"{path}: {owner}: the axis is zero")
+    limit = joint.find("limit")
+    if limit is None:
+        if jtype == "continuous":
+            return
+        raise URDFError(f"{path}: {owner} is {jtype} but has no <limit lower upper effort velocity>")
+    for key in ("effort", "velocity"):
+        if jtype == "continuous" and limit.get(key) is None:
+            continue
+        value = _number(limit.get(key), f"{owner}: <limit {key}>", path)
+        if value < 0:
+            raise URDFError(f"{path}: {owner}: <limit {key}> = {value:g} is negative")
+    if jtype == "continuous":
+        return
+    lower = _number(limit.get("lower"), f"{owner}: <limit lower>", path, default=0.0)
+    upper = _number(limit.get("upper"), f"{owner}: <limit upper>", path, default=0.0)
+    if lower > upper:
+        raise URDFError(f"{path}: {owner}: lower limit {lower:g} > upper limit {upper:g}")
+
+
+def _parse_urdf(path: Path, locked: Sequence[str] = ()) -> ET.Element:
+    """Read and check a URDF before Pinocchio sees it: size, XML, element counts, joints, inertias.
+
+    ``locked`` names joints the model locks (a mimic joint is accepted there).
+    """
+    data = _read_urdf(path)
+    try:
+        root = ET.fromstring(data)
     except ET.ParseError as exc:
         raise URDFError(f"{path}: malformed XML ({exc})") from None
     if root.tag != "robot":
         raise URDFError(f"{path}: root element is <{root.tag}>, a URDF needs <robot>")
-    if not root.findall("link"):
+    links = root.findall("link")
+    if not links:
         raise URDFError(f"{path}: the URDF has no <link>")
-    for j in root.findall("joint"):
-        jtype = j.get("type")
-        if jtype not in {"revolute", "continuous", "prismatic", "fixed"}:
-            raise URDFError(f"{path}: joint {j.get('name')!r} has type {jtype!r}; acs handles serial chains "
-                            "of revolute, continuous, prismatic and fixed joints")
+    joints = root.findall("joint")
+    moving = sum(j.get("type") in _MOVING for j in joints)
+    if moving > MAX_JOINTS:
+        raise URDFError(f"{path}: {moving} moving joints; acs handles at most {MAX_JOINTS}")
+    if len(joints) > MAX_ELEMENTS or len(links) > MAX_ELEMENTS + 1:
+        raise URDFError(f"{path}: {len(joints)} joints and {len(links)} links; acs reads at most {MAX_ELEMENTS} "
+                        "of each")
+    for j in joints:
+        _check_joint(j, path, locked)
+    for link in links:
+        _check_inertial(link, path)
     return root
 
 
-def _build_model(path: Path) -> pin.Model:
+def _check_urdf_file(path: Path) -> ET.Element:
+    """The checked XML tree of the URDF at ``path`` (see :func:`_parse_urdf`)."""
+    return _parse_urdf(path)
+
+
+def mesh_uris(root: ET.Element) -> list[str]:
+    """The ``filename`` of every ``<mesh>`` of the URDF's visuals and collisions, in order."""
+    return [m.get("filename", "") for tag in ("visual", "collision")
+            for el in root.iter(tag) for m in el.iter("mesh")]
+
+
+def _inside(path: str, roots: Sequence[str]) -> bool:
+    real = os.path.realpath(path)
+    for r in roots:
+        base = os.path.realpath(r)
+        if real == base or real.startswith(base.rstrip(os.sep) + os.sep):
+            return True
+    return False
+
+
+def resolve_mesh(uri: str, urdf_dir: str | os.PathLike[str], package_dirs: Sequence[str]) -> Path | None:
+    """Where a mesh URI of a URDF points, if acs may open it; ``None`` otherwise.
+
+    ``package://pkg/file`` resolves under each of ``package_dirs``; ``file://`` URIs and absolute
+    paths stand for themselves; a relative path is relative to the URDF's folder ``urdf_dir``.
+    The path, with its symbolic links and ``..`` resolved, must lie inside ``urdf_dir`` or one of
+    ``package_dirs`` (any other URI scheme is refused): a URDF cannot make acs read
+    ``/etc/passwd`` or ``/proc/self/environ``.
+    """
+    roots = [str(urdf_dir), *map(str, package_dirs)]
+    if uri.startswith("package://"):
+        rest = uri[len("package://"):]
+        if not rest or rest.startswith("/"):
+            return None
+        for pd in package_dirs:
+            candidate = os.path.join(str(pd), rest)
+            if _inside(candidate, roots):
+                return Path(os.path.realpath(candidate))
+        return None
+    if uri.startswith("file://"):
+        uri = uri[len("file://"):]
+    elif "://" in uri or not uri:
+        return None
+    candidate = uri if os.path.isabs(uri) else os.path.join(str(urdf_dir), uri)
+    return Path(os.path.realpath(candidate)) if _inside(candidate, roots) else None
+
+
+def known_package_dirs() -> list[str]:
+    """The package folders acs resolves ``package://`` URIs in besides a URDF's own folder:
+    example-robot-data's ``share`` folder, when it is installed."""
     try:
-        return pin.buildModelFromUrdf(str(path))
+        return [str(example_robot_data_dir().parent.parent)]
+    except URDFError:
+        return []
+
+
+_MESH_WARNED: set[str] = set()
+
+
+def _warn_meshes(root: ET.Element, path: Path, package_dirs: Sequence[str]) -> None:
+    """One warning naming the mesh URIs that point outside the allowed folders (acs never opens them)."""
+    refused = [u for u in mesh_uris(root) if resolve_mesh(u, path.resolve().parent, package_dirs) is None]
+    if refused:
+        shown = ", ".join(repr(u) for u in dict.fromkeys(refused))
+        message = (f"{path}: mesh file(s) outside the URDF's folder and acs's package folders are not opened: "
+                   f"{shown}")
+        if message not in _MESH_WARNED:  # once per process, however often the URDF is loaded
+            _MESH_WARNED.add(message)
+            warnings.warn(message, stacklevel=3)
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[list[str]]:
+    """Capture file descriptor 2 (urdfdom's console_bridge writes there) into a list of lines.
+
+    acs reports a URDF's problems in its own words; the parser's lines are kept for the error
+    message when Pinocchio fails anyway, and dropped otherwise.
+    """
+    lines: list[str] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no usable fd 2 (embedded interpreters): capture nothing
+        yield lines
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(ln.strip() for ln in tmp.read().decode("utf-8", "replace").splitlines() if ln.strip())
+
+
+def _model_xml(root: ET.Element) -> tuple[str, list[str]]:
+    """The URDF text Pinocchio builds from, and the continuous joints in it.
+
+    A continuous joint becomes a revolute joint (one angle q [rad], not Pinocchio's (cos, sin)
+    pair) whose infinite limits :func:`_build_model` sets after the build.
+    """
+    continuous = []
+    for j in root.findall("joint"):
+        if j.get("type") == "continuous":
+            continuous.append(j.get("name"))
+            j.set("type", "revolute")
+            limit = j.find("limit")
+            if limit is None:
+                limit = ET.SubElement(j, "limit")
+            limit.set("lower", "-1e300")
+            limit.set("upper", "1e300")
+            limit.set("effort", limit.get("effort", "0"))
+            limit.set("velocity", limit.get("velocity", "0"))
+    return ET.tostring(root, encoding="unicode"), continuous
+
+
+def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[str] = ()) -> pin.Model:
+    """Pinocchio's model of the checked URDF ``root`` (read from ``path`` when not given)."""
+    root = copy.deepcopy(root) if root is not None else _parse_urdf(path, locked)
+    xml, continuous = _model_xml(root)
+    try:
+        with _captured_stderr() as noise:
+            model = pin.buildModelFromXML(xml)
     except (RuntimeError, ValueError) as exc:
-        raise URDFError(f"{path}: Pinocchio cannot build a model ({exc})") from None
+        detail = "; ".join(ln for ln in noise if not ln.startswith("at line")) or str(exc)
+        raise URDFError(f"{path}: Pinocchio cannot build a model ({detail})") from None
+    for name in continuous:
+        if model.existJointName(name):
+            j = model.joints[model.getJointId(name)]
+            lo, hi = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
+            lo[j.idx_q], hi[j.idx_q] = -np.inf, np.inf
+            model.lowerPositionLimit, model.upperPositionLimit = lo, hi
+    return model
 
 
 def _guess_ee_frame(model: pin.Model, root: ET.Element) -> str:
@@ -250,6 +527,11 @@ def _guess_ee_frame(model: pin.Model, root: ET.Element) -> str:
     return model.frames[-1].name
 
 
+def _check_size(model: pin.Model, path: Path | str) -> None:
+    if model.nv > MAX_JOINTS:
+        raise URDFError(f"{path}: {model.nv} degrees of freedom; acs handles at most {MAX_JOINTS}")
+
+
 def _check_serial(model: pin.Model, path: Path | str) -> None:
     for i in range(2, model.njoints):
         if model.parents[i] != i - 1:
@@ -257,8 +539,8 @@ def _check_serial(model: pin.Model, path: Path | str) -> None:
                             "acs handles serial chains only")
     for j in model.joints[1:]:
         if j.nq != j.nv or j.nq != 1:
-            raise URDFError(f"{path}: joint {j.shortname()} has nq={j.nq}, nv={j.nv}; acs handles 1-DoF joints "
-                            "(continuous joints: declare them revolute with limits)")
+            raise URDFError(f"{path}: joint {model.names[j.id]!r} ({j.shortname()}) has {j.nv} degrees of freedom "
+                            f"and {j.nq} coordinates; acs handles 1-DoF revolute, continuous and prismatic joints")
 
 
 def _check_inertia(model: pin.Model, path: Path | str) -> None:
@@ -298,17 +580,21 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
         The file is missing, malformed, or not a serial chain of 1-DoF joints.
     """
     key = str(name_or_path)
+    if not key.strip():
+        raise InputValueError("robot: the name is empty; give a robot name "
+                        f"({', '.join(known_robots())}) or the path of a URDF file")
     if key in DEFINITIONS:
         definition = DEFINITIONS[key]
         path = _shipped_urdf(definition)
         model = _build_model(path)
+        _check_size(model, path)
         return Robot(key, model, path, ee_frame or "ee", definition=definition,
                      named_poses=dict(definition.named_poses))
     if key in EXAMPLE_ARMS:
         arm = EXAMPLE_ARMS[key]
         robots_dir = example_robot_data_dir()
         path = robots_dir / arm.relpath
-        full = _build_model(path)
+        full = _build_model(path, locked=arm.locked_joints)
         locked = {}
         if arm.locked_joints:
             ids = [full.getJointId(n) for n in arm.locked_joints]
@@ -324,15 +610,17 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     looks_like_path = path.suffix.lower() in {".urdf", ".xml"} or os.sep in key
     if not path.exists() and not looks_like_path:
         raise unknown_name("robot", key, known_robots() + ["<path/to/file.urdf>"])
-    root = _check_urdf_file(path)
-    model = _build_model(path)
+    root = _parse_urdf(path)
+    model = _build_model(path, root)
     if model.nq == 0:
         raise URDFError(f"{path}: the URDF has no movable joint")
+    _check_size(model, path)
     _check_serial(model, path)
     _check_inertia(model, path)
     frame = ee_frame or _guess_ee_frame(model, root)
-    return Robot(root.get("name") or path.stem, model, path.resolve(), frame,
-                 package_dirs=[str(path.resolve().parent)])
+    package_dirs = [str(path.resolve().parent), *known_package_dirs()]
+    _warn_meshes(root, path, package_dirs)
+    return Robot(root.get("name") or path.stem, model, path.resolve(), frame, package_dirs=package_dirs)
 
 
 def configuration_list(robot: Robot, values: Sequence[float] | None) -> NDArray[np.float64]:

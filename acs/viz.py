@@ -43,6 +43,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import os
 import socket
 import threading
 import time
@@ -188,16 +189,36 @@ def _skeleton_parts(robot: Robot) -> list[_Part]:
 
 
 def arm_parts(robot: Robot) -> list[_Part]:
-    """The visuals of ``robot``: URDF primitives, or a skeleton if the URDF draws with meshes."""
+    """The visuals of ``robot``: URDF primitives, or a skeleton if the URDF draws with meshes.
+
+    The URDF is read through acs's checked loader (:func:`acs.robot._parse_urdf`: size cap,
+    validation) and handed to Pinocchio as text; a URDF with any ``<mesh>`` visual is drawn as
+    the skeleton without opening a mesh file (so a mesh URI can never make the viewer read a
+    file, inside the allowed folders or not).
+    """
+    import xml.etree.ElementTree as ET
+
+    from .robot import _captured_stderr, _parse_urdf
+
     try:
-        gmodel = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
-                                       package_dirs=list(robot.package_dirs))
+        root = _parse_urdf(Path(robot.urdf_path), tuple(robot.locked))
+    except AcsError:
+        return _skeleton_parts(robot)
+    if any(True for v in root.iter("visual") for _ in v.iter("mesh")):
+        return _skeleton_parts(robot)
+    for col in root.iter("link"):  # only the visuals are drawn: drop collisions (and their meshes)
+        for c in col.findall("collision"):
+            col.remove(c)
+    try:
+        with _captured_stderr():
+            gmodel = pin.buildGeomFromUrdfString(robot.model, ET.tostring(root, encoding="unicode"),
+                                                 pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs))
     except (RuntimeError, ValueError):
         return _skeleton_parts(robot)
     parts: list[_Part] = []
     for obj in gmodel.geometryObjects:
         geom = _primitive(obj.geometry)
-        if geom is None:  # a mesh: keep the page small, draw the skeleton instead
+        if geom is None:  # an unknown shape: draw the skeleton instead
             return _skeleton_parts(robot)
         parts.append(_Part(obj.name, int(obj.parentJoint), np.array(obj.placement.homogeneous), geom,
                            _rgb_int(obj.meshColor), float(obj.meshColor[3])))
@@ -437,13 +458,28 @@ def _line(points: NDArray, color: int, width: float = 2.0):
     return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=color, linewidth=width))
 
 
+def robot_by_name(name: str) -> Robot:
+    """A shipped arm or an arm of example-robot-data by its registry name.
+
+    The viewer draws the :class:`Robot` it is given; this fallback (a Result that names its
+    robot) loads only the names :func:`acs.robot.known_robots` lists — never a path, and never
+    the name a URDF gives itself (``<robot name="/etc/passwd">``, a custom arm called ``rrr``).
+    """
+    from .robot import known_robots
+
+    if name not in known_robots():
+        raise InputValueError(f"the run names robot {name!r}, which is not a shipped arm "
+                              f"({', '.join(known_robots())}): pass the Robot (robot=...)")
+    return load(name)
+
+
 def _result_robot(result: Any, robot: Robot | str | None) -> Robot:
     if isinstance(robot, Robot):
         return robot
     name = robot or getattr(result, "robot_name", "") or (getattr(result, "meta", {}) or {}).get("robot")
     if not name:
         raise InputValueError("the Result names no robot: pass robot=")
-    return load(name)
+    return robot_by_name(str(name))
 
 
 def _check_result(result: Any, robot: Robot) -> None:
@@ -468,7 +504,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         The run (``t`` [s], ``q``; ``q_ref``, ``x``, ``x_ref``, ``x_ref_mask``, ``wrench``,
         ``ref_kind``, ``meta`` are used when present).
     robot : Robot or str, optional
-        The arm (default: ``load(result.robot_name)``).
+        The arm (default: the shipped arm ``result.robot_name`` names, see :func:`robot_by_name`).
     fps : float
         Animation frames per second of simulated time (the page plays in real time).
     title : str, optional
@@ -612,7 +648,7 @@ def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
 
 def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None) -> Scene:
     """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m]."""
-    robot = robot if isinstance(robot, Robot) else load(robot)
+    robot = robot if isinstance(robot, Robot) else robot_by_name(robot)
     q = robot.check_q(q)
     b = _Builder()
     joint_T, ee_T = _joint_poses(robot, q[None, :])
@@ -768,7 +804,7 @@ def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None 
     except (TypeError, ValueError):
         return None
     if q.ndim == 1 and robot is not None:
-        rob = robot if isinstance(robot, Robot) else load(robot)
+        rob = robot if isinstance(robot, Robot) else robot_by_name(robot)
         if q.size == rob.nq:
             return pose_scene(rob, q, title=title)
     return None
@@ -777,9 +813,44 @@ def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None 
 # ------------------------------------------------------------------------------ live server
 
 
-def port_is_free(port: int, host: str = "127.0.0.1") -> bool:
-    """True if a TCP server can listen on ``host:port`` now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+#: the address the live server binds by default: the loopback interface only
+DEFAULT_HOST = "127.0.0.1"
+
+
+def check_host(host: str) -> str:
+    """``host`` as the IP address the live server binds (``localhost`` → 127.0.0.1), or a clear error."""
+    import ipaddress
+
+    text = str(host).strip()
+    if text == "localhost":
+        return DEFAULT_HOST
+    try:
+        return str(ipaddress.ip_address(text.strip("[]")))
+    except ValueError:
+        raise InputValueError(f"--host: expected an IP address (127.0.0.1, ::1, 0.0.0.0, ...), got {host!r}") from None
+
+
+def is_loopback(host: str) -> bool:
+    """True if ``host`` is a loopback address (only this machine can connect)."""
+    import ipaddress
+
+    return ipaddress.ip_address(check_host(host)).is_loopback
+
+
+def _url_host(host: str) -> str:
+    return f"[{host}]" if ":" in host else host
+
+
+def port_is_free(port: int, host: str = DEFAULT_HOST) -> bool:
+    """True if a TCP server can listen on ``host:port`` now.
+
+    Probed as a server binds (tornado sets ``SO_REUSEADDR``): a port held only by connections in
+    TIME_WAIT, left by an earlier server, is free; a port another socket listens on is not.
+    """
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        if os.name != "nt":  # on Windows SO_REUSEADDR would let two servers share a port
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
         except OSError:
@@ -787,7 +858,7 @@ def port_is_free(port: int, host: str = "127.0.0.1") -> bool:
     return True
 
 
-def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", attempts: int = 50) -> int:
+def free_port(preferred: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST, attempts: int = 50) -> int:
     """``preferred`` if free, else the next free port above it, else one the OS picks."""
     if preferred is not None:
         if not 0 < int(preferred) < 65536:
@@ -795,7 +866,8 @@ def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", att
         for p in range(int(preferred), min(int(preferred) + attempts, 65536)):
             if port_is_free(p, host):
                 return p
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
         try:
             s.bind((host, 0))
         except OSError as exc:
@@ -803,21 +875,100 @@ def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", att
         return int(s.getsockname()[1])
 
 
+def _bridge_class() -> type:
+    """meshcat's websocket bridge, bound to one address (its own listens on every interface).
+
+    meshcat's ``ZMQWebSocketBridge`` calls ``app.listen(port)`` without an address, so it listens
+    on ``0.0.0.0`` and ``[::]``, and it prints every websocket connection and the traceback of
+    any message it cannot parse. This subclass sets the bridge up itself: the web server
+    (tornado) and the ZMQ command socket bind ``host`` only, the ZMQ port is chosen by the OS
+    and reported (:attr:`zmq_url`), and the websocket handler prints nothing and drops any
+    message from a browser (meshcat's viewer only sends image captures, which acs never asks for).
+    """
+    import tornado.ioloop
+    import tornado.web
+    import zmq
+    from meshcat.servers.tree import SceneTree
+    from meshcat.servers.zmqserver import (VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler,
+                                           ZMQWebSocketBridge)
+    from zmq.eventloop.zmqstream import ZMQStream
+
+    class _QuietWebSocket(WebSocketHandler):
+        def open(self) -> None:
+            self.bridge.websocket_pool.add(self)
+            self.bridge.send_scene(self)
+
+        def on_message(self, message: Any) -> None:  # junk or not, nothing to do with it
+            return None
+
+        def on_close(self) -> None:
+            self.bridge.websocket_pool.discard(self)
+
+    class _Bridge(ZMQWebSocketBridge):
+        def __init__(self, host: str, port: int) -> None:  # noqa: D107 - replaces meshcat's (no super call)
+            self.host = host
+            self.websocket_pool = set()
+            self.app = self.make_app()
+            self.ioloop = tornado.ioloop.IOLoop.current()
+            self.tree = SceneTree()
+            self.zmq_socket, self.zmq_stream, self.zmq_url = self.setup_zmq(f"tcp://{_url_host(host)}:*")
+            try:
+                self.http_server = self.app.listen(port, address=host)
+            except BaseException:
+                self.zmq_stream.close()
+                self.zmq_socket.close(linger=0)
+                raise
+            self.fileserver_port = port
+            self.web_url = f"http://{_url_host(host)}:{port}/static/"
+
+        def make_app(self):  # noqa: ANN201 - tornado type
+            return tornado.web.Application([
+                (r"/static/(.*)", StaticFileHandlerNoCache, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+                (r"/", _QuietWebSocket, {"bridge": self}),
+            ])
+
+        def setup_zmq(self, url: str):  # noqa: ANN201
+            sock = self.context.socket(zmq.REP)
+            if ":" in self.host:
+                sock.setsockopt(zmq.IPV6, 1)
+            sock.bind(url)
+            endpoint = sock.getsockopt(zmq.LAST_ENDPOINT).decode("ascii")  # the port the OS chose
+            stream = ZMQStream(sock)
+            stream.on_recv(self.handle_zmq)
+            return sock, stream, endpoint
+
+        @property
+        def zmq_port(self) -> int:
+            return int(self.zmq_url.rsplit(":", 1)[1])
+
+        def shutdown(self) -> None:
+            self.http_server.stop()
+            for ws in list(self.websocket_pool):
+                ws.close()
+            self.zmq_stream.close()
+            self.zmq_socket.close(linger=0)
+
+    return _Bridge
+
+
 class LiveServer:
     """meshcat's server (its tornado websocket bridge) serving one or more scenes, one port each.
 
     Built by :func:`serve`; runs in a background thread. ``urls`` maps each scene's name to the
-    page to open. ``serve_forever()`` blocks until Ctrl-C, ``close()`` stops the server.
+    page to open, ``zmq_urls`` to the bridge's ZMQ command socket (meshcat's ``Visualizer(zmq_url=...)``
+    can draw into it); both bind ``host`` only (default: 127.0.0.1). ``serve_forever()`` blocks
+    until Ctrl-C, ``close()`` stops the server.
     """
 
-    def __init__(self, scenes: Mapping[str, Scene], *, host: str = "127.0.0.1", port: int | None = DEFAULT_PORT):
+    def __init__(self, scenes: Mapping[str, Scene], *, host: str = DEFAULT_HOST, port: int | None = DEFAULT_PORT):
         _meshcat()
         if not scenes:
             raise InputValueError("nothing to serve: no scene")
-        self.host = host
+        self.host = check_host(host)
         self.scenes = dict(scenes)
         self.urls: dict[str, str] = {}
         self.ports: dict[str, int] = {}
+        self.zmq_urls: dict[str, str] = {}
         self.notes: list[str] = []
         self._preferred = port
         self._ready = threading.Event()
@@ -829,7 +980,7 @@ class LiveServer:
     def start(self, timeout: float = 20.0) -> "LiveServer":
         self._thread.start()
         if not self._ready.wait(timeout):
-            raise VizError("the meshcat server did not start within {timeout:.0f} s")
+            raise VizError(f"the meshcat server did not start within {timeout:.0f} s")
         if self._error is not None:
             err = self._error
             raise err if isinstance(err, AcsError) else VizError(f"the meshcat server failed: {err}")
@@ -837,13 +988,20 @@ class LiveServer:
 
     def _run(self) -> None:
         import asyncio
+        import logging
 
         try:
             asyncio.set_event_loop(asyncio.new_event_loop())
             import tornado.ioloop
             from meshcat.servers.tree import find_node
-            from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
+            # tornado logs a line per refused request (404, malformed HTTP, ...) that, with no logging
+            # configured, Python prints on stderr; an application that configures logging still sees them
+            for name in ("tornado.access", "tornado.general"):
+                logger = logging.getLogger(name)
+                if not any(isinstance(h, logging.NullHandler) for h in logger.handlers):
+                    logger.addHandler(logging.NullHandler())
+            bridge_class = _bridge_class()
             self._loop = tornado.ioloop.IOLoop.current()
             next_port = self._preferred
             for name, scene in self.scenes.items():
@@ -853,7 +1011,7 @@ class LiveServer:
                     if next_port is not None and port != next_port and next_port == self._preferred:
                         self.notes.append(f"port {next_port} is in use; serving on {port}")
                     try:
-                        bridge = ZMQWebSocketBridge(zmq_url=f"tcp://{self.host}:*", host=self.host, port=port)
+                        bridge = bridge_class(self.host, port)
                         break
                     except OSError:  # taken between the check and the listen: try the next one
                         next_port = port + 1
@@ -877,18 +1035,27 @@ class LiveServer:
                 self._bridges.append(bridge)
                 self.ports[name] = bridge.fileserver_port
                 self.urls[name] = bridge.web_url
+                self.zmq_urls[name] = bridge.zmq_url
                 next_port = bridge.fileserver_port + 1
         except BaseException as exc:  # reported to the caller of start()
             self._error = exc
+            self._shutdown()
             self._ready.set()
             return
         self._ready.set()
         self._loop.start()
+        self._shutdown()
+
+    def _shutdown(self) -> None:
+        for bridge in self._bridges:
+            try:
+                bridge.shutdown()
+            except Exception:  # noqa: BLE001 - best-effort cleanup at shutdown
+                pass
         try:
-            for bridge in self._bridges:
-                bridge.zmq_socket.close(linger=0)
-            self._loop.close(all_fds=True)
-        except Exception:  # noqa: BLE001 - best-effort cleanup at shutdown
+            if self._loop is not None:
+                self._loop.close(all_fds=True)
+        except Exception:  # noqa: BLE001
             pass
 
     def close(self) -> None:
@@ -915,12 +1082,20 @@ class LiveServer:
 
 
 def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None = None, *,
-          port: int | None = DEFAULT_PORT, host: str = "127.0.0.1") -> LiveServer:
+          port: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST) -> LiveServer:
     """Start meshcat's server on free local port(s) with ``scenes``; returns the running :class:`LiveServer`.
 
     ``scenes`` is a Scene, a Result, or a mapping of names to Scenes. ``port`` is the first
-    port tried (``None``: one the OS picks); a port in use is skipped. No browser is opened.
+    port tried (``None``: one the OS picks); a port in use is skipped. ``host`` is the one
+    address the web server and the ZMQ socket bind: the loopback interface by default; any
+    other address (``0.0.0.0`` = every interface) lets other machines connect, and is warned
+    about (``UserWarning``). No browser is opened.
     """
+    host = check_host(host)
+    if not is_loopback(host):
+        warnings.warn(f"the live server listens on {host}, not only on this machine's loopback: anyone who can "
+                      "reach this address can watch the scene and send drawing commands to its ZMQ port",
+                      stacklevel=2)
     if isinstance(scenes, Mapping):
         mapping = dict(scenes)
     elif isinstance(scenes, Scene):
@@ -933,14 +1108,23 @@ def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None =
 
 def scenes_from_results(results: Mapping[str, Any], robot: Robot | str | None, *, fps: float = DEFAULT_FPS,
                         title_prefix: str = "") -> dict[str, Scene]:
-    """Scenes for every entry of ``Output.results`` that can be drawn (see :func:`scene_for`)."""
+    """Scenes for every entry of ``Output.results`` that can be drawn (see :func:`scene_for`).
+
+    ``robot`` is the arm of the run (a :class:`Robot`, or the registry name of a shipped arm).
+    An entry that names another robot (``Result.robot_name``) is drawn with that arm if it is a
+    shipped one (:func:`robot_by_name`); otherwise it is skipped with a warning.
+    """
     out: dict[str, Scene] = {}
-    rob = robot if isinstance(robot, Robot) or robot is None else None
+    rob = robot if isinstance(robot, Robot) else (robot_by_name(robot) if robot else None)
     for name, item in results.items():
         r = rob
-        if r is None:
-            r_name = getattr(item, "robot_name", None) or (robot if isinstance(robot, str) else None)
-            r = load(r_name) if r_name else None
+        r_name = getattr(item, "robot_name", None)
+        if r_name and (r is None or r_name != r.name):
+            try:
+                r = robot_by_name(r_name)
+            except InputValueError as exc:
+                warnings.warn(f"{name}: not drawn: {exc}", stacklevel=2)
+                continue
         sc = scene_for(item, r, title=f"{title_prefix}{name}", fps=fps)
         if sc is not None:
             out[str(name)] = sc
@@ -978,6 +1162,6 @@ def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src:
     return paths
 
 
-__all__ = ["DEFAULT_FPS", "DEFAULT_PORT", "LiveServer", "Scene", "VizError", "animation_html", "arm_parts",
+__all__ = ["DEFAULT_FPS", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "check_host", "is_loopback", "robot_by_name", "Scene", "VizError", "animation_html", "arm_parts",
            "free_port", "meshcat_js", "page_commands", "pose_scene", "port_is_free", "result_scene", "scene_for",
            "scenes_from_results", "serve", "write_html", "write_pages"]

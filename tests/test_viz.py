@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import socket
+import time
 import urllib.request
 
 import numpy as np
@@ -252,3 +253,158 @@ def test_page_names_stay_distinct(tmp_path) -> None:
     paths = viz.write_pages({"ke ≫ kp": sc, "ke ≪ kp": sc, "a b": sc, "a_b": sc}, tmp_path)
     assert [p.name for p in paths] == ["ke_gg_kp.html", "ke_ll_kp.html", "a_b.html", "a_b_2.html"]
     assert all(p.is_file() for p in paths)
+
+
+# ------------------------------------------------------------------------------ issue 9 §1: the live server's sockets
+
+
+def _listening_sockets(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket process ``pid`` listens on, read from /proc/net/tcp{,6}."""
+    import ipaddress
+    import os
+
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = set()
+    for table, width in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 16)):
+        try:
+            lines = open(table).read().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            cols = line.split()
+            local, state, inode = cols[1], cols[3], cols[9]
+            if state != "0A" or inode not in inodes:  # 0A = LISTEN
+                continue
+            addr_hex, port_hex = local.split(":")
+            raw = bytes.fromhex(addr_hex)
+            # the kernel prints each 32-bit word in host (little-endian) order
+            raw = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+            found.add((str(ipaddress.ip_address(raw)), int(port_hex, 16)))
+    return found
+
+
+def _ws_frame(opcode: int, payload: bytes) -> bytes:
+    """A masked websocket frame (a client must mask), payload < 126 bytes."""
+    import os
+
+    mask = os.urandom(4)
+    return bytes([0x80 | opcode, 0x80 | len(payload)]) + mask + bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+
+
+def _send_junk_to_websocket(port: int) -> str:
+    """Open meshcat's websocket on 127.0.0.1:port, send junk frames and junk bytes; returns the handshake status."""
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+        s.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                  b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n")
+        status = s.recv(4096).split(b"\r\n", 1)[0].decode()
+        s.sendall(_ws_frame(0x1, b"not json {"))                 # text, not JSON (meshcat: traceback)
+        s.sendall(_ws_frame(0x1, b'{"data": "no comma"}'))       # JSON meshcat's send_image chokes on
+        s.sendall(_ws_frame(0x2, bytes(range(0, 250, 3))))       # binary junk
+        s.sendall(_ws_frame(0x1, b"\xff\xfe\xfd"))               # invalid UTF-8 in a text frame
+        s.sendall(bytes(range(256)))                             # not even a frame
+    with socket.create_connection(("127.0.0.1", port), timeout=5) as s:  # junk instead of an HTTP request
+        s.sendall(b"\x00\x01junk\r\n\r\n" * 10)
+        try:
+            s.recv(100)
+        except OSError:
+            pass
+    return status
+
+
+def test_cli_live_binds_loopback_only_prints_every_port_and_ignores_junk(tmp_path) -> None:
+    """`acs ... --live`: every listening socket is on 127.0.0.1 (read from /proc/net/tcp and tcp6), every one
+    is printed (web and ZMQ), junk on the websocket prints no traceback, and Ctrl-C closes them all."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    env = dict(os.environ, MPLBACKEND="Agg")
+    proc = subprocess.Popen([sys.executable, "-m", "acs", "hw1", "--no-plots", "--live", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        web, zmq_urls, deadline = [], [], time.monotonic() + 60
+        for line in proc.stdout:
+            if line.startswith("live: "):
+                web.append(line.rsplit(" ", 1)[1].strip())
+            if line.startswith("zmq: "):
+                zmq_urls.append(line.split(": ", 2)[2].split()[0])
+            if line.startswith("serving until Ctrl-C") or time.monotonic() > deadline:
+                break
+        assert web and len(zmq_urls) == len(web), proc.stderr.read() if proc.poll() is not None else "no URL"
+        printed = {int(u.rsplit(":", 1)[1].split("/")[0]) for u in web} | {int(u.rsplit(":", 1)[1]) for u in zmq_urls}
+        assert all(u.startswith("http://127.0.0.1:") for u in web) and all(u.startswith("tcp://127.0.0.1:")
+                                                                            for u in zmq_urls)
+        sockets = _listening_sockets(proc.pid)
+        assert {addr for addr, _ in sockets} == {"127.0.0.1"}, sockets  # no 0.0.0.0, no [::]
+        assert {port for _, port in sockets} == printed, (sockets, printed)  # every port opened is printed
+        web_port = int(web[0].rsplit(":", 1)[1].split("/")[0])
+        assert _send_junk_to_websocket(web_port) == "HTTP/1.1 101 Switching Protocols"
+        time.sleep(0.5)
+        assert "main.min.js" in urllib.request.urlopen(web[0], timeout=5).read().decode()  # still serving
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+        err = proc.stderr.read()
+        assert "Traceback" not in err and "Exception" not in err and "opened:" not in err, err
+        with pytest.raises(OSError):
+            socket.create_connection(("127.0.0.1", web_port), timeout=2).close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_host_flag_is_checked_and_a_non_loopback_host_is_warned_about(monkeypatch) -> None:
+    """``host`` is the one address both sockets bind. (The tests never open a server to the network: a
+    second loopback address, 127.0.0.2, stands in for a non-loopback one.)"""
+    import os
+
+    assert viz.check_host("localhost") == "127.0.0.1" and viz.check_host("::1") == "::1"
+    assert viz.is_loopback("127.0.0.1") and viz.is_loopback("::1") and not viz.is_loopback("0.0.0.0")
+    assert not viz.is_loopback("192.168.1.10")
+    with pytest.raises(InputValueError, match="--host: expected an IP address"):
+        viz.check_host("example.com; rm -rf /")
+    scene = viz.pose_scene(acs.load("rrr"), [0.0, 0.5, -0.5])
+    monkeypatch.setattr(viz, "is_loopback", lambda host: host == "127.0.0.1")
+    with pytest.warns(UserWarning, match="listens on 127.0.0.2, not only on this machine's loopback"):
+        server = viz.serve(scene, host="127.0.0.2", port=None)
+    with server:
+        (port,) = server.ports.values()
+        zmq_port = int(server.zmq_urls[scene.title].rsplit(":", 1)[1])
+        assert server.urls[scene.title] == f"http://127.0.0.2:{port}/static/"
+        assert {("127.0.0.2", port), ("127.0.0.2", zmq_port)} <= _listening_sockets(os.getpid())
+
+
+def test_a_port_left_in_time_wait_is_free() -> None:
+    """An earlier server's connections in TIME_WAIT do not make the port look busy (the probe sets
+    SO_REUSEADDR, as tornado does when it listens): no "port 7000 is in use" note."""
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    port = server.getsockname()[1]
+    client = socket.create_connection(("127.0.0.1", port))
+    conn, _ = server.accept()
+    conn.close()  # the server side closes first: its end goes to TIME_WAIT
+    time.sleep(0.05)
+    client.close()
+    server.close()
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as plain:  # the old probe: bind without SO_REUSEADDR
+        try:
+            plain.bind(("127.0.0.1", port))
+            old_probe_free = True
+        except OSError:
+            old_probe_free = False
+    assert not old_probe_free, "the kernel did not keep the TIME_WAIT entry; the test cannot show the fix"
+    assert viz.port_is_free(port)
+    scene = viz.pose_scene(acs.load("rrr"), [0.0, 0.5, -0.5])
+    with viz.serve(scene, port=port) as live:
+        assert list(live.ports.values()) == [port] and live.notes == []
