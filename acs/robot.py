@@ -187,12 +187,11 @@ class Robot:
 def example_robot_data_dir() -> Path:
     """The ``robots`` folder of example-robot-data (the cmeel install prefix)."""
     candidates = []
-    try:
-        import cmeel  # type: ignore[import-not-found]
+    import importlib.util
 
-        candidates.append(Path(cmeel.__file__).resolve().parent)
-    except ImportError:
-        pass
+    spec = importlib.util.find_spec("cmeel")  # not imported: importing cmeel leaves a temporary folder behind
+    if spec is not None and spec.origin:
+        candidates.append(Path(spec.origin).resolve().parent)
     for p in sys.path:
         candidates.append(Path(p) / "cmeel.prefix")
     for base in candidates:
