@@ -887,16 +887,34 @@ def _bridge_class() -> type:
     """
     import tornado.ioloop
     import tornado.web
+    import tornado.websocket
     import zmq
-    from meshcat.servers.tree import SceneTree
+    from meshcat.servers.tree import SceneTree, walk
     from meshcat.servers.zmqserver import (VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler,
                                            ZMQWebSocketBridge)
     from zmq.eventloop.zmqstream import ZMQStream
 
+    def _retrieve(fut: Any) -> None:  # a write to a client that left: nothing to report
+        if not fut.cancelled():
+            fut.exception()
+
     class _QuietWebSocket(WebSocketHandler):
+        def send(self, data: bytes) -> bool:
+            """Send one message; False (and forget the client) if it has gone."""
+            try:
+                fut = self.write_message(data, binary=True)
+            except tornado.websocket.WebSocketClosedError:
+                self.bridge.websocket_pool.discard(self)
+                return False
+            fut.add_done_callback(_retrieve)
+            return True
+
         def open(self) -> None:
             self.bridge.websocket_pool.add(self)
-            self.bridge.send_scene(self)
+            for node in walk(self.bridge.tree):
+                for data in (node.object, *node.properties, node.transform, node.animation):
+                    if data is not None and not self.send(data):
+                        return
 
         def on_message(self, message: Any) -> None:  # junk or not, nothing to do with it
             return None
@@ -920,6 +938,10 @@ def _bridge_class() -> type:
                 raise
             self.fileserver_port = port
             self.web_url = f"http://{_url_host(host)}:{port}/static/"
+
+        def forward_to_websockets(self, frames: Any) -> None:  # a drawing command from the ZMQ socket
+            for ws in list(self.websocket_pool):
+                ws.send(frames[2])
 
         def make_app(self):  # noqa: ANN201 - tornado type
             return tornado.web.Application([

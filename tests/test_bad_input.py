@@ -33,6 +33,34 @@ URDFS = {
                       + '<joint name="j1" type="floating"><parent link="base"/><child link="a"/></joint></robot>'),
     "nomass.urdf": ('<?xml version="1.0"?><robot name="nomass"><link name="base"/><link name="a"/>'
                     + REV.format(name="j1", parent="base", child="a") + "</robot>"),
+    # issue 9 §9/§13: the probe's URDFs, each refused with its own message (masses said "move no mass")
+    **{f"mass_{tag}.urdf": ('<?xml version="1.0"?><robot name="m"><link name="base"/>'
+                            + LINK.format(name="a").replace('<mass value="1"/>', f'<mass value="{value}"/>')
+                            + REV.format(name="j1", parent="base", child="a") + "</robot>")
+       for tag, value in (("heavy", "heavy"), ("nan", "nan"), ("negative", "-1"))},
+    "inertia_nan.urdf": ('<?xml version="1.0"?><robot name="i"><link name="base"/>'
+                         + LINK.format(name="a").replace('iyy="0.1"', 'iyy="nan"')
+                         + REV.format(name="j1", parent="base", child="a") + "</robot>"),
+    "inertia_negative.urdf": ('<?xml version="1.0"?><robot name="i"><link name="base"/>'
+                              + LINK.format(name="a").replace('ixx="0.1"', 'ixx="-0.5"')
+                              + REV.format(name="j1", parent="base", child="a") + "</robot>"),
+    "limits.urdf": ('<?xml version="1.0"?><robot name="l"><link name="base"/>' + LINK.format(name="a")
+                    + REV.format(name="j1", parent="base", child="a").replace('lower="-3" upper="3"',
+                                                                             'lower="3" upper="-3"') + "</robot>"),
+    "mimic.urdf": ('<?xml version="1.0"?><robot name="mm"><link name="base"/>' + LINK.format(name="a")
+                   + LINK.format(name="b") + REV.format(name="j1", parent="base", child="a")
+                   + REV.format(name="j2", parent="a", child="b").replace("</joint>", '<mimic joint="j1"/></joint>')
+                   + "</robot>"),
+    "chain70.urdf": ('<?xml version="1.0"?><robot name="long"><link name="base"/>'
+                     + "".join(LINK.format(name=f"l{i}") for i in range(70))
+                     + "".join(REV.format(name=f"j{i}", parent="base" if i == 0 else f"l{i - 1}", child=f"l{i}")
+                               for i in range(70)) + "</robot>"),
+    "continuous.urdf": ('<?xml version="1.0"?><robot name="cont"><link name="base"/>' + LINK.format(name="a")
+                        + LINK.format(name="b")
+                        + REV.format(name="j1", parent="base", child="a").replace(
+                            'type="revolute"', 'type="continuous"')
+                        + REV.format(name="j2", parent="a", child="b").replace(
+                            '<axis xyz="0 0 1"/>', '<origin xyz="0.5 0 0"/><axis xyz="0 0 1"/>') + "</robot>"),
 }
 
 CASES = [
@@ -49,6 +77,21 @@ CASES = [
     (["hw3", "--robot", "{tmp}/nomass.urdf"], 2, "move no mass"),  # was NaN tables + "B is not positive definite"
     (["hw5", "--robot", "{tmp}/nomass.urdf"], 2, "move no mass"),  # was an internal LinAlgError
     (["ident", "--robot", "{tmp}/nomass.urdf"], 2, "move no mass"),
+    (["hw3", "--robot", "{tmp}/mass_heavy.urdf"], 2, "link 'a': mass = 'heavy' is not a number"),
+    (["hw3", "--robot", "{tmp}/mass_nan.urdf"], 2, "link 'a': mass = 'nan' is not finite"),
+    (["hw3", "--robot", "{tmp}/mass_negative.urdf"], 2, "link 'a': mass = -1 kg is negative"),
+    (["hw4", "--robot", "{tmp}/inertia_nan.urdf"], 2, "link 'a': inertia iyy = 'nan' is not finite"),  # was "agrees"
+    (["hw6", "--robot", "{tmp}/inertia_negative.urdf"], 2, "link 'a': the inertia is not positive semi-definite"),
+    (["hw1", "--robot", "{tmp}/limits.urdf"], 2, "joint 'j1': lower limit 3 > upper limit -3"),
+    (["hw1", "--robot", "{tmp}/mimic.urdf"], 2, "mimic joints are not supported"),
+    (["hw1", "--robot", "{tmp}/chain70.urdf"], 2, "70 moving joints; acs handles at most 64"),
+    (["hw3", "--robot", "{tmp}/continuous.urdf"], 0, "stdout:== hw3 (cont)"),  # was "JointModelRUBY has nq=2"
+    (["hw1", "--robot", "{tmp}/continuous.urdf", "--q", "7", "0.5", "--animate"], 0, "stdout:pose.html"),
+    (["hw1", "--robot", ""], 2, "argument --robot: must not be empty"),  # was a silent run of rrr
+    (["hw1", "--robot", " "], 2, "argument --robot: must not be empty"),
+    (["hw1", "--out", ""], 2, "argument --out: must not be empty"),  # was a run into the current folder
+    (["report", "--out", ""], 2, "argument --out: must not be empty"),
+    (["hw1", "--live", "--host", "every.where"], 2, "--host: expected an IP address"),
     # --- robots an experiment does not apply to
     (["hw13", "--robot", "link1"], 2, "at least 3 joints"),
     (["hw9", "--robot", "link1"], 2, "at least 3 joints"),

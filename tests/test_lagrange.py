@@ -218,8 +218,10 @@ def _random_chain_urdf(rng: np.random.Generator, n: int) -> str:
         return " ".join(repr(float(v)) for v in x)
 
     def inertial():
-        A = rng.standard_normal((3, 3))
-        I = (A @ A.T + 0.1 * np.eye(3)).tolist()  # symmetric positive definite, triangle inequalities hold
+        Q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+        s = rng.uniform(0.05, 1.0, 3)  # second moments of the mass along the body axes [kg m²]
+        # principal moments s_y + s_z, s_x + s_z, s_x + s_y: a real body's (triangle inequalities hold), rotated
+        I = (Q @ np.diag([s[1] + s[2], s[0] + s[2], s[0] + s[1]]) @ Q.T).tolist()
         return (f'<inertial><origin xyz="{vec(rng.uniform(-0.3, 0.3, 3))}" rpy="{vec(rng.uniform(-3, 3, 3))}"/>'
                 f'<mass value="{float(rng.uniform(0.5, 5.0))!r}"/><inertia ixx="{I[0][0]!r}" ixy="{I[0][1]!r}" '
                 f'ixz="{I[0][2]!r}" iyy="{I[1][1]!r}" iyz="{I[1][2]!r}" izz="{I[2][2]!r}"/></inertial>')

@@ -309,6 +309,10 @@ def _send_junk_to_websocket(port: int) -> str:
         s.sendall(_ws_frame(0x2, bytes(range(0, 250, 3))))       # binary junk
         s.sendall(_ws_frame(0x1, b"\xff\xfe\xfd"))               # invalid UTF-8 in a text frame
         s.sendall(bytes(range(256)))                             # not even a frame
+    for _ in range(5):  # clients that leave while the server is still sending the scene
+        with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
+            s.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                      b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n")
     with socket.create_connection(("127.0.0.1", port), timeout=5) as s:  # junk instead of an HTTP request
         s.sendall(b"\x00\x01junk\r\n\r\n" * 10)
         try:
