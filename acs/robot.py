@@ -575,8 +575,20 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     ------
     UnknownNameError
         Not a known name nor an existing file (the message lists the names).
+    InputValueError
+        An empty name.
     URDFError
-        The file is missing, malformed, or not a serial chain of 1-DoF joints.
+        The file is missing, larger than :data:`MAX_URDF_BYTES` (10 MB), malformed, not a serial
+        chain of at most :data:`MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a mass that
+        is not a finite number ≥ 0, an inertia that is not finite, positive semi-definite and within
+        the triangle inequality, a non-finite origin, axis or limit, lower > upper, a mimic joint.
+        Each message names the link or joint. Continuous joints load as revolute joints with
+        infinite limits (one angle q [rad]).
+
+    Warns
+    -----
+    UserWarning
+        Mesh URIs that point outside the URDF's folder and the known package folders (never opened).
     """
     key = str(name_or_path)
     if not key.strip():

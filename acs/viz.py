@@ -8,8 +8,10 @@ Two ways out, both built from one list of meshcat commands (a :class:`Scene`):
   here without starting meshcat's server (the commands are the same msgpack messages, decoded
   synchronously and in order).
 * :func:`serve` — meshcat's own server (its websocket bridge) on a free local port; it prints
-  nothing and opens no browser by itself: the caller prints :attr:`LiveServer.urls` and keeps
-  serving until Ctrl-C (:meth:`LiveServer.serve_forever`).
+  nothing and opens no browser by itself: the caller prints :attr:`LiveServer.urls` (and the ZMQ
+  command sockets, :attr:`LiveServer.zmq_urls`) and keeps serving until Ctrl-C
+  (:meth:`LiveServer.serve_forever`). The web server and the ZMQ socket bind one address,
+  127.0.0.1 unless told otherwise (meshcat's own bridge listens on every interface).
 
 What a scene shows
 ------------------
