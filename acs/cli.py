@@ -111,6 +111,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
         from .viz import check_host
 
         args.host = check_host(args.host)  # refused before the run, not after it
+    elif args.host != "127.0.0.1":
+        warnings.warn("--host is used only with --live; ignored")
     opts = _tracked_options_class()(q=args.q, symbolic=args.symbolic,
                                     out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                     quick=args.quick, animate=args.animate, live=args.live,

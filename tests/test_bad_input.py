@@ -92,6 +92,7 @@ CASES = [
     (["hw1", "--out", ""], 2, "argument --out: must not be empty"),  # was a run into the current folder
     (["report", "--out", ""], 2, "argument --out: must not be empty"),
     (["hw1", "--live", "--host", "every.where"], 2, "--host: expected an IP address"),
+    (["hw1", "--host", "0.0.0.0"], 0, "--host is used only with --live; ignored"),
     # --- robots an experiment does not apply to
     (["hw13", "--robot", "link1"], 2, "at least 3 joints"),
     (["hw9", "--robot", "link1"], 2, "at least 3 joints"),
