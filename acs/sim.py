@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Protocol
@@ -21,12 +22,40 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from . import environment as _env
 from . import kinematics as kin
 from .control.base import Controller, PoseReference, Reference, State
 from .errors import InputValueError, SimulationError, as_vector
 from .robot import Robot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+#: what :class:`Plant` does with the joint limits
+LIMIT_MODES = ("warn", "stop", "off")
+#: a limit at or beyond this magnitude is "no limit" (URDF continuous joints, Pinocchio's ±1.8e308)
+NO_LIMIT = 1e10
+#: restitution of the hard stops unless told otherwise (ζ = 0.358)
+DEFAULT_RESTITUTION = 0.3
+#: hard-stop frequency ω_s as a fraction of 1/h: half the contact rule's ω h (acs.environment.STEP_FRACTION),
+#: so a stop engaged at the start does not itself trip the step-size check
+STOP_FRACTION = {"rk4": 0.1, "euler": 0.025}
+#: a joint counts as outside its range beyond this distance [rad or m], as Robot.within_limits
+LIMIT_TOL = 1e-6
+
+
+class JointLimitWarning(UserWarning):
+    """A run left a joint's position range, hit a hard stop, or exceeded a velocity limit."""
+
+
+class StepSizeWarning(UserWarning):
+    """The integration step is too large for the plant's fastest mode, or the energy balance drifted."""
+
+
+def _positive_number(x: Any, name: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not (
+            math.isfinite(x) and x > 0):
+        raise InputValueError(f"{name}: must be a positive finite number, got {x!r}")
+    return float(x)
 
 
 @dataclass(frozen=True)
@@ -110,11 +139,33 @@ class Plant:
     external_wrench : callable t -> (6,), optional
         A prescribed wrench on ``wrench_frame`` (world axes, about the frame origin), added to the
         environment's.
+    limits : {"warn", "stop", "off"}
+        What the joint limits of ``robot`` do. Every :func:`simulate` result records where the run
+        left a joint's position range or exceeded its velocity limit (:class:`LimitViolations`);
+        ``"warn"`` (default) also emits one :class:`JointLimitWarning` per violated joint, ``"off"``
+        only records. ``"stop"`` adds a one-sided spring–damper hard stop at each finite position
+        limit (see :meth:`stop_torque`) and warns when a joint hits it. Velocity limits are never
+        enforced (a drive's saturation is the controller's business), only recorded.
+    stop_restitution : float
+        Coefficient of restitution e ∈ (0, 1] of the hard stops: the exit speed is e times the
+        entry speed of a joint hitting its stop (damping ratio ζ = −ln e / √(π² + ln² e)).
+    stop_frequency : float, optional
+        Natural frequency ω_s [rad/s] of the hard stops. Default: chosen by :func:`simulate` from
+        its integration step h as ``STOP_FRACTION[method] / h`` (RK4: ω_s h = 0.1, about 30 steps per
+        contact), so the stop is as stiff as the step resolves.
     """
 
     def __init__(self, robot: Robot, *, motors: MotorModel | None = None, joint_friction: bool = True,
                  environment: Environment | None = None, wrench_frame: str | int | None = None,
-                 external_wrench: Callable[[float], ArrayLike] | None = None) -> None:
+                 external_wrench: Callable[[float], ArrayLike] | None = None, limits: str = "warn",
+                 stop_restitution: float = DEFAULT_RESTITUTION, stop_frequency: float | None = None) -> None:
+        if limits not in LIMIT_MODES:
+            raise InputValueError(f"limits: expected one of {', '.join(repr(m) for m in LIMIT_MODES)}, got {limits!r}")
+        e = _positive_number(stop_restitution, "stop_restitution")
+        if e > 1.0:
+            raise InputValueError(f"stop_restitution: must be in (0, 1] (1 = elastic), got {stop_restitution!r}")
+        if stop_frequency is not None:
+            stop_frequency = _positive_number(stop_frequency, "stop_frequency")
         self.robot = robot
         self.model = robot.model.copy()
         self.motors = motors
@@ -141,6 +192,18 @@ class Plant:
         self._rigid_model.armature = np.zeros(n)
         self._rigid_data = self._rigid_model.createData()
         self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
+        # joint limits: ±inf where the model has none (Pinocchio stores ±1.8e308 or 0 for "unset")
+        lo, hi, vl = robot.lower, robot.upper, robot.velocity_limit
+        self.lower = np.where(np.isfinite(lo) & (np.abs(lo) < NO_LIMIT), lo, -np.inf)
+        self.upper = np.where(np.isfinite(hi) & (np.abs(hi) < NO_LIMIT), hi, np.inf)
+        self.velocity_limit = np.where(np.isfinite(vl) & (vl > 0) & (vl < NO_LIMIT), vl, np.inf)
+        self.limits = limits
+        self.stop_restitution = e
+        #: damping ratio ζ of the stops from the restitution: e = exp(−ζπ/√(1−ζ²))
+        self.stop_zeta = -math.log(e) / math.sqrt(math.pi**2 + math.log(e) ** 2)
+        self.stop_frequency = stop_frequency
+        self._stop_omega = stop_frequency
+        self.has_stops = limits == "stop" and bool(np.any(np.isfinite(self.lower) | np.isfinite(self.upper)))
 
     @property
     def nq(self) -> int:
@@ -181,11 +244,56 @@ class Plant:
             tau_f = tau_f + self.coulomb * np.tanh(v / self.coulomb_eps)
         return tau_f
 
+    def set_step(self, h: float, method: str = "rk4") -> float:
+        """Size the hard stops for integration step ``h`` [s] (called by :func:`simulate`); returns ω_s [rad/s].
+
+        Without an explicit ``stop_frequency`` the stops get ``ω_s = STOP_FRACTION[method] / h``; an
+        explicit one larger than that is kept but warned about (:class:`StepSizeWarning`).
+        """
+        safe = STOP_FRACTION[method] / h
+        if self.stop_frequency is None:
+            self._stop_omega = safe
+        else:
+            self._stop_omega = self.stop_frequency
+            if self.has_stops and self.stop_frequency > 2 * safe:
+                warnings.warn(f"hard stops: stop_frequency = {self.stop_frequency:g} rad/s with integration step "
+                              f"{h:.3g} s (ω_s h = {self.stop_frequency * h:.2f}) is stiffer than the step resolves; "
+                              f"use a step ≤ {STOP_FRACTION[method] / self.stop_frequency:.3g} s", StepSizeWarning,
+                              stacklevel=3)
+        return float(self._stop_omega)
+
+    def stop_torque(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Torque (n,) of the hard stops at ``(q, v)`` [N m or N]; zero inside the limits.
+
+        A joint past a limit by δ > 0 (δ = q − q_max or q_min − q) moving into it at δ̇ feels
+        ``∓ m_i (ω_s² δ + 2 ζ ω_s δ̇)``: a linear spring–damper acting only beyond the limit, with
+        m_i = 1 / (B⁻¹)_ii the joint's apparent inertia at q (rotors included; the other joints
+        free), so every joint's stop rings at ω_s whatever the arm's pose. The damper may pull
+        briefly as the joint leaves (a linear Kelvin–Voigt stop); that makes a 1-DoF bounce the
+        textbook damped half-oscillation: contact for π/ω_d, ω_d = ω_s √(1 − ζ²), exit speed
+        e = exp(−ζπ/√(1 − ζ²)) times the entry speed.
+        """
+        out = np.zeros(self.nv)
+        over = q - self.upper
+        under = self.lower - q
+        if not (over.max() > 0.0 or under.max() > 0.0):
+            return out
+        if self._stop_omega is None:
+            raise SimulationError("hard stops: no stop frequency (give Plant(stop_frequency=...) or run simulate)")
+        w, z = self._stop_omega, self.stop_zeta
+        m = 1.0 / np.diag(pin.computeMinverse(self.model, self.data, q))
+        up, dn = over > 0.0, under > 0.0
+        out[up] = -m[up] * (w * w * over[up] + 2.0 * z * w * v[up])
+        out[dn] = m[dn] * (w * w * under[dn] - 2.0 * z * w * v[dn])
+        return out
+
     def acceleration(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64],
                      tau: NDArray[np.float64]) -> NDArray[np.float64]:
-        """q̈ from ABA with armature, friction and the external wrench."""
+        """q̈ from ABA with armature, friction, the hard stops and the external wrench."""
         if self.has_friction or self.has_coulomb:
             tau = tau - self.friction(v)
+        if self.has_stops:
+            tau = tau + self.stop_torque(q, v)
         if self.has_wrench:
             w = self.wrench(t, q, v)  # leaves the kinematics of (q, v) in data
             return pin.aba(self.model, self.data, q, v, tau, self._joint_forces(w))
@@ -196,7 +304,7 @@ class Plant:
         """``acc(t, q, v, tau)`` for the integrator: :meth:`acceleration` without its branches when the
         plant is plain rigid-body dynamics (or has only viscous friction)."""
         model, data, aba = self.model, self.data, pin.aba
-        if self.has_wrench or self.has_coulomb:
+        if self.has_wrench or self.has_coulomb or self.has_stops:
             return self.acceleration
         if self.has_friction:
             viscous = self.viscous
@@ -216,6 +324,105 @@ class Plant:
         return float(kinetic + potential_energy(self.robot, q, data=self.data))
 
 
+# ----------------------------------------------------------------------------- limits
+
+
+@dataclass(frozen=True)
+class LimitViolations:
+    """Where a run left its joints' ranges or exceeded their velocity limits: arrays of shape (n,).
+
+    A joint is outside its range at a logged sample when ``q_i < lower_i − LIMIT_TOL`` or
+    ``q_i > upper_i + LIMIT_TOL``; over its velocity limit when ``|q̇_i| > velocity_limit_i + LIMIT_TOL``.
+    Times are of the first such sample (NaN: never), excesses the largest distance beyond the limit
+    over the run (0: never) [rad, m, rad/s or m/s]. ``side`` is −1 when the first violation was of
+    the lower limit, +1 of the upper, 0 never. Infinite limits mean none. Only logged samples (every
+    ``dt``) are examined.
+    """
+
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    velocity_limit: NDArray[np.float64]
+    position_time: NDArray[np.float64]
+    position_excess: NDArray[np.float64]
+    side: NDArray[np.int64]
+    velocity_time: NDArray[np.float64]
+    velocity_excess: NDArray[np.float64]
+
+    FIELDS = ("lower", "upper", "velocity_limit", "position_time", "position_excess", "side", "velocity_time",
+              "velocity_excess")
+
+    @classmethod
+    def from_log(cls, t: NDArray[np.float64], Q: NDArray[np.float64], V: NDArray[np.float64],
+                 lower: NDArray[np.float64], upper: NDArray[np.float64],
+                 velocity_limit: NDArray[np.float64]) -> "LimitViolations":
+        """The violations of the logged samples ``t (N,)``, ``Q, V (N, n)``."""
+        n = Q.shape[1]
+        below = np.where(np.isfinite(lower), lower - Q, -np.inf)  # > 0: under the lower limit by that much
+        above = np.where(np.isfinite(upper), Q - upper, -np.inf)
+        fast = np.where(np.isfinite(velocity_limit), np.abs(V) - velocity_limit, -np.inf)
+        pt, pe, side = np.full(n, np.nan), np.zeros(n), np.zeros(n, dtype=np.int64)
+        vt, ve = np.full(n, np.nan), np.zeros(n)
+        for i in range(n):
+            out = (below[:, i] > LIMIT_TOL) | (above[:, i] > LIMIT_TOL)
+            if out.any():
+                k = int(np.argmax(out))
+                pt[i] = t[k]
+                pe[i] = float(max(below[:, i].max(), above[:, i].max()))
+                side[i] = -1 if below[k, i] > LIMIT_TOL else 1
+            over = fast[:, i] > LIMIT_TOL
+            if over.any():
+                vt[i] = t[int(np.argmax(over))]
+                ve[i] = float(fast[:, i].max())
+        return cls(np.asarray(lower, float), np.asarray(upper, float), np.asarray(velocity_limit, float),
+                   pt, pe, side, vt, ve)
+
+    @property
+    def position_joints(self) -> list[int]:
+        """0-based joints that left their range."""
+        return [int(i) for i in np.flatnonzero(self.side != 0)]
+
+    @property
+    def velocity_joints(self) -> list[int]:
+        """0-based joints that exceeded their velocity limit."""
+        return [int(i) for i in np.flatnonzero(np.isfinite(self.velocity_time))]
+
+    def any(self) -> bool:
+        return bool(self.position_joints or self.velocity_joints)
+
+    def metrics(self) -> dict[str, Any]:
+        """The fixed-shape entries :func:`simulate` puts in ``Result.metrics`` (lists of n numbers)."""
+        return {"limit_violation_time": self.position_time.tolist(),
+                "limit_violation_excess": self.position_excess.tolist(),
+                "limit_violation_side": self.side.tolist(),
+                "velocity_violation_time": self.velocity_time.tolist(),
+                "velocity_violation_excess": self.velocity_excess.tolist(),
+                "limit_violations": len(self.position_joints) + len(self.velocity_joints)}
+
+    def messages(self, label: str, joint_types: list[str] | None = None, *, mode: str = "warn") -> list[str]:
+        """One sentence per violated limit, e.g. ``irb1600 'alpha=0.1': joint 6 left its range …``."""
+        n = self.side.size
+        types = joint_types or ["revolute"] * n
+        out = []
+        for i in self.position_joints:
+            u = "m" if types[i] == "prismatic" else "rad"
+            lim = self.lower[i] if self.side[i] < 0 else self.upper[i]
+            which = "lower" if self.side[i] < 0 else "upper"
+            if mode == "stop":
+                out.append(f"{label}: joint {i + 1} hit its {which} hard stop ({lim:.4g} {u}) at t = "
+                           f"{self.position_time[i]:.4g} s, penetrating up to {self.position_excess[i]:.3g} {u}")
+            else:
+                out.append(f"{label}: joint {i + 1} left its range [{self.lower[i]:.4g}, {self.upper[i]:.4g}] {u} "
+                           f"through the {which} limit at t = {self.position_time[i]:.4g} s and went up to "
+                           f"{self.position_excess[i]:.4g} {u} beyond it (the limits are not enforced; "
+                           "Plant(limits='stop') adds hard stops)")
+        for i in self.velocity_joints:
+            u = "m/s" if types[i] == "prismatic" else "rad/s"
+            out.append(f"{label}: joint {i + 1} exceeded its velocity limit {self.velocity_limit[i]:.4g} {u} at "
+                       f"t = {self.velocity_time[i]:.4g} s (max |q̇| = "
+                       f"{self.velocity_limit[i] + self.velocity_excess[i]:.4g} {u}; not enforced)")
+        return out
+
+
 # ----------------------------------------------------------------------------- result
 
 
@@ -227,7 +434,9 @@ class Result:
     ``x`` is the end-effector pose (position [m] + ZYZ angles [rad], continuous branch), ``xd`` its
     rate ``[ṗ; φ̇]``; ``x_ref``/``xd_ref`` the pose reference padded to 6 columns (unreferenced
     columns copy the measured ones, ``x_ref_mask`` tells which are set); ``wrench`` the environment's
-    wrench on the end effector (world axes).
+    wrench on the end effector (world axes). ``violations`` records the joint- and velocity-limit
+    violations (:class:`LimitViolations`, also in ``metrics``); ``metrics`` holds the energy balance
+    and the step check too (see :func:`simulate`).
     """
 
     t: NDArray[np.float64]
@@ -253,6 +462,7 @@ class Result:
     metrics: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
     robot_name: str = ""
+    violations: LimitViolations | None = None
 
     _ARRAYS = ("t", "q", "v", "a", "tau", "q_ref", "v_ref", "a_ref", "x", "xd", "x_ref", "xd_ref",
                "x_ref_mask", "force_ref", "wrench")
@@ -277,6 +487,8 @@ class Result:
                    "robot_name": self.robot_name}
         import json
 
+        if self.violations is not None:
+            arrays.update({f"violations_{k}": getattr(self.violations, k) for k in LimitViolations.FIELDS})
         np.savez_compressed(path, **arrays, **{k: np.array(v) for k, v in scalars.items()},
                             metrics=np.array(json.dumps(self.metrics, default=float)),
                             meta=np.array(json.dumps(self.meta, default=str)))
@@ -290,7 +502,10 @@ class Result:
             arrays = {k: np.array(z[k]) for k in cls._ARRAYS}
             ft = float(z["fail_time"])
             fj = int(z["fail_joint"])
-            return cls(**arrays, ref_kind=str(z["ref_kind"]), status=str(z["status"]), message=str(z["message"]),
+            viol = None
+            if "violations_side" in z.files:
+                viol = LimitViolations(**{k: np.array(z[f"violations_{k}"]) for k in LimitViolations.FIELDS})
+            return cls(**arrays, violations=viol, ref_kind=str(z["ref_kind"]), status=str(z["status"]), message=str(z["message"]),
                        fail_time=None if math.isnan(ft) else ft, fail_joint=None if fj < 0 else fj,
                        metrics=json.loads(str(z["metrics"])), meta=json.loads(str(z["meta"])),
                        robot_name=str(z["robot_name"]))
@@ -402,29 +617,23 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         Guard: the run stops when any ``|q̇_i|`` exceeds it [rad/s or m/s] or a value is not finite.
     log_pose : bool
         Log the end-effector pose and rate (a post-pass; off saves time in benchmarks).
+
+    Returns
+    -------
+    Result
+        Besides the time series, ``violations`` (joint- and velocity-limit violations, also in
+        ``metrics``) and in ``metrics``: ``step_omega`` (the plant's fastest mode at the start
+        [1/s]), ``step_safe`` (the step that mode allows [s]), ``energy_drift`` [J] and
+        ``energy_drift_relative`` (the energy-balance residual, NaN where it is not computed).
+        A violated limit emits a :class:`JointLimitWarning` (unless ``plant.limits == "off"``), a
+        step too large for the plant's fastest mode or an energy drift above
+        :data:`ENERGY_DRIFT_TOL` a :class:`StepSizeWarning`.
     """
     robot = plant.robot
     n = plant.nv
     q = robot.check_q(q0, "q0").copy()
     v = np.zeros(n) if v0 is None else robot.check_v(v0, "v0").copy()
-    for val, label in ((t_final, "t_final"), (dt, "dt")):
-        if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, bool)
-                and math.isfinite(val) and val > 0):
-            raise InputValueError(f"{label}: must be a positive number, got {val!r}")
-    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
-        raise InputValueError(f"substeps: must be a whole number >= 1 (the integration step may not exceed the "
-                              f"control period), got {substeps!r}")
-    if method not in ("rk4", "euler"):
-        raise InputValueError(f"method: expected 'rk4' or 'euler', got {method!r}")
-    ratio = t_final / dt
-    steps = int(round(ratio))
-    if steps < 1 or abs(ratio - steps) > 1e-9 * max(1.0, ratio):
-        raise InputValueError(f"t_final / dt = {t_final!r} / {dt!r} = {ratio:.6g} is not a whole number of control "
-                              "periods; choose t_final as a multiple of dt")
-    if steps * substeps > MAX_STEPS:
-        raise InputValueError(f"t_final / dt = {t_final:g} s / {dt:g} s = {steps} control periods"
-                              + (f" × {substeps} substeps" if substeps > 1 else "")
-                              + f": more than {MAX_STEPS} integration steps (hours of run time); shorten t_final")
+    t_final, dt, substeps, v_max, steps = _check_timing(t_final, dt, substeps, v_max, method)
     ref_fn = _as_reference(reference)
     controller.reset()
 
@@ -438,16 +647,19 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
 
     h = dt / substeps
     hh = 0.5 * h
+    plant.set_step(h, method)  # sizes the hard stops (limits="stop") for this step
     Z = np.zeros((6, n))
     C2, C3, C4, CF = _rk4_tables(h)
     acc = plant._fast_acceleration()
     model, data, aba = plant.model, plant.data, pin.aba
-    direct = method == "rk4" and substeps == 1 and not (plant.has_wrench or plant.has_coulomb or plant.has_friction)
+    direct = method == "rk4" and substeps == 1 and not (plant.has_wrench or plant.has_coulomb or plant.has_friction
+                                                        or plant.has_stops)
     has_wrench = plant.has_wrench
     rk4 = method == "rk4"
     vmax2 = v_max * v_max
     zero6 = np.zeros(6)
     status, message, fail_time, fail_joint = "ok", "", None, None
+    step_check: dict[str, float] = {}
     last = N - 1
     # the hot loop: every numpy call on a 6-vector costs ~0.3-1 µs, so RK4 is written as four 2×6
     # matrix products on the stacked Z = [q, v, a1, a2, a3, a4] (see _rk4_tables) instead of ~23
@@ -471,6 +683,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
             XDR[k], _ = _pad6(ref.xd)
             if ref.force is not None:
                 FR[k], _ = _pad6(ref.force)
+        if k == 0:  # once: is the step small enough for the plant's fastest mode (torque held)?
+            step_check = _check_step_size(acc, q, v, tau, h, method)
         if k == N - 1:
             A[k] = acc(t, q, v, tau)
             tt = float(tau.dot(tau))
@@ -520,8 +734,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
                 bad = int(np.flatnonzero(bad_mask)[0])
                 status, fail_time, fail_joint = "diverged", (k + 1) * dt, bad
                 message = (f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
-                           f"(|q̇| = {abs(v[bad]):.3g} > v_max = {v_max:g}, or not finite); unstable gains or too "
-                           "large a step?")
+                           f"(|q̇| = {abs(v[bad]):.3g} > v_max = {v_max:g}, or not finite); "
+                           + _divergence_cause(robot, Q[: k + 1], t_log[: k + 1], mask if ref_kind == "pose" else None))
                 last = k
                 break
     rows = slice(0, last + 1)
@@ -534,14 +748,179 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     XR = np.where(mask, XR, X)
     XDR = np.where(mask, XDR, XD)
     meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
-            "method": method, "name": name, "t_final": t_final, "joint_types": robot.joint_types}
+            "method": method, "name": name, "t_final": t_final, "joint_types": robot.joint_types,
+            "limits": plant.limits}
     env = plant.environment
     if env is not None and hasattr(env, "rest"):  # a planar surface: where the viewer draws it
         meta["surface_z"] = float(env.rest)
         meta["surface_side"] = str(getattr(env, "side", "below"))
+    violations = LimitViolations.from_log(t_log, Q, V, plant.lower, plant.upper, plant.velocity_limit)
+    stops_engaged = plant.has_stops and bool(violations.position_joints)
+    drift, drift_rel = _energy_balance(plant, t_log, Q, V, TAU, skip=stops_engaged)
+    metrics: dict[str, Any] = {**violations.metrics(), **step_check, "energy_drift": drift,
+                               "energy_drift_relative": drift_rel}
+    label = f"{robot.name} {name!r}" if name else f"{robot.name} ({type(controller).__name__})"
+    _warn_about(label, plant, violations, metrics, h, method)
     return Result(t_log, Q, V, A, TAU, QR, VR, AR, X, XD, XR, XDR, mask, FR, W, ref_kind=ref_kind,
                   status=status, message=message, fail_time=fail_time, fail_joint=fail_joint, meta=meta,
-                  robot_name=robot.name)
+                  metrics=metrics, robot_name=robot.name, violations=violations)
+
+
+def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any, method: Any) -> tuple[float, float, int, float, int]:
+    """Validate the timing arguments of :func:`simulate`; ``(t_final, dt, substeps, v_max, steps)`` as
+    Python floats and ints (numpy integers wrap silently: ``np.int64(2**62) * 5000 == 0`` once let a huge
+    ``substeps`` past the :data:`MAX_STEPS` guard and hung the loop)."""
+    for val, label in ((t_final, "t_final"), (dt, "dt")):
+        if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, (bool, np.bool_))
+                and math.isfinite(val) and val > 0):
+            raise InputValueError(f"{label}: must be a positive number, got {val!r}")
+    if not (isinstance(substeps, (int, np.integer)) and not isinstance(substeps, (bool, np.bool_))
+            and substeps >= 1):
+        raise InputValueError(f"substeps: must be a whole number >= 1 (the integration step may not exceed the "
+                              f"control period), got {substeps!r}")
+    if not (isinstance(v_max, (int, float, np.integer, np.floating)) and not isinstance(v_max, (bool, np.bool_))
+            and v_max > 0):  # NaN fails the comparison; inf is allowed (no speed guard, NaN/inf still stop)
+        raise InputValueError(f"v_max: must be a positive number [rad/s or m/s], got {v_max!r}")
+    if method not in ("rk4", "euler"):
+        raise InputValueError(f"method: expected 'rk4' or 'euler', got {method!r}")
+    substeps = int(substeps)
+    t_final, dt, v_max = float(t_final), float(dt), float(v_max)
+    ratio = t_final / dt
+    if not math.isfinite(ratio) or ratio > 10 * MAX_STEPS:
+        raise InputValueError(f"t_final / dt = {t_final:g} s / {dt:g} s = {ratio:.6g} control periods: more than "
+                              f"{MAX_STEPS} integration steps (hours of run time); shorten t_final")
+    steps = int(round(ratio))
+    if steps < 1 or abs(ratio - steps) > 1e-9 * max(1.0, ratio):
+        raise InputValueError(f"t_final / dt = {t_final!r} / {dt!r} = {ratio:.6g} is not a whole number of control "
+                              "periods; choose t_final as a multiple of dt")
+    if steps * substeps > MAX_STEPS:  # Python ints: no overflow
+        raise InputValueError(f"t_final / dt = {t_final:g} s / {dt:g} s = {steps} control periods"
+                              + (f" × {substeps} substeps" if substeps > 1 else "")
+                              + f": more than {MAX_STEPS} integration steps (hours of run time); shorten t_final")
+    return t_final, dt, substeps, v_max, steps
+
+
+# ----------------------------------------------------------------------- checks of a run
+
+#: the step rule of :mod:`acs.environment` (ω h ≤ 0.2 for RK4, 0.05 for semi-implicit Euler)
+STEP_FRACTION = _env.STEP_FRACTION
+#: relative energy-balance residual above which :func:`simulate` warns (RK4 at 1 ms: ~1e-8)
+ENERGY_DRIFT_TOL = 1e-3
+#: most samples at which the energy is evaluated (evenly spaced, the last included)
+ENERGY_SAMPLES = 2000
+#: cond(J_A) of the task rows above which a diverged task-space run is blamed on a singularity
+SINGULAR_COND = 1e4
+
+
+def fastest_mode(acc: Callable[..., NDArray[np.float64]], q: NDArray[np.float64], v: NDArray[np.float64],
+                 tau: NDArray[np.float64], t: float = 0.0) -> float:
+    """Largest |λ| [1/s] of the plant's dynamics ``(q̇, q̈ = acc(t, q, v, τ))`` linearised at ``(q, v)``
+    with the torque ``τ`` held (central differences): the rate the integrator has to resolve."""
+    n = q.size
+    Aq = np.empty((n, n)); Av = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = eps = 1e-6 * max(1.0, abs(q[j]))
+        Aq[:, j] = (acc(t, q + e, v, tau) - acc(t, q - e, v, tau)) / (2 * eps)
+        e[j] = eps = 1e-6 * max(1.0, abs(v[j]))
+        Av[:, j] = (acc(t, q, v + e, tau) - acc(t, q, v - e, tau)) / (2 * eps)
+    M = np.block([[np.zeros((n, n)), np.eye(n)], [Aq, Av]])
+    if not np.all(np.isfinite(M)):
+        return math.nan
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+
+def _check_step_size(acc: Callable[..., NDArray[np.float64]], q: NDArray[np.float64], v: NDArray[np.float64],
+                     tau: NDArray[np.float64], h: float, method: str) -> dict[str, float]:
+    """``step_omega`` (the fastest mode at the start, 1/s) and ``step_safe`` (STEP_FRACTION[method] / ω, s)."""
+    if not np.all(np.isfinite(tau)):
+        return {"step_omega": math.nan, "step_safe": math.nan}
+    w = fastest_mode(acc, q, v, tau)
+    safe = math.inf if not w > 0 else STEP_FRACTION[method] / w
+    return {"step_omega": w, "step_safe": safe}
+
+
+def _divergence_cause(robot: Robot, Q: NDArray[np.float64], t: NDArray[np.float64],
+                      task_mask: NDArray[np.bool_] | None) -> str:
+    """The likely cause of a divergence, for the message: a singular task Jacobian or the gains/step.
+
+    For a task-space run (``task_mask`` = the referenced rows of x) cond(J_A) of those rows is
+    evaluated over the samples before the failure (the last 200, or the last 10 % of the run if
+    longer, at most 400 evaluations): a law that divides by J_A's smallest singular value blows up
+    within a few periods of passing a singular pose, when the arm has already left it. The worst
+    one above :data:`SINGULAR_COND` is named in the message.
+    """
+    if task_mask is not None and task_mask.any():
+        rows = np.flatnonzero(task_mask)
+        N = len(Q)
+        k0 = max(0, N - max(200, N // 10))
+        best_k, best_c = N - 1, 0.0
+        for k in sorted({*range(k0, N, max(1, (N - k0) // 400)), N - 1}):
+            JA = kin.analytical_jacobian(robot, Q[k], warn=False)[rows]
+            s = np.linalg.svd(JA, compute_uv=False)
+            c = math.inf if not s[-1] > 0 else float(s[0] / s[-1])
+            if c >= best_c:
+                best_k, best_c = k, c
+        if best_c > SINGULAR_COND:
+            names = ", ".join(("x", "y", "z", "φ", "ϑ", "ψ")[i] for i in rows)
+            return (f"the task Jacobian is singular: cond(J_A) = {best_c:.3g} (rows {names}) at t = {t[best_k]:.4f} s, "
+                    f"q = {np.round(Q[best_k], 4).tolist()}; a task-space law inverts J_A, so start and aim away "
+                    "from the singularity")
+    return "unstable gains or too large a step?"
+
+
+def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64], V: NDArray[np.float64],
+                    TAU: NDArray[np.float64], *, skip: bool = False) -> tuple[float, float]:
+    """Residual of the energy balance ``E(t) − E(0) = W_τ(t) − D(t)``: (max |residual| [J], relative).
+
+    ``W_τ = Σ_j τ_j · (q_{j+1} − q_j)`` is the exact work of the held torques (τ is constant over each
+    period); ``D`` the friction loss ``∫ (F_v q̇ + F_c tanh(q̇/ε)) · q̇ dt`` by the trapezoidal rule over
+    the logged samples; E = T + U of :meth:`Plant.energy` at up to :data:`ENERGY_SAMPLES` samples.
+    The relative figure divides by the largest of the run's kinetic energy, potential change, work
+    and loss. A conservative, unforced, unactuated run thus measures the integrator's drift; NaN
+    when an environment or external wrench acts or a hard stop was engaged (their energy is not
+    modelled) or the run has fewer than two samples.
+    """
+    N = Q.shape[0]
+    if skip or plant.has_wrench or N < 2:
+        return math.nan, math.nan
+    if not (np.all(np.isfinite(Q)) and np.all(np.isfinite(V)) and np.all(np.isfinite(TAU))):
+        return math.nan, math.nan
+    work = np.concatenate([[0.0], np.cumsum(np.einsum("ij,ij->i", TAU[:-1], np.diff(Q, axis=0)))])
+    loss = np.zeros(N)
+    if plant.has_friction or plant.has_coulomb:
+        power = np.einsum("ij,ij->i", plant.viscous * V, V)
+        if plant.has_coulomb:
+            power += np.einsum("ij,ij->i", plant.coulomb * np.tanh(V / plant.coulomb_eps), V)
+        loss[1:] = np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))
+    idx = np.unique(np.linspace(0, N - 1, min(N, ENERGY_SAMPLES + 1)).round().astype(int))
+    E = np.array([plant.energy(Q[k], V[k]) for k in idx])
+    U = np.array([plant.energy(Q[k], np.zeros(plant.nv)) for k in idx])
+    resid = E - E[0] - work[idx] + loss[idx]
+    scale = max(float(np.max(E - U)), float(np.max(np.abs(U - U[0]))), float(np.max(np.abs(work[idx]))),
+                float(np.max(loss[idx])))
+    drift = float(np.max(np.abs(resid)))
+    return drift, (drift / scale if scale > 0 else 0.0)
+
+
+def _warn_about(label: str, plant: Plant, violations: LimitViolations, metrics: dict[str, Any], h: float,
+                method: str) -> None:
+    """The warnings of a finished run: one per violated limit, the step size, the energy drift."""
+    if plant.limits != "off":
+        for msg in violations.messages(label, plant.robot.joint_types, mode=plant.limits):
+            warnings.warn(msg, JointLimitWarning, stacklevel=3)
+    w, safe = metrics.get("step_omega", math.nan), metrics.get("step_safe", math.nan)
+    if math.isfinite(w) and h > safe * (1 + 1e-9):
+        warnings.warn(f"{label}: integration step {h:.3g} s is too large for the plant's fastest mode at the start "
+                      f"(|λ| = {w:.4g} 1/s, |λ| h = {w * h:.3g} > {STEP_FRACTION[method]:g} for {method}); use a step "
+                      f"≤ {safe:.3g} s (more substeps{' or method=rk4' if method == 'euler' else ''})",
+                      StepSizeWarning, stacklevel=3)
+    rel = metrics.get("energy_drift_relative", math.nan)
+    if math.isfinite(rel) and rel > ENERGY_DRIFT_TOL:
+        warnings.warn(f"{label}: the energy balance drifted by {metrics['energy_drift']:.4g} J ({100 * rel:.3g} % of the "
+                      f"run's energy scale) with {method} at h = {h:.3g} s: the integrator's error, not physics; use "
+                      + ("method='rk4' or " if method == "euler" else "") + "a smaller step",
+                      StepSizeWarning, stacklevel=3)
 
 
 def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -243,7 +243,8 @@ def test_result_shapes_and_files(irb, tmp_path):
     for name in Result._ARRAYS:
         np.testing.assert_array_equal(getattr(back, name), getattr(res, name), err_msg=name)
     assert (back.status, back.ref_kind, back.robot_name, back.fail_time) == ("ok", "joint", "irb1600", None)
-    assert back.metrics == res.metrics and back.meta["method"] == "rk4"
+    np.testing.assert_equal(back.metrics, res.metrics)  # NaN-aware: the limit metrics hold NaN "never" times
+    assert back.meta["method"] == "rk4"
     # csv: header and values
     path = res.save_csv(tmp_path / "run.csv")
     with path.open() as fh:
