@@ -317,11 +317,16 @@ class Plant:
         v = np.asarray(v, dtype=float)
         # rigid links from a model without armature, rotors ½ Σ armature q̇² explicitly (Pinocchio
         # versions differ on whether computeKineticEnergy includes the armature)
-        kinetic = pin.computeKineticEnergy(self._rigid_model, self._rigid_data, q, v)
-        kinetic += 0.5 * float(np.sum(np.array(self.model.armature) * v * v))
-        from .dynamics import potential_energy  # bodies fixed to the base included
+        kinetic, potential = self._energy_parts(q, v)
+        fixed = self.model.inertias[0]  # bodies merged into the universe (as acs.dynamics.potential_energy)
+        return float(kinetic + potential - fixed.mass * float(np.dot(self.model.gravity.linear, fixed.lever)))
 
-        return float(kinetic + potential_energy(self.robot, q, data=self.data))
+    def _energy_parts(self, q: NDArray[np.float64], v: NDArray[np.float64]) -> tuple[float, float]:
+        """(T, U) [J] without argument checks: links and rotors, and Pinocchio's U of the moving bodies
+        under the plant's own gravity."""
+        kinetic = pin.computeKineticEnergy(self._rigid_model, self._rigid_data, q, v)
+        kinetic += 0.5 * float(np.dot(np.asarray(self.model.armature) * v, v))
+        return float(kinetic), float(pin.computePotentialEnergy(self.model, self.data, q))
 
 
 # ----------------------------------------------------------------------------- limits
@@ -807,7 +812,7 @@ STEP_FRACTION = _env.STEP_FRACTION
 #: relative energy-balance residual above which :func:`simulate` warns (RK4 at 1 ms: ~1e-8)
 ENERGY_DRIFT_TOL = 1e-3
 #: most samples at which the energy is evaluated (evenly spaced, the last included)
-ENERGY_SAMPLES = 2000
+ENERGY_SAMPLES = 1000
 #: cond(J_A) of the task rows above which a diverged task-space run is blamed on a singularity
 SINGULAR_COND = 1e4
 
@@ -894,10 +899,11 @@ def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64]
             power += np.einsum("ij,ij->i", plant.coulomb * np.tanh(V / plant.coulomb_eps), V)
         loss[1:] = np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))
     idx = np.unique(np.linspace(0, N - 1, min(N, ENERGY_SAMPLES + 1)).round().astype(int))
-    E = np.array([plant.energy(Q[k], V[k]) for k in idx])
-    U = np.array([plant.energy(Q[k], np.zeros(plant.nv)) for k in idx])
+    TU = np.array([plant._energy_parts(Q[k], V[k]) for k in idx])
+    T, U = TU[:, 0], TU[:, 1]
+    E = T + U
     resid = E - E[0] - work[idx] + loss[idx]
-    scale = max(float(np.max(E - U)), float(np.max(np.abs(U - U[0]))), float(np.max(np.abs(work[idx]))),
+    scale = max(float(np.max(T)), float(np.max(np.abs(U - U[0]))), float(np.max(np.abs(work[idx]))),
                 float(np.max(loss[idx])))
     drift = float(np.max(np.abs(resid)))
     return drift, (drift / scale if scale > 0 else 0.0)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -16,7 +17,7 @@ from acs.control.base import PoseReference, Reference, State
 from acs.errors import InputValueError
 from acs.robot import load
 from acs.robots.link1 import F_VISCOUS, G_GRAVITY, I_JOINT
-from acs.sim import MotorModel, Plant, Result, simulate
+from acs.sim import JointLimitWarning, LimitViolations, MotorModel, Plant, Result, StepSizeWarning, simulate
 
 Q0 = np.array([0.3, 0.5, -0.4, 0.8, 0.6, -0.2])
 V0 = np.array([0.5, -0.3, 0.4, 1.0, -0.8, 0.6])
@@ -395,3 +396,268 @@ def test_direct_and_general_paths_agree(irb):
                        v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.01, log_pose=False)
     np.testing.assert_allclose(fast.q, general.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.a, general.a, rtol=0, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- issue 9 §5: the step-count guard
+
+
+@pytest.mark.parametrize("substeps", [np.int64(2**62), np.int32(2**31 - 1), np.int64(2**40), 2**62])
+def test_huge_numpy_substeps_are_refused_not_run(irb, substeps):
+    """np.int64(2**62) × 5000 periods wraps to 0 in numpy and once passed the MAX_STEPS guard (the run
+    then hung): the guard is computed in Python ints. A SIGALRM makes a regression fail instead of hang."""
+    import signal
+
+    def _hang(signum, frame):
+        raise TimeoutError("simulate did not refuse the step count within 20 s")
+
+    old = signal.signal(signal.SIGALRM, _hang)
+    signal.alarm(20)
+    try:
+        with pytest.raises(InputValueError, match=r"more than 1000000 integration steps"):
+            simulate(Plant(irb), Zero(6), q0=Q0, reference=_rest(Q0), t_final=5.0, dt=1e-3, substeps=substeps)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(substeps=True), "substeps"), (dict(v_max=float("nan")), "v_max"), (dict(v_max=-1.0), "v_max"),
+    (dict(t_final=1e300, dt=1e-300), "integration steps"), (dict(dt=np.float64(np.inf)), "dt")])
+def test_more_bad_timing_arguments(irb, kwargs, match):
+    args = dict(q0=Q0, reference=_rest(Q0), t_final=0.1, dt=0.01)
+    args.update(kwargs)
+    with pytest.raises(InputValueError, match=match):
+        simulate(Plant(irb), Zero(6), **args)
+
+
+# ----------------------------------------------------------------------------- issue 8 §7: joint limits
+
+
+def _link1_free(limits: str = "warn", **plant_kw):
+    """link1 without gravity and friction: τ = 0 gives q(t) = q0 + v0 t exactly (until a stop)."""
+    robot = load("link1")
+    plant = Plant(robot, joint_friction=False, limits=limits, **plant_kw)
+    plant.model.gravity = pin.Motion.Zero()  # the plant's own copy: the loaded robot keeps its gravity
+    return plant
+
+
+def test_limit_violations_are_recorded_with_first_time_and_excess():
+    """q = q0 + v0 t crosses q_max = 4π at t* = (q_max − q0)/v0: the first sample beyond is ⌈t*/dt⌉ dt, the
+    excess q0 + v0 T − q_max; v0 = 25 rad/s > the 20 rad/s limit from t = 0 by 5 rad/s."""
+    plant = _link1_free()
+    up = 4 * math.pi
+    q0, v0, dt, T = up - 0.3137, 25.0, 1e-3, 0.05
+    assert plant.upper[0] == pytest.approx(up, rel=1e-12) and plant.velocity_limit[0] == 20.0
+    with pytest.warns(JointLimitWarning) as caught:
+        res = simulate(plant, Zero(1), q0=[q0], v0=[v0], reference=_rest([q0]), t_final=T, dt=dt, name="spin")
+    np.testing.assert_allclose(res.q[:, 0], q0 + v0 * res.t, rtol=0, atol=1e-12)  # free motion, exactly
+    viol = res.violations
+    t_star = (up - q0) / v0
+    assert viol.position_time[0] == pytest.approx(math.ceil(t_star / dt - 1e-9) * dt, abs=1e-12)
+    assert viol.position_excess[0] == pytest.approx(q0 + v0 * T - up, abs=1e-9)
+    assert viol.side.tolist() == [1]
+    assert viol.velocity_time[0] == 0.0 and viol.velocity_excess[0] == pytest.approx(5.0, abs=1e-9)
+    # the same, fixed-shape, in the metrics
+    assert res.metrics["limit_violation_time"] == [viol.position_time[0]]
+    assert res.metrics["velocity_violation_excess"] == [pytest.approx(5.0, abs=1e-9)]
+    assert res.metrics["limit_violations"] == 2
+    texts = [str(w.message) for w in caught if w.category is JointLimitWarning]
+    assert len(texts) == 2
+    assert texts[0].startswith("link1 'spin': joint 1 left its range [-12.57, 12.57] rad through the upper limit "
+                               f"at t = {viol.position_time[0]:.4g} s")
+    assert "exceeded its velocity limit 20 rad/s at t = 0 s (max |q̇| = 25 rad/s" in texts[1]
+
+
+def test_no_violation_gives_nan_times_and_no_warning(irb):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", JointLimitWarning)
+        res = simulate(Plant(irb), Recorder(6, 1.0), q0=Q0, reference=_rest(Q0), t_final=0.05, dt=0.01)
+    assert np.isnan(res.violations.position_time).all() and (res.violations.position_excess == 0).all()
+    assert not res.violations.any() and res.metrics["limit_violations"] == 0
+    assert len(res.metrics["limit_violation_time"]) == 6  # fixed shape: one entry per joint
+
+
+def test_limits_off_records_without_warning():
+    plant = _link1_free("off")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", JointLimitWarning)
+        res = simulate(plant, Zero(1), q0=[4 * math.pi - 0.01], v0=[1.0], reference=_rest([0.0]), t_final=0.05, dt=1e-3)
+    assert res.violations.position_joints == [0] and res.meta["limits"] == "off"
+
+
+def test_bad_limit_arguments(irb):
+    for kw, match in ((dict(limits="clamp"), "limits"), (dict(stop_restitution=0.0), "stop_restitution"),
+                      (dict(stop_restitution=1.5), "stop_restitution"), (dict(stop_frequency=-1.0), "stop_frequency")):
+        with pytest.raises(InputValueError, match=match):
+            Plant(irb, **kw)
+
+
+def _bounce(plant, dt, v0=2.0, gap=0.10137):
+    """A free link1 moving at v0 towards its upper stop from `gap` below it: entry time, contact time, exit ratio."""
+    up = plant.upper[0]
+    res = simulate(plant, Zero(1), q0=[up - gap], v0=[v0], reference=_rest([0.0]), t_final=0.2, dt=dt)
+    d, t = res.q[:, 0] - up, res.t
+    inside = np.flatnonzero(d > 0)
+    i, j = inside[0], inside[-1]
+    assert np.all(d[i:j + 1] > 0)  # one contact
+    t_in = t[i - 1] + (t[i] - t[i - 1]) * -d[i - 1] / (d[i] - d[i - 1])  # zero crossings, linear interpolation
+    t_out = t[j] + (t[j + 1] - t[j]) * d[j] / (d[j] - d[j + 1])
+    return res, t_in, t_out - t_in, -res.v[-1, 0] / v0
+
+
+@pytest.mark.parametrize("e", [0.3, 0.8, 1.0])
+def test_hard_stop_bounce_is_the_damped_half_oscillation(e):
+    """limits="stop": m δ̈ + 2ζω m δ̇ + ω² m δ = 0 while δ > 0, so the contact lasts π/ω_d (ω_d = ω√(1−ζ²)) and the
+    joint leaves at e = exp(−ζπ/√(1−ζ²)) times its entry speed. Default stop (ω_s h = 0.1 at dt = 1 ms):
+    the duration agrees to 1e-5, the restitution — first order in h, the damper switches on and off inside
+    a step — to 2.5 %; with ω_s = 100 rad/s and h = 0.125 ms (ω_s h = 0.0125) to 0.5 %."""
+    plant = _link1_free("stop", stop_restitution=e)
+    with pytest.warns(JointLimitWarning, match=r"joint 1 hit its upper hard stop \(12\.57 rad\)"):
+        res, t_in, t_c, ratio = _bounce(plant, 1e-3)
+    w, z = plant._stop_omega, plant.stop_zeta
+    assert w == pytest.approx(0.1 / 1e-3) and plant.stop_restitution == e
+    assert math.exp(-z * math.pi / math.sqrt(1 - z * z)) == pytest.approx(e, rel=1e-12)  # ζ from e
+    wd = w * math.sqrt(1 - z * z)
+    assert t_in == pytest.approx(0.10137 / 2.0, abs=1e-9)
+    assert t_c == pytest.approx(math.pi / wd, rel=1e-4)
+    assert ratio == pytest.approx(e, rel=0.025)
+    # penetration: δ_max = v0/ω_d · exp(−ζω t_p) sin(ω_d t_p) at t_p = atan(√(1−ζ²)/ζ)/ω_d, sampled at dt
+    tp = math.atan2(math.sqrt(1 - z * z), z) / wd
+    assert res.violations.position_excess[0] == pytest.approx(2.0 / wd * math.exp(-z * w * tp) * math.sin(wd * tp),
+                                                              rel=0.03)
+    fine = _link1_free("stop", stop_restitution=e, stop_frequency=100.0)
+    with pytest.warns(JointLimitWarning):
+        _, _, t_c, ratio = _bounce(fine, 1.25e-4)
+    assert t_c == pytest.approx(math.pi / (100.0 * math.sqrt(1 - z * z)), rel=1e-5)
+    assert ratio == pytest.approx(e, rel=5e-3)
+
+
+def test_hard_stop_on_the_lower_limit_and_a_too_stiff_stop_is_warned():
+    plant = _link1_free("stop", stop_frequency=1e4)  # ω_s h = 10 at 1 ms: unresolvable
+    with pytest.warns(StepSizeWarning, match=r"hard stops: stop_frequency = 10000 rad/s .* use a step ≤ 1e-05 s"):
+        simulate(plant, Zero(1), q0=[0.0], reference=_rest([0.0]), t_final=0.01, dt=1e-3)
+    plant = _link1_free("stop")
+    low = plant.lower[0]
+    with pytest.warns(JointLimitWarning, match="lower hard stop"):
+        res = simulate(plant, Zero(1), q0=[low + 0.05], v0=[-1.0], reference=_rest([0.0]), t_final=0.2, dt=1e-3)
+    assert res.violations.side.tolist() == [-1] and res.v[-1, 0] == pytest.approx(0.3, rel=0.025)
+
+
+def test_hard_stops_hold_the_irb1600_falling_through_its_limits(irb):
+    """τ = 0 from Q0, V0: without stops the arm falls far through J2/J3's limits; with them every joint
+    stays within a small penetration (the stop rings at ω_s = 100 rad/s at 1 ms) and the joints are
+    named in the warnings."""
+    with pytest.warns(JointLimitWarning):
+        free = simulate(Plant(irb, joint_friction=False), Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=3.0,
+                        dt=1e-3, log_pose=False)
+    assert free.violations.position_excess.max() > 0.5
+    with pytest.warns(JointLimitWarning, match="hard stop") as caught:
+        held = simulate(Plant(irb, joint_friction=False, limits="stop"), Zero(6), q0=Q0, v0=V0, reference=_rest(Q0),
+                        t_final=3.0, dt=1e-3, log_pose=False)
+    assert held.status == "ok"
+    assert held.violations.position_joints  # it does hit stops
+    # an undamped spring m ω_s² stopping a joint that arrives at speed v penetrates v/ω_s; damping and the
+    # other joints' coupling make it less (measured ≤ 0.051 rad, J5 arriving at up to 19 rad/s)
+    w = 0.1 / 1e-3
+    pen = held.violations.position_excess
+    assert np.all(pen <= np.abs(held.v).max(axis=0) / w) and pen.max() < 0.1
+    lo, hi = irb.lower, irb.upper
+    assert np.all(held.q >= lo - pen) and np.all(held.q <= hi + pen)
+    hit = sorted(int(str(w.message).split("joint ")[1].split()[0]) for w in caught if "hard stop" in str(w.message))
+    assert hit == [i + 1 for i in held.violations.position_joints]
+    assert np.isnan(held.metrics["energy_drift"])  # the stops' energy is not in the balance
+
+
+def test_result_violations_survive_npz(tmp_path):
+    plant = _link1_free()
+    with pytest.warns(JointLimitWarning):
+        res = simulate(plant, Zero(1), q0=[4 * math.pi - 0.01], v0=[1.0], reference=_rest([0.0]), t_final=0.05, dt=1e-3)
+    back = Result.load_npz(res.save_npz(tmp_path / "r.npz"))
+    for k in LimitViolations.FIELDS:
+        np.testing.assert_array_equal(getattr(back.violations, k), getattr(res.violations, k), err_msg=k)
+
+
+# ----------------------------------------------------------------------------- issue 9 §11: energy and step size
+
+
+def test_energy_drift_metric_equals_an_independent_balance(irb):
+    """τ = 0, no friction: the recorded drift is max |E − E0| / max(T, |U − U0|) computed here from Pinocchio's
+    energies at every sample (1001 ≤ ENERGY_SAMPLES + 1, so the simulator uses every sample too)."""
+    plant = Plant(irb, joint_friction=False, limits="off")
+    for method, dt, lo, hi in (("rk4", 1e-3, 1e-10, 1e-7), ("euler", 1e-3, 1e-3, 5e-2)):
+        res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=1.0, dt=dt, method=method,
+                       log_pose=False)
+        T = np.array([pin.computeKineticEnergy(irb.model, irb.model.createData(), q, v) for q, v in zip(res.q, res.v)])
+        U = np.array([dyn.potential_energy(irb, q) for q in res.q])
+        E = T + U
+        own = np.abs(E - E[0]).max() / max(T.max(), np.abs(U - U[0]).max())
+        assert res.metrics["energy_drift"] == pytest.approx(np.abs(E - E[0]).max(), rel=1e-6)
+        assert res.metrics["energy_drift_relative"] == pytest.approx(own, rel=1e-6)
+        assert lo < own < hi, (method, own)
+
+
+def test_energy_balance_counts_the_work_of_the_held_torque_and_friction(irb):
+    """With random held torques the balance E − E0 = Σ τ_k·Δq_k is exact for the true solution, so RK4's
+    residual stays at integrator level (< 1e-6); leaving the work out would make it O(1). link1 with its
+    viscous F = 10 under gravity: the trapezoidal friction loss closes the balance to < 1e-4."""
+    res = simulate(Plant(irb, joint_friction=False, limits="off"), Recorder(6, 5.0), q0=Q0, reference=_rest(Q0),
+                   t_final=1.0, dt=1e-3, log_pose=False)
+    assert res.metrics["energy_drift_relative"] < 1e-6
+    E = np.array([dyn.kinetic_energy(irb, q, v) + dyn.potential_energy(irb, q) for q, v in zip(res.q, res.v)])
+    assert np.abs(E - E[0]).max() / res.metrics["energy_drift"] > 1e4  # the torques did real work
+    link1 = load("link1")
+    res = simulate(Plant(link1, limits="off"), Zero(1), q0=[0.5], reference=_rest([0.0]), t_final=5.0, dt=1e-3)
+    assert res.metrics["energy_drift_relative"] < 1e-4
+
+
+def test_euler_drift_and_a_too_large_step_are_warned(irb):
+    plant = Plant(irb, joint_friction=False, limits="off")
+    with pytest.warns(StepSizeWarning, match=r"energy balance drifted by .* with euler at h = 0.001 s"):
+        res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=5.0, dt=1e-3, method="euler",
+                       log_pose=False)
+    assert res.status == "ok" and res.metrics["energy_drift_relative"] > 1e-2  # measured 2.1e-2
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StepSizeWarning)
+        res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=5.0, dt=1e-3, log_pose=False)
+    assert res.metrics["energy_drift_relative"] < 1e-6
+    w = res.metrics["step_omega"]
+    with pytest.warns(StepSizeWarning, match=rf"integration step 0.1 s is too large .* use a step ≤ {0.2 / w:.3g} s"):
+        simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.3, dt=0.1, log_pose=False)
+
+
+@pytest.mark.parametrize("q0, friction", [(math.pi, False), (math.pi, True), (0.0, True), (1.0, False)])
+def test_fastest_mode_is_link1s_linearised_pendulum(q0, friction):
+    """I q̈ + F q̇ + G sin q = 0 linearised at q0: λ² + (F/I) λ + (G/I) cos q0 = 0; step_omega = max |λ|."""
+    link1 = load("link1")
+    res = simulate(Plant(link1, joint_friction=friction, limits="off"), Zero(1), q0=[q0], reference=_rest([q0]),
+                   t_final=0.01, dt=1e-3)
+    lam = np.roots([1.0, (F_VISCOUS if friction else 0.0) / I_JOINT, G_GRAVITY / I_JOINT * math.cos(q0)])
+    assert res.metrics["step_omega"] == pytest.approx(np.abs(lam).max(), rel=1e-6)
+    assert res.metrics["step_safe"] == pytest.approx(0.2 / np.abs(lam).max(), rel=1e-6)
+
+
+def test_divergence_at_a_singular_pose_names_the_singularity():
+    """Task-space inverse dynamics started at the RRR's stretched-out pose (J_p rank 2): the run blows up
+    a few periods later, away from the pose; the message names cond(J_A) at the singular sample."""
+    from acs.control.task import OperationalSpaceInverseDynamics
+
+    rrr = load("rrr")
+    q0 = np.zeros(3)
+    s = np.linalg.svd(kin.analytical_jacobian(rrr, q0, warn=False)[:3], compute_uv=False)
+    assert s[-1] < 1e-12 * s[0]  # independent: the pose is singular
+    x_d = kin.fk(rrr, q0)[:3, 3] + np.array([-0.05, 0.02, -0.03])
+    ctl = OperationalSpaceInverseDynamics(rrr, 100.0, 20.0, task="position")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        res = simulate(Plant(rrr), ctl, q0=q0, reference=PoseReference(x_d, np.zeros(3), np.zeros(3)),
+                       t_final=1.0, dt=1e-3)
+    assert res.status == "diverged"
+    assert "the task Jacobian is singular: cond(J_A) = " in res.message
+    assert "(rows x, y, z) at t = 0.0000 s, q = [0.0, 0.0, 0.0]" in res.message
+    assert "unstable gains" not in res.message
+    # a joint-space divergence keeps the old hint
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        bad = simulate(Plant(rrr), PDGain(-500.0, 0.0), q0=[0.1, 0.2, 0.3], reference=_rest([0.1, 0.2, 0.5]),
+                       t_final=5.0, dt=1e-3)
+    assert bad.status == "diverged" and "unstable gains or too large a step?" in bad.message
