@@ -94,7 +94,13 @@ def _run_experiment(args: argparse.Namespace) -> int:
                                     out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                     quick=args.quick, animate=args.animate, live=args.live,
                                     plots=not args.no_plots, extra=extra)
-    out = exp.run(robot, opts)
+    with warnings.catch_warnings(record=True) as caught:  # e.g. acs.sim's joint-limit and step-size warnings
+        warnings.simplefilter("always")
+        out = exp.run(robot, opts)
+    for msg in dict.fromkeys(str(w.message) for w in caught):  # printed once each, and kept for --json
+        if msg not in out.warnings:
+            out.warnings.append(msg)
+        print(f"warning: {msg}", file=sys.stderr)
     if args.q is not None and not opts.q_was_read:
         warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored")
     scenes = _animations(out, opts) if (args.animate or args.live) else {}

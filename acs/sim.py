@@ -7,7 +7,14 @@ environment such as :class:`acs.environment.PlanarSurface`, or a function of tim
 
 ``simulate`` calls the controller once per control period ``dt`` and holds its torque
 (zero-order hold) while the plant takes ``substeps`` integration steps of ``dt / substeps``
-with classical RK4 or semi-implicit Euler. A guard stops the run on NaN/inf or ``|q̇| > v_max``.
+with classical RK4 or semi-implicit Euler. A guard stops the run on NaN/inf or ``|q̇| > v_max``
+(naming a singular task Jacobian when that is the cause).
+
+The joint limits are known to the plant: every result records where a joint left its range or
+exceeded its velocity limit (:class:`LimitViolations`, warned as :class:`JointLimitWarning`), and
+``Plant(limits="stop")`` adds spring–damper hard stops. Every result also carries the residual of
+its energy balance and the plant's fastest mode against the step (:class:`StepSizeWarning`), so a
+run that is "ok" but inaccurate says so.
 """
 from __future__ import annotations
 
@@ -200,7 +207,7 @@ class Plant:
         self.limits = limits
         self.stop_restitution = e
         #: damping ratio ζ of the stops from the restitution: e = exp(−ζπ/√(1−ζ²))
-        self.stop_zeta = -math.log(e) / math.sqrt(math.pi**2 + math.log(e) ** 2)
+        self.stop_zeta = abs(math.log(e)) / math.sqrt(math.pi**2 + math.log(e) ** 2)
         self.stop_frequency = stop_frequency
         self._stop_omega = stop_frequency
         self.has_stops = limits == "stop" and bool(np.any(np.isfinite(self.lower) | np.isfinite(self.upper)))
