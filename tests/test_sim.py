@@ -661,3 +661,36 @@ def test_divergence_at_a_singular_pose_names_the_singularity():
         bad = simulate(Plant(rrr), PDGain(-500.0, 0.0), q0=[0.1, 0.2, 0.3], reference=_rest([0.1, 0.2, 0.5]),
                        t_final=5.0, dt=1e-3)
     assert bad.status == "diverged" and "unstable gains or too large a step?" in bad.message
+
+
+def test_seed002_c_free_wrist_through_its_limits_is_warned_by_the_cli(tmp_path, capsys):
+    """Seed 002 (c): the task-space run leaves the wrist free and it turns through its limits. The
+    experiment's results record it, and `acs … --json` lists one warning per violated joint whose time
+    is the first logged sample outside the range (computed here from the result's own q)."""
+    import json
+
+    from acs import cli, experiments
+    from acs.experiments import Options
+
+    exp = experiments.get("seed002_motor_damping")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        out = exp.run("irb1600", Options(quick=True, plots=False, out_dir=tmp_path,
+                                         extra={"alphas": [0.1], "t_final": 0.5}))
+    runs = [r for r in out.results.values() if isinstance(r, Result)]
+    assert runs and any(r.violations.position_joints for r in runs)
+    irb = load("irb1600")
+    expected = []
+    for r in runs:
+        for i in r.violations.position_joints:
+            outside = np.flatnonzero((r.q[:, i] < irb.lower[i] - 1e-6) | (r.q[:, i] > irb.upper[i] + 1e-6))
+            expected.append((i + 1, r.t[outside[0]]))
+    assert (5, pytest.approx(0.128, abs=1e-9)) in expected  # J5 starts 0.07 rad above its −115° limit
+    code = cli.main(["seed002_motor_damping", "--quick", "--no-plots", "--json", "--alphas", "0.1", "--t-final", "0.5",
+                     "--out", str(tmp_path / "cli")])
+    captured = capsys.readouterr()
+    assert code == 0
+    listed = json.loads(captured.out)["warnings"]
+    for joint, t in expected:
+        assert any(f"joint {joint} left its range" in w and f"at t = {t:.4g} s" in w for w in listed), (joint, listed)
+        assert f"joint {joint} left its range" in captured.err  # and printed as a warning line
