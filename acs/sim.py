@@ -828,7 +828,11 @@ def fastest_mode(acc: Callable[..., NDArray[np.float64]], q: NDArray[np.float64]
                  tau: NDArray[np.float64], t: float = 0.0) -> float:
     """Largest |λ| [1/s] of the plant's dynamics ``(q̇, q̈ = acc(t, q, v, τ))`` linearised at ``(q, v)``
     with the torque ``τ`` held (central differences): the rate the integrator has to resolve."""
+    if not callable(acc):
+        raise InputValueError(f"acc: expected a function acc(t, q, v, tau) -> q̈, got {type(acc).__name__}")
+    q = as_vector(q, np.size(q), "q")
     n = q.size
+    v, tau = as_vector(v, n, "v"), as_vector(tau, n, "tau")
     Aq = np.empty((n, n)); Av = np.empty((n, n))
     for j in range(n):
         e = np.zeros(n)
