@@ -1,0 +1,736 @@
+"""Linearization of a plant and a controller about an equilibrium (or a trajectory point), as
+python-control systems.
+
+The plant of :mod:`acs.sim` is ``q̈ = f(q, q̇, τ)`` (ABA with the motors' armature, viscous and
+smoothed Coulomb friction, an external wrench). About a point ``(q*, q̇*, τ*)`` its deviation
+``x = (q̃, q̇̃) = (q − q*, q̇ − q̇*)`` obeys::
+
+    ẋ = A_p x + B_p τ̃,   A_p = [[0, I], [∂f/∂q, ∂f/∂q̇]],   B_p = [[0], [∂f/∂τ]] = [[0], [B(q*)⁻¹]]
+
+with ∂f/∂q, ∂f/∂q̇ and B⁻¹ from Pinocchio's analytical derivatives (``computeABADerivatives``; the
+friction's derivative added by hand; a plant with an external wrench or an environment is
+differentiated by central differences of :meth:`acs.sim.Plant.acceleration`, the contact's
+state entering through ``(q, q̇)``). A controller ``τ = κ(t, q, q̇, r)`` is linearized the same way,
+``τ̃ = K_q q̃ + K_v q̇̃ + K_r r̃`` with ``r`` the reference position (``q_d`` of a joint
+:class:`~acs.control.base.Reference`, the task rows of ``x_d`` of a
+:class:`~acs.control.base.PoseReference`): analytically for the joint-space laws (PD, PD + g,
+independent joint control, inverse dynamics, from ``computeRNEADerivatives`` and
+``computeGeneralizedGravityDerivatives``) and for the task-space laws at rest at their set point;
+by central differences of the controller callable otherwise (:func:`controller_jacobians`).
+
+The closed loops:
+
+* continuous: ``ẋ = (A_p + B_p K_x) x + B_p K_r r̃ + B_p w`` (``w`` a torque disturbance);
+* discrete, as :func:`acs.sim.simulate` runs it — the controller samples ``x_k`` every ``dt`` and
+  its torque is held (zero-order hold): the plant is discretized with ``c2d(·, dt, "zoh")``,
+  ``x_{k+1} = Φ x_k + Γ τ_k``, and the loop is closed in discrete time,
+  ``x_{k+1} = (Φ + Γ K_x) x_k + Γ K_r r̃_k + Γ w_k``.
+
+Every system is a :class:`control.StateSpace` with named states (``dq1…``, ``dv1…``), inputs
+(``tau1…`` / ``r1…``, ``w1…``) and outputs (``q1…``, and the task rows ``x, y, z, phi, …`` for a
+task-space law). :func:`modes` gives ωn, ζ and the 2 % settling time of each pole;
+:func:`is_stable` and :func:`stability_boundary` are what a parameter sweep calls.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .control.base import PoseReference, Reference, State
+from .errors import AcsError, InputValueError
+
+__all__ = [
+    "LinearizationError", "Linearization", "Mode", "plant_jacobians", "plant_jacobians_fd", "holding_torque",
+    "open_loop", "controller_jacobians", "controller_jacobians_fd", "linearize", "modes", "settling_time",
+    "is_stable", "stability_boundary", "joint_loops", "JointLoop", "SETTLING_BAND",
+]
+
+#: the settling band of :func:`settling_time` and :func:`modes` (2 %)
+SETTLING_BAND = 0.02
+#: relative step of the central differences (scaled by max(1, |x|))
+FD_STEP = 1e-6
+
+
+class LinearizationError(AcsError, ValueError):
+    """A system that cannot be linearized as asked (internal controller state, nq ≠ nv, …)."""
+
+
+def _control():
+    import control  # imported lazily: only the linear analysis needs python-control
+
+    return control
+
+
+def _sym(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Pinocchio fills the upper triangle of B(q): the full symmetric matrix."""
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def _check_point(plant: Any, q: ArrayLike, v: ArrayLike | None) -> tuple[NDArray, NDArray]:
+    if plant.model.nq != plant.model.nv:
+        raise LinearizationError(f"{plant.robot.name}: nq = {plant.model.nq} ≠ nv = {plant.model.nv} (a continuous or "
+                                 "free-flyer joint); acs.linear handles arms with one coordinate per joint")
+    q = plant.robot.check_q(q, "q")
+    v = np.zeros(plant.nv) if v is None else plant.robot.check_v(v, "v")
+    return np.array(q, dtype=float), np.array(v, dtype=float)
+
+
+# ----------------------------------------------------------------------------------- plant
+
+
+def holding_torque(plant: Any, q: ArrayLike, v: ArrayLike | None = None, *, t: float = 0.0) -> NDArray[np.float64]:
+    """The torque τ* with ``f(q, q̇, τ*) = 0`` (gravity, friction, the wrench held) [N m].
+
+    ``f`` is affine in τ, ``f(τ) = f(0) + B⁻¹ τ``, so ``τ* = −B(q) f(q, q̇, 0)``.
+    """
+    q, v = _check_point(plant, q, v)
+    a0 = plant.acceleration(t, q, v, np.zeros(plant.nv))
+    M = _sym(pin.crba(plant.model, plant.data, q))
+    return -M @ a0
+
+
+def plant_jacobians(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike | None = None, *,
+                    t: float = 0.0) -> tuple[NDArray, NDArray, NDArray]:
+    """``(∂f/∂q, ∂f/∂q̇, ∂f/∂τ)`` (each n×n) of the plant's ``q̈ = f(q, q̇, τ)``.
+
+    Analytical (``pin.computeABADerivatives`` on the plant's model, armature included; the
+    friction's ``∂τ_f/∂q̇ = diag(b + c/ε sech²(q̇/ε))`` added) unless the plant has an external
+    wrench or an environment: then central differences of ``plant.acceleration``
+    (:func:`plant_jacobians_fd`).
+
+    Parameters
+    ----------
+    plant : acs.sim.Plant
+    q, v : (n,)
+        Configuration [rad, m] and velocity [rad/s, m/s] (default zero).
+    tau : (n,), optional
+        Applied torque [N m] (default the holding torque at (q, v)).
+    """
+    q, v = _check_point(plant, q, v)
+    tau = holding_torque(plant, q, v, t=t) if tau is None else np.asarray(tau, dtype=float)
+    if plant.has_wrench:
+        return plant_jacobians_fd(plant, q, v, tau, t=t)
+    n = plant.nv
+    tau_eff = tau - plant.friction(v) if (plant.has_friction or plant.has_coulomb) else tau
+    dq, dv, Minv = pin.computeABADerivatives(plant.model, plant.data, q, v, tau_eff)
+    dq, dv, Minv = np.array(dq), np.array(dv), _sym(np.array(Minv))
+    dfric = np.array(plant.viscous, dtype=float).copy() if plant.has_friction else np.zeros(n)
+    if plant.has_coulomb:
+        dfric = dfric + plant.coulomb / plant.coulomb_eps / np.cosh(v / plant.coulomb_eps) ** 2
+    if np.any(dfric):
+        dv = dv - Minv * dfric[None, :]
+    return dq, dv, Minv
+
+
+def plant_jacobians_fd(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike | None = None, *,
+                       t: float = 0.0, h: float = FD_STEP) -> tuple[NDArray, NDArray, NDArray]:
+    """The same Jacobians as :func:`plant_jacobians` by central differences of ``plant.acceleration``."""
+    q, v = _check_point(plant, q, v)
+    tau = holding_torque(plant, q, v, t=t) if tau is None else np.asarray(tau, dtype=float)
+    n = plant.nv
+    f = lambda qq, vv, tt: np.array(plant.acceleration(t, qq, vv, tt))  # noqa: E731
+    out = []
+    for which in range(3):
+        J = np.empty((n, n))
+        for j in range(n):
+            base = (q, v, tau)[which]
+            step = h * max(1.0, abs(base[j])) if which < 2 else h * max(1.0, float(np.max(np.abs(tau))))
+            d = np.zeros(n)
+            d[j] = step
+            args_p = [q, v, tau]
+            args_m = [q, v, tau]
+            args_p[which] = base + d
+            args_m[which] = base - d
+            J[:, j] = (f(*args_p) - f(*args_m)) / (2 * step)
+        out.append(J)
+    return out[0], out[1], out[2]
+
+
+def _names(prefix: str, k: int) -> list[str]:
+    return [f"{prefix}{i + 1}" for i in range(k)]
+
+
+def open_loop(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike | None = None, *,
+              t: float = 0.0, dt: float | None = None):
+    """The plant linearized at ``(q, q̇, τ)`` (τ default: the holding torque), as a ``StateSpace``.
+
+    States ``dq1…dqn, dv1…dvn`` (deviations [rad, m, rad/s, m/s]), inputs ``tau1…`` (torque
+    deviation [N m]), outputs ``q1…`` (position deviation). With ``dt`` the ZOH discretization
+    at that period [s] (what a sampled controller of period dt sees).
+    """
+    ct = _control()
+    dq, dv, Minv = plant_jacobians(plant, q, v, tau, t=t)
+    n = plant.nv
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [dq, dv]])
+    B = np.vstack([np.zeros((n, n)), Minv])
+    C = np.hstack([np.eye(n), np.zeros((n, n))])
+    sys = ct.ss(A, B, C, np.zeros((n, n)), states=_names("dq", n) + _names("dv", n), inputs=_names("tau", n),
+                outputs=_names("q", n), name=f"{plant.robot.name} plant")
+    if dt is not None:
+        sys = ct.c2d(sys, _check_dt(dt), "zoh")
+    return sys
+
+
+def _check_dt(dt: Any) -> float:
+    if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
+        raise InputValueError(f"dt: must be a positive number [s], got {dt!r}")
+    return float(dt)
+
+
+# ------------------------------------------------------------------------------ controllers
+
+
+def _ref_position(ref: Reference | PoseReference, controller: Any) -> tuple[NDArray, Callable[[NDArray], Any]]:
+    """The reference's position part ``r`` and a function rebuilding the reference with another r."""
+    if isinstance(ref, Reference):
+        r = np.asarray(ref.q, dtype=float)
+        return r, lambda rr: Reference(rr, ref.v, ref.a)
+    if isinstance(ref, PoseReference):
+        x = np.asarray(ref.x, dtype=float).reshape(-1)
+        rows = list(getattr(controller, "rows", range(x.size)))
+        if x.size == 6 and len(rows) < 6:
+            def rebuild(rr: NDArray) -> PoseReference:
+                xx = x.copy()
+                xx[rows] = rr
+                return PoseReference(xx, ref.xd, ref.xdd, ref.force)
+            return x[rows], rebuild
+        return x, lambda rr: PoseReference(rr, ref.xd, ref.xdd, ref.force)
+    raise InputValueError(f"reference: expected a Reference or a PoseReference, got {type(ref).__name__}")
+
+
+def _stateful(controller: Any) -> str | None:
+    from .control.adaptive import SlotineLi
+
+    if isinstance(controller, SlotineLi):
+        return "SlotineLi adapts θ̂ at every call (an internal state of the loop)"
+    return None
+
+
+def controller_jacobians_fd(controller: Any, q: ArrayLike, v: ArrayLike, ref: Reference | PoseReference, *,
+                            t: float = 0.0, wrench: ArrayLike | None = None,
+                            h: float = FD_STEP) -> tuple[NDArray, NDArray, NDArray]:
+    """``(∂τ/∂q, ∂τ/∂q̇, ∂τ/∂r)`` of ``controller(t, State(q, q̇), ref)`` by central differences.
+
+    ``r`` is the reference position (see the module). The controller is ``reset()`` before
+    every call (a ZYZ branch or a filter starts afresh); a law with an internal state that its
+    calls change (adaptive control) is refused with :class:`LinearizationError`.
+    """
+    why = _stateful(controller)
+    if why:
+        raise LinearizationError(f"{type(controller).__name__} cannot be linearized by its callable: {why}")
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+    r0, rebuild = _ref_position(ref, controller)
+
+    def tau(qq: NDArray, vv: NDArray, rr: NDArray) -> NDArray:
+        controller.reset()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            return np.array(controller(t, State(qq, vv, w), rebuild(rr)), dtype=float)
+
+    out = []
+    for which, base in enumerate((q, v, r0)):
+        cols = []
+        for j in range(base.size):
+            step = h * max(1.0, abs(base[j]))
+            d = np.zeros(base.size)
+            d[j] = step
+            args_p, args_m = [q, v, r0], [q, v, r0]
+            args_p[which] = base + d
+            args_m[which] = base - d
+            cols.append((tau(*args_p) - tau(*args_m)) / (2 * step))
+        out.append(np.column_stack(cols))
+    controller.reset()
+    return out[0], out[1], out[2]
+
+
+def _gravity_dq(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
+    return np.array(pin.computeGeneralizedGravityDerivatives(model, data, q))
+
+
+def _diag_mass_dq(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
+    """``∂B_ii/∂q_j`` (n×n, row i) from ``computeRNEADerivatives(q, 0, e_i)`` minus ∂g/∂q."""
+    n = model.nv
+    G = _gravity_dq(model, data, q)
+    out = np.empty((n, n))
+    zero = np.zeros(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = 1.0
+        dq, _, _ = pin.computeRNEADerivatives(model, data, q, zero, e)
+        out[i] = (np.array(dq) - G)[i]
+    return out
+
+
+def _analytic_joint(controller: Any, q: NDArray, v: NDArray, ref: Reference) -> tuple[NDArray, NDArray, NDArray] | None:
+    from .control import joint as jc
+
+    n = q.size
+    kind = type(controller)
+    if kind in (jc.PD, jc.PDGravity):
+        Kq, Kv, Kr = -np.diag(controller.kp), -np.diag(controller.kd), np.diag(controller.kp)
+        if kind is jc.PDGravity and controller._g_fixed is None:
+            s = controller.gravity_scale
+            if controller.at == "q":
+                Kq = Kq + s * _gravity_dq(controller.model, controller.data, q)
+            else:
+                Kr = Kr + s * _gravity_dq(controller.model, controller.data, np.asarray(ref.q, dtype=float))
+        return Kq, Kv, Kr
+    if kind is jc.IndependentJoint:
+        K = controller.motor_constant
+        e, de = np.asarray(ref.q) - q, np.asarray(ref.v) - v
+        if controller._fixed is not None:
+            kp, kv = controller._fixed
+            return -np.diag(K * kp), -np.diag(K * kv), np.diag(K * kp)
+        q_star = q if controller.inertia_at == "q" else np.asarray(ref.q, dtype=float)
+        kp, kv = controller.gains(q_star)
+        # Kp = ωn² J_eff / K, Kv = 2ζωn J_eff / K − B/K: ∂J_eff/∂q* = ∂B_ii/∂q*
+        dJ = _diag_mass_dq(controller.model, controller.data, q_star)
+        dtau = (controller.wn**2 * e + 2 * controller.zeta * controller.wn * de)[:, None] * dJ  # ∂τ/∂q*
+        Kq, Kv, Kr = -np.diag(K * kp), -np.diag(K * kv), np.diag(K * kp)
+        if controller.inertia_at == "q":
+            Kq = Kq + dtau
+        else:
+            Kr = Kr + dtau
+        return Kq, Kv, Kr
+    if kind is jc.InverseDynamics:
+        model, data = controller.model, controller.data
+        y = controller.outer_loop(State(q, v), ref)
+        sB, sC, sg = controller.s_B, controller.s_C, controller.s_g
+        zero = np.zeros(n)
+        dRy, _, _ = pin.computeRNEADerivatives(model, data, q, zero, y)  # ∂(B y + g)/∂q at fixed y
+        dRy = np.array(dRy)
+        M = _sym(pin.crba(model, data, q))
+        dN_dq, dN_dv, _ = pin.computeRNEADerivatives(model, data, q, v, zero)  # ∂(C q̇ + g)
+        G = _gravity_dq(model, data, q)
+        kp, kd = np.diag(controller.kp), np.diag(controller.kd)
+        Kq = sB * (dRy - G - M @ kp) + sC * (np.array(dN_dq) - G) + sg * G
+        Kv = -sB * M @ kd + sC * np.array(dN_dv) + np.diag(controller.viscous)
+        Kr = sB * M @ kp
+        return Kq, Kv, Kr
+    return None
+
+
+def _analytic_task(controller: Any, q: NDArray, v: NDArray, ref: PoseReference) -> tuple[NDArray, NDArray, NDArray] | None:
+    """Task-space laws at rest at their set point (q̇ = 0, x̃ = 0, ẋ_d = ẍ_d = 0):
+
+    * OS PD: ``∂τ/∂q = −J_Aᵀ K_P J_A + s ∂g/∂q``, ``∂τ/∂q̇ = −J_Aᵀ K_D J_A``, ``∂τ/∂x_d = J_Aᵀ K_P``;
+    * OS inverse dynamics / decoupling (J_A square, regular): ``τ = B y + n`` with y = 0 there, so
+      ``∂τ/∂q = −B J_A⁻¹ K_P J_A + ∂g/∂q``, ``∂τ/∂q̇ = −B J_A⁻¹ K_D J_A``, ``∂τ/∂x_d = B J_A⁻¹ K_P``
+      (redundant OSID: J_A⁺ and the null-space damping −k_N (I − J_A⁺ J_A) q̇).
+    """
+    from .control import task as tc
+
+    if not isinstance(controller, tc._TaskController):
+        return None
+    x_d, xd_d, xdd_d = tc.reference_rows(ref, controller.rows)
+    if np.any(v) or np.any(xd_d) or np.any(xdd_d):
+        return None
+    tk = tc.TaskKinematics(controller.robot, controller.rows, controller.frame, owner="acs.linear")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        ts = tk(q, v)
+    if ts.zyz_singular:
+        return None
+    e = tc.pose_error(x_d, ts.x[list(controller.rows)], controller.rows)
+    if np.max(np.abs(e)) > 1e-9:
+        return None
+    JA = ts.J_A
+    model, data = controller.robot.model, controller.robot.new_data()
+    m, n = JA.shape
+    s = np.linalg.svd(JA, compute_uv=False)
+    if s[-1] <= tc.RANK_TOL * s[0]:
+        return None
+    Kp, Kd = controller.kp, controller.kd
+    if type(controller) is tc.OperationalSpacePD:
+        G = _gravity_dq(model, data, q) if controller.gravity_compensation else np.zeros((n, n))
+        return -JA.T @ Kp @ JA + G, -JA.T @ Kd @ JA, JA.T @ Kp
+    if type(controller) in (tc.OperationalSpaceInverseDynamics, tc.NonlinearDecoupling):
+        if type(controller) is tc.NonlinearDecoupling and m != n:
+            return None
+        B = _sym(pin.crba(model, data, q))
+        if type(controller) is tc.OperationalSpaceInverseDynamics:
+            B = B + np.diag(controller.armature)
+        Jinv = np.linalg.solve(JA, np.eye(n)) if m == n else JA.T @ np.linalg.inv(JA @ JA.T)
+        Kv = -B @ Jinv @ Kd @ JA
+        if m < n and controller.null_damping > 0:
+            Kv = Kv - controller.null_damping * B @ (np.eye(n) - Jinv @ JA)
+        Kv = Kv + np.diag(getattr(controller, "joint_damping", np.zeros(n)))
+        return -B @ Jinv @ Kp @ JA + _gravity_dq(model, data, q), Kv, B @ Jinv @ Kp
+    return None
+
+
+def controller_jacobians(controller: Any, q: ArrayLike, v: ArrayLike, ref: Reference | PoseReference, *,
+                         t: float = 0.0, method: str = "auto") -> tuple[NDArray, NDArray, NDArray, str]:
+    """``(K_q, K_v, K_r, how)``: ``∂τ/∂q``, ``∂τ/∂q̇``, ``∂τ/∂r`` of a control law at a point.
+
+    Parameters
+    ----------
+    method : {"auto", "analytic", "fd"}
+        ``auto``: the law's analytic derivative where acs has one (joint-space laws; task-space
+        laws at rest at their set point), central differences of the callable otherwise;
+        ``analytic`` raises :class:`LinearizationError` where there is none.
+
+    Returns
+    -------
+    K_q, K_v : (n, n) [N m/rad, N m s/rad]
+    K_r : (n, m) [N m per unit of the reference position]
+    how : "analytic" or "central differences"
+    """
+    if method not in ("auto", "analytic", "fd"):
+        raise InputValueError(f"method: expected 'auto', 'analytic' or 'fd', got {method!r}")
+    why = _stateful(controller)
+    if why:
+        raise LinearizationError(f"{type(controller).__name__} cannot be linearized with a frozen state: {why}")
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    res = None
+    if method != "fd":
+        if isinstance(ref, Reference):
+            res = _analytic_joint(controller, q, v, ref)
+        elif isinstance(ref, PoseReference):
+            res = _analytic_task(controller, q, v, ref)
+        if res is None and method == "analytic":
+            raise LinearizationError(f"{type(controller).__name__}: no analytic derivative at this point (acs has "
+                                     "them for the joint-space laws and for the task-space laws at rest at their set "
+                                     "point); use method='fd'")
+    if res is not None:
+        return res[0], res[1], res[2], "analytic"
+    Kq, Kv, Kr = controller_jacobians_fd(controller, q, v, ref, t=t)
+    return Kq, Kv, Kr, "central differences"
+
+
+# ------------------------------------------------------------------------------ closed loop
+
+
+@dataclass
+class Linearization:
+    """Plant + controller linearized at one point, with its python-control systems.
+
+    Attributes
+    ----------
+    q, v, tau : the point (configuration, velocity, the torque the controller gives there)
+    residual : q̈ at the point [rad/s²] (zero at an equilibrium; nonzero along a trajectory)
+    A_q, A_v, B_tau : the plant's ∂f/∂q, ∂f/∂q̇, ∂f/∂τ
+    K_q, K_v, K_r : the controller's ∂τ/∂q, ∂τ/∂q̇, ∂τ/∂r
+    plant : StateSpace, the open loop (inputs tau, outputs q)
+    closed : StateSpace, the continuous closed loop (inputs r… then w…, outputs q… [and the task rows])
+    discrete : StateSpace or None, the sampled loop at ``dt`` (ZOH plant, controller sampled)
+    plant_method, controller_method : how each was differentiated
+    """
+
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    residual: NDArray[np.float64]
+    A_q: NDArray[np.float64]
+    A_v: NDArray[np.float64]
+    B_tau: NDArray[np.float64]
+    K_q: NDArray[np.float64]
+    K_v: NDArray[np.float64]
+    K_r: NDArray[np.float64]
+    plant: Any
+    closed: Any
+    discrete: Any
+    dt: float | None
+    plant_method: str
+    controller_method: str
+    label: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        return self.q.size
+
+    @property
+    def A(self) -> NDArray[np.float64]:
+        """The continuous closed loop's state matrix (2n × 2n)."""
+        return np.asarray(self.closed.A)
+
+    @property
+    def poles(self) -> NDArray[np.complex128]:
+        """Continuous closed-loop poles [1/s], sorted by real part then imaginary part."""
+        return _sorted(np.linalg.eigvals(self.A))
+
+    @property
+    def discrete_poles(self) -> NDArray[np.complex128]:
+        """Eigenvalues of the sampled loop (empty without dt)."""
+        if self.discrete is None:
+            return np.zeros(0, dtype=complex)
+        return _sorted(np.linalg.eigvals(np.asarray(self.discrete.A)))
+
+    @property
+    def spectral_radius(self) -> float:
+        """max |λ| of the sampled loop (< 1: stable), nan without dt."""
+        p = self.discrete_poles
+        return float(np.max(np.abs(p))) if p.size else float("nan")
+
+
+def _sorted(p: NDArray) -> NDArray[np.complex128]:
+    p = np.asarray(p, dtype=complex)
+    return p[np.lexsort((np.round(p.imag, 9), np.round(p.real, 9)))]
+
+
+def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None = None,
+              reference: Any, t: float = 0.0, dt: float | None = None, method: str = "auto",
+              label: str = "") -> Linearization:
+    """Linearize the closed loop ``plant`` + ``controller`` at ``(t, q, q̇)`` with ``reference(t)``.
+
+    At an equilibrium (the loop at rest: ``residual`` ≈ 0) the result is the small-signal model of
+    the loop; at a point of a trajectory it is the frozen-time model of the deviation from it.
+
+    Parameters
+    ----------
+    plant : acs.sim.Plant
+    controller : a control law (:mod:`acs.control`)
+    q, v : (n,)
+        The point [rad, m; rad/s, m/s] (``v`` default zero).
+    reference : Reference, PoseReference or callable t -> reference
+    t : float
+        Time [s] at which the reference is read.
+    dt : float, optional
+        Control period [s]: also build the discrete loop (ZOH plant, sampled controller).
+    method : {"auto", "analytic", "fd"}
+        The controller's derivative (:func:`controller_jacobians`).
+
+    Returns
+    -------
+    Linearization
+    """
+    ct = _control()
+    q, v = _check_point(plant, q, v)
+    ref = reference(t) if callable(reference) and not isinstance(reference, (Reference, PoseReference)) else reference
+    n = plant.nv
+    wrench = plant.wrench(t, q, v) if plant.has_wrench else np.zeros(6)
+    controller.reset()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        tau = np.array(controller(t, State(q, v, wrench), ref), dtype=float)
+    controller.reset()
+    residual = np.array(plant.acceleration(t, q, v, tau))
+    Aq, Av, Bt = plant_jacobians(plant, q, v, tau, t=t)
+    plant_method = "central differences" if plant.has_wrench else "analytic"
+    Kq, Kv, Kr, how = controller_jacobians(controller, q, v, ref, t=t, method=method)
+    m = Kr.shape[1]
+    Z, I = np.zeros((n, n)), np.eye(n)
+    Ap = np.block([[Z, I], [Aq, Av]])
+    Bp = np.vstack([Z, Bt])
+    Kx = np.hstack([Kq, Kv])
+    states = _names("dq", n) + _names("dv", n)
+    Cq = np.hstack([I, Z])
+    task = isinstance(ref, PoseReference)
+    out_names = _names("q", n)
+    C = Cq
+    if task:
+        from .control import task as tc
+
+        tk = tc.TaskKinematics(controller.robot, controller.rows, controller.frame, owner="acs.linear")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            JA = tk(q, np.zeros(n)).J_A
+        C = np.vstack([Cq, np.hstack([JA, np.zeros((m, n))])])
+        out_names = out_names + [tc.ROW_NAMES[r] for r in controller.rows]
+    in_names = _names("r", m) + _names("w", n)
+    D = np.zeros((C.shape[0], m + n))
+    name = label or f"{type(controller).__name__} on {plant.robot.name}"
+    plant_sys = ct.ss(Ap, Bp, Cq, np.zeros((n, n)), states=states, inputs=_names("tau", n), outputs=_names("q", n),
+                      name=f"{plant.robot.name} plant")
+    closed = ct.ss(Ap + Bp @ Kx, np.hstack([Bp @ Kr, Bp]), C, D, states=states, inputs=in_names, outputs=out_names,
+                   name=name)
+    discrete = None
+    if dt is not None:
+        dt = _check_dt(dt)
+        pd = ct.c2d(ct.ss(Ap, Bp, Cq, np.zeros((n, n))), dt, "zoh")
+        Phi, Gam = np.asarray(pd.A), np.asarray(pd.B)
+        discrete = ct.ss(Phi + Gam @ Kx, np.hstack([Gam @ Kr, Gam]), C, D, dt, states=states, inputs=in_names,
+                         outputs=out_names, name=f"{name} (sampled, dt = {dt:g} s)")
+    return Linearization(q, v, tau, residual, Aq, Av, Bt, Kq, Kv, Kr, plant_sys, closed, discrete, dt,
+                         plant_method, how, label=name)
+
+
+# ------------------------------------------------------------------------------ analysis
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One closed-loop pole: ``pole`` [1/s], ``wn`` = |pole| [rad/s], ``zeta`` = −Re/|pole|,
+    ``settling`` = ln(1/0.02)/(−Re) [s] (inf when not decaying)."""
+
+    pole: complex
+    wn: float
+    zeta: float
+    settling: float
+
+
+def modes(poles: ArrayLike) -> list[Mode]:
+    """ωn, ζ and the 2 % settling time ``−ln 0.02 / σ`` of each pole (σ = −Re p)."""
+    out = []
+    for p in np.asarray(poles, dtype=complex):
+        wn = float(abs(p))
+        zeta = float(-p.real / wn) if wn > 0 else (1.0 if p.real == 0 else math.copysign(1.0, -p.real))
+        sigma = -p.real
+        ts = math.log(1 / SETTLING_BAND) / sigma if sigma > 1e-12 else math.inf
+        out.append(Mode(complex(p), wn, zeta, ts))
+    return out
+
+
+def settling_time(lin: Linearization, *, band: float = SETTLING_BAND, t_max: float = 60.0,
+                  outputs: str = "auto") -> float:
+    """Predicted 2 % settling time [s] of the sampled loop (the continuous one without dt).
+
+    For each unit initial displacement (of one joint, or — for a task-space law — of one task
+    row, ``q̃(0) = J_A⁺ e_k``) with zero velocity, the last time at which any of the measured
+    outputs (the joints, or the task rows) exceeds ``band``; the worst over the displacements.
+    ``inf`` when the loop is not asymptotically stable or has not settled by ``t_max``.
+    """
+    n = lin.n
+    task = lin.closed.noutputs > n
+    sys = lin.discrete if lin.discrete is not None else lin.closed
+    A = np.asarray(sys.A)
+    C = np.asarray(sys.C)[n:] if (task and outputs == "auto") else np.asarray(sys.C)[:n]
+    if lin.discrete is not None:
+        if lin.spectral_radius >= 1 - 1e-12:
+            return math.inf
+        dt = float(lin.dt)
+        steps = int(min(t_max / dt, 2_000_000))
+        Phi = A
+    else:
+        if np.max(lin.poles.real) >= -1e-12:
+            return math.inf
+        dt = min(t_max / 20000, 0.05 / max(1.0, float(np.max(np.abs(lin.poles)))))
+        from scipy.linalg import expm
+
+        Phi = expm(A * dt)
+        steps = int(t_max / dt)
+    if task and outputs == "auto":
+        Jq = C[:, :n]
+        X0q = np.linalg.pinv(Jq)
+    else:
+        X0q = np.eye(n)
+    X = np.vstack([X0q, np.zeros((n, X0q.shape[1]))])
+    last = 0
+    # iterate in blocks: the envelope of a decaying linear response
+    k = 0
+    while k < steps:
+        Y = np.abs(C @ X)
+        if np.max(Y) > band:
+            last = k
+        X = Phi @ X
+        k += 1
+        if k - last > 10 and np.max(np.abs(X)) < 1e-3 * band:
+            break
+    if last >= steps - 1:
+        return math.inf
+    return (last + 1) * dt
+
+
+def is_stable(lin: Linearization, *, discrete: bool = True, margin: float = 0.0) -> bool:
+    """Asymptotic stability of the linear model: max |λ| < 1 − margin (sampled loop, when there is
+    one and ``discrete``) or max Re λ < −margin (continuous)."""
+    if discrete and lin.discrete is not None:
+        return lin.spectral_radius < 1.0 - margin
+    return float(np.max(lin.poles.real)) < -margin
+
+
+def stability_boundary(build: Callable[[float], Linearization], lo: float, hi: float, *, tol: float = 1e-4,
+                       discrete: bool = True) -> float:
+    """The parameter value in ``[lo, hi]`` where the linear model changes stability, by bisection.
+
+    ``build(p)`` returns the :class:`Linearization` at parameter ``p`` (e.g. ωn [rad/s], a gain, a
+    scale); ``is_stable`` must differ at ``lo`` and ``hi``. Returns the boundary to a relative ``tol``.
+    This is the function a sweep calls to draw the predicted boundary over a simulated map.
+    """
+    s_lo, s_hi = is_stable(build(lo), discrete=discrete), is_stable(build(hi), discrete=discrete)
+    if s_lo == s_hi:
+        raise InputValueError(f"stability_boundary: the model is {'stable' if s_lo else 'unstable'} at both ends "
+                              f"{lo:g} and {hi:g}; widen the interval")
+    a, b = float(lo), float(hi)
+    while abs(b - a) > tol * max(abs(a), abs(b), 1e-12):
+        mid = 0.5 * (a + b)
+        if is_stable(build(mid), discrete=discrete) == s_lo:
+            a = mid
+        else:
+            b = mid
+    return 0.5 * (a + b)
+
+
+# ------------------------------------------------------------------------------ independent joint loops
+
+
+@dataclass
+class JointLoop:
+    """Joint i of an independent-joint design: motor + link with the other joints locked.
+
+    ``plant`` P_i(s) = 1 / (J_eff s² + B_eff s) from τ_i to q_i (J_eff = B(q)_ii of the plant's
+    model, armature r² J_m included; B_eff the plant's viscous r² b_m + link damping; gravity and
+    coupling are the disturbance d_i); ``controller`` C_i(s) = K (Kp + Kv s) (velocity measured);
+    ``loop`` L = C P (return ratio at the plant input), ``closed`` L / (1 + L) from q_d to q.
+    With dt: ``loop_d``, the sampled loop K [Kp Kv] (zI − Φ)⁻¹ Γ of the ZOH plant.
+    """
+
+    joint: int
+    J_eff: float
+    B_eff: float
+    K: float
+    kp: float
+    kv: float
+    plant: Any
+    controller: Any
+    loop: Any
+    closed: Any
+    loop_d: Any = None
+    margins: dict[str, float] = field(default_factory=dict)
+    margins_d: dict[str, float] = field(default_factory=dict)
+
+
+def _margins(L: Any) -> dict[str, float]:
+    ct = _control()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        gm, pm, sm, wpc, wgc, wms = ct.stability_margins(L)
+    db = 20 * math.log10(gm) if (gm is not None and np.isfinite(gm) and gm > 0) else math.inf
+    return {"gain_margin_db": float(db), "phase_margin_deg": float(pm), "phase_crossover": float(wpc),
+            "gain_crossover": float(wgc), "stability_margin": float(sm)}
+
+
+def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None = None) -> list[JointLoop]:
+    """The per-joint transfer functions of an :class:`~acs.control.joint.IndependentJoint` design
+    at configuration ``q`` (its gains at q), on the plant's motor + link model.
+
+    The plant's side — J_eff,i = B(q)_ii of the plant's Pinocchio model (the motors' r² J_m as
+    armature) and B_eff,i its viscous damping — is computed independently of the controller's own
+    J_eff (from ``robot.motors``), so the designed double pole at −ωn is a check of the design.
+    """
+    from .control.joint import IndependentJoint
+
+    ct = _control()
+    if not isinstance(controller, IndependentJoint):
+        raise InputValueError(f"joint_loops: needs an IndependentJoint controller, got {type(controller).__name__}")
+    q, _ = _check_point(plant, q, None)
+    M = _sym(pin.crba(plant.model, plant.data, q))
+    b = np.array(plant.viscous, dtype=float) if plant.has_friction else np.zeros(plant.nv)
+    kp, kv = controller._fixed if controller._fixed is not None else controller.gains(q)
+    out = []
+    for i in range(plant.nv):
+        J, B, K = float(M[i, i]), float(b[i]), float(controller.motor_constant[i])
+        P = ct.tf([1.0], [J, B, 0.0], inputs=f"tau{i + 1}", outputs=f"q{i + 1}", name=f"P{i + 1}")
+        C = ct.tf([K * kv[i], K * kp[i]], [1.0], name=f"C{i + 1}")
+        L = ct.series(P, C)
+        T = ct.feedback(L, 1)
+        loop = JointLoop(i + 1, J, B, K, float(kp[i]), float(kv[i]), P, C, L, T)
+        loop.margins = _margins(L)
+        if dt is not None:
+            dt_ = _check_dt(dt)
+            Pss = ct.c2d(ct.ss([[0.0, 1.0], [0.0, -B / J]], [[0.0], [1.0 / J]], np.eye(2), np.zeros((2, 1))), dt_, "zoh")
+            Ld = ct.ss(Pss.A, Pss.B, K * np.array([[kp[i], kv[i]]]), [[0.0]], dt_, name=f"L{i + 1}(z)")
+            loop.loop_d = Ld
+            loop.margins_d = _margins(Ld)
+        out.append(loop)
+    return out
