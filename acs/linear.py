@@ -473,6 +473,11 @@ class Linearization:
         return float(np.max(np.abs(p))) if p.size else float("nan")
 
 
+def _sys_name(label: str) -> str:
+    """A python-control system name ('.' is reserved there)."""
+    return label.replace(".", "_")
+
+
 def _sorted(p: NDArray) -> NDArray[np.complex128]:
     p = np.asarray(p, dtype=complex)
     return p[np.lexsort((np.round(p.imag, 9), np.round(p.real, 9)))]
@@ -539,7 +544,7 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
         out_names = out_names + [tc.ROW_NAMES[r] for r in controller.rows]
     in_names = _names("r", m) + _names("w", n)
     D = np.zeros((C.shape[0], m + n))
-    name = label or f"{type(controller).__name__} on {plant.robot.name}"
+    name = _sys_name(label or f"{type(controller).__name__} on {plant.robot.name}")
     plant_sys = ct.ss(Ap, Bp, Cq, np.zeros((n, n)), states=states, inputs=_names("tau", n), outputs=_names("q", n),
                       name=f"{plant.robot.name} plant")
     closed = ct.ss(Ap + Bp @ Kx, np.hstack([Bp @ Kr, Bp]), C, D, states=states, inputs=in_names, outputs=out_names,
@@ -550,7 +555,7 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
         pd = ct.c2d(ct.ss(Ap, Bp, Cq, np.zeros((n, n))), dt, "zoh")
         Phi, Gam = np.asarray(pd.A), np.asarray(pd.B)
         discrete = ct.ss(Phi + Gam @ Kx, np.hstack([Gam @ Kr, Gam]), C, D, dt, states=states, inputs=in_names,
-                         outputs=out_names, name=f"{name} (sampled, dt = {dt:g} s)")
+                         outputs=out_names, name=_sys_name(f"{name} sampled at dt {dt:g} s"))
     return Linearization(q, v, tau, residual, Aq, Av, Bt, Kq, Kv, Kr, plant_sys, closed, discrete, dt,
                          plant_method, how, label=name)
 
@@ -596,13 +601,13 @@ def settling_time(lin: Linearization, *, band: float = SETTLING_BAND, t_max: flo
     A = np.asarray(sys.A)
     C = np.asarray(sys.C)[n:] if (task and outputs == "auto") else np.asarray(sys.C)[:n]
     if lin.discrete is not None:
-        if lin.spectral_radius >= 1 - 1e-12:
+        if lin.spectral_radius > 1 + 1e-9:
             return math.inf
         dt = float(lin.dt)
         steps = int(min(t_max / dt, 2_000_000))
         Phi = A
     else:
-        if np.max(lin.poles.real) >= -1e-12:
+        if np.max(lin.poles.real) > 1e-9:
             return math.inf
         dt = min(t_max / 20000, 0.05 / max(1.0, float(np.max(np.abs(lin.poles)))))
         from scipy.linalg import expm
@@ -633,10 +638,12 @@ def settling_time(lin: Linearization, *, band: float = SETTLING_BAND, t_max: flo
 
 def is_stable(lin: Linearization, *, discrete: bool = True, margin: float = 0.0) -> bool:
     """Asymptotic stability of the linear model: max |λ| < 1 − margin (sampled loop, when there is
-    one and ``discrete``) or max Re λ < −margin (continuous)."""
+    one and ``discrete``) or max Re λ < −margin (continuous). A pole at 0 (1) to rounding —
+    ``|λ| ≤ 1e-9`` of the largest, or ``| |λ| − 1 | ≤ 1e-12`` — counts as not decaying."""
     if discrete and lin.discrete is not None:
-        return lin.spectral_radius < 1.0 - margin
-    return float(np.max(lin.poles.real)) < -margin
+        return lin.spectral_radius < 1.0 - max(margin, 1e-12)
+    p = lin.poles
+    return float(np.max(p.real)) < -max(margin, 1e-9 * max(1.0, float(np.max(np.abs(p)))))
 
 
 def stability_boundary(build: Callable[[float], Linearization], lo: float, hi: float, *, tol: float = 1e-4,
@@ -690,13 +697,29 @@ class JointLoop:
     margins_d: dict[str, float] = field(default_factory=dict)
 
 
-def _margins(L: Any) -> dict[str, float]:
+def _gain_margin(closed_matrix: Callable[[float], NDArray], discrete: bool, k_max: float = 1e6) -> float:
+    """The gain margin [dB]: the smallest loop-gain factor k > 1 that destabilizes the loop (bisection on
+    its eigenvalues; inf when it is stable up to ``k_max``)."""
+    def stable(k: float) -> bool:
+        ev = np.linalg.eigvals(closed_matrix(k))
+        return bool(np.max(np.abs(ev)) < 1.0) if discrete else bool(np.max(ev.real) < 0.0)
+
+    if stable(k_max):
+        return math.inf
+    a, b = 1.0, k_max
+    while b / a > 1 + 1e-9:
+        mid = math.sqrt(a * b)
+        a, b = (mid, b) if stable(mid) else (a, mid)
+    return 20 * math.log10(a)
+
+
+def _margins(L: Any, closed_matrix: Callable[[float], NDArray], discrete: bool) -> dict[str, float]:
+    """Gain margin (exact, by :func:`_gain_margin`), phase margin and crossover of python-control."""
     ct = _control()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        gm, pm, sm, wpc, wgc, wms = ct.stability_margins(L)
-    db = 20 * math.log10(gm) if (gm is not None and np.isfinite(gm) and gm > 0) else math.inf
-    return {"gain_margin_db": float(db), "phase_margin_deg": float(pm), "phase_crossover": float(wpc),
+        _, pm, sm, _, wgc, _ = ct.stability_margins(L)
+    return {"gain_margin_db": _gain_margin(closed_matrix, discrete), "phase_margin_deg": float(pm),
             "gain_crossover": float(wgc), "stability_margin": float(sm)}
 
 
@@ -725,12 +748,73 @@ def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None =
         L = ct.series(P, C)
         T = ct.feedback(L, 1)
         loop = JointLoop(i + 1, J, B, K, float(kp[i]), float(kv[i]), P, C, L, T)
-        loop.margins = _margins(L)
+        A2 = np.array([[0.0, 1.0], [0.0, -B / J]])
+        b2 = np.array([[0.0], [1.0 / J]])
+        k2 = K * np.array([[kp[i], kv[i]]])
+        loop.margins = _margins(L, lambda g: A2 - g * b2 @ k2, False)
         if dt is not None:
             dt_ = _check_dt(dt)
             Pss = ct.c2d(ct.ss([[0.0, 1.0], [0.0, -B / J]], [[0.0], [1.0 / J]], np.eye(2), np.zeros((2, 1))), dt_, "zoh")
             Ld = ct.ss(Pss.A, Pss.B, K * np.array([[kp[i], kv[i]]]), [[0.0]], dt_, name=f"L{i + 1}(z)")
             loop.loop_d = Ld
-            loop.margins_d = _margins(Ld)
+            Phi, Gam = np.asarray(Pss.A), np.asarray(Pss.B)
+            loop.margins_d = _margins(Ld, lambda g: Phi - g * Gam @ k2, True)
         out.append(loop)
     return out
+
+
+# ------------------------------------------------------------------------------ against the simulation
+
+
+def fit_sampled_model(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None = None, reference: Any,
+                      dt: float, delta: float = 1e-5, steps: int = 200, substeps: int = 1) -> NDArray[np.float64]:
+    """The sampled loop's state map F (2n × 2n) fitted by least squares to simulated responses.
+
+    For each state coordinate j, :func:`acs.sim.simulate` runs the nonlinear loop from the point
+    displaced by ``+δ e_j`` and by ``−δ e_j`` for ``steps`` control periods; the symmetric
+    difference ``D_j(k) = (x₊(k) − x₋(k)) / 2δ`` removes the quadratic part of the response, and
+    ``F = argmin Σ_k ‖D(k+1) − F D(k)‖²`` over all j and k. Its eigenvalues are the poles the
+    simulation shows, to compare with :attr:`Linearization.discrete_poles`.
+    """
+    from .sim import simulate
+
+    q0, v0 = _check_point(plant, q, v)
+    n = plant.nv
+    dt = _check_dt(dt)
+    x0 = np.concatenate([q0, v0])
+    X0, X1 = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        for j in range(2 * n):
+            runs = []
+            for sgn in (1.0, -1.0):
+                x = x0.copy()
+                x[j] += sgn * delta
+                res = simulate(plant, controller, q0=x[:n], v0=x[n:], reference=reference, t_final=steps * dt, dt=dt,
+                               substeps=substeps, log_pose=False)
+                if res.status != "ok":
+                    raise LinearizationError(f"fit_sampled_model: the perturbed run diverged ({res.message})")
+                runs.append(np.hstack([res.q, res.v]))
+            D = (runs[0] - runs[1]) / (2 * delta)
+            X0.append(D[:-1])
+            X1.append(D[1:])
+    X0m, X1m = np.vstack(X0), np.vstack(X1)
+    F = np.linalg.lstsq(X0m, X1m, rcond=None)[0].T
+    return F
+
+
+def match_poles(a: ArrayLike, b: ArrayLike) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """``a`` and ``b`` reordered so that ``a[i]`` and ``b[i]`` are nearest (an optimal assignment)."""
+    from scipy.optimize import linear_sum_assignment
+
+    a = np.asarray(a, dtype=complex)
+    b = np.asarray(b, dtype=complex)
+    if a.shape != b.shape:
+        raise InputValueError(f"match_poles: {a.size} against {b.size} poles")
+    i, j = linear_sum_assignment(np.abs(a[:, None] - b[None, :]))
+    return a[i], b[j]
+
+
+def discrete_to_continuous(z: ArrayLike, dt: float) -> NDArray[np.complex128]:
+    """``s = ln(z) / dt`` [1/s] (the principal branch)."""
+    return np.log(np.asarray(z, dtype=complex)) / _check_dt(dt)
