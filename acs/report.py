@@ -124,6 +124,9 @@ def run_one(name: str, robot: str, out_root: str, quick: bool, animate: bool) ->
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             out = exp.run(robot, opts)
+            from .experiments.linear import report_section  # issue 13: poles and margins beside the runs
+
+            report_section(name, robot, out, out_dir, quick=quick)
         rec.warnings = list(dict.fromkeys([*out.warnings, *(str(w.message) for w in caught)]))
         rec.text = out.text or ""
         rec.metrics = _jsonable(out.metrics if isinstance(out.metrics, dict) else {})

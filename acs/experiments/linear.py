@@ -623,7 +623,8 @@ def figures(an: Analysis) -> dict[str, Any]:
 # ------------------------------------------------------------------------------ report hook and CLI
 
 
-def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: Path | None = None) -> str:
+def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: Path | None = None, *,
+                   quick: bool = True) -> str:
     """The report's hook: the pole table (and margins) of ``experiment`` on ``robot_name``, or "".
 
     With ``out`` (an :class:`~acs.experiments.Output`) the text is appended to ``out.text``, the
@@ -633,7 +634,7 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     if experiment not in ANALYSES or Path(str(robot_name)).stem not in ROBOTS[experiment]:
         return ""
     try:
-        an = analyse(experiment, robot_name, quick=True)
+        an = analyse(experiment, robot_name, quick=quick)
         body = text(an)
         metrics = an.metrics()
         figs = figures(an) if out_dir is not None else {}
