@@ -122,7 +122,8 @@ def plant_jacobians(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: A
     dq, dv, Minv = np.array(dq), np.array(dv), _sym(np.array(Minv))
     dfric = np.array(plant.viscous, dtype=float).copy() if plant.has_friction else np.zeros(n)
     if plant.has_coulomb:
-        dfric = dfric + plant.coulomb / plant.coulomb_eps / np.cosh(v / plant.coulomb_eps) ** 2
+        u = np.exp(-2.0 * np.abs(v / plant.coulomb_eps))  # sech²(x) = 4 e^{−2|x|} / (1 + e^{−2|x|})², no overflow
+        dfric = dfric + plant.coulomb / plant.coulomb_eps * 4.0 * u / (1.0 + u) ** 2
     if np.any(dfric):
         dv = dv - Minv * dfric[None, :]
     return dq, dv, Minv
