@@ -653,6 +653,105 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     return section
 
 
+def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
+    """Prediction against simulation for each loop of ``an``.
+
+    Poles: :func:`acs.linear.fit_sampled_model` (least squares on simulated ±1e-5 responses) against
+    the linear sampled model; the largest |Δz| and |Δs| = |ln z_fit − ln z_lin| / dt. Boundary (hw6's
+    PD + g, hw7's inverse dynamics): the largest ωn whose simulated small response decays, on a 1 %
+    grid around the predicted |λ| = 1 boundary, against that boundary.
+    """
+    out: dict[str, Any] = {}
+    for c in an.cases:
+        L = c.lin
+        F = lin.fit_sampled_model(c.plant, c.controller, q=L.q, reference=c.reference, dt=L.dt, steps=steps)
+        zf, zl = lin.match_poles(np.linalg.eigvals(F), L.discrete_poles)
+        sf, sl = lin.discrete_to_continuous(zf, L.dt), lin.discrete_to_continuous(zl, L.dt)
+        ds = np.abs(sf - sl)
+        out[c.key] = {"max_dz": float(np.max(np.abs(zf - zl))), "max_ds": float(np.max(ds)),
+                      "max_ds_relative": float(np.max(ds / np.maximum(np.abs(sl), 1e-9 * max(1.0, np.max(np.abs(sl)))))),
+                      "map_error": float(np.linalg.norm(F - np.asarray(L.discrete.A)) / np.linalg.norm(np.asarray(L.discrete.A)))}
+    if an.experiment in ("hw6", "hw7"):
+        out["boundary"] = boundary_check(an)
+    return out
+
+
+def _decays(plant: Any, law: Any, q: NDArray, dt: float, steps: int = 1500, delta: float = 1e-4) -> bool:
+    from ..sim import simulate
+
+    res = simulate(plant, law, q0=q + delta, reference=_jref(q), t_final=steps * dt, dt=dt)
+    return res.status == "ok" and bool(np.max(np.abs(res.q[-steps // 10:] - q)) < 0.1 * delta)
+
+
+def boundary_check(an: Analysis) -> dict[str, Any]:
+    """hw7: exact inverse dynamics, hw6: PD + g(q) — predicted largest stable ωn at dt vs the simulation."""
+    from ..control.joint import InverseDynamics, PDGravity, critically_damped_gains
+    from .joint_control import _pd_gains
+
+    c = an.cases[0]
+    robot, q_d, dt, plant = c.controller.robot, c.lin.q, c.lin.dt, c.plant
+    n = robot.nv
+    if an.experiment == "hw7":
+        def law(w: float) -> Any:
+            kp, kd = critically_damped_gains(np.full(n, w))
+            return InverseDynamics(robot, kp, kd, viscous=robot.damping)
+    else:
+        def law(w: float) -> Any:
+            kp, kd = _pd_gains(robot, q_d, w)
+            return PDGravity(robot, kp, kd)
+    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=q_d, reference=_jref(q_d), dt=dt),
+                                    1.0, 4.0 / dt, tol=1e-7)
+    grid = w_star * (1 + 0.01 * np.arange(-4, 5) + 0.005)
+    stable = [_decays(plant, law(w), q_d, dt) for w in grid]
+    last = max((i for i, s in enumerate(stable) if s), default=-1)
+    # the simulated boundary itself: bisection on "the envelope shrinks" (last 10 % vs 10–20 %)
+    a, b = float(grid[0]), float(grid[-1])
+    if _grows(plant, law(a), q_d, dt) or not _grows(plant, law(b), q_d, dt):
+        w_sim = math.nan
+    else:
+        while b - a > 1e-5 * w_star:
+            mid = 0.5 * (a + b)
+            a, b = (a, mid) if _grows(plant, law(mid), q_d, dt) else (mid, b)
+        w_sim = 0.5 * (a + b)
+    return {"law": c.label, "predicted_wn": w_star, "dt": dt, "grid_step": 0.01 * w_star,
+            "largest_simulated_stable_wn": float(grid[last]) if last >= 0 else None,
+            "smallest_simulated_unstable_wn": float(grid[last + 1]) if last + 1 < len(grid) else None,
+            "difference": float(abs(grid[last] - w_star)) if last >= 0 else None,
+            "simulated_wn": w_sim, "simulated_difference": abs(w_sim - w_star)}
+
+
+def _grows(plant: Any, law: Any, q: NDArray, dt: float, steps: int = 4000, delta: float = 1e-6) -> bool:
+    """The simulated small response's envelope grows: max |q − q*| over the last 10 % of the run above
+    its max over 10–20 %, or above 1000 δ anywhere (or the run diverged)."""
+    from ..sim import simulate
+
+    res = simulate(plant, law, q0=q + delta, reference=_jref(q), t_final=steps * dt, dt=dt)
+    if res.status != "ok":
+        return True
+    d = np.max(np.abs(res.q - q), axis=1)
+    if np.max(d) > 1e3 * delta:  # left the small-signal range: a stable loop's response stays near delta
+        return True
+    k = len(d) // 10
+    return bool(np.max(d[-k:]) > np.max(d[k:2 * k]))
+
+
+def check_text(checks: dict[str, Any]) -> str:
+    from .task_control import table
+
+    rows = [(k, f"{v['max_dz']:.3g}", f"{v['max_ds']:.3g}", f"{v['max_ds_relative']:.3g}", f"{v['map_error']:.3g}")
+            for k, v in checks.items() if k != "boundary"]
+    out = ["Prediction vs simulation: poles fitted (least squares) to simulated ±1e-5 responses of each state",
+           table(["loop", "max |Δz|", "max |Δs| [1/s]", "max |Δs|/|s|", "‖F − A_d‖/‖A_d‖"], rows)]
+    b = checks.get("boundary")
+    if b:
+        out.append(f"Divergence boundary ({b['law']}, dt = {b['dt']:g} s): predicted ωn = {b['predicted_wn']:.6g} rad/s; "
+                   f"simulated on a 1 % grid: stable up to {b['largest_simulated_stable_wn']:.6g}, diverging from "
+                   f"{b['smallest_simulated_unstable_wn']:.6g}; difference {b['difference']:.4g} rad/s "
+                   f"(grid step {b['grid_step']:.4g}); simulated boundary by bisection {b['simulated_wn']:.7g} rad/s, "
+                   f"{b['simulated_difference']:.3g} rad/s from the prediction")
+    return "\n".join(out)
+
+
 def add_parser(sub: Any) -> None:
     """Add the ``linear`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("linear", help="poles, ωn, ζ, settling, margins of an experiment's closed loops",
@@ -663,6 +762,9 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--quick", action="store_true", help="fewer sampled configurations for the pole spread")
     p.add_argument("--json", action="store_true", help="print the numbers as JSON")
+    p.add_argument("--check", action="store_true",
+                   help="also simulate: poles fitted from small-step responses (and, for hw6/hw7, the divergence "
+                        "boundary on a 1 %% grid) against the linear model")
 
 
 def main(args: Any) -> int:
@@ -672,6 +774,7 @@ def main(args: Any) -> int:
     from . import jsonable
 
     an = analyse(args.experiment, args.robot, quick=args.quick)
+    checks = check(an) if getattr(args, "check", False) else {}
     files = []
     if not args.no_plots:
         from .. import plotting
@@ -681,10 +784,13 @@ def main(args: Any) -> int:
             files.append(plotting.save(fig, Path(out_dir) / f"{stem}.png"))
     if args.json:
         print(json.dumps(jsonable({"experiment": an.experiment, "robot": an.robot, "metrics": an.metrics(),
-                                   "files": files}), indent=2))
+                                   "check": checks, "files": files}), indent=2))
     else:
         print(f"== linear {an.experiment} ({an.robot})")
         print(text(an))
+        if checks:
+            print("")
+            print(check_text(checks))
         for f in files:
             print(f"wrote {f}")
     return 0
