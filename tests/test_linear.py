@@ -15,6 +15,7 @@ Tolerances (each test says which applies):
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -204,16 +205,19 @@ def _fit_case(plant, law, q, ref, dt, steps=150):
     return L, F, Ad, zf, zl
 
 
-def _cases():
+FIT_CASES = [("hw6", "rrr", k) for k in ("pd_gravity", "pd", "pd_gravity_qd")] + \
+    [("hw7", "rrr", k) for k in ("nominal", "wrong_matrices", "gravity_0.95")] + \
+    [("hw9", "rrr", k) for k in ("pd_g", "pd_no_g")] + [("hw10", "rrr", "setpoint"), ("hw10", "irb1600", "setpoint")] + \
+    [("seed002_ijc", "irb1600", "independent_joint")] + \
+    [("seed002_jsid", "irb1600", k) for k in ("pd_gravity", "inverse_dynamics", "inverse_dynamics_0.95g")] + \
+    [("seed002_ts_pd", "irb1600", "alpha_0.1")]
+
+
+@functools.lru_cache(maxsize=None)
+def _analysis(exp, robot):
     from acs.experiments import linear as el
 
-    out = []
-    for exp, robot in (("hw6", "rrr"), ("hw7", "rrr"), ("hw9", "rrr"), ("hw10", "rrr"), ("seed002_ijc", "irb1600"),
-                       ("seed002_jsid", "irb1600"), ("seed002_ts_pd", "irb1600")):
-        an = _ijc_cases(robot) if exp == "seed002_ijc" else el.analyse(exp, robot, quick=True)  # no pole spread
-        for c in an.cases:
-            out.append(pytest.param(c, id=f"{exp}-{robot}-{c.key}"))
-    return out
+    return _ijc_cases(robot) if exp == "seed002_ijc" else el.analyse(exp, robot, quick=True)  # no pole spread
 
 
 def _ijc_cases(robot_name):
@@ -230,11 +234,12 @@ def _ijc_cases(robot_name):
     return an
 
 
-@pytest.mark.parametrize("case", _cases())
-def test_poles_fitted_from_simulated_responses_agree_with_the_linear_model(case):
+@pytest.mark.parametrize("exp,robot,key", FIT_CASES, ids=["-".join(c) for c in FIT_CASES])
+def test_poles_fitted_from_simulated_responses_agree_with_the_linear_model(exp, robot, key):
     """hw6, hw7, hw9, hw10 and seed 002's loops: the state map fitted (least squares) to the simulated
     responses to ±1e-5 steps of each state coordinate equals the linear sampled model to 1e-6 of its norm,
     and its poles agree to 2e-4 in z (see the module docstring)."""
+    case = next(c for c in _analysis(exp, robot).cases if c.key == key)
     L, F, Ad, zf, zl = _fit_case(case.plant, case.controller, case.lin.q, case.reference, case.lin.dt)
     assert np.linalg.norm(F - Ad) <= 1e-6 * np.linalg.norm(Ad)
     assert np.max(np.abs(zf - zl)) <= 2e-4
@@ -455,3 +460,27 @@ def test_bad_arguments_are_acs_errors(rrr):
     with pytest.raises(acs.errors.InputValueError, match="both ends"):
         lin.stability_boundary(lambda w: lin.linearize(plant, jc.InverseDynamics(rrr, w * w, 2 * w), q=np.zeros(3),
                                                        reference=_jref(np.zeros(3)), dt=1e-3), 1.0, 2.0)
+
+
+def test_linearization_along_a_trajectory_point(irb):
+    """Exact inverse dynamics along seed 002's quintic: at t = 0.4 s on the nominal motion
+    (q, q̇) = (q_d, q̇_d)(t) with q̈_d ≠ 0, the deviation obeys ë + Kd ė + Kp e = 0 whatever the point:
+    every pole at −ωn (1e-4, defective); the residual q̈ there is q̈_d(t) (1e-9 relative)."""
+    from acs import trajectory as tr
+    from acs.experiments.joint_control import _irb_plant
+
+    plant, motors = _irb_plant(irb)
+    q_i = np.array([2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926])
+    q_f = np.array([-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357])
+    traj = tr.quintic(q_i, q_f, 1.0)
+    wn = 10 * math.pi
+    kp, kd = jc.critically_damped_gains(np.full(6, wn))
+    law = jc.InverseDynamics(irb, kp, kd, armature=motors.reflected_inertia)
+    r = traj(0.4)
+    L = lin.linearize(plant, law, q=r.q, v=r.v, reference=traj, t=0.4, dt=1e-3)
+    assert L.controller_method == "analytic"
+    np.testing.assert_allclose(L.residual, r.a, rtol=0, atol=1e-9 * np.max(np.abs(r.a)))
+    np.testing.assert_allclose(L.poles, -wn, rtol=1e-4)
+    Kq, Kv, Kr = lin.controller_jacobians_fd(law, r.q, r.v, r, t=0.4)
+    _close(L.K_q, Kq, 1e-6)
+    _close(L.K_v, Kv, 1e-6)
