@@ -310,40 +310,53 @@ def test_hw6_condition_is_the_sign_of_the_linear_models_eigenvalues(rpr):
         assert rate == pytest.approx(float(np.max(L.poles.real)), rel=0.02)
 
 
-def _simulated_stable(plant, law, q, dt, steps=1500, delta=1e-4):
+def _simulated_stable(plant, law, q, dt, steps=1500, delta=1e-4, ref=None):
     """A small displacement's response decays (max |q − q*| over the last 10 % below delta / 10)."""
-    res = simulate(plant, law, q0=q + delta, reference=_jref(q), t_final=steps * dt, dt=dt)
+    res = simulate(plant, law, q0=q + delta, reference=_jref(q if ref is None else ref), t_final=steps * dt, dt=dt)
     if res.status != "ok":
         return False
     tail = np.abs(res.q[-steps // 10:] - q)
     return bool(np.max(tail) < 0.1 * delta)
 
 
-@pytest.mark.parametrize("law_kind", ["inverse_dynamics", "pd_gravity"])
-def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation(rrr, law_kind):
+@pytest.mark.parametrize("law_kind", ["inverse_dynamics", "pd_gravity", "independent_joint"])
+def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation(rrr, irb, law_kind):
     """hw7's inverse dynamics (Kp = ωn², Kd = 2ωn) and hw6's PD + g (Kp = ωn² B_ii(q_d), Kd = 2ωn B_ii(q_d))
-    at dt = 1 ms: the largest ωn with |λ| < 1 (bisection on the linear model) and the largest ωn whose
-    simulated small response decays on a 1 % grid differ by less than one grid step. For inverse
-    dynamics the boundary is also the closed form ωn·dt = 1 of the ZOH double integrator (1e-5)."""
-    from acs.experiments.joint_control import _pd_gains
+    on the rrr, and seed 002's independent joint control on the IRB1600 (at its sagged equilibrium for
+    each ωn), at dt = 1 ms: the largest ωn with |λ| < 1 (bisection on the linear model) and the largest
+    ωn whose simulated small response decays on a 1 % grid differ by less than one grid step. For
+    inverse dynamics the boundary is also the closed form ωn·dt = 1 of the ZOH double integrator (1e-5)."""
+    from acs.experiments.joint_control import _irb_plant, _pd_gains
 
-    q_d = np.array([0.5, 0.8, -0.6])
     dt = 1e-3
-    plant = Plant(rrr)
+    if law_kind == "independent_joint":
+        robot = irb
+        plant, _ = _irb_plant(irb)
+        q_d = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
+    else:
+        robot = rrr
+        plant = Plant(rrr)
+        q_d = np.array([0.5, 0.8, -0.6])
+    n = robot.nv
 
     def law(w):
         if law_kind == "inverse_dynamics":
-            kp, kd = jc.critically_damped_gains(np.full(3, w))
-            return jc.InverseDynamics(rrr, kp, kd)
-        kp, kd = _pd_gains(rrr, q_d, w)
-        return jc.PDGravity(rrr, kp, kd)
+            kp, kd = jc.critically_damped_gains(np.full(n, w))
+            return jc.InverseDynamics(robot, kp, kd)
+        if law_kind == "independent_joint":
+            return jc.IndependentJoint(robot, wn=w)
+        kp, kd = _pd_gains(robot, q_d, w)
+        return jc.PDGravity(robot, kp, kd)
 
-    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=q_d, reference=_jref(q_d), dt=dt),
-                                    1.0, 4.0 / dt, tol=1e-7)
+    def equilibrium(w):
+        return q_d - law(w).steady_state_error(q_d) if law_kind == "independent_joint" else q_d
+
+    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=equilibrium(w), reference=_jref(q_d),
+                                                            dt=dt), 1.0, 4.0 / dt, tol=1e-7)
     if law_kind == "inverse_dynamics":
         assert w_star * dt == pytest.approx(1.0, abs=1e-5)
     grid = w_star * (1 + 0.01 * np.arange(-4, 5) + 0.005)  # no grid point on the boundary itself
-    stable = [_simulated_stable(plant, law(w), q_d, dt) for w in grid]
+    stable = [_simulated_stable(plant, law(w), equilibrium(w), dt, ref=q_d) for w in grid]
     assert stable[0] and not stable[-1]
     last_stable = max(i for i, s in enumerate(stable) if s)
     assert all(stable[: last_stable + 1]) and not any(stable[last_stable + 1:])

@@ -671,47 +671,61 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
         out[c.key] = {"max_dz": float(np.max(np.abs(zf - zl))), "max_ds": float(np.max(ds)),
                       "max_ds_relative": float(np.max(ds / np.maximum(np.abs(sl), 1e-9 * max(1.0, np.max(np.abs(sl)))))),
                       "map_error": float(np.linalg.norm(F - np.asarray(L.discrete.A)) / np.linalg.norm(np.asarray(L.discrete.A)))}
-    if an.experiment in ("hw6", "hw7"):
+    if an.experiment in ("hw6", "hw7", "seed002_ijc"):
         out["boundary"] = boundary_check(an)
     return out
 
 
-def _decays(plant: Any, law: Any, q: NDArray, dt: float, steps: int = 1500, delta: float = 1e-4) -> bool:
+def _decays(plant: Any, law: Any, q: NDArray, dt: float, steps: int = 1500, delta: float = 1e-4,
+            ref: NDArray | None = None) -> bool:
     from ..sim import simulate
 
-    res = simulate(plant, law, q0=q + delta, reference=_jref(q), t_final=steps * dt, dt=dt)
+    res = simulate(plant, law, q0=q + delta, reference=_jref(q if ref is None else ref), t_final=steps * dt, dt=dt)
     return res.status == "ok" and bool(np.max(np.abs(res.q[-steps // 10:] - q)) < 0.1 * delta)
 
 
 def boundary_check(an: Analysis) -> dict[str, Any]:
-    """hw7: exact inverse dynamics, hw6: PD + g(q) — predicted largest stable ωn at dt vs the simulation."""
+    """hw7: exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control (at its sagged
+    equilibrium for each ωn) — the predicted largest stable ωn at dt against the simulation."""
     from ..control.joint import InverseDynamics, PDGravity, critically_damped_gains
     from .joint_control import _pd_gains
 
     c = an.cases[0]
     robot, q_d, dt, plant = c.controller.robot, c.lin.q, c.lin.dt, c.plant
     n = robot.nv
+    equilibrium: Callable[[float], NDArray] = lambda w: q_d  # noqa: E731
     if an.experiment == "hw7":
         def law(w: float) -> Any:
             kp, kd = critically_damped_gains(np.full(n, w))
             return InverseDynamics(robot, kp, kd, viscous=robot.damping)
+    elif an.experiment == "seed002_ijc":
+        from ..control.joint import IndependentJoint
+
+        q_d = np.asarray(c.reference.q, dtype=float)
+
+        def law(w: float) -> Any:
+            return IndependentJoint(robot, wn=w, zeta=1.0)
+
+        def equilibrium(w: float) -> NDArray:  # the sag K Kp(q) e = g(q) shrinks as 1/ωn²
+            return q_d - law(w).steady_state_error(q_d)
     else:
         def law(w: float) -> Any:
             kp, kd = _pd_gains(robot, q_d, w)
             return PDGravity(robot, kp, kd)
-    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=q_d, reference=_jref(q_d), dt=dt),
-                                    1.0, 4.0 / dt, tol=1e-7)
+    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=equilibrium(w), reference=_jref(q_d),
+                                                            dt=dt), 1.0, 4.0 / dt, tol=1e-7)
     grid = w_star * (1 + 0.01 * np.arange(-4, 5) + 0.005)
-    stable = [_decays(plant, law(w), q_d, dt) for w in grid]
+    stable = [_decays(plant, law(w), equilibrium(w), dt, ref=q_d) for w in grid]
     last = max((i for i, s in enumerate(stable) if s), default=-1)
     # the simulated boundary itself: bisection on "the envelope shrinks" (last 10 % vs 10–20 %)
     a, b = float(grid[0]), float(grid[-1])
-    if _grows(plant, law(a), q_d, dt) or not _grows(plant, law(b), q_d, dt):
+    grows = lambda w: _grows(plant, law(w), equilibrium(w), dt, ref=q_d)  # noqa: E731
+    if grows(a) or not grows(b):
         w_sim = math.nan
     else:
         while b - a > 1e-5 * w_star:
             mid = 0.5 * (a + b)
-            a, b = (a, mid) if _grows(plant, law(mid), q_d, dt) else (mid, b)
+            a, b = (a, mid) if grows(mid) else (mid, b)
         w_sim = 0.5 * (a + b)
     return {"law": c.label, "predicted_wn": w_star, "dt": dt, "grid_step": 0.01 * w_star,
             "largest_simulated_stable_wn": float(grid[last]) if last >= 0 else None,
@@ -720,12 +734,13 @@ def boundary_check(an: Analysis) -> dict[str, Any]:
             "simulated_wn": w_sim, "simulated_difference": abs(w_sim - w_star)}
 
 
-def _grows(plant: Any, law: Any, q: NDArray, dt: float, steps: int = 4000, delta: float = 1e-6) -> bool:
+def _grows(plant: Any, law: Any, q: NDArray, dt: float, steps: int = 4000, delta: float = 1e-6,
+           ref: NDArray | None = None) -> bool:
     """The simulated small response's envelope grows: max |q − q*| over the last 10 % of the run above
     its max over 10–20 %, or above 1000 δ anywhere (or the run diverged)."""
     from ..sim import simulate
 
-    res = simulate(plant, law, q0=q + delta, reference=_jref(q), t_final=steps * dt, dt=dt)
+    res = simulate(plant, law, q0=q + delta, reference=_jref(q if ref is None else ref), t_final=steps * dt, dt=dt)
     if res.status != "ok":
         return True
     d = np.max(np.abs(res.q - q), axis=1)
