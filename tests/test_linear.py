@@ -447,6 +447,14 @@ def test_cli_linear_prints_the_pole_table(capsys):
     assert main(["linear", "hw99", "--no-plots"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("acs: error:") and "hw6" in err and len(err.strip().splitlines()) == 1
+    assert main(["linear", "seed002_jsid", "--robot", "rrr", "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("acs: error:") and "IRB1600" in err and len(err.strip().splitlines()) == 1
+    import json
+
+    assert main(["linear", "hw10", "--robot", "rrr", "--no-plots", "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(np.array(payload["metrics"]["setpoint"]["poles"])[:, 0], -10.0, rtol=1e-4)
 
 
 def test_report_section_adds_the_table_metrics_and_figures(tmp_path):
