@@ -214,27 +214,35 @@ def _stateful(controller: Any) -> str | None:
 
 
 def controller_jacobians_fd(controller: Any, q: ArrayLike, v: ArrayLike, ref: Reference | PoseReference, *,
-                            t: float = 0.0, wrench: ArrayLike | None = None,
+                            t: float = 0.0, wrench: ArrayLike | Callable[[NDArray, NDArray], NDArray] | None = None,
                             h: float = FD_STEP) -> tuple[NDArray, NDArray, NDArray]:
-    """``(∂τ/∂q, ∂τ/∂q̇, ∂τ/∂r)`` of ``controller(t, State(q, q̇), ref)`` by central differences.
+    """``(∂τ/∂q, ∂τ/∂q̇, ∂τ/∂r)`` of ``controller(t, State(q, q̇, wrench), ref)`` by central differences.
 
-    ``r`` is the reference position (see the module). The controller is ``reset()`` before
-    every call (a ZYZ branch or a filter starts afresh); a law with an internal state that its
-    calls change (adaptive control) is refused with :class:`LinearizationError`.
+    ``r`` is the reference position (see the module). ``wrench`` is the measured wrench: a
+    constant (6,), or a function ``(q, q̇) -> (6,)`` (the plant's environment) so that a law that
+    feeds the measured wrench back (impedance, force control) is differentiated through it. The
+    controller is ``reset()`` before every call (a ZYZ branch or a filter starts afresh); a law
+    with an internal state that its calls change (adaptive control) is refused with
+    :class:`LinearizationError`.
     """
     why = _stateful(controller)
     if why:
         raise LinearizationError(f"{type(controller).__name__} cannot be linearized by its callable: {why}")
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
-    w = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+    if callable(wrench):
+        wfun = wrench
+    else:
+        w0 = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+        wfun = lambda qq, vv: w0  # noqa: E731
     r0, rebuild = _ref_position(ref, controller)
 
     def tau(qq: NDArray, vv: NDArray, rr: NDArray) -> NDArray:
         controller.reset()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            return np.array(controller(t, State(qq, vv, w), rebuild(rr)), dtype=float)
+            return np.array(controller(t, State(qq, vv, np.asarray(wfun(qq, vv), dtype=float)), rebuild(rr)),
+                            dtype=float)
 
     out = []
     for which, base in enumerate((q, v, r0)):
@@ -523,7 +531,14 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
     residual = np.array(plant.acceleration(t, q, v, tau))
     Aq, Av, Bt = plant_jacobians(plant, q, v, tau, t=t)
     plant_method = "central differences" if plant.has_wrench else "analytic"
-    Kq, Kv, Kr, how = controller_jacobians(controller, q, v, ref, t=t, method=method)
+    if plant.has_wrench:  # the measured wrench depends on (q, q̇) through the environment: differentiate through it
+        if method == "analytic":
+            raise LinearizationError("the plant has an environment or an external wrench: the controller's "
+                                     "derivative goes through the measured wrench, by central differences (method='fd')")
+        Kq, Kv, Kr = controller_jacobians_fd(controller, q, v, ref, t=t, wrench=lambda qq, vv: plant.wrench(t, qq, vv))
+        how = "central differences (through the measured wrench)"
+    else:
+        Kq, Kv, Kr, how = controller_jacobians(controller, q, v, ref, t=t, method=method)
     m = Kr.shape[1]
     Z, I = np.zeros((n, n)), np.eye(n)
     Ap = np.block([[Z, I], [Aq, Av]])

@@ -505,3 +505,44 @@ def test_linearization_along_a_trajectory_point(irb):
     Kq, Kv, Kr = lin.controller_jacobians_fd(law, r.q, r.v, r, t=0.4)
     _close(L.K_q, Kq, 1e-6)
     _close(L.K_v, Kv, 1e-6)
+
+
+def test_impedance_control_in_contact_linearizes_through_the_measured_wrench(rrr):
+    """Impedance control (hw12's law) pressing on an elastic plane k_e: differentiated through the
+    measured wrench (the plant's environment), its poles are those of the designed impedance,
+    M_d s² + K_D s + K_P in x and y and M_d s² + K_D s + (K_P + k_e) along the normal (1e-5 relative;
+    the plant with contact is differentiated by central differences); the simulated responses fit the
+    sampled model to 1e-5."""
+    import warnings
+
+    from scipy.optimize import root
+
+    from acs import environment as env
+    from acs.control import interaction as ic
+    from acs.control.base import State
+
+    q0 = np.array([0.0, math.pi / 2, -math.pi / 2])
+    x0 = acs.kinematics.pose_vector(rrr, q0)
+    ke, md, kd, kp = 2e4, 10.0, 300.0, 1000.0
+    plant = Plant(rrr, environment=env.PlanarSurface(ke, x0[2] - 0.01))
+    law = ic.ImpedanceControl(rrr, md, kd, kp)
+    ref = PoseReference(x0[:3] + [0.0, 0.0, -0.05], np.zeros(3), np.zeros(3))
+    zero = np.zeros(3)
+
+    def qdd(q):
+        law.reset()
+        return plant.acceleration(0.0, q, zero, law(0.0, State(q, zero, plant.wrench(0.0, q, zero)), ref))
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        q = root(qdd, q0, tol=1e-13).x
+    assert np.max(np.abs(qdd(q))) < 1e-9 and plant.wrench(0.0, q, zero)[2] > 0  # at rest, in contact
+    L = lin.linearize(plant, law, q=q, reference=ref, dt=1e-3)
+    assert L.controller_method.startswith("central differences") and L.plant_method == "central differences"
+    expected = np.concatenate([np.roots([md, kd, kp]), np.roots([md, kd, kp]), np.roots([md, kd, kp + ke])])
+    a, b = lin.match_poles(L.poles, expected)
+    np.testing.assert_allclose(a, b, rtol=1e-5)
+    F = lin.fit_sampled_model(plant, law, q=q, reference=ref, dt=1e-3)
+    assert np.linalg.norm(F - np.asarray(L.discrete.A)) <= 1e-5 * np.linalg.norm(np.asarray(L.discrete.A))
+    with pytest.raises(lin.LinearizationError, match="measured wrench"):
+        lin.linearize(plant, law, q=q, reference=ref, method="analytic")
