@@ -693,7 +693,12 @@ def boundary_check(an: Analysis) -> dict[str, Any]:
     c = an.cases[0]
     robot, q_d, dt, plant = c.controller.robot, c.lin.q, c.lin.dt, c.plant
     n = robot.nv
-    equilibrium: Callable[[float], NDArray] = lambda w: q_d  # noqa: E731
+    if an.experiment == "seed002_ijc":
+        q_d = np.asarray(c.reference.q, dtype=float)  # the set point; the loop rests below it
+
+    def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
+        return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
+
     if an.experiment == "hw7":
         def law(w: float) -> Any:
             kp, kd = critically_damped_gains(np.full(n, w))
@@ -701,13 +706,8 @@ def boundary_check(an: Analysis) -> dict[str, Any]:
     elif an.experiment == "seed002_ijc":
         from ..control.joint import IndependentJoint
 
-        q_d = np.asarray(c.reference.q, dtype=float)
-
         def law(w: float) -> Any:
             return IndependentJoint(robot, wn=w, zeta=1.0)
-
-        def equilibrium(w: float) -> NDArray:  # the sag K Kp(q) e = g(q) shrinks as 1/ωn²
-            return q_d - law(w).steady_state_error(q_d)
     else:
         def law(w: float) -> Any:
             kp, kd = _pd_gains(robot, q_d, w)
