@@ -48,6 +48,7 @@ nav:
   - Joint-space control (hw6–hw8): joint_control.md
   - Task-space control (hw9–hw10): task_control.md
   - Interaction control (hw11–hw14): interaction.md
+  - Linear analysis: linear.md
   - Results against the reports: results.md
   - Notation: notation.md
   - Performance: performance.md
@@ -65,6 +66,7 @@ nav:
       - acs.environment: api/environment.md
       - acs.sim: api/sim.md
       - acs.identification: api/identification.md
+      - acs.linear: api/linear.md
       - acs.plotting: api/plotting.md
       - acs.viz: api/viz.md
       - acs.robots: api/robots.md
