@@ -549,35 +549,129 @@ def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
 
 
 # ------------------------------------------------------------------------------ seed 002 (b), (c)
+#
+# The report's text admits two readings of the law it ran for (b) and (c):
+#   "id" — its "Control Strategies" paragraph: "Equation (1) and (2) are used in the numerical model",
+#          τ = B J⁻¹(a_x − J̇ q̇) + C q̇ + g, a_x = K_p x̃ − K_v ẋ with K_p = 16π² I [1/s²], K_v = 40π I [1/s]
+#          ("kept same because the inertia will get multiplied to this matrix at later stages in code");
+#   "pd" — its results heading "Results from PD controller (with gravity compensation)" (question (b)):
+#          τ = g + J_pᵀ(K_p x̃ − K_v J_p q̇) with K_p = 157.9 N/m, K_v = 125.7 N s/m on the 250 kg arm.
+# Both are run; which one reproduces the report's two tables is measured, not assumed.
+
+#: the report's error table as printed (identical for α = 0.1 and α = 1): x_d − x per axis [m]
+REPORT_TS_ERROR_PRINTED = (0.0004, 0.0011, -0.0014)
+#: the report's z row reads (x_d, x, error) = (−0.5, −0.4986, −0.0014) although the goal is z = +0.5: the row is
+#: consistent in itself with z's sign flipped. acs compares the row with the flip undone: z = +0.4986, x_d − x = +0.0014
+REPORT_TS_ERROR = (0.0004, 0.0011, 0.0014)
+#: the report's final x per axis [m], z with the sign flip undone
+REPORT_TS_X = (-0.5004, 0.4989, 0.4986)
+Z_SIGN_FLIP = ("the report's z row (x_d, x, error) = (−0.5, −0.4986, −0.0014) has z's sign flipped (the goal is "
+               "z = +0.5); compared with the flip undone: z = +0.4986, x_d − x = +0.0014")
+#: norm of the report's error table for α = 0.1 and 1: ‖(0.0004, 0.0011, 0.0014)‖ = 0.0018 (4 decimals)
+REPORT_ALPHA_NORM = round(math.sqrt(sum(e * e for e in REPORT_TS_ERROR)), 4)
+#: two tables printed to 4 decimals are identical when no component differs by more than this [m]
+SAME_TO_4_DECIMALS = 5e-5
+
+SEED002_LAWS = {
+    "id": "task-space inverse dynamics, the report's eq. (1)–(2): τ = B J_p⁺(a_x − J̇_p q̇) + C q̇ + g, "
+          "a_x = K_p x̃ − K_v ẋ, K_p = 16π² [1/s²], K_v = 40π [1/s] (B includes r²J_m; the motor damping is not "
+          "modelled by the controller; the wrist's null-space motion damped with k_N = 1/s)",
+    "pd": "task-space PD + g, the report's heading of (b): τ = g + J_pᵀ(K_p x̃ − K_v J_p q̇), K_p = 16π² N/m, "
+          "K_v = 40π N s/m",
+}
+SEED002_LAW_SHORT = {"id": "inverse dynamics (eq. 1–2)", "pd": "PD + g"}
+
+SEED002_AMBIGUITY = (
+    "The report's text is ambiguous about the law of (b)/(c): its 'Control Strategies' paragraph says equations (1) "
+    "and (2) — task-space inverse dynamics — are used, with K_p = 16π² I and K_v = 40π I 'because the inertia will "
+    "get multiplied' (gains per unit mass, 1/s² and 1/s); its results heading says 'PD controller (with gravity "
+    "compensation)' (gains in N/m and N s/m). acs runs both readings.")
 
 
-def _seed002_run(robot: Robot, alpha: float, t_final: float, dt: float, *, law: str = "pd"):
+def seed002_start_error(robot: Robot) -> NDArray[np.float64]:
+    """``x̃(0) = x_goal − p(q0)`` [m] of seed 002 (b) (q0 the IK of the initial pose)."""
+    return np.array(IRB_SEED_GOAL[:3]) - pose_of(robot, irb_seed_start(robot))[:3]
+
+
+def seed002_id_prediction(e0: NDArray, t: NDArray) -> NDArray[np.float64]:
+    """The inverse-dynamics reading's closed loop ``x̃̈ + K_v x̃̇ + K_p x̃ = 0`` from rest: x̃(t) (N, 3) [m].
+
+    With an exact model (and no motor damping) the task error of eq. (1)–(2) obeys this equation;
+    ω_n = 4π, ζ = 5 make it overdamped (poles −ζω_n ± ω_n√(ζ² − 1) = −1.27 and −124.4 1/s), so the
+    error shrinks monotonically along the straight line from the start to the goal.
+    """
+    return second_order_response(e0, np.zeros(3), SEED002_WN, SEED002_ZETA, t)
+
+
+def seed002_report_horizon(e0_norm: float, norm: float | None = None) -> float:
+    """Time [s] at which the inverse-dynamics reading's error norm ``‖x̃(0)‖ f(t)`` equals ``norm``
+    (default: the report's 0.0018 m); the report does not print its run's duration."""
+    from scipy.optimize import brentq
+
+    target = float(np.linalg.norm(REPORT_TS_ERROR)) if norm is None else float(norm)
+    if not (0 < target < e0_norm):
+        raise InputValueError(f"norm: must be in (0, ‖x̃(0)‖ = {e0_norm:.4g}) m, got {target:g}")
+
+    def f(t: float) -> float:
+        return float(second_order_response(np.ones(1), np.zeros(1), SEED002_WN, SEED002_ZETA, np.array([t]))[0, 0]) \
+            * e0_norm - target
+
+    return float(brentq(f, 0.0, 200.0, xtol=1e-10))
+
+
+def _seed002_run(robot: Robot, alpha: float, t_final: float, dt: float, *, law: str = "pd",
+                 t_report: float | None = None):
+    """One run of seed 002 (b)/(c) with ``law`` ("id" or "pd") and motor damping b = α J_m."""
     from ..sim import MotorModel, Plant
 
+    if law not in SEED002_LAWS:
+        raise InputValueError(f"law: expected one of {sorted(SEED002_LAWS)}, got {law!r}")
     q0 = irb_seed_start(robot)
     x_goal = np.array(IRB_SEED_GOAL[:3])
     kp, kv = SEED002_WN**2, 2 * SEED002_ZETA * SEED002_WN
+    motors = MotorModel.from_robot(robot, alpha=alpha)
     if law == "pd":
         ctl = tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position")
     else:
-        motors = MotorModel.from_robot(robot, alpha=alpha)
         ctl = tc.OperationalSpaceInverseDynamics(robot, kp, kv, task="position", armature=motors.reflected_inertia)
-    plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=alpha))
+    plant = Plant(robot, motors=motors)
     ref = PoseReference(x_goal, np.zeros(3), np.zeros(3))
-    res = simulate_task(robot, ctl, q0=q0, reference=ref, t_final=t_final, dt=dt, plant=plant, name=f"alpha={alpha:g}")
+    res = simulate_task(robot, ctl, q0=q0, reference=ref, t_final=t_final, dt=dt, plant=plant,
+                        name=f"{law}, alpha={alpha:g}")
     err = np.linalg.norm(res.x[:, :3] - x_goal, axis=1)
     e0 = float(err[0])
-    return res, {
-        "alpha": alpha, "final_error": vec(x_goal - res.x[-1, :3], 6), "final_error_norm": float(err[-1]),
+    m = {
+        "law": law, "alpha": alpha, "final_error": vec(x_goal - res.x[-1, :3], 6), "final_error_norm": float(err[-1]),
         "settling_2pct": settling_time(res.t, err, 0.02 * e0), "settling_1mm": settling_time(res.t, err, 1e-3),
         "final_speed": float(np.max(np.abs(res.v[-1]))),
-        "reflected_damping": vec(MotorModel.from_robot(robot, alpha=alpha).reflected_damping, 4),
+        "reflected_damping": vec(motors.reflected_damping, 4),
         "wrist_travel": float(np.max(np.abs(res.q[:, 3:] - res.q[0, 3:]))),
         "status": res.status,
     }
+    if t_report is not None and t_report <= res.t[-1] + 1e-12:
+        k = int(round(t_report / dt))
+        m.update({"t_report": float(res.t[k]), "x_at_report": vec(res.x[k, :3], 6),
+                  "error_at_report": vec(x_goal - res.x[k, :3], 6), "error_norm_at_report": float(err[k])})
+    return res, m
 
 
-def _seed002_intro(robot: Robot) -> list[str]:
+def table_difference(res_a, res_b, goal: NDArray, *, band: tuple[float, float] | None = None) -> float | None:
+    """Smallest largest-component difference [m] of the two runs' error tables x_d − x(t), over the
+    samples at which *both* error norms lie in ``band`` (default: half to twice the report's 1.8 mm):
+    could the two runs, stopped at one common time with an error of the report's size, print the
+    same table? None when no sample has both norms in the band."""
+    lo, hi = band if band is not None else (0.5 * float(np.linalg.norm(REPORT_TS_ERROR)),
+                                            2.0 * float(np.linalg.norm(REPORT_TS_ERROR)))
+    n = min(len(res_a.t), len(res_b.t))
+    ea, eb = goal - res_a.x[:n, :3], goal - res_b.x[:n, :3]
+    na, nb = np.linalg.norm(ea, axis=1), np.linalg.norm(eb, axis=1)
+    both = (na >= lo) & (na <= hi) & (nb >= lo) & (nb <= hi)
+    if not both.any():
+        return None
+    return float(np.min(np.max(np.abs(ea - eb), axis=1)[both]))
+
+
+def _seed002_intro(robot: Robot, t_rep: float, e0: NDArray) -> list[str]:
     from ..ik import ik
 
     T = np.eye(4)
@@ -591,100 +685,194 @@ def _seed002_intro(robot: Robot) -> list[str]:
         f"start: seed 002's initial pose {vec(IRB_SEED_START, 4)} → q0 = {vec(q0, 4)} (closed-form IK, nearest zero)",
         f"goal: position {vec(IRB_SEED_GOAL[:3])} only (the report: 'you need not control the orientation'); "
         + ("its full goal pose is " + ("reachable" if goal_ik else f"outside the joint limits ({goal_ik.reason.split(':')[0]})")),
-        f"gains: ω_n = 4π, ζ = 5 → K_p = 16π² = {SEED002_WN**2:.4f} N/m, K_v = 40π = {2 * SEED002_ZETA * SEED002_WN:.4f} N s/m "
-        "(τ = g + J_pᵀ(K_p x̃ − K_v J_p q̇)); motors: armature r²J_m, damping r² α J_m",
+        f"gains: ω_n = 4π, ζ = 5 → K_p = 16π² = {SEED002_WN**2:.4f}, K_v = 40π = {2 * SEED002_ZETA * SEED002_WN:.4f}; "
+        "plant: rigid body + motors (armature r²J_m, damping r² α J_m)",
+        "", SEED002_AMBIGUITY,
+        f"  id: {SEED002_LAWS['id']}",
+        f"  pd: {SEED002_LAWS['pd']}",
+        "",
+        f"The report does not print its run's duration. t* = {t_rep:.3f} s is when the inverse-dynamics reading's "
+        f"closed loop x̃̈ + K_v x̃̇ + K_p x̃ = 0 brings ‖x̃‖ from ‖x̃(0)‖ = {np.linalg.norm(e0):.4f} m down to the "
+        f"report's {np.linalg.norm(REPORT_TS_ERROR):.4f} m; both laws are shown at t* and at the end of the run.",
     ]
 
 
-@register("seed002_ts_pd", "IRB1600: task-space PD + g between the report's poses, α = 0.1 (seed 002 (b))",
+def _seed002_horizon(opts: Options, default: float, quick: float) -> float:
+    return float(extra(opts, "t_final", quick if opts.quick else default))
+
+
+@register("seed002_ts_pd", "IRB1600: task-space law between the report's poses, α = 0.1 — both readings "
+          "(inverse dynamics eq. (1)–(2), PD + g) (seed 002 (b))",
           robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002",
           arguments=(Arg(("--t-final",), dict(type=float, default=None, dest="t_final", help="duration [s]")),))
 def seed002_ts_pd(robot_name: str, opts: Options) -> Output:
-    """Seed 002 (b): the end effector moved from (0.5, 1, 0.5) to (−0.5, 0.5, 0.5), position only."""
+    """Seed 002 (b): the end effector moved from (0.5, 1, 0.5) to (−0.5, 0.5, 0.5), position only,
+    under both readings of the report's law (``id``: eq. (1)–(2); ``pd``: PD + g)."""
     robot = robot_of(robot_name)
     if robot.name != "irb1600":
         raise InputValueError("seed002_ts_pd reproduces the IRB1600 study (its poses and motors); use --robot irb1600")
-    t_final = float(extra(opts, "t_final", 3.0 if opts.quick else 20.0))
+    t_final = _seed002_horizon(opts, 20.0, 6.0)
     dt = 2e-3
-    out = Output("seed002_ts_pd", robot.name, "Task-space PD with gravity compensation, α = 0.1 (seed 002 (b))")
+    e0 = seed002_start_error(robot)
+    t_rep = seed002_report_horizon(float(np.linalg.norm(e0)))
+    out = Output("seed002_ts_pd", robot.name, "Task-space control, α = 0.1, both readings of the report's law "
+                 "(seed 002 (b))")
+    runs: dict[str, Any] = {}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)
-        res, m = _seed002_run(robot, 0.1, t_final, dt)
+        for law in ("id", "pd"):
+            res, m = _seed002_run(robot, 0.1, t_final, dt, law=law, t_report=t_rep)
+            out.results[f"{law}_alpha_0.1"] = res
+            runs[law] = m
     collect_warnings(out, caught)
-    out.results["alpha_0.1"] = res
     goal = np.array(IRB_SEED_GOAL[:3])
-    x_end = res.x[-1, :3]
-    # the report's z row reads x_desired = −0.5, x = −0.4986 although the goal is z = +0.5: a sign slip,
-    # compared here as +0.4986 (its error −0.0014 has the sign of 0.5 − 0.5014, so |z| is what it meant)
-    published = [(-0.5, -0.5004, 0.0004), (0.5, 0.4989, 0.0011), (0.5, 0.4986, -0.0014)]
-    reason = "PD + g has no steady-state error; the report's residual is its run's end"
+    has_rep = all("error_at_report" in m for m in runs.values())
+    pred = seed002_id_prediction(e0, np.array([t_rep]))[0]
     rows_t = []
     for i, lab in enumerate("xyz"):
-        rows_t.append((lab, goal[i], x_end[i], goal[i] - x_end[i], published[i][1], published[i][2]))
-        out.comparisons.append(Comparison(
-            f"{lab}(t_f) [m]", float(x_end[i]), published[i][1],
-            reason + ("; the report prints z = −0.4986 for a goal z = +0.5 (sign slip), compared as +0.4986"
-                      if lab == "z" else ""), None))
-    out.metrics = {**m, "t_final": t_final, "dt": dt, "status": "ok" if res.status == "ok" else res.status}
-    write_plots(out, opts, res, robot, "ts_pd", "Task-space PD + g (seed 002 (b)), α = 0.1", (0, 1, 2))
-    out.text = "\n".join(_seed002_intro(robot) + ["", table(
-        ["axis", "x_desired", "x(t_f)", "error", "report x", "report error"], rows_t, fmt="{:.5f}"),
-        "", f"after {t_final:g} s: ‖x̃‖ = {m['final_error_norm']:.3g} m; settling (2 % of the initial 1.118 m) "
-        f"{settling_text(m['settling_2pct'], t_final)} s, to 1 mm {settling_text(m['settling_1mm'], t_final)} s",
-        "The report prints −0.5 as the desired z although the goal is z = 0.5 (transcription note in published.json)."])
+        row: list[Any] = [lab, goal[i], REPORT_TS_X[i], REPORT_TS_ERROR[i]]
+        for law in ("id", "pd"):
+            m = runs[law]
+            row += [m["error_at_report"][i] if has_rep else "—", m["final_error"][i]]
+        row.append(pred[i])
+        rows_t.append(row)
+    norm_row = ["‖·‖", "", "", float(np.linalg.norm(REPORT_TS_ERROR))]
+    for law in ("id", "pd"):
+        norm_row += [runs[law]["error_norm_at_report"] if has_rep else "—", runs[law]["final_error_norm"]]
+    norm_row.append(float(np.linalg.norm(pred)))
+    rows_t.append(norm_row)
+    # the comparisons: each law's error at t* beside the report's table
+    if has_rep:
+        for law in ("id", "pd"):
+            m = runs[law]
+            for i, lab in enumerate("xyz"):
+                out.comparisons.append(Comparison(
+                    f"{law}: {lab}_d − {lab}(t* = {t_rep:.2f} s) [m]", float(m["error_at_report"][i]), REPORT_TS_ERROR[i],
+                    f"{SEED002_LAW_SHORT[law]} at the time t* the inverse-dynamics loop reaches the report's 1.8 mm"
+                    + ("; " + Z_SIGN_FLIP if lab == "z" else ""), None))
+            out.comparisons.append(Comparison(f"{law}: ‖x̃(t*)‖ [m]", float(m["error_norm_at_report"]), REPORT_ALPHA_NORM,
+                                              f"{SEED002_LAW_SHORT[law]}; the report's norm 0.0018", None))
+    out.metrics = {"laws": runs, "t_final": t_final, "dt": dt, "t_report": t_rep, "start_error": vec(e0, 6),
+                   "id_prediction_at_report": vec(pred, 6),
+                   "status": status_of(out.results)}
+    for law in ("id", "pd"):
+        write_plots(out, opts, out.results[f"{law}_alpha_0.1"], robot, f"ts_{law}",
+                    f"{SEED002_LAW_SHORT[law]} (seed 002 (b)), α = 0.1", (0, 1, 2))
+    t_head = f"t* = {t_rep:.2f} s"
+    out.text = "\n".join(_seed002_intro(robot, t_rep, e0) + ["", table(
+        ["axis", "x_desired", "report x", "report error", f"id error at {t_head}", f"id error at {t_final:g} s",
+         f"pd error at {t_head}", f"pd error at {t_final:g} s", "id closed form at t*"], rows_t, fmt="{:.5f}"),
+        f"(errors x_d − x [m]; z row: {Z_SIGN_FLIP})",
+        "",
+        f"id: the error follows the closed form to {max(abs(a - b) for a, b in zip(runs['id'].get('error_at_report', pred), pred)):.1e} m "
+        f"at t*; ζ = 5 is overdamped, so x̃ shrinks along the start→goal line (−1, −0.5, 0) m without overshoot and z "
+        f"stays at 0.5. pd: K_p = 158 N/m on a 250 kg arm is a soft loop: after {t_final:g} s "
+        f"‖x̃‖ = {runs['pd']['final_error_norm']:.3g} m (settling to 1 mm "
+        f"{settling_text(runs['pd']['settling_1mm'], t_final)} s; id {settling_text(runs['id']['settling_1mm'], t_final)} s).",
+        "Neither reading reproduces the report's signs: its x = −0.5004 and y = 0.4989 lie beyond the goal (an "
+        "overshoot the overdamped id loop cannot make from rest) and its z moved 1.4 mm (id keeps z = 0.5). Which law "
+        "reproduces the report's *two identical* tables (α = 0.1 and 1) is measured by seed002_motor_damping."])
     return out
 
 
-#: norm of the report's error table for α = 0.1 and 1: ‖(0.0004, 0.0011, 0.0014)‖
-REPORT_ALPHA_NORM = round(math.sqrt(0.0004**2 + 0.0011**2 + 0.0014**2), 4)
-
-
-@register("seed002_motor_damping", "IRB1600: motor damping b = αJ and the task-space PD (seed 002 (c))",
+@register("seed002_motor_damping", "IRB1600: motor damping b = αJ under both readings of the report's task-space law "
+          "(seed 002 (c))",
           robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002",
           arguments=(Arg(("--alphas",), dict(type=float, nargs="+", default=None, help="values of α (default 0.1 1 10 100)")),
                      Arg(("--t-final",), dict(type=float, default=None, dest="t_final", help="duration [s]"))))
 def seed002_motor_damping(robot_name: str, opts: Options) -> Output:
-    """Seed 002 (c): steady-state error and settling time of the task-space PD + g per α."""
+    """Seed 002 (c): error at t* and at the end, settling times, per α and per reading of the law;
+    the verdict which reading makes the α = 0.1 and α = 1 tables identical, as the report prints them."""
     robot = robot_of(robot_name)
     if robot.name != "irb1600":
         raise InputValueError("seed002_motor_damping needs the IRB1600's motors; use --robot irb1600")
     alphas = [float(a) for a in extra(opts, "alphas", [0.1, 1.0, 10.0, 100.0])]
     if any(not (math.isfinite(a) and a >= 0) for a in alphas):
         raise InputValueError(f"--alphas: every α must be ≥ 0, got {alphas}")
-    t_final = float(extra(opts, "t_final", 3.0 if opts.quick else 30.0))
+    t_final = _seed002_horizon(opts, 30.0, 6.0)
     dt = 2e-3
-    out = Output("seed002_motor_damping", robot.name, "Motor damping b = αJ with the task-space PD + g (seed 002 (c))")
+    e0 = seed002_start_error(robot)
+    t_rep = seed002_report_horizon(float(np.linalg.norm(e0)))
+    goal = np.array(IRB_SEED_GOAL[:3])
+    out = Output("seed002_motor_damping", robot.name, "Motor damping b = αJ under both readings of the report's "
+                 "task-space law (seed 002 (c))")
     rows_t, per = [], {}
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", UserWarning)
-        for a in alphas:
-            res, m = _seed002_run(robot, a, t_final, dt)
-            out.results[f"alpha_{a:g}"] = res
-            per[f"{a:g}"] = m
-            rows_t.append((f"{a:g}", m["reflected_damping"][0], m["final_error_norm"],
-                           settling_text(m["settling_2pct"], t_final), settling_text(m["settling_1mm"], t_final),
-                           m["final_speed"], m["wrist_travel"]))
-            write_plots(out, opts, res, robot, f"alpha_{a:g}", f"Task-space PD + g, motor damping α = {a:g}", (0, 1, 2))
+        for law in ("id", "pd"):
+            per[law] = {}
+            for a in alphas:
+                res, m = _seed002_run(robot, a, t_final, dt, law=law, t_report=t_rep)
+                out.results[f"{law}_alpha_{a:g}"] = res
+                per[law][f"{a:g}"] = m
+                rows_t.append((law, f"{a:g}", m["reflected_damping"][0],
+                               m["error_at_report"] if "error_at_report" in m else "—",
+                               m.get("error_norm_at_report", "—"), m["final_error_norm"],
+                               settling_text(m["settling_2pct"], t_final), settling_text(m["settling_1mm"], t_final),
+                               m["wrist_travel"]))
+                write_plots(out, opts, res, robot, f"{law}_alpha_{a:g}",
+                            f"{SEED002_LAW_SHORT[law]}, motor damping α = {a:g}", (0, 1, 2))
     collect_warnings(out, caught)
-    bad = [k for k, m in per.items() if m["status"] != "ok"]
-    out.metrics = {"alphas": alphas, "t_final": t_final, "dt": dt, "runs": per,
-                   "status": "ok" if not bad else "diverged: α = " + ", ".join(bad)}
-    for k, m in per.items():
-        out.comparisons.append(Comparison(
-            f"α = {k}: ‖x̃(t_f)‖ [m]", m["final_error_norm"], REPORT_ALPHA_NORM if k in ("0.1", "1") else None,
-            "report: the same errors (0.0004, 0.0011, 0.0014) for α = 0.1 and 1, norm 0.0018; viscous damping "
-            "does not move the equilibrium, only the transient (and the report's run had not settled)", None))
-    out.text = "\n".join(_seed002_intro(robot) + ["", table(
-        ["α [1/s]", "r²αJ_m joint 1 [N m s/rad]", "‖x̃(t_f)‖ [m]", "t_s 2 % [s]", "t_s 1 mm [s]", "max|q̇(t_f)|", "wrist travel [rad]"],
-        rows_t, fmt="{:.4g}"), "",
-        "Why the steady state does not change: b = αJ_m is *viscous* damping, a torque r²αJ_m q̇ that vanishes at rest, so",
-        "the equilibrium J_pᵀ K_p x̃ = 0 (g compensated) is the same for every α: x̃ = 0 for a full-rank J_p. α changes the",
-        "transient. Small α leaves the 3-dimensional null space of the position task (the wrist, whose orientation is not",
-        "controlled) almost undamped: the wrist keeps turning, couples back into the position and the error decays slowly",
-        "and not monotonically. Moderate α damps that self-motion and settles fastest. Large α makes the joints so viscous",
-        "(r²αJ_m ≫ the PD's J_pᵀK_vJ_p) that the motion becomes overdamped and the settling time grows with α: a run",
-        "that stops early then shows an apparent 'steady-state' error that is only an unfinished transient. Coulomb",
-        "friction (not modelled by b = αJ) would, in contrast, leave a true steady-state error (a dead band).",
-        "(The simulator does not model joint limits: the wrist travel column shows how far the free wrist turns.)",
-    ])
+    bad = [f"{law} α = {k}" for law in per for k, m in per[law].items() if m["status"] != "ok"]
+    # the verdict: the α = 0.1 and α = 1 tables, as the report prints them (identical to 4 decimals, norm 0.0018)
+    verdict: dict[str, Any] = {}
+    if "0.1" in per["id"] and "1" in per["id"]:
+        for law in ("id", "pd"):
+            ra, rb = out.results[f"{law}_alpha_0.1"], out.results[f"{law}_alpha_1"]
+            ma, mb = per[law]["0.1"], per[law]["1"]
+            d_rep = (float(np.max(np.abs(np.subtract(ma["error_at_report"], mb["error_at_report"]))))
+                     if "error_at_report" in ma else None)
+            verdict[law] = {"difference_at_report": d_rep, "min_difference_report_size": table_difference(ra, rb, goal),
+                            "norms_at_report": [ma.get("error_norm_at_report"), mb.get("error_norm_at_report")]}
+            verdict[law]["reproduces"] = bool(d_rep is not None and d_rep < SAME_TO_4_DECIMALS)
+    out.metrics = {"alphas": alphas, "t_final": t_final, "dt": dt, "t_report": t_rep, "runs": per, "verdict": verdict,
+                   "status": "ok" if not bad else "diverged: " + ", ".join(bad)}
+    for law in per:
+        for k, m in per[law].items():
+            if "error_norm_at_report" in m:
+                out.comparisons.append(Comparison(
+                    f"{law}, α = {k}: ‖x̃(t* = {t_rep:.2f} s)‖ [m]", m["error_norm_at_report"],
+                    REPORT_ALPHA_NORM if k in ("0.1", "1") else None,
+                    f"{SEED002_LAW_SHORT[law]}; report: the same errors (0.0004, 0.0011, 0.0014) for α = 0.1 and 1, "
+                    "norm 0.0018", None))
+    for law, v in verdict.items():
+        if v["difference_at_report"] is not None:
+            out.comparisons.append(Comparison(
+                f"{law}: max |table(α = 0.1) − table(α = 1)| at t* [m]", v["difference_at_report"], 0.0,
+                "the report prints the two tables identical to 4 decimals (< 5e-5 apart)", SAME_TO_4_DECIMALS))
+    text = _seed002_intro(robot, t_rep, e0) + ["", table(
+        ["law", "α [1/s]", "r²αJ_m J1 [N m s/rad]", "x̃(t*) [m]", "‖x̃(t*)‖", f"‖x̃({t_final:g} s)‖", "t_s 2 % [s]",
+         "t_s 1 mm [s]", "wrist travel [rad]"], rows_t, fmt="{:.4g}")]
+    if verdict:
+        text += ["", "Which reading reproduces the report's two near-identical tables (α = 0.1 and 1: (0.0004, 0.0011, "
+                 "0.0014) with z's sign flip undone, norm 0.0018)?",
+                 table(["law", "max |Δ table| at t* [m]", "min over t of max |Δ table|, both ‖x̃‖ in 0.9–3.6 mm [m]",
+                        "‖x̃(t*)‖ α = 0.1 / 1",
+                        "same to 4 decimals"],
+                       [(law, v["difference_at_report"] if v["difference_at_report"] is not None else "—",
+                         "never" if v["min_difference_report_size"] is None else v["min_difference_report_size"],
+                         " / ".join("—" if x is None else f"{x:.4f}" for x in v["norms_at_report"]),
+                         "yes" if v["reproduces"] else "no") for law, v in verdict.items()], fmt="{:.2g}")]
+        winners = [law for law, v in verdict.items() if v["reproduces"]]
+        text += ["verdict: " + (f"the {', '.join(SEED002_LAW_SHORT[w] for w in winners)} reading reproduces them"
+                                if winners else "neither reading reproduces them")
+                 + " (same to 4 decimals at t*, norm ≈ 0.0018 m); the signs of the report's components are "
+                   "reproduced by neither (see seed002_ts_pd)."]
+    text += [
+        "",
+        "Why (inverse dynamics): the law cancels B(q) (with r²J_m), C q̇ and g; the motor damping r²αJ_m q̇ is the only",
+        "unmodelled torque, and it is small against B K_v ẋ-sized commands until α ≈ 10: the task error then follows",
+        "x̃̈ + K_v x̃̇ + K_p x̃ = 0 whatever α, so a run stopped at the same time prints the same table for α = 0.1 and 1 —",
+        "the report's finding, and its explanation 'the controller is able to overcome the variation in friction' is",
+        "right for this law. At α = 100 the unmodelled damping slows the loop visibly.",
+        "Why (PD + g): b = αJ_m is viscous, a torque r²αJ_m q̇ that vanishes at rest, so the equilibrium J_pᵀ K_p x̃ = 0",
+        "(g compensated) is the same for every α: x̃ = 0 for a full-rank J_p; α changes only the transient. Small α",
+        "leaves the wrist (the 3-dimensional null space of the position task) almost undamped: it keeps turning,",
+        "couples back into the position and the error decays slowly and not monotonically; moderate α settles fastest;",
+        "large α (r²αJ_m ≫ J_pᵀK_vJ_p) is overdamped and slow. The α = 0.1 and α = 1 runs differ by centimetres while",
+        "their errors are millimetre-sized: this law cannot print the report's two identical tables.",
+        "Coulomb friction (not modelled by b = αJ) would, unlike viscous damping, leave a true steady-state error.",
+        "(The simulator does not stop the joints at their limits: the wrist travel column shows how far the wrist turns.)",
+    ]
+    out.text = "\n".join(text)
     return out
