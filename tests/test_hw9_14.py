@@ -1,9 +1,13 @@
 """Homeworks 9–14 and the task-space studies of seeds 001 and 002, run as commands in --quick mode."""
 from __future__ import annotations
 
+import math
 import warnings
 
+import numpy as np
 import pytest
+
+import acs
 
 from acs import experiments
 from acs.cli import main
@@ -60,22 +64,140 @@ def test_seed002_equivalence():
     assert out.metrics["samples"] >= 15
 
 
-def test_seed002_motor_damping_table():
+# ------------------------------------------------------------------------------ seed 002 (b)/(c): both readings
+
+#: the report's (b)/(c) error table, z row with its sign flip undone (printed (−0.5, −0.4986, −0.0014), goal z = +0.5)
+REPORT_ERR = np.array([0.0004, 0.0011, 0.0014])
+
+
+def _overdamped_from_rest(e0, t, wn=4 * math.pi, zeta=5.0):
+    """Own closed form of ë + 2ζω ė + ω² e = 0, e(0) = e0, ė(0) = 0 (ζ > 1), written here from the roots."""
+    s = wn * math.sqrt(zeta**2 - 1)
+    r1, r2 = -zeta * wn + s, -zeta * wn - s
+    f = (r1 * np.exp(r2 * t) - r2 * np.exp(r1 * t)) / (r1 - r2)
+    return np.outer(f, e0)
+
+
+@pytest.fixture(scope="module")
+def seed002_runs():
+    """The α = 0.1 and α = 1 runs of both readings, 6 s (past t*), dt = 2 ms."""
+    from acs.experiments import task_control as T
+
+    irb = acs.load("irb1600")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        runs = {(law, a): T._seed002_run(irb, a, 6.0, 2e-3, law=law) for law in ("id", "pd") for a in (0.1, 1.0)}
+    return irb, runs
+
+
+def test_seed002_id_reading_is_the_overdamped_closed_loop_and_alpha_independent(seed002_runs):
+    irb, runs = seed002_runs
+    goal = np.array([-0.5, 0.5, 0.5])
+    res, _ = runs[("id", 0.1)]
+    e = goal - res.x[:, :3]
+    e0 = e[0]
+    assert e0 == pytest.approx([-1.0, -0.5, 0.0], abs=1e-9)       # the IK start is the printed start position
+    pred = _overdamped_from_rest(e0, res.t)
+    # the loop of eq. (1)–(2), measured: ZOH (dt = 2 ms against the fast pole −124 1/s) costs ≤ 1.3 mm early on
+    assert np.max(np.abs(e - pred)) < 1.5e-3
+    late = res.t >= 3.0
+    assert np.max(np.abs(e - pred)[late]) < 2e-5
+    # t* from the own closed form: the time the norm passes the report's 1.8 mm
+    t_fine = np.linspace(0, 6, 600_001)
+    norm = np.linalg.norm(_overdamped_from_rest(e0, t_fine), axis=1)
+    t_star = t_fine[np.argmax(norm <= np.linalg.norm(REPORT_ERR))]
+    from acs.experiments import task_control as T
+
+    assert T.seed002_report_horizon(float(np.linalg.norm(e0))) == pytest.approx(t_star, abs=2e-5)
+    k = int(round(t_star / 2e-3))
+    tables = {a: np.round(goal - runs[("id", a)][0].x[k, :3], 4) for a in (0.1, 1.0)}
+    # the report's finding: the α = 0.1 and α = 1 tables are the same to 4 decimals, norm 0.0018
+    np.testing.assert_array_equal(tables[0.1], tables[1.0])
+    assert np.linalg.norm(tables[0.1]) == pytest.approx(0.0018, abs=1e-4)
+    # … but not its components: the decoupled loop moves along the start→goal line, z stays put, no overshoot
+    np.testing.assert_array_equal(tables[0.1], [-0.0016, -0.0008, 0.0])
+    assert np.all(np.sign(tables[0.1][:2]) != np.sign(REPORT_ERR[:2]))
+
+
+def test_seed002_pd_reading_dissipates_its_lyapunov_energy_and_depends_on_alpha(seed002_runs):
+    from acs import dynamics as dyn
+    from acs import kinematics as kin
+    from acs.experiments import task_control as T
+    from acs.sim import MotorModel
+
+    irb, runs = seed002_runs
+    goal = np.array([-0.5, 0.5, 0.5])
+    kp, kv = 16 * math.pi**2, 40 * math.pi
+    for a in (0.1, 1.0):
+        res, _ = runs[("pd", a)]
+        mot = MotorModel.from_robot(irb, alpha=a)
+        # V = ½ kp |x̃|² + ½ q̇ᵀ(B + r²J_m)q̇ and its dissipation P = q̇ᵀ(kv J_pᵀJ_p + r²αJ_m)q̇: V(0) − V(t) = ∫P
+        V, P = [], []
+        for k in range(0, len(res.t), 5):
+            q, v = res.q[k], res.v[k]
+            B = dyn.mass_matrix(irb, q) + np.diag(mot.reflected_inertia)
+            Jp = kin.jacobian(irb, q)[:3]
+            V.append(0.5 * kp * np.sum((goal - res.x[k, :3]) ** 2) + 0.5 * v @ B @ v)
+            P.append(kv * np.sum((Jp @ v) ** 2) + v @ (mot.reflected_damping * v))
+        V, P = np.array(V), np.array(P)
+        tt = res.t[::5]
+        dissipated = np.concatenate([[0], np.cumsum(0.5 * (P[1:] + P[:-1]) * np.diff(tt))])
+        assert np.all(np.diff(V) <= 1e-9 * V[0])                               # V never grows
+        assert np.max(np.abs(V[0] - V - dissipated)) < 2e-3 * V[0]             # and falls by what it dissipates
+    # at t* the two α give errors centimetres apart (the report's two tables are identical) …
+    t_star = T.seed002_report_horizon(math.sqrt(1.25))
+    k = int(round(t_star / 2e-3))
+    ea, eb = (goal - runs[("pd", a)][0].x[k, :3] for a in (0.1, 1.0))
+    assert np.max(np.abs(ea - eb)) > 0.005 and np.linalg.norm(ea) > 5 * np.linalg.norm(REPORT_ERR)
+    # … and at no common time are both errors of the report's size within 6 s
+    assert T.table_difference(runs[("pd", 0.1)][0], runs[("pd", 1.0)][0], goal) is None
+    assert T.table_difference(runs[("id", 0.1)][0], runs[("id", 1.0)][0], goal) < 5e-5
+
+
+def test_seed002_motor_damping_verdict_names_the_inverse_dynamics_reading():
+    out = _run("seed002_motor_damping", "irb1600", alphas=[0.1, 1.0])
+    v = out.metrics["verdict"]
+    assert v["id"]["reproduces"] and not v["pd"]["reproduces"]
+    assert v["id"]["difference_at_report"] < 5e-5 < 0.005 < v["pd"]["difference_at_report"]
+    assert v["id"]["norms_at_report"][0] == pytest.approx(0.0018248, abs=2e-6)   # t* is defined by this norm …
+    assert v["id"]["norms_at_report"][1] == pytest.approx(0.0018, abs=1e-4)      # … α = 1 lands on it too
+    comps = {c.quantity: c for c in out.comparisons}
+    c = comps["id: max |table(α = 0.1) − table(α = 1)| at t* [m]"]
+    assert c.published == 0.0 and c.acs < c.tolerance
+    assert "verdict: the inverse dynamics (eq. 1–2) reading reproduces them" in out.text
+    assert "ambiguous" in out.text
+
+
+def test_seed002_motor_damping_pd_transient_per_alpha():
     out = _run("seed002_motor_damping", "irb1600", t_final=12.0, alphas=[1.0, 100.0])
-    runs = out.metrics["runs"]
+    runs = out.metrics["runs"]["pd"]
     assert set(runs) == {"1", "100"}
     # viscous damping does not move the equilibrium: with α = 1 the error vanishes …
     assert runs["1"]["final_error_norm"] < 1e-3
     # … while α = 100 is only slower (overdamped), still approaching at t_f
-    assert runs["100"]["final_error_norm"] > runs["1"]["final_error_norm"]
+    assert runs["100"]["final_error_norm"] > 0.1
     assert runs["100"]["settling_2pct"] > runs["1"]["settling_2pct"]
+    # the inverse-dynamics reading: α = 100's unmodelled damping slows it, still ‖x̃(12 s)‖ ≈ ‖x̃(0)‖ f(12 s) = 3e-7 m for α = 1
+    idr = out.metrics["runs"]["id"]
+    assert idr["1"]["final_error_norm"] < 1e-6 and idr["100"]["settling_1mm"] > idr["1"]["settling_1mm"]
     assert "vanishes at rest" in out.text
 
 
-def test_seed002_ts_pd_and_seed001():
+def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     out = _run("seed002_ts_pd", "irb1600")
     assert out.metrics["status"] == "ok"
-    assert len(out.comparisons) == 3
+    comps = {c.quantity: c for c in out.comparisons}
+    t = out.metrics["t_report"]
+    z_id = comps[f"id: z_d − z(t* = {t:.2f} s) [m]"]
+    assert z_id.published == 0.0014 and abs(z_id.acs) < 1e-5 and "sign" in z_id.reason
+    assert comps[f"id: x_d − x(t* = {t:.2f} s) [m]"].acs == pytest.approx(-0.00163, abs=1e-5)
+    assert comps[f"pd: ‖x̃(t*)‖ [m]"].acs > 0.01
+    np.testing.assert_allclose(out.metrics["id_prediction_at_report"], out.metrics["laws"]["id"]["error_at_report"],
+                               atol=1e-5)
+    assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text
+
+
+def test_seed001_os_pd():
     out = _run("seed001_os_pd", "rpr")
     assert out.metrics["pd_g"]["error_norm"] < 1e-4
 

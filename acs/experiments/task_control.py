@@ -6,10 +6,13 @@
   against the analytic second-order response) and a straight-line quintic tracking run.
 * ``seed001_os_pd`` — the RPR arm's operational-space PD with gravity compensation.
 * ``seed002_ts_equivalence`` — (a) task-space inverse dynamics vs nonlinear decoupling torques.
-* ``seed002_ts_pd`` — (b) task-space PD + g moving the IRB1600's end effector (position only)
-  between the report's poses with its gains (ω_n = 4π, ζ = 5: K_p = 16π², K_v = 40π), α = 0.1.
-* ``seed002_motor_damping`` — (c) motor damping b = α J_m for several α: steady-state error and
-  settling time per α.
+* ``seed002_ts_pd`` — (b) the IRB1600's end effector (position only) moved between the report's
+  poses with its gains (ω_n = 4π, ζ = 5: K_p = 16π², K_v = 40π), α = 0.1, under both readings of
+  the report's ambiguous text: task-space inverse dynamics (its eq. (1)–(2)) and task-space PD + g
+  (its heading of (b)).
+* ``seed002_motor_damping`` — (c) motor damping b = α J_m for several α under both readings: error at
+  the time t* the inverse-dynamics loop reaches the report's 1.8 mm and at the end, settling times,
+  and the verdict which reading prints the report's two identical tables (the inverse dynamics one).
 
 The helpers at the top (scenarios, tables, plots) are shared with
 :mod:`acs.experiments.interaction`.
