@@ -3,6 +3,7 @@ arm it applies to, its printed numbers agree with the theory computed here indep
 seed 002 comparisons are filled, and bad input ends in the right exit code and message."""
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import warnings
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import acs
 from acs import dynamics as dyn
 from acs import experiments
 from acs.cli import main
@@ -105,17 +107,69 @@ def test_seed002_ijc_matches_theory_and_is_compared_with_the_report():
     assert pub["IJC steady error J1 [rad]"] == -0.011 and pub["PD+g steady error J6 [rad]"] == -0.0011
 
 
-def test_seed002_jsid_refutes_zero_error_with_095g():
+def test_seed002_jsid_refutes_zero_error_with_095g_in_both_cases():
     out = _run("seed002_jsid")
-    m = out.metrics
-    assert np.max(np.abs(m["error_inverse_dynamics"])) < 1e-8
-    assert np.max(np.abs(m["error_0.95g"])) > 1e-4
-    np.testing.assert_allclose(m["error_0.95g"], m["error_0.95g_exact"], atol=1e-7)
+    for case in ("ik", "report"):
+        m = out.metrics["cases"][case]
+        assert np.max(np.abs(m["error_inverse_dynamics"])) < 1e-8
+        assert np.max(np.abs(m["error_0.95g"])) > 1e-4
+        np.testing.assert_allclose(m["error_0.95g"], m["error_0.95g_exact"], atol=1e-7)
     assert any("velocity limit of J1" in w and "1.7766" in w for w in out.warnings)
     coeffs = [c for c in out.comparisons if c.quantity.startswith("quintic")]
     assert len(coeffs) == 18 and all(abs(c.deviation) <= c.tolerance for c in coeffs)
+    assert all(c.quantity.endswith("(case report)") for c in coeffs)
     claim = [c for c in out.comparisons if c.quantity.startswith("0.95 g steady offset")]
     assert claim and claim[0].published == 0.0 and claim[0].acs > 1e-4
+    # the J3 limit statement about the report's vector is conditional on acs's model
+    j3 = [w for w in out.warnings if "report: q_final[2]" in w]
+    assert j3 and "not established" in j3[0] and "zeros and signs are unknown" in j3[0]
+
+
+def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated():
+    from acs import kinematics as kin
+    from acs.experiments.joint_control import seed002_ik_configurations
+    from acs.experiments.task_control import irb_seed_start
+
+    irb = acs.load("irb1600")
+    iks = seed002_ik_configurations(irb)
+    poses = {"initial": (0.5, 1.0, 0.5, math.pi / 3, math.pi / 6, math.pi / 4),
+             "final": (-0.5, 0.5, 0.5, math.pi / 3, math.pi / 6, math.pi / 4)}
+    report = {"initial": [2.1845, -0.5092, 1.0618, 0.1590, 0.3621, -1.0926],
+              "final": [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]}
+    for key, x in poses.items():
+        e = iks[key]
+        # own target: R = Rz(φ) Ry(ϑ) Rz(ψ)
+        c, s = np.cos, np.sin
+        Rz = lambda a: np.array([[c(a), -s(a), 0], [s(a), c(a), 0], [0, 0, 1]])
+        Ry = lambda a: np.array([[c(a), 0, s(a)], [0, 1, 0], [-s(a), 0, c(a)]])
+        R = Rz(x[3]) @ Ry(x[4]) @ Rz(x[5])
+        assert len(e["solutions"]) == 8
+        qs = np.array([s_["q"] for s_ in e["solutions"]])
+        assert len({tuple(np.round(q, 6)) for q in qs}) == 8                  # eight distinct branches
+        for sol in e["solutions"]:
+            T = kin.fk(irb, sol["q"])
+            assert np.max(np.abs(T[:3, 3] - x[:3])) < 1e-9 and np.max(np.abs(T[:3, :3] - R)) < 1e-9
+            inside = bool(np.all((sol["q"] >= irb.lower) & (sol["q"] <= irb.upper)))
+            assert sol["within_limits"] == inside
+            assert sol["distance_to_report"] == pytest.approx(np.max(np.abs(sol["q"] - report[key])), abs=1e-12)
+        inside = [s_ for s_ in e["solutions"] if s_["within_limits"]]
+        pool = inside or e["solutions"]
+        assert e["chosen"]["distance_to_report"] == min(s_["distance_to_report"] for s_ in pool)
+    # initial: 4 of 8 inside the limits; the chosen one is the task-space study's start (seed002_ts_pd)
+    assert iks["initial"]["n_within_limits"] == 4
+    np.testing.assert_allclose(iks["initial"]["chosen"]["q"], irb_seed_start(irb), atol=1e-9)
+    np.testing.assert_allclose(iks["initial"]["chosen"]["q"], [1.1089, 0.9216, -0.0323, 0.0331, -1.9371, -2.3978],
+                               atol=5e-5)
+    # final: none inside; the nearest to the report's vector, 2.0047 rad away, beyond J2's −90° by 0.8221 rad
+    assert iks["final"]["n_within_limits"] == 0
+    ch = iks["final"]["chosen"]
+    np.testing.assert_allclose(ch["q"], [-0.7405, -2.3929, 0.1514, -2.3198, -0.7298, 1.9296], atol=5e-5)
+    assert ch["distance_to_report"] == pytest.approx(2.0047, abs=1e-4)
+    assert ch["excess"][1] == pytest.approx(-math.pi / 2 - ch["q"][1], abs=1e-12) and ch["excess"][1] > 0.82
+    assert "J2 by 0.8221 rad" in iks["final"]["rule"]
+    out = _run("seed002_jsid")
+    np.testing.assert_allclose(out.metrics["cases"]["ik"]["q_final"], ch["q"], atol=1e-12)
+    assert "chosen: ZYZ IK solution" in out.text and "== case report" in out.text and "== case ik" in out.text
 
 
 def test_hw8_link1_adaptive_metrics():

@@ -850,27 +850,87 @@ def ijc(robot_name: str, opts: Options) -> Output:
     return run.finish(text)
 
 
-@register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g (seed 002 (b)–(e))",
-          robots=("irb1600",), group="joint control", seed="002")
-@_stops_on_divergence
-def jsid(robot_name: str, opts: Options) -> Output:
-    robot = load(robot_name)
+#: the report's joint vectors come from a model whose zeros and signs are unknown: limit statements about them
+#: hold on acs's model (ABB's zeros, signs and ranges) only
+REPORT_Q_LIMIT_CAVEAT = ("on acs's model (ABB's joint zeros, signs and ranges); the report's joint vectors come from "
+                         "a model whose zeros and signs are unknown (their FK on acs's kinematics misses the report's "
+                         "printed poses by 1.03 m and 0.64 m), so whether they violate the real arm's limits is not "
+                         "established")
+
+
+def _limit_excess(robot: Robot, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per joint, how far ``q`` lies beyond its limits [rad] (0 inside)."""
+    return np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper))
+
+
+def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]:
+    """q_i and q_f of seed 002 (b)–(e) from the report's printed goal poses, with acs's closed-form IK.
+
+    The poses are the ones the report prints (its task-space section): ``(0.5, 1, 0.5, π/3, π/6, π/4)``
+    and ``(−0.5, 0.5, 0.5, π/3, π/6, π/4)`` (position [m], Euler angles [rad], ``axes`` convention,
+    default ZYZ as everywhere in acs). Every solution of the kinematics is listed; the chosen one is
+    the solution inside the joint limits nearest the report's joint vector (max-norm |Δq|∞, the
+    2π turn of J4/J6 nearest it); when no solution is inside the limits, the solution nearest the
+    report's vector, with its violation named.
+
+    Returns
+    -------
+    dict
+        Per ``"initial"``/``"final"``: ``pose``, ``report_q``, ``solutions`` (list of dicts: ``name``,
+        ``q``, ``within_limits``, ``excess`` [rad], ``distance_to_report`` [rad]), ``chosen`` (one of
+        them), ``rule`` (how it was chosen).
+    """
+    from .. import kinematics as kin
+    from ..ik import ik
+    from .kinematics import SEED002_POSES, SEED002_Q
+
+    out: dict[str, Any] = {}
+    for key in ("initial", "final"):
+        x, q_rep = SEED002_POSES[key], np.array(SEED002_Q[key])
+        T = kin.pose_from_position_euler(x, axes)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            res = ik(robot, T, q_ref=q_rep)
+        cands = [q for q in res.solutions] + [q for q in res.rejected]
+        # a stable name per branch: ordered by (q1, q3, q5)
+        order = sorted(range(len(cands)), key=lambda k: (round(cands[k][0], 6), round(cands[k][2], 6),
+                                                          round(cands[k][4], 6)))
+        sols = []
+        for rank, k in enumerate(order):
+            q = np.asarray(cands[k], dtype=float)
+            exc = _limit_excess(robot, q)
+            sols.append({"name": f"{axes.upper()} IK solution {rank + 1}/{len(cands)} (q1 = {q[0]:+.4f}, "
+                                 f"q3 = {q[2]:+.4f}, q5 {'>' if q[4] > 0 else '<'} 0)",
+                         "q": q, "within_limits": bool(np.all(exc <= 1e-9)), "excess": exc,
+                         "distance_to_report": float(np.max(np.abs(q - q_rep)))})
+        inside = [s for s in sols if s["within_limits"]]
+        if inside:
+            chosen = min(inside, key=lambda s: s["distance_to_report"])
+            rule = "inside the joint limits and nearest the report's vector (|Δq|∞)"
+        else:
+            chosen = min(sols, key=lambda s: s["distance_to_report"])
+            viol = ", ".join(f"J{j + 1} by {chosen['excess'][j]:.4f} rad" for j in np.flatnonzero(chosen["excess"] > 1e-9))
+            rule = (f"no solution is inside the joint limits ({res.reason or 'all violate them'}): the one nearest "
+                    f"the report's vector (|Δq|∞), beyond the limits ({viol})")
+        out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": chosen,
+                    "rule": rule, "n_within_limits": len(inside)}
+    return out
+
+
+def _jsid_case(run: _Run, robot: Robot, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.float64], T: float,
+               opts: Options, *, limit_note: str = "") -> dict[str, Any]:
+    """One start/goal pair of seed 002 (b)–(e): PD + g, quintic + inverse dynamics, and 0.95 g."""
     n = robot.nv
-    if n != 6:
-        raise InputValueError(f"seed002_jsid: seed 002's study is for the 6-DoF IRB1600, {robot.name} has {n} joints")
-    run = _Run("seed002_jsid", robot, opts, "PD + g and joint-space inverse dynamics (seed 002 (b)–(e))")
-    pub = _seed002().get("joint_space_inverse_dynamics", {})
-    q_i = np.array(pub.get("q_initial", [2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926]), dtype=float)
-    q_f = np.array(pub.get("q_final", [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]), dtype=float)
-    T = float(pub.get("T", 1.0))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         traj = tr.quintic(q_i, q_f, T, robot=robot)  # warns: the 1 s motion is too fast for J1
-    messages = _limit_warnings(robot, q_i, "q_initial") + _limit_warnings(robot, q_f, "q_final")
-    messages += [str(w.message) for w in caught if "limits" not in str(w.message)]
+    messages = _limit_warnings(robot, q_i, f"{case}: q_initial") + _limit_warnings(robot, q_f, f"{case}: q_final")
+    if limit_note:
+        messages = [f"{m} — this holds {limit_note}" for m in messages]
+    messages += [f"{case}: {w.message}" for w in caught if "limits" not in str(w.message)]
     for msg in messages:
         run.out.warnings.append(msg)
-        warnings.warn(msg, stacklevel=2)
+        warnings.warn(msg, stacklevel=3)
     plant, motors = _irb_plant(robot)
     arm = motors.reflected_inertia
     wn = 10 * math.pi
@@ -879,10 +939,10 @@ def jsid(robot_name: str, opts: Options) -> Output:
     t_final = 2.0 if opts.quick else 3.0
     J_f = np.diag(dyn.mass_matrix(robot, q_f)) + arm
     c = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim("pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), reference=tr.constant(q_f), **c)
-    r_id = run.sim("inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
-    r_95 = run.sim("inverse_dynamics_0.95g", plant, InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95),
-                   reference=traj, **c)
+    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), reference=tr.constant(q_f), **c)
+    r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
+    r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
+                   InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), reference=traj, **c)
     e_pd, e_id, e_95 = r_pd.final_error(), r_id.final_error(), r_95.final_error()
     e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm)
     e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm, exact=False)
@@ -893,9 +953,7 @@ def jsid(robot_name: str, opts: Options) -> Output:
     track_95 = np.max(np.abs(r_95.q_ref - r_95.q), axis=0)
     coeffs = tr.quintic_coefficients(q_i, q_f, T)
     names = _names(robot)
-    text = [f"IRB1600 (assumed masses), plant: rigid body + r² J_m, friction zero; quintic from q_i to q_f in T = {T:g} s",
-            f"ωn = 10π, ζ = 1: Kp = {kp[0]:.2f}, Kd = {kd[0]:.2f}; PD + g: Kp = ωn² J_eff(q_f), Kd = 2 ωn J_eff(q_f) "
-            f"(set point q_f); horizon {t_final:g} s, dt = {dt:g} s", "",
+    text = [f"q_i = {np.round(q_i, 4).tolist()}, q_f = {np.round(q_f, 4).tolist()}", "",
             "Quintic coefficients (a0 … a5)",
             _table(["joint", "a0", "a1", "a2", "a3", "a4", "a5"],
                    [[names[i], *np.asarray(coeffs)[i]] for i in range(n)]), "",
@@ -908,45 +966,114 @@ def jsid(robot_name: str, opts: Options) -> Output:
                     for i in range(n)]), "",
             "Largest tracking error over the run [rad]",
             _table(["joint", "max|e| ID", "max|e| 0.95g"], [[names[i], track_id[i], track_95[i]] for i in range(n)],
-                   width=14),
-            "",
-            "Verdict on seed 002's claim (\"with 5 % error in g the controller follows with zero error\"): refuted in "
-            "principle —",
-            f"the offset is (B Kp)⁻¹ · 0.05 g = {np.round(e_95_first, 6).tolist()} rad, max "
-            f"{np.max(np.abs(e_95)):.2e} rad simulated;",
-            "it rounds to 0 at the report's 4 decimals on most joints because Kp = ωn² ≈ 987 s⁻² is stiff."]
+                   width=14)]
+    metrics = {"q_initial": q_i, "q_final": q_f, "T": T, "kp": kp, "kd": kd, "t_final": t_final, "dt": dt,
+               "error_pd_gravity": e_pd, "error_inverse_dynamics": e_id, "error_inverse_dynamics_at_T": e_id_T,
+               "error_0.95g": e_95, "error_0.95g_at_T": e_95_T, "error_0.95g_first_order": e_95_first,
+               "error_0.95g_exact": e_95_exact, "max_tracking_error_id": track_id,
+               "max_tracking_error_0.95g": track_95, "quintic_coefficients": np.asarray(coeffs),
+               "warnings": messages}
+    return {"text": text, "metrics": metrics, "results": (r_pd, r_id, r_95), "coeffs": np.asarray(coeffs)}
+
+
+@register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g, from the IK of the "
+          "report's goal poses and from its printed joint vectors (seed 002 (a)–(e))",
+          robots=("irb1600",), group="joint control", seed="002")
+@_stops_on_divergence
+def jsid(robot_name: str, opts: Options) -> Output:
+    """Seed 002 (a)–(e). (a): q_i, q_f by acs's closed-form IK from the report's printed goal poses
+    (:func:`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs
+    from them (case ``ik``) and, labelled as a second case, from the report's printed joint vectors
+    (case ``report``, which the report's tables are compared with)."""
+    robot = load(robot_name)
+    n = robot.nv
+    if n != 6:
+        raise InputValueError(f"seed002_jsid: seed 002's study is for the 6-DoF IRB1600, {robot.name} has {n} joints")
+    run = _Run("seed002_jsid", robot, opts, "IK of the goal poses, PD + g and joint-space inverse dynamics "
+               "(seed 002 (a)–(e))")
+    pub = _seed002().get("joint_space_inverse_dynamics", {})
+    q_i_rep = np.array(pub.get("q_initial", [2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926]), dtype=float)
+    q_f_rep = np.array(pub.get("q_final", [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]), dtype=float)
+    T = float(pub.get("T", 1.0))
+    iks = seed002_ik_configurations(robot)
+    q_i_ik, q_f_ik = iks["initial"]["chosen"]["q"], iks["final"]["chosen"]["q"]
+    names = _names(robot)
+
+    text = ["IRB1600 (assumed masses), plant: rigid body + r² J_m, friction zero; quintic from q_i to q_f in "
+            f"T = {T:g} s; ωn = 10π, ζ = 1: Kp = ωn², Kd = 2ζωn; PD + g: Kp = ωn² J_eff(q_f), Kd = 2 ωn J_eff(q_f)",
+            "", "(a) inverse kinematics of the report's printed goal poses (closed form, ZYZ Euler angles; "
+            "acs hw1 --robot irb1600 lists the zyx and xyz conventions too)"]
+    for key, e in iks.items():
+        text.append(f"  {key} pose {np.round(e['pose'], 4).tolist()}: {len(e['solutions'])} solutions, "
+                    f"{e['n_within_limits']} inside the joint limits; the report's vector "
+                    f"{np.round(e['report_q'], 4).tolist()}")
+        text.append(_table(["solution", "q1", "q2", "q3", "q4", "q5", "q6", "in limits", "|Δq|∞ report"],
+                           [[f"{k + 1}", *s["q"], "yes" if s["within_limits"] else
+                             "no: " + ",".join(f"J{j + 1}" for j in np.flatnonzero(s["excess"] > 1e-9)),
+                             s["distance_to_report"]] for k, s in enumerate(e["solutions"])], width=10))
+        text.append(f"  chosen: {e['chosen']['name']} — {e['rule']}")
+    text.append("")
+    cases = {}
+    for case, qi, qf, label, note in (
+            ("ik", q_i_ik, q_f_ik, "case ik: from acs's IK of the report's goal poses", ""),
+            ("report", q_i_rep, q_f_rep, "case report: from the report's printed joint vectors q_i, q_f (the report's "
+             "tables are compared with this case)", REPORT_Q_LIMIT_CAVEAT)):
+        cases[case] = _jsid_case(run, robot, case, qi, qf, T, opts, limit_note=note)
+        text += ["", f"== {label}", *cases[case]["text"]]
+    rep, ikc = cases["report"]["metrics"], cases["ik"]["metrics"]
+    e_95_first = rep["error_0.95g_first_order"]
+    text += ["",
+             "Verdict on seed 002's claim (\"with 5 % error in g the controller follows with zero error\"): refuted in "
+             "principle —",
+             f"the offset is (B Kp)⁻¹ · 0.05 g = {np.round(e_95_first, 6).tolist()} rad (case report), max "
+             f"{np.max(np.abs(rep['error_0.95g'])):.2e} rad simulated; case ik: max "
+             f"{np.max(np.abs(ikc['error_0.95g'])):.2e} rad;",
+             "it rounds to 0 at the report's 4 decimals on most joints because Kp = ωn² ≈ 987 s⁻² is stiff."]
     if run.out.warnings:
         text += ["", *[f"warning: {w}" for w in run.out.warnings]]
     comps = []
+    r_pd, r_id, r_95 = cases["report"]["results"]
+    coeffs = cases["report"]["coeffs"]
     pub_coef = pub.get("quintic_coefficients", {}).get("rows")
     if pub_coef:
         for i in range(n):
             for j, lab in ((3, "a3"), (4, "a4"), (5, "a5")):
                 # the report printed q_i, q_f to 4 decimals: |ΔΔ| ≤ 1e-4 moves a3, a4, a5 = (10, −15, 6) Δ / T^k
                 tol = {3: 10.0, 4: 15.0, 5: 6.0}[j] * 1e-4 / T**j
-                comps.append(Comparison(f"quintic {lab} J{i + 1}", float(np.asarray(coeffs)[i][j]), pub_coef[i][j],
+                comps.append(Comparison(f"quintic {lab} J{i + 1} (case report)", float(coeffs[i][j]), pub_coef[i][j],
                                         "from the printed (4-decimal) q_i, q_f; the report used unrounded ones",
                                         tolerance=tol))
     rows = pub.get("final_q_table", {}).get("rows")
     if rows:
         for i in range(n):
-            comps.append(Comparison(f"final q PD+g J{i + 1} [rad]", float(r_pd.q[-1, i]), rows[i][1],
+            comps.append(Comparison(f"final q PD+g J{i + 1} [rad] (case report)", float(r_pd.q[-1, i]), rows[i][1],
                                     "PD + exact g(q) converges to q_d; the report's residuals mean its run had not "
                                     "settled"))
-            comps.append(Comparison(f"final q inverse dynamics J{i + 1} [rad]", float(r_id.q[-1, i]), rows[i][2], "",
-                                    tolerance=5e-5))
-            comps.append(Comparison(f"final q inverse dynamics 0.95 g J{i + 1} [rad]", float(r_95.q[-1, i]), rows[i][3],
+            comps.append(Comparison(f"final q inverse dynamics J{i + 1} [rad] (case report)", float(r_id.q[-1, i]),
+                                    rows[i][2], "", tolerance=5e-5))
+            comps.append(Comparison(f"final q inverse dynamics 0.95 g J{i + 1} [rad] (case report)",
+                                    float(r_95.q[-1, i]), rows[i][3],
                                     "offset (B Kp)⁻¹ 0.05 g with acs's assumed masses; the report rounds to 4 decimals",
                                     tolerance=5e-4))
-    comps.append(Comparison("0.95 g steady offset, max over joints [rad]", float(np.max(np.abs(e_95))),
-                            0.0, "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0"))
+        for i in range(n):  # the IK case ends elsewhere: its 0.95 g error beside the report's q_d − q(0.95 g)
+            comps.append(Comparison(f"0.95 g error q_d − q J{i + 1} [rad] (case ik)", float(ikc["error_0.95g"][i]),
+                                    round(rows[i][0] - rows[i][3], 4),
+                                    "acs's IK configuration q_f differs from the report's: (B Kp)⁻¹ 0.05 g there",
+                                    tolerance=5e-4))
+    comps.append(Comparison("0.95 g steady offset, max over joints [rad] (case report)",
+                            float(np.max(np.abs(rep["error_0.95g"]))), 0.0,
+                            "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0"))
     run.out.comparisons = comps
-    run.out.metrics.update({"q_initial": q_i, "q_final": q_f, "T": T, "kp": kp, "kd": kd, "error_pd_gravity": e_pd,
-                            "error_inverse_dynamics": e_id, "error_inverse_dynamics_at_T": e_id_T,
-                            "error_0.95g": e_95, "error_0.95g_at_T": e_95_T, "error_0.95g_first_order": e_95_first,
-                            "error_0.95g_exact": e_95_exact, "max_tracking_error_id": track_id,
-                            "max_tracking_error_0.95g": track_95, "quintic_coefficients": np.asarray(coeffs),
-                            "warnings": list(run.out.warnings)})
-    _tracking_figures(run, "pd_vs_inverse_dynamics", [r_pd, r_id, r_95], ["PD+g", "inv. dyn.", "0.95 g"],
-                                                          "PD + g vs inverse dynamics")
+    run.out.metrics.update({
+        "ik": {key: {"pose": e["pose"], "axes": e["axes"], "report_q": e["report_q"], "rule": e["rule"],
+                     "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"],
+                     "n_within_limits": e["n_within_limits"],
+                     "solutions": [{"name": s["name"], "q": s["q"], "within_limits": s["within_limits"],
+                                    "excess": s["excess"], "distance_to_report": s["distance_to_report"]}
+                                   for s in e["solutions"]]} for key, e in iks.items()},
+        "cases": {k: v["metrics"] for k, v in cases.items()},
+        "warnings": list(run.out.warnings)})
+    for case in ("ik", "report"):
+        _tracking_figures(run, f"{case}_pd_vs_inverse_dynamics", list(cases[case]["results"]),
+                          ["PD+g", "inv. dyn.", "0.95 g"], f"case {case}: PD + g vs inverse dynamics")
     return run.finish(text)
