@@ -102,9 +102,38 @@ def test_seed002_ijc_matches_theory_and_is_compared_with_the_report():
     assert [w for w in out.warnings if "q_final[1]" in w] and [w for w in out.warnings if "q_final[2]" in w]
     assert not [w for w in out.warnings if "q_final[0]" in w]
     quantities = [c.quantity for c in out.comparisons]
-    assert len(quantities) == 18 and all(c.reason for c in out.comparisons)
+    assert len(quantities) == 24 and all(c.reason for c in out.comparisons)
     pub = {c.quantity: c.published for c in out.comparisons}
     assert pub["IJC steady error J1 [rad]"] == -0.011 and pub["PD+g steady error J6 [rad]"] == -0.0011
+
+
+def test_seed002_ijc_table_of_the_report_is_internally_inconsistent():
+    """The report's q_final column and its 'numerical error' column disagree (q_final 3.1070 vs −0.011)."""
+    from acs.experiments import published
+
+    rows = np.array(published()["002_irb1600"]["independent_joint"]["ijc_table"]["rows"])
+    qd, qf, err = rows[:, 0], rows[:, 1], rows[:, 2]
+    assert qd[0] - qf[0] == pytest.approx(0.0346, abs=1e-12) and err[0] == -0.011
+    # neither sign convention of the absolute error fits: every joint off by > 1e-3, J6 by ≥ 0.095 rad
+    assert np.all(np.abs((qd - qf) - err) > 1e-3) and np.all(np.abs((qf - qd) - err) > 1e-3)
+    assert np.max(np.abs((qf - qd) - err)) > 0.095
+    # the PD + g table beside it is consistent (q_final − q_d to its rounding)
+    pd = np.array(published()["002_irb1600"]["independent_joint"]["pd_gravity_table"]["rows"])
+    assert np.all(np.abs((pd[:, 1] - pd[:, 0]) - pd[:, 2]) <= 1e-4 + 1e-12)
+    # the printed column is (q_final − q_d)/q_d on J1, J2, J6 to its 3 decimals, |·| on J4, J5, not on J3
+    rel = (qf - qd) / qd
+    np.testing.assert_array_equal(np.round(rel[[0, 1, 5]], 3), err[[0, 1, 5]])
+    np.testing.assert_array_equal(np.round(np.abs(rel[[3, 4]]), 3), np.abs(err[[3, 4]]))
+    assert np.round(rel[2], 3) != err[2]
+    out = _run("seed002_ijc")
+    c = out.metrics["report_table_consistency"]
+    assert not c["consistent"]
+    assert c["relative_matches"] == ["J1", "J2", "J6"] and c["relative_magnitude_only"] == ["J4", "J5"]
+    assert c["relative_mismatch"] == ["J3"]
+    assert "internally inconsistent" in out.text
+    comps = {x.quantity: x for x in out.comparisons}
+    assert comps["IJC final q J1 [rad]"].published == 3.107 and "inconsistent" in comps["IJC final q J1 [rad]"].reason
+    assert all("not established" in w for w in out.warnings if "beyond joint" in w)
 
 
 def test_seed002_jsid_refutes_zero_error_with_095g_in_both_cases():

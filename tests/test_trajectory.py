@@ -72,7 +72,7 @@ def test_quintic_of_seed002_warns_on_j1_with_minimum_duration():
     assert f"{expected:.4f}" in msg
     # the planned J1 speed at mid-motion is the peak 15Δ/(8T)
     assert traj(0.5).v[0] == pytest.approx(15 / 8 * (qf[0] - q0[0]) / T, rel=1e-12)
-    # its final J3 (2.1561) is outside the IRB1600's J3 range: also warned
+    # its final J3 (2.1561) is outside J3's range on acs's model (the report's zeros/signs are unknown): also warned
     assert any("joint 3" in str(w.message) for w in caught)
     # at the minimum duration no velocity warning remains
     with warnings.catch_warnings():

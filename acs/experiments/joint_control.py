@@ -764,10 +764,38 @@ def _seed002() -> dict[str, Any]:
     return _published().get("002_irb1600", {})
 
 
+#: the report's joint vectors come from a model whose zeros and signs are unknown: limit statements about them
+#: hold on acs's model (ABB's zeros, signs and ranges) only
+REPORT_Q_LIMIT_CAVEAT = ("on acs's model (ABB's joint zeros, signs and ranges) only; the report's joint values come "
+                         "from its own model, whose zeros and signs are unknown (its IK results miss its printed poses "
+                         "by 1.03 m and 0.64 m on acs's kinematics), so a violation of the real arm's limits is not "
+                         "established")
+
+
 def _irb_plant(robot: Robot) -> tuple[Plant, MotorModel]:
     """Seed 002's guideline 1: motor and link friction zero; the rotors' reflected inertia stays."""
     motors = MotorModel.from_robot(robot, alpha=0.0)
     return Plant(robot, motors=motors, joint_friction=False), motors
+
+
+def report_ijc_table_consistency(rows: Sequence[Sequence[float]]) -> dict[str, Any]:
+    """Check seed 002's independent-joint table (rows q_desired, q_final, numerical error, theoretical
+    error) against itself: ``q_d − q_final`` beside the printed error, and the relative error
+    ``(q_final − q_d)/q_d`` that the printed column resembles."""
+    a = np.asarray(rows, dtype=float)
+    qd, qf, err = a[:, 0], a[:, 1], a[:, 2]
+    diff = qd - qf
+    rel = (qf - qd) / qd
+    digits = [len(np.format_float_positional(float(e), trim="-").partition(".")[2]) for e in err]  # printed decimals
+    same = [round(float(r), d) == float(e) for r, e, d in zip(rel, err, digits)]
+    mag = [not s_ and round(abs(float(r)), d) == abs(float(e)) for s_, r, e, d in zip(same, rel, err, digits)]
+    names = [f"J{i + 1}" for i in range(len(err))]
+    return {"q_d_minus_q_final": diff, "printed_error": err, "relative_error": rel,
+            "max_mismatch_absolute": float(min(np.max(np.abs(diff - err)), np.max(np.abs(-diff - err)))),
+            "consistent": bool(np.all(np.abs(diff - err) <= 1e-3) or np.all(np.abs(-diff - err) <= 1e-3)),
+            "relative_matches": [n for n, s_ in zip(names, same) if s_],
+            "relative_magnitude_only": [n for n, m in zip(names, mag) if m],
+            "relative_mismatch": [n for n, s_, m in zip(names, same, mag) if not s_ and not m]}
 
 
 @register("seed002_ijc", "IRB1600: independent joint control vs PD + g from seed 002's states (ωn = 10π, ζ = 1)",
@@ -784,6 +812,7 @@ def ijc(robot_name: str, opts: Options) -> Output:
     if robot.nv != 6:
         raise InputValueError(f"seed002_ijc: seed 002's study is for the 6-DoF IRB1600, {robot.name} has {robot.nv} joints")
     for msg in _limit_warnings(robot, q0, "q_initial") + _limit_warnings(robot, q_f, "q_final"):
+        msg = f"{msg} — this holds {REPORT_Q_LIMIT_CAVEAT}"
         run.out.warnings.append(msg)
         warnings.warn(msg, stacklevel=2)
     plant, motors = _irb_plant(robot)
@@ -824,6 +853,18 @@ def ijc(robot_name: str, opts: Options) -> Output:
     pub_ijc = pub.get("ijc_table", {}).get("rows")
     pub_pd = pub.get("pd_gravity_table", {}).get("rows")
     comps = []
+    consistency = report_ijc_table_consistency(pub_ijc) if pub_ijc else None
+    if consistency:
+        text += ["", "The report's independent-joint table is internally inconsistent: its q_desired − q_final is",
+                 f"  {np.round(consistency['q_d_minus_q_final'], 4).tolist()} rad, its 'numerical error' column",
+                 f"  {consistency['printed_error'].tolist()} — neither q_d − q nor q − q_d (largest mismatch "
+                 f"{consistency['max_mismatch_absolute']:.4f} rad).",
+                 f"  The column matches the relative error (q_final − q_d)/q_d = "
+                 f"{np.round(consistency['relative_error'], 4).tolist()}",
+                 f"  to its digits on {', '.join(consistency['relative_matches'])}, in magnitude only on "
+                 f"{', '.join(consistency['relative_magnitude_only']) or '—'}, not on "
+                 f"{', '.join(consistency['relative_mismatch']) or '—'} (a reading, not established).",
+                 "  acs compares its error with the printed error column and its final q with the q_final column."]
     if pub_ijc:
         for i in range(n):
             why = ("the report's run had not settled (joint carries no gravity load, any error is transient)"
@@ -833,6 +874,10 @@ def ijc(robot_name: str, opts: Options) -> Output:
             comps.append(Comparison(f"IJC steady error J{i + 1} [rad]", float(e_ijc[i]), pub_ijc[i][2], why))
             comps.append(Comparison(f"IJC theoretical error J{i + 1} [rad]", float(e_exact[i]), pub_ijc[i][3],
                                     "acs: K Kp e = g(q_d − e) solved exactly; report: R gravload(q_final) / Kp"))
+            comps.append(Comparison(f"IJC final q J{i + 1} [rad]", float(r_ijc.q[-1, i]), pub_ijc[i][1],
+                                    f"the report's q_final column; its q_d − q_final = "
+                                    f"{consistency['q_d_minus_q_final'][i]:.4f} disagrees with its own error column "
+                                    f"({pub_ijc[i][2]:g}): the table is internally inconsistent"))
     if pub_pd:
         for i in range(n):
             comps.append(Comparison(f"PD+g steady error J{i + 1} [rad]", float(e_pd[i]), pub_pd[i][2],
@@ -844,18 +889,11 @@ def ijc(robot_name: str, opts: Options) -> Output:
                             "error_seed_formula": e_seed_formula, "error_pd_gravity": e_pd,
                             "max_abs_ijc_vs_theory": float(np.max(np.abs(e_ijc - e_exact))),
                             "settling_ijc": ts_ijc, "settling_pd": ts_pd, "K": ctrl.motor_constant,
-                            "J_eff_final": J_f, "kp_final": kp_f, "joint_limit_warnings": list(run.out.warnings)})
+                            "J_eff_final": J_f, "kp_final": kp_f, "joint_limit_warnings": list(run.out.warnings),
+                            "report_table_consistency": consistency})
     _tracking_figures(run, "ijc_vs_pd", [r_ijc, r_pd], ["independent joint", "PD+g"],
                                              "independent joint control vs PD + g")
     return run.finish(text)
-
-
-#: the report's joint vectors come from a model whose zeros and signs are unknown: limit statements about them
-#: hold on acs's model (ABB's zeros, signs and ranges) only
-REPORT_Q_LIMIT_CAVEAT = ("on acs's model (ABB's joint zeros, signs and ranges); the report's joint vectors come from "
-                         "a model whose zeros and signs are unknown (their FK on acs's kinematics misses the report's "
-                         "printed poses by 1.03 m and 0.64 m), so whether they violate the real arm's limits is not "
-                         "established")
 
 
 def _limit_excess(robot: Robot, q: NDArray[np.float64]) -> NDArray[np.float64]:
