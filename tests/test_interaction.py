@@ -162,3 +162,56 @@ def test_force_gains_and_rows_are_checked(rrr):
         ic.ParallelForcePosition(rrr, 1.0, 1.0, 1.0, 1.0, 1.0, force_rows=(4,))
     with pytest.raises(InputValueError, match="positive definite"):
         ic.ImpedanceControl(rrr, 0.0, 1.0, 1.0)
+
+
+def _own_continuous_force_loop(t_end=6.0, md=10.0, wn=10.0, ke=1e4, h_d=100.0, z0=3.0, gap=0.05):
+    """hw13's z row without the hold, written here: M_d z̈ + K_D ż + K_P (z − z_ref) = 0, z_ref = z₀ − (K_F e + K_I ∫e),
+    e = f_d − k_e max(0, z_r − z), k_e K_F = 0.2, k_e K_I = 4 /s; a fine fixed-step RK4 (1e-4 s)."""
+    kp, kd, kf, ki, zr = md * wn**2, 2 * md * wn, 0.2 / ke, 4.0 / ke, z0 - gap
+
+    def f(s):
+        z, zd, integ = s
+        e = h_d - ke * max(0.0, zr - z)
+        return np.array([zd, (-kd * zd + kp * (z0 - (kf * e + ki * integ) - z)) / md, e])
+
+    h = 1e-4
+    n = int(round(t_end / h))
+    s = np.array([z0, 0.0, 0.0])
+    force = np.empty(n + 1)
+    for k in range(n + 1):
+        force[k] = ke * max(0.0, zr - s[0])
+        k1 = f(s); k2 = f(s + h / 2 * k1); k3 = f(s + h / 2 * k2); k4 = f(s + h * k3)
+        s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    t = np.arange(n + 1) * h
+    outside = np.flatnonzero(np.abs(force - h_d) / h_d > 0.01)
+    return t, force, float(t[outside[-1] + 1])
+
+
+def test_hw13_force_settling_time_depends_on_the_zero_order_hold():
+    """hw13 (rrr, full length): 'within 1 % from 2.92 s' holds with the torque held over dt = 1 ms;
+    the same law in continuous time settles at 2.40 s (own RK4 of the reduced loop)."""
+    import warnings
+
+    from acs import experiments
+    from acs.experiments import Options
+
+    t_c, f_c, ts_c = _own_continuous_force_loop()
+    assert ts_c == pytest.approx(2.398, abs=2e-3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        full = experiments.get("hw13").run("rrr", Options(quick=False, plots=False, extra={}))
+        quick = experiments.get("hw13").run("rrr", Options(quick=True, plots=False, extra={}))
+    m = full.metrics
+    assert m["dt"] == 1e-3 and m["force_settling_1pct"] == pytest.approx(2.92, abs=1e-9)          # with the hold
+    assert m["force_settling_1pct_continuous"] == pytest.approx(ts_c, abs=2e-3)                 # without
+    # the simulated force converges to the continuous one: the difference halves with dt (first order)
+    res = full.results["hw13"]
+    f_own = np.interp(res.t, t_c, f_c)
+    d1 = float(np.max(np.abs(res.wrench[:, 2] - f_own)))
+    rq = quick.results["hw13"]
+    d2 = float(np.max(np.abs(rq.wrench[:, 2] - np.interp(rq.t, t_c, f_c))))
+    assert quick.metrics["dt"] == 2e-3 and 1.6 < d2 / d1 < 2.4
+    assert m["max_force_difference_zoh_vs_continuous"] == pytest.approx(d1, rel=2e-2)
+    # why the settling time jumps: the post-overshoot dip is below 99 N with the hold, above it without
+    assert m["undershoot_min_force_zoh"] < 99.0 < m["undershoot_min_force_continuous"]
+    assert "continuous time" in full.text and "depends on the hold" in full.text

@@ -29,7 +29,7 @@ from ..control.base import PoseReference, Reference
 from ..errors import InputValueError, SimulationError, UnreachableError
 from ..robot import Robot
 from . import Arg, Comparison, Options, Output, register
-from .task_control import (apparent_inertia, collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_time,
+from .task_control import (apparent_inertia, collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_text, settling_time,
                            status_of, table, vec, write_plots)
 
 GROUP = "interaction"
@@ -460,6 +460,45 @@ def _force_gains(sc: ContactScenario, ke: float) -> tuple[float, float]:
     return 0.2 / ke, 4.0 / ke
 
 
+def _band_text(f_min: float | None, h_d: float) -> str:
+    if f_min is None:
+        return "—"
+    lo = 0.99 * h_d
+    return f"{f_min:.3f} N ({'inside' if f_min >= lo else 'outside'} the 1 % band, ≥ {lo:g} N)"
+
+
+def continuous_force_loop(*, md: float, kp: float, kd: float, ke: float, de: float, rest: float, z0: float,
+                          h_d: float, kf: float, ki: float, t: NDArray) -> tuple[NDArray, NDArray]:
+    """hw13's closed loop along the surface normal in *continuous time* (no zero-order hold): (z, f_z) at ``t``.
+
+    With the inner inverse-dynamics loop cancelling B, n and the measured wrench, the z row obeys
+    ``M_d z̈ + K_D ż + K_P (z − z_ref) = 0`` whatever the arm, ``z_ref = z₀ − (K_F e + K_I ∫e)``,
+    ``e = f_d − f``, ``f = max(0, k_e δ + d_e δ̇)`` with the penetration ``δ = z_r − z``; solved with
+    ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-10). The simulator instead holds the torque over each
+    control period, so its force history differs by O(dt).
+    """
+    from scipy.integrate import solve_ivp
+
+    def force(z: float, zd: float) -> float:
+        d = rest - z
+        return max(0.0, ke * d - de * zd) if d > 0 else 0.0
+
+    def rhs(_t: float, s: NDArray) -> list[float]:
+        z, zd, integ = s
+        e = h_d - force(z, zd)
+        z_ref = z0 - (kf * e + ki * integ)
+        return [zd, (-kd * zd + kp * (z_ref - z)) / md, e]
+
+    t = np.asarray(t, dtype=float)
+    sol = solve_ivp(rhs, (float(t[0]), float(t[-1])), [z0, 0.0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12,
+                    max_step=1e-3)
+    if not sol.success:
+        raise SimulationError(f"continuous-time force loop: {sol.message}")
+    z = sol.y[0]
+    f = np.array([force(a, b) for a, b in zip(sol.y[0], sol.y[1])])
+    return z, f
+
+
 def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
     robot = robot_of(robot_name)
     sc = contact_scenario(robot, opts)
@@ -523,8 +562,23 @@ def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
     if parallel:
         e_all = tc.pose_error(res.x_ref[:, list(rows)], res.x[:, list(rows)], rows)
         track = float(np.max(np.abs(e_all[:, free])))
+    cont: dict[str, Any] = {}
+    if not parallel and ke > 0 and res.status == "ok":
+        # the same law in continuous time (no hold): the 1 % settling time depends on the hold
+        z_c, f_c = continuous_force_loop(md=float(Md[2]), kp=float(Kp[2]), kd=float(Kd[2]), ke=ke,
+                                         de=surface.damping, rest=rest, z0=float(x0[2]), h_d=sc.h_d, kf=kf, ki=ki,
+                                         t=res.t)
+        cont = {"force_settling_1pct_continuous": settling_time(res.t, np.abs(f_c - sc.h_d) / sc.h_d, 0.01),
+                "max_force_difference_zoh_vs_continuous": float(np.max(np.abs(res.wrench[:, 2] - f_c))),
+                "dt": dt}
+        touch = np.flatnonzero(f_c > 0)
+        if touch.size:  # the undershoot after the force overshoot, which decides the 1 % settling time
+            k_peak = touch[0] + int(np.argmax(f_c[touch[0]:]))
+            k_peak_s = touch[0] + int(np.argmax(res.wrench[touch[0]:, 2]))
+            cont["undershoot_min_force_zoh"] = float(np.min(res.wrench[k_peak_s:, 2]))
+            cont["undershoot_min_force_continuous"] = float(np.min(f_c[k_peak:]))
     out.metrics = {"ke": ke, "rest": rest, "h_d": sc.h_d, "force_final": f_end, "force_relative_error": f_err,
-                   "force_settling_1pct": t_f, "z_final": float(res.x[-1, 2]), "z_predicted": z_eq,
+                   "force_settling_1pct": t_f, **cont, "z_final": float(res.x[-1, 2]), "z_predicted": z_eq,
                    "free_direction_error_final": free_err, "free_direction_max_tracking_error": track,
                    "kf": kf, "ki": ki, "md": sc.md, "wn_inner": wn, "substeps": choice.substeps, "h_safe": choice.h_safe,
                    "contact": touched, "status": "ok" if res.status == "ok" else res.status}
@@ -547,9 +601,18 @@ def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
         f"K_I = {ki:.3g} m/(N s) (k_e K_F = 0.2, k_e K_I = 4 /s)", law, choice.describe(), "",
         table(["quantity", "desired / predicted", "t_f", "error"], lines, fmt="{:.6g}"), "",
         (f"force within 1 % of f_d from t = {t_f:.3g} s" if math.isfinite(t_f)
-         else f"force not within 1 % of f_d by t_f = {t_final:g} s") + (f"; max tracking error along the surface {track:.3g} m"
-                                                          if track is not None else ""),
-    ])
+         else f"force not within 1 % of f_d by t_f = {t_final:g} s")
+        + (f" (with the torque held over each control period, dt = {dt:g} s)" if cont else "")
+        + (f"; max tracking error along the surface {track:.3g} m" if track is not None else ""),
+    ] + ([
+        f"the same law in continuous time (no hold; M_d z̈ + K_D ż + K_P (z − z_ref) = 0 with the PI force loop, "
+        f"solve_ivp): within 1 % from t = {settling_text(cont['force_settling_1pct_continuous'], t_final)} s; "
+        f"max |f_z(ZOH) − f_z(continuous)| = {cont['max_force_difference_zoh_vs_continuous']:.3g} N.",
+        "The 1 % settling time is the figure here that depends on the hold (and is ill-conditioned): after its "
+        f"overshoot the force dips to {_band_text(cont.get('undershoot_min_force_zoh'), sc.h_d)} with the hold and to "
+        f"{_band_text(cont.get('undershoot_min_force_continuous'), sc.h_d)} without; a dip just below the band "
+        "postpones the settling time to the next crossing.",
+    ] if cont else []))
     return out
 
 
