@@ -256,3 +256,25 @@ def test_script_end_to_end(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Verdict on seed 002's claim" in proc.stdout
     assert "velocity limit of J1" in proc.stderr
+
+
+def test_irb1600_joint_space_runs_include_the_rotor_inertia():
+    """hw6/hw7 on the IRB1600 run the arm with its motors: r²J_m on B's diagonal in the plant and in the
+    controllers' models (J4's Kp 13.71, not the rotor-less 1.420768; the 0.95 g J2 offset −0.00231, not −0.002135)."""
+    robot = load("irb1600")
+    arm = np.array([m.gear_ratio**2 * m.rotor_inertia for m in robot.motors])
+    m6 = _run("hw6", "irb1600").metrics
+    q_d = np.asarray(m6["q_d"])
+    np.testing.assert_allclose(m6["armature"], arm, rtol=1e-15)
+    np.testing.assert_allclose(m6["kp"], 4.0**2 * (np.diag(dyn.mass_matrix(robot, q_d)) + arm), rtol=1e-12)
+    assert m6["kp"][3] == pytest.approx(13.709, abs=1e-3)
+    m7 = _run("hw7", "irb1600").metrics
+    e95 = np.asarray(m7["error_0.95g"])
+    # independent rest condition of the plant with rotors: Kp e = 0.05 (B(q) + r²J_m)⁻¹ g(q), q = q_d − e
+    q_ss = np.asarray(m7["q_d"]) - e95
+    rhs = 0.05 * np.linalg.solve(dyn.mass_matrix(robot, q_ss) + np.diag(arm), dyn.gravity(robot, q_ss))
+    np.testing.assert_allclose(100.0 * e95, rhs, atol=1e-5)   # the quick run (2 s) is settled to 1e-7 rad
+    assert e95[1] == pytest.approx(-0.00231, abs=5e-6)
+    # the rotor-less arm would rest elsewhere: its rest condition is violated by far more than the tolerance
+    rhs0 = 0.05 * np.linalg.solve(dyn.mass_matrix(robot, q_ss), dyn.gravity(robot, q_ss))
+    assert np.max(np.abs(100.0 * e95 - rhs0)) > 0.05

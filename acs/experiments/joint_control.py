@@ -288,6 +288,19 @@ def _pd_gains(robot: Robot, q_d: NDArray[np.float64], wn: float, armature: NDArr
     return wn**2 * J, 2.0 * wn * J
 
 
+def arm_plant(robot: Robot) -> tuple[Plant, NDArray[np.float64] | None]:
+    """The plant of the joint-space homeworks and the armature the controllers use.
+
+    An arm with motor data (the shipped IRB1600) runs with its rotors: the reflected inertia
+    ``r² J_m`` on B's diagonal, motor friction zero (b_m = 0, seed 002's guideline); the
+    controllers' models include the same armature. Other arms: the rigid body (+ URDF damping).
+    """
+    if robot.motors is None:
+        return Plant(robot), None
+    motors = MotorModel.from_robot(robot, alpha=0.0)
+    return Plant(robot, motors=motors), motors.reflected_inertia
+
+
 @register("hw6", "Joint-space PD: with g(q), without g, with constant g(q_d), with a noisy reference",
           robots=("rrr", "rpr", "irb1600"), group="joint control",
           arguments=[*_GAIN_ARGS,
@@ -304,14 +317,14 @@ def hw6(robot_name: str, opts: Options) -> Output:
         np.random.default_rng(6), margin=0.3)), "q_d")
     robot.warn_limits(q_d, "q_d")
     wn = _wn(opts, HW6_WN.get(robot.name, 4.0))
-    kp, kd = _pd_gains(robot, q_d, wn)
+    plant, arm = arm_plant(robot)
+    kp, kd = _pd_gains(robot, q_d, wn, armature=arm)
     kp = _gain_override(opts, "kp", n) if opts.extra.get("kp") is not None else kp
     kd = _gain_override(opts, "kd", n) if opts.extra.get("kd") is not None else kd
     t_step = 1.0
     t_final = 10.0 if opts.quick else 20.0
     dt = 2e-3 if opts.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
-    plant = Plant(robot)
     common = dict(q0=q0, t_final=t_final, dt=dt)
     r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=ref, **common)
     r_pd = run.sim("pd", plant, PD(robot, kp, kd), reference=ref, **common)
@@ -340,10 +353,13 @@ def hw6(robot_name: str, opts: Options) -> Output:
 
     lam_qd = float(np.linalg.eigvalsh(np.diag(kp) + gravity_stiffness(robot, q_d)).min())
     names = _names(robot)
+    b_txt = "(B_ii(q_d) + r²J_m)" if arm is not None else "B_ii(q_d)"
     text = [f"robot {robot.name}: step at t = {t_step:g} s from q0 = {np.round(q0, 4).tolist()} to "
-            f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), ωn = {wn:g} rad/s"
+            f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² {b_txt}, Kd = 2 ωn {b_txt}, ωn = {wn:g} rad/s"
             if opts.extra.get("kp") is None else f"robot {robot.name}: Kp = {kp.tolist()}, Kd = {kd.tolist()}",
-            f"dt = {dt:g} s (RK4, torque held), horizon {t_final:g} s", "",
+            f"dt = {dt:g} s (RK4, torque held), horizon {t_final:g} s; plant: "
+            + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else "rigid body"),
+            "",
             "Steady-state error e = q_d − q(t_final) [rad | m]",
             _table(["joint", "Kp", "PD+g(q)", "theory", "PD (no g)", "theory*", "PD+g(q_d)", "theory"],
                    [[names[i], kp[i], e_g[i], 0.0, e_pd[i], None if e_pd_theory is None else e_pd_theory[i], e_gd[i], 0.0]
@@ -360,7 +376,7 @@ def hw6(robot_name: str, opts: Options) -> Output:
             "",
             "Before the step (t < 1 s) the PD without g lets the gravity-loaded joints fall (q_d = q0 there)."]
     run.out.metrics.update({
-        "q_d": q_d, "kp": kp, "kd": kd, "wn": wn,
+        "q_d": q_d, "kp": kp, "kd": kd, "wn": wn, "armature": arm,
         "error_pd_gravity": e_g, "error_pd": e_pd, "error_pd_theory": e_pd_theory, "error_pd_gravity_qd": e_gd,
         "max_abs_error_pd_vs_theory": None if e_pd_theory is None else float(np.max(np.abs(e_pd - e_pd_theory))),
         "transient_difference_g_vs_gqd": transient, "min_eig_kp_plus_dg": lam_qd, "settling_time_g": ts, "settling_time_gqd": ts_gd,
@@ -411,18 +427,18 @@ def hw7(robot_name: str, opts: Options) -> Output:
     kp, kd = critically_damped_gains(np.full(n, wn), zeta)
     dt = 2e-3 if opts.quick else 1e-3
     t_final = 2.0 if opts.quick else 4.0
-    plant = Plant(robot)
+    plant, arm = arm_plant(robot)  # the IRB1600 with its rotors (r²J_m); the controllers model them too
     F = robot.damping  # the URDF's viscous friction is part of the nominal model (link1 has F = 10)
     ref = tr.constant(q_d)
     common = dict(q0=q0, reference=ref, dt=dt)
-    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd, viscous=F), t_final=t_final, **common)
+    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd, viscous=F, armature=arm), t_final=t_final, **common)
     e_sim = r_nom.q_ref - r_nom.q
     e_cont = second_order_error(r_nom.t, q_d - q0, np.zeros(n), kp, kd)
     e_zoh = zoh_double_integrator(r_nom.t, q_d - q0, np.zeros(n), kp, kd, dt)
     dev_cont = np.max(np.abs(e_sim - e_cont), axis=0)
     dev_zoh = np.max(np.abs(e_sim - e_zoh), axis=0)
     # y = q̈ at every sample (seed 000 §7.5's check of the double integrators)
-    ctrl = InverseDynamics(robot, kp, kd, viscous=F)
+    ctrl = InverseDynamics(robot, kp, kd, viscous=F, armature=arm)
     y = np.array([ctrl.outer_loop(_state(r_nom, k), Reference(r_nom.q_ref[k], r_nom.v_ref[k], r_nom.a_ref[k]))
                   for k in range(len(r_nom.t))])
     acc_dev = float(np.max(np.abs(r_nom.a - y)))
@@ -430,21 +446,22 @@ def hw7(robot_name: str, opts: Options) -> Output:
     # wrong matrices (seed 000 §7.4) and the 5 % gravity underestimate (seed 002 (e))
     t_long = 6.0 if opts.quick else 30.0
     wrong = InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2,
-                            viscous=0.2 * F)
+                            viscous=0.2 * F, armature=arm)
     r_wrong = run.sim("wrong_matrices", plant, wrong, t_final=t_long, **common)
     e_wrong = r_wrong.final_error()
     try:
-        e_wrong_th = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1)
+        e_wrong_th = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1,
+                                                     armature=arm)
         wrong_note = "  the offset is 8 (B Kp)⁻¹ g at q_ss: B × 0.1 divides the loop gain by 10."
     except InputValueError:
         e_wrong_th = np.full(n, np.nan)
         wrong_note = ("  no equilibrium near q_d: Kp e = 8 B⁻¹ g(q_d − e) has no solution close to the target "
                       "(the arm is not held there; compare the plot)")
-    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
+    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F, armature=arm),
                    t_final=t_final, **common)
     e_95 = r_95.final_error()
-    e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95)
-    e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False)
+    e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, armature=arm)
+    e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False, armature=arm)
 
     # settling time vs peak torque (seed 000 §7.1, last question)
     sweep = []
@@ -454,13 +471,16 @@ def hw7(robot_name: str, opts: Options) -> Output:
             continue
         kp_w, kd_w = critically_damped_gains(np.full(n, w), 1.0)
         t_end = max(t_sweep, round(10.0 / w / dt) * dt)
-        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F), t_final=t_end, name=f"wn={w:g}", **common)
+        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F, armature=arm), t_final=t_end,
+                     name=f"wn={w:g}", **common)
         ts = _settling_time(r, 0.0)
         sweep.append((w, 5.8339 / w, float(np.max(ts)), np.max(np.abs(r.tau), axis=0)))
 
     names = _names(robot)
     text = [f"robot {robot.name}: step from q0 = {np.round(q0, 4).tolist()} to q_d = {np.round(q_d, 4).tolist()}, "
-            f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s", "",
+            f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s",
+            ("plant and controller model: rigid body + the motors' reflected inertia r²J_m, friction zero"
+             if arm is not None else "plant: rigid body (+ URDF damping, modelled by the controller)"), "",
             "Nominal model: simulated e(t) vs the double integrators ë + Kd ė + Kp e = 0",
             _table(["joint", "max|Δ| cont.", "max|Δ| ZOH"],
                    [[names[i], dev_cont[i], dev_zoh[i]] for i in range(n)], width=15),
@@ -480,7 +500,7 @@ def hw7(robot_name: str, opts: Options) -> Output:
                    [[w, tth, tsim, *tau] for (w, tth, tsim, tau) in sweep]),
             "  t_s = 5.83 / ωn; the peak torque grows as ωn² (B Kp e0 at t = 0): halving t_s costs 4× the torque."]
     run.out.metrics.update({
-        "q_d": q_d, "wn": wn, "zeta": zeta, "dt": dt,
+        "q_d": q_d, "wn": wn, "zeta": zeta, "dt": dt, "armature": arm,
         "max_dev_continuous": dev_cont, "max_dev_zoh": dev_zoh, "max_acc_minus_y": acc_dev,
         "error_wrong_matrices": e_wrong, "error_wrong_matrices_theory": e_wrong_th,
         "error_0.95g": e_95, "error_0.95g_exact": e_95_exact, "error_0.95g_first_order": e_95_first,
