@@ -13,7 +13,7 @@ name           what                                                             
 ``hw8``        Slotine–Li adaptive control (link1; an arm through the regressor)        000 §8
 ``seed001_joint``  the RPR's PD + g (g′, g(q_d), tracking), inverse dynamics (off)  001 §4.1–4.2
 ``seed002_ijc``    IRB1600: independent joint control vs PD + g, the report's states  002 (a)–(c)
-``seed002_jsid``   IRB1600: PD + g, quintic, inverse dynamics, 0.95 g                 002 (b)–(e)
+``seed002_jsid``   IRB1600: IK of the goal poses; PD + g, quintic, inv. dyn., 0.95 g    002 (a)–(e)
 =============  =======================================================================  ==========
 """
 from __future__ import annotations
