@@ -768,8 +768,8 @@ def seed002_ts_pd(robot_name: str, opts: Options) -> Output:
         f"(errors x_d − x [m]; z row: {Z_SIGN_FLIP})",
         "",
         f"id: the error follows the closed form to {max(abs(a - b) for a, b in zip(runs['id'].get('error_at_report', pred), pred)):.1e} m "
-        f"at t*; ζ = 5 is overdamped, so x̃ shrinks along the start→goal line (−1, −0.5, 0) m without overshoot and z "
-        f"stays at 0.5. pd: K_p = 158 N/m on a 250 kg arm is a soft loop: after {t_final:g} s "
+        f"at t*; ζ = 5 is overdamped, so x̃ shrinks along the start→goal line x̃(0) = {vec(e0, 4)} m without overshoot "
+        f"and z stays at {goal[2]:g}. pd: K_p = 158 N/m on a 250 kg arm is a soft loop: after {t_final:g} s "
         f"‖x̃‖ = {runs['pd']['final_error_norm']:.3g} m (settling to 1 mm "
         f"{settling_text(runs['pd']['settling_1mm'], t_final)} s; id {settling_text(runs['id']['settling_1mm'], t_final)} s).",
         "Neither reading reproduces the report's signs: its x = −0.5004 and y = 0.4989 lie beyond the goal (an "
