@@ -278,3 +278,12 @@ def test_irb1600_joint_space_runs_include_the_rotor_inertia():
     # the rotor-less arm would rest elsewhere: its rest condition is violated by far more than the tolerance
     rhs0 = 0.05 * np.linalg.solve(dyn.mass_matrix(robot, q_ss), dyn.gravity(robot, q_ss))
     assert np.max(np.abs(100.0 * e95 - rhs0)) > 0.05
+
+
+def test_hw6_draws_each_run_once(tmp_path):
+    """The PD + g(q) run is drawn on its own; the g(q) vs g(q_d) comparison adds only the g(q_d) run."""
+    out = _run("hw6", "rrr", quick=False, plots=True, out_dir=tmp_path)
+    titles = [fig._suptitle.get_text() for key, fig in out.figures.items() if "compare" not in key]
+    assert "pd_gravity" in out.figures and "pd_g_vs_gqd__g_q_d" in out.figures
+    assert "pd_g_vs_gqd__g_q" not in out.figures
+    assert len(titles) == len(set(titles))

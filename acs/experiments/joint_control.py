@@ -189,7 +189,11 @@ def _tracking_figures(run: "_Run", key: str, results: Sequence[Result], labels: 
     if not run.opts.plots or (run.opts.quick and len(run.out.figures) >= QUICK_FIGURES):
         return
     title = plotting.run_title(run.out.name, run.robot.name, title)
+    drawn = run.__dict__.setdefault("_tracked", set())  # a run already drawn on its own is not drawn again
     for res, lab in zip(results, labels):
+        if id(res) in drawn:
+            continue
+        drawn.add(id(res))
         name = key if len(results) == 1 else f"{key}__{_slug(lab)}"
         run.figure(name, plotting.joint_tracking(res, title=f"{title}; this run: {lab}" if len(results) > 1 else title))
     if len(results) > 1:
