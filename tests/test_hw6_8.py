@@ -283,7 +283,8 @@ def test_irb1600_joint_space_runs_include_the_rotor_inertia():
 def test_hw6_draws_each_run_once(tmp_path):
     """The PD + g(q) run is drawn on its own; the g(q) vs g(q_d) comparison adds only the g(q_d) run."""
     out = _run("hw6", "rrr", quick=False, plots=True, out_dir=tmp_path)
-    titles = [fig._suptitle.get_text() for key, fig in out.figures.items() if "compare" not in key]
+    tracking = [key for key in out.figures if "compare" not in key]
     assert "pd_gravity" in out.figures and "pd_g_vs_gqd__g_q_d" in out.figures
     assert "pd_g_vs_gqd__g_q" not in out.figures
-    assert len(titles) == len(set(titles))
+    runs = [r for r in out.results.values() if hasattr(r, "q_ref")]
+    assert len(tracking) == len(runs)  # one tracking figure per simulated run
