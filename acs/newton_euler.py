@@ -160,6 +160,10 @@ class NewtonEuler:
         The joints, in the order of ``q``.
     gravity_vector : (3,) ndarray
         g₀ in the world frame [m/s²].
+    joint_kinds : list of str
+        "revolute" or "prismatic", in the order of ``q``.
+    joint_axes : list of (3,) ndarray
+        Each joint's unit axis z in its own (child link) frame.
     """
 
     def __init__(self, robot_or_urdf: Any, *, gravity: ArrayLike | None = None) -> None:
@@ -181,6 +185,11 @@ class NewtonEuler:
         self.gravity_vector = as_vector(g0, 3, "gravity")
         self._bodies, self.joint_names = _read_urdf(path, locked, order)
         self.n = len(self.joint_names)
+        self.joint_kinds = [""] * self.n
+        self.joint_axes = [np.zeros(3)] * self.n
+        for b in self._bodies:
+            if b.q_index >= 0:
+                self.joint_kinds[b.q_index], self.joint_axes[b.q_index] = b.kind, b.axis
         self._children: list[list[int]] = [[] for _ in self._bodies]
         for i, b in enumerate(self._bodies):
             if b.parent >= 0:

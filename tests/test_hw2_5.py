@@ -146,22 +146,54 @@ def test_hw3_irb1600_and_urdf_path(capsys):
 # ------------------------------------------------------------------------------------ hw4
 
 
-def test_hw4_rnea_vs_lagrangian(capsys):
+def test_hw4_newton_euler_vs_pinocchio_vs_lagrangian(capsys):
     js = run_json(capsys, "hw4", "--robot", "irb1600", "--q", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6",
                   "--v", "1", "-1", "1", "-1", "1", "-1", "--a", "0", "1", "0", "1", "0", "1")
     m = js["metrics"]
     assert m["status"] == "ok" and m["max_relative_difference"] < 1e-9
     assert len(m["states"]) == 5
     given = m["states"][0]
-    assert given["label"] == "given"
+    assert given["label"] == "given" and given["q"] == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
     robot = acs.load("irb1600")
-    np.testing.assert_allclose(given["rnea"], dyn.inverse_dynamics(robot, given["q"], given["v"], given["a"]),
-                               atol=1e-12)
-    np.testing.assert_allclose(given["lagrangian"], given["rnea"], rtol=1e-9, atol=1e-9)
+    q, v, a = given["q"], given["v"], given["a"]
+    # every column against Pinocchio, recomputed here (not read back from the run)
+    tau = dyn.inverse_dynamics(robot, q, v, a)
+    np.testing.assert_allclose(given["rnea"], tau, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(given["newton_euler"], tau, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(given["lagrangian"], tau, rtol=1e-9, atol=1e-9)
     static = m["states"][1]
-    np.testing.assert_allclose(static["rnea"], dyn.gravity(robot, static["q"]), atol=1e-12)
+    np.testing.assert_allclose(static["newton_euler"], dyn.gravity(robot, static["q"]), rtol=1e-9, atol=1e-9)
+    # §4.2: B, C q̇, g from RNE runs against CRBA, Pinocchio's C q̇ and g
+    fr = m["from_rne"]
+    np.testing.assert_allclose(fr["B"]["newton_euler"], dyn.mass_matrix(robot, q), rtol=1e-9, atol=1e-12)
+    g = dyn.gravity(robot, q)
+    np.testing.assert_allclose(fr["g"]["newton_euler"], g, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fr["Cv"]["newton_euler"], dyn.nonlinear_effects(robot, q, v) - g, rtol=1e-9,
+                               atol=1e-9)
+    # the per-link passes: the base carries the weight; the joint rows give τ = μᵀz
+    links = {lk["link"]: lk for lk in m["links"]}
+    assert set(robot.joint_names) <= {lk["joint"] for lk in m["links"]}
+    for name in robot.joint_names:
+        lk = next(x for x in m["links"] if x["joint"] == name)
+        assert lk["moment"][2] == pytest.approx(tau[robot.joint_names.index(name)], rel=1e-9, abs=1e-9)
+    assert links["link1"]["mass"] > 0
     code, out, _ = run(capsys, "hw4", "--robot", "rpr", "--quick")
-    assert code == 0 and "RNEA" in out and "Lagrangian" in out and "difference" in out
+    assert code == 0
+    for s in ("Newton–Euler", "Pinocchio RNEA", "Lagrangian", "column i of B(q) = RNE(q, 0, e_i) − g(q)",
+              "p̈_C [m/s²]", "μ about origin [N m]", "fᵀz"):
+        assert s in out, s
+
+
+def test_hw4_ur5_and_panda_on_the_command_line(capsys):
+    for name in ("ur5", "panda"):
+        js = run_json(capsys, "hw4", "--robot", name, "--quick")
+        m = js["metrics"]
+        robot = acs.load(name)
+        given = m["states"][0]
+        np.testing.assert_allclose(given["newton_euler"],
+                                   dyn.inverse_dynamics(robot, given["q"], given["v"], given["a"]),
+                                   rtol=1e-9, atol=1e-9)
+        assert m["status"] == "ok"
 
 
 # ------------------------------------------------------------------------------------ hw5

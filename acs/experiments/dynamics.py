@@ -7,8 +7,9 @@
   U and T coefficients beside acs's.
 - **hw3** (seed 000 §3, seed 001 §3.3): B, C, g at (q, q̇); the RRR's gravity table at the four
   configurations of §3.3 beside the printed torques; the RPR's g (16) and B (14) term by term.
-- **hw4** (seed 000 §4): RNEA (Pinocchio) and Lagrangian (acs.lagrange, no Pinocchio) torques
-  side by side with their difference at a few states.
+- **hw4** (seed 000 §4): the hand-written recursive Newton–Euler (acs.newton_euler) torques beside
+  Pinocchio's RNEA and the Lagrangian at a few states; B, C q̇, g from RNE runs beside CRBA /
+  Pinocchio and the Lagrangian; the per-link forward/backward quantities at the given state.
 - **hw5** (seed 000 §5): the operational-space model Λ ẍ + μ + η = F (the report's B_A, C_A ẋ,
   g_A) at (q, q̇), and the check τ = Jᵀ F = RNEA for a square Jacobian.
 """
@@ -22,6 +23,7 @@ import numpy as np
 
 from .. import dynamics as dyn
 from ..lagrange import Lagrangian
+from ..newton_euler import NewtonEuler
 from ..robot import Robot, load
 from . import Arg, Comparison, Options, Output, register
 from .kinematics import default_q, fmt_matrix, fmt_num, fmt_table, fmt_vector
@@ -441,12 +443,13 @@ def _hw3_rpr(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metric
 # ---------------------------------------------------------------------------- hw4
 
 
-@register("hw4", "Newton–Euler (RNEA) vs Lagrangian torques, side by side",
+@register("hw4", "Newton–Euler: RNE torques and B, C q̇, g from RNE runs beside Pinocchio and the Lagrangian",
           robots=("rrr", "rpr", "irb1600"), group="dynamics", arguments=[V_ARG, A_ARG], seed="000")
 def hw4(robot_name: str, opts: Options) -> Output:
-    """Seed 000 §4: the same τ from the recursive Newton–Euler algorithm and from B q̈ + C q̇ + g."""
+    """Seed 000 §4: the recursive Newton–Euler algorithm (acs.newton_euler, by hand), its τ and the
+    B(q), C(q, q̇) q̇, g(q) it gives (§4.2), beside Pinocchio (RNEA, CRBA) and the Lagrangian."""
     robot = load(robot_name)
-    out = Output("hw4", robot.name, title="RNEA (Pinocchio) vs Lagrangian (acs.lagrange) torques")
+    out = Output("hw4", robot.name, title="Newton–Euler (acs.newton_euler) vs Pinocchio vs Lagrangian")
     text: list[str] = []
     metrics: dict[str, Any] = {}
     problems: list[str] = []
@@ -456,35 +459,134 @@ def hw4(robot_name: str, opts: Options) -> Output:
         a_in = opts.extra.get("a")
         a = robot.check_v(a_in, "--a") if a_in is not None else np.ones(robot.nv)
         lag = Lagrangian(robot)
+        ne = NewtonEuler(robot)
         rng = np.random.default_rng(4)
         states = [("given", q, v, a), ("static", q, np.zeros(robot.nv), np.zeros(robot.nv))]
         for k in range(1 if opts.quick else 3):
             states.append((f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv),
                            rng.standard_normal(robot.nv)))
-        worst = 0.0
+        worst = {"rne_vs_pinocchio": 0.0, "rne_vs_lagrangian": 0.0, "pinocchio_vs_lagrangian": 0.0}
         results = []
+        text.append("τ = RNE(q, q̇, q̈): acs.newton_euler (Siciliano §7.5, by hand), Pinocchio's RNEA, and the "
+                    "Lagrangian B q̈ + C q̇ + g (acs.lagrange)")
         for label, qs, vs, as_ in states:
-            t_rnea = dyn.inverse_dynamics(robot, qs, vs, as_)
+            t_ne = ne.inverse_dynamics(qs, vs, as_)
+            t_pin = dyn.inverse_dynamics(robot, qs, vs, as_)
             t_lag = lag.inverse_dynamics(qs, vs, as_)
-            rel = float(np.abs(t_rnea - t_lag).max() / max(np.abs(t_rnea).max(), TAU_FLOOR))
-            worst = max(worst, rel)
+            scale = max(np.abs(t_pin).max(), TAU_FLOOR)
+            rel = {"rne_vs_pinocchio": float(np.abs(t_ne - t_pin).max() / scale),
+                   "rne_vs_lagrangian": float(np.abs(t_ne - t_lag).max() / scale),
+                   "pinocchio_vs_lagrangian": float(np.abs(t_pin - t_lag).max() / scale)}
+            for key, x in rel.items():
+                worst[key] = max(worst[key], x)
             text.append(f"state {label}: q = {fmt_vector(qs)}, q̇ = {fmt_vector(vs)}, q̈ = {fmt_vector(as_)}")
-            rows = [[f"τ{j + 1}", f"{t_rnea[j]:.9f}", f"{t_lag[j]:.9f}", f"{t_rnea[j] - t_lag[j]:+.1e}"]
-                    for j in range(robot.nv)]
-            text.append(fmt_table(["joint", "RNEA", "Lagrangian", "difference"], rows))
-            text.append(f"  max relative difference {rel:.1e}")
+            rows = [[f"τ{j + 1}", _f9(t_ne[j]), _f9(t_pin[j]), _f9(t_lag[j]),
+                     f"{t_ne[j] - t_pin[j]:+.1e}", f"{t_ne[j] - t_lag[j]:+.1e}"] for j in range(robot.nv)]
+            text.append(fmt_table(["joint", "Newton–Euler", "Pinocchio RNEA", "Lagrangian", "NE − Pin", "NE − Lag"],
+                                  rows))
+            text.append(f"  max relative difference: NE−Pin {rel['rne_vs_pinocchio']:.1e}, "
+                        f"NE−Lag {rel['rne_vs_lagrangian']:.1e}, Pin−Lag {rel['pinocchio_vs_lagrangian']:.1e}")
             text.append("")
             results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
-                            "rnea": t_rnea.tolist(), "lagrangian": t_lag.tolist(), "relative_difference": rel})
-        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: {worst:.1e} "
-                    f"(tolerance {RTOL:g}); "
+                            "newton_euler": t_ne.tolist(), "rnea": t_pin.tolist(), "lagrangian": t_lag.tolist(),
+                            "relative_difference": rel})
+        overall = max(worst.values())
+        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: "
+                    f"NE−Pin {worst['rne_vs_pinocchio']:.1e}, NE−Lag {worst['rne_vs_lagrangian']:.1e}, "
+                    f"Pin−Lag {worst['pinocchio_vs_lagrangian']:.1e} (tolerance {RTOL:g}); "
                     "seed 000 §4.3: 'The output is the same'")
-        out.comparisons.append(Comparison("max |τ_RNEA − τ_Lagrange| / max(‖τ‖∞, 1)", float(f"{worst:.3e}"), 0.0,
+        metrics.update(states=results, max_relative_difference=overall, max_relative_differences=worst)
+
+        # §4.2: B, C q̇, g from RNE runs, beside CRBA / Pinocchio and the Lagrangian
+        matrices = _hw4_matrices(robot, ne, lag, q, v, text)
+        metrics["from_rne"] = matrices
+        terms_worst = max(m["max_relative_difference"] for m in matrices.values())
+        # the forward and backward passes at the given state
+        text.append("")
+        _hw4_links(ne, q, v, a, text, metrics)
+
+        out.comparisons.append(Comparison("max |τ_NE − τ_Pinocchio| / max(‖τ‖∞, 1)",
+                                          float(f"{worst['rne_vs_pinocchio']:.3e}"), 0.0,
                                           "seed 000 §4.3: 'The output is the same'", RTOL))
-        metrics.update(states=results, max_relative_difference=worst)
-        if worst > RTOL:
-            problems.append(f"RNEA and Lagrangian differ by {worst:.1e}")
+        out.comparisons.append(Comparison("max |τ_NE − τ_Lagrange| / max(‖τ‖∞, 1)",
+                                          float(f"{worst['rne_vs_lagrangian']:.3e}"), 0.0,
+                                          "seed 000 §4.3: 'The output is the same'", RTOL))
+        out.comparisons.append(Comparison("B, C q̇, g from RNE runs vs CRBA/Lagrangian (max relative)",
+                                          float(f"{terms_worst:.3e}"), 0.0,
+                                          "seed 000 §4.2 (the report prints no numbers)", RTOL))
+        if overall > RTOL:
+            problems.append(f"Newton–Euler, Pinocchio and Lagrangian torques differ by {overall:.1e}")
+        if terms_worst > RTOL:
+            problems.append(f"B, C q̇, g from RNE runs differ from CRBA/Lagrangian by {terms_worst:.1e}")
     return _finish(out, text, metrics, rec, problems)
+
+
+def _f9(x: float) -> str:
+    """``x`` to 9 decimals without a ``-0.000000000``."""
+    return f"{(0.0 if abs(x) < 5e-10 else x):.9f}"
+
+
+def _hw4_matrices(robot: Robot, ne: NewtonEuler, lag: Lagrangian, q: np.ndarray, v: np.ndarray,
+                  text: list[str]) -> dict[str, Any]:
+    """B, C q̇, g from RNE runs at (q, q̇) beside Pinocchio and the Lagrangian."""
+    B_ne, g_ne, cv_ne = ne.mass_matrix(q), ne.gravity(q), ne.coriolis_vector(q, v)
+    B_pin, g_pin = dyn.mass_matrix(robot, q), dyn.gravity(robot, q)
+    cv_pin = dyn.nonlinear_effects(robot, q, v) - g_pin
+    B_lag, g_lag, cv_lag = lag.mass_matrix(q), lag.gravity(q), lag.coriolis_matrix(q, v) @ v
+    b_scale = float(np.abs(B_pin).max())
+    scales = {"B": b_scale, "g": max(float(np.abs(g_pin).max()), TAU_FLOOR),
+              "Cv": max(float(np.abs(cv_pin).max()), b_scale * float(np.abs(v).max()) ** 2, TAU_FLOOR)}
+    out: dict[str, Any] = {}
+    text.append("")
+    text.append(f"seed 000 §4.2 — B, C q̇, g from RNE runs at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)}:")
+    text.append("  g(q) = RNE(q, 0, 0);  column i of B(q) = RNE(q, 0, e_i) − g(q);  C(q, q̇) q̇ = RNE(q, q̇, 0) − g(q)")
+    text.append("B(q) from RNE runs =")
+    text.append(fmt_matrix(B_ne, 6))
+    for key, name, x_ne, x_pin, x_lag, ref in (
+            ("B", "B(q)", B_ne, B_pin, B_lag, "CRBA"),
+            ("Cv", "C(q, q̇) q̇", cv_ne, cv_pin, cv_lag, "nonLinearEffects − g"),
+            ("g", "g(q)", g_ne, g_pin, g_lag, "computeGeneralizedGravity")):
+        d_pin = float(np.abs(x_ne - x_pin).max() / scales[key])
+        d_lag = float(np.abs(x_ne - x_lag).max() / scales[key])
+        if key != "B":
+            text.append(f"{name} from RNE = {fmt_vector(x_ne, 6)}")
+            text.append(f"  Pinocchio ({ref}) {fmt_vector(x_pin, 6)}; Lagrangian {fmt_vector(x_lag, 6)}")
+        else:
+            text.append(f"  Pinocchio ({ref}) and Lagrangian: see hw3")
+        text.append(f"  {name}: max relative difference NE−Pin {d_pin:.1e}, NE−Lag {d_lag:.1e}")
+        out[key] = {"newton_euler": np.asarray(x_ne).tolist(), "pinocchio": np.asarray(x_pin).tolist(),
+                    "lagrangian": np.asarray(x_lag).tolist(), "vs_pinocchio": d_pin, "vs_lagrangian": d_lag,
+                    "max_relative_difference": max(d_pin, d_lag)}
+    return out
+
+
+def _hw4_links(ne: NewtonEuler, q: np.ndarray, v: np.ndarray, a: np.ndarray, text: list[str],
+               metrics: dict[str, Any]) -> None:
+    """The forward-pass (ω, ω̇, p̈, p̈_C) and backward-pass (f, μ) quantities of RNE(q, q̇, q̈)."""
+    res = ne.run(q, v, a)
+    text.append(f"Newton–Euler passes at the given state, each vector in its link's own frame (URDF link frame; "
+                f"for a DH arm link i is DH frame i); gravity enters as p̈₀ = −g₀ = {fmt_vector(-ne.gravity_vector, 2)}:")
+    rows, js = [], []
+    for lk in res.links:
+        if lk.mass > 0.0:
+            rows.append([lk.name, fmt_num(lk.mass, 3), fmt_vector(lk.omega, 3), fmt_vector(lk.omega_dot, 3),
+                         fmt_vector(lk.p_ddot, 3), fmt_vector(lk.pc_ddot, 3), fmt_vector(lk.force, 3),
+                         fmt_vector(lk.moment, 3)])
+        js.append({"link": lk.name, "joint": lk.joint, "mass": lk.mass, "omega": lk.omega.tolist(),
+                   "omega_dot": lk.omega_dot.tolist(), "p_ddot": lk.p_ddot.tolist(), "pc_ddot": lk.pc_ddot.tolist(),
+                   "force": lk.force.tolist(), "moment": lk.moment.tolist()})
+    text.append(fmt_table(["link", "m [kg]", "ω [rad/s]", "ω̇ [rad/s²]", "p̈ origin [m/s²]", "p̈_C [m/s²]",
+                           "f [N]", "μ about origin [N m]"], rows))
+    text.append("joint torques from the backward pass (f, μ: what the parent exerts through the joint, in the joint "
+                "frame, origin on the axis):")
+    jrows = []
+    for lk in sorted((lk for lk in res.links if lk.joint_index >= 0), key=lambda lk: lk.joint_index):
+        kind = "μᵀz" if ne.joint_kinds[lk.joint_index] == "revolute" else "fᵀz"
+        z = ne.joint_axes[lk.joint_index]
+        jrows.append([lk.joint, fmt_vector(z, 3), fmt_vector(lk.force, 4), fmt_vector(lk.moment, 4), kind,
+                      f"{res.tau[lk.joint_index]:.6f}"])
+    text.append(fmt_table(["joint", "z", "f [N]", "μ [N m]", "τ =", "τ [N m or N]"], jrows))
+    metrics["links"] = js
 
 
 # ---------------------------------------------------------------------------- hw5
