@@ -137,23 +137,66 @@ def test_inverse_dynamics_torque_is_B_y_plus_n(irb, rng):
                                    atol=RTOL * scale)
 
 
+def _independent_joint_loop(law, q_star, i, J_eff_i, step=1e-3, t_final=0.4, dt=1e-4):
+    """Joint i of the seed-002 model, J_eff,i q̈_i = τ_i (the other joints held at q*), closed by
+    ``law``: the law is only *called* (its gains are never read). Returns the 2×2 state matrix of
+    the loop linearized numerically (central differences of the closed-loop vector field) and
+    the simulated response (t, q_i − q*_i) to a reference step of ``step`` rad (RK4, fixed dt)."""
+    n = q_star.size
+    ref = Reference(q_star + step * np.eye(n)[i], np.zeros(n), np.zeros(n))
+
+    def f(x):
+        q, v = q_star.copy(), np.zeros(n)
+        q[i], v[i] = x
+        return np.array([x[1], law(0.0, State(q, v), ref)[i] / J_eff_i])
+
+    x0, h = np.array([q_star[i] + step, 0.0]), 1e-4
+    A = np.column_stack([(f(x0 + h * e) - f(x0 - h * e)) / (2 * h) for e in np.eye(2)])
+    x, ts, ys = np.array([q_star[i], 0.0]), [0.0], [0.0]
+    for k in range(round(t_final / dt)):
+        k1 = f(x)
+        k2 = f(x + 0.5 * dt * k1)
+        k3 = f(x + 0.5 * dt * k2)
+        k4 = f(x + dt * k3)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        ts.append((k + 1) * dt)
+        ys.append(x[0] - q_star[i])
+    return A, np.array(ts), np.array(ys) / step
+
+
+def _fit_double_pole(t, y):
+    """Least-squares fit of y = 1 − (1 + a t) e^(−a t) (a double pole at −a): (a, rms residual)."""
+    from scipy.optimize import least_squares
+
+    res = least_squares(lambda a: 1.0 - (1.0 + a[0] * t) * np.exp(-a[0] * t) - y, x0=[10.0])
+    return float(res.x[0]), float(np.sqrt(np.mean(res.fun**2)))
+
+
 def test_independent_joint_gains_place_a_double_pole_at_minus_wn(irb, rng):
-    """J_eff = r² J_m + d_ii(q), Kp = ωn² J_eff / K, Kv = 2 ωn J_eff / K, τ = K u; the loop
-    J_eff s² + K Kv s + K Kp has its double root at −ωn (ζ = 1)."""
+    """Measured, not recomputed: on each joint's model J_eff q̈ = τ (J_eff = r² J_m + d_ii(q) from the
+    robot's motors and CRBA), the loop closed by the law has (1) a numerically linearized state
+    matrix with both eigenvalues at −ωn (trace −2ωn, determinant ωn²), and (2) a simulated step
+    response that the critically damped response 1 − (1 + ωn t) e^(−ωn t) fits with a = ωn."""
     wn = 10 * math.pi
     law = IndependentJoint(irb, wn=wn, zeta=1.0)
-    motors = irb.motors
-    J_m = np.array([m.rotor_inertia for m in motors])
-    r = np.array([m.gear_ratio for m in motors])
-    K = 10 * np.sqrt(J_m) / 1.0
-    s, ref = _rand_state(irb, rng)
-    J_eff = r**2 * J_m + np.diag(dyn.mass_matrix(irb, s.q))
-    kp, kv = wn**2 * J_eff / K, 2 * wn * J_eff / K
-    np.testing.assert_allclose(law(0.0, s, ref), K * (kp * (ref.q - s.q) + kv * (ref.v - s.v)), rtol=RTOL)
+    J_m = np.array([m.rotor_inertia for m in irb.motors])
+    r = np.array([m.gear_ratio for m in irb.motors])
+    q_star = irb.random_q(rng, margin=0.1)
+    J_eff = r**2 * J_m + np.diag(dyn.mass_matrix(irb, q_star))
     for i in range(irb.nv):
-        roots = np.roots([J_eff[i], K[i] * kv[i], K[i] * kp[i]])
-        np.testing.assert_allclose(roots, [-wn, -wn], rtol=1e-6)
-    # gains at the reference or at a fixed configuration
+        A, t, y = _independent_joint_loop(law, q_star, i, J_eff[i])
+        assert np.trace(A) == pytest.approx(-2 * wn, rel=1e-6), i
+        assert np.linalg.det(A) == pytest.approx(wn**2, rel=1e-6), i
+        np.testing.assert_allclose(np.linalg.eigvals(A).real, [-wn, -wn], rtol=1e-3)
+        a, rms = _fit_double_pole(t, y)
+        assert a == pytest.approx(wn, rel=1e-6), i
+        assert rms < 1e-8, i
+    # the torque is K (Kp e + Kv ė) with the seed's gains, at the state or at the reference
+    s, ref = _rand_state(irb, rng)
+    K = 10 * np.sqrt(J_m) / 1.0
+    J_s = r**2 * J_m + np.diag(dyn.mass_matrix(irb, s.q))
+    np.testing.assert_allclose(law(0.0, s, ref), wn**2 * J_s * (ref.q - s.q) + 2 * wn * J_s * (ref.v - s.v),
+                               rtol=RTOL)
     J_ref = r**2 * J_m + np.diag(dyn.mass_matrix(irb, ref.q))
     np.testing.assert_allclose(IndependentJoint(irb, inertia_at="q_d")(0.0, s, ref),
                                K * (wn**2 * J_ref / K * (ref.q - s.q) + 2 * wn * J_ref / K * (ref.v - s.v)), rtol=RTOL)

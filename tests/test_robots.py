@@ -129,20 +129,47 @@ def test_rrr_potential_energy_matches_report_with_8_2_kg():
     assert c["1"] == pytest.approx(G * (0.5 * 0.5 + (10 + 5 + 8.2) * 1.0), rel=1e-12)
 
 
-def test_rrr_link4_mass_must_be_8_2_kg_not_3_7(tmp_path):
-    """Both coefficients of the printed U give m4 = 8.20 kg; 3.7 kg gives 67.2 and 121.6."""
+def _printed_rrr_u() -> tuple[float, float]:
+    """The coefficients of sin(θ2+θ3) and sin θ2 in seed 000 §2.5's U, from the transcription."""
+    import re
+
+    from acs.experiments import published
+
+    text = published()["000_rrr"]["potential_energy"]
+    m = re.fullmatch(r"U = ([\d.]+) sin\(t2 \+ t3\) \+ ([\d.]+) sin\(t2\)", text)
+    assert m, text
+    return float(m.group(1)), float(m.group(2))
+
+
+def _fit_link4_mass(tmp_path: Path, q: np.ndarray) -> tuple[float, float, float]:
+    """Least squares on the model: U_model(q; m4) = U_rest(q) + m4 u4(q) is affine in link 4's mass;
+    fit (m4, constant) to the printed U at the states ``q``. Returns (m4, rms residual [J],
+    rms residual with m4 = the printed 3.7 kg and only the constant fitted [J])."""
     link4 = DEFINITIONS["rrr"].links[3]
-    wrong = Lagrangian(_with_links("rrr", tmp_path, link3=Inertial(3.7, link4.com, link4.inertia)))
-    c = _u_coefficients(wrong)
-    assert c["sin(t2+t3)"] == pytest.approx(3.7 * G * 3.7 / 2, rel=1e-12)  # 67.15
-    assert c["sin t2"] == pytest.approx(G * (5 + 2 * 3.7), rel=1e-12)  # 121.64
-    assert abs(c["sin(t2+t3)"] - 148.8) > 80 and abs(c["sin t2"] - 209.9) > 80
-    # the mass each printed coefficient implies (CoM at l4/2): 8.20 kg, twice
-    m_from_a = 148.8 / (G * 3.7 / 2)
-    m_from_b = (209.9 / G - 5.0) / 2.0
-    assert round(m_from_a, 1) == round(m_from_b, 1) == 8.2
-    # with 3.7 kg the CoM would have to be 4.10 m from joint 3: beyond the 3.7 m link
-    assert 148.8 / (3.7 * G) > 3.7
+    U1, U2 = (Lagrangian(_with_links("rrr", tmp_path, link3=Inertial(m, link4.com, link4.inertia)))
+              for m in (1.0, 2.0))
+    u4 = np.array([U2.potential_energy(x) - U1.potential_energy(x) for x in q])
+    rest = np.array([U1.potential_energy(x) for x in q]) - u4
+    a, b = _printed_rrr_u()
+    printed = a * np.sin(q[:, 1] + q[:, 2]) + b * np.sin(q[:, 1])
+    A = np.column_stack([u4, np.ones(len(q))])
+    (m4, c), *_ = np.linalg.lstsq(A, printed - rest, rcond=None)
+    rms = float(np.sqrt(np.mean((A @ [m4, c] - (printed - rest)) ** 2)))
+    r37 = printed - rest - 3.7 * u4
+    rms37 = float(np.sqrt(np.mean((r37 - r37.mean()) ** 2)))
+    return float(m4), rms, rms37
+
+
+def test_rrr_link4_mass_must_be_8_2_kg_not_3_7(tmp_path):
+    """Fit link 4's mass to the report's printed U (148.8 sin(θ2+θ3) + 209.9 sin θ2 + const) on the
+    model (its other masses, CoMs and geometry): 8.2 kg to the printed digits, with a residual at the
+    printed coefficients' rounding; the printed 3.7 kg leaves a residual of tens of joules."""
+    q = np.random.default_rng(26).uniform(-math.pi, math.pi, (60, 3))
+    m4, rms, rms37 = _fit_link4_mass(tmp_path, q)
+    assert round(m4, 1) == 8.2 == DEFINITIONS["rrr"].links[3].mass
+    assert abs(m4 - 8.2) < 5e-3
+    assert rms < 0.05  # the printed coefficients are rounded to 0.05 J
+    assert rms37 > 30.0, f"3.7 kg fits the printed U too well ({rms37:.2f} J)"
 
 
 def test_rrr_potential_energy_is_maximal_at_0_pi2_0():
