@@ -253,7 +253,7 @@ def _b_terms(lag: Lagrangian) -> dict[str, float]:
     return out
 
 
-def test_rpr_mass_matrix_14_term_by_term():
+def test_rpr_mass_matrix_14_term_by_term(tmp_path):
     """Table 1 reproduces B11's cos q3 term, B22 and B23 of (14); not B11's constant, its cos² term, nor B33."""
     ours = _b_terms(Lagrangian(acs.load("rpr")))
     for k, v in OURS_TABLE1.items():
@@ -262,8 +262,130 @@ def test_rpr_mass_matrix_14_term_by_term():
         assert ours[k] == pytest.approx(PRINTED_14[k], abs=1e-12), k
     diff = {k: ours[k] - PRINTED_14[k] for k in PRINTED_14 if k not in REPRODUCED}
     assert diff == pytest.approx({"B11_const": -0.0753, "B11_cos2": 0.0064, "B33": -0.0064}, abs=1e-12)
-    # the missing/extra 0.0064 is m3 r3² with r3 = 0.08 m, the link-3 CoM distance from joint 3
-    assert 1.0 * 0.08**2 == pytest.approx(0.0064)
+    # the missing/extra 0.0064 is link 3's point-mass term m3 r3² about joint 3, measured: B33 of a
+    # link 3 without rotational inertia (all its mass at the CoM)
+    d = DEFINITIONS["rpr"]
+    zero = tuple(tuple(r) for r in np.zeros((3, 3)))
+    point = _b_terms(Lagrangian(_with_links("rpr", tmp_path, link3=Inertial(1.0, d.links[3].com, zero))))
+    assert diff["B11_cos2"] == pytest.approx(point["B33"], abs=1e-12)
+    assert diff["B33"] == pytest.approx(-point["B33"], abs=1e-12)
+
+
+# --- seed 001 (14): which differences are robust, and the families that reproduce the others
+
+U12_COS3_SIN1 = 0.7848  # seed 001 (12): the coefficient of cos q3 sin q1 [J]
+U12_SIN1 = G  # seed 001 (12): "g sin q1", the coefficient of sin q1 [J]
+
+
+def _rpr_family(tmp_path: Path, *, u: float | None = None, i3zz: float | None = None,
+                c3x: float | None = None) -> Lagrangian:
+    """The RPR with link 1's CoM at u from joint 1 (link 2's moved to keep m1 c1x + m2 c2x), link 3's
+    zz inertia i3zz and/or link 3's CoM x coordinate c3x."""
+    d = DEFINITIONS["rpr"]
+    l1, l2, l3 = d.links[1], d.links[2], d.links[3]
+    changes = {}
+    if u is not None:
+        c1x = u - d.rows[1].a
+        shift = c1x - l1.com[0]
+        changes["link1"] = Inertial(l1.mass, (c1x, 0.0, 0.0), l1.inertia)
+        changes["link2"] = Inertial(l2.mass, (l2.com[0] - shift * l1.mass / l2.mass, 0.0, 0.0), l2.inertia)
+    if i3zz is not None or c3x is not None:
+        I = np.array(l3.inertia, dtype=float)
+        if i3zz is not None:
+            I[2, 2] = i3zz
+        changes["link3"] = Inertial(l3.mass, (l3.com[0] if c3x is None else c3x, 0.0, 0.0),
+                                    tuple(tuple(r) for r in I))
+    folder = tmp_path / f"u{u}_zz{i3zz}_c{c3x}"
+    folder.mkdir()
+    return Lagrangian(_with_links("rpr", folder, **changes))
+
+
+def _b11_constant_formula(u: float) -> float:
+    """I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1² with Table 1's inertias: link 1's CoM at u from
+    joint 1, link 2's at s − u, where U (12)'s sin q1 coefficient g = g (m1 u + m2 (s − u) + m3 a1) fixes
+    s (masses equal, as in Table 1)."""
+    d = DEFINITIONS["rpr"]
+    (m1, l1), (m2, l2), (m3, l3) = ((d.links[k].mass, np.array(d.links[k].inertia)) for k in (1, 2, 3))
+    assert m1 == m2
+    a1 = d.rows[1].a
+    s = (U12_SIN1 / G - m3 * a1) / m1
+    return float(l1[2, 2] + l2[1, 1] + l3[0, 0] + m1 * u**2 + m2 * (s - u) ** 2 + m3 * a1**2)
+
+
+def test_rpr_b14_cos2_term_is_robust(tmp_path):
+    """B11's cos² q3 coefficient is I3yy − I3xx + m3 r3²: U (12) fixes r3 (0.7848 = g m3 r3, and any
+    other link-3 CoM breaks (12)); Table 1 prints I3xx, I3yy; so no unprinted parameter moves it —
+    not the link-1/link-2 CoM split, not the missing I3zz — and (14)'s 0.0126 is I3yy − I3xx alone."""
+    d = DEFINITIONS["rpr"]
+    I3 = np.array(d.links[3].inertia)
+    r3 = U12_COS3_SIN1 / (G * d.links[3].mass)
+    expected = I3[1, 1] - I3[0, 0] + d.links[3].mass * r3**2
+    members = [_rpr_family(tmp_path, u=u, i3zz=zz) for u in (0.2, 0.35, 0.0817, 0.5183) for zz in (0.0128, 0.0192, 0.004)]
+    base = Lagrangian(acs.load("rpr"))
+    for lag in members:
+        assert _b_terms(lag)["B11_cos2"] == pytest.approx(expected, abs=1e-12)
+        for q, _ in _rpr_states(5):  # every member is consistent with U (12) and g (16)
+            assert lag.potential_energy(q) == pytest.approx(base.potential_energy(q), abs=1e-12)
+            np.testing.assert_allclose(lag.gravity(q), base.gravity(q), atol=1e-12)
+    assert expected == pytest.approx(0.019, abs=1e-12)
+    assert PRINTED_14["B11_cos2"] == pytest.approx(I3[1, 1] - I3[0, 0], abs=1e-12)
+    # U fixes link 3's CoM: another c3x changes the cos q3 sin q1 coefficient of U
+    moved = _rpr_family(tmp_path, c3x=d.links[3].com[0] + 0.01)
+    q_a, q_b = np.array([PI2, 0.0, 0.0]), np.array([PI2, 0.0, PI2])  # U(a) − U(b) = that coefficient
+    assert base.potential_energy(q_a) - base.potential_energy(q_b) == pytest.approx(U12_COS3_SIN1, abs=1e-12)
+    assert abs(moved.potential_energy(q_a) - moved.potential_energy(q_b) - U12_COS3_SIN1) > 0.05
+
+
+def test_rpr_b14_constant_depends_on_the_unprinted_com_split(tmp_path):
+    """U (12) fixes only m1 c1x + m2 c2x; B11's constant is I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1²
+    in link 1's CoM distance u from joint 1; 0.5305 needs u = 0.518 m (or 0.082 m), acs's 0.2 m gives 0.4552."""
+    base = Lagrangian(acs.load("rpr"))
+    for u in (0.2, 0.3, 0.45, 0.0817):
+        lag = _rpr_family(tmp_path, u=u)
+        terms = _b_terms(lag)
+        assert terms["B11_const"] == pytest.approx(_b11_constant_formula(u), abs=1e-12), u
+        for k in ("B11_cos", "B11_cos2", "B22", "B23_cos", "B33"):  # nothing else moves
+            assert terms[k] == pytest.approx(OURS_TABLE1[k], abs=1e-12), (u, k)
+        for q, _ in _rpr_states(5):
+            assert lag.potential_energy(q) == pytest.approx(base.potential_energy(q), abs=1e-12)
+    assert _b11_constant_formula(0.2) == pytest.approx(OURS_TABLE1["B11_const"], abs=1e-12)
+    # the family that reproduces (14)'s constant: the roots of the quadratic
+    k = np.polyfit([0.0, 0.3, 0.6], [_b11_constant_formula(x) for x in (0.0, 0.3, 0.6)], 2)
+    roots = sorted(np.roots(k - [0, 0, PRINTED_14["B11_const"]]).real)
+    assert roots == pytest.approx([0.0817, 0.5183], abs=1e-4)
+    for u in roots:
+        assert round(_b_terms(_rpr_family(tmp_path, u=float(u)))["B11_const"], 4) == PRINTED_14["B11_const"]
+
+
+def test_rpr_b14_b33_depends_on_the_missing_zz(tmp_path):
+    """B33 = I3zz + m3 r3² with Table 1's zz missing: I3zz = 0.0192 gives (14)'s 0.0256 exactly — but with
+    Table 1's I3xx, I3yy that tensor breaks the triangle inequality (0.0192 > 0.0002 + 0.0128)."""
+    d = DEFINITIONS["rpr"]
+    I3 = np.array(d.links[3].inertia)
+    point = d.links[3].mass * (U12_COS3_SIN1 / (G * d.links[3].mass)) ** 2
+    for zz in (0.0, 0.0128, 0.0192, 0.03):
+        terms = _b_terms(_rpr_family(tmp_path, i3zz=zz))
+        assert terms["B33"] == pytest.approx(zz + point, abs=1e-12)
+        for k in ("B11_const", "B11_cos", "B11_cos2", "B22", "B23_cos"):
+            assert terms[k] == pytest.approx(OURS_TABLE1[k], abs=1e-12), (zz, k)
+    zz14 = PRINTED_14["B33"] - point
+    assert zz14 == pytest.approx(0.0192, abs=1e-12)
+    assert _b_terms(_rpr_family(tmp_path, i3zz=zz14))["B33"] == pytest.approx(PRINTED_14["B33"], abs=1e-12)
+    assert zz14 > I3[0, 0] + I3[1, 1]
+
+
+def test_hw3_rpr_prints_the_same_family(tmp_path):
+    """hw3's statements (its metrics) are the numbers measured here independently."""
+    from acs.experiments.dynamics import rpr_b_family
+
+    fam = rpr_b_family()
+    assert fam["U_unchanged"] is True
+    assert fam["cos2"]["acs"] == pytest.approx(0.019, abs=1e-12) and fam["cos2"]["max_change_over_family"] < 1e-12
+    assert fam["const"]["u_solutions"] == pytest.approx([0.08171, 0.51829], abs=1e-5)
+    assert fam["const"]["at_solution"] == pytest.approx(PRINTED_14["B11_const"], abs=1e-9)
+    assert fam["B33"]["I3zz_solution"] == pytest.approx(0.0192, abs=1e-12)
+    assert fam["B33"]["at_solution"] == pytest.approx(PRINTED_14["B33"], abs=1e-12)
+    assert fam["B33"]["I3zz_solution"] > fam["B33"]["I3xx_plus_I3yy"]
 
 
 def test_rpr_table2_estimates_give_our_b(tmp_path):

@@ -48,6 +48,12 @@ RPR_T_PRINTED = {"q̇1² cos² q3": 0.0063, "q̇1² cos q3": 0.0320, "q̇1²": 0
 RPR_B_PRINTED = {"B11: 1": 0.5305, "B11: cos q3": 0.064, "B11: cos² q3": 0.0126, "B22": 2.0,
                  "B23: cos q3": -0.08, "B33": 0.0256}
 RPR_B_REPRODUCED = ("B11: cos q3", "B22", "B23: cos q3")
+#: why the other three differ (hw3 measures each statement; docs/dynamics.md)
+RPR_B_REASONS = {
+    "B11: 1": "depends on link 1's unprinted CoM (U fixes only c1x + c2x): 0.518 m from joint 1 gives 0.5305",
+    "B11: cos² q3": "robust: I3yy − I3xx + m3 r3², all fixed by Table 1 and U (12); (14) lacks m3 r3²",
+    "B33": "depends on Table 1's missing I3zz: 0.0192 gives 0.0256",
+}
 RPR_GRAVITY_STATES: tuple[tuple[float, float, float], ...] = (
     (0.0, 0.0, 0.0), (PI2, 0.0, 0.0), (math.pi / 4, 0.1, math.pi / 3), (-math.pi / 3, -0.2, 2 * math.pi / 3))
 
@@ -229,8 +235,8 @@ def hw2(robot_name: str, opts: Options) -> Output:
         if _arm(robot) == "rpr":
             T13 = _rpr_t13(q, v)
             out.comparisons.append(Comparison("T(q, q̇) at the state [J] vs (13)", round(T_lag, 6), round(T13, 6),
-                                              "(13) = ½ q̇ᵀ B(14) q̇; (14) is not reproducible from Table 1 "
-                                              "(docs/robots.md)"))
+                                              "(13) = ½ q̇ᵀ B(14) q̇; B (14) differs from Table 1's B in three "
+                                              "terms (hw3)"))
             text.append(f"  seed 001 (13) at this state: T = {T13:.6f} J (acs {T_lag:.6f} J; see hw3's B (14) analysis)")
 
         # maximum of U
@@ -434,10 +440,116 @@ def _hw3_rpr(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metric
         same = k in RPR_B_REPRODUCED
         brows.append([k, fmt_num(terms[k]), fmt_num(p), _signed(terms[k] - p), "yes" if same else "no"])
         out.comparisons.append(Comparison(f"B (14) {k}", round(terms[k], 6), p,
-                                          "reproduced" if same else "not reproducible from Table 1 (docs/robots.md)",
-                                          1e-9 if same else None))
+                                          "reproduced" if same else RPR_B_REASONS[k], 1e-9 if same else None))
     text.append(fmt_table(["term", "acs", "(14)", "difference", "reproduced"], brows))
     metrics["B_terms"] = {"acs": terms, "published": RPR_B_PRINTED}
+    fam = rpr_b_family()
+    metrics["B_terms_family"] = fam
+    text.append("")
+    c2, k0, b33 = fam["cos2"], fam["const"], fam["B33"]
+    text.append("which differences are robust (the same for every parameter set consistent with Table 1 and U (12)) "
+                "and which depend on what the report does not print (measured on variants of the model):")
+    text.append(f"  B11 cos² q3: ROBUST. = I3yy − I3xx + m3 r3² = {fmt_num(c2['I3yy_minus_I3xx'])} (Table 1) + "
+                f"{fmt_num(c2['m3_r3_squared'])} (r3 = {c2['r3']:.4f} m, fixed by U's 0.7848) = {fmt_num(c2['acs'])}; "
+                f"no unprinted parameter enters (change over the family {c2['max_change_over_family']:.0e}). "
+                "(14)'s 0.0126 is I3yy − I3xx alone: m3 r3² is missing")
+    text.append(f"  B11 constant: NOT ROBUST. = I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1², u = link 1's CoM "
+                f"distance from joint 1 (unprinted; acs {k0['u_acs']:.4f} m, the link's middle), s = {k0['s']:.4f} m "
+                f"(U fixes only m1 c1x + m2 c2x). Family reproducing 0.5305 (Table 1 inertias): u = "
+                f"{k0['u_solutions'][0]:.4f} m or {k0['u_solutions'][1]:.4f} m (B11 constant there "
+                f"{fmt_num(k0['at_solution'])})")
+    text.append(f"  B33: NOT ROBUST. = I3zz + m3 r3², I3zz missing from Table 1's text (acs {fmt_num(b33['I3zz_acs'])}, "
+                f"Table 2's estimate). Family reproducing 0.0256: I3zz = {fmt_num(b33['I3zz_solution'])} (B33 there "
+                f"{fmt_num(b33['at_solution'])}); with Table 1's I3xx + I3yy = {fmt_num(b33['I3xx_plus_I3yy'])} that is "
+                "not a physically valid tensor (triangle inequality)")
+    text.append("  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))")
+    if not fam["U_unchanged"]:
+        problems.append("the RPR CoM family changes U (12)")
+
+
+def _rpr_variant(folder: Any, tag: str, *, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
+    """The RPR's Lagrangian with link 1's CoM at ``u`` from joint 1 (link 2's CoM moved so that
+    m1 c1x + m2 c2x, hence U (12) and g (16), stay as they are) and/or link 3's zz inertia ``i3zz``."""
+    import dataclasses
+    from pathlib import Path
+
+    from ..robots import DEFINITIONS, write_urdf
+    from ..robots.dh import Inertial
+
+    d = DEFINITIONS["rpr"]
+    links = list(d.links)
+    if u is not None:
+        l1, l2 = links[1], links[2]
+        a1 = d.rows[1].a
+        shift = (u - a1) - l1.com[0]
+        links[1] = Inertial(l1.mass, (l1.com[0] + shift, l1.com[1], l1.com[2]), l1.inertia)
+        links[2] = Inertial(l2.mass, (l2.com[0] - shift * l1.mass / l2.mass, l2.com[1], l2.com[2]), l2.inertia)
+    if i3zz is not None:
+        l3 = links[3]
+        inertia = [list(r) for r in l3.inertia]
+        inertia[2][2] = i3zz
+        links[3] = Inertial(l3.mass, l3.com, tuple(tuple(r) for r in inertia))
+    path = Path(folder) / f"rpr_{tag}.urdf"
+    path.write_text(write_urdf(dataclasses.replace(d, links=tuple(links))))
+    return Lagrangian(path)
+
+
+def rpr_b_family() -> dict[str, Any]:
+    """Which terms of seed 001's B (14) are fixed by Table 1 and U (12), and the parameters that give the others.
+
+    Every number is measured on Lagrangians of RPR variants (no formula is assumed): link 1's
+    CoM distance ``u`` from joint 1 (the one CoM coordinate U (12) does not fix: it fixes only
+    m1 c1x + m2 c2x), and link 3's zz inertia (missing from Table 1's text). Returns the terms
+    of acs's model, the B11 constant as a function of ``u`` (a quadratic) and its solutions for
+    0.5305, the I3zz that gives B33 = 0.0256, and whether U stays (12) across the family.
+    """
+    import tempfile
+
+    from ..robots import DEFINITIONS
+
+    d = DEFINITIONS["rpr"]
+    a1 = d.rows[1].a
+    u0 = a1 + d.links[1].com[0]
+    m3 = d.links[3].mass
+    I3 = np.asarray(d.links[3].inertia, dtype=float)
+    states = [np.array(x) for x in ((0.3, 0.1, 0.7), (-1.1, -0.2, 2.5), (2.0, 0.05, -0.4))]
+    with tempfile.TemporaryDirectory(prefix="acs_rpr_") as tmp:
+        base = _rpr_variant(tmp, "base")
+        t0 = rpr_b_terms(base)
+        us = [u0, u0 + 0.15, u0 + 0.3]
+        lags = [_rpr_variant(tmp, f"u{k}", u=x) for k, x in enumerate(us)]
+        terms = [rpr_b_terms(lg) for lg in lags]
+        same_u = all(abs(lg.potential_energy(q) - base.potential_energy(q)) < 1e-12 for lg in lags for q in states)
+        k2, k1, k0 = np.polyfit(us, [t["B11: 1"] for t in terms], 2)
+        roots = sorted(float(r.real) for r in np.roots([k2, k1, k0 - RPR_B_PRINTED["B11: 1"]]))
+        at_root = rpr_b_terms(_rpr_variant(tmp, "root", u=roots[1]))["B11: 1"]
+        robust_over_u = max(abs(t[k] - t0[k]) for t in terms for k in ("B11: cos q3", "B11: cos² q3", "B22",
+                                                                        "B23: cos q3", "B33"))
+        # B33 = I3zz + m3 r3²: measured with two zz values (affine in I3zz)
+        zz = [I3[2, 2], I3[2, 2] + 0.01]
+        b33 = [rpr_b_terms(_rpr_variant(tmp, f"zz{k}", i3zz=z))["B33"] for k, z in enumerate(zz)]
+        slope = (b33[1] - b33[0]) / (zz[1] - zz[0])
+        zz_sol = zz[0] + (RPR_B_PRINTED["B33"] - b33[0]) / slope
+        zz_var = _rpr_variant(tmp, "zzsol", i3zz=zz_sol)
+        at_zz = rpr_b_terms(zz_var)
+        robust_over_zz = max(abs(at_zz[k] - t0[k]) for k in ("B11: 1", "B11: cos q3", "B11: cos² q3", "B22",
+                                                             "B23: cos q3"))
+        same_u = same_u and all(abs(zz_var.potential_energy(q) - base.potential_energy(q)) < 1e-12 for q in states)
+        r3 = float(-t0["B23: cos q3"] / m3)  # link 3's CoM distance from joint 3 (B23 = −m3 r3 cos q3)
+        steiner3 = float(b33[0] - slope * zz[0])  # B33 at I3zz = 0: link 3's point-mass term m3 r3²
+    return {
+        "cos2": {"acs": t0["B11: cos² q3"], "published": RPR_B_PRINTED["B11: cos² q3"],
+                 "I3yy_minus_I3xx": float(I3[1, 1] - I3[0, 0]), "m3_r3_squared": steiner3, "r3": r3,
+                 "max_change_over_family": max(robust_over_u, abs(at_zz["B11: cos² q3"] - t0["B11: cos² q3"]))},
+        "const": {"acs": t0["B11: 1"], "published": RPR_B_PRINTED["B11: 1"], "u_acs": u0,
+                  "s": float(-k1 / (2 * d.links[2].mass)), "quadratic": [k2, k1, k0],
+                  "u_solutions": roots, "at_solution": at_root},
+        "B33": {"acs": t0["B33"], "published": RPR_B_PRINTED["B33"], "I3zz_acs": float(I3[2, 2]),
+                "slope": slope, "I3zz_solution": float(zz_sol), "at_solution": at_zz["B33"],
+                "I3xx_plus_I3yy": float(I3[0, 0] + I3[1, 1])},
+        "robust_terms_max_change": {"over_u": robust_over_u, "over_I3zz": robust_over_zz},
+        "U_unchanged": bool(same_u),
+    }
 
 
 # ---------------------------------------------------------------------------- hw4
