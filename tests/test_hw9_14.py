@@ -73,11 +73,53 @@ def test_seed002_motor_damping_table():
 
 
 def test_seed002_ts_pd_and_seed001():
+    """Values, recomputed independently: seed 002 (b) starts at the printed initial position and its
+    table is FK of the simulated final q against the transcribed report rows; seed 001's PD without g
+    settles where J_pᵀ K_p x̃ = g(q) (evaluated here; solved with fsolve from the simulated end)."""
+    import numpy as np
+    from scipy.optimize import fsolve
+
+    from acs import dynamics as dyn
+    from acs import kinematics as kin
+    from acs.experiments import published
+    from acs.robot import load
+
     out = _run("seed002_ts_pd", "irb1600")
     assert out.metrics["status"] == "ok"
-    assert len(out.comparisons) == 3
+    irb = load("irb1600")
+    pub = published()["002_irb1600"]["task_space"]
+    res = out.results["alpha_0.1"]
+    np.testing.assert_allclose(kin.fk(irb, res.q[0])[:3, 3], pub["ee_initial"][:3], atol=1e-9)
+    x_end = kin.fk(irb, res.q[-1])[:3, 3]
+    goal = np.array(pub["ee_final"][:3])
+    comps = {c.quantity: c for c in out.comparisons}
+    rows = pub["ss_error_alpha_0.1"]["rows"]
+    for i, lab in enumerate("xyz"):
+        c = comps[f"{lab}(t_f) [m]"]
+        assert c.acs == pytest.approx(x_end[i], abs=1e-12)
+        assert c.published == pytest.approx(abs(rows[i][1]) if lab == "z" else rows[i][1], abs=0)  # z: sign slip
+    np.testing.assert_allclose(out.metrics["final_error"], goal - x_end, atol=1e-6)
+    assert out.metrics["final_error_norm"] == pytest.approx(float(np.linalg.norm(goal - x_end)), rel=1e-9)
+    assert out.metrics["final_error_norm"] < 0.5 * float(np.linalg.norm(goal - np.array(pub["ee_initial"][:3])))
+
     out = _run("seed001_os_pd", "rpr")
-    assert out.metrics["pd_g"]["error_norm"] < 1e-4
+    m = out.metrics
+    rpr = load("rpr")
+    assert m["pd_g"]["error_norm"] < 1e-4
+    np.testing.assert_allclose(m["pd_g"]["x_final"], kin.fk(rpr, out.results["pd_g"].q[-1])[:3, 3], atol=1e-7)
+    np.testing.assert_allclose(m["pd_g"]["x_final"], m["x_d"], atol=1e-6)
+    kp, x_d = np.diag(m["kp"]), np.array(m["x_d"])
+
+    def equilibrium(q):
+        return kin.jacobian(rpr, q)[:3].T @ kp @ (x_d - kin.fk(rpr, q)[:3, 3]) - dyn.gravity(rpr, q)
+
+    q_end = out.results["pd_no_g"].q[-1]
+    assert np.max(np.abs(equilibrium(q_end))) < 1e-3        # the simulated end is an equilibrium [N m] …
+    q_eq = fsolve(equilibrium, q_end, xtol=1e-13)            # … of that equation (the nearest root)
+    assert np.max(np.abs(equilibrium(q_eq))) < 1e-9
+    np.testing.assert_allclose(m["pd_no_g_q_equilibrium"], q_eq, atol=1e-5)  # metrics' x_d has 6 decimals
+    np.testing.assert_allclose(m["pd_no_g"]["x_final"], kin.fk(rpr, q_eq)[:3, 3], atol=1e-6)
+    np.testing.assert_allclose(m["pd_no_g"]["error"], x_d - kin.fk(rpr, q_eq)[:3, 3], atol=1e-6)
 
 
 def test_hw11_rrr_report_scenario_equilibria():
