@@ -39,15 +39,22 @@ def states(robot, seed: int):
 
 
 def test_mass_matrix_symmetric_positive_definite(robot):
+    """CRBA fills only B's upper triangle and the facade mirrors it; so every entry, the mirrored
+    ones included, is checked against the kinetic energy computed by another algorithm
+    (``computeKineticEnergy``, from the link velocities): B_ij = T(e_i + e_j) − T(e_i) − T(e_j)."""
     data = robot.new_data()
-    worst_sym, min_eig = 0.0, np.inf
-    for q, _, _ in states(robot, 1):
+    worst, min_eig = 0.0, np.inf
+    n = robot.nv
+    for q, _, _ in list(states(robot, 1))[:20]:
         B = dyn.mass_matrix(robot, q, data=data)
-        raw = np.array(pin.crba(robot.model, robot.new_data(), q))
-        worst_sym = max(worst_sym, rel_err(B, B.T), rel_err(np.triu(B), np.triu(raw)))
+        T = lambda v: float(pin.computeKineticEnergy(robot.model, robot.new_data(), q, v))  # noqa: E731
+        E = np.eye(n)
+        polar = np.array([[T(E[i] + E[j]) - T(E[i]) - T(E[j]) if i != j else 2 * T(E[i]) for j in range(n)]
+                          for i in range(n)])
+        worst = max(worst, rel_err(B, polar))
         np.linalg.cholesky(B)  # raises if not positive definite
         min_eig = min(min_eig, float(np.linalg.eigvalsh(B)[0] / np.linalg.eigvalsh(B)[-1]))
-    assert worst_sym == 0.0
+    assert worst < RTOL
     assert min_eig > 1e-8, f"B nearly singular: λmin/λmax = {min_eig:.1e}"
 
 

@@ -9,7 +9,6 @@ Numeric agreement with the Lagrangian / Pinocchio: 1e-12 relative.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -170,12 +169,12 @@ def test_rpr_h_and_jacobian_closed_forms(rpr):
         assert np.max(np.abs(np.array(f(list(q)), dtype=float))) < 1e-14
 
 
-def test_irb1600_frames_and_jacobian_fast():
-    t0 = time.perf_counter()
+def test_irb1600_frames_and_jacobian_unsimplified():
+    """The 6-DoF closed forms without simplification equal the DH product and Pinocchio's J (their
+    build time is a benchmark's business, not a test's: a timed assertion fails on a busy machine)."""
     arm = SymbolicArm(acs.robots.DEFINITIONS["irb1600"])
     fH = [arm.function(H) for H in arm.frames(simplify=False)]
     fJ = arm.function(arm.jacobian(simplify=False))
-    assert time.perf_counter() - t0 < 10.0
     robot = acs.load("irb1600")
     rng = np.random.default_rng(33)
     for _ in range(10):
