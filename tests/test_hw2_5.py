@@ -61,7 +61,7 @@ def test_hw2_rrr_text_and_json(capsys):
     q_max = np.array(m["U_max"]["q"])
     assert q_max[1] == pytest.approx(PI2, abs=1e-4) and q_max[2] == pytest.approx(0.0, abs=1e-4)
     assert m["U_max"]["U"] == pytest.approx(dyn.potential_energy(acs.load("rrr"), [0.0, PI2, 0.0]), abs=1e-8)
-    assert m["m4_implied_kg"] == pytest.approx([8.2, 8.2], abs=2e-3)
+    assert round(m["m4_fit"]["m4"], 1) == 8.2 and m["m4_fit"]["rms"] < 0.05 and m["m4_fit"]["rms_3_7"] > 30
     for c in js["comparisons"]:
         assert abs(c["deviation"]) < 0.05, c
     # T at the state: recomputed from B

@@ -282,12 +282,11 @@ def _hw2_published(robot: Robot, arm: Any, U: Any, out: Output, text: list[str],
         for k, p in RRR_U_PRINTED.items():
             out.comparisons.append(Comparison(f"U coefficient of {k} [J]", round(acs_c[k], 4), p,
                                               "link 4 = 8.2 kg (the printed 3.7 kg gives 67.2 and 121.6)", 0.05))
-        m4_a = RRR_U_PRINTED["sin(θ2+θ3)"] / (G * 3.7 / 2)
-        m4_b = (RRR_U_PRINTED["sin θ2"] / G - 5.0 * 2.0 / 2.0) / 2.0
-        text.append(f"  the printed coefficients imply m4 = {m4_a:.3f} kg and {m4_b:.3f} kg (CoM at l4/2); the report's "
-                    "§2.3 prints 3.7 kg, which would put the CoM "
-                    f"{RRR_U_PRINTED['sin(θ2+θ3)'] / (3.7 * G):.2f} m from joint 3, beyond the 3.7 m link")
-        metrics["m4_implied_kg"] = [m4_a, m4_b]
+        fit = rrr_link4_mass_fit()
+        text.append(f"  link 4's mass fitted to the printed U on the model (least squares, {fit['states']} states, "
+                    f"with a free constant): m4 = {fit['m4']:.4f} kg, rms residual {fit['rms']:.4f} J; the report's §2.3 "
+                    f"prints 3.7 kg, which leaves an rms residual of {fit['rms_3_7']:.2f} J")
+        metrics["m4_fit"] = fit
     elif _arm(robot) == "rpr":
         q1, q2, q3 = arm.q
         e = sp.expand(U)
@@ -465,6 +464,41 @@ def _hw3_rpr(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metric
     text.append("  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))")
     if not fam["U_unchanged"]:
         problems.append("the RPR CoM family changes U (12)")
+
+
+def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
+    """Least-squares fit of the RRR's link-4 mass to seed 000 §2.5's printed U on the model.
+
+    U(q; m4) = U_rest(q) + m4 u4(q) is affine in m4 (u4 measured on Lagrangians of the RRR with
+    link 4 at 1 and 2 kg, every other parameter the definition's); (m4, c) minimise
+    Σ (148.8 sin(θ2+θ3) + 209.9 sin θ2 + c − U(q; m4))² over seeded random q. Returns m4 [kg],
+    the rms residual [J], and the rms residual with m4 = 3.7 kg and only c fitted [J].
+    """
+    import dataclasses
+    import tempfile
+    from pathlib import Path
+
+    from ..robots import DEFINITIONS, write_urdf
+    from ..robots.dh import Inertial
+
+    d = DEFINITIONS["rrr"]
+    l4 = d.links[3]
+    q = np.random.default_rng(26).uniform(-math.pi, math.pi, (states, 3))
+    with tempfile.TemporaryDirectory(prefix="acs_rrr_") as tmp:
+        lags = []
+        for m in (1.0, 2.0):
+            path = Path(tmp) / f"rrr_m4_{m:g}.urdf"
+            path.write_text(write_urdf(dataclasses.replace(d, links=d.links[:3] + (Inertial(m, l4.com, l4.inertia),))))
+            lags.append(Lagrangian(path))
+        u1 = np.array([lags[0].potential_energy(x) for x in q])
+        u4 = np.array([lags[1].potential_energy(x) for x in q]) - u1
+    rest = u1 - u4
+    printed = RRR_U_PRINTED["sin(θ2+θ3)"] * np.sin(q[:, 1] + q[:, 2]) + RRR_U_PRINTED["sin θ2"] * np.sin(q[:, 1])
+    A = np.column_stack([u4, np.ones(states)])
+    (m4, c), *_ = np.linalg.lstsq(A, printed - rest, rcond=None)
+    rms = float(np.sqrt(np.mean((A @ [m4, c] - printed + rest) ** 2)))
+    r37 = printed - rest - 3.7 * u4
+    return {"m4": float(m4), "rms": rms, "rms_3_7": float(np.sqrt(np.mean((r37 - r37.mean()) ** 2))), "states": states}
 
 
 def _rpr_variant(folder: Any, tag: str, *, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
