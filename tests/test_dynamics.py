@@ -39,9 +39,9 @@ def states(robot, seed: int):
 
 
 def test_mass_matrix_symmetric_positive_definite(robot):
-    """CRBA fills only B's upper triangle and the facade mirrors it; so every entry, the mirrored
-    ones included, is checked against the kinetic energy computed by another algorithm
-    (``computeKineticEnergy``, from the link velocities): B_ij = T(e_i + e_j) − T(e_i) − T(e_j)."""
+    """Every entry of B (the facade mirrors CRBA's upper triangle, which older Pinocchio versions fill
+    alone) against the kinetic energy computed by another algorithm (``computeKineticEnergy``, from
+    the link velocities): B_ij = T(e_i + e_j) − T(e_i) − T(e_j), B_ii = 2 T(e_i)."""
     data = robot.new_data()
     worst, min_eig = 0.0, np.inf
     n = robot.nv
