@@ -95,6 +95,15 @@ def test_seed002_ijc_matches_theory_and_is_compared_with_the_report():
     out = _run("seed002_ijc")
     m = out.metrics
     assert m["max_abs_ijc_vs_theory"] < 1e-6
+    # independently of the experiment's own theory: at the simulated rest q_ss = q_f − e the PD's
+    # stiffness K Kp = ωn² (r² J_m + d_ii(q_ss)) balances gravity, joint by joint
+    irb = load("irb1600")
+    e = np.asarray(m["error_ijc"])
+    q_ss = np.asarray(m["q_final"]) - e
+    J = np.array([mo.gear_ratio**2 * mo.rotor_inertia for mo in irb.motors]) + np.diag(dyn.mass_matrix(irb, q_ss))
+    g = dyn.gravity(irb, q_ss)
+    np.testing.assert_allclose((10 * np.pi) ** 2 * J * e, g, atol=1e-6 * max(1.0, np.abs(g).max()))
+    assert np.max(np.abs(e)) > 1e-3
     assert np.max(np.abs(m["error_pd_gravity"])) < 1e-6
     # J1's target π is at its limit, J2's and J3's π are beyond theirs
     assert [w for w in out.warnings if "q_final[1]" in w] and [w for w in out.warnings if "q_final[2]" in w]
