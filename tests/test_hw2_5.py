@@ -19,6 +19,8 @@ import acs
 from acs import dynamics as dyn
 from acs import kinematics as kin
 from acs.cli import main
+from acs.lagrange import Lagrangian
+from acs.newton_euler import NewtonEuler
 
 ROOT = Path(__file__).resolve().parents[1]
 PI2 = math.pi / 2
@@ -107,8 +109,10 @@ def test_hw3_rrr_gravity_table(capsys):
     assert len(js["comparisons"]) == 12 and all(abs(c["deviation"]) < 0.1 for c in js["comparisons"])
     m = js["metrics"]
     q, v = np.array(m["q"]), np.array(m["v"])
-    np.testing.assert_allclose(m["B"], dyn.mass_matrix(robot, q), atol=1e-12)
-    np.testing.assert_allclose(m["C"], dyn.coriolis_matrix(robot, q, v), atol=1e-12)
+    # against the hand-written models (not the Pinocchio calls hw3 makes): B from Newton–Euler runs,
+    # C from the Lagrangian's Christoffel symbols
+    np.testing.assert_allclose(m["B"], NewtonEuler(robot).mass_matrix(q), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(m["C"], Lagrangian(robot).coriolis_matrix(q, v), rtol=1e-9, atol=1e-9)
     assert m["lagrangian_relative_difference"] < 1e-9 and m["skew_residual"] < 1e-9
 
 
@@ -137,8 +141,8 @@ def test_hw3_symbolic_closed_forms(capsys):
 def test_hw3_irb1600_and_urdf_path(capsys):
     js = run_json(capsys, "hw3", "--robot", "irb1600")
     robot = acs.load("irb1600")
-    np.testing.assert_allclose(js["metrics"]["gravity_table"]["calibration"], dyn.gravity(robot, np.zeros(6)),
-                               atol=1e-12)
+    np.testing.assert_allclose(js["metrics"]["gravity_table"]["calibration"], NewtonEuler(robot).gravity(np.zeros(6)),
+                               rtol=1e-9, atol=1e-9)
     code, out, _ = run(capsys, "hw3", "--robot", str(ROOT / "urdf" / "rrr.urdf"))
     assert code == 0 and "gravity torques at the named poses" in out
 
@@ -156,9 +160,11 @@ def test_hw4_newton_euler_vs_pinocchio_vs_lagrangian(capsys):
     assert given["label"] == "given" and given["q"] == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
     robot = acs.load("irb1600")
     q, v, a = given["q"], given["v"], given["a"]
-    # every column against Pinocchio, recomputed here (not read back from the run)
+    # every column against a computation other than the one that produced it, recomputed here
     tau = dyn.inverse_dynamics(robot, q, v, a)
-    np.testing.assert_allclose(given["rnea"], tau, rtol=0, atol=1e-12)
+    lag = Lagrangian(robot)
+    by_hand = lag.mass_matrix(q) @ np.array(a) + lag.coriolis_matrix(q, v) @ np.array(v) + lag.gravity(q)
+    np.testing.assert_allclose(given["rnea"], by_hand, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(given["newton_euler"], tau, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(given["lagrangian"], tau, rtol=1e-9, atol=1e-9)
     static = m["states"][1]
