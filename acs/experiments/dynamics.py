@@ -1,4 +1,4 @@
-"""Homeworks 2–5: energies, the dynamic model B, C, g, RNEA vs Lagrangian, operational space.
+"""Homeworks 2–5: energies, the dynamic model B, C, g, Newton–Euler vs Pinocchio vs Lagrangian, operational space.
 
 ``acs hw2 … hw5 --robot rrr|rpr|irb1600|<urdf> [--q Q…] [--v V…] [--json] [--symbolic]``
 
