@@ -698,7 +698,10 @@ def _hw4_matrices(robot: Robot, ne: NewtonEuler, lag: Lagrangian, q: np.ndarray,
             text.append(f"{name} from RNE = {fmt_vector(x_ne, 6)}")
             text.append(f"  Pinocchio ({ref}) {fmt_vector(x_pin, 6)}; Lagrangian {fmt_vector(x_lag, 6)}")
         else:
-            text.append(f"  Pinocchio ({ref}) and Lagrangian: see hw3")
+            text.append(f"B(q) Pinocchio ({ref}) =")
+            text.append(fmt_matrix(x_pin, 6))
+            text.append("B(q) Lagrangian (Σ m Jpᵀ Jp + Joᵀ R I Rᵀ Jo) =")
+            text.append(fmt_matrix(x_lag, 6))
         text.append(f"  {name}: max relative difference NE−Pin {d_pin:.1e}, NE−Lag {d_lag:.1e}")
         out[key] = {"newton_euler": np.asarray(x_ne).tolist(), "pinocchio": np.asarray(x_pin).tolist(),
                     "lagrangian": np.asarray(x_lag).tolist(), "vs_pinocchio": d_pin, "vs_lagrangian": d_lag,
