@@ -197,9 +197,54 @@ def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text
 
 
+def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal():
+    """Recomputed independently: both readings start at FK(q0) = the printed initial position, and the
+    inverse-dynamics reading (quick run) has covered 99.9 % of the way to the printed goal."""
+    import numpy as np
+
+    from acs import kinematics as kin
+    from acs.experiments import published
+    from acs.robot import load
+
+    out = _run("seed002_ts_pd", "irb1600")
+    irb = load("irb1600")
+    pub = published()["002_irb1600"]["task_space"]
+    for law in ("id", "pd"):
+        res = out.results[f"{law}_alpha_0.1"]
+        np.testing.assert_allclose(kin.fk(irb, res.q[0])[:3, 3], pub["ee_initial"][:3], atol=1e-9)
+    x_end = kin.fk(irb, out.results["id_alpha_0.1"].q[-1])[:3, 3]
+    start = np.linalg.norm(np.subtract(pub["ee_final"][:3], pub["ee_initial"][:3]))
+    assert np.linalg.norm(x_end - pub["ee_final"][:3]) < 1e-3 * start
+
+
 def test_seed001_os_pd():
+    """seed 001's PD without g settles where J_pᵀ K_p x̃ = g(q) (evaluated here; solved with fsolve
+    from the simulated end)."""
+    import numpy as np
+    from scipy.optimize import fsolve
+
+    from acs import dynamics as dyn
+    from acs import kinematics as kin
+    from acs.robot import load
+
     out = _run("seed001_os_pd", "rpr")
-    assert out.metrics["pd_g"]["error_norm"] < 1e-4
+    m = out.metrics
+    rpr = load("rpr")
+    assert m["pd_g"]["error_norm"] < 1e-4
+    np.testing.assert_allclose(m["pd_g"]["x_final"], kin.fk(rpr, out.results["pd_g"].q[-1])[:3, 3], atol=1e-7)
+    np.testing.assert_allclose(m["pd_g"]["x_final"], m["x_d"], atol=1e-6)
+    kp, x_d = np.diag(m["kp"]), np.array(m["x_d"])
+
+    def equilibrium(q):
+        return kin.jacobian(rpr, q)[:3].T @ kp @ (x_d - kin.fk(rpr, q)[:3, 3]) - dyn.gravity(rpr, q)
+
+    q_end = out.results["pd_no_g"].q[-1]
+    assert np.max(np.abs(equilibrium(q_end))) < 1e-3        # the simulated end is an equilibrium [N m] …
+    q_eq = fsolve(equilibrium, q_end, xtol=1e-13)            # … of that equation (the nearest root)
+    assert np.max(np.abs(equilibrium(q_eq))) < 1e-9
+    np.testing.assert_allclose(m["pd_no_g_q_equilibrium"], q_eq, atol=1e-5)  # metrics' x_d has 6 decimals
+    np.testing.assert_allclose(m["pd_no_g"]["x_final"], kin.fk(rpr, q_eq)[:3, 3], atol=1e-6)
+    np.testing.assert_allclose(m["pd_no_g"]["error"], x_d - kin.fk(rpr, q_eq)[:3, 3], atol=1e-6)
 
 
 def test_hw11_rrr_report_scenario_equilibria():

@@ -1,4 +1,4 @@
-"""Homeworks 2–5: energies, the dynamic model B, C, g, RNEA vs Lagrangian, operational space.
+"""Homeworks 2–5: energies, the dynamic model B, C, g, Newton–Euler vs Pinocchio vs Lagrangian, operational space.
 
 ``acs hw2 … hw5 --robot rrr|rpr|irb1600|<urdf> [--q Q…] [--v V…] [--json] [--symbolic]``
 
@@ -7,8 +7,9 @@
   U and T coefficients beside acs's.
 - **hw3** (seed 000 §3, seed 001 §3.3): B, C, g at (q, q̇); the RRR's gravity table at the four
   configurations of §3.3 beside the printed torques; the RPR's g (16) and B (14) term by term.
-- **hw4** (seed 000 §4): RNEA (Pinocchio) and Lagrangian (acs.lagrange, no Pinocchio) torques
-  side by side with their difference at a few states.
+- **hw4** (seed 000 §4): the hand-written recursive Newton–Euler (acs.newton_euler) torques beside
+  Pinocchio's RNEA and the Lagrangian at a few states; B, C q̇, g from RNE runs beside CRBA /
+  Pinocchio and the Lagrangian; the per-link forward/backward quantities at the given state.
 - **hw5** (seed 000 §5): the operational-space model Λ ẍ + μ + η = F (the report's B_A, C_A ẋ,
   g_A) at (q, q̇), and the check τ = Jᵀ F = RNEA for a square Jacobian.
 """
@@ -22,6 +23,7 @@ import numpy as np
 
 from .. import dynamics as dyn
 from ..lagrange import Lagrangian
+from ..newton_euler import NewtonEuler
 from ..robot import Robot, load
 from . import Arg, Comparison, Options, Output, register
 from .kinematics import default_q, fmt_matrix, fmt_num, fmt_table, fmt_vector
@@ -46,6 +48,12 @@ RPR_T_PRINTED = {"q̇1² cos² q3": 0.0063, "q̇1² cos q3": 0.0320, "q̇1²": 0
 RPR_B_PRINTED = {"B11: 1": 0.5305, "B11: cos q3": 0.064, "B11: cos² q3": 0.0126, "B22": 2.0,
                  "B23: cos q3": -0.08, "B33": 0.0256}
 RPR_B_REPRODUCED = ("B11: cos q3", "B22", "B23: cos q3")
+#: why the other three differ (hw3 measures each statement; docs/dynamics.md)
+RPR_B_REASONS = {
+    "B11: 1": "depends on link 1's unprinted CoM (U fixes only c1x + c2x): 0.518 m from joint 1 gives 0.5305",
+    "B11: cos² q3": "robust: I3yy − I3xx + m3 r3², all fixed by Table 1 and U (12); (14) lacks m3 r3²",
+    "B33": "depends on Table 1's missing I3zz: 0.0192 gives 0.0256",
+}
 RPR_GRAVITY_STATES: tuple[tuple[float, float, float], ...] = (
     (0.0, 0.0, 0.0), (PI2, 0.0, 0.0), (math.pi / 4, 0.1, math.pi / 3), (-math.pi / 3, -0.2, 2 * math.pi / 3))
 
@@ -227,8 +235,8 @@ def hw2(robot_name: str, opts: Options) -> Output:
         if _arm(robot) == "rpr":
             T13 = _rpr_t13(q, v)
             out.comparisons.append(Comparison("T(q, q̇) at the state [J] vs (13)", round(T_lag, 6), round(T13, 6),
-                                              "(13) = ½ q̇ᵀ B(14) q̇; (14) is not reproducible from Table 1 "
-                                              "(docs/robots.md)"))
+                                              "(13) = ½ q̇ᵀ B(14) q̇; B (14) differs from Table 1's B in three "
+                                              "terms (hw3)"))
             text.append(f"  seed 001 (13) at this state: T = {T13:.6f} J (acs {T_lag:.6f} J; see hw3's B (14) analysis)")
 
         # maximum of U
@@ -274,12 +282,11 @@ def _hw2_published(robot: Robot, arm: Any, U: Any, out: Output, text: list[str],
         for k, p in RRR_U_PRINTED.items():
             out.comparisons.append(Comparison(f"U coefficient of {k} [J]", round(acs_c[k], 4), p,
                                               "link 4 = 8.2 kg (the printed 3.7 kg gives 67.2 and 121.6)", 0.05))
-        m4_a = RRR_U_PRINTED["sin(θ2+θ3)"] / (G * 3.7 / 2)
-        m4_b = (RRR_U_PRINTED["sin θ2"] / G - 5.0 * 2.0 / 2.0) / 2.0
-        text.append(f"  the printed coefficients imply m4 = {m4_a:.3f} kg and {m4_b:.3f} kg (CoM at l4/2); the report's "
-                    "§2.3 prints 3.7 kg, which would put the CoM "
-                    f"{RRR_U_PRINTED['sin(θ2+θ3)'] / (3.7 * G):.2f} m from joint 3, beyond the 3.7 m link")
-        metrics["m4_implied_kg"] = [m4_a, m4_b]
+        fit = rrr_link4_mass_fit()
+        text.append(f"  link 4's mass fitted to the printed U on the model (least squares, {fit['states']} states, "
+                    f"with a free constant): m4 = {fit['m4']:.4f} kg, rms residual {fit['rms']:.4f} J; the report's §2.3 "
+                    f"prints 3.7 kg, which leaves an rms residual of {fit['rms_3_7']:.2f} J")
+        metrics["m4_fit"] = fit
     elif _arm(robot) == "rpr":
         q1, q2, q3 = arm.q
         e = sp.expand(U)
@@ -432,21 +439,163 @@ def _hw3_rpr(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metric
         same = k in RPR_B_REPRODUCED
         brows.append([k, fmt_num(terms[k]), fmt_num(p), _signed(terms[k] - p), "yes" if same else "no"])
         out.comparisons.append(Comparison(f"B (14) {k}", round(terms[k], 6), p,
-                                          "reproduced" if same else "not reproducible from Table 1 (docs/robots.md)",
-                                          1e-9 if same else None))
+                                          "reproduced" if same else RPR_B_REASONS[k], 1e-9 if same else None))
     text.append(fmt_table(["term", "acs", "(14)", "difference", "reproduced"], brows))
     metrics["B_terms"] = {"acs": terms, "published": RPR_B_PRINTED}
+    fam = rpr_b_family()
+    metrics["B_terms_family"] = fam
+    text.append("")
+    c2, k0, b33 = fam["cos2"], fam["const"], fam["B33"]
+    text.append("which differences are robust (the same for every parameter set consistent with Table 1 and U (12)) "
+                "and which depend on what the report does not print (measured on variants of the model):")
+    text.append(f"  B11 cos² q3: ROBUST. = I3yy − I3xx + m3 r3² = {fmt_num(c2['I3yy_minus_I3xx'])} (Table 1) + "
+                f"{fmt_num(c2['m3_r3_squared'])} (r3 = {c2['r3']:.4f} m, fixed by U's 0.7848) = {fmt_num(c2['acs'])}; "
+                f"no unprinted parameter enters (change over the family {c2['max_change_over_family']:.0e}). "
+                "(14)'s 0.0126 is I3yy − I3xx alone: m3 r3² is missing")
+    text.append(f"  B11 constant: NOT ROBUST. = I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1², u = link 1's CoM "
+                f"distance from joint 1 (unprinted; acs {k0['u_acs']:.4f} m, the link's middle), s = {k0['s']:.4f} m "
+                f"(U fixes only m1 c1x + m2 c2x). Family reproducing 0.5305 (Table 1 inertias): u = "
+                f"{k0['u_solutions'][0]:.4f} m or {k0['u_solutions'][1]:.4f} m (B11 constant there "
+                f"{fmt_num(k0['at_solution'])})")
+    text.append(f"  B33: NOT ROBUST. = I3zz + m3 r3², I3zz missing from Table 1's text (acs {fmt_num(b33['I3zz_acs'])}, "
+                f"Table 2's estimate). Family reproducing 0.0256: I3zz = {fmt_num(b33['I3zz_solution'])} (B33 there "
+                f"{fmt_num(b33['at_solution'])}); with Table 1's I3xx + I3yy = {fmt_num(b33['I3xx_plus_I3yy'])} that is "
+                "not a physically valid tensor (triangle inequality)")
+    text.append("  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))")
+    if not fam["U_unchanged"]:
+        problems.append("the RPR CoM family changes U (12)")
+
+
+def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
+    """Least-squares fit of the RRR's link-4 mass to seed 000 §2.5's printed U on the model.
+
+    U(q; m4) = U_rest(q) + m4 u4(q) is affine in m4 (u4 measured on Lagrangians of the RRR with
+    link 4 at 1 and 2 kg, every other parameter the definition's); (m4, c) minimise
+    Σ (148.8 sin(θ2+θ3) + 209.9 sin θ2 + c − U(q; m4))² over seeded random q. Returns m4 [kg],
+    the rms residual [J], and the rms residual with m4 = 3.7 kg and only c fitted [J].
+    """
+    import dataclasses
+    import tempfile
+    from pathlib import Path
+
+    from ..robots import DEFINITIONS, write_urdf
+    from ..robots.dh import Inertial
+
+    d = DEFINITIONS["rrr"]
+    l4 = d.links[3]
+    q = np.random.default_rng(26).uniform(-math.pi, math.pi, (states, 3))
+    with tempfile.TemporaryDirectory(prefix="acs_rrr_") as tmp:
+        lags = []
+        for m in (1.0, 2.0):
+            path = Path(tmp) / f"rrr_m4_{m:g}.urdf"
+            path.write_text(write_urdf(dataclasses.replace(d, links=d.links[:3] + (Inertial(m, l4.com, l4.inertia),))))
+            lags.append(Lagrangian(path))
+        u1 = np.array([lags[0].potential_energy(x) for x in q])
+        u4 = np.array([lags[1].potential_energy(x) for x in q]) - u1
+    rest = u1 - u4
+    printed = RRR_U_PRINTED["sin(θ2+θ3)"] * np.sin(q[:, 1] + q[:, 2]) + RRR_U_PRINTED["sin θ2"] * np.sin(q[:, 1])
+    A = np.column_stack([u4, np.ones(states)])
+    (m4, c), *_ = np.linalg.lstsq(A, printed - rest, rcond=None)
+    rms = float(np.sqrt(np.mean((A @ [m4, c] - printed + rest) ** 2)))
+    r37 = printed - rest - 3.7 * u4
+    return {"m4": float(m4), "rms": rms, "rms_3_7": float(np.sqrt(np.mean((r37 - r37.mean()) ** 2))), "states": states}
+
+
+def _rpr_variant(folder: Any, tag: str, *, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
+    """The RPR's Lagrangian with link 1's CoM at ``u`` from joint 1 (link 2's CoM moved so that
+    m1 c1x + m2 c2x, hence U (12) and g (16), stay as they are) and/or link 3's zz inertia ``i3zz``."""
+    import dataclasses
+    from pathlib import Path
+
+    from ..robots import DEFINITIONS, write_urdf
+    from ..robots.dh import Inertial
+
+    d = DEFINITIONS["rpr"]
+    links = list(d.links)
+    if u is not None:
+        l1, l2 = links[1], links[2]
+        a1 = d.rows[1].a
+        shift = (u - a1) - l1.com[0]
+        links[1] = Inertial(l1.mass, (l1.com[0] + shift, l1.com[1], l1.com[2]), l1.inertia)
+        links[2] = Inertial(l2.mass, (l2.com[0] - shift * l1.mass / l2.mass, l2.com[1], l2.com[2]), l2.inertia)
+    if i3zz is not None:
+        l3 = links[3]
+        inertia = [list(r) for r in l3.inertia]
+        inertia[2][2] = i3zz
+        links[3] = Inertial(l3.mass, l3.com, tuple(tuple(r) for r in inertia))
+    path = Path(folder) / f"rpr_{tag}.urdf"
+    path.write_text(write_urdf(dataclasses.replace(d, links=tuple(links))))
+    return Lagrangian(path)
+
+
+def rpr_b_family() -> dict[str, Any]:
+    """Which terms of seed 001's B (14) are fixed by Table 1 and U (12), and the parameters that give the others.
+
+    Every number is measured on Lagrangians of RPR variants (no formula is assumed): link 1's
+    CoM distance ``u`` from joint 1 (the one CoM coordinate U (12) does not fix: it fixes only
+    m1 c1x + m2 c2x), and link 3's zz inertia (missing from Table 1's text). Returns the terms
+    of acs's model, the B11 constant as a function of ``u`` (a quadratic) and its solutions for
+    0.5305, the I3zz that gives B33 = 0.0256, and whether U stays (12) across the family.
+    """
+    import tempfile
+
+    from ..robots import DEFINITIONS
+
+    d = DEFINITIONS["rpr"]
+    a1 = d.rows[1].a
+    u0 = a1 + d.links[1].com[0]
+    m3 = d.links[3].mass
+    I3 = np.asarray(d.links[3].inertia, dtype=float)
+    states = [np.array(x) for x in ((0.3, 0.1, 0.7), (-1.1, -0.2, 2.5), (2.0, 0.05, -0.4))]
+    with tempfile.TemporaryDirectory(prefix="acs_rpr_") as tmp:
+        base = _rpr_variant(tmp, "base")
+        t0 = rpr_b_terms(base)
+        us = [u0, u0 + 0.15, u0 + 0.3]
+        lags = [_rpr_variant(tmp, f"u{k}", u=x) for k, x in enumerate(us)]
+        terms = [rpr_b_terms(lg) for lg in lags]
+        same_u = all(abs(lg.potential_energy(q) - base.potential_energy(q)) < 1e-12 for lg in lags for q in states)
+        k2, k1, k0 = np.polyfit(us, [t["B11: 1"] for t in terms], 2)
+        roots = sorted(float(r.real) for r in np.roots([k2, k1, k0 - RPR_B_PRINTED["B11: 1"]]))
+        at_root = rpr_b_terms(_rpr_variant(tmp, "root", u=roots[1]))["B11: 1"]
+        robust_over_u = max(abs(t[k] - t0[k]) for t in terms for k in ("B11: cos q3", "B11: cos² q3", "B22",
+                                                                        "B23: cos q3", "B33"))
+        # B33 = I3zz + m3 r3²: measured with two zz values (affine in I3zz)
+        zz = [I3[2, 2], I3[2, 2] + 0.01]
+        b33 = [rpr_b_terms(_rpr_variant(tmp, f"zz{k}", i3zz=z))["B33"] for k, z in enumerate(zz)]
+        slope = (b33[1] - b33[0]) / (zz[1] - zz[0])
+        zz_sol = zz[0] + (RPR_B_PRINTED["B33"] - b33[0]) / slope
+        zz_var = _rpr_variant(tmp, "zzsol", i3zz=zz_sol)
+        at_zz = rpr_b_terms(zz_var)
+        robust_over_zz = max(abs(at_zz[k] - t0[k]) for k in ("B11: 1", "B11: cos q3", "B11: cos² q3", "B22",
+                                                             "B23: cos q3"))
+        same_u = same_u and all(abs(zz_var.potential_energy(q) - base.potential_energy(q)) < 1e-12 for q in states)
+        r3 = float(-t0["B23: cos q3"] / m3)  # link 3's CoM distance from joint 3 (B23 = −m3 r3 cos q3)
+        steiner3 = float(b33[0] - slope * zz[0])  # B33 at I3zz = 0: link 3's point-mass term m3 r3²
+    return {
+        "cos2": {"acs": t0["B11: cos² q3"], "published": RPR_B_PRINTED["B11: cos² q3"],
+                 "I3yy_minus_I3xx": float(I3[1, 1] - I3[0, 0]), "m3_r3_squared": steiner3, "r3": r3,
+                 "max_change_over_family": max(robust_over_u, abs(at_zz["B11: cos² q3"] - t0["B11: cos² q3"]))},
+        "const": {"acs": t0["B11: 1"], "published": RPR_B_PRINTED["B11: 1"], "u_acs": u0,
+                  "s": float(-k1 / (2 * d.links[2].mass)), "quadratic": [k2, k1, k0],
+                  "u_solutions": roots, "at_solution": at_root},
+        "B33": {"acs": t0["B33"], "published": RPR_B_PRINTED["B33"], "I3zz_acs": float(I3[2, 2]),
+                "slope": slope, "I3zz_solution": float(zz_sol), "at_solution": at_zz["B33"],
+                "I3xx_plus_I3yy": float(I3[0, 0] + I3[1, 1])},
+        "robust_terms_max_change": {"over_u": robust_over_u, "over_I3zz": robust_over_zz},
+        "U_unchanged": bool(same_u),
+    }
 
 
 # ---------------------------------------------------------------------------- hw4
 
 
-@register("hw4", "Newton–Euler (RNEA) vs Lagrangian torques, side by side",
+@register("hw4", "Newton–Euler: RNE torques and B, C q̇, g from RNE runs beside Pinocchio and the Lagrangian",
           robots=("rrr", "rpr", "irb1600"), group="dynamics", arguments=[V_ARG, A_ARG], seed="000")
 def hw4(robot_name: str, opts: Options) -> Output:
-    """Seed 000 §4: the same τ from the recursive Newton–Euler algorithm and from B q̈ + C q̇ + g."""
+    """Seed 000 §4: the recursive Newton–Euler algorithm (acs.newton_euler, by hand), its τ and the
+    B(q), C(q, q̇) q̇, g(q) it gives (§4.2), beside Pinocchio (RNEA, CRBA) and the Lagrangian."""
     robot = load(robot_name)
-    out = Output("hw4", robot.name, title="RNEA (Pinocchio) vs Lagrangian (acs.lagrange) torques")
+    out = Output("hw4", robot.name, title="Newton–Euler (acs.newton_euler) vs Pinocchio vs Lagrangian")
     text: list[str] = []
     metrics: dict[str, Any] = {}
     problems: list[str] = []
@@ -456,35 +605,137 @@ def hw4(robot_name: str, opts: Options) -> Output:
         a_in = opts.extra.get("a")
         a = robot.check_v(a_in, "--a") if a_in is not None else np.ones(robot.nv)
         lag = Lagrangian(robot)
+        ne = NewtonEuler(robot)
         rng = np.random.default_rng(4)
         states = [("given", q, v, a), ("static", q, np.zeros(robot.nv), np.zeros(robot.nv))]
         for k in range(1 if opts.quick else 3):
             states.append((f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv),
                            rng.standard_normal(robot.nv)))
-        worst = 0.0
+        worst = {"rne_vs_pinocchio": 0.0, "rne_vs_lagrangian": 0.0, "pinocchio_vs_lagrangian": 0.0}
         results = []
+        text.append("τ = RNE(q, q̇, q̈): acs.newton_euler (Siciliano §7.5, by hand), Pinocchio's RNEA, and the "
+                    "Lagrangian B q̈ + C q̇ + g (acs.lagrange)")
         for label, qs, vs, as_ in states:
-            t_rnea = dyn.inverse_dynamics(robot, qs, vs, as_)
+            t_ne = ne.inverse_dynamics(qs, vs, as_)
+            t_pin = dyn.inverse_dynamics(robot, qs, vs, as_)
             t_lag = lag.inverse_dynamics(qs, vs, as_)
-            rel = float(np.abs(t_rnea - t_lag).max() / max(np.abs(t_rnea).max(), TAU_FLOOR))
-            worst = max(worst, rel)
+            scale = max(np.abs(t_pin).max(), TAU_FLOOR)
+            rel = {"rne_vs_pinocchio": float(np.abs(t_ne - t_pin).max() / scale),
+                   "rne_vs_lagrangian": float(np.abs(t_ne - t_lag).max() / scale),
+                   "pinocchio_vs_lagrangian": float(np.abs(t_pin - t_lag).max() / scale)}
+            for key, x in rel.items():
+                worst[key] = max(worst[key], x)
             text.append(f"state {label}: q = {fmt_vector(qs)}, q̇ = {fmt_vector(vs)}, q̈ = {fmt_vector(as_)}")
-            rows = [[f"τ{j + 1}", f"{t_rnea[j]:.9f}", f"{t_lag[j]:.9f}", f"{t_rnea[j] - t_lag[j]:+.1e}"]
-                    for j in range(robot.nv)]
-            text.append(fmt_table(["joint", "RNEA", "Lagrangian", "difference"], rows))
-            text.append(f"  max relative difference {rel:.1e}")
+            rows = [[f"τ{j + 1}", _f9(t_ne[j]), _f9(t_pin[j]), _f9(t_lag[j]),
+                     f"{t_ne[j] - t_pin[j]:+.1e}", f"{t_ne[j] - t_lag[j]:+.1e}"] for j in range(robot.nv)]
+            text.append(fmt_table(["joint", "Newton–Euler", "Pinocchio RNEA", "Lagrangian", "NE − Pin", "NE − Lag"],
+                                  rows))
+            text.append(f"  max relative difference: NE−Pin {rel['rne_vs_pinocchio']:.1e}, "
+                        f"NE−Lag {rel['rne_vs_lagrangian']:.1e}, Pin−Lag {rel['pinocchio_vs_lagrangian']:.1e}")
             text.append("")
             results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
-                            "rnea": t_rnea.tolist(), "lagrangian": t_lag.tolist(), "relative_difference": rel})
-        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: {worst:.1e} "
-                    f"(tolerance {RTOL:g}); "
+                            "newton_euler": t_ne.tolist(), "rnea": t_pin.tolist(), "lagrangian": t_lag.tolist(),
+                            "relative_difference": rel})
+        overall = max(worst.values())
+        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: "
+                    f"NE−Pin {worst['rne_vs_pinocchio']:.1e}, NE−Lag {worst['rne_vs_lagrangian']:.1e}, "
+                    f"Pin−Lag {worst['pinocchio_vs_lagrangian']:.1e} (tolerance {RTOL:g}); "
                     "seed 000 §4.3: 'The output is the same'")
-        out.comparisons.append(Comparison("max |τ_RNEA − τ_Lagrange| / max(‖τ‖∞, 1)", float(f"{worst:.3e}"), 0.0,
+        metrics.update(states=results, max_relative_difference=overall, max_relative_differences=worst)
+
+        # §4.2: B, C q̇, g from RNE runs, beside CRBA / Pinocchio and the Lagrangian
+        matrices = _hw4_matrices(robot, ne, lag, q, v, text)
+        metrics["from_rne"] = matrices
+        terms_worst = max(m["max_relative_difference"] for m in matrices.values())
+        # the forward and backward passes at the given state
+        text.append("")
+        _hw4_links(ne, q, v, a, text, metrics)
+
+        out.comparisons.append(Comparison("max |τ_NE − τ_Pinocchio| / max(‖τ‖∞, 1)",
+                                          float(f"{worst['rne_vs_pinocchio']:.3e}"), 0.0,
                                           "seed 000 §4.3: 'The output is the same'", RTOL))
-        metrics.update(states=results, max_relative_difference=worst)
-        if worst > RTOL:
-            problems.append(f"RNEA and Lagrangian differ by {worst:.1e}")
+        out.comparisons.append(Comparison("max |τ_NE − τ_Lagrange| / max(‖τ‖∞, 1)",
+                                          float(f"{worst['rne_vs_lagrangian']:.3e}"), 0.0,
+                                          "seed 000 §4.3: 'The output is the same'", RTOL))
+        out.comparisons.append(Comparison("B, C q̇, g from RNE runs vs CRBA/Lagrangian (max relative)",
+                                          float(f"{terms_worst:.3e}"), 0.0,
+                                          "seed 000 §4.2 (the report prints no numbers)", RTOL))
+        if overall > RTOL:
+            problems.append(f"Newton–Euler, Pinocchio and Lagrangian torques differ by {overall:.1e}")
+        if terms_worst > RTOL:
+            problems.append(f"B, C q̇, g from RNE runs differ from CRBA/Lagrangian by {terms_worst:.1e}")
     return _finish(out, text, metrics, rec, problems)
+
+
+def _f9(x: float) -> str:
+    """``x`` to 9 decimals without a ``-0.000000000``."""
+    return f"{(0.0 if abs(x) < 5e-10 else x):.9f}"
+
+
+def _hw4_matrices(robot: Robot, ne: NewtonEuler, lag: Lagrangian, q: np.ndarray, v: np.ndarray,
+                  text: list[str]) -> dict[str, Any]:
+    """B, C q̇, g from RNE runs at (q, q̇) beside Pinocchio and the Lagrangian."""
+    B_ne, g_ne, cv_ne = ne.mass_matrix(q), ne.gravity(q), ne.coriolis_vector(q, v)
+    B_pin, g_pin = dyn.mass_matrix(robot, q), dyn.gravity(robot, q)
+    cv_pin = dyn.nonlinear_effects(robot, q, v) - g_pin
+    B_lag, g_lag, cv_lag = lag.mass_matrix(q), lag.gravity(q), lag.coriolis_matrix(q, v) @ v
+    b_scale = float(np.abs(B_pin).max())
+    scales = {"B": b_scale, "g": max(float(np.abs(g_pin).max()), TAU_FLOOR),
+              "Cv": max(float(np.abs(cv_pin).max()), b_scale * float(np.abs(v).max()) ** 2, TAU_FLOOR)}
+    out: dict[str, Any] = {}
+    text.append("")
+    text.append(f"seed 000 §4.2 — B, C q̇, g from RNE runs at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)}:")
+    text.append("  g(q) = RNE(q, 0, 0);  column i of B(q) = RNE(q, 0, e_i) − g(q);  C(q, q̇) q̇ = RNE(q, q̇, 0) − g(q)")
+    text.append("B(q) from RNE runs =")
+    text.append(fmt_matrix(B_ne, 6))
+    for key, name, x_ne, x_pin, x_lag, ref in (
+            ("B", "B(q)", B_ne, B_pin, B_lag, "CRBA"),
+            ("Cv", "C(q, q̇) q̇", cv_ne, cv_pin, cv_lag, "nonLinearEffects − g"),
+            ("g", "g(q)", g_ne, g_pin, g_lag, "computeGeneralizedGravity")):
+        d_pin = float(np.abs(x_ne - x_pin).max() / scales[key])
+        d_lag = float(np.abs(x_ne - x_lag).max() / scales[key])
+        if key != "B":
+            text.append(f"{name} from RNE = {fmt_vector(x_ne, 6)}")
+            text.append(f"  Pinocchio ({ref}) {fmt_vector(x_pin, 6)}; Lagrangian {fmt_vector(x_lag, 6)}")
+        else:
+            text.append(f"B(q) Pinocchio ({ref}) =")
+            text.append(fmt_matrix(x_pin, 6))
+            text.append("B(q) Lagrangian (Σ m Jpᵀ Jp + Joᵀ R I Rᵀ Jo) =")
+            text.append(fmt_matrix(x_lag, 6))
+        text.append(f"  {name}: max relative difference NE−Pin {d_pin:.1e}, NE−Lag {d_lag:.1e}")
+        out[key] = {"newton_euler": np.asarray(x_ne).tolist(), "pinocchio": np.asarray(x_pin).tolist(),
+                    "lagrangian": np.asarray(x_lag).tolist(), "vs_pinocchio": d_pin, "vs_lagrangian": d_lag,
+                    "max_relative_difference": max(d_pin, d_lag)}
+    return out
+
+
+def _hw4_links(ne: NewtonEuler, q: np.ndarray, v: np.ndarray, a: np.ndarray, text: list[str],
+               metrics: dict[str, Any]) -> None:
+    """The forward-pass (ω, ω̇, p̈, p̈_C) and backward-pass (f, μ) quantities of RNE(q, q̇, q̈)."""
+    res = ne.run(q, v, a)
+    text.append(f"Newton–Euler passes at the given state, each vector in its link's own frame (URDF link frame; "
+                f"for a DH arm link i is DH frame i); gravity enters as p̈₀ = −g₀ = {fmt_vector(-ne.gravity_vector, 2)}:")
+    rows, js = [], []
+    for lk in res.links:
+        if lk.mass > 0.0:
+            rows.append([lk.name, fmt_num(lk.mass, 3), fmt_vector(lk.omega, 3), fmt_vector(lk.omega_dot, 3),
+                         fmt_vector(lk.p_ddot, 3), fmt_vector(lk.pc_ddot, 3), fmt_vector(lk.force, 3),
+                         fmt_vector(lk.moment, 3)])
+        js.append({"link": lk.name, "joint": lk.joint, "mass": lk.mass, "omega": lk.omega.tolist(),
+                   "omega_dot": lk.omega_dot.tolist(), "p_ddot": lk.p_ddot.tolist(), "pc_ddot": lk.pc_ddot.tolist(),
+                   "force": lk.force.tolist(), "moment": lk.moment.tolist()})
+    text.append(fmt_table(["link", "m [kg]", "ω [rad/s]", "ω̇ [rad/s²]", "p̈ origin [m/s²]", "p̈_C [m/s²]",
+                           "f [N]", "μ about origin [N m]"], rows))
+    text.append("joint torques from the backward pass (f, μ: what the parent exerts through the joint, in the joint "
+                "frame, origin on the axis):")
+    jrows = []
+    for lk in sorted((lk for lk in res.links if lk.joint_index >= 0), key=lambda lk: lk.joint_index):
+        kind = "μᵀz" if ne.joint_kinds[lk.joint_index] == "revolute" else "fᵀz"
+        z = ne.joint_axes[lk.joint_index]
+        jrows.append([lk.joint, fmt_vector(z, 3), fmt_vector(lk.force, 4), fmt_vector(lk.moment, 4), kind,
+                      f"{res.tau[lk.joint_index]:.6f}"])
+    text.append(fmt_table(["joint", "z", "f [N]", "μ [N m]", "τ =", "τ [N m or N]"], jrows))
+    metrics["links"] = js
 
 
 # ---------------------------------------------------------------------------- hw5
