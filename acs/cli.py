@@ -192,18 +192,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     except AcsError as exc:
         print(f"acs: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("acs: interrupted", file=sys.stderr)
-        return 130
-    except (PermissionError, IsADirectoryError, NotADirectoryError, FileNotFoundError) as exc:
-        print(f"acs: error: {exc.strerror or exc}: {exc.filename}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt as exc:  # Ctrl-C (130); acs report also turns SIGTERM into this (143)
+        print(f"acs: interrupted{f' ({exc})' if str(exc) else ''}", file=sys.stderr)
+        return int(getattr(exc, "exit_code", 130))
     except BrokenPipeError:  # `acs hw3 --json | head`: the reader left; say nothing more
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
         return 0
+    except OSError as exc:  # an unwritable --out, a full disk, a file where a folder should be
+        from .io import describe_os_error
+
+        where = f"cannot write {exc.filename}: " if exc.filename else ""
+        print(f"acs: error: {where}{describe_os_error(exc)}", file=sys.stderr)
+        return 2
     except Exception as exc:  # a bug of acs: one line, the traceback only on request
         if os.environ.get("ACS_DEBUG"):
             raise

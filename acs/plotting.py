@@ -764,12 +764,9 @@ def save(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
     if path.suffix.lower() != ".png":
         path = path.with_suffix(".png")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=dpi)
-    except OSError as exc:
-        from .errors import AcsError
+        from .io import save_figure
 
-        raise AcsError(f"cannot write the figure {path}: {exc.strerror or exc}") from None
+        save_figure(fig, path, dpi=dpi)  # rendered in memory, then temp file + fsync + rename
     finally:
         import matplotlib.pyplot as plt
 

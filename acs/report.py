@@ -18,16 +18,30 @@ Written:
 
 Runs go to :data:`JOBS` worker processes (2 on a 2-core machine); ``--quick`` uses each
 experiment's smoke mode.
+
+The report is built in a temporary folder beside the target (``<out>.tmp-XXXXXX``) and moved into
+place only when it is complete (the old folder is swapped out, then deleted): an interrupted or
+failed run leaves the previous report as it was. Ctrl-C (SIGINT) or SIGTERM stops the worker
+processes at once (none is left behind), removes the temporary folder and ends the command with
+exit code 130 or 143; the workers ignore SIGINT themselves (the main process stops them) and die
+with the main process should it be killed outright (Linux ``PR_SET_PDEATHSIG``). Every file is
+written atomically (:mod:`acs.io`).
 """
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import html
+import io
 import json
 import multiprocessing
 import os
 import platform
 import shutil
+import signal
 import sys
+import tempfile
+import threading
 import time
 import traceback
 import warnings
@@ -38,6 +52,7 @@ from typing import Any, Iterable, Sequence
 
 from .errors import AcsError, unknown_name
 from .experiments import jsonable as _jsonable
+from .io import OutputError, atomic_write_bytes, atomic_write_text, describe_os_error
 
 #: worker processes for the runs
 JOBS = max(1, min(2, os.cpu_count() or 1))
@@ -53,10 +68,23 @@ DOCS_FIGURE_COLORS = 128
 DOCS_FIGURES_PER_RUN = 4
 #: the committed docs figures stop growing past this total [bytes]
 DOCS_FIGURE_BUDGET = 5_000_000
+#: how long a worker is given to end after SIGTERM before it is killed [s]
+WORKER_STOP_TIMEOUT = 0.5
+#: the signals that stop a report
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class ReportError(AcsError):
     """The report cannot be written (an unwritable folder, an unknown homework, ...)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """The report was stopped by a signal; ``exit_code`` is 128 + the signal number (130, 143)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"stopped by {signal.Signals(signum).name}")
+        self.signum = signum
+        self.exit_code = 128 + signum
 
 
 @dataclass
@@ -79,6 +107,7 @@ class RunRecord:
     files: list[str] = field(default_factory=list)     # every other file the run wrote, relative
     warnings: list[str] = field(default_factory=list)
     error: str = ""
+    write_error: str = ""      # the run could not write its files (full disk, ...): the report stops
 
     @property
     def key(self) -> str:
@@ -139,6 +168,11 @@ def run_one(name: str, robot: str, out_root: str, quick: bool, animate: bool) ->
         if animate:
             rec.pages = _write_pages(out.results, robot, out_dir, root, f"{name} ({Path(robot).stem}): ")
         rec.files = [f for f in rec.files if f not in rec.pages]
+    except OSError as exc:  # OutputError and its like: a full disk ends the report, not just the run
+        rec.status = "failed"
+        rec.write_error = str(exc) if isinstance(exc, OutputError) else \
+            f"cannot write into {out_dir}: {describe_os_error(exc)}"
+        rec.error = f"{type(exc).__name__}: {exc}\n\n" + traceback.format_exc(limit=12)
     except Exception as exc:  # noqa: BLE001 - one failure is reported, the rest still run
         rec.status = "failed"
         rec.error = f"{type(exc).__name__}: {exc}\n\n" + traceback.format_exc(limit=12)
@@ -345,13 +379,15 @@ def _compress_png(src: Path, dst: Path) -> None:
     try:
         from PIL import Image
     except ImportError:
-        shutil.copyfile(src, dst)
+        atomic_write_bytes(dst, src.read_bytes())
         return
+    buf = io.BytesIO()
     with Image.open(src) as im:
         im = im.convert("RGB")
         if im.width > DOCS_FIGURE_WIDTH:
             im = im.resize((DOCS_FIGURE_WIDTH, round(im.height * DOCS_FIGURE_WIDTH / im.width)), Image.LANCZOS)
-        im.quantize(colors=DOCS_FIGURE_COLORS, method=Image.Quantize.MEDIANCUT).save(dst, optimize=True)
+        im.quantize(colors=DOCS_FIGURE_COLORS, method=Image.Quantize.MEDIANCUT).save(buf, format="PNG", optimize=True)
+    atomic_write_bytes(dst, buf.getvalue())
 
 
 def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path, quick: bool) -> list[str]:
@@ -406,7 +442,7 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
                 lines += ["No number of the reports to compare with.", ""]
             for fig in written.get(r.key, []):
                 lines += [f"![{name} {r.robot} {Path(fig).stem}](figures/{fig})", ""]
-    (docs / "results.md").write_text("\n".join(lines), encoding="utf-8")
+    atomic_write_text(docs / "results.md", "\n".join(lines))
     kept = sum(p.stat().st_size for p in figdir.glob("*.png"))
     notes.append(f"docs: {sum(len(v) for v in written.values())} figures refreshed "
                  f"({kept / 1e6:.2f} MB in {figdir}), {docs / 'results.md'} written")
@@ -429,11 +465,11 @@ def _md(x: Any) -> str:
 def _check_writable(folder: Path, what: str) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".acs-write-test"
-        probe.write_text("ok")
-        probe.unlink()
-    except OSError as exc:
-        raise ReportError(f"cannot write the {what} into {folder}: {exc.strerror or exc}") from None
+        atomic_write_text(folder / ".acs-write-test", "ok")
+        (folder / ".acs-write-test").unlink()
+    except (OSError, OutputError) as exc:
+        cause = exc if isinstance(exc, OutputError) else describe_os_error(exc)
+        raise ReportError(f"cannot write the {what} into {folder}: {cause}") from None
 
 
 def _jobs(names: Sequence[str] | None) -> list[tuple[str, str]]:
@@ -472,9 +508,95 @@ def homework_order(reg: dict[str, Any]) -> list[str]:
     return sorted(reg, key=key)
 
 
+# ------------------------------------------------------------------------------ signals and the pool
+
+
+class _StopOnSignals:
+    """Turn SIGINT and SIGTERM into :class:`Interrupted` (once; a second signal while stopping is ignored).
+
+    Only in the main thread (Python delivers signals there); elsewhere a no-op.
+    """
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.signum is not None:  # already stopping: let the clean-up finish (it is bounded)
+            return
+        self.signum = signum
+        raise Interrupted(signum)
+
+    def __enter__(self) -> "_StopOnSignals":
+        if threading.current_thread() is threading.main_thread():
+            for s in STOP_SIGNALS:
+                self._previous[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        for s, h in self._previous.items():
+            # once stopping, a further signal (a second Ctrl-C while acs exits) ends the process at once
+            signal.signal(s, h if self.signum is None else _exit_now)
+
+
+def _exit_now(signum: int, frame: Any) -> None:
+    with contextlib.suppress(Exception):
+        sys.stderr.flush()
+    os._exit(128 + signum)
+
+
+@contextlib.contextmanager
+def _signals_blocked():
+    """Hold SIGINT/SIGTERM back (they are delivered on exit): workers are forked with them blocked, so a
+    signal in the instant of a fork cannot run the parent's handler in the child."""
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _worker_init(parent: int) -> None:
+    """A worker: Ctrl-C is the main process's business; SIGTERM ends it; it dies with the main process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:  # Linux: SIGKILL this worker when its parent dies (a kill -9 of acs leaves no orphan)
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Terminate every worker of ``pool`` now (SIGTERM, then SIGKILL) and drop the queued runs."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # the executor offers no public handle
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    deadline = time.monotonic() + WORKER_STOP_TIMEOUT
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(max(0.0, deadline - time.monotonic()))
+    for p in procs:
+        with contextlib.suppress(Exception):
+            if p.is_alive():
+                p.kill()
+                p.join(WORKER_STOP_TIMEOUT)
+    with contextlib.suppress(Exception):
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 def run_all(jobs: list[tuple[str, str]], out_root: Path, *, quick: bool, animate: bool, workers: int | None = None,
             progress: Any = None) -> list[RunRecord]:
-    """Run ``jobs`` ((homework, robot) pairs) on ``workers`` processes (default :data:`JOBS`); records in job order."""
+    """Run ``jobs`` ((homework, robot) pairs) on ``workers`` processes (default :data:`JOBS`); records in job order.
+
+    Any exception in the main process while the pool runs (:class:`Interrupted` from a signal,
+    KeyboardInterrupt, ...) terminates the workers before it propagates: no run goes on, none is
+    orphaned. A run that cannot write its files (``RunRecord.write_error``) stops the others too.
+    """
     progress = progress or (lambda i, n, rec: None)
     workers = JOBS if workers is None else workers
     records: dict[int, RunRecord] = {}
@@ -482,12 +604,17 @@ def run_all(jobs: list[tuple[str, str]], out_root: Path, *, quick: bool, animate
         for i, (name, robot) in enumerate(jobs):
             records[i] = run_one(name, robot, str(out_root), quick, animate)
             progress(len(records), len(jobs), records[i])
+            if records[i].write_error:
+                raise OutputError(records[i].write_error)
     else:
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-            futures = {pool.submit(run_one, name, robot, str(out_root), quick, animate): i
-                       for i, (name, robot) in enumerate(jobs)}
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                   initargs=(os.getpid(),))
+        try:
+            with _signals_blocked():  # the workers are forked at the first submit
+                futures = {pool.submit(run_one, name, robot, str(out_root), quick, animate): i
+                           for i, (name, robot) in enumerate(jobs)}
             for fut in as_completed(futures):
                 i = futures[fut]
                 try:
@@ -497,30 +624,111 @@ def run_all(jobs: list[tuple[str, str]], out_root: Path, *, quick: bool, animate
                     rec = RunRecord(name, robot, status="failed", error=f"the worker process died: {exc!r}")
                 records[i] = rec
                 progress(len(records), len(jobs), rec)
+                if rec.write_error:
+                    raise OutputError(rec.write_error)
+        except BaseException:
+            _stop_pool(pool)
+            raise
+        pool.shutdown(wait=True)
     return [records[i] for i in range(len(jobs))]
+
+
+# ------------------------------------------------------------------------------ the report folder
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two folders in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False where not available."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    rc = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange)
+    return rc == 0
+
+
+def _move_into_place(build: Path, target: Path) -> None:
+    """Put the complete report ``build`` at ``target``; the previous report is swapped out, then deleted."""
+    if not target.exists():
+        os.rename(build, target)
+        return
+    if _exchange(build, target):  # build now holds the previous report
+        shutil.rmtree(build, ignore_errors=True)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f"{target.name}.old-", dir=target.parent))
+    os.rmdir(old)
+    os.rename(target, old)
+    try:
+        os.rename(build, target)
+    except OSError:
+        os.rename(old, target)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _check_target(out_root: Path) -> None:
+    """The report replaces ``out_root`` as a whole: refuse anything but a new, empty or report folder."""
+    if out_root.exists() and not out_root.is_dir():
+        raise ReportError(f"cannot write the report into {out_root}: it exists and is not a folder")
+    here = Path.cwd().resolve()
+    full = out_root.resolve()
+    if full == here or full in here.parents or out_root.name in ("", ".", ".."):
+        raise ReportError(f"cannot write the report into {out_root}: it is the current folder or holds it; "
+                          "give --out a folder of its own (default out/report)")
+    if full.is_dir() and any(full.iterdir()) and not (full / "summary.json").is_file():
+        raise ReportError(f"cannot write the report into {out_root}: the folder is not empty and holds no "
+                          "earlier acs report (no summary.json); the report replaces its folder as a whole, "
+                          "so give --out a new folder or remove this one")
 
 
 def main(args: Any) -> int:
     """``acs report``: ``args`` has ``out``, ``docs``, ``quick``, ``only``, ``no_animate``. Returns the exit code.
 
     0 when every run is ok, 1 when some run failed or reported a status other than ok (the
-    report is written all the same), 2 for bad input (an unwritable folder, an unknown homework).
+    report is written all the same), 2 for bad input (an unwritable folder, an unknown homework,
+    a full disk). A signal raises :class:`Interrupted` (the CLI exits with 128 + its number).
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
     out_root = Path(args.out if args.out is not None else "out/report")
-    if out_root.exists() and not out_root.is_dir():
-        raise ReportError(f"cannot write the report into {out_root}: it is a file, not a folder")
-    _check_writable(out_root, "report")
+    _check_target(out_root)
     docs = _docs_dir() if getattr(args, "docs", False) else None
     if docs is not None:
         _check_writable(docs / "figures", "docs figures")
     jobs = _jobs(getattr(args, "only", None))
     animate = not getattr(args, "no_animate", False)
     quick = bool(getattr(args, "quick", False))
+    parent = out_root.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReportError(f"cannot write the report into {out_root}: {describe_os_error(exc)}") from None
+    with _StopOnSignals():
+        try:
+            build = Path(tempfile.mkdtemp(prefix=f"{out_root.name}.tmp-", dir=parent))
+        except OSError as exc:
+            raise ReportError(f"cannot write the report into {out_root}: {describe_os_error(exc)}") from None
+        try:
+            code = _build(build, out_root, jobs, docs, quick=quick, animate=animate)
+        except BaseException as exc:
+            with _signals_blocked():  # a second Ctrl-C must not leave the half-built folder behind
+                shutil.rmtree(build, ignore_errors=True)
+            if isinstance(exc, OutputError):
+                raise ReportError(f"the report was not written ({exc}); the previous report, if any, "
+                                  f"is unchanged in {out_root}") from None
+            raise
+    return code
+
+
+def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path | None, *, quick: bool,
+           animate: bool) -> int:
+    """Run ``jobs`` into ``build``, write the pages, move ``build`` to ``out_root``; returns the exit code."""
     if animate:
         from . import viz
 
-        (out_root / "meshcat.min.js").write_text(viz.meshcat_js(), encoding="utf-8")
+        atomic_write_text(build / "meshcat.min.js", viz.meshcat_js())
     print(f"acs report: {len(jobs)} runs into {out_root}/ ({'quick' if quick else 'normal'} mode, "
           f"{JOBS} worker{'s' if JOBS > 1 else ''})", flush=True)
     width = len(str(len(jobs)))
@@ -534,21 +742,23 @@ def main(args: Any) -> int:
         print(line, flush=True)
 
     t0 = time.perf_counter()
-    records = run_all(jobs, out_root, quick=quick, animate=animate, progress=progress)
+    records = run_all(jobs, build, quick=quick, animate=animate, progress=progress)
     wall = time.perf_counter() - t0
     by_name: dict[str, list[RunRecord]] = {}
     for r in records:
         by_name.setdefault(r.name, []).append(r)
     names = list(by_name)
     for name, recs in by_name.items():
-        (out_root / f"{name}.html").write_text(_homework_page(name, recs, names), encoding="utf-8")
-    index = out_root / "index.html"
-    index.write_text(_index_page(by_name, wall, quick), encoding="utf-8")
+        atomic_write_text(build / f"{name}.html", _homework_page(name, recs, names))
     summary = {"wall_seconds": wall, "cpu_seconds": sum(r.cpu_seconds for r in records), "quick": quick,
                "workers": JOBS,
                "runs": [asdict(r) for r in records]}
-    (out_root / "summary.json").write_text(json.dumps(_jsonable(summary), indent=1), encoding="utf-8")
-    notes = refresh_docs(by_name, out_root, docs, quick) if docs is not None else []
+    atomic_write_text(build / "summary.json", json.dumps(_jsonable(summary), indent=1))
+    atomic_write_text(build / "index.html", _index_page(by_name, wall, quick))  # last: the folder is complete
+    notes = refresh_docs(by_name, build, docs, quick) if docs is not None else []
+    with _signals_blocked():
+        _move_into_place(build, out_root)
+    index = out_root / "index.html"
     bad = [r for r in records if r.status != "ok"]
     agree, differ, _ = _counts(records)
     slow = sorted(records, key=lambda r: -r.cpu_seconds)[:3]

@@ -211,7 +211,9 @@ def _shipped_urdf(definition: ArmDefinition) -> Path:
     path = cache / f"{definition.name}.urdf"
     text = write_urdf(definition)
     if not path.is_file() or path.read_text() != text:
-        path.write_text(text)
+        from .io import atomic_write_text
+
+        atomic_write_text(path, text)  # another process may be reading it
     return path
 
 

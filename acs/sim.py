@@ -268,8 +268,11 @@ class Result:
         return (self.x_ref[-1] - self.x[-1])[self.x_ref_mask]
 
     def save_npz(self, path: str | Path) -> Path:
+        from .io import savez
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix != ".npz":  # what np.savez does to a file name
+            path = path.with_name(path.name + ".npz")
         arrays = {k: getattr(self, k) for k in self._ARRAYS}
         scalars = {"ref_kind": self.ref_kind, "status": self.status, "message": self.message,
                    "fail_time": np.nan if self.fail_time is None else self.fail_time,
@@ -277,9 +280,9 @@ class Result:
                    "robot_name": self.robot_name}
         import json
 
-        np.savez_compressed(path, **arrays, **{k: np.array(v) for k, v in scalars.items()},
-                            metrics=np.array(json.dumps(self.metrics, default=float)),
-                            meta=np.array(json.dumps(self.meta, default=str)))
+        savez(path, **arrays, **{k: np.array(v) for k, v in scalars.items()},
+              metrics=np.array(json.dumps(self.metrics, default=float)),
+              meta=np.array(json.dumps(self.meta, default=str)))
         return path
 
     @classmethod
@@ -297,8 +300,9 @@ class Result:
 
     def save_csv(self, path: str | Path) -> Path:
         """One row per sample: t, q_i, v_i, a_i, tau_i, q_ref_i, x_j, x_ref_j, wrench_j."""
+        from .io import atomic_open
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         n = self.q.shape[1]
         cols: list[tuple[str, NDArray[np.float64]]] = [("t", self.t[:, None])]
         for name in ("q", "v", "a", "tau", "q_ref"):
@@ -309,7 +313,7 @@ class Result:
         for name, arr in cols[1:]:
             header += [f"{name}{i + 1}" for i in range(arr.shape[1])]
         table = np.hstack([arr for _, arr in cols])
-        with path.open("w", newline="") as fh:
+        with atomic_open(path, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(header)
             w.writerows(table.tolist())

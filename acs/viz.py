@@ -745,10 +745,9 @@ def write_html(scene_or_result: Any, path: str | Path, robot: Robot | str | None
                fps: float = DEFAULT_FPS, title: str | None = None, script_src: str | None = None) -> Path:
     """Write :func:`animation_html` to ``path`` (folders created); returns the path."""
     text = animation_html(scene_or_result, robot, fps=fps, title=title, script_src=script_src)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+    from .io import atomic_write_text
+
+    return atomic_write_text(path, text)
 
 
 def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None = None,

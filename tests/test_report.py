@@ -117,10 +117,144 @@ def test_unwritable_output_folder_exits_2(tmp_path, capsys) -> None:
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("acs: error: cannot write the report into")
     assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(blocker)]) == 2
-    assert "is a file, not a folder" in capsys.readouterr().err
+    assert "it exists and is not a folder" in capsys.readouterr().err
 
 
 def test_unknown_homework_exits_2(tmp_path, capsys) -> None:
     assert cli.main(["report", "--quick", "--only", "hw99", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "hw99" in err and "hw3" in err  # the valid names are listed
+
+
+# ------------------------------------------------------------------------------ signals (issue 9 §6)
+
+import hashlib  # noqa: E402
+import os  # noqa: E402
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+#: runs long enough (quick mode) that the pool is busy when the signal arrives
+SIGNAL_ONLY = ["hw6", "hw7"]
+#: the issue's bound on the time from the signal to the exit [s]
+EXIT_WITHIN = 2.0
+
+
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (from /proc)."""
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                stat = Path(f"/proc/{d}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                kids.append(int(d))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _tree(folder: Path) -> dict[str, str]:
+    return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def earlier_report(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("earlier") / "report"
+    assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(out), "--no-animate"]) in (0, 1)
+    return out
+
+
+def _interrupt(out: Path, signals: list[int], *, group: bool = False) -> tuple[int, float, list[int], str]:
+    """Start ``acs report`` into ``out``; once its two workers run, send ``signals``; returns
+    (exit code, seconds from the first signal to the exit, the workers, stderr)."""
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, "-m", "acs", "report", "--quick", "--only", *SIGNAL_ONLY,
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, start_new_session=group)
+    try:
+        assert proc.stdout is not None
+        first = proc.stdout.readline()  # "acs report: N runs into ...": the pool starts next
+        assert first.startswith("acs report:"), first + proc.stderr.read()
+        deadline = time.monotonic() + 30
+        while len(_children(proc.pid)) < report.JOBS and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(0.5)  # the workers are inside their first runs
+        workers = _children(proc.pid)
+        assert len(workers) == report.JOBS and proc.poll() is None
+        t0 = time.monotonic()
+        for s in signals:
+            os.killpg(proc.pid, s) if group else proc.send_signal(s)
+            time.sleep(0.05)
+        _, err = proc.communicate(timeout=30)  # a hang fails here
+        return proc.returncode, time.monotonic() - t0, workers, err
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_stops_the_pool_and_keeps_the_earlier_report(earlier_report, sig, code) -> None:
+    before = _tree(earlier_report)
+    rc, seconds, workers, err = _interrupt(earlier_report, [sig])
+    assert rc == code, err
+    assert seconds < EXIT_WITHIN
+    assert err.strip().splitlines()[-1].startswith("acs: interrupted")
+    time.sleep(0.1)
+    assert [w for w in workers if _alive(w)] == []  # no orphan goes on writing
+    assert _tree(earlier_report) == before  # byte for byte
+    assert [p.name for p in earlier_report.parent.iterdir()] == [earlier_report.name]  # no .tmp- folder left
+
+
+def test_two_ctrl_c_to_the_process_group_do_not_hang(earlier_report) -> None:
+    """A terminal's Ctrl-C reaches the workers too (they ignore it; the main process stops them)."""
+    before = _tree(earlier_report)
+    rc, seconds, workers, err = _interrupt(earlier_report, [signal.SIGINT, signal.SIGINT], group=True)
+    # the second Ctrl-C either arrives while acs stops (exit 130) or during the interpreter's exit,
+    # which then dies of SIGINT (what a shell also shows as 130)
+    assert rc in (130, -signal.SIGINT), err
+    assert seconds < EXIT_WITHIN
+    time.sleep(0.1)
+    assert [w for w in workers if _alive(w)] == []
+    assert _tree(earlier_report) == before
+
+
+def test_workers_die_with_a_killed_main_process(tmp_path) -> None:
+    """kill -9 of acs cannot run any clean-up: the workers end all the same (PR_SET_PDEATHSIG)."""
+    out = tmp_path / "report"
+    rc, _, workers, _ = _interrupt(out, [signal.SIGKILL])
+    assert rc == -signal.SIGKILL
+    deadline = time.monotonic() + EXIT_WITHIN
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert [w for w in workers if _alive(w)] == []
+    assert not out.exists()  # the half-built report never took the target's name
+
+
+def test_a_completed_report_replaces_the_earlier_one_whole(tmp_path) -> None:
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")
+    (out / "stale.html").write_text("from an earlier run")
+    assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(out), "--no-animate"]) in (0, 1)
+    assert not (out / "stale.html").exists() and (out / "index.html").is_file()
+    assert json.loads((out / "summary.json").read_text())["runs"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+def test_a_folder_that_is_not_a_report_is_not_replaced(tmp_path, capsys) -> None:
+    (tmp_path / "notes.txt").write_text("mine")
+    assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds no earlier acs report" in err[0]
+    assert (tmp_path / "notes.txt").read_text() == "mine"

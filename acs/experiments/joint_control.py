@@ -174,8 +174,9 @@ class _Run:
             out_dir.mkdir(parents=True, exist_ok=True)
             path = out_dir / "metrics.json"
             from ..cli import _jsonable
+            from ..io import atomic_write_text
 
-            path.write_text(json.dumps(_jsonable(self.out.metrics), indent=2))
+            atomic_write_text(path, json.dumps(_jsonable(self.out.metrics), indent=2))
             self.out.files.append(path)
         return self.out
 

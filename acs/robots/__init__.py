@@ -19,11 +19,12 @@ URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 
 def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
     """Write ``<name>.urdf`` for every definition into ``urdf_dir``; returns the paths."""
-    urdf_dir.mkdir(parents=True, exist_ok=True)
+    from ..io import atomic_write_text
+
     paths = []
     for name, definition in DEFINITIONS.items():
         path = urdf_dir / f"{name}.urdf"
-        path.write_text(write_urdf(definition))
+        atomic_write_text(path, write_urdf(definition))
         paths.append(path)
     return paths
 

@@ -1,0 +1,160 @@
+"""Atomic file writes: every file acs writes goes through here.
+
+A file is written to a temporary file in the same folder (``.<name>.tmp-XXXXXX``), flushed,
+``fsync``-ed and renamed over the target: a reader sees either the old file or the complete
+new one, never a truncated one. On any failure (a full disk, an unwritable folder, a target that
+is a folder) the temporary file is removed, the target is left as it was, and an
+:class:`OutputError` names the file and the cause (the command line prints it as one line and
+exits with code 2).
+
+>>> from acs.io import atomic_write_text
+>>> atomic_write_text("out/notes.txt", "hello\\n")  # doctest: +SKIP
+
+Figures and arrays are rendered into memory first (:func:`save_figure`, :func:`savez`), so a
+failure while rendering never touches the disk either.
+"""
+from __future__ import annotations
+
+import contextlib
+import errno
+import io
+import os
+import tempfile
+from pathlib import Path
+from typing import IO, Any, Iterator
+
+from .errors import AcsError
+
+__all__ = ["OutputError", "atomic_write_bytes", "atomic_write_text", "atomic_open", "ensure_dir",
+           "save_figure", "savez", "describe_os_error"]
+
+
+class OutputError(AcsError, OSError):
+    """A file or folder acs was asked to write cannot be written (full disk, no permission, ...)."""
+
+
+def describe_os_error(exc: OSError) -> str:
+    """A short cause for ``exc``: ``no space left on device``, ``permission denied``, ..."""
+    if exc.errno == errno.ENOSPC:
+        return "no space left on device"
+    if exc.errno == errno.EDQUOT:
+        return "disk quota exceeded"
+    if isinstance(exc, (FileExistsError, NotADirectoryError)):
+        return "a file is in the way (it exists and is not a folder)"
+    if isinstance(exc, IsADirectoryError):
+        return "it is a folder"
+    return (exc.strerror or str(exc) or type(exc).__name__).lower()
+
+
+def ensure_dir(folder: str | os.PathLike[str], what: str = "output") -> Path:
+    """Create ``folder`` (and its parents) or raise :class:`OutputError` naming it."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the {what} folder {folder}: {describe_os_error(exc)}") from None
+    if not folder.is_dir():
+        raise OutputError(f"cannot create the {what} folder {folder}: it exists and is not a folder")
+    return folder
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str | None = "utf-8",
+                newline: str | None = None) -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path``; on a clean exit it is fsync-ed and renamed onto ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to (re)write; its folder is created.
+    mode : {"w", "wb"}
+        Text or binary.
+    encoding, newline : str, optional
+        As :func:`open` (text mode only).
+
+    Raises
+    ------
+    OutputError
+        The folder or the file cannot be written; nothing is left behind and ``path`` is unchanged.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode: expected 'w' or 'wb', got {mode!r}")
+    path = Path(path)
+    ensure_dir(path.parent)
+    if path.is_dir():
+        raise OutputError(f"cannot write {path}: it is a folder")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {describe_os_error(exc)}") from None
+    ok = False
+    try:
+        try:
+            kwargs: dict[str, Any] = {} if "b" in mode else {"encoding": encoding, "newline": newline}
+            with os.fdopen(fd, mode, **kwargs) as fh:
+                yield fh
+                fh.flush()
+                os.fsync(fh.fileno())
+            _keep_mode(tmp)
+            os.replace(tmp, path)
+            ok = True
+        except OSError as exc:
+            raise OutputError(f"cannot write {path}: {describe_os_error(exc)}") from None
+    finally:
+        if not ok:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+    _fsync_dir(path.parent)
+
+
+def _keep_mode(tmp: str) -> None:
+    """mkstemp makes 0600 files; give the file the usual 0666 & ~umask."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Make the rename durable (best effort: not every file system lets a folder be fsync-ed)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temp + fsync + rename); returns the path."""
+    with atomic_open(path, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str, *, encoding: str = "utf-8",
+                      newline: str | None = None) -> Path:
+    """Write ``text`` to ``path`` atomically (temp + fsync + rename); returns the path."""
+    with atomic_open(path, "w", encoding=encoding, newline=newline) as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -> Path:
+    """Render a matplotlib figure into memory (``fig.savefig``) and write it atomically."""
+    buf = io.BytesIO()
+    fmt = savefig_kwargs.pop("format", None) or (Path(path).suffix.lstrip(".").lower() or "png")
+    fig.savefig(buf, format=fmt, **savefig_kwargs)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def savez(path: str | os.PathLike[str], *, compressed: bool = True, **arrays: Any) -> Path:
+    """``np.savez[_compressed]`` into memory, then an atomic write to ``path`` (``.npz`` kept as given)."""
+    import numpy as np
+
+    buf = io.BytesIO()
+    (np.savez_compressed if compressed else np.savez)(buf, **arrays)
+    return atomic_write_bytes(path, buf.getvalue())
