@@ -88,6 +88,10 @@ def _run_experiment(args: argparse.Namespace) -> int:
     common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live"}
     extra = {k: v for k, v in vars(args).items() if k not in common}
     robot = args.robot or exp.default_robot or exp.robots[0]
+    if args.out is not None:  # a file (/dev/full, README.md) where the output folder should be
+        from .io import check_out_dir
+
+        check_out_dir(args.out)
     if args.q is not None:  # NaN or infinity is wrong for every experiment, whatever its robot
         as_vector(args.q, len(args.q), "--q")
     opts = _tracked_options_class()(q=args.q, symbolic=args.symbolic,

@@ -26,7 +26,7 @@ from typing import IO, Any, Iterator
 from .errors import AcsError
 
 __all__ = ["OutputError", "atomic_write_bytes", "atomic_write_text", "atomic_open", "ensure_dir",
-           "save_figure", "savez", "describe_os_error"]
+           "save_figure", "savez", "describe_os_error", "check_out_dir"]
 
 
 class OutputError(AcsError, OSError):
@@ -40,7 +40,7 @@ def describe_os_error(exc: OSError) -> str:
     if exc.errno == errno.EDQUOT:
         return "disk quota exceeded"
     if isinstance(exc, (FileExistsError, NotADirectoryError)):
-        return "a file is in the way (it exists and is not a folder)"
+        return "a file is in the way where a folder should be"
     if isinstance(exc, IsADirectoryError):
         return "it is a folder"
     return (exc.strerror or str(exc) or type(exc).__name__).lower()
@@ -55,6 +55,18 @@ def ensure_dir(folder: str | os.PathLike[str], what: str = "output") -> Path:
         raise OutputError(f"cannot create the {what} folder {folder}: {describe_os_error(exc)}") from None
     if not folder.is_dir():
         raise OutputError(f"cannot create the {what} folder {folder}: it exists and is not a folder")
+    return folder
+
+
+def check_out_dir(folder: str | os.PathLike[str], name: str = "--out") -> Path:
+    """Refuse an output folder that is an existing file (``/dev/full``, ``README.md``) or lies under one."""
+    folder = Path(folder)
+    for p in (folder, *folder.parents):
+        if p.exists():
+            if not p.is_dir():
+                what = "it" if p == folder else f"{p}"
+                raise OutputError(f"{name} {folder}: {what} exists and is not a folder")
+            break
     return folder
 
 
@@ -80,9 +92,16 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str 
     if mode not in ("w", "wb"):
         raise ValueError(f"mode: expected 'w' or 'wb', got {mode!r}")
     path = Path(path)
-    ensure_dir(path.parent)
+    if path.is_symlink():  # replace the file the link points to, keep the link
+        path = Path(os.path.realpath(path))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {describe_os_error(exc)}") from None
     if path.is_dir():
         raise OutputError(f"cannot write {path}: it is a folder")
+    if path.exists() and not path.is_file():  # /dev/full, a FIFO: never rename a file over a device
+        raise OutputError(f"cannot write {path}: it is not a regular file")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
     except OSError as exc:
@@ -91,7 +110,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str 
     try:
         try:
             kwargs: dict[str, Any] = {} if "b" in mode else {"encoding": encoding, "newline": newline}
-            with os.fdopen(fd, mode, **kwargs) as fh:
+            with _open_temp(fd, mode, **kwargs) as fh:
                 yield fh
                 fh.flush()
                 os.fsync(fh.fileno())
@@ -105,6 +124,11 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str 
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
     _fsync_dir(path.parent)
+
+
+def _open_temp(fd: int, mode: str, **kwargs: Any) -> IO[Any]:
+    """The file object over the temporary file's descriptor (a seam for the full-disk tests)."""
+    return os.fdopen(fd, mode, **kwargs)
 
 
 def _keep_mode(tmp: str) -> None:
