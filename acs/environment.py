@@ -98,7 +98,7 @@ class PlanarSurface:
         if delta <= 0.0:
             return np.zeros(3)
         rate = 0.0 if pdot is None else -float(self.normal @ np.asarray(pdot, dtype=float)[:3])
-        mag = max(0.0, self.stiffness * delta + self.damping * rate)
+        mag = float(np.maximum(0.0, self.stiffness * delta + self.damping * rate))  # a NaN stays NaN
         return mag * self.normal
 
     def wrench(self, t: float, T_WE: ArrayLike, twist: ArrayLike) -> NDArray[np.float64]:

@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import exceeds, worst
 from .errors import DimensionError, InputValueError, as_vector, unknown_name
 from .robot import Robot
 
@@ -475,7 +476,7 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     geometric = []
     for q in raw:
         ep, er = _errors(robot, q, check, data, fid)
-        if max(ep, er) > tol:
+        if exceeds(worst(ep, er), tol):  # a NaN residual is no solution
             bad_residual += 1
             continue
         geometric.append(q)
@@ -594,7 +595,7 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
         return np.concatenate([ep, np.asarray(pin.log3(tgt.R @ np.asarray(M.rotation).T))])
 
     def measure(e: NDArray[np.float64]) -> float:
-        return float(max(np.linalg.norm(e[:3]), np.linalg.norm(e[3:]) if e.size > 3 else 0.0))
+        return worst(np.linalg.norm(e[:3]), np.linalg.norm(e[3:]) if e.size > 3 else 0.0)  # inf on a NaN
 
     total_iter = 0
     best_q, best_err = None, math.inf

@@ -127,11 +127,7 @@ def _comparison_dict(c: Any) -> dict[str, Any]:
             rel = dev / abs(pub)
     except (TypeError, ValueError):
         pass
-    agrees = None
-    if dev is not None and c.tolerance is not None:
-        agrees = bool(abs(dev) <= float(c.tolerance))
-    elif dev is not None:
-        agrees = bool(abs(dev) <= 1e-9 + 5e-3 * abs(float(c.published)))  # the reports print 3-4 digits
+    agrees = c.agrees  # False on NaN or inf (acs.checks.within)
     return _jsonable({"quantity": c.quantity, "acs": c.acs, "published": c.published, "deviation": dev,
                       "relative": rel, "reason": c.reason, "tolerance": c.tolerance, "agrees": agrees})
 

@@ -70,6 +70,29 @@ class Comparison:
         except (TypeError, ValueError):
             return None
 
+    @property
+    def agrees(self) -> bool | None:
+        """acs's value is within ``tolerance`` of the published one (0.5 % of it, the reports' 3–4 printed
+        digits, when no tolerance is given); None when there is nothing numeric to compare; False
+        whenever acs's value or the deviation is NaN or infinite (:mod:`acs.checks`)."""
+        from ..checks import within
+
+        dev = self.deviation
+        if dev is None:
+            return None
+        tol = float(self.tolerance) if self.tolerance is not None else 1e-9 + 5e-3 * abs(float(self.published))  # type: ignore[arg-type]
+        return within(abs(dev), tol)
+
+    @property
+    def not_a_number(self) -> bool:
+        """acs's value is a float NaN (a computation went wrong, never a result)."""
+        import numpy as np
+
+        try:
+            return bool(np.isnan(np.asarray(self.acs, dtype=float)).any())
+        except (TypeError, ValueError):
+            return str(self.acs).strip().lower() == "nan"
+
 
 @dataclass
 class Output:
@@ -100,7 +123,13 @@ class Experiment:
 
     def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
         robot_name = robot_name or self.default_robot or self.robots[0]
-        return self.func(robot_name, opts or Options())
+        out = self.func(robot_name, opts or Options())
+        nan = [c.quantity for c in out.comparisons if c.not_a_number]
+        if nan and isinstance(out.metrics, dict):  # a NaN never passes as a result (issue 9 §8)
+            status = out.metrics.get("status", "ok")
+            note = "not a number: " + ", ".join(nan)
+            out.metrics["status"] = note if status in ("ok", None) else f"{status}; {note}"
+        return out
 
 
 REGISTRY: dict[str, Experiment] = {}

@@ -21,6 +21,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .. import dynamics as dyn
+from ..checks import exceeds, fmt_difference, max_abs_difference, relative_difference, within, worst
 from ..lagrange import Lagrangian
 from ..robot import Robot, load
 from . import Arg, Comparison, Options, Output, register
@@ -221,8 +222,9 @@ def hw2(robot_name: str, opts: Options) -> Output:
         if fixed:
             text.append(f"  (U includes {fixed:.4f} J of the bodies fixed to the base, a constant)")
         metrics.update(U=U_lag, U_pinocchio=U_pin, U_fixed_bodies=fixed, T=T_lag, T_pinocchio=T_pin)
-        scale = max(abs(T_pin), 1.0)  # relative, with a floor of 1 J
-        if abs(T_pin - T_lag) > RTOL * scale or abs(U_pin - U_lag) > RTOL * max(abs(U_pin), 1.0):
+        # relative, with a floor of 1 J; a NaN energy fails (checks.relative_difference is inf then)
+        if exceeds(worst(relative_difference(T_pin, T_lag, floor=1.0), relative_difference(U_pin, U_lag, floor=1.0)),
+                   RTOL):
             problems.append("Pinocchio and Lagrangian energies disagree")
         if _arm(robot) == "rpr":
             T13 = _rpr_t13(q, v)
@@ -241,15 +243,15 @@ def hw2(robot_name: str, opts: Options) -> Output:
         if _arm(robot) == "rrr":
             u_claim = dyn.potential_energy(robot, RRR_U_MAX_AT)
             verdict = ("confirmed; θ1 is free (U does not depend on it): a line of maxima"
-                       if abs(u_claim - u_max) < 1e-6 else f"NOT confirmed: the search found {u_max:.4f} J")
+                       if within(abs(u_claim - u_max), 1e-6) else f"NOT confirmed: the search found {u_max:.4f} J")
             text.append(f"  seed 000 §2.5.1: maximal at q = (0, π/2, 0): U there = {u_claim:.4f} J, "
                         f"g there = {fmt_vector(dyn.gravity(robot, RRR_U_MAX_AT))} — {verdict}")
             metrics["U_max"]["report_claim_U"] = u_claim
-            metrics["U_max"]["claim_confirmed"] = bool(abs(u_claim - u_max) < 1e-6)
+            metrics["U_max"]["claim_confirmed"] = within(abs(u_claim - u_max), 1e-6)
             for i in (1, 2):
                 out.comparisons.append(Comparison(f"argmax U: θ{i + 1} [rad]", round(float(_wrap(q_max)[i]), 6) or 0.0,
                                                   round(RRR_U_MAX_AT[i], 6), "fminsearch in the report", 1e-4))
-            if abs(u_claim - u_max) > 1e-6:
+            if exceeds(abs(u_claim - u_max), 1e-6):
                 problems.append("U's maximum is not at (0, π/2, 0)")
         if out.comparisons:
             text.append("")
@@ -312,9 +314,9 @@ def hw3(robot_name: str, opts: Options) -> Output:
         Bdot = dyn.mass_matrix_derivatives(robot, q) @ v
         N = Bdot - 2 * C
         eig = np.linalg.eigvalsh(B)
-        agree = max(float(np.abs(lag.mass_matrix(q) - B).max() / np.abs(B).max()),
-                    float(np.abs(lag.coriolis_matrix(q, v) - C).max() / max(np.abs(C).max(), np.abs(B).max() * np.abs(v).max())),
-                    float(np.abs(lag.gravity(q) - g).max() / max(np.abs(g).max(), TAU_FLOOR)))
+        agree = worst(relative_difference(B, lag.mass_matrix(q)),  # inf when any value is not finite
+                      relative_difference(C, lag.coriolis_matrix(q, v), floor=np.abs(B).max() * np.abs(v).max()),
+                      relative_difference(g, lag.gravity(q), floor=TAU_FLOOR))
         text.append(f"at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)} (Pinocchio: CRBA, Christoffel C, generalized gravity):")
         text.append("B(q) =")
         text.append(fmt_matrix(B))
@@ -323,14 +325,15 @@ def hw3(robot_name: str, opts: Options) -> Output:
         text.append(f"g(q) = {fmt_vector(g)}")
         text.append(f"  B symmetric positive definite: eigenvalues {fmt_vector(eig, 5)}; "
                     f"Ḃ − 2C skew: max |N + Nᵀ| = {np.abs(N + N.T).max():.1e}; "
-                    f"Lagrangian (acs.lagrange) agrees to {agree:.1e} relative")
+                    + (f"Lagrangian (acs.lagrange) agrees to {agree:.1e} relative" if within(agree, RTOL) else
+                       f"Lagrangian (acs.lagrange) DIFFERS: {fmt_difference(agree)} relative"))
         metrics.update(q=q.tolist(), v=v.tolist(), B=B.tolist(), C=C.tolist(), g=g.tolist(),
                        B_eigenvalues=eig.tolist(), skew_residual=float(np.abs(N + N.T).max()),
                        lagrangian_relative_difference=agree)
-        if eig[0] <= 0:
+        if not eig[0] > 0:  # NaN included
             problems.append("B is not positive definite")
-        if agree > RTOL:
-            problems.append(f"Lagrangian and Pinocchio disagree ({agree:.1e})")
+        if exceeds(agree, RTOL):
+            problems.append(f"Lagrangian and Pinocchio disagree: relative difference {fmt_difference(agree)}")
 
         if opts.symbolic:
             arm = _symbolic_arm(robot)
@@ -383,9 +386,9 @@ def _hw3_rrr_table(robot: Robot, lag: Lagrangian, out: Output, text: list[str], 
                       else "to the printed digits")
             out.comparisons.append(Comparison(f"config {label} τ{j + 1} [N m]", round(float(g[j]), 4), printed[j],
                                               reason, 0.1))
-            if abs(dev) >= 0.1:
+            if not abs(dev) < 0.1:  # NaN included
                 problems.append(f"config {label} τ{j + 1}: {g[j]:.4f} vs printed {printed[j]}")
-        if np.abs(g - g_lag).max() > RTOL * max(np.abs(g).max(), 1.0):
+        if exceeds(relative_difference(g, g_lag, floor=1.0), RTOL):
             problems.append(f"config {label}: Lagrangian gravity differs")
         table.append({"config": label, "q": list(q), "acs": g.tolist(), "lagrangian": g_lag.tolist(),
                       "published": list(printed)})
@@ -419,7 +422,7 @@ def _hw3_rpr(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metric
         for j in (0, 2):
             out.comparisons.append(Comparison(f"g{j + 1} (16) at q = {fmt_vector(q, 3)}", round(float(g[j]), 6),
                                               round(float(g16[j]), 6), "exact (CoMs from (12), (16))", 1e-9))
-        if np.abs(g - g16).max() > 1e-9:
+        if exceeds(max_abs_difference(g, g16), 1e-9):
             problems.append(f"g (16) not reproduced at {q}")
         table.append({"q": list(q), "acs": g.tolist(), "published": g16.tolist()})
     text.append(fmt_table(["q", "acs g(q)", "(16)", "max difference"], rows))
@@ -461,29 +464,30 @@ def hw4(robot_name: str, opts: Options) -> Output:
         for k in range(1 if opts.quick else 3):
             states.append((f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv),
                            rng.standard_normal(robot.nv)))
-        worst = 0.0
+        largest = 0.0
         results = []
         for label, qs, vs, as_ in states:
             t_rnea = dyn.inverse_dynamics(robot, qs, vs, as_)
             t_lag = lag.inverse_dynamics(qs, vs, as_)
-            rel = float(np.abs(t_rnea - t_lag).max() / max(np.abs(t_rnea).max(), TAU_FLOOR))
-            worst = max(worst, rel)
+            rel = relative_difference(t_rnea, t_lag, floor=TAU_FLOOR)  # inf on a non-finite torque
+            largest = worst(largest, rel)
             text.append(f"state {label}: q = {fmt_vector(qs)}, q̇ = {fmt_vector(vs)}, q̈ = {fmt_vector(as_)}")
             rows = [[f"τ{j + 1}", f"{t_rnea[j]:.9f}", f"{t_lag[j]:.9f}", f"{t_rnea[j] - t_lag[j]:+.1e}"]
                     for j in range(robot.nv)]
             text.append(fmt_table(["joint", "RNEA", "Lagrangian", "difference"], rows))
-            text.append(f"  max relative difference {rel:.1e}")
+            text.append(f"  max relative difference {fmt_difference(rel)}")
             text.append("")
             results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
                             "rnea": t_rnea.tolist(), "lagrangian": t_lag.tolist(), "relative_difference": rel})
-        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: {worst:.1e} "
-                    f"(tolerance {RTOL:g}); "
-                    "seed 000 §4.3: 'The output is the same'")
-        out.comparisons.append(Comparison("max |τ_RNEA − τ_Lagrange| / max(‖τ‖∞, 1)", float(f"{worst:.3e}"), 0.0,
+        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: "
+                    f"{fmt_difference(largest)} (tolerance {RTOL:g}): "
+                    + ("the same, as seed 000 §4.3 says ('The output is the same')" if within(largest, RTOL) else
+                       "they DIFFER (seed 000 §4.3 says 'The output is the same')"))
+        out.comparisons.append(Comparison("max |τ_RNEA − τ_Lagrange| / max(‖τ‖∞, 1)", float(f"{largest:.3e}"), 0.0,
                                           "seed 000 §4.3: 'The output is the same'", RTOL))
-        metrics.update(states=results, max_relative_difference=worst)
-        if worst > RTOL:
-            problems.append(f"RNEA and Lagrangian differ by {worst:.1e}")
+        metrics.update(states=results, max_relative_difference=largest)
+        if exceeds(largest, RTOL):
+            problems.append(f"RNEA and Lagrangian differ by {fmt_difference(largest)}")
     return _finish(out, text, metrics, rec, problems)
 
 
@@ -527,13 +531,13 @@ def hw5(robot_name: str, opts: Options) -> Output:
             xdd = op.J @ a + op.jdot_v
             tau_os = op.J.T @ (op.Lambda @ xdd + op.mu + op.eta)
             tau = dyn.inverse_dynamics(robot, q, v, a)
-            rel = float(np.abs(tau_os - tau).max() / max(np.abs(tau).max(), TAU_FLOOR))
+            rel = relative_difference(tau, tau_os, floor=TAU_FLOOR)  # inf on a non-finite value
             cond = float(np.linalg.cond(op.J))
-            text.append(f"check: Jᵀ(Λ ẍ + μ + η) = RNEA τ for a random q̈: relative difference {rel:.1e} "
+            text.append(f"check: Jᵀ(Λ ẍ + μ + η) = RNEA τ for a random q̈: relative difference {fmt_difference(rel)} "
                         f"(cond J = {cond:.1f})")
             metrics["consistency"] = {"relative_difference": rel, "cond_J": cond}
-            if rel > 1e-12 * max(cond, 1.0) ** 2:
-                problems.append(f"operational-space model inconsistent with RNEA ({rel:.1e})")
+            if exceeds(rel, 1e-12 * max(cond, 1.0) ** 2):  # a NaN cond makes the tolerance NaN: fails too
+                problems.append(f"operational-space model inconsistent with RNEA: relative difference {fmt_difference(rel)}")
         else:
             text.append("check: J is not square (redundant arm or singular): τ = Jᵀ F leaves the null space free; "
                         "no torque check")

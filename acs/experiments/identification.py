@@ -15,9 +15,15 @@ import numpy as np
 
 from .. import identification as idf
 from .. import plotting
+from ..checks import finite, fmt_difference, within
 from ..errors import InputValueError
 from ..robot import load
 from . import Arg, Comparison, Options, Output, published, register
+
+#: noise-free data (simulated torques, RK4 at 1 ms) recover the true base parameters to this
+#: relative error ‖β̂ − β‖/‖β‖ (measured: 9e-16 on the RPR, 5e-15 on the IRB1600) [-]
+NOISE_FREE_RTOL = 1e-9
+
 
 def _published_table2() -> dict:
     return published()["001_rpr"]["estimated_parameters_table2"]
@@ -107,7 +113,15 @@ def ident(robot_name: str, opts: Options) -> Output:
               f"(N = {samples}); vs N: slope {sweep['slope']:.2f} (1/√N is −0.5)"]
     lines.append("N      " + " ".join(f"{int(c):>9d}" for c in sweep["counts"]))
     lines.append("error  " + " ".join(f"{e:9.2e}" for e in sweep["error"]))
-    metrics = {"status": "ok", "n_parameters": len(base.names), "n_base": base.rank,
+    # the check: noise-free data give the true base parameters (to rounding); a NaN anywhere fails it
+    problems = []
+    if not within(err0, NOISE_FREE_RTOL):
+        problems.append(f"the noise-free estimate misses the true β: relative error {fmt_difference(err0, '.2e')} "
+                        f"(tolerance {NOISE_FREE_RTOL:g})")
+    if not finite(est.beta, est.std, err, sweep["error"]):
+        problems.append("the noisy estimates are not finite")
+    metrics = {"status": "ok" if not problems else "; ".join(problems),
+               "n_parameters": len(base.names), "n_base": base.rank,
                "unidentifiable": [base.names[i] for i in base.unidentifiable],
                "combinations": [base.combination(j) for j in range(base.rank)],
                "beta_true": beta_true, "beta_noise_free": est0.beta, "beta_noisy": est.beta, "beta_std": est.std,

@@ -666,8 +666,8 @@ def _hw8_arm(robot: Robot, opts: Options) -> Output:
         e_first = np.max(np.abs(res.q_ref[res.t <= 2.0] - res.q[res.t <= 2.0]), axis=0)
         # the torque the estimate predicts along the reference vs the true one (what adaptation learns)
         k_idx = np.flatnonzero(last)[:: max(1, int(0.05 / dt))]
-        tau_err = max(float(np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta))))
-                      for k in k_idx) if k_idx.size else float("nan")
+        tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta)))
+                                for k in k_idx])) if k_idx.size else float("nan")  # np.max keeps a NaN
         rows.append([key, float(np.max(e_first)), float(np.max(e_last)), float(_theta_error(TH[:1], theta)[0]),
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
         met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import kinematics as kin
+from ..checks import fmt_difference, within
 from ..ik import IKResult, has_closed_form, ik, ik_numeric
 from ..robot import Robot, load
 from . import Comparison, Options, Output, register
@@ -202,6 +203,9 @@ def _symbolic_text(robot: Robot) -> tuple[str, dict[str, Any]]:
     return "\n".join(lines), data
 
 
+#: largest FK residual of an IK solution hw1 accepts [m, rad]
+IK_RESIDUAL_TOL = 1e-8
+
 #: hw1's configuration without ``--q``: generic (not singular, all IK branches present); the
 #: arms' home poses are singular (RRR and RPR stretched, IRB1600 wrist at q5 = 0)
 HW1_DEFAULT_Q: dict[str, tuple[float, ...]] = {
@@ -361,7 +365,9 @@ def hw1(robot_name: str, opts: Options) -> Output:
     for msg in warned:  # re-issue so that the CLI prints them as one line each
         warnings.warn(msg, stacklevel=1)
     out.warnings = warned
-    metrics["status"] = "ok" if not caught and res.max_residual < 1e-8 else "IK check failed: " + "; ".join(caught)
+    if not within(res.max_residual, IK_RESIDUAL_TOL):  # NaN included
+        caught.append(f"IK residual {fmt_difference(res.max_residual)} above {IK_RESIDUAL_TOL:g}")
+    metrics["status"] = "ok" if not caught else "IK check failed: " + "; ".join(caught)
     out.metrics = metrics
     out.text = "\n".join(text)
     return out

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
+from ..checks import fmt_difference, relative_difference, within
 from ..control import task as tc
 from ..control.base import PoseReference
 from ..errors import InputValueError, SimulationError, SingularityError
@@ -518,7 +519,7 @@ def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
             a = rng.normal(size=len(rows))
             t1 = tc.task_inverse_dynamics_torque(robot, q, v, a, rows=rows)
             t2 = tc.decoupling_torque(robot, q, v, a, rows=rows)
-            r = float(np.max(np.abs(t1 - t2)) / max(1e-12, float(np.max(np.abs(t1)))))
+            r = relative_difference(t1, t2, floor=1e-12)  # inf on a non-finite torque (acs.checks)
             rel.append(r)
             if worst is None or r > worst[0]:
                 worst = (r, q, t1, t2)
@@ -528,7 +529,9 @@ def seed002_ts_equivalence(robot_name: str, opts: Options) -> Output:
     out = Output("seed002_ts_equivalence", robot.name, "Task-space inverse dynamics vs nonlinear decoupling (seed 002 (a))")
     rel_a = np.array(rel)
     out.metrics = {"samples": len(rel), "skipped_near_singular": skipped, "max_relative_difference": float(rel_a.max()),
-                   "median_relative_difference": float(np.median(rel_a)), "status": "ok"}
+                   "median_relative_difference": float(np.median(rel_a)),
+                   "status": "ok" if within(rel_a.max(), 1e-9) else
+                   f"τ_ID and τ_ND differ: max relative difference {fmt_difference(float(rel_a.max()))}"}
     out.comparisons.append(Comparison("max relative |τ_ID − τ_ND|", float(rel_a.max()), 0.0,
                                       "identical when J_A is square: Jᵀ Λ = B J_A⁻¹", 1e-9))
     out.text = "\n".join([
