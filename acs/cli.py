@@ -198,7 +198,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt as exc:  # Ctrl-C (130); acs report also turns SIGTERM into this (143)
         print(f"acs: interrupted{f' ({exc})' if str(exc) else ''}", file=sys.stderr)
-        return int(getattr(exc, "exit_code", 130))
+        code = int(getattr(exc, "exit_code", 130))
+        if hasattr(exc, "exit_code"):  # acs report, stopped by a signal, its workers and temporary folder gone:
+            for stream in (sys.stdout, sys.stderr):  # skip the interpreter's teardown (~1.5 s of module
+                try:                                   # clean-up) so that the exit follows the signal at once
+                    stream.flush()
+                except (OSError, ValueError):
+                    pass
+            os._exit(code)
+        return code
     except BrokenPipeError:  # `acs hw3 --json | head`: the reader left; say nothing more
         try:
             sys.stdout = open(os.devnull, "w")

@@ -19,13 +19,13 @@ Written:
 Runs go to :data:`JOBS` worker processes (2 on a 2-core machine); ``--quick`` uses each
 experiment's smoke mode.
 
-The report is built in a temporary folder beside the target (``<out>.tmp-XXXXXX``) and moved into
+The report is built in a temporary folder beside the target (``<out>.tmp-<pid>-XXXX``) and moved into
 place only when it is complete (the old folder is swapped out, then deleted): an interrupted or
 failed run leaves the previous report as it was. Ctrl-C (SIGINT) or SIGTERM stops the worker
 processes at once (none is left behind), removes the temporary folder and ends the command with
 exit code 130 or 143; the workers ignore SIGINT themselves (the main process stops them) and die
-with the main process should it be killed outright (Linux ``PR_SET_PDEATHSIG``). Every file is
-written atomically (:mod:`acs.io`).
+with the main process should it be killed outright (Linux ``PR_SET_PDEATHSIG``; the next report
+then removes the temporary folder such a kill leaves). Every file is written atomically (:mod:`acs.io`).
 """
 from __future__ import annotations
 
@@ -654,7 +654,7 @@ def _move_into_place(build: Path, target: Path) -> None:
     if _exchange(build, target):  # build now holds the previous report
         shutil.rmtree(build, ignore_errors=True)
         return
-    old = Path(tempfile.mkdtemp(prefix=f"{target.name}.old-", dir=target.parent))
+    old = Path(tempfile.mkdtemp(prefix=f"{target.name}.old-{os.getpid()}-", dir=target.parent))
     os.rmdir(old)
     os.rename(target, old)
     try:
@@ -663,6 +663,26 @@ def _move_into_place(build: Path, target: Path) -> None:
         os.rename(old, target)
         raise
     shutil.rmtree(old, ignore_errors=True)
+
+
+def _remove_stale_builds(out_root: Path) -> None:
+    """Delete ``<out>.tmp-<pid>-*`` / ``<out>.old-<pid>-*`` folders left by a report whose process is gone
+    (killed with SIGKILL, or a power cut); a running report's folders are left alone."""
+    parent = out_root.parent if str(out_root.parent) else Path(".")
+    if not parent.is_dir():
+        return
+    for p in parent.iterdir():
+        if not p.name.startswith((f"{out_root.name}.tmp-", f"{out_root.name}.old-")) or not p.is_dir():
+            continue
+        pid = p.name[len(out_root.name) + 5:].split("-", 1)[0]
+        if not pid.isdigit():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(p, ignore_errors=True)
+        except OSError:  # alive (another user's): not ours to delete
+            pass
 
 
 def _check_target(out_root: Path) -> None:
@@ -701,9 +721,10 @@ def main(args: Any) -> int:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ReportError(f"cannot write the report into {out_root}: {describe_os_error(exc)}") from None
+    _remove_stale_builds(out_root)
     with _StopOnSignals():
         try:
-            build = Path(tempfile.mkdtemp(prefix=f"{out_root.name}.tmp-", dir=parent))
+            build = Path(tempfile.mkdtemp(prefix=f"{out_root.name}.tmp-{os.getpid()}-", dir=parent))
         except OSError as exc:
             raise ReportError(f"cannot write the report into {out_root}: {describe_os_error(exc)}") from None
         try:
@@ -712,7 +733,8 @@ def main(args: Any) -> int:
             with _signals_blocked():  # a second Ctrl-C must not leave the half-built folder behind
                 shutil.rmtree(build, ignore_errors=True)
             if isinstance(exc, OutputError):
-                raise ReportError(f"the report was not written ({exc}); the previous report, if any, "
+                cause = str(exc).replace(str(build), str(out_root))  # name the file, not the temporary folder
+                raise ReportError(f"the report was not written ({cause}); the previous report, if any, "
                                   f"is unchanged in {out_root}") from None
             raise
     return code

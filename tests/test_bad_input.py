@@ -118,7 +118,7 @@ CASES = [
     (["hw13", "--ke", "1"], 2, "needs a penetration f_d/k_e = 100 m"),  # was a bare "acs: hw13: diverged"
     (["hw14", "--ke", "1"], 2, "needs a penetration f_d/k_e = 100 m"),
     # --- output folders that cannot be written (plots on)
-    (["hw9", "--out", "{tmp}/afile/sub"], 2, "Not a directory"),
+    (["hw9", "--out", "{tmp}/afile/sub"], 2, "afile exists and is not a folder"),
     (["hw9", "--animate", "--out", "/proc/acs_no_such_dir"], 2, "/proc/acs_no_such_dir"),
     (["report", "--only", "nosuch"], 2, "unknown homework 'nosuch'"),
     (["report", "--only", "hw1", "--out", "/proc/acs_no_such_dir"], 2, "cannot write the report"),

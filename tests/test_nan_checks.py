@@ -180,3 +180,12 @@ def test_a_nan_contact_force_stays_nan() -> None:
     assert np.isnan(s.force([0.0, 0.0, -0.01], [0.0, 0.0, NAN])[2])
     assert np.isnan(s.force([0.0, 0.0, NAN])[2])
     np.testing.assert_array_equal(s.force([0.0, 0.0, 0.01]), np.zeros(3))  # out of contact: no force
+
+
+def test_a_nan_error_never_counts_as_settled() -> None:
+    from acs.experiments.task_control import settling_time
+
+    t = np.arange(5) * 0.1
+    assert settling_time(t, np.array([1.0, 0.5, 0.01, 0.01, 0.01]), 0.02) == pytest.approx(0.2)
+    assert settling_time(t, np.array([1.0, 0.5, 0.01, 0.01, NAN]), 0.02) == math.inf
+    assert settling_time(t, np.array([1.0, NAN, 0.01, 0.01, 0.01]), 0.02) == pytest.approx(0.2)

@@ -220,13 +220,19 @@ def test_two_ctrl_c_to_the_process_group_do_not_hang(earlier_report) -> None:
     """A terminal's Ctrl-C reaches the workers too (they ignore it; the main process stops them)."""
     before = _tree(earlier_report)
     rc, seconds, workers, err = _interrupt(earlier_report, [signal.SIGINT, signal.SIGINT], group=True)
-    # the second Ctrl-C either arrives while acs stops (exit 130) or during the interpreter's exit,
-    # which then dies of SIGINT (what a shell also shows as 130)
-    assert rc in (130, -signal.SIGINT), err
+    # the second Ctrl-C arrives while acs stops (ignored: the clean-up is bounded) or after it (exit at once)
+    assert rc == 130, err
     assert seconds < EXIT_WITHIN
     time.sleep(0.1)
     assert [w for w in workers if _alive(w)] == []
     assert _tree(earlier_report) == before
+
+
+def test_sigterm_then_ctrl_c_exits_with_the_first_signal(earlier_report) -> None:
+    rc, seconds, workers, err = _interrupt(earlier_report, [signal.SIGTERM, signal.SIGINT])
+    assert rc == 143 and seconds < EXIT_WITHIN, err
+    time.sleep(0.1)
+    assert [w for w in workers if _alive(w)] == []
 
 
 def test_workers_die_with_a_killed_main_process(tmp_path) -> None:
@@ -239,6 +245,10 @@ def test_workers_die_with_a_killed_main_process(tmp_path) -> None:
         time.sleep(0.05)
     assert [w for w in workers if _alive(w)] == []
     assert not out.exists()  # the half-built report never took the target's name
+    stale = [p.name for p in tmp_path.iterdir()]
+    assert len(stale) == 1 and stale[0].startswith("report.tmp-")  # nothing could remove it at SIGKILL
+    assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(out), "--no-animate"]) in (0, 1)
+    assert [p.name for p in tmp_path.iterdir()] == ["report"]  # the next report removes it
 
 
 def test_a_completed_report_replaces_the_earlier_one_whole(tmp_path) -> None:

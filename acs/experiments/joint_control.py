@@ -90,7 +90,7 @@ def _settling_time(res: Result, t_start: float, tol: float = 0.02) -> NDArray[np
         band = tol * abs(e[0, i])
         if band == 0:
             continue
-        outside = np.flatnonzero(np.abs(e[:, i]) > band)
+        outside = np.flatnonzero(~(np.abs(e[:, i]) <= band))  # a NaN error is outside the band
         out[i] = (t[outside[-1] + 1] if outside[-1] + 1 < t.size else math.inf) - t_start if outside.size else 0.0
     return out
 

@@ -85,7 +85,7 @@ def check_target(robot: Robot, x_d: NDArray, rows: Sequence[int], q_guess: NDArr
 
 def settling_time(t: NDArray, err: NDArray, band: float) -> float:
     """First time after which ``err`` stays ≤ ``band`` (inf if it never does)."""
-    outside = np.flatnonzero(err > band)
+    outside = np.flatnonzero(~(err <= band))  # a NaN error is outside the band
     if outside.size == 0:
         return 0.0
     k = outside[-1] + 1
