@@ -545,6 +545,9 @@ def _exit_now(signum: int, frame: Any) -> None:
 def _signals_blocked():
     """Hold SIGINT/SIGTERM back (they are delivered on exit): workers are forked with them blocked, so a
     signal in the instant of a fork cannot run the parent's handler in the child."""
+    if not hasattr(signal, "pthread_sigmask"):  # Windows: no signal masks
+        yield
+        return
     old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
     try:
         yield
@@ -561,7 +564,8 @@ def _worker_init(parent: int) -> None:
         libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
     if os.getppid() != parent:  # the parent died before prctl took effect
         os._exit(1)
 
@@ -775,7 +779,10 @@ def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path 
     atomic_write_text(build / "index.html", _index_page(by_name, wall, quick))  # last: the folder is complete
     notes = refresh_docs(by_name, build, docs, quick) if docs is not None else []
     with _signals_blocked():
-        _move_into_place(build, out_root)
+        try:
+            _move_into_place(build, out_root)
+        except OSError as exc:
+            raise OutputError(f"cannot move the finished report to {out_root}: {describe_os_error(exc)}") from None
     index = out_root / "index.html"
     bad = [r for r in records if r.status != "ok"]
     agree, differ, _ = _counts(records)

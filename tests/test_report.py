@@ -268,3 +268,36 @@ def test_a_folder_that_is_not_a_report_is_not_replaced(tmp_path, capsys) -> None
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "holds no earlier acs report" in err[0]
     assert (tmp_path / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two renames"])
+def test_move_into_place_swaps_whole_folders(tmp_path, monkeypatch, exchange) -> None:
+    if not exchange:  # a system without renameat2(RENAME_EXCHANGE): rename the old one away, the new one in
+        monkeypatch.setattr(report, "_exchange", lambda a, b: False)
+    target, build = tmp_path / "report", tmp_path / "report.tmp-1-x"
+    target.mkdir()
+    (target / "old.html").write_text("old")
+    build.mkdir()
+    (build / "index.html").write_text("new")
+    report._move_into_place(build, target)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert [p.name for p in target.iterdir()] == ["index.html"] and (target / "index.html").read_text() == "new"
+
+
+def test_a_failed_swap_puts_the_earlier_report_back(tmp_path, monkeypatch) -> None:
+    monkeypatch.setattr(report, "_exchange", lambda a, b: False)
+    target, build = tmp_path / "report", tmp_path / "report.tmp-1-x"
+    target.mkdir()
+    (target / "index.html").write_text("old")
+    build.mkdir()
+    real = os.rename
+
+    def rename(src, dst):
+        if Path(src) == build:
+            raise OSError(28, "No space left on device")
+        return real(src, dst)
+
+    monkeypatch.setattr(report.os, "rename", rename)
+    with pytest.raises(OSError):
+        report._move_into_place(build, target)
+    assert (target / "index.html").read_text() == "old"
