@@ -189,3 +189,20 @@ def test_a_nan_error_never_counts_as_settled() -> None:
     assert settling_time(t, np.array([1.0, 0.5, 0.01, 0.01, 0.01]), 0.02) == pytest.approx(0.2)
     assert settling_time(t, np.array([1.0, 0.5, 0.01, 0.01, NAN]), 0.02) == math.inf
     assert settling_time(t, np.array([1.0, NAN, 0.01, 0.01, 0.01]), 0.02) == pytest.approx(0.2)
+
+
+def test_the_urdf_writer_refuses_a_nan_definition() -> None:
+    """``_rpy`` read ``abs(nan) < 1`` as gimbal lock and wrote a finite angle for a NaN frame."""
+    from acs.robots import DEFINITIONS
+    from acs.robots.dh import Inertial, write_urdf
+    from acs.errors import InputValueError
+
+    rrr = DEFINITIONS["rrr"]
+    write_urdf(rrr)  # the shipped definition writes
+    bad_row = dataclasses.replace(rrr.rows[1], alpha=NAN)
+    with pytest.raises(InputValueError, match="write_urdf: a frame of the definition is not finite"):
+        write_urdf(dataclasses.replace(rrr, rows=(rrr.rows[0], bad_row, *rrr.rows[2:])))
+    links = list(rrr.links)
+    links[1] = Inertial(NAN, links[1].com, links[1].inertia)
+    with pytest.raises(InputValueError, match="write_urdf: an inertial of the definition is not finite"):
+        write_urdf(dataclasses.replace(rrr, links=tuple(links)))

@@ -244,6 +244,8 @@ def _rpy(R: NDArray[np.float64]) -> tuple[float, float, float]:
 
 
 def _origin(T: NDArray[np.float64]) -> str:
+    if not np.all(np.isfinite(T)):  # _rpy would turn a NaN into a finite gimbal-lock angle
+        raise InputValueError(f"write_urdf: a frame of the definition is not finite: {np.asarray(T).tolist()}")
     return f'<origin xyz="{_vec(T[:3, 3])}" rpy="{_vec(_rpy(T[:3, :3]))}"/>'
 
 
@@ -290,6 +292,9 @@ def _inertial_xml(inertial: Inertial | None) -> str:
     if inertial is None:
         return ""
     I = inertial.inertia_matrix
+    if not (np.all(np.isfinite(I)) and np.all(np.isfinite(inertial.com)) and math.isfinite(inertial.mass)):
+        raise InputValueError("write_urdf: an inertial of the definition is not finite "
+                              f"(mass {inertial.mass}, com {list(inertial.com)}, inertia {np.asarray(I).tolist()})")
     return (
         f'    <inertial><origin xyz="{_vec(inertial.com)}" rpy="0 0 0"/><mass value="{_fmt(inertial.mass)}"/>'
         f'<inertia ixx="{_fmt(I[0, 0])}" ixy="{_fmt(I[0, 1])}" ixz="{_fmt(I[0, 2])}" '
