@@ -216,7 +216,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # an unwritable --out, a full disk, a file where a folder should be
         from .io import describe_os_error
 
-        where = f"cannot write {exc.filename}: " if exc.filename else ""
+        where = f"{exc.filename}: " if exc.filename else ""  # reading or writing: acs.io names writes itself
         print(f"acs: error: {where}{describe_os_error(exc)}", file=sys.stderr)
         return 2
     except Exception as exc:  # a bug of acs: one line, the traceback only on request
