@@ -111,6 +111,10 @@ def _run_experiment(args: argparse.Namespace) -> int:
     common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live", "host"}
     extra = {k: v for k, v in vars(args).items() if k not in common}
     robot = args.robot or exp.default_robot or exp.robots[0]
+    if args.out is not None:  # a file (/dev/full, README.md) where the output folder should be
+        from .io import check_out_dir
+
+        check_out_dir(args.out)
     if args.q is not None:  # NaN or infinity is wrong for every experiment, whatever its robot
         as_vector(args.q, len(args.q), "--q")
     if args.live:
@@ -235,18 +239,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     except AcsError as exc:
         print(f"acs: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("acs: interrupted", file=sys.stderr)
-        return 130
-    except (PermissionError, IsADirectoryError, NotADirectoryError, FileNotFoundError) as exc:
-        print(f"acs: error: {exc.strerror or exc}: {exc.filename}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt as exc:  # Ctrl-C (130); acs report also turns SIGTERM into this (143)
+        print(f"acs: interrupted{f' ({exc})' if str(exc) else ''}", file=sys.stderr)
+        code = int(getattr(exc, "exit_code", 130))
+        if hasattr(exc, "exit_code"):  # acs report, stopped by a signal, its workers and temporary folder gone:
+            for stream in (sys.stdout, sys.stderr):  # skip the interpreter's teardown (~1.5 s of module
+                try:                                   # clean-up) so that the exit follows the signal at once
+                    stream.flush()
+                except (OSError, ValueError):
+                    pass
+            os._exit(code)
+        return code
     except BrokenPipeError:  # `acs hw3 --json | head`: the reader left; say nothing more
         try:
             sys.stdout = open(os.devnull, "w")
         except OSError:
             pass
         return 0
+    except OSError as exc:  # an unwritable --out, a full disk, a file where a folder should be
+        from .io import describe_os_error
+
+        where = f"{exc.filename}: " if exc.filename else ""  # reading or writing: acs.io names writes itself
+        print(f"acs: error: {where}{describe_os_error(exc)}", file=sys.stderr)
+        return 2
     except Exception as exc:  # a bug of acs: one line, the traceback only on request
         if os.environ.get("ACS_DEBUG"):
             raise

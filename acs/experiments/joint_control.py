@@ -90,7 +90,7 @@ def _settling_time(res: Result, t_start: float, tol: float = 0.02) -> NDArray[np
         band = tol * abs(e[0, i])
         if band == 0:
             continue
-        outside = np.flatnonzero(np.abs(e[:, i]) > band)
+        outside = np.flatnonzero(~(np.abs(e[:, i]) <= band))  # a NaN error is outside the band
         out[i] = (t[outside[-1] + 1] if outside[-1] + 1 < t.size else math.inf) - t_start if outside.size else 0.0
     return out
 
@@ -174,8 +174,9 @@ class _Run:
             out_dir.mkdir(parents=True, exist_ok=True)
             path = out_dir / "metrics.json"
             from ..cli import _jsonable
+            from ..io import atomic_write_text
 
-            path.write_text(json.dumps(_jsonable(self.out.metrics), indent=2))
+            atomic_write_text(path, json.dumps(_jsonable(self.out.metrics), indent=2))
             self.out.files.append(path)
         return self.out
 
@@ -689,8 +690,8 @@ def _hw8_arm(robot: Robot, opts: Options) -> Output:
         e_first = np.max(np.abs(res.q_ref[res.t <= 2.0] - res.q[res.t <= 2.0]), axis=0)
         # the torque the estimate predicts along the reference vs the true one (what adaptation learns)
         k_idx = np.flatnonzero(last)[:: max(1, int(0.05 / dt))]
-        tau_err = max(float(np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta))))
-                      for k in k_idx) if k_idx.size else float("nan")
+        tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta)))
+                                for k in k_idx])) if k_idx.size else float("nan")  # np.max keeps a NaN
         rows.append([key, float(np.max(e_first)), float(np.max(e_last)), float(_theta_error(TH[:1], theta)[0]),
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
         met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],
