@@ -190,13 +190,395 @@ def _skeleton_parts(robot: Robot) -> list[_Part]:
     return parts
 
 
-def arm_parts(robot: Robot) -> list[_Part]:
-    """The visuals of ``robot``: URDF primitives, or a skeleton if the URDF draws with meshes.
+# ------------------------------------------------------------------------------ meshes
+
+#: largest mesh file the viewer reads [bytes]; a larger one draws the arm as its skeleton
+MAX_MESH_BYTES = 32_000_000
+#: most mesh bytes one arm's visuals may read in all [bytes]
+MAX_ARM_MESH_BYTES = 64_000_000
+#: colour of a mesh that carries none (STL, OBJ) and whose URDF visual names none
+_MESH_DEFAULT_RGBA = (0.75, 0.75, 0.78, 1.0)
+#: radius of the sphere that stands for visual ``k`` (``_PLACEHOLDER + k``) while Pinocchio places the visuals
+_PLACEHOLDER = 1.0e6
+
+
+class MeshFileError(VizError):
+    """A mesh file the viewer cannot read (not COLLADA/STL/OBJ, malformed, too large)."""
+
+
+class _BufferMesh:
+    """Triangles as a three.js ``BufferGeometry``: float32 positions, normals as normalized int8.
+
+    The arrays travel as msgpack binary blobs inside the page: 15 bytes a vertex, plus 6 or 12
+    bytes a triangle when indexed (a flat-shaded mesh, one vertex per corner, goes unindexed).
+    Every triangle of the mesh file is kept (no decimation); a normal is rounded to 1/127.
+    """
+
+    def __init__(self, vertices: NDArray, normals: NDArray, faces: NDArray) -> None:
+        import uuid
+
+        self.uuid = str(uuid.uuid1())
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float32)
+        self.normals = np.ascontiguousarray(normals, dtype=np.float32)
+        self.faces = np.ascontiguousarray(faces, dtype=np.uint32)
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.faces.shape[0])
+
+    def intrinsic_transform(self) -> NDArray:  # meshcat hook
+        return np.eye(4)
+
+    def lower_in_object(self, object_data: dict) -> str:  # meshcat hook (ReferenceSceneElement)
+        object_data.setdefault("geometries", []).append(self.lower(object_data))
+        return self.uuid
+
+    def lower(self, object_data: Any = None) -> dict:
+        import umsgpack
+
+        def attr(a: NDArray, typename: str, code: int, normalized: bool = False) -> dict:
+            return {"itemSize": int(a.shape[1]) if a.ndim == 2 else 1, "type": typename,
+                    "array": umsgpack.Ext(code, np.ascontiguousarray(a).tobytes()), "normalized": normalized}
+
+        V, F = self.vertices.shape[0], self.faces.shape[0]
+        idx_bytes = 2 if V < 65536 else 4
+        indexed = V * 15 + 3 * F * idx_bytes < 3 * F * 15
+        pos, nrm = (self.vertices, self.normals) if indexed else \
+            (self.vertices[self.faces.reshape(-1)], self.normals[self.faces.reshape(-1)])
+        n8 = np.clip(np.round(nrm * 127.0), -127, 127).astype(np.int8)
+        data: dict[str, Any] = {"attributes": {"position": attr(pos, "Float32Array", 0x17),
+                                               "normal": attr(n8, "Int8Array", 0x11, True)}}
+        if indexed:
+            flat = self.faces.reshape(-1)
+            data["index"] = attr(flat.astype(np.uint16), "Uint16Array", 0x14) if idx_bytes == 2 else \
+                attr(flat, "Uint32Array", 0x16)
+        return {"uuid": self.uuid, "type": "BufferGeometry", "data": data}
+
+
+_COLLADA_NS = "{http://www.collada.org/2005/11/COLLADASchema}"
+
+
+def _floats(text: str | None) -> NDArray[np.float64]:
+    return np.array((text or "").split(), dtype=float)
+
+
+def _dae_transform(node: Any) -> NDArray[np.float64]:
+    """The pose of a COLLADA ``<node>`` in its parent (its transform elements, in order)."""
+    ns = _COLLADA_NS
+    T = np.eye(4)
+    for el in node:
+        tag = el.tag[len(ns):] if el.tag.startswith(ns) else el.tag
+        v = _floats(el.text)
+        if tag == "matrix" and v.size == 16:
+            T = T @ v.reshape(4, 4)
+        elif tag == "translate" and v.size == 3:
+            T = T @ _translation(*v)
+        elif tag == "rotate" and v.size == 4:
+            axis = v[:3] / (np.linalg.norm(v[:3]) or 1.0)
+            R = np.eye(4)
+            R[:3, :3] = pin.AngleAxis(math.radians(v[3]), axis).matrix()
+            T = T @ R
+        elif tag == "scale" and v.size == 3:
+            T = T @ np.diag([*v, 1.0])
+    return T
+
+
+def _dae_colors(root: Any) -> dict[str, tuple[float, float, float, float]]:
+    """Diffuse colour of each COLLADA material id (effects with a texture: none)."""
+    ns = _COLLADA_NS
+    effects: dict[str, tuple[float, float, float, float]] = {}
+    for eff in root.iter(f"{ns}effect"):
+        col = eff.find(f".//{ns}diffuse/{ns}color")
+        if col is not None:
+            v = _floats(col.text)
+            if v.size >= 3:
+                effects[eff.get("id", "")] = (*(float(c) for c in v[:3]), float(v[3]) if v.size > 3 else 1.0)
+    out = {}
+    for mat in root.iter(f"{ns}material"):
+        inst = mat.find(f"{ns}instance_effect")
+        if inst is not None and inst.get("url", "").lstrip("#") in effects:
+            out[mat.get("id", "")] = effects[inst.get("url", "").lstrip("#")]
+    return out
+
+
+def _dae_triangles(mesh: Any, path: Path) -> list[tuple[str, NDArray, NDArray | None]]:
+    """``(material symbol, positions (3k, 3), normals (3k, 3) or None)`` of each primitive of a COLLADA ``<mesh>``."""
+    ns = _COLLADA_NS
+    sources: dict[str, NDArray] = {}
+    for src in mesh.findall(f"{ns}source"):
+        arr = src.find(f"{ns}float_array")
+        acc = src.find(f"{ns}technique_common/{ns}accessor")
+        if arr is None:
+            continue
+        stride = int(acc.get("stride", "3")) if acc is not None else 3
+        vals = _floats(arr.text)
+        if stride < 3 or vals.size % stride:
+            raise MeshFileError(f"{path}: source {src.get('id')!r}: {vals.size} numbers, not a multiple of {stride}")
+        sources[src.get("id", "")] = vals.reshape(-1, stride)[:, :3]
+    vertex_inputs: dict[str, dict[str, str]] = {}
+    for vert in mesh.findall(f"{ns}vertices"):
+        vertex_inputs[vert.get("id", "")] = {i.get("semantic", ""): i.get("source", "").lstrip("#")
+                                             for i in vert.findall(f"{ns}input")}
+    out = []
+    for prim in list(mesh.findall(f"{ns}triangles")) + list(mesh.findall(f"{ns}polylist")):
+        inputs = prim.findall(f"{ns}input")
+        if not inputs:
+            continue
+        n_off = max(int(i.get("offset", "0")) for i in inputs) + 1
+        p = np.array((prim.findtext(f"{ns}p") or "").split(), dtype=np.int64)
+        if p.size % n_off:
+            raise MeshFileError(f"{path}: a <{prim.tag[len(ns):]}> holds {p.size} indices, not a multiple of {n_off}")
+        idx = p.reshape(-1, n_off)
+        if prim.tag == f"{ns}polylist":  # fan-triangulate each polygon
+            counts = np.array((prim.findtext(f"{ns}vcount") or "").split(), dtype=np.int64)
+            if counts.sum() != idx.shape[0] or np.any(counts < 3):
+                raise MeshFileError(f"{path}: a <polylist>'s vcount does not match its indices")
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            tri = [np.column_stack([np.full(c - 2, s), s + np.arange(1, c - 1), s + np.arange(2, c)])
+                   for s, c in zip(starts, counts)]
+            idx = idx[np.concatenate(tri).reshape(-1)]
+        pos = nrm = None
+        for inp in inputs:
+            sem, off, src = inp.get("semantic"), int(inp.get("offset", "0")), inp.get("source", "").lstrip("#")
+            if sem == "VERTEX":
+                vin = vertex_inputs.get(src, {})
+                if vin.get("POSITION") in sources:
+                    pos = sources[vin["POSITION"]][idx[:, off]]
+                if vin.get("NORMAL") in sources:
+                    nrm = sources[vin["NORMAL"]][idx[:, off]]
+            elif sem == "NORMAL" and src in sources:
+                nrm = sources[src][idx[:, off]]
+        if pos is None:
+            raise MeshFileError(f"{path}: a primitive has no positions")
+        if pos.shape[0] % 3:
+            raise MeshFileError(f"{path}: a <triangles> holds {pos.shape[0]} corners, not a multiple of 3")
+        out.append((prim.get("material", ""), pos, nrm))
+    return out
+
+
+def _indexed(pos: NDArray, nrm: NDArray | None) -> tuple[NDArray, NDArray, NDArray]:
+    """Corner list → (vertices, normals, faces), one vertex per distinct (position, normal) pair.
+
+    Without normals (or with zero ones) each triangle gets its face normal (flat shading).
+    """
+    if nrm is None:
+        tri = pos.reshape(-1, 3, 3)
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        nrm = np.repeat(n, 3, axis=0)
+    length = np.linalg.norm(nrm, axis=1, keepdims=True)
+    nrm = np.where(length > 0, nrm / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+    key = np.hstack([pos, nrm]).astype(np.float32)
+    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
+    return uniq[:, :3], uniq[:, 3:], inverse.reshape(-1, 3)
+
+
+def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, NDArray, tuple[float, ...]]]:
+    """The triangles of a COLLADA (``.dae``) file, one group per colour, in the file's frame [m].
+
+    Reads what robot descriptions use: the visual scene's nodes (``matrix``, ``translate``,
+    ``rotate``, ``scale``; nested), ``<triangles>`` and ``<polylist>`` with positions and
+    normals, each material's diffuse colour, ``<unit meter>``, ``<up_axis>`` (Y_UP is turned to
+    ROS's Z_UP). Every triangle is kept. Returns ``(vertices (N, 3), normals (N, 3), faces (M, 3),
+    rgba)`` per colour.
+
+    Raises
+    ------
+    MeshFileError
+        Not a COLLADA file, malformed, or no triangles.
+    """
+    import xml.etree.ElementTree as ET
+
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise MeshFileError(f"{path}: not a readable COLLADA file ({exc})") from None
+    ns = _COLLADA_NS
+    if root.tag != f"{ns}COLLADA":
+        raise MeshFileError(f"{path}: not a COLLADA 1.4 file (root element {root.tag!r})")
+    unit = root.find(f"{ns}asset/{ns}unit")
+    scale = float(unit.get("meter", "1")) if unit is not None else 1.0
+    up = (root.findtext(f"{ns}asset/{ns}up_axis") or "Z_UP").strip()
+    top = np.diag([scale, scale, scale, 1.0])
+    if up == "Y_UP":
+        top = top @ np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+    elif up == "X_UP":
+        top = top @ np.array([[0, -1.0, 0, 0], [1.0, 0, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1.0]])
+    colors = _dae_colors(root)
+    geometries = {g.get("id", ""): g.find(f"{ns}mesh") for g in root.iter(f"{ns}geometry")}
+    cache: dict[str, list] = {}
+    groups: dict[tuple[float, ...], list[tuple[NDArray, NDArray]]] = {}
+
+    def add(gid: str, T: NDArray, binding: dict[str, str]) -> None:
+        mesh = geometries.get(gid)
+        if mesh is None:
+            return
+        if gid not in cache:
+            cache[gid] = _dae_triangles(mesh, path)
+        R, p = T[:3, :3], T[:3, 3]
+        N = np.linalg.inv(R).T  # normals transform with the inverse transpose
+        for symbol, pos, nrm in cache[gid]:
+            rgba = colors.get(binding.get(symbol, symbol), _MESH_DEFAULT_RGBA)
+            groups.setdefault(tuple(rgba), []).append((pos @ R.T + p, None if nrm is None else nrm @ N.T))
+
+    def walk(node: Any, T: NDArray) -> None:
+        T = T @ _dae_transform(node)
+        for inst in node.findall(f"{ns}instance_geometry"):
+            binding = {im.get("symbol", ""): im.get("target", "").lstrip("#")
+                       for im in inst.iter(f"{ns}instance_material")}
+            add(inst.get("url", "").lstrip("#"), T, binding)
+        for child in node.findall(f"{ns}node"):
+            walk(child, T)
+
+    scenes = {s.get("id", ""): s for s in root.iter(f"{ns}visual_scene")}
+    chosen = root.find(f"{ns}scene/{ns}instance_visual_scene")
+    scene = scenes.get(chosen.get("url", "").lstrip("#")) if chosen is not None else None
+    scene = scene if scene is not None else next(iter(scenes.values()), None)
+    if scene is not None:
+        for node in scene.findall(f"{ns}node"):
+            walk(node, top)
+    else:  # no scene: every geometry once, in the file's frame
+        for gid in geometries:
+            add(gid, top, {})
+    out = []
+    for rgba, chunks in groups.items():
+        pos = np.vstack([c[0] for c in chunks])
+        if all(c[1] is not None for c in chunks):
+            nrm: NDArray | None = np.vstack([c[1] for c in chunks])
+        else:
+            nrm = None
+        v, n, f = _indexed(pos, nrm)
+        out.append((v, n, f, rgba))
+    if not out:
+        raise MeshFileError(f"{path}: no triangles")
+    return out
+
+
+_MESH_CACHE: dict[tuple[str, int, int], list] = {}
+
+
+def _mesh_geometries(path: Path, rgba: Sequence[float]) -> list[tuple[Any, int, float]]:
+    """meshcat geometries ``(geometry, colour, opacity)`` of one mesh file (COLLADA, STL or OBJ).
+
+    A COLLADA file keeps its own colours; STL and OBJ take the URDF visual's ``rgba``. The
+    geometries carry the file's contents (inlined into the page).
+    """
+    mg = _meshcat().geometry
+    st = path.stat()
+    if st.st_size > MAX_MESH_BYTES:
+        raise MeshFileError(f"{path}: {st.st_size / 1e6:.1f} MB, larger than the {MAX_MESH_BYTES / 1e6:.0f} MB "
+                            "the viewer reads from one mesh file")
+    suffix = path.suffix.lower()
+    color, opacity = _rgb_int(rgba), float(rgba[3])
+    if suffix == ".dae":
+        key = (str(path), st.st_mtime_ns, st.st_size)
+        if key not in _MESH_CACHE:
+            _MESH_CACHE.clear()  # one arm at a time is plenty
+            _MESH_CACHE[key] = read_collada(path)
+        return [(_BufferMesh(v, n, f), _rgb_int(c), float(c[3])) for v, n, f, c in _MESH_CACHE[key]]
+    if suffix == ".stl":
+        return [(mg.StlMeshGeometry.from_file(str(path)), color, opacity)]
+    if suffix == ".obj":
+        try:
+            return [(mg.ObjMeshGeometry.from_file(str(path)), color, opacity)]
+        except UnicodeDecodeError:
+            raise MeshFileError(f"{path}: not a text OBJ file") from None
+    raise MeshFileError(f"{path}: the viewer reads COLLADA (.dae), STL and OBJ meshes, not {suffix or 'this file'}")
+
+
+def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
+    """The URDF's visuals with their meshes, placed by Pinocchio; None if a mesh cannot be used.
+
+    Every ``<mesh>`` is first resolved with :func:`acs.robot.resolve_mesh` (inside the URDF's
+    folder or a package folder, see :func:`acs.robot.load`); if any is refused, None (the caller
+    draws the skeleton; ``load`` has warned about the URI) and no mesh file is opened. The
+    visuals are placed by ``pin.buildGeomFromUrdfString`` on a copy of the URDF whose meshes
+    are replaced by placeholder spheres, so Pinocchio opens no file either.
+    """
+    import copy
+    import xml.etree.ElementTree as ET
+
+    from .robot import _captured_stderr, resolve_mesh
+
+    urdf_dir = Path(robot.urdf_path).resolve().parent
+    root = copy.deepcopy(root)
+    visuals: dict[int, tuple[Path, NDArray, tuple[float, ...]]] = {}
+    total = 0
+    named_colors = {m.get("name"): m for m in root.findall("material")}  # top-level materials
+    k = 0
+    for link in root.iter("link"):
+        for c in link.findall("collision"):
+            link.remove(c)
+        for vis in link.findall("visual"):
+            geom = vis.find("geometry")
+            mesh = geom.find("mesh") if geom is not None else None
+            if mesh is None:
+                continue
+            path = resolve_mesh(mesh.get("filename", ""), urdf_dir, robot.package_dirs)
+            if path is None or not path.is_file():
+                return None
+            total += path.stat().st_size
+            scale = _floats(mesh.get("scale")) if mesh.get("scale") else np.ones(3)
+            if scale.size != 3 or not np.all(np.isfinite(scale)) or np.any(scale == 0):
+                return None
+            rgba = _MESH_DEFAULT_RGBA
+            mat = vis.find("material")
+            if mat is not None and mat.find("color") is None and mat.get("name") in named_colors:
+                mat = named_colors[mat.get("name")]
+            if mat is not None and mat.find("color") is not None:
+                v = _floats(mat.find("color").get("rgba"))
+                if v.size == 4 and np.all(np.isfinite(v)):
+                    rgba = tuple(float(x) for x in v)
+            visuals[k] = (path, scale, rgba)
+            geom.remove(mesh)
+            ET.SubElement(geom, "sphere", radius=repr(_PLACEHOLDER + k))
+            k += 1
+    if total > MAX_ARM_MESH_BYTES:
+        warnings.warn(f"{robot.name}: its mesh files hold {total / 1e6:.0f} MB, more than the "
+                      f"{MAX_ARM_MESH_BYTES / 1e6:.0f} MB the viewer reads for one arm: drawn as a skeleton",
+                      stacklevel=3)
+        return None
+    try:
+        with _captured_stderr():
+            gmodel = pin.buildGeomFromUrdfString(robot.model, ET.tostring(root, encoding="unicode"),
+                                                 pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs))
+    except (RuntimeError, ValueError):
+        return None
+    parts: list[_Part] = []
+    for obj in gmodel.geometryObjects:
+        radius = float(getattr(obj.geometry, "radius", 0.0))
+        placement = np.array(obj.placement.homogeneous)
+        if radius >= _PLACEHOLDER and int(round(radius - _PLACEHOLDER)) in visuals:
+            path, scale, rgba = visuals[int(round(radius - _PLACEHOLDER))]
+            try:
+                geoms = _mesh_geometries(path, rgba)
+            except (MeshFileError, OSError) as exc:
+                warnings.warn(f"{robot.name}: drawn as a skeleton: {exc}", stacklevel=3)
+                return None
+            placed = placement @ np.diag([*scale, 1.0])
+            for m, (g, color, opacity) in enumerate(geoms):
+                parts.append(_Part(f"{obj.name}_{m}" if len(geoms) > 1 else obj.name, int(obj.parentJoint), placed,
+                                   g, color, opacity))
+            continue
+        geom = _primitive(obj.geometry)
+        if geom is None:
+            return None
+        parts.append(_Part(obj.name, int(obj.parentJoint), placement, geom, _rgb_int(obj.meshColor),
+                           float(obj.meshColor[3])))
+    return parts
+
+
+def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
+    """The visuals of ``robot``: the URDF's primitives and meshes, or a skeleton.
 
     The URDF is read through acs's checked loader (:func:`acs.robot._parse_urdf`: size cap,
-    validation) and handed to Pinocchio as text; a URDF with any ``<mesh>`` visual is drawn as
-    the skeleton without opening a mesh file (so a mesh URI can never make the viewer read a
-    file, inside the allowed folders or not).
+    validation) and handed to Pinocchio as text, which only places the visuals (meshes replaced
+    by placeholders: Pinocchio opens no file). Mesh files (COLLADA, STL, OBJ) are read by acs
+    itself, each resolved with :func:`acs.robot.resolve_mesh` first: only files inside the URDF's
+    folder or example-robot-data's ``share`` folder. If any mesh is refused (``load`` warned
+    about it), unreadable or too large, or ``meshes=False``, the arm is drawn as a skeleton of
+    cylinders between the joint origins and spheres at the joints, and no mesh file is opened
+    for a refused URI.
     """
     import xml.etree.ElementTree as ET
 
@@ -207,7 +589,9 @@ def arm_parts(robot: Robot) -> list[_Part]:
     except AcsError:
         return _skeleton_parts(robot)
     if any(True for v in root.iter("visual") for _ in v.iter("mesh")):
-        return _skeleton_parts(robot)
+        if not meshes:
+            return _skeleton_parts(robot)
+        return _mesh_parts(robot, root) or _skeleton_parts(robot)
     for col in root.iter("link"):  # only the visuals are drawn: drop collisions (and their meshes)
         for c in col.findall("collision"):
             col.remove(c)
@@ -225,6 +609,11 @@ def arm_parts(robot: Robot) -> list[_Part]:
         parts.append(_Part(obj.name, int(obj.parentJoint), np.array(obj.placement.homogeneous), geom,
                            _rgb_int(obj.meshColor), float(obj.meshColor[3])))
     return parts or _skeleton_parts(robot)
+
+
+def uses_meshes(parts: Sequence[_Part]) -> bool:
+    """True if ``parts`` (from :func:`arm_parts`) draw a mesh file."""
+    return any(isinstance(p.geometry, _BufferMesh) or type(p.geometry).__name__ == "MeshGeometry" for p in parts)
 
 
 def _translation(x: float, y: float, z: float) -> NDArray[np.float64]:
@@ -543,7 +932,9 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
             np.asarray(q_ref).shape == q.shape:
         qr = _resample(t, np.asarray(q_ref, float), ts)
         ghost_T, _ = _joint_poses(robot, qr)
-        _add_arm(b, "reference", parts, ghost_T, opacity=_GHOST_OPACITY, color=_GHOST_COLOR)
+        # a mesh arm's ghost is its skeleton: the meshes once per page are enough megabytes
+        ghost_parts = _skeleton_parts(robot) if uses_meshes(parts) else parts
+        _add_arm(b, "reference", ghost_parts, ghost_T, opacity=_GHOST_OPACITY, color=_GHOST_COLOR)
         info["ghost"] = True
     x_ref = getattr(result, "x_ref", None)
     reach = max(_reach(robot), 0.1)

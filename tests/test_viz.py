@@ -148,15 +148,139 @@ def test_pose_scene_is_still_and_places_the_ee_triad() -> None:
     assert viz.scene_for("not a q", robot) is None
 
 
-def test_mesh_arm_falls_back_to_a_small_skeleton() -> None:
+def _example_arm(name: str):
     try:
-        robot = acs.load("ur5")
+        return acs.load(name)
     except acs.errors.URDFError as exc:
         pytest.skip(f"example-robot-data not installed: {exc}")
+
+
+#: page sizes measured for the still pose pages (ur5 3.25 MB, panda 8.99 MB; meshcat's script 0.85 MB)
+MESH_PAGE_MB = {"ur5": 4.0, "panda": 10.0}
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_mesh_arm_is_drawn_from_its_urdf_meshes(name: str) -> None:
+    """Every visual mesh is drawn with all its triangles, where Pinocchio (coal/assimp reading the same
+    files, an independent reader) puts it: same bounding box in the mesh frame, same placement."""
+    import re
+
+    import pinocchio as pin
+
+    robot = _example_arm(name)
     parts = viz.arm_parts(robot)
-    assert {type(p.geometry).__name__ for p in parts} <= {"Box", "Sphere", "_CylinderZ"}
-    page = viz.animation_html(viz.pose_scene(robot, robot.pose("home")))
-    assert len(page.encode()) < len(viz.meshcat_js().encode()) + 200_000
+    assert viz.uses_meshes(parts)
+    gmodel = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
+                                   package_dirs=robot.package_dirs)
+    assert gmodel.ngeoms >= robot.nq
+    root = acs.robot._parse_urdf(robot.urdf_path, tuple(robot.locked))
+    n_dae = sum(sum(int(c) for c in re.findall(r'<triangles[^>]*count="(\d+)"',
+                                                acs.robot.resolve_mesh(u, robot.urdf_path.parent,
+                                                                       robot.package_dirs).read_text()))
+                for v in root.iter("visual") for u in [m.get("filename") for m in v.iter("mesh")])
+    assert sum(p.geometry.n_triangles for p in parts) == n_dae  # every triangle of the files, no decimation
+    for obj in gmodel.geometryObjects:
+        mine = [p for p in parts if p.name == obj.name or p.name.startswith(obj.name + "_")]
+        assert mine, obj.name
+        assert all(p.joint == obj.parentJoint for p in mine)
+        for p in mine:
+            np.testing.assert_allclose(p.placement, obj.placement.homogeneous, atol=1e-12)
+        verts = np.vstack([p.geometry.vertices for p in mine])
+        bvh = obj.geometry
+        theirs = np.asarray(bvh.vertices())
+        np.testing.assert_allclose(verts.min(axis=0), theirs.min(axis=0), atol=1e-6)
+        np.testing.assert_allclose(verts.max(axis=0), theirs.max(axis=0), atol=1e-6)
+        n_mine = sum(p.geometry.n_triangles for p in mine)
+        assert bvh.num_tris <= n_mine <= bvh.num_tris + 10  # assimp drops a few degenerate triangles
+    # the normals point out of the faces they shade (three.js lights them with these)
+    for p in parts:
+        g = p.geometry
+        tri = g.vertices[g.faces]
+        fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        big = np.linalg.norm(fn, axis=1) > 1e-10
+        dots = np.einsum("ij,ikj->ik", fn[big] / np.linalg.norm(fn[big], axis=1, keepdims=True), g.normals[g.faces[big]])
+        assert np.median(dots) > 0.5
+    # the page: the meshes inlined (no URL, no file name), its size reported in the module docstring
+    q = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
+    page = viz.animation_html(viz.pose_scene(robot, q))
+    assert len(page.encode()) < MESH_PAGE_MB[name] * 1e6, f"{len(page.encode()) / 1e6:.2f} MB"
+    assert ".dae" not in page and "package://" not in page
+    cmds = viz.page_commands(page)
+    meshes = [c for c in cmds if c["type"] == "set_object" and c["path"].startswith("/meshcat/robot/")
+              and c["object"]["geometries"][0]["type"] == "BufferGeometry"]
+    assert len(meshes) == len(parts)
+    n_corners = 0
+    for c in meshes:
+        data = c["object"]["geometries"][0]["data"]
+        pos = np.frombuffer(data["attributes"]["position"]["array"].data, dtype=np.float32)
+        nrm = np.frombuffer(data["attributes"]["normal"]["array"].data, dtype=np.int8)
+        assert pos.size == nrm.size and data["attributes"]["normal"]["normalized"] is True
+        n_corners += data["index"]["array"].data.__len__() // (2 if data["index"]["type"] == "Uint16Array" else 4) \
+            if "index" in data else pos.size // 3
+    assert n_corners == 3 * n_dae
+    # each mesh node sits at its joint's frame with the URDF visual origin: world pose = oMi · placement
+    data = robot.new_data()
+    pin.forwardKinematics(robot.model, data, q)
+    transforms = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds if c["type"] == "set_transform"}
+    for i, p in enumerate(parts):
+        node = f"/meshcat/robot/j{p.joint}"
+        world = transforms[node] @ transforms[f"{node}/{i:02d}_{p.name}"]
+        np.testing.assert_allclose(world, data.oMi[p.joint].homogeneous @ p.placement, atol=1e-6)
+
+
+def test_mesh_arm_run_animates_fk_and_its_ghost_is_a_skeleton() -> None:
+    robot = _example_arm("ur5")
+    q0 = robot.pose("home")
+    t = np.linspace(0.0, 1.0, 101)
+    q = q0 + 0.5 * np.sin(2 * np.pi * t)[:, None] * np.array([1.0, 0.5, -0.5, 0.3, 0.8, 0.2])
+    from types import SimpleNamespace
+
+    res = SimpleNamespace(t=t, q=q, q_ref=q0 + 0 * q, name="ur5 wave", robot_name="ur5")  # a Result's fields
+    cmds = viz.page_commands(viz.animation_html(res, robot, fps=25))
+    anim = _animation(cmds)
+    ts = np.arange(26) / 25.0
+    q_at = np.column_stack([np.interp(ts, t, q[:, i]) for i in range(robot.nq)])
+    for j in range(1, robot.model.njoints):
+        child = robot.model.names[j]  # the joint's own frame
+        _, pos = _track(anim, f"/meshcat/robot/j{j}", "position")
+        expect = np.array([fk(robot, qk, child)[:3, 3] for qk in q_at])
+        np.testing.assert_allclose(pos, expect, atol=2e-6)
+    objects = [c for c in cmds if c["type"] == "set_object"]
+    robot_meshes = [c for c in objects if c["path"].startswith("/meshcat/robot/")]
+    ghost = [c for c in objects if c["path"].startswith("/meshcat/reference/")]
+    assert all(c["object"]["geometries"][0]["type"] == "BufferGeometry" for c in robot_meshes)
+    assert ghost and not any(c["object"]["geometries"][0]["type"] == "BufferGeometry" for c in ghost)
+    assert len(ghost) == len(viz.arm_parts(robot, meshes=False))
+
+
+def test_stl_mesh_inside_the_urdf_folder_is_drawn_and_inlined(tmp_path) -> None:
+    """A plain URDF with an STL mesh beside it: the file's bytes are in the page, placed with the visual origin and scale."""
+    import struct
+
+    tri = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+    stl = b"acs test".ljust(80, b" ") + struct.pack("<I", 1) + struct.pack("<3f", 0, 0, 1) + tri.tobytes() + b"\0\0"
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "tri.stl").write_bytes(stl)
+    urdf = tmp_path / "arm.urdf"
+    inertial = ('<inertial><mass value="1"/><origin xyz="0 0 0"/>'
+                '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>')
+    urdf.write_text(f"""<robot name="stlarm"><link name="base"/>
+<link name="l1">{inertial}<visual><origin xyz="0.1 0.2 0.3" rpy="0 0 0.5"/>
+<geometry><mesh filename="meshes/tri.stl" scale="2 2 2"/></geometry><material name="red"><color rgba="1 0 0 1"/></material></visual></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+<limit lower="-3" upper="3" effort="10" velocity="1"/></joint></robot>""")
+    robot = acs.load(urdf)
+    parts = viz.arm_parts(robot)
+    (part,) = parts
+    assert type(part.geometry).__name__ == "MeshGeometry" and part.color == 0xFF0000
+    T = np.eye(4)
+    T[:3, :3] = np.array([[np.cos(0.5), -np.sin(0.5), 0], [np.sin(0.5), np.cos(0.5), 0], [0, 0, 1]]) * 2.0
+    T[:3, 3] = [0.1, 0.2, 0.3]
+    np.testing.assert_allclose(part.placement, T, atol=1e-12)
+    cmds = viz.page_commands(viz.animation_html(viz.pose_scene(robot, [0.4])))
+    (obj,) = [c for c in cmds if c["type"] == "set_object" and c["path"].startswith("/meshcat/robot/")]
+    assert obj["object"]["geometries"][0]["format"] == "stl"
+    assert bytes(obj["object"]["geometries"][0]["data"].data) == stl
 
 
 def test_bad_input_is_refused() -> None:
