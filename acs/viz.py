@@ -1199,7 +1199,8 @@ def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None 
     if q.ndim == 1 and robot is not None:
         rob = robot if isinstance(robot, Robot) else robot_by_name(robot)
         if q.size == rob.nq:
-            return pose_scene(rob, q, title=title)
+            qs = ", ".join(f"{v:.4g}" for v in q)
+            return pose_scene(rob, q, title=f"{title} at q = [{qs}]" if title else None)
     return None
 
 

@@ -536,3 +536,42 @@ def test_a_port_left_in_time_wait_is_free() -> None:
     scene = viz.pose_scene(acs.load("rrr"), [0.0, 0.5, -0.5])
     with viz.serve(scene, port=port) as live:
         assert list(live.ports.values()) == [port] and live.notes == []
+
+
+def _printed_q(text: str, marker: str) -> np.ndarray:
+    """The configuration ``(a, b, …)`` printed after ``marker`` in an experiment's text."""
+    import re
+
+    m = re.search(re.escape(marker) + r"\(([^)]*)\)", text)
+    assert m, f"no {marker!r} in the output"
+    return np.array([float(v) for v in m.group(1).split(",")])
+
+
+@pytest.mark.parametrize("hw, marker", [("hw1", "\nq = "), ("hw3", "at q = ")])
+def test_hw_pages_show_the_configuration_they_print(hw: str, marker: str, tmp_path, capsys) -> None:
+    """``acs hw1/hw3 --robot rrr --animate``: the page's arm stands at the q of the text above it
+    (every joint node's transform = FK at the printed q), not at the home pose."""
+    from acs import cli
+
+    assert cli.main([hw, "--robot", "rrr", "--no-plots", "--animate", "--out", str(tmp_path)]) == 0
+    printed = _printed_q(capsys.readouterr().out, marker)
+    np.testing.assert_allclose(printed, [0.5236, 1.0472, 2.0944], atol=1e-4)  # seed 000's configuration
+    robot = acs.load("rrr")
+    assert not np.allclose(printed, robot.pose("home"), atol=1e-2)
+    cmds = viz.page_commands((tmp_path / "pose.html").read_text())
+    transforms = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds if c["type"] == "set_transform"}
+    q = printed  # printed with 4 decimals: FK agrees to the rounding
+    for j in range(1, robot.model.njoints):
+        np.testing.assert_allclose(transforms[f"/meshcat/robot/j{j}"], fk(robot, q, robot.model.names[j]), atol=5e-4)
+    np.testing.assert_allclose(transforms["/meshcat/ee_frame"], fk(robot, q), atol=5e-4)
+
+
+@pytest.mark.parametrize("hw", ["hw1", "hw2", "hw3", "hw4", "hw5"])
+def test_hw1_to_hw5_put_their_configuration_into_results(hw: str, tmp_path) -> None:
+    from acs import experiments
+
+    q = [0.3, 0.1, 1.1]  # inside the RPR's limits (q2 in [-0.25, 0.25] m)
+    out = experiments.get(hw).run("rpr", experiments.Options(q=q, quick=True, plots=False, out_dir=tmp_path))
+    np.testing.assert_array_equal(out.results["pose"], q)
+    scenes = viz.scenes_from_results(out.results, "rpr")
+    assert list(scenes) == ["pose"] and scenes["pose"].n_frames == 1

@@ -179,6 +179,7 @@ def hw2(robot_name: str, opts: Options) -> Output:
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         q, v = _state(robot, opts)
+        out.results["pose"] = q  # the configuration printed: what --animate/--live show
         lag = Lagrangian(robot)
         metrics.update(q=q.tolist(), v=v.tolist(), gravity=robot.gravity.tolist())
         text.append(f"bodies of {robot.name} (acs.lagrange reads them from {robot.urdf_path.name}; URDF link i is "
@@ -307,6 +308,7 @@ def hw3(robot_name: str, opts: Options) -> Output:
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         q, v = _state(robot, opts)
+        out.results["pose"] = q  # the configuration printed: what --animate/--live show
         lag = Lagrangian(robot)
         B, C, g = dyn.mass_matrix(robot, q), dyn.coriolis_matrix(robot, q, v), dyn.gravity(robot, q)
         Bdot = dyn.mass_matrix_derivatives(robot, q) @ v
@@ -453,6 +455,7 @@ def hw4(robot_name: str, opts: Options) -> Output:
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         q, v = _state(robot, opts)
+        out.results["pose"] = q  # the configuration printed: what --animate/--live show
         a_in = opts.extra.get("a")
         a = robot.check_v(a_in, "--a") if a_in is not None else np.ones(robot.nv)
         lag = Lagrangian(robot)
@@ -503,6 +506,7 @@ def hw5(robot_name: str, opts: Options) -> Output:
     with warnings.catch_warnings(record=True) as rec:
         warnings.simplefilter("always")
         q, v = _state(robot, opts)
+        out.results["pose"] = q  # the configuration printed: what --animate/--live show
         op = dyn.operational_space(robot, q, v, kind=kind)
         m = op.J.shape[0]
         rows_name = "position (x, y, z)" if m == 3 else ("position + ZYZ angles" if kind == "analytical" else "[p; ω]")

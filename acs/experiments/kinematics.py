@@ -234,6 +234,7 @@ def hw1(robot_name: str, opts: Options) -> Output:
     text: list[str] = []
     metrics: dict[str, Any] = {"q": q.tolist()}
     caught: list[str] = []
+    out.results["pose"] = q  # the configuration printed: what --animate/--live show
 
     def note(msg: str) -> None:
         caught.append(msg)
