@@ -886,7 +886,7 @@ def _check_result(result: Any, robot: Robot) -> None:
 
 
 def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = DEFAULT_FPS,
-                 title: str | None = None, ghost: bool = True) -> Scene:
+                 title: str | None = None, ghost: bool = True, meshes: bool = True) -> Scene:
     """The meshcat scene of a simulation run.
 
     Parameters
@@ -902,6 +902,9 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         Shown in the page's corner (default: the run's name).
     ghost : bool
         Draw the reference (ghost arm or target marker).
+    meshes : bool
+        Draw the URDF's mesh files (ur5, panda, ...); False: the skeleton, a page of a few kB
+        besides meshcat's script (see :func:`arm_parts`).
     """
     mg = _meshcat().geometry
 
@@ -918,7 +921,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
     qs = _resample(t, q, ts)
 
     b = _Builder()
-    parts = arm_parts(robot)
+    parts = arm_parts(robot, meshes=meshes)
     joint_T, ee_T = _joint_poses(robot, qs)
     _add_arm(b, "robot", parts, joint_T)
 
@@ -1039,13 +1042,13 @@ def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
     return center, max(radius, 0.1 * reach, 0.05)
 
 
-def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None) -> Scene:
-    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m]."""
+def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None, meshes: bool = True) -> Scene:
+    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as :func:`result_scene`)."""
     robot = robot if isinstance(robot, Robot) else robot_by_name(robot)
     q = robot.check_q(q)
     b = _Builder()
     joint_T, ee_T = _joint_poses(robot, q[None, :])
-    _add_arm(b, "robot", arm_parts(robot), joint_T)
+    _add_arm(b, "robot", arm_parts(robot, meshes=meshes), joint_T)
     mg = _meshcat().geometry
 
     reach = max(_reach(robot), 0.1)

@@ -6,6 +6,8 @@ of the viewport check that
 * the arm is drawn: the picture differs from the one of the same scene without the arm,
   along the arm's links projected with the page's camera (``acs.viz.camera_offset``,
   meshcat's 75° field of view, forward kinematics of the pose) — and hardly anywhere else;
+* a mesh arm (ur5, from its COLLADA files) is drawn the same way along its links, and with its
+  meshes: the skeleton's orange is absent from its picture and present on the skeleton page;
 * the animation advances: the page's animation clock moves, and two screenshots 1 s apart
   differ, where the arm sweeps during the run.
 
@@ -300,3 +302,41 @@ def test_live_server_page_draws_and_animates(browser: Browser) -> None:
         empty = browser.screenshot("live_empty")
         browser.open(arm_url, live_ready(scene))
         _check_animation(browser, empty, _swept(scene, robot, res), "live")
+
+
+#: the skeleton's colour (acs.viz._ARM_COLOR), RGB
+SKELETON_RGB = np.array([0xD9, 0x73, 0x1A])
+
+
+def _near_color(img: np.ndarray, rgb: np.ndarray, tol: int = 40) -> np.ndarray:
+    return np.abs(img - rgb).max(axis=2) <= tol
+
+
+def test_exported_mesh_arm_page_draws_the_meshes_where_fk_puts_them(tmp_path: Path, browser: Browser) -> None:
+    """ur5 from its COLLADA meshes: drawn along its links (FK, projected with the page's camera), like the IRB1600;
+    and it is the meshes that are drawn, not the capsule skeleton (the skeleton's orange is absent, the two
+    pictures differ)."""
+    try:
+        robot = acs.load("ur5")
+    except acs.errors.URDFError as exc:
+        pytest.skip(f"example-robot-data not installed: {exc}")
+    scene = viz.pose_scene(robot, Q_POSE, title="ur5 test pose")
+    assert viz.uses_meshes(viz.arm_parts(robot))
+    browser.open(viz.write_html(scene, tmp_path / "ur5.html").as_uri(), PAGE_READY, timeout=90, settle=1.0)
+    arm = browser.screenshot("ur5_mesh")
+    browser.open(viz.write_html(without_arm(scene), tmp_path / "ur5_empty.html").as_uri(), PAGE_READY)
+    empty = browser.screenshot("ur5_empty")
+    skel_scene = viz.pose_scene(robot, Q_POSE, title="ur5 test pose", meshes=False)
+    browser.open(viz.write_html(skel_scene, tmp_path / "ur5_skeleton.html").as_uri(), PAGE_READY)
+    skel = browser.screenshot("ur5_skeleton")
+    diff = changed(arm, empty)
+    pix = project(scene, np.vstack([np.zeros(3), skeleton(robot, Q_POSE)]))
+    hits = _hit_fraction(diff, link_samples(pix))
+    assert hits >= 0.9, f"{hits:.2f} of the points along the links are drawn"
+    assert diff.sum() > 0.02 * diff.size
+    region = near_polyline(pix, radius=0.12 * HEIGHT)
+    assert diff[region].sum() >= 0.9 * diff.sum()
+    # meshes, not capsules: the skeleton page is orange along the links, the mesh page is not
+    assert _near_color(skel, SKELETON_RGB)[region].sum() > 0.01 * diff.size
+    assert _near_color(arm, SKELETON_RGB).sum() < 0.001 * diff.size
+    assert changed(arm, skel)[region].sum() > 0.3 * diff.sum()
