@@ -207,27 +207,38 @@ class MeshFileError(VizError):
 
 
 class _BufferMesh:
-    """Triangles as a three.js ``BufferGeometry``: float32 positions, normals as normalized int8.
+    """Triangles as a three.js ``BufferGeometry``, compact: normalized int16 positions, int8 normals.
 
-    The arrays travel as msgpack binary blobs inside the page: 15 bytes a vertex, plus 6 or 12
+    The arrays travel as msgpack binary blobs inside the page: 9 bytes a vertex, plus 6 or 12
     bytes a triangle when indexed (a flat-shaded mesh, one vertex per corner, goes unindexed).
-    Every triangle of the mesh file is kept (no decimation); a normal is rounded to 1/127.
+    Positions are stored relative to the mesh's bounding box (``centre + half · s / 32767``, the
+    object's matrix restores metres): a step of ``half / 32767`` (6 µm for a 0.2 m link); a
+    normal is rounded to 1/127. Every triangle of the mesh file is kept (no decimation).
     """
 
     def __init__(self, vertices: NDArray, normals: NDArray, faces: NDArray) -> None:
         import uuid
 
         self.uuid = str(uuid.uuid1())
-        self.vertices = np.ascontiguousarray(vertices, dtype=np.float32)
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         self.normals = np.ascontiguousarray(normals, dtype=np.float32)
         self.faces = np.ascontiguousarray(faces, dtype=np.uint32)
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        self.center = (lo + hi) / 2
+        self.half = float(max(np.max(hi - lo) / 2, 1e-9))
 
     @property
     def n_triangles(self) -> int:
         return int(self.faces.shape[0])
 
-    def intrinsic_transform(self) -> NDArray:  # meshcat hook
-        return np.eye(4)
+    def quantized(self) -> NDArray[np.int16]:
+        """The vertices as stored in the page (int16, ``(v - center) / half · 32767``)."""
+        return np.clip(np.round((self.vertices - self.center) / self.half * 32767.0), -32767, 32767).astype(np.int16)
+
+    def intrinsic_transform(self) -> NDArray:  # meshcat hook: the object's matrix, flattened column-major
+        M = np.diag([self.half, self.half, self.half, 1.0])
+        M[:3, 3] = self.center
+        return M.T
 
     def lower_in_object(self, object_data: dict) -> str:  # meshcat hook (ReferenceSceneElement)
         object_data.setdefault("geometries", []).append(self.lower(object_data))
@@ -242,12 +253,15 @@ class _BufferMesh:
 
         V, F = self.vertices.shape[0], self.faces.shape[0]
         idx_bytes = 2 if V < 65536 else 4
-        indexed = V * 15 + 3 * F * idx_bytes < 3 * F * 15
-        pos, nrm = (self.vertices, self.normals) if indexed else \
-            (self.vertices[self.faces.reshape(-1)], self.normals[self.faces.reshape(-1)])
+        indexed = V * 9 + 3 * F * idx_bytes < 3 * F * 9
+        pos, nrm = self.quantized(), self.normals
+        if not indexed:
+            pos, nrm = pos[self.faces.reshape(-1)], nrm[self.faces.reshape(-1)]
         n8 = np.clip(np.round(nrm * 127.0), -127, 127).astype(np.int8)
-        data: dict[str, Any] = {"attributes": {"position": attr(pos, "Float32Array", 0x17),
-                                               "normal": attr(n8, "Int8Array", 0x11, True)}}
+        data: dict[str, Any] = {"attributes": {"position": attr(pos, "Int16Array", 0x13, True),
+                                               "normal": attr(n8, "Int8Array", 0x11, True)},
+                                # in the stored (unit-box) coordinates: three.js culls with it
+                                "boundingSphere": {"center": [0.0, 0.0, 0.0], "radius": math.sqrt(3.0)}}
         if indexed:
             flat = self.faces.reshape(-1)
             data["index"] = attr(flat.astype(np.uint16), "Uint16Array", 0x14) if idx_bytes == 2 else \

@@ -155,8 +155,8 @@ def _example_arm(name: str):
         pytest.skip(f"example-robot-data not installed: {exc}")
 
 
-#: page sizes measured for the still pose pages (ur5 3.25 MB, panda 8.99 MB; meshcat's script 0.85 MB)
-MESH_PAGE_MB = {"ur5": 4.0, "panda": 10.0}
+#: page sizes measured for the still pose pages (ur5 2.61 MB, panda 5.75 MB; meshcat's script 0.85 MB)
+MESH_PAGE_MB = {"ur5": 3.0, "panda": 6.5}
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda"])
@@ -212,9 +212,20 @@ def test_mesh_arm_is_drawn_from_its_urdf_meshes(name: str) -> None:
     n_corners = 0
     for c in meshes:
         data = c["object"]["geometries"][0]["data"]
-        pos = np.frombuffer(data["attributes"]["position"]["array"].data, dtype=np.float32)
+        pos = np.frombuffer(data["attributes"]["position"]["array"].data, dtype=np.int16).reshape(-1, 3)
         nrm = np.frombuffer(data["attributes"]["normal"]["array"].data, dtype=np.int8)
         assert pos.size == nrm.size and data["attributes"]["normal"]["normalized"] is True
+        assert data["attributes"]["position"]["normalized"] is True  # three.js reads s / 32767
+        # the object's matrix (column-major) takes the stored unit box back to the mesh's metres
+        M = np.array(c["object"]["object"]["matrix"]).reshape(4, 4).T
+        metres = (pos / 32767.0) @ M[:3, :3].T + M[:3, 3]
+        part = parts[int(c["path"].rsplit("/", 1)[1][:2])]
+        verts = part.geometry.vertices
+        if "index" not in data:
+            verts = verts[part.geometry.faces.reshape(-1)]
+        step = M[0, 0] / 32767.0
+        assert step < 1e-5  # 10 µm: far below a pixel
+        np.testing.assert_allclose(metres, verts, atol=0.51 * step + 1e-9)
         n_corners += data["index"]["array"].data.__len__() // (2 if data["index"]["type"] == "Uint16Array" else 4) \
             if "index" in data else pos.size // 3
     assert n_corners == 3 * n_dae
