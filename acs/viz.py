@@ -15,11 +15,18 @@ Two ways out, both built from one list of meshcat commands (a :class:`Scene`):
 
 What a scene shows
 ------------------
-* the arm, from the visual geometry of its URDF (``pin.buildGeomFromUrdf``; cylinders, boxes,
-  spheres, capsules). Arms drawn with meshes (ur5, panda) are drawn as a skeleton of capsules
-  between the joint origins instead, to keep the page small;
-* the reference: a translucent ghost arm for joint-space runs (``Result.ref_kind == "joint"``),
-  a target frame marker (a triad and a sphere) for task-space runs (``"pose"``);
+* the arm, from the visual geometry of its URDF, each visual at its joint's frame with the URDF
+  visual origin (placed by ``pin.buildGeomFromUrdfString``): cylinders, boxes, spheres, capsules
+  for the DH arms; the mesh files for arms drawn with meshes (ur5 and panda from
+  example-robot-data's COLLADA files, read by :func:`read_collada`; STL and OBJ inlined as they
+  are). Every triangle is kept and inlined into the page (compact: int16 positions, int8
+  normals). Only mesh files :func:`acs.robot.resolve_mesh` allows are opened (inside the URDF's
+  folder or example-robot-data's ``share`` folder); an arm with a refused, unreadable or too
+  large mesh is drawn as a skeleton of cylinders between the joint origins (``meshes=False``
+  asks for it);
+* the reference: a translucent ghost arm for joint-space runs (``Result.ref_kind == "joint"``;
+  the skeleton for a mesh arm, so the meshes are inlined once), a target frame marker (a triad
+  and a sphere) for task-space runs (``"pose"``);
 * for interaction runs (a non-zero ``Result.wrench``): the environment surface, the horizontal
   plane ``z = Result.meta["surface_z"]`` [m] in the world (when the key is absent, the height of
   the end effector at first contact; ``meta["surface_side"] = "above"`` for a ceiling), and the
@@ -30,13 +37,14 @@ What a scene shows
 
 What the command line shows (``--animate``/``--live``, :func:`scenes_from_results`): each entry
 of an experiment's ``Output.results`` that is an ``acs.sim.Result`` (animated) or a joint
-configuration (``Output.results["pose"] = q``, shown still); without either, the arm at ``--q``
-or its home pose.
+configuration (``Output.results["pose"] = q``, shown still: hw1–hw5 put the configuration they
+print there); without either, the arm at ``--q`` or its home pose.
 
 The animation is sampled at ``fps`` frames per second of simulated time (linear interpolation
 between the Result's samples), plays in real time and loops. Transforms are stored in single
 precision. A 10 s run of the 6-DoF IRB1600 at 25 fps is about 1.3 MB (0.85 MB of it meshcat's
-viewer script).
+viewer script). A still page of ur5 is 2.6 MB (95 694 triangles), of panda 5.8 MB (134 924
+triangles); an animation adds its tracks as for the IRB1600.
 
 meshcat is imported inside the functions that need it, so ``import acs`` never requires it.
 """
@@ -468,6 +476,8 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     return out
 
 
+#: COLLADA files kept parsed (by path, modification time and size): a few arms' worth
+_MESH_CACHE_FILES = 32
 _MESH_CACHE: dict[tuple[str, int, int], list] = {}
 
 
@@ -487,7 +497,8 @@ def _mesh_geometries(path: Path, rgba: Sequence[float]) -> list[tuple[Any, int, 
     if suffix == ".dae":
         key = (str(path), st.st_mtime_ns, st.st_size)
         if key not in _MESH_CACHE:
-            _MESH_CACHE.clear()  # one arm at a time is plenty
+            while len(_MESH_CACHE) >= _MESH_CACHE_FILES:  # forget the oldest
+                _MESH_CACHE.pop(next(iter(_MESH_CACHE)))
             _MESH_CACHE[key] = read_collada(path)
         return [(_BufferMesh(v, n, f), _rgb_int(c), float(c[3])) for v, n, f, c in _MESH_CACHE[key]]
     if suffix == ".stl":
@@ -1595,6 +1606,7 @@ def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src:
     return paths
 
 
-__all__ = ["DEFAULT_FPS", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "check_host", "is_loopback", "robot_by_name", "Scene", "VizError", "animation_html", "arm_parts",
+__all__ = ["DEFAULT_FPS", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "MeshFileError", "check_host", "is_loopback",
+           "read_collada", "robot_by_name", "Scene", "uses_meshes", "VizError", "animation_html", "arm_parts",
            "free_port", "meshcat_js", "page_commands", "pose_scene", "port_is_free", "result_scene", "scene_for",
            "scenes_from_results", "serve", "write_html", "write_pages"]

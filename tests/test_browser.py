@@ -340,3 +340,23 @@ def test_exported_mesh_arm_page_draws_the_meshes_where_fk_puts_them(tmp_path: Pa
     assert _near_color(skel, SKELETON_RGB)[region].sum() > 0.01 * diff.size
     assert _near_color(arm, SKELETON_RGB).sum() < 0.001 * diff.size
     assert changed(arm, skel)[region].sum() > 0.3 * diff.sum()
+
+
+def test_live_server_draws_the_mesh_arm(browser: Browser) -> None:
+    """The same ur5 scene through meshcat's live server (its websocket carries the meshes as messages)."""
+    try:
+        robot = acs.load("ur5")
+    except acs.errors.URDFError as exc:
+        pytest.skip(f"example-robot-data not installed: {exc}")
+    scene = viz.pose_scene(robot, Q_POSE, title="ur5 test pose")
+    empty_scene = without_arm(scene)
+    with viz.serve({"arm": scene, "empty": empty_scene}, port=None) as server:
+        browser.open(server.urls["empty"], live_ready(empty_scene))
+        empty = browser.screenshot("ur5_live_empty")
+        browser.open(server.urls["arm"], live_ready(scene), timeout=90, settle=1.0)
+        arm = browser.screenshot("ur5_live")
+    diff = changed(arm, empty)
+    pix = project(scene, np.vstack([np.zeros(3), skeleton(robot, Q_POSE)]))
+    assert _hit_fraction(diff, link_samples(pix)) >= 0.9
+    assert diff[near_polyline(pix, radius=0.12 * HEIGHT)].sum() >= 0.9 * diff.sum() > 0.02 * diff.size
+    assert _near_color(arm, SKELETON_RGB).sum() < 0.001 * diff.size  # the meshes, not the skeleton
