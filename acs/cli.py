@@ -154,7 +154,8 @@ MAX_LIVE_SCENES = 12
 def _animations(out: Any, opts: Any, robot_arg: str) -> dict:
     """Scenes of ``out.results``: a Result animates, a configuration ``q`` (``results["pose"] = q``) stands still.
 
-    An experiment without either (hw1–hw5) shows the arm at ``--q`` (or its home pose). With
+    hw1–hw5 put the configuration they print there; an experiment without either shows the arm
+    at ``--q`` (or its home pose). With
     ``--animate`` each scene is written to ``<out_dir>/<result>.html`` (a self-contained page)
     and listed in ``out.files``. The arm is the one the command was given (``robot_arg``, the
     ``--robot`` name or URDF path), never re-loaded from the name inside a URDF.

@@ -412,8 +412,17 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
 
     path = Path(path)
     try:
-        root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as exc:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_MESH_BYTES + 1)
+    except OSError as exc:
+        raise MeshFileError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    if len(raw) > MAX_MESH_BYTES:
+        raise MeshFileError(f"{path}: larger than the {MAX_MESH_BYTES / 1e6:.0f} MB the viewer reads from one mesh file")
+    if b"<!ENTITY" in raw or b"<!DOCTYPE" in raw:  # COLLADA needs neither; entities can point at other files
+        raise MeshFileError(f"{path}: a COLLADA file with a DOCTYPE or ENTITY declaration is not read")
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
         raise MeshFileError(f"{path}: not a readable COLLADA file ({exc})") from None
     ns = _COLLADA_NS
     if root.tag != f"{ns}COLLADA":

@@ -586,3 +586,28 @@ def test_hw1_to_hw5_put_their_configuration_into_results(hw: str, tmp_path) -> N
     np.testing.assert_array_equal(out.results["pose"], q)
     scenes = viz.scenes_from_results(out.results, "rpr")
     assert list(scenes) == ["pose"] and scenes["pose"].n_frames == 1
+
+
+_BAD_MESHES = {
+    "x.ply": b"ply\nformat ascii 1.0\nend_header\n",
+    "broken.dae": b"<COLLADA xmlns='http://www.collada.org/2005/11/COLLADASchema'><library_geometries>",
+    "empty.dae": b"<COLLADA xmlns='http://www.collada.org/2005/11/COLLADASchema' version='1.4.1'/>",
+    "entity.dae": b"<?xml version='1.0'?><!DOCTYPE c [<!ENTITY e SYSTEM 'file:///etc/hostname'>]>"
+                  b"<COLLADA xmlns='http://www.collada.org/2005/11/COLLADASchema'>&e;</COLLADA>",
+}
+
+
+@pytest.mark.parametrize("name", sorted(_BAD_MESHES))
+def test_unreadable_mesh_is_warned_about_and_drawn_as_skeleton(name: str, tmp_path) -> None:
+    (tmp_path / name).write_bytes(_BAD_MESHES[name])
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(f"""<robot name="bad"><link name="base"/>
+<link name="l1"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+<visual><geometry><mesh filename="{name}"/></geometry></visual></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>
+<limit lower="-3" upper="3" effort="10" velocity="1"/></joint></robot>""")
+    robot = acs.load(urdf)
+    with pytest.warns(UserWarning, match=f"drawn as a skeleton: .*{name}"):
+        parts = viz.arm_parts(robot)
+    assert not viz.uses_meshes(parts)
+    assert {type(p.geometry).__name__ for p in parts} <= {"Box", "Sphere", "_CylinderZ"}
