@@ -16,7 +16,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as kin
-from .errors import InputValueError
+from .errors import InputValueError, as_positive, finite_result
 from .robot import Robot
 
 
@@ -35,7 +35,7 @@ def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> 
 def coriolis_matrix(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
     """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind)."""
     q, v = robot.check_q(q), robot.check_v(v)
-    return np.array(pin.computeCoriolisMatrix(robot.model, _data(robot, data), q, v))
+    return finite_result(np.array(pin.computeCoriolisMatrix(robot.model, _data(robot, data), q, v)), "C(q, v)", v=v)
 
 
 def gravity(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
@@ -47,27 +47,28 @@ def gravity(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDAr
 def nonlinear_effects(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
     """n(q, q̇) = C(q, q̇) q̇ + g(q) (nv,)."""
     q, v = robot.check_q(q), robot.check_v(v)
-    return np.array(pin.nonLinearEffects(robot.model, _data(robot, data), q, v))
+    return finite_result(np.array(pin.nonLinearEffects(robot.model, _data(robot, data), q, v)), "n(q, v)", v=v)
 
 
 def inverse_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *,
                      data: pin.Data | None = None) -> NDArray[np.float64]:
     """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm."""
     q, v, a = robot.check_q(q), robot.check_v(v), robot.check_v(a, "a")
-    return np.array(pin.rnea(robot.model, _data(robot, data), q, v, a))
+    return finite_result(np.array(pin.rnea(robot.model, _data(robot, data), q, v, a)), "τ = RNEA(q, v, a)", v=v, a=a)
 
 
 def forward_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, tau: ArrayLike, *,
                      data: pin.Data | None = None) -> NDArray[np.float64]:
     """q̈ = B⁻¹ (τ − C q̇ − g) by the articulated-body algorithm."""
     q, v, tau = robot.check_q(q), robot.check_v(v), robot.check_v(tau, "tau")
-    return np.array(pin.aba(robot.model, _data(robot, data), q, v, tau))
+    return finite_result(np.array(pin.aba(robot.model, _data(robot, data), q, v, tau)), "q̈ = ABA(q, v, τ)", v=v, tau=tau)
 
 
 def kinetic_energy(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> float:
     """T = ½ q̇ᵀ B(q) q̇ [J]."""
     q, v = robot.check_q(q), robot.check_v(v)
-    return float(pin.computeKineticEnergy(robot.model, _data(robot, data), q, v))
+    return float(finite_result(np.array(pin.computeKineticEnergy(robot.model, _data(robot, data), q, v)),
+                               "the kinetic energy", v=v))
 
 
 def potential_energy(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> float:
@@ -155,10 +156,10 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     """
     q = robot.check_q(q)
     v = np.zeros(robot.nv) if v is None else robot.check_v(v)
-    if kind not in {"analytical", "geometric"}:
+    if not isinstance(kind, str) or kind not in {"analytical", "geometric"}:
         raise InputValueError(f"kind: expected 'analytical' or 'geometric', got {kind!r}")
-    if rows is None:
-        rows = slice(0, 6) if robot.nv >= 6 else slice(0, 3)
+    rows = kin.task_rows_index(rows, default=slice(0, 6) if robot.nv >= 6 else slice(0, 3))
+    damping = as_positive(damping, "damping")
     if kind == "analytical":
         J_full = kin.analytical_jacobian(robot, q, frame)
         jdv_full = kin.analytical_jdot_v(robot, q, v, frame)
@@ -182,4 +183,5 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     JBinv = Binv_JT.T
     mu = Lambda @ (JBinv @ (C @ v) - jdv)
     eta = Lambda @ (JBinv @ g)
+    finite_result(np.concatenate([Lambda.ravel(), mu, eta]), "the operational-space model", v=v, damping=damping)
     return OperationalSpace(Lambda, mu, eta, J, jdv, singular)

@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputValueError, SimulationError, as_vector
+from .errors import InputValueError, SimulationError, as_finite_scalar, as_int, as_positive, as_vector
 
 #: safe integration step as a fraction of 1/ω_c (ω_c = √(k_e/m_n)): ω_c h ≤ 0.2 keeps RK4
 #: (stable to ω h ≈ 2.8) accurate to ~1e-5 per period of the contact oscillation and
@@ -61,20 +61,13 @@ class PlanarSurface:
 
     def __post_init__(self) -> None:
         for name in ("stiffness", "rest", "damping"):
-            val = getattr(self, name)
-            try:
-                f = float(val)
-            except (TypeError, ValueError):
-                raise InputValueError(f"PlanarSurface.{name}: expected a number, got {val!r}") from None
-            if not math.isfinite(f):
-                raise InputValueError(f"PlanarSurface.{name}: must be finite, got {val!r}")
-            object.__setattr__(self, name, f)
+            object.__setattr__(self, name, as_finite_scalar(getattr(self, name), f"PlanarSurface.{name}"))
         if self.stiffness < 0:
             raise InputValueError(f"PlanarSurface.stiffness: k_e must be ≥ 0 N/m, got {self.stiffness:g} "
                                   "(a negative stiffness would pull the end effector into the surface)")
         if self.damping < 0:
             raise InputValueError(f"PlanarSurface.damping: d_e must be ≥ 0 N s/m, got {self.damping:g}")
-        if self.side not in ("below", "above"):
+        if not isinstance(self.side, str) or self.side not in ("below", "above"):
             raise InputValueError(f"PlanarSurface.side: expected 'below' or 'above', got {self.side!r}")
 
     # -- geometry ----------------------------------------------------------------------
@@ -129,8 +122,8 @@ class PlanarSurface:
         ``z_d`` (no contact). This is the constrained direction of
         ``x = (K_P + K_e)⁻¹ (K_P x_d + K_e x_r)``.
         """
-        if kp < 0:
-            raise InputValueError(f"kp: must be ≥ 0, got {kp:g}")
+        kp = as_positive(kp, "kp", allow_zero=True)
+        z_d = as_finite_scalar(z_d, "z_d")
         if self.penetration([0.0, 0.0, z_d]) <= 0.0 or self.stiffness == 0.0:
             return float(z_d)
         return float((kp * z_d + self.stiffness * self.rest) / (kp + self.stiffness))
@@ -151,7 +144,10 @@ def effective_mass(robot, q: ArrayLike, direction: ArrayLike = (0.0, 0.0, 1.0), 
 
     q = robot.check_q(q)
     n = as_vector(direction, 3, "direction")
-    n = n / np.linalg.norm(n)
+    norm = float(np.linalg.norm(n))
+    if not norm > 1e-12:
+        raise InputValueError(f"direction: must be a non-zero vector, got {n.tolist()}")
+    n = n / norm
     B = dynamics.mass_matrix(robot, q)
     if armature is not None:
         B = B + np.diag(as_vector(armature, robot.nv, "armature"))
@@ -168,18 +164,17 @@ def contact_frequency(stiffness: float, mass: float, damping: float = 0.0) -> fl
 
     ``max(√(k_e/m), d_e/m)`` — the undamped frequency, or the dashpot's rate when it is larger.
     """
-    if stiffness < 0 or damping < 0:
-        raise InputValueError(f"stiffness and damping must be ≥ 0, got {stiffness:g}, {damping:g}")
-    if not mass > 0:
-        raise InputValueError(f"mass: must be > 0 kg, got {mass!r}")
-    if math.isinf(mass):
-        return 0.0
+    stiffness = as_positive(stiffness, "stiffness", allow_zero=True)
+    damping = as_positive(damping, "damping", allow_zero=True)
+    if isinstance(mass, (float, np.floating)) and mass == math.inf:
+        return 0.0  # effective_mass: the arm cannot move along the normal
+    mass = as_positive(mass, "mass")
     return max(math.sqrt(stiffness / mass), damping / mass)
 
 
 def safe_step(stiffness: float, mass: float, damping: float = 0.0, *, method: str = "rk4") -> float:
     """The largest integration step [s] this module deems safe: ``STEP_FRACTION[method] / ω_c``."""
-    if method not in STEP_FRACTION:
+    if not isinstance(method, str) or method not in STEP_FRACTION:
         raise InputValueError(f"method: expected one of {sorted(STEP_FRACTION)}, got {method!r}")
     w = contact_frequency(stiffness, mass, damping)
     return math.inf if w == 0.0 else STEP_FRACTION[method] / w
@@ -187,10 +182,10 @@ def safe_step(stiffness: float, mass: float, damping: float = 0.0, *, method: st
 
 def choose_substeps(dt: float, h_safe: float) -> int:
     """The fewest substeps ``s`` with ``dt / s ≤ h_safe``."""
-    if not dt > 0:
-        raise InputValueError(f"dt: must be > 0 s, got {dt!r}")
-    if math.isinf(h_safe):
+    dt = as_positive(dt, "dt")
+    if isinstance(h_safe, (float, np.floating)) and h_safe == math.inf:
         return 1
+    h_safe = as_positive(h_safe, "h_safe")
     return max(1, int(math.ceil(dt / h_safe - 1e-9)))
 
 
@@ -222,10 +217,12 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
 
     The effective mass is taken without rotor inertias (lighter, hence a conservative step).
     """
+    dt = as_positive(dt, "dt")
+    min_substeps = as_int(min_substeps, "min_substeps", minimum=1, maximum=MAX_SUBSTEPS)
     m = effective_mass(robot, q, surface.normal)
     w = contact_frequency(surface.stiffness, m, surface.damping)
     h_safe = safe_step(surface.stiffness, m, surface.damping, method=method)
-    s = max(int(min_substeps), choose_substeps(dt, h_safe))
+    s = max(min_substeps, choose_substeps(dt, h_safe))
     if s > MAX_SUBSTEPS:
         k_max = surface.stiffness * (MAX_SUBSTEPS / s) ** 2
         raise SimulationError(f"contact: k_e = {surface.stiffness:g} N/m (m_n = {m:.4g} kg, safe step {h_safe:.3g} s) "
@@ -237,6 +234,7 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
 
 def check_step(h: float, surface: PlanarSurface, mass: float, *, method: str = "rk4") -> bool:
     """Warn (``UserWarning``) when the integration step ``h`` is too large for the contact; True if fine."""
+    h = as_positive(h, "h")
     h_safe = safe_step(surface.stiffness, mass, surface.damping, method=method)
     if h > h_safe * (1 + 1e-9):
         w = contact_frequency(surface.stiffness, mass, surface.damping)
@@ -245,3 +243,55 @@ def check_step(h: float, surface: PlanarSurface, mass: float, *, method: str = "
                       f"(more substeps)", UserWarning, stacklevel=2)
         return False
     return True
+
+
+#: ω_c h beyond which the integrator is unstable on the contact oscillation: RK4's stability region
+#: reaches 2√2 ≈ 2.83 on the imaginary axis (2.79 on the real one), semi-implicit Euler's ω h = 2
+STABILITY_LIMIT = {"rk4": 2.78, "euler": 2.0}
+
+
+def check_integration_step(robot, q: ArrayLike, environment: object, dt: float, substeps: int, *,
+                           method: str = "rk4") -> StepChoice | None:
+    """The contact step check :func:`acs.sim.simulate` applies (the same rule as the command line's).
+
+    For an environment with ``max_stiffness()`` (a :class:`PlanarSurface`) the contact frequency
+    ``ω_c`` is taken with the effective mass along its normal at ``q`` (the start configuration;
+    without rotor inertias, so conservative). The integration step ``h = dt / substeps`` is
+
+    * refused (:class:`SimulationError`) when ``ω_c h`` exceeds the integrator's stability limit
+      (:data:`STABILITY_LIMIT`): the run would report a made-up contact force;
+    * warned about (``UserWarning``, as :func:`check_step`) when it exceeds the safe step
+      (:data:`STEP_FRACTION`): stable, but inaccurate.
+
+    Returns the :class:`StepChoice` describing the step, or None for an environment without a
+    stiffness.
+    """
+    k_of = getattr(environment, "max_stiffness", None)
+    if k_of is None or not callable(k_of):
+        return None
+    stiffness = as_positive(k_of(), "environment stiffness", allow_zero=True)
+    damping = as_positive(getattr(environment, "damping", 0.0), "environment damping", allow_zero=True)
+    normal = getattr(environment, "normal", (0.0, 0.0, 1.0))
+    if stiffness == 0.0 and damping == 0.0:
+        return None
+    if not isinstance(method, str) or method not in STEP_FRACTION:
+        raise InputValueError(f"method: expected one of {sorted(STEP_FRACTION)}, got {method!r}")
+    mass = effective_mass(robot, q, normal)
+    w = contact_frequency(stiffness, mass, damping)
+    h = dt / substeps
+    h_safe = math.inf if w == 0.0 else STEP_FRACTION[method] / w
+    choice = StepChoice(dt, int(substeps), h, h_safe, mass, w, stiffness)
+    if w * h > STABILITY_LIMIT[method]:
+        needed = choose_substeps(dt, h_safe)
+        raise SimulationError(
+            f"substeps: the integration step dt/substeps = {h:.3g} s is beyond {method}'s stability limit for the "
+            f"contact (k_e = {stiffness:g} N/m, effective mass m_n = {mass:.4g} kg at q0, ω_c = {w:.4g} rad/s, "
+            f"ω_c h = {w * h:.3g} > {STABILITY_LIMIT[method]:g}): the contact force would be made up; use "
+            f"substeps ≥ {needed} (a step ≤ {h_safe:.3g} s; acs.environment.plan_contact_steps chooses it)"
+            + (f" or a stiffness below {stiffness * (STABILITY_LIMIT[method] / (w * h)) ** 2:.3g} N/m"
+               if damping == 0 else ""))
+    if h > h_safe * (1 + 1e-9):
+        warnings.warn(f"integration step {h:.3g} s is too large for contact stiffness k_e = {stiffness:g} N/m "
+                      f"with effective mass {mass:.4g} kg (ω_c h = {w * h:.2f}); use a step ≤ {h_safe:.3g} s "
+                      f"(more substeps)", UserWarning, stacklevel=3)
+    return choice

@@ -6,6 +6,7 @@ turns one into a single line on stderr and exit code 2.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Iterable
 
 import numpy as np
@@ -52,24 +53,59 @@ def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError
     return UnknownNameError(f"unknown {kind} {name!r}; known: {', '.join(sorted(valid))}")
 
 
-def as_vector(x: ArrayLike, n: int, name: str, *, finite: bool = True) -> NDArray[np.float64]:
+# ------------------------------------------------------------------------------ validators
+# The one place where the public boundary checks its arguments (the CLI and the API share them):
+# each raises an AcsError subclass whose message starts with the argument's name.
+
+#: largest magnitude :func:`as_positive` / :func:`as_finite_scalar` accept by default: beyond it
+#: products with ordinary quantities overflow float64 (1e308) — no physical quantity of acs is that large
+MAX_MAGNITUDE = 1e100
+
+_ComplexWarning = getattr(np, "exceptions", np).ComplexWarning  # numpy < 1.25: np.ComplexWarning
+
+
+def as_real_array(x: ArrayLike, name: str, expected: str = "real numbers") -> NDArray[np.float64]:
+    """``x`` as a float array; complex numbers, strings, None and objects are refused (never cast)."""
+    if isinstance(x, (str, bytes)) or x is None:
+        raise InputValueError(f"{name}: expected {expected}, got {short_repr(x)}")
+    try:
+        complex_ = np.iscomplexobj(x)
+    except (TypeError, ValueError) as exc:  # a ragged nesting
+        raise InputValueError(f"{name}: expected {expected}, got {short_repr(x)}") from exc
+    if complex_:
+        raise InputValueError(f"{name}: expected real numbers, got complex {short_repr(x)}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", _ComplexWarning)
+            arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError, _ComplexWarning) as exc:
+        raise InputValueError(f"{name}: expected {expected}, got {short_repr(x)}") from exc
+    return arr
+
+
+def short_repr(x: object, limit: int = 80) -> str:
+    """``repr(x)`` on one line, cut at ``limit`` characters (messages are one line)."""
+    text = " ".join(repr(x).split())
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def as_vector(x: ArrayLike, n: int, name: str, *, finite: bool = True,
+              max_abs: float = MAX_MAGNITUDE) -> NDArray[np.float64]:
     """Return ``x`` as a float vector of shape ``(n,)`` or raise a clear error.
 
     Parameters
     ----------
     x : array_like
-        The value to check.
+        The value to check (real numbers; complex values, strings and None are refused).
     n : int
         Expected length.
     name : str
         Name of the argument, used in the message (``q: expected shape (6,), got (3,)``).
     finite : bool
-        Reject NaN and infinity.
+        Reject NaN and infinity, and entries larger than ``max_abs`` in magnitude (their products
+        overflow float64).
     """
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputValueError(f"{name}: expected {n} numbers, got {x!r}") from exc
+    arr = as_real_array(x, name, f"{n} numbers")
     if arr.ndim == 2 and 1 in arr.shape and arr.size == n:
         arr = arr.reshape(n)
     if arr.shape != (n,):
@@ -77,12 +113,16 @@ def as_vector(x: ArrayLike, n: int, name: str, *, finite: bool = True) -> NDArra
     if finite and not np.all(np.isfinite(arr)):
         bad = [i for i in range(n) if not math.isfinite(arr[i])]
         raise InputValueError(f"{name}: entries {bad} are not finite ({arr[bad].tolist()})")
+    if finite and arr.size and float(np.max(np.abs(arr))) > max_abs:
+        bad = [i for i in range(n) if abs(arr[i]) > max_abs]
+        raise InputValueError(f"{name}: entries {bad} are larger than {max_abs:g} in magnitude "
+                              f"({short_repr(arr[bad].tolist())}; overflow)")
     return arr
 
 
 def as_matrix(x: ArrayLike, shape: tuple[int, int], name: str) -> NDArray[np.float64]:
     """Return ``x`` as a finite float matrix of ``shape``; a scalar or a vector gives a diagonal."""
-    arr = np.asarray(x, dtype=float)
+    arr = as_real_array(x, name, f"a number, a vector or a {shape[0]}×{shape[1]} matrix")
     if arr.ndim == 0 and shape[0] == shape[1]:
         arr = arr * np.eye(shape[0])
     elif arr.ndim == 1 and shape[0] == shape[1] and arr.shape == (shape[0],):
@@ -91,4 +131,79 @@ def as_matrix(x: ArrayLike, shape: tuple[int, int], name: str) -> NDArray[np.flo
         raise DimensionError(f"{name}: expected shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputValueError(f"{name}: has non-finite entries")
+    if arr.size and float(np.max(np.abs(arr))) > MAX_MAGNITUDE:
+        raise InputValueError(f"{name}: has entries larger than {MAX_MAGNITUDE:g} in magnitude (overflow)")
     return arr
+
+
+def as_finite_scalar(x: object, name: str, *, max_abs: float = MAX_MAGNITUDE) -> float:
+    """``x`` as a finite real number with ``|x| ≤ max_abs``, or an :class:`InputValueError` naming ``name``.
+
+    Booleans, strings, None and complex numbers are refused (``float("nan")`` would parse);
+    numpy scalars and 0-d arrays are accepted.
+    """
+    if isinstance(x, (bool, np.bool_)) or isinstance(x, (str, bytes)) or x is None:
+        raise InputValueError(f"{name}: expected a number, got {short_repr(x)}")
+    arr = as_real_array(x, name, "a number")
+    if arr.ndim != 0:
+        if arr.size == 1 and arr.ndim == 1:
+            arr = arr.reshape(())
+        else:
+            raise DimensionError(f"{name}: expected a number, got shape {arr.shape}")
+    val = float(arr)
+    if not math.isfinite(val):
+        raise InputValueError(f"{name}: must be finite, got {short_repr(x)}")
+    if abs(val) > max_abs:
+        raise InputValueError(f"{name}: |{name}| = {abs(val):g} is larger than {max_abs:g} (overflow)")
+    return val
+
+
+def as_positive(x: object, name: str, *, allow_zero: bool = False, max_abs: float = MAX_MAGNITUDE) -> float:
+    """``x`` as a finite number ``> 0`` (``≥ 0`` with ``allow_zero``) and ``≤ max_abs``."""
+    val = as_finite_scalar(x, name, max_abs=max_abs)
+    if val < 0 or (val == 0 and not allow_zero):
+        raise InputValueError(f"{name}: must be {'≥ 0' if allow_zero else '> 0'}, got {short_repr(x)}")
+    return val
+
+
+def as_int(x: object, name: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``x`` as a Python ``int`` (an ``int`` or numpy integer; not a bool, a float or a string) in bounds."""
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, np.integer)):
+        raise InputValueError(f"{name}: expected a whole number, got {short_repr(x)}")
+    val = int(x)
+    if minimum is not None and val < minimum:
+        raise InputValueError(f"{name}: must be ≥ {minimum}, got {val}")
+    if maximum is not None and val > maximum:
+        raise InputValueError(f"{name}: must be ≤ {maximum}, got {val}")
+    return val
+
+
+def as_bool(x: object, name: str) -> bool:
+    """``x`` as a ``bool`` (a Python or numpy boolean only: ``"no"`` or ``2.5`` are refused, not truthy)."""
+    if not isinstance(x, (bool, np.bool_)):
+        raise InputValueError(f"{name}: expected True or False, got {short_repr(x)}")
+    return bool(x)
+
+
+def as_rotation(x: ArrayLike, name: str = "R", *, tol: float = 1e-6) -> NDArray[np.float64]:
+    """``x`` as a finite 3×3 float matrix (orthonormality checked to ``tol`` when ``tol`` is not None)."""
+    arr = as_real_array(x, name, "a 3×3 rotation matrix")
+    if arr.shape != (3, 3):
+        raise DimensionError(f"{name}: expected a 3×3 rotation matrix, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputValueError(f"{name}: has non-finite entries")
+    if tol is not None and (not np.allclose(arr.T @ arr, np.eye(3), atol=tol) or abs(np.linalg.det(arr) - 1) > tol):
+        raise InputValueError(f"{name}: not a rotation matrix (RᵀR ≠ I or det R ≠ 1 to {tol:g})")
+    return arr
+
+
+def finite_result(out: NDArray[np.float64], what: str, **inputs: ArrayLike) -> NDArray[np.float64]:
+    """Return ``out`` if every entry is finite; otherwise an :class:`InputValueError` naming the input
+    of largest magnitude among ``inputs`` (finite inputs whose result overflows float64)."""
+    if np.all(np.isfinite(out)):
+        return out
+    sizes = {k: float(np.max(np.abs(np.asarray(v, dtype=float)), initial=0.0)) for k, v in inputs.items()}
+    culprit = max(sizes, key=sizes.get) if sizes else "input"
+    listed = ", ".join(f"|{k}| ≤ {v:.3g}" for k, v in sizes.items())
+    raise InputValueError(f"{culprit}: {what} is not finite (float overflow) for these inputs ({listed}); "
+                          "use smaller values (or a longer duration)")

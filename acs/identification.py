@@ -37,7 +37,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import DimensionError, InputValueError
+from .errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_int, as_positive, as_real_array, as_vector,
+                     finite_result)
 from .robot import Robot
 from .trajectory import Trajectory
 
@@ -46,6 +47,13 @@ PARAM_UNITS = ("kg", "kg m", "kg m", "kg m", "kg m²", "kg m²", "kg m²", "kg m
 
 
 # ----------------------------------------------------------------------------- parameters and regressor
+
+
+def _generator(rng: np.random.Generator | int | None, default: int) -> np.random.Generator:
+    """``rng`` as a numpy Generator (a seed ≥ 0 or None for the default seed)."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    return np.random.default_rng(default if rng is None else as_int(rng, "rng", minimum=0))
 
 
 def parameter_names(robot: Robot) -> list[str]:
@@ -67,13 +75,12 @@ def parameters_from_links(robot: Robot, masses: ArrayLike, coms: ArrayLike, iner
     """``π`` for other link data, given as the arm's definition does: per link, mass [kg], CoM [m]
     and inertia about the CoM [kg m²] in the link's DH frame (``link{i}``); converted to the joint
     frames that Pinocchio's regressor uses."""
-    masses = np.asarray(masses, dtype=float)
-    coms = np.asarray(coms, dtype=float)
-    inertias = np.asarray(inertias, dtype=float)
     n = robot.nv
-    if masses.shape != (n,) or coms.shape != (n, 3) or inertias.shape != (n, 3, 3):
-        raise DimensionError(f"expected masses ({n},), coms ({n}, 3), inertias ({n}, 3, 3); got "
-                             f"{masses.shape}, {coms.shape}, {inertias.shape}")
+    masses = _finite_array(masses, (n,), "masses")
+    coms = _finite_array(coms, (n, 3), "coms")
+    inertias = _finite_array(inertias, (n, 3, 3), "inertias")
+    if np.any(masses < 0):
+        raise InputValueError(f"masses: must be ≥ 0 kg, got {masses.tolist()}")
     model = robot.model
     out = []
     for i in range(1, model.njoints):
@@ -88,25 +95,38 @@ def parameters_from_links(robot: Robot, masses: ArrayLike, coms: ArrayLike, iner
     return np.concatenate(out)
 
 
+def _finite_array(x: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
+    """A real, finite, bounded array of exactly ``shape`` (or an AcsError naming ``name``)."""
+    arr = as_real_array(x, name, f"an array of shape {shape}")
+    if arr.shape != shape:
+        raise DimensionError(f"{name}: expected shape {shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)) or (arr.size and float(np.max(np.abs(arr))) > MAX_MAGNITUDE):
+        raise InputValueError(f"{name}: entries must be finite and at most {MAX_MAGNITUDE:g} in magnitude")
+    return arr
+
+
 def regressor(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
     """``Y(q, q̇, q̈)`` (n × 10 n) with ``Y π = B q̈ + C q̇ + g``."""
     q, v, a = robot.check_q(q), robot.check_v(v), robot.check_v(a, "a")
     data = data if data is not None else robot.new_data()
-    return np.array(pin.computeJointTorqueRegressor(robot.model, data, q, v, a))
+    return finite_result(np.array(pin.computeJointTorqueRegressor(robot.model, data, q, v, a)).reshape(robot.nv, -1),
+                         "Y(q, v, a)", v=v, a=a)
 
 
 def stacked_regressor(robot: Robot, Q: ArrayLike, V: ArrayLike, A: ArrayLike) -> NDArray[np.float64]:
     """``W`` (N n × 10 n): the regressors of N samples stacked (sample-major rows)."""
-    Q, V, A = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (Q, V, A))
+    Q, V, A = (np.atleast_2d(as_real_array(x, name, "an (N, n) array")) for x, name in ((Q, "Q"), (V, "V"), (A, "A")))
     n = robot.nv
-    if not (Q.shape == V.shape == A.shape and Q.shape[1] == n):
+    if not (Q.ndim == V.ndim == A.ndim == 2 and Q.shape == V.shape == A.shape and Q.shape[1] == n):
         raise DimensionError(f"Q, V, A: expected equal shapes (N, {n}), got {Q.shape}, {V.shape}, {A.shape}")
+    for arr, name in ((Q, "Q"), (V, "V"), (A, "A")):
+        _finite_array(arr, arr.shape, name)
     data = robot.new_data()
     model = robot.model
     W = np.empty((Q.shape[0] * n, 10 * n))
     for k in range(Q.shape[0]):
         W[k * n:(k + 1) * n] = pin.computeJointTorqueRegressor(model, data, Q[k], V[k], A[k])
-    return W
+    return finite_result(W, "the stacked regressor", V=V, A=A)
 
 
 # ----------------------------------------------------------------------------- base parameters
@@ -144,9 +164,7 @@ class BaseParameters:
 
     def project(self, pi: ArrayLike) -> NDArray[np.float64]:
         """``β = π_b + K π_d`` (r,) for a full parameter vector ``π`` (10 n,)."""
-        pi = np.asarray(pi, dtype=float)
-        if pi.shape != (len(self.names),):
-            raise DimensionError(f"pi: expected shape ({len(self.names)},), got {pi.shape}")
+        pi = as_vector(pi, len(self.names), "pi")
         return pi[self.independent] + self.K @ pi[self.dependent]
 
     def reduce(self, W: ArrayLike) -> NDArray[np.float64]:
@@ -155,6 +173,9 @@ class BaseParameters:
 
     def combination(self, j: int, *, digits: int = 4, tol: float = 1e-9) -> str:
         """Base parameter ``j`` as text, e.g. ``Izz1 + 0.09 m2 + Iyy2 + …``."""
+        j = as_int(j, "j", minimum=0, maximum=self.rank - 1)
+        digits = as_int(digits, "digits", minimum=1, maximum=17)
+        tol = as_positive(tol, "tol", allow_zero=True)
         terms = [self.names[self.independent[j]]]
         for c, col in zip(self.K[j], self.dependent):
             if abs(c) > tol:
@@ -182,7 +203,9 @@ def base_parameters(robot: Robot, *, samples: int = 40, rng: np.random.Generator
     tol : float
         Relative singular-value threshold for the rank.
     """
-    rng = rng if rng is not None else np.random.default_rng(0)
+    samples = as_int(samples, "samples", minimum=1, maximum=1_000_000)
+    tol = as_positive(tol, "tol")
+    rng = _generator(rng, 0)
     n = robot.nv
     Q = np.array([robot.random_q(rng) for _ in range(samples)])
     V = rng.normal(size=(samples, n))
@@ -253,13 +276,12 @@ def exciting_trajectory(robot: Robot, *, harmonics: int = 5, period: float = 10.
     center : (n,), optional
         Default the middle of each joint's range (±π for unlimited joints).
     """
-    if not (isinstance(harmonics, (int, np.integer)) and harmonics >= 1):
-        raise InputValueError(f"harmonics: must be a whole number >= 1, got {harmonics!r}")
-    if not (period > 0 and np.isfinite(period)):
-        raise InputValueError(f"period: must be > 0, got {period!r}")
+    harmonics = as_int(harmonics, "harmonics", minimum=1, maximum=1000)
+    period = as_positive(period, "period")
+    fraction = as_positive(fraction, "fraction")
     if not 0 < fraction <= 1:
         raise InputValueError(f"fraction: must be in (0, 1], got {fraction!r}")
-    rng = rng if rng is not None else np.random.default_rng(1)
+    rng = _generator(rng, 1)
     n = robot.nv
     lo = np.where(robot.lower > -1e10, robot.lower, -np.pi)
     hi = np.where(robot.upper < 1e10, robot.upper, np.pi)
@@ -295,7 +317,7 @@ class IdentificationData:
 
     def subset(self, count: int) -> "IdentificationData":
         """The first ``count`` samples."""
-        s = slice(0, count)
+        s = slice(0, as_int(count, "count", minimum=1))
         return IdentificationData(self.t[s], self.q[s], self.v[s], self.a[s], self.tau[s], self.tau_true[s],
                                   self.noise_std, self.source, dict(self.meta))
 
@@ -336,13 +358,11 @@ def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duratio
         tracker and take the simulated ``(q, q̇, q̈, τ)`` (``τ`` held over each step, ``q̈`` the
         plant's ABA acceleration) at the sample times.
     """
-    if not (isinstance(samples, (int, np.integer)) and samples >= 1):
-        raise InputValueError(f"samples: must be a whole number >= 1, got {samples!r}")
-    if not (duration > 0 and np.isfinite(duration)):
-        raise InputValueError(f"duration: must be > 0, got {duration!r}")
-    if not (noise_std >= 0 and np.isfinite(noise_std)):
-        raise InputValueError(f"noise_std: must be >= 0, got {noise_std!r}")
-    rng = rng if rng is not None else np.random.default_rng(2)
+    samples = as_int(samples, "samples", minimum=1, maximum=10_000_000)
+    duration = as_positive(duration, "duration")
+    noise_std = as_positive(noise_std, "noise_std", allow_zero=True)
+    dt = as_positive(dt, "dt")
+    rng = _generator(rng, 2)
     n = robot.nv
     if source == "inverse_dynamics":
         t = np.arange(samples) * (duration / samples)
@@ -425,8 +445,16 @@ def estimate(robot: Robot, data: IdentificationData, base: BaseParameters) -> Es
 
 def relative_error(beta_hat: ArrayLike, beta_true: ArrayLike) -> float:
     """``‖β̂ − β‖ / ‖β‖``."""
-    b, t = np.asarray(beta_hat, dtype=float), np.asarray(beta_true, dtype=float)
-    return float(np.linalg.norm(b - t) / np.linalg.norm(t))
+    t = as_real_array(beta_true, "beta_true", "a vector").reshape(-1)
+    t = as_vector(t, t.size, "beta_true")
+    b = as_real_array(beta_hat, "beta_hat", "a vector").reshape(-1)
+    if b.size != t.size:
+        raise DimensionError(f"beta_hat, beta_true: expected equal sizes, got {b.size} and {t.size}")
+    b = as_vector(b, t.size, "beta_hat")
+    norm = float(np.linalg.norm(t))
+    if not norm > 0:
+        raise InputValueError("beta_true: is zero (the relative error is undefined)")
+    return float(finite_result(np.array(np.linalg.norm(b - t) / norm), "the relative error", beta_hat=b, beta_true=t))
 
 
 def error_vs_samples(robot: Robot, base: BaseParameters, trajectory: Trajectory, counts: Sequence[int], *,
@@ -440,8 +468,13 @@ def error_vs_samples(robot: Robot, base: BaseParameters, trajectory: Trajectory,
     (len(counts), r)), ``std`` (mean predicted standard deviations), ``beta_true`` and the
     fitted ``slope`` of log error against log N (−½ for white noise).
     """
-    if not (isinstance(repeats, (int, np.integer)) and repeats >= 1):
-        raise InputValueError(f"repeats: must be a whole number >= 1, got {repeats!r}")
+    repeats = as_int(repeats, "repeats", minimum=1, maximum=100_000)
+    seed = as_int(seed, "seed", minimum=0)
+    if isinstance(counts, (str, bytes)) or not isinstance(counts, (Sequence, np.ndarray)) or np.iscomplexobj(counts):
+        raise InputValueError(f"counts: expected a sequence of sample counts, got {counts!r}")
+    counts = [as_int(N, "counts", minimum=1, maximum=10_000_000) for N in counts]
+    if not counts:
+        raise InputValueError("counts: expected at least one sample count")
     beta_true = base.project(dynamic_parameters(robot))
     errors, betas, stds = [], [], []
     for N in counts:

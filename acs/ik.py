@@ -38,7 +38,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import DimensionError, InputValueError, as_vector, unknown_name
+from .errors import (DimensionError, InputValueError, as_real_array, as_bool, as_int, as_positive, as_vector,
+                     unknown_name)
 from .robot import Robot
 
 #: residual below which a closed-form candidate is accepted [m and rad]
@@ -49,6 +50,9 @@ DUPLICATE_TOL = 1e-7
 SINGULAR_TOL = 1e-9
 
 TWO_PI = 2.0 * math.pi
+#: most iterations per start and random restarts :func:`ik_numeric` accepts (beyond: minutes of run time)
+MAX_ITERATIONS = 100_000
+MAX_RESTARTS = 10_000
 
 
 @dataclass
@@ -123,7 +127,7 @@ class _Target:
 
 def _parse_target(target: ArrayLike) -> _Target:
     """A 4×4 homogeneous pose or a 3-vector position (world frame, m)."""
-    arr = np.asarray(target, dtype=float)
+    arr = as_real_array(target, "target", "a 4×4 pose or a 3-vector position")
     if arr.shape == (4, 4):
         if not np.all(np.isfinite(arr)):
             raise InputValueError("target: the pose has non-finite entries")
@@ -453,8 +457,11 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     """
     tgt = _parse_target(target)
     qr = None if q_ref is None else robot.check_q(q_ref, "q_ref")
-    if method not in ("auto", "closed", "numeric"):
+    if not isinstance(method, str) or method not in ("auto", "closed", "numeric"):
         raise unknown_name("IK method", str(method), ["auto", "closed", "numeric"])
+    all_turns = as_bool(all_turns, "all_turns")
+    warn = as_bool(warn, "warn")
+    tol = as_positive(tol, "tol")
     if method == "numeric" or (method == "auto" and not has_closed_form(robot)):
         return ik_numeric(robot, target, q_ref=qr, warn=warn, **numeric_kwargs)
     if not has_closed_form(robot):
@@ -563,14 +570,21 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     tgt = _parse_target(target)
     if position_only is None:
         position_only = tgt.R is None or robot.nq < 6
+    else:
+        position_only = as_bool(position_only, "position_only")
+    warn = as_bool(warn, "warn")
+    tol = as_positive(tol, "tol")
+    damping = as_positive(damping, "damping", allow_zero=True)
+    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=MAX_ITERATIONS)
+    restarts = as_int(restarts, "restarts", minimum=0, maximum=MAX_RESTARTS)
+    if not (rng is None or isinstance(rng, np.random.Generator)):
+        rng = as_int(rng, "rng", minimum=0)
     if not position_only and tgt.R is None:
         raise InputValueError("target: a full-pose IK needs a 4×4 target pose")
     fid = frame_id(robot, frame)
     notes: list[str] = []
     if position_only and tgt.R is not None:
         notes.append("solved for the position only; the target orientation is not imposed")
-    if max_iter < 1 or restarts < 0 or tol <= 0 or damping < 0:
-        raise InputValueError("ik_numeric: max_iter ≥ 1, restarts ≥ 0, tol > 0 and damping ≥ 0 are required")
     qr = None if q_ref is None else robot.check_q(q_ref, "q_ref")
     if q0 is not None:
         start = robot.check_q(q0, "q0")

@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputValueError, SingularityError, as_vector, unknown_name
+from .errors import (InputValueError, SingularityError, as_int, as_positive, as_rotation, as_vector, finite_result,
+                     short_repr, unknown_name)
 from .robot import Robot
 
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -31,6 +33,8 @@ def frame_id(robot: Robot, frame: str | int | None) -> int:
     """Pinocchio index of ``frame`` (a name, an index, or ``None`` for the end effector)."""
     if frame is None:
         return robot.ee_frame_id
+    if isinstance(frame, (bool, np.bool_)) or not isinstance(frame, (str, int, np.integer)):
+        raise InputValueError(f"frame: expected a frame name, a frame index or None, got {short_repr(frame)}")
     if isinstance(frame, (int, np.integer)):
         if not 0 <= int(frame) < robot.model.nframes:
             raise unknown_name(f"frame index of {robot.name}", str(frame), [str(i) for i in range(robot.model.nframes)])
@@ -77,7 +81,30 @@ def jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int | None = N
     fid = frame_id(robot, frame)
     data = data if data is not None else robot.new_data()
     pin.forwardKinematics(robot.model, data, q, v, np.zeros(robot.nv))
-    return np.array(pin.getFrameClassicalAcceleration(robot.model, data, fid, WORLD_ALIGNED).vector)
+    return finite_result(np.array(pin.getFrameClassicalAcceleration(robot.model, data, fid, WORLD_ALIGNED).vector),
+                         "J̇ v", v=v)
+
+
+def task_rows_index(rows: slice | Sequence[int] | None, *, default: slice) -> list[int]:
+    """``rows`` (a slice or a sequence of row indices of the 6-row twist / pose vector) as a list of
+    distinct indices in 0..5, or an :class:`InputValueError` naming ``rows``."""
+    if rows is None:
+        rows = default
+    if isinstance(rows, slice):
+        for part in ("start", "stop", "step"):
+            val = getattr(rows, part)
+            if val is not None and (isinstance(val, (bool, np.bool_)) or not isinstance(val, (int, np.integer))):
+                raise InputValueError(f"rows: slice {part} must be a whole number, got {val!r}")
+        if rows.step == 0:
+            raise InputValueError("rows: slice step cannot be zero")
+        out = list(range(6))[rows]
+    elif isinstance(rows, (str, bytes)) or not isinstance(rows, Sequence | np.ndarray):
+        raise InputValueError(f"rows: expected a slice or a list of row indices 0..5, got {short_repr(rows)}")
+    else:
+        out = [as_int(r, "rows", minimum=0, maximum=5) for r in rows]
+    if not out or len(set(out)) != len(out):
+        raise InputValueError(f"rows: expected distinct row indices in 0..5 (at least one), got {short_repr(rows)}")
+    return out
 
 
 # ------------------------------------------------------------------------------ ZYZ
@@ -89,7 +116,12 @@ def zyz_from_rotation(R: ArrayLike, *, previous: ArrayLike | None = None) -> NDA
     At the singularity (``sin ϑ = 0``) only ``φ ± ψ`` is defined: ``ψ`` is then kept at its
     ``previous`` value (or 0) and ``φ`` takes the rest.
     """
-    R = np.asarray(R, dtype=float)
+    R = as_rotation(R, "R")
+    return _zyz_from_rotation(R, None if previous is None else as_vector(previous, 3, "previous"))
+
+
+def _zyz_from_rotation(R: NDArray[np.float64], previous: NDArray[np.float64] | None) -> NDArray[np.float64]:
+    """:func:`zyz_from_rotation` without the argument checks (``R`` from Pinocchio, the hot path)."""
     c = max(-1.0, min(1.0, R[2, 2]))
     s = math.hypot(R[0, 2], R[1, 2])
     theta = math.atan2(s, c)
@@ -107,7 +139,7 @@ def zyz_from_rotation(R: ArrayLike, *, previous: ArrayLike | None = None) -> NDA
 
 def rotation_from_zyz(phi: ArrayLike) -> NDArray[np.float64]:
     """``Rz(φ) Ry(ϑ) Rz(ψ)``."""
-    a, b, c = np.asarray(phi, dtype=float)
+    a, b, c = as_vector(phi, 3, "phi")
     return _rz(a) @ _ry(b) @ _rz(c)
 
 
@@ -152,15 +184,15 @@ def _ry(t: float) -> NDArray[np.float64]:
 
 def zyz_rate_matrix(phi: ArrayLike) -> NDArray[np.float64]:
     """``T(φ)`` with ``ω = T(φ) φ̇`` for ZYZ angles (singular where ``sin ϑ = 0``)."""
-    a, b, _ = np.asarray(phi, dtype=float)
+    a, b, _ = as_vector(phi, 3, "phi")
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
     return np.array([[0.0, -sa, ca * sb], [0.0, ca, sa * sb], [1.0, 0.0, cb]])
 
 
 def zyz_rate_matrix_dot(phi: ArrayLike, phi_dot: ArrayLike) -> NDArray[np.float64]:
     """``Ṫ(φ, φ̇)``, the time derivative of :func:`zyz_rate_matrix`."""
-    a, b, _ = np.asarray(phi, dtype=float)
-    da, db, _ = np.asarray(phi_dot, dtype=float)
+    a, b, _ = as_vector(phi, 3, "phi")
+    da, db, _ = as_vector(phi_dot, 3, "phi_dot")
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
     return np.array([
         [0.0, -ca * da, -sa * sb * da + ca * cb * db],
@@ -173,14 +205,16 @@ def pose_vector(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
                 previous: ArrayLike | None = None) -> NDArray[np.float64]:
     """``x = (p, φ)`` (6,): position and ZYZ angles of ``frame`` at ``q``."""
     T = fk(robot, q, frame)
-    prev = None if previous is None else np.asarray(previous, dtype=float)[3:6]
-    return np.concatenate([T[:3, 3], zyz_from_rotation(T[:3, :3], previous=prev)])
+    prev = None if previous is None else as_vector(previous, 6, "previous")[3:6]
+    return np.concatenate([T[:3, 3], _zyz_from_rotation(T[:3, :3], prev)])
 
 
 def inverse_rate_matrix(phi: ArrayLike, damping: float, *, tol: float = 1e-3) -> tuple[NDArray[np.float64], bool]:
     """``T(φ)⁻¹`` and whether the ZYZ representation is singular (``|sin ϑ| < tol``); there the damped
     inverse ``Tᵀ (T Tᵀ + λ² I)⁻¹`` with ``λ = damping`` is returned instead (never NaN)."""
-    phi = np.asarray(phi, dtype=float)
+    phi = as_vector(phi, 3, "phi")
+    damping = as_positive(damping, "damping", allow_zero=True)
+    tol = as_positive(tol, "tol", allow_zero=True)
     T = zyz_rate_matrix(phi)
     if not abs(math.sin(phi[1])) < tol:
         return np.linalg.inv(T), False
@@ -205,7 +239,7 @@ def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = No
     """
     J = jacobian(robot, q, frame)
     T = fk(robot, q, frame)
-    phi = zyz_from_rotation(T[:3, :3])
+    phi = _zyz_from_rotation(T[:3, :3], None)
     if strict and abs(math.sin(phi[1])) <= ZYZ_SINGULAR_TOL * 1e3:
         raise SingularityError(f"ZYZ representation singular at q = {np.round(robot.check_q(q), 6).tolist()} "
                                f"(ϑ = {phi[1]:.3g} rad)")
@@ -219,7 +253,7 @@ def analytical_jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int
     q = robot.check_q(q)
     v = robot.check_v(v)
     T = fk(robot, q, frame)
-    phi = zyz_from_rotation(T[:3, :3])
+    phi = _zyz_from_rotation(T[:3, :3], None)
     Tinv = _inverse_rate_matrix(phi, 1e-3, warn=False)
     J = jacobian(robot, q, frame)
     phi_dot = Tinv @ (J[3:] @ v)
@@ -229,9 +263,10 @@ def analytical_jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int
     return out
 
 
-def manipulability(robot: Robot, q: ArrayLike, frame: str | int | None = None, rows: slice = slice(0, 6)) -> float:
+def manipulability(robot: Robot, q: ArrayLike, frame: str | int | None = None,
+                   rows: slice | Sequence[int] = slice(0, 6)) -> float:
     """Yoshikawa's measure √det(J Jᵀ) of the chosen rows of the geometric Jacobian."""
-    J = jacobian(robot, q, frame)[rows]
+    J = jacobian(robot, q, frame)[task_rows_index(rows, default=slice(0, 6))]
     return float(math.sqrt(max(0.0, np.linalg.det(J @ J.T))))
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import URDFError, as_vector, unknown_name
+from .errors import InputValueError, URDFError, as_positive, as_vector, unknown_name
 from .robots import DEFINITIONS, URDF_DIR, write_urdf
 from .robots.dh import ArmDefinition, Motor
 
@@ -144,6 +144,7 @@ class Robot:
 
     def within_limits(self, q: ArrayLike, *, tol: float = 1e-6) -> NDArray[np.bool_]:
         q = self.check_q(q)
+        tol = as_positive(tol, "tol", allow_zero=True)
         return (q >= self.lower - tol) & (q <= self.upper + tol)
 
     def warn_limits(self, q: ArrayLike, name: str = "q") -> bool:
@@ -169,6 +170,9 @@ class Robot:
 
     def random_q(self, rng: np.random.Generator, margin: float = 0.0) -> NDArray[np.float64]:
         """A uniformly random configuration inside the limits (infinite limits: ±π)."""
+        margin = as_positive(margin, "margin", allow_zero=True)
+        if margin >= 0.5:
+            raise InputValueError(f"margin: the fraction of each range kept clear must be < 0.5, got {margin:g}")
         lo = np.where(np.isfinite(self.lower) & (self.lower > -1e10), self.lower, -np.pi)
         hi = np.where(np.isfinite(self.upper) & (self.upper < 1e10), self.upper, np.pi)
         span = hi - lo

@@ -23,7 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as kin
 from .control.base import Controller, PoseReference, Reference, State
-from .errors import InputValueError, SimulationError, as_vector
+from .environment import check_integration_step
+from .errors import InputValueError, SimulationError, as_positive, as_vector
 from .robot import Robot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -416,6 +417,9 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
                               f"control period), got {substeps!r}")
     if method not in ("rk4", "euler"):
         raise InputValueError(f"method: expected 'rk4' or 'euler', got {method!r}")
+    v_max = as_positive(v_max, "v_max")  # NaN would switch the divergence guard off, −1 act as 1
+    if plant.environment is not None:  # the command line's contact step rule: refuse if unstable, warn if inaccurate
+        check_integration_step(robot, q, plant.environment, float(dt), int(substeps), method=method)
     ratio = t_final / dt
     steps = int(round(ratio))
     if steps < 1 or abs(ratio - steps) > 1e-9 * max(1.0, ratio):

@@ -395,14 +395,20 @@ def _tidy(e: Any) -> Any:
     return _tidy_one(e)
 
 
-@functools.lru_cache(maxsize=8)
 def symbolic_arm(name: str) -> SymbolicArm:
     """The cached :class:`SymbolicArm` of a shipped DH arm (``rrr``, ``rpr``, ``irb1600``, ``link1``)."""
     from .robots import DEFINITIONS
     from .errors import unknown_name
 
-    if name not in DEFINITIONS:
-        raise unknown_name("DH arm", name, DEFINITIONS)
+    if not isinstance(name, str) or name not in DEFINITIONS:
+        raise unknown_name("DH arm", str(name), DEFINITIONS)
+    return _symbolic_arm(name)
+
+
+@functools.lru_cache(maxsize=8)
+def _symbolic_arm(name: str) -> SymbolicArm:
+    from .robots import DEFINITIONS
+
     return SymbolicArm(DEFINITIONS[name])
 
 

@@ -32,7 +32,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .control.base import PoseReference, Reference
-from .errors import DimensionError, InputValueError, as_vector
+from .errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_finite_scalar, as_int, as_positive,
+                     as_real_array, as_rotation, as_vector, finite_result)
 
 __all__ = [
     "Trajectory", "PoseTrajectory", "VelocityLimitWarning",
@@ -57,7 +58,7 @@ Arrays3 = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 def _vec(x: ArrayLike, name: str, n: int | None = None) -> NDArray[np.float64]:
     """A finite 1-D float vector (a scalar becomes length 1, or length ``n`` when given)."""
-    arr = np.asarray(x, dtype=float)
+    arr = as_real_array(x, name, "a number or a vector")
     if arr.ndim == 0:
         arr = np.full(1 if n is None else n, float(arr))
     if arr.ndim != 1:
@@ -66,32 +67,41 @@ def _vec(x: ArrayLike, name: str, n: int | None = None) -> NDArray[np.float64]:
 
 
 def _positive(x: float, name: str) -> float:
-    try:
-        val = float(x)
-    except (TypeError, ValueError) as exc:
-        raise InputValueError(f"{name}: expected a number, got {x!r}") from exc
-    if not math.isfinite(val) or val <= 0.0:
-        raise InputValueError(f"{name}: must be a finite number > 0, got {x!r}")
-    return val
+    return as_positive(x, name)
 
 
 def _finite(x: float, name: str) -> float:
-    try:
-        val = float(x)
-    except (TypeError, ValueError) as exc:
-        raise InputValueError(f"{name}: expected a number, got {x!r}") from exc
-    if not math.isfinite(val):
-        raise InputValueError(f"{name}: must be finite, got {x!r}")
-    return val
+    return as_finite_scalar(x, name)
+
+
+def _size(x: ArrayLike, name: str) -> int:
+    return int(as_real_array(x, name, "a number or a vector").size)
 
 
 def _times(t: ArrayLike) -> NDArray[np.float64]:
-    arr = np.atleast_1d(np.asarray(t, dtype=float))
+    arr = np.atleast_1d(as_real_array(t, "t", "a time or a 1-D array of times [s]"))
     if arr.ndim != 1:
         raise DimensionError(f"t: expected a scalar or a 1-D array of times, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputValueError("t: times must be finite")
+    if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) > MAX_MAGNITUDE):
+        raise InputValueError(f"t: times must be finite and at most {MAX_MAGNITUDE:g} s in magnitude")
     return arr
+
+
+def _finite_or_raise(what: str, values: Sequence[ArrayLike], **inputs: ArrayLike) -> None:
+    """Refuse a reference whose coefficients or bounds overflow (finite but huge inputs)."""
+    with np.errstate(all="ignore"):
+        flat = np.concatenate([np.ravel(np.asarray(v, dtype=float)) for v in values])
+    finite_result(flat, what, **inputs)
+
+
+def _polynomial_bounds(c: NDArray[np.float64], T: float) -> list[NDArray[np.float64]]:
+    """Upper bounds of |q|, |q̇|, |q̈| over [0, T] from the coefficients (each term bounded by |c_k| T^k)."""
+    with np.errstate(all="ignore"):
+        k = np.arange(c.shape[1], dtype=float)
+        p = T ** k
+        d1 = np.abs(c[:, 1:]) * k[1:] * (T ** (k[1:] - 1))
+        d2 = np.abs(c[:, 2:]) * k[2:] * (k[2:] - 1) * (T ** (k[2:] - 2))
+        return [np.abs(c) @ p, d1.sum(axis=1), d2.sum(axis=1)]
 
 
 def _velocity_limits(robot, v_max: ArrayLike | None, n: int) -> NDArray[np.float64] | None:
@@ -152,7 +162,7 @@ class Trajectory:
 
     def __call__(self, t: float) -> Reference:
         q, v, a = self.sample(t)
-        return Reference(q[0], v[0], a[0])
+        return Reference.unchecked(q[0], v[0], a[0])
 
     @property
     def t_final(self) -> float:
@@ -167,7 +177,7 @@ class _Constant(Trajectory):
         self.q = q
         self.n = q.size
         self.kind = "constant"
-        self._ref = Reference(q.copy(), np.zeros(self.n), np.zeros(self.n))
+        self._ref = Reference.unchecked(q.copy(), np.zeros(self.n), np.zeros(self.n))
 
     def sample(self, t: ArrayLike) -> Arrays3:
         N = _times(t).size
@@ -260,15 +270,17 @@ class _Polynomial(Trajectory):
     def __call__(self, t: float) -> Reference:
         # the simulator's hot path: one small matrix-vector product per quantity (~3 µs), not Horner
         s = t - self.t0
+        if not -MAX_MAGNITUDE <= s <= MAX_MAGNITUDE:  # also NaN
+            _times(t)
         if s < 0.0:
-            return Reference(self._start[0].copy(), np.zeros(self.n), np.zeros(self.n))
+            return Reference.unchecked(self._start[0].copy(), np.zeros(self.n), np.zeros(self.n))
         if s > self.duration:
-            return Reference(self._end[0].copy(), np.zeros(self.n), np.zeros(self.n))
+            return Reference.unchecked(self._end[0].copy(), np.zeros(self.n), np.zeros(self.n))
         powers = [1.0]
         for _ in range(self._deg):
             powers.append(powers[-1] * s)
         p = np.array(powers)
-        return Reference(self.coeffs.dot(p), self._d1_full.dot(p), self._d2_full.dot(p))
+        return Reference.unchecked(self.coeffs.dot(p), self._d1_full.dot(p), self._d2_full.dot(p))
 
 
 def _endpoints(q0: ArrayLike, qf: ArrayLike, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
@@ -299,7 +311,9 @@ def cubic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, robot=None
     """
     q0, qf, T = _endpoints(q0, qf, T)
     d = qf - q0
-    c = np.column_stack([q0, np.zeros_like(q0), 3.0 * d / T**2, -2.0 * d / T**3])
+    with np.errstate(all="ignore"):
+        c = np.column_stack([q0, np.zeros_like(q0), 3.0 * d / T**2, -2.0 * d / T**3])
+    _finite_or_raise("the cubic", [c, *_polynomial_bounds(c, T)], q0=q0, qf=qf, T=T)
     traj = _Polynomial(c, T, _finite(t0, "t0"), "cubic")
     traj.t_min = _check_speed("cubic", PEAK_SPEED_CUBIC * np.abs(d) / T, T, robot, v_max, q0=q0, qf=qf)
     return traj
@@ -327,10 +341,14 @@ def quintic_coefficients(q0: ArrayLike, qf: ArrayLike, T: float, *, v0: ArrayLik
     v0, vf = _vec(v0, "v0", n), _vec(vf, "vf", n)
     a0, af = _vec(a0, "a0", n), _vec(af, "af", n)
     # the three conditions at T on the unknowns a3, a4, a5
-    M = np.array([[T**3, T**4, T**5], [3 * T**2, 4 * T**3, 5 * T**4], [6 * T, 12 * T**2, 20 * T**3]])
-    rhs = np.vstack([qf - q0 - v0 * T - 0.5 * a0 * T**2, vf - v0 - a0 * T, af - a0])
-    high = np.linalg.solve(M, rhs)  # (3, n)
-    return np.column_stack([q0, v0, 0.5 * a0, high.T])
+    # in the normalised time s/T (a well-conditioned 3×3 system whatever T is), then scaled back
+    M = np.array([[1.0, 1.0, 1.0], [3.0, 4.0, 5.0], [6.0, 12.0, 20.0]])
+    with np.errstate(all="ignore"):
+        rhs = np.vstack([qf - q0 - v0 * T - 0.5 * a0 * T**2, (vf - v0 - a0 * T) * T, (af - a0) * T**2])
+        high = np.linalg.solve(M, rhs) / np.array([T**3, T**4, T**5])[:, None]  # (3, n)
+        c = np.column_stack([q0, v0, 0.5 * a0, high.T])
+    _finite_or_raise("the quintic", [c, *_polynomial_bounds(c, T)], q0=q0, qf=qf, T=T, v0=v0, vf=vf, a0=a0, af=af)
+    return c
 
 
 def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: ArrayLike = 0.0, vf: ArrayLike = 0.0,
@@ -359,7 +377,7 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
         Velocity limits to check instead of the robot's.
     """
     c = quintic_coefficients(q0, qf, T, v0=v0, vf=vf, a0=a0, af=af)
-    T = float(T)
+    T = _positive(T, "T")
     traj = _Polynomial(c, T, _finite(t0, "t0"), "quintic")
     # peak speed, sampled (2001 points include the midpoint, where a rest-to-rest quintic peaks)
     s = np.linspace(0.0, T, 2001)
@@ -393,17 +411,19 @@ class _Trapezoidal(Trajectory):
 
     def __call__(self, t: float) -> Reference:
         s = t - self.t0
+        if not -MAX_MAGNITUDE <= s <= MAX_MAGNITUDE:  # also NaN
+            _times(t)
         T, tb, vc, ac = self.duration, self.tb, self.v_cruise, self.accel
         if s <= 0.0:
-            return Reference(self.q0.copy(), np.zeros(self.n), np.zeros(self.n))
+            return Reference.unchecked(self.q0.copy(), np.zeros(self.n), np.zeros(self.n))
         if s >= T:
-            return Reference(self.qf.copy(), np.zeros(self.n), np.zeros(self.n))
+            return Reference.unchecked(self.qf.copy(), np.zeros(self.n), np.zeros(self.n))
         if s < tb:
-            return Reference(self.q0 + (0.5 * s * s) * ac, s * ac, ac.copy())
+            return Reference.unchecked(self.q0 + (0.5 * s * s) * ac, s * ac, ac.copy())
         if s > T - tb:
             r = T - s
-            return Reference(self.qf - (0.5 * r * r) * ac, r * ac, -ac)
-        return Reference(self.q0 + (s - 0.5 * tb) * vc, vc.copy(), np.zeros(self.n))
+            return Reference.unchecked(self.qf - (0.5 * r * r) * ac, r * ac, -ac)
+        return Reference.unchecked(self.q0 + (s - 0.5 * tb) * vc, vc.copy(), np.zeros(self.n))
 
 
 def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 3.0, t0: float = 0.0, robot=None,
@@ -431,6 +451,9 @@ def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 
     blend = _finite(blend, "blend")
     if not 0.0 < blend <= 0.5:
         raise InputValueError(f"blend: the acceleration fraction must be in (0, 0.5], got {blend}")
+    with np.errstate(all="ignore"):
+        vc = (qf - q0) / (T - blend * T)
+        _finite_or_raise("the trapezoidal profile", [vc, vc / (blend * T), vc * T], q0=q0, qf=qf, T=T, blend=blend)
     traj = _Trapezoidal(q0, qf, T, blend * T, _finite(t0, "t0"))
     traj.t_min = _check_speed("trapezoidal", np.abs(traj.v_cruise), T, robot, v_max, q0=q0, qf=qf)
     return traj
@@ -450,9 +473,11 @@ class _Sinusoid(Trajectory):
         return (self.offset + self.A * s, self.A * self.omega * c, -self.A * self.omega**2 * s)
 
     def __call__(self, t: float) -> Reference:
+        if not -MAX_MAGNITUDE <= t <= MAX_MAGNITUDE:  # also NaN
+            _times(t)
         arg = self.omega * t + self.phase
         s = np.sin(arg)
-        return Reference(self.offset + self.A * s, self.A * self.omega * np.cos(arg), -self.A * self.omega**2 * s)
+        return Reference.unchecked(self.offset + self.A * s, self.A * self.omega * np.cos(arg), -self.A * self.omega**2 * s)
 
 
 def sinusoid(amplitude: ArrayLike, omega: ArrayLike, *, offset: ArrayLike = 0.0, phase: ArrayLike = 0.0,
@@ -470,13 +495,17 @@ def sinusoid(amplitude: ArrayLike, omega: ArrayLike, *, offset: ArrayLike = 0.0,
     n : int, optional
         Number of joints when every argument is a scalar (default: the longest argument).
     """
-    sizes = [np.asarray(x, dtype=float).size for x in (amplitude, omega, offset, phase)]
-    m = n if n is not None else max(sizes)
+    sizes = [_size(x, name) for x, name in ((amplitude, "amplitude"), (omega, "omega"), (offset, "offset"),
+                                             (phase, "phase"))]
+    m = as_int(n, "n", minimum=1) if n is not None else max(sizes)
     A = _vec(amplitude, "amplitude", m)
     w = _vec(omega, "omega", m)
     if np.any(w <= 0):
         raise InputValueError(f"omega: must be > 0, got {w.tolist()}")
-    return _Sinusoid(A, w, _vec(offset, "offset", m), _vec(phase, "phase", m))
+    off, ph = _vec(offset, "offset", m), _vec(phase, "phase", m)
+    _finite_or_raise("the sinusoid", [A * w * w, off + np.abs(A), w * MAX_MAGNITUDE + ph], amplitude=A, omega=w,
+                     offset=off)
+    return _Sinusoid(A, w, off, ph)
 
 
 class _SquareWave(Trajectory):
@@ -535,11 +564,15 @@ def square_wave_acceleration(amplitude: ArrayLike, period: float, *, q0: ArrayLi
         Number of joints when every argument is a scalar.
     """
     P = _positive(period, "period")
-    sizes = [np.asarray(x, dtype=float).size for x in (amplitude, q0)] + ([np.asarray(v0).size] if v0 is not None else [])
-    m = n if n is not None else max(sizes)
+    sizes = [_size(amplitude, "amplitude"), _size(q0, "q0")] + ([_size(v0, "v0")] if v0 is not None else [])
+    m = as_int(n, "n", minimum=1) if n is not None else max(sizes)
     A = _vec(amplitude, "amplitude", m)
     v = -A * P / 4.0 if v0 is None else _vec(v0, "v0", m)
-    return _SquareWave(A, P, _vec(q0, "q0", m), v, _finite(t0, "t0"))
+    q0v = _vec(q0, "q0", m)
+    with np.errstate(all="ignore"):
+        _finite_or_raise("the square wave", [v, v * P + A * P**2, np.abs(v0 if v0 is not None else v) + np.abs(A) * P,
+                                             q0v + np.abs(v) * P + np.abs(A) * P**2], amplitude=A, period=P, v0=v, q0=q0v)
+    return _SquareWave(A, P, q0v, v, _finite(t0, "t0"))
 
 
 def sample(traj: Callable[[float], Reference], t: ArrayLike) -> Arrays3:
@@ -571,7 +604,7 @@ class PoseTrajectory:
 
     def __call__(self, t: float) -> PoseReference:
         x, xd, xdd = self.sample(t)
-        return PoseReference(x[0], xd[0], xdd[0], None if self.force is None else self.force.copy())
+        return PoseReference.unchecked(x[0], xd[0], xdd[0], None if self.force is None else self.force.copy())
 
     @property
     def t_final(self) -> float:
@@ -583,13 +616,13 @@ class PoseTrajectory:
 
 def _pose_vector(x: ArrayLike, name: str, previous: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """A 3-vector, a 6-vector ``(p, ZYZ)`` or a 4×4 pose, as a position or a ``(p, ZYZ)`` vector."""
-    arr = np.asarray(x, dtype=float)
+    arr = as_real_array(x, name, "a position (3,), a pose vector (6,) or a 4×4 pose")
     if arr.shape == (4, 4):
-        from .kinematics import zyz_from_rotation
+        from .kinematics import _zyz_from_rotation
 
         if not np.all(np.isfinite(arr)):
             raise InputValueError(f"{name}: has non-finite entries")
-        phi = zyz_from_rotation(arr[:3, :3], previous=None if previous is None else previous[3:])
+        phi = _zyz_from_rotation(as_rotation(arr[:3, :3], f"{name}[:3, :3]"), None if previous is None else previous[3:])
         if previous is not None:  # the branch of the angles nearest the previous ones
             phi = previous[3:] + (phi - previous[3:] + math.pi) % (2 * math.pi) - math.pi
         return np.concatenate([arr[:3, 3], phi])
@@ -610,7 +643,7 @@ class _PoseConstant(PoseTrajectory):
         return np.tile(self.x, (N, 1)), z, z.copy()
 
     def __call__(self, t: float) -> PoseReference:
-        return PoseReference(self.x.copy(), self._zero.copy(), self._zero.copy(),
+        return PoseReference.unchecked(self.x.copy(), self._zero.copy(), self._zero.copy(),
                              None if self.force is None else self.force.copy())
 
 
@@ -628,7 +661,7 @@ def pose_setpoint(x: ArrayLike, *, force: ArrayLike | None = None) -> PoseTrajec
     xv = _pose_vector(x, "x")
     f = None
     if force is not None:
-        f = np.asarray(force, dtype=float)
+        f = as_real_array(force, "force", "a wrench (3,) or (6,)")
         if f.shape not in {(3,), (6,)}:
             raise DimensionError(f"force: expected shape (3,) or (6,), got {f.shape}")
         f = as_vector(f, f.size, "force")
@@ -679,6 +712,9 @@ def line(x0: ArrayLike, x1: ArrayLike, T: float, *, t0: float = 0.0, force: Arra
     if a.size != b.size:
         raise DimensionError(f"x0 and x1 differ in kind: shapes {a.shape} and {b.shape}")
     f = None if force is None else pose_setpoint(a, force=force).force
+    with np.errstate(all="ignore"):
+        d = np.abs(b - a)
+        _finite_or_raise("the line", [d, 10.0 * d / T, 10.0 * d / T**2], x0=a, x1=b, T=T)
     return _PoseLine(a, b, T, _finite(t0, "t0"), f)
 
 

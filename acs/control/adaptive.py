@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import DimensionError, InputValueError, as_vector
+from ..errors import DimensionError, InputValueError, as_finite_scalar, as_int, as_positive, as_vector, finite_result
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 from .joint import check_gain
@@ -123,17 +123,29 @@ class ArmRegressor:
 
     def rnea_regressor(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
         """Pinocchio's ``Y(q, v, a)``: ``Y π = B a + C(q, v) v + g`` (no friction columns)."""
-        Y = pin.computeJointTorqueRegressor(self.model, self.data, np.asarray(q, float),
-                                            np.asarray(v, float), np.asarray(a, float))
+        q, v, a = self.robot.check_q(q), self.robot.check_v(v), self.robot.check_v(a, "a")
+        return finite_result(self._regressor(q, v, a), "Y(q, v, a)", v=v, a=a)
+
+    def _regressor(self, q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
+        Y = pin.computeJointTorqueRegressor(self.model, self.data, q, v, a)
         return np.array(Y).reshape(self.n, -1)  # a 1-row Eigen matrix comes back 1-D
 
     def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
                  a_r: NDArray[np.float64]) -> NDArray[np.float64]:
         z = self._zero
-        W = self.rnea_regressor(q, z, a_r)
-        W = W + 0.25 * (self.rnea_regressor(q, v + v_r, z) - self.rnea_regressor(q, v - v_r, z))
+        if not (type(q) is np.ndarray and type(v) is np.ndarray and type(v_r) is np.ndarray  # noqa: E721
+                and type(a_r) is np.ndarray and q.dtype == v.dtype == v_r.dtype == a_r.dtype == np.float64
+                and v.shape == v_r.shape == a_r.shape == (self.n,) and q.shape == (self.robot.nq,)):
+            q, v = self.robot.check_q(q), self.robot.check_v(v)
+            v_r, a_r = self.robot.check_v(v_r, "v_r"), self.robot.check_v(a_r, "a_r")
+        W = self._regressor(q, z, a_r)
+        W = W + 0.25 * (self._regressor(q, v + v_r, z) - self._regressor(q, v - v_r, z))
         if self.friction:
             W = np.hstack([W, np.diag(v_r)])
+        if not np.isfinite(W).all():  # NaN or an overflow: name the inputs (cheap: one pass over W)
+            for val, name in ((q, "q"), (v, "v"), (v_r, "v_r"), (a_r, "a_r")):
+                as_vector(val, self.n, name)
+            finite_result(W, "the regressor W(q, v, v_r, a_r)", v=v, v_r=v_r, a_r=a_r)
         return W
 
 
@@ -178,6 +190,9 @@ class SlotineLi:
     def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         if not isinstance(ref, Reference):
             raise InputValueError(f"SlotineLi is a joint-space law: it needs a joint Reference, got {type(ref).__name__}")
+        if ref.q.shape != (self.n,) or ref.v.shape != (self.n,) or ref.a.shape != (self.n,):
+            raise DimensionError(f"Reference.q/v/a: SlotineLi on {self.n} joints needs ({self.n},) vectors, got "
+                                 f"{ref.q.shape}, {ref.v.shape}, {ref.a.shape}")
         if self._t_prev is not None:
             self.theta_hat = self.theta_hat + (t - self._t_prev) * self._update
         q, v = state.q, state.v
@@ -245,8 +260,9 @@ def excitation(regressor: Regressor, reference: Callable[[float], Reference], *,
     p = len(regressor.names)
     gamma = check_gain(gamma, p, "gamma")
     F = np.zeros(n) if friction is None else check_gain(friction, n, "friction")
-    if not (math.isfinite(period) and period > 0):
-        raise InputValueError(f"period: must be positive, got {period!r}")
+    period = as_positive(period, "period")
+    t0 = as_finite_scalar(t0, "t0")
+    samples = as_int(samples, "samples", minimum=1, maximum=10_000_000)
     ts = t0 + (np.arange(samples) + 0.5) * period / samples
     R = np.zeros((p, p))
     for t in ts:
@@ -254,6 +270,7 @@ def excitation(regressor: Regressor, reference: Callable[[float], Reference], *,
         W = regressor(np.asarray(r.q, float), np.asarray(r.v, float), np.asarray(r.v, float), np.asarray(r.a, float))
         R += W.T @ (W / (kd + F)[:, None])
     R /= samples
+    finite_result(R, "the information matrix R", t0=t0, period=period, kd=kd, gamma=gamma)
     g_half = np.sqrt(gamma)
     S = g_half[:, None] * R * g_half[None, :]
     w_R, V_R = np.linalg.eigh(R)

@@ -17,6 +17,34 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from ..errors import DimensionError, as_real_array, as_vector
+
+
+def _vectors(obj: object, label: str, names: tuple[str, ...], *, sizes: range | None = None) -> None:
+    """Check (and convert in place) the vector fields of a frozen record: real, finite, 1-D, one length."""
+    n = None
+    for name in names:
+        val = getattr(obj, name)
+        if val is None:
+            continue
+        arr = as_real_array(val, f"{label}.{name}", "a vector of numbers")
+        if arr.ndim != 1:
+            raise DimensionError(f"{label}.{name}: expected a vector, got shape {arr.shape}")
+        if n is None:
+            n = arr.size
+        if sizes is not None and arr.size not in sizes:
+            raise DimensionError(f"{label}.{name}: expected {sizes.start} to {sizes.stop - 1} entries, got {arr.size}")
+        if name != "force" and arr.size != n:
+            raise DimensionError(f"{label}.{name}: expected {n} entries like {label}.{names[0]}, got {arr.size}")
+        object.__setattr__(obj, name, as_vector(arr, arr.size, f"{label}.{name}"))
+
+
+def _unchecked(cls: type, **fields: object) -> object:
+    obj = object.__new__(cls)
+    for k, v in fields.items():
+        object.__setattr__(obj, k, v)
+    return obj
+
 
 @dataclass(frozen=True)
 class State:
@@ -39,6 +67,14 @@ class Reference:
     v: NDArray[np.float64]
     a: NDArray[np.float64]
 
+    def __post_init__(self) -> None:
+        _vectors(self, "Reference", ("q", "v", "a"))
+
+    @classmethod
+    def unchecked(cls, q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64]) -> "Reference":
+        """Build without the checks, for generators whose output is finite by construction (the hot path)."""
+        return _unchecked(cls, q=q, v=v, a=a)  # type: ignore[return-value]
+
 
 @dataclass(frozen=True)
 class PoseReference:
@@ -49,6 +85,15 @@ class PoseReference:
     xd: NDArray[np.float64]
     xdd: NDArray[np.float64]
     force: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        _vectors(self, "PoseReference", ("x", "xd", "xdd", "force"), sizes=range(1, 7))
+
+    @classmethod
+    def unchecked(cls, x: NDArray[np.float64], xd: NDArray[np.float64], xdd: NDArray[np.float64],
+                  force: NDArray[np.float64] | None = None) -> "PoseReference":
+        """Build without the checks, for generators whose output is finite by construction (the hot path)."""
+        return _unchecked(cls, x=x, xd=xd, xdd=xdd, force=force)  # type: ignore[return-value]
 
 
 @runtime_checkable

@@ -30,10 +30,12 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputValueError, as_vector
+from ..errors import (DimensionError, InputValueError, SingularityError, as_int, as_real_array, as_vector, short_repr,
+                      finite_result)
 from ..robot import Robot
 from .base import PoseReference, State
-from .task import (OperationalSpaceInverseDynamics, OperationalSpacePD, TaskState, gain_matrix, pose_error,
+from .joint import check_gain
+from .task import (OperationalSpaceInverseDynamics, OperationalSpacePD, TaskState, _pose_error, gain_matrix,
                    reference_rows, task_rows)
 
 
@@ -55,12 +57,26 @@ def compliance_equilibrium(kp: ArrayLike, ke: ArrayLike, x_d: ArrayLike, x_r: Ar
     normal n, ``K_e = k_e n nᵀ`` (its entries along the free directions are zero, and there
     ``x = x_d``). Valid while in contact.
     """
-    x_d = np.asarray(x_d, dtype=float).reshape(-1)
+    x_d = as_real_array(x_d, "x_d", "a position or a pose vector").reshape(-1)
+    if not 1 <= x_d.size <= 6:
+        raise DimensionError(f"x_d: expected 1 to 6 task entries, got {x_d.size}")
     m = x_d.size
+    x_d = as_vector(x_d, m, "x_d")
     Kp = gain_matrix(kp, m, "kp")
     Ke = gain_matrix(ke, m, "ke")
     x_r = as_vector(x_r, m, "x_r")
-    return np.linalg.solve(Kp + Ke, Kp @ x_d + Ke @ x_r)
+    try:
+        return finite_result(np.linalg.solve(Kp + Ke, Kp @ x_d + Ke @ x_r), "the equilibrium", kp=Kp, ke=Ke)
+    except np.linalg.LinAlgError:
+        raise SingularityError("kp, ke: K_P + K_e is singular: no unique equilibrium") from None
+
+
+def _wrench6(h: ArrayLike, name: str) -> NDArray[np.float64]:
+    """A desired wrench of 6 entries ``[f; m]``, or a force of 3 (zero moment)."""
+    arr = as_real_array(h, name, "a wrench (6,) or a force (3,)").reshape(-1)
+    if arr.size == 3:
+        arr = np.concatenate([arr, np.zeros(3)])
+    return as_vector(arr, 6, name)
 
 
 class ComplianceControl(OperationalSpacePD):
@@ -149,16 +165,17 @@ class ParallelForcePosition(ImpedanceControl):
                  joint_damping: ArrayLike | None = None, name: str = "parallel force/position control") -> None:
         super().__init__(robot, md, kd, kp, task=task, frame=frame, armature=armature,
                          joint_damping=joint_damping, use_wrench=True, name=name)
-        fr = tuple(r for r in self.rows if r < 3) if force_rows is None else tuple(int(r) for r in force_rows)
+        if force_rows is not None and (isinstance(force_rows, (str, bytes)) or not isinstance(force_rows, (Sequence, np.ndarray))):
+            raise InputValueError(f"force_rows: expected a sequence of task rows, got {short_repr(force_rows)}")
+        fr = (tuple(r for r in self.rows if r < 3) if force_rows is None
+              else tuple(as_int(r, "force_rows", minimum=0, maximum=5) for r in force_rows))
         if not fr or any(r not in self.rows or r >= 3 for r in fr):
             raise InputValueError(f"force_rows: must be position rows of the task {list(self.rows)}, got {list(fr)}")
         self.force_rows = fr
         self._idx = [self.rows.index(r) for r in fr]
         k = len(fr)
-        self.kf = np.broadcast_to(np.asarray(kf, dtype=float), (k,)).copy()
-        self.ki = np.broadcast_to(np.asarray(ki, dtype=float), (k,)).copy()
-        if np.any(~np.isfinite(self.kf)) or np.any(~np.isfinite(self.ki)) or np.any(self.kf < 0) or np.any(self.ki < 0):
-            raise InputValueError(f"kf, ki: force gains must be finite and ≥ 0, got {self.kf.tolist()}, {self.ki.tolist()}")
+        self.kf = check_gain(kf, k, "kf")
+        self.ki = check_gain(ki, k, "ki")
         self.reset()
 
     def reset(self) -> None:
@@ -168,7 +185,7 @@ class ParallelForcePosition(ImpedanceControl):
         self.x_F = np.zeros(self.m)
 
     def force_error(self, state: State, ref: PoseReference) -> NDArray[np.float64]:
-        h_d = np.zeros(6) if ref.force is None else as_vector(ref.force, 6, "PoseReference.force")
+        h_d = np.zeros(6) if ref.force is None else _wrench6(ref.force, "PoseReference.force")
         h = as_vector(state.wrench, 6, "state.wrench")
         return (h_d - h)[list(self.force_rows)]
 
@@ -183,7 +200,7 @@ class ParallelForcePosition(ImpedanceControl):
 
     def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
         x_d, xd_d, xdd_d = self.position_reference(ts, ref)
-        e = pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        e = _pose_error(x_d, ts.x[list(self.rows)], self.rows)
         self.last_error = e
         return xdd_d + self.md_inv @ (self.kd_task @ (xd_d - ts.xdot) + self.kp_task @ (e + self.x_F))
 

@@ -34,7 +34,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import DimensionError, InputValueError
+from ..errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_bool, as_finite_scalar, as_int, as_positive,
+                      as_real_array, as_vector, finite_result)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 
@@ -58,10 +59,8 @@ def check_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -
     InputValueError
         A negative (or, with ``positive``, zero) or non-finite entry.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputValueError(f"{name}: expected a number or {n} numbers, got {value!r}") from exc
+    n = as_int(n, "n", minimum=0)
+    arr = as_real_array(value, name, f"a number or {n} numbers")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
     elif arr.ndim == 2:
@@ -72,32 +71,39 @@ def check_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -
         arr = np.diag(arr).copy()
     elif arr.shape != (n,):
         raise DimensionError(f"{name}: expected a scalar or shape ({n},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputValueError(f"{name}: gains must be finite, got {arr.tolist()}")
+    if not np.all(np.isfinite(arr)) or (arr.size and float(np.max(np.abs(arr))) > MAX_MAGNITUDE):
+        raise InputValueError(f"{name}: gains must be finite and at most {MAX_MAGNITUDE:g}, got {arr.tolist()}")
     if np.any(arr < 0) or (positive and np.any(arr <= 0)):
         kind = "positive" if positive else "non-negative"
         raise InputValueError(f"{name}: gains must be {kind}, got {arr.tolist()}")
     return arr
 
 
+#: largest model scale factor (s_B, s_C, s_g, mass scale) accepted
+MAX_SCALE = 1e6
+
+
 def _check_scale(value: float, name: str) -> float:
-    if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value >= 0):
-        raise InputValueError(f"{name}: must be a finite non-negative number, got {value!r}")
-    return float(value)
+    return as_positive(value, name, allow_zero=True, max_abs=MAX_SCALE)
 
 
 def _joint_ref(ref: Reference | PoseReference, n: int, law: str) -> Reference:
+    """The joint reference of a law, its shape checked against the arm (a Reference checks its own values)."""
     if not isinstance(ref, Reference):
         raise InputValueError(f"{law} is a joint-space law: it needs a joint Reference, got {type(ref).__name__}")
+    if ref.q.shape != (n,) or ref.v.shape != (n,) or ref.a.shape != (n,):
+        raise DimensionError(f"Reference.q/v/a: {law} on {n} joints needs ({n},) vectors, got "
+                             f"{ref.q.shape}, {ref.v.shape}, {ref.a.shape}")
     return ref
 
 
 def critically_damped_gains(wn: float | ArrayLike, zeta: float = 1.0) -> tuple[Any, Any]:
     """``(Kp, Kd) = (ωn², 2 ζ ωn)`` for the double integrator ``ë + Kd ė + Kp e = 0``."""
-    wn_arr = np.asarray(wn, dtype=float)
-    if not np.all(np.isfinite(wn_arr)) or np.any(wn_arr <= 0):
-        raise InputValueError(f"wn: must be positive and finite, got {wn!r}")
-    if not (math.isfinite(zeta) and zeta >= 0):
+    wn_arr = as_real_array(wn, "wn", "a number or a vector")
+    if not np.all(np.isfinite(wn_arr)) or np.any(wn_arr <= 0) or np.any(wn_arr > MAX_MAGNITUDE):
+        raise InputValueError(f"wn: must be positive, finite and at most {MAX_MAGNITUDE:g}, got {wn!r}")
+    zeta = as_finite_scalar(zeta, "zeta")
+    if zeta < 0:
         raise InputValueError(f"zeta: must be non-negative and finite, got {zeta!r}")
     return wn_arr**2, 2.0 * zeta * wn_arr
 
@@ -412,10 +418,10 @@ class NoisyReference:
             self._ref = reference
         else:
             raise InputValueError(f"reference: expected a Reference or a callable, got {type(reference).__name__}")
+        n = as_int(n, "n", minimum=1)
         self.sigma = check_gain(sigma, n, "sigma")
-        if not (math.isfinite(period) and period > 0):
-            raise InputValueError(f"period: must be positive, got {period!r}")
-        self.period, self.seed, self.n = float(period), int(seed), n
+        self.period = as_positive(period, "period")
+        self.seed, self.n = as_int(seed, "seed", minimum=0), n
 
     def noise(self, t: float) -> NDArray[np.float64]:
         k = int(math.floor(t / self.period + 1e-9))
@@ -423,7 +429,7 @@ class NoisyReference:
 
     def __call__(self, t: float) -> Reference:
         r = self._ref(t)
-        return Reference(np.asarray(r.q, dtype=float) + self.noise(t), r.v, r.a)
+        return Reference.unchecked(r.q + self.noise(t), r.v, r.a)
 
 
 def perturbed_robot(robot: Robot, *, mass_scale: float | ArrayLike = 1.0, gravity_scale: float = 1.0,
@@ -454,7 +460,7 @@ def perturbed_robot(robot: Robot, *, mass_scale: float | ArrayLike = 1.0, gravit
 
 
 def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.float64]], e0: ArrayLike, *,
-                       tol: float = 1e-13, max_iter: int = 100) -> NDArray[np.float64]:
+                       tol: float = 1e-13, max_iter: int = 100, what: str = "steady state") -> NDArray[np.float64]:
     """Damped Newton's method on ``residual(e) = 0`` (central-difference Jacobian, backtracking on ‖r‖).
 
     Raises
@@ -462,8 +468,11 @@ def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.floa
     InputValueError
         No convergence (e.g. gains too low to hold the arm: no equilibrium reachable from ``e0``).
     """
-    e = np.array(e0, dtype=float)
+    e = as_real_array(e0, "e0", "a vector").reshape(-1).copy()
+    e = as_vector(e, e.size, "e0")
     n = e.size
+    tol = as_positive(tol, "tol")
+    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
     r = residual(e)
     for _ in range(max_iter):
         if np.max(np.abs(r)) < tol * max(1.0, float(np.max(np.abs(e)))):
@@ -490,7 +499,7 @@ def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.floa
             break
     if np.max(np.abs(r)) < 1e-9:
         return e
-    raise InputValueError(f"steady state: Newton did not converge (residual {np.max(np.abs(r)):.3g}); "
+    raise InputValueError(f"{what}: Newton did not converge (residual {np.max(np.abs(r)):.3g}); "
                           "the gains may be too low to hold the arm near the target")
 
 
@@ -504,12 +513,14 @@ def pd_steady_state_error(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, residu
     robot = plant_robot or robot
     kp = check_gain(kp, robot.nv, "kp", positive=True)
     q_d = robot.check_q(q_d, "q_d")
+    residual_gravity = as_finite_scalar(residual_gravity, "residual_gravity", max_abs=MAX_SCALE)
     data = robot.new_data()
 
     def residual(e: NDArray[np.float64]) -> NDArray[np.float64]:
         return kp * e - residual_gravity * np.array(pin.computeGeneralizedGravity(robot.model, data, q_d - e))
 
-    return solve_steady_state(residual, np.zeros(robot.nv))
+    return solve_steady_state(residual, np.zeros(robot.nv),
+                              what=f"PD steady state (kp, q_d, residual_gravity = {residual_gravity:g})")
 
 
 def inverse_dynamics_gravity_offset(robot: Robot, kp: ArrayLike, q_d: ArrayLike, *, gravity_scale: float = 0.95,
@@ -538,9 +549,11 @@ def inverse_dynamics_gravity_offset(robot: Robot, kp: ArrayLike, q_d: ArrayLike,
         M = np.triu(M) + np.triu(M, 1).T + np.diag(arm)
         return rho * np.linalg.solve(M, pin.computeGeneralizedGravity(robot.model, data, q))
 
-    if not exact:
+    if not as_bool(exact, "exact"):
         return offset_rhs(q_d) / kp
-    return solve_steady_state(lambda e: kp * e - offset_rhs(q_d - e), np.zeros(n))
+    return solve_steady_state(lambda e: kp * e - offset_rhs(q_d - e), np.zeros(n),
+                              what=f"inverse-dynamics offset (kp, q_d, gravity_scale = {1 - rho * s_B:g}, "
+                                   f"mass_matrix_scale = {s_B:g})")
 
 
 def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLike, kd: ArrayLike) -> NDArray[np.float64]:
@@ -548,10 +561,22 @@ def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLik
 
     Handles under-, critically and over-damped joints (critical when ``|Kd² − 4 Kp| ≤ 1e-12 Kd²``).
     """
-    t = np.asarray(t, dtype=float)[:, None]
-    e0, de0 = np.atleast_1d(np.asarray(e0, float)), np.atleast_1d(np.asarray(de0, float))
-    kp, kd = np.broadcast_to(np.asarray(kp, float), e0.shape), np.broadcast_to(np.asarray(kd, float), e0.shape)
+    t = np.atleast_1d(as_real_array(t, "t", "a time or a 1-D array of times [s]"))
+    if t.ndim != 1 or not np.all(np.isfinite(t)) or np.any(np.abs(t) > MAX_MAGNITUDE):
+        raise InputValueError(f"t: expected finite times (a scalar or a 1-D array), got shape {t.shape}")
+    t = t[:, None]
+    e0 = np.atleast_1d(as_real_array(e0, "e0", "a number or a vector"))
+    e0 = as_vector(e0.reshape(-1), e0.size, "e0")
+    de0 = as_vector(np.broadcast_to(as_real_array(de0, "de0", "a number or a vector"), e0.shape)
+                    if np.ndim(de0) == 0 else de0, e0.size, "de0")
+    kp, kd = check_gain(kp, e0.size, "kp"), check_gain(kd, e0.size, "kd")
     out = np.empty((t.shape[0], e0.size))
+    with np.errstate(all="ignore"):
+        _second_order_columns(out, t, e0, de0, kp, kd)
+    return finite_result(out, "e(t)", t=t, e0=e0, de0=de0, kp=kp, kd=kd)
+
+
+def _second_order_columns(out, t, e0, de0, kp, kd) -> None:
     for i in range(e0.size):
         a, b = kd[i] / 2.0, kp[i]
         disc = a * a - b
@@ -567,4 +592,3 @@ def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLik
         else:
             w = math.sqrt(-disc)
             out[:, i] = np.exp(-a * tt) * (e0[i] * np.cos(w * tt) + (de0[i] + a * e0[i]) / w * np.sin(w * tt))
-    return out

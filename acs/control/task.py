@@ -38,7 +38,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
-from ..errors import DimensionError, InputValueError, SingularityError, UnreachableError, as_matrix, as_vector, unknown_name
+from ..errors import (DimensionError, InputValueError, SingularityError, UnreachableError, as_int, as_matrix,
+                      as_positive, as_real_array, as_vector, finite_result, short_repr, unknown_name)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 
@@ -74,10 +75,9 @@ def task_rows(robot: Robot, task: str | Sequence[int] | None = None) -> tuple[in
             raise unknown_name("task", task, TASKS)
         rows = TASKS[task]
     else:
-        try:
-            rows = tuple(int(r) for r in task)
-        except (TypeError, ValueError):
-            raise InputValueError(f"task: expected a name or row indices 0..5, got {task!r}") from None
+        if isinstance(task, bytes) or not isinstance(task, (Sequence, np.ndarray)) or np.iscomplexobj(task):
+            raise InputValueError(f"task: expected a name or row indices 0..5, got {short_repr(task)}")
+        rows = tuple(as_int(r, "task", minimum=0, maximum=5) for r in task)
         if not rows or len(set(rows)) != len(rows) or any(r < 0 or r > 5 for r in rows):
             raise InputValueError(f"task: rows must be distinct indices in 0..5, got {list(rows)}")
     if len(rows) > robot.nv:
@@ -92,25 +92,57 @@ def task_rows(robot: Robot, task: str | Sequence[int] | None = None) -> tuple[in
 
 def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
     """Angles wrapped to (−π, π]."""
-    a = np.asarray(a, dtype=float)
+    a = as_real_array(a, "a", "angles")
+    if not np.all(np.isfinite(a)):
+        raise InputValueError("a: angles must be finite")
     return np.pi - np.mod(np.pi - a, 2 * np.pi)
 
 
 def pose_error(x_d: ArrayLike, x: ArrayLike, rows: Sequence[int] = TASKS["pose"]) -> NDArray[np.float64]:
-    """``x̃ = x_d − x`` for the task rows; the Euler-angle entries (rows 3..5) are wrapped to (−π, π]."""
-    rows = tuple(rows)
-    x_d = np.asarray(x_d, dtype=float)
-    x = np.asarray(x, dtype=float)
+    """``x̃ = x_d − x`` for the task rows; the Euler-angle entries (rows 3..5) are wrapped to (−π, π].
+
+    ``x_d`` and ``x`` have the task's entries on their last axis (``(m,)`` or ``(N, m)``, broadcast).
+    """
+    rows = _rows(rows)
+    m = len(rows)
+    arrs = []
+    for val, name in ((x_d, "x_d"), (x, "x")):
+        arr = as_real_array(val, name, "a pose vector or an array of them")
+        if arr.ndim == 0 or arr.shape[-1] != m:
+            raise DimensionError(f"{name}: expected {m} entries on the last axis (the task rows), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise InputValueError(f"{name}: has non-finite entries")
+        arrs.append(arr)
+    return _pose_error(arrs[0], arrs[1], rows)
+
+
+def _pose_error(x_d: NDArray[np.float64], x: NDArray[np.float64], rows: Sequence[int]) -> NDArray[np.float64]:
+    """:func:`pose_error` without the argument checks (controllers' hot path)."""
     e = x_d - x
     ang = np.array([r >= 3 for r in rows])
     if ang.any():
         e = e.copy()
-        e[..., ang] = wrap_angle(e[..., ang])
+        e[..., ang] = _wrap(e[..., ang])
     return e
+
+
+def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.pi - np.mod(np.pi - a, 2 * np.pi)
+
+
+def _rows(rows: Sequence[int]) -> tuple[int, ...]:
+    """Task rows given directly: distinct whole numbers in 0..5."""
+    if isinstance(rows, (str, bytes)) or not isinstance(rows, (Sequence, np.ndarray)) or np.iscomplexobj(rows):
+        raise InputValueError(f"rows: expected row indices 0..5, got {short_repr(rows)}")
+    out = tuple(as_int(r, "rows", minimum=0, maximum=5) for r in rows)
+    if not out or len(set(out)) != len(out):
+        raise InputValueError(f"rows: expected distinct row indices in 0..5, got {list(out)}")
+    return out
 
 
 def gain_matrix(k: ArrayLike, m: int, name: str) -> NDArray[np.float64]:
     """A gain as an (m, m) matrix (scalar → k I, vector → diag), symmetric part positive semidefinite."""
+    m = as_int(m, "m", minimum=0, maximum=6)
     K = as_matrix(k, (m, m), name)
     sym = 0.5 * (K + K.T)
     lo = float(np.min(np.linalg.eigvalsh(sym))) if m else 0.0
@@ -127,7 +159,7 @@ def reference_rows(ref: PoseReference, rows: Sequence[int]) -> tuple[NDArray, ND
     rows = tuple(rows)
     out = []
     for name in ("x", "xd", "xdd"):
-        arr = np.asarray(getattr(ref, name), dtype=float).reshape(-1)
+        arr = getattr(ref, name)
         if arr.size == 6:
             arr = arr[list(rows)]
         elif arr.size != len(rows):
@@ -178,7 +210,7 @@ class TaskKinematics:
         self.robot = robot
         self.rows = tuple(rows)
         self.frame = frame
-        self.zyz_damping = float(zyz_damping)
+        self.zyz_damping = as_positive(zyz_damping, "zyz_damping")
         self.owner = owner
         self._data = robot.new_data()
         self._orient = any(r >= 3 for r in self.rows)
@@ -200,9 +232,9 @@ class TaskKinematics:
         T = kin.fk(robot, q, self.frame, data=data)
         J = kin.jacobian(robot, q, self.frame, data=data)
         acc = kin.jdot_v(robot, q, v, self.frame, data=data)
-        phi = kin.zyz_from_rotation(T[:3, :3], previous=self._prev)
+        phi = kin._zyz_from_rotation(T[:3, :3], self._prev)
         if self._prev is not None:  # continuous branch of φ and ψ
-            phi = self._prev + wrap_angle(phi - self._prev)
+            phi = self._prev + _wrap(phi - self._prev)
         self._prev = phi
         JA = J.copy()
         jdA = acc.copy()
@@ -228,8 +260,21 @@ def solve_task(J_A: NDArray[np.float64], rhs: NDArray[np.float64], *, damping: f
     The damping is ``λ = damping · σ_max`` and is used only when ``σ_min < RANK_TOL σ_max`` (or
     J_A has more rows than columns); ``warn(key, message)`` is told once per cause.
     """
+    J_A = _jacobian_arg(J_A)
+    rhs = as_vector(rhs, J_A.shape[0], "rhs")
+    damping = as_positive(damping, "damping")
+    return finite_result(_solve_task(J_A, rhs, damping=damping, warn=warn), "J_A⁻¹ rhs", J_A=J_A, rhs=rhs)
+
+
+def _solve_task(J_A: NDArray[np.float64], rhs: NDArray[np.float64], *, damping: float = 1e-2,
+                warn: Callable[[str, str], None] | None = None) -> NDArray[np.float64]:
+    """``J_A⁻¹ rhs`` (square), ``J_A⁺ rhs`` (redundant); damped least squares when rank-deficient.
+
+    The damping is ``λ = damping · σ_max`` and is used only when ``σ_min < RANK_TOL σ_max`` (or
+    J_A has more rows than columns); ``warn(key, message)`` is told once per cause.
+    """
     m, n = J_A.shape
-    s = np.linalg.svd(J_A, compute_uv=False)
+    s = np.linalg.svd(J_A, compute_uv=False)  # J_A from TaskKinematics: finite (checked in the public wrapper)
     smax = float(s[0]) if s.size else 0.0
     smin = float(s[min(m, n) - 1]) if s.size else 0.0
     if smax == 0.0:
@@ -301,7 +346,7 @@ class OperationalSpacePD(_TaskController):
         self.gravity_compensation = bool(gravity_compensation)
 
     def task_force(self, ts: TaskState, x_d: NDArray, xd_d: NDArray) -> NDArray[np.float64]:
-        e = pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        e = _pose_error(x_d, ts.x[list(self.rows)], self.rows)
         self.last_error = e
         return self.kp @ e + self.kd @ (xd_d - ts.xdot)
 
@@ -346,19 +391,17 @@ class OperationalSpaceInverseDynamics(_TaskController):
         self.joint_damping = np.zeros(n) if joint_damping is None else as_vector(joint_damping, n, "joint_damping")
         if np.any(self.armature < 0) or np.any(self.joint_damping < 0):
             raise InputValueError("armature and joint_damping must be ≥ 0")
-        if null_damping < 0:
-            raise InputValueError(f"null_damping: must be ≥ 0, got {null_damping:g}")
-        self.null_damping = float(null_damping)
+        self.null_damping = as_positive(null_damping, "null_damping", allow_zero=True)
 
     def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
         """The commanded task acceleration ``a_x = ẍ_d + K_D (ẋ_d − ẋ) + K_P x̃``."""
         x_d, xd_d, xdd_d = reference_rows(ref, self.rows)
-        e = pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        e = _pose_error(x_d, ts.x[list(self.rows)], self.rows)
         self.last_error = e
         return xdd_d + self.kd @ (xd_d - ts.xdot) + self.kp @ e
 
     def joint_acceleration(self, ts: TaskState, a_x: NDArray, v: NDArray) -> NDArray[np.float64]:
-        y = solve_task(ts.J_A, a_x - ts.jdot_v, warn=self._warn)
+        y = _solve_task(ts.J_A, a_x - ts.jdot_v, warn=self._warn)
         if self.m < self.robot.nv and self.null_damping > 0:
             N = np.eye(self.robot.nv) - solve_task_matrix(ts.J_A) @ ts.J_A
             y = y - self.null_damping * (N @ v)
@@ -379,8 +422,17 @@ class OperationalSpaceInverseDynamics(_TaskController):
 
 def solve_task_matrix(J_A: NDArray[np.float64]) -> NDArray[np.float64]:
     """``J_A⁺`` (n, m), the right pseudo-inverse (damped when rank-deficient), without warnings."""
+    J_A = _jacobian_arg(J_A)
     m = J_A.shape[0]
-    return np.column_stack([solve_task(J_A, e) for e in np.eye(m)])
+    return np.column_stack([_solve_task(J_A, e) for e in np.eye(m)])
+
+
+def _jacobian_arg(J_A: ArrayLike) -> NDArray[np.float64]:
+    """A task Jacobian argument: a finite real (m, n) matrix, 1 ≤ m ≤ 6, entries bounded."""
+    J = as_real_array(J_A, "J_A", "an (m, n) matrix")
+    if J.ndim != 2 or not 1 <= J.shape[0] <= 6 or J.shape[1] < 1:
+        raise DimensionError(f"J_A: expected an (m, n) matrix with 1 ≤ m ≤ 6, got shape {J.shape}")
+    return as_matrix(J, J.shape, "J_A")
 
 
 class NonlinearDecoupling(OperationalSpaceInverseDynamics):
@@ -412,7 +464,7 @@ def task_inverse_dynamics_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: 
     :mod:`acs.dynamics`. Raises :class:`SingularityError` if J_A (task rows) is not square and
     invertible.
     """
-    rows = tuple(task_rows(robot, None) if rows is None else rows)
+    rows = task_rows(robot, None) if rows is None else _rows(rows)
     q, v = robot.check_q(q), robot.check_v(v)
     a_x = as_vector(a_x, len(rows), "a_x")
     JA = kin.analytical_jacobian(robot, q, frame)[list(rows)]
@@ -423,16 +475,17 @@ def task_inverse_dynamics_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: 
         raise SingularityError(f"J_A is singular at q = {np.round(q, 6).tolist()} (cond {np.linalg.cond(JA):.1e})")
     y = np.linalg.solve(JA, a_x - jdv)
     data = robot.new_data()
-    return dyn.mass_matrix(robot, q, data=data) @ y + dyn.nonlinear_effects(robot, q, v, data=data)
+    return finite_result(dyn.mass_matrix(robot, q, data=data) @ y + dyn.nonlinear_effects(robot, q, v, data=data),
+                         "the torque", a_x=a_x, v=v)
 
 
 def decoupling_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: ArrayLike, *,
                       rows: Sequence[int] | None = None, frame: str | int | None = None) -> NDArray[np.float64]:
     """``τ = J_Aᵀ (Λ a_x + μ + η)`` with Λ, μ, η of :func:`acs.dynamics.operational_space` (seed 002 eq. (8))."""
-    rows = tuple(task_rows(robot, None) if rows is None else rows)
+    rows = task_rows(robot, None) if rows is None else _rows(rows)
     a_x = as_vector(a_x, len(rows), "a_x")
     os_ = dyn.operational_space(robot, q, v, kind="analytical", rows=list(rows), frame=frame)
-    return os_.J.T @ (os_.Lambda @ a_x + os_.mu + os_.eta)
+    return finite_result(os_.J.T @ (os_.Lambda @ a_x + os_.mu + os_.eta), "the torque", a_x=a_x, v=v)
 
 
 # ------------------------------------------------------------------------------ predictions
@@ -455,14 +508,15 @@ def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, 
 
     rows = task_rows(robot, task)
     Kp = gain_matrix(kp, len(rows), "kp")
-    x_d = as_vector(x_d, 6, "x_d")[list(rows)] if np.size(x_d) == 6 else as_vector(x_d, len(rows), "x_d")
+    x_d = _task_target(x_d, rows)
+    tol = as_positive(tol, "tol")
     tk = TaskKinematics(robot, rows, frame, owner="pd_equilibrium_without_gravity")
     data = robot.new_data()
     zero = np.zeros(robot.nv)
 
     def residual(q: NDArray) -> NDArray:
         ts = tk(q, zero)
-        e = pose_error(x_d, ts.x[list(rows)], rows)
+        e = _pose_error(x_d, ts.x[list(rows)], rows)
         return ts.J_A.T @ (Kp @ e) - dyn.gravity(robot, q, data=data)
 
     q0 = robot.check_q(q0, "q0")
@@ -474,6 +528,14 @@ def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, 
     return np.array(sol.x)
 
 
+def _task_target(x_d: ArrayLike, rows: Sequence[int]) -> NDArray[np.float64]:
+    """The task rows of a target given with 6 entries or with the task's."""
+    arr = as_real_array(x_d, "x_d", "a pose vector").reshape(-1)
+    if arr.size == 6 and len(rows) != 6:
+        return as_vector(arr, 6, "x_d")[list(rows)]
+    return as_vector(arr, len(rows), "x_d")
+
+
 def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence[int] | None = None,
             frame: str | int | None = None, tol: float = 1e-10, max_iter: int = 200) -> NDArray[np.float64]:
     """A configuration with ``x(q)`` = ``x_d`` on the task rows, by damped Gauss–Newton from ``q0``.
@@ -482,15 +544,16 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
     the closest distance reached when it is not.
     """
     rows = task_rows(robot, task)
-    x_d = np.asarray(x_d, dtype=float).reshape(-1)
-    x_d = x_d[list(rows)] if x_d.size == 6 else as_vector(x_d, len(rows), "x_d")
+    x_d = _task_target(x_d, rows)
+    tol = as_positive(tol, "tol")
+    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
     tk = TaskKinematics(robot, rows, frame, owner="task_ik")
     zero = np.zeros(robot.nv)
     q = robot.check_q(q0, "q0").copy()
     best = (math.inf, q.copy())
     for _ in range(max_iter):
         ts = tk(q, zero)
-        e = pose_error(x_d, ts.x[list(rows)], rows)
+        e = _pose_error(x_d, ts.x[list(rows)], rows)
         ne = float(np.linalg.norm(e))
         if ne < best[0]:
             best = (ne, q.copy())
@@ -545,10 +608,9 @@ class JointPathPoseReference:
 
 def setpoint(x_d: ArrayLike, force: ArrayLike | None = None) -> PoseReference:
     """A constant :class:`PoseReference` (zero rate and acceleration)."""
-    x = np.asarray(x_d, dtype=float).reshape(-1)
+    x = as_real_array(x_d, "x_d", "a position or a pose vector").reshape(-1)
     if x.size not in (3, 6):
         raise DimensionError(f"x_d: expected 3 (position) or 6 (pose) entries, got {x.size}")
-    if not np.all(np.isfinite(x)):
-        raise InputValueError(f"x_d: not finite ({x.tolist()})")
+    x = as_vector(x, x.size, "x_d")
     f = None if force is None else as_vector(force, 6, "force")
     return PoseReference(x, np.zeros(x.size), np.zeros(x.size), f)

@@ -1,0 +1,548 @@
+"""Fuzz the public API (issue 9 §12): every public function and constructor, fed bad arguments.
+
+For each target one argument at a time (or none) is replaced by a hostile value — NaN, ±inf,
+1e308, complex numbers (also with a zero imaginary part), wrong shapes, empty arrays, strings,
+None, booleans, floats where a whole number is due, huge integers, objects — and the call must
+either
+
+* raise an :class:`~acs.errors.AcsError` subclass whose message names the argument, or
+* return a result with no NaN or infinity anywhere (arrays, floats, dataclass fields; a
+  simulation :class:`~acs.sim.Result` that is not ``ok`` has declared its failure).
+
+Any other exception (TypeError, IndexError, LinAlgError, a RuntimeWarning turned into an error,
+Boost.Python's ArgumentError, …) fails the test. Object arguments (the robot, a plant, a
+controller, a regressor) are not fuzzed: duck typing is by design.
+
+Hypothesis runs derandomized (a fixed seed, no example database) with ``ACS_FUZZ_EXAMPLES``
+examples per target (default 6: about 700 calls, well under a minute); e.g.
+``ACS_FUZZ_EXAMPLES=40 pytest tests/test_fuzz.py -s`` runs longer and prints the tally
+(calls / acs errors / non-acs exceptions / silent NaN). ``ACS_FUZZ_COLLECT=1`` records every
+failure instead of stopping at the first (for a probe re-run), and ``ACS_FUZZ_REPORT=path``
+writes the tally as JSON.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import warnings
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import acs
+from acs import dynamics as dyn
+from acs import environment as env
+from acs import identification as ident
+from acs import ik as ikm
+from acs import kinematics as kin
+from acs import sim
+from acs import trajectory as traj
+from acs.control import adaptive, interaction, joint, task
+from acs.control.base import PoseReference, Reference, State
+from acs.errors import AcsError
+
+EXAMPLES = int(os.environ.get("ACS_FUZZ_EXAMPLES", "6"))
+COLLECT = os.environ.get("ACS_FUZZ_COLLECT", "") not in ("", "0")
+REPORT = os.environ.get("ACS_FUZZ_REPORT", "")
+
+settings.register_profile(
+    "acs-fuzz", max_examples=EXAMPLES, derandomize=True, database=None, deadline=None,
+    suppress_health_check=list(HealthCheck), print_blob=True)
+FUZZ = settings.get_profile("acs-fuzz")
+
+TALLY: Counter[str] = Counter()
+FAILURES: list[str] = []
+
+# ------------------------------------------------------------------------------ the arms
+
+RRR = acs.load("rrr")
+IRB = acs.load("irb1600")
+Q3 = np.array([0.3, 0.6, -0.9])
+Q6 = np.array([0.1, -0.3, 0.4, 0.2, 0.7, -0.2])
+V3 = np.array([0.2, -0.1, 0.3])
+V6 = np.array([0.1, 0.2, -0.1, 0.3, -0.2, 0.1])
+T_RRR = kin.fk(RRR, Q3)
+T_IRB = kin.fk(IRB, Q6)
+X6 = kin.pose_vector(IRB, Q6)
+P3 = T_RRR[:3, 3].copy()
+
+
+class _Unfuzzed:
+    """Wraps an argument that is passed as is (an object argument: not fuzzed)."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+
+def fixed(value: Any) -> _Unfuzzed:
+    return _Unfuzzed(value)
+
+
+# ------------------------------------------------------------------------------ hostile values
+
+_GENERIC = [None, "x", "", "nan", True, object(), {"a": 1}, [], [1.0, [2.0, 3.0]], 1 + 2j, b"1",
+            float("nan"), float("inf"), -float("inf"), 1e308, -1e308, 2**70]
+
+
+def _hostile_scalar(valid: float) -> st.SearchStrategy:
+    return st.one_of(
+        st.sampled_from([math.nan, math.inf, -math.inf, 1e308, -1e308, -1.0, 0.0, 1e-300, 2.5, -2.5,
+                         1 + 1j, np.complex128(1.0), np.float64(math.nan), np.array(math.nan), "1.0", None,
+                         True, [1.0, 2.0], np.array([1.0]), np.zeros((2, 2)), 2**70, -(2**70)]),
+        st.floats(allow_nan=True, allow_infinity=True),
+    )
+
+
+def _hostile_int(valid: int) -> st.SearchStrategy:
+    return st.sampled_from([2.5, -1, 0, 1.0, 2**63, -(2**63), np.int64(2**62), np.int32(2**31 - 1), "3", None,
+                            True, math.nan, 1e308, 1 + 0j, [3], np.array(3.0)])
+
+
+def _hostile_array(valid: np.ndarray) -> st.SearchStrategy:
+    shape = valid.shape
+    wrong = [shape[:-1] + (shape[-1] + 1,), shape[:-1] + (max(shape[-1] - 1, 0),), shape + (2,), (0,), ()]
+    special = st.sampled_from([math.nan, math.inf, -math.inf, 1e308, -1e308, 1e300])
+
+    @st.composite
+    def one_bad_entry(draw):
+        arr = valid.astype(float).copy()
+        idx = tuple(draw(st.integers(0, s - 1)) for s in shape) if arr.size else ()
+        if arr.size:
+            arr[idx] = draw(special)
+        return arr
+
+    return st.one_of(
+        one_bad_entry(),
+        st.sampled_from([valid.astype(complex), valid + 1j, valid.tolist() + [] if valid.ndim else valid,
+                         np.full(shape, math.nan), np.full(shape, 1e308), np.zeros(wrong[0]), np.zeros(wrong[1]),
+                         np.zeros(wrong[2]), np.zeros((0,)), np.array(1.0), np.array(["a"] * max(valid.size, 1)),
+                         valid.astype(object), np.array(valid, dtype=np.float32)]),
+        hnp.arrays(np.float64, shape, elements=st.floats(allow_nan=True, allow_infinity=True)),
+        hnp.arrays(np.complex128, shape, elements=st.complex_numbers(max_magnitude=10.0)),
+        st.sampled_from(_GENERIC),
+    )
+
+
+def hostile(valid: Any) -> st.SearchStrategy:
+    """Hostile values of the same kind as ``valid``, plus generic wrong types."""
+    if isinstance(valid, bool):
+        return st.sampled_from([None, "yes", 2.5, math.nan, [True], 1 + 0j])
+    if isinstance(valid, (int, np.integer)):
+        return st.one_of(_hostile_int(int(valid)), st.sampled_from(_GENERIC))
+    if isinstance(valid, (float, np.floating)):
+        return st.one_of(_hostile_scalar(float(valid)), st.sampled_from(_GENERIC))
+    if isinstance(valid, str):
+        return st.sampled_from(["", "nonsense", " rrr", 3, None, ["a"], 1.5, math.nan])
+    if isinstance(valid, (list, tuple)) and valid and all(isinstance(v, (int, float)) for v in valid):
+        return _hostile_array(np.asarray(valid, dtype=float))
+    if isinstance(valid, np.ndarray):
+        return _hostile_array(valid)
+    if isinstance(valid, slice):
+        return st.sampled_from([slice(0, 0), slice(5, 2), slice(0, 7), slice(None, None, -1), slice(0, 3, 0),
+                                [7], [-1], [0, 0], [], [1.5], ["x"], "rows", 3, None])
+    return st.sampled_from(_GENERIC)
+
+
+# ------------------------------------------------------------------------------ the check
+
+
+def nonfinite(value: Any, path: str = "result", depth: int = 0) -> list[str]:
+    """Paths inside ``value`` holding NaN, infinity or complex numbers."""
+    if depth > 6:
+        return []
+    if isinstance(value, sim.Result):
+        if value.status != "ok":
+            return []  # a declared failure: its message says what happened
+        return [p for k in value._ARRAYS for p in nonfinite(getattr(value, k), f"{path}.{k}", depth + 1)]
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind == "c":
+            return [f"{path} is complex"]
+        if value.dtype.kind == "f" and not np.all(np.isfinite(value)):
+            return [f"{path} has non-finite entries"]
+        if value.dtype.kind == "O":
+            return [p for i, v in enumerate(value.ravel()[:50]) for p in nonfinite(v, f"{path}[{i}]", depth + 1)]
+        return []
+    if isinstance(value, (complex, np.complexfloating)):
+        return [f"{path} is complex"]
+    if isinstance(value, (float, np.floating)):
+        return [] if math.isfinite(value) else [f"{path} = {value}"]
+    if isinstance(value, dict):
+        return [p for k, v in value.items() for p in nonfinite(v, f"{path}[{k!r}]", depth + 1)]
+    if isinstance(value, (list, tuple)):
+        return [p for i, v in enumerate(value) for p in nonfinite(v, f"{path}[{i}]", depth + 1)]
+    if dataclasses.is_dataclass(value) and not isinstance(value, type) and not isinstance(value, acs.Robot):
+        return [p for f in dataclasses.fields(value) for p in nonfinite(getattr(value, f.name), f"{path}.{f.name}",
+                                                                          depth + 1)]
+    return []
+
+
+@dataclass
+class Target:
+    """A public callable, valid keyword arguments, and the names an error about each may use."""
+
+    name: str
+    call: Callable[..., Any]
+    args: dict[str, Any]
+    aliases: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def fuzzable(self) -> list[str]:
+        return [k for k, v in self.args.items() if not isinstance(v, _Unfuzzed)]
+
+
+def check(target: Target, corrupt: str | None, bad: Any) -> None:
+    kwargs = {k: (v.value if isinstance(v, _Unfuzzed) else v) for k, v in target.args.items()}
+    if corrupt is not None:
+        kwargs[corrupt] = bad
+    label = f"{target.name}({corrupt}={bad!r})" if corrupt else f"{target.name}(valid arguments)"
+    TALLY["calls"] += 1
+    problem = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            warnings.simplefilter("error", RuntimeWarning)  # overflow / invalid value inside acs
+            out = target.call(**kwargs)
+    except AcsError as exc:
+        TALLY["acs errors"] += 1
+        names = (corrupt, *target.aliases.get(corrupt, ())) if corrupt else ()
+        text = str(exc)
+        if corrupt is not None and not any(n in text for n in names):
+            TALLY["acs errors not naming the argument"] += 1
+            problem = f"{label}: {type(exc).__name__} does not name {corrupt!r}: {text}"
+        elif not text.strip() or "\n" in text.strip():
+            problem = f"{label}: {type(exc).__name__} message is not one line: {text!r}"
+    except Exception as exc:  # noqa: BLE001 - the point of the test
+        TALLY["non-acs exceptions"] += 1
+        problem = f"{label}: raised {type(exc).__module__}.{type(exc).__name__}: {str(exc)[:300]}"
+    else:
+        bad_paths = nonfinite(out)
+        if bad_paths:
+            TALLY["silent NaN/inf/complex"] += 1
+            problem = f"{label}: returned non-finite values: {', '.join(bad_paths[:4])}"
+        else:
+            TALLY["finite results"] += 1
+    if problem:
+        if COLLECT:
+            FAILURES.append(problem)
+        else:
+            pytest.fail(problem, pytrace=False)
+
+
+# ------------------------------------------------------------------------------ the targets
+
+
+def _controller_step(ctrl_factory: Callable[..., Any], robot: acs.Robot, q: np.ndarray, v: np.ndarray,
+                     ref_factory: Callable[..., Any]) -> Callable[..., Any]:
+    """Build a controller from the fuzzed constructor arguments and call it once with a valid state."""
+
+    def run(**kw: Any) -> Any:
+        ref_kw = {k[4:]: kw.pop(k) for k in list(kw) if k.startswith("ref_")}
+        c = ctrl_factory(robot, **kw)
+        c.reset()
+        return c(0.0, State(q.copy(), v.copy(), np.zeros(6)), ref_factory(**ref_kw))
+
+    return run
+
+
+def _pose_ref(x=X6, xd=np.zeros(6), xdd=np.zeros(6), force=None) -> PoseReference:
+    return PoseReference(x, xd, xdd, force)
+
+
+def _pose_ref3(x=P3 + 0.01, xd=np.zeros(3), xdd=np.zeros(3), force=None) -> PoseReference:
+    return PoseReference(x, xd, xdd, force)
+
+
+def _joint_ref(q=Q3 + 0.1, v=np.zeros(3), a=np.zeros(3)) -> Reference:
+    return Reference(q, v, a)
+
+
+def _simulate(**kw: Any) -> Any:
+    plant_kw = {k: kw.pop(k) for k in ("environment", "motors", "wrench_frame") if k in kw}
+    plant = sim.Plant(RRR, **plant_kw)
+    controller = joint.PDGravity(RRR, 200.0, 30.0)
+    return sim.simulate(plant, controller, **kw)
+
+
+def _sample(make: Callable[..., Any]) -> Callable[..., Any]:
+    def run(**kw: Any) -> Any:
+        t = kw.pop("t", np.array([0.0, 0.05, 0.3, 2.0]))
+        tr = make(**kw)
+        return tr.sample(t), tr(0.1)
+
+    return run
+
+
+def _surface(stiffness=1e4, rest=0.0, damping=0.0, side="below"):
+    s = env.PlanarSurface(stiffness, rest=rest, damping=damping, side=side)
+    T = np.eye(4)
+    T[2, 3] = s.rest - 0.001 * s.normal[2]  # 1 mm inside the material
+    return s.wrench(0.0, T, np.array([0.0, 0.0, -0.1, 0.0, 0.0, 0.0])), s.equilibrium(100.0, -0.01)
+
+
+BASE_RRR = ident.base_parameters(RRR, samples=12, rng=np.random.default_rng(1))
+TRAJ_RRR = traj.quintic(Q3, Q3 + 0.2, 1.0)
+DATA_RRR = ident.generate_data(RRR, TRAJ_RRR, samples=30, duration=1.0)
+REG_RRR = adaptive.ArmRegressor(RRR)
+THETA_RRR = REG_RRR.parameters()
+JOINT_LINE = traj.cubic(Q6, Q6 + 0.1, 1.0)
+
+TARGETS: list[Target] = [
+    # ----------------------------------------------------------------- robot
+    Target("load", acs.load, {"name_or_path": "rrr"}, {"name_or_path": ("robot", "URDF")}),
+    Target("Robot.check_q", lambda q: RRR.check_q(q), {"q": Q3}),
+    Target("Robot.pose", lambda name: RRR.pose(name), {"name": "home"}, {"name": ("pose",)}),
+    Target("Robot.within_limits", lambda q, tol: RRR.within_limits(q, tol=tol), {"q": Q3, "tol": 1e-6}),
+    Target("Robot.random_q", lambda margin: RRR.random_q(np.random.default_rng(0), margin), {"margin": 0.1}),
+    Target("configuration_list", lambda values: acs.robot.configuration_list(RRR, values), {"values": list(Q3)},
+           {"values": ("q",)}),  # the CLI's --q
+    # ----------------------------------------------------------------- kinematics
+    Target("fk", kin.fk, {"robot": fixed(RRR), "q": Q3, "frame": "link2"}),
+    Target("fk/frame index", kin.fk, {"robot": fixed(RRR), "q": Q3, "frame": 2}),
+    Target("dh_frames", kin.dh_frames, {"robot": fixed(RRR), "q": Q3}),
+    Target("jacobian", kin.jacobian, {"robot": fixed(IRB), "q": Q6, "frame": None}),
+    Target("jdot_v", kin.jdot_v, {"robot": fixed(IRB), "q": Q6, "v": V6}),
+    Target("zyz_from_rotation", kin.zyz_from_rotation, {"R": T_IRB[:3, :3], "previous": np.zeros(3)},
+           {"previous": ("previous",)}),
+    Target("rotation_from_zyz", kin.rotation_from_zyz, {"phi": np.array([0.1, 0.5, -0.3])}),
+    Target("rotation_from_euler", kin.rotation_from_euler, {"angles": np.array([0.1, 0.5, -0.3]), "axes": "xyz"}),
+    Target("pose_from_position_euler", kin.pose_from_position_euler, {"x": X6, "axes": "zyz"}),
+    Target("zyz_rate_matrix", kin.zyz_rate_matrix, {"phi": np.array([0.1, 0.5, -0.3])}),
+    Target("zyz_rate_matrix_dot", kin.zyz_rate_matrix_dot,
+           {"phi": np.array([0.1, 0.5, -0.3]), "phi_dot": np.array([0.2, 0.1, 0.0])}),
+    Target("pose_vector", kin.pose_vector, {"robot": fixed(IRB), "q": Q6, "previous": X6}),
+    Target("inverse_rate_matrix", kin.inverse_rate_matrix,
+           {"phi": np.array([0.1, 1e-5, -0.3]), "damping": 1e-3, "tol": 1e-3}),
+    Target("analytical_jacobian", kin.analytical_jacobian,
+           {"robot": fixed(IRB), "q": Q6, "damping": 1e-3, "strict": False}),
+    Target("analytical_jdot_v", kin.analytical_jdot_v, {"robot": fixed(IRB), "q": Q6, "v": V6}),
+    Target("manipulability", kin.manipulability, {"robot": fixed(IRB), "q": Q6, "rows": slice(0, 3)}),
+    # ----------------------------------------------------------------- inverse kinematics
+    Target("ik/rrr", ikm.ik, {"robot": fixed(RRR), "target": P3, "q_ref": Q3, "tol": 1e-9, "all_turns": False,
+                              "method": "auto"}),
+    Target("ik/irb1600", ikm.ik, {"robot": fixed(IRB), "target": T_IRB, "q_ref": Q6, "all_turns": True}),
+    Target("ik_numeric", ikm.ik_numeric,
+           {"robot": fixed(RRR), "target": P3, "q0": Q3 + 0.2, "tol": 1e-10, "max_iter": 30, "damping": 1e-3,
+            "restarts": 1, "rng": 0, "position_only": True}),
+    Target("ik_numeric/pose", ikm.ik_numeric,
+           {"robot": fixed(IRB), "target": T_IRB, "q0": Q6 + 0.05, "max_iter": 30, "restarts": 0, "frame": None}),
+    # ----------------------------------------------------------------- dynamics
+    Target("mass_matrix", dyn.mass_matrix, {"robot": fixed(IRB), "q": Q6}),
+    Target("coriolis_matrix", dyn.coriolis_matrix, {"robot": fixed(RRR), "q": Q3, "v": V3}),
+    Target("gravity", dyn.gravity, {"robot": fixed(RRR), "q": Q3}),
+    Target("nonlinear_effects", dyn.nonlinear_effects, {"robot": fixed(IRB), "q": Q6, "v": V6}),
+    Target("inverse_dynamics", dyn.inverse_dynamics, {"robot": fixed(RRR), "q": Q3, "v": V3, "a": V3}),
+    Target("forward_dynamics", dyn.forward_dynamics, {"robot": fixed(RRR), "q": Q3, "v": V3, "tau": V3 * 10}),
+    Target("kinetic_energy", dyn.kinetic_energy, {"robot": fixed(RRR), "q": Q3, "v": V3}),
+    Target("potential_energy", dyn.potential_energy, {"robot": fixed(RRR), "q": Q3}),
+    Target("mass_matrix_derivatives", dyn.mass_matrix_derivatives, {"robot": fixed(RRR), "q": Q3}),
+    Target("christoffel", dyn.christoffel, {"robot": fixed(RRR), "q": Q3}),
+    Target("operational_space", dyn.operational_space,
+           {"robot": fixed(IRB), "q": Q6, "v": V6, "kind": "analytical", "rows": slice(0, 6), "damping": 1e-6,
+            "frame": None}),
+    Target("operational_space/rows", dyn.operational_space,
+           {"robot": fixed(RRR), "q": Q3, "v": V3, "kind": "geometric", "rows": [0, 1, 2]}),
+    # ----------------------------------------------------------------- trajectories
+    Target("constant", _sample(traj.constant), {"q": Q3}),
+    Target("step", _sample(traj.step), {"q0": Q3, "q1": Q3 + 1, "t_step": 0.2}),
+    Target("cubic", _sample(traj.cubic), {"q0": Q3, "qf": Q3 + 1, "T": 1.0, "t0": 0.0, "v_max": np.full(3, 5.0)}),
+    Target("cubic/robot", _sample(traj.cubic), {"q0": Q3, "qf": Q3 + 0.1, "T": 1.0, "robot": fixed(RRR),
+                                                 "t": np.array([0.0, 0.5])}),
+    Target("quintic_coefficients", traj.quintic_coefficients,
+           {"q0": Q3, "qf": Q3 + 1, "T": 1.0, "v0": 0.0, "vf": 0.1, "a0": 0.0, "af": np.zeros(3)}),
+    Target("quintic", _sample(traj.quintic), {"q0": Q3, "qf": Q3 + 1, "T": 1.0, "t0": 0.1, "v0": 0.0, "vf": V3,
+                                               "v_max": 9.0}),
+    Target("trapezoidal", _sample(traj.trapezoidal), {"q0": Q3, "qf": Q3 + 1, "T": 1.0, "blend": 0.25, "t0": 0.0}),
+    Target("sinusoid", _sample(traj.sinusoid), {"amplitude": 0.1, "omega": np.full(3, 2.0), "offset": Q3,
+                                                 "phase": 0.0, "n": 3}),
+    Target("square_wave_acceleration", _sample(traj.square_wave_acceleration),
+           {"amplitude": np.full(3, 1.0), "period": 2.0, "q0": Q3, "v0": None, "t0": 0.0, "n": 3}),
+    Target("pose_setpoint", _sample(traj.pose_setpoint), {"x": X6, "force": np.zeros(6)}),
+    Target("pose_setpoint/4x4", _sample(traj.pose_setpoint), {"x": T_IRB}),
+    Target("line", _sample(traj.line), {"x0": P3, "x1": P3 + 0.1, "T": 1.0, "t0": 0.0, "force": np.zeros(3)}),
+    Target("trajectory.sample", traj.sample, {"traj": fixed(TRAJ_RRR), "t": np.array([0.0, 0.5, 1.5])}),
+    Target("trajectory.pose_sample", traj.pose_sample, {"traj": fixed(traj.line(P3, P3 + 0.1, 1.0)),
+                                                        "t": np.array([0.0, 0.5])}),
+    Target("as_reference", lambda ref: traj.as_reference(ref)(0.0), {"ref": fixed(_joint_ref())}),
+    # ----------------------------------------------------------------- joint control
+    Target("check_gain", joint.check_gain, {"value": np.full(3, 2.0), "n": 3, "name": fixed("kp"),
+                                            "positive": True}, {"value": ("kp",), "n": ("kp", "n")}),
+    Target("critically_damped_gains", joint.critically_damped_gains, {"wn": 10.0, "zeta": 1.0}),
+    Target("PD", _controller_step(joint.PD, RRR, Q3, V3, _joint_ref),
+           {"kp": 100.0, "kd": np.full(3, 20.0), "ref_q": Q3 + 0.1, "ref_v": np.zeros(3), "ref_a": np.zeros(3)},
+           {"ref_q": ("Reference.q", "ref.q"), "ref_v": ("Reference.v", "ref.v"), "ref_a": ("Reference.a", "ref.a")}),
+    Target("PDGravity", _controller_step(joint.PDGravity, RRR, Q3, V3, _joint_ref),
+           {"kp": 100.0, "kd": 20.0, "at": "q_d", "gravity_scale": 0.9, "ref_q": Q3 + 0.1},
+           {"ref_q": ("Reference.q", "ref.q")}),
+    Target("PDGravity/at q*", _controller_step(joint.PDGravity, RRR, Q3, V3, _joint_ref),
+           {"kp": 100.0, "kd": 20.0, "at": Q3}),
+    Target("IndependentJoint", _controller_step(joint.IndependentJoint, IRB, Q6, V6,
+                                                lambda: Reference(Q6 + 0.1, np.zeros(6), np.zeros(6))),
+           {"wn": 30.0, "zeta": 1.0, "rotor_inertia": np.full(6, 1e-4), "gear_ratio": np.full(6, 50.0),
+            "motor_constant": np.full(6, 1.0), "viscous": np.zeros(6), "inertia_at": "q"}),
+    Target("InverseDynamics", _controller_step(joint.InverseDynamics, RRR, Q3, V3, _joint_ref),
+           {"kp": 100.0, "kd": 20.0, "mass_matrix_scale": 0.5, "coriolis_scale": 1.0, "gravity_scale": 0.95,
+            "armature": np.full(3, 0.01), "viscous": np.full(3, 0.1), "ref_q": Q3 + 0.1, "ref_a": np.zeros(3)},
+           {"ref_q": ("Reference.q", "ref.q"), "ref_a": ("Reference.a", "ref.a")}),
+    Target("NoisyReference", lambda **kw: joint.NoisyReference(_joint_ref(), **kw)(0.3),
+           {"sigma": 0.01, "n": 3, "seed": 1, "period": 0.01}, {"n": ("sigma", "n")}),
+    Target("perturbed_robot", lambda **kw: dyn.mass_matrix(joint.perturbed_robot(RRR, **kw), Q3),
+           {"mass_scale": np.full(3, 1.1), "gravity_scale": 0.95, "name": "rrr~"}),
+    Target("pd_steady_state_error", joint.pd_steady_state_error,
+           {"robot": fixed(RRR), "kp": 500.0, "q_d": Q3, "residual_gravity": 1.0}),
+    Target("inverse_dynamics_gravity_offset", joint.inverse_dynamics_gravity_offset,
+           {"robot": fixed(RRR), "kp": 100.0, "q_d": Q3, "gravity_scale": 0.95, "mass_matrix_scale": 1.0,
+            "exact": True, "armature": np.zeros(3)}),
+    Target("solve_steady_state", joint.solve_steady_state,
+           {"residual": fixed(lambda e: e - 0.1), "e0": np.zeros(3), "tol": 1e-12, "max_iter": 20}),
+    Target("second_order_error", joint.second_order_error,
+           {"t": np.linspace(0, 1, 5), "e0": np.full(3, 0.1), "de0": np.zeros(3), "kp": 100.0, "kd": 20.0}),
+    # ----------------------------------------------------------------- task control
+    Target("task_rows", task.task_rows, {"robot": fixed(IRB), "task": [0, 1, 2, 5]}),
+    Target("wrap_angle", task.wrap_angle, {"a": np.array([4.0, -4.0, 0.5])}),
+    Target("pose_error", task.pose_error, {"x_d": X6, "x": X6 + 0.1, "rows": (0, 1, 2, 3, 4, 5)}),
+    Target("gain_matrix", task.gain_matrix, {"k": np.full(3, 5.0), "m": 3, "name": fixed("kp")},
+           {"k": ("kp",), "m": ("kp", "m")}),
+    Target("reference_rows", lambda **kw: task.reference_rows(_pose_ref(**kw), (0, 1, 2)),
+           {"x": X6, "xd": np.zeros(6), "xdd": np.zeros(6)},
+           {"x": ("PoseReference.x",), "xd": ("PoseReference.xd",), "xdd": ("PoseReference.xdd",)}),
+    Target("TaskKinematics", lambda q, v, **kw: task.TaskKinematics(IRB, (0, 1, 2, 3, 4, 5), **kw)(q, v),
+           {"q": Q6, "v": V6, "zyz_damping": 1e-2, "frame": None}),
+    Target("solve_task", task.solve_task,
+           {"J_A": kin.analytical_jacobian(IRB, Q6), "rhs": np.ones(6), "damping": 1e-2}),
+    Target("solve_task_matrix", task.solve_task_matrix, {"J_A": kin.jacobian(RRR, Q3)[:3]}),
+    Target("OperationalSpacePD", _controller_step(task.OperationalSpacePD, IRB, Q6, V6, _pose_ref),
+           {"kp": 100.0, "kd": np.full(6, 20.0), "gravity_compensation": True, "task": "pose",
+            "ref_x": X6 + 0.01, "ref_xd": np.zeros(6)},
+           {"ref_x": ("PoseReference.x",), "ref_xd": ("PoseReference.xd",)}),
+    Target("OperationalSpaceInverseDynamics",
+           _controller_step(task.OperationalSpaceInverseDynamics, IRB, Q6, V6, _pose_ref),
+           {"kp": 100.0, "kd": 20.0, "task": None, "armature": np.zeros(6), "joint_damping": np.zeros(6),
+            "ref_xdd": np.zeros(6)},
+           {"ref_xdd": ("PoseReference.xdd",)}),
+    Target("NonlinearDecoupling", _controller_step(task.NonlinearDecoupling, IRB, Q6, V6, _pose_ref),
+           {"kp": np.full(6, 100.0), "kd": 20.0, "task": "pose", "frame": None}),
+    Target("task_inverse_dynamics_torque", task.task_inverse_dynamics_torque,
+           {"robot": fixed(IRB), "q": Q6, "v": V6, "a_x": np.ones(6), "rows": (0, 1, 2, 3, 4, 5)}),
+    Target("decoupling_torque", task.decoupling_torque,
+           {"robot": fixed(IRB), "q": Q6, "v": V6, "a_x": np.ones(6), "rows": None}),
+    Target("pd_equilibrium_without_gravity", task.pd_equilibrium_without_gravity,
+           {"robot": fixed(RRR), "x_d": P3, "kp": 2000.0, "q0": Q3, "task": "position", "tol": 1e-10}),
+    Target("task_ik", task.task_ik, {"robot": fixed(RRR), "x_d": P3 + 0.01, "q0": Q3, "task": "position",
+                                      "tol": 1e-10, "max_iter": 50}),
+    Target("JointPathPoseReference", lambda t, **kw: task.JointPathPoseReference(IRB, JOINT_LINE, **kw)(t),
+           {"t": 0.3, "frame": None}),
+    Target("setpoint", task.setpoint, {"x_d": X6, "force": np.zeros(6)}),
+    # ----------------------------------------------------------------- interaction control
+    Target("compliance_equilibrium", interaction.compliance_equilibrium,
+           {"kp": np.full(3, 100.0), "ke": np.diag([0.0, 0.0, 1e4]), "x_d": P3, "x_r": P3 - 0.01}),
+    Target("ComplianceControl", _controller_step(interaction.ComplianceControl, RRR, Q3, V3, _pose_ref3),
+           {"kp": 500.0, "kd": 50.0, "task": "position", "ref_x": P3 + 0.01},
+           {"ref_x": ("PoseReference.x",)}),
+    Target("ImpedanceControl", _controller_step(interaction.ImpedanceControl, RRR, Q3, V3, _pose_ref3),
+           {"md": 1.0, "kd": 50.0, "kp": 500.0, "task": "position"}),
+    Target("ParallelForcePosition", _controller_step(interaction.ParallelForcePosition, RRR, Q3, V3, _pose_ref3),
+           {"md": 1.0, "kd": 50.0, "kp": 500.0, "kf": 0.5, "ki": 2.0, "force_rows": [2],
+            "ref_force": np.array([0.0, 0.0, 5.0])},
+           {"ref_force": ("PoseReference.force", "force")}),
+    Target("ForceControlInnerPosition",
+           _controller_step(interaction.ForceControlInnerPosition, RRR, Q3, V3, _pose_ref3),
+           {"md": 1.0, "kd": 50.0, "kp": 500.0, "kf": 0.5, "ki": 2.0, "force_rows": None}),
+    # ----------------------------------------------------------------- adaptive control
+    Target("ArmRegressor", lambda q, v, v_r, a_r: REG_RRR(q, v, v_r, a_r),
+           {"q": Q3, "v": V3, "v_r": V3, "a_r": V3}),
+    Target("ArmRegressor.rnea_regressor", lambda q, v, a: REG_RRR.rnea_regressor(q, v, a), {"q": Q3, "v": V3, "a": V3}),
+    Target("SlotineLi", _controller_step(lambda robot, **kw: adaptive.SlotineLi(REG_RRR, **kw), RRR, Q3, V3,
+                                         _joint_ref),
+           {"theta0": THETA_RRR, "kd": 50.0, "lam": 5.0, "gamma": 0.1, "ref_q": Q3 + 0.1},
+           {"ref_q": ("Reference.q", "ref.q")}),
+    Target("excitation", adaptive.excitation,
+           {"regressor": fixed(REG_RRR), "reference": fixed(TRAJ_RRR), "t0": 0.0, "period": 1.0, "samples": 20,
+            "kd": 50.0, "lam": 5.0, "gamma": 0.1}),
+    # ----------------------------------------------------------------- environment
+    Target("PlanarSurface", _surface, {"stiffness": 1e4, "rest": 0.0, "damping": 10.0, "side": "below"}),
+    Target("PlanarSurface.equilibrium", lambda kp, z_d: env.PlanarSurface(1e4).equilibrium(kp, z_d),
+           {"kp": 100.0, "z_d": -0.01}),
+    Target("effective_mass", env.effective_mass,
+           {"robot": fixed(RRR), "q": Q3, "direction": np.array([0.0, 0.0, 1.0]), "armature": np.full(3, 0.01)}),
+    Target("contact_frequency", env.contact_frequency, {"stiffness": 1e4, "mass": 2.0, "damping": 5.0}),
+    Target("safe_step", env.safe_step, {"stiffness": 1e4, "mass": 2.0, "damping": 5.0, "method": "euler"}),
+    Target("choose_substeps", env.choose_substeps, {"dt": 1e-3, "h_safe": 1e-4}),
+    Target("plan_contact_steps", env.plan_contact_steps,
+           {"robot": fixed(RRR), "q": Q3, "surface": fixed(env.PlanarSurface(1e4)), "dt": 1e-3, "method": "rk4",
+            "min_substeps": 2}),
+    Target("check_step", env.check_step, {"h": 1e-4, "surface": fixed(env.PlanarSurface(1e4)), "mass": 2.0,
+                                          "method": "rk4"}),
+    # ----------------------------------------------------------------- simulation
+    Target("MotorModel", lambda **kw: sim.MotorModel(**kw).reflected_inertia,
+           {"rotor_inertia": np.full(3, 1e-4), "gear_ratio": np.full(3, 50.0), "damping": np.zeros(3),
+            "coulomb": np.zeros(3), "coulomb_smoothing": 1e-3}),
+    Target("Plant", lambda **kw: sim.Plant(RRR, **kw).acceleration(0.0, Q3, V3, np.zeros(3)),
+           {"joint_friction": True, "wrench_frame": None}, {"wrench_frame": ("frame",)}),
+    Target("simulate", _simulate,
+           {"q0": Q3, "v0": V3, "reference": fixed(_joint_ref()), "t_final": 0.02, "dt": 1e-3, "substeps": 2,
+            "method": "rk4", "v_max": 1e3, "name": "fuzz"}),
+    Target("simulate/contact", _simulate,
+           {"environment": fixed(env.PlanarSurface(1e4, rest=float(P3[2]) - 0.001)), "q0": Q3,
+            "reference": fixed(_joint_ref()), "t_final": 0.01, "dt": 1e-3, "substeps": 1, "method": "euler"}),
+    # ----------------------------------------------------------------- identification
+    Target("parameters_from_links", ident.parameters_from_links,
+           {"robot": fixed(RRR), "masses": np.full(3, 2.0), "coms": np.zeros((3, 3)),
+            "inertias": np.tile(np.eye(3) * 0.1, (3, 1, 1))}),
+    Target("regressor", ident.regressor, {"robot": fixed(RRR), "q": Q3, "v": V3, "a": V3}),
+    Target("stacked_regressor", ident.stacked_regressor,
+           {"robot": fixed(RRR), "Q": np.tile(Q3, (4, 1)), "V": np.tile(V3, (4, 1)), "A": np.tile(V3, (4, 1))}),
+    Target("base_parameters", ident.base_parameters, {"robot": fixed(RRR), "samples": 12, "tol": 1e-9}),
+    Target("BaseParameters.project", lambda pi: BASE_RRR.project(pi),
+           {"pi": ident.dynamic_parameters(RRR)}),
+    Target("BaseParameters.combination", lambda j, digits: BASE_RRR.combination(j, digits=digits),
+           {"j": 0, "digits": 4}),
+    Target("exciting_trajectory", _sample(lambda **kw: ident.exciting_trajectory(RRR, **kw)),
+           {"harmonics": 3, "period": 5.0, "fraction": 0.5, "center": Q3}),
+    Target("generate_data", ident.generate_data,
+           {"robot": fixed(RRR), "trajectory": fixed(TRAJ_RRR), "samples": 20, "duration": 1.0, "noise_std": 0.1,
+            "source": "inverse_dynamics", "dt": 1e-3}),
+    Target("IdentificationData.subset", lambda count: DATA_RRR.subset(count), {"count": 10}),
+    Target("estimate", lambda **kw: ident.estimate(RRR, DATA_RRR, BASE_RRR), {}),
+    Target("relative_error", ident.relative_error, {"beta_hat": np.ones(4), "beta_true": np.full(4, 2.0)}),
+    Target("error_vs_samples", ident.error_vs_samples,
+           {"robot": fixed(RRR), "base": fixed(BASE_RRR), "trajectory": fixed(TRAJ_RRR), "counts": [20, 30],
+            "duration": 1.0, "noise_std": 0.1, "repeats": 1, "seed": 3}),
+    # ----------------------------------------------------------------- symbolic (cheap entry points only)
+    Target("symbolic_arm", lambda name: type(acs.symbolic.symbolic_arm(name)).__name__, {"name": "rrr"},
+           {"name": ("DH arm",)}),
+]
+
+
+@pytest.mark.parametrize("target", TARGETS, ids=[t.name for t in TARGETS])
+def test_valid_arguments_give_finite_results(target: Target) -> None:
+    """The valid arguments themselves must pass (otherwise the fuzzing below tests nothing)."""
+    check(target, None, None)
+
+
+@pytest.mark.parametrize("target", [t for t in TARGETS if t.fuzzable()], ids=[t.name for t in TARGETS if t.fuzzable()])
+@FUZZ
+@given(data=st.data())
+def test_hostile_argument_gives_acs_error_or_finite_result(target: Target, data: st.DataObject) -> None:
+    corrupt = data.draw(st.sampled_from(target.fuzzable()), label="argument")
+    bad = data.draw(hostile(target.args[corrupt]), label="value")
+    check(target, corrupt, bad)
+
+
+def test_zzz_tally() -> None:
+    """Print (and optionally write) the tally; in collect mode fail with every failure listed."""
+    summary = dict(TALLY)
+    summary["examples per target"] = EXAMPLES
+    summary["targets"] = len(TARGETS)
+    print("\nfuzz tally:", json.dumps(summary))
+    if REPORT:
+        with open(REPORT, "w") as fh:
+            json.dump({"tally": summary, "failures": FAILURES}, fh, indent=1)
+    if COLLECT and FAILURES:
+        pytest.fail(f"{len(FAILURES)} fuzz failures:\n" + "\n".join(FAILURES[:200]), pytrace=False)
