@@ -150,7 +150,10 @@ def effective_mass(robot, q: ArrayLike, direction: ArrayLike = (0.0, 0.0, 1.0), 
     n = n / norm
     B = dynamics.mass_matrix(robot, q)
     if armature is not None:
-        B = B + np.diag(as_vector(armature, robot.nv, "armature"))
+        arm = as_vector(armature, robot.nv, "armature")
+        if np.any(arm < 0):
+            raise InputValueError(f"armature: rotor inertias must be ≥ 0 kg m², got {arm.tolist()}")
+        B = B + np.diag(arm)
     Jp = kinematics.jacobian(robot, q)[:3]
     Jn = n @ Jp
     inv_m = float(Jn @ np.linalg.solve(B, Jn))

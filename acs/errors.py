@@ -124,7 +124,7 @@ def as_matrix(x: ArrayLike, shape: tuple[int, int], name: str) -> NDArray[np.flo
     """Return ``x`` as a finite float matrix of ``shape``; a scalar or a vector gives a diagonal."""
     arr = as_real_array(x, name, f"a number, a vector or a {shape[0]}×{shape[1]} matrix")
     if arr.ndim == 0 and shape[0] == shape[1]:
-        arr = arr * np.eye(shape[0])
+        arr = np.diag(np.full(shape[0], float(arr)))
     elif arr.ndim == 1 and shape[0] == shape[1] and arr.shape == (shape[0],):
         arr = np.diag(arr)
     if arr.shape != shape:
@@ -185,6 +185,13 @@ def as_bool(x: object, name: str) -> bool:
     return bool(x)
 
 
+def as_index_list(x: object, name: str, *, minimum: int = 0, maximum: int | None = None) -> list[int]:
+    """``x`` (a sequence or 1-D integer array of whole numbers) as a list of Python ints in bounds."""
+    if isinstance(x, (str, bytes)) or not isinstance(x, (list, tuple, range, np.ndarray)) or np.ndim(x) != 1:
+        raise InputValueError(f"{name}: expected a sequence of whole numbers, got {short_repr(x)}")
+    return [as_int(v, name, minimum=minimum, maximum=maximum) for v in x]
+
+
 def as_rotation(x: ArrayLike, name: str = "R", *, tol: float = 1e-6) -> NDArray[np.float64]:
     """``x`` as a finite 3×3 float matrix (orthonormality checked to ``tol`` when ``tol`` is not None)."""
     arr = as_real_array(x, name, "a 3×3 rotation matrix")
@@ -192,6 +199,8 @@ def as_rotation(x: ArrayLike, name: str = "R", *, tol: float = 1e-6) -> NDArray[
         raise DimensionError(f"{name}: expected a 3×3 rotation matrix, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputValueError(f"{name}: has non-finite entries")
+    if float(np.max(np.abs(arr))) > 1.0 + (tol or 1e-6):
+        raise InputValueError(f"{name}: not a rotation matrix (an entry exceeds 1 in magnitude)")
     if tol is not None and (not np.allclose(arr.T @ arr, np.eye(3), atol=tol) or abs(np.linalg.det(arr) - 1) > tol):
         raise InputValueError(f"{name}: not a rotation matrix (RᵀR ≠ I or det R ≠ 1 to {tol:g})")
     return arr

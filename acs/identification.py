@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_int, as_positive, as_real_array, as_vector,
+from .errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_index_list, as_int, as_positive, as_real_array, as_vector,
                      finite_result)
 from .robot import Robot
 from .trajectory import Trajectory
@@ -205,6 +205,8 @@ def base_parameters(robot: Robot, *, samples: int = 40, rng: np.random.Generator
     """
     samples = as_int(samples, "samples", minimum=1, maximum=1_000_000)
     tol = as_positive(tol, "tol")
+    if tol >= 1:
+        raise InputValueError(f"tol: the relative singular-value threshold must be < 1, got {tol:g}")
     rng = _generator(rng, 0)
     n = robot.nv
     Q = np.array([robot.random_q(rng) for _ in range(samples)])
@@ -470,9 +472,9 @@ def error_vs_samples(robot: Robot, base: BaseParameters, trajectory: Trajectory,
     """
     repeats = as_int(repeats, "repeats", minimum=1, maximum=100_000)
     seed = as_int(seed, "seed", minimum=0)
-    if isinstance(counts, (str, bytes)) or not isinstance(counts, (Sequence, np.ndarray)) or np.iscomplexobj(counts):
-        raise InputValueError(f"counts: expected a sequence of sample counts, got {counts!r}")
-    counts = [as_int(N, "counts", minimum=1, maximum=10_000_000) for N in counts]
+    counts = as_index_list(counts, "counts", minimum=1, maximum=10_000_000)
+    duration = as_positive(duration, "duration")
+    noise_std = as_positive(noise_std, "noise_std", allow_zero=True)
     if not counts:
         raise InputValueError("counts: expected at least one sample count")
     beta_true = base.project(dynamic_parameters(robot))

@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import (InputValueError, SingularityError, as_int, as_positive, as_rotation, as_vector, finite_result,
+from .errors import (InputValueError, SingularityError, as_index_list, as_int, as_positive, as_rotation, as_vector, finite_result,
                      short_repr, unknown_name)
 from .robot import Robot
 
@@ -98,10 +98,8 @@ def task_rows_index(rows: slice | Sequence[int] | None, *, default: slice) -> li
         if rows.step == 0:
             raise InputValueError("rows: slice step cannot be zero")
         out = list(range(6))[rows]
-    elif isinstance(rows, (str, bytes)) or not isinstance(rows, Sequence | np.ndarray):
-        raise InputValueError(f"rows: expected a slice or a list of row indices 0..5, got {short_repr(rows)}")
     else:
-        out = [as_int(r, "rows", minimum=0, maximum=5) for r in rows]
+        out = as_index_list(rows, "rows", minimum=0, maximum=5)
     if not out or len(set(out)) != len(out):
         raise InputValueError(f"rows: expected distinct row indices in 0..5 (at least one), got {short_repr(rows)}")
     return out

@@ -164,8 +164,8 @@ class Robot:
 
     def pose(self, name: str) -> NDArray[np.float64]:
         """A named configuration (``home``, ...)."""
-        if name not in self.named_poses:
-            raise unknown_name(f"pose of {self.name}", name, self.named_poses)
+        if not isinstance(name, str) or name not in self.named_poses:
+            raise unknown_name(f"pose of {self.name}", str(name), self.named_poses)
         return np.array(self.named_poses[name], dtype=float)
 
     def random_q(self, rng: np.random.Generator, margin: float = 0.0) -> NDArray[np.float64]:

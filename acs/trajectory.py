@@ -285,7 +285,9 @@ class _Polynomial(Trajectory):
 
 def _endpoints(q0: ArrayLike, qf: ArrayLike, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     q0 = _vec(q0, "q0")
-    qf = _vec(qf, "qf", q0.size)
+    qf = _vec(qf, "qf")
+    if qf.size != q0.size:
+        raise DimensionError(f"q0, qf: expected equal lengths, got {q0.size} and {qf.size}")
     return q0, qf, _positive(T, "T")
 
 
@@ -622,6 +624,7 @@ def _pose_vector(x: ArrayLike, name: str, previous: NDArray[np.float64] | None =
 
         if not np.all(np.isfinite(arr)):
             raise InputValueError(f"{name}: has non-finite entries")
+        as_vector(arr[:3, 3], 3, f"{name}[:3, 3]")
         phi = _zyz_from_rotation(as_rotation(arr[:3, :3], f"{name}[:3, :3]"), None if previous is None else previous[3:])
         if previous is not None:  # the branch of the angles nearest the previous ones
             phi = previous[3:] + (phi - previous[3:] + math.pi) % (2 * math.pi) - math.pi

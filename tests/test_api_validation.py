@@ -203,7 +203,7 @@ def test_operational_space_pd_with_a_huge_gain_is_an_acs_error(irb):
         task.OperationalSpacePD(irb, 1e308, 1.0)
 
 
-@pytest.mark.parametrize("field, value", [("q", np.zeros(2)), ("v", np.zeros((3, 1, 2))), ("a", "x"),
+@pytest.mark.parametrize("field, value", [("v", np.zeros(2)), ("v", np.zeros((3, 1, 2))), ("a", "x"),
                                           ("q", [math.nan, 0, 0]), ("v", np.zeros(3, dtype=complex))])
 def test_reference_checks_its_vectors(field, value):
     kw = {"q": np.zeros(3), "v": np.zeros(3), "a": np.zeros(3), field: value}

@@ -25,7 +25,7 @@ def _vectors(obj: object, label: str, names: tuple[str, ...], *, sizes: range | 
     n = None
     for name in names:
         val = getattr(obj, name)
-        if val is None:
+        if val is None and name == "force":
             continue
         arr = as_real_array(val, f"{label}.{name}", "a vector of numbers")
         if arr.ndim != 1:

@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import (DimensionError, InputValueError, SingularityError, as_int, as_real_array, as_vector, short_repr,
+from ..errors import (DimensionError, InputValueError, SingularityError, as_index_list, as_real_array, as_vector,
                       finite_result)
 from ..robot import Robot
 from .base import PoseReference, State
@@ -165,10 +165,8 @@ class ParallelForcePosition(ImpedanceControl):
                  joint_damping: ArrayLike | None = None, name: str = "parallel force/position control") -> None:
         super().__init__(robot, md, kd, kp, task=task, frame=frame, armature=armature,
                          joint_damping=joint_damping, use_wrench=True, name=name)
-        if force_rows is not None and (isinstance(force_rows, (str, bytes)) or not isinstance(force_rows, (Sequence, np.ndarray))):
-            raise InputValueError(f"force_rows: expected a sequence of task rows, got {short_repr(force_rows)}")
         fr = (tuple(r for r in self.rows if r < 3) if force_rows is None
-              else tuple(as_int(r, "force_rows", minimum=0, maximum=5) for r in force_rows))
+              else tuple(as_index_list(force_rows, "force_rows", minimum=0, maximum=5)))
         if not fr or any(r not in self.rows or r >= 3 for r in fr):
             raise InputValueError(f"force_rows: must be position rows of the task {list(self.rows)}, got {list(fr)}")
         self.force_rows = fr

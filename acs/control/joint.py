@@ -499,7 +499,7 @@ def solve_steady_state(residual: Callable[[NDArray[np.float64]], NDArray[np.floa
             break
     if np.max(np.abs(r)) < 1e-9:
         return e
-    raise InputValueError(f"{what}: Newton did not converge (residual {np.max(np.abs(r)):.3g}); "
+    raise InputValueError(f"{what}: Newton did not converge from e0 (residual {np.max(np.abs(r)):.3g}); "
                           "the gains may be too low to hold the arm near the target")
 
 

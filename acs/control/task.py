@@ -38,7 +38,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
-from ..errors import (DimensionError, InputValueError, SingularityError, UnreachableError, as_int, as_matrix,
+from ..errors import (DimensionError, InputValueError, SingularityError, UnreachableError, as_finite_scalar,
+                      as_index_list, as_int, as_matrix,
                       as_positive, as_real_array, as_vector, finite_result, short_repr, unknown_name)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
@@ -75,9 +76,7 @@ def task_rows(robot: Robot, task: str | Sequence[int] | None = None) -> tuple[in
             raise unknown_name("task", task, TASKS)
         rows = TASKS[task]
     else:
-        if isinstance(task, bytes) or not isinstance(task, (Sequence, np.ndarray)) or np.iscomplexobj(task):
-            raise InputValueError(f"task: expected a name or row indices 0..5, got {short_repr(task)}")
-        rows = tuple(as_int(r, "task", minimum=0, maximum=5) for r in task)
+        rows = tuple(as_index_list(task, "task", minimum=0, maximum=5))
         if not rows or len(set(rows)) != len(rows) or any(r < 0 or r > 5 for r in rows):
             raise InputValueError(f"task: rows must be distinct indices in 0..5, got {list(rows)}")
     if len(rows) > robot.nv:
@@ -132,9 +131,7 @@ def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _rows(rows: Sequence[int]) -> tuple[int, ...]:
     """Task rows given directly: distinct whole numbers in 0..5."""
-    if isinstance(rows, (str, bytes)) or not isinstance(rows, (Sequence, np.ndarray)) or np.iscomplexobj(rows):
-        raise InputValueError(f"rows: expected row indices 0..5, got {short_repr(rows)}")
-    out = tuple(as_int(r, "rows", minimum=0, maximum=5) for r in rows)
+    out = tuple(as_index_list(rows, "rows", minimum=0, maximum=5))
     if not out or len(set(out)) != len(out):
         raise InputValueError(f"rows: expected distinct row indices in 0..5, got {list(out)}")
     return out
@@ -591,7 +588,7 @@ class JointPathPoseReference:
         self._cache: dict[float, PoseReference] = {}
 
     def __call__(self, t: float) -> PoseReference:
-        key = float(t)
+        key = as_finite_scalar(t, "t")
         if key in self._cache:
             return self._cache[key]
         r = self.joint_reference(t)
