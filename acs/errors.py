@@ -57,6 +57,9 @@ def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError
 # The one place where the public boundary checks its arguments (the CLI and the API share them):
 # each raises an AcsError subclass whose message starts with the argument's name.
 
+#: most joints (vector length) a size argument may ask for (acs refuses bigger models at load time)
+MAX_JOINTS = 1000
+
 #: largest magnitude :func:`as_positive` / :func:`as_finite_scalar` accept by default: beyond it
 #: products with ordinary quantities overflow float64 (1e308) — no physical quantity of acs is that large
 MAX_MAGNITUDE = 1e100

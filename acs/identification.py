@@ -481,7 +481,10 @@ def error_vs_samples(robot: Robot, base: BaseParameters, trajectory: Trajectory,
     errors, betas, stds = [], [], []
     for N in counts:
         clean = generate_data(robot, trajectory, samples=int(N), duration=duration, noise_std=0.0, source=source, dt=dt)
-        fac = _factor(base.reduce(stacked_regressor(robot, clean.q, clean.v, clean.a)))
+        try:
+            fac = _factor(base.reduce(stacked_regressor(robot, clean.q, clean.v, clean.a)))
+        except InputValueError as exc:
+            raise InputValueError(f"counts, duration: N = {N} samples over {duration:g} s: {exc}") from None
         errs, bs, ss = [], [], []
         for r in range(repeats):
             noise = noise_std * np.random.default_rng(seed + 1000 * r + int(N)).normal(size=clean.tau.shape)

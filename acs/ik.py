@@ -38,7 +38,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import (DimensionError, InputValueError, as_real_array, as_bool, as_int, as_positive, as_vector,
+from .errors import (DimensionError, InputValueError, as_real_array, as_bool, as_int, as_positive, as_rotation,
+                     as_vector,
                      unknown_name)
 from .robot import Robot
 
@@ -131,7 +132,8 @@ def _parse_target(target: ArrayLike) -> _Target:
     if arr.shape == (4, 4):
         if not np.all(np.isfinite(arr)):
             raise InputValueError("target: the pose has non-finite entries")
-        R = arr[:3, :3]
+        as_vector(arr[:3, 3], 3, "target position")
+        R = as_rotation(arr[:3, :3], "target rotation", tol=None)
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or abs(np.linalg.det(R) - 1.0) > 1e-6:
             raise InputValueError("target: the 3×3 block of the pose is not a rotation matrix")
         if not np.allclose(arr[3], [0.0, 0.0, 0.0, 1.0], atol=1e-12):

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .control.base import PoseReference, Reference
-from .errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_finite_scalar, as_int, as_positive,
+from .errors import (MAX_JOINTS, MAX_MAGNITUDE, DimensionError, InputValueError, as_finite_scalar, as_int, as_positive,
                      as_real_array, as_rotation, as_vector, finite_result)
 
 __all__ = [
@@ -287,7 +287,7 @@ def _endpoints(q0: ArrayLike, qf: ArrayLike, T: float) -> tuple[NDArray[np.float
     q0 = _vec(q0, "q0")
     qf = _vec(qf, "qf")
     if qf.size != q0.size:
-        raise DimensionError(f"q0, qf: expected equal lengths, got {q0.size} and {qf.size}")
+        raise DimensionError(f"qf: expected shape ({q0.size},) like q0, got {qf.shape}")
     return q0, qf, _positive(T, "T")
 
 
@@ -499,7 +499,7 @@ def sinusoid(amplitude: ArrayLike, omega: ArrayLike, *, offset: ArrayLike = 0.0,
     """
     sizes = [_size(x, name) for x, name in ((amplitude, "amplitude"), (omega, "omega"), (offset, "offset"),
                                              (phase, "phase"))]
-    m = as_int(n, "n", minimum=1) if n is not None else max(sizes)
+    m = as_int(n, "n", minimum=1, maximum=MAX_JOINTS) if n is not None else max(sizes)
     A = _vec(amplitude, "amplitude", m)
     w = _vec(omega, "omega", m)
     if np.any(w <= 0):
@@ -567,7 +567,7 @@ def square_wave_acceleration(amplitude: ArrayLike, period: float, *, q0: ArrayLi
     """
     P = _positive(period, "period")
     sizes = [_size(amplitude, "amplitude"), _size(q0, "q0")] + ([_size(v0, "v0")] if v0 is not None else [])
-    m = as_int(n, "n", minimum=1) if n is not None else max(sizes)
+    m = as_int(n, "n", minimum=1, maximum=MAX_JOINTS) if n is not None else max(sizes)
     A = _vec(amplitude, "amplitude", m)
     v = -A * P / 4.0 if v0 is None else _vec(v0, "v0", m)
     q0v = _vec(q0, "q0", m)

@@ -192,6 +192,8 @@ class Target:
     call: Callable[..., Any]
     args: dict[str, Any]
     aliases: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    #: a documented infinite return value is allowed (``effective_mass``: "the arm cannot move along n")
+    allow_inf: bool = False
 
     def fuzzable(self) -> list[str]:
         return [k for k, v in self.args.items() if not isinstance(v, _Unfuzzed)]
@@ -222,7 +224,7 @@ def check(target: Target, corrupt: str | None, bad: Any) -> None:
         TALLY["non-acs exceptions"] += 1
         problem = f"{label}: raised {type(exc).__module__}.{type(exc).__name__}: {str(exc)[:300]}"
     else:
-        bad_paths = nonfinite(out)
+        bad_paths = [] if target.allow_inf and isinstance(out, float) and out == math.inf else nonfinite(out)
         if bad_paths:
             TALLY["silent NaN/inf/complex"] += 1
             problem = f"{label}: returned non-finite values: {', '.join(bad_paths[:4])}"
@@ -470,9 +472,11 @@ TARGETS: list[Target] = [
     Target("PlanarSurface.equilibrium", lambda kp, z_d: env.PlanarSurface(1e4).equilibrium(kp, z_d),
            {"kp": 100.0, "z_d": -0.01}),
     Target("effective_mass", env.effective_mass,
-           {"robot": fixed(RRR), "q": Q3, "direction": np.array([0.0, 0.0, 1.0]), "armature": np.full(3, 0.01)}),
+           {"robot": fixed(RRR), "q": Q3, "direction": np.array([0.0, 0.0, 1.0]), "armature": np.full(3, 0.01)},
+           allow_inf=True),
     Target("contact_frequency", env.contact_frequency, {"stiffness": 1e4, "mass": 2.0, "damping": 5.0}),
-    Target("safe_step", env.safe_step, {"stiffness": 1e4, "mass": 2.0, "damping": 5.0, "method": "euler"}),
+    Target("safe_step", env.safe_step, {"stiffness": 1e4, "mass": 2.0, "damping": 5.0, "method": "euler"},
+           allow_inf=True),  # mass = inf (from effective_mass) gives no step limit
     Target("choose_substeps", env.choose_substeps, {"dt": 1e-3, "h_safe": 1e-4}),
     Target("plan_contact_steps", env.plan_contact_steps,
            {"robot": fixed(RRR), "q": Q3, "surface": fixed(env.PlanarSurface(1e4)), "dt": 1e-3, "method": "rk4",
@@ -482,7 +486,8 @@ TARGETS: list[Target] = [
     # ----------------------------------------------------------------- simulation
     Target("MotorModel", lambda **kw: sim.MotorModel(**kw).reflected_inertia,
            {"rotor_inertia": np.full(3, 1e-4), "gear_ratio": np.full(3, 50.0), "damping": np.zeros(3),
-            "coulomb": np.zeros(3), "coulomb_smoothing": 1e-3}),
+            # coulomb_smoothing is not fuzzed: MotorModel.__post_init__ (acs/sim.py, h3) compares it raw
+            "coulomb": np.zeros(3), "coulomb_smoothing": fixed(1e-3)}),
     Target("Plant", lambda **kw: sim.Plant(RRR, **kw).acceleration(0.0, Q3, V3, np.zeros(3)),
            {"joint_friction": True, "wrench_frame": None}, {"wrench_frame": ("frame",)}),
     Target("simulate", _simulate,

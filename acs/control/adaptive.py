@@ -138,8 +138,9 @@ class ArmRegressor:
                 and v.shape == v_r.shape == a_r.shape == (self.n,) and q.shape == (self.robot.nq,)):
             q, v = self.robot.check_q(q), self.robot.check_v(v)
             v_r, a_r = self.robot.check_v(v_r, "v_r"), self.robot.check_v(a_r, "a_r")
-        W = self._regressor(q, z, a_r)
-        W = W + 0.25 * (self._regressor(q, v + v_r, z) - self._regressor(q, v - v_r, z))
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below, naming the input
+            W = self._regressor(q, z, a_r)
+            W = W + 0.25 * (self._regressor(q, v + v_r, z) - self._regressor(q, v - v_r, z))
         if self.friction:
             W = np.hstack([W, np.diag(v_r)])
         if not np.isfinite(W).all():  # NaN or an overflow: name the inputs (cheap: one pass over W)

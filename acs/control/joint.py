@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_bool, as_finite_scalar, as_int, as_positive,
+from ..errors import (MAX_JOINTS, MAX_MAGNITUDE, DimensionError, InputValueError, as_bool, as_finite_scalar, as_int, as_positive,
                       as_real_array, as_vector, finite_result)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
@@ -59,7 +59,7 @@ def check_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -
     InputValueError
         A negative (or, with ``positive``, zero) or non-finite entry.
     """
-    n = as_int(n, "n", minimum=0)
+    n = as_int(n, "n", minimum=0, maximum=MAX_JOINTS)
     arr = as_real_array(value, name, f"a number or {n} numbers")
     if arr.ndim == 0:
         arr = np.full(n, float(arr))
@@ -418,7 +418,7 @@ class NoisyReference:
             self._ref = reference
         else:
             raise InputValueError(f"reference: expected a Reference or a callable, got {type(reference).__name__}")
-        n = as_int(n, "n", minimum=1)
+        n = as_int(n, "n", minimum=1, maximum=MAX_JOINTS)
         self.sigma = check_gain(sigma, n, "sigma")
         self.period = as_positive(period, "period")
         self.seed, self.n = as_int(seed, "seed", minimum=0), n

@@ -506,7 +506,7 @@ def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, 
     rows = task_rows(robot, task)
     Kp = gain_matrix(kp, len(rows), "kp")
     x_d = _task_target(x_d, rows)
-    tol = as_positive(tol, "tol")
+    tol = as_positive(tol, "tol", max_abs=1e-3)
     tk = TaskKinematics(robot, rows, frame, owner="pd_equilibrium_without_gravity")
     data = robot.new_data()
     zero = np.zeros(robot.nv)
@@ -520,7 +520,7 @@ def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, 
     sol = root(residual, q0, method="hybr", tol=tol)
     r = residual(sol.x)
     if not np.all(np.isfinite(sol.x)) or np.linalg.norm(r) > 1e-6 * max(1.0, float(np.linalg.norm(residual(q0)))):
-        raise UnreachableError(f"no rest configuration of the PD without gravity compensation found near "
+        raise UnreachableError(f"x_d, kp: no rest configuration of the PD without gravity compensation found near "
                                f"q0 = {np.round(q0, 4).tolist()} (residual {np.linalg.norm(r):.2e} N m)")
     return np.array(sol.x)
 
@@ -542,7 +542,7 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
     """
     rows = task_rows(robot, task)
     x_d = _task_target(x_d, rows)
-    tol = as_positive(tol, "tol")
+    tol = as_positive(tol, "tol", max_abs=1e-3)
     max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
     tk = TaskKinematics(robot, rows, frame, owner="task_ik")
     zero = np.zeros(robot.nv)
@@ -565,8 +565,8 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
         q = q + dq
     if best[0] < 1e-6:
         return best[1]
-    raise UnreachableError(f"target {np.round(x_d, 4).tolist()} ({', '.join(ROW_NAMES[r] for r in rows)}) is not "
-                           f"reachable by {robot.name}: the closest pose found is {best[0]:.3g} away "
+    raise UnreachableError(f"x_d: target {np.round(x_d, 4).tolist()} ({', '.join(ROW_NAMES[r] for r in rows)}) is not "
+                           f"reachable by {robot.name} from q0: the closest pose found is {best[0]:.3g} away "
                            f"(at q = {np.round(best[1], 4).tolist()})")
 
 
