@@ -157,7 +157,8 @@ def as_finite_scalar(x: object, name: str, *, max_abs: float = MAX_MAGNITUDE) ->
     if not math.isfinite(val):
         raise InputValueError(f"{name}: must be finite, got {short_repr(x)}")
     if abs(val) > max_abs:
-        raise InputValueError(f"{name}: |{name}| = {abs(val):g} is larger than {max_abs:g} (overflow)")
+        raise InputValueError(f"{name}: |{name}| = {abs(val):g} is larger than {max_abs:g}"
+                              + (" (overflow)" if max_abs >= MAX_MAGNITUDE else ""))
     return val
 
 

@@ -16,16 +16,18 @@ controller, a regressor) are not fuzzed: duck typing is by design.
 Hypothesis runs derandomized (a fixed seed, no example database) with ``ACS_FUZZ_EXAMPLES``
 examples per target (default 6: about 700 calls, well under a minute); e.g.
 ``ACS_FUZZ_EXAMPLES=40 pytest tests/test_fuzz.py -s`` runs longer and prints the tally
-(calls / acs errors / non-acs exceptions / silent NaN). ``ACS_FUZZ_COLLECT=1`` records every
+(calls / acs errors / non-acs exceptions / silent NaN / hangs). ``ACS_FUZZ_COLLECT=1`` records every
 failure instead of stopping at the first (for a probe re-run), and ``ACS_FUZZ_REPORT=path``
-writes the tally as JSON.
+writes the tally as JSON; a call running past ``ACS_FUZZ_CALL_TIMEOUT`` seconds (default 60) counts as a hang.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
 import os
+import signal
 import warnings
 from collections import Counter
 from dataclasses import dataclass, field
@@ -52,6 +54,8 @@ from acs.errors import AcsError
 EXAMPLES = int(os.environ.get("ACS_FUZZ_EXAMPLES", "6"))
 COLLECT = os.environ.get("ACS_FUZZ_COLLECT", "") not in ("", "0")
 REPORT = os.environ.get("ACS_FUZZ_REPORT", "")
+#: seconds one call may take before it counts as a hang (0: no limit; needs SIGALRM, i.e. not Windows)
+CALL_TIMEOUT = float(os.environ.get("ACS_FUZZ_CALL_TIMEOUT", "60"))
 
 settings.register_profile(
     "acs-fuzz", max_examples=EXAMPLES, derandomize=True, database=None, deadline=None,
@@ -184,6 +188,28 @@ def nonfinite(value: Any, path: str = "result", depth: int = 0) -> list[str]:
     return []
 
 
+class _Hang(BaseException):
+    """A call ran past ``ACS_FUZZ_CALL_TIMEOUT`` (BaseException: not swallowed by ``except Exception``)."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float):
+    if not seconds or not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def _raise(signum, frame):
+        raise _Hang()
+
+    old = signal.signal(signal.SIGALRM, _raise)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
 @dataclass
 class Target:
     """A public callable, valid keyword arguments, and the names an error about each may use."""
@@ -207,10 +233,13 @@ def check(target: Target, corrupt: str | None, bad: Any) -> None:
     TALLY["calls"] += 1
     problem = None
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _time_limit(CALL_TIMEOUT):
             warnings.simplefilter("ignore")
             warnings.simplefilter("error", RuntimeWarning)  # overflow / invalid value inside acs
             out = target.call(**kwargs)
+    except _Hang:
+        TALLY["hangs"] += 1
+        problem = f"{label}: still running after {CALL_TIMEOUT:g} s (a hang)"
     except AcsError as exc:
         TALLY["acs errors"] += 1
         names = (corrupt, *target.aliases.get(corrupt, ())) if corrupt else ()
