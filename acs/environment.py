@@ -269,6 +269,8 @@ def check_integration_step(robot, q: ArrayLike, environment: object, dt: float, 
     Returns the :class:`StepChoice` describing the step, or None for an environment without a
     stiffness.
     """
+    dt = as_positive(dt, "dt")
+    substeps = as_int(substeps, "substeps", minimum=1)
     k_of = getattr(environment, "max_stiffness", None)
     if k_of is None or not callable(k_of):
         return None

@@ -69,6 +69,14 @@ _ComplexWarning = getattr(np, "exceptions", np).ComplexWarning  # numpy < 1.25: 
 
 def as_real_array(x: ArrayLike, name: str, expected: str = "real numbers") -> NDArray[np.float64]:
     """``x`` as a float array; complex numbers, strings, None and objects are refused (never cast)."""
+    if type(x) is np.ndarray:  # the hot path: arrays of real numbers convert without a warning
+        kind = x.dtype.kind
+        if kind in "fiu":
+            return x if kind == "f" and x.dtype.itemsize == 8 else x.astype(float)
+        if kind == "c":
+            raise InputValueError(f"{name}: expected real numbers, got complex {short_repr(x)}")
+    elif type(x) is float or type(x) is int:
+        return np.asarray(x, dtype=float)
     if isinstance(x, (str, bytes)) or x is None:
         raise InputValueError(f"{name}: expected {expected}, got {short_repr(x)}")
     try:
@@ -108,6 +116,9 @@ def as_vector(x: ArrayLike, n: int, name: str, *, finite: bool = True,
         Reject NaN and infinity, and entries larger than ``max_abs`` in magnitude (their products
         overflow float64).
     """
+    if (type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,) and finite
+            and bool((np.abs(x) <= max_abs).all())):  # the hot path: one pass catches NaN, inf and huge
+        return x
     arr = as_real_array(x, name, f"{n} numbers")
     if arr.ndim == 2 and 1 in arr.shape and arr.size == n:
         arr = arr.reshape(n)
@@ -191,7 +202,11 @@ def as_bool(x: object, name: str) -> bool:
 
 def as_index_list(x: object, name: str, *, minimum: int = 0, maximum: int | None = None) -> list[int]:
     """``x`` (a sequence or 1-D integer array of whole numbers) as a list of Python ints in bounds."""
-    if isinstance(x, (str, bytes)) or not isinstance(x, (list, tuple, range, np.ndarray)) or np.ndim(x) != 1:
+    try:
+        one_d = isinstance(x, (list, tuple, range, np.ndarray)) and np.ndim(x) == 1
+    except (TypeError, ValueError):  # a ragged nesting
+        one_d = False
+    if not one_d:
         raise InputValueError(f"{name}: expected a sequence of whole numbers, got {short_repr(x)}")
     return [as_int(v, name, minimum=minimum, maximum=maximum) for v in x]
 

@@ -169,7 +169,10 @@ class BaseParameters:
 
     def reduce(self, W: ArrayLike) -> NDArray[np.float64]:
         """``W_b``: the independent columns of a (stacked) regressor."""
-        return np.asarray(W)[:, self.independent]
+        arr = as_real_array(W, "W", "a stacked regressor (N n, 10 n)")
+        if arr.ndim != 2 or arr.shape[1] != len(self.names):
+            raise DimensionError(f"W: expected a stacked regressor of {len(self.names)} columns, got shape {arr.shape}")
+        return _finite_array(arr, arr.shape, "W")[:, self.independent]
 
     def combination(self, j: int, *, digits: int = 4, tol: float = 1e-9) -> str:
         """Base parameter ``j`` as text, e.g. ``Izz1 + 0.09 m2 + Iyy2 + …``."""

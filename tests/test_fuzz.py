@@ -330,6 +330,8 @@ TARGETS: list[Target] = [
     Target("Robot.check_q", lambda q: RRR.check_q(q), {"q": Q3}),
     Target("Robot.pose", lambda name: RRR.pose(name), {"name": "home"}, {"name": ("pose",)}),
     Target("Robot.within_limits", lambda q, tol: RRR.within_limits(q, tol=tol), {"q": Q3, "tol": 1e-6}),
+    Target("Robot.warn_limits", lambda q, name: RRR.warn_limits(q, name), {"q": Q3 * 10, "name": "q"},
+           {"q": ("q",)}),
     Target("Robot.random_q", lambda margin: RRR.random_q(np.random.default_rng(0), margin), {"margin": 0.1}),
     Target("configuration_list", lambda values: acs.robot.configuration_list(RRR, values), {"values": list(Q3)},
            {"values": ("q",)}),  # the CLI's --q
@@ -473,6 +475,9 @@ TARGETS: list[Target] = [
     # ----------------------------------------------------------------- interaction control
     Target("compliance_equilibrium", interaction.compliance_equilibrium,
            {"kp": np.full(3, 100.0), "ke": np.diag([0.0, 0.0, 1e4]), "x_d": P3, "x_r": P3 - 0.01}),
+    Target("task_wrench", lambda h, rows: interaction.task_wrench(
+        h, task.TaskKinematics(IRB, (0, 1, 2, 3, 4, 5))(Q6, V6), rows),
+           {"h": np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]), "rows": (0, 1, 2, 3, 4, 5)}, {"h": ("wrench",)}),
     Target("ComplianceControl", _controller_step(interaction.ComplianceControl, RRR, Q3, V3, _pose_ref3),
            {"kp": 500.0, "kd": 50.0, "task": "position", "ref_x": P3 + 0.01},
            {"ref_x": ("PoseReference.x",)}),
@@ -489,6 +494,8 @@ TARGETS: list[Target] = [
     Target("ArmRegressor", lambda q, v, v_r, a_r: REG_RRR(q, v, v_r, a_r),
            {"q": Q3, "v": V3, "v_r": V3, "a_r": V3}),
     Target("ArmRegressor.rnea_regressor", lambda q, v, a: REG_RRR.rnea_regressor(q, v, a), {"q": Q3, "v": V3, "a": V3}),
+    Target("Link1Regressor", lambda **kw: adaptive.Link1Regressor()(**kw),
+           {"q": np.array([0.3]), "v": np.array([0.1]), "v_r": np.array([0.2]), "a_r": np.array([0.5])}),
     Target("SlotineLi", _controller_step(lambda robot, **kw: adaptive.SlotineLi(REG_RRR, **kw), RRR, Q3, V3,
                                          _joint_ref),
            {"theta0": THETA_RRR, "kd": 50.0, "lam": 5.0, "gamma": 0.1, "ref_q": Q3 + 0.1},
@@ -510,6 +517,9 @@ TARGETS: list[Target] = [
     Target("plan_contact_steps", env.plan_contact_steps,
            {"robot": fixed(RRR), "q": Q3, "surface": fixed(env.PlanarSurface(1e4)), "dt": 1e-3, "method": "rk4",
             "min_substeps": 2}),
+    Target("check_integration_step", env.check_integration_step,
+           {"robot": fixed(RRR), "q": Q3, "environment": fixed(env.PlanarSurface(1e4)), "dt": 1e-3, "substeps": 4,
+            "method": "rk4"}),
     Target("check_step", env.check_step, {"h": 1e-4, "surface": fixed(env.PlanarSurface(1e4)), "mass": 2.0,
                                           "method": "rk4"}),
     # ----------------------------------------------------------------- simulation
@@ -535,6 +545,8 @@ TARGETS: list[Target] = [
     Target("base_parameters", ident.base_parameters, {"robot": fixed(RRR), "samples": 12, "tol": 1e-9}),
     Target("BaseParameters.project", lambda pi: BASE_RRR.project(pi),
            {"pi": ident.dynamic_parameters(RRR)}),
+    Target("BaseParameters.reduce", lambda W: BASE_RRR.reduce(W), {"W": ident.stacked_regressor(
+        RRR, np.tile(Q3, (2, 1)), np.tile(V3, (2, 1)), np.tile(V3, (2, 1)))}),
     Target("BaseParameters.combination", lambda j, digits: BASE_RRR.combination(j, digits=digits),
            {"j": 0, "digits": 4}),
     Target("exciting_trajectory", _sample(lambda **kw: ident.exciting_trajectory(RRR, **kw)),

@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import DimensionError, InputValueError, as_finite_scalar, as_int, as_positive, as_vector, finite_result
+from ..errors import MAX_MAGNITUDE, DimensionError, InputValueError, as_finite_scalar, as_int, as_positive, as_vector, finite_result
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 from .joint import check_gain
@@ -67,6 +67,9 @@ class Link1Regressor:
 
     def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
                  a_r: NDArray[np.float64]) -> NDArray[np.float64]:
+        if not all(type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (1,)
+                   and abs(x[0]) <= MAX_MAGNITUDE for x in (q, v_r, a_r)):  # NaN fails the comparison
+            q, v_r, a_r = as_vector(q, 1, "q"), as_vector(v_r, 1, "v_r"), as_vector(a_r, 1, "a_r")
         return np.array([[a_r[0], v_r[0], math.sin(q[0])]])
 
     @staticmethod

@@ -41,9 +41,14 @@ from .task import (OperationalSpaceInverseDynamics, OperationalSpacePD, TaskStat
 
 def task_wrench(h: ArrayLike, ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
     """``h_A`` on the task rows: ``[f; T(φ)ᵀ m]`` (so that ``J_Aᵀ h_A = Jᵀ h``)."""
+    from .task import _rows
+
+    return _task_wrench(as_vector(h, 6, "wrench"), ts, _rows(rows))
+
+
+def _task_wrench(h: NDArray[np.float64], ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
     from .. import kinematics as kin
 
-    h = as_vector(h, 6, "wrench")
     hA = h.copy()
     if any(r >= 3 for r in rows):
         hA[3:] = kin.zyz_rate_matrix(ts.x[3:]).T @ h[3:]
@@ -133,7 +138,7 @@ class ImpedanceControl(OperationalSpaceInverseDynamics):
 
     def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
         a = super().task_acceleration(ts, state, ref)  # ẍ_d + M_d⁻¹(K_D x̃̇ + K_P x̃)
-        return a + self.md_inv @ task_wrench(self._wrench(state), ts, self.rows)
+        return a + self.md_inv @ _task_wrench(self._wrench(state), ts, self.rows)
 
     def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
         tau = super().__call__(t, state, ref)
