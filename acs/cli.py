@@ -13,7 +13,6 @@ import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
 
 from .errors import AcsError, as_vector
 

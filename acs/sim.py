@@ -32,7 +32,8 @@ from numpy.typing import ArrayLike, NDArray
 from . import environment as _env
 from . import kinematics as kin
 from .control.base import Controller, PoseReference, Reference, State
-from .errors import InputValueError, SimulationError, as_vector
+from .environment import check_integration_step
+from .errors import InputValueError, SimulationError, as_positive, as_vector, short_repr
 from .robot import Robot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -650,6 +651,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     q = robot.check_q(q0, "q0").copy()
     v = np.zeros(n) if v0 is None else robot.check_v(v0, "v0").copy()
     t_final, dt, substeps, v_max, steps = _check_timing(t_final, dt, substeps, v_max, method)
+    if plant.environment is not None:  # the command line's contact step rule: refuse if unstable, warn if inaccurate
+        check_integration_step(robot, q, plant.environment, float(dt), int(substeps), method=method)
     ref_fn = _as_reference(reference)
     controller.reset()
 
@@ -789,16 +792,14 @@ def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any, method: Any)
     for val, label in ((t_final, "t_final"), (dt, "dt")):
         if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, (bool, np.bool_))
                 and math.isfinite(val) and val > 0):
-            raise InputValueError(f"{label}: must be a positive number, got {val!r}")
+            raise InputValueError(f"{label}: must be a positive number, got {short_repr(val)}")
     if not (isinstance(substeps, (int, np.integer)) and not isinstance(substeps, (bool, np.bool_))
             and substeps >= 1):
         raise InputValueError(f"substeps: must be a whole number >= 1 (the integration step may not exceed the "
-                              f"control period), got {substeps!r}")
-    if not (isinstance(v_max, (int, float, np.integer, np.floating)) and not isinstance(v_max, (bool, np.bool_))
-            and v_max > 0):  # NaN fails the comparison; inf is allowed (no speed guard, NaN/inf still stop)
-        raise InputValueError(f"v_max: must be a positive number [rad/s or m/s], got {v_max!r}")
+                              f"control period), got {short_repr(substeps)}")
+    v_max = as_positive(v_max, "v_max")  # NaN would switch the divergence guard off, −1 act as 1
     if method not in ("rk4", "euler"):
-        raise InputValueError(f"method: expected 'rk4' or 'euler', got {method!r}")
+        raise InputValueError(f"method: expected 'rk4' or 'euler', got {short_repr(method)}")
     substeps = int(substeps)
     t_final, dt, v_max = float(t_final), float(dt), float(v_max)
     ratio = t_final / dt
