@@ -14,7 +14,7 @@ from . import errors
 from .errors import AcsError, DimensionError
 from .robot import Robot, known_robots, load
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 #: submodules imported on first attribute access (PEP 562)
 SUBMODULES = ("kinematics", "ik", "dynamics", "lagrange", "newton_euler", "symbolic", "trajectory", "control",
