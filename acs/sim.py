@@ -372,6 +372,34 @@ def _rk4_tables(h: float) -> tuple[NDArray[np.float64], ...]:
     return C2, C3, C4, CF
 
 
+def rk4_step(f: Callable[[NDArray[np.float64], NDArray[np.float64], float], NDArray[np.float64]],
+             Z: NDArray[np.float64], tables: tuple[NDArray[np.float64], ...], h: float) -> NDArray[np.float64]:
+    """Stages 2–4 and the update of classical RK4 on the stacked ``Z = [q, v, a1, a2, a3, a4]`` (6, m).
+
+    The caller fills rows 0–2 (q, v and ``a1 = f(q, v)``); ``f(q_k, v_k, s)`` returns stage k's
+    acceleration (shape of ``q_k``) at the time offset ``s`` (h/2, h/2, h). Returns ``CF Z`` (2, m):
+    the rows q⁺, v⁺. One run (:func:`simulate`) has m = n; a batch (:func:`acs.batch.simulate_batch`)
+    m = n·B, rollout-major, so both take the very same stage arithmetic (the 2×6 products give each
+    column the same bits whatever m).
+    """
+    C2, C3, C4, CF = tables
+    hh = 0.5 * h
+    S = C2.dot(Z)
+    Z[3] = f(S[0], S[1], hh)
+    S = C3.dot(Z)
+    Z[4] = f(S[0], S[1], hh)
+    S = C4.dot(Z)
+    Z[5] = f(S[0], S[1], h)
+    return CF.dot(Z)
+
+
+def euler_step(q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64],
+               h: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Semi-implicit (symplectic) Euler: ``v⁺ = v + h a``, ``q⁺ = q + h v⁺`` (any shape)."""
+    v = v + h * a
+    return q + h * v, v
+
+
 #: most integration steps (control periods × substeps) one :func:`simulate` call accepts
 MAX_STEPS = 1_000_000
 
@@ -439,7 +467,7 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     h = dt / substeps
     hh = 0.5 * h
     Z = np.zeros((6, n))
-    C2, C3, C4, CF = _rk4_tables(h)
+    tables = _rk4_tables(h)
     acc = plant._fast_acceleration()
     model, data, aba = plant.model, plant.data, pin.aba
     direct = method == "rk4" and substeps == 1 and not (plant.has_wrench or plant.has_coulomb or plant.has_friction)
@@ -480,13 +508,7 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         if direct:  # rigid-body plant, RK4, one step per period: Pinocchio called directly
             Z[0] = q; Z[1] = v
             A[k] = Z[2] = aba(model, data, q, v, tau)  # a non-finite τ shows up here, then in v
-            S = C2.dot(Z)
-            Z[3] = aba(model, data, S[0], S[1], tau)
-            S = C3.dot(Z)
-            Z[4] = aba(model, data, S[0], S[1], tau)
-            S = C4.dot(Z)
-            Z[5] = aba(model, data, S[0], S[1], tau)
-            S = CF.dot(Z)
+            S = rk4_step(lambda q_, v_, s_: aba(model, data, q_, v_, tau), Z, tables, h)
             q = S[0]; v = S[1]
         else:
             a1 = A[k] = acc(t, q, v, tau)
@@ -497,17 +519,10 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
             if rk4:
                 # Z = [q, v, a1, a2, a3, a4]; each stage's (q, v) and the update are one 2×6 product
                 Z[0] = q; Z[1] = v; Z[2] = a1
-                S = C2.dot(Z)
-                Z[3] = acc(ts + hh, S[0], S[1], tau)
-                S = C3.dot(Z)
-                Z[4] = acc(ts + hh, S[0], S[1], tau)
-                S = C4.dot(Z)
-                Z[5] = acc(ts + h, S[0], S[1], tau)
-                S = CF.dot(Z)
+                S = rk4_step(lambda q_, v_, s_: acc(ts + s_, q_, v_, tau), Z, tables, h)
                 q = S[0]; v = S[1]
             else:
-                v = v + h * a1
-                q = q + h * v
+                q, v = euler_step(q, v, a1, h)
         vv = float(v.dot(v))
         if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
             bad_mask = ~np.isfinite(v) | ~np.isfinite(q) | (np.abs(v) > v_max)

@@ -1,0 +1,477 @@
+"""B closed-loop rollouts in lockstep: :func:`simulate_batch` and :class:`BatchResult`.
+
+``simulate_batch`` keeps :func:`acs.sim.simulate`'s meaning — the controller called once per
+control period and its torque held (ZOH), ``substeps`` steps of classical RK4 or semi-implicit
+Euler, the same guard — for B rollouts at once. The single run and the batch share the stage code
+(:func:`acs.sim.rk4_step`, :func:`acs.sim.euler_step`): the batch stacks the rollouts' states
+rollout-major, ``Z`` of shape (6, n·B), so the RK4 combinations are the very same 2×6 products,
+and the four accelerations of a step are four ``pin.abaInParallel`` calls over (n, B)
+Fortran-ordered columns (OpenMP, ``threads``). A rollout equals its single run to rounding
+(``abaInParallel`` and ``pin.aba`` differ in the last bits; tests/test_batch.py: ≤ 1e-12).
+
+Guard: after each control period a rollout whose ``|q̇|² > v_max²`` (or a NaN/inf) is checked
+exactly as ``simulate`` does; a diverged rollout is frozen (its state held, torque zero, its logs
+NaN from there), reported with its time and joint, and the others go on.
+
+Per-rollout plants: one plant (one Pinocchio model) for all rollouts; model errors live in the
+controller's model (:mod:`acs.control.batch`, as hw7 does). Plants with an environment or an
+external wrench, pose references and :class:`~acs.control.batch.BatchLoop` controllers fall back to
+one :func:`~acs.sim.simulate` per rollout behind the same interface (correct, not faster).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from .control.base import PoseReference, Reference
+from .control.batch import BatchLoop, BatchReference
+from .errors import DimensionError, InputValueError, SimulationError
+from .sim import MAX_STEPS, Plant, Result, _pose_log, _rk4_tables, euler_step, rk4_step, simulate
+
+__all__ = ["simulate_batch", "BatchResult", "MAX_LOG_BYTES"]
+
+#: largest logs (bytes) simulate_batch allocates with ``log=True``; beyond, ask for ``log=False``
+MAX_LOG_BYTES = 2 * 1024**3
+
+_LOGS = ("q", "v", "a", "tau", "q_ref", "v_ref", "a_ref")
+_METRICS = ("final_error", "settling_time", "peak_torque", "overshoot")
+
+
+@dataclass
+class BatchResult:
+    """B rollouts of one batch: fixed-shape logs and per-rollout status and metrics.
+
+    ``q, v, a, tau, q_ref, v_ref, a_ref`` are (B, N, n) (``None`` with ``log=False``); row k is
+    time ``t[k]``; rows after a rollout's failure are NaN (``length[b]`` rows are valid).
+    ``status[b]`` is ``"ok"`` or ``"diverged"``, ``fail_time``/``fail_joint`` (NaN / −1 if ok,
+    joints from 0), ``message[b]`` the single run's message. ``metrics`` holds (B, n) arrays:
+
+    - ``final_error``: ``q_d − q`` at the last valid row [rad | m];
+    - ``settling_time``: from ``settle_from``, the time after which ``|e_i|`` stays within
+      ``settle_band`` × ``|e_i(settle_from)|`` (0 if it never leaves, inf if it is outside at the end) [s];
+    - ``peak_torque``: ``max_t |τ_i|`` [N m | N];
+    - ``overshoot``: ``max_t max(0, −e_i sign e_i(settle_from)) / |e_i(settle_from)|`` (0 when e_i(settle_from) = 0).
+    """
+
+    t: NDArray[np.float64]
+    length: NDArray[np.int64]
+    status: NDArray[np.str_]
+    fail_time: NDArray[np.float64]
+    fail_joint: NDArray[np.int64]
+    message: list[str]
+    final_q: NDArray[np.float64]
+    final_v: NDArray[np.float64]
+    metrics: dict[str, NDArray[np.float64]]
+    q: NDArray[np.float64] | None = None
+    v: NDArray[np.float64] | None = None
+    a: NDArray[np.float64] | None = None
+    tau: NDArray[np.float64] | None = None
+    q_ref: NDArray[np.float64] | None = None
+    v_ref: NDArray[np.float64] | None = None
+    a_ref: NDArray[np.float64] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    robot_name: str = ""
+    _robot: Any = field(default=None, repr=False, compare=False)
+
+    @property
+    def size(self) -> int:
+        return int(self.length.shape[0])
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        """(B,) True where the rollout did not diverge."""
+        return self.status == "ok"
+
+    def result(self, i: int) -> Result:
+        """Rollout ``i`` as a plain :class:`~acs.sim.Result` (rows up to its failure; the pose log
+        computed from q, q̇ when the robot is known)."""
+        if self.q is None:
+            raise InputValueError("BatchResult.result: the batch was run with log=False (only metrics kept)")
+        if not (isinstance(i, (int, np.integer)) and -self.size <= i < self.size):
+            raise InputValueError(f"BatchResult.result: rollout index must be in [0, {self.size}), got {i!r}")
+        i = int(i) % self.size
+        rows = slice(0, int(self.length[i]))
+        arr = {k: np.array(getattr(self, k)[i, rows]) for k in _LOGS}
+        N, n = arr["q"].shape
+        robot = self._robot
+        if robot is None:
+            try:
+                from .robot import load
+
+                robot = load(self.robot_name)
+            except Exception:  # noqa: BLE001 - a URDF that moved: the pose log stays zero
+                robot = None
+        if robot is not None and self.meta.get("log_pose", True):
+            X, XD = _pose_log(robot, arr["q"], arr["v"])
+        else:
+            X, XD = np.zeros((N, 6)), np.zeros((N, 6))
+        mask = np.zeros(6, dtype=bool)
+        ok = self.status[i] == "ok"
+        meta = dict(self.meta)
+        meta["rollout"] = i
+        return Result(self.t[rows].copy(), arr["q"], arr["v"], arr["a"], arr["tau"], arr["q_ref"], arr["v_ref"],
+                      arr["a_ref"], X, XD, X.copy(), XD.copy(), mask, np.zeros((N, 6)), np.zeros((N, 6)),
+                      ref_kind="joint", status=str(self.status[i]), message=self.message[i],
+                      fail_time=None if ok else float(self.fail_time[i]),
+                      fail_joint=None if ok else int(self.fail_joint[i]), meta=meta, robot_name=self.robot_name)
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Everything (logs if kept, status, metrics, meta) in one compressed ``.npz``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays: dict[str, Any] = {"t": self.t, "length": self.length, "status": self.status.astype(str),
+                                  "fail_time": self.fail_time, "fail_joint": self.fail_joint,
+                                  "message": np.array(self.message, dtype=str), "final_q": self.final_q,
+                                  "final_v": self.final_v, "robot_name": np.array(self.robot_name),
+                                  "meta": np.array(json.dumps(self.meta, default=str))}
+        for k in _LOGS:
+            if getattr(self, k) is not None:
+                arrays[k] = getattr(self, k)
+        for k, val in self.metrics.items():
+            arrays[f"metric__{k}"] = val
+        tmp = path.with_name(path.name + ".part.npz")
+        np.savez_compressed(tmp, **arrays)
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load_npz(cls, path: str | Path) -> "BatchResult":
+        with np.load(path, allow_pickle=False) as z:
+            logs = {k: (np.array(z[k]) if k in z.files else None) for k in _LOGS}
+            metrics = {k[len("metric__"):]: np.array(z[k]) for k in z.files if k.startswith("metric__")}
+            return cls(np.array(z["t"]), np.array(z["length"]), np.array(z["status"]), np.array(z["fail_time"]),
+                       np.array(z["fail_joint"]), [str(m) for m in z["message"]], np.array(z["final_q"]),
+                       np.array(z["final_v"]), metrics, **logs, meta=json.loads(str(z["meta"])),
+                       robot_name=str(z["robot_name"]))
+
+
+# ----------------------------------------------------------------------------- inputs
+
+
+def _rows(x: ArrayLike | None, B: int | None, n: int, name: str) -> NDArray[np.float64] | None:
+    if x is None:
+        return None
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 1:
+        if arr.shape != (n,):
+            raise DimensionError(f"{name}: expected shape ({n},) or (B, {n}), got {arr.shape}")
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != n or (B is not None and arr.shape[0] not in (1, B)):
+        raise DimensionError(f"{name}: expected shape (B, {n}) (B = {B}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputValueError(f"{name}: entries are not finite")
+    return arr
+
+
+def _reference_fn(reference: Any, B: int, n: int) -> Callable[[float], BatchReference]:
+    """``t -> BatchReference``: one reference shared by every rollout, or a sequence of B."""
+
+    def one(r: Any) -> Callable[[float], Reference]:
+        if isinstance(r, Reference):
+            return lambda t, _r=r: _r
+        if callable(r):
+            return r
+        raise InputValueError(f"reference: expected a joint Reference or a callable t -> Reference, "
+                              f"got {type(r).__name__}")
+
+    if isinstance(reference, (list, tuple)):
+        if len(reference) != B:
+            raise DimensionError(f"reference: expected {B} references (one per rollout), got {len(reference)}")
+        fns = [one(r) for r in reference]
+
+        def many(t: float) -> BatchReference:
+            rs = [f(t) for f in fns]
+            return BatchReference(np.array([r.q for r in rs], dtype=float).T, np.array([r.v for r in rs], dtype=float).T,
+                                  np.array([r.a for r in rs], dtype=float).T)
+
+        return many
+    f = one(reference)
+
+    def shared(t: float) -> BatchReference:
+        r = f(t)
+        if not isinstance(r, Reference):
+            raise InputValueError(f"simulate_batch: joint references only in lockstep, got {type(r).__name__}")
+        return BatchReference(np.asarray(r.q, dtype=float).reshape(n, 1), np.asarray(r.v, dtype=float).reshape(n, 1),
+                              np.asarray(r.a, dtype=float).reshape(n, 1))
+
+    return shared
+
+
+def _is_pose_reference(reference: Any) -> bool:
+    refs = reference if isinstance(reference, (list, tuple)) else [reference]
+    for r in refs:
+        r0 = r(0.0) if callable(r) and not isinstance(r, (Reference, PoseReference)) else r
+        if isinstance(r0, PoseReference):
+            return True
+    return False
+
+
+# ----------------------------------------------------------------------------- simulate_batch
+
+
+def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLike | None = None, reference: Any,
+                   t_final: float, dt: float, substeps: int = 1, method: str = "rk4", threads: int = 1,
+                   v_max: float = 1e3, log: bool = True, log_pose: bool = True, settle_from: float = 0.0,
+                   settle_band: float = 0.02, name: str = "") -> BatchResult:
+    """Simulate B rollouts of ``plant`` under a batched ``controller`` in lockstep.
+
+    Parameters
+    ----------
+    plant : Plant
+        One plant for all rollouts (rigid body, armature, viscous and Coulomb friction).
+    controller : batched law of :mod:`acs.control.batch`
+        ``controller(t, q, v, ref) -> τ`` on (n, B) columns; a :class:`~acs.control.batch.BatchLoop`
+        runs single-run controllers through :func:`acs.sim.simulate`, one rollout after the other.
+    q0, v0 : (B, n) or (n,)
+        Initial states (a single row is shared); ``v0`` default zero.
+    reference : Reference, callable t -> Reference, or a sequence of B of them
+    t_final, dt, substeps, method, v_max :
+        As :func:`acs.sim.simulate`.
+    threads : int
+        OpenMP threads of ``pin.abaInParallel`` / ``rneaInParallel``.
+    log : bool
+        Keep the (B, N, n) logs (``False``: final state and metrics only — for sweeps).
+    log_pose : bool
+        ``result(i)`` computes the end-effector pose log (as ``simulate``'s default).
+    settle_from, settle_band : float
+        Start [s] and relative band of the settling-time / overshoot metrics.
+    """
+    robot = plant.robot
+    n = plant.nv
+    B = getattr(controller, "size", None)
+    q0a = _rows(q0, B, n, "q0")
+    B = B or q0a.shape[0]
+    v0a = _rows(v0, B, n, "v0") if v0 is not None else np.zeros((1, n))
+    if v0a.shape[0] not in (1, B) or q0a.shape[0] not in (1, B):
+        raise DimensionError(f"q0, v0: expected {B} rows (one per rollout) or one shared row")
+    Q0 = np.broadcast_to(q0a, (B, n)).copy()
+    V0 = np.broadcast_to(v0a, (B, n)).copy()
+    for b in range(min(B, 1)):
+        robot.check_q(Q0[b], "q0")
+    for val, label in ((t_final, "t_final"), (dt, "dt")):
+        if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, bool)
+                and math.isfinite(val) and val > 0):
+            raise InputValueError(f"{label}: must be a positive number, got {val!r}")
+    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
+        raise InputValueError(f"substeps: must be a whole number >= 1, got {substeps!r}")
+    if method not in ("rk4", "euler"):
+        raise InputValueError(f"method: expected 'rk4' or 'euler', got {method!r}")
+    if not (isinstance(threads, (int, np.integer)) and threads >= 1):
+        raise InputValueError(f"threads: must be a whole number >= 1, got {threads!r}")
+    ratio = t_final / dt
+    steps = int(round(ratio))
+    if steps < 1 or abs(ratio - steps) > 1e-9 * max(1.0, ratio):
+        raise InputValueError(f"t_final / dt = {t_final!r} / {dt!r} = {ratio:.6g} is not a whole number of control "
+                              "periods; choose t_final as a multiple of dt")
+    if steps * substeps > MAX_STEPS:
+        raise InputValueError(f"t_final / dt × substeps = {steps * substeps}: more than {MAX_STEPS} integration steps")
+    N = steps + 1
+    if log and B * N * n * 8 * len(_LOGS) > MAX_LOG_BYTES:
+        raise InputValueError(f"simulate_batch: the logs of {B} rollouts × {N} samples would take "
+                              f"{B * N * n * 8 * len(_LOGS) / 1e9:.1f} GB; pass log=False (metrics only) or fewer rollouts")
+
+    if isinstance(controller, BatchLoop) or plant.has_wrench or _is_pose_reference(reference):
+        return _per_rollout(plant, controller, Q0, V0, reference, t_final=t_final, dt=dt, substeps=substeps,
+                            method=method, v_max=v_max, log=log, log_pose=log_pose, settle_from=settle_from,
+                            settle_band=settle_band, name=name)
+
+    ref_fn = _reference_fn(reference, B, n)
+    controller.reset()
+    if hasattr(controller, "set_threads"):
+        controller.set_threads(threads)
+    pool = pin.ModelPool(plant.model, int(threads))
+    m = n * B
+    # state rollout-major: element (i, b) at b·n + i; X.reshape(B, n).T is the (n, B) Fortran view
+    col = lambda x: x.reshape(B, n).T  # noqa: E731
+    q = Q0.reshape(m).copy()
+    v = V0.reshape(m).copy()
+    tau = np.zeros(m)
+    acc_buf = np.empty(m)
+    viscous = np.tile(plant.viscous, B) if plant.has_friction else None
+    coulomb = np.tile(plant.coulomb, B) if plant.has_coulomb else None
+    eps = plant.coulomb_eps
+    aba_par = pin.abaInParallel
+
+    def acc(qf: NDArray[np.float64], vf: NDArray[np.float64], tf: NDArray[np.float64]) -> NDArray[np.float64]:
+        if coulomb is not None:
+            tf = tf - (viscous * vf + coulomb * np.tanh(vf / eps))
+        elif viscous is not None:
+            tf = tf - viscous * vf
+        aba_par(threads, pool, col(qf), col(vf), col(tf), col(acc_buf))
+        return acc_buf
+
+    logs = {k: np.full((B, N, n), np.nan) for k in _LOGS} if log else None
+    t_log = np.arange(N) * dt
+    k0 = int(np.searchsorted(t_log, settle_from - 1e-12))
+    # online metrics (the same numbers a full log would give)
+    e0 = np.zeros((B, n)); band = np.zeros((B, n)); sign0 = np.zeros((B, n))
+    last_out = np.full((B, n), -1, dtype=np.int64)
+    overshoot = np.zeros((B, n)); peak = np.zeros((B, n))
+    final_e = np.zeros((B, n))
+    active = np.ones(B, dtype=bool)
+    length = np.full(B, N, dtype=np.int64)
+    status = np.full(B, "ok", dtype=object)
+    fail_time = np.full(B, np.nan); fail_joint = np.full(B, -1, dtype=np.int64)
+    message = [""] * B
+    final_q = np.zeros((B, n)); final_v = np.zeros((B, n))
+
+    h = dt / substeps
+    tables = _rk4_tables(h)
+    rk4 = method == "rk4"
+    vmax2 = v_max * v_max
+    Z = np.zeros((6, m))
+
+    def fail(b: int, st: str, msg: str, ft: float, fj: int, k: int) -> None:
+        active[b] = False
+        status[b], message[b], fail_time[b], fail_joint[b] = st, msg, ft, fj
+        length[b] = k + 1
+        final_q[b] = Qk[b]; final_v[b] = Vk[b]
+
+    for k in range(N):
+        t = k * dt
+        ref = ref_fn(t)
+        Qc, Vc = col(q), col(v)
+        out = np.asarray(controller(t, Qc, Vc, ref), dtype=float)
+        if out.shape != (n, B):
+            raise SimulationError(f"controller {type(controller).__name__} returned shape {out.shape}, expected ({n}, {B})")
+        Tc = col(tau)
+        Tc[...] = out
+        Qk = q.reshape(B, n).copy(); Vk = v.reshape(B, n).copy()
+        if not active.all():  # frozen rollouts: state held, torque zero, nothing logged
+            frozen = ~active
+            Tc[:, frozen] = 0.0
+        Tk = tau.reshape(B, n)
+        QR = np.broadcast_to(ref.q.T, (B, n))
+        ek = QR - Qk
+        act = slice(None) if active.all() else active
+        if logs is not None:
+            logs["q"][act, k] = Qk[act]; logs["v"][act, k] = Vk[act]; logs["tau"][act, k] = Tk[act]
+            logs["q_ref"][act, k] = QR[act]
+            logs["v_ref"][act, k] = np.broadcast_to(ref.v.T, (B, n))[act]
+            logs["a_ref"][act, k] = np.broadcast_to(ref.a.T, (B, n))[act]
+        with np.errstate(invalid="ignore"):
+            peak[act] = np.fmax(peak[act], np.abs(Tk[act]))
+            final_e[act] = ek[act]
+            if k == k0:
+                e0[act] = ek[act]; band[act] = settle_band * np.abs(ek[act]); sign0[act] = np.sign(ek[act])
+            if k >= k0:
+                outside = np.abs(ek) > band
+                last_out[outside & active[:, None]] = k
+                over = np.where(np.abs(e0) > 0, np.maximum(0.0, -ek * sign0) / np.where(e0 == 0, 1.0, np.abs(e0)), 0.0)
+                overshoot[act] = np.fmax(overshoot[act], over[act])
+        if k == N - 1:
+            a_last = acc(q, v, tau).reshape(B, n)
+            if logs is not None:
+                logs["a"][act, k] = a_last[act]
+            tt = np.einsum("ij,ij->i", Tk, Tk)
+            for b in np.flatnonzero(active & ~np.isfinite(tt)):
+                bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
+                fail(int(b), "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
+            final_q[active] = Qk[active]; final_v[active] = Vk[active]
+            break
+        Z[0] = q; Z[1] = v
+        for sub in range(substeps):
+            a1 = acc(q, v, tau)
+            if sub == 0 and logs is not None:
+                logs["a"][act, k] = a1.reshape(B, n)[act]
+            if rk4:
+                Z[0] = q; Z[1] = v; Z[2] = a1
+                S = rk4_step(lambda q_, v_, s_: acc(q_, v_, tau), Z, tables, h)
+                q = S[0]; v = S[1]
+            else:
+                q, v = euler_step(q, v, a1, h)
+        Vb = v.reshape(B, n)
+        vv = np.einsum("ij,ij->i", Vb, Vb)
+        with np.errstate(invalid="ignore"):
+            trip = active & ((vv > vmax2) | (vv != vv))
+        for b in np.flatnonzero(trip):
+            b = int(b)
+            qb, vb = q.reshape(B, n)[b], Vb[b]
+            bad_mask = ~np.isfinite(vb) | ~np.isfinite(qb) | (np.abs(vb) > v_max)
+            if not np.all(np.isfinite(Tk[b])):
+                bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
+                if logs is not None:
+                    logs["a"][b, k] = np.nan
+                fail(b, "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
+            elif bad_mask.any():
+                bad = int(np.flatnonzero(bad_mask)[0])
+                fail(b, "diverged", f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
+                     f"(|q̇| = {abs(vb[bad]):.3g} > v_max = {v_max:g}, or not finite); unstable gains or too "
+                     "large a step?", (k + 1) * dt, bad, k)
+        if not active.all():  # hold the frozen rollouts at their last logged state (finite)
+            frozen = ~active
+            qv = q.reshape(B, n); vvv = v.reshape(B, n)
+            qv[frozen] = final_q[frozen]; vvv[frozen] = final_v[frozen]
+
+    settling = np.where(last_out < 0, 0.0, np.inf)
+    has = last_out >= 0
+    nxt = last_out + 1
+    inside = has & (nxt < length[:, None])
+    settling[inside] = t_log[np.minimum(nxt, N - 1)][inside] - settle_from
+    settling[band == 0] = 0.0
+    metrics = {"final_error": final_e, "settling_time": settling, "peak_torque": peak, "overshoot": overshoot}
+    meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
+            "method": method, "name": name, "t_final": t_final, "threads": int(threads), "log_pose": log_pose,
+            "settle_from": settle_from, "settle_band": settle_band, "joint_types": robot.joint_types}
+    res = BatchResult(t_log, length, status.astype(str), fail_time, fail_joint, message, final_q, final_v, metrics,
+                      **(logs or {}), meta=meta, robot_name=robot.name)
+    res._robot = robot
+    return res
+
+
+def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArray[np.float64], reference: Any, *,
+                 t_final: float, dt: float, substeps: int, method: str, v_max: float, log: bool, log_pose: bool,
+                 settle_from: float, settle_band: float, name: str) -> BatchResult:
+    """The fallback: one :func:`acs.sim.simulate` per rollout, packed into a BatchResult."""
+    if not isinstance(controller, BatchLoop):
+        raise InputValueError("simulate_batch: this plant (environment / external wrench) or a pose reference is "
+                              "not batched in lockstep; pass a BatchLoop of single-run controllers")
+    B, n = Q0.shape
+    refs = reference if isinstance(reference, (list, tuple)) else [reference] * B
+    if len(refs) != B:
+        raise DimensionError(f"reference: expected {B} references, got {len(refs)}")
+    results = [simulate(plant, c, q0=Q0[b], v0=V0[b], reference=refs[b], t_final=t_final, dt=dt, substeps=substeps,
+                        method=method, v_max=v_max, name=name, log_pose=False)
+               for b, c in enumerate(controller.controllers)]
+    N = int(round(t_final / dt)) + 1
+    t_log = np.arange(N) * dt
+    logs = {k: np.full((B, N, n), np.nan) for k in _LOGS}
+    for b, r in enumerate(results):
+        for k in _LOGS:
+            logs[k][b, : len(r.t)] = getattr(r, k)
+    length = np.array([len(r.t) for r in results], dtype=np.int64)
+    k0 = int(np.searchsorted(t_log, settle_from - 1e-12))
+    metrics = {key: np.zeros((B, n)) for key in _METRICS}
+    for b, r in enumerate(results):
+        e = r.q_ref - r.q
+        metrics["final_error"][b] = e[-1]
+        metrics["peak_torque"][b] = np.max(np.abs(r.tau), axis=0)
+        if k0 < len(r.t):
+            e0 = e[k0]
+            bnd = settle_band * np.abs(e0)
+            for i in range(n):
+                out = np.flatnonzero(np.abs(e[k0:, i]) > bnd[i]) + k0
+                if bnd[i] == 0 or out.size == 0:
+                    metrics["settling_time"][b, i] = 0.0
+                else:
+                    metrics["settling_time"][b, i] = (t_log[out[-1] + 1] - t_log[k0]) if out[-1] + 1 < len(r.t) else np.inf
+                metrics["overshoot"][b, i] = (np.max(np.maximum(0.0, -e[k0:, i] * np.sign(e0[i]))) / abs(e0[i])
+                                              if e0[i] != 0 else 0.0)
+    res = BatchResult(t_log, length, np.array([r.status for r in results], dtype=str),
+                      np.array([np.nan if r.fail_time is None else r.fail_time for r in results]),
+                      np.array([-1 if r.fail_joint is None else r.fail_joint for r in results], dtype=np.int64),
+                      [r.message for r in results], np.array([r.q[-1] for r in results]),
+                      np.array([r.v[-1] for r in results]), metrics, **(logs if log else {}),
+                      meta={"robot": plant.robot.name, "controller": "BatchLoop", "dt": dt, "substeps": substeps,
+                            "method": method, "name": name, "t_final": t_final, "log_pose": log_pose,
+                            "settle_from": settle_from, "settle_band": settle_band, "fallback": "per-rollout simulate"},
+                      robot_name=plant.robot.name)
+    res._robot = plant.robot
+    return res
