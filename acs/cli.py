@@ -59,6 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="shortened runs (smoke test)")
     rep.add_argument("--only", nargs="+", default=None, help="only these homeworks")
     rep.add_argument("--no-animate", action="store_true", help="skip the meshcat pages")
+    from . import sweep as _sweep  # `acs sweep` (Dask is imported only when a sweep asks for it)
+
+    _sweep.add_parser(sub)
     for name, exp in experiments.load_all().items():
         p = sub.add_parser(name, help=exp.title, description=exp.title)
         _add_common(p, exp)
@@ -188,6 +191,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import report
 
             return report.main(args)
+        if args.command == "sweep":
+            from . import sweep
+
+            return sweep.main(args)
         return _run_experiment(args)
     except AcsError as exc:
         print(f"acs: error: {exc}", file=sys.stderr)
