@@ -310,12 +310,12 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     logs = {k: np.full((B, N, n), np.nan) for k in _LOGS} if log else None
     t_log = np.arange(N) * dt
     k0 = int(np.searchsorted(t_log, settle_from - 1e-12))
-    # online metrics (the same numbers a full log would give)
-    e0 = np.zeros((B, n)); band = np.zeros((B, n)); sign0 = np.zeros((B, n))
-    last_out = np.full((B, n), -1, dtype=np.int64)
-    overshoot = np.zeros((B, n)); peak = np.zeros((B, n))
-    final_e = np.zeros((B, n))
+    # online metrics in the (n, B) layout (the same numbers the full logs give; tests/test_batch.py)
+    band = np.zeros((n, B)); sign0 = np.zeros((n, B)); inv0 = np.zeros((n, B))
+    last_out = np.full((n, B), -1, dtype=np.int64)
+    overshoot = np.zeros((n, B)); peak = np.zeros((n, B)); final_e = np.zeros((n, B))
     active = np.ones(B, dtype=bool)
+    all_active = True
     length = np.full(B, N, dtype=np.int64)
     status = np.full(B, "ok", dtype=object)
     fail_time = np.full(B, np.nan); fail_joint = np.full(B, -1, dtype=np.int64)
@@ -327,6 +327,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     rk4 = method == "rk4"
     vmax2 = v_max * v_max
     Z = np.zeros((6, m))
+    Tc = col(tau)
+    Tk = tau.reshape(B, n)
 
     def fail(b: int, st: str, msg: str, ft: float, fj: int, k: int) -> None:
         active[b] = False
@@ -334,88 +336,102 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         length[b] = k + 1
         final_q[b] = Qk[b]; final_v[b] = Vk[b]
 
+    stage = lambda q_, v_, s_: acc(q_, v_, tau)  # noqa: E731  (RK4 stages: the torque held)
     for k in range(N):
         t = k * dt
         ref = ref_fn(t)
         Qc, Vc = col(q), col(v)
-        out = np.asarray(controller(t, Qc, Vc, ref), dtype=float)
-        if out.shape != (n, B):
-            raise SimulationError(f"controller {type(controller).__name__} returned shape {out.shape}, expected ({n}, {B})")
-        Tc = col(tau)
+        Qk, Vk = q.reshape(B, n), v.reshape(B, n)  # q, v are rebound, never written, after this row
+        out = controller(t, Qc, Vc, ref)
+        if getattr(out, "shape", None) != (n, B):
+            out = np.asarray(out, dtype=float)
+            if out.shape != (n, B):
+                raise SimulationError(f"controller {type(controller).__name__} returned shape {out.shape}, "
+                                      f"expected ({n}, {B})")
         Tc[...] = out
-        Qk = q.reshape(B, n).copy(); Vk = v.reshape(B, n).copy()
-        if not active.all():  # frozen rollouts: state held, torque zero, nothing logged
-            frozen = ~active
-            Tc[:, frozen] = 0.0
-        Tk = tau.reshape(B, n)
-        QR = np.broadcast_to(ref.q.T, (B, n))
-        ek = QR - Qk
-        act = slice(None) if active.all() else active
-        if logs is not None:
-            logs["q"][act, k] = Qk[act]; logs["v"][act, k] = Vk[act]; logs["tau"][act, k] = Tk[act]
-            logs["q_ref"][act, k] = QR[act]
-            logs["v_ref"][act, k] = np.broadcast_to(ref.v.T, (B, n))[act]
-            logs["a_ref"][act, k] = np.broadcast_to(ref.a.T, (B, n))[act]
-        with np.errstate(invalid="ignore"):
-            peak[act] = np.fmax(peak[act], np.abs(Tk[act]))
-            final_e[act] = ek[act]
-            if k == k0:
-                e0[act] = ek[act]; band[act] = settle_band * np.abs(ek[act]); sign0[act] = np.sign(ek[act])
+        if not all_active:  # frozen rollouts: state held, torque zero, nothing logged
+            Tc[:, ~active] = 0.0
+        ek = ref.q - Qc
+        if all_active:
+            np.fmax(peak, np.abs(Tc), out=peak)
+            final_e[...] = ek
             if k >= k0:
-                outside = np.abs(ek) > band
-                last_out[outside & active[:, None]] = k
-                over = np.where(np.abs(e0) > 0, np.maximum(0.0, -ek * sign0) / np.where(e0 == 0, 1.0, np.abs(e0)), 0.0)
-                overshoot[act] = np.fmax(overshoot[act], over[act])
+                if k == k0:
+                    band[...] = settle_band * np.abs(ek); sign0[...] = np.sign(ek)
+                    nz = ek != 0
+                    inv0[nz] = 1.0 / np.abs(ek[nz])
+                last_out[np.abs(ek) > band] = k
+                np.fmax(overshoot, np.maximum(0.0, -ek * sign0) * inv0, out=overshoot)
+        else:
+            act = active
+            peak[:, act] = np.fmax(peak[:, act], np.abs(Tc[:, act]))
+            final_e[:, act] = ek[:, act]
+            if k >= k0:
+                if k == k0:
+                    band[:, act] = settle_band * np.abs(ek[:, act]); sign0[:, act] = np.sign(ek[:, act])
+                    nz = (ek != 0) & act
+                    inv0[nz] = 1.0 / np.abs(ek[nz])
+                last_out[(np.abs(ek) > band) & act] = k
+                over = np.maximum(0.0, -ek * sign0) * inv0
+                overshoot[:, act] = np.fmax(overshoot[:, act], over[:, act])
+        if logs is not None:
+            rows = slice(None) if all_active else active
+            logs["q"][rows, k] = Qk[rows]; logs["v"][rows, k] = Vk[rows]; logs["tau"][rows, k] = Tk[rows]
+            logs["q_ref"][rows, k] = np.broadcast_to(ref.q.T, (B, n))[rows]
+            logs["v_ref"][rows, k] = np.broadcast_to(ref.v.T, (B, n))[rows]
+            logs["a_ref"][rows, k] = np.broadcast_to(ref.a.T, (B, n))[rows]
         if k == N - 1:
             a_last = acc(q, v, tau).reshape(B, n)
             if logs is not None:
-                logs["a"][act, k] = a_last[act]
+                logs["a"][rows, k] = a_last[rows]
             tt = np.einsum("ij,ij->i", Tk, Tk)
             for b in np.flatnonzero(active & ~np.isfinite(tt)):
                 bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
                 fail(int(b), "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
             final_q[active] = Qk[active]; final_v[active] = Vk[active]
             break
-        Z[0] = q; Z[1] = v
         for sub in range(substeps):
             a1 = acc(q, v, tau)
             if sub == 0 and logs is not None:
-                logs["a"][act, k] = a1.reshape(B, n)[act]
+                logs["a"][rows, k] = a1.reshape(B, n)[rows]
             if rk4:
                 Z[0] = q; Z[1] = v; Z[2] = a1
-                S = rk4_step(lambda q_, v_, s_: acc(q_, v_, tau), Z, tables, h)
+                S = rk4_step(stage, Z, tables, h)
                 q = S[0]; v = S[1]
             else:
                 q, v = euler_step(q, v, a1, h)
-        Vb = v.reshape(B, n)
-        vv = np.einsum("ij,ij->i", Vb, Vb)
-        with np.errstate(invalid="ignore"):
-            trip = active & ((vv > vmax2) | (vv != vv))
-        for b in np.flatnonzero(trip):
-            b = int(b)
-            qb, vb = q.reshape(B, n)[b], Vb[b]
-            bad_mask = ~np.isfinite(vb) | ~np.isfinite(qb) | (np.abs(vb) > v_max)
-            if not np.all(np.isfinite(Tk[b])):
-                bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
-                if logs is not None:
-                    logs["a"][b, k] = np.nan
-                fail(b, "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
-            elif bad_mask.any():
-                bad = int(np.flatnonzero(bad_mask)[0])
-                fail(b, "diverged", f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
-                     f"(|q̇| = {abs(vb[bad]):.3g} > v_max = {v_max:g}, or not finite); unstable gains or too "
-                     "large a step?", (k + 1) * dt, bad, k)
-        if not active.all():  # hold the frozen rollouts at their last logged state (finite)
+        total = float(v.dot(v))  # ≥ every rollout's |q̇|²: one dot product when nothing is near the guard
+        if total > vmax2 or total != total:
+            Vb = v.reshape(B, n)
+            vv = np.einsum("ij,ij->i", Vb, Vb)
+            trip = active & ((vv > vmax2) | np.isnan(vv))
+            for b in np.flatnonzero(trip):
+                b = int(b)
+                qb, vb = q.reshape(B, n)[b], Vb[b]
+                bad_mask = ~np.isfinite(vb) | ~np.isfinite(qb) | (np.abs(vb) > v_max)
+                if not np.all(np.isfinite(Tk[b])):
+                    bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
+                    if logs is not None:
+                        logs["a"][b, k] = np.nan
+                    fail(b, "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
+                elif bad_mask.any():
+                    bad = int(np.flatnonzero(bad_mask)[0])
+                    fail(b, "diverged", f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
+                         f"(|q̇| = {abs(vb[bad]):.3g} > v_max = {v_max:g}, or not finite); unstable gains or too "
+                         "large a step?", (k + 1) * dt, bad, k)
+            all_active = bool(active.all())
+        if not all_active:  # hold the frozen rollouts at their last logged state (finite)
             frozen = ~active
-            qv = q.reshape(B, n); vvv = v.reshape(B, n)
-            qv[frozen] = final_q[frozen]; vvv[frozen] = final_v[frozen]
+            q = q.copy(); v = v.copy()
+            q.reshape(B, n)[frozen] = final_q[frozen]; v.reshape(B, n)[frozen] = final_v[frozen]
 
     settling = np.where(last_out < 0, 0.0, np.inf)
     has = last_out >= 0
     nxt = last_out + 1
-    inside = has & (nxt < length[:, None])
+    inside = has & (nxt < length[None, :])
     settling[inside] = t_log[np.minimum(nxt, N - 1)][inside] - settle_from
     settling[band == 0] = 0.0
+    final_e, settling, peak, overshoot = final_e.T.copy(), settling.T.copy(), peak.T.copy(), overshoot.T.copy()
     metrics = {"final_error": final_e, "settling_time": settling, "peak_torque": peak, "overshoot": overshoot}
     meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
             "method": method, "name": name, "t_final": t_final, "threads": int(threads), "log_pose": log_pose,

@@ -574,8 +574,10 @@ def _import_dask() -> Any:
 
 
 def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], settings: dict[str, Any], *,
-              workers: int | None, scheduler: str | None, progress: bool, retries: int = 3) -> list[dict[str, Any]]:
+              workers: int | None, scheduler: str | None, progress: bool, timings: dict[str, float],
+              retries: int = 3) -> list[dict[str, Any]]:
     distributed = _import_dask()
+    timings["t0"] = time.perf_counter()
     cluster = None
     if scheduler:
         try:
@@ -590,6 +592,8 @@ def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], se
         cluster = distributed.LocalCluster(n_workers=int(workers or 1), threads_per_worker=1, processes=True,
                                            host="127.0.0.1", dashboard_address=None, silence_logs=40)
         client = distributed.Client(cluster)
+        client.wait_for_workers(int(workers or 1), timeout=120)
+    timings["startup_s"] = time.perf_counter() - timings["t0"]
     bar = _progress(sum(len(c) for c in chunks), name) if progress else None
     try:
         futures = [client.submit(run_chunk, name, robot_name, c, settings, key=f"acs-sweep-{name}-{i}-{time.time_ns()}",
@@ -624,6 +628,7 @@ class SweepOutput:
     chunk_size: int
     files: list[Path] = field(default_factory=list)
     settings: dict[str, Any] = field(default_factory=dict)
+    startup_s: float = 0.0  # of the elapsed time: starting the LocalCluster / connecting
 
     @property
     def counts(self) -> dict[str, int]:
@@ -785,7 +790,8 @@ def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Pat
         ("ok / diverged", f"{c['ok']} / {c['diverged']}"), ("parameters varied", ", ".join(out.params) or "—"),
         ("max |e| over the samples that did not diverge", f"{max(errs):.3e}" if errs else "—"),
         ("median max |e|", f"{float(np.median(errs)):.3e}" if errs else "—"),
-        ("run time", f"{out.elapsed:.2f} s ({out.workers} workers, chunks of {out.chunk_size})"),
+        ("run time", f"{out.elapsed:.2f} s, of which {out.startup_s:.2f} s starting the cluster "
+                     f"({out.workers} workers, chunks of {out.chunk_size})"),
         ("notes", spec.notes)])
     img = f'<p><img src="{html.escape(figure.name)}" style="max-width:100%"></p>' if figure else ""
     text = (f"<!doctype html><html><head><meta charset='utf-8'><title>acs sweep {html.escape(out.experiment)}</title>"
@@ -826,9 +832,11 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
                 "q": None if q is None else list(map(float, q)), **(_test_settings or {})}
     spec.build(robot, rows[:1], settings)  # bad settings (a robot the study is not for, --q) fail here, once
     chunks = _chunks(rows, chunk_size)
+    timings: dict[str, float] = {"startup_s": 0.0}
     t0 = time.perf_counter()
     if scheduler or (workers or 0) > 0:
-        table = _run_dask(name, robot_name, chunks, settings, workers=workers, scheduler=scheduler, progress=progress)
+        table = _run_dask(name, robot_name, chunks, settings, workers=workers, scheduler=scheduler, progress=progress,
+                          timings=timings)
         used: int | str = scheduler or int(workers or 0)
     else:
         table = _run_inprocess(name, robot_name, chunks, settings, progress)
@@ -836,7 +844,8 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     elapsed = time.perf_counter() - t0
     table.sort(key=lambda r: r["sample"])
     out = SweepOutput(name, robot.name, table, _varied(rows, spec), elapsed, used, chunk_size,
-                      settings={k: v for k, v in settings.items() if not k.startswith("_")})
+                      settings={k: v for k, v in settings.items() if not k.startswith("_")},
+                      startup_s=timings["startup_s"])
     if out_dir is not None:
         out_dir = Path(out_dir)
         fig_path = None
@@ -923,13 +932,14 @@ def main(args: argparse.Namespace) -> int:
 
         errs = [r["err_max"] for r in out.rows if r["status"] == "ok"]
         print(json.dumps(jsonable({"experiment": out.experiment, "robot": out.robot, **c, "parameters": out.params,
-                                   "elapsed_s": out.elapsed, "workers": out.workers, "chunk_size": out.chunk_size,
+                                   "elapsed_s": out.elapsed, "startup_s": out.startup_s, "workers": out.workers, "chunk_size": out.chunk_size,
                                    "err_max_max": max(errs) if errs else None,
                                    "err_max_median": float(np.median(errs)) if errs else None,
                                    "files": [str(f) for f in out.files]})))
     else:
         print(f"== sweep {out.experiment} ({out.robot}): {c['samples']} samples, {c['ok']} ok, "
-              f"{c['diverged']} diverged, {out.elapsed:.2f} s ({out.workers} workers)")
+              f"{c['diverged']} diverged, {out.elapsed:.2f} s ({out.workers} workers; {out.startup_s:.2f} s of it "
+              "starting them)")
         for f in out.files:
             print(f"wrote {f}")
     return 0

@@ -146,12 +146,26 @@ class _Rnea:
                 p.resize(threads)
         self.threads = threads
 
+    @staticmethod
+    def _fortran(x: NDArray[np.float64], shape: tuple[int, int]) -> NDArray[np.float64]:
+        if x.shape != shape:
+            x = np.broadcast_to(x, shape)
+        return x if x.flags.f_contiguous else np.asfortranarray(x)
+
+    def zeros(self, B: int) -> NDArray[np.float64]:
+        """A cached (n, B) zero array (read only by Pinocchio)."""
+        z = getattr(self, "_zeros", None)
+        if z is None or z.shape[1] != B:
+            z = self._zeros = np.zeros((self.n, B), order="F")
+        return z
+
     def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
         B = q.shape[1]
-        q = np.asfortranarray(q)
-        v = np.asfortranarray(np.broadcast_to(v, (self.n, B)))
-        a = np.asfortranarray(np.broadcast_to(a, (self.n, B)))
-        out = np.empty((self.n, B), order="F")
+        shape = (self.n, B)
+        q = q if q.flags.f_contiguous else np.asfortranarray(q)
+        v = self._fortran(v, shape)
+        a = self._fortran(a, shape)
+        out = np.empty(shape, order="F")
         if self.scales is None:
             pin.rneaInParallel(self.threads, self.pool, q, v, a, out)
             return out
@@ -169,7 +183,7 @@ class _Rnea:
         return np.asfortranarray(out)
 
     def gravity(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
-        z = np.zeros((self.n, q.shape[1]), order="F")
+        z = self.zeros(q.shape[1])
         return self(q, z, z)
 
 
