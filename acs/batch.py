@@ -219,7 +219,7 @@ def _is_pose_reference(reference: Any) -> bool:
 def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLike | None = None, reference: Any,
                    t_final: float, dt: float, substeps: int = 1, method: str = "rk4", threads: int = 1,
                    v_max: float = 1e3, log: bool = True, log_pose: bool = True, settle_from: float = 0.0,
-                   settle_band: float = 0.02, name: str = "") -> BatchResult:
+                   settle_band: float = 0.02, name: str = "", block: int | None = 512) -> BatchResult:
     """Simulate B rollouts of ``plant`` under a batched ``controller`` in lockstep.
 
     Parameters
@@ -242,6 +242,9 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         ``result(i)`` computes the end-effector pose log (as ``simulate``'s default).
     settle_from, settle_band : float
         Start [s] and relative band of the settling-time / overshoot metrics.
+    block : int or None
+        Larger batches run as blocks of this many rollouts one after the other (the working set stays
+        in cache; results identical); None: all in one lockstep.
     """
     robot = plant.robot
     n = plant.nv
@@ -282,6 +285,15 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
                             method=method, v_max=v_max, log=log, log_pose=log_pose, settle_from=settle_from,
                             settle_band=settle_band, name=name)
 
+    if block is not None and B > block and getattr(controller, "size", None) is not None and hasattr(controller, "take"):
+        # rollouts are independent (tests/test_batch.py): cache-sized blocks one after the other
+        parts = [simulate_batch(plant, controller.take(slice(i, i + block)), q0=Q0[i: i + block], v0=V0[i: i + block],
+                                reference=reference[i: i + block] if isinstance(reference, (list, tuple)) else reference,
+                                t_final=t_final, dt=dt, substeps=substeps, method=method, threads=threads, v_max=v_max,
+                                log=log, log_pose=log_pose, settle_from=settle_from, settle_band=settle_band, name=name,
+                                block=None)
+                 for i in range(0, B, block)]
+        return _concatenate(parts)
     ref_fn = _reference_fn(reference, B, n)
     controller.reset()
     if hasattr(controller, "set_threads"):
@@ -439,6 +451,19 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     res = BatchResult(t_log, length, status.astype(str), fail_time, fail_joint, message, final_q, final_v, metrics,
                       **(logs or {}), meta=meta, robot_name=robot.name)
     res._robot = robot
+    return res
+
+
+def _concatenate(parts: list[BatchResult]) -> BatchResult:
+    """One BatchResult from blocks of rollouts (same time grid)."""
+    first = parts[0]
+    cat = lambda key: np.concatenate([getattr(p, key) for p in parts])  # noqa: E731
+    logs = {k: (cat(k) if first.q is not None else None) for k in _LOGS}
+    res = BatchResult(first.t, cat("length"), cat("status"), cat("fail_time"), cat("fail_joint"),
+                      [m for p in parts for m in p.message], cat("final_q"), cat("final_v"),
+                      {k: np.concatenate([p.metrics[k] for p in parts]) for k in first.metrics}, **logs,
+                      meta=dict(first.meta, blocks=len(parts)), robot_name=first.robot_name)
+    res._robot = first._robot
     return res
 
 

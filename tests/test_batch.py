@@ -216,3 +216,30 @@ def test_bad_simulate_batch_arguments(rrr):
     with pytest.raises(InputValueError, match="whole number"):
         simulate_batch(Plant(rrr), ctl, q0=np.zeros(3), reference=kw["reference"], t_final=0.0105, dt=1e-3)
     assert batch_gain(2.0, 3, "kp").shape == (3, 1)
+
+
+def test_blocks_give_the_same_bits(rrr, irb):
+    """A large batch runs as cache-sized blocks (block=): per-rollout gains, scales, mass errors and
+    divergences come out exactly as in one lockstep."""
+    rng = np.random.default_rng(11)
+    n, B = rrr.nv, 11
+    kp = rng.uniform(50, 500, size=(B, n)); kd = rng.uniform(5, 50, size=(B, n))
+    kp[4] = 4e6; kd[4] = 0.0
+    ms = rng.uniform(0.9, 1.1, size=(B, n)); ms[::2] = 1.0
+    kw = dict(q0=rrr.pose("home"), reference=tr.constant([0.4, 0.5, -0.3]), t_final=0.3, dt=1e-3)
+    for make in (lambda: BatchPDGravity(rrr, kp, kd, gravity_scale=rng.uniform(0.8, 1.0, size=B), mass_scale=ms),
+                 lambda: BatchInverseDynamics(rrr, 100.0, (20.0 * np.linspace(0.5, 1.5, B))[:, None],
+                                              gravity_scale=np.linspace(0.8, 1.2, B), mass_scale=ms)):
+        ctl = make()
+        whole = simulate_batch(Plant(rrr), ctl, block=None, **kw)
+        blocks = simulate_batch(Plant(rrr), ctl, block=3, **kw)
+        assert blocks.meta["blocks"] == 4
+        for key in ("q", "v", "a", "tau"):
+            np.testing.assert_array_equal(getattr(blocks, key), getattr(whole, key))
+        assert list(blocks.status) == list(whole.status) and blocks.message == whole.message
+        for key in whole.metrics:
+            np.testing.assert_array_equal(blocks.metrics[key], whole.metrics[key])
+    ijc = BatchIndependentJoint(irb, wn=np.linspace(10, 30, 5)[:, None], inertia_at=np.full(6, 0.3))
+    kw6 = dict(q0=np.zeros(6), reference=tr.constant(np.full(6, 0.2)), t_final=0.1, dt=1e-3)
+    np.testing.assert_array_equal(simulate_batch(Plant(irb), ijc, block=2, **kw6).q,
+                                  simulate_batch(Plant(irb), ijc, block=None, **kw6).q)

@@ -203,6 +203,37 @@ class _Batched:
     def _rneas(self) -> list[_Rnea]:
         return []
 
+    def take(self, rows: slice) -> "_Batched":
+        """The same law for rollouts ``rows`` only (per-rollout arrays sliced, shared ones kept):
+        what simulate_batch uses to run a large batch in cache-sized blocks."""
+        import copy
+
+        new = copy.copy(self)
+        size = self.size
+        if size is None:
+            return new
+        count = len(range(size)[rows])
+
+        def cut(val: Any) -> Any:
+            if isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size and size > 1:
+                return val[..., rows]
+            if isinstance(val, tuple):
+                return tuple(cut(x) for x in val)
+            return val
+
+        for key, val in vars(self).items():
+            if isinstance(val, _Rnea):
+                r = copy.copy(val)
+                if r.scales is not None and r.scales.shape[1] == size:
+                    r.scales = r.scales[:, rows]
+                    r.plain = r.plain[rows]
+                r._zeros = None
+                setattr(new, key, r)
+            else:
+                setattr(new, key, cut(val))
+        new.size = count
+        return new
+
     def _check(self, q: NDArray[np.float64]) -> None:
         if q.shape[0] != self.n or (self.size is not None and q.shape[1] != self.size):
             raise DimensionError(f"{type(self).__name__}: built for {self.size} rollouts of {self.n} joints, "
