@@ -285,7 +285,7 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
                             method=method, v_max=v_max, log=log, log_pose=log_pose, settle_from=settle_from,
                             settle_band=settle_band, name=name)
 
-    if block is not None and B > block and getattr(controller, "size", None) is not None and hasattr(controller, "take"):
+    if block is not None and B > block and hasattr(controller, "take"):
         # rollouts are independent (tests/test_batch.py): cache-sized blocks one after the other
         parts = [simulate_batch(plant, controller.take(slice(i, i + block)), q0=Q0[i: i + block], v0=V0[i: i + block],
                                 reference=reference[i: i + block] if isinstance(reference, (list, tuple)) else reference,

@@ -75,6 +75,16 @@ def test_seed002_jsid_map_on_the_gravity_offset_line():
     assert at95["err_max"] > 5e-4  # seed 002's "zero error with 5 % error in g" is refuted
 
 
+def test_seed002_ijc_steady_error_is_the_fixed_point_of_k_kp_e_equals_g():
+    """Seed 002's independent joint control: e solves K Kp(q) e = g(q), q = q_f − e, for every ωn and ζ."""
+    out = run_sweep("seed002_ijc", grids=["wn=20,50", "zeta=0.7,1.0"], workers=0)
+    for r in out.rows:
+        e = np.array([r[f"e_J{i}"] for i in range(1, 7)])
+        p = np.array([r[f"pred_e_J{i}"] for i in range(1, 7)])
+        np.testing.assert_allclose(e, p, rtol=0, atol=1e-12)
+    assert out.rows[0]["err_max"] > 6 * out.rows[-1]["err_max"]  # e ∝ 1/ωn²: (50/20)² = 6.25
+
+
 def test_hw7_map_matches_the_offset_theory():
     out = run_sweep("hw7", "rrr", grids=["b_scale=0.2,0.5,1.0", "n_scale=0,0.5,0.9"], workers=0, t_final=10.0)
     for r in out.rows:

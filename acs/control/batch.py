@@ -210,12 +210,10 @@ class _Batched:
 
         new = copy.copy(self)
         size = self.size
-        if size is None:
-            return new
-        count = len(range(size)[rows])
+        count = None if size is None else len(range(size)[rows])
 
         def cut(val: Any) -> Any:
-            if isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size and size > 1:
+            if size is not None and isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size and size > 1:
                 return val[..., rows]
             if isinstance(val, tuple):
                 return tuple(cut(x) for x in val)
@@ -224,7 +222,7 @@ class _Batched:
         for key, val in vars(self).items():
             if isinstance(val, _Rnea):
                 r = copy.copy(val)
-                if r.scales is not None and r.scales.shape[1] == size:
+                if size is not None and r.scales is not None and r.scales.shape[1] == size:
                     r.scales = r.scales[:, rows]
                     r.plain = r.plain[rows]
                 r._zeros = None
