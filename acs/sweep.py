@@ -587,10 +587,9 @@ def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], se
     else:
         import dask
 
-        dask.config.set({"distributed.worker.daemon": False, "distributed.scheduler.allowed-failures": 5,
-                         "logging.distributed": "error"})
-        cluster = distributed.LocalCluster(n_workers=int(workers or 1), threads_per_worker=1, processes=True,
-                                           host="127.0.0.1", dashboard_address=None, silence_logs=40)
+        with dask.config.set({"distributed.scheduler.allowed-failures": 5}):  # a task may outlive 5 dead workers
+            cluster = distributed.LocalCluster(n_workers=int(workers or 1), threads_per_worker=1, processes=True,
+                                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
         client = distributed.Client(cluster)
         client.wait_for_workers(int(workers or 1), timeout=120)
     timings["startup_s"] = time.perf_counter() - timings["t0"]
@@ -827,6 +826,8 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
         raise InputValueError(f"--workers: expected a whole number >= 0, got {workers!r}")
     if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
         raise InputValueError(f"--t-final: must be positive, got {t_final}")
+    if q is not None and name not in ("hw6", "hw7"):
+        raise InputValueError(f"--q: {name} runs seed 002's own states; only hw6 and hw7 take a set point")
     rows = sample_table(spec, robot, grids=grids, samples=samples, mass_error=delta, seed=seed)
     settings = {"quick": quick, "t_final": t_final, "threads": threads, "mass_error": delta,
                 "q": None if q is None else list(map(float, q)), **(_test_settings or {})}
