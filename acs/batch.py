@@ -14,9 +14,11 @@ exactly as ``simulate`` does; a diverged rollout is frozen (its state held, torq
 NaN from there), reported with its time and joint, and the others go on.
 
 Per-rollout plants: one plant (one Pinocchio model) for all rollouts; model errors live in the
-controller's model (:mod:`acs.control.batch`, as hw7 does). Plants with an environment or an
-external wrench, pose references and :class:`~acs.control.batch.BatchLoop` controllers fall back to
-one :func:`~acs.sim.simulate` per rollout behind the same interface (correct, not faster).
+controller's model (:mod:`acs.control.batch`, as hw7 does). Plants with an environment, an
+external wrench or hard stops (``limits="stop"``), pose references and
+:class:`~acs.control.batch.BatchLoop` controllers fall back to one :func:`~acs.sim.simulate` per
+rollout behind the same interface (correct, not faster). Joint-limit *records* (``limits="warn"``)
+are not kept in lockstep: ``result(i).violations`` is None and no JointLimitWarning is emitted.
 """
 from __future__ import annotations
 
@@ -280,7 +282,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         raise InputValueError(f"simulate_batch: the logs of {B} rollouts × {N} samples would take "
                               f"{B * N * n * 8 * len(_LOGS) / 1e9:.1f} GB; pass log=False (metrics only) or fewer rollouts")
 
-    if isinstance(controller, BatchLoop) or plant.has_wrench or _is_pose_reference(reference):
+    if (isinstance(controller, BatchLoop) or plant.has_wrench or getattr(plant, "has_stops", False)
+            or _is_pose_reference(reference)):
         return _per_rollout(plant, controller, Q0, V0, reference, t_final=t_final, dt=dt, substeps=substeps,
                             method=method, v_max=v_max, log=log, log_pose=log_pose, settle_from=settle_from,
                             settle_band=settle_band, name=name)
@@ -472,8 +475,9 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
                  settle_from: float, settle_band: float, name: str) -> BatchResult:
     """The fallback: one :func:`acs.sim.simulate` per rollout, packed into a BatchResult."""
     if not isinstance(controller, BatchLoop):
-        raise InputValueError("simulate_batch: this plant (environment / external wrench) or a pose reference is "
-                              "not batched in lockstep; pass a BatchLoop of single-run controllers")
+        raise InputValueError("simulate_batch: this plant (environment, external wrench or hard stops at the joint "
+                              "limits) or a pose reference is not batched in lockstep; pass a BatchLoop of single-run "
+                              "controllers")
     B, n = Q0.shape
     refs = reference if isinstance(reference, (list, tuple)) else [reference] * B
     if len(refs) != B:

@@ -8,16 +8,25 @@ Two ways out, both built from one list of meshcat commands (a :class:`Scene`):
   here without starting meshcat's server (the commands are the same msgpack messages, decoded
   synchronously and in order).
 * :func:`serve` — meshcat's own server (its websocket bridge) on a free local port; it prints
-  nothing and opens no browser by itself: the caller prints :attr:`LiveServer.urls` and keeps
-  serving until Ctrl-C (:meth:`LiveServer.serve_forever`).
+  nothing and opens no browser by itself: the caller prints :attr:`LiveServer.urls` (and the ZMQ
+  command sockets, :attr:`LiveServer.zmq_urls`) and keeps serving until Ctrl-C
+  (:meth:`LiveServer.serve_forever`). The web server and the ZMQ socket bind one address,
+  127.0.0.1 unless told otherwise (meshcat's own bridge listens on every interface).
 
 What a scene shows
 ------------------
-* the arm, from the visual geometry of its URDF (``pin.buildGeomFromUrdf``; cylinders, boxes,
-  spheres, capsules). Arms drawn with meshes (ur5, panda) are drawn as a skeleton of capsules
-  between the joint origins instead, to keep the page small;
-* the reference: a translucent ghost arm for joint-space runs (``Result.ref_kind == "joint"``),
-  a target frame marker (a triad and a sphere) for task-space runs (``"pose"``);
+* the arm, from the visual geometry of its URDF, each visual at its joint's frame with the URDF
+  visual origin (placed by ``pin.buildGeomFromUrdfString``): cylinders, boxes, spheres, capsules
+  for the DH arms; the mesh files for arms drawn with meshes (ur5 and panda from
+  example-robot-data's COLLADA files, read by :func:`read_collada`; STL and OBJ inlined as they
+  are). Every triangle is kept and inlined into the page (compact: int16 positions, int8
+  normals). Only mesh files :func:`acs.robot.resolve_mesh` allows are opened (inside the URDF's
+  folder or example-robot-data's ``share`` folder); an arm with a refused, unreadable or too
+  large mesh is drawn as a skeleton of cylinders between the joint origins (``meshes=False``
+  asks for it);
+* the reference: a translucent ghost arm for joint-space runs (``Result.ref_kind == "joint"``;
+  the skeleton for a mesh arm, so the meshes are inlined once), a target frame marker (a triad
+  and a sphere) for task-space runs (``"pose"``);
 * for interaction runs (a non-zero ``Result.wrench``): the environment surface, the horizontal
   plane ``z = Result.meta["surface_z"]`` [m] in the world (when the key is absent, the height of
   the end effector at first contact; ``meta["surface_side"] = "above"`` for a ceiling), and the
@@ -28,13 +37,14 @@ What a scene shows
 
 What the command line shows (``--animate``/``--live``, :func:`scenes_from_results`): each entry
 of an experiment's ``Output.results`` that is an ``acs.sim.Result`` (animated) or a joint
-configuration (``Output.results["pose"] = q``, shown still); without either, the arm at ``--q``
-or its home pose.
+configuration (``Output.results["pose"] = q``, shown still: hw1–hw5 put the configuration they
+print there); without either, the arm at ``--q`` or its home pose.
 
 The animation is sampled at ``fps`` frames per second of simulated time (linear interpolation
 between the Result's samples), plays in real time and loops. Transforms are stored in single
 precision. A 10 s run of the 6-DoF IRB1600 at 25 fps is about 1.3 MB (0.85 MB of it meshcat's
-viewer script).
+viewer script). A still page of ur5 is 2.6 MB (95 694 triangles), of panda 5.8 MB (134 924
+triangles); an animation adds its tracks as for the IRB1600.
 
 meshcat is imported inside the functions that need it, so ``import acs`` never requires it.
 """
@@ -43,6 +53,7 @@ from __future__ import annotations
 import base64
 import html
 import math
+import os
 import socket
 import threading
 import time
@@ -187,21 +198,456 @@ def _skeleton_parts(robot: Robot) -> list[_Part]:
     return parts
 
 
-def arm_parts(robot: Robot) -> list[_Part]:
-    """The visuals of ``robot``: URDF primitives, or a skeleton if the URDF draws with meshes."""
+# ------------------------------------------------------------------------------ meshes
+
+#: largest mesh file the viewer reads [bytes]; a larger one draws the arm as its skeleton
+MAX_MESH_BYTES = 32_000_000
+#: most mesh bytes one arm's visuals may read in all [bytes]
+MAX_ARM_MESH_BYTES = 64_000_000
+#: colour of a mesh that carries none (STL, OBJ) and whose URDF visual names none
+_MESH_DEFAULT_RGBA = (0.75, 0.75, 0.78, 1.0)
+#: radius of the sphere that stands for visual ``k`` (``_PLACEHOLDER + k``) while Pinocchio places the visuals
+_PLACEHOLDER = 1.0e6
+
+
+class MeshFileError(VizError):
+    """A mesh file the viewer cannot read (not COLLADA/STL/OBJ, malformed, too large)."""
+
+
+class _BufferMesh:
+    """Triangles as a three.js ``BufferGeometry``, compact: normalized int16 positions, int8 normals.
+
+    The arrays travel as msgpack binary blobs inside the page: 9 bytes a vertex, plus 6 or 12
+    bytes a triangle when indexed (a flat-shaded mesh, one vertex per corner, goes unindexed).
+    Positions are stored relative to the mesh's bounding box (``centre + half · s / 32767``, the
+    object's matrix restores metres): a step of ``half / 32767`` (6 µm for a 0.2 m link); a
+    normal is rounded to 1/127. Every triangle of the mesh file is kept (no decimation).
+    """
+
+    def __init__(self, vertices: NDArray, normals: NDArray, faces: NDArray) -> None:
+        import uuid
+
+        self.uuid = str(uuid.uuid1())
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        self.normals = np.ascontiguousarray(normals, dtype=np.float32)
+        self.faces = np.ascontiguousarray(faces, dtype=np.uint32)
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        self.center = (lo + hi) / 2
+        self.half = float(max(np.max(hi - lo) / 2, 1e-9))
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.faces.shape[0])
+
+    def quantized(self) -> NDArray[np.int16]:
+        """The vertices as stored in the page (int16, ``(v - center) / half · 32767``)."""
+        return np.clip(np.round((self.vertices - self.center) / self.half * 32767.0), -32767, 32767).astype(np.int16)
+
+    def intrinsic_transform(self) -> NDArray:  # meshcat hook: the object's matrix, flattened column-major
+        M = np.diag([self.half, self.half, self.half, 1.0])
+        M[:3, 3] = self.center
+        return M.T
+
+    def lower_in_object(self, object_data: dict) -> str:  # meshcat hook (ReferenceSceneElement)
+        object_data.setdefault("geometries", []).append(self.lower(object_data))
+        return self.uuid
+
+    def lower(self, object_data: Any = None) -> dict:
+        import umsgpack
+
+        def attr(a: NDArray, typename: str, code: int, normalized: bool = False) -> dict:
+            return {"itemSize": int(a.shape[1]) if a.ndim == 2 else 1, "type": typename,
+                    "array": umsgpack.Ext(code, np.ascontiguousarray(a).tobytes()), "normalized": normalized}
+
+        V, F = self.vertices.shape[0], self.faces.shape[0]
+        idx_bytes = 2 if V < 65536 else 4
+        indexed = V * 9 + 3 * F * idx_bytes < 3 * F * 9
+        pos, nrm = self.quantized(), self.normals
+        if not indexed:
+            pos, nrm = pos[self.faces.reshape(-1)], nrm[self.faces.reshape(-1)]
+        n8 = np.clip(np.round(nrm * 127.0), -127, 127).astype(np.int8)
+        data: dict[str, Any] = {"attributes": {"position": attr(pos, "Int16Array", 0x13, True),
+                                               "normal": attr(n8, "Int8Array", 0x11, True)},
+                                # in the stored (unit-box) coordinates: three.js culls with it
+                                "boundingSphere": {"center": [0.0, 0.0, 0.0], "radius": math.sqrt(3.0)}}
+        if indexed:
+            flat = self.faces.reshape(-1)
+            data["index"] = attr(flat.astype(np.uint16), "Uint16Array", 0x14) if idx_bytes == 2 else \
+                attr(flat, "Uint32Array", 0x16)
+        return {"uuid": self.uuid, "type": "BufferGeometry", "data": data}
+
+
+_COLLADA_NS = "{http://www.collada.org/2005/11/COLLADASchema}"
+
+
+def _floats(text: str | None) -> NDArray[np.float64]:
+    return np.array((text or "").split(), dtype=float)
+
+
+def _dae_transform(node: Any) -> NDArray[np.float64]:
+    """The pose of a COLLADA ``<node>`` in its parent (its transform elements, in order)."""
+    ns = _COLLADA_NS
+    T = np.eye(4)
+    for el in node:
+        tag = el.tag[len(ns):] if el.tag.startswith(ns) else el.tag
+        v = _floats(el.text)
+        if tag == "matrix" and v.size == 16:
+            T = T @ v.reshape(4, 4)
+        elif tag == "translate" and v.size == 3:
+            T = T @ _translation(*v)
+        elif tag == "rotate" and v.size == 4:
+            axis = v[:3] / (np.linalg.norm(v[:3]) or 1.0)
+            R = np.eye(4)
+            R[:3, :3] = pin.AngleAxis(math.radians(v[3]), axis).matrix()
+            T = T @ R
+        elif tag == "scale" and v.size == 3:
+            T = T @ np.diag([*v, 1.0])
+    return T
+
+
+def _dae_colors(root: Any) -> dict[str, tuple[float, float, float, float]]:
+    """Diffuse colour of each COLLADA material id (effects with a texture: none)."""
+    ns = _COLLADA_NS
+    effects: dict[str, tuple[float, float, float, float]] = {}
+    for eff in root.iter(f"{ns}effect"):
+        col = eff.find(f".//{ns}diffuse/{ns}color")
+        if col is not None:
+            v = _floats(col.text)
+            if v.size >= 3:
+                effects[eff.get("id", "")] = (*(float(c) for c in v[:3]), float(v[3]) if v.size > 3 else 1.0)
+    out = {}
+    for mat in root.iter(f"{ns}material"):
+        inst = mat.find(f"{ns}instance_effect")
+        if inst is not None and inst.get("url", "").lstrip("#") in effects:
+            out[mat.get("id", "")] = effects[inst.get("url", "").lstrip("#")]
+    return out
+
+
+def _dae_triangles(mesh: Any, path: Path) -> list[tuple[str, NDArray, NDArray | None]]:
+    """``(material symbol, positions (3k, 3), normals (3k, 3) or None)`` of each primitive of a COLLADA ``<mesh>``."""
+    ns = _COLLADA_NS
+    sources: dict[str, NDArray] = {}
+    for src in mesh.findall(f"{ns}source"):
+        arr = src.find(f"{ns}float_array")
+        acc = src.find(f"{ns}technique_common/{ns}accessor")
+        if arr is None:
+            continue
+        stride = int(acc.get("stride", "3")) if acc is not None else 3
+        vals = _floats(arr.text)
+        if stride < 3 or vals.size % stride:
+            raise MeshFileError(f"{path}: source {src.get('id')!r}: {vals.size} numbers, not a multiple of {stride}")
+        sources[src.get("id", "")] = vals.reshape(-1, stride)[:, :3]
+    vertex_inputs: dict[str, dict[str, str]] = {}
+    for vert in mesh.findall(f"{ns}vertices"):
+        vertex_inputs[vert.get("id", "")] = {i.get("semantic", ""): i.get("source", "").lstrip("#")
+                                             for i in vert.findall(f"{ns}input")}
+    out = []
+    for prim in list(mesh.findall(f"{ns}triangles")) + list(mesh.findall(f"{ns}polylist")):
+        inputs = prim.findall(f"{ns}input")
+        if not inputs:
+            continue
+        n_off = max(int(i.get("offset", "0")) for i in inputs) + 1
+        p = np.array((prim.findtext(f"{ns}p") or "").split(), dtype=np.int64)
+        if p.size % n_off:
+            raise MeshFileError(f"{path}: a <{prim.tag[len(ns):]}> holds {p.size} indices, not a multiple of {n_off}")
+        idx = p.reshape(-1, n_off)
+        if prim.tag == f"{ns}polylist":  # fan-triangulate each polygon
+            counts = np.array((prim.findtext(f"{ns}vcount") or "").split(), dtype=np.int64)
+            if counts.sum() != idx.shape[0] or np.any(counts < 3):
+                raise MeshFileError(f"{path}: a <polylist>'s vcount does not match its indices")
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            tri = [np.column_stack([np.full(c - 2, s), s + np.arange(1, c - 1), s + np.arange(2, c)])
+                   for s, c in zip(starts, counts)]
+            idx = idx[np.concatenate(tri).reshape(-1)]
+        pos = nrm = None
+        for inp in inputs:
+            sem, off, src = inp.get("semantic"), int(inp.get("offset", "0")), inp.get("source", "").lstrip("#")
+            if sem == "VERTEX":
+                vin = vertex_inputs.get(src, {})
+                if vin.get("POSITION") in sources:
+                    pos = sources[vin["POSITION"]][idx[:, off]]
+                if vin.get("NORMAL") in sources:
+                    nrm = sources[vin["NORMAL"]][idx[:, off]]
+            elif sem == "NORMAL" and src in sources:
+                nrm = sources[src][idx[:, off]]
+        if pos is None:
+            raise MeshFileError(f"{path}: a primitive has no positions")
+        if pos.shape[0] % 3:
+            raise MeshFileError(f"{path}: a <triangles> holds {pos.shape[0]} corners, not a multiple of 3")
+        out.append((prim.get("material", ""), pos, nrm))
+    return out
+
+
+def _indexed(pos: NDArray, nrm: NDArray | None) -> tuple[NDArray, NDArray, NDArray]:
+    """Corner list → (vertices, normals, faces), one vertex per distinct (position, normal) pair.
+
+    Without normals (or with zero ones) each triangle gets its face normal (flat shading).
+    """
+    if nrm is None:
+        tri = pos.reshape(-1, 3, 3)
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        nrm = np.repeat(n, 3, axis=0)
+    length = np.linalg.norm(nrm, axis=1, keepdims=True)
+    nrm = np.where(length > 0, nrm / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+    key = np.hstack([pos, nrm]).astype(np.float32)
+    uniq, inverse = np.unique(key, axis=0, return_inverse=True)
+    return uniq[:, :3], uniq[:, 3:], inverse.reshape(-1, 3)
+
+
+def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, NDArray, tuple[float, ...]]]:
+    """The triangles of a COLLADA (``.dae``) file, one group per colour, in the file's frame [m].
+
+    Reads what robot descriptions use: the visual scene's nodes (``matrix``, ``translate``,
+    ``rotate``, ``scale``; nested), ``<triangles>`` and ``<polylist>`` with positions and
+    normals, each material's diffuse colour, ``<unit meter>``, ``<up_axis>`` (Y_UP is turned to
+    ROS's Z_UP). Every triangle is kept. Returns ``(vertices (N, 3), normals (N, 3), faces (M, 3),
+    rgba)`` per colour.
+
+    Raises
+    ------
+    MeshFileError
+        Not a COLLADA file, malformed, or no triangles.
+    """
+    import xml.etree.ElementTree as ET
+
+    path = Path(path)
     try:
-        gmodel = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
-                                       package_dirs=list(robot.package_dirs))
+        with open(path, "rb") as f:
+            raw = f.read(MAX_MESH_BYTES + 1)
+    except OSError as exc:
+        raise MeshFileError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    if len(raw) > MAX_MESH_BYTES:
+        raise MeshFileError(f"{path}: larger than the {MAX_MESH_BYTES / 1e6:.0f} MB the viewer reads from one mesh file")
+    if b"<!ENTITY" in raw or b"<!DOCTYPE" in raw:  # COLLADA needs neither; entities can point at other files
+        raise MeshFileError(f"{path}: a COLLADA file with a DOCTYPE or ENTITY declaration is not read")
+    try:
+        root = ET.fromstring(raw)
+    except ET.ParseError as exc:
+        raise MeshFileError(f"{path}: not a readable COLLADA file ({exc})") from None
+    ns = _COLLADA_NS
+    if root.tag != f"{ns}COLLADA":
+        raise MeshFileError(f"{path}: not a COLLADA 1.4 file (root element {root.tag!r})")
+    unit = root.find(f"{ns}asset/{ns}unit")
+    scale = float(unit.get("meter", "1")) if unit is not None else 1.0
+    up = (root.findtext(f"{ns}asset/{ns}up_axis") or "Z_UP").strip()
+    top = np.diag([scale, scale, scale, 1.0])
+    if up == "Y_UP":
+        top = top @ np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
+    elif up == "X_UP":
+        top = top @ np.array([[0, -1.0, 0, 0], [1.0, 0, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1.0]])
+    colors = _dae_colors(root)
+    geometries = {g.get("id", ""): g.find(f"{ns}mesh") for g in root.iter(f"{ns}geometry")}
+    cache: dict[str, list] = {}
+    groups: dict[tuple[float, ...], list[tuple[NDArray, NDArray]]] = {}
+
+    def add(gid: str, T: NDArray, binding: dict[str, str]) -> None:
+        mesh = geometries.get(gid)
+        if mesh is None:
+            return
+        if gid not in cache:
+            cache[gid] = _dae_triangles(mesh, path)
+        R, p = T[:3, :3], T[:3, 3]
+        N = np.linalg.inv(R).T  # normals transform with the inverse transpose
+        for symbol, pos, nrm in cache[gid]:
+            rgba = colors.get(binding.get(symbol, symbol), _MESH_DEFAULT_RGBA)
+            groups.setdefault(tuple(rgba), []).append((pos @ R.T + p, None if nrm is None else nrm @ N.T))
+
+    def walk(node: Any, T: NDArray) -> None:
+        T = T @ _dae_transform(node)
+        for inst in node.findall(f"{ns}instance_geometry"):
+            binding = {im.get("symbol", ""): im.get("target", "").lstrip("#")
+                       for im in inst.iter(f"{ns}instance_material")}
+            add(inst.get("url", "").lstrip("#"), T, binding)
+        for child in node.findall(f"{ns}node"):
+            walk(child, T)
+
+    scenes = {s.get("id", ""): s for s in root.iter(f"{ns}visual_scene")}
+    chosen = root.find(f"{ns}scene/{ns}instance_visual_scene")
+    scene = scenes.get(chosen.get("url", "").lstrip("#")) if chosen is not None else None
+    scene = scene if scene is not None else next(iter(scenes.values()), None)
+    if scene is not None:
+        for node in scene.findall(f"{ns}node"):
+            walk(node, top)
+    else:  # no scene: every geometry once, in the file's frame
+        for gid in geometries:
+            add(gid, top, {})
+    out = []
+    for rgba, chunks in groups.items():
+        pos = np.vstack([c[0] for c in chunks])
+        if all(c[1] is not None for c in chunks):
+            nrm: NDArray | None = np.vstack([c[1] for c in chunks])
+        else:
+            nrm = None
+        v, n, f = _indexed(pos, nrm)
+        out.append((v, n, f, rgba))
+    if not out:
+        raise MeshFileError(f"{path}: no triangles")
+    return out
+
+
+#: COLLADA files kept parsed (by path, modification time and size): a few arms' worth
+_MESH_CACHE_FILES = 32
+_MESH_CACHE: dict[tuple[str, int, int], list] = {}
+
+
+def _mesh_geometries(path: Path, rgba: Sequence[float]) -> list[tuple[Any, int, float]]:
+    """meshcat geometries ``(geometry, colour, opacity)`` of one mesh file (COLLADA, STL or OBJ).
+
+    A COLLADA file keeps its own colours; STL and OBJ take the URDF visual's ``rgba``. The
+    geometries carry the file's contents (inlined into the page).
+    """
+    mg = _meshcat().geometry
+    st = path.stat()
+    if st.st_size > MAX_MESH_BYTES:
+        raise MeshFileError(f"{path}: {st.st_size / 1e6:.1f} MB, larger than the {MAX_MESH_BYTES / 1e6:.0f} MB "
+                            "the viewer reads from one mesh file")
+    suffix = path.suffix.lower()
+    color, opacity = _rgb_int(rgba), float(rgba[3])
+    if suffix == ".dae":
+        key = (str(path), st.st_mtime_ns, st.st_size)
+        if key not in _MESH_CACHE:
+            while len(_MESH_CACHE) >= _MESH_CACHE_FILES:  # forget the oldest
+                _MESH_CACHE.pop(next(iter(_MESH_CACHE)))
+            _MESH_CACHE[key] = read_collada(path)
+        return [(_BufferMesh(v, n, f), _rgb_int(c), float(c[3])) for v, n, f, c in _MESH_CACHE[key]]
+    if suffix == ".stl":
+        return [(mg.StlMeshGeometry.from_file(str(path)), color, opacity)]
+    if suffix == ".obj":
+        try:
+            return [(mg.ObjMeshGeometry.from_file(str(path)), color, opacity)]
+        except UnicodeDecodeError:
+            raise MeshFileError(f"{path}: not a text OBJ file") from None
+    raise MeshFileError(f"{path}: the viewer reads COLLADA (.dae), STL and OBJ meshes, not {suffix or 'this file'}")
+
+
+def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
+    """The URDF's visuals with their meshes, placed by Pinocchio; None if a mesh cannot be used.
+
+    Every ``<mesh>`` is first resolved with :func:`acs.robot.resolve_mesh` (inside the URDF's
+    folder or a package folder, see :func:`acs.robot.load`); if any is refused, None (the caller
+    draws the skeleton; ``load`` has warned about the URI) and no mesh file is opened. The
+    visuals are placed by ``pin.buildGeomFromUrdfString`` on a copy of the URDF whose meshes
+    are replaced by placeholder spheres, so Pinocchio opens no file either.
+    """
+    import copy
+    import xml.etree.ElementTree as ET
+
+    from .robot import _captured_stderr, resolve_mesh
+
+    urdf_dir = Path(robot.urdf_path).resolve().parent
+    root = copy.deepcopy(root)
+    visuals: dict[int, tuple[Path, NDArray, tuple[float, ...]]] = {}
+    total = 0
+    named_colors = {m.get("name"): m for m in root.findall("material")}  # top-level materials
+    k = 0
+    for link in root.iter("link"):
+        for c in link.findall("collision"):
+            link.remove(c)
+        for vis in link.findall("visual"):
+            geom = vis.find("geometry")
+            mesh = geom.find("mesh") if geom is not None else None
+            if mesh is None:
+                continue
+            path = resolve_mesh(mesh.get("filename", ""), urdf_dir, robot.package_dirs)
+            if path is None or not path.is_file():
+                return None
+            total += path.stat().st_size
+            scale = _floats(mesh.get("scale")) if mesh.get("scale") else np.ones(3)
+            if scale.size != 3 or not np.all(np.isfinite(scale)) or np.any(scale == 0):
+                return None
+            rgba = _MESH_DEFAULT_RGBA
+            mat = vis.find("material")
+            if mat is not None and mat.find("color") is None and mat.get("name") in named_colors:
+                mat = named_colors[mat.get("name")]
+            if mat is not None and mat.find("color") is not None:
+                v = _floats(mat.find("color").get("rgba"))
+                if v.size == 4 and np.all(np.isfinite(v)):
+                    rgba = tuple(float(x) for x in v)
+            visuals[k] = (path, scale, rgba)
+            geom.remove(mesh)
+            ET.SubElement(geom, "sphere", radius=repr(_PLACEHOLDER + k))
+            k += 1
+    if total > MAX_ARM_MESH_BYTES:
+        warnings.warn(f"{robot.name}: its mesh files hold {total / 1e6:.0f} MB, more than the "
+                      f"{MAX_ARM_MESH_BYTES / 1e6:.0f} MB the viewer reads for one arm: drawn as a skeleton",
+                      stacklevel=3)
+        return None
+    try:
+        with _captured_stderr():
+            gmodel = pin.buildGeomFromUrdfString(robot.model, ET.tostring(root, encoding="unicode"),
+                                                 pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs))
+    except (RuntimeError, ValueError):
+        return None
+    parts: list[_Part] = []
+    for obj in gmodel.geometryObjects:
+        radius = float(getattr(obj.geometry, "radius", 0.0))
+        placement = np.array(obj.placement.homogeneous)
+        if radius >= _PLACEHOLDER and int(round(radius - _PLACEHOLDER)) in visuals:
+            path, scale, rgba = visuals[int(round(radius - _PLACEHOLDER))]
+            try:
+                geoms = _mesh_geometries(path, rgba)
+            except (MeshFileError, OSError) as exc:
+                warnings.warn(f"{robot.name}: drawn as a skeleton: {exc}", stacklevel=3)
+                return None
+            placed = placement @ np.diag([*scale, 1.0])
+            for m, (g, color, opacity) in enumerate(geoms):
+                parts.append(_Part(f"{obj.name}_{m}" if len(geoms) > 1 else obj.name, int(obj.parentJoint), placed,
+                                   g, color, opacity))
+            continue
+        geom = _primitive(obj.geometry)
+        if geom is None:
+            return None
+        parts.append(_Part(obj.name, int(obj.parentJoint), placement, geom, _rgb_int(obj.meshColor),
+                           float(obj.meshColor[3])))
+    return parts
+
+
+def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
+    """The visuals of ``robot``: the URDF's primitives and meshes, or a skeleton.
+
+    The URDF is read through acs's checked loader (:func:`acs.robot._parse_urdf`: size cap,
+    validation) and handed to Pinocchio as text, which only places the visuals (meshes replaced
+    by placeholders: Pinocchio opens no file). Mesh files (COLLADA, STL, OBJ) are read by acs
+    itself, each resolved with :func:`acs.robot.resolve_mesh` first: only files inside the URDF's
+    folder or example-robot-data's ``share`` folder. If any mesh is refused (``load`` warned
+    about it), unreadable or too large, or ``meshes=False``, the arm is drawn as a skeleton of
+    cylinders between the joint origins and spheres at the joints, and no mesh file is opened
+    for a refused URI.
+    """
+    import xml.etree.ElementTree as ET
+
+    from .robot import _captured_stderr, _parse_urdf
+
+    try:
+        root = _parse_urdf(Path(robot.urdf_path), tuple(robot.locked))
+    except AcsError:
+        return _skeleton_parts(robot)
+    if any(True for v in root.iter("visual") for _ in v.iter("mesh")):
+        if not meshes:
+            return _skeleton_parts(robot)
+        return _mesh_parts(robot, root) or _skeleton_parts(robot)
+    for col in root.iter("link"):  # only the visuals are drawn: drop collisions (and their meshes)
+        for c in col.findall("collision"):
+            col.remove(c)
+    try:
+        with _captured_stderr():
+            gmodel = pin.buildGeomFromUrdfString(robot.model, ET.tostring(root, encoding="unicode"),
+                                                 pin.GeometryType.VISUAL, package_dirs=list(robot.package_dirs))
     except (RuntimeError, ValueError):
         return _skeleton_parts(robot)
     parts: list[_Part] = []
     for obj in gmodel.geometryObjects:
         geom = _primitive(obj.geometry)
-        if geom is None:  # a mesh: keep the page small, draw the skeleton instead
+        if geom is None:  # an unknown shape: draw the skeleton instead
             return _skeleton_parts(robot)
         parts.append(_Part(obj.name, int(obj.parentJoint), np.array(obj.placement.homogeneous), geom,
                            _rgb_int(obj.meshColor), float(obj.meshColor[3])))
     return parts or _skeleton_parts(robot)
+
+
+def uses_meshes(parts: Sequence[_Part]) -> bool:
+    """True if ``parts`` (from :func:`arm_parts`) draw a mesh file."""
+    return any(isinstance(p.geometry, _BufferMesh) or type(p.geometry).__name__ == "MeshGeometry" for p in parts)
 
 
 def _translation(x: float, y: float, z: float) -> NDArray[np.float64]:
@@ -437,13 +883,28 @@ def _line(points: NDArray, color: int, width: float = 2.0):
     return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=color, linewidth=width))
 
 
+def robot_by_name(name: str) -> Robot:
+    """A shipped arm or an arm of example-robot-data by its registry name.
+
+    The viewer draws the :class:`Robot` it is given; this fallback (a Result that names its
+    robot) loads only the names :func:`acs.robot.known_robots` lists — never a path, and never
+    the name a URDF gives itself (``<robot name="/etc/passwd">``, a custom arm called ``rrr``).
+    """
+    from .robot import known_robots
+
+    if name not in known_robots():
+        raise InputValueError(f"the run names robot {name!r}, which is not a shipped arm "
+                              f"({', '.join(known_robots())}): pass the Robot (robot=...)")
+    return load(name)
+
+
 def _result_robot(result: Any, robot: Robot | str | None) -> Robot:
     if isinstance(robot, Robot):
         return robot
     name = robot or getattr(result, "robot_name", "") or (getattr(result, "meta", {}) or {}).get("robot")
     if not name:
         raise InputValueError("the Result names no robot: pass robot=")
-    return load(name)
+    return robot_by_name(str(name))
 
 
 def _check_result(result: Any, robot: Robot) -> None:
@@ -459,7 +920,7 @@ def _check_result(result: Any, robot: Robot) -> None:
 
 
 def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = DEFAULT_FPS,
-                 title: str | None = None, ghost: bool = True) -> Scene:
+                 title: str | None = None, ghost: bool = True, meshes: bool = True) -> Scene:
     """The meshcat scene of a simulation run.
 
     Parameters
@@ -468,13 +929,16 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         The run (``t`` [s], ``q``; ``q_ref``, ``x``, ``x_ref``, ``x_ref_mask``, ``wrench``,
         ``ref_kind``, ``meta`` are used when present).
     robot : Robot or str, optional
-        The arm (default: ``load(result.robot_name)``).
+        The arm (default: the shipped arm ``result.robot_name`` names, see :func:`robot_by_name`).
     fps : float
         Animation frames per second of simulated time (the page plays in real time).
     title : str, optional
         Shown in the page's corner (default: the run's name).
     ghost : bool
         Draw the reference (ghost arm or target marker).
+    meshes : bool
+        Draw the URDF's mesh files (ur5, panda, ...); False: the skeleton, a page of a few kB
+        besides meshcat's script (see :func:`arm_parts`).
     """
     mg = _meshcat().geometry
 
@@ -491,7 +955,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
     qs = _resample(t, q, ts)
 
     b = _Builder()
-    parts = arm_parts(robot)
+    parts = arm_parts(robot, meshes=meshes)
     joint_T, ee_T = _joint_poses(robot, qs)
     _add_arm(b, "robot", parts, joint_T)
 
@@ -505,7 +969,9 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
             np.asarray(q_ref).shape == q.shape:
         qr = _resample(t, np.asarray(q_ref, float), ts)
         ghost_T, _ = _joint_poses(robot, qr)
-        _add_arm(b, "reference", parts, ghost_T, opacity=_GHOST_OPACITY, color=_GHOST_COLOR)
+        # a mesh arm's ghost is its skeleton: the meshes once per page are enough megabytes
+        ghost_parts = _skeleton_parts(robot) if uses_meshes(parts) else parts
+        _add_arm(b, "reference", ghost_parts, ghost_T, opacity=_GHOST_OPACITY, color=_GHOST_COLOR)
         info["ghost"] = True
     x_ref = getattr(result, "x_ref", None)
     reach = max(_reach(robot), 0.1)
@@ -610,13 +1076,13 @@ def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
     return center, max(radius, 0.1 * reach, 0.05)
 
 
-def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None) -> Scene:
-    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m]."""
-    robot = robot if isinstance(robot, Robot) else load(robot)
+def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None, meshes: bool = True) -> Scene:
+    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as :func:`result_scene`)."""
+    robot = robot if isinstance(robot, Robot) else robot_by_name(robot)
     q = robot.check_q(q)
     b = _Builder()
     joint_T, ee_T = _joint_poses(robot, q[None, :])
-    _add_arm(b, "robot", arm_parts(robot), joint_T)
+    _add_arm(b, "robot", arm_parts(robot, meshes=meshes), joint_T)
     mg = _meshcat().geometry
 
     reach = max(_reach(robot), 0.1)
@@ -745,10 +1211,9 @@ def write_html(scene_or_result: Any, path: str | Path, robot: Robot | str | None
                fps: float = DEFAULT_FPS, title: str | None = None, script_src: str | None = None) -> Path:
     """Write :func:`animation_html` to ``path`` (folders created); returns the path."""
     text = animation_html(scene_or_result, robot, fps=fps, title=title, script_src=script_src)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+    from .io import atomic_write_text
+
+    return atomic_write_text(path, text)
 
 
 def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None = None,
@@ -768,18 +1233,54 @@ def scene_for(item: Any, robot: Robot | str | None = None, *, title: str | None 
     except (TypeError, ValueError):
         return None
     if q.ndim == 1 and robot is not None:
-        rob = robot if isinstance(robot, Robot) else load(robot)
+        rob = robot if isinstance(robot, Robot) else robot_by_name(robot)
         if q.size == rob.nq:
-            return pose_scene(rob, q, title=title)
+            qs = ", ".join(f"{v:.4g}" for v in q)
+            return pose_scene(rob, q, title=f"{title} at q = [{qs}]" if title else None)
     return None
 
 
 # ------------------------------------------------------------------------------ live server
 
 
-def port_is_free(port: int, host: str = "127.0.0.1") -> bool:
-    """True if a TCP server can listen on ``host:port`` now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+#: the address the live server binds by default: the loopback interface only
+DEFAULT_HOST = "127.0.0.1"
+
+
+def check_host(host: str) -> str:
+    """``host`` as the IP address the live server binds (``localhost`` → 127.0.0.1), or a clear error."""
+    import ipaddress
+
+    text = str(host).strip()
+    if text == "localhost":
+        return DEFAULT_HOST
+    try:
+        return str(ipaddress.ip_address(text.strip("[]")))
+    except ValueError:
+        raise InputValueError(f"--host: expected an IP address (127.0.0.1, ::1, 0.0.0.0, ...), got {host!r}") from None
+
+
+def is_loopback(host: str) -> bool:
+    """True if ``host`` is a loopback address (only this machine can connect)."""
+    import ipaddress
+
+    return ipaddress.ip_address(check_host(host)).is_loopback
+
+
+def _url_host(host: str) -> str:
+    return f"[{host}]" if ":" in host else host
+
+
+def port_is_free(port: int, host: str = DEFAULT_HOST) -> bool:
+    """True if a TCP server can listen on ``host:port`` now.
+
+    Probed as a server binds (tornado sets ``SO_REUSEADDR``): a port held only by connections in
+    TIME_WAIT, left by an earlier server, is free; a port another socket listens on is not.
+    """
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        if os.name != "nt":  # on Windows SO_REUSEADDR would let two servers share a port
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
         except OSError:
@@ -787,7 +1288,7 @@ def port_is_free(port: int, host: str = "127.0.0.1") -> bool:
     return True
 
 
-def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", attempts: int = 50) -> int:
+def free_port(preferred: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST, attempts: int = 50) -> int:
     """``preferred`` if free, else the next free port above it, else one the OS picks."""
     if preferred is not None:
         if not 0 < int(preferred) < 65536:
@@ -795,7 +1296,8 @@ def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", att
         for p in range(int(preferred), min(int(preferred) + attempts, 65536)):
             if port_is_free(p, host):
                 return p
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
         try:
             s.bind((host, 0))
         except OSError as exc:
@@ -803,21 +1305,122 @@ def free_port(preferred: int | None = DEFAULT_PORT, host: str = "127.0.0.1", att
         return int(s.getsockname()[1])
 
 
+def _bridge_class() -> type:
+    """meshcat's websocket bridge, bound to one address (its own listens on every interface).
+
+    meshcat's ``ZMQWebSocketBridge`` calls ``app.listen(port)`` without an address, so it listens
+    on ``0.0.0.0`` and ``[::]``, and it prints every websocket connection and the traceback of
+    any message it cannot parse. This subclass sets the bridge up itself: the web server
+    (tornado) and the ZMQ command socket bind ``host`` only, the ZMQ port is chosen by the OS
+    and reported (:attr:`zmq_url`), and the websocket handler prints nothing and drops any
+    message from a browser (meshcat's viewer only sends image captures, which acs never asks for).
+    """
+    import tornado.ioloop
+    import tornado.web
+    import tornado.websocket
+    import zmq
+    from meshcat.servers.tree import SceneTree, walk
+    from meshcat.servers.zmqserver import (VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler,
+                                           ZMQWebSocketBridge)
+    from zmq.eventloop.zmqstream import ZMQStream
+
+    def _retrieve(fut: Any) -> None:  # a write to a client that left: nothing to report
+        if not fut.cancelled():
+            fut.exception()
+
+    class _QuietWebSocket(WebSocketHandler):
+        def send(self, data: bytes) -> bool:
+            """Send one message; False (and forget the client) if it has gone."""
+            try:
+                fut = self.write_message(data, binary=True)
+            except tornado.websocket.WebSocketClosedError:
+                self.bridge.websocket_pool.discard(self)
+                return False
+            fut.add_done_callback(_retrieve)
+            return True
+
+        def open(self) -> None:
+            self.bridge.websocket_pool.add(self)
+            for node in walk(self.bridge.tree):
+                for data in (node.object, *node.properties, node.transform, node.animation):
+                    if data is not None and not self.send(data):
+                        return
+
+        def on_message(self, message: Any) -> None:  # junk or not, nothing to do with it
+            return None
+
+        def on_close(self) -> None:
+            self.bridge.websocket_pool.discard(self)
+
+    class _Bridge(ZMQWebSocketBridge):
+        def __init__(self, host: str, port: int) -> None:  # noqa: D107 - replaces meshcat's (no super call)
+            self.host = host
+            self.websocket_pool = set()
+            self.app = self.make_app()
+            self.ioloop = tornado.ioloop.IOLoop.current()
+            self.tree = SceneTree()
+            self.zmq_socket, self.zmq_stream, self.zmq_url = self.setup_zmq(f"tcp://{_url_host(host)}:*")
+            try:
+                self.http_server = self.app.listen(port, address=host)
+            except BaseException:
+                self.zmq_stream.close()
+                self.zmq_socket.close(linger=0)
+                raise
+            self.fileserver_port = port
+            self.web_url = f"http://{_url_host(host)}:{port}/static/"
+
+        def forward_to_websockets(self, frames: Any) -> None:  # a drawing command from the ZMQ socket
+            for ws in list(self.websocket_pool):
+                ws.send(frames[2])
+
+        def make_app(self):  # noqa: ANN201 - tornado type
+            return tornado.web.Application([
+                (r"/static/(.*)", StaticFileHandlerNoCache, {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+                (r"/", _QuietWebSocket, {"bridge": self}),
+            ])
+
+        def setup_zmq(self, url: str):  # noqa: ANN201
+            sock = self.context.socket(zmq.REP)
+            if ":" in self.host:
+                sock.setsockopt(zmq.IPV6, 1)
+            sock.bind(url)
+            endpoint = sock.getsockopt(zmq.LAST_ENDPOINT).decode("ascii")  # the port the OS chose
+            stream = ZMQStream(sock)
+            stream.on_recv(self.handle_zmq)
+            return sock, stream, endpoint
+
+        @property
+        def zmq_port(self) -> int:
+            return int(self.zmq_url.rsplit(":", 1)[1])
+
+        def shutdown(self) -> None:
+            self.http_server.stop()
+            for ws in list(self.websocket_pool):
+                ws.close()
+            self.zmq_stream.close()
+            self.zmq_socket.close(linger=0)
+
+    return _Bridge
+
+
 class LiveServer:
     """meshcat's server (its tornado websocket bridge) serving one or more scenes, one port each.
 
     Built by :func:`serve`; runs in a background thread. ``urls`` maps each scene's name to the
-    page to open. ``serve_forever()`` blocks until Ctrl-C, ``close()`` stops the server.
+    page to open, ``zmq_urls`` to the bridge's ZMQ command socket (meshcat's ``Visualizer(zmq_url=...)``
+    can draw into it); both bind ``host`` only (default: 127.0.0.1). ``serve_forever()`` blocks
+    until Ctrl-C, ``close()`` stops the server.
     """
 
-    def __init__(self, scenes: Mapping[str, Scene], *, host: str = "127.0.0.1", port: int | None = DEFAULT_PORT):
+    def __init__(self, scenes: Mapping[str, Scene], *, host: str = DEFAULT_HOST, port: int | None = DEFAULT_PORT):
         _meshcat()
         if not scenes:
             raise InputValueError("nothing to serve: no scene")
-        self.host = host
+        self.host = check_host(host)
         self.scenes = dict(scenes)
         self.urls: dict[str, str] = {}
         self.ports: dict[str, int] = {}
+        self.zmq_urls: dict[str, str] = {}
         self.notes: list[str] = []
         self._preferred = port
         self._ready = threading.Event()
@@ -829,7 +1432,7 @@ class LiveServer:
     def start(self, timeout: float = 20.0) -> "LiveServer":
         self._thread.start()
         if not self._ready.wait(timeout):
-            raise VizError("the meshcat server did not start within {timeout:.0f} s")
+            raise VizError(f"the meshcat server did not start within {timeout:.0f} s")
         if self._error is not None:
             err = self._error
             raise err if isinstance(err, AcsError) else VizError(f"the meshcat server failed: {err}")
@@ -837,13 +1440,20 @@ class LiveServer:
 
     def _run(self) -> None:
         import asyncio
+        import logging
 
         try:
             asyncio.set_event_loop(asyncio.new_event_loop())
             import tornado.ioloop
             from meshcat.servers.tree import find_node
-            from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
+            # tornado logs a line per refused request (404, malformed HTTP, ...) that, with no logging
+            # configured, Python prints on stderr; an application that configures logging still sees them
+            for name in ("tornado.access", "tornado.general"):
+                logger = logging.getLogger(name)
+                if not any(isinstance(h, logging.NullHandler) for h in logger.handlers):
+                    logger.addHandler(logging.NullHandler())
+            bridge_class = _bridge_class()
             self._loop = tornado.ioloop.IOLoop.current()
             next_port = self._preferred
             for name, scene in self.scenes.items():
@@ -853,7 +1463,7 @@ class LiveServer:
                     if next_port is not None and port != next_port and next_port == self._preferred:
                         self.notes.append(f"port {next_port} is in use; serving on {port}")
                     try:
-                        bridge = ZMQWebSocketBridge(zmq_url=f"tcp://{self.host}:*", host=self.host, port=port)
+                        bridge = bridge_class(self.host, port)
                         break
                     except OSError:  # taken between the check and the listen: try the next one
                         next_port = port + 1
@@ -877,18 +1487,27 @@ class LiveServer:
                 self._bridges.append(bridge)
                 self.ports[name] = bridge.fileserver_port
                 self.urls[name] = bridge.web_url
+                self.zmq_urls[name] = bridge.zmq_url
                 next_port = bridge.fileserver_port + 1
         except BaseException as exc:  # reported to the caller of start()
             self._error = exc
+            self._shutdown()
             self._ready.set()
             return
         self._ready.set()
         self._loop.start()
+        self._shutdown()
+
+    def _shutdown(self) -> None:
+        for bridge in self._bridges:
+            try:
+                bridge.shutdown()
+            except Exception:  # noqa: BLE001 - best-effort cleanup at shutdown
+                pass
         try:
-            for bridge in self._bridges:
-                bridge.zmq_socket.close(linger=0)
-            self._loop.close(all_fds=True)
-        except Exception:  # noqa: BLE001 - best-effort cleanup at shutdown
+            if self._loop is not None:
+                self._loop.close(all_fds=True)
+        except Exception:  # noqa: BLE001
             pass
 
     def close(self) -> None:
@@ -915,12 +1534,20 @@ class LiveServer:
 
 
 def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None = None, *,
-          port: int | None = DEFAULT_PORT, host: str = "127.0.0.1") -> LiveServer:
+          port: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST) -> LiveServer:
     """Start meshcat's server on free local port(s) with ``scenes``; returns the running :class:`LiveServer`.
 
     ``scenes`` is a Scene, a Result, or a mapping of names to Scenes. ``port`` is the first
-    port tried (``None``: one the OS picks); a port in use is skipped. No browser is opened.
+    port tried (``None``: one the OS picks); a port in use is skipped. ``host`` is the one
+    address the web server and the ZMQ socket bind: the loopback interface by default; any
+    other address (``0.0.0.0`` = every interface) lets other machines connect, and is warned
+    about (``UserWarning``). No browser is opened.
     """
+    host = check_host(host)
+    if not is_loopback(host):
+        warnings.warn(f"the live server listens on {host}, not only on this machine's loopback: anyone who can "
+                      "reach this address can watch the scene and send drawing commands to its ZMQ port",
+                      stacklevel=2)
     if isinstance(scenes, Mapping):
         mapping = dict(scenes)
     elif isinstance(scenes, Scene):
@@ -933,14 +1560,23 @@ def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None =
 
 def scenes_from_results(results: Mapping[str, Any], robot: Robot | str | None, *, fps: float = DEFAULT_FPS,
                         title_prefix: str = "") -> dict[str, Scene]:
-    """Scenes for every entry of ``Output.results`` that can be drawn (see :func:`scene_for`)."""
+    """Scenes for every entry of ``Output.results`` that can be drawn (see :func:`scene_for`).
+
+    ``robot`` is the arm of the run (a :class:`Robot`, or the registry name of a shipped arm).
+    An entry that names another robot (``Result.robot_name``) is drawn with that arm if it is a
+    shipped one (:func:`robot_by_name`); otherwise it is skipped with a warning.
+    """
     out: dict[str, Scene] = {}
-    rob = robot if isinstance(robot, Robot) or robot is None else None
+    rob = robot if isinstance(robot, Robot) else (robot_by_name(robot) if robot else None)
     for name, item in results.items():
         r = rob
-        if r is None:
-            r_name = getattr(item, "robot_name", None) or (robot if isinstance(robot, str) else None)
-            r = load(r_name) if r_name else None
+        r_name = getattr(item, "robot_name", None)
+        if r_name and (r is None or r_name != r.name):
+            try:
+                r = robot_by_name(r_name)
+            except InputValueError as exc:
+                warnings.warn(f"{name}: not drawn: {exc}", stacklevel=2)
+                continue
         sc = scene_for(item, r, title=f"{title_prefix}{name}", fps=fps)
         if sc is not None:
             out[str(name)] = sc
@@ -978,6 +1614,7 @@ def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src:
     return paths
 
 
-__all__ = ["DEFAULT_FPS", "DEFAULT_PORT", "LiveServer", "Scene", "VizError", "animation_html", "arm_parts",
+__all__ = ["DEFAULT_FPS", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "MeshFileError", "check_host", "is_loopback",
+           "read_collada", "robot_by_name", "Scene", "uses_meshes", "VizError", "animation_html", "arm_parts",
            "free_port", "meshcat_js", "page_commands", "pose_scene", "port_is_free", "result_scene", "scene_for",
            "scenes_from_results", "serve", "write_html", "write_pages"]

@@ -19,6 +19,8 @@ import acs
 from acs import dynamics as dyn
 from acs import kinematics as kin
 from acs.cli import main
+from acs.lagrange import Lagrangian
+from acs.newton_euler import NewtonEuler
 
 ROOT = Path(__file__).resolve().parents[1]
 PI2 = math.pi / 2
@@ -61,7 +63,7 @@ def test_hw2_rrr_text_and_json(capsys):
     q_max = np.array(m["U_max"]["q"])
     assert q_max[1] == pytest.approx(PI2, abs=1e-4) and q_max[2] == pytest.approx(0.0, abs=1e-4)
     assert m["U_max"]["U"] == pytest.approx(dyn.potential_energy(acs.load("rrr"), [0.0, PI2, 0.0]), abs=1e-8)
-    assert m["m4_implied_kg"] == pytest.approx([8.2, 8.2], abs=2e-3)
+    assert round(m["m4_fit"]["m4"], 1) == 8.2 and m["m4_fit"]["rms"] < 0.05 and m["m4_fit"]["rms_3_7"] > 30
     for c in js["comparisons"]:
         assert abs(c["deviation"]) < 0.05, c
     # T at the state: recomputed from B
@@ -107,8 +109,10 @@ def test_hw3_rrr_gravity_table(capsys):
     assert len(js["comparisons"]) == 12 and all(abs(c["deviation"]) < 0.1 for c in js["comparisons"])
     m = js["metrics"]
     q, v = np.array(m["q"]), np.array(m["v"])
-    np.testing.assert_allclose(m["B"], dyn.mass_matrix(robot, q), atol=1e-12)
-    np.testing.assert_allclose(m["C"], dyn.coriolis_matrix(robot, q, v), atol=1e-12)
+    # against the hand-written models (not the Pinocchio calls hw3 makes): B from Newton–Euler runs,
+    # C from the Lagrangian's Christoffel symbols
+    np.testing.assert_allclose(m["B"], NewtonEuler(robot).mass_matrix(q), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(m["C"], Lagrangian(robot).coriolis_matrix(q, v), rtol=1e-9, atol=1e-9)
     assert m["lagrangian_relative_difference"] < 1e-9 and m["skew_residual"] < 1e-9
 
 
@@ -137,31 +141,65 @@ def test_hw3_symbolic_closed_forms(capsys):
 def test_hw3_irb1600_and_urdf_path(capsys):
     js = run_json(capsys, "hw3", "--robot", "irb1600")
     robot = acs.load("irb1600")
-    np.testing.assert_allclose(js["metrics"]["gravity_table"]["calibration"], dyn.gravity(robot, np.zeros(6)),
-                               atol=1e-12)
-    code, out, _ = run(capsys, "hw3", "--robot", str(ROOT / "urdf" / "rrr.urdf"))
+    np.testing.assert_allclose(js["metrics"]["gravity_table"]["calibration"], NewtonEuler(robot).gravity(np.zeros(6)),
+                               rtol=1e-9, atol=1e-9)
+    code, out, _ = run(capsys, "hw3", "--robot", str(ROOT / "acs" / "urdf" / "rrr.urdf"))
     assert code == 0 and "gravity torques at the named poses" in out
 
 
 # ------------------------------------------------------------------------------------ hw4
 
 
-def test_hw4_rnea_vs_lagrangian(capsys):
+def test_hw4_newton_euler_vs_pinocchio_vs_lagrangian(capsys):
     js = run_json(capsys, "hw4", "--robot", "irb1600", "--q", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6",
                   "--v", "1", "-1", "1", "-1", "1", "-1", "--a", "0", "1", "0", "1", "0", "1")
     m = js["metrics"]
     assert m["status"] == "ok" and m["max_relative_difference"] < 1e-9
     assert len(m["states"]) == 5
     given = m["states"][0]
-    assert given["label"] == "given"
+    assert given["label"] == "given" and given["q"] == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
     robot = acs.load("irb1600")
-    np.testing.assert_allclose(given["rnea"], dyn.inverse_dynamics(robot, given["q"], given["v"], given["a"]),
-                               atol=1e-12)
-    np.testing.assert_allclose(given["lagrangian"], given["rnea"], rtol=1e-9, atol=1e-9)
+    q, v, a = given["q"], given["v"], given["a"]
+    # every column against a computation other than the one that produced it, recomputed here
+    tau = dyn.inverse_dynamics(robot, q, v, a)
+    lag = Lagrangian(robot)
+    by_hand = lag.mass_matrix(q) @ np.array(a) + lag.coriolis_matrix(q, v) @ np.array(v) + lag.gravity(q)
+    np.testing.assert_allclose(given["rnea"], by_hand, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(given["newton_euler"], tau, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(given["lagrangian"], tau, rtol=1e-9, atol=1e-9)
     static = m["states"][1]
-    np.testing.assert_allclose(static["rnea"], dyn.gravity(robot, static["q"]), atol=1e-12)
+    np.testing.assert_allclose(static["newton_euler"], dyn.gravity(robot, static["q"]), rtol=1e-9, atol=1e-9)
+    # §4.2: B, C q̇, g from RNE runs against CRBA, Pinocchio's C q̇ and g
+    fr = m["from_rne"]
+    np.testing.assert_allclose(fr["B"]["newton_euler"], dyn.mass_matrix(robot, q), rtol=1e-9, atol=1e-12)
+    g = dyn.gravity(robot, q)
+    np.testing.assert_allclose(fr["g"]["newton_euler"], g, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(fr["Cv"]["newton_euler"], dyn.nonlinear_effects(robot, q, v) - g, rtol=1e-9,
+                               atol=1e-9)
+    # the per-link passes: the base carries the weight; the joint rows give τ = μᵀz
+    links = {lk["link"]: lk for lk in m["links"]}
+    assert set(robot.joint_names) <= {lk["joint"] for lk in m["links"]}
+    for name in robot.joint_names:
+        lk = next(x for x in m["links"] if x["joint"] == name)
+        assert lk["moment"][2] == pytest.approx(tau[robot.joint_names.index(name)], rel=1e-9, abs=1e-9)
+    assert links["link1"]["mass"] > 0
     code, out, _ = run(capsys, "hw4", "--robot", "rpr", "--quick")
-    assert code == 0 and "RNEA" in out and "Lagrangian" in out and "difference" in out
+    assert code == 0
+    for s in ("Newton–Euler", "Pinocchio RNEA", "Lagrangian", "column i of B(q) = RNE(q, 0, e_i) − g(q)",
+              "p̈_C [m/s²]", "μ about origin [N m]", "fᵀz"):
+        assert s in out, s
+
+
+def test_hw4_ur5_and_panda_on_the_command_line(capsys):
+    for name in ("ur5", "panda"):
+        js = run_json(capsys, "hw4", "--robot", name, "--quick")
+        m = js["metrics"]
+        robot = acs.load(name)
+        given = m["states"][0]
+        np.testing.assert_allclose(given["newton_euler"],
+                                   dyn.inverse_dynamics(robot, given["q"], given["v"], given["a"]),
+                                   rtol=1e-9, atol=1e-9)
+        assert m["status"] == "ok"
 
 
 # ------------------------------------------------------------------------------------ hw5
