@@ -52,6 +52,7 @@ nav:
   - Results against the reports: results.md
   - Notation: notation.md
   - Performance: performance.md
+  - Sweeps and Monte Carlo: sweeps.md
   - Verification: verification.md
   - API reference:
       - Overview: api/index.md

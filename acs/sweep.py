@@ -130,19 +130,19 @@ def _hw6_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
 
     q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
     q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS[robot.name], "q_d")
-    import pinocchio as pin
+    from .experiments.joint_control import _pd_gains, arm_plant
 
-    J = np.diag(pin.crba(robot.model, robot.new_data(), q_d)).copy()
+    plant, arm = arm_plant(robot)  # as hw6: the IRB1600 with its rotors (r² J_m), other arms rigid
+    J = _pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
     quick = settings.get("quick", False)
     t_final = settings.get("t_final") or (6.0 if quick else 15.0)
     dt = 2e-3 if quick else 1e-3
-    return {"q0": q0, "q_d": q_d, "J": J, "t_final": t_final, "dt": dt, "t_step": 1.0}
+    return {"q0": q0, "q_d": q_d, "J": J, "t_final": t_final, "dt": dt, "t_step": 1.0, "plant": plant, "arm": arm}
 
 
 def _hw6_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
     from . import trajectory as tr
     from .control.batch import BatchPD, BatchPDGravity
-    from .sim import Plant
 
     c = _hw6_common(robot, settings)
     wn = np.array([r["wn"] for r in rows])[:, None]
@@ -158,7 +158,7 @@ def _hw6_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any])
     else:
         ctl = BatchPDGravity(robot, kp, kd, at="q" if law == "pd_g" else "q_d",
                              mass_scale=_mass_scales(rows, robot.nv))
-    return Setup(Plant(robot), ctl, c["q0"], None, tr.step(c["q0"], c["q_d"], c["t_step"]), c["t_final"], c["dt"],
+    return Setup(c["plant"], ctl, c["q0"], None, tr.step(c["q0"], c["q_d"], c["t_step"]), c["t_final"], c["dt"],
                  settle_from=c["t_step"])
 
 
@@ -207,14 +207,16 @@ def _hw7_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
     q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
     q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS.get(robot.name, q0 + 0.3), "q_d")
     quick = settings.get("quick", False)
+    from .experiments.joint_control import arm_plant
+
+    plant, arm = arm_plant(robot)  # as hw7: the IRB1600 with its rotors, modelled by the controller too
     return {"q0": q0, "q_d": q_d, "t_final": settings.get("t_final") or (4.0 if quick else 10.0),
-            "dt": 2e-3 if quick else 1e-3}
+            "dt": 2e-3 if quick else 1e-3, "plant": plant, "arm": arm}
 
 
 def _hw7_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
     from . import trajectory as tr
     from .control.batch import BatchInverseDynamics
-    from .sim import Plant
 
     c = _hw7_common(robot, settings)
     wn = np.array([r["wn"] for r in rows])[:, None]
@@ -224,8 +226,9 @@ def _hw7_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any])
     sg = sN * np.array([r["gravity_scale"] for r in rows])
     F = np.asarray(robot.damping, dtype=float)
     ctl = BatchInverseDynamics(robot, wn**2, 2.0 * zeta * wn, mass_matrix_scale=sB, coriolis_scale=sN,
-                               gravity_scale=sg, viscous=sN[:, None] * F[None, :], mass_scale=_mass_scales(rows, robot.nv))
-    return Setup(Plant(robot), ctl, c["q0"], None, tr.constant(c["q_d"]), c["t_final"], c["dt"])
+                               gravity_scale=sg, viscous=sN[:, None] * F[None, :], armature=c["arm"],
+                               mass_scale=_mass_scales(rows, robot.nv))
+    return Setup(c["plant"], ctl, c["q0"], None, tr.constant(c["q_d"]), c["t_final"], c["dt"])
 
 
 def _hw7_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
@@ -239,7 +242,7 @@ def _hw7_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
         sg = r["n_scale"] * r["gravity_scale"]
         try:
             e = inverse_dynamics_gravity_offset(robot, np.full(n, r["wn"] ** 2), c["q_d"], gravity_scale=sg,
-                                                mass_matrix_scale=r["b_scale"])
+                                                mass_matrix_scale=r["b_scale"], armature=c["arm"])
         except AcsError:
             e = np.full(n, np.nan)
         d = {f"pred_e_J{i + 1}": float(e[i]) for i in range(n)}
