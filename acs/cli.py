@@ -78,6 +78,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="shortened runs (smoke test)")
     rep.add_argument("--only", nargs="+", default=None, help="only these homeworks")
     rep.add_argument("--no-animate", action="store_true", help="skip the meshcat pages")
+    from . import sweep as _sweep  # `acs sweep` (Dask is imported only when a sweep asks for it)
+
+    _sweep.add_parser(sub)
     from .experiments import linear as _linear  # `acs linear EXPERIMENT`: acs.linear's pole tables
 
     _linear.add_parser(sub)
@@ -231,6 +234,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import report
 
             return report.main(args)
+        if args.command == "sweep":
+            from . import sweep
+
+            return sweep.main(args)
         if args.command == "linear":
             from .experiments import linear as _linear
 
