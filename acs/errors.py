@@ -49,7 +49,14 @@ class SimulationError(AcsError, RuntimeError):
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:
     """Build an :class:`UnknownNameError` listing the valid names."""
-    return UnknownNameError(f"unknown {kind} {name!r}; known: {', '.join(sorted(valid))}")
+    return UnknownNameError(f"unknown {kind} {name!r}; known: {', '.join(sorted(valid, key=natural_key))}")
+
+
+def natural_key(name: str) -> list[object]:
+    """Sort key in natural order: digits compare as numbers (``hw2`` before ``hw10``)."""
+    import re
+
+    return [int(t) if t.isdigit() else t.lower() for t in re.split(r"(\d+)", str(name))]
 
 
 def as_vector(x: ArrayLike, n: int, name: str, *, finite: bool = True) -> NDArray[np.float64]:

@@ -31,12 +31,13 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import html
 import io
 import json
+import math
 import multiprocessing
 import os
 import platform
+import re
 import shutil
 import signal
 import sys
@@ -45,10 +46,12 @@ import threading
 import time
 import traceback
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
+
+import jinja2
 
 from .errors import AcsError, unknown_name
 from .experiments import jsonable as _jsonable
@@ -228,47 +231,228 @@ h1 { font-size: 1.6em; margin-top: 1em; } h2 { margin-top: 1.8em; border-bottom:
 table { border-collapse: collapse; margin: 0.6em 0; font-size: 0.92em; }
 th, td { border: 1px solid #d0d0d6; padding: 3px 8px; text-align: left; vertical-align: top; }
 th { background: #f0f0f4; } td.num { text-align: right; font-family: monospace; white-space: nowrap; }
+table.sortable th { cursor: pointer; user-select: none; } table.sortable th::after { content: " ⇅"; color: #999; }
 .ok { color: #11772d; font-weight: 600; } .failed, .diverged { color: #b0181b; font-weight: 600; }
 .other { color: #a35a00; font-weight: 600; } .differs { background: #fff4e0; } .agrees { background: #eefaf0; }
 pre { background: #f6f6f8; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
 img.plot { max-width: 100%; border: 1px solid #e4e4ea; margin: 0.3em 0; }
+img.thumb { display: block; width: 160px; margin-top: 4px; border: 1px solid #e4e4ea; }
 iframe.anim { width: 100%; height: 460px; border: 1px solid #ccc; }
-nav a { margin-right: 0.8em; } .muted { color: #6e6e73; font-size: 0.9em; }
+nav.bar { display: flex; flex-wrap: wrap; gap: 0.2em 0.8em; padding: 0.5em 0; border-bottom: 1px solid #eee; }
+nav.bar a.here { font-weight: 700; color: #1d1d1f; text-decoration: none; }
+.muted { color: #6e6e73; font-size: 0.9em; } td details summary, td details ul { margin: 0; }
+details.run > summary { cursor: pointer; list-style: none; } details.run > summary::-webkit-details-marker { display: none; }
+details.run > summary > h2::before { content: "▸ "; color: #6e6e73; } details.run[open] > summary > h2::before { content: "▾ "; }
 """
 
+#: click a column head to sort (numbers by their value, the rest in natural order); no network
+_SORT_JS = """
+document.querySelectorAll('table.sortable').forEach(function (t) {
+  t.querySelectorAll('th').forEach(function (th, col) {
+    th.addEventListener('click', function () {
+      var body = t.tBodies[0], rows = Array.prototype.slice.call(body.rows);
+      var dir = th.dataset.dir === 'asc' ? -1 : 1; th.dataset.dir = dir === 1 ? 'asc' : 'desc';
+      function key(r) { var c = r.cells[col]; return c.dataset.v !== undefined ? c.dataset.v : c.textContent.trim(); }
+      rows.sort(function (a, b) {
+        var x = key(a), y = key(b), fx = parseFloat(x), fy = parseFloat(y);
+        if (!isNaN(fx) && !isNaN(fy) && String(fx) === x && String(fy) === y) return dir * (fx - fy);
+        return dir * x.localeCompare(y, undefined, {numeric: true});
+      });
+      rows.forEach(function (r) { body.appendChild(r); });
+    });
+  });
+});
+"""
 
-def _status_html(status: str) -> str:
-    cls = "ok" if status == "ok" else ("failed" if status in ("failed", "diverged") else "other")
-    return f'<span class="{cls}">{html.escape(status)}</span>'
+#: a link to a folded section opens it
+_OPEN_JS = """
+function acsOpen() { var e = document.getElementById(decodeURIComponent(location.hash.slice(1)));
+  if (e && e.tagName === 'DETAILS') { e.open = true; e.scrollIntoView(); } }
+window.addEventListener('hashchange', acsOpen); acsOpen();
+"""
+
+_TEMPLATES = {
+    "base.html": """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{{ title }}</title><style>{{ css }}</style></head><body>
+{% block body %}{% endblock %}
+<script>{{ sort_js }}</script>
+</body></html>
+""",
+    "macros.html": """
+{% macro status(label, cls) %}<span class="{{ cls }}">{{ label }}</span>{% endmacro %}
+{% macro status_cell(r) -%}
+{% if r.warnings %}<details><summary>{{ status(r.label, r.cls) }}</summary><ul>
+{% for w in r.warnings %}<li>{{ w }}</li>{% endfor %}</ul></details>
+{%- else %}{{ status(r.label, r.cls) }}{% endif %}
+{%- endmacro %}
+{% macro comparison_table(t) -%}
+{% if not t.rows %}<p class="muted">No number of the reports to compare with for this arm.</p>
+{% else %}<table class="sortable"><thead><tr><th>quantity</th><th>acs</th><th>published</th><th>deviation</th>
+<th>relative</th><th>reason where they differ</th></tr></thead><tbody>
+{% for c in t.rows %}<tr class="{{ c.cls }}"><td>{{ c.quantity }}</td><td class="num" data-v="{{ c.acs_v }}">{{ c.acs }}</td>
+<td class="num" data-v="{{ c.published_v }}">{{ c.published }}</td><td class="num" data-v="{{ c.deviation_v }}">{{ c.deviation }}</td>
+<td class="num" data-v="{{ c.relative_v }}">{{ c.relative }}</td><td>{{ c.reason }}</td></tr>
+{% endfor %}</tbody></table>{% endif %}
+{%- endmacro %}
+""",
+    "homework.html": """{% extends "base.html" %}{% import "macros.html" as m %}{% block body %}
+<nav class="bar"><a href="index.html">↑ index</a>{% for n in names %}<a href="{{ n }}.html"
+{%- if n == name %} class="here"{% endif %}>{{ n }}</a>{% endfor %}</nav>
+<h1>{{ name }} — {{ hw_title }}</h1>
+<p class="muted">group {{ group }} · seed {{ seed }} · command <code>acs {{ name }} --robot ROBOT</code></p>
+<p><b>Contents</b></p><ol class="toc">
+{% for r in runs %}<li><a href="#{{ r.robot }}">{{ r.robot }}</a>: {{ m.status(r.label, r.cls) }} · {{ r.agree }} agree,
+{{ r.differ }} differ · {{ r.figures|length }} plots · {{ r.seconds }} s</li>
+{% endfor %}</ol>
+{% for r in runs %}
+<details class="run" id="{{ r.robot }}"{% if loop.first %} open{% endif %}>
+<summary><h2>{{ r.robot }} · {{ m.status(r.label, r.cls) }} <span class="muted">({{ r.seconds }} s)</span></h2></summary>
+{% if r.error %}<p class="failed">The run failed:</p><pre>{{ r.error }}</pre>{% endif %}
+{% if r.warnings %}<p><b>Warnings</b></p><ul>{% for w in r.warnings %}<li>{{ w }}</li>{% endfor %}</ul>{% endif %}
+<h3>acs against the report</h3>
+{{ m.comparison_table(r.table) }}
+{% if r.text %}<details open><summary>Printed output</summary><pre>{{ r.text }}</pre></details>{% endif %}
+{% for fig in r.figures %}<div><img class="plot" loading="lazy" src="{{ fig }}" alt="{{ fig }}"></div>
+{% endfor %}
+{% if r.pages %}<h3>Animation</h3><iframe class="anim" loading="lazy" src="{{ r.pages[0] }}"></iframe>
+<p>{% for p in r.pages %}<a href="{{ p }}">{{ p.split('/')[-1][:-5] }}</a>{% if not loop.last %} · {% endif %}{% endfor %}</p>{% endif %}
+{% if r.metrics %}<details><summary>Metrics (JSON)</summary><pre>{{ r.metrics }}</pre></details>{% endif %}
+{% if r.other_files %}<p class="muted">Files: {% for f in r.other_files %}<a href="{{ f }}">{{ f.split('/')[-1] }}</a>
+{%- if not loop.last %} · {% endif %}{% endfor %}</p>{% endif %}
+</details>
+{% endfor %}
+<script>{{ open_js }}</script>
+{% endblock %}
+""",
+    "index.html": """{% extends "base.html" %}{% import "macros.html" as m %}{% block body %}
+<h1>acs report — the three course reports, recomputed</h1>
+<p>{{ n_runs }} runs of {{ n_homeworks }} homeworks and studies in {{ wall }} s ({{ mode }}, {{ jobs }} worker processes)
+· {{ cpu }} s of CPU in the runs · {{ n_ok }} ok, {{ failed|length }} not ok · comparisons with the reports:
+<span class="ok">{{ agree }} agree</span> (within the comparison's tolerance, or 0.5 % when it gives none),
+<a href="#differ" class="other">{{ differ }} differ</a> (each with its reason, listed below), {{ other }} not numeric
+{%- if n_warned %} · <span class="other">{{ n_warned }} run{{ 's' if n_warned != 1 }} with warnings</span>{% endif %}.</p>
+<p class="muted">acs {{ versions.acs }} · Python {{ versions.python }} · Pinocchio {{ versions.pinocchio }} ·
+NumPy {{ versions.numpy }} · {{ stamp }}</p>
+{% if failed %}<h2 id="not-ok">Not ok</h2><ul>
+{% for r in failed %}<li><a href="{{ r.name }}.html#{{ r.robot }}">{{ r.key }}</a>: {{ m.status(r.label, r.cls) }} {{ r.first_error }}</li>
+{% endfor %}</ul>{% endif %}
+<h2 id="differ">Numbers that differ from the reports ({{ differ }})</h2>
+{% if diffs.rows %}<p class="muted">Click a column head to sort.</p>
+<table class="sortable" id="differ-table"><thead><tr><th>homework</th><th>arm</th><th>quantity</th><th>acs</th>
+<th>report</th><th>deviation</th><th>relative</th><th>reason</th></tr></thead><tbody>
+{% for c in diffs.rows %}<tr><td data-v="{{ c.name }}"><a href="{{ c.name }}.html">{{ c.name }}</a></td>
+<td><a href="{{ c.name }}.html#{{ c.robot }}">{{ c.robot }}</a></td><td>{{ c.quantity }}</td>
+<td class="num" data-v="{{ c.acs_v }}">{{ c.acs }}</td><td class="num" data-v="{{ c.published_v }}">{{ c.published }}</td>
+<td class="num" data-v="{{ c.deviation_v }}">{{ c.deviation }}</td><td class="num" data-v="{{ c.relative_v }}">{{ c.relative }}</td>
+<td>{{ c.reason }}</td></tr>
+{% endfor %}</tbody></table>
+{% else %}<p>Every numeric comparison agrees.</p>{% endif %}
+<h2 id="runs">Runs</h2>
+<table class="runs"><thead><tr><th>homework</th><th>title</th><th>arm</th><th>status</th><th>time [s]</th>
+<th>agree / differ</th><th>plots</th><th>animations</th></tr></thead><tbody>
+{% for h in homeworks %}{% for r in h.runs %}<tr>
+{% if loop.first %}<td rowspan="{{ h.runs|length }}"><a href="{{ h.name }}.html">{{ h.name }}</a>
+{%- if h.thumb %}<a href="{{ h.name }}.html"><img class="thumb" loading="lazy" src="{{ h.thumb }}" alt="{{ h.name }}: first plot"></a>{% endif %}</td>
+<td rowspan="{{ h.runs|length }}">{{ h.title }}</td>{% endif %}
+<td><a href="{{ h.name }}.html#{{ r.robot }}">{{ r.robot }}</a></td><td>{{ m.status_cell(r) }}</td>
+<td class="num">{{ r.seconds }}</td><td class="num">{{ r.agree }} / {{ r.differ }}</td>
+<td class="num">{{ r.figures|length }}</td><td class="num">{{ r.pages|length }}</td></tr>
+{% endfor %}{% endfor %}</tbody></table>
+{% endblock %}
+""",
+}
+
+_ENV = jinja2.Environment(loader=jinja2.DictLoader(_TEMPLATES), autoescape=True, trim_blocks=False,
+                          undefined=jinja2.StrictUndefined)
+
+_NEG_ZERO = re.compile(r"-(?=0(\.0*)?(e[+-]?\d+)?( %)?$)")
+#: significant digits a column shows of its smallest non-zero number (fixed-point columns)
+COLUMN_DIGITS = 4
+#: most decimals of a fixed-point column; smaller numbers switch the column to scientific notation
+COLUMN_MAX_DECIMALS = 6
 
 
-def _fmt(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, bool):
-        return str(x)
+def no_negative_zero(s: str) -> str:
+    """``"-0"``, ``"-0.000"``, ``"-0.0e+00"`` → the same without the sign (a rounded tiny negative is 0)."""
+    return _NEG_ZERO.sub("", s, count=1)
+
+
+def _numbers(x: Any) -> list[float]:
+    if isinstance(x, bool) or x is None:
+        return []
     if isinstance(x, (int, float)):
-        if isinstance(x, float) and (x != x):
-            return "nan"
-        return f"{x:.6g}"
-    if isinstance(x, list):
-        return "[" + ", ".join(_fmt(v) for v in x) + "]"
-    return html.escape(str(x))
+        return [float(x)]
+    if isinstance(x, (list, tuple)):
+        return [v for e in x for v in _numbers(e)]
+    return []
 
 
-def _comparison_table(comps: list[dict[str, Any]]) -> str:
-    if not comps:
-        return '<p class="muted">No number of the reports to compare with for this arm.</p>'
-    rows = ["<table><tr><th>quantity</th><th>acs</th><th>published</th><th>deviation</th>"
-            "<th>relative</th><th>reason where they differ</th></tr>"]
-    for c in comps:
-        cls = "" if c["agrees"] is None else (' class="agrees"' if c["agrees"] else ' class="differs"')
-        rel = "—" if c["relative"] is None else f"{100 * c['relative']:+.3g} %"
-        rows.append(f"<tr{cls}><td>{html.escape(str(c['quantity']))}</td><td class=num>{_fmt(c['acs'])}</td>"
-                    f"<td class=num>{_fmt(c['published'])}</td><td class=num>{_fmt(c['deviation'])}</td>"
-                    f"<td class=num>{rel}</td><td>{html.escape(str(c['reason'] or ''))}</td></tr>")
-    rows.append("</table>")
-    return "\n".join(rows)
+def column_format(values: Sequence[Any]) -> Callable[[Any], str]:
+    """One number format for a table column: fixed-point with the decimals the column's smallest
+    non-zero number needs for :data:`COLUMN_DIGITS` significant digits, or, when that would take
+    more than :data:`COLUMN_MAX_DECIMALS` decimals or a number reaches 1e6, scientific notation
+    (4 decimals) for the whole column; integers-only columns print as integers. Never ``-0``.
+    Lists are formatted element by element; None is "—", text stays as it is."""
+    nums = [abs(v) for x in values for v in _numbers(x) if math.isfinite(v)]
+    nonzero = [v for v in nums if v != 0.0]
+    integral = all(float(v).is_integer() for v in nums) and all(
+        not isinstance(v, float) for x in values for v in ([x] if not isinstance(x, list) else x)
+        if isinstance(v, (int, float)) and not isinstance(v, bool))
+    spec = "d" if integral else ".4e"
+    if not integral and nonzero:
+        lo, hi = min(nonzero), max(nonzero)
+        decimals = max(0, COLUMN_DIGITS - 1 - math.floor(math.log10(lo)))
+        if decimals <= COLUMN_MAX_DECIMALS and hi < 1e6:
+            spec = f".{decimals}f"
+    elif not integral:
+        spec = ".1f"
+
+    def fmt(x: Any) -> str:
+        if x is None:
+            return "—"
+        if isinstance(x, bool):
+            return str(x)
+        if isinstance(x, (int, float)):
+            if not math.isfinite(x):
+                return str(float(x))
+            return no_negative_zero(format(int(x), "d") if spec == "d" else format(float(x), spec))
+        if isinstance(x, (list, tuple)):
+            return "[" + ", ".join(fmt(v) for v in x) + "]"
+        return str(x)
+
+    return fmt
+
+
+def _sort_value(x: Any) -> str:
+    """What a sortable cell sorts by (``data-v``): the number itself, else the text."""
+    if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x):
+        return repr(float(x)) if x != 0 else "0"
+    return "" if x is None else str(x)
+
+
+def _comparison_rows(comps: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Cells of a comparison table, formatted one format per column."""
+    rel = [None if c["relative"] is None else 100 * c["relative"] for c in comps]
+    f = {k: column_format([c[k] for c in comps]) for k in ("acs", "published", "deviation")}
+    frel = column_format(rel)
+    rows = []
+    for c, r in zip(comps, rel):
+        rows.append({"quantity": str(c["quantity"]), "reason": str(c["reason"] or ""),
+                     "cls": "" if c["agrees"] is None else ("agrees" if c["agrees"] else "differs"),
+                     **{k: f[k](c[k]) for k in f}, **{f"{k}_v": _sort_value(c[k]) for k in f},
+                     "relative": "—" if r is None else frel(r) + " %", "relative_v": _sort_value(r)})
+    return rows
+
+
+def _status_class(status: str) -> str:
+    return "ok" if status == "ok" else ("failed" if status in ("failed", "diverged") else "other")
+
+
+def status_label(r: RunRecord) -> str:
+    """The run's status as the report shows it: ``ok``, ``ok, 1 warning``, ``failed, 3 warnings``."""
+    n = len(r.warnings)
+    return r.status if not n else f"{r.status}, {n} warning{'s' if n != 1 else ''}"
 
 
 def _counts(records: Iterable[RunRecord]) -> tuple[int, int, int]:
@@ -284,46 +468,37 @@ def _counts(records: Iterable[RunRecord]) -> tuple[int, int, int]:
     return agree, differ, other
 
 
-def _page(title: str, body: str) -> str:
-    return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>"
-            f"<style>{_CSS}</style></head><body>\n{body}\n</body></html>\n")
+def _run_view(r: RunRecord) -> dict[str, Any]:
+    a, d, _ = _counts([r])
+    return {"name": r.name, "robot": r.robot, "key": r.key, "label": status_label(r), "cls": _status_class(r.status),
+            "warnings": r.warnings, "seconds": f"{r.seconds:.1f}", "agree": a, "differ": d, "figures": r.figures,
+            "pages": r.pages, "error": r.error, "first_error": r.error.splitlines()[0] if r.error else "",
+            "text": r.text, "metrics": json.dumps(r.metrics, indent=1)[:60000] if r.metrics else "",
+            "other_files": [f for f in r.files if not f.endswith(".png")],
+            "table": {"rows": _comparison_rows(r.comparisons)}}
+
+
+def _render(template: str, **context: Any) -> str:
+    return _ENV.get_template(template).render(css=_CSS, sort_js=_SORT_JS, open_js=_OPEN_JS, **context)
 
 
 def _homework_page(name: str, records: list[RunRecord], names: list[str]) -> str:
-    title = records[0].title or name
-    nav = "<nav><a href=\"index.html\">↑ index</a>" + "".join(
-        f'<a href="{n}.html">{html.escape(n)}</a>' for n in names) + "</nav>"
-    parts = [nav, f"<h1>{html.escape(name)} — {html.escape(title)}</h1>",
-             f'<p class="muted">group {html.escape(records[0].group)} · seed {html.escape(records[0].seed)} · '
-             f'command <code>acs {html.escape(name)} --robot ROBOT</code></p>']
-    for r in records:
-        parts.append(f'<h2 id="{html.escape(r.robot)}">{html.escape(r.robot)} · {_status_html(r.status)} '
-                     f'<span class="muted">({r.seconds:.1f} s)</span></h2>')
-        if r.error:
-            parts.append(f"<p class=failed>The run failed:</p><pre>{html.escape(r.error)}</pre>")
-        if r.warnings:
-            parts.append("<p><b>Warnings</b></p><ul>" + "".join(f"<li>{html.escape(w)}</li>" for w in r.warnings)
-                         + "</ul>")
-        parts.append("<h3>acs against the report</h3>" + _comparison_table(r.comparisons))
-        if r.text:
-            parts.append(f"<details open><summary>Printed output</summary><pre>{html.escape(r.text)}</pre></details>")
-        for fig in r.figures:
-            parts.append(f'<div><img class="plot" loading="lazy" src="{html.escape(fig)}" alt="{html.escape(fig)}"></div>')
-        if r.pages:
-            parts.append(f'<h3>Animation</h3><iframe class="anim" loading="lazy" src="{html.escape(r.pages[0])}"></iframe>')
-            parts.append("<p>" + " · ".join(f'<a href="{html.escape(p)}">{html.escape(Path(p).stem)}</a>'
-                                            for p in r.pages) + "</p>")
-        if r.metrics:
-            parts.append("<details><summary>Metrics (JSON)</summary><pre>"
-                         f"{html.escape(json.dumps(r.metrics, indent=1)[:60000])}</pre></details>")
-        other = [f for f in r.files if not f.endswith(".png")]
-        if other:
-            parts.append("<p class=muted>Files: " + " · ".join(f'<a href="{html.escape(f)}">{html.escape(Path(f).name)}</a>'
-                                                         for f in other) + "</p>")
-    return _page(f"acs · {name}", "\n".join(parts))
+    first = records[0]
+    return _render("homework.html", title=f"acs · {name}", name=name, names=names, group=first.group,
+                   seed=first.seed, hw_title=first.title or name, runs=[_run_view(r) for r in records]).replace("\n\n\n", "\n")
 
 
-def _index_page(by_name: dict[str, list[RunRecord]], wall: float, quick: bool) -> str:
+def _differing_rows(records: Iterable[RunRecord]) -> list[dict[str, Any]]:
+    """Every comparison that differs from the reports, as index rows (homework, arm, quantity, values, reason)."""
+    pairs = [(r, c) for r in records for c in r.comparisons if c["agrees"] is False]
+    rows = _comparison_rows([c for _, c in pairs])
+    for (r, _), row in zip(pairs, rows):
+        row.update(name=r.name, robot=r.robot)
+    return rows
+
+
+def _index_page(by_name: dict[str, list[RunRecord]], wall: float, quick: bool,
+                thumbs: dict[str, str] | None = None) -> str:
     allrec = [r for rs in by_name.values() for r in rs]
     failed = [r for r in allrec if r.status != "ok"]
     agree, differ, other = _counts(allrec)
@@ -332,34 +507,44 @@ def _index_page(by_name: dict[str, list[RunRecord]], wall: float, quick: bool) -
 
     from . import __version__ as acs_version
 
-    parts = ["<h1>acs report — the three course reports, recomputed</h1>",
-             f"<p>{len(allrec)} runs of {len(by_name)} homeworks and studies in {wall:.1f} s "
-             f"({'quick mode' if quick else 'normal mode'}, {JOBS} worker processes) · "
-             f"{sum(r.cpu_seconds for r in allrec):.1f} s of CPU in the runs · "
-             f"{len(allrec) - len(failed)} ok, {len(failed)} not ok · comparisons with the reports: "
-             f"<span class=ok>{agree} agree</span> (within the comparison's tolerance, or 0.5 % when it gives none), "
-             f"<span class=other>{differ} differ</span> "
-             f"(each with its reason), {other} not numeric.</p>",
-             f'<p class="muted">acs {html.escape(str(acs_version))} · Python {platform.python_version()} · '
-             f"Pinocchio {html.escape(pin.__version__)} · NumPy {np.__version__} · {time.strftime('%Y-%m-%d %H:%M:%S %Z')}</p>",
-             "<table><tr><th>homework</th><th>title</th><th>arm</th><th>status</th><th>time [s]</th>"
-             "<th>agree / differ</th><th>plots</th><th>animations</th></tr>"]
+    thumbs = thumbs or {}
+    homeworks = [{"name": n, "title": rs[0].title, "thumb": thumbs.get(n, ""), "runs": [_run_view(r) for r in rs]}
+                 for n, rs in by_name.items()]
+    return _render("index.html", title="acs report", n_runs=len(allrec), n_homeworks=len(by_name),
+                   wall=f"{wall:.1f}", mode="quick mode" if quick else "normal mode", jobs=JOBS,
+                   cpu=f"{sum(r.cpu_seconds for r in allrec):.1f}", n_ok=len(allrec) - len(failed),
+                   failed=[_run_view(r) for r in failed], agree=agree, differ=differ, other=other,
+                   n_warned=sum(1 for r in allrec if r.warnings),
+                   versions={"acs": acs_version, "python": platform.python_version(), "pinocchio": pin.__version__,
+                             "numpy": np.__version__},
+                   stamp=time.strftime("%Y-%m-%d %H:%M:%S %Z"), diffs={"rows": _differing_rows(allrec)},
+                   homeworks=homeworks)
+
+
+#: width of the index's thumbnails [px] (the first plot of each homework, downscaled)
+THUMB_WIDTH = 240
+
+
+def _write_thumbnails(by_name: dict[str, list[RunRecord]], root: Path) -> dict[str, str]:
+    """``<root>/thumbs/<homework>.png``: the homework's first plot, :data:`THUMB_WIDTH` px wide; name → path."""
+    out: dict[str, str] = {}
     for name, recs in by_name.items():
-        for i, r in enumerate(recs):
-            a, d, _ = _counts([r])
-            head = (f'<td rowspan="{len(recs)}"><a href="{html.escape(name)}.html">{html.escape(name)}</a></td>'
-                    f'<td rowspan="{len(recs)}">{html.escape(r.title)}</td>') if i == 0 else ""
-            parts.append(f"<tr>{head}<td><a href=\"{html.escape(name)}.html#{html.escape(r.robot)}\">"
-                         f"{html.escape(r.robot)}</a></td><td>{_status_html(r.status)}</td>"
-                         f"<td class=num>{r.seconds:.1f}</td><td class=num>{a} / {d}</td>"
-                         f"<td class=num>{len(r.figures)}</td><td class=num>{len(r.pages)}</td></tr>")
-    parts.append("</table>")
-    if failed:
-        parts.append("<h2>Not ok</h2><ul>" + "".join(
-            f'<li><a href="{html.escape(r.name)}.html#{html.escape(r.robot)}">{html.escape(r.key)}</a>: '
-            f"{_status_html(r.status)} {html.escape(r.error.splitlines()[0] if r.error else '')}</li>"
-            for r in failed) + "</ul>")
-    return _page("acs report", "\n".join(parts))
+        fig = next((f for r in recs for f in r.figures if (root / f).is_file()), None)
+        if fig is None:
+            continue
+        try:
+            from PIL import Image
+
+            buf = io.BytesIO()
+            with Image.open(root / fig) as im:
+                im = im.convert("RGB")
+                im.thumbnail((THUMB_WIDTH, THUMB_WIDTH * 4), Image.LANCZOS)
+                im.quantize(colors=64).save(buf, format="PNG", optimize=True)
+            atomic_write_bytes(root / "thumbs" / f"{name}.png", buf.getvalue())
+            out[name] = f"thumbs/{name}.png"
+        except ImportError:  # no Pillow: the browser scales the plot itself
+            out[name] = fig
+    return out
 
 
 # ------------------------------------------------------------------------------ docs
@@ -432,9 +617,10 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
                 lines += ["The run failed: `" + r.error.splitlines()[0].replace("`", "'") + "`", ""]
             if r.comparisons:
                 lines += ["| quantity | acs | published | deviation | reason |", "| --- | --- | --- | --- | --- |"]
+                fmt = {k: column_format([c[k] for c in r.comparisons]) for k in ("acs", "published", "deviation")}
                 for c in r.comparisons:
-                    cells = [str(c["quantity"]), _md(c["acs"]), _md(c["published"]), _md(c["deviation"]),
-                             str(c["reason"] or "")]
+                    cells = [str(c["quantity"]), fmt["acs"](c["acs"]), fmt["published"](c["published"]),
+                             fmt["deviation"](c["deviation"]), str(c["reason"] or "")]
                     lines.append("| " + " | ".join(x.replace("|", "\\|").replace("\n", " ") for x in cells) + " |")
                 lines.append("")
             else:
@@ -446,16 +632,6 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
     notes.append(f"docs: {sum(len(v) for v in written.values())} figures refreshed "
                  f"({kept / 1e6:.2f} MB in {figdir}), {docs / 'results.md'} written")
     return notes
-
-
-def _md(x: Any) -> str:
-    if x is None:
-        return "—"
-    if isinstance(x, float):
-        return f"{x:.6g}"
-    if isinstance(x, list):
-        return "[" + ", ".join(_md(v) for v in x) + "]"
-    return str(x)
 
 
 # ------------------------------------------------------------------------------ main
@@ -558,8 +734,22 @@ def _signals_blocked():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _worker_init(parent: int) -> None:
+#: in a worker: where it says which run it starts (the progress line's "in flight"); set by _worker_init
+_STARTED: Any = None
+
+
+def _run_indexed(i: int, name: str, robot: str, out_root: str, quick: bool, animate: bool) -> RunRecord:
+    """:func:`run_one` in a worker, after telling the main process that job ``i`` starts."""
+    if _STARTED is not None:
+        with contextlib.suppress(Exception):
+            _STARTED.put(i)
+    return run_one(name, robot, out_root, quick, animate)
+
+
+def _worker_init(parent: int, started: Any = None) -> None:
     """A worker: Ctrl-C is the main process's business; SIGTERM ends it; it dies with the main process."""
+    global _STARTED
+    _STARTED = started
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:  # Linux: SIGKILL this worker when its parent dies (a kill -9 of acs leaves no orphan)
@@ -596,44 +786,143 @@ def run_all(jobs: list[tuple[str, str]], out_root: Path, *, quick: bool, animate
             progress: Any = None) -> list[RunRecord]:
     """Run ``jobs`` ((homework, robot) pairs) on ``workers`` processes (default :data:`JOBS`); records in job order.
 
-    Any exception in the main process while the pool runs (:class:`Interrupted` from a signal,
-    KeyboardInterrupt, ...) terminates the workers before it propagates: no run goes on, none is
-    orphaned. A run that cannot write its files (``RunRecord.write_error``) stops the others too.
+    ``progress``, if given, has ``start(i)`` (job ``i`` began in a worker) and ``finish(i, rec)``
+    (it ended with ``rec``), both called in the main process. Any exception in the main process
+    while the pool runs (:class:`Interrupted` from a signal, KeyboardInterrupt, ...) terminates the
+    workers before it propagates: no run goes on, none is orphaned. A run that cannot write its
+    files (``RunRecord.write_error``) stops the others too.
     """
-    progress = progress or (lambda i, n, rec: None)
+    progress = progress or _NoProgress()
     workers = JOBS if workers is None else workers
     records: dict[int, RunRecord] = {}
     if workers <= 1 or len(jobs) <= 1:
         for i, (name, robot) in enumerate(jobs):
+            progress.start(i)
             records[i] = run_one(name, robot, str(out_root), quick, animate)
-            progress(len(records), len(jobs), records[i])
+            progress.finish(i, records[i])
             if records[i].write_error:
                 raise OutputError(records[i].write_error)
     else:
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods else None)
+        started = ctx.SimpleQueue()
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                   initargs=(os.getpid(),))
+                                   initargs=(os.getpid(), started))
+
+        def drain() -> None:
+            with contextlib.suppress(Exception):
+                while not started.empty():
+                    progress.start(started.get())
+
         try:
             with _signals_blocked():  # the workers are forked at the first submit
-                futures = {pool.submit(run_one, name, robot, str(out_root), quick, animate): i
+                futures = {pool.submit(_run_indexed, i, name, robot, str(out_root), quick, animate): i
                            for i, (name, robot) in enumerate(jobs)}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    rec = fut.result()
-                except Exception as exc:  # noqa: BLE001 - a worker died (e.g. a crash in C++)
-                    name, robot = jobs[i]
-                    rec = RunRecord(name, robot, status="failed", error=f"the worker process died: {exc!r}")
-                records[i] = rec
-                progress(len(records), len(jobs), rec)
-                if rec.write_error:
-                    raise OutputError(rec.write_error)
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, timeout=PROGRESS_TICK, return_when=FIRST_COMPLETED)
+                drain()
+                for fut in done:
+                    i = futures[fut]
+                    try:
+                        rec = fut.result()
+                    except Exception as exc:  # noqa: BLE001 - a worker died (e.g. a crash in C++)
+                        name, robot = jobs[i]
+                        rec = RunRecord(name, robot, status="failed", error=f"the worker process died: {exc!r}")
+                    records[i] = rec
+                    progress.finish(i, rec)
+                    if rec.write_error:
+                        raise OutputError(rec.write_error)
+                progress.tick()
         except BaseException:
             _stop_pool(pool)
             raise
         pool.shutdown(wait=True)
+        with contextlib.suppress(Exception):
+            started.close()
     return [records[i] for i in range(len(jobs))]
+
+
+# ------------------------------------------------------------------------------ progress
+
+#: how often the progress display is refreshed while runs are in flight [s]
+PROGRESS_TICK = 0.5
+
+
+class _NoProgress:
+    def start(self, i: int) -> None: ...
+
+    def finish(self, i: int, rec: RunRecord) -> None: ...
+
+    def tick(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class Progress(_NoProgress):
+    """Progress of a report on ``stream`` (stderr): elapsed time, ETA and the runs in flight.
+
+    On a terminal one line redrawn in place (tqdm), with a line of its own for each run that is not
+    ok; otherwise (a log, a pipe) one line per finished run::
+
+        [ 3/6] hw3 (rpr): ok in 3.7 s · elapsed 7.1 s · ETA 14 s · in flight: hw6/rrr, hw6/rpr
+
+    Times are wall-clock seconds; the ETA is the elapsed time per finished run times the runs left.
+    """
+
+    def __init__(self, jobs: list[tuple[str, str]], stream: Any = None, *, tty: bool | None = None) -> None:
+        self.jobs, self.stream = jobs, stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)()) if tty is None else tty
+        self.t0 = time.perf_counter()
+        self.flight: dict[int, None] = {}
+        self.done = 0
+        self.width = len(str(len(jobs)))
+        self.bar = None
+        if self.tty:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=len(jobs), file=self.stream, unit="run", dynamic_ncols=True, leave=True,
+                            desc="acs report", bar_format="{desc}: {n_fmt}/{total_fmt} |{bar}| "
+                            "{elapsed} elapsed, ETA {remaining} · {postfix}")
+
+    def _in_flight(self) -> str:
+        return ", ".join(f"{n}/{r}" for n, r in (self.jobs[i] for i in self.flight)) or "—"
+
+    def eta(self) -> float | None:
+        """Seconds left, estimated from the pace so far (None before the first run ends)."""
+        if not self.done:
+            return None
+        return (time.perf_counter() - self.t0) / self.done * (len(self.jobs) - self.done)
+
+    def start(self, i: int) -> None:
+        self.flight[i] = None
+        if self.bar is not None:
+            self.bar.set_postfix_str(f"in flight: {self._in_flight()}", refresh=True)
+
+    def finish(self, i: int, rec: RunRecord) -> None:
+        self.flight.pop(i, None)
+        self.done += 1
+        elapsed = time.perf_counter() - self.t0
+        eta = self.eta()
+        line = (f"[{self.done:>{self.width}}/{len(self.jobs)}] {rec.name} ({rec.robot}): {status_label(rec)} in "
+                f"{rec.seconds:.1f} s · elapsed {elapsed:.1f} s · ETA {eta:.0f} s · in flight: {self._in_flight()}")
+        if rec.error:
+            line += " — " + rec.error.splitlines()[0][:160]
+        if self.bar is None:
+            print(line, file=self.stream, flush=True)
+            return
+        if rec.status != "ok" or rec.warnings:
+            self.bar.write(line, file=self.stream)
+        self.bar.set_postfix_str(f"in flight: {self._in_flight()}", refresh=False)
+        self.bar.update(1)
+
+    def tick(self) -> None:
+        if self.bar is not None:
+            self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 # ------------------------------------------------------------------------------ the report folder
@@ -756,18 +1045,12 @@ def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path 
         atomic_write_text(build / "meshcat.min.js", viz.meshcat_js())
     print(f"acs report: {len(jobs)} runs into {out_root}/ ({'quick' if quick else 'normal'} mode, "
           f"{JOBS} worker{'s' if JOBS > 1 else ''})", flush=True)
-    width = len(str(len(jobs)))
-
-    def progress(done: int, total: int, rec: RunRecord) -> None:
-        bar = "#" * round(20 * done / total)
-        line = (f"[{bar:<20}] {done:>{width}}/{total} {rec.name} ({rec.robot}): {rec.status} "
-                f"{rec.seconds:.1f} s")
-        if rec.error:
-            line += " — " + rec.error.splitlines()[0][:160]
-        print(line, flush=True)
-
     t0 = time.perf_counter()
-    records = run_all(jobs, build, quick=quick, animate=animate, progress=progress)
+    progress = Progress(jobs)
+    try:
+        records = run_all(jobs, build, quick=quick, animate=animate, progress=progress)
+    finally:
+        progress.close()
     wall = time.perf_counter() - t0
     by_name: dict[str, list[RunRecord]] = {}
     for r in records:
@@ -779,7 +1062,8 @@ def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path 
                "workers": JOBS,
                "runs": [asdict(r) for r in records]}
     atomic_write_text(build / "summary.json", json.dumps(_jsonable(summary), indent=1))
-    atomic_write_text(build / "index.html", _index_page(by_name, wall, quick))  # last: the folder is complete
+    thumbs = _write_thumbnails(by_name, build)
+    atomic_write_text(build / "index.html", _index_page(by_name, wall, quick, thumbs))  # last: the folder is complete
     notes = refresh_docs(by_name, build, docs, quick) if docs is not None else []
     with _signals_blocked():
         try:
@@ -789,12 +1073,12 @@ def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path 
     index = out_root / "index.html"
     bad = [r for r in records if r.status != "ok"]
     agree, differ, _ = _counts(records)
-    slow = sorted(records, key=lambda r: -r.cpu_seconds)[:3]
+    slow = sorted(records, key=lambda r: -r.seconds)[:3]  # wall seconds, as on the progress lines
     cpu = sum(r.cpu_seconds for r in records)
     print(f"acs report: {len(records) - len(bad)}/{len(records)} runs ok in {wall:.1f} s "
           f"({cpu:.1f} s of CPU in the runs); "
-          f"{agree} numbers agree with the reports, {differ} differ (with reasons); slowest: "
-          + ", ".join(f"{r.key} {r.cpu_seconds:.1f} s" for r in slow))
+          f"{agree} numbers agree with the reports, {differ} differ (with reasons); slowest (wall): "
+          + ", ".join(f"{r.key} {r.seconds:.1f} s" for r in slow))
     for r in bad:
         print(f"acs report: not ok: {r.key}: {r.status}" + (f" — {r.error.splitlines()[0]}" if r.error else ""),
               file=sys.stderr)
