@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import jinja2
+import markupsafe
 
 from .errors import AcsError, unknown_name
 from .experiments import jsonable as _jsonable
@@ -479,7 +480,9 @@ def _run_view(r: RunRecord) -> dict[str, Any]:
 
 
 def _render(template: str, **context: Any) -> str:
-    return _ENV.get_template(template).render(css=_CSS, sort_js=_SORT_JS, open_js=_OPEN_JS, **context)
+    # the style sheet and the scripts are acs's own constants (not data): inserted as they are
+    safe = {k: markupsafe.Markup(v) for k, v in (("css", _CSS), ("sort_js", _SORT_JS), ("open_js", _OPEN_JS))}
+    return _ENV.get_template(template).render(**safe, **context)
 
 
 def _homework_page(name: str, records: list[RunRecord], names: list[str]) -> str:

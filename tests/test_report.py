@@ -16,7 +16,7 @@ import pytest
 
 from acs import cli, experiments, report, viz
 
-ONLY = ["hw3", "seed001_os_pd"]  # a table-only homework (3 arms) and a simulated study (1 arm)
+ONLY = ["hw6", "hw3", "seed001_os_pd"]  # a simulated homework and a table-only one (3 arms each), a study (1 arm)
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,8 @@ def test_report_writes_index_and_pages(quick_report, capsys) -> None:
     rc, out, summary = quick_report
     runs = summary["runs"]
     reg = experiments.load_all()
-    assert [(r["name"], r["robot"]) for r in runs] == [(n, rob) for n in ONLY for rob in reg[n].robots]
+    order = [n for n in report.homework_order(reg) if n in ONLY]  # hw3 before hw6 whatever --only says
+    assert [(r["name"], r["robot"]) for r in runs] == [(n, rob) for n in order for rob in reg[n].robots]
     assert rc == (0 if all(r["status"] == "ok" for r in runs) else 1)
     index = (out / "index.html").read_text()
     for r in runs:
@@ -39,11 +40,13 @@ def test_report_writes_index_and_pages(quick_report, capsys) -> None:
     for name in ONLY:
         page = (out / f"{name}.html").read_text()
         for r in (r for r in runs if r["name"] == name):
-            assert f'<h2 id="{r["robot"]}">' in page
-            # every comparison is a row: quantity, acs value, published value
+            assert f'<details class="run" id="{r["robot"]}"' in page and f'<a href="#{r["robot"]}">' in page
+            # every comparison is a row: quantity, acs value, published value (the column's format)
+            fmt = {k: report.column_format([c[k] for c in r["comparisons"]]) for k in ("acs", "published")}
             for c in r["comparisons"]:
                 assert html.escape(str(c["quantity"])) in page
-                assert report._fmt(c["acs"]) in page and report._fmt(c["published"]) in page
+                assert f'>{html.escape(fmt["acs"](c["acs"]))}</td>' in page
+                assert f'>{html.escape(fmt["published"](c["published"]))}</td>' in page
             for fig in r["figures"]:
                 assert (out / fig).is_file() and fig.endswith(".png") and f'src="{fig}"' in page
             for anim in r["pages"]:
@@ -301,3 +304,211 @@ def test_a_failed_swap_puts_the_earlier_report_back(tmp_path, monkeypatch) -> No
     with pytest.raises(OSError):
         report._move_into_place(build, target)
     assert (target / "index.html").read_text() == "old"
+
+
+# ------------------------------------------------------------------------------ what the pages show (issue 12)
+
+import io as _io  # noqa: E402
+import re  # noqa: E402
+import shutil  # noqa: E402
+import warnings as _warnings  # noqa: E402
+
+from acs.errors import natural_key  # noqa: E402
+
+
+def _cells(row: str) -> list[tuple[str, str]]:
+    """(data-v or "", text) of each <td> of a table row."""
+    out = []
+    for attrs, inner in re.findall(r"<td([^>]*)>(.*?)</td>", row, flags=re.S):
+        v = re.search(r'data-v="([^"]*)"', attrs)
+        out.append((html.unescape(v.group(1)) if v else "", html.unescape(re.sub(r"<[^>]+>", "", inner)).strip()))
+    return out
+
+
+def _differ_rows(index: str) -> list[list[tuple[str, str]]]:
+    table = index.split('id="differ-table"', 1)[1].split("</table>", 1)[0]
+    return [_cells(row) for row in re.findall(r"<tr>(.*?)</tr>", table.split("<tbody>", 1)[1], flags=re.S)]
+
+
+def test_index_lists_every_differing_number(quick_report) -> None:
+    _, out, summary = quick_report
+    index = (out / "index.html").read_text()
+    expected = [(r["name"], r["robot"], c) for r in summary["runs"] for c in r["comparisons"] if c["agrees"] is False]
+    assert expected, "hw3 on rpr has numbers that differ from the report (B11, B33)"
+    rows = _differ_rows(index)
+    assert len(rows) == len(expected)
+    assert f"Numbers that differ from the reports ({len(expected)})" in index
+    for (name, robot, c), cells in zip(expected, rows):
+        (_, hw), (_, arm), (_, quantity), (acs_v, _), (pub_v, _), (dev_v, _), _, (_, reason) = cells
+        assert (hw, arm, quantity, reason) == (name, robot, str(c["quantity"]), str(c["reason"]))
+        # the sortable values are the run's own numbers, bit for bit
+        assert float(acs_v) == c["acs"] and float(pub_v) == c["published"] and float(dev_v) == c["deviation"]
+    assert "table.sortable" in index and "addEventListener('click'" in index  # the inline sort, no network
+    assert "http://" not in index and "https://" not in index
+
+
+def test_pages_have_no_negative_zero_in_their_tables(quick_report) -> None:
+    _, out, _ = quick_report
+    neg_zero = re.compile(r"(^|[\s\[,(])-0(\.0+)?(e[+-]?\d+)?(?=$|[\s\],)%])")
+    cells = [text for page in out.glob("*.html") for row in re.findall(r"<tr[^>]*>(.*?)</tr>", page.read_text(), re.S)
+             for _, text in _cells(row)]
+    assert cells and [c for c in cells if neg_zero.search(c)] == []
+    for values in ([-1e-12, 0.5], [-0.0, 1.0], [-1e-9, -2e-9, 1e-8], [-0.0], [[-0.0, 2.5e-7]], [-3, 0]):
+        fmt = report.column_format(values)
+        assert all(not neg_zero.search(fmt(v)) for v in values), values
+    assert report.column_format([-0.0, 0.5])(-0.0) == "0.0000" and report.column_format([-0.0])(-0.0) == "0.0"
+    assert report.column_format([-0.0, 2e-9])(-0.0) == "0.0000e+00"
+    assert report.no_negative_zero("-0.000 %") == "0.000 %" and report.no_negative_zero("-0.001") == "-0.001"
+
+
+def test_one_number_format_per_column() -> None:
+    fmt = report.column_format([0.5305, 0.0126, 12.0])
+    assert [fmt(v) for v in (0.5305, 0.0126, 12.0)] == ["0.53050", "0.01260", "12.00000"]
+    fmt = report.column_format([1.5e-9, 0.25])  # fixed-point would need 12 decimals: scientific for all
+    assert [fmt(v) for v in (1.5e-9, 0.25)] == ["1.5000e-09", "2.5000e-01"]
+    assert report.column_format([3, 12])(3) == "3" and report.column_format([None, "n/a"])(None) == "—"
+
+
+def test_natural_order_of_homework_names(tmp_path, capsys) -> None:
+    reg = experiments.load_all()
+    hws = [n for n in report.homework_order(reg) if re.fullmatch(r"hw\d+", n)]
+    assert hws == sorted(hws, key=natural_key) and hws.index("hw2") < hws.index("hw10")
+    assert cli.main(["report", "--quick", "--only", "hw99", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    listed = err.split("known: ", 1)[1].strip().split(", ")
+    assert listed == sorted(reg, key=natural_key) and listed.index("hw2") < listed.index("hw10")
+
+
+def _fake(title: str, warn: list[str], comparisons: list[experiments.Comparison]):
+    def run(robot_name: str, opts: experiments.Options) -> experiments.Output:
+        for w in warn:
+            _warnings.warn(w, stacklevel=1)
+        return experiments.Output("zz_fake", robot_name, text="printed <b>text</b>", comparisons=comparisons)
+
+    return experiments.Experiment("zz_fake", title, run, ("rrr",), "test")
+
+
+@pytest.fixture
+def fake_report(tmp_path, monkeypatch, capsys):
+    """A report of one made-up experiment: a title with a <script>, two warnings, a -0 and a differing number."""
+    reg = experiments.load_all()
+    comps = [experiments.Comparison("<i>q</i> zero", -1e-13, 0.0, "rounds to zero"),
+             experiments.Comparison("tau [N m]", 1.25, 1.5, "a <made-up> reason")]
+    monkeypatch.setitem(reg, "zz_fake", _fake("<script>alert(1)</script> & co", [
+        "q_final[1] = 3.1416 is beyond joint 2's limits", "a second <warning>"], comps))
+    monkeypatch.setattr(report, "JOBS", 1)
+    rc = cli.main(["report", "--quick", "--no-animate", "--only", "zz_fake", "hw3", "--out", str(tmp_path)])
+    return rc, tmp_path, capsys.readouterr()
+
+
+def test_warnings_show_in_the_status_one_click_away(fake_report) -> None:
+    rc, out, _ = fake_report
+    assert rc == 0  # warnings do not make a run fail
+    index = (out / "index.html").read_text()
+    runs_table = index.split('<table class="runs">', 1)[1]
+    row = next(r for r in re.findall(r"<tr>(.*?)</tr>", runs_table, re.S) if 'href="zz_fake.html#rrr"' in r)
+    details = re.search(r"<details><summary>(.*?)</summary>(.*?)</details>", row, re.S)
+    assert details and re.sub(r"<[^>]+>", "", details.group(1)) == "ok, 2 warnings"
+    assert "q_final[1] = 3.1416 is beyond joint 2&#39;s limits" in details.group(2)
+    assert "a second &lt;warning&gt;" in details.group(2)
+    assert "ok, 2 warnings" in (out / "zz_fake.html").read_text()
+    one = report.RunRecord("x", "rrr", warnings=["w"])
+    assert report.status_label(one) == "ok, 1 warning" and report.status_label(report.RunRecord("x", "rrr")) == "ok"
+
+
+def test_pages_are_escaped(fake_report) -> None:
+    _, out, _ = fake_report
+    for page in ("zz_fake.html", "index.html"):
+        text = (out / page).read_text()
+        assert "<script>alert(1)" not in text and "&lt;script&gt;alert(1)&lt;/script&gt; &amp; co" in text, page
+        assert "<i>q</i>" not in text and "<made-up>" not in text
+    text = (out / "zz_fake.html").read_text()
+    assert "&lt;i&gt;q&lt;/i&gt; zero" in text and "printed &lt;b&gt;text&lt;/b&gt;" in text
+    rows = _differ_rows((out / "index.html").read_text())
+    # the index column's one format: that of every differing number in it (hw3's 0.0126 asks for 5 decimals)
+    acs_col = report.column_format([float(c[3][0]) for c in rows])
+    pub_col = report.column_format([float(c[4][0]) for c in rows])
+    assert acs_col(1.25) == "1.25000" and pub_col(1.5) == "1.50000"
+    assert [(c[2][1], c[3][1], c[4][1]) for c in rows if c[0][1] == "zz_fake"] == [("tau [N m]", "1.25000", "1.50000")]
+
+
+_PROGRESS = re.compile(r"^\[\s*(\d+)/(\d+)\] (\S+) \((\S+)\): (ok(, \d+ warnings?)?|failed|\S+) in \d+\.\d s · "
+                       r"elapsed \d+\.\d s · ETA \d+ s · in flight: .+$")
+
+
+def test_progress_lines_when_not_on_a_terminal(fake_report) -> None:
+    _, out, captured = fake_report
+    runs = json.loads((out / "summary.json").read_text())["runs"]
+    lines = [ln for ln in captured.err.splitlines() if ln.startswith("[")]
+    assert len(lines) == len(runs) and "\r" not in captured.err  # one line per run, nothing redrawn
+    parsed = [_PROGRESS.match(ln) for ln in lines]
+    assert all(parsed), lines
+    assert [int(m.group(1)) for m in parsed] == list(range(1, len(runs) + 1))
+    assert {(m.group(3), m.group(4)) for m in parsed} == {(r["name"], r["robot"]) for r in runs}
+    assert "zz_fake (rrr): ok, 2 warnings in" in captured.err
+    assert lines[-1].endswith("in flight: —")
+    slowest = captured.out.split("slowest (wall): ", 1)[1].splitlines()[0]
+    best = max(runs, key=lambda r: r["seconds"])
+    assert slowest.startswith(f"{best['name']}/{best['robot']} {best['seconds']:.1f} s")  # wall seconds
+
+
+def test_progress_in_flight_and_redrawn_on_a_terminal() -> None:
+    jobs = [("hw1", "rrr"), ("hw1", "rpr"), ("hw2", "rrr")]
+    log = _io.StringIO()
+    p = report.Progress(jobs, log, tty=False)
+    p.start(0)
+    p.start(1)
+    p.finish(0, report.RunRecord("hw1", "rrr", seconds=1.0))
+    assert log.getvalue().rstrip().endswith("in flight: hw1/rpr") and log.getvalue().startswith("[1/3] hw1 (rrr): ok")
+    term = _io.StringIO()
+    p = report.Progress(jobs, term, tty=True)
+    p.start(0)
+    p.start(2)
+    p.finish(0, report.RunRecord("hw1", "rrr", seconds=1.0))
+    p.finish(2, report.RunRecord("hw2", "rrr", status="failed", error="Boom: broken"))
+    p.close()
+    text = term.getvalue()
+    assert "\r" in text and "1/3" in text and "2/3" in text and "ETA" in text and "elapsed" in text
+    assert "in flight: hw1/rrr, hw2/rrr" in text
+    assert "[2/3] hw2 (rrr): failed in 0.0 s" in text and "Boom: broken" in text  # a run not ok gets its own line
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+#: the viewport of the issue's screenshots [px]
+VIEWPORT = (1265, 900)
+
+
+def _page_size(page: Path, tmp_path: Path) -> tuple[int, int]:
+    """(scrollWidth, scrollHeight) of ``page`` in headless Chromium at :data:`VIEWPORT` (images loaded)."""
+    probe = page.with_name(".probe-" + page.name)
+    script = ("<script>window.addEventListener('load', function () { document.title = 'size ' + "
+              "document.documentElement.scrollWidth + 'x' + document.documentElement.scrollHeight; });</script>")
+    probe.write_text(page.read_text().replace('loading="lazy"', "").replace("</body>", script + "</body>"))
+    try:
+        dom = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+                              "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                              f"--window-size={VIEWPORT[0]},{VIEWPORT[1]}", f"--user-data-dir={tmp_path / 'profile'}",
+                              "--virtual-time-budget=5000", "--dump-dom", probe.resolve().as_uri()],
+                             capture_output=True, text=True, timeout=120).stdout
+    finally:
+        probe.unlink()
+    m = re.search(r"<title>size (\d+)x(\d+)</title>", dom)
+    assert m, f"Chromium did not report the size of {page.name}"
+    return int(m.group(1)), int(m.group(2))
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_hw6_page_fits_the_viewport_in_chromium(quick_report, tmp_path) -> None:
+    """With the navigation bar of a full report (every homework), hw6.html is no wider than the window."""
+    _, out, summary = quick_report
+    recs = [report.RunRecord(**r) for r in summary["runs"] if r["name"] == "hw6"]
+    page = out / "hw6-full-nav.html"
+    page.write_text(report._homework_page("hw6", recs, report.homework_order(experiments.load_all())))
+    try:
+        width, height = _page_size(page, tmp_path)
+    finally:
+        page.unlink()
+    assert width <= VIEWPORT[0]
+    # folded: only the first run's section is open, so the page is shorter than the three sections laid out
+    assert height < 3 * VIEWPORT[1] * len(recs)
