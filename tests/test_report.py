@@ -344,6 +344,17 @@ def test_index_lists_every_differing_number(quick_report) -> None:
         # the sortable values are the run's own numbers, bit for bit
         assert float(acs_v) == c["acs"] and float(pub_v) == c["published"] and float(dev_v) == c["deviation"]
     assert "table.sortable" in index and "addEventListener('click'" in index  # the inline sort, no network
+    from PIL import Image
+
+    for name in ONLY:  # a thumbnail per homework that has a plot: its first one, small
+        first = next((f for r in summary["runs"] if r["name"] == name for f in r["figures"]), None)
+        if first is None:
+            assert f'src="thumbs/{name}.png"' not in index
+            continue
+        assert f'src="thumbs/{name}.png"' in index
+        with Image.open(out / "thumbs" / f"{name}.png") as thumb, Image.open(out / first) as full:
+            assert thumb.width == report.THUMB_WIDTH and thumb.height == pytest.approx(
+                full.height * report.THUMB_WIDTH / full.width, abs=1)
     assert "http://" not in index and "https://" not in index
 
 
@@ -478,11 +489,12 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 VIEWPORT = (1265, 900)
 
 
-def _page_size(page: Path, tmp_path: Path) -> tuple[int, int]:
-    """(scrollWidth, scrollHeight) of ``page`` in headless Chromium at :data:`VIEWPORT` (images loaded)."""
+def _in_chromium(page: Path, tmp_path: Path, expression: str) -> str:
+    """The value of the JavaScript ``expression`` (a string) once ``page`` has loaded in headless Chromium at
+    :data:`VIEWPORT`, every image loaded (it is handed back through the document's title)."""
     probe = page.with_name(".probe-" + page.name)
-    script = ("<script>window.addEventListener('load', function () { document.title = 'size ' + "
-              "document.documentElement.scrollWidth + 'x' + document.documentElement.scrollHeight; });</script>")
+    script = ("<script>window.addEventListener('load', function () { document.title = 'value:' + (" + expression
+              + "); });</script>")
     probe.write_text(page.read_text().replace('loading="lazy"', "").replace("</body>", script + "</body>"))
     try:
         dom = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
@@ -492,9 +504,16 @@ def _page_size(page: Path, tmp_path: Path) -> tuple[int, int]:
                              capture_output=True, text=True, timeout=120).stdout
     finally:
         probe.unlink()
-    m = re.search(r"<title>size (\d+)x(\d+)</title>", dom)
-    assert m, f"Chromium did not report the size of {page.name}"
-    return int(m.group(1)), int(m.group(2))
+    m = re.search(r"<title>value:(.*?)</title>", dom, re.S)
+    assert m, f"Chromium did not evaluate the probe on {page.name}"
+    return html.unescape(m.group(1))
+
+
+def _page_size(page: Path, tmp_path: Path) -> tuple[int, int]:
+    """(scrollWidth, scrollHeight) of ``page`` in headless Chromium [px]."""
+    w, h = _in_chromium(page, tmp_path, "document.documentElement.scrollWidth + 'x' + "
+                        "document.documentElement.scrollHeight").split("x")
+    return int(w), int(h)
 
 
 @pytest.mark.browser
@@ -512,3 +531,19 @@ def test_hw6_page_fits_the_viewport_in_chromium(quick_report, tmp_path) -> None:
     assert width <= VIEWPORT[0]
     # folded: only the first run's section is open, so the page is shorter than the three sections laid out
     assert height < 3 * VIEWPORT[1] * len(recs)
+
+
+@pytest.mark.browser
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_differing_numbers_sort_by_a_click_in_chromium(quick_report, tmp_path) -> None:
+    """A click on the "relative" head sorts the rows by their value (twice: descending); on "homework", by name."""
+    _, out, summary = quick_report
+    rel = sorted(100 * c["relative"] for r in summary["runs"] for c in r["comparisons"] if c["agrees"] is False)
+    assert len(rel) >= 2
+    col = "Array.prototype.map.call(document.querySelectorAll('#differ-table tbody tr'), " \
+          "function (r) { return r.cells[%d].dataset.v; }).join(';')"
+    click = "document.querySelectorAll('#differ-table th')[%d].click(), "
+    once = _in_chromium(out / "index.html", tmp_path, "(" + click % 6 + col % 6 + ")")
+    assert [float(v) for v in once.split(";")] == pytest.approx(rel, rel=1e-12)
+    twice = _in_chromium(out / "index.html", tmp_path, "(" + click % 6 + click % 6 + col % 6 + ")")
+    assert [float(v) for v in twice.split(";")] == pytest.approx(rel[::-1], rel=1e-12)
