@@ -195,7 +195,7 @@ def test_a_report_on_a_full_disk_keeps_the_earlier_report(tmp_path, full_disk, c
     # the probe cut summary.json at 24 576 of 68 612 bytes; here at half its size
     full_disk.update(room=(out / "summary.json").stat().st_size // 2, match="summary.json")
     assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(out), "--no-animate"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if not ln.startswith("[")]  # not the progress
     assert len(err) == 1 and "no space left on device" in err[0] and "previous report" in err[0], err
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
@@ -206,7 +206,7 @@ def test_a_run_that_cannot_write_stops_the_report(tmp_path, full_disk, capsys) -
     full_disk["match"] = ".png"
     out = tmp_path / "report"
     assert cli.main(["report", "--quick", "--only", "seed001_os_pd", "hw6", "--out", str(out), "--no-animate"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if not ln.startswith("[")]  # not the progress
     assert len(err) == 1 and err[0].startswith("acs: error: the report was not written") \
         and ".png: no space left on device" in err[0], err
     assert not out.exists() and list(tmp_path.iterdir()) == []
