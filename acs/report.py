@@ -886,7 +886,7 @@ class Progress(_NoProgress):
 
             self.bar = tqdm(total=len(jobs), file=self.stream, unit="run", dynamic_ncols=True, leave=True,
                             desc="acs report", bar_format="{desc}: {n_fmt}/{total_fmt} |{bar}| "
-                            "{elapsed} elapsed, ETA {remaining} · {postfix}")
+                            "{elapsed} elapsed, ETA {remaining}{postfix}")
 
     def _in_flight(self) -> str:
         return ", ".join(f"{n}/{r}" for n, r in (self.jobs[i] for i in self.flight)) or "—"
