@@ -8,16 +8,22 @@ index and on its page, with the traceback — and the others still run.
 
 Written:
 
-* ``<out>/index.html``: every homework × arm with its status, time and how many of its numbers
-  agree with the reports; ``<out>/<homework>.html``: one page per homework with, per arm, the
-  printed text, the table *acs value / published value / deviation / reason*, the plots and an
-  embedded animation (links to the others); ``<out>/summary.json``: the same, machine-readable.
+* ``<out>/index.html``: first every number that differs from the reports (homework, arm, quantity,
+  acs, report, deviation, reason; sortable by a click, a small inline script), then every homework ×
+  arm with a thumbnail of the homework's first plot (``<out>/thumbs/``), its status ("ok, 1 warning"
+  with the warnings one click away), time and how many of its numbers agree with the reports;
+  ``<out>/<homework>.html``: one page per homework with a contents list and, per arm, a folding
+  section (the first one open): the printed text, the table *acs value / published value /
+  deviation / reason*, the plots and an embedded animation (links to the others);
+  ``<out>/summary.json``: the same, machine-readable. The pages come from jinja2 templates with
+  autoescaping; every table prints one number format per column (:func:`column_format`), never ``-0``.
 * with ``--docs``: ``docs/figures/<homework>_<robot>_<plot>.png`` (the plots, downscaled to at
   most :data:`DOCS_FIGURE_WIDTH` px and palette-compressed) and ``docs/results.md`` (every
   comparison table).
 
 Runs go to :data:`JOBS` worker processes (2 on a 2-core machine); ``--quick`` uses each
-experiment's smoke mode.
+experiment's smoke mode. The progress goes to stderr (:class:`Progress`): elapsed time, ETA and the
+runs in flight, redrawn in place on a terminal, one line per finished run otherwise.
 
 The report is built in a temporary folder beside the target (``<out>.tmp-<pid>-XXXX``) and moved into
 place only when it is complete (the old folder is swapped out, then deleted): an interrupted or
