@@ -489,7 +489,7 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 VIEWPORT = (1265, 900)
 
 
-def _in_chromium(page: Path, tmp_path: Path, expression: str) -> str:
+def _in_chromium(page: Path, tmp_path: Path, expression: str, fragment: str = "") -> str:
     """The value of the JavaScript ``expression`` (a string) once ``page`` has loaded in headless Chromium at
     :data:`VIEWPORT`, every image loaded (it is handed back through the document's title)."""
     probe = page.with_name(".probe-" + page.name)
@@ -500,7 +500,8 @@ def _in_chromium(page: Path, tmp_path: Path, expression: str) -> str:
         dom = subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
                               "--no-first-run", "--disable-background-networking", "--disable-component-update",
                               f"--window-size={VIEWPORT[0]},{VIEWPORT[1]}", f"--user-data-dir={tmp_path / 'profile'}",
-                              "--virtual-time-budget=5000", "--dump-dom", probe.resolve().as_uri()],
+                              "--virtual-time-budget=5000", "--dump-dom",
+                              probe.resolve().as_uri() + (f"#{fragment}" if fragment else "")],
                              capture_output=True, text=True, timeout=120).stdout
     finally:
         probe.unlink()
@@ -526,6 +527,11 @@ def test_hw6_page_fits_the_viewport_in_chromium(quick_report, tmp_path) -> None:
     page.write_text(report._homework_page("hw6", recs, report.homework_order(experiments.load_all())))
     try:
         width, height = _page_size(page, tmp_path)
+        # a link to an arm's section (the index's hw6.html#rpr) opens it; the others stay folded
+        second = recs[1].robot
+        assert _in_chromium(page, tmp_path, f"document.getElementById('{second}').open") == "false"
+        assert _in_chromium(page, tmp_path, f"document.getElementById('{second}').open + ',' + "
+                            f"document.getElementById('{recs[0].robot}').open", fragment=second) == "true,true"
     finally:
         page.unlink()
     assert width <= VIEWPORT[0]
