@@ -24,6 +24,7 @@ below ±1 n-unit) with its peak value written on the axes.
 """
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 from typing import Any, Sequence
@@ -38,7 +39,8 @@ from .errors import DimensionError, InputValueError
 #: longest series drawn; longer logs are decimated (every k-th sample) for speed and file size
 MAX_POINTS = 4000
 REF_STYLE = dict(color="k", linestyle="--", linewidth=1.1, zorder=3)
-COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink")
+#: one colour per joint / run; neighbours in hue are kept apart (joint 4 red, joint 6 cyan, not red and brown)
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:cyan", "tab:pink")
 #: measured curves under a same-colour dashed reference: wider and lighter, so the dashes show
 UNDER_STYLE = dict(linewidth=2.2, alpha=0.55)
 #: a y-range never narrower than this fraction of the curve's largest magnitude (round-off stays flat)
@@ -201,12 +203,66 @@ def _wrap(e: NDArray, rows: Sequence[int]) -> NDArray:
     return e
 
 
+#: a set-point response is zoomed when it settles (2 % band) within this fraction of the run
+ZOOM_BELOW = 0.25
+
+
+def step_response(t: ArrayLike, y: ArrayLike, y_ref: ArrayLike, *, band: float = 0.02) -> dict[str, float] | None:
+    """Settling time and overshoot of a set-point response, or ``None`` when ``y_ref`` is not a step.
+
+    The reference must be constant from some time ``t_step`` on (a step at ``t_step``, or a set point
+    held from ``t = 0``) with a jump ``Δ = y_ref(end) − y(t_step)`` that is not round-off.
+    Returns ``t_step``, ``t_settle`` (the last time |y − y_ref| exceeds ``band`` · |Δ|, inf if the
+    run ends outside the band), ``overshoot`` (the peak beyond the set point in % of |Δ|, ≥ 0) and
+    ``t_peak``.
+    """
+    t, y, r = (np.asarray(a, dtype=float) for a in (t, y, y_ref))
+    if t.size < 3 or not (np.all(np.isfinite(y)) and np.all(np.isfinite(r))):
+        return None
+    final = r[-1]
+    scale = max(abs(final), float(np.max(np.abs(y))), 1e-12)
+    varying = np.flatnonzero(np.abs(r - final) > 1e-12 * scale)
+    k0 = 0 if varying.size == 0 else int(varying[-1]) + 1
+    if k0 >= t.size - 2:
+        return None
+    if varying.size and not np.all(np.abs(r[:k0] - r[0]) <= 1e-12 * scale):
+        return None  # a trajectory, not a step
+    delta = final - y[k0]
+    if abs(delta) <= 1e-9 * scale:
+        return None
+    err = np.abs(y[k0:] - final)
+    outside = np.flatnonzero(err > band * abs(delta))
+    t_settle = 0.0 if outside.size == 0 else (math.inf if outside[-1] + 1 >= err.size else float(t[k0 + outside[-1] + 1]))
+    beyond = (y[k0:] - final) * np.sign(delta)
+    i_peak = int(np.argmax(beyond))
+    return {"t_step": float(t[k0]), "t_settle": t_settle, "overshoot": float(max(0.0, 100.0 * beyond[i_peak] / abs(delta))),
+            "t_peak": float(t[k0 + i_peak])}
+
+
+def _mark_step(ax: Any, info: dict[str, float], y_peak: float) -> None:
+    """Settling-time line and overshoot mark on a position axis."""
+    if not math.isfinite(info["t_settle"]):
+        return  # it never reaches its set point (e.g. PD without gravity): no settling, no overshoot
+    if info["t_settle"] > info["t_step"]:
+        ax.axvline(info["t_settle"], color="0.35", linestyle=":", linewidth=1.1)
+        ax.annotate(f"t_s = {info['t_settle'] - info['t_step']:.3g} s", (info["t_settle"], 0.06),
+                    xycoords=("data", "axes fraction"), xytext=(3, 0), textcoords="offset points",
+                    fontsize="x-small", color="0.25").set_in_layout(False)
+    if info["overshoot"] >= 0.1:
+        ax.plot([info["t_peak"]], [y_peak], marker="v", color="0.25", markersize=5, zorder=4)
+        ax.annotate(f"overshoot {info['overshoot']:.3g} %", (info["t_peak"], y_peak), xytext=(4, 4),
+                    textcoords="offset points", fontsize="x-small", color="0.25").set_in_layout(False)
+
+
 @_styled
 def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: str | None = None) -> Figure:
     """Per joint (one row each): ``q`` and ``q_d``, the error ``e = q_d − q``, the torque ``τ``.
 
     The error column is drawn in the SI-prefixed unit that shows it (mrad, µm, …); a torque that is
-    constant to round-off is drawn flat.
+    constant to round-off is drawn flat. A set-point response gets its 2 % settling time and its
+    overshoot marked (:func:`step_response`), and when every joint settles within
+    ``ZOOM_BELOW`` of the run the time axis shows the transient (2.5 settling times after the step), the title
+    saying how long the run lasts.
 
     Parameters
     ----------
@@ -224,6 +280,7 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     fig = Figure(figsize=(13, 2.0 * len(js) + 1.1), layout="constrained")
     axes = fig.subplots(len(js), 3, sharex=True, squeeze=False)
     joint_ref = result.ref_kind == "joint"
+    steps = {j: step_response(result.t, result.q[:, j], result.q_ref[:, j]) for j in js} if joint_ref else {}
     for row, j in enumerate(js):
         pu, _, eu = units[j]
         ax_q, ax_e, ax_t = axes[row]
@@ -231,6 +288,9 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
                   **(UNDER_STYLE if joint_ref else dict(linewidth=1.6)))
         if joint_ref:
             ax_q.plot(t, result.q_ref[s, j], label="q_d (reference)", **REF_STYLE)
+            if steps.get(j):
+                info = steps[j]
+                _mark_step(ax_q, info, float(np.interp(info["t_peak"], result.t, result.q[:, j])))
             shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu)
             _flat_floor(ax_q, [result.q[s, j], result.q_ref[s, j]])
         else:
@@ -254,7 +314,17 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     fig.legend(handles, names, loc="outside lower center", ncol=len(handles), fontsize="small", frameon=False)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle(_title(result, "Joint tracking", title))
+    heading = _title(result, "Joint tracking", title)
+    settle = [info["t_settle"] for info in steps.values() if info]
+    t_end = float(result.t[-1]) if result.t.size else 0.0
+    if getattr(result, "status", "ok") == "ok" and settle and len(settle) == len(js) and all(map(math.isfinite, settle)) \
+            and 0 < max(settle) < ZOOM_BELOW * t_end:
+        t_step = min(info["t_step"] for info in steps.values() if info)
+        shown = max(t_step + 2.5 * (max(settle) - t_step), 0.05 * t_end)
+        for ax in axes.ravel():
+            ax.set_xlim(0.0, shown)
+        heading += f"\n(transient: the first {shown:.3g} s of the {t_end:.3g} s run; it stays settled after)"
+    fig.suptitle(heading)
     return fig
 
 
@@ -519,6 +589,44 @@ _QUANTITIES = {
 
 
 @_styled
+def _references(results: Sequence[Any], longest: Any, quantity: str, j: int,
+                labels: Sequence[str]) -> list[tuple[Any, str, str | None]]:
+    """Which references ``compare`` draws for column ``j``: one (black, from the longest run) when the
+    runs share it, else each run's own in the run's colour (e.g. a step beside a quintic)."""
+    def shown(res: Any) -> bool:
+        if quantity == "x":
+            return res.ref_kind == "pose" and bool(res.x_ref_mask[j])
+        return res.ref_kind == "joint"
+
+    def ref_of(res: Any) -> NDArray:
+        return {"q": res.q_ref, "v": res.v_ref, "x": res.x_ref}[quantity][:, j]
+
+    runs = [(i, r) for i, r in enumerate(results) if shown(r)]
+    if not runs:
+        return []
+
+    def same(a: Any, b: Any) -> bool:
+        ra, rb = ref_of(a), ref_of(b)
+        k = min(ra.size, rb.size)
+        return bool(np.allclose(ra[:k], rb[:k], rtol=0, atol=1e-12 * max(1.0, _peak(ra))))
+
+    groups: list[list[int]] = []  # runs sharing one reference
+    for i, r in runs:
+        for g in groups:
+            if same(results[g[0]], r):
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+    if len(groups) == 1:
+        return [(longest if shown(longest) else runs[0][1], "reference", None)]
+    out = []
+    for g in groups:
+        owner = max((results[i] for i in g), key=lambda r: r.t.size)
+        out.append((owner, "reference of " + ", ".join(labels[i] for i in g), COLORS[g[0] % len(COLORS)]))
+    return out
+
+
 def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q", joints: Sequence[int] | None = None,
             reference: bool = True, difference: bool | None = None, title: str | None = None) -> Figure:
     """Several runs overlaid, one subplot per joint.
@@ -533,8 +641,9 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         What to overlay (``x``: the end-effector position, three subplots). Errors are drawn in
         the SI-prefixed unit of the largest one.
     reference : bool
-        Draw the reference (``q_d``, or ``x_d`` for ``x``) dashed black, taken from the longest run
-        (so it spans the whole time axis when the runs' horizons differ).
+        Draw the reference (``q_d``, or ``x_d`` for ``x``) dashed: black from the longest run when the
+        runs share it (so it spans the whole time axis when their horizons differ), else each run's
+        own in the run's colour.
     difference : bool, optional
         Add a column with the second run minus the first, in readable units (two runs that
         overlay each other differ visibly there). Default: on for two runs on the same time grid.
@@ -612,12 +721,11 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         if quantity == "error" and not log_error:
             ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
         if reference and quantity in ("q", "v", "x"):
-            s = _stride(longest.t.size)
-            ref = {"q": longest.q_ref, "v": longest.v_ref, "x": longest.x_ref}[quantity]
-            show = (longest.ref_kind == "pose" and bool(longest.x_ref_mask[j])) if quantity == "x" \
-                else longest.ref_kind == "joint"
-            if show:
-                ax.plot(longest.t[s], ref[s, j], label="reference", **REF_STYLE)
+            for res, lab, color in _references(results, longest, quantity, j, labels):
+                s = _stride(res.t.size)
+                ref = {"q": res.q_ref, "v": res.v_ref, "x": res.x_ref}[quantity]
+                style = REF_STYLE if color is None else dict(REF_STYLE, color=color, linewidth=1.2)
+                ax.plot(res.t[s], ref[s, j], label=lab, **style)
                 ys.append(ref[s, j])
         if log_error:
             ax.set_ylabel(f"|{names[k]}| [{unit}] (log)")
@@ -625,8 +733,12 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             _flat_floor(ax, [y * factor for y in ys], min_span=2.0 if quantity == "error" and peak < ROUNDOFF else 0.0)
             ax.set_ylabel(f"{names[k]} [{unit}]")
         ax.grid(True, alpha=0.3)
-        if k == 0:
+        if k == 0 and (difference or cols == 1):
             _legend(ax, outside=len(labels) > 2 or None)
+        elif k == 0:  # two columns of joints: one legend below them, not in the gap between the columns
+            handles, names_ = ax.get_legend_handles_labels()
+            fig.legend(handles, names_, loc="outside lower center", ncol=min(len(handles), 5), fontsize="small",
+                       frameon=False)
         if difference:
             base = unit_of(j)
             s = _stride(results[0].t.size)

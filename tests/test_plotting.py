@@ -302,3 +302,50 @@ def test_identification_axes_are_readable():
     assert [t.get_text() for t in visible[-1].get_xticklabels()] == ["20", "100", "500"]
     assert all(t.get_text() == "" for t in visible[-1].xaxis.get_minorticklabels())
     assert visible[1].get_xlabel() == "number of samples N" and visible[-1].get_xlabel() == "number of samples N"
+
+
+def test_step_response_against_closed_forms():
+    t = np.linspace(0.0, 10.0, 100001)
+    # first order, time constant 0.5 s: the 2 % band is reached at τ ln 50
+    y = 1.0 - np.exp(-t / 0.5)
+    info = P.step_response(t, y, np.ones_like(t))
+    assert info["t_settle"] == pytest.approx(0.5 * np.log(50.0), abs=2e-4) and info["overshoot"] == 0.0
+    # second order, ζ = 0.3, ωn = 4: overshoot exp(−ζπ/√(1−ζ²)), peak at π/ω_d
+    z, wn = 0.3, 4.0
+    wd = wn * np.sqrt(1 - z * z)
+    y = 2.0 * (1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z / np.sqrt(1 - z * z) * np.sin(wd * t)))
+    info = P.step_response(t, y, np.full_like(t, 2.0))
+    assert info["overshoot"] == pytest.approx(100 * np.exp(-z * np.pi / np.sqrt(1 - z * z)), rel=1e-6)
+    assert info["t_peak"] == pytest.approx(np.pi / wd, abs=2e-4)
+    # a step at t = 1 s, a reference that is a trajectory, a run that never settles
+    r = np.where(t >= 1.0, 1.0, 0.0)
+    y = np.where(t >= 1.0, 1.0 - np.exp(-(t - 1.0) / 0.5), 0.0)
+    assert P.step_response(t, y, r)["t_settle"] == pytest.approx(1.0 + 0.5 * np.log(50.0), abs=2e-4)
+    assert P.step_response(t, np.sin(t), np.sin(t)) is None
+    assert P.step_response(t, 0.5 * (1 - np.exp(-t)), np.ones_like(t))["t_settle"] == np.inf
+
+
+def test_joint_tracking_marks_the_step_and_zooms_on_the_transient():
+    robot = load("rpr")
+    ref = tr.step(np.zeros(3), [0.3, 0.05, -0.2], 0.5)
+    res = simulate(Plant(robot), PDg(robot, kp=100.0, kd=20.0), q0=np.zeros(3), reference=ref, t_final=20.0, dt=0.001)
+    fig = P.joint_tracking(res)
+    settle = [P.step_response(res.t, res.q[:, j], res.q_ref[:, j])["t_settle"] for j in range(3)]
+    lo, hi = fig.axes[0].get_xlim()
+    assert lo == 0.0 and hi == pytest.approx(0.5 + 2.5 * (max(settle) - 0.5)) and hi < 5.0
+    assert "of the 20 s run" in fig._suptitle.get_text()
+    vlines = [ln for ln in fig.axes[0].get_lines() if ln.get_linestyle() == ":"]
+    assert len(vlines) == 1 and vlines[0].get_xdata()[0] == pytest.approx(settle[0])
+    # a run that does not settle within a quarter of its length keeps the whole axis
+    short = simulate(Plant(robot), PDg(robot, kp=100.0, kd=20.0), q0=np.zeros(3), reference=ref, t_final=2.0, dt=0.001)
+    assert P.joint_tracking(short).axes[0].get_xlim()[1] >= 2.0
+
+
+def test_compare_draws_each_runs_own_reference_when_they_differ(runs):
+    robot, a, _ = runs
+    b = simulate(Plant(robot), PDg(robot), q0=np.zeros(3), reference=tr.constant([0.4, 0.1, -0.3]), t_final=0.3,
+                 dt=0.005)
+    labels = [ln.get_label() for ln in P.compare([a, b], ["quintic", "step"], difference=False).axes[0].get_lines()]
+    assert "reference of quintic" in labels and "reference of step" in labels
+    same = [ln.get_label() for ln in P.compare([a, a], ["one", "two"], difference=False).axes[0].get_lines()]
+    assert same.count("reference") == 1 and not any(lab.startswith("reference of") for lab in same)
