@@ -38,7 +38,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import DimensionError, InputValueError, as_vector, unknown_name
+from .checks import exceeds, worst
+from .errors import (DimensionError, InputValueError, as_real_array, as_bool, as_int, as_positive, as_rotation,
+                     as_vector,
+                     unknown_name)
 from .robot import Robot
 
 #: residual below which a closed-form candidate is accepted [m and rad]
@@ -49,6 +52,9 @@ DUPLICATE_TOL = 1e-7
 SINGULAR_TOL = 1e-9
 
 TWO_PI = 2.0 * math.pi
+#: most iterations per start and random restarts :func:`ik_numeric` accepts (beyond: minutes of run time)
+MAX_ITERATIONS = 100_000
+MAX_RESTARTS = 10_000
 
 
 @dataclass
@@ -123,11 +129,12 @@ class _Target:
 
 def _parse_target(target: ArrayLike) -> _Target:
     """A 4×4 homogeneous pose or a 3-vector position (world frame, m)."""
-    arr = np.asarray(target, dtype=float)
+    arr = as_real_array(target, "target", "a 4×4 pose or a 3-vector position")
     if arr.shape == (4, 4):
         if not np.all(np.isfinite(arr)):
             raise InputValueError("target: the pose has non-finite entries")
-        R = arr[:3, :3]
+        as_vector(arr[:3, 3], 3, "target position")
+        R = as_rotation(arr[:3, :3], "target rotation", tol=None)
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or abs(np.linalg.det(R) - 1.0) > 1e-6:
             raise InputValueError("target: the 3×3 block of the pose is not a rotation matrix")
         if not np.allclose(arr[3], [0.0, 0.0, 0.0, 1.0], atol=1e-12):
@@ -453,8 +460,11 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     """
     tgt = _parse_target(target)
     qr = None if q_ref is None else robot.check_q(q_ref, "q_ref")
-    if method not in ("auto", "closed", "numeric"):
+    if not isinstance(method, str) or method not in ("auto", "closed", "numeric"):
         raise unknown_name("IK method", str(method), ["auto", "closed", "numeric"])
+    all_turns = as_bool(all_turns, "all_turns")
+    warn = as_bool(warn, "warn")
+    tol = as_positive(tol, "tol")
     if method == "numeric" or (method == "auto" and not has_closed_form(robot)):
         return ik_numeric(robot, target, q_ref=qr, warn=warn, **numeric_kwargs)
     if not has_closed_form(robot):
@@ -475,7 +485,7 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     geometric = []
     for q in raw:
         ep, er = _errors(robot, q, check, data, fid)
-        if max(ep, er) > tol:
+        if exceeds(worst(ep, er), tol):  # a NaN residual is no solution
             bad_residual += 1
             continue
         geometric.append(q)
@@ -563,14 +573,21 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     tgt = _parse_target(target)
     if position_only is None:
         position_only = tgt.R is None or robot.nq < 6
+    else:
+        position_only = as_bool(position_only, "position_only")
+    warn = as_bool(warn, "warn")
+    tol = as_positive(tol, "tol")
+    damping = as_positive(damping, "damping", allow_zero=True)
+    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=MAX_ITERATIONS)
+    restarts = as_int(restarts, "restarts", minimum=0, maximum=MAX_RESTARTS)
+    if not (rng is None or isinstance(rng, np.random.Generator)):
+        rng = as_int(rng, "rng", minimum=0)
     if not position_only and tgt.R is None:
         raise InputValueError("target: a full-pose IK needs a 4×4 target pose")
     fid = frame_id(robot, frame)
     notes: list[str] = []
     if position_only and tgt.R is not None:
         notes.append("solved for the position only; the target orientation is not imposed")
-    if max_iter < 1 or restarts < 0 or tol <= 0 or damping < 0:
-        raise InputValueError("ik_numeric: max_iter ≥ 1, restarts ≥ 0, tol > 0 and damping ≥ 0 are required")
     qr = None if q_ref is None else robot.check_q(q_ref, "q_ref")
     if q0 is not None:
         start = robot.check_q(q0, "q0")
@@ -594,7 +611,7 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
         return np.concatenate([ep, np.asarray(pin.log3(tgt.R @ np.asarray(M.rotation).T))])
 
     def measure(e: NDArray[np.float64]) -> float:
-        return float(max(np.linalg.norm(e[:3]), np.linalg.norm(e[3:]) if e.size > 3 else 0.0))
+        return worst(np.linalg.norm(e[:3]), np.linalg.norm(e[3:]) if e.size > 3 else 0.0)  # inf on a NaN
 
     total_iter = 0
     best_q, best_err = None, math.inf

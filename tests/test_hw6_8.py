@@ -3,6 +3,7 @@ arm it applies to, its printed numbers agree with the theory computed here indep
 seed 002 comparisons are filled, and bad input ends in the right exit code and message."""
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import warnings
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import acs
 from acs import dynamics as dyn
 from acs import experiments
 from acs.cli import main
@@ -95,27 +97,117 @@ def test_seed002_ijc_matches_theory_and_is_compared_with_the_report():
     out = _run("seed002_ijc")
     m = out.metrics
     assert m["max_abs_ijc_vs_theory"] < 1e-6
+    # independently of the experiment's own theory: at the simulated rest q_ss = q_f − e the PD's
+    # stiffness K Kp = ωn² (r² J_m + d_ii(q_ss)) balances gravity, joint by joint
+    irb = load("irb1600")
+    e = np.asarray(m["error_ijc"])
+    q_ss = np.asarray(m["q_final"]) - e
+    J = np.array([mo.gear_ratio**2 * mo.rotor_inertia for mo in irb.motors]) + np.diag(dyn.mass_matrix(irb, q_ss))
+    g = dyn.gravity(irb, q_ss)
+    np.testing.assert_allclose((10 * np.pi) ** 2 * J * e, g, atol=1e-6 * max(1.0, np.abs(g).max()))
+    assert np.max(np.abs(e)) > 1e-3
     assert np.max(np.abs(m["error_pd_gravity"])) < 1e-6
     # J1's target π is at its limit, J2's and J3's π are beyond theirs
     assert [w for w in out.warnings if "q_final[1]" in w] and [w for w in out.warnings if "q_final[2]" in w]
     assert not [w for w in out.warnings if "q_final[0]" in w]
     quantities = [c.quantity for c in out.comparisons]
-    assert len(quantities) == 18 and all(c.reason for c in out.comparisons)
+    assert len(quantities) == 24 and all(c.reason for c in out.comparisons)
     pub = {c.quantity: c.published for c in out.comparisons}
     assert pub["IJC steady error J1 [rad]"] == -0.011 and pub["PD+g steady error J6 [rad]"] == -0.0011
 
 
-def test_seed002_jsid_refutes_zero_error_with_095g():
+def test_seed002_ijc_table_of_the_report_is_internally_inconsistent():
+    """The report's q_final column and its 'numerical error' column disagree (q_final 3.1070 vs −0.011)."""
+    from acs.experiments import published
+
+    rows = np.array(published()["002_irb1600"]["independent_joint"]["ijc_table"]["rows"])
+    qd, qf, err = rows[:, 0], rows[:, 1], rows[:, 2]
+    assert qd[0] - qf[0] == pytest.approx(0.0346, abs=1e-12) and err[0] == -0.011
+    # neither sign convention of the absolute error fits: every joint off by > 1e-3, J6 by ≥ 0.095 rad
+    assert np.all(np.abs((qd - qf) - err) > 1e-3) and np.all(np.abs((qf - qd) - err) > 1e-3)
+    assert np.max(np.abs((qf - qd) - err)) > 0.095
+    # the PD + g table beside it is consistent (q_final − q_d to its rounding)
+    pd = np.array(published()["002_irb1600"]["independent_joint"]["pd_gravity_table"]["rows"])
+    assert np.all(np.abs((pd[:, 1] - pd[:, 0]) - pd[:, 2]) <= 1e-4 + 1e-12)
+    # the printed column is (q_final − q_d)/q_d on J1, J2, J6 to its 3 decimals, |·| on J4, J5, not on J3
+    rel = (qf - qd) / qd
+    np.testing.assert_array_equal(np.round(rel[[0, 1, 5]], 3), err[[0, 1, 5]])
+    np.testing.assert_array_equal(np.round(np.abs(rel[[3, 4]]), 3), np.abs(err[[3, 4]]))
+    assert np.round(rel[2], 3) != err[2]
+    out = _run("seed002_ijc")
+    c = out.metrics["report_table_consistency"]
+    assert not c["consistent"]
+    assert c["relative_matches"] == ["J1", "J2", "J6"] and c["relative_magnitude_only"] == ["J4", "J5"]
+    assert c["relative_mismatch"] == ["J3"]
+    assert "internally inconsistent" in out.text
+    comps = {x.quantity: x for x in out.comparisons}
+    assert comps["IJC final q J1 [rad]"].published == 3.107 and "inconsistent" in comps["IJC final q J1 [rad]"].reason
+    assert all("not established" in w for w in out.warnings if "beyond joint" in w)
+
+
+def test_seed002_jsid_refutes_zero_error_with_095g_in_both_cases():
     out = _run("seed002_jsid")
-    m = out.metrics
-    assert np.max(np.abs(m["error_inverse_dynamics"])) < 1e-8
-    assert np.max(np.abs(m["error_0.95g"])) > 1e-4
-    np.testing.assert_allclose(m["error_0.95g"], m["error_0.95g_exact"], atol=1e-7)
+    for case in ("ik", "report"):
+        m = out.metrics["cases"][case]
+        assert np.max(np.abs(m["error_inverse_dynamics"])) < 1e-8
+        assert np.max(np.abs(m["error_0.95g"])) > 1e-4
+        np.testing.assert_allclose(m["error_0.95g"], m["error_0.95g_exact"], atol=1e-7)
     assert any("velocity limit of J1" in w and "1.7766" in w for w in out.warnings)
     coeffs = [c for c in out.comparisons if c.quantity.startswith("quintic")]
     assert len(coeffs) == 18 and all(abs(c.deviation) <= c.tolerance for c in coeffs)
+    assert all(c.quantity.endswith("(case report)") for c in coeffs)
     claim = [c for c in out.comparisons if c.quantity.startswith("0.95 g steady offset")]
     assert claim and claim[0].published == 0.0 and claim[0].acs > 1e-4
+    # the J3 limit statement about the report's vector is conditional on acs's model
+    j3 = [w for w in out.warnings if "report: q_final[2]" in w]
+    assert j3 and "not established" in j3[0] and "zeros and signs are unknown" in j3[0]
+
+
+def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated():
+    from acs import kinematics as kin
+    from acs.experiments.joint_control import seed002_ik_configurations
+    from acs.experiments.task_control import irb_seed_start
+
+    irb = acs.load("irb1600")
+    iks = seed002_ik_configurations(irb)
+    poses = {"initial": (0.5, 1.0, 0.5, math.pi / 3, math.pi / 6, math.pi / 4),
+             "final": (-0.5, 0.5, 0.5, math.pi / 3, math.pi / 6, math.pi / 4)}
+    report = {"initial": [2.1845, -0.5092, 1.0618, 0.1590, 0.3621, -1.0926],
+              "final": [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]}
+    for key, x in poses.items():
+        e = iks[key]
+        # own target: R = Rz(φ) Ry(ϑ) Rz(ψ)
+        c, s = np.cos, np.sin
+        Rz = lambda a: np.array([[c(a), -s(a), 0], [s(a), c(a), 0], [0, 0, 1]])
+        Ry = lambda a: np.array([[c(a), 0, s(a)], [0, 1, 0], [-s(a), 0, c(a)]])
+        R = Rz(x[3]) @ Ry(x[4]) @ Rz(x[5])
+        assert len(e["solutions"]) == 8
+        qs = np.array([s_["q"] for s_ in e["solutions"]])
+        assert len({tuple(np.round(q, 6)) for q in qs}) == 8                  # eight distinct branches
+        for sol in e["solutions"]:
+            T = kin.fk(irb, sol["q"])
+            assert np.max(np.abs(T[:3, 3] - x[:3])) < 1e-9 and np.max(np.abs(T[:3, :3] - R)) < 1e-9
+            inside = bool(np.all((sol["q"] >= irb.lower) & (sol["q"] <= irb.upper)))
+            assert sol["within_limits"] == inside
+            assert sol["distance_to_report"] == pytest.approx(np.max(np.abs(sol["q"] - report[key])), abs=1e-12)
+        inside = [s_ for s_ in e["solutions"] if s_["within_limits"]]
+        pool = inside or e["solutions"]
+        assert e["chosen"]["distance_to_report"] == min(s_["distance_to_report"] for s_ in pool)
+    # initial: 4 of 8 inside the limits; the chosen one is the task-space study's start (seed002_ts_pd)
+    assert iks["initial"]["n_within_limits"] == 4
+    np.testing.assert_allclose(iks["initial"]["chosen"]["q"], irb_seed_start(irb), atol=1e-9)
+    np.testing.assert_allclose(iks["initial"]["chosen"]["q"], [1.1089, 0.9216, -0.0323, 0.0331, -1.9371, -2.3978],
+                               atol=5e-5)
+    # final: none inside; the nearest to the report's vector, 2.0047 rad away, beyond J2's −90° by 0.8221 rad
+    assert iks["final"]["n_within_limits"] == 0
+    ch = iks["final"]["chosen"]
+    np.testing.assert_allclose(ch["q"], [-0.7405, -2.3929, 0.1514, -2.3198, -0.7298, 1.9296], atol=5e-5)
+    assert ch["distance_to_report"] == pytest.approx(2.0047, abs=1e-4)
+    assert ch["excess"][1] == pytest.approx(-math.pi / 2 - ch["q"][1], abs=1e-12) and ch["excess"][1] > 0.82
+    assert "J2 by 0.8221 rad" in iks["final"]["rule"]
+    out = _run("seed002_jsid")
+    np.testing.assert_allclose(out.metrics["cases"]["ik"]["q_final"], ch["q"], atol=1e-12)
+    assert "chosen: ZYZ IK solution" in out.text and "== case report" in out.text and "== case ik" in out.text
 
 
 def test_hw8_link1_adaptive_metrics():
@@ -173,3 +265,35 @@ def test_script_end_to_end(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Verdict on seed 002's claim" in proc.stdout
     assert "velocity limit of J1" in proc.stderr
+
+
+def test_irb1600_joint_space_runs_include_the_rotor_inertia():
+    """hw6/hw7 on the IRB1600 run the arm with its motors: r²J_m on B's diagonal in the plant and in the
+    controllers' models (J4's Kp 13.71, not the rotor-less 1.420768; the 0.95 g J2 offset −0.00231, not −0.002135)."""
+    robot = load("irb1600")
+    arm = np.array([m.gear_ratio**2 * m.rotor_inertia for m in robot.motors])
+    m6 = _run("hw6", "irb1600").metrics
+    q_d = np.asarray(m6["q_d"])
+    np.testing.assert_allclose(m6["armature"], arm, rtol=1e-15)
+    np.testing.assert_allclose(m6["kp"], 4.0**2 * (np.diag(dyn.mass_matrix(robot, q_d)) + arm), rtol=1e-12)
+    assert m6["kp"][3] == pytest.approx(13.709, abs=1e-3)
+    m7 = _run("hw7", "irb1600").metrics
+    e95 = np.asarray(m7["error_0.95g"])
+    # independent rest condition of the plant with rotors: Kp e = 0.05 (B(q) + r²J_m)⁻¹ g(q), q = q_d − e
+    q_ss = np.asarray(m7["q_d"]) - e95
+    rhs = 0.05 * np.linalg.solve(dyn.mass_matrix(robot, q_ss) + np.diag(arm), dyn.gravity(robot, q_ss))
+    np.testing.assert_allclose(100.0 * e95, rhs, atol=1e-5)   # the quick run (2 s) is settled to 1e-7 rad
+    assert e95[1] == pytest.approx(-0.00231, abs=5e-6)
+    # the rotor-less arm would rest elsewhere: its rest condition is violated by far more than the tolerance
+    rhs0 = 0.05 * np.linalg.solve(dyn.mass_matrix(robot, q_ss), dyn.gravity(robot, q_ss))
+    assert np.max(np.abs(100.0 * e95 - rhs0)) > 0.05
+
+
+def test_hw6_draws_each_run_once(tmp_path):
+    """The PD + g(q) run is drawn on its own; the g(q) vs g(q_d) comparison adds only the g(q_d) run."""
+    out = _run("hw6", "rrr", quick=False, plots=True, out_dir=tmp_path)
+    tracking = [key for key in out.figures if "compare" not in key]
+    assert "pd_gravity" in out.figures and "pd_g_vs_gqd__g_q_d" in out.figures
+    assert "pd_g_vs_gqd__g_q" not in out.figures
+    runs = [r for r in out.results.values() if hasattr(r, "q_ref")]
+    assert len(tracking) == len(runs)  # one tracking figure per simulated run

@@ -13,7 +13,7 @@ name           what                                                             
 ``hw8``        Slotine–Li adaptive control (link1; an arm through the regressor)        000 §8
 ``seed001_joint``  the RPR's PD + g (g′, g(q_d), tracking), inverse dynamics (off)  001 §4.1–4.2
 ``seed002_ijc``    IRB1600: independent joint control vs PD + g, the report's states  002 (a)–(c)
-``seed002_jsid``   IRB1600: PD + g, quintic, inverse dynamics, 0.95 g                 002 (b)–(e)
+``seed002_jsid``   IRB1600: IK of the goal poses; PD + g, quintic, inv. dyn., 0.95 g    002 (a)–(e)
 =============  =======================================================================  ==========
 """
 from __future__ import annotations
@@ -58,7 +58,7 @@ def _limit_warnings(robot: Robot, q: NDArray[np.float64], name: str, tol: float 
     out = []
     for i in np.flatnonzero((q < robot.lower - tol) | (q > robot.upper + tol)):
         out.append(f"{robot.name}: {name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits "
-                   f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] (the simulation does not enforce limits)")
+                   f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would)")
     return out
 
 
@@ -90,7 +90,7 @@ def _settling_time(res: Result, t_start: float, tol: float = 0.02) -> NDArray[np
         band = tol * abs(e[0, i])
         if band == 0:
             continue
-        outside = np.flatnonzero(np.abs(e[:, i]) > band)
+        outside = np.flatnonzero(~(np.abs(e[:, i]) <= band))  # a NaN error is outside the band
         out[i] = (t[outside[-1] + 1] if outside[-1] + 1 < t.size else math.inf) - t_start if outside.size else 0.0
     return out
 
@@ -174,8 +174,9 @@ class _Run:
             out_dir.mkdir(parents=True, exist_ok=True)
             path = out_dir / "metrics.json"
             from ..cli import _jsonable
+            from ..io import atomic_write_text
 
-            path.write_text(json.dumps(_jsonable(self.out.metrics), indent=2))
+            atomic_write_text(path, json.dumps(_jsonable(self.out.metrics), indent=2))
             self.out.files.append(path)
         return self.out
 
@@ -189,7 +190,11 @@ def _tracking_figures(run: "_Run", key: str, results: Sequence[Result], labels: 
     if not run.opts.plots or (run.opts.quick and len(run.out.figures) >= QUICK_FIGURES):
         return
     title = plotting.run_title(run.out.name, run.robot.name, title)
+    drawn = run.__dict__.setdefault("_tracked", set())  # a run already drawn on its own is not drawn again
     for res, lab in zip(results, labels):
+        if id(res) in drawn:
+            continue
+        drawn.add(id(res))
         name = key if len(results) == 1 else f"{key}__{_slug(lab)}"
         run.figure(name, plotting.joint_tracking(res, title=f"{title}; this run: {lab}" if len(results) > 1 else title))
     if len(results) > 1:
@@ -288,6 +293,19 @@ def _pd_gains(robot: Robot, q_d: NDArray[np.float64], wn: float, armature: NDArr
     return wn**2 * J, 2.0 * wn * J
 
 
+def arm_plant(robot: Robot) -> tuple[Plant, NDArray[np.float64] | None]:
+    """The plant of the joint-space homeworks and the armature the controllers use.
+
+    An arm with motor data (the shipped IRB1600) runs with its rotors: the reflected inertia
+    ``r² J_m`` on B's diagonal, motor friction zero (b_m = 0, seed 002's guideline); the
+    controllers' models include the same armature. Other arms: the rigid body (+ URDF damping).
+    """
+    if robot.motors is None:
+        return Plant(robot), None
+    motors = MotorModel.from_robot(robot, alpha=0.0)
+    return Plant(robot, motors=motors), motors.reflected_inertia
+
+
 @register("hw6", "Joint-space PD: with g(q), without g, with constant g(q_d), with a noisy reference",
           robots=("rrr", "rpr", "irb1600"), group="joint control",
           arguments=[*_GAIN_ARGS,
@@ -304,14 +322,14 @@ def hw6(robot_name: str, opts: Options) -> Output:
         np.random.default_rng(6), margin=0.3)), "q_d")
     robot.warn_limits(q_d, "q_d")
     wn = _wn(opts, HW6_WN.get(robot.name, 4.0))
-    kp, kd = _pd_gains(robot, q_d, wn)
+    plant, arm = arm_plant(robot)
+    kp, kd = _pd_gains(robot, q_d, wn, armature=arm)
     kp = _gain_override(opts, "kp", n) if opts.extra.get("kp") is not None else kp
     kd = _gain_override(opts, "kd", n) if opts.extra.get("kd") is not None else kd
     t_step = 1.0
     t_final = 10.0 if opts.quick else 20.0
     dt = 2e-3 if opts.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
-    plant = Plant(robot)
     common = dict(q0=q0, t_final=t_final, dt=dt)
     r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=ref, **common)
     r_pd = run.sim("pd", plant, PD(robot, kp, kd), reference=ref, **common)
@@ -340,10 +358,13 @@ def hw6(robot_name: str, opts: Options) -> Output:
 
     lam_qd = float(np.linalg.eigvalsh(np.diag(kp) + gravity_stiffness(robot, q_d)).min())
     names = _names(robot)
+    b_txt = "(B_ii(q_d) + r²J_m)" if arm is not None else "B_ii(q_d)"
     text = [f"robot {robot.name}: step at t = {t_step:g} s from q0 = {np.round(q0, 4).tolist()} to "
-            f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), ωn = {wn:g} rad/s"
+            f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² {b_txt}, Kd = 2 ωn {b_txt}, ωn = {wn:g} rad/s"
             if opts.extra.get("kp") is None else f"robot {robot.name}: Kp = {kp.tolist()}, Kd = {kd.tolist()}",
-            f"dt = {dt:g} s (RK4, torque held), horizon {t_final:g} s", "",
+            f"dt = {dt:g} s (RK4, torque held), horizon {t_final:g} s; plant: "
+            + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else "rigid body"),
+            "",
             "Steady-state error e = q_d − q(t_final) [rad | m]",
             _table(["joint", "Kp", "PD+g(q)", "theory", "PD (no g)", "theory*", "PD+g(q_d)", "theory"],
                    [[names[i], kp[i], e_g[i], 0.0, e_pd[i], None if e_pd_theory is None else e_pd_theory[i], e_gd[i], 0.0]
@@ -360,7 +381,7 @@ def hw6(robot_name: str, opts: Options) -> Output:
             "",
             "Before the step (t < 1 s) the PD without g lets the gravity-loaded joints fall (q_d = q0 there)."]
     run.out.metrics.update({
-        "q_d": q_d, "kp": kp, "kd": kd, "wn": wn,
+        "q_d": q_d, "kp": kp, "kd": kd, "wn": wn, "armature": arm,
         "error_pd_gravity": e_g, "error_pd": e_pd, "error_pd_theory": e_pd_theory, "error_pd_gravity_qd": e_gd,
         "max_abs_error_pd_vs_theory": None if e_pd_theory is None else float(np.max(np.abs(e_pd - e_pd_theory))),
         "transient_difference_g_vs_gqd": transient, "min_eig_kp_plus_dg": lam_qd, "settling_time_g": ts, "settling_time_gqd": ts_gd,
@@ -411,18 +432,18 @@ def hw7(robot_name: str, opts: Options) -> Output:
     kp, kd = critically_damped_gains(np.full(n, wn), zeta)
     dt = 2e-3 if opts.quick else 1e-3
     t_final = 2.0 if opts.quick else 4.0
-    plant = Plant(robot)
+    plant, arm = arm_plant(robot)  # the IRB1600 with its rotors (r²J_m); the controllers model them too
     F = robot.damping  # the URDF's viscous friction is part of the nominal model (link1 has F = 10)
     ref = tr.constant(q_d)
     common = dict(q0=q0, reference=ref, dt=dt)
-    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd, viscous=F), t_final=t_final, **common)
+    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd, viscous=F, armature=arm), t_final=t_final, **common)
     e_sim = r_nom.q_ref - r_nom.q
     e_cont = second_order_error(r_nom.t, q_d - q0, np.zeros(n), kp, kd)
     e_zoh = zoh_double_integrator(r_nom.t, q_d - q0, np.zeros(n), kp, kd, dt)
     dev_cont = np.max(np.abs(e_sim - e_cont), axis=0)
     dev_zoh = np.max(np.abs(e_sim - e_zoh), axis=0)
     # y = q̈ at every sample (seed 000 §7.5's check of the double integrators)
-    ctrl = InverseDynamics(robot, kp, kd, viscous=F)
+    ctrl = InverseDynamics(robot, kp, kd, viscous=F, armature=arm)
     y = np.array([ctrl.outer_loop(_state(r_nom, k), Reference(r_nom.q_ref[k], r_nom.v_ref[k], r_nom.a_ref[k]))
                   for k in range(len(r_nom.t))])
     acc_dev = float(np.max(np.abs(r_nom.a - y)))
@@ -430,21 +451,22 @@ def hw7(robot_name: str, opts: Options) -> Output:
     # wrong matrices (seed 000 §7.4) and the 5 % gravity underestimate (seed 002 (e))
     t_long = 6.0 if opts.quick else 30.0
     wrong = InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2,
-                            viscous=0.2 * F)
+                            viscous=0.2 * F, armature=arm)
     r_wrong = run.sim("wrong_matrices", plant, wrong, t_final=t_long, **common)
     e_wrong = r_wrong.final_error()
     try:
-        e_wrong_th = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1)
+        e_wrong_th = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1,
+                                                     armature=arm)
         wrong_note = "  the offset is 8 (B Kp)⁻¹ g at q_ss: B × 0.1 divides the loop gain by 10."
     except InputValueError:
         e_wrong_th = np.full(n, np.nan)
         wrong_note = ("  no equilibrium near q_d: Kp e = 8 B⁻¹ g(q_d − e) has no solution close to the target "
                       "(the arm is not held there; compare the plot)")
-    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
+    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F, armature=arm),
                    t_final=t_final, **common)
     e_95 = r_95.final_error()
-    e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95)
-    e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False)
+    e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, armature=arm)
+    e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False, armature=arm)
 
     # settling time vs peak torque (seed 000 §7.1, last question)
     sweep = []
@@ -454,13 +476,16 @@ def hw7(robot_name: str, opts: Options) -> Output:
             continue
         kp_w, kd_w = critically_damped_gains(np.full(n, w), 1.0)
         t_end = max(t_sweep, round(10.0 / w / dt) * dt)
-        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F), t_final=t_end, name=f"wn={w:g}", **common)
+        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F, armature=arm), t_final=t_end,
+                     name=f"wn={w:g}", **common)
         ts = _settling_time(r, 0.0)
         sweep.append((w, 5.8339 / w, float(np.max(ts)), np.max(np.abs(r.tau), axis=0)))
 
     names = _names(robot)
     text = [f"robot {robot.name}: step from q0 = {np.round(q0, 4).tolist()} to q_d = {np.round(q_d, 4).tolist()}, "
-            f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s", "",
+            f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s",
+            ("plant and controller model: rigid body + the motors' reflected inertia r²J_m, friction zero"
+             if arm is not None else "plant: rigid body (+ URDF damping, modelled by the controller)"), "",
             "Nominal model: simulated e(t) vs the double integrators ë + Kd ė + Kp e = 0",
             _table(["joint", "max|Δ| cont.", "max|Δ| ZOH"],
                    [[names[i], dev_cont[i], dev_zoh[i]] for i in range(n)], width=15),
@@ -480,7 +505,7 @@ def hw7(robot_name: str, opts: Options) -> Output:
                    [[w, tth, tsim, *tau] for (w, tth, tsim, tau) in sweep]),
             "  t_s = 5.83 / ωn; the peak torque grows as ωn² (B Kp e0 at t = 0): halving t_s costs 4× the torque."]
     run.out.metrics.update({
-        "q_d": q_d, "wn": wn, "zeta": zeta, "dt": dt,
+        "q_d": q_d, "wn": wn, "zeta": zeta, "dt": dt, "armature": arm,
         "max_dev_continuous": dev_cont, "max_dev_zoh": dev_zoh, "max_acc_minus_y": acc_dev,
         "error_wrong_matrices": e_wrong, "error_wrong_matrices_theory": e_wrong_th,
         "error_0.95g": e_95, "error_0.95g_exact": e_95_exact, "error_0.95g_first_order": e_95_first,
@@ -665,8 +690,8 @@ def _hw8_arm(robot: Robot, opts: Options) -> Output:
         e_first = np.max(np.abs(res.q_ref[res.t <= 2.0] - res.q[res.t <= 2.0]), axis=0)
         # the torque the estimate predicts along the reference vs the true one (what adaptation learns)
         k_idx = np.flatnonzero(last)[:: max(1, int(0.05 / dt))]
-        tau_err = max(float(np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta))))
-                      for k in k_idx) if k_idx.size else float("nan")
+        tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta)))
+                                for k in k_idx])) if k_idx.size else float("nan")  # np.max keeps a NaN
         rows.append([key, float(np.max(e_first)), float(np.max(e_last)), float(_theta_error(TH[:1], theta)[0]),
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
         met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],
@@ -764,10 +789,38 @@ def _seed002() -> dict[str, Any]:
     return _published().get("002_irb1600", {})
 
 
+#: the report's joint vectors come from a model whose zeros and signs are unknown: limit statements about them
+#: hold on acs's model (ABB's zeros, signs and ranges) only
+REPORT_Q_LIMIT_CAVEAT = ("on acs's model (ABB's joint zeros, signs and ranges) only; the report's joint values come "
+                         "from its own model, whose zeros and signs are unknown (its IK results miss its printed poses "
+                         "by 1.03 m and 0.64 m on acs's kinematics), so a violation of the real arm's limits is not "
+                         "established")
+
+
 def _irb_plant(robot: Robot) -> tuple[Plant, MotorModel]:
     """Seed 002's guideline 1: motor and link friction zero; the rotors' reflected inertia stays."""
     motors = MotorModel.from_robot(robot, alpha=0.0)
     return Plant(robot, motors=motors, joint_friction=False), motors
+
+
+def report_ijc_table_consistency(rows: Sequence[Sequence[float]]) -> dict[str, Any]:
+    """Check seed 002's independent-joint table (rows q_desired, q_final, numerical error, theoretical
+    error) against itself: ``q_d − q_final`` beside the printed error, and the relative error
+    ``(q_final − q_d)/q_d`` that the printed column resembles."""
+    a = np.asarray(rows, dtype=float)
+    qd, qf, err = a[:, 0], a[:, 1], a[:, 2]
+    diff = qd - qf
+    rel = (qf - qd) / qd
+    digits = [len(np.format_float_positional(float(e), trim="-").partition(".")[2]) for e in err]  # printed decimals
+    same = [round(float(r), d) == float(e) for r, e, d in zip(rel, err, digits)]
+    mag = [not s_ and round(abs(float(r)), d) == abs(float(e)) for s_, r, e, d in zip(same, rel, err, digits)]
+    names = [f"J{i + 1}" for i in range(len(err))]
+    return {"q_d_minus_q_final": diff, "printed_error": err, "relative_error": rel,
+            "max_mismatch_absolute": float(min(np.max(np.abs(diff - err)), np.max(np.abs(-diff - err)))),
+            "consistent": bool(np.all(np.abs(diff - err) <= 1e-3) or np.all(np.abs(-diff - err) <= 1e-3)),
+            "relative_matches": [n for n, s_ in zip(names, same) if s_],
+            "relative_magnitude_only": [n for n, m in zip(names, mag) if m],
+            "relative_mismatch": [n for n, s_, m in zip(names, same, mag) if not s_ and not m]}
 
 
 @register("seed002_ijc", "IRB1600: independent joint control vs PD + g from seed 002's states (ωn = 10π, ζ = 1)",
@@ -784,6 +837,7 @@ def ijc(robot_name: str, opts: Options) -> Output:
     if robot.nv != 6:
         raise InputValueError(f"seed002_ijc: seed 002's study is for the 6-DoF IRB1600, {robot.name} has {robot.nv} joints")
     for msg in _limit_warnings(robot, q0, "q_initial") + _limit_warnings(robot, q_f, "q_final"):
+        msg = f"{msg} — this holds {REPORT_Q_LIMIT_CAVEAT}"
         run.out.warnings.append(msg)
         warnings.warn(msg, stacklevel=2)
     plant, motors = _irb_plant(robot)
@@ -824,6 +878,18 @@ def ijc(robot_name: str, opts: Options) -> Output:
     pub_ijc = pub.get("ijc_table", {}).get("rows")
     pub_pd = pub.get("pd_gravity_table", {}).get("rows")
     comps = []
+    consistency = report_ijc_table_consistency(pub_ijc) if pub_ijc else None
+    if consistency:
+        text += ["", "The report's independent-joint table is internally inconsistent: its q_desired − q_final is",
+                 f"  {np.round(consistency['q_d_minus_q_final'], 4).tolist()} rad, its 'numerical error' column",
+                 f"  {consistency['printed_error'].tolist()} — neither q_d − q nor q − q_d (largest mismatch "
+                 f"{consistency['max_mismatch_absolute']:.4f} rad).",
+                 f"  The column matches the relative error (q_final − q_d)/q_d = "
+                 f"{np.round(consistency['relative_error'], 4).tolist()}",
+                 f"  to its digits on {', '.join(consistency['relative_matches'])}, in magnitude only on "
+                 f"{', '.join(consistency['relative_magnitude_only']) or '—'}, not on "
+                 f"{', '.join(consistency['relative_mismatch']) or '—'} (a reading, not established).",
+                 "  acs compares its error with the printed error column and its final q with the q_final column."]
     if pub_ijc:
         for i in range(n):
             why = ("the report's run had not settled (joint carries no gravity load, any error is transient)"
@@ -833,6 +899,10 @@ def ijc(robot_name: str, opts: Options) -> Output:
             comps.append(Comparison(f"IJC steady error J{i + 1} [rad]", float(e_ijc[i]), pub_ijc[i][2], why))
             comps.append(Comparison(f"IJC theoretical error J{i + 1} [rad]", float(e_exact[i]), pub_ijc[i][3],
                                     "acs: K Kp e = g(q_d − e) solved exactly; report: R gravload(q_final) / Kp"))
+            comps.append(Comparison(f"IJC final q J{i + 1} [rad]", float(r_ijc.q[-1, i]), pub_ijc[i][1],
+                                    f"the report's q_final column; its q_d − q_final = "
+                                    f"{consistency['q_d_minus_q_final'][i]:.4f} disagrees with its own error column "
+                                    f"({pub_ijc[i][2]:g}): the table is internally inconsistent"))
     if pub_pd:
         for i in range(n):
             comps.append(Comparison(f"PD+g steady error J{i + 1} [rad]", float(e_pd[i]), pub_pd[i][2],
@@ -844,33 +914,86 @@ def ijc(robot_name: str, opts: Options) -> Output:
                             "error_seed_formula": e_seed_formula, "error_pd_gravity": e_pd,
                             "max_abs_ijc_vs_theory": float(np.max(np.abs(e_ijc - e_exact))),
                             "settling_ijc": ts_ijc, "settling_pd": ts_pd, "K": ctrl.motor_constant,
-                            "J_eff_final": J_f, "kp_final": kp_f, "joint_limit_warnings": list(run.out.warnings)})
+                            "J_eff_final": J_f, "kp_final": kp_f, "joint_limit_warnings": list(run.out.warnings),
+                            "report_table_consistency": consistency})
     _tracking_figures(run, "ijc_vs_pd", [r_ijc, r_pd], ["independent joint", "PD+g"],
                                              "independent joint control vs PD + g")
     return run.finish(text)
 
 
-@register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g (seed 002 (b)–(e))",
-          robots=("irb1600",), group="joint control", seed="002")
-@_stops_on_divergence
-def jsid(robot_name: str, opts: Options) -> Output:
-    robot = load(robot_name)
+def _limit_excess(robot: Robot, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per joint, how far ``q`` lies beyond its limits [rad] (0 inside)."""
+    return np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper))
+
+
+def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]:
+    """q_i and q_f of seed 002 (b)–(e) from the report's printed goal poses, with acs's closed-form IK.
+
+    The poses are the ones the report prints (its task-space section): ``(0.5, 1, 0.5, π/3, π/6, π/4)``
+    and ``(−0.5, 0.5, 0.5, π/3, π/6, π/4)`` (position [m], Euler angles [rad], ``axes`` convention,
+    default ZYZ as everywhere in acs). Every solution of the kinematics is listed; the chosen one is
+    the solution inside the joint limits nearest the report's joint vector (max-norm |Δq|∞, the
+    2π turn of J4/J6 nearest it); when no solution is inside the limits, the solution nearest the
+    report's vector, with its violation named.
+
+    Returns
+    -------
+    dict
+        Per ``"initial"``/``"final"``: ``pose``, ``report_q``, ``solutions`` (list of dicts: ``name``,
+        ``q``, ``within_limits``, ``excess`` [rad], ``distance_to_report`` [rad]), ``chosen`` (one of
+        them), ``rule`` (how it was chosen).
+    """
+    from .. import kinematics as kin
+    from ..ik import ik
+    from .kinematics import SEED002_POSES, SEED002_Q
+
+    out: dict[str, Any] = {}
+    for key in ("initial", "final"):
+        x, q_rep = SEED002_POSES[key], np.array(SEED002_Q[key])
+        T = kin.pose_from_position_euler(x, axes)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            res = ik(robot, T, q_ref=q_rep)
+        cands = [q for q in res.solutions] + [q for q in res.rejected]
+        # a stable name per branch: ordered by (q1, q3, q5)
+        order = sorted(range(len(cands)), key=lambda k: (round(cands[k][0], 6), round(cands[k][2], 6),
+                                                          round(cands[k][4], 6)))
+        sols = []
+        for rank, k in enumerate(order):
+            q = np.asarray(cands[k], dtype=float)
+            exc = _limit_excess(robot, q)
+            sols.append({"name": f"{axes.upper()} IK solution {rank + 1}/{len(cands)} (q1 = {q[0]:+.4f}, "
+                                 f"q3 = {q[2]:+.4f}, q5 {'>' if q[4] > 0 else '<'} 0)",
+                         "q": q, "within_limits": bool(np.all(exc <= 1e-9)), "excess": exc,
+                         "distance_to_report": float(np.max(np.abs(q - q_rep)))})
+        inside = [s for s in sols if s["within_limits"]]
+        if inside:
+            chosen = min(inside, key=lambda s: s["distance_to_report"])
+            rule = "inside the joint limits and nearest the report's vector (|Δq|∞)"
+        else:
+            chosen = min(sols, key=lambda s: s["distance_to_report"])
+            viol = ", ".join(f"J{j + 1} by {chosen['excess'][j]:.4f} rad" for j in np.flatnonzero(chosen["excess"] > 1e-9))
+            rule = (f"no solution is inside the joint limits ({res.reason or 'all violate them'}): the one nearest "
+                    f"the report's vector (|Δq|∞), beyond the limits ({viol})")
+        out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": chosen,
+                    "rule": rule, "n_within_limits": len(inside)}
+    return out
+
+
+def _jsid_case(run: _Run, robot: Robot, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.float64], T: float,
+               opts: Options, *, limit_note: str = "") -> dict[str, Any]:
+    """One start/goal pair of seed 002 (b)–(e): PD + g, quintic + inverse dynamics, and 0.95 g."""
     n = robot.nv
-    if n != 6:
-        raise InputValueError(f"seed002_jsid: seed 002's study is for the 6-DoF IRB1600, {robot.name} has {n} joints")
-    run = _Run("seed002_jsid", robot, opts, "PD + g and joint-space inverse dynamics (seed 002 (b)–(e))")
-    pub = _seed002().get("joint_space_inverse_dynamics", {})
-    q_i = np.array(pub.get("q_initial", [2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926]), dtype=float)
-    q_f = np.array(pub.get("q_final", [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]), dtype=float)
-    T = float(pub.get("T", 1.0))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         traj = tr.quintic(q_i, q_f, T, robot=robot)  # warns: the 1 s motion is too fast for J1
-    messages = _limit_warnings(robot, q_i, "q_initial") + _limit_warnings(robot, q_f, "q_final")
-    messages += [str(w.message) for w in caught if "limits" not in str(w.message)]
+    messages = _limit_warnings(robot, q_i, f"{case}: q_initial") + _limit_warnings(robot, q_f, f"{case}: q_final")
+    if limit_note:
+        messages = [f"{m} — this holds {limit_note}" for m in messages]
+    messages += [f"{case}: {w.message}" for w in caught if "limits" not in str(w.message)]
     for msg in messages:
         run.out.warnings.append(msg)
-        warnings.warn(msg, stacklevel=2)
+        warnings.warn(msg, stacklevel=3)
     plant, motors = _irb_plant(robot)
     arm = motors.reflected_inertia
     wn = 10 * math.pi
@@ -879,10 +1002,10 @@ def jsid(robot_name: str, opts: Options) -> Output:
     t_final = 2.0 if opts.quick else 3.0
     J_f = np.diag(dyn.mass_matrix(robot, q_f)) + arm
     c = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim("pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), reference=tr.constant(q_f), **c)
-    r_id = run.sim("inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
-    r_95 = run.sim("inverse_dynamics_0.95g", plant, InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95),
-                   reference=traj, **c)
+    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), reference=tr.constant(q_f), **c)
+    r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
+    r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
+                   InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), reference=traj, **c)
     e_pd, e_id, e_95 = r_pd.final_error(), r_id.final_error(), r_95.final_error()
     e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm)
     e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm, exact=False)
@@ -893,9 +1016,7 @@ def jsid(robot_name: str, opts: Options) -> Output:
     track_95 = np.max(np.abs(r_95.q_ref - r_95.q), axis=0)
     coeffs = tr.quintic_coefficients(q_i, q_f, T)
     names = _names(robot)
-    text = [f"IRB1600 (assumed masses), plant: rigid body + r² J_m, friction zero; quintic from q_i to q_f in T = {T:g} s",
-            f"ωn = 10π, ζ = 1: Kp = {kp[0]:.2f}, Kd = {kd[0]:.2f}; PD + g: Kp = ωn² J_eff(q_f), Kd = 2 ωn J_eff(q_f) "
-            f"(set point q_f); horizon {t_final:g} s, dt = {dt:g} s", "",
+    text = [f"q_i = {np.round(q_i, 4).tolist()}, q_f = {np.round(q_f, 4).tolist()}", "",
             "Quintic coefficients (a0 … a5)",
             _table(["joint", "a0", "a1", "a2", "a3", "a4", "a5"],
                    [[names[i], *np.asarray(coeffs)[i]] for i in range(n)]), "",
@@ -908,45 +1029,114 @@ def jsid(robot_name: str, opts: Options) -> Output:
                     for i in range(n)]), "",
             "Largest tracking error over the run [rad]",
             _table(["joint", "max|e| ID", "max|e| 0.95g"], [[names[i], track_id[i], track_95[i]] for i in range(n)],
-                   width=14),
-            "",
-            "Verdict on seed 002's claim (\"with 5 % error in g the controller follows with zero error\"): refuted in "
-            "principle —",
-            f"the offset is (B Kp)⁻¹ · 0.05 g = {np.round(e_95_first, 6).tolist()} rad, max "
-            f"{np.max(np.abs(e_95)):.2e} rad simulated;",
-            "it rounds to 0 at the report's 4 decimals on most joints because Kp = ωn² ≈ 987 s⁻² is stiff."]
+                   width=14)]
+    metrics = {"q_initial": q_i, "q_final": q_f, "T": T, "kp": kp, "kd": kd, "t_final": t_final, "dt": dt,
+               "error_pd_gravity": e_pd, "error_inverse_dynamics": e_id, "error_inverse_dynamics_at_T": e_id_T,
+               "error_0.95g": e_95, "error_0.95g_at_T": e_95_T, "error_0.95g_first_order": e_95_first,
+               "error_0.95g_exact": e_95_exact, "max_tracking_error_id": track_id,
+               "max_tracking_error_0.95g": track_95, "quintic_coefficients": np.asarray(coeffs),
+               "warnings": messages}
+    return {"text": text, "metrics": metrics, "results": (r_pd, r_id, r_95), "coeffs": np.asarray(coeffs)}
+
+
+@register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g, from the IK of the "
+          "report's goal poses and from its printed joint vectors (seed 002 (a)–(e))",
+          robots=("irb1600",), group="joint control", seed="002")
+@_stops_on_divergence
+def jsid(robot_name: str, opts: Options) -> Output:
+    """Seed 002 (a)–(e). (a): q_i, q_f by acs's closed-form IK from the report's printed goal poses
+    (:func:`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs
+    from them (case ``ik``) and, labelled as a second case, from the report's printed joint vectors
+    (case ``report``, which the report's tables are compared with)."""
+    robot = load(robot_name)
+    n = robot.nv
+    if n != 6:
+        raise InputValueError(f"seed002_jsid: seed 002's study is for the 6-DoF IRB1600, {robot.name} has {n} joints")
+    run = _Run("seed002_jsid", robot, opts, "IK of the goal poses, PD + g and joint-space inverse dynamics "
+               "(seed 002 (a)–(e))")
+    pub = _seed002().get("joint_space_inverse_dynamics", {})
+    q_i_rep = np.array(pub.get("q_initial", [2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926]), dtype=float)
+    q_f_rep = np.array(pub.get("q_final", [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]), dtype=float)
+    T = float(pub.get("T", 1.0))
+    iks = seed002_ik_configurations(robot)
+    q_i_ik, q_f_ik = iks["initial"]["chosen"]["q"], iks["final"]["chosen"]["q"]
+    names = _names(robot)
+
+    text = ["IRB1600 (assumed masses), plant: rigid body + r² J_m, friction zero; quintic from q_i to q_f in "
+            f"T = {T:g} s; ωn = 10π, ζ = 1: Kp = ωn², Kd = 2ζωn; PD + g: Kp = ωn² J_eff(q_f), Kd = 2 ωn J_eff(q_f)",
+            "", "(a) inverse kinematics of the report's printed goal poses (closed form, ZYZ Euler angles; "
+            "acs hw1 --robot irb1600 lists the zyx and xyz conventions too)"]
+    for key, e in iks.items():
+        text.append(f"  {key} pose {np.round(e['pose'], 4).tolist()}: {len(e['solutions'])} solutions, "
+                    f"{e['n_within_limits']} inside the joint limits; the report's vector "
+                    f"{np.round(e['report_q'], 4).tolist()}")
+        text.append(_table(["solution", "q1", "q2", "q3", "q4", "q5", "q6", "in limits", "|Δq|∞ report"],
+                           [[f"{k + 1}", *s["q"], "yes" if s["within_limits"] else
+                             "no: " + ",".join(f"J{j + 1}" for j in np.flatnonzero(s["excess"] > 1e-9)),
+                             s["distance_to_report"]] for k, s in enumerate(e["solutions"])], width=10))
+        text.append(f"  chosen: {e['chosen']['name']} — {e['rule']}")
+    text.append("")
+    cases = {}
+    for case, qi, qf, label, note in (
+            ("ik", q_i_ik, q_f_ik, "case ik: from acs's IK of the report's goal poses", ""),
+            ("report", q_i_rep, q_f_rep, "case report: from the report's printed joint vectors q_i, q_f (the report's "
+             "tables are compared with this case)", REPORT_Q_LIMIT_CAVEAT)):
+        cases[case] = _jsid_case(run, robot, case, qi, qf, T, opts, limit_note=note)
+        text += ["", f"== {label}", *cases[case]["text"]]
+    rep, ikc = cases["report"]["metrics"], cases["ik"]["metrics"]
+    e_95_first = rep["error_0.95g_first_order"]
+    text += ["",
+             "Verdict on seed 002's claim (\"with 5 % error in g the controller follows with zero error\"): refuted in "
+             "principle —",
+             f"the offset is (B Kp)⁻¹ · 0.05 g = {np.round(e_95_first, 6).tolist()} rad (case report), max "
+             f"{np.max(np.abs(rep['error_0.95g'])):.2e} rad simulated; case ik: max "
+             f"{np.max(np.abs(ikc['error_0.95g'])):.2e} rad;",
+             "it rounds to 0 at the report's 4 decimals on most joints because Kp = ωn² ≈ 987 s⁻² is stiff."]
     if run.out.warnings:
         text += ["", *[f"warning: {w}" for w in run.out.warnings]]
     comps = []
+    r_pd, r_id, r_95 = cases["report"]["results"]
+    coeffs = cases["report"]["coeffs"]
     pub_coef = pub.get("quintic_coefficients", {}).get("rows")
     if pub_coef:
         for i in range(n):
             for j, lab in ((3, "a3"), (4, "a4"), (5, "a5")):
                 # the report printed q_i, q_f to 4 decimals: |ΔΔ| ≤ 1e-4 moves a3, a4, a5 = (10, −15, 6) Δ / T^k
                 tol = {3: 10.0, 4: 15.0, 5: 6.0}[j] * 1e-4 / T**j
-                comps.append(Comparison(f"quintic {lab} J{i + 1}", float(np.asarray(coeffs)[i][j]), pub_coef[i][j],
+                comps.append(Comparison(f"quintic {lab} J{i + 1} (case report)", float(coeffs[i][j]), pub_coef[i][j],
                                         "from the printed (4-decimal) q_i, q_f; the report used unrounded ones",
                                         tolerance=tol))
     rows = pub.get("final_q_table", {}).get("rows")
     if rows:
         for i in range(n):
-            comps.append(Comparison(f"final q PD+g J{i + 1} [rad]", float(r_pd.q[-1, i]), rows[i][1],
+            comps.append(Comparison(f"final q PD+g J{i + 1} [rad] (case report)", float(r_pd.q[-1, i]), rows[i][1],
                                     "PD + exact g(q) converges to q_d; the report's residuals mean its run had not "
                                     "settled"))
-            comps.append(Comparison(f"final q inverse dynamics J{i + 1} [rad]", float(r_id.q[-1, i]), rows[i][2], "",
-                                    tolerance=5e-5))
-            comps.append(Comparison(f"final q inverse dynamics 0.95 g J{i + 1} [rad]", float(r_95.q[-1, i]), rows[i][3],
+            comps.append(Comparison(f"final q inverse dynamics J{i + 1} [rad] (case report)", float(r_id.q[-1, i]),
+                                    rows[i][2], "", tolerance=5e-5))
+            comps.append(Comparison(f"final q inverse dynamics 0.95 g J{i + 1} [rad] (case report)",
+                                    float(r_95.q[-1, i]), rows[i][3],
                                     "offset (B Kp)⁻¹ 0.05 g with acs's assumed masses; the report rounds to 4 decimals",
                                     tolerance=5e-4))
-    comps.append(Comparison("0.95 g steady offset, max over joints [rad]", float(np.max(np.abs(e_95))),
-                            0.0, "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0"))
+        for i in range(n):  # the IK case ends elsewhere: its 0.95 g error beside the report's q_d − q(0.95 g)
+            comps.append(Comparison(f"0.95 g error q_d − q J{i + 1} [rad] (case ik)", float(ikc["error_0.95g"][i]),
+                                    round(rows[i][0] - rows[i][3], 4),
+                                    "acs's IK configuration q_f differs from the report's: (B Kp)⁻¹ 0.05 g there",
+                                    tolerance=5e-4))
+    comps.append(Comparison("0.95 g steady offset, max over joints [rad] (case report)",
+                            float(np.max(np.abs(rep["error_0.95g"]))), 0.0,
+                            "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0"))
     run.out.comparisons = comps
-    run.out.metrics.update({"q_initial": q_i, "q_final": q_f, "T": T, "kp": kp, "kd": kd, "error_pd_gravity": e_pd,
-                            "error_inverse_dynamics": e_id, "error_inverse_dynamics_at_T": e_id_T,
-                            "error_0.95g": e_95, "error_0.95g_at_T": e_95_T, "error_0.95g_first_order": e_95_first,
-                            "error_0.95g_exact": e_95_exact, "max_tracking_error_id": track_id,
-                            "max_tracking_error_0.95g": track_95, "quintic_coefficients": np.asarray(coeffs),
-                            "warnings": list(run.out.warnings)})
-    _tracking_figures(run, "pd_vs_inverse_dynamics", [r_pd, r_id, r_95], ["PD+g", "inv. dyn.", "0.95 g"],
-                                                          "PD + g vs inverse dynamics")
+    run.out.metrics.update({
+        "ik": {key: {"pose": e["pose"], "axes": e["axes"], "report_q": e["report_q"], "rule": e["rule"],
+                     "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"],
+                     "n_within_limits": e["n_within_limits"],
+                     "solutions": [{"name": s["name"], "q": s["q"], "within_limits": s["within_limits"],
+                                    "excess": s["excess"], "distance_to_report": s["distance_to_report"]}
+                                   for s in e["solutions"]]} for key, e in iks.items()},
+        "cases": {k: v["metrics"] for k, v in cases.items()},
+        "warnings": list(run.out.warnings)})
+    for case in ("ik", "report"):
+        _tracking_figures(run, f"{case}_pd_vs_inverse_dynamics", list(cases[case]["results"]),
+                          ["PD+g", "inv. dyn.", "0.95 g"], f"case {case}: PD + g vs inverse dynamics")
     return run.finish(text)
