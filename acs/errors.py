@@ -48,9 +48,16 @@ class SimulationError(AcsError, RuntimeError):
     """A simulation diverged or could not be set up."""
 
 
+def natural_key(name: str) -> tuple:
+    """Sort key that orders embedded numbers by value: ``hw2`` before ``hw10``."""
+    import re
+
+    return tuple(int(part) if part.isdigit() else part.lower() for part in re.split(r"(\d+)", str(name)))
+
+
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:
-    """Build an :class:`UnknownNameError` listing the valid names."""
-    return UnknownNameError(f"unknown {kind} {name!r}; known: {', '.join(sorted(valid))}")
+    """Build an :class:`UnknownNameError` listing the valid names (in natural order: hw2 before hw10)."""
+    return UnknownNameError(f"unknown {kind} {name!r}; known: {', '.join(sorted(valid, key=natural_key))}")
 
 
 # ------------------------------------------------------------------------------ validators

@@ -117,6 +117,15 @@ class IKResult:
         """Largest FK residual among the solutions (0 when empty) [m, rad]."""
         return float(self.residuals.max()) if len(self) else 0.0
 
+    def __repr__(self) -> str:
+        head = f"IKResult({self.method or 'ik'}, {self.mode}: {len(self)} solution{'s' if len(self) != 1 else ''}"
+        if not len(self):
+            return head + (f"; {self.reason}" if self.reason else "") + ")"
+        best = ", ".join(f"{x:.4g}" for x in self.solutions[0])
+        rejected = int(self.rejected.shape[0]) if self.rejected.ndim == 2 else 0
+        return (head + (f" (+{rejected} outside the limits)" if rejected else "")
+                + f", best q = ({best}), max residual {self.max_residual:.1e})")
+
 
 # ------------------------------------------------------------------------------- targets
 

@@ -480,6 +480,19 @@ class Result:
     _ARRAYS = ("t", "q", "v", "a", "tau", "q_ref", "v_ref", "a_ref", "x", "xd", "x_ref", "xd_ref",
                "x_ref_mask", "force_ref", "wrench")
 
+    def __repr__(self) -> str:
+        n = self.q.shape[1] if self.q.ndim == 2 else 0
+        duration = float(self.t[-1]) if self.t.size else 0.0
+        label = " ".join(p for p in (self.robot_name, repr(self.meta.get("name")) if self.meta.get("name") else "") if p)
+        text = f"Result({label or 'run'}: {self.status}, {duration:g} s, {self.t.size} samples × {n} joints"
+        if self.t.size and self.status == "ok":
+            err = self.final_error()
+            unit = "rad" if self.ref_kind == "joint" else "m, rad"
+            text += f", final |error| {float(np.max(np.abs(err))) if err.size else 0.0:.3g} {unit}"
+        elif self.message:
+            text += f"; {self.message.splitlines()[0][:120]}"
+        return text + ")"
+
     @property
     def ok(self) -> bool:
         return self.status == "ok"

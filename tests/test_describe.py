@@ -52,3 +52,41 @@ def test_limits_and_units_of_a_prismatic_joint_and_a_mesh_arm() -> None:
     panda = str(acs.load("panda"))
     assert "standard DH" not in panda and "locked joints: panda_finger_joint1 = 0" in panda
     assert len([line for line in panda.splitlines() if line.strip().startswith("panda_joint")]) == 7
+
+
+def test_ik_result_and_simulation_result_reprs() -> None:
+    import numpy as np
+
+    from acs import ik, kinematics, trajectory
+    from acs.control.joint import InverseDynamics
+    from acs.sim import Plant, simulate
+
+    rrr = acs.load("rrr")
+    found = ik.ik(rrr, kinematics.fk(rrr, [0.5, 0.8, -0.6])[:3, 3])
+    text = repr(found)
+    assert f"{len(found)} solution" in text and "best q = (" in text and f"{found.max_residual:.1e}" in text
+    best = [float(x) for x in text.split("best q = (")[1].split(")")[0].split(",")]
+    np.testing.assert_allclose(best, found.best, atol=5e-4 * np.abs(found.best).max())
+    none = ik.ik(rrr, [100.0, 0.0, 0.0], warn=False)
+    assert repr(none).startswith("IKResult(closed-form rrr, position: 0 solutions; unreachable")
+    res = simulate(Plant(rrr), InverseDynamics(rrr, 100.0, 20.0), q0=np.zeros(3),
+                   reference=trajectory.constant([0.5, 0.8, -0.6]), t_final=1.0, dt=1e-3, name="id")
+    text = repr(res)
+    assert text.startswith("Result(rrr 'id': ok, 1 s, 1001 samples × 3 joints, final |error| ")
+    shown = float(text.split("final |error| ")[1].split()[0])
+    assert shown == pytest.approx(np.abs(res.final_error()).max(), rel=1e-2)
+
+
+def test_unknown_names_are_listed_in_natural_order() -> None:
+    from acs.errors import unknown_name
+
+    msg = str(unknown_name("experiment", "hw99", ["hw10", "hw2", "hw1", "seed002_ijc", "hw14"]))
+    assert msg.endswith("known: hw1, hw2, hw10, hw14, seed002_ijc")
+
+
+def test_an_empty_robot_name_is_an_error_in_the_api_too() -> None:
+    from acs import experiments
+    from acs.errors import InputValueError
+
+    with pytest.raises(InputValueError, match="^robot: an empty name"):
+        experiments.get("hw1").run("")

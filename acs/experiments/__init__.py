@@ -122,6 +122,11 @@ class Experiment:
     seed: str = "000"
 
     def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
+        if robot_name is not None and not str(robot_name).strip():
+            from ..errors import InputValueError
+
+            raise InputValueError(f"robot: an empty name; give one of {', '.join(self.robots)} or a URDF path "
+                                  "(None runs the default arm)")
         robot_name = robot_name or self.default_robot or self.robots[0]
         out = self.func(robot_name, opts or Options())
         nan = [c.quantity for c in out.comparisons if c.not_a_number]
