@@ -28,7 +28,6 @@ This module must not import Pinocchio: it is the independent half of the cross-c
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -37,11 +36,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
+from .model_source import DEFAULT_GRAVITY, model_source
 
 #: complex-step size of ∂B/∂q
 COMPLEX_STEP = 1e-30
 
-DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 
 
 @dataclass(frozen=True)
@@ -113,22 +112,8 @@ class Lagrangian:
     """
 
     def __init__(self, robot_or_urdf: Any, *, gravity: ArrayLike | None = None) -> None:
-        locked: Mapping[str, float] = {}
-        order: list[str] | None = None
-        g0: ArrayLike = DEFAULT_GRAVITY
-        if isinstance(robot_or_urdf, (str, os.PathLike)):
-            path = Path(robot_or_urdf)
-        elif hasattr(robot_or_urdf, "urdf_path"):
-            path = Path(robot_or_urdf.urdf_path)
-            locked = dict(getattr(robot_or_urdf, "locked", {}) or {})
-            order = list(robot_or_urdf.joint_names)
-            g0 = robot_or_urdf.gravity
-        else:
-            raise URDFError(f"Lagrangian: expected a Robot or a URDF path, got {type(robot_or_urdf).__name__}")
-        if gravity is not None:
-            g0 = gravity
+        path, locked, order, self.gravity_vector = model_source(robot_or_urdf, gravity, "Lagrangian")
         self.urdf_path = path
-        self.gravity_vector = as_vector(g0, 3, "gravity")
         self._links, self.joint_names = self._parse(path, locked, order)
         self.n = len(self.joint_names)
         self._massive = [i for i, lk in enumerate(self._links) if lk.mass > 0.0]

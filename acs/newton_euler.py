@@ -44,7 +44,6 @@ dynamics computation of acs (tested with Pinocchio blocked).
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -53,8 +52,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
+from .model_source import DEFAULT_GRAVITY, model_source
 
-DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
 
 
 @dataclass(frozen=True)
@@ -167,22 +166,8 @@ class NewtonEuler:
     """
 
     def __init__(self, robot_or_urdf: Any, *, gravity: ArrayLike | None = None) -> None:
-        locked: Mapping[str, float] = {}
-        order: list[str] | None = None
-        g0: ArrayLike = DEFAULT_GRAVITY
-        if isinstance(robot_or_urdf, (str, os.PathLike)):
-            path = Path(robot_or_urdf)
-        elif hasattr(robot_or_urdf, "urdf_path"):
-            path = Path(robot_or_urdf.urdf_path)
-            locked = dict(getattr(robot_or_urdf, "locked", {}) or {})
-            order = list(robot_or_urdf.joint_names)
-            g0 = robot_or_urdf.gravity
-        else:
-            raise URDFError(f"NewtonEuler: expected a Robot or a URDF path, got {type(robot_or_urdf).__name__}")
-        if gravity is not None:
-            g0 = gravity
+        path, locked, order, self.gravity_vector = model_source(robot_or_urdf, gravity, "NewtonEuler")
         self.urdf_path = path
-        self.gravity_vector = as_vector(g0, 3, "gravity")
         self._bodies, self.joint_names = _read_urdf(path, locked, order)
         self.n = len(self.joint_names)
         self.joint_kinds = [""] * self.n
