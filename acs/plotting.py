@@ -165,10 +165,14 @@ def _flat_floor(ax: Any, ys: Sequence[ArrayLike], min_span: float = 0.0) -> None
 
 
 def _plot_error(ax: Any, t: NDArray, errs: Sequence[NDArray], labels: Sequence[str], colors: Sequence[str],
-                unit: str, symbol: str = "e") -> str:
-    """Draw error curves in the readable SI-prefixed ``unit``; returns the y-label unit used."""
+                unit: str, symbol: str = "e", *, scale_peak: float | None = None) -> str:
+    """Draw error curves in the readable SI-prefixed ``unit``; returns the y-label unit used.
+
+    ``scale_peak`` chooses the prefix (default: these curves' own peak): the rows of one figure
+    pass their common peak, so the whole figure shows one unit per quantity.
+    """
     peak = max((_peak(e) for e in errs), default=0.0)
-    factor, shown = error_scale(peak, unit)
+    factor, shown = error_scale(peak if scale_peak is None else max(scale_peak, peak), unit)
     for e, lab, c in zip(errs, labels, colors):
         ax.plot(t, np.asarray(e) * factor, color=c, label=lab)
     ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
@@ -258,7 +262,8 @@ def _mark_step(ax: Any, info: dict[str, float], y_peak: float) -> None:
 def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: str | None = None) -> Figure:
     """Per joint (one row each): ``q`` and ``q_d``, the error ``e = q_d − q``, the torque ``τ``.
 
-    The error column is drawn in the SI-prefixed unit that shows it (mrad, µm, …); a torque that is
+    The error column is drawn in the SI-prefixed unit that shows the largest error of the figure
+    (mrad, µm, …; one unit for all revolute and one for all prismatic joints); a torque that is
     constant to round-off is drawn flat. A set-point response gets its 2 % settling time and its
     overshoot marked (:func:`step_response`), and when every joint settles within
     ``ZOOM_BELOW`` of the run the time axis shows the transient (2.5 settling times after the step), the title
@@ -281,6 +286,12 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     axes = fig.subplots(len(js), 3, sharex=True, squeeze=False)
     joint_ref = result.ref_kind == "joint"
     steps = {j: step_response(result.t, result.q[:, j], result.q_ref[:, j]) for j in js} if joint_ref else {}
+    # one error unit per base unit in the figure (not mrad on one row and µrad on the next)
+    common: dict[str, float] = {}
+    if joint_ref:
+        for j in js:
+            pu = units[j][0]
+            common[pu] = max(common.get(pu, 0.0), _peak(result.q_ref[s, j] - result.q[s, j]))
     for row, j in enumerate(js):
         pu, _, eu = units[j]
         ax_q, ax_e, ax_t = axes[row]
@@ -291,7 +302,8 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
             if steps.get(j):
                 info = steps[j]
                 _mark_step(ax_q, info, float(np.interp(info["t_peak"], result.t, result.q[:, j])))
-            shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu)
+            shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu,
+                                scale_peak=common[pu])
             _flat_floor(ax_q, [result.q[s, j], result.q_ref[s, j]])
         else:
             shown = pu
@@ -691,6 +703,10 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             peaks = [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results]
             small = min((p for p in peaks if p > 0), default=0.0)
             log_error = log_error or (small > 0 and max(peaks) > 100 * small)
+    common: dict[str, float] = {}  # one error unit per base unit in the figure
+    if quantity == "error":
+        for j in js:
+            common[unit_of(j)] = max([common.get(unit_of(j), 0.0)] + [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results])
     for k, j in enumerate(js):
         ax = axes[k]
         ys, ts = [], []
@@ -714,7 +730,7 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             ax.set_ylim(bottom=max(floor, 1e-3 * lowest))  # each run's top three decades in view
             ax.grid(True, which="minor", alpha=0.15)
         else:
-            factor, unit = error_scale(peak, unit) if quantity == "error" else (1.0, unit)
+            factor, unit = error_scale(common[unit], unit) if quantity == "error" else (1.0, unit)
             for i, (tt, y, lab) in enumerate(zip(ts, ys, labels)):
                 style = {"drawstyle": "steps-post"} if quantity == "tau" else {}
                 ax.plot(tt, y * factor, color=COLORS[i % len(COLORS)], linewidth=1.6, label=lab, **style)

@@ -1118,54 +1118,67 @@ def _pack(cmd: Any) -> bytes:
     return umsgpack.packb(cmd.lower(), force_float_precision="single")
 
 
-def _page(scene: Scene, script_tag: str) -> str:
-    cmds = ",\n".join(f'"{base64.b64encode(_pack(c)).decode("ascii")}"' for c in scene.commands)
-    status = scene.info.get("status", "ok")
-    subtitle = f"{scene.duration:.2f} s at {scene.fps:g} fps, looping" if scene.n_frames > 1 else "still"
-    if status not in ("ok", None):
-        subtitle += f" — run {html.escape(str(status))}: {html.escape(str(scene.info.get('message', '')))}"
-    legend = []
-    if scene.info.get("ghost"):
-        legend.append('<span style="color:#3f8fd9">■</span> reference (ghost)')
-    if scene.info.get("target"):
-        legend.append('<span style="color:#2060d0">■</span> target frame and path')
-    legend.append('<span style="color:#e0301e">■</span> end-effector path') if scene.n_frames > 1 else None
-    if scene.info.get("force"):
-        legend.append(f'<span style="color:#1fa33a">■</span> contact force (max {scene.info["force_max"]:.3g} N)')
-    if scene.info.get("surface"):
-        legend.append(f'<span style="color:#6e8ca8">■</span> surface z = {scene.info["surface_z"]:.4g} m')
-    return f"""<!DOCTYPE html>
+#: the page around a scene; jinja2 escapes every value (title, status, legend) unless marked safe
+_PAGE_TEMPLATE = """<!DOCTYPE html>
 <html>
-<head><meta charset="utf-8"><title>acs · {html.escape(scene.title)}</title>
+<head><meta charset="utf-8"><title>acs · {{ title }}</title>
 <style>
-body {{ margin: 0; overflow: hidden; font-family: sans-serif; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-#acs-caption {{ position: absolute; left: 8px; top: 6px; color: #222; background: rgba(255,255,255,0.75);
-  padding: 4px 8px; border-radius: 4px; font-size: 13px; pointer-events: none; }}
+body { margin: 0; overflow: hidden; font-family: sans-serif; }
+#meshcat-pane { width: 100vw; height: 100vh; overflow: hidden; }
+#acs-caption { position: absolute; left: 8px; top: 6px; color: #222; background: rgba(255,255,255,0.75);
+  padding: 4px 8px; border-radius: 4px; font-size: 13px; pointer-events: none; }
 </style></head>
 <body>
 <div id="meshcat-pane"></div>
-<div id="acs-caption"><b>{html.escape(scene.title)}</b><br>{subtitle}<br>{' · '.join(legend)}</div>
-{script_tag}
+<div id="acs-caption"><b>{{ title }}</b><br>{{ subtitle }}<br>
+{%- for color, text in legend %}{% if not loop.first %} · {% endif %}<span style="color:{{ color }}">■</span> {{ text }}{% endfor %}</div>
+{{ script_tag }}
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-(function () {{
+(function () {
   var commands = [
-{cmds}
+{{ commands }}
   ];
-  function bytes(b64) {{
+  function bytes(b64) {
     var s = atob(b64), a = new Uint8Array(s.length);
     for (var i = 0; i < s.length; i++) a[i] = s.charCodeAt(i);
     return a;
-  }}
+  }
   for (var i = 0; i < commands.length; i++) viewer.handle_command_bytearray(bytes(commands[i]));
   if (viewer.gui) viewer.gui.close();
   document.body.setAttribute("data-acs-commands", String(commands.length));
-}})();
+})();
 </script>
 </body>
 </html>
 """
+
+
+def _page(scene: Scene, script_tag: str) -> str:
+    """The self-contained page of ``scene``: a jinja2 template with autoescape (the viewer script and the
+    base64 command list are the only values passed as markup; both are made here, not from user text)."""
+    import jinja2
+    from markupsafe import Markup
+
+    cmds = ",\n".join(f'"{base64.b64encode(_pack(c)).decode("ascii")}"' for c in scene.commands)
+    status = scene.info.get("status", "ok")
+    subtitle = f"{scene.duration:.2f} s at {scene.fps:g} fps, looping" if scene.n_frames > 1 else "still"
+    if status not in ("ok", None):
+        subtitle += f" — run {status}: {scene.info.get('message', '')}"
+    legend = []
+    if scene.info.get("ghost"):
+        legend.append(("#3f8fd9", "reference (ghost)"))
+    if scene.info.get("target"):
+        legend.append(("#2060d0", "target frame and path"))
+    if scene.n_frames > 1:
+        legend.append(("#e0301e", "end-effector path"))
+    if scene.info.get("force"):
+        legend.append(("#1fa33a", f"contact force (max {scene.info['force_max']:.3g} N)"))
+    if scene.info.get("surface"):
+        legend.append(("#6e8ca8", f"surface z = {scene.info['surface_z']:.4g} m"))
+    env = jinja2.Environment(autoescape=True, keep_trailing_newline=True)
+    return env.from_string(_PAGE_TEMPLATE).render(
+        title=scene.title, subtitle=subtitle, legend=legend, script_tag=Markup(script_tag), commands=Markup(cmds))
 
 
 def page_commands(page: str) -> list[dict]:

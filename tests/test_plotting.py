@@ -349,3 +349,17 @@ def test_compare_draws_each_runs_own_reference_when_they_differ(runs):
     assert "reference of quintic" in labels and "reference of step" in labels
     same = [ln.get_label() for ln in P.compare([a, a], ["one", "two"], difference=False).axes[0].get_lines()]
     assert same.count("reference") == 1 and not any(lab.startswith("reference of") for lab in same)
+
+
+def test_one_error_unit_per_figure():
+    """Rows whose errors differ by 1000× share the unit of the largest (no mrad beside µrad)."""
+    robot = load("rpr")
+    ref = tr.step(np.zeros(3), [0.3, 0.0, 3e-4], 0.05)  # joint 1: 0.3 rad step, joint 3: 0.3 mrad step
+    res = simulate(Plant(robot), PDg(robot, kp=100.0, kd=20.0), q0=np.zeros(3), reference=ref, t_final=0.5, dt=0.001)
+    fig = P.joint_tracking(res)
+    labels = [ax.get_ylabel() for ax in fig.axes if ax.get_ylabel().startswith("e")]
+    assert labels[0] == "e1 [rad]" and labels[2] == "e3 [rad]"  # joint 3 alone would be drawn in mrad/µrad
+    assert P.error_scale(3e-4, "rad")[1] != "rad"
+    cmp = P.compare([res, res], ["a", "b"], quantity="error", difference=False)
+    rows = [ax.get_ylabel() for ax in cmp.axes if ax.get_visible() and ax.get_ylabel()]
+    assert rows[0].endswith("[rad]") and rows[2].endswith("[rad]")  # the revolute joints share one unit
