@@ -1,7 +1,8 @@
 """What the hand-written models (:mod:`acs.lagrange`, :mod:`acs.newton_euler`) are built from.
 
 Both take a :class:`~acs.robot.Robot` or a URDF path; this is the one place that turns either into
-the URDF path, the locked joints, the joint order and the gravity vector. It imports neither
+the URDF path, the locked joints, the joint order and the gravity vector, and reads the URDF with
+yourdfpy. It imports neither
 Pinocchio nor either model, so the two stay independent of Pinocchio and of each other.
 """
 from __future__ import annotations
@@ -41,3 +42,18 @@ def model_source(robot_or_urdf: Any, gravity: ArrayLike | None, who: str
     if gravity is not None:
         g0 = gravity
     return path, locked, order, as_vector(g0, 3, "gravity")
+
+
+def read_urdf_robot(path: Path) -> Any:
+    """The ``yourdfpy`` robot description of the URDF at ``path`` (no meshes, no scene graph), or a
+    :class:`~acs.errors.URDFError` naming the file."""
+    import yourdfpy
+
+    if not path.is_file():
+        raise URDFError(f"{path}: no such URDF file")
+    try:
+        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
+                                  build_collision_scene_graph=False, load_collision_meshes=False)
+    except Exception as exc:  # yourdfpy raises assorted XML/value errors
+        raise URDFError(f"{path}: yourdfpy cannot read it ({exc})") from None
+    return urdf.robot

@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
-from .model_source import DEFAULT_GRAVITY, model_source
+from .model_source import DEFAULT_GRAVITY, model_source, read_urdf_robot
 
 
 
@@ -298,16 +298,7 @@ class NewtonEuler:
 
 def _read_urdf(path: Path, locked: Mapping[str, float], order: list[str] | None) -> tuple[list[_Body], list[str]]:
     """The links of a URDF tree in depth-first order and the movable joints in q order."""
-    import yourdfpy
-
-    if not path.is_file():
-        raise URDFError(f"{path}: no such URDF file")
-    try:
-        urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
-                                  build_collision_scene_graph=False, load_collision_meshes=False)
-    except Exception as exc:  # yourdfpy raises assorted XML/value errors
-        raise URDFError(f"{path}: yourdfpy cannot read it ({exc})") from None
-    rob = urdf.robot
+    rob = read_urdf_robot(path)
     links = {lk.name: lk for lk in rob.links}
     parent_joint: dict[str, Any] = {}
     children: dict[str, list[Any]] = {}
