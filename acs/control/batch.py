@@ -346,7 +346,7 @@ class BatchIndependentJoint(_Batched):
                  rotor_inertia: ArrayLike | None = None, gear_ratio: ArrayLike | None = None,
                  motor_constant: ArrayLike | None = None, viscous: ArrayLike | None = None,
                  inertia_at: str | ArrayLike = "q", threads: int = 1) -> None:
-        from .joint import IndependentJoint
+        from .joint import IndependentJoint, inertia_mode
 
         single = IndependentJoint(robot, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio,
                                   motor_constant=motor_constant, viscous=viscous)  # validates the motor data
@@ -361,13 +361,8 @@ class BatchIndependentJoint(_Batched):
         self.armature = np.array(robot.model.armature)[:, None]
         self.rnea = _Rnea(robot.model, None, threads)
         self._fixed: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-        if isinstance(inertia_at, str):
-            if inertia_at not in ("q", "q_d"):
-                raise InputValueError(f"inertia_at: expected 'q', 'q_d' or a configuration, got {inertia_at!r}")
-            self.inertia_at = inertia_at
-        else:
-            self.inertia_at = "fixed"
-            qf = robot.check_q(inertia_at, "inertia_at")
+        self.inertia_at, qf = inertia_mode(robot, inertia_at)
+        if qf is not None:
             self._fixed = self.gains(np.asfortranarray(np.repeat(qf[:, None], self.size or 1, axis=1)))
 
     def _rneas(self) -> list[_Rnea]:

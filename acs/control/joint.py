@@ -188,6 +188,16 @@ class PDGravity(PD):
 # ---------------------------------------------------------------------------- independent joint
 
 
+def inertia_mode(robot: Robot, inertia_at: str | ArrayLike) -> tuple[str, NDArray[np.float64] | None]:
+    """Where an independent-joint law evaluates d_ii: ``("q", None)``, ``("q_d", None)`` or
+    ``("fixed", q)`` for a configuration (checked against the robot)."""
+    if isinstance(inertia_at, str):
+        if inertia_at not in ("q", "q_d"):
+            raise InputValueError(f"inertia_at: expected 'q', 'q_d' or a configuration, got {inertia_at!r}")
+        return inertia_at, None
+    return "fixed", robot.check_q(inertia_at, "inertia_at")
+
+
 class IndependentJoint:
     """Independent joint control on the motor model of seed 002 (a).
 
@@ -254,13 +264,9 @@ class IndependentJoint:
         self.viscous = check_gain(0.0 if viscous is None else viscous, n, "viscous")
         self.reflected_inertia = self.gear_ratio**2 * self.rotor_inertia
         self._fixed: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-        if isinstance(inertia_at, str):
-            if inertia_at not in ("q", "q_d"):
-                raise InputValueError(f"inertia_at: expected 'q', 'q_d' or a configuration, got {inertia_at!r}")
-            self.inertia_at = inertia_at
-        else:
-            self.inertia_at = "fixed"
-            self._fixed = self.gains(robot.check_q(inertia_at, "inertia_at"))
+        self.inertia_at, q_fixed = inertia_mode(robot, inertia_at)
+        if q_fixed is not None:
+            self._fixed = self.gains(q_fixed)
         self.last_u = np.zeros(n)
 
     def effective_inertia(self, q: ArrayLike) -> NDArray[np.float64]:
