@@ -1,0 +1,160 @@
+"""Snapshot what every command prints as JSON, and compare two snapshots (issue 10's "same outputs").
+
+    python scripts/compare_outputs.py snapshot out/snap/before            # every experiment on every arm
+    python scripts/compare_outputs.py snapshot out/snap/after --only hw6 hw7
+    python scripts/compare_outputs.py compare out/snap/before out/snap/after
+
+``snapshot`` runs, for each registered experiment and each arm the report runs it on,
+``acs NAME --robot R --json --out <dir>/out/NAME/R`` (the full run, plots on), for each experiment
+``acs linear`` knows ``acs linear NAME --robot R --json``, and ``acs report --no-animate`` (its
+``summary.json``: every run's metrics, comparisons, status, warnings and text). ``compare`` says
+which values differ: numbers bit for bit (``--rtol`` to allow a relative difference), strings
+exactly. What legitimately differs is normalised away and listed: the snapshot folder in paths, the
+report's timings and versions.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+ACS = [sys.executable, "-m", "acs.cli"]
+#: keys of the report's summary.json that are measurements of the machine, not results
+VOLATILE = {"seconds", "cpu_seconds", "wall_seconds", "elapsed", "generated", "version", "python", "pinocchio",
+            "slowest", "started", "finished", "host", "platform", "duration", "cpu"}
+
+
+def _jobs(only: list[str] | None) -> list[tuple[str, list[str]]]:
+    from acs import experiments
+    from acs.experiments import linear
+
+    jobs = []
+    for name, exp in experiments.load_all().items():
+        if only and name not in only:
+            continue
+        for robot in exp.robots:
+            jobs.append((f"{name}__{robot}", [name, "--robot", robot, "--json"]))
+    for name in linear.ANALYSES:
+        if only and name not in only:
+            continue
+        for robot in experiments.get(name).robots:
+            jobs.append((f"linear__{name}__{robot}", ["linear", name, "--robot", robot, "--json"]))
+    return jobs
+
+
+def snapshot(folder: Path, only: list[str] | None, workers: int, report: bool) -> int:
+    (folder / "json").mkdir(parents=True, exist_ok=True)
+    env = dict(os.environ, MPLBACKEND="Agg")
+
+    def one(job: tuple[str, list[str]]) -> tuple[str, int]:
+        key, argv = job
+        out = ["--out", str(folder / "out" / key)]
+        p = subprocess.run([*ACS, *argv, *out], capture_output=True, text=True, env=env)
+        (folder / "json" / f"{key}.json").write_text(p.stdout)
+        (folder / "json" / f"{key}.rc").write_text(f"{p.returncode}\n{p.stderr}")
+        return key, p.returncode
+
+    jobs = _jobs(only)
+    with ThreadPoolExecutor(workers) as pool:
+        for key, rc in pool.map(one, jobs):
+            print(f"{key}: exit {rc}", flush=True)
+    if report:
+        argv = [*ACS, "report", "--out", str(folder / "report"), "--no-animate"] + (["--only", *only] if only else [])
+        rc = subprocess.run(argv, env=env).returncode
+        print(f"report: exit {rc}")
+    return 0
+
+
+def _normalise(x: Any, root: str) -> Any:
+    if isinstance(x, dict):
+        return {k: _normalise(v, root) for k, v in x.items() if k not in VOLATILE}
+    if isinstance(x, list):
+        return [_normalise(v, root) for v in x]
+    if isinstance(x, str):
+        return x.replace(root, "<snap>")
+    return x
+
+
+def _diff(a: Any, b: Any, where: str, rtol: float, out: list[str]) -> None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                out.append(f"{where}.{k}: only in {'after' if k not in a else 'before'}")
+            else:
+                _diff(a[k], b[k], f"{where}.{k}", rtol, out)
+    elif isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            out.append(f"{where}: length {len(a)} → {len(b)}")
+        for i, (u, v) in enumerate(zip(a, b)):
+            _diff(u, v, f"{where}[{i}]", rtol, out)
+    elif isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        if a != b and not (math.isnan(a) and math.isnan(b)):
+            if not (rtol and abs(a - b) <= rtol * max(abs(a), abs(b))):
+                out.append(f"{where}: {a!r} → {b!r}")
+    elif a != b:
+        out.append(f"{where}: {str(a)[:120]!r} → {str(b)[:120]!r}")
+
+
+def _load(path: Path, root: Path) -> Any:
+    text = path.read_text()
+    try:
+        return _normalise(json.loads(text), str(root))
+    except json.JSONDecodeError:
+        return {"<not json>": text[:2000]}
+
+
+def compare(before: Path, after: Path, rtol: float) -> int:
+    bad = 0
+    names = sorted({p.name for p in (before / "json").glob("*.json")} | {p.name for p in (after / "json").glob("*.json")})
+    for name in names:
+        a, b = before / "json" / name, after / "json" / name
+        if not a.exists() or not b.exists():
+            print(f"{name}: only in {'before' if a.exists() else 'after'}")
+            continue
+        diffs: list[str] = []
+        _diff(_load(a, before), _load(b, after), name[:-5], rtol, diffs)
+        ra, rb = (a.with_suffix(".rc").read_text().split("\n", 1)[0], b.with_suffix(".rc").read_text().split("\n", 1)[0])
+        if ra != rb:
+            diffs.append(f"{name[:-5]}: exit {ra} → {rb}")
+        bad += bool(diffs)
+        print(f"{name[:-5]}: {'identical' if not diffs else f'{len(diffs)} differences'}")
+        for d in diffs[:40]:
+            print(f"    {d}")
+    sa, sb = before / "report" / "summary.json", after / "report" / "summary.json"
+    if sa.exists() and sb.exists():
+        diffs = []
+        _diff(_load(sa, before), _load(sb, after), "report", rtol, diffs)
+        bad += bool(diffs)
+        print(f"report summary.json: {'identical' if not diffs else f'{len(diffs)} differences'}")
+        for d in diffs[:80]:
+            print(f"    {d}")
+    print(f"{len(names)} command outputs compared; {bad} differ")
+    return 1 if bad else 0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("snapshot")
+    s.add_argument("folder", type=Path)
+    s.add_argument("--only", nargs="+")
+    s.add_argument("--jobs", type=int, default=2)
+    s.add_argument("--no-report", action="store_true")
+    c = sub.add_parser("compare")
+    c.add_argument("before", type=Path)
+    c.add_argument("after", type=Path)
+    c.add_argument("--rtol", type=float, default=0.0)
+    args = ap.parse_args()
+    if args.cmd == "snapshot":
+        return snapshot(args.folder.resolve(), args.only, args.jobs, not args.no_report)
+    return compare(args.before.resolve(), args.after.resolve(), args.rtol)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
