@@ -15,12 +15,7 @@ from typing import Any, Sequence
 
 
 from .errors import AcsError, as_vector
-
-
-def _jsonable(x: Any) -> Any:
-    from .experiments import jsonable
-
-    return jsonable(x)
+from .experiments import jsonable as _jsonable  # noqa: F401  (kept importable: acs.cli._jsonable)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -58,6 +53,10 @@ def _add_common(p: argparse.ArgumentParser, exp) -> None:
     p.add_argument("--host", default="127.0.0.1", metavar="ADDRESS",
                    help="address the --live server binds (default 127.0.0.1, this machine only; 0.0.0.0 exposes "
                         "it to the network, with a warning)")
+    if exp.config is not None:
+        from .experiments._run import add_config_arguments
+
+        add_config_arguments(p, exp.config)
     for arg in exp.arguments:
         p.add_argument(*arg.flags, **arg.kwargs)
 
@@ -90,22 +89,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _tracked_options_class() -> type:
-    from . import experiments
-
-    class Tracked(experiments.Options):
-        """Options that remember whether the experiment looked at ``q`` (to warn about an ignored ``--q``)."""
-
-        q_was_read: bool = False
-
-        def __getattribute__(self, name: str) -> Any:
-            if name == "q":
-                object.__setattr__(self, "q_was_read", True)
-            return super().__getattribute__(name)
-
-    return Tracked
-
-
 def _run_experiment(args: argparse.Namespace) -> int:
     from . import experiments
 
@@ -125,7 +108,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
         args.host = check_host(args.host)  # refused before the run, not after it
     elif args.host != "127.0.0.1":
         warnings.warn("--host is used only with --live; ignored")
-    opts = _tracked_options_class()(q=args.q, symbolic=args.symbolic,
+    opts = experiments.Options(q=args.q, symbolic=args.symbolic,
                                     out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                     quick=args.quick, animate=args.animate, live=args.live,
                                     plots=not args.no_plots, extra=extra)
@@ -136,11 +119,12 @@ def _run_experiment(args: argparse.Namespace) -> int:
         if msg not in out.warnings:
             out.warnings.append(msg)
         print(f"warning: {msg}", file=sys.stderr)
-    if args.q is not None and not opts.q_was_read:
+    if args.q is not None and not out.q_was_read:
         warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored")
     scenes = _animations(out, opts, robot) if (args.animate or args.live) else {}
     if args.json:
-        payload = {"experiment": out.name, "robot": out.robot, "metrics": out.metrics,
+        payload = {"experiment": out.name, "robot": out.robot, "status": out.status.value, "message": out.message,
+                   "metrics": out.metrics,
                    "comparisons": [{"quantity": c.quantity, "acs": c.acs, "published": c.published,
                                     "deviation": c.deviation, "reason": c.reason} for c in out.comparisons],
                    "files": out.files, "warnings": out.warnings}
@@ -152,12 +136,10 @@ def _run_experiment(args: argparse.Namespace) -> int:
             print(out.text.rstrip())
         for f in out.files:
             print(f"wrote {f}")
-    status = out.metrics.get("status", "ok") if isinstance(out.metrics, dict) else "ok"
     if args.live and scenes:
         _serve_live(scenes, args.host)
-    if status not in ("ok", None):
-        message = out.metrics.get("message") if isinstance(out.metrics, dict) else None
-        print(f"acs: {out.name}: {status}" + (f": {message}" if message else ""), file=sys.stderr)
+    if not out.status.passed:
+        print(f"acs: {out.name}: {out.status}" + (f": {out.message}" if out.message else ""), file=sys.stderr)
         return 1
     return 0
 

@@ -165,8 +165,9 @@ def run_one(name: str, robot: str, out_root: str, quick: bool, animate: bool) ->
         rec.warnings = list(dict.fromkeys([*out.warnings, *(str(w.message) for w in caught)]))
         rec.text = out.text or ""
         rec.metrics = _jsonable(out.metrics if isinstance(out.metrics, dict) else {})
-        status = rec.metrics.get("status", "ok")
-        rec.status = "ok" if status in ("ok", None) else str(status)
+        rec.status = out.status.value  # typed: ok, warning, diverged, failed
+        if not out.status.passed and out.message:
+            rec.error = out.message
         rec.comparisons = [_comparison_dict(c) for c in out.comparisons]
         for f in out.files:
             p = Path(f)
@@ -452,14 +453,20 @@ def _comparison_rows(comps: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def passed(status: str) -> bool:
+    """A run that finished with its checks holding (status ``ok`` or ``warning``)."""
+    return status in ("ok", "warning")
+
+
 def _status_class(status: str) -> str:
-    return "ok" if status == "ok" else ("failed" if status in ("failed", "diverged") else "other")
+    return "ok" if passed(status) else ("failed" if status in ("failed", "diverged") else "other")
 
 
 def status_label(r: RunRecord) -> str:
     """The run's status as the report shows it: ``ok``, ``ok, 1 warning``, ``failed, 3 warnings``."""
     n = len(r.warnings)
-    return r.status if not n else f"{r.status}, {n} warning{'s' if n != 1 else ''}"
+    shown = "ok" if r.status == "warning" else r.status
+    return shown if not n else f"{shown}, {n} warning{'s' if n != 1 else ''}"
 
 
 def _counts(records: Iterable[RunRecord]) -> tuple[int, int, int]:
@@ -509,7 +516,7 @@ def _differing_rows(records: Iterable[RunRecord]) -> list[dict[str, Any]]:
 def _index_page(by_name: dict[str, list[RunRecord]], wall: float, quick: bool,
                 thumbs: dict[str, str] | None = None) -> str:
     allrec = [r for rs in by_name.values() for r in rs]
-    failed = [r for r in allrec if r.status != "ok"]
+    failed = [r for r in allrec if not passed(r.status)]
     agree, differ, other = _counts(allrec)
     import numpy as np
     import pinocchio as pin
@@ -669,27 +676,10 @@ def _jobs(names: Sequence[str] | None) -> list[tuple[str, str]]:
 
 
 def homework_order(reg: dict[str, Any]) -> list[str]:
-    """hw1 … hw14 in number order; every other study right after the last homework of its group."""
-    import re
+    """The registry's one order (:func:`acs.experiments.order`)."""
+    from .experiments import order
 
-    def number(name: str) -> int | None:
-        m = re.fullmatch(r"hw(\d+)", name)
-        return int(m.group(1)) if m else None
-
-    last_of_group: dict[str, int] = {}
-    for name, exp in reg.items():
-        k = number(name)
-        if k is not None:
-            last_of_group[exp.group] = max(last_of_group.get(exp.group, 0), k)
-    first_seen = {name: i for i, name in enumerate(reg)}
-
-    def key(name: str) -> tuple[float, int, int]:
-        k = number(name)
-        if k is not None:
-            return (float(k), 0, 0)
-        return (last_of_group.get(reg[name].group, 1000) + 0.5, 1, first_seen[name])
-
-    return sorted(reg, key=key)
+    return order(reg)
 
 
 # ------------------------------------------------------------------------------ signals and the pool
@@ -920,7 +910,7 @@ class Progress(_NoProgress):
         if self.bar is None:
             print(line, file=self.stream, flush=True)
             return
-        if rec.status != "ok" or rec.warnings:
+        if not passed(rec.status) or rec.warnings:
             self.bar.write(line, file=self.stream)
         self.bar.set_postfix_str(f"in flight: {self._in_flight()}", refresh=False)
         self.bar.update(1)
@@ -1080,7 +1070,7 @@ def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path 
         except OSError as exc:
             raise OutputError(f"cannot move the finished report to {out_root}: {describe_os_error(exc)}") from None
     index = out_root / "index.html"
-    bad = [r for r in records if r.status != "ok"]
+    bad = [r for r in records if not passed(r.status)]
     agree, differ, _ = _counts(records)
     slow = sorted(records, key=lambda r: -r.seconds)[:3]  # wall seconds, as on the progress lines
     cpu = sum(r.cpu_seconds for r in records)

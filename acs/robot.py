@@ -171,6 +171,10 @@ class Robot:
             raise unknown_name(f"pose of {self.name}", str(name), self.named_poses)
         return np.array(self.named_poses[name], dtype=float)
 
+    def home(self) -> NDArray[np.float64]:
+        """The ``home`` named pose, or the neutral configuration when the arm has none."""
+        return self.pose("home") if "home" in self.named_poses else self.neutral()
+
     def random_q(self, rng: np.random.Generator, margin: float = 0.0) -> NDArray[np.float64]:
         """A uniformly random configuration inside the limits (infinite limits: ±π)."""
         margin = as_positive(margin, "margin", allow_zero=True)

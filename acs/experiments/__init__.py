@@ -2,17 +2,22 @@
 
 An experiment module in this package defines functions decorated with :func:`register`::
 
+    @dataclass(frozen=True)
+    class Hw3Config:
+        v: tuple[float, ...] | None = option(None, "joint velocities at the state", unit="rad/s | m/s")
+
     @register("hw3", "Dynamic model: B, C, g and the gravity table", robots=("rrr", "rpr", "irb1600"),
-              group="dynamics")
-    def hw3(robot_name: str, opts: Options) -> Output:
+              group="dynamics", config=Hw3Config)
+    def hw3(run: Run, cfg: Hw3Config) -> None:
         ...
 
-``Options`` carries the flags every command shares (``--q``, ``--json``, ``--symbolic``,
-``--out``, ``--quick``, ``--animate``, ``--live``) plus ``extra`` for the experiment's own
-flags (declared with ``arguments=[Arg(...)]``). The function returns an :class:`Output`:
-text (the tables it prints), machine-readable ``metrics``, ``comparisons`` against the
-reports' published values, matplotlib ``figures`` (never shown) and simulation ``results``.
-Modules are discovered automatically: a new ``acs/experiments/<name>.py`` needs no edit here.
+The function fills a :class:`~acs.experiments._run.Run` (its robot, text, tables, metrics,
+comparisons, simulations, figures) and returns nothing; the scaffold (:meth:`Experiment.run`) builds
+the config from ``Options.extra`` (or the CLI flags the config declares), captures the warnings,
+sets the typed :class:`~acs.experiments._run.Status` and returns an :class:`Output`. ``Options``
+carries the flags every command shares (``--q``, ``--json``, ``--symbolic``, ``--out``,
+``--quick``, ``--animate``, ``--live``). Modules are discovered automatically: a new
+``acs/experiments/<name>.py`` needs no edit here (see CONTRIBUTING.md).
 """
 from __future__ import annotations
 
@@ -23,6 +28,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..errors import unknown_name
+from ._run import Column, Diverged, NoConfig, Run, Status, Table, build_config, option  # noqa: F401  (the scaffold)
 
 
 @dataclass(frozen=True)
@@ -108,51 +114,91 @@ class Output:
     results: dict[str, Any] = field(default_factory=dict)
     files: list[Path] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    #: how the run ended (``ok``, ``warning``, ``diverged``, ``failed``) and why
+    status: Status = Status.OK
+    message: str = ""
+    #: the run read ``--q`` (the CLI warns about an ignored one)
+    q_was_read: bool = False
 
 
 @dataclass(frozen=True)
 class Experiment:
+    """A registered homework or study: its function, the arms the report runs it on, its config."""
+
     name: str
     title: str
-    func: Callable[[str, Options], Output]
+    func: Callable[..., Any]
     robots: tuple[str, ...]
     group: str
     arguments: tuple[Arg, ...] = ()
     default_robot: str | None = None
     seed: str = "000"
+    config: type | None = None
 
     def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
+        """Run on ``robot_name`` (None: the default arm) with ``opts``; never raises for a diverged
+        simulation or a failed check (they are the status), only for bad input (an AcsError)."""
         if robot_name is not None and not str(robot_name).strip():
             from ..errors import InputValueError
 
             raise InputValueError(f"robot: an empty name; give one of {', '.join(self.robots)} or a URDF path "
                                   "(None runs the default arm)")
         robot_name = robot_name or self.default_robot or self.robots[0]
-        out = self.func(robot_name, opts or Options())
-        nan = [c.quantity for c in out.comparisons if c.not_a_number]
-        if nan and isinstance(out.metrics, dict):  # a NaN never passes as a result (issue 9 §8)
-            status = out.metrics.get("status", "ok")
-            note = "not a number: " + ", ".join(nan)
-            out.metrics["status"] = note if status in ("ok", None) else f"{status}; {note}"
-        return out
+        opts = opts or Options()
+        if self.config is None:
+            return _legacy_status(self.func(robot_name, opts))
+        import warnings
+
+        cfg = build_config(self.config, dict(opts.extra), self.name)
+        run = Run(self, robot_name, opts)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                self.func(run, cfg)
+            except Diverged:
+                pass
+        return run.finish(caught)
+
+
+def _legacy_status(out: Output) -> Output:
+    """The typed status of an experiment that still writes ``metrics["status"]`` itself."""
+    out.q_was_read = True  # it reads opts.q unseen
+    status = out.metrics.get("status", "ok") if isinstance(out.metrics, dict) else "ok"
+    nan = [c.quantity for c in out.comparisons if c.not_a_number]
+    if status in ("ok", None) and not nan:
+        out.status = Status.WARNING if out.warnings else Status.OK
+    elif status == "diverged":
+        out.status, out.message = Status.DIVERGED, str(out.metrics.get("message", ""))
+    else:
+        notes = [] if status in ("ok", None) else [str(status)]
+        if nan:
+            notes.append("not a number: " + ", ".join(nan))
+        out.status, out.message = Status.FAILED, "; ".join(notes)
+    if isinstance(out.metrics, dict):
+        out.metrics["status"] = out.status.value
+        if out.message:
+            out.metrics["message"] = out.message
+    return out
 
 
 REGISTRY: dict[str, Experiment] = {}
 
 
-def register(name: str, title: str, *, robots: Sequence[str], group: str, arguments: Sequence[Arg] = (),
-             default_robot: str | None = None, seed: str = "000") -> Callable:
-    """Register ``func`` as experiment ``name`` (a CLI subcommand and a report page).
+def register(name: str, title: str, *, robots: Sequence[str], group: str, config: type | None = None,
+             arguments: Sequence[Arg] = (), default_robot: str | None = None, seed: str = "000") -> Callable:
+    """Register ``func(run, cfg)`` as experiment ``name`` (a CLI subcommand and a report page).
 
     ``robots`` are the arms the report runs it on; any other robot name or URDF path is
-    accepted on the command line where the experiment supports it.
+    accepted on the command line where the experiment supports it. ``config`` is a frozen
+    dataclass whose fields (declared with :func:`~acs.experiments._run.option`) become the
+    command's own flags (:class:`~acs.experiments._run.NoConfig` when it has none).
     """
 
-    def deco(func: Callable[[str, Options], Output]) -> Callable[[str, Options], Output]:
+    def deco(func: Callable[..., Any]) -> Callable[..., Any]:
         if name in REGISTRY:
             raise ValueError(f"experiment {name!r} registered twice")
         REGISTRY[name] = Experiment(name, title, func, tuple(robots), group, tuple(arguments),
-                                    default_robot, seed)
+                                    default_robot, seed, config)
         return func
 
     return deco
@@ -168,18 +214,35 @@ def load_all() -> dict[str, Experiment]:
         for mod in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
             if not mod.name.startswith("_"):
                 importlib.import_module(f"{__name__}.{mod.name}")
-        ordered = sorted(REGISTRY.items(), key=lambda kv: _order(kv[0]))
+        ordered = [(n, REGISTRY[n]) for n in order(REGISTRY)]
         REGISTRY.clear()
         REGISTRY.update(ordered)
         _LOADED = True
     return REGISTRY
 
 
-def _order(name: str) -> tuple[int, int, str]:
-    """Homeworks by number (hw1, hw2, …, hw14), then the other studies by name."""
-    if name.startswith("hw") and name[2:].isdigit():
-        return (0, int(name[2:]), "")
-    return (1, 0, name)
+def order(reg: dict[str, Experiment]) -> list[str]:
+    """The one order of the experiments (``acs list``, the report, the docs): hw1 … hw14 by number,
+    every other study right after the last homework of its group, by name."""
+    import re
+
+    def number(name: str) -> int | None:
+        m = re.fullmatch(r"hw(\d+)", name)
+        return int(m.group(1)) if m else None
+
+    last_of_group: dict[str, int] = {}
+    for name, exp in reg.items():
+        k = number(name)
+        if k is not None:
+            last_of_group[exp.group] = max(last_of_group.get(exp.group, 0), k)
+
+    def key(name: str) -> tuple[float, int, str]:
+        k = number(name)
+        if k is not None:
+            return (float(k), 0, "")
+        return (last_of_group.get(reg[name].group, 1000) + 0.5, 1, name)
+
+    return sorted(reg, key=key)
 
 
 def get(name: str) -> Experiment:

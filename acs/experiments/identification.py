@@ -9,16 +9,14 @@ against the number of samples.
 """
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
 from .. import identification as idf
 from .. import plotting
 from ..checks import finite, fmt_difference, within
-from ..errors import InputValueError
-from ..robot import load
-from . import Arg, Comparison, Options, Output, published, register
+from . import Column, Run, Table, option, published, register
 
 #: noise-free data (simulated torques, RK4 at 1 ms) recover the true base parameters to this
 #: relative error ‖β̂ − β‖/‖β‖ (measured: 9e-16 on the RPR, 5e-15 on the IRB1600) [-]
@@ -41,35 +39,31 @@ def _table2_beta(robot, base: idf.BaseParameters) -> np.ndarray | None:
     return base.project(pi2)
 
 
+#: torque noise of the main estimate per arm when --noise is not given [N m]
+DEFAULT_NOISE = {"rpr": 0.05}
+OTHER_NOISE = 1.0
+
+
+@dataclass(frozen=True)
+class IdentConfig:
+    noise: float | None = option(None, "torque noise std (default 0.05 for rpr, 1.0 for other arms)", unit="N m",
+                                 nonnegative=True)
+    samples: int = option(2000, "samples of the main estimate", low=20, high=100_000)
+    duration: float = option(10.0, "excitation length", unit="s", positive=True)
+    seed: int = option(1, "seed of the excitation and the noise", nonnegative=True)
+
+
 @register("ident", "Dynamic parameter identification: base parameters by least squares on the regressor",
-          robots=("rpr", "irb1600"), group="identification", seed="001", default_robot="rpr",
-          arguments=[Arg(("--noise",), dict(type=float, default=None, help="torque noise std [N m] "
-                                            "(default 0.05 for rpr, 1.0 for irb1600)")),
-                     Arg(("--samples",), dict(type=int, default=2000, help="samples of the main estimate")),
-                     Arg(("--duration",), dict(type=float, default=10.0, help="excitation length [s]")),
-                     Arg(("--seed",), dict(type=int, default=1, help="seed of the excitation and the noise"))])
-def ident(robot_name: str, opts: Options) -> Output:
-    robot = load(robot_name)
-    extra = opts.extra
-    noise = extra.get("noise")
-    noise = float(noise) if noise is not None else (0.05 if robot.name == "rpr" else 1.0)
-    samples = 2000 if extra.get("samples") is None else int(extra["samples"])
-    duration = 10.0 if extra.get("duration") is None else float(extra["duration"])
-    seed = 1 if extra.get("seed") is None else int(extra["seed"])
-    if seed < 0:
-        raise InputValueError(f"--seed: must be a non-negative integer, got {seed}")
-    if samples < 20:
-        raise InputValueError(f"--samples: need at least 20 samples, got {samples}")
-    if samples > 100_000:
-        raise InputValueError(f"--samples: at most 100000 (the regressor stack grows with it), got {samples}")
-    if not (np.isfinite(duration) and duration > 0):
-        raise InputValueError(f"--duration: must be > 0 s, got {duration}")
-    if not (np.isfinite(noise) and noise >= 0):
-        raise InputValueError(f"--noise: must be >= 0, got {noise}")
-    if opts.quick:
+          robots=("rpr", "irb1600"), group="identification", seed="001", default_robot="rpr", config=IdentConfig)
+def ident(run: Run, cfg: IdentConfig) -> None:
+    robot = run.robot
+    run.out.title = "Parameter identification (seed 001 §3.6)"
+    noise = cfg.noise if cfg.noise is not None else DEFAULT_NOISE.get(robot.name, OTHER_NOISE)
+    samples, duration, seed = cfg.samples, cfg.duration, cfg.seed
+    if run.quick:
         samples, duration = min(samples, 500), min(duration, 2.0)
-    counts = [20, 50, 100, 200, 500, 1000, 2000, 5000] if not opts.quick else [20, 100, 500]
-    repeats = 2 if opts.quick else 5
+    counts = [20, 50, 100, 200, 500, 1000, 2000, 5000] if not run.quick else [20, 100, 500]
+    repeats = 2 if run.quick else 5
 
     base = idf.base_parameters(robot)
     beta_true = base.project(idf.dynamic_parameters(robot))
@@ -87,71 +81,51 @@ def ident(robot_name: str, opts: Options) -> Output:
                                  seed=seed)
     beta_t2 = _table2_beta(robot, base) if robot.name == "rpr" else None
 
-    lines = [f"{robot.name}: {len(base.names)} inertial parameters (10 per moving body, joint frames, about the "
-             f"joint origin), {base.rank} base parameters; {len(base.unidentifiable)} never affect τ: "
-             + ", ".join(base.names[i] for i in base.unidentifiable),
-             f"excitation: Fourier series, 5 harmonics, period {duration:g} s; {samples} samples; torque noise "
-             f"σ = {noise:g}; condition number of W_b {est.condition:.1f}", ""]
-    head = f"{'':5} {'true':>11} {'noise-free':>11} {'σ=' + format(noise, 'g'):>11} {'±1σ':>9}"
+    run.print(f"{robot.name}: {len(base.names)} inertial parameters (10 per moving body, joint frames, about the "
+              f"joint origin), {base.rank} base parameters; {len(base.unidentifiable)} never affect τ: "
+              + ", ".join(base.names[i] for i in base.unidentifiable),
+              f"excitation: Fourier series, 5 harmonics, period {duration:g} s; {samples} samples; torque noise "
+              f"σ = {noise:g}; condition number of W_b {est.condition:.1f}", "")
+    cols = [Column("", base.base_names), Column("true", beta_true, key="beta_true", fmt="{:.5g}"),
+            Column("noise-free", est0.beta, key="beta_noise_free", fmt="{:.5g}"),
+            Column(f"σ={noise:g}", est.beta, key="beta_noisy", fmt="{:.5g}"),
+            Column("±1σ", est.std, key="beta_std", fmt="{:.2g}")]
     if beta_t2 is not None:
-        head += f" {'Table 2':>11}"
-    lines.append(head + "   combination")
-    comparisons = []
-    for j in range(base.rank):
-        row = (f"{base.base_names[j]:5} {beta_true[j]:11.5g} {est0.beta[j]:11.5g} {est.beta[j]:11.5g} "
-               f"{est.std[j]:9.2g}")
-        if beta_t2 is not None:
-            row += f" {beta_t2[j]:11.5g}"
-            comparisons.append(Comparison(f"{base.base_names[j]} = {base.combination(j)}", float(est0.beta[j]),
-                                          float(beta_t2[j]), reason="acs: noise-free estimate; published: seed 001 "
-                                          "Table 2 projected on the base parameters (its CoMs are not given: acs's)",
-                                          tolerance=1e-4))
-        lines.append(row + "   " + base.combination(j))
+        cols.append(Column("Table 2", beta_t2, key="table2_beta", fmt="{:.5g}"))
+        for j in range(base.rank):
+            run.compare(f"{base.base_names[j]} = {base.combination(j)}", float(est0.beta[j]), float(beta_t2[j]),
+                        reason="acs: noise-free estimate; published: seed 001 Table 2 projected on the base "
+                        "parameters (its CoMs are not given: acs's)", tolerance=1e-4)
+    combos = [base.combination(j) for j in range(base.rank)]
+    run.table(Table([*cols, Column("combination", combos, key="combinations")]), blank=False)
     err0 = idf.relative_error(est0.beta, beta_true)
     err = idf.relative_error(est.beta, beta_true)
-    lines += ["", f"relative error ‖β̂ − β‖/‖β‖: noise-free {err0:.2e}, with noise {err:.2e} "
-              f"(N = {samples}); vs N: slope {sweep['slope']:.2f} (1/√N is −0.5)"]
-    lines.append("N      " + " ".join(f"{int(c):>9d}" for c in sweep["counts"]))
-    lines.append("error  " + " ".join(f"{e:9.2e}" for e in sweep["error"]))
+    run.print("", f"relative error ‖β̂ − β‖/‖β‖: noise-free {err0:.2e}, with noise {err:.2e} "
+              f"(N = {samples}); vs N: slope {sweep['slope']:.2f} (1/√N is −0.5)")
+    run.table(Table([Column("N", [int(c) for c in sweep["counts"]]),
+                     Column("error", sweep["error"], fmt="{:.2e}")]), blank=False)
     # the check: noise-free data give the true base parameters (to rounding); a NaN anywhere fails it
-    problems = []
     if not within(err0, NOISE_FREE_RTOL):
-        problems.append(f"the noise-free estimate misses the true β: relative error {fmt_difference(err0, '.2e')} "
-                        f"(tolerance {NOISE_FREE_RTOL:g})")
+        run.fail(f"the noise-free estimate misses the true β: relative error {fmt_difference(err0, '.2e')} "
+                 f"(tolerance {NOISE_FREE_RTOL:g})")
     if not finite(est.beta, est.std, err, sweep["error"]):
-        problems.append("the noisy estimates are not finite")
-    metrics = {"status": "ok" if not problems else "; ".join(problems),
-               "n_parameters": len(base.names), "n_base": base.rank,
-               "unidentifiable": [base.names[i] for i in base.unidentifiable],
-               "combinations": [base.combination(j) for j in range(base.rank)],
-               "beta_true": beta_true, "beta_noise_free": est0.beta, "beta_noisy": est.beta, "beta_std": est.std,
-               "relative_error_noise_free": err0, "relative_error_noisy": err, "noise_std": noise,
-               "samples": samples, "condition": est.condition, "sweep_counts": sweep["counts"],
-               "sweep_error": sweep["error"], "sweep_slope": sweep["slope"]}
+        run.fail("the noisy estimates are not finite")
+    run.metrics.update({"n_parameters": len(base.names), "n_base": base.rank,
+                        "unidentifiable": [base.names[i] for i in base.unidentifiable],
+                        "relative_error_noise_free": err0, "relative_error_noisy": err, "noise_std": noise,
+                        "samples": samples, "condition": est.condition, "sweep_counts": sweep["counts"],
+                        "sweep_error": sweep["error"], "sweep_slope": sweep["slope"]})
     if beta_t2 is not None:
         dev = float(np.max(np.abs(beta_t2 - beta_true)))
-        metrics["table2_beta"] = beta_t2
-        metrics["table2_max_deviation_from_true_beta"] = dev
-        lines += ["", f"seed 001's Table 2 differs from Table 1 parameter by parameter, yet its base parameters equal "
-                  f"the true ones (max |Δβ| = {dev:.1e}): it is one of the infinitely many parameter sets that "
-                  "produce exactly the same torques. Only β is identifiable."]
-    out = Output("ident", robot.name, "Parameter identification (seed 001 §3.6)", "\n".join(lines), metrics,
-                 comparisons)
-    figs = {
-        "estimates": plotting.identification_estimates(sweep["counts"], sweep["beta"], beta_true,
-                                                       [f"{b} = {base.combination(j, digits=3)}"
-                                                        for j, b in enumerate(base.base_names)],
-                                                       std=sweep["std"],
-                                                       title=plotting.run_title(
-                                                           "ident", robot.name, "least-squares base-parameter "
-                                                           f"estimates vs number of samples (torque noise σ = "
-                                                           f"{noise:g} N m)")),
-        "error": plotting.identification_error(sweep["counts"], sweep["error"], slope=sweep["slope"],
-                                               title=plotting.run_title("ident", robot.name,
-                                                                        "relative estimation error")),
-    }
-    if opts.plots:
-        out_dir = Path(opts.out_dir) if opts.out_dir is not None else Path("out") / "ident" / robot.name
-        for key, fig in figs.items():
-            out.files.append(plotting.save(fig, out_dir / f"ident_{key}.png"))
-    return out
+        run.metrics["table2_max_deviation_from_true_beta"] = dev
+        run.print("", f"seed 001's Table 2 differs from Table 1 parameter by parameter, yet its base parameters "
+                  f"equal the true ones (max |Δβ| = {dev:.1e}): it is one of the infinitely many parameter sets "
+                  "that produce exactly the same torques. Only β is identifiable.")
+    labels = [f"{b} = {base.combination(j, digits=3)}" for j, b in enumerate(base.base_names)]
+    run.figure("ident_estimates", lambda: plotting.identification_estimates(
+        sweep["counts"], sweep["beta"], beta_true, labels, std=sweep["std"],
+        title=plotting.run_title("ident", robot.name, "least-squares base-parameter estimates vs number of samples "
+                                 f"(torque noise σ = {noise:g} N m)")))
+    run.figure("ident_error", lambda: plotting.identification_error(
+        sweep["counts"], sweep["error"], slope=sweep["slope"],
+        title=plotting.run_title("ident", robot.name, "relative estimation error")))
