@@ -145,7 +145,9 @@ def test_ident_experiment_quick(tmp_path):
     assert out.metrics["status"] == "ok" and out.metrics["n_base"] == 11
     assert out.metrics["relative_error_noise_free"] < 1e-8
     assert out.metrics["table2_max_deviation_from_true_beta"] < 1e-12
-    assert len(out.files) == 2 and all(f.stat().st_size > 10_000 for f in out.files)
+    pngs = [f for f in out.files if f.suffix == ".png"]
+    assert len(pngs) == 2 and all(f.stat().st_size > 10_000 for f in pngs)
+    assert [f.name for f in out.files if f.suffix != ".png"] == ["metrics.json"]  # written by the scaffold
     assert "m2 + m3" in out.text and len(out.comparisons) == 11
     assert all(abs(c.deviation) <= c.tolerance for c in out.comparisons)
 

@@ -33,7 +33,7 @@ def test_report_writes_index_and_pages(quick_report, capsys) -> None:
     reg = experiments.load_all()
     order = [n for n in report.homework_order(reg) if n in ONLY]  # hw3 before hw6 whatever --only says
     assert [(r["name"], r["robot"]) for r in runs] == [(n, rob) for n in order for rob in reg[n].robots]
-    assert rc == (0 if all(r["status"] == "ok" for r in runs) else 1)
+    assert rc == (0 if all(r["status"] in ("ok", "warning") for r in runs) else 1)
     index = (out / "index.html").read_text()
     for r in runs:
         assert f'href="{r["name"]}.html#{r["robot"]}"' in index
@@ -69,7 +69,7 @@ def test_report_compares_against_published_values(quick_report) -> None:
 
 def test_simulated_homework_has_plots_and_animations(quick_report) -> None:
     _, out, summary = quick_report
-    sim = [r for r in summary["runs"] if r["name"] == "seed001_os_pd" and r["status"] == "ok"]
+    sim = [r for r in summary["runs"] if r["name"] == "seed001_os_pd" and r["status"] in ("ok", "warning")]
     assert sim, "seed001_os_pd did not run"
     assert all(r["figures"] for r in sim) and all(r["pages"] for r in sim)
 
