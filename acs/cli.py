@@ -11,8 +11,7 @@ import os
 import sys
 import warnings
 from pathlib import Path
-from typing import Any, Sequence
-
+from typing import Any, NoReturn, Sequence
 
 from .errors import AcsError, as_vector
 from .experiments import jsonable as _jsonable  # noqa: F401  (kept importable: acs.cli._jsonable)
@@ -21,7 +20,7 @@ from .experiments import jsonable as _jsonable  # noqa: F401  (kept importable: 
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error in one line (and exit code 2)."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(2, f"acs: error: {message} (see '{self.prog} --help')\n")
 
 
@@ -107,20 +106,21 @@ def _run_experiment(args: argparse.Namespace) -> int:
 
         args.host = check_host(args.host)  # refused before the run, not after it
     elif args.host != "127.0.0.1":
-        warnings.warn("--host is used only with --live; ignored")
+        warnings.warn("--host is used only with --live; ignored", stacklevel=1)
     opts = experiments.Options(q=args.q, symbolic=args.symbolic,
-                                    out_dir=args.out or experiments.default_out_dir(exp.name, robot),
-                                    quick=args.quick, animate=args.animate, live=args.live,
-                                    plots=not args.no_plots, extra=extra)
+                               out_dir=args.out or experiments.default_out_dir(exp.name, robot),
+                               quick=args.quick, animate=args.animate, live=args.live,
+                               plots=not args.no_plots, extra=extra)
     with warnings.catch_warnings(record=True) as caught:  # e.g. acs.sim's joint-limit and step-size warnings
         warnings.simplefilter("always")
         out = exp.run(robot, opts)
-    for msg in dict.fromkeys(str(w.message) for w in caught):  # printed once each, and kept for --json
+    for msg in dict.fromkeys(str(w.message) for w in caught):  # kept for --json (the run's own are in there)
         if msg not in out.warnings:
             out.warnings.append(msg)
+    for msg in out.warnings:  # printed once each
         print(f"warning: {msg}", file=sys.stderr)
     if args.q is not None and not out.q_was_read:
-        warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored")
+        warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored", stacklevel=1)
     scenes = _animations(out, opts, robot) if (args.animate or args.live) else {}
     if args.json:
         payload = {"experiment": out.name, "robot": out.robot, "status": out.status.value, "message": out.message,
@@ -158,7 +158,6 @@ def _animations(out: Any, opts: Any, robot_arg: str) -> dict:
     ``--robot`` name or URDF path), never re-loaded from the name inside a URDF.
     """
     from . import viz
-
     from .robot import configuration_list, load
 
     robot = load(robot_arg)
@@ -192,7 +191,7 @@ def _serve_live(scenes: dict, host: str = "127.0.0.1") -> None:
     server.serve_forever()
 
 
-def _showwarning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+def _showwarning(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ARG001 (warnings' signature)
     print(f"warning: {message}", file=sys.stderr)
 
 

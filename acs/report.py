@@ -216,7 +216,6 @@ def _close_all_figures() -> None:
 
 def _write_pages(results: dict[str, Any], robot: str, out_dir: Path, root: Path, prefix: str) -> list[str]:
     from . import viz
-
     from .robot import configuration_list, load
 
     items = dict(list(results.items())[:MAX_PAGES_PER_RUN])
@@ -554,7 +553,7 @@ def _write_thumbnails(by_name: dict[str, list[RunRecord]], root: Path) -> dict[s
             buf = io.BytesIO()
             with Image.open(root / fig) as im:
                 im = im.convert("RGB")
-                im.thumbnail((THUMB_WIDTH, THUMB_WIDTH * 4), Image.LANCZOS)
+                im.thumbnail((THUMB_WIDTH, THUMB_WIDTH * 4), Image.Resampling.LANCZOS)
                 im.quantize(colors=64).save(buf, format="PNG", optimize=True)
             atomic_write_bytes(root / "thumbs" / f"{name}.png", buf.getvalue())
             out[name] = f"thumbs/{name}.png"
@@ -585,7 +584,7 @@ def _compress_png(src: Path, dst: Path) -> None:
     with Image.open(src) as im:
         im = im.convert("RGB")
         if im.width > DOCS_FIGURE_WIDTH:
-            im = im.resize((DOCS_FIGURE_WIDTH, round(im.height * DOCS_FIGURE_WIDTH / im.width)), Image.LANCZOS)
+            im = im.resize((DOCS_FIGURE_WIDTH, round(im.height * DOCS_FIGURE_WIDTH / im.width)), Image.Resampling.LANCZOS)
         im.quantize(colors=DOCS_FIGURE_COLORS, method=Image.Quantize.MEDIANCUT).save(buf, format="PNG", optimize=True)
     atomic_write_bytes(dst, buf.getvalue())
 
@@ -695,7 +694,7 @@ class _StopOnSignals:
         self.signum: int | None = None
         self._previous: dict[int, Any] = {}
 
-    def _handler(self, signum: int, frame: Any) -> None:
+    def _handler(self, signum: int, frame: Any) -> None:  # noqa: ARG002 (signal handler signature)
         if self.signum is not None:  # already stopping: let the clean-up finish (it is bounded)
             return
         self.signum = signum
@@ -713,7 +712,7 @@ class _StopOnSignals:
             signal.signal(s, h if self.signum is None else _exit_now)
 
 
-def _exit_now(signum: int, frame: Any) -> None:
+def _exit_now(signum: int, frame: Any) -> None:  # noqa: ARG001 (signal handler signature)
     with contextlib.suppress(Exception):
         sys.stderr.flush()
     os._exit(128 + signum)

@@ -10,7 +10,10 @@
 ``summary.json``: every run's metrics, comparisons, status, warnings and text). ``compare`` says
 which values differ: numbers bit for bit (``--rtol`` to allow a relative difference), strings
 exactly. What legitimately differs is normalised away and listed: the snapshot folder in paths, the
-report's timings and versions.
+report's timings and versions. With ``--typed-status`` (issue 10's deliberate change) the status
+fields (``status``, ``message`` at the top and in ``metrics``, the report's run ``status`` and
+``error``) are set aside and printed as an old → new table, and ``metrics.json`` in ``files`` (the
+scaffold now writes it for every experiment) is ignored.
 """
 from __future__ import annotations
 
@@ -101,25 +104,57 @@ def _diff(a: Any, b: Any, where: str, rtol: float, out: list[str]) -> None:
         out.append(f"{where}: {str(a)[:120]!r} → {str(b)[:120]!r}")
 
 
-def _load(path: Path, root: Path) -> Any:
+STATUS_KEYS = ("status", "message")
+#: set by --no-text: the report's printed text (its table layout changed with the one Table formatter)
+SKIP_TEXT = [False]
+
+
+def _set_aside_status(d: Any, where: str, statuses: dict[str, Any]) -> Any:
+    """Remove the status fields of a command's payload (or a report run) into ``statuses``."""
+    if not isinstance(d, dict):
+        return d
+    got = {k: d.pop(k) for k in STATUS_KEYS if k in d}
+    m = d.get("metrics")
+    if isinstance(m, dict):
+        got.update({f"metrics.{k}": m.pop(k) for k in STATUS_KEYS if k in m})
+    if "error" in d and not d.get("error", "").startswith(("Traceback", "OSError")):
+        got["error"] = d.pop("error")
+    if SKIP_TEXT[0]:
+        d.pop("text", None)
+    if isinstance(d.get("files"), list):
+        d["files"] = [f for f in d["files"] if not str(f).endswith("metrics.json")]
+    statuses[where] = got
+    return d
+
+
+def _load(path: Path, root: Path, typed: bool = False, statuses: dict[str, Any] | None = None) -> Any:
     text = path.read_text()
     try:
-        return _normalise(json.loads(text), str(root))
+        d = _normalise(json.loads(text), str(root))
     except json.JSONDecodeError:
         return {"<not json>": text[:2000]}
+    if typed and statuses is not None:
+        if isinstance(d, dict) and isinstance(d.get("runs"), list):
+            d["runs"] = [_set_aside_status(r, f"report {r.get('name')}/{r.get('robot')}", statuses) for r in d["runs"]]
+        else:
+            _set_aside_status(d, path.stem, statuses)
+    return d
 
 
-def compare(before: Path, after: Path, rtol: float) -> int:
+def compare(before: Path, after: Path, rtol: float, typed: bool = False) -> int:
     bad = 0
-    names = sorted({p.name for p in (before / "json").glob("*.json")} | {p.name for p in (after / "json").glob("*.json")})
+    s_before: dict[str, Any] = {}
+    s_after: dict[str, Any] = {}
+    names = sorted({p.name for p in (before / "json").glob("*.json")}
+                   | {p.name for p in (after / "json").glob("*.json")})
     for name in names:
         a, b = before / "json" / name, after / "json" / name
         if not a.exists() or not b.exists():
             print(f"{name}: only in {'before' if a.exists() else 'after'}")
             continue
         diffs: list[str] = []
-        _diff(_load(a, before), _load(b, after), name[:-5], rtol, diffs)
-        ra, rb = (a.with_suffix(".rc").read_text().split("\n", 1)[0], b.with_suffix(".rc").read_text().split("\n", 1)[0])
+        _diff(_load(a, before, typed, s_before), _load(b, after, typed, s_after), name[:-5], rtol, diffs)
+        ra, rb = (p.with_suffix(".rc").read_text().split("\n", 1)[0] for p in (a, b))
         if ra != rb:
             diffs.append(f"{name[:-5]}: exit {ra} → {rb}")
         bad += bool(diffs)
@@ -129,11 +164,22 @@ def compare(before: Path, after: Path, rtol: float) -> int:
     sa, sb = before / "report" / "summary.json", after / "report" / "summary.json"
     if sa.exists() and sb.exists():
         diffs = []
-        _diff(_load(sa, before), _load(sb, after), "report", rtol, diffs)
+        _diff(_load(sa, before, typed, s_before), _load(sb, after, typed, s_after), "report", rtol, diffs)
         bad += bool(diffs)
         print(f"report summary.json: {'identical' if not diffs else f'{len(diffs)} differences'}")
         for d in diffs[:80]:
             print(f"    {d}")
+    if typed:
+        pairs: dict[str, list[str]] = {}
+        for where in sorted(set(s_before) | set(s_after)):
+            old = s_before.get(where, {})
+            new = s_after.get(where, {})
+            key = (f"{old.get('metrics.status', old.get('status', '—'))!s:.60} → "
+                   f"{new.get('status', new.get('metrics.status', '—'))!s:.60}")
+            pairs.setdefault(key, []).append(where)
+        print("status, old → new (set aside by --typed-status):")
+        for key, wheres in sorted(pairs.items()):
+            print(f"    {key}: {len(wheres)} ({', '.join(wheres[:4])}{', …' if len(wheres) > 4 else ''})")
     print(f"{len(names)} command outputs compared; {bad} differ")
     return 1 if bad else 0
 
@@ -150,10 +196,13 @@ def main() -> int:
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
     c.add_argument("--rtol", type=float, default=0.0)
+    c.add_argument("--typed-status", action="store_true", help="set the status fields aside (issue 10's change)")
+    c.add_argument("--no-text", action="store_true", help="with --typed-status: skip the report's printed text")
     args = ap.parse_args()
     if args.cmd == "snapshot":
         return snapshot(args.folder.resolve(), args.only, args.jobs, not args.no_report)
-    return compare(args.before.resolve(), args.after.resolve(), args.rtol)
+    SKIP_TEXT[0] = args.no_text
+    return compare(args.before.resolve(), args.after.resolve(), args.rtol, args.typed_status)
 
 
 if __name__ == "__main__":

@@ -80,7 +80,7 @@ class Column:
     ``key`` under which the values also go into the run's metrics, and a format for numbers."""
 
     header: str
-    values: Sequence[Any]
+    values: Any  # a sequence or an array
     unit: str = ""
     key: str | None = None
     fmt: str | None = None

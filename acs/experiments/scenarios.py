@@ -109,7 +109,7 @@ def irb_seed_start(robot: Robot) -> NDArray[np.float64]:
         res = ik(robot, T)
     if not res:
         res = ik_numeric(robot, T, np.zeros(robot.nq))
-    if not res:
+    if not res or res.best is None:
         raise InputValueError(f"seed 002's initial pose is not reachable by {robot.name}: {res.reason}")
     return res.best
 
