@@ -116,10 +116,10 @@ CASES = [
     # --- the experiments' own flags
     (["hw2", "--v", "1", "2"], 2, "--v: expected shape (3,), got (2,)"),
     (["hw4", "--a", "nan", "1", "1"], 2, "--a: entries [0] are not finite"),
-    (["ident", "--noise", "-1"], 2, "--noise: must be >= 0"),
-    (["ident", "--samples", "0"], 2, "--samples: need at least 20"),
-    (["ident", "--duration", "nan"], 2, "--duration: must be > 0 s"),
-    (["ident", "--seed", "-1"], 2, "--seed: must be a non-negative integer"),  # was an internal ValueError
+    (["ident", "--noise", "-1"], 2, "--noise: must be zero or positive [N m], got -1"),
+    (["ident", "--samples", "0"], 2, "--samples: must be at least 20, got 0"),
+    (["ident", "--duration", "nan"], 2, "--duration: must be finite, got nan"),
+    (["ident", "--seed", "-1"], 2, "--seed: must be zero or positive, got -1"),  # was an internal ValueError
     (["hw6", "--wn", "0"], 2, "--wn: must be a positive number"),
     (["hw6", "--kp", "-1"], 2, "kp: gains must be non-negative"),
     (["hw6", "--kp", "1", "2"], 2, "kp: expected a scalar or shape (3,), got (2,)"),
@@ -143,7 +143,7 @@ CASES = [
     (["hw10", "--task", "pose"], 2, "cannot control them all"),
     (["seed002_ts_equivalence", "--samples", "0"], 2, "--samples: must be between 1 and 100000"),
     (["seed002_ts_equivalence", "--samples", "100000000"], 2, "--samples: must be between 1 and 100000"),
-    (["ident", "--samples", "100000000"], 2, "--samples: at most 100000"),
+    (["ident", "--samples", "100000000"], 2, "--samples: must be at most 100000, got 1e+08"),
     (["seed002_ts_pd", "--t-final", "0.0013"], 2, "not a whole number of control periods"),
     (["seed002_motor_damping", "--alphas", "-1"], 2, "--alphas: every α must be ≥ 0"),
     (["seed002_motor_damping", "--t-final", "0"], 2, "t_final: must be a positive number"),

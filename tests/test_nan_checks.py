@@ -22,7 +22,7 @@ import acs.dynamics as dyn
 import acs.identification as idf
 import acs.kinematics as kin
 from acs import checks, cli, experiments
-from acs.experiments import Comparison, Experiment, Options, Output
+from acs.experiments import Comparison, Experiment, NoConfig, Options, Status
 from acs.experiments import kinematics as exp_kin
 from acs.lagrange import Lagrangian
 
@@ -64,12 +64,13 @@ def test_a_nan_comparison_never_agrees_and_fails_the_run() -> None:
     assert Comparison("x", 1.004, 1.0).agrees is True and Comparison("x", 1.006, 1.0).agrees is False  # 0.5 %
     assert Comparison("x", "a text", 1.0).agrees is None and not Comparison("x", "a text", 1.0).not_a_number
 
-    def nan_exp(robot_name: str, opts: Options) -> Output:
-        return Output("zz_nan", robot_name, metrics={"status": "ok"},
-                      comparisons=[Comparison("a torque [N m]", NAN, 2.0, "", 1e-9), Comparison("ok one", 2.0, 2.0)])
+    def nan_exp(run, cfg) -> None:
+        run.compare("a torque [N m]", NAN, 2.0, "", 1e-9)
+        run.compare("ok one", 2.0, 2.0)
 
-    out = Experiment("zz_nan", "NaN", nan_exp, ("rrr",), "test").run("rrr")
-    assert out.metrics["status"] == "not a number: a torque [N m]"
+    out = Experiment("zz_nan", "NaN", nan_exp, ("rrr",), "test", config=NoConfig).run("rrr", Options(plots=False))
+    assert out.status is Status.FAILED and not out.status.passed
+    assert out.metrics["status"] == "failed" and out.message == "not a number: a torque [N m]"
 
 
 # ------------------------------------------------------------------------------ every command
@@ -153,8 +154,8 @@ def test_hw4_on_nan_torques_says_they_differ(monkeypatch, capsys, tmp_path) -> N
     summary = next(ln for ln in out.splitlines() if ln.startswith("largest relative difference"))
     assert "inf (a value is not finite)" in summary and "they DIFFER" in summary
     assert "the same, as seed 000" not in out
-    assert err.strip().splitlines()[-1] == ("acs: hw4: Newton–Euler, Pinocchio and Lagrangian torques differ by "
-                                            "inf (a value is not finite)")
+    assert err.strip().splitlines()[-1] == ("acs: hw4: failed: Newton–Euler, Pinocchio and Lagrangian torques differ "
+                                            "by inf (a value is not finite)")
 
 
 def test_hw3_on_a_nan_mass_matrix_says_it_differs(monkeypatch, capsys, tmp_path) -> None:
