@@ -15,15 +15,9 @@ from acs.control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excita
 from acs.control.base import Reference, State
 from acs.control.joint import perturbed_robot
 from acs.errors import DimensionError, InputValueError
-from acs.robot import load
 from acs.sim import Plant, simulate
 
 KD, LAM, A, OMEGA = 100.0, 5.0, 1.0, 2.0
-
-
-@pytest.fixture(scope="module")
-def link1():
-    return load("link1")
 
 
 def _slotine_li_dynamics(robot, q, v, v_r, a_r):
@@ -33,8 +27,8 @@ def _slotine_li_dynamics(robot, q, v, v_r, a_r):
 
 
 @pytest.mark.parametrize("name", ["rrr", "rpr", "irb1600", "link1"])
-def test_arm_regressor_times_theta_is_the_slotine_li_dynamics(name, rng):
-    robot = load(name)
+def test_arm_regressor_times_theta_is_the_slotine_li_dynamics(robots, name, rng):
+    robot = robots[name]
     reg = ArmRegressor(robot)
     theta = reg.parameters()
     assert reg.n_params == 10 * robot.nv + robot.nv
@@ -50,9 +44,9 @@ def test_arm_regressor_times_theta_is_the_slotine_li_dynamics(name, rng):
                                    atol=1e-9 * max(1.0, np.max(np.abs(want))))
 
 
-def test_arm_regressor_is_linear_in_the_parameters_of_another_robot(rng):
+def test_arm_regressor_is_linear_in_the_parameters_of_another_robot(rrr, rng):
     """Same kinematics, other masses: W(q, …) θ' is the dynamics of the perturbed arm."""
-    robot = load("rrr")
+    robot = rrr
     other = perturbed_robot(robot, mass_scale=[1.1, 1.3, 0.7])
     reg = ArmRegressor(robot)
     theta_other = reg.parameters(other)
@@ -64,7 +58,7 @@ def test_arm_regressor_is_linear_in_the_parameters_of_another_robot(rng):
                                    atol=1e-9 * max(1.0, np.max(np.abs(want))))
 
 
-def test_link1_regressor(link1, rng):
+def test_link1_regressor(link1, rrr, rng):
     reg = Link1Regressor()
     theta = reg.parameters(link1)
     np.testing.assert_allclose(theta, [5.0, 10.0, -19.6], rtol=1e-12)  # the report's θ = (I, F, G)
@@ -73,7 +67,7 @@ def test_link1_regressor(link1, rng):
         np.testing.assert_allclose(reg(q, v, v_r, a_r) @ theta, _slotine_li_dynamics(link1, q, v, v_r, a_r),
                                    rtol=1e-12, atol=1e-12)
     with pytest.raises(DimensionError):
-        Link1Regressor.parameters(load("rrr"))
+        Link1Regressor.parameters(rrr)
 
 
 def test_slotine_li_law_and_euler_update():
@@ -177,8 +171,8 @@ def test_persistent_excitation_gives_theta_hat_to_theta_at_the_predicted_rate(li
     assert np.abs(res.q_ref - res.q)[res.t > 25.0].max() < 2e-4
 
 
-def test_arm_adaptive_tracking_error_decreases():
-    robot = load("rrr")
+def test_arm_adaptive_tracking_error_decreases(rrr):
+    robot = rrr
     reg = ArmRegressor(robot)
     theta = reg.parameters()
     q_c = np.full(3, 0.3)

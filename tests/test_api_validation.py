@@ -10,7 +10,6 @@ import warnings
 import numpy as np
 import pytest
 
-import acs
 from acs import dynamics as dyn
 from acs import environment as env
 from acs import ik as ikm
@@ -21,16 +20,6 @@ from acs.control import joint, task
 from acs.control.base import PoseReference, Reference, State
 from acs.errors import (AcsError, DimensionError, InputValueError, SimulationError, as_bool, as_finite_scalar,
                         as_int, as_positive, as_vector, finite_result)
-
-
-@pytest.fixture(scope="module")
-def rrr():
-    return acs.load("rrr")
-
-
-@pytest.fixture(scope="module")
-def irb():
-    return acs.load("irb1600")
 
 
 Q3 = np.array([0.3, 0.6, -0.9])
@@ -122,28 +111,28 @@ def test_simulate_v_max_is_validated(rrr, v_max, pattern):
 
 
 @pytest.mark.parametrize("damping", [-1.0, 0.0, math.nan, math.inf, "x", 1 + 0j])
-def test_operational_space_damping_is_validated(irb, damping):
+def test_operational_space_damping_is_validated(irb1600, damping):
     # damping = -1 gave a negative-definite Λ at a singular pose, nan a non-finite one
     with pytest.raises(InputValueError, match=r"^damping: "):
-        dyn.operational_space(irb, np.zeros(6), damping=damping)
+        dyn.operational_space(irb1600, np.zeros(6), damping=damping)
 
 
-def test_operational_space_at_a_singular_pose_stays_positive_definite(irb):
-    os_ = dyn.operational_space(irb, np.zeros(6), damping=1e-6)
+def test_operational_space_at_a_singular_pose_stays_positive_definite(irb1600):
+    os_ = dyn.operational_space(irb1600, np.zeros(6), damping=1e-6)
     assert os_.singular
     assert np.all(np.isfinite(os_.Lambda)) and np.min(np.linalg.eigvalsh(os_.Lambda)) > 0
 
 
 @pytest.mark.parametrize("rows", [[7], [-1], slice(0, 0), slice(5, 2), [0, 0], [], "xyz", [1.5], slice(0, 6, 0)])
-def test_operational_space_rows_are_validated(irb, rows):
+def test_operational_space_rows_are_validated(irb1600, rows):
     # rows=[7] raised IndexError, rows=slice(0, 0) LinAlgError
     with pytest.raises(InputValueError, match=r"^rows: "):
-        dyn.operational_space(irb, Q6, rows=rows)
+        dyn.operational_space(irb1600, Q6, rows=rows)
 
 
-def test_operational_space_rows_list_equals_slice(irb):
-    a = dyn.operational_space(irb, Q6, np.full(6, 0.1), rows=[0, 1, 2])
-    b = dyn.operational_space(irb, Q6, np.full(6, 0.1), rows=slice(0, 3))
+def test_operational_space_rows_list_equals_slice(irb1600):
+    a = dyn.operational_space(irb1600, Q6, np.full(6, 0.1), rows=[0, 1, 2])
+    b = dyn.operational_space(irb1600, Q6, np.full(6, 0.1), rows=slice(0, 3))
     np.testing.assert_allclose(a.Lambda, b.Lambda, rtol=1e-12, atol=0)
     np.testing.assert_allclose(a.mu, b.mu, rtol=1e-12, atol=1e-15)
 
@@ -197,10 +186,10 @@ def test_ik_numeric_options_are_validated(rrr, kw, name):
         ikm.ik_numeric(rrr, kin.fk(rrr, Q3)[:3, 3], **kw)
 
 
-def test_operational_space_pd_with_a_huge_gain_is_an_acs_error(irb):
+def test_operational_space_pd_with_a_huge_gain_is_an_acs_error(irb1600):
     # OperationalSpacePD(r, 1e308, 1) raised LinAlgError
     with pytest.raises(InputValueError, match=r"^kp: "):
-        task.OperationalSpacePD(irb, 1e308, 1.0)
+        task.OperationalSpacePD(irb1600, 1e308, 1.0)
 
 
 @pytest.mark.parametrize("field, value", [("v", np.zeros(2)), ("v", np.zeros((3, 1, 2))), ("a", "x"),

@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-import acs
 from acs import trajectory as tr
 from acs.batch import BatchResult, simulate_batch
 from acs.control.batch import (BatchIndependentJoint, BatchInverseDynamics, BatchLoop, BatchPD, BatchPDGravity,
@@ -31,16 +30,6 @@ def assert_same_run(single, batched, label=""):
         np.testing.assert_array_equal(fin, np.isfinite(b), err_msg=f"{label} {key}")
         scale = max(1.0, float(np.max(np.abs(s[fin])))) if fin.any() else 1.0
         np.testing.assert_allclose(b[fin], s[fin], rtol=0, atol=RTOL * scale, err_msg=f"{label} {key}")
-
-
-@pytest.fixture(scope="module")
-def rrr():
-    return acs.load("rrr")
-
-
-@pytest.fixture(scope="module")
-def irb():
-    return acs.load("irb1600")
 
 
 def test_64_mixed_rollouts_equal_single_runs_including_diverging(rrr):
@@ -107,21 +96,21 @@ def test_inverse_dynamics_scales_and_mass_errors_equal_single_runs(rrr):
         assert_same_run(s, res.result(b), f"id[{b}]")
 
 
-def test_independent_joint_on_the_motor_plant_and_substeps_euler(irb):
+def test_independent_joint_on_the_motor_plant_and_substeps_euler(irb1600):
     """Seed 002's IJC on the IRB1600 with rotors (armature) and Coulomb friction, per-rollout ωn and ζ;
     RK4 with 2 substeps and semi-implicit Euler with 3."""
-    n, B = irb.nv, 6
-    motors = MotorModel.from_robot(irb, alpha=0.5, coulomb=np.full(irb.nv, 0.2))
-    plant = Plant(irb, motors=motors, joint_friction=True)
+    n, B = irb1600.nv, 6
+    motors = MotorModel.from_robot(irb1600, alpha=0.5, coulomb=np.full(irb1600.nv, 0.2))
+    plant = Plant(irb1600, motors=motors, joint_friction=True)
     q0 = np.array([0.0, math.pi / 6, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])
     q_f = np.array([0.3, 0.6, -0.2, 0.5, 0.2, 0.4])
     wn = np.linspace(10.0, 40.0, B)[:, None]
     zeta = np.linspace(0.5, 1.5, B)
     for method, substeps in (("rk4", 2), ("euler", 3)):
-        res = simulate_batch(plant, BatchIndependentJoint(irb, wn=wn, zeta=zeta), q0=q0, v0=np.full(n, 0.5),
+        res = simulate_batch(plant, BatchIndependentJoint(irb1600, wn=wn, zeta=zeta), q0=q0, v0=np.full(n, 0.5),
                              reference=tr.constant(q_f), t_final=0.3, dt=1e-3, substeps=substeps, method=method)
         for b in range(B):
-            s = simulate(plant, IndependentJoint(irb, wn=float(wn[b, 0]), zeta=float(zeta[b])), q0=q0,
+            s = simulate(plant, IndependentJoint(irb1600, wn=float(wn[b, 0]), zeta=float(zeta[b])), q0=q0,
                          v0=np.full(n, 0.5), reference=tr.constant(q_f), t_final=0.3, dt=1e-3, substeps=substeps,
                          method=method)
             assert_same_run(s, res.result(b), f"ijc {method}[{b}]")
@@ -218,7 +207,7 @@ def test_bad_simulate_batch_arguments(rrr):
     assert batch_gain(2.0, 3, "kp").shape == (3, 1)
 
 
-def test_blocks_give_the_same_bits(rrr, irb):
+def test_blocks_give_the_same_bits(rrr, irb1600):
     """A large batch runs as cache-sized blocks (block=): per-rollout gains, scales, mass errors and
     divergences come out exactly as in one lockstep."""
     rng = np.random.default_rng(11)
@@ -239,7 +228,7 @@ def test_blocks_give_the_same_bits(rrr, irb):
         assert list(blocks.status) == list(whole.status) and blocks.message == whole.message
         for key in whole.metrics:
             np.testing.assert_array_equal(blocks.metrics[key], whole.metrics[key])
-    ijc = BatchIndependentJoint(irb, wn=np.linspace(10, 30, 5)[:, None], inertia_at=np.full(6, 0.3))
+    ijc = BatchIndependentJoint(irb1600, wn=np.linspace(10, 30, 5)[:, None], inertia_at=np.full(6, 0.3))
     kw6 = dict(q0=np.zeros(6), reference=tr.constant(np.full(6, 0.2)), t_final=0.1, dt=1e-3)
-    np.testing.assert_array_equal(simulate_batch(Plant(irb), ijc, block=2, **kw6).q,
-                                  simulate_batch(Plant(irb), ijc, block=None, **kw6).q)
+    np.testing.assert_array_equal(simulate_batch(Plant(irb1600), ijc, block=2, **kw6).q,
+                                  simulate_batch(Plant(irb1600), ijc, block=None, **kw6).q)

@@ -15,25 +15,9 @@ from acs.control.joint import (PD, IndependentJoint, InverseDynamics, NoisyRefer
                                critically_damped_gains, inverse_dynamics_gravity_offset, pd_steady_state_error,
                                perturbed_robot, second_order_error)
 from acs.errors import DimensionError, InputValueError
-from acs.robot import load
 from acs.sim import MotorModel, Plant, simulate
 
 RTOL = 1e-9
-
-
-@pytest.fixture(scope="module")
-def rrr():
-    return load("rrr")
-
-
-@pytest.fixture(scope="module")
-def rpr():
-    return load("rpr")
-
-
-@pytest.fixture(scope="module")
-def irb():
-    return load("irb1600")
 
 
 def _rand_state(robot, rng):
@@ -115,24 +99,24 @@ def test_pd_and_pd_gravity_torques(rrr, rng):
                                    pd + 0.95 * dyn.gravity(rrr, s.q), rtol=RTOL, atol=1e-9)
 
 
-def test_inverse_dynamics_torque_is_B_y_plus_n(irb, rng):
-    n = irb.nv
+def test_inverse_dynamics_torque_is_B_y_plus_n(irb1600, rng):
+    n = irb1600.nv
     kp, kd = critically_damped_gains(np.full(n, 10 * math.pi))
-    arm = MotorModel.from_robot(irb).reflected_inertia
+    arm = MotorModel.from_robot(irb1600).reflected_inertia
     for _ in range(3):
-        s, r = _rand_state(irb, rng)
+        s, r = _rand_state(irb1600, rng)
         y = r.a + kd * (r.v - s.v) + kp * (r.q - s.q)
-        B = dyn.mass_matrix(irb, s.q)
-        C = dyn.coriolis_matrix(irb, s.q, s.v)
-        g = dyn.gravity(irb, s.q)
+        B = dyn.mass_matrix(irb1600, s.q)
+        C = dyn.coriolis_matrix(irb1600, s.q, s.v)
+        g = dyn.gravity(irb1600, s.q)
         scale = np.max(np.abs(B @ y)) + np.max(np.abs(g))
-        np.testing.assert_allclose(InverseDynamics(irb, kp, kd)(0.0, s, r), B @ y + C @ s.v + g,
+        np.testing.assert_allclose(InverseDynamics(irb1600, kp, kd)(0.0, s, r), B @ y + C @ s.v + g,
                                    rtol=0, atol=RTOL * scale)
-        np.testing.assert_allclose(InverseDynamics(irb, kp, kd, armature=arm)(0.0, s, r),
+        np.testing.assert_allclose(InverseDynamics(irb1600, kp, kd, armature=arm)(0.0, s, r),
                                    (B + np.diag(arm)) @ y + C @ s.v + g, rtol=0, atol=RTOL * scale * 10)
-        law = InverseDynamics(irb, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2)
+        law = InverseDynamics(irb1600, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2)
         np.testing.assert_allclose(law(0.0, s, r), 0.1 * B @ y + 0.2 * (C @ s.v + g), rtol=0, atol=RTOL * scale)
-        law = InverseDynamics(irb, kp, kd, gravity_scale=0.95, viscous=np.arange(n))
+        law = InverseDynamics(irb1600, kp, kd, gravity_scale=0.95, viscous=np.arange(n))
         np.testing.assert_allclose(law(0.0, s, r), B @ y + C @ s.v + 0.95 * g + np.arange(n) * s.v, rtol=0,
                                    atol=RTOL * scale)
 
@@ -172,18 +156,18 @@ def _fit_double_pole(t, y):
     return float(res.x[0]), float(np.sqrt(np.mean(res.fun**2)))
 
 
-def test_independent_joint_gains_place_a_double_pole_at_minus_wn(irb, rng):
+def test_independent_joint_gains_place_a_double_pole_at_minus_wn(irb1600, rng):
     """Measured, not recomputed: on each joint's model J_eff q̈ = τ (J_eff = r² J_m + d_ii(q) from the
     robot's motors and CRBA), the loop closed by the law has (1) a numerically linearized state
     matrix with both eigenvalues at −ωn (trace −2ωn, determinant ωn²), and (2) a simulated step
     response that the critically damped response 1 − (1 + ωn t) e^(−ωn t) fits with a = ωn."""
     wn = 10 * math.pi
-    law = IndependentJoint(irb, wn=wn, zeta=1.0)
-    J_m = np.array([m.rotor_inertia for m in irb.motors])
-    r = np.array([m.gear_ratio for m in irb.motors])
-    q_star = irb.random_q(rng, margin=0.1)
-    J_eff = r**2 * J_m + np.diag(dyn.mass_matrix(irb, q_star))
-    for i in range(irb.nv):
+    law = IndependentJoint(irb1600, wn=wn, zeta=1.0)
+    J_m = np.array([m.rotor_inertia for m in irb1600.motors])
+    r = np.array([m.gear_ratio for m in irb1600.motors])
+    q_star = irb1600.random_q(rng, margin=0.1)
+    J_eff = r**2 * J_m + np.diag(dyn.mass_matrix(irb1600, q_star))
+    for i in range(irb1600.nv):
         A, t, y = _independent_joint_loop(law, q_star, i, J_eff[i])
         assert np.trace(A) == pytest.approx(-2 * wn, rel=1e-6), i
         assert np.linalg.det(A) == pytest.approx(wn**2, rel=1e-6), i
@@ -192,13 +176,13 @@ def test_independent_joint_gains_place_a_double_pole_at_minus_wn(irb, rng):
         assert a == pytest.approx(wn, rel=1e-6), i
         assert rms < 1e-8, i
     # the torque is K (Kp e + Kv ė) with the seed's gains, at the state or at the reference
-    s, ref = _rand_state(irb, rng)
+    s, ref = _rand_state(irb1600, rng)
     K = 10 * np.sqrt(J_m) / 1.0
-    J_s = r**2 * J_m + np.diag(dyn.mass_matrix(irb, s.q))
+    J_s = r**2 * J_m + np.diag(dyn.mass_matrix(irb1600, s.q))
     np.testing.assert_allclose(law(0.0, s, ref), wn**2 * J_s * (ref.q - s.q) + 2 * wn * J_s * (ref.v - s.v),
                                rtol=RTOL)
-    J_ref = r**2 * J_m + np.diag(dyn.mass_matrix(irb, ref.q))
-    np.testing.assert_allclose(IndependentJoint(irb, inertia_at="q_d")(0.0, s, ref),
+    J_ref = r**2 * J_m + np.diag(dyn.mass_matrix(irb1600, ref.q))
+    np.testing.assert_allclose(IndependentJoint(irb1600, inertia_at="q_d")(0.0, s, ref),
                                K * (wn**2 * J_ref / K * (ref.q - s.q) + 2 * wn * J_ref / K * (ref.v - s.v)), rtol=RTOL)
 
 
@@ -277,8 +261,8 @@ def test_pd_without_gravity_settles_where_kp_e_equals_g(rrr):
 
 
 @pytest.mark.parametrize("name, q_d, wn", [("rrr", Q_D_RRR, 6.0), ("rpr", np.array([0.6, 0.1, 0.8]), 10.0)])
-def test_pd_gravity_and_constant_gravity_reach_zero_error_with_different_transients(name, q_d, wn):
-    robot = load(name)
+def test_pd_gravity_and_constant_gravity_reach_zero_error_with_different_transients(robots, name, q_d, wn):
+    robot = robots[name]
     kp, kd = _pd_gains(robot, q_d, wn)
     q0 = np.zeros(robot.nq)
     ref = tr.step(q0, q_d, 0.5)
@@ -306,14 +290,14 @@ def test_pd_gravity_qd_loses_the_target_when_kp_is_below_the_gravity_stiffness(r
     assert np.max(np.abs(good.final_error())) < 1e-6
 
 
-def test_independent_joint_steady_error_matches_the_formula(irb):
+def test_independent_joint_steady_error_matches_the_formula(irb1600):
     """Seed 002's run: from q_initial with its initial velocities to q_final; at rest
     K Kp(q) e = g(q) with q = q_d − e (the coupling vanishes when q̇ = q̈ = 0)."""
     q0 = np.array([0, math.pi / 6, 0, math.pi / 2, math.pi / 2, math.pi / 2])
     q_f = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
     v0 = np.array([3.0, 0, 5, 6, 1, -5])
-    plant = Plant(irb, motors=MotorModel.from_robot(irb, alpha=0.0), joint_friction=False)
-    law = IndependentJoint(irb)
+    plant = Plant(irb1600, motors=MotorModel.from_robot(irb1600, alpha=0.0), joint_friction=False)
+    law = IndependentJoint(irb1600)
     res = simulate(plant, law, q0=q0, v0=v0, reference=tr.constant(q_f), t_final=2.0, dt=1e-3, log_pose=False)
     e = res.final_error()
     e_theory = law.steady_state_error(q_f)
@@ -322,8 +306,8 @@ def test_independent_joint_steady_error_matches_the_formula(irb):
     np.testing.assert_allclose(e[[0, 5]], 0.0, atol=1e-9)  # joints 1 and 6 carry no gravity load
     # independent of the solver: K Kp(q_ss) e = g(q_ss) at the simulated rest state
     q_ss = res.q[-1]
-    J = np.array([m.gear_ratio**2 * m.rotor_inertia for m in irb.motors]) + np.diag(dyn.mass_matrix(irb, q_ss))
-    np.testing.assert_allclose((10 * math.pi) ** 2 * J * e, dyn.gravity(irb, q_ss), atol=1e-6)
+    J = np.array([m.gear_ratio**2 * m.rotor_inertia for m in irb1600.motors]) + np.diag(dyn.mass_matrix(irb1600, q_ss))
+    np.testing.assert_allclose((10 * math.pi) ** 2 * J * e, dyn.gravity(irb1600, q_ss), atol=1e-6)
     # first-order formula g(q_d) / (K Kp(q_d)) is within 2 % on the loaded joints
     fo = law.first_order_error(q_f)
     loaded = np.abs(e) > 1e-4
@@ -357,15 +341,15 @@ def test_inverse_dynamics_nominal_is_a_set_of_double_integrators(rrr):
     assert 1.8 < dev_cont[0] / dev_cont[1] < 2.2  # first order in dt: → 0 with the step
 
 
-def test_inverse_dynamics_095g_offset_is_BKp_inverse_times_005g_not_zero(irb):
+def test_inverse_dynamics_095g_offset_is_BKp_inverse_times_005g_not_zero(irb1600):
     """Seed 002 (e) claims zero error with ĝ = 0.95 g. At rest q̈ = 0 and the plant gives
     B Kp e = 0.05 g, so e = (B Kp)⁻¹ · 0.05 g evaluated at the rest state: refuted with numbers."""
     pub_i = np.array([2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926])
     pub_f = np.array([-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357])
-    motors = MotorModel.from_robot(irb, alpha=0.0)
-    plant = Plant(irb, motors=motors, joint_friction=False)
+    motors = MotorModel.from_robot(irb1600, alpha=0.0)
+    plant = Plant(irb1600, motors=motors, joint_friction=False)
     kp, kd = critically_damped_gains(np.full(6, 10 * math.pi))
-    law = InverseDynamics(irb, kp, kd, armature=motors.reflected_inertia, gravity_scale=0.95)
+    law = InverseDynamics(irb1600, kp, kd, armature=motors.reflected_inertia, gravity_scale=0.95)
     import warnings
 
     with warnings.catch_warnings():
@@ -374,16 +358,16 @@ def test_inverse_dynamics_095g_offset_is_BKp_inverse_times_005g_not_zero(irb):
     res = simulate(plant, law, q0=pub_i, reference=traj, t_final=2.5, dt=1e-3, log_pose=False)
     e = res.final_error()
     q_ss = res.q[-1]
-    B = dyn.mass_matrix(irb, q_ss) + np.diag(motors.reflected_inertia)
-    predicted = np.linalg.solve(B @ np.diag(kp), 0.05 * dyn.gravity(irb, q_ss))
+    B = dyn.mass_matrix(irb1600, q_ss) + np.diag(motors.reflected_inertia)
+    predicted = np.linalg.solve(B @ np.diag(kp), 0.05 * dyn.gravity(irb1600, q_ss))
     big = np.abs(predicted) > 1e-5
     np.testing.assert_allclose(e[big], predicted[big], rtol=0.02)
     np.testing.assert_allclose(e[~big], predicted[~big], atol=2e-7)
     assert np.max(np.abs(e)) > 1e-4  # not zero
     # the library's offset (Newton at q_ss) and its first-order value at q_d agree with it
-    np.testing.assert_allclose(inverse_dynamics_gravity_offset(irb, kp, pub_f, armature=motors.reflected_inertia),
+    np.testing.assert_allclose(inverse_dynamics_gravity_offset(irb1600, kp, pub_f, armature=motors.reflected_inertia),
                                e, atol=1e-8)
-    fo = inverse_dynamics_gravity_offset(irb, kp, pub_f, armature=motors.reflected_inertia, exact=False)
+    fo = inverse_dynamics_gravity_offset(irb1600, kp, pub_f, armature=motors.reflected_inertia, exact=False)
     np.testing.assert_allclose(fo[big], e[big], rtol=0.02)
 
 

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-import acs
 from acs import dynamics as dyn
 from acs import kinematics as kin
 from acs.control import task as tc
@@ -19,29 +18,19 @@ from acs.sim import Plant, simulate
 Q0_RRR = np.array([0.0, math.pi / 2, -math.pi / 2])
 
 
-@pytest.fixture(scope="module")
-def rrr():
-    return acs.load("rrr")
-
-
-@pytest.fixture(scope="module")
-def irb():
-    return acs.load("irb1600")
-
-
 # ------------------------------------------------------------------------------ tasks, errors, gains
 
 
-def test_task_rows_defaults_and_refusals(rrr, irb):
+def test_task_rows_defaults_and_refusals(rrr, irb1600):
     assert tc.task_rows(rrr) == (0, 1, 2)
-    assert tc.task_rows(irb) == (0, 1, 2, 3, 4, 5)
-    assert tc.task_rows(irb, "position") == (0, 1, 2)
+    assert tc.task_rows(irb1600) == (0, 1, 2, 3, 4, 5)
+    assert tc.task_rows(irb1600, "position") == (0, 1, 2)
     with pytest.raises(DimensionError, match="has only 3 joints"):
         tc.task_rows(rrr, "pose")
     with pytest.raises(UnknownNameError, match="position"):
         tc.task_rows(rrr, "everything")
     with pytest.raises(InputValueError):
-        tc.task_rows(irb, [0, 0, 1])
+        tc.task_rows(irb1600, [0, 0, 1])
     with pytest.raises(DimensionError):
         tc.OperationalSpacePD(rrr, 1.0, 1.0, task="pose")
 
@@ -139,17 +128,17 @@ def test_inverse_dynamics_error_is_the_analytic_second_order_response(rrr):
     assert raw > 10 * rich  # the O(dt) hold error is really there and really removed
 
 
-def test_inverse_dynamics_tracks_a_line_on_the_irb_full_pose(irb):
+def test_inverse_dynamics_tracks_a_line_on_the_irb_full_pose(irb1600):
     """6-D pose task: with a matched model (armature included) the straight line is tracked closely."""
     from acs.sim import MotorModel
     from acs.trajectory import line
 
     q0 = np.array([0.3, 0.2, 0.1, 0.2, 0.8, 0.1])
-    x0 = kin.pose_vector(irb, q0)
-    x1 = kin.pose_vector(irb, q0 + np.array([-0.2, 0.1, 0.1, 0.1, -0.1, 0.2]))
-    motors = MotorModel.from_robot(irb, alpha=0.0)
-    ctl = tc.OperationalSpaceInverseDynamics(irb, 100.0, 20.0, armature=motors.reflected_inertia)
-    res = simulate(Plant(irb, motors=motors), ctl, q0=q0, reference=line(x0, x1, 0.8), t_final=1.6, dt=2e-3)
+    x0 = kin.pose_vector(irb1600, q0)
+    x1 = kin.pose_vector(irb1600, q0 + np.array([-0.2, 0.1, 0.1, 0.1, -0.1, 0.2]))
+    motors = MotorModel.from_robot(irb1600, alpha=0.0)
+    ctl = tc.OperationalSpaceInverseDynamics(irb1600, 100.0, 20.0, armature=motors.reflected_inertia)
+    res = simulate(Plant(irb1600, motors=motors), ctl, q0=q0, reference=line(x0, x1, 0.8), t_final=1.6, dt=2e-3)
     assert res.status == "ok"
     e = tc.pose_error(res.x_ref, res.x)
     assert np.max(np.abs(x1 - x0)) > 0.1
@@ -157,24 +146,24 @@ def test_inverse_dynamics_tracks_a_line_on_the_irb_full_pose(irb):
     assert np.max(np.abs(e[-1])) < 1e-6   # and it decays as the chosen second-order response
 
 
-def test_decoupling_equals_inverse_dynamics_on_the_irb(irb, rng):
+def test_decoupling_equals_inverse_dynamics_on_the_irb(irb1600, rng):
     """Seed 002 (a): J_Aᵀ(Λ a_x + μ + η) = B J_A⁻¹(a_x − J̇_A q̇) + n at random non-singular states (< 1e-9 rel.)."""
     checked = 0
     while checked < 25:
-        q, v, a = irb.random_q(rng, 0.02), rng.normal(size=6), rng.normal(size=6) * 3
+        q, v, a = irb1600.random_q(rng, 0.02), rng.normal(size=6), rng.normal(size=6) * 3
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            if np.linalg.cond(kin.analytical_jacobian(irb, q, warn=False)) > 1e3:
+            if np.linalg.cond(kin.analytical_jacobian(irb1600, q, warn=False)) > 1e3:
                 continue
-        t_id = tc.task_inverse_dynamics_torque(irb, q, v, a)
-        t_nd = tc.decoupling_torque(irb, q, v, a)
+        t_id = tc.task_inverse_dynamics_torque(irb1600, q, v, a)
+        t_nd = tc.decoupling_torque(irb1600, q, v, a)
         assert np.max(np.abs(t_id - t_nd)) <= 1e-9 * np.max(np.abs(t_id))
         checked += 1
     # and the controllers built on them give the same torque
     q, v = np.array([0.3, 0.2, 0.1, 0.2, 0.8, 0.1]), rng.normal(size=6)
-    ref = tc.setpoint(kin.pose_vector(irb, q) + 0.05)
-    t1 = tc.OperationalSpaceInverseDynamics(irb, 50.0, 10.0)(0.0, State(q, v), ref)
-    t2 = tc.NonlinearDecoupling(irb, 50.0, 10.0)(0.0, State(q, v), ref)
+    ref = tc.setpoint(kin.pose_vector(irb1600, q) + 0.05)
+    t1 = tc.OperationalSpaceInverseDynamics(irb1600, 50.0, 10.0)(0.0, State(q, v), ref)
+    t2 = tc.NonlinearDecoupling(irb1600, 50.0, 10.0)(0.0, State(q, v), ref)
     np.testing.assert_allclose(t1, t2, rtol=1e-9, atol=1e-9 * np.max(np.abs(t1)))
 
 
@@ -189,12 +178,12 @@ def test_singular_jacobian_gives_a_warning_and_a_finite_torque(rrr):
     assert np.all(np.isfinite(tau))
 
 
-def test_zyz_singularity_is_damped_with_a_warning(irb):
+def test_zyz_singularity_is_damped_with_a_warning(irb1600):
     q = np.array([0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0])  # flange pointing straight down: ϑ = π
-    assert kin.fk(irb, q)[2, 2] == pytest.approx(-1.0, abs=1e-12)
-    ctl = tc.OperationalSpacePD(irb, 100.0, 10.0)
+    assert kin.fk(irb1600, q)[2, 2] == pytest.approx(-1.0, abs=1e-12)
+    ctl = tc.OperationalSpacePD(irb1600, 100.0, 10.0)
     with pytest.warns(UserWarning, match="ZYZ representation singular"):
-        tau = ctl(0.0, State(q, np.ones(6)), tc.setpoint(kin.pose_vector(irb, q) + 0.01))
+        tau = ctl(0.0, State(q, np.ones(6)), tc.setpoint(kin.pose_vector(irb1600, q) + 0.01))
     assert np.all(np.isfinite(tau))
 
 

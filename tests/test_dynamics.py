@@ -28,8 +28,8 @@ def rel_err(x, ref, floor: float = 1e-300) -> float:
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
-def robot(request):
-    return acs.load(request.param)
+def robot(request, robots):
+    return robots[request.param]
 
 
 def states(robot, seed: int):

@@ -1,8 +1,6 @@
 """Identification: base parameters, least squares on the regressor, error vs number of samples."""
 from __future__ import annotations
 
-import json
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -10,19 +8,18 @@ import pytest
 
 import acs.identification as idf
 from acs.errors import AcsError
-from acs.robot import load
 from acs.experiments import published
 
 
 
 @pytest.fixture(scope="module")
-def rpr():
-    robot = load("rpr")
-    return robot, idf.base_parameters(robot)
+def rpr_base(rpr):
+    """The RPR arm and its base parameters."""
+    return rpr, idf.base_parameters(rpr)
 
 
-def test_regressor_times_parameters_is_rnea(rpr, rng):
-    robot, _ = rpr
+def test_regressor_times_parameters_is_rnea(rpr_base, rng):
+    robot, _ = rpr_base
     pi = idf.dynamic_parameters(robot)
     for _ in range(3):
         q, v, a = robot.random_q(rng), rng.normal(size=3), rng.normal(size=3)
@@ -30,9 +27,9 @@ def test_regressor_times_parameters_is_rnea(rpr, rng):
                                    pin.rnea(robot.model, robot.new_data(), q, v, a), rtol=1e-12, atol=1e-12)
 
 
-def test_base_parameters_reproduce_torques_on_fresh_states(rpr, rng):
+def test_base_parameters_reproduce_torques_on_fresh_states(rpr_base, rng):
     """W π = W_b β on states not used to find the base: β = π_b + K π_d is exact."""
-    robot, base = rpr
+    robot, base = rpr_base
     beta = base.project(idf.dynamic_parameters(robot))
     Q = np.array([robot.random_q(rng) for _ in range(25)])
     V, A = rng.normal(size=(25, 3)), rng.normal(size=(25, 3))
@@ -45,10 +42,10 @@ def test_base_parameters_reproduce_torques_on_fresh_states(rpr, rng):
     assert np.linalg.matrix_rank(W) == base.rank == np.linalg.matrix_rank(base.reduce(W))
 
 
-def test_rpr_base_parameters_are_the_physical_combinations(rpr):
+def test_rpr_base_parameters_are_the_physical_combinations(rpr_base):
     """The prismatic joint carries links 2 and 3 against gravity: m2 + m3 is a base parameter (2 kg);
     link 1's mass (its CoM only turns about the fixed first axis) never affects τ."""
-    robot, base = rpr
+    robot, base = rpr_base
     assert base.rank == 11
     combos = [base.combination(j) for j in range(base.rank)]
     beta = base.project(idf.dynamic_parameters(robot))
@@ -60,8 +57,8 @@ def test_rpr_base_parameters_are_the_physical_combinations(rpr):
 
 @pytest.mark.parametrize("name, source", [("rpr", "inverse_dynamics"), ("rpr", "simulation"),
                                           ("irb1600", "inverse_dynamics")])
-def test_noise_free_estimate_recovers_base_parameters(name, source):
-    robot = load(name)
+def test_noise_free_estimate_recovers_base_parameters(robots, name, source):
+    robot = robots[name]
     base = idf.base_parameters(robot)
     beta = base.project(idf.dynamic_parameters(robot))
     traj = idf.exciting_trajectory(robot, period=4.0)
@@ -72,8 +69,8 @@ def test_noise_free_estimate_recovers_base_parameters(name, source):
     assert est.residual_rms < 1e-9
 
 
-def test_error_falls_like_one_over_root_n(rpr):
-    robot, base = rpr
+def test_error_falls_like_one_over_root_n(rpr_base):
+    robot, base = rpr_base
     traj = idf.exciting_trajectory(robot, period=4.0)
     sweep = idf.error_vs_samples(robot, base, traj, [40, 160, 640, 2560], duration=4.0, noise_std=0.05, repeats=4)
     assert np.all(np.diff(sweep["error"]) < 0)
@@ -83,8 +80,8 @@ def test_error_falls_like_one_over_root_n(rpr):
     np.testing.assert_allclose(np.median(ratio), np.sqrt(2560 / 40), rtol=0.25)
 
 
-def test_noisy_estimate_within_its_predicted_uncertainty(rpr):
-    robot, base = rpr
+def test_noisy_estimate_within_its_predicted_uncertainty(rpr_base):
+    robot, base = rpr_base
     beta = base.project(idf.dynamic_parameters(robot))
     traj = idf.exciting_trajectory(robot, period=4.0)
     data = idf.generate_data(robot, traj, samples=1000, duration=4.0, noise_std=0.05, rng=np.random.default_rng(5))
@@ -94,9 +91,9 @@ def test_noisy_estimate_within_its_predicted_uncertainty(rpr):
     assert est.residual_rms == pytest.approx(0.05, rel=0.1)
 
 
-def test_seed001_table2_has_the_true_base_parameters(rpr):
+def test_seed001_table2_has_the_true_base_parameters(rpr_base):
     """Table 2 (masses and CoM inertias) differs from Table 1, yet projects on the same β."""
-    robot, base = rpr
+    robot, base = rpr_base
     t2 = published()["001_rpr"]["estimated_parameters_table2"]
     links = [link for link in robot.definition.links if link is not None]
     coms = np.array([link.com for link in links])
@@ -107,8 +104,8 @@ def test_seed001_table2_has_the_true_base_parameters(rpr):
     np.testing.assert_allclose(base.project(pi2), base.project(pi1), rtol=0, atol=1e-12)  # ... same torques
 
 
-def test_exciting_trajectory_within_limits():
-    robot = load("rpr")
+def test_exciting_trajectory_within_limits(rpr):
+    robot = rpr
     traj = idf.exciting_trajectory(robot, period=5.0, fraction=0.8)
     q, v, a = traj.sample(np.linspace(0, 5.0, 5001))
     half = 0.5 * (robot.upper - robot.lower)
@@ -132,8 +129,8 @@ def test_exciting_trajectory_within_limits():
     lambda r, t: idf.exciting_trajectory(r, harmonics=0),
     lambda r, t: idf.stacked_regressor(r, np.zeros((2, 3)), np.zeros((2, 2)), np.zeros((2, 3))),
 ])
-def test_bad_input(call):
-    robot = load("rpr")
+def test_bad_input(rpr, call):
+    robot = rpr
     with pytest.raises(AcsError):
         call(robot, idf.exciting_trajectory(robot))
 

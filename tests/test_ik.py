@@ -20,11 +20,6 @@ from acs.ik import CLOSED_FORM_TOL, IKResult, ik, ik_numeric
 N_TARGETS = 100
 
 
-@pytest.fixture(scope="module")
-def robots() -> dict[str, acs.Robot]:
-    return {name: acs.load(name) for name in ["rrr", "rpr", "irb1600", "ur5", "panda"]}
-
-
 def quiet_ik(*args, **kwargs) -> IKResult:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)

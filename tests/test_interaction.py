@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-import acs
 from acs import dynamics as dyn
 from acs import environment as env
 from acs import kinematics as kin
@@ -17,11 +16,6 @@ from acs.errors import InputValueError
 from acs.sim import Plant, simulate
 
 Q0 = np.array([0.0, math.pi / 2, -math.pi / 2])   # seed 000 §13's start: ee at (0, 4.9, 3)
-
-
-@pytest.fixture(scope="module")
-def rrr():
-    return acs.load("rrr")
 
 
 def _target(rrr, dq3=-0.2):

@@ -28,11 +28,6 @@ H = 1e-6  # central-difference step [rad, m]: truncation O(h²) ≈ 1e-12, round
 FD_TOL = 2e-8
 
 
-@pytest.fixture(scope="module")
-def robots() -> dict[str, acs.Robot]:
-    return {name: acs.load(name) for name in ARMS}
-
-
 def fd_geometric_jacobian(robot: acs.Robot, q: np.ndarray, h: float = H) -> np.ndarray:
     """[ṗ; ω] columns by central differences of the FK pose (ω from log3 of R₊ R₋ᵀ)."""
     J = np.zeros((6, robot.nv))

@@ -39,8 +39,8 @@ def rel_err(x: np.ndarray, ref: np.ndarray, floor: float = 1e-300) -> float:
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
-def arm(request):
-    robot = acs.load(request.param)
+def arm(request, robots):
+    robot = robots[request.param]
     return robot, Lagrangian(robot)
 
 

@@ -32,21 +32,6 @@ from acs.sim import MotorModel, Plant, simulate
 control = pytest.importorskip("control")
 
 
-@pytest.fixture(scope="module")
-def rrr():
-    return acs.load("rrr")
-
-
-@pytest.fixture(scope="module")
-def rpr():
-    return acs.load("rpr")
-
-
-@pytest.fixture(scope="module")
-def irb():
-    return acs.load("irb1600")
-
-
 def _jref(q):
     n = len(q)
     return Reference(np.asarray(q, dtype=float), np.zeros(n), np.zeros(n))
@@ -60,10 +45,9 @@ def _close(a, b, rel):
 # ------------------------------------------------------------------------------ derivatives
 
 
-@pytest.mark.parametrize("name", ["rrr", "rpr", "irb1600"])
-def test_plant_jacobians_analytic_equal_central_differences(name, rng):
+def test_plant_jacobians_analytic_equal_central_differences(report_arm, rng):
     """ABA derivatives (armature, viscous and Coulomb friction included) = central differences, 1e-6."""
-    robot = acs.load(name)
+    robot = report_arm
     n = robot.nv
     motors = (MotorModel(np.full(n, 1e-4), np.full(n, 50.0), np.full(n, 1e-3), np.full(n, 0.5), coulomb_smoothing=0.5)
               if robot.motors is None else MotorModel.from_robot(robot, alpha=0.3, coulomb=np.full(n, 0.4)))
@@ -85,11 +69,10 @@ def _joint_laws(robot, q_fixed):
                                armature=np.full(n, 0.05), viscous=np.arange(n, dtype=float))]
 
 
-@pytest.mark.parametrize("name", ["rrr", "rpr", "irb1600"])
-def test_joint_law_derivatives_analytic_equal_central_differences(name, rng):
+def test_joint_law_derivatives_analytic_equal_central_differences(report_arm, rng):
     """Every joint-space law, at a random point off equilibrium (e ≠ 0, q̇ ≠ 0): ∂τ/∂q, ∂τ/∂q̇, ∂τ/∂q_d
     analytic = central differences of the callable, 1e-6."""
-    robot = acs.load(name)
+    robot = report_arm
     n = robot.nv
     q = robot.random_q(rng, 0.3)
     v = rng.normal(size=n)
@@ -102,10 +85,10 @@ def test_joint_law_derivatives_analytic_equal_central_differences(name, rng):
 
 
 @pytest.mark.parametrize("name,task", [("rrr", None), ("rpr", None), ("irb1600", None), ("irb1600", "position")])
-def test_task_law_derivatives_analytic_equal_central_differences(name, task, rng):
+def test_task_law_derivatives_analytic_equal_central_differences(robots, name, task, rng):
     """Task-space laws at rest at their set point (the analytic case) = central differences, 1e-6;
     off the set point acs falls back to central differences and says so."""
-    robot = acs.load(name)
+    robot = robots[name]
     n = robot.nv
     q = robot.random_q(rng, 0.3)
     laws = [tc.OperationalSpacePD(robot, 400.0, 40.0, task=task),
@@ -320,7 +303,7 @@ def _simulated_stable(plant, law, q, dt, steps=1500, delta=1e-4, ref=None):
 
 
 @pytest.mark.parametrize("law_kind", ["inverse_dynamics", "pd_gravity", "independent_joint"])
-def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation(rrr, irb, law_kind):
+def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation(rrr, irb1600, law_kind):
     """hw7's inverse dynamics (Kp = ωn², Kd = 2ωn) and hw6's PD + g (Kp = ωn² B_ii(q_d), Kd = 2ωn B_ii(q_d))
     on the rrr, and seed 002's independent joint control on the IRB1600 (at its sagged equilibrium for
     each ωn), at dt = 1 ms: the largest ωn with |λ| < 1 (bisection on the linear model) and the largest
@@ -330,8 +313,8 @@ def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation
 
     dt = 1e-3
     if law_kind == "independent_joint":
-        robot = irb
-        plant, _ = _irb_plant(irb)
+        robot = irb1600
+        plant, _ = _irb_plant(irb1600)
         q_d = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
     else:
         robot = rrr
@@ -367,7 +350,7 @@ def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation
 # ------------------------------------------------------------------------------ seed 002's independent joints
 
 
-def test_independent_joint_gains_give_the_designed_double_pole_on_the_motor_link_model(irb, rng):
+def test_independent_joint_gains_give_the_designed_double_pole_on_the_motor_link_model(irb1600, rng):
     """Seed 002 (a): on the plant's linearized motor + link model of each joint (J_eff = B(q)_ii of the
     plant's Pinocchio model with the MotorModel's r² J_m as armature — not the controller's own
     J_eff), the gains Kp = ωn² J_eff / K, Kv = 2ωn J_eff / K of IndependentJoint put the double pole at
@@ -375,11 +358,11 @@ def test_independent_joint_gains_give_the_designed_double_pole_on_the_motor_link
     i.e. inv(∂f/∂τ)_ii; the continuous phase margin is atan(2u), u² = 2 + √5 (1e-6), gain margin ∞."""
     from acs.experiments.joint_control import _irb_plant
 
-    plant, _ = _irb_plant(irb)
+    plant, _ = _irb_plant(irb1600)
     wn = 10 * math.pi
-    law = jc.IndependentJoint(irb, wn=wn, zeta=1.0)
+    law = jc.IndependentJoint(irb1600, wn=wn, zeta=1.0)
     for _ in range(3):
-        q = irb.random_q(rng, 0.2)
+        q = irb1600.random_q(rng, 0.2)
         loops = lin.joint_loops(plant, law, q, dt=1e-3)
         Minv = lin.plant_jacobians(plant, q, np.zeros(6), np.zeros(6))[2]
         Mq = np.linalg.inv(Minv)
@@ -396,13 +379,13 @@ def test_independent_joint_gains_give_the_designed_double_pole_on_the_motor_link
             assert L.margins_d["phase_margin_deg"] == pytest.approx(L.margins["phase_margin_deg"] - lag, abs=0.05)
 
 
-def test_sampled_gain_margin_is_the_gain_where_the_sampled_joint_loop_goes_unstable(irb):
+def test_sampled_gain_margin_is_the_gain_where_the_sampled_joint_loop_goes_unstable(irb1600):
     """The sampled gain margin k: the loop with gains × k·(1 − 1e-3) has max |λ| < 1 and × k·(1 + 1e-3) not."""
     from acs.experiments.joint_control import _irb_plant
 
-    plant, _ = _irb_plant(irb)
+    plant, _ = _irb_plant(irb1600)
     q = np.array([0.2, 0.5, -0.3, 0.4, 0.6, 0.1])
-    law = jc.IndependentJoint(irb, wn=10 * math.pi)
+    law = jc.IndependentJoint(irb1600, wn=10 * math.pi)
     L = lin.joint_loops(plant, law, q, dt=1e-3)[0]
     k = 10 ** (L.margins_d["gain_margin_db"] / 20)
     Pd = control.c2d(control.ss([[0, 1], [0, 0]], [[0], [1 / L.J_eff]], np.eye(2), np.zeros((2, 1))), 1e-3, "zoh")
@@ -411,7 +394,7 @@ def test_sampled_gain_margin_is_the_gain_where_the_sampled_joint_loop_goes_unsta
         assert (np.max(np.abs(np.linalg.eigvals(A))) < 1) == stable
 
 
-def test_inverse_dynamics_and_task_inverse_dynamics_poles_are_minus_wn(irb, rrr):
+def test_inverse_dynamics_and_task_inverse_dynamics_poles_are_minus_wn(irb1600, rrr):
     """The exact-model inverse dynamics (seed002_jsid) and task-space inverse dynamics (hw10) loops:
     every continuous pole at −ωn (double integrators), 1e-4 relative (a defective eigenvalue)."""
     from acs.experiments import linear as el
@@ -422,15 +405,15 @@ def test_inverse_dynamics_and_task_inverse_dynamics_poles_are_minus_wn(irb, rrr)
         np.testing.assert_allclose(case.lin.poles, -wn, rtol=1e-4)
 
 
-def test_pole_spread_of_the_design_and_of_fixed_gains(irb):
+def test_pole_spread_of_the_design_and_of_fixed_gains(irb1600):
     """Gains fixed at q_f spread the decoupled poles (ζ < 1 somewhere, Re λ off −ωn); the coupled
     linearization's poles are all stable."""
     from acs.experiments import linear as el
     from acs.experiments.joint_control import _irb_plant
 
-    plant, _ = _irb_plant(irb)
+    plant, _ = _irb_plant(irb1600)
     q_f = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
-    s = el.pole_spread(irb, plant, wn=10 * math.pi, q_design=q_f, samples=4, dt=1e-3)
+    s = el.pole_spread(irb1600, plant, wn=10 * math.pi, q_design=q_f, samples=4, dt=1e-3)
     assert s["fixed_zeta"][0] < 0.99 and s["fixed_re"][0] < -10 * math.pi < s["fixed_re"][1]
     assert s["coupled_re"][1] < 0
 
@@ -483,20 +466,20 @@ def test_bad_arguments_are_acs_errors(rrr):
                                                        reference=_jref(np.zeros(3)), dt=1e-3), 1.0, 2.0)
 
 
-def test_linearization_along_a_trajectory_point(irb):
+def test_linearization_along_a_trajectory_point(irb1600):
     """Exact inverse dynamics along seed 002's quintic: at t = 0.4 s on the nominal motion
     (q, q̇) = (q_d, q̇_d)(t) with q̈_d ≠ 0, the deviation obeys ë + Kd ė + Kp e = 0 whatever the point:
     every pole at −ωn (1e-4, defective); the residual q̈ there is q̈_d(t) (1e-9 relative)."""
     from acs import trajectory as tr
     from acs.experiments.joint_control import _irb_plant
 
-    plant, motors = _irb_plant(irb)
+    plant, motors = _irb_plant(irb1600)
     q_i = np.array([2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926])
     q_f = np.array([-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357])
     traj = tr.quintic(q_i, q_f, 1.0)
     wn = 10 * math.pi
     kp, kd = jc.critically_damped_gains(np.full(6, wn))
-    law = jc.InverseDynamics(irb, kp, kd, armature=motors.reflected_inertia)
+    law = jc.InverseDynamics(irb1600, kp, kd, armature=motors.reflected_inertia)
     r = traj(0.4)
     L = lin.linearize(plant, law, q=r.q, v=r.v, reference=traj, t=0.4, dt=1e-3)
     assert L.controller_method == "analytic"

@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 
 from acs import dynamics as dyn
 from acs import kinematics as kin
-from acs.control.base import PoseReference, Reference, State
+from acs.control.base import PoseReference, Reference
 from acs.errors import InputValueError
 from acs.robot import load
 from acs.robots.link1 import F_VISCOUS, G_GRAVITY, I_JOINT
@@ -68,11 +68,6 @@ class PDGain:
         return self.kp * (ref.q - state.q) - self.kd * state.v
 
 
-@pytest.fixture(scope="module")
-def irb():
-    return load("irb1600")
-
-
 def _rest(q):
     q = np.asarray(q, dtype=float)
     return Reference(q, np.zeros_like(q), np.zeros_like(q))
@@ -87,12 +82,12 @@ def _energies(plant, res):
 # ----------------------------------------------------------------------------- energy
 
 
-def test_free_fall_energy_drift_rk4_below_1e6(irb):
+def test_free_fall_energy_drift_rk4_below_1e6(irb1600):
     """τ = 0, no friction, no motors: RK4 at 1 ms over 5 s conserves T + U to < 1e-6 relative.
 
     Relative to the largest kinetic energy of the run (the potential's zero is arbitrary);
     measured 2.3e-8 (E0 = 1310 J, max T = 1311 J)."""
-    plant = Plant(irb, joint_friction=False)
+    plant = Plant(irb1600, joint_friction=False)
     res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=5.0, dt=1e-3, log_pose=False)
     assert res.status == "ok" and res.t.size == 5001
     E, K = _energies(plant, res)
@@ -101,11 +96,11 @@ def test_free_fall_energy_drift_rk4_below_1e6(irb):
     assert K.max() > 100.0  # the arm does fall: a real test of the integrator
     assert drift < 1e-6
     # energy is the independent Pinocchio T + U with the facade
-    assert E[0] == pytest.approx(dyn.kinetic_energy(irb, Q0, V0) + dyn.potential_energy(irb, Q0), rel=1e-12)
+    assert E[0] == pytest.approx(dyn.kinetic_energy(irb1600, Q0, V0) + dyn.potential_energy(irb1600, Q0), rel=1e-12)
 
 
-def test_semi_implicit_euler_drift_shrinks_with_step(irb):
-    plant = Plant(irb, joint_friction=False)
+def test_semi_implicit_euler_drift_shrinks_with_step(irb1600):
+    plant = Plant(irb1600, joint_friction=False)
     drifts = []
     for dt in (2e-3, 1e-3, 5e-4):
         res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=1.0, dt=dt, method="euler",
@@ -133,17 +128,17 @@ def _rk4_by_hand(model, data, q, v, tau, h):
 
 
 @pytest.mark.parametrize("substeps", [1, 3])
-def test_zero_order_hold_and_substeps(irb, substeps):
+def test_zero_order_hold_and_substeps(irb1600, substeps):
     """The controller is called once per period at t = k dt; its torque is held over the period
     while the plant takes `substeps` RK4 steps of dt / substeps (checked against a hand RK4)."""
-    plant = Plant(irb, joint_friction=False)
+    plant = Plant(irb1600, joint_friction=False)
     ctrl = Recorder(6)
     dt, n_per = 0.01, 20
     res = simulate(plant, ctrl, q0=Q0, v0=V0, reference=_rest(Q0), t_final=n_per * dt, dt=dt, substeps=substeps)
     assert len(ctrl.times) == n_per + 1
     np.testing.assert_allclose(ctrl.times, np.arange(n_per + 1) * dt, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(res.tau, np.array(ctrl.taus))
-    model, data = irb.model, irb.model.createData()
+    model, data = irb1600.model, irb1600.model.createData()
     q, v = Q0.copy(), V0.copy()
     h = dt / substeps
     for k in range(n_per):
@@ -155,9 +150,9 @@ def test_zero_order_hold_and_substeps(irb, substeps):
     np.testing.assert_allclose(res.q[-1], q, rtol=0, atol=1e-12)
 
 
-def test_substeps_improve_accuracy_of_the_held_torque_response(irb):
+def test_substeps_improve_accuracy_of_the_held_torque_response(irb1600):
     """With the torque held, more substeps converge to the exact ZOH response (RK4: 4th order)."""
-    plant = Plant(irb, joint_friction=False)
+    plant = Plant(irb1600, joint_friction=False)
     ref = simulate(plant, Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02, substeps=16).q[-1]
     e1 = np.abs(simulate(plant, Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02, substeps=1).q[-1] - ref).max()
     e2 = np.abs(simulate(plant, Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02, substeps=2).q[-1] - ref).max()
@@ -175,18 +170,18 @@ def test_substeps_improve_accuracy_of_the_held_torque_response(irb):
     (dict(t_final=1.0, dt=-0.01), "dt"),
     (dict(t_final=1.0, dt=0.01, method="rk45"), "method"),
 ])
-def test_bad_arguments(irb, kwargs, match):
+def test_bad_arguments(irb1600, kwargs, match):
     with pytest.raises(InputValueError, match=match):
-        simulate(Plant(irb), Zero(6), q0=Q0, reference=_rest(Q0), **kwargs)
+        simulate(Plant(irb1600), Zero(6), q0=Q0, reference=_rest(Q0), **kwargs)
 
 
-def test_whole_ratio_with_rounding_is_accepted(irb):
-    res = simulate(Plant(irb), Zero(6), q0=Q0, reference=_rest(Q0), t_final=0.3, dt=0.1, log_pose=False)
+def test_whole_ratio_with_rounding_is_accepted(irb1600):
+    res = simulate(Plant(irb1600), Zero(6), q0=Q0, reference=_rest(Q0), t_final=0.3, dt=0.1, log_pose=False)
     assert res.t.size == 4  # 0.3 / 0.1 = 2.9999999999999996
 
 
-def test_guard_stops_diverging_run_with_time_and_joint(irb):
-    plant = Plant(irb, joint_friction=False)
+def test_guard_stops_diverging_run_with_time_and_joint(irb1600):
+    plant = Plant(irb1600, joint_friction=False)
     res = simulate(plant, PDGain(kp=-5e4, kd=0.0), q0=Q0, reference=_rest(Q0 + 0.01), t_final=5.0, dt=1e-3,
                    v_max=50.0)
     assert res.status == "diverged"
@@ -203,7 +198,7 @@ def test_guard_stops_diverging_run_with_time_and_joint(irb):
     assert np.all(np.isfinite(res.q)) and np.abs(res.v).max() <= 50.0
 
 
-def test_guard_on_non_finite_torque(irb):
+def test_guard_on_non_finite_torque(irb1600):
     class NaNAfter:
         def reset(self):
             pass
@@ -214,7 +209,7 @@ def test_guard_on_non_finite_torque(irb):
                 tau[2] = np.nan
             return tau
 
-    res = simulate(Plant(irb), NaNAfter(), q0=Q0, reference=_rest(Q0), t_final=1.0, dt=0.01)
+    res = simulate(Plant(irb1600), NaNAfter(), q0=Q0, reference=_rest(Q0), t_final=1.0, dt=0.01)
     assert res.status == "diverged" and res.fail_joint == 2
     assert res.fail_time == pytest.approx(0.05)
     assert "joint 3" in res.message
@@ -223,8 +218,8 @@ def test_guard_on_non_finite_torque(irb):
 # ----------------------------------------------------------------------------- Result
 
 
-def test_result_shapes_and_files(irb, tmp_path):
-    plant = Plant(irb)
+def test_result_shapes_and_files(irb1600, tmp_path):
+    plant = Plant(irb1600)
     res = simulate(plant, Recorder(6, 1.0), q0=Q0, reference=_rest(Q0), t_final=0.05, dt=0.01, name="shapes")
     N = 6
     assert res.t.shape == (N,)
@@ -235,7 +230,7 @@ def test_result_shapes_and_files(irb, tmp_path):
         assert getattr(res, name).shape == (N, 6), name
     assert res.x_ref_mask.shape == (6,) and res.ref_kind == "joint"
     # x is the end-effector pose from the facade
-    np.testing.assert_allclose(res.x[3], kin.pose_vector(irb, res.q[3]), atol=1e-12)
+    np.testing.assert_allclose(res.x[3], kin.pose_vector(irb1600, res.q[3]), atol=1e-12)
     np.testing.assert_allclose(res.final_error(), res.q_ref[-1] - res.q[-1])
     assert res.meta["dt"] == 0.01 and res.meta["name"] == "shapes"
     # npz round trip
@@ -257,17 +252,17 @@ def test_result_shapes_and_files(irb, tmp_path):
     np.testing.assert_allclose(table[:, header.index("x1")], res.x[:, 0], rtol=1e-15)
 
 
-def test_pose_reference_run_shapes(irb):
+def test_pose_reference_run_shapes(irb1600):
     class Hold:
         def reset(self):
             pass
 
         def __call__(self, t, state, ref):
             assert isinstance(ref, PoseReference)
-            return dyn.gravity(irb, state.q)
+            return dyn.gravity(irb1600, state.q)
 
     target = np.array([0.8, 0.1, 1.0])
-    res = simulate(Plant(irb), Hold(), q0=Q0, reference=PoseReference(target, np.zeros(3), np.zeros(3)),
+    res = simulate(Plant(irb1600), Hold(), q0=Q0, reference=PoseReference(target, np.zeros(3), np.zeros(3)),
                    t_final=0.03, dt=0.01)
     assert res.ref_kind == "pose" and res.x_ref.shape == (4, 6)
     np.testing.assert_array_equal(res.x_ref_mask, [True] * 3 + [False] * 3)
@@ -279,63 +274,63 @@ def test_pose_reference_run_shapes(irb):
 # ----------------------------------------------------------------------------- plant physics
 
 
-def test_motor_armature_adds_reflected_inertia(irb, rng):
-    motors = MotorModel.from_robot(irb)
-    plant = Plant(irb, motors=motors, joint_friction=False)
-    J = np.array([m.rotor_inertia for m in irb.motors])
-    r = np.array([m.gear_ratio for m in irb.motors])
+def test_motor_armature_adds_reflected_inertia(irb1600, rng):
+    motors = MotorModel.from_robot(irb1600)
+    plant = Plant(irb1600, motors=motors, joint_friction=False)
+    J = np.array([m.rotor_inertia for m in irb1600.motors])
+    r = np.array([m.gear_ratio for m in irb1600.motors])
     np.testing.assert_allclose(motors.reflected_inertia, r**2 * J, rtol=1e-15)
     for _ in range(3):
-        q, v, tau = irb.random_q(rng), rng.normal(size=6), 50 * rng.normal(size=6)
-        B = dyn.mass_matrix(irb, q) + np.diag(r**2 * J)
-        expected = np.linalg.solve(B, tau - dyn.nonlinear_effects(irb, q, v))
+        q, v, tau = irb1600.random_q(rng), rng.normal(size=6), 50 * rng.normal(size=6)
+        B = dyn.mass_matrix(irb1600, q) + np.diag(r**2 * J)
+        expected = np.linalg.solve(B, tau - dyn.nonlinear_effects(irb1600, q, v))
         np.testing.assert_allclose(plant.acceleration(0.0, q, v, tau), expected, rtol=1e-9, atol=1e-9)
         # energy includes the rotors: ½ q̇ᵀ (B + diag r²J) q̇ + U
-        E = 0.5 * v @ B @ v + dyn.potential_energy(irb, q)
+        E = 0.5 * v @ B @ v + dyn.potential_energy(irb1600, q)
         assert plant.energy(q, v) == pytest.approx(E, rel=1e-12)
 
 
-def test_motor_damping_and_coulomb(irb, rng):
+def test_motor_damping_and_coulomb(irb1600, rng):
     alpha = 0.5
-    motors = MotorModel.from_robot(irb, alpha=alpha, coulomb=np.full(6, 2.0))
-    plant = Plant(irb, motors=motors, joint_friction=False)
-    J = np.array([m.rotor_inertia for m in irb.motors])
-    r = np.array([m.gear_ratio for m in irb.motors])
+    motors = MotorModel.from_robot(irb1600, alpha=alpha, coulomb=np.full(6, 2.0))
+    plant = Plant(irb1600, motors=motors, joint_friction=False)
+    J = np.array([m.rotor_inertia for m in irb1600.motors])
+    r = np.array([m.gear_ratio for m in irb1600.motors])
     np.testing.assert_allclose(motors.reflected_damping, r**2 * alpha * J, rtol=1e-15)
-    q, v, tau = irb.random_q(rng), rng.normal(size=6), 30 * rng.normal(size=6)
+    q, v, tau = irb1600.random_q(rng), rng.normal(size=6), 30 * rng.normal(size=6)
     friction = r**2 * alpha * J * v + 2.0 * np.tanh(v / 1e-3)
-    B = dyn.mass_matrix(irb, q) + np.diag(r**2 * J)
-    expected = np.linalg.solve(B, tau - friction - dyn.nonlinear_effects(irb, q, v))
+    B = dyn.mass_matrix(irb1600, q) + np.diag(r**2 * J)
+    expected = np.linalg.solve(B, tau - friction - dyn.nonlinear_effects(irb1600, q, v))
     np.testing.assert_allclose(plant.acceleration(0.0, q, v, tau), expected, rtol=1e-9, atol=1e-9)
 
 
-def test_external_wrench_equals_jacobian_transpose_torque(irb, rng):
+def test_external_wrench_equals_jacobian_transpose_torque(irb1600, rng):
     """A wrench h = [f; m] on the end effector (world axes, moment about the ee origin) gives the
     same acceleration as τ = Jᵀ h with the geometric Jacobian of acs.kinematics."""
     for _ in range(3):
         h = np.concatenate([30 * rng.normal(size=3), 5 * rng.normal(size=3)])
-        q, v, tau = irb.random_q(rng), rng.normal(size=6), 20 * rng.normal(size=6)
-        pushed = Plant(irb, external_wrench=lambda t, h=h: h, joint_friction=False)
-        free = Plant(irb, joint_friction=False)
-        J = kin.jacobian(irb, q)
+        q, v, tau = irb1600.random_q(rng), rng.normal(size=6), 20 * rng.normal(size=6)
+        pushed = Plant(irb1600, external_wrench=lambda t, h=h: h, joint_friction=False)
+        free = Plant(irb1600, joint_friction=False)
+        J = kin.jacobian(irb1600, q)
         np.testing.assert_allclose(pushed.acceleration(0.0, q, v, tau), free.acceleration(0.0, q, v, tau + J.T @ h),
                                    rtol=1e-9, atol=1e-9)
         np.testing.assert_array_equal(pushed.wrench(0.0, q, v), h)
 
 
-def test_external_wrench_on_another_frame(irb, rng):
-    q, v = irb.random_q(rng), np.zeros(6)
+def test_external_wrench_on_another_frame(irb1600, rng):
+    q, v = irb1600.random_q(rng), np.zeros(6)
     f = np.array([0.0, 0.0, -40.0, 0.0, 0.0, 0.0])
-    pushed = Plant(irb, external_wrench=lambda t: f, wrench_frame="link3", joint_friction=False)
-    J = kin.jacobian(irb, q, "link3")
+    pushed = Plant(irb1600, external_wrench=lambda t: f, wrench_frame="link3", joint_friction=False)
+    J = kin.jacobian(irb1600, q, "link3")
     np.testing.assert_allclose(pushed.acceleration(0.0, q, v, np.zeros(6)),
-                               Plant(irb, joint_friction=False).acceleration(0.0, q, v, J.T @ f), rtol=1e-9, atol=1e-9)
+                               Plant(irb1600, joint_friction=False).acceleration(0.0, q, v, J.T @ f), rtol=1e-9, atol=1e-9)
 
 
-def test_link1_viscous_damping_free_decay_matches_ode():
+def test_link1_viscous_damping_free_decay_matches_ode(link1):
     """link1's URDF damping F = 10 acts: a free decay matches I q̈ + F q̇ + G sin q = 0 solved by
     scipy at tight tolerance (and differs clearly from the undamped run)."""
-    robot = load("link1")
+    robot = link1
     q0 = math.pi - 0.6  # near the stable "down" position (q = 0 points up, G < 0)
     res = simulate(Plant(robot), Zero(1), q0=[q0], v0=[0.5], reference=_rest([q0]), t_final=3.0, dt=1e-3,
                    log_pose=False)
@@ -354,23 +349,23 @@ def test_link1_viscous_damping_free_decay_matches_ode():
     assert np.abs(undamped.q[:, 0] - res.q[:, 0]).max() > 0.1
 
 
-def test_pose_log_matches_kinematics(irb):
+def test_pose_log_matches_kinematics(irb1600):
     """Result.x is (p, ZYZ) on a continuous branch and Result.xd = J_A(q) q̇ (vectorised post-pass)."""
-    res = simulate(Plant(irb, joint_friction=False), Recorder(6, 30.0), q0=Q0, v0=V0, reference=_rest(Q0),
+    res = simulate(Plant(irb1600, joint_friction=False), Recorder(6, 30.0), q0=Q0, v0=V0, reference=_rest(Q0),
                    t_final=0.5, dt=0.01)
     for k in (0, 17, 50):
-        x = kin.pose_vector(irb, res.q[k])
+        x = kin.pose_vector(irb1600, res.q[k])
         np.testing.assert_allclose(res.x[k, :3], x[:3], atol=1e-12)
         # same rotation (the logged angles may differ by 2π: continuous branch)
         np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.rotation_from_zyz(x[3:]), atol=1e-12)
-        np.testing.assert_allclose(res.xd[k], kin.analytical_jacobian(irb, res.q[k]) @ res.v[k], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(res.xd[k], kin.analytical_jacobian(irb1600, res.q[k]) @ res.v[k], rtol=1e-9, atol=1e-9)
     assert np.abs(np.diff(res.x[:, 3:], axis=0)).max() < np.pi  # no 2π jumps
 
 
-def test_pose_log_at_the_zyz_singularity():
+def test_pose_log_at_the_zyz_singularity(ur5):
     """UR5 at home (exact multiples of π/2): the tool axis is vertical (sin ϑ = 0); the log stays finite, keeps ψ from the
     previous sample and reproduces the rotation."""
-    robot = load("ur5")
+    robot = ur5
     q_home = np.array([0.0, -0.5, 0.5, -0.5, -0.5, 0.0]) * math.pi  # home, exactly
     assert abs(math.sin(kin.pose_vector(robot, q_home)[4])) < 1e-6
 
@@ -387,12 +382,12 @@ def test_pose_log_at_the_zyz_singularity():
         np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.fk(robot, res.q[k])[:3, :3], atol=1e-9)
 
 
-def test_direct_and_general_paths_agree(irb):
+def test_direct_and_general_paths_agree(irb1600):
     """The common-path shortcut (rigid plant, RK4, one step) equals the general path (taken when a
     zero external wrench is attached) to rounding."""
-    fast = simulate(Plant(irb, joint_friction=False), Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0),
+    fast = simulate(Plant(irb1600, joint_friction=False), Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0),
                     t_final=0.2, dt=0.01, log_pose=False)
-    general = simulate(Plant(irb, joint_friction=False, external_wrench=lambda t: np.zeros(6)), Recorder(6), q0=Q0,
+    general = simulate(Plant(irb1600, joint_friction=False, external_wrench=lambda t: np.zeros(6)), Recorder(6), q0=Q0,
                        v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.01, log_pose=False)
     np.testing.assert_allclose(fast.q, general.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.a, general.a, rtol=0, atol=1e-9)
@@ -402,7 +397,7 @@ def test_direct_and_general_paths_agree(irb):
 
 
 @pytest.mark.parametrize("substeps", [np.int64(2**62), np.int32(2**31 - 1), np.int64(2**40), 2**62])
-def test_huge_numpy_substeps_are_refused_not_run(irb, substeps):
+def test_huge_numpy_substeps_are_refused_not_run(irb1600, substeps):
     """np.int64(2**62) × 5000 periods wraps to 0 in numpy and once passed the MAX_STEPS guard (the run
     then hung): the guard is computed in Python ints. A SIGALRM makes a regression fail instead of hang."""
     import signal
@@ -414,7 +409,7 @@ def test_huge_numpy_substeps_are_refused_not_run(irb, substeps):
     signal.alarm(20)
     try:
         with pytest.raises(InputValueError, match=r"more than 1000000 integration steps"):
-            simulate(Plant(irb), Zero(6), q0=Q0, reference=_rest(Q0), t_final=5.0, dt=1e-3, substeps=substeps)
+            simulate(Plant(irb1600), Zero(6), q0=Q0, reference=_rest(Q0), t_final=5.0, dt=1e-3, substeps=substeps)
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
@@ -423,11 +418,11 @@ def test_huge_numpy_substeps_are_refused_not_run(irb, substeps):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(substeps=True), "substeps"), (dict(v_max=float("nan")), "v_max"), (dict(v_max=-1.0), "v_max"),
     (dict(t_final=1e300, dt=1e-300), "integration steps"), (dict(dt=np.float64(np.inf)), "dt")])
-def test_more_bad_timing_arguments(irb, kwargs, match):
+def test_more_bad_timing_arguments(irb1600, kwargs, match):
     args = dict(q0=Q0, reference=_rest(Q0), t_final=0.1, dt=0.01)
     args.update(kwargs)
     with pytest.raises(InputValueError, match=match):
-        simulate(Plant(irb), Zero(6), **args)
+        simulate(Plant(irb1600), Zero(6), **args)
 
 
 # ----------------------------------------------------------------------------- issue 8 §7: joint limits
@@ -468,10 +463,10 @@ def test_limit_violations_are_recorded_with_first_time_and_excess():
     assert "exceeded its velocity limit 20 rad/s at t = 0 s (max |q̇| = 25 rad/s" in texts[1]
 
 
-def test_no_violation_gives_nan_times_and_no_warning(irb):
+def test_no_violation_gives_nan_times_and_no_warning(irb1600):
     with warnings.catch_warnings():
         warnings.simplefilter("error", JointLimitWarning)
-        res = simulate(Plant(irb), Recorder(6, 1.0), q0=Q0, reference=_rest(Q0), t_final=0.05, dt=0.01)
+        res = simulate(Plant(irb1600), Recorder(6, 1.0), q0=Q0, reference=_rest(Q0), t_final=0.05, dt=0.01)
     assert np.isnan(res.violations.position_time).all() and (res.violations.position_excess == 0).all()
     assert not res.violations.any() and res.metrics["limit_violations"] == 0
     assert len(res.metrics["limit_violation_time"]) == 6  # fixed shape: one entry per joint
@@ -485,11 +480,11 @@ def test_limits_off_records_without_warning():
     assert res.violations.position_joints == [0] and res.meta["limits"] == "off"
 
 
-def test_bad_limit_arguments(irb):
+def test_bad_limit_arguments(irb1600):
     for kw, match in ((dict(limits="clamp"), "limits"), (dict(stop_restitution=0.0), "stop_restitution"),
                       (dict(stop_restitution=1.5), "stop_restitution"), (dict(stop_frequency=-1.0), "stop_frequency")):
         with pytest.raises(InputValueError, match=match):
-            Plant(irb, **kw)
+            Plant(irb1600, **kw)
 
 
 def _bounce(plant, dt, v0=2.0, gap=0.10137):
@@ -543,16 +538,16 @@ def test_hard_stop_on_the_lower_limit_and_a_too_stiff_stop_is_warned():
     assert res.violations.side.tolist() == [-1] and res.v[-1, 0] == pytest.approx(0.3, rel=0.025)
 
 
-def test_hard_stops_hold_the_irb1600_falling_through_its_limits(irb):
+def test_hard_stops_hold_the_irb1600_falling_through_its_limits(irb1600):
     """τ = 0 from Q0, V0: without stops the arm falls far through J2/J3's limits; with them every joint
     stays within a small penetration (the stop rings at ω_s = 100 rad/s at 1 ms) and the joints are
     named in the warnings."""
     with pytest.warns(JointLimitWarning):
-        free = simulate(Plant(irb, joint_friction=False), Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=3.0,
+        free = simulate(Plant(irb1600, joint_friction=False), Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=3.0,
                         dt=1e-3, log_pose=False)
     assert free.violations.position_excess.max() > 0.5
     with pytest.warns(JointLimitWarning, match="hard stop") as caught:
-        held = simulate(Plant(irb, joint_friction=False, limits="stop"), Zero(6), q0=Q0, v0=V0, reference=_rest(Q0),
+        held = simulate(Plant(irb1600, joint_friction=False, limits="stop"), Zero(6), q0=Q0, v0=V0, reference=_rest(Q0),
                         t_final=3.0, dt=1e-3, log_pose=False)
     assert held.status == "ok"
     assert held.violations.position_joints  # it does hit stops
@@ -561,7 +556,7 @@ def test_hard_stops_hold_the_irb1600_falling_through_its_limits(irb):
     w = 0.1 / 1e-3
     pen = held.violations.position_excess
     assert np.all(pen <= np.abs(held.v).max(axis=0) / w) and pen.max() < 0.1
-    lo, hi = irb.lower, irb.upper
+    lo, hi = irb1600.lower, irb1600.upper
     assert np.all(held.q >= lo - pen) and np.all(held.q <= hi + pen)
     hit = sorted(int(str(w.message).split("joint ")[1].split()[0]) for w in caught if "hard stop" in str(w.message))
     assert hit == [i + 1 for i in held.violations.position_joints]
@@ -580,15 +575,15 @@ def test_result_violations_survive_npz(tmp_path):
 # ----------------------------------------------------------------------------- issue 9 §11: energy and step size
 
 
-def test_energy_drift_metric_equals_an_independent_balance(irb):
+def test_energy_drift_metric_equals_an_independent_balance(irb1600):
     """τ = 0, no friction: the recorded drift is max |E − E0| / max(T, |U − U0|) computed here from Pinocchio's
     energies at every sample (1001 ≤ ENERGY_SAMPLES + 1, so the simulator uses every sample too)."""
-    plant = Plant(irb, joint_friction=False, limits="off")
+    plant = Plant(irb1600, joint_friction=False, limits="off")
     for method, dt, lo, hi in (("rk4", 1e-3, 1e-10, 1e-7), ("euler", 1e-3, 1e-3, 5e-2)):
         res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=1.0, dt=dt, method=method,
                        log_pose=False)
-        T = np.array([pin.computeKineticEnergy(irb.model, irb.model.createData(), q, v) for q, v in zip(res.q, res.v)])
-        U = np.array([dyn.potential_energy(irb, q) for q in res.q])
+        T = np.array([pin.computeKineticEnergy(irb1600.model, irb1600.model.createData(), q, v) for q, v in zip(res.q, res.v)])
+        U = np.array([dyn.potential_energy(irb1600, q) for q in res.q])
         E = T + U
         own = np.abs(E - E[0]).max() / max(T.max(), np.abs(U - U[0]).max())
         assert res.metrics["energy_drift"] == pytest.approx(np.abs(E - E[0]).max(), rel=1e-6)
@@ -596,22 +591,21 @@ def test_energy_drift_metric_equals_an_independent_balance(irb):
         assert lo < own < hi, (method, own)
 
 
-def test_energy_balance_counts_the_work_of_the_held_torque_and_friction(irb):
+def test_energy_balance_counts_the_work_of_the_held_torque_and_friction(irb1600, link1):
     """With random held torques the balance E − E0 = Σ τ_k·Δq_k is exact for the true solution, so RK4's
     residual stays at integrator level (< 1e-6); leaving the work out would make it O(1). link1 with its
     viscous F = 10 under gravity: the trapezoidal friction loss closes the balance to < 1e-4."""
-    res = simulate(Plant(irb, joint_friction=False, limits="off"), Recorder(6, 5.0), q0=Q0, reference=_rest(Q0),
+    res = simulate(Plant(irb1600, joint_friction=False, limits="off"), Recorder(6, 5.0), q0=Q0, reference=_rest(Q0),
                    t_final=1.0, dt=1e-3, log_pose=False)
     assert res.metrics["energy_drift_relative"] < 1e-6
-    E = np.array([dyn.kinetic_energy(irb, q, v) + dyn.potential_energy(irb, q) for q, v in zip(res.q, res.v)])
+    E = np.array([dyn.kinetic_energy(irb1600, q, v) + dyn.potential_energy(irb1600, q) for q, v in zip(res.q, res.v)])
     assert np.abs(E - E[0]).max() / res.metrics["energy_drift"] > 1e4  # the torques did real work
-    link1 = load("link1")
     res = simulate(Plant(link1, limits="off"), Zero(1), q0=[0.5], reference=_rest([0.0]), t_final=5.0, dt=1e-3)
     assert res.metrics["energy_drift_relative"] < 1e-4
 
 
-def test_euler_drift_and_a_too_large_step_are_warned(irb):
-    plant = Plant(irb, joint_friction=False, limits="off")
+def test_euler_drift_and_a_too_large_step_are_warned(irb1600):
+    plant = Plant(irb1600, joint_friction=False, limits="off")
     with pytest.warns(StepSizeWarning, match=r"energy balance drifted by .* with euler at h = 0.001 s"):
         res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=5.0, dt=1e-3, method="euler",
                        log_pose=False)
@@ -626,9 +620,8 @@ def test_euler_drift_and_a_too_large_step_are_warned(irb):
 
 
 @pytest.mark.parametrize("q0, friction", [(math.pi, False), (math.pi, True), (0.0, True), (1.0, False)])
-def test_fastest_mode_is_link1s_linearised_pendulum(q0, friction):
+def test_fastest_mode_is_link1s_linearised_pendulum(link1, q0, friction):
     """I q̈ + F q̇ + G sin q = 0 linearised at q0: λ² + (F/I) λ + (G/I) cos q0 = 0; step_omega = max |λ|."""
-    link1 = load("link1")
     res = simulate(Plant(link1, joint_friction=friction, limits="off"), Zero(1), q0=[q0], reference=_rest([q0]),
                    t_final=0.01, dt=1e-3)
     lam = np.roots([1.0, (F_VISCOUS if friction else 0.0) / I_JOINT, G_GRAVITY / I_JOINT * math.cos(q0)])
@@ -636,12 +629,11 @@ def test_fastest_mode_is_link1s_linearised_pendulum(q0, friction):
     assert res.metrics["step_safe"] == pytest.approx(0.2 / np.abs(lam).max(), rel=1e-6)
 
 
-def test_divergence_at_a_singular_pose_names_the_singularity():
+def test_divergence_at_a_singular_pose_names_the_singularity(rrr):
     """Task-space inverse dynamics started at the RRR's stretched-out pose (J_p rank 2): the run blows up
     a few periods later, away from the pose; the message names cond(J_A) at the singular sample."""
     from acs.control.task import OperationalSpaceInverseDynamics
 
-    rrr = load("rrr")
     q0 = np.zeros(3)
     s = np.linalg.svd(kin.analytical_jacobian(rrr, q0, warn=False)[:3], compute_uv=False)
     assert s[-1] < 1e-12 * s[0]  # independent: the pose is singular
@@ -663,7 +655,7 @@ def test_divergence_at_a_singular_pose_names_the_singularity():
     assert bad.status == "diverged" and "unstable gains or too large a step?" in bad.message
 
 
-def test_seed002_c_free_wrist_through_its_limits_is_warned_by_the_cli(tmp_path, capsys):
+def test_seed002_c_free_wrist_through_its_limits_is_warned_by_the_cli(irb1600, tmp_path, capsys):
     """Seed 002 (c): the task-space run leaves the wrist free and it turns through its limits. The
     experiment's results record it, and `acs … --json` lists one warning per violated joint whose time
     is the first logged sample outside the range (computed here from the result's own q)."""
@@ -679,11 +671,10 @@ def test_seed002_c_free_wrist_through_its_limits_is_warned_by_the_cli(tmp_path, 
                                          extra={"alphas": [0.1], "t_final": 0.5}))
     runs = [r for r in out.results.values() if isinstance(r, Result)]
     assert runs and any(r.violations.position_joints for r in runs)
-    irb = load("irb1600")
     expected = []
     for r in runs:
         for i in r.violations.position_joints:
-            outside = np.flatnonzero((r.q[:, i] < irb.lower[i] - 1e-6) | (r.q[:, i] > irb.upper[i] + 1e-6))
+            outside = np.flatnonzero((r.q[:, i] < irb1600.lower[i] - 1e-6) | (r.q[:, i] > irb1600.upper[i] + 1e-6))
             expected.append((i + 1, r.t[outside[0]]))
     assert (5, pytest.approx(0.128, abs=1e-9)) in expected  # J5 starts 0.07 rad above its −115° limit
     code = cli.main(["seed002_motor_damping", "--quick", "--no-plots", "--json", "--alphas", "0.1", "--t-final", "0.5",
