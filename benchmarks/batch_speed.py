@@ -41,7 +41,7 @@ import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sim_speed import STARTS, DT, gains, mujoco_model, run_acs, run_bare_matrix, run_mujoco  # noqa: E402
+from sim_speed import DT, STARTS, gains, mujoco_model, run_acs, run_bare_matrix, run_mujoco  # noqa: E402
 
 from acs import trajectory as tr  # noqa: E402
 from acs.batch import simulate_batch  # noqa: E402
@@ -81,8 +81,11 @@ def floor(robot, law, B, threads, steps):
     n = robot.nv
     Q0, _ = _starts(robot.name, B)
     pool = pin.ModelPool(robot.model, threads)
-    q = np.asfortranarray(Q0.T); v = np.zeros((n, B), order="F"); tau = np.zeros((n, B), order="F")
-    a = np.zeros((n, B), order="F"); out = np.zeros((n, B), order="F")
+    q = np.asfortranarray(Q0.T)
+    v = np.zeros((n, B), order="F")
+    tau = np.zeros((n, B), order="F")
+    a = np.zeros((n, B), order="F")
+    out = np.zeros((n, B), order="F")
     z = np.zeros((n, B), order="F")
     aba, rnea = pin.abaInParallel, pin.rneaInParallel
 
@@ -118,18 +121,23 @@ def mujoco_batch(robot, law, B, threads, steps, m):
         st = state
         for k in range(steps):
             ref = traj(k * DT)
-            qb = st[:, 1:1 + n]; vb = st[:, 1 + n:1 + 2 * n]
+            qb = st[:, 1:1 + n]
+            vb = st[:, 1 + n:1 + 2 * n]
             e, de = ref.q - qb, ref.v - vb
             if law == "pd_g":
                 fb = kp * e + kd * de
                 for b in range(B):  # g(q) from MuJoCo: inverse dynamics at q̇ = q̈ = 0
-                    d.qpos[:] = qb[b]; d.qvel[:] = 0.0; d.qacc[:] = 0.0
+                    d.qpos[:] = qb[b]
+                    d.qvel[:] = 0.0
+                    d.qacc[:] = 0.0
                     inverse(m, d)
                     tau[b, 0] = fb[b] + d.qfrc_inverse
             else:
                 y = ref.a + kd * de + kp * e
                 for b in range(B):  # M(q) y + bias(q, q̇)
-                    d.qpos[:] = qb[b]; d.qvel[:] = vb[b]; d.qacc[:] = y[b]
+                    d.qpos[:] = qb[b]
+                    d.qvel[:] = vb[b]
+                    d.qacc[:] = y[b]
                     inverse(m, d)
                     tau[b, 0] = d.qfrc_inverse
             rollout.rollout(m, datas, st, tau, control_spec=ctrl_spec, nstep=1, state=out, persistent_pool=True)
@@ -213,8 +221,9 @@ def main(argv=None) -> int:
                         row.update({"mj_cpu": mc / rs * 1e6, "mj_wall": mw / rs * 1e6,
                                     "dq_mj": float(np.abs(qm - qa).max())})
                     rows.append(row)
-                    print(f"  {label:18} B={B:5d} threads={th}: acs {row['acs_cpu']:.2f} µs, floor {row['floor_cpu']:.2f}"
-                          + (f", MuJoCo batch {row['mj_cpu']:.2f}" if m is not None else ""), file=sys.stderr, flush=True)
+                    mj = f", MuJoCo batch {row['mj_cpu']:.2f}" if m is not None else ""
+                    print(f"  {label:18} B={B:5d} threads={th}: acs {row['acs_cpu']:.2f} µs, "
+                          f"floor {row['floor_cpu']:.2f}{mj}", file=sys.stderr, flush=True)
     sweep = sweep_scaling(sweep_n, quick) if sweep_n else None
     load1 = os.getloadavg()
 
@@ -278,7 +287,8 @@ def main(argv=None) -> int:
     ratios["loadavg_end"] = [round(x, 2) for x in load1]
     ratios["cores"] = os.cpu_count()
     print()
-    targets = [("acs ≤ 0.5× MuJoCo + Python controller (B = %d, 1 thread)" % at, ratios["acs_over_mujoco_python_ctrl"], 0.5, "le"),
+    targets = [("acs ≤ 0.5× MuJoCo + Python controller (B = %d, 1 thread)" % at,
+                ratios["acs_over_mujoco_python_ctrl"], 0.5, "le"),
                ("acs ≤ 1.5× the C++ floor", ratios["acs_over_floor"], 1.5, "le"),
                ("acs ahead of MuJoCo's batch path", ratios["acs_over_mujoco_batch"], 1.0, "lt"),
                (f"2 threads ≥ 1.7× 1 thread (wall, B = {big})", ratios.get(f"threads2_speedup_wall_B{big}"), 1.7, "ge"),
@@ -295,7 +305,8 @@ def main(argv=None) -> int:
     if sweep:
         print(f"sweep: hw7 rrr, {sweep[1]['samples']} rollouts: 1 worker {sweep[1]['inside_s']:.2f} s, "
               f"2 workers {sweep[2]['inside_s']:.2f} s (LocalCluster start included: {sweep[1]['startup_s']:.2f} s / "
-              f"{sweep[2]['startup_s']:.2f} s; without it {sweep[1]['compute_s']:.2f} s / {sweep[2]['compute_s']:.2f} s, "
+              f"{sweep[2]['startup_s']:.2f} s; without it {sweep[1]['compute_s']:.2f} s / "
+              f"{sweep[2]['compute_s']:.2f} s, "
               f"{sweep[1]['compute_s'] / sweep[2]['compute_s']:.2f}×)")
     import platform
 

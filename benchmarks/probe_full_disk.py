@@ -6,9 +6,13 @@ exit is 2 with one error line when the disk filled up, that every file left is c
 decodes, JSON parses, HTML ends with </html>, NPZ loads), that no temporary file is left and that
 the earlier report is byte-identical.
 """
-import json, subprocess, sys
+import json
+import subprocess
+import sys
 from pathlib import Path
+
 import numpy as np
+
 ACS = str(Path(sys.executable).with_name("acs"))
 MNT = Path("/tmp/acs-full-disk")
 def complete(p: Path) -> bool:
@@ -20,14 +24,16 @@ def complete(p: Path) -> bool:
                 im.load()
             return True
         if s == ".json":
-            json.loads(p.read_text()); return True
+            json.loads(p.read_text())
+            return True
         if s == ".html":
             return p.read_text().rstrip().endswith("</html>")
         if s == ".js":
             from acs import viz
             return p.stat().st_size == len(viz.meshcat_js().encode())
         if s == ".npz":
-            np.load(p); return True
+            np.load(p)
+            return True
         return True
     except Exception:
         return False
@@ -59,12 +65,17 @@ for size in ["16k", "128k", "512k", "1m", "2m", "3m", "4m"]:
         errs = [l for l in proc.stderr.splitlines() if l.startswith("acs: error")]
         full = "no space left on device" in proc.stderr
         ok_exit = (proc.returncode == 2 and len(errs) == 1) if full else proc.returncode in (0, 1)
-        kept = "" if earlier is None else f" earlier report kept: {tree(MNT / 'rep') == earlier if full else 'replaced'}"
-        truncated += len(bad); strays += len(tmp); bad_exit += not ok_exit
-        lines.append(f"{size:>5} acs {cmd[0]:7} rc={proc.returncode} full={full} files={len(files)} truncated={len(bad)} "
+        kept = ("" if earlier is None
+                else f" earlier report kept: {tree(MNT / 'rep') == earlier if full else 'replaced'}")
+        truncated += len(bad)
+        strays += len(tmp)
+        bad_exit += not ok_exit
+        lines.append(f"{size:>5} acs {cmd[0]:7} rc={proc.returncode} full={full} files={len(files)} "
+                     f"truncated={len(bad)} "
                      f"temp left={len(tmp)}{kept} | {(errs or [''])[0][:110]}")
         if "internal error" in proc.stderr or "Traceback" in proc.stderr:
             lines.append("   !! " + proc.stderr[-300:])
 subprocess.run(["umount", str(MNT)], capture_output=True)
 print("\n".join(lines))
-print(f"disk-full probe: {runs} runs, {truncated} truncated files, {strays} temporary files left, {bad_exit} wrong exits")
+print(f"disk-full probe: {runs} runs, {truncated} truncated files, {strays} temporary files left, "
+      f"{bad_exit} wrong exits")

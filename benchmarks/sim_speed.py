@@ -30,9 +30,10 @@ with ``Kp = ωn² diag B(q0)``, ``Kd = 2 ωn diag B(q0)`` (PD) or ``Kp = ωn²``
 ``RTB pure-Python`` the RK4 loop with the toolbox's pure-Python ``rne_python`` (what it falls back to
                    without its C extension ``frne``). 20 ms horizon, scaled.
 
-Each row reports CPU time (``time.process_time``: the machine is shared) per control step and the real-time factor (simulated / wall time); the
-``vs bare`` column is the ratio to the bare loop, ``vs acs`` to ``acs.sim + acs.control``; ``Δq`` is the final-configuration difference to
-the bare loop (the same computation must give the same answer).
+Each row reports CPU time (``time.process_time``: the machine is shared) per control step and the
+real-time factor (simulated / wall time); the ``vs bare`` column is the ratio to the bare loop, ``vs acs``
+to ``acs.sim + acs.control``; ``Δq`` is the final-configuration difference to the bare loop (the same
+computation must give the same answer).
 """
 from __future__ import annotations
 
@@ -43,6 +44,7 @@ import sys
 import time
 import warnings
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -74,7 +76,7 @@ def minimal_controller(robot, law: str, kp: np.ndarray, kd: np.ndarray):
     """``f(t, q, v, ref) -> τ`` with Pinocchio directly (one Data of its own)."""
     model, data = robot.model, robot.model.createData()
     if law == "pd_g":
-        def f(q, v, qd, vd, ad):
+        def f(q, v, qd, vd, ad):  # noqa: ARG001  the one f(q, q̇, q_d, q̇_d, q̈_d) form of both laws
             return kp * (qd - q) + kd * (vd - v) + pin.computeGeneralizedGravity(model, data, q)
     else:
         def f(q, v, qd, vd, ad):
@@ -91,7 +93,7 @@ class MinimalController:
     def reset(self) -> None:
         pass
 
-    def __call__(self, t, state, ref):
+    def __call__(self, t, state, ref):  # noqa: ARG002  acs's Controller protocol
         return self.f(state.q, state.v, ref.q, ref.v, ref.a)
 
 
@@ -135,7 +137,9 @@ def run_bare_matrix(robot, law, traj, q0, T):
     aba = pin.aba
     steps = int(round(T / DT))
     n = robot.nv
-    Q = np.empty((steps + 1, n)); V = np.empty((steps + 1, n)); TAU = np.empty((steps + 1, n))
+    Q = np.empty((steps + 1, n))
+    V = np.empty((steps + 1, n))
+    TAU = np.empty((steps + 1, n))
     q, v = q0.copy(), np.zeros(n)
     C2, C3, C4, CF = _rk4_tables(DT)
     Z = np.zeros((6, n))
@@ -143,10 +147,13 @@ def run_bare_matrix(robot, law, traj, q0, T):
     for k in range(steps + 1):
         ref = traj(k * DT)
         tau = f(q, v, ref.q, ref.v, ref.a)
-        Q[k] = q; V[k] = v; TAU[k] = tau
+        Q[k] = q
+        V[k] = v
+        TAU[k] = tau
         if k == steps:
             break
-        Z[0] = q; Z[1] = v
+        Z[0] = q
+        Z[1] = v
         Z[2] = aba(model, data, q, v, tau)
         S = C2.dot(Z)
         Z[3] = aba(model, data, S[0], S[1], tau)
@@ -155,7 +162,8 @@ def run_bare_matrix(robot, law, traj, q0, T):
         S = C4.dot(Z)
         Z[5] = aba(model, data, S[0], S[1], tau)
         S = CF.dot(Z)
-        q = S[0]; v = S[1]
+        q = S[0]
+        v = S[1]
     wall = time.process_time() - t0
     return wall, q
 
@@ -169,7 +177,9 @@ def run_bare(robot, law, traj, q0, T):
     aba = pin.aba
     steps = int(round(T / DT))
     n = robot.nv
-    Q = np.empty((steps + 1, n)); V = np.empty((steps + 1, n)); TAU = np.empty((steps + 1, n))
+    Q = np.empty((steps + 1, n))
+    V = np.empty((steps + 1, n))
+    TAU = np.empty((steps + 1, n))
     q, v = q0.copy(), np.zeros(n)
     h = DT
     hh, h6, hh6 = 0.5 * h, h / 6.0, h * h / 6.0
@@ -177,7 +187,9 @@ def run_bare(robot, law, traj, q0, T):
     for k in range(steps + 1):
         ref = traj(k * h)
         tau = f(q, v, ref.q, ref.v, ref.a)
-        Q[k] = q; V[k] = v; TAU[k] = tau
+        Q[k] = q
+        V[k] = v
+        TAU[k] = tau
         if k == steps:
             break
         # classical RK4 with the fewest numpy operations (the same form acs.sim uses)
@@ -235,14 +247,19 @@ def run_mujoco(robot, law, traj, q0, T, m):
     d.qvel[:] = 0.0
     steps = int(round(T / DT))
     n = robot.nv
-    Q = np.empty((steps + 1, n)); V = np.empty((steps + 1, n)); TAU = np.empty((steps + 1, n))
+    Q = np.empty((steps + 1, n))
+    V = np.empty((steps + 1, n))
+    TAU = np.empty((steps + 1, n))
     step = mujoco.mj_step
     t0 = time.process_time()
     for k in range(steps + 1):
-        q = d.qpos.copy(); v = d.qvel.copy()
+        q = d.qpos.copy()
+        v = d.qvel.copy()
         ref = traj(k * DT)
         tau = f(q, v, ref.q, ref.v, ref.a)
-        Q[k] = q; V[k] = v; TAU[k] = tau
+        Q[k] = q
+        V[k] = v
+        TAU[k] = tau
         if k == steps:
             break
         d.qfrc_applied[:] = tau
@@ -271,7 +288,7 @@ def check_rtb(robot, bot) -> float:
 
 def rtb_controller(bot, law, kp, kd):
     if law == "pd_g":
-        return lambda q, v, qd, vd, ad: kp * (qd - q) + kd * (vd - v) + bot.gravload(q)
+        return lambda q, v, qd, vd, ad: kp * (qd - q) + kd * (vd - v) + bot.gravload(q)  # noqa: ARG005  one form
     return lambda q, v, qd, vd, ad: bot.rne(q, v, ad + kd * (vd - v) + kp * (qd - q))
 
 
@@ -349,10 +366,15 @@ def breakdown(robot, m=None, number: int = 20000) -> list[tuple[str, float]]:
     Z = np.zeros((6, robot.nv))
 
     def rk4_matrix():
-        Z[0] = q; Z[1] = v; Z[2] = tau
-        S = C2.dot(Z); Z[3] = S[1]
-        S = C3.dot(Z); Z[4] = S[1]
-        S = C4.dot(Z); Z[5] = S[1]
+        Z[0] = q
+        Z[1] = v
+        Z[2] = tau
+        S = C2.dot(Z)
+        Z[3] = S[1]
+        S = C3.dot(Z)
+        Z[4] = S[1]
+        S = C4.dot(Z)
+        Z[5] = S[1]
         S = CF.dot(Z)
         return S[0], S[1]
 
@@ -440,18 +462,18 @@ def main(argv=None) -> int:
                          "models.DH.UR5 has different inertial parameters)")
         for law in ("pd_g", "inverse_dynamics"):
             label = f"{robot_name} {'PD+g' if law == 'pd_g' else 'inv. dyn.'}"
-            bare_wall, q_bare = best_of(lambda: run_bare_matrix(robot, law, traj, q0, T), args.repeat)
+            bare_wall, q_bare = best_of(partial(run_bare_matrix, robot, law, traj, q0, T), args.repeat)
             entries = [("bare loop (the floor)", bare_wall, steps, q_bare)]
-            w, q = best_of(lambda: run_bare(robot, law, traj, q0, T), args.repeat)
+            w, q = best_of(partial(run_bare, robot, law, traj, q0, T), args.repeat)
             entries.append(("bare loop, vector RK4", w, steps, q))
-            w, q = best_of(lambda: run_acs(robot, law, traj, q0, T, minimal=False), args.repeat)
+            w, q = best_of(partial(run_acs, robot, law, traj, q0, T, minimal=False), args.repeat)
             entries.append(("acs.sim + acs.control", w, steps, q))
-            w, q = best_of(lambda: run_acs(robot, law, traj, q0, T, minimal=True), args.repeat)
+            w, q = best_of(partial(run_acs, robot, law, traj, q0, T, minimal=True), args.repeat)
             entries.append(("acs.sim + minimal ctrl", w, steps, q))
-            w, q = best_of(lambda: run_acs(robot, law, traj, q0, T, minimal=False, log_pose=True), 1)
+            w, q = best_of(partial(run_acs, robot, law, traj, q0, T, minimal=False, log_pose=True), 1)
             entries.append(("acs.sim + pose log", w, steps, q))
             if m is not None:
-                w, q = best_of(lambda: run_mujoco(robot, law, traj, q0, T, m), args.repeat)
+                w, q = best_of(partial(run_mujoco, robot, law, traj, q0, T, m), args.repeat)
                 entries.append(("MuJoCo RK4 + Python ctrl", w, steps, q))
             if bot is not None:
                 Tr = args.rtb_horizon

@@ -111,7 +111,8 @@ def _load(path: Path, root: Path) -> Any:
 
 def compare(before: Path, after: Path, rtol: float) -> int:
     bad = 0
-    names = sorted({p.name for p in (before / "json").glob("*.json")} | {p.name for p in (after / "json").glob("*.json")})
+    names = sorted({p.name for p in (before / "json").glob("*.json")}
+                   | {p.name for p in (after / "json").glob("*.json")})
     for name in names:
         a, b = before / "json" / name, after / "json" / name
         if not a.exists() or not b.exists():
@@ -119,7 +120,8 @@ def compare(before: Path, after: Path, rtol: float) -> int:
             continue
         diffs: list[str] = []
         _diff(_load(a, before), _load(b, after), name[:-5], rtol, diffs)
-        ra, rb = (a.with_suffix(".rc").read_text().split("\n", 1)[0], b.with_suffix(".rc").read_text().split("\n", 1)[0])
+        ra = a.with_suffix(".rc").read_text().split("\n", 1)[0]
+        rb = b.with_suffix(".rc").read_text().split("\n", 1)[0]
         if ra != rb:
             diffs.append(f"{name[:-5]}: exit {ra} → {rb}")
         bad += bool(diffs)

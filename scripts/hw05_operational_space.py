@@ -1,2 +1,9 @@
-import sys; from acs.cli import main  # noqa: E702  homework 5: operational-space model (see acs/experiments/dynamics.py)
+"""Homework 5: operational-space model (see acs/experiments/dynamics.py).
+
+The same as `acs hw5 ARGS`.
+"""
+import sys
+
+from acs.cli import main
+
 sys.exit(main(["hw5", *sys.argv[1:]]))

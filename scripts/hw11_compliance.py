@@ -1,2 +1,6 @@
-import sys; from acs.cli import main  # noqa: E702
+"""The same as `acs hw11 ARGS`."""
+import sys
+
+from acs.cli import main
+
 sys.exit(main(["hw11", *sys.argv[1:]]))

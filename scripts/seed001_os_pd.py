@@ -1,2 +1,6 @@
-import sys; from acs.cli import main  # noqa: E702
+"""The same as `acs seed001_os_pd ARGS`."""
+import sys
+
+from acs.cli import main
+
 sys.exit(main(["seed001_os_pd", *sys.argv[1:]]))

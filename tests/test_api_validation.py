@@ -18,9 +18,18 @@ from acs import sim
 from acs import trajectory as traj
 from acs.control import joint, task
 from acs.control.base import PoseReference, Reference, State
-from acs.errors import (AcsError, DimensionError, InputValueError, SimulationError, as_bool, as_finite_scalar,
-                        as_int, as_positive, as_vector, finite_result)
-
+from acs.errors import (
+    AcsError,
+    DimensionError,
+    InputValueError,
+    SimulationError,
+    as_bool,
+    as_finite_scalar,
+    as_int,
+    as_positive,
+    as_vector,
+    finite_result,
+)
 
 Q3 = np.array([0.3, 0.6, -0.9])
 Q6 = np.array([0.1, -0.3, 0.4, 0.2, 0.7, -0.2])

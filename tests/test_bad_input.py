@@ -135,7 +135,8 @@ CASES = [
     (["seed002_ts_pd", "--t-final", "1e7"], 2, "more than 1000000 integration steps"),  # was a MemoryError
     (["hw9", "--target", "10", "10", "10"], 2, "is not reachable by rrr"),
     (["hw10", "--target", "1", "2"], 2, "--target: expected 3 numbers"),
-    (["hw9", "--robot", "irb1600", "--target", "1", "2", "3"], 2, "expected 6 numbers (x, y, z, phi, theta, psi), got 3"),
+    (["hw9", "--robot", "irb1600", "--target", "1", "2", "3"], 2,
+     "expected 6 numbers (x, y, z, phi, theta, psi), got 3"),
     (["hw12", "--q", "0", "0", "0"], 2, "the free-space step from q0 = [0.0, 0.0, 0.0] failed"),  # was internal error
     (["hw10", "--q", "0", "0", "0"], 2, "the set-point run from q0 = [0.0, 0.0, 0.0] failed"),  # was internal error
     (["hw10", "--robot", "ur5", "--q", "0", "0", "0", "0", "0", "0"], 2, "the set-point run from q0"),

@@ -8,8 +8,14 @@ import pytest
 
 from acs import trajectory as tr
 from acs.batch import BatchResult, simulate_batch
-from acs.control.batch import (BatchIndependentJoint, BatchInverseDynamics, BatchLoop, BatchPD, BatchPDGravity,
-                               batch_gain)
+from acs.control.batch import (
+    BatchIndependentJoint,
+    BatchInverseDynamics,
+    BatchLoop,
+    BatchPD,
+    BatchPDGravity,
+    batch_gain,
+)
 from acs.control.joint import PD, IndependentJoint, InverseDynamics, PDGravity, perturbed_robot
 from acs.errors import AcsError, DimensionError, InputValueError
 from acs.sim import MotorModel, Plant, simulate
@@ -79,7 +85,9 @@ def test_inverse_dynamics_scales_and_mass_errors_equal_single_runs(rrr):
     traj = tr.quintic(q0, q0 + np.array([0.6, -0.4, 0.5]), 0.5)
     wn = rng.uniform(5.0, 30.0, size=(B, 1))
     kp, kd = wn**2, 2 * wn
-    sB = rng.uniform(0.3, 1.5, size=B); sC = rng.uniform(0.0, 1.5, size=B); sg = rng.uniform(0.5, 1.2, size=B)
+    sB = rng.uniform(0.3, 1.5, size=B)
+    sC = rng.uniform(0.0, 1.5, size=B)
+    sg = rng.uniform(0.5, 1.2, size=B)
     sB[:3] = sC[:3] = sg[:3] = 1.0  # nominal rollouts take the one-RNEA path
     ms = np.ones((B, n))
     ms[6:] = rng.uniform(0.8, 1.2, size=(B - 6, n))
@@ -120,20 +128,21 @@ def test_threads_and_chunks_give_identical_bits(rrr):
     """A rollout's result does not depend on the other rollouts of its batch nor on the thread count."""
     rng = np.random.default_rng(3)
     n, B = rrr.nv, 10
-    kp = rng.uniform(50, 500, size=(B, n)); kd = rng.uniform(5, 50, size=(B, n))
+    kp = rng.uniform(50, 500, size=(B, n))
+    kd = rng.uniform(5, 50, size=(B, n))
     sg = rng.uniform(0.8, 1.0, size=B)
     plant = Plant(rrr)
     kw = dict(q0=rrr.pose("home"), reference=tr.constant([0.4, 0.5, -0.3]), t_final=0.3, dt=1e-3)
     full = simulate_batch(plant, BatchPDGravity(rrr, kp, kd, gravity_scale=sg), threads=2, **kw)
     for lo, hi in ((0, 3), (3, 4), (4, 10)):
-        part = simulate_batch(plant, BatchPDGravity(rrr, kp[lo:hi], kd[lo:hi], gravity_scale=sg[lo:hi]), threads=1, **kw)
+        part = simulate_batch(plant, BatchPDGravity(rrr, kp[lo:hi], kd[lo:hi], gravity_scale=sg[lo:hi]), threads=1,
+                              **kw)
         np.testing.assert_array_equal(part.q, full.q[lo:hi])
         np.testing.assert_array_equal(part.metrics["settling_time"], full.metrics["settling_time"][lo:hi])
 
 
 def test_metrics_against_the_logs(rrr):
     """Online settling time, overshoot, peak torque and final error = the same numbers from the full logs."""
-    n = rrr.nv
     q0 = rrr.pose("home")
     q_d = np.array([0.5, 0.8, -0.6])
     zeta = np.array([0.3, 0.7, 1.0, 1.5])
@@ -212,9 +221,12 @@ def test_blocks_give_the_same_bits(rrr, irb1600):
     divergences come out exactly as in one lockstep."""
     rng = np.random.default_rng(11)
     n, B = rrr.nv, 11
-    kp = rng.uniform(50, 500, size=(B, n)); kd = rng.uniform(5, 50, size=(B, n))
-    kp[4] = 4e6; kd[4] = 0.0
-    ms = rng.uniform(0.9, 1.1, size=(B, n)); ms[::2] = 1.0
+    kp = rng.uniform(50, 500, size=(B, n))
+    kd = rng.uniform(5, 50, size=(B, n))
+    kp[4] = 4e6
+    kd[4] = 0.0
+    ms = rng.uniform(0.9, 1.1, size=(B, n))
+    ms[::2] = 1.0
     kw = dict(q0=rrr.pose("home"), reference=tr.constant([0.4, 0.5, -0.3]), t_final=0.3, dt=1e-3)
     for make in (lambda: BatchPDGravity(rrr, kp, kd, gravity_scale=rng.uniform(0.8, 1.0, size=B), mass_scale=ms),
                  lambda: BatchInverseDynamics(rrr, 100.0, (20.0 * np.linspace(0.5, 1.5, B))[:, None],

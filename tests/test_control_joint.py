@@ -11,9 +11,19 @@ from scipy.integrate import solve_ivp
 from acs import dynamics as dyn
 from acs import trajectory as tr
 from acs.control.base import PoseReference, Reference, State
-from acs.control.joint import (PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity, check_gain,
-                               critically_damped_gains, inverse_dynamics_gravity_offset, pd_steady_state_error,
-                               perturbed_robot, second_order_error)
+from acs.control.joint import (
+    PD,
+    IndependentJoint,
+    InverseDynamics,
+    NoisyReference,
+    PDGravity,
+    check_gain,
+    critically_damped_gains,
+    inverse_dynamics_gravity_offset,
+    pd_steady_state_error,
+    perturbed_robot,
+    second_order_error,
+)
 from acs.errors import DimensionError, InputValueError
 from acs.sim import MotorModel, Plant, simulate
 
@@ -233,7 +243,7 @@ def test_second_order_error_matches_an_ode_solver():
     kp, kd = np.array([16.0, 16.0, 16.0]), np.array([8.0, 2.0, 20.0])  # critical, under, over
     got = second_order_error(t, e0, de0, kp, kd)
     for i in range(3):
-        sol = solve_ivp(lambda _t, x: [x[1], -kp[i] * x[0] - kd[i] * x[1]], (0, 3), [e0[i], de0[i]], t_eval=t,
+        sol = solve_ivp(lambda _t, x, k=kp[i], c=kd[i]: [x[1], -k * x[0] - c * x[1]], (0, 3), [e0[i], de0[i]], t_eval=t,
                         rtol=1e-11, atol=1e-13)
         np.testing.assert_allclose(got[:, i], sol.y[0], atol=1e-9)
 

@@ -37,7 +37,8 @@ def test_dh_rows_printed_are_the_definitions(name: str) -> None:
 def test_rrr_joints_limits_and_the_reports_masses() -> None:
     text = str(acs.load("rrr"))
     # seed 000 §2.3–2.4: links of 10 kg, 5 kg and (acs's reading, docs/robots.md) 8.2 kg; a 0.5 kg column
-    masses = [float(line.split()[-1]) for line in text.splitlines() if line.strip().startswith("joint") and "revolute" in line]
+    masses = [float(line.split()[-1]) for line in text.splitlines()
+              if line.strip().startswith("joint") and "revolute" in line]
     assert masses == [10.0, 5.0, 8.2]
     assert "total mass 23.7 kg" in text
     assert "hw13_start         (0, 1.571, −1.571)" in text
@@ -47,7 +48,8 @@ def test_limits_and_units_of_a_prismatic_joint_and_a_mesh_arm() -> None:
     rpr = acs.load("rpr")
     line = next(line for line in str(rpr).splitlines() if "prismatic" in line and line.strip().startswith("joint"))
     name, kind, lo, lo_u, hi, hi_u, vmax, v_u, mass = line.split()
-    assert (_num(lo), _num(hi), _num(vmax)) == pytest.approx((rpr.lower[1], rpr.upper[1], rpr.velocity_limit[1]), abs=5e-4)
+    assert (_num(lo), _num(hi), _num(vmax)) == pytest.approx((rpr.lower[1], rpr.upper[1], rpr.velocity_limit[1]),
+                                                             abs=5e-4)
     assert (lo_u, hi_u, v_u) == ("m", "m", "m/s")
     panda = str(acs.load("panda"))
     assert "standard DH" not in panda and "locked joints: panda_finger_joint1 = 0" in panda

@@ -164,7 +164,8 @@ def test_a_wrong_number_is_caught():
     # the sentence docs/dynamics.md had is caught unmarked, and passes once marked
     old = "(θ1 free: a line of maxima; hw2 prints U = 586.34 J there, Pinocchio's U, which leaves out"
     assert unmarked_printed_numbers(old) == ["586.34"]
-    assert unmarked_printed_numbers(old.replace("586.34", "<!-- acs: hw2 --robot rrr | metrics.U_max.U -->586.34")) == []
+    marked = old.replace("586.34", "<!-- acs: hw2 --robot rrr | metrics.U_max.U -->586.34")
+    assert unmarked_printed_numbers(marked) == []
     line = "U = <!-- acs: hw2 --robot rrr | metrics.U_max.U -->586.34 J"
     m = MARKER.search(line)
     assert (m["cmd"], m["path"], m["num"]) == ("hw2 --robot rrr", "metrics.U_max.U", "586.34")

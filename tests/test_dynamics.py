@@ -47,7 +47,10 @@ def test_mass_matrix_symmetric_positive_definite(robot):
     n = robot.nv
     for q, _, _ in list(states(robot, 1))[:20]:
         B = dyn.mass_matrix(robot, q, data=data)
-        T = lambda v: float(pin.computeKineticEnergy(robot.model, robot.new_data(), q, v))  # noqa: E731
+
+        def T(v, q=q):  # q bound per sample
+            return float(pin.computeKineticEnergy(robot.model, robot.new_data(), q, v))
+
         E = np.eye(n)
         polar = np.array([[T(E[i] + E[j]) - T(E[i]) - T(E[j]) if i != j else 2 * T(E[i]) for j in range(n)]
                           for i in range(n)])
@@ -160,7 +163,8 @@ def test_operational_space_square_jacobian(name, rows):
         Jinv = np.linalg.inv(J)
         Lam = Jinv.T @ dyn.mass_matrix(robot, q) @ Jinv
         worst = max(worst, rel_err(op.Lambda, Lam), rel_err(op.eta, Jinv.T @ dyn.gravity(robot, q), 1.0),
-                    rel_err(op.mu, Jinv.T @ (dyn.coriolis_matrix(robot, q, v) @ v) - Lam @ kin.jdot_v(robot, q, v)[rows],
+                    rel_err(op.mu,
+                            Jinv.T @ (dyn.coriolis_matrix(robot, q, v) @ v) - Lam @ kin.jdot_v(robot, q, v)[rows],
                             1.0))
         assert not op.singular
     assert used >= 10

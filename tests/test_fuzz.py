@@ -282,16 +282,25 @@ def _controller_step(ctrl_factory: Callable[..., Any], robot: acs.Robot, q: np.n
     return run
 
 
-def _pose_ref(x=X6, xd=np.zeros(6), xdd=np.zeros(6), force=None) -> PoseReference:
-    return PoseReference(x, xd, xdd, force)
+#: "not given" for the reference helpers below (None is one of the fuzzed values, so it cannot mean default)
+_ZERO = object()
 
 
-def _pose_ref3(x=P3 + 0.01, xd=np.zeros(3), xdd=np.zeros(3), force=None) -> PoseReference:
-    return PoseReference(x, xd, xdd, force)
+def _zeros(value: Any, n: int) -> Any:
+    """A fresh zero vector for a rate not given, else the value as given (possibly hostile)."""
+    return np.zeros(n) if value is _ZERO else value
 
 
-def _joint_ref(q=Q3 + 0.1, v=np.zeros(3), a=np.zeros(3)) -> Reference:
-    return Reference(q, v, a)
+def _pose_ref(x=X6, xd=_ZERO, xdd=_ZERO, force=None) -> PoseReference:
+    return PoseReference(x, _zeros(xd, 6), _zeros(xdd, 6), force)
+
+
+def _pose_ref3(x=P3 + 0.01, xd=_ZERO, xdd=_ZERO, force=None) -> PoseReference:
+    return PoseReference(x, _zeros(xd, 3), _zeros(xdd, 3), force)
+
+
+def _joint_ref(q=Q3 + 0.1, v=_ZERO, a=_ZERO) -> Reference:
+    return Reference(q, _zeros(v, 3), _zeros(a, 3))
 
 
 def _simulate(**kw: Any) -> Any:

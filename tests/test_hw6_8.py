@@ -174,13 +174,17 @@ def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated():
              "final": (-0.5, 0.5, 0.5, math.pi / 3, math.pi / 6, math.pi / 4)}
     report = {"initial": [2.1845, -0.5092, 1.0618, 0.1590, 0.3621, -1.0926],
               "final": [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]}
+    c, s = np.cos, np.sin
+
+    def Rz(a):
+        return np.array([[c(a), -s(a), 0], [s(a), c(a), 0], [0, 0, 1]])
+
+    def Ry(a):
+        return np.array([[c(a), 0, s(a)], [0, 1, 0], [-s(a), 0, c(a)]])
+
     for key, x in poses.items():
         e = iks[key]
-        # own target: R = Rz(φ) Ry(ϑ) Rz(ψ)
-        c, s = np.cos, np.sin
-        Rz = lambda a: np.array([[c(a), -s(a), 0], [s(a), c(a), 0], [0, 0, 1]])
-        Ry = lambda a: np.array([[c(a), 0, s(a)], [0, 1, 0], [-s(a), 0, c(a)]])
-        R = Rz(x[3]) @ Ry(x[4]) @ Rz(x[5])
+        R = Rz(x[3]) @ Ry(x[4]) @ Rz(x[5])  # own target: R = Rz(φ) Ry(ϑ) Rz(ψ)
         assert len(e["solutions"]) == 8
         qs = np.array([s_["q"] for s_ in e["solutions"]])
         assert len({tuple(np.round(q, 6)) for q in qs}) == 8                  # eight distinct branches

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import acs
-
 from acs import experiments
 from acs.cli import main
 from acs.experiments import Options
@@ -177,7 +176,8 @@ def test_seed002_motor_damping_pd_transient_per_alpha():
     # … while α = 100 is only slower (overdamped), still approaching at t_f
     assert runs["100"]["final_error_norm"] > 0.1
     assert runs["100"]["settling_2pct"] > runs["1"]["settling_2pct"]
-    # the inverse-dynamics reading: α = 100's unmodelled damping slows it, still ‖x̃(12 s)‖ ≈ ‖x̃(0)‖ f(12 s) = 3e-7 m for α = 1
+    # the inverse-dynamics reading: α = 100's unmodelled damping slows it, still
+    # ‖x̃(12 s)‖ ≈ ‖x̃(0)‖ f(12 s) = 3e-7 m for α = 1
     idr = out.metrics["runs"]["id"]
     assert idr["1"]["final_error_norm"] < 1e-6 and idr["100"]["settling_1mm"] > idr["1"]["settling_1mm"]
     assert "vanishes at rest" in out.text
@@ -191,7 +191,7 @@ def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     z_id = comps[f"id: z_d − z(t* = {t:.2f} s) [m]"]
     assert z_id.published == 0.0014 and abs(z_id.acs) < 1e-5 and "sign" in z_id.reason
     assert comps[f"id: x_d − x(t* = {t:.2f} s) [m]"].acs == pytest.approx(-0.00163, abs=1e-5)
-    assert comps[f"pd: ‖x̃(t*)‖ [m]"].acs > 0.01
+    assert comps["pd: ‖x̃(t*)‖ [m]"].acs > 0.01
     np.testing.assert_allclose(out.metrics["id_prediction_at_report"], out.metrics["laws"]["id"]["error_at_report"],
                                atol=1e-5)
     assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text

@@ -1,7 +1,6 @@
 """Identification: base parameters, least squares on the regressor, error vs number of samples."""
 from __future__ import annotations
 
-
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -9,7 +8,6 @@ import pytest
 import acs.identification as idf
 from acs.errors import AcsError
 from acs.experiments import published
-
 
 
 @pytest.fixture(scope="module")

@@ -53,7 +53,8 @@ def test_impedance_law_gives_the_chosen_task_dynamics(rrr, rng):
     q = Q0 + rng.normal(size=3) * 0.1
     v = rng.normal(size=3)
     h = np.array([3.0, -2.0, 40.0, 0.0, 0.0, 0.0])
-    ref = PoseReference(kin.fk(rrr, q)[:3, 3] + [0.01, 0.02, -0.03], np.array([0.1, 0.0, -0.1]), np.array([0.5, -0.5, 1.0]))
+    ref = PoseReference(kin.fk(rrr, q)[:3, 3] + [0.01, 0.02, -0.03], np.array([0.1, 0.0, -0.1]),
+                        np.array([0.5, -0.5, 1.0]))
     tau = ctl(0.0, State(q, v, h), ref)
     J = kin.jacobian(rrr, q)
     qdd = dyn.forward_dynamics(rrr, q, v, tau + J.T @ h)        # B q̈ + n = τ + Jᵀ h
@@ -122,8 +123,8 @@ def test_force_control_with_inner_position_loop_regulates_the_force(rrr):
     x0, surface, md, kp, kd, kf, ki = _force_setup(rrr)
     h_d = np.array([0.0, 0.0, 100.0, 0.0, 0.0, 0.0])
     ctl = ic.ForceControlInnerPosition(rrr, md, kd, kp, kf, ki, force_rows=(2,))
-    res = simulate(Plant(rrr, environment=surface), ctl, q0=Q0, reference=PoseReference(x0, np.zeros(3), np.zeros(3), h_d),
-                   t_final=5.0, dt=1e-3)
+    res = simulate(Plant(rrr, environment=surface), ctl, q0=Q0,
+                   reference=PoseReference(x0, np.zeros(3), np.zeros(3), h_d), t_final=5.0, dt=1e-3)
     assert res.status == "ok"
     assert abs(res.wrench[-1, 2] - 100.0) < 0.01 * 100.0
     assert res.x[-1, 2] == pytest.approx(surface.rest - 100.0 / 1e4, abs=1e-5)   # f = k_e δ
@@ -174,7 +175,10 @@ def _own_continuous_force_loop(t_end=6.0, md=10.0, wn=10.0, ke=1e4, h_d=100.0, z
     force = np.empty(n + 1)
     for k in range(n + 1):
         force[k] = ke * max(0.0, zr - s[0])
-        k1 = f(s); k2 = f(s + h / 2 * k1); k3 = f(s + h / 2 * k2); k4 = f(s + h * k3)
+        k1 = f(s)
+        k2 = f(s + h / 2 * k1)
+        k3 = f(s + h / 2 * k2)
+        k4 = f(s + h * k3)
         s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     t = np.arange(n + 1) * h
     outside = np.flatnonzero(np.abs(force - h_d) / h_d > 0.01)

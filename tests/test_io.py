@@ -140,7 +140,8 @@ def _roundtrip(res, tmp_path: Path) -> bool:
     from acs.sim import Result
 
     back = Result.load_npz(res.save_npz(tmp_path / "run.npz"))
-    return bool(np.array_equal(back.q, res.q)) and res.save_csv(tmp_path / "run.csv").read_text().count("\n") == len(res.t) + 1
+    rows = res.save_csv(tmp_path / "run.csv").read_text().count("\n")
+    return bool(np.array_equal(back.q, res.q)) and rows == len(res.t) + 1
 
 
 def test_a_device_or_folder_is_never_replaced(tmp_path) -> None:

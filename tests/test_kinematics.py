@@ -77,7 +77,8 @@ def test_dh_frames_definition_is_the_row_product():
     H = np.eye(4)
     for row, qi, frame in zip(definition.rows, q, definition.dh_frames(q)[1:]):
         th, d = row.theta + qi, row.d
-        Rz = np.array([[math.cos(th), -math.sin(th), 0, 0], [math.sin(th), math.cos(th), 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+        Rz = np.array([[math.cos(th), -math.sin(th), 0, 0], [math.sin(th), math.cos(th), 0, 0], [0, 0, 1, 0],
+                       [0, 0, 0, 1]])
         Tz = np.eye(4)
         Tz[2, 3] = d
         Tx = np.eye(4)
@@ -255,7 +256,8 @@ def test_manipulability_is_sqrt_det_jjt(robots, rng):
 
 def test_zyz_round_trip_generic(rng):
     for _ in range(200):
-        phi = np.array([rng.uniform(-math.pi, math.pi), rng.uniform(1e-3, math.pi - 1e-3), rng.uniform(-math.pi, math.pi)])
+        phi = np.array([rng.uniform(-math.pi, math.pi), rng.uniform(1e-3, math.pi - 1e-3),
+                        rng.uniform(-math.pi, math.pi)])
         R = kin.rotation_from_zyz(phi)
         back = kin.zyz_from_rotation(R)
         np.testing.assert_allclose(wrap(back - phi), 0.0, atol=1e-9)

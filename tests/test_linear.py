@@ -190,7 +190,8 @@ def _fit_case(plant, law, q, ref, dt, steps=150):
 
 FIT_CASES = [("hw6", "rrr", k) for k in ("pd_gravity", "pd", "pd_gravity_qd")] + \
     [("hw7", "rrr", k) for k in ("nominal", "wrong_matrices", "gravity_0.95")] + \
-    [("hw9", "rrr", k) for k in ("pd_g", "pd_no_g")] + [("hw10", "rrr", "setpoint"), ("hw10", "irb1600", "setpoint")] + \
+    [("hw9", "rrr", k) for k in ("pd_g", "pd_no_g")] + \
+    [("hw10", "rrr", "setpoint"), ("hw10", "irb1600", "setpoint")] + \
     [("seed002_ijc", "irb1600", "independent_joint")] + \
     [("seed002_jsid", "irb1600", k) for k in ("pd_gravity", "inverse_dynamics", "inverse_dynamics_0.95g")] + \
     [("seed002_ts_pd", "irb1600", "alpha_0.1")]

@@ -20,7 +20,6 @@ import pytest
 import acs.control.task as tc
 import acs.dynamics as dyn
 import acs.identification as idf
-import acs.kinematics as kin
 from acs import checks, cli, experiments
 from acs.experiments import Comparison, Experiment, Options, Output
 from acs.experiments import kinematics as exp_kin
@@ -194,9 +193,9 @@ def test_a_nan_error_never_counts_as_settled() -> None:
 
 def test_the_urdf_writer_refuses_a_nan_definition() -> None:
     """``_rpy`` read ``abs(nan) < 1`` as gimbal lock and wrote a finite angle for a NaN frame."""
+    from acs.errors import InputValueError
     from acs.robots import DEFINITIONS
     from acs.robots.dh import Inertial, write_urdf
-    from acs.errors import InputValueError
 
     rrr = DEFINITIONS["rrr"]
     write_urdf(rrr)  # the shipped definition writes

@@ -7,12 +7,12 @@ those packages are imported from there, but acs itself comes from the wheel, whi
 """
 from __future__ import annotations
 
+import json
 import os
 import site
 import subprocess
 import sys
 import sysconfig
-import json
 import zipfile
 from pathlib import Path
 
@@ -41,7 +41,8 @@ def test_wheel_contains_the_package_data(wheel: Path) -> None:
     for arm in ("rrr", "rpr", "irb1600", "link1"):
         assert f"acs/urdf/{arm}.urdf" in names
         # the shipped file is the committed one, byte for byte
-        assert zipfile.ZipFile(wheel).read(f"acs/urdf/{arm}.urdf") == (ROOT / "acs" / "urdf" / f"{arm}.urdf").read_bytes()
+        shipped = (ROOT / "acs" / "urdf" / f"{arm}.urdf").read_bytes()
+        assert zipfile.ZipFile(wheel).read(f"acs/urdf/{arm}.urdf") == shipped
     assert "acs/data/published.json" in names and "acs/py.typed" in names
     assert any(n.endswith("licenses/LICENSE") for n in names)
 
@@ -69,8 +70,8 @@ def test_installed_wheel_runs_from_another_folder(wheel: Path, tmp_path: Path) -
     acs_file, nq, rrr_urdf = where.stdout.split()
     assert Path(acs_file).is_relative_to(purelib), f"acs was imported from {acs_file}, not the wheel"
     assert nq == "6" and Path(rrr_urdf).is_relative_to(purelib)
-    hw3 = subprocess.run([str(py), "-m", "acs", "hw3", "--robot", "rrr", "--no-plots", "--json", "--out", str(work / "out")],
-                         cwd=work, env=env, capture_output=True, text=True, timeout=600)
+    hw3 = subprocess.run([str(py), "-m", "acs", "hw3", "--robot", "rrr", "--no-plots", "--json",
+                          "--out", str(work / "out")], cwd=work, env=env, capture_output=True, text=True, timeout=600)
     assert hw3.returncode == 0, hw3.stderr[-3000:]
     home = json.loads(hw3.stdout)["metrics"]["gravity_table"][0]
     # the installed command's gravity table = this tree's dynamics (seed 000 §3.3: 0, 358.75, 148.82 N m)

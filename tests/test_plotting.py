@@ -1,9 +1,9 @@
 """Figures: each builds on a small real Result, has labelled axes with units, and saves a PNG."""
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 from dataclasses import replace
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 

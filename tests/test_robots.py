@@ -49,7 +49,8 @@ def _with_links(name: str, tmp_path: Path, **changes: Inertial) -> Path:
 @pytest.mark.parametrize("name", sorted(DEFINITIONS))
 def test_committed_urdf_is_regenerated_byte_for_byte(name):
     committed = (URDF_DIR / f"{name}.urdf").read_bytes()
-    assert write_urdf(DEFINITIONS[name]).encode() == committed, f"acs/urdf/{name}.urdf is stale: run python -m acs.robots"
+    assert write_urdf(DEFINITIONS[name]).encode() == committed, \
+        f"acs/urdf/{name}.urdf is stale: run python -m acs.robots"
 
 
 @pytest.mark.parametrize("name", DH_ARMS)
@@ -180,9 +181,11 @@ def test_rrr_potential_energy_is_maximal_at_0_pi2_0():
     q_star = np.array([0.0, PI2, 0.0])
     np.testing.assert_allclose(dyn.gravity(robot, q_star), 0.0, atol=1e-12)
     h = 1e-4
-    H = np.array([[(dyn.potential_energy(robot, q_star + h * (ei + ej)) - dyn.potential_energy(robot, q_star + h * (ei - ej))
-                    - dyn.potential_energy(robot, q_star - h * (ei - ej)) + dyn.potential_energy(robot, q_star - h * (ei + ej)))
-                   / (4 * h * h) for ej in np.eye(3)] for ei in np.eye(3)])
+    def U(q):
+        return dyn.potential_energy(robot, q)
+
+    H = np.array([[(U(q_star + h * (ei + ej)) - U(q_star + h * (ei - ej)) - U(q_star - h * (ei - ej))
+                    + U(q_star - h * (ei + ej))) / (4 * h * h) for ej in np.eye(3)] for ei in np.eye(3)])
     eig = np.linalg.eigvalsh(H)
     assert eig[-1] < 1e-5 and eig[0] < -100  # negative semidefinite; the zero is θ1
     rng = np.random.default_rng(23)
@@ -193,7 +196,8 @@ def test_rrr_potential_energy_is_maximal_at_0_pi2_0():
     assert math.remainder(best.x[1] - PI2, 2 * math.pi) == pytest.approx(0.0, abs=1e-4)
     assert math.remainder(best.x[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-4)
     # U_max − U_min = 2 (148.8 + 209.9) to the printed digits
-    assert dyn.potential_energy(robot, q_star) - dyn.potential_energy(robot, -q_star) == pytest.approx(2 * 358.75, abs=0.1)
+    drop = dyn.potential_energy(robot, q_star) - dyn.potential_energy(robot, -q_star)
+    assert drop == pytest.approx(2 * 358.75, abs=0.1)
 
 
 # ----------------------------------------------------------------------------- seed 001: RPR
@@ -320,7 +324,8 @@ def test_rpr_b14_cos2_term_is_robust(tmp_path):
     I3 = np.array(d.links[3].inertia)
     r3 = U12_COS3_SIN1 / (G * d.links[3].mass)
     expected = I3[1, 1] - I3[0, 0] + d.links[3].mass * r3**2
-    members = [_rpr_family(tmp_path, u=u, i3zz=zz) for u in (0.2, 0.35, 0.0817, 0.5183) for zz in (0.0128, 0.0192, 0.004)]
+    members = [_rpr_family(tmp_path, u=u, i3zz=zz) for u in (0.2, 0.35, 0.0817, 0.5183)
+               for zz in (0.0128, 0.0192, 0.004)]
     base = Lagrangian(acs.load("rpr"))
     for lag in members:
         assert _b_terms(lag)["B11_cos2"] == pytest.approx(expected, abs=1e-12)

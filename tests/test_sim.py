@@ -116,7 +116,9 @@ def test_semi_implicit_euler_drift_shrinks_with_step(irb1600):
 
 
 def _rk4_by_hand(model, data, q, v, tau, h):
-    f = lambda q_, v_: np.array(pin.aba(model, data, q_, v_, tau))
+    def f(q_, v_):
+        return np.array(pin.aba(model, data, q_, v_, tau))
+
     a1 = f(q, v)
     a2 = f(q + 0.5 * h * v, v + 0.5 * h * a1)
     v2 = v + 0.5 * h * a1
@@ -154,8 +156,9 @@ def test_substeps_improve_accuracy_of_the_held_torque_response(irb1600):
     """With the torque held, more substeps converge to the exact ZOH response (RK4: 4th order)."""
     plant = Plant(irb1600, joint_friction=False)
     ref = simulate(plant, Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02, substeps=16).q[-1]
-    e1 = np.abs(simulate(plant, Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02, substeps=1).q[-1] - ref).max()
-    e2 = np.abs(simulate(plant, Recorder(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02, substeps=2).q[-1] - ref).max()
+    kw = dict(q0=Q0, v0=V0, reference=_rest(Q0), t_final=0.2, dt=0.02)
+    e1 = np.abs(simulate(plant, Recorder(6), **kw, substeps=1).q[-1] - ref).max()
+    e2 = np.abs(simulate(plant, Recorder(6), **kw, substeps=2).q[-1] - ref).max()
     assert e1 > 8 * e2 > 0
 
 
@@ -324,7 +327,8 @@ def test_external_wrench_on_another_frame(irb1600, rng):
     pushed = Plant(irb1600, external_wrench=lambda t: f, wrench_frame="link3", joint_friction=False)
     J = kin.jacobian(irb1600, q, "link3")
     np.testing.assert_allclose(pushed.acceleration(0.0, q, v, np.zeros(6)),
-                               Plant(irb1600, joint_friction=False).acceleration(0.0, q, v, J.T @ f), rtol=1e-9, atol=1e-9)
+                               Plant(irb1600, joint_friction=False).acceleration(0.0, q, v, J.T @ f),
+                               rtol=1e-9, atol=1e-9)
 
 
 def test_link1_viscous_damping_free_decay_matches_ode(link1):
@@ -358,13 +362,14 @@ def test_pose_log_matches_kinematics(irb1600):
         np.testing.assert_allclose(res.x[k, :3], x[:3], atol=1e-12)
         # same rotation (the logged angles may differ by 2π: continuous branch)
         np.testing.assert_allclose(kin.rotation_from_zyz(res.x[k, 3:]), kin.rotation_from_zyz(x[3:]), atol=1e-12)
-        np.testing.assert_allclose(res.xd[k], kin.analytical_jacobian(irb1600, res.q[k]) @ res.v[k], rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(res.xd[k], kin.analytical_jacobian(irb1600, res.q[k]) @ res.v[k],
+                                   rtol=1e-9, atol=1e-9)
     assert np.abs(np.diff(res.x[:, 3:], axis=0)).max() < np.pi  # no 2π jumps
 
 
 def test_pose_log_at_the_zyz_singularity(ur5):
-    """UR5 at home (exact multiples of π/2): the tool axis is vertical (sin ϑ = 0); the log stays finite, keeps ψ from the
-    previous sample and reproduces the rotation."""
+    """UR5 at home (exact multiples of π/2): the tool axis is vertical (sin ϑ = 0); the log stays finite, keeps
+    ψ from the previous sample and reproduces the rotation."""
     robot = ur5
     q_home = np.array([0.0, -0.5, 0.5, -0.5, -0.5, 0.0]) * math.pi  # home, exactly
     assert abs(math.sin(kin.pose_vector(robot, q_home)[4])) < 1e-6
@@ -582,7 +587,8 @@ def test_energy_drift_metric_equals_an_independent_balance(irb1600):
     for method, dt, lo, hi in (("rk4", 1e-3, 1e-10, 1e-7), ("euler", 1e-3, 1e-3, 5e-2)):
         res = simulate(plant, Zero(6), q0=Q0, v0=V0, reference=_rest(Q0), t_final=1.0, dt=dt, method=method,
                        log_pose=False)
-        T = np.array([pin.computeKineticEnergy(irb1600.model, irb1600.model.createData(), q, v) for q, v in zip(res.q, res.v)])
+        T = np.array([pin.computeKineticEnergy(irb1600.model, irb1600.model.createData(), q, v)
+                      for q, v in zip(res.q, res.v)])
         U = np.array([dyn.potential_energy(irb1600, q) for q in res.q])
         E = T + U
         own = np.abs(E - E[0]).max() / max(T.max(), np.abs(U - U[0]).max())

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 
@@ -33,7 +32,8 @@ def test_parse_grid_and_percent():
     assert parse_grid("wn=5,10", spec) == ("wn", [5.0, 10.0])
     assert parse_percent("10%") == pytest.approx(0.1) and parse_percent("0.05") == 0.05
     for bad, err in (("b_scale=1:2", InputValueError), ("b_scale", InputValueError), ("kp=1:2:3", UnknownNameError),
-                     ("b_scale=a:b:3", InputValueError), ("wn=0:1:3", InputValueError), ("b_scale=1:2:0", InputValueError)):
+                     ("b_scale=a:b:3", InputValueError), ("wn=0:1:3", InputValueError),
+                     ("b_scale=1:2:0", InputValueError)):
         with pytest.raises(err):
             parse_grid(bad, spec)
     with pytest.raises(UnknownNameError, match="pd, pd_g, pd_gqd"):

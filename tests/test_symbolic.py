@@ -3,7 +3,8 @@
 Printed forms checked symbolically (difference simplifies to 0): seed 000 §1.3 H_4^0 (all 12
 entries), §1.5.1 J(q) (all 18 entries survived the extraction), §1.5.2 J_A(q): its position rows
 and the entries of its orientation rows that survived (row 5 is lost in the text, row 6 has a
-stray 0, and row 3's last entry reads ``l4 cos(θ2+θ3) cos(θ1)`` where J_A = J has ``l4 cos(θ2+θ3)``). Seed 001 U (12) and g (16).
+stray 0, and row 3's last entry reads ``l4 cos(θ2+θ3) cos(θ1)`` where J_A = J has ``l4 cos(θ2+θ3)``).
+Seed 001 U (12) and g (16).
 Numeric agreement with the Lagrangian / Pinocchio: 1e-12 relative.
 """
 from __future__ import annotations

@@ -1,10 +1,8 @@
 """Trajectory generators: closed forms, boundary conditions, derivatives, seed 002's table, limits."""
 from __future__ import annotations
 
-import json
 import math
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,8 +10,8 @@ import pytest
 import acs.trajectory as tr
 from acs.control.base import PoseReference, Reference
 from acs.errors import AcsError, DimensionError, InputValueError
-from acs.robot import load
 from acs.experiments import published
+from acs.robot import load
 
 
 def _seed002():
@@ -48,8 +46,10 @@ def test_quintic_table_of_seed002_to_its_printed_digits():
     rounded to 4 decimals, *is* the printed table."""
     q0, qf, T, pub = _seed002()
     h = 0.5e-4
-    lo = np.max(np.column_stack([(pub[:, 3] - h) * T**3 / 10, -(pub[:, 4] + h) * T**4 / 15, (pub[:, 5] - h) * T**5 / 6]), axis=1)
-    hi = np.min(np.column_stack([(pub[:, 3] + h) * T**3 / 10, -(pub[:, 4] - h) * T**4 / 15, (pub[:, 5] + h) * T**5 / 6]), axis=1)
+    lo = np.max(np.column_stack([(pub[:, 3] - h) * T**3 / 10, -(pub[:, 4] + h) * T**4 / 15,
+                                 (pub[:, 5] - h) * T**5 / 6]), axis=1)
+    hi = np.min(np.column_stack([(pub[:, 3] + h) * T**3 / 10, -(pub[:, 4] - h) * T**4 / 15,
+                                 (pub[:, 5] + h) * T**5 / 6]), axis=1)
     assert np.all(hi > lo)
     delta = 0.5 * (lo + hi)
     assert np.all(np.abs(delta - (qf - q0)) <= 1e-4)
@@ -101,8 +101,13 @@ def test_rest_to_rest_boundary_and_derivatives(maker, rng):
     # v and a are the derivatives of q and v
     ts = np.linspace(t0 + 0.05, t0 + T - 0.05, 7)
     q, v, a = traj.sample(ts)
-    qf_ = lambda t: traj.sample(t)[0]
-    vf_ = lambda t: traj.sample(t)[1]
+
+    def qf_(t):
+        return traj.sample(t)[0]
+
+    def vf_(t):
+        return traj.sample(t)[1]
+
     np.testing.assert_allclose(v, _numeric_derivative(qf_, ts), rtol=0, atol=1e-7)
     np.testing.assert_allclose(a, _numeric_derivative(vf_, ts), rtol=0, atol=1e-6)
     # the scalar call agrees with the vectorised sample

@@ -51,7 +51,8 @@ def inertial(**kw: str) -> str:
 
 def fixed_chain(n_fixed: int) -> str:
     body = ['<link name="base"/>', f'<link name="l1">{inertial()}</link>',
-            f'<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>{LIMIT}</joint>']
+            '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>'
+            f'{LIMIT}</joint>']
     for i in range(n_fixed):
         body.append(f'<link name="f{i}"/>')
         body.append(f'<joint name="fj{i}" type="fixed"><parent link="{"l1" if i == 0 else f"f{i - 1}"}"/>'
@@ -69,7 +70,8 @@ REFUSED = [
      "link 'l1': <inertia> lacks ixx, ixy, ixz, iyy, iyz, izz"),
     ("inertia partial", arm(inertial='<inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1"/></inertial>'),
      "link 'l1': <inertia> lacks ixy, ixz, iyz, izz"),
-    ("inertia absent", arm(inertial='<inertial><mass value="1"/></inertial>'), "link 'l1': <inertial> has no <inertia>"),
+    ("inertia absent", arm(inertial='<inertial><mass value="1"/></inertial>'),
+     "link 'l1': <inertial> has no <inertia>"),
     ("inertia negative", arm(inertial=inertial(ixx="-0.5")), "link 'l1': the inertia is not positive semi-definite"),
     ("inertia off-diagonal", arm(inertial=inertial(ixx="0.02", ixy="0.05")),
      "link 'l1': the inertia is not positive semi-definite"),

@@ -18,8 +18,8 @@ import acs
 from acs import viz
 from acs.control.base import Reference
 from acs.control.joint import PDGravity
-from acs.errors import InputValueError
 from acs.dynamics import mass_matrix
+from acs.errors import InputValueError
 from acs.kinematics import fk
 from acs.sim import Plant, simulate
 
@@ -116,8 +116,8 @@ def test_pose_run_draws_target_and_interaction_draws_surface_and_force() -> None
     cmds = viz.page_commands(page)
     surf = [c for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/environment/surface"]
     assert len(surf) == 1
-    top = surf[0]["matrix"][14] + 0.5 * [c for c in cmds if c["type"] == "set_object" and
-                                       c["path"] == "/meshcat/environment/surface"][0]["object"]["geometries"][0]["depth"]
+    box = [c for c in cmds if c["type"] == "set_object" and c["path"] == "/meshcat/environment/surface"][0]
+    top = surf[0]["matrix"][14] + 0.5 * box["object"]["geometries"][0]["depth"]
     assert top == pytest.approx(1.25, abs=1e-6)  # the box's top face is the surface
     anim = _animation(cmds)
     frames, scale = _track(anim, "/meshcat/force", "scale")
@@ -198,7 +198,8 @@ def test_mesh_arm_is_drawn_from_its_urdf_meshes(name: str) -> None:
         tri = g.vertices[g.faces]
         fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         big = np.linalg.norm(fn, axis=1) > 1e-10
-        dots = np.einsum("ij,ikj->ik", fn[big] / np.linalg.norm(fn[big], axis=1, keepdims=True), g.normals[g.faces[big]])
+        unit = fn[big] / np.linalg.norm(fn[big], axis=1, keepdims=True)
+        dots = np.einsum("ij,ikj->ik", unit, g.normals[g.faces[big]])
         assert np.median(dots) > 0.5
     # the page: the meshes inlined (no URL, no file name), its size reported in the module docstring
     q = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
@@ -265,7 +266,8 @@ def test_mesh_arm_run_animates_fk_and_its_ghost_is_a_skeleton() -> None:
 
 
 def test_stl_mesh_inside_the_urdf_folder_is_drawn_and_inlined(tmp_path) -> None:
-    """A plain URDF with an STL mesh beside it: the file's bytes are in the page, placed with the visual origin and scale."""
+    """A plain URDF with an STL mesh beside it: the file's bytes are in the page, placed with the visual origin
+    and scale."""
     import struct
 
     tri = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
@@ -277,7 +279,8 @@ def test_stl_mesh_inside_the_urdf_folder_is_drawn_and_inlined(tmp_path) -> None:
                 '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>')
     urdf.write_text(f"""<robot name="stlarm"><link name="base"/>
 <link name="l1">{inertial}<visual><origin xyz="0.1 0.2 0.3" rpy="0 0 0.5"/>
-<geometry><mesh filename="meshes/tri.stl" scale="2 2 2"/></geometry><material name="red"><color rgba="1 0 0 1"/></material></visual></link>
+<geometry><mesh filename="meshes/tri.stl" scale="2 2 2"/></geometry>
+<material name="red"><color rgba="1 0 0 1"/></material></visual></link>
 <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
 <limit lower="-3" upper="3" effort="10" velocity="1"/></joint></robot>""")
     robot = acs.load(urdf)
@@ -407,7 +410,7 @@ def _listening_sockets(pid: int) -> set[tuple[str, int]]:
         if target.startswith("socket:["):
             inodes.add(target[8:-1])
     found = set()
-    for table, width in (("/proc/net/tcp", 4), ("/proc/net/tcp6", 16)):
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         try:
             lines = open(table).read().splitlines()[1:]
         except OSError:
@@ -602,7 +605,8 @@ def test_unreadable_mesh_is_warned_about_and_drawn_as_skeleton(name: str, tmp_pa
     (tmp_path / name).write_bytes(_BAD_MESHES[name])
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(f"""<robot name="bad"><link name="base"/>
-<link name="l1"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+<link name="l1"><inertial><mass value="1"/>
+<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
 <visual><geometry><mesh filename="{name}"/></geometry></visual></link>
 <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>
 <limit lower="-3" upper="3" effort="10" velocity="1"/></joint></robot>""")
