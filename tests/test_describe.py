@@ -34,8 +34,8 @@ def test_dh_rows_printed_are_the_definitions(name: str) -> None:
             assert (_num(offset.lstrip("+")) if offset else 0.0) == pytest.approx(row.theta, abs=1e-12)
 
 
-def test_rrr_joints_limits_and_the_reports_masses() -> None:
-    text = str(acs.load("rrr"))
+def test_rrr_joints_limits_and_the_reports_masses(rrr) -> None:
+    text = str(rrr)
     # seed 000 §2.3–2.4: links of 10 kg, 5 kg and (acs's reading, docs/robots.md) 8.2 kg; a 0.5 kg column
     masses = [float(line.split()[-1]) for line in text.splitlines()
               if line.strip().startswith("joint") and "revolute" in line]
@@ -44,8 +44,7 @@ def test_rrr_joints_limits_and_the_reports_masses() -> None:
     assert "hw13_start         (0, 1.571, −1.571)" in text
 
 
-def test_limits_and_units_of_a_prismatic_joint_and_a_mesh_arm() -> None:
-    rpr = acs.load("rpr")
+def test_limits_and_units_of_a_prismatic_joint_and_a_mesh_arm(rpr) -> None:
     line = next(line for line in str(rpr).splitlines() if "prismatic" in line and line.strip().startswith("joint"))
     name, kind, lo, lo_u, hi, hi_u, vmax, v_u, mass = line.split()
     assert (_num(lo), _num(hi), _num(vmax)) == pytest.approx((rpr.lower[1], rpr.upper[1], rpr.velocity_limit[1]),
@@ -56,14 +55,13 @@ def test_limits_and_units_of_a_prismatic_joint_and_a_mesh_arm() -> None:
     assert len([line for line in panda.splitlines() if line.strip().startswith("panda_joint")]) == 7
 
 
-def test_ik_result_and_simulation_result_reprs() -> None:
+def test_ik_result_and_simulation_result_reprs(rrr) -> None:
     import numpy as np
 
     from acs import ik, kinematics, trajectory
     from acs.control.joint import InverseDynamics
     from acs.sim import Plant, simulate
 
-    rrr = acs.load("rrr")
     found = ik.ik(rrr, kinematics.fk(rrr, [0.5, 0.8, -0.6])[:3, 3])
     text = repr(found)
     assert f"{len(found)} solution" in text and "best q = (" in text and f"{found.max_residual:.1e}" in text

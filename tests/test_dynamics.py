@@ -171,8 +171,8 @@ def test_operational_space_square_jacobian(name, rows):
     assert worst < 1e-7  # Λ through two inverses of J: conditioning-limited, not 1e-9
 
 
-def test_bad_inputs():
-    robot = acs.load("rrr")
+def test_bad_inputs(rrr):
+    robot = rrr
     with pytest.raises(DimensionError, match=r"q: expected shape \(3,\), got \(2,\)"):
         dyn.mass_matrix(robot, [0.0, 0.0])
     with pytest.raises(DimensionError, match="tau"):

@@ -111,13 +111,13 @@ def test_check_step_warns_with_the_safe_step():
         assert env.check_step(0.9 * h_safe, s, 2.0) is True
 
 
-def test_stiff_contact_stable_up_to_1e6():
+def test_stiff_contact_stable_up_to_1e6(rrr):
     """k_e = 1e6 N/m: with the planned substeps the contact settles at the spring/PD equilibrium (rrr, PD + g)."""
     from acs.control.interaction import ComplianceControl
     from acs.control.task import setpoint
     from acs.sim import Plant, simulate
 
-    robot = acs.load("rrr")
+    robot = rrr
     q0 = np.array([0.0, math.pi / 2, -math.pi / 2 - 0.12])   # ee just above the floor
     x0 = kin.fk(robot, q0)[:3, 3]
     surface = env.PlanarSurface(1e6, rest=float(x0[2]) - 0.005)

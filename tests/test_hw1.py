@@ -58,8 +58,8 @@ def test_hw1_singular_configuration_warns():
 
 
 @pytest.mark.filterwarnings("ignore:irb1600 IK")
-def test_hw1_out_of_limits_q_warns():
-    robot = acs.load("irb1600")
+def test_hw1_out_of_limits_q_warns(irb1600):
+    robot = irb1600
     q = [0.0, 0.0, 2.0, 0.0, 1.0, 0.0]  # J3 above +65°
     assert not robot.within_limits(q)[2]
     with pytest.warns(UserWarning, match=r"--q\[2\].*outside joint 3's limits"):
@@ -75,10 +75,10 @@ def test_hw1_plain_urdf_arm_uses_numeric_ik():
     assert "no DH table" in out.text
 
 
-def test_hw1_irb1600_seed002_study():
+def test_hw1_irb1600_seed002_study(irb1600):
     out = run("irb1600")
     study = out.results["seed002"]
-    robot = acs.load("irb1600")
+    robot = irb1600
     for key in ("initial", "final"):
         e = study[key]
         assert e["report_q_position_error_m"] > 0.6
@@ -94,13 +94,13 @@ def test_hw1_irb1600_seed002_study():
     assert any("FK position error" in c.quantity for c in out.comparisons)
 
 
-def test_hw1_symbolic_matches_numbers():
+def test_hw1_symbolic_matches_numbers(rrr):
     sympy = pytest.importorskip("sympy")
     out = run("rrr", symbolic=True)
     sym = out.metrics["symbolic"]
     q = np.array([0.4, -0.3, 1.1])
     values = {"theta_1": q[0], "theta_2": q[1], "theta_3": q[2], "l_1": 1.0, "l_2": 1.2, "l_3": 2.0, "l_4": 3.7}
-    robot = acs.load("rrr")
+    robot = rrr
     J = np.array([[float(sympy.sympify(e).subs(values)) for e in row] for row in sym["J"]])
     H = np.array([[float(sympy.sympify(e).subs(values)) for e in row] for row in sym["H"]])
     np.testing.assert_allclose(J, kin.jacobian(robot, q), atol=1e-12)

@@ -49,7 +49,7 @@ def test_registered():
 # ------------------------------------------------------------------------------------ hw2
 
 
-def test_hw2_rrr_text_and_json(capsys):
+def test_hw2_rrr_text_and_json(rrr, capsys):
     code, out, _ = run(capsys, "hw2", "--robot", "rrr", "--quick")
     assert code == 0
     assert "U = 209.934*sin(theta_2) + 148.8177*sin(theta_2 + theta_3) + 230.0445" in out
@@ -62,12 +62,12 @@ def test_hw2_rrr_text_and_json(capsys):
     assert m["U_max"]["claim_confirmed"] is True
     q_max = np.array(m["U_max"]["q"])
     assert q_max[1] == pytest.approx(PI2, abs=1e-4) and q_max[2] == pytest.approx(0.0, abs=1e-4)
-    assert m["U_max"]["U"] == pytest.approx(dyn.potential_energy(acs.load("rrr"), [0.0, PI2, 0.0]), abs=1e-8)
+    assert m["U_max"]["U"] == pytest.approx(dyn.potential_energy(rrr, [0.0, PI2, 0.0]), abs=1e-8)
     assert round(m["m4_fit"]["m4"], 1) == 8.2 and m["m4_fit"]["rms"] < 0.05 and m["m4_fit"]["rms_3_7"] > 30
     for c in js["comparisons"]:
         assert abs(c["deviation"]) < 0.05, c
     # T at the state: recomputed from B
-    robot = acs.load("rrr")
+    robot = rrr
     q, v = np.array(m["q"]), np.array(m["v"])
     assert m["T"] == pytest.approx(0.5 * v @ dyn.mass_matrix(robot, q) @ v, rel=1e-12)
 
@@ -95,12 +95,12 @@ def test_hw2_symbolic_prints_t(capsys):
 # ------------------------------------------------------------------------------------ hw3
 
 
-def test_hw3_rrr_gravity_table(capsys):
+def test_hw3_rrr_gravity_table(rrr, capsys):
     code, out, _ = run(capsys, "hw3", "--robot", "rrr")
     assert code == 0
     assert "seed 000 §3.3" in out and "358.7517" in out and "209.9340" in out
     js = run_json(capsys, "hw3", "--robot", "rrr")
-    robot = acs.load("rrr")
+    robot = rrr
     table = js["metrics"]["gravity_table"]
     assert [tuple(t["q"]) for t in table] == [(0, 0, 0), (0, 0, PI2), (0, PI2, 0), (0, PI2, PI2)]
     for t in table:
@@ -138,9 +138,9 @@ def test_hw3_symbolic_closed_forms(capsys):
     assert code == 0 and "g[2,1] = " in out and "at most 3 joints" in out
 
 
-def test_hw3_irb1600_and_urdf_path(capsys):
+def test_hw3_irb1600_and_urdf_path(irb1600, capsys):
     js = run_json(capsys, "hw3", "--robot", "irb1600")
-    robot = acs.load("irb1600")
+    robot = irb1600
     np.testing.assert_allclose(js["metrics"]["gravity_table"]["calibration"], NewtonEuler(robot).gravity(np.zeros(6)),
                                rtol=1e-9, atol=1e-9)
     code, out, _ = run(capsys, "hw3", "--robot", str(ROOT / "acs" / "urdf" / "rrr.urdf"))
@@ -150,7 +150,7 @@ def test_hw3_irb1600_and_urdf_path(capsys):
 # ------------------------------------------------------------------------------------ hw4
 
 
-def test_hw4_newton_euler_vs_pinocchio_vs_lagrangian(capsys):
+def test_hw4_newton_euler_vs_pinocchio_vs_lagrangian(irb1600, capsys):
     js = run_json(capsys, "hw4", "--robot", "irb1600", "--q", "0.1", "0.2", "0.3", "0.4", "0.5", "0.6",
                   "--v", "1", "-1", "1", "-1", "1", "-1", "--a", "0", "1", "0", "1", "0", "1")
     m = js["metrics"]
@@ -158,7 +158,7 @@ def test_hw4_newton_euler_vs_pinocchio_vs_lagrangian(capsys):
     assert len(m["states"]) == 5
     given = m["states"][0]
     assert given["label"] == "given" and given["q"] == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
-    robot = acs.load("irb1600")
+    robot = irb1600
     q, v, a = given["q"], given["v"], given["a"]
     # every column against a computation other than the one that produced it, recomputed here
     tau = dyn.inverse_dynamics(robot, q, v, a)
@@ -205,11 +205,11 @@ def test_hw4_ur5_and_panda_on_the_command_line(capsys):
 # ------------------------------------------------------------------------------------ hw5
 
 
-def test_hw5_operational_space(capsys):
+def test_hw5_operational_space(rrr, capsys):
     q = [0.3, 0.8, -1.1]
     js = run_json(capsys, "hw5", "--robot", "rrr", "--q", *map(str, q))
     m = js["metrics"]
-    robot = acs.load("rrr")
+    robot = rrr
     J = kin.analytical_jacobian(robot, q)[:3]
     B = dyn.mass_matrix(robot, q)
     Lam = np.linalg.inv(J @ np.linalg.solve(B, J.T))

@@ -3,6 +3,7 @@ arm it applies to, its printed numbers agree with the theory computed here indep
 seed 002 comparisons are filled, and bad input ends in the right exit code and message."""
 from __future__ import annotations
 
+import ast
 import math
 import subprocess
 import sys
@@ -12,12 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import acs
 from acs import dynamics as dyn
 from acs import experiments
 from acs.cli import main
 from acs.experiments import Options
-from acs.robot import load
 
 ROOT = Path(__file__).resolve().parents[1]
 MINE = ("hw6", "hw7", "hw8", "seed001_joint", "seed002_ijc", "seed002_jsid")
@@ -56,12 +55,12 @@ def test_seed_tags():
     assert experiments.get("seed002_jsid").seed == "002"
 
 
-def test_hw6_table_matches_theory_on_the_rrr():
+def test_hw6_table_matches_theory_on_the_rrr(rrr):
     """The quick run (9 s after the step): PD without g settles where Kp e = g(q_d − e) (checked
     here with g at the simulated rest state), PD + g(q) and PD + g(q_d) reach zero error."""
     out = _run("hw6", "rrr")
     m = out.metrics
-    robot = load("rrr")
+    robot = rrr
     kp = np.asarray(m["kp"])
     e_pd = np.asarray(m["error_pd"])
     q_rest = np.asarray(m["q_d"]) - e_pd
@@ -74,12 +73,12 @@ def test_hw6_table_matches_theory_on_the_rrr():
     assert np.all(np.asarray(m["noise_rms_deviation"]) > 0)
 
 
-def test_hw7_settling_and_torque_table():
+def test_hw7_settling_and_torque_table(rrr):
     """t_s (2 %) of a critically damped loop is 5.834 / ωn; the peak torque is the one at t = 0,
     B(q0) Kp e0 + g(q0), so it grows as ωn²."""
     out = _run("hw7", "rrr")
     m = out.metrics
-    robot = load("rrr")
+    robot = rrr
     q0, q_d = np.zeros(3), np.asarray(m["q_d"])
     for row in m["sweep"]:
         assert abs(row["settling_sim"] - 5.8339 / row["wn"]) <= 2 * m["dt"]
@@ -93,13 +92,13 @@ def test_hw7_settling_and_torque_table():
     assert "0.95 g" in out.text and "Settling time" in out.text
 
 
-def test_seed002_ijc_matches_theory_and_is_compared_with_the_report():
+def test_seed002_ijc_matches_theory_and_is_compared_with_the_report(irb1600):
     out = _run("seed002_ijc")
     m = out.metrics
     assert m["max_abs_ijc_vs_theory"] < 1e-6
     # independently of the experiment's own theory: at the simulated rest q_ss = q_f − e the PD's
     # stiffness K Kp = ωn² (r² J_m + d_ii(q_ss)) balances gravity, joint by joint
-    irb = load("irb1600")
+    irb = irb1600
     e = np.asarray(m["error_ijc"])
     q_ss = np.asarray(m["q_final"]) - e
     J = np.array([mo.gear_ratio**2 * mo.rotor_inertia for mo in irb.motors]) + np.diag(dyn.mass_matrix(irb, q_ss))
@@ -163,12 +162,12 @@ def test_seed002_jsid_refutes_zero_error_with_095g_in_both_cases():
     assert j3 and "not established" in j3[0] and "zeros and signs are unknown" in j3[0]
 
 
-def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated():
+def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated(irb1600):
     from acs import kinematics as kin
     from acs.experiments.joint_control import seed002_ik_configurations
     from acs.experiments.task_control import irb_seed_start
 
-    irb = acs.load("irb1600")
+    irb = irb1600
     iks = seed002_ik_configurations(irb)
     poses = {"initial": (0.5, 1.0, 0.5, math.pi / 3, math.pi / 6, math.pi / 4),
              "final": (-0.5, 0.5, 0.5, math.pi / 3, math.pi / 6, math.pi / 4)}
@@ -256,11 +255,15 @@ SCRIPTS = {"hw06_pd_gravity.py": "hw6", "hw07_inverse_dynamics.py": "hw7", "hw08
            "seed001_joint.py": "seed001_joint", "seed002_ijc.py": "seed002_ijc", "seed002_jsid.py": "seed002_jsid"}
 
 
-def test_scripts_are_two_line_calls_into_the_cli():
+def test_scripts_are_thin_calls_into_the_cli():
+    """Each script is a docstring, ``import sys``, ``from acs.cli import main`` and one
+    ``sys.exit(main([NAME, *sys.argv[1:]]))``: nothing of its own (read with ast)."""
     for fname, name in SCRIPTS.items():
-        lines = (ROOT / "scripts" / fname).read_text().strip().splitlines()
-        assert len(lines) == 2 and "from acs.cli import main" in lines[0]
-        assert f'main(["{name}", *sys.argv[1:]])' in lines[1]
+        body = ast.parse((ROOT / "scripts" / fname).read_text()).body
+        if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+            body = body[1:]  # the docstring
+        assert [ast.unparse(node) for node in body] == [
+            "import sys", "from acs.cli import main", f"sys.exit(main([{name!r}, *sys.argv[1:]]))"], fname
 
 
 def test_script_end_to_end(tmp_path):
@@ -271,10 +274,10 @@ def test_script_end_to_end(tmp_path):
     assert "velocity limit of J1" in proc.stderr
 
 
-def test_irb1600_joint_space_runs_include_the_rotor_inertia():
+def test_irb1600_joint_space_runs_include_the_rotor_inertia(irb1600):
     """hw6/hw7 on the IRB1600 run the arm with its motors: r²J_m on B's diagonal in the plant and in the
     controllers' models (J4's Kp 13.71, not the rotor-less 1.420768; the 0.95 g J2 offset −0.00231, not −0.002135)."""
-    robot = load("irb1600")
+    robot = irb1600
     arm = np.array([m.gear_ratio**2 * m.rotor_inertia for m in robot.motors])
     m6 = _run("hw6", "irb1600").metrics
     q_d = np.asarray(m6["q_d"])

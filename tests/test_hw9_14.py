@@ -197,17 +197,16 @@ def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text
 
 
-def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal():
+def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal(irb1600):
     """Recomputed independently: both readings start at FK(q0) = the printed initial position, and the
     inverse-dynamics reading (quick run) has covered 99.9 % of the way to the printed goal."""
     import numpy as np
 
     from acs import kinematics as kin
     from acs.experiments import published
-    from acs.robot import load
 
     out = _run("seed002_ts_pd", "irb1600")
-    irb = load("irb1600")
+    irb = irb1600
     pub = published()["002_irb1600"]["task_space"]
     for law in ("id", "pd"):
         res = out.results[f"{law}_alpha_0.1"]
@@ -217,7 +216,7 @@ def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goa
     assert np.linalg.norm(x_end - pub["ee_final"][:3]) < 1e-3 * start
 
 
-def test_seed001_os_pd():
+def test_seed001_os_pd(rpr):
     """seed 001's PD without g settles where J_pᵀ K_p x̃ = g(q) (evaluated here; solved with fsolve
     from the simulated end)."""
     import numpy as np
@@ -225,11 +224,9 @@ def test_seed001_os_pd():
 
     from acs import dynamics as dyn
     from acs import kinematics as kin
-    from acs.robot import load
 
     out = _run("seed001_os_pd", "rpr")
     m = out.metrics
-    rpr = load("rpr")
     assert m["pd_g"]["error_norm"] < 1e-4
     np.testing.assert_allclose(m["pd_g"]["x_final"], kin.fk(rpr, out.results["pd_g"].q[-1])[:3, 3], atol=1e-7)
     np.testing.assert_allclose(m["pd_g"]["x_final"], m["x_d"], atol=1e-6)

@@ -90,9 +90,9 @@ def test_rrr_round_trips_and_counts(robots, rng):
     assert counts[4] >= 30 and counts[2] >= 10  # both cases exercised
 
 
-def test_rrr_generic_four_solutions_explicit():
+def test_rrr_generic_four_solutions_explicit(rrr):
     """A target both shoulder branches reach: 4 solutions, two with θ1 and two with θ1 + π."""
-    robot = acs.load("rrr")
+    robot = rrr
     q = np.array([0.5, 0.3, 2.0])
     p = kin.fk(robot, q)[:3, 3]
     res = ik(robot, p)

@@ -106,10 +106,9 @@ def test_a_full_disk_at_fsync_is_the_same_error(tmp_path, monkeypatch) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_png_npz_csv_on_a_full_disk(tmp_path, full_disk) -> None:
+def test_png_npz_csv_on_a_full_disk(rrr, tmp_path, full_disk) -> None:
     from matplotlib.figure import Figure
 
-    from acs import load
     from acs.sim import Plant, simulate
     from acs.trajectory import constant
 
@@ -117,7 +116,6 @@ def test_png_npz_csv_on_a_full_disk(tmp_path, full_disk) -> None:
     fig.add_subplot().plot([0, 1], [1, 0])
     with pytest.raises(OutputError, match=r"plot\.png: no space left on device"):
         plotting.save(fig, tmp_path / "plot.png")
-    rrr = load("rrr")
 
     class Zero:
         def reset(self):

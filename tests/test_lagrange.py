@@ -141,9 +141,9 @@ def _wrong_rrr(tmp_path: Path, m4: float) -> Path:
     return path
 
 
-def test_a_wrong_mass_makes_the_cross_check_fail(tmp_path):
+def test_a_wrong_mass_makes_the_cross_check_fail(rrr, tmp_path):
     """The RRR with link 4 at 3.7 kg instead of 8.2 kg: RNEA of the true arm ≠ Lagrangian of the wrong one."""
-    robot = acs.load("rrr")
+    robot = rrr
     right, wrong = Lagrangian(robot), Lagrangian(_wrong_rrr(tmp_path, 3.7))
     worst_right, smallest_wrong = 0.0, np.inf
     for q, v, a in states(robot, seed=12):
@@ -161,8 +161,8 @@ def test_a_wrong_mass_makes_the_cross_check_fail(tmp_path):
 # ------------------------------------------------------------------- inputs and independence
 
 
-def test_from_urdf_path_default_gravity_and_order():
-    robot = acs.load("irb1600")
+def test_from_urdf_path_default_gravity_and_order(irb1600):
+    robot = irb1600
     lag = Lagrangian(robot.urdf_path)
     assert lag.joint_names == robot.joint_names
     np.testing.assert_array_equal(lag.gravity_vector, [0.0, 0.0, -9.81])
@@ -172,8 +172,8 @@ def test_from_urdf_path_default_gravity_and_order():
     np.testing.assert_allclose(up.gravity(q), -lag.gravity(q), rtol=1e-14, atol=1e-12)
 
 
-def test_bad_inputs(tmp_path):
-    lag = Lagrangian(acs.load("rrr"))
+def test_bad_inputs(rrr, tmp_path):
+    lag = Lagrangian(rrr)
     with pytest.raises(DimensionError, match=r"q: expected shape \(3,\), got \(2,\)"):
         lag.mass_matrix([0.0, 1.0])
     with pytest.raises(ValueError, match="not finite"):
@@ -190,9 +190,9 @@ def test_bad_inputs(tmp_path):
         Lagrangian(3.0)
 
 
-def test_lagrangian_runs_without_pinocchio():
+def test_lagrangian_runs_without_pinocchio(rpr):
     """Import acs.lagrange with Pinocchio blocked and reproduce Pinocchio's numbers."""
-    robot = acs.load("rpr")
+    robot = rpr
     q, v, a = [0.3, 0.1, -0.7], [0.5, -0.2, 1.1], [0.2, 0.4, -0.3]
     expected = dyn.inverse_dynamics(robot, q, v, a)
     pkg = Path(acs.__file__).parent

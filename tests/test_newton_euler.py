@@ -134,10 +134,10 @@ def test_statics_the_base_carries_the_whole_weight(arm):
     np.testing.assert_allclose(first.R_world @ first.force, -carried * g0, rtol=1e-12, atol=1e-9)
 
 
-def test_link1_is_the_pendulum_of_seed_000_hw8():
+def test_link1_is_the_pendulum_of_seed_000_hw8(link1):
     """link1's model is I q̈ + G sin q = τ with (I, G) = (5, −19.6) (seed 000 hw8, friction apart):
     RNE gives exactly that, from the URDF's mass, CoM and inertia."""
-    ne = NewtonEuler(acs.load("link1"))
+    ne = NewtonEuler(link1)
     for q, v, a in ((0.3, 0.0, 0.0), (0.3, 1.5, 2.0), (-1.2, -3.0, -0.5), (2.5, 0.0, 1.0)):
         tau = ne.inverse_dynamics([q], [v], [a])[0]
         assert tau == pytest.approx(5.0 * a - 19.6 * np.sin(q), rel=1e-12, abs=1e-12)
@@ -155,9 +155,9 @@ def _wrong_rrr(tmp_path: Path, m4: float) -> Path:
     return path
 
 
-def test_a_wrong_mass_makes_the_check_fail(tmp_path):
+def test_a_wrong_mass_makes_the_check_fail(rrr, tmp_path):
     """RNE of the RRR with link 4 at 3.7 kg instead of 8.2 kg: τ, B, g all differ from Pinocchio's."""
-    robot = acs.load("rrr")
+    robot = rrr
     right, wrong = NewtonEuler(robot), NewtonEuler(_wrong_rrr(tmp_path, 3.7))
     worst_right, smallest = 0.0, np.inf
     for q, v, a in states(robot, seed=25):
@@ -172,9 +172,9 @@ def test_a_wrong_mass_makes_the_check_fail(tmp_path):
     assert rel_err(slight.inverse_dynamics(q, v, a), dyn.inverse_dynamics(robot, q, v, a)) > 1e-8
 
 
-def test_a_wrong_mass_in_the_recursion_is_caught():
+def test_a_wrong_mass_in_the_recursion_is_caught(irb1600):
     """Break the model inside the module (the upper arm's mass × 1.01): the cross-check exceeds 1e-9 by far."""
-    robot = acs.load("irb1600")
+    robot = irb1600
     ne = NewtonEuler(robot)
     i = [b.name for b in ne._bodies].index("link2")  # the upper arm
     ne._bodies[i] = dataclasses.replace(ne._bodies[i], mass=ne._bodies[i].mass * 1.01)  # this instance only
@@ -185,8 +185,8 @@ def test_a_wrong_mass_in_the_recursion_is_caught():
 # ------------------------------------------------------------------- inputs and independence
 
 
-def test_bad_inputs(tmp_path):
-    ne = NewtonEuler(acs.load("rrr"))
+def test_bad_inputs(rrr, tmp_path):
+    ne = NewtonEuler(rrr)
     with pytest.raises(DimensionError, match=r"q: expected shape \(3,\), got \(2,\)"):
         ne.inverse_dynamics([0.0, 1.0], [0, 0, 0], [0, 0, 0])
     with pytest.raises(DimensionError, match=r"a: expected shape"):
@@ -201,9 +201,9 @@ def test_bad_inputs(tmp_path):
         ne.run([0, 0, 0], [0, 0, 0], [0, 0, 0]).link("nosuch")
 
 
-def test_newton_euler_runs_without_pinocchio_or_lagrange():
+def test_newton_euler_runs_without_pinocchio_or_lagrange(panda):
     """Import acs.newton_euler with Pinocchio and acs.lagrange blocked; reproduce pin.rnea."""
-    robot = acs.load("panda")
+    robot = panda
     q, v, a = robot.random_q(np.random.default_rng(28)), np.linspace(-1, 1, 7), np.linspace(0.5, -0.5, 7)
     expected = dyn.inverse_dynamics(robot, q, v, a)
     pkg = Path(acs.__file__).parent

@@ -83,8 +83,8 @@ def _by_label(fig):
     return {ax.get_label(): ax for ax in fig.axes}
 
 
-def test_task_tracking_with_pose_reference(tmp_path):
-    robot = load("rrr")
+def test_task_tracking_with_pose_reference(rrr, tmp_path):
+    robot = rrr
     x = np.array([0.5, 0.2, 0.6])
 
     class Hold:
@@ -154,10 +154,10 @@ def test_wrench_cartesian_and_joint(runs, tmp_path):
     _check_png(P.save(fig2, tmp_path / "wrench.png"))
 
 
-def test_joint_wrench_torques_is_jacobian_transpose(rng):
+def test_joint_wrench_torques_is_jacobian_transpose(rpr, rng):
     from acs.kinematics import jacobian
 
-    robot = load("rpr")
+    robot = rpr
     Q = np.array([robot.random_q(rng) for _ in range(3)])
     H = rng.normal(size=(3, 6))
     tau = P.joint_wrench_torques(robot, Q, H)
@@ -325,8 +325,8 @@ def test_step_response_against_closed_forms():
     assert P.step_response(t, 0.5 * (1 - np.exp(-t)), np.ones_like(t))["t_settle"] == np.inf
 
 
-def test_joint_tracking_marks_the_step_and_zooms_on_the_transient():
-    robot = load("rpr")
+def test_joint_tracking_marks_the_step_and_zooms_on_the_transient(rpr):
+    robot = rpr
     ref = tr.step(np.zeros(3), [0.3, 0.05, -0.2], 0.5)
     res = simulate(Plant(robot), PDg(robot, kp=100.0, kd=20.0), q0=np.zeros(3), reference=ref, t_final=20.0, dt=0.001)
     fig = P.joint_tracking(res)
@@ -351,9 +351,9 @@ def test_compare_draws_each_runs_own_reference_when_they_differ(runs):
     assert same.count("reference") == 1 and not any(lab.startswith("reference of") for lab in same)
 
 
-def test_one_error_unit_per_figure():
+def test_one_error_unit_per_figure(rpr):
     """Rows whose errors differ by 1000× share the unit of the largest (no mrad beside µrad)."""
-    robot = load("rpr")
+    robot = rpr
     ref = tr.step(np.zeros(3), [0.3, 0.0, 3e-4], 0.05)  # joint 1: 0.3 rad step, joint 3: 0.3 mrad step
     res = simulate(Plant(robot), PDg(robot, kp=100.0, kd=20.0), q0=np.zeros(3), reference=ref, t_final=0.5, dt=0.001)
     fig = P.joint_tracking(res)

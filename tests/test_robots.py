@@ -89,10 +89,10 @@ RRR_GRAVITY_TABLE = [
 
 
 @pytest.mark.parametrize("q,printed", RRR_GRAVITY_TABLE)
-def test_rrr_gravity_table_to_the_printed_digits(q, printed):
+def test_rrr_gravity_table_to_the_printed_digits(rrr, q, printed):
     """Every printed torque is acs's value rounded to 0.1 N m, except 358.7515 printed 358.7
     (truncated, or the sum 209.9 + 148.8 of two rounded values)."""
-    robot = acs.load("rrr")
+    robot = rrr
     for g in (dyn.gravity(robot, q), Lagrangian(robot).gravity(q)):
         assert np.max(np.abs(g - np.array(printed))) < 0.06, g
         for x, p in zip(g, printed):
@@ -119,8 +119,8 @@ def _u_coefficients(lag: Lagrangian, n: int = 60) -> dict[str, float]:
     return dict(zip(basis, coef))
 
 
-def test_rrr_potential_energy_matches_report_with_8_2_kg():
-    c = _u_coefficients(Lagrangian(acs.load("rrr")))
+def test_rrr_potential_energy_matches_report_with_8_2_kg(rrr):
+    c = _u_coefficients(Lagrangian(rrr))
     assert round(c["sin(t2+t3)"], 1) == 148.8 and round(c["sin t2"], 1) == 209.9
     assert c["sin(t2+t3)"] == pytest.approx(8.2 * G * 3.7 / 2, rel=1e-12)
     assert c["sin t2"] == pytest.approx(G * (5 * 2 / 2 + 8.2 * 2), rel=1e-12)
@@ -173,11 +173,11 @@ def test_rrr_link4_mass_must_be_8_2_kg_not_3_7(tmp_path):
     assert rms37 > 30.0, f"3.7 kg fits the printed U too well ({rms37:.2f} J)"
 
 
-def test_rrr_potential_energy_is_maximal_at_0_pi2_0():
+def test_rrr_potential_energy_is_maximal_at_0_pi2_0(rrr):
     """Seed 000 §2.5.1 (fminsearch): U is maximal at q = (0, π/2, 0) (θ1 arbitrary: a line of maxima)."""
     from scipy.optimize import minimize
 
-    robot = acs.load("rrr")
+    robot = rrr
     q_star = np.array([0.0, PI2, 0.0])
     np.testing.assert_allclose(dyn.gravity(robot, q_star), 0.0, atol=1e-12)
     h = 1e-4
@@ -210,8 +210,8 @@ def _rpr_states(n: int = 50):
         yield robot.random_q(rng), rng.standard_normal(3)
 
 
-def test_rpr_potential_energy_12_gravity_16_fk_6_8():
-    robot = acs.load("rpr")
+def test_rpr_potential_energy_12_gravity_16_fk_6_8(rpr):
+    robot = rpr
     lag = Lagrangian(robot)
     worst = 0.0
     for q, _ in _rpr_states():
@@ -257,9 +257,9 @@ def _b_terms(lag: Lagrangian) -> dict[str, float]:
     return out
 
 
-def test_rpr_mass_matrix_14_term_by_term(tmp_path):
+def test_rpr_mass_matrix_14_term_by_term(rpr, tmp_path):
     """Table 1 reproduces B11's cos q3 term, B22 and B23 of (14); not B11's constant, its cos² term, nor B33."""
-    ours = _b_terms(Lagrangian(acs.load("rpr")))
+    ours = _b_terms(Lagrangian(rpr))
     for k, v in OURS_TABLE1.items():
         assert ours[k] == pytest.approx(v, abs=1e-12), k
     for k in REPRODUCED:
@@ -316,7 +316,7 @@ def _b11_constant_formula(u: float) -> float:
     return float(l1[2, 2] + l2[1, 1] + l3[0, 0] + m1 * u**2 + m2 * (s - u) ** 2 + m3 * a1**2)
 
 
-def test_rpr_b14_cos2_term_is_robust(tmp_path):
+def test_rpr_b14_cos2_term_is_robust(rpr, tmp_path):
     """B11's cos² q3 coefficient is I3yy − I3xx + m3 r3²: U (12) fixes r3 (0.7848 = g m3 r3, and any
     other link-3 CoM breaks (12)); Table 1 prints I3xx, I3yy; so no unprinted parameter moves it —
     not the link-1/link-2 CoM split, not the missing I3zz — and (14)'s 0.0126 is I3yy − I3xx alone."""
@@ -326,7 +326,7 @@ def test_rpr_b14_cos2_term_is_robust(tmp_path):
     expected = I3[1, 1] - I3[0, 0] + d.links[3].mass * r3**2
     members = [_rpr_family(tmp_path, u=u, i3zz=zz) for u in (0.2, 0.35, 0.0817, 0.5183)
                for zz in (0.0128, 0.0192, 0.004)]
-    base = Lagrangian(acs.load("rpr"))
+    base = Lagrangian(rpr)
     for lag in members:
         assert _b_terms(lag)["B11_cos2"] == pytest.approx(expected, abs=1e-12)
         for q, _ in _rpr_states(5):  # every member is consistent with U (12) and g (16)
@@ -341,10 +341,10 @@ def test_rpr_b14_cos2_term_is_robust(tmp_path):
     assert abs(moved.potential_energy(q_a) - moved.potential_energy(q_b) - U12_COS3_SIN1) > 0.05
 
 
-def test_rpr_b14_constant_depends_on_the_unprinted_com_split(tmp_path):
+def test_rpr_b14_constant_depends_on_the_unprinted_com_split(rpr, tmp_path):
     """U (12) fixes only m1 c1x + m2 c2x; B11's constant is I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1²
     in link 1's CoM distance u from joint 1; 0.5305 needs u = 0.518 m (or 0.082 m), acs's 0.2 m gives 0.4552."""
-    base = Lagrangian(acs.load("rpr"))
+    base = Lagrangian(rpr)
     for u in (0.2, 0.3, 0.45, 0.0817):
         lag = _rpr_family(tmp_path, u=u)
         terms = _b_terms(lag)
@@ -412,7 +412,7 @@ RPR_14_LINK1 = (0.0002, 0.1485, 0.1485)
 RPR_14_LINK3 = (0.0070, 0.0132, 0.0192)
 
 
-def test_rpr_parameter_set_reproducing_14_and_13(tmp_path):
+def test_rpr_parameter_set_reproducing_14_and_13(rpr, tmp_path):
     d = DEFINITIONS["rpr"]
     diag = lambda x: tuple(tuple(r) for r in np.diag(x))  # noqa: E731
     for I in (RPR_14_LINK1, RPR_14_LINK3):  # valid inertia tensors: triangle inequalities
@@ -423,7 +423,7 @@ def test_rpr_parameter_set_reproducing_14_and_13(tmp_path):
     terms = _b_terms(lag)
     for k, v in PRINTED_14.items():
         assert terms[k] == pytest.approx(v, abs=1e-12), k
-    base = Lagrangian(acs.load("rpr"))
+    base = Lagrangian(rpr)
     for q, v in _rpr_states(20):
         c = math.cos(q[2])
         B14 = np.array([[0.064 * c + 0.0126 * c * c + 0.5305, 0, 0], [0, 2, -0.08 * c], [0, -0.08 * c, 0.0256]])
@@ -443,8 +443,8 @@ def test_rpr_parameter_set_reproducing_14_and_13(tmp_path):
 # ----------------------------------------------------------------------------- link1, IRB1600
 
 
-def test_link1_theta():
-    robot = acs.load("link1")
+def test_link1_theta(link1):
+    robot = link1
     lag = Lagrangian(robot)
     for q in np.linspace(-3, 3, 13):
         assert dyn.mass_matrix(robot, [q])[0, 0] == pytest.approx(5.0, abs=1e-12)
@@ -456,11 +456,11 @@ def test_link1_theta():
     assert dyn.potential_energy(robot, [0.0]) - dyn.potential_energy(robot, [math.pi]) == pytest.approx(2 * 19.6)
 
 
-def test_irb1600_assumptions():
+def test_irb1600_assumptions(irb1600):
     d = DEFINITIONS["irb1600"]
     total = d.base.mass + sum(lk.mass for lk in d.links if lk is not None)
     assert total == pytest.approx(250.0)
-    robot = acs.load("irb1600")
+    robot = irb1600
     frames = kin.dh_frames(robot, np.zeros(6))
     np.testing.assert_allclose(frames[4][:3, 3], [0.750, 0.0, 1.1865], atol=1e-12)  # wrist centre
     np.testing.assert_allclose(kin.fk(robot, np.zeros(6))[:3, 3], [0.815, 0.0, 1.1865], atol=1e-12)
