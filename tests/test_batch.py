@@ -38,6 +38,7 @@ def assert_same_run(single, batched, label=""):
         np.testing.assert_allclose(b[fin], s[fin], rtol=0, atol=RTOL * scale, err_msg=f"{label} {key}")
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_64_mixed_rollouts_equal_single_runs_including_diverging(rrr):
     """B = 64: PD, PD + g(q) and PD + g(q_d) with random gains, gravity scales and mass errors;
     several rollouts diverge (huge Kp without damping) and must stop at the single run's time and joint."""
@@ -124,6 +125,7 @@ def test_independent_joint_on_the_motor_plant_and_substeps_euler(irb1600):
             assert_same_run(s, res.result(b), f"ijc {method}[{b}]")
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_threads_and_chunks_give_identical_bits(rrr):
     """A rollout's result does not depend on the other rollouts of its batch nor on the thread count."""
     rng = np.random.default_rng(3)

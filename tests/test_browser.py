@@ -291,6 +291,7 @@ def test_exported_animation_advances(tmp_path: Path, browser: Browser) -> None:
     _check_animation(browser, empty, _swept(scene, robot, res), "run")
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_live_server_page_draws_and_animates(browser: Browser) -> None:
     robot, res = _sinusoid_run()
     scene = viz.result_scene(res)
@@ -312,6 +313,7 @@ def _near_color(img: np.ndarray, rgb: np.ndarray, tol: int = 40) -> np.ndarray:
     return np.abs(img - rgb).max(axis=2) <= tol
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_exported_mesh_arm_page_draws_the_meshes_where_fk_puts_them(tmp_path: Path, browser: Browser) -> None:
     """ur5 from its COLLADA meshes: drawn along its links (FK, projected with the page's camera), like the IRB1600;
     and it is the meshes that are drawn, not the capsule skeleton (the skeleton's orange is absent, the two

@@ -28,6 +28,8 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync", "--hide-scrollbars",
          "--window-size=1280,900"]
+#: every test here needs the site: `mkdocs build --strict` takes > 5 s (issue 10)
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")

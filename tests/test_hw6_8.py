@@ -296,6 +296,7 @@ def test_irb1600_joint_space_runs_include_the_rotor_inertia(irb1600):
     assert np.max(np.abs(100.0 * e95 - rhs0)) > 0.05
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_hw6_draws_each_run_once(tmp_path):
     """The PD + g(q) run is drawn on its own; the g(q) vs g(q_d) comparison adds only the g(q_d) run."""
     out = _run("hw6", "rrr", quick=False, plots=True, out_dir=tmp_path)

@@ -132,6 +132,7 @@ def test_force_control_with_inner_position_loop_regulates_the_force(rrr):
     assert res.wrench[0, 2] == 0.0                                               # started without contact
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_parallel_force_position_tracks_along_the_surface(rrr):
     from acs.experiments.interaction import PiecewiseTaskPath
 
@@ -185,6 +186,7 @@ def _own_continuous_force_loop(t_end=6.0, md=10.0, wn=10.0, ke=1e4, h_d=100.0, z
     return t, force, float(t[outside[-1] + 1])
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_hw13_force_settling_time_depends_on_the_zero_order_hold():
     """hw13 (rrr, full length): 'within 1 % from 2.92 s' holds with the torque held over dt = 1 ms;
     the same law in continuous time settles at 2.40 s (own RK4 of the reduced loop)."""

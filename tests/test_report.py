@@ -27,6 +27,7 @@ def quick_report(tmp_path_factory):
     return rc, out, summary
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 def test_report_writes_index_and_pages(quick_report, capsys) -> None:
     rc, out, summary = quick_report
     runs = summary["runs"]
@@ -57,6 +58,7 @@ def test_report_writes_index_and_pages(quick_report, capsys) -> None:
     assert (out / "meshcat.min.js").stat().st_size == len(viz.meshcat_js().encode())
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 def test_report_compares_against_published_values(quick_report) -> None:
     _, out, summary = quick_report
     comps = [c for r in summary["runs"] if r["name"] == "hw3" for c in r["comparisons"]]
@@ -67,6 +69,7 @@ def test_report_compares_against_published_values(quick_report) -> None:
     assert "<th>published</th>" in (out / "hw3.html").read_text()
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 def test_simulated_homework_has_plots_and_animations(quick_report) -> None:
     _, out, summary = quick_report
     sim = [r for r in summary["runs"] if r["name"] == "seed001_os_pd" and r["status"] == "ok"]
@@ -93,6 +96,7 @@ def test_a_failing_run_is_reported_and_the_rest_still_run(tmp_path, monkeypatch)
     assert "zz_broken/rrr" in (tmp_path / "index.html").read_text()
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 def test_docs_refresh_writes_small_figures_and_tables(quick_report, tmp_path) -> None:
     _, out, summary = quick_report
     records = [report.RunRecord(**r) for r in summary["runs"]]
@@ -330,6 +334,7 @@ def _differ_rows(index: str) -> list[list[tuple[str, str]]]:
     return [_cells(row) for row in re.findall(r"<tr>(.*?)</tr>", table.split("<tbody>", 1)[1], flags=re.S)]
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 def test_index_lists_every_differing_number(quick_report) -> None:
     _, out, summary = quick_report
     index = (out / "index.html").read_text()
@@ -358,6 +363,7 @@ def test_index_lists_every_differing_number(quick_report) -> None:
     assert "http://" not in index and "https://" not in index
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 def test_pages_have_no_negative_zero_in_their_tables(quick_report) -> None:
     _, out, _ = quick_report
     neg_zero = re.compile(r"(^|[\s\[,(])-0(\.0+)?(e[+-]?\d+)?(?=$|[\s\],)%])")
@@ -517,6 +523,7 @@ def _page_size(page: Path, tmp_path: Path) -> tuple[int, int]:
     return int(w), int(h)
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 @pytest.mark.browser
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
 def test_hw6_page_fits_the_viewport_in_chromium(quick_report, tmp_path) -> None:
@@ -539,6 +546,7 @@ def test_hw6_page_fits_the_viewport_in_chromium(quick_report, tmp_path) -> None:
     assert height < 3 * VIEWPORT[1] * len(recs)
 
 
+@pytest.mark.slow  # needs quick_report: `acs report --quick` of 3 homeworks, ~20 s
 @pytest.mark.browser
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
 def test_differing_numbers_sort_by_a_click_in_chromium(quick_report, tmp_path) -> None:
