@@ -6,11 +6,16 @@ import math
 import numpy as np
 import pytest
 
-import acs
 from acs import trajectory as tr
 from acs.batch import BatchResult, simulate_batch
-from acs.control.batch import (BatchIndependentJoint, BatchInverseDynamics, BatchLoop, BatchPD, BatchPDGravity,
-                               batch_gain)
+from acs.control.batch import (
+    BatchIndependentJoint,
+    BatchInverseDynamics,
+    BatchLoop,
+    BatchPD,
+    BatchPDGravity,
+    batch_gain,
+)
 from acs.control.joint import PD, IndependentJoint, InverseDynamics, PDGravity, perturbed_robot
 from acs.errors import AcsError, DimensionError, InputValueError
 from acs.sim import MotorModel, Plant, simulate
@@ -33,16 +38,7 @@ def assert_same_run(single, batched, label=""):
         np.testing.assert_allclose(b[fin], s[fin], rtol=0, atol=RTOL * scale, err_msg=f"{label} {key}")
 
 
-@pytest.fixture(scope="module")
-def rrr():
-    return acs.load("rrr")
-
-
-@pytest.fixture(scope="module")
-def irb():
-    return acs.load("irb1600")
-
-
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_64_mixed_rollouts_equal_single_runs_including_diverging(rrr):
     """B = 64: PD, PD + g(q) and PD + g(q_d) with random gains, gravity scales and mass errors;
     several rollouts diverge (huge Kp without damping) and must stop at the single run's time and joint."""
@@ -90,7 +86,9 @@ def test_inverse_dynamics_scales_and_mass_errors_equal_single_runs(rrr):
     traj = tr.quintic(q0, q0 + np.array([0.6, -0.4, 0.5]), 0.5)
     wn = rng.uniform(5.0, 30.0, size=(B, 1))
     kp, kd = wn**2, 2 * wn
-    sB = rng.uniform(0.3, 1.5, size=B); sC = rng.uniform(0.0, 1.5, size=B); sg = rng.uniform(0.5, 1.2, size=B)
+    sB = rng.uniform(0.3, 1.5, size=B)
+    sC = rng.uniform(0.0, 1.5, size=B)
+    sg = rng.uniform(0.5, 1.2, size=B)
     sB[:3] = sC[:3] = sg[:3] = 1.0  # nominal rollouts take the one-RNEA path
     ms = np.ones((B, n))
     ms[6:] = rng.uniform(0.8, 1.2, size=(B - 6, n))
@@ -107,44 +105,46 @@ def test_inverse_dynamics_scales_and_mass_errors_equal_single_runs(rrr):
         assert_same_run(s, res.result(b), f"id[{b}]")
 
 
-def test_independent_joint_on_the_motor_plant_and_substeps_euler(irb):
+def test_independent_joint_on_the_motor_plant_and_substeps_euler(irb1600):
     """Seed 002's IJC on the IRB1600 with rotors (armature) and Coulomb friction, per-rollout ωn and ζ;
     RK4 with 2 substeps and semi-implicit Euler with 3."""
-    n, B = irb.nv, 6
-    motors = MotorModel.from_robot(irb, alpha=0.5, coulomb=np.full(irb.nv, 0.2))
-    plant = Plant(irb, motors=motors, joint_friction=True)
+    n, B = irb1600.nv, 6
+    motors = MotorModel.from_robot(irb1600, alpha=0.5, coulomb=np.full(irb1600.nv, 0.2))
+    plant = Plant(irb1600, motors=motors, joint_friction=True)
     q0 = np.array([0.0, math.pi / 6, 0.0, math.pi / 2, math.pi / 2, math.pi / 2])
     q_f = np.array([0.3, 0.6, -0.2, 0.5, 0.2, 0.4])
     wn = np.linspace(10.0, 40.0, B)[:, None]
     zeta = np.linspace(0.5, 1.5, B)
     for method, substeps in (("rk4", 2), ("euler", 3)):
-        res = simulate_batch(plant, BatchIndependentJoint(irb, wn=wn, zeta=zeta), q0=q0, v0=np.full(n, 0.5),
+        res = simulate_batch(plant, BatchIndependentJoint(irb1600, wn=wn, zeta=zeta), q0=q0, v0=np.full(n, 0.5),
                              reference=tr.constant(q_f), t_final=0.3, dt=1e-3, substeps=substeps, method=method)
         for b in range(B):
-            s = simulate(plant, IndependentJoint(irb, wn=float(wn[b, 0]), zeta=float(zeta[b])), q0=q0,
+            s = simulate(plant, IndependentJoint(irb1600, wn=float(wn[b, 0]), zeta=float(zeta[b])), q0=q0,
                          v0=np.full(n, 0.5), reference=tr.constant(q_f), t_final=0.3, dt=1e-3, substeps=substeps,
                          method=method)
             assert_same_run(s, res.result(b), f"ijc {method}[{b}]")
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_threads_and_chunks_give_identical_bits(rrr):
     """A rollout's result does not depend on the other rollouts of its batch nor on the thread count."""
     rng = np.random.default_rng(3)
     n, B = rrr.nv, 10
-    kp = rng.uniform(50, 500, size=(B, n)); kd = rng.uniform(5, 50, size=(B, n))
+    kp = rng.uniform(50, 500, size=(B, n))
+    kd = rng.uniform(5, 50, size=(B, n))
     sg = rng.uniform(0.8, 1.0, size=B)
     plant = Plant(rrr)
     kw = dict(q0=rrr.pose("home"), reference=tr.constant([0.4, 0.5, -0.3]), t_final=0.3, dt=1e-3)
     full = simulate_batch(plant, BatchPDGravity(rrr, kp, kd, gravity_scale=sg), threads=2, **kw)
     for lo, hi in ((0, 3), (3, 4), (4, 10)):
-        part = simulate_batch(plant, BatchPDGravity(rrr, kp[lo:hi], kd[lo:hi], gravity_scale=sg[lo:hi]), threads=1, **kw)
+        part = simulate_batch(plant, BatchPDGravity(rrr, kp[lo:hi], kd[lo:hi], gravity_scale=sg[lo:hi]), threads=1,
+                              **kw)
         np.testing.assert_array_equal(part.q, full.q[lo:hi])
         np.testing.assert_array_equal(part.metrics["settling_time"], full.metrics["settling_time"][lo:hi])
 
 
 def test_metrics_against_the_logs(rrr):
     """Online settling time, overshoot, peak torque and final error = the same numbers from the full logs."""
-    n = rrr.nv
     q0 = rrr.pose("home")
     q_d = np.array([0.5, 0.8, -0.6])
     zeta = np.array([0.3, 0.7, 1.0, 1.5])
@@ -218,14 +218,17 @@ def test_bad_simulate_batch_arguments(rrr):
     assert batch_gain(2.0, 3, "kp").shape == (3, 1)
 
 
-def test_blocks_give_the_same_bits(rrr, irb):
+def test_blocks_give_the_same_bits(rrr, irb1600):
     """A large batch runs as cache-sized blocks (block=): per-rollout gains, scales, mass errors and
     divergences come out exactly as in one lockstep."""
     rng = np.random.default_rng(11)
     n, B = rrr.nv, 11
-    kp = rng.uniform(50, 500, size=(B, n)); kd = rng.uniform(5, 50, size=(B, n))
-    kp[4] = 4e6; kd[4] = 0.0
-    ms = rng.uniform(0.9, 1.1, size=(B, n)); ms[::2] = 1.0
+    kp = rng.uniform(50, 500, size=(B, n))
+    kd = rng.uniform(5, 50, size=(B, n))
+    kp[4] = 4e6
+    kd[4] = 0.0
+    ms = rng.uniform(0.9, 1.1, size=(B, n))
+    ms[::2] = 1.0
     kw = dict(q0=rrr.pose("home"), reference=tr.constant([0.4, 0.5, -0.3]), t_final=0.3, dt=1e-3)
     for make in (lambda: BatchPDGravity(rrr, kp, kd, gravity_scale=rng.uniform(0.8, 1.0, size=B), mass_scale=ms),
                  lambda: BatchInverseDynamics(rrr, 100.0, (20.0 * np.linspace(0.5, 1.5, B))[:, None],
@@ -239,7 +242,7 @@ def test_blocks_give_the_same_bits(rrr, irb):
         assert list(blocks.status) == list(whole.status) and blocks.message == whole.message
         for key in whole.metrics:
             np.testing.assert_array_equal(blocks.metrics[key], whole.metrics[key])
-    ijc = BatchIndependentJoint(irb, wn=np.linspace(10, 30, 5)[:, None], inertia_at=np.full(6, 0.3))
+    ijc = BatchIndependentJoint(irb1600, wn=np.linspace(10, 30, 5)[:, None], inertia_at=np.full(6, 0.3))
     kw6 = dict(q0=np.zeros(6), reference=tr.constant(np.full(6, 0.2)), t_final=0.1, dt=1e-3)
-    np.testing.assert_array_equal(simulate_batch(Plant(irb), ijc, block=2, **kw6).q,
-                                  simulate_batch(Plant(irb), ijc, block=None, **kw6).q)
+    np.testing.assert_array_equal(simulate_batch(Plant(irb1600), ijc, block=2, **kw6).q,
+                                  simulate_batch(Plant(irb1600), ijc, block=None, **kw6).q)

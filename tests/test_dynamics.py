@@ -28,8 +28,8 @@ def rel_err(x, ref, floor: float = 1e-300) -> float:
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
-def robot(request):
-    return acs.load(request.param)
+def robot(request, robots):
+    return robots[request.param]
 
 
 def states(robot, seed: int):
@@ -47,7 +47,10 @@ def test_mass_matrix_symmetric_positive_definite(robot):
     n = robot.nv
     for q, _, _ in list(states(robot, 1))[:20]:
         B = dyn.mass_matrix(robot, q, data=data)
-        T = lambda v: float(pin.computeKineticEnergy(robot.model, robot.new_data(), q, v))  # noqa: E731
+
+        def T(v, q=q):  # q bound per sample
+            return float(pin.computeKineticEnergy(robot.model, robot.new_data(), q, v))
+
         E = np.eye(n)
         polar = np.array([[T(E[i] + E[j]) - T(E[i]) - T(E[j]) if i != j else 2 * T(E[i]) for j in range(n)]
                           for i in range(n)])
@@ -160,15 +163,16 @@ def test_operational_space_square_jacobian(name, rows):
         Jinv = np.linalg.inv(J)
         Lam = Jinv.T @ dyn.mass_matrix(robot, q) @ Jinv
         worst = max(worst, rel_err(op.Lambda, Lam), rel_err(op.eta, Jinv.T @ dyn.gravity(robot, q), 1.0),
-                    rel_err(op.mu, Jinv.T @ (dyn.coriolis_matrix(robot, q, v) @ v) - Lam @ kin.jdot_v(robot, q, v)[rows],
+                    rel_err(op.mu,
+                            Jinv.T @ (dyn.coriolis_matrix(robot, q, v) @ v) - Lam @ kin.jdot_v(robot, q, v)[rows],
                             1.0))
         assert not op.singular
     assert used >= 10
     assert worst < 1e-7  # Λ through two inverses of J: conditioning-limited, not 1e-9
 
 
-def test_bad_inputs():
-    robot = acs.load("rrr")
+def test_bad_inputs(rrr):
+    robot = rrr
     with pytest.raises(DimensionError, match=r"q: expected shape \(3,\), got \(2,\)"):
         dyn.mass_matrix(robot, [0.0, 0.0])
     with pytest.raises(DimensionError, match="tau"):

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import acs
-
 from acs import experiments
 from acs.cli import main
 from acs.experiments import Options
@@ -177,7 +176,8 @@ def test_seed002_motor_damping_pd_transient_per_alpha():
     # … while α = 100 is only slower (overdamped), still approaching at t_f
     assert runs["100"]["final_error_norm"] > 0.1
     assert runs["100"]["settling_2pct"] > runs["1"]["settling_2pct"]
-    # the inverse-dynamics reading: α = 100's unmodelled damping slows it, still ‖x̃(12 s)‖ ≈ ‖x̃(0)‖ f(12 s) = 3e-7 m for α = 1
+    # the inverse-dynamics reading: α = 100's unmodelled damping slows it, still
+    # ‖x̃(12 s)‖ ≈ ‖x̃(0)‖ f(12 s) = 3e-7 m for α = 1
     idr = out.metrics["runs"]["id"]
     assert idr["1"]["final_error_norm"] < 1e-6 and idr["100"]["settling_1mm"] > idr["1"]["settling_1mm"]
     assert "vanishes at rest" in out.text
@@ -191,23 +191,22 @@ def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     z_id = comps[f"id: z_d − z(t* = {t:.2f} s) [m]"]
     assert z_id.published == 0.0014 and abs(z_id.acs) < 1e-5 and "sign" in z_id.reason
     assert comps[f"id: x_d − x(t* = {t:.2f} s) [m]"].acs == pytest.approx(-0.00163, abs=1e-5)
-    assert comps[f"pd: ‖x̃(t*)‖ [m]"].acs > 0.01
+    assert comps["pd: ‖x̃(t*)‖ [m]"].acs > 0.01
     np.testing.assert_allclose(out.metrics["id_prediction_at_report"], out.metrics["laws"]["id"]["error_at_report"],
                                atol=1e-5)
     assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text
 
 
-def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal():
+def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal(irb1600):
     """Recomputed independently: both readings start at FK(q0) = the printed initial position, and the
     inverse-dynamics reading (quick run) has covered 99.9 % of the way to the printed goal."""
     import numpy as np
 
     from acs import kinematics as kin
     from acs.experiments import published
-    from acs.robot import load
 
     out = _run("seed002_ts_pd", "irb1600")
-    irb = load("irb1600")
+    irb = irb1600
     pub = published()["002_irb1600"]["task_space"]
     for law in ("id", "pd"):
         res = out.results[f"{law}_alpha_0.1"]
@@ -217,7 +216,7 @@ def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goa
     assert np.linalg.norm(x_end - pub["ee_final"][:3]) < 1e-3 * start
 
 
-def test_seed001_os_pd():
+def test_seed001_os_pd(rpr):
     """seed 001's PD without g settles where J_pᵀ K_p x̃ = g(q) (evaluated here; solved with fsolve
     from the simulated end)."""
     import numpy as np
@@ -225,11 +224,9 @@ def test_seed001_os_pd():
 
     from acs import dynamics as dyn
     from acs import kinematics as kin
-    from acs.robot import load
 
     out = _run("seed001_os_pd", "rpr")
     m = out.metrics
-    rpr = load("rpr")
     assert m["pd_g"]["error_norm"] < 1e-4
     np.testing.assert_allclose(m["pd_g"]["x_final"], kin.fk(rpr, out.results["pd_g"].q[-1])[:3, 3], atol=1e-7)
     np.testing.assert_allclose(m["pd_g"]["x_final"], m["x_d"], atol=1e-6)

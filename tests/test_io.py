@@ -106,10 +106,9 @@ def test_a_full_disk_at_fsync_is_the_same_error(tmp_path, monkeypatch) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_png_npz_csv_on_a_full_disk(tmp_path, full_disk) -> None:
+def test_png_npz_csv_on_a_full_disk(rrr, tmp_path, full_disk) -> None:
     from matplotlib.figure import Figure
 
-    from acs import load
     from acs.sim import Plant, simulate
     from acs.trajectory import constant
 
@@ -117,7 +116,6 @@ def test_png_npz_csv_on_a_full_disk(tmp_path, full_disk) -> None:
     fig.add_subplot().plot([0, 1], [1, 0])
     with pytest.raises(OutputError, match=r"plot\.png: no space left on device"):
         plotting.save(fig, tmp_path / "plot.png")
-    rrr = load("rrr")
 
     class Zero:
         def reset(self):
@@ -140,7 +138,8 @@ def _roundtrip(res, tmp_path: Path) -> bool:
     from acs.sim import Result
 
     back = Result.load_npz(res.save_npz(tmp_path / "run.npz"))
-    return bool(np.array_equal(back.q, res.q)) and res.save_csv(tmp_path / "run.csv").read_text().count("\n") == len(res.t) + 1
+    rows = res.save_csv(tmp_path / "run.csv").read_text().count("\n")
+    return bool(np.array_equal(back.q, res.q)) and rows == len(res.t) + 1
 
 
 def test_a_device_or_folder_is_never_replaced(tmp_path) -> None:

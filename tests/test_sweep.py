@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 
@@ -33,7 +32,8 @@ def test_parse_grid_and_percent():
     assert parse_grid("wn=5,10", spec) == ("wn", [5.0, 10.0])
     assert parse_percent("10%") == pytest.approx(0.1) and parse_percent("0.05") == 0.05
     for bad, err in (("b_scale=1:2", InputValueError), ("b_scale", InputValueError), ("kp=1:2:3", UnknownNameError),
-                     ("b_scale=a:b:3", InputValueError), ("wn=0:1:3", InputValueError), ("b_scale=1:2:0", InputValueError)):
+                     ("b_scale=a:b:3", InputValueError), ("wn=0:1:3", InputValueError),
+                     ("b_scale=1:2:0", InputValueError)):
         with pytest.raises(err):
             parse_grid(bad, spec)
     with pytest.raises(UnknownNameError, match="pd, pd_g, pd_gqd"):
@@ -159,6 +159,7 @@ def test_help_lists_the_sweepable_parameters():
 # ----------------------------------------------------------------------------- Dask
 
 
+@pytest.mark.slow  # > 5 s measured (issue 10)
 def test_local_cluster_two_workers_bit_identical_and_a_killed_worker_loses_nothing(tmp_path):
     pytest.importorskip("distributed")
     kw = dict(grids=["b_scale=0.3,0.7,1.0", "n_scale=0.2,1.0"], samples=None, workers=0, quick=True, t_final=0.5,
