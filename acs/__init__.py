@@ -19,7 +19,7 @@ __version__ = "0.2.0"
 #: submodules imported on first attribute access (PEP 562)
 SUBMODULES = ("kinematics", "ik", "dynamics", "lagrange", "newton_euler", "symbolic", "trajectory", "control",
               "environment", "sim", "batch", "sweep", "linear", "identification", "plotting", "viz", "report",
-              "experiments", "cli", "robots", "io")
+              "experiments", "cli", "robots", "io", "checks", "model_source")
 
 __all__ = ["load", "Robot", "known_robots", "AcsError", "DimensionError", "errors", "__version__", *SUBMODULES]
 

@@ -141,7 +141,7 @@ def _load(path: Path, root: Path, typed: bool = False, statuses: dict[str, Any] 
     return d
 
 
-def compare(before: Path, after: Path, rtol: float, typed: bool = False) -> int:
+def compare(before: Path, after: Path, rtol: float, typed: bool = False, partial: bool = False) -> int:
     bad = 0
     s_before: dict[str, Any] = {}
     s_after: dict[str, Any] = {}
@@ -150,7 +150,9 @@ def compare(before: Path, after: Path, rtol: float, typed: bool = False) -> int:
     for name in names:
         a, b = before / "json" / name, after / "json" / name
         if not a.exists() or not b.exists():
-            print(f"{name}: only in {'before' if a.exists() else 'after'}")
+            if not partial:  # a command that vanished (or appeared) is a difference
+                bad += 1
+                print(f"{name}: only in {'before' if a.exists() else 'after'}")
             continue
         diffs: list[str] = []
         _diff(_load(a, before, typed, s_before), _load(b, after, typed, s_after), name[:-5], rtol, diffs)
@@ -197,12 +199,13 @@ def main() -> int:
     c.add_argument("after", type=Path)
     c.add_argument("--rtol", type=float, default=0.0)
     c.add_argument("--typed-status", action="store_true", help="set the status fields aside (issue 10's change)")
+    c.add_argument("--partial", action="store_true", help="AFTER is a subset (--only): ignore commands missing there")
     c.add_argument("--no-text", action="store_true", help="with --typed-status: skip the report's printed text")
     args = ap.parse_args()
     if args.cmd == "snapshot":
         return snapshot(args.folder.resolve(), args.only, args.jobs, not args.no_report)
     SKIP_TEXT[0] = args.no_text
-    return compare(args.before.resolve(), args.after.resolve(), args.rtol, args.typed_status)
+    return compare(args.before.resolve(), args.after.resolve(), args.rtol, args.typed_status, args.partial)
 
 
 if __name__ == "__main__":
