@@ -106,6 +106,8 @@ def _cell(v: Any, fmt: str) -> str:
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     s = fmt.format(f)
+    if s.startswith("-") and not any(ch in "123456789" for ch in s.split("e")[0]):
+        s = ("+" if "+" in fmt else "") + s[1:]  # a tiny negative rounded to zero: "0.0000", not "-0.0000"
     return "0" if s.lstrip("-") in ("0", "0.0", "0e+00") else s  # never "-0"
 
 
@@ -544,5 +546,13 @@ def finite_or_none(x: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def fmt_matrix(M: Any, fmt: str = "{:.4f}", indent: str = "  ") -> str:
+    """The rows of a matrix, one line each, its columns right-aligned, each number with ``fmt``."""
+    rows = [[_cell(v, fmt) for v in row] for row in np.atleast_2d(np.asarray(M, dtype=float))]
+    width = max((len(c) for row in rows for c in row), default=0)
+    return "\n".join(indent + "  ".join(c.rjust(width) for c in row) for row in rows)
+
+
 __all__ = ["Column", "Diverged", "NoConfig", "QUICK_FIGURES", "Run", "Status", "Table", "add_config_arguments",
-           "build_config", "fmt_vector", "option", "second_order_response", "settling_text", "settling_time"]
+           "build_config", "fmt_matrix", "fmt_vector", "option", "second_order_response", "settling_text",
+           "settling_time"]

@@ -12,25 +12,36 @@
   Pinocchio and the Lagrangian; the per-link forward/backward quantities at the given state.
 - **hw5** (seed 000 §5): the operational-space model Λ ẍ + μ + η = F (the report's B_A, C_A ẋ,
   g_A) at (q, q̇), and the check τ = Jᵀ F = RNEA for a square Jacobian.
+
+The checks of the reports are tables keyed by the shipped arm's name (:data:`HW2_REPORT`,
+:data:`HW3_REPORT`); any other arm gets the generic part only.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-import warnings
-from typing import Any, Sequence
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .. import dynamics as dyn
 from ..checks import exceeds, fmt_difference, max_abs_difference, relative_difference, within, worst
 from ..lagrange import Lagrangian
 from ..newton_euler import NewtonEuler
-from ..robot import Robot, load
-from . import Arg, Comparison, Options, Output, register
-from .kinematics import default_q, fmt_matrix, fmt_num, fmt_table, fmt_vector
+from ..robot import Robot
+from ..robots import DEFINITIONS, write_urdf
+from ..robots.dh import Inertial
+from . import Column, Run, Table, option, register
+from ._run import fmt_matrix, fmt_vector
+from .scenarios import default_q
 
-G = 9.81
+Vec = NDArray[np.float64]
 PI2 = math.pi / 2
+F4 = "{:.4f}"  # numbers of the printed text (the metrics keep every digit)
 
 #: seed 000 §3.3: configurations and printed gravity torques [N m]
 RRR_GRAVITY_TABLE: tuple[tuple[str, tuple[float, float, float], tuple[float, float, float]], ...] = (
@@ -58,27 +69,41 @@ RPR_B_REASONS = {
 RPR_GRAVITY_STATES: tuple[tuple[float, float, float], ...] = (
     (0.0, 0.0, 0.0), (PI2, 0.0, 0.0), (math.pi / 4, 0.1, math.pi / 3), (-math.pi / 3, -0.2, 2 * math.pi / 3))
 
-V_ARG = Arg(("--v",), {"type": float, "nargs": "+", "default": None, "metavar": "V",
-                       "help": "joint velocities [rad/s, m/s] (default 1 each)"})
-A_ARG = Arg(("--a",), {"type": float, "nargs": "+", "default": None, "metavar": "A",
-                       "help": "joint accelerations [rad/s², m/s²] (default 1 each)"})
-KIND_ARG = Arg(("--kind",), {"choices": ("analytical", "geometric"), "default": "analytical",
-                             "help": "Jacobian of the operational space: ZYZ analytical J_A or geometric J"})
-
 RTOL = 1e-9
 #: torque differences are relative to max(‖τ‖∞, TAU_FLOOR) [N m or N]: a τ that vanishes (the
 #: link pointing up at rest) has no scale of its own
 TAU_FLOOR = 1.0
 
 
+@dataclass(frozen=True)
+class StateConfig:
+    """hw2 and hw3: the state (q from ``--q``, q̇ from ``--v``)."""
+
+    v: tuple[float, ...] | None = option(None, "joint velocities (default 1 each)", unit="rad/s, m/s", metavar="V")
+
+
+@dataclass(frozen=True)
+class Hw4Config(StateConfig):
+    a: tuple[float, ...] | None = option(None, "joint accelerations (default 1 each)", unit="rad/s², m/s²",
+                                         metavar="A")
+
+
+@dataclass(frozen=True)
+class Hw5Config(StateConfig):
+    kind: str = option("analytical", "Jacobian of the operational space: ZYZ analytical J_A or geometric J",
+                       choices=("analytical", "geometric"))
+
+
 # ---------------------------------------------------------------------------- helpers
 
 
-def _state(robot: Robot, opts: Options) -> tuple[np.ndarray, np.ndarray]:
-    q = robot.check_q(opts.q, "--q") if opts.q is not None else default_q(robot)
-    v_in = opts.extra.get("v")
-    v = robot.check_v(v_in, "--v") if v_in is not None else np.ones(robot.nv)
+def _state(run: Run, cfg: StateConfig) -> tuple[Vec, Vec]:
+    """(q, q̇) of the run: ``--q`` (else :func:`~acs.experiments.scenarios.default_q`), ``--v`` (else ones)."""
+    robot = run.robot
+    q = robot.check_q(run.q, "--q") if run.q is not None else default_q(robot)
+    v = robot.check_v(cfg.v, "--v") if cfg.v is not None else np.ones(robot.nv)
     robot.warn_limits(q, "--q")
+    run.results["pose"] = q  # the configuration printed: what --animate/--live show
     return q, v
 
 
@@ -87,7 +112,7 @@ def _arm(robot: Robot) -> str | None:
     return robot.definition.name if robot.definition is not None else None
 
 
-def _symbolic_arm(robot: Robot):
+def _symbolic_arm(robot: Robot) -> Any:
     """The cached SymbolicArm of a shipped DH arm, or None (plain URDF)."""
     if robot.definition is None:
         return None
@@ -99,15 +124,12 @@ def _symbolic_arm(robot: Robot):
 def _sstr(expr: Any) -> str:
     import sympy as sp
 
-    return sp.sstr(expr)
+    return str(sp.sstr(expr))
 
 
 def _matrix_lines(name: str, M: Any) -> list[str]:
-    lines = []
-    for i in range(M.rows):
-        for j in range(M.cols):
-            if M[i, j] != 0:
-                lines.append(f"  {name}[{i + 1},{j + 1}] = {_sstr(M[i, j])}")
+    lines = [f"  {name}[{i + 1},{j + 1}] = {_sstr(M[i, j])}" for i in range(M.rows) for j in range(M.cols)
+             if M[i, j] != 0]
     return lines or [f"  {name} = 0"]
 
 
@@ -118,15 +140,14 @@ def _coefficients(expr: Any) -> dict[str, float]:
     return {("1" if k == 1 else _sstr(k)): float(v) for k, v in sp.expand(expr).as_coefficients_dict().items()}
 
 
-def _body_table(robot: Robot, lag: Lagrangian) -> str:
-    rows = []
-    for name, m, pc, Iw, Jp, Jo in lag.com_jacobians(np.zeros(lag.n)):
-        lk = next(lk for lk in lag._links if lk.name == name)
-        rows.append([name, fmt_num(m, 3), fmt_vector(lk.com, 4), fmt_vector(np.diag(lk.inertia), 4)])
-    return fmt_table(["link", "mass [kg]", "CoM in link frame [m]", "inertia diag about CoM [kg m²]"], rows)
+def _wrap(x: Vec) -> Vec:
+    """Angles wrapped to [−π, π] (the IEEE remainder by 2π: fmod, then one exact ±2π)."""
+    w = np.fmod(x, 2 * math.pi)
+    w = np.where(w > math.pi, w - 2 * math.pi, w)
+    return np.where(w < -math.pi, w + 2 * math.pi, w)
 
 
-def _u_maximum(robot: Robot, starts: int) -> tuple[np.ndarray, float]:
+def _u_maximum(robot: Robot, starts: int) -> tuple[Vec, float]:
     """Maximum of U inside the joint limits (multi-start bounded quasi-Newton; exact gradient g)."""
     from scipy.optimize import minimize
 
@@ -135,278 +156,299 @@ def _u_maximum(robot: Robot, starts: int) -> tuple[np.ndarray, float]:
     hi = np.where(np.isfinite(robot.upper), robot.upper, math.pi)
     best_q, best_u = None, -np.inf
     for _ in range(starts):
-        q0 = robot.random_q(rng)
-        res = minimize(lambda q: -dyn.potential_energy(robot, q), q0, jac=lambda q: -dyn.gravity(robot, q),
-                       method="L-BFGS-B", bounds=list(zip(lo, hi)), options={"gtol": 1e-12, "ftol": 1e-15})
+        res = minimize(lambda q: -dyn.potential_energy(robot, q), robot.random_q(rng),
+                       jac=lambda q: -dyn.gravity(robot, q), method="L-BFGS-B", bounds=list(zip(lo, hi)),
+                       options={"gtol": 1e-12, "ftol": 1e-15})
         if -res.fun > best_u:
             best_q, best_u = res.x, -res.fun
     return np.asarray(best_q), float(best_u)
 
 
-def _signed(x: float, digits: int = 4) -> str:
-    """``x`` with a sign, without a ``-0.0000``."""
-    return f"{(0.0 if abs(x) < 0.5 * 10.0 ** -digits else x):+.{digits}f}"
-
-
-def comparison_table(comparisons: Sequence[Comparison]) -> str:
-    """The report's numbers beside acs's: quantity, acs, published, deviation, note."""
-    rows = []
-    for c in comparisons:
-        dev = c.deviation
-        rows.append([c.quantity, str(c.acs), "-" if c.published is None else str(c.published),
-                     "-" if dev is None else f"{dev:+.3g}", c.reason])
-    return fmt_table(["quantity", "acs", "published", "deviation", "note"], rows)
-
-
-def _wrap(x: np.ndarray) -> np.ndarray:
-    return np.array([math.remainder(v, 2 * math.pi) for v in x])
-
-
-def _finish(out: Output, text: list[str], metrics: dict[str, Any], rec: list[Any], problems: list[str]) -> Output:
-    warned = [str(w.message) for w in rec]
-    for msg in warned:
-        warnings.warn(msg, stacklevel=1)
-    out.warnings = warned
-    metrics["status"] = "ok" if not problems else "; ".join(problems)
-    out.metrics = metrics
-    out.text = "\n".join(text)
-    return out
-
-
 # ---------------------------------------------------------------------------- hw2
 
 
+class Hw2State(NamedTuple):
+    """What hw2's per-arm report checks read: the symbolic arm and its U, the state, T there, U's maximum."""
+
+    arm: Any
+    U: Any
+    q: Vec
+    v: Vec
+    T: float
+    q_max: Vec
+    u_max: float
+
+
 @register("hw2", "Energies: link masses and CoMs, U(q) in closed form, U and T at a state, U's maximum",
-          robots=("rrr", "rpr", "irb1600"), group="dynamics", arguments=[V_ARG], seed="000")
-def hw2(robot_name: str, opts: Options) -> Output:
+          robots=("rrr", "rpr", "irb1600"), group="dynamics", seed="000", config=StateConfig)
+def hw2(run: Run, cfg: StateConfig) -> None:
     """Seed 000 §2 and seed 001 §3.1–3.2 for any arm."""
-    robot = load(robot_name)
-    out = Output("hw2", robot.name, title="Energies: U(q) and T(q, q̇)")
-    text: list[str] = []
-    metrics: dict[str, Any] = {}
-    problems: list[str] = []
-    with warnings.catch_warnings(record=True) as rec:
-        warnings.simplefilter("always")
-        q, v = _state(robot, opts)
-        out.results["pose"] = q  # the configuration printed: what --animate/--live show
-        lag = Lagrangian(robot)
-        metrics.update(q=q.tolist(), v=v.tolist(), gravity=robot.gravity.tolist())
-        text.append(f"bodies of {robot.name} (acs.lagrange reads them from {robot.urdf_path.name}; URDF link i is "
-                    "DH frame i):")
-        text.append(_body_table(robot, lag))
-        text.append(f"gravity g₀ = {fmt_vector(robot.gravity, 2)} m/s² (world frame)")
+    robot = run.robot
+    run.out.title = "Energies: U(q) and T(q, q̇)"
+    q, v = _state(run, cfg)
+    lag = Lagrangian(robot)
+    metrics = run.metrics
+    metrics.update(q=q.tolist(), v=v.tolist(), gravity=robot.gravity.tolist())
+    bodies = [(name, m, next(lk for lk in lag._links if lk.name == name))
+              for name, m, *_ in lag.com_jacobians(np.zeros(lag.n))]
+    run.table(Table([Column("link", [b[0] for b in bodies]),
+                     Column("mass", [b[1] for b in bodies], unit="kg", fmt="{:.3f}"),
+                     Column("CoM in link frame", [b[2].com for b in bodies], unit="m"),
+                     Column("inertia diag about CoM", [np.diag(b[2].inertia) for b in bodies], unit="kg m²")],
+                    fmt=F4, title=f"bodies of {robot.name} (acs.lagrange reads them from {robot.urdf_path.name}; "
+                    "URDF link i is DH frame i):"), blank=False)
+    run.print(f"gravity g₀ = {fmt_vector(robot.gravity, '{:.2f}')} m/s² (world frame)")
 
-        arm = _symbolic_arm(robot)
-        if arm is not None:
-            U = arm.closed_forms()["U"] if robot.nq <= 3 else arm.evaluate(arm.potential_energy())
-            coeffs = _coefficients(U)
-            metrics["U_closed_form"] = _sstr(U)
-            metrics["U_coefficients"] = coeffs
-            text.append("")
-            text.append("U(q) = Σ m_i g₀ z_Ci (zero at the base frame's height), with the definition's values:")
-            text.append(f"  U = {_sstr(U)}  [J]")
-            if opts.symbolic:
-                text.append("  parametric: U = " + _sstr(arm.potential_energy()))
-                metrics["U_latex"] = arm.latex(U)
-                if robot.nq <= 3:
-                    T = arm.closed_forms()["T"]
-                    text.append("  T(q, q̇) = " + _sstr(T))
-                    metrics["T_closed_form"] = _sstr(T)
-                    metrics["T_latex"] = arm.latex(T)
-            _hw2_published(robot, arm, U, out, text, metrics)
+    arm, U = _symbolic_arm(robot), None
+    if arm is not None:
+        U = arm.closed_forms()["U"] if robot.nq <= 3 else arm.evaluate(arm.potential_energy())
+        metrics.update(U_closed_form=_sstr(U), U_coefficients=_coefficients(U))
+        run.print("", "U(q) = Σ m_i g₀ z_Ci (zero at the base frame's height), with the definition's values:",
+                  f"  U = {_sstr(U)}  [J]")
+        if run.opts.symbolic:
+            run.print("  parametric: U = " + _sstr(arm.potential_energy()))
+            metrics["U_latex"] = arm.latex(U)
+            if robot.nq <= 3:
+                T_sym = arm.closed_forms()["T"]
+                run.print("  T(q, q̇) = " + _sstr(T_sym))
+                metrics.update(T_closed_form=_sstr(T_sym), T_latex=arm.latex(T_sym))
 
-        # U and T at the state
-        U_pin, U_lag = dyn.potential_energy(robot, q), lag.potential_energy(q)
-        fixed = sum(-m * float(lag.gravity_vector @ pc) for _, m, pc, _, Jp, Jo in lag.com_jacobians(q)
-                    if not Jp.any() and not Jo.any())
-        T_pin, T_lag = dyn.kinetic_energy(robot, q, v), lag.kinetic_energy(q, v)
-        T_b = 0.5 * float(v @ dyn.mass_matrix(robot, q) @ v)
-        text.append("")
-        text.append(f"at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)}:")
-        text.append(fmt_table(["quantity", "Pinocchio", "Lagrangian", "difference"], [
-            ["U [J]", f"{U_pin:.6f}", f"{U_lag:.6f}", f"{U_pin - U_lag:.1e}"],
-            ["T [J]", f"{T_pin:.6f}", f"{T_lag:.6f}", f"{T_pin - T_lag:.1e}"],
-            ["½ q̇ᵀ B q̇ [J]", f"{T_b:.6f}", f"{T_lag:.6f}", f"{T_b - T_lag:.1e}"],
-        ]))
-        if fixed:
-            text.append(f"  (U includes {fixed:.4f} J of the bodies fixed to the base, a constant)")
-        metrics.update(U=U_lag, U_pinocchio=U_pin, U_fixed_bodies=fixed, T=T_lag, T_pinocchio=T_pin)
-        # relative, with a floor of 1 J; a NaN energy fails (checks.relative_difference is inf then)
-        if exceeds(worst(relative_difference(T_pin, T_lag, floor=1.0), relative_difference(U_pin, U_lag, floor=1.0)),
-                   RTOL):
-            problems.append("Pinocchio and Lagrangian energies disagree")
-        if _arm(robot) == "rpr":
-            T13 = _rpr_t13(q, v)
-            out.comparisons.append(Comparison("T(q, q̇) at the state [J] vs (13)", round(T_lag, 6), round(T13, 6),
-                                              "(13) = ½ q̇ᵀ B(14) q̇; B (14) differs from Table 1's B in three "
-                                              "terms (hw3)"))
-            text.append(f"  seed 001 (13) at this state: T = {T13:.6f} J (acs {T_lag:.6f} J; see hw3's B (14) analysis)")
+    U_pin, U_lag = dyn.potential_energy(robot, q), lag.potential_energy(q)
+    fixed = sum(-m * float(lag.gravity_vector @ pc) for _, m, pc, _, Jp, Jo in lag.com_jacobians(q)
+                if not Jp.any() and not Jo.any())
+    T_pin, T_lag = dyn.kinetic_energy(robot, q, v), lag.kinetic_energy(q, v)
+    T_b = 0.5 * float(v @ dyn.mass_matrix(robot, q) @ v)
+    pin_vals, lag_vals = [U_pin, T_pin, T_b], [U_lag, T_lag, T_lag]
+    run.print("", f"at q = {fmt_vector(q, F4)}, q̇ = {fmt_vector(v, F4)}:")
+    run.table(Table([Column("quantity", ["U [J]", "T [J]", "½ q̇ᵀ B q̇ [J]"]),
+                     Column("Pinocchio", pin_vals, fmt="{:.6f}"), Column("Lagrangian", lag_vals, fmt="{:.6f}"),
+                     Column("difference", np.subtract(pin_vals, lag_vals), fmt="{:.1e}")]), blank=False)
+    if fixed:
+        run.print(f"  (U includes {fixed:.4f} J of the bodies fixed to the base, a constant)")
+    metrics.update(U=U_lag, U_pinocchio=U_pin, U_fixed_bodies=fixed, T=T_lag, T_pinocchio=T_pin)
+    # relative, with a floor of 1 J; a NaN energy fails (checks.relative_difference is inf then)
+    if exceeds(worst(relative_difference(T_pin, T_lag, floor=1.0), relative_difference(U_pin, U_lag, floor=1.0)),
+               RTOL):
+        run.fail("Pinocchio and Lagrangian energies disagree")
 
-        # maximum of U
-        starts = 3 if opts.quick else 8
-        q_max, u_max = _u_maximum(robot, starts)
-        metrics["U_max"] = {"q": _wrap(q_max).tolist(), "U": u_max}
-        text.append("")
-        text.append(f"maximum of U inside the joint limits ({starts} starts): U = {u_max:.4f} J at q = "
-                    f"{fmt_vector(_wrap(q_max))}")
-        if _arm(robot) == "rrr":
-            u_claim = dyn.potential_energy(robot, RRR_U_MAX_AT)
-            verdict = ("confirmed; θ1 is free (U does not depend on it): a line of maxima"
-                       if within(abs(u_claim - u_max), 1e-6) else f"NOT confirmed: the search found {u_max:.4f} J")
-            text.append(f"  seed 000 §2.5.1: maximal at q = (0, π/2, 0): U there = {u_claim:.4f} J, "
-                        f"g there = {fmt_vector(dyn.gravity(robot, RRR_U_MAX_AT))} — {verdict}")
-            metrics["U_max"]["report_claim_U"] = u_claim
-            metrics["U_max"]["claim_confirmed"] = within(abs(u_claim - u_max), 1e-6)
-            for i in (1, 2):
-                out.comparisons.append(Comparison(f"argmax U: θ{i + 1} [rad]", round(float(_wrap(q_max)[i]), 6) or 0.0,
-                                                  round(RRR_U_MAX_AT[i], 6), "fminsearch in the report", 1e-4))
-            if exceeds(abs(u_claim - u_max), 1e-6):
-                problems.append("U's maximum is not at (0, π/2, 0)")
-        if out.comparisons:
-            text.append("")
-            text.append("against the report:")
-            text.append(comparison_table(out.comparisons))
-    return _finish(out, text, metrics, rec, problems)
+    starts = 3 if run.quick else 8
+    q_max, u_max = _u_maximum(robot, starts)
+    q_max = _wrap(q_max)
+    metrics["U_max"] = {"q": q_max.tolist(), "U": u_max}
+    run.print("", f"maximum of U inside the joint limits ({starts} starts): U = {u_max:.4f} J at q = "
+              f"{fmt_vector(q_max, F4)}")
+    report = HW2_REPORT.get(_arm(robot))
+    if report is not None:
+        run.print("", "against the report:")
+        report(run, Hw2State(arm, U, q, v, T_lag, q_max, u_max))
+        c = run.out.comparisons
+        run.table(Table([Column("quantity", [x.quantity for x in c]), Column("acs", [x.acs for x in c], fmt="{:.10g}"),
+                         Column("published", [x.published for x in c], fmt="{:.10g}"),
+                         Column("deviation", [x.deviation for x in c], fmt="{:+.3g}"),
+                         Column("note", [x.reason for x in c])]))
 
 
-def _rpr_t13(q: np.ndarray, v: np.ndarray) -> float:
-    c = math.cos(q[2])
-    return (0.0063 * v[0] ** 2 * c * c + 0.0320 * v[0] ** 2 * c + 0.2653 * v[0] ** 2 + v[1] ** 2
-            - 0.0800 * v[1] * v[2] * c + 0.0128 * v[2] ** 2)
-
-
-def _hw2_published(robot: Robot, arm: Any, U: Any, out: Output, text: list[str], metrics: dict[str, Any]) -> None:
+def _hw2_rrr(run: Run, s: Hw2State) -> None:
     import sympy as sp
 
-    if _arm(robot) == "rrr":
-        t1, t2, t3 = arm.q
-        acs_c = {"sin(θ2+θ3)": float(sp.expand(U).coeff(sp.sin(t2 + t3))), "sin θ2": float(sp.expand(U).coeff(sp.sin(t2)))}
-        text.append("  seed 000 §2.5: U(θ) = 148.8 sin(θ2+θ3) + 209.9 sin θ2 (+ a constant: the report's zero is Σ1)")
-        for k, p in RRR_U_PRINTED.items():
-            out.comparisons.append(Comparison(f"U coefficient of {k} [J]", round(acs_c[k], 4), p,
-                                              "link 4 = 8.2 kg (the printed 3.7 kg gives 67.2 and 121.6)", 0.05))
-        fit = rrr_link4_mass_fit()
-        text.append(f"  link 4's mass fitted to the printed U on the model (least squares, {fit['states']} states, "
-                    f"with a free constant): m4 = {fit['m4']:.4f} kg, rms residual {fit['rms']:.4f} J; the report's §2.3 "
-                    f"prints 3.7 kg, which leaves an rms residual of {fit['rms_3_7']:.2f} J")
-        metrics["m4_fit"] = fit
-    elif _arm(robot) == "rpr":
-        q1, q2, q3 = arm.q
-        e = sp.expand(U)
-        acs_c = {"sin q1": float(e.coeff(sp.sin(q1)).subs(sp.cos(q3), 0)),
-                 "cos q3 sin q1": float(e.coeff(sp.sin(q1)).coeff(sp.cos(q3))),
-                 "1": float(e.subs({q1: 0}))}
-        text.append("  seed 001 (12): U = g sin q1 + 0.7848 cos q3 sin q1 + 4.4145")
-        for k, p in RPR_U_PRINTED.items():
-            out.comparisons.append(Comparison(f"U (12) coefficient of {k} [J]", round(acs_c[k], 6), p,
-                                              "CoMs chosen to reproduce (12) and (16)", 1e-9))
+    t2, t3 = s.arm.q[1], s.arm.q[2]
+    e = sp.expand(s.U)
+    acs_c = {"sin(θ2+θ3)": float(e.coeff(sp.sin(t2 + t3))), "sin θ2": float(e.coeff(sp.sin(t2)))}
+    run.print("  seed 000 §2.5: U(θ) = 148.8 sin(θ2+θ3) + 209.9 sin θ2 (+ a constant: the report's zero is Σ1)")
+    for k, p in RRR_U_PRINTED.items():
+        run.compare(f"U coefficient of {k} [J]", round(acs_c[k], 4), p,
+                    "link 4 = 8.2 kg (the printed 3.7 kg gives 67.2 and 121.6)", 0.05)
+    fit = rrr_link4_mass_fit()
+    run.print(f"  link 4's mass fitted to the printed U on the model (least squares, {fit['states']} states, with a "
+              f"free constant): m4 = {fit['m4']:.4f} kg, rms residual {fit['rms']:.4f} J; the report's §2.3 prints "
+              f"3.7 kg, which leaves an rms residual of {fit['rms_3_7']:.2f} J")
+    run.metrics["m4_fit"] = fit
+    robot = run.robot
+    u_claim = dyn.potential_energy(robot, RRR_U_MAX_AT)
+    confirmed = within(abs(u_claim - s.u_max), 1e-6)
+    verdict = ("confirmed; θ1 is free (U does not depend on it): a line of maxima" if confirmed
+               else f"NOT confirmed: the search found {s.u_max:.4f} J")
+    run.print(f"  seed 000 §2.5.1: maximal at q = (0, π/2, 0): U there = {u_claim:.4f} J, "
+              f"g there = {fmt_vector(dyn.gravity(robot, RRR_U_MAX_AT), F4)} — {verdict}")
+    run.metrics["U_max"].update(report_claim_U=u_claim, claim_confirmed=confirmed)
+    for i in (1, 2):
+        run.compare(f"argmax U: θ{i + 1} [rad]", round(float(s.q_max[i]), 6) or 0.0, round(RRR_U_MAX_AT[i], 6),
+                    "fminsearch in the report", 1e-4)
+    if exceeds(abs(u_claim - s.u_max), 1e-6):
+        run.fail("U's maximum is not at (0, π/2, 0)")
+
+
+def _hw2_rpr(run: Run, s: Hw2State) -> None:
+    import sympy as sp
+
+    q1, q3 = s.arm.q[0], s.arm.q[2]
+    e = sp.expand(s.U)
+    acs_c = {"sin q1": float(e.coeff(sp.sin(q1)).subs(sp.cos(q3), 0)),
+             "cos q3 sin q1": float(e.coeff(sp.sin(q1)).coeff(sp.cos(q3))), "1": float(e.subs({q1: 0}))}
+    run.print("  seed 001 (12): U = g sin q1 + 0.7848 cos q3 sin q1 + 4.4145")
+    for k, p in RPR_U_PRINTED.items():
+        run.compare(f"U (12) coefficient of {k} [J]", round(acs_c[k], 6), p, "CoMs chosen to reproduce (12) and (16)",
+                    1e-9)
+    c, (v1, v2, v3) = math.cos(s.q[2]), s.v
+    t = RPR_T_PRINTED
+    T13 = (t["q̇1² cos² q3"] * v1**2 * c * c + t["q̇1² cos q3"] * v1**2 * c + t["q̇1²"] * v1**2 + t["q̇2²"] * v2**2
+           + t["q̇2 q̇3 cos q3"] * v2 * v3 * c + t["q̇3²"] * v3**2)
+    run.compare("T(q, q̇) at the state [J] vs (13)", round(s.T, 6), round(T13, 6),
+                "(13) = ½ q̇ᵀ B(14) q̇; B (14) differs from Table 1's B in three terms (hw3)")
+    run.print(f"  seed 001 (13) at this state: T = {T13:.6f} J (acs {s.T:.6f} J; see hw3's B (14) analysis)")
+
+
+#: hw2's checks against a report, per shipped arm
+HW2_REPORT: dict[str | None, Callable[[Run, Hw2State], None]] = {"rrr": _hw2_rrr, "rpr": _hw2_rpr}
 
 
 # ---------------------------------------------------------------------------- hw3
 
 
 @register("hw3", "Dynamic model: B, C, g at a state and the gravity table of the report",
-          robots=("rrr", "rpr", "irb1600"), group="dynamics", arguments=[V_ARG], seed="000")
-def hw3(robot_name: str, opts: Options) -> Output:
+          robots=("rrr", "rpr", "irb1600"), group="dynamics", seed="000", config=StateConfig)
+def hw3(run: Run, cfg: StateConfig) -> None:
     """Seed 000 §3 and seed 001 §3.3."""
-    robot = load(robot_name)
-    out = Output("hw3", robot.name, title="Dynamic model B(q) q̈ + C(q, q̇) q̇ + g(q) = τ")
-    text: list[str] = []
-    metrics: dict[str, Any] = {}
-    problems: list[str] = []
-    with warnings.catch_warnings(record=True) as rec:
-        warnings.simplefilter("always")
-        q, v = _state(robot, opts)
-        out.results["pose"] = q  # the configuration printed: what --animate/--live show
-        lag = Lagrangian(robot)
-        B, C, g = dyn.mass_matrix(robot, q), dyn.coriolis_matrix(robot, q, v), dyn.gravity(robot, q)
-        Bdot = dyn.mass_matrix_derivatives(robot, q) @ v
-        N = Bdot - 2 * C
-        eig = np.linalg.eigvalsh(B)
-        agree = worst(relative_difference(B, lag.mass_matrix(q)),  # inf when any value is not finite
-                      relative_difference(C, lag.coriolis_matrix(q, v), floor=np.abs(B).max() * np.abs(v).max()),
-                      relative_difference(g, lag.gravity(q), floor=TAU_FLOOR))
-        text.append(f"at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)} (Pinocchio: CRBA, Christoffel C, generalized gravity):")
-        text.append("B(q) =")
-        text.append(fmt_matrix(B))
-        text.append("C(q, q̇) =")
-        text.append(fmt_matrix(C))
-        text.append(f"g(q) = {fmt_vector(g)}")
-        text.append(f"  B symmetric positive definite: eigenvalues {fmt_vector(eig, 5)}; "
-                    f"Ḃ − 2C skew: max |N + Nᵀ| = {np.abs(N + N.T).max():.1e}; "
-                    + (f"Lagrangian (acs.lagrange) agrees to {agree:.1e} relative" if within(agree, RTOL) else
-                       f"Lagrangian (acs.lagrange) DIFFERS: {fmt_difference(agree)} relative"))
-        metrics.update(q=q.tolist(), v=v.tolist(), B=B.tolist(), C=C.tolist(), g=g.tolist(),
-                       B_eigenvalues=eig.tolist(), skew_residual=float(np.abs(N + N.T).max()),
-                       lagrangian_relative_difference=agree)
-        if not eig[0] > 0:  # NaN included
-            problems.append("B is not positive definite")
-        if exceeds(agree, RTOL):
-            problems.append(f"Lagrangian and Pinocchio disagree: relative difference {fmt_difference(agree)}")
-
-        if opts.symbolic:
-            arm = _symbolic_arm(robot)
-            text.append("")
-            if arm is None:
-                text.append("symbolic: only for DH arms (rrr, rpr, irb1600, link1)")
-            else:
-                gs = arm.closed_forms()["g"] if robot.nq <= 3 else arm.evaluate(arm.gravity())
-                text.append("g(q) closed form (definition's values):")
-                text.extend(_matrix_lines("g", gs))
-                sym: dict[str, Any] = {"g": [_sstr(e) for e in gs], "g_latex": arm.latex(gs)}
-                if robot.nq <= 3:
-                    Bs, Cs = arm.closed_forms()["B"], arm.closed_forms()["C"]
-                    text.append("B(q) closed form:")
-                    text.extend(_matrix_lines("B", Bs))
-                    text.append("C(q, q̇) closed form (Christoffel symbols of the first kind):")
-                    text.extend(_matrix_lines("C", Cs))
-                    sym.update(B=[[_sstr(e) for e in Bs.row(i)] for i in range(Bs.rows)],
-                               C=[[_sstr(e) for e in Cs.row(i)] for i in range(Cs.rows)],
-                               B_latex=arm.latex(Bs), C_latex=arm.latex(Cs))
-                else:
-                    text.append("(B and C closed forms are printed for arms of at most 3 joints)")
-                metrics["symbolic"] = sym
-
-        text.append("")
-        if _arm(robot) == "rrr":
-            _hw3_rrr_table(robot, lag, out, text, metrics, problems)
-        elif _arm(robot) == "rpr":
-            _hw3_rpr(robot, lag, out, text, metrics, problems)
-        else:
-            poses = robot.named_poses or {"neutral": tuple(robot.neutral())}
-            rows = [[name, fmt_vector(p), fmt_vector(dyn.gravity(robot, p), 3)] for name, p in poses.items()]
-            text.append("gravity torques at the named poses [N m]:")
-            text.append(fmt_table(["pose", "q", "g(q)"], rows))
-            metrics["gravity_table"] = {name: dyn.gravity(robot, p).tolist() for name, p in poses.items()}
-    return _finish(out, text, metrics, rec, problems)
+    robot = run.robot
+    run.out.title = "Dynamic model B(q) q̈ + C(q, q̇) q̇ + g(q) = τ"
+    q, v = _state(run, cfg)
+    lag = Lagrangian(robot)
+    B, C, g = dyn.mass_matrix(robot, q), dyn.coriolis_matrix(robot, q, v), dyn.gravity(robot, q)
+    N = dyn.mass_matrix_derivatives(robot, q) @ v - 2 * C
+    eig = np.linalg.eigvalsh(B)
+    agree = worst(relative_difference(B, lag.mass_matrix(q)),  # inf when any value is not finite
+                  relative_difference(C, lag.coriolis_matrix(q, v), floor=np.abs(B).max() * np.abs(v).max()),
+                  relative_difference(g, lag.gravity(q), floor=TAU_FLOOR))
+    run.print(f"at q = {fmt_vector(q, F4)}, q̇ = {fmt_vector(v, F4)} (Pinocchio: CRBA, Christoffel C, generalized "
+              "gravity):", "B(q) =", fmt_matrix(B), "C(q, q̇) =", fmt_matrix(C), f"g(q) = {fmt_vector(g, F4)}",
+              f"  B symmetric positive definite: eigenvalues {fmt_vector(eig, '{:.5f}')}; "
+              f"Ḃ − 2C skew: max |N + Nᵀ| = {np.abs(N + N.T).max():.1e}; "
+              + (f"Lagrangian (acs.lagrange) agrees to {agree:.1e} relative" if within(agree, RTOL) else
+                 f"Lagrangian (acs.lagrange) DIFFERS: {fmt_difference(agree)} relative"))
+    run.metrics.update(q=q.tolist(), v=v.tolist(), B=B.tolist(), C=C.tolist(), g=g.tolist(), B_eigenvalues=eig.tolist(),
+                       skew_residual=float(np.abs(N + N.T).max()), lagrangian_relative_difference=agree)
+    if not eig[0] > 0:  # NaN included
+        run.fail("B is not positive definite")
+    if exceeds(agree, RTOL):
+        run.fail(f"Lagrangian and Pinocchio disagree: relative difference {fmt_difference(agree)}")
+    if run.opts.symbolic:
+        _hw3_symbolic(run)
+    run.print("")
+    HW3_REPORT.get(_arm(robot), _hw3_named_poses)(run, lag)
 
 
-def _hw3_rrr_table(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metrics: dict[str, Any],
-                   problems: list[str]) -> None:
-    text.append("seed 000 §3.3: gravity torques τ = g(q) at q̇ = q̈ = 0 [N m]")
+def _hw3_symbolic(run: Run) -> None:
+    robot = run.robot
+    arm = _symbolic_arm(robot)
+    if arm is None:
+        run.print("", "symbolic: only for DH arms (rrr, rpr, irb1600, link1)")
+        return
+    gs = arm.closed_forms()["g"] if robot.nq <= 3 else arm.evaluate(arm.gravity())
+    run.print("", "g(q) closed form (definition's values):", *_matrix_lines("g", gs))
+    sym: dict[str, Any] = {"g": [_sstr(e) for e in gs], "g_latex": arm.latex(gs)}
+    if robot.nq <= 3:
+        Bs, Cs = arm.closed_forms()["B"], arm.closed_forms()["C"]
+        run.print("B(q) closed form:", *_matrix_lines("B", Bs),
+                  "C(q, q̇) closed form (Christoffel symbols of the first kind):", *_matrix_lines("C", Cs))
+        sym.update(B=[[_sstr(e) for e in Bs.row(i)] for i in range(Bs.rows)],
+                   C=[[_sstr(e) for e in Cs.row(i)] for i in range(Cs.rows)], B_latex=arm.latex(Bs),
+                   C_latex=arm.latex(Cs))
+    else:
+        run.print("(B and C closed forms are printed for arms of at most 3 joints)")
+    run.metrics["symbolic"] = sym
+
+
+def _hw3_named_poses(run: Run, _lag: Lagrangian) -> None:
+    robot = run.robot
+    poses = robot.named_poses or {"neutral": tuple(robot.neutral())}
+    gs = {name: dyn.gravity(robot, p) for name, p in poses.items()}
+    run.table(Table([Column("pose", list(poses)), Column("q", list(poses.values()), fmt=F4),
+                     Column("g(q)", list(gs.values()), fmt="{:.3f}")],
+                    title="gravity torques at the named poses [N m]:"))
+    run.metrics["gravity_table"] = {name: g.tolist() for name, g in gs.items()}
+
+
+def _hw3_rrr(run: Run, lag: Lagrangian) -> None:
+    robot = run.robot
     rows, table = [], []
     for label, q, printed in RRR_GRAVITY_TABLE:
-        g = dyn.gravity(robot, q)
-        g_lag = lag.gravity(q)
+        g, g_lag = dyn.gravity(robot, q), lag.gravity(q)
         for j in range(3):
-            dev = g[j] - printed[j]
-            rows.append([label, fmt_vector(q, 4), f"τ{j + 1}", fmt_num(g[j]), f"{printed[j]:.1f}", _signed(dev)])
+            rows.append((label, q, f"τ{j + 1}", g[j], printed[j], g[j] - printed[j]))
             reason = ("printed 358.7 = 209.9 + 148.8; 358.7517 rounds to 358.8" if printed[j] == 358.7
                       else "to the printed digits")
-            out.comparisons.append(Comparison(f"config {label} τ{j + 1} [N m]", round(float(g[j]), 4), printed[j],
-                                              reason, 0.1))
-            if not abs(dev) < 0.1:  # NaN included
-                problems.append(f"config {label} τ{j + 1}: {g[j]:.4f} vs printed {printed[j]}")
+            run.compare(f"config {label} τ{j + 1} [N m]", round(float(g[j]), 4), printed[j], reason, 0.1)
+            if not abs(g[j] - printed[j]) < 0.1:  # NaN included
+                run.fail(f"config {label} τ{j + 1}: {g[j]:.4f} vs printed {printed[j]}")
         if exceeds(relative_difference(g, g_lag, floor=1.0), RTOL):
-            problems.append(f"config {label}: Lagrangian gravity differs")
+            run.fail(f"config {label}: Lagrangian gravity differs")
         table.append({"config": label, "q": list(q), "acs": g.tolist(), "lagrangian": g_lag.tolist(),
                       "published": list(printed)})
-    text.append(fmt_table(["config", "q [rad]", "joint", "acs", "published", "deviation"], rows))
-    text.append("  (link 4 = 8.2 kg: the report's 3.7 kg does not reproduce this table — docs/robots.md)")
-    metrics["gravity_table"] = table
+    label_, q_, joint, acs, pub, dev = zip(*rows)
+    run.table(Table([Column("config", label_), Column("q", q_, unit="rad"), Column("joint", joint),
+                     Column("acs", acs, unit="N m"), Column("published", pub, unit="N m", fmt="{:.1f}"),
+                     Column("deviation", dev, unit="N m", fmt="{:+.4f}")], fmt=F4,
+                    title="seed 000 §3.3: gravity torques τ = g(q) at q̇ = q̈ = 0 [N m]",
+                    note="  (link 4 = 8.2 kg: the report's 3.7 kg does not reproduce this table — docs/robots.md)"),
+              blank=False)
+    run.metrics["gravity_table"] = table
 
 
-def _rpr_g16(q: Sequence[float]) -> np.ndarray:
+def _hw3_rpr(run: Run, lag: Lagrangian) -> None:
+    robot = run.robot
+    table = []
+    for q in RPR_GRAVITY_STATES:
+        g, g16 = dyn.gravity(robot, q), _rpr_g16(q)
+        for j in (0, 2):
+            run.compare(f"g{j + 1} (16) at q = {fmt_vector(q, '{:.3f}')}", round(float(g[j]), 6),
+                        round(float(g16[j]), 6), "exact (CoMs from (12), (16))", 1e-9)
+        if exceeds(max_abs_difference(g, g16), 1e-9):
+            run.fail(f"g (16) not reproduced at {q}")
+        table.append({"q": list(q), "acs": g.tolist(), "published": g16.tolist()})
+    acs, g16s = [np.array(t["acs"]) for t in table], [np.array(t["published"]) for t in table]
+    run.table(Table([Column("q", RPR_GRAVITY_STATES), Column("acs g(q)", acs), Column("(16)", g16s),
+                     Column("max difference", [np.abs(x - y).max() for x, y in zip(acs, g16s)], fmt="{:.1e}")], fmt=F4,
+                    title="seed 001 (16): g(q) = [0.3924 cos q1 (2 cos q3 + 25), 0, −0.7848 sin q1 sin q3] [N m, N]"))
+    run.metrics["gravity_table"] = table
+    terms = rpr_b_terms(lag)
+    keys = list(RPR_B_PRINTED)
+    for k, p in RPR_B_PRINTED.items():
+        same = k in RPR_B_REPRODUCED
+        run.compare(f"B (14) {k}", round(terms[k], 6), p, "reproduced" if same else RPR_B_REASONS[k],
+                    1e-9 if same else None)
+    run.table(Table([Column("term", keys), Column("acs", [terms[k] for k in keys], fmt=F4),
+                     Column("(14)", [RPR_B_PRINTED[k] for k in keys], fmt=F4),
+                     Column("difference", [terms[k] - RPR_B_PRINTED[k] for k in keys], fmt="{:+.4f}"),
+                     Column("reproduced", [k in RPR_B_REPRODUCED for k in keys])],
+                    title="seed 001 (14): B(q) term by term (acs: Table 1 inertias; see docs/robots.md)"))
+    run.metrics["B_terms"] = {"acs": terms, "published": RPR_B_PRINTED}
+    fam = run.metrics["B_terms_family"] = rpr_b_family()
+    c2, k0, b33 = fam["cos2"], fam["const"], fam["B33"]
+    run.print("which differences are robust (the same for every parameter set consistent with Table 1 and U (12)) "
+              "and which depend on what the report does not print (measured on variants of the model):",
+              f"  B11 cos² q3: ROBUST. = I3yy − I3xx + m3 r3² = {c2['I3yy_minus_I3xx']:.4f} (Table 1) + "
+              f"{c2['m3_r3_squared']:.4f} (r3 = {c2['r3']:.4f} m, fixed by U's 0.7848) = {c2['acs']:.4f}; "
+              f"no unprinted parameter enters (change over the family {c2['max_change_over_family']:.0e}). "
+              "(14)'s 0.0126 is I3yy − I3xx alone: m3 r3² is missing",
+              f"  B11 constant: NOT ROBUST. = I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1², u = link 1's CoM "
+              f"distance from joint 1 (unprinted; acs {k0['u_acs']:.4f} m, the link's middle), s = {k0['s']:.4f} m "
+              f"(U fixes only m1 c1x + m2 c2x). Family reproducing 0.5305 (Table 1 inertias): u = "
+              f"{k0['u_solutions'][0]:.4f} m or {k0['u_solutions'][1]:.4f} m (B11 constant there "
+              f"{k0['at_solution']:.4f})",
+              f"  B33: NOT ROBUST. = I3zz + m3 r3², I3zz missing from Table 1's text (acs {b33['I3zz_acs']:.4f}, "
+              f"Table 2's estimate). Family reproducing 0.0256: I3zz = {b33['I3zz_solution']:.4f} (B33 there "
+              f"{b33['at_solution']:.4f}); with Table 1's I3xx + I3yy = {b33['I3xx_plus_I3yy']:.4f} that is "
+              "not a physically valid tensor (triangle inequality)",
+              "  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))")
+    if not fam["U_unchanged"]:
+        run.fail("the RPR CoM family changes U (12)")
+
+
+#: hw3's table against a report, per shipped arm (any other arm: gravity at its named poses)
+HW3_REPORT: dict[str | None, Callable[[Run, Lagrangian], None]] = {"rrr": _hw3_rrr, "rpr": _hw3_rpr}
+
+
+def _rpr_g16(q: Sequence[float]) -> Vec:
     q1, _, q3 = q
     return np.array([0.3924 * math.cos(q1) * (2 * math.cos(q3) + 25), 0.0, -0.7848 * math.sin(q1) * math.sin(q3)])
 
@@ -421,54 +463,11 @@ def rpr_b_terms(lag: Lagrangian) -> dict[str, float]:
             "B23: cos q3": float(Bs[0][1, 2]), "B33": float(Bs[0][2, 2])}
 
 
-def _hw3_rpr(robot: Robot, lag: Lagrangian, out: Output, text: list[str], metrics: dict[str, Any],
-             problems: list[str]) -> None:
-    text.append("seed 001 (16): g(q) = [0.3924 cos q1 (2 cos q3 + 25), 0, −0.7848 sin q1 sin q3] [N m, N]")
-    rows, table = [], []
-    for q in RPR_GRAVITY_STATES:
-        g, g16 = dyn.gravity(robot, q), _rpr_g16(q)
-        rows.append([fmt_vector(q, 4), fmt_vector(g, 4), fmt_vector(g16, 4), f"{np.abs(g - g16).max():.1e}"])
-        for j in (0, 2):
-            out.comparisons.append(Comparison(f"g{j + 1} (16) at q = {fmt_vector(q, 3)}", round(float(g[j]), 6),
-                                              round(float(g16[j]), 6), "exact (CoMs from (12), (16))", 1e-9))
-        if exceeds(max_abs_difference(g, g16), 1e-9):
-            problems.append(f"g (16) not reproduced at {q}")
-        table.append({"q": list(q), "acs": g.tolist(), "published": g16.tolist()})
-    text.append(fmt_table(["q", "acs g(q)", "(16)", "max difference"], rows))
-    metrics["gravity_table"] = table
-    terms = rpr_b_terms(lag)
-    text.append("")
-    text.append("seed 001 (14): B(q) term by term (acs: Table 1 inertias; see docs/robots.md)")
-    brows = []
-    for k, p in RPR_B_PRINTED.items():
-        same = k in RPR_B_REPRODUCED
-        brows.append([k, fmt_num(terms[k]), fmt_num(p), _signed(terms[k] - p), "yes" if same else "no"])
-        out.comparisons.append(Comparison(f"B (14) {k}", round(terms[k], 6), p,
-                                          "reproduced" if same else RPR_B_REASONS[k], 1e-9 if same else None))
-    text.append(fmt_table(["term", "acs", "(14)", "difference", "reproduced"], brows))
-    metrics["B_terms"] = {"acs": terms, "published": RPR_B_PRINTED}
-    fam = rpr_b_family()
-    metrics["B_terms_family"] = fam
-    text.append("")
-    c2, k0, b33 = fam["cos2"], fam["const"], fam["B33"]
-    text.append("which differences are robust (the same for every parameter set consistent with Table 1 and U (12)) "
-                "and which depend on what the report does not print (measured on variants of the model):")
-    text.append(f"  B11 cos² q3: ROBUST. = I3yy − I3xx + m3 r3² = {fmt_num(c2['I3yy_minus_I3xx'])} (Table 1) + "
-                f"{fmt_num(c2['m3_r3_squared'])} (r3 = {c2['r3']:.4f} m, fixed by U's 0.7848) = {fmt_num(c2['acs'])}; "
-                f"no unprinted parameter enters (change over the family {c2['max_change_over_family']:.0e}). "
-                "(14)'s 0.0126 is I3yy − I3xx alone: m3 r3² is missing")
-    text.append(f"  B11 constant: NOT ROBUST. = I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1², u = link 1's CoM "
-                f"distance from joint 1 (unprinted; acs {k0['u_acs']:.4f} m, the link's middle), s = {k0['s']:.4f} m "
-                f"(U fixes only m1 c1x + m2 c2x). Family reproducing 0.5305 (Table 1 inertias): u = "
-                f"{k0['u_solutions'][0]:.4f} m or {k0['u_solutions'][1]:.4f} m (B11 constant there "
-                f"{fmt_num(k0['at_solution'])})")
-    text.append(f"  B33: NOT ROBUST. = I3zz + m3 r3², I3zz missing from Table 1's text (acs {fmt_num(b33['I3zz_acs'])}, "
-                f"Table 2's estimate). Family reproducing 0.0256: I3zz = {fmt_num(b33['I3zz_solution'])} (B33 there "
-                f"{fmt_num(b33['at_solution'])}); with Table 1's I3xx + I3yy = {fmt_num(b33['I3xx_plus_I3yy'])} that is "
-                "not a physically valid tensor (triangle inequality)")
-    text.append("  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))")
-    if not fam["U_unchanged"]:
-        problems.append("the RPR CoM family changes U (12)")
+def _variant(folder: str | Path, arm: str, tag: str, links: Sequence[Inertial | None]) -> Lagrangian:
+    """The Lagrangian of shipped arm ``arm`` with its links' inertials replaced by ``links``."""
+    path = Path(folder) / f"{arm}_{tag}.urdf"
+    path.write_text(write_urdf(dataclasses.replace(DEFINITIONS[arm], links=tuple(links))))
+    return Lagrangian(path)
 
 
 def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
@@ -479,22 +478,12 @@ def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     Σ (148.8 sin(θ2+θ3) + 209.9 sin θ2 + c − U(q; m4))² over seeded random q. Returns m4 [kg],
     the rms residual [J], and the rms residual with m4 = 3.7 kg and only c fitted [J].
     """
-    import dataclasses
-    import tempfile
-    from pathlib import Path
-
-    from ..robots import DEFINITIONS, write_urdf
-    from ..robots.dh import Inertial
-
     d = DEFINITIONS["rrr"]
     l4 = d.links[3]
+    assert l4 is not None
     q = np.random.default_rng(26).uniform(-math.pi, math.pi, (states, 3))
     with tempfile.TemporaryDirectory(prefix="acs_rrr_") as tmp:
-        lags = []
-        for m in (1.0, 2.0):
-            path = Path(tmp) / f"rrr_m4_{m:g}.urdf"
-            path.write_text(write_urdf(dataclasses.replace(d, links=d.links[:3] + (Inertial(m, l4.com, l4.inertia),))))
-            lags.append(Lagrangian(path))
+        lags = [_variant(tmp, "rrr", f"m4_{m:g}", d.links[:3] + (Inertial(m, l4.com, l4.inertia),)) for m in (1.0, 2.0)]
         u1 = np.array([lags[0].potential_energy(x) for x in q])
         u4 = np.array([lags[1].potential_energy(x) for x in q]) - u1
     rest = u1 - u4
@@ -506,31 +495,23 @@ def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     return {"m4": float(m4), "rms": rms, "rms_3_7": float(np.sqrt(np.mean((r37 - r37.mean()) ** 2))), "states": states}
 
 
-def _rpr_variant(folder: Any, tag: str, *, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
+def _rpr_variant(folder: str, tag: str, *, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
     """The RPR's Lagrangian with link 1's CoM at ``u`` from joint 1 (link 2's CoM moved so that
     m1 c1x + m2 c2x, hence U (12) and g (16), stay as they are) and/or link 3's zz inertia ``i3zz``."""
-    import dataclasses
-    from pathlib import Path
-
-    from ..robots import DEFINITIONS, write_urdf
-    from ..robots.dh import Inertial
-
     d = DEFINITIONS["rpr"]
     links = list(d.links)
     if u is not None:
         l1, l2 = links[1], links[2]
-        a1 = d.rows[1].a
-        shift = (u - a1) - l1.com[0]
+        assert l1 is not None and l2 is not None
+        shift = (u - d.rows[1].a) - l1.com[0]
         links[1] = Inertial(l1.mass, (l1.com[0] + shift, l1.com[1], l1.com[2]), l1.inertia)
         links[2] = Inertial(l2.mass, (l2.com[0] - shift * l1.mass / l2.mass, l2.com[1], l2.com[2]), l2.inertia)
     if i3zz is not None:
         l3 = links[3]
-        inertia = [list(r) for r in l3.inertia]
-        inertia[2][2] = i3zz
-        links[3] = Inertial(l3.mass, l3.com, tuple(tuple(r) for r in inertia))
-    path = Path(folder) / f"rpr_{tag}.urdf"
-    path.write_text(write_urdf(dataclasses.replace(d, links=tuple(links))))
-    return Lagrangian(path)
+        assert l3 is not None
+        links[3] = Inertial(l3.mass, l3.com, tuple((r[0], r[1], i3zz if k == 2 else r[2])
+                                                   for k, r in enumerate(l3.inertia)))
+    return _variant(folder, "rpr", tag, links)
 
 
 def rpr_b_family() -> dict[str, Any]:
@@ -542,15 +523,11 @@ def rpr_b_family() -> dict[str, Any]:
     of acs's model, the B11 constant as a function of ``u`` (a quadratic) and its solutions for
     0.5305, the I3zz that gives B33 = 0.0256, and whether U stays (12) across the family.
     """
-    import tempfile
-
-    from ..robots import DEFINITIONS
-
     d = DEFINITIONS["rpr"]
-    a1 = d.rows[1].a
-    u0 = a1 + d.links[1].com[0]
-    m3 = d.links[3].mass
-    I3 = np.asarray(d.links[3].inertia, dtype=float)
+    l1, l2, l3 = d.links[1], d.links[2], d.links[3]
+    assert l1 is not None and l2 is not None and l3 is not None
+    u0 = d.rows[1].a + l1.com[0]
+    I3 = np.asarray(l3.inertia, dtype=float)
     states = [np.array(x) for x in ((0.3, 0.1, 0.7), (-1.1, -0.2, 2.5), (2.0, 0.05, -0.4))]
     with tempfile.TemporaryDirectory(prefix="acs_rpr_") as tmp:
         base = _rpr_variant(tmp, "base")
@@ -574,14 +551,14 @@ def rpr_b_family() -> dict[str, Any]:
         robust_over_zz = max(abs(at_zz[k] - t0[k]) for k in ("B11: 1", "B11: cos q3", "B11: cos² q3", "B22",
                                                              "B23: cos q3"))
         same_u = same_u and all(abs(zz_var.potential_energy(q) - base.potential_energy(q)) < 1e-12 for q in states)
-        r3 = float(-t0["B23: cos q3"] / m3)  # link 3's CoM distance from joint 3 (B23 = −m3 r3 cos q3)
+        r3 = float(-t0["B23: cos q3"] / l3.mass)  # link 3's CoM distance from joint 3 (B23 = −m3 r3 cos q3)
         steiner3 = float(b33[0] - slope * zz[0])  # B33 at I3zz = 0: link 3's point-mass term m3 r3²
     return {
         "cos2": {"acs": t0["B11: cos² q3"], "published": RPR_B_PRINTED["B11: cos² q3"],
                  "I3yy_minus_I3xx": float(I3[1, 1] - I3[0, 0]), "m3_r3_squared": steiner3, "r3": r3,
                  "max_change_over_family": max(robust_over_u, abs(at_zz["B11: cos² q3"] - t0["B11: cos² q3"]))},
         "const": {"acs": t0["B11: 1"], "published": RPR_B_PRINTED["B11: 1"], "u_acs": u0,
-                  "s": float(-k1 / (2 * d.links[2].mass)), "quadratic": [k2, k1, k0],
+                  "s": float(-k1 / (2 * l2.mass)), "quadratic": [k2, k1, k0],
                   "u_solutions": roots, "at_solution": at_root},
         "B33": {"acs": t0["B33"], "published": RPR_B_PRINTED["B33"], "I3zz_acs": float(I3[2, 2]),
                 "slope": slope, "I3zz_solution": float(zz_sol), "at_solution": at_zz["B33"],
@@ -595,95 +572,70 @@ def rpr_b_family() -> dict[str, Any]:
 
 
 @register("hw4", "Newton–Euler: RNE torques and B, C q̇, g from RNE runs beside Pinocchio and the Lagrangian",
-          robots=("rrr", "rpr", "irb1600"), group="dynamics", arguments=[V_ARG, A_ARG], seed="000")
-def hw4(robot_name: str, opts: Options) -> Output:
+          robots=("rrr", "rpr", "irb1600"), group="dynamics", seed="000", config=Hw4Config)
+def hw4(run: Run, cfg: Hw4Config) -> None:
     """Seed 000 §4: the recursive Newton–Euler algorithm (acs.newton_euler, by hand), its τ and the
     B(q), C(q, q̇) q̇, g(q) it gives (§4.2), beside Pinocchio (RNEA, CRBA) and the Lagrangian."""
-    robot = load(robot_name)
-    out = Output("hw4", robot.name, title="Newton–Euler (acs.newton_euler) vs Pinocchio vs Lagrangian")
-    text: list[str] = []
-    metrics: dict[str, Any] = {}
-    problems: list[str] = []
-    with warnings.catch_warnings(record=True) as rec:
-        warnings.simplefilter("always")
-        q, v = _state(robot, opts)
-        out.results["pose"] = q  # the configuration printed: what --animate/--live show
-        a_in = opts.extra.get("a")
-        a = robot.check_v(a_in, "--a") if a_in is not None else np.ones(robot.nv)
-        lag = Lagrangian(robot)
-        ne = NewtonEuler(robot)
-        rng = np.random.default_rng(4)
-        states = [("given", q, v, a), ("static", q, np.zeros(robot.nv), np.zeros(robot.nv))]
-        for k in range(1 if opts.quick else 3):
-            states.append((f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv),
-                           rng.standard_normal(robot.nv)))
-        largest = {"rne_vs_pinocchio": 0.0, "rne_vs_lagrangian": 0.0, "pinocchio_vs_lagrangian": 0.0}
-        results = []
-        text.append("τ = RNE(q, q̇, q̈): acs.newton_euler (Siciliano §7.5, by hand), Pinocchio's RNEA, and the "
-                    "Lagrangian B q̈ + C q̇ + g (acs.lagrange)")
-        for label, qs, vs, as_ in states:
-            t_ne = ne.inverse_dynamics(qs, vs, as_)
-            t_pin = dyn.inverse_dynamics(robot, qs, vs, as_)
-            t_lag = lag.inverse_dynamics(qs, vs, as_)
-            # inf on a non-finite torque, so a NaN can never pass the check
-            rel = {"rne_vs_pinocchio": relative_difference(t_ne, t_pin, scale=t_pin, floor=TAU_FLOOR),
-                   "rne_vs_lagrangian": relative_difference(t_ne, t_lag, scale=t_pin, floor=TAU_FLOOR),
-                   "pinocchio_vs_lagrangian": relative_difference(t_pin, t_lag, scale=t_pin, floor=TAU_FLOOR)}
-            for key, x in rel.items():
-                largest[key] = worst(largest[key], x)
-            text.append(f"state {label}: q = {fmt_vector(qs)}, q̇ = {fmt_vector(vs)}, q̈ = {fmt_vector(as_)}")
-            rows = [[f"τ{j + 1}", _f9(t_ne[j]), _f9(t_pin[j]), _f9(t_lag[j]),
-                     f"{t_ne[j] - t_pin[j]:+.1e}", f"{t_ne[j] - t_lag[j]:+.1e}"] for j in range(robot.nv)]
-            text.append(fmt_table(["joint", "Newton–Euler", "Pinocchio RNEA", "Lagrangian", "NE − Pin", "NE − Lag"],
-                                  rows))
-            text.append(f"  max relative difference: NE−Pin {fmt_difference(rel['rne_vs_pinocchio'])}, "
+    robot = run.robot
+    run.out.title = "Newton–Euler (acs.newton_euler) vs Pinocchio vs Lagrangian"
+    q, v = _state(run, cfg)
+    a = robot.check_v(cfg.a, "--a") if cfg.a is not None else np.ones(robot.nv)
+    lag, ne = Lagrangian(robot), NewtonEuler(robot)
+    rng = np.random.default_rng(4)
+    states = [("given", q, v, a), ("static", q, np.zeros(robot.nv), np.zeros(robot.nv))]
+    for k in range(1 if run.quick else 3):
+        states.append((f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv),
+                       rng.standard_normal(robot.nv)))
+    largest = {"rne_vs_pinocchio": 0.0, "rne_vs_lagrangian": 0.0, "pinocchio_vs_lagrangian": 0.0}
+    results = []
+    run.print("τ = RNE(q, q̇, q̈): acs.newton_euler (Siciliano §7.5, by hand), Pinocchio's RNEA, and the "
+              "Lagrangian B q̈ + C q̇ + g (acs.lagrange)")
+    for label, qs, vs, as_ in states:
+        t_ne, t_pin = ne.inverse_dynamics(qs, vs, as_), dyn.inverse_dynamics(robot, qs, vs, as_)
+        t_lag = lag.inverse_dynamics(qs, vs, as_)
+        # inf on a non-finite torque, so a NaN can never pass the check
+        rel = {"rne_vs_pinocchio": relative_difference(t_ne, t_pin, scale=t_pin, floor=TAU_FLOOR),
+               "rne_vs_lagrangian": relative_difference(t_ne, t_lag, scale=t_pin, floor=TAU_FLOOR),
+               "pinocchio_vs_lagrangian": relative_difference(t_pin, t_lag, scale=t_pin, floor=TAU_FLOOR)}
+        for key, x in rel.items():
+            largest[key] = worst(largest[key], x)
+        run.print(f"state {label}: q = {fmt_vector(qs, F4)}, q̇ = {fmt_vector(vs, F4)}, q̈ = {fmt_vector(as_, F4)}")
+        run.table(Table([Column("joint", [f"τ{j + 1}" for j in range(robot.nv)]),
+                         Column("Newton–Euler", t_ne), Column("Pinocchio RNEA", t_pin), Column("Lagrangian", t_lag),
+                         Column("NE − Pin", t_ne - t_pin, fmt="{:+.1e}"),
+                         Column("NE − Lag", t_ne - t_lag, fmt="{:+.1e}")], fmt="{:.9f}",
+                        note=f"  max relative difference: NE−Pin {fmt_difference(rel['rne_vs_pinocchio'])}, "
                         f"NE−Lag {fmt_difference(rel['rne_vs_lagrangian'])}, "
-                        f"Pin−Lag {fmt_difference(rel['pinocchio_vs_lagrangian'])}")
-            text.append("")
-            results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
-                            "newton_euler": t_ne.tolist(), "rnea": t_pin.tolist(), "lagrangian": t_lag.tolist(),
-                            "relative_difference": rel})
-        overall = worst(*largest.values())
-        text.append(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: "
-                    f"NE−Pin {fmt_difference(largest['rne_vs_pinocchio'])}, "
-                    f"NE−Lag {fmt_difference(largest['rne_vs_lagrangian'])}, "
-                    f"Pin−Lag {fmt_difference(largest['pinocchio_vs_lagrangian'])} (tolerance {RTOL:g}): "
-                    + ("the same, as seed 000 §4.3 says ('The output is the same')" if within(overall, RTOL) else
-                       "they DIFFER (seed 000 §4.3 says 'The output is the same')"))
-        metrics.update(states=results, max_relative_difference=overall, max_relative_differences=largest)
-
-        # §4.2: B, C q̇, g from RNE runs, beside CRBA / Pinocchio and the Lagrangian
-        matrices = _hw4_matrices(robot, ne, lag, q, v, text)
-        metrics["from_rne"] = matrices
-        terms_worst = worst(*(m["max_relative_difference"] for m in matrices.values()))
-        # the forward and backward passes at the given state
-        text.append("")
-        _hw4_links(ne, q, v, a, text, metrics)
-
-        out.comparisons.append(Comparison("max |τ_NE − τ_Pinocchio| / max(‖τ‖∞, 1)",
-                                          float(f"{largest['rne_vs_pinocchio']:.3e}"), 0.0,
-                                          "seed 000 §4.3: 'The output is the same'", RTOL))
-        out.comparisons.append(Comparison("max |τ_NE − τ_Lagrange| / max(‖τ‖∞, 1)",
-                                          float(f"{largest['rne_vs_lagrangian']:.3e}"), 0.0,
-                                          "seed 000 §4.3: 'The output is the same'", RTOL))
-        out.comparisons.append(Comparison("B, C q̇, g from RNE runs vs CRBA/Lagrangian (max relative)",
-                                          float(f"{terms_worst:.3e}"), 0.0,
-                                          "seed 000 §4.2 (the report prints no numbers)", RTOL))
-        if exceeds(overall, RTOL):
-            problems.append(f"Newton–Euler, Pinocchio and Lagrangian torques differ by {fmt_difference(overall)}")
-        if exceeds(terms_worst, RTOL):
-            problems.append(f"B, C q̇, g from RNE runs differ from CRBA/Lagrangian by {fmt_difference(terms_worst)}")
-    return _finish(out, text, metrics, rec, problems)
+                        f"Pin−Lag {fmt_difference(rel['pinocchio_vs_lagrangian'])}"))
+        results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
+                        "newton_euler": t_ne.tolist(), "rnea": t_pin.tolist(), "lagrangian": t_lag.tolist(),
+                        "relative_difference": rel})
+    overall = worst(*largest.values())
+    run.print(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: "
+              f"NE−Pin {fmt_difference(largest['rne_vs_pinocchio'])}, "
+              f"NE−Lag {fmt_difference(largest['rne_vs_lagrangian'])}, "
+              f"Pin−Lag {fmt_difference(largest['pinocchio_vs_lagrangian'])} (tolerance {RTOL:g}): "
+              + ("the same, as seed 000 §4.3 says ('The output is the same')" if within(overall, RTOL) else
+                 "they DIFFER (seed 000 §4.3 says 'The output is the same')"))
+    run.metrics.update(states=results, max_relative_difference=overall, max_relative_differences=largest)
+    matrices = run.metrics["from_rne"] = _hw4_matrices(run, ne, lag, q, v)
+    terms_worst = worst(*(m["max_relative_difference"] for m in matrices.values()))
+    _hw4_links(run, ne, q, v, a)
+    for what, x in (("τ_NE − τ_Pinocchio", largest["rne_vs_pinocchio"]),
+                    ("τ_NE − τ_Lagrange", largest["rne_vs_lagrangian"])):
+        run.compare(f"max |{what}| / max(‖τ‖∞, 1)", float(f"{x:.3e}"), 0.0, "seed 000 §4.3: 'The output is the same'",
+                    RTOL)
+    run.compare("B, C q̇, g from RNE runs vs CRBA/Lagrangian (max relative)", float(f"{terms_worst:.3e}"), 0.0,
+                "seed 000 §4.2 (the report prints no numbers)", RTOL)
+    if exceeds(overall, RTOL):
+        run.fail(f"Newton–Euler, Pinocchio and Lagrangian torques differ by {fmt_difference(overall)}")
+    if exceeds(terms_worst, RTOL):
+        run.fail(f"B, C q̇, g from RNE runs differ from CRBA/Lagrangian by {fmt_difference(terms_worst)}")
 
 
-def _f9(x: float) -> str:
-    """``x`` to 9 decimals without a ``-0.000000000``."""
-    return f"{(0.0 if abs(x) < 5e-10 else x):.9f}"
-
-
-def _hw4_matrices(robot: Robot, ne: NewtonEuler, lag: Lagrangian, q: np.ndarray, v: np.ndarray,
-                  text: list[str]) -> dict[str, Any]:
+def _hw4_matrices(run: Run, ne: NewtonEuler, lag: Lagrangian, q: Vec, v: Vec) -> dict[str, Any]:
     """B, C q̇, g from RNE runs at (q, q̇) beside Pinocchio and the Lagrangian."""
+    robot = run.robot
     B_ne, g_ne, cv_ne = ne.mass_matrix(q), ne.gravity(q), ne.coriolis_vector(q, v)
     B_pin, g_pin = dyn.mass_matrix(robot, q), dyn.gravity(robot, q)
     cv_pin = dyn.nonlinear_effects(robot, q, v) - g_pin
@@ -691,123 +643,103 @@ def _hw4_matrices(robot: Robot, ne: NewtonEuler, lag: Lagrangian, q: np.ndarray,
     b_scale = float(np.abs(B_pin).max())
     scales = {"B": b_scale, "g": max(float(np.abs(g_pin).max()), TAU_FLOOR),
               "Cv": max(float(np.abs(cv_pin).max()), b_scale * float(np.abs(v).max()) ** 2, TAU_FLOOR)}
+    F6 = "{:.6f}"
+    run.print("", f"seed 000 §4.2 — B, C q̇, g from RNE runs at q = {fmt_vector(q, F4)}, q̇ = {fmt_vector(v, F4)}:",
+              "  g(q) = RNE(q, 0, 0);  column i of B(q) = RNE(q, 0, e_i) − g(q);  C(q, q̇) q̇ = RNE(q, q̇, 0) − g(q)",
+              "B(q) from RNE runs =", fmt_matrix(B_ne, F6))
     out: dict[str, Any] = {}
-    text.append("")
-    text.append(f"seed 000 §4.2 — B, C q̇, g from RNE runs at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)}:")
-    text.append("  g(q) = RNE(q, 0, 0);  column i of B(q) = RNE(q, 0, e_i) − g(q);  C(q, q̇) q̇ = RNE(q, q̇, 0) − g(q)")
-    text.append("B(q) from RNE runs =")
-    text.append(fmt_matrix(B_ne, 6))
     for key, name, x_ne, x_pin, x_lag, ref in (
             ("B", "B(q)", B_ne, B_pin, B_lag, "CRBA"),
             ("Cv", "C(q, q̇) q̇", cv_ne, cv_pin, cv_lag, "nonLinearEffects − g"),
             ("g", "g(q)", g_ne, g_pin, g_lag, "computeGeneralizedGravity")):
         d_pin = relative_difference(x_ne, x_pin, scale=scales[key])  # inf on a non-finite entry
         d_lag = relative_difference(x_ne, x_lag, scale=scales[key])
-        if key != "B":
-            text.append(f"{name} from RNE = {fmt_vector(x_ne, 6)}")
-            text.append(f"  Pinocchio ({ref}) {fmt_vector(x_pin, 6)}; Lagrangian {fmt_vector(x_lag, 6)}")
+        if key == "B":
+            run.print(f"B(q) Pinocchio ({ref}) =", fmt_matrix(x_pin, F6),
+                      "B(q) Lagrangian (Σ m Jpᵀ Jp + Joᵀ R I Rᵀ Jo) =", fmt_matrix(x_lag, F6))
         else:
-            text.append(f"B(q) Pinocchio ({ref}) =")
-            text.append(fmt_matrix(x_pin, 6))
-            text.append("B(q) Lagrangian (Σ m Jpᵀ Jp + Joᵀ R I Rᵀ Jo) =")
-            text.append(fmt_matrix(x_lag, 6))
-        text.append(f"  {name}: max relative difference NE−Pin {fmt_difference(d_pin)}, NE−Lag {fmt_difference(d_lag)}")
+            run.print(f"{name} from RNE = {fmt_vector(x_ne, F6)}",
+                      f"  Pinocchio ({ref}) {fmt_vector(x_pin, F6)}; Lagrangian {fmt_vector(x_lag, F6)}")
+        run.print(f"  {name}: max relative difference NE−Pin {fmt_difference(d_pin)}, NE−Lag {fmt_difference(d_lag)}")
         out[key] = {"newton_euler": np.asarray(x_ne).tolist(), "pinocchio": np.asarray(x_pin).tolist(),
                     "lagrangian": np.asarray(x_lag).tolist(), "vs_pinocchio": d_pin, "vs_lagrangian": d_lag,
                     "max_relative_difference": worst(d_pin, d_lag)}
     return out
 
 
-def _hw4_links(ne: NewtonEuler, q: np.ndarray, v: np.ndarray, a: np.ndarray, text: list[str],
-               metrics: dict[str, Any]) -> None:
+def _hw4_links(run: Run, ne: NewtonEuler, q: Vec, v: Vec, a: Vec) -> None:
     """The forward-pass (ω, ω̇, p̈, p̈_C) and backward-pass (f, μ) quantities of RNE(q, q̇, q̈)."""
     res = ne.run(q, v, a)
-    text.append(f"Newton–Euler passes at the given state, each vector in its link's own frame (URDF link frame; "
-                f"for a DH arm link i is DH frame i); gravity enters as p̈₀ = −g₀ = {fmt_vector(-ne.gravity_vector, 2)}:")
-    rows, js = [], []
-    for lk in res.links:
-        if lk.mass > 0.0:
-            rows.append([lk.name, fmt_num(lk.mass, 3), fmt_vector(lk.omega, 3), fmt_vector(lk.omega_dot, 3),
-                         fmt_vector(lk.p_ddot, 3), fmt_vector(lk.pc_ddot, 3), fmt_vector(lk.force, 3),
-                         fmt_vector(lk.moment, 3)])
-        js.append({"link": lk.name, "joint": lk.joint, "mass": lk.mass, "omega": lk.omega.tolist(),
-                   "omega_dot": lk.omega_dot.tolist(), "p_ddot": lk.p_ddot.tolist(), "pc_ddot": lk.pc_ddot.tolist(),
-                   "force": lk.force.tolist(), "moment": lk.moment.tolist()})
-    text.append(fmt_table(["link", "m [kg]", "ω [rad/s]", "ω̇ [rad/s²]", "p̈ origin [m/s²]", "p̈_C [m/s²]",
-                           "f [N]", "μ about origin [N m]"], rows))
-    text.append("joint torques from the backward pass (f, μ: what the parent exerts through the joint, in the joint "
-                "frame, origin on the axis):")
-    jrows = []
-    for lk in sorted((lk for lk in res.links if lk.joint_index >= 0), key=lambda lk: lk.joint_index):
-        kind = "μᵀz" if ne.joint_kinds[lk.joint_index] == "revolute" else "fᵀz"
-        z = ne.joint_axes[lk.joint_index]
-        jrows.append([lk.joint, fmt_vector(z, 3), fmt_vector(lk.force, 4), fmt_vector(lk.moment, 4), kind,
-                      f"{res.tau[lk.joint_index]:.6f}"])
-    text.append(fmt_table(["joint", "z", "f [N]", "μ [N m]", "τ =", "τ [N m or N]"], jrows))
-    metrics["links"] = js
+    run.metrics["links"] = [{"link": lk.name, "joint": lk.joint, "mass": lk.mass, "omega": lk.omega.tolist(),
+                             "omega_dot": lk.omega_dot.tolist(), "p_ddot": lk.p_ddot.tolist(),
+                             "pc_ddot": lk.pc_ddot.tolist(), "force": lk.force.tolist(), "moment": lk.moment.tolist()}
+                            for lk in res.links]
+    moving = [lk for lk in res.links if lk.mass > 0.0]
+    run.print("", "Newton–Euler passes at the given state, each vector in its link's own frame (URDF link frame; for "
+              "a DH arm link i is DH frame i); gravity enters as p̈₀ = −g₀ = "
+              f"{fmt_vector(-ne.gravity_vector, '{:.2f}')}:")
+    run.table(Table([Column("link", [lk.name for lk in moving]), Column("m", [lk.mass for lk in moving], unit="kg"),
+                     *[Column(h, [getattr(lk, attr) for lk in moving], unit=u) for h, attr, u in (
+                         ("ω", "omega", "rad/s"), ("ω̇", "omega_dot", "rad/s²"), ("p̈ origin", "p_ddot", "m/s²"),
+                         ("p̈_C", "pc_ddot", "m/s²"), ("f", "force", "N"), ("μ about origin", "moment", "N m"))]],
+                    fmt="{:.3f}"), blank=False)
+    joints = sorted((lk for lk in res.links if lk.joint_index >= 0), key=lambda lk: lk.joint_index)
+    idx = [lk.joint_index for lk in joints]
+    run.table(Table([Column("joint", [lk.joint for lk in joints]),
+                     Column("z", [ne.joint_axes[i] for i in idx], fmt="{:.3f}"),
+                     Column("f", [lk.force for lk in joints], unit="N"),
+                     Column("μ", [lk.moment for lk in joints], unit="N m"),
+                     Column("τ =", ["μᵀz" if ne.joint_kinds[i] == "revolute" else "fᵀz" for i in idx]),
+                     Column("τ", [res.tau[i] for i in idx], unit="N m or N", fmt="{:.6f}")], fmt=F4,
+                    title="joint torques from the backward pass (f, μ: what the parent exerts through the joint, in "
+                    "the joint frame, origin on the axis):"), blank=False)
 
 
 # ---------------------------------------------------------------------------- hw5
 
 
 @register("hw5", "Operational-space dynamic model: Λ, μ, η",
-          robots=("rrr", "rpr", "irb1600"), group="dynamics", arguments=[V_ARG, KIND_ARG], seed="000")
-def hw5(robot_name: str, opts: Options) -> Output:
+          robots=("rrr", "rpr", "irb1600"), group="dynamics", seed="000", config=Hw5Config)
+def hw5(run: Run, cfg: Hw5Config) -> None:
     """Seed 000 §5: Λ(q) ẍ + μ(q, q̇) + η(q) = F with Λ = (J B⁻¹ Jᵀ)⁻¹, μ = Λ (J B⁻¹ C q̇ − J̇ q̇), η = Λ J B⁻¹ g."""
-    robot = load(robot_name)
-    kind = opts.extra.get("kind") or "analytical"
-    out = Output("hw5", robot.name, title=f"Operational space ({kind} Jacobian): Λ ẍ + μ + η = F")
-    text: list[str] = []
-    metrics: dict[str, Any] = {}
-    problems: list[str] = []
-    with warnings.catch_warnings(record=True) as rec:
-        warnings.simplefilter("always")
-        q, v = _state(robot, opts)
-        out.results["pose"] = q  # the configuration printed: what --animate/--live show
-        op = dyn.operational_space(robot, q, v, kind=kind)
-        m = op.J.shape[0]
-        rows_name = "position (x, y, z)" if m == 3 else ("position + ZYZ angles" if kind == "analytical" else "[p; ω]")
-        text.append(f"at q = {fmt_vector(q)}, q̇ = {fmt_vector(v)}; task coordinates: {rows_name} of {robot.ee_frame!r}")
-        if m < 6:
-            text.append(f"  ({robot.nv} joints: the operational space is the {m}-dimensional position task)")
-        text.append(f"J ({kind}, {m}×{robot.nv}) =")
-        text.append(fmt_matrix(op.J))
-        text.append("Λ = (J B⁻¹ Jᵀ)⁻¹  (the report's B_A) =")
-        text.append(fmt_matrix(op.Lambda))
-        text.append(f"μ = Λ (J B⁻¹ C q̇ − J̇ q̇)  (C_A ẋ) = {fmt_vector(op.mu)}")
-        text.append(f"η = Λ J B⁻¹ g  (g_A) = {fmt_vector(op.eta)}")
-        text.append(f"J̇ q̇ = {fmt_vector(op.jdot_v)}")
-        metrics.update(q=q.tolist(), v=v.tolist(), kind=kind, J=op.J.tolist(), Lambda=op.Lambda.tolist(),
+    robot, kind = run.robot, cfg.kind
+    run.out.title = f"Operational space ({kind} Jacobian): Λ ẍ + μ + η = F"
+    q, v = _state(run, cfg)
+    op = dyn.operational_space(robot, q, v, kind=kind)
+    m = op.J.shape[0]
+    rows_name = "position (x, y, z)" if m == 3 else ("position + ZYZ angles" if kind == "analytical" else "[p; ω]")
+    run.print(f"at q = {fmt_vector(q, F4)}, q̇ = {fmt_vector(v, F4)}; task coordinates: {rows_name} of "
+              f"{robot.ee_frame!r}")
+    if m < 6:
+        run.print(f"  ({robot.nv} joints: the operational space is the {m}-dimensional position task)")
+    run.print(f"J ({kind}, {m}×{robot.nv}) =", fmt_matrix(op.J), "Λ = (J B⁻¹ Jᵀ)⁻¹  (the report's B_A) =",
+              fmt_matrix(op.Lambda), f"μ = Λ (J B⁻¹ C q̇ − J̇ q̇)  (C_A ẋ) = {fmt_vector(op.mu, F4)}",
+              f"η = Λ J B⁻¹ g  (g_A) = {fmt_vector(op.eta, F4)}", f"J̇ q̇ = {fmt_vector(op.jdot_v, F4)}")
+    run.metrics.update(q=q.tolist(), v=v.tolist(), kind=kind, J=op.J.tolist(), Lambda=op.Lambda.tolist(),
                        mu=op.mu.tolist(), eta=op.eta.tolist(), jdot_v=op.jdot_v.tolist(), singular=op.singular)
-        if op.singular:
-            warnings.warn(f"{robot.name}: J B⁻¹ Jᵀ is ill conditioned at q = {fmt_vector(q)}: Λ uses a damped inverse",
-                          stacklevel=1)
-        # check: for a square J, τ = Jᵀ (Λ ẍ + μ + η) with ẍ = J q̈ + J̇ q̇ is RNEA's τ
-        if m == robot.nv and not op.singular:
-            a = np.random.default_rng(5).standard_normal(robot.nv)
-            xdd = op.J @ a + op.jdot_v
-            tau_os = op.J.T @ (op.Lambda @ xdd + op.mu + op.eta)
-            tau = dyn.inverse_dynamics(robot, q, v, a)
-            rel = relative_difference(tau, tau_os, floor=TAU_FLOOR)  # inf on a non-finite value
-            cond = float(np.linalg.cond(op.J))
-            text.append(f"check: Jᵀ(Λ ẍ + μ + η) = RNEA τ for a random q̈: relative difference {fmt_difference(rel)} "
-                        f"(cond J = {cond:.1f})")
-            metrics["consistency"] = {"relative_difference": rel, "cond_J": cond}
-            if exceeds(rel, 1e-12 * max(cond, 1.0) ** 2):  # a NaN cond makes the tolerance NaN: fails too
-                problems.append(f"operational-space model inconsistent with RNEA: relative difference {fmt_difference(rel)}")
+    if op.singular:
+        run.warn(f"{robot.name}: J B⁻¹ Jᵀ is ill conditioned at q = {fmt_vector(q, F4)}: Λ uses a damped inverse")
+    # check: for a square J, τ = Jᵀ (Λ ẍ + μ + η) with ẍ = J q̈ + J̇ q̇ is RNEA's τ
+    if m == robot.nv and not op.singular:
+        a = np.random.default_rng(5).standard_normal(robot.nv)
+        tau_os = op.J.T @ (op.Lambda @ (op.J @ a + op.jdot_v) + op.mu + op.eta)
+        rel = relative_difference(dyn.inverse_dynamics(robot, q, v, a), tau_os, floor=TAU_FLOOR)  # inf if not finite
+        cond = float(np.linalg.cond(op.J))
+        run.print(f"check: Jᵀ(Λ ẍ + μ + η) = RNEA τ for a random q̈: relative difference {fmt_difference(rel)} "
+                  f"(cond J = {cond:.1f})")
+        run.metrics["consistency"] = {"relative_difference": rel, "cond_J": cond}
+        if exceeds(rel, 1e-12 * max(cond, 1.0) ** 2):  # a NaN cond makes the tolerance NaN: fails too
+            run.fail(f"operational-space model inconsistent with RNEA: relative difference {fmt_difference(rel)}")
+    else:
+        run.print("check: J is not square (redundant arm or singular): τ = Jᵀ F leaves the null space free; "
+                  "no torque check")
+    if run.opts.symbolic:
+        arm = _symbolic_arm(robot)
+        if arm is None or robot.nq > 3:
+            run.print("", "symbolic: J_A closed form printed for DH arms of at most 3 joints; like the report, Λ, μ, η "
+                      "are too long to print")
         else:
-            text.append("check: J is not square (redundant arm or singular): τ = Jᵀ F leaves the null space free; "
-                        "no torque check")
-        if opts.symbolic:
-            arm = _symbolic_arm(robot)
-            text.append("")
-            if arm is None or robot.nq > 3:
-                text.append("symbolic: J_A closed form printed for DH arms of at most 3 joints; "
-                            "like the report, Λ, μ, η are too long to print")
-            else:
-                JA = arm.analytical_jacobian()
-                text.append("J_A(q) closed form (φ, ϑ: ZYZ angles of the end effector):")
-                text.extend(_matrix_lines("J_A", JA))
-                metrics["symbolic"] = {"J_A": [[_sstr(e) for e in JA.row(i)] for i in range(JA.rows)],
+            JA = arm.analytical_jacobian()
+            run.print("", "J_A(q) closed form (φ, ϑ: ZYZ angles of the end effector):", *_matrix_lines("J_A", JA))
+            run.metrics["symbolic"] = {"J_A": [[_sstr(e) for e in JA.row(i)] for i in range(JA.rows)],
                                        "J_A_latex": arm.latex(JA)}
-    return _finish(out, text, metrics, rec, problems)

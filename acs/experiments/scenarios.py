@@ -180,3 +180,35 @@ def task_scenario(robot: Robot) -> Scenario:
 
 # ============================================================================== interaction
 # (contact set-ups of hw11–hw14: the interaction porter moves them here)
+
+
+# ============================================================================== kinematics and dynamics (hw1–hw5)
+
+#: hw1–hw5's configuration without ``--q``: generic (not singular, all IK branches present); the
+#: arms' home poses are singular (RRR and RPR stretched, IRB1600 wrist at q5 = 0) [rad, m]
+HW1_DEFAULT_Q: dict[str, tuple[float, ...]] = {
+    "rrr": (math.pi / 6, math.pi / 3, 2 * math.pi / 3),
+    "rpr": (math.pi / 6, 0.1, math.pi / 4),
+    "irb1600": (math.pi / 6, math.pi / 6, -math.pi / 6, math.pi / 4, math.pi / 3, math.pi / 2),
+}
+
+
+def default_q(robot: Robot) -> NDArray[np.float64]:
+    """hw1–hw5's configuration when ``--q`` is not given: :data:`HW1_DEFAULT_Q` for a shipped arm
+    (by its definition's name, so a plain URDF that happens to be called ``rrr`` is not one), else
+    :meth:`Robot.home`."""
+    name = robot.definition.name if robot.definition is not None else None
+    return np.array(HW1_DEFAULT_Q[name]) if name in HW1_DEFAULT_Q else robot.home()
+
+
+#: seed 002's goal poses (position [m], Euler angles [rad]): its task-space section
+SEED002_POSES: dict[str, tuple[float, ...]] = {"initial": IRB_SEED_START, "final": IRB_SEED_GOAL}
+#: seed 002's IK results q_i, q_f of those poses [rad] (its joint-space inverse-dynamics table)
+SEED002_Q: dict[str, tuple[float, ...]] = {
+    key: tuple(seed002()["joint_space_inverse_dynamics"][f"q_{key}"]) for key in ("initial", "final")}
+#: Euler conventions a Robotics Toolbox user may have meant for those poses, R = R_a1(θ1) R_a2(θ2) R_a3(θ3)
+EULER_CONVENTIONS: dict[str, str] = {
+    "zyx": "rotz·roty·rotx (RTB 10 rpy2tr default, MATLAB eul2tform)",
+    "xyz": "rotx·roty·rotz (RTB 9 rpy2tr default)",
+    "zyz": "rotz·roty·rotz (eul2tr, the course's ZYZ)",
+}
