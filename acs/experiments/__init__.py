@@ -157,7 +157,10 @@ class Experiment:
                 self.func(run, cfg)
             except Diverged:
                 pass
-        return run.finish(caught)
+        out = run.finish(caught)
+        for msg in out.warnings:  # re-issued, so that a caller (the CLI: one line each) sees them
+            warnings.warn(msg, UserWarning, stacklevel=2)
+        return out
 
 
 def _legacy_status(out: Output) -> Output:

@@ -117,9 +117,11 @@ def _symbolic_text(robot: Robot) -> tuple[str, dict[str, Any]]:
     """Symbolic H_n^0 and J of a DH arm, from :mod:`acs.symbolic` (imported lazily)."""
     if robot.definition is None:
         return "symbolic: only for DH arms (rrr, rpr, irb1600, link1); this robot is a plain URDF", {}
+    try:
+        from ..symbolic import SymbolicArm  # lazy: sympy is slow to import
+    except ImportError as exc:
+        return f"symbolic: acs.symbolic is not available ({exc}); closed forms not printed", {}
     import sympy as sp
-
-    from ..symbolic import SymbolicArm  # lazy: sympy is slow to import
 
     arm = SymbolicArm(robot.definition)
     simplify = robot.nq <= 3
