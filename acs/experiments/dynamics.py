@@ -97,9 +97,10 @@ class Hw5Config(StateConfig):
 # ---------------------------------------------------------------------------- helpers
 
 
-def _state(run: Run, cfg: StateConfig) -> tuple[Vec, Vec]:
+def _state(run: Run, cfg: StateConfig, title: str) -> tuple[Vec, Vec]:
     """(q, q̇) of the run: ``--q`` (else :func:`~acs.experiments.scenarios.default_q`), ``--v`` (else ones)."""
     robot = run.robot
+    run.out.title = title
     q = robot.check_q(run.q, "--q") if run.q is not None else default_q(robot)
     v = robot.check_v(cfg.v, "--v") if cfg.v is not None else np.ones(robot.nv)
     robot.warn_limits(q, "--q")
@@ -183,11 +184,8 @@ class Hw2State(NamedTuple):
           robots=("rrr", "rpr", "irb1600"), group="dynamics", seed="000", config=StateConfig)
 def hw2(run: Run, cfg: StateConfig) -> None:
     """Seed 000 §2 and seed 001 §3.1–3.2 for any arm."""
-    robot = run.robot
-    run.out.title = "Energies: U(q) and T(q, q̇)"
-    q, v = _state(run, cfg)
-    lag = Lagrangian(robot)
-    metrics = run.metrics
+    q, v = _state(run, cfg, "Energies: U(q) and T(q, q̇)")
+    robot, lag, metrics = run.robot, Lagrangian(run.robot), run.metrics
     metrics.update(q=q.tolist(), v=v.tolist(), gravity=robot.gravity.tolist())
     bodies = [(name, m, next(lk for lk in lag._links if lk.name == name))
               for name, m, *_ in lag.com_jacobians(np.zeros(lag.n))]
@@ -309,10 +307,8 @@ HW2_REPORT: dict[str | None, Callable[[Run, Hw2State], None]] = {"rrr": _hw2_rrr
           robots=("rrr", "rpr", "irb1600"), group="dynamics", seed="000", config=StateConfig)
 def hw3(run: Run, cfg: StateConfig) -> None:
     """Seed 000 §3 and seed 001 §3.3."""
-    robot = run.robot
-    run.out.title = "Dynamic model B(q) q̈ + C(q, q̇) q̇ + g(q) = τ"
-    q, v = _state(run, cfg)
-    lag = Lagrangian(robot)
+    q, v = _state(run, cfg, "Dynamic model B(q) q̈ + C(q, q̇) q̇ + g(q) = τ")
+    robot, lag = run.robot, Lagrangian(run.robot)
     B, C, g = dyn.mass_matrix(robot, q), dyn.coriolis_matrix(robot, q, v), dyn.gravity(robot, q)
     N = dyn.mass_matrix_derivatives(robot, q) @ v - 2 * C
     eig = np.linalg.eigvalsh(B)
@@ -576,9 +572,8 @@ def rpr_b_family() -> dict[str, Any]:
 def hw4(run: Run, cfg: Hw4Config) -> None:
     """Seed 000 §4: the recursive Newton–Euler algorithm (acs.newton_euler, by hand), its τ and the
     B(q), C(q, q̇) q̇, g(q) it gives (§4.2), beside Pinocchio (RNEA, CRBA) and the Lagrangian."""
+    q, v = _state(run, cfg, "Newton–Euler (acs.newton_euler) vs Pinocchio vs Lagrangian")
     robot = run.robot
-    run.out.title = "Newton–Euler (acs.newton_euler) vs Pinocchio vs Lagrangian"
-    q, v = _state(run, cfg)
     a = robot.check_v(cfg.a, "--a") if cfg.a is not None else np.ones(robot.nv)
     lag, ne = Lagrangian(robot), NewtonEuler(robot)
     rng = np.random.default_rng(4)
@@ -703,8 +698,7 @@ def _hw4_links(run: Run, ne: NewtonEuler, q: Vec, v: Vec, a: Vec) -> None:
 def hw5(run: Run, cfg: Hw5Config) -> None:
     """Seed 000 §5: Λ(q) ẍ + μ(q, q̇) + η(q) = F with Λ = (J B⁻¹ Jᵀ)⁻¹, μ = Λ (J B⁻¹ C q̇ − J̇ q̇), η = Λ J B⁻¹ g."""
     robot, kind = run.robot, cfg.kind
-    run.out.title = f"Operational space ({kind} Jacobian): Λ ẍ + μ + η = F"
-    q, v = _state(run, cfg)
+    q, v = _state(run, cfg, f"Operational space ({kind} Jacobian): Λ ẍ + μ + η = F")
     op = dyn.operational_space(robot, q, v, kind=kind)
     m = op.J.shape[0]
     rows_name = "position (x, y, z)" if m == 3 else ("position + ZYZ angles" if kind == "analytical" else "[p; ω]")
