@@ -157,10 +157,7 @@ class Experiment:
                 self.func(run, cfg)
             except Diverged:
                 pass
-        out = run.finish(caught)
-        for msg in out.warnings:  # re-issued, so that a caller (the CLI: one line each) sees them
-            warnings.warn(msg, UserWarning, stacklevel=2)
-        return out
+        return run.finish(caught)
 
 
 def _legacy_status(out: Output) -> Output:
