@@ -115,7 +115,7 @@ CASES = [
     (["seed002_ts_equivalence", "--q", "1", "--samples", "1"], 0, "--q is not used by seed002_ts_equivalence"),
     # --- the experiments' own flags
     (["hw2", "--v", "1", "2"], 2, "--v: expected shape (3,), got (2,)"),
-    (["hw4", "--a", "nan", "1", "1"], 2, "--a: entries [0] are not finite"),
+    (["hw4", "--a", "nan", "1", "1"], 2, "--a: must be finite, got nan"),  # the scaffold validates the flag
     (["ident", "--noise", "-1"], 2, "--noise: must be zero or positive [N m], got -1"),
     (["ident", "--samples", "0"], 2, "--samples: must be at least 20, got 0"),
     (["ident", "--duration", "nan"], 2, "--duration: must be finite, got nan"),

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 import sys
 
 import numpy as np
@@ -50,8 +51,8 @@ def test_hw1_default_configuration(name, n_solutions):
 
 
 def test_hw1_singular_configuration_warns():
-    with pytest.warns(UserWarning, match="J is singular"):
-        out = run("rrr", q=[0.0, 0.0, 0.0])  # stretched arm: θ3 = 0
+    out = run("rrr", q=[0.0, 0.0, 0.0])  # stretched arm: θ3 = 0 (the scaffold keeps the warnings in the output)
+    assert out.status.value == "warning"
     assert out.metrics["singular"] and out.metrics["sigma_min"] < 1e-12
     assert any("J is singular" in w for w in out.warnings)
     assert len(out.metrics["ik"]["solutions"]) == 1  # the elbow pair coincides; the other branch is out of reach
@@ -62,8 +63,8 @@ def test_hw1_out_of_limits_q_warns():
     robot = acs.load("irb1600")
     q = [0.0, 0.0, 2.0, 0.0, 1.0, 0.0]  # J3 above +65°
     assert not robot.within_limits(q)[2]
-    with pytest.warns(UserWarning, match=r"--q\[2\].*outside joint 3's limits"):
-        run("irb1600", q=q)
+    out = run("irb1600", q=q)
+    assert any(re.search(r"--q\[2\].*outside joint 3's limits", w) for w in out.warnings), out.warnings
 
 
 def test_hw1_plain_urdf_arm_uses_numeric_ik():
