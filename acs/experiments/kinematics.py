@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import pinocchio as pin
@@ -201,10 +201,10 @@ def hw1(run: Run, _cfg: NoConfig) -> None:
                    singular=singular, zyz_singular=zyz_singular,
                    ta_ja_minus_j=None if zyz_singular else float(np.abs(TA @ JA - J).max()))
 
-    if robot.definition is not None and robot.definition.name == "irb1600":
+    report = HW1_REPORT.get(robot.definition.name if robot.definition is not None else None)
+    if report is not None:
         run.print("")
-        _seed002_section(run)
-        metrics["seed002"] = run.results["seed002"]
+        report(run)
     if run.opts.symbolic:
         sym_text, sym = _symbolic_text(robot)
         run.print("", sym_text)
@@ -252,8 +252,7 @@ def _ik_section(run: Run, q: NDArray[np.float64], T: NDArray[np.float64]) -> lis
 
 
 def _seed002_section(run: Run) -> None:
-    study = seed002_goal_pose_study(run.robot)
-    run.results["seed002"] = study
+    study = run.results["seed002"] = run.metrics["seed002"] = seed002_goal_pose_study(run.robot)
     run.print("seed 002 goal poses [x, y, z, π/3, π/6, π/4] (its task-space section) and its IK results q_i, q_f "
               "(its joint-space table):")
     for key, e in study.items():
@@ -277,3 +276,7 @@ def _seed002_section(run: Run) -> None:
         zyx = conv["zyx"]
         run.compare(f"seed 002 q_{key[0]}: IK solutions within the joint limits (zyx Euler)", zyx["n_within_limits"],
                     None, zyx["reason"] or "closed form, all solutions; the report gives one")
+
+
+#: hw1's study of a report, per shipped arm (seed 002's goal poses and IK results on the IRB1600)
+HW1_REPORT: dict[str | None, Callable[[Run], None]] = {"irb1600": _seed002_section}
