@@ -48,6 +48,8 @@ def test_hw1_default_configuration(name, n_solutions):
     assert m["manipulability"] == pytest.approx(math.sqrt(np.linalg.det(J @ J.T)), rel=1e-9)
     # readable tables
     assert "DH table" in out.text and "FK residual" in out.text
+    # the frames and Jacobians hold entries like −6e-17 (cos π/2): printed to 4 decimals they are 0.0000, unsigned
+    assert "0.0000" in out.text and "-0.0000" not in out.text
 
 
 def test_hw1_singular_configuration_warns():
