@@ -154,7 +154,8 @@ class Table:
         left = [i == 0 or all(isinstance(v, str) or v is None for v in c.values) for i, c in enumerate(self.columns)]
 
         def line(cells: Sequence[str]) -> str:
-            return "  ".join(c.ljust(w) if left[i] else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths)))
+            return "  ".join(c.ljust(w) if left[i] else c.rjust(w)
+                             for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
 
         out = ([self.title] if self.title else []) + [line(heads), "  ".join("-" * w for w in widths)]
         out += [line(r) for r in body]
