@@ -736,3 +736,72 @@ def as_reference(ref: Reference | PoseReference | Callable | Sequence[float]):
     if callable(ref):
         return ref
     raise InputValueError(f"reference: expected a callable t -> Reference or a Reference, got {type(ref).__name__}")
+
+
+# ----------------------------------------------------------------------------- piecewise paths
+
+
+class PiecewiseJointPath:
+    """A joint reference through ``waypoints`` with a rest-to-rest :func:`quintic` on each segment.
+
+    Before the first segment the reference holds the first waypoint, between segments (and after
+    the last) the waypoint reached; velocity and acceleration are zero there.
+
+    Parameters
+    ----------
+    waypoints : sequence of (n,) array_like
+        Joint positions [rad or m], one more than ``times``.
+    times : sequence of (t0, t1)
+        Start and end time [s] of the motion from waypoint i to waypoint i + 1.
+    """
+
+    def __init__(self, waypoints: Sequence[ArrayLike], times: Sequence[tuple[float, float]]) -> None:
+        self.waypoints = [np.asarray(w, dtype=float) for w in waypoints]
+        self.segments = [(t0, t1, quintic(a, b, t1 - t0, t0=t0))
+                         for (t0, t1), a, b in zip(times, self.waypoints[:-1], self.waypoints[1:], strict=False)]
+
+    def __call__(self, t: float) -> Reference:
+        z = np.zeros_like(self.waypoints[0])
+        q = self.waypoints[0]
+        for i, (t0, t1, seg) in enumerate(self.segments):
+            if t < t0:
+                break
+            if t <= t1:
+                return seg(t)
+            q = self.waypoints[i + 1]
+        return Reference(q.copy(), z, z.copy())
+
+
+class PiecewiseTaskPath:
+    """A task reference through ``points`` along straight :func:`line` segments (quintic timing).
+
+    Before the first segment the reference holds the first point; after a segment its end point,
+    at rest. Every sample carries the desired wrench ``force``.
+
+    Parameters
+    ----------
+    points : sequence of (m,) array_like
+        Task-space points (m = 3: position [m]; 6: position and ZYZ angles [m, rad]), one more
+        than ``times``.
+    times : sequence of (t0, t1)
+        Start and end time [s] of the line from point i to point i + 1.
+    force : (6,) array_like, optional
+        Desired wrench ``[f; m]`` of the environment on the end effector [N, N m].
+    """
+
+    def __init__(self, points: Sequence[ArrayLike], times: Sequence[tuple[float, float]],
+                 force: ArrayLike | None = None) -> None:
+        self.points = [np.asarray(p, dtype=float) for p in points]
+        self.segments = [(t0, t1, line(a, b, t1 - t0, t0=t0))
+                         for (t0, t1), a, b in zip(times, self.points[:-1], self.points[1:], strict=False)]
+        self.force = None if force is None else np.asarray(force, dtype=float)
+
+    def __call__(self, t: float) -> PoseReference:
+        x = self.points[0]
+        z = np.zeros_like(x)
+        out = PoseReference(x.copy(), z, z.copy(), self.force)
+        for t0, _t1, seg in self.segments:
+            if t >= t0:
+                r = seg(t)
+                out = PoseReference(r.x, r.xd, r.xdd, self.force)
+        return out

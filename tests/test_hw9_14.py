@@ -276,7 +276,7 @@ def test_hw12_impedance(tmp_path):
 def test_force_homeworks_regulate_the_force(name, tmp_path):
     out = _run(name, "rrr", tmp_path, plots=name == "hw13")
     if name == "hw13":
-        assert {p.name for p in out.files} == {"hw13_task.png", "hw13_wrench.png"}
+        assert {p.name for p in out.files} == {"hw13_task.png", "hw13_wrench.png", "metrics.json"}  # the scaffold's
     m = out.metrics
     assert m["status"] == "ok" and m["contact"]
     assert m["force_relative_error"] < 0.01

@@ -251,3 +251,60 @@ class ForceControlInnerPosition(ParallelForcePosition):
     def x_ref(self) -> NDArray[np.float64] | None:
         """The inner loop's current position reference ``x₀ + x_F``."""
         return None if self.x0 is None else self.x0 + self.x_F
+
+
+def continuous_force_loop(*, md: float, kp: float, kd: float, ke: float, de: float, rest: float, z0: float, h_d: float,
+                          kf: float, ki: float, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The surface-normal row of :class:`ForceControlInnerPosition` in *continuous time* (no hold).
+
+    With the inner inverse-dynamics loop cancelling B, n and the measured wrench, the z row obeys
+    ``M_d z̈ + K_D ż + K_P (z − z_ref) = 0`` whatever the arm, with ``z_ref = z₀ − (K_F e + K_I ∫e)``,
+    ``e = f_d − f`` and ``f = max(0, k_e δ − d_e ż)``, ``δ = z_r − z`` the penetration of a floor at
+    ``z_r``; solved from rest at ``z₀`` with ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-10,
+    max step 1 ms). :func:`acs.sim.simulate` instead holds the torque over each control period, so
+    its force history differs from this one by O(dt).
+
+    Parameters
+    ----------
+    md, kp, kd : float
+        Impedance mass [kg], stiffness [N/m] and damping [N s/m] of the inner loop along z.
+    ke, de : float
+        Surface stiffness [N/m] and damping [N s/m].
+    rest : float
+        Surface height z_r [m].
+    z0 : float
+        Start height of the end effector (at rest) [m], also the position reference's base.
+    h_d : float
+        Desired normal force [N] (the surface pushing the end effector up).
+    kf, ki : float
+        Force PI gains K_F [m/N] and K_I [m/(N s)].
+    t : (N,) array_like
+        Increasing times [s] at which to return the solution.
+
+    Returns
+    -------
+    z, f : (N,) ndarray
+        Height [m] and normal force [N] at ``t``.
+    """
+    from scipy.integrate import solve_ivp
+
+    from ..errors import SimulationError
+
+    def force(z: float, zd: float) -> float:
+        d = rest - z
+        return max(0.0, ke * d - de * zd) if d > 0 else 0.0
+
+    def rhs(_t: float, s: NDArray[np.float64]) -> list[float]:
+        z, zd, integ = s
+        e = h_d - force(z, zd)
+        z_ref = z0 - (kf * e + ki * integ)
+        return [zd, (-kd * zd + kp * (z_ref - z)) / md, e]
+
+    tt = np.asarray(t, dtype=float)
+    sol = solve_ivp(rhs, (float(tt[0]), float(tt[-1])), [z0, 0.0, 0.0], t_eval=tt, rtol=1e-10, atol=1e-12,
+                    max_step=1e-3)
+    if not sol.success:
+        raise SimulationError(f"continuous-time force loop: {sol.message}")
+    z = sol.y[0]
+    f = np.array([force(a, b) for a, b in zip(sol.y[0], sol.y[1], strict=True)])
+    return z, f

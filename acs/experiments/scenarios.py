@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,7 +25,7 @@ from . import published
 # ============================================================================== shared
 
 
-def pose_of(robot: Robot, q: Sequence[float]) -> NDArray[np.float64]:
+def pose_of(robot: Robot, q: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
     """``x = (p, ZYZ)`` (6,) of the end effector at q (no warnings)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -179,4 +179,154 @@ def task_scenario(robot: Robot) -> Scenario:
 
 
 # ============================================================================== interaction
-# (contact set-ups of hw11–hw14: the interaction porter moves them here)
+
+
+@dataclass
+class ContactScenario:
+    """A contact set-up of hw11–hw14 on one arm: start, floor, references and gains.
+
+    ``single(k)`` is hw11's reference (one contact), ``double(k)`` hw12's (contact, back up, a
+    second contact); ``k`` scales their times (a --quick run takes the same path faster).
+    """
+
+    robot: Robot
+    q0: NDArray[np.float64]
+    task: str
+    rest: float                               # z_r of the floor [m]
+    note: str
+    single: Callable[..., Any]
+    double: Callable[..., Any]
+    q_contact: NDArray[np.float64]            # a configuration in contact (it sizes the integration step)
+    slide: NDArray[np.float64]                # hw14: displacement along the floor [m]
+    force_note: str = ""                      # hw13/hw14's first line (empty: the note)
+    motors: bool = False                      # plant with the arm's motors (armature r²J_m, no friction)
+    t_single: float = 5.0
+    t_double: float = 9.0
+    ke_hi: float = 1e5                        # k_e of the k_e ≫ k_p case [N/m]
+    ke_lo: float = 1e2                        # k_e of the k_e ≪ k_p case [N/m]
+    kp_hi: float = 1e3                        # k_p of the k_e ≫ k_p case [N/m]
+    kp_lo: float = 1e4                        # k_p of the k_e ≪ k_p case [N/m]
+    md: float = 10.0                          # impedance mass [kg]
+    md_rot: float = 1.0                       # impedance inertia [kg m²] (pose tasks)
+    kp_rot: float = 300.0                     # rotational stiffness [N m/rad]
+    kd_rot: float = 60.0                      # rotational damping [N m s/rad]
+    h_d: float = 100.0                        # hw13/hw14: desired normal force [N]
+    gap: float = 0.05                         # hw13/hw14: floor below the start [m]
+    ke_force: float = 1e4                     # hw13/hw14: k_e [N/m]
+    m_ref: float = 20.0                       # typical apparent mass for the compliance damping [kg]
+
+    @property
+    def rows(self) -> tuple[int, ...]:
+        from ..control import task as tc
+
+        return tc.task_rows(self.robot, self.task)
+
+    def gains(self, lin: float, rot: float) -> NDArray[np.float64]:
+        """A diagonal gain per task row: ``lin`` on the position rows, ``rot`` on the angle rows."""
+        m = len(self.rows)
+        return np.array([lin] * 3 + [rot] * 3)[:m] if m in (3, 6) else np.full(m, lin)
+
+    def plant(self, surface: Any) -> Plant:
+        """Rigid body (+ the motors' reflected inertia with ``motors``), no friction, the floor ``surface``."""
+        motors = MotorModel.from_robot(self.robot, alpha=0.0) if self.motors else None
+        return Plant(self.robot, motors=motors, joint_friction=False, environment=surface)
+
+    def armature(self) -> NDArray[np.float64] | None:
+        return MotorModel.from_robot(self.robot, alpha=0.0).reflected_inertia if self.motors else None
+
+
+def rrr_contact(robot: Robot) -> ContactScenario:
+    """Seed 000's RRR scenario: from q0 = (0, π/2, −π/2) joint paths push the end effector into a
+    floor at z_r = 2.6 m (hw11: joint 3 alone; hw12: joint 3, back up, then joint 2)."""
+    from ..control import task as tc
+    from ..trajectory import PiecewiseJointPath
+
+    q0 = np.array([0.0, math.pi / 2, -math.pi / 2])
+    qA = q0 + np.array([0.0, 0.0, -0.2])
+    qB = q0 + np.array([0.0, -0.15, 0.0])
+    return ContactScenario(
+        robot, q0, "position", 2.6,
+        "RRR from q0 = (0, π/2, −π/2) (ee at z = 3 m) onto a floor at z_r = 2.6 m; hw11: joint 3 alone moves by "
+        "−0.2 rad (desired z = 2.265 m, beyond the surface); hw12: contact 1 by joint 3 (−0.2 rad), back up, "
+        "contact 2 by joint 2 (−0.15 rad, desired z = 2.424 m)",
+        single=lambda k=1.0: tc.JointPathPoseReference(robot, PiecewiseJointPath([q0, qA], [(0.0, 2.0 * k)])),
+        double=lambda k=1.0: tc.JointPathPoseReference(robot, PiecewiseJointPath(
+            [q0, qA, q0, qB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)])),
+        q_contact=qA, slide=np.array([0.3, -0.4, 0.0]), force_note="RRR from q0 = (0, π/2, −π/2) (seed 000 §13)")
+
+
+def _near_home(robot: Robot) -> NDArray[np.float64]:
+    return np.clip(robot.home() + 0.3, robot.lower, robot.upper)
+
+
+@dataclass(frozen=True)
+class ContactSetup:
+    """The numbers of a straight descent onto a floor (hw11–hw14) for one arm; called with the
+    robot it builds the :class:`ContactScenario`."""
+
+    start: Callable[[Robot], NDArray[np.float64]] = _near_home
+    task: str | None = None          # None: "pose" with 6 joints or more, else "position"
+    motors: bool = False
+    depth: float = 0.05              # hw11's target beyond the floor [m]
+    below: float = 0.05              # the floor below the start [m]
+    kp_hi: float = 1e3               # [N/m]
+    kp_lo: float = 1e4               # [N/m]
+    md: float = 5.0                  # [kg]
+    ke_hi: float = 1e5               # [N/m]
+    ke_lo: float = 1e2               # [N/m]
+    m_ref: float = 10.0              # [kg]
+    gap: float | None = None         # hw13/hw14's floor below the start (None: min(0.05 m, below)) [m]
+    h_d: float = 100.0               # [N]
+    rotation_from_inertia: bool = True  # pose task: rotational gains from the wrist's apparent inertia Λ
+
+    def __call__(self, robot: Robot) -> ContactScenario:
+        from ..control import task as tc
+        from ..trajectory import PiecewiseTaskPath
+        from ._run import fmt_vector
+
+        q0 = self.start(robot)
+        task = self.task or ("pose" if robot.nv >= 6 else "position")
+        depth, below = self.depth, self.below
+        x0 = pose_of(robot, q0)
+        rows = tc.task_rows(robot, task)
+        xs = x0[list(rows)]
+        down = np.zeros(len(rows))
+        down[2] = -1.0
+        xA = xs + (depth + below) * down
+        xB = xs + (0.5 * depth + below) * down
+        if len(rows) >= 2:
+            xB[1] += 0.5 * below
+        rest = float(x0[2] - below)
+        note = (f"{robot.name} from q0 = {fmt_vector(q0)} (ee z = {x0[2]:.4f} m) down onto a floor at z_r = {rest:.4f} "
+                f"m: hw11 target {depth:g} m beyond the surface; hw12 a second contact {0.5 * depth:g} m deep, "
+                f"{0.5 * below:g} m aside" + ("; orientation held (pose task)" if task == "pose" else ""))
+        sc = ContactScenario(
+            robot, q0, task, rest, note,
+            single=lambda k=1.0: PiecewiseTaskPath([xs, xA], [(0.0, 2.0 * k)]),
+            double=lambda k=1.0: PiecewiseTaskPath([xs, xA, xs, xB],
+                                                   [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)]),
+            q_contact=tc.task_ik(robot, xA, q0, task=rows), slide=np.array([0.5, -0.5, 0.0]) * below,
+            motors=self.motors, ke_hi=self.ke_hi, ke_lo=self.ke_lo, kp_hi=self.kp_hi, kp_lo=self.kp_lo, md=self.md,
+            m_ref=self.m_ref, gap=self.gap if self.gap is not None else min(0.05, below), h_d=self.h_d)
+        if self.rotation_from_inertia and len(rows) > 3:  # light wrists: rotational gains from Λ
+            lam_rot = float(np.mean(apparent_inertia(robot, q0, rows)[3:]))
+            sc.md_rot, sc.kp_rot, sc.kd_rot = lam_rot, lam_rot * 100.0, 2 * lam_rot * 10.0
+        return sc
+
+
+#: the contact set-up of each arm (hw11–hw14): the report's RRR scenario, a descent for the others
+CONTACT_SETUPS: dict[str, Callable[[Robot], ContactScenario]] = {
+    "rrr": rrr_contact,
+    "rpr": ContactSetup(start=lambda _robot: np.array([0.3, 0.0, 0.8]), task="position", depth=0.03, below=0.03,
+                        kp_hi=500.0, kp_lo=5e3, md=2.0, ke_hi=5e4, ke_lo=50.0, m_ref=2.0, gap=0.01, h_d=50.0,
+                        rotation_from_inertia=False),
+    "irb1600": ContactSetup(start=irb_seed_start, task="pose", motors=True, depth=0.1, below=0.1, kp_hi=2e3,
+                            kp_lo=2e4, md=20.0, ke_hi=2e5, ke_lo=2e2, m_ref=40.0, rotation_from_inertia=False),
+}
+#: any other arm: from home + 0.3 rad straight down
+OTHER_CONTACT = ContactSetup()
+
+
+def contact_scenario(robot: Robot) -> ContactScenario:
+    """The contact scenario of ``robot`` (before any command-line override)."""
+    return CONTACT_SETUPS.get(robot.name, OTHER_CONTACT)(robot)
