@@ -1,0 +1,81 @@
+"""The helpers hw11–hw14 moved into the library: acs.trajectory's piecewise paths and
+acs.control.interaction.continuous_force_loop, each against an independent computation."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from acs.control.interaction import continuous_force_loop
+from acs.trajectory import PiecewiseJointPath, PiecewiseTaskPath
+
+
+def _s(tau: float) -> tuple[float, float, float]:
+    """Rest-to-rest quintic s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ and its first two derivatives in τ."""
+    return (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+            60 * tau - 180 * tau**2 + 120 * tau**3)
+
+
+def test_piecewise_joint_path_holds_waypoints_and_blends_with_quintics():
+    a, b, c = np.array([0.0, 1.0]), np.array([0.5, 0.0]), np.array([-0.5, 2.0])
+    path = PiecewiseJointPath([a, b, c], [(1.0, 3.0), (4.0, 5.0)])
+    for t, q in ((0.0, a), (0.999, a), (3.5, b), (6.0, c)):  # before, between and after the segments: at rest
+        r = path(t)
+        np.testing.assert_array_equal(r.q, q)
+        np.testing.assert_array_equal(r.v, 0.0)
+        np.testing.assert_array_equal(r.a, 0.0)
+    for t, (q0, q1, t0, T) in ((1.7, (a, b, 1.0, 2.0)), (4.25, (b, c, 4.0, 1.0))):
+        s, sd, sdd = _s((t - t0) / T)
+        r = path(t)
+        np.testing.assert_allclose(r.q, q0 + s * (q1 - q0), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.v, sd / T * (q1 - q0), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.a, sdd / T**2 * (q1 - q0), rtol=0, atol=1e-12)
+
+
+def test_piecewise_task_path_moves_along_lines_and_carries_the_force():
+    p0, p1, p2 = np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, 0.8]), np.array([0.3, -0.4, 0.8])
+    h_d = np.array([0.0, 0.0, 50.0, 0.0, 0.0, 0.0])
+    path = PiecewiseTaskPath([p0, p1, p2], [(0.5, 1.5), (2.0, 4.0)], force=h_d)
+    for t, x in ((0.0, p0), (1.8, p1), (9.0, p2)):
+        r = path(t)
+        np.testing.assert_allclose(r.x, x, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(r.xd, 0.0, rtol=0, atol=1e-15)
+        np.testing.assert_array_equal(r.force, h_d)
+    s, sd, _ = _s((3.0 - 2.0) / 2.0)
+    r = path(3.0)
+    np.testing.assert_allclose(r.x, p1 + s * (p2 - p1), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.xd, sd / 2.0 * (p2 - p1), rtol=0, atol=1e-12)
+    assert PiecewiseTaskPath([p0, p1], [(0.0, 1.0)])(0.5).force is None
+
+
+def _rk4_force_loop(t_end, *, md, kp, kd, ke, rest, z0, h_d, kf, ki, h=1e-4):
+    """The same z row written out independently: fixed-step RK4 of (z, ż, ∫e), f = k_e max(0, z_r − z)."""
+    def f(s):
+        z, zd, _ = s
+        e = h_d - ke * max(0.0, rest - z)
+        return np.array([zd, (-kd * zd + kp * (z0 - (kf * e + ki * s[2]) - z)) / md, e])
+
+    n = int(round(t_end / h))
+    s = np.array([z0, 0.0, 0.0])
+    z = np.empty(n + 1)
+    for k in range(n + 1):
+        z[k] = s[0]
+        k1 = f(s)
+        k2 = f(s + h / 2 * k1)
+        k3 = f(s + h / 2 * k2)
+        k4 = f(s + h * k3)
+        s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return np.arange(n + 1) * h, z
+
+
+def test_continuous_force_loop_against_an_own_rk4_and_the_equilibrium():
+    md, wn, ke, h_d, z0 = 10.0, 10.0, 1e4, 100.0, 3.0
+    loop = dict(md=md, kp=md * wn**2, kd=2 * md * wn, ke=ke, rest=z0 - 0.05, z0=z0, h_d=h_d, kf=0.2 / ke, ki=4.0 / ke)
+    t_own, z_own = _rk4_force_loop(3.0, **loop)
+    t = t_own[::100]
+    z, f = continuous_force_loop(de=0.0, t=t, **loop)
+    np.testing.assert_allclose(z, z_own[::100], rtol=0, atol=1e-9)     # [m] (measured 2e-11)
+    np.testing.assert_allclose(f, ke * np.maximum(0.0, loop["rest"] - z), rtol=0, atol=1e-12)  # f = k_e δ [N]
+    assert f[0] == 0.0 and f.max() > h_d                                 # starts free, overshoots f_d
+    z_end, f_end = continuous_force_loop(de=0.0, t=np.linspace(0.0, 10.0, 11), **loop)
+    assert f_end[-1] == pytest.approx(h_d, abs=1e-6)                     # the PI settles on f_d …
+    assert z_end[-1] == pytest.approx(loop["rest"] - h_d / ke, abs=1e-12)  # … at the penetration f_d/k_e
