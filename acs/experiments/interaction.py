@@ -343,7 +343,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     track = float(np.max(np.abs(tc.pose_error(res.x_ref[:, idx], res.x[:, idx], rows)[:, free]))) if parallel else None
     z_end = float(res.x[-1, 2])
     run.print("")
-    run.table(Table.from_rows(["quantity", "desired / predicted", "t_f", "error"],
+    run.table(Table.from_rows(["quantity", "desired / predicted", "at t_f", "error"],
                               [("f_z [N]", sc.h_d, f_end, f_err), ("z [m]", z_eq, z_end, abs(z_end - z_eq))]
                               + [(tc.ROW_NAMES[rows[i]], x_ref_end[i], float(res.x[-1, rows[i]]), abs(pos_err[i]))
                                  for i in free]))
