@@ -741,6 +741,12 @@ def as_reference(ref: Reference | PoseReference | Callable | Sequence[float]):
 # ----------------------------------------------------------------------------- piecewise paths
 
 
+def _check_pieces(n_points: int, n_times: int, name: str) -> None:
+    if n_times < 1 or n_points != n_times + 1:
+        raise DimensionError(f"{name}: expected one more than the {n_times} (t0, t1) pairs of times (at least 2), "
+                             f"got {n_points}")
+
+
 class PiecewiseJointPath:
     """A joint reference through ``waypoints`` with a rest-to-rest :func:`quintic` on each segment.
 
@@ -757,8 +763,9 @@ class PiecewiseJointPath:
 
     def __init__(self, waypoints: Sequence[ArrayLike], times: Sequence[tuple[float, float]]) -> None:
         self.waypoints = [np.asarray(w, dtype=float) for w in waypoints]
+        _check_pieces(len(self.waypoints), len(times), "waypoints")
         self.segments = [(t0, t1, quintic(a, b, t1 - t0, t0=t0))
-                         for (t0, t1), a, b in zip(times, self.waypoints[:-1], self.waypoints[1:], strict=False)]
+                         for (t0, t1), a, b in zip(times, self.waypoints[:-1], self.waypoints[1:], strict=True)]
 
     def __call__(self, t: float) -> Reference:
         z = np.zeros_like(self.waypoints[0])
@@ -792,8 +799,9 @@ class PiecewiseTaskPath:
     def __init__(self, points: Sequence[ArrayLike], times: Sequence[tuple[float, float]],
                  force: ArrayLike | None = None) -> None:
         self.points = [np.asarray(p, dtype=float) for p in points]
+        _check_pieces(len(self.points), len(times), "points")
         self.segments = [(t0, t1, line(a, b, t1 - t0, t0=t0))
-                         for (t0, t1), a, b in zip(times, self.points[:-1], self.points[1:], strict=False)]
+                         for (t0, t1), a, b in zip(times, self.points[:-1], self.points[1:], strict=True)]
         self.force = None if force is None else np.asarray(force, dtype=float)
 
     def __call__(self, t: float) -> PoseReference:

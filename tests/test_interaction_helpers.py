@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from acs.control.interaction import continuous_force_loop
+from acs.errors import DimensionError
 from acs.trajectory import PiecewiseJointPath, PiecewiseTaskPath
 
 
@@ -45,6 +46,15 @@ def test_piecewise_task_path_moves_along_lines_and_carries_the_force():
     np.testing.assert_allclose(r.x, p1 + s * (p2 - p1), rtol=0, atol=1e-12)
     np.testing.assert_allclose(r.xd, sd / 2.0 * (p2 - p1), rtol=0, atol=1e-12)
     assert PiecewiseTaskPath([p0, p1], [(0.0, 1.0)])(0.5).force is None
+
+
+@pytest.mark.parametrize("path", [PiecewiseJointPath, PiecewiseTaskPath])
+def test_piecewise_paths_want_one_point_more_than_segments(path):
+    p = np.zeros(3)
+    with pytest.raises(DimensionError, match="one more than the 2"):
+        path([p, p], [(0.0, 1.0), (1.0, 2.0)])
+    with pytest.raises(DimensionError, match="at least 2"):
+        path([p], [])
 
 
 def _rk4_force_loop(t_end, *, md, kp, kd, ke, rest, z0, h_d, kf, ki, h=1e-4):
