@@ -834,3 +834,94 @@ def match_poles(a: ArrayLike, b: ArrayLike) -> tuple[NDArray[np.complex128], NDA
 def discrete_to_continuous(z: ArrayLike, dt: float) -> NDArray[np.complex128]:
     """``s = ln(z) / dt`` [1/s] (the principal branch)."""
     return np.log(np.asarray(z, dtype=complex)) / _check_dt(dt)
+
+
+# ------------------------------------------------------------------------------ verdicts, spreads, checks
+
+
+def zero_poles(lin: Linearization) -> int:
+    """How many continuous poles are zero to rounding (|λ| ≤ 1e-9 of the largest): neutral
+    directions, e.g. the null space of a position task on a redundant arm."""
+    p = lin.poles
+    return int(np.sum(np.abs(p) < 1e-9 * max(1.0, float(np.max(np.abs(p))))))
+
+
+def stability_verdict(lin: Linearization, *, discrete: bool = True) -> str:
+    """``"stable"``, ``"marginal: k poles at 0"`` (every other pole in the left half plane) or
+    ``"NOT stable"``: :func:`is_stable` of the sampled (``discrete``) or continuous model, with
+    the zero poles of :func:`zero_poles` named."""
+    if is_stable(lin, discrete=discrete):
+        return "stable"
+    k = zero_poles(lin)
+    rest = np.delete(lin.poles, np.argsort(np.abs(lin.poles))[:k])
+    if k and (rest.size == 0 or np.max(rest.real) < 0):
+        return f"marginal: {k} poles at 0"
+    return "NOT stable"
+
+
+def pole_spread(robot: Any, plant: Any, *, wn: float, q_design: ArrayLike, samples: int, dt: float,
+                seed: int = 2) -> dict[str, Any]:
+    """Closed-loop poles of independent joint control (:class:`~acs.control.joint.IndependentJoint`,
+    ζ = 1) over ``samples`` random set points (``robot.random_q``, margin 0.2 rad, ``seed``).
+
+    ``fixed``: gains designed at ``q_design`` (J_eff fixed) on the decoupled joint model at each
+    configuration, the roots of ``J_eff,i(q) s² + K_i Kv_i s + K_i Kp_i`` [1/s]; ``coupled``: gains
+    updated at q (the design), the poles of the full linearization (:func:`linearize`, sampled at
+    ``dt`` [s]) at each set point's sagged equilibrium ``q − e``. Set points without an equilibrium
+    nearby are skipped. Returns ``samples``, ``seed``, ``wn`` [rad/s], the ranges ``fixed_re``,
+    ``fixed_zeta``, ``coupled_re`` [1/s], ``coupled_im`` (the largest |Im λ|) and ``poles``
+    (``{"fixed": …, "coupled": …}``, complex arrays).
+    """
+    from .control.joint import IndependentJoint
+
+    rng = np.random.default_rng(seed)
+    design = IndependentJoint(robot, wn=wn, inertia_at=np.asarray(q_design, dtype=float))
+    ctrl = IndependentJoint(robot, wn=wn)
+    assert design._fixed is not None  # inertia_at given: the gains are fixed
+    kp_f, kv_f = design._fixed
+    K = design.motor_constant
+    fixed: list[complex] = []
+    coupled: list[complex] = []
+    count = 0
+    while count < samples:
+        q = robot.random_q(rng, margin=0.2)
+        try:
+            e = ctrl.steady_state_error(q)
+        except InputValueError:
+            continue
+        count += 1
+        J = ctrl.effective_inertia(q)
+        for i in range(robot.nv):
+            fixed.extend(np.roots([J[i], K[i] * kv_f[i], K[i] * kp_f[i]]))
+        ref = Reference(np.asarray(q, dtype=float), np.zeros(robot.nv), np.zeros(robot.nv))
+        coupled.extend(linearize(plant, ctrl, q=q - e, reference=ref, dt=dt).poles)
+    fixed_a, coupled_a = np.array(fixed, dtype=np.complex128), np.array(coupled, dtype=np.complex128)
+    zf = -fixed_a.real / np.abs(fixed_a)
+    return {"samples": samples, "seed": seed, "wn": wn,
+            "fixed_re": [float(fixed_a.real.min()), float(fixed_a.real.max())],
+            "fixed_zeta": [float(zf.min()), float(zf.max())],
+            "coupled_re": [float(coupled_a.real.min()), float(coupled_a.real.max())],
+            "coupled_im": float(np.max(np.abs(coupled_a.imag))),
+            "poles": {"fixed": fixed_a, "coupled": coupled_a}}
+
+
+def fit_check(plant: Any, controller: Any, lin: Linearization, reference: Any, *, steps: int = 150
+              ) -> dict[str, float]:
+    """The sampled model ``lin`` against the simulation: :func:`fit_sampled_model` (``steps``
+    periods at ``lin.dt`` from ``lin.q``) beside ``lin.discrete``.
+
+    Returns ``max_dz`` (the largest |Δz| of the matched sampled poles), ``max_ds`` [1/s] (of
+    ``s = ln z / dt``), ``max_ds_relative`` (|Δs| / |s|, |s| floored at 1e-9 of the largest) and
+    ``map_error`` (‖F − A_d‖ / ‖A_d‖).
+    """
+    if lin.dt is None or lin.discrete is None:
+        raise InputValueError("fit_check: the linearization has no sampled model (linearize with dt)")
+    dt = lin.dt
+    F = fit_sampled_model(plant, controller, q=lin.q, reference=reference, dt=dt, steps=steps)
+    zf, zl = match_poles(np.linalg.eigvals(F), lin.discrete_poles)
+    sf, sl = discrete_to_continuous(zf, dt), discrete_to_continuous(zl, dt)
+    ds = np.abs(sf - sl)
+    Ad = np.asarray(lin.discrete.A)
+    return {"max_dz": float(np.max(np.abs(zf - zl))), "max_ds": float(np.max(ds)),
+            "max_ds_relative": float(np.max(ds / np.maximum(np.abs(sl), 1e-9 * max(1.0, np.max(np.abs(sl)))))),
+            "map_error": float(np.linalg.norm(F - Ad) / np.linalg.norm(Ad))}

@@ -970,3 +970,75 @@ def arm_picture(robot: Any, q: ArrayLike | None = None, *, title: str | None = N
     qtext = ", ".join(f"{v:.3g}" for v in q)
     fig.suptitle(title or f"{robot.name} at q = ({qtext})")
     return fig
+
+
+def pole_map(poles: Sequence[tuple[str, ArrayLike]], *, title: str = "closed-loop poles") -> Figure:
+    """Continuous closed-loop poles [1/s] in the complex plane, one marker per ``(label, poles)``
+    (e.g. the loops of ``acs linear``, :attr:`acs.linear.Linearization.poles`)."""
+    fig = Figure(figsize=(7.5, 5.2), layout="constrained")
+    ax = fig.subplots()
+    markers = "oxs^vD+*"
+    for k, (label, p) in enumerate(poles):
+        p = np.asarray(p, dtype=complex)
+        ax.plot(p.real, p.imag, markers[k % len(markers)], label=label, markersize=7, fillstyle="none")
+    ax.axvline(0, color="k", linewidth=0.8)
+    ax.axhline(0, color="k", linewidth=0.5, alpha=0.5)
+    ax.set_xlabel("Re λ [1/s]")
+    ax.set_ylabel("Im λ [rad/s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title(title)
+    return fig
+
+
+def joint_loops_bode(loops: Sequence[Any], *, dt: float = 1e-3, title: str = "independent joint loops") -> Figure:
+    """Bode plots of the joint loops ``L_i = C_i P_i`` (:class:`acs.linear.JointLoop`): solid the
+    continuous ``loop``, dashed the sampled ``loop_d`` (ZOH at ``dt`` [s]), from 1 rad/s to the
+    Nyquist frequency π/dt; magnitude [dB], phase [°]."""
+    import control as ct  # python-control: only the linear analysis needs it
+
+    def response(sys: Any) -> tuple[NDArray, NDArray]:
+        c = ct.frequency_response(sys, w).complex.ravel()
+        return 20 * np.log10(np.abs(c)), np.degrees(np.unwrap(np.angle(c)))
+
+    fig = Figure(figsize=(9.0, 6.5), layout="constrained")
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    w = np.logspace(0, math.log10(math.pi / dt) - 1e-3, 500)
+    for L in loops:
+        mag, ph = response(L.loop)
+        line, = ax_m.semilogx(w, mag, label=f"J{L.joint}")
+        ax_p.semilogx(w, ph, color=line.get_color())
+        if L.loop_d is not None:
+            mag, ph = response(L.loop_d)
+            ax_m.semilogx(w, mag, "--", color=line.get_color(), linewidth=0.9)
+            ax_p.semilogx(w, ph, "--", color=line.get_color(), linewidth=0.9)
+    ax_m.axhline(0, color="k", linewidth=0.8)
+    ax_p.axhline(-180, color="k", linewidth=0.8)
+    ax_m.set_ylabel("|L(jω)| [dB]")
+    ax_p.set_ylabel("∠L(jω) [°]")
+    ax_p.set_xlabel("ω [rad/s]")
+    for a in (ax_m, ax_p):
+        a.grid(True, which="both", alpha=0.3)
+    ax_m.legend(fontsize="small", ncol=3, title=f"solid: continuous, dashed: sampled (ZOH, {dt * 1e3:g} ms)")
+    fig.suptitle(title)
+    return fig
+
+
+def pole_spread(spread: dict[str, Any], *, title: str = "closed-loop poles over random configurations") -> Figure:
+    """The pole spread of :func:`acs.linear.pole_spread`: left the decoupled joint model with the
+    gains fixed at the design configuration, right the full linearization with the gains updated;
+    the design's double pole −ωn starred. Axes Re λ [1/s], Im λ [rad/s]."""
+    fig = Figure(figsize=(11.0, 4.8), layout="constrained")
+    panels = [("fixed", "gains fixed at q_f", "C0", "decoupled joint model, gains designed at q_f"),
+              ("coupled", "gains updated, coupled arm", "C2", "full linearization, gains updated at q (the design)")]
+    for ax, (key, label, color, sub) in zip(fig.subplots(1, 2), panels, strict=True):
+        p = np.asarray(spread["poles"][key], dtype=complex)
+        ax.plot(p.real, p.imag, ".", alpha=0.5, color=color, label=label)
+        ax.plot([-spread["wn"]], [0], "k*", markersize=12, label="design: −ωn (double)")
+        ax.set_xlabel("Re λ [1/s]")
+        ax.set_ylabel("Im λ [rad/s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="small")
+        ax.set_title(sub, fontsize="medium")
+    fig.suptitle(title)
+    return fig
