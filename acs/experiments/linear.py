@@ -142,13 +142,15 @@ def pole_table(case: Case) -> str:
 
 
 #: the joint-loop table: header, metric key, unit, format
-LOOP_COLUMNS = [("K", "K", "", "{:.4g}"), ("Kp", "kp", "", "{:.5g}"), ("Kv", "kv", "", "{:.5g}"),
+LOOP_COLUMNS = [("J_eff", "J_eff", "kg m²", "{:.5g}"), ("K", "K", "", "{:.4g}"), ("Kp", "kp", "", "{:.5g}"),
+                ("Kv", "kv", "", "{:.5g}"),
                 ("GM", "gain_margin_db", "dB", "{:.2f}"), ("PM", "phase_margin_deg", "°", "{:.2f}"),
                 ("ω_gc", "gain_crossover", "rad/s", "{:.4g}"), ("GM sampled", "gain_margin_db_sampled", "dB", "{:.2f}"),
                 ("PM sampled", "phase_margin_deg_sampled", "°", "{:.2f}")]
 
 
 def text(an: Analysis) -> str:
+    """What ``acs linear`` prints: each loop's pole table, the joint loops, the spread, the boundary, the notes."""
     out = [f"Linear analysis of {an.experiment} on {an.robot}: x = (q − q*, q̇), τ held over dt (ZOH); "
            "t_s mode = ln 50 / σ; the loop's settling is the sampled model's response to a unit displacement", ""]
     for c in an.cases:
@@ -156,9 +158,8 @@ def text(an: Analysis) -> str:
     if an.loops:
         recs = an.metrics()["joint_loops"]
         poles = [", ".join(_fmt_pole(complex(*z)) for z in r["closed_poles"]) for r in recs]
-        cols = [Column("joint", [f"J{r['joint']}" for r in recs]),
-                *_columns(recs, [("J_eff", "J_eff", "kg m²", "{:.5g}")]), *_columns(recs, LOOP_COLUMNS[:3]),
-                Column("poles of L/(1+L)", poles), *_columns(recs, LOOP_COLUMNS[3:])]
+        cols = [Column("joint", [f"J{r['joint']}" for r in recs]), *_columns(recs, LOOP_COLUMNS)]
+        cols.insert(5, Column("poles of L/(1+L)", poles))
         out.append(Table(cols, title="Independent joint loops (joint i, other joints locked): P_i(s) = 1/(J_eff s² + "
                                "B_eff s), C_i(s) = K (Kp + Kv s), L = C P",
                          note=f"  e.g. J1: L(s) = {_tf_str(an.loops[0].loop)}").text())
@@ -212,14 +213,10 @@ def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows
         return tc.task_ik(robot, x, q0, task=rows)
 
 
-def _hw6_target(robot: Robot) -> NDArray[np.float64]:
-    return robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
-
-
 def _hw6(robot: Robot, _quick: bool) -> Analysis:
     from .joint_control import gravity_stiffness  # TODO(merge h1): acs.dynamics.gravity_stiffness
 
-    q_d = _hw6_target(robot)
+    q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
     wn = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER)
     kp, kd = scn.pd_gains(robot, q_d, wn)
     plant, dt, ref = Plant(robot), 1e-3, _jref(q_d)
