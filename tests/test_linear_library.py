@@ -53,13 +53,13 @@ def test_verdict_of_a_stable_and_of_an_unstable_loop():
 
 def test_pole_spread_reproduces_the_documented_ranges():
     """docs/linear.md: over 60 random set points (seed 2) the coupled poles stay in Re λ ∈ [−160, −17],
-    |Im λ| ≈ 15; the gains fixed at q_f put the decoupled poles in Re λ ∈ [−131, −7.8], ζ down to 0.50;
+    |Im λ| ≤ 15.3; the gains fixed at q_f put the decoupled poles in Re λ ∈ [−131, −7.8], ζ down to 0.50;
     and every decoupled pole solves its joint's J_eff(q) s² + K Kv s + K Kp = 0 (2 per joint and sample)."""
     irb = acs.load("irb1600")
     plant, _ = irb_plant(irb)
     q_f = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
     s = lin.pole_spread(irb, plant, wn=10 * math.pi, q_design=q_f, samples=60, dt=1e-3)
-    assert [round(x) for x in s["coupled_re"]] == [-160, -17] and round(s["coupled_im"]) == 15
+    assert [round(x) for x in s["coupled_re"]] == [-160, -17] and round(s["coupled_im"], 1) == 15.3
     assert round(s["fixed_re"][0]) == -131 and round(s["fixed_re"][1], 1) == -7.8
     assert round(s["fixed_zeta"][0], 2) == 0.50 and s["fixed_zeta"][1] == pytest.approx(1.0, abs=1e-6)
     assert s["poles"]["fixed"].shape == (60 * 2 * irb.nv,) and s["poles"]["coupled"].shape == (60 * 2 * irb.nv,)
