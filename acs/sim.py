@@ -19,6 +19,7 @@ run that is "ok" but inaccurate says so.
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -592,9 +593,74 @@ def _pad6(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_
     return out, mask
 
 
-def _torque_failure(tau: NDArray[np.float64], t: float) -> tuple[str, str, float, int]:
+@dataclass
+class _Log:
+    """The preallocated time series of one run (``N`` rows), filled sample by sample by :func:`simulate`."""
+
+    t: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    q_ref: NDArray[np.float64]
+    v_ref: NDArray[np.float64]
+    a_ref: NDArray[np.float64]
+    x_ref: NDArray[np.float64]
+    xd_ref: NDArray[np.float64]
+    force_ref: NDArray[np.float64]
+    wrench: NDArray[np.float64]
+    mask: NDArray[np.bool_]
+    ref_kind: str = "joint"
+
+    @classmethod
+    def allocate(cls, N: int, n: int, dt: float) -> "_Log":
+        """Rows for ``N`` samples of ``n`` joints at ``t[k] = k dt``; q, v, a, τ uninitialised."""
+        return cls(t=np.arange(N) * dt, q=np.empty((N, n)), v=np.empty((N, n)), a=np.empty((N, n)),
+                   tau=np.empty((N, n)), q_ref=np.zeros((N, n)), v_ref=np.zeros((N, n)), a_ref=np.zeros((N, n)),
+                   x_ref=np.zeros((N, 6)), xd_ref=np.zeros((N, 6)), force_ref=np.zeros((N, 6)),
+                   wrench=np.zeros((N, 6)), mask=np.zeros(6, dtype=bool))
+
+    def record(self, k: int, q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64],
+               wrench: NDArray[np.float64] | None, ref: Reference | PoseReference) -> None:
+        """Sample ``k``: the state, the held torque, the wrench (``None``: no wrench acts) and the reference."""
+        self.q[k] = q; self.v[k] = v; self.tau[k] = tau
+        if wrench is not None:
+            self.wrench[k] = wrench
+        if type(ref) is Reference or isinstance(ref, Reference):
+            self.q_ref[k] = ref.q; self.v_ref[k] = ref.v; self.a_ref[k] = ref.a
+        else:
+            self.ref_kind = "pose"
+            self.x_ref[k], self.mask = _pad6(ref.x)
+            self.xd_ref[k], _ = _pad6(ref.xd)
+            if ref.force is not None:
+                self.force_ref[k], _ = _pad6(ref.force)
+
+    def task_mask(self) -> NDArray[np.bool_] | None:
+        """The referenced pose rows of a task-space run, ``None`` for a joint-space run."""
+        return self.mask if self.ref_kind == "pose" else None
+
+    def head(self, last: int) -> "_Log":
+        """The rows up to and including sample ``last`` (views)."""
+        rows = slice(0, last + 1)
+        return _Log(t=self.t[rows], q=self.q[rows], v=self.v[rows], a=self.a[rows], tau=self.tau[rows],
+                    q_ref=self.q_ref[rows], v_ref=self.v_ref[rows], a_ref=self.a_ref[rows], x_ref=self.x_ref[rows],
+                    xd_ref=self.xd_ref[rows], force_ref=self.force_ref[rows], wrench=self.wrench[rows],
+                    mask=self.mask, ref_kind=self.ref_kind)
+
+
+@dataclass(frozen=True)
+class _Failure:
+    """Why a run stopped early: :attr:`Result.status`, ``message``, ``fail_time`` [s], ``fail_joint`` (0-based)."""
+
+    status: str
+    message: str
+    time: float
+    joint: int
+
+
+def _torque_failure(tau: NDArray[np.float64], t: float) -> _Failure:
     bad = int(np.flatnonzero(~np.isfinite(tau))[0])
-    return "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad
+    return _Failure("diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad)
 
 
 def _rk4_tables(h: float) -> tuple[NDArray[np.float64], ...]:
@@ -643,6 +709,85 @@ def euler_step(q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.flo
     """Semi-implicit (symplectic) Euler: ``v⁺ = v + h a``, ``q⁺ = q + h v⁺`` (any shape)."""
     v = v + h * a
     return q + h * v, v
+
+
+def _advance(acc: Callable[[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
+             t: float, q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64], *,
+             Z: NDArray[np.float64], tables: tuple[NDArray[np.float64], ...], h: float, substeps: int,
+             rk4: bool) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """One control period from ``(q, v)`` at ``t``: ``substeps`` steps of ``h`` with the torque ``tau`` held.
+
+    Returns ``(q⁺, v⁺, a)``, ``a = acc(t, q, v, tau)`` the acceleration at the start of the period (the
+    logged one). Every RK4 step is :func:`rk4_step` on the scratch ``Z`` (6, n), stage k evaluated as
+    ``acc(t_s + s_k, q_k, v_k, tau)``; semi-implicit Euler is :func:`euler_step`.
+    """
+    a_start = a1 = acc(t, q, v, tau)  # a non-finite τ shows up here, then in v
+    for sub in range(substeps):
+        ts = t + sub * h
+        if sub:
+            a1 = acc(ts, q, v, tau)
+        if rk4:
+            Z[0] = q; Z[1] = v; Z[2] = a1
+            S = rk4_step(lambda q_, v_, s_, ts=ts: acc(ts + s_, q_, v_, tau), Z, tables, h)
+            q = S[0]; v = S[1]
+        else:
+            q, v = euler_step(q, v, a1, h)
+    return q, v, a_start
+
+
+def _divergence(k: int, dt: float, q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64],
+                v_max: float, robot: Robot, log: _Log) -> _Failure | None:
+    """The exact guard after control period ``k`` (run when the cheap test on |q̇|² trips): a non-finite
+    torque (then ``log.a[k]`` is set to NaN), a non-finite or too fast joint, or ``None`` (a false alarm:
+    |q̇| > v_max but no single joint beyond it)."""
+    bad_mask = ~np.isfinite(v) | ~np.isfinite(q) | (np.abs(v) > v_max)
+    if not np.all(np.isfinite(tau)):  # the controller's torque was the cause
+        log.a[k] = np.nan
+        return _torque_failure(tau, k * dt)
+    if not bad_mask.any():
+        return None
+    bad = int(np.flatnonzero(bad_mask)[0])
+    message = (f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
+               f"(|q̇| = {abs(v[bad]):.3g} > v_max = {v_max:g}, or not finite); "
+               + _divergence_cause(robot, log.q[: k + 1], log.t[: k + 1], log.task_mask()))
+    return _Failure("diverged", message, (k + 1) * dt, bad)
+
+
+def _run_meta(plant: Plant, controller: Controller, *, dt: float, substeps: int, method: str, name: str,
+              t_final: float) -> dict[str, Any]:
+    """``Result.meta``: how the run was made, and where the viewer draws a planar surface."""
+    robot = plant.robot
+    meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
+            "method": method, "name": name, "t_final": t_final, "joint_types": robot.joint_types,
+            "limits": plant.limits}
+    env = plant.environment
+    if env is not None and hasattr(env, "rest"):  # a planar surface: where the viewer draws it
+        meta["surface_z"] = float(env.rest)
+        meta["surface_side"] = str(getattr(env, "side", "below"))
+    return meta
+
+
+def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, Any], step_check: dict[str, float],
+            *, log_pose: bool) -> Result:
+    """The :class:`Result` of a finished run: the pose log, the limit violations and the energy balance."""
+    robot = plant.robot
+    N = log.t.size
+    X = np.zeros((N, 6)); XD = np.zeros((N, 6))
+    if log_pose:
+        X, XD = _pose_log(robot, log.q, log.v)
+    violations = LimitViolations.from_log(log.t, log.q, log.v, plant.lower, plant.upper, plant.velocity_limit)
+    stops_engaged = plant.has_stops and bool(violations.position_joints)
+    drift, drift_rel = _energy_balance(plant, log.t, log.q, log.v, log.tau, skip=stops_engaged)
+    metrics: dict[str, Any] = {**violations.metrics(), **step_check, "energy_drift": drift,
+                               "energy_drift_relative": drift_rel}
+    return Result(t=log.t, q=log.q, v=log.v, a=log.a, tau=log.tau, q_ref=log.q_ref, v_ref=log.v_ref, a_ref=log.a_ref,
+                  x=X, xd=XD, x_ref=np.where(log.mask, log.x_ref, X), xd_ref=np.where(log.mask, log.xd_ref, XD),
+                  x_ref_mask=log.mask, force_ref=log.force_ref, wrench=log.wrench, ref_kind=log.ref_kind,
+                  status="ok" if failure is None else failure.status,
+                  message="" if failure is None else failure.message,
+                  fail_time=None if failure is None else failure.time,
+                  fail_joint=None if failure is None else failure.joint,
+                  meta=meta, metrics=metrics, robot_name=robot.name, violations=violations)
 
 
 #: most integration steps (control periods × substeps) one :func:`simulate` call accepts
@@ -696,35 +841,21 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         check_integration_step(robot, q, plant.environment, float(dt), int(substeps), method=method)
     ref_fn = _as_reference(reference)
     controller.reset()
-
-    N = steps + 1
-    t_log = np.arange(N) * dt
-    Q = np.empty((N, n)); V = np.empty((N, n)); A = np.empty((N, n)); TAU = np.empty((N, n))
-    QR = np.zeros((N, n)); VR = np.zeros((N, n)); AR = np.zeros((N, n))
-    XR = np.zeros((N, 6)); XDR = np.zeros((N, 6)); FR = np.zeros((N, 6)); W = np.zeros((N, 6))
-    mask = np.zeros(6, dtype=bool)
-    ref_kind = "joint"
-
     h = dt / substeps
-    hh = 0.5 * h
     plant.set_step(h, method)  # sizes the hard stops (limits="stop") for this step
-    Z = np.zeros((6, n))
-    tables = _rk4_tables(h)
+    N = steps + 1
+    log = _Log.allocate(N, n, dt)
     acc = plant._fast_acceleration()
-    model, data, aba = plant.model, plant.data, pin.aba
-    direct = method == "rk4" and substeps == 1 and not (plant.has_wrench or plant.has_coulomb or plant.has_friction
-                                                        or plant.has_stops)
-    has_wrench = plant.has_wrench
-    rk4 = method == "rk4"
-    vmax2 = v_max * v_max
-    zero6 = np.zeros(6)
-    status, message, fail_time, fail_joint = "ok", "", None, None
-    step_check: dict[str, float] = {}
-    last = N - 1
     # the hot loop: every numpy call on a 6-vector costs ~0.3-1 µs, so RK4 is written as four 2×6
     # matrix products on the stacked Z = [q, v, a1, a2, a3, a4] (see _rk4_tables) instead of ~23
-    # vector operations, and the guards are single dot products (NaN and inf propagate into them).
+    # vector operations, and the guard is a single dot product (NaN and inf propagate into it).
     # benchmarks/sim_speed.py measures the result against a bare loop and MuJoCo.
+    advance = functools.partial(_advance, Z=np.zeros((6, n)), tables=_rk4_tables(h), h=h, substeps=substeps,
+                                rk4=method == "rk4")
+    has_wrench, zero6, vmax2 = plant.has_wrench, np.zeros(6), v_max * v_max
+    failure: _Failure | None = None
+    step_check: dict[str, float] = {}
+    last = N - 1
     for k in range(N):
         t = k * dt
         wrench = plant.wrench(t, q, v) if has_wrench else zero6
@@ -732,85 +863,27 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         tau = np.asarray(controller(t, State(q, v, wrench), ref), dtype=float)
         if tau.shape != (n,):
             raise SimulationError(f"controller {type(controller).__name__} returned shape {tau.shape}, expected ({n},)")
-        Q[k] = q; V[k] = v; TAU[k] = tau
-        if has_wrench:
-            W[k] = wrench
-        if type(ref) is Reference or isinstance(ref, Reference):
-            QR[k] = ref.q; VR[k] = ref.v; AR[k] = ref.a
-        else:
-            ref_kind = "pose"
-            XR[k], mask = _pad6(ref.x)
-            XDR[k], _ = _pad6(ref.xd)
-            if ref.force is not None:
-                FR[k], _ = _pad6(ref.force)
+        log.record(k, q, v, tau, wrench if has_wrench else None, ref)
         if k == 0:  # once: is the step small enough for the plant's fastest mode (torque held)?
             step_check = _check_step_size(acc, q, v, tau, h, method)
         if k == N - 1:
-            A[k] = acc(t, q, v, tau)
+            log.a[k] = acc(t, q, v, tau)
             tt = float(tau.dot(tau))
             if tt != tt or tt == math.inf:
-                status, message, fail_time, fail_joint = _torque_failure(tau, t)
+                failure = _torque_failure(tau, t)
             break
-        if direct:  # rigid-body plant, RK4, one step per period: Pinocchio called directly
-            Z[0] = q; Z[1] = v
-            A[k] = Z[2] = aba(model, data, q, v, tau)  # a non-finite τ shows up here, then in v
-            S = rk4_step(lambda q_, v_, s_: aba(model, data, q_, v_, tau), Z, tables, h)
-            q = S[0]; v = S[1]
-        else:
-            a1 = A[k] = acc(t, q, v, tau)
-        for sub in range(0 if direct else substeps):
-            ts = t + sub * h
-            if sub:
-                a1 = acc(ts, q, v, tau)
-            if rk4:
-                # Z = [q, v, a1, a2, a3, a4]; each stage's (q, v) and the update are one 2×6 product
-                Z[0] = q; Z[1] = v; Z[2] = a1
-                S = rk4_step(lambda q_, v_, s_: acc(ts + s_, q_, v_, tau), Z, tables, h)
-                q = S[0]; v = S[1]
-            else:
-                q, v = euler_step(q, v, a1, h)
+        q, v, log.a[k] = advance(acc, t, q, v, tau)
         vv = float(v.dot(v))
         if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
-            bad_mask = ~np.isfinite(v) | ~np.isfinite(q) | (np.abs(v) > v_max)
-            if not np.all(np.isfinite(tau)):  # the controller's torque was the cause
-                status, message, fail_time, fail_joint = _torque_failure(tau, t)
-                A[k] = np.nan
+            failure = _divergence(k, dt, q, v, tau, v_max, robot, log)
+            if failure is not None:
                 last = k
                 break
-            if bad_mask.any():
-                bad = int(np.flatnonzero(bad_mask)[0])
-                status, fail_time, fail_joint = "diverged", (k + 1) * dt, bad
-                message = (f"simulation diverged at t = {(k + 1) * dt:.4f} s on joint {bad + 1} "
-                           f"(|q̇| = {abs(v[bad]):.3g} > v_max = {v_max:g}, or not finite); "
-                           + _divergence_cause(robot, Q[: k + 1], t_log[: k + 1], mask if ref_kind == "pose" else None))
-                last = k
-                break
-    rows = slice(0, last + 1)
-    Q, V, A, TAU = Q[rows], V[rows], A[rows], TAU[rows]
-    QR, VR, AR, XR, XDR, FR, W = QR[rows], VR[rows], AR[rows], XR[rows], XDR[rows], FR[rows], W[rows]
-    t_log = t_log[rows]
-    X = np.zeros((last + 1, 6)); XD = np.zeros((last + 1, 6))
-    if log_pose:
-        X, XD = _pose_log(robot, Q, V)
-    XR = np.where(mask, XR, X)
-    XDR = np.where(mask, XDR, XD)
-    meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
-            "method": method, "name": name, "t_final": t_final, "joint_types": robot.joint_types,
-            "limits": plant.limits}
-    env = plant.environment
-    if env is not None and hasattr(env, "rest"):  # a planar surface: where the viewer draws it
-        meta["surface_z"] = float(env.rest)
-        meta["surface_side"] = str(getattr(env, "side", "below"))
-    violations = LimitViolations.from_log(t_log, Q, V, plant.lower, plant.upper, plant.velocity_limit)
-    stops_engaged = plant.has_stops and bool(violations.position_joints)
-    drift, drift_rel = _energy_balance(plant, t_log, Q, V, TAU, skip=stops_engaged)
-    metrics: dict[str, Any] = {**violations.metrics(), **step_check, "energy_drift": drift,
-                               "energy_drift_relative": drift_rel}
+    meta = _run_meta(plant, controller, dt=dt, substeps=substeps, method=method, name=name, t_final=t_final)
+    result = _result(plant, log.head(last), failure, meta, step_check, log_pose=log_pose)
     label = f"{robot.name} {name!r}" if name else f"{robot.name} ({type(controller).__name__})"
-    _warn_about(label, plant, violations, metrics, h, method)
-    return Result(t_log, Q, V, A, TAU, QR, VR, AR, X, XD, XR, XDR, mask, FR, W, ref_kind=ref_kind,
-                  status=status, message=message, fail_time=fail_time, fail_joint=fail_joint, meta=meta,
-                  metrics=metrics, robot_name=robot.name, violations=violations)
+    _warn_about(label, plant, result, h, method)
+    return result
 
 
 def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any, method: Any) -> tuple[float, float, int, float, int]:
@@ -953,10 +1026,11 @@ def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64]
     return drift, (drift / scale if scale > 0 else 0.0)
 
 
-def _warn_about(label: str, plant: Plant, violations: LimitViolations, metrics: dict[str, Any], h: float,
-                method: str) -> None:
-    """The warnings of a finished run: one per violated limit, the step size, the energy drift."""
-    if plant.limits != "off":
+def _warn_about(label: str, plant: Plant, result: Result, h: float, method: str) -> None:
+    """The warnings of a finished run: one per violated limit, the step size, the energy drift (stack level:
+    the caller of :func:`simulate`)."""
+    violations, metrics = result.violations, result.metrics
+    if plant.limits != "off" and violations is not None:
         for msg in violations.messages(label, plant.robot.joint_types, mode=plant.limits):
             warnings.warn(msg, JointLimitWarning, stacklevel=3)
     w, safe = metrics.get("step_omega", math.nan), metrics.get("step_safe", math.nan)
