@@ -26,7 +26,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 import pinocchio as pin
@@ -177,7 +177,7 @@ def _reference_fn(reference: Any, B: int, n: int) -> Callable[[float], BatchRefe
 
     def one(r: Any) -> Callable[[float], Reference]:
         if isinstance(r, Reference):
-            return lambda t, _r=r: _r
+            return lambda _t, _r=r: _r
         if callable(r):
             return r
         raise InputValueError(f"reference: expected a joint Reference or a callable t -> Reference, "
@@ -190,7 +190,8 @@ def _reference_fn(reference: Any, B: int, n: int) -> Callable[[float], BatchRefe
 
         def many(t: float) -> BatchReference:
             rs = [f(t) for f in fns]
-            return BatchReference(np.array([r.q for r in rs], dtype=float).T, np.array([r.v for r in rs], dtype=float).T,
+            return BatchReference(np.array([r.q for r in rs], dtype=float).T,
+                                  np.array([r.v for r in rs], dtype=float).T,
                                   np.array([r.a for r in rs], dtype=float).T)
 
         return many
@@ -280,7 +281,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     N = steps + 1
     if log and B * N * n * 8 * len(_LOGS) > MAX_LOG_BYTES:
         raise InputValueError(f"simulate_batch: the logs of {B} rollouts × {N} samples would take "
-                              f"{B * N * n * 8 * len(_LOGS) / 1e9:.1f} GB; pass log=False (metrics only) or fewer rollouts")
+                              f"{B * N * n * 8 * len(_LOGS) / 1e9:.1f} GB; pass log=False (metrics only) or fewer "
+                              "rollouts")
 
     if (isinstance(controller, BatchLoop) or plant.has_wrench or getattr(plant, "has_stops", False)
             or _is_pose_reference(reference)):
@@ -291,7 +293,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     if block is not None and B > block and hasattr(controller, "take"):
         # rollouts are independent (tests/test_batch.py): cache-sized blocks one after the other
         parts = [simulate_batch(plant, controller.take(slice(i, i + block)), q0=Q0[i: i + block], v0=V0[i: i + block],
-                                reference=reference[i: i + block] if isinstance(reference, (list, tuple)) else reference,
+                                reference=(reference[i: i + block] if isinstance(reference, (list, tuple))
+                                           else reference),
                                 t_final=t_final, dt=dt, substeps=substeps, method=method, threads=threads, v_max=v_max,
                                 log=log, log_pose=log_pose, settle_from=settle_from, settle_band=settle_band, name=name,
                                 block=None)
@@ -326,16 +329,22 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     t_log = np.arange(N) * dt
     k0 = int(np.searchsorted(t_log, settle_from - 1e-12))
     # online metrics in the (n, B) layout (the same numbers the full logs give; tests/test_batch.py)
-    band = np.zeros((n, B)); sign0 = np.zeros((n, B)); inv0 = np.zeros((n, B))
+    band = np.zeros((n, B))
+    sign0 = np.zeros((n, B))
+    inv0 = np.zeros((n, B))
     last_out = np.full((n, B), -1, dtype=np.int64)
-    overshoot = np.zeros((n, B)); peak = np.zeros((n, B)); final_e = np.zeros((n, B))
+    overshoot = np.zeros((n, B))
+    peak = np.zeros((n, B))
+    final_e = np.zeros((n, B))
     active = np.ones(B, dtype=bool)
     all_active = True
     length = np.full(B, N, dtype=np.int64)
     status = np.full(B, "ok", dtype=object)
-    fail_time = np.full(B, np.nan); fail_joint = np.full(B, -1, dtype=np.int64)
+    fail_time = np.full(B, np.nan)
+    fail_joint = np.full(B, -1, dtype=np.int64)
     message = [""] * B
-    final_q = np.zeros((B, n)); final_v = np.zeros((B, n))
+    final_q = np.zeros((B, n))
+    final_v = np.zeros((B, n))
 
     h = dt / substeps
     tables = _rk4_tables(h)
@@ -349,9 +358,10 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         active[b] = False
         status[b], message[b], fail_time[b], fail_joint[b] = st, msg, ft, fj
         length[b] = k + 1
-        final_q[b] = Qk[b]; final_v[b] = Vk[b]
+        final_q[b] = Qk[b]
+        final_v[b] = Vk[b]
 
-    stage = lambda q_, v_, s_: acc(q_, v_, tau)  # noqa: E731  (RK4 stages: the torque held)
+    stage = lambda q_, v_, _s: acc(q_, v_, tau)  # noqa: E731  (RK4 stages: the torque held)
     for k in range(N):
         t = k * dt
         ref = ref_fn(t)
@@ -372,7 +382,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
             final_e[...] = ek
             if k >= k0:
                 if k == k0:
-                    band[...] = settle_band * np.abs(ek); sign0[...] = np.sign(ek)
+                    band[...] = settle_band * np.abs(ek)
+                    sign0[...] = np.sign(ek)
                     nz = ek != 0
                     inv0[nz] = 1.0 / np.abs(ek[nz])
                 last_out[np.abs(ek) > band] = k
@@ -383,7 +394,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
             final_e[:, act] = ek[:, act]
             if k >= k0:
                 if k == k0:
-                    band[:, act] = settle_band * np.abs(ek[:, act]); sign0[:, act] = np.sign(ek[:, act])
+                    band[:, act] = settle_band * np.abs(ek[:, act])
+                    sign0[:, act] = np.sign(ek[:, act])
                     nz = (ek != 0) & act
                     inv0[nz] = 1.0 / np.abs(ek[nz])
                 last_out[(np.abs(ek) > band) & act] = k
@@ -391,7 +403,9 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
                 overshoot[:, act] = np.fmax(overshoot[:, act], over[:, act])
         if logs is not None:
             rows = slice(None) if all_active else active
-            logs["q"][rows, k] = Qk[rows]; logs["v"][rows, k] = Vk[rows]; logs["tau"][rows, k] = Tk[rows]
+            logs["q"][rows, k] = Qk[rows]
+            logs["v"][rows, k] = Vk[rows]
+            logs["tau"][rows, k] = Tk[rows]
             logs["q_ref"][rows, k] = np.broadcast_to(ref.q.T, (B, n))[rows]
             logs["v_ref"][rows, k] = np.broadcast_to(ref.v.T, (B, n))[rows]
             logs["a_ref"][rows, k] = np.broadcast_to(ref.a.T, (B, n))[rows]
@@ -403,16 +417,20 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
             for b in np.flatnonzero(active & ~np.isfinite(tt)):
                 bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
                 fail(int(b), "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
-            final_q[active] = Qk[active]; final_v[active] = Vk[active]
+            final_q[active] = Qk[active]
+            final_v[active] = Vk[active]
             break
         for sub in range(substeps):
             a1 = acc(q, v, tau)
             if sub == 0 and logs is not None:
                 logs["a"][rows, k] = a1.reshape(B, n)[rows]
             if rk4:
-                Z[0] = q; Z[1] = v; Z[2] = a1
+                Z[0] = q
+                Z[1] = v
+                Z[2] = a1
                 S = rk4_step(stage, Z, tables, h)
-                q = S[0]; v = S[1]
+                q = S[0]
+                v = S[1]
             else:
                 q, v = euler_step(q, v, a1, h)
         total = float(v.dot(v))  # ≥ every rollout's |q̇|²: one dot product when nothing is near the guard
@@ -437,8 +455,10 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
             all_active = bool(active.all())
         if not all_active:  # hold the frozen rollouts at their last logged state (finite)
             frozen = ~active
-            q = q.copy(); v = v.copy()
-            q.reshape(B, n)[frozen] = final_q[frozen]; v.reshape(B, n)[frozen] = final_v[frozen]
+            q = q.copy()
+            v = v.copy()
+            q.reshape(B, n)[frozen] = final_q[frozen]
+            v.reshape(B, n)[frozen] = final_v[frozen]
 
     settling = np.where(last_out < 0, 0.0, np.inf)
     has = last_out >= 0
@@ -506,7 +526,8 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
                 if bnd[i] == 0 or out.size == 0:
                     metrics["settling_time"][b, i] = 0.0
                 else:
-                    metrics["settling_time"][b, i] = (t_log[out[-1] + 1] - t_log[k0]) if out[-1] + 1 < len(r.t) else np.inf
+                    metrics["settling_time"][b, i] = ((t_log[out[-1] + 1] - t_log[k0]) if out[-1] + 1 < len(r.t)
+                                                      else np.inf)
                 metrics["overshoot"][b, i] = (np.max(np.maximum(0.0, -e[k0:, i] * np.sign(e0[i]))) / abs(e0[i])
                                               if e0[i] != 0 else 0.0)
     res = BatchResult(t_log, length, np.array([r.status for r in results], dtype=str),

@@ -9,6 +9,7 @@ Joint friction (``robot.damping``) is *not* part of these terms; the simulator a
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as kin
-from .errors import InputValueError, as_positive, finite_result
+from .errors import DimensionError, InputValueError, as_positive, as_vector, finite_result
 from .robot import Robot
 
 
@@ -61,7 +62,8 @@ def forward_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, tau: ArrayLike, *
                      data: pin.Data | None = None) -> NDArray[np.float64]:
     """q̈ = B⁻¹ (τ − C q̇ − g) by the articulated-body algorithm."""
     q, v, tau = robot.check_q(q), robot.check_v(v), robot.check_v(tau, "tau")
-    return finite_result(np.array(pin.aba(robot.model, _data(robot, data), q, v, tau)), "q̈ = ABA(q, v, τ)", v=v, tau=tau)
+    return finite_result(np.array(pin.aba(robot.model, _data(robot, data), q, v, tau)), "q̈ = ABA(q, v, τ)",
+                         v=v, tau=tau)
 
 
 def kinetic_energy(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> float:
@@ -185,3 +187,74 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     eta = Lambda @ (JBinv @ g)
     finite_result(np.concatenate([Lambda.ravel(), mu, eta]), "the operational-space model", v=v, damping=damping)
     return OperationalSpace(Lambda, mu, eta, J, jdv, singular)
+
+
+# ------------------------------------------------------------------ stiffness, apparent mass, wrenches
+
+
+def gravity_stiffness(robot: Robot, q: ArrayLike, h: float = 1e-6) -> NDArray[np.float64]:
+    """``∂g/∂q`` (n×n) at ``q`` [N m/rad, N/m] by central differences of :func:`gravity` (the Hessian
+    of the potential energy, symmetrised).
+
+    Parameters
+    ----------
+    q : (n,) array_like
+        Configuration [rad or m].
+    h : float
+        Difference step [rad or m].
+    """
+    q = robot.check_q(q)
+    h = as_positive(h, "h")
+    n = robot.nv
+    G = np.empty((n, n))
+    for j in range(n):
+        d = np.zeros(n)
+        d[j] = h
+        G[:, j] = (gravity(robot, q + d) - gravity(robot, q - d)) / (2 * h)
+    return 0.5 * (G + G.T)
+
+
+def effective_mass(robot: Robot, q: ArrayLike, direction: ArrayLike = (0.0, 0.0, 1.0), *,
+                   armature: ArrayLike | None = None) -> float:
+    """Mass [kg] of the arm felt at the end effector along ``direction`` (world): ``1/(nᵀ J_p B⁻¹ J_pᵀ n)``.
+
+    This is ``nᵀ Λ n`` of the position operational-space inertia when J_p is square and the
+    exact apparent mass of a point force along n in general; ``inf`` where the arm cannot move
+    along n. ``armature`` (n,) adds reflected rotor inertias [kg m²] to B's diagonal (omit it for a
+    conservative, i.e. lighter, estimate).
+    """
+    q = robot.check_q(q)
+    n = as_vector(direction, 3, "direction")
+    norm = float(np.linalg.norm(n))
+    if not norm > 1e-12:
+        raise InputValueError(f"direction: must be a non-zero vector, got {n.tolist()}")
+    n = n / norm
+    B = mass_matrix(robot, q)
+    if armature is not None:
+        arm = as_vector(armature, robot.nv, "armature")
+        if np.any(arm < 0):
+            raise InputValueError(f"armature: rotor inertias must be ≥ 0 kg m², got {arm.tolist()}")
+        B = B + np.diag(arm)
+    Jp = kin.jacobian(robot, q)[:3]
+    Jn = n @ Jp
+    inv_m = float(Jn @ np.linalg.solve(B, Jn))
+    if inv_m <= 1e-12:
+        return math.inf  # the arm cannot move along n at q: it is infinitely heavy there
+    return 1.0 / inv_m
+
+
+def joint_wrench_torques(robot: Robot, q: ArrayLike, wrenches: ArrayLike) -> NDArray[np.float64]:
+    """``τ_ext[k] = J(q_k)ᵀ h_k`` (N, n) [N m or N]: the joint torques of end-effector wrenches.
+
+    Parameters
+    ----------
+    q : (N, n) array_like
+        Configurations [rad or m].
+    wrenches : (N, 6) array_like
+        Wrenches ``h = [f; m]`` on the end effector, world axes [N, N m].
+    """
+    Q = np.atleast_2d(np.asarray(q, dtype=float))
+    H = np.atleast_2d(np.asarray(wrenches, dtype=float))
+    if Q.shape[0] != H.shape[0] or H.shape[1] != 6:
+        raise DimensionError(f"q and wrenches: expected (N, n) and (N, 6), got {Q.shape} and {H.shape}")
+    return np.array([kin.jacobian(robot, Q[k]).T @ H[k] for k in range(Q.shape[0])])

@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputValueError, SimulationError, as_finite_scalar, as_int, as_positive, as_vector
+from .errors import InputValueError, SimulationError, as_finite_scalar, as_int, as_positive
 
 #: safe integration step as a fraction of 1/ω_c (ω_c = √(k_e/m_n)): ω_c h ≤ 0.2 keeps RK4
 #: (stable to ω h ≈ 2.8) accurate to ~1e-5 per period of the contact oscillation and
@@ -94,7 +94,8 @@ class PlanarSurface:
         mag = float(np.maximum(0.0, self.stiffness * delta + self.damping * rate))  # a NaN stays NaN
         return mag * self.normal
 
-    def wrench(self, t: float, T_WE: ArrayLike, twist: ArrayLike) -> NDArray[np.float64]:
+    def wrench(self, t: float,  # noqa: ARG002 (the protocol's signature)
+               T_WE: ArrayLike, twist: ArrayLike) -> NDArray[np.float64]:
         """Wrench (6,) ``[f; m]`` on the end effector, world axes, moment about the ee origin (zero).
 
         Parameters
@@ -132,36 +133,6 @@ class PlanarSurface:
 # ------------------------------------------------------------------------------ stiffness vs step
 
 
-def effective_mass(robot, q: ArrayLike, direction: ArrayLike = (0.0, 0.0, 1.0), *,
-                   armature: ArrayLike | None = None) -> float:
-    """Mass [kg] of the arm felt at the end effector along ``direction`` (world): ``1/(nᵀ J_p B⁻¹ J_pᵀ n)``.
-
-    This is ``nᵀ Λ n`` of the position operational-space inertia when J_p is square and the
-    exact apparent mass of a point force along n in general. ``armature`` (n,) adds reflected
-    rotor inertias to B's diagonal (omit it for a conservative, i.e. lighter, estimate).
-    """
-    from . import dynamics, kinematics
-
-    q = robot.check_q(q)
-    n = as_vector(direction, 3, "direction")
-    norm = float(np.linalg.norm(n))
-    if not norm > 1e-12:
-        raise InputValueError(f"direction: must be a non-zero vector, got {n.tolist()}")
-    n = n / norm
-    B = dynamics.mass_matrix(robot, q)
-    if armature is not None:
-        arm = as_vector(armature, robot.nv, "armature")
-        if np.any(arm < 0):
-            raise InputValueError(f"armature: rotor inertias must be ≥ 0 kg m², got {arm.tolist()}")
-        B = B + np.diag(arm)
-    Jp = kinematics.jacobian(robot, q)[:3]
-    Jn = n @ Jp
-    inv_m = float(Jn @ np.linalg.solve(B, Jn))
-    if inv_m <= 1e-12:
-        return math.inf  # the arm cannot move along n at q: it is infinitely heavy there
-    return 1.0 / inv_m
-
-
 def contact_frequency(stiffness: float, mass: float, damping: float = 0.0) -> float:
     """Largest rate [rad/s] of the contact dynamics ``m δ̈ + d_e δ̇ + k_e δ = 0``.
 
@@ -170,7 +141,7 @@ def contact_frequency(stiffness: float, mass: float, damping: float = 0.0) -> fl
     stiffness = as_positive(stiffness, "stiffness", allow_zero=True)
     damping = as_positive(damping, "damping", allow_zero=True)
     if isinstance(mass, (float, np.floating)) and mass == math.inf:
-        return 0.0  # effective_mass: the arm cannot move along the normal
+        return 0.0  # acs.dynamics.effective_mass: the arm cannot move along the normal
     mass = as_positive(mass, "mass")
     return max(math.sqrt(stiffness / mass), damping / mass)
 
@@ -207,7 +178,8 @@ class StepChoice:
     def describe(self) -> str:
         return (f"contact: k_e = {self.stiffness:g} N/m, effective mass along n m_n = {self.mass:.4g} kg, "
                 f"ω_c = √(k_e/m_n) = {self.omega:.4g} rad/s → safe step {self.h_safe:.3g} s; "
-                f"dt = {self.dt:g} s with {self.substeps} substeps (h = {self.h:.3g} s, ω_c h = {self.omega * self.h:.3f})")
+                f"dt = {self.dt:g} s with {self.substeps} substeps (h = {self.h:.3g} s, "
+                f"ω_c h = {self.omega * self.h:.3f})")
 
 
 #: most integration substeps per control period :func:`plan_contact_steps` accepts (more would run for hours)
@@ -221,6 +193,8 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
     The effective mass is taken without rotor inertias (lighter, hence a conservative step).
     """
     dt = as_positive(dt, "dt")
+    from .dynamics import effective_mass
+
     min_substeps = as_int(min_substeps, "min_substeps", minimum=1, maximum=MAX_SUBSTEPS)
     m = effective_mass(robot, q, surface.normal)
     w = contact_frequency(surface.stiffness, m, surface.damping)
@@ -281,6 +255,8 @@ def check_integration_step(robot, q: ArrayLike, environment: object, dt: float, 
         return None
     if not isinstance(method, str) or method not in STEP_FRACTION:
         raise InputValueError(f"method: expected one of {sorted(STEP_FRACTION)}, got {method!r}")
+    from .dynamics import effective_mass
+
     mass = effective_mass(robot, q, normal)
     w = contact_frequency(stiffness, mass, damping)
     h = dt / substeps

@@ -37,8 +37,17 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import (MAX_MAGNITUDE, DimensionError, InputValueError, as_index_list, as_int, as_positive, as_real_array, as_vector,
-                     finite_result)
+from .errors import (
+    MAX_MAGNITUDE,
+    DimensionError,
+    InputValueError,
+    as_index_list,
+    as_int,
+    as_positive,
+    as_real_array,
+    as_vector,
+    finite_result,
+)
 from .robot import Robot
 from .trajectory import Trajectory
 
@@ -59,10 +68,6 @@ def _generator(rng: np.random.Generator | int | None, default: int) -> np.random
 def parameter_names(robot: Robot) -> list[str]:
     """``["m1", "mx1", …, "Izz1", "m2", …]``: the names of the columns of the regressor."""
     return [f"{p}{i}" for i in range(1, robot.nv + 1) for p in PARAM_NAMES]
-
-
-def parameter_units(robot: Robot) -> list[str]:
-    return [u for _ in range(robot.nv) for u in PARAM_UNITS]
 
 
 def dynamic_parameters(robot: Robot) -> NDArray[np.float64]:
@@ -105,7 +110,8 @@ def _finite_array(x: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np
     return arr
 
 
-def regressor(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+def regressor(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *,
+              data: pin.Data | None = None) -> NDArray[np.float64]:
     """``Y(q, q̇, q̈)`` (n × 10 n) with ``Y π = B q̈ + C q̇ + g``."""
     q, v, a = robot.check_q(q), robot.check_v(v), robot.check_v(a, "a")
     data = data if data is not None else robot.new_data()
@@ -263,8 +269,9 @@ class FourierTrajectory(Trajectory):
         return q, v, acc
 
 
-def exciting_trajectory(robot: Robot, *, harmonics: int = 5, period: float = 10.0, rng: np.random.Generator | None = None,
-                        fraction: float = 0.8, center: ArrayLike | None = None) -> FourierTrajectory:
+def exciting_trajectory(robot: Robot, *, harmonics: int = 5, period: float = 10.0,
+                        rng: np.random.Generator | None = None, fraction: float = 0.8,
+                        center: ArrayLike | None = None) -> FourierTrajectory:
     """A random Fourier-series excitation within ``fraction`` of each joint's range and speed limit.
 
     Parameters
@@ -327,21 +334,6 @@ class IdentificationData:
                                   self.noise_std, self.source, dict(self.meta))
 
 
-class _ComputedTorque:
-    """τ = rnea(q, q̇, q̈_d + Kd ė + Kp e): tracks the excitation in simulation."""
-
-    def __init__(self, robot: Robot, wn: float = 30.0) -> None:
-        self.model, self.data = robot.model, robot.new_data()
-        self.kp, self.kd = wn * wn, 2.0 * wn
-
-    def reset(self) -> None:
-        pass
-
-    def __call__(self, t, state, ref):
-        y = ref.a + self.kd * (ref.v - state.v) + self.kp * (ref.q - state.q)
-        return pin.rnea(self.model, self.data, state.q, state.v, y)
-
-
 def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duration: float, noise_std: float = 0.0,
                   rng: np.random.Generator | None = None, source: str = "inverse_dynamics",
                   dt: float = 1e-3) -> IdentificationData:
@@ -375,6 +367,7 @@ def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duratio
         data = robot.new_data()
         T = np.array([pin.rnea(robot.model, data, Q[k], V[k], A[k]) for k in range(samples)])
     elif source == "simulation":
+        from .control.joint import InverseDynamics
         from .sim import Plant, simulate
 
         steps = int(round(duration / dt))
@@ -382,7 +375,9 @@ def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duratio
             raise InputValueError(f"simulation: {samples} samples need at least as many steps of dt = {dt} s "
                                   f"in {duration} s")
         q0, v0, _ = trajectory.sample(0.0)
-        res = simulate(Plant(robot, joint_friction=False), _ComputedTorque(robot), q0=q0[0], v0=v0[0],
+        wn = 30.0  # the computed-torque loop that tracks the excitation [rad/s]
+        ctl = InverseDynamics(robot, wn * wn, 2.0 * wn)
+        res = simulate(Plant(robot, joint_friction=False), ctl, q0=q0[0], v0=v0[0],
                        reference=trajectory, t_final=steps * dt, dt=dt, log_pose=False)
         if res.status != "ok":
             raise InputValueError(f"identification run diverged: {res.message}")

@@ -32,16 +32,27 @@ import itertools
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import exceeds, worst
-from .errors import (DimensionError, InputValueError, as_real_array, as_bool, as_int, as_positive, as_rotation,
-                     as_vector,
-                     unknown_name)
+from .control.task import ROW_NAMES, TaskKinematics, _pose_error, _task_target, task_rows
+from .errors import (
+    DimensionError,
+    InputValueError,
+    UnreachableError,
+    as_bool,
+    as_int,
+    as_positive,
+    as_real_array,
+    as_rotation,
+    as_vector,
+    unknown_name,
+)
+from .kinematics import _wrap_angle, frame_id
 from .robot import Robot
 
 #: residual below which a closed-form candidate is accepted [m and rad]
@@ -172,12 +183,6 @@ def _errors(robot: Robot, q: NDArray[np.float64], tgt: _Target, data: pin.Data,
     return ep, er
 
 
-def _wrap(a: float) -> float:
-    """Angle in (−π, π]."""
-    w = math.remainder(a, TWO_PI)
-    return math.pi if w == -math.pi else w
-
-
 # ------------------------------------------------------------------------------- closed forms
 
 
@@ -245,8 +250,10 @@ def _rrr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
     return out, ""
 
 
-def _rpr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
-                    notes: list[str]) -> tuple[list[NDArray[np.float64]], str]:
+def _rpr_candidates(robot: Robot, tgt: _Target,
+                    q_free: NDArray[np.float64],  # noqa: ARG001 (one signature for every closed form)
+                    notes: list[str],  # noqa: ARG001 (one signature for every closed form)
+                    ) -> tuple[list[NDArray[np.float64]], str]:
     rows = robot.definition.rows  # type: ignore[union-attr]
     _require(len(rows) == 4 and [r.joint for r in rows] == ["fixed", "revolute", "prismatic", "revolute"],
              robot, "fixed, revolute, prismatic, revolute rows")
@@ -349,7 +356,7 @@ def _irb_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
                         f"q4 set to {q4:.6g} rad (q_ref)")
                 if note not in notes:
                     notes.append(note)
-                out.append(np.array([q1, q2, q3, q4, q5, _wrap(q6)]))
+                out.append(np.array([q1, q2, q3, q4, q5, float(_wrap_angle(q6))]))
                 continue
             for sgn in (1.0, -1.0):
                 q5 = sgn * math.atan2(s5, c5)
@@ -388,7 +395,7 @@ def _turn_variants(robot: Robot, q: NDArray[np.float64], q_ref: NDArray[np.float
         if types[j] != "revolute":
             choices.append([qj] if lo[j] - 1e-9 <= qj <= hi[j] + 1e-9 else [])
             continue
-        base = _wrap(qj)
+        base = float(_wrap_angle(qj))
         if not (math.isfinite(lo[j]) and math.isfinite(hi[j])) or hi[j] - lo[j] > 8 * TWO_PI:
             # unlimited (continuous) joint: the multiple nearest q_ref, else the principal value
             k = round((q_ref[j] - base) / TWO_PI) if q_ref is not None else 0
@@ -498,7 +505,8 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
             bad_residual += 1
             continue
         geometric.append(q)
-    geometric = _dedupe([np.array([_wrap(v) if t == "revolute" else v for v, t in zip(q, robot.joint_types)])
+    types = robot.joint_types
+    geometric = _dedupe([np.array([float(_wrap_angle(v)) if t == "revolute" else v for v, t in zip(q, types)])
                          for q in geometric])
     for q in geometric:
         variants = _turn_variants(robot, q, qr, all_turns)
@@ -577,8 +585,6 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     IKResult
         At most one solution (``n_candidates`` is the number of starts tried).
     """
-    from .kinematics import frame_id  # local: acs.kinematics re-exports this module lazily
-
     tgt = _parse_target(target)
     if position_only is None:
         position_only = tgt.R is None or robot.nq < 6
@@ -633,7 +639,8 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
             if err < tol:
                 break
             total_iter += 1
-            J = np.array(pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, robot.nv)[rows]
+            J = np.array(pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                         ).reshape(6, robot.nv)[rows]
             merit = float(e @ e)
             improved = False
             for _ls in range(12):  # Levenberg–Marquardt: raise λ until the step lowers ‖e‖²
@@ -674,3 +681,57 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
         warnings.warn(f"{robot.name} IK: {reason}", stacklevel=2)
     return _empty_result(robot.nq, reason=reason, method="numeric", mode="position" if position_only else "pose",
                          n_candidates=n_tried, notes=notes, iterations=total_iter)
+
+
+# ------------------------------------------------------------------------------- task space
+
+
+def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence[int] | None = None,
+            frame: str | int | None = None, tol: float = 1e-10, max_iter: int = 200) -> NDArray[np.float64]:
+    """A configuration with ``x(q)`` = ``x_d`` on the task rows, by damped Gauss–Newton from ``q0``.
+
+    Used to check that a task-space target is reachable. Raises :class:`UnreachableError` with
+    the closest distance reached when it is not.
+
+    Parameters
+    ----------
+    x_d : array_like
+        The target: 6 entries (position [m] and ZYZ angles [rad]; the task's rows are taken) or the
+        task's entries.
+    q0 : array_like
+        Start of the iteration [rad or m].
+    task : {"position", "pose", "orientation"} or sequence of int, optional
+        The task rows (:func:`acs.control.task.task_rows`).
+    tol : float
+        Stop when the norm of the task error is below it [m and rad].
+    max_iter : int
+        Most Gauss–Newton steps.
+    """
+    rows = task_rows(robot, task)
+    x_d = _task_target(x_d, rows)
+    tol = as_positive(tol, "tol", max_abs=1e-3)
+    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
+    tk = TaskKinematics(robot, rows, frame, owner="task_ik")
+    zero = np.zeros(robot.nv)
+    q = robot.check_q(q0, "q0").copy()
+    best = (math.inf, q.copy())
+    for _ in range(max_iter):
+        ts = tk(q, zero)
+        e = _pose_error(x_d, ts.x[list(rows)], rows)
+        ne = float(np.linalg.norm(e))
+        if ne < best[0]:
+            best = (ne, q.copy())
+        if ne < tol:
+            return q
+        lam2 = 1e-6 + 1e-2 * min(1.0, ne) ** 2
+        J = ts.J_A
+        dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(rows)), e)
+        step = float(np.linalg.norm(dq))
+        if step > 0.5:
+            dq *= 0.5 / step
+        q = q + dq
+    if best[0] < 1e-6:
+        return best[1]
+    raise UnreachableError(f"x_d: target {np.round(x_d, 4).tolist()} ({', '.join(ROW_NAMES[r] for r in rows)}) is not "
+                           f"reachable by {robot.name} from q0: the closest pose found is {best[0]:.3g} away "
+                           f"(at q = {np.round(best[1], 4).tolist()})")

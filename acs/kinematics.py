@@ -6,8 +6,7 @@ both expressed in the world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``, the textb
 base-frame convention); the analytical Jacobian ``J_A`` maps ``v`` to ``[ṗ; φ̇]`` with
 ``φ = (φ, ϑ, ψ)`` the ZYZ Euler angles, ``J = T_A(φ) J_A``.
 
-Inverse kinematics lives in :mod:`acs.ik` and is re-exported here as ``ik`` and
-``ik_numeric``.
+Inverse kinematics lives in :mod:`acs.ik`, which builds on this module (never the other way round).
 """
 from __future__ import annotations
 
@@ -19,14 +18,33 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import (InputValueError, SingularityError, as_index_list, as_positive, as_rotation, as_vector, finite_result,
-                     short_repr, unknown_name)
+from .errors import (
+    InputValueError,
+    SingularityError,
+    as_index_list,
+    as_positive,
+    as_real_array,
+    as_rotation,
+    as_vector,
+    finite_result,
+    short_repr,
+    unknown_name,
+)
 from .robot import Robot
 
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
-#: below this |sin ϑ| the ZYZ representation is treated as singular
-ZYZ_SINGULAR_TOL = 1e-6
+#: below this |sin ϑ| the ZYZ representation is treated as singular: ``T(φ)`` is inverted with damping
+#: (:func:`inverse_rate_matrix`, :func:`analytical_jacobian`, the task-space controllers), a warning is given
+#: and ``strict=True`` raises. The one ZYZ tolerance of the library; the angle extraction
+#: (:func:`zyz_from_rotation`, the simulator's pose log) switches to its singular branch only at
+#: ``ZYZ_SINGULAR_TOL**2`` (= 1e-6), since atan2 still gives φ and ψ to ~ε / sin ϑ there, while the
+#: entries of ``T(φ)⁻¹`` grow as 1 / sin ϑ.
+ZYZ_SINGULAR_TOL = 1e-3
+#: |sin ϑ| at or below which :func:`zyz_from_rotation` takes its singular branch (only φ ± ψ defined)
+_ZYZ_BRANCH_TOL = ZYZ_SINGULAR_TOL**2
+#: 2π [rad]
+TWO_PI = 2.0 * math.pi
 
 
 def frame_id(robot: Robot, frame: str | int | None) -> int:
@@ -44,7 +62,8 @@ def frame_id(robot: Robot, frame: str | int | None) -> int:
     return robot.model.getFrameId(frame)
 
 
-def fk(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+def fk(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
+       data: pin.Data | None = None) -> NDArray[np.float64]:
     """Pose ``T_WF`` (4×4) of ``frame`` (default: the end effector) at ``q``."""
     q = robot.check_q(q)
     fid = frame_id(robot, frame)
@@ -64,7 +83,8 @@ def dh_frames(robot: Robot, q: ArrayLike) -> list[NDArray[np.float64]]:
             for i in range(len(robot.definition.rows) + 1)]
 
 
-def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *, data: pin.Data | None = None) -> NDArray[np.float64]:
+def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
+             data: pin.Data | None = None) -> NDArray[np.float64]:
     """Geometric Jacobian (6×nv) of ``frame`` in the world axes: rows ``[ṗ; ω]``."""
     q = robot.check_q(q)
     fid = frame_id(robot, frame)
@@ -105,6 +125,31 @@ def task_rows_index(rows: slice | Sequence[int] | None, *, default: slice) -> li
     return out
 
 
+# ---------------------------------------------------------------------------- angles
+
+
+def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
+    """Angles [rad] wrapped to (−π, π], exactly: ``a − 2πk`` for the whole k that lands there.
+
+    Angles already in (−π, π] come back unchanged (bit for bit); a scalar gives a 0-d array.
+    """
+    arr = as_real_array(a, "a", "angles")
+    if not np.all(np.isfinite(arr)):
+        raise InputValueError("a: angles must be finite")
+    return _wrap_angle(arr)
+
+
+def _wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`wrap_angle` without the argument checks (the controllers' hot path).
+
+    ``fmod`` is exact and each correction by ±2π is exact (Sterbenz), so the result is the exact
+    ``a − 2πk`` — the same bits as ``math.remainder(a, 2π)`` with −π sent to π.
+    """
+    w = np.fmod(a, TWO_PI)
+    w = np.where(w > math.pi, w - TWO_PI, w)
+    return np.where(w <= -math.pi, w + TWO_PI, w)
+
+
 # ------------------------------------------------------------------------------ ZYZ
 
 
@@ -123,7 +168,7 @@ def _zyz_from_rotation(R: NDArray[np.float64], previous: NDArray[np.float64] | N
     c = max(-1.0, min(1.0, R[2, 2]))
     s = math.hypot(R[0, 2], R[1, 2])
     theta = math.atan2(s, c)
-    if s > ZYZ_SINGULAR_TOL:
+    if s > _ZYZ_BRANCH_TOL:
         phi = math.atan2(R[1, 2], R[0, 2])
         psi = math.atan2(R[2, 1], -R[2, 0])
     else:
@@ -207,7 +252,8 @@ def pose_vector(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
     return np.concatenate([T[:3, 3], _zyz_from_rotation(T[:3, :3], prev)])
 
 
-def inverse_rate_matrix(phi: ArrayLike, damping: float, *, tol: float = 1e-3) -> tuple[NDArray[np.float64], bool]:
+def inverse_rate_matrix(phi: ArrayLike, damping: float, *,
+                        tol: float = ZYZ_SINGULAR_TOL) -> tuple[NDArray[np.float64], bool]:
     """``T(φ)⁻¹`` and whether the ZYZ representation is singular (``|sin ϑ| < tol``); there the damped
     inverse ``Tᵀ (T Tᵀ + λ² I)⁻¹`` with ``λ = damping`` is returned instead (never NaN)."""
     phi = as_vector(phi, 3, "phi")
@@ -220,7 +266,7 @@ def inverse_rate_matrix(phi: ArrayLike, damping: float, *, tol: float = 1e-3) ->
 
 
 def _inverse_rate_matrix(phi: NDArray[np.float64], damping: float, warn: bool) -> NDArray[np.float64]:
-    Tinv, singular = inverse_rate_matrix(phi, damping, tol=ZYZ_SINGULAR_TOL * 1e3)
+    Tinv, singular = inverse_rate_matrix(phi, damping, tol=ZYZ_SINGULAR_TOL)
     if singular and warn:
         warnings.warn(
             f"ZYZ representation singular (sin ϑ = {math.sin(phi[1]):.2e}): analytical Jacobian computed "
@@ -238,7 +284,7 @@ def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = No
     J = jacobian(robot, q, frame)
     T = fk(robot, q, frame)
     phi = _zyz_from_rotation(T[:3, :3], None)
-    if strict and abs(math.sin(phi[1])) <= ZYZ_SINGULAR_TOL * 1e3:
+    if strict and abs(math.sin(phi[1])) <= ZYZ_SINGULAR_TOL:
         raise SingularityError(f"ZYZ representation singular at q = {np.round(robot.check_q(q), 6).tolist()} "
                                f"(ϑ = {phi[1]:.3g} rad)")
     JA = J.copy()
@@ -266,11 +312,3 @@ def manipulability(robot: Robot, q: ArrayLike, frame: str | int | None = None,
     """Yoshikawa's measure √det(J Jᵀ) of the chosen rows of the geometric Jacobian."""
     J = jacobian(robot, q, frame)[task_rows_index(rows, default=slice(0, 6))]
     return float(math.sqrt(max(0.0, np.linalg.det(J @ J.T))))
-
-
-def __getattr__(name: str):  # ik lives in acs.ik; re-exported lazily
-    if name in {"ik", "ik_numeric", "IKResult"}:
-        from . import ik as _ik
-
-        return getattr(_ik, name)
-    raise AttributeError(f"module 'acs.kinematics' has no attribute {name!r}")

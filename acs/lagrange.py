@@ -40,7 +40,8 @@ from .model_source import DEFAULT_GRAVITY, model_source, read_urdf_robot
 
 #: complex-step size of ∂B/∂q
 COMPLEX_STEP = 1e-30
-
+#: per link with mass: (name, m, p_C, R_C I R_Cᵀ, Jp, Jo) in the world frame
+_ComJacobians = tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]
 
 
 @dataclass(frozen=True)
@@ -196,7 +197,7 @@ class Lagrangian:
             movable = list(order)
         # a serial chain: every movable joint must be an ancestor of the next one
         chain_ok = True
-        for i, lk in enumerate(out):
+        for lk in out:
             if lk.q_index >= 0:
                 p, seen = lk.parent, []
                 while p >= 0:
@@ -239,12 +240,12 @@ class Lagrangian:
         poses, _, _ = self._kinematics(q)
         return {lk.name: T for lk, T in zip(self._links, poses)}
 
-    def com_jacobians(self, q: ArrayLike) -> list[tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]]:
+    def com_jacobians(self, q: ArrayLike) -> list[_ComJacobians]:
         """For each link with mass: ``(name, m, p_C, R_C I R_Cᵀ, Jp, Jo)`` in the world frame."""
         q = np.asarray(q)
         return self._com_jacobians(q if q.dtype.kind == "c" else self._check_q(q))
 
-    def _com_jacobians(self, q: NDArray[Any]) -> list[tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]]:
+    def _com_jacobians(self, q: NDArray[Any]) -> list[_ComJacobians]:
         poses, z, p = self._kinematics(q)
         out = []
         for i in self._massive:

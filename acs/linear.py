@@ -234,7 +234,7 @@ def controller_jacobians_fd(controller: Any, q: ArrayLike, v: ArrayLike, ref: Re
         wfun = wrench
     else:
         w0 = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
-        wfun = lambda qq, vv: w0  # noqa: E731
+        wfun = lambda _q, _v: w0  # noqa: E731
     r0, rebuild = _ref_position(ref, controller)
 
     def tau(qq: NDArray, vv: NDArray, rr: NDArray) -> NDArray:
@@ -327,7 +327,8 @@ def _analytic_joint(controller: Any, q: NDArray, v: NDArray, ref: Reference) -> 
     return None
 
 
-def _analytic_task(controller: Any, q: NDArray, v: NDArray, ref: PoseReference) -> tuple[NDArray, NDArray, NDArray] | None:
+def _analytic_task(controller: Any, q: NDArray, v: NDArray,
+                   ref: PoseReference) -> tuple[NDArray, NDArray, NDArray] | None:
     """Task-space laws at rest at their set point (q̇ = 0, x̃ = 0, ẋ_d = ẍ_d = 0):
 
     * OS PD: ``∂τ/∂q = −J_Aᵀ K_P J_A + s ∂g/∂q``, ``∂τ/∂q̇ = −J_Aᵀ K_D J_A``, ``∂τ/∂x_d = J_Aᵀ K_P``;
@@ -534,7 +535,8 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
     if plant.has_wrench:  # the measured wrench depends on (q, q̇) through the environment: differentiate through it
         if method == "analytic":
             raise LinearizationError("the plant has an environment or an external wrench: the controller's "
-                                     "derivative goes through the measured wrench, by central differences (method='fd')")
+                                     "derivative goes through the measured wrench, by central differences "
+                                     "(method='fd')")
         Kq, Kv, Kr = controller_jacobians_fd(controller, q, v, ref, t=t, wrench=lambda qq, vv: plant.wrench(t, qq, vv))
         how = "central differences (through the measured wrench)"
     else:
@@ -767,14 +769,15 @@ def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None =
         A2 = np.array([[0.0, 1.0], [0.0, -B / J]])
         b2 = np.array([[0.0], [1.0 / J]])
         k2 = K * np.array([[kp[i], kv[i]]])
-        loop.margins = _margins(L, lambda g: A2 - g * b2 @ k2, False)
+        loop.margins = _margins(L, lambda g, A2=A2, b2=b2, k2=k2: A2 - g * b2 @ k2, False)
         if dt is not None:
             dt_ = _check_dt(dt)
-            Pss = ct.c2d(ct.ss([[0.0, 1.0], [0.0, -B / J]], [[0.0], [1.0 / J]], np.eye(2), np.zeros((2, 1))), dt_, "zoh")
+            Pss = ct.c2d(ct.ss([[0.0, 1.0], [0.0, -B / J]], [[0.0], [1.0 / J]], np.eye(2), np.zeros((2, 1))),
+                         dt_, "zoh")
             Ld = ct.ss(Pss.A, Pss.B, K * np.array([[kp[i], kv[i]]]), [[0.0]], dt_, name=f"L{i + 1}(z)")
             loop.loop_d = Ld
             Phi, Gam = np.asarray(Pss.A), np.asarray(Pss.B)
-            loop.margins_d = _margins(Ld, lambda g: Phi - g * Gam @ k2, True)
+            loop.margins_d = _margins(Ld, lambda g, Phi=Phi, Gam=Gam, k2=k2: Phi - g * Gam @ k2, True)
         out.append(loop)
     return out
 

@@ -55,7 +55,6 @@ from .errors import URDFError, as_vector
 from .model_source import DEFAULT_GRAVITY, model_source, read_urdf_robot
 
 
-
 @dataclass(frozen=True)
 class _Body:
     """One URDF link and the joint that carries it (depth-first order, root first)."""

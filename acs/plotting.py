@@ -200,10 +200,12 @@ def _legend(ax: Any, *, outside: bool | None = None, ncol: int = 1, **kw: Any) -
 
 def _wrap(e: NDArray, rows: Sequence[int]) -> NDArray:
     """Wrap the Euler-angle columns (task rows 3..5) of an error to (−π, π]."""
+    from .kinematics import _wrap_angle
+
     e = np.array(e, dtype=float)
     for k, r in enumerate(rows):
         if r in _ANGLE_ROWS:
-            e[:, k] = np.pi - np.mod(np.pi - e[:, k], 2 * np.pi)
+            e[:, k] = _wrap_angle(e[:, k])
     return e
 
 
@@ -236,11 +238,12 @@ def step_response(t: ArrayLike, y: ArrayLike, y_ref: ArrayLike, *, band: float =
         return None
     err = np.abs(y[k0:] - final)
     outside = np.flatnonzero(err > band * abs(delta))
-    t_settle = 0.0 if outside.size == 0 else (math.inf if outside[-1] + 1 >= err.size else float(t[k0 + outside[-1] + 1]))
+    t_settle = 0.0 if outside.size == 0 else (
+        math.inf if outside[-1] + 1 >= err.size else float(t[k0 + outside[-1] + 1]))
     beyond = (y[k0:] - final) * np.sign(delta)
     i_peak = int(np.argmax(beyond))
-    return {"t_step": float(t[k0]), "t_settle": t_settle, "overshoot": float(max(0.0, 100.0 * beyond[i_peak] / abs(delta))),
-            "t_peak": float(t[k0 + i_peak])}
+    return {"t_step": float(t[k0]), "t_settle": t_settle,
+            "overshoot": float(max(0.0, 100.0 * beyond[i_peak] / abs(delta))), "t_peak": float(t[k0 + i_peak])}
 
 
 def _mark_step(ax: Any, info: dict[str, float], y_peak: float) -> None:
@@ -329,8 +332,8 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     heading = _title(result, "Joint tracking", title)
     settle = [info["t_settle"] for info in steps.values() if info]
     t_end = float(result.t[-1]) if result.t.size else 0.0
-    if getattr(result, "status", "ok") == "ok" and settle and len(settle) == len(js) and all(map(math.isfinite, settle)) \
-            and 0 < max(settle) < ZOOM_BELOW * t_end:
+    if (getattr(result, "status", "ok") == "ok" and settle and len(settle) == len(js)
+            and all(map(math.isfinite, settle)) and 0 < max(settle) < ZOOM_BELOW * t_end):
         t_step = min(info["t_step"] for info in steps.values() if info)
         shown = max(t_step + 2.5 * (max(settle) - t_step), 0.05 * t_end)
         for ax in axes.ravel():
@@ -428,7 +431,8 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
         a.set_title("joint positions")
         _flat_floor(a, [result.q[s]])
         _legend(a, outside=True)
-    for key, js, unit, what in (("tau_rev", rev, "N m", "joint torques"), ("tau_pri", pri, "N", "joint forces (prismatic)")):
+    for key, js, unit, what in (("tau_rev", rev, "N m", "joint torques"),
+                                ("tau_pri", pri, "N", "joint forces (prismatic)")):
         if key not in ax:
             continue
         a = ax[key]
@@ -445,17 +449,6 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
             a.set_xlabel("t [s]")
     fig.suptitle(_title(result, "Task-space tracking", title))
     return fig
-
-
-def joint_wrench_torques(robot: Any, q: ArrayLike, wrenches: ArrayLike) -> NDArray[np.float64]:
-    """``τ_ext[k] = J(q_k)ᵀ h_k`` (N, n): the joint torques of the end-effector wrenches."""
-    from .kinematics import jacobian
-
-    Q = np.atleast_2d(np.asarray(q, dtype=float))
-    H = np.atleast_2d(np.asarray(wrenches, dtype=float))
-    if Q.shape[0] != H.shape[0] or H.shape[1] != 6:
-        raise DimensionError(f"q and wrenches: expected (N, n) and (N, 6), got {Q.shape} and {H.shape}")
-    return np.array([jacobian(robot, Q[k]).T @ H[k] for k in range(Q.shape[0])])
 
 
 def _nonzero(cols: Sequence[NDArray], floor: float = 1e-9) -> list[bool]:
@@ -507,6 +500,8 @@ def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figur
         ax.grid(True, alpha=0.3)
     if robot is not None:
         a = axes[-1]
+        from .dynamics import joint_wrench_torques
+
         tau_ext = joint_wrench_torques(robot, result.q[s], W)
         units = _joint_units(result, tau_ext.shape[1])
         for j in range(tau_ext.shape[1]):
@@ -670,7 +665,7 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
     longest = max(results, key=lambda r: float(r.t[-1]) if r.t.size else 0.0)
     if quantity == "x":
         js, names = [0, 1, 2], ["x", "y", "z"]
-        unit_of = lambda j: "m"  # noqa: E731
+        unit_of = lambda _j: "m"  # noqa: E731
     else:
         n = first.q.shape[1]
         for r in results:
@@ -706,7 +701,8 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
     common: dict[str, float] = {}  # one error unit per base unit in the figure
     if quantity == "error":
         for j in js:
-            common[unit_of(j)] = max([common.get(unit_of(j), 0.0)] + [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results])
+            peaks = [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results]
+            common[unit_of(j)] = max([common.get(unit_of(j), 0.0)] + peaks)
     for k, j in enumerate(js):
         ax = axes[k]
         ys, ts = [], []

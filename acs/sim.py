@@ -317,8 +317,8 @@ class Plant:
             return self.acceleration
         if self.has_friction:
             viscous = self.viscous
-            return lambda t, q, v, tau: aba(model, data, q, v, tau - viscous * v)
-        return lambda t, q, v, tau: aba(model, data, q, v, tau)
+            return lambda _t, q, v, tau: aba(model, data, q, v, tau - viscous * v)
+        return lambda _t, q, v, tau: aba(model, data, q, v, tau)
 
     def energy(self, q: ArrayLike, v: ArrayLike) -> float:
         """Kinetic (links and rotors) plus potential energy [J]."""
@@ -484,7 +484,8 @@ class Result:
     def __repr__(self) -> str:
         n = self.q.shape[1] if self.q.ndim == 2 else 0
         duration = float(self.t[-1]) if self.t.size else 0.0
-        label = " ".join(p for p in (self.robot_name, repr(self.meta.get("name")) if self.meta.get("name") else "") if p)
+        run_name = self.meta.get("name")
+        label = " ".join(p for p in (self.robot_name, repr(run_name) if run_name else "") if p)
         text = f"Result({label or 'run'}: {self.status}, {duration:g} s, {self.t.size} samples × {n} joints"
         if self.t.size and self.status == "ok":
             err = self.final_error()
@@ -535,8 +536,9 @@ class Result:
             viol = None
             if "violations_side" in z.files:
                 viol = LimitViolations(**{k: np.array(z[f"violations_{k}"]) for k in LimitViolations.FIELDS})
-            return cls(**arrays, violations=viol, ref_kind=str(z["ref_kind"]), status=str(z["status"]), message=str(z["message"]),
-                       fail_time=None if math.isnan(ft) else ft, fail_joint=None if fj < 0 else fj,
+            return cls(**arrays, violations=viol, ref_kind=str(z["ref_kind"]), status=str(z["status"]),
+                       message=str(z["message"]), fail_time=None if math.isnan(ft) else ft,
+                       fail_joint=None if fj < 0 else fj,
                        metrics=json.loads(str(z["metrics"])), meta=json.loads(str(z["meta"])),
                        robot_name=str(z["robot_name"]))
 
@@ -577,7 +579,7 @@ class Result:
 
 def _as_reference(reference: Any) -> Callable[[float], Reference | PoseReference]:
     if isinstance(reference, (Reference, PoseReference)):
-        return lambda t, _r=reference: _r
+        return lambda _t, _r=reference: _r
     if callable(reference):
         return reference
     raise InputValueError(f"reference: expected a Reference, a PoseReference or a callable t -> reference, "
@@ -623,11 +625,15 @@ class _Log:
     def record(self, k: int, q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64],
                wrench: NDArray[np.float64] | None, ref: Reference | PoseReference) -> None:
         """Sample ``k``: the state, the held torque, the wrench (``None``: no wrench acts) and the reference."""
-        self.q[k] = q; self.v[k] = v; self.tau[k] = tau
+        self.q[k] = q
+        self.v[k] = v
+        self.tau[k] = tau
         if wrench is not None:
             self.wrench[k] = wrench
         if type(ref) is Reference or isinstance(ref, Reference):
-            self.q_ref[k] = ref.q; self.v_ref[k] = ref.v; self.a_ref[k] = ref.a
+            self.q_ref[k] = ref.q
+            self.v_ref[k] = ref.v
+            self.a_ref[k] = ref.a
         else:
             self.ref_kind = "pose"
             self.x_ref[k], self.mask = _pad6(ref.x)
@@ -675,11 +681,12 @@ def _rk4_tables(h: float) -> tuple[NDArray[np.float64], ...]:
         v⁺ = v + h/6 (a1 + 2 a2 + 2 a3 + a4)
     """
     hh = 0.5 * h
-    C2 = np.zeros((2, 6)); C2[0, 0] = 1; C2[0, 1] = hh; C2[1, 1] = 1; C2[1, 2] = hh
-    C3 = np.zeros((2, 6)); C3[0, 0] = 1; C3[0, 1] = hh; C3[0, 2] = hh * hh; C3[1, 1] = 1; C3[1, 3] = hh
-    C4 = np.zeros((2, 6)); C4[0, 0] = 1; C4[0, 1] = h; C4[0, 3] = h * hh; C4[1, 1] = 1; C4[1, 4] = h
-    CF = np.zeros((2, 6)); CF[0, 0] = 1; CF[0, 1] = h; CF[0, 2:5] = h * h / 6.0
-    CF[1, 1] = 1; CF[1, 2:6] = (h / 6.0) * np.array([1.0, 2.0, 2.0, 1.0])
+    h6 = h / 6.0
+    c = h * h / 6.0
+    C2 = np.array([[1.0, hh, 0.0, 0.0, 0.0, 0.0], [0.0, 1.0, hh, 0.0, 0.0, 0.0]])
+    C3 = np.array([[1.0, hh, hh * hh, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, hh, 0.0, 0.0]])
+    C4 = np.array([[1.0, h, 0.0, h * hh, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, h, 0.0]])
+    CF = np.array([[1.0, h, c, c, c, 0.0], [0.0, 1.0, h6, h6 * 2.0, h6 * 2.0, h6]])
     return C2, C3, C4, CF
 
 
@@ -727,9 +734,12 @@ def _advance(acc: Callable[[float, NDArray[np.float64], NDArray[np.float64], NDA
         if sub:
             a1 = acc(ts, q, v, tau)
         if rk4:
-            Z[0] = q; Z[1] = v; Z[2] = a1
+            Z[0] = q
+            Z[1] = v
+            Z[2] = a1
             S = rk4_step(lambda q_, v_, s_, ts=ts: acc(ts + s_, q_, v_, tau), Z, tables, h)
-            q = S[0]; v = S[1]
+            q = S[0]
+            v = S[1]
         else:
             q, v = euler_step(q, v, a1, h)
     return q, v, a_start
@@ -772,7 +782,8 @@ def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, A
     """The :class:`Result` of a finished run: the pose log, the limit violations and the energy balance."""
     robot = plant.robot
     N = log.t.size
-    X = np.zeros((N, 6)); XD = np.zeros((N, 6))
+    X = np.zeros((N, 6))
+    XD = np.zeros((N, 6))
     if log_pose:
         X, XD = _pose_log(robot, log.q, log.v)
     violations = LimitViolations.from_log(log.t, log.q, log.v, plant.lower, plant.upper, plant.velocity_limit)
@@ -865,7 +876,7 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
             raise SimulationError(f"controller {type(controller).__name__} returned shape {tau.shape}, expected ({n},)")
         log.record(k, q, v, tau, wrench if has_wrench else None, ref)
         if k == 0:  # once: is the step small enough for the plant's fastest mode (torque held)?
-            step_check = _check_step_size(acc, q, v, tau, h, method)
+            step_check = _check_step_size(acc, q, v, tau, method)
         if k == N - 1:
             log.a[k] = acc(t, q, v, tau)
             tt = float(tau.dot(tau))
@@ -886,7 +897,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     return result
 
 
-def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any, method: Any) -> tuple[float, float, int, float, int]:
+def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any,
+                  method: Any) -> tuple[float, float, int, float, int]:
     """Validate the timing arguments of :func:`simulate`; ``(t_final, dt, substeps, v_max, steps)`` as
     Python floats and ints (numpy integers wrap silently: ``np.int64(2**62) * 5000 == 0`` once let a huge
     ``substeps`` past the :data:`MAX_STEPS` guard and hung the loop)."""
@@ -939,7 +951,8 @@ def fastest_mode(acc: Callable[..., NDArray[np.float64]], q: NDArray[np.float64]
     q = as_vector(q, np.size(q), "q")
     n = q.size
     v, tau = as_vector(v, n, "v"), as_vector(tau, n, "tau")
-    Aq = np.empty((n, n)); Av = np.empty((n, n))
+    Aq = np.empty((n, n))
+    Av = np.empty((n, n))
     for j in range(n):
         e = np.zeros(n)
         e[j] = eps = 1e-6 * max(1.0, abs(q[j]))
@@ -953,7 +966,7 @@ def fastest_mode(acc: Callable[..., NDArray[np.float64]], q: NDArray[np.float64]
 
 
 def _check_step_size(acc: Callable[..., NDArray[np.float64]], q: NDArray[np.float64], v: NDArray[np.float64],
-                     tau: NDArray[np.float64], h: float, method: str) -> dict[str, float]:
+                     tau: NDArray[np.float64], method: str) -> dict[str, float]:
     """``step_omega`` (the fastest mode at the start, 1/s) and ``step_safe`` (STEP_FRACTION[method] / ω, s)."""
     if not np.all(np.isfinite(tau)):
         return {"step_omega": math.nan, "step_safe": math.nan}
@@ -1041,13 +1054,15 @@ def _warn_about(label: str, plant: Plant, result: Result, h: float, method: str)
                       StepSizeWarning, stacklevel=3)
     rel = metrics.get("energy_drift_relative", math.nan)
     if math.isfinite(rel) and rel > ENERGY_DRIFT_TOL:
-        warnings.warn(f"{label}: the energy balance drifted by {metrics['energy_drift']:.4g} J ({100 * rel:.3g} % of the "
-                      f"run's energy scale) with {method} at h = {h:.3g} s: the integrator's error, not physics; use "
+        warnings.warn(f"{label}: the energy balance drifted by {metrics['energy_drift']:.4g} J "
+                      f"({100 * rel:.3g} % of the run's energy scale) with {method} at h = {h:.3g} s: the "
+                      "integrator's error, not physics; use "
                       + ("method='rk4' or " if method == "euler" else "") + "a smaller step",
                       StepSizeWarning, stacklevel=3)
 
 
-def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _pose_log(robot: Robot, Q: NDArray[np.float64],
+             V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """End-effector pose (p, ZYZ on a continuous branch) and rate (ṗ, φ̇) for every sample.
 
     Pinocchio gives the frame placement and twist per sample; the ZYZ angles, their unwrapping and
@@ -1072,7 +1087,10 @@ def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> t
     s = np.hypot(R[:, 0, 2], R[:, 1, 2])
     c = np.clip(R[:, 2, 2], -1.0, 1.0)
     phi = np.column_stack([np.arctan2(R[:, 1, 2], R[:, 0, 2]), np.arctan2(s, c), np.arctan2(R[:, 2, 1], -R[:, 2, 0])])
-    singular = np.flatnonzero(s <= kin.ZYZ_SINGULAR_TOL)
+    # a log wants the exact angles and rates as close to the singularity as atan2 and T(φ)⁻¹ give them: the
+    # extraction's singular branch (ZYZ_SINGULAR_TOL² = 1e-6, as zyz_from_rotation), not the controllers' damping
+    branch = kin.ZYZ_SINGULAR_TOL**2
+    singular = np.flatnonzero(s <= branch)
     for k in singular:  # only φ ± ψ is defined there: keep ψ from the previous sample (zyz_from_rotation)
         phi[k] = kin.zyz_from_rotation(R[k], previous=phi[k - 1] if k > 0 else None)
     phi = np.unwrap(phi, axis=0)  # the branch nearest the previous sample
@@ -1080,7 +1098,7 @@ def _pose_log(robot: Robot, Q: NDArray[np.float64], V: NDArray[np.float64]) -> t
     ca, sa, cb, sb = np.cos(phi[:, 0]), np.sin(phi[:, 0]), np.cos(phi[:, 1]), np.sin(phi[:, 1])
     # φ̇ = T(φ)⁻¹ ω in closed form: T = [[0, −sa, ca sb], [0, ca, sa sb], [1, 0, cb]]
     wx, wy, wz = ANG[:, 0], ANG[:, 1], ANG[:, 2]
-    rate_singular = np.abs(sb) <= kin.ZYZ_SINGULAR_TOL
+    rate_singular = np.abs(sb) <= branch
     sb_safe = np.where(rate_singular, 1.0, sb)
     psi_dot = (ca * wx + sa * wy) / sb_safe
     theta_dot = -sa * wx + ca * wy

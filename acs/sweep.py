@@ -35,7 +35,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import AcsError, InputValueError, UnknownNameError, unknown_name
+from .errors import AcsError, InputValueError, unknown_name
 
 __all__ = ["Param", "SweepSpec", "SWEEPS", "parse_grid", "parse_percent", "sample_table", "run_chunk",
            "run_sweep", "SweepOutput", "add_parser", "main"]
@@ -166,7 +166,7 @@ def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
     """PD + g(q_d): stable iff λ_min(Kp + ∂g/∂q(q_d)) > 0; PD (no g): Kp e = g(q_d − e);
     mass errors: e ≈ M⁻¹ (g − ĝ)(q_d), M = Kp (g(q)) or Kp + ∂g/∂q (g(q_d)), |e_i| ≤ δ Σ_j |(M⁻¹ G)_ij|."""
     from .control.joint import pd_steady_state_error
-    from .experiments.joint_control import gravity_stiffness
+    from .dynamics import gravity_stiffness
 
     c = _hw6_common(robot, settings)
     n = robot.nv
@@ -205,7 +205,8 @@ def _hw7_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
     from .experiments.joint_control import HW6_TARGETS
 
     q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
-    q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS.get(robot.name, q0 + 0.3), "q_d")
+    q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS.get(robot.name, q0 + 0.3),
+                        "q_d")
     quick = settings.get("quick", False)
     from .experiments.joint_control import arm_plant
 
@@ -363,14 +364,16 @@ SWEEPS: dict[str, SweepSpec] = {
                             choices=("pd", "pd_g", "pd_gqd"))),
                      _hw6_build, _hw6_theory, mass_error=True,
                      notes="step at 1 s from home to the hw6 set point; --mass-error: ĝ from body masses × U(1 ± δ)"),
-    "hw7": SweepSpec("hw7", "Joint-space inverse dynamics with wrong B, n and g (seed 000 §7)", ("rrr", "rpr", "irb1600"),
+    "hw7": SweepSpec("hw7", "Joint-space inverse dynamics with wrong B, n and g (seed 000 §7)",
+                     ("rrr", "rpr", "irb1600"),
                      (Param("b_scale", "", 1.0, "s_B: B̂ = s_B B"),
                       Param("n_scale", "", 1.0, "s_n: Ĉ = s_n C, ĝ = s_n g, F̂ = s_n F (hw7's 'n × 0.2')"),
                       Param("gravity_scale", "", 1.0, "an extra factor on ĝ (0.95: seed 002 (e))"),
                       Param("wn", "rad/s", 10.0, "outer loop Kp = ωn², Kd = 2 ζ ωn", positive=True),
                       Param("zeta", "", 1.0, "damping ratio ζ")),
                      _hw7_build, _hw7_theory, mass_error=True,
-                     notes="set point from home to the hw6 target; --mass-error: the controller's body masses × U(1 ± δ)"),
+                     notes="set point from home to the hw6 target; --mass-error: the controller's body masses "
+                           "× U(1 ± δ)"),
     "seed002_ijc": SweepSpec("seed002_ijc", "IRB1600 independent joint control (seed 002 (a))", ("irb1600",),
                              (Param("wn", "rad/s", 10 * math.pi, "closed-loop ωn", positive=True),
                               Param("zeta", "", 1.0, "damping ratio ζ")),
@@ -440,7 +443,8 @@ def parse_percent(text: str | float | None) -> float | None:
     try:
         val = float(s[:-1]) / 100.0 if s.endswith("%") else float(s)
     except ValueError:
-        raise InputValueError(f"--mass-error: expected a percentage such as 10% or a fraction such as 0.1, got {text!r}") from None
+        raise InputValueError("--mass-error: expected a percentage such as 10% or a fraction such as 0.1, got "
+                              f"{text!r}") from None
     if not (math.isfinite(val) and 0 <= val < 1):
         raise InputValueError(f"--mass-error: must be in [0, 100%), got {text!r}")
     return val
@@ -682,7 +686,6 @@ def sweep_figure(out: SweepOutput, spec: SweepSpec, robot: Any) -> Any:
 
     rows = out.rows
     varied = [p for p in _varied(rows, spec) if spec.param(p).choices is None]
-    cats = [p for p in _varied(rows, spec) if spec.param(p).choices is not None]
     n = robot.nv
     mc = any("mass_scale_1" in r for r in rows)
     title = f"acs sweep {out.experiment} --robot {out.robot}: {len(rows)} samples"
@@ -714,24 +717,31 @@ def sweep_figure(out: SweepOutput, spec: SweepSpec, robot: Any) -> Any:
         return fig
     if len(varied) >= 2:
         px, py = varied[0], varied[1]
-        xs = sorted({r[px] for r in rows}); ys = sorted({r[py] for r in rows})
-        ix = {v: k for k, v in enumerate(xs)}; iy = {v: k for k, v in enumerate(ys)}
+        xs = sorted({r[px] for r in rows})
+        ys = sorted({r[py] for r in rows})
+        ix = {v: k for k, v in enumerate(xs)}
+        iy = {v: k for k, v in enumerate(ys)}
         panels = sorted({r.get("law") for r in rows}, key=str)
         fig = Figure(figsize=(6.4 * len(panels), 5.2), layout="constrained")
         axes = fig.subplots(1, len(panels), squeeze=False)[0]
         for ax, law in zip(axes, panels):
-            E = np.full((len(ys), len(xs)), np.nan); P = np.full_like(E, np.nan); L = np.full_like(E, np.nan)
+            E = np.full((len(ys), len(xs)), np.nan)
+            P = np.full_like(E, np.nan)
+            L = np.full_like(E, np.nan)
             D = np.zeros_like(E, dtype=bool)
             for r in rows:
                 if law is not None and r.get("law") != law:
                     continue
                 k = (iy[r[py]], ix[r[px]])
-                E[k] = r["err_max"]; P[k] = r.get("pred_err_max", np.nan); L[k] = r.get("lambda_min", np.nan)
+                E[k] = r["err_max"]
+                P[k] = r.get("pred_err_max", np.nan)
+                L[k] = r.get("lambda_min", np.nan)
                 D[k] = r["status"] != "ok"
             pos = E[np.isfinite(E) & (E > 0)]
             floor = max(float(pos.min()) if pos.size else 1e-12, 1e-12)
             img = ax.pcolormesh(xs, ys, np.where(np.isfinite(E), np.maximum(E, floor), np.nan), shading="nearest",
-                                norm=LogNorm(vmin=floor, vmax=max(floor * 10, float(np.nanmax(E)) if pos.size else 1.0)),
+                                norm=LogNorm(vmin=floor,
+                                             vmax=max(floor * 10, float(np.nanmax(E)) if pos.size else 1.0)),
                                 cmap="viridis")
             fig.colorbar(img, ax=ax, label="max_i |e_i(t_final)|")
             if D.any():
@@ -797,9 +807,11 @@ def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Pat
         ("notes", spec.notes)])
     img = f'<p><img src="{html.escape(figure.name)}" style="max-width:100%"></p>' if figure else ""
     text = (f"<!doctype html><html><head><meta charset='utf-8'><title>acs sweep {html.escape(out.experiment)}</title>"
-            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}td,th{padding:2px 10px;text-align:left}"
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto}"
+            "td,th{padding:2px 10px;text-align:left}"
             "</style></head><body>"
-            f"<h1>acs sweep {html.escape(out.experiment)} ({html.escape(out.robot)})</h1><table>{rows_html}</table>{img}"
+            f"<h1>acs sweep {html.escape(out.experiment)} ({html.escape(out.robot)})</h1>"
+            f"<table>{rows_html}</table>{img}"
             f"<p>Every sample's parameters and metrics: <a href='samples.csv'>samples.csv</a>.</p></body></html>")
     tmp = path.with_name(path.name + ".part")
     tmp.write_text(text, encoding="utf-8")
@@ -873,7 +885,8 @@ def _help_epilog() -> str:
         for p in s.params:
             unit = f" [{p.unit}]" if p.unit else ""
             choice = f" ∈ {{{', '.join(p.choices)}}}" if p.choices else ""
-            lines.append(f"      {p.name}{unit}{choice}, default {p.default if not isinstance(p.default, float) else f'{p.default:g}'}: {p.help}")
+            default = f"{p.default:g}" if isinstance(p.default, float) else p.default
+            lines.append(f"      {p.name}{unit}{choice}, default {default}: {p.help}")
     lines += ["", "examples:",
               "  acs sweep hw7 --robot irb1600 --grid b_scale=0.05:1.5:30 --grid n_scale=0:1.5:30",
               "  acs sweep hw6 --robot rrr --samples 10000 --mass-error 10%",
@@ -936,7 +949,8 @@ def main(args: argparse.Namespace) -> int:
 
         errs = [r["err_max"] for r in out.rows if r["status"] == "ok"]
         print(json.dumps(jsonable({"experiment": out.experiment, "robot": out.robot, **c, "parameters": out.params,
-                                   "elapsed_s": out.elapsed, "startup_s": out.startup_s, "workers": out.workers, "chunk_size": out.chunk_size,
+                                   "elapsed_s": out.elapsed, "startup_s": out.startup_s, "workers": out.workers,
+                                   "chunk_size": out.chunk_size,
                                    "err_max_max": max(errs) if errs else None,
                                    "err_max_median": float(np.median(errs)) if errs else None,
                                    "files": [str(f) for f in out.files]})))

@@ -397,8 +397,8 @@ def _tidy(e: Any) -> Any:
 
 def symbolic_arm(name: str) -> SymbolicArm:
     """The cached :class:`SymbolicArm` of a shipped DH arm (``rrr``, ``rpr``, ``irb1600``, ``link1``)."""
-    from .robots import DEFINITIONS
     from .errors import unknown_name
+    from .robots import DEFINITIONS
 
     if not isinstance(name, str) or name not in DEFINITIONS:
         raise unknown_name("DH arm", str(name), DEFINITIONS)

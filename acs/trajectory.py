@@ -32,8 +32,19 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .control.base import PoseReference, Reference
-from .errors import (MAX_JOINTS, MAX_MAGNITUDE, DimensionError, InputValueError, as_finite_scalar, as_int, as_positive,
-                     as_real_array, as_rotation, as_vector, finite_result)
+from .errors import (
+    MAX_JOINTS,
+    MAX_MAGNITUDE,
+    DimensionError,
+    InputValueError,
+    as_finite_scalar,
+    as_int,
+    as_positive,
+    as_real_array,
+    as_rotation,
+    as_vector,
+    finite_result,
+)
 
 __all__ = [
     "Trajectory", "PoseTrajectory", "VelocityLimitWarning",
@@ -184,7 +195,7 @@ class _Constant(Trajectory):
         z = np.zeros((N, self.n))
         return np.tile(self.q, (N, 1)), z, z.copy()
 
-    def __call__(self, t: float) -> Reference:
+    def __call__(self, t: float) -> Reference:  # noqa: ARG002 (the protocol's signature)
         return self._ref
 
 
@@ -479,7 +490,8 @@ class _Sinusoid(Trajectory):
             _times(t)
         arg = self.omega * t + self.phase
         s = np.sin(arg)
-        return Reference.unchecked(self.offset + self.A * s, self.A * self.omega * np.cos(arg), -self.A * self.omega**2 * s)
+        return Reference.unchecked(self.offset + self.A * s, self.A * self.omega * np.cos(arg),
+                                   -self.A * self.omega**2 * s)
 
 
 def sinusoid(amplitude: ArrayLike, omega: ArrayLike, *, offset: ArrayLike = 0.0, phase: ArrayLike = 0.0,
@@ -573,7 +585,8 @@ def square_wave_acceleration(amplitude: ArrayLike, period: float, *, q0: ArrayLi
     q0v = _vec(q0, "q0", m)
     with np.errstate(all="ignore"):
         _finite_or_raise("the square wave", [v, v * P + A * P**2, np.abs(v0 if v0 is not None else v) + np.abs(A) * P,
-                                             q0v + np.abs(v) * P + np.abs(A) * P**2], amplitude=A, period=P, v0=v, q0=q0v)
+                                             q0v + np.abs(v) * P + np.abs(A) * P**2],
+                         amplitude=A, period=P, v0=v, q0=q0v)
     return _SquareWave(A, P, q0v, v, _finite(t0, "t0"))
 
 
@@ -625,7 +638,8 @@ def _pose_vector(x: ArrayLike, name: str, previous: NDArray[np.float64] | None =
         if not np.all(np.isfinite(arr)):
             raise InputValueError(f"{name}: has non-finite entries")
         as_vector(arr[:3, 3], 3, f"{name}[:3, 3]")
-        phi = _zyz_from_rotation(as_rotation(arr[:3, :3], f"{name}[:3, :3]"), None if previous is None else previous[3:])
+        phi = _zyz_from_rotation(as_rotation(arr[:3, :3], f"{name}[:3, :3]"),
+                                 None if previous is None else previous[3:])
         if previous is not None:  # the branch of the angles nearest the previous ones
             phi = previous[3:] + (phi - previous[3:] + math.pi) % (2 * math.pi) - math.pi
         return np.concatenate([arr[:3, 3], phi])
@@ -645,7 +659,7 @@ class _PoseConstant(PoseTrajectory):
         z = np.zeros((N, self.m))
         return np.tile(self.x, (N, 1)), z, z.copy()
 
-    def __call__(self, t: float) -> PoseReference:
+    def __call__(self, t: float) -> PoseReference:  # noqa: ARG002 (the protocol's signature)
         return PoseReference.unchecked(self.x.copy(), self._zero.copy(), self._zero.copy(),
                              None if self.force is None else self.force.copy())
 
@@ -719,20 +733,3 @@ def line(x0: ArrayLike, x1: ArrayLike, T: float, *, t0: float = 0.0, force: Arra
         d = np.abs(b - a)
         _finite_or_raise("the line", [d, 10.0 * d / T, 10.0 * d / T**2], x0=a, x1=b, T=T)
     return _PoseLine(a, b, T, _finite(t0, "t0"), f)
-
-
-def pose_sample(traj: Callable[[float], PoseReference], t: ArrayLike) -> Arrays3:
-    """``(x, xd, xdd)`` arrays ``(N, m)`` of any pose reference callable at the times ``t``."""
-    if isinstance(traj, PoseTrajectory):
-        return traj.sample(t)
-    refs = [traj(float(ti)) for ti in _times(t)]
-    return (np.array([r.x for r in refs]), np.array([r.xd for r in refs]), np.array([r.xdd for r in refs]))
-
-
-def as_reference(ref: Reference | PoseReference | Callable | Sequence[float]):
-    """A callable reference from a callable, a constant :class:`Reference`/:class:`PoseReference`."""
-    if isinstance(ref, (Reference, PoseReference)):
-        return lambda t, _r=ref: _r
-    if callable(ref):
-        return ref
-    raise InputValueError(f"reference: expected a callable t -> Reference or a Reference, got {type(ref).__name__}")

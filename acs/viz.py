@@ -67,6 +67,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import AcsError, InputValueError
+from .kinematics import rotation_from_zyz
 from .robot import Robot, load
 from .robots.dh import segment_frame
 
@@ -252,7 +253,7 @@ class _BufferMesh:
         object_data.setdefault("geometries", []).append(self.lower(object_data))
         return self.uuid
 
-    def lower(self, object_data: Any = None) -> dict:
+    def lower(self, object_data: Any = None) -> dict:  # noqa: ARG002 (the hook's signature)
         import umsgpack
 
         def attr(a: NDArray, typename: str, code: int, normalized: bool = False) -> dict:
@@ -417,7 +418,8 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     except OSError as exc:
         raise MeshFileError(f"{path}: cannot read it ({exc.strerror or exc})") from None
     if len(raw) > MAX_MESH_BYTES:
-        raise MeshFileError(f"{path}: larger than the {MAX_MESH_BYTES / 1e6:.0f} MB the viewer reads from one mesh file")
+        raise MeshFileError(f"{path}: larger than the {MAX_MESH_BYTES / 1e6:.0f} MB the viewer reads from one mesh "
+                            "file")
     if b"<!ENTITY" in raw or b"<!DOCTYPE" in raw:  # COLLADA needs neither; entities can point at other files
         raise MeshFileError(f"{path}: a COLLADA file with a DOCTYPE or ENTITY declaration is not read")
     try:
@@ -702,15 +704,6 @@ def _rotation_y_to(d: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.column_stack([x, y, z])
 
 
-def _rotation_from_zyz(phi: NDArray[np.float64]) -> NDArray[np.float64]:
-    a, b, c = (float(v) for v in phi)
-    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
-    rz1 = np.array([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1.0]])
-    ry = np.array([[cb, 0, sb], [0, 1.0, 0], [-sb, 0, cb]])
-    rz2 = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1.0]])
-    return rz1 @ ry @ rz2
-
-
 def _resample(t: NDArray, y: NDArray, ts: NDArray) -> NDArray:
     """Columns of ``y`` (N, m) sampled at ``ts`` by linear interpolation."""
     return np.column_stack([np.interp(ts, t, y[:, i]) for i in range(y.shape[1])]) if y.shape[1] else \
@@ -979,7 +972,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         xr = _resample(t, np.asarray(x_ref, float), ts)
         T_ref = np.repeat(np.eye(4)[None], n_frames, axis=0)
         for k in range(n_frames):
-            T_ref[k, :3, :3] = _rotation_from_zyz(xr[k, 3:])
+            T_ref[k, :3, :3] = rotation_from_zyz(xr[k, 3:])
             T_ref[k, :3, 3] = xr[k, :3]
         b.set_object("target/triad", mg.triad(0.15 * reach))
         b.set_object("target/ball", mg.Sphere(0.025 * reach),
@@ -1077,7 +1070,8 @@ def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
 
 
 def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None, meshes: bool = True) -> Scene:
-    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as :func:`result_scene`)."""
+    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as
+    :func:`result_scene`)."""
     robot = robot if isinstance(robot, Robot) else robot_by_name(robot)
     q = robot.check_q(q)
     b = _Builder()
@@ -1131,7 +1125,8 @@ body { margin: 0; overflow: hidden; font-family: sans-serif; }
 <body>
 <div id="meshcat-pane"></div>
 <div id="acs-caption"><b>{{ title }}</b><br>{{ subtitle }}<br>
-{%- for color, text in legend %}{% if not loop.first %} · {% endif %}<span style="color:{{ color }}">■</span> {{ text }}{% endfor %}</div>
+{%- for color, text in legend %}{% if not loop.first %} · {% endif -%}
+<span style="color:{{ color }}">■</span> {{ text }}{% endfor %}</div>
 {{ script_tag }}
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
@@ -1333,8 +1328,13 @@ def _bridge_class() -> type:
     import tornado.websocket
     import zmq
     from meshcat.servers.tree import SceneTree, walk
-    from meshcat.servers.zmqserver import (VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler,
-                                           ZMQWebSocketBridge)
+    from meshcat.servers.zmqserver import (
+        VIEWER_HTML,
+        VIEWER_ROOT,
+        StaticFileHandlerNoCache,
+        WebSocketHandler,
+        ZMQWebSocketBridge,
+    )
     from zmq.eventloop.zmqstream import ZMQStream
 
     def _retrieve(fut: Any) -> None:  # a write to a client that left: nothing to report
@@ -1359,7 +1359,8 @@ def _bridge_class() -> type:
                     if data is not None and not self.send(data):
                         return
 
-        def on_message(self, message: Any) -> None:  # junk or not, nothing to do with it
+        def on_message(self,
+                       message: Any) -> None:  # noqa: ARG002 (the hook's signature); junk or not, nothing to do with it
             return None
 
         def on_close(self) -> None:

@@ -85,7 +85,7 @@ def test_planar_surface_1e9_with_one_substep_is_refused_not_a_made_up_force(rrr)
     surface = env.PlanarSurface(1e9, rest=float(p[2]) - 1e-3)
     plant = sim.Plant(rrr, environment=surface)
     ctrl = joint.PDGravity(rrr, 200.0, 30.0)
-    m_n = env.effective_mass(rrr, Q3, surface.normal)
+    m_n = dyn.effective_mass(rrr, Q3, surface.normal)
     omega_h = math.sqrt(1e9 / m_n) * 1e-3
     assert omega_h > env.STABILITY_LIMIT["rk4"]  # the premise: far beyond RK4's stability region
     with pytest.raises(SimulationError, match=r"^substeps: .*stability limit.*use substeps ≥ (\d+)") as info:
@@ -98,7 +98,7 @@ def test_planar_surface_1e9_with_one_substep_is_refused_not_a_made_up_force(rrr)
 
 def test_contact_step_between_accuracy_and_stability_limits_warns_and_runs(rrr):
     p = kin.fk(rrr, Q3)[:3, 3]
-    m_n = env.effective_mass(rrr, Q3, (0.0, 0.0, 1.0))
+    m_n = dyn.effective_mass(rrr, Q3, (0.0, 0.0, 1.0))
     k = m_n * (1.0 / 1e-3) ** 2  # ω_c h = 1 at h = 1 ms: stable for RK4, above the 0.2 accuracy fraction
     surface = env.PlanarSurface(k, rest=float(p[2]) - 1e-4)
     plant = sim.Plant(rrr, environment=surface)

@@ -14,7 +14,9 @@ from acs import kinematics as kin
 from acs.control import task as tc
 from acs.control.base import PoseReference, Reference, State
 from acs.errors import DimensionError, InputValueError, UnknownNameError, UnreachableError
+from acs.ik import task_ik
 from acs.sim import Plant, simulate
+from acs.trajectory import pose_setpoint
 
 Q0_RRR = np.array([0.0, math.pi / 2, -math.pi / 2])
 
@@ -77,7 +79,7 @@ def test_pd_torque_formula(rrr, rng):
     J = kin.jacobian(rrr, q)[:3]
     expected = dyn.gravity(rrr, q) + J.T @ (Kp @ (x_d - kin.fk(rrr, q)[:3, 3]) - Kd @ (J @ v))
     for grav, add in ((True, 0.0), (False, 1.0)):
-        tau = tc.OperationalSpacePD(rrr, Kp, Kd, gravity_compensation=grav)(0.0, State(q, v), tc.setpoint(x_d))
+        tau = tc.OperationalSpacePD(rrr, Kp, Kd, gravity_compensation=grav)(0.0, State(q, v), pose_setpoint(x_d)(0.0))
         np.testing.assert_allclose(tau + add * dyn.gravity(rrr, q), expected, rtol=1e-12, atol=1e-9)
 
 
@@ -86,7 +88,7 @@ def test_pd_torque_formula(rrr, rng):
 
 def _pd_run(robot, grav, x_d, kp, kd, t_final=4.0):
     ctl = tc.OperationalSpacePD(robot, kp, kd, gravity_compensation=grav)
-    return simulate(Plant(robot), ctl, q0=Q0_RRR, reference=tc.setpoint(x_d), t_final=t_final, dt=1e-3)
+    return simulate(Plant(robot), ctl, q0=Q0_RRR, reference=pose_setpoint(x_d), t_final=t_final, dt=1e-3)
 
 
 def test_pd_with_gravity_reaches_the_target(rrr):
@@ -124,7 +126,7 @@ def test_inverse_dynamics_error_is_the_analytic_second_order_response(rrr):
     wn, zeta = 10.0, 1.0
     x0 = kin.fk(rrr, Q0_RRR)[:3, 3]
     e0 = np.array([0.05, -0.04, 0.03])
-    ref = tc.setpoint(x0 + e0)
+    ref = pose_setpoint(x0 + e0)
     errs = []
     for dt in (1e-3, 5e-4):
         ctl = tc.OperationalSpaceInverseDynamics(rrr, wn**2, 2 * zeta * wn)
@@ -172,7 +174,7 @@ def test_decoupling_equals_inverse_dynamics_on_the_irb(irb, rng):
         checked += 1
     # and the controllers built on them give the same torque
     q, v = np.array([0.3, 0.2, 0.1, 0.2, 0.8, 0.1]), rng.normal(size=6)
-    ref = tc.setpoint(kin.pose_vector(irb, q) + 0.05)
+    ref = pose_setpoint(kin.pose_vector(irb, q) + 0.05)(0.0)
     t1 = tc.OperationalSpaceInverseDynamics(irb, 50.0, 10.0)(0.0, State(q, v), ref)
     t2 = tc.NonlinearDecoupling(irb, 50.0, 10.0)(0.0, State(q, v), ref)
     np.testing.assert_allclose(t1, t2, rtol=1e-9, atol=1e-9 * np.max(np.abs(t1)))
@@ -185,7 +187,7 @@ def test_singular_jacobian_gives_a_warning_and_a_finite_torque(rrr):
     q = np.zeros(3)  # arm stretched: the elbow singularity (θ3 = 0) and more
     ctl = tc.OperationalSpaceInverseDynamics(rrr, 100.0, 20.0)
     with pytest.warns(UserWarning, match="damped inverse"):
-        tau = ctl(0.0, State(q, np.zeros(3)), tc.setpoint([0.0, 7.5, 1.0]))
+        tau = ctl(0.0, State(q, np.zeros(3)), pose_setpoint([0.0, 7.5, 1.0])(0.0))
     assert np.all(np.isfinite(tau))
 
 
@@ -194,14 +196,14 @@ def test_zyz_singularity_is_damped_with_a_warning(irb):
     assert kin.fk(irb, q)[2, 2] == pytest.approx(-1.0, abs=1e-12)
     ctl = tc.OperationalSpacePD(irb, 100.0, 10.0)
     with pytest.warns(UserWarning, match="ZYZ representation singular"):
-        tau = ctl(0.0, State(q, np.ones(6)), tc.setpoint(kin.pose_vector(irb, q) + 0.01))
+        tau = ctl(0.0, State(q, np.ones(6)), pose_setpoint(kin.pose_vector(irb, q) + 0.01)(0.0))
     assert np.all(np.isfinite(tau))
 
 
 def test_unreachable_target_is_named(rrr):
     with pytest.raises(UnreachableError, match="not reachable"):
-        tc.task_ik(rrr, [0.0, 50.0, 1.0], Q0_RRR)
-    q = tc.task_ik(rrr, kin.fk(rrr, [0.4, 0.8, -1.2])[:3, 3], Q0_RRR)
+        task_ik(rrr, [0.0, 50.0, 1.0], Q0_RRR)
+    q = task_ik(rrr, kin.fk(rrr, [0.4, 0.8, -1.2])[:3, 3], Q0_RRR)
     np.testing.assert_allclose(kin.fk(rrr, q)[:3, 3], kin.fk(rrr, [0.4, 0.8, -1.2])[:3, 3], atol=1e-9)
 
 

@@ -76,7 +76,7 @@ def test_effective_mass_against_forward_dynamics(rng):
         robot = acs.load(name)
         q = robot.random_q(rng, 0.1)
         n = np.array([0.0, 0.0, 1.0])
-        m = env.effective_mass(robot, q, n)
+        m = dyn.effective_mass(robot, q, n)
         f = 7.0
         J = kin.jacobian(robot, q)
         tau = dyn.gravity(robot, q) + J[:3].T @ (f * n)
@@ -114,7 +114,7 @@ def test_check_step_warns_with_the_safe_step():
 def test_stiff_contact_stable_up_to_1e6():
     """k_e = 1e6 N/m: with the planned substeps the contact settles at the spring/PD equilibrium (rrr, PD + g)."""
     from acs.control.interaction import ComplianceControl
-    from acs.control.task import setpoint
+    from acs.trajectory import pose_setpoint as setpoint
     from acs.sim import Plant, simulate
 
     robot = acs.load("rrr")

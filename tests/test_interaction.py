@@ -11,10 +11,10 @@ from acs import dynamics as dyn
 from acs import environment as env
 from acs import kinematics as kin
 from acs.control import interaction as ic
-from acs.control import task as tc
 from acs.control.base import PoseReference, State
 from acs.errors import InputValueError
 from acs.sim import Plant, simulate
+from acs.trajectory import pose_setpoint
 
 Q0 = np.array([0.0, math.pi / 2, -math.pi / 2])   # seed 000 §13's start: ee at (0, 4.9, 3)
 
@@ -43,7 +43,7 @@ def test_compliance_rests_at_the_analytic_equilibrium(rrr, ke, kp, kd):
     assert surface.penetration(x_d) > 0.3
     choice = env.plan_contact_steps(rrr, Q0 + [0, 0, -0.2], surface, 1e-3)
     res = simulate(Plant(rrr, environment=surface), ic.ComplianceControl(rrr, kp, kd), q0=Q0,
-                   reference=tc.setpoint(x_d), t_final=4.0, dt=1e-3, substeps=choice.substeps)
+                   reference=pose_setpoint(x_d), t_final=4.0, dt=1e-3, substeps=choice.substeps)
     assert res.status == "ok"
     Ke = ke * np.outer([0, 0, 1], [0, 0, 1])
     x_eq = ic.compliance_equilibrium(kp * np.eye(3), Ke, x_d, [0.0, 0.0, 2.6])
@@ -77,7 +77,7 @@ def test_impedance_free_step_matches_the_impedance(rrr):
     wn = math.sqrt(kp / md)
     wd = wn * math.sqrt(1 - zeta**2)
     step = np.array([0.01, -0.01, 0.01])
-    ref = tc.setpoint(kin.fk(rrr, Q0)[:3, 3] + step)
+    ref = pose_setpoint(kin.fk(rrr, Q0)[:3, 3] + step)
     errs = []
     for dt in (1e-3, 5e-4):
         res = simulate(Plant(rrr), ic.ImpedanceControl(rrr, md, kd, kp), q0=Q0, reference=ref, t_final=1.0, dt=dt)
@@ -96,7 +96,7 @@ def test_impedance_contact_equilibrium(rrr, ke, kp):
     x_d = _target(rrr)
     choice = env.plan_contact_steps(rrr, Q0 + [0, 0, -0.2], surface, 1e-3)
     ctl = ic.ImpedanceControl(rrr, md, 2 * math.sqrt(kp * md), kp)
-    res = simulate(Plant(rrr, environment=surface), ctl, q0=Q0, reference=tc.setpoint(x_d), t_final=3.0, dt=1e-3,
+    res = simulate(Plant(rrr, environment=surface), ctl, q0=Q0, reference=pose_setpoint(x_d), t_final=3.0, dt=1e-3,
                    substeps=choice.substeps)
     assert res.status == "ok"
     z_eq = (kp * x_d[2] + ke * 2.6) / (kp + ke)

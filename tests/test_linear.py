@@ -144,7 +144,7 @@ def test_open_loop_is_a_named_statespace_with_the_gravity_stiffness(rrr):
     the ZOH discretization equals expm of the augmented matrix; names as documented."""
     from scipy.linalg import expm
 
-    from acs.experiments.joint_control import gravity_stiffness
+    from acs.dynamics import gravity_stiffness
 
     q = np.array([0.3, 0.7, -0.4])
     plant = Plant(rrr)
@@ -270,7 +270,7 @@ def test_small_reference_step_response_matches_the_linear_model(rrr):
 
 
 def _kp_plus_g_min(robot, kp, q):
-    from acs.experiments.joint_control import gravity_stiffness
+    from acs.dynamics import gravity_stiffness
 
     return float(np.linalg.eigvalsh(np.diag(kp) + gravity_stiffness(robot, q)).min())
 
@@ -292,7 +292,7 @@ def test_hw6_condition_is_the_sign_of_the_linear_models_eigenvalues(rpr):
         lo, hi = (mid, hi) if _kp_plus_g_min(rpr, mid * kp0, q_d) < 0 else (lo, mid)
     s_star = math.sqrt(lo * hi)
     plant = Plant(rpr)
-    from acs.experiments.joint_control import gravity_stiffness
+    from acs.dynamics import gravity_stiffness
 
     for s in (0.9 * s_star, 1.1 * s_star):
         kp, kd = s * kp0, kd0

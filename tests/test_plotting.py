@@ -150,7 +150,7 @@ def test_wrench_cartesian_and_joint(runs, tmp_path):
     assert f_ax.get_lines()[1].get_linestyle() == "--"
     assert j_ax.get_ylabel() == "τ_ext = Jᵀ h [N m, N]"  # RPR: both units
     assert [t.get_text() for t in j_ax.get_legend().get_texts()] == ["J1 [N m]", "J2 [N]", "J3 [N m]"]
-    np.testing.assert_allclose(j_ax.get_lines()[1].get_ydata(), P.joint_wrench_torques(robot, a.q, W)[:, 1])
+    np.testing.assert_allclose(j_ax.get_lines()[1].get_ydata(), dyn.joint_wrench_torques(robot, a.q, W)[:, 1])
     _check_png(P.save(fig2, tmp_path / "wrench.png"))
 
 
@@ -160,7 +160,7 @@ def test_joint_wrench_torques_is_jacobian_transpose(rng):
     robot = load("rpr")
     Q = np.array([robot.random_q(rng) for _ in range(3)])
     H = rng.normal(size=(3, 6))
-    tau = P.joint_wrench_torques(robot, Q, H)
+    tau = dyn.joint_wrench_torques(robot, Q, H)
     np.testing.assert_allclose(tau[1], jacobian(robot, Q[1]).T @ H[1], rtol=1e-14)
 
 

@@ -37,7 +37,16 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import MAX_MAGNITUDE, DimensionError, InputValueError, as_finite_scalar, as_int, as_positive, as_vector, finite_result
+from ..errors import (
+    MAX_MAGNITUDE,
+    DimensionError,
+    InputValueError,
+    as_finite_scalar,
+    as_int,
+    as_positive,
+    as_vector,
+    finite_result,
+)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 from .joint import check_gain
@@ -65,8 +74,9 @@ class Link1Regressor:
     n = 1
     names = ["I", "F", "G"]
 
-    def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
-                 a_r: NDArray[np.float64]) -> NDArray[np.float64]:
+    def __call__(self, q: NDArray[np.float64],
+                 v: NDArray[np.float64],  # noqa: ARG002 (the regressor's signature; one link has no C q̇_r)
+                 v_r: NDArray[np.float64], a_r: NDArray[np.float64]) -> NDArray[np.float64]:
         if not all(type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (1,)
                    and abs(x[0]) <= MAX_MAGNITUDE for x in (q, v_r, a_r)):  # NaN fails the comparison
             q, v_r, a_r = as_vector(q, 1, "q"), as_vector(v_r, 1, "v_r"), as_vector(a_r, 1, "a_r")
@@ -193,7 +203,8 @@ class SlotineLi:
 
     def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         if not isinstance(ref, Reference):
-            raise InputValueError(f"SlotineLi is a joint-space law: it needs a joint Reference, got {type(ref).__name__}")
+            raise InputValueError("SlotineLi is a joint-space law: it needs a joint Reference, got "
+                                  f"{type(ref).__name__}")
         if ref.q.shape != (self.n,) or ref.v.shape != (self.n,) or ref.a.shape != (self.n,):
             raise DimensionError(f"Reference.q/v/a: SlotineLi on {self.n} joints needs ({self.n},) vectors, got "
                                  f"{ref.q.shape}, {ref.v.shape}, {ref.a.shape}")

@@ -213,7 +213,8 @@ class _Batched:
         count = None if size is None else len(range(size)[rows])
 
         def cut(val: Any) -> Any:
-            if size is not None and isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size and size > 1:
+            if (size is not None and isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size
+                    and size > 1):
                 return val[..., rows]
             if isinstance(val, tuple):
                 return tuple(cut(x) for x in val)
@@ -262,7 +263,8 @@ class BatchPD(_Batched):
     def feedback(self, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         return self.kp * (ref.q - q) + self.kd * (ref.v - v)
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         return self.feedback(q, v, ref)
 
@@ -319,7 +321,8 @@ class BatchPDGravity(BatchPD):
         qs = q if self.at == "q" else np.broadcast_to(ref.q, q.shape)
         return self.gravity_scale * self.rnea.gravity(qs)
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         return self.feedback(q, v, ref) + self.gravity_term(q, ref)
 
@@ -393,7 +396,8 @@ class BatchIndependentJoint(_Batched):
             raise InputValueError("BatchIndependentJoint: B_eff exceeds 2 ζ ωn J_eff (Kv would be negative)")
         return kp, kv
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         if self._fixed is not None:
             kp, kv = self._fixed
@@ -453,7 +457,8 @@ class BatchInverseDynamics(_Batched):
         """``y = q̈_d + Kd ė + Kp e`` (n, B) [rad/s²]."""
         return ref.a + self.kd * (ref.v - v) + self.kp * (ref.q - q)
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         y = np.asfortranarray(np.broadcast_to(self.outer_loop(q, v, ref), q.shape))
         nominal = np.broadcast_to(self._nominal, (q.shape[1],))

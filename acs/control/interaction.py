@@ -30,13 +30,27 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import (DimensionError, InputValueError, SingularityError, as_index_list, as_real_array, as_vector,
-                      finite_result)
+from ..errors import (
+    DimensionError,
+    InputValueError,
+    SingularityError,
+    as_index_list,
+    as_real_array,
+    as_vector,
+    finite_result,
+)
 from ..robot import Robot
 from .base import PoseReference, State
 from .joint import check_gain
-from .task import (OperationalSpaceInverseDynamics, OperationalSpacePD, TaskState, _pose_error, gain_matrix,
-                   reference_rows, task_rows)
+from .task import (
+    OperationalSpaceInverseDynamics,
+    OperationalSpacePD,
+    TaskState,
+    _pose_error,
+    gain_matrix,
+    reference_rows,
+    task_rows,
+)
 
 
 def task_wrench(h: ArrayLike, ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
@@ -127,8 +141,9 @@ class ImpedanceControl(OperationalSpaceInverseDynamics):
             raise InputValueError("md: the desired mass M_d must be positive definite")
         self.md = Md
         self.md_inv = np.linalg.inv(Md)
-        super().__init__(robot, self.md_inv @ gain_matrix(kp, rows_m, "kp"), self.md_inv @ gain_matrix(kd, rows_m, "kd"),
-                         task=task, frame=frame, armature=armature, joint_damping=joint_damping, name=name)
+        super().__init__(robot, self.md_inv @ gain_matrix(kp, rows_m, "kp"),
+                         self.md_inv @ gain_matrix(kd, rows_m, "kd"), task=task, frame=frame, armature=armature,
+                         joint_damping=joint_damping, name=name)
         self.kp_task = gain_matrix(kp, rows_m, "kp")
         self.kd_task = gain_matrix(kd, rows_m, "kd")
         self.use_wrench = bool(use_wrench)
@@ -201,13 +216,15 @@ class ParallelForcePosition(ImpedanceControl):
         xf[self._idx] = -(self.kf * e + self.ki * self.integral)
         self.x_F = xf
 
-    def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
+    def task_acceleration(self, ts: TaskState, state: State,  # noqa: ARG002 (the protocol's signature)
+                          ref: PoseReference) -> NDArray[np.float64]:
         x_d, xd_d, xdd_d = self.position_reference(ts, ref)
         e = _pose_error(x_d, ts.x[list(self.rows)], self.rows)
         self.last_error = e
         return xdd_d + self.md_inv @ (self.kd_task @ (xd_d - ts.xdot) + self.kp_task @ (e + self.x_F))
 
-    def position_reference(self, ts: TaskState, ref: PoseReference) -> tuple[NDArray, NDArray, NDArray]:
+    def position_reference(self, ts: TaskState,  # noqa: ARG002 (the protocol's signature)
+                           ref: PoseReference) -> tuple[NDArray, NDArray, NDArray]:
         return reference_rows(ref, self.rows)
 
     def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
@@ -241,7 +258,9 @@ class ForceControlInnerPosition(ParallelForcePosition):
         super().reset()
         self.x0: NDArray[np.float64] | None = None
 
-    def position_reference(self, ts: TaskState, ref: PoseReference) -> tuple[NDArray, NDArray, NDArray]:
+    def position_reference(self, ts: TaskState,
+                           ref: PoseReference,  # noqa: ARG002 (the hook's signature)
+                           ) -> tuple[NDArray, NDArray, NDArray]:
         if self.x0 is None:
             self.x0 = ts.x[list(self.rows)].copy()
         z = np.zeros(self.m)

@@ -34,8 +34,19 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import (MAX_JOINTS, MAX_MAGNITUDE, DimensionError, InputValueError, as_bool, as_finite_scalar, as_int, as_positive,
-                      as_real_array, as_vector, finite_result)
+from ..errors import (
+    MAX_JOINTS,
+    MAX_MAGNITUDE,
+    DimensionError,
+    InputValueError,
+    as_bool,
+    as_finite_scalar,
+    as_int,
+    as_positive,
+    as_real_array,
+    as_vector,
+    finite_result,
+)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 
@@ -136,7 +147,8 @@ class PD:
     def feedback(self, state: State, ref: Reference) -> NDArray[np.float64]:
         return self.kp * (ref.q - state.q) + self.kd * (ref.v - state.v)
 
-    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         return self.feedback(state, _joint_ref(ref, self.n, type(self).__name__))
 
 
@@ -180,7 +192,8 @@ class PDGravity(PD):
         q = state.q if self.at == "q" else ref.q
         return self.gravity_scale * pin.computeGeneralizedGravity(self.model, self.data, q)
 
-    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         ref = _joint_ref(ref, self.n, type(self).__name__)
         return self.feedback(state, ref) + self.gravity_term(state, ref)
 
@@ -287,7 +300,8 @@ class IndependentJoint:
     def reset(self) -> None:
         self.last_u = np.zeros(self.n)
 
-    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         ref = _joint_ref(ref, self.n, "IndependentJoint")
         if self._fixed is not None:
             kp, kv = self._fixed
@@ -378,7 +392,8 @@ class InverseDynamics:
         """``y = q̈_d + Kd ė + Kp e`` [rad/s²]."""
         return ref.a + self.kd * (ref.v - state.v) + self.kp * (ref.q - state.q)
 
-    def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         ref = _joint_ref(ref, self.n, "InverseDynamics")
         y = self.outer_loop(state, ref)
         model, data, q, v = self.model, self.data, state.q, state.v
@@ -419,7 +434,7 @@ class NoisyReference:
     def __init__(self, reference: Callable[[float], Reference] | Reference, sigma: ArrayLike, n: int, *,
                  seed: int = 0, period: float = 0.01) -> None:
         if isinstance(reference, Reference):
-            self._ref: Callable[[float], Reference] = lambda t, _r=reference: _r
+            self._ref: Callable[[float], Reference] = lambda _t, _r=reference: _r
         elif callable(reference):
             self._ref = reference
         else:
@@ -562,7 +577,8 @@ def inverse_dynamics_gravity_offset(robot: Robot, kp: ArrayLike, q_d: ArrayLike,
                                    f"mass_matrix_scale = {s_B:g})")
 
 
-def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLike, kd: ArrayLike) -> NDArray[np.float64]:
+def second_order_error(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLike,
+                       kd: ArrayLike) -> NDArray[np.float64]:
     """Analytic solution ``e(t)`` (len(t), n) of ``ë + Kd ė + Kp e = 0`` per joint.
 
     Handles under-, critically and over-damped joints (critical when ``|Kd² − 4 Kp| ≤ 1e-12 Kd²``).

@@ -38,17 +38,27 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
-from ..errors import (DimensionError, InputValueError, SingularityError, UnreachableError, as_finite_scalar,
-                      as_index_list, as_int, as_matrix,
-                      as_positive, as_real_array, as_vector, finite_result, unknown_name)
+from ..errors import (
+    DimensionError,
+    InputValueError,
+    SingularityError,
+    UnreachableError,
+    as_finite_scalar,
+    as_index_list,
+    as_int,
+    as_matrix,
+    as_positive,
+    as_real_array,
+    as_vector,
+    finite_result,
+    unknown_name,
+)
 from ..robot import Robot
 from .base import PoseReference, Reference, State
 
 TASKS: dict[str, tuple[int, ...]] = {"position": (0, 1, 2), "pose": (0, 1, 2, 3, 4, 5), "orientation": (3, 4, 5)}
 ROW_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 
-#: |sin ϑ| below which T(φ) is inverted with damping
-ZYZ_TOL = 1e-3
 #: σ_min/σ_max of J_A below which the task Jacobian is treated as singular
 RANK_TOL = 1e-6
 
@@ -89,14 +99,6 @@ def task_rows(robot: Robot, task: str | Sequence[int] | None = None) -> tuple[in
     return rows
 
 
-def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
-    """Angles wrapped to (−π, π]."""
-    a = as_real_array(a, "a", "angles")
-    if not np.all(np.isfinite(a)):
-        raise InputValueError("a: angles must be finite")
-    return np.pi - np.mod(np.pi - a, 2 * np.pi)
-
-
 def pose_error(x_d: ArrayLike, x: ArrayLike, rows: Sequence[int] = TASKS["pose"]) -> NDArray[np.float64]:
     """``x̃ = x_d − x`` for the task rows; the Euler-angle entries (rows 3..5) are wrapped to (−π, π].
 
@@ -108,7 +110,8 @@ def pose_error(x_d: ArrayLike, x: ArrayLike, rows: Sequence[int] = TASKS["pose"]
     for val, name in ((x_d, "x_d"), (x, "x")):
         arr = as_real_array(val, name, "a pose vector or an array of them")
         if arr.ndim == 0 or arr.shape[-1] != m:
-            raise DimensionError(f"{name}: expected {m} entries on the last axis (the task rows), got shape {arr.shape}")
+            raise DimensionError(f"{name}: expected {m} entries on the last axis (the task rows), got shape "
+                                 f"{arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise InputValueError(f"{name}: has non-finite entries")
         arrs.append(arr)
@@ -121,12 +124,8 @@ def _pose_error(x_d: NDArray[np.float64], x: NDArray[np.float64], rows: Sequence
     ang = np.array([r >= 3 for r in rows])
     if ang.any():
         e = e.copy()
-        e[..., ang] = _wrap(e[..., ang])
+        e[..., ang] = kin._wrap_angle(e[..., ang])
     return e
-
-
-def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.pi - np.mod(np.pi - a, 2 * np.pi)
 
 
 def _rows(rows: Sequence[int]) -> tuple[int, ...]:
@@ -187,7 +186,7 @@ class TaskState:
     T : (4, 4)
         Pose ``T_WE``.
     zyz_singular : bool
-        ``|sin ϑ| < ZYZ_TOL`` (T(φ) inverted with damping).
+        ``|sin ϑ| <`` :data:`acs.kinematics.ZYZ_SINGULAR_TOL` (T(φ) inverted with damping).
     """
 
     x: NDArray[np.float64]
@@ -231,13 +230,13 @@ class TaskKinematics:
         acc = kin.jdot_v(robot, q, v, self.frame, data=data)
         phi = kin._zyz_from_rotation(T[:3, :3], self._prev)
         if self._prev is not None:  # continuous branch of φ and ψ
-            phi = self._prev + _wrap(phi - self._prev)
+            phi = self._prev + kin._wrap_angle(phi - self._prev)
         self._prev = phi
         JA = J.copy()
         jdA = acc.copy()
-        sing = abs(math.sin(phi[1])) < ZYZ_TOL
+        sing = abs(math.sin(phi[1])) < kin.ZYZ_SINGULAR_TOL
         if self._orient:
-            Tinv, _ = kin.inverse_rate_matrix(phi, self.zyz_damping, tol=ZYZ_TOL)
+            Tinv, _ = kin.inverse_rate_matrix(phi, self.zyz_damping, tol=kin.ZYZ_SINGULAR_TOL)
             if sing:
                 self.warn_once("zyz", f"ZYZ representation singular (sin ϑ = {math.sin(phi[1]):.1e}): T(φ) "
                                f"inverted with damping {self.zyz_damping:g}; the orientation task is ill defined here")
@@ -347,7 +346,8 @@ class OperationalSpacePD(_TaskController):
         self.last_error = e
         return self.kp @ e + self.kd @ (xd_d - ts.xdot)
 
-    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: PoseReference) -> NDArray[np.float64]:
         x_d, xd_d, _ = reference_rows(ref, self.rows)
         ts = self.kin(state.q, state.v)
         self.last = ts
@@ -390,7 +390,8 @@ class OperationalSpaceInverseDynamics(_TaskController):
             raise InputValueError("armature and joint_damping must be ≥ 0")
         self.null_damping = as_positive(null_damping, "null_damping", allow_zero=True)
 
-    def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
+    def task_acceleration(self, ts: TaskState, state: State,  # noqa: ARG002 (the protocol's signature)
+                          ref: PoseReference) -> NDArray[np.float64]:
         """The commanded task acceleration ``a_x = ẍ_d + K_D (ẋ_d − ẋ) + K_P x̃``."""
         x_d, xd_d, xdd_d = reference_rows(ref, self.rows)
         e = _pose_error(x_d, ts.x[list(self.rows)], self.rows)
@@ -409,7 +410,8 @@ class OperationalSpaceInverseDynamics(_TaskController):
         n = dyn.nonlinear_effects(self.robot, q, v, data=self._data) + self.joint_damping * v
         return B @ y + n
 
-    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: PoseReference) -> NDArray[np.float64]:
         ts = self.kin(state.q, state.v)
         self.last = ts
         a_x = self.task_acceleration(ts, state, ref)
@@ -443,7 +445,8 @@ class NonlinearDecoupling(OperationalSpaceInverseDynamics):
                  frame: str | int | None = None) -> None:
         super().__init__(robot, kp, kd, task=task, frame=frame, name="task-space nonlinear decoupling")
 
-    def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 state: State, ref: PoseReference) -> NDArray[np.float64]:
         ts = self.kin(state.q, state.v)
         self.last = ts
         a_x = self.task_acceleration(ts, state, ref)
@@ -454,7 +457,8 @@ class NonlinearDecoupling(OperationalSpaceInverseDynamics):
 
 
 def task_inverse_dynamics_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: ArrayLike, *,
-                                 rows: Sequence[int] | None = None, frame: str | int | None = None) -> NDArray[np.float64]:
+                                 rows: Sequence[int] | None = None,
+                                 frame: str | int | None = None) -> NDArray[np.float64]:
     """``τ = B(q) J_A⁻¹ (a_x − J̇_A q̇) + C(q, q̇) q̇ + g(q)`` (seed 002 eq. (1)).
 
     Uses the analytical Jacobian and ``J̇_A q̇`` of :mod:`acs.kinematics` and B, n of
@@ -533,43 +537,6 @@ def _task_target(x_d: ArrayLike, rows: Sequence[int]) -> NDArray[np.float64]:
     return as_vector(arr, len(rows), "x_d")
 
 
-def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence[int] | None = None,
-            frame: str | int | None = None, tol: float = 1e-10, max_iter: int = 200) -> NDArray[np.float64]:
-    """A configuration with ``x(q)`` = ``x_d`` on the task rows, by damped Gauss–Newton from ``q0``.
-
-    Used to check that a task-space target is reachable. Raises :class:`UnreachableError` with
-    the closest distance reached when it is not.
-    """
-    rows = task_rows(robot, task)
-    x_d = _task_target(x_d, rows)
-    tol = as_positive(tol, "tol", max_abs=1e-3)
-    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
-    tk = TaskKinematics(robot, rows, frame, owner="task_ik")
-    zero = np.zeros(robot.nv)
-    q = robot.check_q(q0, "q0").copy()
-    best = (math.inf, q.copy())
-    for _ in range(max_iter):
-        ts = tk(q, zero)
-        e = _pose_error(x_d, ts.x[list(rows)], rows)
-        ne = float(np.linalg.norm(e))
-        if ne < best[0]:
-            best = (ne, q.copy())
-        if ne < tol:
-            return q
-        lam2 = 1e-6 + 1e-2 * min(1.0, ne) ** 2
-        J = ts.J_A
-        dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(rows)), e)
-        step = float(np.linalg.norm(dq))
-        if step > 0.5:
-            dq *= 0.5 / step
-        q = q + dq
-    if best[0] < 1e-6:
-        return best[1]
-    raise UnreachableError(f"x_d: target {np.round(x_d, 4).tolist()} ({', '.join(ROW_NAMES[r] for r in rows)}) is not "
-                           f"reachable by {robot.name} from q0: the closest pose found is {best[0]:.3g} away "
-                           f"(at q = {np.round(best[1], 4).tolist()})")
-
-
 # ------------------------------------------------------------------------------ references
 
 
@@ -601,13 +568,3 @@ class JointPathPoseReference:
             self._cache.clear()
         self._cache[key] = out
         return out
-
-
-def setpoint(x_d: ArrayLike, force: ArrayLike | None = None) -> PoseReference:
-    """A constant :class:`PoseReference` (zero rate and acceleration)."""
-    x = as_real_array(x_d, "x_d", "a position or a pose vector").reshape(-1)
-    if x.size not in (3, 6):
-        raise DimensionError(f"x_d: expected 3 (position) or 6 (pose) entries, got {x.size}")
-    x = as_vector(x, x.size, "x_d")
-    f = None if force is None else as_vector(force, 6, "force")
-    return PoseReference(x, np.zeros(x.size), np.zeros(x.size), f)

@@ -27,6 +27,7 @@ from ..control import interaction as ic
 from ..control import task as tc
 from ..control.base import PoseReference, Reference
 from ..errors import InputValueError, SimulationError, UnreachableError
+from ..ik import task_ik
 from ..robot import Robot
 from . import Arg, Comparison, Options, Output, register
 from .task_control import (apparent_inertia, collect_warnings, irb_seed_start, pose_of, robot_of, second_order_response, settling_text, settling_time,
@@ -209,7 +210,7 @@ def contact_scenario(robot: Robot, opts: Options) -> ContactScenario:
     sc.slide = np.array([0.5, -0.5, 0.0]) * below
     sc.ke_force = 1e4
     sc.h_d = {"rpr": 50.0}.get(robot.name, 100.0)
-    sc.q_contact = tc.task_ik(robot, xA, q0, task=rows)
+    sc.q_contact = task_ik(robot, xA, q0, task=rows)
     return _override(sc, opts)
 
 
@@ -520,13 +521,13 @@ def _force_run(robot_name: str, opts: Options, *, parallel: bool) -> Output:
     z_eq = rest - sc.h_d / ke if ke > 0 else -math.inf
     x_c = x0.copy()
     x_c[2] = rest
-    q_c = tc.task_ik(robot, x_c, sc.q0, task=rows)
+    q_c = task_ik(robot, x_c, sc.q0, task=rows)
     sc.q_contact = q_c
     if ke > 0:  # the force equilibrium z_r − f_d/k_e must be reachable, or the force loop winds up without end
         x_eq = x_c.copy()
         x_eq[2] = z_eq
         try:
-            tc.task_ik(robot, x_eq, q_c, task=rows)
+            task_ik(robot, x_eq, q_c, task=rows)
         except UnreachableError as exc:
             raise UnreachableError(f"f_d = {sc.h_d:g} N against k_e = {ke:g} N/m needs a penetration f_d/k_e = "
                                    f"{sc.h_d / ke:.3g} m: {exc}; use a stiffer surface (--ke)") from None

@@ -21,6 +21,7 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import ik
 from .. import linear as lin
 from ..errors import InputValueError, unknown_name
 
@@ -234,7 +235,7 @@ def _hw6(robot_name: str, quick: bool) -> Analysis:
     except InputValueError as exc:
         an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
     an.cases.append(_case("pd_gravity_qd", "PD + g(q_d)", plant, PDGravity(robot, kp, kd, at="q_d"), ref, q_d, dt))
-    from .joint_control import gravity_stiffness
+    from ..dynamics import gravity_stiffness
 
     lam = float(np.linalg.eigvalsh(np.diag(kp) + gravity_stiffness(robot, q_d)).min())
     c = an.cases[-1].lin
@@ -364,7 +365,7 @@ def _hw10(robot_name: str, quick: bool) -> Analysis:
     x_sp = pose_of(robot, sc.q0)[list(rows)] + sc.offset[list(rows)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        q_sp = tc.task_ik(robot, x_sp, sc.q0, task=rows)
+        q_sp = ik.task_ik(robot, x_sp, sc.q0, task=rows)
     kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
     plant = sc.plant(robot)
     an = Analysis("hw10", robot.name)
@@ -489,7 +490,7 @@ def _ts_pd_cases(robot: Any, alphas: list[float], dt: float) -> list[Case]:
     goal = np.array(IRB_SEED_GOAL[:3])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        q_goal = tc.task_ik(robot, goal, q0, task="position")
+        q_goal = ik.task_ik(robot, goal, q0, task="position")
     kp, kv = SEED002_WN**2, 2 * SEED002_ZETA * SEED002_WN
     out = []
     for a in alphas:

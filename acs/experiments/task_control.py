@@ -34,6 +34,7 @@ from ..checks import fmt_difference, relative_difference, within
 from ..control import task as tc
 from ..control.base import PoseReference
 from ..errors import InputValueError, SimulationError, SingularityError
+from ..ik import task_ik
 from ..robot import Robot, load
 from . import Arg, Comparison, Options, Output, register
 
@@ -71,7 +72,7 @@ def pose_of(robot: Robot, q: Sequence[float]) -> NDArray[np.float64]:
 
 def check_target(robot: Robot, x_d: NDArray, rows: Sequence[int], q_guess: NDArray, warn: list[str]) -> NDArray:
     """Reachability (raises UnreachableError) and singularity (warns) of a task target; returns an IK solution."""
-    q_t = tc.task_ik(robot, x_d, q_guess, task=list(rows))
+    q_t = task_ik(robot, x_d, q_guess, task=list(rows))
     ts = tc.TaskKinematics(robot, rows, owner="target check")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -133,9 +134,7 @@ def task_figure(res, title: str, rows: Sequence[int]):
 
 def joint_wrench(robot: Robot, Q: NDArray, W: NDArray) -> NDArray:
     """``τ_ext[k] = J(q_k)ᵀ h_k`` for every sample (the environment's wrench seen at the joints)."""
-    from .. import plotting
-
-    return plotting.joint_wrench_torques(robot, Q, W)
+    return dyn.joint_wrench_torques(robot, Q, W)
 
 
 def write_plots(out: Output, opts: Options, res, robot: Robot, tag: str, title: str, rows: Sequence[int], *,

@@ -319,7 +319,8 @@ def write_urdf(arm: ArmDefinition) -> str:
     out.append('  <joint name="world_joint" type="fixed"><parent link="world"/><child link="link0"/>'
                '<origin xyz="0 0 0" rpy="0 0 0"/></joint>\n')
     # base link: a plate under frame 0
-    base_vis = (f'    <visual><origin xyz="0 0 {_fmt(-r)}" rpy="0 0 0"/><geometry><box size="{_vec([6 * r, 6 * r, 2 * r])}"/>'
+    base_vis = (f'    <visual><origin xyz="0 0 {_fmt(-r)}" rpy="0 0 0"/>'
+                f'<geometry><box size="{_vec([6 * r, 6 * r, 2 * r])}"/>'
                 '</geometry><material name="base"/></visual>\n')
     out.append('  <link name="link0">\n' + _inertial_xml(arm.base) + base_vis + "  </link>\n")
     k = 0

@@ -28,7 +28,8 @@ M1, M2, M3, M4 = 0.5, 10.0, 5.0, 8.2
 
 DEFINITION = ArmDefinition(
     name="rrr",
-    description="3-DoF RRR arm of seed 000; link-4 mass 8.2 kg (the report's U and gravity table), slender-rod inertias",
+    description=("3-DoF RRR arm of seed 000; link-4 mass 8.2 kg (the report's U and gravity table), "
+                 "slender-rod inertias"),
     rows=(
         DHRow(0.0, 0.0, L1, math.pi / 2, "fixed"),
         DHRow(L2, math.pi / 2, 0.0, 0.0, "revolute"),
