@@ -157,9 +157,7 @@ class BatchResult:
 # ----------------------------------------------------------------------------- inputs
 
 
-def _rows(x: ArrayLike | None, B: int | None, n: int, name: str) -> NDArray[np.float64] | None:
-    if x is None:
-        return None
+def _rows(x: ArrayLike, B: int | None, n: int, name: str) -> NDArray[np.float64]:
     arr = np.asarray(x, dtype=float)
     if arr.ndim == 1:
         if arr.shape != (n,):
@@ -177,7 +175,12 @@ def _reference_fn(reference: Any, B: int, n: int) -> Callable[[float], BatchRefe
 
     def one(r: Any) -> Callable[[float], Reference]:
         if isinstance(r, Reference):
-            return lambda _t, _r=r: _r
+            constant = r
+
+            def fixed(_t: float) -> Reference:
+                return constant
+
+            return fixed
         if callable(r):
             return r
         raise InputValueError(f"reference: expected a joint Reference or a callable t -> Reference, "
@@ -318,15 +321,16 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     aba_par = pin.abaInParallel
 
     def acc(qf: NDArray[np.float64], vf: NDArray[np.float64], tf: NDArray[np.float64]) -> NDArray[np.float64]:
-        if coulomb is not None:
-            tf = tf - (viscous * vf + coulomb * np.tanh(vf / eps))
+        if coulomb is not None:  # Coulomb friction with or without viscous friction
+            fc = coulomb * np.tanh(vf / eps)
+            tf = tf - (fc if viscous is None else viscous * vf + fc)
         elif viscous is not None:
             tf = tf - viscous * vf
         aba_par(threads, pool, col(qf), col(vf), col(tf), col(acc_buf))
         return acc_buf
 
     logs = {k: np.full((B, N, n), np.nan) for k in _LOGS} if log else None
-    t_log = np.arange(N) * dt
+    t_log = np.asarray(np.arange(N) * dt, dtype=np.float64)
     k0 = int(np.searchsorted(t_log, settle_from - 1e-12))
     # online metrics in the (n, B) layout (the same numbers the full logs give; tests/test_batch.py)
     band = np.zeros((n, B))
@@ -414,9 +418,10 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
             if logs is not None:
                 logs["a"][rows, k] = a_last[rows]
             tt = np.einsum("ij,ij->i", Tk, Tk)
-            for b in np.flatnonzero(active & ~np.isfinite(tt)):
-                bad = int(np.flatnonzero(~np.isfinite(Tk[b]))[0])
-                fail(int(b), "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad, k)
+            for bt in np.flatnonzero(active & ~np.isfinite(tt)):
+                bad = int(np.flatnonzero(~np.isfinite(Tk[bt]))[0])
+                fail(int(bt), "diverged", f"controller torque not finite at t = {t:.4f} s on joint {bad + 1}", t, bad,
+                     k)
             final_q[active] = Qk[active]
             final_v[active] = Vk[active]
             break
@@ -438,8 +443,8 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
             Vb = v.reshape(B, n)
             vv = np.einsum("ij,ij->i", Vb, Vb)
             trip = active & ((vv > vmax2) | np.isnan(vv))
-            for b in np.flatnonzero(trip):
-                b = int(b)
+            for bt in np.flatnonzero(trip):
+                b = int(bt)
                 qb, vb = q.reshape(B, n)[b], Vb[b]
                 bad_mask = ~np.isfinite(vb) | ~np.isfinite(qb) | (np.abs(vb) > v_max)
                 if not np.all(np.isfinite(Tk[b])):
@@ -506,7 +511,7 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
                         method=method, v_max=v_max, name=name, log_pose=False)
                for b, c in enumerate(controller.controllers)]
     N = int(round(t_final / dt)) + 1
-    t_log = np.arange(N) * dt
+    t_log = np.asarray(np.arange(N) * dt, dtype=np.float64)
     logs = {k: np.full((B, N, n), np.nan) for k in _LOGS}
     for b, r in enumerate(results):
         for k in _LOGS:

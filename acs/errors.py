@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Iterable
+from typing import Any, Iterable, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -165,7 +165,7 @@ def as_finite_scalar(x: object, name: str, *, max_abs: float = MAX_MAGNITUDE) ->
     """
     if isinstance(x, (bool, np.bool_)) or isinstance(x, (str, bytes)) or x is None:
         raise InputValueError(f"{name}: expected a number, got {short_repr(x)}")
-    arr = as_real_array(x, name, "a number")
+    arr = as_real_array(cast(ArrayLike, x), name, "a number")  # refuses what is not array-like
     if arr.ndim != 0:
         if arr.size == 1 and arr.ndim == 1:
             arr = arr.reshape(())
@@ -209,16 +209,17 @@ def as_bool(x: object, name: str) -> bool:
 
 def as_index_list(x: object, name: str, *, minimum: int = 0, maximum: int | None = None) -> list[int]:
     """``x`` (a sequence or 1-D integer array of whole numbers) as a list of Python ints in bounds."""
+    seq = x if isinstance(x, (list, tuple, range, np.ndarray)) else None
     try:
-        one_d = isinstance(x, (list, tuple, range, np.ndarray)) and np.ndim(x) == 1
+        one_d = seq is not None and np.ndim(seq) == 1
     except (TypeError, ValueError):  # a ragged nesting
         one_d = False
-    if not one_d:
+    if seq is None or not one_d:
         raise InputValueError(f"{name}: expected a sequence of whole numbers, got {short_repr(x)}")
-    return [as_int(v, name, minimum=minimum, maximum=maximum) for v in x]
+    return [as_int(v, name, minimum=minimum, maximum=maximum) for v in seq]
 
 
-def as_rotation(x: ArrayLike, name: str = "R", *, tol: float = 1e-6) -> NDArray[np.float64]:
+def as_rotation(x: ArrayLike, name: str = "R", *, tol: float | None = 1e-6) -> NDArray[np.float64]:
     """``x`` as a finite 3×3 float matrix (orthonormality checked to ``tol`` when ``tol`` is not None)."""
     arr = as_real_array(x, name, "a 3×3 rotation matrix")
     if arr.shape != (3, 3):
@@ -232,13 +233,13 @@ def as_rotation(x: ArrayLike, name: str = "R", *, tol: float = 1e-6) -> NDArray[
     return arr
 
 
-def finite_result(out: NDArray[np.float64], what: str, **inputs: ArrayLike) -> NDArray[np.float64]:
+def finite_result(out: NDArray[Any], what: str, **inputs: ArrayLike) -> NDArray[np.float64]:
     """Return ``out`` if every entry is finite; otherwise an :class:`InputValueError` naming the input
     of largest magnitude among ``inputs`` (finite inputs whose result overflows float64)."""
     if np.all(np.isfinite(out)):
         return out
     sizes = {k: float(np.max(np.abs(np.asarray(v, dtype=float)), initial=0.0)) for k, v in inputs.items()}
-    culprit = max(sizes, key=sizes.get) if sizes else "input"
+    culprit = max(sizes, key=lambda k: sizes[k]) if sizes else "input"
     listed = ", ".join(f"|{k}| ≤ {v:.3g}" for k, v in sizes.items())
     raise InputValueError(f"{culprit}: {what} is not finite (float overflow) for these inputs ({listed}); "
                           "use smaller values (or a longer duration)")

@@ -237,7 +237,7 @@ def base_parameters(robot: Robot, *, samples: int = 40, rng: np.random.Generator
     indep = indep[order]
     dep = np.array(sorted(set(range(W.shape[1])) - set(indep.tolist())), dtype=int)
     # K from least squares on the columns (exact up to rounding): W_d = W_b K
-    K, *_ = np.linalg.lstsq(W[:, indep], W[:, dep], rcond=None)
+    K = np.asarray(np.linalg.lstsq(W[:, indep], W[:, dep], rcond=None)[0], dtype=np.float64)
     K[np.abs(K) < 1e-12 * max(1.0, np.abs(K).max())] = 0.0
     return BaseParameters(indep, dep, zero, K, names, rank, sv)
 
@@ -386,7 +386,8 @@ def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duratio
     else:
         raise InputValueError(f"source: expected 'inverse_dynamics' or 'simulation', got {source!r}")
     noise = noise_std * rng.normal(size=T.shape) if noise_std > 0 else np.zeros_like(T)
-    return IdentificationData(t, Q, V, A, T + noise, T, float(noise_std), source, {"n": n, "duration": duration})
+    return IdentificationData(np.asarray(t, dtype=np.float64), Q, V, A, T + noise, T, float(noise_std), source,
+                              {"n": n, "duration": duration})
 
 
 # ----------------------------------------------------------------------------- estimation

@@ -483,9 +483,10 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     tol = as_positive(tol, "tol")
     if method == "numeric" or (method == "auto" and not has_closed_form(robot)):
         return ik_numeric(robot, target, q_ref=qr, warn=warn, **numeric_kwargs)
-    if not has_closed_form(robot):
+    definition = robot.definition
+    if definition is None or not has_closed_form(robot):
         raise unknown_name("arm with a closed-form IK", robot.name, _CLOSED_FORMS)
-    solver, mode = _CLOSED_FORMS[robot.definition.name]  # type: ignore[union-attr]
+    solver, mode = _CLOSED_FORMS[definition.name]
     notes: list[str] = []
     if mode == "position" and tgt.R is not None:
         notes.append("3-DoF arm: solved for the position only; the target orientation is not imposed")
@@ -533,7 +534,7 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
         for n in notes:
             if n.startswith(("target on", "wrist", "wrist centre")):
                 warnings.warn(f"{robot.name} IK: {n}", stacklevel=2)
-    return _finish(robot, kept, errs, qr, reason=reason, method=f"closed-form {robot.definition.name}",
+    return _finish(robot, kept, errs, qr, reason=reason, method=f"closed-form {definition.name}",
                    mode=mode, n_candidates=len(geometric),
                    rejected=np.array(rejected).reshape(len(rejected), robot.nq), notes=notes)
 

@@ -261,8 +261,8 @@ def inverse_rate_matrix(phi: ArrayLike, damping: float, *,
     tol = as_positive(tol, "tol", allow_zero=True)
     T = zyz_rate_matrix(phi)
     if not abs(math.sin(phi[1])) < tol:
-        return np.linalg.inv(T), False
-    return T.T @ np.linalg.inv(T @ T.T + damping**2 * np.eye(3)), True
+        return np.asarray(np.linalg.inv(T), dtype=np.float64), False
+    return np.asarray(T.T @ np.linalg.inv(T @ T.T + damping**2 * np.eye(3)), dtype=np.float64), True
 
 
 def _inverse_rate_matrix(phi: NDArray[np.float64], damping: float, warn: bool) -> NDArray[np.float64]:

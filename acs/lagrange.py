@@ -333,7 +333,7 @@ class Lagrangian:
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """q̈ = B⁻¹ (τ − C q̇ − g) (n,)."""
         tau = self._check_q(tau, "tau")
-        return np.linalg.solve(self.mass_matrix(q), tau - self.nonlinear_effects(q, v))
+        return np.asarray(np.linalg.solve(self.mass_matrix(q), tau - self.nonlinear_effects(q, v)), dtype=np.float64)
 
     def __repr__(self) -> str:
         return f"Lagrangian({str(self.urdf_path)!r}, n={self.n}, joints={self.joint_names})"

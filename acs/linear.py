@@ -33,6 +33,7 @@ task-space law). :func:`modes` gives ωn, ζ and the 2 % settling time of each p
 """
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -618,7 +619,7 @@ def settling_time(lin: Linearization, *, band: float = SETTLING_BAND, t_max: flo
     sys = lin.discrete if lin.discrete is not None else lin.closed
     A = np.asarray(sys.A)
     C = np.asarray(sys.C)[n:] if (task and outputs == "auto") else np.asarray(sys.C)[:n]
-    if lin.discrete is not None:
+    if lin.discrete is not None and lin.dt is not None:
         if lin.spectral_radius > 1 + 1e-9:
             return math.inf
         dt = float(lin.dt)
@@ -741,6 +742,11 @@ def _margins(L: Any, closed_matrix: Callable[[float], NDArray], discrete: bool) 
             "gain_crossover": float(wgc), "stability_margin": float(sm)}
 
 
+def _gain_closed_matrix(A: NDArray, b: NDArray, k: NDArray, g: float) -> NDArray:
+    """``A − g b k``: the closed-loop matrix of the loop with its gain scaled by ``g``."""
+    return A - g * b @ k
+
+
 def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None = None) -> list[JointLoop]:
     """The per-joint transfer functions of an :class:`~acs.control.joint.IndependentJoint` design
     at configuration ``q`` (its gains at q), on the plant's motor + link model.
@@ -769,7 +775,7 @@ def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None =
         A2 = np.array([[0.0, 1.0], [0.0, -B / J]])
         b2 = np.array([[0.0], [1.0 / J]])
         k2 = K * np.array([[kp[i], kv[i]]])
-        loop.margins = _margins(L, lambda g, A2=A2, b2=b2, k2=k2: A2 - g * b2 @ k2, False)
+        loop.margins = _margins(L, functools.partial(_gain_closed_matrix, A2, b2, k2), False)
         if dt is not None:
             dt_ = _check_dt(dt)
             Pss = ct.c2d(ct.ss([[0.0, 1.0], [0.0, -B / J]], [[0.0], [1.0 / J]], np.eye(2), np.zeros((2, 1))),
@@ -777,7 +783,7 @@ def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None =
             Ld = ct.ss(Pss.A, Pss.B, K * np.array([[kp[i], kv[i]]]), [[0.0]], dt_, name=f"L{i + 1}(z)")
             loop.loop_d = Ld
             Phi, Gam = np.asarray(Pss.A), np.asarray(Pss.B)
-            loop.margins_d = _margins(Ld, lambda g, Phi=Phi, Gam=Gam, k2=k2: Phi - g * Gam @ k2, True)
+            loop.margins_d = _margins(Ld, functools.partial(_gain_closed_matrix, Phi, Gam, k2), True)
         out.append(loop)
     return out
 

@@ -552,7 +552,7 @@ def _model_xml(root: ET.Element) -> tuple[str, list[str]]:
     continuous = []
     for j in root.findall("joint"):
         if j.get("type") == "continuous":
-            continuous.append(j.get("name"))
+            continuous.append(j.get("name", ""))
             j.set("type", "revolute")
             limit = j.find("limit")
             if limit is None:
@@ -585,7 +585,8 @@ def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[st
 
 def _guess_ee_frame(model: pin.Model, root: ET.Element) -> str:
     """The last link of the chain: a link that is nobody's parent, deepest first."""
-    parents = {j.find("parent").get("link") for j in root.findall("joint") if j.find("parent") is not None}
+    parent_tags = (j.find("parent") for j in root.findall("joint"))
+    parents = {p.get("link") for p in parent_tags if p is not None}
     leaves = [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.name not in parents]
     if leaves:
         return leaves[-1]

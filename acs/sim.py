@@ -511,7 +511,7 @@ class Result:
         path = Path(path)
         if path.suffix != ".npz":  # what np.savez does to a file name
             path = path.with_name(path.name + ".npz")
-        arrays = {k: getattr(self, k) for k in self._ARRAYS}
+        arrays: dict[str, Any] = {k: getattr(self, k) for k in self._ARRAYS}
         scalars = {"ref_kind": self.ref_kind, "status": self.status, "message": self.message,
                    "fail_time": np.nan if self.fail_time is None else self.fail_time,
                    "fail_joint": -1 if self.fail_joint is None else self.fail_joint,
@@ -520,7 +520,8 @@ class Result:
 
         if self.violations is not None:
             arrays.update({f"violations_{k}": getattr(self.violations, k) for k in LimitViolations.FIELDS})
-        savez(path, **arrays, **{k: np.array(v) for k, v in scalars.items()},
+        arrays.update({k: np.array(v) for k, v in scalars.items()})
+        savez(path, **arrays,
               metrics=np.array(json.dumps(self.metrics, default=float)),
               meta=np.array(json.dumps(self.meta, default=str)))
         return path
@@ -579,7 +580,12 @@ class Result:
 
 def _as_reference(reference: Any) -> Callable[[float], Reference | PoseReference]:
     if isinstance(reference, (Reference, PoseReference)):
-        return lambda _t, _r=reference: _r
+        constant: Reference | PoseReference = reference
+
+        def fixed(_t: float) -> Reference | PoseReference:
+            return constant
+
+        return fixed
     if callable(reference):
         return reference
     raise InputValueError(f"reference: expected a Reference, a PoseReference or a callable t -> reference, "
@@ -617,8 +623,9 @@ class _Log:
     @classmethod
     def allocate(cls, N: int, n: int, dt: float) -> "_Log":
         """Rows for ``N`` samples of ``n`` joints at ``t[k] = k dt``; q, v, a, τ uninitialised."""
-        return cls(t=np.arange(N) * dt, q=np.empty((N, n)), v=np.empty((N, n)), a=np.empty((N, n)),
-                   tau=np.empty((N, n)), q_ref=np.zeros((N, n)), v_ref=np.zeros((N, n)), a_ref=np.zeros((N, n)),
+        return cls(t=np.asarray(np.arange(N) * dt, dtype=np.float64),
+                   q=np.empty((N, n)), v=np.empty((N, n)), a=np.empty((N, n)), tau=np.empty((N, n)),
+                   q_ref=np.zeros((N, n)), v_ref=np.zeros((N, n)), a_ref=np.zeros((N, n)),
                    x_ref=np.zeros((N, 6)), xd_ref=np.zeros((N, 6)), force_ref=np.zeros((N, 6)),
                    wrench=np.zeros((N, 6)), mask=np.zeros(6, dtype=bool))
 
@@ -737,7 +744,12 @@ def _advance(acc: Callable[[float, NDArray[np.float64], NDArray[np.float64], NDA
             Z[0] = q
             Z[1] = v
             Z[2] = a1
-            S = rk4_step(lambda q_, v_, s_, ts=ts: acc(ts + s_, q_, v_, tau), Z, tables, h)
+
+            def stage(q_: NDArray[np.float64], v_: NDArray[np.float64], s_: float,
+                      ts: float = ts) -> NDArray[np.float64]:
+                return acc(ts + s_, q_, v_, tau)
+
+            S = rk4_step(stage, Z, tables, h)
             q = S[0]
             v = S[1]
         else:
@@ -1091,8 +1103,8 @@ def _pose_log(robot: Robot, Q: NDArray[np.float64],
     # extraction's singular branch (ZYZ_SINGULAR_TOL² = 1e-6, as zyz_from_rotation), not the controllers' damping
     branch = kin.ZYZ_SINGULAR_TOL**2
     singular = np.flatnonzero(s <= branch)
-    for k in singular:  # only φ ± ψ is defined there: keep ψ from the previous sample (zyz_from_rotation)
-        phi[k] = kin.zyz_from_rotation(R[k], previous=phi[k - 1] if k > 0 else None)
+    for i in singular:  # only φ ± ψ is defined there: keep ψ from the previous sample (zyz_from_rotation)
+        phi[i] = kin.zyz_from_rotation(R[i], previous=phi[i - 1] if i > 0 else None)
     phi = np.unwrap(phi, axis=0)  # the branch nearest the previous sample
     X = np.hstack([P, phi])
     ca, sa, cb, sb = np.cos(phi[:, 0]), np.sin(phi[:, 0]), np.cos(phi[:, 1]), np.sin(phi[:, 1])
@@ -1104,6 +1116,6 @@ def _pose_log(robot: Robot, Q: NDArray[np.float64],
     theta_dot = -sa * wx + ca * wy
     phi_dot = wz - cb * psi_dot
     XD = np.column_stack([LIN, phi_dot, theta_dot, psi_dot])
-    for k in np.flatnonzero(rate_singular):  # least-squares rates at the singularity
-        XD[k, 3:] = np.linalg.lstsq(kin.zyz_rate_matrix(phi[k]), ANG[k], rcond=None)[0]
+    for i in np.flatnonzero(rate_singular):  # least-squares rates at the singularity
+        XD[i, 3:] = np.linalg.lstsq(kin.zyz_rate_matrix(phi[i]), ANG[i], rcond=None)[0]
     return X, XD

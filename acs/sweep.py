@@ -406,10 +406,10 @@ def parse_grid(text: str, spec: SweepSpec) -> tuple[str, list[Any]]:
     if not val:
         raise InputValueError(f"--grid {text!r}: no values after '='")
     if p.choices is not None:
-        vals = [v.strip() for v in val.split(",")]
-        for v in vals:
-            if v not in p.choices:
-                raise unknown_name(f"value of {name}", v, p.choices)
+        vals = [c.strip() for c in val.split(",")]
+        for c in vals:
+            if c not in p.choices:
+                raise unknown_name(f"value of {name}", c, p.choices)
         return name, vals
     if ":" in val:
         parts = val.split(":")
@@ -425,7 +425,7 @@ def parse_grid(text: str, spec: SweepSpec) -> tuple[str, list[Any]]:
         vals_f = np.linspace(lo, hi, count).tolist() if count > 1 else [lo]
     else:
         try:
-            vals_f = [float(v) for v in val.split(",")]
+            vals_f = [float(x) for x in val.split(",")]
         except ValueError:
             raise InputValueError(f"--grid {text!r}: expected numbers for {name}") from None
     for v in vals_f:
@@ -478,7 +478,7 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
     total = len(points) * reps
     if total > 1_000_000:
         raise InputValueError(f"the sweep has {total} samples; at most 1000000")
-    rows = []
+    rows: list[dict[str, Any]] = []
     n = robot.nv
     for p in points:
         for _ in range(reps):
@@ -703,7 +703,7 @@ def sweep_figure(out: SweepOutput, spec: SweepSpec, robot: Any) -> Any:
             ax.hist(e[fin], bins=bins, alpha=0.6, label="simulated")
             ax.hist(pred[np.isfinite(pred)], bins=bins, histtype="step", color="k", linewidth=1.2,
                     label="linear theory, same draws")
-            bnd = [r.get(f"bound_J{i + 1}") for r in rows if r.get(f"bound_J{i + 1}") is not None]
+            bnd = [float(bj) for r in rows if (bj := r.get(f"bound_J{i + 1}")) is not None]
             if bnd:
                 b = float(np.nanmax(bnd))
                 ax.axvline(b, color="r", linestyle="--", linewidth=1, label="bound δ Σ|M⁻¹G|")

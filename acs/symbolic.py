@@ -189,12 +189,12 @@ class SymbolicArm:
     def numeric(self, expr: Any, q: Sequence[float], qd: Sequence[float] | None = None) -> np.ndarray:
         """Value of ``expr`` at the definition's parameters and the joint state ``(q, q̇)``."""
         n = len(self.q)
-        q = as_vector(q, n, "q")
+        qv = as_vector(q, n, "q")
         subs: dict[sp.Symbol, Any] = {s: sp.Float(v) for s, v in self.values.items()}
-        subs.update({s: sp.Float(float(x)) for s, x in zip(self.q, q)})
+        subs.update({s: sp.Float(float(x)) for s, x in zip(self.q, qv)})
         if qd is not None:
-            qd = as_vector(qd, n, "qd")
-            subs.update({s: sp.Float(float(x)) for s, x in zip(self.qd, qd)})
+            qdv = as_vector(qd, n, "qd")
+            subs.update({s: sp.Float(float(x)) for s, x in zip(self.qd, qdv)})
         val = sp.sympify(expr).xreplace(subs).evalf()
         if isinstance(val, sp.MatrixBase):
             return np.array(val.tolist(), dtype=float)

@@ -40,7 +40,7 @@ def _vectors(obj: object, label: str, names: tuple[str, ...], *, sizes: range | 
 
 
 def _unchecked(cls: type, **fields: object) -> object:
-    obj = object.__new__(cls)
+    obj: object = object.__new__(cls)
     for k, v in fields.items():
         object.__setattr__(obj, k, v)
     return obj

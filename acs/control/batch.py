@@ -112,6 +112,8 @@ class _Rnea:
     with all scales 1 is computed on the plain model (bit for bit the single-run controller's).
     """
 
+    _zeros: NDArray[np.float64] | None = None
+
     def __init__(self, model: pin.Model, mass_scale: ArrayLike | None, threads: int) -> None:
         self.model = model
         self.n = model.nv
@@ -294,11 +296,11 @@ class BatchPDGravity(BatchPD):
         self.rnea = _Rnea(robot.model, mass_scale, threads)
         sizes = [self.size, None if self.gravity_scale.size == 1 else self.gravity_scale.size,
                  None if self.rnea.scales is None or self.rnea.scales.shape[1] == 1 else self.rnea.scales.shape[1]]
-        sizes = {s for s in sizes if s is not None}
-        if len(sizes) > 1:
+        found = {s for s in sizes if s is not None}
+        if len(found) > 1:
             raise DimensionError(f"BatchPDGravity: per-rollout parameters disagree on the number of rollouts: "
-                                 f"{sorted(sizes)}")
-        self.size = sizes.pop() if sizes else None
+                                 f"{sorted(found)}")
+        self.size = found.pop() if found else None
         self._g_fixed: NDArray[np.float64] | None = None
         if isinstance(at, str):
             if at not in ("q", "q_d"):
@@ -462,16 +464,16 @@ class BatchInverseDynamics(_Batched):
         self._check(q)
         y = np.asfortranarray(np.broadcast_to(self.outer_loop(q, v, ref), q.shape))
         nominal = np.broadcast_to(self._nominal, (q.shape[1],))
-        tau = None
-        if nominal.any():
+        if nominal.all():
             tau = self.rnea(q, v, y)
-        if not nominal.all():
+        else:
+            tau_nominal = self.rnea(q, v, y) if nominal.any() else None
             z = np.zeros(q.shape, order="F")
             g = self.rnea(q, z, z)
             By = self.rnea(q, z, y) - g
             Cv = self.rnea(q, v, z) - g
             scaled = self.s_B * By + self.s_C * Cv + self.s_g * g
-            tau = scaled if tau is None else np.where(nominal, tau, scaled)
+            tau = scaled if tau_nominal is None else np.where(nominal, tau_nominal, scaled)
         if self._has_viscous:
             tau = tau + self.viscous * v
         return tau

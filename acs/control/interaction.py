@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import (
     DimensionError,
     InputValueError,
+    SimulationError,
     SingularityError,
     as_index_list,
     as_real_array,
@@ -157,7 +158,10 @@ class ImpedanceControl(OperationalSpaceInverseDynamics):
 
     def __call__(self, t: float, state: State, ref: PoseReference) -> NDArray[np.float64]:
         tau = super().__call__(t, state, ref)
-        return tau - self.last.J.T @ self._wrench(state)
+        ts = self.last
+        if ts is None:  # super().__call__ sets it
+            raise SimulationError(f"{type(self).__name__}: no task state after the control law ran")
+        return tau - ts.J.T @ self._wrench(state)
 
 
 class ParallelForcePosition(ImpedanceControl):

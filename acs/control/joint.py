@@ -434,7 +434,12 @@ class NoisyReference:
     def __init__(self, reference: Callable[[float], Reference] | Reference, sigma: ArrayLike, n: int, *,
                  seed: int = 0, period: float = 0.01) -> None:
         if isinstance(reference, Reference):
-            self._ref: Callable[[float], Reference] = lambda _t, _r=reference: _r
+            constant = reference
+
+            def fixed(_t: float) -> Reference:
+                return constant
+
+            self._ref: Callable[[float], Reference] = fixed
         elif callable(reference):
             self._ref = reference
         else:

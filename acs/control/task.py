@@ -279,8 +279,8 @@ def _solve_task(J_A: NDArray[np.float64], rhs: NDArray[np.float64], *, damping: 
         return np.zeros(n)
     if m <= n and smin > RANK_TOL * smax:
         if m == n:
-            return np.linalg.solve(J_A, rhs)
-        return J_A.T @ np.linalg.solve(J_A @ J_A.T, rhs)
+            return np.asarray(np.linalg.solve(J_A, rhs), dtype=np.float64)
+        return np.asarray(J_A.T @ np.linalg.solve(J_A @ J_A.T, rhs), dtype=np.float64)
     lam = damping * smax
     if warn:
         warn("rank", f"task Jacobian rank-deficient (σ_min/σ_max = {smin / smax:.1e}): used the damped inverse "
@@ -292,6 +292,10 @@ def _solve_task(J_A: NDArray[np.float64], rhs: NDArray[np.float64], *, damping: 
 
 
 class _TaskController:
+    #: the task-space gains K_P, K_D (m×m), set by each law
+    kp: NDArray[np.float64]
+    kd: NDArray[np.float64]
+
     def __init__(self, robot: Robot, task: str | Sequence[int] | None, frame: str | int | None, name: str) -> None:
         self.robot = robot
         self.rows = task_rows(robot, task)

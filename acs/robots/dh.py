@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Any, Literal, Sequence
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -69,6 +69,14 @@ def dh_matrix(a: float, alpha: float, d: float, theta: float) -> NDArray[np.floa
     )
 
 
+def _point(p: Sequence[float], name: str = "com") -> tuple[float, float, float]:
+    """A point given as three numbers [m] as a tuple of floats."""
+    vals = tuple(float(c) for c in p)
+    if len(vals) != 3:
+        raise InputValueError(f"{name}: expected 3 coordinates [m], got {len(vals)}")
+    return (vals[0], vals[1], vals[2])
+
+
 @dataclass(frozen=True)
 class Inertial:
     """Mass properties of a link, expressed in its DH frame.
@@ -93,14 +101,14 @@ class Inertial:
         i = mass * length**2 / 12.0
         diag = [i, i, i]
         diag[axis] = 0.0
-        return Inertial(mass, tuple(float(c) for c in com), tuple(tuple(r) for r in np.diag(diag)))
+        return Inertial(mass, _point(com), tuple(tuple(r) for r in np.diag(diag)))
 
     @staticmethod
     def box(mass: float, size: Sequence[float], com: Sequence[float]) -> "Inertial":
         """Solid box with edge lengths ``size`` along the DH frame's axes."""
         x, y, z = size
         diag = mass / 12.0 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
-        return Inertial(mass, tuple(float(c) for c in com), tuple(tuple(r) for r in np.diag(diag)))
+        return Inertial(mass, _point(com), tuple(tuple(r) for r in np.diag(diag)))
 
     @staticmethod
     def cylinder(mass: float, radius: float, length: float, com: Sequence[float], axis: int = 2) -> "Inertial":
@@ -109,7 +117,7 @@ class Inertial:
         it = mass * (3 * radius**2 + length**2) / 12.0
         diag = [it, it, it]
         diag[axis] = ia
-        return Inertial(mass, tuple(float(c) for c in com), tuple(tuple(r) for r in np.diag(diag)))
+        return Inertial(mass, _point(com), tuple(tuple(r) for r in np.diag(diag)))
 
     @property
     def inertia_matrix(self) -> NDArray[np.float64]:
@@ -225,7 +233,7 @@ def _fmt(x: float) -> str:
     return repr(x)
 
 
-def _vec(v: Sequence[float]) -> str:
+def _vec(v: Sequence[float] | NDArray[np.float64]) -> str:
     return " ".join(_fmt(x) for x in v)
 
 
@@ -268,7 +276,7 @@ def segment_frame(p0: ArrayLike, p1: ArrayLike) -> tuple[NDArray[np.float64], fl
     return T, length
 
 
-def _segment_visual(p0: NDArray[np.float64], p1: NDArray[np.float64], radius: float, colour: str) -> str:
+def _segment_visual(p0: NDArray[np.floating[Any]], p1: NDArray[np.floating[Any]], radius: float, colour: str) -> str:
     """A cylinder from p0 to p1 (both in the link's frame); empty if they coincide."""
     T, length = segment_frame(p0, p1)
     if length < 1e-9:

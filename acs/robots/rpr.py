@@ -23,8 +23,9 @@ import numpy as np
 from .dh import ArmDefinition, DHRow, Inertial, JointLimits
 
 
-def _diag(*d: float) -> tuple[tuple[float, ...], ...]:
-    return tuple(tuple(r) for r in np.diag(d))
+def _diag(a: float, b: float, c: float) -> tuple[tuple[float, float, float], ...]:
+    """The diagonal inertia tensor diag(a, b, c) [kg m²] as rows."""
+    return ((a, 0.0, 0.0), (0.0, b, 0.0), (0.0, 0.0, c))
 
 
 _RY = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
