@@ -54,6 +54,7 @@ from .errors import (
 )
 from .kinematics import _wrap_angle, frame_id
 from .robot import Robot
+from .robots.dh import ArmDefinition
 
 #: residual below which a closed-form candidate is accepted [m and rad]
 CLOSED_FORM_TOL = 1e-9
@@ -199,13 +200,20 @@ def _clip_unit(c: float) -> float | None:
     return max(-1.0, min(1.0, c))
 
 
+def _definition(robot: Robot) -> ArmDefinition:
+    """The DH definition behind a closed form (only shipped DH arms have one)."""
+    if robot.definition is None:
+        raise unknown_name("arm with a closed-form IK", robot.name, _CLOSED_FORMS)
+    return robot.definition
+
+
 def _ee_offset(robot: Robot) -> NDArray[np.float64]:
-    return np.array(robot.definition.ee, dtype=float)  # type: ignore[union-attr]
+    return np.array(_definition(robot).ee, dtype=float)
 
 
 def _rrr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
                     notes: list[str]) -> tuple[list[NDArray[np.float64]], str]:
-    rows = robot.definition.rows  # type: ignore[union-attr]
+    rows = _definition(robot).rows
     _require(len(rows) == 4 and rows[0].joint == "fixed" and all(r.joint == "revolute" for r in rows[1:]),
              robot, "one fixed row then three revolute rows")
     r0, r1, r2, r3 = rows
@@ -254,7 +262,7 @@ def _rpr_candidates(robot: Robot, tgt: _Target,
                     q_free: NDArray[np.float64],  # noqa: ARG001 (one signature for every closed form)
                     notes: list[str],  # noqa: ARG001 (one signature for every closed form)
                     ) -> tuple[list[NDArray[np.float64]], str]:
-    rows = robot.definition.rows  # type: ignore[union-attr]
+    rows = _definition(robot).rows
     _require(len(rows) == 4 and [r.joint for r in rows] == ["fixed", "revolute", "prismatic", "revolute"],
              robot, "fixed, revolute, prismatic, revolute rows")
     r0, r1, r2, r3 = rows
@@ -287,7 +295,7 @@ def _rpr_candidates(robot: Robot, tgt: _Target,
 
 def _irb_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
                     notes: list[str]) -> tuple[list[NDArray[np.float64]], str]:
-    rows = robot.definition.rows  # type: ignore[union-attr]
+    rows = _definition(robot).rows
     _require(len(rows) == 6 and all(r.joint == "revolute" for r in rows), robot, "six revolute rows")
     r = rows
     ok = (abs(r[0].alpha + math.pi / 2) < 1e-12 and abs(r[0].theta) < 1e-12

@@ -38,11 +38,11 @@ from .errors import DimensionError, InputValueError
 
 #: longest series drawn; longer logs are decimated (every k-th sample) for speed and file size
 MAX_POINTS = 4000
-REF_STYLE = dict(color="k", linestyle="--", linewidth=1.1, zorder=3)
+REF_STYLE: dict[str, Any] = dict(color="k", linestyle="--", linewidth=1.1, zorder=3)
 #: one colour per joint / run; neighbours in hue are kept apart (joint 4 red, joint 6 cyan, not red and brown)
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:cyan", "tab:pink")
 #: measured curves under a same-colour dashed reference: wider and lighter, so the dashes show
-UNDER_STYLE = dict(linewidth=2.2, alpha=0.55)
+UNDER_STYLE: dict[str, Any] = dict(linewidth=2.2, alpha=0.55)
 #: a y-range never narrower than this fraction of the curve's largest magnitude (round-off stays flat)
 REL_SPAN = 1e-3
 #: errors whose peak is below this many base units are round-off: drawn flat on a ±1 n-unit axis
@@ -54,9 +54,9 @@ _ANGLE_ROWS = (3, 4, 5)
 
 
 #: text sizes of every figure: large enough to stay legible when the docs shrink a figure to 800 px
-STYLE = {"font.size": 11.5, "axes.titlesize": "medium", "axes.labelsize": "medium", "xtick.labelsize": "small",
-         "ytick.labelsize": "small", "legend.fontsize": "small", "figure.titlesize": "large",
-         "lines.linewidth": 1.6}
+STYLE: dict[str, Any] = {"font.size": 11.5, "axes.titlesize": "medium", "axes.labelsize": "medium",
+                         "xtick.labelsize": "small", "ytick.labelsize": "small", "legend.fontsize": "small",
+                         "figure.titlesize": "large", "lines.linewidth": 1.6}
 
 
 def _styled(func: Any) -> Any:
@@ -67,7 +67,7 @@ def _styled(func: Any) -> Any:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Figure:
-        with matplotlib.rc_context(STYLE):
+        with matplotlib.rc_context(STYLE):  # type: ignore[arg-type]  # the stub wants Literal rc keys; STYLE's are rc keys
             return func(*args, **kwargs)
 
     return wrapper
@@ -302,8 +302,8 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
                   **(UNDER_STYLE if joint_ref else dict(linewidth=1.6)))
         if joint_ref:
             ax_q.plot(t, result.q_ref[s, j], label="q_d (reference)", **REF_STYLE)
-            if steps.get(j):
-                info = steps[j]
+            info = steps.get(j)
+            if info:
                 _mark_step(ax_q, info, float(np.interp(info["t_peak"], result.t, result.q[:, j])))
             shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu,
                                 scale_peak=common[pu])
@@ -335,10 +335,10 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     if (getattr(result, "status", "ok") == "ok" and settle and len(settle) == len(js)
             and all(map(math.isfinite, settle)) and 0 < max(settle) < ZOOM_BELOW * t_end):
         t_step = min(info["t_step"] for info in steps.values() if info)
-        shown = max(t_step + 2.5 * (max(settle) - t_step), 0.05 * t_end)
+        t_shown = max(t_step + 2.5 * (max(settle) - t_step), 0.05 * t_end)
         for ax in axes.ravel():
-            ax.set_xlim(0.0, shown)
-        heading += f"\n(transient: the first {shown:.3g} s of the {t_end:.3g} s run; it stays settled after)"
+            ax.set_xlim(0.0, t_shown)
+        heading += f"\n(transient: the first {t_shown:.3g} s of the {t_end:.3g} s run; it stays settled after)"
     fig.suptitle(heading)
     return fig
 
@@ -378,7 +378,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
     layout = [["pos", "ori"], ["pos_err", "ori_err" if ori_rows else "err_norm"],
               ["tau_rev", "tau_pri"] if rev and pri else ["tau_rev" if rev else "tau_pri", "q"]]
     fig = Figure(figsize=(13, 9.5), layout="constrained")
-    ax = fig.subplot_mosaic(layout, sharex=True)
+    ax = fig.subplot_mosaic(layout, sharex=True)  # type: ignore[arg-type]  # the stub's HashableList is invariant
     names = ("x", "y", "z", "φ", "ϑ", "ψ")
     for key, cols, unit, what in (("pos", range(0, 3), "m", "position"), ("ori", range(3, 6), "rad", "ZYZ angles")):
         a = ax[key]
@@ -445,7 +445,8 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
     for a in ax.values():
         a.grid(True, alpha=0.3)
     for a in {id(v): v for v in ax.values()}.values():
-        if a.get_subplotspec().is_last_row():
+        spec = a.get_subplotspec()
+        if spec is not None and spec.is_last_row():
             a.set_xlabel("t [s]")
     fig.suptitle(_title(result, "Task-space tracking", title))
     return fig
@@ -561,7 +562,7 @@ def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None 
         ys = [th[s, i]]
         if true is not None:
             ax.axhline(true[i], label=f"true {names[i]} = {true[i]:.4g}", **REF_STYLE)
-            ys.append([true[i]])
+            ys.append(np.array([true[i]]))
         unit = f" [{units[i]}]" if units[i] else ""
         ax.set_ylabel(f"{names[i]}{unit}")
         if np.ptp(th[:, i]) <= 1e-12 * max(1.0, _peak(th[:, i])):
@@ -627,7 +628,7 @@ def _references(results: Sequence[Any], longest: Any, quantity: str, j: int,
             groups.append([i])
     if len(groups) == 1:
         return [(longest if shown(longest) else runs[0][1], "reference", None)]
-    out = []
+    out: list[tuple[Any, str, str | None]] = []
     for g in groups:
         owner = max((results[i] for i in g), key=lambda r: r.t.size)
         out.append((owner, "reference of " + ", ".join(labels[i] for i in g), COLORS[g[0] % len(COLORS)]))
@@ -736,8 +737,9 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             for res, lab, color in _references(results, longest, quantity, j, labels):
                 s = _stride(res.t.size)
                 ref = {"q": res.q_ref, "v": res.v_ref, "x": res.x_ref}[quantity]
-                style = REF_STYLE if color is None else dict(REF_STYLE, color=color, linewidth=1.2)
-                ax.plot(res.t[s], ref[s, j], label=lab, **style)
+                ref_style: dict[str, Any] = (REF_STYLE if color is None
+                                             else {**REF_STYLE, "color": color, "linewidth": 1.2})
+                ax.plot(res.t[s], ref[s, j], label=lab, **ref_style)
                 ys.append(ref[s, j])
         if log_error:
             ax.set_ylabel(f"|{names[k]}| [{unit}] (log)")
@@ -798,7 +800,7 @@ def _log_count_axis(ax: Any, counts: NDArray) -> None:
     ticks = np.unique(counts)
     if ticks.size > 8:
         ticks = ticks[np.unique(np.round(np.linspace(0, ticks.size - 1, 8)).astype(int))]
-    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_locator(FixedLocator(ticks.tolist()))
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}".replace(",", " ")))
     ax.xaxis.set_minor_formatter(NullFormatter())
 

@@ -129,7 +129,9 @@ def _cylinder_z(length: float, radius: float, radius_top: float | None = None):
     """A meshcat cylinder (or cone) whose axis is z, centred on its origin (meshcat's is y)."""
     mg = _meshcat().geometry
 
-    class _CylinderZ(mg.Cylinder):
+    cylinder: Any = mg.Cylinder  # meshcat has no type information
+
+    class _CylinderZ(cylinder):
         def intrinsic_transform(self):  # noqa: D401 - meshcat hook
             # three.js reads the matrix column-major: this is R_x(+90 deg), y -> z
             return np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0], [0, -1.0, 0, 0], [0, 0, 0, 1.0]])
@@ -144,9 +146,9 @@ def _primitive(geom: Any):
     mg = _meshcat().geometry
 
     try:
-        import coal as fcl  # type: ignore[import-not-found]
+        import coal as fcl
     except ImportError:  # older Pinocchio
-        import hppfcl as fcl  # type: ignore[import-not-found,no-redef]
+        import hppfcl as fcl
     if isinstance(geom, fcl.Box):
         return mg.Box([float(v) for v in 2.0 * np.asarray(geom.halfSide)])
     if isinstance(geom, fcl.Sphere):
@@ -315,7 +317,7 @@ def _dae_colors(root: Any) -> dict[str, tuple[float, float, float, float]]:
         if col is not None:
             v = _floats(col.text)
             if v.size >= 3:
-                effects[eff.get("id", "")] = (*(float(c) for c in v[:3]), float(v[3]) if v.size > 3 else 1.0)
+                effects[eff.get("id", "")] = (float(v[0]), float(v[1]), float(v[2]), float(v[3]) if v.size > 3 else 1.0)
     out = {}
     for mat in root.iter(f"{ns}material"):
         inst = mat.find(f"{ns}instance_effect")
@@ -440,7 +442,7 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     colors = _dae_colors(root)
     geometries = {g.get("id", ""): g.find(f"{ns}mesh") for g in root.iter(f"{ns}geometry")}
     cache: dict[str, list] = {}
-    groups: dict[tuple[float, ...], list[tuple[NDArray, NDArray]]] = {}
+    groups: dict[tuple[float, ...], list[tuple[NDArray, NDArray | None]]] = {}
 
     def add(gid: str, T: NDArray, binding: dict[str, str]) -> None:
         mesh = geometries.get(gid)
@@ -477,11 +479,11 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     for rgba, chunks in groups.items():
         pos = np.vstack([c[0] for c in chunks])
         if all(c[1] is not None for c in chunks):
-            nrm: NDArray | None = np.vstack([c[1] for c in chunks])
+            nrm: NDArray | None = np.vstack([c[1] for c in chunks if c[1] is not None])
         else:
             nrm = None
-        v, n, f = _indexed(pos, nrm)
-        out.append((v, n, f, rgba))
+        v, n, faces = _indexed(pos, nrm)
+        out.append((v, n, faces, rgba))
     if not out:
         raise MeshFileError(f"{path}: no triangles")
     return out
@@ -538,7 +540,7 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
 
     urdf_dir = Path(robot.urdf_path).resolve().parent
     root = copy.deepcopy(root)
-    visuals: dict[int, tuple[Path, NDArray, tuple[float, ...]]] = {}
+    visuals: dict[int, tuple[Path, NDArray, tuple[float, float, float, float]]] = {}
     total = 0
     named_colors = {m.get("name"): m for m in root.findall("material")}  # top-level materials
     k = 0
@@ -564,7 +566,7 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
             if mat is not None and mat.find("color") is not None:
                 v = _floats(mat.find("color").get("rgba"))
                 if v.size == 4 and np.all(np.isfinite(v)):
-                    rgba = tuple(float(x) for x in v)
+                    rgba = (float(v[0]), float(v[1]), float(v[2]), float(v[3]))
             visuals[k] = (path, scale, rgba)
             geom.remove(mesh)
             ET.SubElement(geom, "sphere", radius=repr(_PLACEHOLDER + k))
@@ -1369,7 +1371,7 @@ def _bridge_class() -> type:
     class _Bridge(ZMQWebSocketBridge):
         def __init__(self, host: str, port: int) -> None:  # noqa: D107 - replaces meshcat's (no super call)
             self.host = host
-            self.websocket_pool = set()
+            self.websocket_pool: set[Any] = set()
             self.app = self.make_app()
             self.ioloop = tornado.ioloop.IOLoop.current()
             self.tree = SceneTree()
@@ -1439,7 +1441,7 @@ class LiveServer:
         self._preferred = port
         self._ready = threading.Event()
         self._error: BaseException | None = None
-        self._loop = None
+        self._loop: Any = None  # a tornado IOLoop once started (tornado is imported lazily)
         self._bridges: list = []
         self._thread = threading.Thread(target=self._run, name="acs-meshcat", daemon=True)
 

@@ -12,7 +12,7 @@ perturbed copy) and its own Pinocchio ``Data``; it never integrates the plant.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,8 +39,11 @@ def _vectors(obj: object, label: str, names: tuple[str, ...], *, sizes: range | 
         object.__setattr__(obj, name, as_vector(arr, arr.size, f"{label}.{name}"))
 
 
-def _unchecked(cls: type, **fields: object) -> object:
-    obj: object = object.__new__(cls)
+_T = TypeVar("_T")
+
+
+def _unchecked(cls: type[_T], **fields: object) -> _T:
+    obj = object.__new__(cls)
     for k, v in fields.items():
         object.__setattr__(obj, k, v)
     return obj
@@ -73,7 +76,7 @@ class Reference:
     @classmethod
     def unchecked(cls, q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64]) -> "Reference":
         """Build without the checks, for generators whose output is finite by construction (the hot path)."""
-        return _unchecked(cls, q=q, v=v, a=a)  # type: ignore[return-value]
+        return _unchecked(cls, q=q, v=v, a=a)
 
 
 @dataclass(frozen=True)
@@ -93,7 +96,7 @@ class PoseReference:
     def unchecked(cls, x: NDArray[np.float64], xd: NDArray[np.float64], xdd: NDArray[np.float64],
                   force: NDArray[np.float64] | None = None) -> "PoseReference":
         """Build without the checks, for generators whose output is finite by construction (the hot path)."""
-        return _unchecked(cls, x=x, xd=xd, xdd=xdd, force=force)  # type: ignore[return-value]
+        return _unchecked(cls, x=x, xd=xd, xdd=xdd, force=force)
 
 
 @runtime_checkable
