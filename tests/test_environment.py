@@ -114,8 +114,8 @@ def test_check_step_warns_with_the_safe_step():
 def test_stiff_contact_stable_up_to_1e6():
     """k_e = 1e6 N/m: with the planned substeps the contact settles at the spring/PD equilibrium (rrr, PD + g)."""
     from acs.control.interaction import ComplianceControl
-    from acs.trajectory import pose_setpoint as setpoint
     from acs.sim import Plant, simulate
+    from acs.trajectory import pose_setpoint as setpoint
 
     robot = acs.load("rrr")
     q0 = np.array([0.0, math.pi / 2, -math.pi / 2 - 0.12])   # ee just above the floor
