@@ -32,17 +32,29 @@ import itertools
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import exceeds, worst
-from .errors import (DimensionError, InputValueError, as_real_array, as_bool, as_int, as_positive, as_rotation,
-                     as_vector,
-                     unknown_name)
+from .control.task import ROW_NAMES, TaskKinematics, _pose_error, _task_target, task_rows
+from .errors import (
+    DimensionError,
+    InputValueError,
+    UnreachableError,
+    as_bool,
+    as_int,
+    as_positive,
+    as_real_array,
+    as_rotation,
+    as_vector,
+    unknown_name,
+)
+from .kinematics import _wrap_angle, frame_id
 from .robot import Robot
+from .robots.dh import ArmDefinition
 
 #: residual below which a closed-form candidate is accepted [m and rad]
 CLOSED_FORM_TOL = 1e-9
@@ -172,12 +184,6 @@ def _errors(robot: Robot, q: NDArray[np.float64], tgt: _Target, data: pin.Data,
     return ep, er
 
 
-def _wrap(a: float) -> float:
-    """Angle in (−π, π]."""
-    w = math.remainder(a, TWO_PI)
-    return math.pi if w == -math.pi else w
-
-
 # ------------------------------------------------------------------------------- closed forms
 
 
@@ -194,13 +200,20 @@ def _clip_unit(c: float) -> float | None:
     return max(-1.0, min(1.0, c))
 
 
+def _definition(robot: Robot) -> ArmDefinition:
+    """The DH definition behind a closed form (only shipped DH arms have one)."""
+    if robot.definition is None:
+        raise unknown_name("arm with a closed-form IK", robot.name, _CLOSED_FORMS)
+    return robot.definition
+
+
 def _ee_offset(robot: Robot) -> NDArray[np.float64]:
-    return np.array(robot.definition.ee, dtype=float)  # type: ignore[union-attr]
+    return np.array(_definition(robot).ee, dtype=float)
 
 
 def _rrr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
                     notes: list[str]) -> tuple[list[NDArray[np.float64]], str]:
-    rows = robot.definition.rows  # type: ignore[union-attr]
+    rows = _definition(robot).rows
     _require(len(rows) == 4 and rows[0].joint == "fixed" and all(r.joint == "revolute" for r in rows[1:]),
              robot, "one fixed row then three revolute rows")
     r0, r1, r2, r3 = rows
@@ -245,9 +258,11 @@ def _rrr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
     return out, ""
 
 
-def _rpr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
-                    notes: list[str]) -> tuple[list[NDArray[np.float64]], str]:
-    rows = robot.definition.rows  # type: ignore[union-attr]
+def _rpr_candidates(robot: Robot, tgt: _Target,
+                    q_free: NDArray[np.float64],  # noqa: ARG001 (one signature for every closed form)
+                    notes: list[str],  # noqa: ARG001 (one signature for every closed form)
+                    ) -> tuple[list[NDArray[np.float64]], str]:
+    rows = _definition(robot).rows
     _require(len(rows) == 4 and [r.joint for r in rows] == ["fixed", "revolute", "prismatic", "revolute"],
              robot, "fixed, revolute, prismatic, revolute rows")
     r0, r1, r2, r3 = rows
@@ -280,7 +295,7 @@ def _rpr_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
 
 def _irb_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
                     notes: list[str]) -> tuple[list[NDArray[np.float64]], str]:
-    rows = robot.definition.rows  # type: ignore[union-attr]
+    rows = _definition(robot).rows
     _require(len(rows) == 6 and all(r.joint == "revolute" for r in rows), robot, "six revolute rows")
     r = rows
     ok = (abs(r[0].alpha + math.pi / 2) < 1e-12 and abs(r[0].theta) < 1e-12
@@ -349,7 +364,7 @@ def _irb_candidates(robot: Robot, tgt: _Target, q_free: NDArray[np.float64],
                         f"q4 set to {q4:.6g} rad (q_ref)")
                 if note not in notes:
                     notes.append(note)
-                out.append(np.array([q1, q2, q3, q4, q5, _wrap(q6)]))
+                out.append(np.array([q1, q2, q3, q4, q5, float(_wrap_angle(q6))]))
                 continue
             for sgn in (1.0, -1.0):
                 q5 = sgn * math.atan2(s5, c5)
@@ -388,7 +403,7 @@ def _turn_variants(robot: Robot, q: NDArray[np.float64], q_ref: NDArray[np.float
         if types[j] != "revolute":
             choices.append([qj] if lo[j] - 1e-9 <= qj <= hi[j] + 1e-9 else [])
             continue
-        base = _wrap(qj)
+        base = float(_wrap_angle(qj))
         if not (math.isfinite(lo[j]) and math.isfinite(hi[j])) or hi[j] - lo[j] > 8 * TWO_PI:
             # unlimited (continuous) joint: the multiple nearest q_ref, else the principal value
             k = round((q_ref[j] - base) / TWO_PI) if q_ref is not None else 0
@@ -476,9 +491,10 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     tol = as_positive(tol, "tol")
     if method == "numeric" or (method == "auto" and not has_closed_form(robot)):
         return ik_numeric(robot, target, q_ref=qr, warn=warn, **numeric_kwargs)
-    if not has_closed_form(robot):
+    definition = robot.definition
+    if definition is None or not has_closed_form(robot):
         raise unknown_name("arm with a closed-form IK", robot.name, _CLOSED_FORMS)
-    solver, mode = _CLOSED_FORMS[robot.definition.name]  # type: ignore[union-attr]
+    solver, mode = _CLOSED_FORMS[definition.name]
     notes: list[str] = []
     if mode == "position" and tgt.R is not None:
         notes.append("3-DoF arm: solved for the position only; the target orientation is not imposed")
@@ -498,7 +514,8 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
             bad_residual += 1
             continue
         geometric.append(q)
-    geometric = _dedupe([np.array([_wrap(v) if t == "revolute" else v for v, t in zip(q, robot.joint_types)])
+    types = robot.joint_types
+    geometric = _dedupe([np.array([float(_wrap_angle(v)) if t == "revolute" else v for v, t in zip(q, types)])
                          for q in geometric])
     for q in geometric:
         variants = _turn_variants(robot, q, qr, all_turns)
@@ -525,7 +542,7 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
         for n in notes:
             if n.startswith(("target on", "wrist", "wrist centre")):
                 warnings.warn(f"{robot.name} IK: {n}", stacklevel=2)
-    return _finish(robot, kept, errs, qr, reason=reason, method=f"closed-form {robot.definition.name}",
+    return _finish(robot, kept, errs, qr, reason=reason, method=f"closed-form {definition.name}",
                    mode=mode, n_candidates=len(geometric),
                    rejected=np.array(rejected).reshape(len(rejected), robot.nq), notes=notes)
 
@@ -577,8 +594,6 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     IKResult
         At most one solution (``n_candidates`` is the number of starts tried).
     """
-    from .kinematics import frame_id  # local: acs.kinematics re-exports this module lazily
-
     tgt = _parse_target(target)
     if position_only is None:
         position_only = tgt.R is None or robot.nq < 6
@@ -633,7 +648,8 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
             if err < tol:
                 break
             total_iter += 1
-            J = np.array(pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, robot.nv)[rows]
+            J = np.array(pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                         ).reshape(6, robot.nv)[rows]
             merit = float(e @ e)
             improved = False
             for _ls in range(12):  # Levenberg–Marquardt: raise λ until the step lowers ‖e‖²
@@ -674,3 +690,57 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
         warnings.warn(f"{robot.name} IK: {reason}", stacklevel=2)
     return _empty_result(robot.nq, reason=reason, method="numeric", mode="position" if position_only else "pose",
                          n_candidates=n_tried, notes=notes, iterations=total_iter)
+
+
+# ------------------------------------------------------------------------------- task space
+
+
+def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence[int] | None = None,
+            frame: str | int | None = None, tol: float = 1e-10, max_iter: int = 200) -> NDArray[np.float64]:
+    """A configuration with ``x(q)`` = ``x_d`` on the task rows, by damped Gauss–Newton from ``q0``.
+
+    Used to check that a task-space target is reachable. Raises :class:`UnreachableError` with
+    the closest distance reached when it is not.
+
+    Parameters
+    ----------
+    x_d : array_like
+        The target: 6 entries (position [m] and ZYZ angles [rad]; the task's rows are taken) or the
+        task's entries.
+    q0 : array_like
+        Start of the iteration [rad or m].
+    task : {"position", "pose", "orientation"} or sequence of int, optional
+        The task rows (:func:`acs.control.task.task_rows`).
+    tol : float
+        Stop when the norm of the task error is below it [m and rad].
+    max_iter : int
+        Most Gauss–Newton steps.
+    """
+    rows = task_rows(robot, task)
+    x_d = _task_target(x_d, rows)
+    tol = as_positive(tol, "tol", max_abs=1e-3)
+    max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
+    tk = TaskKinematics(robot, rows, frame, owner="task_ik")
+    zero = np.zeros(robot.nv)
+    q = robot.check_q(q0, "q0").copy()
+    best = (math.inf, q.copy())
+    for _ in range(max_iter):
+        ts = tk(q, zero)
+        e = _pose_error(x_d, ts.x[list(rows)], rows)
+        ne = float(np.linalg.norm(e))
+        if ne < best[0]:
+            best = (ne, q.copy())
+        if ne < tol:
+            return q
+        lam2 = 1e-6 + 1e-2 * min(1.0, ne) ** 2
+        J = ts.J_A
+        dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(len(rows)), e)
+        step = float(np.linalg.norm(dq))
+        if step > 0.5:
+            dq *= 0.5 / step
+        q = q + dq
+    if best[0] < 1e-6:
+        return best[1]
+    raise UnreachableError(f"x_d: target {np.round(x_d, 4).tolist()} ({', '.join(ROW_NAMES[r] for r in rows)}) is not "
+                           f"reachable by {robot.name} from q0: the closest pose found is {best[0]:.3g} away "
+                           f"(at q = {np.round(best[1], 4).tolist()})")

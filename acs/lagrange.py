@@ -40,7 +40,8 @@ from .model_source import DEFAULT_GRAVITY, model_source, read_urdf_robot
 
 #: complex-step size of ∂B/∂q
 COMPLEX_STEP = 1e-30
-
+#: per link with mass: (name, m, p_C, R_C I R_Cᵀ, Jp, Jo) in the world frame
+_ComJacobians = tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]
 
 
 @dataclass(frozen=True)
@@ -196,7 +197,7 @@ class Lagrangian:
             movable = list(order)
         # a serial chain: every movable joint must be an ancestor of the next one
         chain_ok = True
-        for i, lk in enumerate(out):
+        for lk in out:
             if lk.q_index >= 0:
                 p, seen = lk.parent, []
                 while p >= 0:
@@ -239,12 +240,12 @@ class Lagrangian:
         poses, _, _ = self._kinematics(q)
         return {lk.name: T for lk, T in zip(self._links, poses)}
 
-    def com_jacobians(self, q: ArrayLike) -> list[tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]]:
+    def com_jacobians(self, q: ArrayLike) -> list[_ComJacobians]:
         """For each link with mass: ``(name, m, p_C, R_C I R_Cᵀ, Jp, Jo)`` in the world frame."""
         q = np.asarray(q)
         return self._com_jacobians(q if q.dtype.kind == "c" else self._check_q(q))
 
-    def _com_jacobians(self, q: NDArray[Any]) -> list[tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]]:
+    def _com_jacobians(self, q: NDArray[Any]) -> list[_ComJacobians]:
         poses, z, p = self._kinematics(q)
         out = []
         for i in self._massive:
@@ -332,7 +333,7 @@ class Lagrangian:
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> NDArray[np.float64]:
         """q̈ = B⁻¹ (τ − C q̇ − g) (n,)."""
         tau = self._check_q(tau, "tau")
-        return np.linalg.solve(self.mass_matrix(q), tau - self.nonlinear_effects(q, v))
+        return np.asarray(np.linalg.solve(self.mass_matrix(q), tau - self.nonlinear_effects(q, v)), dtype=np.float64)
 
     def __repr__(self) -> str:
         return f"Lagrangian({str(self.urdf_path)!r}, n={self.n}, joints={self.joint_names})"

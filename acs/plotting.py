@@ -38,11 +38,11 @@ from .errors import DimensionError, InputValueError
 
 #: longest series drawn; longer logs are decimated (every k-th sample) for speed and file size
 MAX_POINTS = 4000
-REF_STYLE = dict(color="k", linestyle="--", linewidth=1.1, zorder=3)
+REF_STYLE: dict[str, Any] = dict(color="k", linestyle="--", linewidth=1.1, zorder=3)
 #: one colour per joint / run; neighbours in hue are kept apart (joint 4 red, joint 6 cyan, not red and brown)
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:cyan", "tab:pink")
 #: measured curves under a same-colour dashed reference: wider and lighter, so the dashes show
-UNDER_STYLE = dict(linewidth=2.2, alpha=0.55)
+UNDER_STYLE: dict[str, Any] = dict(linewidth=2.2, alpha=0.55)
 #: a y-range never narrower than this fraction of the curve's largest magnitude (round-off stays flat)
 REL_SPAN = 1e-3
 #: errors whose peak is below this many base units are round-off: drawn flat on a ±1 n-unit axis
@@ -54,9 +54,9 @@ _ANGLE_ROWS = (3, 4, 5)
 
 
 #: text sizes of every figure: large enough to stay legible when the docs shrink a figure to 800 px
-STYLE = {"font.size": 11.5, "axes.titlesize": "medium", "axes.labelsize": "medium", "xtick.labelsize": "small",
-         "ytick.labelsize": "small", "legend.fontsize": "small", "figure.titlesize": "large",
-         "lines.linewidth": 1.6}
+STYLE: dict[str, Any] = {"font.size": 11.5, "axes.titlesize": "medium", "axes.labelsize": "medium",
+                         "xtick.labelsize": "small", "ytick.labelsize": "small", "legend.fontsize": "small",
+                         "figure.titlesize": "large", "lines.linewidth": 1.6}
 
 
 def _styled(func: Any) -> Any:
@@ -67,7 +67,7 @@ def _styled(func: Any) -> Any:
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Figure:
-        with matplotlib.rc_context(STYLE):
+        with matplotlib.rc_context(STYLE):  # type: ignore[arg-type]  # the stub wants Literal rc keys; STYLE's are rc keys
             return func(*args, **kwargs)
 
     return wrapper
@@ -200,10 +200,12 @@ def _legend(ax: Any, *, outside: bool | None = None, ncol: int = 1, **kw: Any) -
 
 def _wrap(e: NDArray, rows: Sequence[int]) -> NDArray:
     """Wrap the Euler-angle columns (task rows 3..5) of an error to (−π, π]."""
+    from .kinematics import _wrap_angle
+
     e = np.array(e, dtype=float)
     for k, r in enumerate(rows):
         if r in _ANGLE_ROWS:
-            e[:, k] = np.pi - np.mod(np.pi - e[:, k], 2 * np.pi)
+            e[:, k] = _wrap_angle(e[:, k])
     return e
 
 
@@ -236,11 +238,12 @@ def step_response(t: ArrayLike, y: ArrayLike, y_ref: ArrayLike, *, band: float =
         return None
     err = np.abs(y[k0:] - final)
     outside = np.flatnonzero(err > band * abs(delta))
-    t_settle = 0.0 if outside.size == 0 else (math.inf if outside[-1] + 1 >= err.size else float(t[k0 + outside[-1] + 1]))
+    t_settle = 0.0 if outside.size == 0 else (
+        math.inf if outside[-1] + 1 >= err.size else float(t[k0 + outside[-1] + 1]))
     beyond = (y[k0:] - final) * np.sign(delta)
     i_peak = int(np.argmax(beyond))
-    return {"t_step": float(t[k0]), "t_settle": t_settle, "overshoot": float(max(0.0, 100.0 * beyond[i_peak] / abs(delta))),
-            "t_peak": float(t[k0 + i_peak])}
+    return {"t_step": float(t[k0]), "t_settle": t_settle,
+            "overshoot": float(max(0.0, 100.0 * beyond[i_peak] / abs(delta))), "t_peak": float(t[k0 + i_peak])}
 
 
 def _mark_step(ax: Any, info: dict[str, float], y_peak: float) -> None:
@@ -299,8 +302,8 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
                   **(UNDER_STYLE if joint_ref else dict(linewidth=1.6)))
         if joint_ref:
             ax_q.plot(t, result.q_ref[s, j], label="q_d (reference)", **REF_STYLE)
-            if steps.get(j):
-                info = steps[j]
+            info = steps.get(j)
+            if info:
                 _mark_step(ax_q, info, float(np.interp(info["t_peak"], result.t, result.q[:, j])))
             shown = _plot_error(ax_e, t, [result.q_ref[s, j] - result.q[s, j]], ["e = q_d − q"], [COLORS[3]], pu,
                                 scale_peak=common[pu])
@@ -329,13 +332,13 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     heading = _title(result, "Joint tracking", title)
     settle = [info["t_settle"] for info in steps.values() if info]
     t_end = float(result.t[-1]) if result.t.size else 0.0
-    if getattr(result, "status", "ok") == "ok" and settle and len(settle) == len(js) and all(map(math.isfinite, settle)) \
-            and 0 < max(settle) < ZOOM_BELOW * t_end:
+    if (getattr(result, "status", "ok") == "ok" and settle and len(settle) == len(js)
+            and all(map(math.isfinite, settle)) and 0 < max(settle) < ZOOM_BELOW * t_end):
         t_step = min(info["t_step"] for info in steps.values() if info)
-        shown = max(t_step + 2.5 * (max(settle) - t_step), 0.05 * t_end)
+        t_shown = max(t_step + 2.5 * (max(settle) - t_step), 0.05 * t_end)
         for ax in axes.ravel():
-            ax.set_xlim(0.0, shown)
-        heading += f"\n(transient: the first {shown:.3g} s of the {t_end:.3g} s run; it stays settled after)"
+            ax.set_xlim(0.0, t_shown)
+        heading += f"\n(transient: the first {t_shown:.3g} s of the {t_end:.3g} s run; it stays settled after)"
     fig.suptitle(heading)
     return fig
 
@@ -375,7 +378,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
     layout = [["pos", "ori"], ["pos_err", "ori_err" if ori_rows else "err_norm"],
               ["tau_rev", "tau_pri"] if rev and pri else ["tau_rev" if rev else "tau_pri", "q"]]
     fig = Figure(figsize=(13, 9.5), layout="constrained")
-    ax = fig.subplot_mosaic(layout, sharex=True)
+    ax = fig.subplot_mosaic(layout, sharex=True)  # type: ignore[arg-type]  # the stub's HashableList is invariant
     names = ("x", "y", "z", "φ", "ϑ", "ψ")
     for key, cols, unit, what in (("pos", range(0, 3), "m", "position"), ("ori", range(3, 6), "rad", "ZYZ angles")):
         a = ax[key]
@@ -428,7 +431,8 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
         a.set_title("joint positions")
         _flat_floor(a, [result.q[s]])
         _legend(a, outside=True)
-    for key, js, unit, what in (("tau_rev", rev, "N m", "joint torques"), ("tau_pri", pri, "N", "joint forces (prismatic)")):
+    for key, js, unit, what in (("tau_rev", rev, "N m", "joint torques"),
+                                ("tau_pri", pri, "N", "joint forces (prismatic)")):
         if key not in ax:
             continue
         a = ax[key]
@@ -441,21 +445,11 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
     for a in ax.values():
         a.grid(True, alpha=0.3)
     for a in {id(v): v for v in ax.values()}.values():
-        if a.get_subplotspec().is_last_row():
+        spec = a.get_subplotspec()
+        if spec is not None and spec.is_last_row():
             a.set_xlabel("t [s]")
     fig.suptitle(_title(result, "Task-space tracking", title))
     return fig
-
-
-def joint_wrench_torques(robot: Any, q: ArrayLike, wrenches: ArrayLike) -> NDArray[np.float64]:
-    """``τ_ext[k] = J(q_k)ᵀ h_k`` (N, n): the joint torques of the end-effector wrenches."""
-    from .kinematics import jacobian
-
-    Q = np.atleast_2d(np.asarray(q, dtype=float))
-    H = np.atleast_2d(np.asarray(wrenches, dtype=float))
-    if Q.shape[0] != H.shape[0] or H.shape[1] != 6:
-        raise DimensionError(f"q and wrenches: expected (N, n) and (N, 6), got {Q.shape} and {H.shape}")
-    return np.array([jacobian(robot, Q[k]).T @ H[k] for k in range(Q.shape[0])])
 
 
 def _nonzero(cols: Sequence[NDArray], floor: float = 1e-9) -> list[bool]:
@@ -507,6 +501,8 @@ def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figur
         ax.grid(True, alpha=0.3)
     if robot is not None:
         a = axes[-1]
+        from .dynamics import joint_wrench_torques
+
         tau_ext = joint_wrench_torques(robot, result.q[s], W)
         units = _joint_units(result, tau_ext.shape[1])
         for j in range(tau_ext.shape[1]):
@@ -566,7 +562,7 @@ def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None 
         ys = [th[s, i]]
         if true is not None:
             ax.axhline(true[i], label=f"true {names[i]} = {true[i]:.4g}", **REF_STYLE)
-            ys.append([true[i]])
+            ys.append(np.array([true[i]]))
         unit = f" [{units[i]}]" if units[i] else ""
         ax.set_ylabel(f"{names[i]}{unit}")
         if np.ptp(th[:, i]) <= 1e-12 * max(1.0, _peak(th[:, i])):
@@ -632,7 +628,7 @@ def _references(results: Sequence[Any], longest: Any, quantity: str, j: int,
             groups.append([i])
     if len(groups) == 1:
         return [(longest if shown(longest) else runs[0][1], "reference", None)]
-    out = []
+    out: list[tuple[Any, str, str | None]] = []
     for g in groups:
         owner = max((results[i] for i in g), key=lambda r: r.t.size)
         out.append((owner, "reference of " + ", ".join(labels[i] for i in g), COLORS[g[0] % len(COLORS)]))
@@ -670,7 +666,7 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
     longest = max(results, key=lambda r: float(r.t[-1]) if r.t.size else 0.0)
     if quantity == "x":
         js, names = [0, 1, 2], ["x", "y", "z"]
-        unit_of = lambda j: "m"  # noqa: E731
+        unit_of = lambda _j: "m"  # noqa: E731
     else:
         n = first.q.shape[1]
         for r in results:
@@ -706,7 +702,8 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
     common: dict[str, float] = {}  # one error unit per base unit in the figure
     if quantity == "error":
         for j in js:
-            common[unit_of(j)] = max([common.get(unit_of(j), 0.0)] + [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results])
+            peaks = [_peak(r.q_ref[:, j] - r.q[:, j]) for r in results]
+            common[unit_of(j)] = max([common.get(unit_of(j), 0.0)] + peaks)
     for k, j in enumerate(js):
         ax = axes[k]
         ys, ts = [], []
@@ -740,8 +737,9 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
             for res, lab, color in _references(results, longest, quantity, j, labels):
                 s = _stride(res.t.size)
                 ref = {"q": res.q_ref, "v": res.v_ref, "x": res.x_ref}[quantity]
-                style = REF_STYLE if color is None else dict(REF_STYLE, color=color, linewidth=1.2)
-                ax.plot(res.t[s], ref[s, j], label=lab, **style)
+                ref_style: dict[str, Any] = (REF_STYLE if color is None
+                                             else {**REF_STYLE, "color": color, "linewidth": 1.2})
+                ax.plot(res.t[s], ref[s, j], label=lab, **ref_style)
                 ys.append(ref[s, j])
         if log_error:
             ax.set_ylabel(f"|{names[k]}| [{unit}] (log)")
@@ -802,7 +800,7 @@ def _log_count_axis(ax: Any, counts: NDArray) -> None:
     ticks = np.unique(counts)
     if ticks.size > 8:
         ticks = ticks[np.unique(np.round(np.linspace(0, ticks.size - 1, 8)).astype(int))]
-    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_locator(FixedLocator(ticks.tolist()))
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:,.0f}".replace(",", " ")))
     ax.xaxis.set_minor_formatter(NullFormatter())
 

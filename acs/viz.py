@@ -67,6 +67,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import AcsError, InputValueError
+from .kinematics import rotation_from_zyz
 from .robot import Robot, load
 from .robots.dh import segment_frame
 
@@ -128,7 +129,9 @@ def _cylinder_z(length: float, radius: float, radius_top: float | None = None):
     """A meshcat cylinder (or cone) whose axis is z, centred on its origin (meshcat's is y)."""
     mg = _meshcat().geometry
 
-    class _CylinderZ(mg.Cylinder):
+    cylinder: Any = mg.Cylinder  # meshcat has no type information
+
+    class _CylinderZ(cylinder):
         def intrinsic_transform(self):  # noqa: D401 - meshcat hook
             # three.js reads the matrix column-major: this is R_x(+90 deg), y -> z
             return np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0], [0, -1.0, 0, 0], [0, 0, 0, 1.0]])
@@ -143,9 +146,9 @@ def _primitive(geom: Any):
     mg = _meshcat().geometry
 
     try:
-        import coal as fcl  # type: ignore[import-not-found]
+        import coal as fcl
     except ImportError:  # older Pinocchio
-        import hppfcl as fcl  # type: ignore[import-not-found,no-redef]
+        import hppfcl as fcl
     if isinstance(geom, fcl.Box):
         return mg.Box([float(v) for v in 2.0 * np.asarray(geom.halfSide)])
     if isinstance(geom, fcl.Sphere):
@@ -252,7 +255,7 @@ class _BufferMesh:
         object_data.setdefault("geometries", []).append(self.lower(object_data))
         return self.uuid
 
-    def lower(self, object_data: Any = None) -> dict:
+    def lower(self, object_data: Any = None) -> dict:  # noqa: ARG002 (the hook's signature)
         import umsgpack
 
         def attr(a: NDArray, typename: str, code: int, normalized: bool = False) -> dict:
@@ -314,7 +317,7 @@ def _dae_colors(root: Any) -> dict[str, tuple[float, float, float, float]]:
         if col is not None:
             v = _floats(col.text)
             if v.size >= 3:
-                effects[eff.get("id", "")] = (*(float(c) for c in v[:3]), float(v[3]) if v.size > 3 else 1.0)
+                effects[eff.get("id", "")] = (float(v[0]), float(v[1]), float(v[2]), float(v[3]) if v.size > 3 else 1.0)
     out = {}
     for mat in root.iter(f"{ns}material"):
         inst = mat.find(f"{ns}instance_effect")
@@ -417,7 +420,8 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     except OSError as exc:
         raise MeshFileError(f"{path}: cannot read it ({exc.strerror or exc})") from None
     if len(raw) > MAX_MESH_BYTES:
-        raise MeshFileError(f"{path}: larger than the {MAX_MESH_BYTES / 1e6:.0f} MB the viewer reads from one mesh file")
+        raise MeshFileError(f"{path}: larger than the {MAX_MESH_BYTES / 1e6:.0f} MB the viewer reads from one mesh "
+                            "file")
     if b"<!ENTITY" in raw or b"<!DOCTYPE" in raw:  # COLLADA needs neither; entities can point at other files
         raise MeshFileError(f"{path}: a COLLADA file with a DOCTYPE or ENTITY declaration is not read")
     try:
@@ -438,7 +442,7 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     colors = _dae_colors(root)
     geometries = {g.get("id", ""): g.find(f"{ns}mesh") for g in root.iter(f"{ns}geometry")}
     cache: dict[str, list] = {}
-    groups: dict[tuple[float, ...], list[tuple[NDArray, NDArray]]] = {}
+    groups: dict[tuple[float, ...], list[tuple[NDArray, NDArray | None]]] = {}
 
     def add(gid: str, T: NDArray, binding: dict[str, str]) -> None:
         mesh = geometries.get(gid)
@@ -475,11 +479,11 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     for rgba, chunks in groups.items():
         pos = np.vstack([c[0] for c in chunks])
         if all(c[1] is not None for c in chunks):
-            nrm: NDArray | None = np.vstack([c[1] for c in chunks])
+            nrm: NDArray | None = np.vstack([c[1] for c in chunks if c[1] is not None])
         else:
             nrm = None
-        v, n, f = _indexed(pos, nrm)
-        out.append((v, n, f, rgba))
+        v, n, faces = _indexed(pos, nrm)
+        out.append((v, n, faces, rgba))
     if not out:
         raise MeshFileError(f"{path}: no triangles")
     return out
@@ -536,7 +540,7 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
 
     urdf_dir = Path(robot.urdf_path).resolve().parent
     root = copy.deepcopy(root)
-    visuals: dict[int, tuple[Path, NDArray, tuple[float, ...]]] = {}
+    visuals: dict[int, tuple[Path, NDArray, tuple[float, float, float, float]]] = {}
     total = 0
     named_colors = {m.get("name"): m for m in root.findall("material")}  # top-level materials
     k = 0
@@ -562,7 +566,7 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
             if mat is not None and mat.find("color") is not None:
                 v = _floats(mat.find("color").get("rgba"))
                 if v.size == 4 and np.all(np.isfinite(v)):
-                    rgba = tuple(float(x) for x in v)
+                    rgba = (float(v[0]), float(v[1]), float(v[2]), float(v[3]))
             visuals[k] = (path, scale, rgba)
             geom.remove(mesh)
             ET.SubElement(geom, "sphere", radius=repr(_PLACEHOLDER + k))
@@ -700,15 +704,6 @@ def _rotation_y_to(d: NDArray[np.float64]) -> NDArray[np.float64]:
     x /= np.linalg.norm(x)
     z = np.cross(x, y)
     return np.column_stack([x, y, z])
-
-
-def _rotation_from_zyz(phi: NDArray[np.float64]) -> NDArray[np.float64]:
-    a, b, c = (float(v) for v in phi)
-    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
-    rz1 = np.array([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1.0]])
-    ry = np.array([[cb, 0, sb], [0, 1.0, 0], [-sb, 0, cb]])
-    rz2 = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1.0]])
-    return rz1 @ ry @ rz2
 
 
 def _resample(t: NDArray, y: NDArray, ts: NDArray) -> NDArray:
@@ -979,7 +974,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         xr = _resample(t, np.asarray(x_ref, float), ts)
         T_ref = np.repeat(np.eye(4)[None], n_frames, axis=0)
         for k in range(n_frames):
-            T_ref[k, :3, :3] = _rotation_from_zyz(xr[k, 3:])
+            T_ref[k, :3, :3] = rotation_from_zyz(xr[k, 3:])
             T_ref[k, :3, 3] = xr[k, :3]
         b.set_object("target/triad", mg.triad(0.15 * reach))
         b.set_object("target/ball", mg.Sphere(0.025 * reach),
@@ -1077,7 +1072,8 @@ def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
 
 
 def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None, meshes: bool = True) -> Scene:
-    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as :func:`result_scene`)."""
+    """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as
+    :func:`result_scene`)."""
     robot = robot if isinstance(robot, Robot) else robot_by_name(robot)
     q = robot.check_q(q)
     b = _Builder()
@@ -1131,7 +1127,8 @@ body { margin: 0; overflow: hidden; font-family: sans-serif; }
 <body>
 <div id="meshcat-pane"></div>
 <div id="acs-caption"><b>{{ title }}</b><br>{{ subtitle }}<br>
-{%- for color, text in legend %}{% if not loop.first %} · {% endif %}<span style="color:{{ color }}">■</span> {{ text }}{% endfor %}</div>
+{%- for color, text in legend %}{% if not loop.first %} · {% endif -%}
+<span style="color:{{ color }}">■</span> {{ text }}{% endfor %}</div>
 {{ script_tag }}
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
@@ -1333,8 +1330,13 @@ def _bridge_class() -> type:
     import tornado.websocket
     import zmq
     from meshcat.servers.tree import SceneTree, walk
-    from meshcat.servers.zmqserver import (VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache, WebSocketHandler,
-                                           ZMQWebSocketBridge)
+    from meshcat.servers.zmqserver import (
+        VIEWER_HTML,
+        VIEWER_ROOT,
+        StaticFileHandlerNoCache,
+        WebSocketHandler,
+        ZMQWebSocketBridge,
+    )
     from zmq.eventloop.zmqstream import ZMQStream
 
     def _retrieve(fut: Any) -> None:  # a write to a client that left: nothing to report
@@ -1359,7 +1361,8 @@ def _bridge_class() -> type:
                     if data is not None and not self.send(data):
                         return
 
-        def on_message(self, message: Any) -> None:  # junk or not, nothing to do with it
+        def on_message(self,
+                       message: Any) -> None:  # noqa: ARG002 (the hook's signature); junk or not, nothing to do with it
             return None
 
         def on_close(self) -> None:
@@ -1368,7 +1371,7 @@ def _bridge_class() -> type:
     class _Bridge(ZMQWebSocketBridge):
         def __init__(self, host: str, port: int) -> None:  # noqa: D107 - replaces meshcat's (no super call)
             self.host = host
-            self.websocket_pool = set()
+            self.websocket_pool: set[Any] = set()
             self.app = self.make_app()
             self.ioloop = tornado.ioloop.IOLoop.current()
             self.tree = SceneTree()
@@ -1438,7 +1441,7 @@ class LiveServer:
         self._preferred = port
         self._ready = threading.Event()
         self._error: BaseException | None = None
-        self._loop = None
+        self._loop: Any = None  # a tornado IOLoop once started (tornado is imported lazily)
         self._bridges: list = []
         self._thread = threading.Thread(target=self._run, name="acs-meshcat", daemon=True)
 

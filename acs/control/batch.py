@@ -112,6 +112,8 @@ class _Rnea:
     with all scales 1 is computed on the plain model (bit for bit the single-run controller's).
     """
 
+    _zeros: NDArray[np.float64] | None = None
+
     def __init__(self, model: pin.Model, mass_scale: ArrayLike | None, threads: int) -> None:
         self.model = model
         self.n = model.nv
@@ -213,7 +215,8 @@ class _Batched:
         count = None if size is None else len(range(size)[rows])
 
         def cut(val: Any) -> Any:
-            if size is not None and isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size and size > 1:
+            if (size is not None and isinstance(val, np.ndarray) and val.ndim >= 1 and val.shape[-1] == size
+                    and size > 1):
                 return val[..., rows]
             if isinstance(val, tuple):
                 return tuple(cut(x) for x in val)
@@ -262,7 +265,8 @@ class BatchPD(_Batched):
     def feedback(self, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         return self.kp * (ref.q - q) + self.kd * (ref.v - v)
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         return self.feedback(q, v, ref)
 
@@ -292,11 +296,11 @@ class BatchPDGravity(BatchPD):
         self.rnea = _Rnea(robot.model, mass_scale, threads)
         sizes = [self.size, None if self.gravity_scale.size == 1 else self.gravity_scale.size,
                  None if self.rnea.scales is None or self.rnea.scales.shape[1] == 1 else self.rnea.scales.shape[1]]
-        sizes = {s for s in sizes if s is not None}
-        if len(sizes) > 1:
+        found = {s for s in sizes if s is not None}
+        if len(found) > 1:
             raise DimensionError(f"BatchPDGravity: per-rollout parameters disagree on the number of rollouts: "
-                                 f"{sorted(sizes)}")
-        self.size = sizes.pop() if sizes else None
+                                 f"{sorted(found)}")
+        self.size = found.pop() if found else None
         self._g_fixed: NDArray[np.float64] | None = None
         if isinstance(at, str):
             if at not in ("q", "q_d"):
@@ -319,7 +323,8 @@ class BatchPDGravity(BatchPD):
         qs = q if self.at == "q" else np.broadcast_to(ref.q, q.shape)
         return self.gravity_scale * self.rnea.gravity(qs)
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         return self.feedback(q, v, ref) + self.gravity_term(q, ref)
 
@@ -393,7 +398,8 @@ class BatchIndependentJoint(_Batched):
             raise InputValueError("BatchIndependentJoint: B_eff exceeds 2 ζ ωn J_eff (Kv would be negative)")
         return kp, kv
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         if self._fixed is not None:
             kp, kv = self._fixed
@@ -453,20 +459,21 @@ class BatchInverseDynamics(_Batched):
         """``y = q̈_d + Kd ė + Kp e`` (n, B) [rad/s²]."""
         return ref.a + self.kd * (ref.v - v) + self.kp * (ref.q - q)
 
-    def __call__(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
+    def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
+                 q: NDArray[np.float64], v: NDArray[np.float64], ref: BatchReference) -> NDArray[np.float64]:
         self._check(q)
         y = np.asfortranarray(np.broadcast_to(self.outer_loop(q, v, ref), q.shape))
         nominal = np.broadcast_to(self._nominal, (q.shape[1],))
-        tau = None
-        if nominal.any():
+        if nominal.all():
             tau = self.rnea(q, v, y)
-        if not nominal.all():
+        else:
+            tau_nominal = self.rnea(q, v, y) if nominal.any() else None
             z = np.zeros(q.shape, order="F")
             g = self.rnea(q, z, z)
             By = self.rnea(q, z, y) - g
             Cv = self.rnea(q, v, z) - g
             scaled = self.s_B * By + self.s_C * Cv + self.s_g * g
-            tau = scaled if tau is None else np.where(nominal, tau, scaled)
+            tau = scaled if tau_nominal is None else np.where(nominal, tau_nominal, scaled)
         if self._has_viscous:
             tau = tau + self.viscous * v
         return tau

@@ -28,6 +28,7 @@ from ..control import interaction as ic
 from ..control import task as tc
 from ..control.base import PoseReference
 from ..errors import SimulationError, UnreachableError
+from ..ik import task_ik
 from ..sim import Result, simulate
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
@@ -304,12 +305,13 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     z_eq = rest - sc.h_d / ke if ke > 0 else -math.inf
     x_c = x0.copy()
     x_c[2] = rest
-    q_c = tc.task_ik(robot, x_c, sc.q0, task=rows)
+    q_c = task_ik(robot, x_c, sc.q0, task=rows)
+    sc.q_contact = q_c
     if ke > 0:  # the force equilibrium z_r − f_d/k_e must be reachable, or the force loop winds up without end
         x_eq = x_c.copy()
         x_eq[2] = z_eq
         try:
-            tc.task_ik(robot, x_eq, q_c, task=rows)
+            task_ik(robot, x_eq, q_c, task=rows)
         except UnreachableError as exc:
             raise UnreachableError(f"f_d = {sc.h_d:g} N against k_e = {ke:g} N/m needs a penetration f_d/k_e = "
                                    f"{sc.h_d / ke:.3g} m: {exc}; use a stiffer surface (--ke)") from None

@@ -28,6 +28,7 @@ from ..control import joint as jc
 from ..control import task as tc
 from ..control.base import PoseReference, Reference
 from ..errors import InputValueError, unknown_name
+from ..ik import task_ik
 from ..linear import pole_spread
 from ..robot import Robot, load
 from ..sim import MotorModel, Plant, simulate
@@ -210,11 +211,11 @@ def _case(key: str, label: str, plant: Any, controller: Any, ref: Any, q: NDArra
 def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows: Any) -> NDArray[np.float64]:
     with warnings.catch_warnings():  # a singular or limit warning of the target: the experiment says it
         warnings.simplefilter("ignore", UserWarning)
-        return tc.task_ik(robot, x, q0, task=rows)
+        return task_ik(robot, x, q0, task=rows)
 
 
 def _hw6(robot: Robot, _quick: bool) -> Analysis:
-    from .joint_control import gravity_stiffness  # TODO(merge h1): acs.dynamics.gravity_stiffness
+    from ..dynamics import gravity_stiffness
 
     q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
     wn = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER)

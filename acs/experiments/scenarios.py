@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from .. import dynamics as dyn
 from .. import kinematics as kin
 from ..errors import InputValueError
+from ..ik import task_ik
 from ..robot import Robot
 from ..sim import MotorModel, Plant
 from . import published
@@ -305,7 +306,7 @@ class ContactSetup:
             single=lambda k=1.0: PiecewiseTaskPath([xs, xA], [(0.0, 2.0 * k)]),
             double=lambda k=1.0: PiecewiseTaskPath([xs, xA, xs, xB],
                                                    [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)]),
-            q_contact=tc.task_ik(robot, xA, q0, task=rows), slide=np.array([0.5, -0.5, 0.0]) * below,
+            q_contact=task_ik(robot, xA, q0, task=rows), slide=np.array([0.5, -0.5, 0.0]) * below,
             motors=self.motors, ke_hi=self.ke_hi, ke_lo=self.ke_lo, kp_hi=self.kp_hi, kp_lo=self.kp_lo, md=self.md,
             m_ref=self.m_ref, gap=self.gap if self.gap is not None else min(0.05, below), h_d=self.h_d)
         if self.rotation_from_inertia and len(rows) > 3:  # light wrists: rotational gains from Λ
