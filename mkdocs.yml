@@ -72,3 +72,6 @@ nav:
       - acs.viz: api/viz.md
       - acs.robots: api/robots.md
       - acs.errors: api/errors.md
+      - acs.tables: api/tables.md
+      - acs.response: api/response.md
+      - acs.experiments: api/experiments.md

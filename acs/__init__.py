@@ -19,7 +19,8 @@ __version__ = "0.2.0"
 #: submodules imported on first attribute access (PEP 562)
 SUBMODULES = ("kinematics", "ik", "dynamics", "lagrange", "newton_euler", "symbolic", "trajectory", "control",
               "environment", "sim", "batch", "sweep", "linear", "identification", "plotting", "viz", "report",
-              "experiments", "cli", "robots", "io", "checks", "model_source")
+              "experiments", "cli", "robots", "io", "checks", "model_source", "tables",
+              "response")
 
 __all__ = ["load", "Robot", "known_robots", "AcsError", "DimensionError", "errors", "__version__", *SUBMODULES]
 

@@ -53,11 +53,37 @@ def _add_common(p: argparse.ArgumentParser, exp) -> None:
                    help="address the --live server binds (default 127.0.0.1, this machine only; 0.0.0.0 exposes "
                         "it to the network, with a warning)")
     if exp.config is not None:
-        from .experiments._run import add_config_arguments
-
-        add_config_arguments(p, exp.config)
+        _add_config_arguments(p, exp.config)
     for arg in exp.arguments:
         p.add_argument(*arg.flags, **arg.kwargs)
+
+
+def _add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
+    """One flag per field of an experiment's config dataclass (its type, unit, default and choices)."""
+    import dataclasses
+
+    from .experiments._run import config_fields
+
+    for f, base, seq, _optional, meta in config_fields(cls):
+        flag = meta.get("flag") or "--" + f.name.replace("_", "-")
+        help_text = meta.get("help", "")
+        if meta.get("unit"):
+            help_text += f" [{meta['unit']}]"
+        if base is bool:
+            parser.add_argument(flag, dest=f.name, action="store_true", default=None, help=help_text)
+            continue
+        kw: dict[str, Any] = {"dest": f.name, "type": base, "default": None}
+        if f.default is not None and f.default is not dataclasses.MISSING:
+            d = f.default
+            help_text += f" (default {' '.join(map(str, d)) if isinstance(d, tuple) else d})"
+        kw["help"] = help_text
+        if seq:
+            kw["nargs"] = "+"
+        if meta.get("choices"):
+            kw["choices"] = list(meta["choices"])
+        if meta.get("metavar"):
+            kw["metavar"] = meta["metavar"]
+        parser.add_argument(flag, **kw)
 
 
 def build_parser() -> argparse.ArgumentParser:

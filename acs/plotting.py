@@ -236,10 +236,9 @@ def step_response(t: ArrayLike, y: ArrayLike, y_ref: ArrayLike, *, band: float =
     delta = final - y[k0]
     if abs(delta) <= 1e-9 * scale:
         return None
-    err = np.abs(y[k0:] - final)
-    outside = np.flatnonzero(err > band * abs(delta))
-    t_settle = 0.0 if outside.size == 0 else (
-        math.inf if outside[-1] + 1 >= err.size else float(t[k0 + outside[-1] + 1]))
+    from .response import settling_time
+
+    t_settle = float(settling_time(t[k0:], y[k0:] - final, band * abs(delta)))  # t_start = 0: absolute time
     beyond = (y[k0:] - final) * np.sign(delta)
     i_peak = int(np.argmax(beyond))
     return {"t_step": float(t[k0]), "t_settle": t_settle,

@@ -1,6 +1,6 @@
-"""The floor every experiment stands on: a :class:`Run`, a typed :class:`Status`, a :class:`Table`
-printed and recorded from one place, typed configs that become CLI flags, and the response
-measures (:func:`settling_time`, :func:`second_order_response`) the homeworks share.
+"""The floor every experiment stands on: a :class:`Run`, a typed :class:`Status` and typed configs
+that become CLI flags; with the library's :class:`~acs.tables.Table` (each number written once) and
+:mod:`acs.response` (one settling time, one second-order response) re-exported for the homeworks.
 
 An experiment is a function of a :class:`Run` and its config::
 
@@ -37,9 +37,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ..errors import InputValueError
+from ..response import second_order_response, settling_text, settling_time
+from ..tables import Column, Table, fmt_matrix, fmt_vector
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -69,162 +70,6 @@ class Status(str, enum.Enum):
 
 class Diverged(Exception):
     """Raised by :meth:`Run.sim` when a simulation diverged; the scaffold ends the run there."""
-
-
-# ------------------------------------------------------------------------------ tables
-
-
-@dataclass(frozen=True)
-class Column:
-    """One column of a :class:`Table`: a header, its values, a unit for the header, a metric
-    ``key`` under which the values also go into the run's metrics, and a format for numbers."""
-
-    header: str
-    values: Any  # a sequence or an array
-    unit: str = ""
-    key: str | None = None
-    fmt: str | None = None
-
-
-def _cell(v: Any, fmt: str) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, str):
-        return v
-    if isinstance(v, (bool, np.bool_)):
-        return "yes" if v else "no"
-    if isinstance(v, (list, tuple, np.ndarray)):
-        return "(" + ", ".join(_cell(x, fmt) for x in np.asarray(v, dtype=object).reshape(-1)) + ")"
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return str(v)
-    if math.isnan(f):
-        return "—"
-    if math.isinf(f):
-        return "inf" if f > 0 else "-inf"
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    s = fmt.format(f)
-    if s.startswith("-") and not any(ch in "123456789" for ch in s.split("e")[0]):
-        s = ("+" if "+" in fmt else "") + s[1:]  # a tiny negative rounded to zero: "0.0000", not "-0.0000"
-    return "0" if s.lstrip("-") in ("0", "0.0", "0e+00") else s  # never "-0"
-
-
-class Table:
-    """A text table whose numbers are written once: :meth:`text` prints them, :meth:`records`
-    gives them to the report, and every :class:`Column` with a ``key`` goes into the run's metrics.
-
-    Build it from columns (``Table([Column(...), ...])``) or from rows
-    (``Table.from_rows(headers, rows)``). Numbers print with ``fmt`` (``{:.6g}`` by default, or the
-    column's own), NaN and None as ``—``, vectors as ``(a, b, c)``; the first column is left-aligned,
-    columns of text left-aligned too, numbers right-aligned.
-    """
-
-    def __init__(self, columns: Sequence[Column], *, title: str = "", note: str = "", fmt: str = "{:.6g}") -> None:
-        lengths = {len(c.values) for c in columns}
-        if len(lengths) > 1:
-            raise ValueError(f"table {title!r}: columns of different lengths {sorted(lengths)}")
-        self.columns = list(columns)
-        self.title = title
-        self.note = note
-        self.fmt = fmt
-
-    @classmethod
-    def from_rows(cls, headers: Sequence[str], rows: Sequence[Sequence[Any]], *, units: Sequence[str] | None = None,
-                  title: str = "", note: str = "", fmt: str = "{:.6g}") -> Table:
-        units = list(units) if units is not None else [""] * len(headers)
-        cols = [Column(h, [r[i] for r in rows], unit=units[i]) for i, h in enumerate(headers)]
-        return cls(cols, title=title, note=note, fmt=fmt)
-
-    @property
-    def headers(self) -> list[str]:
-        return [f"{c.header} [{c.unit}]" if c.unit else c.header for c in self.columns]
-
-    @property
-    def rows(self) -> list[list[Any]]:
-        n = len(self.columns[0].values) if self.columns else 0
-        return [[c.values[i] for c in self.columns] for i in range(n)]
-
-    def text(self) -> str:
-        body = [[_cell(v, c.fmt or self.fmt) for v, c in zip(row, self.columns, strict=True)] for row in self.rows]
-        heads = self.headers
-        widths = [max([len(h)] + [len(r[i]) for r in body]) for i, h in enumerate(heads)]
-
-        left = [i == 0 or all(isinstance(v, str) or v is None for v in c.values) for i, c in enumerate(self.columns)]
-
-        def line(cells: Sequence[str]) -> str:
-            return "  ".join(c.ljust(w) if left[i] else c.rjust(w)
-                             for i, (c, w) in enumerate(zip(cells, widths))).rstrip()
-
-        out = ([self.title] if self.title else []) + [line(heads), "  ".join("-" * w for w in widths)]
-        out += [line(r) for r in body]
-        if self.note:
-            out.append(self.note)
-        return "\n".join(out)
-
-    def records(self) -> list[dict[str, Any]]:
-        """One dict per row, keyed by header (with its unit)."""
-        return [dict(zip(self.headers, row, strict=True)) for row in self.rows]
-
-    def metrics(self) -> dict[str, Any]:
-        """``{column.key: values}`` of the columns that have a key (arrays stay arrays)."""
-        return {c.key: (c.values if isinstance(c.values, np.ndarray) else list(c.values))
-                for c in self.columns if c.key is not None}
-
-    def __str__(self) -> str:
-        return self.text()
-
-
-def fmt_vector(x: Any, fmt: str = "{:.4g}") -> str:
-    """``(a, b, c)`` of a vector, each number with ``fmt``."""
-    return _cell(np.asarray(x, dtype=float).reshape(-1), fmt)
-
-
-# ------------------------------------------------------------------------------ responses
-
-
-def settling_time(t: NDArray[np.float64], err: NDArray[np.float64], band: float | NDArray[np.float64], *,
-                  t_start: float = 0.0) -> float | NDArray[np.float64]:
-    """The time after ``t_start`` from which ``err`` stays within ``band`` (``|err| ≤ band``), measured
-    from ``t_start``: 0 when it never leaves, ``inf`` when it is still outside at the end. A NaN
-    error counts as outside. ``err`` is (N,) or (N, m) (one settling time per column; ``band`` a
-    number or one per column)."""
-    t = np.asarray(t, dtype=float)
-    e = np.asarray(err, dtype=float)
-    k0 = int(np.searchsorted(t, t_start - 1e-12))
-    t, e = t[k0:], e[k0:]
-    single = e.ndim == 1
-    E = e[:, None] if single else e
-    bands = np.broadcast_to(np.asarray(band, dtype=float), (E.shape[1],))
-    out = np.zeros(E.shape[1])
-    for i in range(E.shape[1]):
-        outside = np.flatnonzero(~(np.abs(E[:, i]) <= bands[i]))
-        if outside.size:
-            k = outside[-1] + 1
-            out[i] = (t[k] if k < t.size else math.inf) - t_start
-    return float(out[0]) if single else out
-
-
-def settling_text(ts: float, t_final: float) -> str:
-    """A settling time for a table: ``"> t_final"`` when the run never settled (``ts`` is inf)."""
-    return f"> {t_final:g}" if math.isinf(ts) else f"{ts:.4g}"
-
-
-def second_order_response(e0: Any, ed0: Any, wn: float, zeta: float, t: Any) -> NDArray[np.float64]:
-    """Solution of ``ë + 2ζω_n ė + ω_n² e = 0`` from ``(e0, ė0)`` at the times ``t``, (N, m)."""
-    t = np.asarray(t, dtype=float)[:, None]
-    e0 = np.asarray(e0, dtype=float).reshape(1, -1)
-    ed0 = np.asarray(ed0, dtype=float).reshape(1, -1)
-    if abs(zeta - 1.0) < 1e-12:
-        return (e0 + (ed0 + wn * e0) * t) * np.exp(-wn * t)
-    if zeta < 1.0:
-        wd = wn * math.sqrt(1 - zeta**2)
-        return np.exp(-zeta * wn * t) * (e0 * np.cos(wd * t) + (ed0 + zeta * wn * e0) / wd * np.sin(wd * t))
-    s = wn * math.sqrt(zeta**2 - 1)
-    r1, r2 = -zeta * wn + s, -zeta * wn - s
-    c1 = (ed0 - r2 * e0) / (r1 - r2)
-    return c1 * np.exp(r1 * t) + (e0 - c1) * np.exp(r2 * t)
 
 
 # ------------------------------------------------------------------------------ configs
@@ -271,30 +116,6 @@ def config_fields(cls: type) -> list[tuple[dataclasses.Field, Any, bool, bool, d
         base, seq, optional = _base_type(hints[f.name])
         out.append((f, base, seq, optional, dict(f.metadata.get("acs", {}))))
     return out
-
-
-def add_config_arguments(parser: Any, cls: type) -> None:
-    """Add one argparse flag per field of config dataclass ``cls``."""
-    for f, base, seq, _optional, meta in config_fields(cls):
-        flag = meta.get("flag") or "--" + f.name.replace("_", "-")
-        help_text = meta.get("help", "")
-        if meta.get("unit"):
-            help_text += f" [{meta['unit']}]"
-        if base is bool:
-            parser.add_argument(flag, dest=f.name, action="store_true", default=None, help=help_text)
-            continue
-        kw: dict[str, Any] = {"dest": f.name, "type": base, "default": None}
-        if f.default is not None and f.default is not dataclasses.MISSING:
-            d = f.default
-            help_text += f" (default {' '.join(map(str, d)) if isinstance(d, tuple) else d})"
-        kw["help"] = help_text
-        if seq:
-            kw["nargs"] = "+"
-        if meta.get("choices"):
-            kw["choices"] = list(meta["choices"])
-        if meta.get("metavar"):
-            kw["metavar"] = meta["metavar"]
-        parser.add_argument(flag, **kw)
 
 
 def build_config(cls: type, values: dict[str, Any], experiment: str = "") -> Any:
@@ -547,13 +368,6 @@ def finite_or_none(x: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
-def fmt_matrix(M: Any, fmt: str = "{:.4f}", indent: str = "  ") -> str:
-    """The rows of a matrix, one line each, its columns right-aligned, each number with ``fmt``."""
-    rows = [[_cell(v, fmt) for v in row] for row in np.atleast_2d(np.asarray(M, dtype=float))]
-    width = max((len(c) for row in rows for c in row), default=0)
-    return "\n".join(indent + "  ".join(c.rjust(width) for c in row) for row in rows)
-
-
-__all__ = ["Column", "Diverged", "NoConfig", "QUICK_FIGURES", "Run", "Status", "Table", "add_config_arguments",
-           "build_config", "fmt_matrix", "fmt_vector", "option", "second_order_response", "settling_text",
+__all__ = ["Column", "Diverged", "NoConfig", "QUICK_FIGURES", "Run", "Status", "Table", "build_config",
+           "config_fields", "fmt_matrix", "fmt_vector", "option", "second_order_response", "settling_text",
            "settling_time"]
