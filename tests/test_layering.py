@@ -8,7 +8,8 @@
    nor ``acs.cli`` nor ``acs.report``. Exempt: ``acs/cli.py`` and ``acs/report.py`` (the front ends over
    the registry) and ``acs/__main__.py`` (``python -m acs`` is the CLI). ``acs/sweep.py`` (``acs sweep``)
    may import the package ``acs.experiments`` itself (its own names: the registry, ``published``,
-   ``jsonable``) but no experiment module.
+   ``jsonable``) and its scenario data (``acs.experiments.scenarios``: the same set-ups as the homeworks
+   it sweeps) but no experiment module.
 
 Each failure lists every offending import statement as ``file:line: imports MODULE``.
 """
@@ -129,8 +130,8 @@ def library_violations(root: Path = ROOT) -> list[str]:
             hit = [m for m in FRONT_ENDS if _under(name, m)]
             if not hit and _under(name, "acs.experiments"):
                 short = name.split(".")[2] if name.count(".") >= 2 else ""
-                if rel in MAY_USE_REGISTRY and (short == "" or (short in names and short not in homework)):
-                    continue  # the package and its own names (`from .experiments import published`)
+                if rel in MAY_USE_REGISTRY and (short in ("", "scenarios") or (short in names and short not in homework)):
+                    continue  # the package, its own names (`from .experiments import published`), the scenarios
                 hit = [f"acs.experiments.{short}" if short in homework or short in SCAFFOLD else "acs.experiments"]
             if hit:
                 bad.add(f"acs/{rel}:{line}: imports {hit[0]}")
