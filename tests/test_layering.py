@@ -130,7 +130,8 @@ def library_violations(root: Path = ROOT) -> list[str]:
             hit = [m for m in FRONT_ENDS if _under(name, m)]
             if not hit and _under(name, "acs.experiments"):
                 short = name.split(".")[2] if name.count(".") >= 2 else ""
-                if rel in MAY_USE_REGISTRY and (short in ("", "scenarios") or (short in names and short not in homework)):
+                allowed = short in ("", "scenarios") or (short in names and short not in homework)
+                if rel in MAY_USE_REGISTRY and allowed:
                     continue  # the package, its own names (`from .experiments import published`), the scenarios
                 hit = [f"acs.experiments.{short}" if short in homework or short in SCAFFOLD else "acs.experiments"]
             if hit:
