@@ -203,3 +203,21 @@ def test_joint_path_pose_reference_is_consistent(rrr):
     xm, x0, xp = ref(t - h).x, ref(t).x, ref(t + h).x
     np.testing.assert_allclose(ref(t).xd[:3], (xp - xm)[:3] / (2 * h), rtol=1e-6, atol=1e-8)
     np.testing.assert_allclose(ref(t).xdd[:3], (xp - 2 * x0 + xm)[:3] / h**2, rtol=1e-4, atol=1e-4)
+
+
+def test_check_task_target_reaches_and_warns_at_a_singular_target(rrr):
+    """The IK solution reaches the target; a target on the stretched-elbow singularity (q3 = 0:
+    σ_min of the position Jacobian is zero, recomputed here) warns; an unreachable one raises."""
+    q_ok = np.array([0.4, 0.8, -1.2])
+    x_ok = kin.fk(rrr, q_ok)[:3, 3]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # a regular target: no warning
+        q = tc.check_task_target(rrr, x_ok, Q0_RRR, task="position")
+    np.testing.assert_allclose(kin.fk(rrr, q)[:3, 3], x_ok, atol=1e-9)
+    q_sing = np.array([0.3, 0.5, 0.0])
+    s = np.linalg.svd(kin.jacobian(rrr, q_sing)[:3], compute_uv=False)
+    assert s[-1] < 1e-9 * s[0]
+    with pytest.warns(UserWarning, match="at or near a singular configuration"):
+        tc.check_task_target(rrr, kin.fk(rrr, q_sing)[:3, 3], q_sing, task="position")
+    with pytest.raises(UnreachableError, match="not reachable"):
+        tc.check_task_target(rrr, [0.0, 50.0, 1.0], Q0_RRR, task="position")

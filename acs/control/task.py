@@ -611,3 +611,48 @@ def setpoint(x_d: ArrayLike, force: ArrayLike | None = None) -> PoseReference:
     x = as_vector(x, x.size, "x_d")
     f = None if force is None else as_vector(force, 6, "force")
     return PoseReference(x, np.zeros(x.size), np.zeros(x.size), f)
+
+
+def check_task_target(robot: Robot, x_d: ArrayLike, q_guess: ArrayLike, *,
+                      task: str | Sequence[int] | None = None) -> NDArray[np.float64]:
+    """A configuration reaching the task target ``x_d``, checked for reachability and singularity.
+
+    Parameters
+    ----------
+    robot : Robot
+    x_d : array_like
+        The target on the task rows (m,) [m, rad (ZYZ)].
+    q_guess : array_like
+        Start of the IK search (nq,) [rad | m].
+    task : {"position", "pose", "orientation"} or sequence of int, optional
+        The task rows (:func:`task_rows`).
+
+    Returns
+    -------
+    ndarray
+        A configuration ``q`` (nq,) with ``x(q) = x_d`` on the task rows (:func:`task_ik`).
+
+    Raises
+    ------
+    UnreachableError
+        No configuration reaches ``x_d``.
+
+    Warns
+    -----
+    UserWarning
+        ``x_d`` is at or near a singular configuration (σ_min/σ_max of J_A below 1e-3, or the ZYZ
+        angles singular): the controllers use a damped inverse there and the error may not vanish.
+    """
+    rows = task_rows(robot, task)
+    q_t = task_ik(robot, x_d, q_guess, task=list(rows))
+    ts = TaskKinematics(robot, rows, owner="target check")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        st = ts(q_t, np.zeros(robot.nv))
+    s = np.linalg.svd(st.J_A, compute_uv=False)
+    if s[-1] < 1e-3 * s[0] or st.zyz_singular:
+        shown = [round(float(v), 4) for v in np.asarray(x_d, dtype=float).reshape(-1)]
+        warnings.warn(f"target {shown} is at or near a singular configuration (σ_min/σ_max = {s[-1] / s[0]:.1e}"
+                      + (", ZYZ singular" if st.zyz_singular else "") + "): the controllers use a damped inverse "
+                      "there and the error may not vanish", UserWarning, stacklevel=2)
+    return q_t
