@@ -31,13 +31,14 @@ def test_registered_with_their_seeds():
 
 def test_hw9_rpr_offset_without_gravity_is_predicted(tmp_path):
     out = _run("hw9", "rpr", tmp_path, plots=True)
-    assert out.metrics["status"] == "ok"
+    assert out.metrics["status"] == "warning"                                 # the runs finished, with warnings …
+    assert out.warnings and all("exceeded its velocity limit" in w for w in out.warnings)  # … of joint 2's speed
     assert out.metrics["pd_g"]["error_norm"] < 1e-4
     nog = out.metrics["pd_no_g"]
     assert nog["error_norm"] > 0.01                       # gravity really pulls the end effector off x_d
     assert nog["deviation_from_prediction"] < 1e-6        # … to the solution of J_Aᵀ K_P x̃ = g(q)
-    assert {p.name for p in out.files} == {"pd_g_task.png", "pd_no_g_task.png"}
-    assert all(p.stat().st_size > 10_000 for p in out.files)
+    assert {p.name for p in out.files} == {"pd_g_task.png", "pd_no_g_task.png", "metrics.json"}
+    assert all(p.stat().st_size > 10_000 for p in out.files if p.suffix == ".png")
     assert "x̃ predicted" in out.text
 
 
@@ -185,7 +186,8 @@ def test_seed002_motor_damping_pd_transient_per_alpha():
 
 def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     out = _run("seed002_ts_pd", "irb1600")
-    assert out.metrics["status"] == "ok"
+    assert out.metrics["status"] == "warning"  # it finished; the wrist leaves its range (warned, not stopped)
+    assert out.warnings and all("left its range" in w for w in out.warnings)
     comps = {c.quantity: c for c in out.comparisons}
     t = out.metrics["t_report"]
     z_id = comps[f"id: z_d − z(t* = {t:.2f} s) [m]"]

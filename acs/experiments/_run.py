@@ -451,12 +451,14 @@ class Run:
             self.status = Status.FAILED
         self.messages.append(message)
 
-    def sim(self, key: str, plant: Plant, controller: Any, *, stop: bool = True, **kw: Any) -> Result:
-        """:func:`acs.sim.simulate` as run ``key`` (kept in the results, animated with ``--animate``);
-        a diverged run sets the status ``diverged`` and, with ``stop``, ends the experiment there."""
+    def sim(self, key: str, plant: Plant, controller: Any, *, stop: bool = True, name: str | None = None,
+            **kw: Any) -> Result:
+        """:func:`acs.sim.simulate` as run ``key`` (kept in the results, animated with ``--animate``;
+        ``name``, default ``key``, names it in its warnings); a diverged run sets the status
+        ``diverged`` and, with ``stop``, ends the experiment there."""
         from ..sim import simulate
 
-        res = simulate(plant, controller, name=key, **kw)
+        res = simulate(plant, controller, name=key if name is None else name, **kw)
         self.out.results[key] = res
         if res.status != "ok":
             self.status = Status.DIVERGED

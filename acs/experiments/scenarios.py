@@ -7,6 +7,7 @@ choice and says so. Sections: joint space (hw6–hw8, seed 001 §4.1–4.2, seed
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -176,6 +177,62 @@ def task_scenario(robot: Robot) -> Scenario:
                     offset=np.array([0.02, -0.02, 0.02, 0.02, -0.02, 0.02]),
                     note=f"generic scenario: q0 = home + 0.3 rad; gains K_P = Λ_ii ω², K_D = 2 Λ_ii ω, "
                          f"ω = {w:g} rad/s")
+
+
+def vec(x: Any, digits: int = 5) -> list[float]:
+    """``x`` as a list of floats rounded to ``digits`` decimals (how the task-space metrics store vectors)."""
+    return [round(float(v), digits) for v in np.asarray(x).reshape(-1)]
+
+
+def task_overrides(robot: Robot, sc: Scenario, *, q: Sequence[float] | None = None, task: str | None = None,
+                   target: Sequence[float] | None = None, quick: bool = False,
+                   t_final: float | None = None) -> Scenario:
+    """``sc`` with the command-line overrides applied (a copy): the start ``q`` (``--q``), another
+    ``task`` (the PD gains rescaled from the first position gain: orientation gains /10 and /20),
+    a ``--quick`` run (t ≤ 2 s, dt = 2 ms) and the duration ``t_final`` [s]; ``target`` only notes
+    the override (:func:`task_target` applies it)."""
+    from ..control import task as tc
+
+    sc = dataclasses.replace(sc)
+    if q is not None:
+        sc.q0 = robot.check_q(q, "--q")
+        sc.note += "; start overridden by --q"
+    if target is not None:
+        sc.note += "; target overridden by --target"
+    if task is not None and task != sc.task:
+        m_new = len(tc.task_rows(robot, task))  # raises DimensionError for a task the arm cannot control
+        kp, kd = float(sc.kp[0]), float(sc.kd[0])
+        sc.kp = np.array([kp] * 3 + [kp / 10] * 3)[:m_new] if m_new in (3, 6) else np.full(m_new, kp)
+        sc.kd = np.array([kd] * 3 + [kd / 20] * 3)[:m_new] if m_new in (3, 6) else np.full(m_new, kd)
+        sc.task = task
+    if quick:
+        sc.t_final = min(sc.t_final, 2.0)
+        sc.dt = 2e-3
+    if t_final is not None:
+        sc.t_final = float(t_final)
+    return sc
+
+
+def task_target(robot: Robot, sc: Scenario, rows: Sequence[int], target: Sequence[float] | None = None
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The task target ``x_d`` on ``rows`` and a configuration reaching it: ``target`` (``--target``:
+    the task's rows or all 6 numbers) else the pose of the scenario's ``q_target``. Raises
+    UnreachableError for an unreachable target, warns near a singular one
+    (:func:`acs.control.task.check_task_target`)."""
+    from ..control import task as tc
+
+    if target is not None:
+        arr = np.asarray(target, dtype=float)
+        if arr.size == 6:
+            x_d = arr[list(rows)]
+        elif arr.size == len(rows):
+            x_d = arr
+        else:
+            raise InputValueError(f"--target: expected {len(rows)} numbers ({', '.join(tc.ROW_NAMES[r] for r in rows)})"
+                                  + (" or 6" if len(rows) != 6 else "") + f", got {arr.size}")
+    else:
+        x_d = pose_of(robot, sc.q_target)[list(rows)]
+    return x_d, tc.check_task_target(robot, x_d, sc.q_target, task=list(rows))
 
 
 # ============================================================================== interaction
