@@ -128,9 +128,9 @@ CASES = [
     (["hw7", "--zeta", "-1"], 2, "zeta: must be non-negative"),
     (["hw7", "--wn", "nan"], 2, "--wn: must be a positive number"),
     (["seed001_joint", "--wn", "-1"], 2, "--wn: must be a positive number"),
-    (["hw9", "--t-final", "0"], 2, "--t-final: must be > 0 s"),
+    (["hw9", "--t-final", "0"], 2, "--t-final: must be positive [s], got 0"),  # the config's option()
     (["hw10", "--t-final", "0.0013"], 2, "not a whole number of control periods"),
-    (["seed001_os_pd", "--t-final", "nan"], 2, "--t-final: must be > 0 s"),
+    (["seed001_os_pd", "--t-final", "nan"], 2, "--t-final: must be finite, got nan"),
     (["hw9", "--t-final", "1e6"], 2, "more than 1000000 integration steps"),  # was a hang
     (["seed002_ts_pd", "--t-final", "1e7"], 2, "more than 1000000 integration steps"),  # was a MemoryError
     (["hw9", "--target", "10", "10", "10"], 2, "is not reachable by rrr"),
@@ -140,14 +140,14 @@ CASES = [
     (["hw12", "--q", "0", "0", "0"], 2, "the free-space step from q0 = [0.0, 0.0, 0.0] failed"),  # was internal error
     (["hw10", "--q", "0", "0", "0"], 2, "the set-point run from q0 = [0.0, 0.0, 0.0] failed"),  # was internal error
     (["hw10", "--robot", "ur5", "--q", "0", "0", "0", "0", "0", "0"], 2, "the set-point run from q0"),
-    (["hw9", "--target", "nan", "0", "0"], 2, "not finite"),
+    (["hw9", "--target", "nan", "0", "0"], 2, "--target: must be finite"),
     (["hw10", "--task", "pose"], 2, "cannot control them all"),
-    (["seed002_ts_equivalence", "--samples", "0"], 2, "--samples: must be between 1 and 100000"),
-    (["seed002_ts_equivalence", "--samples", "100000000"], 2, "--samples: must be between 1 and 100000"),
+    (["seed002_ts_equivalence", "--samples", "0"], 2, "--samples: must be at least 1, got 0"),
+    (["seed002_ts_equivalence", "--samples", "100000000"], 2, "--samples: must be at most 100000"),
     (["ident", "--samples", "100000000"], 2, "--samples: must be at most 100000, got 1e+08"),
     (["seed002_ts_pd", "--t-final", "0.0013"], 2, "not a whole number of control periods"),
-    (["seed002_motor_damping", "--alphas", "-1"], 2, "--alphas: every α must be ≥ 0"),
-    (["seed002_motor_damping", "--t-final", "0"], 2, "t_final: must be a positive number"),
+    (["seed002_motor_damping", "--alphas", "-1"], 2, "--alphas: must be zero or positive [1/s], got -1"),
+    (["seed002_motor_damping", "--t-final", "0"], 2, "--t-final: must be positive [s], got 0"),
     (["hw11", "--ke", "-1"], 2, "--ke: must be zero or positive [N/m], got -1"),
     (["hw12", "--ke", "nan"], 2, "--ke: must be finite, got nan"),
     (["hw13", "--ke", "-1"], 2, "--ke: must be zero or positive [N/m], got -1"),

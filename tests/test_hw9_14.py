@@ -295,7 +295,7 @@ def test_interaction_on_the_irb_full_pose():
     (["hw9", "--task", "pose", "--quick", "--no-plots"], "cannot control"),
     (["hw11", "--ke", "-5", "--quick", "--no-plots"], "--ke: must be zero or positive [N/m], got -5"),
     (["hw9", "--target", "0", "50", "1", "--quick", "--no-plots"], "not reachable"),
-    (["seed002_motor_damping", "--alphas", "-1", "--quick", "--no-plots"], "α must be ≥ 0"),
+    (["seed002_motor_damping", "--alphas", "-1", "--quick", "--no-plots"], "--alphas: must be zero or positive"),
 ])
 def test_bad_input_is_one_clear_line(argv, needle, capsys):
     assert main(argv) == 2
