@@ -102,9 +102,7 @@ def irb_seed_start(robot: Robot) -> NDArray[np.float64]:
     """The IRB1600 configuration of seed 002's initial end-effector pose (closed-form IK, nearest zero)."""
     from ..ik import ik, ik_numeric
 
-    T = np.eye(4)
-    T[:3, :3] = kin.rotation_from_zyz(IRB_SEED_START[3:])
-    T[:3, 3] = IRB_SEED_START[:3]
+    T = kin.pose_from_position_euler(IRB_SEED_START)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         res = ik(robot, T)

@@ -69,7 +69,7 @@ def _plot(run: Run, key: str, res: Result, rows: Any, title: str) -> None:
 # ------------------------------------------------------------------------------ hw9
 
 
-def _os_pd(run: Run, cfg: TaskConfig) -> tuple[scenarios.Scenario, tuple[int, ...]]:
+def _os_pd(run: Run, cfg: TaskConfig) -> None:
     robot = run.robot
     sc, rows, x_d, q_t = _setup(run, cfg)
     r, m = list(rows), len(rows)
@@ -101,7 +101,6 @@ def _os_pd(run: Run, cfg: TaskConfig) -> tuple[scenarios.Scenario, tuple[int, ..
               f"K_D = {vec(sc.kd)}, t = {sc.t_final:g} s, dt = {sc.dt:g} s", f"x_d = {vec(x_d, 5)}", "")
     run.table(Table.from_rows(["law", "x(t_f)", "x̃(t_f)", "x̃ predicted", "|x̃ − pred|", "prediction"], lines,
                               fmt="{:.5g}"))
-    return sc, rows
 
 
 @register("hw9", "Operational-space PD with and without gravity compensation", robots=("rrr", "rpr", "irb1600"),
@@ -365,12 +364,9 @@ def table_difference(res_a: Result, res_b: Result, goal: NDArray, *,
 
 
 def _seed002_intro(robot: Robot, t_rep: float, e0: NDArray) -> list[str]:
-    T = np.eye(4)
-    T[:3, :3] = kin.rotation_from_zyz(IRB_SEED_GOAL[3:])
-    T[:3, 3] = IRB_SEED_GOAL[:3]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        goal_ik = ik(robot, T)
+        goal_ik = ik(robot, kin.pose_from_position_euler(IRB_SEED_GOAL))
     q0 = irb_seed_start(robot)
     return [
         f"start: seed 002's initial pose {vec(IRB_SEED_START, 4)} → q0 = {vec(q0, 4)} (closed-form IK, nearest zero)",
