@@ -16,12 +16,11 @@ import warnings
 from pathlib import Path
 from typing import Any, Sequence
 
-import numpy as np
 from numpy.typing import NDArray
 
 from ..robot import Robot, load
 from . import Options, Output
-from ._run import second_order_response, settling_text, settling_time  # noqa: F401
+from ._run import Table, second_order_response, settling_text, settling_time  # noqa: F401
 from .scenarios import (  # noqa: F401
     IRB_SEED_GOAL,
     IRB_SEED_START,
@@ -39,19 +38,7 @@ from .scenarios import (  # noqa: F401
 
 
 def table(headers: Sequence[str], rows: Sequence[Sequence[Any]], *, fmt: str = "{:.6g}") -> str:
-    """A plain-text table (numbers formatted with ``fmt``)."""
-    def cell(v: Any) -> str:
-        if isinstance(v, (float, np.floating)):
-            return fmt.format(float(v))
-        if isinstance(v, (list, tuple, np.ndarray)):
-            return "(" + ", ".join(fmt.format(float(x)) for x in np.asarray(v).reshape(-1)) + ")"
-        return str(v)
-
-    body = [[cell(v) for v in r] for r in rows]
-    widths = [max(len(h), *(len(r[i]) for r in body)) if body else len(h) for i, h in enumerate(headers)]
-    line = "  ".join(h.ljust(w) for h, w in zip(headers, widths))
-    sep = "  ".join("-" * w for w in widths)
-    return "\n".join([line, sep] + ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in body])
+    return Table.from_rows(headers, rows, fmt=fmt).text()
 
 
 def scenario(robot: Robot, opts: Options) -> Scenario:
