@@ -165,7 +165,7 @@ def test_seed002_jsid_refutes_zero_error_with_095g_in_both_cases():
 def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated(irb1600):
     from acs import kinematics as kin
     from acs.experiments.joint_control import seed002_ik_configurations
-    from acs.experiments.task_control import irb_seed_start
+    from acs.experiments.scenarios import irb_seed_start
 
     irb = irb1600
     iks = seed002_ik_configurations(irb)

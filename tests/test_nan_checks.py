@@ -184,7 +184,7 @@ def test_a_nan_contact_force_stays_nan() -> None:
 
 
 def test_a_nan_error_never_counts_as_settled() -> None:
-    from acs.experiments.task_control import settling_time
+    from acs.experiments._run import settling_time
 
     t = np.arange(5) * 0.1
     assert settling_time(t, np.array([1.0, 0.5, 0.01, 0.01, 0.01]), 0.02) == pytest.approx(0.2)

@@ -539,14 +539,3 @@ def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
         "Coulomb friction (not modelled by b = αJ) would, unlike viscous damping, leave a true steady-state error.",
         "(The runs record the limit violations as warnings but do not stop the joints there — Plant(limits=\"stop\") "
         "would: the wrist travel column shows how far the wrist turns.)")
-
-
-def __getattr__(name: str) -> Any:
-    """TEMPORARY (issue 10): the old shared helpers interaction.py, linear.py and some tests import from here,
-    served by :mod:`acs.experiments._task_compat` until their ports are merged (then delete both)."""
-    from . import _task_compat
-
-    try:
-        return getattr(_task_compat, name)
-    except AttributeError:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
