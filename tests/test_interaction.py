@@ -107,7 +107,7 @@ def test_external_torque_is_jt_h(rrr, rng):
     a_plant = plant.acceleration(0.0, q, v, tau)
     a_joint = dyn.forward_dynamics(rrr, q, v, tau + kin.jacobian(rrr, q).T @ h)
     np.testing.assert_allclose(a_plant, a_joint, rtol=1e-9, atol=1e-9)
-    from acs.plotting import joint_wrench_torques as joint_wrench
+    from acs.dynamics import joint_wrench_torques as joint_wrench
 
     np.testing.assert_allclose(joint_wrench(rrr, q[None, :], h[None, :])[0], kin.jacobian(rrr, q).T @ h, rtol=1e-12)
 
