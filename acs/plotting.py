@@ -970,3 +970,45 @@ def arm_picture(robot: Any, q: ArrayLike | None = None, *, title: str | None = N
     qtext = ", ".join(f"{v:.3g}" for v in q)
     fig.suptitle(title or f"{robot.name} at q = ({qtext})")
     return fig
+
+
+def double_integrator(t: ArrayLike, e_sim: ArrayLike, e_cont: ArrayLike, e_zoh: ArrayLike, *,
+                      title: str = "Inverse dynamics = double integrators",
+                      units: Sequence[str] | None = None) -> Figure:
+    """Simulated joint error beside the continuous and the sampled double integrators (seed 000
+    Fig. 13's check of inverse dynamics): e(t) per joint on top, the two differences below (log).
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Times [s].
+    e_sim, e_cont, e_zoh : (N, n) array_like
+        Simulated error, ``ë + Kd ė + Kp e = 0`` (continuous) and its zero-order-hold samples [rad or m].
+    units : sequence of str, optional
+        Unit per joint (``"rad"`` or ``"m"``; all ``"rad"`` by default).
+    """
+    t = np.asarray(t, dtype=float)
+    e_sim, e_cont, e_zoh = (np.asarray(e, dtype=float) for e in (e_sim, e_cont, e_zoh))
+    n = e_sim.shape[1]
+    units = list(units) if units is not None else ["rad"] * n
+    fig = Figure(figsize=(max(9.0, 3.4 * n), 5.6), layout="constrained")
+    axes = fig.subplots(2, n, squeeze=False, sharex=True)
+    for i in range(n):
+        axes[0, i].plot(t, e_sim[:, i], linewidth=2.2, alpha=0.55, label="simulated")
+        axes[0, i].plot(t, e_cont[:, i], "k--", linewidth=1.1, label="ë + Kd ė + Kp e = 0")
+        d_cont = np.abs(e_sim[:, i] - e_cont[:, i])
+        d_zoh = np.abs(e_sim[:, i] - e_zoh[:, i])
+        axes[1, i].semilogy(t, np.maximum(d_cont, 1e-16), label="vs continuous")
+        axes[1, i].semilogy(t, np.maximum(d_zoh, 1e-16), label="vs sampled (ZOH)")
+        top = max(float(d_cont.max()), float(d_zoh.max()), 1e-15)
+        axes[1, i].set_ylim(bottom=max(1e-16, 1e-9 * top))  # the zero at t = 0 would stretch it to 1e-16
+        axes[0, i].set_title(f"joint {i + 1}")
+        axes[0, i].set_ylabel(f"e{i + 1} = q_d − q [{units[i]}]")
+        axes[1, i].set_ylabel(f"|difference| [{units[i]}]")
+        axes[1, i].set_xlabel("t [s]")
+        for a in axes[:, i]:
+            a.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    axes[1, 0].legend(fontsize="small")
+    fig.suptitle(title)
+    return fig

@@ -126,11 +126,12 @@ def body_gravity(robot: Any, q: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _hw6_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .experiments.joint_control import HW6_TARGETS
+    from .experiments.scenarios import HW6_TARGETS
 
     q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
     q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS[robot.name], "q_d")
-    from .experiments.joint_control import _pd_gains, arm_plant
+    from .experiments.scenarios import arm_plant
+    from .experiments.scenarios import pd_gains as _pd_gains
 
     plant, arm = arm_plant(robot)  # as hw6: the IRB1600 with its rotors (r² J_m), other arms rigid
     J = _pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
@@ -202,12 +203,12 @@ def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
 
 
 def _hw7_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .experiments.joint_control import HW6_TARGETS
+    from .experiments.scenarios import HW6_TARGETS
 
     q0 = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
     q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS.get(robot.name, q0 + 0.3), "q_d")
     quick = settings.get("quick", False)
-    from .experiments.joint_control import arm_plant
+    from .experiments.scenarios import arm_plant
 
     plant, arm = arm_plant(robot)  # as hw7: the IRB1600 with its rotors, modelled by the controller too
     return {"q0": q0, "q_d": q_d, "t_final": settings.get("t_final") or (4.0 if quick else 10.0),
@@ -268,7 +269,7 @@ def _ijc_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
 
 
 def _irb_plant(robot: Any) -> Any:
-    from .experiments.joint_control import _irb_plant as plant
+    from .experiments.scenarios import irb_plant as plant
 
     return plant(robot)
 
@@ -464,7 +465,7 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
         raise InputValueError("--samples: needs something random to draw (--mass-error P%)")
     base = {p.name: p.default for p in spec.params}
     if robot.name == "rpr" and spec.name == "hw6":
-        from .experiments.joint_control import HW6_WN
+        from .experiments.scenarios import HW6_WN
 
         base["wn"] = HW6_WN["rpr"]
     points: list[dict[str, Any]] = [dict(base)]

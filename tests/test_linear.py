@@ -222,7 +222,7 @@ def _analysis(exp, robot):
 
 def _ijc_cases(robot_name):
     from acs.experiments import linear as el
-    from acs.experiments.joint_control import _irb_plant
+    from acs.experiments.scenarios import irb_plant as _irb_plant
 
     robot = acs.load(robot_name)
     plant, _ = _irb_plant(robot)
@@ -280,7 +280,8 @@ def test_hw6_condition_is_the_sign_of_the_linear_models_eigenvalues(rpr):
     s 3 % above and below the value where the smallest eigenvalue crosses 0) the linear model is stable
     exactly when the matrix is positive definite, has as many right-half-plane poles as the matrix has
     negative eigenvalues, and the simulation agrees (the arm returns to q_d, or leaves it)."""
-    from acs.experiments.joint_control import HW6_TARGETS, _pd_gains
+    from acs.experiments.scenarios import HW6_TARGETS
+    from acs.experiments.scenarios import pd_gains as _pd_gains
 
     q_d = np.array(HW6_TARGETS["rpr"])
     kp0, kd0 = _pd_gains(rpr, q_d, 4.0)
@@ -326,7 +327,8 @@ def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation
     each ωn), at dt = 1 ms: the largest ωn with |λ| < 1 (bisection on the linear model) and the largest
     ωn whose simulated small response decays on a 1 % grid differ by less than one grid step. For
     inverse dynamics the boundary is also the closed form ωn·dt = 1 of the ZOH double integrator (1e-5)."""
-    from acs.experiments.joint_control import _irb_plant, _pd_gains
+    from acs.experiments.scenarios import irb_plant as _irb_plant
+    from acs.experiments.scenarios import pd_gains as _pd_gains
 
     dt = 1e-3
     if law_kind == "independent_joint":
@@ -373,7 +375,7 @@ def test_independent_joint_gains_give_the_designed_double_pole_on_the_motor_link
     J_eff), the gains Kp = ωn² J_eff / K, Kv = 2ωn J_eff / K of IndependentJoint put the double pole at
     −ωn (1e-6 relative); the plant's J_eff is 1/(B⁻¹ of the ABA derivatives) with other joints locked,
     i.e. inv(∂f/∂τ)_ii; the continuous phase margin is atan(2u), u² = 2 + √5 (1e-6), gain margin ∞."""
-    from acs.experiments.joint_control import _irb_plant
+    from acs.experiments.scenarios import irb_plant as _irb_plant
 
     plant, _ = _irb_plant(irb)
     wn = 10 * math.pi
@@ -398,7 +400,7 @@ def test_independent_joint_gains_give_the_designed_double_pole_on_the_motor_link
 
 def test_sampled_gain_margin_is_the_gain_where_the_sampled_joint_loop_goes_unstable(irb):
     """The sampled gain margin k: the loop with gains × k·(1 − 1e-3) has max |λ| < 1 and × k·(1 + 1e-3) not."""
-    from acs.experiments.joint_control import _irb_plant
+    from acs.experiments.scenarios import irb_plant as _irb_plant
 
     plant, _ = _irb_plant(irb)
     q = np.array([0.2, 0.5, -0.3, 0.4, 0.6, 0.1])
@@ -426,7 +428,7 @@ def test_pole_spread_of_the_design_and_of_fixed_gains(irb):
     """Gains fixed at q_f spread the decoupled poles (ζ < 1 somewhere, Re λ off −ωn); the coupled
     linearization's poles are all stable."""
     from acs.experiments import linear as el
-    from acs.experiments.joint_control import _irb_plant
+    from acs.experiments.scenarios import irb_plant as _irb_plant
 
     plant, _ = _irb_plant(irb)
     q_f = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
@@ -488,7 +490,7 @@ def test_linearization_along_a_trajectory_point(irb):
     (q, q̇) = (q_d, q̇_d)(t) with q̈_d ≠ 0, the deviation obeys ë + Kd ė + Kp e = 0 whatever the point:
     every pole at −ωn (1e-4, defective); the residual q̈ there is q̈_d(t) (1e-9 relative)."""
     from acs import trajectory as tr
-    from acs.experiments.joint_control import _irb_plant
+    from acs.experiments.scenarios import irb_plant as _irb_plant
 
     plant, motors = _irb_plant(irb)
     q_i = np.array([2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926])

@@ -598,3 +598,33 @@ def _second_order_columns(out, t, e0, de0, kp, kd) -> None:
         else:
             w = math.sqrt(-disc)
             out[:, i] = np.exp(-a * tt) * (e0[i] * np.cos(w * tt) + (de0[i] + a * e0[i]) / w * np.sin(w * tt))
+
+
+def zoh_double_integrator(t: ArrayLike, e0: ArrayLike, de0: ArrayLike, kp: ArrayLike, kd: ArrayLike,
+                          dt: float) -> NDArray[np.float64]:
+    """Exact sampled response ``e_k`` (len(t), n) of ``ë = −y_k``, ``y_k = Kp e_k + Kd ė_k`` held over each
+    control period ``dt`` (a set point: what inverse dynamics leaves of the arm under a zero-order hold).
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Sample times [s]; only their number N is used (sample k is at k dt).
+    e0, de0 : (n,) array_like
+        Initial error [rad or m] and its rate [rad/s or m/s].
+    kp, kd : (n,) array_like
+        Outer-loop gains [1/s², 1/s].
+    dt : float
+        Control period [s].
+    """
+    N = len(np.asarray(t))
+    e = np.asarray(e0, dtype=float).copy()
+    de = np.asarray(de0, dtype=float).copy()
+    kp, kd = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float)
+    dt = as_positive(dt, "dt")
+    E = np.empty((N, e.size))
+    for k in range(N):
+        E[k] = e
+        y = kp * e + kd * de
+        e = e + dt * de - 0.5 * dt * dt * y
+        de = de - dt * y
+    return E

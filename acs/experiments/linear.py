@@ -216,7 +216,8 @@ def _hw6(robot_name: str, quick: bool) -> Analysis:
     from ..control.joint import PD, PDGravity, pd_steady_state_error
     from ..robot import load
     from ..sim import Plant
-    from .joint_control import HW6_TARGETS, HW6_WN, _pd_gains
+    from .scenarios import HW6_TARGETS, HW6_WN
+    from .scenarios import pd_gains as _pd_gains
 
     robot = load(robot_name)
     q_d = robot.check_q(HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
@@ -277,7 +278,7 @@ def _hw7(robot_name: str, quick: bool) -> Analysis:
     from ..control.joint import InverseDynamics, critically_damped_gains, inverse_dynamics_gravity_offset
     from ..robot import load
     from ..sim import Plant
-    from .joint_control import HW6_TARGETS
+    from .scenarios import HW6_TARGETS
 
     robot = load(robot_name)
     n = robot.nv
@@ -389,7 +390,8 @@ def _irb(robot_name: str):
 
 def _seed002_ijc(robot_name: str, quick: bool) -> Analysis:
     from ..control.joint import IndependentJoint, PDGravity
-    from .joint_control import _irb_plant, _seed002
+    from .scenarios import irb_plant as _irb_plant
+    from .scenarios import seed002 as _seed002
 
     robot = _irb(robot_name)
     pub = _seed002().get("independent_joint", {})
@@ -455,7 +457,8 @@ def pole_spread(robot: Any, plant: Any, *, wn: float, q_design: NDArray, samples
 def _seed002_jsid(robot_name: str, quick: bool) -> Analysis:
     from .. import dynamics as dyn
     from ..control.joint import InverseDynamics, PDGravity, critically_damped_gains, inverse_dynamics_gravity_offset
-    from .joint_control import _irb_plant, _seed002
+    from .scenarios import irb_plant as _irb_plant
+    from .scenarios import seed002 as _seed002
 
     robot = _irb(robot_name)
     n = robot.nv
@@ -688,7 +691,7 @@ def boundary_check(an: Analysis) -> dict[str, Any]:
     """hw7: exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control (at its sagged
     equilibrium for each ωn) — the predicted largest stable ωn at dt against the simulation."""
     from ..control.joint import InverseDynamics, PDGravity, critically_damped_gains
-    from .joint_control import _pd_gains
+    from .scenarios import pd_gains as _pd_gains
 
     c = an.cases[0]
     robot, q_d, dt, plant = c.controller.robot, c.lin.q, c.lin.dt, c.plant
