@@ -44,7 +44,7 @@ def _run(name: str, robot: str | None = None, **kw):
 @pytest.mark.parametrize("name, robot", [(n, r) for n in MINE for r in experiments.get(n).robots])
 def test_every_joint_control_experiment_runs_quick(name, robot):
     out = _run(name, robot)
-    assert out.metrics["status"] == "ok"
+    assert out.status.passed and out.metrics["status"] in ("ok", "warning")  # warning: it finished, with warnings
     assert out.robot == robot and out.text.count("\n") > 5
     for res in out.results.values():
         assert res.status == "ok" and np.all(np.isfinite(res.q))
@@ -245,7 +245,7 @@ def test_cli_negative_gains_exit_2(capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "kp: gains must be non-negative" in err and "Traceback" not in err
     rc = main(["hw7", "--robot", "rrr", "--quick", "--no-plots", "--wn", "-1"])
-    assert rc == 2 and "--wn: must be a positive number" in capsys.readouterr().err
+    assert rc == 2 and "--wn: must be positive [rad/s], got -1" in capsys.readouterr().err
 
 
 SCRIPTS = {"hw06_pd_gravity.py": "hw6", "hw07_inverse_dynamics.py": "hw7", "hw08_adaptive.py": "hw8",

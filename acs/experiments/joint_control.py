@@ -30,19 +30,17 @@ from .. import dynamics as dyn
 from .. import kinematics as kin
 from .. import plotting
 from .. import trajectory as tr
+from ..control import joint as jc
 from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
 from ..control.base import Reference, State
-from ..control.joint import (PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity, check_gain,
-                             critically_damped_gains, inverse_dynamics_gravity_offset, pd_steady_state_error,
-                             perturbed_robot, second_order_error, zoh_double_integrator)
+from ..control.joint import PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity
 from ..errors import InputValueError
 from ..ik import ik
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
-from . import Column, NoConfig, Run, Table, option, register
+from . import Column, NoConfig, Run, Table, option, published, register
 from ._run import settling_time
-from .scenarios import (HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant,
-                        pd_gains, seed002)
+from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant, pd_gains
 
 # ----------------------------------------------------------------------------- helpers
 
@@ -72,7 +70,7 @@ def _set_point(run: Run, fallback: ArrayLike) -> NDArray[np.float64]:
 
 def _gain(value: tuple[float, ...] | None, default: NDArray[np.float64], n: int, name: str) -> NDArray[np.float64]:
     """A ``--kp``/``--kd`` override (one gain or one per joint), else ``default``."""
-    return default if value is None else check_gain(value if len(value) > 1 else value[0], n, name)
+    return default if value is None else jc.check_gain(value if len(value) > 1 else value[0], n, name)
 
 
 def _names(robot: Robot) -> list[str]:
@@ -107,9 +105,10 @@ def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Seq
             run.figure(f"{key}__{_slug(lab)}" if many else key,
                        lambda r=res, s=what: plotting.joint_tracking(r, title=s))
     if len(results) > 1:
-        run.figure(f"{key}__compare_q", lambda: plotting.compare(list(results), list(labels), quantity="q", title=title))
-        run.figure(f"{key}__compare_error", lambda: plotting.compare(list(results), list(labels), quantity="error",
-                                                                     reference=False, title=title))
+        rs, ls = list(results), list(labels)
+        run.figure(f"{key}__compare_q", lambda: plotting.compare(rs, ls, quantity="q", title=title))
+        run.figure(f"{key}__compare_error", lambda: plotting.compare(rs, ls, quantity="error", reference=False,
+                                                                     title=title))
 
 
 def _slug(label: str) -> str:
@@ -155,7 +154,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     r_noise = run.sim("pd_gravity_noise", plant, PDGravity(robot, kp, kd), reference=noisy, **common)
 
     try:
-        e_pd_theory = pd_steady_state_error(robot, kp, q_d)
+        e_pd_theory = jc.pd_steady_state_error(robot, kp, q_d)
     except InputValueError as exc:  # no equilibrium near q_d (gains too low for the arm): the runs still stand
         warnings.warn(f"hw6: no steady-state prediction for the PD without g ({exc}); its column shows —",
                       stacklevel=2)
@@ -176,7 +175,8 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
               f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² {b_txt}, Kd = 2 ωn {b_txt}, ωn = {wn:g} rad/s"
               if cfg.kp is None else f"robot {robot.name}: Kp = {kp.tolist()}, Kd = {kd.tolist()}",
               f"dt = {dt:g} s (RK4, torque held), horizon {t_final:g} s; plant: "
-              + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else "rigid body"),
+              + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else
+                 "rigid body"),
               "")
     run.table(Table([Column("joint", names), Column("Kp", kp, key="kp"),
                      Column("PD+g(q)", r_g.final_error(), key="error_pd_gravity"), Column("theory", zero),
@@ -240,19 +240,19 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     n, q0 = robot.nv, robot.home()
     q_d = _set_point(run, q0 + 0.3)
     wn, zeta = cfg.wn, cfg.zeta
-    kp, kd = critically_damped_gains(np.full(n, wn), zeta)
+    kp, kd = jc.critically_damped_gains(np.full(n, wn), zeta)
     dt, t_final = (2e-3, 2.0) if run.quick else (1e-3, 4.0)
     plant, arm = arm_plant(robot)  # the IRB1600 with its rotors (r²J_m); the controllers model them too
     F = robot.damping  # the URDF's viscous friction is part of the nominal model (link1 has F = 10)
     common: dict[str, Any] = dict(q0=q0, reference=tr.constant(q_d), dt=dt)
-    r_nom = run.sim("nominal", plant, InverseDynamics(robot, kp, kd, viscous=F, armature=arm), t_final=t_final, **common)
-    e_sim = r_nom.q_ref - r_nom.q
-    e_cont = second_order_error(r_nom.t, q_d - q0, np.zeros(n), kp, kd)
-    e_zoh = zoh_double_integrator(r_nom.t, q_d - q0, np.zeros(n), kp, kd, dt)
-    # y = q̈ at every sample (seed 000 §7.5's check of the double integrators)
     ctrl = InverseDynamics(robot, kp, kd, viscous=F, armature=arm)
-    y = np.array([ctrl.outer_loop(State(r_nom.q[k], r_nom.v[k]), Reference(r_nom.q_ref[k], r_nom.v_ref[k],
-                                                                           r_nom.a_ref[k])) for k in range(len(r_nom.t))])
+    r_nom = run.sim("nominal", plant, ctrl, t_final=t_final, **common)
+    e_sim = r_nom.q_ref - r_nom.q
+    e_cont = jc.second_order_error(r_nom.t, q_d - q0, np.zeros(n), kp, kd)
+    e_zoh = jc.zoh_double_integrator(r_nom.t, q_d - q0, np.zeros(n), kp, kd, dt)
+    # y = q̈ at every sample (seed 000 §7.5's check of the double integrators)
+    y = np.array([ctrl.outer_loop(State(r_nom.q[k], r_nom.v[k]), Reference(r_nom.q_ref[k], r_nom.v_ref[k], a))
+                  for k, a in enumerate(r_nom.a_ref)])
     acc_dev = float(np.max(np.abs(r_nom.a - y)))
 
     # wrong matrices (seed 000 §7.4) and the 5 % gravity underestimate (seed 002 (e))
@@ -260,7 +260,7 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
                             viscous=0.2 * F, armature=arm)
     r_wrong = run.sim("wrong_matrices", plant, wrong, t_final=6.0 if run.quick else 30.0, **common)
     try:
-        e_wrong_th = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1,
+        e_wrong_th = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1,
                                                      armature=arm)
         wrong_note = "  the offset is 8 (B Kp)⁻¹ g at q_ss: B × 0.1 divides the loop gain by 10."
     except InputValueError:
@@ -270,15 +270,15 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F, armature=arm),
                    t_final=t_final, **common)
     e_95 = r_95.final_error()
-    e_95_exact = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, armature=arm)
-    e_95_first = inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False, armature=arm)
+    e_95_exact = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, armature=arm)
+    e_95_first = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False, armature=arm)
 
     # settling time vs peak torque (seed 000 §7.1, last question)
     sweep = []
     for w in HW7_WN_SWEEP:
         if w * dt > 0.5:
             continue
-        kp_w, kd_w = critically_damped_gains(np.full(n, w), 1.0)
+        kp_w, kd_w = jc.critically_damped_gains(np.full(n, w), 1.0)
         r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F, armature=arm),
                      t_final=max(1.0 if run.quick else 2.0, round(10.0 / w / dt) * dt), name=f"wn={w:g}", **common)
         sweep.append({"wn": w, "settling_theory": 5.8339 / w, "settling_sim": float(np.max(_settling_time(r, 0.0))),
@@ -317,8 +317,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
                       "Inverse dynamics with wrong matrices")
     _tracking_figures(run, "gravity_095", [r_nom, r_95], ["nominal", "0.95 g"], "Inverse dynamics, 0.95 g")
     run.figure("double_integrator", lambda: plotting.double_integrator(
-        r_nom.t, e_sim, e_cont, e_zoh, title=plotting.run_title(run.name, robot.name, "inverse dynamics = double "
-                                                                "integrators (simulated error vs the closed-loop model)"),
+        r_nom.t, e_sim, e_cont, e_zoh, title=plotting.run_title(
+            run.name, robot.name, "inverse dynamics = double integrators (simulated error vs the closed-loop model)"),
         units=["m" if k == "prismatic" else "rad" for k in robot.joint_types]))
 
 
@@ -364,7 +364,7 @@ def _measured_rate(t: NDArray[np.float64], err: NDArray[np.float64], t1: float, 
 @register("hw8", "Adaptive control (Slotine–Li): 1-DoF link with θ̂₀ = 0, 0.7 θ, sinusoid and square wave; an arm "
           "through the regressor", robots=("link1", "rrr"), group="joint control", default_robot="link1",
           config=NoConfig)
-def hw8(run: Run, cfg: NoConfig) -> None:
+def hw8(run: Run, _cfg: NoConfig) -> None:
     if run.robot.nv == 1:
         _hw8_link(run)
     else:
@@ -378,13 +378,16 @@ def _hw8_link(run: Run) -> None:
     kd, lam, F, A, w = HW8["kd"], HW8["lam"], robot.damping, HW8["A"], HW8["omega"]
     T, dt, t_final = 2 * math.pi / w, 2e-3, 6.0 if run.quick else 40.0
     plant = Plant(robot)
-    refs = {"sinusoid": (tr.sinusoid(A, w), T), "square": (tr.square_wave_acceleration(HW8["square_A"],
-                                                                                         HW8["square_P"]), HW8["square_P"]),
-            "pe": (tr.sinusoid(A, w, offset=HW8["pe_offset"]), T)}
+    refs = {"sinusoid": (tr.sinusoid(A, w), T), "pe": (tr.sinusoid(A, w, offset=HW8["pe_offset"]), T),
+            "square": (tr.square_wave_acceleration(HW8["square_A"], HW8["square_P"]), HW8["square_P"])}
     # R = <Wᵀ (K_D + F)⁻¹ W> at Γ = 1; Γ from the PE reference's so that every direction converges at `rate`
-    unit = {k: excitation(reg, r, t0=0.0, period=P, kd=kd, lam=lam, gamma=1.0, friction=F) for k, (r, P) in refs.items()}
+    def excite(gamma: Any) -> dict[str, Any]:
+        return {k: excitation(reg, r, t0=0.0, period=P, kd=kd, lam=lam, gamma=gamma, friction=F)
+                for k, (r, P) in refs.items()}
+
+    unit = excite(1.0)
     gamma = HW8["rate"] / np.diag(unit["pe"].R)
-    ex = {k: excitation(reg, r, t0=0.0, period=P, kd=kd, lam=lam, gamma=gamma, friction=F) for k, (r, P) in refs.items()}
+    ex = excite(gamma)
     cases = [("sin_theta0_zero", "sinusoid", np.zeros(3), 0.0), ("sin_theta0_0.7", "sinusoid", 0.7 * theta, 0.0),
              ("square_theta0_0.7", "square", 0.7 * theta, 0.0), ("pe_theta0_0.7", "pe", 0.7 * theta, HW8["pe_offset"]),
              ("pe_theta0_zero", "pe", np.zeros(3), HW8["pe_offset"])]
@@ -399,9 +402,9 @@ def _hw8_link(run: Run) -> None:
         e_first = float(np.max(np.abs(res.q_ref[res.t <= T] - res.q[res.t <= T])))
         rate = _measured_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
         rows.append([key, e_first, e_last, err[0], err[-1], ex[exk].slowest_rate, rate])
-        metrics[key] = {"theta_hat_final": TH[-1], "theta_error_final": float(err[-1]), "max_error_first_period": e_first,
-                        "max_error_last_period": e_last, "predicted_slowest_rate": ex[exk].slowest_rate,
-                        "measured_rate": rate}
+        metrics[key] = {"theta_hat_final": TH[-1], "theta_error_final": float(err[-1]),
+                        "max_error_first_period": e_first, "max_error_last_period": e_last,
+                        "predicted_slowest_rate": ex[exk].slowest_rate, "measured_rate": rate}
         _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
         run.figure(f"{key}_theta", lambda tt=tt, TH=TH, key=key: _theta_figure(
             run, tt, TH, theta, reg.names, f"θ̂ of Slotine–Li, {_hw8_case(key)}"))
@@ -414,8 +417,9 @@ def _hw8_link(run: Run) -> None:
     run.table(Table.from_rows(["case", "max|e| 1st", "max|e| last", "|θ̃|/|θ| 0", "|θ̃|/|θ| end", "rate pred",
                                "rate meas"], rows))
     run.table(Table.from_rows(["reference", "λ1", "λ2", "λ3", "λmax/λmin"],
-                              [[k, *e.eigenvalues, e.condition] for k, e in unit.items()],
-                              title="Persistent excitation: eigenvalues of R = <Wᵀ (K_D + F)⁻¹ W> over one period (Γ = 1)",
+                              [[k, *unit[k].eigenvalues, unit[k].condition] for k in ("sinusoid", "square", "pe")],
+                              title="Persistent excitation: eigenvalues of R = <Wᵀ (K_D + F)⁻¹ W> over one period "
+                              "(Γ = 1)",
                               note="""\
   The report's sinusoid about q = 0 is exciting only through the odd harmonics of sin(A sin ωt)
   (2 J3(A) sin 3ωt + …): I and G are nearly collinear (q̈_d = −Aω² sin ωt, sin q_d ≈ 2 J1(A) sin ωt),
@@ -453,8 +457,8 @@ def _hw8_arm(run: Run) -> None:
         e_first = np.max(np.abs(res.q_ref[res.t <= 2.0] - res.q[res.t <= 2.0]), axis=0)
         # the torque the estimate predicts along the reference vs the true one (what adaptation learns)
         k_idx = np.flatnonzero(last)[:: max(1, int(0.05 / dt))]
-        tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k]) @ (TH[k] - theta)))
-                                for k in k_idx])) if k_idx.size else float("nan")  # np.max keeps a NaN
+        tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k])
+                                              @ (TH[k] - theta))) for k in k_idx])) if k_idx.size else float("nan")
         rows.append([key, float(np.max(e_first)), float(np.max(e_last)), float(_theta_error(TH[:1], theta)[0]),
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
         met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],
@@ -464,7 +468,8 @@ def _hw8_arm(run: Run) -> None:
         run.figure(f"{key}_theta", lambda tt=tt, TH=TH, key=key, sel=sel: _theta_figure(
             run, tt, TH[:, sel], theta[sel], [reg.names[i] for i in sel],
             f"θ̂ (masses and friction) of Slotine–Li, {_hw8_case(key)}"))
-    run.print(f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in all);",
+    run.print(f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in "
+              "all);",
               "W = Y(q, 0, q̈_r) + ¼ [Y(q, q̇+q̇_r, 0) − Y(q, q̇−q̇_r, 0)] from Pinocchio's joint torque regressor",
               f"q_d = q_c + 0.3 + 0.5 sin(ω_i t), ω = {np.round(omega, 2).tolist()} rad/s; K_D = 10 B_ii, Λ = {lam:g}, "
               f"Γ_i = {rho:g} / max(R_ii, 0.01 max R), dt = {dt:g} s, horizon {t_final:g} s", "")
@@ -476,7 +481,8 @@ def _hw8_arm(run: Run) -> None:
     run.print("The tracking error decreases with either θ̂₀ (V̇ = −sᵀ(K_D + F)s); θ̂ itself need not approach θ: "
               f"{int(np.sum(ex.eigenvalues < 1e-9 * ex.eigenvalues.max()))} of the {reg.n_params} directions of θ are "
               "not excited by this reference (only base-parameter combinations enter W θ).")
-    run.metrics.update({"cases": met, "n_params": reg.n_params, "gamma": gamma, "excitation_eigenvalues": ex.eigenvalues})
+    run.metrics.update({"cases": met, "n_params": reg.n_params, "gamma": gamma,
+                        "excitation_eigenvalues": ex.eigenvalues})
 
 
 # ============================================================================ seed 001: RPR
@@ -487,7 +493,8 @@ class Seed001JointConfig:
     wn: float = option(10.0, "ωn", unit="rad/s", positive=True)
 
 
-@register("seed001_joint", "RPR (seed 001 §4.1–4.2): PD + g, wrong g′, g(q_d), tracking; inverse dynamics, matrices off",
+@register("seed001_joint",
+          "RPR (seed 001 §4.1–4.2): PD + g, wrong g′, g(q_d), tracking; inverse dynamics, matrices off",
           robots=("rpr",), group="joint control", seed="001", config=Seed001JointConfig)
 def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     """Seed 001 prints figures only: acs chooses the set point, gains and the "off" models
@@ -500,16 +507,16 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     dt, t_final = (2e-3, 3.0) if run.quick else (1e-3, 6.0)
     plant = Plant(robot)
     step = tr.step(q0, q_d, 0.5)
-    wrong = perturbed_robot(robot, mass_scale=0.8, name="rpr (masses × 0.8)")
+    wrong = jc.perturbed_robot(robot, mass_scale=0.8, name="rpr (masses × 0.8)")
     c: dict[str, Any] = dict(q0=q0, dt=dt, t_final=t_final)
     r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=step, **c)
     r_gw = run.sim("pd_gravity_wrong", plant, PDGravity(wrong, kp, kd), reference=step, **c)
     r_gd = run.sim("pd_gravity_qd", plant, PDGravity(robot, kp, kd, at="q_d"), reference=step, **c)
     track = tr.sinusoid([0.3, 0.1, 0.4], [1.0, 1.5, 2.0], offset=q0)
     r_tr = run.sim("pd_gravity_tracking", plant, PDGravity(robot, kp, kd), reference=track, **c)
-    kp_id, kd_id = critically_damped_gains(np.full(n, wn))
+    kp_id, kd_id = jc.critically_damped_gains(np.full(n, wn))
     r_id = run.sim("inverse_dynamics", plant, InverseDynamics(robot, kp_id, kd_id), reference=track, **c)
-    off = perturbed_robot(robot, mass_scale=1.5, name="rpr (masses × 1.5)")
+    off = jc.perturbed_robot(robot, mass_scale=1.5, name="rpr (masses × 1.5)")
     r_off = run.sim("inverse_dynamics_off", plant, InverseDynamics(off, kp_id, kd_id), reference=track, **c)
 
     last = r_tr.t >= r_tr.t[-1] - 2.0
@@ -523,7 +530,7 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     # predictions: wrong g′ leaves Kp e = g(q) − g′(q) = 0.2 g(q) (masses × 0.8)
     run.table(Table([Column("joint", names), Column("PD+g", r_g.final_error(), key="error_pd_gravity"),
                      Column("theory", zero), Column("PD+g′", r_gw.final_error(), key="error_pd_gravity_wrong"),
-                     Column("theory*", pd_steady_state_error(robot, kp, q_d, residual_gravity=0.2),
+                     Column("theory*", jc.pd_steady_state_error(robot, kp, q_d, residual_gravity=0.2),
                             key="error_pd_gravity_wrong_theory"),
                      Column("PD+g(q_d)", r_gd.final_error(), key="error_pd_gravity_qd"), Column("theory", zero)],
                     title="Set point: steady-state error [rad | m]",
@@ -538,7 +545,8 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     run.metrics.update({"q_d": q_d, "kp": kp, "kd": kd})
     _tracking_figures(run, "pd_gravity", [r_g, r_gw, r_gd], ["g(q)", "g′(q)", "g(q_d)"], "PD + g (seed 001 Fig. 6–8)")
     _tracking_figures(run, "pd_gravity_tracking", [r_tr], ["PD+g"], "PD + g, tracking (Fig. 9)")
-    _tracking_figures(run, "inverse_dynamics", [r_id, r_off], ["exact", "masses × 1.5"], "Inverse dynamics (Fig. 11–12)")
+    _tracking_figures(run, "inverse_dynamics", [r_id, r_off], ["exact", "masses × 1.5"],
+                      "Inverse dynamics (Fig. 11–12)")
 
 
 # ============================================================================ seed 002: IRB1600
@@ -562,7 +570,8 @@ def report_ijc_table_consistency(rows: Sequence[Sequence[float]]) -> dict[str, A
     rel = (qf - qd) / qd
     digits = [len(np.format_float_positional(float(e), trim="-").partition(".")[2]) for e in err]  # printed decimals
     same = [round(float(r), d) == float(e) for r, e, d in zip(rel, err, digits, strict=True)]
-    mag = [not s_ and round(abs(float(r)), d) == abs(float(e)) for s_, r, e, d in zip(same, rel, err, digits, strict=True)]
+    mag = [not s_ and round(abs(float(r)), d) == abs(float(e))
+           for s_, r, e, d in zip(same, rel, err, digits, strict=True)]
     names = [f"J{i + 1}" for i in range(len(err))]
     return {"q_d_minus_q_final": diff, "printed_error": err, "relative_error": rel,
             "max_mismatch_absolute": float(min(np.max(np.abs(diff - err)), np.max(np.abs(-diff - err)))),
@@ -574,10 +583,10 @@ def report_ijc_table_consistency(rows: Sequence[Sequence[float]]) -> dict[str, A
 
 @register("seed002_ijc", "IRB1600: independent joint control vs PD + g from seed 002's states (ωn = 10π, ζ = 1)",
           robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
-def ijc(run: Run, cfg: NoConfig) -> None:
+def ijc(run: Run, _cfg: NoConfig) -> None:
     robot = _start(run, "Independent joint control vs PD + g (seed 002 (a)–(c))", 6, IRB_STUDY)
     n = robot.nv
-    pub = seed002()["independent_joint"]
+    pub = published()["002_irb1600"]["independent_joint"]
     q0, q_f, v0 = (np.array(pub[k], dtype=float) for k in ("q_initial", "q_final", "qd_initial"))
     limits = [f"{msg} — this holds {REPORT_Q_LIMIT_CAVEAT}"
               for msg in _limit_warnings(robot, q0, "q_initial") + _limit_warnings(robot, q_f, "q_final")]
@@ -606,8 +615,9 @@ def ijc(run: Run, cfg: NoConfig) -> None:
                      Column("seed formula", dyn.gravity(robot, q_f) / kp_f, key="error_seed_formula"),
                      Column("e PD+g sim", e_pd, key="error_pd_gravity")],
                     title="Steady-state error e = q_d − q [rad]",
-                    note="  theory: K Kp(q) e = g(q), q = q_d − e (coupling vanishes at rest: only g(q_ss) and d_ii(q_ss) "
-                    "enter);\n  1st order: g(q_d) / (K Kp(q_d)); seed formula: R g(q_d) / Kp (the report's: it omits K)."))
+                    note="  theory: K Kp(q) e = g(q), q = q_d − e (coupling vanishes at rest: only g(q_ss) and "
+                    "d_ii(q_ss) enter);\n  1st order: g(q_d) / (K Kp(q_d)); seed formula: R g(q_d) / Kp (the "
+                    "report's: it omits K)."))
     run.table(Table([Column("joint", names), Column("K", ctrl.motor_constant, key="K"),
                      Column("J_eff(q_d)", J_f, key="J_eff_final"), Column("Kp(q_d)", kp_f, key="kp_final"),
                      Column("t_s IJC", _settling_time(r_ijc, 0.0), key="settling_ijc"),
@@ -642,8 +652,9 @@ def ijc(run: Run, cfg: NoConfig) -> None:
         run.compare(f"PD+g steady error J{i + 1} [rad]", float(e_pd[i]), pub_pd[i][2],
                     "PD + exact g(q) has zero steady-state error; the report's nonzero values mean its run had not "
                     "settled (its gains were by trial and error)")
-    run.metrics.update({"q_initial": q0, "v_initial": v0, "max_abs_ijc_vs_theory": float(np.max(np.abs(e_ijc - e_exact))),
-                        "joint_limit_warnings": limits, "report_table_consistency": consistency})
+    run.metrics.update({"q_initial": q0, "v_initial": v0, "joint_limit_warnings": limits,
+                        "max_abs_ijc_vs_theory": float(np.max(np.abs(e_ijc - e_exact))),
+                        "report_table_consistency": consistency})
     _tracking_figures(run, "ijc_vs_pd", [r_ijc, r_pd], ["independent joint", "PD+g"],
                       "independent joint control vs PD + g")
 
@@ -665,7 +676,7 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
         ``q``, ``within_limits``, ``excess`` [rad], ``distance_to_report`` [rad]), ``chosen`` (one of
         them), ``rule`` (how it was chosen).
     """
-    pub = seed002()["joint_space_inverse_dynamics"]
+    pub = published()["002_irb1600"]["joint_space_inverse_dynamics"]
     out: dict[str, Any] = {}
     for key, x in (("initial", IRB_SEED_START), ("final", IRB_SEED_GOAL)):
         q_rep = np.array(pub[f"q_{key}"], dtype=float)
@@ -689,7 +700,8 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
         if inside:
             rule = "inside the joint limits and nearest the report's vector (|Δq|∞)"
         else:
-            viol = ", ".join(f"J{j + 1} by {chosen['excess'][j]:.4f} rad" for j in np.flatnonzero(chosen["excess"] > 1e-9))
+            viol = ", ".join(f"J{j + 1} by {chosen['excess'][j]:.4f} rad"
+                             for j in np.flatnonzero(chosen["excess"] > 1e-9))
             rule = (f"no solution is inside the joint limits ({res.reason or 'all violate them'}): the one nearest "
                     f"the report's vector (|Δq|∞), beyond the limits ({viol})")
         out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": chosen,
@@ -720,13 +732,16 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     plant, motors = irb_plant(robot)
     arm = motors.reflected_inertia
     wn, dt, t_final = 10 * math.pi, 1e-3, 2.0 if run.quick else 3.0
-    kp, kd = critically_damped_gains(np.full(n, wn))
+    kp, kd = jc.critically_damped_gains(np.full(n, wn))
     J_f = np.diag(dyn.mass_matrix(robot, q_f)) + arm
     c: dict[str, Any] = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), reference=tr.constant(q_f), **c)
+    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f),
+                   reference=tr.constant(q_f), **c)
     r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
     r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
                    InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), reference=traj, **c)
+    offset = {exact: jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm, exact=exact)
+              for exact in (True, False)}
     k_T = int(round(T / dt))
     coeffs = np.asarray(tr.quintic_coefficients(q_i, q_f, T))
     names = _names(robot)
@@ -740,10 +755,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
                Column("ID end", r_id.final_error(), key="error_inverse_dynamics"),
                Column("0.95g at T", r_95.q_ref[k_T] - r_95.q[k_T], key="error_0.95g_at_T"),
                Column("0.95g end", r_95.final_error(), key="error_0.95g"),
-               Column("(BKp)⁻¹.05g", inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm,
-                                                                   exact=False), key="error_0.95g_first_order"),
-               Column("exact", inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm),
-                      key="error_0.95g_exact")], title="Errors e = q_d − q [rad]"),
+               Column("(BKp)⁻¹.05g", offset[False], key="error_0.95g_first_order"),
+               Column("exact", offset[True], key="error_0.95g_exact")], title="Errors e = q_d − q [rad]"),
         Table([Column("joint", names), Column("max|e| ID", np.max(np.abs(r_id.q_ref - r_id.q), axis=0),
                                               key="max_tracking_error_id"),
                Column("max|e| 0.95g", np.max(np.abs(r_95.q_ref - r_95.q), axis=0), key="max_tracking_error_0.95g")],
@@ -760,14 +773,15 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
 @register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g, from the IK of the "
           "report's goal poses and from its printed joint vectors (seed 002 (a)–(e))",
           robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
-def jsid(run: Run, cfg: NoConfig) -> None:
+def jsid(run: Run, _cfg: NoConfig) -> None:
     """Seed 002 (a)–(e). (a): q_i, q_f by acs's closed-form IK from the report's printed goal poses
     (:func:`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs
     from them (case ``ik``) and, labelled as a second case, from the report's printed joint vectors
     (case ``report``, which the report's tables are compared with)."""
-    robot = _start(run, "IK of the goal poses, PD + g and joint-space inverse dynamics (seed 002 (a)–(e))", 6, IRB_STUDY)
+    robot = _start(run, "IK of the goal poses, PD + g and joint-space inverse dynamics (seed 002 (a)–(e))", 6,
+                   IRB_STUDY)
     n = robot.nv
-    pub = seed002()["joint_space_inverse_dynamics"]
+    pub = published()["002_irb1600"]["joint_space_inverse_dynamics"]
     T = float(pub["T"])
     iks = seed002_ik_configurations(robot)
     run.print("IRB1600 (assumed masses), plant: rigid body + r² J_m, friction zero; quintic from q_i to q_f in "
@@ -828,8 +842,8 @@ def jsid(run: Run, cfg: NoConfig) -> None:
                 0.0, "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0")
     run.metrics.update({
         "ik": {key: {"pose": e["pose"], "axes": e["axes"], "report_q": e["report_q"], "rule": e["rule"],
-                     "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"], "n_within_limits": e["n_within_limits"],
-                     "solutions": e["solutions"]} for key, e in iks.items()},
+                     "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"],
+                     "n_within_limits": e["n_within_limits"], "solutions": e["solutions"]} for key, e in iks.items()},
         "cases": cases, "warnings": messages})
     for case in ("ik", "report"):
         _tracking_figures(run, f"{case}_pd_vs_inverse_dynamics", list(results[case]), ["PD+g", "inv. dyn.", "0.95 g"],
