@@ -104,7 +104,7 @@ def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Seq
             what = f"{title}; this run: {lab}" if many else title
             run.figure(f"{key}__{_slug(lab)}" if many else key,
                        lambda r=res, s=what: plotting.joint_tracking(r, title=s))
-    if len(results) > 1:
+    if many:
         rs, ls = list(results), list(labels)
         run.figure(f"{key}__compare_q", lambda: plotting.compare(rs, ls, quantity="q", title=title))
         run.figure(f"{key}__compare_error", lambda: plotting.compare(rs, ls, quantity="error", reference=False,
