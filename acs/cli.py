@@ -52,10 +52,7 @@ def _add_common(p: argparse.ArgumentParser, exp) -> None:
     p.add_argument("--host", default="127.0.0.1", metavar="ADDRESS",
                    help="address the --live server binds (default 127.0.0.1, this machine only; 0.0.0.0 exposes "
                         "it to the network, with a warning)")
-    if exp.config is not None:
-        _add_config_arguments(p, exp.config)
-    for arg in exp.arguments:
-        p.add_argument(*arg.flags, **arg.kwargs)
+    _add_config_arguments(p, exp.config)
 
 
 def _add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:

@@ -78,7 +78,7 @@ def test_simulated_homework_has_plots_and_animations(quick_report) -> None:
 
 
 def test_a_failing_run_is_reported_and_the_rest_still_run(tmp_path, monkeypatch) -> None:
-    def broken(robot_name: str, opts: experiments.Options) -> experiments.Output:
+    def broken(run: experiments.Run, cfg: experiments.NoConfig) -> None:
         raise ZeroDivisionError("deliberately broken for the test")
 
     reg = experiments.load_all()
@@ -397,10 +397,11 @@ def test_natural_order_of_homework_names(tmp_path, capsys) -> None:
 
 
 def _fake(title: str, warn: list[str], comparisons: list[experiments.Comparison]):
-    def run(robot_name: str, opts: experiments.Options) -> experiments.Output:
+    def run(r: experiments.Run, cfg: experiments.NoConfig) -> None:
         for w in warn:
             _warnings.warn(w, stacklevel=1)
-        return experiments.Output("zz_fake", robot_name, text="printed <b>text</b>", comparisons=comparisons)
+        r.print("printed <b>text</b>")
+        r.out.comparisons.extend(comparisons)
 
     return experiments.Experiment("zz_fake", title, run, ("rrr",), "test")
 

@@ -31,14 +31,6 @@ from ..errors import unknown_name
 from ._run import Column, Diverged, NoConfig, Run, Status, Table, build_config, option  # noqa: F401  (the scaffold)
 
 
-@dataclass(frozen=True)
-class Arg:
-    """An extra command-line flag of one experiment (``argparse.add_argument`` keywords)."""
-
-    flags: tuple[str, ...]
-    kwargs: dict[str, Any] = field(default_factory=dict)
-
-
 @dataclass
 class Options:
     """Flags common to every experiment.
@@ -130,10 +122,9 @@ class Experiment:
     func: Callable[..., Any]
     robots: tuple[str, ...]
     group: str
-    arguments: tuple[Arg, ...] = ()
     default_robot: str | None = None
     seed: str = "000"
-    config: type | None = None
+    config: type = NoConfig
 
     def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
         """Run on ``robot_name`` (None: the default arm) with ``opts``; never raises for a diverged
@@ -145,8 +136,6 @@ class Experiment:
                                   "(None runs the default arm)")
         robot_name = robot_name or self.default_robot or self.robots[0]
         opts = opts or Options()
-        if self.config is None:
-            return _legacy_status(self.func(robot_name, opts))
         import warnings
 
         cfg = build_config(self.config, dict(opts.extra), self.name)
@@ -160,32 +149,11 @@ class Experiment:
         return run.finish(caught)
 
 
-def _legacy_status(out: Output) -> Output:
-    """The typed status of an experiment that still writes ``metrics["status"]`` itself."""
-    out.q_was_read = True  # it reads opts.q unseen
-    status = out.metrics.get("status", "ok") if isinstance(out.metrics, dict) else "ok"
-    nan = [c.quantity for c in out.comparisons if c.not_a_number]
-    if status in ("ok", None) and not nan:
-        out.status = Status.WARNING if out.warnings else Status.OK
-    elif status == "diverged":
-        out.status, out.message = Status.DIVERGED, str(out.metrics.get("message", ""))
-    else:
-        notes = [] if status in ("ok", None) else [str(status)]
-        if nan:
-            notes.append("not a number: " + ", ".join(nan))
-        out.status, out.message = Status.FAILED, "; ".join(notes)
-    if isinstance(out.metrics, dict):
-        out.metrics["status"] = out.status.value
-        if out.message:
-            out.metrics["message"] = out.message
-    return out
-
-
 REGISTRY: dict[str, Experiment] = {}
 
 
-def register(name: str, title: str, *, robots: Sequence[str], group: str, config: type | None = None,
-             arguments: Sequence[Arg] = (), default_robot: str | None = None, seed: str = "000") -> Callable:
+def register(name: str, title: str, *, robots: Sequence[str], group: str, config: type = NoConfig,
+             default_robot: str | None = None, seed: str = "000") -> Callable:
     """Register ``func(run, cfg)`` as experiment ``name`` (a CLI subcommand and a report page).
 
     ``robots`` are the arms the report runs it on; any other robot name or URDF path is
@@ -197,8 +165,7 @@ def register(name: str, title: str, *, robots: Sequence[str], group: str, config
     def deco(func: Callable[..., Any]) -> Callable[..., Any]:
         if name in REGISTRY:
             raise ValueError(f"experiment {name!r} registered twice")
-        REGISTRY[name] = Experiment(name, title, func, tuple(robots), group, tuple(arguments),
-                                    default_robot, seed, config)
+        REGISTRY[name] = Experiment(name, title, func, tuple(robots), group, default_robot, seed, config)
         return func
 
     return deco
