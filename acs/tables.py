@@ -1,6 +1,6 @@
-"""Plain-text tables, written once: :class:`Table` prints them (:meth:`Table.text`), gives them to the
-report (:meth:`Table.records`) and hands its keyed columns to the metrics (:meth:`Table.metrics`).
-Every command of acs prints its tables through this one formatter.
+"""Plain-text tables, written once: :class:`Table` prints them (:meth:`Table.text`), gives them as
+JSON-ready rows (:meth:`Table.records`) and hands its keyed columns to an experiment's metrics
+(:meth:`Table.metrics`). Every command of acs prints its tables through this one formatter.
 """
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def _cell(v: Any, fmt: str) -> str:
 
 class Table:
     """A text table whose numbers are written once: :meth:`text` prints them, :meth:`records`
-    gives them to the report, and every :class:`Column` with a ``key`` goes into the run's metrics.
+    gives them as rows, and every :class:`Column` with a ``key`` goes into the run's metrics.
 
     Build it from columns (``Table([Column(...), ...])``) or from rows
     (``Table.from_rows(headers, rows)``). Numbers print with ``fmt`` (``{:.6g}`` by default, or the

@@ -211,12 +211,6 @@ class Run:
         self.out.robot = rob.name
         return rob
 
-    def use_robot(self, robot: Robot) -> Robot:
-        """Run on ``robot`` instead (an experiment that picks its own arm, e.g. hw8's link1)."""
-        self.__dict__["robot"] = robot
-        self.out.robot = robot.name
-        return robot
-
     @property
     def q(self) -> list[float] | None:
         """``--q`` (None when not given); reading it tells the CLI the flag was used."""
@@ -308,12 +302,6 @@ class Run:
         self.out.files.append(path)
         return path
 
-    def file(self, path: Path | str) -> Path:
-        """A file the run wrote (listed in the output)."""
-        p = Path(path)
-        self.out.files.append(p)
-        return p
-
     # -- the end (called by the scaffold)
     def finish(self, caught: Sequence[warnings.WarningMessage]) -> Output:
         out = self.out
@@ -360,14 +348,6 @@ class Run:
             atomic_write_text(path, json.dumps(jsonable(out.metrics), indent=2))
             out.files.append(path)
         return out
-
-
-def finite_or_none(x: Any) -> float | None:
-    """``float(x)``, or None when it is None or not finite (for a table cell or a metric)."""
-    if x is None:
-        return None
-    f = float(x)
-    return f if math.isfinite(f) else None
 
 
 __all__ = ["Column", "Diverged", "NoConfig", "QUICK_FIGURES", "Run", "Status", "Table", "build_config",
