@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..errors import unknown_name
+from ..io import jsonable  # noqa: F401  (acs.experiments.jsonable, as before)
 from ._run import Column, Diverged, NoConfig, Run, Status, Table, build_config, option  # noqa: F401  (the scaffold)
 
 
@@ -217,28 +218,6 @@ def get(name: str) -> Experiment:
     if name not in reg:
         raise unknown_name("homework", name, reg)
     return reg[name]
-
-
-def jsonable(x: Any) -> Any:
-    """``x`` with numpy scalars/arrays, paths and other objects made JSON-serialisable (non-finite → str)."""
-    import numpy as np
-
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        f = float(x)
-        return f if np.isfinite(f) else str(f)
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, (str, int, bool)) or x is None:
-        return x
-    return str(x)
 
 
 def published() -> dict[str, Any]:
