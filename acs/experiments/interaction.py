@@ -15,6 +15,7 @@ its integration step from k_e and the arm's effective mass along the normal
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -33,7 +34,7 @@ from ..sim import Result, simulate
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
 from ._run import second_order_response, settling_text, settling_time
-from .scenarios import ContactScenario, contact_scenario, pose_of
+from .scenarios import ContactScenario, contact_scenario, pose_of, vec
 
 GROUP = "interaction"
 ROBOTS = ("rrr", "rpr", "irb1600")
@@ -52,8 +53,9 @@ class ContactConfig:
 # ------------------------------------------------------------------------------ shared steps
 
 
-def _scenario(run: Run, cfg: ContactConfig) -> ContactScenario:
-    """The arm's contact scenario with ``--q`` (the start) and ``--rest`` applied."""
+def _scenario(run: Run, cfg: ContactConfig, title: str) -> ContactScenario:
+    """The run's title; the arm's contact scenario with ``--q`` (the start) and ``--rest`` applied."""
+    run.out.title = title
     sc = contact_scenario(run.robot)
     q = run.q
     if q is not None:
@@ -74,18 +76,16 @@ def _cases(sc: ContactScenario, cfg: ContactConfig) -> list[tuple[str, float, fl
     return [("ke>>kp", sc.ke_hi, sc.kp_hi), ("ke<<kp", sc.ke_lo, sc.kp_lo)]
 
 
-def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke: float, rest: float,
-                 q_contact: NDArray, controller: Any, reference: Any, t_final: float
-                 ) -> tuple[Result, env.PlanarSurface, env.StepChoice, bool]:
-    """One run against a floor k_e at z_r = ``rest``, the integration step sized at ``q_contact``
-    (or ``--substeps``) and printed; warns when the end effector never touched the floor."""
-    surface = env.PlanarSurface(ke, rest, damping=cfg.damping)
+def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke: float, controller: Any,
+                 reference: Any, t_final: float) -> tuple[Result, env.PlanarSurface, env.StepChoice, bool]:
+    """One run against a floor k_e at the scenario's z_r, the integration step sized at its
+    ``q_contact`` (or ``--substeps``) and printed; warns when the end effector never touched the floor."""
+    surface = env.PlanarSurface(ke, sc.rest, damping=cfg.damping)
     dt = _dt(run)
-    choice = env.plan_contact_steps(sc.robot, q_contact, surface, dt)
+    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, dt)
     if cfg.substeps is not None:
         env.check_step(dt / cfg.substeps, surface, choice.mass)
-        choice = env.StepChoice(dt, cfg.substeps, dt / cfg.substeps, choice.h_safe, choice.mass, choice.omega,
-                                choice.stiffness)
+        choice = dataclasses.replace(choice, substeps=cfg.substeps, h=dt / cfg.substeps)
     run.print(f"[{key}] {choice.describe()}" if key != run.name else choice.describe())
     res = run.sim(key, sc.plant(surface), controller, q0=sc.q0, reference=reference, t_final=t_final, dt=choice.dt,
                   substeps=choice.substeps, stop=False)
@@ -111,18 +111,17 @@ def _case_names(kind: str, label: str) -> tuple[str, str]:
     return f"{kind.lower()}_{label.replace('>>', '_gg_').replace('<<', '_ll_')}", f"{kind} control, {pretty}"
 
 
-def _predicted_rest(surface: env.PlanarSurface, kp: NDArray, x_d: NDArray) -> NDArray:
-    """Equilibrium of the task rows: ``(K_P + K_e)⁻¹(K_P x_d + K_e x_r)`` on the position, x_d elsewhere."""
+def _rest_check(res: Result, surface: env.PlanarSurface, kp: NDArray, rows: tuple[int, ...], k: int
+                ) -> tuple[NDArray, NDArray, NDArray, float, float]:
+    """At sample ``k`` of a contact run: x_d, the predicted rest (``(K_P + K_e)⁻¹(K_P x_d + K_e x_r)`` on the
+    position, x_d elsewhere), x, |z − z_eq| [m] and the predicted f_z [N]."""
+    x_d, x = res.x_ref[k, list(rows)], res.x[k, list(rows)]
     pred = np.array(x_d, dtype=float)
     if surface.penetration(x_d[:3]) > 0:
         n = surface.normal
         x_r = np.array([x_d[0], x_d[1], surface.rest])
         pred[:3] = ic.compliance_equilibrium(np.diag(kp[:3]), surface.stiffness * np.outer(n, n), x_d[:3], x_r)
-    return pred
-
-
-def _rounded(x: Any, digits: int) -> list[float]:
-    return [round(float(v), digits) for v in np.asarray(x).reshape(-1)]
+    return x_d, pred, x, float(abs(x[2] - pred[2])), float(surface.force(pred[:3])[2])
 
 
 # ------------------------------------------------------------------------------ hw11
@@ -132,9 +131,8 @@ def _rounded(x: Any, digits: int) -> list[float]:
           group=GROUP, default_robot="rrr", config=ContactConfig)
 def hw11(run: Run, cfg: ContactConfig) -> None:
     """Seed 000 §11: τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇) pushing into the surface."""
-    run.out.title = "Compliance control"
-    sc = _scenario(run, cfg)
-    rows, idx = sc.rows, list(sc.rows)
+    sc = _scenario(run, cfg, "Compliance control")
+    rows = sc.rows
     k_time = 0.5 if run.quick else 1.0   # quick: the same path, faster
     t_final = round(sc.t_single * k_time, 6)
     run.print(sc.note)
@@ -143,17 +141,14 @@ def hw11(run: Run, cfg: ContactConfig) -> None:
     for label, ke, kp in _cases(sc, cfg):
         Kp = sc.gains(kp, sc.kp_rot)
         Kd = sc.gains(2.0 * math.sqrt(kp * sc.m_ref), sc.kd_rot)  # ≈ critically damped for a mass m_ref
-        res, surface, choice, touched = _contact_run(run, sc, cfg, label, ke, sc.rest, sc.q_contact,
+        res, surface, choice, touched = _contact_run(run, sc, cfg, label, ke,
                                                      ic.ComplianceControl(run.robot, Kp, Kd, task=rows),
                                                      sc.single(k_time), t_final)
-        x_d = res.x_ref[-1, idx]
-        pred = _predicted_rest(surface, Kp, x_d)
-        x_end = res.x[-1, idx]
-        dz = float(abs(x_end[2] - pred[2]))
-        f_end, f_pred = float(res.wrench[-1, 2]), float(surface.force(pred[:3])[2])
+        x_d, pred, x_end, dz, f_pred = _rest_check(res, surface, Kp, rows, -1)
+        f_end = float(res.wrench[-1, 2])
         table.append((label, ke, kp, x_d[2], pred[2], x_end[2], dz, f_pred, f_end))
-        cases[label] = {"ke": ke, "kp": kp, "x_d": _rounded(x_d, 6), "predicted": _rounded(pred, 8),
-                        "x_final": _rounded(x_end, 8), "max_deviation": float(np.max(np.abs(x_end - pred))),
+        cases[label] = {"ke": ke, "kp": kp, "x_d": vec(x_d, 6), "predicted": vec(pred, 8),
+                        "x_final": vec(x_end, 8), "max_deviation": float(np.max(np.abs(x_end - pred))),
                         "z_deviation": dz, "force_z_final": f_end, "force_z_predicted": f_pred, "contact": touched,
                         "substeps": choice.substeps, "h": choice.h, "h_safe": choice.h_safe,
                         "effective_mass": choice.mass, "status": res.status}
@@ -180,8 +175,7 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
     kd0 = 2 * zeta0 * math.sqrt(kp0 * sc.md)
     Md, Kp0 = sc.gains(sc.md, sc.md_rot), sc.gains(kp0, sc.kp_rot)
     Kd0 = 2 * zeta0 * np.sqrt(Kp0 * Md)
-    step = np.zeros(m)
-    step[:3] = [0.01, -0.01, 0.01]
+    step = np.r_[0.01, -0.01, 0.01, np.zeros(m - 3)]
     ref = PoseReference(pose_of(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
     errs = []
     for ddt in (dt, dt / 2):  # a numerical check of the run, not one of its results (not animated)
@@ -203,7 +197,7 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
     dev_raw = float(np.max(np.abs(e_dt - ana)))
     run.compare("free-space step: max |x̃ − x̃_impedance| (Richardson)", dev_rich, 0.0, "M_d x̃̈ + K_D x̃̇ + K_P x̃ = 0",
                 1e-6)
-    run.print(f"(0) free-space step of {_rounded(step[:3], 5)} m: M_d = {sc.md:g} kg, K_P = {kp0:g} N/m, K_D = "
+    run.print(f"(0) free-space step of {vec(step[:3], 5)} m: M_d = {sc.md:g} kg, K_P = {kp0:g} N/m, K_D = "
               f"{kd0:.4g} N s/m (ω_n = {wn0:.4g} rad/s, ζ = {zeta0:g}): max |x̃ − analytic| = {dev_raw:.3g} at dt = "
               f"{dt:g} s, {dev_rich:.3g} after Richardson extrapolation (dt, dt/2)")
     return {"kp": kp0, "kd": kd0, "md": sc.md, "wn": wn0, "zeta": zeta0, "max_dev_dt": dev_raw,
@@ -214,9 +208,8 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
           robots=ROBOTS, group=GROUP, default_robot="rrr", config=ContactConfig)
 def hw12(run: Run, cfg: ContactConfig) -> None:
     """Seed 000 §12: M_d x̃̈ + K_D x̃̇ + K_P x̃ = −h_A, with the measured wrench."""
-    run.out.title = "Impedance control"
-    sc = _scenario(run, cfg)
-    rows, idx = sc.rows, list(sc.rows)
+    sc = _scenario(run, cfg, "Impedance control")
+    rows = sc.rows
     dt = _dt(run)
     k_time = 0.5 if run.quick else 1.0   # quick: the same schedule, faster
     t_final = round(sc.t_double * k_time, 6)
@@ -228,20 +221,14 @@ def hw12(run: Run, cfg: ContactConfig) -> None:
     for label, ke, kp in _cases(sc, cfg):  # (1) two contacts, both extremes
         Kp = sc.gains(kp, sc.kp_rot)
         Kd = 2 * np.sqrt(Kp * Md)  # critically damped in free space
-        res, surface, choice, _ = _contact_run(run, sc, cfg, label, ke, sc.rest, sc.q_contact,
-                                               ic.ImpedanceControl(run.robot, Md, Kd, Kp, task=rows,
-                                                                   armature=sc.armature()),
-                                               sc.double(k_time), t_final)
+        res, surface, choice, _ = _contact_run(run, sc, cfg, label, ke, ic.ImpedanceControl(
+            run.robot, Md, Kd, Kp, task=rows, armature=sc.armature()), sc.double(k_time), t_final)
         contacts = []
         for i, t_hold in enumerate((3.0 * k_time, t_final)):
             k = min(int(round(t_hold / dt)), res.t.size - 1)
-            x_d = res.x_ref[k, idx]
-            pred = _predicted_rest(surface, Kp, x_d)
-            x_k = res.x[k, idx]
-            dz = float(abs(x_k[2] - pred[2]))
-            f_pred = float(surface.force(pred[:3])[2])
-            contacts.append({"t": float(res.t[k]), "x_d": _rounded(x_d, 6), "predicted": _rounded(pred, 8),
-                             "x": _rounded(x_k, 8), "z_deviation": dz, "force_z": float(res.wrench[k, 2]),
+            x_d, pred, x_k, dz, f_pred = _rest_check(res, surface, Kp, rows, k)
+            contacts.append({"t": float(res.t[k]), "x_d": vec(x_d, 6), "predicted": vec(pred, 8),
+                             "x": vec(x_k, 8), "z_deviation": dz, "force_z": float(res.wrench[k, 2]),
                              "force_z_predicted": f_pred})
             table.append((label, i + 1, ke, kp, x_d[2], pred[2], x_k[2], dz, f_pred, float(res.wrench[k, 2])))
             run.compare(f"{label}, contact {i + 1}: |z − z_eq| [m]", dz, 0.0, "K_P x̃ = −h at rest", 1e-4)
@@ -291,27 +278,25 @@ def _continuous(run: Run, res: Result, surface: env.PlanarSurface, t_final: floa
 
 
 def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
-    robot = run.robot
-    run.out.title = "Parallel force/position control" if parallel else "Force control with inner position loop"
-    sc = _scenario(run, cfg)
-    rows, idx, m = sc.rows, list(sc.rows), len(sc.rows)
-    dt = _dt(run)
-    t_final = 4.0 if run.quick else 6.0
+    title = "Parallel force/position control" if parallel else "Force control with inner position loop"
+    sc = _scenario(run, cfg, title)
+    robot, rows, idx, m = run.robot, sc.rows, list(sc.rows), len(sc.rows)
+    dt, t_final = _dt(run), 4.0 if run.quick else 6.0
     x0 = pose_of(robot, sc.q0)[idx]
-    rest = float(cfg.rest if cfg.rest is not None else x0[2] - sc.gap)
+    if cfg.rest is None:
+        sc.rest = float(x0[2] - sc.gap)
+    rest = sc.rest
     ke = float((cfg.ke or (sc.ke_force,))[0])
-    h_d = np.zeros(6)
-    h_d[2] = sc.h_d
+    h_d = np.array([0.0, 0.0, sc.h_d, 0.0, 0.0, 0.0])
     z_eq = rest - sc.h_d / ke if ke > 0 else -math.inf
     x_c = x0.copy()
     x_c[2] = rest
-    q_c = task_ik(robot, x_c, sc.q0, task=rows)
-    sc.q_contact = q_c
+    sc.q_contact = task_ik(robot, x_c, sc.q0, task=rows)
     if ke > 0:  # the force equilibrium z_r − f_d/k_e must be reachable, or the force loop winds up without end
         x_eq = x_c.copy()
         x_eq[2] = z_eq
         try:
-            task_ik(robot, x_eq, q_c, task=rows)
+            task_ik(robot, x_eq, sc.q_contact, task=rows)
         except UnreachableError as exc:
             raise UnreachableError(f"f_d = {sc.h_d:g} N against k_e = {ke:g} N/m needs a penetration f_d/k_e = "
                                    f"{sc.h_d / ke:.3g} m: {exc}; use a stiffer surface (--ke)") from None
@@ -322,8 +307,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     law = ic.ParallelForcePosition if parallel else ic.ForceControlInnerPosition
     ctl = law(robot, Md, Kd, Kp, kf, ki, force_rows=(2,), task=rows, armature=sc.armature())
     if parallel:
-        slide = np.zeros(m)
-        slide[:3] = sc.slide
+        slide = np.r_[sc.slide, np.zeros(m - 3)]
         ref: Any = PiecewiseTaskPath([x0, x_c, x_c + slide], [(0.0, 1.0), (1.5, 3.5)], force=h_d)
     else:
         ref = PoseReference(x0, np.zeros(m), np.zeros(m), h_d)
@@ -333,9 +317,9 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
               f"inner loop: M_d = {sc.md:g} kg, ω_n = {wn:g} rad/s (K_P = {Kp[0]:g}, K_D = {Kd[0]:g}); force PI K_F = "
               f"{kf:.3g} m/N, K_I = {ki:.3g} m/(N s) (k_e K_F = 0.2, k_e K_I = 4 /s)",
               f"x_ref = x_d + x_F: x_d along the surface (approach to the contact point, then a slide of "
-              f"{_rounded(sc.slide, 5)} m), x_F = −(K_F e + K_I ∫e) along z" if parallel
+              f"{vec(sc.slide, 5)} m), x_F = −(K_F e + K_I ∫e) along z" if parallel
               else "x_ref = x₀ + x_F (the outer PI force controller makes the whole position reference)")
-    res, surface, choice, touched = _contact_run(run, sc, cfg, run.name, ke, rest, q_c, ctl, ref, t_final)
+    res, surface, choice, touched = _contact_run(run, sc, cfg, run.name, ke, ctl, ref, t_final)
     f_end = float(res.wrench[-1, 2])
     f_err = abs(f_end - sc.h_d) / sc.h_d
     free = [i for i in range(m) if rows[i] != 2]
@@ -363,7 +347,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
                         "substeps": choice.substeps, "h_safe": choice.h_safe, "contact": touched})
     run.compare("steady-state force error |f_z − f_d|/f_d", f_err, 0.0, "PI force loop", 0.01)
     run.compare("z(t_f) − (z_r − f_d/k_e) [m]", z_end - z_eq, 0.0, "f = k_e δ", None)
-    _figures(run, res, run.name, run.out.title, rows)
+    _figures(run, res, run.name, title, rows)
 
 
 @register("hw13", "Force control with inner position loop", robots=ROBOTS, group=GROUP, default_robot="rrr",
