@@ -6,13 +6,12 @@
   against the analytic second-order response) and a straight-line quintic tracking run.
 * ``seed001_os_pd`` — the RPR arm's operational-space PD with gravity compensation.
 * ``seed002_ts_equivalence`` — (a) task-space inverse dynamics vs nonlinear decoupling torques.
-* ``seed002_ts_pd`` — (b) the IRB1600's end effector (position only) moved between the report's
-  poses with its gains (ω_n = 4π, ζ = 5: K_p = 16π², K_v = 40π), α = 0.1, under both readings of
-  the report's ambiguous text: task-space inverse dynamics (its eq. (1)–(2)) and task-space PD + g
-  (its heading of (b)).
-* ``seed002_motor_damping`` — (c) motor damping b = α J_m for several α under both readings: error at
-  the time t* the inverse-dynamics loop reaches the report's 1.8 mm and at the end, settling times,
-  and the verdict which reading prints the report's two identical tables (the inverse dynamics one).
+* ``seed002_ts_pd`` — (b) the IRB1600's end effector (position only) moved between the report's poses
+  with its gains (ω_n = 4π, ζ = 5: K_p = 16π², K_v = 40π), α = 0.1, under both readings of the report's
+  ambiguous text: task-space inverse dynamics (its eq. (1)–(2)) and task-space PD + g (its heading of (b)).
+* ``seed002_motor_damping`` — (c) motor damping b = α J_m for several α under both readings: error at the
+  time t* the inverse-dynamics loop reaches the report's 1.8 mm and at the end, settling times, and the
+  verdict which reading prints the report's two identical tables (the inverse dynamics one).
 
 The scenarios (start, target, gains per arm) are :func:`acs.experiments.scenarios.task_scenario`.
 """
@@ -36,7 +35,7 @@ from ..ik import ik
 from ..robot import Robot
 from ..sim import MotorModel, Plant, Result, simulate
 from ..trajectory import line
-from . import Run, Table, option, register, scenarios
+from . import Column, Run, Table, option, register, scenarios
 from ._run import second_order_response, settling_text, settling_time
 from .scenarios import IRB_SEED_GOAL, IRB_SEED_START, SEED002_WN, SEED002_ZETA, irb_seed_start, pose_of, vec
 
@@ -242,18 +241,14 @@ def seed002_ts_equivalence(run: Run, cfg: EquivalenceConfig) -> None:
 
 # ------------------------------------------------------------------------------ seed 002 (b), (c)
 #
-# The report's text admits two readings of the law it ran for (b) and (c):
-#   "id" — its "Control Strategies" paragraph: "Equation (1) and (2) are used in the numerical model",
-#          τ = B J⁻¹(a_x − J̇ q̇) + C q̇ + g, a_x = K_p x̃ − K_v ẋ with K_p = 16π² I [1/s²], K_v = 40π I [1/s]
-#          ("kept same because the inertia will get multiplied to this matrix at later stages in code");
-#   "pd" — its results heading "Results from PD controller (with gravity compensation)" (question (b)):
-#          τ = g + J_pᵀ(K_p x̃ − K_v J_p q̇) with K_p = 157.9 N/m, K_v = 125.7 N s/m on the 250 kg arm.
-# Both are run; which one reproduces the report's two tables is measured, not assumed.
+# The report's text admits two readings of the law it ran for (b) and (c) (SEED002_AMBIGUITY, in the
+# report's words, and SEED002_LAWS): "id", its eq. (1)–(2), and "pd", the heading of its results (with
+# K_p = 157.9 N/m, K_v = 125.7 N s/m on the 250 kg arm). Both are run; which one reproduces the report's
+# two tables is measured, not assumed.
 
-#: the report's error table as printed (identical for α = 0.1 and α = 1): x_d − x per axis [m]
-REPORT_TS_ERROR_PRINTED = (0.0004, 0.0011, -0.0014)
-#: the report's z row reads (x_d, x, error) = (−0.5, −0.4986, −0.0014) although the goal is z = +0.5: the row is
-#: consistent in itself with z's sign flipped. acs compares the row with the flip undone: z = +0.4986, x_d − x = +0.0014
+#: the report's error table x_d − x per axis [m], identical for α = 0.1 and α = 1, as printed (0.0004, 0.0011,
+#: −0.0014) but for the sign of z: its z row reads (x_d, x, error) = (−0.5, −0.4986, −0.0014) although the goal is
+#: z = +0.5, consistent in itself with z's sign flipped; acs compares it with the flip undone (Z_SIGN_FLIP)
 REPORT_TS_ERROR = (0.0004, 0.0011, 0.0014)
 #: the report's final x per axis [m], z with the sign flip undone
 REPORT_TS_X = (-0.5004, 0.4989, 0.4986)
@@ -280,21 +275,6 @@ SEED002_AMBIGUITY = (
     "compensation)' (gains in N/m and N s/m). acs runs both readings.")
 
 
-def seed002_start_error(robot: Robot) -> NDArray[np.float64]:
-    """``x̃(0) = x_goal − p(q0)`` [m] of seed 002 (b) (q0 the IK of the initial pose)."""
-    return np.array(IRB_SEED_GOAL[:3]) - pose_of(robot, irb_seed_start(robot))[:3]
-
-
-def seed002_id_prediction(e0: NDArray, t: NDArray) -> NDArray[np.float64]:
-    """The inverse-dynamics reading's closed loop ``x̃̈ + K_v x̃̇ + K_p x̃ = 0`` from rest: x̃(t) (N, 3) [m].
-
-    With an exact model (and no motor damping) the task error of eq. (1)–(2) obeys this equation;
-    ω_n = 4π, ζ = 5 make it overdamped (poles −ζω_n ± ω_n√(ζ² − 1) = −1.27 and −124.4 1/s), so the
-    error shrinks monotonically along the straight line from the start to the goal.
-    """
-    return second_order_response(e0, np.zeros(3), SEED002_WN, SEED002_ZETA, t)
-
-
 def seed002_report_horizon(e0_norm: float, norm: float | None = None) -> float:
     """Time [s] at which the inverse-dynamics reading's error norm ``‖x̃(0)‖ f(t)`` equals ``norm``
     (default: the report's 0.0018 m); the report does not print its run's duration."""
@@ -303,12 +283,9 @@ def seed002_report_horizon(e0_norm: float, norm: float | None = None) -> float:
     target = float(np.linalg.norm(REPORT_TS_ERROR)) if norm is None else float(norm)
     if not (0 < target < e0_norm):
         raise InputValueError(f"norm: must be in (0, ‖x̃(0)‖ = {e0_norm:.4g}) m, got {target:g}")
-
-    def f(t: float) -> float:
-        return float(second_order_response(np.ones(1), np.zeros(1), SEED002_WN, SEED002_ZETA, np.array([t]))[0, 0]) \
-            * e0_norm - target
-
-    return float(brentq(f, 0.0, 200.0, xtol=1e-10))
+    unit = np.ones(1), np.zeros(1), SEED002_WN, SEED002_ZETA  # x̃(0) = 1, x̃̇(0) = 0
+    return float(brentq(lambda t: float(second_order_response(*unit, np.array([t]))[0, 0]) * e0_norm - target,
+                        0.0, 200.0, xtol=1e-10))
 
 
 def _seed002_run(robot: Robot, alpha: float, t_final: float, dt: float, *, law: str = "pd",
@@ -363,28 +340,6 @@ def table_difference(res_a: Result, res_b: Result, goal: NDArray, *,
     return float(np.min(np.max(np.abs(ea - eb), axis=1)[both]))
 
 
-def _seed002_intro(robot: Robot, t_rep: float, e0: NDArray) -> list[str]:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        goal_ik = ik(robot, kin.pose_from_position_euler(IRB_SEED_GOAL))
-    q0 = irb_seed_start(robot)
-    return [
-        f"start: seed 002's initial pose {vec(IRB_SEED_START, 4)} → q0 = {vec(q0, 4)} (closed-form IK, nearest zero)",
-        f"goal: position {vec(IRB_SEED_GOAL[:3])} only (the report: 'you need not control the orientation'); "
-        + "its full goal pose is "
-        + ("reachable" if goal_ik else f"outside the joint limits ({goal_ik.reason.split(':')[0]})"),
-        f"gains: ω_n = 4π, ζ = 5 → K_p = 16π² = {SEED002_WN**2:.4f}, K_v = 40π = {2 * SEED002_ZETA * SEED002_WN:.4f}; "
-        "plant: rigid body + motors (armature r²J_m, damping r² α J_m)",
-        "", SEED002_AMBIGUITY,
-        f"  id: {SEED002_LAWS['id']}",
-        f"  pd: {SEED002_LAWS['pd']}",
-        "",
-        f"The report does not print its run's duration. t* = {t_rep:.3f} s is when the inverse-dynamics reading's "
-        f"closed loop x̃̈ + K_v x̃̇ + K_p x̃ = 0 brings ‖x̃‖ from ‖x̃(0)‖ = {np.linalg.norm(e0):.4f} m down to the "
-        f"report's {np.linalg.norm(REPORT_TS_ERROR):.4f} m; both laws are shown at t* and at the end of the run.",
-    ]
-
-
 @dataclass(frozen=True)
 class Seed002Config:
     t_final: float | None = option(None, "duration", unit="s", positive=True)
@@ -397,14 +352,32 @@ class MotorDampingConfig:
 
 
 def _seed002_setup(run: Run, title: str, t_final: float | None, default: float) -> tuple[Robot, float, NDArray, float]:
-    """The IRB1600 (refused otherwise), the duration, x̃(0) and t*."""
+    """The IRB1600 (refused otherwise), the duration, x̃(0) and t*; prints the study's set-up."""
     robot = run.robot
     if robot.name != "irb1600":
         raise InputValueError(f"{run.name} reproduces the IRB1600 study (its poses and motors); use --robot irb1600")
     run.out.title = title
-    e0 = seed002_start_error(robot)
-    return robot, float(t_final if t_final is not None else 6.0 if run.quick else default), e0, \
-        seed002_report_horizon(float(np.linalg.norm(e0)))
+    q0 = irb_seed_start(robot)
+    e0 = np.array(IRB_SEED_GOAL[:3]) - pose_of(robot, q0)[:3]  # q0: the IK of the initial pose
+    t_rep = seed002_report_horizon(float(np.linalg.norm(e0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        goal_ik = ik(robot, kin.pose_from_position_euler(IRB_SEED_GOAL))
+    run.print(
+        f"start: seed 002's initial pose {vec(IRB_SEED_START, 4)} → q0 = {vec(q0, 4)} (closed-form IK, nearest zero)",
+        f"goal: position {vec(IRB_SEED_GOAL[:3])} only (the report: 'you need not control the orientation'); "
+        + "its full goal pose is "
+        + ("reachable" if goal_ik else f"outside the joint limits ({goal_ik.reason.split(':')[0]})"),
+        f"gains: ω_n = 4π, ζ = 5 → K_p = 16π² = {SEED002_WN**2:.4f}, K_v = 40π = {2 * SEED002_ZETA * SEED002_WN:.4f}; "
+        "plant: rigid body + motors (armature r²J_m, damping r² α J_m)",
+        "", SEED002_AMBIGUITY,
+        f"  id: {SEED002_LAWS['id']}",
+        f"  pd: {SEED002_LAWS['pd']}",
+        "",
+        f"The report does not print its run's duration. t* = {t_rep:.3f} s is when the inverse-dynamics reading's "
+        f"closed loop x̃̈ + K_v x̃̇ + K_p x̃ = 0 brings ‖x̃‖ from ‖x̃(0)‖ = {np.linalg.norm(e0):.4f} m down to the "
+        f"report's {np.linalg.norm(REPORT_TS_ERROR):.4f} m; both laws are shown at t* and at the end of the run.", "")
+    return robot, float(t_final if t_final is not None else 6.0 if run.quick else default), e0, t_rep
 
 
 @register("seed002_ts_pd", "IRB1600: task-space law between the report's poses, α = 0.1 — both readings "
@@ -419,15 +392,19 @@ def seed002_ts_pd(run: Run, cfg: Seed002Config) -> None:
     runs = {law: _seed002_run(robot, 0.1, t_final, dt, law=law, t_report=t_rep, run=run)[1] for law in ("id", "pd")}
     goal = np.array(IRB_SEED_GOAL[:3])
     has_rep = all("error_at_report" in m for m in runs.values())
-    pred = seed002_id_prediction(e0, np.array([t_rep]))[0]
-    rows_t: list[list[Any]] = []
-    for i, lab in enumerate("xyz"):
-        rows_t.append([lab, goal[i], REPORT_TS_X[i], REPORT_TS_ERROR[i]]
-                      + [v for law in ("id", "pd") for v in (runs[law]["error_at_report"][i] if has_rep else None,
-                                                           runs[law]["final_error"][i])] + [pred[i]])
-    rows_t.append(["‖·‖", "", "", float(np.linalg.norm(REPORT_TS_ERROR))]
-                  + [v for law in ("id", "pd") for v in (runs[law]["error_norm_at_report"] if has_rep else None,
-                                                       runs[law]["final_error_norm"])] + [float(np.linalg.norm(pred))])
+    # with an exact model (no motor damping) eq. (1)–(2) make the task error obey x̃̈ + K_v x̃̇ + K_p x̃ = 0; ω_n = 4π,
+    # ζ = 5 make it overdamped (poles −ζω_n ± ω_n√(ζ² − 1) = −1.27 and −124.4 1/s): x̃ shrinks monotonically along
+    # the straight line from the start to the goal
+    pred = second_order_response(e0, np.zeros(3), SEED002_WN, SEED002_ZETA, np.array([t_rep]))[0]
+    # the table: per axis, then the norm; each law's error x_d − x at t* (when the runs got there) and at the end
+    columns = [Column("axis", [*"xyz", "‖·‖"]), Column("x_desired", [*goal, ""]),
+               Column("report x", [*REPORT_TS_X, ""]),
+               Column("report error", [*REPORT_TS_ERROR, float(np.linalg.norm(REPORT_TS_ERROR))])]
+    for law, m in runs.items():
+        columns += [Column(f"{law} error at t* = {t_rep:.2f} s",
+                           [*m["error_at_report"], m["error_norm_at_report"]] if has_rep else [None] * 4),
+                    Column(f"{law} error at {t_final:g} s", [*m["final_error"], m["final_error_norm"]])]
+    columns.append(Column("id closed form at t*", [*pred, float(np.linalg.norm(pred))]))
     if has_rep:  # the comparisons: each law's error at t* beside the report's table
         for law, m in runs.items():
             for i, lab in enumerate("xyz"):
@@ -441,12 +418,7 @@ def seed002_ts_pd(run: Run, cfg: Seed002Config) -> None:
     for law in ("id", "pd"):
         _plot(run, f"ts_{law}", run.results[f"{law}_alpha_0.1"], (0, 1, 2),
               f"{SEED002_LAW_SHORT[law]} (seed 002 (b)), α = 0.1")
-    t_head = f"t* = {t_rep:.2f} s"
-    run.print(*_seed002_intro(robot, t_rep, e0), "")
-    run.table(Table.from_rows(["axis", "x_desired", "report x", "report error", f"id error at {t_head}",
-                               f"id error at {t_final:g} s", f"pd error at {t_head}", f"pd error at {t_final:g} s",
-                               "id closed form at t*"], rows_t, fmt="{:.5f}",
-                              note=f"(errors x_d − x [m]; z row: {Z_SIGN_FLIP})"))
+    run.table(Table(columns, fmt="{:.5f}", note=f"(errors x_d − x [m]; z row: {Z_SIGN_FLIP})"))
     id_rep = runs["id"].get("error_at_report", pred)
     run.print(
         f"id: the error follows the closed form to {max(abs(a - b) for a, b in zip(id_rep, pred)):.1e} m "
@@ -505,7 +477,6 @@ def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
         if v["difference_at_report"] is not None:
             run.compare(f"{law}: max |table(α = 0.1) − table(α = 1)| at t* [m]", v["difference_at_report"], 0.0,
                         "the report prints the two tables identical to 4 decimals (< 5e-5 apart)", SAME_TO_4_DECIMALS)
-    run.print(*_seed002_intro(robot, t_rep, e0), "")
     run.table(Table.from_rows(["law", "α [1/s]", "r²αJ_m J1 [N m s/rad]", "x̃(t*) [m]", "‖x̃(t*)‖",
                                f"‖x̃({t_final:g} s)‖", "t_s 2 % [s]", "t_s 1 mm [s]", "wrist travel [rad]"], rows_t,
                               fmt="{:.4g}"))
