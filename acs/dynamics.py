@@ -17,7 +17,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as kin
-from .errors import DimensionError, InputValueError, as_positive, as_vector, finite_result
+from .errors import DimensionError, InputValueError, as_int, as_positive, as_vector, finite_result
 from .robot import Robot
 
 
@@ -258,3 +258,34 @@ def joint_wrench_torques(robot: Robot, q: ArrayLike, wrenches: ArrayLike) -> NDA
     if Q.shape[0] != H.shape[0] or H.shape[1] != 6:
         raise DimensionError(f"q and wrenches: expected (N, n) and (N, 6), got {Q.shape} and {H.shape}")
     return np.array([kin.jacobian(robot, Q[k]).T @ H[k] for k in range(Q.shape[0])])
+
+
+def potential_energy_maximum(robot: Robot, *, starts: int = 8, seed: int = 2) -> tuple[NDArray[np.float64], float]:
+    """The largest potential energy U(q) inside the joint limits and a configuration reaching it.
+
+    A multi-start bounded quasi-Newton search (scipy's L-BFGS-B on −U with the exact gradient
+    −g(q), ``gtol`` 1e-12): ``starts`` starts drawn by :meth:`~acs.robot.Robot.random_q` from
+    ``numpy.random.default_rng(seed)``; an infinite limit is searched over [−π, π]. A local method:
+    more starts make missing the global maximum less likely, never impossible.
+
+    Returns
+    -------
+    q : (nq,) ndarray
+        The best configuration found [rad or m], inside the limits (angles are not wrapped).
+    U : float
+        U(q) there [J], with :func:`potential_energy`'s zero.
+    """
+    from scipy.optimize import minimize
+
+    starts = as_int(starts, "starts", minimum=1)
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -math.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, math.pi)
+    best_q, best_u = None, -np.inf
+    for _ in range(starts):
+        res = minimize(lambda q: -potential_energy(robot, q), robot.random_q(rng),
+                       jac=lambda q: -gravity(robot, q), method="L-BFGS-B", bounds=list(zip(lo, hi)),
+                       options={"gtol": 1e-12, "ftol": 1e-15})
+        if -res.fun > best_u:
+            best_q, best_u = res.x, -res.fun
+    return np.asarray(best_q), float(best_u)

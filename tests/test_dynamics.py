@@ -181,3 +181,18 @@ def test_bad_inputs(rrr):
         dyn.gravity(robot, [0.0, np.inf, 0.0])
     with pytest.raises(InputValueError, match="kind"):
         dyn.operational_space(robot, [0, 0.3, 0.3], kind="polar")
+
+
+def test_potential_energy_maximum_rrr(rrr):
+    # the RRR's U = 148.8 sin(θ2+θ3) + 209.9 sin θ2 + const (seed 000 §2.5) is largest where both sines are 1
+    q, u = dyn.potential_energy_maximum(rrr, starts=4)
+    u_claim = dyn.potential_energy(rrr, [0.0, np.pi / 2, 0.0])
+    assert abs(u - u_claim) <= 1e-9 * abs(u_claim)
+    assert abs(u - dyn.potential_energy(rrr, q)) <= 1e-12 * abs(u)
+    assert np.all(rrr.within_limits(q, tol=0.0))
+    assert np.abs(dyn.gravity(rrr, q)).max() < 1e-6  # an interior maximum: g = ∂U/∂q vanishes [N m]
+    rng = np.random.default_rng(0)
+    sampled = max(dyn.potential_energy(rrr, rrr.random_q(rng)) for _ in range(2000))
+    assert sampled <= u + 1e-9 * abs(u)
+    with pytest.raises(InputValueError, match="starts"):
+        dyn.potential_energy_maximum(rrr, starts=0)

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from .. import dynamics as dyn
 from ..checks import exceeds, fmt_difference, max_abs_difference, relative_difference, within, worst
+from ..kinematics import wrap_angle
 from ..lagrange import Lagrangian
 from ..newton_euler import NewtonEuler
 from ..robot import Robot
@@ -141,30 +142,6 @@ def _coefficients(expr: Any) -> dict[str, float]:
     return {("1" if k == 1 else _sstr(k)): float(v) for k, v in sp.expand(expr).as_coefficients_dict().items()}
 
 
-def _wrap(x: Vec) -> Vec:
-    """Angles wrapped to [−π, π] (the IEEE remainder by 2π: fmod, then one exact ±2π)."""
-    w = np.fmod(x, 2 * math.pi)
-    w = np.where(w > math.pi, w - 2 * math.pi, w)
-    return np.where(w < -math.pi, w + 2 * math.pi, w)
-
-
-def _u_maximum(robot: Robot, starts: int) -> tuple[Vec, float]:
-    """Maximum of U inside the joint limits (multi-start bounded quasi-Newton; exact gradient g)."""
-    from scipy.optimize import minimize
-
-    rng = np.random.default_rng(2)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -math.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, math.pi)
-    best_q, best_u = None, -np.inf
-    for _ in range(starts):
-        res = minimize(lambda q: -dyn.potential_energy(robot, q), robot.random_q(rng),
-                       jac=lambda q: -dyn.gravity(robot, q), method="L-BFGS-B", bounds=list(zip(lo, hi)),
-                       options={"gtol": 1e-12, "ftol": 1e-15})
-        if -res.fun > best_u:
-            best_q, best_u = res.x, -res.fun
-    return np.asarray(best_q), float(best_u)
-
-
 # ---------------------------------------------------------------------------- hw2
 
 
@@ -230,8 +207,8 @@ def hw2(run: Run, cfg: StateConfig) -> None:
         run.fail("Pinocchio and Lagrangian energies disagree")
 
     starts = 3 if run.quick else 8
-    q_max, u_max = _u_maximum(robot, starts)
-    q_max = _wrap(q_max)
+    q_max, u_max = dyn.potential_energy_maximum(robot, starts=starts)
+    q_max = wrap_angle(q_max)
     metrics["U_max"] = {"q": q_max.tolist(), "U": u_max}
     run.print("", f"maximum of U inside the joint limits ({starts} starts): U = {u_max:.4f} J at q = "
               f"{fmt_vector(q_max, F4)}")
@@ -459,11 +436,12 @@ def rpr_b_terms(lag: Lagrangian) -> dict[str, float]:
             "B23: cos q3": float(Bs[0][1, 2]), "B33": float(Bs[0][2, 2])}
 
 
-def _variant(folder: str | Path, arm: str, tag: str, links: Sequence[Inertial | None]) -> Lagrangian:
+def _variant(arm: str, links: Sequence[Inertial | None]) -> Lagrangian:
     """The Lagrangian of shipped arm ``arm`` with its links' inertials replaced by ``links``."""
-    path = Path(folder) / f"{arm}_{tag}.urdf"
-    path.write_text(write_urdf(dataclasses.replace(DEFINITIONS[arm], links=tuple(links))))
-    return Lagrangian(path)
+    with tempfile.TemporaryDirectory(prefix=f"acs_{arm}_") as tmp:  # the Lagrangian reads its URDF once
+        path = Path(tmp) / f"{arm}.urdf"
+        path.write_text(write_urdf(dataclasses.replace(DEFINITIONS[arm], links=tuple(links))))
+        return Lagrangian(path)
 
 
 def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
@@ -478,10 +456,9 @@ def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     l4 = d.links[3]
     assert l4 is not None
     q = np.random.default_rng(26).uniform(-math.pi, math.pi, (states, 3))
-    with tempfile.TemporaryDirectory(prefix="acs_rrr_") as tmp:
-        lags = [_variant(tmp, "rrr", f"m4_{m:g}", d.links[:3] + (Inertial(m, l4.com, l4.inertia),)) for m in (1.0, 2.0)]
-        u1 = np.array([lags[0].potential_energy(x) for x in q])
-        u4 = np.array([lags[1].potential_energy(x) for x in q]) - u1
+    lags = [_variant("rrr", d.links[:3] + (Inertial(m, l4.com, l4.inertia),)) for m in (1.0, 2.0)]
+    u1 = np.array([lags[0].potential_energy(x) for x in q])
+    u4 = np.array([lags[1].potential_energy(x) for x in q]) - u1
     rest = u1 - u4
     printed = RRR_U_PRINTED["sin(θ2+θ3)"] * np.sin(q[:, 1] + q[:, 2]) + RRR_U_PRINTED["sin θ2"] * np.sin(q[:, 1])
     A = np.column_stack([u4, np.ones(states)])
@@ -491,7 +468,7 @@ def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     return {"m4": float(m4), "rms": rms, "rms_3_7": float(np.sqrt(np.mean((r37 - r37.mean()) ** 2))), "states": states}
 
 
-def _rpr_variant(folder: str, tag: str, *, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
+def _rpr_variant(*, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
     """The RPR's Lagrangian with link 1's CoM at ``u`` from joint 1 (link 2's CoM moved so that
     m1 c1x + m2 c2x, hence U (12) and g (16), stay as they are) and/or link 3's zz inertia ``i3zz``."""
     d = DEFINITIONS["rpr"]
@@ -507,7 +484,7 @@ def _rpr_variant(folder: str, tag: str, *, u: float | None = None, i3zz: float |
         assert l3 is not None
         links[3] = Inertial(l3.mass, l3.com, tuple((r[0], r[1], i3zz if k == 2 else r[2])
                                                    for k, r in enumerate(l3.inertia)))
-    return _variant(folder, "rpr", tag, links)
+    return _variant("rpr", links)
 
 
 def rpr_b_family() -> dict[str, Any]:
@@ -525,37 +502,37 @@ def rpr_b_family() -> dict[str, Any]:
     u0 = d.rows[1].a + l1.com[0]
     I3 = np.asarray(l3.inertia, dtype=float)
     states = [np.array(x) for x in ((0.3, 0.1, 0.7), (-1.1, -0.2, 2.5), (2.0, 0.05, -0.4))]
-    with tempfile.TemporaryDirectory(prefix="acs_rpr_") as tmp:
-        base = _rpr_variant(tmp, "base")
-        t0 = rpr_b_terms(base)
-        us = [u0, u0 + 0.15, u0 + 0.3]
-        lags = [_rpr_variant(tmp, f"u{k}", u=x) for k, x in enumerate(us)]
-        terms = [rpr_b_terms(lg) for lg in lags]
-        same_u = all(abs(lg.potential_energy(q) - base.potential_energy(q)) < 1e-12 for lg in lags for q in states)
-        k2, k1, k0 = np.polyfit(us, [t["B11: 1"] for t in terms], 2)
-        roots = sorted(float(r.real) for r in np.roots([k2, k1, k0 - RPR_B_PRINTED["B11: 1"]]))
-        at_root = rpr_b_terms(_rpr_variant(tmp, "root", u=roots[1]))["B11: 1"]
-        robust_over_u = max(abs(t[k] - t0[k]) for t in terms for k in ("B11: cos q3", "B11: cos² q3", "B22",
-                                                                        "B23: cos q3", "B33"))
-        # B33 = I3zz + m3 r3²: measured with two zz values (affine in I3zz)
-        zz = [I3[2, 2], I3[2, 2] + 0.01]
-        b33 = [rpr_b_terms(_rpr_variant(tmp, f"zz{k}", i3zz=z))["B33"] for k, z in enumerate(zz)]
-        slope = (b33[1] - b33[0]) / (zz[1] - zz[0])
-        zz_sol = zz[0] + (RPR_B_PRINTED["B33"] - b33[0]) / slope
-        zz_var = _rpr_variant(tmp, "zzsol", i3zz=zz_sol)
-        at_zz = rpr_b_terms(zz_var)
-        robust_over_zz = max(abs(at_zz[k] - t0[k]) for k in ("B11: 1", "B11: cos q3", "B11: cos² q3", "B22",
-                                                             "B23: cos q3"))
-        same_u = same_u and all(abs(zz_var.potential_energy(q) - base.potential_energy(q)) < 1e-12 for q in states)
-        r3 = float(-t0["B23: cos q3"] / l3.mass)  # link 3's CoM distance from joint 3 (B23 = −m3 r3 cos q3)
-        steiner3 = float(b33[0] - slope * zz[0])  # B33 at I3zz = 0: link 3's point-mass term m3 r3²
+    base = _rpr_variant()
+    t0 = rpr_b_terms(base)
+
+    def largest_change(variants: list[dict[str, float]], skip: str) -> float:
+        """The largest change from acs's model of every term but ``skip`` over ``variants``."""
+        return max(abs(t[k] - t0[k]) for t in variants for k in t0 if k != skip)
+
+    us = [u0, u0 + 0.15, u0 + 0.3]
+    lags = [_rpr_variant(u=x) for x in us]
+    terms = [rpr_b_terms(lg) for lg in lags]
+    k2, k1, k0 = np.polyfit(us, [t["B11: 1"] for t in terms], 2)
+    roots = sorted(float(r.real) for r in np.roots([k2, k1, k0 - RPR_B_PRINTED["B11: 1"]]))
+    # B33 = I3zz + m3 r3²: measured with two zz values (affine in I3zz)
+    zz = [I3[2, 2], I3[2, 2] + 0.01]
+    b33 = [rpr_b_terms(_rpr_variant(i3zz=z))["B33"] for z in zz]
+    slope = (b33[1] - b33[0]) / (zz[1] - zz[0])
+    zz_sol = zz[0] + (RPR_B_PRINTED["B33"] - b33[0]) / slope
+    zz_var = _rpr_variant(i3zz=zz_sol)
+    at_zz = rpr_b_terms(zz_var)
+    robust_over_u, robust_over_zz = largest_change(terms, "B11: 1"), largest_change([at_zz], "B33")
+    same_u = all(abs(lg.potential_energy(q) - base.potential_energy(q)) < 1e-12 for lg in [*lags, zz_var]
+                 for q in states)
+    r3 = float(-t0["B23: cos q3"] / l3.mass)  # link 3's CoM distance from joint 3 (B23 = −m3 r3 cos q3)
+    steiner3 = float(b33[0] - slope * zz[0])  # B33 at I3zz = 0: link 3's point-mass term m3 r3²
     return {
         "cos2": {"acs": t0["B11: cos² q3"], "published": RPR_B_PRINTED["B11: cos² q3"],
                  "I3yy_minus_I3xx": float(I3[1, 1] - I3[0, 0]), "m3_r3_squared": steiner3, "r3": r3,
                  "max_change_over_family": max(robust_over_u, abs(at_zz["B11: cos² q3"] - t0["B11: cos² q3"]))},
         "const": {"acs": t0["B11: 1"], "published": RPR_B_PRINTED["B11: 1"], "u_acs": u0,
                   "s": float(-k1 / (2 * l2.mass)), "quadratic": [k2, k1, k0],
-                  "u_solutions": roots, "at_solution": at_root},
+                  "u_solutions": roots, "at_solution": rpr_b_terms(_rpr_variant(u=roots[1]))["B11: 1"]},
         "B33": {"acs": t0["B33"], "published": RPR_B_PRINTED["B33"], "I3zz_acs": float(I3[2, 2]),
                 "slope": slope, "I3zz_solution": float(zz_sol), "at_solution": at_zz["B33"],
                 "I3xx_plus_I3yy": float(I3[0, 0] + I3[1, 1])},
@@ -565,6 +542,16 @@ def rpr_b_family() -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------- hw4
+
+
+#: hw4's torques compared pairwise: metric key → (printed label, the two torques)
+HW4_PAIRS = {"rne_vs_pinocchio": ("NE−Pin", "ne", "pin"), "rne_vs_lagrangian": ("NE−Lag", "ne", "lag"),
+             "pinocchio_vs_lagrangian": ("Pin−Lag", "pin", "lag")}
+
+
+def _pairs_text(rel: dict[str, float]) -> str:
+    """``NE−Pin 1.2e-16, NE−Lag …, Pin−Lag …`` of hw4's pairwise differences."""
+    return ", ".join(f"{label} {fmt_difference(rel[key])}" for key, (label, _, _) in HW4_PAIRS.items())
 
 
 @register("hw4", "Newton–Euler: RNE torques and B, C q̇, g from RNE runs beside Pinocchio and the Lagrangian",
@@ -578,48 +565,39 @@ def hw4(run: Run, cfg: Hw4Config) -> None:
     lag, ne = Lagrangian(robot), NewtonEuler(robot)
     rng = np.random.default_rng(4)
     states = [("given", q, v, a), ("static", q, np.zeros(robot.nv), np.zeros(robot.nv))]
-    for k in range(1 if run.quick else 3):
-        states.append((f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv),
-                       rng.standard_normal(robot.nv)))
-    largest = {"rne_vs_pinocchio": 0.0, "rne_vs_lagrangian": 0.0, "pinocchio_vs_lagrangian": 0.0}
+    states += [(f"random {k + 1}", robot.random_q(rng), rng.standard_normal(robot.nv), rng.standard_normal(robot.nv))
+               for k in range(1 if run.quick else 3)]
     results = []
     run.print("τ = RNE(q, q̇, q̈): acs.newton_euler (Siciliano §7.5, by hand), Pinocchio's RNEA, and the "
               "Lagrangian B q̈ + C q̇ + g (acs.lagrange)")
     for label, qs, vs, as_ in states:
-        t_ne, t_pin = ne.inverse_dynamics(qs, vs, as_), dyn.inverse_dynamics(robot, qs, vs, as_)
-        t_lag = lag.inverse_dynamics(qs, vs, as_)
+        tau = {"ne": ne.inverse_dynamics(qs, vs, as_), "pin": dyn.inverse_dynamics(robot, qs, vs, as_),
+               "lag": lag.inverse_dynamics(qs, vs, as_)}
         # inf on a non-finite torque, so a NaN can never pass the check
-        rel = {"rne_vs_pinocchio": relative_difference(t_ne, t_pin, scale=t_pin, floor=TAU_FLOOR),
-               "rne_vs_lagrangian": relative_difference(t_ne, t_lag, scale=t_pin, floor=TAU_FLOOR),
-               "pinocchio_vs_lagrangian": relative_difference(t_pin, t_lag, scale=t_pin, floor=TAU_FLOOR)}
-        for key, x in rel.items():
-            largest[key] = worst(largest[key], x)
+        rel = {key: relative_difference(tau[x], tau[y], scale=tau["pin"], floor=TAU_FLOOR)
+               for key, (_, x, y) in HW4_PAIRS.items()}
         run.print(f"state {label}: q = {fmt_vector(qs, F4)}, q̇ = {fmt_vector(vs, F4)}, q̈ = {fmt_vector(as_, F4)}")
         run.table(Table([Column("joint", [f"τ{j + 1}" for j in range(robot.nv)]),
-                         Column("Newton–Euler", t_ne), Column("Pinocchio RNEA", t_pin), Column("Lagrangian", t_lag),
-                         Column("NE − Pin", t_ne - t_pin, fmt="{:+.1e}"),
-                         Column("NE − Lag", t_ne - t_lag, fmt="{:+.1e}")], fmt="{:.9f}",
-                        note=f"  max relative difference: NE−Pin {fmt_difference(rel['rne_vs_pinocchio'])}, "
-                        f"NE−Lag {fmt_difference(rel['rne_vs_lagrangian'])}, "
-                        f"Pin−Lag {fmt_difference(rel['pinocchio_vs_lagrangian'])}"))
+                         Column("Newton–Euler", tau["ne"]), Column("Pinocchio RNEA", tau["pin"]),
+                         Column("Lagrangian", tau["lag"]), Column("NE − Pin", tau["ne"] - tau["pin"], fmt="{:+.1e}"),
+                         Column("NE − Lag", tau["ne"] - tau["lag"], fmt="{:+.1e}")], fmt="{:.9f}",
+                        note="  max relative difference: " + _pairs_text(rel)))
         results.append({"label": label, "q": qs.tolist(), "v": vs.tolist(), "a": as_.tolist(),
-                        "newton_euler": t_ne.tolist(), "rnea": t_pin.tolist(), "lagrangian": t_lag.tolist(),
-                        "relative_difference": rel})
+                        "newton_euler": tau["ne"].tolist(), "rnea": tau["pin"].tolist(),
+                        "lagrangian": tau["lag"].tolist(), "relative_difference": rel})
+    largest = {key: worst(*(r["relative_difference"][key] for r in results)) for key in HW4_PAIRS}
     overall = worst(*largest.values())
     run.print(f"largest relative difference (to max(‖τ‖∞, 1 N m)) over {len(states)} states: "
-              f"NE−Pin {fmt_difference(largest['rne_vs_pinocchio'])}, "
-              f"NE−Lag {fmt_difference(largest['rne_vs_lagrangian'])}, "
-              f"Pin−Lag {fmt_difference(largest['pinocchio_vs_lagrangian'])} (tolerance {RTOL:g}): "
+              f"{_pairs_text(largest)} (tolerance {RTOL:g}): "
               + ("the same, as seed 000 §4.3 says ('The output is the same')" if within(overall, RTOL) else
                  "they DIFFER (seed 000 §4.3 says 'The output is the same')"))
     run.metrics.update(states=results, max_relative_difference=overall, max_relative_differences=largest)
     matrices = run.metrics["from_rne"] = _hw4_matrices(run, ne, lag, q, v)
     terms_worst = worst(*(m["max_relative_difference"] for m in matrices.values()))
     _hw4_links(run, ne, q, v, a)
-    for what, x in (("τ_NE − τ_Pinocchio", largest["rne_vs_pinocchio"]),
-                    ("τ_NE − τ_Lagrange", largest["rne_vs_lagrangian"])):
-        run.compare(f"max |{what}| / max(‖τ‖∞, 1)", float(f"{x:.3e}"), 0.0, "seed 000 §4.3: 'The output is the same'",
-                    RTOL)
+    for what, key in (("τ_NE − τ_Pinocchio", "rne_vs_pinocchio"), ("τ_NE − τ_Lagrange", "rne_vs_lagrangian")):
+        run.compare(f"max |{what}| / max(‖τ‖∞, 1)", float(f"{largest[key]:.3e}"), 0.0,
+                    "seed 000 §4.3: 'The output is the same'", RTOL)
     run.compare("B, C q̇, g from RNE runs vs CRBA/Lagrangian (max relative)", float(f"{terms_worst:.3e}"), 0.0,
                 "seed 000 §4.2 (the report prints no numbers)", RTOL)
     if exceeds(overall, RTOL):
