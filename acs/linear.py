@@ -934,3 +934,54 @@ def fit_check(plant: Any, controller: Any, lin: Linearization, reference: Any, *
     return {"max_dz": float(np.max(np.abs(zf - zl))), "max_ds": float(np.max(ds)),
             "max_ds_relative": float(np.max(ds / np.maximum(np.abs(sl), 1e-9 * max(1.0, np.max(np.abs(sl)))))),
             "map_error": float(np.linalg.norm(F - Ad) / np.linalg.norm(Ad))}
+
+
+def simulated_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: Callable[[float], NDArray[np.float64]],
+                       reference: Reference, dt: float, predicted: float) -> dict[str, Any]:
+    """The simulated side of a predicted stability boundary of a parameter ``p`` (e.g. ωn [rad/s]).
+
+    ``law(p)`` is the controller at ``p``, ``equilibrium(p)`` its rest configuration [rad] under the
+    joint ``reference``, ``predicted`` the boundary of the sampled model (:func:`stability_boundary`).
+    On the 1 % grid ``predicted (1 + 0.01 k + 0.005)``, k = −4 … 4, a loop is stable when the run of
+    1500 periods of ``dt`` [s] from ``equilibrium(p) + 1e-4`` ends (its last 10 %) within 1e-5 of the
+    equilibrium. The boundary itself is bisected (to 1e-5 ``predicted``) between the grid's ends on
+    "the envelope grows": from ``equilibrium(p) + 1e-6``, 4000 periods, max |q − q*| over the last 10 %
+    above its max over 10–20 %, or above 1e-3 anywhere, or the run diverged.
+
+    Returns ``grid_step`` (0.01 ``predicted``), ``largest_stable`` and ``smallest_unstable`` (grid
+    points, None past an end), ``difference`` (|largest_stable − predicted|, None without one),
+    ``simulated`` (the bisected boundary; NaN when the grid's ends do not bracket it) and
+    ``simulated_difference`` (|simulated − predicted|).
+    """
+    from .sim import simulate
+
+    def response(p: float, steps: int, delta: float) -> NDArray[np.float64] | None:
+        q = equilibrium(p)  # max_j |q_j − q*_j| per sample (None when the run diverged)
+        res = simulate(plant, law(p), q0=q + delta, reference=reference, t_final=steps * dt, dt=dt)
+        return np.max(np.abs(res.q - q), axis=1) if res.status == "ok" else None
+
+    def decays(p: float, steps: int = 1500, delta: float = 1e-4) -> bool:
+        d = response(p, steps, delta)
+        return d is not None and bool(np.max(d[-(steps // 10):]) < 0.1 * delta)
+
+    def grows(p: float, steps: int = 4000, delta: float = 1e-6) -> bool:
+        d = response(p, steps, delta)
+        if d is None or np.max(d) > 1e3 * delta:  # left the small-signal range: a stable loop stays near delta
+            return True
+        k = len(d) // 10
+        return bool(np.max(d[-k:]) > np.max(d[k:2 * k]))
+
+    grid = predicted * (1 + 0.01 * np.arange(-4, 5) + 0.005)
+    last = max((i for i, p in enumerate(grid) if decays(p)), default=-1)
+    a, b = float(grid[0]), float(grid[-1])
+    simulated = math.nan
+    if not grows(a) and grows(b):
+        while b - a > 1e-5 * predicted:
+            mid = 0.5 * (a + b)
+            a, b = (a, mid) if grows(mid) else (mid, b)
+        simulated = 0.5 * (a + b)
+    return {"grid_step": 0.01 * predicted,
+            "largest_stable": float(grid[last]) if last >= 0 else None,
+            "smallest_unstable": float(grid[last + 1]) if last + 1 < len(grid) else None,
+            "difference": float(abs(grid[last] - predicted)) if last >= 0 else None,
+            "simulated": simulated, "simulated_difference": abs(simulated - predicted)}

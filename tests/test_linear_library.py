@@ -13,7 +13,7 @@ import acs
 from acs import linear as lin
 from acs import plotting
 from acs.control.base import Reference
-from acs.control.joint import PDGravity
+from acs.control.joint import InverseDynamics, PDGravity, critically_damped_gains
 from acs.experiments import linear as el
 from acs.experiments.scenarios import HW6_TARGETS, irb_plant, pd_gains
 from acs.sim import Plant
@@ -129,3 +129,27 @@ def test_pole_spread_figure_plots_both_sets():
         np.testing.assert_array_equal(pts.get_xdata(), s["poles"][key].real)
         np.testing.assert_array_equal(pts.get_ydata(), s["poles"][key].imag)
         assert list(star.get_xdata()) == [-10 * math.pi]
+
+
+def test_simulated_boundary_of_the_zoh_double_integrator(rrr):
+    """hw7's exact inverse dynamics (Kp = ωn², Kd = 2ωn) at dt = 1 ms is the ZOH double integrator, whose
+    sampled loop leaves the unit disc at ωn·dt = 1 (docs/linear.md): on the 1 % grid around 1000 rad/s the
+    simulation is stable up to 995 and not from 1005, and its bisected boundary is 1000 to the bisection's
+    1e-5 relative; around 500 rad/s every grid point is stable (no unstable one, no bisection)."""
+    q_d = np.array(HW6_TARGETS["rrr"])
+
+    def law(w):
+        return InverseDynamics(rrr, *critically_damped_gains(np.full(3, w)))
+
+    def run(predicted):
+        return lin.simulated_boundary(Plant(rrr), law, equilibrium=lambda w: q_d, reference=_hold(q_d), dt=1e-3,
+                                      predicted=predicted)
+
+    s = run(1000.0)
+    assert s["largest_stable"] == pytest.approx(995.0, rel=1e-12)
+    assert s["smallest_unstable"] == pytest.approx(1005.0, rel=1e-12)
+    assert s["difference"] == pytest.approx(5.0, rel=1e-12) and s["grid_step"] == pytest.approx(10.0, rel=1e-12)
+    assert abs(s["simulated"] - 1000.0) <= 1e-5 * 1000.0 and s["simulated_difference"] == abs(s["simulated"] - 1000.0)
+    low = run(500.0)
+    assert low["largest_stable"] == pytest.approx(500.0 * 1.045, rel=1e-12) and low["smallest_unstable"] is None
+    assert math.isnan(low["simulated"])

@@ -31,16 +31,15 @@ from ..errors import InputValueError, unknown_name
 from ..ik import task_ik
 from ..linear import pole_spread
 from ..robot import Robot, load
-from ..sim import MotorModel, Plant, simulate
+from ..sim import MotorModel, Plant
 from . import default_out_dir, jsonable
 from . import scenarios as scn
 from ._run import Column, Table
 
 #: the experiments ``acs linear`` analyses, with the robots the report shows them for
 ROBOTS: dict[str, tuple[str, ...]] = {
-    "hw6": ("rrr", "rpr", "irb1600"), "hw7": ("rrr", "rpr", "irb1600"), "hw9": ("rrr", "rpr", "irb1600"),
-    "hw10": ("rrr", "rpr", "irb1600"), "seed002_ijc": ("irb1600",), "seed002_jsid": ("irb1600",),
-    "seed002_ts_pd": ("irb1600",), "seed002_motor_damping": ("irb1600",),
+    **dict.fromkeys(("hw6", "hw7", "hw9", "hw10"), ("rrr", "rpr", "irb1600")),
+    **dict.fromkeys(("seed002_ijc", "seed002_jsid", "seed002_ts_pd", "seed002_motor_damping"), ("irb1600",)),
 }
 
 
@@ -68,6 +67,15 @@ class Analysis:
     spread: dict[str, Any] = field(default_factory=dict)
     boundary: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+
+    def adder(self, plant: Any, reference: Any, dt: float) -> Callable[..., None]:
+        """``add(key, label, controller, q, note="")``: linearize a loop on ``plant`` under ``reference``
+        at ``q`` [rad], control period ``dt`` [s], and append it to :attr:`cases`."""
+
+        def add(key: str, label: str, controller: Any, q: NDArray[np.float64], note: str = "") -> None:
+            self.cases.append(_case(key, label, plant, controller, reference, q, dt, note))
+
+        return add
 
     def metrics(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
@@ -110,13 +118,22 @@ def _fmt_pole(p: complex) -> str:
     return f"{p.real:.5g} {'+' if p.imag >= 0 else '−'} {abs(p.imag):.5g}j"
 
 
-def _ts(x: float) -> str:
-    return "∞" if not math.isfinite(x) else f"{x:.4g}"
-
-
 def _columns(records: Sequence[dict[str, Any]], spec: Sequence[tuple[str, str, str, str]]) -> list[Column]:
     """Table columns ``(header, record key, unit, format)`` read from ``records`` (each number once)."""
     return [Column(h, [r.get(k, math.nan) for r in records], unit=u, fmt=f) for h, k, u, f in spec]
+
+
+#: the tables' columns: header, record key, unit, format
+POLE_COLUMNS = [("pole", "pole", "1/s", ""), ("ωn", "wn", "rad/s", "{:.5g}"), ("ζ", "zeta", "", "{:.4g}"),
+                ("t_s mode", "ts", "s", "{:.4g}")]
+LOOP_COLUMNS = [("joint", "joint", "", ""), ("J_eff", "J_eff", "kg m²", "{:.5g}"), ("K", "K", "", "{:.4g}"),
+                ("Kp", "kp", "", "{:.5g}"), ("Kv", "kv", "", "{:.5g}"), ("poles of L/(1+L)", "poles", "", ""),
+                ("GM", "gain_margin_db", "dB", "{:.2f}"), ("PM", "phase_margin_deg", "°", "{:.2f}"),
+                ("ω_gc", "gain_crossover", "rad/s", "{:.4g}"), ("GM sampled", "gain_margin_db_sampled", "dB", "{:.2f}"),
+                ("PM sampled", "phase_margin_deg_sampled", "°", "{:.2f}")]
+CHECK_COLUMNS = [("loop", "loop", "", ""), ("max |Δz|", "max_dz", "", "{:.3g}"),
+                 ("max |Δs|", "max_ds", "1/s", "{:.3g}"), ("max |Δs|/|s|", "max_ds_relative", "", "{:.3g}"),
+                 ("‖F − A_d‖/‖A_d‖", "map_error", "", "{:.3g}")]
 
 
 def pole_table(case: Case) -> str:
@@ -134,20 +151,11 @@ def pole_table(case: Case) -> str:
     title = (f"{case.label}  [{case.key}]\n  equilibrium q* = {np.round(L.q, 5).tolist()}  (|q̈| there "
              f"{np.max(np.abs(L.residual)):.1e} rad/s²)" + (f"; {case.note}" if case.note else "")
              + f"\n  derivatives: plant {L.plant_method}, controller {L.controller_method}")
+    t_s = lin.settling_time(L)
     note = (f"  continuous: max Re λ = {np.max(L.poles.real):.5g} 1/s ({lin.stability_verdict(L, discrete=False)}); "
             f"sampled (dt = {L.dt:g} s, ZOH): max |λ| = {L.spectral_radius:.8f} ({lin.stability_verdict(L)}); "
-            f"predicted 2 % settling {_ts(lin.settling_time(L))} s")
-    spec = [("pole", "pole", "1/s", ""), ("ωn", "wn", "rad/s", "{:.5g}"), ("ζ", "zeta", "", "{:.4g}"),
-            ("t_s mode", "ts", "s", "{:.4g}")]
-    return Table(_columns(rows, spec), title=title, note=note).text()
-
-
-#: the joint-loop table: header, metric key, unit, format
-LOOP_COLUMNS = [("J_eff", "J_eff", "kg m²", "{:.5g}"), ("K", "K", "", "{:.4g}"), ("Kp", "kp", "", "{:.5g}"),
-                ("Kv", "kv", "", "{:.5g}"),
-                ("GM", "gain_margin_db", "dB", "{:.2f}"), ("PM", "phase_margin_deg", "°", "{:.2f}"),
-                ("ω_gc", "gain_crossover", "rad/s", "{:.4g}"), ("GM sampled", "gain_margin_db_sampled", "dB", "{:.2f}"),
-                ("PM sampled", "phase_margin_deg_sampled", "°", "{:.2f}")]
+            f"predicted 2 % settling {f'{t_s:.4g}' if math.isfinite(t_s) else '∞'} s")
+    return Table(_columns(rows, POLE_COLUMNS), title=title, note=note).text()
 
 
 def text(an: Analysis) -> str:
@@ -157,14 +165,11 @@ def text(an: Analysis) -> str:
     for c in an.cases:
         out += [pole_table(c), ""]
     if an.loops:
-        recs = an.metrics()["joint_loops"]
-        poles = [", ".join(_fmt_pole(complex(*z)) for z in r["closed_poles"]) for r in recs]
-        cols = [Column("joint", [f"J{r['joint']}" for r in recs]), *_columns(recs, LOOP_COLUMNS)]
-        cols.insert(5, Column("poles of L/(1+L)", poles))
-        out.append(Table(cols, title="Independent joint loops (joint i, other joints locked): P_i(s) = 1/(J_eff s² + "
-                               "B_eff s), C_i(s) = K (Kp + Kv s), L = C P",
-                         note=f"  e.g. J1: L(s) = {_tf_str(an.loops[0].loop)}").text())
-        out.append("")
+        recs = [{**r, "joint": f"J{r['joint']}", "poles": ", ".join(_fmt_pole(complex(*z)) for z in r["closed_poles"])}
+                for r in an.metrics()["joint_loops"]]
+        out += [Table(_columns(recs, LOOP_COLUMNS), note=f"  e.g. J1: L(s) = {_tf_str(an.loops[0].loop)}",
+                      title="Independent joint loops (joint i, other joints locked): P_i(s) = 1/(J_eff s² + B_eff s), "
+                            "C_i(s) = K (Kp + Kv s), L = C P").text(), ""]
     if an.spread:
         s = an.spread
         out += [f"Pole spread over {s['samples']} sampled configurations (seed {s['seed']}):",
@@ -193,14 +198,10 @@ def _tf_str(sys: Any) -> str:
 # ------------------------------------------------------------------------------ the experiments' loops
 
 
-def _jref(q_d: NDArray[np.float64]) -> Reference:
-    n = q_d.size
-    return Reference(np.asarray(q_d, dtype=float), np.zeros(n), np.zeros(n))
-
-
-def _pref(x_d: NDArray[np.float64]) -> PoseReference:
-    m = len(x_d)
-    return PoseReference(np.asarray(x_d, dtype=float), np.zeros(m), np.zeros(m))
+def _hold(x: NDArray[np.float64], kind: type[Reference] | type[PoseReference] = Reference) -> Any:
+    """The set point ``x`` held: a joint :class:`Reference` (or a :class:`PoseReference`) at rest."""
+    x = np.asarray(x, dtype=float)
+    return kind(x, np.zeros(x.size), np.zeros(x.size))
 
 
 def _case(key: str, label: str, plant: Any, controller: Any, ref: Any, q: NDArray, dt: float, note: str = "") -> Case:
@@ -215,22 +216,20 @@ def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows
 
 
 def _hw6(robot: Robot, _quick: bool) -> Analysis:
-    from ..dynamics import gravity_stiffness
-
     q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
-    wn = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER)
+    wn, dt = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER), 1e-3
     kp, kd = scn.pd_gains(robot, q_d, wn)
-    plant, dt, ref = Plant(robot), 1e-3, _jref(q_d)
     an = Analysis("hw6", robot.name)
-    an.cases.append(_case("pd_gravity", "PD + g(q)", plant, jc.PDGravity(robot, kp, kd), ref, q_d, dt))
+    add = an.adder(Plant(robot), _hold(q_d), dt)
+    add("pd_gravity", "PD + g(q)", jc.PDGravity(robot, kp, kd), q_d)
     try:
         e = jc.pd_steady_state_error(robot, kp, q_d)
-        an.cases.append(_case("pd", "PD without g", plant, jc.PD(robot, kp, kd), ref, q_d - e, dt,
-                              note=f"at rest where Kp e = g(q_d − e), e = {np.round(e, 5).tolist()}"))
+        add("pd", "PD without g", jc.PD(robot, kp, kd), q_d - e, f"at rest where Kp e = g(q_d − e), e = "
+            f"{np.round(e, 5).tolist()}")
     except InputValueError as exc:
         an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
-    an.cases.append(_case("pd_gravity_qd", "PD + g(q_d)", plant, jc.PDGravity(robot, kp, kd, at="q_d"), ref, q_d, dt))
-    lam = float(np.linalg.eigvalsh(np.diag(kp) + gravity_stiffness(robot, q_d)).min())
+    add("pd_gravity_qd", "PD + g(q_d)", jc.PDGravity(robot, kp, kd, at="q_d"), q_d)
+    lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
     c = an.cases[-1].lin
     an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
                     f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
@@ -243,22 +242,20 @@ def _hw7(robot: Robot, _quick: bool) -> Analysis:
     q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.home() + 0.3), "q_d")
     wn, dt, F = 10.0, 1e-3, robot.damping
     kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn), 1.0)
-    plant, ref = Plant(robot), _jref(q_d)
+    plant, ref = Plant(robot), _hold(q_d)
     an = Analysis("hw7", robot.name)
-    an.cases.append(_case("nominal", "inverse dynamics, exact model", plant,
-                          jc.InverseDynamics(robot, kp, kd, viscous=F), ref, q_d, dt))
+    add = an.adder(plant, ref, dt)
+    add("nominal", "inverse dynamics, exact model", jc.InverseDynamics(robot, kp, kd, viscous=F), q_d)
     try:
         e = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1)
-        wrong = jc.InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2,
-                                viscous=0.2 * F)
-        an.cases.append(_case("wrong_matrices", "inverse dynamics, B × 0.1, n × 0.2", plant, wrong, ref, q_d - e, dt,
-                              note="at its offset equilibrium"))
+        add("wrong_matrices", "inverse dynamics, B × 0.1, n × 0.2", jc.InverseDynamics(
+            robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2, viscous=0.2 * F),
+            q_d - e, "at its offset equilibrium")
     except InputValueError as exc:
         an.notes.append(f"wrong matrices: no equilibrium near q_d ({exc})")
     e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95)
-    an.cases.append(_case("gravity_0.95", "inverse dynamics, 0.95 g", plant,
-                          jc.InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F), ref, q_d - e95, dt,
-                          note="at its offset equilibrium"))
+    add("gravity_0.95", "inverse dynamics, 0.95 g", jc.InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
+        q_d - e95, "at its offset equilibrium")
     law = BOUNDARY_LAWS["hw7"](robot, q_d)
     w_max = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=q_d, reference=ref, dt=dt),
                                    1.0, 4.0 / dt, tol=1e-6)
@@ -274,16 +271,15 @@ def _hw9(robot: Robot, _quick: bool) -> Analysis:
     rows = tc.task_rows(robot, sc.task)
     x_d = scn.pose_of(robot, sc.q_target.tolist())[list(rows)]
     q_t = _task_ik(robot, x_d, sc.q_target, list(rows))
-    plant, ref = sc.plant(robot), _pref(x_d)
     an = Analysis("hw9", robot.name)
-    an.cases.append(_case("pd_g", "operational-space PD + g", plant,
-                          tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=True, task=rows), ref, q_t,
-                          sc.dt))
+    add = an.adder(sc.plant(robot), _hold(x_d, PoseReference), sc.dt)
+    add("pd_g", "operational-space PD + g",
+        tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=True, task=rows), q_t)
     try:
         q_eq = tc.pd_equilibrium_without_gravity(robot, x_d, sc.kp, q_t, task=rows)
-        an.cases.append(_case("pd_no_g", "operational-space PD without g", plant,
-                              tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=False, task=rows), ref,
-                              q_eq, sc.dt, note="at rest where J_Aᵀ K_P x̃ = g(q)"))
+        add("pd_no_g", "operational-space PD without g",
+            tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=False, task=rows), q_eq,
+            "at rest where J_Aᵀ K_P x̃ = g(q)")
     except Exception as exc:  # noqa: BLE001 - UnreachableError: no rest configuration nearby
         an.notes.append(f"PD without g: {exc}")
     an.notes.append(f"task {sc.task}, K_P = {np.round(sc.kp, 4).tolist()}, K_D = {np.round(sc.kd, 4).tolist()}, "
@@ -296,12 +292,12 @@ def _hw10(robot: Robot, _quick: bool) -> Analysis:
     rows = tc.task_rows(robot, sc.task)
     m = len(rows)
     x_sp = scn.pose_of(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
-    q_sp = _task_ik(robot, x_sp, sc.q0, rows)
     kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
     an = Analysis("hw10", robot.name)
-    an.cases.append(_case("setpoint", "operational-space inverse dynamics (set point)", sc.plant(robot),
-                          tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot)),
-                          _pref(x_sp), q_sp, sc.dt))
+    an.adder(sc.plant(robot), _hold(x_sp, PoseReference), sc.dt)(
+        "setpoint", "operational-space inverse dynamics (set point)",
+        tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot)),
+        _task_ik(robot, x_sp, sc.q0, rows))
     an.notes.append(f"K_P = ωn² = {kp:g}, K_D = 2ζωn = {kd:g} (ωn = {sc.wn:g}, ζ = {sc.zeta:g}), dt = {sc.dt:g} s: "
                     f"the task error obeys x̃̈ + K_D x̃̇ + K_P x̃ = 0, {m} double poles at −ωn"
                     + (f" and {robot.nv - m} null-space modes" if m < robot.nv else ""))
@@ -324,9 +320,9 @@ def _seed002_q_final(study: str) -> NDArray[np.float64]:
     return np.array(scn.seed002().get(study, {}).get("q_final", SEED002_Q_FINAL[study]), dtype=float)
 
 
-def _pd_gravity_at(robot: Robot, plant: Plant, J_f: NDArray[np.float64], wn: float, q_f: NDArray, dt: float) -> Case:
-    return _case("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))", plant,
-                 jc.PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), _jref(q_f), q_f, dt)
+def _pd_gravity_at(add: Callable[..., None], robot: Robot, J_f: NDArray[np.float64], wn: float, q_f: NDArray) -> None:
+    add("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))",
+        jc.PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), q_f)
 
 
 def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
@@ -337,9 +333,9 @@ def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
     ctrl = jc.IndependentJoint(robot, wn=wn, zeta=1.0)
     e = ctrl.steady_state_error(q_f)
     an = Analysis("seed002_ijc", robot.name)
-    an.cases.append(_case("independent_joint", "independent joint control (gains at q)", plant, ctrl, _jref(q_f),
-                          q_f - e, dt, note="at rest where K Kp(q) e = g(q)"))
-    an.cases.append(_pd_gravity_at(robot, plant, ctrl.effective_inertia(q_f), wn, q_f, dt))
+    add = an.adder(plant, _hold(q_f), dt)
+    add("independent_joint", "independent joint control (gains at q)", ctrl, q_f - e, "at rest where K Kp(q) e = g(q)")
+    _pd_gravity_at(add, robot, ctrl.effective_inertia(q_f), wn, q_f)
     an.loops = lin.joint_loops(plant, ctrl, q_f - e, dt=dt)
     an.spread = pole_spread(robot, plant, wn=wn, q_design=q_f, samples=12 if quick else 60, dt=dt)
     an.notes.append("The design: each joint's J_eff s² + K Kv s + K Kp = J_eff (s + ωn)², ωn = 10π; the full "
@@ -353,16 +349,15 @@ def _seed002_jsid(robot: Robot, _quick: bool) -> Analysis:
     q_f = _seed002_q_final("joint_space_inverse_dynamics")
     plant, motors = scn.irb_plant(robot)
     arm = motors.reflected_inertia
-    wn, dt, ref = 10 * math.pi, 1e-3, _jref(q_f)
+    wn = 10 * math.pi
     kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn))
     an = Analysis("seed002_jsid", robot.name)
-    an.cases.append(_pd_gravity_at(robot, plant, np.diag(dyn.mass_matrix(robot, q_f)) + arm, wn, q_f, dt))
-    an.cases.append(_case("inverse_dynamics", "inverse dynamics (r² J_m in B̂)", plant,
-                          jc.InverseDynamics(robot, kp, kd, armature=arm), ref, q_f, dt))
+    add = an.adder(plant, _hold(q_f), 1e-3)
+    _pd_gravity_at(add, robot, np.diag(dyn.mass_matrix(robot, q_f)) + arm, wn, q_f)
+    add("inverse_dynamics", "inverse dynamics (r² J_m in B̂)", jc.InverseDynamics(robot, kp, kd, armature=arm), q_f)
     e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm)
-    an.cases.append(_case("inverse_dynamics_0.95g", "inverse dynamics, 0.95 g", plant,
-                          jc.InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), ref, q_f - e95, dt,
-                          note="at its offset equilibrium"))
+    add("inverse_dynamics_0.95g", "inverse dynamics, 0.95 g",
+        jc.InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), q_f - e95, "at its offset equilibrium")
     return an
 
 
@@ -389,8 +384,9 @@ def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
         for a in alphas:
             plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=a))
             ctl = tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position")
-            an.cases.append(_case(f"alpha_{a:g}", f"task-space PD + g, α = {a:g}", plant, ctl, _pref(goal), q_goal,
-                                  2e-3, note="an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)"))
+            an.adder(plant, _hold(goal, PoseReference), 2e-3)(
+                f"alpha_{a:g}", f"task-space PD + g, α = {a:g}", ctl, q_goal,
+                "an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)")
         return an
 
     return analysis
@@ -412,27 +408,20 @@ def analyse(experiment: str, robot_name: str | None = None, *, quick: bool = Fal
 # ------------------------------------------------------------------------------ figures
 
 
-def figures(an: Analysis) -> dict[str, Any]:
-    """The analysis' figures by file stem (``linear_poles``, and for seed002_ijc ``linear_bode``,
-    ``linear_pole_spread``)."""
+def _save_figures(an: Analysis, out_dir: Path) -> list[Path]:
+    """Write ``linear_poles.png`` (and for seed002_ijc ``linear_bode.png``, ``linear_pole_spread.png``)."""
     from .. import plotting
 
     head = f"{an.experiment} ({an.robot})"
-    out = {"linear_poles": plotting.pole_map([(c.label, c.lin.poles) for c in an.cases],
-                                             title=f"{head}: closed-loop poles at the equilibrium")}
+    figs = {"linear_poles": plotting.pole_map([(c.label, c.lin.poles) for c in an.cases],
+                                              title=f"{head}: closed-loop poles at the equilibrium")}
     if an.loops:
-        out["linear_bode"] = plotting.joint_loops_bode(
+        figs["linear_bode"] = plotting.joint_loops_bode(
             an.loops, dt=1e-3, title=f"{head}: independent joint loops L_i = K_i (Kp_i + Kv_i s) / (J_eff,i s²)")
     if an.spread:
-        out["linear_pole_spread"] = plotting.pole_spread(
+        figs["linear_pole_spread"] = plotting.pole_spread(
             an.spread, title=f"{head}: closed-loop poles over {an.spread['samples']} random configurations")
-    return out
-
-
-def _save_figures(an: Analysis, out_dir: Path) -> list[Path]:
-    from .. import plotting
-
-    return [plotting.save(fig, Path(out_dir) / f"{stem}.png") for stem, fig in figures(an).items()]
+    return [plotting.save(fig, Path(out_dir) / f"{stem}.png") for stem, fig in figs.items()]
 
 
 # ------------------------------------------------------------------------------ report hook, checks, CLI
@@ -464,28 +453,6 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     return section
 
 
-def _small_response(plant: Any, law: Any, q: NDArray, dt: float, steps: int, delta: float,
-                    ref: NDArray) -> NDArray[np.float64] | None:
-    """max_j |q_j − q*_j| per sample of the run from ``q* + δ`` (None when it diverged)."""
-    res = simulate(plant, law, q0=q + delta, reference=_jref(ref), t_final=steps * dt, dt=dt)
-    return np.max(np.abs(res.q - q), axis=1) if res.status == "ok" else None
-
-
-def _decays(plant: Any, law: Any, q: NDArray, dt: float, ref: NDArray, steps: int = 1500, delta: float = 1e-4) -> bool:
-    d = _small_response(plant, law, q, dt, steps, delta, ref)
-    return d is not None and bool(np.max(d[-(steps // 10):]) < 0.1 * delta)
-
-
-def _grows(plant: Any, law: Any, q: NDArray, dt: float, ref: NDArray, steps: int = 4000, delta: float = 1e-6) -> bool:
-    """The simulated small response's envelope grows: max |q − q*| over the last 10 % of the run above
-    its max over 10–20 %, or above 1000 δ anywhere (or the run diverged)."""
-    d = _small_response(plant, law, q, dt, steps, delta, ref)
-    if d is None or np.max(d) > 1e3 * delta:  # left the small-signal range: a stable loop stays near delta
-        return True
-    k = len(d) // 10
-    return bool(np.max(d[-k:]) > np.max(d[k:2 * k]))
-
-
 #: the law whose largest stable ωn the check simulates: ``BOUNDARY_LAWS[experiment](robot, q_d)(ωn)``
 BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float], Any]]] = {
     "hw6": lambda robot, q_d: lambda w: jc.PDGravity(robot, *scn.pd_gains(robot, q_d, w)),
@@ -497,7 +464,8 @@ BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float]
 
 def boundary_check(an: Analysis) -> dict[str, Any]:
     """hw7: exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control (at its sagged
-    equilibrium for each ωn) — the predicted largest stable ωn at dt against the simulation."""
+    equilibrium for each ωn) — the predicted largest stable ωn at dt against the simulation
+    (:func:`acs.linear.simulated_boundary`)."""
     c = an.cases[0]
     robot, q_d, dt, plant = c.controller.robot, np.asarray(c.reference.q, dtype=float), c.lin.dt, c.plant
     assert dt is not None  # every loop of an analysis is linearized with its dt
@@ -506,28 +474,13 @@ def boundary_check(an: Analysis) -> dict[str, Any]:
     def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
         return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
 
-    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=equilibrium(w), reference=_jref(q_d),
+    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=equilibrium(w), reference=_hold(q_d),
                                                             dt=dt), 1.0, 4.0 / dt, tol=1e-7)
-    grid = w_star * (1 + 0.01 * np.arange(-4, 5) + 0.005)
-    stable = [_decays(plant, law(w), equilibrium(w), dt, q_d) for w in grid]
-    last = max((i for i, s in enumerate(stable) if s), default=-1)
-    # the simulated boundary itself: bisection on "the envelope shrinks" (last 10 % vs 10–20 %)
-    a, b = float(grid[0]), float(grid[-1])
-
-    def grows(w: float) -> bool:
-        return _grows(plant, law(w), equilibrium(w), dt, q_d)
-
-    w_sim = math.nan
-    if not grows(a) and grows(b):
-        while b - a > 1e-5 * w_star:
-            mid = 0.5 * (a + b)
-            a, b = (a, mid) if grows(mid) else (mid, b)
-        w_sim = 0.5 * (a + b)
-    return {"law": c.label, "predicted_wn": w_star, "dt": dt, "grid_step": 0.01 * w_star,
-            "largest_simulated_stable_wn": float(grid[last]) if last >= 0 else None,
-            "smallest_simulated_unstable_wn": float(grid[last + 1]) if last + 1 < len(grid) else None,
-            "difference": float(abs(grid[last] - w_star)) if last >= 0 else None,
-            "simulated_wn": w_sim, "simulated_difference": abs(w_sim - w_star)}
+    sim = lin.simulated_boundary(plant, law, equilibrium=equilibrium, reference=_hold(q_d), dt=dt, predicted=w_star)
+    return {"law": c.label, "predicted_wn": w_star, "dt": dt, "grid_step": sim["grid_step"],
+            "largest_simulated_stable_wn": sim["largest_stable"],
+            "smallest_simulated_unstable_wn": sim["smallest_unstable"], "difference": sim["difference"],
+            "simulated_wn": sim["simulated"], "simulated_difference": sim["simulated_difference"]}
 
 
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
@@ -547,10 +500,8 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
 
 def check_text(checks: dict[str, Any]) -> str:
     recs = [{"loop": k, **v} for k, v in checks.items() if k != "boundary"]
-    spec = [("loop", "loop", "", ""), ("max |Δz|", "max_dz", "", "{:.3g}"), ("max |Δs|", "max_ds", "1/s", "{:.3g}"),
-            ("max |Δs|/|s|", "max_ds_relative", "", "{:.3g}"), ("‖F − A_d‖/‖A_d‖", "map_error", "", "{:.3g}")]
-    out = [Table(_columns(recs, spec), title="Prediction vs simulation: poles fitted (least squares) to simulated "
-                 "±1e-5 responses of each state").text()]
+    out = [Table(_columns(recs, CHECK_COLUMNS), title="Prediction vs simulation: poles fitted (least squares) to "
+                 "simulated ±1e-5 responses of each state").text()]
     b = checks.get("boundary")
     if b:
         out.append(f"Divergence boundary ({b['law']}, dt = {b['dt']:g} s): predicted ωn = {b['predicted_wn']:.6g} "
