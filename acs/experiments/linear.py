@@ -294,10 +294,9 @@ def _hw10(robot: Robot, _quick: bool) -> Analysis:
     x_sp = scn.pose_of(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
     kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
     an = Analysis("hw10", robot.name)
-    an.adder(sc.plant(robot), _hold(x_sp, PoseReference), sc.dt)(
-        "setpoint", "operational-space inverse dynamics (set point)",
-        tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot)),
-        _task_ik(robot, x_sp, sc.q0, rows))
+    ctrl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
+    an.cases.append(_case("setpoint", "operational-space inverse dynamics (set point)", sc.plant(robot), ctrl,
+                          _hold(x_sp, PoseReference), _task_ik(robot, x_sp, sc.q0, rows), sc.dt))
     an.notes.append(f"K_P = ωn² = {kp:g}, K_D = 2ζωn = {kd:g} (ωn = {sc.wn:g}, ζ = {sc.zeta:g}), dt = {sc.dt:g} s: "
                     f"the task error obeys x̃̈ + K_D x̃̇ + K_P x̃ = 0, {m} double poles at −ωn"
                     + (f" and {robot.nv - m} null-space modes" if m < robot.nv else ""))
@@ -384,9 +383,9 @@ def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
         for a in alphas:
             plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=a))
             ctl = tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position")
-            an.adder(plant, _hold(goal, PoseReference), 2e-3)(
-                f"alpha_{a:g}", f"task-space PD + g, α = {a:g}", ctl, q_goal,
-                "an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)")
+            an.cases.append(_case(f"alpha_{a:g}", f"task-space PD + g, α = {a:g}", plant, ctl,
+                                  _hold(goal, PoseReference), q_goal, 2e-3,
+                                  note="an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)"))
         return an
 
     return analysis
@@ -488,8 +487,7 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
 
     Poles: :func:`acs.linear.fit_check` (least squares on simulated ±1e-5 responses against the
     linear sampled model; the largest |Δz| and |Δs| = |ln z_fit − ln z_lin| / dt). Boundary (hw6's
-    PD + g, hw7's inverse dynamics, seed002_ijc): the largest ωn whose simulated small response
-    decays, on a 1 % grid around the predicted |λ| = 1 boundary, against that boundary.
+    PD + g, hw7's inverse dynamics, seed002_ijc): :func:`boundary_check`.
     """
     out: dict[str, Any] = {c.key: lin.fit_check(c.plant, c.controller, c.lin, c.reference, steps=steps)
                            for c in an.cases}
