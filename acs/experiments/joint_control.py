@@ -39,13 +39,10 @@ from ..ik import ik
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from . import Column, NoConfig, Run, Table, option, published, register
-from ._run import settling_time
+from ._run import QUICK_FIGURES, settling_time
 from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant, pd_gains
 
 # ----------------------------------------------------------------------------- helpers
-
-#: figures written by a --quick run (the first ones of the full run)
-QUICK_FIGURES = 2
 
 
 def _start(run: Run, title: str, joints: int | None = None, study: str = "") -> Robot:
@@ -115,20 +112,21 @@ def _slug(label: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in label).strip("_").lower() or "run"
 
 
-@dataclass(frozen=True)
-class GainConfig:
-    """The PD design: ωn, or the gains themselves."""
-
-    wn: float | None = option(None, "closed-loop natural frequency ωn", unit="rad/s", positive=True)
-    kp: tuple[float, ...] | None = option(None, "proportional gains (one or per joint)")
-    kd: tuple[float, ...] | None = option(None, "derivative gains (one or per joint)")
+def _rms(e: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per joint (column): the root mean square of ``e``."""
+    return np.sqrt(np.mean(e**2, axis=0))
 
 
 # ============================================================================ hw6: PD laws
 
 
 @dataclass(frozen=True)
-class Hw6Config(GainConfig):
+class Hw6Config:
+    """The PD design (ωn, or the gains themselves) and the reference noise."""
+
+    wn: float | None = option(None, "closed-loop natural frequency ωn", unit="rad/s", positive=True)
+    kp: tuple[float, ...] | None = option(None, "proportional gains (one or per joint)")
+    kd: tuple[float, ...] | None = option(None, "derivative gains (one or per joint)")
     noise: float = option(0.01, "σ of the reference noise", unit="rad", nonnegative=True)
 
 
@@ -146,12 +144,11 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     kp, kd = _gain(cfg.kp, kp, n, "kp"), _gain(cfg.kd, kd, n, "kd")
     t_step, t_final, dt = 1.0, 10.0 if run.quick else 20.0, 2e-3 if run.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
-    common: dict[str, Any] = dict(q0=q0, t_final=t_final, dt=dt)
-    r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=ref, **common)
-    r_pd = run.sim("pd", plant, PD(robot, kp, kd), reference=ref, **common)
-    r_gd = run.sim("pd_gravity_qd", plant, PDGravity(robot, kp, kd, at="q_d"), reference=ref, **common)
-    noisy = NoisyReference(ref, cfg.noise, n, seed=6, period=0.01)
-    r_noise = run.sim("pd_gravity_noise", plant, PDGravity(robot, kp, kd), reference=noisy, **common)
+    laws = {"pd_gravity": (PDGravity(robot, kp, kd), ref), "pd": (PD(robot, kp, kd), ref),
+            "pd_gravity_qd": (PDGravity(robot, kp, kd, at="q_d"), ref),
+            "pd_gravity_noise": (PDGravity(robot, kp, kd), NoisyReference(ref, cfg.noise, n, seed=6, period=0.01))}
+    r_g, r_pd, r_gd, r_noise = [run.sim(key, plant, ctrl, reference=r, q0=q0, t_final=t_final, dt=dt)
+                                for key, (ctrl, r) in laws.items()]
 
     try:
         e_pd_theory = jc.pd_steady_state_error(robot, kp, q_d)
@@ -160,14 +157,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
                       stacklevel=2)
         e_pd_theory = None
     e_pd = r_pd.final_error()
-    k_after = int(np.searchsorted(r_noise.t, t_step + 3.0)) if r_noise.t[-1] > t_step + 3 else 0
-    clean = r_g.q[k_after: len(r_noise.t)]
-    dev = r_noise.q[k_after:] - clean[: r_noise.q[k_after:].shape[0]]
-    rms_dev = np.sqrt(np.mean(dev**2, axis=0)) if dev.size else np.full(n, np.nan)
-    rms_tau = (np.sqrt(np.mean((r_noise.tau[k_after:] - r_g.tau[k_after: len(r_noise.t)]) ** 2, axis=0))
-               if dev.size else np.full(n, np.nan))
-    # transient difference of g(q) vs g(q_d): the largest |q_g − q_gd| over the run
-    m = min(len(r_g.t), len(r_gd.t))
+    after = r_noise.t >= t_step + 3.0  # the noisy run beside the clean one (the same time grid) after the transient
     lam_qd = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
     names, zero = _names(robot), np.zeros(n)
     b_txt = "(B_ii(q_d) + r²J_m)" if arm is not None else "B_ii(q_d)"
@@ -188,13 +178,14 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     run.print(f"PD + g(q_d) holds q_d iff Kp + ∂g/∂q(q_d) > 0: its smallest eigenvalue is {lam_qd:.4g} "
               f"({'stable' if lam_qd > 0 else 'NOT stable: the arm settles elsewhere'})", "")
     run.table(Table([Column("joint", names),
-                     Column("max diff", np.max(np.abs(r_g.q[:m] - r_gd.q[:m]), axis=0),
+                     Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0),
                             key="transient_difference_g_vs_gqd"),
                      Column("t_s g(q)", _settling_time(r_g, t_step), key="settling_time_g"),
                      Column("t_s g(q_d)", _settling_time(r_gd, t_step), key="settling_time_gqd")],
                     title="Transient: max |q_g(q) − q_g(q_d)| and the 2 % settling time after the step"))
-    run.table(Table([Column("joint", names), Column("RMS dq", rms_dev, key="noise_rms_deviation"),
-                     Column("RMS dtau", rms_tau, key="noise_rms_torque")],
+    run.table(Table([Column("joint", names), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
+                                                    key="noise_rms_deviation"),
+                     Column("RMS dtau", _rms(r_noise.tau[after] - r_g.tau[after]), key="noise_rms_torque")],
                     title=f"Noisy reference (σ = {cfg.noise:g} rad, held 10 ms, seed 6): RMS deviation from the "
                     "noise-free run and RMS extra torque after the transient"))
     run.print("Before the step (t < 1 s) the PD without g lets the gravity-loaded joints fall (q_d = q0 there).")
@@ -317,23 +308,9 @@ HW8 = {"A": 1.0, "omega": 2.0, "kd": 100.0, "lam": 5.0, "rate": 0.2, "square_A":
 
 #: units of the adaptive-control parameters by name prefix (link1's I, F, G; an arm's m_i, F_i, …)
 _THETA_UNITS = {"I": "kg m²", "F": "N m s", "G": "N m", "m": "kg", "mc": "kg m"}
-
-
-def _theta_figure(run: Run, t: NDArray[np.float64], theta_hat: NDArray[np.float64], theta: NDArray[np.float64],
-                  names: Sequence[str], title: str) -> Any:
-    heads = [nm.split("_")[0] for nm in names]
-    units = [_THETA_UNITS.get(h) or _THETA_UNITS.get(h[:2]) or _THETA_UNITS.get(h[:1]) or "" for h in heads]
-    return plotting.parameters(t, theta_hat, theta, list(names), units=units,
-                               title=plotting.run_title(run.name, run.robot.name, title))
-
-
-def _hw8_case(key: str) -> str:
-    """A readable name of an hw8 case key (``sin_theta0_zero`` → ``sinusoid, θ̂(0) = 0``)."""
-    refs = {"sin": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
-    head, _, th0 = key.partition("theta0_")
-    ref = refs.get(head.rstrip("_"), head.rstrip("_"))
-    start = "θ̂(0) = 0" if th0 == "zero" else f"θ̂(0) = {th0} θ"
-    return f"{ref}, {start}" if ref else start
+#: the hw8 cases in words (figure titles): the reference and the initial estimate θ̂(0)
+_HW8_REFS = {"sinusoid": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
+_THETA0 = {"zero": "θ̂(0) = 0", "0.7": "θ̂(0) = 0.7 θ"}
 
 
 def _theta_error(TH: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -346,6 +323,27 @@ def _measured_rate(t: NDArray[np.float64], err: NDArray[np.float64], t1: float, 
     if k2 <= k1 or err[k1] <= 0 or err[k2] <= 0:
         return float("nan")
     return float(-(math.log(err[k2]) - math.log(err[k1])) / (t[k2] - t[k1]))
+
+
+def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, theta: NDArray[np.float64],
+                window: float, sel: Sequence[int] | None = None, **sim: Any) -> tuple[Result, Any, Any, Any]:
+    """One Slotine–Li run ``key`` and its figures (tracking; θ̂ of the parameters ``sel``, default all):
+    the result, the θ̂ log (t, θ̂) and per joint the largest |e| over the first and the last ``window``
+    seconds (shape (2, n))."""
+    res = run.sim(key, plant, ctrl, **sim)
+    tt, TH = ctrl.theta_log
+    first, last = res.t <= window, res.t >= res.t[-1] - window
+    e_max = np.array([np.max(np.abs(res.q_ref[k] - res.q[k]), axis=0) for k in (first, last)])
+    _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {label}")
+    idx = list(range(len(theta))) if sel is None else list(sel)
+    names = [ctrl.regressor.names[i] for i in idx]
+    heads = [nm.split("_")[0] for nm in names]
+    units = [_THETA_UNITS.get(h) or _THETA_UNITS.get(h[:2]) or _THETA_UNITS.get(h[:1]) or "" for h in heads]
+    what = "θ̂" if sel is None else "θ̂ (masses and friction)"
+    run.figure(f"{key}_theta", lambda: plotting.parameters(
+        tt, TH[:, idx], theta[idx], names, units=units,
+        title=plotting.run_title(run.name, run.robot.name, f"{what} of Slotine–Li, {label}")))
+    return res, tt, TH, e_max
 
 
 @register("hw8", "Adaptive control (Slotine–Li): 1-DoF link with θ̂₀ = 0, 0.7 θ, sinusoid and square wave; an arm "
@@ -375,26 +373,23 @@ def _hw8_link(run: Run) -> None:
     unit = excite(1.0)
     gamma = HW8["rate"] / np.diag(unit["pe"].R)
     ex = excite(gamma)
-    cases = [("sin_theta0_zero", "sinusoid", np.zeros(3), 0.0), ("sin_theta0_0.7", "sinusoid", 0.7 * theta, 0.0),
-             ("square_theta0_0.7", "square", 0.7 * theta, 0.0), ("pe_theta0_0.7", "pe", 0.7 * theta, HW8["pe_offset"]),
-             ("pe_theta0_zero", "pe", np.zeros(3), HW8["pe_offset"])]
+    starts = {"zero": np.zeros(3), "0.7": 0.7 * theta}
     rows, metrics = [], {}
-    for key, exk, th0, q_start in cases:
-        ctrl = SlotineLi(reg, th0, kd=kd, lam=lam, gamma=gamma)
-        res = run.sim(key, plant, ctrl, q0=[q_start], reference=refs[exk][0], t_final=t_final, dt=dt)
-        tt, TH = ctrl.theta_log
+    for head, exk, th0 in (("sin", "sinusoid", "zero"), ("sin", "sinusoid", "0.7"), ("square", "square", "0.7"),
+                           ("pe", "pe", "0.7"), ("pe", "pe", "zero")):
+        key = f"{head}_theta0_{th0}"
+        ctrl = SlotineLi(reg, starts[th0], kd=kd, lam=lam, gamma=gamma)
+        res, tt, TH, e_max = _slotine_li(run, key, f"{_HW8_REFS[exk]}, {_THETA0[th0]}", plant, ctrl, theta, T,
+                                         q0=[HW8["pe_offset"] if exk == "pe" else 0.0], reference=refs[exk][0],
+                                         t_final=t_final, dt=dt)
         err = _theta_error(TH, theta)
-        last = res.t >= res.t[-1] - T
-        e_last = float(np.max(np.abs(res.q_ref[last] - res.q[last])))
-        e_first = float(np.max(np.abs(res.q_ref[res.t <= T] - res.q[res.t <= T])))
+        e_first, e_last = float(np.max(e_max[0])), float(np.max(e_max[1]))
         rate = _measured_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
         rows.append([key, e_first, e_last, err[0], err[-1], ex[exk].slowest_rate, rate])
         metrics[key] = {"theta_hat_final": TH[-1], "theta_error_final": float(err[-1]),
                         "max_error_first_period": e_first, "max_error_last_period": e_last,
                         "predicted_slowest_rate": ex[exk].slowest_rate, "measured_rate": rate}
-        _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
-        run.figure(f"{key}_theta", lambda tt=tt, TH=TH, key=key: _theta_figure(
-            run, tt, TH, theta, reg.names, f"θ̂ of Slotine–Li, {_hw8_case(key)}"))
+
     run.print(f"link1: I q̈ + F q̇ + G sin q = τ, θ = (I, F, G) = {np.round(theta, 4).tolist()} (q = 0 up)",
               f"Slotine–Li: K_D = {kd:g}, Λ = {lam:g}, Γ = diag({', '.join(f'{g:.4g}' for g in gamma)}) "
               f"(designed for an averaged rate {HW8['rate']:g} 1/s on the PE reference), dt = {dt:g} s, "
@@ -434,27 +429,21 @@ def _hw8_arm(run: Run) -> None:
     d = np.diag(ex.R)
     gamma = rho / np.maximum(d, 1e-2 * d.max())
     plant = Plant(robot)
+    sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
     rows, met = [], {}
-    for key, th0 in (("theta0_0.7", 0.7 * theta), ("theta0_zero", np.zeros_like(theta))):
-        ctrl = SlotineLi(reg, th0, kd=kd, lam=lam, gamma=gamma)
-        res = run.sim(key, plant, ctrl, q0=ref(0.0).q, v0=ref(0.0).v, reference=ref, t_final=t_final, dt=dt)
-        tt, TH = ctrl.theta_log
-        last = res.t >= res.t[-1] - 2.0
-        e_last = np.max(np.abs(res.q_ref[last] - res.q[last]), axis=0)
-        e_first = np.max(np.abs(res.q_ref[res.t <= 2.0] - res.q[res.t <= 2.0]), axis=0)
+    for th0, start in (("0.7", 0.7 * theta), ("zero", np.zeros_like(theta))):
+        key = f"theta0_{th0}"
+        ctrl = SlotineLi(reg, start, kd=kd, lam=lam, gamma=gamma)
+        res, _, TH, e_max = _slotine_li(run, key, _THETA0[th0], plant, ctrl, theta, 2.0, sel, q0=ref(0.0).q,
+                                        v0=ref(0.0).v, reference=ref, t_final=t_final, dt=dt)
         # the torque the estimate predicts along the reference vs the true one (what adaptation learns)
-        k_idx = np.flatnonzero(last)[:: max(1, int(0.05 / dt))]
+        k_idx = np.flatnonzero(res.t >= res.t[-1] - 2.0)[:: max(1, int(0.05 / dt))]
         tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k])
                                               @ (TH[k] - theta))) for k in k_idx])) if k_idx.size else float("nan")
-        rows.append([key, float(np.max(e_first)), float(np.max(e_last)), float(_theta_error(TH[:1], theta)[0]),
+        rows.append([key, float(np.max(e_max[0])), float(np.max(e_max[1])), float(_theta_error(TH[:1], theta)[0]),
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
-        met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],
+        met[key] = {"max_error_first_2s": e_max[0], "max_error_last_2s": e_max[1], "theta_hat_final": TH[-1],
                     "max_torque_prediction_error_last_2s": tau_err}
-        _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
-        sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
-        run.figure(f"{key}_theta", lambda tt=tt, TH=TH, key=key, sel=sel: _theta_figure(
-            run, tt, TH[:, sel], theta[sel], [reg.names[i] for i in sel],
-            f"θ̂ (masses and friction) of Slotine–Li, {_hw8_case(key)}"))
     run.print(f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in "
               "all);",
               "W = Y(q, 0, q̈_r) + ¼ [Y(q, q̇+q̇_r, 0) − Y(q, q̇−q̇_r, 0)] from Pinocchio's joint torque regressor",
