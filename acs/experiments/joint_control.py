@@ -74,11 +74,15 @@ def _names(robot: Robot) -> list[str]:
     return [f"J{i + 1}" for i in range(robot.nv)]
 
 
-def _limit_warnings(robot: Robot, q: NDArray[np.float64], name: str, tol: float = 1e-6) -> list[str]:
-    """One message per joint of ``q`` beyond its limits by more than ``tol`` (the reports print
-    π as 3.1415927, a hair above the limit ±π: that is not a violation)."""
-    return [f"{robot.name}: {name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits "
-            f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would)"
+def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.float64], prefix: str = "",
+                    note: str = "", tol: float = 1e-6) -> list[str]:
+    """One message per joint of the start ``q_i`` and of the goal ``q_f`` beyond its limits by more than
+    ``tol`` (the reports print π as 3.1415927, a hair above the limit ±π: that is not a violation),
+    ending in ``— this holds <note>`` when a note is given."""
+    tail = f" — this holds {note}" if note else ""
+    return [f"{robot.name}: {prefix}{name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits [{robot.lower[i]:.4f}, "
+            f"{robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would){tail}"
+            for name, q in (("q_initial", q_i), ("q_final", q_f))
             for i in np.flatnonzero((q < robot.lower - tol) | (q > robot.upper + tol))]
 
 
@@ -248,8 +252,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F, armature=arm),
                    t_final=t_final, **common)
     e_95 = r_95.final_error()
-    e_95_exact = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, armature=arm)
-    e_95_first = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False, armature=arm)
+    e_95_exact, e_95_first = (jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=exact,
+                                                                 armature=arm) for exact in (True, False))
 
     # settling time vs peak torque (seed 000 §7.1, last question)
     sweep = []
@@ -495,11 +499,8 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     off = jc.perturbed_robot(robot, mass_scale=1.5, name="rpr (masses × 1.5)")
     r_off = run.sim("inverse_dynamics_off", plant, InverseDynamics(off, kp_id, kd_id), reference=track, **c)
 
-    last = r_tr.t >= r_tr.t[-1] - 2.0
-
-    def rms(r: Result) -> NDArray[np.float64]:
-        return np.sqrt(np.mean((r.q_ref[last] - r.q[last]) ** 2, axis=0))
-
+    last = r_tr.t >= r_tr.t[-1] - 2.0  # the tracking runs share one time grid
+    rms = [_rms(r.q_ref[last] - r.q[last]) for r in (r_tr, r_id, r_off)]
     names, zero = _names(robot), np.zeros(n)
     run.print(f"rpr: step at 0.5 s to q_d = {np.round(q_d, 4).tolist()}; PD: Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), "
               f"ωn = {wn:g} rad/s; inverse dynamics Kp = ωn², Kd = 2 ωn; dt = {dt:g} s", "")
@@ -511,9 +512,9 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
                      Column("PD+g(q_d)", r_gd.final_error(), key="error_pd_gravity_qd"), Column("theory", zero)],
                     title="Set point: steady-state error [rad | m]",
                     note="  * g′ = g with masses × 0.8: Kp e = 0.2 g(q_d − e)"))
-    run.table(Table([Column("joint", names), Column("PD+g", rms(r_tr), key="rms_tracking_pd_gravity"),
-                     Column("inv. dyn.", rms(r_id), key="rms_tracking_inverse_dynamics"),
-                     Column("inv. dyn. off", rms(r_off), key="rms_tracking_inverse_dynamics_off")],
+    run.table(Table([Column("joint", names), Column("PD+g", rms[0], key="rms_tracking_pd_gravity"),
+                     Column("inv. dyn.", rms[1], key="rms_tracking_inverse_dynamics"),
+                     Column("inv. dyn. off", rms[2], key="rms_tracking_inverse_dynamics_off")],
                     title="Tracking q_d = q0 + (0.3, 0.1, 0.4) sin((1, 1.5, 2) t): RMS error over the last 2 s",
                     note="  PD + g lags a moving reference (no feed-forward); inverse dynamics tracks it to the "
                     "sampling error;\n  with every mass × 1.5 in the controller the error grows but stays bounded."),
@@ -564,8 +565,7 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
     n = robot.nv
     pub = published()["002_irb1600"]["independent_joint"]
     q0, q_f, v0 = (np.array(pub[k], dtype=float) for k in ("q_initial", "q_final", "qd_initial"))
-    limits = [f"{msg} — this holds {REPORT_Q_LIMIT_CAVEAT}"
-              for msg in _limit_warnings(robot, q0, "q_initial") + _limit_warnings(robot, q_f, "q_final")]
+    limits = _limit_warnings(robot, q0, q_f, note=REPORT_Q_LIMIT_CAVEAT)
     for msg in limits:
         warnings.warn(msg, stacklevel=2)
     plant, _ = irb_plant(robot)
@@ -691,9 +691,7 @@ def _jsid_reference(robot: Robot, case: str, q_i: NDArray[np.float64], q_f: NDAr
     with warnings.catch_warnings(record=True) as caught:  # re-issued below, named by the case
         warnings.simplefilter("always")
         traj = tr.quintic(q_i, q_f, T, robot=robot)  # warns: the 1 s motion is too fast for J1
-    messages = _limit_warnings(robot, q_i, f"{case}: q_initial") + _limit_warnings(robot, q_f, f"{case}: q_final")
-    if limit_note:
-        messages = [f"{m} — this holds {limit_note}" for m in messages]
+    messages = _limit_warnings(robot, q_i, q_f, f"{case}: ", limit_note)
     messages += [f"{case}: {w.message}" for w in caught if "limits" not in str(w.message)]
     for msg in messages:
         warnings.warn(msg, stacklevel=3)
@@ -740,8 +738,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     run.print(f"q_i = {np.round(q_i, 4).tolist()}, q_f = {np.round(q_f, 4).tolist()}", "")
     metrics = {"q_initial": q_i, "q_final": q_f, "T": T, "kp": kp, "kd": kd, "t_final": t_final, "dt": dt,
                "quintic_coefficients": coeffs, "warnings": messages}
-    for k, table in enumerate(tables):
-        run.print(table.text(), *([""] if k < len(tables) - 1 else []))
+    run.print("\n\n".join(table.text() for table in tables))
+    for table in tables:
         metrics.update(table.metrics())
     return metrics, (r_pd, r_id, r_95)
 
