@@ -53,4 +53,57 @@ def second_order_response(e0: Any, ed0: Any, wn: float, zeta: float, t: Any) -> 
     return c1 * np.exp(r1 * t) + (e0 - c1) * np.exp(r2 * t)
 
 
-__all__ = ["second_order_response", "settling_text", "settling_time"]
+def step_settling_time(t: NDArray[np.float64], err: NDArray[np.float64], t_start: float = 0.0,
+                       tol: float = 0.02) -> NDArray[np.float64]:
+    """The settling time of a step response: per column, :func:`settling_time` into the band
+    ``tol · |err(t_start)|`` (the 2 % settling time by default).
+
+    Parameters
+    ----------
+    t : (N,) ndarray
+        Times [s], increasing.
+    err : (N, m) ndarray
+        The error of each joint, e.g. ``q_ref − q`` [rad | m].
+    t_start : float
+        The time of the step [s].
+    tol : float
+        The band as a fraction of the error at ``t_start``.
+
+    Returns
+    -------
+    (m,) ndarray
+        Seconds after ``t_start``; 0 for a column whose error at ``t_start`` is 0, ``inf`` for one
+        still outside its band at the end.
+    """
+    e = np.asarray(err, dtype=float)
+    band = tol * np.abs(e[int(np.searchsorted(t, t_start - 1e-12))])
+    return np.where(band == 0, 0.0, settling_time(t, e, band, t_start=t_start))
+
+
+def decay_rate(t: NDArray[np.float64], err: NDArray[np.float64], t1: float, t2: float) -> float:
+    """The exponential rate λ of a decaying positive quantity between two times: ``err ∝ exp(−λ t)``
+    fitted through its samples at (the first sample at or after) ``t1`` and ``t2``.
+
+    Parameters
+    ----------
+    t : (N,) ndarray
+        Times [s], increasing.
+    err : (N,) ndarray
+        The quantity (a norm, an error magnitude), > 0 where it is read.
+    t1, t2 : float
+        The two times [s]; ``t2`` past the end reads the last sample.
+
+    Returns
+    -------
+    float
+        λ [1/s] (negative for a growing quantity); NaN when the two samples coincide or one is not
+        positive.
+    """
+    k1, k2 = int(np.searchsorted(t, t1)), int(np.searchsorted(t, t2))
+    k2 = min(k2, len(t) - 1)
+    if k2 <= k1 or err[k1] <= 0 or err[k2] <= 0:
+        return float("nan")
+    return float(-(math.log(err[k2]) - math.log(err[k1])) / (t[k2] - t[k1]))
+
+
+__all__ = ["decay_rate", "second_order_response", "settling_text", "settling_time", "step_settling_time"]

@@ -152,12 +152,12 @@ def test_metrics_against_the_logs(rrr):
     ctl = BatchInverseDynamics(rrr, wn**2, (2 * wn * zeta)[:, None])
     res = simulate_batch(Plant(rrr), ctl, q0=q0, reference=tr.step(q0, q_d, 0.2), t_final=1.5, dt=1e-3,
                          settle_from=0.2)
-    from acs.experiments.joint_control import _settling_time
+    from acs.response import step_settling_time
 
     k0 = 200
     for b in range(4):
         r = res.result(b)
-        np.testing.assert_array_equal(res.metrics["settling_time"][b], _settling_time(r, 0.2))
+        np.testing.assert_array_equal(res.metrics["settling_time"][b], step_settling_time(r.t, r.q_ref - r.q, 0.2))
         e = r.q_ref - r.q
         over = np.max(np.maximum(0, -e[k0:] * np.sign(e[k0])), axis=0) / np.abs(e[k0])
         np.testing.assert_allclose(res.metrics["overshoot"][b], over, rtol=1e-12)

@@ -12,7 +12,7 @@ from acs import plotting
 from acs.batch import simulate_batch
 from acs.control.batch import BatchPDGravity
 from acs.experiments.scenarios import pd_gains
-from acs.response import second_order_response, settling_text, settling_time
+from acs.response import decay_rate, second_order_response, settling_text, settling_time, step_settling_time
 from acs.sim import Plant
 from acs.trajectory import step
 
@@ -34,6 +34,31 @@ def test_settling_time_of_a_first_order_decay_is_tau_ln_50() -> None:
     out = settling_time(t, E, np.array([0.02, 0.04]), t_start=0.5)
     assert out.shape == (2,) and out[0] == out[1] == pytest.approx(tau * math.log(50) - 0.5, abs=dt)
     assert settling_text(math.inf, 5.0) == "> 5" and settling_text(1.23456, 5.0) == "1.235"
+
+
+def test_step_settling_time_is_tau_ln_50_after_the_step_whatever_the_step_size() -> None:
+    tau, dt, t_step = 0.2, 1e-4, 0.5
+    t = np.arange(0, 3, dt)
+    decay = np.where(t < t_step, 1.0, np.exp(-(t - t_step) / tau))
+    E = np.column_stack([0.3 * decay, -4.0 * decay, np.zeros_like(t)])  # the band scales with |e(t_step)|
+    out = step_settling_time(t, E, t_step)
+    # τ ln 50 after the step, rounded up to the grid; a joint that does not move has settled (0)
+    np.testing.assert_allclose(out[:2], tau * math.log(50), atol=dt)
+    assert out[2] == 0.0
+    # a 5 % band: τ ln 20
+    np.testing.assert_allclose(step_settling_time(t, E, t_step, tol=0.05)[:2], tau * math.log(20), atol=dt)
+
+
+def test_decay_rate_of_an_exponential() -> None:
+    t = np.linspace(0.0, 10.0, 1001)
+    err = 3.0 * np.exp(-0.4 * t)
+    assert decay_rate(t, err, 2.0, 7.0) == pytest.approx(0.4, rel=1e-12)
+    assert decay_rate(t, err, 2.0, 50.0) == pytest.approx(0.4, rel=1e-12)   # past the end: the last sample
+    assert decay_rate(t, 1.0 / err, 2.0, 7.0) == pytest.approx(-0.4, rel=1e-12)  # a growing quantity
+    assert math.isnan(decay_rate(t, err, 7.0, 2.0))                         # t2 before t1
+    zeroed = err.copy()
+    zeroed[700:] = 0.0
+    assert math.isnan(decay_rate(t, zeroed, 2.0, 7.0))                      # not positive where it is read
 
 
 @pytest.mark.parametrize("zeta", [0.3, 1.0, 2.5])

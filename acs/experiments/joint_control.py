@@ -36,10 +36,11 @@ from ..control.base import Reference, State
 from ..control.joint import PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity
 from ..errors import InputValueError
 from ..ik import ik
+from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from . import Column, NoConfig, Run, Table, option, published, register
-from ._run import QUICK_FIGURES, settling_time
+from ._run import QUICK_FIGURES
 from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant, pd_gains
 
 # ----------------------------------------------------------------------------- helpers
@@ -84,13 +85,6 @@ def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.floa
             f"{robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would){tail}"
             for name, q in (("q_initial", q_i), ("q_final", q_f))
             for i in np.flatnonzero((q < robot.lower - tol) | (q > robot.upper + tol))]
-
-
-def _settling_time(res: Result, t_start: float, tol: float = 0.02) -> NDArray[np.float64]:
-    """Per joint: the settling time after ``t_start`` into the band ``tol`` × |e(t_start)| (0 where e(t_start) = 0)."""
-    e = res.q_ref - res.q
-    band = tol * np.abs(e[int(np.searchsorted(res.t, t_start - 1e-12))])
-    return np.where(band == 0, 0.0, settling_time(res.t, e, band, t_start=t_start))
 
 
 def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Sequence[str], title: str) -> None:
@@ -184,8 +178,9 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     run.table(Table([Column("joint", names),
                      Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0),
                             key="transient_difference_g_vs_gqd"),
-                     Column("t_s g(q)", _settling_time(r_g, t_step), key="settling_time_g"),
-                     Column("t_s g(q_d)", _settling_time(r_gd, t_step), key="settling_time_gqd")],
+                     Column("t_s g(q)", step_settling_time(r_g.t, r_g.q_ref - r_g.q, t_step), key="settling_time_g"),
+                     Column("t_s g(q_d)", step_settling_time(r_gd.t, r_gd.q_ref - r_gd.q, t_step),
+                            key="settling_time_gqd")],
                     title="Transient: max |q_g(q) − q_g(q_d)| and the 2 % settling time after the step"))
     run.table(Table([Column("joint", names), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
                                                     key="noise_rms_deviation"),
@@ -263,7 +258,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
         kp_w, kd_w = jc.critically_damped_gains(np.full(n, w), 1.0)
         r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F, armature=arm),
                      t_final=max(1.0 if run.quick else 2.0, round(10.0 / w / dt) * dt), name=f"wn={w:g}", **common)
-        sweep.append({"wn": w, "settling_theory": 5.8339 / w, "settling_sim": float(np.max(_settling_time(r, 0.0))),
+        sweep.append({"wn": w, "settling_theory": 5.8339 / w,
+                      "settling_sim": float(np.max(step_settling_time(r.t, r.q_ref - r.q))),
                       "peak_tau": np.max(np.abs(r.tau), axis=0)})
 
     names = _names(robot)
@@ -319,14 +315,6 @@ _THETA0 = {"zero": "θ̂(0) = 0", "0.7": "θ̂(0) = 0.7 θ"}
 
 def _theta_error(TH: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.linalg.norm(TH - theta, axis=1) / np.linalg.norm(theta)
-
-
-def _measured_rate(t: NDArray[np.float64], err: NDArray[np.float64], t1: float, t2: float) -> float:
-    k1, k2 = int(np.searchsorted(t, t1)), int(np.searchsorted(t, t2))
-    k2 = min(k2, len(t) - 1)
-    if k2 <= k1 or err[k1] <= 0 or err[k2] <= 0:
-        return float("nan")
-    return float(-(math.log(err[k2]) - math.log(err[k1])) / (t[k2] - t[k1]))
 
 
 def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, theta: NDArray[np.float64],
@@ -388,7 +376,7 @@ def _hw8_link(run: Run) -> None:
                                          t_final=t_final, dt=dt)
         err = _theta_error(TH, theta)
         e_first, e_last = float(np.max(e_max[0])), float(np.max(e_max[1]))
-        rate = _measured_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
+        rate = decay_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
         rows.append([key, e_first, e_last, err[0], err[-1], ex[exk].slowest_rate, rate])
         metrics[key] = {"theta_hat_final": TH[-1], "theta_error_final": float(err[-1]),
                         "max_error_first_period": e_first, "max_error_last_period": e_last,
@@ -596,8 +584,8 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
                     "report's: it omits K)."))
     run.table(Table([Column("joint", names), Column("K", ctrl.motor_constant, key="K"),
                      Column("J_eff(q_d)", J_f, key="J_eff_final"), Column("Kp(q_d)", kp_f, key="kp_final"),
-                     Column("t_s IJC", _settling_time(r_ijc, 0.0), key="settling_ijc"),
-                     Column("t_s PD+g", _settling_time(r_pd, 0.0), key="settling_pd"),
+                     Column("t_s IJC", step_settling_time(r_ijc.t, r_ijc.q_ref - r_ijc.q), key="settling_ijc"),
+                     Column("t_s PD+g", step_settling_time(r_pd.t, r_pd.q_ref - r_pd.q), key="settling_pd"),
                      Column("max|τ| IJC", np.max(np.abs(r_ijc.tau), axis=0))]), blank=bool(limits))
     if limits:
         run.print(*[f"warning: {w}" for w in limits])
