@@ -647,13 +647,11 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             res = ik(robot, kin.pose_from_position_euler(x, axes), q_ref=q_rep)
-        cands = [*res.solutions, *res.rejected]
         # a stable name per branch: ordered by (q1, q3, q5)
-        order = sorted(range(len(cands)), key=lambda k: (round(cands[k][0], 6), round(cands[k][2], 6),
-                                                          round(cands[k][4], 6)))
+        cands = sorted((np.asarray(c, dtype=float) for c in [*res.solutions, *res.rejected]),
+                       key=lambda q: (round(q[0], 6), round(q[2], 6), round(q[4], 6)))
         sols = []
-        for rank, k in enumerate(order):
-            q = np.asarray(cands[k], dtype=float)
+        for rank, q in enumerate(cands):
             exc = np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper))  # how far beyond the limits [rad]
             sols.append({"name": f"{axes.upper()} IK solution {rank + 1}/{len(cands)} (q1 = {q[0]:+.4f}, "
                                  f"q3 = {q[2]:+.4f}, q5 {'>' if q[4] > 0 else '<'} 0)",
@@ -803,9 +801,7 @@ def jsid(run: Run, _cfg: NoConfig) -> None:
     run.compare("0.95 g steady offset, max over joints [rad] (case report)", float(np.max(np.abs(rep["error_0.95g"]))),
                 0.0, "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0")
     run.metrics.update({
-        "ik": {key: {"pose": e["pose"], "axes": e["axes"], "report_q": e["report_q"], "rule": e["rule"],
-                     "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"],
-                     "n_within_limits": e["n_within_limits"], "solutions": e["solutions"]} for key, e in iks.items()},
+        "ik": {key: {**e, "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"]} for key, e in iks.items()},
         "cases": cases, "warnings": messages})
     for case in ("ik", "report"):
         _tracking_figures(run, f"{case}_pd_vs_inverse_dynamics", list(results[case]), ["PD+g", "inv. dyn.", "0.95 g"],
