@@ -36,16 +36,14 @@ from ..control.base import Reference, State
 from ..control.joint import PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity
 from ..errors import InputValueError
 from ..ik import ik
+from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from . import Column, NoConfig, Run, Table, option, published, register
-from ._run import settling_time
+from ._run import QUICK_FIGURES
 from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant, pd_gains
 
 # ----------------------------------------------------------------------------- helpers
-
-#: figures written by a --quick run (the first ones of the full run)
-QUICK_FIGURES = 2
 
 
 def _start(run: Run, title: str, joints: int | None = None, study: str = "") -> Robot:
@@ -77,19 +75,16 @@ def _names(robot: Robot) -> list[str]:
     return [f"J{i + 1}" for i in range(robot.nv)]
 
 
-def _limit_warnings(robot: Robot, q: NDArray[np.float64], name: str, tol: float = 1e-6) -> list[str]:
-    """One message per joint of ``q`` beyond its limits by more than ``tol`` (the reports print
-    π as 3.1415927, a hair above the limit ±π: that is not a violation)."""
-    return [f"{robot.name}: {name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits "
-            f"[{robot.lower[i]:.4f}, {robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would)"
+def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.float64], prefix: str = "",
+                    note: str = "", tol: float = 1e-6) -> list[str]:
+    """One message per joint of the start ``q_i`` and of the goal ``q_f`` beyond its limits by more than
+    ``tol`` (the reports print π as 3.1415927, a hair above the limit ±π: that is not a violation),
+    ending in ``— this holds <note>`` when a note is given."""
+    tail = f" — this holds {note}" if note else ""
+    return [f"{robot.name}: {prefix}{name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits [{robot.lower[i]:.4f}, "
+            f"{robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would){tail}"
+            for name, q in (("q_initial", q_i), ("q_final", q_f))
             for i in np.flatnonzero((q < robot.lower - tol) | (q > robot.upper + tol))]
-
-
-def _settling_time(res: Result, t_start: float, tol: float = 0.02) -> NDArray[np.float64]:
-    """Per joint: the settling time after ``t_start`` into the band ``tol`` × |e(t_start)| (0 where e(t_start) = 0)."""
-    e = res.q_ref - res.q
-    band = tol * np.abs(e[int(np.searchsorted(res.t, t_start - 1e-12))])
-    return np.where(band == 0, 0.0, settling_time(res.t, e, band, t_start=t_start))
 
 
 def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Sequence[str], title: str) -> None:
@@ -115,20 +110,21 @@ def _slug(label: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in label).strip("_").lower() or "run"
 
 
-@dataclass(frozen=True)
-class GainConfig:
-    """The PD design: ωn, or the gains themselves."""
-
-    wn: float | None = option(None, "closed-loop natural frequency ωn", unit="rad/s", positive=True)
-    kp: tuple[float, ...] | None = option(None, "proportional gains (one or per joint)")
-    kd: tuple[float, ...] | None = option(None, "derivative gains (one or per joint)")
+def _rms(e: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per joint (column): the root mean square of ``e``."""
+    return np.sqrt(np.mean(e**2, axis=0))
 
 
 # ============================================================================ hw6: PD laws
 
 
 @dataclass(frozen=True)
-class Hw6Config(GainConfig):
+class Hw6Config:
+    """The PD design (ωn, or the gains themselves) and the reference noise."""
+
+    wn: float | None = option(None, "closed-loop natural frequency ωn", unit="rad/s", positive=True)
+    kp: tuple[float, ...] | None = option(None, "proportional gains (one or per joint)")
+    kd: tuple[float, ...] | None = option(None, "derivative gains (one or per joint)")
     noise: float = option(0.01, "σ of the reference noise", unit="rad", nonnegative=True)
 
 
@@ -146,12 +142,11 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     kp, kd = _gain(cfg.kp, kp, n, "kp"), _gain(cfg.kd, kd, n, "kd")
     t_step, t_final, dt = 1.0, 10.0 if run.quick else 20.0, 2e-3 if run.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
-    common: dict[str, Any] = dict(q0=q0, t_final=t_final, dt=dt)
-    r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=ref, **common)
-    r_pd = run.sim("pd", plant, PD(robot, kp, kd), reference=ref, **common)
-    r_gd = run.sim("pd_gravity_qd", plant, PDGravity(robot, kp, kd, at="q_d"), reference=ref, **common)
-    noisy = NoisyReference(ref, cfg.noise, n, seed=6, period=0.01)
-    r_noise = run.sim("pd_gravity_noise", plant, PDGravity(robot, kp, kd), reference=noisy, **common)
+    laws = {"pd_gravity": (PDGravity(robot, kp, kd), ref), "pd": (PD(robot, kp, kd), ref),
+            "pd_gravity_qd": (PDGravity(robot, kp, kd, at="q_d"), ref),
+            "pd_gravity_noise": (PDGravity(robot, kp, kd), NoisyReference(ref, cfg.noise, n, seed=6, period=0.01))}
+    r_g, r_pd, r_gd, r_noise = [run.sim(key, plant, ctrl, reference=r, q0=q0, t_final=t_final, dt=dt)
+                                for key, (ctrl, r) in laws.items()]
 
     try:
         e_pd_theory = jc.pd_steady_state_error(robot, kp, q_d)
@@ -160,14 +155,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
                       stacklevel=2)
         e_pd_theory = None
     e_pd = r_pd.final_error()
-    k_after = int(np.searchsorted(r_noise.t, t_step + 3.0)) if r_noise.t[-1] > t_step + 3 else 0
-    clean = r_g.q[k_after: len(r_noise.t)]
-    dev = r_noise.q[k_after:] - clean[: r_noise.q[k_after:].shape[0]]
-    rms_dev = np.sqrt(np.mean(dev**2, axis=0)) if dev.size else np.full(n, np.nan)
-    rms_tau = (np.sqrt(np.mean((r_noise.tau[k_after:] - r_g.tau[k_after: len(r_noise.t)]) ** 2, axis=0))
-               if dev.size else np.full(n, np.nan))
-    # transient difference of g(q) vs g(q_d): the largest |q_g − q_gd| over the run
-    m = min(len(r_g.t), len(r_gd.t))
+    after = r_noise.t >= t_step + 3.0  # the noisy run beside the clean one (the same time grid) after the transient
     lam_qd = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
     names, zero = _names(robot), np.zeros(n)
     b_txt = "(B_ii(q_d) + r²J_m)" if arm is not None else "B_ii(q_d)"
@@ -188,13 +176,15 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     run.print(f"PD + g(q_d) holds q_d iff Kp + ∂g/∂q(q_d) > 0: its smallest eigenvalue is {lam_qd:.4g} "
               f"({'stable' if lam_qd > 0 else 'NOT stable: the arm settles elsewhere'})", "")
     run.table(Table([Column("joint", names),
-                     Column("max diff", np.max(np.abs(r_g.q[:m] - r_gd.q[:m]), axis=0),
+                     Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0),
                             key="transient_difference_g_vs_gqd"),
-                     Column("t_s g(q)", _settling_time(r_g, t_step), key="settling_time_g"),
-                     Column("t_s g(q_d)", _settling_time(r_gd, t_step), key="settling_time_gqd")],
+                     Column("t_s g(q)", step_settling_time(r_g.t, r_g.q_ref - r_g.q, t_step), key="settling_time_g"),
+                     Column("t_s g(q_d)", step_settling_time(r_gd.t, r_gd.q_ref - r_gd.q, t_step),
+                            key="settling_time_gqd")],
                     title="Transient: max |q_g(q) − q_g(q_d)| and the 2 % settling time after the step"))
-    run.table(Table([Column("joint", names), Column("RMS dq", rms_dev, key="noise_rms_deviation"),
-                     Column("RMS dtau", rms_tau, key="noise_rms_torque")],
+    run.table(Table([Column("joint", names), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
+                                                    key="noise_rms_deviation"),
+                     Column("RMS dtau", _rms(r_noise.tau[after] - r_g.tau[after]), key="noise_rms_torque")],
                     title=f"Noisy reference (σ = {cfg.noise:g} rad, held 10 ms, seed 6): RMS deviation from the "
                     "noise-free run and RMS extra torque after the transient"))
     run.print("Before the step (t < 1 s) the PD without g lets the gravity-loaded joints fall (q_d = q0 there).")
@@ -257,8 +247,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F, armature=arm),
                    t_final=t_final, **common)
     e_95 = r_95.final_error()
-    e_95_exact = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, armature=arm)
-    e_95_first = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=False, armature=arm)
+    e_95_exact, e_95_first = (jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=exact,
+                                                                 armature=arm) for exact in (True, False))
 
     # settling time vs peak torque (seed 000 §7.1, last question)
     sweep = []
@@ -268,7 +258,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
         kp_w, kd_w = jc.critically_damped_gains(np.full(n, w), 1.0)
         r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F, armature=arm),
                      t_final=max(1.0 if run.quick else 2.0, round(10.0 / w / dt) * dt), name=f"wn={w:g}", **common)
-        sweep.append({"wn": w, "settling_theory": 5.8339 / w, "settling_sim": float(np.max(_settling_time(r, 0.0))),
+        sweep.append({"wn": w, "settling_theory": 5.8339 / w,
+                      "settling_sim": float(np.max(step_settling_time(r.t, r.q_ref - r.q))),
                       "peak_tau": np.max(np.abs(r.tau), axis=0)})
 
     names = _names(robot)
@@ -317,35 +308,34 @@ HW8 = {"A": 1.0, "omega": 2.0, "kd": 100.0, "lam": 5.0, "rate": 0.2, "square_A":
 
 #: units of the adaptive-control parameters by name prefix (link1's I, F, G; an arm's m_i, F_i, …)
 _THETA_UNITS = {"I": "kg m²", "F": "N m s", "G": "N m", "m": "kg", "mc": "kg m"}
-
-
-def _theta_figure(run: Run, t: NDArray[np.float64], theta_hat: NDArray[np.float64], theta: NDArray[np.float64],
-                  names: Sequence[str], title: str) -> Any:
-    heads = [nm.split("_")[0] for nm in names]
-    units = [_THETA_UNITS.get(h) or _THETA_UNITS.get(h[:2]) or _THETA_UNITS.get(h[:1]) or "" for h in heads]
-    return plotting.parameters(t, theta_hat, theta, list(names), units=units,
-                               title=plotting.run_title(run.name, run.robot.name, title))
-
-
-def _hw8_case(key: str) -> str:
-    """A readable name of an hw8 case key (``sin_theta0_zero`` → ``sinusoid, θ̂(0) = 0``)."""
-    refs = {"sin": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
-    head, _, th0 = key.partition("theta0_")
-    ref = refs.get(head.rstrip("_"), head.rstrip("_"))
-    start = "θ̂(0) = 0" if th0 == "zero" else f"θ̂(0) = {th0} θ"
-    return f"{ref}, {start}" if ref else start
+#: the hw8 cases in words (figure titles): the reference and the initial estimate θ̂(0)
+_HW8_REFS = {"sinusoid": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
+_THETA0 = {"zero": "θ̂(0) = 0", "0.7": "θ̂(0) = 0.7 θ"}
 
 
 def _theta_error(TH: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.linalg.norm(TH - theta, axis=1) / np.linalg.norm(theta)
 
 
-def _measured_rate(t: NDArray[np.float64], err: NDArray[np.float64], t1: float, t2: float) -> float:
-    k1, k2 = int(np.searchsorted(t, t1)), int(np.searchsorted(t, t2))
-    k2 = min(k2, len(t) - 1)
-    if k2 <= k1 or err[k1] <= 0 or err[k2] <= 0:
-        return float("nan")
-    return float(-(math.log(err[k2]) - math.log(err[k1])) / (t[k2] - t[k1]))
+def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, theta: NDArray[np.float64],
+                window: float, sel: Sequence[int] | None = None, **sim: Any) -> tuple[Result, Any, Any, Any]:
+    """One Slotine–Li run ``key`` and its figures (tracking; θ̂ of the parameters ``sel``, default all):
+    the result, the θ̂ log (t, θ̂) and per joint the largest |e| over the first and the last ``window``
+    seconds (shape (2, n))."""
+    res = run.sim(key, plant, ctrl, **sim)
+    tt, TH = ctrl.theta_log
+    first, last = res.t <= window, res.t >= res.t[-1] - window
+    e_max = np.array([np.max(np.abs(res.q_ref[k] - res.q[k]), axis=0) for k in (first, last)])
+    _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {label}")
+    idx = list(range(len(theta))) if sel is None else list(sel)
+    names = [ctrl.regressor.names[i] for i in idx]
+    heads = [nm.split("_")[0] for nm in names]
+    units = [_THETA_UNITS.get(h) or _THETA_UNITS.get(h[:2]) or _THETA_UNITS.get(h[:1]) or "" for h in heads]
+    what = "θ̂" if sel is None else "θ̂ (masses and friction)"
+    run.figure(f"{key}_theta", lambda: plotting.parameters(
+        tt, TH[:, idx], theta[idx], names, units=units,
+        title=plotting.run_title(run.name, run.robot.name, f"{what} of Slotine–Li, {label}")))
+    return res, tt, TH, e_max
 
 
 @register("hw8", "Adaptive control (Slotine–Li): 1-DoF link with θ̂₀ = 0, 0.7 θ, sinusoid and square wave; an arm "
@@ -375,26 +365,23 @@ def _hw8_link(run: Run) -> None:
     unit = excite(1.0)
     gamma = HW8["rate"] / np.diag(unit["pe"].R)
     ex = excite(gamma)
-    cases = [("sin_theta0_zero", "sinusoid", np.zeros(3), 0.0), ("sin_theta0_0.7", "sinusoid", 0.7 * theta, 0.0),
-             ("square_theta0_0.7", "square", 0.7 * theta, 0.0), ("pe_theta0_0.7", "pe", 0.7 * theta, HW8["pe_offset"]),
-             ("pe_theta0_zero", "pe", np.zeros(3), HW8["pe_offset"])]
+    starts = {"zero": np.zeros(3), "0.7": 0.7 * theta}
     rows, metrics = [], {}
-    for key, exk, th0, q_start in cases:
-        ctrl = SlotineLi(reg, th0, kd=kd, lam=lam, gamma=gamma)
-        res = run.sim(key, plant, ctrl, q0=[q_start], reference=refs[exk][0], t_final=t_final, dt=dt)
-        tt, TH = ctrl.theta_log
+    for head, exk, th0 in (("sin", "sinusoid", "zero"), ("sin", "sinusoid", "0.7"), ("square", "square", "0.7"),
+                           ("pe", "pe", "0.7"), ("pe", "pe", "zero")):
+        key = f"{head}_theta0_{th0}"
+        ctrl = SlotineLi(reg, starts[th0], kd=kd, lam=lam, gamma=gamma)
+        res, tt, TH, e_max = _slotine_li(run, key, f"{_HW8_REFS[exk]}, {_THETA0[th0]}", plant, ctrl, theta, T,
+                                         q0=[HW8["pe_offset"] if exk == "pe" else 0.0], reference=refs[exk][0],
+                                         t_final=t_final, dt=dt)
         err = _theta_error(TH, theta)
-        last = res.t >= res.t[-1] - T
-        e_last = float(np.max(np.abs(res.q_ref[last] - res.q[last])))
-        e_first = float(np.max(np.abs(res.q_ref[res.t <= T] - res.q[res.t <= T])))
-        rate = _measured_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
+        e_first, e_last = float(np.max(e_max[0])), float(np.max(e_max[1]))
+        rate = decay_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
         rows.append([key, e_first, e_last, err[0], err[-1], ex[exk].slowest_rate, rate])
         metrics[key] = {"theta_hat_final": TH[-1], "theta_error_final": float(err[-1]),
                         "max_error_first_period": e_first, "max_error_last_period": e_last,
                         "predicted_slowest_rate": ex[exk].slowest_rate, "measured_rate": rate}
-        _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
-        run.figure(f"{key}_theta", lambda tt=tt, TH=TH, key=key: _theta_figure(
-            run, tt, TH, theta, reg.names, f"θ̂ of Slotine–Li, {_hw8_case(key)}"))
+
     run.print(f"link1: I q̈ + F q̇ + G sin q = τ, θ = (I, F, G) = {np.round(theta, 4).tolist()} (q = 0 up)",
               f"Slotine–Li: K_D = {kd:g}, Λ = {lam:g}, Γ = diag({', '.join(f'{g:.4g}' for g in gamma)}) "
               f"(designed for an averaged rate {HW8['rate']:g} 1/s on the PE reference), dt = {dt:g} s, "
@@ -434,27 +421,21 @@ def _hw8_arm(run: Run) -> None:
     d = np.diag(ex.R)
     gamma = rho / np.maximum(d, 1e-2 * d.max())
     plant = Plant(robot)
+    sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
     rows, met = [], {}
-    for key, th0 in (("theta0_0.7", 0.7 * theta), ("theta0_zero", np.zeros_like(theta))):
-        ctrl = SlotineLi(reg, th0, kd=kd, lam=lam, gamma=gamma)
-        res = run.sim(key, plant, ctrl, q0=ref(0.0).q, v0=ref(0.0).v, reference=ref, t_final=t_final, dt=dt)
-        tt, TH = ctrl.theta_log
-        last = res.t >= res.t[-1] - 2.0
-        e_last = np.max(np.abs(res.q_ref[last] - res.q[last]), axis=0)
-        e_first = np.max(np.abs(res.q_ref[res.t <= 2.0] - res.q[res.t <= 2.0]), axis=0)
+    for th0, start in (("0.7", 0.7 * theta), ("zero", np.zeros_like(theta))):
+        key = f"theta0_{th0}"
+        ctrl = SlotineLi(reg, start, kd=kd, lam=lam, gamma=gamma)
+        res, _, TH, e_max = _slotine_li(run, key, _THETA0[th0], plant, ctrl, theta, 2.0, sel, q0=ref(0.0).q,
+                                        v0=ref(0.0).v, reference=ref, t_final=t_final, dt=dt)
         # the torque the estimate predicts along the reference vs the true one (what adaptation learns)
-        k_idx = np.flatnonzero(last)[:: max(1, int(0.05 / dt))]
+        k_idx = np.flatnonzero(res.t >= res.t[-1] - 2.0)[:: max(1, int(0.05 / dt))]
         tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k])
                                               @ (TH[k] - theta))) for k in k_idx])) if k_idx.size else float("nan")
-        rows.append([key, float(np.max(e_first)), float(np.max(e_last)), float(_theta_error(TH[:1], theta)[0]),
+        rows.append([key, float(np.max(e_max[0])), float(np.max(e_max[1])), float(_theta_error(TH[:1], theta)[0]),
                      float(_theta_error(TH[-1:], theta)[0]), tau_err])
-        met[key] = {"max_error_first_2s": e_first, "max_error_last_2s": e_last, "theta_hat_final": TH[-1],
+        met[key] = {"max_error_first_2s": e_max[0], "max_error_last_2s": e_max[1], "theta_hat_final": TH[-1],
                     "max_torque_prediction_error_last_2s": tau_err}
-        _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {_hw8_case(key)}")
-        sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
-        run.figure(f"{key}_theta", lambda tt=tt, TH=TH, key=key, sel=sel: _theta_figure(
-            run, tt, TH[:, sel], theta[sel], [reg.names[i] for i in sel],
-            f"θ̂ (masses and friction) of Slotine–Li, {_hw8_case(key)}"))
     run.print(f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in "
               "all);",
               "W = Y(q, 0, q̈_r) + ¼ [Y(q, q̇+q̇_r, 0) − Y(q, q̇−q̇_r, 0)] from Pinocchio's joint torque regressor",
@@ -506,11 +487,8 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     off = jc.perturbed_robot(robot, mass_scale=1.5, name="rpr (masses × 1.5)")
     r_off = run.sim("inverse_dynamics_off", plant, InverseDynamics(off, kp_id, kd_id), reference=track, **c)
 
-    last = r_tr.t >= r_tr.t[-1] - 2.0
-
-    def rms(r: Result) -> NDArray[np.float64]:
-        return np.sqrt(np.mean((r.q_ref[last] - r.q[last]) ** 2, axis=0))
-
+    last = r_tr.t >= r_tr.t[-1] - 2.0  # the tracking runs share one time grid
+    rms = [_rms(r.q_ref[last] - r.q[last]) for r in (r_tr, r_id, r_off)]
     names, zero = _names(robot), np.zeros(n)
     run.print(f"rpr: step at 0.5 s to q_d = {np.round(q_d, 4).tolist()}; PD: Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), "
               f"ωn = {wn:g} rad/s; inverse dynamics Kp = ωn², Kd = 2 ωn; dt = {dt:g} s", "")
@@ -522,9 +500,9 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
                      Column("PD+g(q_d)", r_gd.final_error(), key="error_pd_gravity_qd"), Column("theory", zero)],
                     title="Set point: steady-state error [rad | m]",
                     note="  * g′ = g with masses × 0.8: Kp e = 0.2 g(q_d − e)"))
-    run.table(Table([Column("joint", names), Column("PD+g", rms(r_tr), key="rms_tracking_pd_gravity"),
-                     Column("inv. dyn.", rms(r_id), key="rms_tracking_inverse_dynamics"),
-                     Column("inv. dyn. off", rms(r_off), key="rms_tracking_inverse_dynamics_off")],
+    run.table(Table([Column("joint", names), Column("PD+g", rms[0], key="rms_tracking_pd_gravity"),
+                     Column("inv. dyn.", rms[1], key="rms_tracking_inverse_dynamics"),
+                     Column("inv. dyn. off", rms[2], key="rms_tracking_inverse_dynamics_off")],
                     title="Tracking q_d = q0 + (0.3, 0.1, 0.4) sin((1, 1.5, 2) t): RMS error over the last 2 s",
                     note="  PD + g lags a moving reference (no feed-forward); inverse dynamics tracks it to the "
                     "sampling error;\n  with every mass × 1.5 in the controller the error grows but stays bounded."),
@@ -575,8 +553,7 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
     n = robot.nv
     pub = published()["002_irb1600"]["independent_joint"]
     q0, q_f, v0 = (np.array(pub[k], dtype=float) for k in ("q_initial", "q_final", "qd_initial"))
-    limits = [f"{msg} — this holds {REPORT_Q_LIMIT_CAVEAT}"
-              for msg in _limit_warnings(robot, q0, "q_initial") + _limit_warnings(robot, q_f, "q_final")]
+    limits = _limit_warnings(robot, q0, q_f, note=REPORT_Q_LIMIT_CAVEAT)
     for msg in limits:
         warnings.warn(msg, stacklevel=2)
     plant, _ = irb_plant(robot)
@@ -607,8 +584,8 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
                     "report's: it omits K)."))
     run.table(Table([Column("joint", names), Column("K", ctrl.motor_constant, key="K"),
                      Column("J_eff(q_d)", J_f, key="J_eff_final"), Column("Kp(q_d)", kp_f, key="kp_final"),
-                     Column("t_s IJC", _settling_time(r_ijc, 0.0), key="settling_ijc"),
-                     Column("t_s PD+g", _settling_time(r_pd, 0.0), key="settling_pd"),
+                     Column("t_s IJC", step_settling_time(r_ijc.t, r_ijc.q_ref - r_ijc.q), key="settling_ijc"),
+                     Column("t_s PD+g", step_settling_time(r_pd.t, r_pd.q_ref - r_pd.q), key="settling_pd"),
                      Column("max|τ| IJC", np.max(np.abs(r_ijc.tau), axis=0))]), blank=bool(limits))
     if limits:
         run.print(*[f"warning: {w}" for w in limits])
@@ -670,13 +647,11 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             res = ik(robot, kin.pose_from_position_euler(x, axes), q_ref=q_rep)
-        cands = [*res.solutions, *res.rejected]
         # a stable name per branch: ordered by (q1, q3, q5)
-        order = sorted(range(len(cands)), key=lambda k: (round(cands[k][0], 6), round(cands[k][2], 6),
-                                                          round(cands[k][4], 6)))
+        cands = sorted((np.asarray(c, dtype=float) for c in [*res.solutions, *res.rejected]),
+                       key=lambda q: (round(q[0], 6), round(q[2], 6), round(q[4], 6)))
         sols = []
-        for rank, k in enumerate(order):
-            q = np.asarray(cands[k], dtype=float)
+        for rank, q in enumerate(cands):
             exc = np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper))  # how far beyond the limits [rad]
             sols.append({"name": f"{axes.upper()} IK solution {rank + 1}/{len(cands)} (q1 = {q[0]:+.4f}, "
                                  f"q3 = {q[2]:+.4f}, q5 {'>' if q[4] > 0 else '<'} 0)",
@@ -702,9 +677,7 @@ def _jsid_reference(robot: Robot, case: str, q_i: NDArray[np.float64], q_f: NDAr
     with warnings.catch_warnings(record=True) as caught:  # re-issued below, named by the case
         warnings.simplefilter("always")
         traj = tr.quintic(q_i, q_f, T, robot=robot)  # warns: the 1 s motion is too fast for J1
-    messages = _limit_warnings(robot, q_i, f"{case}: q_initial") + _limit_warnings(robot, q_f, f"{case}: q_final")
-    if limit_note:
-        messages = [f"{m} — this holds {limit_note}" for m in messages]
+    messages = _limit_warnings(robot, q_i, q_f, f"{case}: ", limit_note)
     messages += [f"{case}: {w.message}" for w in caught if "limits" not in str(w.message)]
     for msg in messages:
         warnings.warn(msg, stacklevel=3)
@@ -751,8 +724,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     run.print(f"q_i = {np.round(q_i, 4).tolist()}, q_f = {np.round(q_f, 4).tolist()}", "")
     metrics = {"q_initial": q_i, "q_final": q_f, "T": T, "kp": kp, "kd": kd, "t_final": t_final, "dt": dt,
                "quintic_coefficients": coeffs, "warnings": messages}
-    for k, table in enumerate(tables):
-        run.print(table.text(), *([""] if k < len(tables) - 1 else []))
+    run.print("\n\n".join(table.text() for table in tables))
+    for table in tables:
         metrics.update(table.metrics())
     return metrics, (r_pd, r_id, r_95)
 
@@ -828,9 +801,7 @@ def jsid(run: Run, _cfg: NoConfig) -> None:
     run.compare("0.95 g steady offset, max over joints [rad] (case report)", float(np.max(np.abs(rep["error_0.95g"]))),
                 0.0, "seed 002 claims zero error; acs: (B Kp)⁻¹ · 0.05 g ≠ 0")
     run.metrics.update({
-        "ik": {key: {"pose": e["pose"], "axes": e["axes"], "report_q": e["report_q"], "rule": e["rule"],
-                     "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"],
-                     "n_within_limits": e["n_within_limits"], "solutions": e["solutions"]} for key, e in iks.items()},
+        "ik": {key: {**e, "chosen": e["chosen"]["name"], "chosen_q": e["chosen"]["q"]} for key, e in iks.items()},
         "cases": cases, "warnings": messages})
     for case in ("ik", "report"):
         _tracking_figures(run, f"{case}_pd_vs_inverse_dynamics", list(results[case]), ["PD+g", "inv. dyn.", "0.95 g"],
