@@ -618,7 +618,7 @@ def ik_numeric(robot: Robot, target: ArrayLike, q0: ArrayLike | None = None, *, 
     elif qr is not None:
         start = qr
     else:
-        start = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
+        start = robot.home()
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     lo, hi = robot.lower, robot.upper
     lo_f = np.where(np.isfinite(lo) & (lo > -1e10), lo, -np.inf)

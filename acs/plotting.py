@@ -915,7 +915,7 @@ def arm_picture(robot: Any, q: ArrayLike | None = None, *, title: str | None = N
     from .errors import as_vector
 
     if q is None:
-        q = robot.pose("home") if "home" in robot.named_poses else robot.neutral()
+        q = robot.home()
     q = as_vector(q, robot.nq, "q")
     model = robot.model
     data = model.createData()
