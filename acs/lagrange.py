@@ -28,7 +28,6 @@ This module must not import Pinocchio: it is the independent half of the cross-c
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -36,30 +35,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
-from .model_source import DEFAULT_GRAVITY, model_source, read_urdf_robot
+from .model_source import DEFAULT_GRAVITY, UrdfLink, model_source, urdf_tree
 
 #: complex-step size of ∂B/∂q
 COMPLEX_STEP = 1e-30
 #: per link with mass: (name, m, p_C, R_C I R_Cᵀ, Jp, Jo) in the world frame
 _ComJacobians = tuple[str, float, NDArray[Any], NDArray[Any], NDArray[Any], NDArray[Any]]
-
-
-@dataclass(frozen=True)
-class _Link:
-    """One URDF link in depth-first order, with the joint that carries it."""
-
-    name: str
-    parent: int  # index into the link list, −1 for the root
-    origin: NDArray[np.float64]  # joint origin in the parent link frame (4×4)
-    kind: str  # "revolute", "prismatic" or "fixed" (also locked joints)
-    axis: NDArray[np.float64]  # unit axis in the joint frame
-    q_index: int  # column of the joint variable, −1 if fixed
-    locked_value: float  # value of a locked joint (its motion is applied as fixed)
-    locked_kind: str  # original type of a locked joint ("fixed" if none)
-    mass: float
-    com: NDArray[np.float64]  # CoM in the link frame (3,)
-    R_inertia: NDArray[np.float64]  # inertia axes in the link frame (3×3)
-    inertia: NDArray[np.float64]  # inertia about the CoM in its own axes (3×3)
 
 
 def _skew(w: NDArray[Any]) -> NDArray[Any]:
@@ -133,68 +114,8 @@ class Lagrangian:
 
     # ------------------------------------------------------------------ URDF reading
     @staticmethod
-    def _parse(path: Path, locked: Mapping[str, float], order: list[str] | None) -> tuple[list[_Link], list[str]]:
-        rob = read_urdf_robot(path)
-        links = {lk.name: lk for lk in rob.links}
-        by_child = {}
-        children: dict[str, list[Any]] = {}
-        for j in rob.joints:
-            if j.child in by_child:
-                raise URDFError(f"{path}: link {j.child!r} has two parent joints")
-            by_child[j.child] = j
-            children.setdefault(j.parent, []).append(j)
-        roots = [name for name in links if name not in by_child]
-        if len(roots) != 1:
-            raise URDFError(f"{path}: expected one root link, found {roots}")
-        out: list[_Link] = []
-        movable: list[str] = []
-
-        def inertial_of(name: str) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-            ine = links[name].inertial
-            if ine is None or ine.mass is None or float(ine.mass) == 0.0:
-                return 0.0, np.zeros(3), np.eye(3), np.zeros((3, 3))
-            T = np.eye(4) if ine.origin is None else np.asarray(ine.origin, dtype=float)
-            I = np.zeros((3, 3)) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
-            return float(ine.mass), T[:3, 3].copy(), T[:3, :3].copy(), I
-
-        def visit(name: str, parent: int, joint: Any) -> None:
-            mass, com, R_in, I = inertial_of(name)
-            if joint is None:
-                origin, kind, axis, lock_val, lock_kind = np.eye(4), "fixed", np.array([0.0, 0.0, 1.0]), 0.0, "fixed"
-                q_index = -1
-            else:
-                origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
-                jt = "revolute" if joint.type == "continuous" else joint.type
-                if jt not in {"revolute", "prismatic", "fixed"}:
-                    raise URDFError(f"{path}: joint {joint.name!r} has type {joint.type!r}; the Lagrangian handles "
-                                    "revolute, continuous, prismatic and fixed joints")
-                axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, dtype=float)
-                if jt != "fixed":
-                    norm = float(np.linalg.norm(axis))
-                    if norm == 0.0:
-                        raise URDFError(f"{path}: joint {joint.name!r} has a zero axis")
-                    axis = axis / norm
-                lock_val, lock_kind = 0.0, "fixed"
-                if jt != "fixed" and joint.name in locked:
-                    lock_val, lock_kind, jt = float(locked[joint.name]), jt, "fixed"
-                kind = jt
-                q_index = -1
-                if kind != "fixed":
-                    q_index = len(movable)
-                    movable.append(joint.name)
-            out.append(_Link(name, parent, origin, kind, axis, q_index, lock_val, lock_kind, mass, com, R_in, I))
-            me = len(out) - 1
-            for j in children.get(name, []):
-                visit(j.child, me, j)
-
-        visit(roots[0], -1, None)
-        if order is not None:
-            if sorted(order) != sorted(movable):
-                raise URDFError(f"{path}: the robot's joints {order} are not the URDF's movable joints {movable}")
-            perm = {name: order.index(name) for name in movable}
-            out = [lk if lk.q_index < 0 else _Link(**{**lk.__dict__, "q_index": perm[movable[lk.q_index]]})
-                   for lk in out]
-            movable = list(order)
+    def _parse(path: Path, locked: Mapping[str, float], order: list[str] | None) -> tuple[list[UrdfLink], list[str]]:
+        out, movable = urdf_tree(path, locked, order, "the Lagrangian")
         # a serial chain: every movable joint must be an ancestor of the next one
         chain_ok = True
         for lk in out:

@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
-from .model_source import DEFAULT_GRAVITY, model_source, read_urdf_robot
+from .model_source import DEFAULT_GRAVITY, model_source, urdf_tree
 
 
 @dataclass(frozen=True)
@@ -297,67 +297,11 @@ class NewtonEuler:
 
 def _read_urdf(path: Path, locked: Mapping[str, float], order: list[str] | None) -> tuple[list[_Body], list[str]]:
     """The links of a URDF tree in depth-first order and the movable joints in q order."""
-    rob = read_urdf_robot(path)
-    links = {lk.name: lk for lk in rob.links}
-    parent_joint: dict[str, Any] = {}
-    children: dict[str, list[Any]] = {}
-    for j in rob.joints:
-        if j.child in parent_joint:
-            raise URDFError(f"{path}: link {j.child!r} has two parent joints")
-        parent_joint[j.child] = j
-        children.setdefault(j.parent, []).append(j)
-    roots = [name for name in links if name not in parent_joint]
-    if len(roots) != 1:
-        raise URDFError(f"{path}: expected one root link, found {roots}")
-    bodies: list[_Body] = []
-    movable: list[str] = []
-
-    def inertial(name: str) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
-        ine = links[name].inertial
-        if ine is None or ine.mass is None or float(ine.mass) == 0.0:
-            return 0.0, np.zeros(3), np.zeros((3, 3))
-        T = np.eye(4) if ine.origin is None else np.asarray(ine.origin, dtype=float)
-        I = np.zeros((3, 3)) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
-        Rc = T[:3, :3]
-        return float(ine.mass), T[:3, 3].copy(), Rc @ I @ Rc.T  # inertia about the CoM, link axes
-
-    stack: list[tuple[str, int, Any]] = [(roots[0], -1, None)]
-    while stack:
-        name, parent, joint = stack.pop()
-        mass, com, I = inertial(name)
-        if joint is None:
-            body = _Body(name, "", -1, np.eye(3), np.zeros(3), "fixed", np.array([0.0, 0.0, 1.0]), -1, "fixed", 0.0,
-                         mass, com, I)
-        else:
-            T = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
-            kind = "revolute" if joint.type == "continuous" else joint.type
-            if kind not in {"revolute", "prismatic", "fixed"}:
-                raise URDFError(f"{path}: joint {joint.name!r} has type {joint.type!r}; Newton–Euler handles "
-                                "revolute, continuous, prismatic and fixed joints")
-            axis = np.array([1.0, 0.0, 0.0]) if joint.axis is None else np.asarray(joint.axis, dtype=float)
-            if kind != "fixed":
-                norm = float(np.linalg.norm(axis))
-                if norm == 0.0:
-                    raise URDFError(f"{path}: joint {joint.name!r} has a zero axis")
-                axis = axis / norm
-            locked_kind, locked_value, q_index = "fixed", 0.0, -1
-            if kind != "fixed" and joint.name in locked:
-                locked_kind, locked_value, kind = kind, float(locked[joint.name]), "fixed"
-            if kind != "fixed":
-                q_index = len(movable)
-                movable.append(joint.name)
-            body = _Body(name, joint.name, parent, T[:3, :3].copy(), T[:3, 3].copy(), kind, axis, q_index,
-                         locked_kind, locked_value, mass, com, I)
-        bodies.append(body)
-        me = len(bodies) - 1
-        for j in reversed(children.get(name, [])):  # reversed: the first child is visited first
-            stack.append((j.child, me, j))
-    if order is not None:
-        if sorted(order) != sorted(movable):
-            raise URDFError(f"{path}: the robot's joints {order} are not the URDF's movable joints {movable}")
-        perm = {name: order.index(name) for name in movable}
-        bodies = [b if b.q_index < 0 else _Body(**{**b.__dict__, "q_index": perm[movable[b.q_index]]}) for b in bodies]
-        movable = list(order)
+    links, movable = urdf_tree(path, locked, order, "Newton–Euler")
+    bodies = [_Body(lk.name, lk.joint, lk.parent, lk.origin[:3, :3].copy(), lk.origin[:3, 3].copy(), lk.kind,
+                    lk.axis, lk.q_index, lk.locked_kind, lk.locked_value, lk.mass, lk.com,
+                    lk.R_inertia @ lk.inertia @ lk.R_inertia.T)  # inertia about the CoM, link axes
+              for lk in links]
     return bodies, movable
 
 
