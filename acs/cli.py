@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
 from .errors import AcsError, as_vector
-from .experiments import jsonable as _jsonable  # noqa: F401  (kept importable: acs.cli._jsonable)
+from .io import jsonable
 
 
 class _Parser(argparse.ArgumentParser):
@@ -151,7 +151,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
                    "comparisons": [{"quantity": c.quantity, "acs": c.acs, "published": c.published,
                                     "deviation": c.deviation, "reason": c.reason} for c in out.comparisons],
                    "files": out.files, "warnings": out.warnings}
-        print(json.dumps(_jsonable(payload), indent=2))
+        print(json.dumps(jsonable(payload), indent=2))
     else:
         if out.title:
             print(f"== {out.name} ({out.robot}): {out.title}")

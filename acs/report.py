@@ -61,8 +61,8 @@ import jinja2
 import markupsafe
 
 from .errors import AcsError, unknown_name
-from .experiments import jsonable as _jsonable
 from .io import OutputError, atomic_write_bytes, atomic_write_text, describe_os_error
+from .io import jsonable as _jsonable
 
 #: worker processes for the runs
 JOBS = max(1, min(2, os.cpu_count() or 1))

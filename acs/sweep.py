@@ -943,7 +943,7 @@ def main(args: argparse.Namespace) -> int:
                     plots=not args.no_plots, progress=not args.json, q=args.q)
     c = out.counts
     if args.json:
-        from .experiments import jsonable
+        from .io import jsonable
 
         errs = [r["err_max"] for r in out.rows if r["status"] == "ok"]
         print(json.dumps(jsonable({"experiment": out.experiment, "robot": out.robot, **c, "parameters": out.params,

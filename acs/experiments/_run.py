@@ -340,8 +340,7 @@ class Run:
             out.metrics["fail_time"] = first.fail_time
             out.metrics["fail_joint"] = None if first.fail_joint is None else first.fail_joint + 1
         if self.opts.plots:
-            from ..io import atomic_write_text
-            from . import jsonable
+            from ..io import atomic_write_text, jsonable
 
             path = self.out_dir / "metrics.json"
             path.parent.mkdir(parents=True, exist_ok=True)

@@ -29,10 +29,11 @@ from ..control import task as tc
 from ..control.base import PoseReference, Reference
 from ..errors import InputValueError, unknown_name
 from ..ik import task_ik
+from ..io import jsonable
 from ..linear import pole_spread
 from ..robot import Robot, load
 from ..sim import MotorModel, Plant
-from . import default_out_dir, jsonable
+from . import default_out_dir
 from . import scenarios as scn
 from ._run import Column, Table
 
