@@ -117,7 +117,7 @@ def _set_aside_status(d: Any, where: str, statuses: dict[str, Any]) -> Any:
     m = d.get("metrics")
     if isinstance(m, dict):
         got.update({f"metrics.{k}": m.pop(k) for k in STATUS_KEYS if k in m})
-    if "error" in d and not d.get("error", "").startswith(("Traceback", "OSError")):
+    if d.get("error") and d["error"] == got.get("metrics.message"):  # the report's copy of the status message
         got["error"] = d.pop("error")
     if SKIP_TEXT[0]:
         d.pop("text", None)
