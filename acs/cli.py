@@ -134,13 +134,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
                                out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                quick=args.quick, animate=args.animate, live=args.live,
                                plots=not args.no_plots, extra=extra)
-    with warnings.catch_warnings(record=True) as caught:  # e.g. acs.sim's joint-limit and step-size warnings
-        warnings.simplefilter("always")
-        out = exp.run(robot, opts)
-    for msg in dict.fromkeys(str(w.message) for w in caught):  # kept for --json (the run's own are in there)
-        if msg not in out.warnings:
-            out.warnings.append(msg)
-    for msg in out.warnings:  # printed once each
+    out = exp.run(robot, opts)  # the scaffold keeps every warning of the run in out.warnings, once each
+    for msg in out.warnings:
         print(f"warning: {msg}", file=sys.stderr)
     if args.q is not None and not out.q_was_read:
         warnings.warn(f"--q is not used by {exp.name} (it runs its own configurations); ignored", stacklevel=1)
