@@ -205,6 +205,11 @@ def main() -> int:
     if args.cmd == "snapshot":
         return snapshot(args.folder.resolve(), args.only, args.jobs, not args.no_report)
     SKIP_TEXT[0] = args.no_text
+    for folder in (args.before, args.after):
+        if not (folder / "json").is_dir():
+            print(f"compare_outputs: error: {folder} holds no snapshot (no json/ folder); make one with "
+                  "'snapshot FOLDER'", file=sys.stderr)
+            return 2
     return compare(args.before.resolve(), args.after.resolve(), args.rtol, args.typed_status, args.partial)
 
 
