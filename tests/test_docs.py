@@ -8,7 +8,7 @@ before it, naming the command and where the number is in that command's ``--json
 The marker is ``<!-- acs: <command line> | <path> [| <op>] -->`` followed by the number:
 
 * ``<command line>``: the arguments of ``acs`` exactly as a user types them (``--json`` is added);
-* ``<path>``: dot-separated keys into the JSON; ``[3]`` indexes a list, ``["sin θ2"]`` a key with
+* ``<path>``: dot-separated keys into the JSON; ``[3]`` (or ``.3``) indexes a list, ``["sin θ2"]`` a key with
   any characters, ``{quantity}`` picks the entry of a list whose ``quantity`` is that text (the
   comparison rows), e.g. ``comparisons{U coefficient of sin θ2 [J]}.acs``;
 * ``<op>``: ``=`` (default) — the printed number is the value rounded to the printed digits
@@ -72,7 +72,8 @@ def command_json(cmd: str) -> dict:
     return json.loads(out.getvalue())
 
 
-TOKEN = re.compile(r'\.?(?:(?P<key>[A-Za-z_][\w.]*?)(?=$|[.\[{])|\[(?P<idx>-?\d+)\]|\["(?P<skey>[^"]*)"\]'
+TOKEN = re.compile(r'\.?(?:(?P<key>[A-Za-z_][\w.]*?)(?=$|[.\[{])|\[(?P<idx>-?\d+)\]|(?P<num>\d+)(?=$|[.\[{])'
+                   r'|\["(?P<skey>[^"]*)"\]'
                    r'|\{(?P<q>[^}]*)\})')
 
 
@@ -87,8 +88,8 @@ def lookup(data: object, path: str) -> object:
         if m["key"] is not None:
             for part in m["key"].split("."):
                 data = data[part]  # type: ignore[index]
-        elif m["idx"] is not None:
-            data = data[int(m["idx"])]  # type: ignore[index]
+        elif m["idx"] is not None or m["num"] is not None:
+            data = data[int(m["idx"] if m["idx"] is not None else m["num"])]  # type: ignore[index]
         elif m["skey"] is not None:
             data = data[m["skey"]]  # type: ignore[index]
         else:
@@ -156,6 +157,9 @@ def test_a_wrong_number_is_caught():
     assert not agrees(lookup(data, "metrics.U_max.U"), "586.34", "=")  # the number docs/dynamics.md had
     assert not agrees(lookup(data, "metrics.U_max.U"), "588.79", "=")  # rounded wrongly: 588.80
     assert agrees(lookup(data, "comparisons{a [J]}.acs"), "1.5", "=")
+    # a list index written .0 (docs/kinematics.md: "[0][1]" would be read as a Markdown reference link)
+    rows = {"m": {"s": [[1.25, 2.5], [3.75, 4.0]]}}
+    assert lookup(rows, "m.s.1.0") == 3.75 and lookup(rows, "m.s[1].0") == 3.75 and lookup(rows, "m.s[0][1]") == 2.5
     assert agrees(7.94e-16, "1e-15", "<=") and not agrees(2e-15, "1e-15", "<=")
     assert agrees(7.94e-16, "7.9e-16", "=") and not agrees(7.94e-16, "8.0e-16", "=")
     assert agrees(-148.8177, "148.8177", "abs") and not agrees(-148.8177, "148.8177", "=")
