@@ -547,6 +547,98 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
                    rejected=np.array(rejected).reshape(len(rejected), robot.nq), notes=notes)
 
 
+@dataclass(frozen=True)
+class IKBranch:
+    """One solution of the kinematics of a target, inside the joint limits or not (:func:`ik_branches`).
+
+    Attributes
+    ----------
+    q : ndarray, shape (nq,)
+        The configuration [rad, m].
+    excess : ndarray, shape (nq,)
+        How far each joint lies beyond its limits (:meth:`acs.robot.Robot.limit_excess`) [rad, m].
+    distance : float
+        ``|q − q_ref|∞`` [rad, m].
+    within_limits : bool
+        Every entry of ``excess`` at most the ``limit_tol`` of :func:`ik_branches`.
+    """
+
+    q: NDArray[np.float64]
+    excess: NDArray[np.float64]
+    distance: float
+    within_limits: bool
+
+
+@dataclass(frozen=True)
+class IKBranches:
+    """Every branch of a target's kinematics and the one to use (:func:`ik_branches`).
+
+    Attributes
+    ----------
+    branches : list of IKBranch
+        The solutions of :func:`ik` and the candidates it rejected at the joint limits, in a stable order.
+    chosen : int
+        Index into ``branches`` of the branch inside the limits nearest ``q_ref``, else of the nearest
+        branch.
+    result : IKResult
+        What :func:`ik` returned (its ``reason`` says why no solution is inside the limits).
+    """
+
+    branches: list[IKBranch]
+    chosen: int
+    result: IKResult
+
+    @property
+    def n_within_limits(self) -> int:
+        return sum(b.within_limits for b in self.branches)
+
+
+def ik_branches(robot: Robot, target: ArrayLike, q_ref: ArrayLike, *, order: Sequence[int] | None = None,
+                limit_tol: float = 1e-9) -> IKBranches:
+    """Every branch of the closed-form kinematics of ``target``, with its limit excess and its distance to
+    ``q_ref``, and the choice "inside the joint limits and nearest ``q_ref``, else nearest".
+
+    Parameters
+    ----------
+    robot : Robot
+    target : array_like
+        As for :func:`ik` (a 4×4 pose or a position).
+    q_ref : array_like
+        Reference configuration: the distance ``|q − q_ref|∞`` of each branch is measured to it and
+        :func:`ik` takes the 2π turn of the joints whose range exceeds 2π nearest it.
+    order : sequence of int, optional
+        Joints whose values, rounded to 6 decimals, sort the branches (default: every joint), so that a
+        branch keeps its place whatever ``q_ref`` is (e.g. ``(0, 2, 4)``: shoulder, elbow, wrist of the
+        IRB1600).
+    limit_tol : float
+        Excess [rad, m] still counted as inside the limits.
+
+    Returns
+    -------
+    IKBranches
+        Without any warning: what :func:`ik` would warn about is in ``result``.
+
+    Raises
+    ------
+    UnreachableError
+        The kinematics of ``target`` has no solution at all (none to choose from), with :func:`ik`'s reason.
+    """
+    q_ref = robot.check_q(q_ref, "q_ref")
+    limit_tol = as_positive(limit_tol, "limit_tol", allow_zero=True)
+    res = ik(robot, target, q_ref=q_ref, warn=False)
+    if not len(res) and not len(res.rejected):
+        raise UnreachableError(f"{robot.name} IK: {res.reason}")
+    joints = range(robot.nq) if order is None else [as_int(j, "order", minimum=0, maximum=robot.nq - 1) for j in order]
+    qs = sorted((np.asarray(c, dtype=float) for c in [*res.solutions, *res.rejected]),
+                key=lambda q: tuple(round(q[j], 6) for j in joints))
+    branches = []
+    for q in qs:
+        excess = robot.limit_excess(q)
+        branches.append(IKBranch(q, excess, float(np.max(np.abs(q - q_ref))), bool(np.all(excess <= limit_tol))))
+    pool = [k for k, b in enumerate(branches) if b.within_limits] or list(range(len(branches)))
+    return IKBranches(branches, min(pool, key=lambda k: branches[k].distance), res)
+
+
 # ------------------------------------------------------------------------------- numeric
 
 

@@ -150,6 +150,12 @@ class Robot:
         tol = as_positive(tol, "tol", allow_zero=True)
         return (q >= self.lower - tol) & (q <= self.upper + tol)
 
+    def limit_excess(self, q: ArrayLike) -> NDArray[np.float64]:
+        """How far each joint of ``q`` lies beyond its limits [rad or m]: ``max(0, lower − q, q − upper)``,
+        0 on a joint inside its range (a nonzero entry names a violated limit and by how much)."""
+        q = self.check_q(q)
+        return np.maximum(0.0, np.maximum(self.lower - q, q - self.upper))
+
     def warn_limits(self, q: ArrayLike, name: str = "q") -> bool:
         """Warn (``UserWarning``) naming each joint of ``q`` outside its limits; True if all inside."""
         q = self.check_q(q, name)

@@ -35,7 +35,7 @@ from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitati
 from ..control.base import Reference, State
 from ..control.joint import PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity
 from ..errors import InputValueError
-from ..ik import ik
+from ..ik import ik_branches
 from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
@@ -84,7 +84,7 @@ def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.floa
     return [f"{robot.name}: {prefix}{name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits [{robot.lower[i]:.4f}, "
             f"{robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would){tail}"
             for name, q in (("q_initial", q_i), ("q_final", q_f))
-            for i in np.flatnonzero((q < robot.lower - tol) | (q > robot.upper + tol))]
+            for i in np.flatnonzero(~robot.within_limits(q, tol=tol))]
 
 
 def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Sequence[str], title: str) -> None:
@@ -628,10 +628,10 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
 
     The poses are the ones the report prints (its task-space section): ``(0.5, 1, 0.5, π/3, π/6, π/4)``
     and ``(−0.5, 0.5, 0.5, π/3, π/6, π/4)`` (position [m], Euler angles [rad], ``axes`` convention,
-    default ZYZ as everywhere in acs). Every solution of the kinematics is listed; the chosen one is
-    the solution inside the joint limits nearest the report's joint vector (max-norm |Δq|∞, the
-    2π turn of J4/J6 nearest it); when no solution is inside the limits, the solution nearest the
-    report's vector, with its violation named.
+    default ZYZ as everywhere in acs). Every solution of the kinematics is listed
+    (:func:`acs.ik.ik_branches`); the chosen one is the solution inside the joint limits nearest the
+    report's joint vector (max-norm |Δq|∞, the 2π turn of J4/J6 nearest it); when no solution is
+    inside the limits, the solution nearest the report's vector, with its violation named.
 
     Returns
     -------
@@ -644,30 +644,21 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
     out: dict[str, Any] = {}
     for key, x in (("initial", IRB_SEED_START), ("final", IRB_SEED_GOAL)):
         q_rep = np.array(pub[f"q_{key}"], dtype=float)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            res = ik(robot, kin.pose_from_position_euler(x, axes), q_ref=q_rep)
         # a stable name per branch: ordered by (q1, q3, q5)
-        cands = sorted((np.asarray(c, dtype=float) for c in [*res.solutions, *res.rejected]),
-                       key=lambda q: (round(q[0], 6), round(q[2], 6), round(q[4], 6)))
-        sols = []
-        for rank, q in enumerate(cands):
-            exc = np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper))  # how far beyond the limits [rad]
-            sols.append({"name": f"{axes.upper()} IK solution {rank + 1}/{len(cands)} (q1 = {q[0]:+.4f}, "
-                                 f"q3 = {q[2]:+.4f}, q5 {'>' if q[4] > 0 else '<'} 0)",
-                         "q": q, "within_limits": bool(np.all(exc <= 1e-9)), "excess": exc,
-                         "distance_to_report": float(np.max(np.abs(q - q_rep)))})
-        inside = [s for s in sols if s["within_limits"]]
-        chosen = min(inside or sols, key=lambda s: s["distance_to_report"])
-        if inside:
+        br = ik_branches(robot, kin.pose_from_position_euler(x, axes), q_rep, order=(0, 2, 4))
+        sols = [{"name": f"{axes.upper()} IK solution {rank + 1}/{len(br.branches)} (q1 = {b.q[0]:+.4f}, "
+                         f"q3 = {b.q[2]:+.4f}, q5 {'>' if b.q[4] > 0 else '<'} 0)",
+                 "q": b.q, "within_limits": b.within_limits, "excess": b.excess, "distance_to_report": b.distance}
+                for rank, b in enumerate(br.branches)]
+        best = br.branches[br.chosen]
+        if br.n_within_limits:
             rule = "inside the joint limits and nearest the report's vector (|Δq|∞)"
         else:
-            viol = ", ".join(f"J{j + 1} by {chosen['excess'][j]:.4f} rad"
-                             for j in np.flatnonzero(chosen["excess"] > 1e-9))
-            rule = (f"no solution is inside the joint limits ({res.reason or 'all violate them'}): the one nearest "
-                    f"the report's vector (|Δq|∞), beyond the limits ({viol})")
-        out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": chosen,
-                    "rule": rule, "n_within_limits": len(inside)}
+            viol = ", ".join(f"J{j + 1} by {best.excess[j]:.4f} rad" for j in np.flatnonzero(best.excess > 1e-9))
+            rule = (f"no solution is inside the joint limits ({br.result.reason or 'all violate them'}): the one "
+                    f"nearest the report's vector (|Δq|∞), beyond the limits ({viol})")
+        out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": sols[br.chosen],
+                    "rule": rule, "n_within_limits": br.n_within_limits}
     return out
 
 
