@@ -11,7 +11,7 @@ from scipy.special import jv
 
 from acs import dynamics as dyn
 from acs import trajectory as tr
-from acs.control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
+from acs.control.adaptive import ArmRegressor, Excitation, Link1Regressor, SlotineLi, excitation
 from acs.control.base import Reference, State
 from acs.control.joint import perturbed_robot
 from acs.errors import DimensionError, InputValueError
@@ -185,3 +185,52 @@ def test_arm_adaptive_tracking_error_decreases(rrr):
                    log_pose=False)
     e = np.abs(res.q_ref - res.q).max(axis=1)
     assert e[res.t >= 14.0].max() < 0.4 * e[res.t <= 2.0].max()
+
+
+def test_regressor_units_name_each_parameter(rrr, rpr):
+    reg1 = Link1Regressor()
+    assert dict(zip(reg1.names, reg1.units)) == {"I": "kg m²", "F": "N m s", "G": "N m"}
+    for robot in (rrr, rpr):
+        reg = ArmRegressor(robot)
+        assert len(reg.units) == len(reg.names) == reg.n_params
+        unit = dict(zip(reg.names, reg.units))
+        assert unit["m_1"] == "kg" and unit["mcy_2"] == "kg m" and unit["Iyz_3"] == "kg m²" and unit["Ixx_1"] == "kg m²"
+    unit = dict(zip(ArmRegressor(rpr).names, ArmRegressor(rpr).units))
+    assert (unit["F_1"], unit["F_2"], unit["F_3"]) == ("N m s", "N s/m", "N m s")  # the RPR's J2 is prismatic
+    assert ArmRegressor(rrr, friction=False).units == ["kg", *["kg m"] * 3, *["kg m²"] * 6] * 3
+
+
+def test_adaptation_gain_gives_every_parameter_the_rate_and_floors_the_weak_ones():
+    """Γ_i = ρ / R_ii: the diagonal of Γ^½ R Γ^½ is ρ (so the rates, its eigenvalues, sum to p ρ), every rate
+    is ρ for a diagonal R, and a floor caps the gain of the entries R_ii < floor · max R."""
+    ex = excitation(Link1Regressor(), tr.sinusoid(A, OMEGA), t0=0.0, period=2 * math.pi / OMEGA, kd=KD, lam=LAM,
+                    gamma=1.0, friction=[10.0])
+    rho = 0.2
+    gamma = ex.adaptation_gain(rho)
+    S = np.sqrt(gamma)[:, None] * ex.R * np.sqrt(gamma)[None, :]
+    np.testing.assert_allclose(np.diag(S), rho, rtol=1e-14, atol=0)
+    ex_g = excitation(Link1Regressor(), tr.sinusoid(A, OMEGA), t0=0.0, period=2 * math.pi / OMEGA, kd=KD, lam=LAM,
+                      gamma=gamma, friction=[10.0])
+    assert np.sum(ex_g.rates) == pytest.approx(3 * rho, rel=1e-12)
+    R = np.diag([4.0, 0.01, 1.0])
+    diag = Excitation(R, *np.linalg.eigh(R), np.zeros(3))
+    np.testing.assert_allclose(diag.adaptation_gain(0.5), [0.125, 50.0, 0.5], rtol=1e-15)
+    np.testing.assert_allclose(diag.adaptation_gain(0.5, floor=0.1), [0.125, 0.5 / 0.4, 0.5], rtol=1e-15)
+    with pytest.raises(InputValueError, match="floor"):
+        diag.adaptation_gain(0.5, floor=2.0)
+    with pytest.raises(InputValueError, match="rate"):
+        diag.adaptation_gain(0.0)
+
+
+def test_parameter_error_along_the_log(link1):
+    theta = np.array([5.0, 10.0, -19.6])
+    _, law = _run_link1(link1, tr.sinusoid(A, OMEGA), 0.7 * theta, np.array([2.75, 11.0, 36.0]), 2.0)
+    err = law.parameter_error(theta)
+    _, TH = law.theta_log
+    assert err.shape == (len(TH),) and len(TH) > 100
+    assert err[0] == pytest.approx(0.3, abs=1e-15)                       # θ̂(0) = 0.7 θ
+    for k in (1, len(TH) // 2, len(TH) - 1):
+        want = math.sqrt(sum((TH[k][i] - theta[i]) ** 2 for i in range(3))) / math.sqrt(sum(x * x for x in theta))
+        assert err[k] == pytest.approx(want, rel=1e-14)
+    with pytest.raises(DimensionError):
+        law.parameter_error([1.0, 2.0])

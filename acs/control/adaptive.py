@@ -55,10 +55,12 @@ __all__ = ["Regressor", "Link1Regressor", "ArmRegressor", "SlotineLi", "excitati
 
 
 class Regressor(Protocol):
-    """``W(q, v, v_r, a_r)`` (n × p) with ``W θ = B a_r + C(q, v) v_r + F v_r + g``."""
+    """``W(q, v, v_r, a_r)`` (n × p) with ``W θ = B a_r + C(q, v) v_r + F v_r + g``; θ's entries have
+    ``names`` and ``units`` (for tables and plots)."""
 
     n: int
     names: list[str]
+    units: list[str]
 
     def __call__(self, q: NDArray[np.float64], v: NDArray[np.float64], v_r: NDArray[np.float64],
                  a_r: NDArray[np.float64]) -> NDArray[np.float64]: ...
@@ -73,6 +75,7 @@ class Link1Regressor:
 
     n = 1
     names = ["I", "F", "G"]
+    units = ["kg m²", "N m s", "N m"]
 
     def __call__(self, q: NDArray[np.float64],
                  v: NDArray[np.float64],  # noqa: ARG002 (the regressor's signature; one link has no C q̇_r)
@@ -97,6 +100,7 @@ class Link1Regressor:
 
 
 _PARAM_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+_PARAM_UNITS = ("kg", "kg m", "kg m", "kg m", "kg m²", "kg m²", "kg m²", "kg m²", "kg m²", "kg m²")
 
 
 class ArmRegressor:
@@ -117,8 +121,10 @@ class ArmRegressor:
         self.n = robot.nv
         self.friction = friction
         self.names = [f"{p}_{j}" for j in range(1, self.n + 1) for p in _PARAM_NAMES]
+        self.units = list(_PARAM_UNITS) * self.n
         if friction:
             self.names += [f"F_{j}" for j in range(1, self.n + 1)]
+            self.units += ["N s/m" if kind == "prismatic" else "N m s" for kind in robot.joint_types]
         self._zero = np.zeros(self.n)
 
     @property
@@ -229,6 +235,12 @@ class SlotineLi:
         """``(t (N,), θ̂ (N, p))`` logged at every call."""
         return np.array(self.history_t), np.array(self.history_theta).reshape(len(self.history_t), self.theta0.size)
 
+    def parameter_error(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """``‖θ̂ − θ‖ / ‖θ‖`` (N,) at every logged call, for the true parameters ``theta``."""
+        theta = as_vector(theta, self.theta0.size, "theta")
+        _, TH = self.theta_log
+        return np.linalg.norm(TH - theta, axis=1) / np.linalg.norm(theta)
+
 
 class Excitation:
     """Persistent-excitation analysis of a reference for a regressor (see :func:`excitation`)."""
@@ -248,6 +260,20 @@ class Excitation:
     @property
     def condition(self) -> float:
         return float(self.eigenvalues.max() / max(self.eigenvalues.min(), 1e-300))
+
+    def adaptation_gain(self, rate: float, *, floor: float = 0.0) -> NDArray[np.float64]:
+        """The diagonal Γ (p,) giving each parameter the averaged rate ``rate`` [1/s] on its own.
+
+        ``Γ_i = rate / R_ii``: the diagonal of ``Γ^½ R Γ^½`` (whose eigenvalues are the rates) is then
+        ``rate``, and every rate is ``rate`` when R is diagonal. ``R_ii`` below ``floor · max_j R_jj``
+        counts as that value, so that a parameter the reference hardly excites adapts at a bounded gain.
+        """
+        rate = as_positive(rate, "rate")
+        floor = as_finite_scalar(floor, "floor")
+        if not 0.0 <= floor <= 1.0:
+            raise InputValueError(f"floor: a fraction of the largest R_ii in [0, 1], got {floor:g}")
+        d = np.diag(self.R)
+        return rate / np.maximum(d, floor * d.max())
 
 
 def excitation(regressor: Regressor, reference: Callable[[float], Reference], *, t0: float, period: float,

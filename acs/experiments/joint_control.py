@@ -306,15 +306,9 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
 HW8 = {"A": 1.0, "omega": 2.0, "kd": 100.0, "lam": 5.0, "rate": 0.2, "square_A": 2.0, "square_P": 4.0,
        "pe_offset": math.pi / 2}
 
-#: units of the adaptive-control parameters by name prefix (link1's I, F, G; an arm's m_i, F_i, …)
-_THETA_UNITS = {"I": "kg m²", "F": "N m s", "G": "N m", "m": "kg", "mc": "kg m"}
 #: the hw8 cases in words (figure titles): the reference and the initial estimate θ̂(0)
 _HW8_REFS = {"sinusoid": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
 _THETA0 = {"zero": "θ̂(0) = 0", "0.7": "θ̂(0) = 0.7 θ"}
-
-
-def _theta_error(TH: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.linalg.norm(TH - theta, axis=1) / np.linalg.norm(theta)
 
 
 def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, theta: NDArray[np.float64],
@@ -328,9 +322,7 @@ def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, t
     e_max = np.array([np.max(np.abs(res.q_ref[k] - res.q[k]), axis=0) for k in (first, last)])
     _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {label}")
     idx = list(range(len(theta))) if sel is None else list(sel)
-    names = [ctrl.regressor.names[i] for i in idx]
-    heads = [nm.split("_")[0] for nm in names]
-    units = [_THETA_UNITS.get(h) or _THETA_UNITS.get(h[:2]) or _THETA_UNITS.get(h[:1]) or "" for h in heads]
+    names, units = [ctrl.regressor.names[i] for i in idx], [ctrl.regressor.units[i] for i in idx]
     what = "θ̂" if sel is None else "θ̂ (masses and friction)"
     run.figure(f"{key}_theta", lambda: plotting.parameters(
         tt, TH[:, idx], theta[idx], names, units=units,
@@ -363,7 +355,7 @@ def _hw8_link(run: Run) -> None:
                 for k, (r, P) in refs.items()}
 
     unit = excite(1.0)
-    gamma = HW8["rate"] / np.diag(unit["pe"].R)
+    gamma = unit["pe"].adaptation_gain(HW8["rate"])
     ex = excite(gamma)
     starts = {"zero": np.zeros(3), "0.7": 0.7 * theta}
     rows, metrics = [], {}
@@ -374,7 +366,7 @@ def _hw8_link(run: Run) -> None:
         res, tt, TH, e_max = _slotine_li(run, key, f"{_HW8_REFS[exk]}, {_THETA0[th0]}", plant, ctrl, theta, T,
                                          q0=[HW8["pe_offset"] if exk == "pe" else 0.0], reference=refs[exk][0],
                                          t_final=t_final, dt=dt)
-        err = _theta_error(TH, theta)
+        err = ctrl.parameter_error(theta)
         e_first, e_last = float(np.max(e_max[0])), float(np.max(e_max[1]))
         rate = decay_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
         rows.append([key, e_first, e_last, err[0], err[-1], ex[exk].slowest_rate, rate])
@@ -418,8 +410,7 @@ def _hw8_arm(run: Run) -> None:
     # Γ_i = ρ / R_ii from the excitation of the reference over 20 s (floored at 1 % of the largest R_ii,
     # so unexcited parameters adapt at a bounded gain)
     ex = excitation(reg, ref, t0=0.0, period=20.0, samples=1000, kd=kd, lam=lam, gamma=1.0)
-    d = np.diag(ex.R)
-    gamma = rho / np.maximum(d, 1e-2 * d.max())
+    gamma = ex.adaptation_gain(rho, floor=1e-2)
     plant = Plant(robot)
     sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
     rows, met = [], {}
@@ -432,8 +423,8 @@ def _hw8_arm(run: Run) -> None:
         k_idx = np.flatnonzero(res.t >= res.t[-1] - 2.0)[:: max(1, int(0.05 / dt))]
         tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k])
                                               @ (TH[k] - theta))) for k in k_idx])) if k_idx.size else float("nan")
-        rows.append([key, float(np.max(e_max[0])), float(np.max(e_max[1])), float(_theta_error(TH[:1], theta)[0]),
-                     float(_theta_error(TH[-1:], theta)[0]), tau_err])
+        err = ctrl.parameter_error(theta)
+        rows.append([key, float(np.max(e_max[0])), float(np.max(e_max[1])), float(err[0]), float(err[-1]), tau_err])
         met[key] = {"max_error_first_2s": e_max[0], "max_error_last_2s": e_max[1], "theta_hat_final": TH[-1],
                     "max_torque_prediction_error_last_2s": tau_err}
     run.print(f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in "
