@@ -97,17 +97,14 @@ def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Seq
         if id(res) not in drawn:
             drawn.add(id(res))
             what = f"{title}; this run: {lab}" if many else title
-            run.figure(f"{key}__{_slug(lab)}" if many else key,
+            slug = "".join(c if c.isalnum() else "_" for c in lab).strip("_").lower() or "run"
+            run.figure(f"{key}__{slug}" if many else key,
                        lambda r=res, s=what: plotting.joint_tracking(r, title=s))
     if many:
         rs, ls = list(results), list(labels)
         run.figure(f"{key}__compare_q", lambda: plotting.compare(rs, ls, quantity="q", title=title))
         run.figure(f"{key}__compare_error", lambda: plotting.compare(rs, ls, quantity="error", reference=False,
                                                                      title=title))
-
-
-def _slug(label: str) -> str:
-    return "".join(c if c.isalnum() else "_" for c in label).strip("_").lower() or "run"
 
 
 def _rms(e: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -334,10 +331,7 @@ def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, t
           "through the regressor", robots=("link1", "rrr"), group="joint control", default_robot="link1",
           config=NoConfig)
 def hw8(run: Run, _cfg: NoConfig) -> None:
-    if run.robot.nv == 1:
-        _hw8_link(run)
-    else:
-        _hw8_arm(run)
+    (_hw8_link if run.robot.nv == 1 else _hw8_arm)(run)
 
 
 def _hw8_link(run: Run) -> None:
@@ -675,9 +669,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     arm = motors.reflected_inertia
     wn, dt, t_final = 10 * math.pi, 1e-3, 2.0 if run.quick else 3.0
     kp, kd = jc.critically_damped_gains(np.full(n, wn))
-    J_f = np.diag(dyn.mass_matrix(robot, q_f)) + arm
     c: dict[str, Any] = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f),
+    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, *pd_gains(robot, q_f, wn, arm)),
                    reference=tr.constant(q_f), **c)
     r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
     r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
