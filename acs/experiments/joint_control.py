@@ -71,8 +71,9 @@ def _gain(value: tuple[float, ...] | None, default: NDArray[np.float64], n: int,
     return default if value is None else jc.check_gain(value if len(value) > 1 else value[0], n, name)
 
 
-def _names(robot: Robot) -> list[str]:
-    return [f"J{i + 1}" for i in range(robot.nv)]
+def _joints(robot: Robot) -> Column:
+    """The first column of a per-joint table: J1, J2, …"""
+    return Column("joint", [f"J{i + 1}" for i in range(robot.nv)])
 
 
 def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.float64], prefix: str = "",
@@ -154,7 +155,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     e_pd = r_pd.final_error()
     after = r_noise.t >= t_step + 3.0  # the noisy run beside the clean one (the same time grid) after the transient
     lam_qd = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
-    names, zero = _names(robot), np.zeros(n)
+    zero = np.zeros(n)
     b_txt = "(B_ii(q_d) + r²J_m)" if arm is not None else "B_ii(q_d)"
     run.print(f"robot {robot.name}: step at t = {t_step:g} s from q0 = {np.round(q0, 4).tolist()} to "
               f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² {b_txt}, Kd = 2 ωn {b_txt}, ωn = {wn:g} rad/s"
@@ -163,7 +164,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
               + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else
                  "rigid body"),
               "")
-    run.table(Table([Column("joint", names), Column("Kp", kp, key="kp"),
+    run.table(Table([_joints(robot), Column("Kp", kp, key="kp"),
                      Column("PD+g(q)", r_g.final_error(), key="error_pd_gravity"), Column("theory", zero),
                      Column("PD (no g)", e_pd, key="error_pd"),
                      Column("theory*", [None] * n if e_pd_theory is None else e_pd_theory),
@@ -172,14 +173,14 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
                     note="  * the solution of Kp e = g(q_d − e) (Newton)"))
     run.print(f"PD + g(q_d) holds q_d iff Kp + ∂g/∂q(q_d) > 0: its smallest eigenvalue is {lam_qd:.4g} "
               f"({'stable' if lam_qd > 0 else 'NOT stable: the arm settles elsewhere'})", "")
-    run.table(Table([Column("joint", names),
+    run.table(Table([_joints(robot),
                      Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0),
                             key="transient_difference_g_vs_gqd"),
                      Column("t_s g(q)", step_settling_time(r_g.t, r_g.q_ref - r_g.q, t_step), key="settling_time_g"),
                      Column("t_s g(q_d)", step_settling_time(r_gd.t, r_gd.q_ref - r_gd.q, t_step),
                             key="settling_time_gqd")],
                     title="Transient: max |q_g(q) − q_g(q_d)| and the 2 % settling time after the step"))
-    run.table(Table([Column("joint", names), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
+    run.table(Table([_joints(robot), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
                                                     key="noise_rms_deviation"),
                      Column("RMS dtau", _rms(r_noise.tau[after] - r_g.tau[after]), key="noise_rms_torque")],
                     title=f"Noisy reference (σ = {cfg.noise:g} rad, held 10 ms, seed 6): RMS deviation from the "
@@ -259,23 +260,22 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
                       "settling_sim": float(np.max(step_settling_time(r.t, r.q_ref - r.q))),
                       "peak_tau": np.max(np.abs(r.tau), axis=0)})
 
-    names = _names(robot)
     run.print(f"robot {robot.name}: step from q0 = {np.round(q0, 4).tolist()} to q_d = {np.round(q_d, 4).tolist()}, "
               f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s",
               "plant and controller model: rigid body + the motors' reflected inertia r²J_m, friction zero"
               if arm is not None else "plant: rigid body (+ URDF damping, modelled by the controller)", "")
-    run.table(Table([Column("joint", names),
+    run.table(Table([_joints(robot),
                      Column("max|Δ| cont.", np.max(np.abs(e_sim - e_cont), axis=0), key="max_dev_continuous"),
                      Column("max|Δ| ZOH", np.max(np.abs(e_sim - e_zoh), axis=0), key="max_dev_zoh")],
                     title="Nominal model: simulated e(t) vs the double integrators ë + Kd ė + Kp e = 0",
                     note="  continuous: differs by O(dt) (the torque is held over each period); ZOH: the exact "
                     f"sampled double integrator. At every sample q̈ = y to {acc_dev:.1e}."))
-    run.table(Table([Column("joint", names), Column("e sim", r_wrong.final_error(), key="error_wrong_matrices"),
+    run.table(Table([_joints(robot), Column("e sim", r_wrong.final_error(), key="error_wrong_matrices"),
                      Column("e theory", e_wrong_th, key="error_wrong_matrices_theory")],
                     title="Wrong matrices (B × 0.1, n = C q̇ + g × 0.2): steady offset vs Kp e = (0.8 / 0.1) B⁻¹ g",
                     note=wrong_note))
     rel = [(e - f) / f if abs(f) > 1e-12 else 0.0 for e, f in zip(e_95, e_95_first, strict=True)]
-    run.table(Table([Column("joint", names), Column("e sim", e_95, key="error_0.95g"),
+    run.table(Table([_joints(robot), Column("e sim", e_95, key="error_0.95g"),
                      Column("exact", e_95_exact, key="error_0.95g_exact"),
                      Column("1st order", e_95_first, key="error_0.95g_first_order"), Column("rel. diff", rel)],
                     title="Gravity underestimated by 5 % (ĝ = 0.95 g): steady offset vs (B Kp)⁻¹ · 0.05 g",
@@ -427,7 +427,7 @@ def _hw8_arm(run: Run) -> None:
               f"q_d = q_c + 0.3 + 0.5 sin(ω_i t), ω = {np.round(omega, 2).tolist()} rad/s; K_D = 10 B_ii, Λ = {lam:g}, "
               f"Γ_i = {rho:g} / max(R_ii, 0.01 max R), dt = {dt:g} s, horizon {t_final:g} s", "")
     run.table(Table.from_rows(["case", "max|e| 2s", "max|e| last", "|θ̃|/|θ| 0", "|θ̃|/|θ| end", "max|Wθ̃| last"], rows))
-    run.table(Table([Column("joint", _names(robot)),
+    run.table(Table([_joints(robot),
                      *[Column(f"{k} first", met[k]["max_error_first_2s"]) for k in met],
                      *[Column(f"{k} last", met[k]["max_error_last_2s"]) for k in met]],
                     title="Per joint: max |e| over the first and the last 2 s [rad]"))
@@ -474,18 +474,18 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
 
     last = r_tr.t >= r_tr.t[-1] - 2.0  # the tracking runs share one time grid
     rms = [_rms(r.q_ref[last] - r.q[last]) for r in (r_tr, r_id, r_off)]
-    names, zero = _names(robot), np.zeros(n)
+    zero = np.zeros(n)
     run.print(f"rpr: step at 0.5 s to q_d = {np.round(q_d, 4).tolist()}; PD: Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), "
               f"ωn = {wn:g} rad/s; inverse dynamics Kp = ωn², Kd = 2 ωn; dt = {dt:g} s", "")
     # predictions: wrong g′ leaves Kp e = g(q) − g′(q) = 0.2 g(q) (masses × 0.8)
-    run.table(Table([Column("joint", names), Column("PD+g", r_g.final_error(), key="error_pd_gravity"),
+    run.table(Table([_joints(robot), Column("PD+g", r_g.final_error(), key="error_pd_gravity"),
                      Column("theory", zero), Column("PD+g′", r_gw.final_error(), key="error_pd_gravity_wrong"),
                      Column("theory*", jc.pd_steady_state_error(robot, kp, q_d, residual_gravity=0.2),
                             key="error_pd_gravity_wrong_theory"),
                      Column("PD+g(q_d)", r_gd.final_error(), key="error_pd_gravity_qd"), Column("theory", zero)],
                     title="Set point: steady-state error [rad | m]",
                     note="  * g′ = g with masses × 0.8: Kp e = 0.2 g(q_d − e)"))
-    run.table(Table([Column("joint", names), Column("PD+g", rms[0], key="rms_tracking_pd_gravity"),
+    run.table(Table([_joints(robot), Column("PD+g", rms[0], key="rms_tracking_pd_gravity"),
                      Column("inv. dyn.", rms[1], key="rms_tracking_inverse_dynamics"),
                      Column("inv. dyn. off", rms[2], key="rms_tracking_inverse_dynamics_off")],
                     title="Tracking q_d = q0 + (0.3, 0.1, 0.4) sin((1, 1.5, 2) t): RMS error over the last 2 s",
@@ -551,13 +551,12 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
     e_ijc, e_pd = r_ijc.final_error(), r_pd.final_error()
     e_exact = ctrl.steady_state_error(q_f)
     kp_f, _ = ctrl.gains(q_f)
-    names = _names(robot)
     run.print("IRB1600 (assumed masses, docs/robots.md), plant: rigid body + rotor inertia r² J_m, friction zero",
               f"from q0 = {np.round(q0, 4).tolist()}, v0 = {v0.tolist()} rad/s to q_f = {np.round(q_f, 4).tolist()}, "
               f"horizon {c['t_final']:g} s, dt = {c['dt']:g} s",
               "Independent joint: τ = K u, u = Kp e − Kv q̇, Kp = ωn² J_eff / K, Kv = 2 ωn J_eff / K, "
               "J_eff = r² J_m + d_ii(q) (updated each period), K = 10 √J_m / R", "")
-    run.table(Table([Column("joint", names), Column("q_d", q_f, key="q_final"),
+    run.table(Table([_joints(robot), Column("q_d", q_f, key="q_final"),
                      Column("e IJC sim", e_ijc, key="error_ijc"), Column("e theory", e_exact, key="error_ijc_theory"),
                      Column("1st order", ctrl.first_order_error(q_f), key="error_ijc_first_order"),
                      # the report's R · gravload(q_final) / Kp with R = 1 Ω
@@ -567,7 +566,7 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
                     note="  theory: K Kp(q) e = g(q), q = q_d − e (coupling vanishes at rest: only g(q_ss) and "
                     "d_ii(q_ss) enter);\n  1st order: g(q_d) / (K Kp(q_d)); seed formula: R g(q_d) / Kp (the "
                     "report's: it omits K)."))
-    run.table(Table([Column("joint", names), Column("K", ctrl.motor_constant, key="K"),
+    run.table(Table([_joints(robot), Column("K", ctrl.motor_constant, key="K"),
                      Column("J_eff(q_d)", J_f, key="J_eff_final"), Column("Kp(q_d)", kp_f, key="kp_final"),
                      Column("t_s IJC", step_settling_time(r_ijc.t, r_ijc.q_ref - r_ijc.q), key="settling_ijc"),
                      Column("t_s PD+g", step_settling_time(r_pd.t, r_pd.q_ref - r_pd.q), key="settling_pd"),
@@ -679,20 +678,19 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
               for exact in (True, False)}
     k_T = int(round(T / dt))
     coeffs = np.asarray(tr.quintic_coefficients(q_i, q_f, T))
-    names = _names(robot)
     tables = [
-        Table([Column("joint", names), *[Column(f"a{j}", coeffs[:, j]) for j in range(6)]],
+        Table([_joints(robot), *[Column(f"a{j}", coeffs[:, j]) for j in range(6)]],
               title="Quintic coefficients (a0 … a5)"),
-        Table([Column("joint", names), Column("q_d", q_f), Column("PD+g", r_pd.q[-1]), Column("inv. dyn.", r_id.q[-1]),
+        Table([_joints(robot), Column("q_d", q_f), Column("PD+g", r_pd.q[-1]), Column("inv. dyn.", r_id.q[-1]),
                Column("0.95 g", r_95.q[-1])], title="Final q [rad] (t = horizon)"),
-        Table([Column("joint", names), Column("PD+g end", r_pd.final_error(), key="error_pd_gravity"),
+        Table([_joints(robot), Column("PD+g end", r_pd.final_error(), key="error_pd_gravity"),
                Column("ID at T", r_id.q_ref[k_T] - r_id.q[k_T], key="error_inverse_dynamics_at_T"),
                Column("ID end", r_id.final_error(), key="error_inverse_dynamics"),
                Column("0.95g at T", r_95.q_ref[k_T] - r_95.q[k_T], key="error_0.95g_at_T"),
                Column("0.95g end", r_95.final_error(), key="error_0.95g"),
                Column("(BKp)⁻¹.05g", offset[False], key="error_0.95g_first_order"),
                Column("exact", offset[True], key="error_0.95g_exact")], title="Errors e = q_d − q [rad]"),
-        Table([Column("joint", names), Column("max|e| ID", np.max(np.abs(r_id.q_ref - r_id.q), axis=0),
+        Table([_joints(robot), Column("max|e| ID", np.max(np.abs(r_id.q_ref - r_id.q), axis=0),
                                               key="max_tracking_error_id"),
                Column("max|e| 0.95g", np.max(np.abs(r_95.q_ref - r_95.q), axis=0), key="max_tracking_error_0.95g")],
               title="Largest tracking error over the run [rad]")]
