@@ -35,7 +35,7 @@ from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitati
 from ..control.base import Reference, State
 from ..control.joint import PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity
 from ..errors import InputValueError
-from ..ik import ik
+from ..ik import ik_branches
 from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
@@ -71,8 +71,9 @@ def _gain(value: tuple[float, ...] | None, default: NDArray[np.float64], n: int,
     return default if value is None else jc.check_gain(value if len(value) > 1 else value[0], n, name)
 
 
-def _names(robot: Robot) -> list[str]:
-    return [f"J{i + 1}" for i in range(robot.nv)]
+def _joints(robot: Robot) -> Column:
+    """The first column of a per-joint table: J1, J2, …"""
+    return Column("joint", [f"J{i + 1}" for i in range(robot.nv)])
 
 
 def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.float64], prefix: str = "",
@@ -84,7 +85,7 @@ def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.floa
     return [f"{robot.name}: {prefix}{name}[{i}] = {q[i]:.4f} is beyond joint {i + 1}'s limits [{robot.lower[i]:.4f}, "
             f"{robot.upper[i]:.4f}] (the run does not stop there: Plant(limits=\"stop\") would){tail}"
             for name, q in (("q_initial", q_i), ("q_final", q_f))
-            for i in np.flatnonzero((q < robot.lower - tol) | (q > robot.upper + tol))]
+            for i in np.flatnonzero(~robot.within_limits(q, tol=tol))]
 
 
 def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Sequence[str], title: str) -> None:
@@ -97,17 +98,14 @@ def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Seq
         if id(res) not in drawn:
             drawn.add(id(res))
             what = f"{title}; this run: {lab}" if many else title
-            run.figure(f"{key}__{_slug(lab)}" if many else key,
+            slug = "".join(c if c.isalnum() else "_" for c in lab).strip("_").lower() or "run"
+            run.figure(f"{key}__{slug}" if many else key,
                        lambda r=res, s=what: plotting.joint_tracking(r, title=s))
     if many:
         rs, ls = list(results), list(labels)
         run.figure(f"{key}__compare_q", lambda: plotting.compare(rs, ls, quantity="q", title=title))
         run.figure(f"{key}__compare_error", lambda: plotting.compare(rs, ls, quantity="error", reference=False,
                                                                      title=title))
-
-
-def _slug(label: str) -> str:
-    return "".join(c if c.isalnum() else "_" for c in label).strip("_").lower() or "run"
 
 
 def _rms(e: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -157,7 +155,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     e_pd = r_pd.final_error()
     after = r_noise.t >= t_step + 3.0  # the noisy run beside the clean one (the same time grid) after the transient
     lam_qd = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
-    names, zero = _names(robot), np.zeros(n)
+    zero = np.zeros(n)
     b_txt = "(B_ii(q_d) + r²J_m)" if arm is not None else "B_ii(q_d)"
     run.print(f"robot {robot.name}: step at t = {t_step:g} s from q0 = {np.round(q0, 4).tolist()} to "
               f"q_d = {np.round(q_d, 4).tolist()}; Kp = ωn² {b_txt}, Kd = 2 ωn {b_txt}, ωn = {wn:g} rad/s"
@@ -166,7 +164,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
               + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else
                  "rigid body"),
               "")
-    run.table(Table([Column("joint", names), Column("Kp", kp, key="kp"),
+    run.table(Table([_joints(robot), Column("Kp", kp, key="kp"),
                      Column("PD+g(q)", r_g.final_error(), key="error_pd_gravity"), Column("theory", zero),
                      Column("PD (no g)", e_pd, key="error_pd"),
                      Column("theory*", [None] * n if e_pd_theory is None else e_pd_theory),
@@ -175,14 +173,14 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
                     note="  * the solution of Kp e = g(q_d − e) (Newton)"))
     run.print(f"PD + g(q_d) holds q_d iff Kp + ∂g/∂q(q_d) > 0: its smallest eigenvalue is {lam_qd:.4g} "
               f"({'stable' if lam_qd > 0 else 'NOT stable: the arm settles elsewhere'})", "")
-    run.table(Table([Column("joint", names),
+    run.table(Table([_joints(robot),
                      Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0),
                             key="transient_difference_g_vs_gqd"),
                      Column("t_s g(q)", step_settling_time(r_g.t, r_g.q_ref - r_g.q, t_step), key="settling_time_g"),
                      Column("t_s g(q_d)", step_settling_time(r_gd.t, r_gd.q_ref - r_gd.q, t_step),
                             key="settling_time_gqd")],
                     title="Transient: max |q_g(q) − q_g(q_d)| and the 2 % settling time after the step"))
-    run.table(Table([Column("joint", names), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
+    run.table(Table([_joints(robot), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
                                                     key="noise_rms_deviation"),
                      Column("RMS dtau", _rms(r_noise.tau[after] - r_g.tau[after]), key="noise_rms_torque")],
                     title=f"Noisy reference (σ = {cfg.noise:g} rad, held 10 ms, seed 6): RMS deviation from the "
@@ -262,23 +260,22 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
                       "settling_sim": float(np.max(step_settling_time(r.t, r.q_ref - r.q))),
                       "peak_tau": np.max(np.abs(r.tau), axis=0)})
 
-    names = _names(robot)
     run.print(f"robot {robot.name}: step from q0 = {np.round(q0, 4).tolist()} to q_d = {np.round(q_d, 4).tolist()}, "
               f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s",
               "plant and controller model: rigid body + the motors' reflected inertia r²J_m, friction zero"
               if arm is not None else "plant: rigid body (+ URDF damping, modelled by the controller)", "")
-    run.table(Table([Column("joint", names),
+    run.table(Table([_joints(robot),
                      Column("max|Δ| cont.", np.max(np.abs(e_sim - e_cont), axis=0), key="max_dev_continuous"),
                      Column("max|Δ| ZOH", np.max(np.abs(e_sim - e_zoh), axis=0), key="max_dev_zoh")],
                     title="Nominal model: simulated e(t) vs the double integrators ë + Kd ė + Kp e = 0",
                     note="  continuous: differs by O(dt) (the torque is held over each period); ZOH: the exact "
                     f"sampled double integrator. At every sample q̈ = y to {acc_dev:.1e}."))
-    run.table(Table([Column("joint", names), Column("e sim", r_wrong.final_error(), key="error_wrong_matrices"),
+    run.table(Table([_joints(robot), Column("e sim", r_wrong.final_error(), key="error_wrong_matrices"),
                      Column("e theory", e_wrong_th, key="error_wrong_matrices_theory")],
                     title="Wrong matrices (B × 0.1, n = C q̇ + g × 0.2): steady offset vs Kp e = (0.8 / 0.1) B⁻¹ g",
                     note=wrong_note))
     rel = [(e - f) / f if abs(f) > 1e-12 else 0.0 for e, f in zip(e_95, e_95_first, strict=True)]
-    run.table(Table([Column("joint", names), Column("e sim", e_95, key="error_0.95g"),
+    run.table(Table([_joints(robot), Column("e sim", e_95, key="error_0.95g"),
                      Column("exact", e_95_exact, key="error_0.95g_exact"),
                      Column("1st order", e_95_first, key="error_0.95g_first_order"), Column("rel. diff", rel)],
                     title="Gravity underestimated by 5 % (ĝ = 0.95 g): steady offset vs (B Kp)⁻¹ · 0.05 g",
@@ -306,15 +303,9 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
 HW8 = {"A": 1.0, "omega": 2.0, "kd": 100.0, "lam": 5.0, "rate": 0.2, "square_A": 2.0, "square_P": 4.0,
        "pe_offset": math.pi / 2}
 
-#: units of the adaptive-control parameters by name prefix (link1's I, F, G; an arm's m_i, F_i, …)
-_THETA_UNITS = {"I": "kg m²", "F": "N m s", "G": "N m", "m": "kg", "mc": "kg m"}
 #: the hw8 cases in words (figure titles): the reference and the initial estimate θ̂(0)
 _HW8_REFS = {"sinusoid": "sinusoid q_d", "square": "square-wave q̈_d", "pe": "offset sinusoid (PE)"}
 _THETA0 = {"zero": "θ̂(0) = 0", "0.7": "θ̂(0) = 0.7 θ"}
-
-
-def _theta_error(TH: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.linalg.norm(TH - theta, axis=1) / np.linalg.norm(theta)
 
 
 def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, theta: NDArray[np.float64],
@@ -328,9 +319,7 @@ def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, t
     e_max = np.array([np.max(np.abs(res.q_ref[k] - res.q[k]), axis=0) for k in (first, last)])
     _tracking_figures(run, key, [res], [key], f"Slotine–Li adaptive control, {label}")
     idx = list(range(len(theta))) if sel is None else list(sel)
-    names = [ctrl.regressor.names[i] for i in idx]
-    heads = [nm.split("_")[0] for nm in names]
-    units = [_THETA_UNITS.get(h) or _THETA_UNITS.get(h[:2]) or _THETA_UNITS.get(h[:1]) or "" for h in heads]
+    names, units = [ctrl.regressor.names[i] for i in idx], [ctrl.regressor.units[i] for i in idx]
     what = "θ̂" if sel is None else "θ̂ (masses and friction)"
     run.figure(f"{key}_theta", lambda: plotting.parameters(
         tt, TH[:, idx], theta[idx], names, units=units,
@@ -342,10 +331,7 @@ def _slotine_li(run: Run, key: str, label: str, plant: Plant, ctrl: SlotineLi, t
           "through the regressor", robots=("link1", "rrr"), group="joint control", default_robot="link1",
           config=NoConfig)
 def hw8(run: Run, _cfg: NoConfig) -> None:
-    if run.robot.nv == 1:
-        _hw8_link(run)
-    else:
-        _hw8_arm(run)
+    (_hw8_link if run.robot.nv == 1 else _hw8_arm)(run)
 
 
 def _hw8_link(run: Run) -> None:
@@ -363,7 +349,7 @@ def _hw8_link(run: Run) -> None:
                 for k, (r, P) in refs.items()}
 
     unit = excite(1.0)
-    gamma = HW8["rate"] / np.diag(unit["pe"].R)
+    gamma = unit["pe"].adaptation_gain(HW8["rate"])
     ex = excite(gamma)
     starts = {"zero": np.zeros(3), "0.7": 0.7 * theta}
     rows, metrics = [], {}
@@ -374,7 +360,7 @@ def _hw8_link(run: Run) -> None:
         res, tt, TH, e_max = _slotine_li(run, key, f"{_HW8_REFS[exk]}, {_THETA0[th0]}", plant, ctrl, theta, T,
                                          q0=[HW8["pe_offset"] if exk == "pe" else 0.0], reference=refs[exk][0],
                                          t_final=t_final, dt=dt)
-        err = _theta_error(TH, theta)
+        err = ctrl.parameter_error(theta)
         e_first, e_last = float(np.max(e_max[0])), float(np.max(e_max[1]))
         rate = decay_rate(tt, err, 0.25 * t_final, 0.75 * t_final)
         rows.append([key, e_first, e_last, err[0], err[-1], ex[exk].slowest_rate, rate])
@@ -418,8 +404,7 @@ def _hw8_arm(run: Run) -> None:
     # Γ_i = ρ / R_ii from the excitation of the reference over 20 s (floored at 1 % of the largest R_ii,
     # so unexcited parameters adapt at a bounded gain)
     ex = excitation(reg, ref, t0=0.0, period=20.0, samples=1000, kd=kd, lam=lam, gamma=1.0)
-    d = np.diag(ex.R)
-    gamma = rho / np.maximum(d, 1e-2 * d.max())
+    gamma = ex.adaptation_gain(rho, floor=1e-2)
     plant = Plant(robot)
     sel = [i for i, nm in enumerate(reg.names) if nm.startswith("m_") or nm.startswith("F_")]
     rows, met = [], {}
@@ -432,8 +417,8 @@ def _hw8_arm(run: Run) -> None:
         k_idx = np.flatnonzero(res.t >= res.t[-1] - 2.0)[:: max(1, int(0.05 / dt))]
         tau_err = float(np.max([np.max(np.abs(reg(res.q_ref[k], res.v_ref[k], res.v_ref[k], res.a_ref[k])
                                               @ (TH[k] - theta))) for k in k_idx])) if k_idx.size else float("nan")
-        rows.append([key, float(np.max(e_max[0])), float(np.max(e_max[1])), float(_theta_error(TH[:1], theta)[0]),
-                     float(_theta_error(TH[-1:], theta)[0]), tau_err])
+        err = ctrl.parameter_error(theta)
+        rows.append([key, float(np.max(e_max[0])), float(np.max(e_max[1])), float(err[0]), float(err[-1]), tau_err])
         met[key] = {"max_error_first_2s": e_max[0], "max_error_last_2s": e_max[1], "theta_hat_final": TH[-1],
                     "max_torque_prediction_error_last_2s": tau_err}
     run.print(f"{robot.name}: θ = 10 inertial parameters per body + viscous friction per joint ({reg.n_params} in "
@@ -442,7 +427,7 @@ def _hw8_arm(run: Run) -> None:
               f"q_d = q_c + 0.3 + 0.5 sin(ω_i t), ω = {np.round(omega, 2).tolist()} rad/s; K_D = 10 B_ii, Λ = {lam:g}, "
               f"Γ_i = {rho:g} / max(R_ii, 0.01 max R), dt = {dt:g} s, horizon {t_final:g} s", "")
     run.table(Table.from_rows(["case", "max|e| 2s", "max|e| last", "|θ̃|/|θ| 0", "|θ̃|/|θ| end", "max|Wθ̃| last"], rows))
-    run.table(Table([Column("joint", _names(robot)),
+    run.table(Table([_joints(robot),
                      *[Column(f"{k} first", met[k]["max_error_first_2s"]) for k in met],
                      *[Column(f"{k} last", met[k]["max_error_last_2s"]) for k in met]],
                     title="Per joint: max |e| over the first and the last 2 s [rad]"))
@@ -489,18 +474,18 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
 
     last = r_tr.t >= r_tr.t[-1] - 2.0  # the tracking runs share one time grid
     rms = [_rms(r.q_ref[last] - r.q[last]) for r in (r_tr, r_id, r_off)]
-    names, zero = _names(robot), np.zeros(n)
+    zero = np.zeros(n)
     run.print(f"rpr: step at 0.5 s to q_d = {np.round(q_d, 4).tolist()}; PD: Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), "
               f"ωn = {wn:g} rad/s; inverse dynamics Kp = ωn², Kd = 2 ωn; dt = {dt:g} s", "")
     # predictions: wrong g′ leaves Kp e = g(q) − g′(q) = 0.2 g(q) (masses × 0.8)
-    run.table(Table([Column("joint", names), Column("PD+g", r_g.final_error(), key="error_pd_gravity"),
+    run.table(Table([_joints(robot), Column("PD+g", r_g.final_error(), key="error_pd_gravity"),
                      Column("theory", zero), Column("PD+g′", r_gw.final_error(), key="error_pd_gravity_wrong"),
                      Column("theory*", jc.pd_steady_state_error(robot, kp, q_d, residual_gravity=0.2),
                             key="error_pd_gravity_wrong_theory"),
                      Column("PD+g(q_d)", r_gd.final_error(), key="error_pd_gravity_qd"), Column("theory", zero)],
                     title="Set point: steady-state error [rad | m]",
                     note="  * g′ = g with masses × 0.8: Kp e = 0.2 g(q_d − e)"))
-    run.table(Table([Column("joint", names), Column("PD+g", rms[0], key="rms_tracking_pd_gravity"),
+    run.table(Table([_joints(robot), Column("PD+g", rms[0], key="rms_tracking_pd_gravity"),
                      Column("inv. dyn.", rms[1], key="rms_tracking_inverse_dynamics"),
                      Column("inv. dyn. off", rms[2], key="rms_tracking_inverse_dynamics_off")],
                     title="Tracking q_d = q0 + (0.3, 0.1, 0.4) sin((1, 1.5, 2) t): RMS error over the last 2 s",
@@ -566,13 +551,12 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
     e_ijc, e_pd = r_ijc.final_error(), r_pd.final_error()
     e_exact = ctrl.steady_state_error(q_f)
     kp_f, _ = ctrl.gains(q_f)
-    names = _names(robot)
     run.print("IRB1600 (assumed masses, docs/robots.md), plant: rigid body + rotor inertia r² J_m, friction zero",
               f"from q0 = {np.round(q0, 4).tolist()}, v0 = {v0.tolist()} rad/s to q_f = {np.round(q_f, 4).tolist()}, "
               f"horizon {c['t_final']:g} s, dt = {c['dt']:g} s",
               "Independent joint: τ = K u, u = Kp e − Kv q̇, Kp = ωn² J_eff / K, Kv = 2 ωn J_eff / K, "
               "J_eff = r² J_m + d_ii(q) (updated each period), K = 10 √J_m / R", "")
-    run.table(Table([Column("joint", names), Column("q_d", q_f, key="q_final"),
+    run.table(Table([_joints(robot), Column("q_d", q_f, key="q_final"),
                      Column("e IJC sim", e_ijc, key="error_ijc"), Column("e theory", e_exact, key="error_ijc_theory"),
                      Column("1st order", ctrl.first_order_error(q_f), key="error_ijc_first_order"),
                      # the report's R · gravload(q_final) / Kp with R = 1 Ω
@@ -582,7 +566,7 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
                     note="  theory: K Kp(q) e = g(q), q = q_d − e (coupling vanishes at rest: only g(q_ss) and "
                     "d_ii(q_ss) enter);\n  1st order: g(q_d) / (K Kp(q_d)); seed formula: R g(q_d) / Kp (the "
                     "report's: it omits K)."))
-    run.table(Table([Column("joint", names), Column("K", ctrl.motor_constant, key="K"),
+    run.table(Table([_joints(robot), Column("K", ctrl.motor_constant, key="K"),
                      Column("J_eff(q_d)", J_f, key="J_eff_final"), Column("Kp(q_d)", kp_f, key="kp_final"),
                      Column("t_s IJC", step_settling_time(r_ijc.t, r_ijc.q_ref - r_ijc.q), key="settling_ijc"),
                      Column("t_s PD+g", step_settling_time(r_pd.t, r_pd.q_ref - r_pd.q), key="settling_pd"),
@@ -628,10 +612,10 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
 
     The poses are the ones the report prints (its task-space section): ``(0.5, 1, 0.5, π/3, π/6, π/4)``
     and ``(−0.5, 0.5, 0.5, π/3, π/6, π/4)`` (position [m], Euler angles [rad], ``axes`` convention,
-    default ZYZ as everywhere in acs). Every solution of the kinematics is listed; the chosen one is
-    the solution inside the joint limits nearest the report's joint vector (max-norm |Δq|∞, the
-    2π turn of J4/J6 nearest it); when no solution is inside the limits, the solution nearest the
-    report's vector, with its violation named.
+    default ZYZ as everywhere in acs). Every solution of the kinematics is listed
+    (:func:`acs.ik.ik_branches`); the chosen one is the solution inside the joint limits nearest the
+    report's joint vector (max-norm |Δq|∞, the 2π turn of J4/J6 nearest it); when no solution is
+    inside the limits, the solution nearest the report's vector, with its violation named.
 
     Returns
     -------
@@ -644,30 +628,21 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
     out: dict[str, Any] = {}
     for key, x in (("initial", IRB_SEED_START), ("final", IRB_SEED_GOAL)):
         q_rep = np.array(pub[f"q_{key}"], dtype=float)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            res = ik(robot, kin.pose_from_position_euler(x, axes), q_ref=q_rep)
         # a stable name per branch: ordered by (q1, q3, q5)
-        cands = sorted((np.asarray(c, dtype=float) for c in [*res.solutions, *res.rejected]),
-                       key=lambda q: (round(q[0], 6), round(q[2], 6), round(q[4], 6)))
-        sols = []
-        for rank, q in enumerate(cands):
-            exc = np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper))  # how far beyond the limits [rad]
-            sols.append({"name": f"{axes.upper()} IK solution {rank + 1}/{len(cands)} (q1 = {q[0]:+.4f}, "
-                                 f"q3 = {q[2]:+.4f}, q5 {'>' if q[4] > 0 else '<'} 0)",
-                         "q": q, "within_limits": bool(np.all(exc <= 1e-9)), "excess": exc,
-                         "distance_to_report": float(np.max(np.abs(q - q_rep)))})
-        inside = [s for s in sols if s["within_limits"]]
-        chosen = min(inside or sols, key=lambda s: s["distance_to_report"])
-        if inside:
+        br = ik_branches(robot, kin.pose_from_position_euler(x, axes), q_rep, order=(0, 2, 4))
+        sols = [{"name": f"{axes.upper()} IK solution {rank + 1}/{len(br.branches)} (q1 = {b.q[0]:+.4f}, "
+                         f"q3 = {b.q[2]:+.4f}, q5 {'>' if b.q[4] > 0 else '<'} 0)",
+                 "q": b.q, "within_limits": b.within_limits, "excess": b.excess, "distance_to_report": b.distance}
+                for rank, b in enumerate(br.branches)]
+        best = br.branches[br.chosen]
+        if br.n_within_limits:
             rule = "inside the joint limits and nearest the report's vector (|Δq|∞)"
         else:
-            viol = ", ".join(f"J{j + 1} by {chosen['excess'][j]:.4f} rad"
-                             for j in np.flatnonzero(chosen["excess"] > 1e-9))
-            rule = (f"no solution is inside the joint limits ({res.reason or 'all violate them'}): the one nearest "
-                    f"the report's vector (|Δq|∞), beyond the limits ({viol})")
-        out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": chosen,
-                    "rule": rule, "n_within_limits": len(inside)}
+            viol = ", ".join(f"J{j + 1} by {best.excess[j]:.4f} rad" for j in np.flatnonzero(best.excess > 1e-9))
+            rule = (f"no solution is inside the joint limits ({br.result.reason or 'all violate them'}): the one "
+                    f"nearest the report's vector (|Δq|∞), beyond the limits ({viol})")
+        out[key] = {"pose": list(x), "axes": axes, "report_q": q_rep, "solutions": sols, "chosen": sols[br.chosen],
+                    "rule": rule, "n_within_limits": br.n_within_limits}
     return out
 
 
@@ -693,9 +668,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     arm = motors.reflected_inertia
     wn, dt, t_final = 10 * math.pi, 1e-3, 2.0 if run.quick else 3.0
     kp, kd = jc.critically_damped_gains(np.full(n, wn))
-    J_f = np.diag(dyn.mass_matrix(robot, q_f)) + arm
     c: dict[str, Any] = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f),
+    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, *pd_gains(robot, q_f, wn, arm)),
                    reference=tr.constant(q_f), **c)
     r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
     r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
@@ -704,20 +678,19 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
               for exact in (True, False)}
     k_T = int(round(T / dt))
     coeffs = np.asarray(tr.quintic_coefficients(q_i, q_f, T))
-    names = _names(robot)
     tables = [
-        Table([Column("joint", names), *[Column(f"a{j}", coeffs[:, j]) for j in range(6)]],
+        Table([_joints(robot), *[Column(f"a{j}", coeffs[:, j]) for j in range(6)]],
               title="Quintic coefficients (a0 … a5)"),
-        Table([Column("joint", names), Column("q_d", q_f), Column("PD+g", r_pd.q[-1]), Column("inv. dyn.", r_id.q[-1]),
+        Table([_joints(robot), Column("q_d", q_f), Column("PD+g", r_pd.q[-1]), Column("inv. dyn.", r_id.q[-1]),
                Column("0.95 g", r_95.q[-1])], title="Final q [rad] (t = horizon)"),
-        Table([Column("joint", names), Column("PD+g end", r_pd.final_error(), key="error_pd_gravity"),
+        Table([_joints(robot), Column("PD+g end", r_pd.final_error(), key="error_pd_gravity"),
                Column("ID at T", r_id.q_ref[k_T] - r_id.q[k_T], key="error_inverse_dynamics_at_T"),
                Column("ID end", r_id.final_error(), key="error_inverse_dynamics"),
                Column("0.95g at T", r_95.q_ref[k_T] - r_95.q[k_T], key="error_0.95g_at_T"),
                Column("0.95g end", r_95.final_error(), key="error_0.95g"),
                Column("(BKp)⁻¹.05g", offset[False], key="error_0.95g_first_order"),
                Column("exact", offset[True], key="error_0.95g_exact")], title="Errors e = q_d − q [rad]"),
-        Table([Column("joint", names), Column("max|e| ID", np.max(np.abs(r_id.q_ref - r_id.q), axis=0),
+        Table([_joints(robot), Column("max|e| ID", np.max(np.abs(r_id.q_ref - r_id.q), axis=0),
                                               key="max_tracking_error_id"),
                Column("max|e| 0.95g", np.max(np.abs(r_95.q_ref - r_95.q), axis=0), key="max_tracking_error_0.95g")],
               title="Largest tracking error over the run [rad]")]
