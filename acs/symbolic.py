@@ -212,6 +212,32 @@ class SymbolicArm:
         """LaTeX of ``expr`` (matrices as ``pmatrix``)."""
         return sp.latex(expr, mat_str="pmatrix", mat_delim="")
 
+    @staticmethod
+    def sstr(expr: Any) -> str:
+        """Plain text of ``expr`` (``sympy.sstr``: ``l_2*cos(theta_2)``), as the homeworks print it."""
+        return str(sp.sstr(expr))
+
+    @staticmethod
+    def entries(M: Any) -> list[list[str]]:
+        """Every entry of the matrix ``M`` as :meth:`sstr` text, row by row."""
+        return [[SymbolicArm.sstr(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
+
+    @staticmethod
+    def entry_lines(name: str, M: Any, *, skip_zeros: bool = True) -> list[str]:
+        """``"  name[i,j] = entry"`` for each entry of the matrix ``M`` (indices from 1, row by row);
+        zero entries are left out unless ``skip_zeros`` is false, and ``"  name = 0"`` stands for a
+        matrix with none left."""
+        lines = [f"  {name}[{i + 1},{j + 1}] = {SymbolicArm.sstr(M[i, j])}" for i in range(M.rows)
+                 for j in range(M.cols) if not skip_zeros or M[i, j] != 0]
+        return lines or [f"  {name} = 0"]
+
+    @staticmethod
+    def coefficients(expr: Any) -> dict[str, float]:
+        """Term → coefficient of ``expr`` expanded (``sympy.expand(expr).as_coefficients_dict()``):
+        each term as :meth:`sstr` text, the constant term under ``"1"``."""
+        return {("1" if k == 1 else SymbolicArm.sstr(k)): float(v)
+                for k, v in sp.expand(expr).as_coefficients_dict().items()}
+
     # --------------------------------------------------------------- kinematics
     def frames(self, *, simplify: bool | None = None) -> list[sp.Matrix]:
         """``[H_0^0, H_1^0, …, H_n^0]`` (4×4 each), products of the DH rows."""

@@ -235,3 +235,18 @@ def test_closed_forms_with_values_equal_lagrangian(name):
     if name == "rpr":  # the printed layout of (14) and (16)
         assert sp.sstr(cf["B"][0, 0]) == "0.019*cos(q_3)**2 + 0.064*cos(q_3) + 0.4552"
         assert sp.sstr(cf["g"][0]) == "0.3924*(2.0*cos(q_3) + 25.0)*cos(q_1)"
+
+
+def test_text_helpers_on_known_expressions():
+    """``SymbolicArm.sstr``, ``entries``, ``entry_lines``, ``coefficients`` on expressions written out here."""
+    x, y = sp.symbols("x y", real=True)
+    e = 3 * sp.sin(x) * sp.cos(y) + 2 * sp.cos(y) ** 2 - 5 + x
+    assert SymbolicArm.sstr(e) == sp.sstr(e)
+    assert SymbolicArm.coefficients(e) == {"sin(x)*cos(y)": 3.0, "cos(y)**2": 2.0, "1": -5.0, "x": 1.0}
+    assert SymbolicArm.coefficients((x + 1) ** 2 / 4) == {"x**2": 0.25, "x": 0.5, "1": 0.25}  # expanded first
+    M = sp.Matrix([[x, 0], [1, y**2]])
+    assert SymbolicArm.entries(M) == [["x", "0"], ["1", "y**2"]]
+    assert SymbolicArm.entry_lines("M", M) == ["  M[1,1] = x", "  M[2,1] = 1", "  M[2,2] = y**2"]
+    assert SymbolicArm.entry_lines("M", M, skip_zeros=False) == ["  M[1,1] = x", "  M[1,2] = 0", "  M[2,1] = 1",
+                                                                 "  M[2,2] = y**2"]
+    assert SymbolicArm.entry_lines("g", sp.zeros(3, 1)) == ["  g = 0"]
