@@ -32,7 +32,7 @@ import itertools
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Literal, Sequence
+from typing import Any, Literal, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -128,6 +128,14 @@ class IKResult:
     def max_residual(self) -> float:
         """Largest FK residual among the solutions (0 when empty) [m, rad]."""
         return float(self.residuals.max()) if len(self) else 0.0
+
+    def as_dict(self) -> dict[str, Any]:
+        """The result as JSON-ready data: ``method``, ``mode``, ``solutions``, ``residuals``,
+        ``n_candidates``, ``rejected``, ``reason``, ``notes`` and ``max_residual`` (arrays as lists)."""
+        return {"method": self.method, "mode": self.mode, "solutions": self.solutions.tolist(),
+                "residuals": self.residuals.tolist(), "n_candidates": self.n_candidates,
+                "rejected": self.rejected.tolist(), "reason": self.reason, "notes": list(self.notes),
+                "max_residual": self.max_residual}
 
     def __repr__(self) -> str:
         head = f"IKResult({self.method or 'ik'}, {self.mode}: {len(self)} solution{'s' if len(self) != 1 else ''}"

@@ -83,6 +83,21 @@ def dh_frames(robot: Robot, q: ArrayLike) -> list[NDArray[np.float64]]:
             for i in range(len(robot.definition.rows) + 1)]
 
 
+def joint_frames(robot: Robot, q: ArrayLike) -> tuple[list[str], list[NDArray[np.float64]]]:
+    """Names and poses ``H_i^0`` (4×4, in the base frame) of the joint frames at ``q``.
+
+    A shipped DH arm gives its DH frames ``H_1^0 … H_n^0`` (:func:`dh_frames` without ``H_0^0``;
+    fixed rows included), named ``"H_i^0"``; any other URDF the frame of each of its joints
+    (Pinocchio's ``oMi``), named ``"joint <name>"``.
+    """
+    if robot.definition is not None:
+        return [f"H_{i}^0" for i in range(1, len(robot.definition.rows) + 1)], dh_frames(robot, q)[1:]
+    data = robot.new_data()
+    pin.forwardKinematics(robot.model, data, robot.check_q(q))
+    names = [f"joint {robot.model.names[i]}" for i in range(1, robot.model.njoints)]
+    return names, [np.array(data.oMi[i].homogeneous) for i in range(1, robot.model.njoints)]
+
+
 def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
              data: pin.Data | None = None) -> NDArray[np.float64]:
     """Geometric Jacobian (6×nv) of ``frame`` in the world axes: rows ``[ṗ; ω]``."""

@@ -497,3 +497,26 @@ def test_seed002_q_i_is_incompatible_with_the_first_pose_on_any_elbow_arm():
     assert needed > 0.9
     p2 = np.array(SEED002_POSES[1][:3])  # the second pose is compatible in azimuth
     assert math.hypot(*p2[:2]) * abs(math.sin(math.atan2(p2[1], p2[0]) - SEED002_QF[0])) < 0.065
+
+
+def test_as_dict_is_the_result_as_json_data(robots):
+    """``IKResult.as_dict``: every field as plain JSON data, equal to the attributes — on the IRB1600 at a
+    reachable pose and at an unreachable one (no solution, a ``reason``)."""
+    import json
+
+    robot = robots["irb1600"]
+    far = np.eye(4)
+    far[:3, 3] = [5.0, 0.0, 0.5]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        results = [ik(robot, kin.fk(robot, np.array([0.3, 0.2, 0.1, 0.4, 0.5, 0.6]))), ik(robot, far)]
+    assert len(results[0]) > 0 and results[1].reason and not len(results[1])
+    for res in results:
+        d = json.loads(json.dumps(res.as_dict()))
+        assert list(d) == ["method", "mode", "solutions", "residuals", "n_candidates", "rejected", "reason", "notes",
+                           "max_residual"]
+        np.testing.assert_array_equal(np.reshape(d["solutions"], res.solutions.shape), res.solutions)
+        np.testing.assert_array_equal(np.reshape(d["residuals"], res.residuals.shape), res.residuals)
+        np.testing.assert_array_equal(np.reshape(d["rejected"], res.rejected.shape), res.rejected)
+        assert (d["method"], d["mode"], d["n_candidates"], d["reason"], d["notes"], d["max_residual"]) == (
+            res.method, res.mode, res.n_candidates, res.reason, res.notes, res.max_residual)

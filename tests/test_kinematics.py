@@ -70,6 +70,26 @@ def test_pinocchio_frames_equal_dh_product(robots, rng, name):
     assert worst < 1e-12
 
 
+@pytest.mark.parametrize("name", [*DH_ARMS, "ur5", "panda"])
+def test_joint_frames(robots, rng, name):
+    """``joint_frames``: a DH arm's frames are its definition's DH product H_1^0 … H_n^0 (no Pinocchio) and
+    the last one times the end-effector offset is FK; a plain URDF gives one frame per joint, the last one
+    times the end effector's placement on that joint being FK too (1e-12)."""
+    robot = robots[name]
+    for q, _ in random_states(robot, rng, n=5):
+        names, frames = kin.joint_frames(robot, q)
+        if robot.definition is not None:
+            assert names == [f"H_{i}^0" for i in range(1, len(robot.definition.rows) + 1)]
+            for H, ref in zip(frames, robot.definition.dh_frames(q)[1:], strict=True):
+                np.testing.assert_allclose(H, ref, atol=1e-12)
+            np.testing.assert_allclose(frames[-1] @ np.array(robot.definition.ee), kin.fk(robot, q), atol=1e-12)
+        else:
+            assert names == [f"joint {robot.model.names[i]}" for i in range(1, robot.model.njoints)]
+            ee = robot.model.frames[robot.ee_frame_id]
+            np.testing.assert_allclose(frames[ee.parentJoint - 1] @ ee.placement.homogeneous, kin.fk(robot, q),
+                                       atol=1e-12)
+
+
 def test_dh_frames_definition_is_the_row_product():
     """ArmDefinition.dh_frames itself: H_i^0 = H_{i-1}^0 · Rz(θ) Tz(d) Tx(a) Rx(α), written out here."""
     definition = acs.robots.DEFINITIONS["irb1600"]

@@ -471,3 +471,21 @@ def test_irb1600_assumptions(irb1600):
     for lk in (d.base, *d.links):
         ev = np.linalg.eigvalsh(lk.inertia_matrix)
         assert ev[0] > 0 and all(ev[i] <= ev[(i + 1) % 3] + ev[(i + 2) % 3] + 1e-12 for i in range(3))
+
+
+def test_dh_table_rows_are_the_definitions_rows():
+    """``ArmDefinition.table()``: the rows as written in acs/robots/{rrr,rpr,irb1600}.py, the joint
+    variable (numbered over the actuated rows) in θ of a revolute row and in d of a prismatic one,
+    with the row's own offset; a fixed row keeps its numbers."""
+    pi2 = math.pi / 2
+    assert DEFINITIONS["rrr"].table() == [("0-1", "fixed", 0.0, 0.0, 1.0, pi2),
+                                          ("1-2", "revolute", 1.2, pi2, 0.0, "q1"),
+                                          ("2-3", "revolute", 2.0, 0.0, 0.0, "q2"),
+                                          ("3-4", "revolute", 3.7, 0.0, 0.0, "q3")]
+    assert DEFINITIONS["rpr"].table() == [("0-1", "fixed", 0.0, pi2, 0.15, 0.0),
+                                          ("1-2", "revolute", 0.4, 0.0, 0.0, "q1"),
+                                          ("2-3", "prismatic", 0.0, -pi2, "q2 + 0.3000", 0.0),
+                                          ("3-4", "revolute", 0.16, 0.0, 0.0, "q3")]
+    irb = DEFINITIONS["irb1600"].table()
+    assert [r[5] for r in irb] == ["q1", "q2 − 1.5708", "q3", "q4", "q5", "q6"]
+    assert [r[2:5] for r in irb] == [(r.a, r.alpha, r.d) for r in DEFINITIONS["irb1600"].rows]

@@ -222,6 +222,23 @@ class ArmDefinition:
         """End-effector pose in the base frame by the DH product (no Pinocchio)."""
         return self.dh_frames(q)[-1] @ np.array(self.ee)
 
+    def table(self) -> list[tuple[str, str, float, float, float | str, float | str]]:
+        """The DH table as it is written: one ``(row, joint, a, α, d, θ)`` per row, ``row`` naming
+        the frames it joins (``"0-1"``, ``"1-2"``, …), lengths in m, angles in rad, and the joint
+        variable ``q_k`` (k counting the actuated rows) in θ of a revolute row and in d of a
+        prismatic one, with the row's offset: ``"q2 − 1.5708"``, ``"q3 + 0.3000"``, ``"q1"`` (4
+        decimals); a fixed row keeps its numbers."""
+        def with_offset(var: str, offset: float) -> str:
+            return var if abs(offset) < 1e-12 else f"{var} {'−' if offset < 0 else '+'} {abs(offset):.4f}"
+
+        out: list[tuple[str, str, float, float, float | str, float | str]] = []
+        k = 0
+        for i, r in enumerate(self.rows, start=1):
+            var = "-" if r.joint == "fixed" else f"q{(k := k + 1)}"
+            out.append((f"{i - 1}-{i}", r.joint, r.a, r.alpha, with_offset(var, r.d) if r.joint == "prismatic" else r.d,
+                        with_offset(var, r.theta) if r.joint == "revolute" else r.theta))
+        return out
+
 
 # --------------------------------------------------------------------------- URDF writer
 
