@@ -28,14 +28,18 @@ This module must not import Pinocchio: it is the independent half of the cross-c
 """
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
 from .model_source import DEFAULT_GRAVITY, UrdfLink, model_source, urdf_tree
+
+if TYPE_CHECKING:
+    from .robots.dh import ArmDefinition
 
 #: complex-step size of ∂B/∂q
 COMPLEX_STEP = 1e-30
@@ -112,6 +116,19 @@ class Lagrangian:
             if lk.q_index >= 0:
                 self._kinds[lk.q_index] = lk.kind
 
+    @classmethod
+    def from_definition(cls, arm: ArmDefinition, *, gravity: ArrayLike | None = None) -> Lagrangian:
+        """The Lagrangian of an arm definition, e.g. a shipped arm with some links' inertials
+        replaced: ``dataclasses.replace(DEFINITIONS["rrr"], links=...)``. Its URDF is written by
+        :func:`~acs.robots.dh.write_urdf` to a temporary folder, read once and removed (``urdf_path``
+        names the removed file)."""
+        from .robots.dh import write_urdf
+
+        with tempfile.TemporaryDirectory(prefix=f"acs_{arm.name}_") as tmp:
+            path = Path(tmp) / f"{arm.name}.urdf"
+            path.write_text(write_urdf(arm))
+            return cls(path, gravity=gravity)
+
     # ------------------------------------------------------------------ URDF reading
     @staticmethod
     def _parse(path: Path, locked: Mapping[str, float], order: list[str] | None) -> tuple[list[UrdfLink], list[str]]:
@@ -160,6 +177,13 @@ class Lagrangian:
         q = self._check_q(q)
         poses, _, _ = self._kinematics(q)
         return {lk.name: T for lk, T in zip(self._links, poses)}
+
+    @property
+    def bodies(self) -> list[UrdfLink]:
+        """The links with mass, in the order of :meth:`com_jacobians`, as read from the URDF: ``name``,
+        ``mass`` [kg], ``com`` in the link frame [m], ``inertia`` about the CoM in the axes ``R_inertia``
+        of the link frame [kg m²], …"""
+        return [self._links[i] for i in self._massive]
 
     def com_jacobians(self, q: ArrayLike) -> list[_ComJacobians]:
         """For each link with mass: ``(name, m, p_C, R_C I R_Cᵀ, Jp, Jo)`` in the world frame."""

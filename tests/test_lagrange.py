@@ -261,3 +261,36 @@ def test_any_serial_chain_random_urdfs(tmp_path):
             worst = max(worst, rel_err(lag.inverse_dynamics(q, v, a), dyn.inverse_dynamics(robot, q, v, a)),
                         rel_err(lag.mass_matrix(q), dyn.mass_matrix(robot, q)))
         assert worst < RTOL, f"chain {c}: {worst:.1e}"
+
+
+def test_from_definition_equals_the_shipped_urdf_and_sees_a_replaced_link(rrr):
+    """``Lagrangian.from_definition``: the shipped RRR's definition gives the Lagrangian of its URDF
+    (to rounding), and with link 4 at 3.7 kg instead of 8.2 kg U drops by exactly 4.5 kg · g0 · z_C4,
+    z_C4 from the DH product of the definition (no URDF, no Pinocchio)."""
+    d = DEFINITIONS["rrr"]
+    same, shipped = Lagrangian.from_definition(d), Lagrangian(rrr)
+    l4 = d.links[3]
+    light = Lagrangian.from_definition(dataclasses.replace(d, links=d.links[:3] + (Inertial(3.7, l4.com, l4.inertia),)))
+    assert same.joint_names == shipped.joint_names and not same.urdf_path.exists()  # the temporary file is gone
+    g0 = float(np.linalg.norm(shipped.gravity_vector))
+    for q, v, a in states(rrr, seed=21):
+        assert rel_err(same.inverse_dynamics(q, v, a), shipped.inverse_dynamics(q, v, a)) < 1e-14
+        assert rel_err(same.mass_matrix(q), shipped.mass_matrix(q)) < 1e-14
+        z_c4 = (d.dh_frames(q)[4] @ np.append(l4.com, 1.0))[2]
+        assert shipped.potential_energy(q) - light.potential_energy(q) == pytest.approx(4.5 * g0 * z_c4, abs=1e-11)
+
+
+@pytest.mark.parametrize("name", ["rrr", "rpr", "irb1600", "link1"])
+def test_bodies_are_the_definitions_links_with_mass(robots, name):
+    """``Lagrangian.bodies``: read back from the URDF, the links with mass of the arm's definition (base
+    first, then DH link i as URDF link i): name, mass, CoM in the link frame and inertia about the CoM
+    (R I Rᵀ in the link frame), to 1e-12; in the order of ``com_jacobians``."""
+    d = DEFINITIONS[name]
+    lag = Lagrangian(robots[name])
+    expected = [(f"link{i}", lk) for i, lk in enumerate((d.base, *d.links)) if lk is not None and lk.mass > 0]
+    assert [b.name for b in lag.bodies] == [nm for nm, _ in expected]
+    assert [b.name for b in lag.bodies] == [c[0] for c in lag.com_jacobians(np.zeros(lag.n))]
+    for b, (_, lk) in zip(lag.bodies, expected, strict=True):
+        assert b.mass == pytest.approx(lk.mass, rel=1e-12)
+        np.testing.assert_allclose(b.com, lk.com, atol=1e-12)
+        np.testing.assert_allclose(b.R_inertia @ b.inertia @ b.R_inertia.T, lk.inertia_matrix, atol=1e-12)
