@@ -333,6 +333,13 @@ class IdentificationData:
         return IdentificationData(self.t[s], self.q[s], self.v[s], self.a[s], self.tau[s], self.tau_true[s],
                                   self.noise_std, self.source, dict(self.meta))
 
+    def with_noise(self, std: float, rng: np.random.Generator) -> "IdentificationData":
+        """The same samples measured with new noise: ``tau = tau_true + std · N(0, 1)``, one draw of
+        ``rng`` per torque (shape (N, n)), ``std`` [N m or N] recorded as ``noise_std``."""
+        std = as_positive(std, "std", allow_zero=True)
+        return IdentificationData(self.t, self.q, self.v, self.a, self.tau_true + std * rng.normal(size=self.tau.shape),
+                                  self.tau_true, float(std), self.source, dict(self.meta))
+
 
 def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duration: float, noise_std: float = 0.0,
                   rng: np.random.Generator | None = None, source: str = "inverse_dynamics",
@@ -486,9 +493,7 @@ def error_vs_samples(robot: Robot, base: BaseParameters, trajectory: Trajectory,
             raise InputValueError(f"counts, duration: N = {N} samples over {duration:g} s: {exc}") from None
         errs, bs, ss = [], [], []
         for r in range(repeats):
-            noise = noise_std * np.random.default_rng(seed + 1000 * r + int(N)).normal(size=clean.tau.shape)
-            noisy = IdentificationData(clean.t, clean.q, clean.v, clean.a, clean.tau_true + noise, clean.tau_true,
-                                       float(noise_std), source)
+            noisy = clean.with_noise(noise_std, np.random.default_rng(seed + 1000 * r + int(N)))
             est = _estimate_from(fac, noisy.tau.reshape(-1), int(N))
             errs.append(relative_error(est.beta, beta_true))
             bs.append(est.beta)

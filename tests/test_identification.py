@@ -153,3 +153,20 @@ def test_ident_experiment_bad_flags(extra, tmp_path):
 
     with pytest.raises(AcsError):
         get("ident").run("rpr", Options(quick=True, out_dir=tmp_path, plots=False, extra=extra))
+
+
+def test_with_noise_adds_one_seeded_gaussian_draw_to_the_true_torques(rpr):
+    """``IdentificationData.with_noise``: τ = τ_true + σ z with z the generator's standard normal draws
+    in the torques' shape (the same seed gives the same draw, written out here); the states, the true
+    torques and the source stay, σ is recorded, and σ = 0 gives back the true torques."""
+    traj = idf.exciting_trajectory(rpr, period=2.0, rng=np.random.default_rng(0))
+    clean = idf.generate_data(rpr, traj, samples=40, duration=2.0)
+    noisy = clean.with_noise(0.25, np.random.default_rng(9))
+    z = np.random.default_rng(9).normal(size=(40, rpr.nv))
+    np.testing.assert_array_equal(noisy.tau, clean.tau_true + 0.25 * z)  # bit for bit
+    assert noisy.noise_std == 0.25 and noisy.source == clean.source
+    for attr in ("t", "q", "v", "a", "tau_true"):
+        np.testing.assert_array_equal(getattr(noisy, attr), getattr(clean, attr))
+    np.testing.assert_array_equal(clean.with_noise(0.0, np.random.default_rng(1)).tau, clean.tau_true)
+    with pytest.raises(AcsError):
+        clean.with_noise(-1.0, np.random.default_rng(1))
