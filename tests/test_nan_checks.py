@@ -103,7 +103,7 @@ CONTROLLER_TERMS = ("computeGeneralizedGravity", "rnea", "nonLinearEffects", "co
 
 #: command -> [(object, attribute, wrapper)]: where the NaN goes in
 INJECTIONS = {
-    "hw1": [(exp_kin, "solve_fk_pose", _nan_ik_residuals)],        # IK residual NaN
+    "hw1": [(exp_kin, "ik", _nan_ik_residuals)],                   # IK residual NaN
     "hw2": [(Lagrangian, "kinetic_energy", _nan_like)],            # the issue's iyy="nan": T_Lagrange NaN
     "hw3": [(Lagrangian, "mass_matrix", _nan_like)],               # "agrees to nan relative"
     "hw4": [(Lagrangian, "inverse_dynamics", _nan_like)],          # "largest relative difference 0.0e+00"

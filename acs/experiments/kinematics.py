@@ -13,12 +13,11 @@ import warnings
 from typing import Any, Callable
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
 from .. import kinematics as kin
 from ..checks import fmt_difference, within
-from ..ik import IKResult, has_closed_form, ik, ik_numeric
+from ..ik import ik
 from ..robot import Robot
 from . import Column, NoConfig, Run, Table, register
 from ._run import fmt_matrix, fmt_vector
@@ -30,46 +29,6 @@ SINGULAR_SIGMA = 1e-6
 IK_RESIDUAL_TOL = 1e-8
 #: numbers of the printed text: 4 decimals (the metrics keep every digit)
 F4 = "{:.4f}"
-
-
-def _with_offset(var: str, offset: float) -> str:
-    """``q2 − 1.5708``, ``q2 + 0.3000`` or ``q2``."""
-    if abs(offset) < 1e-12:
-        return var
-    return f"{var} {'−' if offset < 0 else '+'} {abs(offset):.4f}"
-
-
-def dh_table(robot: Robot) -> tuple[Table, list[dict[str, Any]]]:
-    """The DH table of a shipped arm (a [m], α [rad], d [m], θ [rad], the joint variable in θ or d)
-    and its rows as records for the metrics."""
-    assert robot.definition is not None
-    rows, cells, k = [], [], 0
-    for i, r in enumerate(robot.definition.rows, start=1):
-        var = "-" if r.joint == "fixed" else f"q{(k := k + 1)}"
-        rows.append({"row": f"{i - 1}-{i}", "joint": r.joint, "a": r.a, "alpha": r.alpha, "d": r.d, "theta": r.theta})
-        cells.append([f"{i - 1}-{i}", r.joint, r.a, r.alpha, _with_offset(var, r.d) if r.joint == "prismatic" else r.d,
-                      _with_offset(var, r.theta) if r.joint == "revolute" else r.theta])
-    table = Table.from_rows(["row", "joint", "a", "α", "d", "θ"], cells, fmt=F4,
-                            title="DH table (standard DH: H_i^{i-1} = Rz(θ) Tz(d) Tx(a) Rx(α); lengths m, angles rad)")
-    return table, rows
-
-
-def joint_frames(robot: Robot, q: NDArray[np.float64]) -> tuple[list[str], list[NDArray[np.float64]]]:
-    """``H_i^0``: the DH frames of a shipped arm, else each joint's frame of the URDF."""
-    if robot.definition is not None:
-        return [f"H_{i}^0" for i in range(1, len(robot.definition.rows) + 1)], kin.dh_frames(robot, q)[1:]
-    data = robot.new_data()
-    pin.forwardKinematics(robot.model, data, q)
-    names = [f"joint {robot.model.names[i]}" for i in range(1, robot.model.njoints)]
-    return names, [np.array(data.oMi[i].homogeneous) for i in range(1, robot.model.njoints)]
-
-
-def solve_fk_pose(robot: Robot, q: NDArray[np.float64], T: NDArray[np.float64]) -> IKResult:
-    """All IK solutions of the pose ``T`` (closed form where available), nearest ``q`` first."""
-    target = T if robot.nq >= 6 else T[:3, 3]
-    if has_closed_form(robot):
-        return ik(robot, target, q_ref=q)
-    return ik_numeric(robot, target, q0=robot.home(), q_ref=q)
 
 
 def seed002_goal_pose_study(robot: Robot) -> dict[str, Any]:
@@ -127,13 +86,10 @@ def _symbolic_text(robot: Robot) -> tuple[str, dict[str, Any]]:
     simplify = robot.nq <= 3
     H, J = arm.ee_pose(simplify=simplify), arm.jacobian(simplify=simplify)
     n = len(robot.definition.rows)
-    lines = [f"symbolic H_{n}^0 (end effector){'' if simplify else ' (not simplified)'}:"]
-    lines += [f"  H[{i + 1},{j + 1}] = {sp.sstr(H[i, j])}" for i in range(3) for j in range(4)]
-    lines.append("symbolic J (rows ṗ, ω; base axes):")
-    lines += [f"  J[{i + 1},{j + 1}] = {sp.sstr(J[i, j])}" for i in range(J.rows) for j in range(J.cols)]
-    data = {"H": [[sp.sstr(H[i, j]) for j in range(4)] for i in range(4)],
-            "J": [[sp.sstr(J[i, j]) for j in range(J.cols)] for i in range(J.rows)],
-            "latex_H": sp.latex(H), "latex_J": sp.latex(J)}
+    lines = [f"symbolic H_{n}^0 (end effector){'' if simplify else ' (not simplified)'}:",
+             *arm.entry_lines("H", H[:3, :], skip_zeros=False), "symbolic J (rows ṗ, ω; base axes):",
+             *arm.entry_lines("J", J, skip_zeros=False)]
+    data = {"H": arm.entries(H), "J": arm.entries(J), "latex_H": sp.latex(H), "latex_J": sp.latex(J)}
     return "\n".join(lines), data
 
 
@@ -153,8 +109,11 @@ def hw1(run: Run, _cfg: NoConfig) -> None:
     robot.warn_limits(q, "--q")
 
     if robot.definition is not None:
-        table, metrics["dh_table"] = dh_table(robot)
-        run.table(table, blank=False)
+        run.table(Table.from_rows(["row", "joint", "a", "α", "d", "θ"], robot.definition.table(), fmt=F4,
+                                  title="DH table (standard DH: H_i^{i-1} = Rz(θ) Tz(d) Tx(a) Rx(α); lengths m, "
+                                  "angles rad)"), blank=False)
+        metrics["dh_table"] = [{"row": f"{i}-{i + 1}", "joint": r.joint, "a": r.a, "alpha": r.alpha, "d": r.d,
+                                "theta": r.theta} for i, r in enumerate(robot.definition.rows)]
         E = np.array(robot.definition.ee, dtype=float)
         metrics["ee_in_last_dh_frame"] = E.tolist()
         if not np.allclose(E, np.eye(4)):
@@ -168,7 +127,7 @@ def hw1(run: Run, _cfg: NoConfig) -> None:
                              for nm, t, lo, hi in zip(names, robot.joint_types, robot.lower, robot.upper)]
     run.print("", f"q = {fmt_vector(q, F4)}  [rad{', m' if 'prismatic' in robot.joint_types else ''}]", "")
 
-    names, frames = joint_frames(robot, q)
+    names, frames = kin.joint_frames(robot, q)
     for nm, H in zip(names, frames):
         run.print(f"{nm} =", fmt_matrix(H))
     metrics["frames"] = {nm: H.tolist() for nm, H in zip(names, frames)}
@@ -221,7 +180,9 @@ def hw1(run: Run, _cfg: NoConfig) -> None:
 def _ik_section(run: Run, q: NDArray[np.float64], T: NDArray[np.float64]) -> list[str]:
     """All IK solutions of the FK pose, printed and in ``metrics["ik"]``; the problems found."""
     robot = run.robot
-    res = solve_fk_pose(robot, q, T)
+    # all solutions of the FK pose (its position for fewer than 6 joints), nearest q first; closed form where
+    # available, else damped least squares from the home pose
+    res = ik(robot, T if robot.nq >= 6 else T[:3, 3], q_ref=q, q0=robot.home())
     if res.method == "numeric":
         count = f"{len(res)} solution (damped least squares, {res.n_candidates} start(s); no closed form)"
     else:
@@ -244,10 +205,7 @@ def _ik_section(run: Run, q: NDArray[np.float64], T: NDArray[np.float64]) -> lis
     problems = []
     if res.method != "numeric" and np.all(robot.within_limits(q)) and not found_q and not res.notes:
         problems.append("IK did not return the configuration it started from")
-    run.metrics["ik"] = {"method": res.method, "mode": res.mode, "solutions": res.solutions.tolist(),
-                         "residuals": res.residuals.tolist(), "n_candidates": res.n_candidates,
-                         "rejected": res.rejected.tolist(), "reason": res.reason, "notes": res.notes,
-                         "max_residual": res.max_residual, "contains_q": found_q}
+    run.metrics["ik"] = {**res.as_dict(), "contains_q": found_q}
     return problems
 
 
