@@ -20,10 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, Callable, NamedTuple, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,7 +32,7 @@ from ..kinematics import wrap_angle
 from ..lagrange import Lagrangian
 from ..newton_euler import NewtonEuler
 from ..robot import Robot
-from ..robots import DEFINITIONS, write_urdf
+from ..robots import DEFINITIONS
 from ..robots.dh import Inertial
 from . import Column, Run, Table, option, register
 from ._run import fmt_matrix, fmt_vector
@@ -123,38 +121,7 @@ def _symbolic_arm(robot: Robot) -> Any:
     return symbolic_arm(robot.definition.name)
 
 
-def _sstr(expr: Any) -> str:
-    import sympy as sp
-
-    return str(sp.sstr(expr))
-
-
-def _matrix_lines(name: str, M: Any) -> list[str]:
-    lines = [f"  {name}[{i + 1},{j + 1}] = {_sstr(M[i, j])}" for i in range(M.rows) for j in range(M.cols)
-             if M[i, j] != 0]
-    return lines or [f"  {name} = 0"]
-
-
-def _coefficients(expr: Any) -> dict[str, float]:
-    """Term → coefficient of an expanded sympy expression (constant under ``"1"``)."""
-    import sympy as sp
-
-    return {("1" if k == 1 else _sstr(k)): float(v) for k, v in sp.expand(expr).as_coefficients_dict().items()}
-
-
 # ---------------------------------------------------------------------------- hw2
-
-
-class Hw2State(NamedTuple):
-    """What hw2's per-arm report checks read: the symbolic arm and its U, the state, T there, U's maximum."""
-
-    arm: Any
-    U: Any
-    q: Vec
-    v: Vec
-    T: float
-    q_max: Vec
-    u_max: float
 
 
 @register("hw2", "Energies: link masses and CoMs, U(q) in closed form, U and T at a state, U's maximum",
@@ -164,29 +131,28 @@ def hw2(run: Run, cfg: StateConfig) -> None:
     q, v = _state(run, cfg, "Energies: U(q) and T(q, q̇)")
     robot, lag, metrics = run.robot, Lagrangian(run.robot), run.metrics
     metrics.update(q=q.tolist(), v=v.tolist(), gravity=robot.gravity.tolist())
-    bodies = [(name, m, next(lk for lk in lag._links if lk.name == name))
-              for name, m, *_ in lag.com_jacobians(np.zeros(lag.n))]
-    run.table(Table([Column("link", [b[0] for b in bodies]),
-                     Column("mass", [b[1] for b in bodies], unit="kg", fmt="{:.3f}"),
-                     Column("CoM in link frame", [b[2].com for b in bodies], unit="m"),
-                     Column("inertia diag about CoM", [np.diag(b[2].inertia) for b in bodies], unit="kg m²")],
+    bodies = lag.bodies
+    run.table(Table([Column("link", [b.name for b in bodies]),
+                     Column("mass", [b.mass for b in bodies], unit="kg", fmt="{:.3f}"),
+                     Column("CoM in link frame", [b.com for b in bodies], unit="m"),
+                     Column("inertia diag about CoM", [np.diag(b.inertia) for b in bodies], unit="kg m²")],
                     fmt=F4, title=f"bodies of {robot.name} (acs.lagrange reads them from {robot.urdf_path.name}; "
                     "URDF link i is DH frame i):"), blank=False)
     run.print(f"gravity g₀ = {fmt_vector(robot.gravity, '{:.2f}')} m/s² (world frame)")
 
-    arm, U = _symbolic_arm(robot), None
+    arm = _symbolic_arm(robot)
     if arm is not None:
         U = arm.closed_forms()["U"] if robot.nq <= 3 else arm.evaluate(arm.potential_energy())
-        metrics.update(U_closed_form=_sstr(U), U_coefficients=_coefficients(U))
+        metrics.update(U_closed_form=arm.sstr(U), U_coefficients=arm.coefficients(U))
         run.print("", "U(q) = Σ m_i g₀ z_Ci (zero at the base frame's height), with the definition's values:",
-                  f"  U = {_sstr(U)}  [J]")
+                  f"  U = {arm.sstr(U)}  [J]")
         if run.opts.symbolic:
-            run.print("  parametric: U = " + _sstr(arm.potential_energy()))
+            run.print("  parametric: U = " + arm.sstr(arm.potential_energy()))
             metrics["U_latex"] = arm.latex(U)
             if robot.nq <= 3:
                 T_sym = arm.closed_forms()["T"]
-                run.print("  T(q, q̇) = " + _sstr(T_sym))
-                metrics.update(T_closed_form=_sstr(T_sym), T_latex=arm.latex(T_sym))
+                run.print("  T(q, q̇) = " + arm.sstr(T_sym))
+                metrics.update(T_closed_form=arm.sstr(T_sym), T_latex=arm.latex(T_sym))
 
     U_pin, U_lag = dyn.potential_energy(robot, q), lag.potential_energy(q)
     fixed = sum(-m * float(lag.gravity_vector @ pc) for _, m, pc, _, Jp, Jo in lag.com_jacobians(q)
@@ -215,7 +181,7 @@ def hw2(run: Run, cfg: StateConfig) -> None:
     report = HW2_REPORT.get(_arm(robot))
     if report is not None:
         run.print("", "against the report:")
-        report(run, Hw2State(arm, U, q, v, T_lag, q_max, u_max))
+        report(run)
         c = run.out.comparisons
         run.table(Table([Column("quantity", [x.quantity for x in c]), Column("acs", [x.acs for x in c], fmt="{:.10g}"),
                          Column("published", [x.published for x in c], fmt="{:.10g}"),
@@ -223,12 +189,9 @@ def hw2(run: Run, cfg: StateConfig) -> None:
                          Column("note", [x.reason for x in c])]))
 
 
-def _hw2_rrr(run: Run, s: Hw2State) -> None:
-    import sympy as sp
-
-    t2, t3 = s.arm.q[1], s.arm.q[2]
-    e = sp.expand(s.U)
-    acs_c = {"sin(θ2+θ3)": float(e.coeff(sp.sin(t2 + t3))), "sin θ2": float(e.coeff(sp.sin(t2)))}
+def _hw2_rrr(run: Run) -> None:
+    coef = run.metrics["U_coefficients"]  # U's terms as acs.symbolic writes them
+    acs_c = {"sin(θ2+θ3)": coef.get("sin(theta_2 + theta_3)", 0.0), "sin θ2": coef.get("sin(theta_2)", 0.0)}
     run.print("  seed 000 §2.5: U(θ) = 148.8 sin(θ2+θ3) + 209.9 sin θ2 (+ a constant: the report's zero is Σ1)")
     for k, p in RRR_U_PRINTED.items():
         run.compare(f"U coefficient of {k} [J]", round(acs_c[k], 4), p,
@@ -240,41 +203,40 @@ def _hw2_rrr(run: Run, s: Hw2State) -> None:
     run.metrics["m4_fit"] = fit
     robot = run.robot
     u_claim = dyn.potential_energy(robot, RRR_U_MAX_AT)
-    confirmed = within(abs(u_claim - s.u_max), 1e-6)
+    q_max, u_max = run.metrics["U_max"]["q"], run.metrics["U_max"]["U"]  # as hw2 found them
+    confirmed = within(abs(u_claim - u_max), 1e-6)
     verdict = ("confirmed; θ1 is free (U does not depend on it): a line of maxima" if confirmed
-               else f"NOT confirmed: the search found {s.u_max:.4f} J")
+               else f"NOT confirmed: the search found {u_max:.4f} J")
     run.print(f"  seed 000 §2.5.1: maximal at q = (0, π/2, 0): U there = {u_claim:.4f} J, "
               f"g there = {fmt_vector(dyn.gravity(robot, RRR_U_MAX_AT), F4)} — {verdict}")
     run.metrics["U_max"].update(report_claim_U=u_claim, claim_confirmed=confirmed)
     for i in (1, 2):
-        run.compare(f"argmax U: θ{i + 1} [rad]", round(float(s.q_max[i]), 6) or 0.0, round(RRR_U_MAX_AT[i], 6),
+        run.compare(f"argmax U: θ{i + 1} [rad]", round(q_max[i], 6) or 0.0, round(RRR_U_MAX_AT[i], 6),
                     "fminsearch in the report", 1e-4)
-    if exceeds(abs(u_claim - s.u_max), 1e-6):
+    if exceeds(abs(u_claim - u_max), 1e-6):
         run.fail("U's maximum is not at (0, π/2, 0)")
 
 
-def _hw2_rpr(run: Run, s: Hw2State) -> None:
-    import sympy as sp
-
-    q1, q3 = s.arm.q[0], s.arm.q[2]
-    e = sp.expand(s.U)
-    acs_c = {"sin q1": float(e.coeff(sp.sin(q1)).subs(sp.cos(q3), 0)),
-             "cos q3 sin q1": float(e.coeff(sp.sin(q1)).coeff(sp.cos(q3))), "1": float(e.subs({q1: 0}))}
+def _hw2_rpr(run: Run) -> None:
+    coef = run.metrics["U_coefficients"]  # U's terms as acs.symbolic writes them
+    acs_c = {"sin q1": coef.get("sin(q_1)", 0.0), "cos q3 sin q1": coef.get("sin(q_1)*cos(q_3)", 0.0),
+             "1": coef.get("1", 0.0)}
     run.print("  seed 001 (12): U = g sin q1 + 0.7848 cos q3 sin q1 + 4.4145")
     for k, p in RPR_U_PRINTED.items():
         run.compare(f"U (12) coefficient of {k} [J]", round(acs_c[k], 6), p, "CoMs chosen to reproduce (12) and (16)",
                     1e-9)
-    c, (v1, v2, v3) = math.cos(s.q[2]), s.v
+    m = run.metrics  # the state and T there, as hw2 wrote them
+    c, (v1, v2, v3) = math.cos(m["q"][2]), m["v"]
     t = RPR_T_PRINTED
     T13 = (t["q̇1² cos² q3"] * v1**2 * c * c + t["q̇1² cos q3"] * v1**2 * c + t["q̇1²"] * v1**2 + t["q̇2²"] * v2**2
            + t["q̇2 q̇3 cos q3"] * v2 * v3 * c + t["q̇3²"] * v3**2)
-    run.compare("T(q, q̇) at the state [J] vs (13)", round(s.T, 6), round(T13, 6),
+    run.compare("T(q, q̇) at the state [J] vs (13)", round(m["T"], 6), round(T13, 6),
                 "(13) = ½ q̇ᵀ B(14) q̇; B (14) differs from Table 1's B in three terms (hw3)")
-    run.print(f"  seed 001 (13) at this state: T = {T13:.6f} J (acs {s.T:.6f} J; see hw3's B (14) analysis)")
+    run.print(f"  seed 001 (13) at this state: T = {T13:.6f} J (acs {m['T']:.6f} J; see hw3's B (14) analysis)")
 
 
 #: hw2's checks against a report, per shipped arm
-HW2_REPORT: dict[str | None, Callable[[Run, Hw2State], None]] = {"rrr": _hw2_rrr, "rpr": _hw2_rpr}
+HW2_REPORT: dict[str | None, Callable[[Run], None]] = {"rrr": _hw2_rrr, "rpr": _hw2_rpr}
 
 
 # ---------------------------------------------------------------------------- hw3
@@ -317,15 +279,13 @@ def _hw3_symbolic(run: Run) -> None:
         run.print("", "symbolic: only for DH arms (rrr, rpr, irb1600, link1)")
         return
     gs = arm.closed_forms()["g"] if robot.nq <= 3 else arm.evaluate(arm.gravity())
-    run.print("", "g(q) closed form (definition's values):", *_matrix_lines("g", gs))
-    sym: dict[str, Any] = {"g": [_sstr(e) for e in gs], "g_latex": arm.latex(gs)}
+    run.print("", "g(q) closed form (definition's values):", *arm.entry_lines("g", gs))
+    sym: dict[str, Any] = {"g": [arm.sstr(e) for e in gs], "g_latex": arm.latex(gs)}
     if robot.nq <= 3:
         Bs, Cs = arm.closed_forms()["B"], arm.closed_forms()["C"]
-        run.print("B(q) closed form:", *_matrix_lines("B", Bs),
-                  "C(q, q̇) closed form (Christoffel symbols of the first kind):", *_matrix_lines("C", Cs))
-        sym.update(B=[[_sstr(e) for e in Bs.row(i)] for i in range(Bs.rows)],
-                   C=[[_sstr(e) for e in Cs.row(i)] for i in range(Cs.rows)], B_latex=arm.latex(Bs),
-                   C_latex=arm.latex(Cs))
+        run.print("B(q) closed form:", *arm.entry_lines("B", Bs),
+                  "C(q, q̇) closed form (Christoffel symbols of the first kind):", *arm.entry_lines("C", Cs))
+        sym.update(B=arm.entries(Bs), C=arm.entries(Cs), B_latex=arm.latex(Bs), C_latex=arm.latex(Cs))
     else:
         run.print("(B and C closed forms are printed for arms of at most 3 joints)")
     run.metrics["symbolic"] = sym
@@ -436,14 +396,6 @@ def rpr_b_terms(lag: Lagrangian) -> dict[str, float]:
             "B23: cos q3": float(Bs[0][1, 2]), "B33": float(Bs[0][2, 2])}
 
 
-def _variant(arm: str, links: Sequence[Inertial | None]) -> Lagrangian:
-    """The Lagrangian of shipped arm ``arm`` with its links' inertials replaced by ``links``."""
-    with tempfile.TemporaryDirectory(prefix=f"acs_{arm}_") as tmp:  # the Lagrangian reads its URDF once
-        path = Path(tmp) / f"{arm}.urdf"
-        path.write_text(write_urdf(dataclasses.replace(DEFINITIONS[arm], links=tuple(links))))
-        return Lagrangian(path)
-
-
 def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     """Least-squares fit of the RRR's link-4 mass to seed 000 §2.5's printed U on the model.
 
@@ -456,7 +408,8 @@ def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     l4 = d.links[3]
     assert l4 is not None
     q = np.random.default_rng(26).uniform(-math.pi, math.pi, (states, 3))
-    lags = [_variant("rrr", d.links[:3] + (Inertial(m, l4.com, l4.inertia),)) for m in (1.0, 2.0)]
+    lags = [Lagrangian.from_definition(dataclasses.replace(d, links=d.links[:3] + (Inertial(m, l4.com, l4.inertia),)))
+            for m in (1.0, 2.0)]
     u1 = np.array([lags[0].potential_energy(x) for x in q])
     u4 = np.array([lags[1].potential_energy(x) for x in q]) - u1
     rest = u1 - u4
@@ -484,7 +437,7 @@ def _rpr_variant(*, u: float | None = None, i3zz: float | None = None) -> Lagran
         assert l3 is not None
         links[3] = Inertial(l3.mass, l3.com, tuple((r[0], r[1], i3zz if k == 2 else r[2])
                                                    for k, r in enumerate(l3.inertia)))
-    return _variant("rpr", links)
+    return Lagrangian.from_definition(dataclasses.replace(d, links=tuple(links)))
 
 
 def rpr_b_family() -> dict[str, Any]:
@@ -712,6 +665,5 @@ def hw5(run: Run, cfg: Hw5Config) -> None:
                       "are too long to print")
         else:
             JA = arm.analytical_jacobian()
-            run.print("", "J_A(q) closed form (φ, ϑ: ZYZ angles of the end effector):", *_matrix_lines("J_A", JA))
-            run.metrics["symbolic"] = {"J_A": [[_sstr(e) for e in JA.row(i)] for i in range(JA.rows)],
-                                       "J_A_latex": arm.latex(JA)}
+            run.print("", "J_A(q) closed form (φ, ϑ: ZYZ angles of the end effector):", *arm.entry_lines("J_A", JA))
+            run.metrics["symbolic"] = {"J_A": arm.entries(JA), "J_A_latex": arm.latex(JA)}
