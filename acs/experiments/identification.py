@@ -23,20 +23,14 @@ from . import Column, Run, Table, option, published, register
 NOISE_FREE_RTOL = 1e-9
 
 
-def _published_table2() -> dict:
-    return published()["001_rpr"]["estimated_parameters_table2"]
-
-
 def _table2_beta(robot, base: idf.BaseParameters) -> np.ndarray | None:
     """Seed 001's Table 2 (masses and CoM inertias; CoMs not given: acs's) projected on β."""
-    t2 = _published_table2()
+    t2 = published()["001_rpr"]["estimated_parameters_table2"]
     if t2 is None or robot.definition is None:
         return None
-    links = [link for link in robot.definition.links if link is not None]
-    coms = np.array([link.com for link in links])
-    pi2 = idf.parameters_from_links(robot, np.array(t2["mass_kg"], dtype=float), coms,
-                                    np.array(t2["inertia_wrt_com"], dtype=float))
-    return base.project(pi2)
+    coms = np.array([link.com for link in robot.definition.links if link is not None])
+    return base.project(idf.parameters_from_links(robot, np.array(t2["mass_kg"], dtype=float), coms,
+                                                  np.array(t2["inertia_wrt_com"], dtype=float)))
 
 
 #: torque noise of the main estimate per arm when --noise is not given [N m]
@@ -72,11 +66,7 @@ def ident(run: Run, cfg: IdentConfig) -> None:
     # simulated torques (RK4 at 1 ms, computed-torque tracking of the excitation)
     clean = idf.generate_data(robot, traj, samples=samples, duration=duration, source="simulation")
     est0 = idf.estimate(robot, clean, base)
-    rng = np.random.default_rng(seed + 17)
-    noisy = idf.IdentificationData(clean.t, clean.q, clean.v, clean.a,
-                                   clean.tau_true + noise * rng.normal(size=clean.tau.shape), clean.tau_true,
-                                   noise, "simulation")
-    est = idf.estimate(robot, noisy, base)
+    est = idf.estimate(robot, clean.with_noise(noise, np.random.default_rng(seed + 17)), base)
     sweep = idf.error_vs_samples(robot, base, traj, counts, duration=duration, noise_std=noise, repeats=repeats,
                                  seed=seed)
     beta_t2 = _table2_beta(robot, base) if robot.name == "rpr" else None
