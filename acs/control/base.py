@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Protocol, TypeVar, runtime_checkable
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DimensionError, as_real_array, as_vector
 
@@ -78,6 +78,12 @@ class Reference:
         """Build without the checks, for generators whose output is finite by construction (the hot path)."""
         return _unchecked(cls, q=q, v=v, a=a)
 
+    @classmethod
+    def at_rest(cls, q: ArrayLike) -> "Reference":
+        """The set point ``q_d`` held: zero velocity and acceleration."""
+        q = np.asarray(q, dtype=float)
+        return cls(q, np.zeros(q.size), np.zeros(q.size))
+
 
 @dataclass(frozen=True)
 class PoseReference:
@@ -97,6 +103,12 @@ class PoseReference:
                   force: NDArray[np.float64] | None = None) -> "PoseReference":
         """Build without the checks, for generators whose output is finite by construction (the hot path)."""
         return _unchecked(cls, x=x, xd=xd, xdd=xdd, force=force)
+
+    @classmethod
+    def at_rest(cls, x: ArrayLike) -> "PoseReference":
+        """The task set point ``x_d`` held: zero velocity and acceleration, no desired force."""
+        x = np.asarray(x, dtype=float)
+        return cls(x, np.zeros(x.size), np.zeros(x.size))
 
 
 @runtime_checkable
