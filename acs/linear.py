@@ -30,6 +30,12 @@ Every system is a :class:`control.StateSpace` with named states (``dq1…``, ``d
 (``tau1…`` / ``r1…``, ``w1…``) and outputs (``q1…``, and the task rows ``x, y, z, phi, …`` for a
 task-space law). :func:`modes` gives ωn, ζ and the 2 % settling time of each pole;
 :func:`is_stable` and :func:`stability_boundary` are what a parameter sweep calls.
+
+A set of loops for print: a :class:`Case` per loop (:meth:`Case.linearize`) in an :class:`Analysis`,
+whose :meth:`~Analysis.text` gives each loop's :func:`pole_table` (poles, ωn, ζ, settling, verdicts),
+:meth:`~Analysis.metrics` the same numbers as a dict and :meth:`~Analysis.fit_checks` the prediction
+against the simulation (:func:`fit_check`, printed by :func:`check_text`); :func:`boundary_check` sets
+the predicted stability boundary of a gain (:func:`predicted_boundary`) against the simulated one.
 """
 from __future__ import annotations
 
@@ -37,7 +43,7 @@ import functools
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -45,11 +51,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from .control.base import PoseReference, Reference, State
 from .errors import AcsError, InputValueError
+from .tables import Column, Table
 
 __all__ = [
     "LinearizationError", "Linearization", "Mode", "plant_jacobians", "plant_jacobians_fd", "holding_torque",
     "open_loop", "controller_jacobians", "controller_jacobians_fd", "linearize", "modes", "settling_time",
     "is_stable", "stability_boundary", "joint_loops", "JointLoop", "SETTLING_BAND",
+    "Case", "Analysis", "pole_table", "tf_text", "predicted_boundary", "boundary_check", "check_text",
 ]
 
 #: the settling band of :func:`settling_time` and :func:`modes` (2 %)
@@ -902,8 +910,7 @@ def pole_spread(robot: Any, plant: Any, *, wn: float, q_design: ArrayLike, sampl
         J = ctrl.effective_inertia(q)
         for i in range(robot.nv):
             fixed.extend(np.roots([J[i], K[i] * kv_f[i], K[i] * kp_f[i]]))
-        ref = Reference(np.asarray(q, dtype=float), np.zeros(robot.nv), np.zeros(robot.nv))
-        coupled.extend(linearize(plant, ctrl, q=q - e, reference=ref, dt=dt).poles)
+        coupled.extend(linearize(plant, ctrl, q=q - e, reference=Reference.at_rest(q), dt=dt).poles)
     fixed_a, coupled_a = np.array(fixed, dtype=np.complex128), np.array(coupled, dtype=np.complex128)
     zf = -fixed_a.real / np.abs(fixed_a)
     return {"samples": samples, "seed": seed, "wn": wn,
@@ -985,3 +992,230 @@ def simulated_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: 
             "smallest_unstable": float(grid[last + 1]) if last + 1 < len(grid) else None,
             "difference": float(abs(grid[last] - predicted)) if last >= 0 else None,
             "simulated": simulated, "simulated_difference": abs(simulated - predicted)}
+
+
+# ------------------------------------------------------------------------------ a set of loops: tables, checks
+
+
+@dataclass
+class Case:
+    """One closed loop linearized at its equilibrium, with the plant, controller and reference that
+    built it (what :meth:`Analysis.fit_checks` simulates): ``key`` names it in
+    :meth:`Analysis.metrics`, ``label`` titles its table, ``note`` says where its equilibrium is."""
+
+    key: str
+    label: str
+    plant: Any
+    controller: Any
+    reference: Any
+    lin: Linearization
+    note: str = ""
+
+    @classmethod
+    def linearize(cls, key: str, label: str, plant: Any, controller: Any, reference: Any, q: ArrayLike, dt: float,
+                  note: str = "") -> "Case":
+        """:func:`linearize` ``plant`` + ``controller`` at ``q`` [rad] under ``reference`` with the control
+        period ``dt`` [s] (the system named ``label``), as a :class:`Case`."""
+        L = linearize(plant, controller, q=q, reference=reference, dt=dt, label=label)
+        return cls(key, label, plant, controller, reference, L, note)
+
+
+def _pairs(p: NDArray[np.complex128]) -> list[list[float]]:
+    return [[float(z.real), float(z.imag)] for z in p]
+
+
+@dataclass
+class Analysis:
+    """The linearized closed loops of one experiment on one arm (``experiment``, ``robot`` name them
+    in :meth:`text`): the :class:`Case` of each loop, optionally the :class:`JointLoop` of each joint
+    of an independent-joint design (:func:`joint_loops`), a :func:`pole_spread`, a predicted stability
+    boundary ``{"what", "value", "dt"}`` and lines of notes printed after the tables."""
+
+    experiment: str
+    robot: str
+    cases: list[Case] = field(default_factory=list)
+    loops: list[JointLoop] = field(default_factory=list)
+    spread: dict[str, Any] = field(default_factory=dict)
+    boundary: dict[str, Any] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+    def adder(self, plant: Any, reference: Any, dt: float) -> Callable[..., None]:
+        """``add(key, label, controller, q, note="")``: linearize a loop on ``plant`` under ``reference``
+        at ``q`` [rad], control period ``dt`` [s], and append it to :attr:`cases`."""
+
+        def add(key: str, label: str, controller: Any, q: NDArray[np.float64], note: str = "") -> None:
+            self.cases.append(Case.linearize(key, label, plant, controller, reference, q, dt, note))
+
+        return add
+
+    def metrics(self) -> dict[str, Any]:
+        """The numbers of :meth:`text`, JSON-ready: per case ``label``, ``q``, ``residual`` (max |q̈|),
+        ``poles`` ([Re, Im] pairs), ``wn``, ``zeta`` (:func:`modes`), ``max_real``, ``stable``,
+        ``spectral_radius``, ``stable_sampled``, ``settling_predicted`` (:func:`settling_time`) and the
+        derivatives' methods; then ``joint_loops`` (gains, closed-loop poles, margins continuous and
+        ``…_sampled``), ``pole_spread`` (without the poles) and ``stability_boundary`` when present."""
+        out: dict[str, Any] = {}
+        for c in self.cases:
+            p = c.lin.poles
+            ms = modes(p)
+            out[c.key] = {
+                "label": c.label, "q": c.lin.q, "residual": float(np.max(np.abs(c.lin.residual))),
+                "poles": _pairs(p), "wn": [m.wn for m in ms], "zeta": [m.zeta for m in ms],
+                "max_real": float(np.max(p.real)), "stable": bool(is_stable(c.lin, discrete=False)),
+                "spectral_radius": c.lin.spectral_radius, "stable_sampled": bool(is_stable(c.lin)),
+                "settling_predicted": settling_time(c.lin), "plant_derivative": c.lin.plant_method,
+                "controller_derivative": c.lin.controller_method,
+            }
+        if self.loops:
+            out["joint_loops"] = [{"joint": L.joint, "J_eff": L.J_eff, "K": L.K, "kp": L.kp, "kv": L.kv,
+                                   "closed_poles": _pairs(np.sort_complex(np.asarray(L.closed.poles(), dtype=complex))),
+                                   **L.margins, **{f"{k}_sampled": v for k, v in L.margins_d.items()}}
+                                  for L in self.loops]
+        if self.spread:
+            out["pole_spread"] = {k: v for k, v in self.spread.items() if k != "poles"}
+        if self.boundary:
+            out["stability_boundary"] = self.boundary
+        return out
+
+    def text(self) -> str:
+        """The printout: each case's :func:`pole_table`, the joint loops' gains and margins, the pole
+        spread, the stability boundary, the notes."""
+        out = [f"Linear analysis of {self.experiment} on {self.robot}: x = (q − q*, q̇), τ held over dt (ZOH); "
+               "t_s mode = ln 50 / σ; the loop's settling is the sampled model's response to a unit displacement", ""]
+        for c in self.cases:
+            out += [pole_table(c), ""]
+        if self.loops:
+            recs = [{**r, "joint": f"J{r['joint']}",
+                     "poles": ", ".join(_fmt_pole(complex(*z)) for z in r["closed_poles"])}
+                    for r in self.metrics()["joint_loops"]]
+            title = ("Independent joint loops (joint i, other joints locked): P_i(s) = 1/(J_eff s² + B_eff s), "
+                     "C_i(s) = K (Kp + Kv s), L = C P")
+            out += [Table(_columns(recs, LOOP_COLUMNS), title=title,
+                          note=f"  e.g. J1: L(s) = {tf_text(self.loops[0].loop)}").text(), ""]
+        if self.spread:
+            s = self.spread
+            out += [f"Pole spread over {s['samples']} sampled configurations (seed {s['seed']}):",
+                    f"  gains updated with d_ii(q) (the design), decoupled model: every pole at −ωn = {-s['wn']:.5g}",
+                    f"  gains fixed at q_f, decoupled model: Re λ in [{s['fixed_re'][0]:.4g}, {s['fixed_re'][1]:.4g}], "
+                    f"ζ in [{s['fixed_zeta'][0]:.3g}, {s['fixed_zeta'][1]:.3g}]",
+                    f"  gains updated, full coupled linearization at each set point's equilibrium: Re λ in "
+                    f"[{s['coupled_re'][0]:.4g}, {s['coupled_re'][1]:.4g}], |Im λ| ≤ {s['coupled_im']:.4g}", ""]
+        if self.boundary:
+            b = self.boundary
+            out += [f"Sampled-loop stability boundary: {b['what']} = {b['value']:.6g} (|λ| = 1 at dt = {b['dt']:g} s; "
+                    f"ωn·dt = {b['value'] * b['dt']:.5g})", ""]
+        out += self.notes
+        return "\n".join(out).rstrip()
+
+    def fit_checks(self, *, steps: int = 150) -> dict[str, dict[str, float]]:
+        """:func:`fit_check` of each case (``steps`` control periods), keyed by the case's key."""
+        return {c.key: fit_check(c.plant, c.controller, c.lin, c.reference, steps=steps) for c in self.cases}
+
+
+def _fmt_pole(p: complex) -> str:
+    if abs(p.imag) < 1e-6 * max(1.0, abs(p)):
+        return f"{p.real:.5g}"
+    return f"{p.real:.5g} {'+' if p.imag >= 0 else '−'} {abs(p.imag):.5g}j"
+
+
+def _columns(records: Sequence[dict[str, Any]], spec: Sequence[tuple[str, str, str, str]]) -> list[Column]:
+    """Table columns ``(header, record key, unit, format)`` read from ``records`` (each number once)."""
+    return [Column(h, [r.get(k, math.nan) for r in records], unit=u, fmt=f) for h, k, u, f in spec]
+
+
+#: the tables' columns: header, record key, unit, format
+POLE_COLUMNS = [("pole", "pole", "1/s", ""), ("ωn", "wn", "rad/s", "{:.5g}"), ("ζ", "zeta", "", "{:.4g}"),
+                ("t_s mode", "ts", "s", "{:.4g}")]
+LOOP_COLUMNS = [("joint", "joint", "", ""), ("J_eff", "J_eff", "kg m²", "{:.5g}"), ("K", "K", "", "{:.4g}"),
+                ("Kp", "kp", "", "{:.5g}"), ("Kv", "kv", "", "{:.5g}"), ("poles of L/(1+L)", "poles", "", ""),
+                ("GM", "gain_margin_db", "dB", "{:.2f}"), ("PM", "phase_margin_deg", "°", "{:.2f}"),
+                ("ω_gc", "gain_crossover", "rad/s", "{:.4g}"), ("GM sampled", "gain_margin_db_sampled", "dB", "{:.2f}"),
+                ("PM sampled", "phase_margin_deg_sampled", "°", "{:.2f}")]
+CHECK_COLUMNS = [("loop", "loop", "", ""), ("max |Δz|", "max_dz", "", "{:.3g}"),
+                 ("max |Δs|", "max_ds", "1/s", "{:.3g}"), ("max |Δs|/|s|", "max_ds_relative", "", "{:.3g}"),
+                 ("‖F − A_d‖/‖A_d‖", "map_error", "", "{:.3g}")]
+
+
+def pole_table(case: Case) -> str:
+    """The table of one loop: a row per pole (one per conjugate pair ``a ± bj``) with its ωn, ζ and the
+    mode's 2 % settling ``ln 50 / σ`` (:func:`modes`); the title gives the equilibrium, its residual
+    |q̈| and the derivatives' methods; the note the continuous and sampled verdicts
+    (:func:`stability_verdict`) and the loop's predicted settling (:func:`settling_time`)."""
+    L = case.lin
+    ms = modes(L.poles)
+    scale = max(1.0, max(m.wn for m in ms))
+    rows = []
+    for m in ms:  # one row per conjugate pair (a ± bj); a defective double pole's ±1e-7j splitting shows as real
+        m = Mode(0j, 0.0, math.nan, math.inf) if m.wn < 1e-9 * scale else m
+        tol = 1e-6 * max(1.0, m.wn)
+        if m.pole.imag >= -tol:
+            p = m.pole if m.pole.imag > tol else complex(m.pole.real, 0.0)
+            rows.append({"pole": _fmt_pole(p).replace("+", "±"), "wn": m.wn, "zeta": m.zeta, "ts": m.settling})
+    title = (f"{case.label}  [{case.key}]\n  equilibrium q* = {np.round(L.q, 5).tolist()}  (|q̈| there "
+             f"{np.max(np.abs(L.residual)):.1e} rad/s²)" + (f"; {case.note}" if case.note else "")
+             + f"\n  derivatives: plant {L.plant_method}, controller {L.controller_method}")
+    t_s = settling_time(L)
+    note = (f"  continuous: max Re λ = {np.max(L.poles.real):.5g} 1/s ({stability_verdict(L, discrete=False)}); "
+            f"sampled (dt = {L.dt:g} s, ZOH): max |λ| = {L.spectral_radius:.8f} ({stability_verdict(L)}); "
+            f"predicted 2 % settling {f'{t_s:.4g}' if math.isfinite(t_s) else '∞'} s")
+    return Table(_columns(rows, POLE_COLUMNS), title=title, note=note).text()
+
+
+def tf_text(sys: Any) -> str:
+    """A SISO transfer function as ``(b0 s^k + … + bk) / (a0 s^m + … + am)``, coefficients to 5
+    significant digits, zero terms left out."""
+    def poly(c: NDArray[np.float64]) -> str:
+        k = len(c) - 1
+        terms = [f"{a:.5g}" + ("" if k == i else (" s" if k - i == 1 else f" s^{k - i}")) for i, a in enumerate(c) if a]
+        return " + ".join(terms) or "0"
+
+    return f"({poly(np.asarray(sys.num[0][0], dtype=float))}) / ({poly(np.asarray(sys.den[0][0], dtype=float))})"
+
+
+def predicted_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: Callable[[float], ArrayLike],
+                       reference: Any, dt: float, lo: float = 1.0, hi: float | None = None,
+                       tol: float = 1e-7) -> float:
+    """The largest stable parameter ``p`` (e.g. ωn [rad/s]) of the sampled loop ``plant`` + ``law(p)``
+    at control period ``dt`` [s]: :func:`stability_boundary` of :func:`linearize` at ``equilibrium(p)``
+    under ``reference``, bisected in ``[lo, hi]`` (``hi`` default 4/dt) to the relative ``tol``."""
+    return stability_boundary(lambda p: linearize(plant, law(p), q=equilibrium(p), reference=reference, dt=dt),
+                              lo, 4.0 / dt if hi is None else hi, tol=tol)
+
+
+def boundary_check(case: Case, law: Callable[[float], Any], *,
+                   equilibrium: Callable[[float], NDArray[np.float64]] | None = None) -> dict[str, Any]:
+    """The predicted largest stable ωn [rad/s] of ``law(ωn)`` on ``case``'s plant at its dt
+    (:func:`predicted_boundary`, tol 1e-7) against the simulation (:func:`simulated_boundary`).
+
+    ``case.reference`` is the held joint set point, ``equilibrium(ωn)`` the loop's rest configuration
+    (default the set point). Returns ``law`` (the case's label), ``predicted_wn``, ``dt``, ``grid_step``,
+    ``largest_simulated_stable_wn``, ``smallest_simulated_unstable_wn``, ``difference``, ``simulated_wn``
+    (the bisected simulated boundary) and ``simulated_difference``.
+    """
+    dt = case.lin.dt
+    if dt is None:
+        raise InputValueError("boundary_check: the case has no sampled model (linearize with dt)")
+    ref = case.reference
+    eq = equilibrium or (lambda _w: np.asarray(ref.q, dtype=float))
+    w_star = predicted_boundary(case.plant, law, equilibrium=eq, reference=ref, dt=dt)
+    sim = simulated_boundary(case.plant, law, equilibrium=eq, reference=ref, dt=dt, predicted=w_star)
+    return {"law": case.label, "predicted_wn": w_star, "dt": dt, "grid_step": sim["grid_step"],
+            "largest_simulated_stable_wn": sim["largest_stable"],
+            "smallest_simulated_unstable_wn": sim["smallest_unstable"], "difference": sim["difference"],
+            "simulated_wn": sim["simulated"], "simulated_difference": sim["simulated_difference"]}
+
+
+def check_text(checks: dict[str, Any]) -> str:
+    """The printout of :meth:`Analysis.fit_checks` (one row per loop), plus, under the key
+    ``"boundary"``, the line of a :func:`boundary_check`."""
+    recs = [{"loop": k, **v} for k, v in checks.items() if k != "boundary"]
+    out = [Table(_columns(recs, CHECK_COLUMNS), title="Prediction vs simulation: poles fitted (least squares) to "
+                 "simulated ±1e-5 responses of each state").text()]
+    b = checks.get("boundary")
+    if b:
+        out.append(f"Divergence boundary ({b['law']}, dt = {b['dt']:g} s): predicted ωn = {b['predicted_wn']:.6g} "
+                   f"rad/s; simulated on a 1 % grid: stable up to {b['largest_simulated_stable_wn']:.6g}, "
+                   f"diverging from {b['smallest_simulated_unstable_wn']:.6g}; difference {b['difference']:.4g} rad/s "
+                   f"(grid step {b['grid_step']:.4g}); simulated boundary by bisection {b['simulated_wn']:.7g} rad/s, "
+                   f"{b['simulated_difference']:.3g} rad/s from the prediction")
+    return "\n".join(out)

@@ -1081,3 +1081,22 @@ def double_integrator(t: ArrayLike, e_sim: ArrayLike, e_cont: ArrayLike, e_zoh: 
     axes[1, 0].legend(fontsize="small")
     fig.suptitle(title)
     return fig
+
+
+def linear_analysis(an: Any) -> dict[str, Figure]:
+    """The figures of an :class:`acs.linear.Analysis`, keyed by file stem and titled
+    ``"<experiment> (<robot>): …"``: ``linear_poles`` (the :func:`pole_map` of its cases); with joint
+    loops ``linear_bode`` (:func:`joint_loops_bode` at the sampled loops' dt, 1 ms without them);
+    with a pole spread ``linear_pole_spread`` (:func:`pole_spread`)."""
+    head = f"{an.experiment} ({an.robot})"
+    figs = {"linear_poles": pole_map([(c.label, c.lin.poles) for c in an.cases],
+                                     title=f"{head}: closed-loop poles at the equilibrium")}
+    if an.loops:
+        sampled = an.loops[0].loop_d
+        figs["linear_bode"] = joint_loops_bode(
+            an.loops, dt=1e-3 if sampled is None else float(sampled.dt),
+            title=f"{head}: independent joint loops L_i = K_i (Kp_i + Kv_i s) / (J_eff,i s²)")
+    if an.spread:
+        figs["linear_pole_spread"] = pole_spread(
+            an.spread, title=f"{head}: closed-loop poles over {an.spread['samples']} random configurations")
+    return figs

@@ -205,7 +205,6 @@ def _analysis(exp, robot):
 
 
 def _ijc_cases(robot_name):
-    from acs.experiments import linear as el
     from acs.experiments.scenarios import irb_plant as _irb_plant
 
     robot = acs.load(robot_name)
@@ -213,8 +212,8 @@ def _ijc_cases(robot_name):
     q_f = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
     ctrl = jc.IndependentJoint(robot, wn=10 * math.pi)
     e = ctrl.steady_state_error(q_f)
-    an = el.Analysis("seed002_ijc", robot.name)
-    an.cases.append(el._case("independent_joint", "IJC", plant, ctrl, _jref(q_f), q_f - e, 1e-3))
+    an = lin.Analysis("seed002_ijc", robot.name)
+    an.cases.append(lin.Case.linearize("independent_joint", "IJC", plant, ctrl, _jref(q_f), q_f - e, 1e-3))
     return an
 
 

@@ -15,9 +15,8 @@ from __future__ import annotations
 import json
 import math
 import warnings
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,12 +29,11 @@ from ..control.base import PoseReference, Reference
 from ..errors import InputValueError, unknown_name
 from ..ik import task_ik
 from ..io import jsonable
-from ..linear import pole_spread
+from ..linear import Analysis, pole_spread
 from ..robot import Robot, load
 from ..sim import MotorModel, Plant
 from . import default_out_dir
 from . import scenarios as scn
-from ._run import Column, Table
 
 #: the experiments ``acs linear`` analyses, with the robots the report shows them for
 ROBOTS: dict[str, tuple[str, ...]] = {
@@ -44,170 +42,7 @@ ROBOTS: dict[str, tuple[str, ...]] = {
 }
 
 
-@dataclass
-class Case:
-    """One closed loop of an experiment at its equilibrium."""
-
-    key: str
-    label: str
-    plant: Any
-    controller: Any
-    reference: Any
-    lin: lin.Linearization
-    note: str = ""
-
-
-@dataclass
-class Analysis:
-    """What ``acs linear`` prints and plots for one experiment on one arm."""
-
-    experiment: str
-    robot: str
-    cases: list[Case] = field(default_factory=list)
-    loops: list[lin.JointLoop] = field(default_factory=list)
-    spread: dict[str, Any] = field(default_factory=dict)
-    boundary: dict[str, Any] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-
-    def adder(self, plant: Any, reference: Any, dt: float) -> Callable[..., None]:
-        """``add(key, label, controller, q, note="")``: linearize a loop on ``plant`` under ``reference``
-        at ``q`` [rad], control period ``dt`` [s], and append it to :attr:`cases`."""
-
-        def add(key: str, label: str, controller: Any, q: NDArray[np.float64], note: str = "") -> None:
-            self.cases.append(_case(key, label, plant, controller, reference, q, dt, note))
-
-        return add
-
-    def metrics(self) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for c in self.cases:
-            p = c.lin.poles
-            ms = lin.modes(p)
-            out[c.key] = {
-                "label": c.label, "q": c.lin.q, "residual": float(np.max(np.abs(c.lin.residual))),
-                "poles": _pairs(p), "wn": [m.wn for m in ms], "zeta": [m.zeta for m in ms],
-                "max_real": float(np.max(p.real)), "stable": bool(lin.is_stable(c.lin, discrete=False)),
-                "spectral_radius": c.lin.spectral_radius, "stable_sampled": bool(lin.is_stable(c.lin)),
-                "settling_predicted": lin.settling_time(c.lin), "plant_derivative": c.lin.plant_method,
-                "controller_derivative": c.lin.controller_method,
-            }
-        if self.loops:
-            out["joint_loops"] = [{"joint": L.joint, "J_eff": L.J_eff, "K": L.K, "kp": L.kp, "kv": L.kv,
-                                   "closed_poles": _pairs(_tf_poles(L.closed)), **L.margins,
-                                   **{f"{k}_sampled": v for k, v in L.margins_d.items()}} for L in self.loops]
-        if self.spread:
-            out["pole_spread"] = {k: v for k, v in self.spread.items() if k != "poles"}
-        if self.boundary:
-            out["stability_boundary"] = self.boundary
-        return out
-
-
-def _pairs(p: NDArray[np.complex128]) -> list[list[float]]:
-    return [[float(z.real), float(z.imag)] for z in p]
-
-
-def _tf_poles(sys: Any) -> NDArray[np.complex128]:
-    return np.sort_complex(np.asarray(sys.poles(), dtype=complex))
-
-
-# ------------------------------------------------------------------------------ text
-
-
-def _fmt_pole(p: complex) -> str:
-    if abs(p.imag) < 1e-6 * max(1.0, abs(p)):
-        return f"{p.real:.5g}"
-    return f"{p.real:.5g} {'+' if p.imag >= 0 else '−'} {abs(p.imag):.5g}j"
-
-
-def _columns(records: Sequence[dict[str, Any]], spec: Sequence[tuple[str, str, str, str]]) -> list[Column]:
-    """Table columns ``(header, record key, unit, format)`` read from ``records`` (each number once)."""
-    return [Column(h, [r.get(k, math.nan) for r in records], unit=u, fmt=f) for h, k, u, f in spec]
-
-
-#: the tables' columns: header, record key, unit, format
-POLE_COLUMNS = [("pole", "pole", "1/s", ""), ("ωn", "wn", "rad/s", "{:.5g}"), ("ζ", "zeta", "", "{:.4g}"),
-                ("t_s mode", "ts", "s", "{:.4g}")]
-LOOP_COLUMNS = [("joint", "joint", "", ""), ("J_eff", "J_eff", "kg m²", "{:.5g}"), ("K", "K", "", "{:.4g}"),
-                ("Kp", "kp", "", "{:.5g}"), ("Kv", "kv", "", "{:.5g}"), ("poles of L/(1+L)", "poles", "", ""),
-                ("GM", "gain_margin_db", "dB", "{:.2f}"), ("PM", "phase_margin_deg", "°", "{:.2f}"),
-                ("ω_gc", "gain_crossover", "rad/s", "{:.4g}"), ("GM sampled", "gain_margin_db_sampled", "dB", "{:.2f}"),
-                ("PM sampled", "phase_margin_deg_sampled", "°", "{:.2f}")]
-CHECK_COLUMNS = [("loop", "loop", "", ""), ("max |Δz|", "max_dz", "", "{:.3g}"),
-                 ("max |Δs|", "max_ds", "1/s", "{:.3g}"), ("max |Δs|/|s|", "max_ds_relative", "", "{:.3g}"),
-                 ("‖F − A_d‖/‖A_d‖", "map_error", "", "{:.3g}")]
-
-
-def pole_table(case: Case) -> str:
-    """The table of one loop: each pole, ωn, ζ, 2 % settling of that mode; then the loop's numbers."""
-    L = case.lin
-    ms = lin.modes(L.poles)
-    scale = max(1.0, max(m.wn for m in ms))
-    rows = []
-    for m in ms:  # one row per conjugate pair (a ± bj); a defective double pole's ±1e-7j splitting shows as real
-        m = lin.Mode(0j, 0.0, math.nan, math.inf) if m.wn < 1e-9 * scale else m
-        tol = 1e-6 * max(1.0, m.wn)
-        if m.pole.imag >= -tol:
-            p = m.pole if m.pole.imag > tol else complex(m.pole.real, 0.0)
-            rows.append({"pole": _fmt_pole(p).replace("+", "±"), "wn": m.wn, "zeta": m.zeta, "ts": m.settling})
-    title = (f"{case.label}  [{case.key}]\n  equilibrium q* = {np.round(L.q, 5).tolist()}  (|q̈| there "
-             f"{np.max(np.abs(L.residual)):.1e} rad/s²)" + (f"; {case.note}" if case.note else "")
-             + f"\n  derivatives: plant {L.plant_method}, controller {L.controller_method}")
-    t_s = lin.settling_time(L)
-    note = (f"  continuous: max Re λ = {np.max(L.poles.real):.5g} 1/s ({lin.stability_verdict(L, discrete=False)}); "
-            f"sampled (dt = {L.dt:g} s, ZOH): max |λ| = {L.spectral_radius:.8f} ({lin.stability_verdict(L)}); "
-            f"predicted 2 % settling {f'{t_s:.4g}' if math.isfinite(t_s) else '∞'} s")
-    return Table(_columns(rows, POLE_COLUMNS), title=title, note=note).text()
-
-
-def text(an: Analysis) -> str:
-    """What ``acs linear`` prints: each loop's pole table, the joint loops, the spread, the boundary, the notes."""
-    out = [f"Linear analysis of {an.experiment} on {an.robot}: x = (q − q*, q̇), τ held over dt (ZOH); "
-           "t_s mode = ln 50 / σ; the loop's settling is the sampled model's response to a unit displacement", ""]
-    for c in an.cases:
-        out += [pole_table(c), ""]
-    if an.loops:
-        recs = [{**r, "joint": f"J{r['joint']}", "poles": ", ".join(_fmt_pole(complex(*z)) for z in r["closed_poles"])}
-                for r in an.metrics()["joint_loops"]]
-        out += [Table(_columns(recs, LOOP_COLUMNS), note=f"  e.g. J1: L(s) = {_tf_str(an.loops[0].loop)}",
-                      title="Independent joint loops (joint i, other joints locked): P_i(s) = 1/(J_eff s² + B_eff s), "
-                            "C_i(s) = K (Kp + Kv s), L = C P").text(), ""]
-    if an.spread:
-        s = an.spread
-        out += [f"Pole spread over {s['samples']} sampled configurations (seed {s['seed']}):",
-                f"  gains updated with d_ii(q) (the design), decoupled model: every pole at −ωn = {-s['wn']:.5g}",
-                f"  gains fixed at q_f, decoupled model: Re λ in [{s['fixed_re'][0]:.4g}, {s['fixed_re'][1]:.4g}], "
-                f"ζ in [{s['fixed_zeta'][0]:.3g}, {s['fixed_zeta'][1]:.3g}]",
-                f"  gains updated, full coupled linearization at each set point's equilibrium: Re λ in "
-                f"[{s['coupled_re'][0]:.4g}, {s['coupled_re'][1]:.4g}], |Im λ| ≤ {s['coupled_im']:.4g}", ""]
-    if an.boundary:
-        b = an.boundary
-        out += [f"Sampled-loop stability boundary: {b['what']} = {b['value']:.6g} (|λ| = 1 at dt = {b['dt']:g} s; "
-                f"ωn·dt = {b['value'] * b['dt']:.5g})", ""]
-    out += an.notes
-    return "\n".join(out).rstrip()
-
-
-def _tf_str(sys: Any) -> str:
-    def poly(c: NDArray[np.float64]) -> str:
-        k = len(c) - 1
-        terms = [f"{a:.5g}" + ("" if k == i else (" s" if k - i == 1 else f" s^{k - i}")) for i, a in enumerate(c) if a]
-        return " + ".join(terms) or "0"
-
-    return f"({poly(np.asarray(sys.num[0][0], dtype=float))}) / ({poly(np.asarray(sys.den[0][0], dtype=float))})"
-
-
 # ------------------------------------------------------------------------------ the experiments' loops
-
-
-def _hold(x: NDArray[np.float64], kind: type[Reference] | type[PoseReference] = Reference) -> Any:
-    """The set point ``x`` held: a joint :class:`Reference` (or a :class:`PoseReference`) at rest."""
-    x = np.asarray(x, dtype=float)
-    return kind(x, np.zeros(x.size), np.zeros(x.size))
-
-
-def _case(key: str, label: str, plant: Any, controller: Any, ref: Any, q: NDArray, dt: float, note: str = "") -> Case:
-    L = lin.linearize(plant, controller, q=q, reference=ref, dt=dt, label=label)
-    return Case(key, label, plant, controller, ref, L, note)
 
 
 def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows: Any) -> NDArray[np.float64]:
@@ -221,7 +56,7 @@ def _hw6(robot: Robot, _quick: bool) -> Analysis:
     wn, dt = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER), 1e-3
     kp, kd = scn.pd_gains(robot, q_d, wn)
     an = Analysis("hw6", robot.name)
-    add = an.adder(Plant(robot), _hold(q_d), dt)
+    add = an.adder(Plant(robot), Reference.at_rest(q_d), dt)
     add("pd_gravity", "PD + g(q)", jc.PDGravity(robot, kp, kd), q_d)
     try:
         e = jc.pd_steady_state_error(robot, kp, q_d)
@@ -243,7 +78,7 @@ def _hw7(robot: Robot, _quick: bool) -> Analysis:
     q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.home() + 0.3), "q_d")
     wn, dt, F = 10.0, 1e-3, robot.damping
     kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn), 1.0)
-    plant, ref = Plant(robot), _hold(q_d)
+    plant, ref = Plant(robot), Reference.at_rest(q_d)
     an = Analysis("hw7", robot.name)
     add = an.adder(plant, ref, dt)
     add("nominal", "inverse dynamics, exact model", jc.InverseDynamics(robot, kp, kd, viscous=F), q_d)
@@ -258,8 +93,7 @@ def _hw7(robot: Robot, _quick: bool) -> Analysis:
     add("gravity_0.95", "inverse dynamics, 0.95 g", jc.InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
         q_d - e95, "at its offset equilibrium")
     law = BOUNDARY_LAWS["hw7"](robot, q_d)
-    w_max = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=q_d, reference=ref, dt=dt),
-                                   1.0, 4.0 / dt, tol=1e-6)
+    w_max = lin.predicted_boundary(plant, law, equilibrium=lambda _w: q_d, reference=ref, dt=dt, tol=1e-6)
     an.boundary = {"what": "largest stable ωn of the exact inverse dynamics", "value": w_max, "dt": dt}
     an.notes.append(f"ωn = {wn:g} rad/s, ζ = 1 (Kp = ωn², Kd = 2ωn): the exact model's poles are the double "
                     f"integrators' −ωn; the sampled loop is the ZOH double integrator with its boundary at "
@@ -273,7 +107,7 @@ def _hw9(robot: Robot, _quick: bool) -> Analysis:
     x_d = scn.pose_of(robot, sc.q_target.tolist())[list(rows)]
     q_t = _task_ik(robot, x_d, sc.q_target, list(rows))
     an = Analysis("hw9", robot.name)
-    add = an.adder(sc.plant(robot), _hold(x_d, PoseReference), sc.dt)
+    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_d), sc.dt)
     add("pd_g", "operational-space PD + g",
         tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=True, task=rows), q_t)
     try:
@@ -296,8 +130,8 @@ def _hw10(robot: Robot, _quick: bool) -> Analysis:
     kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
     an = Analysis("hw10", robot.name)
     ctrl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
-    an.cases.append(_case("setpoint", "operational-space inverse dynamics (set point)", sc.plant(robot), ctrl,
-                          _hold(x_sp, PoseReference), _task_ik(robot, x_sp, sc.q0, rows), sc.dt))
+    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_sp), sc.dt)
+    add("setpoint", "operational-space inverse dynamics (set point)", ctrl, _task_ik(robot, x_sp, sc.q0, rows))
     an.notes.append(f"K_P = ωn² = {kp:g}, K_D = 2ζωn = {kd:g} (ωn = {sc.wn:g}, ζ = {sc.zeta:g}), dt = {sc.dt:g} s: "
                     f"the task error obeys x̃̈ + K_D x̃̇ + K_P x̃ = 0, {m} double poles at −ωn"
                     + (f" and {robot.nv - m} null-space modes" if m < robot.nv else ""))
@@ -333,7 +167,7 @@ def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
     ctrl = jc.IndependentJoint(robot, wn=wn, zeta=1.0)
     e = ctrl.steady_state_error(q_f)
     an = Analysis("seed002_ijc", robot.name)
-    add = an.adder(plant, _hold(q_f), dt)
+    add = an.adder(plant, Reference.at_rest(q_f), dt)
     add("independent_joint", "independent joint control (gains at q)", ctrl, q_f - e, "at rest where K Kp(q) e = g(q)")
     _pd_gravity_at(add, robot, ctrl.effective_inertia(q_f), wn, q_f)
     an.loops = lin.joint_loops(plant, ctrl, q_f - e, dt=dt)
@@ -352,7 +186,7 @@ def _seed002_jsid(robot: Robot, _quick: bool) -> Analysis:
     wn = 10 * math.pi
     kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn))
     an = Analysis("seed002_jsid", robot.name)
-    add = an.adder(plant, _hold(q_f), 1e-3)
+    add = an.adder(plant, Reference.at_rest(q_f), 1e-3)
     _pd_gravity_at(add, robot, np.diag(dyn.mass_matrix(robot, q_f)) + arm, wn, q_f)
     add("inverse_dynamics", "inverse dynamics (r² J_m in B̂)", jc.InverseDynamics(robot, kp, kd, armature=arm), q_f)
     e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm)
@@ -383,10 +217,10 @@ def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
         an = Analysis(experiment, robot.name, notes=[note])
         for a in alphas:
             plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=a))
-            ctl = tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position")
-            an.cases.append(_case(f"alpha_{a:g}", f"task-space PD + g, α = {a:g}", plant, ctl,
-                                  _hold(goal, PoseReference), q_goal, 2e-3,
-                                  note="an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)"))
+            add = an.adder(plant, PoseReference.at_rest(goal), 2e-3)
+            add(f"alpha_{a:g}", f"task-space PD + g, α = {a:g}",
+                tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position"), q_goal,
+                "an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)")
         return an
 
     return analysis
@@ -412,16 +246,7 @@ def _save_figures(an: Analysis, out_dir: Path) -> list[Path]:
     """Write ``linear_poles.png`` (and for seed002_ijc ``linear_bode.png``, ``linear_pole_spread.png``)."""
     from .. import plotting
 
-    head = f"{an.experiment} ({an.robot})"
-    figs = {"linear_poles": plotting.pole_map([(c.label, c.lin.poles) for c in an.cases],
-                                              title=f"{head}: closed-loop poles at the equilibrium")}
-    if an.loops:
-        figs["linear_bode"] = plotting.joint_loops_bode(
-            an.loops, dt=1e-3, title=f"{head}: independent joint loops L_i = K_i (Kp_i + Kv_i s) / (J_eff,i s²)")
-    if an.spread:
-        figs["linear_pole_spread"] = plotting.pole_spread(
-            an.spread, title=f"{head}: closed-loop poles over {an.spread['samples']} random configurations")
-    return [plotting.save(fig, Path(out_dir) / f"{stem}.png") for stem, fig in figs.items()]
+    return [plotting.save(fig, Path(out_dir) / f"{stem}.png") for stem, fig in plotting.linear_analysis(an).items()]
 
 
 # ------------------------------------------------------------------------------ report hook, checks, CLI
@@ -440,7 +265,7 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     files: list[Path] = []
     try:
         an = analyse(experiment, robot_name, quick=quick)
-        body, metrics = text(an), an.metrics()
+        body, metrics = an.text(), an.metrics()
         files = _save_figures(an, out_dir) if out_dir is not None and out is not None else []
     except Exception as exc:  # noqa: BLE001 - the report shows the failure and goes on
         body, metrics = f"(linear analysis failed: {type(exc).__name__}: {exc})", {}
@@ -465,22 +290,15 @@ BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float]
 def boundary_check(an: Analysis) -> dict[str, Any]:
     """hw7: exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control (at its sagged
     equilibrium for each ωn) — the predicted largest stable ωn at dt against the simulation
-    (:func:`acs.linear.simulated_boundary`)."""
+    (:func:`acs.linear.boundary_check`)."""
     c = an.cases[0]
-    robot, q_d, dt, plant = c.controller.robot, np.asarray(c.reference.q, dtype=float), c.lin.dt, c.plant
-    assert dt is not None  # every loop of an analysis is linearized with its dt
-    law = BOUNDARY_LAWS[an.experiment](robot, q_d)
+    q_d = np.asarray(c.reference.q, dtype=float)
+    law = BOUNDARY_LAWS[an.experiment](c.controller.robot, q_d)
 
     def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
         return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
 
-    w_star = lin.stability_boundary(lambda w: lin.linearize(plant, law(w), q=equilibrium(w), reference=_hold(q_d),
-                                                            dt=dt), 1.0, 4.0 / dt, tol=1e-7)
-    sim = lin.simulated_boundary(plant, law, equilibrium=equilibrium, reference=_hold(q_d), dt=dt, predicted=w_star)
-    return {"law": c.label, "predicted_wn": w_star, "dt": dt, "grid_step": sim["grid_step"],
-            "largest_simulated_stable_wn": sim["largest_stable"],
-            "smallest_simulated_unstable_wn": sim["smallest_unstable"], "difference": sim["difference"],
-            "simulated_wn": sim["simulated"], "simulated_difference": sim["simulated_difference"]}
+    return lin.boundary_check(c, law, equilibrium=equilibrium)
 
 
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
@@ -490,25 +308,10 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
     linear sampled model; the largest |Δz| and |Δs| = |ln z_fit − ln z_lin| / dt). Boundary (hw6's
     PD + g, hw7's inverse dynamics, seed002_ijc): :func:`boundary_check`.
     """
-    out: dict[str, Any] = {c.key: lin.fit_check(c.plant, c.controller, c.lin, c.reference, steps=steps)
-                           for c in an.cases}
+    out: dict[str, Any] = an.fit_checks(steps=steps)
     if an.experiment in BOUNDARY_LAWS:
         out["boundary"] = boundary_check(an)
     return out
-
-
-def check_text(checks: dict[str, Any]) -> str:
-    recs = [{"loop": k, **v} for k, v in checks.items() if k != "boundary"]
-    out = [Table(_columns(recs, CHECK_COLUMNS), title="Prediction vs simulation: poles fitted (least squares) to "
-                 "simulated ±1e-5 responses of each state").text()]
-    b = checks.get("boundary")
-    if b:
-        out.append(f"Divergence boundary ({b['law']}, dt = {b['dt']:g} s): predicted ωn = {b['predicted_wn']:.6g} "
-                   f"rad/s; simulated on a 1 % grid: stable up to {b['largest_simulated_stable_wn']:.6g}, "
-                   f"diverging from {b['smallest_simulated_unstable_wn']:.6g}; difference {b['difference']:.4g} rad/s "
-                   f"(grid step {b['grid_step']:.4g}); simulated boundary by bisection {b['simulated_wn']:.7g} rad/s, "
-                   f"{b['simulated_difference']:.3g} rad/s from the prediction")
-    return "\n".join(out)
 
 
 def add_parser(sub: Any) -> None:
@@ -536,9 +339,9 @@ def main(args: Any) -> int:
                                    "check": checks, "files": files}), indent=2))
         return 0
     print(f"== linear {an.experiment} ({an.robot})")
-    print(text(an))
+    print(an.text())
     if checks:
-        print("\n" + check_text(checks))
+        print("\n" + lin.check_text(checks))
     for f in files:
         print(f"wrote {f}")
     return 0
