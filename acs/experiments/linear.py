@@ -145,15 +145,6 @@ def _irb(robot: Robot) -> Robot:
     return robot
 
 
-#: seed 002's final configurations where published.json does not print them [rad]
-SEED002_Q_FINAL = {"independent_joint": [math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi],
-                   "joint_space_inverse_dynamics": [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]}
-
-
-def _seed002_q_final(study: str) -> NDArray[np.float64]:
-    return np.array(scn.seed002().get(study, {}).get("q_final", SEED002_Q_FINAL[study]), dtype=float)
-
-
 def _pd_gravity_at(add: Callable[..., None], robot: Robot, J_f: NDArray[np.float64], wn: float, q_f: NDArray) -> None:
     add("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))",
         jc.PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), q_f)
@@ -161,7 +152,7 @@ def _pd_gravity_at(add: Callable[..., None], robot: Robot, J_f: NDArray[np.float
 
 def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
     robot = _irb(robot)
-    q_f = _seed002_q_final("independent_joint")
+    q_f = np.array(scn.seed002()["independent_joint"]["q_final"], dtype=float)
     plant, _ = scn.irb_plant(robot)
     wn, dt = 10 * math.pi, 1e-3
     ctrl = jc.IndependentJoint(robot, wn=wn, zeta=1.0)
@@ -180,7 +171,7 @@ def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
 
 def _seed002_jsid(robot: Robot, _quick: bool) -> Analysis:
     robot = _irb(robot)
-    q_f = _seed002_q_final("joint_space_inverse_dynamics")
+    q_f = np.array(scn.SEED002_Q["final"], dtype=float)
     plant, motors = scn.irb_plant(robot)
     arm = motors.reflected_inertia
     wn = 10 * math.pi
