@@ -278,30 +278,25 @@ BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float]
 }
 
 
-def boundary_check(an: Analysis) -> dict[str, Any]:
-    """hw7: exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control (at its sagged
-    equilibrium for each ωn) — the predicted largest stable ωn at dt against the simulation
-    (:func:`acs.linear.boundary_check`)."""
-    c = an.cases[0]
-    q_d = np.asarray(c.reference.q, dtype=float)
-    law = BOUNDARY_LAWS[an.experiment](c.controller.robot, q_d)
-
-    def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
-        return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
-
-    return lin.boundary_check(c, law, equilibrium=equilibrium)
-
-
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
     """Prediction against simulation for each loop of ``an``.
 
     Poles: :func:`acs.linear.fit_check` (least squares on simulated ±1e-5 responses against the
-    linear sampled model; the largest |Δz| and |Δs| = |ln z_fit − ln z_lin| / dt). Boundary (hw6's
-    PD + g, hw7's inverse dynamics, seed002_ijc): :func:`boundary_check`.
+    linear sampled model; the largest |Δz| and |Δs| = |ln z_fit − ln z_lin| / dt). Boundary (hw7:
+    exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control at its sagged
+    equilibrium for each ωn): the predicted largest stable ωn at dt against the simulation
+    (:func:`acs.linear.boundary_check`).
     """
     out: dict[str, Any] = an.fit_checks(steps=steps)
     if an.experiment in BOUNDARY_LAWS:
-        out["boundary"] = boundary_check(an)
+        c = an.cases[0]
+        q_d = np.asarray(c.reference.q, dtype=float)
+        law = BOUNDARY_LAWS[an.experiment](c.controller.robot, q_d)
+
+        def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
+            return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
+
+        out["boundary"] = lin.boundary_check(c, law, equilibrium=equilibrium)
     return out
 
 
