@@ -32,15 +32,8 @@ from ..io import jsonable
 from ..linear import Analysis, pole_spread
 from ..robot import Robot, load
 from ..sim import MotorModel, Plant
-from . import default_out_dir
+from . import default_out_dir, get
 from . import scenarios as scn
-
-#: the experiments ``acs linear`` analyses, with the robots the report shows them for
-ROBOTS: dict[str, tuple[str, ...]] = {
-    **dict.fromkeys(("hw6", "hw7", "hw9", "hw10"), ("rrr", "rpr", "irb1600")),
-    **dict.fromkeys(("seed002_ijc", "seed002_jsid", "seed002_ts_pd", "seed002_motor_damping"), ("irb1600",)),
-}
-
 
 # ------------------------------------------------------------------------------ the experiments' loops
 
@@ -224,10 +217,11 @@ ANALYSES: dict[str, Callable[[Robot, bool], Analysis]] = {
 
 
 def analyse(experiment: str, robot_name: str | None = None, *, quick: bool = False) -> Analysis:
-    """The linear analysis of ``experiment``'s loops on ``robot_name`` (default its first robot)."""
+    """The linear analysis of ``experiment``'s loops on ``robot_name`` (default the first robot of its
+    registration, whose robots are the ones the report shows it for)."""
     if experiment not in ANALYSES:
         raise unknown_name("experiment for 'acs linear'", experiment, ANALYSES)
-    return ANALYSES[experiment](load(robot_name or ROBOTS[experiment][0]), quick)
+    return ANALYSES[experiment](load(robot_name or get(experiment).robots[0]), quick)
 
 
 # ------------------------------------------------------------------------------ figures
@@ -251,7 +245,7 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     numbers go to ``out.metrics["linear"]`` and, with ``out_dir``, the figures are written there and
     listed in ``out.files``. Never raises: a failure becomes one line of the section.
     """
-    if experiment not in ANALYSES or Path(str(robot_name)).stem not in ROBOTS[experiment]:
+    if experiment not in ANALYSES or Path(str(robot_name)).stem not in get(experiment).robots:
         return ""
     files: list[Path] = []
     try:
