@@ -219,8 +219,8 @@ def test_text_and_figures_of_an_analysis(link_case):
 @pytest.mark.filterwarnings("ignore:No artists with labels:UserWarning")  # no cases: an empty pole map
 def test_joint_loops_in_the_metrics_text_and_figures(irb1600):
     """seed 002's independent joint loops: each loop's closed-loop poles in the metrics are the roots of
-    J_eff s² + (K Kv + B_eff) s + K Kp (their sum and product to 1e-12 relative), their table has one row per joint and the J1 transfer
-    function; the Bode figure is drawn at the sampled loops' dt (1 ms)."""
+    J_eff s² + (K Kv + B_eff) s + K Kp (their sum and product to 1e-12 relative), their table has one row
+    per joint and the J1 transfer function; the Bode figure is drawn at the sampled loops' dt (1 ms)."""
     from acs.control.joint import IndependentJoint
     from acs.experiments.scenarios import irb_plant
 
