@@ -575,6 +575,44 @@ class Result:
         return getattr(plotting, funcs[kind])(self)
 
 
+def closest_error_difference(res_a: Result, res_b: Result, goal: ArrayLike, band: tuple[float, float], *,
+                             columns: tuple[int, ...] = (0, 1, 2)) -> float | None:
+    """How close two runs' error tables come while both errors are of a given size.
+
+    The error of each run is ``e(t) = goal − x(t)`` on ``columns`` of the pose log; over the
+    common samples ``k`` at which *both* norms ``‖e_a(t_k)‖`` and ``‖e_b(t_k)‖`` lie in
+    ``band = (lo, hi)`` (inclusive), the smallest largest-component difference
+    ``min_k max_i |e_a,i(t_k) − e_b,i(t_k)|``: could the two runs, stopped at one common time with
+    an error of that size, print the same table?
+
+    Parameters
+    ----------
+    res_a, res_b : Result
+        Two runs on the same time grid (the shorter one's samples are used).
+    goal : array_like
+        The target on ``columns`` (len(columns),) [m, rad].
+    band : (float, float)
+        Lowest and highest error norm ``lo ≤ ‖e‖ ≤ hi`` a sample may have.
+    columns : tuple of int
+        Columns of ``Result.x`` (default: the position).
+
+    Returns
+    -------
+    float or None
+        The difference (in the units of ``x``), or None when no sample has both norms in the band.
+    """
+    lo, hi = band
+    cols = list(columns)
+    goal = as_vector(goal, len(cols), "goal")
+    n = min(len(res_a.t), len(res_b.t))
+    ea, eb = goal - res_a.x[:n, cols], goal - res_b.x[:n, cols]
+    na, nb = np.linalg.norm(ea, axis=1), np.linalg.norm(eb, axis=1)
+    both = (na >= lo) & (na <= hi) & (nb >= lo) & (nb <= hi)
+    if not both.any():
+        return None
+    return float(np.min(np.max(np.abs(ea - eb), axis=1)[both]))
+
+
 # --------------------------------------------------------------------------- simulate
 
 

@@ -11,6 +11,7 @@ import acs
 from acs import experiments
 from acs.cli import main
 from acs.experiments import Options
+from acs.sim import closest_error_difference
 
 
 def _run(name, robot=None, tmp_path=None, plots=False, **extra):
@@ -150,8 +151,10 @@ def test_seed002_pd_reading_dissipates_its_lyapunov_energy_and_depends_on_alpha(
     ea, eb = (goal - runs[("pd", a)][0].x[k, :3] for a in (0.1, 1.0))
     assert np.max(np.abs(ea - eb)) > 0.005 and np.linalg.norm(ea) > 5 * np.linalg.norm(REPORT_ERR)
     # … and at no common time are both errors of the report's size within 6 s
-    assert T.table_difference(runs[("pd", 0.1)][0], runs[("pd", 1.0)][0], goal) is None
-    assert T.table_difference(runs[("id", 0.1)][0], runs[("id", 1.0)][0], goal) < 5e-5
+    band = T.REPORT_BAND
+    assert band == pytest.approx((0.0009124, 0.0036497), abs=1e-7)              # half to twice ‖REPORT_ERR‖
+    assert closest_error_difference(runs[("pd", 0.1)][0], runs[("pd", 1.0)][0], goal, band) is None
+    assert closest_error_difference(runs[("id", 0.1)][0], runs[("id", 1.0)][0], goal, band) < 5e-5
 
 
 def test_seed002_motor_damping_verdict_names_the_inverse_dynamics_reading():

@@ -33,7 +33,7 @@ from ..control.base import PoseReference
 from ..errors import InputValueError, SimulationError, SingularityError
 from ..ik import ik
 from ..robot import Robot
-from ..sim import MotorModel, Plant, Result, simulate
+from ..sim import MotorModel, Plant, Result, closest_error_difference, simulate
 from ..trajectory import line
 from . import Column, Run, Table, option, register, scenarios
 from ._run import second_order_response, settling_text, settling_time
@@ -256,6 +256,8 @@ Z_SIGN_FLIP = ("the report's z row (x_d, x, error) = (−0.5, −0.4986, −0.00
                "z = +0.5); compared with the flip undone: z = +0.4986, x_d − x = +0.0014")
 #: norm of the report's error table for α = 0.1 and 1: ‖(0.0004, 0.0011, 0.0014)‖ = 0.0018 (4 decimals)
 REPORT_ALPHA_NORM = round(math.sqrt(sum(e * e for e in REPORT_TS_ERROR)), 4)
+#: error norms "of the report's size" [m]: half to twice its 1.8 mm (where the verdict looks for two equal tables)
+REPORT_BAND = (0.5 * float(np.linalg.norm(REPORT_TS_ERROR)), 2.0 * float(np.linalg.norm(REPORT_TS_ERROR)))
 #: two tables printed to 4 decimals are identical when no component differs by more than this [m]
 SAME_TO_4_DECIMALS = 5e-5
 
@@ -321,23 +323,6 @@ def _seed002_run(robot: Robot, alpha: float, t_final: float, dt: float, *, law: 
         m.update({"t_report": float(res.t[k]), "x_at_report": vec(res.x[k, :3], 6),
                   "error_at_report": vec(x_goal - res.x[k, :3], 6), "error_norm_at_report": float(err[k])})
     return res, m
-
-
-def table_difference(res_a: Result, res_b: Result, goal: NDArray, *,
-                     band: tuple[float, float] | None = None) -> float | None:
-    """Smallest largest-component difference [m] of the two runs' error tables x_d − x(t), over the
-    samples at which *both* error norms lie in ``band`` (default: half to twice the report's 1.8 mm):
-    could the two runs, stopped at one common time with an error of the report's size, print the
-    same table? None when no sample has both norms in the band."""
-    lo, hi = band if band is not None else (0.5 * float(np.linalg.norm(REPORT_TS_ERROR)),
-                                            2.0 * float(np.linalg.norm(REPORT_TS_ERROR)))
-    n = min(len(res_a.t), len(res_b.t))
-    ea, eb = goal - res_a.x[:n, :3], goal - res_b.x[:n, :3]
-    na, nb = np.linalg.norm(ea, axis=1), np.linalg.norm(eb, axis=1)
-    both = (na >= lo) & (na <= hi) & (nb >= lo) & (nb <= hi)
-    if not both.any():
-        return None
-    return float(np.min(np.max(np.abs(ea - eb), axis=1)[both]))
 
 
 @dataclass(frozen=True)
@@ -460,8 +445,8 @@ def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
             ma, mb = per[law]["0.1"], per[law]["1"]
             d_rep = (float(np.max(np.abs(np.subtract(ma["error_at_report"], mb["error_at_report"]))))
                      if "error_at_report" in ma else None)
-            verdict[law] = {"difference_at_report": d_rep, "min_difference_report_size": table_difference(
-                                run.results[f"{law}_alpha_0.1"], run.results[f"{law}_alpha_1"], goal),
+            verdict[law] = {"difference_at_report": d_rep, "min_difference_report_size": closest_error_difference(
+                                run.results[f"{law}_alpha_0.1"], run.results[f"{law}_alpha_1"], goal, REPORT_BAND),
                             "norms_at_report": [ma.get("error_norm_at_report"), mb.get("error_norm_at_report")],
                             "reproduces": bool(d_rep is not None and d_rep < SAME_TO_4_DECIMALS)}
     run.metrics.update({"alphas": alphas, "t_final": t_final, "dt": dt, "t_report": t_rep, "runs": per,
