@@ -187,10 +187,13 @@ MAX_SUBSTEPS = 200
 
 
 def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *, method: str = "rk4",
-                       min_substeps: int = 1) -> StepChoice:
+                       min_substeps: int = 1, substeps: int | None = None) -> StepChoice:
     """Substeps for a contact simulation at configuration ``q`` (the contact configuration).
 
     The effective mass is taken without rotor inertias (lighter, hence a conservative step).
+    ``substeps`` (a user's choice, e.g. ``--substeps``) replaces the planned count in the returned
+    choice, after :func:`check_step` warned if its step ``dt / substeps`` is larger than the safe one;
+    the plan itself (and its refusal beyond :data:`MAX_SUBSTEPS`) is made as without it.
     """
     dt = as_positive(dt, "dt")
     from .dynamics import effective_mass
@@ -206,6 +209,10 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
                               f"needs {s} substeps of the dt = {dt:g} s control period, more than {MAX_SUBSTEPS}; "
                               + (f"use a stiffness below about {k_max:.3g} N/m" if surface.damping == 0
                                  else "lower the stiffness or the damping d_e"))
+    if substeps is not None:
+        substeps = as_int(substeps, "substeps", minimum=1)
+        check_step(dt / substeps, surface, m, method=method)
+        s = substeps
     return StepChoice(dt, s, dt / s, h_safe, m, w, surface.stiffness)
 
 

@@ -1,11 +1,15 @@
 """The helpers hw11–hw14 moved into the library: acs.trajectory's piecewise paths and
-acs.control.interaction.continuous_force_loop, each against an independent computation."""
+acs.control.interaction.continuous_force_loop and surface_equilibrium, acs.environment.plan_contact_steps
+with a given substep count, each against an independent computation."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from acs.control.interaction import continuous_force_loop
+from acs.control.interaction import continuous_force_loop, surface_equilibrium
+from acs.environment import PlanarSurface, plan_contact_steps
 from acs.errors import DimensionError
 from acs.trajectory import PiecewiseJointPath, PiecewiseTaskPath
 
@@ -89,3 +93,37 @@ def test_continuous_force_loop_against_an_own_rk4_and_the_equilibrium():
     z_end, f_end = continuous_force_loop(de=0.0, t=np.linspace(0.0, 10.0, 11), **loop)
     assert f_end[-1] == pytest.approx(h_d, abs=1e-6)                     # the PI settles on f_d …
     assert z_end[-1] == pytest.approx(loop["rest"] - h_d / ke, abs=1e-12)  # … at the penetration f_d/k_e
+
+
+@pytest.mark.parametrize("side", ["below", "above"])
+def test_surface_equilibrium_is_the_spring_balance(side):
+    """The rest of a task spring K_P pulling to x_d against the surface: along the normal the two forces
+    cancel, k_p (z_d − z) + f_z(z) = 0, i.e. z = (k_p z_d + k_e z_r)/(k_p + k_e); elsewhere x = x_d."""
+    ke, rest, sign = 2e4, 0.3, 1.0 if side == "below" else -1.0
+    surface = PlanarSurface(ke, rest, side=side)
+    kp = np.array([300.0, 400.0, 500.0, 20.0, 30.0, 40.0])
+    x_d = np.array([0.1, -0.2, rest - sign * 0.05, 0.4, 1.0, -0.3])         # 5 cm inside the material
+    x = surface_equilibrium(surface, kp, x_d)
+    z = (kp[2] * x_d[2] + ke * rest) / (kp[2] + ke)
+    np.testing.assert_allclose(x, [*x_d[:2], z, *x_d[3:]], rtol=0, atol=1e-15)
+    assert kp[2] * (x_d[2] - x[2]) + surface.force(x[:3])[2] == pytest.approx(0.0, abs=1e-10)   # [N]
+    assert sign * (rest - x[2]) == pytest.approx(0.05 * kp[2] / (kp[2] + ke), abs=1e-15)      # the penetration
+    assert surface_equilibrium(surface, kp[:3], x_d[:3])[2] == x[2]         # a position task: the same z
+    x_free = x_d.copy()
+    x_free[2] = rest + sign * 0.01                                           # outside: no contact, x = x_d
+    np.testing.assert_array_equal(surface_equilibrium(surface, kp, x_free), x_free)
+    with pytest.raises(DimensionError):
+        surface_equilibrium(surface, kp, x_d[:2])
+
+
+def test_plan_contact_steps_takes_a_given_substep_count_and_warns_when_too_large(rrr):
+    q = np.array([0.0, np.pi / 2, -np.pi / 2 - 0.12])
+    surface = PlanarSurface(1e6, 0.0)
+    plan = plan_contact_steps(rrr, q, surface, 2e-3)
+    assert plan.substeps == math.ceil(2e-3 / plan.h_safe - 1e-9) > 2          # the fewest with dt/s ≤ h_safe
+    more = plan_contact_steps(rrr, q, surface, 2e-3, substeps=plan.substeps + 3)
+    assert (more.substeps, more.h) == (plan.substeps + 3, 2e-3 / (plan.substeps + 3))
+    assert (more.h_safe, more.mass, more.omega) == (plan.h_safe, plan.mass, plan.omega)
+    with pytest.warns(UserWarning, match=f"use a step ≤ {plan.h_safe:.3g} s"):
+        few = plan_contact_steps(rrr, q, surface, 2e-3, substeps=2)
+    assert (few.substeps, few.h) == (2, 1e-3)

@@ -30,6 +30,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..environment import PlanarSurface
 from ..errors import (
     DimensionError,
     InputValueError,
@@ -89,6 +90,42 @@ def compliance_equilibrium(kp: ArrayLike, ke: ArrayLike, x_d: ArrayLike, x_r: Ar
         return finite_result(np.linalg.solve(Kp + Ke, Kp @ x_d + Ke @ x_r), "the equilibrium", kp=Kp, ke=Ke)
     except np.linalg.LinAlgError:
         raise SingularityError("kp, ke: K_P + K_e is singular: no unique equilibrium") from None
+
+
+def surface_equilibrium(surface: PlanarSurface, kp: ArrayLike, x_d: ArrayLike) -> NDArray[np.float64]:
+    """Rest pose of a task-space spring pulling to ``x_d`` against a planar surface.
+
+    The prediction for compliance control and impedance control at rest in contact
+    (``K_P x̃ + h_A = 0``): when the desired position lies inside the material, the position is
+    :func:`compliance_equilibrium` with ``K_e = k_e n nᵀ`` and ``x_r`` the point of the surface
+    under ``x_d`` (so ``x = x_d`` along the surface and, along the normal,
+    ``z = (k_p z_d + k_e z_r) / (k_p + k_e)``); otherwise the end effector stops at ``x_d`` (no
+    contact). The frictionless surface exerts no moment: angle rows stay at ``x_d``.
+
+    Parameters
+    ----------
+    surface : PlanarSurface
+        The surface (its stiffness k_e [N/m], rest height z_r [m] and normal n).
+    kp : (m,) array_like
+        Diagonal of the task stiffness K_P [N/m on the position rows].
+    x_d : (m,) array_like
+        Desired task vector, the position first (m ≥ 3) [m, rad].
+
+    Returns
+    -------
+    (m,) ndarray
+        The predicted rest of the task vector.
+    """
+    x_d = as_real_array(x_d, "x_d", "a task vector whose first three entries are the position").reshape(-1)
+    if not 3 <= x_d.size <= 6:
+        raise DimensionError(f"x_d: expected 3 to 6 task entries (the position first), got {x_d.size}")
+    kp = as_vector(kp, x_d.size, "kp")
+    pred = np.array(x_d, dtype=float)
+    if surface.penetration(x_d[:3]) > 0:
+        n = surface.normal
+        x_r = np.array([x_d[0], x_d[1], surface.rest])
+        pred[:3] = compliance_equilibrium(np.diag(kp[:3]), surface.stiffness * np.outer(n, n), x_d[:3], x_r)
+    return pred
 
 
 def _wrench6(h: ArrayLike, name: str) -> NDArray[np.float64]:

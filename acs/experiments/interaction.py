@@ -15,7 +15,6 @@ its integration step from k_e and the arm's effective mass along the normal
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -82,10 +81,7 @@ def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke
     ``q_contact`` (or ``--substeps``) and printed; warns when the end effector never touched the floor."""
     surface = env.PlanarSurface(ke, sc.rest, damping=cfg.damping)
     dt = _dt(run)
-    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, dt)
-    if cfg.substeps is not None:
-        env.check_step(dt / cfg.substeps, surface, choice.mass)
-        choice = dataclasses.replace(choice, substeps=cfg.substeps, h=dt / cfg.substeps)
+    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, dt, substeps=cfg.substeps)
     run.print(f"[{key}] {choice.describe()}" if key != run.name else choice.describe())
     res = run.sim(key, sc.plant(surface), controller, q0=sc.q0, reference=reference, t_final=t_final, dt=choice.dt,
                   substeps=choice.substeps, stop=False)
@@ -116,11 +112,7 @@ def _rest_check(res: Result, surface: env.PlanarSurface, kp: NDArray, rows: tupl
     """At sample ``k`` of a contact run: x_d, the predicted rest (``(K_P + K_e)⁻¹(K_P x_d + K_e x_r)`` on the
     position, x_d elsewhere), x, |z − z_eq| [m] and the predicted f_z [N]."""
     x_d, x = res.x_ref[k, list(rows)], res.x[k, list(rows)]
-    pred = np.array(x_d, dtype=float)
-    if surface.penetration(x_d[:3]) > 0:
-        n = surface.normal
-        x_r = np.array([x_d[0], x_d[1], surface.rest])
-        pred[:3] = ic.compliance_equilibrium(np.diag(kp[:3]), surface.stiffness * np.outer(n, n), x_d[:3], x_r)
+    pred = ic.surface_equilibrium(surface, kp, x_d)
     return x_d, pred, x, float(abs(x[2] - pred[2])), float(surface.force(pred[:3])[2])
 
 
