@@ -34,7 +34,7 @@ from . import environment as _env
 from . import kinematics as kin
 from .control.base import Controller, PoseReference, Reference, State
 from .environment import check_integration_step
-from .errors import InputValueError, SimulationError, as_positive, as_vector, short_repr
+from .errors import DimensionError, InputValueError, SimulationError, as_positive, as_vector, short_repr
 from .robot import Robot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -611,6 +611,36 @@ def closest_error_difference(res_a: Result, res_b: Result, goal: ArrayLike, band
     if not both.any():
         return None
     return float(np.min(np.max(np.abs(ea - eb), axis=1)[both]))
+
+
+def step_halving_deviation(coarse: ArrayLike, fine: ArrayLike, exact: ArrayLike) -> tuple[float, float, float]:
+    """How far a quantity simulated at ``dt`` and at ``dt/2`` is from its exact history, before and
+    after Richardson extrapolation.
+
+    The zero-order hold makes the error of a fixed-step run O(dt): halving the step halves it, and
+    the first-order Richardson extrapolation ``2 y(dt/2) − y(dt)`` removes it, leaving what the
+    model (or the integrator, at higher order) gets wrong.
+
+    Parameters
+    ----------
+    coarse : (N, ...) array_like
+        The quantity logged by the run at ``dt``.
+    fine : (2N − 1, ...) array_like
+        The same quantity logged by the run at ``dt/2`` (its every other sample lies on the coarse grid).
+    exact : (N, ...) array_like
+        The exact history on the coarse grid (e.g. a closed-form response).
+
+    Returns
+    -------
+    (float, float, float)
+        ``max |y(dt) − y|``, ``max |y(dt/2) − y|`` and ``max |2 y(dt/2) − y(dt) − y|`` over the coarse grid.
+    """
+    c, ex = np.asarray(coarse, dtype=float), np.asarray(exact, dtype=float)
+    f = np.asarray(fine, dtype=float)[::2]
+    if c.shape != f.shape or c.shape != ex.shape:
+        raise DimensionError(f"coarse, fine, exact: expected the fine run's every other sample and the exact history "
+                              f"on the coarse grid {c.shape}, got {f.shape} and {ex.shape}")
+    return float(np.max(np.abs(c - ex))), float(np.max(np.abs(f - ex))), float(np.max(np.abs(2 * f - c - ex)))
 
 
 # --------------------------------------------------------------------------- simulate

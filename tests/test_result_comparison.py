@@ -1,5 +1,6 @@
-"""acs.sim.closest_error_difference (moved from seed 002 (c)'s verdict) against a brute-force loop and
-hand-made cases."""
+"""Comparisons of runs moved from the experiments into acs.sim: closest_error_difference (seed 002 (c)'s
+verdict) against a brute-force loop and hand-made cases; step_halving_deviation (hw10's and hw12's dt, dt/2
+and Richardson check) against errors of a known order in dt."""
 from __future__ import annotations
 
 import math
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 
 from acs.errors import DimensionError
-from acs.sim import closest_error_difference
+from acs.sim import closest_error_difference, step_halving_deviation
 
 
 def _run(x: np.ndarray) -> SimpleNamespace:
@@ -59,3 +60,23 @@ def test_closest_error_difference_hand_cases():
     assert closest_error_difference(_run(xa), _run(xb), goal, (0.5, 1.5)) is None    # never both in the band
     with pytest.raises(DimensionError):
         closest_error_difference(_run(xa), _run(xb), [0.0, 0.0], (0.0, 1.0))
+
+
+def test_step_halving_deviation_on_errors_of_known_order():
+    """y(dt) = y + a dt g(t) + b dt² g(t): the deviations are |a dt + b dt²|·max|g|, |a dt/2 + b dt²/4|·max|g|,
+    and Richardson's 2 y(dt/2) − y(dt) leaves only −b dt²/2 · g."""
+    dt, a, b = 1e-2, 0.3, 5.0
+    t, t2 = np.arange(101) * dt, np.arange(201) * dt / 2
+    g = np.c_[np.sin(3 * t), np.cos(t)]                                  # max |g| = 1 per column, reached
+    g2 = np.c_[np.sin(3 * t2), np.cos(t2)]
+    y = np.c_[np.exp(-t), t**2]
+    coarse = y + (a * dt + b * dt**2) * g
+    fine = np.c_[np.exp(-t2), t2**2] + (a * dt / 2 + b * dt**2 / 4) * g2
+    d1, d2, dr = step_halving_deviation(coarse, fine, y)
+    assert d1 == pytest.approx(a * dt + b * dt**2, rel=1e-12)
+    assert d2 == pytest.approx(a * dt / 2 + b * dt**2 / 4, rel=1e-12)
+    assert dr == pytest.approx(b * dt**2 / 2, rel=1e-9)                  # O(dt) removed: 2.5e-4, not 3e-3
+    d1, d2, dr = step_halving_deviation(y + a * dt * g, np.c_[np.exp(-t2), t2**2] + a * dt / 2 * g2, y)
+    assert dr == pytest.approx(0.0, abs=1e-15)                          # a purely first-order error vanishes
+    with pytest.raises(DimensionError):
+        step_halving_deviation(coarse, fine[:-2], y)                     # the fine run ended early

@@ -29,7 +29,7 @@ from ..control import task as tc
 from ..control.base import PoseReference
 from ..errors import SimulationError, UnreachableError
 from ..ik import task_ik
-from ..sim import Result, simulate
+from ..sim import Result, simulate, step_halving_deviation
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
 from ._run import second_order_response, settling_text, settling_time
@@ -80,8 +80,7 @@ def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke
     """One run against a floor k_e at the scenario's z_r, the integration step sized at its
     ``q_contact`` (or ``--substeps``) and printed; warns when the end effector never touched the floor."""
     surface = env.PlanarSurface(ke, sc.rest, damping=cfg.damping)
-    dt = _dt(run)
-    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, dt, substeps=cfg.substeps)
+    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, _dt(run), substeps=cfg.substeps)
     run.print(f"[{key}] {choice.describe()}" if key != run.name else choice.describe())
     res = run.sim(key, sc.plant(surface), controller, q0=sc.q0, reference=reference, t_final=t_final, dt=choice.dt,
                   substeps=choice.substeps, stop=False)
@@ -179,14 +178,12 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
                                   f"({r.message or r.status}); start away from singular configurations and "
                                   "joint limits (--q)")
         errs.append(tc.pose_error(ref.x, r.x[:, list(rows)], rows))
-    e_dt, e_dt2 = errs[0], errs[1][::2]
     wn0 = math.sqrt(kp0 / sc.md)
-    t = np.arange(e_dt.shape[0]) * dt
+    t = np.arange(errs[0].shape[0]) * dt
     ana = second_order_response(step, np.zeros(m), wn0, zeta0, t)
     if m > 3:
         ana[:, 3:] = second_order_response(step[3:], np.zeros(m - 3), math.sqrt(sc.kp_rot / sc.md_rot), zeta0, t)
-    dev_rich = float(np.max(np.abs(2 * e_dt2 - e_dt - ana)))
-    dev_raw = float(np.max(np.abs(e_dt - ana)))
+    dev_raw, _, dev_rich = step_halving_deviation(errs[0], errs[1], ana)
     run.compare("free-space step: max |x̃ − x̃_impedance| (Richardson)", dev_rich, 0.0, "M_d x̃̈ + K_D x̃̇ + K_P x̃ = 0",
                 1e-6)
     run.print(f"(0) free-space step of {vec(step[:3], 5)} m: M_d = {sc.md:g} kg, K_P = {kp0:g} N/m, K_D = "
@@ -281,14 +278,11 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     ke = float((cfg.ke or (sc.ke_force,))[0])
     h_d = np.array([0.0, 0.0, sc.h_d, 0.0, 0.0, 0.0])
     z_eq = rest - sc.h_d / ke if ke > 0 else -math.inf
-    x_c = x0.copy()
-    x_c[2] = rest
+    x_c = np.r_[x0[:2], rest, x0[3:]]  # the contact point under the start
     sc.q_contact = task_ik(robot, x_c, sc.q0, task=rows)
     if ke > 0:  # the force equilibrium z_r − f_d/k_e must be reachable, or the force loop winds up without end
-        x_eq = x_c.copy()
-        x_eq[2] = z_eq
         try:
-            task_ik(robot, x_eq, sc.q_contact, task=rows)
+            task_ik(robot, np.r_[x_c[:2], z_eq, x_c[3:]], sc.q_contact, task=rows)
         except UnreachableError as exc:
             raise UnreachableError(f"f_d = {sc.h_d:g} N against k_e = {ke:g} N/m needs a penetration f_d/k_e = "
                                    f"{sc.h_d / ke:.3g} m: {exc}; use a stiffer surface (--ke)") from None

@@ -33,7 +33,7 @@ from ..control.base import PoseReference
 from ..errors import InputValueError, SimulationError, SingularityError
 from ..ik import ik
 from ..robot import Robot
-from ..sim import MotorModel, Plant, Result, closest_error_difference, simulate
+from ..sim import MotorModel, Plant, Result, closest_error_difference, simulate, step_halving_deviation
 from ..trajectory import line
 from . import Column, Run, Table, option, register, scenarios
 from ._run import second_order_response, settling_text, settling_time
@@ -156,10 +156,8 @@ def hw10(run: Run, cfg: TaskConfig) -> None:
                                   f"({res.message or res.status}); start away from singular configurations and "
                                   "joint limits (--q)")
     e1 = tc.pose_error(x_sp, r1.x[:, r], rows)
-    e2 = tc.pose_error(x_sp, r2.x[::2, r], rows)
-    ea = second_order_response(e0, np.zeros(m), wn, zeta, r1.t)
-    d1, d2 = float(np.max(np.abs(e1 - ea))), float(np.max(np.abs(e2 - ea)))
-    dR = float(np.max(np.abs(2 * e2 - e1 - ea)))
+    e2 = tc.pose_error(x_sp, r2.x[:, r], rows)
+    d1, d2, dR = step_halving_deviation(e1, e2, second_order_response(e0, np.zeros(m), wn, zeta, r1.t))
     run.metrics["setpoint"] = {"e0": vec(e0), "max_dev_dt": d1, "max_dev_dt2": d2, "max_dev_richardson": dR,
                                "final_error": vec(e1[-1], 10)}
     run.compare("set point: max |x̃ − x̃_analytic| (Richardson)", dR, 0.0, "x̃̈ + K_D x̃̇ + K_P x̃ = 0", 1e-6)
