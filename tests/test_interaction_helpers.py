@@ -1,6 +1,6 @@
 """The helpers hw11–hw14 moved into the library: acs.trajectory's piecewise paths and
-acs.control.interaction.continuous_force_loop and surface_equilibrium, acs.environment.plan_contact_steps
-with a given substep count, each against an independent computation."""
+acs.control.interaction.continuous_force_loop, surface_equilibrium and impedance_free_response,
+acs.environment.plan_contact_steps with a given substep count, each against an independent computation."""
 from __future__ import annotations
 
 import math
@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from acs.control.interaction import continuous_force_loop, surface_equilibrium
+from acs.control.interaction import continuous_force_loop, impedance_free_response, surface_equilibrium
 from acs.environment import PlanarSurface, plan_contact_steps
-from acs.errors import DimensionError
+from acs.errors import DimensionError, InputValueError
 from acs.trajectory import PiecewiseJointPath, PiecewiseTaskPath
 
 
@@ -127,3 +127,22 @@ def test_plan_contact_steps_takes_a_given_substep_count_and_warns_when_too_large
     with pytest.warns(UserWarning, match=f"use a step ≤ {plan.h_safe:.3g} s"):
         few = plan_contact_steps(rrr, q, surface, 2e-3, substeps=2)
     assert (few.substeps, few.h) == (2, 1e-3)
+
+
+@pytest.mark.parametrize("zeta", [0.7, 1.0, 1.5])
+def test_impedance_free_response_solves_the_impedance_ode(zeta):
+    """Each row of the released impedance m_d x̃̈ + k_d x̃̇ + k_p x̃ = 0, k_d = 2ζ√(k_p m_d), solved by solve_ivp."""
+    from scipy.integrate import solve_ivp
+
+    md, kp, e0 = np.array([2.0, 0.5, 4.0]), np.array([200.0, 8.0, 50.0]), np.array([0.01, -0.2, 0.0])
+    t = np.linspace(0.0, 2.0, 201)
+    got = impedance_free_response(md, kp, zeta, e0, t)
+    assert got.shape == (201, 3)
+    for i in range(3):
+        kd = 2 * zeta * math.sqrt(kp[i] * md[i])
+        sol = solve_ivp(lambda _t, s, i=i, kd=kd: [s[1], -(kd * s[1] + kp[i] * s[0]) / md[i]], (0.0, 2.0),
+                        [e0[i], 0.0], t_eval=t, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(got[:, i], sol.y[0], rtol=0, atol=1e-10)     # [m] or [rad]
+    np.testing.assert_array_equal(got[0], e0)
+    with pytest.raises(InputValueError):
+        impedance_free_response(md, -kp, zeta, e0, t)

@@ -25,6 +25,7 @@ dimension m on the rows ``rows`` of the pose vector (default: position):
 """
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -36,6 +37,7 @@ from ..errors import (
     InputValueError,
     SimulationError,
     SingularityError,
+    as_finite_scalar,
     as_index_list,
     as_real_array,
     as_vector,
@@ -311,6 +313,44 @@ class ForceControlInnerPosition(ParallelForcePosition):
     def x_ref(self) -> NDArray[np.float64] | None:
         """The inner loop's current position reference ``x₀ + x_F``."""
         return None if self.x0 is None else self.x0 + self.x_F
+
+
+def impedance_free_response(md: ArrayLike, kp: ArrayLike, zeta: float, e0: ArrayLike, t: ArrayLike
+                            ) -> NDArray[np.float64]:
+    """Free-space error of :class:`ImpedanceControl` with diagonal gains, released from rest at ``x̃(0) = e0``.
+
+    Without contact the law makes each task row obey ``m_d x̃̈ + k_d x̃̇ + k_p x̃ = 0``; with the
+    damping chosen as ``k_d = 2ζ √(k_p m_d)`` that is the second-order response of natural
+    frequency ``ω_n = √(k_p / m_d)`` and damping ratio ζ (:func:`acs.response.second_order_response`).
+
+    Parameters
+    ----------
+    md, kp : (m,) array_like
+        Diagonals of the impedance mass M_d [kg, kg m²] and stiffness K_P [N/m, N m/rad].
+    zeta : float
+        Damping ratio ζ of every row.
+    e0 : (m,) array_like
+        Initial error x̃(0) [m, rad] (x̃̇(0) = 0).
+    t : (N,) array_like
+        Times [s].
+
+    Returns
+    -------
+    (N, m) ndarray
+        ``x̃(t)`` per row.
+    """
+    from ..response import second_order_response
+
+    e0 = as_real_array(e0, "e0", "a task error").reshape(-1)
+    md, kp = as_vector(md, e0.size, "md"), as_vector(kp, e0.size, "kp")
+    zeta = as_finite_scalar(zeta, "zeta")
+    if np.any(md <= 0) or np.any(kp <= 0) or zeta < 0:
+        raise InputValueError(f"md, kp, zeta: expected positive M_d and K_P and ζ ≥ 0, got {md}, {kp}, {zeta:g}")
+    t = as_real_array(t, "t", "times").reshape(-1)
+    out = np.empty((t.size, e0.size))
+    for i in range(e0.size):
+        out[:, i] = second_order_response(e0[i:i + 1], np.zeros(1), math.sqrt(kp[i] / md[i]), zeta, t)[:, 0]
+    return out
 
 
 def continuous_force_loop(*, md: float, kp: float, kd: float, ke: float, de: float, rest: float, z0: float, h_d: float,

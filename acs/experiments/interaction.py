@@ -32,7 +32,7 @@ from ..ik import task_ik
 from ..sim import Result, simulate, step_halving_deviation
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
-from ._run import second_order_response, settling_text, settling_time
+from ._run import settling_text, settling_time
 from .scenarios import ContactScenario, contact_scenario, pose_of, vec
 
 GROUP = "interaction"
@@ -179,10 +179,7 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
                                   "joint limits (--q)")
         errs.append(tc.pose_error(ref.x, r.x[:, list(rows)], rows))
     wn0 = math.sqrt(kp0 / sc.md)
-    t = np.arange(errs[0].shape[0]) * dt
-    ana = second_order_response(step, np.zeros(m), wn0, zeta0, t)
-    if m > 3:
-        ana[:, 3:] = second_order_response(step[3:], np.zeros(m - 3), math.sqrt(sc.kp_rot / sc.md_rot), zeta0, t)
+    ana = ic.impedance_free_response(Md, Kp0, zeta0, step, np.arange(errs[0].shape[0]) * dt)
     dev_raw, _, dev_rich = step_halving_deviation(errs[0], errs[1], ana)
     run.compare("free-space step: max |x̃ − x̃_impedance| (Richardson)", dev_rich, 0.0, "M_d x̃̈ + K_D x̃̇ + K_P x̃ = 0",
                 1e-6)
