@@ -25,16 +25,19 @@ dimension m on the rows ``rows`` of the pose vector (default: position):
 """
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..environment import PlanarSurface
 from ..errors import (
     DimensionError,
     InputValueError,
     SimulationError,
     SingularityError,
+    as_finite_scalar,
     as_index_list,
     as_real_array,
     as_vector,
@@ -89,6 +92,42 @@ def compliance_equilibrium(kp: ArrayLike, ke: ArrayLike, x_d: ArrayLike, x_r: Ar
         return finite_result(np.linalg.solve(Kp + Ke, Kp @ x_d + Ke @ x_r), "the equilibrium", kp=Kp, ke=Ke)
     except np.linalg.LinAlgError:
         raise SingularityError("kp, ke: K_P + K_e is singular: no unique equilibrium") from None
+
+
+def surface_equilibrium(surface: PlanarSurface, kp: ArrayLike, x_d: ArrayLike) -> NDArray[np.float64]:
+    """Rest pose of a task-space spring pulling to ``x_d`` against a planar surface.
+
+    The prediction for compliance control and impedance control at rest in contact
+    (``K_P x̃ + h_A = 0``): when the desired position lies inside the material, the position is
+    :func:`compliance_equilibrium` with ``K_e = k_e n nᵀ`` and ``x_r`` the point of the surface
+    under ``x_d`` (so ``x = x_d`` along the surface and, along the normal,
+    ``z = (k_p z_d + k_e z_r) / (k_p + k_e)``); otherwise the end effector stops at ``x_d`` (no
+    contact). The frictionless surface exerts no moment: angle rows stay at ``x_d``.
+
+    Parameters
+    ----------
+    surface : PlanarSurface
+        The surface (its stiffness k_e [N/m], rest height z_r [m] and normal n).
+    kp : (m,) array_like
+        Diagonal of the task stiffness K_P [N/m on the position rows].
+    x_d : (m,) array_like
+        Desired task vector, the position first (m ≥ 3) [m, rad].
+
+    Returns
+    -------
+    (m,) ndarray
+        The predicted rest of the task vector.
+    """
+    x_d = as_real_array(x_d, "x_d", "a task vector whose first three entries are the position").reshape(-1)
+    if not 3 <= x_d.size <= 6:
+        raise DimensionError(f"x_d: expected 3 to 6 task entries (the position first), got {x_d.size}")
+    kp = as_vector(kp, x_d.size, "kp")
+    pred = np.array(x_d, dtype=float)
+    if surface.penetration(x_d[:3]) > 0:
+        n = surface.normal
+        x_r = np.array([x_d[0], x_d[1], surface.rest])
+        pred[:3] = compliance_equilibrium(np.diag(kp[:3]), surface.stiffness * np.outer(n, n), x_d[:3], x_r)
+    return pred
 
 
 def _wrench6(h: ArrayLike, name: str) -> NDArray[np.float64]:
@@ -274,6 +313,44 @@ class ForceControlInnerPosition(ParallelForcePosition):
     def x_ref(self) -> NDArray[np.float64] | None:
         """The inner loop's current position reference ``x₀ + x_F``."""
         return None if self.x0 is None else self.x0 + self.x_F
+
+
+def impedance_free_response(md: ArrayLike, kp: ArrayLike, zeta: float, e0: ArrayLike, t: ArrayLike
+                            ) -> NDArray[np.float64]:
+    """Free-space error of :class:`ImpedanceControl` with diagonal gains, released from rest at ``x̃(0) = e0``.
+
+    Without contact the law makes each task row obey ``m_d x̃̈ + k_d x̃̇ + k_p x̃ = 0``; with the
+    damping chosen as ``k_d = 2ζ √(k_p m_d)`` that is the second-order response of natural
+    frequency ``ω_n = √(k_p / m_d)`` and damping ratio ζ (:func:`acs.response.second_order_response`).
+
+    Parameters
+    ----------
+    md, kp : (m,) array_like
+        Diagonals of the impedance mass M_d [kg, kg m²] and stiffness K_P [N/m, N m/rad].
+    zeta : float
+        Damping ratio ζ of every row.
+    e0 : (m,) array_like
+        Initial error x̃(0) [m, rad] (x̃̇(0) = 0).
+    t : (N,) array_like
+        Times [s].
+
+    Returns
+    -------
+    (N, m) ndarray
+        ``x̃(t)`` per row.
+    """
+    from ..response import second_order_response
+
+    e0 = as_real_array(e0, "e0", "a task error").reshape(-1)
+    md, kp = as_vector(md, e0.size, "md"), as_vector(kp, e0.size, "kp")
+    zeta = as_finite_scalar(zeta, "zeta")
+    if np.any(md <= 0) or np.any(kp <= 0) or zeta < 0:
+        raise InputValueError(f"md, kp, zeta: expected positive M_d and K_P and ζ ≥ 0, got {md}, {kp}, {zeta:g}")
+    t = as_real_array(t, "t", "times").reshape(-1)
+    out = np.empty((t.size, e0.size))
+    for i in range(e0.size):
+        out[:, i] = second_order_response(e0[i:i + 1], np.zeros(1), math.sqrt(kp[i] / md[i]), zeta, t)[:, 0]
+    return out
 
 
 def continuous_force_loop(*, md: float, kp: float, kd: float, ke: float, de: float, rest: float, z0: float, h_d: float,

@@ -15,7 +15,6 @@ its integration step from k_e and the arm's effective mass along the normal
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -30,10 +29,10 @@ from ..control import task as tc
 from ..control.base import PoseReference
 from ..errors import SimulationError, UnreachableError
 from ..ik import task_ik
-from ..sim import Result, simulate
+from ..sim import Result, simulate, step_halving_deviation
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
-from ._run import second_order_response, settling_text, settling_time
+from ._run import settling_text, settling_time
 from .scenarios import ContactScenario, contact_scenario, pose_of, vec
 
 GROUP = "interaction"
@@ -81,11 +80,7 @@ def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke
     """One run against a floor k_e at the scenario's z_r, the integration step sized at its
     ``q_contact`` (or ``--substeps``) and printed; warns when the end effector never touched the floor."""
     surface = env.PlanarSurface(ke, sc.rest, damping=cfg.damping)
-    dt = _dt(run)
-    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, dt)
-    if cfg.substeps is not None:
-        env.check_step(dt / cfg.substeps, surface, choice.mass)
-        choice = dataclasses.replace(choice, substeps=cfg.substeps, h=dt / cfg.substeps)
+    choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, _dt(run), substeps=cfg.substeps)
     run.print(f"[{key}] {choice.describe()}" if key != run.name else choice.describe())
     res = run.sim(key, sc.plant(surface), controller, q0=sc.q0, reference=reference, t_final=t_final, dt=choice.dt,
                   substeps=choice.substeps, stop=False)
@@ -116,11 +111,7 @@ def _rest_check(res: Result, surface: env.PlanarSurface, kp: NDArray, rows: tupl
     """At sample ``k`` of a contact run: x_d, the predicted rest (``(K_P + K_e)⁻¹(K_P x_d + K_e x_r)`` on the
     position, x_d elsewhere), x, |z − z_eq| [m] and the predicted f_z [N]."""
     x_d, x = res.x_ref[k, list(rows)], res.x[k, list(rows)]
-    pred = np.array(x_d, dtype=float)
-    if surface.penetration(x_d[:3]) > 0:
-        n = surface.normal
-        x_r = np.array([x_d[0], x_d[1], surface.rest])
-        pred[:3] = ic.compliance_equilibrium(np.diag(kp[:3]), surface.stiffness * np.outer(n, n), x_d[:3], x_r)
+    pred = ic.surface_equilibrium(surface, kp, x_d)
     return x_d, pred, x, float(abs(x[2] - pred[2])), float(surface.force(pred[:3])[2])
 
 
@@ -187,14 +178,9 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
                                   f"({r.message or r.status}); start away from singular configurations and "
                                   "joint limits (--q)")
         errs.append(tc.pose_error(ref.x, r.x[:, list(rows)], rows))
-    e_dt, e_dt2 = errs[0], errs[1][::2]
     wn0 = math.sqrt(kp0 / sc.md)
-    t = np.arange(e_dt.shape[0]) * dt
-    ana = second_order_response(step, np.zeros(m), wn0, zeta0, t)
-    if m > 3:
-        ana[:, 3:] = second_order_response(step[3:], np.zeros(m - 3), math.sqrt(sc.kp_rot / sc.md_rot), zeta0, t)
-    dev_rich = float(np.max(np.abs(2 * e_dt2 - e_dt - ana)))
-    dev_raw = float(np.max(np.abs(e_dt - ana)))
+    ana = ic.impedance_free_response(Md, Kp0, zeta0, step, np.arange(errs[0].shape[0]) * dt)
+    dev_raw, _, dev_rich = step_halving_deviation(errs[0], errs[1], ana)
     run.compare("free-space step: max |x̃ − x̃_impedance| (Richardson)", dev_rich, 0.0, "M_d x̃̈ + K_D x̃̇ + K_P x̃ = 0",
                 1e-6)
     run.print(f"(0) free-space step of {vec(step[:3], 5)} m: M_d = {sc.md:g} kg, K_P = {kp0:g} N/m, K_D = "
@@ -289,14 +275,11 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     ke = float((cfg.ke or (sc.ke_force,))[0])
     h_d = np.array([0.0, 0.0, sc.h_d, 0.0, 0.0, 0.0])
     z_eq = rest - sc.h_d / ke if ke > 0 else -math.inf
-    x_c = x0.copy()
-    x_c[2] = rest
+    x_c = np.r_[x0[:2], rest, x0[3:]]  # the contact point under the start
     sc.q_contact = task_ik(robot, x_c, sc.q0, task=rows)
     if ke > 0:  # the force equilibrium z_r − f_d/k_e must be reachable, or the force loop winds up without end
-        x_eq = x_c.copy()
-        x_eq[2] = z_eq
         try:
-            task_ik(robot, x_eq, sc.q_contact, task=rows)
+            task_ik(robot, np.r_[x_c[:2], z_eq, x_c[3:]], sc.q_contact, task=rows)
         except UnreachableError as exc:
             raise UnreachableError(f"f_d = {sc.h_d:g} N against k_e = {ke:g} N/m needs a penetration f_d/k_e = "
                                    f"{sc.h_d / ke:.3g} m: {exc}; use a stiffer surface (--ke)") from None
