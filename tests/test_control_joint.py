@@ -5,10 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
 from acs import dynamics as dyn
+from acs import linear as lin
 from acs import trajectory as tr
 from acs.control.base import PoseReference, Reference, State
 from acs.control.joint import (
@@ -19,6 +21,7 @@ from acs.control.joint import (
     PDGravity,
     check_gain,
     critically_damped_gains,
+    decoupled_pd_gains,
     inverse_dynamics_gravity_offset,
     pd_steady_state_error,
     perturbed_robot,
@@ -391,3 +394,44 @@ def test_wrong_matrices_offset(rrr):
     predicted = np.linalg.solve(0.1 * dyn.mass_matrix(rrr, q_ss) @ np.diag(kp), 0.8 * dyn.gravity(rrr, q_ss))
     np.testing.assert_allclose(res.final_error(), predicted, atol=1e-5)
     assert np.max(np.abs(predicted)) > 0.1
+
+
+# ------------------------------------------------------------------------------ decoupled_pd_gains
+
+
+def test_decoupled_pd_gains_are_wn_squared_and_2_wn_times_the_inertia_diagonal(irb1600):
+    """Kp = ωn² (B_ii(q_d) + a_i), Kd = 2 ωn (B_ii(q_d) + a_i) with B from Pinocchio's CRBA directly and the
+    armature a = r² J_m of the arm's motors (to 1e-12 relative)."""
+    q_d = np.array([0.5, 0.4, -0.3, 0.6, 0.5, 0.4])
+    wn = 4.0
+    B = pin.crba(irb1600.model, irb1600.model.createData(), q_d)
+    arm = MotorModel.from_robot(irb1600, alpha=0.0).reflected_inertia
+    assert np.all(arm > 0)
+    kp, kd = decoupled_pd_gains(irb1600, q_d, wn, armature=arm)
+    J = np.array([B[i, i] for i in range(6)]) + arm
+    np.testing.assert_allclose(kp, wn**2 * J, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(kd, 2 * wn * J, rtol=1e-12, atol=0)
+    kp0, kd0 = decoupled_pd_gains(irb1600, q_d, wn)  # without armature: the link inertias alone
+    np.testing.assert_allclose(kp0, wn**2 * (J - arm), rtol=1e-12, atol=0)
+    np.testing.assert_allclose(kd0, 2 * wn * (J - arm), rtol=1e-12, atol=0)
+    with pytest.raises(InputValueError, match="wn"):
+        decoupled_pd_gains(irb1600, q_d, 0.0)
+    with pytest.raises(InputValueError, match="armature"):
+        decoupled_pd_gains(irb1600, q_d, wn, armature=-arm)
+    with pytest.raises(DimensionError, match="armature"):
+        decoupled_pd_gains(irb1600, q_d, wn, armature=arm[:3])
+
+
+@pytest.mark.parametrize("wn", [2.0, 6.0, 25.0])
+def test_decoupled_pd_gains_make_a_one_joint_loop_critically_damped_at_wn(link1, wn):
+    """One joint (B = I = 5 kg m², no friction), PD + g(q) with these gains, linearised by acs.linear at
+    the set point: characteristic polynomial s² + 2 ωn s + ωn² (trace −2ωn, determinant ωn², 1e-9), a
+    double pole at −ωn (a defective pair: to √eps)."""
+    q_d = np.array([0.5])
+    kp, kd = decoupled_pd_gains(link1, q_d, wn)
+    np.testing.assert_allclose([kp[0], kd[0]], [5.0 * wn**2, 10.0 * wn], rtol=1e-12)
+    L = lin.linearize(Plant(link1, joint_friction=False), PDGravity(link1, kp, kd), q=q_d,
+                      reference=Reference(q_d, np.zeros(1), np.zeros(1)))
+    assert abs(np.trace(L.A) + 2 * wn) <= 1e-9 * wn
+    assert abs(np.linalg.det(L.A) - wn**2) <= 1e-9 * wn**2
+    np.testing.assert_allclose(L.poles, [-wn, -wn], atol=1e-6 * wn)

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .. import dynamics as dyn
 from ..errors import (
     MAX_JOINTS,
     MAX_MAGNITUDE,
@@ -53,7 +54,7 @@ from .base import PoseReference, Reference, State
 __all__ = [
     "check_gain", "PD", "PDGravity", "IndependentJoint", "InverseDynamics", "NoisyReference",
     "perturbed_robot", "solve_steady_state", "pd_steady_state_error", "inverse_dynamics_gravity_offset",
-    "critically_damped_gains", "second_order_error",
+    "critically_damped_gains", "decoupled_pd_gains", "second_order_error",
 ]
 
 
@@ -117,6 +118,40 @@ def critically_damped_gains(wn: float | ArrayLike, zeta: float = 1.0) -> tuple[A
     if zeta < 0:
         raise InputValueError(f"zeta: must be non-negative and finite, got {zeta!r}")
     return wn_arr**2, 2.0 * zeta * wn_arr
+
+
+def decoupled_pd_gains(robot: Robot, q_d: ArrayLike, wn: float, armature: ArrayLike | None = None
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Joint PD gains from the arm's own inertia: ``Kp = ωn² B_ii(q_d)``, ``Kd = 2 ωn B_ii(q_d)``.
+
+    Linearised at the set point ``q_d`` with gravity compensated, the loop is
+    ``B(q_d) ë + Kd ė + Kp e = 0``; neglecting the off-diagonal inertias, each joint is then
+    ``B_ii s² + 2 ωn B_ii s + ωn² B_ii``, critically damped with both poles at ``−ωn``. With a
+    diagonal B (one joint, or decoupled axes) the whole loop is.
+
+    Parameters
+    ----------
+    robot : Robot
+    q_d : (nq,) array_like
+        Set point the gains are designed at [rad | m].
+    wn : float
+        Natural frequency of every joint [rad/s] (positive).
+    armature : (nv,) array_like, optional
+        Reflected rotor inertia added to B's diagonal (``r² J_m``, :class:`acs.sim.MotorModel`) [kg m² | kg].
+
+    Returns
+    -------
+    kp, kd : (nv,) ndarray
+        [N m/rad | N/m] and [N m s/rad | N s/m].
+    """
+    wn = as_positive(wn, "wn", max_abs=MAX_MAGNITUDE)
+    J = np.diag(dyn.mass_matrix(robot, q_d)).copy()
+    if armature is not None:
+        arm = as_vector(armature, robot.nv, "armature")
+        if np.any(arm < 0):
+            raise InputValueError(f"armature: rotor inertias must be ≥ 0, got {arm.tolist()}")
+        J = J + arm
+    return wn**2 * J, 2.0 * wn * J
 
 
 # ---------------------------------------------------------------------------- PD laws
