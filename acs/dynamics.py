@@ -144,7 +144,7 @@ class OperationalSpace:
 
 def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *, kind: str = "analytical",
                       rows: slice | list[int] | None = None, damping: float = 1e-6,
-                      frame: str | int | None = None) -> OperationalSpace:
+                      frame: str | int | None = None, warn: bool = True) -> OperationalSpace:
     """The operational-space model of ``frame`` at ``(q, q̇)``.
 
     Parameters
@@ -155,6 +155,8 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
         Task rows; default all six for a 6-DoF arm, position (0:3) for an arm with fewer joints.
     damping : float
         Relative damping λ² added to ``J B⁻¹ Jᵀ`` when its condition number exceeds 1e10.
+    warn : bool
+        Warn when the ZYZ angles are singular (``kind="analytical"``: :func:`acs.kinematics.analytical_jacobian`).
     """
     q = robot.check_q(q)
     v = np.zeros(robot.nv) if v is None else robot.check_v(v)
@@ -163,7 +165,7 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     rows = kin.task_rows_index(rows, default=slice(0, 6) if robot.nv >= 6 else slice(0, 3))
     damping = as_positive(damping, "damping")
     if kind == "analytical":
-        J_full = kin.analytical_jacobian(robot, q, frame)
+        J_full = kin.analytical_jacobian(robot, q, frame, warn=warn)
         jdv_full = kin.analytical_jdot_v(robot, q, v, frame)
     else:
         J_full = kin.jacobian(robot, q, frame)
@@ -187,6 +189,29 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     eta = Lambda @ (JBinv @ g)
     finite_result(np.concatenate([Lambda.ravel(), mu, eta]), "the operational-space model", v=v, damping=damping)
     return OperationalSpace(Lambda, mu, eta, J, jdv, singular)
+
+
+def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None = None, *,
+                     floor: float = 1e-3) -> NDArray[np.float64]:
+    """The inertia the end effector shows along each task row: ``|Λ_ii|`` of :func:`operational_space`
+    (analytical ZYZ Jacobian) at ``q`` [kg on position rows, kg m² on angle rows], each entry raised
+    to at least ``floor`` times the largest (a scale for diagonal task-space gains ``K_P = Λ_ii ω²``,
+    ``K_D = 2 Λ_ii ω``, which must not vanish on a row the arm barely moves).
+
+    Parameters
+    ----------
+    q : (nq,) array_like
+        Configuration [rad | m].
+    rows : slice or list of int, optional
+        Task rows (as :func:`operational_space`).
+    floor : float
+        Smallest entry relative to the largest, in [0, 1].
+
+    Near a ZYZ singularity Λ comes from the damped T(φ)⁻¹ without a warning (a gain scale needs no more).
+    """
+    floor = as_positive(floor, "floor", allow_zero=True, max_abs=1.0)
+    lam = np.abs(np.diag(operational_space(robot, q, kind="analytical", rows=rows, warn=False).Lambda))
+    return np.maximum(lam, floor * float(np.max(lam)))
 
 
 # ------------------------------------------------------------------ stiffness, apparent mass, wrenches

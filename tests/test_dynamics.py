@@ -6,6 +6,8 @@ truncation h²/6·|U'''| plus rounding ε|U|/h, below 1e-7 relative to ‖g‖�
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -196,3 +198,55 @@ def test_potential_energy_maximum_rrr(rrr):
     assert sampled <= u + 1e-9 * abs(u)
     with pytest.raises(InputValueError, match="starts"):
         dyn.potential_energy_maximum(rrr, starts=0)
+
+
+# ------------------------------------------------------------------------------ apparent_inertia
+
+
+@pytest.mark.parametrize("name, rows", [("irb1600", None), ("irb1600", [0, 1, 2]), ("rrr", [0, 1, 2]),
+                                        ("ur5", [0, 1, 2, 3, 4, 5])])
+def test_apparent_inertia_is_the_diagonal_of_lambda(robots, name, rows):
+    """|Λ_ii| with Λ = (J_A B⁻¹ J_Aᵀ)⁻¹ built here from the analytical Jacobian and CRBA (1e-9 relative),
+    the same as operational_space's; with floor = 0 nothing is raised."""
+    robot = robots[name]
+    q = robot.random_q(np.random.default_rng(4), margin=0.3)
+    idx = rows if rows is not None else list(range(6))
+    J = kin.analytical_jacobian(robot, q)[idx]
+    B = pin.crba(robot.model, robot.model.createData(), q)
+    B = np.triu(B) + np.triu(B, 1).T
+    lam = np.abs(np.diag(np.linalg.inv(J @ np.linalg.solve(B, J.T))))
+    got = dyn.apparent_inertia(robot, q, rows, floor=0.0)
+    np.testing.assert_allclose(got, lam, rtol=1e-9, atol=0)
+    np.testing.assert_array_equal(got, np.abs(np.diag(dyn.operational_space(robot, q, rows=rows).Lambda)))
+    floor = 1e-3
+    np.testing.assert_array_equal(dyn.apparent_inertia(robot, q, rows), np.maximum(got, floor * got.max()))
+
+
+def test_apparent_inertia_floor_raises_the_light_rows_only(irb1600):
+    """The wrist's angle rows weigh far less than the position rows: with floor f every entry below
+    f·max becomes exactly f·max, the others are unchanged (bit for bit)."""
+    q = np.array([0.5, 0.4, -0.3, 0.6, 0.5, 0.4])
+    raw = dyn.apparent_inertia(irb1600, q, floor=0.0)
+    f = 0.5 * float(np.max(raw[3:])) / float(np.max(raw))  # between the light and the heavy rows
+    assert 0 < f < 1
+    got = dyn.apparent_inertia(irb1600, q, floor=f)
+    light = raw < f * raw.max()
+    assert light.any() and not light.all()
+    np.testing.assert_array_equal(got[light], np.full(int(light.sum()), f * raw.max()))
+    np.testing.assert_array_equal(got[~light], raw[~light])
+    with pytest.raises(InputValueError, match="floor"):
+        dyn.apparent_inertia(irb1600, q, floor=1.5)
+
+
+def test_apparent_inertia_does_not_warn_at_a_zyz_singularity(irb1600):
+    """At q5 = −π/2 the tool points straight up (ϑ = 0, the ZYZ angles singular): operational_space warns
+    (damped T(φ)⁻¹), the gain scale does not, and both give the same Λ."""
+    q = np.array([0.0, 0.0, 0.0, 0.0, -np.pi / 2, 0.0])
+    assert abs(np.sin(kin.pose_vector(irb1600, q)[4])) < 1e-12
+    with pytest.warns(UserWarning, match="ZYZ"):
+        op = dyn.operational_space(irb1600, q)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = dyn.apparent_inertia(irb1600, q, floor=0.0)
+        dyn.operational_space(irb1600, q, warn=False)
+    np.testing.assert_array_equal(got, np.abs(np.diag(op.Lambda)))
