@@ -39,7 +39,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import exceeds, worst
-from .control.task import ROW_NAMES, TaskKinematics, _pose_error, _task_target, task_rows
+from .control.task import ROW_NAMES, TaskKinematics, _pose_error, target_on_rows, task_rows
 from .errors import (
     DimensionError,
     InputValueError,
@@ -717,7 +717,7 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
         Most Gauss–Newton steps.
     """
     rows = task_rows(robot, task)
-    x_d = _task_target(x_d, rows)
+    x_d = target_on_rows(x_d, rows)
     tol = as_positive(tol, "tol", max_abs=1e-3)
     max_iter = as_int(max_iter, "max_iter", minimum=1, maximum=100_000)
     tk = TaskKinematics(robot, rows, frame, owner="task_ik")

@@ -207,6 +207,22 @@ def test_joint_path_pose_reference_is_consistent(rrr):
     np.testing.assert_allclose(ref(t).xdd[:3], (xp - 2 * x0 + xm)[:3] / h**2, rtol=1e-4, atol=1e-4)
 
 
+def test_target_on_rows_takes_the_task_rows_of_a_pose_or_the_rows_themselves():
+    x6 = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+    np.testing.assert_array_equal(tc.target_on_rows(x6, (0, 1, 2)), x6[:3])
+    np.testing.assert_array_equal(tc.target_on_rows(x6, (2, 5)), [0.3, 0.6])
+    np.testing.assert_array_equal(tc.target_on_rows([0.3, 0.6], (2, 5)), [0.3, 0.6])
+    np.testing.assert_array_equal(tc.target_on_rows(x6, range(6)), x6)
+    with pytest.raises(DimensionError, match=r"^--target: expected 3 numbers \(x, y, z\) or 6, got 2$"):
+        tc.target_on_rows([1.0, 2.0], (0, 1, 2), "--target")
+    with pytest.raises(DimensionError, match=r"^x_d: expected 6 numbers \(x, y, z, phi, theta, psi\), got 3$"):
+        tc.target_on_rows([1.0, 2.0, 3.0], range(6))
+    with pytest.raises(InputValueError, match="x_d"):
+        tc.target_on_rows([1.0, np.nan, 3.0], (0, 1, 2))
+    with pytest.raises(InputValueError, match="rows"):
+        tc.target_on_rows(x6, (0, 6))
+
+
 def test_check_task_target_reaches_and_warns_at_a_singular_target(rrr):
     """The IK solution reaches the target; a target on the stretched-elbow singularity (q3 = 0:
     σ_min of the position Jacobian is zero, recomputed here) warns; an unreachable one raises."""

@@ -390,6 +390,7 @@ TARGETS: list[Target] = [
             "frame": None}),
     Target("operational_space/rows", dyn.operational_space,
            {"robot": fixed(RRR), "q": Q3, "v": V3, "kind": "geometric", "rows": [0, 1, 2]}),
+    Target("apparent_inertia", dyn.apparent_inertia, {"robot": fixed(IRB), "q": Q6, "rows": [0, 1, 2], "floor": 1e-3}),
     # ----------------------------------------------------------------- trajectories
     Target("constant", _sample(traj.constant), {"q": Q3}),
     Target("step", _sample(traj.step), {"q0": Q3, "q1": Q3 + 1, "t_step": 0.2}),
@@ -413,6 +414,8 @@ TARGETS: list[Target] = [
     Target("check_gain", joint.check_gain, {"value": np.full(3, 2.0), "n": 3, "name": fixed("kp"),
                                             "positive": True}, {"value": ("kp",), "n": ("kp", "n")}),
     Target("critically_damped_gains", joint.critically_damped_gains, {"wn": 10.0, "zeta": 1.0}),
+    Target("decoupled_pd_gains", joint.decoupled_pd_gains,
+           {"robot": fixed(RRR), "q_d": Q3, "wn": 4.0, "armature": np.full(3, 0.01)}, {"q_d": ("q",)}),
     Target("PD", _controller_step(joint.PD, RRR, Q3, V3, _joint_ref),
            {"kp": 100.0, "kd": np.full(3, 20.0), "ref_q": Q3 + 0.1, "ref_v": np.zeros(3), "ref_a": np.zeros(3)},
            {"ref_q": ("Reference.q", "ref.q"), "ref_v": ("Reference.v", "ref.v"), "ref_a": ("Reference.a", "ref.a")}),
@@ -445,6 +448,7 @@ TARGETS: list[Target] = [
     # ----------------------------------------------------------------- task control
     Target("task_rows", task.task_rows, {"robot": fixed(IRB), "task": [0, 1, 2, 5]}),
     Target("wrap_angle", kin.wrap_angle, {"a": np.array([4.0, -4.0, 0.5])}),
+    Target("target_on_rows", task.target_on_rows, {"x_d": X6, "rows": (0, 1, 2), "name": fixed("x_d")}),
     Target("pose_error", task.pose_error, {"x_d": X6, "x": X6 + 0.1, "rows": (0, 1, 2, 3, 4, 5)}),
     Target("gain_matrix", task.gain_matrix, {"k": np.full(3, 5.0), "m": 3, "name": fixed("kp")},
            {"k": ("kp",), "m": ("kp", "m")}),

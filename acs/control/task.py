@@ -513,7 +513,7 @@ def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, 
 
     rows = task_rows(robot, task)
     Kp = gain_matrix(kp, len(rows), "kp")
-    x_d = _task_target(x_d, rows)
+    x_d = target_on_rows(x_d, rows)
     tol = as_positive(tol, "tol", max_abs=1e-3)
     tk = TaskKinematics(robot, rows, frame, owner="pd_equilibrium_without_gravity")
     data = robot.new_data()
@@ -533,12 +533,24 @@ def pd_equilibrium_without_gravity(robot: Robot, x_d: ArrayLike, kp: ArrayLike, 
     return np.array(sol.x)
 
 
-def _task_target(x_d: ArrayLike, rows: Sequence[int]) -> NDArray[np.float64]:
-    """The task rows of a target given with 6 entries or with the task's."""
-    arr = as_real_array(x_d, "x_d", "a pose vector").reshape(-1)
-    if arr.size == 6 and len(rows) != 6:
-        return as_vector(arr, 6, "x_d")[list(rows)]
-    return as_vector(arr, len(rows), "x_d")
+def target_on_rows(x_d: ArrayLike, rows: Sequence[int], name: str = "x_d") -> NDArray[np.float64]:
+    """The target ``x_d`` on the task ``rows`` (m,), given either as a whole pose vector (6 numbers, the
+    task's rows are taken) or as the task's rows only [m, rad (ZYZ)].
+
+    Raises
+    ------
+    DimensionError
+        Any other number of entries; the message names the rows, as ``--target: expected 3 numbers
+        (x, y, z) or 6, got 2`` for ``name="--target"``.
+    InputValueError
+        A non-finite entry.
+    """
+    rows = as_index_list(rows, "rows", minimum=0, maximum=5)
+    arr = as_real_array(x_d, name, "a pose vector").reshape(-1)
+    if arr.size not in (6, len(rows)):
+        raise DimensionError(f"{name}: expected {len(rows)} numbers ({', '.join(ROW_NAMES[r] for r in rows)})"
+                             + (" or 6" if len(rows) != 6 else "") + f", got {arr.size}")
+    return as_vector(arr[rows] if arr.size == 6 else arr, len(rows), name)
 
 
 # ------------------------------------------------------------------------------ references
