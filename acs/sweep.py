@@ -126,13 +126,14 @@ def body_gravity(robot: Any, q: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def _hw6_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .experiments.scenarios import HW6_TARGETS, arm_plant, pd_gains
+    from .control.joint import decoupled_pd_gains
+    from .experiments.scenarios import HW6_TARGETS, arm_plant
 
     q0 = robot.home()
     q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS[robot.name], "q_d")
 
     plant, arm = arm_plant(robot)  # as hw6: the IRB1600 with its rotors (r² J_m), other arms rigid
-    J = pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
+    J = decoupled_pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
     quick = settings.get("quick", False)
     t_final = settings.get("t_final") or (6.0 if quick else 15.0)
     dt = 2e-3 if quick else 1e-3

@@ -264,8 +264,8 @@ def test_hw6_condition_is_the_sign_of_the_linear_models_eigenvalues(rpr):
     s 3 % above and below the value where the smallest eigenvalue crosses 0) the linear model is stable
     exactly when the matrix is positive definite, has as many right-half-plane poles as the matrix has
     negative eigenvalues, and the simulation agrees (the arm returns to q_d, or leaves it)."""
+    from acs.control.joint import decoupled_pd_gains as _pd_gains
     from acs.experiments.scenarios import HW6_TARGETS
-    from acs.experiments.scenarios import pd_gains as _pd_gains
 
     q_d = np.array(HW6_TARGETS["rpr"])
     kp0, kd0 = _pd_gains(rpr, q_d, 4.0)
@@ -311,8 +311,8 @@ def test_largest_stable_wn_predicted_by_the_sampled_model_matches_the_simulation
     each ωn), at dt = 1 ms: the largest ωn with |λ| < 1 (bisection on the linear model) and the largest
     ωn whose simulated small response decays on a 1 % grid differ by less than one grid step. For
     inverse dynamics the boundary is also the closed form ωn·dt = 1 of the ZOH double integrator (1e-5)."""
+    from acs.control.joint import decoupled_pd_gains as _pd_gains
     from acs.experiments.scenarios import irb_plant as _irb_plant
-    from acs.experiments.scenarios import pd_gains as _pd_gains
 
     dt = 1e-3
     if law_kind == "independent_joint":

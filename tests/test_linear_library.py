@@ -13,9 +13,9 @@ import acs
 from acs import linear as lin
 from acs import plotting
 from acs.control.base import Reference
-from acs.control.joint import InverseDynamics, PDGravity, critically_damped_gains
+from acs.control.joint import InverseDynamics, PDGravity, critically_damped_gains, decoupled_pd_gains
 from acs.experiments import linear as el
-from acs.experiments.scenarios import HW6_TARGETS, irb_plant, pd_gains
+from acs.experiments.scenarios import HW6_TARGETS, irb_plant
 from acs.sim import Plant
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
@@ -42,7 +42,7 @@ def test_verdict_of_a_stable_and_of_an_unstable_loop():
     assert {lin.stability_verdict(c.lin) for c in el.analyse("hw7", "rrr").cases} == {"stable"}
     rpr = acs.load("rpr")
     q_d = np.array(HW6_TARGETS["rpr"])
-    kp, kd = pd_gains(rpr, q_d, 4.0)
+    kp, kd = decoupled_pd_gains(rpr, q_d, 4.0)
     L = lin.linearize(Plant(rpr), PDGravity(rpr, kp, kd, at="q_d"), q=q_d, reference=_hold(q_d), dt=1e-3)
     assert lin.zero_poles(L) == 0
     assert lin.stability_verdict(L, discrete=False) == "NOT stable"

@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from acs import plotting
 from acs.batch import simulate_batch
 from acs.control.batch import BatchPDGravity
-from acs.experiments.scenarios import pd_gains
+from acs.control.joint import decoupled_pd_gains
 from acs.response import decay_rate, second_order_response, settling_text, settling_time, step_settling_time
 from acs.sim import Plant
 from acs.trajectory import step
@@ -79,7 +79,7 @@ def test_second_order_response_solves_the_ode(zeta: float) -> None:
 def test_plots_and_batches_use_the_same_settling_time(rrr) -> None:
     q0 = rrr.home()
     q_d = q0 + np.array([0.3, -0.2, 0.25])
-    kp, kd = pd_gains(rrr, q_d, 10.0)  # each joint critically damped at 10 rad/s when decoupled
+    kp, kd = decoupled_pd_gains(rrr, q_d, 10.0)  # each joint critically damped at 10 rad/s when decoupled
     ref = step(q0, q_d, 0.0)
     res = simulate_batch(Plant(rrr), BatchPDGravity(rrr, kp, kd), q0=np.tile(q0, (3, 1)), reference=ref, t_final=1.5,
                          dt=1e-3, settle_from=0.0, settle_band=0.02)

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import environment as env
+from .. import kinematics as kin
 from .. import plotting
 from ..control import interaction as ic
 from ..control import task as tc
@@ -34,7 +35,7 @@ from ..sim import Result, simulate
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
 from ._run import second_order_response, settling_text, settling_time
-from .scenarios import ContactScenario, contact_scenario, pose_of, vec
+from .scenarios import ContactScenario, contact_scenario, vec
 
 GROUP = "interaction"
 ROBOTS = ("rrr", "rpr", "irb1600")
@@ -176,7 +177,7 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
     Md, Kp0 = sc.gains(sc.md, sc.md_rot), sc.gains(kp0, sc.kp_rot)
     Kd0 = 2 * zeta0 * np.sqrt(Kp0 * Md)
     step = np.r_[0.01, -0.01, 0.01, np.zeros(m - 3)]
-    ref = PoseReference(pose_of(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
+    ref = PoseReference(kin.pose_vector(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
     errs = []
     for ddt in (dt, dt / 2):  # a numerical check of the run, not one of its results (not animated)
         ctl: Any = ic.ImpedanceControl(run.robot, Md, Kd0, Kp0, task=rows, armature=sc.armature())
@@ -282,7 +283,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     sc = _scenario(run, cfg, title)
     robot, rows, idx, m = run.robot, sc.rows, list(sc.rows), len(sc.rows)
     dt, t_final = _dt(run), 4.0 if run.quick else 6.0
-    x0 = pose_of(robot, sc.q0)[idx]
+    x0 = kin.pose_vector(robot, sc.q0)[idx]
     if cfg.rest is None:
         sc.rest = float(x0[2] - sc.gap)
     rest = sc.rest

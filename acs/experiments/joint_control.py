@@ -41,7 +41,7 @@ from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from . import Column, NoConfig, Run, Table, option, published, register
 from ._run import QUICK_FIGURES
-from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant, pd_gains
+from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant
 
 # ----------------------------------------------------------------------------- helpers
 
@@ -138,7 +138,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     q_d = _set_point(run, robot.random_q(np.random.default_rng(6), margin=0.3))
     wn = cfg.wn if cfg.wn is not None else HW6_WN.get(robot.name, HW6_WN_OTHER)
     plant, arm = arm_plant(robot)
-    kp, kd = pd_gains(robot, q_d, wn, armature=arm)
+    kp, kd = jc.decoupled_pd_gains(robot, q_d, wn, armature=arm)
     kp, kd = _gain(cfg.kp, kp, n, "kp"), _gain(cfg.kd, kd, n, "kd")
     t_step, t_final, dt = 1.0, 10.0 if run.quick else 20.0, 2e-3 if run.quick else 1e-3
     ref = tr.step(q0, q_d, t_step)
@@ -471,7 +471,7 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     n, q0 = robot.nv, robot.home()
     q_d = _set_point(run, q0 + 0.2)
     wn = cfg.wn
-    kp, kd = pd_gains(robot, q_d, wn)
+    kp, kd = jc.decoupled_pd_gains(robot, q_d, wn)
     dt, t_final = (2e-3, 3.0) if run.quick else (1e-3, 6.0)
     plant = Plant(robot)
     step = tr.step(q0, q_d, 0.5)

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import dynamics as dyn
+from .. import kinematics as kin
 from .. import linear as lin
 from ..control import joint as jc
 from ..control import task as tc
@@ -219,7 +220,7 @@ def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows
 def _hw6(robot: Robot, _quick: bool) -> Analysis:
     q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
     wn, dt = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER), 1e-3
-    kp, kd = scn.pd_gains(robot, q_d, wn)
+    kp, kd = jc.decoupled_pd_gains(robot, q_d, wn)
     an = Analysis("hw6", robot.name)
     add = an.adder(Plant(robot), _hold(q_d), dt)
     add("pd_gravity", "PD + g(q)", jc.PDGravity(robot, kp, kd), q_d)
@@ -270,7 +271,7 @@ def _hw7(robot: Robot, _quick: bool) -> Analysis:
 def _hw9(robot: Robot, _quick: bool) -> Analysis:
     sc = scn.task_scenario(robot)
     rows = tc.task_rows(robot, sc.task)
-    x_d = scn.pose_of(robot, sc.q_target.tolist())[list(rows)]
+    x_d = kin.pose_vector(robot, sc.q_target.tolist())[list(rows)]
     q_t = _task_ik(robot, x_d, sc.q_target, list(rows))
     an = Analysis("hw9", robot.name)
     add = an.adder(sc.plant(robot), _hold(x_d, PoseReference), sc.dt)
@@ -292,7 +293,7 @@ def _hw10(robot: Robot, _quick: bool) -> Analysis:
     sc = scn.task_scenario(robot)
     rows = tc.task_rows(robot, sc.task)
     m = len(rows)
-    x_sp = scn.pose_of(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
+    x_sp = kin.pose_vector(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
     kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
     an = Analysis("hw10", robot.name)
     ctrl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
@@ -455,7 +456,7 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
 
 #: the law whose largest stable ωn the check simulates: ``BOUNDARY_LAWS[experiment](robot, q_d)(ωn)``
 BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float], Any]]] = {
-    "hw6": lambda robot, q_d: lambda w: jc.PDGravity(robot, *scn.pd_gains(robot, q_d, w)),
+    "hw6": lambda robot, q_d: lambda w: jc.PDGravity(robot, *jc.decoupled_pd_gains(robot, q_d, w)),
     "hw7": lambda robot, _q_d: lambda w: jc.InverseDynamics(robot, *jc.critically_damped_gains(np.full(robot.nv, w)),
                                                         viscous=robot.damping),
     "seed002_ijc": lambda robot, _q_d: lambda w: jc.IndependentJoint(robot, wn=w, zeta=1.0),

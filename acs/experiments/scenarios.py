@@ -27,21 +27,6 @@ from . import published
 # ============================================================================== shared
 
 
-def pose_of(robot: Robot, q: Sequence[float] | NDArray[np.float64]) -> NDArray[np.float64]:
-    """``x = (p, ZYZ)`` (6,) of the end effector at q (no warnings)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        return kin.pose_vector(robot, q)
-
-
-def apparent_inertia(robot: Robot, q: NDArray, rows: Sequence[int]) -> NDArray[np.float64]:
-    """Diagonal of the task-space inertia Λ at q (kg, kg m²), floored at 1e-3 of its largest entry."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        lam = np.abs(np.diag(dyn.operational_space(robot, q, kind="analytical", rows=list(rows)).Lambda))
-    return np.maximum(lam, 1e-3 * float(np.max(lam)))
-
-
 def seed002() -> dict[str, Any]:
     """Seed 002's printed numbers (``published.json``)."""
     return published().get("002_irb1600", {})
@@ -60,16 +45,6 @@ HW6_TARGETS = {
 #: hw6's low design frequency per arm [rad/s] (the RPR's light wrist needs more to hold g(q_d))
 HW6_WN = {"rrr": 4.0, "rpr": 8.0, "irb1600": 4.0}
 HW6_WN_OTHER = 4.0
-
-
-def pd_gains(robot: Robot, q_d: NDArray[np.float64], wn: float, armature: NDArray[np.float64] | None = None
-             ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``Kp = ωn² B_ii(q_d)``, ``Kd = 2 ωn B_ii(q_d)``: each joint critically damped at ωn when
-    linearised at the target and decoupled (B_ii includes the armature when given)."""
-    J = np.diag(dyn.mass_matrix(robot, q_d)).copy()
-    if armature is not None:
-        J = J + armature
-    return wn**2 * J, 2.0 * wn * J
 
 
 def arm_plant(robot: Robot) -> tuple[Plant, NDArray[np.float64] | None]:
@@ -170,7 +145,7 @@ def task_scenario(robot: Robot) -> Scenario:
     # any other arm: a small move from its home/neutral configuration
     q0 = np.clip(robot.home() + 0.3, robot.lower, robot.upper)
     task = "pose" if robot.nv >= 6 else "position"
-    lam = apparent_inertia(robot, q0, tc.task_rows(robot, task))
+    lam = dyn.apparent_inertia(robot, q0, list(tc.task_rows(robot, task)))
     w = 5.0  # PD gains from the arm's own apparent inertia: K_P = Λ_ii ω², K_D = 2 Λ_ii ω (ζ ≈ 1)
     return Scenario(q0, np.clip(q0 + 0.2, robot.lower, robot.upper), task, lam * w**2, 2 * lam * w, 5.0,
                     offset=np.array([0.02, -0.02, 0.02, 0.02, -0.02, 0.02]),
@@ -215,22 +190,15 @@ def task_overrides(robot: Robot, sc: Scenario, *, q: Sequence[float] | None = No
 def task_target(robot: Robot, sc: Scenario, rows: Sequence[int], target: Sequence[float] | None = None
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The task target ``x_d`` on ``rows`` and a configuration reaching it: ``target`` (``--target``:
-    the task's rows or all 6 numbers) else the pose of the scenario's ``q_target``. Raises
-    UnreachableError for an unreachable target, warns near a singular one
-    (:func:`acs.control.task.check_task_target`)."""
+    the task's rows or all 6 numbers, :func:`acs.control.task.target_on_rows`) else the pose of the
+    scenario's ``q_target``. Raises UnreachableError for an unreachable target, warns near a singular
+    one (:func:`acs.control.task.check_task_target`)."""
     from ..control import task as tc
 
     if target is not None:
-        arr = np.asarray(target, dtype=float)
-        if arr.size == 6:
-            x_d = arr[list(rows)]
-        elif arr.size == len(rows):
-            x_d = arr
-        else:
-            raise InputValueError(f"--target: expected {len(rows)} numbers ({', '.join(tc.ROW_NAMES[r] for r in rows)})"
-                                  + (" or 6" if len(rows) != 6 else "") + f", got {arr.size}")
+        x_d = tc.target_on_rows(target, rows, "--target")
     else:
-        x_d = pose_of(robot, sc.q_target)[list(rows)]
+        x_d = kin.pose_vector(robot, sc.q_target)[list(rows)]
     return x_d, tc.check_task_target(robot, x_d, sc.q_target, task=list(rows))
 
 
@@ -343,7 +311,7 @@ class ContactSetup:
         q0 = self.start(robot)
         task = self.task or ("pose" if robot.nv >= 6 else "position")
         depth, below = self.depth, self.below
-        x0 = pose_of(robot, q0)
+        x0 = kin.pose_vector(robot, q0)
         rows = tc.task_rows(robot, task)
         xs = x0[list(rows)]
         down = np.zeros(len(rows))
@@ -365,7 +333,7 @@ class ContactSetup:
             motors=self.motors, ke_hi=self.ke_hi, ke_lo=self.ke_lo, kp_hi=self.kp_hi, kp_lo=self.kp_lo, md=self.md,
             m_ref=self.m_ref, gap=self.gap if self.gap is not None else min(0.05, below), h_d=self.h_d)
         if self.rotation_from_inertia and len(rows) > 3:  # light wrists: rotational gains from Λ
-            lam_rot = float(np.mean(apparent_inertia(robot, q0, rows)[3:]))
+            lam_rot = float(np.mean(dyn.apparent_inertia(robot, q0, list(rows))[3:]))
             sc.md_rot, sc.kp_rot, sc.kd_rot = lam_rot, lam_rot * 100.0, 2 * lam_rot * 10.0
         return sc
 

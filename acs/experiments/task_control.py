@@ -37,7 +37,7 @@ from ..sim import MotorModel, Plant, Result, simulate
 from ..trajectory import line
 from . import Column, Run, Table, option, register, scenarios
 from ._run import second_order_response, settling_text, settling_time
-from .scenarios import IRB_SEED_GOAL, IRB_SEED_START, SEED002_WN, SEED002_ZETA, irb_seed_start, pose_of, vec
+from .scenarios import IRB_SEED_GOAL, IRB_SEED_START, SEED002_WN, SEED002_ZETA, irb_seed_start, vec
 
 GROUP = "operational space"
 
@@ -85,7 +85,7 @@ def _os_pd(run: Run, cfg: TaskConfig) -> None:
             pred_e, how = np.zeros(m), "0 (g compensated, J_A full rank)"
         else:
             q_eq = tc.pd_equilibrium_without_gravity(robot, x_d, sc.kp, q_t, task=rows)
-            pred_e, how = tc.pose_error(x_d, pose_of(robot, q_eq)[r], rows), "solution of J_Aᵀ K_P x̃ = g(q)"
+            pred_e, how = tc.pose_error(x_d, kin.pose_vector(robot, q_eq)[r], rows), "solution of J_Aᵀ K_P x̃ = g(q)"
             run.metrics[f"{tag}_q_equilibrium"] = vec(q_eq, 8)
         dev = float(np.max(np.abs(e_end - pred_e)))
         run.metrics[tag] = {"x_final": vec(x_end, 8), "error": vec(e_end, 8),
@@ -143,7 +143,7 @@ def hw10(run: Run, cfg: TaskConfig) -> None:
         return tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
 
     # (1) set point with an initial error; the dt/2 run is a convergence check (not kept as a result)
-    x0 = pose_of(robot, sc.q0)[r]
+    x0 = kin.pose_vector(robot, sc.q0)[r]
     e0 = sc.offset[r]
     x_sp = x0 + e0
     kw: dict[str, Any] = {"q0": sc.q0, "reference": PoseReference(x_sp, np.zeros(m), np.zeros(m)),
@@ -358,7 +358,7 @@ def _seed002_setup(run: Run, title: str, t_final: float | None, default: float) 
         raise InputValueError(f"{run.name} reproduces the IRB1600 study (its poses and motors); use --robot irb1600")
     run.out.title = title
     q0 = irb_seed_start(robot)
-    e0 = np.array(IRB_SEED_GOAL[:3]) - pose_of(robot, q0)[:3]  # q0: the IK of the initial pose
+    e0 = np.array(IRB_SEED_GOAL[:3]) - kin.pose_vector(robot, q0)[:3]  # q0: the IK of the initial pose
     t_rep = seed002_report_horizon(float(np.linalg.norm(e0)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
