@@ -88,8 +88,8 @@ def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke
         env.check_step(dt / cfg.substeps, surface, choice.mass)
         choice = dataclasses.replace(choice, substeps=cfg.substeps, h=dt / cfg.substeps)
     run.print(f"[{key}] {choice.describe()}" if key != run.name else choice.describe())
-    res = run.sim(key, sc.plant(surface), controller, q0=sc.q0, reference=reference, t_final=t_final, dt=choice.dt,
-                  substeps=choice.substeps, stop=False)
+    res = run.sim(key, sc.plant(run.robot, surface), controller, q0=sc.q0, reference=reference, t_final=t_final,
+                  dt=choice.dt, substeps=choice.substeps, stop=False)
     pen = np.array([surface.penetration(p) for p in res.x[:, :3]])
     if np.max(pen) <= 0:
         run.warn(f"{key}: the end effector never reached the surface at z_r = {surface.rest:g} m (closest gap "
@@ -180,8 +180,8 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
     ref = PoseReference(kin.pose_vector(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
     errs = []
     for ddt in (dt, dt / 2):  # a numerical check of the run, not one of its results (not animated)
-        ctl: Any = ic.ImpedanceControl(run.robot, Md, Kd0, Kp0, task=rows, armature=sc.armature())
-        r = simulate(sc.plant(None), ctl, q0=sc.q0, reference=ref, t_final=0.6 if run.quick else 1.0, dt=ddt,
+        ctl: Any = ic.ImpedanceControl(run.robot, Md, Kd0, Kp0, task=rows, armature=sc.armature(run.robot))
+        r = simulate(sc.plant(run.robot), ctl, q0=sc.q0, reference=ref, t_final=0.6 if run.quick else 1.0, dt=ddt,
                      substeps=1, name="free step")
         if r.status != "ok":  # e.g. --q at a singular configuration: the two runs end at different times
             raise SimulationError(f"hw12: the free-space step from q0 = {np.round(sc.q0, 4).tolist()} failed "
@@ -223,7 +223,7 @@ def hw12(run: Run, cfg: ContactConfig) -> None:
         Kp = sc.gains(kp, sc.kp_rot)
         Kd = 2 * np.sqrt(Kp * Md)  # critically damped in free space
         res, surface, choice, _ = _contact_run(run, sc, cfg, label, ke, ic.ImpedanceControl(
-            run.robot, Md, Kd, Kp, task=rows, armature=sc.armature()), sc.double(k_time), t_final)
+            run.robot, Md, Kd, Kp, task=rows, armature=sc.armature(run.robot)), sc.double(k_time), t_final)
         contacts = []
         for i, t_hold in enumerate((3.0 * k_time, t_final)):
             k = min(int(round(t_hold / dt)), res.t.size - 1)
@@ -306,7 +306,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     Kp, Kd = Md * wn**2, 2 * Md * wn
     kf, ki = (0.2 / ke, 4.0 / ke) if ke > 0 else (0.0, 0.0)  # k_e K_F = 0.2, k_e K_I = 4 /s: below the inner ω_n
     law = ic.ParallelForcePosition if parallel else ic.ForceControlInnerPosition
-    ctl = law(robot, Md, Kd, Kp, kf, ki, force_rows=(2,), task=rows, armature=sc.armature())
+    ctl = law(robot, Md, Kd, Kp, kf, ki, force_rows=(2,), task=rows, armature=sc.armature(robot))
     if parallel:
         slide = np.r_[sc.slide, np.zeros(m - 3)]
         ref: Any = PiecewiseTaskPath([x0, x_c, x_c + slide], [(0.0, 1.0), (1.5, 3.5)], force=h_d)

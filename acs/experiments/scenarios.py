@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
@@ -18,10 +17,13 @@ from numpy.typing import NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
+from ..control import task as tc
 from ..errors import InputValueError
-from ..ik import task_ik
+from ..ik import ik, ik_numeric, task_ik
 from ..robot import Robot
 from ..sim import MotorModel, Plant
+from ..tables import fmt_vector
+from ..trajectory import PiecewiseJointPath, PiecewiseTaskPath
 from . import published
 
 # ============================================================================== shared
@@ -76,12 +78,8 @@ SEED002_WN, SEED002_ZETA = 4 * math.pi, 5.0
 
 def irb_seed_start(robot: Robot) -> NDArray[np.float64]:
     """The IRB1600 configuration of seed 002's initial end-effector pose (closed-form IK, nearest zero)."""
-    from ..ik import ik, ik_numeric
-
     T = kin.pose_from_position_euler(IRB_SEED_START)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        res = ik(robot, T)
+    res = ik(robot, T, warn=False)
     if not res:
         res = ik_numeric(robot, T, np.zeros(robot.nq))
     if not res or res.best is None:
@@ -89,8 +87,32 @@ def irb_seed_start(robot: Robot) -> NDArray[np.float64]:
     return res.best
 
 
+class _RigidPlant:
+    """The plant of the task-space and contact runs (``Scenario``, ``ContactScenario``): the rigid body,
+    no friction, in ``environment`` (a floor, or None); with ``motors`` the motors' reflected inertia
+    r²J_m on B's diagonal, which :meth:`armature` gives the controllers."""
+
+    motors: bool
+
+    def plant(self, robot: Robot, environment: Any = None) -> Plant:
+        motors = MotorModel.from_robot(robot, alpha=0.0) if self.motors else None
+        return Plant(robot, motors=motors, joint_friction=False, environment=environment)
+
+    def armature(self, robot: Robot) -> NDArray[np.float64] | None:
+        return MotorModel.from_robot(robot, alpha=0.0).reflected_inertia if self.motors else None
+
+
+def _row_gains(m: int, lin: float, rot: float) -> NDArray[np.float64]:
+    """A diagonal gain per task row (m rows): ``lin`` on the position rows, ``rot`` on the angle rows."""
+    return np.array([lin] * 3 + [rot] * 3)[:m] if m in (3, 6) else np.full(m, lin)
+
+
+def _near_home(robot: Robot) -> NDArray[np.float64]:
+    return np.clip(robot.home() + 0.3, robot.lower, robot.upper)
+
+
 @dataclass
-class Scenario:
+class Scenario(_RigidPlant):
     """Start, target and gains of a task-space run on one arm."""
 
     q0: NDArray[np.float64]
@@ -106,19 +128,9 @@ class Scenario:
     note: str = ""
     motors: bool = False              # plant with the arm's motors (armature r²J_m, no friction)
 
-    def plant(self, robot: Robot, environment: Any = None) -> Plant:
-        """The plant: rigid body (+ the motors' reflected inertia when the arm has motors), no friction."""
-        motors = MotorModel.from_robot(robot, alpha=0.0) if self.motors else None
-        return Plant(robot, motors=motors, joint_friction=False, environment=environment)
-
-    def armature(self, robot: Robot) -> NDArray[np.float64] | None:
-        return MotorModel.from_robot(robot, alpha=0.0).reflected_inertia if self.motors else None
-
 
 def task_scenario(robot: Robot) -> Scenario:
     """The report's (or a sensible) task-space scenario for ``robot`` (before any command-line override)."""
-    from ..control import task as tc
-
     name = robot.name
     if name == "rrr":
         return Scenario(np.array([0.0, math.pi / 2, -math.pi / 2]), np.array([0.4, 0.8, -1.2]), "position",
@@ -143,7 +155,7 @@ def task_scenario(robot: Robot) -> Scenario:
                              "guideline)",
                         motors=True)
     # any other arm: a small move from its home/neutral configuration
-    q0 = np.clip(robot.home() + 0.3, robot.lower, robot.upper)
+    q0 = _near_home(robot)
     task = "pose" if robot.nv >= 6 else "position"
     lam = dyn.apparent_inertia(robot, q0, list(tc.task_rows(robot, task)))
     w = 5.0  # PD gains from the arm's own apparent inertia: K_P = Λ_ii ω², K_D = 2 Λ_ii ω (ζ ≈ 1)
@@ -165,8 +177,6 @@ def task_overrides(robot: Robot, sc: Scenario, *, q: Sequence[float] | None = No
     ``task`` (the PD gains rescaled from the first position gain: orientation gains /10 and /20),
     a ``--quick`` run (t ≤ 2 s, dt = 2 ms) and the duration ``t_final`` [s]; ``target`` only notes
     the override (:func:`task_target` applies it)."""
-    from ..control import task as tc
-
     sc = dataclasses.replace(sc)
     if q is not None:
         sc.q0 = robot.check_q(q, "--q")
@@ -176,8 +186,7 @@ def task_overrides(robot: Robot, sc: Scenario, *, q: Sequence[float] | None = No
     if task is not None and task != sc.task:
         m_new = len(tc.task_rows(robot, task))  # raises DimensionError for a task the arm cannot control
         kp, kd = float(sc.kp[0]), float(sc.kd[0])
-        sc.kp = np.array([kp] * 3 + [kp / 10] * 3)[:m_new] if m_new in (3, 6) else np.full(m_new, kp)
-        sc.kd = np.array([kd] * 3 + [kd / 20] * 3)[:m_new] if m_new in (3, 6) else np.full(m_new, kd)
+        sc.kp, sc.kd = _row_gains(m_new, kp, kp / 10), _row_gains(m_new, kd, kd / 20)
         sc.task = task
     if quick:
         sc.t_final = min(sc.t_final, 2.0)
@@ -193,8 +202,6 @@ def task_target(robot: Robot, sc: Scenario, rows: Sequence[int], target: Sequenc
     the task's rows or all 6 numbers, :func:`acs.control.task.target_on_rows`) else the pose of the
     scenario's ``q_target``. Raises UnreachableError for an unreachable target, warns near a singular
     one (:func:`acs.control.task.check_task_target`)."""
-    from ..control import task as tc
-
     if target is not None:
         x_d = tc.target_on_rows(target, rows, "--target")
     else:
@@ -206,7 +213,7 @@ def task_target(robot: Robot, sc: Scenario, rows: Sequence[int], target: Sequenc
 
 
 @dataclass
-class ContactScenario:
+class ContactScenario(_RigidPlant):
     """A contact set-up of hw11–hw14 on one arm: start, floor, references and gains.
 
     ``single(k)`` is hw11's reference (one contact), ``double(k)`` hw12's (contact, back up, a
@@ -241,30 +248,16 @@ class ContactScenario:
 
     @property
     def rows(self) -> tuple[int, ...]:
-        from ..control import task as tc
-
         return tc.task_rows(self.robot, self.task)
 
     def gains(self, lin: float, rot: float) -> NDArray[np.float64]:
         """A diagonal gain per task row: ``lin`` on the position rows, ``rot`` on the angle rows."""
-        m = len(self.rows)
-        return np.array([lin] * 3 + [rot] * 3)[:m] if m in (3, 6) else np.full(m, lin)
-
-    def plant(self, surface: Any) -> Plant:
-        """Rigid body (+ the motors' reflected inertia with ``motors``), no friction, the floor ``surface``."""
-        motors = MotorModel.from_robot(self.robot, alpha=0.0) if self.motors else None
-        return Plant(self.robot, motors=motors, joint_friction=False, environment=surface)
-
-    def armature(self) -> NDArray[np.float64] | None:
-        return MotorModel.from_robot(self.robot, alpha=0.0).reflected_inertia if self.motors else None
+        return _row_gains(len(self.rows), lin, rot)
 
 
 def rrr_contact(robot: Robot) -> ContactScenario:
     """Seed 000's RRR scenario: from q0 = (0, π/2, −π/2) joint paths push the end effector into a
     floor at z_r = 2.6 m (hw11: joint 3 alone; hw12: joint 3, back up, then joint 2)."""
-    from ..control import task as tc
-    from ..trajectory import PiecewiseJointPath
-
     q0 = np.array([0.0, math.pi / 2, -math.pi / 2])
     qA = q0 + np.array([0.0, 0.0, -0.2])
     qB = q0 + np.array([0.0, -0.15, 0.0])
@@ -277,10 +270,6 @@ def rrr_contact(robot: Robot) -> ContactScenario:
         double=lambda k=1.0: tc.JointPathPoseReference(robot, PiecewiseJointPath(
             [q0, qA, q0, qB], [(0.0, 1.5 * k), (3.0 * k, 4.0 * k), (4.5 * k, 6.0 * k)])),
         q_contact=qA, slide=np.array([0.3, -0.4, 0.0]), force_note="RRR from q0 = (0, π/2, −π/2) (seed 000 §13)")
-
-
-def _near_home(robot: Robot) -> NDArray[np.float64]:
-    return np.clip(robot.home() + 0.3, robot.lower, robot.upper)
 
 
 @dataclass(frozen=True)
@@ -304,10 +293,6 @@ class ContactSetup:
     rotation_from_inertia: bool = True  # pose task: rotational gains from the wrist's apparent inertia Λ
 
     def __call__(self, robot: Robot) -> ContactScenario:
-        from ..control import task as tc
-        from ..trajectory import PiecewiseTaskPath
-        from ._run import fmt_vector
-
         q0 = self.start(robot)
         task = self.task or ("pose" if robot.nv >= 6 else "position")
         depth, below = self.depth, self.below
@@ -318,8 +303,7 @@ class ContactSetup:
         down[2] = -1.0
         xA = xs + (depth + below) * down
         xB = xs + (0.5 * depth + below) * down
-        if len(rows) >= 2:
-            xB[1] += 0.5 * below
+        xB[1] += 0.5 * below
         rest = float(x0[2] - below)
         note = (f"{robot.name} from q0 = {fmt_vector(q0)} (ee z = {x0[2]:.4f} m) down onto a floor at z_r = {rest:.4f} "
                 f"m: hw11 target {depth:g} m beyond the surface; hw12 a second contact {0.5 * depth:g} m deep, "
@@ -342,8 +326,7 @@ class ContactSetup:
 CONTACT_SETUPS: dict[str, Callable[[Robot], ContactScenario]] = {
     "rrr": rrr_contact,
     "rpr": ContactSetup(start=lambda _robot: np.array([0.3, 0.0, 0.8]), task="position", depth=0.03, below=0.03,
-                        kp_hi=500.0, kp_lo=5e3, md=2.0, ke_hi=5e4, ke_lo=50.0, m_ref=2.0, gap=0.01, h_d=50.0,
-                        rotation_from_inertia=False),
+                        kp_hi=500.0, kp_lo=5e3, md=2.0, ke_hi=5e4, ke_lo=50.0, m_ref=2.0, gap=0.01, h_d=50.0),
     "irb1600": ContactSetup(start=irb_seed_start, task="pose", motors=True, depth=0.1, below=0.1, kp_hi=2e3,
                             kp_lo=2e4, md=20.0, ke_hi=2e5, ke_lo=2e2, m_ref=40.0, rotation_from_inertia=False),
 }
