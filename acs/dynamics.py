@@ -196,7 +196,8 @@ def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None 
     """The inertia the end effector shows along each task row: ``|Λ_ii|`` of :func:`operational_space`
     (analytical ZYZ Jacobian) at ``q`` [kg on position rows, kg m² on angle rows], each entry raised
     to at least ``floor`` times the largest (a scale for diagonal task-space gains ``K_P = Λ_ii ω²``,
-    ``K_D = 2 Λ_ii ω``, which must not vanish on a row the arm barely moves).
+    ``K_D = 2 Λ_ii ω``, which must not vanish on a row the arm barely moves). Near a ZYZ singularity
+    Λ comes from the damped T(φ)⁻¹ without a warning (a gain scale needs no more).
 
     Parameters
     ----------
@@ -206,8 +207,6 @@ def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None 
         Task rows (as :func:`operational_space`).
     floor : float
         Smallest entry relative to the largest, in [0, 1].
-
-    Near a ZYZ singularity Λ comes from the damped T(φ)⁻¹ without a warning (a gain scale needs no more).
     """
     floor = as_positive(floor, "floor", allow_zero=True, max_abs=1.0)
     lam = np.abs(np.diag(operational_space(robot, q, kind="analytical", rows=rows, warn=False).Lambda))
