@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import environment as env
+from .. import kinematics as kin
 from .. import plotting
 from ..control import interaction as ic
 from ..control import task as tc
@@ -33,7 +34,7 @@ from ..sim import Result, simulate, step_halving_deviation
 from ..trajectory import PiecewiseTaskPath
 from . import Run, Table, option, register
 from ._run import settling_text, settling_time
-from .scenarios import ContactScenario, contact_scenario, pose_of, vec
+from .scenarios import ContactScenario, contact_scenario, vec
 
 GROUP = "interaction"
 ROBOTS = ("rrr", "rpr", "irb1600")
@@ -82,8 +83,8 @@ def _contact_run(run: Run, sc: ContactScenario, cfg: ContactConfig, key: str, ke
     surface = env.PlanarSurface(ke, sc.rest, damping=cfg.damping)
     choice = env.plan_contact_steps(sc.robot, sc.q_contact, surface, _dt(run), substeps=cfg.substeps)
     run.print(f"[{key}] {choice.describe()}" if key != run.name else choice.describe())
-    res = run.sim(key, sc.plant(surface), controller, q0=sc.q0, reference=reference, t_final=t_final, dt=choice.dt,
-                  substeps=choice.substeps, stop=False)
+    res = run.sim(key, sc.plant(run.robot, surface), controller, q0=sc.q0, reference=reference, t_final=t_final,
+                  dt=choice.dt, substeps=choice.substeps, stop=False)
     pen = np.array([surface.penetration(p) for p in res.x[:, :3]])
     if np.max(pen) <= 0:
         run.warn(f"{key}: the end effector never reached the surface at z_r = {surface.rest:g} m (closest gap "
@@ -167,11 +168,11 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
     Md, Kp0 = sc.gains(sc.md, sc.md_rot), sc.gains(kp0, sc.kp_rot)
     Kd0 = 2 * zeta0 * np.sqrt(Kp0 * Md)
     step = np.r_[0.01, -0.01, 0.01, np.zeros(m - 3)]
-    ref = PoseReference(pose_of(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
+    ref = PoseReference(kin.pose_vector(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
     errs = []
     for ddt in (dt, dt / 2):  # a numerical check of the run, not one of its results (not animated)
-        ctl: Any = ic.ImpedanceControl(run.robot, Md, Kd0, Kp0, task=rows, armature=sc.armature())
-        r = simulate(sc.plant(None), ctl, q0=sc.q0, reference=ref, t_final=0.6 if run.quick else 1.0, dt=ddt,
+        ctl: Any = ic.ImpedanceControl(run.robot, Md, Kd0, Kp0, task=rows, armature=sc.armature(run.robot))
+        r = simulate(sc.plant(run.robot), ctl, q0=sc.q0, reference=ref, t_final=0.6 if run.quick else 1.0, dt=ddt,
                      substeps=1, name="free step")
         if r.status != "ok":  # e.g. --q at a singular configuration: the two runs end at different times
             raise SimulationError(f"hw12: the free-space step from q0 = {np.round(sc.q0, 4).tolist()} failed "
@@ -208,7 +209,7 @@ def hw12(run: Run, cfg: ContactConfig) -> None:
         Kp = sc.gains(kp, sc.kp_rot)
         Kd = 2 * np.sqrt(Kp * Md)  # critically damped in free space
         res, surface, choice, _ = _contact_run(run, sc, cfg, label, ke, ic.ImpedanceControl(
-            run.robot, Md, Kd, Kp, task=rows, armature=sc.armature()), sc.double(k_time), t_final)
+            run.robot, Md, Kd, Kp, task=rows, armature=sc.armature(run.robot)), sc.double(k_time), t_final)
         contacts = []
         for i, t_hold in enumerate((3.0 * k_time, t_final)):
             k = min(int(round(t_hold / dt)), res.t.size - 1)
@@ -268,7 +269,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     sc = _scenario(run, cfg, title)
     robot, rows, idx, m = run.robot, sc.rows, list(sc.rows), len(sc.rows)
     dt, t_final = _dt(run), 4.0 if run.quick else 6.0
-    x0 = pose_of(robot, sc.q0)[idx]
+    x0 = kin.pose_vector(robot, sc.q0)[idx]
     if cfg.rest is None:
         sc.rest = float(x0[2] - sc.gap)
     rest = sc.rest
@@ -288,7 +289,7 @@ def _force_run(run: Run, cfg: ContactConfig, *, parallel: bool) -> None:
     Kp, Kd = Md * wn**2, 2 * Md * wn
     kf, ki = (0.2 / ke, 4.0 / ke) if ke > 0 else (0.0, 0.0)  # k_e K_F = 0.2, k_e K_I = 4 /s: below the inner ω_n
     law = ic.ParallelForcePosition if parallel else ic.ForceControlInnerPosition
-    ctl = law(robot, Md, Kd, Kp, kf, ki, force_rows=(2,), task=rows, armature=sc.armature())
+    ctl = law(robot, Md, Kd, Kp, kf, ki, force_rows=(2,), task=rows, armature=sc.armature(robot))
     if parallel:
         slide = np.r_[sc.slide, np.zeros(m - 3)]
         ref: Any = PiecewiseTaskPath([x0, x_c, x_c + slide], [(0.0, 1.0), (1.5, 3.5)], force=h_d)
