@@ -669,7 +669,7 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     wn, dt, t_final = 10 * math.pi, 1e-3, 2.0 if run.quick else 3.0
     kp, kd = jc.critically_damped_gains(np.full(n, wn))
     c: dict[str, Any] = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, *pd_gains(robot, q_f, wn, arm)),
+    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, *jc.decoupled_pd_gains(robot, q_f, wn, armature=arm)),
                    reference=tr.constant(q_f), **c)
     r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
     r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
