@@ -147,6 +147,7 @@ def compare(before: Path, after: Path, rtol: float, typed: bool = False, partial
     s_after: dict[str, Any] = {}
     names = sorted({p.name for p in (before / "json").glob("*.json")}
                    | {p.name for p in (after / "json").glob("*.json")})
+    compared = 0
     for name in names:
         a, b = before / "json" / name, after / "json" / name
         if not a.exists() or not b.exists():
@@ -154,6 +155,7 @@ def compare(before: Path, after: Path, rtol: float, typed: bool = False, partial
                 bad += 1
                 print(f"{name}: only in {'before' if a.exists() else 'after'}")
             continue
+        compared += 1
         diffs: list[str] = []
         _diff(_load(a, before, typed, s_before), _load(b, after, typed, s_after), name[:-5], rtol, diffs)
         ra, rb = (p.with_suffix(".rc").read_text().split("\n", 1)[0] for p in (a, b))
@@ -182,7 +184,9 @@ def compare(before: Path, after: Path, rtol: float, typed: bool = False, partial
         print("status, old → new (set aside by --typed-status):")
         for key, wheres in sorted(pairs.items()):
             print(f"    {key}: {len(wheres)} ({', '.join(wheres[:4])}{', …' if len(wheres) > 4 else ''})")
-    print(f"{len(names)} command outputs compared; {bad} differ")
+    skipped = (f" ({len(names) - compared} only on one side, not compared: --partial)"
+               if partial and compared < len(names) else "")
+    print(f"{compared if partial else len(names)} command outputs compared{skipped}; {bad} differ")
     return 1 if bad else 0
 
 
