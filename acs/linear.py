@@ -1067,15 +1067,18 @@ class Analysis:
                 "controller_derivative": c.lin.controller_method,
             }
         if self.loops:
-            out["joint_loops"] = [{"joint": L.joint, "J_eff": L.J_eff, "K": L.K, "kp": L.kp, "kv": L.kv,
-                                   "closed_poles": _pairs(np.sort_complex(np.asarray(L.closed.poles(), dtype=complex))),
-                                   **L.margins, **{f"{k}_sampled": v for k, v in L.margins_d.items()}}
-                                  for L in self.loops]
+            out["joint_loops"] = self._loop_records()
         if self.spread:
             out["pole_spread"] = {k: v for k, v in self.spread.items() if k != "poles"}
         if self.boundary:
             out["stability_boundary"] = self.boundary
         return out
+
+    def _loop_records(self) -> list[dict[str, Any]]:
+        """One record per joint loop: gains, closed-loop poles, margins continuous and ``…_sampled``."""
+        return [{"joint": L.joint, "J_eff": L.J_eff, "K": L.K, "kp": L.kp, "kv": L.kv,
+                 "closed_poles": _pairs(np.sort_complex(np.asarray(L.closed.poles(), dtype=complex))),
+                 **L.margins, **{f"{k}_sampled": v for k, v in L.margins_d.items()}} for L in self.loops]
 
     def text(self) -> str:
         """The printout: each case's :func:`pole_table`, the joint loops' gains and margins, the pole
@@ -1087,7 +1090,7 @@ class Analysis:
         if self.loops:
             recs = [{**r, "joint": f"J{r['joint']}",
                      "poles": ", ".join(_fmt_pole(complex(*z)) for z in r["closed_poles"])}
-                    for r in self.metrics()["joint_loops"]]
+                    for r in self._loop_records()]
             title = ("Independent joint loops (joint i, other joints locked): P_i(s) = 1/(J_eff s² + B_eff s), "
                      "C_i(s) = K (Kp + Kv s), L = C P")
             out += [Table(_columns(recs, LOOP_COLUMNS), title=title,
