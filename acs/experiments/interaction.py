@@ -168,7 +168,7 @@ def _free_step(run: Run, sc: ContactScenario) -> dict[str, float]:
     Md, Kp0 = sc.gains(sc.md, sc.md_rot), sc.gains(kp0, sc.kp_rot)
     Kd0 = 2 * zeta0 * np.sqrt(Kp0 * Md)
     step = np.r_[0.01, -0.01, 0.01, np.zeros(m - 3)]
-    ref = PoseReference(kin.pose_vector(run.robot, sc.q0)[list(rows)] + step, np.zeros(m), np.zeros(m))
+    ref = PoseReference.at_rest(kin.pose_vector(run.robot, sc.q0)[list(rows)] + step)
     errs = []
     for ddt in (dt, dt / 2):  # a numerical check of the run, not one of its results (not animated)
         ctl: Any = ic.ImpedanceControl(run.robot, Md, Kd0, Kp0, task=rows, armature=sc.armature(run.robot))

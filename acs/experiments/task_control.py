@@ -72,7 +72,7 @@ def _os_pd(run: Run, cfg: TaskConfig) -> None:
     robot = run.robot
     sc, rows, x_d, q_t = _setup(run, cfg)
     r, m = list(rows), len(rows)
-    ref = PoseReference(x_d, np.zeros(m), np.zeros(m))
+    ref = PoseReference.at_rest(x_d)
     run.metrics.update({"task": sc.task, "rows": [tc.ROW_NAMES[i] for i in rows], "x_d": vec(x_d, 6),
                         "kp": vec(sc.kp), "kd": vec(sc.kd), "q0": vec(sc.q0), "t_final": sc.t_final, "dt": sc.dt})
     lines = []
@@ -146,7 +146,7 @@ def hw10(run: Run, cfg: TaskConfig) -> None:
     x0 = kin.pose_vector(robot, sc.q0)[r]
     e0 = sc.offset[r]
     x_sp = x0 + e0
-    kw: dict[str, Any] = {"q0": sc.q0, "reference": PoseReference(x_sp, np.zeros(m), np.zeros(m)),
+    kw: dict[str, Any] = {"q0": sc.q0, "reference": PoseReference.at_rest(x_sp),
                           "t_final": 1.0 if run.quick else 2.0}
     r1 = run.sim("setpoint", sc.plant(robot), controller(), name="setpoint dt", stop=False, dt=sc.dt, **kw)
     r2 = simulate(sc.plant(robot), controller(), name="setpoint dt/2", dt=sc.dt / 2, **kw)
@@ -164,7 +164,7 @@ def hw10(run: Run, cfg: TaskConfig) -> None:
     _plot(run, "setpoint", r1, rows, "Operational-space inverse dynamics, set point")
     # (2) straight-line tracking
     T_move = 0.6 * sc.t_final
-    ref_line = line(x0, x_d, T_move) if m in (3, 6) else PoseReference(x_d, np.zeros(m), np.zeros(m))
+    ref_line = line(x0, x_d, T_move) if m in (3, 6) else PoseReference.at_rest(x_d)
     r3 = run.sim("line", sc.plant(robot), controller(), q0=sc.q0, reference=ref_line, t_final=sc.t_final, dt=sc.dt)
     e3 = tc.pose_error(r3.x_ref[:, r], r3.x[:, r], rows)
     ln = run.metrics["line"] = {"T_move": T_move, "max_tracking_error": float(np.max(np.abs(e3))),
@@ -302,7 +302,7 @@ def _seed002_run(robot: Robot, alpha: float, t_final: float, dt: float, *, law: 
         ctl: Any = tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position")
     else:
         ctl = tc.OperationalSpaceInverseDynamics(robot, kp, kv, task="position", armature=motors.reflected_inertia)
-    kw: dict[str, Any] = {"q0": q0, "reference": PoseReference(x_goal, np.zeros(3), np.zeros(3)),
+    kw: dict[str, Any] = {"q0": q0, "reference": PoseReference.at_rest(x_goal),
                           "t_final": t_final, "dt": dt, "name": f"{law}, alpha={alpha:g}"}
     plant = Plant(robot, motors=motors)
     res = simulate(plant, ctl, **kw) if run is None else run.sim(f"{law}_alpha_{alpha:g}", plant, ctl, stop=False, **kw)
