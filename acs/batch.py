@@ -126,8 +126,9 @@ class BatchResult:
 
     def save_npz(self, path: str | Path) -> Path:
         """Everything (logs if kept, status, metrics, meta) in one compressed ``.npz``."""
+        from .io import savez
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays: dict[str, Any] = {"t": self.t, "length": self.length, "status": self.status.astype(str),
                                   "fail_time": self.fail_time, "fail_joint": self.fail_joint,
                                   "message": np.array(self.message, dtype=str), "final_q": self.final_q,
@@ -138,10 +139,7 @@ class BatchResult:
                 arrays[k] = getattr(self, k)
         for k, val in self.metrics.items():
             arrays[f"metric__{k}"] = val
-        tmp = path.with_name(path.name + ".part.npz")
-        np.savez_compressed(tmp, **arrays)
-        tmp.replace(path)
-        return path
+        return savez(path, compressed=True, **arrays)  # in memory, then written atomically
 
     @classmethod
     def load_npz(cls, path: str | Path) -> "BatchResult":

@@ -2,7 +2,8 @@
 
 A file is written to a temporary file in the same folder (``.<name>.tmp-XXXXXX``), flushed,
 ``fsync``-ed and renamed over the target: a reader sees either the old file or the complete
-new one, never a truncated one. On any failure (a full disk, an unwritable folder, a target that
+new one, never a truncated one. The rename replaces the entry at the path itself: a symbolic link
+found there is replaced, never followed. On any failure (a full disk, an unwritable folder, a target that
 is a folder) the temporary file is removed, the target is left as it was, and an
 :class:`OutputError` names the file and the cause (the command line prints it as one line and
 exits with code 2).
@@ -19,6 +20,7 @@ import contextlib
 import errno
 import io
 import os
+import stat
 import tempfile
 from pathlib import Path
 from typing import IO, Any, Iterator
@@ -26,7 +28,7 @@ from typing import IO, Any, Iterator
 from .errors import AcsError
 
 __all__ = ["OutputError", "atomic_write_bytes", "atomic_write_text", "atomic_open", "ensure_dir",
-           "save_figure", "savez", "describe_os_error", "check_out_dir"]
+           "save_figure", "savez", "describe_os_error", "check_out_dir", "make_temp_dir"]
 
 
 class OutputError(AcsError, OSError):
@@ -75,6 +77,10 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str 
                 newline: str | None = None) -> Iterator[IO[Any]]:
     """Open a temporary file beside ``path``; on a clean exit it is fsync-ed and renamed onto ``path``.
 
+    The rename replaces whatever entry ``path`` is: a symbolic link there is replaced by the new
+    file, and the file it pointed to is never written (a link in an output folder cannot redirect
+    a write elsewhere).
+
     Parameters
     ----------
     path : path-like
@@ -92,16 +98,20 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str 
     if mode not in ("w", "wb"):
         raise ValueError(f"mode: expected 'w' or 'wb', got {mode!r}")
     path = Path(path)
-    if path.is_symlink():  # replace the file the link points to, keep the link
-        path = Path(os.path.realpath(path))
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {describe_os_error(exc)}") from None
-    if path.is_dir():
+    try:
+        st: os.stat_result | None = os.lstat(path)  # the entry itself: a symbolic link is never followed
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {path}: {describe_os_error(exc)}") from None
+    if st is not None and stat.S_ISDIR(st.st_mode):
         raise OutputError(f"cannot write {path}: it is a folder")
-    if path.exists() and not path.is_file():  # /dev/full, a FIFO: never rename a file over a device
-        raise OutputError(f"cannot write {path}: it is not a regular file")
+    if st is not None and not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+        raise OutputError(f"cannot write {path}: it is not a regular file")  # /dev/full, a FIFO: never renamed over
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-", dir=path.parent)
     except OSError as exc:
@@ -131,11 +141,26 @@ def _open_temp(fd: int, mode: str, **kwargs: Any) -> IO[Any]:
     return os.fdopen(fd, mode, **kwargs)
 
 
-def _keep_mode(tmp: str) -> None:
-    """mkstemp makes 0600 files; give the file the usual 0666 & ~umask."""
+def _umask() -> int:
     umask = os.umask(0)
     os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    return umask
+
+
+def _keep_mode(tmp: str) -> None:
+    """mkstemp makes 0600 files; give the file the usual 0666 & ~umask."""
+    os.chmod(tmp, 0o666 & ~_umask())
+
+
+def make_temp_dir(parent: str | os.PathLike[str], prefix: str) -> Path:
+    """A new folder ``<parent>/<prefix>XXXXXX`` with the mode of any new folder (0777 & ~umask).
+
+    :func:`tempfile.mkdtemp` makes it 0700; a folder that later takes the place of an output folder
+    is given the mode :func:`os.mkdir` would have given it.
+    """
+    folder = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
+    os.chmod(folder, 0o777 & ~_umask())
+    return folder
 
 
 def _fsync_dir(folder: Path) -> None:

@@ -642,20 +642,19 @@ class SweepOutput:
 
 
 def write_table(rows: list[dict[str, Any]], path: Path) -> Path:
-    """CSV of every sample, written to ``<path>.part`` and renamed when complete."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """CSV of every sample, written atomically (:func:`acs.io.atomic_open`)."""
+    from .io import atomic_open
+
     cols: list[str] = []
     for r in rows:
         for k in r:
             if k not in cols:
                 cols.append(k)
-    tmp = path.with_name(path.name + ".part")
-    with tmp.open("w", newline="") as fh:
+    with atomic_open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         for r in rows:
             w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
-    os.replace(tmp, path)
     return path
 
 
@@ -812,10 +811,9 @@ def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Pat
             f"<h1>acs sweep {html.escape(out.experiment)} ({html.escape(out.robot)})</h1>"
             f"<table>{rows_html}</table>{img}"
             f"<p>Every sample's parameters and metrics: <a href='samples.csv'>samples.csv</a>.</p></body></html>")
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    from .io import atomic_write_text
+
+    return atomic_write_text(path, text)
 
 
 # ----------------------------------------------------------------------------- driver

@@ -151,13 +151,13 @@ def test_a_device_or_folder_is_never_replaced(tmp_path) -> None:
         atomic_write_text(tmp_path / "d", "x")
 
 
-def test_a_symlink_is_kept_and_its_file_replaced(tmp_path) -> None:
+def test_a_symlink_is_replaced_and_its_target_kept(tmp_path) -> None:
     real = tmp_path / "real.txt"
     real.write_text("old")
     link = tmp_path / "link.txt"
     link.symlink_to(real)
     atomic_write_text(link, "new")
-    assert link.is_symlink() and real.read_text() == "new"
+    assert not link.is_symlink() and link.read_text() == "new" and real.read_text() == "old"
 
 
 def test_out_at_a_file_or_dev_full_is_one_error_line(tmp_path, capsys) -> None:
