@@ -25,13 +25,18 @@ Runs go to :data:`JOBS` worker processes (2 on a 2-core machine); ``--quick`` us
 experiment's smoke mode. The progress goes to stderr (:class:`Progress`): elapsed time, ETA and the
 runs in flight, redrawn in place on a terminal, one line per finished run otherwise.
 
-The report is built in a temporary folder beside the target (``<out>.tmp-<pid>-XXXX``) and moved into
-place only when it is complete (the old folder is swapped out, then deleted): an interrupted or
-failed run leaves the previous report as it was. Ctrl-C (SIGINT) or SIGTERM stops the worker
-processes at once (none is left behind), removes the temporary folder and ends the command with
-exit code 130 or 143; the workers ignore SIGINT themselves (the main process stops them) and die
-with the main process should it be killed outright (Linux ``PR_SET_PDEATHSIG``; the next report
-then removes the temporary folder such a kill leaves). Every file is written atomically (:mod:`acs.io`).
+The report is built in a temporary folder beside the target (``<out>.tmp-<pid>-XXXX``, with the mode
+any new folder gets) and moved into place only when it is complete (the old folder is swapped out,
+then what it recorded is deleted): an interrupted or failed run leaves the previous report as it
+was. Every report folder holds ``<out>/.acs-report`` (:data:`MARKER`), the list of what acs wrote
+there; ``--out`` must be a new or empty folder or such a report folder holding nothing else, so a
+folder of the user's is never emptied (it is refused with one line naming it, or the files acs did
+not write). ``--out`` a symbolic link replaces the folder it names and keeps the link. Ctrl-C
+(SIGINT) or SIGTERM stops the worker processes at once (none is left behind), removes the temporary
+folder and ends the command with exit code 130 or 143; the workers ignore SIGINT themselves (the
+main process stops them) and die with the main process should it be killed outright (Linux
+``PR_SET_PDEATHSIG``; the next report then removes the temporary folder such a kill leaves). Every
+file is written atomically (:mod:`acs.io`).
 """
 from __future__ import annotations
 
@@ -46,6 +51,7 @@ import platform
 import re
 import shutil
 import signal
+import stat
 import sys
 import tempfile
 import threading
@@ -61,7 +67,7 @@ import jinja2
 import markupsafe
 
 from .errors import AcsError, unknown_name
-from .io import OutputError, atomic_write_bytes, atomic_write_text, describe_os_error
+from .io import OutputError, atomic_write_bytes, atomic_write_text, describe_os_error, make_temp_dir
 from .io import jsonable as _jsonable
 
 #: worker processes for the runs
@@ -655,8 +661,9 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
 def _check_writable(folder: Path, what: str) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(folder / ".acs-write-test", "ok")
-        (folder / ".acs-write-test").unlink()
+        fd, probe = tempfile.mkstemp(prefix=".acs-write-test-", dir=folder)  # a new name: never a file of the user's
+        os.close(fd)
+        os.unlink(probe)
     except (OSError, OutputError) as exc:
         cause = exc if isinstance(exc, OutputError) else describe_os_error(exc)
         raise ReportError(f"cannot write the {what} into {folder}: {cause}") from None
@@ -940,14 +947,91 @@ def _exchange(a: Path, b: Path) -> bool:
     return rc == 0
 
 
-def _move_into_place(build: Path, target: Path) -> None:
-    """Put the complete report ``build`` at ``target``; the previous report is swapped out, then deleted."""
+#: the file acs report writes into every report folder it makes: what it wrote there (JSON, "entries":
+#: paths relative to the folder, a folder's with a trailing "/"); a folder is replaced only if it holds
+#: this file and nothing the file does not list
+MARKER = ".acs-report"
+
+
+def _entries(folder: Path) -> dict[str, str]:
+    """Every entry under ``folder`` (links never followed): relative path → ``"d"`` folder, ``"f"``
+    regular file, ``"l"`` symbolic link, ``"o"`` anything else; a folder's path ends with "/"."""
+    out: dict[str, str] = {}
+    stack = [""]
+    while stack:
+        rel = stack.pop()
+        with os.scandir(folder / rel if rel else folder) as it:
+            for e in it:
+                if e.is_dir(follow_symlinks=False):
+                    out[f"{rel}{e.name}/"] = "d"
+                    stack.append(f"{rel}{e.name}/")
+                else:
+                    out[f"{rel}{e.name}"] = "l" if e.is_symlink() else ("f" if e.is_file(follow_symlinks=False) else "o")
+    return out
+
+
+def _recorded(folder: Path) -> set[str] | None:
+    """The entries the marker of ``folder`` lists; None if ``folder`` holds no (finished) marker of acs."""
+    try:
+        data = json.loads((folder / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("acs_report") != 1 or not isinstance(data.get("entries"), list):
+        return None
+    return {str(e) for e in data["entries"]}
+
+
+def _foreign(folder: Path, recorded: set[str]) -> list[str]:
+    """The topmost entries of ``folder`` acs did not write: not listed, or listed as a file and now
+    something else (a link, a FIFO)."""
+    out: list[str] = []
+    for rel, kind in sorted(_entries(folder).items()):
+        if rel == MARKER or any(rel.startswith(f) for f in out if f.endswith("/")):
+            continue
+        if rel not in recorded or (kind != "d" and kind != "f"):
+            out.append(rel)
+    return out
+
+
+def _write_marker(build: Path, *, building: bool = False) -> None:
+    """Record what ``build`` holds (``building``: an empty record that marks an unfinished build)."""
+    entries = [] if building else sorted(e for e in _entries(build) if e != MARKER)
+    atomic_write_text(build / MARKER, json.dumps({"acs_report": 1, "building": building, "entries": entries},
+                                                 indent=0))
+
+
+def _remove_recorded(old: Path) -> bool:
+    """Delete what the marker of ``old`` lists (its regular files, then its emptied folders), the
+    marker and ``old`` itself; anything else in it stays. Returns False if ``old`` was kept."""
+    recorded = _recorded(old) or set()
+    for rel in sorted((r for r in recorded if not r.endswith("/")), reverse=True):
+        p = old / rel
+        with contextlib.suppress(OSError):
+            if stat.S_ISREG(os.lstat(p).st_mode):
+                os.unlink(p)
+    for rel in sorted((r for r in recorded if r.endswith("/")), key=lambda r: -r.count("/")):
+        with contextlib.suppress(OSError):
+            os.rmdir(old / rel)  # only if empty
+    if set(os.listdir(old)) <= {MARKER}:
+        with contextlib.suppress(OSError):
+            os.unlink(old / MARKER)
+    try:
+        os.rmdir(old)
+    except OSError:
+        with contextlib.suppress(OSError):  # what is left is the user's: never removed as a stale build
+            os.unlink(old / MARKER)
+        return False
+    return True
+
+
+def _move_into_place(build: Path, target: Path) -> Path | None:
+    """Put the complete report ``build`` at ``target``; the previous one is swapped out and what it
+    recorded deleted. Returns the folder holding what was left of it (files that are not acs's), or None."""
     if not target.exists():
         os.rename(build, target)
-        return
+        return None
     if _exchange(build, target):  # build now holds the previous report
-        shutil.rmtree(build, ignore_errors=True)
-        return
+        return None if _remove_recorded(build) else build
     old = Path(tempfile.mkdtemp(prefix=f"{target.name}.old-{os.getpid()}-", dir=target.parent))
     os.rmdir(old)
     os.rename(target, old)
@@ -956,17 +1040,19 @@ def _move_into_place(build: Path, target: Path) -> None:
     except OSError:
         os.rename(old, target)
         raise
-    shutil.rmtree(old, ignore_errors=True)
+    return None if _remove_recorded(old) else old
 
 
 def _remove_stale_builds(out_root: Path) -> None:
     """Delete ``<out>.tmp-<pid>-*`` / ``<out>.old-<pid>-*`` folders left by a report whose process is gone
-    (killed with SIGKILL, or a power cut); a running report's folders are left alone."""
+    (killed with SIGKILL, or a power cut) and marked as acs's (:data:`MARKER`); a running report's
+    folders, and any folder without the marker, are left alone."""
     parent = out_root.parent if str(out_root.parent) else Path(".")
     if not parent.is_dir():
         return
     for p in parent.iterdir():
-        if not p.name.startswith((f"{out_root.name}.tmp-", f"{out_root.name}.old-")) or not p.is_dir():
+        if not p.name.startswith((f"{out_root.name}.tmp-", f"{out_root.name}.old-")) or p.is_symlink() \
+                or not p.is_dir() or not (p / MARKER).is_file():
             continue
         pid = p.name[len(out_root.name) + 5:].split("-", 1)[0]
         if not pid.isdigit():
@@ -974,24 +1060,43 @@ def _remove_stale_builds(out_root: Path) -> None:
         try:
             os.kill(int(pid), 0)
         except ProcessLookupError:
-            shutil.rmtree(p, ignore_errors=True)
+            if p.name.startswith(f"{out_root.name}.tmp-"):  # a build: every file in it is acs's
+                shutil.rmtree(p, ignore_errors=True)
+            else:  # an earlier report swapped out: what it recorded
+                _remove_recorded(p)
         except OSError:  # alive (another user's): not ours to delete
             pass
 
 
-def _check_target(out_root: Path) -> None:
-    """The report replaces ``out_root`` as a whole: refuse anything but a new, empty or report folder."""
-    if out_root.exists() and not out_root.is_dir():
+def _check_target(out_root: Path) -> Path:
+    """The folder the report replaces as a whole (``out_root``, or the folder it links to): refuse
+    anything but a new or empty folder, or a report folder acs made that holds nothing else."""
+    dest = out_root
+    if out_root.is_symlink():  # the user's link: the report replaces the folder it names, the link stays
+        dest = Path(os.path.realpath(out_root))
+        if not dest.exists():
+            raise ReportError(f"cannot write the report into {out_root}: it is a symbolic link to {dest}, "
+                              "which does not exist")
+    if dest.exists() and not dest.is_dir():
         raise ReportError(f"cannot write the report into {out_root}: it exists and is not a folder")
     here = Path.cwd().resolve()
-    full = out_root.resolve()
+    full = dest.resolve()
     if full == here or full in here.parents or out_root.name in ("", ".", ".."):
         raise ReportError(f"cannot write the report into {out_root}: it is the current folder or holds it; "
                           "give --out a folder of its own (default out/report)")
-    if full.is_dir() and any(full.iterdir()) and not (full / "summary.json").is_file():
-        raise ReportError(f"cannot write the report into {out_root}: the folder is not empty and holds no "
-                          "earlier acs report (no summary.json); the report replaces its folder as a whole, "
-                          "so give --out a new folder or remove this one")
+    if dest.is_dir() and any(dest.iterdir()):
+        recorded = _recorded(dest)
+        if recorded is None:
+            raise ReportError(f"cannot write the report into {out_root}: the folder is not empty and holds no "
+                              f"earlier acs report (it was not made by acs: no {MARKER} in it); the report "
+                              "replaces its folder as a whole, so give --out a new or empty folder")
+        foreign = _foreign(dest, recorded)
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
+            raise ReportError(f"cannot write the report into {out_root}: it holds files acs did not write "
+                              f"({shown}); the report replaces its folder as a whole, so move them out or "
+                              "give --out another folder")
+    return dest
 
 
 def main(args: Any) -> int:
@@ -1003,26 +1108,27 @@ def main(args: Any) -> int:
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
     out_root = Path(args.out if args.out is not None else "out/report")
-    _check_target(out_root)
+    dest = _check_target(out_root)
     docs = _docs_dir() if getattr(args, "docs", False) else None
     if docs is not None:
         _check_writable(docs / "figures", "docs figures")
     jobs = _jobs(getattr(args, "only", None))
     animate = not getattr(args, "no_animate", False)
     quick = bool(getattr(args, "quick", False))
-    parent = out_root.parent
+    parent = dest.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ReportError(f"cannot write the report into {out_root}: {describe_os_error(exc)}") from None
-    _remove_stale_builds(out_root)
+    _remove_stale_builds(dest)
     with _StopOnSignals():
         try:
-            build = Path(tempfile.mkdtemp(prefix=f"{out_root.name}.tmp-{os.getpid()}-", dir=parent))
+            build = make_temp_dir(parent, f"{dest.name}.tmp-{os.getpid()}-")  # the umask's mode, not 0700
         except OSError as exc:
             raise ReportError(f"cannot write the report into {out_root}: {describe_os_error(exc)}") from None
         try:
-            code = _build(build, out_root, jobs, docs, quick=quick, animate=animate)
+            _write_marker(build, building=True)
+            code = _build(build, out_root, jobs, docs, quick=quick, animate=animate, dest=dest)
         except BaseException as exc:
             with _signals_blocked():  # a second Ctrl-C must not leave the half-built folder behind
                 shutil.rmtree(build, ignore_errors=True)
@@ -1035,8 +1141,10 @@ def main(args: Any) -> int:
 
 
 def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path | None, *, quick: bool,
-           animate: bool) -> int:
-    """Run ``jobs`` into ``build``, write the pages, move ``build`` to ``out_root``; returns the exit code."""
+           animate: bool, dest: Path | None = None) -> int:
+    """Run ``jobs`` into ``build``, write the pages, move ``build`` to ``dest`` (the folder ``out_root``
+    names); returns the exit code."""
+    dest = out_root if dest is None else dest
     if animate:
         from . import viz
 
@@ -1063,11 +1171,21 @@ def _build(build: Path, out_root: Path, jobs: list[tuple[str, str]], docs: Path 
     thumbs = _write_thumbnails(by_name, build)
     atomic_write_text(build / "index.html", _index_page(by_name, wall, quick, thumbs))  # last: the folder is complete
     notes = refresh_docs(by_name, build, docs, quick) if docs is not None else []
+    _write_marker(build)
     with _signals_blocked():
+        if dest.is_dir() and any(dest.iterdir()):  # checked again: the user may have written into it meanwhile
+            recorded = _recorded(dest)
+            foreign = ["files not written by acs"] if recorded is None else _foreign(dest, recorded)
+            if foreign:
+                raise ReportError(f"cannot write the report into {out_root}: files acs did not write appeared "
+                                  f"in it while the report ran ({', '.join(foreign[:5])}); it is unchanged")
         try:
-            _move_into_place(build, out_root)
+            kept = _move_into_place(build, dest)
         except OSError as exc:
             raise OutputError(f"cannot move the finished report to {out_root}: {describe_os_error(exc)}") from None
+    if kept is not None:
+        print(f"acs report: files that appeared in {out_root} while the report ran are kept in {kept}",
+              file=sys.stderr)
     index = out_root / "index.html"
     bad = [r for r in records if not passed(r.status)]
     agree, differ, _ = _counts(records)

@@ -12,10 +12,11 @@
 """
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
-from acs import cli
+from acs import cli, report
 from acs.io import atomic_write_text
 
 #: an address no machine has (TEST-NET-1, RFC 5737)
@@ -39,6 +40,108 @@ def _one_error_line(capsys) -> str:
     err = [ln for ln in capsys.readouterr().err.strip().splitlines() if not ln.startswith("[")]  # not the progress
     assert len(err) == 1 and err[0].startswith("acs: error: "), err
     return err[0]
+
+
+# ------------------------------------------------------------------------------ the report folder
+
+
+def test_a_folder_with_a_summary_json_of_its_own_is_not_emptied(tmp_path, capsys) -> None:
+    """The hostile tester's case: any file named summary.json made the folder look like a report."""
+    v = tmp_path / "V"
+    (v / "sub").mkdir(parents=True)
+    (v / "thesis.tex").write_text("precious\n")
+    (v / "summary.json").write_text("x\n")
+    (v / "sub" / "chapter.tex").write_text("also precious\n")
+    before = _tree(v)
+    assert _report(v) == 2
+    line = _one_error_line(capsys)
+    assert str(v) in line and "not made by acs" in line, line
+    assert _tree(v) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["V"]  # no temporary folder either
+
+
+def test_an_earlier_report_with_a_file_of_the_user_is_not_replaced(tmp_path, capsys) -> None:
+    out = tmp_path / "report"
+    assert _report(out) in (0, 1)
+    (out / "notes.txt").write_text("mine\n")
+    (out / "hw1" / "drafts").mkdir()
+    before = _tree(out)
+    capsys.readouterr()
+    assert _report(out) == 2
+    line = _one_error_line(capsys)
+    assert "notes.txt" in line and "hw1/drafts" in line and str(out) in line, line
+    assert _tree(out) == before
+
+
+def test_a_user_symlink_in_place_of_a_report_file_is_not_replaced(tmp_path, capsys) -> None:
+    """A link where acs wrote a file is the user's: refused, the link and its target kept."""
+    out = tmp_path / "report"
+    assert _report(out) in (0, 1)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious\n")
+    (out / "index.html").unlink()
+    (out / "index.html").symlink_to(victim)
+    capsys.readouterr()
+    assert _report(out) == 2
+    assert "index.html" in _one_error_line(capsys)
+    assert (out / "index.html").is_symlink() and victim.read_text() == "precious\n"
+
+
+def test_a_report_replaces_exactly_what_it_wrote(tmp_path) -> None:
+    out = tmp_path / "report"
+    assert _report(out, "hw3") in (0, 1)
+    assert (out / "hw3.html").is_file()
+    assert _report(out, "hw1") in (0, 1)
+    assert not (out / "hw3.html").exists() and not (out / "hw3").exists() and (out / "hw1.html").is_file()
+    marker = json.loads((out / report.MARKER).read_text())
+    listed = set(marker["entries"])
+    on_disk = {str(p.relative_to(out)) + ("/" if p.is_dir() else "") for p in out.rglob("*")} - {report.MARKER}
+    assert listed == on_disk
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+def test_an_empty_folder_of_the_user_takes_the_report(tmp_path) -> None:
+    out = tmp_path / "empty"
+    out.mkdir()
+    assert _report(out) in (0, 1)
+    assert (out / "index.html").is_file() and (out / report.MARKER).is_file()
+
+
+def test_the_report_folder_has_the_umask_mode(tmp_path) -> None:
+    old = os.umask(0o022)
+    try:
+        assert _report(tmp_path / "report") in (0, 1)
+    finally:
+        os.umask(old)
+    assert (tmp_path / "report").stat().st_mode & 0o777 == 0o755  # not mkdtemp's 0700
+
+
+def test_out_a_symlink_to_an_earlier_report_keeps_the_link(tmp_path) -> None:
+    real = tmp_path / "real"
+    assert _report(real, "hw3") in (0, 1)
+    link = tmp_path / "link"
+    link.symlink_to(real)
+    assert _report(link) in (0, 1)
+    assert link.is_symlink() and os.readlink(link) == str(real)
+    assert (real / "hw1.html").is_file() and not (real / "hw3.html").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]  # no <out>.tmp-PID-xxx left
+
+
+def test_out_a_dangling_symlink_is_refused(tmp_path, capsys) -> None:
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "nowhere")
+    assert _report(link) == 2
+    assert str(link) in _one_error_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link"] and link.is_symlink()
+
+
+def test_a_folder_named_like_a_stale_build_is_kept(tmp_path) -> None:
+    """Only folders acs marked as its builds are removed as stale, whatever their name."""
+    mine = tmp_path / f"report.tmp-{2**22 + 1}-mine"  # a pid above Linux's largest: no such process
+    mine.mkdir()
+    (mine / "data.csv").write_text("1,2\n")
+    assert _report(tmp_path / "report") in (0, 1)
+    assert (mine / "data.csv").read_text() == "1,2\n"
 
 
 # ------------------------------------------------------------------------------ writes and symlinks

@@ -260,11 +260,11 @@ def test_workers_die_with_a_killed_main_process(tmp_path) -> None:
 
 def test_a_completed_report_replaces_the_earlier_one_whole(tmp_path) -> None:
     out = tmp_path / "report"
-    out.mkdir()
-    (out / "summary.json").write_text("{}")
-    (out / "stale.html").write_text("from an earlier run")
+    assert cli.main(["report", "--quick", "--only", "hw1", "--out", str(out), "--no-animate"]) in (0, 1)
+    stale = out / "hw1.html"  # a page of the earlier report that the next one does not write
+    assert stale.is_file()
     assert cli.main(["report", "--quick", "--only", "hw3", "--out", str(out), "--no-animate"]) in (0, 1)
-    assert not (out / "stale.html").exists() and (out / "index.html").is_file()
+    assert not stale.exists() and (out / "index.html").is_file()
     assert json.loads((out / "summary.json").read_text())["runs"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
@@ -284,9 +284,10 @@ def test_move_into_place_swaps_whole_folders(tmp_path, monkeypatch, exchange) ->
     target, build = tmp_path / "report", tmp_path / "report.tmp-1-x"
     target.mkdir()
     (target / "old.html").write_text("old")
+    report._write_marker(target)  # an earlier report: what it wrote is recorded
     build.mkdir()
     (build / "index.html").write_text("new")
-    report._move_into_place(build, target)
+    assert report._move_into_place(build, target) is None
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
     assert [p.name for p in target.iterdir()] == ["index.html"] and (target / "index.html").read_text() == "new"
 
