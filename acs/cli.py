@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
 from .errors import AcsError, as_vector
+from .experiments._run import out_arg as _out_arg
+from .experiments._run import robot_arg as _robot_arg
 from .io import jsonable
 
 
@@ -22,20 +24,6 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"acs: error: {message} (see '{self.prog} --help')\n")
-
-
-def _robot_arg(text: str) -> str:
-    """``--robot``: a non-empty name or path (an empty one used to run the default arm)."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("must not be empty: give a robot name or the path of a URDF file")
-    return text
-
-
-def _out_arg(text: str) -> Path:
-    """``--out``: a non-empty folder (``''`` used to mean the current folder)."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("must not be empty: give an output folder ('.' for the current one)")
-    return Path(text)
 
 
 def _add_common(p: argparse.ArgumentParser, exp) -> None:

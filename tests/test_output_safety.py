@@ -16,6 +16,8 @@ import json
 import os
 from pathlib import Path
 
+import pytest
+
 from acs import cli, report
 from acs.io import atomic_write_text
 
@@ -216,3 +218,24 @@ def test_a_batch_npz_never_writes_through_a_link_at_its_temporary_name(tmp_path,
     assert victim.read_bytes() == b"precious"
     back = BatchResult.load_npz(tmp_path / "b.npz")
     assert back.robot_name == "rrr" and list(back.status) == ["ok"]
+
+
+# ------------------------------------------------------------------------------ the flags
+
+
+@pytest.mark.parametrize("argv", [
+    ["linear", "hw6", "--robot", ""],
+    ["linear", "hw6", "--robot", "  "],
+    ["linear", "hw6", "--out", ""],
+    ["report", "--out", ""],
+    ["hw1", "--robot", ""],
+    ["hw1", "--out", ""],
+])
+def test_an_empty_robot_or_out_is_refused(tmp_path, monkeypatch, capsys, argv) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "must not be empty" in err[0], err
+    assert list(tmp_path.iterdir()) == []  # nothing written into the current folder

@@ -24,6 +24,7 @@ raises, stops it at a diverged simulation, guards against NaN results, sets the 
 """
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import enum
 import json
@@ -170,6 +171,24 @@ def build_config(cls: type, values: dict[str, Any], experiment: str = "") -> Any
             checked.append(x)
         kwargs[name] = tuple(checked) if seq else checked[0]
     return cls(**kwargs)
+
+
+# ------------------------------------------------------------------------------ command-line values
+
+
+def robot_arg(text: str) -> str:
+    """``--robot`` of every command (an argparse ``type``): a name or a URDF path, never empty or blank."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty: give a robot name or the path of a URDF file")
+    return text
+
+
+def out_arg(text: str) -> Path:
+    """``--out`` of every command (an argparse ``type``): a folder, never empty or blank (an empty path
+    would mean the current folder, and its files would be overwritten; '.' says so explicitly)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty: give an output folder ('.' for the current one)")
+    return Path(text)
 
 
 # ------------------------------------------------------------------------------ the run
@@ -350,5 +369,5 @@ class Run:
 
 
 __all__ = ["Column", "Diverged", "NoConfig", "QUICK_FIGURES", "Run", "Status", "Table", "build_config",
-           "config_fields", "fmt_matrix", "fmt_vector", "option", "second_order_response", "settling_text",
-           "settling_time"]
+           "config_fields", "fmt_matrix", "fmt_vector", "option", "out_arg", "robot_arg", "second_order_response",
+           "settling_text", "settling_time"]

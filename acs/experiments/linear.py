@@ -35,6 +35,7 @@ from ..robot import Robot, load
 from ..sim import MotorModel, Plant
 from . import default_out_dir, get
 from . import scenarios as scn
+from ._run import out_arg, robot_arg
 
 # ------------------------------------------------------------------------------ the experiments' loops
 
@@ -300,8 +301,9 @@ def add_parser(sub: Any) -> None:
     p = sub.add_parser("linear", help="poles, ωn, ζ, settling, margins of an experiment's closed loops",
                        description="Linearize an experiment's closed loops at their equilibria (acs.linear)")
     p.add_argument("experiment", metavar="EXPERIMENT", help=f"one of: {', '.join(ANALYSES)}")
-    p.add_argument("--robot", default=None, help="robot name or URDF path (default the experiment's first)")
-    p.add_argument("--out", type=Path, default=None, help="folder of the plots (default out/linear/<exp>/<robot>)")
+    p.add_argument("--robot", type=robot_arg, default=None,
+                   help="robot name or URDF path (default the experiment's first)")
+    p.add_argument("--out", type=out_arg, default=None, help="folder of the plots (default out/linear/<exp>/<robot>)")
     p.add_argument("--no-plots", action="store_true", help="do not write PNG plots")
     p.add_argument("--quick", action="store_true", help="fewer sampled configurations for the pole spread")
     p.add_argument("--json", action="store_true", help="print the numbers as JSON")
