@@ -113,9 +113,9 @@ def _run_experiment(args: argparse.Namespace) -> int:
     if args.q is not None:  # NaN or infinity is wrong for every experiment, whatever its robot
         as_vector(args.q, len(args.q), "--q")
     if args.live:
-        from .viz import check_host
+        from .viz import check_live_host
 
-        args.host = check_host(args.host)  # refused before the run, not after it
+        args.host = check_live_host(args.host)  # refused before the run, not after it
     elif args.host != "127.0.0.1":
         warnings.warn("--host is used only with --live; ignored", stacklevel=1)
     opts = experiments.Options(q=args.q, symbolic=args.symbolic,

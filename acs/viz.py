@@ -51,6 +51,7 @@ meshcat is imported inside the functions that need it, so ``import acs`` never r
 from __future__ import annotations
 
 import base64
+import errno
 import html
 import math
 import os
@@ -1258,16 +1259,40 @@ DEFAULT_HOST = "127.0.0.1"
 
 
 def check_host(host: str) -> str:
-    """``host`` as the IP address the live server binds (``localhost`` → 127.0.0.1), or a clear error."""
+    """``host`` as the IP address the live server binds (``localhost`` → 127.0.0.1; an IPv4 address
+    written as IPv6, ``::ffff:127.0.0.1``, → its IPv4 form), or a clear error."""
     import ipaddress
 
     text = str(host).strip()
     if text == "localhost":
         return DEFAULT_HOST
     try:
-        return str(ipaddress.ip_address(text.strip("[]")))
+        addr = ipaddress.ip_address(text.strip("[]"))
     except ValueError:
         raise InputValueError(f"--host: expected an IP address (127.0.0.1, ::1, 0.0.0.0, ...), got {host!r}") from None
+    if isinstance(addr, ipaddress.IPv6Address) and addr.ipv4_mapped is not None:
+        return str(addr.ipv4_mapped)  # what the kernel listens on for it; an AF_INET socket binds it
+    return str(addr)
+
+
+def _bind_error(host: str, exc: OSError) -> str:
+    """Why a server cannot listen on ``host`` (not a port being in use)."""
+    if exc.errno == errno.EADDRNOTAVAIL:
+        return f"{host} is not an address of this machine"
+    return f"cannot listen on {host}: {(exc.strerror or str(exc)).lower()}"
+
+
+def check_live_host(host: str) -> str:
+    """:func:`check_host`, and a server can listen on the address here (it is one of this machine's):
+    refused before a run rather than after it."""
+    host = check_host(host)
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, 0))
+        except OSError as exc:
+            raise InputValueError(f"--host {host}: {_bind_error(host, exc)}") from None
+    return host
 
 
 def is_loopback(host: str) -> bool:
@@ -1293,8 +1318,10 @@ def port_is_free(port: int, host: str = DEFAULT_HOST) -> bool:
             s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((host, port))
-        except OSError:
-            return False
+        except OSError as exc:
+            if exc.errno in (errno.EADDRINUSE, errno.EACCES):  # taken, or a privileged port
+                return False
+            raise VizError(f"no local port on {host}: {_bind_error(host, exc)}") from None
     return True
 
 
@@ -1311,7 +1338,7 @@ def free_port(preferred: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST, at
         try:
             s.bind((host, 0))
         except OSError as exc:
-            raise VizError(f"no free local port on {host}: {exc}") from None
+            raise VizError(f"no free local port on {host}: {_bind_error(host, exc)}") from None
         return int(s.getsockname()[1])
 
 
@@ -1474,6 +1501,7 @@ class LiveServer:
             next_port = self._preferred
             for name, scene in self.scenes.items():
                 bridge = None
+                last: OSError | None = None
                 for _ in range(20):
                     port = free_port(next_port, self.host)
                     if next_port is not None and port != next_port and next_port == self._preferred:
@@ -1481,10 +1509,12 @@ class LiveServer:
                     try:
                         bridge = bridge_class(self.host, port)
                         break
-                    except OSError:  # taken between the check and the listen: try the next one
+                    except OSError as exc:  # taken between the check and the listen: try the next one
+                        last = exc
                         next_port = port + 1
                 if bridge is None:
-                    raise VizError(f"no free local port for the meshcat server near {next_port}")
+                    why = f": {last}" if last is not None else ""
+                    raise VizError(f"the meshcat server cannot listen on {self.host} near port {next_port}{why}")
                 for cmd in scene.commands:
                     data = _pack(cmd)
                     lowered = cmd.lower()
@@ -1630,7 +1660,8 @@ def write_pages(scenes: Mapping[str, Scene], out_dir: str | Path, *, script_src:
     return paths
 
 
-__all__ = ["DEFAULT_FPS", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "MeshFileError", "check_host", "is_loopback",
+__all__ = ["DEFAULT_FPS", "DEFAULT_HOST", "DEFAULT_PORT", "LiveServer", "MeshFileError", "check_host",
+           "check_live_host", "is_loopback",
            "read_collada", "robot_by_name", "Scene", "uses_meshes", "VizError", "animation_html", "arm_parts",
            "free_port", "meshcat_js", "page_commands", "pose_scene", "port_is_free", "result_scene", "scene_for",
            "scenes_from_results", "serve", "write_html", "write_pages"]

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from acs import cli, report
+from acs import cli, report, viz
 from acs.io import atomic_write_text
 
 #: an address no machine has (TEST-NET-1, RFC 5737)
@@ -239,3 +239,37 @@ def test_an_empty_robot_or_out_is_refused(tmp_path, monkeypatch, capsys, argv) -
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "must not be empty" in err[0], err
     assert list(tmp_path.iterdir()) == []  # nothing written into the current folder
+
+
+def test_live_on_an_address_of_another_machine_is_refused_before_the_run(tmp_path, capsys) -> None:
+    assert cli.main(["hw1", "--live", "--host", FOREIGN_HOST, "--out", str(tmp_path / "o")]) == 2
+    cap = capsys.readouterr()
+    assert cap.out == ""  # refused before the homework ran
+    err = cap.err.strip().splitlines()
+    assert len(err) == 1 and FOREIGN_HOST in err[0] and "not an address of this machine" in err[0], err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_v4_mapped_loopback_address_is_loopback() -> None:
+    assert viz.check_host("::ffff:127.0.0.1") == "127.0.0.1"
+    assert viz.check_host("[::ffff:127.0.0.2]") == "127.0.0.2"
+    assert viz.is_loopback("::ffff:127.0.0.1")
+    assert not viz.is_loopback("::ffff:192.0.2.1")
+
+
+def test_the_port_search_names_the_real_reason(capsys) -> None:
+    with pytest.raises(viz.VizError, match=f"{FOREIGN_HOST}.*not an address of this machine"):
+        viz.free_port(7020, host=FOREIGN_HOST)
+    capsys.readouterr()
+
+
+def test_a_live_server_on_a_v4_mapped_loopback_address(rrr) -> None:
+    import warnings
+
+    scene = viz.pose_scene(rrr, [0.0, 0.5, -0.5])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # loopback: no "anyone who can reach this address" warning
+        server = viz.serve(scene, host="::ffff:127.0.0.1", port=None)
+    with server:
+        (url,) = server.urls.values()
+        assert url.startswith("http://127.0.0.1:")
