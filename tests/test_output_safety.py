@@ -89,6 +89,7 @@ def test_a_user_symlink_in_place_of_a_report_file_is_not_replaced(tmp_path, caps
     assert (out / "index.html").is_symlink() and victim.read_text() == "precious\n"
 
 
+@pytest.mark.slow  # two reports, one with hw3 (about 10 s)
 def test_a_report_replaces_exactly_what_it_wrote(tmp_path) -> None:
     out = tmp_path / "report"
     assert _report(out, "hw3") in (0, 1)
@@ -118,6 +119,7 @@ def test_the_report_folder_has_the_umask_mode(tmp_path) -> None:
     assert (tmp_path / "report").stat().st_mode & 0o777 == 0o755  # not mkdtemp's 0700
 
 
+@pytest.mark.slow  # two reports, one with hw3 (about 10 s)
 def test_out_a_symlink_to_an_earlier_report_keeps_the_link(tmp_path) -> None:
     real = tmp_path / "real"
     assert _report(real, "hw3") in (0, 1)
