@@ -159,7 +159,11 @@ def make_temp_dir(parent: str | os.PathLike[str], prefix: str) -> Path:
     is given the mode :func:`os.mkdir` would have given it.
     """
     folder = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
-    os.chmod(folder, 0o777 & ~_umask())
+    try:
+        os.chmod(folder, 0o777 & ~_umask())
+    except OSError:
+        os.rmdir(folder)
+        raise
     return folder
 
 
