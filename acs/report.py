@@ -971,14 +971,42 @@ def _entries(folder: Path) -> dict[str, str]:
 
 
 def _recorded(folder: Path) -> set[str] | None:
-    """The entries the marker of ``folder`` lists; None if ``folder`` holds no (finished) marker of acs."""
+    """The entries the marker of ``folder`` lists; None if ``folder`` holds no (finished) marker of acs.
+
+    A report written before the marker existed has none; its ``summary.json`` lists what it wrote
+    (:func:`_recorded_by_summary`), and that list stands in for the marker's.
+    """
     try:
         data = json.loads((folder / MARKER).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return _recorded_by_summary(folder)
     except (OSError, ValueError):
         return None
     if not isinstance(data, dict) or data.get("acs_report") != 1 or not isinstance(data.get("entries"), list):
         return None
     return {str(e) for e in data["entries"]}
+
+
+def _recorded_by_summary(folder: Path) -> set[str] | None:
+    """What a report without :data:`MARKER` wrote, read from its ``summary.json``: the pages, the
+    thumbnails and every run's figures, files and meshcat pages (and their folders); None if there
+    is no such summary."""
+    try:
+        data = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("runs"), list) or "wall_seconds" not in data:
+        return None
+    files = {"index.html", "summary.json", "meshcat.min.js"}
+    for run in data["runs"]:
+        if not isinstance(run, dict) or not isinstance(run.get("name"), str):
+            return None
+        files |= {f"{run['name']}.html", f"thumbs/{run['name']}.png"}
+        for key in ("figures", "files", "pages"):
+            files |= {f for f in run.get(key) or [] if isinstance(f, str)}
+    files = {f for f in files if f and not f.startswith("/") and ".." not in Path(f).parts}
+    folders = {"/".join(Path(f).parts[:i]) + "/" for f in files for i in range(1, len(Path(f).parts))}
+    return files | folders
 
 
 def _foreign(folder: Path, recorded: set[str]) -> list[str]:

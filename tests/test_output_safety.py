@@ -275,3 +275,35 @@ def test_a_live_server_on_a_v4_mapped_loopback_address(rrr) -> None:
     with server:
         (url,) = server.urls.values()
         assert url.startswith("http://127.0.0.1:")
+
+
+def _legacy_report(folder: Path, *, extra: bool = False) -> None:
+    """A report as acs wrote it before the marker: its files, listed in its summary.json."""
+    (folder / "hw1" / "rrr").mkdir(parents=True)
+    (folder / "thumbs").mkdir()
+    for rel in ("index.html", "hw1.html", "meshcat.min.js", "thumbs/hw1.png", "hw1/rrr/metrics.json",
+                "hw1/rrr/pose.html", "hw1/rrr/plot.png"):
+        (folder / rel).write_text("old\n")
+    runs = [{"name": "hw1", "robot": "rrr", "figures": ["hw1/rrr/plot.png"], "files": ["hw1/rrr/metrics.json"],
+             "pages": ["hw1/rrr/pose.html"]}]
+    (folder / "summary.json").write_text(json.dumps({"wall_seconds": 1.0, "runs": runs}))
+    if extra:
+        (folder / "hw1" / "rrr" / "notes.txt").write_text("mine\n")
+
+
+def test_a_report_written_before_the_marker_is_replaced(tmp_path) -> None:
+    out = tmp_path / "report"
+    _legacy_report(out)
+    assert _report(out) in (0, 1)
+    assert (out / "hw1.html").read_text() != "old\n" and (out / report.MARKER).is_file()
+    assert not (out / "hw1" / "rrr" / "plot.png").exists() and not (out / "meshcat.min.js").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+def test_a_report_written_before_the_marker_with_a_file_of_the_user_is_refused(tmp_path, capsys) -> None:
+    out = tmp_path / "report"
+    _legacy_report(out, extra=True)
+    before = _tree(out)
+    assert _report(out) == 2
+    assert "hw1/rrr/notes.txt" in _one_error_line(capsys)
+    assert _tree(out) == before
