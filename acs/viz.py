@@ -1275,11 +1275,11 @@ def check_host(host: str) -> str:
     return str(addr)
 
 
-def _bind_error(host: str, exc: OSError) -> str:
-    """Why a server cannot listen on ``host`` (not a port being in use)."""
+def _bind_error(exc: OSError) -> str:
+    """Why a server cannot listen on an address (other than its port being in use)."""
     if exc.errno == errno.EADDRNOTAVAIL:
-        return f"{host} is not an address of this machine"
-    return f"cannot listen on {host}: {(exc.strerror or str(exc)).lower()}"
+        return "not an address of this machine"
+    return (exc.strerror or str(exc)).lower()
 
 
 def check_live_host(host: str) -> str:
@@ -1291,7 +1291,7 @@ def check_live_host(host: str) -> str:
         try:
             s.bind((host, 0))
         except OSError as exc:
-            raise InputValueError(f"--host {host}: {_bind_error(host, exc)}") from None
+            raise InputValueError(f"--host {host}: cannot listen on it: {_bind_error(exc)}") from None
     return host
 
 
@@ -1321,7 +1321,7 @@ def port_is_free(port: int, host: str = DEFAULT_HOST) -> bool:
         except OSError as exc:
             if exc.errno in (errno.EADDRINUSE, errno.EACCES):  # taken, or a privileged port
                 return False
-            raise VizError(f"no local port on {host}: {_bind_error(host, exc)}") from None
+            raise VizError(f"cannot listen on {host}: {_bind_error(exc)}") from None
     return True
 
 
@@ -1338,7 +1338,7 @@ def free_port(preferred: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST, at
         try:
             s.bind((host, 0))
         except OSError as exc:
-            raise VizError(f"no free local port on {host}: {_bind_error(host, exc)}") from None
+            raise VizError(f"no free local port on {host}: {_bind_error(exc)}") from None
         return int(s.getsockname()[1])
 
 
