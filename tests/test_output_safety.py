@@ -307,3 +307,23 @@ def test_a_report_written_before_the_marker_with_a_file_of_the_user_is_refused(t
     assert _report(out) == 2
     assert "hw1/rrr/notes.txt" in _one_error_line(capsys)
     assert _tree(out) == before
+
+
+@pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two renames"])
+def test_a_file_written_into_the_old_report_during_the_swap_is_kept(tmp_path, monkeypatch, exchange) -> None:
+    """What the old report did not record is never deleted: its folder stays, named, without the marker."""
+    if not exchange:
+        monkeypatch.setattr(report, "_exchange", lambda a, b: False)
+    target, build = tmp_path / "report", tmp_path / "report.tmp-1-x"
+    (target / "hw1").mkdir(parents=True)
+    (target / "hw1" / "old.html").write_text("old")
+    report._write_marker(target)
+    (target / "hw1" / "late.txt").write_text("mine")  # after the report recorded its files
+    build.mkdir()
+    (build / "index.html").write_text("new")
+    kept = report._move_into_place(build, target)
+    assert kept is not None and kept.parent == tmp_path and kept.name.startswith("report.")
+    assert _tree(kept) == {"hw1": "dir", "hw1/late.txt": b"mine"}
+    assert _tree(target) == {"index.html": b"new"}
+    report._remove_stale_builds(target)  # no marker: never taken for a stale build
+    assert kept.is_dir()
