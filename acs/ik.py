@@ -39,7 +39,6 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .checks import exceeds, worst
-from .control.task import ROW_NAMES, TaskKinematics, _pose_error, target_on_rows, task_rows
 from .errors import (
     DimensionError,
     InputValueError,
@@ -55,6 +54,7 @@ from .errors import (
 from .kinematics import _wrap_angle, frame_id
 from .robot import Robot
 from .robots.dh import ArmDefinition
+from .task_space import ROW_NAMES, TaskKinematics, _pose_error, target_on_rows, task_rows
 
 #: residual below which a closed-form candidate is accepted [m and rad]
 CLOSED_FORM_TOL = 1e-9
@@ -810,7 +810,7 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
     q0 : array_like
         Start of the iteration [rad or m].
     task : {"position", "pose", "orientation"} or sequence of int, optional
-        The task rows (:func:`acs.control.task.task_rows`).
+        The task rows (:func:`acs.task_space.task_rows`).
     tol : float
         Stop when the norm of the task error is below it [m and rad].
     max_iter : int

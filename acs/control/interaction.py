@@ -31,6 +31,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import kinematics as kin
 from ..environment import PlanarSurface
 from ..errors import (
     DimensionError,
@@ -43,30 +44,20 @@ from ..errors import (
     as_vector,
     finite_result,
 )
+from ..response import second_order_response
 from ..robot import Robot
+from ..task_space import TaskState, _pose_error, _rows, task_rows
 from .base import PoseReference, State
 from .joint import check_gain
-from .task import (
-    OperationalSpaceInverseDynamics,
-    OperationalSpacePD,
-    TaskState,
-    _pose_error,
-    gain_matrix,
-    reference_rows,
-    task_rows,
-)
+from .task import OperationalSpaceInverseDynamics, OperationalSpacePD, gain_matrix, reference_rows
 
 
 def task_wrench(h: ArrayLike, ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
     """``h_A`` on the task rows: ``[f; T(φ)ᵀ m]`` (so that ``J_Aᵀ h_A = Jᵀ h``)."""
-    from .task import _rows
-
     return _task_wrench(as_vector(h, 6, "wrench"), ts, _rows(rows))
 
 
 def _task_wrench(h: NDArray[np.float64], ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
-    from .. import kinematics as kin
-
     hA = h.copy()
     if any(r >= 3 for r in rows):
         hA[3:] = kin.zyz_rate_matrix(ts.x[3:]).T @ h[3:]
@@ -339,8 +330,6 @@ def impedance_free_response(md: ArrayLike, kp: ArrayLike, zeta: float, e0: Array
     (N, m) ndarray
         ``x̃(t)`` per row.
     """
-    from ..response import second_order_response
-
     e0 = as_real_array(e0, "e0", "a task error").reshape(-1)
     md, kp = as_vector(md, e0.size, "md"), as_vector(kp, e0.size, "kp")
     zeta = as_finite_scalar(zeta, "zeta")
@@ -387,8 +376,6 @@ def continuous_force_loop(*, md: float, kp: float, kd: float, ke: float, de: flo
         Height [m] and normal force [N] at ``t``.
     """
     from scipy.integrate import solve_ivp
-
-    from ..errors import SimulationError
 
     def force(z: float, zd: float) -> float:
         d = rest - z
