@@ -23,132 +23,25 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from ..errors import unknown_name
 from ..io import jsonable  # noqa: F401  (acs.experiments.jsonable, as before)
-from ._run import Column, Diverged, NoConfig, Run, Status, Table, build_config, option  # noqa: F401  (the scaffold)
-
-
-@dataclass
-class Options:
-    """Flags common to every experiment.
-
-    q : configuration given with ``--q`` (or None); symbolic : print closed forms;
-    out_dir : where plots and pages go (``out/<name>/<robot>`` by default); quick : a shortened
-    run (tests, the report's smoke mode); animate : write the meshcat HTML page; live : serve
-    meshcat until Ctrl-C; plots : write PNGs; extra : the experiment's own flags by dest name.
-    """
-
-    q: list[float] | None = None
-    symbolic: bool = False
-    out_dir: Path | None = None
-    quick: bool = False
-    animate: bool = False
-    live: bool = False
-    plots: bool = True
-    extra: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Comparison:
-    """One number of a report beside acs's value: the report table's row."""
-
-    quantity: str
-    acs: float | str
-    published: float | str | None = None
-    reason: str = ""
-    tolerance: float | None = None
-
-    @property
-    def deviation(self) -> float | None:
-        try:
-            return float(self.acs) - float(self.published)  # type: ignore[arg-type]
-        except (TypeError, ValueError):
-            return None
-
-    @property
-    def agrees(self) -> bool | None:
-        """acs's value is within ``tolerance`` of the published one (0.5 % of it, the reports' 3–4 printed
-        digits, when no tolerance is given); None when there is nothing numeric to compare; False
-        whenever acs's value or the deviation is NaN or infinite (:mod:`acs.checks`)."""
-        from ..checks import within
-
-        dev = self.deviation
-        if dev is None:
-            return None
-        tol = float(self.tolerance) if self.tolerance is not None else 1e-9 + 5e-3 * abs(float(self.published))  # type: ignore[arg-type]
-        return within(abs(dev), tol)
-
-    @property
-    def not_a_number(self) -> bool:
-        """acs's value is a float NaN (a computation went wrong, never a result)."""
-        import numpy as np
-
-        try:
-            return bool(np.isnan(np.asarray(self.acs, dtype=float)).any())
-        except (TypeError, ValueError):
-            return str(self.acs).strip().lower() == "nan"
-
-
-@dataclass
-class Output:
-    """What an experiment produced."""
-
-    name: str
-    robot: str
-    title: str = ""
-    text: str = ""
-    metrics: dict[str, Any] = field(default_factory=dict)
-    comparisons: list[Comparison] = field(default_factory=list)
-    figures: dict[str, Any] = field(default_factory=dict)
-    results: dict[str, Any] = field(default_factory=dict)
-    files: list[Path] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
-    #: how the run ended (``ok``, ``warning``, ``diverged``, ``failed``) and why
-    status: Status = Status.OK
-    message: str = ""
-    #: the run read ``--q`` (the CLI warns about an ignored one)
-    q_was_read: bool = False
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """A registered homework or study: its function, the arms the report runs it on, its config."""
-
-    name: str
-    title: str
-    func: Callable[..., Any]
-    robots: tuple[str, ...]
-    group: str
-    default_robot: str | None = None
-    seed: str = "000"
-    config: type = NoConfig
-
-    def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
-        """Run on ``robot_name`` (None: the default arm) with ``opts``; never raises for a diverged
-        simulation or a failed check (they are the status), only for bad input (an AcsError)."""
-        if robot_name is not None and not str(robot_name).strip():
-            from ..errors import InputValueError
-
-            raise InputValueError(f"robot: an empty name; give one of {', '.join(self.robots)} or a URDF path "
-                                  "(None runs the default arm)")
-        robot_name = robot_name or self.default_robot or self.robots[0]
-        opts = opts or Options()
-        import warnings
-
-        cfg = build_config(self.config, dict(opts.extra), self.name)
-        run = Run(self, robot_name, opts)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                self.func(run, cfg)
-            except Diverged:
-                pass
-        return run.finish(caught)
-
+from ._run import (  # noqa: F401  (the scaffold, reached as acs.experiments.Options, .Output, ...)
+    Column,
+    Comparison,
+    Diverged,
+    Experiment,
+    NoConfig,
+    Options,
+    Output,
+    Run,
+    Status,
+    Table,
+    build_config,
+    default_out_dir,
+    option,
+)
 
 REGISTRY: dict[str, Experiment] = {}
 
@@ -227,7 +120,3 @@ def published() -> dict[str, Any]:
     from importlib import resources
 
     return json.loads(resources.files("acs").joinpath("data/published.json").read_text(encoding="utf-8"))
-
-
-def default_out_dir(name: str, robot: str) -> Path:
-    return Path("out") / name / Path(robot).stem

@@ -34,18 +34,18 @@ import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .. import plotting
+from ..checks import within
 from ..errors import InputValueError
+from ..io import atomic_write_text, jsonable
 from ..response import second_order_response, settling_text, settling_time
+from ..robot import Robot, load
+from ..sim import Plant, Result, simulate
 from ..tables import Column, Table, fmt_matrix, fmt_vector
-
-if TYPE_CHECKING:
-    from ..robot import Robot
-    from ..sim import Plant, Result
-    from . import Experiment, Options, Output
 
 
 class Status(str, enum.Enum):
@@ -172,6 +172,91 @@ def build_config(cls: type, values: dict[str, Any], experiment: str = "") -> Any
     return cls(**kwargs)
 
 
+# ------------------------------------------------------------------------------ options and outputs
+
+
+@dataclass
+class Options:
+    """Flags common to every experiment.
+
+    q : configuration given with ``--q`` (or None); symbolic : print closed forms;
+    out_dir : where plots and pages go (``out/<name>/<robot>`` by default); quick : a shortened
+    run (tests, the report's smoke mode); animate : write the meshcat HTML page; live : serve
+    meshcat until Ctrl-C; plots : write PNGs; extra : the experiment's own flags by dest name.
+    """
+
+    q: list[float] | None = None
+    symbolic: bool = False
+    out_dir: Path | None = None
+    quick: bool = False
+    animate: bool = False
+    live: bool = False
+    plots: bool = True
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One number of a report beside acs's value: the report table's row."""
+
+    quantity: str
+    acs: float | str
+    published: float | str | None = None
+    reason: str = ""
+    tolerance: float | None = None
+
+    @property
+    def deviation(self) -> float | None:
+        try:
+            return float(self.acs) - float(self.published)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
+            return None
+
+    @property
+    def agrees(self) -> bool | None:
+        """acs's value is within ``tolerance`` of the published one (0.5 % of it, the reports' 3–4 printed
+        digits, when no tolerance is given); None when there is nothing numeric to compare; False
+        whenever acs's value or the deviation is NaN or infinite (:mod:`acs.checks`)."""
+        dev = self.deviation
+        if dev is None:
+            return None
+        tol = float(self.tolerance) if self.tolerance is not None else 1e-9 + 5e-3 * abs(float(self.published))  # type: ignore[arg-type]
+        return within(abs(dev), tol)
+
+    @property
+    def not_a_number(self) -> bool:
+        """acs's value is a float NaN (a computation went wrong, never a result)."""
+        try:
+            return bool(np.isnan(np.asarray(self.acs, dtype=float)).any())
+        except (TypeError, ValueError):
+            return str(self.acs).strip().lower() == "nan"
+
+
+@dataclass
+class Output:
+    """What an experiment produced."""
+
+    name: str
+    robot: str
+    title: str = ""
+    text: str = ""
+    metrics: dict[str, Any] = field(default_factory=dict)
+    comparisons: list[Comparison] = field(default_factory=list)
+    figures: dict[str, Any] = field(default_factory=dict)
+    results: dict[str, Any] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    #: how the run ended (``ok``, ``warning``, ``diverged``, ``failed``) and why
+    status: Status = Status.OK
+    message: str = ""
+    #: the run read ``--q`` (the CLI warns about an ignored one)
+    q_was_read: bool = False
+
+
+def default_out_dir(name: str, robot: str) -> Path:
+    return Path("out") / name / Path(robot).stem
+
+
 # ------------------------------------------------------------------------------ the run
 
 
@@ -185,8 +270,6 @@ class Run:
     fills it and returns nothing."""
 
     def __init__(self, exp: Experiment, robot_name: str, opts: Options) -> None:
-        from . import Output
-
         self.exp = exp
         self.name = exp.name
         self.robot_name = robot_name
@@ -205,8 +288,6 @@ class Run:
     @cached_property
     def robot(self) -> Robot:
         """The robot of the run (``--robot``), loaded once."""
-        from ..robot import load
-
         rob = load(self.robot_name)
         self.out.robot = rob.name
         return rob
@@ -224,8 +305,6 @@ class Run:
     @property
     def out_dir(self) -> Path:
         """The folder of the run's files (``--out``, else ``out/<experiment>/<robot>``)."""
-        from . import default_out_dir
-
         return Path(self.opts.out_dir) if self.opts.out_dir is not None else default_out_dir(self.name, self.robot_name)
 
     @property
@@ -252,8 +331,6 @@ class Run:
     def compare(self, quantity: str, acs: Any, published: Any = None, reason: str = "",
                 tolerance: float | None = None) -> None:
         """A number of a report beside acs's value (the report's comparison table)."""
-        from . import Comparison
-
         self.out.comparisons.append(Comparison(quantity, acs, published, reason, tolerance))
 
     def warn(self, message: str) -> None:
@@ -271,8 +348,6 @@ class Run:
         """:func:`acs.sim.simulate` as run ``key`` (kept in the results, animated with ``--animate``;
         ``name``, default ``key``, names it in its warnings); a diverged run sets the status
         ``diverged`` and, with ``stop``, ends the experiment there."""
-        from ..sim import simulate
-
         res = simulate(plant, controller, name=key if name is None else name, **kw)
         self.out.results[key] = res
         if res.status != "ok":
@@ -295,8 +370,6 @@ class Run:
             return None
         if callable(fig):
             fig = fig()
-        from .. import plotting
-
         self.out.figures[key] = fig
         path = plotting.save(fig, self.out_dir / f"{key}.png")
         self.out.files.append(path)
@@ -308,8 +381,6 @@ class Run:
         for msg in dict.fromkeys(str(w.message) for w in caught):
             if msg not in out.warnings:
                 out.warnings.append(msg)
-        from ..sim import Result
-
         bad = [(k, r) for k, r in out.results.items() if isinstance(r, Result) and r.status != "ok"]
         if bad and self.status is not Status.FAILED:
             self.status = Status.DIVERGED
@@ -340,8 +411,6 @@ class Run:
             out.metrics["fail_time"] = first.fail_time
             out.metrics["fail_joint"] = None if first.fail_joint is None else first.fail_joint + 1
         if self.opts.plots:
-            from ..io import atomic_write_text, jsonable
-
             path = self.out_dir / "metrics.json"
             path.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_text(path, json.dumps(jsonable(out.metrics), indent=2))
@@ -349,6 +418,38 @@ class Run:
         return out
 
 
-__all__ = ["Column", "Diverged", "NoConfig", "QUICK_FIGURES", "Run", "Status", "Table", "build_config",
-           "config_fields", "fmt_matrix", "fmt_vector", "option", "second_order_response", "settling_text",
-           "settling_time"]
+@dataclass(frozen=True)
+class Experiment:
+    """A registered homework or study: its function, the arms the report runs it on, its config."""
+
+    name: str
+    title: str
+    func: Callable[..., Any]
+    robots: tuple[str, ...]
+    group: str
+    default_robot: str | None = None
+    seed: str = "000"
+    config: type = NoConfig
+
+    def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
+        """Run on ``robot_name`` (None: the default arm) with ``opts``; never raises for a diverged
+        simulation or a failed check (they are the status), only for bad input (an AcsError)."""
+        if robot_name is not None and not str(robot_name).strip():
+            raise InputValueError(f"robot: an empty name; give one of {', '.join(self.robots)} or a URDF path "
+                                  "(None runs the default arm)")
+        robot_name = robot_name or self.default_robot or self.robots[0]
+        opts = opts or Options()
+        cfg = build_config(self.config, dict(opts.extra), self.name)
+        run = Run(self, robot_name, opts)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                self.func(run, cfg)
+            except Diverged:
+                pass
+        return run.finish(caught)
+
+
+__all__ = ["Column", "Comparison", "Diverged", "Experiment", "NoConfig", "Options", "Output", "QUICK_FIGURES", "Run",
+           "Status", "Table", "build_config", "config_fields", "default_out_dir", "fmt_matrix", "fmt_vector", "option",
+           "second_order_response", "settling_text", "settling_time"]
