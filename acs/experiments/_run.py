@@ -38,7 +38,6 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .. import plotting
 from ..checks import within
 from ..errors import InputValueError
 from ..io import atomic_write_text, jsonable
@@ -370,6 +369,8 @@ class Run:
             return None
         if callable(fig):
             fig = fig()
+        from .. import plotting  # matplotlib: imported with the first figure
+
         self.out.figures[key] = fig
         path = plotting.save(fig, self.out_dir / f"{key}.png")
         self.out.files.append(path)
