@@ -29,6 +29,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .dynamics import effective_mass
 from .errors import InputValueError, SimulationError, as_finite_scalar, as_int, as_positive
 
 #: safe integration step as a fraction of 1/ω_c (ω_c = √(k_e/m_n)): ω_c h ≤ 0.2 keeps RK4
@@ -196,8 +197,6 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
     the plan itself (and its refusal beyond :data:`MAX_SUBSTEPS`) is made as without it.
     """
     dt = as_positive(dt, "dt")
-    from .dynamics import effective_mass
-
     min_substeps = as_int(min_substeps, "min_substeps", minimum=1, maximum=MAX_SUBSTEPS)
     m = effective_mass(robot, q, surface.normal)
     w = contact_frequency(surface.stiffness, m, surface.damping)
@@ -262,8 +261,6 @@ def check_integration_step(robot, q: ArrayLike, environment: object, dt: float, 
         return None
     if not isinstance(method, str) or method not in STEP_FRACTION:
         raise InputValueError(f"method: expected one of {sorted(STEP_FRACTION)}, got {method!r}")
-    from .dynamics import effective_mass
-
     mass = effective_mass(robot, q, normal)
     w = contact_frequency(stiffness, mass, damping)
     h = dt / substeps

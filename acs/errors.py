@@ -6,6 +6,7 @@ turns one into a single line on stderr and exit code 2.
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from typing import Any, Iterable, cast
 
@@ -50,8 +51,6 @@ class SimulationError(AcsError, RuntimeError):
 
 def natural_key(name: str) -> tuple:
     """Sort key that orders embedded numbers by value: ``hw2`` before ``hw10``."""
-    import re
-
     return tuple(int(part) if part.isdigit() else part.lower() for part in re.split(r"(\d+)", str(name)))
 
 

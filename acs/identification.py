@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .control.joint import InverseDynamics
 from .errors import (
     MAX_MAGNITUDE,
     DimensionError,
@@ -49,6 +50,7 @@ from .errors import (
     finite_result,
 )
 from .robot import Robot
+from .sim import Plant, simulate
 from .trajectory import Trajectory
 
 PARAM_NAMES = ("m", "mx", "my", "mz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -374,9 +376,6 @@ def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duratio
         data = robot.new_data()
         T = np.array([pin.rnea(robot.model, data, Q[k], V[k], A[k]) for k in range(samples)])
     elif source == "simulation":
-        from .control.joint import InverseDynamics
-        from .sim import Plant, simulate
-
         steps = int(round(duration / dt))
         if steps < samples:
             raise InputValueError(f"simulation: {samples} samples need at least as many steps of dt = {dt} s "

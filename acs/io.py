@@ -23,6 +23,8 @@ import tempfile
 from pathlib import Path
 from typing import IO, Any, Iterator
 
+import numpy as np
+
 from .errors import AcsError
 
 __all__ = ["OutputError", "atomic_write_bytes", "atomic_write_text", "atomic_open", "ensure_dir",
@@ -177,8 +179,6 @@ def save_figure(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -
 
 def savez(path: str | os.PathLike[str], *, compressed: bool = True, **arrays: Any) -> Path:
     """``np.savez[_compressed]`` into memory, then an atomic write to ``path`` (``.npz`` kept as given)."""
-    import numpy as np
-
     buf = io.BytesIO()
     (np.savez_compressed if compressed else np.savez)(buf, **arrays)
     return atomic_write_bytes(path, buf.getvalue())
@@ -186,8 +186,6 @@ def savez(path: str | os.PathLike[str], *, compressed: bool = True, **arrays: An
 
 def jsonable(x: Any) -> Any:
     """``x`` with numpy scalars/arrays, paths and other objects made JSON-serialisable (non-finite → str)."""
-    import numpy as np
-
     if isinstance(x, dict):
         return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

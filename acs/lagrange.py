@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import URDFError, as_vector
 from .model_source import DEFAULT_GRAVITY, UrdfLink, model_source, urdf_tree
+from .robots.dh import write_urdf
 
 if TYPE_CHECKING:
     from .robots.dh import ArmDefinition
@@ -122,8 +123,6 @@ class Lagrangian:
         replaced: ``dataclasses.replace(DEFINITIONS["rrr"], links=...)``. Its URDF is written by
         :func:`~acs.robots.dh.write_urdf` to a temporary folder, read once and removed (``urdf_path``
         names the removed file)."""
-        from .robots.dh import write_urdf
-
         with tempfile.TemporaryDirectory(prefix=f"acs_{arm.name}_") as tmp:
             path = Path(tmp) / f"{arm.name}.urdf"
             path.write_text(write_urdf(arm))

@@ -24,17 +24,24 @@ below ±1 n-unit) with its peak value written on the axes.
 """
 from __future__ import annotations
 
+import functools
 import math
 import re
+import textwrap
 from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
+import pinocchio as pin
 from matplotlib.figure import Figure
 from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import DimensionError, InputValueError
+from .dynamics import joint_wrench_torques
+from .errors import DimensionError, InputValueError, as_vector
+from .io import save_figure
+from .kinematics import _wrap_angle
+from .response import settling_time
 
 #: longest series drawn; longer logs are decimated (every k-th sample) for speed and file size
 MAX_POINTS = 4000
@@ -61,8 +68,6 @@ STYLE: dict[str, Any] = {"font.size": 11.5, "axes.titlesize": "medium", "axes.la
 
 def _styled(func: Any) -> Any:
     """Build the figure under :data:`STYLE` (text sizes are fixed when the artists are made)."""
-    import functools
-
     import matplotlib
 
     @functools.wraps(func)
@@ -200,8 +205,6 @@ def _legend(ax: Any, *, outside: bool | None = None, ncol: int = 1, **kw: Any) -
 
 def _wrap(e: NDArray, rows: Sequence[int]) -> NDArray:
     """Wrap the Euler-angle columns (task rows 3..5) of an error to (−π, π]."""
-    from .kinematics import _wrap_angle
-
     e = np.array(e, dtype=float)
     for k, r in enumerate(rows):
         if r in _ANGLE_ROWS:
@@ -236,8 +239,6 @@ def step_response(t: ArrayLike, y: ArrayLike, y_ref: ArrayLike, *, band: float =
     delta = final - y[k0]
     if abs(delta) <= 1e-9 * scale:
         return None
-    from .response import settling_time
-
     t_settle = float(settling_time(t[k0:], y[k0:] - final, band * abs(delta)))  # t_start = 0: absolute time
     beyond = (y[k0:] - final) * np.sign(delta)
     i_peak = int(np.argmax(beyond))
@@ -500,8 +501,6 @@ def wrench(result: Any, *, robot: Any = None, title: str | None = None) -> Figur
         ax.grid(True, alpha=0.3)
     if robot is not None:
         a = axes[-1]
-        from .dynamics import joint_wrench_torques
-
         tau_ext = joint_wrench_torques(robot, result.q[s], W)
         units = _joint_units(result, tau_ext.shape[1])
         for j in range(tau_ext.shape[1]):
@@ -824,8 +823,6 @@ def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: Arra
     cols = 3 if p > 6 else 2 if p > 2 else 1
     rows = int(np.ceil(p / cols))
     # many small axes: fixed margins (constrained layout costs seconds for 36 axes)
-    import textwrap
-
     wrapped = [textwrap.fill(nm, 46, subsequent_indent="   ") for nm in names]
     lines = max(w.count("\n") + 1 for w in wrapped)
     height = (2.0 + 0.17 * lines) * rows + 1.0
@@ -889,8 +886,6 @@ def save(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
     if path.suffix.lower() != ".png":
         path = path.with_suffix(".png")
     try:
-        from .io import save_figure
-
         save_figure(fig, path, dpi=dpi)  # rendered in memory, then temp file + fsync + rename
     finally:
         import matplotlib.pyplot as plt
@@ -910,10 +905,6 @@ def arm_picture(robot: Any, q: ArrayLike | None = None, *, title: str | None = N
     the end-effector frame is drawn with its x (red), y (green) and z (blue) axes. Two views:
     an oblique one and the side view (the vertical plane through the end effector). Lengths in metres.
     """
-    import pinocchio as pin
-
-    from .errors import as_vector
-
     if q is None:
         q = robot.home()
     q = as_vector(q, robot.nq, "q")

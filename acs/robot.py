@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import importlib.util
 import math
 import os
 import sys
@@ -268,8 +269,6 @@ def describe(robot: Robot) -> str:
 def example_robot_data_dir() -> Path:
     """The ``robots`` folder of example-robot-data (the cmeel install prefix)."""
     candidates = []
-    import importlib.util
-
     spec = importlib.util.find_spec("cmeel")  # not imported: importing cmeel leaves a temporary folder behind
     if spec is not None and spec.origin:
         candidates.append(Path(spec.origin).resolve().parent)

@@ -30,7 +30,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from .errors import as_vector
+from .errors import as_vector, unknown_name
+from .robots import DEFINITIONS
 from .robots.dh import ArmDefinition
 
 #: names of the report's geometric parameters: (row index, "a" or "d") → symbol name
@@ -423,9 +424,6 @@ def _tidy(e: Any) -> Any:
 
 def symbolic_arm(name: str) -> SymbolicArm:
     """The cached :class:`SymbolicArm` of a shipped DH arm (``rrr``, ``rpr``, ``irb1600``, ``link1``)."""
-    from .errors import unknown_name
-    from .robots import DEFINITIONS
-
     if not isinstance(name, str) or name not in DEFINITIONS:
         raise unknown_name("DH arm", str(name), DEFINITIONS)
     return _symbolic_arm(name)
@@ -433,8 +431,6 @@ def symbolic_arm(name: str) -> SymbolicArm:
 
 @functools.lru_cache(maxsize=8)
 def _symbolic_arm(name: str) -> SymbolicArm:
-    from .robots import DEFINITIONS
-
     return SymbolicArm(DEFINITIONS[name])
 
 

@@ -45,6 +45,7 @@ from .errors import (
     as_vector,
     finite_result,
 )
+from .kinematics import _zyz_from_rotation
 
 __all__ = [
     "Trajectory", "PoseTrajectory", "VelocityLimitWarning",
@@ -633,8 +634,6 @@ def _pose_vector(x: ArrayLike, name: str, previous: NDArray[np.float64] | None =
     """A 3-vector, a 6-vector ``(p, ZYZ)`` or a 4×4 pose, as a position or a ``(p, ZYZ)`` vector."""
     arr = as_real_array(x, name, "a position (3,), a pose vector (6,) or a 4×4 pose")
     if arr.shape == (4, 4):
-        from .kinematics import _zyz_from_rotation
-
         if not np.all(np.isfinite(arr)):
             raise InputValueError(f"{name}: has non-finite entries")
         as_vector(arr[:3, 3], 3, f"{name}[:3, 3]")

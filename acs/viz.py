@@ -67,8 +67,9 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import AcsError, InputValueError
+from .io import atomic_write_text
 from .kinematics import rotation_from_zyz
-from .robot import Robot, load
+from .robot import Robot, _captured_stderr, _parse_urdf, known_robots, load, resolve_mesh
 from .robots.dh import segment_frame
 
 #: frames per second of simulated time in the exported animations
@@ -536,8 +537,6 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
     import copy
     import xml.etree.ElementTree as ET
 
-    from .robot import _captured_stderr, resolve_mesh
-
     urdf_dir = Path(robot.urdf_path).resolve().parent
     root = copy.deepcopy(root)
     visuals: dict[int, tuple[Path, NDArray, tuple[float, float, float, float]]] = {}
@@ -619,8 +618,6 @@ def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
     for a refused URI.
     """
     import xml.etree.ElementTree as ET
-
-    from .robot import _captured_stderr, _parse_urdf
 
     try:
         root = _parse_urdf(Path(robot.urdf_path), tuple(robot.locked))
@@ -885,8 +882,6 @@ def robot_by_name(name: str) -> Robot:
     robot) loads only the names :func:`acs.robot.known_robots` lists — never a path, and never
     the name a URDF gives itself (``<robot name="/etc/passwd">``, a custom arm called ``rrr``).
     """
-    from .robot import known_robots
-
     if name not in known_robots():
         raise InputValueError(f"the run names robot {name!r}, which is not a shipped arm "
                               f"({', '.join(known_robots())}): pass the Robot (robot=...)")
@@ -1221,8 +1216,6 @@ def write_html(scene_or_result: Any, path: str | Path, robot: Robot | str | None
                fps: float = DEFAULT_FPS, title: str | None = None, script_src: str | None = None) -> Path:
     """Write :func:`animation_html` to ``path`` (folders created); returns the path."""
     text = animation_html(scene_or_result, robot, fps=fps, title=title, script_src=script_src)
-    from .io import atomic_write_text
-
     return atomic_write_text(path, text)
 
 

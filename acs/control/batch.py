@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import DimensionError, InputValueError
 from ..robot import Robot
 from .base import Reference, State
-from .joint import check_gain
+from .joint import IndependentJoint, check_gain, inertia_mode
 
 __all__ = ["BatchReference", "BatchPD", "BatchPDGravity", "BatchIndependentJoint", "BatchInverseDynamics",
            "BatchLoop", "batch_gain", "batch_scale"]
@@ -351,8 +351,6 @@ class BatchIndependentJoint(_Batched):
                  rotor_inertia: ArrayLike | None = None, gear_ratio: ArrayLike | None = None,
                  motor_constant: ArrayLike | None = None, viscous: ArrayLike | None = None,
                  inertia_at: str | ArrayLike = "q", threads: int = 1) -> None:
-        from .joint import IndependentJoint, inertia_mode
-
         single = IndependentJoint(robot, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio,
                                   motor_constant=motor_constant, viscous=viscous)  # validates the motor data
         self.robot = robot

@@ -22,7 +22,10 @@ carries the flags every command shares (``--q``, ``--json``, ``--symbolic``, ``-
 from __future__ import annotations
 
 import importlib
+import json
 import pkgutil
+import re
+from importlib import resources
 from typing import Any, Callable, Sequence
 
 from ..errors import unknown_name
@@ -85,8 +88,6 @@ def load_all() -> dict[str, Experiment]:
 def order(reg: dict[str, Experiment]) -> list[str]:
     """The one order of the experiments (``acs list``, the report, the docs): hw1 … hw14 by number,
     every other study right after the last homework of its group, by name."""
-    import re
-
     def number(name: str) -> int | None:
         m = re.fullmatch(r"hw(\d+)", name)
         return int(m.group(1)) if m else None
@@ -116,7 +117,4 @@ def get(name: str) -> Experiment:
 def published() -> dict[str, Any]:
     """The numbers printed in the three reports (``acs/data/published.json``, a copy of the
     transcription ``shared/seeds/published.json`` shipped with the package)."""
-    import json
-    from importlib import resources
-
     return json.loads(resources.files("acs").joinpath("data/published.json").read_text(encoding="utf-8"))
