@@ -11,6 +11,11 @@
    ``jsonable``) and its scenario data (``acs.experiments.scenarios``: the same set-ups as the homeworks
    it sweeps) but no experiment module.
 
+3. The library's layers (:data:`LAYERS`, lowest first; CONTRIBUTING.md's table): every module of ``acs``
+   belongs to one, and imports only modules of its own layer or of a layer below.
+4. The import graph of ``acs`` — built from every import statement, at the top of a module, inside a
+   function or under ``TYPE_CHECKING`` — has no circle.
+
 Each failure lists every offending import statement as ``file:line: imports MODULE``.
 """
 from __future__ import annotations
@@ -29,6 +34,21 @@ FRONT_ENDS = ("acs.cli", "acs.report")
 EXEMPT = ("cli.py", "report.py", "__main__.py")
 #: library files that may import the package acs.experiments (its names, not its modules)
 MAY_USE_REGISTRY = ("sweep.py",)
+
+#: the layers of acs, lowest first. A module may import modules of its own layer or of a layer below.
+#: An entry names a module, or a package with all its submodules (``acs`` itself: the package file only).
+#: ``plotting`` and ``viz`` draw robots and arrays and never simulate, so they sit below the simulator
+#: (``Result.plot`` draws through ``plotting``); ``sweep`` is the ``acs sweep`` command over the registry.
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("foundation", ("acs.errors", "acs.checks", "acs.io", "acs.tables", "acs.response")),
+    ("models", ("acs", "acs.robots", "acs.model_source", "acs.robot", "acs.kinematics", "acs.task_space", "acs.ik",
+                "acs.dynamics", "acs.lagrange", "acs.newton_euler", "acs.symbolic")),
+    ("presentation", ("acs.plotting", "acs.viz")),
+    ("control and simulation", ("acs.control", "acs.trajectory", "acs.environment", "acs.sim", "acs.batch",
+                                "acs.linear", "acs.identification")),
+    ("experiments", ("acs.experiments",)),
+    ("commands", ("acs.sweep", "acs.report", "acs.cli", "acs.__main__")),
+)
 
 
 def _module_name(path: Path, root: Path) -> str:
@@ -139,6 +159,123 @@ def library_violations(root: Path = ROOT) -> list[str]:
     return _sorted(bad)
 
 
+def modules(root: Path = ROOT) -> dict[str, Path]:
+    """Every module of the package at ``root``: dotted name → file (a package is its ``__init__.py``)."""
+    return {_module_name(p, root): p for p in sorted(root.rglob("*.py"))}
+
+
+def import_graph(root: Path = ROOT) -> dict[str, dict[str, int]]:
+    """``module → {module of the package it imports: line of the first such statement}``, read from every
+    import statement of the file (top, inside functions, under ``TYPE_CHECKING``).
+
+    ``from P import a`` is an edge to ``P.a`` when that is a module, else to ``P``; ``import P.a`` is an
+    edge to ``P.a``; a name below a module (``P.m.f``) is an edge to the module ``P.m``. A package's
+    ``__init__`` runs before any of its submodules, but that implicit step is not an edge (as in grimp and
+    import-linter): only what a file names counts. Imports made by ``importlib`` (the lazy attributes of
+    ``acs`` and ``acs.control``, the registry's discovery) are not statements and are not read.
+    """
+    mods = modules(root)
+
+    def owner(name: str) -> str | None:
+        while name and name not in mods:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    graph: dict[str, dict[str, int]] = {m: {} for m in mods}
+    for me, path in mods.items():
+        package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    parts = package.split(".")
+                    parts = parts[: len(parts) - (node.level - 1)]
+                    base = ".".join(parts + ([node.module] if node.module else []))
+                else:
+                    base = node.module or ""
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in mods else base for a in node.names]
+            else:
+                continue
+            for target in targets:
+                dep = owner(target)
+                if dep is not None and dep != me:
+                    line = graph[me].get(dep, node.lineno)
+                    graph[me][dep] = min(line, node.lineno)
+    return graph
+
+
+def _file(module: str, root: Path) -> str:
+    return modules(root)[module].relative_to(root.parent).as_posix()
+
+
+def import_circles(root: Path = ROOT) -> list[list[str]]:
+    """Every circle of :func:`import_graph`: each strongly connected component of more than one module,
+    as the import statements that join it (``file:line: imports MODULE``)."""
+    graph = import_graph(root)
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    components: list[list[str]] = []
+
+    def visit(v: str) -> None:  # Tarjan's algorithm; the package has ~60 modules, recursion is shallow
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                components.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted([sorted(f"{_file(a, root)}:{line}: imports {b}" for a in comp for b, line in graph[a].items()
+                          if b in comp) for comp in components])
+
+
+def layer_of(module: str, layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS) -> int | None:
+    """Index in ``layers`` of the entry naming ``module`` (the longest one that covers it), or None."""
+    best: tuple[int, int] | None = None
+    for k, (_, entries) in enumerate(layers):
+        for e in entries:
+            if module == e or ("." in e and module.startswith(e + ".")):
+                if best is None or len(e) > best[0]:
+                    best = (len(e), k)
+    return None if best is None else best[1]
+
+
+def unplaced_modules(root: Path = ROOT, layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS) -> list[str]:
+    """Modules of the package that no layer names."""
+    return sorted(m for m in modules(root) if layer_of(m, layers) is None)
+
+
+def layer_violations(root: Path = ROOT, layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS) -> list[str]:
+    """Every import of a module of a higher layer: ``file:line: imports MODULE (layer A imports layer B)``."""
+    bad = []
+    for me, deps in import_graph(root).items():
+        mine = layer_of(me, layers)
+        for dep, line in deps.items():
+            theirs = layer_of(dep, layers)
+            if mine is not None and theirs is not None and theirs > mine:
+                bad.append(f"{_file(me, root)}:{line}: imports {dep} "
+                           f"({layers[mine][0]} imports {layers[theirs][0]})")
+    return _sorted(set(bad))
+
+
 # ---------------------------------------------------------------------------------- the reader
 
 
@@ -214,3 +351,75 @@ def test_experiment_modules_import_no_sibling_and_no_front_end() -> None:
 def test_library_modules_import_no_experiment_and_no_front_end() -> None:
     bad = library_violations()
     assert not bad, "library modules import acs.experiments / acs.cli / acs.report:\n" + "\n".join(bad)
+
+
+# ---------------------------------------------------------------------------------- layers and circles
+
+
+def test_the_graph_reader_and_the_circle_finder_on_a_made_up_tree(tmp_path: Path) -> None:
+    """A circle closed by an import inside a function is found; ``from P import sub`` is an edge to the
+    submodule, ``from P.m import f`` to the module; a package's ``__init__`` is no implicit edge."""
+    root = _tree(tmp_path, {
+        "__init__.py": "from .base import thing\n",
+        "base.py": "import math\n",
+        "low.py": "from .base import thing\nfrom . import base\n",
+        "high/__init__.py": "",
+        "high/a.py": "from ..low import thing\nfrom . import b\n",
+        "high/b.py": "def f():\n    from .a import g\n",
+        "high/c.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from . import d\n",
+        "high/d.py": "import acs.high.c\n",
+    })
+    graph = import_graph(root)
+    assert graph["acs"] == {"acs.base": 1}
+    assert graph["acs.low"] == {"acs.base": 1}
+    assert graph["acs.high.a"] == {"acs.low": 1, "acs.high.b": 2}
+    assert graph["acs.high.b"] == {"acs.high.a": 2}
+    assert graph["acs.high"] == {} and graph["acs.base"] == {}
+    assert import_circles(root) == [
+        ["acs/high/a.py:2: imports acs.high.b", "acs/high/b.py:2: imports acs.high.a"],
+        ["acs/high/c.py:3: imports acs.high.d", "acs/high/d.py:1: imports acs.high.c"],
+    ]
+
+
+def test_the_layer_rule_on_a_made_up_tree(tmp_path: Path) -> None:
+    root = _tree(tmp_path, {
+        "__init__.py": "from .low import x\n",
+        "low.py": "def f():\n    from .up.mid import y\n",
+        "up/__init__.py": "",
+        "up/mid.py": "from ..low import x\nfrom . import top\n",
+        "up/top.py": "from .. import low\nfrom .mid import y\n",
+        "stray.py": "",
+    })
+    layers = (("bottom", ("acs", "acs.low")), ("middle", ("acs.up",)), ("top", ("acs.up.top",)))
+    assert layer_of("acs", layers) == 0 and layer_of("acs.low", layers) == 0
+    assert layer_of("acs.up.mid", layers) == 1 and layer_of("acs.up.top", layers) == 2
+    assert unplaced_modules(root, layers) == ["acs.stray"]  # "acs" names the package file, not all of acs
+    assert layer_violations(root, layers) == [
+        "acs/low.py:2: imports acs.up.mid (bottom imports middle)",
+        "acs/up/mid.py:2: imports acs.up.top (middle imports top)",
+    ]
+
+
+def test_the_real_graph_holds_imports_inside_functions() -> None:
+    graph = import_graph()
+    assert "acs.task_space" in graph["acs.ik"] and "acs.task_space" in graph["acs.control.task"]
+    assert "acs.ik" in graph["acs.control.task"]
+    assert "acs.plotting" in graph["acs.sim"]           # inside Result.plot: matplotlib on first use
+    assert "acs.experiments._run" in graph["acs.experiments"]
+
+
+def test_every_module_has_one_layer() -> None:
+    assert unplaced_modules() == [], "add the module to a layer of LAYERS (and CONTRIBUTING.md's table)"
+    named = [e for _, entries in LAYERS for e in entries]
+    assert len(named) == len(set(named))
+
+
+def test_each_module_imports_only_its_layer_or_below() -> None:
+    bad = layer_violations()
+    assert not bad, "imports of a higher layer:\n" + "\n".join(bad)
+
+
+def test_the_import_graph_has_no_circle() -> None:
+    circles = import_circles()
+    assert not circles, "import circles (each line an import statement of the circle):\n" + "\n\n".join(
+        "\n".join(c) for c in circles)
