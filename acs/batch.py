@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from .control.base import PoseReference, Reference
 from .control.batch import BatchLoop, BatchReference
 from .errors import DimensionError, InputValueError, SimulationError
+from .robot import load
 from .sim import MAX_STEPS, Plant, Result, _pose_log, _rk4_tables, euler_step, rk4_step, simulate
 
 __all__ = ["simulate_batch", "BatchResult", "MAX_LOG_BYTES"]
@@ -105,8 +106,6 @@ class BatchResult:
         robot = self._robot
         if robot is None:
             try:
-                from .robot import load
-
                 robot = load(self.robot_name)
             except Exception:  # noqa: BLE001 - a URDF that moved: the pose log stays zero
                 robot = None

@@ -35,6 +35,7 @@ from . import kinematics as kin
 from .control.base import Controller, PoseReference, Reference, State
 from .environment import check_integration_step
 from .errors import DimensionError, InputValueError, SimulationError, as_positive, as_vector, short_repr
+from .io import atomic_open, savez
 from .robot import Robot
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -506,8 +507,6 @@ class Result:
         return (self.x_ref[-1] - self.x[-1])[self.x_ref_mask]
 
     def save_npz(self, path: str | Path) -> Path:
-        from .io import savez
-
         path = Path(path)
         if path.suffix != ".npz":  # what np.savez does to a file name
             path = path.with_name(path.name + ".npz")
@@ -545,8 +544,6 @@ class Result:
 
     def save_csv(self, path: str | Path) -> Path:
         """One row per sample: t, q_i, v_i, a_i, tau_i, q_ref_i, x_j, x_ref_j, wrench_j."""
-        from .io import atomic_open
-
         path = Path(path)
         n = self.q.shape[1]
         cols: list[tuple[str, NDArray[np.float64]]] = [("t", self.t[:, None])]
