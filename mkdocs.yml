@@ -59,6 +59,7 @@ nav:
       - acs (load, Robot): api/robot.md
       - acs.kinematics: api/kinematics.md
       - acs.ik: api/ik.md
+      - acs.task_space: api/task_space.md
       - acs.dynamics: api/dynamics.md
       - acs.lagrange: api/lagrange.md
       - acs.symbolic: api/symbolic.md

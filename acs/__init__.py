@@ -20,7 +20,7 @@ __version__ = "0.2.0"
 SUBMODULES = ("kinematics", "ik", "dynamics", "lagrange", "newton_euler", "symbolic", "trajectory", "control",
               "environment", "sim", "batch", "sweep", "linear", "identification", "plotting", "viz", "report",
               "experiments", "cli", "robots", "io", "checks", "model_source", "tables",
-              "response")
+              "response", "task_space")
 
 __all__ = ["load", "Robot", "known_robots", "AcsError", "DimensionError", "errors", "__version__", *SUBMODULES]
 
