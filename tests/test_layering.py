@@ -423,3 +423,18 @@ def test_the_import_graph_has_no_circle() -> None:
     circles = import_circles()
     assert not circles, "import circles (each line an import statement of the circle):\n" + "\n\n".join(
         "\n".join(c) for c in circles)
+
+
+def test_contributing_lists_the_same_layers() -> None:
+    """CONTRIBUTING.md's table "layer (lowest first) | modules | may import" names the layers of
+    :data:`LAYERS` in their order, each with its modules (``acs.x`` as `` `x` ``, a package as `` `x/` ``)."""
+    text = (ROOT.parent / "CONTRIBUTING.md").read_text(encoding="utf-8")
+    rows = text.split("| layer (lowest first) | modules | may import |\n|---|---|---|\n", 1)[1].split("\n\n", 1)[0]
+    table = [(cells[0], cells[1]) for cells in ([c.strip() for c in row.strip("|").split("|")]
+                                                 for row in rows.splitlines())]
+    assert [name for name, _ in table] == [name for name, _ in LAYERS]
+    packages = {m for m, p in modules().items() if p.name == "__init__.py"}
+    for (name, cell), (_, entries) in zip(table, LAYERS):
+        for e in entries:
+            short = e if e == "acs" else e.removeprefix("acs.") + ("/" if e in packages else "")
+            assert f"`{short}`" in cell, f"CONTRIBUTING.md: the {name} layer does not name `{short}`"
