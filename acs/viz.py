@@ -51,13 +51,18 @@ meshcat is imported inside the functions that need it, so ``import acs`` never r
 from __future__ import annotations
 
 import base64
+import copy
 import html
+import ipaddress
 import math
 import os
+import re
 import socket
 import threading
 import time
+import uuid
 import warnings
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -229,8 +234,6 @@ class _BufferMesh:
     """
 
     def __init__(self, vertices: NDArray, normals: NDArray, faces: NDArray) -> None:
-        import uuid
-
         self.uuid = str(uuid.uuid1())
         self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         self.normals = np.ascontiguousarray(normals, dtype=np.float32)
@@ -412,8 +415,6 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     MeshFileError
         Not a COLLADA file, malformed, or no triangles.
     """
-    import xml.etree.ElementTree as ET
-
     path = Path(path)
     try:
         with open(path, "rb") as f:
@@ -534,9 +535,6 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
     visuals are placed by ``pin.buildGeomFromUrdfString`` on a copy of the URDF whose meshes
     are replaced by placeholder spheres, so Pinocchio opens no file either.
     """
-    import copy
-    import xml.etree.ElementTree as ET
-
     urdf_dir = Path(robot.urdf_path).resolve().parent
     root = copy.deepcopy(root)
     visuals: dict[int, tuple[Path, NDArray, tuple[float, float, float, float]]] = {}
@@ -617,8 +615,6 @@ def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
     cylinders between the joint origins and spheres at the joints, and no mesh file is opened
     for a refused URI.
     """
-    import xml.etree.ElementTree as ET
-
     try:
         root = _parse_urdf(Path(robot.urdf_path), tuple(robot.locked))
     except AcsError:
@@ -1179,8 +1175,6 @@ def page_commands(page: str) -> list[dict]:
     For inspection and tests: each is the msgpack message meshcat's viewer receives
     (``{"type": "set_object", "path": ..., ...}``).
     """
-    import re
-
     import umsgpack
 
     m = re.search(r"var commands = \[\n(.*?)\n  \];", page, re.S)
@@ -1252,8 +1246,6 @@ DEFAULT_HOST = "127.0.0.1"
 
 def check_host(host: str) -> str:
     """``host`` as the IP address the live server binds (``localhost`` → 127.0.0.1), or a clear error."""
-    import ipaddress
-
     text = str(host).strip()
     if text == "localhost":
         return DEFAULT_HOST
@@ -1265,8 +1257,6 @@ def check_host(host: str) -> str:
 
 def is_loopback(host: str) -> bool:
     """True if ``host`` is a loopback address (only this machine can connect)."""
-    import ipaddress
-
     return ipaddress.ip_address(check_host(host)).is_loopback
 
 
@@ -1448,7 +1438,7 @@ class LiveServer:
         return self
 
     def _run(self) -> None:
-        import asyncio
+        import asyncio  # about 0.4 s to import, and only the live server runs an event loop
         import logging
 
         try:

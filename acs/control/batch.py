@@ -27,6 +27,7 @@ interface (a Python loop: correct, not fast).
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 from dataclasses import dataclass
@@ -208,8 +209,6 @@ class _Batched:
     def take(self, rows: slice) -> "_Batched":
         """The same law for rollouts ``rows`` only (per-rollout arrays sliced, shared ones kept):
         what simulate_batch uses to run a large batch in cache-sized blocks."""
-        import copy
-
         new = copy.copy(self)
         size = self.size
         count = None if size is None else len(range(size)[rows])
