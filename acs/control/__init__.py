@@ -8,6 +8,9 @@
 - interaction (:mod:`acs.control.interaction`): ``ComplianceControl``, ``ImpedanceControl``,
   ``ForceControlInnerPosition``, ``ParallelForcePosition``.
 """
+import importlib as _importlib
+from importlib.util import find_spec as _find_spec
+
 from .base import Controller, PoseReference, Reference, State
 
 _LAZY = {
@@ -26,13 +29,11 @@ __all__ = ["Controller", "State", "Reference", "PoseReference", *_LAZY]
 
 
 def __getattr__(name: str):
-    import importlib
-
     if name in _LAZY:
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        return getattr(_importlib.import_module(f".{_LAZY[name]}", __name__), name)
     if name in SUBMODULES:
         try:
-            return importlib.import_module(f".{name}", __name__)
+            return _importlib.import_module(f".{name}", __name__)
         except ModuleNotFoundError as exc:
             if exc.name != f"{__name__}.{name}":
                 raise
@@ -40,7 +41,5 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    from importlib.util import find_spec
-
-    present = [n for n in SUBMODULES if find_spec(f"{__name__}.{n}") is not None]
-    return sorted({*globals(), *_LAZY, *present})
+    present = [n for n in SUBMODULES if _find_spec(f"{__name__}.{n}") is not None]
+    return sorted({*globals(), *_LAZY, *present} - {"_importlib", "_find_spec"})
