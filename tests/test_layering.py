@@ -15,12 +15,15 @@
    belongs to one, and imports only modules of its own layer or of a layer below.
 4. The import graph of ``acs`` — built from every import statement, at the top of a module, inside a
    function or under ``TYPE_CHECKING`` — has no circle.
+5. Below the commands, an import inside a function of a package from outside acs and the standard
+   library is of an optional or slow dependency (:data:`LAZY_DEPENDENCIES`); the others go at the top.
 
 Each failure lists every offending import statement as ``file:line: imports MODULE``.
 """
 from __future__ import annotations
 
 import ast
+import sys
 from pathlib import Path
 
 import acs
@@ -49,6 +52,13 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("experiments", ("acs.experiments",)),
     ("commands", ("acs.sweep", "acs.report", "acs.cli", "acs.__main__")),
 )
+
+#: packages imported inside functions, on first use: optional extras, or slow to import
+#: (matplotlib about 1 s, sympy, scipy's submodules, python-control, the meshcat viewer's stack)
+LAZY_DEPENDENCIES = frozenset({
+    "control", "matplotlib", "sympy", "scipy", "dask", "distributed", "meshcat", "umsgpack", "tornado", "zmq",
+    "jinja2", "markupsafe", "PIL", "tqdm", "yourdfpy", "coal", "hppfcl", "mujoco",
+})
 
 
 def _module_name(path: Path, root: Path) -> str:
@@ -276,6 +286,35 @@ def layer_violations(root: Path = ROOT, layers: tuple[tuple[str, tuple[str, ...]
     return _sorted(set(bad))
 
 
+def function_imports(path: Path) -> list[tuple[int, str]]:
+    """``(line, top-level package)`` of every absolute import inside a function of ``path``."""
+    out = set()
+    for fn in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(fn):
+                if isinstance(node, ast.Import):
+                    out.update((node.lineno, a.name.split(".")[0]) for a in node.names)
+                elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                    out.add((node.lineno, node.module.split(".")[0]))
+    return sorted(out)
+
+
+def lazy_violations(root: Path = ROOT, layers: tuple[tuple[str, tuple[str, ...]], ...] = LAYERS,
+                    lazy: frozenset[str] = LAZY_DEPENDENCIES) -> list[str]:
+    """Imports inside functions, below the commands (the last layer), of a package that is neither acs, nor
+    the standard library, nor one of ``lazy``."""
+    stdlib = set(sys.stdlib_module_names)
+    bad = []
+    for me, path in modules(root).items():
+        k = layer_of(me, layers)
+        if k is None or k == len(layers) - 1:
+            continue
+        for line, top in function_imports(path):
+            if top != root.name and top not in stdlib and top not in lazy:
+                bad.append(f"{_file(me, root)}:{line}: imports {top} inside a function")
+    return _sorted(set(bad))
+
+
 # ---------------------------------------------------------------------------------- the reader
 
 
@@ -438,3 +477,24 @@ def test_contributing_lists_the_same_layers() -> None:
         for e in entries:
             short = e if e == "acs" else e.removeprefix("acs.") + ("/" if e in packages else "")
             assert f"`{short}`" in cell, f"CONTRIBUTING.md: the {name} layer does not name `{short}`"
+
+
+def test_the_lazy_import_rule_on_a_made_up_tree(tmp_path: Path) -> None:
+    root = _tree(tmp_path, {
+        "__init__.py": "",
+        "low.py": "import numpy\n\n\ndef f():\n    import json\n    import matplotlib.pyplot\n"
+                  "    from numpy import linalg\n    from . import top\n    import pinocchio as pin\n",
+        "top.py": "def g():\n    import numpy\n",
+    })
+    layers = (("library", ("acs", "acs.low")), ("commands", ("acs.top",)))
+    assert function_imports(root / "low.py") == [(5, "json"), (6, "matplotlib"), (7, "numpy"), (9, "pinocchio")]
+    assert lazy_violations(root, layers, frozenset({"matplotlib"})) == [
+        "acs/low.py:7: imports numpy inside a function",
+        "acs/low.py:9: imports pinocchio inside a function",
+    ]
+
+
+def test_imports_inside_functions_are_of_optional_or_slow_dependencies() -> None:
+    bad = lazy_violations()
+    assert not bad, "import these at the top of the module (or name the dependency in LAZY_DEPENDENCIES " \
+                    "with the reason):\n" + "\n".join(bad)
