@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..io import atomic_write_text
 from . import irb1600, link1, rpr, rrr
 from .dh import ArmDefinition, DHRow, Inertial, JointLimits, Motor, dh_matrix, write_urdf
 
@@ -20,6 +19,8 @@ URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"  # package data: acs/urd
 
 def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
     """Write ``<name>.urdf`` for every definition into ``urdf_dir``; returns the paths."""
+    from ..io import atomic_write_text  # only here: `import acs` loads this package, and not acs.io
+
     paths = []
     for name, definition in DEFINITIONS.items():
         path = urdf_dir / f"{name}.urdf"
