@@ -36,9 +36,10 @@ from .errors import (
 )
 from .robot import Robot
 
+#: the named tasks and the rows of x each controls
 TASKS: dict[str, tuple[int, ...]] = {"position": (0, 1, 2), "pose": (0, 1, 2, 3, 4, 5), "orientation": (3, 4, 5)}
+#: the names of the rows of the pose vector x
 ROW_NAMES = ("x", "y", "z", "phi", "theta", "psi")
-
 
 
 # ------------------------------------------------------------------------------ tasks and errors
