@@ -498,3 +498,13 @@ def test_imports_inside_functions_are_of_optional_or_slow_dependencies() -> None
     bad = lazy_violations()
     assert not bad, "import these at the top of the module (or name the dependency in LAZY_DEPENDENCIES " \
                     "with the reason):\n" + "\n".join(bad)
+
+
+def test_moved_names_are_reached_where_they_were() -> None:
+    """The task-space kinematics live in acs.task_space and the scaffold's records in acs.experiments._run;
+    acs.control.task and acs.experiments still hand out the same objects."""
+    task_space, task, experiments = acs.task_space, acs.control.task, acs.experiments
+    for name in ("TASKS", "ROW_NAMES", "task_rows", "pose_error", "target_on_rows", "TaskState", "TaskKinematics"):
+        assert getattr(task, name) is getattr(task_space, name), name
+    for name in ("Options", "Output", "Comparison", "Experiment", "default_out_dir"):
+        assert getattr(experiments, name) is getattr(experiments._run, name), name
