@@ -51,14 +51,19 @@ meshcat is imported inside the functions that need it, so ``import acs`` never r
 from __future__ import annotations
 
 import base64
+import copy
 import errno
 import html
+import ipaddress
 import math
 import os
+import re
 import socket
 import threading
 import time
+import uuid
 import warnings
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -68,8 +73,9 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import AcsError, InputValueError
+from .io import atomic_write_text
 from .kinematics import rotation_from_zyz
-from .robot import Robot, load
+from .robot import Robot, _captured_stderr, _parse_urdf, known_robots, load, resolve_mesh
 from .robots.dh import segment_frame
 
 #: frames per second of simulated time in the exported animations
@@ -229,8 +235,6 @@ class _BufferMesh:
     """
 
     def __init__(self, vertices: NDArray, normals: NDArray, faces: NDArray) -> None:
-        import uuid
-
         self.uuid = str(uuid.uuid1())
         self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         self.normals = np.ascontiguousarray(normals, dtype=np.float32)
@@ -412,8 +416,6 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
     MeshFileError
         Not a COLLADA file, malformed, or no triangles.
     """
-    import xml.etree.ElementTree as ET
-
     path = Path(path)
     try:
         with open(path, "rb") as f:
@@ -534,11 +536,6 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
     visuals are placed by ``pin.buildGeomFromUrdfString`` on a copy of the URDF whose meshes
     are replaced by placeholder spheres, so Pinocchio opens no file either.
     """
-    import copy
-    import xml.etree.ElementTree as ET
-
-    from .robot import _captured_stderr, resolve_mesh
-
     urdf_dir = Path(robot.urdf_path).resolve().parent
     root = copy.deepcopy(root)
     visuals: dict[int, tuple[Path, NDArray, tuple[float, float, float, float]]] = {}
@@ -619,10 +616,6 @@ def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
     cylinders between the joint origins and spheres at the joints, and no mesh file is opened
     for a refused URI.
     """
-    import xml.etree.ElementTree as ET
-
-    from .robot import _captured_stderr, _parse_urdf
-
     try:
         root = _parse_urdf(Path(robot.urdf_path), tuple(robot.locked))
     except AcsError:
@@ -886,8 +879,6 @@ def robot_by_name(name: str) -> Robot:
     robot) loads only the names :func:`acs.robot.known_robots` lists — never a path, and never
     the name a URDF gives itself (``<robot name="/etc/passwd">``, a custom arm called ``rrr``).
     """
-    from .robot import known_robots
-
     if name not in known_robots():
         raise InputValueError(f"the run names robot {name!r}, which is not a shipped arm "
                               f"({', '.join(known_robots())}): pass the Robot (robot=...)")
@@ -1185,8 +1176,6 @@ def page_commands(page: str) -> list[dict]:
     For inspection and tests: each is the msgpack message meshcat's viewer receives
     (``{"type": "set_object", "path": ..., ...}``).
     """
-    import re
-
     import umsgpack
 
     m = re.search(r"var commands = \[\n(.*?)\n  \];", page, re.S)
@@ -1222,8 +1211,6 @@ def write_html(scene_or_result: Any, path: str | Path, robot: Robot | str | None
                fps: float = DEFAULT_FPS, title: str | None = None, script_src: str | None = None) -> Path:
     """Write :func:`animation_html` to ``path`` (folders created); returns the path."""
     text = animation_html(scene_or_result, robot, fps=fps, title=title, script_src=script_src)
-    from .io import atomic_write_text
-
     return atomic_write_text(path, text)
 
 
@@ -1261,8 +1248,6 @@ DEFAULT_HOST = "127.0.0.1"
 def check_host(host: str) -> str:
     """``host`` as the IP address the live server binds (``localhost`` → 127.0.0.1; an IPv4 address
     written as IPv6, ``::ffff:127.0.0.1``, → its IPv4 form), or a clear error."""
-    import ipaddress
-
     text = str(host).strip()
     if text == "localhost":
         return DEFAULT_HOST
@@ -1297,8 +1282,6 @@ def check_live_host(host: str) -> str:
 
 def is_loopback(host: str) -> bool:
     """True if ``host`` is a loopback address (only this machine can connect)."""
-    import ipaddress
-
     return ipaddress.ip_address(check_host(host)).is_loopback
 
 
@@ -1482,7 +1465,7 @@ class LiveServer:
         return self
 
     def _run(self) -> None:
-        import asyncio
+        import asyncio  # about 0.4 s to import, and only the live server runs an event loop
         import logging
 
         try:

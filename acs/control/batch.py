@@ -27,6 +27,7 @@ interface (a Python loop: correct, not fast).
 """
 from __future__ import annotations
 
+import copy
 import math
 import os
 from dataclasses import dataclass
@@ -39,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import DimensionError, InputValueError
 from ..robot import Robot
 from .base import Reference, State
-from .joint import check_gain
+from .joint import IndependentJoint, check_gain, inertia_mode
 
 __all__ = ["BatchReference", "BatchPD", "BatchPDGravity", "BatchIndependentJoint", "BatchInverseDynamics",
            "BatchLoop", "batch_gain", "batch_scale"]
@@ -208,8 +209,6 @@ class _Batched:
     def take(self, rows: slice) -> "_Batched":
         """The same law for rollouts ``rows`` only (per-rollout arrays sliced, shared ones kept):
         what simulate_batch uses to run a large batch in cache-sized blocks."""
-        import copy
-
         new = copy.copy(self)
         size = self.size
         count = None if size is None else len(range(size)[rows])
@@ -351,8 +350,6 @@ class BatchIndependentJoint(_Batched):
                  rotor_inertia: ArrayLike | None = None, gear_ratio: ArrayLike | None = None,
                  motor_constant: ArrayLike | None = None, viscous: ArrayLike | None = None,
                  inertia_at: str | ArrayLike = "q", threads: int = 1) -> None:
-        from .joint import IndependentJoint, inertia_mode
-
         single = IndependentJoint(robot, rotor_inertia=rotor_inertia, gear_ratio=gear_ratio,
                                   motor_constant=motor_constant, viscous=viscous)  # validates the motor data
         self.robot = robot

@@ -19,7 +19,7 @@ URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"  # package data: acs/urd
 
 def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
     """Write ``<name>.urdf`` for every definition into ``urdf_dir``; returns the paths."""
-    from ..io import atomic_write_text
+    from ..io import atomic_write_text  # only here: `import acs` loads this package, and not acs.io
 
     paths = []
     for name, definition in DEFINITIONS.items():
