@@ -145,16 +145,31 @@ class Robot:
     def check_v(self, v: ArrayLike, name: str = "v") -> NDArray[np.float64]:
         return as_vector(v, self.nv, name)
 
+    @property
+    def wraps(self) -> NDArray[np.bool_]:
+        """Per joint, True where ``q`` and ``q + 2πk`` are one configuration: a revolute joint with finite
+        limits (its range is judged modulo 2π); False for a prismatic joint and for an unlimited one."""
+        return wrapping_joints(self.joint_types, self.lower, self.upper)
+
     def within_limits(self, q: ArrayLike, *, tol: float = 1e-6) -> NDArray[np.bool_]:
+        """Per joint, True if ``q`` lies inside its limits within ``tol`` [rad or m]; a revolute joint is inside
+        when some ``q + 2πk`` is (the IRB1600's J3 spans −245° … +65°: 2.1561 rad is −4.1271 rad there)."""
         q = self.check_q(q)
         tol = as_positive(tol, "tol", allow_zero=True)
-        return (q >= self.lower - tol) & (q <= self.upper + tol)
+        return self.limit_excess(q) <= tol
 
     def limit_excess(self, q: ArrayLike) -> NDArray[np.float64]:
-        """How far each joint of ``q`` lies beyond its limits [rad or m]: ``max(0, lower − q, q − upper)``,
-        0 on a joint inside its range (a nonzero entry names a violated limit and by how much)."""
+        """How far each joint of ``q`` lies beyond its limits [rad or m]: ``max(0, lower − q, q − upper)`` of
+        :meth:`in_limits` ``(q)``, 0 on a joint inside its range (a nonzero entry names a violated limit and
+        by how much; a revolute joint's is the distance of the nearest ``q + 2πk``)."""
         q = self.check_q(q)
-        return np.maximum(0.0, np.maximum(self.lower - q, q - self.upper))
+        return _excess(nearest_turn(q, self.lower, self.upper, self.wraps), self.lower, self.upper)
+
+    def in_limits(self, q: ArrayLike) -> NDArray[np.float64]:
+        """``q`` with each revolute joint turned by the ``2πk`` that brings it inside its limits (of those, the
+        one nearest ``q``), or nearest them when none does; prismatic and unlimited joints unchanged."""
+        q = self.check_q(q)
+        return nearest_turn(q, self.lower, self.upper, self.wraps)
 
     def warn_limits(self, q: ArrayLike, name: str = "q") -> bool:
         """Warn (``UserWarning``) naming each joint of ``q`` outside its limits; True if all inside."""
@@ -222,6 +237,58 @@ def _plus(var: str, text: str, value: float) -> str:
     if value == 0:
         return var
     return var + (text if text.startswith("−") else "+" + text)
+
+
+# ----------------------------------------------------------------------------- joint ranges
+
+#: a limit at or beyond this magnitude is "no limit" (URDF continuous joints, Pinocchio's ±1.8e308)
+UNLIMITED = 1e10
+TWO_PI = 2.0 * math.pi
+
+
+def wrapping_joints(joint_types: Sequence[str], lower: ArrayLike, upper: ArrayLike) -> NDArray[np.bool_]:
+    """True per revolute joint with finite limits (below :data:`UNLIMITED`): the joints whose range is
+    judged modulo 2π. A revolute joint with a limited range cannot wrap, but the angles ``q`` and
+    ``q + 2πk`` are one pose of it, so a pose is inside when one of them is."""
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    revolute = np.array([t == "revolute" for t in joint_types], dtype=bool)
+    return revolute & (np.abs(lo) < UNLIMITED) & (np.abs(hi) < UNLIMITED)
+
+
+def _excess(q: NDArray[np.float64], lower: NDArray[np.float64], upper: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``max(0, lower − q, q − upper)`` element-wise, no wrapping."""
+    return np.maximum(0.0, np.maximum(lower - q, q - upper))
+
+
+def nearest_turn(q: ArrayLike, lower: ArrayLike, upper: ArrayLike, wraps: ArrayLike) -> NDArray[np.float64]:
+    """``q`` (shape (..., n)) with each wrapping joint (``wraps``, (n,)) turned by the ``2πk`` that puts it
+    inside ``[lower, upper]`` — the smallest |k| when several do (a range wider than 2π) — or, when none
+    does, the ``k`` that leaves it least far outside (the smaller |k| on a tie). Other joints unchanged."""
+    q = np.asarray(q, dtype=float)
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    w = np.asarray(wraps, dtype=bool)
+    lo_w, hi_w = np.where(w, lo, 0.0), np.where(w, hi, 0.0)
+    with np.errstate(invalid="ignore"):
+        kmin = np.ceil((lo_w - q) / TWO_PI)    # the smallest k with q + 2πk ≥ lower
+        kmax = np.floor((hi_w - q) / TWO_PI)   # the largest k with q + 2πk ≤ upper
+    inside = kmin <= kmax
+    k_in = np.clip(0.0, kmin, np.maximum(kmin, kmax))
+    # none inside: q + 2π kmax lies below the range and q + 2π kmin above it; the nearer of the two
+    below = lo_w - (q + TWO_PI * kmax)
+    above = q + TWO_PI * kmin - hi_w
+    k_out = np.where((below < above) | ((below == above) & (np.abs(kmax) <= np.abs(kmin))), kmax, kmin)
+    k = np.where(inside, k_in, k_out)
+    return np.where(w & np.isfinite(q), q + TWO_PI * k, q)
+
+
+def path_in_limits(Q: ArrayLike, lower: ArrayLike, upper: ArrayLike, wraps: ArrayLike) -> NDArray[np.float64]:
+    """A continuous path ``Q`` (N, n) turned, joint by joint, by the one ``2πk`` that :func:`nearest_turn`
+    gives its first sample: a revolute joint with a limited range cannot wrap, so the whole path lies in
+    one turn, and the path leaves the range wherever the turned ``Q`` is outside ``[lower, upper]``."""
+    Q = np.asarray(Q, dtype=float)
+    if not Q.shape[0]:
+        return Q
+    return Q + (nearest_turn(Q[0], lower, upper, wraps) - Q[0])
 
 
 def describe(robot: Robot) -> str:

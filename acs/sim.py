@@ -35,7 +35,7 @@ from . import kinematics as kin
 from .control.base import Controller, PoseReference, Reference, State
 from .environment import check_integration_step
 from .errors import DimensionError, InputValueError, SimulationError, as_positive, as_vector, short_repr
-from .robot import Robot
+from .robot import Robot, path_in_limits
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -347,6 +347,10 @@ class LimitViolations:
 
     A joint is outside its range at a logged sample when ``q_i < lower_i − LIMIT_TOL`` or
     ``q_i > upper_i + LIMIT_TOL``; over its velocity limit when ``|q̇_i| > velocity_limit_i + LIMIT_TOL``.
+    A revolute joint with a limited range cannot wrap, but ``q`` and ``q + 2πk`` are one pose: its path
+    is judged in the one turn ``2πk`` that puts its start inside the range (nearest it when none does,
+    :func:`acs.robot.path_in_limits`), so a run that starts at 2.1561 rad on the IRB1600's J3
+    (−245° … +65°) starts inside, at −4.1271 rad, and a path that then crosses +65° still leaves it.
     Times are of the first such sample (NaN: never), excesses the largest distance beyond the limit
     over the run (0: never) [rad, m, rad/s or m/s]. ``side`` is −1 when the first violation was of
     the lower limit, +1 of the upper, 0 never. Infinite limits mean none. Only logged samples (every
@@ -368,9 +372,13 @@ class LimitViolations:
     @classmethod
     def from_log(cls, t: NDArray[np.float64], Q: NDArray[np.float64], V: NDArray[np.float64],
                  lower: NDArray[np.float64], upper: NDArray[np.float64],
-                 velocity_limit: NDArray[np.float64]) -> "LimitViolations":
-        """The violations of the logged samples ``t (N,)``, ``Q, V (N, n)``."""
+                 velocity_limit: NDArray[np.float64], *,
+                 wraps: NDArray[np.bool_] | None = None) -> "LimitViolations":
+        """The violations of the logged samples ``t (N,)``, ``Q, V (N, n)``; ``wraps`` (n,) marks the joints
+        whose range is judged modulo 2π (:attr:`acs.robot.Robot.wraps`; default none)."""
         n = Q.shape[1]
+        if wraps is not None:
+            Q = path_in_limits(Q, lower, upper, wraps)
         below = np.where(np.isfinite(lower), lower - Q, -np.inf)  # > 0: under the lower limit by that much
         above = np.where(np.isfinite(upper), Q - upper, -np.inf)
         fast = np.where(np.isfinite(velocity_limit), np.abs(V) - velocity_limit, -np.inf)
@@ -866,7 +874,8 @@ def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, A
     XD = np.zeros((N, 6))
     if log_pose:
         X, XD = _pose_log(robot, log.q, log.v)
-    violations = LimitViolations.from_log(log.t, log.q, log.v, plant.lower, plant.upper, plant.velocity_limit)
+    violations = LimitViolations.from_log(log.t, log.q, log.v, plant.lower, plant.upper, plant.velocity_limit,
+                                          wraps=robot.wraps)
     stops_engaged = plant.has_stops and bool(violations.position_joints)
     drift, drift_rel = _energy_balance(plant, log.t, log.q, log.v, log.tau, skip=stops_engaged)
     metrics: dict[str, Any] = {**violations.metrics(), **step_check, "energy_drift": drift,

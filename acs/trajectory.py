@@ -17,7 +17,8 @@ Task space
 Planned motions (``cubic``, ``quintic``, ``trapezoidal``, ``line`` is left out: it has no joint
 velocities) take ``robot=`` or ``v_max=``: when the peak joint speed exceeds a joint's velocity
 limit a :class:`VelocityLimitWarning` names the joint and gives the minimum feasible duration
-(the peak speed of a time-scaled rest-to-rest motion is proportional to ``1/T``).
+(the peak speed of a time-scaled rest-to-rest motion is proportional to ``1/T``); with ``robot=``
+a :class:`PathLimitWarning` names each joint whose planned path leaves its range.
 
 Before its start time a planned motion holds its initial value, after its end its final value.
 Units: rad, rad/s, rad/s² for revolute joints, m, m/s, m/s² for prismatic ones; time in s.
@@ -45,9 +46,10 @@ from .errors import (
     as_vector,
     finite_result,
 )
+from .robot import path_in_limits
 
 __all__ = [
-    "Trajectory", "PoseTrajectory", "VelocityLimitWarning",
+    "Trajectory", "PoseTrajectory", "VelocityLimitWarning", "PathLimitWarning",
     "constant", "step", "cubic", "quintic", "quintic_coefficients", "trapezoidal", "sinusoid",
     "square_wave_acceleration", "pose_setpoint", "line", "sample",
 ]
@@ -55,6 +57,18 @@ __all__ = [
 #: peak |q̇| of a rest-to-rest motion of amplitude Δ over a duration T is ``PEAK * |Δ| / T``
 PEAK_SPEED_CUBIC = 1.5
 PEAK_SPEED_QUINTIC = 15.0 / 8.0
+
+
+#: samples of a planned path over its duration at which the joint ranges are checked
+PATH_SAMPLES = 2001
+#: a planned path counts as outside a joint's range beyond this distance [rad or m], as Robot.within_limits
+PATH_TOL = 1e-6
+
+
+class PathLimitWarning(UserWarning):
+    """A planned path leaves a joint's range; ``joint`` is its 0-based index."""
+
+    joint: int = -1
 
 
 class VelocityLimitWarning(UserWarning):
@@ -129,13 +143,38 @@ def _velocity_limits(robot, v_max: ArrayLike | None, n: int) -> NDArray[np.float
     return np.where(lim > 0, lim, np.inf)
 
 
+def _check_path(kind: str, traj: "Trajectory", robot) -> None:
+    """Warn (:class:`PathLimitWarning`, one per joint) where the planned path leaves the robot's joint
+    ranges, sampled at :data:`PATH_SAMPLES` points of ``[t0, t0 + duration]``. A revolute joint's path
+    is judged in the one turn ``2πk`` that puts its start inside the range
+    (:func:`acs.robot.path_in_limits`): a joint with a limited range cannot wrap, so a path from
+    0 to 2.1561 rad on the IRB1600's J3 (−245° … +65°) crosses +65°, although 2.1561 − 2π is inside."""
+    t = traj.t0 + np.linspace(0.0, traj.duration, PATH_SAMPLES)
+    Q = path_in_limits(traj.sample(t)[0], robot.lower, robot.upper, robot.wraps)
+    lo, hi = robot.lower, robot.upper
+    for i in range(Q.shape[1]):
+        below, above = lo[i] - Q[:, i], Q[:, i] - hi[i]
+        out = np.flatnonzero((below > PATH_TOL) | (above > PATH_TOL))
+        if not out.size:
+            continue
+        k = int(out[0])
+        which = "lower" if below[k] > PATH_TOL else "upper"
+        u = "m" if robot.joint_types[i] == "prismatic" else "rad"
+        msg = (f"{kind} over T = {traj.duration:g} s leaves joint {i + 1}'s range [{lo[i]:.4f}, {hi[i]:.4f}] {u} "
+               f"through the {which} limit at t = {t[k]:.4g} s and goes up to "
+               f"{float(max(below.max(), above.max())):.4f} {u} beyond it")
+        warning = PathLimitWarning(msg)
+        warning.joint = i
+        warnings.warn(warning, stacklevel=4)
+
+
 def _check_speed(kind: str, peak: NDArray[np.float64], duration: float, robot, v_max, *,
-                 q0: NDArray[np.float64] | None = None, qf: NDArray[np.float64] | None = None) -> float | None:
-    """Warn when ``peak`` (n,) exceeds the limits; return the minimum feasible duration (or None)."""
+                 path: "Trajectory | None" = None) -> float | None:
+    """Warn when ``peak`` (n,) exceeds the limits and (with a ``robot``) where ``path`` leaves the joint
+    ranges; return the minimum feasible duration (or None)."""
     lim = _velocity_limits(robot, v_max, peak.size)
-    if robot is not None and q0 is not None and qf is not None:
-        robot.warn_limits(q0, "q0")
-        robot.warn_limits(qf, "qf")
+    if robot is not None and path is not None:
+        _check_path(kind, path, robot)
     if lim is None:
         return None
     ratio = peak / lim
@@ -317,8 +356,8 @@ def cubic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, robot=None
     t0 : float
         Start time [s].
     robot : Robot, optional
-        Check the peak speeds against ``robot.velocity_limit`` (and the end points against
-        the joint limits).
+        Check the peak speeds against ``robot.velocity_limit`` and the planned path against the
+        joint ranges (a :class:`PathLimitWarning` per joint the path leaves).
     v_max : (n,) array_like, optional
         Velocity limits to check instead of the robot's.
     """
@@ -328,7 +367,7 @@ def cubic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, robot=None
         c = np.column_stack([q0, np.zeros_like(q0), 3.0 * d / T**2, -2.0 * d / T**3])
     _finite_or_raise("the cubic", [c, *_polynomial_bounds(c, T)], q0=q0, qf=qf, T=T)
     traj = _Polynomial(c, T, _finite(t0, "t0"), "cubic")
-    traj.t_min = _check_speed("cubic", PEAK_SPEED_CUBIC * np.abs(d) / T, T, robot, v_max, q0=q0, qf=qf)
+    traj.t_min = _check_speed("cubic", PEAK_SPEED_CUBIC * np.abs(d) / T, T, robot, v_max, path=traj)
     return traj
 
 
@@ -385,7 +424,8 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
         Boundary velocities and accelerations (default 0: rest to rest). Outside the interval
         the reference is held at ``q0`` / ``qf`` with zero velocity.
     robot : Robot, optional
-        Check against its velocity limits (sampled peak speed) and joint limits.
+        Check against its velocity limits (sampled peak speed) and its path against the joint ranges
+        (see :func:`cubic`).
     v_max : (n,) array_like, optional
         Velocity limits to check instead of the robot's.
     """
@@ -395,7 +435,7 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
     # peak speed, sampled (2001 points include the midpoint, where a rest-to-rest quintic peaks)
     s = np.linspace(0.0, T, 2001)
     peak = np.max(np.abs(_Polynomial._horner(traj._d1, s)), axis=0)
-    traj.t_min = _check_speed("quintic", peak, T, robot, v_max, q0=c[:, 0], qf=_vec(qf, "qf", c.shape[0]))
+    traj.t_min = _check_speed("quintic", peak, T, robot, v_max, path=traj)
     return traj
 
 
@@ -458,7 +498,7 @@ def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 
     t0 : float
         Start time [s].
     robot, v_max
-        Velocity limits to check (see :func:`cubic`).
+        Velocity limits and joint ranges to check (see :func:`cubic`).
     """
     q0, qf, T = _endpoints(q0, qf, T)
     blend = _finite(blend, "blend")
@@ -468,7 +508,7 @@ def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 
         vc = (qf - q0) / (T - blend * T)
         _finite_or_raise("the trapezoidal profile", [vc, vc / (blend * T), vc * T], q0=q0, qf=qf, T=T, blend=blend)
     traj = _Trapezoidal(q0, qf, T, blend * T, _finite(t0, "t0"))
-    traj.t_min = _check_speed("trapezoidal", np.abs(traj.v_cruise), T, robot, v_max, q0=q0, qf=qf)
+    traj.t_min = _check_speed("trapezoidal", np.abs(traj.v_cruise), T, robot, v_max, path=traj)
     return traj
 
 

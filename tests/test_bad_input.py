@@ -111,7 +111,8 @@ CASES = [
     (["hw5", "--q", "0", "inf", "0"], 2, "--q: entries [1] are not finite"),
     (["seed002_ts_pd", "--q", "nan"], 2, "--q: entries [0] are not finite"),  # was silently ignored
     (["seed001_joint", "--q", "1", "2", "3", "4"], 2, "q_d: expected shape (3,), got (4,)"),
-    (["hw4", "--q", "100", "0", "0"], 0, "--q[0] = 100.0000 is outside joint 1's limits"),
+    # a revolute joint is judged modulo 2π (the RRR's ±π holds every angle); the RPR's prismatic J2 is not
+    (["hw4", "--robot", "rpr", "--q", "0", "100", "0"], 0, "--q[1] = 100.0000 is outside joint 2's limits"),
     (["seed002_ts_equivalence", "--q", "1", "--samples", "1"], 0, "--q is not used by seed002_ts_equivalence"),
     # --- the experiments' own flags
     (["hw2", "--v", "1", "2"], 2, "--v: expected shape (3,), got (2,)"),

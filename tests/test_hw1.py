@@ -92,7 +92,8 @@ def test_hw1_irb1600_seed002_study(irb1600):
                 np.testing.assert_allclose(kin.fk(robot, s), T, atol=1e-9)
     assert study["initial"]["conventions"]["zyx"]["n_within_limits"] == 4
     assert study["final"]["conventions"]["zyx"]["n_within_limits"] == 0
-    assert not study["final"]["report_q_within_limits"]  # its q3 = 2.1561 > 65° on acs's model (ABB zeros/signs) only
+    # its q3 = 2.1561 rad is the pose −4.1271 rad, inside J3's −245° … +65° (a revolute joint judged modulo 2π)
+    assert study["final"]["report_q"][2] == 2.1561 and study["final"]["report_q_within_limits"]
     assert study["initial"]["required_wrist_offset_m"] > 0.9
     assert any("FK position error" in c.quantity for c in out.comparisons)
 

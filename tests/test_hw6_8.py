@@ -106,8 +106,8 @@ def test_seed002_ijc_matches_theory_and_is_compared_with_the_report(irb1600):
     np.testing.assert_allclose((10 * np.pi) ** 2 * J * e, g, atol=1e-6 * max(1.0, np.abs(g).max()))
     assert np.max(np.abs(e)) > 1e-3
     assert np.max(np.abs(m["error_pd_gravity"])) < 1e-6
-    # J1's target π is at its limit, J2's and J3's π are beyond theirs
-    assert [w for w in out.warnings if "q_final[1]" in w] and [w for w in out.warnings if "q_final[2]" in w]
+    # J1's target π is at its limit, J2's π is beyond its [−90°, 120°]; J3's π is the pose −π, inside −245° … +65°
+    assert [w for w in out.warnings if "q_final[1]" in w] and not [w for w in out.warnings if "q_final[2]" in w]
     assert not [w for w in out.warnings if "q_final[0]" in w]
     quantities = [c.quantity for c in out.comparisons]
     assert len(quantities) == 24 and all(c.reason for c in out.comparisons)
@@ -157,9 +157,12 @@ def test_seed002_jsid_refutes_zero_error_with_095g_in_both_cases():
     assert all(c.quantity.endswith("(case report)") for c in coeffs)
     claim = [c for c in out.comparisons if c.quantity.startswith("0.95 g steady offset")]
     assert claim and claim[0].published == 0.0 and claim[0].acs > 1e-4
-    # the J3 limit statement about the report's vector is conditional on acs's model
-    j3 = [w for w in out.warnings if "report: q_final[2]" in w]
-    assert j3 and "not established" in j3[0] and "zeros and signs are unknown" in j3[0]
+    # the report's q_f[2] = 2.1561 is inside J3's range as 2.1561 − 2π, but the planned path from q_i[2] = 1.0618
+    # crosses +65°: that is the violation named, conditional on acs's model
+    assert not [w for w in out.warnings if "q_final[2]" in w]
+    j3 = [w for w in out.warnings if "report: the planned quintic" in w]
+    assert len(j3) == 1 and "leaves joint 3's range" in j3[0] and "through the upper limit" in j3[0]
+    assert "not established" in j3[0] and "zeros and signs are unknown" in j3[0]
 
 
 def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated(irb1600):
@@ -190,7 +193,8 @@ def test_seed002_jsid_solves_the_printed_goal_poses_and_chooses_as_stated(irb160
         for sol in e["solutions"]:
             T = kin.fk(irb, sol["q"])
             assert np.max(np.abs(T[:3, 3] - x[:3])) < 1e-9 and np.max(np.abs(T[:3, :3] - R)) < 1e-9
-            inside = bool(np.all((sol["q"] >= irb.lower) & (sol["q"] <= irb.upper)))
+            turned = sol["q"][:, None] + 2 * math.pi * np.arange(-3, 4)[None, :]   # every joint is revolute
+            inside = bool(np.all(((turned >= irb.lower[:, None]) & (turned <= irb.upper[:, None])).any(axis=1)))
             assert sol["within_limits"] == inside
             assert sol["distance_to_report"] == pytest.approx(np.max(np.abs(sol["q"] - report[key])), abs=1e-12)
         inside = [s_ for s_ in e["solutions"] if s_["within_limits"]]

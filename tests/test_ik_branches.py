@@ -45,7 +45,11 @@ def test_ik_branches_of_the_irb1600_reproduce_the_pose_and_choose_the_nearest_in
     for b in out.branches:
         Tb = kin.fk(irb1600, b.q)
         assert np.max(np.abs(Tb - T)) < 1e-9                              # each branch reproduces the pose
-        np.testing.assert_array_equal(b.excess, np.maximum(0.0, np.maximum(irb1600.lower - b.q, b.q - irb1600.upper)))
+        # each revolute joint judged at its nearest turn q + 2πk (brute force over k)
+        turned = b.q[:, None] + 2 * np.pi * np.arange(-3, 4)[None, :]
+        lo, hi = irb1600.lower[:, None], irb1600.upper[:, None]
+        np.testing.assert_allclose(b.excess, np.maximum(0.0, np.maximum(lo - turned, turned - hi)).min(axis=1),
+                                   rtol=0, atol=1e-12)
         assert b.within_limits == bool(np.all(b.excess <= 1e-9))
         assert b.distance == pytest.approx(np.max(np.abs(b.q - q_ref)), abs=0)
     k, d = _brute_force_choice(qs, q_ref, [b.within_limits for b in out.branches])

@@ -653,7 +653,15 @@ def _jsid_reference(robot: Robot, case: str, q_i: NDArray[np.float64], q_f: NDAr
         warnings.simplefilter("always")
         traj = tr.quintic(q_i, q_f, T, robot=robot)  # warns: the 1 s motion is too fast for J1
     messages = _limit_warnings(robot, q_i, q_f, f"{case}: ", limit_note)
-    messages += [f"{case}: {w.message}" for w in caught if "limits" not in str(w.message)]
+    # a joint whose start or goal lies outside its range is named above; the path's message names the others
+    posed = {i for q in (q_i, q_f) for i in np.flatnonzero(~robot.within_limits(q))}
+    tail = f" — this holds {limit_note}" if limit_note else ""
+    for w in caught:
+        if not isinstance(w.message, tr.PathLimitWarning):
+            messages.append(f"{case}: {w.message}")
+        elif w.message.joint not in posed:
+            messages.append(f"{robot.name}: {case}: the planned {w.message} (the run does not stop there: "
+                            f"Plant(limits=\"stop\") would){tail}")
     for msg in messages:
         warnings.warn(msg, stacklevel=3)
     return traj, messages

@@ -201,7 +201,8 @@ def _ik_section(run: Run, q: NDArray[np.float64], T: NDArray[np.float64]) -> lis
         run.print(f"  {len(res.rejected)} solution(s) of the kinematics outside the joint limits:",
                   fmt_matrix(res.rejected, indent="    "))
     run.print(*[f"  note: {n}" for n in res.notes])
-    found_q = bool(any(np.max(np.abs(s - q)) < 1e-7 for s in res.solutions))
+    q_in = robot.in_limits(q)  # the turn of q inside the limits: the one IK returns
+    found_q = bool(any(np.max(np.abs(s - q_in)) < 1e-7 for s in res.solutions))
     problems = []
     if res.method != "numeric" and np.all(robot.within_limits(q)) and not found_q and not res.notes:
         problems.append("IK did not return the configuration it started from")
