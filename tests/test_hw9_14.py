@@ -112,7 +112,7 @@ def test_seed002_id_reading_is_the_overdamped_closed_loop_and_alpha_independent(
     assert T.seed002_report_horizon(float(np.linalg.norm(e0))) == pytest.approx(t_star, abs=2e-5)
     k = int(round(t_star / 2e-3))
     tables = {a: np.round(goal - runs[("id", a)][0].x[k, :3], 4) for a in (0.1, 1.0)}
-    # the report's finding: the α = 0.1 and α = 1 tables are the same to 4 decimals, norm 0.0018
+    # the report's finding: the α = 0.1 and α = 1 tables are the same to 4 decimals (norm 0.0018: t* is solved for it)
     np.testing.assert_array_equal(tables[0.1], tables[1.0])
     assert np.linalg.norm(tables[0.1]) == pytest.approx(0.0018, abs=1e-4)
     # … but not its components: the decoupled loop moves along the start→goal line, z stays put, no overshoot
@@ -162,12 +162,24 @@ def test_seed002_motor_damping_verdict_names_the_inverse_dynamics_reading():
     v = out.metrics["verdict"]
     assert v["id"]["reproduces"] and not v["pd"]["reproduces"]
     assert v["id"]["difference_at_report"] < 5e-5 < 0.005 < v["pd"]["difference_at_report"]
-    assert v["id"]["norms_at_report"][0] == pytest.approx(0.0018248, abs=2e-6)   # t* is defined by this norm …
-    assert v["id"]["norms_at_report"][1] == pytest.approx(0.0018, abs=1e-4)      # … α = 1 lands on it too
+    # t* is solved so that the id closed form's norm is ‖REPORT_ERR‖ (a match by construction, not a finding):
+    # what is measured is that the simulated α = 0.1 run follows the test's own closed form at the logged
+    # sample nearest t* (the zero-order hold's error there is below 2e-5 m) …
+    id01 = out.metrics["runs"]["id"]["0.1"]
+    pred = _overdamped_from_rest(np.array([-1.0, -0.5, 0.0]), np.array([id01["t_report"]]))[0]
+    assert v["id"]["norms_at_report"][0] == pytest.approx(np.linalg.norm(pred), abs=2e-5)
+    np.testing.assert_allclose(id01["error_at_report"], pred, rtol=0, atol=2e-5)
+    # … that its components are not the report's (the norm agrees, the vector does not) …
+    assert np.max(np.abs(np.array(id01["error_at_report"]) - REPORT_ERR)) > 1e-3
+    # … and that α = 1, whose t* was not solved for, lands on the same table to 4 decimals
+    np.testing.assert_array_equal(np.round(out.metrics["runs"]["id"]["1"]["error_at_report"], 4),
+                                  np.round(id01["error_at_report"], 4))
     comps = {c.quantity: c for c in out.comparisons}
     c = comps["id: max |table(α = 0.1) − table(α = 1)| at t* [m]"]
     assert c.published == 0.0 and c.acs < c.tolerance
-    assert "verdict: the inverse dynamics (eq. 1–2) reading reproduces them" in out.text
+    assert ("verdict: the inverse dynamics (eq. 1–2) reading gives the same table for α = 0.1 and α = 1 (to 4 "
+            "decimals at t*) — the one finding reproduced; the norm ≈ 0.0018 m holds by construction") in out.text
+    assert "the components (-0.0016, -0.0008, 0.0000) of the id reading are not the report's" in out.text
     assert "ambiguous" in out.text
 
 

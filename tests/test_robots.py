@@ -440,6 +440,44 @@ def test_rpr_parameter_set_reproducing_14_and_13(rpr, tmp_path):
     assert abs(base.kinetic_energy(q, v) - (0.0063 + 0.0320 + 0.2653)) > 0.03
 
 
+def test_rpr_14_is_reproduced_by_a_physical_link3_tensor_on_pinocchio(tmp_path):
+    """(14)'s cos² q3 term is irreproducible only if Table 1's link-3 entries are trusted: Pinocchio's CRBA
+    (not acs's Lagrangian) of the RPR with I1zz = 0.1485 and the physical I3 = diag(0.0070, 0.0132, 0.0192),
+    masses and CoMs unchanged, is B (14) written out, on 20 random states; with Table 1's link 3 it is not."""
+    d = DEFINITIONS["rpr"]
+    diag = lambda x: tuple(tuple(r) for r in np.diag(x))  # noqa: E731
+    arm = acs.load(_with_links("rpr", tmp_path, link1=Inertial(d.links[1].mass, d.links[1].com, diag(RPR_14_LINK1)),
+                               link3=Inertial(d.links[3].mass, d.links[3].com, diag(RPR_14_LINK3))))
+    table1 = acs.load("rpr")
+    rng = np.random.default_rng(14)
+    for _ in range(20):
+        q = np.array([rng.uniform(-3, 3), rng.uniform(-0.25, 0.25), rng.uniform(-3, 3)])
+        c = math.cos(q[2])
+        B14 = np.array([[0.5305 + 0.064 * c + 0.0126 * c * c, 0, 0], [0, 2, -0.08 * c], [0, -0.08 * c, 0.0256]])
+        np.testing.assert_allclose(dyn.mass_matrix(arm, q), B14, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(dyn.gravity(arm, q), dyn.gravity(table1, q), rtol=0, atol=1e-12)
+    # Table 1's link 3: the cos² q3 coefficient is 0.019, not 0.0126 (B11 at q3 = 0 minus at q3 = π/2 is k1 + k2)
+    k1_k2 = dyn.mass_matrix(table1, [0.0, 0.0, 0.0])[0, 0] - dyn.mass_matrix(table1, [0.0, 0.0, PI2])[0, 0]
+    assert k1_k2 - 0.064 == pytest.approx(0.019, abs=1e-12)
+    assert abs((k1_k2 - 0.064) - PRINTED_14["B11_cos2"]) > 6e-3
+
+
+def test_hw3_rpr_measures_the_physical_set_and_states_the_claim_as_conditional():
+    from acs import experiments
+    from acs.experiments import Options
+
+    out = experiments.get("hw3").run("rpr", Options(quick=True, plots=False))
+    phys = out.metrics["B_terms_family"]["physical_set"]
+    assert phys["inertias"] == {"link1": list(RPR_14_LINK1), "link3": list(RPR_14_LINK3)}
+    assert phys["physical"] and phys["U_unchanged"] and phys["max_difference"] < 1e-12
+    for k, v in PRINTED_14.items():   # the experiment's terms are (14)'s, as the CRBA test above finds
+        key = {"B11_const": "B11: 1", "B11_cos": "B11: cos q3", "B11_cos2": "B11: cos² q3", "B22": "B22",
+               "B23_cos": "B23: cos q3", "B33": "B33"}[k]
+        assert phys["terms"][key] == pytest.approx(v, abs=1e-12), k
+    assert "(14) is irreproducible only if Table 1's link-3 entries are trusted" in out.text
+    assert "ROBUST. = I3yy − I3xx" not in out.text
+
+
 # ----------------------------------------------------------------------------- link1, IRB1600
 
 

@@ -62,7 +62,8 @@ RPR_B_REPRODUCED = ("B11: cos q3", "B22", "B23: cos q3")
 #: why the other three differ (hw3 measures each statement; docs/dynamics.md)
 RPR_B_REASONS = {
     "B11: 1": "depends on link 1's unprinted CoM (U fixes only c1x + c2x): 0.518 m from joint 1 gives 0.5305",
-    "B11: cos² q3": "robust: I3yy − I3xx + m3 r3², all fixed by Table 1 and U (12); (14) lacks m3 r3²",
+    "B11: cos² q3": "I3yy − I3xx + m3 r3², fixed by Table 1's link-3 entries and U (12): with them (14) lacks "
+                    "m3 r3²; the physical I3 = diag(0.0070, 0.0132, 0.0192) (and I1zz = 0.1485) reproduces (14)",
     "B33": "depends on Table 1's missing I3zz: 0.0192 gives 0.0256",
 }
 RPR_GRAVITY_STATES: tuple[tuple[float, float, float], ...] = (
@@ -356,13 +357,14 @@ def _hw3_rpr(run: Run, lag: Lagrangian) -> None:
                     title="seed 001 (14): B(q) term by term (acs: Table 1 inertias; see docs/robots.md)"))
     run.metrics["B_terms"] = {"acs": terms, "published": RPR_B_PRINTED}
     fam = run.metrics["B_terms_family"] = rpr_b_family()
-    c2, k0, b33 = fam["cos2"], fam["const"], fam["B33"]
+    c2, k0, b33, phys = fam["cos2"], fam["const"], fam["B33"], fam["physical_set"]
     run.print("which differences are robust (the same for every parameter set consistent with Table 1 and U (12)) "
               "and which depend on what the report does not print (measured on variants of the model):",
-              f"  B11 cos² q3: ROBUST. = I3yy − I3xx + m3 r3² = {c2['I3yy_minus_I3xx']:.4f} (Table 1) + "
-              f"{c2['m3_r3_squared']:.4f} (r3 = {c2['r3']:.4f} m, fixed by U's 0.7848) = {c2['acs']:.4f}; "
-              f"no unprinted parameter enters (change over the family {c2['max_change_over_family']:.0e}). "
-              "(14)'s 0.0126 is I3yy − I3xx alone: m3 r3² is missing",
+              f"  B11 cos² q3: fixed by Table 1's link-3 entries. = I3yy − I3xx + m3 r3² = "
+              f"{c2['I3yy_minus_I3xx']:.4f} (Table 1) + {c2['m3_r3_squared']:.4f} (r3 = {c2['r3']:.4f} m, fixed by "
+              f"U's 0.7848) = {c2['acs']:.4f}; no unprinted parameter enters (change over the family "
+              f"{c2['max_change_over_family']:.0e}). With Table 1's I3xx, I3yy trusted, (14)'s 0.0126 is I3yy − I3xx "
+              "alone (m3 r3² missing); with other link-3 entries it is reproducible",
               f"  B11 constant: NOT ROBUST. = I1zz + I2yy + I3xx + m1 u² + m2 (s − u)² + m3 a1², u = link 1's CoM "
               f"distance from joint 1 (unprinted; acs {k0['u_acs']:.4f} m, the link's middle), s = {k0['s']:.4f} m "
               f"(U fixes only m1 c1x + m2 c2x). Family reproducing 0.5305 (Table 1 inertias): u = "
@@ -372,9 +374,16 @@ def _hw3_rpr(run: Run, lag: Lagrangian) -> None:
               f"Table 2's estimate). Family reproducing 0.0256: I3zz = {b33['I3zz_solution']:.4f} (B33 there "
               f"{b33['at_solution']:.4f}); with Table 1's I3xx + I3yy = {b33['I3xx_plus_I3yy']:.4f} that is "
               "not a physically valid tensor (triangle inequality)",
-              "  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))")
+              "  B11 cos q3, B22, B23: ROBUST and reproduced (masses and CoMs only, fixed by U (12))",
+              f"  all of (14), measured: I1 = diag{phys['inertias']['link1']}, I3 = diag{phys['inertias']['link3']} "
+              f"({'physical' if phys['physical'] else 'NOT physical'}: triangle inequalities; masses, CoMs, U (12) "
+              f"{'unchanged' if phys['U_unchanged'] else 'CHANGED'}) give B = (14) to {phys['max_difference']:.0e}: "
+              "(14) is irreproducible only if Table 1's link-3 entries are trusted")
     if not fam["U_unchanged"]:
         run.fail("the RPR CoM family changes U (12)")
+    if not (phys["physical"] and phys["U_unchanged"] and phys["max_difference"] < 1e-9):
+        run.fail(f"the parameter set {phys['inertias']} does not reproduce (14) (max difference "
+                 f"{phys['max_difference']:.2g}) or is not physical")
 
 
 #: hw3's table against a report, per shipped arm (any other arm: gravity at its named poses)
@@ -421,11 +430,23 @@ def rrr_link4_mass_fit(states: int = 60) -> dict[str, float]:
     return {"m4": float(m4), "rms": rms, "rms_3_7": float(np.sqrt(np.mean((r37 - r37.mean()) ** 2))), "states": states}
 
 
-def _rpr_variant(*, u: float | None = None, i3zz: float | None = None) -> Lagrangian:
+#: a physical parameter set (positive, triangle inequalities hold; masses and CoMs as acs's, so U (12) and
+#: g (16) hold) whose B is all of (14): the principal inertias of link 1 and of link 3 [kg m²]
+RPR_14_INERTIAS = {1: (0.0002, 0.1485, 0.1485), 3: (0.0070, 0.0132, 0.0192)}
+
+
+def _rpr_variant(*, u: float | None = None, i3zz: float | None = None,
+                 inertias: dict[int, tuple[float, float, float]] | None = None) -> Lagrangian:
     """The RPR's Lagrangian with link 1's CoM at ``u`` from joint 1 (link 2's CoM moved so that
-    m1 c1x + m2 c2x, hence U (12) and g (16), stay as they are) and/or link 3's zz inertia ``i3zz``."""
+    m1 c1x + m2 c2x, hence U (12) and g (16), stay as they are), link 3's zz inertia ``i3zz`` and/or
+    the principal inertias of some links (``inertias``: link index → (xx, yy, zz))."""
     d = DEFINITIONS["rpr"]
     links = list(d.links)
+    for k, diag in (inertias or {}).items():
+        lk = links[k]
+        assert lk is not None
+        xx, yy, zz = (float(x) for x in diag)
+        links[k] = Inertial(lk.mass, lk.com, ((xx, 0.0, 0.0), (0.0, yy, 0.0), (0.0, 0.0, zz)))
     if u is not None:
         l1, l2 = links[1], links[2]
         assert l1 is not None and l2 is not None
@@ -490,8 +511,22 @@ def rpr_b_family() -> dict[str, Any]:
                 "slope": slope, "I3zz_solution": float(zz_sol), "at_solution": at_zz["B33"],
                 "I3xx_plus_I3yy": float(I3[0, 0] + I3[1, 1])},
         "robust_terms_max_change": {"over_u": robust_over_u, "over_I3zz": robust_over_zz},
+        "physical_set": _rpr_physical_set(base),
         "U_unchanged": bool(same_u),
     }
+
+
+def _rpr_physical_set(base: Lagrangian) -> dict[str, Any]:
+    """:data:`RPR_14_INERTIAS` measured: its B terms, their largest difference from (14), whether the tensors
+    are physical (positive, triangle inequalities) and whether U (12) is unchanged."""
+    lag = _rpr_variant(inertias=RPR_14_INERTIAS)
+    terms = rpr_b_terms(lag)
+    states = [np.array(x) for x in ((0.3, 0.1, 0.7), (-1.1, -0.2, 2.5), (2.0, 0.05, -0.4))]
+    physical = all(min(I) > 0 and all(I[i] <= I[(i + 1) % 3] + I[(i + 2) % 3] for i in range(3))
+                   for I in RPR_14_INERTIAS.values())
+    return {"inertias": {f"link{k}": list(v) for k, v in RPR_14_INERTIAS.items()}, "terms": terms,
+            "max_difference": max(abs(terms[k] - RPR_B_PRINTED[k]) for k in RPR_B_PRINTED), "physical": physical,
+            "U_unchanged": all(abs(lag.potential_energy(q) - base.potential_energy(q)) < 1e-12 for q in states)}
 
 
 # ---------------------------------------------------------------------------- hw4

@@ -11,7 +11,8 @@
   ambiguous text: task-space inverse dynamics (its eq. (1)–(2)) and task-space PD + g (its heading of (b)).
 * ``seed002_motor_damping`` — (c) motor damping b = α J_m for several α under both readings: error at the
   time t* the inverse-dynamics loop reaches the report's 1.8 mm and at the end, settling times, and the
-  verdict which reading prints the report's two identical tables (the inverse dynamics one).
+  verdict which reading prints the report's two identical tables (the inverse dynamics one; the norm 0.0018
+  matches by construction of t*, the components do not).
 
 The scenarios (start, target, gains per arm) are :func:`acs.experiments.scenarios.task_scenario`.
 """
@@ -241,8 +242,9 @@ def seed002_ts_equivalence(run: Run, cfg: EquivalenceConfig) -> None:
 #
 # The report's text admits two readings of the law it ran for (b) and (c) (SEED002_AMBIGUITY, in the
 # report's words, and SEED002_LAWS): "id", its eq. (1)–(2), and "pd", the heading of its results (with
-# K_p = 157.9 N/m, K_v = 125.7 N s/m on the 250 kg arm). Both are run; which one reproduces the report's
-# two tables is measured, not assumed.
+# K_p = 157.9 N/m, K_v = 125.7 N s/m on the 250 kg arm). Both are run; which one gives the report's two
+# identical tables (α = 0.1 and α = 1) is measured, not assumed. Their norm 0.0018 is no test of a reading:
+# t* is solved so that the id reading's norm equals it.
 
 #: the report's error table x_d − x per axis [m], identical for α = 0.1 and α = 1, as printed (0.0004, 0.0011,
 #: −0.0014) but for the sign of z: its z row reads (x_d, x, error) = (−0.5, −0.4986, −0.0014) although the goal is
@@ -359,7 +361,9 @@ def _seed002_setup(run: Run, title: str, t_final: float | None, default: float) 
         "",
         f"The report does not print its run's duration. t* = {t_rep:.3f} s is when the inverse-dynamics reading's "
         f"closed loop x̃̈ + K_v x̃̇ + K_p x̃ = 0 brings ‖x̃‖ from ‖x̃(0)‖ = {np.linalg.norm(e0):.4f} m down to the "
-        f"report's {np.linalg.norm(REPORT_TS_ERROR):.4f} m; both laws are shown at t* and at the end of the run.", "")
+        f"report's {np.linalg.norm(REPORT_TS_ERROR):.4f} m; both laws are shown at t* and at the end of the run. The "
+        "id reading's norm at t* matches the report's by this construction (no evidence for either reading); "
+        "its components and the α = 0.1 / α = 1 comparison are what is measured.", "")
     return robot, float(t_final if t_final is not None else 6.0 if run.quick else default), e0, t_rep
 
 
@@ -395,7 +399,9 @@ def seed002_ts_pd(run: Run, cfg: Seed002Config) -> None:
                             REPORT_TS_ERROR[i], f"{SEED002_LAW_SHORT[law]} at the time t* the inverse-dynamics loop "
                             "reaches the report's 1.8 mm" + ("; " + Z_SIGN_FLIP if lab == "z" else ""))
             run.compare(f"{law}: ‖x̃(t*)‖ [m]", float(m["error_norm_at_report"]), REPORT_ALPHA_NORM,
-                        f"{SEED002_LAW_SHORT[law]}; the report's norm 0.0018")
+                        f"{SEED002_LAW_SHORT[law]}; the report's norm 0.0018"
+                        + ("; t* is solved for it, so the id reading matches it by construction" if law == "id"
+                           else ""))
     run.metrics.update({"laws": runs, "t_final": t_final, "dt": dt, "t_report": t_rep, "start_error": vec(e0, 6),
                         "id_prediction_at_report": vec(pred, 6)})
     for law in ("id", "pd"):
@@ -413,6 +419,12 @@ def seed002_ts_pd(run: Run, cfg: Seed002Config) -> None:
         "Neither reading reproduces the report's signs: its x = −0.5004 and y = 0.4989 lie beyond the goal (an "
         "overshoot the overdamped id loop cannot make from rest) and its z moved 1.4 mm (id keeps z = 0.5). Which law "
         "reproduces the report's *two identical* tables (α = 0.1 and 1) is measured by seed002_motor_damping.")
+
+
+def _components(m: dict[str, Any]) -> str:
+    """``(x, y, z)`` of a run's error at t* to 4 decimals, or a note that the run ended before t*."""
+    e = m.get("error_at_report")
+    return "(not reached: the run ends before t*)" if e is None else "(" + ", ".join(f"{x:.4f}" for x in e) + ")"
 
 
 @register("seed002_motor_damping", "IRB1600: motor damping b = αJ under both readings of the report's task-space law "
@@ -455,7 +467,9 @@ def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
                 run.compare(f"{law}, α = {k}: ‖x̃(t* = {t_rep:.2f} s)‖ [m]", m["error_norm_at_report"],
                             REPORT_ALPHA_NORM if k in ("0.1", "1") else None,
                             f"{SEED002_LAW_SHORT[law]}; report: the same errors (0.0004, 0.0011, 0.0014) for α = 0.1 "
-                            "and 1, norm 0.0018")
+                            "and 1, norm 0.0018" + ("; t* is solved so that the id reading's α = 0.1 norm is 0.0018: "
+                                                    "matching it is by construction, not a finding" if law == "id"
+                                                    else ""))
     for law, v in verdict.items():
         if v["difference_at_report"] is not None:
             run.compare(f"{law}: max |table(α = 0.1) − table(α = 1)| at t* [m]", v["difference_at_report"], 0.0,
@@ -464,8 +478,8 @@ def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
                                f"‖x̃({t_final:g} s)‖", "t_s 2 % [s]", "t_s 1 mm [s]", "wrist travel [rad]"], rows_t,
                               fmt="{:.4g}"))
     if verdict:
-        run.print("Which reading reproduces the report's two near-identical tables (α = 0.1 and 1: (0.0004, 0.0011, "
-                  "0.0014) with z's sign flip undone, norm 0.0018)?")
+        run.print("Which reading gives the report's finding, the same table for α = 0.1 and α = 1 (printed (0.0004, "
+                  "0.0011, 0.0014) with z's sign flip undone, norm 0.0018)?")
         run.table(Table.from_rows(
             ["law", "max |Δ table| at t* [m]", "min over t of max |Δ table|, both ‖x̃‖ in 0.9–3.6 mm [m]",
              "‖x̃(t*)‖ α = 0.1 / 1", "same to 4 decimals"],
@@ -474,10 +488,12 @@ def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
                                                               for x in v["norms_at_report"]), v["reproduces"])
              for law, v in verdict.items()], fmt="{:.2g}"), blank=False)
         winners = [law for law, v in verdict.items() if v["reproduces"]]
-        run.print("verdict: " + (f"the {', '.join(SEED002_LAW_SHORT[w] for w in winners)} reading reproduces them"
-                                 if winners else "neither reading reproduces them")
-                  + " (same to 4 decimals at t*, norm ≈ 0.0018 m); the signs of the report's components are "
-                    "reproduced by neither (see seed002_ts_pd).", "")
+        run.print("verdict: " + (f"the {', '.join(SEED002_LAW_SHORT[w] for w in winners)} reading gives the same "
+                                 "table for α = 0.1 and α = 1" if winners else "neither reading gives the same table "
+                                 "for α = 0.1 and α = 1")
+                  + " (to 4 decimals at t*) — the one finding reproduced; the norm ≈ 0.0018 m holds by construction "
+                    "(t* is solved for it), and the components " + _components(per["id"]["0.1"])
+                  + " of the id reading are not the report's (0.0004, 0.0011, 0.0014) (see seed002_ts_pd).", "")
     run.print(
         "Why (inverse dynamics): the law cancels B(q) (with r²J_m), C q̇ and g; the motor damping r²αJ_m q̇ is the only",
         "unmodelled torque, and it is small against B K_v ẋ-sized commands until α ≈ 10: the task error then follows",
