@@ -212,6 +212,9 @@ def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     np.testing.assert_allclose(out.metrics["id_prediction_at_report"], out.metrics["laws"]["id"]["error_at_report"],
                                atol=1e-5)
     assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text
+    # the goal pose's verdict, said once: every one of its 8 IK branches violates a limit
+    assert "its full goal pose is outside the joint limits (all 8 solutions of its kinematics violate them)" in out.text
+    assert "(outside joint limits)" not in out.text
 
 
 def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal(irb1600):

@@ -352,7 +352,9 @@ def _seed002_setup(run: Run, title: str, t_final: float | None, default: float) 
         f"start: seed 002's initial pose {vec(IRB_SEED_START, 4)} → q0 = {vec(q0, 4)} (closed-form IK, nearest zero)",
         f"goal: position {vec(IRB_SEED_GOAL[:3])} only (the report: 'you need not control the orientation'); "
         + "its full goal pose is "
-        + ("reachable" if goal_ik else f"outside the joint limits ({goal_ik.reason.split(':')[0]})"),
+        + ("reachable" if goal_ik else f"outside the joint limits (all {len(goal_ik.rejected)} solutions of its "
+           "kinematics violate them)" if goal_ik.reason.startswith("outside joint limits")
+           else f"not reachable ({goal_ik.reason})"),
         f"gains: ω_n = 4π, ζ = 5 → K_p = 16π² = {SEED002_WN**2:.4f}, K_v = 40π = {2 * SEED002_ZETA * SEED002_WN:.4f}; "
         "plant: rigid body + motors (armature r²J_m, damping r² α J_m)",
         "", SEED002_AMBIGUITY,
