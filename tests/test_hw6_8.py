@@ -92,6 +92,28 @@ def test_hw7_settling_and_torque_table(rrr):
     assert "0.95 g" in out.text and "Settling time" in out.text
 
 
+def test_hw7_settling_and_torque_table_on_the_irb1600_with_its_rotors(irb1600):
+    """The same table on the IRB1600, which runs with its rotors: the peak torque is the one at t = 0,
+    (B(q0) + r²J_m) Kp e0 + g(q0) — the rotor-less B(q0) Kp e0 + g(q0) is off by far more than the tolerance."""
+    out = _run("hw7", "irb1600")
+    m = out.metrics
+    robot = irb1600
+    arm = np.array([mo.gear_ratio**2 * mo.rotor_inertia for mo in robot.motors])
+    np.testing.assert_allclose(m["armature"], arm, rtol=1e-15)
+    q0, q_d = robot.home(), np.asarray(m["q_d"])
+    checked = 0
+    for row in m["sweep"]:
+        assert abs(row["settling_sim"] - 5.8339 / row["wn"]) <= 3 * m["dt"]
+        if row["wn"] >= 20:
+            B = dyn.mass_matrix(robot, q0)
+            tau0 = (B + np.diag(arm)) @ (row["wn"] ** 2 * (q_d - q0)) + dyn.gravity(robot, q0)
+            np.testing.assert_allclose(row["peak_tau"], np.abs(tau0), rtol=1e-9)
+            rigid = np.abs(B @ (row["wn"] ** 2 * (q_d - q0)) + dyn.gravity(robot, q0))
+            assert np.max(np.abs(row["peak_tau"] - rigid) / np.abs(tau0)) > 0.1
+            checked += 1
+    assert checked >= 1
+
+
 def test_seed002_ijc_matches_theory_and_is_compared_with_the_report(irb1600):
     out = _run("seed002_ijc")
     m = out.metrics
@@ -115,26 +137,56 @@ def test_seed002_ijc_matches_theory_and_is_compared_with_the_report(irb1600):
     assert pub["IJC steady error J1 [rad]"] == -0.011 and pub["PD+g steady error J6 [rad]"] == -0.0011
 
 
-def test_seed002_ijc_table_of_the_report_is_internally_inconsistent():
-    """The report's q_final column and its 'numerical error' column disagree (q_final 3.1070 vs −0.011)."""
+#: seed 002's report text (the reports beside this checkout, as tests/test_published.py finds them)
+SEED002_TEXT = ROOT.parent / "shared" / "seeds" / "002_0d332a71ca00427c.txt"
+
+
+def _report_table(header: str, n: int = 6) -> list[list[str]]:
+    """The ``n`` rows after the line ``header`` in seed 002's text, as printed strings."""
+    lines = SEED002_TEXT.read_text(encoding="utf-8").splitlines()
+    k = next(i for i, ln in enumerate(lines) if ln.strip() == header)
+    return [ln.split("\t")[1:] for ln in lines[k + 1:k + 1 + n]]
+
+
+@pytest.mark.skipif(not SEED002_TEXT.is_file(), reason="shared/seeds not beside this checkout")
+def test_seed002_ijc_table_shipped_is_the_reports():
+    """published.json's IJC and PD + g tables are the report's, digit for digit (the text is the independent
+    source), and the PD + g one is consistent in itself (q_final − q_d to its rounding), the IJC one is not."""
     from acs.experiments import published
 
-    rows = np.array(published()["002_irb1600"]["independent_joint"]["ijc_table"]["rows"])
-    qd, qf, err = rows[:, 0], rows[:, 1], rows[:, 2]
-    assert qd[0] - qf[0] == pytest.approx(0.0346, abs=1e-12) and err[0] == -0.011
-    # neither sign convention of the absolute error fits: every joint off by > 1e-3, J6 by ≥ 0.095 rad
-    assert np.all(np.abs((qd - qf) - err) > 1e-3) and np.all(np.abs((qf - qd) - err) > 1e-3)
-    assert np.max(np.abs((qf - qd) - err)) > 0.095
-    # the PD + g table beside it is consistent (q_final − q_d to its rounding)
-    pd = np.array(published()["002_irb1600"]["independent_joint"]["pd_gravity_table"]["rows"])
+    head = "Joint\t$q_{desired}$\t$q_{final}$\tNumerical Error"
+    pub = published()["002_irb1600"]["independent_joint"]
+    for header, key, cols in ((head + "\tTheoretical Error", "ijc_table", 4), (head, "pd_gravity_table", 3)):
+        printed = _report_table(header)
+        assert [[float(x) for x in r[:cols]] for r in printed] == [r[:cols] for r in pub[key]["rows"]], key
+    pd = np.array([[float(x) for x in r[:3]] for r in _report_table(head)])
     assert np.all(np.abs((pd[:, 1] - pd[:, 0]) - pd[:, 2]) <= 1e-4 + 1e-12)
-    # the printed column is (q_final − q_d)/q_d on J1, J2, J6 to its 3 decimals, |·| on J4, J5, not on J3
-    rel = (qf - qd) / qd
-    np.testing.assert_array_equal(np.round(rel[[0, 1, 5]], 3), err[[0, 1, 5]])
-    np.testing.assert_array_equal(np.round(np.abs(rel[[3, 4]]), 3), np.abs(err[[3, 4]]))
-    assert np.round(rel[2], 3) != err[2]
+
+
+def test_seed002_ijc_table_of_the_report_is_internally_inconsistent():
+    """The report's q_final column and its 'numerical error' column disagree (q_final 3.1070 vs −0.011):
+    acs's verdict (its metric) against the same classification made here from the decimal strings."""
+    from decimal import Decimal
+
+    from acs.experiments import published
+
+    rows = published()["002_irb1600"]["independent_joint"]["ijc_table"]["rows"]
+    qd, qf, err = ([Decimal(repr(r[k])) for r in rows] for k in range(3))
+    diff = [a - b for a, b in zip(qd, qf)]                       # exact decimal arithmetic on the printed digits
+    rel = [(b - a) / a for a, b in zip(qd, qf)]
+    places = [Decimal(1).scaleb(e.as_tuple().exponent) for e in err]
+    same = [r.quantize(p) == e for r, p, e in zip(rel, places, err)]
+    mag = [not s_ and abs(r).quantize(p) == abs(e) for s_, r, p, e in zip(same, rel, places, err)]
     out = _run("seed002_ijc")
     c = out.metrics["report_table_consistency"]
+    np.testing.assert_allclose(c["q_d_minus_q_final"], [float(d) for d in diff], rtol=0, atol=1e-12)
+    assert c["consistent"] == (all(abs(d - e) <= Decimal("0.001") for d, e in zip(diff, err))
+                               or all(abs(-d - e) <= Decimal("0.001") for d, e in zip(diff, err)))
+    names = [f"J{i + 1}" for i in range(6)]
+    assert c["relative_matches"] == [n for n, s_ in zip(names, same) if s_]
+    assert c["relative_magnitude_only"] == [n for n, m in zip(names, mag) if m]
+    assert c["relative_mismatch"] == [n for n, s_, m in zip(names, same, mag) if not s_ and not m]
+    # which is, read out: inconsistent; the relative error on J1, J2, J6, in magnitude on J4, J5, not J3
     assert not c["consistent"]
     assert c["relative_matches"] == ["J1", "J2", "J6"] and c["relative_magnitude_only"] == ["J4", "J5"]
     assert c["relative_mismatch"] == ["J3"]

@@ -172,3 +172,31 @@ def test_local_cluster_two_workers_bit_identical_and_a_killed_worker_loses_nothi
                        _test_settings={"_kill_marker": str(tmp_path), "_kill_sample": 2})
     assert (tmp_path / "chunk2").exists()
     same_rows(ref.rows, killed.rows)
+
+
+@pytest.mark.slow  # four 10 s rollouts of the IRB1600 (≈ 20 s)
+def test_hw7_map_on_the_irb1600_rests_where_its_rotors_say(irb1600):
+    """The IRB1600 map runs with its rotors: each rollout rests where ``Kp e = ((1 − s_n)/s_B) (B(q) + r²J_m)⁻¹ g(q)``,
+    q = q_d − e, solved here by scipy's fsolve on Pinocchio's B and g — and not where the rotor-less arm would."""
+    from scipy.optimize import fsolve
+
+    from acs import dynamics as dyn
+    from acs.experiments.scenarios import HW6_TARGETS
+
+    robot = irb1600
+    arm = np.array([m.gear_ratio**2 * m.rotor_inertia for m in robot.motors])
+    q_d = np.array(HW6_TARGETS["irb1600"], dtype=float)
+    kp = 10.0**2
+
+    def rest(s_b, s_n, a):
+        f = lambda e: kp * e - (1 - s_n) / s_b * np.linalg.solve(dyn.mass_matrix(robot, q_d - e) + np.diag(a),  # noqa: E731
+                                                                  dyn.gravity(robot, q_d - e))
+        return fsolve(f, np.zeros(6), xtol=1e-12)
+
+    out = run_sweep("hw7", "irb1600", grids=["b_scale=0.5,1.0", "n_scale=0.5,0.9"], workers=0, t_final=10.0)
+    assert len(out.rows) == 4
+    for r in out.rows:
+        assert r["status"] == "ok"
+        e = np.array([r[f"e_J{i}"] for i in range(1, 7)])
+        np.testing.assert_allclose(e, rest(r["b_scale"], r["n_scale"], arm), rtol=0, atol=1e-9)
+        assert np.max(np.abs(e - rest(r["b_scale"], r["n_scale"], np.zeros(6)))) > 1e-3   # the rotors matter
