@@ -39,7 +39,8 @@ from acs.cli import main
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 #: pages whose command-attributed numbers are all marked (minimum number of markers each)
-COVERED = {"dynamics.md": 20, "kinematics.md": 8}
+COVERED = {"dynamics.md": 20, "kinematics.md": 8, "joint_control.md": 40, "linear.md": 20, "task_control.md": 25,
+           "interaction.md": 25, "simulation.md": 20}
 GENERATED = {"results.md"}  # written by `acs report --docs`
 
 NUMBER = r"[−-]?\d+(?:\.\d+)?(?:e[−-]?\d+)?"
