@@ -350,7 +350,8 @@ class LimitViolations:
     A revolute joint with a limited range cannot wrap, but ``q`` and ``q + 2πk`` are one pose: its path
     is judged in the one turn ``2πk`` that puts its start inside the range (nearest it when none does,
     :func:`acs.robot.path_in_limits`), so a run that starts at 2.1561 rad on the IRB1600's J3
-    (−245° … +65°) starts inside, at −4.1271 rad, and a path that then crosses +65° still leaves it.
+    (−245° … +65°) starts inside, at −4.1271 rad, and a path that then crosses +65° still leaves it
+    (:func:`simulate` judges so unless the plant has hard stops, which act on the range as written).
     Times are of the first such sample (NaN: never), excesses the largest distance beyond the limit
     over the run (0: never) [rad, m, rad/s or m/s]. ``side`` is −1 when the first violation was of
     the lower limit, +1 of the upper, 0 never. Infinite limits mean none. Only logged samples (every
@@ -874,8 +875,9 @@ def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, A
     XD = np.zeros((N, 6))
     if log_pose:
         X, XD = _pose_log(robot, log.q, log.v)
+    # hard stops act on the range as written, so their run is judged there; a free run in its start's turn
     violations = LimitViolations.from_log(log.t, log.q, log.v, plant.lower, plant.upper, plant.velocity_limit,
-                                          wraps=robot.wraps)
+                                          wraps=None if plant.has_stops else robot.wraps)
     stops_engaged = plant.has_stops and bool(violations.position_joints)
     drift, drift_rel = _energy_balance(plant, log.t, log.q, log.v, log.tau, skip=stops_engaged)
     metrics: dict[str, Any] = {**violations.metrics(), **step_check, "energy_drift": drift,
