@@ -149,6 +149,8 @@ def _check_path(kind: str, traj: "Trajectory", robot) -> None:
     is judged in the one turn ``2πk`` that puts its start inside the range
     (:func:`acs.robot.path_in_limits`): a joint with a limited range cannot wrap, so a path from
     0 to 2.1561 rad on the IRB1600's J3 (−245° … +65°) crosses +65°, although 2.1561 − 2π is inside."""
+    if robot.nq != traj.n:
+        raise DimensionError(f"trajectory has {traj.n} joints but robot {robot.name!r} has {robot.nq}")
     t = traj.t0 + np.linspace(0.0, traj.duration, PATH_SAMPLES)
     Q = path_in_limits(traj.sample(t)[0], robot.lower, robot.upper, robot.wraps)
     lo, hi = robot.lower, robot.upper

@@ -136,3 +136,10 @@ def test_a_planned_quintic_that_crosses_plus_65_degrees_warns_with_the_crossing_
         tr.quintic(q_i2, q_f, 1.0, robot=irb1600)
     assert not [w for w in caught if isinstance(w.message, tr.PathLimitWarning)]
     assert not [w for w in caught if "limits" in str(w.message)]
+
+
+def test_a_path_of_the_wrong_size_is_refused(rrr):
+    from acs.errors import DimensionError
+
+    with pytest.raises(DimensionError, match="trajectory has 2 joints but robot 'rrr' has 3"):
+        tr.quintic([0.0, 0.0], [1.0, 1.0], 1.0, robot=rrr, v_max=[1.0, 1.0])
