@@ -48,6 +48,11 @@ class SimulationError(AcsError, RuntimeError):
     """A simulation diverged or could not be set up."""
 
 
+class PhysicalConsistencyWarning(UserWarning):
+    """Inertial data no body has (principal moments that break the triangle inequality, an inertia
+    without mass) that the dynamics still compute with; ``acs.load(..., strict=True)`` refuses them."""
+
+
 def natural_key(name: str) -> tuple:
     """Sort key that orders embedded numbers by value: ``hw2`` before ``hw10``."""
     import re

@@ -102,7 +102,7 @@ class Lagrangian:
         self.urdf_path = path
         self._links, self.joint_names = self._parse(path, locked, order)
         self.n = len(self.joint_names)
-        self._massive = [i for i, lk in enumerate(self._links) if lk.mass > 0.0]
+        self._massive = [i for i, lk in enumerate(self._links) if lk.mass > 0.0 or np.any(lk.inertia != 0.0)]
         # ancestors[i]: movable joints (q indices) between the root and link i, root first
         anc: list[list[int]] = []
         for lk in self._links:

@@ -8,10 +8,12 @@ how the dynamics are computed.
 """
 from __future__ import annotations
 
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
+from xml.parsers import expat
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,6 +22,94 @@ from .errors import URDFError, as_vector
 
 #: gravity of a model built from a bare URDF path [m/s²] (a Robot brings its own)
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
+
+#: largest URDF file acs reads [bytes] (10 MB): the XML parsers' time grows faster than the size
+MAX_URDF_BYTES = 10_000_000
+#: deepest nesting of XML elements acs reads (a URDF needs about 6 levels, a COLLADA scene a few
+#: dozen): the readers after the check (ElementTree's copy and serializer, COLLADA's node walk) recurse
+MAX_XML_DEPTH = 100
+#: most attributes on one XML element (a URDF ``<inertia>`` has 6): urdfdom's parser takes a time
+#: quadratic in the attributes of an element (100 000 of them: over two minutes)
+MAX_XML_ATTRIBUTES = 64
+#: most XML elements in one URDF (real ones hold a few thousand)
+MAX_XML_ELEMENTS = 100_000
+
+
+def check_xml_shape(data: bytes, path: Path | str, error: type[Exception] = URDFError, *,
+                    max_elements: int | None = MAX_XML_ELEMENTS) -> None:
+    """Refuse XML that is malformed, nested deeper than :data:`MAX_XML_DEPTH`, has an element with
+    more than :data:`MAX_XML_ATTRIBUTES` attributes, more than ``max_elements`` elements, or declares
+    entities; raise ``error`` naming ``path`` and the line.
+
+    One streaming pass of expat (time linear in the size, nothing kept), before any other parser
+    sees the file. Entities are refused because the readers disagree on them: Pinocchio's urdfdom
+    leaves them unexpanded and yourdfpy's lxml expands them (or, past its amplification limit,
+    falls back to a lenient parse of another document).
+    """
+    parser = expat.ParserCreate()
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    depth = 0
+    count = 0
+
+    def start(tag: str, attrs: list[str]) -> None:
+        nonlocal depth, count
+        depth += 1
+        count += 1
+        line = parser.CurrentLineNumber
+        if depth > MAX_XML_DEPTH:
+            raise error(f"{path}: element <{tag}> at line {line} is nested {depth} levels deep; acs reads at most "
+                        f"{MAX_XML_DEPTH}")
+        if len(attrs) > 2 * MAX_XML_ATTRIBUTES:
+            raise error(f"{path}: element <{tag}> at line {line} has {len(attrs) // 2} attributes; acs reads at most "
+                        f"{MAX_XML_ATTRIBUTES} on one element")
+        if max_elements is not None and count > max_elements:
+            raise error(f"{path}: more than {max_elements} XML elements; acs reads at most {max_elements}")
+
+    def end(tag: str) -> None:  # noqa: ARG001 (expat's callback signature)
+        nonlocal depth
+        depth -= 1
+
+    def entity(name: str, is_parameter: bool, *rest: Any) -> None:  # noqa: ARG001 (expat's callback signature)
+        raise error(f"{path}: the file declares the XML entity {('%' + name) if is_parameter else name!r} (line "
+                    f"{parser.CurrentLineNumber}); acs reads no entities (its two URDF parsers disagree on them)")
+
+    parser.ordered_attributes = True
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.EntityDeclHandler = entity
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        raise error(f"{path}: malformed XML ({expat.ErrorString(exc.code)}: line {exc.lineno}, column "
+                    f"{exc.offset})") from None
+
+
+def read_urdf_bytes(path: Path) -> bytes:
+    """The bytes of the URDF at ``path``: at most :data:`MAX_URDF_BYTES`, of the shape
+    :func:`check_xml_shape` accepts; else a :class:`~acs.errors.URDFError` naming the file."""
+    if not path.is_file():
+        raise URDFError(f"{path}: no such URDF file")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise URDFError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise URDFError(f"{path}: the file is larger than {MAX_URDF_BYTES // 1_000_000} MB, the most acs reads "
+                        "from a URDF")
+    check_xml_shape(data, path)
+    return data
+
+
+class _Records(logging.Handler):
+    """Keeps the log records of a library (its messages go into acs's own, never onto stderr)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.DEBUG)
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.records.append(record)
 
 
 def model_source(robot_or_urdf: Any, gravity: ArrayLike | None, who: str
@@ -51,13 +141,22 @@ def read_urdf_robot(path: Path) -> Any:
     :class:`~acs.errors.URDFError` naming the file."""
     import yourdfpy
 
-    if not path.is_file():
-        raise URDFError(f"{path}: no such URDF file")
+    read_urdf_bytes(path)
+    log = logging.getLogger("yourdfpy")
+    kept = _Records()
+    log.addHandler(kept)
+    propagate, log.propagate = log.propagate, False
     try:
         urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, load_meshes=False,
                                   build_collision_scene_graph=False, load_collision_meshes=False)
     except Exception as exc:  # yourdfpy raises assorted XML/value errors
         raise URDFError(f"{path}: yourdfpy cannot read it ({exc})") from None
+    finally:
+        log.removeHandler(kept)
+        log.propagate = propagate
+    errors = [r.getMessage() for r in kept.records if r.levelno >= logging.ERROR]
+    if errors:  # lxml refused the file and yourdfpy fell back to a lenient parse: its robot is not the file's
+        raise URDFError(f"{path}: yourdfpy cannot read it ({errors[0]})")
     return urdf.robot
 
 
@@ -104,10 +203,13 @@ def urdf_tree(path: Path, locked: Mapping[str, float], order: list[str] | None, 
         name, parent, joint = stack.pop()
         ine = links[name].inertial
         mass, com, R_in, inertia = 0.0, np.zeros(3), np.eye(3), np.zeros((3, 3))
-        if ine is not None and ine.mass is not None and float(ine.mass) != 0.0:
+        if ine is not None and ine.mass is not None:  # a massless link may still have an inertia (Corke's Puma)
             T = np.eye(4) if ine.origin is None else np.asarray(ine.origin, dtype=float)
-            mass, com, R_in = float(ine.mass), T[:3, 3].copy(), T[:3, :3].copy()
             inertia = np.zeros((3, 3)) if ine.inertia is None else np.asarray(ine.inertia, dtype=float)
+            if float(ine.mass) != 0.0 or np.any(inertia != 0.0):
+                mass, com, R_in = float(ine.mass), T[:3, 3].copy(), T[:3, :3].copy()
+            else:
+                inertia = np.zeros((3, 3))
         origin, kind, axis = np.eye(4), "fixed", np.array([0.0, 0.0, 1.0])
         locked_kind, locked_value, q_index = "fixed", 0.0, -1
         if joint is not None:

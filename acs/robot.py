@@ -22,7 +22,17 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputValueError, URDFError, as_positive, as_vector, unknown_name
+from .errors import (
+    InputValueError,
+    PhysicalConsistencyWarning,
+    URDFError,
+    as_bool,
+    as_positive,
+    as_vector,
+    unknown_name,
+)
+from .model_source import MAX_URDF_BYTES as MAX_URDF_BYTES  # the cap load applies, documented here too
+from .model_source import read_urdf_bytes
 from .robots import DEFINITIONS, URDF_DIR
 from .robots.dh import ArmDefinition, Motor
 
@@ -293,8 +303,6 @@ def _shipped_urdf(definition: ArmDefinition) -> Path:
     return path
 
 
-#: largest URDF file ``load`` reads [bytes] (10 MB): the XML parser's time grows faster than the size
-MAX_URDF_BYTES = 10_000_000
 #: most moving (revolute, continuous, prismatic) joints of a model ``load`` builds
 MAX_JOINTS = 64
 #: most ``<joint>`` (fixed ones included) and ``<link>`` elements of a URDF ``load`` reads
@@ -302,24 +310,21 @@ MAX_ELEMENTS = 256
 #: relative tolerance of the inertia checks (positive semi-definite, triangle inequality), × the largest
 #: principal moment: room for the rounding of inertias printed with 5 significant digits
 INERTIA_RTOL = 1e-4
+#: largest mass of one link [kg] and principal moment of its inertia [kg m²] ``load`` accepts: far above
+#: any arm's link (1000 t), far below what overflows the dynamics (m r² v² of a 1e300 kg link is inf)
+MAX_LINK_MASS = 1e6
+MAX_LINK_INERTIA = 1e6
+#: largest coordinate of an origin [m] ``load`` accepts (1000 km)
+MAX_LENGTH = 1e6
 
 _MOVING = {"revolute", "continuous", "prismatic"}
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
 def _read_urdf(path: Path) -> bytes:
-    """The bytes of the URDF at ``path`` (at most :data:`MAX_URDF_BYTES`), or a clear error."""
-    if not path.is_file():
-        raise URDFError(f"{path}: no such URDF file")
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_URDF_BYTES + 1)
-    except OSError as exc:
-        raise URDFError(f"{path}: cannot read it ({exc.strerror or exc})") from None
-    if len(data) > MAX_URDF_BYTES:
-        raise URDFError(f"{path}: the file is larger than {MAX_URDF_BYTES // 1_000_000} MB, the most acs reads "
-                        "from a URDF")
-    return data
+    """The bytes of the URDF at ``path`` (at most :data:`MAX_URDF_BYTES`, nesting and attributes within
+    :func:`~acs.model_source.check_xml_shape`'s caps), or a clear error."""
+    return read_urdf_bytes(path)
 
 
 def _number(text: str | None, what: str, path: Path | str, *, default: float | None = None) -> float:
@@ -347,16 +352,23 @@ def _vector(text: str | None, what: str, path: Path | str, default: str = "0 0 0
 def _check_origin(el: ET.Element, owner: str, path: Path | str) -> None:
     origin = el.find("origin")
     if origin is not None:
-        _vector(origin.get("xyz"), f"{owner}: <origin xyz>", path)
+        xyz = _vector(origin.get("xyz"), f"{owner}: <origin xyz>", path)
+        if np.max(np.abs(xyz)) > MAX_LENGTH:
+            raise URDFError(f"{path}: {owner}: <origin xyz> = {origin.get('xyz')!r} lies beyond {MAX_LENGTH:g} m")
         _vector(origin.get("rpy"), f"{owner}: <origin rpy>", path)
 
 
-def _check_inertial(link: ET.Element, path: Path | str) -> None:
-    """Mass and inertia of one link: numbers, finite, m ≥ 0, inertia positive semi-definite with
-    principal moments that satisfy the triangle inequality (the rotational inertia of a real body)."""
+def _check_inertial(link: ET.Element, path: Path | str) -> list[str]:
+    """Mass and inertia of one link: numbers, finite, 0 ≤ m ≤ :data:`MAX_LINK_MASS`, inertia positive
+    semi-definite (a :class:`URDFError` otherwise).
+
+    Returns the physical inconsistencies acs can still compute with, each naming the link: principal
+    moments that break the triangle inequality I1 + I2 ≥ I3 (no body has them), an inertia without
+    mass. Textbook models have both (Corke's Puma 560: link 1 of no mass and inertia diag(0, 0.35, 0)).
+    """
     inertial = link.find("inertial")
     if inertial is None:
-        return
+        return []
     owner = f"link {link.get('name')!r}"
     _check_origin(inertial, f"{owner} <inertial>", path)
     mass_el = inertial.find("mass")
@@ -365,6 +377,9 @@ def _check_inertial(link: ET.Element, path: Path | str) -> None:
     mass = _number(mass_el.get("value"), f"{owner}: mass", path)
     if mass < 0:
         raise URDFError(f"{path}: {owner}: mass = {mass:g} kg is negative")
+    if mass > MAX_LINK_MASS:
+        raise URDFError(f"{path}: {owner}: mass = {mass:g} kg is beyond {MAX_LINK_MASS:g} kg, the most acs accepts "
+                        "for one link")
     inertia_el = inertial.find("inertia")
     if inertia_el is None:
         raise URDFError(f"{path}: {owner}: <inertial> has no <inertia> (a URDF inertia needs all six of "
@@ -384,9 +399,16 @@ def _check_inertial(link: ET.Element, path: Path | str) -> None:
     if moments[0] < -tol:
         raise URDFError(f"{path}: {owner}: the inertia is not positive semi-definite (principal moments "
                         f"{shown} kg m²)")
+    if scale > MAX_LINK_INERTIA:
+        raise URDFError(f"{path}: {owner}: the inertia's principal moments {shown} kg m² are beyond "
+                        f"{MAX_LINK_INERTIA:g} kg m², the most acs accepts for one link")
+    issues = []
     if moments[0] + moments[1] < moments[2] - tol:
-        raise URDFError(f"{path}: {owner}: the inertia's principal moments {shown} kg m² violate the triangle "
-                        "inequality I1 + I2 ≥ I3 (no body has them)")
+        issues.append(f"{owner}: the inertia's principal moments {shown} kg m² violate the triangle "
+                      "inequality I1 + I2 ≥ I3 (no body has them)")
+    if mass == 0 and scale > 0:
+        issues.append(f"{owner}: an inertia (principal moments {shown} kg m²) without mass")
+    return issues
 
 
 def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()) -> None:
@@ -428,10 +450,13 @@ def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()
         raise URDFError(f"{path}: {owner}: lower limit {lower:g} > upper limit {upper:g}")
 
 
-def _parse_urdf(path: Path, locked: Sequence[str] = ()) -> ET.Element:
+def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "ignore") -> ET.Element:
     """Read and check a URDF before Pinocchio sees it: size, XML, element counts, joints, inertias.
 
-    ``locked`` names joints the model locks (a mimic joint is accepted there).
+    ``locked`` names joints the model locks (a mimic joint is accepted there). The physical
+    inconsistencies of :func:`_check_inertial` are ignored (``consistency="ignore"``: the URDF was
+    loaded already), warned about as a :class:`~acs.errors.PhysicalConsistencyWarning` (``"warn"``)
+    or refused (``"strict"``).
     """
     data = _read_urdf(path)
     try:
@@ -452,8 +477,13 @@ def _parse_urdf(path: Path, locked: Sequence[str] = ()) -> ET.Element:
                         "of each")
     for j in joints:
         _check_joint(j, path, locked)
-    for link in links:
-        _check_inertial(link, path)
+    issues = [issue for link in links for issue in _check_inertial(link, path)]
+    if issues and consistency == "strict":
+        raise URDFError(f"{path}: {issues[0]}" + (f" (and {len(issues) - 1} more)" if len(issues) > 1 else "")
+                        + "; strict=True refuses physically inconsistent inertial data")
+    if consistency == "warn":
+        for issue in issues:
+            warnings.warn(f"{path}: {issue}", PhysicalConsistencyWarning, stacklevel=3)
     return root
 
 
@@ -574,9 +604,11 @@ def _model_xml(root: ET.Element) -> tuple[str, list[str]]:
     return ET.tostring(root, encoding="unicode"), continuous
 
 
-def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[str] = ()) -> pin.Model:
-    """Pinocchio's model of the checked URDF ``root`` (read from ``path`` when not given)."""
-    root = copy.deepcopy(root) if root is not None else _parse_urdf(path, locked)
+def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[str] = (), *,
+                 consistency: str = "ignore") -> pin.Model:
+    """Pinocchio's model of the checked URDF ``root`` (read from ``path`` when not given, with the
+    ``consistency`` checks of :func:`_parse_urdf`)."""
+    root = copy.deepcopy(root) if root is not None else _parse_urdf(path, locked, consistency=consistency)
     xml, continuous = _model_xml(root)
     try:
         with _captured_stderr() as noise:
@@ -628,16 +660,23 @@ def _check_inertia(model: pin.Model, path: Path | str) -> None:
     if not np.all(np.isfinite(M)):
         raise URDFError(f"{path}: the inertial data give a non-finite mass matrix")
     scale = max(1.0, float(np.max(np.abs(M))))
-    massless = [model.names[i + 1] for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
+    massless = [model.names[i + 1] for i in range(model.nv) if M[i, i] <= 0.0]
     if massless:
         raise URDFError(f"{path}: joint(s) {', '.join(map(repr, massless))} move no mass or inertia "
                         "(add <inertial> to the links after them): the mass matrix B(q) is singular")
+    light = [i for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
+    if light:
+        top = int(np.argmax(np.diag(M)))
+        raise URDFError(f"{path}: joint(s) {', '.join(repr(model.names[i + 1]) for i in light)} move(s) "
+                        f"{float(M[light[0], light[0]]):.3g} kg m² against {float(M[top, top]):.3g} at joint "
+                        f"{model.names[top + 1]!r}: the mass matrix B(q) is singular to rounding; check the "
+                        "links' <inertial> data")
     if float(np.min(np.linalg.eigvalsh(M))) <= 1e-12 * scale:
         raise URDFError(f"{path}: the mass matrix B(q) is singular at the neutral configuration; "
                         "check the links' <inertial> data")
 
 
-def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -> Robot:
+def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, strict: bool = False) -> Robot:
     """Load a robot by name or URDF path.
 
     Parameters
@@ -647,6 +686,9 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     ee_frame : str, optional
         End-effector frame; defaults to ``ee`` for the shipped arms, the arm's tool frame for
         example-robot-data, and the last link of the chain for a plain URDF.
+    strict : bool, default False
+        Refuse (:class:`URDFError`) the physically inconsistent inertial data that otherwise load
+        with a :class:`~acs.errors.PhysicalConsistencyWarning`.
 
     Raises
     ------
@@ -655,18 +697,25 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     InputValueError
         An empty name.
     URDFError
-        The file is missing, larger than :data:`MAX_URDF_BYTES` (10 MB), malformed, not a serial
-        chain of at most :data:`MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a mass that
-        is not a finite number ≥ 0, an inertia that is not finite, positive semi-definite and within
-        the triangle inequality, a non-finite origin, axis or limit, lower > upper, a mimic joint.
-        Each message names the link or joint. Continuous joints load as revolute joints with
-        infinite limits (one angle q [rad]).
+        The file is missing, larger than :data:`MAX_URDF_BYTES` (10 MB), malformed, nested deeper
+        than :data:`~acs.model_source.MAX_XML_DEPTH` (100), with an element of more than
+        :data:`~acs.model_source.MAX_XML_ATTRIBUTES` (64) attributes or with XML entities, not a
+        serial chain of at most :data:`MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a
+        mass that is not a finite number in [0, :data:`MAX_LINK_MASS`], an inertia that is not
+        finite, positive semi-definite and below :data:`MAX_LINK_INERTIA`, an origin that is not
+        finite or beyond :data:`MAX_LENGTH`, a non-finite axis or limit, lower > upper, a mimic
+        joint, a joint that moves no mass. Each message names the link or joint. Continuous joints
+        load as revolute joints with infinite limits (one angle q [rad]).
 
     Warns
     -----
+    PhysicalConsistencyWarning
+        Inertial data no body has, that the dynamics still compute with: principal moments that
+        break the triangle inequality, an inertia without mass (each names the link).
     UserWarning
         Mesh URIs that point outside the URDF's folder and the known package folders (never opened).
     """
+    consistency = "strict" if as_bool(strict, "strict") else "warn"
     key = str(name_or_path)
     if not key.strip():
         raise InputValueError("robot: the name is empty; give a robot name "
@@ -674,7 +723,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     if key in DEFINITIONS:
         definition = DEFINITIONS[key]
         path = _shipped_urdf(definition)
-        model = _build_model(path)
+        model = _build_model(path, consistency=consistency)
         _check_size(model, path)
         return Robot(key, model, path, ee_frame or "ee", definition=definition,
                      named_poses=dict(definition.named_poses))
@@ -682,7 +731,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
         arm = EXAMPLE_ARMS[key]
         robots_dir = example_robot_data_dir()
         path = robots_dir / arm.relpath
-        full = _build_model(path, locked=arm.locked_joints)
+        full = _build_model(path, locked=arm.locked_joints, consistency=consistency)
         locked = {}
         if arm.locked_joints:
             ids = [full.getJointId(n) for n in arm.locked_joints]
@@ -698,7 +747,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     looks_like_path = path.suffix.lower() in {".urdf", ".xml"} or os.sep in key
     if not path.exists() and not looks_like_path:
         raise unknown_name("robot", key, known_robots() + ["<path/to/file.urdf>"])
-    root = _parse_urdf(path)
+    root = _parse_urdf(path, consistency=consistency)
     model = _build_model(path, root)
     if model.nq == 0:
         raise URDFError(f"{path}: the URDF has no movable joint")

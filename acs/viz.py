@@ -424,6 +424,9 @@ def read_collada(path: str | os.PathLike[str]) -> list[tuple[NDArray, NDArray, N
                             "file")
     if b"<!ENTITY" in raw or b"<!DOCTYPE" in raw:  # COLLADA needs neither; entities can point at other files
         raise MeshFileError(f"{path}: a COLLADA file with a DOCTYPE or ENTITY declaration is not read")
+    from .model_source import check_xml_shape
+
+    check_xml_shape(raw, path, MeshFileError, max_elements=None)  # nesting (the node walk recurses), attributes
     try:
         root = ET.fromstring(raw)
     except ET.ParseError as exc:

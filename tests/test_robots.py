@@ -8,7 +8,9 @@
 - seed 001 (RPR): U (12), g (16) and FK (6)–(8) exactly; B (14) and T (13) term by term (not
   reproducible from Table 1: the differences are asserted, and a parameter set that gives (14));
 - link1 (seed 000 hw8): θ = (I, F, G) = (5, 10, −19.6); IRB1600: assumed mass 250 kg, ABB's
-  zero pose.
+  zero pose;
+- a textbook model with inertias no body has (Corke's Puma 560) loads with a warning naming each
+  link, and its dynamics by Pinocchio equal acs's Lagrangian and Newton–Euler (1e-9 relative).
 """
 from __future__ import annotations
 
@@ -23,9 +25,11 @@ import yourdfpy
 import acs
 from acs import dynamics as dyn
 from acs import kinematics as kin
+from acs.errors import PhysicalConsistencyWarning, URDFError
 from acs.lagrange import Lagrangian
+from acs.newton_euler import NewtonEuler
 from acs.robots import DEFINITIONS, URDF_DIR, write_urdf
-from acs.robots.dh import Inertial
+from acs.robots.dh import ArmDefinition, DHRow, Inertial, JointLimits
 
 G = 9.81
 PI2 = math.pi / 2
@@ -489,3 +493,72 @@ def test_dh_table_rows_are_the_definitions_rows():
     irb = DEFINITIONS["irb1600"].table()
     assert [r[5] for r in irb] == ["q1", "q2 − 1.5708", "q3", "q4", "q5", "q6"]
     assert [r[2:5] for r in irb] == [(r.a, r.alpha, r.d) for r in DEFINITIONS["irb1600"].rows]
+
+
+# ----------------------------------------------------------------------------- a textbook model
+
+_DEG = math.pi / 180
+#: Corke's Puma 560 (Robotics Toolbox ``mdl_puma560``, standard DH; dynamics of Armstrong, Khatib and
+#: Burdick 1986 as tabulated by Corke and Armstrong-Hélouvry 1994): (a, α, d) [m, rad, m], mass [kg],
+#: CoM in frame i [m], principal inertia about the CoM in frame i's axes [kg m²], joint range [deg].
+#: Link 1 has no mass but an inertia diag(0, 0.35, 0) (its Izz about joint 1's axis, the only one the
+#: dynamics see); link 3's moments 0.066 + 0.0125 < 0.086 break the triangle inequality as well.
+PUMA560 = (
+    ((0.0, PI2, 0.0), 0.0, (0.0, 0.0, 0.0), (0.0, 0.35, 0.0), (-160, 160)),
+    ((0.4318, 0.0, 0.0), 17.4, (-0.3638, 0.006, 0.2275), (0.13, 0.524, 0.539), (-45, 225)),
+    ((0.0203, -PI2, 0.15005), 4.8, (-0.0203, -0.0141, 0.070), (0.066, 0.086, 0.0125), (-225, 45)),
+    ((0.0, PI2, 0.4318), 0.82, (0.0, 0.019, 0.0), (1.8e-3, 1.3e-3, 1.8e-3), (-110, 170)),
+    ((0.0, -PI2, 0.0), 0.34, (0.0, 0.0, 0.0), (0.3e-3, 0.4e-3, 0.3e-3), (-100, 100)),
+    ((0.0, 0.0, 0.0), 0.09, (0.0, 0.0, 0.032), (0.15e-3, 0.15e-3, 0.04e-3), (-266, 266)),
+)
+
+
+def _puma560_urdf(tmp_path: Path) -> Path:
+    arm = ArmDefinition(
+        name="puma560",
+        rows=tuple(DHRow(a, alpha, d, 0.0) for (a, alpha, d), *_ in PUMA560),
+        links=tuple(Inertial(m, com, tuple(tuple(r) for r in np.diag(I))) for _, m, com, I, _ in PUMA560),
+        limits=tuple(JointLimits(lo * _DEG, hi * _DEG, 3.0, 100.0) for *_, (lo, hi) in PUMA560),
+    )
+    path = tmp_path / "puma560.urdf"
+    path.write_text(write_urdf(arm))
+    return path
+
+
+def test_puma560_loads_with_a_warning_per_inconsistent_link(tmp_path):
+    path = _puma560_urdf(tmp_path)
+    with pytest.warns(PhysicalConsistencyWarning) as record:
+        robot = acs.load(path)
+    messages = sorted(str(w.message) for w in record if issubclass(w.category, PhysicalConsistencyWarning))
+    assert len(messages) == 3, messages
+    assert sum("link 'link1'" in m and "triangle inequality" in m and "0, 0, 0.35 kg m²" in m for m in messages) == 1
+    assert sum("link 'link1'" in m and "without mass" in m for m in messages) == 1
+    assert sum("link 'link3'" in m and "triangle inequality" in m and "0.0125, 0.066, 0.086" in m
+               for m in messages) == 1
+    assert robot.nq == 6
+    assert [i.mass for i in robot.model.inertias][1:] == pytest.approx([0.0, 17.4, 4.8, 0.82, 0.34, 0.09])
+    # Pinocchio keeps link 1's inertia although it has no mass: B_11 at q = 0 holds its 0.35 kg m²
+    assert robot.model.inertias[1].inertia == pytest.approx(np.diag([0.0, 0.0, 0.35]), abs=1e-15)
+    with pytest.raises(URDFError, match=r"link 'link1'.*triangle inequality.*\(and 2 more\).*strict=True"):
+        acs.load(path, strict=True)
+
+
+def test_puma560_dynamics_pinocchio_equal_lagrangian_and_newton_euler(tmp_path, rng):
+    """RNEA (Pinocchio) = the Lagrangian = Newton–Euler (both without Pinocchio) at random states,
+    1e-9 relative to the torque's size; M likewise (the massless link 1's inertia counted by all three)."""
+    path = _puma560_urdf(tmp_path)
+    with pytest.warns(PhysicalConsistencyWarning):
+        robot = acs.load(path)
+    lag, rne = Lagrangian(robot), NewtonEuler(robot)
+    for _ in range(5):
+        q = robot.random_q(rng)
+        v, a = rng.uniform(-2, 2, 6), rng.uniform(-5, 5, 6)
+        tau = dyn.inverse_dynamics(robot, q, v, a)
+        scale = float(np.max(np.abs(tau)))
+        np.testing.assert_allclose(lag.inverse_dynamics(q, v, a), tau, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(rne.inverse_dynamics(q, v, a), tau, rtol=0, atol=1e-9 * scale)
+        M = dyn.mass_matrix(robot, q)
+        np.testing.assert_allclose(lag.mass_matrix(q), M, rtol=0, atol=1e-9 * float(np.max(np.abs(M))))
+        np.testing.assert_allclose(rne.mass_matrix(q), M, rtol=0, atol=1e-9 * float(np.max(np.abs(M))))
+    # joint 1 sees link 1's 0.35 kg m² about its axis (z0 = y1): B_11 = 0.35 + the rest of the arm's
+    assert dyn.mass_matrix(robot, np.zeros(6))[0, 0] > 0.35

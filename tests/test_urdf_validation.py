@@ -20,7 +20,7 @@ import pytest
 import acs
 from acs import robot as robot_mod
 from acs.dynamics import gravity, mass_matrix
-from acs.errors import AcsError, InputValueError, URDFError
+from acs.errors import AcsError, InputValueError, PhysicalConsistencyWarning, URDFError
 
 INERTIAL = ('<inertial><origin xyz="0.25 0 0"/><mass value="{mass}"/>'
             '<inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="{ixy}" ixz="0" iyz="0"/></inertial>')
@@ -75,13 +75,20 @@ REFUSED = [
     ("inertia negative", arm(inertial=inertial(ixx="-0.5")), "link 'l1': the inertia is not positive semi-definite"),
     ("inertia off-diagonal", arm(inertial=inertial(ixx="0.02", ixy="0.05")),
      "link 'l1': the inertia is not positive semi-definite"),
-    ("inertia triangle", arm(inertial=inertial(ixx="0.01", iyy="0.01", izz="0.05")),
-     "link 'l1': the inertia's principal moments 0.01, 0.01, 0.05 kg m² violate the triangle inequality"),
+    ("inertia huge", arm(inertial=inertial(ixx="1e300", iyy="1e300", izz="1e300")),
+     "link 'l1': the inertia's principal moments 1e+300, 1e+300, 1e+300 kg m² are beyond 1e+06 kg m²"),
     # §13 masses (were "move no mass or inertia")
     ("mass heavy", arm(inertial=inertial(mass="heavy")), "link 'l1': mass = 'heavy' is not a number"),
     ("mass nan", arm(inertial=inertial(mass="nan")), "link 'l1': mass = 'nan' is not finite"),
     ("mass inf", arm(inertial=inertial(mass="inf")), "link 'l1': mass = 'inf' is not finite"),
     ("mass negative", arm(inertial=inertial(mass="-2")), "link 'l1': mass = -2 kg is negative"),
+    ("mass 1e300", arm(inertial=inertial(mass="1e300")), "link 'l1': mass = 1e+300 kg is beyond 1e+06 kg"),
+    ("mass 1e300 on the last link", arm().replace('<link name="l2"><inertial><origin xyz="0.25 0 0"/><mass value="1"/>',
+                                                  '<link name="l2"><inertial><origin xyz="0.25 0 0"/>'
+                                                  '<mass value="1e300"/>'),
+     "link 'l2': mass = 1e+300 kg is beyond 1e+06 kg"),
+    ("inertial origin far", arm(inertial=inertial().replace('xyz="0.25 0 0"', 'xyz="1e200 0 0"')),
+     "link 'l1' <inertial>: <origin xyz> = '1e200 0 0' lies beyond 1e+06 m"),
     ("mass no value", arm(inertial='<inertial><mass/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/>'
                                    '</inertial>'), "link 'l1': mass is missing"),
     ("mass absent", arm(inertial='<inertial><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial>'),
@@ -181,6 +188,49 @@ def test_pinocchio_failure_keeps_urdfdom_text_in_the_error_not_on_stderr(tmp_pat
     assert isinstance(got, URDFError) and "Pinocchio cannot build a model" in str(got)
     assert "nosuch" in str(got)
     assert err == ""
+
+
+#: (id, URDF text, what the warning says): inertial data no body has that the dynamics compute with
+WARNED = [
+    ("inertia triangle", arm(inertial=inertial(ixx="0.01", iyy="0.01", izz="0.05")),
+     "link 'l1': the inertia's principal moments 0.01, 0.01, 0.05 kg m² violate the triangle inequality"),
+    ("inertia without mass", arm(inertial=inertial(mass="0", ixx="0.01", iyy="0.01", izz="0.01")),
+     "link 'l1': an inertia (principal moments 0.01, 0.01, 0.01 kg m²) without mass"),
+]
+
+
+@pytest.mark.parametrize("case, text, needle", WARNED, ids=[c[0] for c in WARNED])
+def test_inconsistent_inertia_loads_with_a_warning_and_strict_refuses_it(case, text, needle, tmp_path,
+                                                                           capfd) -> None:
+    path = _write(tmp_path, text)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        robot = acs.load(path)
+    assert len(record) == 1 and str(record[0].message).startswith(f"{path}: {needle}"), [str(w.message) for w in record]
+    assert record[0].category is PhysicalConsistencyWarning and issubclass(PhysicalConsistencyWarning, UserWarning)
+    assert robot.nq == 2
+    # the model keeps the data as written: B_11 at q = 0 = Izz(l1) + Izz(l2) + m2 (0.5 + 0.25)² + m1 0.25²
+    m1 = 0.0 if case == "inertia without mass" else 1.0
+    izz1 = float(text.split('izz="', 1)[1].split('"', 1)[0])
+    np.testing.assert_allclose(mass_matrix(robot, np.zeros(2))[0, 0], izz1 + 0.02 + 0.75**2 + m1 * 0.25**2,
+                               rtol=1e-12)
+    got = None
+    try:
+        acs.load(path, strict=True)
+    except URDFError as exc:
+        got = exc
+    err = capfd.readouterr().err
+    assert got is not None and needle in str(got) and "strict=True refuses" in str(got) and "\n" not in str(got)
+    assert err == ""
+
+
+def test_strict_loads_consistent_arms_without_warnings() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for name in ("rrr", "rpr", "irb1600", "link1", "ur5", "panda"):
+            assert acs.load(name, strict=True).name == name
+    with pytest.raises(InputValueError, match="strict"):
+        acs.load("rrr", strict="yes")
 
 
 def test_boundary_inertias_load(tmp_path) -> None:
