@@ -181,7 +181,7 @@ def open_loop(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLi
     B = np.vstack([np.zeros((n, n)), Minv])
     C = np.hstack([np.eye(n), np.zeros((n, n))])
     sys = ct.ss(A, B, C, np.zeros((n, n)), states=_names("dq", n) + _names("dv", n), inputs=_names("tau", n),
-                outputs=_names("q", n), name=f"{plant.robot.name} plant")
+                outputs=_names("q", n), name=_sys_name(f"{plant.robot.name} plant"))
     if dt is not None:
         sys = ct.c2d(sys, _check_dt(dt), "zoh")
     return sys
@@ -189,7 +189,7 @@ def open_loop(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLi
 
 def _check_dt(dt: Any) -> float:
     if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
-        raise InputValueError(f"dt: must be a positive number [s], got {dt!r}")
+        raise InputValueError(f"dt: must be a positive number [s], got {' '.join(repr(dt).split())[:60]}")
     return float(dt)
 
 
@@ -573,7 +573,7 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
     D = np.zeros((C.shape[0], m + n))
     name = _sys_name(label or f"{type(controller).__name__} on {plant.robot.name}")
     plant_sys = ct.ss(Ap, Bp, Cq, np.zeros((n, n)), states=states, inputs=_names("tau", n), outputs=_names("q", n),
-                      name=f"{plant.robot.name} plant")
+                      name=_sys_name(f"{plant.robot.name} plant"))
     closed = ct.ss(Ap + Bp @ Kx, np.hstack([Bp @ Kr, Bp]), C, D, states=states, inputs=in_names, outputs=out_names,
                    name=name)
     discrete = None
@@ -622,6 +622,10 @@ def settling_time(lin: Linearization, *, band: float = SETTLING_BAND, t_max: flo
     outputs (the joints, or the task rows) exceeds ``band``; the worst over the displacements.
     ``inf`` when the loop is not asymptotically stable or has not settled by ``t_max``.
     """
+    for arg, value in (("band", band), ("t_max", t_max)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not (math.isfinite(value) and value > 0):
+            raise InputValueError(f"{arg}: must be a finite number > 0, got {' '.join(repr(value).split())[:60]}")
     n = lin.n
     task = lin.closed.noutputs > n
     sys = lin.discrete if lin.discrete is not None else lin.closed
@@ -681,6 +685,12 @@ def stability_boundary(build: Callable[[float], Linearization], lo: float, hi: f
     scale); ``is_stable`` must differ at ``lo`` and ``hi``. Returns the boundary to a relative ``tol``.
     This is the function a sweep calls to draw the predicted boundary over a simulated map.
     """
+    for arg, value in (("lo", lo), ("hi", hi), ("tol", tol)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(value):
+            raise InputValueError(f"{arg}: must be a finite number, got {' '.join(repr(value).split())[:60]}")
+    if not 1e-15 <= tol < 1:  # below 1e-15 bisection in float64 never gets there
+        raise InputValueError(f"tol: the relative tolerance must lie in [1e-15, 1), got {tol!r}")
     s_lo, s_hi = is_stable(build(lo), discrete=discrete), is_stable(build(hi), discrete=discrete)
     if s_lo == s_hi:
         raise InputValueError(f"stability_boundary: the model is {'stable' if s_lo else 'unstable'} at both ends "
@@ -840,8 +850,15 @@ def match_poles(a: ArrayLike, b: ArrayLike) -> tuple[NDArray[np.complex128], NDA
     """``a`` and ``b`` reordered so that ``a[i]`` and ``b[i]`` are nearest (an optimal assignment)."""
     from scipy.optimize import linear_sum_assignment
 
-    a = np.asarray(a, dtype=complex)
-    b = np.asarray(b, dtype=complex)
+    try:
+        a = np.asarray(a, dtype=complex)
+        b = np.asarray(b, dtype=complex)
+    except (TypeError, ValueError) as exc:
+        raise InputValueError(f"match_poles: a and b must be arrays of numbers ({exc})") from None
+    for arg, value in (("a", a), ("b", b)):
+        if value.ndim != 1 or not np.all(np.isfinite(value)):
+            raise InputValueError(f"{arg}: expected a 1-D array of finite poles, got shape {value.shape} with "
+                                  f"{int(np.sum(~np.isfinite(value)))} non-finite")
     if a.shape != b.shape:
         raise InputValueError(f"match_poles: {a.size} against {b.size} poles")
     i, j = linear_sum_assignment(np.abs(a[:, None] - b[None, :]))
@@ -850,7 +867,14 @@ def match_poles(a: ArrayLike, b: ArrayLike) -> tuple[NDArray[np.complex128], NDA
 
 def discrete_to_continuous(z: ArrayLike, dt: float) -> NDArray[np.complex128]:
     """``s = ln(z) / dt`` [1/s] (the principal branch)."""
-    return np.log(np.asarray(z, dtype=complex)) / _check_dt(dt)
+    try:
+        z = np.asarray(z, dtype=complex)
+    except (TypeError, ValueError) as exc:
+        raise InputValueError(f"z: expected an array of numbers ({exc})") from None
+    if not np.all(np.isfinite(z)) or np.any(z == 0):
+        raise InputValueError(f"z: every pole must be finite and nonzero (ln 0 is −∞); {int(np.sum(z == 0))} zero, "
+                              f"{int(np.sum(~np.isfinite(z)))} non-finite of {z.size}")
+    return np.log(z) / _check_dt(dt)
 
 
 # ------------------------------------------------------------------------------ verdicts, spreads, checks

@@ -18,7 +18,7 @@ from xml.parsers import expat
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import URDFError, as_vector
+from .errors import InputValueError, URDFError, as_vector
 
 #: gravity of a model built from a bare URDF path [m/s²] (a Robot brings its own)
 DEFAULT_GRAVITY = (0.0, 0.0, -9.81)
@@ -46,6 +46,8 @@ def check_xml_shape(data: bytes, path: Path | str, error: type[Exception] = URDF
     leaves them unexpanded and yourdfpy's lxml expands them (or, past its amplification limit,
     falls back to a lenient parse of another document).
     """
+    if not isinstance(data, (bytes, bytearray)):
+        raise InputValueError(f"data: expected the bytes of {path}, got {type(data).__name__}")
     parser = expat.ParserCreate()
     parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
     depth = 0

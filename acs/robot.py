@@ -429,6 +429,9 @@ def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()
     axis_el = joint.find("axis")
     axis = _vector(axis_el.get("xyz") if axis_el is not None else None, f"{owner}: <axis xyz>", path,
                    default="1 0 0")
+    if np.max(np.abs(axis)) > MAX_LENGTH:  # Pinocchio's normalization overflows to a zero axis
+        raise URDFError(f"{path}: {owner}: <axis xyz> = {axis_el.get('xyz') if axis_el is not None else ''!r} has a "
+                        f"component beyond {MAX_LENGTH:g}; an axis is a direction (give a unit vector)")
     if not np.linalg.norm(axis) > 1e-12:
         raise URDFError(f"{path}: {owner}: the axis is zero")
     limit = joint.find("limit")
@@ -716,6 +719,8 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
         Mesh URIs that point outside the URDF's folder and the known package folders (never opened).
     """
     consistency = "strict" if as_bool(strict, "strict") else "warn"
+    if ee_frame is not None and not isinstance(ee_frame, str):
+        raise InputValueError(f"ee_frame: expected the name of a frame, got {type(ee_frame).__name__} {ee_frame!r:.60}")
     key = str(name_or_path)
     if not key.strip():
         raise InputValueError("robot: the name is empty; give a robot name "

@@ -28,10 +28,14 @@ import json
 import math
 import os
 import signal
+import tempfile
 import warnings
 from collections import Counter
 from dataclasses import dataclass, field
+from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Callable
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pytest
@@ -45,11 +49,15 @@ from acs import environment as env
 from acs import identification as ident
 from acs import ik as ikm
 from acs import kinematics as kin
+from acs import linear as lin
 from acs import sim
 from acs import trajectory as traj
 from acs.control import adaptive, interaction, joint, task
 from acs.control.base import PoseReference, Reference, State
-from acs.errors import AcsError
+from acs.errors import AcsError, InputValueError
+from acs.lagrange import Lagrangian
+from acs.model_source import check_xml_shape
+from acs.newton_euler import NewtonEuler
 
 EXAMPLES = int(os.environ.get("ACS_FUZZ_EXAMPLES", "6"))
 COLLECT = os.environ.get("ACS_FUZZ_COLLECT", "") not in ("", "0")
@@ -326,6 +334,62 @@ def _surface(stiffness=1e4, rest=0.0, damping=0.0, side="below"):
     return s.wrench(0.0, T, np.array([0.0, 0.0, -0.1, 0.0, 0.0, 0.0])), s.equilibrium(100.0, -0.01)
 
 
+_URDF_NAMES = ("l1", "j1")  # a refusal names the link or the joint whose data it refuses
+_URDF_ARGS: dict[str, Any] = {"mass": 1.0, "ixx": 0.01, "iyy": 0.02, "izz": 0.02, "ixy": 0.0, "com_x": 0.25,
+                              "axis_z": 1.0, "lower": -3.0, "upper": 3.0, "effort": 100.0, "velocity": 2.0,
+                              "origin_z": 0.1}
+
+
+def _urdf_arm(**values: Any) -> str:
+    """A two-link arm (0.5 m links, z axes) whose link l1 and joint j1 take ``values`` as written in the XML."""
+    v = {**_URDF_ARGS, **values}
+    a = {k: quoteattr(str(x)) for k, x in v.items()}  # a hostile value is the attribute's text, XML-escaped
+    com = quoteattr(f"{v['com_x']} 0 0")
+    origin = quoteattr(f"0 0 {v['origin_z']}")
+    axis = quoteattr(f"0 0 {v['axis_z']}")
+    l2 = ('<inertial><origin xyz="0.25 0 0"/><mass value="1"/><inertia ixx="0.001" iyy="0.02" izz="0.02" '
+          'ixy="0" ixz="0" iyz="0"/></inertial>')
+    return ('<robot name="fuzz"><link name="base"/>'
+            f'<link name="l1"><inertial><origin xyz={com}/><mass value={a["mass"]}/>'
+            f'<inertia ixx={a["ixx"]} iyy={a["iyy"]} izz={a["izz"]} ixy={a["ixy"]} ixz="0" iyz="0"/></inertial></link>'
+            f'<link name="l2">{l2}</link>'
+            '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+            f'<origin xyz={origin}/><axis xyz={axis}/>'
+            f'<limit lower={a["lower"]} upper={a["upper"]} effort={a["effort"]} velocity={a["velocity"]}/></joint>'
+            '<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.5 0 0"/>'
+            '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="100" velocity="2"/></joint></robot>')
+
+
+def _load_urdf(strict: bool = False, **values: Any) -> Any:
+    """Write the arm of :func:`_urdf_arm` to a temporary file, load it (Pinocchio) and read it (yourdfpy for
+    the Lagrangian, Newton–Euler): its M(q), g(q) by all three must be finite."""
+    with tempfile.TemporaryDirectory(prefix="acs_fuzz_") as tmp:
+        path = Path(tmp) / "arm.urdf"
+        path.write_text(_urdf_arm(**values))
+        robot = acs.load(path, strict=strict)
+        q = np.array([0.3, -0.4])
+        return (dyn.mass_matrix(robot, q), dyn.gravity(robot, q), Lagrangian(path).mass_matrix(q),
+                NewtonEuler(path).gravity(q))
+
+
+def _stability_boundary(boundary: float = 5.0):
+    """A model stable below ``boundary`` (one continuous pole at p − boundary): what ``build`` returns."""
+    return lambda p: SimpleNamespace(discrete=None, poles=np.array([complex(p - boundary)]))
+
+
+LIN_RRR = lin.linearize(sim.Plant(RRR), joint.PDGravity(RRR, 4000.0, 400.0), q=Q3,  # settles in 3.9 s
+                        reference=Reference(Q3, np.zeros(3), np.zeros(3)), dt=2e-3)
+
+
+def _reim(f: Callable[..., Any]) -> Callable[..., Any]:
+    """Poles (complex by nature) as (re, im) columns, so that a NaN is caught and complexity is not."""
+    def run(**kw: Any) -> Any:
+        out = f(**kw)
+        return [np.column_stack([np.real(x), np.imag(x)]) for x in (out if isinstance(out, tuple) else (out,))]
+
+    return run
+
+
 BASE_RRR = ident.base_parameters(RRR, samples=12, rng=np.random.default_rng(1))
 TRAJ_RRR = traj.quintic(Q3, Q3 + 0.2, 1.0)
 DATA_RRR = ident.generate_data(RRR, TRAJ_RRR, samples=30, duration=1.0)
@@ -336,6 +400,16 @@ JOINT_LINE = traj.cubic(Q6, Q6 + 0.1, 1.0)
 TARGETS: list[Target] = [
     # ----------------------------------------------------------------- robot
     Target("load", acs.load, {"name_or_path": "rrr"}, {"name_or_path": ("robot", "URDF")}),
+    Target("load/strict", acs.load, {"name_or_path": "rrr", "ee_frame": "link2", "strict": True},
+           {"ee_frame": ("frame",), "name_or_path": ("robot", "URDF")}),
+    Target("load/urdf", _load_urdf, {"strict": False, **_URDF_ARGS},
+           {k: _URDF_NAMES for k in _URDF_ARGS}),
+    Target("Lagrangian/path", lambda path: Lagrangian(path).gravity(Q3), {"path": str(RRR.urdf_path)},
+           {"path": ("URDF", "Robot")}),
+    Target("NewtonEuler/path", lambda path: NewtonEuler(path).gravity(Q3), {"path": str(RRR.urdf_path)},
+           {"path": ("URDF", "Robot")}),
+    Target("check_xml_shape", lambda data: check_xml_shape(data, "arm.urdf"), {"data": RRR.urdf_path.read_bytes()},
+           {"data": ("arm.urdf", "data")}),
     Target("Robot.check_q", lambda q: RRR.check_q(q), {"q": Q3}),
     Target("Robot.pose", lambda name: RRR.pose(name), {"name": "home"}, {"name": ("pose",)}),
     Target("Robot.within_limits", lambda q, tol: RRR.within_limits(q, tol=tol), {"q": Q3, "tol": 1e-6}),
@@ -569,6 +643,17 @@ TARGETS: list[Target] = [
     Target("error_vs_samples", ident.error_vs_samples,
            {"robot": fixed(RRR), "base": fixed(BASE_RRR), "trajectory": fixed(TRAJ_RRR), "counts": [20, 30],
             "duration": 1.0, "noise_std": 0.1, "repeats": 1, "seed": 3}),
+    # ----------------------------------------------------------------- linear analysis
+    Target("stability_boundary", lin.stability_boundary,
+           {"build": fixed(_stability_boundary()), "lo": 1.0, "hi": 10.0, "tol": 1e-4, "discrete": True},
+           {"lo": ("stability_boundary", "lo"), "hi": ("stability_boundary", "hi")}),  # "stable at both ends"
+    Target("settling_time", lin.settling_time, {"lin": fixed(LIN_RRR), "band": 0.02, "t_max": 8.0,
+                                                "outputs": fixed("auto")},
+           allow_inf=True),  # documented: inf when the loop has not settled by t_max
+    Target("match_poles", _reim(lin.match_poles),
+           {"a": np.array([-1.0, -2.0, -3.0]), "b": np.array([-3.1, -0.9, -2.2])}, {"a": ("match_poles",),
+                                                                                  "b": ("match_poles",)}),
+    Target("discrete_to_continuous", _reim(lin.discrete_to_continuous), {"z": np.array([0.9, 0.5, -0.2]), "dt": 1e-3}),
     # ----------------------------------------------------------------- symbolic (cheap entry points only)
     Target("symbolic_arm", lambda name: type(acs.symbolic.symbolic_arm(name)).__name__, {"name": "rrr"},
            {"name": ("DH arm",)}),
@@ -588,6 +673,75 @@ def test_hostile_argument_gives_acs_error_or_finite_result(target: Target, data:
     corrupt = data.draw(st.sampled_from(target.fuzzable()), label="argument")
     bad = data.draw(hostile(target.args[corrupt]), label="value")
     check(target, corrupt, bad)
+
+
+# ------------------------------------------------------------------------------ what the fuzzing found in acs.linear
+
+
+class _Bisections:
+    """``build`` for stability_boundary that counts its calls and stops a runaway bisection (the test stays
+    bounded: ``tol=0`` used to bisect forever, 58 435 linearizations in 60 s)."""
+
+    def __init__(self, limit: int = 2000) -> None:
+        self.calls, self.limit, self.model = 0, limit, _stability_boundary()
+
+    def __call__(self, p: float) -> Any:
+        self.calls += 1
+        if self.calls > self.limit:
+            raise RuntimeError(f"bisection still running after {self.limit} calls")
+        return self.model(p)
+
+
+@pytest.mark.parametrize("tol", [0.0, 1e-300, -1e-4, math.nan, math.inf, 1.0, "1e-4", None])
+def test_stability_boundary_refuses_a_tolerance_it_cannot_reach(tol) -> None:
+    build = _Bisections()
+    with pytest.raises(InputValueError, match="^tol: "):
+        lin.stability_boundary(build, 1.0, 10.0, tol=tol)
+    assert build.calls == 0  # refused before any linearization
+
+
+def test_stability_boundary_bisects_to_its_tolerance() -> None:
+    """One pole at p − 5: is_stable counts Re λ < −1e-9 as decaying, so the model changes at p* = 5 − 1e-9;
+    found to the relative tol (and the rounding of 5), in log2(9 / (5 tol)) + 2 builds."""
+    for tol in (1e-4, 1e-12, 1e-15):
+        build = _Bisections()
+        p = lin.stability_boundary(build, 1.0, 10.0, tol=tol)
+        assert abs(p - (5.0 - 1e-9)) <= tol * 5.0 + 2e-15
+        assert build.calls <= math.ceil(math.log2(9.0 / (5.0 * tol))) + 3
+
+
+@pytest.mark.parametrize("arg", ["lo", "hi"])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, "1", None])
+def test_stability_boundary_refuses_non_finite_ends(arg, bad) -> None:
+    kw = {"lo": 1.0, "hi": 10.0, arg: bad}
+    with pytest.raises(InputValueError, match=f"^{arg}: must be a finite number"):
+        lin.stability_boundary(_Bisections(), **kw)
+
+
+@pytest.mark.parametrize("arg, bad", [("t_max", math.nan), ("t_max", 0.0), ("t_max", -1.0), ("t_max", math.inf),
+                                      ("band", math.nan), ("band", 0.0), ("t_max", "5")])
+def test_settling_time_refuses_bad_horizons(arg, bad) -> None:
+    with pytest.raises(InputValueError, match=f"^{arg}: must be a finite number > 0"):
+        lin.settling_time(LIN_RRR, **{arg: bad})
+
+
+def test_match_poles_and_discrete_to_continuous_refuse_what_has_no_answer() -> None:
+    with pytest.raises(InputValueError, match="^a: expected a 1-D array of finite poles"):
+        lin.match_poles([math.nan], [1.0])
+    with pytest.raises(InputValueError, match="^b: expected a 1-D array of finite poles"):
+        lin.match_poles([1.0], [complex(1.0, math.inf)])
+    with pytest.raises(InputValueError, match="^a: expected a 1-D array"):
+        lin.match_poles(1.0, 1.0)
+    with pytest.raises(InputValueError, match="^z: every pole must be finite and nonzero"):
+        lin.discrete_to_continuous([0.0], 1e-3)
+    with pytest.raises(InputValueError, match="^z: every pole must be finite and nonzero"):
+        lin.discrete_to_continuous([0.5, math.nan], 1e-3)
+    # and what they are for: s = ln z / dt, exp(s dt) = z; the assignment pairs nearest poles
+    z = np.array([0.9, 0.5 + 0.3j, -0.2])
+    np.testing.assert_allclose(np.exp(lin.discrete_to_continuous(z, 1e-3) * 1e-3), z, rtol=1e-14)
+    a, b = lin.match_poles([-1.0, -2.0, -3.0], [-3.1, -0.9, -2.2])
+    np.testing.assert_array_equal(a, [-1.0, -2.0, -3.0])
+    np.testing.assert_array_equal(b, [-0.9, -2.2, -3.1])
 
 
 def test_zzz_tally() -> None:

@@ -117,6 +117,7 @@ REFUSED = [
     ("joint origin inf", arm(origin="0 inf 0"), "joint 'j1': <origin xyz> = 'inf' is not finite"),
     ("axis nan", arm(axis="0 0 nan"), "joint 'j1': <axis xyz> = 'nan' is not finite"),
     ("axis zero", arm(axis="0 0 0"), "joint 'j1': the axis is zero"),
+    ("axis 1e308", arm(axis="0 0 1e308"), "joint 'j1': <axis xyz> = '0 0 1e308' has a component beyond 1e+06"),
     ("axis two numbers", arm(axis="0 1"), "joint 'j1': <axis xyz> = '0 1': expected 3 numbers"),
     ("planar", arm(joint_type="planar"), "joint 'j1' has type 'planar'"),
     # §3 / §4 sizes
