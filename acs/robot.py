@@ -16,7 +16,7 @@ import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Iterator, Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -27,6 +27,7 @@ from .errors import (
     PhysicalConsistencyWarning,
     URDFError,
     as_bool,
+    as_finite_scalar,
     as_positive,
     as_vector,
     unknown_name,
@@ -453,13 +454,15 @@ def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()
         raise URDFError(f"{path}: {owner}: lower limit {lower:g} > upper limit {upper:g}")
 
 
-def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "ignore") -> ET.Element:
+def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "ignore",
+                defer_mimic: bool = False) -> ET.Element:
     """Read and check a URDF before Pinocchio sees it: size, XML, element counts, joints, inertias.
 
     ``locked`` names joints the model locks (a mimic joint is accepted there). The physical
     inconsistencies of :func:`_check_inertial` are ignored (``consistency="ignore"``: the URDF was
     loaded already), warned about as a :class:`~acs.errors.PhysicalConsistencyWarning` (``"warn"``)
-    or refused (``"strict"``).
+    or refused (``"strict"``). ``defer_mimic`` accepts every mimic joint here: the caller refuses
+    those it does not lock (:func:`_check_mimic`).
     """
     data = _read_urdf(path)
     try:
@@ -479,7 +482,7 @@ def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "i
         raise URDFError(f"{path}: {len(joints)} joints and {len(links)} links; acs reads at most {MAX_ELEMENTS} "
                         "of each")
     for j in joints:
-        _check_joint(j, path, locked)
+        _check_joint(j, path, [str(j.get("name"))] if defer_mimic else locked)
     issues = [issue for link in links for issue in _check_inertial(link, path)]
     if issues and consistency == "strict":
         raise URDFError(f"{path}: {issues[0]}" + (f" (and {len(issues) - 1} more)" if len(issues) > 1 else "")
@@ -628,6 +631,80 @@ def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[st
     return model
 
 
+def _check_mimic(root: ET.Element, path: Path | str, locked: Mapping[str, float]) -> None:
+    """Refuse a mimic joint the model does not lock (the message of :func:`_check_joint`)."""
+    for j in root.findall("joint"):
+        mimic = j.find("mimic")
+        if mimic is not None and j.get("type") in _MOVING and j.get("name") not in locked:
+            raise URDFError(f"{path}: joint {j.get('name')!r} mimics joint {mimic.get('joint')!r}: mimic joints are "
+                            "not supported (acs treats every joint as independent); declare it as its own joint, or "
+                            "lock it (lock={name: value})")
+
+
+def _is_serial(model: pin.Model) -> bool:
+    return all(model.parents[i] == i - 1 for i in range(2, model.njoints))
+
+
+def _tool_frame(model: pin.Model, root: ET.Element, path: Path | str) -> str:
+    """The end-effector frame of a tree that branches (a hand with fingers): the last link fixed to the
+    joint where the chain from the base first splits, a link that is nobody's parent if there is one."""
+    joint = 0
+    while True:
+        children = [i for i in range(1, model.njoints) if model.parents[i] == joint]
+        if len(children) != 1:
+            break
+        joint = children[0]
+    if joint == 0:
+        raise URDFError(f"{path}: the tree branches at its base; acs handles serial chains: name the end-effector "
+                        "frame (ee_frame=...) to choose one")
+    parent_tags = (j.find("parent") for j in root.findall("joint"))
+    parents = {p.get("link") for p in parent_tags if p is not None}
+    bodies = [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == joint]
+    leaves = [name for name in bodies if name not in parents]
+    return (leaves or bodies)[-1]
+
+
+def _lock_joints(full: pin.Model, root: ET.Element, path: Path, ee_frame: str | None, lock: Mapping[str, float]
+                 ) -> tuple[pin.Model, str, dict[str, float], list[str]]:
+    """``(model, end-effector frame, locked joints, locked by default)``: the joints of ``lock`` locked at
+    their values, and the joints that do not move the end-effector frame (a gripper's fingers) at 0 (or
+    the limit nearest to 0). A serial chain with nothing to lock is ``full`` itself."""
+    movable = [str(n) for n in list(full.names)[1:]]
+    values: dict[str, float] = {}
+    for name, value in lock.items():
+        if not isinstance(name, str) or name not in movable:
+            raise unknown_name("joint to lock", str(name), movable)
+        j = full.joints[full.getJointId(name)]
+        v = as_finite_scalar(value, f"lock[{name!r}]")
+        lo, hi = float(full.lowerPositionLimit[j.idx_q]), float(full.upperPositionLimit[j.idx_q])
+        if not lo <= v <= hi:
+            raise InputValueError(f"lock[{name!r}]: {v:g} is outside the joint's limits [{lo:g}, {hi:g}]")
+        values[name] = v
+    if ee_frame is None:
+        frame = _guess_ee_frame(full, root) if _is_serial(full) else _tool_frame(full, root, path)
+    else:
+        frame = ee_frame
+    if not full.existFrame(frame):
+        raise URDFError(f"{path}: no frame named {frame!r}")
+    support = set(full.supports[full.frames[full.getFrameId(frame)].parentJoint])
+    off_chain = [n for n in movable if full.getJointId(n) not in support and n not in values]
+    for name in off_chain:
+        j = full.joints[full.getJointId(name)]
+        lo, hi = float(full.lowerPositionLimit[j.idx_q]), float(full.upperPositionLimit[j.idx_q])
+        values[name] = min(max(0.0, lo), hi)
+    if not values:
+        return full, frame, {}, []
+    q = np.array(pin.neutral(full), dtype=float)
+    for name, v in values.items():
+        j = full.joints[full.getJointId(name)]
+        if j.nq == 1:
+            q[j.idx_q] = v
+    ids = sorted(full.getJointId(n) for n in values)
+    model = pin.buildReducedModel(full, ids, q)
+    locked = {n: values[n] for n in movable if n in values}  # in the URDF's order
+    return model, frame, locked, off_chain
+
+
 def _guess_ee_frame(model: pin.Model, root: ET.Element) -> str:
     """The last link of the chain: a link that is nobody's parent, deepest first."""
     parent_tags = (j.find("parent") for j in root.findall("joint"))
@@ -679,7 +756,8 @@ def _check_inertia(model: pin.Model, path: Path | str) -> None:
                         "check the links' <inertial> data")
 
 
-def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, strict: bool = False) -> Robot:
+def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, strict: bool = False,
+         lock: Mapping[str, float] | None = None) -> Robot:
     """Load a robot by name or URDF path.
 
     Parameters
@@ -692,6 +770,12 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
     strict : bool, default False
         Refuse (:class:`URDFError`) the physically inconsistent inertial data that otherwise load
         with a :class:`~acs.errors.PhysicalConsistencyWarning`.
+    lock : dict, optional
+        ``{joint: value}`` [rad or m]: joints of a URDF file to lock at a value inside their limits
+        (:func:`pinocchio.buildReducedModel`; ``Robot.locked`` lists them). Whatever is not given,
+        joints that do not move the end-effector frame (a gripper's fingers) are locked at 0, or
+        at the limit nearest to 0, with a ``UserWarning`` naming them; then the end-effector frame
+        of a tree that branches is the last link fixed where it branches (the hand).
 
     Raises
     ------
@@ -716,12 +800,17 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
         Inertial data no body has, that the dynamics still compute with: principal moments that
         break the triangle inequality, an inertia without mass (each names the link).
     UserWarning
-        Mesh URIs that point outside the URDF's folder and the known package folders (never opened).
+        Mesh URIs that point outside the URDF's folder and the known package folders (never opened);
+        joints locked because they do not move the end-effector frame.
     """
     consistency = "strict" if as_bool(strict, "strict") else "warn"
     if ee_frame is not None and not isinstance(ee_frame, str):
         raise InputValueError(f"ee_frame: expected the name of a frame, got {type(ee_frame).__name__} {ee_frame!r:.60}")
+    if lock is not None and not isinstance(lock, Mapping):
+        raise InputValueError(f"lock: expected a mapping {{joint name: value}}, got {type(lock).__name__}")
     key = str(name_or_path)
+    if lock and (key in DEFINITIONS or key in EXAMPLE_ARMS):
+        raise InputValueError(f"lock: joints are locked in a URDF file given by its path, not in the named arm {key!r}")
     if not key.strip():
         raise InputValueError("robot: the name is empty; give a robot name "
                         f"({', '.join(known_robots())}) or the path of a URDF file")
@@ -752,17 +841,24 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
     looks_like_path = path.suffix.lower() in {".urdf", ".xml"} or os.sep in key
     if not path.exists() and not looks_like_path:
         raise unknown_name("robot", key, known_robots() + ["<path/to/file.urdf>"])
-    root = _parse_urdf(path, consistency=consistency)
-    model = _build_model(path, root)
-    if model.nq == 0:
+    root = _parse_urdf(path, consistency=consistency, defer_mimic=True)
+    full = _build_model(path, root)
+    if full.nq == 0:
         raise URDFError(f"{path}: the URDF has no movable joint")
-    _check_size(model, path)
+    _check_size(full, path)
+    model, frame, locked, off_chain = _lock_joints(full, root, path, ee_frame, lock or {})
+    _check_mimic(root, path, locked)
+    if model.nq == 0:
+        raise URDFError(f"{path}: every movable joint is locked")
     _check_serial(model, path)
     _check_inertia(model, path)
-    frame = ee_frame or _guess_ee_frame(model, root)
+    if off_chain:
+        warnings.warn(f"{path}: joint(s) {', '.join(f'{n} = {locked[n]:g}' for n in off_chain)} locked: they do not "
+                      f"move the end-effector frame {frame!r} (choose with lock={{joint: value}})", stacklevel=2)
     package_dirs = [str(path.resolve().parent), *known_package_dirs()]
     _warn_meshes(root, path, package_dirs)
-    return Robot(root.get("name") or path.stem, model, path.resolve(), frame, package_dirs=package_dirs)
+    return Robot(root.get("name") or path.stem, model, path.resolve(), frame, package_dirs=package_dirs,
+                 locked=locked)
 
 
 def configuration_list(robot: Robot, values: Sequence[float] | None) -> NDArray[np.float64]:

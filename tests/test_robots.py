@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -562,3 +563,99 @@ def test_puma560_dynamics_pinocchio_equal_lagrangian_and_newton_euler(tmp_path, 
         np.testing.assert_allclose(rne.mass_matrix(q), M, rtol=0, atol=1e-9 * float(np.max(np.abs(M))))
     # joint 1 sees link 1's 0.35 kg m² about its axis (z0 = y1): B_11 = 0.35 + the rest of the arm's
     assert dyn.mass_matrix(robot, np.zeros(6))[0, 0] > 0.35
+
+
+# ----------------------------------------------------------------------------- locked joints
+
+
+def _panda_urdf() -> Path:
+    return acs.robot.example_robot_data_dir() / "panda_description/urdf/panda.urdf"
+
+
+def test_a_gripper_loaded_by_path_has_its_fingers_locked_with_a_note(panda, rng):
+    """The Panda's URDF by its path (fingers: a prismatic joint and its mimic) was refused for the mimic; now
+    the fingers, which do not move the hand, are locked at 0 with a warning, and the model is the Panda's
+    that ``acs.load("panda")`` builds with its fingers locked by name (M, g 1e-12; FK of the hand exact)."""
+    import pinocchio as pin
+
+    with pytest.warns(UserWarning, match=r"joint\(s\) panda_finger_joint1 = 0, panda_finger_joint2 = 0 locked: they "
+                                         r"do not move the end-effector frame 'panda_hand_tcp'"):
+        robot = acs.load(_panda_urdf())
+    assert robot.locked == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    assert robot.joint_names == panda.joint_names and robot.ee_frame == "panda_hand_tcp"
+    for _ in range(3):
+        q = panda.random_q(rng)
+        np.testing.assert_allclose(dyn.mass_matrix(robot, q), dyn.mass_matrix(panda, q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(dyn.gravity(robot, q), dyn.gravity(panda, q), rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(kin.fk(robot, q, "panda_hand"), kin.fk(panda, q, "panda_hand"))
+        M = dyn.mass_matrix(robot, q)
+        np.testing.assert_allclose(Lagrangian(robot).mass_matrix(q), M, rtol=0, atol=1e-9 * np.max(np.abs(M)))
+    # the tcp frame is fixed to the hand (Pinocchio's own model of the whole URDF, fingers free)
+    full = pin.buildModelFromUrdf(str(_panda_urdf()))
+    data = full.createData()
+    q = panda.random_q(rng)
+    pin.framesForwardKinematics(full, data, np.concatenate([q, [0.0, 0.0]]))
+    np.testing.assert_allclose(kin.fk(robot, q), data.oMf[full.getFrameId("panda_hand_tcp")].homogeneous,
+                               rtol=0, atol=1e-12)
+
+
+def test_lock_chooses_the_values_and_may_lock_chain_joints(rng):
+    """``lock={joint: value}``: the fingers where asked (no note), the finger frames where Pinocchio's model
+    of the whole URDF puts them at those values (1e-12 m); a chain joint locked too (one joint fewer)."""
+    import pinocchio as pin
+
+    path = _panda_urdf()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        robot = acs.load(path, lock={"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.035})
+    assert robot.locked == {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.035} and robot.nq == 7
+    full = pin.buildModelFromUrdf(str(path))
+    data = full.createData()
+    q = robot.random_q(rng)
+    pin.framesForwardKinematics(full, data, np.concatenate([q, [0.02, 0.035]]))
+    for finger in ("panda_leftfinger", "panda_rightfinger"):
+        np.testing.assert_allclose(kin.fk(robot, q, finger), data.oMf[full.getFrameId(finger)].homogeneous,
+                                   rtol=0, atol=1e-12)
+    with pytest.warns(UserWarning, match="panda_finger_joint1 = 0, panda_finger_joint2 = 0 locked"):
+        six = acs.load(path, lock={"panda_joint7": 0.5})
+    assert six.nq == 6 and six.locked["panda_joint7"] == 0.5
+    q6 = q[:6]
+    np.testing.assert_allclose(kin.fk(six, q6), kin.fk(acs.load("panda"), np.append(q6, 0.5), "panda_hand_tcp"),
+                               rtol=0, atol=1e-12)
+
+
+def test_lock_errors_name_the_joint(tmp_path):
+    path = _panda_urdf()
+    with pytest.raises(acs.errors.UnknownNameError, match="unknown joint to lock 'nope'; known: panda_finger_joint1"):
+        acs.load(path, lock={"nope": 0.0})
+    with pytest.raises(acs.errors.InputValueError, match=r"lock\['panda_joint1'\]: 5 is outside the joint's limits "
+                                                         r"\[-2.8973, 2.8973\]"):
+        acs.load(path, lock={"panda_joint1": 5.0})
+    with pytest.raises(acs.errors.InputValueError, match=r"lock\['panda_joint1'\]"):
+        acs.load(path, lock={"panda_joint1": float("nan")})
+    with pytest.raises(acs.errors.InputValueError, match="lock: expected a mapping"):
+        acs.load(path, lock=[("panda_joint1", 0.0)])
+    with pytest.raises(acs.errors.InputValueError, match="not in the named arm 'rrr'"):
+        acs.load("rrr", lock={"joint2": 0.0})
+    # a mimic joint left free is still refused, naming it
+    with pytest.raises(URDFError, match="joint 'panda_finger_joint2' mimics joint 'panda_finger_joint1'"):
+        acs.load(path, ee_frame="panda_rightfinger")  # the mimic moves it: not locked
+
+
+def test_a_tree_that_branches_at_its_base_needs_an_end_effector_frame(tmp_path):
+    """Two arms on one base: no end-effector frame to guess (refused); naming one locks the other arm."""
+    inertial = ('<inertial><origin xyz="0.25 0 0"/><mass value="1"/><inertia ixx="0.001" iyy="0.02" izz="0.02" '
+                'ixy="0" ixz="0" iyz="0"/></inertial>')
+    links = "".join(f'<link name="{n}">{inertial}</link>' for n in ("a1", "a2", "b1"))
+    joints = "".join(f'<joint name="j{c}" type="revolute"><parent link="{p}"/><child link="{c}"/>'
+                     f'<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>'
+                     "</joint>" for p, c, x in (("base", "a1", 0), ("a1", "a2", 0.5), ("base", "b1", 0)))
+    path = tmp_path / "two.urdf"
+    path.write_text(f'<robot name="two"><link name="base"/>{links}{joints}</robot>')
+    with pytest.raises(URDFError, match="the tree branches at its base; .* name the end-effector frame"):
+        acs.load(path)
+    with pytest.warns(UserWarning, match=r"joint\(s\) jb1 = 0 locked: they do not move the end-effector frame 'a2'"):
+        robot = acs.load(path, ee_frame="a2")
+    assert robot.joint_names == ["ja1", "ja2"] and robot.locked == {"jb1": 0.0}
+    # B11 of the two-link planar arm: I1 + I2 + m1 0.25² + m2 (0.5² + 0.25² + 2·0.5·0.25 cos q2), q2 = 0
+    np.testing.assert_allclose(dyn.mass_matrix(robot, np.zeros(2))[0, 0], 0.04 + 0.0625 + 0.5625, rtol=1e-12)
