@@ -655,8 +655,9 @@ def _tool_frame(model: pin.Model, root: ET.Element, path: Path | str) -> str:
             break
         joint = children[0]
     if joint == 0:
-        raise URDFError(f"{path}: the tree branches at its base; acs handles serial chains: name the end-effector "
-                        "frame (ee_frame=...) to choose one")
+        raise URDFError(f"{path}: joint {model.names[children[1]]!r} branches off the base beside joint "
+                        f"{model.names[children[0]]!r}; acs handles serial chains: name the end-effector frame "
+                        "(ee_frame=...) to choose one")
     parent_tags = (j.find("parent") for j in root.findall("joint"))
     parents = {p.get("link") for p in parent_tags if p is not None}
     bodies = [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == joint]

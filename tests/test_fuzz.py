@@ -402,6 +402,10 @@ TARGETS: list[Target] = [
     Target("load", acs.load, {"name_or_path": "rrr"}, {"name_or_path": ("robot", "URDF")}),
     Target("load/strict", acs.load, {"name_or_path": "rrr", "ee_frame": "link2", "strict": True},
            {"ee_frame": ("frame",), "name_or_path": ("robot", "URDF")}),
+    Target("load/lock", acs.load, {"name_or_path": str(acs.robot.example_robot_data_dir() /
+                                                    "panda_description/urdf/panda.urdf"),
+                                   "lock": {"panda_finger_joint1": 0.01, "panda_finger_joint2": 0.01}},
+           {"name_or_path": ("robot", "URDF")}),
     Target("load/urdf", _load_urdf, {"strict": False, **_URDF_ARGS},
            {k: _URDF_NAMES for k in _URDF_ARGS}),
     Target("Lagrangian/path", lambda path: Lagrangian(path).gravity(Q3), {"path": str(RRR.urdf_path)},

@@ -652,7 +652,8 @@ def test_a_tree_that_branches_at_its_base_needs_an_end_effector_frame(tmp_path):
                      "</joint>" for p, c, x in (("base", "a1", 0), ("a1", "a2", 0.5), ("base", "b1", 0)))
     path = tmp_path / "two.urdf"
     path.write_text(f'<robot name="two"><link name="base"/>{links}{joints}</robot>')
-    with pytest.raises(URDFError, match="the tree branches at its base; .* name the end-effector frame"):
+    with pytest.raises(URDFError, match="joint 'jb1' branches off the base beside joint 'ja1'; .* name the "
+                                        "end-effector frame"):
         acs.load(path)
     with pytest.warns(UserWarning, match=r"joint\(s\) jb1 = 0 locked: they do not move the end-effector frame 'a2'"):
         robot = acs.load(path, ee_frame="a2")
