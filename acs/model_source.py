@@ -5,6 +5,10 @@ the URDF path, the locked joints, the joint order and the gravity vector, and re
 yourdfpy into a tree of links (:func:`urdf_tree`). It imports neither Pinocchio nor either model,
 so the two stay independent of Pinocchio and of each other: they share how a URDF is read, never
 how the dynamics are computed.
+
+It also holds the check every XML file acs reads passes first (:func:`check_xml_shape`: size,
+nesting, attributes, entities, in one linear pass), which :func:`acs.load` and the viewer's COLLADA
+reader apply too, so that no parser sees a file whose cost it cannot bound.
 """
 from __future__ import annotations
 

@@ -668,8 +668,8 @@ def _tool_frame(model: pin.Model, root: ET.Element, path: Path | str) -> str:
 def _lock_joints(full: pin.Model, root: ET.Element, path: Path, ee_frame: str | None, lock: Mapping[str, float]
                  ) -> tuple[pin.Model, str, dict[str, float], list[str]]:
     """``(model, end-effector frame, locked joints, locked by default)``: the joints of ``lock`` locked at
-    their values, and the joints that do not move the end-effector frame (a gripper's fingers) at 0 (or
-    the limit nearest to 0). A serial chain with nothing to lock is ``full`` itself."""
+    their values and, in a tree that branches, the joints that do not move the end-effector frame (a
+    gripper's fingers) at 0 (or the limit nearest to 0). A serial chain with nothing to lock is ``full``."""
     movable = [str(n) for n in list(full.names)[1:]]
     values: dict[str, float] = {}
     for name, value in lock.items():
@@ -681,14 +681,14 @@ def _lock_joints(full: pin.Model, root: ET.Element, path: Path, ee_frame: str | 
         if not lo <= v <= hi:
             raise InputValueError(f"lock[{name!r}]: {v:g} is outside the joint's limits [{lo:g}, {hi:g}]")
         values[name] = v
-    if ee_frame is None:
-        frame = _guess_ee_frame(full, root) if _is_serial(full) else _tool_frame(full, root, path)
-    else:
-        frame = ee_frame
-    if not full.existFrame(frame):
-        raise URDFError(f"{path}: no frame named {frame!r}")
-    support = set(full.supports[full.frames[full.getFrameId(frame)].parentJoint])
-    off_chain = [n for n in movable if full.getJointId(n) not in support and n not in values]
+    serial = _is_serial(full)
+    frame = ee_frame or (_guess_ee_frame(full, root) if serial else _tool_frame(full, root, path))
+    off_chain: list[str] = []
+    if not serial:  # a serial chain keeps the joints after an end-effector frame chosen inside it
+        if not full.existFrame(frame):
+            raise URDFError(f"{path}: no frame named {frame!r}")
+        support = set(full.supports[full.frames[full.getFrameId(frame)].parentJoint])
+        off_chain = [n for n in movable if full.getJointId(n) not in support and n not in values]
     for name in off_chain:
         j = full.joints[full.getJointId(name)]
         lo, hi = float(full.lowerPositionLimit[j.idx_q]), float(full.upperPositionLimit[j.idx_q])
@@ -748,10 +748,10 @@ def _check_inertia(model: pin.Model, path: Path | str) -> None:
     light = [i for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
     if light:
         top = int(np.argmax(np.diag(M)))
-        raise URDFError(f"{path}: joint(s) {', '.join(repr(model.names[i + 1]) for i in light)} move(s) "
-                        f"{float(M[light[0], light[0]]):.3g} kg m² against {float(M[top, top]):.3g} at joint "
-                        f"{model.names[top + 1]!r}: the mass matrix B(q) is singular to rounding; check the "
-                        "links' <inertial> data")
+        raise URDFError(f"{path}: joint(s) {', '.join(repr(model.names[i + 1]) for i in light)} move(s) almost no "
+                        f"mass: B_ii = {float(M[light[0], light[0]]):.3g} against {float(M[top, top]):.3g} at joint "
+                        f"{model.names[top + 1]!r}; the mass matrix B(q) is singular to rounding (check the "
+                        "links' <inertial> data)")
     if float(np.min(np.linalg.eigvalsh(M))) <= 1e-12 * scale:
         raise URDFError(f"{path}: the mass matrix B(q) is singular at the neutral configuration; "
                         "check the links' <inertial> data")
@@ -773,10 +773,10 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
         with a :class:`~acs.errors.PhysicalConsistencyWarning`.
     lock : dict, optional
         ``{joint: value}`` [rad or m]: joints of a URDF file to lock at a value inside their limits
-        (:func:`pinocchio.buildReducedModel`; ``Robot.locked`` lists them). Whatever is not given,
-        joints that do not move the end-effector frame (a gripper's fingers) are locked at 0, or
-        at the limit nearest to 0, with a ``UserWarning`` naming them; then the end-effector frame
-        of a tree that branches is the last link fixed where it branches (the hand).
+        (:func:`pinocchio.buildReducedModel`; ``Robot.locked`` lists them). In a tree that branches
+        (a hand with fingers), the joints not given that do not move the end-effector frame are
+        locked at 0, or at the limit nearest to 0, with a ``UserWarning`` naming them; its default
+        end-effector frame is the last link fixed where it branches (the hand).
 
     Raises
     ------

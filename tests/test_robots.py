@@ -660,3 +660,15 @@ def test_a_tree_that_branches_at_its_base_needs_an_end_effector_frame(tmp_path):
     assert robot.joint_names == ["ja1", "ja2"] and robot.locked == {"jb1": 0.0}
     # B11 of the two-link planar arm: I1 + I2 + m1 0.25² + m2 (0.5² + 0.25² + 2·0.5·0.25 cos q2), q2 = 0
     np.testing.assert_allclose(dyn.mass_matrix(robot, np.zeros(2))[0, 0], 0.04 + 0.0625 + 0.5625, rtol=1e-12)
+
+
+def test_a_serial_chain_keeps_its_joints_after_an_inner_end_effector_frame(rrr):
+    """Only a tree that branches has joints locked by default: the RRR's URDF with ee_frame link2 is the
+    3-DoF arm (M equal to the shipped arm's), its end effector at link2."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        robot = acs.load(rrr.urdf_path, ee_frame="link2")
+    assert robot.nq == 3 and robot.locked == {} and robot.ee_frame == "link2"
+    q = np.array([0.2, -0.5, 0.9])
+    np.testing.assert_array_equal(dyn.mass_matrix(robot, q), dyn.mass_matrix(rrr, q))
+    np.testing.assert_array_equal(kin.fk(robot, q), kin.fk(rrr, q, "link2"))
