@@ -17,13 +17,24 @@ import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Iterator, Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InputValueError, URDFError, as_positive, as_vector, unknown_name
+from .errors import (
+    InputValueError,
+    PhysicalConsistencyWarning,
+    URDFError,
+    as_bool,
+    as_finite_scalar,
+    as_positive,
+    as_vector,
+    unknown_name,
+)
+from .model_source import MAX_URDF_BYTES as MAX_URDF_BYTES  # the cap load applies, documented here too
+from .model_source import read_urdf_bytes
 from .robots import DEFINITIONS, URDF_DIR
 from .robots.dh import ArmDefinition, Motor
 
@@ -359,8 +370,6 @@ def _shipped_urdf(definition: ArmDefinition) -> Path:
     return path
 
 
-#: largest URDF file ``load`` reads [bytes] (10 MB): the XML parser's time grows faster than the size
-MAX_URDF_BYTES = 10_000_000
 #: most moving (revolute, continuous, prismatic) joints of a model ``load`` builds
 MAX_JOINTS = 64
 #: most ``<joint>`` (fixed ones included) and ``<link>`` elements of a URDF ``load`` reads
@@ -368,24 +377,21 @@ MAX_ELEMENTS = 256
 #: relative tolerance of the inertia checks (positive semi-definite, triangle inequality), × the largest
 #: principal moment: room for the rounding of inertias printed with 5 significant digits
 INERTIA_RTOL = 1e-4
+#: largest mass of one link [kg] and principal moment of its inertia [kg m²] ``load`` accepts: far above
+#: any arm's link (1000 t), far below what overflows the dynamics (m r² v² of a 1e300 kg link is inf)
+MAX_LINK_MASS = 1e6
+MAX_LINK_INERTIA = 1e6
+#: largest coordinate of an origin [m] ``load`` accepts (1000 km)
+MAX_LENGTH = 1e6
 
 _MOVING = {"revolute", "continuous", "prismatic"}
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
 def _read_urdf(path: Path) -> bytes:
-    """The bytes of the URDF at ``path`` (at most :data:`MAX_URDF_BYTES`), or a clear error."""
-    if not path.is_file():
-        raise URDFError(f"{path}: no such URDF file")
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_URDF_BYTES + 1)
-    except OSError as exc:
-        raise URDFError(f"{path}: cannot read it ({exc.strerror or exc})") from None
-    if len(data) > MAX_URDF_BYTES:
-        raise URDFError(f"{path}: the file is larger than {MAX_URDF_BYTES // 1_000_000} MB, the most acs reads "
-                        "from a URDF")
-    return data
+    """The bytes of the URDF at ``path`` (at most :data:`MAX_URDF_BYTES`, nesting and attributes within
+    :func:`~acs.model_source.check_xml_shape`'s caps), or a clear error."""
+    return read_urdf_bytes(path)
 
 
 def _number(text: str | None, what: str, path: Path | str, *, default: float | None = None) -> float:
@@ -413,16 +419,23 @@ def _vector(text: str | None, what: str, path: Path | str, default: str = "0 0 0
 def _check_origin(el: ET.Element, owner: str, path: Path | str) -> None:
     origin = el.find("origin")
     if origin is not None:
-        _vector(origin.get("xyz"), f"{owner}: <origin xyz>", path)
+        xyz = _vector(origin.get("xyz"), f"{owner}: <origin xyz>", path)
+        if np.max(np.abs(xyz)) > MAX_LENGTH:
+            raise URDFError(f"{path}: {owner}: <origin xyz> = {origin.get('xyz')!r} lies beyond {MAX_LENGTH:g} m")
         _vector(origin.get("rpy"), f"{owner}: <origin rpy>", path)
 
 
-def _check_inertial(link: ET.Element, path: Path | str) -> None:
-    """Mass and inertia of one link: numbers, finite, m ≥ 0, inertia positive semi-definite with
-    principal moments that satisfy the triangle inequality (the rotational inertia of a real body)."""
+def _check_inertial(link: ET.Element, path: Path | str) -> list[str]:
+    """Mass and inertia of one link: numbers, finite, 0 ≤ m ≤ :data:`MAX_LINK_MASS`, inertia positive
+    semi-definite (a :class:`URDFError` otherwise).
+
+    Returns the physical inconsistencies acs can still compute with, each naming the link: principal
+    moments that break the triangle inequality I1 + I2 ≥ I3 (no body has them), an inertia without
+    mass. Textbook models have both (Corke's Puma 560: link 1 of no mass and inertia diag(0, 0.35, 0)).
+    """
     inertial = link.find("inertial")
     if inertial is None:
-        return
+        return []
     owner = f"link {link.get('name')!r}"
     _check_origin(inertial, f"{owner} <inertial>", path)
     mass_el = inertial.find("mass")
@@ -431,6 +444,9 @@ def _check_inertial(link: ET.Element, path: Path | str) -> None:
     mass = _number(mass_el.get("value"), f"{owner}: mass", path)
     if mass < 0:
         raise URDFError(f"{path}: {owner}: mass = {mass:g} kg is negative")
+    if mass > MAX_LINK_MASS:
+        raise URDFError(f"{path}: {owner}: mass = {mass:g} kg is beyond {MAX_LINK_MASS:g} kg, the most acs accepts "
+                        "for one link")
     inertia_el = inertial.find("inertia")
     if inertia_el is None:
         raise URDFError(f"{path}: {owner}: <inertial> has no <inertia> (a URDF inertia needs all six of "
@@ -450,9 +466,16 @@ def _check_inertial(link: ET.Element, path: Path | str) -> None:
     if moments[0] < -tol:
         raise URDFError(f"{path}: {owner}: the inertia is not positive semi-definite (principal moments "
                         f"{shown} kg m²)")
+    if scale > MAX_LINK_INERTIA:
+        raise URDFError(f"{path}: {owner}: the inertia's principal moments {shown} kg m² are beyond "
+                        f"{MAX_LINK_INERTIA:g} kg m², the most acs accepts for one link")
+    issues = []
     if moments[0] + moments[1] < moments[2] - tol:
-        raise URDFError(f"{path}: {owner}: the inertia's principal moments {shown} kg m² violate the triangle "
-                        "inequality I1 + I2 ≥ I3 (no body has them)")
+        issues.append(f"{owner}: the inertia's principal moments {shown} kg m² violate the triangle "
+                      "inequality I1 + I2 ≥ I3 (no body has them)")
+    if mass == 0 and scale > 0:
+        issues.append(f"{owner}: an inertia (principal moments {shown} kg m²) without mass")
+    return issues
 
 
 def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()) -> None:
@@ -473,6 +496,9 @@ def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()
     axis_el = joint.find("axis")
     axis = _vector(axis_el.get("xyz") if axis_el is not None else None, f"{owner}: <axis xyz>", path,
                    default="1 0 0")
+    if np.max(np.abs(axis)) > MAX_LENGTH:  # Pinocchio's normalization overflows to a zero axis
+        raise URDFError(f"{path}: {owner}: <axis xyz> = {axis_el.get('xyz') if axis_el is not None else ''!r} has a "
+                        f"component beyond {MAX_LENGTH:g}; an axis is a direction (give a unit vector)")
     if not np.linalg.norm(axis) > 1e-12:
         raise URDFError(f"{path}: {owner}: the axis is zero")
     limit = joint.find("limit")
@@ -494,10 +520,15 @@ def _check_joint(joint: ET.Element, path: Path | str, locked: Sequence[str] = ()
         raise URDFError(f"{path}: {owner}: lower limit {lower:g} > upper limit {upper:g}")
 
 
-def _parse_urdf(path: Path, locked: Sequence[str] = ()) -> ET.Element:
+def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "ignore",
+                defer_mimic: bool = False) -> ET.Element:
     """Read and check a URDF before Pinocchio sees it: size, XML, element counts, joints, inertias.
 
-    ``locked`` names joints the model locks (a mimic joint is accepted there).
+    ``locked`` names joints the model locks (a mimic joint is accepted there). The physical
+    inconsistencies of :func:`_check_inertial` are ignored (``consistency="ignore"``: the URDF was
+    loaded already), warned about as a :class:`~acs.errors.PhysicalConsistencyWarning` (``"warn"``)
+    or refused (``"strict"``). ``defer_mimic`` accepts every mimic joint here: the caller refuses
+    those it does not lock (:func:`_check_mimic`).
     """
     data = _read_urdf(path)
     try:
@@ -517,9 +548,14 @@ def _parse_urdf(path: Path, locked: Sequence[str] = ()) -> ET.Element:
         raise URDFError(f"{path}: {len(joints)} joints and {len(links)} links; acs reads at most {MAX_ELEMENTS} "
                         "of each")
     for j in joints:
-        _check_joint(j, path, locked)
-    for link in links:
-        _check_inertial(link, path)
+        _check_joint(j, path, [str(j.get("name"))] if defer_mimic else locked)
+    issues = [issue for link in links for issue in _check_inertial(link, path)]
+    if issues and consistency == "strict":
+        raise URDFError(f"{path}: {issues[0]}" + (f" (and {len(issues) - 1} more)" if len(issues) > 1 else "")
+                        + "; strict=True refuses physically inconsistent inertial data")
+    if consistency == "warn":
+        for issue in issues:
+            warnings.warn(f"{path}: {issue}", PhysicalConsistencyWarning, stacklevel=3)
     return root
 
 
@@ -640,9 +676,11 @@ def _model_xml(root: ET.Element) -> tuple[str, list[str]]:
     return ET.tostring(root, encoding="unicode"), continuous
 
 
-def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[str] = ()) -> pin.Model:
-    """Pinocchio's model of the checked URDF ``root`` (read from ``path`` when not given)."""
-    root = copy.deepcopy(root) if root is not None else _parse_urdf(path, locked)
+def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[str] = (), *,
+                 consistency: str = "ignore") -> pin.Model:
+    """Pinocchio's model of the checked URDF ``root`` (read from ``path`` when not given, with the
+    ``consistency`` checks of :func:`_parse_urdf`)."""
+    root = copy.deepcopy(root) if root is not None else _parse_urdf(path, locked, consistency=consistency)
     xml, continuous = _model_xml(root)
     try:
         with _captured_stderr() as noise:
@@ -657,6 +695,81 @@ def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[st
             lo[j.idx_q], hi[j.idx_q] = -np.inf, np.inf
             model.lowerPositionLimit, model.upperPositionLimit = lo, hi
     return model
+
+
+def _check_mimic(root: ET.Element, path: Path | str, locked: Mapping[str, float]) -> None:
+    """Refuse a mimic joint the model does not lock (the message of :func:`_check_joint`)."""
+    for j in root.findall("joint"):
+        mimic = j.find("mimic")
+        if mimic is not None and j.get("type") in _MOVING and j.get("name") not in locked:
+            raise URDFError(f"{path}: joint {j.get('name')!r} mimics joint {mimic.get('joint')!r}: mimic joints are "
+                            "not supported (acs treats every joint as independent); declare it as its own joint, or "
+                            "lock it (lock={name: value})")
+
+
+def _is_serial(model: pin.Model) -> bool:
+    return all(model.parents[i] == i - 1 for i in range(2, model.njoints))
+
+
+def _tool_frame(model: pin.Model, root: ET.Element, path: Path | str) -> str:
+    """The end-effector frame of a tree that branches (a hand with fingers): the last link fixed to the
+    joint where the chain from the base first splits, a link that is nobody's parent if there is one."""
+    joint = 0
+    while True:
+        children = [i for i in range(1, model.njoints) if model.parents[i] == joint]
+        if len(children) != 1:
+            break
+        joint = children[0]
+    if joint == 0:
+        raise URDFError(f"{path}: joint {model.names[children[1]]!r} branches off the base beside joint "
+                        f"{model.names[children[0]]!r}; acs handles serial chains: name the end-effector frame "
+                        "(ee_frame=...) to choose one")
+    parent_tags = (j.find("parent") for j in root.findall("joint"))
+    parents = {p.get("link") for p in parent_tags if p is not None}
+    bodies = [f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == joint]
+    leaves = [name for name in bodies if name not in parents]
+    return (leaves or bodies)[-1]
+
+
+def _lock_joints(full: pin.Model, root: ET.Element, path: Path, ee_frame: str | None, lock: Mapping[str, float]
+                 ) -> tuple[pin.Model, str, dict[str, float], list[str]]:
+    """``(model, end-effector frame, locked joints, locked by default)``: the joints of ``lock`` locked at
+    their values and, in a tree that branches, the joints that do not move the end-effector frame (a
+    gripper's fingers) at 0 (or the limit nearest to 0). A serial chain with nothing to lock is ``full``."""
+    movable = [str(n) for n in list(full.names)[1:]]
+    values: dict[str, float] = {}
+    for name, value in lock.items():
+        if not isinstance(name, str) or name not in movable:
+            raise unknown_name("joint to lock", str(name), movable)
+        j = full.joints[full.getJointId(name)]
+        v = as_finite_scalar(value, f"lock[{name!r}]")
+        lo, hi = float(full.lowerPositionLimit[j.idx_q]), float(full.upperPositionLimit[j.idx_q])
+        if not lo <= v <= hi:
+            raise InputValueError(f"lock[{name!r}]: {v:g} is outside the joint's limits [{lo:g}, {hi:g}]")
+        values[name] = v
+    serial = _is_serial(full)
+    frame = ee_frame or (_guess_ee_frame(full, root) if serial else _tool_frame(full, root, path))
+    off_chain: list[str] = []
+    if not serial:  # a serial chain keeps the joints after an end-effector frame chosen inside it
+        if not full.existFrame(frame):
+            raise URDFError(f"{path}: no frame named {frame!r}")
+        support = set(full.supports[full.frames[full.getFrameId(frame)].parentJoint])
+        off_chain = [n for n in movable if full.getJointId(n) not in support and n not in values]
+    for name in off_chain:
+        j = full.joints[full.getJointId(name)]
+        lo, hi = float(full.lowerPositionLimit[j.idx_q]), float(full.upperPositionLimit[j.idx_q])
+        values[name] = min(max(0.0, lo), hi)
+    if not values:
+        return full, frame, {}, []
+    q = np.array(pin.neutral(full), dtype=float)
+    for name, v in values.items():
+        j = full.joints[full.getJointId(name)]
+        if j.nq == 1:
+            q[j.idx_q] = v
+    ids = sorted(full.getJointId(n) for n in values)
+    model = pin.buildReducedModel(full, ids, q)
+    locked = {n: values[n] for n in movable if n in values}  # in the URDF's order
+    return model, frame, locked, off_chain
 
 
 def _guess_ee_frame(model: pin.Model, root: ET.Element) -> str:
@@ -694,16 +807,24 @@ def _check_inertia(model: pin.Model, path: Path | str) -> None:
     if not np.all(np.isfinite(M)):
         raise URDFError(f"{path}: the inertial data give a non-finite mass matrix")
     scale = max(1.0, float(np.max(np.abs(M))))
-    massless = [model.names[i + 1] for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
+    massless = [model.names[i + 1] for i in range(model.nv) if M[i, i] <= 0.0]
     if massless:
         raise URDFError(f"{path}: joint(s) {', '.join(map(repr, massless))} move no mass or inertia "
                         "(add <inertial> to the links after them): the mass matrix B(q) is singular")
+    light = [i for i in range(model.nv) if M[i, i] <= 1e-12 * scale]
+    if light:
+        top = int(np.argmax(np.diag(M)))
+        raise URDFError(f"{path}: joint(s) {', '.join(repr(model.names[i + 1]) for i in light)} move(s) almost no "
+                        f"mass: B_ii = {float(M[light[0], light[0]]):.3g} against {float(M[top, top]):.3g} at joint "
+                        f"{model.names[top + 1]!r}; the mass matrix B(q) is singular to rounding (check the "
+                        "links' <inertial> data)")
     if float(np.min(np.linalg.eigvalsh(M))) <= 1e-12 * scale:
         raise URDFError(f"{path}: the mass matrix B(q) is singular at the neutral configuration; "
                         "check the links' <inertial> data")
 
 
-def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -> Robot:
+def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, strict: bool = False,
+         lock: Mapping[str, float] | None = None) -> Robot:
     """Load a robot by name or URDF path.
 
     Parameters
@@ -713,6 +834,15 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     ee_frame : str, optional
         End-effector frame; defaults to ``ee`` for the shipped arms, the arm's tool frame for
         example-robot-data, and the last link of the chain for a plain URDF.
+    strict : bool, default False
+        Refuse (:class:`URDFError`) the physically inconsistent inertial data that otherwise load
+        with a :class:`~acs.errors.PhysicalConsistencyWarning`.
+    lock : dict, optional
+        ``{joint: value}`` [rad or m]: joints of a URDF file to lock at a value inside their limits
+        (:func:`pinocchio.buildReducedModel`; ``Robot.locked`` lists them). In a tree that branches
+        (a hand with fingers), the joints not given that do not move the end-effector frame are
+        locked at 0, or at the limit nearest to 0, with a ``UserWarning`` naming them; its default
+        end-effector frame is the last link fixed where it branches (the hand).
 
     Raises
     ------
@@ -721,26 +851,40 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     InputValueError
         An empty name.
     URDFError
-        The file is missing, larger than :data:`MAX_URDF_BYTES` (10 MB), malformed, not a serial
-        chain of at most :data:`MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a mass that
-        is not a finite number ≥ 0, an inertia that is not finite, positive semi-definite and within
-        the triangle inequality, a non-finite origin, axis or limit, lower > upper, a mimic joint.
-        Each message names the link or joint. Continuous joints load as revolute joints with
-        infinite limits (one angle q [rad]).
+        The file is missing, larger than :data:`MAX_URDF_BYTES` (10 MB), malformed, nested deeper
+        than :data:`~acs.model_source.MAX_XML_DEPTH` (100), with an element of more than
+        :data:`~acs.model_source.MAX_XML_ATTRIBUTES` (64) attributes or with XML entities, not a
+        serial chain of at most :data:`MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a
+        mass that is not a finite number in [0, :data:`MAX_LINK_MASS`], an inertia that is not
+        finite, positive semi-definite and below :data:`MAX_LINK_INERTIA`, an origin that is not
+        finite or beyond :data:`MAX_LENGTH`, a non-finite axis or limit, lower > upper, a mimic
+        joint, a joint that moves no mass. Each message names the link or joint. Continuous joints
+        load as revolute joints with infinite limits (one angle q [rad]).
 
     Warns
     -----
+    PhysicalConsistencyWarning
+        Inertial data no body has, that the dynamics still compute with: principal moments that
+        break the triangle inequality, an inertia without mass (each names the link).
     UserWarning
-        Mesh URIs that point outside the URDF's folder and the known package folders (never opened).
+        Mesh URIs that point outside the URDF's folder and the known package folders (never opened);
+        joints locked because they do not move the end-effector frame.
     """
+    consistency = "strict" if as_bool(strict, "strict") else "warn"
+    if ee_frame is not None and not isinstance(ee_frame, str):
+        raise InputValueError(f"ee_frame: expected the name of a frame, got {type(ee_frame).__name__} {ee_frame!r:.60}")
+    if lock is not None and not isinstance(lock, Mapping):
+        raise InputValueError(f"lock: expected a mapping {{joint name: value}}, got {type(lock).__name__}")
     key = str(name_or_path)
+    if lock and (key in DEFINITIONS or key in EXAMPLE_ARMS):
+        raise InputValueError(f"lock: joints are locked in a URDF file given by its path, not in the named arm {key!r}")
     if not key.strip():
         raise InputValueError("robot: the name is empty; give a robot name "
                         f"({', '.join(known_robots())}) or the path of a URDF file")
     if key in DEFINITIONS:
         definition = DEFINITIONS[key]
         path = _shipped_urdf(definition)
-        model = _build_model(path)
+        model = _build_model(path, consistency=consistency)
         _check_size(model, path)
         return Robot(key, model, path, ee_frame or "ee", definition=definition,
                      named_poses=dict(definition.named_poses))
@@ -748,7 +892,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
         arm = EXAMPLE_ARMS[key]
         robots_dir = example_robot_data_dir()
         path = robots_dir / arm.relpath
-        full = _build_model(path, locked=arm.locked_joints)
+        full = _build_model(path, locked=arm.locked_joints, consistency=consistency)
         locked = {}
         if arm.locked_joints:
             ids = [full.getJointId(n) for n in arm.locked_joints]
@@ -764,17 +908,24 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     looks_like_path = path.suffix.lower() in {".urdf", ".xml"} or os.sep in key
     if not path.exists() and not looks_like_path:
         raise unknown_name("robot", key, known_robots() + ["<path/to/file.urdf>"])
-    root = _parse_urdf(path)
-    model = _build_model(path, root)
-    if model.nq == 0:
+    root = _parse_urdf(path, consistency=consistency, defer_mimic=True)
+    full = _build_model(path, root)
+    if full.nq == 0:
         raise URDFError(f"{path}: the URDF has no movable joint")
-    _check_size(model, path)
+    _check_size(full, path)
+    model, frame, locked, off_chain = _lock_joints(full, root, path, ee_frame, lock or {})
+    _check_mimic(root, path, locked)
+    if model.nq == 0:
+        raise URDFError(f"{path}: every movable joint is locked")
     _check_serial(model, path)
     _check_inertia(model, path)
-    frame = ee_frame or _guess_ee_frame(model, root)
+    if off_chain:
+        warnings.warn(f"{path}: joint(s) {', '.join(f'{n} = {locked[n]:g}' for n in off_chain)} locked: they do not "
+                      f"move the end-effector frame {frame!r} (choose with lock={{joint: value}})", stacklevel=2)
     package_dirs = [str(path.resolve().parent), *known_package_dirs()]
     _warn_meshes(root, path, package_dirs)
-    return Robot(root.get("name") or path.stem, model, path.resolve(), frame, package_dirs=package_dirs)
+    return Robot(root.get("name") or path.stem, model, path.resolve(), frame, package_dirs=package_dirs,
+                 locked=locked)
 
 
 def configuration_list(robot: Robot, values: Sequence[float] | None) -> NDArray[np.float64]:

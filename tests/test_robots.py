@@ -8,12 +8,15 @@
 - seed 001 (RPR): U (12), g (16) and FK (6)–(8) exactly; B (14) and T (13) term by term (not
   reproducible from Table 1: the differences are asserted, and a parameter set that gives (14));
 - link1 (seed 000 hw8): θ = (I, F, G) = (5, 10, −19.6); IRB1600: assumed mass 250 kg, ABB's
-  zero pose.
+  zero pose;
+- a textbook model with inertias no body has (Corke's Puma 560) loads with a warning naming each
+  link, and its dynamics by Pinocchio equal acs's Lagrangian and Newton–Euler (1e-9 relative).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +26,11 @@ import yourdfpy
 import acs
 from acs import dynamics as dyn
 from acs import kinematics as kin
+from acs.errors import PhysicalConsistencyWarning, URDFError
 from acs.lagrange import Lagrangian
+from acs.newton_euler import NewtonEuler
 from acs.robots import DEFINITIONS, URDF_DIR, write_urdf
-from acs.robots.dh import Inertial
+from acs.robots.dh import ArmDefinition, DHRow, Inertial, JointLimits
 
 G = 9.81
 PI2 = math.pi / 2
@@ -527,3 +532,181 @@ def test_dh_table_rows_are_the_definitions_rows():
     irb = DEFINITIONS["irb1600"].table()
     assert [r[5] for r in irb] == ["q1", "q2 − 1.5708", "q3", "q4", "q5", "q6"]
     assert [r[2:5] for r in irb] == [(r.a, r.alpha, r.d) for r in DEFINITIONS["irb1600"].rows]
+
+
+# ----------------------------------------------------------------------------- a textbook model
+
+_DEG = math.pi / 180
+#: Corke's Puma 560 (Robotics Toolbox ``mdl_puma560``, standard DH; dynamics of Armstrong, Khatib and
+#: Burdick 1986 as tabulated by Corke and Armstrong-Hélouvry 1994): (a, α, d) [m, rad, m], mass [kg],
+#: CoM in frame i [m], principal inertia about the CoM in frame i's axes [kg m²], joint range [deg].
+#: Link 1 has no mass but an inertia diag(0, 0.35, 0) (its Izz about joint 1's axis, the only one the
+#: dynamics see); link 3's moments 0.066 + 0.0125 < 0.086 break the triangle inequality as well.
+PUMA560 = (
+    ((0.0, PI2, 0.0), 0.0, (0.0, 0.0, 0.0), (0.0, 0.35, 0.0), (-160, 160)),
+    ((0.4318, 0.0, 0.0), 17.4, (-0.3638, 0.006, 0.2275), (0.13, 0.524, 0.539), (-45, 225)),
+    ((0.0203, -PI2, 0.15005), 4.8, (-0.0203, -0.0141, 0.070), (0.066, 0.086, 0.0125), (-225, 45)),
+    ((0.0, PI2, 0.4318), 0.82, (0.0, 0.019, 0.0), (1.8e-3, 1.3e-3, 1.8e-3), (-110, 170)),
+    ((0.0, -PI2, 0.0), 0.34, (0.0, 0.0, 0.0), (0.3e-3, 0.4e-3, 0.3e-3), (-100, 100)),
+    ((0.0, 0.0, 0.0), 0.09, (0.0, 0.0, 0.032), (0.15e-3, 0.15e-3, 0.04e-3), (-266, 266)),
+)
+
+
+def _puma560_urdf(tmp_path: Path) -> Path:
+    arm = ArmDefinition(
+        name="puma560",
+        rows=tuple(DHRow(a, alpha, d, 0.0) for (a, alpha, d), *_ in PUMA560),
+        links=tuple(Inertial(m, com, tuple(tuple(r) for r in np.diag(I))) for _, m, com, I, _ in PUMA560),
+        limits=tuple(JointLimits(lo * _DEG, hi * _DEG, 3.0, 100.0) for *_, (lo, hi) in PUMA560),
+    )
+    path = tmp_path / "puma560.urdf"
+    path.write_text(write_urdf(arm))
+    return path
+
+
+def test_puma560_loads_with_a_warning_per_inconsistent_link(tmp_path):
+    path = _puma560_urdf(tmp_path)
+    with pytest.warns(PhysicalConsistencyWarning) as record:
+        robot = acs.load(path)
+    messages = sorted(str(w.message) for w in record if issubclass(w.category, PhysicalConsistencyWarning))
+    assert len(messages) == 3, messages
+    assert sum("link 'link1'" in m and "triangle inequality" in m and "0, 0, 0.35 kg m²" in m for m in messages) == 1
+    assert sum("link 'link1'" in m and "without mass" in m for m in messages) == 1
+    assert sum("link 'link3'" in m and "triangle inequality" in m and "0.0125, 0.066, 0.086" in m
+               for m in messages) == 1
+    assert robot.nq == 6
+    assert [i.mass for i in robot.model.inertias][1:] == pytest.approx([0.0, 17.4, 4.8, 0.82, 0.34, 0.09])
+    # Pinocchio keeps link 1's inertia although it has no mass: B_11 at q = 0 holds its 0.35 kg m²
+    assert robot.model.inertias[1].inertia == pytest.approx(np.diag([0.0, 0.0, 0.35]), abs=1e-15)
+    with pytest.raises(URDFError, match=r"link 'link1'.*triangle inequality.*\(and 2 more\).*strict=True"):
+        acs.load(path, strict=True)
+
+
+def test_puma560_dynamics_pinocchio_equal_lagrangian_and_newton_euler(tmp_path, rng):
+    """RNEA (Pinocchio) = the Lagrangian = Newton–Euler (both without Pinocchio) at random states,
+    1e-9 relative to the torque's size; M likewise (the massless link 1's inertia counted by all three)."""
+    path = _puma560_urdf(tmp_path)
+    with pytest.warns(PhysicalConsistencyWarning):
+        robot = acs.load(path)
+    lag, rne = Lagrangian(robot), NewtonEuler(robot)
+    for _ in range(5):
+        q = robot.random_q(rng)
+        v, a = rng.uniform(-2, 2, 6), rng.uniform(-5, 5, 6)
+        tau = dyn.inverse_dynamics(robot, q, v, a)
+        scale = float(np.max(np.abs(tau)))
+        np.testing.assert_allclose(lag.inverse_dynamics(q, v, a), tau, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(rne.inverse_dynamics(q, v, a), tau, rtol=0, atol=1e-9 * scale)
+        M = dyn.mass_matrix(robot, q)
+        np.testing.assert_allclose(lag.mass_matrix(q), M, rtol=0, atol=1e-9 * float(np.max(np.abs(M))))
+        np.testing.assert_allclose(rne.mass_matrix(q), M, rtol=0, atol=1e-9 * float(np.max(np.abs(M))))
+    # joint 1 sees link 1's 0.35 kg m² about its axis (z0 = y1): B_11 = 0.35 + the rest of the arm's
+    assert dyn.mass_matrix(robot, np.zeros(6))[0, 0] > 0.35
+
+
+# ----------------------------------------------------------------------------- locked joints
+
+
+def _panda_urdf() -> Path:
+    return acs.robot.example_robot_data_dir() / "panda_description/urdf/panda.urdf"
+
+
+def test_a_gripper_loaded_by_path_has_its_fingers_locked_with_a_note(panda, rng):
+    """The Panda's URDF by its path (fingers: a prismatic joint and its mimic) was refused for the mimic; now
+    the fingers, which do not move the hand, are locked at 0 with a warning, and the model is the Panda's
+    that ``acs.load("panda")`` builds with its fingers locked by name (M, g 1e-12; FK of the hand exact)."""
+    import pinocchio as pin
+
+    with pytest.warns(UserWarning, match=r"joint\(s\) panda_finger_joint1 = 0, panda_finger_joint2 = 0 locked: they "
+                                         r"do not move the end-effector frame 'panda_hand_tcp'"):
+        robot = acs.load(_panda_urdf())
+    assert robot.locked == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    assert robot.joint_names == panda.joint_names and robot.ee_frame == "panda_hand_tcp"
+    for _ in range(3):
+        q = panda.random_q(rng)
+        np.testing.assert_allclose(dyn.mass_matrix(robot, q), dyn.mass_matrix(panda, q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(dyn.gravity(robot, q), dyn.gravity(panda, q), rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(kin.fk(robot, q, "panda_hand"), kin.fk(panda, q, "panda_hand"))
+        M = dyn.mass_matrix(robot, q)
+        np.testing.assert_allclose(Lagrangian(robot).mass_matrix(q), M, rtol=0, atol=1e-9 * np.max(np.abs(M)))
+    # the tcp frame is fixed to the hand (Pinocchio's own model of the whole URDF, fingers free)
+    full = pin.buildModelFromUrdf(str(_panda_urdf()))
+    data = full.createData()
+    q = panda.random_q(rng)
+    pin.framesForwardKinematics(full, data, np.concatenate([q, [0.0, 0.0]]))
+    np.testing.assert_allclose(kin.fk(robot, q), data.oMf[full.getFrameId("panda_hand_tcp")].homogeneous,
+                               rtol=0, atol=1e-12)
+
+
+def test_lock_chooses_the_values_and_may_lock_chain_joints(rng):
+    """``lock={joint: value}``: the fingers where asked (no note), the finger frames where Pinocchio's model
+    of the whole URDF puts them at those values (1e-12 m); a chain joint locked too (one joint fewer)."""
+    import pinocchio as pin
+
+    path = _panda_urdf()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        robot = acs.load(path, lock={"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.035})
+    assert robot.locked == {"panda_finger_joint1": 0.02, "panda_finger_joint2": 0.035} and robot.nq == 7
+    full = pin.buildModelFromUrdf(str(path))
+    data = full.createData()
+    q = robot.random_q(rng)
+    pin.framesForwardKinematics(full, data, np.concatenate([q, [0.02, 0.035]]))
+    for finger in ("panda_leftfinger", "panda_rightfinger"):
+        np.testing.assert_allclose(kin.fk(robot, q, finger), data.oMf[full.getFrameId(finger)].homogeneous,
+                                   rtol=0, atol=1e-12)
+    with pytest.warns(UserWarning, match="panda_finger_joint1 = 0, panda_finger_joint2 = 0 locked"):
+        six = acs.load(path, lock={"panda_joint7": 0.5})
+    assert six.nq == 6 and six.locked["panda_joint7"] == 0.5
+    q6 = q[:6]
+    np.testing.assert_allclose(kin.fk(six, q6), kin.fk(acs.load("panda"), np.append(q6, 0.5), "panda_hand_tcp"),
+                               rtol=0, atol=1e-12)
+
+
+def test_lock_errors_name_the_joint(tmp_path):
+    path = _panda_urdf()
+    with pytest.raises(acs.errors.UnknownNameError, match="unknown joint to lock 'nope'; known: panda_finger_joint1"):
+        acs.load(path, lock={"nope": 0.0})
+    with pytest.raises(acs.errors.InputValueError, match=r"lock\['panda_joint1'\]: 5 is outside the joint's limits "
+                                                         r"\[-2.8973, 2.8973\]"):
+        acs.load(path, lock={"panda_joint1": 5.0})
+    with pytest.raises(acs.errors.InputValueError, match=r"lock\['panda_joint1'\]"):
+        acs.load(path, lock={"panda_joint1": float("nan")})
+    with pytest.raises(acs.errors.InputValueError, match="lock: expected a mapping"):
+        acs.load(path, lock=[("panda_joint1", 0.0)])
+    with pytest.raises(acs.errors.InputValueError, match="not in the named arm 'rrr'"):
+        acs.load("rrr", lock={"joint2": 0.0})
+    # a mimic joint left free is still refused, naming it
+    with pytest.raises(URDFError, match="joint 'panda_finger_joint2' mimics joint 'panda_finger_joint1'"):
+        acs.load(path, ee_frame="panda_rightfinger")  # the mimic moves it: not locked
+
+
+def test_a_tree_that_branches_at_its_base_needs_an_end_effector_frame(tmp_path):
+    """Two arms on one base: no end-effector frame to guess (refused); naming one locks the other arm."""
+    inertial = ('<inertial><origin xyz="0.25 0 0"/><mass value="1"/><inertia ixx="0.001" iyy="0.02" izz="0.02" '
+                'ixy="0" ixz="0" iyz="0"/></inertial>')
+    links = "".join(f'<link name="{n}">{inertial}</link>' for n in ("a1", "a2", "b1"))
+    joints = "".join(f'<joint name="j{c}" type="revolute"><parent link="{p}"/><child link="{c}"/>'
+                     f'<origin xyz="{x} 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>'
+                     "</joint>" for p, c, x in (("base", "a1", 0), ("a1", "a2", 0.5), ("base", "b1", 0)))
+    path = tmp_path / "two.urdf"
+    path.write_text(f'<robot name="two"><link name="base"/>{links}{joints}</robot>')
+    with pytest.raises(URDFError, match="joint 'jb1' branches off the base beside joint 'ja1'; .* name the "
+                                        "end-effector frame"):
+        acs.load(path)
+    with pytest.warns(UserWarning, match=r"joint\(s\) jb1 = 0 locked: they do not move the end-effector frame 'a2'"):
+        robot = acs.load(path, ee_frame="a2")
+    assert robot.joint_names == ["ja1", "ja2"] and robot.locked == {"jb1": 0.0}
+    # B11 of the two-link planar arm: I1 + I2 + m1 0.25² + m2 (0.5² + 0.25² + 2·0.5·0.25 cos q2), q2 = 0
+    np.testing.assert_allclose(dyn.mass_matrix(robot, np.zeros(2))[0, 0], 0.04 + 0.0625 + 0.5625, rtol=1e-12)
+
+
+def test_a_serial_chain_keeps_its_joints_after_an_inner_end_effector_frame(rrr):
+    """Only a tree that branches has joints locked by default: the RRR's URDF with ee_frame link2 is the
+    3-DoF arm (M equal to the shipped arm's), its end effector at link2."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        robot = acs.load(rrr.urdf_path, ee_frame="link2")
+    assert robot.nq == 3 and robot.locked == {} and robot.ee_frame == "link2"
+    q = np.array([0.2, -0.5, 0.9])
+    np.testing.assert_array_equal(dyn.mass_matrix(robot, q), dyn.mass_matrix(rrr, q))
+    np.testing.assert_array_equal(kin.fk(robot, q), kin.fk(rrr, q, "link2"))
