@@ -20,8 +20,8 @@ def test_text_layout_units_and_cells() -> None:
     assert lines[1].split() == ["joint", "e", "[rad]", "ok", "n"]
     assert set(lines[2].replace(" ", "")) == {"-"}
     body = [ln.split() for ln in lines[3:6]]
-    assert body[0] == ["J1", "0.00123457", "yes", "1"]       # {:.6g}
-    assert body[1] == ["J2", "-4e-12", "no", "20"]           # a small number keeps its sign and exponent
+    assert body[0] == ["J1", "0.001235", "yes", "1"]         # 4 significant digits, fixed point
+    assert body[1] == ["J2", "-4.000e-12", "no", "20"]       # a small number keeps its sign and exponent
     assert body[2] == ["J3", "—", "—", "300"]                # NaN and None print as a dash
     assert all(ln == ln.rstrip() for ln in lines)  # no trailing spaces
     # numbers right-aligned, the first column left-aligned
@@ -32,7 +32,7 @@ def test_zero_is_never_negative_and_formats_are_per_column() -> None:
     t = Table([Column("x", [-1e-9, -0.0, 0.0], fmt="{:.4f}"), Column("y", [-1e-9, 2.0, math.inf])])
     rows = [r.split() for r in t.text().splitlines()[2:]]
     assert [r[0] for r in rows] == ["0.0000", "0.0000", "0.0000"]  # -1e-9 and -0.0 round to an unsigned zero
-    assert [r[1] for r in rows] == ["-1e-09", "2", "inf"]
+    assert [r[1] for r in rows] == ["-1.000e-09", "2.000", "inf"]
     assert fmt_vector([1.0, -0.0, 2.5e-7]) == "(1, 0, 2.5e-07)"
     assert fmt_matrix(np.array([[1.0, -2.5], [-1e-9, 10.0]])) == "   1.0000  -2.5000\n   0.0000  10.0000"
 

@@ -164,25 +164,32 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
               + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else
                  "rigid body"),
               "")
-    run.table(Table([_joints(robot), Column("Kp", kp, key="kp"),
-                     Column("PD+g(q)", r_g.final_error(), key="error_pd_gravity"), Column("theory", zero),
-                     Column("PD (no g)", e_pd, key="error_pd"),
-                     Column("theory*", [None] * n if e_pd_theory is None else e_pd_theory),
-                     Column("PD+g(q_d)", r_gd.final_error(), key="error_pd_gravity_qd"), Column("theory", zero)],
-                    title="Steady-state error e = q_d − q(t_final) [rad | m]",
+    kinds = set(robot.joint_types)  # the joints' units: revolute (rad, N m), prismatic (m, N), or both
+    u, ku, tu = (("rad", "N m/rad", "N m") if kinds == {"revolute"} else ("m", "N/m", "N") if kinds == {"prismatic"}
+                 else ("rad | m", "N m/rad | N/m", "N m | N"))
+    run.table(Table([_joints(robot), Column("Kp", kp, unit=ku, key="kp"),
+                     Column("PD+g(q)", r_g.final_error(), unit=u, key="error_pd_gravity"),
+                     Column("theory", zero, unit=u),
+                     Column("PD (no g)", e_pd, unit=u, key="error_pd"),
+                     Column("theory*", [None] * n if e_pd_theory is None else e_pd_theory, unit=u),
+                     Column("PD+g(q_d)", r_gd.final_error(), unit=u, key="error_pd_gravity_qd"),
+                     Column("theory", zero, unit=u)],
+                    title="Steady-state error e = q_d − q(t_final)",
                     note="  * the solution of Kp e = g(q_d − e) (Newton)"))
     run.print(f"PD + g(q_d) holds q_d iff Kp + ∂g/∂q(q_d) > 0: its smallest eigenvalue is {lam_qd:.4g} "
               f"({'stable' if lam_qd > 0 else 'NOT stable: the arm settles elsewhere'})", "")
     run.table(Table([_joints(robot),
-                     Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0),
+                     Column("max diff", np.max(np.abs(r_g.q - r_gd.q), axis=0), unit=u,
                             key="transient_difference_g_vs_gqd"),
-                     Column("t_s g(q)", step_settling_time(r_g.t, r_g.q_ref - r_g.q, t_step), key="settling_time_g"),
-                     Column("t_s g(q_d)", step_settling_time(r_gd.t, r_gd.q_ref - r_gd.q, t_step),
+                     Column("t_s g(q)", step_settling_time(r_g.t, r_g.q_ref - r_g.q, t_step), unit="s",
+                            key="settling_time_g"),
+                     Column("t_s g(q_d)", step_settling_time(r_gd.t, r_gd.q_ref - r_gd.q, t_step), unit="s",
                             key="settling_time_gqd")],
                     title="Transient: max |q_g(q) − q_g(q_d)| and the 2 % settling time after the step"))
-    run.table(Table([_joints(robot), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]),
+    run.table(Table([_joints(robot), Column("RMS dq", _rms(r_noise.q[after] - r_g.q[after]), unit=u,
                                                     key="noise_rms_deviation"),
-                     Column("RMS dtau", _rms(r_noise.tau[after] - r_g.tau[after]), key="noise_rms_torque")],
+                     Column("RMS dtau", _rms(r_noise.tau[after] - r_g.tau[after]), unit=tu,
+                            key="noise_rms_torque")],
                     title=f"Noisy reference (σ = {cfg.noise:g} rad, held 10 ms, seed 6): RMS deviation from the "
                     "noise-free run and RMS extra torque after the transient"))
     run.print("Before the step (t < 1 s) the PD without g lets the gravity-loaded joints fall (q_d = q0 there).")

@@ -1,0 +1,55 @@
+"""What a reader sees: numbers by magnitude, the command line's hints and help, the report at a glance."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from acs.tables import Column, Table, format_number, format_percent, number_formatter
+
+
+def test_a_column_prints_one_fixed_point_format_by_magnitude() -> None:
+    # the Kp column of hw6 on the RRR arm: 4 significant digits for the smallest, the same decimals for all
+    f = number_formatter([3068.9, 2031.48, 598.709])
+    assert [f(x) for x in (3068.9, 2031.48, 598.709)] == ["3068.9", "2031.5", "598.7"]
+    # no scientific notation between 1e-3 and 1e4; scientific outside it, 4 significant digits
+    assert format_number(0.0012345) == "0.001234" and format_number(9999.4) == "9999"
+    assert format_number(1.2345e-5) == "1.234e-05" and format_number(123456.0) == "123456"
+    assert format_number(123456.7) == "1.235e+05"
+
+
+def test_round_off_below_1e_12_of_the_column_prints_as_zero() -> None:
+    # theory's offset of J1 (1.02e-33) beside 0.154 rad is round-off: 0, not 1.01905e-33
+    f = number_formatter([1.01905e-33, 0.154363, 0.243704])
+    assert f(1.01905e-33) == "0" and f(0.154363) == "0.1544"
+    assert f(-0.0) == "0" and f(-2e-14) == "0"
+    # a small number that is not round-off of its column keeps its sign and exponent
+    g = number_formatter([-1.12133e-14, 2.76e-14])
+    assert g(-1.12133e-14) == "-1.121e-14"
+    # the largest number of a fixed-point column shows at most 4 + 3 significant digits
+    h = number_formatter([-0.0012, 5000.0])
+    assert h(-0.0012) == "-0.001" and h(5000.0) == "5000.000"
+
+
+def test_whole_numbers_print_as_integers_and_percentages_to_three_digits() -> None:
+    assert format_number(4.0) == "4" and format_number(np.int64(29)) == "29"
+    assert number_formatter([4.0, 12.0])(4.0) == "4"
+    assert format_percent(100.0) == "100 %" and format_percent(-0.0412345) == "-0.0412 %"
+    assert format_percent(12.345) == "12.3 %" and format_percent(0.0) == "0 %" and format_percent(None) == "—"
+    assert format_number(math.nan) == "—" and format_number(-math.inf) == "-inf" and format_number(None) == "—"
+
+
+def test_table_columns_are_formatted_by_magnitude_unless_given_a_format() -> None:
+    t = Table([Column("joint", ["J1", "J2"]), Column("Kp", [3068.9, 598.709], unit="N m/rad"),
+               Column("e", [1.0e-33, 0.154363], unit="rad"), Column("x", [1.0, 2.0], fmt="{:.2f}")])
+    rows = [ln.split() for ln in t.text().splitlines()[2:]]
+    assert rows == [["J1", "3068.9", "0", "1.00"], ["J2", "598.7", "0.1544", "2.00"]]
+
+
+@pytest.mark.parametrize("values", [[1e-3, 2e-3], [0.5, 9999.0], [1.5, 2.25, 3.125]])
+def test_fixed_point_between_1e_3_and_1e4_has_no_exponent(values) -> None:
+    f = number_formatter(values)
+    for v in values:
+        s = f(v)
+        assert "e" not in s and float(s) == pytest.approx(v, rel=5e-4)
