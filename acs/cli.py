@@ -18,10 +18,51 @@ from .io import jsonable
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error in one line (and exit code 2)."""
+    """argparse that reports a usage error in one line (and exit code 2), with the closest names
+    for an unknown command, choice or option ("did you mean", :func:`acs.errors.did_you_mean`)."""
+
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"acs: error: {message} (see '{self.prog} --help')\n")
+        self.exit(2, f"acs: error: {self._hint(message)} (see '{self._help_prog()} --help')\n")
+
+    def _subparser(self) -> argparse.ArgumentParser | None:
+        """The subcommand's parser of the command line being parsed (None: no subcommand in it)."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for token in getattr(self, "_argv", []):
+                    if token in action.choices:
+                        return action.choices[token]
+        return None
+
+    def _help_prog(self) -> str:
+        sub = self._subparser()
+        return sub.prog if sub is not None else self.prog
+
+    def _hint(self, message: str) -> str:
+        import re
+
+        from .errors import did_you_mean
+
+        m = re.fullmatch(r"argument (\S+): invalid choice: '(.*)' \(choose from (.*)\)", message)
+        if m:  # argparse's words kept, the closest choices added
+            choices = re.findall(r"'([^']*)'", m[3])
+            return f"argument {m[1]}: invalid choice: {m[2]!r}{did_you_mean(m[2], choices)} (choose from {m[3]})"
+        m = re.fullmatch(r"unrecognized arguments: (.*)", message)
+        if m:
+            parser = self._subparser() or self
+            flags = {o.lstrip("-"): o for a in parser._actions for o in a.option_strings if o.startswith("--")}
+            hints = []
+            for t in m[1].split():
+                if t.startswith("--"):  # compared without the dashes, which every flag shares
+                    close = did_you_mean(t.split("=", 1)[0].lstrip("-"), flags)
+                    for bare, flag in flags.items():
+                        close = close.replace(repr(bare), repr(flag))
+                    hints.append(close)
+            return message + "".join(hints)
+        return message
 
 
 def _robot_arg(text: str) -> str:
@@ -83,6 +124,16 @@ def _add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
         parser.add_argument(flag, **kw)
 
 
+#: the examples of ``acs report --help``
+REPORT_EPILOG = """examples:
+  acs report                          # everything, into out/report (open out/report/index.html)
+  acs report --quick --only hw6 hw7   # two homeworks, shortened runs
+  acs report --docs                   # also refresh docs/figures and docs/results.md
+
+exit codes: 0 every run finished and its checks held, 1 a run failed, 2 bad input;
+130 / 143 stopped by Ctrl-C / SIGTERM (the earlier report is kept)."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import experiments
 
@@ -93,12 +144,19 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"acs {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("list", help="list the homeworks and studies")
-    rep = sub.add_parser("report", help="run everything and write the HTML report (the main job)")
-    rep.add_argument("--out", type=_out_arg, default=Path("out/report"), help="report folder")
-    rep.add_argument("--docs", action="store_true", help="also refresh the figures and tables of docs/")
-    rep.add_argument("--quick", action="store_true", help="shortened runs (smoke test)")
-    rep.add_argument("--only", nargs="+", default=None, help="only these homeworks")
-    rep.add_argument("--no-animate", action="store_true", help="skip the meshcat pages")
+    rep = sub.add_parser("report", help="run everything and write the HTML report (the main job)",
+                         description="Run every homework and study on every arm it applies to and write one "
+                                     "browsable HTML report: each number beside the one a course report prints, "
+                                     "with its tolerance and status, the plots and the animations.",
+                         epilog=REPORT_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    rep.add_argument("--out", type=_out_arg, default=Path("out/report"), metavar="DIR",
+                     help="report folder, replaced whole when the report is complete (default out/report)")
+    rep.add_argument("--docs", action="store_true",
+                     help="also refresh the figures and the tables of docs/ (docs/results.md)")
+    rep.add_argument("--quick", action="store_true", help="shortened runs, a smoke test (default: full runs)")
+    rep.add_argument("--only", nargs="+", default=None, metavar="HOMEWORK",
+                     help="only these homeworks and studies (default: all of them, see 'acs list')")
+    rep.add_argument("--no-animate", action="store_true", help="skip the meshcat pages (default: one per run)")
     from . import sweep as _sweep  # `acs sweep` (Dask is imported only when a sweep asks for it)
 
     _sweep.add_parser(sub)
@@ -106,7 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     _linear.add_parser(sub)
     for name, exp in experiments.load_all().items():
-        p = sub.add_parser(name, help=exp.title, description=exp.title)
+        p = sub.add_parser(name, help=exp.title, description=exp.title, epilog=exp.help_epilog(),
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         _add_common(p, exp)
     return parser
 
@@ -117,7 +176,10 @@ def _run_experiment(args: argparse.Namespace) -> int:
     exp = experiments.get(args.command)
     common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live", "host"}
     extra = {k: v for k, v in vars(args).items() if k not in common}
-    robot = args.robot or exp.default_robot or exp.robots[0]
+    from .robot import known_robots
+    from .robots import canonical_name
+
+    robot = canonical_name(args.robot or exp.default_robot or exp.robots[0], known_robots())
     if args.out is not None:  # a file (/dev/full, README.md) where the output folder should be
         from .io import check_out_dir
 
@@ -134,7 +196,15 @@ def _run_experiment(args: argparse.Namespace) -> int:
                                out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                quick=args.quick, animate=args.animate, live=args.live,
                                plots=not args.no_plots, extra=extra)
-    out = exp.run(robot, opts)  # the scaffold keeps every warning of the run in out.warnings, once each
+    shown = robot
+    if robot not in known_robots():
+        from .robot import load
+
+        shown = load(robot).name  # a URDF's own name; an unknown name or a bad file: its error before the header
+    if not args.json:  # the header at once: a run takes seconds to minutes
+        print(f"== {exp.name} ({shown}): {exp.title}", flush=True)
+    with _Spinner(f"{exp.name} on {shown}"):
+        out = exp.run(robot, opts)  # the scaffold keeps every warning of the run in out.warnings, once each
     for msg in out.warnings:
         print(f"warning: {msg}", file=sys.stderr)
     if args.q is not None and not out.q_was_read:
@@ -148,8 +218,6 @@ def _run_experiment(args: argparse.Namespace) -> int:
                    "files": out.files, "warnings": out.warnings}
         print(json.dumps(jsonable(payload), indent=2))
     else:
-        if out.title:
-            print(f"== {out.name} ({out.robot}): {out.title}")
         if out.text:
             print(out.text.rstrip())
         for f in out.files:
@@ -160,6 +228,57 @@ def _run_experiment(args: argparse.Namespace) -> int:
         print(f"acs: {out.name}: {out.status}" + (f": {out.message}" if out.message else ""), file=sys.stderr)
         return 1
     return 0
+
+
+class _Spinner:
+    """While a run lasts, a spinner with the elapsed time on ``stream`` (stderr) — only on a terminal;
+    the line is cleared when the run ends."""
+
+    FRAMES = "⠋⠙⠹⠸⠼⠴⠦⠧⠇⠏"
+
+    def __init__(self, label: str, stream: Any = None, interval: float = 0.1) -> None:
+        self.label = label
+        self.stream = sys.stderr if stream is None else stream
+        self.interval = interval
+        self._stop: Any = None
+        self._thread: Any = None
+
+    def _on_terminal(self) -> bool:
+        try:
+            return bool(self.stream.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    def _spin(self) -> None:
+        import time
+
+        t0 = time.monotonic()
+        i = 0
+        while not self._stop.wait(self.interval if i else 0.0):
+            self._write(f"\r{self.FRAMES[i % len(self.FRAMES)]} {self.label} · {time.monotonic() - t0:.0f} s")
+            i += 1
+
+    def _write(self, text: str) -> None:
+        try:
+            self.stream.write(text)
+            self.stream.flush()
+        except (OSError, ValueError):
+            pass
+
+    def __enter__(self) -> _Spinner:
+        if self._on_terminal():
+            import threading
+
+            self._stop = threading.Event()
+            self._thread = threading.Thread(target=self._spin, name="acs-spinner", daemon=True)
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._write("\r\033[K")
 
 
 #: most scenes ``--live`` serves (one local port each)

@@ -56,8 +56,25 @@ def natural_key(name: str) -> tuple:
 
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:
-    """Build an :class:`UnknownNameError` listing the valid names (in natural order: hw2 before hw10)."""
-    return UnknownNameError(f"unknown {kind} {name!r}; known: {', '.join(sorted(valid, key=natural_key))}")
+    """Build an :class:`UnknownNameError` listing the valid names (in natural order: hw2 before hw10),
+    with the closest ones first when there are any (:func:`did_you_mean`)."""
+    valid = list(valid)
+    return UnknownNameError(f"unknown {kind} {name!r}{did_you_mean(name, valid)}; "
+                            f"known: {', '.join(sorted(valid, key=natural_key))}")
+
+
+def did_you_mean(name: str, valid: Iterable[str]) -> str:
+    """``" (did you mean 'hw6'?)"`` for the names of ``valid`` closest to ``name`` (difflib, case
+    ignored), else ``""``."""
+    import difflib
+
+    lower: dict[str, str] = {}
+    for v in valid:
+        lower.setdefault(str(v).lower(), str(v))
+    close = difflib.get_close_matches(str(name).lower(), list(lower), n=3, cutoff=0.6)
+    if not close:
+        return ""
+    return " (did you mean " + " or ".join(repr(lower[c]) for c in close) + "?)"
 
 
 # ------------------------------------------------------------------------------ validators

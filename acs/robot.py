@@ -23,7 +23,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputValueError, URDFError, as_positive, as_vector, unknown_name
-from .robots import DEFINITIONS, URDF_DIR
+from .robots import DEFINITIONS, URDF_DIR, canonical_name
 from .robots.dh import ArmDefinition, Motor
 
 
@@ -671,6 +671,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None) -
     if not key.strip():
         raise InputValueError("robot: the name is empty; give a robot name "
                         f"({', '.join(known_robots())}) or the path of a URDF file")
+    key = canonical_name(key, known_robots())  # names are case-insensitive: RRR is rrr
     if key in DEFINITIONS:
         definition = DEFINITIONS[key]
         path = _shipped_urdf(definition)

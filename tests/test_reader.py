@@ -53,3 +53,123 @@ def test_fixed_point_between_1e_3_and_1e4_has_no_exponent(values) -> None:
     for v in values:
         s = f(v)
         assert "e" not in s and float(s) == pytest.approx(v, rel=5e-4)
+
+
+# ------------------------------------------------------------------------------ the command line
+
+
+def _cli(capsys, *argv: str) -> tuple[int, str, str]:
+    from acs import cli
+
+    try:
+        code = cli.main(list(argv))
+    except SystemExit as exc:  # argparse's usage errors and --help go through parser.exit
+        code = int(exc.code or 0)
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
+
+
+@pytest.mark.parametrize("argv, hint", [
+    (["hw66"], "invalid choice: 'hw66' (did you mean 'hw6'?)"),
+    (["hw6", "--quik"], "unrecognized arguments: --quik (did you mean '--quick'?)"),
+    (["hw1", "--robot", "rrx"], "unknown robot 'rrx' (did you mean 'rrr' or 'rpr'?)"),
+    (["report", "--only", "hw06"], "unknown homework 'hw06' (did you mean"),
+])
+def test_a_misspelt_name_gets_the_closest_ones(capsys, argv, hint) -> None:
+    code, out, err = _cli(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and lines[0].startswith("acs: error: ") and hint in lines[0], err
+    assert out == ""  # no header for a run that does not start
+
+
+def test_no_suggestion_when_nothing_is_close(capsys) -> None:
+    code, _, err = _cli(capsys, "hw1", "--robot", "zzzzzz")
+    assert code == 2 and "did you mean" not in err and "known: " in err
+
+
+def test_robot_names_are_case_insensitive(capsys) -> None:
+    import acs
+
+    assert acs.load("RRR").name == "rrr" and acs.load("Irb1600").name == "irb1600"
+    code, out, _ = _cli(capsys, "hw1", "--robot", "RPR", "--json", "--no-plots")
+    assert code == 0 and json_of(out)["robot"] == "rpr"
+
+
+def json_of(text: str) -> dict:
+    import json
+
+    return json.loads(text)
+
+
+def test_every_homework_help_shows_its_default_robot_and_examples(capsys) -> None:
+    from acs import experiments
+
+    for name, exp in experiments.load_all().items():
+        code, out, _ = _cli(capsys, name, "--help")
+        robot = exp.default_robot or exp.robots[0]
+        assert code == 0 and f"default robot: {robot}" in out and "examples:" in out, name
+        assert f"  acs {name} " in out and f"out/{name}/{robot}" in out, name
+
+
+def test_report_help_has_a_description_defaults_and_examples(capsys) -> None:
+    code, out, _ = _cli(capsys, "report", "--help")
+    assert code == 0 and "browsable HTML report" in out
+    assert "(default out/report)" in out and "examples:" in out and "acs report --quick" in out
+
+
+def test_the_header_comes_before_the_run(capsys, monkeypatch, tmp_path) -> None:
+    from acs import experiments
+
+    exp = experiments.get("hw1")
+    seen: list[str] = []
+    real = type(exp).run
+
+    def spy(self, robot, opts=None):
+        seen.append(capsys.readouterr().out)  # what was printed when the run started
+        return real(self, robot, opts)
+
+    monkeypatch.setattr(type(exp), "run", spy)
+    code, out, _ = _cli(capsys, "hw1", "--robot", "rrr", "--no-plots")
+    assert code == 0 and seen == [f"== hw1 (rrr): {exp.title}\n"]
+
+
+class _Terminal:
+    """A stream that says it is a terminal and keeps what is written to it."""
+
+    def __init__(self, tty: bool = True) -> None:
+        self.parts: list[str] = []
+        self.tty = tty
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> int:
+        self.parts.append(s)
+        return len(s)
+
+    def flush(self) -> None:
+        pass
+
+
+def test_a_spinner_turns_on_a_terminal_only_and_clears_its_line() -> None:
+    import threading
+
+    from acs.cli import _Spinner
+
+    term = _Terminal()
+    three = threading.Event()
+    with _Spinner("hw6 on rrr", stream=term, interval=0.01):
+        for _ in range(500):  # until it has drawn three frames (at most 5 s)
+            if len(term.parts) >= 3:
+                three.set()
+                break
+            three.wait(0.01)
+    assert three.is_set()
+    frames = term.parts[:-1]
+    assert all(p.startswith("\r") and "hw6 on rrr · " in p and p.endswith(" s") for p in frames)
+    assert frames[0][1] != frames[1][1]  # it turns
+    assert term.parts[-1] == "\r\033[K"  # the line is cleared at the end
+    pipe = _Terminal(tty=False)
+    with _Spinner("hw6 on rrr", stream=pipe, interval=0.01):
+        threading.Event().wait(0.05)
+    assert pipe.parts == []  # a pipe or a file gets nothing

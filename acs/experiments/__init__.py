@@ -127,6 +127,20 @@ class Experiment:
     seed: str = "000"
     config: type = NoConfig
 
+    def help_epilog(self) -> str:
+        """The end of ``acs <name> --help``: the default robot, the arms of the report, and examples."""
+        robot = self.default_robot or self.robots[0]
+        others = [r for r in self.robots if r != robot]
+        examples = [(f"acs {self.name}", f"on {robot}: tables on the terminal, plots in out/{self.name}/{robot}")]
+        if others:
+            examples.append((f"acs {self.name} --robot {others[0]} --quick", "another arm, a shortened run"))
+        examples.append((f"acs {self.name} --json --no-plots", "the numbers as JSON, no file written"))
+        width = max(len(c) for c, _ in examples)
+        lines = [f"default robot: {robot} (the report runs it on {', '.join(self.robots)}; --robot also takes "
+                 "the path of a URDF file)", "", "examples:"]
+        lines += [f"  {c.ljust(width)}   # {why}" for c, why in examples]
+        return "\n".join(lines)
+
     def run(self, robot_name: str | None, opts: Options | None = None) -> Output:
         """Run on ``robot_name`` (None: the default arm) with ``opts``; never raises for a diverged
         simulation or a failed check (they are the status), only for bad input (an AcsError)."""

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Iterable
 
 from . import irb1600, link1, rpr, rrr
 from .dh import ArmDefinition, DHRow, Inertial, JointLimits, Motor, dh_matrix, write_urdf
@@ -15,6 +16,18 @@ DEFINITIONS: dict[str, ArmDefinition] = {
 }
 
 URDF_DIR = Path(__file__).resolve().parents[1] / "urdf"  # package data: acs/urdf/<name>.urdf
+
+
+def canonical_name(name: str, names: Iterable[str] | None = None) -> str:
+    """The robot name ``name`` spells, case ignored (``RRR`` → ``rrr``), among ``names`` (default: the
+    shipped arms); ``name`` itself when it is one exactly, matches none, or is the path of a file."""
+    names = list(DEFINITIONS) if names is None else list(names)
+    if name in names:
+        return name
+    matches = [n for n in names if n.lower() == str(name).lower()]
+    if len(matches) == 1 and not Path(name).exists():
+        return matches[0]
+    return name
 
 
 def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
@@ -29,7 +42,7 @@ def write_all(urdf_dir: Path = URDF_DIR) -> list[Path]:
     return paths
 
 
-__all__ = ["DEFINITIONS", "ArmDefinition", "DHRow", "Inertial", "JointLimits", "Motor", "dh_matrix",
+__all__ = ["DEFINITIONS", "ArmDefinition", "canonical_name", "DHRow", "Inertial", "JointLimits", "Motor", "dh_matrix",
            "write_urdf", "write_all", "URDF_DIR"]
 
 
