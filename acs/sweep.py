@@ -574,8 +574,8 @@ def _import_dask() -> Any:
         import dask  # noqa: F401
         from dask import distributed
     except ImportError:
-        raise InputValueError("--workers/--scheduler need Dask: pip install 'acs[sweep]' (dask[distributed], tqdm); "
-                              "--workers 0 runs in-process without it") from None
+        raise InputValueError("--workers/--scheduler need Dask: pip install 'acs-manipulators[sweep]' "
+                              "(dask[distributed], tqdm); --workers 0 runs in-process without it") from None
     return distributed
 
 
@@ -934,7 +934,8 @@ def main(args: argparse.Namespace) -> int:
             workers = default_threads()
         except ImportError:
             workers = 0
-            print("warning: Dask is not installed (pip install 'acs[sweep]'); running in-process", file=sys.stderr)
+            print("warning: Dask is not installed (pip install 'acs-manipulators[sweep]'); running in-process",
+                  file=sys.stderr)
     spec = get_spec(args.experiment)
     robot = args.robot or spec.robots[0]
     out_dir = args.out or Path("out") / "sweep" / args.experiment / Path(robot).stem

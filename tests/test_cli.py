@@ -146,8 +146,9 @@ def test_version_is_the_package_version(capsys):
 
 
 def test_package_version_matches_the_installed_metadata():
-    from importlib.metadata import version
+    from importlib.metadata import packages_distributions, version
 
     import acs
 
-    assert version("acs") == acs.__version__
+    (dist,) = packages_distributions()["acs"]  # the distribution that installs the package acs
+    assert version(dist) == acs.__version__

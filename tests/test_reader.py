@@ -173,3 +173,16 @@ def test_a_spinner_turns_on_a_terminal_only_and_clears_its_line() -> None:
     with _Spinner("hw6 on rrr", stream=pipe, interval=0.01):
         threading.Event().wait(0.05)
     assert pipe.parts == []  # a pipe or a file gets nothing
+
+
+def test_the_distribution_name_is_not_the_taken_acs_and_readme_installs_it() -> None:
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    project = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    name = project["name"]
+    assert name == "acs-manipulators"  # `acs` on PyPI is the Azure Container Service CLI (2016)
+    assert project["scripts"]["acs"] == "acs.cli:main"  # the command keeps its name
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    assert f"pip install {name}" in readme and f"pip install '{name}[sweep]'" in readme
