@@ -16,7 +16,9 @@ Written:
   section (the first one open): the printed text, the table *acs value / published value /
   deviation / reason*, the plots and an embedded animation (links to the others);
   ``<out>/summary.json``: the same, machine-readable. The pages come from jinja2 templates with
-  autoescaping; every table prints one number format per column (:func:`column_format`), never ``-0``.
+  autoescaping; every comparison row carries its status as a mark and a word (✓ agrees, ✗ differs),
+  its tolerance, and each number formatted by its magnitude (:func:`cell_number`), never ``-0``; a
+  run's warnings fold below its comparisons, and a run with warnings shows amber (⚠).
 * with ``--docs``: ``docs/figures/<homework>_<robot>_<plot>.png`` (the plots, downscaled to at
   most :data:`DOCS_FIGURE_WIDTH` px and palette-compressed) and ``docs/results.md`` (every
   comparison table).
@@ -55,7 +57,7 @@ import warnings
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 import jinja2
 import markupsafe
@@ -63,6 +65,7 @@ import markupsafe
 from .errors import AcsError, unknown_name
 from .io import OutputError, atomic_write_bytes, atomic_write_text, describe_os_error
 from .io import jsonable as _jsonable
+from .tables import DIGITS, format_number, format_percent, number_formatter
 
 #: worker processes for the runs
 JOBS = max(1, min(2, os.cpu_count() or 1))
@@ -240,7 +243,8 @@ th, td { border: 1px solid #d0d0d6; padding: 3px 8px; text-align: left; vertical
 th { background: #f0f0f4; } td.num { text-align: right; font-family: monospace; white-space: nowrap; }
 table.sortable th { cursor: pointer; user-select: none; } table.sortable th::after { content: " ⇅"; color: #999; }
 .ok { color: #11772d; font-weight: 600; } .failed, .diverged { color: #b0181b; font-weight: 600; }
-.other { color: #a35a00; font-weight: 600; } .differs { background: #fff4e0; } .agrees { background: #eefaf0; }
+.other, .warn { color: #a35a00; font-weight: 600; } .differs { background: #fff4e0; } .agrees { background: #eefaf0; }
+td.mark { white-space: nowrap; } .differs td.mark { color: #b0181b; font-weight: 600; } .agrees td.mark { color: #11772d; }
 pre { background: #f6f6f8; padding: 0.6em; overflow-x: auto; font-size: 0.85em; }
 img.plot { max-width: 100%; border: 1px solid #e4e4ea; margin: 0.3em 0; }
 img.thumb { display: block; width: 160px; margin-top: 4px; border: 1px solid #e4e4ea; }
@@ -287,19 +291,20 @@ _TEMPLATES = {
 </body></html>
 """,
     "macros.html": """
-{% macro status(label, cls) %}<span class="{{ cls }}">{{ label }}</span>{% endmacro %}
+{% macro status(label, cls, mark) %}<span class="{{ cls }}">{{ mark }} {{ label }}</span>{% endmacro %}
 {% macro status_cell(r) -%}
-{% if r.warnings %}<details><summary>{{ status(r.label, r.cls) }}</summary><ul>
+{% if r.warnings %}<details><summary>{{ status(r.label, r.cls, r.mark) }}</summary><ul>
 {% for w in r.warnings %}<li>{{ w }}</li>{% endfor %}</ul></details>
-{%- else %}{{ status(r.label, r.cls) }}{% endif %}
+{%- else %}{{ status(r.label, r.cls, r.mark) }}{% endif %}
 {%- endmacro %}
 {% macro comparison_table(t) -%}
 {% if not t.rows %}<p class="muted">No number of the reports to compare with for this arm.</p>
-{% else %}<table class="sortable"><thead><tr><th>quantity</th><th>acs</th><th>published</th><th>deviation</th>
-<th>relative</th><th>reason where they differ</th></tr></thead><tbody>
-{% for c in t.rows %}<tr class="{{ c.cls }}"><td>{{ c.quantity }}</td><td class="num" data-v="{{ c.acs_v }}">{{ c.acs }}</td>
+{% else %}<table class="sortable"><thead><tr><th>status</th><th>quantity</th><th>acs</th><th>published</th><th>deviation</th>
+<th>tolerance</th><th>relative</th><th>reason where they differ</th></tr></thead><tbody>
+{% for c in t.rows %}<tr class="{{ c.cls }}"><td class="mark" data-v="{{ c.status }}">{{ c.status }}</td><td>{{ c.quantity }}</td><td class="num" data-v="{{ c.acs_v }}">{{ c.acs }}</td>
 <td class="num" data-v="{{ c.published_v }}">{{ c.published }}</td><td class="num" data-v="{{ c.deviation_v }}">{{ c.deviation }}</td>
-<td class="num" data-v="{{ c.relative_v }}">{{ c.relative }}</td><td>{{ c.reason }}</td></tr>
+<td class="num" data-v="{{ c.tolerance_v }}">{{ c.tolerance }}</td>
+<td class="num" data-v="{{ c.relative_v }}">{{ c.relative }}</td><td>{{ c.reason|links }}</td></tr>
 {% endfor %}</tbody></table>{% endif %}
 {%- endmacro %}
 """,
@@ -309,21 +314,22 @@ _TEMPLATES = {
 <h1>{{ name }} — {{ hw_title }}</h1>
 <p class="muted">group {{ group }} · seed {{ seed }} · command <code>acs {{ name }} --robot ROBOT</code></p>
 <p><b>Contents</b></p><ol class="toc">
-{% for r in runs %}<li><a href="#{{ r.robot }}">{{ r.robot }}</a>: {{ m.status(r.label, r.cls) }} · {{ r.agree }} agree,
+{% for r in runs %}<li><a href="#{{ r.robot }}">{{ r.robot }}</a>: {{ m.status(r.label, r.cls, r.mark) }} · {{ r.agree }} agree,
 {{ r.differ }} differ · {{ r.figures|length }} plots · {{ r.seconds }} s</li>
 {% endfor %}</ol>
 {% for r in runs %}
 <details class="run" id="{{ r.robot }}"{% if loop.first %} open{% endif %}>
-<summary><h2>{{ r.robot }} · {{ m.status(r.label, r.cls) }} <span class="muted">({{ r.seconds }} s)</span></h2></summary>
+<summary><h2>{{ r.robot }} · {{ m.status(r.label, r.cls, r.mark) }} <span class="muted">({{ r.seconds }} s)</span></h2></summary>
 {% if r.error %}<p class="failed">The run failed:</p><pre>{{ r.error }}</pre>{% endif %}
-{% if r.warnings %}<p><b>Warnings</b></p><ul>{% for w in r.warnings %}<li>{{ w }}</li>{% endfor %}</ul>{% endif %}
 <h3>acs against the report</h3>
 {{ m.comparison_table(r.table) }}
+{% if r.warnings %}<details class="warnings"><summary class="warn">⚠ {{ r.warnings|length }} warning{{ 's' if r.warnings|length != 1 }}</summary>
+<ul>{% for w in r.warnings %}<li>{{ w|links }}</li>{% endfor %}</ul></details>{% endif %}
 {% if r.text %}<details open><summary>Printed output</summary><pre>{{ r.text }}</pre></details>{% endif %}
 {% for fig in r.figures %}<div><img class="plot" loading="lazy" src="{{ fig }}" alt="{{ fig }}"></div>
 {% endfor %}
-{% if r.pages %}<h3>Animation</h3><iframe class="anim" loading="lazy" src="{{ r.pages[0] }}"></iframe>
-<p>{% for p in r.pages %}<a href="{{ p }}">{{ p.split('/')[-1][:-5] }}</a>{% if not loop.last %} · {% endif %}{% endfor %}</p>{% endif %}
+{% if r.pages %}<h3>Animation: {{ r.pages[0].name }}</h3><iframe class="anim" loading="lazy" src="{{ r.pages[0].href }}" title="{{ r.pages[0].name }}"></iframe>
+<p>{% for p in r.pages %}<a href="{{ p.href }}" title="{{ p.case }}">{{ p.name }}</a>{% if not loop.last %} · {% endif %}{% endfor %}</p>{% endif %}
 {% if r.metrics %}<details><summary>Metrics (JSON)</summary><pre>{{ r.metrics }}</pre></details>{% endif %}
 {% if r.other_files %}<p class="muted">Files: {% for f in r.other_files %}<a href="{{ f }}">{{ f.split('/')[-1] }}</a>
 {%- if not loop.last %} · {% endif %}{% endfor %}</p>{% endif %}
@@ -336,23 +342,23 @@ _TEMPLATES = {
 <h1>acs report — the three course reports, recomputed</h1>
 <p>{{ n_runs }} runs of {{ n_homeworks }} homeworks and studies in {{ wall }} s ({{ mode }}, {{ jobs }} worker processes)
 · {{ cpu }} s of CPU in the runs · {{ n_ok }} ok, {{ failed|length }} not ok · comparisons with the reports:
-<span class="ok">{{ agree }} agree</span> (within the comparison's tolerance, or 0.5 % when it gives none),
-<a href="#differ" class="other">{{ differ }} differ</a> (each with its reason, listed below), {{ other }} not numeric
-{%- if n_warned %} · <span class="other">{{ n_warned }} run{{ 's' if n_warned != 1 }} with warnings</span>{% endif %}.</p>
+<span class="ok">✓ {{ agree }} agree</span> (within the comparison's tolerance, or 0.5 % when it gives none),
+<a href="#differ" class="failed">✗ {{ differ }} differ</a> (each with its reason, listed below), {{ other }} not numeric
+{%- if n_warned %} · <span class="warn">⚠ {{ n_warned }} run{{ 's' if n_warned != 1 }} with warnings</span>{% endif %}.</p>
 <p class="muted">acs {{ versions.acs }} · Python {{ versions.python }} · Pinocchio {{ versions.pinocchio }} ·
 NumPy {{ versions.numpy }} · {{ stamp }}</p>
 {% if failed %}<h2 id="not-ok">Not ok</h2><ul>
-{% for r in failed %}<li><a href="{{ r.name }}.html#{{ r.robot }}">{{ r.key }}</a>: {{ m.status(r.label, r.cls) }} {{ r.first_error }}</li>
+{% for r in failed %}<li><a href="{{ r.name }}.html#{{ r.robot }}">{{ r.key }}</a>: {{ m.status(r.label, r.cls, r.mark) }} {{ r.first_error }}</li>
 {% endfor %}</ul>{% endif %}
 <h2 id="differ">Numbers that differ from the reports ({{ differ }})</h2>
 {% if diffs.rows %}<p class="muted">Click a column head to sort.</p>
 <table class="sortable" id="differ-table"><thead><tr><th>homework</th><th>arm</th><th>quantity</th><th>acs</th>
-<th>report</th><th>deviation</th><th>relative</th><th>reason</th></tr></thead><tbody>
+<th>report</th><th>deviation</th><th>tolerance</th><th>relative</th><th>reason</th></tr></thead><tbody>
 {% for c in diffs.rows %}<tr><td data-v="{{ c.name }}"><a href="{{ c.name }}.html">{{ c.name }}</a></td>
 <td><a href="{{ c.name }}.html#{{ c.robot }}">{{ c.robot }}</a></td><td>{{ c.quantity }}</td>
 <td class="num" data-v="{{ c.acs_v }}">{{ c.acs }}</td><td class="num" data-v="{{ c.published_v }}">{{ c.published }}</td>
-<td class="num" data-v="{{ c.deviation_v }}">{{ c.deviation }}</td><td class="num" data-v="{{ c.relative_v }}">{{ c.relative }}</td>
-<td>{{ c.reason }}</td></tr>
+<td class="num" data-v="{{ c.deviation_v }}">{{ c.deviation }}</td><td class="num" data-v="{{ c.tolerance_v }}">{{ c.tolerance }}</td>
+<td class="num" data-v="{{ c.relative_v }}">{{ c.relative }}</td><td>{{ c.reason|links }}</td></tr>
 {% endfor %}</tbody></table>
 {% else %}<p>Every numeric comparison agrees.</p>{% endif %}
 <h2 id="runs">Runs</h2>
@@ -372,12 +378,30 @@ NumPy {{ versions.numpy }} · {{ stamp }}</p>
 
 _ENV = jinja2.Environment(loader=jinja2.DictLoader(_TEMPLATES), autoescape=True, trim_blocks=False,
                           undefined=jinja2.StrictUndefined)
+_DOCS_REF = re.compile(r"\bdocs/([\w-]+\.md)(#[\w-]+)?")
+
+
+def links(text: Any) -> markupsafe.Markup:
+    """``text`` escaped, each ``docs/<page>.md[#anchor]`` in it a link to that page of the checkout's docs
+    (a ``file:`` address; the text stays plain when the page is not there)."""
+    escaped = str(markupsafe.escape(text))
+    docs = _docs_dir()
+
+    def link(m: re.Match[str]) -> str:
+        page = docs / m[1]
+        if not page.is_file():
+            return m[0]
+        href = page.resolve().as_uri() + (m[2] or "")
+        return f'<a href="{markupsafe.escape(href)}">{m[0]}</a>'
+
+    return markupsafe.Markup(_DOCS_REF.sub(link, escaped))
+
+
+_ENV.filters["links"] = links
 
 _NEG_ZERO = re.compile(r"-(?=0(\.0*)?(e[+-]?\d+)?( %)?$)")
-#: significant digits a column shows of its smallest non-zero number (fixed-point columns)
-COLUMN_DIGITS = 4
-#: most decimals of a fixed-point column; smaller numbers switch the column to scientific notation
-COLUMN_MAX_DECIMALS = 6
+#: the tolerance of a comparison that gives none: the reports' 3–4 printed digits (acs.experiments.Comparison.agrees)
+DEFAULT_RELATIVE_TOLERANCE = 5e-3
 
 
 def no_negative_zero(s: str) -> str:
@@ -385,50 +409,62 @@ def no_negative_zero(s: str) -> str:
     return _NEG_ZERO.sub("", s, count=1)
 
 
-def _numbers(x: Any) -> list[float]:
-    if isinstance(x, bool) or x is None:
-        return []
-    if isinstance(x, (int, float)):
-        return [float(x)]
-    if isinstance(x, (list, tuple)):
-        return [v for e in x for v in _numbers(e)]
-    return []
+def cell_number(x: Any, digits: int = DIGITS) -> str:
+    """A number of a comparison table: each row is its own quantity, so each number is formatted by
+    its own magnitude (:func:`acs.tables.format_number`: 4 significant digits, fixed point between
+    1e-3 and 1e4, whole numbers as integers); a list by the magnitudes of its entries, as ``[a, b]``;
+    None as ``—``, text as it is. Never ``-0``."""
+    if isinstance(x, list):
+        fmt = number_formatter(x, digits)
+        return "[" + ", ".join(no_negative_zero(fmt(v)) for v in x) + "]"
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return "—" if x is None else str(x)
+    return no_negative_zero(format_number(x, digits))
 
 
-def column_format(values: Sequence[Any]) -> Callable[[Any], str]:
-    """One number format for a table column: fixed-point with the decimals the column's smallest
-    non-zero number needs for :data:`COLUMN_DIGITS` significant digits, or, when that would take
-    more than :data:`COLUMN_MAX_DECIMALS` decimals or a number reaches 1e6, scientific notation
-    (4 decimals) for the whole column; integers-only columns print as integers. Never ``-0``.
-    Lists are formatted element by element; None is "—", text stays as it is."""
-    nums = [abs(v) for x in values for v in _numbers(x) if math.isfinite(v)]
-    nonzero = [v for v in nums if v != 0.0]
-    integral = all(float(v).is_integer() for v in nums) and all(
-        not isinstance(v, float) for x in values for v in ([x] if not isinstance(x, list) else x)
-        if isinstance(v, (int, float)) and not isinstance(v, bool))
-    spec = "d" if integral else ".4e"
-    if not integral and nonzero:
-        lo, hi = min(nonzero), max(nonzero)
-        decimals = max(0, COLUMN_DIGITS - 1 - math.floor(math.log10(lo)))
-        if decimals <= COLUMN_MAX_DECIMALS and hi < 1e6:
-            spec = f".{decimals}f"
-    elif not integral:
-        spec = ".1f"
+def printed_digits(x: Any) -> int:
+    """The significant digits a report's number was printed with (``-29.7672`` → 6, ``0.154`` → 3; at most 6)."""
+    if isinstance(x, list):
+        return max((printed_digits(v) for v in x), default=0)
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x == 0:
+        return 0
+    mantissa = f"{abs(float(x)):.6g}".split("e")[0].replace(".", "").lstrip("0")
+    return len(mantissa)
 
-    def fmt(x: Any) -> str:
-        if x is None:
-            return "—"
-        if isinstance(x, bool):
-            return str(x)
-        if isinstance(x, (int, float)):
-            if not math.isfinite(x):
-                return str(float(x))
-            return no_negative_zero(format(int(x), "d") if spec == "d" else format(float(x), spec))
-        if isinstance(x, (list, tuple)):
-            return "[" + ", ".join(fmt(v) for v in x) + "]"
-        return str(x)
 
-    return fmt
+def published_number(x: Any) -> str:
+    """A report's number as it printed it, at most 6 significant digits (``0.154``, not ``0.1540``),
+    else as :func:`cell_number`."""
+    if isinstance(x, float) and math.isfinite(x) and x != 0.0 and 1e-3 <= abs(x) < 1e4:
+        return no_negative_zero(f"{x:.6g}")
+    return cell_number(x)
+
+
+def tolerance_of(c: dict[str, Any]) -> float | None:
+    """The tolerance a comparison is judged by: its own, else 0.5 % of the published number (the
+    reports' printed digits); None when there is nothing numeric to compare."""
+    if c.get("agrees") is None:
+        return None
+    if c.get("tolerance") is not None:
+        return float(c["tolerance"])
+    try:
+        return 1e-9 + DEFAULT_RELATIVE_TOLERANCE * abs(float(c["published"]))
+    except (TypeError, ValueError):
+        return None
+
+
+def tolerance_text(c: dict[str, Any]) -> str:
+    """``± 1e-06`` (the comparison's own), ``± 0.5 % = 0.00077`` (the default), ``—`` (not compared)."""
+    tol = tolerance_of(c)
+    if tol is None:
+        return "—"
+    if c.get("tolerance") is not None:
+        return f"± {cell_number(tol)}"
+    return f"± {format_percent(100 * DEFAULT_RELATIVE_TOLERANCE)} = {cell_number(tol)}"
+
+
+#: a comparison's status as the report writes it: a mark and a word, never the colour alone
+COMPARISON_STATUS = {True: "✓ agrees", False: "✗ differs", None: "— not compared"}
 
 
 def _sort_value(x: Any) -> str:
@@ -439,16 +475,20 @@ def _sort_value(x: Any) -> str:
 
 
 def _comparison_rows(comps: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Cells of a comparison table, formatted one format per column."""
-    rel = [None if c["relative"] is None else 100 * c["relative"] for c in comps]
-    f = {k: column_format([c[k] for c in comps]) for k in ("acs", "published", "deviation")}
-    frel = column_format(rel)
+    """Cells of a comparison table: a status mark and word, each number by its magnitude, the tolerance."""
     rows = []
-    for c, r in zip(comps, rel):
+    for c in comps:
+        rel = None if c["relative"] is None else 100 * c["relative"]
         rows.append({"quantity": str(c["quantity"]), "reason": str(c["reason"] or ""),
                      "cls": "" if c["agrees"] is None else ("agrees" if c["agrees"] else "differs"),
-                     **{k: f[k](c[k]) for k in f}, **{f"{k}_v": _sort_value(c[k]) for k in f},
-                     "relative": "—" if r is None else frel(r) + " %", "relative_v": _sort_value(r)})
+                     "status": COMPARISON_STATUS[c["agrees"]],
+                     # acs's value with at least the digits the report printed: -29.7672 beside -29.7672, not -29.77
+                     "acs": cell_number(c["acs"], max(DIGITS, printed_digits(c["published"]))),
+                     "published": published_number(c["published"]),
+                     "deviation": cell_number(c["deviation"]),
+                     **{f"{k}_v": _sort_value(c[k]) for k in ("acs", "published", "deviation")},
+                     "tolerance": tolerance_text(c), "tolerance_v": _sort_value(tolerance_of(c)),
+                     "relative": format_percent(rel), "relative_v": _sort_value(rel)})
     return rows
 
 
@@ -457,8 +497,18 @@ def passed(status: str) -> bool:
     return status in ("ok", "warning")
 
 
-def _status_class(status: str) -> str:
-    return "ok" if passed(status) else ("failed" if status in ("failed", "diverged") else "other")
+def _status_class(status: str, warned: bool = False) -> str:
+    """The colour class of a status: green ``ok``, amber ``warn`` (finished with warnings), red ``failed``."""
+    if passed(status):
+        return "warn" if warned or status == "warning" else "ok"
+    return "failed" if status in ("failed", "diverged") else "other"
+
+
+def status_mark(r: RunRecord) -> str:
+    """✓ (ok), ⚠ (finished, with warnings to read) or ✗ (failed, diverged): readable without colour."""
+    if not passed(r.status):
+        return "✗"
+    return "⚠" if r.warnings or r.status == "warning" else "✓"
 
 
 def status_label(r: RunRecord) -> str:
@@ -466,6 +516,32 @@ def status_label(r: RunRecord) -> str:
     n = len(r.warnings)
     shown = "ok" if r.status == "warning" else r.status
     return shown if not n else f"{shown}, {n} warning{'s' if n != 1 else ''}"
+
+
+#: names of the animated runs (``Output.results`` keys) as the report links them
+CASE_NAMES = {
+    "pd": "PD without gravity compensation", "pd_gravity": "PD + g(q)", "pd_gravity_qd": "PD + g(q_d), constant",
+    "pd_gravity_noise": "PD + g(q), noisy reference", "pd_gravity_wrong": "PD + g(q) with a wrong model",
+    "pd_gravity_tracking": "PD + g(q), tracking", "inverse_dynamics": "inverse dynamics",
+    "inverse_dynamics_off": "inverse dynamics, model off", "inverse_dynamics_0.95g": "inverse dynamics, 0.95 g",
+    "independent_joint": "independent joint control", "wrong_matrices": "inverse dynamics with wrong B, C, g",
+    "gravity_0.95": "inverse dynamics with 0.95 g", "nominal": "nominal", "setpoint": "set point",
+    "line": "straight line", "pose": "the arm at rest", "report": "the report's configuration",
+}
+_CASE_WORDS = {"pd": "PD", "id": "inverse dynamics", "os": "operational-space", "ts": "task-space",
+               "ijc": "independent joint control", "qd": "q_d", "alpha": "α", "g": "g", "gravity": "+ g(q)"}
+
+
+def case_name(key: str) -> str:
+    """A run's name for a reader: ``pd_gravity_qd`` → ``PD + g(q_d), constant``; a key made of known
+    cases and words (``rrr_pd_gravity``, ``pd_alpha_0.1``) by its parts."""
+    if key in CASE_NAMES:
+        return CASE_NAMES[key]
+    for known in sorted(CASE_NAMES, key=len, reverse=True):  # a known case after a prefix: "<case>_pd_gravity"
+        if key.endswith("_" + known):
+            return f"{case_name(key[:-len(known) - 1])}: {CASE_NAMES[known]}"
+    words = [_CASE_WORDS.get(w, w) for w in key.split("_") if w]
+    return " ".join(words).replace("α ", "α = ") or key
 
 
 def _counts(records: Iterable[RunRecord]) -> tuple[int, int, int]:
@@ -483,9 +559,11 @@ def _counts(records: Iterable[RunRecord]) -> tuple[int, int, int]:
 
 def _run_view(r: RunRecord) -> dict[str, Any]:
     a, d, _ = _counts([r])
-    return {"name": r.name, "robot": r.robot, "key": r.key, "label": status_label(r), "cls": _status_class(r.status),
+    return {"name": r.name, "robot": r.robot, "key": r.key, "label": status_label(r), "mark": status_mark(r),
+            "cls": _status_class(r.status, bool(r.warnings)),
             "warnings": r.warnings, "seconds": f"{r.seconds:.1f}", "agree": a, "differ": d, "figures": r.figures,
-            "pages": r.pages, "error": r.error, "first_error": r.error.splitlines()[0] if r.error else "",
+            "pages": [{"href": p, "case": Path(p).stem, "name": case_name(Path(p).stem)} for p in r.pages],
+            "error": r.error, "first_error": r.error.splitlines()[0] if r.error else "",
             "text": r.text, "metrics": json.dumps(r.metrics, indent=1)[:60000] if r.metrics else "",
             "other_files": [f for f in r.files if not f.endswith(".png")],
             "table": {"rows": _comparison_rows(r.comparisons)}}
@@ -620,22 +698,26 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
                 written.setdefault(r.key, []).append(dst.name)
     lines = ["# Results: acs against the three reports", "",
              "Generated by `acs report --docs` — do not edit by hand. Each table sets acs's value beside the",
-             "number a report prints, the deviation (acs − published) and, where they differ, the reason.",
+             "number a report prints, the deviation (acs − published), the tolerance it is judged by (its own,",
+             "or 0.5 % of the published number) and, where they differ, the reason. Status: ✓ agrees (within",
+             "the tolerance), ✗ differs, — not compared (not a number).",
              f"{'Quick-mode runs (shortened simulations).' if quick else 'Normal-mode runs.'}",
              "Figures: `docs/figures/<homework>_<robot>_<plot>.png`.", ""]
     for name, recs in by_name.items():
         lines += [f"## {name} — {recs[0].title}", ""]
         for r in recs:
-            lines.append(f"### {name} on {r.robot} ({r.status})")
+            lines.append(f"### {name} on {r.robot} ({status_mark(r)} {status_label(r)})")
             lines.append("")
             if r.error:
                 lines += ["The run failed: `" + r.error.splitlines()[0].replace("`", "'") + "`", ""]
             if r.comparisons:
-                lines += ["| quantity | acs | published | deviation | reason |", "| --- | --- | --- | --- | --- |"]
-                fmt = {k: column_format([c[k] for c in r.comparisons]) for k in ("acs", "published", "deviation")}
+                lines += ["| status | quantity | acs | published | deviation | tolerance | reason |",
+                          "| --- | --- | --- | --- | --- | --- | --- |"]
                 for c in r.comparisons:
-                    cells = [str(c["quantity"]), fmt["acs"](c["acs"]), fmt["published"](c["published"]),
-                             fmt["deviation"](c["deviation"]), str(c["reason"] or "")]
+                    digits = max(DIGITS, printed_digits(c["published"]))
+                    cells = [COMPARISON_STATUS[c["agrees"]], str(c["quantity"]), cell_number(c["acs"], digits),
+                             published_number(c["published"]), cell_number(c["deviation"]), tolerance_text(c),
+                             str(c["reason"] or "")]
                     lines.append("| " + " | ".join(x.replace("|", "\\|").replace("\n", " ") for x in cells) + " |")
                 lines.append("")
             else:

@@ -176,13 +176,92 @@ def test_a_spinner_turns_on_a_terminal_only_and_clears_its_line() -> None:
 
 
 def test_the_distribution_name_is_not_the_taken_acs_and_readme_installs_it() -> None:
-    import tomllib
+    import re
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    project = tomllib.loads((root / "pyproject.toml").read_text(encoding="utf-8"))["project"]
-    name = project["name"]
+    pyproject = (root / "pyproject.toml").read_text(encoding="utf-8")  # tomllib is Python 3.11+: the two lines
+    name = re.search(r'^\[project\]\nname = "([^"]+)"', pyproject, re.M)[1]
     assert name == "acs-manipulators"  # `acs` on PyPI is the Azure Container Service CLI (2016)
-    assert project["scripts"]["acs"] == "acs.cli:main"  # the command keeps its name
+    assert re.search(r'^\[project\.scripts\]\nacs = "acs\.cli:main"$', pyproject, re.M)  # the command keeps its name
     readme = (root / "README.md").read_text(encoding="utf-8")
     assert f"pip install {name}" in readme and f"pip install '{name}[sweep]'" in readme
+
+
+# ------------------------------------------------------------------------------ the report at a glance
+
+
+def _record(**kw):
+    from acs import experiments, report
+
+    comps = [experiments.Comparison("e_J2 [rad]", 0.154363, 0.154, "", None),            # within 0.5 %
+             experiments.Comparison("B11 [kg m²]", 1.0292, 1.05, "see docs/kinematics.md#dh", 1e-3),
+             experiments.Comparison("law", "PD + g", "PD + g")]
+    base = dict(name="zz", robot="rrr", title="a made-up homework", status="warning", seconds=1.0,
+                comparisons=[report._comparison_dict(c) for c in comps],
+                warnings=[f"warning {i}" for i in range(29)], pages=["zz/rrr/pd_gravity_qd.html", "zz/rrr/pd.html"])
+    base.update(kw)
+    return report.RunRecord(**base)
+
+
+def test_comparisons_carry_a_status_mark_and_word_and_their_tolerance() -> None:
+    import re
+
+    from acs import report
+
+    page = report._homework_page("zz", [_record()], ["zz"])
+    table = page.split("<h3>acs against the report</h3>", 1)[1].split("</table>", 1)[0]
+    heads = re.findall(r"<th>(.*?)</th>", table)
+    assert heads == ["status", "quantity", "acs", "published", "deviation", "tolerance", "relative",
+                     "reason where they differ"]
+    rows = re.findall(r"<tr class=\"(\w*)\">(.*?)</tr>", table, re.S)
+    cells = [[re.sub(r"<[^>]+>", "", c).strip() for c in re.findall(r"<td[^>]*>(.*?)</td>", r, re.S)] for _, r in rows]
+    assert [cls for cls, _ in rows] == ["agrees", "differs", ""]
+    assert [c[0] for c in cells] == ["✓ agrees", "✗ differs", "— not compared"]  # readable without the colour
+    # 0.154363 − 0.154 = 3.63e-4 is within 0.5 % of 0.154 (7.7e-4); 1.0292 − 1.05 = −0.0208 is beyond ± 0.001
+    assert cells[0][2:7] == ["0.1544", "0.154", "3.630e-04", "± 0.5 % = 7.700e-04", "0.236 %"]
+    assert cells[1][2:7] == ["1.029", "1.05", "-0.02080", "± 0.001000", "-1.98 %"]
+    # acs's value shows at least the digits the report printed (-29.77 beside -29.7672 would look like a miss)
+    assert report.printed_digits(-29.7672) == 6 and report.printed_digits(0.154) == 3 and report.printed_digits(0) == 0
+    from acs import experiments
+
+    one = experiments.Comparison("a3 J1", -29.76718, -29.7672, "", 1e-3)
+    page2 = report._homework_page("zz", [_record(comparisons=[report._comparison_dict(one)])], ["zz"])
+    assert ">-29.7672</td>" in page2 and ">-29.77</td>" not in page2
+    assert cells[2][2:7] == ["PD + g", "PD + g", "—", "—", "—"]
+
+
+def test_a_docs_page_named_in_a_reason_is_a_link() -> None:
+    from acs import report
+
+    page = report._homework_page("zz", [_record()], ["zz"])
+    target = (report._docs_dir() / "kinematics.md").resolve().as_uri() + "#dh"
+    assert f'<a href="{target}">docs/kinematics.md#dh</a>' in page
+    assert str(report.links("docs/no_such_page.md & <b>")) == "docs/no_such_page.md &amp; &lt;b&gt;"  # escaped, no link
+
+
+def test_warnings_fold_below_the_comparisons_and_the_status_is_amber() -> None:
+    from acs import report
+
+    rec = _record()
+    page = report._homework_page("zz", [rec], ["zz"])
+    table_at = page.index("<h3>acs against the report</h3>")
+    fold = page.index('<details class="warnings"><summary class="warn">⚠ 29 warnings</summary>')
+    assert table_at < fold < page.index("<li>warning 0</li>") and "<li>warning 0</li>" not in page[:table_at]
+    assert '<span class="warn">⚠ ok, 29 warnings</span>' in page
+    index = report._index_page({"zz": [rec]}, 1.0, True)
+    assert '<span class="warn">⚠ ok, 29 warnings</span>' in index and '<span class="ok">' in index
+    ok = report._index_page({"zz": [_record(warnings=[], status="ok")]}, 1.0, True)
+    assert '<span class="ok">✓ ok</span>' in ok
+    failed = report._index_page({"zz": [_record(warnings=[], status="failed", error="boom")]}, 1.0, True)
+    assert '<span class="failed">✗ failed</span>' in failed
+
+
+def test_animation_links_are_named_for_a_reader() -> None:
+    from acs import report
+
+    page = report._homework_page("zz", [_record()], ["zz"])
+    assert '<a href="zz/rrr/pd_gravity_qd.html" title="pd_gravity_qd">PD + g(q_d), constant</a>' in page
+    assert '<a href="zz/rrr/pd.html" title="pd">PD without gravity compensation</a>' in page
+    assert report.case_name("rrr_pd_gravity") == "rrr: PD + g(q)"
+    assert report.case_name("pd_alpha_0.1") == "PD α = 0.1"

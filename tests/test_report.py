@@ -42,12 +42,13 @@ def test_report_writes_index_and_pages(quick_report, capsys) -> None:
         page = (out / f"{name}.html").read_text()
         for r in (r for r in runs if r["name"] == name):
             assert f'<details class="run" id="{r["robot"]}"' in page and f'<a href="#{r["robot"]}">' in page
-            # every comparison is a row: quantity, acs value, published value (the column's format)
-            fmt = {k: report.column_format([c[k] for c in r["comparisons"]]) for k in ("acs", "published")}
+            # every comparison is a row: status, quantity, acs value, published value (each by its magnitude)
             for c in r["comparisons"]:
                 assert html.escape(str(c["quantity"])) in page
-                assert f'>{html.escape(fmt["acs"](c["acs"]))}</td>' in page
-                assert f'>{html.escape(fmt["published"](c["published"]))}</td>' in page
+                digits = max(report.DIGITS, report.printed_digits(c["published"]))
+                assert f'>{html.escape(report.cell_number(c["acs"], digits))}</td>' in page
+                assert f'>{html.escape(report.published_number(c["published"]))}</td>' in page
+                assert f'>{report.COMPARISON_STATUS[c["agrees"]]}</td>' in page
             for fig in r["figures"]:
                 assert (out / fig).is_file() and fig.endswith(".png") and f'src="{fig}"' in page
             for anim in r["pages"]:
@@ -344,10 +345,11 @@ def test_index_lists_every_differing_number(quick_report) -> None:
     assert len(rows) == len(expected)
     assert f"Numbers that differ from the reports ({len(expected)})" in index
     for (name, robot, c), cells in zip(expected, rows):
-        (_, hw), (_, arm), (_, quantity), (acs_v, _), (pub_v, _), (dev_v, _), _, (_, reason) = cells
+        (_, hw), (_, arm), (_, quantity), (acs_v, _), (pub_v, _), (dev_v, _), (tol_v, _), _, (_, reason) = cells
         assert (hw, arm, quantity, reason) == (name, robot, str(c["quantity"]), str(c["reason"]))
         # the sortable values are the run's own numbers, bit for bit
         assert float(acs_v) == c["acs"] and float(pub_v) == c["published"] and float(dev_v) == c["deviation"]
+        assert float(tol_v) == report.tolerance_of(c) and abs(c["deviation"]) > float(tol_v)  # why it differs
     assert "table.sortable" in index and "addEventListener('click'" in index  # the inline sort, no network
     from PIL import Image
 
@@ -371,19 +373,22 @@ def test_pages_have_no_negative_zero_in_their_tables(quick_report) -> None:
              for _, text in _cells(row)]
     assert cells and [c for c in cells if neg_zero.search(c)] == []
     for values in ([-1e-12, 0.5], [-0.0, 1.0], [-1e-9, -2e-9, 1e-8], [-0.0], [[-0.0, 2.5e-7]], [-3, 0]):
-        fmt = report.column_format(values)
-        assert all(not neg_zero.search(fmt(v)) for v in values), values
-    assert report.column_format([-0.0, 0.5])(-0.0) == "0.0000" and report.column_format([-0.0])(-0.0) == "0.0"
-    assert report.column_format([-0.0, 2e-9])(-0.0) == "0.0000e+00"
+        assert all(not neg_zero.search(report.cell_number(v)) for v in values), values
+    assert report.cell_number(-0.0) == "0" and report.cell_number([-0.0, 0.5]) == "[0, 0.5000]"
     assert report.no_negative_zero("-0.000 %") == "0.000 %" and report.no_negative_zero("-0.001") == "-0.001"
 
 
-def test_one_number_format_per_column() -> None:
-    fmt = report.column_format([0.5305, 0.0126, 12.0])
-    assert [fmt(v) for v in (0.5305, 0.0126, 12.0)] == ["0.53050", "0.01260", "12.00000"]
-    fmt = report.column_format([1.5e-9, 0.25])  # fixed-point would need 12 decimals: scientific for all
-    assert [fmt(v) for v in (1.5e-9, 0.25)] == ["1.5000e-09", "2.5000e-01"]
-    assert report.column_format([3, 12])(3) == "3" and report.column_format([None, "n/a"])(None) == "—"
+def test_each_number_of_a_comparison_by_its_magnitude() -> None:
+    # a row is its own quantity: no column-wide decimals (1.0292e+00, 100.00000 %, 4.0000 before)
+    assert report.cell_number(1.0292) == "1.029" and report.cell_number(4.0) == "4" and report.cell_number(3) == "3"
+    assert report.cell_number(-7e-6) == "-7.000e-06" and report.cell_number(12.0) == "12"
+    assert report.published_number(0.154) == "0.154" and report.published_number(358.7) == "358.7"
+    assert report.cell_number(None) == "—" and report.cell_number("n/a") == "n/a"
+    c = {"agrees": True, "tolerance": None, "published": 0.154}
+    assert report.tolerance_of(c) == pytest.approx(1e-9 + 5e-3 * 0.154, rel=1e-15)
+    assert report.tolerance_text(c) == "± 0.5 % = 7.700e-04"
+    assert report.tolerance_text({"agrees": False, "tolerance": 1e-6, "published": 0.0}) == "± 1.000e-06"
+    assert report.tolerance_text({"agrees": None, "tolerance": None, "published": "n/a"}) == "—"
 
 
 def test_natural_order_of_homework_names(tmp_path, capsys) -> None:
@@ -426,10 +431,11 @@ def test_warnings_show_in_the_status_one_click_away(fake_report) -> None:
     runs_table = index.split('<table class="runs">', 1)[1]
     row = next(r for r in re.findall(r"<tr>(.*?)</tr>", runs_table, re.S) if 'href="zz_fake.html#rrr"' in r)
     details = re.search(r"<details><summary>(.*?)</summary>(.*?)</details>", row, re.S)
-    assert details and re.sub(r"<[^>]+>", "", details.group(1)) == "ok, 2 warnings"
+    assert details and re.sub(r"<[^>]+>", "", details.group(1)) == "⚠ ok, 2 warnings"
+    assert '<span class="warn">⚠ ok, 2 warnings</span>' in details.group(1)  # amber, not the green of ok
     assert "q_final[1] = 3.1416 is beyond joint 2&#39;s limits" in details.group(2)
     assert "a second &lt;warning&gt;" in details.group(2)
-    assert "ok, 2 warnings" in (out / "zz_fake.html").read_text()
+    assert "⚠ ok, 2 warnings" in (out / "zz_fake.html").read_text()
     one = report.RunRecord("x", "rrr", warnings=["w"])
     assert report.status_label(one) == "ok, 1 warning" and report.status_label(report.RunRecord("x", "rrr")) == "ok"
 
@@ -443,11 +449,9 @@ def test_pages_are_escaped(fake_report) -> None:
     text = (out / "zz_fake.html").read_text()
     assert "&lt;i&gt;q&lt;/i&gt; zero" in text and "printed &lt;b&gt;text&lt;/b&gt;" in text
     rows = _differ_rows((out / "index.html").read_text())
-    # the index column's one format: that of every differing number in it (hw3's 0.0126 asks for 5 decimals)
-    acs_col = report.column_format([float(c[3][0]) for c in rows])
-    pub_col = report.column_format([float(c[4][0]) for c in rows])
-    assert acs_col(1.25) == "1.25000" and pub_col(1.5) == "1.50000"
-    assert [(c[2][1], c[3][1], c[4][1]) for c in rows if c[0][1] == "zz_fake"] == [("tau [N m]", "1.25000", "1.50000")]
+    # each number by its own magnitude; the tolerance beside it (0.5 % of the published number by default)
+    assert [(c[2][1], c[3][1], c[4][1], c[6][1]) for c in rows if c[0][1] == "zz_fake"] == [
+        ("tau [N m]", "1.250", "1.5", "± 0.5 % = 0.007500")]
 
 
 _PROGRESS = re.compile(r"^\[\s*(\d+)/(\d+)\] (\S+) \((\S+)\): (ok(, \d+ warnings?)?|failed|\S+) in \d+\.\d s · "
