@@ -24,6 +24,16 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.highlight
   - pymdownx.details
+  - pymdownx.arithmatex:   # $…$ and $$…$$, typeset by KaTeX served from the site (scripts/mkdocs_hooks.py)
+      generic: true
+hooks:
+  - scripts/mkdocs_hooks.py
+extra_css:
+  - assets/katex/katex.min.css
+extra_javascript:
+  - assets/katex/katex.min.js
+  - assets/katex/contrib/auto-render.min.js
+  - javascripts/katex-init.js
 plugins:
   - search
   - mkdocstrings:
@@ -41,6 +51,7 @@ plugins:
             merge_init_into_class: true
 nav:
   - Home: index.md
+  - Command line: cli.md
   - Robots: robots.md
   - Kinematics (hw1): kinematics.md
   - Dynamics (hw2–hw5): dynamics.md

@@ -265,3 +265,96 @@ def test_animation_links_are_named_for_a_reader() -> None:
     assert '<a href="zz/rrr/pd.html" title="pd">PD without gravity compensation</a>' in page
     assert report.case_name("rrr_pd_gravity") == "rrr: PD + g(q)"
     assert report.case_name("pd_alpha_0.1") == "PD α = 0.1"
+
+
+# ------------------------------------------------------------------------------ the docs
+
+
+def test_the_cli_reference_page_is_current() -> None:
+    from pathlib import Path
+
+    from acs.cli import REFERENCE_MARKER, reference_markdown
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text(encoding="utf-8")
+    head, generated = page.split(REFERENCE_MARKER + "\n", 1)
+    assert generated == reference_markdown(), "run: python -m acs.cli --reference docs/cli.md"
+    assert "## Exit codes and signals" in head and "| 130 |" in head and "| 143 |" in head
+    for name in ("report", "sweep", "linear", "hw1", "hw14", "seed002_jsid"):
+        assert f"\n## acs {name}\n" in generated and f"usage: acs {name}" in generated
+
+
+def _doc_examples() -> list[tuple[str, str]]:
+    """(page, arguments) of every ``acs …`` command in a shell block of README.md and docs/*.md."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+    out = []
+    for page in pages:
+        if page.name in ("cli.md", "results.md"):  # generated
+            continue
+        for block in re.findall(r"```(?:bash|sh|console)\n(.*?)```", page.read_text(encoding="utf-8"), re.S):
+            for line in block.splitlines():
+                for part in line.split("#")[0].split("&&"):
+                    m = re.fullmatch(r"\s*(?:\S*/)?acs (.*?)\s*", part)
+                    if m:
+                        out.append((page.name, m[1]))
+    return out
+
+
+def test_the_docs_have_command_examples_to_check() -> None:
+    examples = _doc_examples()
+    assert len(examples) >= 15 and ("index.md", "hw3 --robot rrr") in examples
+    assert any(page == "README.md" and args == "report" for page, args in examples)
+
+
+@pytest.mark.slow  # runs every homework example of the docs (quick mode): about a minute
+@pytest.mark.parametrize("page, args", _doc_examples(), ids=[f"{p}: acs {a}" for p, a in _doc_examples()])
+def test_every_command_example_of_the_docs_runs(page, args, tmp_path, capsys) -> None:
+    """Each example parses as written (an unknown command, flag or choice fails here). A homework
+    example then runs as written plus ``--quick --out <tmp>`` (``--live``, which serves until
+    Ctrl-C, as ``--animate``); a ``sweep`` example runs in process with 3 points a grid, 16 samples
+    and a 0.5 s horizon; a ``report`` example runs as one quick homework (its whole run is
+    tests/test_report.py's)."""
+    import shlex
+
+    from acs import cli, experiments
+
+    argv = shlex.split(args)
+    parser = cli.build_parser()
+    try:
+        parsed = parser.parse_args(argv)
+    except SystemExit as exc:
+        assert exc.code == 0 and "--help" in argv, f"{page}: acs {args} does not parse"
+        return
+    capsys.readouterr()
+    out = str(tmp_path / "out")
+    if parsed.command in experiments.load_all():
+        run = [a if a != "--live" else "--animate" for a in argv] + ["--quick", "--out", out]
+    elif parsed.command == "report":
+        run = ["report", "--quick", "--no-animate", "--only", "hw1", "--out", out]  # --docs would rewrite docs/
+    elif parsed.command == "sweep":
+        run = _small_sweep([*argv, "--quick", "--workers", "0", "--no-plots", "--out", out])
+    else:
+        run = argv
+    code = cli.main(run)
+    err = capsys.readouterr().err
+    assert code == 0, f"{page}: acs {args}: exit {code}\n{err}"
+
+
+def _small_sweep(argv: list[str]) -> list[str]:
+    """A sweep example with its grids at 3 points, at most 16 samples and a 0.5 s horizon (its flags otherwise)."""
+    import re
+
+    out: list[str] = []
+    for a in argv:
+        m = re.fullmatch(r"(\w+=[^:]+:[^:]+):\d+", a)
+        if m:
+            a = f"{m[1]}:3"
+        elif out and out[-1] == "--samples":
+            a = "16"
+        elif out and out[-1] == "--t-final":
+            a = "0.5"
+        out.append(a)
+    return out if "--t-final" in out else [*out, "--t-final", "0.5"]

@@ -562,7 +562,7 @@ def test_differing_numbers_sort_by_a_click_in_chromium(quick_report, tmp_path) -
     col = "Array.prototype.map.call(document.querySelectorAll('#differ-table tbody tr'), " \
           "function (r) { return r.cells[%d].dataset.v; }).join(';')"
     click = "document.querySelectorAll('#differ-table th')[%d].click(), "
-    once = _in_chromium(out / "index.html", tmp_path, "(" + click % 6 + col % 6 + ")")
+    once = _in_chromium(out / "index.html", tmp_path, "(" + click % 7 + col % 7 + ")")  # column 7: relative
     assert [float(v) for v in once.split(";")] == pytest.approx(rel, rel=1e-12)
-    twice = _in_chromium(out / "index.html", tmp_path, "(" + click % 6 + click % 6 + col % 6 + ")")
+    twice = _in_chromium(out / "index.html", tmp_path, "(" + click % 7 + click % 7 + col % 7 + ")")
     assert [float(v) for v in twice.split(";")] == pytest.approx(rel[::-1], rel=1e-12)
