@@ -464,7 +464,9 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
     if samples is not None and not (isinstance(samples, int) and 1 <= samples <= 1_000_000):
         raise InputValueError(f"--samples: expected a whole number in [1, 1000000], got {samples!r}")
     if samples is not None and mass_error is None:
-        raise InputValueError("--samples: needs something random to draw (--mass-error P%)")
+        raise InputValueError("--samples: needs something random to draw, and the samples draw model errors only: "
+                              "add --mass-error P% (e.g. --samples 200 --mass-error 10%), or sweep parameters "
+                              "with --grid")
     base = {p.name: p.default for p in spec.params}
     if robot.name == "rpr" and spec.name == "hw6":
         from .experiments.scenarios import HW6_WN
@@ -898,15 +900,18 @@ def _help_epilog() -> str:
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Register ``acs sweep`` on the CLI's subparsers."""
     p = sub.add_parser("sweep", help="parameter sweeps and Monte Carlo of an experiment (maps, distributions)",
-                       description="Run an experiment over a grid or random samples of its parameters as batched "
-                                   "closed loops, in-process or on Dask; write a CSV table, a figure with the theory "
-                                   "drawn on it and a small HTML page.",
+                       description="Run an experiment over a grid of its parameters (--grid) or over random "
+                                   "samples of the controller's model errors (--samples with --mass-error: the only "
+                                   "random draw) as batched closed loops, in-process or on Dask; write a CSV table, "
+                                   "a figure with the theory drawn on it and a small HTML page.",
                        epilog=_help_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("experiment", metavar="EXPERIMENT", help=f"one of {', '.join(SWEEPS)}")
     p.add_argument("--robot", default=None, help="robot name (default: the experiment's first)")
     p.add_argument("--grid", action="append", default=[], metavar="NAME=lo:hi:n",
                    help="a parameter axis (repeat for a Cartesian product)")
-    p.add_argument("--samples", type=int, default=None, help="random samples per grid point (with --mass-error)")
+    p.add_argument("--samples", type=int, default=None,
+                   help="random samples per grid point; each draws the model errors of --mass-error (required "
+                        "with it: nothing else is drawn at random)")
     p.add_argument("--mass-error", default=None, metavar="P%",
                    help="the controller's body masses × U(1 − P, 1 + P), drawn per sample")
     p.add_argument("--seed", type=int, default=0, help="root seed (sample i uses SeedSequence(seed).spawn(...)[i])")

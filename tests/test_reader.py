@@ -358,3 +358,12 @@ def _small_sweep(argv: list[str]) -> list[str]:
             a = "0.5"
         out.append(a)
     return out if "--t-final" in out else [*out, "--t-final", "0.5"]
+
+
+def test_sweep_says_that_random_samples_draw_model_errors_only(capsys) -> None:
+    code, out, _ = _cli(capsys, "sweep", "--help")
+    flat = " ".join(out.split())
+    assert code == 0 and "--samples with --mass-error: the only random draw" in flat
+    code, _, err = _cli(capsys, "sweep", "hw6", "--samples", "200")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "the samples draw model errors only: add --mass-error P% (e.g. --samples 200 --mass-error 10%)" in err
