@@ -718,7 +718,9 @@ def refresh_docs(by_name: dict[str, list[RunRecord]], out_root: Path, docs: Path
                     cells = [COMPARISON_STATUS[c["agrees"]], str(c["quantity"]), cell_number(c["acs"], digits),
                              published_number(c["published"]), cell_number(c["deviation"]), tolerance_text(c),
                              str(c["reason"] or "")]
-                    lines.append("| " + " | ".join(x.replace("|", "\\|").replace("\n", " ") for x in cells) + " |")
+                    cells = [x.replace("|", "\\|").replace("\n", " ") for x in cells]
+                    cells[-1] = _DOCS_REF.sub(lambda m: f"[{m[0]}]({m[1]}{m[2] or ''})", cells[-1])  # a page beside
+                    lines.append("| " + " | ".join(cells) + " |")
                 lines.append("")
             else:
                 lines += ["No number of the reports to compare with.", ""]

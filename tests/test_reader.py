@@ -367,3 +367,17 @@ def test_sweep_says_that_random_samples_draw_model_errors_only(capsys) -> None:
     code, _, err = _cli(capsys, "sweep", "hw6", "--samples", "200")
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "the samples draw model errors only: add --mass-error P% (e.g. --samples 200 --mass-error 10%)" in err
+
+
+def test_docs_results_rows_carry_the_status_and_tolerance(tmp_path) -> None:
+    from acs import report
+
+    rec = _record(warnings=[], status="ok", pages=[])
+    report.refresh_docs({"zz": [rec]}, tmp_path / "report", tmp_path / "docs", quick=True)
+    text = (tmp_path / "docs" / "results.md").read_text(encoding="utf-8")
+    assert "### zz on rrr (✓ ok)" in text
+    assert "| status | quantity | acs | published | deviation | tolerance | reason |" in text
+    assert "| ✓ agrees | e_J2 [rad] | 0.1544 | 0.154 | 3.630e-04 | ± 0.5 % = 7.700e-04 |  |" in text
+    assert ("| ✗ differs | B11 [kg m²] | 1.029 | 1.05 | -0.02080 | ± 0.001000 | "
+            "see [docs/kinematics.md#dh](kinematics.md#dh) |") in text
+    assert "| — not compared | law | PD + g | PD + g | — | — |  |" in text
