@@ -150,5 +150,5 @@ def test_package_version_matches_the_installed_metadata():
 
     import acs
 
-    (dist,) = packages_distributions()["acs"]  # the distribution that installs the package acs
-    assert version(dist) == acs.__version__
+    dists = set(packages_distributions()["acs"])  # the distribution(s) installing the package acs (a checkout's
+    assert dists and {version(d) for d in dists} == {acs.__version__}  # egg-info beside an installed one)
