@@ -381,3 +381,80 @@ def test_docs_results_rows_carry_the_status_and_tolerance(tmp_path) -> None:
     assert ("| ✗ differs | B11 [kg m²] | 1.029 | 1.05 | -0.02080 | ± 0.001000 | "
             "see [docs/kinematics.md#dh](kinematics.md#dh) |") in text
     assert "| — not compared | law | PD + g | PD + g | — | — |  |" in text
+
+
+def _hooks():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "mkdocs_hooks.py"
+    spec = importlib.util.spec_from_file_location("acs_mkdocs_hooks", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_katex_comes_from_a_pinned_package_and_a_tampered_one_is_refused(tmp_path, monkeypatch) -> None:
+    import io
+    import stat
+    import tarfile
+
+    hooks = _hooks()
+    # a fake npm whose `npm pack` writes a katex tarball that is not the pinned one
+    tgz = io.BytesIO()
+    with tarfile.open(fileobj=tgz, mode="w:gz") as tar:
+        data = b"alert('not katex')"
+        info = tarfile.TarInfo("package/dist/katex.min.js")
+        info.size = len(data)
+        tar.addfile(info, io.BytesIO(data))
+    (tmp_path / "fake.tgz").write_bytes(tgz.getvalue())
+    npm = tmp_path / "npm"
+    npm.write_text(f"#!/bin/sh\ncp {tmp_path / 'fake.tgz'} \"$5/katex-{hooks.KATEX_VERSION}.tgz\"\n")
+    npm.chmod(npm.stat().st_mode | stat.S_IEXEC)
+    monkeypatch.setattr(hooks.shutil, "which", lambda name: str(npm) if name == "npm" else None)
+    with pytest.raises(hooks.KatexError, match="integrity sha512-.* is not the pinned"):
+        hooks._fetch(tmp_path / "katex")
+    assert not (tmp_path / "katex").exists()  # nothing of it is kept
+    monkeypatch.setattr(hooks.shutil, "which", lambda name: None)
+    with pytest.raises(hooks.KatexError, match="install npm .* or set ACS_KATEX_DIR"):
+        hooks._fetch(tmp_path / "katex")
+
+
+def test_a_given_katex_folder_is_checked_and_served_under_assets(tmp_path, monkeypatch) -> None:
+    from pathlib import Path
+
+    hooks = _hooks()
+    monkeypatch.setenv("ACS_KATEX_DIR", str(tmp_path))
+    with pytest.raises(hooks.KatexError, match="missing katex.min.js, katex.min.css, contrib/auto-render.min.js"):
+        hooks.katex_dir()
+    for rel in (*hooks.KATEX_FILES, "fonts/KaTeX_Main-Regular.woff2"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("x")
+    assert hooks.katex_dir() == tmp_path
+    assert hooks.katex_files(tmp_path) == [*hooks.KATEX_FILES, "fonts/KaTeX_Main-Regular.woff2"]
+    from mkdocs.config import load_config
+    from mkdocs.structure.files import Files
+
+    (tmp_path / "docs").mkdir()
+    hook = Path(__file__).resolve().parents[1] / "scripts" / "mkdocs_hooks.py"
+    (tmp_path / "mkdocs.yml").write_text(f"site_name: t\nhooks:\n  - {hook}\n")
+    config = load_config(str(tmp_path / "mkdocs.yml"))  # mkdocs runs the hooks as it does in a build
+    config = config.plugins.on_config(config)
+    files = config.plugins.on_files(Files([]), config=config)
+    assert sorted(f.src_uri for f in files) == sorted(f"assets/katex/{r}" for r in hooks.katex_files(tmp_path))
+    assert all(f.abs_src_path.startswith(str(tmp_path)) for f in files)
+
+
+def test_the_site_loads_math_from_itself_and_the_laws_are_display_math() -> None:
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    conf = (root / "mkdocs.yml").read_text(encoding="utf-8")
+    assert "pymdownx.arithmatex" in conf and "hooks:\n  - scripts/mkdocs_hooks.py" in conf
+    assets = re.findall(r"^  - (\S+\.(?:js|css))$", conf, re.M)
+    assert assets and all(not a.startswith(("http:", "https:", "//")) for a in assets)  # no CDN
+    laws = (root / "docs" / "joint_control.md").read_text(encoding="utf-8").split("## The laws", 1)[1]
+    laws = laws.split("\n## ", 1)[0]
+    assert laws.count("$$") >= 24 and "$$\\tau = K_p e + K_d \\dot e + g(q)$$" in laws
