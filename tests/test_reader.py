@@ -458,3 +458,23 @@ def test_the_site_loads_math_from_itself_and_the_laws_are_display_math() -> None
     laws = (root / "docs" / "joint_control.md").read_text(encoding="utf-8").split("## The laws", 1)[1]
     laws = laws.split("\n## ", 1)[0]
     assert laws.count("$$") >= 24 and "$$\\tau = K_p e + K_d \\dot e + g(q)$$" in laws
+
+
+@pytest.mark.slow  # two quick joint-space runs on the RPR arm, ~20 s
+@pytest.mark.parametrize("name", ["hw6", "hw7"])
+def test_every_column_head_of_the_joint_space_tables_has_its_unit(name) -> None:
+    import re
+
+    from acs import experiments
+
+    out = experiments.get(name).run("rpr", experiments.Options(quick=True, plots=False))
+    lines = out.text.splitlines()
+    heads = [lines[i - 1] for i, ln in enumerate(lines) if i and re.fullmatch(r"-+( +-+)+", ln)]
+    assert len(heads) >= 3
+    for head in heads:
+        cells = re.split(r"  +", head.strip())
+        assert all(re.search(r"\[[^\]]+\]$", c) for c in cells[1:]), head  # after "joint" (or ωn's own)
+    if name == "hw7":  # RPR: J2 is prismatic, its torque is a force
+        assert "max|τ1| [N m]  max|τ2| [N]  max|τ3| [N m]" in out.text
+    else:
+        assert "Kp [N m/rad | N/m]" in out.text and "RMS dtau [N m | N]" in out.text

@@ -76,6 +76,17 @@ def _joints(robot: Robot) -> Column:
     return Column("joint", [f"J{i + 1}" for i in range(robot.nv)])
 
 
+def _units(robot: Robot) -> tuple[str, str, str]:
+    """The units of a joint's coordinate, stiffness and effort: revolute (rad, N m/rad, N m), prismatic
+    (m, N/m, N), or both (``rad | m``) for an arm with both kinds."""
+    kinds = set(robot.joint_types)
+    if kinds == {"revolute"}:
+        return "rad", "N m/rad", "N m"
+    if kinds == {"prismatic"}:
+        return "m", "N/m", "N"
+    return "rad | m", "N m/rad | N/m", "N m | N"
+
+
 def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.float64], prefix: str = "",
                     note: str = "", tol: float = 1e-6) -> list[str]:
     """One message per joint of the start ``q_i`` and of the goal ``q_f`` beyond its limits by more than
@@ -164,9 +175,7 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
               + ("rigid body + the motors' reflected inertia r²J_m, friction zero" if arm is not None else
                  "rigid body"),
               "")
-    kinds = set(robot.joint_types)  # the joints' units: revolute (rad, N m), prismatic (m, N), or both
-    u, ku, tu = (("rad", "N m/rad", "N m") if kinds == {"revolute"} else ("m", "N/m", "N") if kinds == {"prismatic"}
-                 else ("rad | m", "N m/rad | N/m", "N m | N"))
+    u, ku, tu = _units(robot)
     run.table(Table([_joints(robot), Column("Kp", kp, unit=ku, key="kp"),
                      Column("PD+g(q)", r_g.final_error(), unit=u, key="error_pd_gravity"),
                      Column("theory", zero, unit=u),
@@ -271,24 +280,28 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
               f"Kp = ωn² = {kp[0]:g}, Kd = 2 ζ ωn = {kd[0]:g} (ωn = {wn:g} rad/s, ζ = {zeta:g}), dt = {dt:g} s",
               "plant and controller model: rigid body + the motors' reflected inertia r²J_m, friction zero"
               if arm is not None else "plant: rigid body (+ URDF damping, modelled by the controller)", "")
+    u = _units(robot)[0]
     run.table(Table([_joints(robot),
-                     Column("max|Δ| cont.", np.max(np.abs(e_sim - e_cont), axis=0), key="max_dev_continuous"),
-                     Column("max|Δ| ZOH", np.max(np.abs(e_sim - e_zoh), axis=0), key="max_dev_zoh")],
+                     Column("max|Δ| cont.", np.max(np.abs(e_sim - e_cont), axis=0), unit=u, key="max_dev_continuous"),
+                     Column("max|Δ| ZOH", np.max(np.abs(e_sim - e_zoh), axis=0), unit=u, key="max_dev_zoh")],
                     title="Nominal model: simulated e(t) vs the double integrators ë + Kd ė + Kp e = 0",
                     note="  continuous: differs by O(dt) (the torque is held over each period); ZOH: the exact "
                     f"sampled double integrator. At every sample q̈ = y to {acc_dev:.1e}."))
-    run.table(Table([_joints(robot), Column("e sim", r_wrong.final_error(), key="error_wrong_matrices"),
-                     Column("e theory", e_wrong_th, key="error_wrong_matrices_theory")],
+    run.table(Table([_joints(robot), Column("e sim", r_wrong.final_error(), unit=u, key="error_wrong_matrices"),
+                     Column("e theory", e_wrong_th, unit=u, key="error_wrong_matrices_theory")],
                     title="Wrong matrices (B × 0.1, n = C q̇ + g × 0.2): steady offset vs Kp e = (0.8 / 0.1) B⁻¹ g",
                     note=wrong_note))
     rel = [(e - f) / f if abs(f) > 1e-12 else 0.0 for e, f in zip(e_95, e_95_first, strict=True)]
-    run.table(Table([_joints(robot), Column("e sim", e_95, key="error_0.95g"),
-                     Column("exact", e_95_exact, key="error_0.95g_exact"),
-                     Column("1st order", e_95_first, key="error_0.95g_first_order"), Column("rel. diff", rel)],
+    run.table(Table([_joints(robot), Column("e sim", e_95, unit=u, key="error_0.95g"),
+                     Column("exact", e_95_exact, unit=u, key="error_0.95g_exact"),
+                     Column("1st order", e_95_first, unit=u, key="error_0.95g_first_order"),
+                     Column("rel. diff", rel, unit="1")],
                     title="Gravity underestimated by 5 % (ĝ = 0.95 g): steady offset vs (B Kp)⁻¹ · 0.05 g",
                     note="  not zero: 0.95 g leaves the offset above, small because Kp = ωn² is large."))
     run.table(Table.from_rows(["ωn", "t_s theory", "t_s sim", *[f"max|τ{i + 1}|" for i in range(n)]],
                               [[s["wn"], s["settling_theory"], s["settling_sim"], *s["peak_tau"]] for s in sweep],
+                              units=["rad/s", "s", "s",
+                                     *["N" if k == "prismatic" else "N m" for k in robot.joint_types]],
                               title="Settling time (2 %) vs peak torque, critically damped, step of the same size",
                               note="  t_s = 5.83 / ωn; the peak torque grows as ωn² (B Kp e0 at t = 0): halving t_s "
                               "costs 4× the torque."))
