@@ -124,6 +124,15 @@ def _add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
         parser.add_argument(flag, **kw)
 
 
+#: the examples of ``acs --help``
+MAIN_EPILOG = """examples:
+  acs list                      # every homework and study, with the arms it runs on
+  acs hw6 --robot rrr           # one homework; 'acs hw6 --help' gives its flags and default robot
+  acs report --quick            # every homework, shortened runs, into out/report
+  acs linear hw6 --robot rrr    # the closed loops' poles
+
+exit codes: 0 done, 1 a check failed or a simulation diverged, 2 bad input (one line on stderr)."""
+
 #: the examples of ``acs report --help``
 REPORT_EPILOG = """examples:
   acs report                          # everything, into out/report (open out/report/index.html)
@@ -138,12 +147,16 @@ def build_parser() -> argparse.ArgumentParser:
     from . import experiments
 
     parser = _Parser(prog="acs", description="Dynamics and control of robot manipulators: "
-                                     "the Advanced Control Systems homeworks, computed and verified.")
+                                     "the Advanced Control Systems homeworks, computed and verified.",
+                     epilog=MAIN_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"acs {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.add_parser("list", help="list the homeworks and studies")
+    sub.add_parser("list", help="list the homeworks and studies", description="List every homework and study "
+                   "with its title and the arms the report runs it on.",
+                   epilog="example:\n  acs list | grep seed002          # the studies of seed 002",
+                   formatter_class=argparse.RawDescriptionHelpFormatter)
     rep = sub.add_parser("report", help="run everything and write the HTML report (the main job)",
                          description="Run every homework and study on every arm it applies to and write one "
                                      "browsable HTML report: each number beside the one a course report prints, "

@@ -111,6 +111,12 @@ def test_every_homework_help_shows_its_default_robot_and_examples(capsys) -> Non
         assert f"  acs {name} " in out and f"out/{name}/{robot}" in out, name
 
 
+def test_every_other_command_help_has_examples(capsys) -> None:
+    for argv in (["--help"], ["list", "--help"], ["sweep", "--help"], ["linear", "--help"]):
+        code, out, _ = _cli(capsys, *argv)
+        assert code == 0 and ("examples:" in out or "example:" in out) and "\n  acs " in out, argv
+
+
 def test_report_help_has_a_description_defaults_and_examples(capsys) -> None:
     code, out, _ = _cli(capsys, "report", "--help")
     assert code == 0 and "browsable HTML report" in out

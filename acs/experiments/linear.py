@@ -12,6 +12,7 @@ adds the per-joint transfer functions on the motor + link model, their gain and 
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import warnings
@@ -298,7 +299,10 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
 def add_parser(sub: Any) -> None:
     """Add the ``linear`` subcommand to the CLI's subparsers."""
     p = sub.add_parser("linear", help="poles, ωn, ζ, settling, margins of an experiment's closed loops",
-                       description="Linearize an experiment's closed loops at their equilibria (acs.linear)")
+                       description="Linearize an experiment's closed loops at their equilibria (acs.linear)",
+                       epilog="examples:\n  acs linear hw6 --robot rrr            # the PD loops' poles, ωn, ζ\n"
+                              "  acs linear hw7 --robot rpr --check    # and the poles fitted from simulated steps",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("experiment", metavar="EXPERIMENT", help=f"one of: {', '.join(ANALYSES)}")
     p.add_argument("--robot", default=None, help="robot name or URDF path (default the experiment's first)")
     p.add_argument("--out", type=Path, default=None, help="folder of the plots (default out/linear/<exp>/<robot>)")
