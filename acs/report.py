@@ -526,7 +526,7 @@ CASE_NAMES = {
     "inverse_dynamics_off": "inverse dynamics, model off", "inverse_dynamics_0.95g": "inverse dynamics, 0.95 g",
     "independent_joint": "independent joint control", "wrong_matrices": "inverse dynamics with wrong B, C, g",
     "gravity_0.95": "inverse dynamics with 0.95 g", "nominal": "nominal", "setpoint": "set point",
-    "line": "straight line", "pose": "the arm at rest", "report": "the report's configuration",
+    "line": "straight line", "pose": "the configuration shown", "report": "the report's configuration",
 }
 _CASE_WORDS = {"pd": "PD", "id": "inverse dynamics", "os": "operational-space", "ts": "task-space",
                "ijc": "independent joint control", "qd": "q_d", "alpha": "α", "g": "g", "gravity": "+ g(q)"}
