@@ -379,7 +379,7 @@ def test_pages_have_no_negative_zero_in_their_tables(quick_report) -> None:
 
 
 def test_each_number_of_a_comparison_by_its_magnitude() -> None:
-    # a row is its own quantity: no column-wide decimals (1.0292e+00, 100.00000 %, 4.0000 before)
+    # a row is its own quantity: no column-wide decimals, no e-notation between 1e-3 and 1e4, counts as integers
     assert report.cell_number(1.0292) == "1.029" and report.cell_number(4.0) == "4" and report.cell_number(3) == "3"
     assert report.cell_number(-7e-6) == "-7.000e-06" and report.cell_number(12.0) == "12"
     assert report.published_number(0.154) == "0.154" and report.published_number(358.7) == "358.7"
