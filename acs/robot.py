@@ -35,7 +35,7 @@ from .errors import (
 )
 from .model_source import MAX_URDF_BYTES as MAX_URDF_BYTES  # the cap load applies, documented here too
 from .model_source import read_urdf_bytes
-from .robots import DEFINITIONS, URDF_DIR
+from .robots import DEFINITIONS, URDF_DIR, canonical_name
 from .robots.dh import ArmDefinition, Motor
 
 
@@ -881,6 +881,7 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
     if not key.strip():
         raise InputValueError("robot: the name is empty; give a robot name "
                         f"({', '.join(known_robots())}) or the path of a URDF file")
+    key = canonical_name(key, known_robots())  # names are case-insensitive: RRR is rrr
     if key in DEFINITIONS:
         definition = DEFINITIONS[key]
         path = _shipped_urdf(definition)

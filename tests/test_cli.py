@@ -146,8 +146,9 @@ def test_version_is_the_package_version(capsys):
 
 
 def test_package_version_matches_the_installed_metadata():
-    from importlib.metadata import version
+    from importlib.metadata import packages_distributions, version
 
     import acs
 
-    assert version("acs") == acs.__version__
+    dists = set(packages_distributions()["acs"])  # the distribution(s) installing the package acs (a checkout's
+    assert dists and {version(d) for d in dists} == {acs.__version__}  # egg-info beside an installed one)
