@@ -21,21 +21,26 @@ Layers (docs/sweeps.md):
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import html
 import json
 import math
 import os
+import re
+import secrets
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import AcsError, InputValueError, unknown_name
+from .errors import AcsError, InputValueError, short_repr, unknown_name
+from .io import OutputError, check_out_dir, describe_os_error, ensure_dir
 
 __all__ = ["Param", "SweepSpec", "SWEEPS", "parse_grid", "parse_percent", "sample_table", "run_chunk",
            "run_sweep", "SweepOutput", "add_parser", "main"]
@@ -393,6 +398,15 @@ def get_spec(name: str) -> SweepSpec:
 
 # ----------------------------------------------------------------------------- the sample table
 
+#: most samples of a sweep (the product of the grids × --samples, checked before the table is built)
+MAX_SAMPLES = 1_000_000
+#: most values of one --grid axis
+MAX_AXIS = 100_000
+#: largest value a numeric --grid axis takes (ωn = 1e6 rad/s diverges at any step; 1e160 overflows ωn²)
+MAX_VALUE = 1e6
+#: largest --seed (SeedSequence takes any whole number >= 0; 64 bits are plenty)
+MAX_SEED = 2**64 - 1
+
 
 def parse_grid(text: str, spec: SweepSpec) -> tuple[str, list[Any]]:
     """``name=lo:hi:n`` (n values, linspace, ends included), ``name=a,b,c`` or ``name=value``."""
@@ -419,8 +433,8 @@ def parse_grid(text: str, spec: SweepSpec) -> tuple[str, list[Any]]:
             count = int(parts[2])
         except ValueError:
             raise InputValueError(f"--grid {text!r}: lo and hi must be numbers and n a whole number") from None
-        if not (math.isfinite(lo) and math.isfinite(hi)) or count < 1 or count > 100_000:
-            raise InputValueError(f"--grid {text!r}: need finite lo, hi and 1 <= n <= 100000")
+        if not (math.isfinite(lo) and math.isfinite(hi)) or count < 1 or count > MAX_AXIS:
+            raise InputValueError(f"--grid {text!r}: need finite lo, hi and 1 <= n <= {MAX_AXIS}")
         vals_f = np.linspace(lo, hi, count).tolist() if count > 1 else [lo]
     else:
         try:
@@ -431,6 +445,11 @@ def parse_grid(text: str, spec: SweepSpec) -> tuple[str, list[Any]]:
         if not math.isfinite(v) or v < 0 or (p.positive and v <= 0):
             raise InputValueError(f"--grid {text!r}: {name} must be {'positive' if p.positive else 'non-negative'} "
                                   f"and finite, got {v}")
+        if v > MAX_VALUE:  # ωn² B, s_B B, ... would overflow in the batch long before the guard could see it
+            raise InputValueError(f"--grid {text!r}: {name} = {v:g} is beyond the sweepable range (at most "
+                                  f"{MAX_VALUE:g})")
+    if len(vals_f) > MAX_AXIS:
+        raise InputValueError(f"--grid {text!r}: {len(vals_f)} values; at most {MAX_AXIS} per axis")
     return name, vals_f
 
 
@@ -461,10 +480,16 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
         axes[name] = vals
     if mass_error is not None and not spec.mass_error:
         raise InputValueError(f"--mass-error: {spec.name}'s sweep has no model error to draw")
-    if samples is not None and not (isinstance(samples, int) and 1 <= samples <= 1_000_000):
-        raise InputValueError(f"--samples: expected a whole number in [1, 1000000], got {samples!r}")
+    if samples is not None and not (isinstance(samples, int) and 1 <= samples <= MAX_SAMPLES):
+        raise InputValueError(f"--samples: expected a whole number in [1, {MAX_SAMPLES}], got {samples!r}")
     if samples is not None and mass_error is None:
         raise InputValueError("--samples: needs something random to draw (--mass-error P%)")
+    if not (isinstance(seed, int) and 0 <= seed <= MAX_SEED):
+        raise InputValueError(f"--seed: expected a whole number in [0, 2**64 − 1], got {seed!r}")
+    total = math.prod(len(v) for v in axes.values()) * (samples or 1)  # counted before anything is built
+    if total > MAX_SAMPLES:
+        sizes = " × ".join([*(str(len(v)) for v in axes.values()), *([str(samples)] if samples else [])])
+        raise InputValueError(f"the sweep has {sizes} = {total} samples; at most {MAX_SAMPLES}")
     base = {p.name: p.default for p in spec.params}
     if robot.name == "rpr" and spec.name == "hw6":
         from .experiments.scenarios import HW6_WN
@@ -474,9 +499,6 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
     for name, vals in axes.items():
         points = [dict(p, **{name: v}) for p in points for v in vals]
     reps = samples or 1
-    total = len(points) * reps
-    if total > 1_000_000:
-        raise InputValueError(f"the sweep has {total} samples; at most 1000000")
     rows: list[dict[str, Any]] = []
     n = robot.nv
     for p in points:
@@ -545,28 +567,74 @@ def _chunks(rows: list[dict[str, Any]], size: int) -> list[list[dict[str, Any]]]
 
 # ----------------------------------------------------------------------------- executors
 
+#: how long connecting to --scheduler may take, its handshake included [s]
+CONNECT_TIMEOUT = 10.0
+#: how long a Dask sweep may go without a finished chunk before it gives up [s] (at least
+#: STALL_FACTOR × the first chunk's time, so slow chunks are not mistaken for a stall)
+STALL_TIMEOUT = 120.0
+STALL_FACTOR = 20.0
+#: seconds between progress lines when stderr is not a terminal
+PROGRESS_EVERY = 10.0
+#: a sweep expected to take longer than this [s] gets an estimate before it goes on
+ESTIMATE_FROM = 5.0
+#: most OpenMP threads a batch may ask for
+MAX_THREADS = 256
+#: how long the Dask client and the local cluster are given to close [s]
+CLOSE_TIMEOUT = 10.0
 
-def _progress(total: int, label: str) -> Any:
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - the sweep extra brings tqdm
-        return None
-    return tqdm(total=total, unit="sample", desc=label, disable=None, file=sys.stderr, dynamic_ncols=True)
+Emit = Callable[[list[dict[str, Any]]], None]
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+class _Progress:
+    """Samples done: a tqdm bar on a terminal, else a line every :data:`PROGRESS_EVERY` s and at the end."""
+
+    def __init__(self, total: int, done: int, label: str, enabled: bool) -> None:
+        self.total, self.done, self.label, self.enabled = total, done, label, enabled
+        self.t0 = self.last = time.perf_counter()
+        self.start_done = done
+        self.bar: Any = None
+        if enabled and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+            except ImportError:  # pragma: no cover - the sweep extra brings tqdm
+                tqdm = None
+            if tqdm is not None:
+                self.bar = tqdm(total=total, initial=done, unit="sample", desc=label, file=sys.stderr,
+                                dynamic_ncols=True)
+
+    def update(self, n: int) -> None:
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+            return
+        now = time.perf_counter()
+        if self.enabled and (now - self.last >= PROGRESS_EVERY or self.done >= self.total):
+            self.last = now
+            rate = (self.done - self.start_done) / max(now - self.t0, 1e-9)
+            left = (self.total - self.done) / rate if rate > 0 else math.inf
+            print(f"acs sweep {self.label}: {self.done}/{self.total} samples ({100 * self.done / self.total:.0f} %), "
+                  f"{_duration(now - self.t0)}" + (f", about {_duration(left)} left" if self.done < self.total else ""),
+                  file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _run_inprocess(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], settings: dict[str, Any],
-                   progress: bool) -> list[dict[str, Any]]:
-    bar = _progress(sum(len(c) for c in chunks), name) if progress else None
-    out: list[dict[str, Any]] = []
-    try:
-        for c in chunks:
-            out += run_chunk(name, robot_name, c, settings)
-            if bar is not None:
-                bar.update(len(c))
-    finally:
-        if bar is not None:
-            bar.close()
-    return out
+                   emit: Emit) -> None:
+    for c in chunks:
+        emit(run_chunk(name, robot_name, c, settings))
 
 
 def _import_dask() -> Any:
@@ -579,44 +647,167 @@ def _import_dask() -> Any:
     return distributed
 
 
-def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], settings: dict[str, Any], *,
-              workers: int | None, scheduler: str | None, progress: bool, timings: dict[str, float],
-              retries: int = 3) -> list[dict[str, Any]]:
-    distributed = _import_dask()
-    timings["t0"] = time.perf_counter()
-    cluster = None
-    if scheduler:
-        try:
-            client = distributed.Client(scheduler, timeout=20)
-        except (OSError, TimeoutError) as exc:
-            raise InputValueError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-    else:
-        import dask
+_SCHEDULER = re.compile(r"tcp://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9]([A-Za-z0-9.-]{0,252}[A-Za-z0-9])?)"
+                        r":(?P<port>[0-9]{1,5})")
 
-        with dask.config.set({"distributed.scheduler.allowed-failures": 5}):  # a task may outlive 5 dead workers
-            cluster = distributed.LocalCluster(n_workers=int(workers or 1), threads_per_worker=1, processes=True,
-                                               host="127.0.0.1", dashboard_address=None, silence_logs=40)
-        client = distributed.Client(cluster)
-        client.wait_for_workers(int(workers or 1), timeout=120)
-    timings["startup_s"] = time.perf_counter() - timings["t0"]
-    bar = _progress(sum(len(c) for c in chunks), name) if progress else None
+
+def check_scheduler(text: str) -> str:
+    """``--scheduler``: a ``tcp://HOST:PORT`` address (the only transport a sweep speaks), else an error."""
+    s = text.strip() if isinstance(text, str) else ""
+    if not s:
+        raise InputValueError("--scheduler: must not be empty: give tcp://HOST:PORT (or --workers N for a cluster "
+                              "on this machine)")
+    m = _SCHEDULER.fullmatch(s)
+    if m is None or not 1 <= int(m["port"]) <= 65535:
+        scheme = s.partition("://")[0] if "://" in s else ""
+        why = (f"the {scheme}:// transport is not supported" if scheme and scheme != "tcp" else
+               "expected tcp://HOST:PORT with a port in 1–65535")
+        raise InputValueError(f"--scheduler {short_repr(text)}: {why} (e.g. tcp://127.0.0.1:8786)")
+    return s
+
+
+async def _handshake(address: str, timeout: float) -> dict[str, Any]:
+    """Ask the server at ``address`` who it is (Dask's ``identity``), within ``timeout`` seconds."""
+    import asyncio
+
+    from distributed.comm import connect
+    from distributed.core import send_recv
+
+    async def ask() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            return await send_recv(comm, op="identity")
+        finally:
+            comm.abort()
+
+    return await asyncio.wait_for(ask(), timeout)
+
+
+def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
+    """A Client of a Dask scheduler that answered its handshake within ``timeout``, with a worker; else one line."""
+    import asyncio
+
+    where = f"--scheduler {scheduler}"
     try:
+        ident = asyncio.run(_handshake(scheduler, timeout))
+    except (asyncio.TimeoutError, TimeoutError):
+        raise InputValueError(f"{where}: no answer within {timeout:g} s (--connect-timeout); is a Dask scheduler "
+                              "listening there?") from None
+    except OSError as exc:
+        raise InputValueError(f"{where}: cannot connect ({describe_os_error(exc)})") from None
+    except Exception as exc:  # junk, an oversized frame, another protocol: whatever the decoder raised
+        raise InputValueError(f"{where}: not a Dask scheduler ({type(exc).__name__}: {short_repr(str(exc), 60)})"
+                              ) from None
+    if not isinstance(ident, dict) or ident.get("type") != "Scheduler":
+        raise InputValueError(f"{where}: not a Dask scheduler (it answered {short_repr(ident, 60)})")
+    try:
+        client = distributed.Client(scheduler, timeout=timeout)
+    except Exception as exc:
+        raise InputValueError(f"{where}: cannot connect ({type(exc).__name__}: {short_repr(str(exc), 60)})"
+                              ) from None
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except Exception:
+        _close(client, None)
+        raise InputValueError(f"{where}: the scheduler has no worker (none joined within {timeout:g} s, "
+                              "--connect-timeout)") from None
+    return client
+
+
+def _close(client: Any, cluster: Any) -> None:
+    """Close the client and the local cluster, bounded in time, whatever state they are in."""
+
+    if client is not None:
+        with contextlib.suppress(Exception):
+            client.close(timeout=CLOSE_TIMEOUT)
+    if cluster is not None:
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=CLOSE_TIMEOUT)
+
+
+def dask_setup(worker: Any) -> None:  # noqa: ARG001 (Dask's preload hook signature)
+    """Dask's preload hook, run in each local worker process: Ctrl-C is the main process's business
+    (it stops the cluster); a worker that took it would print its traceback and die mid-task."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _local_cluster(distributed: Any, workers: int) -> tuple[Any, Any]:
+    """A LocalCluster of single-threaded worker processes on 127.0.0.1 that opens no HTTP port."""
+    import dask
+
+    class _Scheduler(distributed.Scheduler):
+        def start_http_server(self, routes: Any, dashboard_address: Any, default_port: int = 0,  # noqa: ARG002
+                              ssl_options: Any = None) -> None:  # noqa: ARG002 (no dashboard, no /metrics)
+            from distributed.http.routing import RoutingApplication
+            from tornado.httpserver import HTTPServer
+
+            self.http_application = RoutingApplication(routes)
+            self.http_server = HTTPServer(self.http_application)  # never listens
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 5,  # a task may outlive 5 dead workers
+                          "distributed.worker.preload": ["acs.sweep"]}):
+        cluster = distributed.SpecCluster(
+            scheduler={"cls": _Scheduler, "options": {"host": "127.0.0.1", "dashboard": False,
+                                                      "dashboard_address": None}},
+            workers={i: {"cls": distributed.Nanny,
+                         "options": {"nthreads": 1, "host": "127.0.0.1", "dashboard": False,
+                                     "silence_logs": 50}} for i in range(workers)},
+            silence_logs=50, asynchronous=False)
+    client = distributed.Client(cluster)
+    client.wait_for_workers(workers, timeout=120)
+    return cluster, client
+
+
+def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], settings: dict[str, Any], *,
+              workers: int, scheduler: str | None, emit: Emit, timings: dict[str, float],
+              connect_timeout: float = CONNECT_TIMEOUT, stall_timeout: float = STALL_TIMEOUT,
+              retries: int = 3) -> None:
+    """Run the chunks on Dask, handing each chunk's rows to ``emit`` as it finishes (in any order)."""
+    import asyncio
+    import concurrent.futures
+    import logging
+
+    distributed = _import_dask()
+    where = f"--scheduler {scheduler}" if scheduler else "the local Dask cluster"
+    t0 = time.perf_counter()
+    cluster = client = None
+    quiet = {n: logging.getLogger(n) for n in ("distributed", "asyncio", "tornado")}
+    levels = {n: lg.level for n, lg in quiet.items()}
+    try:
+        for lg in quiet.values():  # a lost scheduler is reported below in one line, not as logged tracebacks
+            lg.setLevel(logging.CRITICAL + 1)
+        if scheduler:
+            client = _connect(distributed, scheduler, connect_timeout)
+        else:
+            cluster, client = _local_cluster(distributed, workers)
+        timings["startup_s"] = time.perf_counter() - t0
         futures = [client.submit(run_chunk, name, robot_name, c, settings, key=f"acs-sweep-{name}-{i}-{time.time_ns()}",
                                  retries=retries, pure=False) for i, c in enumerate(chunks)]
-        results: dict[int, list[dict[str, Any]]] = {}
-        index = {f.key: i for i, f in enumerate(futures)}
-        for fut in distributed.as_completed(futures):
-            rows = fut.result()
-            results[index[fut.key]] = rows
-            if bar is not None:
-                bar.update(len(rows))
-        return [r for i in range(len(chunks)) for r in results[i]]
+        pending = set(futures)
+        while pending:
+            try:
+                done, pending = distributed.wait(pending, timeout=stall_timeout, return_when="FIRST_COMPLETED")
+            except (TimeoutError, asyncio.TimeoutError, distributed.TimeoutError):
+                raise AcsError(f"{where}: no chunk finished in {stall_timeout:g} s ({len(futures) - len(pending)} of "
+                               f"{len(futures)} done): no worker, a frozen worker or a silent scheduler "
+                               "(--stall-timeout)") from None
+            for fut in done:
+                try:
+                    rows = fut.result(timeout=stall_timeout)
+                except (concurrent.futures.CancelledError, asyncio.CancelledError):
+                    raise AcsError(f"{where}: the work was cancelled (the scheduler stopped or lost this client)"
+                                   ) from None
+                except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
+                    raise AcsError(f"{where}: lost the connection ({type(exc).__name__})") from None
+                emit(rows)
     finally:
-        if bar is not None:
-            bar.close()
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        _close(client, cluster)
+        for n, lg in quiet.items():
+            lg.setLevel(levels[n])
 
 
 # ----------------------------------------------------------------------------- outputs
@@ -641,21 +832,24 @@ class SweepOutput:
         return {"samples": len(self.rows), "ok": ok, "diverged": len(self.rows) - ok}
 
 
-def write_table(rows: list[dict[str, Any]], path: Path) -> Path:
-    """CSV of every sample, written to ``<path>.part`` and renamed when complete."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+def _write_csv(fh: Any, rows: list[dict[str, Any]]) -> None:
     cols: list[str] = []
     for r in rows:
         for k in r:
             if k not in cols:
                 cols.append(k)
-    tmp = path.with_name(path.name + ".part")
-    with tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
-    os.replace(tmp, path)
+    w = csv.DictWriter(fh, fieldnames=cols)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def write_table(rows: list[dict[str, Any]], path: Path) -> Path:
+    """CSV of every sample, written atomically (a temporary file of this run's own, renamed when complete)."""
+    from .io import atomic_open
+
+    with atomic_open(path, "w", newline="") as fh:
+        _write_csv(fh, rows)
     return path
 
 
@@ -793,7 +987,7 @@ def sweep_figure(out: SweepOutput, spec: SweepSpec, robot: Any) -> Any:
     return fig
 
 
-def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Path) -> Path:
+def _page_text(out: SweepOutput, spec: SweepSpec, figure: Path | None) -> str:
     c = out.counts
     errs = [r["err_max"] for r in out.rows if r["status"] == "ok"]
     rows_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in [
@@ -812,65 +1006,348 @@ def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Pat
             f"<h1>acs sweep {html.escape(out.experiment)} ({html.escape(out.robot)})</h1>"
             f"<table>{rows_html}</table>{img}"
             f"<p>Every sample's parameters and metrics: <a href='samples.csv'>samples.csv</a>.</p></body></html>")
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
+    return text
+
+
+def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Path) -> Path:
+    """The small HTML page of a sweep, written atomically."""
+    from .io import atomic_write_text
+
+    return atomic_write_text(path, _page_text(out, spec, figure))
+
+
+# ----------------------------------------------------------------------------- the results store
+
+#: the store of a sweep's finished rows in its output folder: samples-partial-<fingerprint>-<run>.jsonl
+STORE_PREFIX = "samples-partial-"
+
+
+class _Store:
+    """A sweep's finished rows, one JSON line each (floats exact), appended and fsync-ed as chunks finish.
+
+    The file is this run's own (its name carries the sweep's fingerprint and a unique run id), so two
+    sweeps into one folder never share it; a sweep that stops keeps it, and ``--resume`` reads every
+    store of the same fingerprint in the folder."""
+
+    def __init__(self, folder: Path, fingerprint: str) -> None:
+        self.path = folder / f"{STORE_PREFIX}{fingerprint}-{os.getpid()}-{secrets.token_hex(4)}.jsonl"
+        self.rows = 0
+        try:
+            self._fh: Any = self.path.open("x", encoding="utf-8")
+        except OSError as exc:
+            raise OutputError(f"cannot write {self.path}: {describe_os_error(exc)}") from None
+
+    def add(self, rows: list[dict[str, Any]]) -> None:
+        try:
+            self._fh.write("".join(json.dumps(r, allow_nan=True) + "\n" for r in rows))
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:
+            raise OutputError(f"cannot write {self.path}: {describe_os_error(exc)}") from None
+        self.rows += len(rows)
+
+    def close(self, keep: bool) -> None:
+        with contextlib.suppress(OSError):
+            self._fh.close()
+        if not keep:
+            with contextlib.suppress(OSError):
+                self.path.unlink()
+
+    def note(self) -> str:
+        return (f"{self.rows} finished samples kept in {self.path} (the same command with --resume finishes the sweep)"
+                if self.rows else "")
+
+
+def _fingerprint(name: str, robot: Any, robot_name: str, spec: SweepSpec, grids: Sequence[str],
+                 samples: int | None, delta: float | None, seed: int, settings: dict[str, Any]) -> str:
+    """What a sample's result depends on (not the chunking, the workers or the threads), hashed."""
+    import hashlib
+
+    axes = sorted(parse_grid(g, spec) for g in grids)
+    key = {"experiment": name, "robot": robot.name, "robot_arg": robot_name, "nv": robot.nv, "axes": axes,
+           "samples": samples, "mass_error": delta, "seed": seed,
+           "settings": {k: v for k, v in settings.items() if k != "threads" and not k.startswith("_kill")}}
+    return hashlib.sha256(json.dumps(key, sort_keys=True, default=repr).encode()).hexdigest()[:16]
+
+
+def _stored_rows(folder: Path, fingerprint: str) -> tuple[dict[int, dict[str, Any]], list[Path]]:
+    """The rows of every store of ``fingerprint`` in ``folder`` (a line cut by a crash is skipped)."""
+    found: dict[int, dict[str, Any]] = {}
+    paths = sorted(folder.glob(f"{STORE_PREFIX}{fingerprint}-*.jsonl"))
+    for p in paths:
+        try:
+            lines = p.read_text(encoding="utf-8").splitlines()
+        except OSError as exc:
+            raise OutputError(f"cannot read {p}: {describe_os_error(exc)}") from None
+        for line in lines:
+            try:
+                r = json.loads(line)
+            except ValueError:
+                continue
+            if isinstance(r, dict) and isinstance(r.get("sample"), int):
+                found.setdefault(r["sample"], r)
+    return found, paths
+
+
+def _check_writable(folder: Path) -> Path:
+    """The output folder exists (created) and takes a file, before the first chunk is computed."""
+    check_out_dir(folder)
+    ensure_dir(folder)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".acs-sweep-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise OutputError(f"--out {folder}: cannot write there ({describe_os_error(exc)})") from None
+    return folder
+
+
+# ----------------------------------------------------------------------------- signals
+
+
+class Interrupted(KeyboardInterrupt):
+    """The sweep was stopped by SIGINT or SIGTERM; ``exit_code`` is 128 + the signal number (130, 143)."""
+
+    def __init__(self, signum: int, note: str = "") -> None:
+        super().__init__(note)
+        self.signum = signum
+        self.exit_code = 128 + signum
+
+
+class _StopOnSignals:
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (once: a second signal while the
+    cluster stops is ignored, the clean-up is bounded). Elsewhere a no-op."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    def _handler(self, signum: int, frame: Any) -> None:  # noqa: ARG002 (signal handler signature)
+        if self.signum is None:
+            self.signum = signum
+            raise Interrupted(signum)
+
+    def __enter__(self) -> _StopOnSignals:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self._previous[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        import signal
+
+        for s, h in self._previous.items():
+            signal.signal(s, h)
 
 
 # ----------------------------------------------------------------------------- driver
+
+
+class _Carry(Exception):
+    """An OSError on its way out of nested atomic writes (each outer one removes its temporary file and
+    lets it pass, so the message names the file that failed)."""
+
+    def __init__(self, exc: OSError) -> None:
+        super().__init__(str(exc))
+        self.exc = exc
+
+
+@contextlib.contextmanager
+def _carried(cm: Any) -> Iterator[Any]:
+    try:
+        with cm as fh:
+            yield fh
+    except OSError as exc:
+        raise _Carry(exc) from None
+
+
+def write_outputs(out: SweepOutput, spec: SweepSpec, robot: Any, out_dir: Path, plots: bool = True) -> list[Path]:
+    """``samples.csv``, ``sweep_<experiment>.png`` and ``index.html`` as one set: each written to its own
+    temporary file (:func:`acs.io.atomic_open`) and the three renamed only when all three are complete, so
+    a failure (a full disk) leaves the earlier set as it was and names the file it could not write."""
+    import io as _io
+
+    from .io import atomic_open
+
+    table_path, page_path = out_dir / "samples.csv", out_dir / "index.html"
+    fig_path = out_dir / f"sweep_{out.experiment}.png" if plots else None
+    png = b""
+    if fig_path is not None:
+        fig = sweep_figure(out, spec, robot)
+        buf = _io.BytesIO()
+        fig.savefig(buf, format="png", dpi=120)  # as acs.plotting.save
+        fig.clear()
+        png = buf.getvalue()
+    page = _page_text(out, spec, fig_path)
+    try:
+        with _carried(atomic_open(table_path, "w", newline="")) as fh:
+            _write_csv(fh, out.rows)
+            if fig_path is not None:
+                with _carried(atomic_open(fig_path, "wb")) as fb:
+                    fb.write(png)
+            with _carried(atomic_open(page_path, "w")) as fp:
+                fp.write(page)
+    except _Carry as c:
+        raise c.exc from None
+    return [table_path, *([fig_path] if fig_path is not None else []), page_path]
+
+
+def _kept(exc: BaseException, store: _Store | None) -> BaseException:
+    """``exc`` with the note of the rows ``store`` keeps appended (the CLI prints it as one line)."""
+    note = store.note() if store is not None else ""
+    if not note:
+        return exc
+    if isinstance(exc, Interrupted):
+        return Interrupted(exc.signum, note)
+    if isinstance(exc, KeyboardInterrupt):
+        return Interrupted(2, note)
+    msg = f"{exc}; {note}"
+    try:
+        return type(exc)(msg)
+    except Exception:
+        return AcsError(msg)
+
+
+def _positive_seconds(x: float | None, flag: str) -> float | None:
+    if x is not None and not (isinstance(x, (int, float)) and math.isfinite(x) and x > 0):
+        raise InputValueError(f"{flag}: expected a positive number of seconds, got {x!r}")
+    return None if x is None else float(x)
 
 
 def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] = (), samples: int | None = None,
               mass_error: float | str | None = None, seed: int = 0, workers: int | None = 0,
               scheduler: str | None = None, chunk_size: int = 128, threads: int = 1, quick: bool = False,
               t_final: float | None = None, out_dir: str | Path | None = None, plots: bool = True,
-              progress: bool = False, q: Sequence[float] | None = None,
+              progress: bool = False, q: Sequence[float] | None = None, resume: bool = False,
+              connect_timeout: float = CONNECT_TIMEOUT, stall_timeout: float | None = None,
               _test_settings: dict[str, Any] | None = None) -> SweepOutput:
-    """Run a sweep and (with ``out_dir``) write its table, figure and page. See the module."""
+    """Run a sweep and (with ``out_dir``) write its table, figure and page. See the module.
+
+    With ``out_dir`` the folder is checked writable before the first chunk, finished chunks are
+    streamed to a store there as they finish (kept if the sweep stops: a signal, a lost scheduler,
+    a full disk), and ``resume=True`` takes the samples a stopped run of the same sweep finished
+    instead of computing them again. ``connect_timeout`` bounds the connection to ``scheduler``
+    (its handshake and the first worker); ``stall_timeout`` the time without a finished chunk on
+    Dask (default :data:`STALL_TIMEOUT`, at least :data:`STALL_FACTOR` × the first chunk's time).
+    """
     spec = get_spec(name)
+    if robot_name is not None and not str(robot_name).strip():
+        raise InputValueError("--robot: must not be empty: give a robot name or the path of a URDF file")
     robot_name = robot_name or spec.robots[0]
-    robot = _robot(robot_name)
-    delta = parse_percent(mass_error)
     if not (isinstance(chunk_size, int) and chunk_size >= 1):
         raise InputValueError(f"--chunk-size: expected a whole number >= 1, got {chunk_size!r}")
-    if not (isinstance(threads, int) and threads >= 1):
-        raise InputValueError(f"--threads: expected a whole number >= 1, got {threads!r}")
+    if not (isinstance(threads, int) and 1 <= threads <= MAX_THREADS):
+        raise InputValueError(f"--threads: expected a whole number in [1, {MAX_THREADS}], got {threads!r}")
     if workers is not None and (not isinstance(workers, int) or workers < 0):
         raise InputValueError(f"--workers: expected a whole number >= 0, got {workers!r}")
     if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
         raise InputValueError(f"--t-final: must be positive, got {t_final}")
     if q is not None and name not in ("hw6", "hw7"):
         raise InputValueError(f"--q: {name} runs seed 002's own states; only hw6 and hw7 take a set point")
+    connect_s = _positive_seconds(connect_timeout, "--connect-timeout") or CONNECT_TIMEOUT
+    stall_s = _positive_seconds(stall_timeout, "--stall-timeout")
+    if scheduler is not None:
+        scheduler = check_scheduler(scheduler)
+    if out_dir is not None:
+        if not str(out_dir).strip():
+            raise InputValueError("--out: must not be empty: give an output folder ('.' for the current one)")
+        out_dir = Path(out_dir)
+    if resume and out_dir is None:
+        raise InputValueError("--resume: needs the output folder of the sweep to finish")
+    robot = _robot(robot_name)
+    delta = parse_percent(mass_error)
     rows = sample_table(spec, robot, grids=grids, samples=samples, mass_error=delta, seed=seed)
     settings = {"quick": quick, "t_final": t_final, "threads": threads, "mass_error": delta,
                 "q": None if q is None else list(map(float, q)), **(_test_settings or {})}
     spec.build(robot, rows[:1], settings)  # bad settings (a robot the study is not for, --q) fail here, once
-    chunks = _chunks(rows, chunk_size)
-    timings: dict[str, float] = {"startup_s": 0.0}
-    t0 = time.perf_counter()
-    if scheduler or (workers or 0) > 0:
-        table = _run_dask(name, robot_name, chunks, settings, workers=workers, scheduler=scheduler, progress=progress,
-                          timings=timings)
-        used: int | str = scheduler or int(workers or 0)
-    else:
-        table = _run_inprocess(name, robot_name, chunks, settings, progress)
-        used = 0
-    elapsed = time.perf_counter() - t0
-    table.sort(key=lambda r: r["sample"])
-    out = SweepOutput(name, robot.name, table, _varied(rows, spec), elapsed, used, chunk_size,
-                      settings={k: v for k, v in settings.items() if not k.startswith("_")},
-                      startup_s=timings["startup_s"])
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        fig_path = None
-        if plots:
-            from . import plotting
 
-            fig_path = plotting.save(sweep_figure(out, spec, robot), out_dir / f"sweep_{name}.png")
-            out.files.append(fig_path)
-        out.files.insert(0, write_table(table, out_dir / "samples.csv"))
-        out.files.append(write_page(out, spec, fig_path, out_dir / "index.html"))
+    def say(msg: str) -> None:
+        if progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    store: _Store | None = None
+    finished: dict[int, dict[str, Any]] = {}
+    if out_dir is not None:
+        _check_writable(out_dir)  # /dev/full, a read-only folder: refused before the first chunk
+        fp = _fingerprint(name, robot, robot_name, spec, grids, samples, delta, seed, settings)
+        old: list[Path] = []
+        if resume:
+            found, old = _stored_rows(out_dir, fp)
+            wanted = {r["sample"] for r in rows}
+            finished = {k: r for k, r in found.items() if k in wanted}
+            say(f"acs sweep {name}: resuming, {len(finished)} of {len(rows)} samples already finished" if old else
+                f"acs sweep {name}: nothing to resume in {out_dir}; running every sample")
+        store = _Store(out_dir, fp)
+        if finished:
+            store.add([finished[k] for k in sorted(finished)])
+        for p in old:  # their rows are in this run's store now
+            p.unlink(missing_ok=True)
+    todo = [r for r in rows if r["sample"] not in finished]
+    chunks = _chunks(todo, chunk_size)
+    table: list[dict[str, Any]] = list(finished.values())
+    bar = _Progress(len(rows), len(finished), name, progress)
+
+    def emit(chunk_rows: list[dict[str, Any]]) -> None:
+        if store is not None:
+            store.add(chunk_rows)
+        table.extend(chunk_rows)
+        bar.update(len(chunk_rows))
+
+    timings: dict[str, float] = {"startup_s": 0.0}
+    used: int | str = 0
+    t0 = time.perf_counter()
+    try:
+        with _StopOnSignals(), np.errstate(over="ignore", invalid="ignore"):  # a diverging rollout is the guard's
+            if chunks:
+                t1 = time.perf_counter()
+                first = run_chunk(name, robot_name, chunks[0], settings)  # here: it measures the cost of a sample
+                first_s = time.perf_counter() - t1
+                rest = chunks[1:]
+                dask = bool(scheduler) or (workers or 0) > 0
+                n_workers = 1
+                if dask and not scheduler and rest:
+                    from .control.batch import default_threads
+
+                    cores = default_threads()
+                    n_workers = min(int(workers or 1), cores, len(rest))
+                    if n_workers < int(workers or 1):
+                        say(f"note: --workers {workers}: using {n_workers} ({cores} cores here, {len(rest)} chunks "
+                            "left)")
+                left = sum(len(c) for c in rest)
+                est = first_s / len(chunks[0]) * left / n_workers
+                if left and est > ESTIMATE_FROM:
+                    say(f"acs sweep {name}: {len(chunks[0])} samples took {first_s:.2f} s "
+                        f"({1e3 * first_s / len(chunks[0]):.3g} ms each); the other {left}: about {_duration(est)}"
+                        + (f" on {n_workers} workers" if dask and not scheduler else
+                           " on this machine's speed" if scheduler else ""))
+                emit(first)
+                if rest and dask:
+                    stall = stall_s if stall_s is not None else max(STALL_TIMEOUT, STALL_FACTOR * first_s)
+                    _run_dask(name, robot_name, rest, settings, workers=n_workers, scheduler=scheduler, emit=emit,
+                              timings=timings, connect_timeout=connect_s, stall_timeout=stall)
+                    used = scheduler or n_workers
+                elif rest:
+                    _run_inprocess(name, robot_name, rest, settings, emit)
+        elapsed = time.perf_counter() - t0
+        table.sort(key=lambda r: r["sample"])
+        out = SweepOutput(name, robot.name, table, _varied(rows, spec), elapsed, used, chunk_size,
+                          settings={k: v for k, v in settings.items() if not k.startswith("_")},
+                          startup_s=timings["startup_s"])
+        if out_dir is not None:
+            out.files.extend(write_outputs(out, spec, robot, out_dir, plots))
+    except BaseException as exc:
+        if store is not None:
+            store.close(keep=store.rows > 0)
+        bar.close()
+        if isinstance(exc, (AcsError, KeyboardInterrupt)):
+            raise _kept(exc, store) from None
+        raise
+    bar.close()
+    if store is not None:
+        store.close(keep=False)
     return out
 
 
@@ -895,6 +1372,18 @@ def _help_epilog() -> str:
     return "\n".join(lines)
 
 
+def _nonempty(flag: str, hint: str) -> Callable[[str], str]:
+    """An argparse type refusing an empty value of ``flag`` in one line (``--robot ""`` is no robot)."""
+
+    def check(text: str) -> str:
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"must not be empty: {hint}")
+        return text
+
+    check.__name__ = flag.lstrip("-")
+    return check
+
+
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Register ``acs sweep`` on the CLI's subparsers."""
     p = sub.add_parser("sweep", help="parameter sweeps and Monte Carlo of an experiment (maps, distributions)",
@@ -903,21 +1392,32 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                                    "drawn on it and a small HTML page.",
                        epilog=_help_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("experiment", metavar="EXPERIMENT", help=f"one of {', '.join(SWEEPS)}")
-    p.add_argument("--robot", default=None, help="robot name (default: the experiment's first)")
+    p.add_argument("--robot", default=None, type=_nonempty("--robot", "give a robot name or the path of a URDF file"),
+                   help="robot name (default: the experiment's first)")
     p.add_argument("--grid", action="append", default=[], metavar="NAME=lo:hi:n",
                    help="a parameter axis (repeat for a Cartesian product)")
     p.add_argument("--samples", type=int, default=None, help="random samples per grid point (with --mass-error)")
     p.add_argument("--mass-error", default=None, metavar="P%",
                    help="the controller's body masses × U(1 − P, 1 + P), drawn per sample")
-    p.add_argument("--seed", type=int, default=0, help="root seed (sample i uses SeedSequence(seed).spawn(...)[i])")
+    p.add_argument("--seed", type=int, default=0, help="root seed >= 0 (sample i uses "
+                                                                   "SeedSequence(seed).spawn(...)[i])")
     p.add_argument("--workers", type=int, default=None,
-                   help="Dask LocalCluster worker processes on 127.0.0.1 (default: the cores here; 0: in-process)")
+                   help="Dask LocalCluster worker processes on 127.0.0.1 (default: the cores here; 0: in-process; "
+                        "at most the cores and the chunks)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786", help="an existing Dask scheduler")
+    p.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="S",
+                   help=f"seconds for --scheduler to answer and have a worker (default {CONNECT_TIMEOUT:g})")
+    p.add_argument("--stall-timeout", type=float, default=None, metavar="S",
+                   help=f"on Dask, give up after S seconds without a finished chunk (default {STALL_TIMEOUT:g}, at "
+                        f"least {STALL_FACTOR:g} × the first chunk's time)")
     p.add_argument("--chunk-size", type=int, default=128, help="rollouts per batch / Dask task")
-    p.add_argument("--threads", type=int, default=1, help="OpenMP threads of Pinocchio per batch")
+    p.add_argument("--threads", type=int, default=1, help=f"OpenMP threads of Pinocchio per batch (1–{MAX_THREADS})")
     p.add_argument("--t-final", type=float, default=None, help="horizon [s] (default: the experiment's)")
     p.add_argument("--q", type=float, nargs="+", default=None, help="set point (hw6, hw7)")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default out/sweep/<experiment>/<robot>)")
+    p.add_argument("--out", default=None, type=_nonempty("--out", "give an output folder ('.' for the current one)"),
+                   help="output folder (default out/sweep/<experiment>/<robot>)")
+    p.add_argument("--resume", action="store_true",
+                   help="finish a stopped sweep into the same --out: its finished samples are not computed again")
     p.add_argument("--quick", action="store_true", help="shorter horizons and a 2 ms step (smoke runs)")
     p.add_argument("--no-plots", action="store_true", help="no figure")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
@@ -928,6 +1428,8 @@ def main(args: argparse.Namespace) -> int:
     from .control.batch import default_threads
 
     workers = args.workers
+    if args.scheduler is not None:
+        args.scheduler = check_scheduler(args.scheduler)  # '' is refused, not read as "no scheduler"
     if workers is None and not args.scheduler:
         try:
             import distributed  # noqa: F401
@@ -937,11 +1439,12 @@ def main(args: argparse.Namespace) -> int:
             print("warning: Dask is not installed (pip install 'acs[sweep]'); running in-process", file=sys.stderr)
     spec = get_spec(args.experiment)
     robot = args.robot or spec.robots[0]
-    out_dir = args.out or Path("out") / "sweep" / args.experiment / Path(robot).stem
+    out_dir = Path(args.out) if args.out is not None else Path("out") / "sweep" / args.experiment / Path(robot).stem
     out = run_sweep(args.experiment, robot, grids=args.grid, samples=args.samples, mass_error=args.mass_error,
                     seed=args.seed, workers=workers, scheduler=args.scheduler, chunk_size=args.chunk_size,
                     threads=args.threads, quick=args.quick, t_final=args.t_final, out_dir=out_dir,
-                    plots=not args.no_plots, progress=not args.json, q=args.q)
+                    plots=not args.no_plots, progress=not args.json, q=args.q, resume=args.resume,
+                    connect_timeout=args.connect_timeout, stall_timeout=args.stall_timeout)
     c = out.counts
     if args.json:
         from .io import jsonable
