@@ -775,8 +775,10 @@ def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], se
     where = f"--scheduler {scheduler}" if scheduler else "the local Dask cluster"
     t0 = time.perf_counter()
     cluster = client = None
-    quiet = {n: logging.getLogger(n) for n in ("distributed", "asyncio", "tornado")}
+    names = [n for n in logging.root.manager.loggerDict if n.split(".")[0] in ("distributed", "asyncio", "tornado")]
+    quiet = {n: logging.getLogger(n) for n in {"distributed", "asyncio", "tornado", *names}}
     levels = {n: lg.level for n, lg in quiet.items()}
+    lost = f"{where}: lost the scheduler (it stopped, or the connection to it broke)"
     try:
         for lg in quiet.values():  # a lost scheduler is reported below in one line, not as logged tracebacks
             lg.setLevel(logging.CRITICAL + 1)
@@ -795,14 +797,14 @@ def _run_dask(name: str, robot_name: str, chunks: list[list[dict[str, Any]]], se
                 raise AcsError(f"{where}: no chunk finished in {stall_timeout:g} s ({len(futures) - len(pending)} of "
                                f"{len(futures)} done): no worker, a frozen worker or a silent scheduler "
                                "(--stall-timeout)") from None
+            except (concurrent.futures.CancelledError, asyncio.CancelledError, OSError):
+                raise AcsError(lost) from None
             for fut in done:
                 try:
                     rows = fut.result(timeout=stall_timeout)
-                except (concurrent.futures.CancelledError, asyncio.CancelledError):
-                    raise AcsError(f"{where}: the work was cancelled (the scheduler stopped or lost this client)"
-                                   ) from None
-                except (OSError, TimeoutError, asyncio.TimeoutError) as exc:
-                    raise AcsError(f"{where}: lost the connection ({type(exc).__name__})") from None
+                except (concurrent.futures.CancelledError, asyncio.CancelledError, OSError, TimeoutError,
+                        asyncio.TimeoutError):
+                    raise AcsError(lost) from None
                 emit(rows)
     finally:
         _close(client, cluster)

@@ -477,3 +477,70 @@ def test_signal_during_a_dask_sweep_is_one_line_and_keeps_the_rows(sig, code, tm
     time.sleep(1.0)
     assert [k for k in kids if Path(f"/proc/{k}").exists() and "zombie" not in
             Path(f"/proc/{k}/status").read_text().lower()] == []  # the workers are gone
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow  # a scheduler and a worker process start (~10 s)
+def test_scheduler_killed_mid_sweep_is_one_line_keeps_the_rows_and_resume_finishes(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    dask = Path(sys.executable).with_name("dask")
+    if not dask.exists():
+        pytest.skip("the dask command is not installed")
+    port = _free_port()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    sched = subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    worker = subprocess.Popen([str(dask), "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1", "--no-dashboard",
+                               "--host", "127.0.0.1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    kw = dict(grids=["b_scale=0.1:2:200"], quick=True, t_final=0.5, chunk_size=4, out_dir=tmp_path / "D")
+    box: dict = {}
+
+    def run():
+        try:
+            box["value"] = run_sweep("hw7", "rrr", **kw, scheduler=f"tcp://127.0.0.1:{port}", connect_timeout=30.0,
+                                     stall_timeout=30.0)
+        except BaseException as exc:  # noqa: BLE001 - handed back to the test
+            box["value"] = exc
+
+    th = threading.Thread(target=run, daemon=True)
+    try:
+        th.start()
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and th.is_alive():  # until 20 samples are streamed
+            stores = list((tmp_path / "D").glob(f"{sweep.STORE_PREFIX}*.jsonl"))
+            if stores and len(stores[0].read_text().splitlines()) >= 20:
+                break
+            time.sleep(0.05)
+        sched.kill()
+        t_kill = time.monotonic()
+        th.join(30)
+        dt = time.monotonic() - t_kill
+    finally:
+        for proc in (sched, worker):
+            proc.kill()
+            proc.wait(10)
+    assert not th.is_alive() and dt < 30
+    value = box["value"]
+    assert isinstance(value, AcsError), value
+    assert str(value).startswith(f"--scheduler tcp://127.0.0.1:{port}: lost the scheduler (it stopped, or the "
+                                 "connection to it broke); ")
+    stores = list((tmp_path / "D").glob(f"{sweep.STORE_PREFIX}*.jsonl"))
+    assert len(stores) == 1
+    kept = [int(line.split('"sample": ')[1].split(",")[0]) for line in stores[0].read_text().splitlines()]
+    assert len(kept) >= 20 and f"{len(kept)} finished samples kept in {stores[0]}" in str(value)
+    real = sweep.run_chunk
+    computed: list[int] = []
+
+    def counting(name, robot, rows, settings):
+        computed.extend(r["sample"] for r in rows)
+        return real(name, robot, rows, settings)
+
+    monkeypatch.setattr(sweep, "run_chunk", counting)
+    resumed = run_sweep("hw7", "rrr", **kw, workers=0, resume=True)
+    assert sorted(computed + kept) == list(range(200)) and not set(computed) & set(kept)
+    same_rows(resumed.rows, run_sweep("hw7", "rrr", **{**kw, "out_dir": None}, workers=0).rows)
