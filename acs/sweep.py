@@ -535,13 +535,14 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
                          t_final=setup.t_final, dt=setup.dt, threads=int(settings.get("threads", 1)), log=False,
                          settle_from=setup.settle_from)
     theory = spec.theory(robot, rows, settings)
+    omega_h, artefact = _step_guard(spec, robot, rows, settings, setup, res)
     out = []
     for b, r in enumerate(rows):
-        ok = res.status[b] == "ok"
+        ok = res.status[b] == "ok" and b not in artefact
         d: dict[str, Any] = dict(r)
-        d["status"] = str(res.status[b])
-        d["fail_time"] = float(res.fail_time[b]) if not ok else math.nan
-        d["fail_joint"] = int(res.fail_joint[b]) + 1 if not ok else 0
+        d["status"] = STEP_STATUS if b in artefact else str(res.status[b])
+        d["fail_time"] = artefact[b][0] if b in artefact else float(res.fail_time[b]) if not ok else math.nan
+        d["fail_joint"] = artefact[b][1] if b in artefact else int(res.fail_joint[b]) + 1 if not ok else 0
         e = res.metrics["final_error"][b] if ok else np.full(n, np.nan)
         for i in range(n):
             d[f"e_J{i + 1}"] = float(e[i])
@@ -549,9 +550,88 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
         d["settling_time"] = float(np.max(res.metrics["settling_time"][b])) if ok else math.nan
         d["overshoot"] = float(np.max(res.metrics["overshoot"][b])) if ok else math.nan
         d["peak_torque"] = float(np.max(res.metrics["peak_torque"][b])) if ok else math.nan
+        d["step_omega_h"] = float(omega_h[b])
         d.update(theory[b])
         out.append(d)
     return out
+
+
+#: status of a sample whose result is the integrator's: it diverges, or ends elsewhere, with GUARD_SUBSTEPS
+STEP_STATUS = "step_too_large"
+#: substeps of the re-run that decides whether a fast sample's result is resolved by the step
+GUARD_SUBSTEPS = 4
+#: a re-run whose final error differs by more than this (absolute [rad | m] + relative) disagrees
+GUARD_ATOL, GUARD_RTOL = 1e-6, 1e-3
+
+
+def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
+    """(B,) largest |λ| [1/s] of each rollout's closed loop (plant + law) linearised at its final state
+    (central differences of q̈(q, q̇, τ(q, q̇)), as :func:`acs.sim.fastest_mode` does for the plant alone);
+    NaN for a rollout that diverged."""
+    from .control.batch import BatchReference
+
+    plant, ctl = setup.plant, setup.controller
+    Q = np.array(res.final_q, dtype=float).T.copy()  # (n, B)
+    V = np.array(res.final_v, dtype=float).T.copy()
+    n, B = Q.shape
+    t = float(setup.t_final)
+    r = setup.reference(t) if callable(setup.reference) else setup.reference
+    ref = BatchReference(*(np.asarray(x, dtype=float).reshape(n, 1) for x in (r.q, r.v, r.a)))
+    good = np.all(np.isfinite(Q), axis=0) & np.all(np.isfinite(V), axis=0)
+    if not good.any():
+        return np.full(B, np.nan)
+    Q[:, ~good] = 0.0
+    V[:, ~good] = 0.0
+
+    def f(Qx: NDArray[np.float64], Vx: NDArray[np.float64]) -> NDArray[np.float64]:
+        tau = np.asarray(ctl(t, np.asfortranarray(Qx), np.asfortranarray(Vx), ref), dtype=float)
+        return np.stack([plant.acceleration(t, Qx[:, b].copy(), Vx[:, b].copy(), tau[:, b].copy())
+                         for b in range(B)], axis=1)
+
+    A = np.zeros((B, 2 * n, 2 * n))
+    A[:, :n, n:] = np.eye(n)
+    for j in range(n):
+        for X, col in ((Q, j), (V, n + j)):
+            eps = 1e-6 * np.maximum(1.0, np.abs(X[j]))
+            Xp, Xm = X.copy(), X.copy()
+            Xp[j] += eps
+            Xm[j] -= eps
+            fp, fm = (f(Xp, V), f(Xm, V)) if X is Q else (f(Q, Xp), f(Q, Xm))
+            A[:, n:, col] = ((fp - fm) / (2 * eps)).T
+    w = np.full(B, np.nan)
+    fin = good & np.all(np.isfinite(A), axis=(1, 2))
+    if fin.any():
+        w[fin] = np.abs(np.linalg.eigvals(A[fin])).max(axis=1)
+    return w
+
+
+def _step_guard(spec: SweepSpec, robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any], setup: Setup,
+                res: Any) -> tuple[NDArray[np.float64], dict[int, tuple[float, int]]]:
+    """The single run's step-size rule per sample: ``|λ| h`` of the closed loop at the final state and,
+    for every sample that did not diverge with ``|λ| h`` above :data:`acs.sim.STEP_FRACTION` (RK4: 0.2),
+    a re-run with :data:`GUARD_SUBSTEPS` substeps. A sample that diverges there, or ends elsewhere, is
+    the integrator's artefact: ``{b: (fail_time, fail_joint)}`` (NaN, 0 when it ends elsewhere)."""
+    from .batch import simulate_batch
+    from .sim import STEP_FRACTION
+
+    omega_h = _closed_loop_rates(setup, res) * setup.dt
+    fast = [b for b in range(len(rows)) if res.status[b] == "ok" and omega_h[b] > STEP_FRACTION["rk4"]]
+    if not fast:
+        return omega_h, {}
+    sub = [rows[b] for b in fast]
+    s2 = spec.build(robot, sub, settings)
+    fine = simulate_batch(s2.plant, s2.controller, q0=s2.q0, v0=s2.v0, reference=s2.reference, t_final=s2.t_final,
+                          dt=s2.dt, substeps=GUARD_SUBSTEPS, threads=int(settings.get("threads", 1)), log=False,
+                          settle_from=s2.settle_from)
+    out: dict[int, tuple[float, int]] = {}
+    for k, b in enumerate(fast):
+        if fine.status[k] != "ok":
+            out[b] = (float(fine.fail_time[k]), int(fine.fail_joint[k]) + 1)
+            continue
+        e1, e4 = res.metrics["final_error"][b], fine.metrics["final_error"][k]
+        if not np.all(np.abs(e1 - e4) <= GUARD_ATOL + GUARD_RTOL * np.abs(e4)):
+            out[b] = (math.nan, 0)
+    return omega_h, out
 
 
 def _chunks(rows: list[dict[str, Any]], size: int) -> list[list[dict[str, Any]]]:
@@ -831,7 +911,8 @@ class SweepOutput:
     @property
     def counts(self) -> dict[str, int]:
         ok = sum(r["status"] == "ok" for r in self.rows)
-        return {"samples": len(self.rows), "ok": ok, "diverged": len(self.rows) - ok}
+        step = sum(r["status"] == STEP_STATUS for r in self.rows)
+        return {"samples": len(self.rows), "ok": ok, "diverged": len(self.rows) - ok - step, STEP_STATUS: step}
 
 
 def _write_csv(fh: Any, rows: list[dict[str, Any]]) -> None:
@@ -994,7 +1075,9 @@ def _page_text(out: SweepOutput, spec: SweepSpec, figure: Path | None) -> str:
     errs = [r["err_max"] for r in out.rows if r["status"] == "ok"]
     rows_html = "".join(f"<tr><th>{html.escape(k)}</th><td>{html.escape(str(v))}</td></tr>" for k, v in [
         ("experiment", f"{out.experiment} — {spec.title}"), ("robot", out.robot), ("samples", c["samples"]),
-        ("ok / diverged", f"{c['ok']} / {c['diverged']}"), ("parameters varied", ", ".join(out.params) or "—"),
+        ("ok / diverged", f"{c['ok']} / {c['diverged']}"
+                          + (f" / {c[STEP_STATUS]} step too large" if c[STEP_STATUS] else "")),
+        ("parameters varied", ", ".join(out.params) or "—"),
         ("max |e| over the samples that did not diverge", f"{max(errs):.3e}" if errs else "—"),
         ("median max |e|", f"{float(np.median(errs)):.3e}" if errs else "—"),
         ("run time", f"{out.elapsed:.2f} s, of which {out.startup_s:.2f} s starting the cluster "
@@ -1460,7 +1543,10 @@ def main(args: argparse.Namespace) -> int:
                                    "files": [str(f) for f in out.files]})))
     else:
         print(f"== sweep {out.experiment} ({out.robot}): {c['samples']} samples, {c['ok']} ok, "
-              f"{c['diverged']} diverged, {out.elapsed:.2f} s ({out.workers} workers; {out.startup_s:.2f} s of it "
+              f"{c['diverged']} diverged, "
+              + (f"{c[STEP_STATUS]} step too large (status {STEP_STATUS}: the result is the integrator's, it "
+                 f"diverges or ends elsewhere with {GUARD_SUBSTEPS} substeps), " if c[STEP_STATUS] else "")
+              + f"{out.elapsed:.2f} s ({out.workers} workers; {out.startup_s:.2f} s of it "
               "starting them)")
         for f in out.files:
             print(f"wrote {f}")

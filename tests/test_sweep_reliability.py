@@ -544,3 +544,40 @@ def test_scheduler_killed_mid_sweep_is_one_line_keeps_the_rows_and_resume_finish
     resumed = run_sweep("hw7", "rrr", **kw, workers=0, resume=True)
     assert sorted(computed + kept) == list(range(200)) and not set(computed) & set(kept)
     same_rows(resumed.rows, run_sweep("hw7", "rrr", **{**kw, "out_dir": None}, workers=0).rows)
+
+
+# ----------------------------------------------------------------------------- physics guards per sample
+
+
+@pytest.mark.slow  # 6 samples of 2 s and a single run with 16 substeps (~6 s here)
+def test_integrator_artefact_is_marked_and_a_resolved_fast_sample_stays_ok():
+    """hw6 PD + g(q) at ωn = 200 rad/s, ζ = 0.05 (h = 1 ms) ends 0.66 rad away with one RK4 step per period,
+    but the single run with 16 substeps diverges: the sweep marks it. ωn = 50, ζ = 1 has |λ| h > 0.2 too,
+    yet 4 substeps end at the same error: it stays ok. ωn = 4 is below the rule."""
+    import warnings
+
+    import numpy as np
+
+    from acs import sim, trajectory
+    from acs.control.joint import PDGravity, decoupled_pd_gains
+    from acs.experiments.scenarios import HW6_TARGETS, arm_plant
+
+    out = run_sweep("hw6", "rrr", grids=["law=pd_g", "wn=4,50,200", "zeta=0.05,1"], t_final=2.0, workers=0)
+    by = {(r["wn"], r["zeta"]): r for r in out.rows}
+    art = by[(200.0, 0.05)]
+    assert art["status"] == "step_too_large" and math.isnan(art["err_max"]) and art["step_omega_h"] > 0.2
+    assert by[(50.0, 1.0)]["status"] == "ok" and by[(50.0, 1.0)]["step_omega_h"] > 0.2
+    assert by[(50.0, 1.0)]["err_max"] < 1e-9
+    assert by[(4.0, 1.0)]["status"] == "ok" and by[(4.0, 1.0)]["step_omega_h"] < 0.2
+    assert by[(200.0, 1.0)]["status"] == "diverged"  # diverged on its own: not relabelled
+    assert out.counts == {"samples": 6, "ok": 4, "diverged": 1, "step_too_large": 1}
+    # the independent check: the single run of that sample with 16 substeps per period
+    robot = sweep._robot("rrr")
+    q_d = np.asarray(HW6_TARGETS["rrr"], dtype=float)
+    plant, arm = arm_plant(robot)
+    J = decoupled_pd_gains(robot, q_d, 1.0, armature=arm)[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = sim.simulate(plant, PDGravity(robot, 200.0**2 * J, 2 * 0.05 * 200.0 * J), q0=robot.home(),
+                           reference=trajectory.step(robot.home(), q_d, 1.0), t_final=2.0, dt=1e-3, substeps=16)
+    assert res.status == "diverged"
