@@ -763,10 +763,11 @@ async def _handshake(address: str, timeout: float) -> dict[str, Any]:
     return await asyncio.wait_for(ask(), timeout)
 
 
-def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
-    """A Client of a Dask scheduler that answered its handshake within ``timeout``, with a worker; else one line."""
+def check_scheduler_answers(scheduler: str, timeout: float) -> None:
+    """The server at ``scheduler`` answers Dask's ``identity`` as a scheduler within ``timeout`` s; else one line."""
     import asyncio
 
+    _import_dask()
     where = f"--scheduler {scheduler}"
     try:
         ident = asyncio.run(_handshake(scheduler, timeout))
@@ -780,6 +781,12 @@ def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
                               ) from None
     if not isinstance(ident, dict) or ident.get("type") != "Scheduler":
         raise InputValueError(f"{where}: not a Dask scheduler (it answered {short_repr(ident, 60)})")
+
+
+def _connect(distributed: Any, scheduler: str, timeout: float) -> Any:
+    """A Client of a Dask scheduler that answered its handshake within ``timeout``, with a worker; else one line."""
+    where = f"--scheduler {scheduler}"
+    check_scheduler_answers(scheduler, timeout)
     try:
         client = distributed.Client(scheduler, timeout=timeout)
     except Exception as exc:
@@ -1348,6 +1355,8 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     settings = {"quick": quick, "t_final": t_final, "threads": threads, "mass_error": delta,
                 "q": None if q is None else list(map(float, q)), **(_test_settings or {})}
     spec.build(robot, rows[:1], settings)  # bad settings (a robot the study is not for, --q) fail here, once
+    if scheduler:  # a wrong or silent address is told before anything is computed
+        check_scheduler_answers(scheduler, connect_s)
 
     def say(msg: str) -> None:
         if progress:

@@ -321,7 +321,10 @@ def test_workers_are_capped_by_the_cores_and_the_chunks(capsys, monkeypatch):
 SCHED = dict(**{**SMALL, "workers": None}, chunk_size=1)
 
 
-def test_silent_scheduler_fails_within_the_connect_timeout():
+def test_silent_scheduler_fails_within_the_connect_timeout(monkeypatch):
+    calls = []
+    real = sweep.run_chunk
+    monkeypatch.setattr(sweep, "run_chunk", lambda *a, **k: calls.append(1) or real(*a, **k))
     srv = FakeServer()
     try:
         done, value, dt = bounded(lambda: run_sweep("hw7", "rrr", **SCHED, scheduler=srv.address,
@@ -332,7 +335,7 @@ def test_silent_scheduler_fails_within_the_connect_timeout():
     assert isinstance(value, InputValueError), value
     assert str(value) == f"--scheduler {srv.address}: no answer within 1 s (--connect-timeout); is a Dask " \
                          "scheduler listening there?"
-    assert dt < 15
+    assert dt < 15 and calls == []  # told before a chunk is computed
 
 
 @pytest.mark.parametrize("payload, needle", [
