@@ -159,7 +159,7 @@ def test_help_lists_the_sweepable_parameters():
 # ----------------------------------------------------------------------------- Dask
 
 
-@pytest.mark.slow  # > 5 s measured (issue 10)
+@pytest.mark.slow  # > 5 s measured
 def test_local_cluster_two_workers_bit_identical_and_a_killed_worker_loses_nothing(tmp_path):
     pytest.importorskip("distributed")
     kw = dict(grids=["b_scale=0.3,0.7,1.0", "n_scale=0.2,1.0"], samples=None, workers=0, quick=True, t_final=0.5,
