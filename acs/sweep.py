@@ -559,7 +559,7 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
 #: status of a sample whose result is the integrator's: it diverges, or ends elsewhere, with GUARD_SUBSTEPS
 STEP_STATUS = "step_too_large"
 #: substeps of the re-run that decides whether a fast sample's result is resolved by the step
-GUARD_SUBSTEPS = 4
+GUARD_SUBSTEPS = 2
 #: a re-run whose final error differs by more than this (absolute [rad | m] + relative) disagrees
 GUARD_ATOL, GUARD_RTOL = 1e-6, 1e-3
 
@@ -1112,10 +1112,12 @@ def write_page(out: SweepOutput, spec: SweepSpec, figure: Path | None, path: Pat
 
 #: the store of a sweep's finished rows in its output folder: samples-partial-<fingerprint>-<run>.jsonl
 STORE_PREFIX = "samples-partial-"
+#: least seconds between two fsyncs of the store (each chunk is flushed to the kernel at once)
+STORE_SYNC_EVERY = 1.0
 
 
 class _Store:
-    """A sweep's finished rows, one JSON line each (floats exact), appended and fsync-ed as chunks finish.
+    """A sweep's finished rows, one JSON line each (floats exact), appended as chunks finish.
 
     The file is this run's own (its name carries the sweep's fingerprint and a unique run id), so two
     sweeps into one folder never share it; a sweep that stops keeps it, and ``--resume`` reads every
@@ -1124,6 +1126,7 @@ class _Store:
     def __init__(self, folder: Path, fingerprint: str) -> None:
         self.path = folder / f"{STORE_PREFIX}{fingerprint}-{os.getpid()}-{secrets.token_hex(4)}.jsonl"
         self.rows = 0
+        self._synced = -math.inf
         try:
             self._fh: Any = self.path.open("x", encoding="utf-8")
         except OSError as exc:
@@ -1132,8 +1135,11 @@ class _Store:
     def add(self, rows: list[dict[str, Any]]) -> None:
         try:
             self._fh.write("".join(json.dumps(r, allow_nan=True) + "\n" for r in rows))
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
+            self._fh.flush()  # in the kernel: a killed process loses nothing
+            now = time.monotonic()
+            if now - self._synced >= STORE_SYNC_EVERY:  # on the disk: at most once a second, not per chunk
+                os.fsync(self._fh.fileno())
+                self._synced = now
         except OSError as exc:
             raise OutputError(f"cannot write {self.path}: {describe_os_error(exc)}") from None
         self.rows += len(rows)

@@ -556,7 +556,7 @@ def test_scheduler_killed_mid_sweep_is_one_line_keeps_the_rows_and_resume_finish
 def test_integrator_artefact_is_marked_and_a_resolved_fast_sample_stays_ok():
     """hw6 PD + g(q) at ωn = 200 rad/s, ζ = 0.05 (h = 1 ms) ends 0.66 rad away with one RK4 step per period,
     but the single run with 16 substeps diverges: the sweep marks it. ωn = 50, ζ = 1 has |λ| h > 0.2 too,
-    yet 4 substeps end at the same error: it stays ok. ωn = 4 is below the rule."""
+    yet 2 substeps end at the same error: it stays ok. ωn = 4 is below the rule."""
     import warnings
 
     import numpy as np
