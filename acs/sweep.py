@@ -577,7 +577,7 @@ def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
     t = float(setup.t_final)
     r = setup.reference(t) if callable(setup.reference) else setup.reference
     ref = BatchReference(*(np.asarray(x, dtype=float).reshape(n, 1) for x in (r.q, r.v, r.a)))
-    good = np.all(np.isfinite(Q), axis=0) & np.all(np.isfinite(V), axis=0)
+    good = np.all(np.isfinite(Q), axis=0) & np.all(np.isfinite(V), axis=0) & (np.asarray(res.status) == "ok")
     if not good.any():
         return np.full(B, np.nan)
     Q[:, ~good] = 0.0
