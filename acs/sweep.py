@@ -766,9 +766,19 @@ async def _handshake(address: str, timeout: float) -> dict[str, Any]:
 def check_scheduler_answers(scheduler: str, timeout: float) -> None:
     """The server at ``scheduler`` answers Dask's ``identity`` as a scheduler within ``timeout`` s; else one line."""
     import asyncio
+    import socket
 
     _import_dask()
     where = f"--scheduler {scheduler}"
+    m = _SCHEDULER.fullmatch(scheduler)
+    if m is not None:  # a refused or unreachable port is told at once (Dask's connect retries until its timeout)
+        try:
+            socket.create_connection((m["host"].strip("[]"), int(m["port"])), timeout=timeout).close()
+        except TimeoutError:
+            raise InputValueError(f"{where}: no answer within {timeout:g} s (--connect-timeout); is a Dask "
+                                  "scheduler listening there?") from None
+        except OSError as exc:
+            raise InputValueError(f"{where}: cannot connect ({describe_os_error(exc)})") from None
     try:
         ident = asyncio.run(_handshake(scheduler, timeout))
     except (asyncio.TimeoutError, TimeoutError):
