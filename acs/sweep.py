@@ -771,9 +771,17 @@ def check_scheduler_answers(scheduler: str, timeout: float) -> None:
     _import_dask()
     where = f"--scheduler {scheduler}"
     m = _SCHEDULER.fullmatch(scheduler)
-    if m is not None:  # a refused or unreachable port is told at once (Dask's connect retries until its timeout)
-        try:
-            socket.create_connection((m["host"].strip("[]"), int(m["port"])), timeout=timeout).close()
+    deadline = time.monotonic() + timeout
+    while m is not None:  # a plain TCP connect first: a refused port is retried (a scheduler still starting)
+        try:  # until the timeout, an unknown host told at once
+            socket.create_connection((m["host"].strip("[]"), int(m["port"])),
+                                     timeout=max(deadline - time.monotonic(), 0.01)).close()
+            break
+        except ConnectionRefusedError:
+            if time.monotonic() >= deadline:
+                raise InputValueError(f"{where}: cannot connect (connection refused for {timeout:g} s, "
+                                      "--connect-timeout)") from None
+            time.sleep(0.1)
         except TimeoutError:
             raise InputValueError(f"{where}: no answer within {timeout:g} s (--connect-timeout); is a Dask "
                                   "scheduler listening there?") from None
@@ -832,27 +840,50 @@ def dask_setup(worker: Any) -> None:  # noqa: ARG001 (Dask's preload hook signat
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _local_cluster(distributed: Any, workers: int) -> tuple[Any, Any]:
-    """A LocalCluster of single-threaded worker processes on 127.0.0.1 that opens no HTTP port."""
-    import dask
+def _no_http(base: type) -> type:
+    """``base`` (Dask's Scheduler or Worker) whose HTTP server (dashboard, /metrics) is made but never listens."""
 
-    class _Scheduler(distributed.Scheduler):
+    class NoHttp(base):
         def start_http_server(self, routes: Any, dashboard_address: Any, default_port: int = 0,  # noqa: ARG002
                               ssl_options: Any = None) -> None:  # noqa: ARG002 (no dashboard, no /metrics)
             from distributed.http.routing import RoutingApplication
             from tornado.httpserver import HTTPServer
 
             self.http_application = RoutingApplication(routes)
-            self.http_server = HTTPServer(self.http_application)  # never listens
+            self.http_server = HTTPServer(self.http_application)
+
+    NoHttp.__name__ = NoHttp.__qualname__ = f"_NoHttp{base.__name__}"
+    NoHttp.__module__ = __name__
+    return NoHttp
+
+
+_LAZY: dict[str, type] = {}
+
+
+def __getattr__(name: str) -> Any:
+    """``_NoHttpWorker``: the worker class of the local cluster, made on first use (a worker process
+    unpickles it by this name), so that importing acs.sweep never imports Dask."""
+    if name == "_NoHttpWorker":
+        if name not in _LAZY:
+            from distributed import Worker
+
+            _LAZY[name] = _no_http(Worker)
+        return _LAZY[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _local_cluster(distributed: Any, workers: int) -> tuple[Any, Any]:
+    """A LocalCluster of single-threaded worker processes on 127.0.0.1 that opens no HTTP port."""
+    import dask
 
     with dask.config.set({"distributed.scheduler.allowed-failures": 5,  # a task may outlive 5 dead workers
                           "distributed.worker.preload": ["acs.sweep"]}):
         cluster = distributed.SpecCluster(
-            scheduler={"cls": _Scheduler, "options": {"host": "127.0.0.1", "dashboard": False,
-                                                      "dashboard_address": None}},
+            scheduler={"cls": _no_http(distributed.Scheduler), "options": {"host": "127.0.0.1", "dashboard": False,
+                                                                            "dashboard_address": None}},
             workers={i: {"cls": distributed.Nanny,
-                         "options": {"nthreads": 1, "host": "127.0.0.1", "dashboard": False,
-                                     "silence_logs": 50}} for i in range(workers)},
+                         "options": {"nthreads": 1, "host": "127.0.0.1", "dashboard": False, "silence_logs": 50,
+                                     "worker_class": __getattr__("_NoHttpWorker")}} for i in range(workers)},
             silence_logs=50, asynchronous=False)
     client = distributed.Client(cluster)
     client.wait_for_workers(workers, timeout=120)

@@ -411,26 +411,30 @@ def test_frozen_worker_stops_the_sweep_after_the_stall_timeout_and_keeps_the_row
 
 @pytest.mark.slow  # a LocalCluster starts (~5 s)
 def test_local_cluster_opens_no_http_port(monkeypatch):
+    """Neither the scheduler nor a worker of the sweep's cluster listens for HTTP (the dashboard's 8787
+    is probed too when nothing else holds it)."""
     distributed = pytest.importorskip("distributed")
-    probe = socket.socket()
-    probe.settimeout(1)
-    if probe.connect_ex(("127.0.0.1", 8787)) == 0:
-        probe.close()
-        pytest.skip("something else listens on 127.0.0.1:8787")
-    probe.close()
-    seen: list[int] = []
+    with socket.socket() as probe:
+        probe.settimeout(1)
+        free_8787 = probe.connect_ex(("127.0.0.1", 8787)) != 0
+    seen: dict = {}
     real = distributed.Client.submit
 
     def submit(self, *a, **k):
         if not seen:
             with socket.socket() as s:
                 s.settimeout(1)
-                seen.append(s.connect_ex(("127.0.0.1", 8787)))
+                seen["8787"] = s.connect_ex(("127.0.0.1", 8787))
+            seen["scheduler"] = len(getattr(self.cluster.scheduler.http_server, "_sockets", {}))
+            seen["workers"] = self.run(lambda dask_worker: len(getattr(dask_worker.http_server, "_sockets", {})))
         return real(self, *a, **k)
 
     monkeypatch.setattr(distributed.Client, "submit", submit)
     out = run_sweep("hw7", "rrr", **{**SMALL, "workers": 1}, chunk_size=1)
-    assert len(out.rows) == 4 and seen and seen[0] != 0  # refused: nothing listens on the dashboard's port
+    assert len(out.rows) == 4
+    assert seen["scheduler"] == 0 and list(seen["workers"].values()) == [0]  # no listening HTTP socket
+    if free_8787:
+        assert seen["8787"] != 0  # refused: nothing listens on the dashboard's port
 
 
 def _children(pid: int) -> list[int]:
