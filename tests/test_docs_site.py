@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import http.server
+import os
 import shutil
 import subprocess
 import sys
@@ -32,8 +33,21 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 pytestmark = pytest.mark.slow
 
 
+def _katex_at_hand() -> bool:
+    """The site's math needs KaTeX's files: given (ACS_KATEX_DIR), fetched before (out/katex-*), or npm to fetch them."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import mkdocs_hooks
+    finally:
+        sys.path.pop(0)
+    folder = ROOT / "out" / f"katex-{mkdocs_hooks.KATEX_VERSION}"
+    return bool(os.environ.get("ACS_KATEX_DIR") or (folder / "katex.min.js").is_file() or shutil.which("npm"))
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    if not _katex_at_hand():
+        pytest.skip("the docs' math needs KaTeX: install npm (apt-get install npm) or set ACS_KATEX_DIR")
     out = tmp_path_factory.mktemp("site")
     proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(ROOT / "mkdocs.yml"),
                            "-d", str(out)], capture_output=True, text=True, timeout=600, cwd=ROOT)
