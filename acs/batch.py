@@ -23,7 +23,7 @@ are not kept in lockstep: ``result(i).violations`` is None and no JointLimitWarn
 from __future__ import annotations
 
 import json
-import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -34,8 +34,20 @@ from numpy.typing import ArrayLike, NDArray
 
 from .control.base import PoseReference, Reference
 from .control.batch import BatchLoop, BatchReference
-from .errors import DimensionError, InputValueError, SimulationError
-from .sim import MAX_STEPS, Plant, Result, _pose_log, _rk4_tables, euler_step, rk4_step, simulate
+from .errors import MAX_MAGNITUDE, DimensionError, InputValueError, SimulationError, as_int, as_positive, as_real_array
+from .sim import (
+    LIMIT_TOL,
+    JointLimitWarning,
+    Plant,
+    Result,
+    SimConfig,
+    _pose_log,
+    _rk4_tables,
+    euler_step,
+    friction_torque,
+    rk4_step,
+    simulate,
+)
 
 __all__ = ["simulate_batch", "BatchResult", "MAX_LOG_BYTES"]
 
@@ -158,7 +170,7 @@ class BatchResult:
 
 
 def _rows(x: ArrayLike, B: int | None, n: int, name: str) -> NDArray[np.float64]:
-    arr = np.asarray(x, dtype=float)
+    arr = as_real_array(x, name, f"(B, {n}) numbers")  # a complex row is refused, not run as its real part
     if arr.ndim == 1:
         if arr.shape != (n,):
             raise DimensionError(f"{name}: expected shape ({n},) or (B, {n}), got {arr.shape}")
@@ -167,7 +179,42 @@ def _rows(x: ArrayLike, B: int | None, n: int, name: str) -> NDArray[np.float64]
         raise DimensionError(f"{name}: expected shape (B, {n}) (B = {B}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputValueError(f"{name}: entries are not finite")
+    if arr.size and float(np.max(np.abs(arr))) > MAX_MAGNITUDE:
+        raise InputValueError(f"{name}: entries larger than {MAX_MAGNITUDE:g} in magnitude (overflow)")
     return arr
+
+
+#: most OpenMP threads simulate_batch accepts (Pinocchio's pools take a C int)
+MAX_THREADS = 1024
+
+
+def _check_batch_options(threads: Any, block: Any, settle_from: Any, settle_band: Any,
+                         cfg: SimConfig) -> tuple[int, int | None, float, float]:
+    """``(threads, block, settle_from, settle_band)`` validated: each refusal names its argument."""
+    threads = as_int(threads, "threads", minimum=1, maximum=MAX_THREADS)
+    if block is not None:
+        block = as_int(block, "block", minimum=1)
+    settle_from = as_positive(settle_from, "settle_from", allow_zero=True)
+    if settle_from > cfg.t_final:
+        raise InputValueError(f"settle_from: {settle_from:g} s is after the end of the run (t_final = "
+                              f"{cfg.t_final:g} s); no settling time can be measured")
+    settle_band = as_positive(settle_band, "settle_band")
+    if settle_band >= 1.0:
+        raise InputValueError(f"settle_band: a relative band must be < 1, got {settle_band:g}")
+    return threads, block, settle_from, settle_band
+
+
+def _warn_outside_limits(plant: Plant, Q0: NDArray[np.float64]) -> None:
+    """One :class:`~acs.sim.JointLimitWarning` per rollout whose start ``q0[b]`` is outside the joint limits,
+    as :func:`acs.sim.simulate` warns for its run (lockstep rollouts keep no limit records)."""
+    if plant.limits == "off":
+        return
+    out = (Q0 < plant.lower - LIMIT_TOL) | (Q0 > plant.upper + LIMIT_TOL)
+    for b in np.flatnonzero(out.any(axis=1)):
+        i = int(np.flatnonzero(out[b])[0])
+        warnings.warn(f"{plant.robot.name}: q0[{b}] starts outside joint {i + 1}'s range "
+                      f"[{plant.lower[i]:.4g}, {plant.upper[i]:.4g}] (q = {Q0[b, i]:.4g})", JointLimitWarning,
+                      stacklevel=3)
 
 
 def _reference_fn(reference: Any, B: int, n: int) -> Callable[[float], BatchReference]:
@@ -252,7 +299,6 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         Larger batches run as blocks of this many rollouts one after the other (the working set stays
         in cache; results identical); None: all in one lockstep.
     """
-    robot = plant.robot
     n = plant.nv
     B = getattr(controller, "size", None)
     q0a = _rows(q0, B, n, "q0")
@@ -262,25 +308,9 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         raise DimensionError(f"q0, v0: expected {B} rows (one per rollout) or one shared row")
     Q0 = np.broadcast_to(q0a, (B, n)).copy()
     V0 = np.broadcast_to(v0a, (B, n)).copy()
-    for b in range(min(B, 1)):
-        robot.check_q(Q0[b], "q0")
-    for val, label in ((t_final, "t_final"), (dt, "dt")):
-        if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, bool)
-                and math.isfinite(val) and val > 0):
-            raise InputValueError(f"{label}: must be a positive number, got {val!r}")
-    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
-        raise InputValueError(f"substeps: must be a whole number >= 1, got {substeps!r}")
-    if method not in ("rk4", "euler"):
-        raise InputValueError(f"method: expected 'rk4' or 'euler', got {method!r}")
-    if not (isinstance(threads, (int, np.integer)) and threads >= 1):
-        raise InputValueError(f"threads: must be a whole number >= 1, got {threads!r}")
-    ratio = t_final / dt
-    steps = int(round(ratio))
-    if steps < 1 or abs(ratio - steps) > 1e-9 * max(1.0, ratio):
-        raise InputValueError(f"t_final / dt = {t_final!r} / {dt!r} = {ratio:.6g} is not a whole number of control "
-                              "periods; choose t_final as a multiple of dt")
-    if steps * substeps > MAX_STEPS:
-        raise InputValueError(f"t_final / dt × substeps = {steps * substeps}: more than {MAX_STEPS} integration steps")
+    cfg = SimConfig(t_final, dt, substeps, method, v_max)
+    t_final, dt, substeps, method, v_max, steps = cfg.t_final, cfg.dt, cfg.substeps, cfg.method, cfg.v_max, cfg.steps
+    threads, block, settle_from, settle_band = _check_batch_options(threads, block, settle_from, settle_band, cfg)
     N = steps + 1
     if log and B * N * n * 8 * len(_LOGS) > MAX_LOG_BYTES:
         raise InputValueError(f"simulate_batch: the logs of {B} rollouts × {N} samples would take "
@@ -293,16 +323,27 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
                             method=method, v_max=v_max, log=log, log_pose=log_pose, settle_from=settle_from,
                             settle_band=settle_band, name=name)
 
+    _warn_outside_limits(plant, Q0)
     if block is not None and B > block and hasattr(controller, "take"):
         # rollouts are independent (tests/test_batch.py): cache-sized blocks one after the other
-        parts = [simulate_batch(plant, controller.take(slice(i, i + block)), q0=Q0[i: i + block], v0=V0[i: i + block],
-                                reference=(reference[i: i + block] if isinstance(reference, (list, tuple))
-                                           else reference),
-                                t_final=t_final, dt=dt, substeps=substeps, method=method, threads=threads, v_max=v_max,
-                                log=log, log_pose=log_pose, settle_from=settle_from, settle_band=settle_band, name=name,
-                                block=None)
+        parts = [_lockstep(plant, controller.take(slice(i, i + block)), Q0[i: i + block], V0[i: i + block],
+                           reference[i: i + block] if isinstance(reference, (list, tuple)) else reference, cfg,
+                           threads=threads, log=log, log_pose=log_pose, settle_from=settle_from,
+                           settle_band=settle_band, name=name)
                  for i in range(0, B, block)]
         return _concatenate(parts)
+    return _lockstep(plant, controller, Q0, V0, reference, cfg, threads=threads, log=log, log_pose=log_pose,
+                     settle_from=settle_from, settle_band=settle_band, name=name)
+
+
+def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArray[np.float64], reference: Any,
+              cfg: SimConfig, *, threads: int, log: bool, log_pose: bool, settle_from: float, settle_band: float,
+              name: str) -> BatchResult:
+    """The B rollouts of validated inputs in one lockstep (the body of :func:`simulate_batch`)."""
+    robot = plant.robot
+    B, n = Q0.shape
+    t_final, dt, substeps, method, v_max = cfg.t_final, cfg.dt, cfg.substeps, cfg.method, cfg.v_max
+    N = cfg.steps + 1
     ref_fn = _reference_fn(reference, B, n)
     controller.reset()
     if hasattr(controller, "set_threads"):
@@ -321,11 +362,9 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     aba_par = pin.abaInParallel
 
     def acc(qf: NDArray[np.float64], vf: NDArray[np.float64], tf: NDArray[np.float64]) -> NDArray[np.float64]:
-        if coulomb is not None:  # Coulomb friction with or without viscous friction
-            fc = coulomb * np.tanh(vf / eps)
-            tf = tf - (fc if viscous is None else viscous * vf + fc)
-        elif viscous is not None:
-            tf = tf - viscous * vf
+        friction = friction_torque(vf, viscous, coulomb, eps)  # the plant's model, on the stacked rollouts
+        if friction is not None:
+            tf = tf - friction
         aba_par(threads, pool, col(qf), col(vf), col(tf), col(acc_buf))
         return acc_buf
 

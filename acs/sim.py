@@ -248,9 +248,8 @@ class Plant:
 
     def friction(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         """Joint friction torque (opposing motion) at velocity ``v``."""
-        tau_f = self.viscous * v
-        if self.has_coulomb:
-            tau_f = tau_f + self.coulomb * np.tanh(v / self.coulomb_eps)
+        tau_f = friction_torque(v, self.viscous, self.coulomb if self.has_coulomb else None, self.coulomb_eps)
+        assert tau_f is not None  # the viscous term is always given
         return tau_f
 
     def set_step(self, h: float, method: str = "rk4") -> float:
@@ -885,6 +884,67 @@ def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, A
 MAX_STEPS = 1_000_000
 
 
+@dataclass(frozen=True)
+class SimConfig:
+    """The timing and guard of a run, shared by :func:`simulate` and :func:`acs.batch.simulate_batch`.
+
+    Built validated (every field named in its error): ``t_final`` and ``dt`` positive and finite with
+    ``t_final / dt`` a whole number of control periods, ``substeps`` a whole number ≥ 1, at most
+    :data:`MAX_STEPS` integration steps, ``method`` ``"rk4"`` or ``"euler"``, ``v_max`` positive.
+
+    Parameters
+    ----------
+    t_final : float
+        Duration [s].
+    dt : float
+        Control period [s] (the torque is held over it).
+    substeps : int
+        Integration steps per control period.
+    method : {"rk4", "euler"}
+    v_max : float
+        Divergence guard [rad/s or m/s].
+    """
+
+    t_final: float
+    dt: float
+    substeps: int = 1
+    method: str = "rk4"
+    v_max: float = 1e3
+
+    def __post_init__(self) -> None:
+        t_final, dt, substeps, v_max, _ = _check_timing(self.t_final, self.dt, self.substeps, self.v_max, self.method)
+        object.__setattr__(self, "t_final", t_final)
+        object.__setattr__(self, "dt", dt)
+        object.__setattr__(self, "substeps", substeps)
+        object.__setattr__(self, "v_max", v_max)
+
+    @property
+    def steps(self) -> int:
+        """Control periods ``round(t_final / dt)`` (the log has ``steps + 1`` samples)."""
+        return int(round(self.t_final / self.dt))
+
+    @property
+    def h(self) -> float:
+        """Integration step ``dt / substeps`` [s]."""
+        return self.dt / self.substeps
+
+
+def friction_torque(v: NDArray[np.float64], viscous: NDArray[np.float64] | None,
+                    coulomb: NDArray[np.float64] | None, eps: float) -> NDArray[np.float64] | None:
+    """Joint friction (opposing motion) at velocity ``v``: ``viscous·v + coulomb·tanh(v / eps)``.
+
+    The plant's one friction model, used by :meth:`Plant.friction` on a single state and by
+    :func:`acs.batch.simulate_batch` on stacked rollouts (``viscous``, ``coulomb`` tiled to ``v``'s
+    length); a term given as None is absent, and None is returned when both are.
+    """
+    if coulomb is not None:
+        fc = coulomb * np.tanh(v / eps)
+        return fc if viscous is None else viscous * v + fc
+    if viscous is not None:
+        return viscous * v
+    return None
+
+
 def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLike | None = None,
              reference: Any, t_final: float, dt: float, substeps: int = 1, method: str = "rk4",
              v_max: float = 1e3, name: str = "", log_pose: bool = True) -> Result:
@@ -927,7 +987,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     n = plant.nv
     q = robot.check_q(q0, "q0").copy()
     v = np.zeros(n) if v0 is None else robot.check_v(v0, "v0").copy()
-    t_final, dt, substeps, v_max, steps = _check_timing(t_final, dt, substeps, v_max, method)
+    cfg = SimConfig(t_final, dt, substeps, method, v_max)
+    t_final, dt, substeps, v_max, steps = cfg.t_final, cfg.dt, cfg.substeps, cfg.v_max, cfg.steps
     if plant.environment is not None:  # the command line's contact step rule: refuse if unstable, warn if inaccurate
         check_integration_step(robot, q, plant.environment, float(dt), int(substeps), method=method)
     ref_fn = _as_reference(reference)

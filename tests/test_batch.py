@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -246,3 +247,57 @@ def test_blocks_give_the_same_bits(rrr, irb1600):
     kw6 = dict(q0=np.zeros(6), reference=tr.constant(np.full(6, 0.2)), t_final=0.1, dt=1e-3)
     np.testing.assert_array_equal(simulate_batch(Plant(irb1600), ijc, block=2, **kw6).q,
                                   simulate_batch(Plant(irb1600), ijc, block=None, **kw6).q)
+
+
+# the shared config record (acs.sim.SimConfig) and the batch options: each bad argument is refused by name
+_BAD_BATCH = [
+    ({"t_final": 1e300, "dt": 1e-10}, "t_final / dt"),
+    ({"block": 0}, "block"),
+    ({"block": -1}, "block"),
+    ({"block": 1.5}, "block"),
+    ({"threads": 10**20}, "threads"),
+    ({"v0": np.array([[0.0, 1j, 0.0], [0.0, 0.0, 0.0]])}, "v0"),
+    ({"q0": np.array([[0.0, 0.0, 0.0], [0.0, 2j, 0.0]])}, "q0"),
+    ({"v_max": math.nan}, "v_max"),
+    ({"v_max": -1.0}, "v_max"),
+    ({"settle_band": math.nan}, "settle_band"),
+    ({"settle_band": -1.0}, "settle_band"),
+    ({"settle_from": math.nan}, "settle_from"),
+    ({"settle_from": 1e9}, "settle_from"),
+]
+
+
+@pytest.mark.parametrize("bad, name", _BAD_BATCH, ids=[f"{name}-{i}" for i, (_, name) in enumerate(_BAD_BATCH)])
+def test_bad_batch_options_name_the_argument(rrr, bad, name):
+    ctl = BatchPD(rrr, np.ones((2, 3)), 1.0)
+    kw = dict(q0=np.zeros((2, 3)), reference=tr.constant([0.0, 0.0, 0.0]), t_final=0.01, dt=1e-3, block=1)
+    kw.update(bad)
+    with pytest.raises(InputValueError, match=re.escape(name)):
+        simulate_batch(Plant(rrr), ctl, **kw)
+
+
+def test_every_start_row_is_checked_against_the_limits(rrr):
+    """A rollout starting 100 rad away (row 2 of 3) is warned about by its row, as simulate warns for its run."""
+    from acs.sim import JointLimitWarning
+    q0 = np.zeros((3, 3))
+    q0[1, 2] = 100.0
+    ctl = BatchPD(rrr, np.ones((3, 3)), 1.0)
+    with pytest.warns(JointLimitWarning, match=r"q0\[1\].*joint 3"):
+        simulate_batch(Plant(rrr), ctl, q0=q0, reference=tr.constant([0.0, 0.0, 0.0]), t_final=0.01, dt=1e-3)
+    with pytest.warns(JointLimitWarning, match="joint 3"):  # the single run of that row
+        simulate(Plant(rrr), PD(rrr, 1.0, 1.0), q0=q0[1], reference=tr.constant([0.0, 0.0, 0.0]), t_final=0.01,
+                 dt=1e-3)
+
+
+def test_one_friction_model_for_the_plant_and_the_batch(irb1600, rng):
+    """acs.sim.friction_torque is Plant.friction, and the batch's stacked rollouts feel it row by row."""
+    from acs.sim import friction_torque
+    plant = Plant(irb1600, motors=MotorModel.from_robot(irb1600, alpha=0.5, coulomb=np.linspace(0.5, 3.0, 6)))
+    assert plant.has_coulomb and plant.has_friction
+    V = rng.normal(size=(4, 6))
+    stacked = friction_torque(V.reshape(-1), np.tile(plant.viscous, 4), np.tile(plant.coulomb, 4), plant.coulomb_eps)
+    expected = plant.viscous * V + plant.coulomb * np.tanh(V / plant.coulomb_eps)  # the model written out
+    np.testing.assert_allclose(stacked.reshape(4, 6), expected, rtol=0, atol=1e-15)
+    for b in range(4):
+        np.testing.assert_array_equal(plant.friction(V[b]), stacked.reshape(4, 6)[b])
+    assert friction_torque(V[0], None, None, 1e-3) is None
