@@ -49,7 +49,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .control.base import PoseReference, Reference, State
+from .control.base import PoseReference, Reference, State, law_jacobians
 from .errors import AcsError, InputValueError
 from .tables import Column, Table
 
@@ -215,11 +215,9 @@ def _ref_position(ref: Reference | PoseReference, controller: Any) -> tuple[NDAr
 
 
 def _stateful(controller: Any) -> str | None:
-    from .control.adaptive import SlotineLi
-
-    if isinstance(controller, SlotineLi):
-        return "SlotineLi adapts θ̂ at every call (an internal state of the loop)"
-    return None
+    """The law's own reason it cannot be linearized with a frozen state (its ``internal_state``), or None."""
+    why = getattr(controller, "internal_state", None)
+    return str(why) if why else None
 
 
 def controller_jacobians_fd(controller: Any, q: ArrayLike, v: ArrayLike, ref: Reference | PoseReference, *,
@@ -269,123 +267,6 @@ def controller_jacobians_fd(controller: Any, q: ArrayLike, v: ArrayLike, ref: Re
     return out[0], out[1], out[2]
 
 
-def _gravity_dq(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
-    return np.array(pin.computeGeneralizedGravityDerivatives(model, data, q))
-
-
-def _diag_mass_dq(model: pin.Model, data: pin.Data, q: NDArray) -> NDArray:
-    """``∂B_ii/∂q_j`` (n×n, row i) from ``computeRNEADerivatives(q, 0, e_i)`` minus ∂g/∂q."""
-    n = model.nv
-    G = _gravity_dq(model, data, q)
-    out = np.empty((n, n))
-    zero = np.zeros(n)
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = 1.0
-        dq, _, _ = pin.computeRNEADerivatives(model, data, q, zero, e)
-        out[i] = (np.array(dq) - G)[i]
-    return out
-
-
-def _analytic_joint(controller: Any, q: NDArray, v: NDArray, ref: Reference) -> tuple[NDArray, NDArray, NDArray] | None:
-    from .control import joint as jc
-
-    n = q.size
-    kind = type(controller)
-    if kind in (jc.PD, jc.PDGravity):
-        Kq, Kv, Kr = -np.diag(controller.kp), -np.diag(controller.kd), np.diag(controller.kp)
-        if kind is jc.PDGravity and controller._g_fixed is None:
-            s = controller.gravity_scale
-            if controller.at == "q":
-                Kq = Kq + s * _gravity_dq(controller.model, controller.data, q)
-            else:
-                Kr = Kr + s * _gravity_dq(controller.model, controller.data, np.asarray(ref.q, dtype=float))
-        return Kq, Kv, Kr
-    if kind is jc.IndependentJoint:
-        K = controller.motor_constant
-        e, de = np.asarray(ref.q) - q, np.asarray(ref.v) - v
-        if controller._fixed is not None:
-            kp, kv = controller._fixed
-            return -np.diag(K * kp), -np.diag(K * kv), np.diag(K * kp)
-        q_star = q if controller.inertia_at == "q" else np.asarray(ref.q, dtype=float)
-        kp, kv = controller.gains(q_star)
-        # Kp = ωn² J_eff / K, Kv = 2ζωn J_eff / K − B/K: ∂J_eff/∂q* = ∂B_ii/∂q*
-        dJ = _diag_mass_dq(controller.model, controller.data, q_star)
-        dtau = (controller.wn**2 * e + 2 * controller.zeta * controller.wn * de)[:, None] * dJ  # ∂τ/∂q*
-        Kq, Kv, Kr = -np.diag(K * kp), -np.diag(K * kv), np.diag(K * kp)
-        if controller.inertia_at == "q":
-            Kq = Kq + dtau
-        else:
-            Kr = Kr + dtau
-        return Kq, Kv, Kr
-    if kind is jc.InverseDynamics:
-        model, data = controller.model, controller.data
-        y = controller.outer_loop(State(q, v), ref)
-        sB, sC, sg = controller.s_B, controller.s_C, controller.s_g
-        zero = np.zeros(n)
-        dRy, _, _ = pin.computeRNEADerivatives(model, data, q, zero, y)  # ∂(B y + g)/∂q at fixed y
-        dRy = np.array(dRy)
-        M = _sym(pin.crba(model, data, q))
-        dN_dq, dN_dv, _ = pin.computeRNEADerivatives(model, data, q, v, zero)  # ∂(C q̇ + g)
-        G = _gravity_dq(model, data, q)
-        kp, kd = np.diag(controller.kp), np.diag(controller.kd)
-        Kq = sB * (dRy - G - M @ kp) + sC * (np.array(dN_dq) - G) + sg * G
-        Kv = -sB * M @ kd + sC * np.array(dN_dv) + np.diag(controller.viscous)
-        Kr = sB * M @ kp
-        return Kq, Kv, Kr
-    return None
-
-
-def _analytic_task(controller: Any, q: NDArray, v: NDArray,
-                   ref: PoseReference) -> tuple[NDArray, NDArray, NDArray] | None:
-    """Task-space laws at rest at their set point (q̇ = 0, x̃ = 0, ẋ_d = ẍ_d = 0):
-
-    * OS PD: ``∂τ/∂q = −J_Aᵀ K_P J_A + s ∂g/∂q``, ``∂τ/∂q̇ = −J_Aᵀ K_D J_A``, ``∂τ/∂x_d = J_Aᵀ K_P``;
-    * OS inverse dynamics / decoupling (J_A square, regular): ``τ = B y + n`` with y = 0 there, so
-      ``∂τ/∂q = −B J_A⁻¹ K_P J_A + ∂g/∂q``, ``∂τ/∂q̇ = −B J_A⁻¹ K_D J_A``, ``∂τ/∂x_d = B J_A⁻¹ K_P``
-      (redundant OSID: J_A⁺ and the null-space damping −k_N (I − J_A⁺ J_A) q̇).
-    """
-    from .control import task as tc
-
-    if not isinstance(controller, tc._TaskController):
-        return None
-    x_d, xd_d, xdd_d = tc.reference_rows(ref, controller.rows)
-    if np.any(v) or np.any(xd_d) or np.any(xdd_d):
-        return None
-    tk = tc.TaskKinematics(controller.robot, controller.rows, controller.frame, owner="acs.linear")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        ts = tk(q, v)
-    if ts.zyz_singular:
-        return None
-    e = tc.pose_error(x_d, ts.x[list(controller.rows)], controller.rows)
-    if np.max(np.abs(e)) > 1e-9:
-        return None
-    JA = ts.J_A
-    model, data = controller.robot.model, controller.robot.new_data()
-    m, n = JA.shape
-    s = np.linalg.svd(JA, compute_uv=False)
-    if s[-1] <= tc.RANK_TOL * s[0]:
-        return None
-    Kp, Kd = controller.kp, controller.kd
-    if type(controller) is tc.OperationalSpacePD:
-        G = _gravity_dq(model, data, q) if controller.gravity_compensation else np.zeros((n, n))
-        return -JA.T @ Kp @ JA + G, -JA.T @ Kd @ JA, JA.T @ Kp
-    if type(controller) in (tc.OperationalSpaceInverseDynamics, tc.NonlinearDecoupling):
-        if type(controller) is tc.NonlinearDecoupling and m != n:
-            return None
-        B = _sym(pin.crba(model, data, q))
-        if type(controller) is tc.OperationalSpaceInverseDynamics:
-            B = B + np.diag(controller.armature)
-        Jinv = np.linalg.solve(JA, np.eye(n)) if m == n else JA.T @ np.linalg.inv(JA @ JA.T)
-        Kv = -B @ Jinv @ Kd @ JA
-        if m < n and controller.null_damping > 0:
-            Kv = Kv - controller.null_damping * B @ (np.eye(n) - Jinv @ JA)
-        Kv = Kv + np.diag(getattr(controller, "joint_damping", np.zeros(n)))
-        return -B @ Jinv @ Kp @ JA + _gravity_dq(model, data, q), Kv, B @ Jinv @ Kp
-    return None
-
-
 def controller_jacobians(controller: Any, q: ArrayLike, v: ArrayLike, ref: Reference | PoseReference, *,
                          t: float = 0.0, method: str = "auto") -> tuple[NDArray, NDArray, NDArray, str]:
     """``(K_q, K_v, K_r, how)``: ``∂τ/∂q``, ``∂τ/∂q̇``, ``∂τ/∂r`` of a control law at a point.
@@ -412,10 +293,7 @@ def controller_jacobians(controller: Any, q: ArrayLike, v: ArrayLike, ref: Refer
     v = np.asarray(v, dtype=float)
     res = None
     if method != "fd":
-        if isinstance(ref, Reference):
-            res = _analytic_joint(controller, q, v, ref)
-        elif isinstance(ref, PoseReference):
-            res = _analytic_task(controller, q, v, ref)
+        res = law_jacobians(controller, q, v, ref)  # the law's own derivative, where it writes one
         if res is None and method == "analytic":
             raise LinearizationError(f"{type(controller).__name__}: no analytic derivative at this point (acs has "
                                      "them for the joint-space laws and for the task-space laws at rest at their set "
@@ -763,15 +641,15 @@ def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None =
     armature) and B_eff,i its viscous damping — is computed independently of the controller's own
     J_eff (from ``robot.motors``), so the designed double pole at −ωn is a check of the design.
     """
-    from .control.joint import IndependentJoint
-
     ct = _control()
-    if not isinstance(controller, IndependentJoint):
-        raise InputValueError(f"joint_loops: needs an IndependentJoint controller, got {type(controller).__name__}")
+    if not all(hasattr(controller, a) for a in ("gains", "fixed_gains", "motor_constant")):
+        raise InputValueError(f"joint_loops: needs an independent-joint law (gains, fixed_gains, motor_constant), "
+                              f"got {type(controller).__name__}")
     q, _ = _check_point(plant, q, None)
     M = _sym(pin.crba(plant.model, plant.data, q))
     b = np.array(plant.viscous, dtype=float) if plant.has_friction else np.zeros(plant.nv)
-    kp, kv = controller._fixed if controller._fixed is not None else controller.gains(q)
+    fixed = controller.fixed_gains
+    kp, kv = fixed if fixed is not None else controller.gains(q)
     out = []
     for i in range(plant.nv):
         J, B, K = float(M[i, i]), float(b[i]), float(controller.motor_constant[i])
@@ -894,8 +772,8 @@ def pole_spread(robot: Any, plant: Any, *, wn: float, q_design: ArrayLike, sampl
     rng = np.random.default_rng(seed)
     design = IndependentJoint(robot, wn=wn, inertia_at=np.asarray(q_design, dtype=float))
     ctrl = IndependentJoint(robot, wn=wn)
-    assert design._fixed is not None  # inertia_at given: the gains are fixed
-    kp_f, kv_f = design._fixed
+    assert design.fixed_gains is not None  # inertia_at given: the gains are fixed
+    kp_f, kv_f = design.fixed_gains
     K = design.motor_constant
     fixed: list[complex] = []
     coupled: list[complex] = []

@@ -153,3 +153,64 @@ def test_simulated_boundary_of_the_zoh_double_integrator(rrr):
     low = run(500.0)
     assert low["largest_stable"] == pytest.approx(500.0 * 1.045, rel=1e-12) and low["smallest_unstable"] is None
     assert math.isnan(low["simulated"])
+
+
+# acs.linear asks the law (its optional ``jacobians`` and ``internal_state``), not its type
+
+class _PDLaw:
+    """A user's joint PD written from scratch (no acs class), with or without its own derivative."""
+
+    def __init__(self, kp, kd, *, jac_scale=None):
+        self.kp, self.kd, self.jac_scale = np.asarray(kp, dtype=float), np.asarray(kd, dtype=float), jac_scale
+        if jac_scale is None:
+            self.jacobians = None  # absent: central differences
+
+    def reset(self):
+        pass
+
+    def __call__(self, t, state, ref):
+        return self.kp * (ref.q - state.q) + self.kd * (ref.v - state.v)
+
+    def jacobians(self, q, v, ref):
+        s = self.jac_scale
+        return -s * np.diag(self.kp), -s * np.diag(self.kd), s * np.diag(self.kp)
+
+
+def test_the_law_is_asked_for_its_jacobians(rrr):
+    """A law that writes ``jacobians`` is taken at its word (a deliberately scaled derivative shows it is
+    used: K_q = −2 Kp), one without it is differentiated by central differences (K_q = −Kp to 1e-7)."""
+    kp, kd = np.array([30.0, 20.0, 10.0]), np.array([3.0, 2.0, 1.0])
+    q, v, ref = np.array([0.1, 0.2, 0.3]), np.zeros(3), Reference.at_rest([0.1, 0.2, 0.3])
+    Kq, Kv, Kr, how = lin.controller_jacobians(_PDLaw(kp, kd, jac_scale=2.0), q, v, ref)
+    assert how == "analytic"
+    np.testing.assert_array_equal(Kq, -2 * np.diag(kp))
+    np.testing.assert_array_equal(Kr, 2 * np.diag(kp))
+    Kq, Kv, Kr, how = lin.controller_jacobians(_PDLaw(kp, kd), q, v, ref)
+    assert how == "central differences"
+    np.testing.assert_allclose(Kq, -np.diag(kp), rtol=0, atol=1e-7)
+    np.testing.assert_allclose(Kv, -np.diag(kd), rtol=0, atol=1e-7)
+    with pytest.raises(lin.LinearizationError, match="no analytic derivative"):
+        lin.controller_jacobians(_PDLaw(kp, kd), q, v, ref, method="analytic")
+
+
+def test_a_law_with_an_internal_state_is_refused_in_its_own_words(rrr):
+    law = _PDLaw(np.ones(3), np.ones(3))
+    law.internal_state = "it integrates the error"
+    with pytest.raises(lin.LinearizationError, match="it integrates the error"):
+        lin.controller_jacobians(law, np.zeros(3), np.zeros(3), Reference.at_rest(np.zeros(3)))
+
+
+@pytest.mark.parametrize("law", ["pd_gravity", "pd_gravity_qd", "inverse_dynamics"])
+def test_course_laws_jacobians_equal_central_differences(rrr, law):
+    """Each course law's written derivative against central differences of its callable (1e-5 relative)."""
+    q = np.array([0.3, -0.5, 0.8])
+    ref = Reference(q + 0.05, np.array([0.1, -0.2, 0.05]), np.zeros(3))
+    kp, kd = decoupled_pd_gains(rrr, q, 6.0)
+    ctrl = {"pd_gravity": PDGravity(rrr, kp, kd), "pd_gravity_qd": PDGravity(rrr, kp, kd, at="q_d"),
+            "inverse_dynamics": InverseDynamics(rrr, *critically_damped_gains(np.full(3, 8.0)),
+                                                mass_matrix_scale=0.5, coriolis_scale=0.3, gravity_scale=0.9)}[law]
+    v = np.array([0.2, 0.1, -0.3])
+    written = ctrl.jacobians(q, v, ref)
+    fd = lin.controller_jacobians_fd(ctrl, q, v, ref)
+    for a, b in zip(written, fd):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-5 * np.max(np.abs(b)))

@@ -189,6 +189,9 @@ class SlotineLi:
         Adaptation gain Γ (diagonal) — larger is faster adaptation.
     """
 
+    #: why acs.linear refuses the law: its estimate is a state of the loop that every call changes
+    internal_state = "SlotineLi adapts θ̂ at every call (an internal state of the loop)"
+
     def __init__(self, regressor: Regressor, theta0: ArrayLike, *, kd: ArrayLike, lam: ArrayLike,
                  gamma: ArrayLike) -> None:
         self.regressor = regressor

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Protocol, TypeVar, runtime_checkable
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DimensionError, as_real_array, as_vector
@@ -113,8 +114,64 @@ class PoseReference:
 
 @runtime_checkable
 class Controller(Protocol):
-    """``tau = controller(t, state, ref)``; ``reset()`` clears internal state."""
+    """``tau = controller(t, state, ref)``; ``reset()`` clears internal state.
+
+    Two optional members serve :mod:`acs.linear`, which asks the law rather than its type:
+
+    * ``jacobians(q, v, ref) -> (K_q, K_v, K_r) | None``: the law's own derivatives ``∂τ/∂q``,
+      ``∂τ/∂q̇``, ``∂τ/∂r`` at a point (``r`` the reference position: ``ref.q``, or the task rows of
+      ``ref.x``), where they are written; None where they are not (the linearization then takes
+      central differences of the callable). See :class:`Linearizable`.
+    * ``internal_state``: a sentence saying why the law cannot be linearized with a frozen state (an
+      adaptive law changes its estimate at every call); absent or None for a memoryless law.
+    """
 
     def reset(self) -> None: ...
 
     def __call__(self, t: float, state: State, ref: Reference | PoseReference) -> NDArray[np.float64]: ...
+
+
+Jacobians = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+@runtime_checkable
+class Linearizable(Protocol):
+    """A law that writes its own derivatives (the optional method of :class:`Controller`)."""
+
+    def jacobians(self, q: NDArray[np.float64], v: NDArray[np.float64],
+                  ref: Reference | PoseReference) -> Jacobians | None: ...
+
+
+def law_jacobians(controller: object, q: NDArray[np.float64], v: NDArray[np.float64],
+                  ref: Reference | PoseReference) -> Jacobians | None:
+    """``controller.jacobians(q, v, ref)`` when the law has the method, else None."""
+    method = getattr(controller, "jacobians", None)
+    return None if method is None else method(q, v, ref)
+
+
+# ----------------------------------------------------------------- derivatives the laws' jacobians share
+
+
+def symmetric(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The full symmetric matrix from its upper triangle (Pinocchio fills only that of B(q) and B⁻¹)."""
+    M = np.asarray(M)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def gravity_dq(model: pin.Model, data: pin.Data, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``∂g/∂q`` (n×n) of the model at ``q`` (Pinocchio's analytical derivative)."""
+    return np.array(pin.computeGeneralizedGravityDerivatives(model, data, q))
+
+
+def diag_mass_dq(model: pin.Model, data: pin.Data, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``∂B_ii/∂q_j`` (n×n, row i) from ``computeRNEADerivatives(q, 0, e_i)`` minus ∂g/∂q."""
+    n = model.nv
+    G = gravity_dq(model, data, q)
+    out = np.empty((n, n))
+    zero = np.zeros(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = 1.0
+        dq, _, _ = pin.computeRNEADerivatives(model, data, q, zero, e)
+        out[i] = (np.array(dq) - G)[i]
+    return out

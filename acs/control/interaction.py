@@ -44,7 +44,7 @@ from ..errors import (
     finite_result,
 )
 from ..robot import Robot
-from .base import PoseReference, State
+from .base import PoseReference, Reference, State
 from .joint import check_gain
 from .task import (
     OperationalSpaceInverseDynamics,
@@ -190,6 +190,11 @@ class ImpedanceControl(OperationalSpaceInverseDynamics):
 
     def _wrench(self, state: State) -> NDArray[np.float64]:
         return as_vector(state.wrench, 6, "state.wrench") if self.use_wrench else np.zeros(6)
+
+    def jacobians(self, q: NDArray, v: NDArray,  # noqa: ARG002 (the protocol's signature)
+                  ref: Reference | PoseReference) -> None:  # noqa: ARG002 (the protocol's signature)
+        """None: the measured wrench enters the law, so acs.linear differentiates the callable through it."""
+        return None
 
     def task_acceleration(self, ts: TaskState, state: State, ref: PoseReference) -> NDArray[np.float64]:
         a = super().task_acceleration(ts, state, ref)  # ẍ_d + M_d⁻¹(K_D x̃̇ + K_P x̃)

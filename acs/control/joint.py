@@ -49,7 +49,7 @@ from ..errors import (
     finite_result,
 )
 from ..robot import Robot
-from .base import PoseReference, Reference, State
+from .base import Jacobians, PoseReference, Reference, State, diag_mass_dq, gravity_dq, symmetric
 
 __all__ = [
     "check_gain", "PD", "PDGravity", "IndependentJoint", "InverseDynamics", "NoisyReference",
@@ -186,6 +186,13 @@ class PD:
                  state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         return self.feedback(state, _joint_ref(ref, self.n, type(self).__name__))
 
+    def jacobians(self, q: NDArray[np.float64], v: NDArray[np.float64],  # noqa: ARG002 (the protocol's signature)
+                  ref: Reference | PoseReference) -> Jacobians | None:
+        """``(∂τ/∂q, ∂τ/∂q̇, ∂τ/∂q_d) = (−Kp, −Kd, Kp)`` (diagonal); None for a task reference."""
+        if not isinstance(ref, Reference):
+            return None
+        return -np.diag(self.kp), -np.diag(self.kd), np.diag(self.kp)
+
 
 class PDGravity(PD):
     """PD with gravity compensation ``τ = Kp e + Kd ė + s_g ĝ(q*)``.
@@ -231,6 +238,20 @@ class PDGravity(PD):
                  state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
         ref = _joint_ref(ref, self.n, type(self).__name__)
         return self.feedback(state, ref) + self.gravity_term(state, ref)
+
+    def jacobians(self, q: NDArray[np.float64], v: NDArray[np.float64],
+                  ref: Reference | PoseReference) -> Jacobians | None:
+        """PD's plus ``s_g ∂ĝ/∂q`` at ``q`` (in ∂τ/∂q) or at ``q_d`` (in ∂τ/∂q_d); a fixed ĝ adds nothing."""
+        out = super().jacobians(q, v, ref)
+        if out is None or self._g_fixed is not None or not isinstance(ref, Reference):
+            return out
+        Kq, Kv, Kr = out
+        s = self.gravity_scale
+        if self.at == "q":
+            Kq = Kq + s * gravity_dq(self.model, self.data, q)
+        else:
+            Kr = Kr + s * gravity_dq(self.model, self.data, np.asarray(ref.q, dtype=float))
+        return Kq, Kv, Kr
 
 
 # ---------------------------------------------------------------------------- independent joint
@@ -346,6 +367,34 @@ class IndependentJoint:
         self.last_u = u
         return self.motor_constant * u
 
+    @property
+    def fixed_gains(self) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """``(Kp, Kv)`` designed once at a fixed configuration, or None (gains updated at q or q_d)."""
+        return self._fixed
+
+    def jacobians(self, q: NDArray[np.float64], v: NDArray[np.float64],
+                  ref: Reference | PoseReference) -> Jacobians | None:
+        """``τ = K (Kp(q*) e + Kv(q*) ė)``: ``−K Kp``, ``−K Kv``, ``K Kp`` plus, for gains updated at
+        ``q* = q`` (or ``q_d``), ``∂τ/∂q* = (ωn² e + 2ζωn ė) ∂J_eff/∂q*`` with ∂J_eff/∂q* = ∂B_ii/∂q*."""
+        if not isinstance(ref, Reference):
+            return None
+        K = self.motor_constant
+        if self._fixed is not None:
+            kp, kv = self._fixed
+            return -np.diag(K * kp), -np.diag(K * kv), np.diag(K * kp)
+        e, de = np.asarray(ref.q) - q, np.asarray(ref.v) - v
+        q_star = q if self.inertia_at == "q" else np.asarray(ref.q, dtype=float)
+        kp, kv = self.gains(q_star)
+        # Kp = ωn² J_eff / K, Kv = 2ζωn J_eff / K − B/K: ∂J_eff/∂q* = ∂B_ii/∂q*
+        dJ = diag_mass_dq(self.model, self.data, q_star)
+        dtau = (self.wn**2 * e + 2 * self.zeta * self.wn * de)[:, None] * dJ  # ∂τ/∂q*
+        Kq, Kv, Kr = -np.diag(K * kp), -np.diag(K * kv), np.diag(K * kp)
+        if self.inertia_at == "q":
+            Kq = Kq + dtau
+        else:
+            Kr = Kr + dtau
+        return Kq, Kv, Kr
+
     # -- theory ------------------------------------------------------------------------
     def stiffness(self, q: ArrayLike) -> NDArray[np.float64]:
         """Joint-side stiffness ``K_i Kp_i = ωn² J_eff,i`` [N m/rad] at ``q`` (or the fixed one)."""
@@ -442,6 +491,26 @@ class InverseDynamics:
         if self._has_viscous:
             tau = tau + self.viscous * v
         return np.asarray(tau)
+
+    def jacobians(self, q: NDArray[np.float64], v: NDArray[np.float64],
+                  ref: Reference | PoseReference) -> Jacobians | None:
+        """From RNEA derivatives: ``∂(B y + g)/∂q`` at fixed y, ``∂(C q̇ + g)/∂(q, q̇)``, ∂g/∂q, B̂ Kp, B̂ Kd."""
+        if not isinstance(ref, Reference):
+            return None
+        model, data, n = self.model, self.data, self.n
+        y = self.outer_loop(State(q, v), ref)
+        sB, sC, sg = self.s_B, self.s_C, self.s_g
+        zero = np.zeros(n)
+        dRy, _, _ = pin.computeRNEADerivatives(model, data, q, zero, y)  # ∂(B y + g)/∂q at fixed y
+        dRy = np.array(dRy)
+        M = symmetric(pin.crba(model, data, q))
+        dN_dq, dN_dv, _ = pin.computeRNEADerivatives(model, data, q, v, zero)  # ∂(C q̇ + g)
+        G = gravity_dq(model, data, q)
+        kp, kd = np.diag(self.kp), np.diag(self.kd)
+        Kq = sB * (dRy - G - M @ kp) + sC * (np.array(dN_dq) - G) + sg * G
+        Kv = -sB * M @ kd + sC * np.array(dN_dv) + np.diag(self.viscous)
+        Kr = sB * M @ kp
+        return Kq, Kv, Kr
 
 
 # ---------------------------------------------------------------------------- references and robots

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .. import dynamics as dyn
@@ -54,7 +55,7 @@ from ..errors import (
     unknown_name,
 )
 from ..robot import Robot
-from .base import PoseReference, Reference, State
+from .base import Jacobians, PoseReference, Reference, State, gravity_dq, symmetric
 
 TASKS: dict[str, tuple[int, ...]] = {"position": (0, 1, 2), "pose": (0, 1, 2, 3, 4, 5), "orientation": (3, 4, 5)}
 ROW_NAMES = ("x", "y", "z", "phi", "theta", "psi")
@@ -315,6 +316,28 @@ class _TaskController:
     def _warn(self, key: str, message: str) -> None:
         self.kin.warn_once(key, message)
 
+    def _rest_jacobian(self, q: NDArray, v: NDArray, ref: Reference | PoseReference) -> NDArray[np.float64] | None:
+        """J_A at a point where the law rests at its set point (q̇ = 0, x̃ = 0, ẋ_d = ẍ_d = 0, J_A regular,
+        no ZYZ singularity), where the task laws' jacobians are written; None elsewhere."""
+        if not isinstance(ref, PoseReference):
+            return None
+        x_d, xd_d, xdd_d = reference_rows(ref, self.rows)
+        if np.any(v) or np.any(xd_d) or np.any(xdd_d):
+            return None
+        tk = TaskKinematics(self.robot, self.rows, self.frame, owner="acs.linear")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            ts = tk(q, v)
+        if ts.zyz_singular:
+            return None
+        e = _pose_error(x_d, ts.x[list(self.rows)], self.rows)
+        if np.max(np.abs(e)) > 1e-9:
+            return None
+        s = np.linalg.svd(ts.J_A, compute_uv=False)
+        if s[-1] <= RANK_TOL * s[0]:
+            return None
+        return ts.J_A
+
 
 class OperationalSpacePD(_TaskController):
     """Operational-space PD, optionally with gravity compensation (seed 000 §9, seed 001 §4.3, seed 002 (b)).
@@ -359,6 +382,17 @@ class OperationalSpacePD(_TaskController):
         if self.gravity_compensation:
             tau = tau + dyn.gravity(self.robot, state.q, data=self._data)
         return tau
+
+    def jacobians(self, q: NDArray, v: NDArray, ref: Reference | PoseReference) -> Jacobians | None:
+        """At rest at the set point: ``∂τ/∂q = −J_Aᵀ K_P J_A + ∂g/∂q`` (with g), ``∂τ/∂q̇ = −J_Aᵀ K_D J_A``,
+        ``∂τ/∂x_d = J_Aᵀ K_P``; None elsewhere."""
+        JA = self._rest_jacobian(q, v, ref)
+        if JA is None:
+            return None
+        model, data = self.robot.model, self.robot.new_data()
+        n = JA.shape[1]
+        G = gravity_dq(model, data, q) if self.gravity_compensation else np.zeros((n, n))
+        return -JA.T @ self.kp @ JA + G, -JA.T @ self.kd @ JA, JA.T @ self.kp
 
 
 class OperationalSpaceInverseDynamics(_TaskController):
@@ -422,6 +456,23 @@ class OperationalSpaceInverseDynamics(_TaskController):
         y = self.joint_acceleration(ts, a_x, np.asarray(state.v, dtype=float))
         return self.joint_torque(np.asarray(state.q, dtype=float), np.asarray(state.v, dtype=float), y)
 
+    def jacobians(self, q: NDArray, v: NDArray, ref: Reference | PoseReference) -> Jacobians | None:
+        """At rest at the set point ``τ = B y + n`` with y = 0: ``∂τ/∂q = −B J_A⁻¹ K_P J_A + ∂g/∂q``,
+        ``∂τ/∂q̇ = −B J_A⁻¹ K_D J_A`` (+ the compensated viscous friction), ``∂τ/∂x_d = B J_A⁻¹ K_P``;
+        a redundant arm takes J_A⁺ and its null-space damping ``−k_N B (I − J_A⁺ J_A)``. None elsewhere."""
+        JA = self._rest_jacobian(q, v, ref)
+        if JA is None:
+            return None
+        model, data = self.robot.model, self.robot.new_data()
+        m, n = JA.shape
+        B = symmetric(pin.crba(model, data, q)) + np.diag(self.armature)
+        Jinv = np.linalg.solve(JA, np.eye(n)) if m == n else JA.T @ np.linalg.inv(JA @ JA.T)
+        Kv = -B @ Jinv @ self.kd @ JA
+        if m < n and self.null_damping > 0:
+            Kv = Kv - self.null_damping * B @ (np.eye(n) - Jinv @ JA)
+        Kv = Kv + np.diag(self.joint_damping)
+        return -B @ Jinv @ self.kp @ JA + gravity_dq(model, data, q), Kv, B @ Jinv @ self.kp
+
 
 def solve_task_matrix(J_A: NDArray[np.float64]) -> NDArray[np.float64]:
     """``J_A⁺`` (n, m), the right pseudo-inverse (damped when rank-deficient), without warnings."""
@@ -455,6 +506,10 @@ class NonlinearDecoupling(OperationalSpaceInverseDynamics):
         self.last = ts
         a_x = self.task_acceleration(ts, state, ref)
         return decoupling_torque(self.robot, state.q, state.v, a_x, rows=self.rows, frame=self.frame)
+
+    def jacobians(self, q: NDArray, v: NDArray, ref: Reference | PoseReference) -> Jacobians | None:
+        """Inverse dynamics' where J_A is square (the two laws are equal there); None for a redundant task."""
+        return super().jacobians(q, v, ref) if self.m == self.robot.nv else None
 
 
 # ------------------------------------------------------------------------------ torques as functions
