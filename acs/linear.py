@@ -926,6 +926,14 @@ class Analysis:
 
         return add
 
+    def add_loop(self, loop: Any, note: str = "") -> Case:
+        """Linearize an :class:`acs.loop.Loop` at its equilibrium (its plant, law, set point and dt) and
+        append it to :attr:`cases`."""
+        case = Case.linearize(loop.name, loop.label, loop.plant, loop.controller(), loop.held_reference(),
+                              loop.rest(), loop.timing.dt, note)
+        self.cases.append(case)
+        return case
+
     def metrics(self) -> dict[str, Any]:
         """The numbers of :meth:`text`, JSON-ready: per case ``label``, ``q``, ``residual`` (max |q̈|),
         ``poles`` ([Re, Im] pairs), ``wn``, ``zeta`` (:func:`modes`), ``max_real``, ``stable``,

@@ -80,6 +80,16 @@ class SweepSpec:
     theory: Callable[[Any, list[dict[str, Any]], dict[str, Any]], list[dict[str, float]]]
     mass_error: bool = False
     notes: str = ""
+    #: the loop whose declared parameters give the defaults on an arm (e.g. hw6's ωn = 8 on the RPR)
+    loop: Callable[[Any], Any] | None = None
+
+    def defaults(self, robot: Any) -> dict[str, Any]:
+        """Each parameter's value when it is not swept: the loop's own on this arm, else the spec's default."""
+        base: dict[str, Any] = {p.name: p.default for p in self.params}
+        if self.loop is not None:
+            declared = self.loop(robot).params
+            base.update({k: declared[k] for k in base if k in declared})
+        return base
 
     def param(self, name: str) -> Param:
         for p in self.params:
@@ -124,42 +134,36 @@ def body_gravity(robot: Any, q: NDArray[np.float64]) -> NDArray[np.float64]:
 
 # -- hw6 -----------------------------------------------------------------------------------
 
+#: the sweep's law names → hw6's loops (acs.experiments.scenarios.hw6_loops)
+HW6_LOOP = {"pd": "pd", "pd_g": "pd_gravity", "pd_gqd": "pd_gravity_qd"}
 
-def _hw6_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .control.joint import decoupled_pd_gains
-    from .experiments.scenarios import HW6_TARGETS, arm_plant
 
-    q0 = robot.home()
-    q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS[robot.name], "q_d")
+def _loop_rows(rows: list[dict[str, Any]], names: Sequence[str], n: int) -> list[dict[str, Any]]:
+    """The loop parameters of each sample: the swept ``names`` and the body-mass factors (None: nominal)."""
+    scales = _mass_scales(rows, n)
+    return [{**{k: r[k] for k in names}, "mass_scale": None if scales is None else scales[b]}
+            for b, r in enumerate(rows)]
 
-    plant, arm = arm_plant(robot)  # as hw6: the IRB1600 with its rotors (r² J_m), other arms rigid
-    J = decoupled_pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
-    quick = settings.get("quick", False)
-    t_final = settings.get("t_final") or (6.0 if quick else 15.0)
-    dt = 2e-3 if quick else 1e-3
-    return {"q0": q0, "q_d": q_d, "J": J, "t_final": t_final, "dt": dt, "t_step": 1.0, "plant": plant, "arm": arm}
+
+def _timed(loop: Any, settings: dict[str, Any]) -> Any:
+    """The loop with the sweep's ``--t-final`` (default the homework's horizon)."""
+    return loop.with_timing(t_final=settings["t_final"]) if settings.get("t_final") else loop
+
+
+def _hw6_loops(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
+    from .experiments.scenarios import hw6_loops
+
+    return hw6_loops(robot, q_d=settings.get("q"), quick=settings.get("quick", False))
 
 
 def _hw6_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
-    from . import trajectory as tr
-    from .control.batch import BatchPD, BatchPDGravity
-
-    c = _hw6_common(robot, settings)
-    wn = np.array([r["wn"] for r in rows])[:, None]
-    zeta = np.array([r["zeta"] for r in rows])[:, None]
     law = {r["law"] for r in rows}
     if len(law) != 1:
         raise InputValueError("hw6 sweep: one law per chunk (the table is chunked by law)")
-    law = law.pop()
-    kp = wn**2 * c["J"][None, :]
-    kd = 2.0 * zeta * wn * c["J"][None, :]
-    if law == "pd":
-        ctl = BatchPD(robot, kp, kd)
-    else:
-        ctl = BatchPDGravity(robot, kp, kd, at="q" if law == "pd_g" else "q_d",
-                             mass_scale=_mass_scales(rows, robot.nv))
-    return Setup(c["plant"], ctl, c["q0"], None, tr.step(c["q0"], c["q_d"], c["t_step"]), c["t_final"], c["dt"],
-                 settle_from=c["t_step"])
+    loop = _timed(_hw6_loops(robot, settings)[HW6_LOOP[law.pop()]], settings)
+    ctl = loop.batch_law([loop.parameters(**r) for r in _loop_rows(rows, ("wn", "zeta"), robot.nv)])
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt,
+                 settle_from=1.0)
 
 
 def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
@@ -168,19 +172,21 @@ def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
     from .control.joint import pd_steady_state_error
     from .dynamics import gravity_stiffness
 
-    c = _hw6_common(robot, settings)
+    loop = _hw6_loops(robot, settings)["pd_gravity"]
+    q_d = np.asarray(loop.held_reference().q, dtype=float)
+    J = loop.controller(wn=1.0, zeta=1.0).kp  # B_ii(q_d) (+ r² J_m), the loop's design
     n = robot.nv
-    dG = gravity_stiffness(robot, c["q_d"])
-    Gb = body_gravity(robot, c["q_d"]) if settings.get("mass_error") else None
+    dG = gravity_stiffness(robot, q_d)
+    Gb = body_gravity(robot, q_d) if settings.get("mass_error") else None
     out = []
     for r in rows:
-        kp = r["wn"] ** 2 * c["J"]
+        kp = r["wn"] ** 2 * J
         lam = float(np.linalg.eigvalsh(np.diag(kp) + dG).min())
         d: dict[str, float] = {"lambda_min": lam, "predicted_stable": float(lam > 0 if r["law"] == "pd_gqd" else 1.0)}
         pred = np.zeros(n)
         if r["law"] == "pd":
             try:
-                pred = pd_steady_state_error(robot, kp, c["q_d"])
+                pred = pd_steady_state_error(robot, kp, q_d)
             except AcsError:
                 pred = np.full(n, np.nan)
         elif Gb is not None:
@@ -200,49 +206,35 @@ def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
 
 # -- hw7 -----------------------------------------------------------------------------------
 
+HW7_SWEPT = ("wn", "zeta", "b_scale", "n_scale", "gravity_scale")
 
-def _hw7_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .experiments.scenarios import HW6_TARGETS, arm_plant
 
-    q0 = robot.home()
-    q_d = robot.check_q(settings["q"] if settings.get("q") is not None else HW6_TARGETS.get(robot.name, q0 + 0.3),
-                        "q_d")
-    quick = settings.get("quick", False)
+def _hw7_loop(robot: Any, settings: dict[str, Any]) -> Any:
+    from .experiments.scenarios import hw7_loops
 
-    plant, arm = arm_plant(robot)  # as hw7: the IRB1600 with its rotors, modelled by the controller too
-    return {"q0": q0, "q_d": q_d, "t_final": settings.get("t_final") or (4.0 if quick else 10.0),
-            "dt": 2e-3 if quick else 1e-3, "plant": plant, "arm": arm}
+    return hw7_loops(robot, q_d=settings.get("q"), quick=settings.get("quick", False))["nominal"]
 
 
 def _hw7_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
-    from . import trajectory as tr
-    from .control.batch import BatchInverseDynamics
-
-    c = _hw7_common(robot, settings)
-    wn = np.array([r["wn"] for r in rows])[:, None]
-    zeta = np.array([r["zeta"] for r in rows])[:, None]
-    sB = np.array([r["b_scale"] for r in rows])
-    sN = np.array([r["n_scale"] for r in rows])
-    sg = sN * np.array([r["gravity_scale"] for r in rows])
-    F = np.asarray(robot.damping, dtype=float)
-    ctl = BatchInverseDynamics(robot, wn**2, 2.0 * zeta * wn, mass_matrix_scale=sB, coriolis_scale=sN,
-                               gravity_scale=sg, viscous=sN[:, None] * F[None, :], armature=c["arm"],
-                               mass_scale=_mass_scales(rows, robot.nv))
-    return Setup(c["plant"], ctl, c["q0"], None, tr.constant(c["q_d"]), c["t_final"], c["dt"])
+    loop = _timed(_hw7_loop(robot, settings), settings)
+    ctl = loop.batch_law([loop.parameters(**r) for r in _loop_rows(rows, HW7_SWEPT, robot.nv)])
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt)
 
 
 def _hw7_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
     """Set point: ``Kp e = ((1 − s_g)/s_B) B(q)⁻¹ g(q)``, q = q_d − e (Newton; NaN where no equilibrium is near)."""
     from .control.joint import inverse_dynamics_gravity_offset
 
-    c = _hw7_common(robot, settings)
+    loop = _hw7_loop(robot, settings)
+    q_d = np.asarray(loop.held_reference().q, dtype=float)
+    arm = loop.plant.motors.reflected_inertia if loop.plant.motors is not None else None  # the loop's B̂
     n = robot.nv
     out = []
     for r in rows:
         sg = r["n_scale"] * r["gravity_scale"]
         try:
-            e = inverse_dynamics_gravity_offset(robot, np.full(n, r["wn"] ** 2), c["q_d"], gravity_scale=sg,
-                                                mass_matrix_scale=r["b_scale"], armature=c["arm"])
+            e = inverse_dynamics_gravity_offset(robot, np.full(n, r["wn"] ** 2), q_d, gravity_scale=sg,
+                                                mass_matrix_scale=r["b_scale"], armature=arm)
         except AcsError:
             e = np.full(n, np.nan)
         d = {f"pred_e_J{i + 1}": float(e[i]) for i in range(n)}
@@ -362,7 +354,8 @@ SWEEPS: dict[str, SweepSpec] = {
                       Param("law", "", "pd_g", "pd (no g), pd_g (+ g(q)), pd_gqd (+ g(q_d))",
                             choices=("pd", "pd_g", "pd_gqd"))),
                      _hw6_build, _hw6_theory, mass_error=True,
-                     notes="step at 1 s from home to the hw6 set point; --mass-error: ĝ from body masses × U(1 ± δ)"),
+                     notes="step at 1 s from home to the hw6 set point; --mass-error: ĝ from body masses × U(1 ± δ)",
+                     loop=lambda robot: _hw6_loops(robot, {})["pd_gravity"]),
     "hw7": SweepSpec("hw7", "Joint-space inverse dynamics with wrong B, n and g (seed 000 §7)",
                      ("rrr", "rpr", "irb1600"),
                      (Param("b_scale", "", 1.0, "s_B: B̂ = s_B B"),
@@ -372,7 +365,7 @@ SWEEPS: dict[str, SweepSpec] = {
                       Param("zeta", "", 1.0, "damping ratio ζ")),
                      _hw7_build, _hw7_theory, mass_error=True,
                      notes="set point from home to the hw6 target; --mass-error: the controller's body masses "
-                           "× U(1 ± δ)"),
+                           "× U(1 ± δ)", loop=lambda robot: _hw7_loop(robot, {})),
     "seed002_ijc": SweepSpec("seed002_ijc", "IRB1600 independent joint control (seed 002 (a))", ("irb1600",),
                              (Param("wn", "rad/s", 10 * math.pi, "closed-loop ωn", positive=True),
                               Param("zeta", "", 1.0, "damping ratio ζ")),
@@ -465,11 +458,7 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
         raise InputValueError(f"--samples: expected a whole number in [1, 1000000], got {samples!r}")
     if samples is not None and mass_error is None:
         raise InputValueError("--samples: needs something random to draw (--mass-error P%)")
-    base = {p.name: p.default for p in spec.params}
-    if robot.name == "rpr" and spec.name == "hw6":
-        from .experiments.scenarios import HW6_WN
-
-        base["wn"] = HW6_WN["rpr"]
+    base = spec.defaults(robot)
     points: list[dict[str, Any]] = [dict(base)]
     for name, vals in axes.items():
         points = [dict(p, **{name: v}) for p in points for v in vals]

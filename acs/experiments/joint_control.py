@@ -33,7 +33,7 @@ from .. import trajectory as tr
 from ..control import joint as jc
 from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
 from ..control.base import Reference, State
-from ..control.joint import PD, IndependentJoint, InverseDynamics, NoisyReference, PDGravity
+from ..control.joint import IndependentJoint, InverseDynamics, PDGravity
 from ..errors import InputValueError
 from ..ik import ik_branches
 from ..response import decay_rate, step_settling_time
@@ -41,7 +41,16 @@ from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from . import Column, NoConfig, Run, Table, option, published, register
 from ._run import QUICK_FIGURES
-from .scenarios import HW6_TARGETS, HW6_WN, HW6_WN_OTHER, IRB_SEED_GOAL, IRB_SEED_START, arm_plant, irb_plant
+from .scenarios import (
+    HW6_TARGETS,
+    HW6_WN,
+    HW6_WN_OTHER,
+    IRB_SEED_GOAL,
+    IRB_SEED_START,
+    hw6_loops,
+    hw7_loops,
+    irb_plant,
+)
 
 # ----------------------------------------------------------------------------- helpers
 
@@ -135,16 +144,16 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     n, q0 = robot.nv, robot.home()
     q_d = _set_point(run, robot.random_q(np.random.default_rng(6), margin=0.3))
     wn = cfg.wn if cfg.wn is not None else HW6_WN.get(robot.name, HW6_WN_OTHER)
-    plant, arm = arm_plant(robot)
+    loops = hw6_loops(robot, q_d=q_d, wn=wn, quick=run.quick, noise=cfg.noise)
+    plant = loops["pd_gravity"].plant
+    arm = plant.motors.reflected_inertia if plant.motors is not None else None
     kp, kd = jc.decoupled_pd_gains(robot, q_d, wn, armature=arm)
     kp, kd = _gain(cfg.kp, kp, n, "kp"), _gain(cfg.kd, kd, n, "kd")
-    t_step, t_final, dt = 1.0, 10.0 if run.quick else 20.0, 2e-3 if run.quick else 1e-3
-    ref = tr.step(q0, q_d, t_step)
-    laws = {"pd_gravity": (PDGravity(robot, kp, kd), ref), "pd": (PD(robot, kp, kd), ref),
-            "pd_gravity_qd": (PDGravity(robot, kp, kd, at="q_d"), ref),
-            "pd_gravity_noise": (PDGravity(robot, kp, kd), NoisyReference(ref, cfg.noise, n, seed=6, period=0.01))}
-    r_g, r_pd, r_gd, r_noise = [run.sim(key, plant, ctrl, reference=r, q0=q0, t_final=t_final, dt=dt)
-                                for key, (ctrl, r) in laws.items()]
+    if cfg.kp is not None or cfg.kd is not None:
+        loops = {key: lp.with_params(kp=kp, kd=kd) for key, lp in loops.items()}
+    t_step, t_final, dt = 1.0, loops["pd_gravity"].timing.t_final, loops["pd_gravity"].timing.dt
+    r_g, r_pd, r_gd, r_noise = [run.sim(key, lp.plant, lp.controller(), reference=lp.reference, q0=lp.q0,
+                                        t_final=lp.timing.t_final, dt=lp.timing.dt) for key, lp in loops.items()]
 
     try:
         e_pd_theory = jc.pd_steady_state_error(robot, kp, q_d)
@@ -216,11 +225,12 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     q_d = _set_point(run, q0 + 0.3)
     wn, zeta = cfg.wn, cfg.zeta
     kp, kd = jc.critically_damped_gains(np.full(n, wn), zeta)
-    dt, t_final = (2e-3, 2.0) if run.quick else (1e-3, 4.0)
-    plant, arm = arm_plant(robot)  # the IRB1600 with its rotors (r²J_m); the controllers model them too
-    F = robot.damping  # the URDF's viscous friction is part of the nominal model (link1 has F = 10)
-    common: dict[str, Any] = dict(q0=q0, reference=tr.constant(q_d), dt=dt)
-    ctrl = InverseDynamics(robot, kp, kd, viscous=F, armature=arm)
+    loops = hw7_loops(robot, q_d=q_d, wn=wn, zeta=zeta, quick=run.quick)
+    dt, t_final = loops["nominal"].timing.dt, loops["nominal"].timing.t_final
+    plant = loops["nominal"].plant  # the IRB1600 with its rotors (r²J_m); the controllers model them too
+    arm = plant.motors.reflected_inertia if plant.motors is not None else None
+    common: dict[str, Any] = dict(q0=q0, reference=loops["nominal"].reference, dt=dt)
+    ctrl = loops["nominal"].controller()
     r_nom = run.sim("nominal", plant, ctrl, t_final=t_final, **common)
     e_sim = r_nom.q_ref - r_nom.q
     e_cont = jc.second_order_error(r_nom.t, q_d - q0, np.zeros(n), kp, kd)
@@ -231,9 +241,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     acc_dev = float(np.max(np.abs(r_nom.a - y)))
 
     # wrong matrices (seed 000 §7.4) and the 5 % gravity underestimate (seed 002 (e))
-    wrong = InverseDynamics(robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2,
-                            viscous=0.2 * F, armature=arm)
-    r_wrong = run.sim("wrong_matrices", plant, wrong, t_final=6.0 if run.quick else 30.0, **common)
+    wrong = loops["wrong_matrices"]
+    r_wrong = run.sim("wrong_matrices", wrong.plant, wrong.controller(), t_final=wrong.timing.t_final, **common)
     try:
         e_wrong_th = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1,
                                                      armature=arm)
@@ -242,8 +251,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
         e_wrong_th = np.full(n, np.nan)
         wrong_note = ("  no equilibrium near q_d: Kp e = 8 B⁻¹ g(q_d − e) has no solution close to the target "
                       "(the arm is not held there; compare the plot)")
-    r_95 = run.sim("gravity_0.95", plant, InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F, armature=arm),
-                   t_final=t_final, **common)
+    g95 = loops["gravity_0.95"]
+    r_95 = run.sim("gravity_0.95", g95.plant, g95.controller(), t_final=g95.timing.t_final, **common)
     e_95 = r_95.final_error()
     e_95_exact, e_95_first = (jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95, exact=exact,
                                                                  armature=arm) for exact in (True, False))
@@ -253,8 +262,7 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     for w in HW7_WN_SWEEP:
         if w * dt > 0.5:
             continue
-        kp_w, kd_w = jc.critically_damped_gains(np.full(n, w), 1.0)
-        r = simulate(plant, InverseDynamics(robot, kp_w, kd_w, viscous=F, armature=arm),
+        r = simulate(plant, loops["nominal"].controller(wn=w, zeta=1.0),
                      t_final=max(1.0 if run.quick else 2.0, round(10.0 / w / dt) * dt), name=f"wn={w:g}", **common)
         sweep.append({"wn": w, "settling_theory": 5.8339 / w,
                       "settling_sim": float(np.max(step_settling_time(r.t, r.q_ref - r.q))),

@@ -46,48 +46,39 @@ def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows
 
 
 def _hw6(robot: Robot, _quick: bool) -> Analysis:
-    q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
-    wn, dt = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER), 1e-3
-    kp, kd = jc.decoupled_pd_gains(robot, q_d, wn)
+    loops = scn.hw6_loops(robot)
+    lp = loops["pd_gravity"]
+    q_d, wn, dt = np.asarray(lp.held_reference().q, dtype=float), lp.params["wn"], lp.timing.dt
+    kp = lp.controller().kp
     an = Analysis("hw6", robot.name)
-    add = an.adder(Plant(robot), Reference.at_rest(q_d), dt)
-    add("pd_gravity", "PD + g(q)", jc.PDGravity(robot, kp, kd), q_d)
+    an.add_loop(lp)
     try:
-        e = jc.pd_steady_state_error(robot, kp, q_d)
-        add("pd", "PD without g", jc.PD(robot, kp, kd), q_d - e, f"at rest where Kp e = g(q_d − e), e = "
-            f"{np.round(e, 5).tolist()}")
+        e = q_d - loops["pd"].rest()
+        an.add_loop(loops["pd"], f"at rest where Kp e = g(q_d − e), e = {np.round(e, 5).tolist()}")
     except InputValueError as exc:
         an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
-    add("pd_gravity_qd", "PD + g(q_d)", jc.PDGravity(robot, kp, kd, at="q_d"), q_d)
+    c = an.add_loop(loops["pd_gravity_qd"]).lin
     lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
-    c = an.cases[-1].lin
+    J = "B_ii(q_d) + r²J_m" if lp.plant.motors is not None else "B_ii(q_d)"
     an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
                     f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
                     f"{np.max(c.poles.real):.5g} ({'stable' if lin.is_stable(c, discrete=False) else 'unstable'})"
-                    f"; ωn = {wn:g} rad/s, Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), dt = {dt:g} s")
+                    f"; ωn = {wn:g} rad/s, Kp = ωn² {J}, Kd = 2 ωn {J}, dt = {dt:g} s")
     return an
 
 
 def _hw7(robot: Robot, _quick: bool) -> Analysis:
-    q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.home() + 0.3), "q_d")
-    wn, dt, F = 10.0, 1e-3, robot.damping
-    kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn), 1.0)
-    plant, ref = Plant(robot), Reference.at_rest(q_d)
+    loops = scn.hw7_loops(robot)
+    lp = loops["nominal"]
+    wn, dt = lp.params["wn"], lp.timing.dt
     an = Analysis("hw7", robot.name)
-    add = an.adder(plant, ref, dt)
-    add("nominal", "inverse dynamics, exact model", jc.InverseDynamics(robot, kp, kd, viscous=F), q_d)
+    an.add_loop(lp)
     try:
-        e = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1)
-        add("wrong_matrices", "inverse dynamics, B × 0.1, n × 0.2", jc.InverseDynamics(
-            robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2, viscous=0.2 * F),
-            q_d - e, "at its offset equilibrium")
+        an.add_loop(loops["wrong_matrices"], "at its offset equilibrium")
     except InputValueError as exc:
         an.notes.append(f"wrong matrices: no equilibrium near q_d ({exc})")
-    e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95)
-    add("gravity_0.95", "inverse dynamics, 0.95 g", jc.InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
-        q_d - e95, "at its offset equilibrium")
-    law = BOUNDARY_LAWS["hw7"](robot, q_d)
-    w_max = lin.predicted_boundary(plant, law, equilibrium=lambda _w: q_d, reference=ref, dt=dt, tol=1e-6)
+    an.add_loop(loops["gravity_0.95"], "at its offset equilibrium")
+    w_max = loop_boundary(lp, "wn", tol=1e-6)
     an.boundary = {"what": "largest stable ωn of the exact inverse dynamics", "value": w_max, "dt": dt}
     an.notes.append(f"ωn = {wn:g} rad/s, ζ = 1 (Kp = ωn², Kd = 2ωn): the exact model's poles are the double "
                     f"integrators' −ωn; the sampled loop is the ZOH double integrator with its boundary at "
@@ -264,13 +255,35 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     return section
 
 
-#: the law whose largest stable ωn the check simulates: ``BOUNDARY_LAWS[experiment](robot, q_d)(ωn)``
-BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float], Any]]] = {
-    "hw6": lambda robot, q_d: lambda w: jc.PDGravity(robot, *jc.decoupled_pd_gains(robot, q_d, w)),
-    "hw7": lambda robot, _q_d: lambda w: jc.InverseDynamics(robot, *jc.critically_damped_gains(np.full(robot.nv, w)),
-                                                        viscous=robot.damping),
-    "seed002_ijc": lambda robot, _q_d: lambda w: jc.IndependentJoint(robot, wn=w, zeta=1.0),
+def _ijc_loop(robot: Robot) -> Any:
+    """seed 002's independent joint control at its sagged rest (the boundary check's subject)."""
+    from ..loop import Loop
+    from ..sim import SimConfig
+
+    q_f = np.array(scn.seed002()["independent_joint"]["q_final"], dtype=float)
+    plant, _ = scn.irb_plant(robot)
+
+    def law(p: dict[str, Any]) -> Any:
+        return jc.IndependentJoint(robot, wn=p["wn"], zeta=p["zeta"])
+
+    return Loop("independent_joint", "independent joint control (gains at q)", robot, plant, law,
+                {"wn": 10 * math.pi, "zeta": 1.0}, Reference.at_rest(q_f), q_f, SimConfig(1.0, 1e-3),
+                equilibrium=lambda p: q_f - law(p).steady_state_error(q_f))
+
+
+#: the loop whose largest stable ωn the check simulates: ``BOUNDARY_LOOPS[experiment](robot)``
+BOUNDARY_LOOPS: dict[str, Callable[[Robot], Any]] = {
+    "hw6": lambda robot: scn.hw6_loops(robot)["pd_gravity"],
+    "hw7": lambda robot: scn.hw7_loops(robot)["nominal"],
+    "seed002_ijc": _ijc_loop,
 }
+
+
+def loop_boundary(loop: Any, param: str, *, tol: float = 1e-7) -> float:
+    """The largest stable ``param`` of ``loop``'s sampled linearization, bisected in [1, 4/dt]."""
+    from ..loop import stability_boundary
+
+    return stability_boundary(loop, param, 1.0, 4.0 / loop.timing.dt, tol=tol)
 
 
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
@@ -283,15 +296,10 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
     (:func:`acs.linear.boundary_check`).
     """
     out: dict[str, Any] = an.fit_checks(steps=steps)
-    if an.experiment in BOUNDARY_LAWS:
-        c = an.cases[0]
-        q_d = np.asarray(c.reference.q, dtype=float)
-        law = BOUNDARY_LAWS[an.experiment](c.controller.robot, q_d)
-
-        def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
-            return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
-
-        out["boundary"] = lin.boundary_check(c, law, equilibrium=equilibrium)
+    if an.experiment in BOUNDARY_LOOPS:
+        lp = BOUNDARY_LOOPS[an.experiment](load(an.robot))
+        out["boundary"] = lin.boundary_check(an.cases[0], lambda w: lp.controller(wn=w),
+                                             equilibrium=lambda w: lp.rest(wn=w))
     return out
 
 

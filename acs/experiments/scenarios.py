@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from .. import dynamics as dyn
 from .. import kinematics as kin
 from ..control import task as tc
+from ..control.base import Reference
 from ..errors import InputValueError
 from ..ik import ik, ik_numeric, task_ik
 from ..robot import Robot
@@ -60,6 +61,162 @@ def arm_plant(robot: Robot) -> tuple[Plant, NDArray[np.float64] | None]:
         return Plant(robot), None
     motors = MotorModel.from_robot(robot, alpha=0.0)
     return Plant(robot, motors=motors), motors.reflected_inertia
+
+
+def _mass_scales(rows: list[dict[str, Any]]) -> NDArray[np.float64] | None:
+    """The (B, n) body-mass factors of the controllers' models, None when every rollout is nominal."""
+    if all(r["mass_scale"] is None for r in rows):
+        return None
+    n = next(len(r["mass_scale"]) for r in rows if r["mass_scale"] is not None)
+    return np.array([np.ones(n) if r["mass_scale"] is None else r["mass_scale"] for r in rows], dtype=float)
+
+
+def _model(robot: Robot, mass_scale: Any) -> Robot:
+    """The controller's model: the robot, or a copy with its body masses scaled."""
+    from ..control.joint import perturbed_robot
+
+    return robot if mass_scale is None else perturbed_robot(robot, mass_scale=mass_scale)
+
+
+#: hw6's laws: name, label, where ĝ is evaluated (None: no compensation)
+HW6_LAWS = {"pd_gravity": ("PD + g(q)", "q"), "pd": ("PD without g", None), "pd_gravity_qd": ("PD + g(q_d)", "q_d")}
+
+
+def hw6_loops(robot: Robot, *, q_d: Any = None, wn: float | None = None, quick: bool = False,
+              noise: float = 0.01) -> dict[str, Any]:
+    """hw6's closed loops (seed 000 §6), declared once: the homework, ``acs linear hw6`` and ``acs sweep hw6``
+    read them.
+
+    A step at t = 1 s from the home pose to ``q_d`` (default :data:`HW6_TARGETS`) on :func:`arm_plant`
+    (the IRB1600 with its rotors r²J_m), PD gains ``Kp = ωn² J``, ``Kd = 2 ζ ωn J`` with
+    ``J = B_ii(q_d) (+ r²J_m)`` (``wn`` default :data:`HW6_WN`), 20 s at dt = 1 ms (quick: 10 s at 2 ms).
+    Parameters: ``wn`` [rad/s], ``zeta``, ``kp``/``kd`` (gains given directly, overriding the design) and
+    ``mass_scale`` (the controller's body masses × s_j, for ĝ). Loops ``pd_gravity``, ``pd``,
+    ``pd_gravity_qd`` and ``pd_gravity_noise`` (PD + g(q) with a noisy reference, σ = ``noise``).
+    """
+    from .. import trajectory as tr
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+
+    n, q0 = robot.nv, robot.home()
+    q_d = robot.check_q(q_d if q_d is not None else HW6_TARGETS.get(robot.name, robot.random_q(
+        np.random.default_rng(6), margin=0.3)), "q_d")
+    wn = wn if wn is not None else HW6_WN.get(robot.name, HW6_WN_OTHER)
+    plant, arm = arm_plant(robot)
+    J = jc.decoupled_pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
+    params = {"wn": wn, "zeta": 1.0, "kp": None, "kd": None, "mass_scale": None}
+    units = {"wn": "rad/s", "zeta": "", "kp": "N m/rad", "kd": "N m s/rad", "mass_scale": ""}
+    timing = SimConfig(10.0 if quick else 20.0, 2e-3 if quick else 1e-3)
+    t_step = 1.0
+    ref = tr.step(q0, q_d, t_step)
+
+    def gains(p: dict[str, Any]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if p["kp"] is not None or p["kd"] is not None:
+            kp0, kd0 = jc.decoupled_pd_gains(robot, q_d, p["wn"], armature=arm)
+            return (kp0 if p["kp"] is None else np.asarray(p["kp"], dtype=float),
+                    kd0 if p["kd"] is None else np.asarray(p["kd"], dtype=float))
+        if p["zeta"] == 1.0:  # the homework's design, as decoupled_pd_gains writes it
+            return jc.decoupled_pd_gains(robot, q_d, p["wn"], armature=arm)
+        return p["wn"] ** 2 * J, 2.0 * p["zeta"] * p["wn"] * J
+
+    def law(at: str | None) -> Callable[[dict[str, Any]], Any]:
+        def build(p: dict[str, Any]) -> Any:
+            kp, kd = gains(p)
+            return jc.PD(robot, kp, kd) if at is None else jc.PDGravity(_model(robot, p["mass_scale"]), kp, kd, at=at)
+        return build
+
+    def batch_law(at: str | None) -> Callable[[list[dict[str, Any]]], Any]:
+        def build(rows: list[dict[str, Any]]) -> Any:
+            if any(r["kp"] is not None or r["kd"] is not None for r in rows):
+                return cb.BatchLoop([law(at)(r) for r in rows])
+            wn_ = np.array([r["wn"] for r in rows])[:, None]
+            zeta = np.array([r["zeta"] for r in rows])[:, None]
+            kp, kd = wn_**2 * J[None, :], 2.0 * zeta * wn_ * J[None, :]
+            if at is None:
+                return cb.BatchPD(robot, kp, kd)
+            return cb.BatchPDGravity(robot, kp, kd, at=at, mass_scale=_mass_scales(rows))
+        return build
+
+    def pd_rest(p: dict[str, Any]) -> NDArray[np.float64]:  # at rest where Kp e = g(q_d − e)
+        return q_d - jc.pd_steady_state_error(robot, gains(p)[0], q_d)
+
+    note = (f"step at t = {t_step:g} s from home to q_d; Kp = ωn² J, Kd = 2 ζ ωn J, J = B_ii(q_d)"
+            + (" + r²J_m (the plant's rotors)" if arm is not None else ""))
+    loops = {key: Loop(key, label, robot, plant, law(at), params, ref, q0, timing,
+                       set_point=Reference.at_rest(q_d), equilibrium=pd_rest if at is None else None,
+                       batch_law=batch_law(at), units=units, note=note)
+             for key, (label, at) in HW6_LAWS.items()}
+    loops["pd_gravity_noise"] = dataclasses.replace(
+        loops["pd_gravity"], name="pd_gravity_noise", label="PD + g(q), noisy reference",
+        reference=jc.NoisyReference(ref, noise, n, seed=6, period=0.01), batch_law=None)
+    return loops
+
+
+#: hw7's loops: name, label, (s_B, s_n, extra factor on ĝ), horizon [s] (quick)
+HW7_LAWS = {"nominal": ("inverse dynamics, exact model", (1.0, 1.0, 1.0), (4.0, 2.0)),
+            "wrong_matrices": ("inverse dynamics, B × 0.1, n × 0.2", (0.1, 0.2, 1.0), (30.0, 6.0)),
+            "gravity_0.95": ("inverse dynamics, 0.95 g", (1.0, 1.0, 0.95), (4.0, 2.0))}
+
+
+def hw7_loops(robot: Robot, *, q_d: Any = None, wn: float = 10.0, zeta: float = 1.0,
+              quick: bool = False) -> dict[str, Any]:
+    """hw7's closed loops (seed 000 §7, seed 002 (e)), declared once: the homework, ``acs linear hw7`` and
+    ``acs sweep hw7`` read them.
+
+    A set point from the home pose to ``q_d`` (default :data:`HW6_TARGETS`, else home + 0.3) held from
+    t = 0 on :func:`arm_plant` (the IRB1600 with its rotors, which the controllers model too); joint-space
+    inverse dynamics ``Kp = ωn²``, ``Kd = 2 ζ ωn`` with the URDF's viscous friction compensated.
+    Parameters: ``wn`` [rad/s], ``zeta``, ``b_scale`` (B̂ = s_B B), ``n_scale`` (Ĉ, ĝ, F̂ × s_n),
+    ``gravity_scale`` (a further factor on ĝ) and ``mass_scale`` (the controller's body masses).
+    Equilibrium: ``Kp e = ((1 − s_g)/s_B) B⁻¹ g`` at q_d − e.
+    """
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import constant
+
+    n, q0 = robot.nv, robot.home()
+    q_d = robot.check_q(q_d if q_d is not None else HW6_TARGETS.get(robot.name, q0 + 0.3), "q_d")
+    plant, arm = arm_plant(robot)
+    F = np.asarray(robot.damping, dtype=float)
+    dt = 2e-3 if quick else 1e-3
+    units = {"wn": "rad/s", "zeta": "", "b_scale": "", "n_scale": "", "gravity_scale": "", "mass_scale": ""}
+
+    def law(p: dict[str, Any]) -> Any:
+        kp, kd = jc.critically_damped_gains(np.full(n, p["wn"]), p["zeta"])
+        return jc.InverseDynamics(_model(robot, p["mass_scale"]), kp, kd, mass_matrix_scale=p["b_scale"],
+                                  coriolis_scale=p["n_scale"], gravity_scale=p["n_scale"] * p["gravity_scale"],
+                                  viscous=p["n_scale"] * F, armature=arm)
+
+    def batch_law(rows: list[dict[str, Any]]) -> Any:
+        wn_ = np.array([r["wn"] for r in rows])[:, None]
+        zeta_ = np.array([r["zeta"] for r in rows])[:, None]
+        sB = np.array([r["b_scale"] for r in rows])
+        sN = np.array([r["n_scale"] for r in rows])
+        sg = sN * np.array([r["gravity_scale"] for r in rows])
+        return cb.BatchInverseDynamics(robot, wn_**2, 2.0 * zeta_ * wn_, mass_matrix_scale=sB, coriolis_scale=sN,
+                                       gravity_scale=sg, viscous=sN[:, None] * F[None, :], armature=arm,
+                                       mass_scale=_mass_scales(rows))
+
+    def rest(p: dict[str, Any]) -> NDArray[np.float64]:
+        sg = p["n_scale"] * p["gravity_scale"]
+        if sg == 1.0:
+            return q_d
+        kp = jc.critically_damped_gains(np.full(n, p["wn"]), p["zeta"])[0]
+        return q_d - jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=sg,
+                                                        mass_matrix_scale=p["b_scale"], armature=arm)
+
+    note = "set point from home; Kp = ωn², Kd = 2 ζ ωn" + (" ; B̂ with the rotors' r²J_m" if arm is not None else "")
+    loops = {}
+    for key, (label, (b, ns, g), (t_full, t_quick)) in HW7_LAWS.items():
+        params = {"wn": wn, "zeta": zeta, "b_scale": b, "n_scale": ns, "gravity_scale": g, "mass_scale": None}
+        loops[key] = Loop(key, label, robot, plant, law, params, constant(q_d), q0,
+                          SimConfig(t_quick if quick else t_full, dt), set_point=Reference.at_rest(q_d),
+                          equilibrium=rest, batch_law=batch_law, units=units, note=note)
+    return loops
 
 
 def irb_plant(robot: Robot) -> tuple[Plant, MotorModel]:
