@@ -68,6 +68,7 @@ nav:
       - acs.sim: api/sim.md
       - acs.identification: api/identification.md
       - acs.linear: api/linear.md
+      - acs.loop: api/loop.md
       - acs.plotting: api/plotting.md
       - acs.viz: api/viz.md
       - acs.robots: api/robots.md

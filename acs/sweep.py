@@ -246,47 +246,30 @@ def _hw7_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
 # -- seed 002 ---------------------------------------------------------------------------------
 
 
-def _ijc_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .experiments import published
+def _ijc_loop(robot: Any, settings: dict[str, Any]) -> Any:
+    from .experiments.scenarios import ijc_loops
 
-    pub = published().get("002_irb1600", {}).get("independent_joint", {})
-    if robot.nv != 6 or robot.motors is None:
-        raise InputValueError(f"seed002_ijc: seed 002's study is for the IRB1600 (with motor data), not {robot.name}")
-    q0 = np.array(pub.get("q_initial", [0, math.pi / 6, 0, math.pi / 2, math.pi / 2, math.pi / 2]), dtype=float)
-    q_f = np.array(pub.get("q_final", [math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi]), dtype=float)
-    v0 = np.array(pub.get("qd_initial", [3, 0, 5, 6, 1, -5]), dtype=float)
-    quick = settings.get("quick", False)
-    return {"q0": q0, "q_f": q_f, "v0": v0, "t_final": settings.get("t_final") or (1.0 if quick else 3.0), "dt": 1e-3}
-
-
-def _irb_plant(robot: Any) -> Any:
-    from .experiments.scenarios import irb_plant as plant
-
-    return plant(robot)
+    return ijc_loops(robot, quick=settings.get("quick", False))["independent_joint"]
 
 
 def _ijc_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
-    from . import trajectory as tr
-    from .control.batch import BatchIndependentJoint
-
-    c = _ijc_common(robot, settings)
-    plant, _ = _irb_plant(robot)
-    ctl = BatchIndependentJoint(robot, wn=np.array([r["wn"] for r in rows])[:, None],
-                                zeta=np.array([r["zeta"] for r in rows]))
-    return Setup(plant, ctl, c["q0"], c["v0"], tr.constant(c["q_f"]), c["t_final"], c["dt"])
+    loop = _timed(_ijc_loop(robot, settings), settings)
+    ctl = loop.batch_law([loop.parameters(wn=r["wn"], zeta=r["zeta"]) for r in rows])
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt)
 
 
 def _ijc_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
     """``K Kp(q) e = g(q)``, q = q_f − e: the steady error depends on ωn only (``e ≈ g / (ωn² J_eff)``)."""
     from .control.joint import IndependentJoint
 
-    c = _ijc_common(robot, settings)
+    loop = _ijc_loop(robot, settings)
+    q_f = np.asarray(loop.held_reference().q, dtype=float)
     cache: dict[float, NDArray[np.float64]] = {}
     out = []
     for r in rows:
         if r["wn"] not in cache:
             try:
-                cache[r["wn"]] = IndependentJoint(robot, wn=r["wn"], zeta=1.0).steady_state_error(c["q_f"])
+                cache[r["wn"]] = IndependentJoint(robot, wn=r["wn"], zeta=1.0).steady_state_error(q_f)
             except AcsError:
                 cache[r["wn"]] = np.full(robot.nv, np.nan)
         e = cache[r["wn"]]
@@ -296,48 +279,34 @@ def _ijc_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
     return out
 
 
-def _jsid_common(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
-    from .experiments import published
+def _jsid_loop(robot: Any, settings: dict[str, Any]) -> Any:
+    from .experiments.scenarios import jsid_loops
 
-    if robot.nv != 6 or robot.motors is None:
-        raise InputValueError(f"seed002_jsid: seed 002's study is for the IRB1600 (with motor data), not {robot.name}")
-    pub = published().get("002_irb1600", {}).get("joint_space_inverse_dynamics", {})
-    q_i = np.array(pub.get("q_initial", [2.1845, -0.5092, 1.0618, 0.159, 0.3621, -1.0926]), dtype=float)
-    q_f = np.array(pub.get("q_final", [-0.7922, -1.1405, 2.1561, -2.5294, 0.1293, 2.5357]), dtype=float)
-    quick = settings.get("quick", False)
-    return {"q_i": q_i, "q_f": q_f, "T": float(pub.get("T", 1.0)),
-            "t_final": settings.get("t_final") or (2.0 if quick else 3.0), "dt": 1e-3}
+    return jsid_loops(robot, quick=settings.get("quick", False))["inverse_dynamics_0.95g"]
 
 
 def _jsid_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
-    import warnings
+    loop = _timed(_jsid_loop(robot, settings), settings)
+    ctl = loop.batch_law([loop.parameters(wn=r["wn"], gravity_scale=r["gravity_scale"]) for r in rows])
+    from .experiments.scenarios import seed002
 
-    from . import trajectory as tr
-    from .control.batch import BatchInverseDynamics
-
-    c = _jsid_common(robot, settings)
-    plant, motors = _irb_plant(robot)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the 1 s motion is too fast for J1: seed002_jsid says so
-        traj = tr.quintic(c["q_i"], c["q_f"], c["T"], robot=robot)
-    wn = np.array([r["wn"] for r in rows])[:, None]
-    ctl = BatchInverseDynamics(robot, wn**2, 2.0 * wn, armature=motors.reflected_inertia,
-                               gravity_scale=np.array([r["gravity_scale"] for r in rows]))
-    return Setup(plant, ctl, c["q_i"], None, traj, c["t_final"], c["dt"], settle_from=c["T"])
+    T = float(seed002()["joint_space_inverse_dynamics"]["T"])  # the quintic's duration: settling from its end
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt,
+                 settle_from=T)
 
 
 def _jsid_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
     """``Kp e = (1 − s_g) B(q)⁻¹ g(q)`` at q = q_f − e (B with the rotors' r² J_m); first order (B Kp)⁻¹ (1 − s_g) g."""
     from .control.joint import inverse_dynamics_gravity_offset
 
-    c = _jsid_common(robot, settings)
-    _, motors = _irb_plant(robot)
+    loop = _jsid_loop(robot, settings)
+    q_f = np.asarray(loop.held_reference().q, dtype=float)
+    arm = loop.plant.motors.reflected_inertia
     out = []
     for r in rows:
         kp = np.full(robot.nv, r["wn"] ** 2)
         try:
-            e = inverse_dynamics_gravity_offset(robot, kp, c["q_f"], gravity_scale=r["gravity_scale"],
-                                                armature=motors.reflected_inertia)
+            e = inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=r["gravity_scale"], armature=arm)
         except AcsError:
             e = np.full(robot.nv, np.nan)
         d = {f"pred_e_J{i + 1}": float(e[i]) for i in range(robot.nv)}
@@ -369,12 +338,14 @@ SWEEPS: dict[str, SweepSpec] = {
     "seed002_ijc": SweepSpec("seed002_ijc", "IRB1600 independent joint control (seed 002 (a))", ("irb1600",),
                              (Param("wn", "rad/s", 10 * math.pi, "closed-loop ωn", positive=True),
                               Param("zeta", "", 1.0, "damping ratio ζ")),
-                             _ijc_build, _ijc_theory, notes="seed 002's states; plant with the rotors, friction zero"),
+                             _ijc_build, _ijc_theory, notes="seed 002's states; plant with the rotors, friction zero",
+                             loop=lambda robot: _ijc_loop(robot, {})),
     "seed002_jsid": SweepSpec("seed002_jsid", "IRB1600 quintic + inverse dynamics with ĝ = s_g g (seed 002 (e))",
                               ("irb1600",),
                               (Param("gravity_scale", "", 0.95, "s_g: ĝ = s_g g"),
                                Param("wn", "rad/s", 10 * math.pi, "outer loop Kp = ωn², Kd = 2 ωn", positive=True)),
-                              _jsid_build, _jsid_theory, notes="seed 002's quintic in 1 s, horizon 3 s"),
+                              _jsid_build, _jsid_theory, notes="seed 002's quintic in 1 s, horizon 3 s",
+                              loop=lambda robot: _jsid_loop(robot, {})),
 }
 
 

@@ -33,7 +33,7 @@ from .. import trajectory as tr
 from ..control import joint as jc
 from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
 from ..control.base import Reference, State
-from ..control.joint import IndependentJoint, InverseDynamics, PDGravity
+from ..control.joint import InverseDynamics, PDGravity
 from ..errors import InputValueError
 from ..ik import ik_branches
 from ..response import decay_rate, step_settling_time
@@ -49,7 +49,8 @@ from .scenarios import (
     IRB_SEED_START,
     hw6_loops,
     hw7_loops,
-    irb_plant,
+    ijc_loops,
+    jsid_loops,
 )
 
 # ----------------------------------------------------------------------------- helpers
@@ -549,13 +550,13 @@ def ijc(run: Run, _cfg: NoConfig) -> None:
     limits = _limit_warnings(robot, q0, q_f, note=REPORT_Q_LIMIT_CAVEAT)
     for msg in limits:
         warnings.warn(msg, stacklevel=2)
-    plant, _ = irb_plant(robot)
-    wn = 10 * math.pi
-    ctrl = IndependentJoint(robot, wn=wn, zeta=1.0)
-    c: dict[str, Any] = dict(q0=q0, v0=v0, reference=tr.constant(q_f), t_final=1.0 if run.quick else 3.0, dt=1e-3)
+    loops = ijc_loops(robot, quick=run.quick)
+    lp = loops["independent_joint"]
+    plant, ctrl = lp.plant, lp.controller()
+    c: dict[str, Any] = dict(q0=lp.q0, v0=lp.v0, reference=lp.reference, t_final=lp.timing.t_final, dt=lp.timing.dt)
     r_ijc = run.sim("independent_joint", plant, ctrl, **c)
     J_f = ctrl.effective_inertia(q_f)
-    r_pd = run.sim("pd_gravity", plant, PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), **c)
+    r_pd = run.sim("pd_gravity", loops["pd_gravity"].plant, loops["pd_gravity"].controller(), **c)
     e_ijc, e_pd = r_ijc.final_error(), r_pd.final_error()
     e_exact = ctrl.steady_state_error(q_f)
     kp_f, _ = ctrl.gains(q_f)
@@ -672,16 +673,13 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
     """One start/goal pair of seed 002 (b)–(e): PD + g, quintic + inverse dynamics, and 0.95 g."""
     robot = run.robot
     n = robot.nv
-    plant, motors = irb_plant(robot)
-    arm = motors.reflected_inertia
-    wn, dt, t_final = 10 * math.pi, 1e-3, 2.0 if run.quick else 3.0
+    loops = jsid_loops(robot, q_i=q_i, q_f=q_f, reference=traj, case=case, quick=run.quick)
+    first = loops[f"{case}_inverse_dynamics"]
+    arm = first.plant.motors.reflected_inertia
+    wn, dt, t_final = first.params["wn"], first.timing.dt, first.timing.t_final
     kp, kd = jc.critically_damped_gains(np.full(n, wn))
-    c: dict[str, Any] = dict(q0=q_i, t_final=t_final, dt=dt)
-    r_pd = run.sim(f"{case}_pd_gravity", plant, PDGravity(robot, *jc.decoupled_pd_gains(robot, q_f, wn, armature=arm)),
-                   reference=tr.constant(q_f), **c)
-    r_id = run.sim(f"{case}_inverse_dynamics", plant, InverseDynamics(robot, kp, kd, armature=arm), reference=traj, **c)
-    r_95 = run.sim(f"{case}_inverse_dynamics_0.95g", plant,
-                   InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), reference=traj, **c)
+    r_pd, r_id, r_95 = [run.sim(key, lp.plant, lp.controller(), reference=lp.reference, q0=lp.q0,
+                                t_final=lp.timing.t_final, dt=lp.timing.dt) for key, lp in loops.items()]
     offset = {exact: jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm, exact=exact)
               for exact in (True, False)}
     k_T = int(round(T / dt))

@@ -13,7 +13,6 @@ adds the per-joint transfer functions on the motor + link model, their gain and 
 from __future__ import annotations
 
 import json
-import math
 import warnings
 from pathlib import Path
 from typing import Any, Callable
@@ -24,9 +23,8 @@ from numpy.typing import NDArray
 from .. import dynamics as dyn
 from .. import kinematics as kin
 from .. import linear as lin
-from ..control import joint as jc
 from ..control import task as tc
-from ..control.base import PoseReference, Reference
+from ..control.base import PoseReference
 from ..errors import InputValueError, unknown_name
 from ..ik import task_ik
 from ..io import jsonable
@@ -59,7 +57,7 @@ def _hw6(robot: Robot, _quick: bool) -> Analysis:
         an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
     c = an.add_loop(loops["pd_gravity_qd"]).lin
     lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
-    J = "B_ii(q_d) + r²J_m" if lp.plant.motors is not None else "B_ii(q_d)"
+    J = "(B_ii(q_d) + r²J_m)" if lp.plant.motors is not None else "B_ii(q_d)"
     an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
                     f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
                     f"{np.max(c.poles.real):.5g} ({'stable' if lin.is_stable(c, discrete=False) else 'unstable'})"
@@ -130,23 +128,15 @@ def _irb(robot: Robot) -> Robot:
     return robot
 
 
-def _pd_gravity_at(add: Callable[..., None], robot: Robot, J_f: NDArray[np.float64], wn: float, q_f: NDArray) -> None:
-    add("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))",
-        jc.PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), q_f)
-
-
 def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
-    robot = _irb(robot)
-    q_f = np.array(scn.seed002()["independent_joint"]["q_final"], dtype=float)
-    plant, _ = scn.irb_plant(robot)
-    wn, dt = 10 * math.pi, 1e-3
-    ctrl = jc.IndependentJoint(robot, wn=wn, zeta=1.0)
-    e = ctrl.steady_state_error(q_f)
+    loops = scn.ijc_loops(_irb(robot))
+    lp = loops["independent_joint"]
+    plant, ctrl, dt, wn = lp.plant, lp.controller(), lp.timing.dt, lp.params["wn"]
+    q_f = np.asarray(lp.held_reference().q, dtype=float)
     an = Analysis("seed002_ijc", robot.name)
-    add = an.adder(plant, Reference.at_rest(q_f), dt)
-    add("independent_joint", "independent joint control (gains at q)", ctrl, q_f - e, "at rest where K Kp(q) e = g(q)")
-    _pd_gravity_at(add, robot, ctrl.effective_inertia(q_f), wn, q_f)
-    an.loops = lin.joint_loops(plant, ctrl, q_f - e, dt=dt)
+    an.add_loop(lp, lp.note)
+    an.add_loop(loops["pd_gravity"])
+    an.loops = lin.joint_loops(plant, ctrl, lp.rest(), dt=dt)
     an.spread = pole_spread(robot, plant, wn=wn, q_design=q_f, samples=12 if quick else 60, dt=dt)
     an.notes.append("The design: each joint's J_eff s² + K Kv s + K Kp = J_eff (s + ωn)², ωn = 10π; the full "
                     "linearization adds the inertia coupling, the gravity stiffness ∂g/∂q and ∂Kp/∂q · e (gains "
@@ -155,19 +145,10 @@ def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
 
 
 def _seed002_jsid(robot: Robot, _quick: bool) -> Analysis:
-    robot = _irb(robot)
-    q_f = np.array(scn.SEED002_Q["final"], dtype=float)
-    plant, motors = scn.irb_plant(robot)
-    arm = motors.reflected_inertia
-    wn = 10 * math.pi
-    kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn))
+    loops = scn.jsid_loops(_irb(robot))
     an = Analysis("seed002_jsid", robot.name)
-    add = an.adder(plant, Reference.at_rest(q_f), 1e-3)
-    _pd_gravity_at(add, robot, np.diag(dyn.mass_matrix(robot, q_f)) + arm, wn, q_f)
-    add("inverse_dynamics", "inverse dynamics (r² J_m in B̂)", jc.InverseDynamics(robot, kp, kd, armature=arm), q_f)
-    e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm)
-    add("inverse_dynamics_0.95g", "inverse dynamics, 0.95 g",
-        jc.InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), q_f - e95, "at its offset equilibrium")
+    for lp in loops.values():
+        an.add_loop(lp, lp.note)
     return an
 
 
@@ -255,27 +236,11 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     return section
 
 
-def _ijc_loop(robot: Robot) -> Any:
-    """seed 002's independent joint control at its sagged rest (the boundary check's subject)."""
-    from ..loop import Loop
-    from ..sim import SimConfig
-
-    q_f = np.array(scn.seed002()["independent_joint"]["q_final"], dtype=float)
-    plant, _ = scn.irb_plant(robot)
-
-    def law(p: dict[str, Any]) -> Any:
-        return jc.IndependentJoint(robot, wn=p["wn"], zeta=p["zeta"])
-
-    return Loop("independent_joint", "independent joint control (gains at q)", robot, plant, law,
-                {"wn": 10 * math.pi, "zeta": 1.0}, Reference.at_rest(q_f), q_f, SimConfig(1.0, 1e-3),
-                equilibrium=lambda p: q_f - law(p).steady_state_error(q_f))
-
-
 #: the loop whose largest stable ωn the check simulates: ``BOUNDARY_LOOPS[experiment](robot)``
 BOUNDARY_LOOPS: dict[str, Callable[[Robot], Any]] = {
     "hw6": lambda robot: scn.hw6_loops(robot)["pd_gravity"],
     "hw7": lambda robot: scn.hw7_loops(robot)["nominal"],
-    "seed002_ijc": _ijc_loop,
+    "seed002_ijc": lambda robot: scn.ijc_loops(robot)["independent_joint"],
 }
 
 

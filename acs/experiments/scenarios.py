@@ -225,6 +225,119 @@ def irb_plant(robot: Robot) -> tuple[Plant, MotorModel]:
     return Plant(robot, motors=motors, joint_friction=False), motors
 
 
+def _irb_study(robot: Robot, study: str) -> None:
+    if robot.nv != 6 or robot.motors is None:
+        raise InputValueError(f"{study}: seed 002's study is for the IRB1600 (with motor data), not {robot.name}")
+
+
+def ijc_loops(robot: Robot, *, quick: bool = False) -> dict[str, Any]:
+    """seed 002 (a)–(c)'s closed loops, declared once (the homework ``seed002_ijc``, ``acs linear`` and
+    ``acs sweep`` read them): from the report's ``q_initial`` and ``qd_initial`` to ``q_final`` on
+    :func:`irb_plant` (rotors, friction zero), 3 s at 1 ms (quick 1 s).
+
+    ``independent_joint``: :class:`~acs.control.joint.IndependentJoint` (ωn = 10π, ζ = 1, gains
+    updated at q), at rest where ``K Kp(q) e = g(q)``; ``pd_gravity``: PD + g with
+    ``Kp = ωn² J_eff(q_f)``, ``Kd = 2 ωn J_eff(q_f)`` (ζ enters only the independent joint law).
+    """
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import constant
+
+    _irb_study(robot, "seed002_ijc")
+    pub = seed002()["independent_joint"]
+    q0, q_f, v0 = (np.array(pub[k], dtype=float) for k in ("q_initial", "q_final", "qd_initial"))
+    plant, _ = irb_plant(robot)
+    params = {"wn": 10 * math.pi, "zeta": 1.0}
+    units = {"wn": "rad/s", "zeta": ""}
+    timing = SimConfig(1.0 if quick else 3.0, 1e-3)
+
+    def ijc(p: dict[str, Any]) -> Any:
+        return jc.IndependentJoint(robot, wn=p["wn"], zeta=p["zeta"])
+
+    def ijc_batch(rows: list[dict[str, Any]]) -> Any:
+        return cb.BatchIndependentJoint(robot, wn=np.array([r["wn"] for r in rows])[:, None],
+                                        zeta=np.array([r["zeta"] for r in rows]))
+
+    def pd_gravity(p: dict[str, Any]) -> Any:
+        J_f = ijc(p).effective_inertia(q_f)
+        return jc.PDGravity(robot, p["wn"] ** 2 * J_f, 2 * p["wn"] * J_f)
+
+    common: dict[str, Any] = dict(robot=robot, plant=plant, params=params, reference=constant(q_f), q0=q0,
+                                  timing=timing, v0=v0, set_point=Reference.at_rest(q_f), units=units)
+    return {
+        "independent_joint": Loop("independent_joint", "independent joint control (gains at q)", law=ijc,
+                                  equilibrium=lambda p: q_f - ijc(p).steady_state_error(q_f), batch_law=ijc_batch,
+                                  note="at rest where K Kp(q) e = g(q)", **common),
+        "pd_gravity": Loop("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))", law=pd_gravity,
+                           **common)}
+
+
+def jsid_loops(robot: Robot, *, q_i: Any = None, q_f: Any = None, reference: Any = None, case: str = "",
+               quick: bool = False) -> dict[str, Any]:
+    """seed 002 (b)–(e)'s closed loops from ``q_i`` to ``q_f`` (default the report's printed vectors)
+    on :func:`irb_plant`, 3 s at 1 ms (quick 2 s), declared once (``seed002_jsid``, ``acs linear``,
+    ``acs sweep``): ``pd_gravity`` (PD + g, Kp = ωn² (B_ii(q_f) + r²J_m), Kd = 2 ωn (…), to the set
+    point), ``inverse_dynamics`` and ``inverse_dynamics_0.95g`` (Kp = ωn², Kd = 2ωn, B̂ with r²J_m,
+    ĝ = s_g g, along ``reference``: default the quintic in the report's T). Keys carry ``case`` + "_".
+    """
+    import warnings
+
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import constant, quintic
+
+    _irb_study(robot, "seed002_jsid")
+    n = robot.nv
+    pub = seed002()["joint_space_inverse_dynamics"]
+    q_i = np.array(pub["q_initial"] if q_i is None else q_i, dtype=float)
+    q_f = np.array(pub["q_final"] if q_f is None else q_f, dtype=float)
+    if reference is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the 1 s motion is too fast for J1: seed002_jsid says so
+            reference = quintic(q_i, q_f, float(pub["T"]), robot=robot)
+    plant, motors = irb_plant(robot)
+    arm = motors.reflected_inertia
+    timing = SimConfig(2.0 if quick else 3.0, 1e-3)
+    units = {"wn": "rad/s", "gravity_scale": ""}
+
+    def pd_gravity(p: dict[str, Any]) -> Any:
+        return jc.PDGravity(robot, *jc.decoupled_pd_gains(robot, q_f, p["wn"], armature=arm))
+
+    def inverse_dynamics(p: dict[str, Any]) -> Any:
+        kp, kd = jc.critically_damped_gains(np.full(n, p["wn"]))
+        return jc.InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=p["gravity_scale"])
+
+    def batch(rows: list[dict[str, Any]]) -> Any:
+        wn = np.array([r["wn"] for r in rows])[:, None]
+        return cb.BatchInverseDynamics(robot, wn**2, 2.0 * wn, armature=arm,
+                                       gravity_scale=np.array([r["gravity_scale"] for r in rows]))
+
+    def rest(p: dict[str, Any]) -> NDArray[np.float64]:
+        if p["gravity_scale"] == 1.0:
+            return q_f
+        kp = jc.critically_damped_gains(np.full(n, p["wn"]))[0]
+        return q_f - jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=p["gravity_scale"],
+                                                        armature=arm)
+
+    pre = f"{case}_" if case else ""
+    common: dict[str, Any] = dict(robot=robot, plant=plant, q0=q_i, timing=timing, set_point=Reference.at_rest(q_f),
+                                  units=units)
+    return {
+        f"{pre}pd_gravity": Loop(f"{pre}pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))",
+                                 law=pd_gravity, params={"wn": 10 * math.pi}, reference=constant(q_f), **common),
+        f"{pre}inverse_dynamics": Loop(f"{pre}inverse_dynamics", "inverse dynamics (r² J_m in B̂)", law=inverse_dynamics,
+                                       params={"wn": 10 * math.pi, "gravity_scale": 1.0}, reference=reference,
+                                       equilibrium=rest, batch_law=batch, **common),
+        f"{pre}inverse_dynamics_0.95g": Loop(f"{pre}inverse_dynamics_0.95g", "inverse dynamics, 0.95 g",
+                                             law=inverse_dynamics, params={"wn": 10 * math.pi, "gravity_scale": 0.95},
+                                             reference=reference, equilibrium=rest, batch_law=batch,
+                                             note="at its offset equilibrium", **common)}
+
+
 # ============================================================================== task space
 
 #: seed 002's initial and final end-effector poses (x, y, z [m], ZYZ [rad]) and its task-space gains
