@@ -18,7 +18,7 @@ __version__ = "0.2.0"
 
 #: submodules imported on first attribute access (PEP 562)
 SUBMODULES = ("kinematics", "ik", "dynamics", "lagrange", "newton_euler", "symbolic", "trajectory", "control",
-              "environment", "sim", "batch", "sweep", "linear", "identification", "plotting", "viz", "report",
+              "environment", "sim", "batch", "sweep", "linear", "loop", "identification", "plotting", "viz", "report",
               "experiments", "cli", "robots", "io", "checks", "model_source", "tables",
               "response")
 

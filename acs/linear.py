@@ -125,14 +125,10 @@ def plant_jacobians(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: A
     tau = holding_torque(plant, q, v, t=t) if tau is None else np.asarray(tau, dtype=float)
     if plant.has_wrench:
         return plant_jacobians_fd(plant, q, v, tau, t=t)
-    n = plant.nv
     tau_eff = tau - plant.friction(v) if (plant.has_friction or plant.has_coulomb) else tau
     dq, dv, Minv = pin.computeABADerivatives(plant.model, plant.data, q, v, tau_eff)
     dq, dv, Minv = np.array(dq), np.array(dv), _sym(np.array(Minv))
-    dfric = np.array(plant.viscous, dtype=float).copy() if plant.has_friction else np.zeros(n)
-    if plant.has_coulomb:
-        u = np.exp(-2.0 * np.abs(v / plant.coulomb_eps))  # sech²(x) = 4 e^{−2|x|} / (1 + e^{−2|x|})², no overflow
-        dfric = dfric + plant.coulomb / plant.coulomb_eps * 4.0 * u / (1.0 + u) ** 2
+    dfric = plant.friction_derivative(v)  # the plant's one friction model, differentiated
     if np.any(dfric):
         dv = dv - Minv * dfric[None, :]
     return dq, dv, Minv

@@ -252,6 +252,14 @@ class Plant:
         assert tau_f is not None  # the viscous term is always given
         return tau_f
 
+    def friction_derivative(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``∂τ_f/∂q̇`` (its diagonal, n) of :meth:`friction` at ``v``: ``b + c/ε sech²(q̇/ε)`` [N m s/rad]."""
+        dfric = np.array(self.viscous, dtype=float).copy() if self.has_friction else np.zeros(self.nv)
+        if self.has_coulomb:
+            u = np.exp(-2.0 * np.abs(v / self.coulomb_eps))  # sech²(x) = 4 e^{−2|x|} / (1 + e^{−2|x|})², no overflow
+            dfric = dfric + self.coulomb / self.coulomb_eps * 4.0 * u / (1.0 + u) ** 2
+        return dfric
+
     def set_step(self, h: float, method: str = "rk4") -> float:
         """Size the hard stops for integration step ``h`` [s] (called by :func:`simulate`); returns ω_s [rad/s].
 

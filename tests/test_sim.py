@@ -691,3 +691,31 @@ def test_seed002_c_free_wrist_through_its_limits_is_warned_by_the_cli(irb1600, t
     for joint, t in expected:
         assert any(f"joint {joint} left its range" in w and f"at t = {t:.4g} s" in w for w in listed), (joint, listed)
         assert f"joint {joint} left its range" in captured.err  # and printed as a warning line
+
+
+# the shared config record and the plant's one friction model
+
+def test_sim_config_is_the_validated_timing_of_both_simulators():
+    """SimConfig holds simulate's timing rules: whole periods, step count, positive guard, each named."""
+    from acs.sim import MAX_STEPS, SimConfig
+
+    cfg = SimConfig(2.0, 1e-3, substeps=4, method="euler", v_max=50)
+    assert (cfg.steps, cfg.h, cfg.v_max, type(cfg.substeps)) == (2000, 2.5e-4, 50.0, int)
+    for kwargs, match in (({"t_final": 1e300, "dt": 1e-10}, "t_final / dt"), ({"t_final": 1.0, "dt": 0.0}, "dt"),
+                          ({"t_final": 1.0005, "dt": 1e-3}, "whole number"),
+                          ({"t_final": 1.0, "dt": 1e-3, "substeps": 0}, "substeps"),
+                          ({"t_final": 1.0, "dt": 1e-3, "method": "rk45"}, "method"),
+                          ({"t_final": 1.0, "dt": 1e-3, "v_max": math.nan}, "v_max"),
+                          ({"t_final": float(MAX_STEPS) * 1e-3 + 1.0, "dt": 1e-3}, "integration steps")):
+        with pytest.raises(InputValueError, match=match):
+            SimConfig(**kwargs)
+
+
+def test_friction_derivative_is_the_derivative_of_the_friction(irb1600, rng):
+    """Plant.friction_derivative (what acs.linear uses) against central differences of Plant.friction."""
+    motors = MotorModel.from_robot(irb1600, alpha=0.3, coulomb=np.linspace(0.5, 2.0, 6))
+    plant = Plant(irb1600, motors=motors)
+    v = rng.normal(scale=2e-3, size=6)  # inside the tanh's smoothing, where the slope changes fastest
+    h = 1e-7
+    fd = [(plant.friction(v + h * e) - plant.friction(v - h * e))[i] / (2 * h) for i, e in enumerate(np.eye(6))]
+    np.testing.assert_allclose(plant.friction_derivative(v), fd, rtol=1e-6)
