@@ -145,9 +145,10 @@ def _loop_rows(rows: list[dict[str, Any]], names: Sequence[str], n: int) -> list
             for b, r in enumerate(rows)]
 
 
-def _timed(loop: Any, settings: dict[str, Any]) -> Any:
-    """The loop with the sweep's ``--t-final`` (default the homework's horizon)."""
-    return loop.with_timing(t_final=settings["t_final"]) if settings.get("t_final") else loop
+def _timed(loop: Any, settings: dict[str, Any], default: float | None = None) -> Any:
+    """The loop with the sweep's ``--t-final`` (else ``default``, else the homework's horizon)."""
+    t_final = settings.get("t_final") or default
+    return loop.with_timing(t_final=t_final) if t_final else loop
 
 
 def _hw6_loops(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
@@ -216,7 +217,9 @@ def _hw7_loop(robot: Any, settings: dict[str, Any]) -> Any:
 
 
 def _hw7_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
-    loop = _timed(_hw7_loop(robot, settings), settings)
+    # hw7 runs its nominal loop 4 s and its wrong-matrix loop 30 s; the map over s_B, s_n runs 10 s
+    # (quick 4 s), between the two (docs/sweeps.md's map and its numbers are at 10 s)
+    loop = _timed(_hw7_loop(robot, settings), settings, 4.0 if settings.get("quick", False) else 10.0)
     ctl = loop.batch_law([loop.parameters(**r) for r in _loop_rows(rows, HW7_SWEPT, robot.nv)])
     return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt)
 

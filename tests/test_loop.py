@@ -1,9 +1,9 @@
 """acs.loop: the closed loop as one record, and the analyses that must read the loop they claim to.
 
-* every loop of ``acs linear hw6`` / ``hw7``: its sampled linearization equals a central-difference
-  Jacobian of the *simulated* one-period step map of the homework's declared loop (acs.sim.simulate
-  over dt), to 1e-8 — a loop analysed with other gains (1.1 ωn moves entries by ~3e-3) or another
-  plant (no rotors) fails;
+* every loop of ``acs linear hw6`` / ``hw7`` / ``seed002_ijc`` / ``seed002_jsid``: its sampled
+  linearization equals a central-difference Jacobian of the *simulated* one-period step map of the
+  homework's declared loop (acs.sim.simulate over dt), to 1e-8 — a loop analysed with other gains
+  (1.1 ωn moves entries by ~3e-3) or another plant (no rotors) fails;
 * every loop with a stability boundary in ωn: the linear prediction against a bisection with
   acs.sim.simulate, within 1 %;
 * the record's entry points (simulate, simulate_batch with and without a batched twin, linearize)
@@ -29,7 +29,7 @@ from acs.sim import simulate
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
-LOOPS = {"hw6": scn.hw6_loops, "hw7": scn.hw7_loops}
+LOOPS = {"hw6": scn.hw6_loops, "hw7": scn.hw7_loops, "seed002_ijc": scn.ijc_loops, "seed002_jsid": scn.jsid_loops}
 #: max |Φ_lin − ∂x₁/∂x₀| allowed (entries are O(1); the two agree to ~2e-10)
 STEP_MAP_ATOL = 1e-8
 
@@ -54,6 +54,8 @@ def _step_map_cases(experiment: str, robot_name: str) -> list[tuple[str, float]]
     pytest.param("hw6", "irb1600", marks=pytest.mark.slow),
     ("hw7", "rrr"), ("hw7", "rpr"),
     pytest.param("hw7", "irb1600", marks=pytest.mark.slow),
+    pytest.param("seed002_ijc", "irb1600", marks=pytest.mark.slow),
+    pytest.param("seed002_jsid", "irb1600", marks=pytest.mark.slow),
 ])
 def test_linear_analysis_equals_the_simulated_step_map(experiment, robot_name):
     """``acs linear`` analyses the loops the homework runs: Φ + Γ K_x of each case equals the
@@ -183,7 +185,7 @@ def test_the_sweeps_read_the_homeworks_loops(rpr, irb1600):
     assert setup.plant.motors is not None
     spec7 = sweep.get_spec("hw7")
     assert spec7.defaults(rpr)["wn"] == 10.0
-    assert spec7.build(rpr, [dict(spec7.defaults(rpr), sample=0)], {}).t_final == 4.0
+    assert spec7.build(rpr, [dict(spec7.defaults(rpr), sample=0)], {}).t_final == 10.0
 
 
 def test_loop_records_name_bad_parameters(rrr):
