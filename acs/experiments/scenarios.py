@@ -19,7 +19,7 @@ from .. import dynamics as dyn
 from .. import kinematics as kin
 from ..control import task as tc
 from ..control.base import Reference
-from ..errors import InputValueError
+from ..errors import InputValueError, as_positive
 from ..ik import ik, ik_numeric, task_ik
 from ..robot import Robot
 from ..sim import MotorModel, Plant
@@ -117,9 +117,8 @@ def hw6_loops(robot: Robot, *, q_d: Any = None, wn: float | None = None, quick: 
             kp0, kd0 = jc.decoupled_pd_gains(robot, q_d, p["wn"], armature=arm)
             return (kp0 if p["kp"] is None else np.asarray(p["kp"], dtype=float),
                     kd0 if p["kd"] is None else np.asarray(p["kd"], dtype=float))
-        if p["zeta"] == 1.0:  # the homework's design, as decoupled_pd_gains writes it
-            return jc.decoupled_pd_gains(robot, q_d, p["wn"], armature=arm)
-        return p["wn"] ** 2 * J, 2.0 * p["zeta"] * p["wn"] * J
+        w = as_positive(p["wn"], "wn")
+        return w**2 * J, 2.0 * as_positive(p["zeta"], "zeta", allow_zero=True) * w * J
 
     def law(at: str | None) -> Callable[[dict[str, Any]], Any]:
         def build(p: dict[str, Any]) -> Any:
