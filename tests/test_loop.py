@@ -92,7 +92,8 @@ def _simulated_boundary(loop, predicted: float) -> float:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("experiment, robot_name", [("hw6", "rrr"), ("hw6", "rpr"), ("hw6", "irb1600"),
-                                                    ("hw7", "rrr"), ("seed002_ijc", "irb1600")])
+                                                    ("hw7", "rrr"), ("hw7", "rpr"), ("hw7", "irb1600"),
+                                                    ("seed002_ijc", "irb1600")])
 def test_predicted_stability_boundary_within_1_percent_of_the_simulated(experiment, robot_name):
     """The largest stable ωn of each loop with a boundary, linear prediction vs simulation (1 %)."""
     loop = el.BOUNDARY_LOOPS[experiment](acs.load(robot_name))
