@@ -903,7 +903,8 @@ class Analysis:
     """The linearized closed loops of one experiment on one arm (``experiment``, ``robot`` name them
     in :meth:`text`): the :class:`Case` of each loop, optionally the :class:`JointLoop` of each joint
     of an independent-joint design (:func:`joint_loops`), a :func:`pole_spread`, a predicted stability
-    boundary ``{"what", "value", "dt"}`` and lines of notes printed after the tables."""
+    boundary ``{"what", "value", "dt"}`` and lines of notes printed after the tables; ``boundary_loop``,
+    the :class:`acs.loop.Loop` (its first case) whose largest stable ωn a check bisects."""
 
     experiment: str
     robot: str
@@ -912,6 +913,7 @@ class Analysis:
     spread: dict[str, Any] = field(default_factory=dict)
     boundary: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    boundary_loop: Any = None
 
     def adder(self, plant: Any, reference: Any, dt: float) -> Callable[..., None]:
         """``add(key, label, controller, q, note="")``: linearize a loop on ``plant`` under ``reference``

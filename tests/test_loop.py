@@ -96,7 +96,7 @@ def _simulated_boundary(loop, predicted: float) -> float:
                                                     ("seed002_ijc", "irb1600")])
 def test_predicted_stability_boundary_within_1_percent_of_the_simulated(experiment, robot_name):
     """The largest stable ωn of each loop with a boundary, linear prediction vs simulation (1 %)."""
-    loop = el.BOUNDARY_LOOPS[experiment](acs.load(robot_name))
+    loop = el.analyse(experiment, robot_name).boundary_loop
     predicted = el.loop_boundary(loop, "wn")
     simulated = _simulated_boundary(loop, predicted)
     assert abs(simulated - predicted) <= 0.01 * predicted, (predicted, simulated)
@@ -105,7 +105,7 @@ def test_predicted_stability_boundary_within_1_percent_of_the_simulated(experime
 def test_hw6_irb1600_boundary_is_the_arm_with_its_rotors(irb1600):
     """The IRB1600's hw6 loop is analysed with r²J_m: its predicted boundary sits where the rotors put
     it (≈ 577 rad/s on an independent model), not at the rigid arm's 404.77."""
-    loop = el.BOUNDARY_LOOPS["hw6"](irb1600)
+    loop = el.analyse("hw6", "irb1600").boundary_loop
     assert loop.plant.motors is not None
     predicted = el.loop_boundary(loop, "wn", tol=1e-5)
     assert 560.0 < predicted < 595.0, predicted

@@ -48,7 +48,7 @@ def _hw6(robot: Robot, _quick: bool) -> Analysis:
     lp = loops["pd_gravity"]
     q_d, wn, dt = np.asarray(lp.held_reference().q, dtype=float), lp.params["wn"], lp.timing.dt
     kp = lp.controller().kp
-    an = Analysis("hw6", robot.name)
+    an = Analysis("hw6", robot.name, boundary_loop=lp)
     an.add_loop(lp)
     try:
         e = q_d - loops["pd"].rest()
@@ -69,7 +69,7 @@ def _hw7(robot: Robot, _quick: bool) -> Analysis:
     loops = scn.hw7_loops(robot)
     lp = loops["nominal"]
     wn, dt = lp.params["wn"], lp.timing.dt
-    an = Analysis("hw7", robot.name)
+    an = Analysis("hw7", robot.name, boundary_loop=lp)
     an.add_loop(lp)
     try:
         an.add_loop(loops["wrong_matrices"], "at its offset equilibrium")
@@ -133,7 +133,7 @@ def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
     lp = loops["independent_joint"]
     plant, ctrl, dt, wn = lp.plant, lp.controller(), lp.timing.dt, lp.params["wn"]
     q_f = np.asarray(lp.held_reference().q, dtype=float)
-    an = Analysis("seed002_ijc", robot.name)
+    an = Analysis("seed002_ijc", robot.name, boundary_loop=lp)
     an.add_loop(lp, lp.note)
     an.add_loop(loops["pd_gravity"])
     an.loops = lin.joint_loops(plant, ctrl, lp.rest(), dt=dt)
@@ -236,14 +236,6 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     return section
 
 
-#: the loop whose largest stable ωn the check simulates: ``BOUNDARY_LOOPS[experiment](robot)``
-BOUNDARY_LOOPS: dict[str, Callable[[Robot], Any]] = {
-    "hw6": lambda robot: scn.hw6_loops(robot)["pd_gravity"],
-    "hw7": lambda robot: scn.hw7_loops(robot)["nominal"],
-    "seed002_ijc": lambda robot: scn.ijc_loops(robot)["independent_joint"],
-}
-
-
 def loop_boundary(loop: Any, param: str, *, tol: float = 1e-7) -> float:
     """The largest stable ``param`` of ``loop``'s sampled linearization, bisected in [1, 4/dt]."""
     from ..loop import stability_boundary
@@ -261,8 +253,8 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
     (:func:`acs.linear.boundary_check`).
     """
     out: dict[str, Any] = an.fit_checks(steps=steps)
-    if an.experiment in BOUNDARY_LOOPS:
-        lp = BOUNDARY_LOOPS[an.experiment](load(an.robot))
+    lp = an.boundary_loop
+    if lp is not None:
         out["boundary"] = lin.boundary_check(an.cases[0], lambda w: lp.controller(wn=w),
                                              equilibrium=lambda w: lp.rest(wn=w))
     return out
