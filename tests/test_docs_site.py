@@ -34,7 +34,7 @@ pytestmark = pytest.mark.slow
 
 
 def _katex_at_hand() -> bool:
-    """The site's math needs KaTeX's files: given (ACS_KATEX_DIR), fetched before (out/katex-*), or npm to fetch them."""
+    """KaTeX for the math: given (ACS_KATEX_DIR), fetched before (out/katex-*), or npm to fetch it."""
     sys.path.insert(0, str(ROOT / "scripts"))
     try:
         import mkdocs_hooks

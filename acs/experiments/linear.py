@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import warnings
 from pathlib import Path
 from typing import Any, Callable
@@ -25,9 +24,8 @@ from numpy.typing import NDArray
 from .. import dynamics as dyn
 from .. import kinematics as kin
 from .. import linear as lin
-from ..control import joint as jc
 from ..control import task as tc
-from ..control.base import PoseReference, Reference
+from ..control.base import PoseReference
 from ..errors import InputValueError, unknown_name
 from ..ik import task_ik
 from ..io import jsonable
@@ -48,48 +46,39 @@ def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows
 
 
 def _hw6(robot: Robot, _quick: bool) -> Analysis:
-    q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.random_q(np.random.default_rng(6), margin=0.3)), "q_d")
-    wn, dt = scn.HW6_WN.get(robot.name, scn.HW6_WN_OTHER), 1e-3
-    kp, kd = jc.decoupled_pd_gains(robot, q_d, wn)
-    an = Analysis("hw6", robot.name)
-    add = an.adder(Plant(robot), Reference.at_rest(q_d), dt)
-    add("pd_gravity", "PD + g(q)", jc.PDGravity(robot, kp, kd), q_d)
+    loops = scn.hw6_loops(robot)
+    lp = loops["pd_gravity"]
+    q_d, wn, dt = np.asarray(lp.held_reference().q, dtype=float), lp.params["wn"], lp.timing.dt
+    kp = lp.controller().kp
+    an = Analysis("hw6", robot.name, boundary_loop=lp)
+    an.add_loop(lp)
     try:
-        e = jc.pd_steady_state_error(robot, kp, q_d)
-        add("pd", "PD without g", jc.PD(robot, kp, kd), q_d - e, f"at rest where Kp e = g(q_d − e), e = "
-            f"{np.round(e, 5).tolist()}")
+        e = q_d - loops["pd"].rest()
+        an.add_loop(loops["pd"], f"at rest where Kp e = g(q_d − e), e = {np.round(e, 5).tolist()}")
     except InputValueError as exc:
         an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
-    add("pd_gravity_qd", "PD + g(q_d)", jc.PDGravity(robot, kp, kd, at="q_d"), q_d)
+    c = an.add_loop(loops["pd_gravity_qd"]).lin
     lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
-    c = an.cases[-1].lin
+    J = "(B_ii(q_d) + r²J_m)" if lp.plant.motors is not None else "B_ii(q_d)"
     an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
                     f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
                     f"{np.max(c.poles.real):.5g} ({'stable' if lin.is_stable(c, discrete=False) else 'unstable'})"
-                    f"; ωn = {wn:g} rad/s, Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d), dt = {dt:g} s")
+                    f"; ωn = {wn:g} rad/s, Kp = ωn² {J}, Kd = 2 ωn {J}, dt = {dt:g} s")
     return an
 
 
 def _hw7(robot: Robot, _quick: bool) -> Analysis:
-    q_d = robot.check_q(scn.HW6_TARGETS.get(robot.name, robot.home() + 0.3), "q_d")
-    wn, dt, F = 10.0, 1e-3, robot.damping
-    kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn), 1.0)
-    plant, ref = Plant(robot), Reference.at_rest(q_d)
-    an = Analysis("hw7", robot.name)
-    add = an.adder(plant, ref, dt)
-    add("nominal", "inverse dynamics, exact model", jc.InverseDynamics(robot, kp, kd, viscous=F), q_d)
+    loops = scn.hw7_loops(robot)
+    lp = loops["nominal"]
+    wn, dt = lp.params["wn"], lp.timing.dt
+    an = Analysis("hw7", robot.name, boundary_loop=lp)
+    an.add_loop(lp)
     try:
-        e = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.2, mass_matrix_scale=0.1)
-        add("wrong_matrices", "inverse dynamics, B × 0.1, n × 0.2", jc.InverseDynamics(
-            robot, kp, kd, mass_matrix_scale=0.1, coriolis_scale=0.2, gravity_scale=0.2, viscous=0.2 * F),
-            q_d - e, "at its offset equilibrium")
+        an.add_loop(loops["wrong_matrices"], "at its offset equilibrium")
     except InputValueError as exc:
         an.notes.append(f"wrong matrices: no equilibrium near q_d ({exc})")
-    e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=0.95)
-    add("gravity_0.95", "inverse dynamics, 0.95 g", jc.InverseDynamics(robot, kp, kd, gravity_scale=0.95, viscous=F),
-        q_d - e95, "at its offset equilibrium")
-    law = BOUNDARY_LAWS["hw7"](robot, q_d)
-    w_max = lin.predicted_boundary(plant, law, equilibrium=lambda _w: q_d, reference=ref, dt=dt, tol=1e-6)
+    an.add_loop(loops["gravity_0.95"], "at its offset equilibrium")
+    w_max = loop_boundary(lp, "wn", tol=1e-6)
     an.boundary = {"what": "largest stable ωn of the exact inverse dynamics", "value": w_max, "dt": dt}
     an.notes.append(f"ωn = {wn:g} rad/s, ζ = 1 (Kp = ωn², Kd = 2ωn): the exact model's poles are the double "
                     f"integrators' −ωn; the sampled loop is the ZOH double integrator with its boundary at "
@@ -141,23 +130,15 @@ def _irb(robot: Robot) -> Robot:
     return robot
 
 
-def _pd_gravity_at(add: Callable[..., None], robot: Robot, J_f: NDArray[np.float64], wn: float, q_f: NDArray) -> None:
-    add("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))",
-        jc.PDGravity(robot, wn**2 * J_f, 2 * wn * J_f), q_f)
-
-
 def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
-    robot = _irb(robot)
-    q_f = np.array(scn.seed002()["independent_joint"]["q_final"], dtype=float)
-    plant, _ = scn.irb_plant(robot)
-    wn, dt = 10 * math.pi, 1e-3
-    ctrl = jc.IndependentJoint(robot, wn=wn, zeta=1.0)
-    e = ctrl.steady_state_error(q_f)
-    an = Analysis("seed002_ijc", robot.name)
-    add = an.adder(plant, Reference.at_rest(q_f), dt)
-    add("independent_joint", "independent joint control (gains at q)", ctrl, q_f - e, "at rest where K Kp(q) e = g(q)")
-    _pd_gravity_at(add, robot, ctrl.effective_inertia(q_f), wn, q_f)
-    an.loops = lin.joint_loops(plant, ctrl, q_f - e, dt=dt)
+    loops = scn.ijc_loops(_irb(robot))
+    lp = loops["independent_joint"]
+    plant, ctrl, dt, wn = lp.plant, lp.controller(), lp.timing.dt, lp.params["wn"]
+    q_f = np.asarray(lp.held_reference().q, dtype=float)
+    an = Analysis("seed002_ijc", robot.name, boundary_loop=lp)
+    an.add_loop(lp, lp.note)
+    an.add_loop(loops["pd_gravity"])
+    an.loops = lin.joint_loops(plant, ctrl, lp.rest(), dt=dt)
     an.spread = pole_spread(robot, plant, wn=wn, q_design=q_f, samples=12 if quick else 60, dt=dt)
     an.notes.append("The design: each joint's J_eff s² + K Kv s + K Kp = J_eff (s + ωn)², ωn = 10π; the full "
                     "linearization adds the inertia coupling, the gravity stiffness ∂g/∂q and ∂Kp/∂q · e (gains "
@@ -166,19 +147,10 @@ def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
 
 
 def _seed002_jsid(robot: Robot, _quick: bool) -> Analysis:
-    robot = _irb(robot)
-    q_f = np.array(scn.SEED002_Q["final"], dtype=float)
-    plant, motors = scn.irb_plant(robot)
-    arm = motors.reflected_inertia
-    wn = 10 * math.pi
-    kp, kd = jc.critically_damped_gains(np.full(robot.nv, wn))
+    loops = scn.jsid_loops(_irb(robot))
     an = Analysis("seed002_jsid", robot.name)
-    add = an.adder(plant, Reference.at_rest(q_f), 1e-3)
-    _pd_gravity_at(add, robot, np.diag(dyn.mass_matrix(robot, q_f)) + arm, wn, q_f)
-    add("inverse_dynamics", "inverse dynamics (r² J_m in B̂)", jc.InverseDynamics(robot, kp, kd, armature=arm), q_f)
-    e95 = jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=0.95, armature=arm)
-    add("inverse_dynamics_0.95g", "inverse dynamics, 0.95 g",
-        jc.InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=0.95), q_f - e95, "at its offset equilibrium")
+    for lp in loops.values():
+        an.add_loop(lp, lp.note)
     return an
 
 
@@ -266,13 +238,11 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
     return section
 
 
-#: the law whose largest stable ωn the check simulates: ``BOUNDARY_LAWS[experiment](robot, q_d)(ωn)``
-BOUNDARY_LAWS: dict[str, Callable[[Robot, NDArray[np.float64]], Callable[[float], Any]]] = {
-    "hw6": lambda robot, q_d: lambda w: jc.PDGravity(robot, *jc.decoupled_pd_gains(robot, q_d, w)),
-    "hw7": lambda robot, _q_d: lambda w: jc.InverseDynamics(robot, *jc.critically_damped_gains(np.full(robot.nv, w)),
-                                                        viscous=robot.damping),
-    "seed002_ijc": lambda robot, _q_d: lambda w: jc.IndependentJoint(robot, wn=w, zeta=1.0),
-}
+def loop_boundary(loop: Any, param: str, *, tol: float = 1e-7) -> float:
+    """The largest stable ``param`` of ``loop``'s sampled linearization, bisected in [1, 4/dt]."""
+    from ..loop import stability_boundary
+
+    return stability_boundary(loop, param, 1.0, 4.0 / loop.timing.dt, tol=tol)
 
 
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
@@ -285,15 +255,10 @@ def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
     (:func:`acs.linear.boundary_check`).
     """
     out: dict[str, Any] = an.fit_checks(steps=steps)
-    if an.experiment in BOUNDARY_LAWS:
-        c = an.cases[0]
-        q_d = np.asarray(c.reference.q, dtype=float)
-        law = BOUNDARY_LAWS[an.experiment](c.controller.robot, q_d)
-
-        def equilibrium(w: float) -> NDArray:  # independent joints: the sag K Kp(q) e = g(q) shrinks as 1/ωn²
-            return q_d - law(w).steady_state_error(q_d) if an.experiment == "seed002_ijc" else q_d
-
-        out["boundary"] = lin.boundary_check(c, law, equilibrium=equilibrium)
+    lp = an.boundary_loop
+    if lp is not None:
+        out["boundary"] = lin.boundary_check(an.cases[0], lambda w: lp.controller(wn=w),
+                                             equilibrium=lambda w: lp.rest(wn=w))
     return out
 
 

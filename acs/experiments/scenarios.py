@@ -18,7 +18,8 @@ from numpy.typing import NDArray
 from .. import dynamics as dyn
 from .. import kinematics as kin
 from ..control import task as tc
-from ..errors import InputValueError
+from ..control.base import Reference
+from ..errors import InputValueError, as_positive
 from ..ik import ik, ik_numeric, task_ik
 from ..robot import Robot
 from ..sim import MotorModel, Plant
@@ -62,10 +63,278 @@ def arm_plant(robot: Robot) -> tuple[Plant, NDArray[np.float64] | None]:
     return Plant(robot, motors=motors), motors.reflected_inertia
 
 
+def _mass_scales(rows: list[dict[str, Any]]) -> NDArray[np.float64] | None:
+    """The (B, n) body-mass factors of the controllers' models, None when every rollout is nominal."""
+    if all(r["mass_scale"] is None for r in rows):
+        return None
+    n = next(len(r["mass_scale"]) for r in rows if r["mass_scale"] is not None)
+    return np.array([np.ones(n) if r["mass_scale"] is None else r["mass_scale"] for r in rows], dtype=float)
+
+
+def _model(robot: Robot, mass_scale: Any) -> Robot:
+    """The controller's model: the robot, or a copy with its body masses scaled."""
+    from ..control.joint import perturbed_robot
+
+    return robot if mass_scale is None else perturbed_robot(robot, mass_scale=mass_scale)
+
+
+#: hw6's laws: name, label, where ĝ is evaluated (None: no compensation)
+HW6_LAWS = {"pd_gravity": ("PD + g(q)", "q"), "pd": ("PD without g", None), "pd_gravity_qd": ("PD + g(q_d)", "q_d")}
+
+
+def hw6_loops(robot: Robot, *, q_d: Any = None, wn: float | None = None, quick: bool = False,
+              noise: float = 0.01) -> dict[str, Any]:
+    """hw6's closed loops (seed 000 §6), declared once: the homework, ``acs linear hw6`` and ``acs sweep hw6``
+    read them.
+
+    A step at t = 1 s from the home pose to ``q_d`` (default :data:`HW6_TARGETS`) on :func:`arm_plant`
+    (the IRB1600 with its rotors r²J_m), PD gains ``Kp = ωn² J``, ``Kd = 2 ζ ωn J`` with
+    ``J = B_ii(q_d) (+ r²J_m)`` (``wn`` default :data:`HW6_WN`), 20 s at dt = 1 ms (quick: 10 s at 2 ms).
+    Parameters: ``wn`` [rad/s], ``zeta``, ``kp``/``kd`` (gains given directly, overriding the design) and
+    ``mass_scale`` (the controller's body masses × s_j, for ĝ). Loops ``pd_gravity``, ``pd``,
+    ``pd_gravity_qd`` and ``pd_gravity_noise`` (PD + g(q) with a noisy reference, σ = ``noise``).
+    """
+    from .. import trajectory as tr
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+
+    n, q0 = robot.nv, robot.home()
+    q_d = robot.check_q(q_d if q_d is not None else HW6_TARGETS.get(robot.name, robot.random_q(
+        np.random.default_rng(6), margin=0.3)), "q_d")
+    wn = wn if wn is not None else HW6_WN.get(robot.name, HW6_WN_OTHER)
+    plant, arm = arm_plant(robot)
+    J = jc.decoupled_pd_gains(robot, q_d, 1.0, armature=arm)[0]  # B_ii(q_d) (+ r² J_m)
+    params = {"wn": wn, "zeta": 1.0, "kp": None, "kd": None, "mass_scale": None}
+    units = {"wn": "rad/s", "zeta": "", "kp": "N m/rad", "kd": "N m s/rad", "mass_scale": ""}
+    timing = SimConfig(10.0 if quick else 20.0, 2e-3 if quick else 1e-3)
+    t_step = 1.0
+    ref = tr.step(q0, q_d, t_step)
+
+    def gains(p: dict[str, Any]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if p["kp"] is not None or p["kd"] is not None:
+            kp0, kd0 = jc.decoupled_pd_gains(robot, q_d, p["wn"], armature=arm)
+            return (kp0 if p["kp"] is None else np.asarray(p["kp"], dtype=float),
+                    kd0 if p["kd"] is None else np.asarray(p["kd"], dtype=float))
+        w = as_positive(p["wn"], "wn")
+        return w**2 * J, 2.0 * as_positive(p["zeta"], "zeta", allow_zero=True) * w * J
+
+    def law(at: str | None) -> Callable[[dict[str, Any]], Any]:
+        def build(p: dict[str, Any]) -> Any:
+            kp, kd = gains(p)
+            return jc.PD(robot, kp, kd) if at is None else jc.PDGravity(_model(robot, p["mass_scale"]), kp, kd, at=at)
+        return build
+
+    def batch_law(at: str | None) -> Callable[[list[dict[str, Any]]], Any]:
+        def build(rows: list[dict[str, Any]]) -> Any:
+            if any(r["kp"] is not None or r["kd"] is not None for r in rows):
+                return cb.BatchLoop([law(at)(r) for r in rows])
+            wn_ = np.array([r["wn"] for r in rows])[:, None]
+            zeta = np.array([r["zeta"] for r in rows])[:, None]
+            kp, kd = wn_**2 * J[None, :], 2.0 * zeta * wn_ * J[None, :]
+            if at is None:
+                return cb.BatchPD(robot, kp, kd)
+            return cb.BatchPDGravity(robot, kp, kd, at=at, mass_scale=_mass_scales(rows))
+        return build
+
+    def pd_rest(p: dict[str, Any]) -> NDArray[np.float64]:  # at rest where Kp e = g(q_d − e)
+        return q_d - jc.pd_steady_state_error(robot, gains(p)[0], q_d)
+
+    note = (f"step at t = {t_step:g} s from home to q_d; Kp = ωn² J, Kd = 2 ζ ωn J, J = B_ii(q_d)"
+            + (" + r²J_m (the plant's rotors)" if arm is not None else ""))
+    loops = {key: Loop(key, label, robot, plant, law(at), params, ref, q0, timing,
+                       set_point=Reference.at_rest(q_d), equilibrium=pd_rest if at is None else None,
+                       batch_law=batch_law(at), units=units, note=note)
+             for key, (label, at) in HW6_LAWS.items()}
+    loops["pd_gravity_noise"] = dataclasses.replace(
+        loops["pd_gravity"], name="pd_gravity_noise", label="PD + g(q), noisy reference",
+        reference=jc.NoisyReference(ref, noise, n, seed=6, period=0.01), batch_law=None)
+    return loops
+
+
+#: hw7's loops: name, label, (s_B, s_n, extra factor on ĝ), horizon [s] (quick)
+HW7_LAWS = {"nominal": ("inverse dynamics, exact model", (1.0, 1.0, 1.0), (4.0, 2.0)),
+            "wrong_matrices": ("inverse dynamics, B × 0.1, n × 0.2", (0.1, 0.2, 1.0), (30.0, 6.0)),
+            "gravity_0.95": ("inverse dynamics, 0.95 g", (1.0, 1.0, 0.95), (4.0, 2.0))}
+
+
+def hw7_loops(robot: Robot, *, q_d: Any = None, wn: float = 10.0, zeta: float = 1.0,
+              quick: bool = False) -> dict[str, Any]:
+    """hw7's closed loops (seed 000 §7, seed 002 (e)), declared once: the homework, ``acs linear hw7`` and
+    ``acs sweep hw7`` read them.
+
+    A set point from the home pose to ``q_d`` (default :data:`HW6_TARGETS`, else home + 0.3) held from
+    t = 0 on :func:`arm_plant` (the IRB1600 with its rotors, which the controllers model too); joint-space
+    inverse dynamics ``Kp = ωn²``, ``Kd = 2 ζ ωn`` with the URDF's viscous friction compensated.
+    Parameters: ``wn`` [rad/s], ``zeta``, ``b_scale`` (B̂ = s_B B), ``n_scale`` (Ĉ, ĝ, F̂ × s_n),
+    ``gravity_scale`` (a further factor on ĝ) and ``mass_scale`` (the controller's body masses).
+    Equilibrium: ``Kp e = ((1 − s_g)/s_B) B⁻¹ g`` at q_d − e.
+    """
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import constant
+
+    n, q0 = robot.nv, robot.home()
+    q_d = robot.check_q(q_d if q_d is not None else HW6_TARGETS.get(robot.name, q0 + 0.3), "q_d")
+    plant, arm = arm_plant(robot)
+    F = np.asarray(robot.damping, dtype=float)
+    dt = 2e-3 if quick else 1e-3
+    units = {"wn": "rad/s", "zeta": "", "b_scale": "", "n_scale": "", "gravity_scale": "", "mass_scale": ""}
+
+    def law(p: dict[str, Any]) -> Any:
+        kp, kd = jc.critically_damped_gains(np.full(n, p["wn"]), p["zeta"])
+        return jc.InverseDynamics(_model(robot, p["mass_scale"]), kp, kd, mass_matrix_scale=p["b_scale"],
+                                  coriolis_scale=p["n_scale"], gravity_scale=p["n_scale"] * p["gravity_scale"],
+                                  viscous=p["n_scale"] * F, armature=arm)
+
+    def batch_law(rows: list[dict[str, Any]]) -> Any:
+        wn_ = np.array([r["wn"] for r in rows])[:, None]
+        zeta_ = np.array([r["zeta"] for r in rows])[:, None]
+        sB = np.array([r["b_scale"] for r in rows])
+        sN = np.array([r["n_scale"] for r in rows])
+        sg = sN * np.array([r["gravity_scale"] for r in rows])
+        return cb.BatchInverseDynamics(robot, wn_**2, 2.0 * zeta_ * wn_, mass_matrix_scale=sB, coriolis_scale=sN,
+                                       gravity_scale=sg, viscous=sN[:, None] * F[None, :], armature=arm,
+                                       mass_scale=_mass_scales(rows))
+
+    def rest(p: dict[str, Any]) -> NDArray[np.float64]:
+        sg = p["n_scale"] * p["gravity_scale"]
+        if sg == 1.0:
+            return q_d
+        kp = jc.critically_damped_gains(np.full(n, p["wn"]), p["zeta"])[0]
+        return q_d - jc.inverse_dynamics_gravity_offset(robot, kp, q_d, gravity_scale=sg,
+                                                        mass_matrix_scale=p["b_scale"], armature=arm)
+
+    note = "set point from home; Kp = ωn², Kd = 2 ζ ωn" + (" ; B̂ with the rotors' r²J_m" if arm is not None else "")
+    loops = {}
+    for key, (label, (b, ns, g), (t_full, t_quick)) in HW7_LAWS.items():
+        params = {"wn": wn, "zeta": zeta, "b_scale": b, "n_scale": ns, "gravity_scale": g, "mass_scale": None}
+        loops[key] = Loop(key, label, robot, plant, law, params, constant(q_d), q0,
+                          SimConfig(t_quick if quick else t_full, dt), set_point=Reference.at_rest(q_d),
+                          equilibrium=rest, batch_law=batch_law, units=units, note=note)
+    return loops
+
+
 def irb_plant(robot: Robot) -> tuple[Plant, MotorModel]:
     """Seed 002's guideline 1: motor and link friction zero; the rotors' reflected inertia stays."""
     motors = MotorModel.from_robot(robot, alpha=0.0)
     return Plant(robot, motors=motors, joint_friction=False), motors
+
+
+def _irb_study(robot: Robot, study: str) -> None:
+    if robot.nv != 6 or robot.motors is None:
+        raise InputValueError(f"{study}: seed 002's study is for the IRB1600 (with motor data), not {robot.name}")
+
+
+def ijc_loops(robot: Robot, *, quick: bool = False) -> dict[str, Any]:
+    """seed 002 (a)–(c)'s closed loops, declared once (the homework ``seed002_ijc``, ``acs linear`` and
+    ``acs sweep`` read them): from the report's ``q_initial`` and ``qd_initial`` to ``q_final`` on
+    :func:`irb_plant` (rotors, friction zero), 3 s at 1 ms (quick 1 s).
+
+    ``independent_joint``: :class:`~acs.control.joint.IndependentJoint` (ωn = 10π, ζ = 1, gains
+    updated at q), at rest where ``K Kp(q) e = g(q)``; ``pd_gravity``: PD + g with
+    ``Kp = ωn² J_eff(q_f)``, ``Kd = 2 ωn J_eff(q_f)`` (ζ enters only the independent joint law).
+    """
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import constant
+
+    _irb_study(robot, "seed002_ijc")
+    pub = seed002()["independent_joint"]
+    q0, q_f, v0 = (np.array(pub[k], dtype=float) for k in ("q_initial", "q_final", "qd_initial"))
+    plant, _ = irb_plant(robot)
+    params = {"wn": 10 * math.pi, "zeta": 1.0}
+    units = {"wn": "rad/s", "zeta": ""}
+    timing = SimConfig(1.0 if quick else 3.0, 1e-3)
+
+    def ijc(p: dict[str, Any]) -> Any:
+        return jc.IndependentJoint(robot, wn=p["wn"], zeta=p["zeta"])
+
+    def ijc_batch(rows: list[dict[str, Any]]) -> Any:
+        return cb.BatchIndependentJoint(robot, wn=np.array([r["wn"] for r in rows])[:, None],
+                                        zeta=np.array([r["zeta"] for r in rows]))
+
+    def pd_gravity(p: dict[str, Any]) -> Any:
+        J_f = ijc(p).effective_inertia(q_f)
+        return jc.PDGravity(robot, p["wn"] ** 2 * J_f, 2 * p["wn"] * J_f)
+
+    common: dict[str, Any] = dict(robot=robot, plant=plant, params=params, reference=constant(q_f), q0=q0,
+                                  timing=timing, v0=v0, set_point=Reference.at_rest(q_f), units=units)
+    return {
+        "independent_joint": Loop("independent_joint", "independent joint control (gains at q)", law=ijc,
+                                  equilibrium=lambda p: q_f - ijc(p).steady_state_error(q_f), batch_law=ijc_batch,
+                                  note="at rest where K Kp(q) e = g(q)", **common),
+        "pd_gravity": Loop("pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))", law=pd_gravity,
+                           **common)}
+
+
+def jsid_loops(robot: Robot, *, q_i: Any = None, q_f: Any = None, reference: Any = None, case: str = "",
+               quick: bool = False) -> dict[str, Any]:
+    """seed 002 (b)–(e)'s closed loops from ``q_i`` to ``q_f`` (default the report's printed vectors)
+    on :func:`irb_plant`, 3 s at 1 ms (quick 2 s), declared once (``seed002_jsid``, ``acs linear``,
+    ``acs sweep``): ``pd_gravity`` (PD + g, Kp = ωn² (B_ii(q_f) + r²J_m), Kd = 2 ωn (…), to the set
+    point), ``inverse_dynamics`` and ``inverse_dynamics_0.95g`` (Kp = ωn², Kd = 2ωn, B̂ with r²J_m,
+    ĝ = s_g g, along ``reference``: default the quintic in the report's T). Keys carry ``case`` + "_".
+    """
+    import warnings
+
+    from ..control import batch as cb
+    from ..control import joint as jc
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import constant, quintic
+
+    _irb_study(robot, "seed002_jsid")
+    n = robot.nv
+    pub = seed002()["joint_space_inverse_dynamics"]
+    q_i = np.array(pub["q_initial"] if q_i is None else q_i, dtype=float)
+    q_f = np.array(pub["q_final"] if q_f is None else q_f, dtype=float)
+    if reference is None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the 1 s motion is too fast for J1: seed002_jsid says so
+            reference = quintic(q_i, q_f, float(pub["T"]), robot=robot)
+    plant, motors = irb_plant(robot)
+    arm = motors.reflected_inertia
+    timing = SimConfig(2.0 if quick else 3.0, 1e-3)
+    units = {"wn": "rad/s", "gravity_scale": ""}
+
+    def pd_gravity(p: dict[str, Any]) -> Any:
+        return jc.PDGravity(robot, *jc.decoupled_pd_gains(robot, q_f, p["wn"], armature=arm))
+
+    def inverse_dynamics(p: dict[str, Any]) -> Any:
+        kp, kd = jc.critically_damped_gains(np.full(n, p["wn"]))
+        return jc.InverseDynamics(robot, kp, kd, armature=arm, gravity_scale=p["gravity_scale"])
+
+    def batch(rows: list[dict[str, Any]]) -> Any:
+        wn = np.array([r["wn"] for r in rows])[:, None]
+        return cb.BatchInverseDynamics(robot, wn**2, 2.0 * wn, armature=arm,
+                                       gravity_scale=np.array([r["gravity_scale"] for r in rows]))
+
+    def rest(p: dict[str, Any]) -> NDArray[np.float64]:
+        if p["gravity_scale"] == 1.0:
+            return q_f
+        kp = jc.critically_damped_gains(np.full(n, p["wn"]))[0]
+        return q_f - jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=p["gravity_scale"],
+                                                        armature=arm)
+
+    pre = f"{case}_" if case else ""
+    common: dict[str, Any] = dict(robot=robot, plant=plant, q0=q_i, timing=timing, set_point=Reference.at_rest(q_f),
+                                  units=units)
+    return {
+        f"{pre}pd_gravity": Loop(f"{pre}pd_gravity", "PD + g (Kp = ωn² J_eff(q_f), Kd = 2ωn J_eff(q_f))",
+                                 law=pd_gravity, params={"wn": 10 * math.pi}, reference=constant(q_f), **common),
+        f"{pre}inverse_dynamics": Loop(f"{pre}inverse_dynamics", "inverse dynamics (r² J_m in B̂)", law=inverse_dynamics,
+                                       params={"wn": 10 * math.pi, "gravity_scale": 1.0}, reference=reference,
+                                       equilibrium=rest, batch_law=batch, **common),
+        f"{pre}inverse_dynamics_0.95g": Loop(f"{pre}inverse_dynamics_0.95g", "inverse dynamics, 0.95 g",
+                                             law=inverse_dynamics, params={"wn": 10 * math.pi, "gravity_scale": 0.95},
+                                             reference=reference, equilibrium=rest, batch_law=batch,
+                                             note="at its offset equilibrium", **common)}
 
 
 # ============================================================================== task space
