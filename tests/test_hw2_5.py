@@ -241,10 +241,14 @@ def test_hw5_singular_configuration_warns(capsys):
     (["hw2", "--robot", "missing/arm.urdf"], "no such URDF file"),
 ])
 def test_bad_input_exit_2_one_line(capsys, argv, message):
+    from acs import experiments
+
     code, out, err = run(capsys, *argv)
     assert code == 2
     assert err.count("\n") == 1 and message in err and "Traceback" not in err
-    assert out == ""
+    # stdout holds at most the header, printed as the run starts (before the run reads its --q, --v, --a)
+    exp = experiments.get(argv[0])
+    assert out in ("", f"== {exp.name} ({argv[2]}): {exp.title}\n")
 
 
 def test_script_end_to_end():
