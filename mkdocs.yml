@@ -44,8 +44,12 @@ plugins:
             docstring_style: numpy
             show_source: false
             show_root_heading: true
-            show_signature_annotations: false
+            show_signature_annotations: true
             separate_signature: true
+            signature_crossrefs: true
+            show_symbol_type_heading: true
+            relative_crossrefs: true
+            scoped_crossrefs: true
             members_order: source
             filters: ["!^_"]
             merge_init_into_class: true
@@ -78,6 +82,7 @@ nav:
       - acs.control: api/control.md
       - acs.environment: api/environment.md
       - acs.sim: api/sim.md
+      - acs.batch: api/batch.md
       - acs.identification: api/identification.md
       - acs.linear: api/linear.md
       - acs.loop: api/loop.md

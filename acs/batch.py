@@ -1,9 +1,11 @@
-"""B closed-loop rollouts in lockstep: :func:`simulate_batch` and :class:`BatchResult`.
+"""B closed-loop rollouts in lockstep: [`simulate_batch`][acs.batch.simulate_batch] and
+[`BatchResult`][acs.batch.BatchResult].
 
-``simulate_batch`` keeps :func:`acs.sim.simulate`'s meaning — the controller called once per
+``simulate_batch`` keeps [`acs.sim.simulate`][acs.sim.simulate]'s meaning — the controller called once per
 control period and its torque held (ZOH), ``substeps`` steps of classical RK4 or semi-implicit
 Euler, the same guard — for B rollouts at once. The single run and the batch share the stage code
-(:func:`acs.sim.rk4_step`, :func:`acs.sim.euler_step`): the batch stacks the rollouts' states
+([`acs.sim.rk4_step`][acs.sim.rk4_step], [`acs.sim.euler_step`][acs.sim.euler_step]): the batch stacks the rollouts'
+states
 rollout-major, ``Z`` of shape (6, n·B), so the RK4 combinations are the very same 2×6 products,
 and the four accelerations of a step are four ``pin.abaInParallel`` calls over (n, B)
 Fortran-ordered columns (OpenMP, ``threads``). A rollout equals its single run to rounding
@@ -14,9 +16,9 @@ exactly as ``simulate`` does; a diverged rollout is frozen (its state held, torq
 NaN from there), reported with its time and joint, and the others go on.
 
 Per-rollout plants: one plant (one Pinocchio model) for all rollouts; model errors live in the
-controller's model (:mod:`acs.control.batch`, as hw7 does). Plants with an environment, an
+controller's model ([`acs.control.batch`][acs.control.batch], as hw7 does). Plants with an environment, an
 external wrench or hard stops (``limits="stop"``), pose references and
-:class:`~acs.control.batch.BatchLoop` controllers fall back to one :func:`~acs.sim.simulate` per
+[`BatchLoop`][acs.control.batch.BatchLoop] controllers fall back to one [`simulate`][acs.sim.simulate] per
 rollout behind the same interface (correct, not faster). Joint-limit *records* (``limits="warn"``)
 are not kept in lockstep: ``result(i).violations`` is None and no JointLimitWarning is emitted.
 """
@@ -105,7 +107,7 @@ class BatchResult:
         return self.status == "ok"
 
     def result(self, i: int) -> Result:
-        """Rollout ``i`` as a plain :class:`~acs.sim.Result` (rows up to its failure; the pose log
+        """Rollout ``i`` as a plain [`Result`][acs.sim.Result] (rows up to its failure; the pose log
         computed from q, q̇ when the robot is known)."""
         if self.q is None:
             raise InputValueError("BatchResult.result: the batch was run with log=False (only metrics kept)")
@@ -202,9 +204,10 @@ def _check_batch_options(threads: Any, block: Any, settle_from: Any, settle_band
 
 
 def _warn_outside_limits(plant: Plant, Q0: NDArray[np.float64]) -> None:
-    """One :class:`~acs.sim.JointLimitWarning` per rollout whose start ``q0[b]`` is outside the joint limits,
-    as :func:`acs.sim.simulate` warns for its run (lockstep rollouts keep no limit records): a revolute
-    joint's start is inside when some ``q + 2πk`` is (:func:`acs.robot.nearest_turn`)."""
+    """One [`JointLimitWarning`][acs.sim.JointLimitWarning] per rollout whose start ``q0[b]`` is outside the joint
+    limits,
+    as [`acs.sim.simulate`][acs.sim.simulate] warns for its run (lockstep rollouts keep no limit records): a revolute
+    joint's start is inside when some ``q + 2πk`` is ([`acs.robot.nearest_turn`][acs.robot.nearest_turn])."""
     if plant.limits == "off":
         return
     Q0 = nearest_turn(Q0, plant.lower, plant.upper, plant.robot.wraps)
@@ -278,14 +281,14 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     ----------
     plant : Plant
         One plant for all rollouts (rigid body, armature, viscous and Coulomb friction).
-    controller : batched law of :mod:`acs.control.batch`
-        ``controller(t, q, v, ref) -> τ`` on (n, B) columns; a :class:`~acs.control.batch.BatchLoop`
-        runs single-run controllers through :func:`acs.sim.simulate`, one rollout after the other.
+    controller : batched law of [`acs.control.batch`][acs.control.batch]
+        ``controller(t, q, v, ref) -> τ`` on (n, B) columns; a [`BatchLoop`][acs.control.batch.BatchLoop]
+        runs single-run controllers through [`acs.sim.simulate`][acs.sim.simulate], one rollout after the other.
     q0, v0 : (B, n) or (n,)
         Initial states (a single row is shared); ``v0`` default zero.
     reference : Reference, callable t -> Reference, or a sequence of B of them
     t_final, dt, substeps, method, v_max :
-        As :func:`acs.sim.simulate`.
+        As [`acs.sim.simulate`][acs.sim.simulate].
     threads : int
         OpenMP threads of ``pin.abaInParallel`` / ``rneaInParallel``.
     log : bool
@@ -338,7 +341,7 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
 def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArray[np.float64], reference: Any,
               cfg: SimConfig, *, threads: int, log: bool, log_pose: bool, settle_from: float, settle_band: float,
               name: str) -> BatchResult:
-    """The B rollouts of validated inputs in one lockstep (the body of :func:`simulate_batch`)."""
+    """The B rollouts of validated inputs in one lockstep (the body of [`simulate_batch`][acs.batch.simulate_batch])."""
     robot = plant.robot
     B, n = Q0.shape
     t_final, dt, substeps, method, v_max = cfg.t_final, cfg.dt, cfg.substeps, cfg.method, cfg.v_max
@@ -536,7 +539,7 @@ def _concatenate(parts: list[BatchResult]) -> BatchResult:
 def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArray[np.float64], reference: Any, *,
                  t_final: float, dt: float, substeps: int, method: str, v_max: float, log: bool, log_pose: bool,
                  settle_from: float, settle_band: float, name: str) -> BatchResult:
-    """The fallback: one :func:`acs.sim.simulate` per rollout, packed into a BatchResult."""
+    """The fallback: one [`acs.sim.simulate`][acs.sim.simulate] per rollout, packed into a BatchResult."""
     if not isinstance(controller, BatchLoop):
         raise InputValueError("simulate_batch: this plant (environment, external wrench or hard stops at the joint "
                               "limits) or a pose reference is not batched in lockstep; pass a BatchLoop of single-run "

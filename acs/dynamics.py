@@ -156,7 +156,8 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     damping : float
         Relative damping λ² added to ``J B⁻¹ Jᵀ`` when its condition number exceeds 1e10.
     warn : bool
-        Warn when the ZYZ angles are singular (``kind="analytical"``: :func:`acs.kinematics.analytical_jacobian`).
+        Warn when the ZYZ angles are singular (``kind="analytical"``:
+        [`acs.kinematics.analytical_jacobian`][acs.kinematics.analytical_jacobian]).
     """
     q = robot.check_q(q)
     v = np.zeros(robot.nv) if v is None else robot.check_v(v)
@@ -193,7 +194,8 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
 
 def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None = None, *,
                      floor: float = 1e-3) -> NDArray[np.float64]:
-    """The inertia the end effector shows along each task row: ``|Λ_ii|`` of :func:`operational_space`
+    """The inertia the end effector shows along each task row: ``|Λ_ii|`` of
+    [`operational_space`][acs.dynamics.operational_space]
     (analytical ZYZ Jacobian) at ``q`` [kg on position rows, kg m² on angle rows], each entry raised
     to at least ``floor`` times the largest (a scale for diagonal task-space gains ``K_P = Λ_ii ω²``,
     ``K_D = 2 Λ_ii ω``, which must not vanish on a row the arm barely moves). Near a ZYZ singularity
@@ -204,7 +206,7 @@ def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None 
     q : (nq,) array_like
         Configuration [rad | m].
     rows : slice or list of int, optional
-        Task rows (as :func:`operational_space`).
+        Task rows (as [`operational_space`][acs.dynamics.operational_space]).
     floor : float
         Smallest entry relative to the largest, in [0, 1].
     """
@@ -217,7 +219,7 @@ def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None 
 
 
 def gravity_stiffness(robot: Robot, q: ArrayLike, h: float = 1e-6) -> NDArray[np.float64]:
-    """``∂g/∂q`` (n×n) at ``q`` [N m/rad, N/m] by central differences of :func:`gravity` (the Hessian
+    """``∂g/∂q`` (n×n) at ``q`` [N m/rad, N/m] by central differences of [`gravity`][acs.dynamics.gravity] (the Hessian
     of the potential energy, symmetrised).
 
     Parameters
@@ -288,7 +290,7 @@ def potential_energy_maximum(robot: Robot, *, starts: int = 8, seed: int = 2) ->
     """The largest potential energy U(q) inside the joint limits and a configuration reaching it.
 
     A multi-start bounded quasi-Newton search (scipy's L-BFGS-B on −U with the exact gradient
-    −g(q), ``gtol`` 1e-12): ``starts`` starts drawn by :meth:`~acs.robot.Robot.random_q` from
+    −g(q), ``gtol`` 1e-12): ``starts`` starts drawn by [`random_q`][acs.robot.Robot.random_q] from
     ``numpy.random.default_rng(seed)``; an infinite limit is searched over [−π, π]. A local method:
     more starts make missing the global maximum less likely, never impossible.
 
@@ -297,7 +299,7 @@ def potential_energy_maximum(robot: Robot, *, starts: int = 8, seed: int = 2) ->
     q : (nq,) ndarray
         The best configuration found [rad or m], inside the limits (angles are not wrapped).
     U : float
-        U(q) there [J], with :func:`potential_energy`'s zero.
+        U(q) there [J], with [`potential_energy`][acs.dynamics.potential_energy]'s zero.
     """
     from scipy.optimize import minimize
 

@@ -13,10 +13,11 @@ end-effector origin, so the moment about that origin is zero. The wrench is retu
 simulator's convention (``docs/notation.md``): ``h = [f; m]`` exerted *by the environment on
 the end effector*, world axes.
 
-A stiff contact needs a small integration step: :func:`contact_frequency`,
-:func:`safe_step` and :func:`choose_substeps` size it from ``k_e`` and the effective mass
+A stiff contact needs a small integration step: [`contact_frequency`][acs.environment.contact_frequency],
+[`safe_step`][acs.environment.safe_step] and [`choose_substeps`][acs.environment.choose_substeps] size it from ``k_e``
+and the effective mass
 ``m_n = 1 / (nᵀ J_p B⁻¹ J_pᵀ n)`` of the arm along the normal (the normal entry of the
-operational-space inertia Λ). :func:`check_step` warns, naming the safe step, when a step
+operational-space inertia Λ). [`check_step`][acs.environment.check_step] warns, naming the safe step, when a step
 is too large.
 """
 from __future__ import annotations
@@ -183,7 +184,8 @@ class StepChoice:
                 f"ω_c h = {self.omega * self.h:.3f})")
 
 
-#: most integration substeps per control period :func:`plan_contact_steps` accepts (more would run for hours)
+#: most integration substeps per control period [`plan_contact_steps`][acs.environment.plan_contact_steps] accepts
+#: (more would run for hours)
 MAX_SUBSTEPS = 200
 
 
@@ -193,8 +195,9 @@ def plan_contact_steps(robot, q: ArrayLike, surface: PlanarSurface, dt: float, *
 
     The effective mass is taken without rotor inertias (lighter, hence a conservative step).
     ``substeps`` (a user's choice, e.g. ``--substeps``) replaces the planned count in the returned
-    choice, after :func:`check_step` warned if its step ``dt / substeps`` is larger than the safe one;
-    the plan itself (and its refusal beyond :data:`MAX_SUBSTEPS`) is made as without it.
+    choice, after [`check_step`][acs.environment.check_step] warned if its step ``dt / substeps`` is larger than the
+    safe one;
+    the plan itself (and its refusal beyond `MAX_SUBSTEPS`) is made as without it.
     """
     dt = as_positive(dt, "dt")
     min_substeps = as_int(min_substeps, "min_substeps", minimum=1, maximum=MAX_SUBSTEPS)
@@ -235,18 +238,19 @@ STABILITY_LIMIT = {"rk4": 2.78, "euler": 2.0}
 
 def check_integration_step(robot, q: ArrayLike, environment: object, dt: float, substeps: int, *,
                            method: str = "rk4") -> StepChoice | None:
-    """The contact step check :func:`acs.sim.simulate` applies (the same rule as the command line's).
+    """The contact step check [`acs.sim.simulate`][acs.sim.simulate] applies (the same rule as the command line's).
 
-    For an environment with ``max_stiffness()`` (a :class:`PlanarSurface`) the contact frequency
+    For an environment with ``max_stiffness()`` (a [`PlanarSurface`][acs.environment.PlanarSurface]) the contact
+    frequency
     ``ω_c`` is taken with the effective mass along its normal at ``q`` (the start configuration;
     without rotor inertias, so conservative). The integration step ``h = dt / substeps`` is
 
-    * refused (:class:`SimulationError`) when ``ω_c h`` exceeds the integrator's stability limit
-      (:data:`STABILITY_LIMIT`): the run would report a made-up contact force;
-    * warned about (``UserWarning``, as :func:`check_step`) when it exceeds the safe step
-      (:data:`STEP_FRACTION`): stable, but inaccurate.
+    * refused ([`SimulationError`][acs.errors.SimulationError]) when ``ω_c h`` exceeds the integrator's stability limit
+      (`STABILITY_LIMIT`): the run would report a made-up contact force;
+    * warned about (``UserWarning``, as [`check_step`][acs.environment.check_step]) when it exceeds the safe step
+      (`STEP_FRACTION`): stable, but inaccurate.
 
-    Returns the :class:`StepChoice` describing the step, or None for an environment without a
+    Returns the [`StepChoice`][acs.environment.StepChoice] describing the step, or None for an environment without a
     stiffness.
     """
     dt = as_positive(dt, "dt")

@@ -1,6 +1,6 @@
 """Exceptions raised by acs.
 
-Every error a user can cause derives from :class:`AcsError`; the command line
+Every error a user can cause derives from [`AcsError`][acs.errors.AcsError]; the command line
 turns one into a single line on stderr and exit code 2.
 """
 from __future__ import annotations
@@ -60,8 +60,9 @@ def natural_key(name: str) -> tuple:
 
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:
-    """Build an :class:`UnknownNameError` listing the valid names (in natural order: hw2 before hw10),
-    with the closest ones first when there are any (:func:`did_you_mean`)."""
+    """Build an [`UnknownNameError`][acs.errors.UnknownNameError] listing the valid names (in natural order: hw2
+    before hw10),
+    with the closest ones first when there are any ([`did_you_mean`][acs.errors.did_you_mean])."""
     valid = list(valid)
     return UnknownNameError(f"unknown {kind} {name!r}{did_you_mean(name, valid)}; "
                             f"known: {', '.join(sorted(valid, key=natural_key))}")
@@ -88,7 +89,8 @@ def did_you_mean(name: str, valid: Iterable[str]) -> str:
 #: most joints (vector length) a size argument may ask for (acs refuses bigger models at load time)
 MAX_JOINTS = 1000
 
-#: largest magnitude :func:`as_positive` / :func:`as_finite_scalar` accept by default: beyond it
+#: largest magnitude [`as_positive`][acs.errors.as_positive] / [`as_finite_scalar`][acs.errors.as_finite_scalar]
+#: accept by default: beyond it
 #: products with ordinary quantities overflow float64 (1e308) — no physical quantity of acs is that large
 MAX_MAGNITUDE = 1e100
 
@@ -179,7 +181,8 @@ def as_matrix(x: ArrayLike, shape: tuple[int, int], name: str) -> NDArray[np.flo
 
 
 def as_finite_scalar(x: object, name: str, *, max_abs: float = MAX_MAGNITUDE) -> float:
-    """``x`` as a finite real number with ``|x| ≤ max_abs``, or an :class:`InputValueError` naming ``name``.
+    """``x`` as a finite real number with ``|x| ≤ max_abs``, or an [`InputValueError`][acs.errors.InputValueError]
+    naming ``name``.
 
     Booleans, strings, None and complex numbers are refused (``float("nan")`` would parse);
     numpy scalars and 0-d arrays are accepted.
@@ -255,7 +258,8 @@ def as_rotation(x: ArrayLike, name: str = "R", *, tol: float | None = 1e-6) -> N
 
 
 def finite_result(out: NDArray[Any], what: str, **inputs: ArrayLike) -> NDArray[np.float64]:
-    """Return ``out`` if every entry is finite; otherwise an :class:`InputValueError` naming the input
+    """Return ``out`` if every entry is finite; otherwise an [`InputValueError`][acs.errors.InputValueError] naming
+    the input
     of largest magnitude among ``inputs`` (finite inputs whose result overflows float64)."""
     if np.all(np.isfinite(out)):
         return out

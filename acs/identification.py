@@ -1,11 +1,11 @@
 """Dynamic parameter identification (seed 001 §3.6): regressor, base parameters, least squares.
 
-The rigid-body dynamics are linear in the inertial parameters::
+The rigid-body dynamics are linear in the inertial parameters:
 
     τ = B(q) q̈ + C(q, q̇) q̇ + g(q) = Y(q, q̇, q̈) π,
 
 with ``π`` stacking, per moving body ``i`` (the body moved by joint ``i``), Pinocchio's ten
-*dynamic parameters* in that joint's frame::
+*dynamic parameters* in that joint's frame:
 
     π_i = (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz),
 
@@ -14,18 +14,21 @@ the CoM; ``I_O = I_C + m (|c|² 1 − c cᵀ)``). ``Y`` is Pinocchio's joint tor
 
 Not every column of ``Y`` is independent: some parameters never affect τ (the inertia of the
 first link about axes other than its joint axis, the mass of a link whose CoM cannot move
-against gravity, ...), others only in fixed combinations. :func:`base_parameters` finds, from a
+against gravity, ...), others only in fixed combinations. [`base_parameters`][acs.identification.base_parameters]
+finds, from a
 stack of regressors at random states, an independent set of columns by QR with column pivoting
-(rank from the singular values) and the combinations::
+(rank from the singular values) and the combinations:
 
     Y π = Y_b π_b + Y_d π_d = Y_b (π_b + K π_d) = Y_b β,     K = R₁₁⁻¹ R₁₂,
 
 so ``β = π_b + K π_d`` are the *base parameters*: the only thing a torque measurement can
-identify. :func:`estimate` is the least-squares ``β̂`` from a stacked ``(W_b, τ)``; its error
+identify. [`estimate`][acs.identification.estimate] is the least-squares ``β̂`` from a stacked ``(W_b, τ)``; its error
 falls as ``σ / √N`` with N samples of noise σ.
 
-:func:`exciting_trajectory` is a finite Fourier series per joint (Swevers et al.), scaled to
-the joint's position and velocity limits. :func:`generate_data` samples it and produces torques
+[`exciting_trajectory`][acs.identification.exciting_trajectory] is a finite Fourier series per joint (Swevers et al.),
+scaled to
+the joint's position and velocity limits. [`generate_data`][acs.identification.generate_data] samples it and produces
+torques
 by inverse dynamics (or by simulating a computed-torque loop) plus seeded Gaussian noise.
 """
 from __future__ import annotations
@@ -360,7 +363,7 @@ def generate_data(robot: Robot, trajectory: Trajectory, *, samples: int, duratio
         For the noise (default ``default_rng(2)``).
     source : {"inverse_dynamics", "simulation"}
         ``inverse_dynamics``: τ = RNEA(q_d, q̇_d, q̈_d) on the trajectory itself.
-        ``simulation``: run :func:`acs.sim.simulate` (RK4, step ``dt``) with a computed-torque
+        ``simulation``: run [`acs.sim.simulate`][acs.sim.simulate] (RK4, step ``dt``) with a computed-torque
         tracker and take the simulated ``(q, q̇, q̈, τ)`` (``τ`` held over each step, ``q̈`` the
         plant's ABA acceleration) at the sample times.
     """

@@ -23,7 +23,7 @@ kept only if its residual is below ``tol``.
 adaptive damping, joint limits by clamping and an active set) for any URDF, position-only or
 full pose, with seeded random restarts.
 
-Neither function returns NaN: an unreachable target gives an empty :class:`IKResult` with a
+Neither function returns NaN: an unreachable target gives an empty [`IKResult`][acs.ik.IKResult] with a
 ``reason`` (and a ``UserWarning``); solutions dropped for joint limits give a warning.
 """
 from __future__ import annotations
@@ -64,7 +64,7 @@ DUPLICATE_TOL = 1e-7
 SINGULAR_TOL = 1e-9
 
 TWO_PI = 2.0 * math.pi
-#: most iterations per start and random restarts :func:`ik_numeric` accepts (beyond: minutes of run time)
+#: most iterations per start and random restarts [`ik_numeric`][acs.ik.ik_numeric] accepts (beyond: minutes of run time)
 MAX_ITERATIONS = 100_000
 MAX_RESTARTS = 10_000
 
@@ -392,7 +392,7 @@ _CLOSED_FORMS = {"rrr": (_rrr_candidates, "position"), "rpr": (_rpr_candidates, 
 
 
 def has_closed_form(robot: Robot) -> bool:
-    """True if :func:`ik` can solve ``robot`` in closed form."""
+    """True if [`ik`][acs.ik.ik] can solve ``robot`` in closed form."""
     return robot.definition is not None and robot.definition.name in _CLOSED_FORMS
 
 
@@ -477,14 +477,14 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
         Return every 2π multiple inside the limits of the joints whose range exceeds 2π
         (IRB1600 J4, J6) instead of the one nearest ``q_ref``.
     method : {"auto", "closed", "numeric"}
-        ``auto``: closed form for rrr / rpr / irb1600, :func:`ik_numeric` otherwise.
+        ``auto``: closed form for rrr / rpr / irb1600, [`ik_numeric`][acs.ik.ik_numeric] otherwise.
     tol : float
         FK residual a closed-form solution must meet [m, rad].
     warn : bool
         Issue a ``UserWarning`` for an empty result, for solutions dropped at the joint limits
         and for singular targets.
     **numeric_kwargs
-        Passed to :func:`ik_numeric` when it is used.
+        Passed to [`ik_numeric`][acs.ik.ik_numeric] when it is used.
 
     Returns
     -------
@@ -557,18 +557,19 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
 
 @dataclass(frozen=True)
 class IKBranch:
-    """One solution of the kinematics of a target, inside the joint limits or not (:func:`ik_branches`).
+    """One solution of the kinematics of a target, inside the joint limits or not ([`ik_branches`][acs.ik.ik_branches]).
 
     Attributes
     ----------
     q : ndarray, shape (nq,)
         The configuration [rad, m].
     excess : ndarray, shape (nq,)
-        How far each joint lies beyond its limits (:meth:`acs.robot.Robot.limit_excess`) [rad, m].
+        How far each joint lies beyond its limits ([`acs.robot.Robot.limit_excess`][acs.robot.Robot.limit_excess])
+        [rad, m].
     distance : float
         ``|q − q_ref|∞`` [rad, m].
     within_limits : bool
-        Every entry of ``excess`` at most the ``limit_tol`` of :func:`ik_branches`.
+        Every entry of ``excess`` at most the ``limit_tol`` of [`ik_branches`][acs.ik.ik_branches].
     """
 
     q: NDArray[np.float64]
@@ -579,17 +580,17 @@ class IKBranch:
 
 @dataclass(frozen=True)
 class IKBranches:
-    """Every branch of a target's kinematics and the one to use (:func:`ik_branches`).
+    """Every branch of a target's kinematics and the one to use ([`ik_branches`][acs.ik.ik_branches]).
 
     Attributes
     ----------
     branches : list of IKBranch
-        The solutions of :func:`ik` and the candidates it rejected at the joint limits, in a stable order.
+        The solutions of [`ik`][acs.ik.ik] and the candidates it rejected at the joint limits, in a stable order.
     chosen : int
         Index into ``branches`` of the branch inside the limits nearest ``q_ref``, else of the nearest
         branch.
     result : IKResult
-        What :func:`ik` returned (its ``reason`` says why no solution is inside the limits).
+        What [`ik`][acs.ik.ik] returned (its ``reason`` says why no solution is inside the limits).
     """
 
     branches: list[IKBranch]
@@ -610,10 +611,10 @@ def ik_branches(robot: Robot, target: ArrayLike, q_ref: ArrayLike, *, order: Seq
     ----------
     robot : Robot
     target : array_like
-        As for :func:`ik` (a 4×4 pose or a position).
+        As for [`ik`][acs.ik.ik] (a 4×4 pose or a position).
     q_ref : array_like
         Reference configuration: the distance ``|q − q_ref|∞`` of each branch is measured to it and
-        :func:`ik` takes the 2π turn of the joints whose range exceeds 2π nearest it.
+        [`ik`][acs.ik.ik] takes the 2π turn of the joints whose range exceeds 2π nearest it.
     order : sequence of int, optional
         Joints whose values, rounded to 6 decimals, sort the branches (default: every joint), so that a
         branch keeps its place whatever ``q_ref`` is (e.g. ``(0, 2, 4)``: shoulder, elbow, wrist of the
@@ -624,12 +625,12 @@ def ik_branches(robot: Robot, target: ArrayLike, q_ref: ArrayLike, *, order: Seq
     Returns
     -------
     IKBranches
-        Without any warning: what :func:`ik` would warn about is in ``result``.
+        Without any warning: what [`ik`][acs.ik.ik] would warn about is in ``result``.
 
     Raises
     ------
     UnreachableError
-        The kinematics of ``target`` has no solution at all (none to choose from), with :func:`ik`'s reason.
+        The kinematics of ``target`` has no solution at all (none to choose from), with [`ik`][acs.ik.ik]'s reason.
     """
     q_ref = robot.check_q(q_ref, "q_ref")
     limit_tol = as_positive(limit_tol, "limit_tol", allow_zero=True)
@@ -799,7 +800,7 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
             frame: str | int | None = None, tol: float = 1e-10, max_iter: int = 200) -> NDArray[np.float64]:
     """A configuration with ``x(q)`` = ``x_d`` on the task rows, by damped Gauss–Newton from ``q0``.
 
-    Used to check that a task-space target is reachable. Raises :class:`UnreachableError` with
+    Used to check that a task-space target is reachable. Raises [`UnreachableError`][acs.errors.UnreachableError] with
     the closest distance reached when it is not.
 
     Parameters
@@ -810,7 +811,7 @@ def task_ik(robot: Robot, x_d: ArrayLike, q0: ArrayLike, *, task: str | Sequence
     q0 : array_like
         Start of the iteration [rad or m].
     task : {"position", "pose", "orientation"} or sequence of int, optional
-        The task rows (:func:`acs.task_space.task_rows`).
+        The task rows ([`acs.task_space.task_rows`][acs.task_space.task_rows]).
     tol : float
         Stop when the norm of the task error is below it [m and rad].
     max_iter : int

@@ -5,13 +5,13 @@ A file is written to a temporary file in the same folder (``.<name>.tmp-XXXXXX``
 new one, never a truncated one. The rename replaces the entry at the path itself: a symbolic link
 found there is replaced, never followed. On any failure (a full disk, an unwritable folder, a target that
 is a folder) the temporary file is removed, the target is left as it was, and an
-:class:`OutputError` names the file and the cause (the command line prints it as one line and
+`OutputError` names the file and the cause (the command line prints it as one line and
 exits with code 2).
 
 >>> from acs.io import atomic_write_text
 >>> atomic_write_text("out/notes.txt", "hello\\n")  # doctest: +SKIP
 
-Figures and arrays are rendered into memory first (:func:`save_figure`, :func:`savez`), so a
+Figures and arrays are rendered into memory first (`save_figure`, `savez`), so a
 failure while rendering never touches the disk either.
 """
 from __future__ import annotations
@@ -51,7 +51,7 @@ def describe_os_error(exc: OSError) -> str:
 
 
 def ensure_dir(folder: str | os.PathLike[str], what: str = "output") -> Path:
-    """Create ``folder`` (and its parents) or raise :class:`OutputError` naming it."""
+    """Create ``folder`` (and its parents) or raise `OutputError` naming it."""
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -90,7 +90,7 @@ def atomic_open(path: str | os.PathLike[str], mode: str = "w", *, encoding: str 
     mode : {"w", "wb"}
         Text or binary.
     encoding, newline : str, optional
-        As :func:`open` (text mode only).
+        As `open` (text mode only).
 
     Raises
     ------
@@ -157,8 +157,8 @@ def _keep_mode(tmp: str) -> None:
 def make_temp_dir(parent: str | os.PathLike[str], prefix: str) -> Path:
     """A new folder ``<parent>/<prefix>XXXXXX`` with the mode of any new folder (0777 & ~umask).
 
-    :func:`tempfile.mkdtemp` makes it 0700; a folder that later takes the place of an output folder
-    is given the mode :func:`os.mkdir` would have given it.
+    `tempfile.mkdtemp` makes it 0700; a folder that later takes the place of an output folder
+    is given the mode `os.mkdir` would have given it.
     """
     folder = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
     try:

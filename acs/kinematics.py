@@ -6,7 +6,7 @@ both expressed in the world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``, the textb
 base-frame convention); the analytical Jacobian ``J_A`` maps ``v`` to ``[ṗ; φ̇]`` with
 ``φ = (φ, ϑ, ψ)`` the ZYZ Euler angles, ``J = T_A(φ) J_A``.
 
-Inverse kinematics lives in :mod:`acs.ik`, which builds on this module (never the other way round).
+Inverse kinematics lives in [`acs.ik`][acs.ik], which builds on this module (never the other way round).
 """
 from __future__ import annotations
 
@@ -35,13 +35,16 @@ from .robot import Robot
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 #: below this |sin ϑ| the ZYZ representation is treated as singular: ``T(φ)`` is inverted with damping
-#: (:func:`inverse_rate_matrix`, :func:`analytical_jacobian`, the task-space controllers), a warning is given
+#: ([`inverse_rate_matrix`][acs.kinematics.inverse_rate_matrix],
+#: [`analytical_jacobian`][acs.kinematics.analytical_jacobian], the task-space controllers), a warning is given
 #: and ``strict=True`` raises. The one ZYZ tolerance of the library; the angle extraction
-#: (:func:`zyz_from_rotation`, the simulator's pose log) switches to its singular branch only at
+#: ([`zyz_from_rotation`][acs.kinematics.zyz_from_rotation], the simulator's pose log) switches to its singular branch
+#: only at
 #: ``ZYZ_SINGULAR_TOL**2`` (= 1e-6), since atan2 still gives φ and ψ to ~ε / sin ϑ there, while the
 #: entries of ``T(φ)⁻¹`` grow as 1 / sin ϑ.
 ZYZ_SINGULAR_TOL = 1e-3
-#: |sin ϑ| at or below which :func:`zyz_from_rotation` takes its singular branch (only φ ± ψ defined)
+#: |sin ϑ| at or below which [`zyz_from_rotation`][acs.kinematics.zyz_from_rotation] takes its singular branch (only φ
+#: ± ψ defined)
 _ZYZ_BRANCH_TOL = ZYZ_SINGULAR_TOL**2
 #: 2π [rad]
 TWO_PI = 2.0 * math.pi
@@ -86,7 +89,7 @@ def dh_frames(robot: Robot, q: ArrayLike) -> list[NDArray[np.float64]]:
 def joint_frames(robot: Robot, q: ArrayLike) -> tuple[list[str], list[NDArray[np.float64]]]:
     """Names and poses ``H_i^0`` (4×4, in the base frame) of the joint frames at ``q``.
 
-    A shipped DH arm gives its DH frames ``H_1^0 … H_n^0`` (:func:`dh_frames` without ``H_0^0``;
+    A shipped DH arm gives its DH frames ``H_1^0 … H_n^0`` ([`dh_frames`][acs.kinematics.dh_frames] without ``H_0^0``;
     fixed rows included), named ``"H_i^0"``; any other URDF the frame of each of its joints
     (Pinocchio's ``oMi``), named ``"joint <name>"``.
     """
@@ -122,7 +125,7 @@ def jdot_v(robot: Robot, q: ArrayLike, v: ArrayLike, frame: str | int | None = N
 
 def task_rows_index(rows: slice | Sequence[int] | None, *, default: slice) -> list[int]:
     """``rows`` (a slice or a sequence of row indices of the 6-row twist / pose vector) as a list of
-    distinct indices in 0..5, or an :class:`InputValueError` naming ``rows``."""
+    distinct indices in 0..5, or an [`InputValueError`][acs.errors.InputValueError] naming ``rows``."""
     if rows is None:
         rows = default
     if isinstance(rows, slice):
@@ -155,7 +158,7 @@ def wrap_angle(a: ArrayLike) -> NDArray[np.float64]:
 
 
 def _wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """:func:`wrap_angle` without the argument checks (the controllers' hot path).
+    """[`wrap_angle`][acs.kinematics.wrap_angle] without the argument checks (the controllers' hot path).
 
     ``fmod`` is exact and each correction by ±2π is exact (Sterbenz), so the result is the exact
     ``a − 2πk`` — the same bits as ``math.remainder(a, 2π)`` with −π sent to π.
@@ -179,7 +182,8 @@ def zyz_from_rotation(R: ArrayLike, *, previous: ArrayLike | None = None) -> NDA
 
 
 def _zyz_from_rotation(R: NDArray[np.float64], previous: NDArray[np.float64] | None) -> NDArray[np.float64]:
-    """:func:`zyz_from_rotation` without the argument checks (``R`` from Pinocchio, the hot path)."""
+    """[`zyz_from_rotation`][acs.kinematics.zyz_from_rotation] without the argument checks (``R`` from Pinocchio, the
+    hot path)."""
     c = max(-1.0, min(1.0, R[2, 2]))
     s = math.hypot(R[0, 2], R[1, 2])
     theta = math.atan2(s, c)
@@ -204,7 +208,7 @@ def rotation_from_zyz(phi: ArrayLike) -> NDArray[np.float64]:
 def rotation_from_euler(angles: ArrayLike, axes: str = "zyz") -> NDArray[np.float64]:
     """``R = R_{a1}(θ1) R_{a2}(θ2) R_{a3}(θ3)`` for ``axes = "a1a2a3"`` (intrinsic / moving axes).
 
-    ``"zyz"`` is :func:`rotation_from_zyz`; ``"xyz"`` is the Robotics Toolbox's classic
+    ``"zyz"`` is [`rotation_from_zyz`][acs.kinematics.rotation_from_zyz]; ``"xyz"`` is the Robotics Toolbox's classic
     roll-pitch-yaw ``rotx(r) roty(p) rotz(y)``; ``"zyx"`` is ``rotz(a) roty(b) rotx(c)`` (MATLAB's
     ``eul2tform`` default and the toolbox's later ``rpy2r`` default).
     """
@@ -217,7 +221,8 @@ def rotation_from_euler(angles: ArrayLike, axes: str = "zyz") -> NDArray[np.floa
 
 
 def pose_from_position_euler(x: ArrayLike, axes: str = "zyz") -> NDArray[np.float64]:
-    """4×4 pose from ``x = (px, py, pz, θ1, θ2, θ3)`` [m, rad] (see :func:`rotation_from_euler`)."""
+    """4×4 pose from ``x = (px, py, pz, θ1, θ2, θ3)`` [m, rad] (see
+    [`rotation_from_euler`][acs.kinematics.rotation_from_euler])."""
     x = as_vector(x, 6, "x")
     T = np.eye(4)
     T[:3, :3] = rotation_from_euler(x[3:], axes)
@@ -248,7 +253,7 @@ def zyz_rate_matrix(phi: ArrayLike) -> NDArray[np.float64]:
 
 
 def zyz_rate_matrix_dot(phi: ArrayLike, phi_dot: ArrayLike) -> NDArray[np.float64]:
-    """``Ṫ(φ, φ̇)``, the time derivative of :func:`zyz_rate_matrix`."""
+    """``Ṫ(φ, φ̇)``, the time derivative of [`zyz_rate_matrix`][acs.kinematics.zyz_rate_matrix]."""
     a, b, _ = as_vector(phi, 3, "phi")
     da, db, _ = as_vector(phi_dot, 3, "phi_dot")
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
@@ -294,7 +299,7 @@ def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = No
     """Analytical Jacobian ``J_A = T_A(φ)⁻¹ J`` (6×nv) for ZYZ angles.
 
     Near the representation singularity (``sin ϑ ≈ 0``) ``T(φ)`` is inverted with damping and
-    a warning is issued (never NaN); with ``strict=True`` a :class:`SingularityError` is raised.
+    a warning is issued (never NaN); with ``strict=True`` a [`SingularityError`][acs.errors.SingularityError] is raised.
     """
     J = jacobian(robot, q, frame)
     T = fk(robot, q, frame)

@@ -3,7 +3,7 @@
 The URDF is read with yourdfpy (joint origins, axes and types; link inertials). Its own
 forward kinematics gives, for every link with mass, the world position of the centre of
 mass ``p_C``, the world orientation ``R_C`` of its inertia axes and the CoM Jacobians
-``Jp`` (3×n) and ``Jo`` (3×n). Then (Siciliano et al., *Robotics*, §7.2)::
+``Jp`` (3×n) and ``Jo`` (3×n). Then (Siciliano et al., *Robotics*, §7.2):
 
     B(q)    = Σ_l  m_l Jp_lᵀ Jp_l + Jo_lᵀ R_C I_l R_Cᵀ Jo_l
     U(q)    = −Σ_l m_l g₀ᵀ p_C,l
@@ -22,7 +22,7 @@ Fixed joints are folded into the chain: a link behind fixed joints moves with th
 movable joint before it, which is the same as merging its inertia into that body (the sum
 over links is unchanged by merging). Joints locked by the ``Robot`` (the Panda's fingers)
 are fixed at their locked value. Joint friction (URDF ``<dynamics damping>``) is not part
-of B, C, g, as in :mod:`acs.dynamics`.
+of B, C, g, as in [`acs.dynamics`][acs.dynamics].
 
 This module must not import Pinocchio: it is the independent half of the cross-checks.
 """
@@ -75,7 +75,7 @@ class Lagrangian:
     Parameters
     ----------
     robot_or_urdf : Robot or path
-        A :class:`acs.robot.Robot` (its URDF, its locked joints, its gravity and its joint
+        A [`acs.robot.Robot`][acs.robot.Robot] (its URDF, its locked joints, its gravity and its joint
         order are used) or the path of a URDF of a serial chain of revolute/prismatic joints
         (joint order: depth first from the root; gravity ``(0, 0, −9.81)`` m/s²).
     gravity : (3,) array_like, optional
@@ -92,7 +92,7 @@ class Lagrangian:
 
     Notes
     -----
-    The methods carry the names of :mod:`acs.dynamics` (without the ``robot`` argument):
+    The methods carry the names of [`acs.dynamics`][acs.dynamics] (without the ``robot`` argument):
     ``mass_matrix``, ``coriolis_matrix``, ``gravity``, ``nonlinear_effects``,
     ``inverse_dynamics``, ``forward_dynamics``, ``kinetic_energy``, ``potential_energy``,
     ``mass_matrix_derivatives``, ``christoffel``.
@@ -121,7 +121,7 @@ class Lagrangian:
     def from_definition(cls, arm: ArmDefinition, *, gravity: ArrayLike | None = None) -> Lagrangian:
         """The Lagrangian of an arm definition, e.g. a shipped arm with some links' inertials
         replaced: ``dataclasses.replace(DEFINITIONS["rrr"], links=...)``. Its URDF is written by
-        :func:`~acs.robots.dh.write_urdf` to a temporary folder, read once and removed (``urdf_path``
+        [`write_urdf`][acs.robots.dh.write_urdf] to a temporary folder, read once and removed (``urdf_path``
         names the removed file)."""
         with tempfile.TemporaryDirectory(prefix=f"acs_{arm.name}_") as tmp:
             path = Path(tmp) / f"{arm.name}.urdf"
@@ -179,7 +179,8 @@ class Lagrangian:
 
     @property
     def bodies(self) -> list[UrdfLink]:
-        """The links with mass, in the order of :meth:`com_jacobians`, as read from the URDF: ``name``,
+        """The links with mass, in the order of [`com_jacobians`][acs.lagrange.Lagrangian.com_jacobians], as read from
+        the URDF: ``name``,
         ``mass`` [kg], ``com`` in the link frame [m], ``inertia`` about the CoM in the axes ``R_inertia``
         of the link frame [kg m²], …"""
         return [self._links[i] for i in self._massive]

@@ -1,41 +1,47 @@
 """Linearization of a plant and a controller about an equilibrium (or a trajectory point), as
 python-control systems.
 
-The plant of :mod:`acs.sim` is ``q̈ = f(q, q̇, τ)`` (ABA with the motors' armature, viscous and
+The plant of [`acs.sim`][acs.sim] is ``q̈ = f(q, q̇, τ)`` (ABA with the motors' armature, viscous and
 smoothed Coulomb friction, an external wrench). About a point ``(q*, q̇*, τ*)`` its deviation
-``x = (q̃, q̇̃) = (q − q*, q̇ − q̇*)`` obeys::
+``x = (q̃, q̇̃) = (q − q*, q̇ − q̇*)`` obeys:
 
     ẋ = A_p x + B_p τ̃,   A_p = [[0, I], [∂f/∂q, ∂f/∂q̇]],   B_p = [[0], [∂f/∂τ]] = [[0], [B(q*)⁻¹]]
 
 with ∂f/∂q, ∂f/∂q̇ and B⁻¹ from Pinocchio's analytical derivatives (``computeABADerivatives``; the
 friction's derivative added by hand; a plant with an external wrench or an environment is
-differentiated by central differences of :meth:`acs.sim.Plant.acceleration`, the contact's
+differentiated by central differences of [`acs.sim.Plant.acceleration`][acs.sim.Plant.acceleration], the contact's
 state entering through ``(q, q̇)``). A controller ``τ = κ(t, q, q̇, r)`` is linearized the same way,
 ``τ̃ = K_q q̃ + K_v q̇̃ + K_r r̃`` with ``r`` the reference position (``q_d`` of a joint
-:class:`~acs.control.base.Reference`, the task rows of ``x_d`` of a
-:class:`~acs.control.base.PoseReference`): analytically for the joint-space laws (PD, PD + g,
+[`Reference`][acs.control.base.Reference], the task rows of ``x_d`` of a
+[`PoseReference`][acs.control.base.PoseReference]): analytically for the joint-space laws (PD, PD + g,
 independent joint control, inverse dynamics, from ``computeRNEADerivatives`` and
 ``computeGeneralizedGravityDerivatives``) and for the task-space laws at rest at their set point;
-by central differences of the controller callable otherwise (:func:`controller_jacobians`).
+by central differences of the controller callable otherwise ([`controller_jacobians`][acs.linear.controller_jacobians]).
 
 The closed loops:
 
 * continuous: ``ẋ = (A_p + B_p K_x) x + B_p K_r r̃ + B_p w`` (``w`` a torque disturbance);
-* discrete, as :func:`acs.sim.simulate` runs it — the controller samples ``x_k`` every ``dt`` and
+* discrete, as [`acs.sim.simulate`][acs.sim.simulate] runs it — the controller samples ``x_k`` every ``dt`` and
   its torque is held (zero-order hold): the plant is discretized with ``c2d(·, dt, "zoh")``,
   ``x_{k+1} = Φ x_k + Γ τ_k``, and the loop is closed in discrete time,
   ``x_{k+1} = (Φ + Γ K_x) x_k + Γ K_r r̃_k + Γ w_k``.
 
-Every system is a :class:`control.StateSpace` with named states (``dq1…``, ``dv1…``), inputs
+Every system is a `control.StateSpace` with named states (``dq1…``, ``dv1…``), inputs
 (``tau1…`` / ``r1…``, ``w1…``) and outputs (``q1…``, and the task rows ``x, y, z, phi, …`` for a
-task-space law). :func:`modes` gives ωn, ζ and the 2 % settling time of each pole;
-:func:`is_stable` and :func:`stability_boundary` are what a parameter sweep calls.
+task-space law). [`modes`][acs.linear.modes] gives ωn, ζ and the 2 % settling time of each pole;
+[`is_stable`][acs.linear.is_stable] and [`stability_boundary`][acs.linear.stability_boundary] are what a parameter
+sweep calls.
 
-A set of loops for print: a :class:`Case` per loop (:meth:`Case.linearize`) in an :class:`Analysis`,
-whose :meth:`~Analysis.text` gives each loop's :func:`pole_table` (poles, ωn, ζ, settling, verdicts),
-:meth:`~Analysis.metrics` the same numbers as a dict and :meth:`~Analysis.fit_checks` the prediction
-against the simulation (:func:`fit_check`, printed by :func:`check_text`); :func:`boundary_check` sets
-the predicted stability boundary of a gain (:func:`predicted_boundary`) against the simulated one.
+A set of loops for print: a [`Case`][acs.linear.Case] per loop ([`Case.linearize`][acs.linear.Case.linearize]) in an
+[`Analysis`][acs.linear.Analysis],
+whose [`text`][acs.linear.Analysis.text] gives each loop's [`pole_table`][acs.linear.pole_table] (poles, ωn, ζ,
+settling, verdicts),
+[`metrics`][acs.linear.Analysis.metrics] the same numbers as a dict and [`fit_checks`][acs.linear.Analysis.fit_checks]
+the prediction
+against the simulation ([`fit_check`][acs.linear.fit_check], printed by [`check_text`][acs.linear.check_text]);
+[`boundary_check`][acs.linear.boundary_check] sets
+the predicted stability boundary of a gain ([`predicted_boundary`][acs.linear.predicted_boundary]) against the
+simulated one.
 """
 from __future__ import annotations
 
@@ -60,7 +66,7 @@ __all__ = [
     "Case", "Analysis", "pole_table", "tf_text", "predicted_boundary", "boundary_check", "check_text",
 ]
 
-#: the settling band of :func:`settling_time` and :func:`modes` (2 %)
+#: the settling band of [`settling_time`][acs.linear.settling_time] and [`modes`][acs.linear.modes] (2 %)
 SETTLING_BAND = 0.02
 #: relative step of the central differences (scaled by max(1, |x|))
 FD_STEP = 1e-6
@@ -111,7 +117,7 @@ def plant_jacobians(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: A
     Analytical (``pin.computeABADerivatives`` on the plant's model, armature included; the
     friction's ``∂τ_f/∂q̇ = diag(b + c/ε sech²(q̇/ε))`` added) unless the plant has an external
     wrench or an environment: then central differences of ``plant.acceleration``
-    (:func:`plant_jacobians_fd`).
+    ([`plant_jacobians_fd`][acs.linear.plant_jacobians_fd]).
 
     Parameters
     ----------
@@ -136,7 +142,8 @@ def plant_jacobians(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: A
 
 def plant_jacobians_fd(plant: Any, q: ArrayLike, v: ArrayLike | None = None, tau: ArrayLike | None = None, *,
                        t: float = 0.0, h: float = FD_STEP) -> tuple[NDArray, NDArray, NDArray]:
-    """The same Jacobians as :func:`plant_jacobians` by central differences of ``plant.acceleration``."""
+    """The same Jacobians as [`plant_jacobians`][acs.linear.plant_jacobians] by central differences of
+    ``plant.acceleration``."""
     q, v = _check_point(plant, q, v)
     tau = holding_torque(plant, q, v, t=t) if tau is None else np.asarray(tau, dtype=float)
     n = plant.nv
@@ -226,7 +233,7 @@ def controller_jacobians_fd(controller: Any, q: ArrayLike, v: ArrayLike, ref: Re
     feeds the measured wrench back (impedance, force control) is differentiated through it. The
     controller is ``reset()`` before every call (a ZYZ branch or a filter starts afresh); a law
     with an internal state that its calls change (adaptive control) is refused with
-    :class:`LinearizationError`.
+    [`LinearizationError`][acs.linear.LinearizationError].
     """
     why = _stateful(controller)
     if why:
@@ -272,7 +279,7 @@ def controller_jacobians(controller: Any, q: ArrayLike, v: ArrayLike, ref: Refer
     method : {"auto", "analytic", "fd"}
         ``auto``: the law's analytic derivative where acs has one (joint-space laws; task-space
         laws at rest at their set point), central differences of the callable otherwise;
-        ``analytic`` raises :class:`LinearizationError` where there is none.
+        ``analytic`` raises [`LinearizationError`][acs.linear.LinearizationError] where there is none.
 
     Returns
     -------
@@ -387,7 +394,7 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
     Parameters
     ----------
     plant : acs.sim.Plant
-    controller : a control law (:mod:`acs.control`)
+    controller : a control law (`acs.control`)
     q, v : (n,)
         The point [rad, m; rad/s, m/s] (``v`` default zero).
     reference : Reference, PoseReference or callable t -> reference
@@ -396,7 +403,7 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
     dt : float, optional
         Control period [s]: also build the discrete loop (ZOH plant, sampled controller).
     method : {"auto", "analytic", "fd"}
-        The controller's derivative (:func:`controller_jacobians`).
+        The controller's derivative ([`controller_jacobians`][acs.linear.controller_jacobians]).
 
     Returns
     -------
@@ -555,7 +562,7 @@ def stability_boundary(build: Callable[[float], Linearization], lo: float, hi: f
                        discrete: bool = True) -> float:
     """The parameter value in ``[lo, hi]`` where the linear model changes stability, by bisection.
 
-    ``build(p)`` returns the :class:`Linearization` at parameter ``p`` (e.g. ωn [rad/s], a gain, a
+    ``build(p)`` returns the [`Linearization`][acs.linear.Linearization] at parameter ``p`` (e.g. ωn [rad/s], a gain, a
     scale); ``is_stable`` must differ at ``lo`` and ``hi``. Returns the boundary to a relative ``tol``.
     This is the function a sweep calls to draw the predicted boundary over a simulated map.
     """
@@ -625,7 +632,7 @@ def _gain_margin(closed_matrix: Callable[[float], NDArray], discrete: bool, k_ma
 
 
 def _margins(L: Any, closed_matrix: Callable[[float], NDArray], discrete: bool) -> dict[str, float]:
-    """Gain margin (exact, by :func:`_gain_margin`), phase margin and crossover of python-control."""
+    """Gain margin (exact, by `_gain_margin`), phase margin and crossover of python-control."""
     ct = _control()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -640,7 +647,7 @@ def _gain_closed_matrix(A: NDArray, b: NDArray, k: NDArray, g: float) -> NDArray
 
 
 def joint_loops(plant: Any, controller: Any, q: ArrayLike, *, dt: float | None = None) -> list[JointLoop]:
-    """The per-joint transfer functions of an :class:`~acs.control.joint.IndependentJoint` design
+    """The per-joint transfer functions of an [`IndependentJoint`][acs.control.joint.IndependentJoint] design
     at configuration ``q`` (its gains at q), on the plant's motor + link model.
 
     The plant's side — J_eff,i = B(q)_ii of the plant's Pinocchio model (the motors' r² J_m as
@@ -687,11 +694,11 @@ def fit_sampled_model(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike
                       dt: float, delta: float = 1e-5, steps: int = 200, substeps: int = 1) -> NDArray[np.float64]:
     """The sampled loop's state map F (2n × 2n) fitted by least squares to simulated responses.
 
-    For each state coordinate j, :func:`acs.sim.simulate` runs the nonlinear loop from the point
+    For each state coordinate j, [`acs.sim.simulate`][acs.sim.simulate] runs the nonlinear loop from the point
     displaced by ``+δ e_j`` and by ``−δ e_j`` for ``steps`` control periods; the symmetric
     difference ``D_j(k) = (x₊(k) − x₋(k)) / 2δ`` removes the quadratic part of the response, and
     ``F = argmin Σ_k ‖D(k+1) − F D(k)‖²`` over all j and k. Its eigenvalues are the poles the
-    simulation shows, to compare with :attr:`Linearization.discrete_poles`.
+    simulation shows, to compare with [`Linearization.discrete_poles`][acs.linear.Linearization.discrete_poles].
     """
     from .sim import simulate
 
@@ -763,8 +770,8 @@ def zero_poles(lin: Linearization) -> int:
 
 def stability_verdict(lin: Linearization, *, discrete: bool = True) -> str:
     """``"stable"``, ``"marginal: k poles at 0"`` (every other pole in the left half plane) or
-    ``"NOT stable"``: :func:`is_stable` of the sampled (``discrete``) or continuous model, with
-    the zero poles of :func:`zero_poles` named."""
+    ``"NOT stable"``: [`is_stable`][acs.linear.is_stable] of the sampled (``discrete``) or continuous model, with
+    the zero poles of [`zero_poles`][acs.linear.zero_poles] named."""
     if is_stable(lin, discrete=discrete):
         return "stable"
     k = zero_poles(lin)
@@ -776,12 +783,12 @@ def stability_verdict(lin: Linearization, *, discrete: bool = True) -> str:
 
 def pole_spread(robot: Any, plant: Any, *, wn: float, q_design: ArrayLike, samples: int, dt: float,
                 seed: int = 2) -> dict[str, Any]:
-    """Closed-loop poles of independent joint control (:class:`~acs.control.joint.IndependentJoint`,
+    """Closed-loop poles of independent joint control ([`IndependentJoint`][acs.control.joint.IndependentJoint],
     ζ = 1) over ``samples`` random set points (``robot.random_q``, margin 0.2 rad, ``seed``).
 
     ``fixed``: gains designed at ``q_design`` (J_eff fixed) on the decoupled joint model at each
     configuration, the roots of ``J_eff,i(q) s² + K_i Kv_i s + K_i Kp_i`` [1/s]; ``coupled``: gains
-    updated at q (the design), the poles of the full linearization (:func:`linearize`, sampled at
+    updated at q (the design), the poles of the full linearization ([`linearize`][acs.linear.linearize], sampled at
     ``dt`` [s]) at each set point's sagged equilibrium ``q − e``. Set points without an equilibrium
     nearby are skipped. Returns ``samples``, ``seed``, ``wn`` [rad/s], the ranges ``fixed_re``,
     ``fixed_zeta``, ``coupled_re`` [1/s], ``coupled_im`` (the largest |Im λ|) and ``poles``
@@ -821,7 +828,7 @@ def pole_spread(robot: Any, plant: Any, *, wn: float, q_design: ArrayLike, sampl
 
 def fit_check(plant: Any, controller: Any, lin: Linearization, reference: Any, *, steps: int = 150
               ) -> dict[str, float]:
-    """The sampled model ``lin`` against the simulation: :func:`fit_sampled_model` (``steps``
+    """The sampled model ``lin`` against the simulation: [`fit_sampled_model`][acs.linear.fit_sampled_model] (``steps``
     periods at ``lin.dt`` from ``lin.q``) beside ``lin.discrete``.
 
     Returns ``max_dz`` (the largest |Δz| of the matched sampled poles), ``max_ds`` [1/s] (of
@@ -846,7 +853,8 @@ def simulated_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: 
     """The simulated side of a predicted stability boundary of a parameter ``p`` (e.g. ωn [rad/s]).
 
     ``law(p)`` is the controller at ``p``, ``equilibrium(p)`` its rest configuration [rad] under the
-    joint ``reference``, ``predicted`` the boundary of the sampled model (:func:`stability_boundary`).
+    joint ``reference``, ``predicted`` the boundary of the sampled model
+    ([`stability_boundary`][acs.linear.stability_boundary]).
     On the 1 % grid ``predicted (1 + 0.01 k + 0.005)``, k = −4 … 4, a loop is stable when the run of
     1500 periods of ``dt`` [s] from ``equilibrium(p) + 1e-4`` ends (its last 10 %) within 1e-5 of the
     equilibrium. The boundary itself is bisected (to 1e-5 ``predicted``) between the grid's ends on
@@ -898,8 +906,9 @@ def simulated_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: 
 @dataclass
 class Case:
     """One closed loop linearized at its equilibrium, with the plant, controller and reference that
-    built it (what :meth:`Analysis.fit_checks` simulates): ``key`` names it in
-    :meth:`Analysis.metrics`, ``label`` titles its table, ``note`` says where its equilibrium is."""
+    built it (what [`Analysis.fit_checks`][acs.linear.Analysis.fit_checks] simulates): ``key`` names it in
+    [`Analysis.metrics`][acs.linear.Analysis.metrics], ``label`` titles its table, ``note`` says where its equilibrium
+    is."""
 
     key: str
     label: str
@@ -912,8 +921,9 @@ class Case:
     @classmethod
     def linearize(cls, key: str, label: str, plant: Any, controller: Any, reference: Any, q: ArrayLike, dt: float,
                   note: str = "") -> "Case":
-        """:func:`linearize` ``plant`` + ``controller`` at ``q`` [rad] under ``reference`` with the control
-        period ``dt`` [s] (the system named ``label``), as a :class:`Case`."""
+        """[`linearize`][acs.linear.Case.linearize] ``plant`` + ``controller`` at ``q`` [rad] under ``reference`` with
+        the control
+        period ``dt`` [s] (the system named ``label``), as a [`Case`][acs.linear.Case]."""
         L = linearize(plant, controller, q=q, reference=reference, dt=dt, label=label)
         return cls(key, label, plant, controller, reference, L, note)
 
@@ -925,10 +935,12 @@ def _pairs(p: NDArray[np.complex128]) -> list[list[float]]:
 @dataclass
 class Analysis:
     """The linearized closed loops of one experiment on one arm (``experiment``, ``robot`` name them
-    in :meth:`text`): the :class:`Case` of each loop, optionally the :class:`JointLoop` of each joint
-    of an independent-joint design (:func:`joint_loops`), a :func:`pole_spread`, a predicted stability
+    in [`text`][acs.linear.Analysis.text]): the [`Case`][acs.linear.Case] of each loop, optionally the
+    [`JointLoop`][acs.linear.JointLoop] of each joint
+    of an independent-joint design ([`joint_loops`][acs.linear.joint_loops]), a
+    [`pole_spread`][acs.linear.pole_spread], a predicted stability
     boundary ``{"what", "value", "dt"}`` and lines of notes printed after the tables; ``boundary_loop``,
-    the :class:`acs.loop.Loop` (its first case) whose largest stable ωn a check bisects."""
+    the [`acs.loop.Loop`][acs.loop.Loop] (its first case) whose largest stable ωn a check bisects."""
 
     experiment: str
     robot: str
@@ -941,7 +953,7 @@ class Analysis:
 
     def adder(self, plant: Any, reference: Any, dt: float) -> Callable[..., None]:
         """``add(key, label, controller, q, note="")``: linearize a loop on ``plant`` under ``reference``
-        at ``q`` [rad], control period ``dt`` [s], and append it to :attr:`cases`."""
+        at ``q`` [rad], control period ``dt`` [s], and append it to `cases`."""
 
         def add(key: str, label: str, controller: Any, q: NDArray[np.float64], note: str = "") -> None:
             self.cases.append(Case.linearize(key, label, plant, controller, reference, q, dt, note))
@@ -949,17 +961,19 @@ class Analysis:
         return add
 
     def add_loop(self, loop: Any, note: str = "") -> Case:
-        """Linearize an :class:`acs.loop.Loop` at its equilibrium (its plant, law, set point and dt) and
-        append it to :attr:`cases`."""
+        """Linearize an [`acs.loop.Loop`][acs.loop.Loop] at its equilibrium (its plant, law, set point and dt) and
+        append it to `cases`."""
         case = Case.linearize(loop.name, loop.label, loop.plant, loop.controller(), loop.held_reference(),
                               loop.rest(), loop.timing.dt, note)
         self.cases.append(case)
         return case
 
     def metrics(self) -> dict[str, Any]:
-        """The numbers of :meth:`text`, JSON-ready: per case ``label``, ``q``, ``residual`` (max |q̈|),
-        ``poles`` ([Re, Im] pairs), ``wn``, ``zeta`` (:func:`modes`), ``max_real``, ``stable``,
-        ``spectral_radius``, ``stable_sampled``, ``settling_predicted`` (:func:`settling_time`) and the
+        """The numbers of [`text`][acs.linear.Analysis.text], JSON-ready: per case ``label``, ``q``, ``residual`` (max
+        |q̈|),
+        ``poles`` ([Re, Im] pairs), ``wn``, ``zeta`` ([`modes`][acs.linear.modes]), ``max_real``, ``stable``,
+        ``spectral_radius``, ``stable_sampled``, ``settling_predicted`` ([`settling_time`][acs.linear.settling_time])
+        and the
         derivatives' methods; then ``joint_loops`` (gains, closed-loop poles, margins continuous and
         ``…_sampled``), ``pole_spread`` (without the poles) and ``stability_boundary`` when present."""
         out: dict[str, Any] = {}
@@ -989,7 +1003,7 @@ class Analysis:
                  **L.margins, **{f"{k}_sampled": v for k, v in L.margins_d.items()}} for L in self.loops]
 
     def text(self) -> str:
-        """The printout: each case's :func:`pole_table`, the joint loops' gains and margins, the pole
+        """The printout: each case's [`pole_table`][acs.linear.pole_table], the joint loops' gains and margins, the pole
         spread, the stability boundary, the notes."""
         out = [f"Linear analysis of {self.experiment} on {self.robot}: x = (q − q*, q̇), τ held over dt (ZOH); "
                "t_s mode = ln 50 / σ; the loop's settling is the sampled model's response to a unit displacement", ""]
@@ -1019,7 +1033,7 @@ class Analysis:
         return "\n".join(out).rstrip()
 
     def fit_checks(self, *, steps: int = 150) -> dict[str, dict[str, float]]:
-        """:func:`fit_check` of each case (``steps`` control periods), keyed by the case's key."""
+        """[`fit_check`][acs.linear.fit_check] of each case (``steps`` control periods), keyed by the case's key."""
         return {c.key: fit_check(c.plant, c.controller, c.lin, c.reference, steps=steps) for c in self.cases}
 
 
@@ -1049,9 +1063,10 @@ CHECK_COLUMNS = [("loop", "loop", "", ""), ("max |Δz|", "max_dz", "", "{:.3g}")
 
 def pole_table(case: Case) -> str:
     """The table of one loop: a row per pole (one per conjugate pair ``a ± bj``) with its ωn, ζ and the
-    mode's 2 % settling ``ln 50 / σ`` (:func:`modes`); the title gives the equilibrium, its residual
+    mode's 2 % settling ``ln 50 / σ`` ([`modes`][acs.linear.modes]); the title gives the equilibrium, its residual
     |q̈| and the derivatives' methods; the note the continuous and sampled verdicts
-    (:func:`stability_verdict`) and the loop's predicted settling (:func:`settling_time`)."""
+    ([`stability_verdict`][acs.linear.stability_verdict]) and the loop's predicted settling
+    ([`settling_time`][acs.linear.settling_time])."""
     L = case.lin
     ms = modes(L.poles)
     scale = max(1.0, max(m.wn for m in ms))
@@ -1087,7 +1102,8 @@ def predicted_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: 
                        reference: Any, dt: float, lo: float = 1.0, hi: float | None = None,
                        tol: float = 1e-7) -> float:
     """The largest stable parameter ``p`` (e.g. ωn [rad/s]) of the sampled loop ``plant`` + ``law(p)``
-    at control period ``dt`` [s]: :func:`stability_boundary` of :func:`linearize` at ``equilibrium(p)``
+    at control period ``dt`` [s]: [`stability_boundary`][acs.linear.stability_boundary] of
+    [`linearize`][acs.linear.linearize] at ``equilibrium(p)``
     under ``reference``, bisected in ``[lo, hi]`` (``hi`` default 4/dt) to the relative ``tol``."""
     return stability_boundary(lambda p: linearize(plant, law(p), q=equilibrium(p), reference=reference, dt=dt),
                               lo, 4.0 / dt if hi is None else hi, tol=tol)
@@ -1096,7 +1112,8 @@ def predicted_boundary(plant: Any, law: Callable[[float], Any], *, equilibrium: 
 def boundary_check(case: Case, law: Callable[[float], Any], *,
                    equilibrium: Callable[[float], NDArray[np.float64]] | None = None) -> dict[str, Any]:
     """The predicted largest stable ωn [rad/s] of ``law(ωn)`` on ``case``'s plant at its dt
-    (:func:`predicted_boundary`, tol 1e-7) against the simulation (:func:`simulated_boundary`).
+    ([`predicted_boundary`][acs.linear.predicted_boundary], tol 1e-7) against the simulation
+    ([`simulated_boundary`][acs.linear.simulated_boundary]).
 
     ``case.reference`` is the held joint set point, ``equilibrium(ωn)`` the loop's rest configuration
     (default the set point). Returns ``law`` (the case's label), ``predicted_wn``, ``dt``, ``grid_step``,
@@ -1117,8 +1134,8 @@ def boundary_check(case: Case, law: Callable[[float], Any], *,
 
 
 def check_text(checks: dict[str, Any]) -> str:
-    """The printout of :meth:`Analysis.fit_checks` (one row per loop), plus, under the key
-    ``"boundary"``, the line of a :func:`boundary_check`."""
+    """The printout of [`Analysis.fit_checks`][acs.linear.Analysis.fit_checks] (one row per loop), plus, under the key
+    ``"boundary"``, the line of a [`boundary_check`][acs.linear.boundary_check]."""
     recs = [{"loop": k, **v} for k, v in checks.items() if k != "boundary"]
     out = [Table(_columns(recs, CHECK_COLUMNS), title="Prediction vs simulation: poles fitted (least squares) to "
                  "simulated ±1e-5 responses of each state").text()]

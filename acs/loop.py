@@ -1,10 +1,11 @@
-"""The closed loop as one record: :class:`Loop`, and the analyses that read it.
+"""The closed loop as one record: [`Loop`][acs.loop.Loop], and the analyses that read it.
 
 A loop is the arm, its plant (motors, armature, friction, limits, environment: an
-:class:`acs.sim.Plant`), the control law built from its named parameters, the reference, the initial
-state, the timing (an :class:`acs.sim.SimConfig`) and, where theory gives it, the equilibrium the law
-holds at its set point. A homework declares its loops once (:mod:`acs.experiments.scenarios`), and
-every view of them reads the same record::
+[`acs.sim.Plant`][acs.sim.Plant]), the control law built from its named parameters, the reference, the initial
+state, the timing (an [`acs.sim.SimConfig`][acs.sim.SimConfig]) and, where theory gives it, the equilibrium the law
+holds at its set point. A homework declares its loops once ([`acs.experiments.scenarios`][acs.experiments.scenarios]),
+and
+every view of them reads the same record:
 
     loop = scenarios.hw6_loops(robot)["pd_gravity"]
     res = acs.loop.simulate(loop)                                   # the run
@@ -15,9 +16,9 @@ every view of them reads the same record::
 so the linear analysis, the sweep and the homework cannot analyse different plants or gains.
 
 ``Loop.law(params)`` builds the single-run controller from a complete parameter dict;
-``Loop.batch_law(rows)``, where a batched twin exists (:mod:`acs.control.batch`), builds one
-controller for a list of such dicts; without it :func:`simulate_batch` runs a
-:class:`~acs.control.batch.BatchLoop` of single-run laws (the per-rollout path behind the same
+``Loop.batch_law(rows)``, where a batched twin exists ([`acs.control.batch`][acs.control.batch]), builds one
+controller for a list of such dicts; without it [`simulate_batch`][acs.loop.simulate_batch] runs a
+[`BatchLoop`][acs.control.batch.BatchLoop] of single-run laws (the per-rollout path behind the same
 interface).
 """
 from __future__ import annotations
@@ -68,7 +69,7 @@ class Loop:
     equilibrium : callable params -> (n,), optional
         The configuration the loop rests at under ``set_point`` (theory); default the set point's ``q``.
     batch_law : callable list[params] -> batched controller, optional
-        The law's batched twin (:mod:`acs.control.batch`).
+        The law's batched twin ([`acs.control.batch`][acs.control.batch]).
     units : mapping, optional
         Units of the parameters (``{"wn": "rad/s"}``), for tables and sweeps.
     note : str
@@ -134,7 +135,7 @@ class Loop:
 
 
 def simulate(loop: Loop, *, name: str | None = None, log_pose: bool = True, **params: Any) -> Result:
-    """Run ``loop`` (with some of its parameters changed) through :func:`acs.sim.simulate`."""
+    """Run ``loop`` (with some of its parameters changed) through [`acs.sim.simulate`][acs.sim.simulate]."""
     from .sim import simulate as run
 
     tm = loop.timing
@@ -164,8 +165,8 @@ def simulate_batch(loop: Loop, params: Mapping[str, ArrayLike] | None = None, *,
                    settle_from: float = 0.0, settle_band: float = 0.02, block: int | None = 512) -> Any:
     """B rollouts of ``loop`` at once, one per value of the swept ``params`` (arrays of B values).
 
-    The law's batched twin runs them in lockstep (:func:`acs.batch.simulate_batch`); a law without
-    one runs as a :class:`~acs.control.batch.BatchLoop` of single-run laws behind the same interface.
+    The law's batched twin runs them in lockstep ([`acs.batch.simulate_batch`][acs.batch.simulate_batch]); a law without
+    one runs as a [`BatchLoop`][acs.control.batch.BatchLoop] of single-run laws behind the same interface.
     """
     from .batch import simulate_batch as run
     from .control.batch import BatchLoop
@@ -180,7 +181,7 @@ def simulate_batch(loop: Loop, params: Mapping[str, ArrayLike] | None = None, *,
 
 def linearize(loop: Loop, *, method: str = "auto", **params: Any) -> Any:
     """The loop linearized at its equilibrium under its set point, sampled at its ``dt``
-    (:func:`acs.linear.linearize`; the law is asked for its Jacobians)."""
+    ([`acs.linear.linearize`][acs.linear.linearize]; the law is asked for its Jacobians)."""
     from . import linear
 
     return linear.linearize(loop.plant, loop.controller(**params), q=loop.rest(**params),
@@ -189,10 +190,10 @@ def linearize(loop: Loop, *, method: str = "auto", **params: Any) -> Any:
 
 def step_map_jacobian(loop: Loop, *, h: float = 1e-6, **params: Any) -> NDArray[np.float64]:
     """∂x₁/∂x₀ (2n×2n) of the simulated one-control-period step map at the loop's equilibrium, by
-    central differences: :func:`acs.sim.simulate` over one period ``dt`` (the loop's substeps and
+    central differences: [`acs.sim.simulate`][acs.sim.simulate] over one period ``dt`` (the loop's substeps and
     integrator, the torque held) from ``x₀ = (q*, 0) ± h e_j`` under the set point.
 
-    Independent of :mod:`acs.linear`: it is what the discrete linearization (``Φ + Γ K_x``) must equal.
+    Independent of [`acs.linear`][acs.linear]: it is what the discrete linearization (``Φ + Γ K_x``) must equal.
     """
     import warnings
 
@@ -222,7 +223,7 @@ def step_map_jacobian(loop: Loop, *, h: float = 1e-6, **params: Any) -> NDArray[
 
 def stability_boundary(loop: Loop, param: str, lo: float, hi: float, *, tol: float = 1e-7) -> float:
     """The value of ``param`` in ``[lo, hi]`` where the loop's sampled linearization changes stability
-    (:func:`acs.linear.stability_boundary` over :func:`linearize`)."""
+    ([`acs.linear.stability_boundary`][acs.linear.stability_boundary] over [`linearize`][acs.loop.linearize])."""
     from . import linear
 
     loop.parameters(**{param: lo})  # an unknown name is refused here

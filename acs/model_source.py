@@ -1,13 +1,13 @@
-"""What the hand-written models (:mod:`acs.lagrange`, :mod:`acs.newton_euler`) are built from.
+"""What the hand-written models ([`acs.lagrange`][acs.lagrange], `acs.newton_euler`) are built from.
 
-Both take a :class:`~acs.robot.Robot` or a URDF path; this is the one place that turns either into
+Both take a [`Robot`][acs.robot.Robot] or a URDF path; this is the one place that turns either into
 the URDF path, the locked joints, the joint order and the gravity vector, and reads the URDF with
-yourdfpy into a tree of links (:func:`urdf_tree`). It imports neither Pinocchio nor either model,
+yourdfpy into a tree of links (`urdf_tree`). It imports neither Pinocchio nor either model,
 so the two stay independent of Pinocchio and of each other: they share how a URDF is read, never
 how the dynamics are computed.
 
-It also holds the check every XML file acs reads passes first (:func:`check_xml_shape`: size,
-nesting, attributes, entities, in one linear pass), which :func:`acs.load` and the viewer's COLLADA
+It also holds the check every XML file acs reads passes first (`check_xml_shape`: size,
+nesting, attributes, entities, in one linear pass), which [`acs.load`][acs.robot.load] and the viewer's COLLADA
 reader apply too, so that no parser sees a file whose cost it cannot bound.
 """
 from __future__ import annotations
@@ -41,8 +41,8 @@ MAX_XML_ELEMENTS = 100_000
 
 def check_xml_shape(data: bytes, path: Path | str, error: type[Exception] = URDFError, *,
                     max_elements: int | None = MAX_XML_ELEMENTS) -> None:
-    """Refuse XML that is malformed, nested deeper than :data:`MAX_XML_DEPTH`, has an element with
-    more than :data:`MAX_XML_ATTRIBUTES` attributes, more than ``max_elements`` elements, or declares
+    """Refuse XML that is malformed, nested deeper than `MAX_XML_DEPTH`, has an element with
+    more than `MAX_XML_ATTRIBUTES` attributes, more than ``max_elements`` elements, or declares
     entities; raise ``error`` naming ``path`` and the line.
 
     One streaming pass of expat (time linear in the size, nothing kept), before any other parser
@@ -91,8 +91,8 @@ def check_xml_shape(data: bytes, path: Path | str, error: type[Exception] = URDF
 
 
 def read_urdf_bytes(path: Path) -> bytes:
-    """The bytes of the URDF at ``path``: at most :data:`MAX_URDF_BYTES`, of the shape
-    :func:`check_xml_shape` accepts; else a :class:`~acs.errors.URDFError` naming the file."""
+    """The bytes of the URDF at ``path``: at most `MAX_URDF_BYTES`, of the shape
+    `check_xml_shape` accepts; else a [`URDFError`][acs.errors.URDFError] naming the file."""
     if not path.is_file():
         raise URDFError(f"{path}: no such URDF file")
     try:
@@ -144,7 +144,7 @@ def model_source(robot_or_urdf: Any, gravity: ArrayLike | None, who: str
 
 def read_urdf_robot(path: Path) -> Any:
     """The ``yourdfpy`` robot description of the URDF at ``path`` (no meshes, no scene graph), or a
-    :class:`~acs.errors.URDFError` naming the file."""
+    [`URDFError`][acs.errors.URDFError] naming the file."""
     import yourdfpy
 
     read_urdf_bytes(path)

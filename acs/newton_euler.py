@@ -8,7 +8,7 @@ followed by its motion), ``z`` is the joint's unit axis in L's frame. All vector
 are expressed in L's own frame (Siciliano's superscript ``i``).
 
 Forward recursion, from the base (``ω₀ = ω̇₀ = 0``, ``p̈₀ = −g₀``: gravity enters as an
-upward acceleration of the base, Siciliano (7.111))::
+upward acceleration of the base, Siciliano (7.111)):
 
     ω_L  = Rᵀ ω_P + q̇ z                                           (revolute; Rᵀ ω_P otherwise)
     ω̇_L  = Rᵀ ω̇_P + q̈ z + q̇ (Rᵀ ω_P) × z                           (revolute; Rᵀ ω̇_P otherwise)
@@ -21,7 +21,7 @@ joint i+1's; so the origin's acceleration propagates from the parent's ω, ω̇ 
 constant-in-P offset ``p`` — the same kinematics, written where the vector is constant.)
 
 Backward recursion, from the leaves (``f``, ``μ``: force and moment, about L's frame origin,
-that the parent exerts on link L through its joint; Siciliano (7.112)–(7.113))::
+that the parent exerts on link L through its joint; Siciliano (7.112)–(7.113)):
 
     f_L = m_L p̈_CL + Σ_children R_c f_c
     μ_L = Σ_children (R_c μ_c + p_c × R_c f_c) + r_C × m_L p̈_CL + I_L ω̇_L + ω_L × (I_L ω_L)
@@ -29,17 +29,17 @@ that the parent exerts on link L through its joint; Siciliano (7.112)–(7.113))
 
 with ``I_L`` the inertia about the CoM in L's axes. Fixed joints are links like any other
 (``q̇ = q̈ = 0``), so a fixed column, an end-effector frame or a hand needs no merging; joints
-locked by the :class:`~acs.robot.Robot` (the Panda's fingers) are fixed at their locked
-value. Joint friction and rotor inertia are not part of τ, as in :mod:`acs.dynamics`.
+locked by the [`Robot`][acs.robot.Robot] (the Panda's fingers) are fixed at their locked
+value. Joint friction and rotor inertia are not part of τ, as in [`acs.dynamics`][acs.dynamics].
 
 From RNE runs alone (seed 000 §4.2, "by executing the RNE algorithm with certain input
-vectors")::
+vectors"):
 
     g(q)        = RNE(q, 0, 0)
     B(q) e_i    = RNE(q, 0, e_i) − g(q)          (column i)
     C(q, q̇) q̇   = RNE(q, q̇, 0) − g(q)
 
-This module imports neither Pinocchio nor :mod:`acs.lagrange`: it is the third independent
+This module imports neither Pinocchio nor [`acs.lagrange`][acs.lagrange]: it is the third independent
 dynamics computation of acs (tested with Pinocchio blocked).
 """
 from __future__ import annotations
@@ -144,7 +144,7 @@ class NewtonEuler:
     Parameters
     ----------
     robot_or_urdf : Robot or path
-        A :class:`acs.robot.Robot` (its URDF, locked joints, gravity and joint order are used)
+        A [`acs.robot.Robot`][acs.robot.Robot] (its URDF, locked joints, gravity and joint order are used)
         or the path of a URDF with revolute, continuous, prismatic and fixed joints (joint
         order: depth first from the root; gravity ``(0, 0, −9.81)`` m/s²).
     gravity : (3,) array_like, optional
@@ -285,7 +285,7 @@ class NewtonEuler:
         return self.run(q, v, np.zeros(self.n)).tau
 
     def links(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> tuple[LinkQuantities, ...]:
-        """The per-link forward/backward quantities of RNE(q, q̇, q̈) (see :class:`LinkQuantities`)."""
+        """The per-link forward/backward quantities of RNE(q, q̇, q̈) (see `LinkQuantities`)."""
         return self.run(q, v, a).links
 
     def __repr__(self) -> str:

@@ -1,19 +1,21 @@
 """Matplotlib figures of simulation results, shaped like the reports' figures.
 
-Every function *returns* a :class:`matplotlib.figure.Figure` built without pyplot (no global
-figure registry, nothing is ever shown); :func:`save` writes it as a PNG. Time is on the
+Every function *returns* a `matplotlib.figure.Figure` built without pyplot (no global
+figure registry, nothing is ever shown); [`save`][acs.plotting.save] writes it as a PNG. Time is on the
 horizontal axis in seconds; joint quantities carry rad (revolute) or m (prismatic) units, and
 efforts N m (revolute) or N (prismatic).
 
-- :func:`joint_tracking` — per joint: ``q`` and ``q_d``, the error ``q_d − q``, the torque ``τ``.
-- :func:`task_tracking` — end-effector position and ZYZ orientation against the reference, the
+- [`joint_tracking`][acs.plotting.joint_tracking] — per joint: ``q`` and ``q_d``, the error ``q_d − q``, the torque
+``τ``.
+- [`task_tracking`][acs.plotting.task_tracking] — end-effector position and ZYZ orientation against the reference, the
   errors, the joint efforts.
-- :func:`wrench` — the environment's force and moment on the end effector (and ``τ_ext = Jᵀ h``
+- [`wrench`][acs.plotting.wrench] — the environment's force and moment on the end effector (and ``τ_ext = Jᵀ h``
   per joint when the robot is given).
-- :func:`parameters` — estimated parameters ``θ̂(t)`` against the true ``θ`` (adaptive control).
-- :func:`compare` — several runs overlaid (e.g. PD + g(q) against PD + g(q_d)).
-- :func:`identification_estimates`, :func:`identification_error` — seed 001's Figures 3–4.
-- :func:`run_title` — the figure title every experiment uses: ``"hw6 · rrr — PD + g(q)"``.
+- [`parameters`][acs.plotting.parameters] — estimated parameters ``θ̂(t)`` against the true ``θ`` (adaptive control).
+- [`compare`][acs.plotting.compare] — several runs overlaid (e.g. PD + g(q) against PD + g(q_d)).
+- [`identification_estimates`][acs.plotting.identification_estimates],
+[`identification_error`][acs.plotting.identification_error] — seed 001's Figures 3–4.
+- [`run_title`][acs.plotting.run_title] — the figure title every experiment uses: ``"hw6 · rrr — PD + g(q)"``.
 
 Conventions shared by all figures: the reference is dashed (black where one curve is drawn per
 axes, the curve's own colour otherwise, drawn on top of the measured curve); legends with more
@@ -67,7 +69,7 @@ STYLE: dict[str, Any] = {"font.size": 11.5, "axes.titlesize": "medium", "axes.la
 
 
 def _styled(func: Any) -> Any:
-    """Build the figure under :data:`STYLE` (text sizes are fixed when the artists are made)."""
+    """Build the figure under `STYLE` (text sizes are fixed when the artists are made)."""
     import matplotlib
 
     @functools.wraps(func)
@@ -268,7 +270,7 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     The error column is drawn in the SI-prefixed unit that shows the largest error of the figure
     (mrad, µm, …; one unit for all revolute and one for all prismatic joints); a torque that is
     constant to round-off is drawn flat. A set-point response gets its 2 % settling time and its
-    overshoot marked (:func:`step_response`), and when every joint settles within
+    overshoot marked ([`step_response`][acs.plotting.step_response]), and when every joint settles within
     ``ZOOM_BELOW`` of the run the time axis shows the transient (2.5 settling times after the step), the title
     saying how long the run lasts.
 
@@ -278,7 +280,7 @@ def joint_tracking(result: Any, *, joints: Sequence[int] | None = None, title: s
     joints : sequence of int, optional
         Joint indices (0-based) to draw; default all.
     title : str, optional
-        Figure title (default: run name, robot and controller); see :func:`run_title`.
+        Figure title (default: run name, robot and controller); see [`run_title`][acs.plotting.run_title].
     """
     n = result.q.shape[1]
     js = _joints(joints, n)
@@ -356,7 +358,7 @@ def task_tracking(result: Any, *, rows: Sequence[int] | None = None, title: str 
         The controlled task rows (0..2 position, 3..5 ZYZ angles); default the columns the
         reference sets (``result.x_ref_mask``); none for a joint-space run.
     title : str, optional
-        Figure title; see :func:`run_title`.
+        Figure title; see [`run_title`][acs.plotting.run_title].
     """
     s = _stride(result.t.size)
     t = result.t[s]
@@ -533,7 +535,7 @@ def parameters(t: ArrayLike, theta_hat: ArrayLike, theta_true: ArrayLike | None 
     names, units : sequences of p str, optional
         Parameter names and units (``"kg m²"``); the unit goes into the y-label.
     title : str
-        Figure title; see :func:`run_title`.
+        Figure title; see [`run_title`][acs.plotting.run_title].
     """
     t = np.asarray(t, dtype=float)
     th = np.asarray(theta_hat, dtype=float)
@@ -654,7 +656,7 @@ def compare(results: Sequence[Any], labels: Sequence[str], *, quantity: str = "q
         Add a column with the second run minus the first, in readable units (two runs that
         overlay each other differ visibly there). Default: on for two runs on the same time grid.
     title : str, optional
-        Figure title; see :func:`run_title`.
+        Figure title; see [`run_title`][acs.plotting.run_title].
     """
     if len(results) == 0 or len(results) != len(labels):
         raise InputValueError(f"compare: need as many labels as results (got {len(results)} and {len(labels)})")
@@ -810,7 +812,7 @@ def identification_estimates(counts: ArrayLike, beta: ArrayLike, beta_true: Arra
     """Seed 001's Figure 3: each estimated base parameter against the number of samples N
     (log axis), the true value dashed, ±2σ band when ``std`` is given.
 
-    ``units`` (one per parameter) default to :func:`base_parameter_unit` of each name."""
+    ``units`` (one per parameter) default to [`base_parameter_unit`][acs.plotting.base_parameter_unit] of each name."""
     counts = np.asarray(counts, dtype=float)
     beta = np.asarray(beta, dtype=float)
     true = np.asarray(beta_true, dtype=float)
@@ -962,7 +964,7 @@ def arm_picture(robot: Any, q: ArrayLike | None = None, *, title: str | None = N
 
 def pole_map(poles: Sequence[tuple[str, ArrayLike]], *, title: str = "closed-loop poles") -> Figure:
     """Continuous closed-loop poles [1/s] in the complex plane, one marker per ``(label, poles)``
-    (e.g. the loops of ``acs linear``, :attr:`acs.linear.Linearization.poles`)."""
+    (e.g. the loops of ``acs linear``, [`acs.linear.Linearization.poles`][acs.linear.Linearization.poles])."""
     fig = Figure(figsize=(7.5, 5.2), layout="constrained")
     ax = fig.subplots()
     markers = "oxs^vD+*"
@@ -980,7 +982,7 @@ def pole_map(poles: Sequence[tuple[str, ArrayLike]], *, title: str = "closed-loo
 
 
 def joint_loops_bode(loops: Sequence[Any], *, dt: float = 1e-3, title: str = "independent joint loops") -> Figure:
-    """Bode plots of the joint loops ``L_i = C_i P_i`` (:class:`acs.linear.JointLoop`): solid the
+    """Bode plots of the joint loops ``L_i = C_i P_i`` ([`acs.linear.JointLoop`][acs.linear.JointLoop]): solid the
     continuous ``loop``, dashed the sampled ``loop_d`` (ZOH at ``dt`` [s]), from 1 rad/s to the
     Nyquist frequency π/dt; magnitude [dB], phase [°]."""
     import control as ct  # python-control: only the linear analysis needs it
@@ -1013,7 +1015,7 @@ def joint_loops_bode(loops: Sequence[Any], *, dt: float = 1e-3, title: str = "in
 
 
 def pole_spread(spread: dict[str, Any], *, title: str = "closed-loop poles over random configurations") -> Figure:
-    """The pole spread of :func:`acs.linear.pole_spread`: left the decoupled joint model with the
+    """The pole spread of [`acs.linear.pole_spread`][acs.linear.pole_spread]: left the decoupled joint model with the
     gains fixed at the design configuration, right the full linearization with the gains updated;
     the design's double pole −ωn starred. Axes Re λ [1/s], Im λ [rad/s]."""
     fig = Figure(figsize=(11.0, 4.8), layout="constrained")
@@ -1075,10 +1077,11 @@ def double_integrator(t: ArrayLike, e_sim: ArrayLike, e_cont: ArrayLike, e_zoh: 
 
 
 def linear_analysis(an: Any) -> dict[str, Figure]:
-    """The figures of an :class:`acs.linear.Analysis`, keyed by file stem and titled
-    ``"<experiment> (<robot>): …"``: ``linear_poles`` (the :func:`pole_map` of its cases); with joint
-    loops ``linear_bode`` (:func:`joint_loops_bode` at the sampled loops' dt, 1 ms without them);
-    with a pole spread ``linear_pole_spread`` (:func:`pole_spread`)."""
+    """The figures of an [`acs.linear.Analysis`][acs.linear.Analysis], keyed by file stem and titled
+    ``"<experiment> (<robot>): …"``: ``linear_poles`` (the [`pole_map`][acs.plotting.pole_map] of its cases); with joint
+    loops ``linear_bode`` ([`joint_loops_bode`][acs.plotting.joint_loops_bode] at the sampled loops' dt, 1 ms without
+    them);
+    with a pole spread ``linear_pole_spread`` ([`pole_spread`][acs.plotting.pole_spread])."""
     head = f"{an.experiment} ({an.robot})"
     figs = {"linear_poles": pole_map([(c.label, c.lin.poles) for c in an.cases],
                                      title=f"{head}: closed-loop poles at the equilibrium")}

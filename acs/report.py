@@ -17,20 +17,20 @@ Written:
   deviation / reason*, the plots and an embedded animation (links to the others);
   ``<out>/summary.json``: the same, machine-readable. The pages come from jinja2 templates with
   autoescaping; every comparison row carries its status as a mark and a word (✓ agrees, ✗ differs),
-  its tolerance, and each number formatted by its magnitude (:func:`cell_number`), never ``-0``; a
+  its tolerance, and each number formatted by its magnitude (`cell_number`), never ``-0``; a
   run's warnings fold below its comparisons, and a run with warnings shows amber (⚠).
 * with ``--docs``: ``docs/figures/<homework>_<robot>_<plot>.png`` (the plots, downscaled to at
-  most :data:`DOCS_FIGURE_WIDTH` px and palette-compressed) and ``docs/results.md`` (every
+  most `DOCS_FIGURE_WIDTH` px and palette-compressed) and ``docs/results.md`` (every
   comparison table).
 
-Runs go to :data:`JOBS` worker processes (2 on a 2-core machine); ``--quick`` uses each
-experiment's smoke mode. The progress goes to stderr (:class:`Progress`): elapsed time, ETA and the
+Runs go to `JOBS` worker processes (2 on a 2-core machine); ``--quick`` uses each
+experiment's smoke mode. The progress goes to stderr (`Progress`): elapsed time, ETA and the
 runs in flight, redrawn in place on a terminal, one line per finished run otherwise.
 
 The report is built in a temporary folder beside the target (``<out>.tmp-<pid>-XXXX``, with the mode
 any new folder gets) and moved into place only when it is complete (the old folder is swapped out,
 then what it recorded is deleted): an interrupted or failed run leaves the previous report as it
-was. Every report folder holds ``<out>/.acs-report`` (:data:`MARKER`), the list of what acs wrote
+was. Every report folder holds ``<out>/.acs-report`` (`MARKER`), the list of what acs wrote
 there; ``--out`` must be a new or empty folder or such a report folder holding nothing else, so a
 folder of the user's is never emptied (it is refused with one line naming it, or the files acs did
 not write). ``--out`` a symbolic link replaces the folder it names and keeps the link. Ctrl-C
@@ -38,7 +38,7 @@ not write). ``--out`` a symbolic link replaces the folder it names and keeps the
 folder and ends the command with exit code 130 or 143; the workers ignore SIGINT themselves (the
 main process stops them) and die with the main process should it be killed outright (Linux
 ``PR_SET_PDEATHSIG``; the next report then removes the temporary folder such a kill leaves). Every
-file is written atomically (:mod:`acs.io`).
+file is written atomically (`acs.io`).
 """
 from __future__ import annotations
 
@@ -417,7 +417,7 @@ def no_negative_zero(s: str) -> str:
 
 def cell_number(x: Any, digits: int = DIGITS) -> str:
     """A number of a comparison table: each row is its own quantity, so each number is formatted by
-    its own magnitude (:func:`acs.tables.format_number`: 4 significant digits, fixed point between
+    its own magnitude ([`acs.tables.format_number`][acs.tables.format_number]: 4 significant digits, fixed point between
     1e-3 and 1e4, whole numbers as integers); a list by the magnitudes of its entries, as ``[a, b]``;
     None as ``—``, text as it is. Never ``-0``."""
     if isinstance(x, list):
@@ -440,7 +440,7 @@ def printed_digits(x: Any) -> int:
 
 def published_number(x: Any) -> str:
     """A report's number as it printed it, at most 6 significant digits (``0.154``, not ``0.1540``),
-    else as :func:`cell_number`."""
+    else as `cell_number`."""
     if isinstance(x, float) and math.isfinite(x) and x != 0.0 and 1e-3 <= abs(x) < 1e4:
         return no_negative_zero(f"{x:.6g}")
     return cell_number(x)
@@ -625,7 +625,7 @@ THUMB_WIDTH = 240
 
 
 def _write_thumbnails(by_name: dict[str, list[RunRecord]], root: Path) -> dict[str, str]:
-    """``<root>/thumbs/<homework>.png``: the homework's first plot, :data:`THUMB_WIDTH` px wide; name → path."""
+    """``<root>/thumbs/<homework>.png``: the homework's first plot, `THUMB_WIDTH` px wide; name → path."""
     out: dict[str, str] = {}
     for name, recs in by_name.items():
         fig = next((f for r in recs for f in r.figures if (root / f).is_file()), None)
@@ -766,7 +766,7 @@ def _jobs(names: Sequence[str] | None) -> list[tuple[str, str]]:
 
 
 def homework_order(reg: dict[str, Any]) -> list[str]:
-    """The registry's one order (:func:`acs.experiments.order`)."""
+    """The registry's one order ([`acs.experiments.order`][acs.experiments.order])."""
     from .experiments import order
 
     return order(reg)
@@ -776,7 +776,7 @@ def homework_order(reg: dict[str, Any]) -> list[str]:
 
 
 class _StopOnSignals:
-    """Turn SIGINT and SIGTERM into :class:`Interrupted` (once; a second signal while stopping is ignored).
+    """Turn SIGINT and SIGTERM into `Interrupted` (once; a second signal while stopping is ignored).
 
     Only in the main thread (Python delivers signals there); elsewhere a no-op.
     """
@@ -828,7 +828,7 @@ _STARTED: Any = None
 
 
 def _run_indexed(i: int, name: str, robot: str, out_root: str, quick: bool, animate: bool) -> RunRecord:
-    """:func:`run_one` in a worker, after telling the main process that job ``i`` starts."""
+    """`run_one` in a worker, after telling the main process that job ``i`` starts."""
     if _STARTED is not None:
         with contextlib.suppress(Exception):
             _STARTED.put(i)
@@ -873,11 +873,11 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
 
 def run_all(jobs: list[tuple[str, str]], out_root: Path, *, quick: bool, animate: bool, workers: int | None = None,
             progress: Any = None) -> list[RunRecord]:
-    """Run ``jobs`` ((homework, robot) pairs) on ``workers`` processes (default :data:`JOBS`); records in job order.
+    """Run ``jobs`` ((homework, robot) pairs) on ``workers`` processes (default `JOBS`); records in job order.
 
     ``progress``, if given, has ``start(i)`` (job ``i`` began in a worker) and ``finish(i, rec)``
     (it ended with ``rec``), both called in the main process. Any exception in the main process
-    while the pool runs (:class:`Interrupted` from a signal, KeyboardInterrupt, ...) terminates the
+    while the pool runs (`Interrupted` from a signal, KeyboardInterrupt, ...) terminates the
     workers before it propagates: no run goes on, none is orphaned. A run that cannot write its
     files (``RunRecord.write_error``) stops the others too.
     """
@@ -952,7 +952,7 @@ class Progress(_NoProgress):
     """Progress of a report on ``stream`` (stderr): elapsed time, ETA and the runs in flight.
 
     On a terminal one line redrawn in place (tqdm), with a line of its own for each run that is not
-    ok; otherwise (a log, a pipe) one line per finished run::
+    ok; otherwise (a log, a pipe) one line per finished run:
 
         [ 3/6] hw3 (rpr): ok in 3.7 s · elapsed 7.1 s · ETA 14 s · in flight: hw6/rrr, hw6/rpr
 
@@ -1058,7 +1058,7 @@ def _recorded(folder: Path) -> set[str] | None:
     """The entries the marker of ``folder`` lists; None if ``folder`` holds no (finished) marker of acs.
 
     A report written before the marker existed has none; its ``summary.json`` lists what it wrote
-    (:func:`_recorded_by_summary`), and that list stands in for the marker's.
+    (`_recorded_by_summary`), and that list stands in for the marker's.
     """
     try:
         data = json.loads((folder / MARKER).read_text(encoding="utf-8"))
@@ -1072,7 +1072,7 @@ def _recorded(folder: Path) -> set[str] | None:
 
 
 def _recorded_by_summary(folder: Path) -> set[str] | None:
-    """What a report without :data:`MARKER` wrote, read from its ``summary.json``: the pages, the
+    """What a report without `MARKER` wrote, read from its ``summary.json``: the pages, the
     thumbnails and every run's figures, files and meshcat pages (and their folders); None if there
     is no such summary."""
     try:
@@ -1157,7 +1157,7 @@ def _move_into_place(build: Path, target: Path) -> Path | None:
 
 def _remove_stale_builds(out_root: Path) -> None:
     """Delete ``<out>.tmp-<pid>-*`` / ``<out>.old-<pid>-*`` folders left by a report whose process is gone
-    (killed with SIGKILL, or a power cut) and marked as acs's (:data:`MARKER`); a running report's
+    (killed with SIGKILL, or a power cut) and marked as acs's (`MARKER`); a running report's
     folders, and any folder without the marker, are left alone."""
     parent = out_root.parent if str(out_root.parent) else Path(".")
     if not parent.is_dir():
@@ -1216,7 +1216,7 @@ def main(args: Any) -> int:
 
     0 when every run is ok, 1 when some run failed or reported a status other than ok (the
     report is written all the same), 2 for bad input (an unwritable folder, an unknown homework,
-    a full disk). A signal raises :class:`Interrupted` (the CLI exits with 128 + its number).
+    a full disk). A signal raises `Interrupted` (the CLI exits with 128 + its number).
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
     out_root = Path(args.out if args.out is not None else "out/report")

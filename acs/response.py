@@ -55,7 +55,7 @@ def second_order_response(e0: Any, ed0: Any, wn: float, zeta: float, t: Any) -> 
 
 def step_settling_time(t: NDArray[np.float64], err: NDArray[np.float64], t_start: float = 0.0,
                        tol: float = 0.02) -> NDArray[np.float64]:
-    """The settling time of a step response: per column, :func:`settling_time` into the band
+    """The settling time of a step response: per column, [`settling_time`][acs.response.settling_time] into the band
     ``tol · |err(t_start)|`` (the 2 % settling time by default).
 
     Parameters

@@ -172,7 +172,8 @@ class Robot:
 
     def limit_excess(self, q: ArrayLike) -> NDArray[np.float64]:
         """How far each joint of ``q`` lies beyond its limits [rad or m]: ``max(0, lower − q, q − upper)`` of
-        :meth:`in_limits` ``(q)``, 0 on a joint inside its range (a nonzero entry names a violated limit and
+        [`in_limits`][acs.robot.Robot.in_limits] ``(q)``, 0 on a joint inside its range (a nonzero entry names a
+        violated limit and
         by how much; a revolute joint's is the distance of the nearest ``q + 2πk``)."""
         q = self.check_q(q)
         return _excess(nearest_turn(q, self.lower, self.upper, self.wraps), self.lower, self.upper)
@@ -259,7 +260,7 @@ TWO_PI = 2.0 * math.pi
 
 
 def wrapping_joints(joint_types: Sequence[str], lower: ArrayLike, upper: ArrayLike) -> NDArray[np.bool_]:
-    """True per revolute joint with finite limits (below :data:`UNLIMITED`): the joints whose range is
+    """True per revolute joint with finite limits (below `UNLIMITED`): the joints whose range is
     judged modulo 2π. A revolute joint with a limited range cannot wrap, but the angles ``q`` and
     ``q + 2πk`` are one pose of it, so a pose is inside when one of them is."""
     lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
@@ -294,7 +295,8 @@ def nearest_turn(q: ArrayLike, lower: ArrayLike, upper: ArrayLike, wraps: ArrayL
 
 
 def path_in_limits(Q: ArrayLike, lower: ArrayLike, upper: ArrayLike, wraps: ArrayLike) -> NDArray[np.float64]:
-    """A continuous path ``Q`` (N, n) turned, joint by joint, by the one ``2πk`` that :func:`nearest_turn`
+    """A continuous path ``Q`` (N, n) turned, joint by joint, by the one ``2πk`` that
+    [`nearest_turn`][acs.robot.nearest_turn]
     gives its first sample: a revolute joint with a limited range cannot wrap, so the whole path lies in
     one turn, and the path leaves the range wherever the turned ``Q`` is outside ``[lower, upper]``."""
     Q = np.asarray(Q, dtype=float)
@@ -389,13 +391,13 @@ _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
 def _read_urdf(path: Path) -> bytes:
-    """The bytes of the URDF at ``path`` (at most :data:`MAX_URDF_BYTES`, nesting and attributes within
-    :func:`~acs.model_source.check_xml_shape`'s caps), or a clear error."""
+    """The bytes of the URDF at ``path`` (at most `MAX_URDF_BYTES`, nesting and attributes within
+    `check_xml_shape`'s caps), or a clear error."""
     return read_urdf_bytes(path)
 
 
 def _number(text: str | None, what: str, path: Path | str, *, default: float | None = None) -> float:
-    """``text`` as a finite float, or a :class:`URDFError` naming ``what``."""
+    """``text`` as a finite float, or a [`URDFError`][acs.errors.URDFError] naming ``what``."""
     if text is None:
         if default is None:
             raise URDFError(f"{path}: {what} is missing")
@@ -426,8 +428,8 @@ def _check_origin(el: ET.Element, owner: str, path: Path | str) -> None:
 
 
 def _check_inertial(link: ET.Element, path: Path | str) -> list[str]:
-    """Mass and inertia of one link: numbers, finite, 0 ≤ m ≤ :data:`MAX_LINK_MASS`, inertia positive
-    semi-definite (a :class:`URDFError` otherwise).
+    """Mass and inertia of one link: numbers, finite, 0 ≤ m ≤ `MAX_LINK_MASS`, inertia positive
+    semi-definite (a [`URDFError`][acs.errors.URDFError] otherwise).
 
     Returns the physical inconsistencies acs can still compute with, each naming the link: principal
     moments that break the triangle inequality I1 + I2 ≥ I3 (no body has them), an inertia without
@@ -525,10 +527,11 @@ def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "i
     """Read and check a URDF before Pinocchio sees it: size, XML, element counts, joints, inertias.
 
     ``locked`` names joints the model locks (a mimic joint is accepted there). The physical
-    inconsistencies of :func:`_check_inertial` are ignored (``consistency="ignore"``: the URDF was
-    loaded already), warned about as a :class:`~acs.errors.PhysicalConsistencyWarning` (``"warn"``)
+    inconsistencies of `_check_inertial` are ignored (``consistency="ignore"``: the URDF was
+    loaded already), warned about as a [`PhysicalConsistencyWarning`][acs.errors.PhysicalConsistencyWarning]
+    (``"warn"``)
     or refused (``"strict"``). ``defer_mimic`` accepts every mimic joint here: the caller refuses
-    those it does not lock (:func:`_check_mimic`).
+    those it does not lock (`_check_mimic`).
     """
     data = _read_urdf(path)
     try:
@@ -560,7 +563,7 @@ def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "i
 
 
 def _check_urdf_file(path: Path) -> ET.Element:
-    """The checked XML tree of the URDF at ``path`` (see :func:`_parse_urdf`)."""
+    """The checked XML tree of the URDF at ``path`` (see `_parse_urdf`)."""
     return _parse_urdf(path)
 
 
@@ -659,7 +662,7 @@ def _model_xml(root: ET.Element) -> tuple[str, list[str]]:
     """The URDF text Pinocchio builds from, and the continuous joints in it.
 
     A continuous joint becomes a revolute joint (one angle q [rad], not Pinocchio's (cos, sin)
-    pair) whose infinite limits :func:`_build_model` sets after the build.
+    pair) whose infinite limits `_build_model` sets after the build.
     """
     continuous = []
     for j in root.findall("joint"):
@@ -679,7 +682,7 @@ def _model_xml(root: ET.Element) -> tuple[str, list[str]]:
 def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[str] = (), *,
                  consistency: str = "ignore") -> pin.Model:
     """Pinocchio's model of the checked URDF ``root`` (read from ``path`` when not given, with the
-    ``consistency`` checks of :func:`_parse_urdf`)."""
+    ``consistency`` checks of `_parse_urdf`)."""
     root = copy.deepcopy(root) if root is not None else _parse_urdf(path, locked, consistency=consistency)
     xml, continuous = _model_xml(root)
     try:
@@ -698,7 +701,7 @@ def _build_model(path: Path, root: ET.Element | None = None, locked: Sequence[st
 
 
 def _check_mimic(root: ET.Element, path: Path | str, locked: Mapping[str, float]) -> None:
-    """Refuse a mimic joint the model does not lock (the message of :func:`_check_joint`)."""
+    """Refuse a mimic joint the model does not lock (the message of `_check_joint`)."""
     for j in root.findall("joint"):
         mimic = j.find("mimic")
         if mimic is not None and j.get("type") in _MOVING and j.get("name") not in locked:
@@ -835,11 +838,11 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
         End-effector frame; defaults to ``ee`` for the shipped arms, the arm's tool frame for
         example-robot-data, and the last link of the chain for a plain URDF.
     strict : bool, default False
-        Refuse (:class:`URDFError`) the physically inconsistent inertial data that otherwise load
-        with a :class:`~acs.errors.PhysicalConsistencyWarning`.
+        Refuse ([`URDFError`][acs.errors.URDFError]) the physically inconsistent inertial data that otherwise load
+        with a [`PhysicalConsistencyWarning`][acs.errors.PhysicalConsistencyWarning].
     lock : dict, optional
         ``{joint: value}`` [rad or m]: joints of a URDF file to lock at a value inside their limits
-        (:func:`pinocchio.buildReducedModel`; ``Robot.locked`` lists them). In a tree that branches
+        (`pinocchio.buildReducedModel`; ``Robot.locked`` lists them). In a tree that branches
         (a hand with fingers), the joints not given that do not move the end-effector frame are
         locked at 0, or at the limit nearest to 0, with a ``UserWarning`` naming them; its default
         end-effector frame is the last link fixed where it branches (the hand).
@@ -851,13 +854,13 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
     InputValueError
         An empty name.
     URDFError
-        The file is missing, larger than :data:`MAX_URDF_BYTES` (10 MB), malformed, nested deeper
-        than :data:`~acs.model_source.MAX_XML_DEPTH` (100), with an element of more than
-        :data:`~acs.model_source.MAX_XML_ATTRIBUTES` (64) attributes or with XML entities, not a
-        serial chain of at most :data:`MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a
-        mass that is not a finite number in [0, :data:`MAX_LINK_MASS`], an inertia that is not
-        finite, positive semi-definite and below :data:`MAX_LINK_INERTIA`, an origin that is not
-        finite or beyond :data:`MAX_LENGTH`, a non-finite axis or limit, lower > upper, a mimic
+        The file is missing, larger than `MAX_URDF_BYTES` (10 MB), malformed, nested deeper
+        than `MAX_XML_DEPTH` (100), with an element of more than
+        `MAX_XML_ATTRIBUTES` (64) attributes or with XML entities, not a
+        serial chain of at most `MAX_JOINTS` (64) 1-DoF joints, or holds impossible data: a
+        mass that is not a finite number in [0, `MAX_LINK_MASS`], an inertia that is not
+        finite, positive semi-definite and below `MAX_LINK_INERTIA`, an origin that is not
+        finite or beyond `MAX_LENGTH`, a non-finite axis or limit, lower > upper, a mimic
         joint, a joint that moves no mass. Each message names the link or joint. Continuous joints
         load as revolute joints with infinite limits (one angle q [rad]).
 

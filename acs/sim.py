@@ -3,7 +3,7 @@
 The plant is Pinocchio's articulated-body algorithm (ABA) with, when asked, a motor model per
 joint (reflected rotor inertia r² J_m as Pinocchio armature, viscous damping r² b_m, smoothed
 Coulomb friction), the URDF's viscous joint damping, and an external wrench on a frame (an
-environment such as :class:`acs.environment.PlanarSurface`, or a function of time).
+environment such as [`acs.environment.PlanarSurface`][acs.environment.PlanarSurface], or a function of time).
 
 ``simulate`` calls the controller once per control period ``dt`` and holds its torque
 (zero-order hold) while the plant takes ``substeps`` integration steps of ``dt / substeps``
@@ -11,9 +11,10 @@ with classical RK4 or semi-implicit Euler. A guard stops the run on NaN/inf or `
 (naming a singular task Jacobian when that is the cause).
 
 The joint limits are known to the plant: every result records where a joint left its range or
-exceeded its velocity limit (:class:`LimitViolations`, warned as :class:`JointLimitWarning`), and
+exceeded its velocity limit ([`LimitViolations`][acs.sim.LimitViolations], warned as
+[`JointLimitWarning`][acs.sim.JointLimitWarning]), and
 ``Plant(limits="stop")`` adds spring–damper hard stops. Every result also carries the residual of
-its energy balance and the plant's fastest mode against the step (:class:`StepSizeWarning`), so a
+its energy balance and the plant's fastest mode against the step ([`StepSizeWarning`][acs.sim.StepSizeWarning]), so a
 run that is "ok" but inaccurate says so.
 """
 from __future__ import annotations
@@ -40,7 +41,7 @@ from .robot import Robot, path_in_limits
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
-#: what :class:`Plant` does with the joint limits
+#: what [`Plant`][acs.sim.Plant] does with the joint limits
 LIMIT_MODES = ("warn", "stop", "off")
 #: a limit at or beyond this magnitude is "no limit" (URDF continuous joints, Pinocchio's ±1.8e308)
 NO_LIMIT = 1e10
@@ -150,17 +151,18 @@ class Plant:
         A prescribed wrench on ``wrench_frame`` (world axes, about the frame origin), added to the
         environment's.
     limits : {"warn", "stop", "off"}
-        What the joint limits of ``robot`` do. Every :func:`simulate` result records where the run
-        left a joint's position range or exceeded its velocity limit (:class:`LimitViolations`);
-        ``"warn"`` (default) also emits one :class:`JointLimitWarning` per violated joint, ``"off"``
+        What the joint limits of ``robot`` do. Every [`simulate`][acs.sim.simulate] result records where the run
+        left a joint's position range or exceeded its velocity limit ([`LimitViolations`][acs.sim.LimitViolations]);
+        ``"warn"`` (default) also emits one [`JointLimitWarning`][acs.sim.JointLimitWarning] per violated joint,
+        ``"off"``
         only records. ``"stop"`` adds a one-sided spring–damper hard stop at each finite position
-        limit (see :meth:`stop_torque`) and warns when a joint hits it. Velocity limits are never
+        limit (see [`stop_torque`][acs.sim.Plant.stop_torque]) and warns when a joint hits it. Velocity limits are never
         enforced (a drive's saturation is the controller's business), only recorded.
     stop_restitution : float
         Coefficient of restitution e ∈ (0, 1] of the hard stops: the exit speed is e times the
         entry speed of a joint hitting its stop (damping ratio ζ = −ln e / √(π² + ln² e)).
     stop_frequency : float, optional
-        Natural frequency ω_s [rad/s] of the hard stops. Default: chosen by :func:`simulate` from
+        Natural frequency ω_s [rad/s] of the hard stops. Default: chosen by [`simulate`][acs.sim.simulate] from
         its integration step h as ``STOP_FRACTION[method] / h`` (RK4: ω_s h = 0.1, about 30 steps per
         contact), so the stop is as stiff as the step resolves.
     """
@@ -254,7 +256,8 @@ class Plant:
         return tau_f
 
     def friction_derivative(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``∂τ_f/∂q̇`` (its diagonal, n) of :meth:`friction` at ``v``: ``b + c/ε sech²(q̇/ε)`` [N m s/rad]."""
+        """``∂τ_f/∂q̇`` (its diagonal, n) of [`friction`][acs.sim.Plant.friction] at ``v``: ``b + c/ε sech²(q̇/ε)`` [N
+        m s/rad]."""
         dfric = np.array(self.viscous, dtype=float).copy() if self.has_friction else np.zeros(self.nv)
         if self.has_coulomb:
             u = np.exp(-2.0 * np.abs(v / self.coulomb_eps))  # sech²(x) = 4 e^{−2|x|} / (1 + e^{−2|x|})², no overflow
@@ -262,10 +265,11 @@ class Plant:
         return dfric
 
     def set_step(self, h: float, method: str = "rk4") -> float:
-        """Size the hard stops for integration step ``h`` [s] (called by :func:`simulate`); returns ω_s [rad/s].
+        """Size the hard stops for integration step ``h`` [s] (called by [`simulate`][acs.sim.simulate]); returns ω_s
+        [rad/s].
 
         Without an explicit ``stop_frequency`` the stops get ``ω_s = STOP_FRACTION[method] / h``; an
-        explicit one larger than that is kept but warned about (:class:`StepSizeWarning`).
+        explicit one larger than that is kept but warned about ([`StepSizeWarning`][acs.sim.StepSizeWarning]).
         """
         safe = STOP_FRACTION[method] / h
         if self.stop_frequency is None:
@@ -318,7 +322,8 @@ class Plant:
 
     def _fast_acceleration(self) -> Callable[[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
                                              NDArray[np.float64]]:
-        """``acc(t, q, v, tau)`` for the integrator: :meth:`acceleration` without its branches when the
+        """``acc(t, q, v, tau)`` for the integrator: [`acceleration`][acs.sim.Plant.acceleration] without its branches
+        when the
         plant is plain rigid-body dynamics (or has only viscous friction)."""
         model, data, aba = self.model, self.data, pin.aba
         if self.has_wrench or self.has_coulomb or self.has_stops:
@@ -357,9 +362,9 @@ class LimitViolations:
     ``q_i > upper_i + LIMIT_TOL``; over its velocity limit when ``|q̇_i| > velocity_limit_i + LIMIT_TOL``.
     A revolute joint with a limited range cannot wrap, but ``q`` and ``q + 2πk`` are one pose: its path
     is judged in the one turn ``2πk`` that puts its start inside the range (nearest it when none does,
-    :func:`acs.robot.path_in_limits`), so a run that starts at 2.1561 rad on the IRB1600's J3
+    [`acs.robot.path_in_limits`][acs.robot.path_in_limits]), so a run that starts at 2.1561 rad on the IRB1600's J3
     (−245° … +65°) starts inside, at −4.1271 rad, and a path that then crosses +65° still leaves it
-    (:func:`simulate` judges so unless the plant has hard stops, which act on the range as written).
+    ([`simulate`][acs.sim.simulate] judges so unless the plant has hard stops, which act on the range as written).
     Times are of the first such sample (NaN: never), excesses the largest distance beyond the limit
     over the run (0: never) [rad, m, rad/s or m/s]. ``side`` is −1 when the first violation was of
     the lower limit, +1 of the upper, 0 never. Infinite limits mean none. Only logged samples (every
@@ -384,7 +389,7 @@ class LimitViolations:
                  velocity_limit: NDArray[np.float64], *,
                  wraps: NDArray[np.bool_] | None = None) -> "LimitViolations":
         """The violations of the logged samples ``t (N,)``, ``Q, V (N, n)``; ``wraps`` (n,) marks the joints
-        whose range is judged modulo 2π (:attr:`acs.robot.Robot.wraps`; default none)."""
+        whose range is judged modulo 2π ([`acs.robot.Robot.wraps`][acs.robot.Robot.wraps]; default none)."""
         n = Q.shape[1]
         if wraps is not None:
             Q = path_in_limits(Q, lower, upper, wraps)
@@ -421,7 +426,7 @@ class LimitViolations:
         return bool(self.position_joints or self.velocity_joints)
 
     def metrics(self) -> dict[str, Any]:
-        """The fixed-shape entries :func:`simulate` puts in ``Result.metrics`` (lists of n numbers)."""
+        """The fixed-shape entries [`simulate`][acs.sim.simulate] puts in ``Result.metrics`` (lists of n numbers)."""
         return {"limit_violation_time": self.position_time.tolist(),
                 "limit_violation_excess": self.position_excess.tolist(),
                 "limit_violation_side": self.side.tolist(),
@@ -466,8 +471,8 @@ class Result:
     rate ``[ṗ; φ̇]``; ``x_ref``/``xd_ref`` the pose reference padded to 6 columns (unreferenced
     columns copy the measured ones, ``x_ref_mask`` tells which are set); ``wrench`` the environment's
     wrench on the end effector (world axes). ``violations`` records the joint- and velocity-limit
-    violations (:class:`LimitViolations`, also in ``metrics``); ``metrics`` holds the energy balance
-    and the step check too (see :func:`simulate`).
+    violations ([`LimitViolations`][acs.sim.LimitViolations], also in ``metrics``); ``metrics`` holds the energy balance
+    and the step check too (see [`simulate`][acs.sim.simulate]).
     """
 
     t: NDArray[np.float64]
@@ -579,7 +584,7 @@ class Result:
         return path
 
     def plot(self, kind: str = "joint"):
-        """A matplotlib figure of the run (``joint``, ``task`` or ``wrench``); see :mod:`acs.plotting`."""
+        """A matplotlib figure of the run (``joint``, ``task`` or ``wrench``); see [`acs.plotting`][acs.plotting]."""
         from . import plotting
 
         funcs = {"joint": "joint_tracking", "task": "task_tracking", "wrench": "wrench"}
@@ -684,7 +689,8 @@ def _pad6(x: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_
 
 @dataclass
 class _Log:
-    """The preallocated time series of one run (``N`` rows), filled sample by sample by :func:`simulate`."""
+    """The preallocated time series of one run (``N`` rows), filled sample by sample by
+    [`simulate`][acs.sim.simulate]."""
 
     t: NDArray[np.float64]
     q: NDArray[np.float64]
@@ -744,7 +750,7 @@ class _Log:
 
 @dataclass(frozen=True)
 class _Failure:
-    """Why a run stopped early: :attr:`Result.status`, ``message``, ``fail_time`` [s], ``fail_joint`` (0-based)."""
+    """Why a run stopped early: `Result.status`, ``message``, ``fail_time`` [s], ``fail_joint`` (0-based)."""
 
     status: str
     message: str
@@ -760,7 +766,7 @@ def _torque_failure(tau: NDArray[np.float64], t: float) -> _Failure:
 def _rk4_tables(h: float) -> tuple[NDArray[np.float64], ...]:
     """Classical RK4 for q̈ = f(q, q̇) as linear maps of ``Z = [q, v, a1, a2, a3, a4]`` (rows).
 
-    Stage k evaluates ``a_k = f(q_k, v_k)`` with ``(q_k, v_k) = C_k Z``::
+    Stage k evaluates ``a_k = f(q_k, v_k)`` with ``(q_k, v_k) = C_k Z``:
 
         q2 = q + h/2 v,              v2 = v + h/2 a1
         q3 = q + h/2 v2 = q + h/2 v + h²/4 a1,   v3 = v + h/2 a2
@@ -784,7 +790,8 @@ def rk4_step(f: Callable[[NDArray[np.float64], NDArray[np.float64], float], NDAr
 
     The caller fills rows 0–2 (q, v and ``a1 = f(q, v)``); ``f(q_k, v_k, s)`` returns stage k's
     acceleration (shape of ``q_k``) at the time offset ``s`` (h/2, h/2, h). Returns ``CF Z`` (2, m):
-    the rows q⁺, v⁺. One run (:func:`simulate`) has m = n; a batch (:func:`acs.batch.simulate_batch`)
+    the rows q⁺, v⁺. One run ([`simulate`][acs.sim.simulate]) has m = n; a batch
+    ([`acs.batch.simulate_batch`][acs.batch.simulate_batch])
     m = n·B, rollout-major, so both take the very same stage arithmetic (the 2×6 products give each
     column the same bits whatever m).
     """
@@ -813,8 +820,8 @@ def _advance(acc: Callable[[float, NDArray[np.float64], NDArray[np.float64], NDA
     """One control period from ``(q, v)`` at ``t``: ``substeps`` steps of ``h`` with the torque ``tau`` held.
 
     Returns ``(q⁺, v⁺, a)``, ``a = acc(t, q, v, tau)`` the acceleration at the start of the period (the
-    logged one). Every RK4 step is :func:`rk4_step` on the scratch ``Z`` (6, n), stage k evaluated as
-    ``acc(t_s + s_k, q_k, v_k, tau)``; semi-implicit Euler is :func:`euler_step`.
+    logged one). Every RK4 step is [`rk4_step`][acs.sim.rk4_step] on the scratch ``Z`` (6, n), stage k evaluated as
+    ``acc(t_s + s_k, q_k, v_k, tau)``; semi-implicit Euler is [`euler_step`][acs.sim.euler_step].
     """
     a_start = a1 = acc(t, q, v, tau)  # a non-finite τ shows up here, then in v
     for sub in range(substeps):
@@ -872,7 +879,7 @@ def _run_meta(plant: Plant, controller: Controller, *, dt: float, substeps: int,
 
 def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, Any], step_check: dict[str, float],
             *, log_pose: bool) -> Result:
-    """The :class:`Result` of a finished run: the pose log, the limit violations and the energy balance."""
+    """The [`Result`][acs.sim.Result] of a finished run: the pose log, the limit violations and the energy balance."""
     robot = plant.robot
     N = log.t.size
     X = np.zeros((N, 6))
@@ -896,17 +903,18 @@ def _result(plant: Plant, log: _Log, failure: _Failure | None, meta: dict[str, A
                   meta=meta, metrics=metrics, robot_name=robot.name, violations=violations)
 
 
-#: most integration steps (control periods × substeps) one :func:`simulate` call accepts
+#: most integration steps (control periods × substeps) one [`simulate`][acs.sim.simulate] call accepts
 MAX_STEPS = 1_000_000
 
 
 @dataclass(frozen=True)
 class SimConfig:
-    """The timing and guard of a run, shared by :func:`simulate` and :func:`acs.batch.simulate_batch`.
+    """The timing and guard of a run, shared by [`simulate`][acs.sim.simulate] and
+    [`acs.batch.simulate_batch`][acs.batch.simulate_batch].
 
     Built validated (every field named in its error): ``t_final`` and ``dt`` positive and finite with
     ``t_final / dt`` a whole number of control periods, ``substeps`` a whole number ≥ 1, at most
-    :data:`MAX_STEPS` integration steps, ``method`` ``"rk4"`` or ``"euler"``, ``v_max`` positive.
+    `MAX_STEPS` integration steps, ``method`` ``"rk4"`` or ``"euler"``, ``v_max`` positive.
 
     Parameters
     ----------
@@ -949,8 +957,9 @@ def friction_torque(v: NDArray[np.float64], viscous: NDArray[np.float64] | None,
                     coulomb: NDArray[np.float64] | None, eps: float) -> NDArray[np.float64] | None:
     """Joint friction (opposing motion) at velocity ``v``: ``viscous·v + coulomb·tanh(v / eps)``.
 
-    The plant's one friction model, used by :meth:`Plant.friction` on a single state and by
-    :func:`acs.batch.simulate_batch` on stacked rollouts (``viscous``, ``coulomb`` tiled to ``v``'s
+    The plant's one friction model, used by [`Plant.friction`][acs.sim.Plant.friction] on a single state and by
+    [`acs.batch.simulate_batch`][acs.batch.simulate_batch] on stacked rollouts (``viscous``, ``coulomb`` tiled to
+    ``v``'s
     length); a term given as None is absent, and None is returned when both are.
     """
     if coulomb is not None:
@@ -995,9 +1004,9 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         ``metrics``) and in ``metrics``: ``step_omega`` (the plant's fastest mode at the start
         [1/s]), ``step_safe`` (the step that mode allows [s]), ``energy_drift`` [J] and
         ``energy_drift_relative`` (the energy-balance residual, NaN where it is not computed).
-        A violated limit emits a :class:`JointLimitWarning` (unless ``plant.limits == "off"``), a
+        A violated limit emits a [`JointLimitWarning`][acs.sim.JointLimitWarning] (unless ``plant.limits == "off"``), a
         step too large for the plant's fastest mode or an energy drift above
-        :data:`ENERGY_DRIFT_TOL` a :class:`StepSizeWarning`.
+        `ENERGY_DRIFT_TOL` a [`StepSizeWarning`][acs.sim.StepSizeWarning].
     """
     robot = plant.robot
     n = plant.nv
@@ -1056,9 +1065,9 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
 
 def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any,
                   method: Any) -> tuple[float, float, int, float, int]:
-    """Validate the timing arguments of :func:`simulate`; ``(t_final, dt, substeps, v_max, steps)`` as
+    """Validate the timing arguments of [`simulate`][acs.sim.simulate]; ``(t_final, dt, substeps, v_max, steps)`` as
     Python floats and ints (numpy integers wrap silently: ``np.int64(2**62) * 5000 == 0`` once let a huge
-    ``substeps`` past the :data:`MAX_STEPS` guard and hung the loop)."""
+    ``substeps`` past the `MAX_STEPS` guard and hung the loop)."""
     for val, label in ((t_final, "t_final"), (dt, "dt")):
         if not (isinstance(val, (int, float, np.integer, np.floating)) and not isinstance(val, (bool, np.bool_))
                 and math.isfinite(val) and val > 0):
@@ -1089,9 +1098,9 @@ def _check_timing(t_final: Any, dt: Any, substeps: Any, v_max: Any,
 
 # ----------------------------------------------------------------------- checks of a run
 
-#: the step rule of :mod:`acs.environment` (ω h ≤ 0.2 for RK4, 0.05 for semi-implicit Euler)
+#: the step rule of [`acs.environment`][acs.environment] (ω h ≤ 0.2 for RK4, 0.05 for semi-implicit Euler)
 STEP_FRACTION = _env.STEP_FRACTION
-#: relative energy-balance residual above which :func:`simulate` warns (RK4 at 1 ms: ~1e-8)
+#: relative energy-balance residual above which [`simulate`][acs.sim.simulate] warns (RK4 at 1 ms: ~1e-8)
 ENERGY_DRIFT_TOL = 1e-3
 #: most samples at which the energy is evaluated (evenly spaced, the last included)
 ENERGY_SAMPLES = 1000
@@ -1140,7 +1149,7 @@ def _divergence_cause(robot: Robot, Q: NDArray[np.float64], t: NDArray[np.float6
     evaluated over the samples before the failure (the last 200, or the last 10 % of the run if
     longer, at most 400 evaluations): a law that divides by J_A's smallest singular value blows up
     within a few periods of passing a singular pose, when the arm has already left it. The worst
-    one above :data:`SINGULAR_COND` is named in the message.
+    one above `SINGULAR_COND` is named in the message.
     """
     if task_mask is not None and task_mask.any():
         rows = np.flatnonzero(task_mask)
@@ -1167,7 +1176,7 @@ def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64]
 
     ``W_τ = Σ_j τ_j · (q_{j+1} − q_j)`` is the exact work of the held torques (τ is constant over each
     period); ``D`` the friction loss ``∫ (F_v q̇ + F_c tanh(q̇/ε)) · q̇ dt`` by the trapezoidal rule over
-    the logged samples; E = T + U of :meth:`Plant.energy` at up to :data:`ENERGY_SAMPLES` samples.
+    the logged samples; E = T + U of [`Plant.energy`][acs.sim.Plant.energy] at up to `ENERGY_SAMPLES` samples.
     The relative figure divides by the largest of the run's kinetic energy, potential change, work
     and loss. A conservative, unforced, unactuated run thus measures the integrator's drift; NaN
     when an environment or external wrench acts or a hard stop was engaged (their energy is not
@@ -1198,7 +1207,7 @@ def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64]
 
 def _warn_about(label: str, plant: Plant, result: Result, h: float, method: str) -> None:
     """The warnings of a finished run: one per violated limit, the step size, the energy drift (stack level:
-    the caller of :func:`simulate`)."""
+    the caller of [`simulate`][acs.sim.simulate])."""
     violations, metrics = result.violations, result.metrics
     if plant.limits != "off" and violations is not None:
         for msg in violations.messages(label, plant.robot.joint_types, mode=plant.limits):

@@ -2,10 +2,10 @@
 
 Layers (docs/sweeps.md):
 
-1. A :class:`SweepSpec` per sweepable experiment names its parameters (units, defaults) and builds,
-   for a chunk of samples, one batched closed loop (:func:`acs.batch.simulate_batch`) plus the
+1. A `SweepSpec` per sweepable experiment names its parameters (units, defaults) and builds,
+   for a chunk of samples, one batched closed loop ([`acs.batch.simulate_batch`][acs.batch.simulate_batch]) plus the
    theory of each sample (the predicted steady error, the PD + g(q_d) stability condition, …).
-2. :func:`sample_table` builds every sample's parameters from ``--grid name=lo:hi:n`` (a Cartesian
+2. `sample_table` builds every sample's parameters from ``--grid name=lo:hi:n`` (a Cartesian
    product), ``--samples N`` and ``--mass-error P%``. Sample i's random draws come from
    ``SeedSequence(seed).spawn(N)[i]`` (written as ``SeedSequence(seed, spawn_key=(i,))``), made when the
    table is built: a sample's result depends on its parameters and its own seed only — never on the
@@ -532,7 +532,8 @@ GUARD_ATOL, GUARD_RTOL = 1e-6, 1e-3
 
 def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
     """(B,) largest |λ| [1/s] of each rollout's closed loop (plant + law) linearised at its final state
-    (central differences of q̈(q, q̇, τ(q, q̇)), as :func:`acs.sim.fastest_mode` does for the plant alone);
+    (central differences of q̈(q, q̇, τ(q, q̇)), as [`acs.sim.fastest_mode`][acs.sim.fastest_mode] does for the plant
+    alone);
     NaN for a rollout that diverged."""
     from .control.batch import BatchReference
 
@@ -574,8 +575,8 @@ def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
 def _step_guard(spec: SweepSpec, robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any], setup: Setup,
                 res: Any) -> tuple[NDArray[np.float64], dict[int, tuple[float, int]]]:
     """The single run's step-size rule per sample: ``|λ| h`` of the closed loop at the final state and,
-    for every sample that did not diverge with ``|λ| h`` above :data:`acs.sim.STEP_FRACTION` (RK4: 0.2),
-    a re-run with :data:`GUARD_SUBSTEPS` substeps. A sample that diverges there, or ends elsewhere, is
+    for every sample that did not diverge with ``|λ| h`` above `acs.sim.STEP_FRACTION` (RK4: 0.2),
+    a re-run with `GUARD_SUBSTEPS` substeps. A sample that diverges there, or ends elsewhere, is
     the integrator's artefact: ``{b: (fail_time, fail_joint)}`` (NaN, 0 when it ends elsewhere)."""
     from .batch import simulate_batch
     from .sim import STEP_FRACTION
@@ -642,7 +643,7 @@ def _duration(seconds: float) -> str:
 
 
 class _Progress:
-    """Samples done: a tqdm bar on a terminal, else a line every :data:`PROGRESS_EVERY` s and at the end."""
+    """Samples done: a tqdm bar on a terminal, else a line every `PROGRESS_EVERY` s and at the end."""
 
     def __init__(self, total: int, done: int, label: str, enabled: bool) -> None:
         self.total, self.done, self.label, self.enabled = total, done, label, enabled
@@ -1220,7 +1221,7 @@ class Interrupted(KeyboardInterrupt):
 
 
 class _StopOnSignals:
-    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (once: a second signal while the
+    """SIGINT and SIGTERM raise `Interrupted` in the main thread (once: a second signal while the
     cluster stops is ignored, the clean-up is bounded). Elsewhere a no-op."""
 
     def __init__(self) -> None:
@@ -1271,7 +1272,7 @@ def _carried(cm: Any) -> Iterator[Any]:
 
 def write_outputs(out: SweepOutput, spec: SweepSpec, robot: Any, out_dir: Path, plots: bool = True) -> list[Path]:
     """``samples.csv``, ``sweep_<experiment>.png`` and ``index.html`` as one set: each written to its own
-    temporary file (:func:`acs.io.atomic_open`) and the three renamed only when all three are complete, so
+    temporary file (`acs.io.atomic_open`) and the three renamed only when all three are complete, so
     a failure (a full disk) leaves the earlier set as it was and names the file it could not write."""
     import io as _io
 
@@ -1336,7 +1337,7 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     a full disk), and ``resume=True`` takes the samples a stopped run of the same sweep finished
     instead of computing them again. ``connect_timeout`` bounds the connection to ``scheduler``
     (its handshake and the first worker); ``stall_timeout`` the time without a finished chunk on
-    Dask (default :data:`STALL_TIMEOUT`, at least :data:`STALL_FACTOR` × the first chunk's time).
+    Dask (default `STALL_TIMEOUT`, at least `STALL_FACTOR` × the first chunk's time).
     """
     spec = get_spec(name)
     if robot_name is not None and not str(robot_name).strip():

@@ -1,6 +1,6 @@
 """Closed forms of a DH arm with sympy: H_i^0, J, J_A (ZYZ), T(φ), U, B, C, g and T.
 
-Built from the rows of an :class:`~acs.robots.dh.ArmDefinition` (not from Pinocchio)::
+Built from the rows of an [`ArmDefinition`][acs.robots.dh.ArmDefinition] (not from Pinocchio):
 
     arm = SymbolicArm(acs.robots.DEFINITIONS["rrr"])
     arm.frames()[-1]             # H_4^0 in θ1..θ3 and l1..l4
@@ -220,7 +220,7 @@ class SymbolicArm:
 
     @staticmethod
     def entries(M: Any) -> list[list[str]]:
-        """Every entry of the matrix ``M`` as :meth:`sstr` text, row by row."""
+        """Every entry of the matrix ``M`` as [`sstr`][acs.symbolic.SymbolicArm.sstr] text, row by row."""
         return [[SymbolicArm.sstr(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
 
     @staticmethod
@@ -235,7 +235,7 @@ class SymbolicArm:
     @staticmethod
     def coefficients(expr: Any) -> dict[str, float]:
         """Term → coefficient of ``expr`` expanded (``sympy.expand(expr).as_coefficients_dict()``):
-        each term as :meth:`sstr` text, the constant term under ``"1"``."""
+        each term as [`sstr`][acs.symbolic.SymbolicArm.sstr] text, the constant term under ``"1"``."""
         return {("1" if k == 1 else SymbolicArm.sstr(k)): float(v)
                 for k, v in sp.expand(expr).as_coefficients_dict().items()}
 
@@ -423,7 +423,8 @@ def _tidy(e: Any) -> Any:
 
 
 def symbolic_arm(name: str) -> SymbolicArm:
-    """The cached :class:`SymbolicArm` of a shipped DH arm (``rrr``, ``rpr``, ``irb1600``, ``link1``)."""
+    """The cached [`SymbolicArm`][acs.symbolic.SymbolicArm] of a shipped DH arm (``rrr``, ``rpr``, ``irb1600``,
+    ``link1``)."""
     if not isinstance(name, str) or name not in DEFINITIONS:
         raise unknown_name("DH arm", str(name), DEFINITIONS)
     return _symbolic_arm(name)

@@ -1,6 +1,6 @@
-"""Plain-text tables, written once: :class:`Table` prints them (:meth:`Table.text`), gives them as
-JSON-ready rows (:meth:`Table.records`) and hands its keyed columns to an experiment's metrics
-(:meth:`Table.metrics`). Every command of acs prints its tables through this one formatter.
+"""Plain-text tables, written once: [`Table`][acs.tables.Table] prints them (`Table.text`), gives them as
+JSON-ready rows ([`Table.records`][acs.tables.Table.records]) and hands its keyed columns to an experiment's metrics
+([`Table.metrics`][acs.tables.Table.metrics]). Every command of acs prints its tables through this one formatter.
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ DIGITS = 4
 ROUNDOFF = 1e-12
 #: magnitudes printed in fixed point (``0.001234``, ``3069``); outside it, scientific (``1.234e-05``)
 FIXED_RANGE = (1e-3, 1e4)
-#: most significant digits the largest number of a fixed-point column shows beyond :data:`DIGITS`
+#: most significant digits the largest number of a fixed-point column shows beyond `DIGITS`
 EXTRA_DIGITS = 3
 
 
@@ -44,12 +44,12 @@ def _is_integer_type(v: Any) -> bool:
 def number_formatter(values: Any, digits: int = DIGITS) -> Callable[[Any], str]:
     """One number format for a set of numbers (a table column), chosen by their magnitudes.
 
-    * a number below :data:`ROUNDOFF` times the largest magnitude of ``values`` is round-off and
+    * a number below `ROUNDOFF` times the largest magnitude of ``values`` is round-off and
       prints as ``0`` (the theory's ``1.0e-33`` beside ``0.154``); so does ``-0.0``;
     * whole numbers (ints, or floats that are all whole) print as integers: ``4``, not ``4.0000``;
-    * numbers in :data:`FIXED_RANGE` print in fixed point with one number of decimals for all of
+    * numbers in `FIXED_RANGE` print in fixed point with one number of decimals for all of
       them: the decimals that give the smallest one ``digits`` significant digits, at most
-      ``digits`` + :data:`EXTRA_DIGITS` significant digits for the largest (``3068.9``, ``598.7``);
+      ``digits`` + `EXTRA_DIGITS` significant digits for the largest (``3068.9``, ``598.7``);
     * the others print in scientific notation with ``digits`` significant digits (``-1.121e-14``);
     * NaN and None print as ``—``, infinities as ``inf``/``-inf``, text as it is, vectors as ``(a, b)``.
     """
@@ -95,7 +95,7 @@ def number_formatter(values: Any, digits: int = DIGITS) -> Callable[[Any], str]:
 
 
 def format_number(x: Any, digits: int = DIGITS) -> str:
-    """One number by its magnitude (:func:`number_formatter` of the number alone): ``1.029``,
+    """One number by its magnitude ([`number_formatter`][acs.tables.number_formatter] of the number alone): ``1.029``,
     ``0.0001234`` → ``1.234e-04``, ``4.0`` → ``4``, ``-0.0`` → ``0``."""
     return number_formatter([x], digits)(x)
 
@@ -123,7 +123,7 @@ def format_percent(x: Any, digits: int = 3) -> str:
 
 @dataclass(frozen=True)
 class Column:
-    """One column of a :class:`Table`: a header, its values, a unit for the header, a metric
+    """One column of a [`Table`][acs.tables.Table]: a header, its values, a unit for the header, a metric
     ``key`` under which the values also go into the run's metrics, and a format for numbers."""
 
     header: str
@@ -159,12 +159,12 @@ def _cell(v: Any, fmt: str) -> str:
 
 
 class Table:
-    """A text table whose numbers are written once: :meth:`text` prints them, :meth:`records`
-    gives them as rows, and every :class:`Column` with a ``key`` goes into the run's metrics.
+    """A text table whose numbers are written once: `text` prints them, [`records`][acs.tables.Table.records]
+    gives them as rows, and every [`Column`][acs.tables.Column] with a ``key`` goes into the run's metrics.
 
     Build it from columns (``Table([Column(...), ...])``) or from rows
     (``Table.from_rows(headers, rows)``). Numbers print by magnitude, one format per column
-    (:func:`number_formatter`: :data:`DIGITS` significant digits, round-off as 0), or with the
+    ([`number_formatter`][acs.tables.number_formatter]: `DIGITS` significant digits, round-off as 0), or with the
     column's own ``fmt`` or the table's; NaN and None as ``—``, vectors as ``(a, b, c)``; the first
     column is left-aligned, columns of text left-aligned too, numbers right-aligned.
     """

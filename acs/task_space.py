@@ -1,5 +1,5 @@
 """Task-space kinematics: the rows of the pose vector a task controls, the pose error, the target on
-those rows and :class:`TaskKinematics` (x, J_A, J̇_A q̇ at one state).
+those rows and [`TaskKinematics`][acs.task_space.TaskKinematics] (x, J_A, J̇_A q̇ at one state).
 
 Conventions (``docs/notation.md``): the pose vector of the end effector is
 ``x = (p, φ)`` — position [m] in the world and ZYZ Euler angles ``φ = (φ, ϑ, ψ)`` [rad] —
@@ -10,8 +10,8 @@ default for 6-joint arms) or ``"orientation"``. The task error is
 
     x̃ = x_d − x        (angle differences wrapped to (−π, π])
 
-This module sits below both the inverse kinematics (:func:`acs.ik.task_ik` solves ``x(q) = x_d``
-on the task rows) and the task-space controllers (:mod:`acs.control.task`, which re-exports its
+This module sits below both the inverse kinematics ([`acs.ik.task_ik`][acs.ik.task_ik] solves ``x(q) = x_d``
+on the task rows) and the task-space controllers ([`acs.control.task`][acs.control.task], which re-exports its
 names), so that neither imports the other to reach them.
 """
 from __future__ import annotations
@@ -98,7 +98,7 @@ def pose_error(x_d: ArrayLike, x: ArrayLike, rows: Sequence[int] = TASKS["pose"]
 
 
 def _pose_error(x_d: NDArray[np.float64], x: NDArray[np.float64], rows: Sequence[int]) -> NDArray[np.float64]:
-    """:func:`pose_error` without the argument checks (controllers' hot path)."""
+    """[`pose_error`][acs.task_space.pose_error] without the argument checks (controllers' hot path)."""
     e = x_d - x
     ang = np.array([r >= 3 for r in rows])
     if ang.any():
@@ -157,7 +157,7 @@ class TaskState:
     T : (4, 4)
         Pose ``T_WE``.
     zyz_singular : bool
-        ``|sin ϑ| <`` :data:`acs.kinematics.ZYZ_SINGULAR_TOL` (T(φ) inverted with damping).
+        ``|sin ϑ| <`` `acs.kinematics.ZYZ_SINGULAR_TOL` (T(φ) inverted with damping).
     """
 
     x: NDArray[np.float64]

@@ -1,24 +1,30 @@
 """References for the controllers: callables ``t -> Reference`` (joint space) or ``t -> PoseReference``.
 
-Every generator returns a :class:`Trajectory` (joint space) or a :class:`PoseTrajectory` (task
-space). Both are callables for :func:`acs.sim.simulate` (``ref = traj(t)``) and have a vectorised
+Every generator returns a [`Trajectory`][acs.trajectory.Trajectory] (joint space) or a
+[`PoseTrajectory`][acs.trajectory.PoseTrajectory] (task
+space). Both are callables for [`acs.sim.simulate`][acs.sim.simulate] (``ref = traj(t)``) and have a vectorised
 ``sample(t)`` that returns the three arrays ``(N, n)`` at once (for plots and tests).
 
 Joint space
-    :func:`constant`, :func:`step`, :func:`cubic`, :func:`quintic` (rest to rest, or with given
-    boundary velocities and accelerations; :func:`quintic_coefficients` gives the table
-    ``a0 … a5`` of seed 002), :func:`trapezoidal` (trapezoidal velocity), :func:`sinusoid`
-    (``A sin(ωt + φ) + offset``) and :func:`square_wave_acceleration` (a periodic ``±A``
+    [`constant`][acs.trajectory.constant], [`step`][acs.trajectory.step], [`cubic`][acs.trajectory.cubic],
+    [`quintic`][acs.trajectory.quintic] (rest to rest, or with given
+    boundary velocities and accelerations; [`quintic_coefficients`][acs.trajectory.quintic_coefficients] gives the table
+    ``a0 … a5`` of seed 002), [`trapezoidal`][acs.trajectory.trapezoidal] (trapezoidal velocity),
+    [`sinusoid`][acs.trajectory.sinusoid]
+    (``A sin(ωt + φ) + offset``) and [`square_wave_acceleration`][acs.trajectory.square_wave_acceleration] (a periodic
+    ``±A``
     acceleration integrated exactly into ``q_d``, ``q̇_d``; seed 000 homework 8).
 Task space
-    :func:`pose_setpoint` (a constant pose, optionally with a desired force) and :func:`line`
+    [`pose_setpoint`][acs.trajectory.pose_setpoint] (a constant pose, optionally with a desired force) and
+    [`line`][acs.trajectory.line]
     (a straight line between two positions or poses with quintic timing).
 
 Planned motions (``cubic``, ``quintic``, ``trapezoidal``, ``line`` is left out: it has no joint
 velocities) take ``robot=`` or ``v_max=``: when the peak joint speed exceeds a joint's velocity
-limit a :class:`VelocityLimitWarning` names the joint and gives the minimum feasible duration
+limit a [`VelocityLimitWarning`][acs.trajectory.VelocityLimitWarning] names the joint and gives the minimum feasible
+duration
 (the peak speed of a time-scaled rest-to-rest motion is proportional to ``1/T``); with ``robot=``
-a :class:`PathLimitWarning` names each joint whose planned path leaves its range.
+a [`PathLimitWarning`][acs.trajectory.PathLimitWarning] names each joint whose planned path leaves its range.
 
 Before its start time a planned motion holds its initial value, after its end its final value.
 Units: rad, rad/s, rad/s² for revolute joints, m, m/s, m/s² for prismatic ones; time in s.
@@ -145,10 +151,11 @@ def _velocity_limits(robot, v_max: ArrayLike | None, n: int) -> NDArray[np.float
 
 
 def _check_path(kind: str, traj: "Trajectory", robot) -> None:
-    """Warn (:class:`PathLimitWarning`, one per joint) where the planned path leaves the robot's joint
-    ranges, sampled at :data:`PATH_SAMPLES` points of ``[t0, t0 + duration]``. A revolute joint's path
+    """Warn ([`PathLimitWarning`][acs.trajectory.PathLimitWarning], one per joint) where the planned path leaves the
+    robot's joint
+    ranges, sampled at `PATH_SAMPLES` points of ``[t0, t0 + duration]``. A revolute joint's path
     is judged in the one turn ``2πk`` that puts its start inside the range
-    (:func:`acs.robot.path_in_limits`): a joint with a limited range cannot wrap, so a path from
+    ([`acs.robot.path_in_limits`][acs.robot.path_in_limits]): a joint with a limited range cannot wrap, so a path from
     0 to 2.1561 rad on the IRB1600's J3 (−245° … +65°) crosses +65°, although 2.1561 − 2π is inside."""
     if robot.nq != traj.n:
         raise DimensionError(f"trajectory has {traj.n} joints but robot {robot.name!r} has {robot.nq}")
@@ -198,7 +205,7 @@ def _check_speed(kind: str, peak: NDArray[np.float64], duration: float, robot, v
 class Trajectory:
     """A joint-space reference ``t -> Reference(q_d, q̇_d, q̈_d)``.
 
-    Subclasses implement :meth:`sample`. Attributes: ``n`` (number of joints), ``t0`` and
+    Subclasses implement [`sample`][acs.trajectory.Trajectory.sample]. Attributes: ``n`` (number of joints), ``t0`` and
     ``duration`` (the planned interval ``[t0, t0 + duration]``; ``inf`` for periodic ones),
     ``t_min`` (minimum duration that respects the velocity limits, when they were given).
     """
@@ -360,7 +367,7 @@ def cubic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, robot=None
         Start time [s].
     robot : Robot, optional
         Check the peak speeds against ``robot.velocity_limit`` and the planned path against the
-        joint ranges (a :class:`PathLimitWarning` per joint the path leaves).
+        joint ranges (a [`PathLimitWarning`][acs.trajectory.PathLimitWarning] per joint the path leaves).
     v_max : (n,) array_like, optional
         Velocity limits to check instead of the robot's.
     """
@@ -413,7 +420,7 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
     Continuous acceleration; peak speed ``15 |Δ| / (8 T)`` for rest to rest, so the minimum
     feasible duration is ``T_min = 1.875 max_i |Δ_i| / v_max,i``. Seed 002 plans its 1 s motion
     with ``|Δ_1| = 2.98`` rad: J1 would need 5.58 rad/s against the IRB1600's 3.14 rad/s
-    (T_min ≈ 1.78 s), and :class:`VelocityLimitWarning` says so when ``robot`` is given.
+    (T_min ≈ 1.78 s), and [`VelocityLimitWarning`][acs.trajectory.VelocityLimitWarning] says so when ``robot`` is given.
 
     Parameters
     ----------
@@ -428,7 +435,7 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
         the reference is held at ``q0`` / ``qf`` with zero velocity.
     robot : Robot, optional
         Check against its velocity limits (sampled peak speed) and its path against the joint ranges
-        (see :func:`cubic`).
+        (see [`cubic`][acs.trajectory.cubic]).
     v_max : (n,) array_like, optional
         Velocity limits to check instead of the robot's.
     """
@@ -501,7 +508,7 @@ def trapezoidal(q0: ArrayLike, qf: ArrayLike, T: float, *, blend: float = 1.0 / 
     t0 : float
         Start time [s].
     robot, v_max
-        Velocity limits and joint ranges to check (see :func:`cubic`).
+        Velocity limits and joint ranges to check (see [`cubic`][acs.trajectory.cubic]).
     """
     q0, qf, T = _endpoints(q0, qf, T)
     blend = _finite(blend, "blend")
@@ -786,7 +793,7 @@ def _check_pieces(n_points: int, n_times: int, name: str) -> None:
 
 
 class PiecewiseJointPath:
-    """A joint reference through ``waypoints`` with a rest-to-rest :func:`quintic` on each segment.
+    """A joint reference through ``waypoints`` with a rest-to-rest [`quintic`][acs.trajectory.quintic] on each segment.
 
     Before the first segment the reference holds the first waypoint, between segments (and after
     the last) the waypoint reached; velocity and acceleration are zero there.
@@ -818,7 +825,7 @@ class PiecewiseJointPath:
 
 
 class PiecewiseTaskPath:
-    """A task reference through ``points`` along straight :func:`line` segments (quintic timing).
+    """A task reference through ``points`` along straight [`line`][acs.trajectory.line] segments (quintic timing).
 
     Before the first segment the reference holds the first point; after a segment its end point,
     at rest. Every sample carries the desired wrench ``force``.

@@ -1,16 +1,17 @@
-"""Watch a run: a :class:`~acs.sim.Result` (or one configuration) played in meshcat.
+"""Watch a run: a [`Result`][acs.sim.Result] (or one configuration) played in meshcat.
 
-Two ways out, both built from one list of meshcat commands (a :class:`Scene`):
+Two ways out, both built from one list of meshcat commands (a [`Scene`][acs.viz.Scene]):
 
-* :func:`write_html` / :func:`animation_html` — a self-contained HTML page (meshcat's viewer
+* [`write_html`][acs.viz.write_html] / [`animation_html`][acs.viz.animation_html] — a self-contained HTML page
+(meshcat's viewer
   script inlined, the scene and its looping animation embedded as msgpack commands) that plays
   offline in any browser with WebGL. It is the page meshcat's ``static_html()`` exports, written
   here without starting meshcat's server (the commands are the same msgpack messages, decoded
   synchronously and in order).
-* :func:`serve` — meshcat's own server (its websocket bridge) on a free local port; it prints
-  nothing and opens no browser by itself: the caller prints :attr:`LiveServer.urls` (and the ZMQ
-  command sockets, :attr:`LiveServer.zmq_urls`) and keeps serving until Ctrl-C
-  (:meth:`LiveServer.serve_forever`). The web server and the ZMQ socket bind one address,
+* [`serve`][acs.viz.serve] — meshcat's own server (its websocket bridge) on a free local port; it prints
+  nothing and opens no browser by itself: the caller prints `LiveServer.urls` (and the ZMQ
+  command sockets, `LiveServer.zmq_urls`) and keeps serving until Ctrl-C
+  ([`LiveServer.serve_forever`][acs.viz.LiveServer.serve_forever]). The web server and the ZMQ socket bind one address,
   127.0.0.1 unless told otherwise (meshcat's own bridge listens on every interface).
 
 What a scene shows
@@ -18,9 +19,9 @@ What a scene shows
 * the arm, from the visual geometry of its URDF, each visual at its joint's frame with the URDF
   visual origin (placed by ``pin.buildGeomFromUrdfString``): cylinders, boxes, spheres, capsules
   for the DH arms; the mesh files for arms drawn with meshes (ur5 and panda from
-  example-robot-data's COLLADA files, read by :func:`read_collada`; STL and OBJ inlined as they
+  example-robot-data's COLLADA files, read by [`read_collada`][acs.viz.read_collada]; STL and OBJ inlined as they
   are). Every triangle is kept and inlined into the page (compact: int16 positions, int8
-  normals). Only mesh files :func:`acs.robot.resolve_mesh` allows are opened (inside the URDF's
+  normals). Only mesh files [`acs.robot.resolve_mesh`][acs.robot.resolve_mesh] allows are opened (inside the URDF's
   folder or example-robot-data's ``share`` folder); an arm with a refused, unreadable or too
   large mesh is drawn as a skeleton of cylinders between the joint origins (``meshes=False``
   asks for it);
@@ -35,7 +36,7 @@ What a scene shows
 * the end-effector path as a line (and the reference path for task-space runs);
 * the camera framed on the volume the arm sweeps.
 
-What the command line shows (``--animate``/``--live``, :func:`scenes_from_results`): each entry
+What the command line shows (``--animate``/``--live``, [`scenes_from_results`][acs.viz.scenes_from_results]): each entry
 of an experiment's ``Output.results`` that is an ``acs.sim.Result`` (animated) or a joint
 configuration (``Output.results["pose"] = q``, shown still: hw1–hw5 put the configuration they
 print there); without either, the arm at ``--q`` or its home pose.
@@ -80,7 +81,7 @@ from .robots.dh import segment_frame
 
 #: frames per second of simulated time in the exported animations
 DEFAULT_FPS = 25.0
-#: first port tried by :func:`serve` (meshcat's own default); a port in use → the next free one
+#: first port tried by [`serve`][acs.viz.serve] (meshcat's own default); a port in use → the next free one
 DEFAULT_PORT = 7000
 #: most points drawn in a path line
 MAX_PATH_POINTS = 2000
@@ -533,8 +534,8 @@ def _mesh_geometries(path: Path, rgba: Sequence[float]) -> list[tuple[Any, int, 
 def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
     """The URDF's visuals with their meshes, placed by Pinocchio; None if a mesh cannot be used.
 
-    Every ``<mesh>`` is first resolved with :func:`acs.robot.resolve_mesh` (inside the URDF's
-    folder or a package folder, see :func:`acs.robot.load`); if any is refused, None (the caller
+    Every ``<mesh>`` is first resolved with [`acs.robot.resolve_mesh`][acs.robot.resolve_mesh] (inside the URDF's
+    folder or a package folder, see [`acs.robot.load`][acs.robot.load]); if any is refused, None (the caller
     draws the skeleton; ``load`` has warned about the URI) and no mesh file is opened. The
     visuals are placed by ``pin.buildGeomFromUrdfString`` on a copy of the URDF whose meshes
     are replaced by placeholder spheres, so Pinocchio opens no file either.
@@ -610,10 +611,10 @@ def _mesh_parts(robot: Robot, root: Any) -> list[_Part] | None:
 def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
     """The visuals of ``robot``: the URDF's primitives and meshes, or a skeleton.
 
-    The URDF is read through acs's checked loader (:func:`acs.robot._parse_urdf`: size cap,
+    The URDF is read through acs's checked loader (`acs.robot._parse_urdf`: size cap,
     validation) and handed to Pinocchio as text, which only places the visuals (meshes replaced
     by placeholders: Pinocchio opens no file). Mesh files (COLLADA, STL, OBJ) are read by acs
-    itself, each resolved with :func:`acs.robot.resolve_mesh` first: only files inside the URDF's
+    itself, each resolved with [`acs.robot.resolve_mesh`][acs.robot.resolve_mesh] first: only files inside the URDF's
     folder or example-robot-data's ``share`` folder. If any mesh is refused (``load`` warned
     about it), unreadable or too large, or ``meshes=False``, the arm is drawn as a skeleton of
     cylinders between the joint origins and spheres at the joints, and no mesh file is opened
@@ -647,7 +648,7 @@ def arm_parts(robot: Robot, *, meshes: bool = True) -> list[_Part]:
 
 
 def uses_meshes(parts: Sequence[_Part]) -> bool:
-    """True if ``parts`` (from :func:`arm_parts`) draw a mesh file."""
+    """True if ``parts`` (from [`arm_parts`][acs.viz.arm_parts]) draw a mesh file."""
     return any(isinstance(p.geometry, _BufferMesh) or type(p.geometry).__name__ == "MeshGeometry" for p in parts)
 
 
@@ -721,7 +722,8 @@ def _decimate_points(p: NDArray, most: int = MAX_PATH_POINTS) -> NDArray:
 
 @dataclass
 class Scene:
-    """Meshcat commands that draw (and animate) one run; rendered by :func:`animation_html` or :func:`serve`.
+    """Meshcat commands that draw (and animate) one run; rendered by [`animation_html`][acs.viz.animation_html] or
+    [`serve`][acs.viz.serve].
 
     Attributes
     ----------
@@ -878,8 +880,8 @@ def _line(points: NDArray, color: int, width: float = 2.0):
 def robot_by_name(name: str) -> Robot:
     """A shipped arm or an arm of example-robot-data by its registry name.
 
-    The viewer draws the :class:`Robot` it is given; this fallback (a Result that names its
-    robot) loads only the names :func:`acs.robot.known_robots` lists — never a path, and never
+    The viewer draws the [`Robot`][acs.robot.Robot] it is given; this fallback (a Result that names its
+    robot) loads only the names [`acs.robot.known_robots`][acs.robot.known_robots] lists — never a path, and never
     the name a URDF gives itself (``<robot name="/etc/passwd">``, a custom arm called ``rrr``).
     """
     if name not in known_robots():
@@ -919,7 +921,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         The run (``t`` [s], ``q``; ``q_ref``, ``x``, ``x_ref``, ``x_ref_mask``, ``wrench``,
         ``ref_kind``, ``meta`` are used when present).
     robot : Robot or str, optional
-        The arm (default: the shipped arm ``result.robot_name`` names, see :func:`robot_by_name`).
+        The arm (default: the shipped arm ``result.robot_name`` names, see [`robot_by_name`][acs.viz.robot_by_name]).
     fps : float
         Animation frames per second of simulated time (the page plays in real time).
     title : str, optional
@@ -928,7 +930,7 @@ def result_scene(result: Any, robot: Robot | str | None = None, *, fps: float = 
         Draw the reference (ghost arm or target marker).
     meshes : bool
         Draw the URDF's mesh files (ur5, panda, ...); False: the skeleton, a page of a few kB
-        besides meshcat's script (see :func:`arm_parts`).
+        besides meshcat's script (see [`arm_parts`][acs.viz.arm_parts]).
     """
     mg = _meshcat().geometry
 
@@ -1068,7 +1070,7 @@ def _bounding_sphere(points: NDArray, reach: float) -> tuple[NDArray, float]:
 
 def pose_scene(robot: Robot | str, q: ArrayLike, *, title: str | None = None, meshes: bool = True) -> Scene:
     """The meshcat scene of ``robot`` standing still at configuration ``q`` [rad, m] (``meshes``: as
-    :func:`result_scene`)."""
+    [`result_scene`][acs.viz.result_scene])."""
     robot = robot if isinstance(robot, Robot) else robot_by_name(robot)
     q = robot.check_q(q)
     b = _Builder()
@@ -1174,7 +1176,7 @@ def _page(scene: Scene, script_tag: str) -> str:
 
 
 def page_commands(page: str) -> list[dict]:
-    """The meshcat commands embedded in a page written by :func:`animation_html`, decoded.
+    """The meshcat commands embedded in a page written by [`animation_html`][acs.viz.animation_html], decoded.
 
     For inspection and tests: each is the msgpack message meshcat's viewer receives
     (``{"type": "set_object", "path": ..., ...}``).
@@ -1190,13 +1192,13 @@ def page_commands(page: str) -> list[dict]:
 
 def animation_html(scene_or_result: Any, robot: Robot | str | None = None, *, fps: float = DEFAULT_FPS,
                    title: str | None = None, script_src: str | None = None) -> str:
-    """A self-contained HTML page that plays a run (or shows a :class:`Scene`) offline, looping.
+    """A self-contained HTML page that plays a run (or shows a [`Scene`][acs.viz.Scene]) offline, looping.
 
     Parameters
     ----------
     scene_or_result : Scene or acs.sim.Result
     robot, fps, title :
-        As :func:`result_scene` (ignored for a Scene).
+        As [`result_scene`][acs.viz.result_scene] (ignored for a Scene).
     script_src : str, optional
         Reference meshcat's viewer script at this URL instead of inlining it (the report shares
         one copy among its pages; the page is then not self-contained).
@@ -1212,7 +1214,7 @@ def animation_html(scene_or_result: Any, robot: Robot | str | None = None, *, fp
 
 def write_html(scene_or_result: Any, path: str | Path, robot: Robot | str | None = None, *,
                fps: float = DEFAULT_FPS, title: str | None = None, script_src: str | None = None) -> Path:
-    """Write :func:`animation_html` to ``path`` (folders created); returns the path."""
+    """Write [`animation_html`][acs.viz.animation_html] to ``path`` (folders created); returns the path."""
     text = animation_html(scene_or_result, robot, fps=fps, title=title, script_src=script_src)
     return atomic_write_text(path, text)
 
@@ -1271,7 +1273,7 @@ def _bind_error(exc: OSError) -> str:
 
 
 def check_live_host(host: str) -> str:
-    """:func:`check_host`, and a server can listen on the address here (it is one of this machine's):
+    """[`check_host`][acs.viz.check_host], and a server can listen on the address here (it is one of this machine's):
     refused before a run rather than after it."""
     host = check_host(host)
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
@@ -1335,7 +1337,7 @@ def _bridge_class() -> type:
     on ``0.0.0.0`` and ``[::]``, and it prints every websocket connection and the traceback of
     any message it cannot parse. This subclass sets the bridge up itself: the web server
     (tornado) and the ZMQ command socket bind ``host`` only, the ZMQ port is chosen by the OS
-    and reported (:attr:`zmq_url`), and the websocket handler prints nothing and drops any
+    and reported (`zmq_url`), and the websocket handler prints nothing and drops any
     message from a browser (meshcat's viewer only sends image captures, which acs never asks for).
     """
     import tornado.ioloop
@@ -1435,7 +1437,7 @@ def _bridge_class() -> type:
 class LiveServer:
     """meshcat's server (its tornado websocket bridge) serving one or more scenes, one port each.
 
-    Built by :func:`serve`; runs in a background thread. ``urls`` maps each scene's name to the
+    Built by [`serve`][acs.viz.serve]; runs in a background thread. ``urls`` maps each scene's name to the
     page to open, ``zmq_urls`` to the bridge's ZMQ command socket (meshcat's ``Visualizer(zmq_url=...)``
     can draw into it); both bind ``host`` only (default: 127.0.0.1). ``serve_forever()`` blocks
     until Ctrl-C, ``close()`` stops the server.
@@ -1567,7 +1569,8 @@ class LiveServer:
 
 def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None = None, *,
           port: int | None = DEFAULT_PORT, host: str = DEFAULT_HOST) -> LiveServer:
-    """Start meshcat's server on free local port(s) with ``scenes``; returns the running :class:`LiveServer`.
+    """Start meshcat's server on free local port(s) with ``scenes``; returns the running
+    [`LiveServer`][acs.viz.LiveServer].
 
     ``scenes`` is a Scene, a Result, or a mapping of names to Scenes. ``port`` is the first
     port tried (``None``: one the OS picks); a port in use is skipped. ``host`` is the one
@@ -1592,11 +1595,11 @@ def serve(scenes: Scene | Mapping[str, Scene] | Any, robot: Robot | str | None =
 
 def scenes_from_results(results: Mapping[str, Any], robot: Robot | str | None, *, fps: float = DEFAULT_FPS,
                         title_prefix: str = "") -> dict[str, Scene]:
-    """Scenes for every entry of ``Output.results`` that can be drawn (see :func:`scene_for`).
+    """Scenes for every entry of ``Output.results`` that can be drawn (see [`scene_for`][acs.viz.scene_for]).
 
-    ``robot`` is the arm of the run (a :class:`Robot`, or the registry name of a shipped arm).
+    ``robot`` is the arm of the run (a [`Robot`][acs.robot.Robot], or the registry name of a shipped arm).
     An entry that names another robot (``Result.robot_name``) is drawn with that arm if it is a
-    shipped one (:func:`robot_by_name`); otherwise it is skipped with a warning.
+    shipped one ([`robot_by_name`][acs.viz.robot_by_name]); otherwise it is skipped with a warning.
     """
     out: dict[str, Scene] = {}
     rob = robot if isinstance(robot, Robot) else (robot_by_name(robot) if robot else None)

@@ -1,11 +1,11 @@
-"""Controllers: one interface (:mod:`acs.control.base`) and every law of the course.
+"""Controllers: one interface ([`acs.control.base`][acs.control.base]) and every law of the course.
 
-- joint space (:mod:`acs.control.joint`): ``PD``, ``PDGravity``, ``IndependentJoint``,
+- joint space ([`acs.control.joint`][acs.control.joint]): ``PD``, ``PDGravity``, ``IndependentJoint``,
   ``InverseDynamics``, ``NoisyReference``;
-- adaptive (:mod:`acs.control.adaptive`): ``SlotineLi`` with ``Link1Regressor`` / ``ArmRegressor``;
-- task space (:mod:`acs.control.task`): ``OperationalSpacePD``, ``OperationalSpaceInverseDynamics``,
+- adaptive ([`acs.control.adaptive`][acs.control.adaptive]): ``SlotineLi`` with ``Link1Regressor`` / ``ArmRegressor``;
+- task space ([`acs.control.task`][acs.control.task]): ``OperationalSpacePD``, ``OperationalSpaceInverseDynamics``,
   ``NonlinearDecoupling``;
-- interaction (:mod:`acs.control.interaction`): ``ComplianceControl``, ``ImpedanceControl``,
+- interaction ([`acs.control.interaction`][acs.control.interaction]): ``ComplianceControl``, ``ImpedanceControl``,
   ``ForceControlInnerPosition``, ``ParallelForcePosition``.
 """
 import importlib as _importlib

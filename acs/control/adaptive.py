@@ -1,28 +1,28 @@
 """Adaptive control (Slotine–Li) for the 1-DoF link of seed 000 homework 8 and for n-DoF arms.
 
-With ``e = q_d − q``, the reference velocity and acceleration and the sliding variable are::
+With ``e = q_d − q``, the reference velocity and acceleration and the sliding variable are:
 
     q̇_r = q̇_d + Λ e,   q̈_r = q̈_d + Λ ė,   s = q̇_r − q̇ = ė + Λ e
 
-and the law is::
+and the law is:
 
     τ = W(q, q̇, q̇_r, q̈_r) θ̂ + K_D s,      dθ̂/dt = Γ Wᵀ s
 
 where ``W θ = B(q) q̈_r + C(q, q̇) q̇_r + F q̇_r + g(q)`` is linear in the parameters θ. The closed
 loop is ``B ṡ + (C + F + K_D) s = −W θ̃`` (θ̃ = θ̂ − θ), and ``V = ½ sᵀ B s + ½ θ̃ᵀ Γ⁻¹ θ̃`` has
 ``V̇ = −sᵀ (F + K_D) s ≤ 0`` (Ḃ − 2C skew-symmetric): s → 0, hence e → 0, for any θ̂₀. θ̂ → θ only
-under persistent excitation (:func:`excitation`).
+under persistent excitation ([`excitation`][acs.control.adaptive.excitation]).
 
 Regressors
 ----------
-:class:`Link1Regressor`
+[`Link1Regressor`][acs.control.adaptive.Link1Regressor]
     ``I q̈ + F q̇ + G sin q = τ``: ``W = [q̈_r, q̇_r, sin q]``, θ = (I, F, G).
-:class:`ArmRegressor`
+[`ArmRegressor`][acs.control.adaptive.ArmRegressor]
     Any Pinocchio model: θ = the 10 dynamic parameters of each joint body (Pinocchio order
     ``m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz``, body frame) plus, optionally,
     one viscous coefficient per joint. Pinocchio's joint torque regressor ``Y(q, v, a)`` is that
     of ``B a + C(q, v) v + g``; the Christoffel term ``c(v, w) = C(q, v) w`` is a symmetric bilinear
-    form, so by polarization ``C(q, q̇) q̇_r = ¼ [c(q̇ + q̇_r, ·) − c(q̇ − q̇_r, ·)]`` and::
+    form, so by polarization ``C(q, q̇) q̇_r = ¼ [c(q̇ + q̇_r, ·) − c(q̇ − q̇_r, ·)]`` and:
 
         W = Y(q, 0, q̈_r) + ¼ [Y(q, q̇ + q̇_r, 0) − Y(q, q̇ − q̇_r, 0)]
 
@@ -109,7 +109,8 @@ class ArmRegressor:
     Parameters
     ----------
     robot : Robot
-        Gives the kinematics; its inertias give :meth:`parameters` (the true θ).
+        Gives the kinematics; its inertias give [`parameters`][acs.control.adaptive.ArmRegressor.parameters] (the true
+        θ).
     friction : bool
         Append one viscous friction column per joint (``F_i q̇_r,i``).
     """
@@ -174,7 +175,7 @@ class SlotineLi:
 
     The adaptation law is integrated by the controller with forward Euler at its call times
     (the control period of the simulator): ``θ̂_k = θ̂_{k−1} + (t_k − t_{k−1}) Γ W_{k−1}ᵀ s_{k−1}``.
-    :attr:`history_t` and :attr:`history_theta` log θ̂ at every call (reset by :meth:`reset`).
+    `history_t` and `history_theta` log θ̂ at every call (reset by `reset`).
 
     Parameters
     ----------
@@ -246,7 +247,8 @@ class SlotineLi:
 
 
 class Excitation:
-    """Persistent-excitation analysis of a reference for a regressor (see :func:`excitation`)."""
+    """Persistent-excitation analysis of a reference for a regressor (see
+    [`excitation`][acs.control.adaptive.excitation])."""
 
     def __init__(self, R: NDArray[np.float64], eigenvalues: NDArray[np.float64],
                  eigenvectors: NDArray[np.float64], rates: NDArray[np.float64]) -> None:

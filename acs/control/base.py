@@ -1,11 +1,12 @@
 """The one controller interface, and the small frozen records it exchanges.
 
-A controller is called once per control period by the simulator::
+A controller is called once per control period by the simulator:
 
     tau = controller(t, state, ref)
 
-with ``state`` the measured :class:`State` and ``ref`` the :class:`Reference` (joint space)
-or :class:`PoseReference` (task space) at time ``t``. Integral and adaptive states live in
+with ``state`` the measured [`State`][acs.control.base.State] and ``ref`` the
+[`Reference`][acs.control.base.Reference] (joint space)
+or [`PoseReference`][acs.control.base.PoseReference] (task space) at time ``t``. Integral and adaptive states live in
 the controller; ``reset()`` clears them. A controller holds its *own* ``Robot`` (possibly a
 perturbed copy) and its own Pinocchio ``Data``; it never integrates the plant.
 """
@@ -116,12 +117,12 @@ class PoseReference:
 class Controller(Protocol):
     """``tau = controller(t, state, ref)``; ``reset()`` clears internal state.
 
-    Two optional members serve :mod:`acs.linear`, which asks the law rather than its type:
+    Two optional members serve [`acs.linear`][acs.linear], which asks the law rather than its type:
 
     * ``jacobians(q, v, ref) -> (K_q, K_v, K_r) | None``: the law's own derivatives ``∂τ/∂q``,
       ``∂τ/∂q̇``, ``∂τ/∂r`` at a point (``r`` the reference position: ``ref.q``, or the task rows of
       ``ref.x``), where they are written; None where they are not (the linearization then takes
-      central differences of the callable). See :class:`Linearizable`.
+      central differences of the callable). See [`Linearizable`][acs.control.base.Linearizable].
     * ``internal_state``: a sentence saying why the law cannot be linearized with a frozen state (an
       adaptive law changes its estimate at every call); absent or None for a memoryless law.
     """
@@ -136,7 +137,7 @@ Jacobians = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 @runtime_checkable
 class Linearizable(Protocol):
-    """A law that writes its own derivatives (the optional method of :class:`Controller`)."""
+    """A law that writes its own derivatives (the optional method of [`Controller`][acs.control.base.Controller])."""
 
     def jacobians(self, q: NDArray[np.float64], v: NDArray[np.float64],
                   ref: Reference | PoseReference) -> Jacobians | None: ...

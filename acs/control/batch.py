@@ -1,11 +1,11 @@
 """Batched joint-space laws: B rollouts at once on Pinocchio's parallel RNEA.
 
-A batched controller is called once per control period by :func:`acs.batch.simulate_batch` as::
+A batched controller is called once per control period by [`acs.batch.simulate_batch`][acs.batch.simulate_batch] as:
 
     tau = law(t, q, v, ref)        # q, v: (n, B) Fortran-ordered; ref: BatchReference; tau: (n, B)
 
 Columns are rollouts (Pinocchio's ``rneaInParallel`` layout). Each law is the batched twin of the
-single-run law of :mod:`acs.control.joint` and computes, column by column, the same arithmetic in
+single-run law of [`acs.control.joint`][acs.control.joint] and computes, column by column, the same arithmetic in
 the same order, so a batched rollout equals the single run (tests/test_batch.py). Per-rollout
 parameters are arrays with one row per rollout:
 
@@ -13,15 +13,18 @@ parameters are arrays with one row per rollout:
   ``(B, 1)`` gives each rollout its own;
 - model scales (``gravity_scale``, ``mass_matrix_scale``, ``coriolis_scale``, ``zeta``): a scalar or ``(B,)``;
 - ``mass_scale`` ``(B, n)``: a factor per body (the body moved by joint i, as
-  :func:`acs.control.joint.perturbed_robot`) and per rollout — the *controller's* model is wrong, the
-  plant is the true arm (the way hw7 makes its "wrong matrices"). A :class:`pinocchio.ModelPool`
+  [`acs.control.joint.perturbed_robot`][acs.control.joint.perturbed_robot]) and per rollout — the *controller's* model
+  is wrong, the
+  plant is the true arm (the way hw7 makes its "wrong matrices"). A `pinocchio.ModelPool`
   holds one model for all threads, so per-rollout masses cannot live in one pool; RNEA being linear
   in the inertial parameters, ``τ̂ = Σ_j s_j RNEA_j(q, q̇, q̈) + armature q̈`` with RNEA_j the arm with
   only body j's inertia (one pool per body, n extra parallel calls). A rollout whose scales are all
   1 takes the plain model's path, so its result never depends on the other rollouts of its chunk.
 
-Laws: :class:`BatchPD`, :class:`BatchPDGravity` (ĝ at q, at q_d or at a fixed configuration),
-:class:`BatchIndependentJoint`, :class:`BatchInverseDynamics`; :class:`BatchLoop` runs any
+Laws: [`BatchPD`][acs.control.batch.BatchPD], [`BatchPDGravity`][acs.control.batch.BatchPDGravity] (ĝ at q, at q_d or
+at a fixed configuration),
+[`BatchIndependentJoint`][acs.control.batch.BatchIndependentJoint],
+[`BatchInverseDynamics`][acs.control.batch.BatchInverseDynamics]; [`BatchLoop`][acs.control.batch.BatchLoop] runs any
 single-run controller (task-space, interaction, adaptive laws) once per rollout behind the same
 interface (a Python loop: correct, not fast).
 """
@@ -55,7 +58,7 @@ class BatchReference:
     a: NDArray[np.float64]
 
     def column(self, b: int) -> Reference:
-        """Rollout b's :class:`~acs.control.base.Reference`."""
+        """Rollout b's [`Reference`][acs.control.base.Reference]."""
         j = 0 if self.q.shape[1] == 1 else b
         return Reference(self.q[:, j].copy(), self.v[:, j].copy(), self.a[:, j].copy())
 
@@ -66,7 +69,8 @@ class BatchReference:
 def batch_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -> NDArray[np.float64]:
     """A gain as an ``(n, B)`` (per rollout) or ``(n, 1)`` (shared) array.
 
-    A scalar or ``(n,)`` is shared (checked by :func:`acs.control.joint.check_gain`); ``(B, n)`` or
+    A scalar or ``(n,)`` is shared (checked by [`acs.control.joint.check_gain`][acs.control.joint.check_gain]); ``(B,
+    n)`` or
     ``(B, 1)`` gives one row per rollout.
     """
     arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
@@ -244,7 +248,7 @@ class _Batched:
 
 
 class BatchPD(_Batched):
-    """``τ = Kp (q_d − q) + Kd (q̇_d − q̇)`` per rollout (:class:`acs.control.joint.PD`).
+    """``τ = Kp (q_d − q) + Kd (q̇_d − q̇)`` per rollout ([`acs.control.joint.PD`][acs.control.joint.PD]).
 
     Parameters
     ----------
@@ -271,7 +275,7 @@ class BatchPD(_Batched):
 
 
 class BatchPDGravity(BatchPD):
-    """``τ = Kp e + Kd ė + s_g ĝ(q*)`` per rollout (:class:`acs.control.joint.PDGravity`).
+    """``τ = Kp e + Kd ė + s_g ĝ(q*)`` per rollout ([`acs.control.joint.PDGravity`][acs.control.joint.PDGravity]).
 
     Parameters
     ----------
@@ -329,7 +333,8 @@ class BatchPDGravity(BatchPD):
 
 
 class BatchIndependentJoint(_Batched):
-    """Seed 002's independent joint control per rollout (:class:`acs.control.joint.IndependentJoint`).
+    """Seed 002's independent joint control per rollout
+    ([`acs.control.joint.IndependentJoint`][acs.control.joint.IndependentJoint]).
 
     ``τ = K u``, ``u = Kp e + Kv ė``, ``Kp = ωn² J_eff / K``, ``Kv = (2 ζ ωn J_eff − B_eff) / K``,
     ``J_eff = r² J_m + d_ii(q*)``. The diagonal d_ii of the controller's B(q) comes from n parallel
@@ -407,7 +412,8 @@ class BatchIndependentJoint(_Batched):
 
 
 class BatchInverseDynamics(_Batched):
-    """Joint-space inverse dynamics per rollout (:class:`acs.control.joint.InverseDynamics`).
+    """Joint-space inverse dynamics per rollout
+    ([`acs.control.joint.InverseDynamics`][acs.control.joint.InverseDynamics]).
 
     ``τ = s_B B̂ y + s_C Ĉ q̇ + s_g ĝ + F̂ q̇``, ``y = q̈_d + Kd ė + Kp e``; a rollout with
     s_B = s_C = s_g = 1 takes one RNEA ``RNEA(q, q̇, y)``, the others three

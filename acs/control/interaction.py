@@ -10,17 +10,19 @@ push the end effector up with 50 N is ``force = (0, 0, 50, 0, 0, 0)``.
 Laws (Siciliano et al., *Robotics*, ch. 9; the report's homeworks 11–14), position tasks of
 dimension m on the rows ``rows`` of the pose vector (default: position):
 
-* :class:`ComplianceControl` — the operational-space PD with gravity compensation,
+* [`ComplianceControl`][acs.control.interaction.ComplianceControl] — the operational-space PD with gravity compensation,
   ``τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇)``; at rest in contact ``K_P x̃ + h_A = 0``, i.e. along the
-  surface normal ``x = (K_P + K_e)⁻¹ (K_P x_d + K_e x_r)`` (:func:`compliance_equilibrium`).
-* :class:`ImpedanceControl` — ``τ = B y + n − Jᵀ h``,
+  surface normal ``x = (K_P + K_e)⁻¹ (K_P x_d + K_e x_r)``
+  ([`compliance_equilibrium`][acs.control.interaction.compliance_equilibrium]).
+* [`ImpedanceControl`][acs.control.interaction.ImpedanceControl] — ``τ = B y + n − Jᵀ h``,
   ``y = J_A⁻¹ M_d⁻¹ (M_d ẍ_d + K_D x̃̇ + K_P x̃ + h_A − M_d J̇_A q̇)``: the end effector behaves as
   ``M_d x̃̈ + K_D x̃̇ + K_P x̃ = −h_A`` (a mass–damper–spring pulled to x_d and pushed by h).
-* :class:`ParallelForcePosition` — ``τ = B y + n − Jᵀ h``,
+* [`ParallelForcePosition`][acs.control.interaction.ParallelForcePosition] — ``τ = B y + n − Jᵀ h``,
   ``y = J_A⁻¹ M_d⁻¹ (M_d ẍ_d + K_D (ẋ_d − ẋ) + K_P (x̃ + x_F) − M_d J̇_A q̇)``,
   ``x_F = C_F(f_d − f) = −(K_F e_h + K_I ∫ e_h dt)`` with ``e_h = h_d − h`` on the force rows: the
   PI wins along the constrained direction (``h → h_d``), the position loop in the free ones.
-* :class:`ForceControlInnerPosition` — the same loops with the position reference made entirely
+* [`ForceControlInnerPosition`][acs.control.interaction.ForceControlInnerPosition] — the same loops with the position
+reference made entirely
   by the force controller, ``x_ref = x₀ + x_F`` (x₀ the start position; seed 000 §13).
 """
 from __future__ import annotations
@@ -90,7 +92,8 @@ def surface_equilibrium(surface: PlanarSurface, kp: ArrayLike, x_d: ArrayLike) -
 
     The prediction for compliance control and impedance control at rest in contact
     (``K_P x̃ + h_A = 0``): when the desired position lies inside the material, the position is
-    :func:`compliance_equilibrium` with ``K_e = k_e n nᵀ`` and ``x_r`` the point of the surface
+    [`compliance_equilibrium`][acs.control.interaction.compliance_equilibrium] with ``K_e = k_e n nᵀ`` and ``x_r`` the
+    point of the surface
     under ``x_d`` (so ``x = x_d`` along the surface and, along the normal,
     ``z = (k_p z_d + k_e z_r) / (k_p + k_e)``); otherwise the end effector stops at ``x_d`` (no
     contact). The frictionless surface exerts no moment: angle rows stay at ``x_d``.
@@ -133,7 +136,8 @@ class ComplianceControl(OperationalSpacePD):
     """Compliance control (seed 000 §11): the operational-space PD with gravity compensation.
 
     No force measurement: the contact is felt through the position error. In contact at rest
-    ``K_P x̃ = −h_A`` and the end effector settles at :func:`compliance_equilibrium`.
+    ``K_P x̃ = −h_A`` and the end effector settles at
+    [`compliance_equilibrium`][acs.control.interaction.compliance_equilibrium].
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, task: str | Sequence[int] | None = "position",
@@ -282,7 +286,7 @@ class ForceControlInnerPosition(ParallelForcePosition):
 
     The position reference of the inner (inverse-dynamics) loop is made by the force
     controller alone: ``x_ref = x₀ + x_F`` with x₀ the end-effector position at the first call
-    after :meth:`reset`; only ``PoseReference.force`` of the reference is used.
+    after `reset`; only ``PoseReference.force`` of the reference is used.
     """
 
     def __init__(self, robot: Robot, md: ArrayLike, kd: ArrayLike, kp: ArrayLike, kf: ArrayLike, ki: ArrayLike, *,
@@ -313,11 +317,13 @@ class ForceControlInnerPosition(ParallelForcePosition):
 
 def impedance_free_response(md: ArrayLike, kp: ArrayLike, zeta: float, e0: ArrayLike, t: ArrayLike
                             ) -> NDArray[np.float64]:
-    """Free-space error of :class:`ImpedanceControl` with diagonal gains, released from rest at ``x̃(0) = e0``.
+    """Free-space error of [`ImpedanceControl`][acs.control.interaction.ImpedanceControl] with diagonal gains,
+    released from rest at ``x̃(0) = e0``.
 
     Without contact the law makes each task row obey ``m_d x̃̈ + k_d x̃̇ + k_p x̃ = 0``; with the
     damping chosen as ``k_d = 2ζ √(k_p m_d)`` that is the second-order response of natural
-    frequency ``ω_n = √(k_p / m_d)`` and damping ratio ζ (:func:`acs.response.second_order_response`).
+    frequency ``ω_n = √(k_p / m_d)`` and damping ratio ζ
+    ([`acs.response.second_order_response`][acs.response.second_order_response]).
 
     Parameters
     ----------
@@ -349,13 +355,14 @@ def impedance_free_response(md: ArrayLike, kp: ArrayLike, zeta: float, e0: Array
 
 def continuous_force_loop(*, md: float, kp: float, kd: float, ke: float, de: float, rest: float, z0: float, h_d: float,
                           kf: float, ki: float, t: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The surface-normal row of :class:`ForceControlInnerPosition` in *continuous time* (no hold).
+    """The surface-normal row of [`ForceControlInnerPosition`][acs.control.interaction.ForceControlInnerPosition] in
+    *continuous time* (no hold).
 
     With the inner inverse-dynamics loop cancelling B, n and the measured wrench, the z row obeys
     ``M_d z̈ + K_D ż + K_P (z − z_ref) = 0`` whatever the arm, with ``z_ref = z₀ − (K_F e + K_I ∫e)``,
     ``e = f_d − f`` and ``f = max(0, k_e δ − d_e ż)``, ``δ = z_r − z`` the penetration of a floor at
     ``z_r``; solved from rest at ``z₀`` with ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-10,
-    max step 1 ms). :func:`acs.sim.simulate` instead holds the torque over each control period, so
+    max step 1 ms). [`acs.sim.simulate`][acs.sim.simulate] instead holds the torque over each control period, so
     its force history differs from this one by O(dt).
 
     Parameters

@@ -1,27 +1,28 @@
 """Joint-space control laws (seed 000 homeworks 6–7, seed 001 §4.1–4.2, seed 002's first two sections).
 
-Every law follows the one interface of :mod:`acs.control.base`: ``tau = law(t, state, ref)``,
-with ``ref`` a joint :class:`~acs.control.base.Reference` ``(q_d, q̇_d, q̈_d)`` and the error
+Every law follows the one interface of [`acs.control.base`][acs.control.base]: ``tau = law(t, state, ref)``,
+with ``ref`` a joint [`Reference`][acs.control.base.Reference] ``(q_d, q̇_d, q̈_d)`` and the error
 ``e = q_d − q``. Each controller holds its own ``Robot`` (possibly a perturbed copy made by
-:func:`perturbed_robot`) and its own Pinocchio ``Data``.
+[`perturbed_robot`][acs.control.joint.perturbed_robot]) and its own Pinocchio ``Data``.
 
 Laws
 ----
-:class:`PD`
+[`PD`][acs.control.joint.PD]
     ``τ = Kp e + Kd ė``. At rest, the steady error solves ``Kp e = g(q_d − e)``
-    (:func:`pd_steady_state_error`).
-:class:`PDGravity`
+    ([`pd_steady_state_error`][acs.control.joint.pd_steady_state_error]).
+[`PDGravity`][acs.control.joint.PDGravity]
     ``τ = Kp e + Kd ė + ĝ(·)`` with ĝ at the measured ``q`` (``at="q"``), at the reference
     ``q_d(t)`` (``at="q_d"``: the report's "constant g(q_d)" for a set point) or at a fixed
     configuration (an array). Set point: the error tends to zero in each case.
-:class:`IndependentJoint`
+[`IndependentJoint`][acs.control.joint.IndependentJoint]
     Seed 002's decentralised PD on the motor model ``τ = K u``, ``u = Kp e + Kv ė`` with
     ``Kp = ωn² J_eff / K`` and ``Kv = (2 ζ ωn J_eff − B_eff) / K`` (see the class).
-:class:`InverseDynamics`
+[`InverseDynamics`][acs.control.joint.InverseDynamics]
     ``τ = s_B B̂(q) y + s_C Ĉ(q, q̇) q̇ + s_g ĝ(q) + F̂ q̇``, ``y = q̈_d + Kd ė + Kp e``.
     Nominal: ``ë + Kd ė + Kp e = 0``, n decoupled double integrators.
 
-Helpers: :class:`NoisyReference` (seeded noise on a reference), :func:`perturbed_robot`, and
+Helpers: [`NoisyReference`][acs.control.joint.NoisyReference] (seeded noise on a reference),
+[`perturbed_robot`][acs.control.joint.perturbed_robot], and
 the closed-form steady states used by the tests and the homework tables.
 """
 from __future__ import annotations
@@ -137,7 +138,8 @@ def decoupled_pd_gains(robot: Robot, q_d: ArrayLike, wn: float, armature: ArrayL
     wn : float
         Natural frequency of every joint [rad/s] (positive).
     armature : (nv,) array_like, optional
-        Reflected rotor inertia added to B's diagonal (``r² J_m``, :class:`acs.sim.MotorModel`) [kg m² | kg].
+        Reflected rotor inertia added to B's diagonal (``r² J_m``, [`acs.sim.MotorModel`][acs.sim.MotorModel])
+        [kg m² | kg].
 
     Returns
     -------
@@ -270,7 +272,7 @@ def inertia_mode(robot: Robot, inertia_at: str | ArrayLike) -> tuple[str, NDArra
 class IndependentJoint:
     """Independent joint control on the motor model of seed 002 (a).
 
-    Model of joint i, joint side (angles and torques at the joint, after the gear)::
+    Model of joint i, joint side (angles and torques at the joint, after the gear):
 
         J_eff,i q̈_i + B_eff,i q̇_i = K_i u_i − d_i,     τ_i = K_i u_i
 
@@ -278,7 +280,7 @@ class IndependentJoint:
     (the seed's "J_m + d_ii" is this sum written on the joint side; on the motor side it reads
     J_m + d_ii / r²) — ``B_eff,i = r_i² b_m,i + F_i`` (zero in seed 002: friction off), ``K_i`` the
     motor constant (seed 002: ``K = 10 √J_m / R``, R = 1 Ω) and ``d_i`` everything else: the
-    coupling ``Σ_{j≠i} d_ij q̈_j + (C q̇)_i`` and gravity ``g_i``. The PD ``u = Kp e + Kv ė`` with::
+    coupling ``Σ_{j≠i} d_ij q̈_j + (C q̇)_i`` and gravity ``g_i``. The PD ``u = Kp e + Kv ė`` with:
 
         Kp_i = ωn² J_eff,i / K_i,     Kv_i = (2 ζ ωn J_eff,i − B_eff,i) / K_i
 
@@ -290,7 +292,8 @@ class IndependentJoint:
 
     Steady state (``q̇ = q̈ = 0``): the coupling vanishes and ``K_i Kp_i(q_ss) e_i = g_i(q_ss)``
     with ``q_ss = q_d − e``, i.e. ``e_i = g_i(q_ss) / (ωn² J_eff,i(q_ss))`` — a nonlinear fixed
-    point solved by :meth:`steady_state_error`; to first order ``e_i ≈ g_i(q_d) / (K_i Kp_i(q_d))``.
+    point solved by [`steady_state_error`][acs.control.joint.IndependentJoint.steady_state_error]; to first order
+    ``e_i ≈ g_i(q_d) / (K_i Kp_i(q_d))``.
 
     Parameters
     ----------
@@ -434,12 +437,13 @@ class InverseDynamics:
     ``τ = s_B B̂(q) y + s_C Ĉ(q, q̇) q̇ + s_g ĝ(q) + F̂ q̇`` with ``y = q̈_d + Kd ė + Kp e``;
     B̂ includes the armature ``r² J_m`` when given. With a perfect model the closed loop is
     ``ë + Kd ė + Kp e = 0`` per joint; with ``s_g ≠ 1`` and a set point it settles at
-    ``Kp e = (1 − s_g) B⁻¹(q) g(q)`` (:func:`inverse_dynamics_gravity_offset`).
+    ``Kp e = (1 − s_g) B⁻¹(q) g(q)``
+    ([`inverse_dynamics_gravity_offset`][acs.control.joint.inverse_dynamics_gravity_offset]).
 
     Parameters
     ----------
     robot : Robot
-        The controller's model (a :func:`perturbed_robot` for wrong masses or gravity).
+        The controller's model (a [`perturbed_robot`][acs.control.joint.perturbed_robot] for wrong masses or gravity).
     kp, kd : float or (n,)
         Outer-loop gains [1/s², 1/s].
     mass_matrix_scale, coriolis_scale, gravity_scale : float

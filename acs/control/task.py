@@ -1,21 +1,25 @@
 """Operational-space (task-space) control: errors, PD ± gravity, inverse dynamics, nonlinear decoupling.
 
 The task kinematics these laws stand on — the pose vector ``x = (p, φ)`` (ZYZ), the task rows, the
-wrapped error ``x̃ = x_d − x``, :class:`~acs.task_space.TaskKinematics` — live in :mod:`acs.task_space`
-(below this module and :mod:`acs.ik`) and are re-exported here. A controller receives a
-:class:`~acs.control.base.PoseReference` whose ``x`` has either 6 entries (the task rows are taken)
+wrapped error ``x̃ = x_d − x``, [`TaskKinematics`][acs.task_space.TaskKinematics] — live in
+[`acs.task_space`][acs.task_space]
+(below this module and [`acs.ik`][acs.ik]) and are re-exported here. A controller receives a
+[`PoseReference`][acs.control.base.PoseReference] whose ``x`` has either 6 entries (the task rows are taken)
 or exactly the task's entries.
 
 Control laws (Siciliano et al., *Robotics*, §8.6; the reports' homeworks 9–10, seed 001 §4.3,
 seed 002 task space):
 
-* :class:`OperationalSpacePD` — ``τ = g(q) + J_Aᵀ (K_P x̃ + K_D (ẋ_d − J_A q̇))`` (gravity
+* [`OperationalSpacePD`][acs.control.task.OperationalSpacePD] — ``τ = g(q) + J_Aᵀ (K_P x̃ + K_D (ẋ_d − J_A q̇))`` (gravity
   compensation optional); for a set point ``ẋ_d = 0`` this is ``τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇)``.
-* :class:`OperationalSpaceInverseDynamics` — ``y = J_A⁻¹ (ẍ_d + K_D x̃̇ + K_P x̃ − J̇_A q̇)``,
+* [`OperationalSpaceInverseDynamics`][acs.control.task.OperationalSpaceInverseDynamics] — ``y = J_A⁻¹ (ẍ_d + K_D x̃̇ +
+K_P x̃ − J̇_A q̇)``,
   ``τ = B(q) y + n(q, q̇)``: the error obeys ``x̃̈ + K_D x̃̇ + K_P x̃ = 0``.
-* :class:`NonlinearDecoupling` — ``F = Λ a_x + μ + η``, ``τ = J_Aᵀ F`` (seed 002 (a)), the same
-  torque as the inverse dynamics law when J_A is square (:func:`task_inverse_dynamics_torque`
-  vs :func:`decoupling_torque`).
+* [`NonlinearDecoupling`][acs.control.task.NonlinearDecoupling] — ``F = Λ a_x + μ + η``, ``τ = J_Aᵀ F`` (seed 002
+(a)), the same
+  torque as the inverse dynamics law when J_A is square
+  ([`task_inverse_dynamics_torque`][acs.control.task.task_inverse_dynamics_torque]
+  vs [`decoupling_torque`][acs.control.task.decoupling_torque]).
 
 Singular cases never produce NaN: a rank-deficient J_A is inverted with damped least squares
 and a ZYZ singularity (sin ϑ ≈ 0) with a damped T(φ)⁻¹, each with one warning per controller.
@@ -78,7 +82,8 @@ def gain_matrix(k: ArrayLike, m: int, name: str) -> NDArray[np.float64]:
 
 
 def reference_rows(ref: PoseReference, rows: Sequence[int]) -> tuple[NDArray, NDArray, NDArray]:
-    """``(x_d, ẋ_d, ẍ_d)`` of the task rows from a :class:`PoseReference` of 6 entries or of the task's."""
+    """``(x_d, ẋ_d, ẍ_d)`` of the task rows from a [`PoseReference`][acs.control.base.PoseReference] of 6 entries or
+    of the task's."""
     if not isinstance(ref, PoseReference):
         raise InputValueError(f"a task-space controller needs a PoseReference, got {type(ref).__name__} "
                               "(use a joint-space controller for joint references)")
@@ -192,7 +197,7 @@ class OperationalSpacePD(_TaskController):
     ``τ = g(q) + J_Aᵀ (K_P x̃ + K_D (ẋ_d − J_A q̇))``; ``ẋ_d`` is zero for a set point, giving the
     textbook ``τ = g + J_Aᵀ(K_P x̃ − K_D J_A q̇)``. With g and a full-rank J_A the end effector
     comes to rest at ``x_d``; without g it rests where ``J_Aᵀ K_P x̃ = g(q)``
-    (:func:`pd_equilibrium_without_gravity`).
+    ([`pd_equilibrium_without_gravity`][acs.control.task.pd_equilibrium_without_gravity]).
 
     Parameters
     ----------
@@ -205,7 +210,7 @@ class OperationalSpacePD(_TaskController):
     gravity_compensation : bool
         Add g(q).
     task : str or rows, optional
-        See :func:`task_rows`.
+        See [`task_rows`][acs.task_space.task_rows].
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, gravity_compensation: bool = True,
@@ -339,8 +344,10 @@ def _jacobian_arg(J_A: ArrayLike) -> NDArray[np.float64]:
 class NonlinearDecoupling(OperationalSpaceInverseDynamics):
     """Task-space nonlinear decoupling (seed 002 (a), "slide 27"): ``F = Λ a_x + μ + η``, ``τ = J_Aᵀ F``.
 
-    Λ, μ, η from :func:`acs.dynamics.operational_space` (analytical Jacobian, the task rows);
-    ``a_x`` as in :class:`OperationalSpaceInverseDynamics`. Equal to it when J_A is square.
+    Λ, μ, η from [`acs.dynamics.operational_space`][acs.dynamics.operational_space] (analytical Jacobian, the task
+    rows);
+    ``a_x`` as in [`OperationalSpaceInverseDynamics`][acs.control.task.OperationalSpaceInverseDynamics]. Equal to it
+    when J_A is square.
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, task: str | Sequence[int] | None = None,
@@ -367,8 +374,9 @@ def task_inverse_dynamics_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: 
                                  frame: str | int | None = None) -> NDArray[np.float64]:
     """``τ = B(q) J_A⁻¹ (a_x − J̇_A q̇) + C(q, q̇) q̇ + g(q)`` (seed 002 eq. (1)).
 
-    Uses the analytical Jacobian and ``J̇_A q̇`` of :mod:`acs.kinematics` and B, n of
-    :mod:`acs.dynamics`. Raises :class:`SingularityError` if J_A (task rows) is not square and
+    Uses the analytical Jacobian and ``J̇_A q̇`` of [`acs.kinematics`][acs.kinematics] and B, n of
+    [`acs.dynamics`][acs.dynamics]. Raises [`SingularityError`][acs.errors.SingularityError] if J_A (task rows) is not
+    square and
     invertible.
     """
     rows = task_rows(robot, None) if rows is None else _rows(rows)
@@ -388,7 +396,8 @@ def task_inverse_dynamics_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: 
 
 def decoupling_torque(robot: Robot, q: ArrayLike, v: ArrayLike, a_x: ArrayLike, *,
                       rows: Sequence[int] | None = None, frame: str | int | None = None) -> NDArray[np.float64]:
-    """``τ = J_Aᵀ (Λ a_x + μ + η)`` with Λ, μ, η of :func:`acs.dynamics.operational_space` (seed 002 eq. (8))."""
+    """``τ = J_Aᵀ (Λ a_x + μ + η)`` with Λ, μ, η of [`acs.dynamics.operational_space`][acs.dynamics.operational_space]
+    (seed 002 eq. (8))."""
     rows = task_rows(robot, None) if rows is None else _rows(rows)
     a_x = as_vector(a_x, len(rows), "a_x")
     os_ = dyn.operational_space(robot, q, v, kind="analytical", rows=list(rows), frame=frame)
@@ -442,7 +451,7 @@ class JointPathPoseReference:
     """A task-space reference traced by a joint path: ``x_d = k(q_d)``, ``ẋ_d = J_A q̇_d``, ``ẍ_d = J_A q̈_d + J̇_A q̇_d``.
 
     This is how the report builds its contact scenarios (joint 3 moves, the end effector's
-    desired position follows). ``joint_reference(t)`` returns a :class:`Reference`.
+    desired position follows). ``joint_reference(t)`` returns a [`Reference`][acs.control.base.Reference].
     """
 
     def __init__(self, robot: Robot, joint_reference: Callable[[float], Reference], *,
@@ -480,12 +489,12 @@ def check_task_target(robot: Robot, x_d: ArrayLike, q_guess: ArrayLike, *,
     q_guess : array_like
         Start of the IK search (nq,) [rad | m].
     task : {"position", "pose", "orientation"} or sequence of int, optional
-        The task rows (:func:`task_rows`).
+        The task rows ([`task_rows`][acs.task_space.task_rows]).
 
     Returns
     -------
     ndarray
-        A configuration ``q`` (nq,) with ``x(q) = x_d`` on the task rows (:func:`acs.ik.task_ik`).
+        A configuration ``q`` (nq,) with ``x(q) = x_d`` on the task rows ([`acs.ik.task_ik`][acs.ik.task_ik]).
 
     Raises
     ------

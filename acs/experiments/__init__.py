@@ -1,6 +1,6 @@
 """Homeworks and studies: each is a function registered once, exposed by the CLI and the report.
 
-An experiment module in this package defines functions decorated with :func:`register`::
+An experiment module in this package defines functions decorated with [`register`][acs.experiments.register]:
 
     @dataclass(frozen=True)
     class Hw3Config:
@@ -11,10 +11,12 @@ An experiment module in this package defines functions decorated with :func:`reg
     def hw3(run: Run, cfg: Hw3Config) -> None:
         ...
 
-The function fills a :class:`~acs.experiments._run.Run` (its robot, text, tables, metrics,
-comparisons, simulations, figures) and returns nothing; the scaffold (:meth:`Experiment.run`) builds
+The function fills a [`Run`][acs.experiments._run.Run] (its robot, text, tables, metrics,
+comparisons, simulations, figures) and returns nothing; the scaffold
+([`Experiment.run`][acs.experiments._run.Experiment.run]) builds
 the config from ``Options.extra`` (or the CLI flags the config declares), captures the warnings,
-sets the typed :class:`~acs.experiments._run.Status` and returns an :class:`Output`. ``Options``
+sets the typed [`Status`][acs.experiments._run.Status] and returns an [`Output`][acs.experiments._run.Output].
+``Options``
 carries the flags every command shares (``--q``, ``--json``, ``--symbolic``, ``--out``,
 ``--quick``, ``--animate``, ``--live``). Modules are discovered automatically: a new
 ``acs/experiments/<name>.py`` needs no edit here (see CONTRIBUTING.md).
@@ -55,8 +57,8 @@ def register(name: str, title: str, *, robots: Sequence[str], group: str, config
 
     ``robots`` are the arms the report runs it on; any other robot name or URDF path is
     accepted on the command line where the experiment supports it. ``config`` is a frozen
-    dataclass whose fields (declared with :func:`~acs.experiments._run.option`) become the
-    command's own flags (:class:`~acs.experiments._run.NoConfig` when it has none).
+    dataclass whose fields (declared with [`option`][acs.experiments._run.option]) become the
+    command's own flags ([`NoConfig`][acs.experiments._run.NoConfig] when it has none).
     """
 
     def deco(func: Callable[..., Any]) -> Callable[..., Any]:

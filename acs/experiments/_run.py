@@ -1,8 +1,9 @@
-"""The floor every experiment stands on: a :class:`Run`, a typed :class:`Status` and typed configs
-that become CLI flags; with the library's :class:`~acs.tables.Table` (each number written once) and
-:mod:`acs.response` (one settling time, one second-order response) re-exported for the homeworks.
+"""The floor every experiment stands on: a [`Run`][acs.experiments._run.Run], a typed
+[`Status`][acs.experiments._run.Status] and typed configs
+that become CLI flags; with the library's [`Table`][acs.tables.Table] (each number written once) and
+[`acs.response`][acs.response] (one settling time, one second-order response) re-exported for the homeworks.
 
-An experiment is a function of a :class:`Run` and its config::
+An experiment is a function of a [`Run`][acs.experiments._run.Run] and its config:
 
     @dataclass(frozen=True)
     class Hw6Config:
@@ -17,10 +18,11 @@ An experiment is a function of a :class:`Run` and its config::
                                                         key="error_pd")], title="Steady-state error"))
         run.compare("e_J2", res.final_error()[1], published=0.154)
 
-The scaffold (:meth:`acs.experiments.Experiment.run`) loads the robot, builds the config from
+The scaffold ([`acs.experiments.Experiment.run`][acs.experiments._run.Experiment.run]) loads the robot, builds the
+config from
 ``Options.extra`` (validated once, from the field metadata), captures every warning the run
 raises, stops it at a diverged simulation, guards against NaN results, sets the status, writes
-``metrics.json`` and returns the :class:`~acs.experiments.Output`.
+``metrics.json`` and returns the [`Output`][acs.experiments._run.Output].
 """
 from __future__ import annotations
 
@@ -69,7 +71,8 @@ class Status(str, enum.Enum):
 
 
 class Diverged(Exception):
-    """Raised by :meth:`Run.sim` when a simulation diverged; the scaffold ends the run there."""
+    """Raised by [`Run.sim`][acs.experiments._run.Run.sim] when a simulation diverged; the scaffold ends the run
+    there."""
 
 
 # ------------------------------------------------------------------------------ configs
@@ -121,7 +124,7 @@ def config_fields(cls: type) -> list[tuple[dataclasses.Field, Any, bool, bool, d
 def build_config(cls: type, values: dict[str, Any], experiment: str = "") -> Any:
     """An instance of config ``cls`` from ``values`` (CLI dest names; None = the default),
     validated: unknown names, wrong types, non-finite numbers and out-of-range values are an
-    :class:`~acs.errors.InputValueError` naming the flag."""
+    [`InputValueError`][acs.errors.InputValueError] naming the flag."""
     fields = {f.name: (f, base, seq, meta) for f, base, seq, _o, meta in config_fields(cls)}
     unknown = sorted(set(values) - set(fields))
     if unknown:
@@ -234,7 +237,7 @@ class Comparison:
     def agrees(self) -> bool | None:
         """acs's value is within ``tolerance`` of the published one (0.5 % of it, the reports' 3–4 printed
         digits, when no tolerance is given); None when there is nothing numeric to compare; False
-        whenever acs's value or the deviation is NaN or infinite (:mod:`acs.checks`)."""
+        whenever acs's value or the deviation is NaN or infinite (`acs.checks`)."""
         dev = self.deviation
         if dev is None:
             return None
@@ -299,7 +302,8 @@ class Run:
         self.q_was_read = False
         #: at most this many figures in a --quick run (None: no limit)
         self.quick_figures: int | None = None
-        #: called as ``f(run, key, result)`` when :meth:`sim` meets a diverged run, before it stops
+        #: called as ``f(run, key, result)`` when [`sim`][acs.experiments._run.Run.sim] meets a diverged run, before
+        #: it stops
         self.on_diverged: Callable[[Run, str, Result], None] | None = None
 
     # -- inputs
@@ -363,7 +367,7 @@ class Run:
 
     def sim(self, key: str, plant: Plant, controller: Any, *, stop: bool = True, name: str | None = None,
             **kw: Any) -> Result:
-        """:func:`acs.sim.simulate` as run ``key`` (kept in the results, animated with ``--animate``;
+        """[`acs.sim.simulate`][acs.sim.simulate] as run ``key`` (kept in the results, animated with ``--animate``;
         ``name``, default ``key``, names it in its warnings); a diverged run sets the status
         ``diverged`` and, with ``stop``, ends the experiment there."""
         res = simulate(plant, controller, name=key if name is None else name, **kw)

@@ -13,8 +13,8 @@
 - **hw5** (seed 000 §5): the operational-space model Λ ẍ + μ + η = F (the report's B_A, C_A ẋ,
   g_A) at (q, q̇), and the check τ = Jᵀ F = RNEA for a square Jacobian.
 
-The checks of the reports are tables keyed by the shipped arm's name (:data:`HW2_REPORT`,
-:data:`HW3_REPORT`); any other arm gets the generic part only.
+The checks of the reports are tables keyed by the shipped arm's name (`HW2_REPORT`,
+`HW3_REPORT`); any other arm gets the generic part only.
 """
 from __future__ import annotations
 
@@ -98,7 +98,7 @@ class Hw5Config(StateConfig):
 
 
 def _state(run: Run, cfg: StateConfig, title: str) -> tuple[Vec, Vec]:
-    """(q, q̇) of the run: ``--q`` (else :func:`~acs.experiments.scenarios.default_q`), ``--v`` (else ones)."""
+    """(q, q̇) of the run: ``--q`` (else [`default_q`][acs.experiments.scenarios.default_q]), ``--v`` (else ones)."""
     robot = run.robot
     run.out.title = title
     q = robot.check_q(run.q, "--q") if run.q is not None else default_q(robot)
@@ -517,7 +517,7 @@ def rpr_b_family() -> dict[str, Any]:
 
 
 def _rpr_physical_set(base: Lagrangian) -> dict[str, Any]:
-    """:data:`RPR_14_INERTIAS` measured: its B terms, their largest difference from (14), whether the tensors
+    """`RPR_14_INERTIAS` measured: its B terms, their largest difference from (14), whether the tensors
     are physical (positive, triangle inequalities) and whether U (12) is unchanged."""
     lag = _rpr_variant(inertias=RPR_14_INERTIAS)
     terms = rpr_b_terms(lag)

@@ -9,9 +9,9 @@
 * ``hw13`` — force control with inner position loop from q₀ = (0, π/2, −π/2).
 * ``hw14`` — parallel force/position control: force along the normal, motion along the surface.
 
-The contact set-ups per arm are :data:`acs.experiments.scenarios.CONTACT_SETUPS`. Every run sizes
+The contact set-ups per arm are `acs.experiments.scenarios.CONTACT_SETUPS`. Every run sizes
 its integration step from k_e and the arm's effective mass along the normal
-(:func:`acs.environment.plan_contact_steps`) and prints the choice.
+([`acs.environment.plan_contact_steps`][acs.environment.plan_contact_steps]) and prints the choice.
 """
 from __future__ import annotations
 

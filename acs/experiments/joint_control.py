@@ -3,7 +3,8 @@
 Each experiment simulates the report's runs, prints the report's table (steady-state error per
 joint, numerical beside the theoretical prediction), writes PNG plots (q and q_d, error and τ per
 joint; θ̂ for adaptive control) and returns its metrics and the comparisons with the reports'
-printed numbers (``published.json``). Set points, gains and plants: :mod:`acs.experiments.scenarios`.
+printed numbers (``published.json``). Set points, gains and plants:
+[`acs.experiments.scenarios`][acs.experiments.scenarios].
 
 =================  =====================================================================  ==========
 name               what                                                                   seed
@@ -58,7 +59,7 @@ from .scenarios import (
 
 def _start(run: Run, title: str, joints: int | None = None, study: str = "") -> Robot:
     """The run's robot (of ``joints`` joints when the study needs them), this module's figure rules
-    (at most :data:`QUICK_FIGURES` in a --quick run; a diverged run's tracking figure) and its title."""
+    (at most `QUICK_FIGURES` in a --quick run; a diverged run's tracking figure) and its title."""
     robot = run.robot
     if joints is not None and robot.nv != joints:
         raise InputValueError(f"{run.name}: {study}, {robot.name} has {robot.nv} joints")
@@ -69,7 +70,7 @@ def _start(run: Run, title: str, joints: int | None = None, study: str = "") -> 
 
 
 def _set_point(run: Run, fallback: ArrayLike) -> NDArray[np.float64]:
-    """``--q``, else the arm's hw6 set point (:data:`~acs.experiments.scenarios.HW6_TARGETS`), else ``fallback``."""
+    """``--q``, else the arm's hw6 set point (`HW6_TARGETS`), else ``fallback``."""
     q = run.q
     q_d = run.robot.check_q(q if q is not None else HW6_TARGETS.get(run.robot.name, fallback), "q_d")
     run.robot.warn_limits(q_d, "q_d")
@@ -110,8 +111,9 @@ def _limit_warnings(robot: Robot, q_i: NDArray[np.float64], q_f: NDArray[np.floa
 
 
 def _tracking_figures(run: Run, key: str, results: Sequence[Result], labels: Sequence[str], title: str) -> None:
-    """One :func:`acs.plotting.joint_tracking` figure per run not drawn yet (q and q_d, e, τ per joint)
-    and, for several runs, :func:`acs.plotting.compare` overlays of q and of the error."""
+    """One [`acs.plotting.joint_tracking`][acs.plotting.joint_tracking] figure per run not drawn yet (q and q_d, e, τ
+    per joint)
+    and, for several runs, [`acs.plotting.compare`][acs.plotting.compare] overlays of q and of the error."""
     title = plotting.run_title(run.name, run.robot.name, title)
     drawn: set[int] = run.__dict__.setdefault("_tracked", set())
     many = len(results) > 1
@@ -642,7 +644,7 @@ def seed002_ik_configurations(robot: Robot, axes: str = "zyz") -> dict[str, Any]
     The poses are the ones the report prints (its task-space section): ``(0.5, 1, 0.5, π/3, π/6, π/4)``
     and ``(−0.5, 0.5, 0.5, π/3, π/6, π/4)`` (position [m], Euler angles [rad], ``axes`` convention,
     default ZYZ as everywhere in acs). Every solution of the kinematics is listed
-    (:func:`acs.ik.ik_branches`); the chosen one is the solution inside the joint limits nearest the
+    ([`acs.ik.ik_branches`][acs.ik.ik_branches]); the chosen one is the solution inside the joint limits nearest the
     report's joint vector (max-norm |Δq|∞, the 2π turn of J4/J6 nearest it); when no solution is
     inside the limits, the solution nearest the report's vector, with its violation named.
 
@@ -742,7 +744,7 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
           robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
 def jsid(run: Run, _cfg: NoConfig) -> None:
     """Seed 002 (a)–(e). (a): q_i, q_f by acs's closed-form IK from the report's printed goal poses
-    (:func:`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs
+    (`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs
     from them (case ``ik``) and, labelled as a second case, from the report's printed joint vectors
     (case ``report``, which the report's tables are compared with)."""
     robot = _start(run, "IK of the goal poses, PD + g and joint-space inverse dynamics (seed 002 (a)–(e))", 6,

@@ -73,7 +73,7 @@ def seed002_goal_pose_study(robot: Robot) -> dict[str, Any]:
 
 
 def _symbolic_text(robot: Robot) -> tuple[str, dict[str, Any]]:
-    """Symbolic H_n^0 and J of a DH arm, from :mod:`acs.symbolic` (imported lazily)."""
+    """Symbolic H_n^0 and J of a DH arm, from [`acs.symbolic`][acs.symbolic] (imported lazily)."""
     if robot.definition is None:
         return "symbolic: only for DH arms (rrr, rpr, irb1600, link1); this robot is a plain URDF", {}
     try:

@@ -1,14 +1,15 @@
 """``acs linear EXPERIMENT --robot R``: the linear analysis of an experiment's closed loops.
 
 Not a homework (it registers none): it rebuilds the loops of hw6, hw7, hw9, hw10 and seed 002's
-studies with the experiments' own gains, set points and plants (:mod:`acs.experiments.scenarios`),
-linearizes each at its equilibrium (:mod:`acs.linear`) and prints the poles, ωn, ζ, the predicted
+studies with the experiments' own gains, set points and plants
+([`acs.experiments.scenarios`][acs.experiments.scenarios]),
+linearizes each at its equilibrium ([`acs.linear`][acs.linear]) and prints the poles, ωn, ζ, the predicted
 2 % settling time and the sampled loop's largest |λ|. For seed 002's independent-joint loops it
 adds the per-joint transfer functions on the motor + link model, their gain and phase margins
 (continuous and sampled), Bode plots and the spread of the poles over sampled configurations.
 
-:func:`analyse` is the library entry point (the report's hook :func:`report_section` calls it);
-:func:`add_parser` / :func:`main` are the command line.
+`analyse` is the library entry point (the report's hook `report_section` calls it);
+`add_parser` / `main` are the command line.
 """
 from __future__ import annotations
 
@@ -216,7 +217,7 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
                    quick: bool = True) -> str:
     """The report's hook: the pole table (and margins) of ``experiment`` on ``robot_name``, or "".
 
-    With ``out`` (an :class:`~acs.experiments.Output`) the text is appended to ``out.text``, the
+    With ``out`` (an [`Output`][acs.experiments._run.Output]) the text is appended to ``out.text``, the
     numbers go to ``out.metrics["linear"]`` and, with ``out_dir``, the figures are written there and
     listed in ``out.files``. Never raises: a failure becomes one line of the section.
     """
@@ -248,11 +249,11 @@ def loop_boundary(loop: Any, param: str, *, tol: float = 1e-7) -> float:
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:
     """Prediction against simulation for each loop of ``an``.
 
-    Poles: :func:`acs.linear.fit_check` (least squares on simulated ±1e-5 responses against the
+    Poles: [`acs.linear.fit_check`][acs.linear.fit_check] (least squares on simulated ±1e-5 responses against the
     linear sampled model; the largest |Δz| and |Δs| = |ln z_fit − ln z_lin| / dt). Boundary (hw7:
     exact inverse dynamics, hw6: PD + g(q), seed002_ijc: independent joint control at its sagged
     equilibrium for each ωn): the predicted largest stable ωn at dt against the simulation
-    (:func:`acs.linear.boundary_check`).
+    ([`acs.linear.boundary_check`][acs.linear.boundary_check]).
     """
     out: dict[str, Any] = an.fit_checks(steps=steps)
     lp = an.boundary_loop

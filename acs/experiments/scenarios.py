@@ -87,9 +87,10 @@ def hw6_loops(robot: Robot, *, q_d: Any = None, wn: float | None = None, quick: 
     """hw6's closed loops (seed 000 §6), declared once: the homework, ``acs linear hw6`` and ``acs sweep hw6``
     read them.
 
-    A step at t = 1 s from the home pose to ``q_d`` (default :data:`HW6_TARGETS`) on :func:`arm_plant`
+    A step at t = 1 s from the home pose to ``q_d`` (default `HW6_TARGETS`) on
+    [`arm_plant`][acs.experiments.scenarios.arm_plant]
     (the IRB1600 with its rotors r²J_m), PD gains ``Kp = ωn² J``, ``Kd = 2 ζ ωn J`` with
-    ``J = B_ii(q_d) (+ r²J_m)`` (``wn`` default :data:`HW6_WN`), 20 s at dt = 1 ms (quick: 10 s at 2 ms).
+    ``J = B_ii(q_d) (+ r²J_m)`` (``wn`` default `HW6_WN`), 20 s at dt = 1 ms (quick: 10 s at 2 ms).
     Parameters: ``wn`` [rad/s], ``zeta``, ``kp``/``kd`` (gains given directly, overriding the design) and
     ``mass_scale`` (the controller's body masses × s_j, for ĝ). Loops ``pd_gravity``, ``pd``,
     ``pd_gravity_qd`` and ``pd_gravity_noise`` (PD + g(q) with a noisy reference, σ = ``noise``).
@@ -164,8 +165,9 @@ def hw7_loops(robot: Robot, *, q_d: Any = None, wn: float = 10.0, zeta: float = 
     """hw7's closed loops (seed 000 §7, seed 002 (e)), declared once: the homework, ``acs linear hw7`` and
     ``acs sweep hw7`` read them.
 
-    A set point from the home pose to ``q_d`` (default :data:`HW6_TARGETS`, else home + 0.3) held from
-    t = 0 on :func:`arm_plant` (the IRB1600 with its rotors, which the controllers model too); joint-space
+    A set point from the home pose to ``q_d`` (default `HW6_TARGETS`, else home + 0.3) held from
+    t = 0 on [`arm_plant`][acs.experiments.scenarios.arm_plant] (the IRB1600 with its rotors, which the controllers
+    model too); joint-space
     inverse dynamics ``Kp = ωn²``, ``Kd = 2 ζ ωn`` with the URDF's viscous friction compensated.
     Parameters: ``wn`` [rad/s], ``zeta``, ``b_scale`` (B̂ = s_B B), ``n_scale`` (Ĉ, ĝ, F̂ × s_n),
     ``gravity_scale`` (a further factor on ĝ) and ``mass_scale`` (the controller's body masses).
@@ -232,9 +234,9 @@ def _irb_study(robot: Robot, study: str) -> None:
 def ijc_loops(robot: Robot, *, quick: bool = False) -> dict[str, Any]:
     """seed 002 (a)–(c)'s closed loops, declared once (the homework ``seed002_ijc``, ``acs linear`` and
     ``acs sweep`` read them): from the report's ``q_initial`` and ``qd_initial`` to ``q_final`` on
-    :func:`irb_plant` (rotors, friction zero), 3 s at 1 ms (quick 1 s).
+    [`irb_plant`][acs.experiments.scenarios.irb_plant] (rotors, friction zero), 3 s at 1 ms (quick 1 s).
 
-    ``independent_joint``: :class:`~acs.control.joint.IndependentJoint` (ωn = 10π, ζ = 1, gains
+    ``independent_joint``: [`IndependentJoint`][acs.control.joint.IndependentJoint] (ωn = 10π, ζ = 1, gains
     updated at q), at rest where ``K Kp(q) e = g(q)``; ``pd_gravity``: PD + g with
     ``Kp = ωn² J_eff(q_f)``, ``Kd = 2 ωn J_eff(q_f)`` (ζ enters only the independent joint law).
     """
@@ -276,7 +278,8 @@ def ijc_loops(robot: Robot, *, quick: bool = False) -> dict[str, Any]:
 def jsid_loops(robot: Robot, *, q_i: Any = None, q_f: Any = None, reference: Any = None, case: str = "",
                quick: bool = False) -> dict[str, Any]:
     """seed 002 (b)–(e)'s closed loops from ``q_i`` to ``q_f`` (default the report's printed vectors)
-    on :func:`irb_plant`, 3 s at 1 ms (quick 2 s), declared once (``seed002_jsid``, ``acs linear``,
+    on [`irb_plant`][acs.experiments.scenarios.irb_plant], 3 s at 1 ms (quick 2 s), declared once (``seed002_jsid``,
+    ``acs linear``,
     ``acs sweep``): ``pd_gravity`` (PD + g, Kp = ωn² (B_ii(q_f) + r²J_m), Kd = 2 ωn (…), to the set
     point), ``inverse_dynamics`` and ``inverse_dynamics_0.95g`` (Kp = ωn², Kd = 2ωn, B̂ with r²J_m,
     ĝ = s_g g, along ``reference``: default the quintic in the report's T). Keys carry ``case`` + "_".
@@ -359,7 +362,7 @@ def irb_seed_start(robot: Robot) -> NDArray[np.float64]:
 class _RigidPlant:
     """The plant of the task-space and contact runs (``Scenario``, ``ContactScenario``): the rigid body,
     no friction, in ``environment`` (a floor, or None); with ``motors`` the motors' reflected inertia
-    r²J_m on B's diagonal, which :meth:`armature` gives the controllers."""
+    r²J_m on B's diagonal, which `armature` gives the controllers."""
 
     motors: bool
 
@@ -445,7 +448,7 @@ def task_overrides(robot: Robot, sc: Scenario, *, q: Sequence[float] | None = No
     """``sc`` with the command-line overrides applied (a copy): the start ``q`` (``--q``), another
     ``task`` (the PD gains rescaled from the first position gain: orientation gains /10 and /20),
     a ``--quick`` run (t ≤ 2 s, dt = 2 ms) and the duration ``t_final`` [s]; ``target`` only notes
-    the override (:func:`task_target` applies it)."""
+    the override ([`task_target`][acs.experiments.scenarios.task_target] applies it)."""
     sc = dataclasses.replace(sc)
     if q is not None:
         sc.q0 = robot.check_q(q, "--q")
@@ -468,9 +471,10 @@ def task_overrides(robot: Robot, sc: Scenario, *, q: Sequence[float] | None = No
 def task_target(robot: Robot, sc: Scenario, rows: Sequence[int], target: Sequence[float] | None = None
                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The task target ``x_d`` on ``rows`` and a configuration reaching it: ``target`` (``--target``:
-    the task's rows or all 6 numbers, :func:`acs.control.task.target_on_rows`) else the pose of the
+    the task's rows or all 6 numbers, [`acs.control.task.target_on_rows`][acs.task_space.target_on_rows]) else the
+    pose of the
     scenario's ``q_target``. Raises UnreachableError for an unreachable target, warns near a singular
-    one (:func:`acs.control.task.check_task_target`)."""
+    one ([`acs.control.task.check_task_target`][acs.control.task.check_task_target])."""
     if target is not None:
         x_d = tc.target_on_rows(target, rows, "--target")
     else:
@@ -544,7 +548,7 @@ def rrr_contact(robot: Robot) -> ContactScenario:
 @dataclass(frozen=True)
 class ContactSetup:
     """The numbers of a straight descent onto a floor (hw11–hw14) for one arm; called with the
-    robot it builds the :class:`ContactScenario`."""
+    robot it builds the [`ContactScenario`][acs.experiments.scenarios.ContactScenario]."""
 
     start: Callable[[Robot], NDArray[np.float64]] = _near_home
     task: str | None = None          # None: "pose" with 6 joints or more, else "position"
@@ -620,9 +624,9 @@ HW1_DEFAULT_Q: dict[str, tuple[float, ...]] = {
 
 
 def default_q(robot: Robot) -> NDArray[np.float64]:
-    """hw1–hw5's configuration when ``--q`` is not given: :data:`HW1_DEFAULT_Q` for a shipped arm
+    """hw1–hw5's configuration when ``--q`` is not given: `HW1_DEFAULT_Q` for a shipped arm
     (by its definition's name, so a plain URDF that happens to be called ``rrr`` is not one), else
-    :meth:`Robot.home`."""
+    [`Robot.home`][acs.robot.Robot.home]."""
     name = robot.definition.name if robot.definition is not None else None
     return np.array(HW1_DEFAULT_Q[name]) if name in HW1_DEFAULT_Q else robot.home()
 

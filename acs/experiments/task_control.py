@@ -14,7 +14,8 @@
   verdict which reading prints the report's two identical tables (the inverse dynamics one; the norm 0.0018
   matches by construction of t*, the components do not).
 
-The scenarios (start, target, gains per arm) are :func:`acs.experiments.scenarios.task_scenario`.
+The scenarios (start, target, gains per arm) are
+[`acs.experiments.scenarios.task_scenario`][acs.experiments.scenarios.task_scenario].
 """
 from __future__ import annotations
 

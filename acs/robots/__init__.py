@@ -1,6 +1,6 @@
 """The arms acs ships: one definition each, and the DH → URDF writer.
 
-``DEFINITIONS`` maps a name to its :class:`~acs.robots.dh.ArmDefinition`;
+``DEFINITIONS`` maps a name to its [`ArmDefinition`][acs.robots.dh.ArmDefinition];
 ``write_all(urdf_dir)`` regenerates ``acs/urdf/<name>.urdf`` from them.
 """
 from __future__ import annotations

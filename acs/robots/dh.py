@@ -1,6 +1,6 @@
 """Arm definitions in standard Denavit–Hartenberg form and the DH → URDF writer.
 
-A row ``i`` of a standard DH table gives the pose of frame ``i`` in frame ``i-1``::
+A row ``i`` of a standard DH table gives the pose of frame ``i`` in frame ``i-1``:
 
     H_i^{i-1} = Rz(theta) Tz(d) Tx(a) Rx(alpha)
 

@@ -1,7 +1,7 @@
 """ABB IRB1600-8/1.45 (seed 002), from ABB's published kinematics.
 
 Standard DH, joint variables are ABB's axis angles (zero = the calibration pose: upper
-arm vertical, forearm horizontal, wrist pointing forward); the table carries the offsets::
+arm vertical, forearm horizontal, wrist pointing forward); the table carries the offsets:
 
     i  a      α      d       θ
     1  0.150  −π/2   0.4865  q1

@@ -1,6 +1,6 @@
 """The 3-DoF RPR arm of seed 001 (*Course assignments*).
 
-DH table (report §2.1)::
+DH table (report §2.1):
 
     a      α      d            θ
     0      π/2    0.15         0   (fixed)

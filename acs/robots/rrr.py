@@ -1,6 +1,6 @@
 """The 3-DoF RRR arm of seed 000 (Feola, *Advanced Control Systems Report*).
 
-DH table (report §1.2, standard DH, first row fixed)::
+DH table (report §1.2, standard DH, first row fixed):
 
     Σ_i  a    α     d    θ
     0-1  0    0     l1   π/2  (fixed)
