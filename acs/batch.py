@@ -300,6 +300,27 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
     block : int or None
         Larger batches run as blocks of this many rollouts one after the other (the working set stays
         in cache; results identical); None: all in one lockstep.
+
+    Examples
+    --------
+    Two rollouts of PD + gravity compensation in lockstep, one per row of gains; the stiffer one
+    ends nearer the set point.
+
+    >>> import numpy as np, acs
+    >>> from acs.batch import simulate_batch
+    >>> from acs.control import Reference
+    >>> from acs.control.batch import BatchPDGravity
+    >>> from acs.sim import Plant
+    >>> robot = acs.load("rrr")
+    >>> q_d = np.array([0.0, 0.5, -0.5])
+    >>> law = BatchPDGravity(robot, [[400.0] * 3, [1600.0] * 3], [[200.0] * 3, [400.0] * 3])
+    >>> res = simulate_batch(Plant(robot), law, q0=robot.home(), reference=Reference(q_d, np.zeros(3), np.zeros(3)),
+    ...                      t_final=1.0, dt=1e-3)
+    >>> res.status.tolist(), res.final_q.shape
+    (['ok', 'ok'], (2, 3))
+    >>> err = np.abs(res.metrics["final_error"]).max(axis=1)
+    >>> bool(err[1] < err[0])
+    True
     """
     n = plant.nv
     B = getattr(controller, "size", None)

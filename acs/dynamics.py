@@ -26,7 +26,24 @@ def _data(robot: Robot, data: pin.Data | None) -> pin.Data:
 
 
 def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
-    """B(q) (nv×nv), symmetric positive definite, by CRBA."""
+    """B(q) (nv×nv), symmetric positive definite, by CRBA.
+
+    Examples
+    --------
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import kinetic_energy, mass_matrix
+    >>> robot = acs.load("rrr")
+    >>> q, v = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3])
+    >>> B = mass_matrix(robot, q)
+    >>> np.round(B, 4) + 0.0
+    array([[154.6523,   0.    ,   0.    ],
+           [  0.    ,  76.886 ,  37.4193],
+           [  0.    ,  37.4193,  37.4193]])
+    >>> bool(np.allclose(B, B.T)) and bool(np.all(np.linalg.eigvalsh(B) > 0))
+    True
+    >>> bool(np.isclose(kinetic_energy(robot, q, v), 0.5 * v @ B @ v))
+    True
+    """
     q = robot.check_q(q)
     data = _data(robot, data)
     M = np.array(pin.crba(robot.model, data, q))
@@ -34,13 +51,45 @@ def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> 
 
 
 def coriolis_matrix(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
-    """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind)."""
+    """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind).
+
+    Examples
+    --------
+    C(q, q̇) q̇ + g(q) is RNEA's nonlinear term, and Ḃ − 2C is skew-symmetric.
+
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import coriolis_matrix, gravity, mass_matrix, nonlinear_effects
+    >>> robot = acs.load("rrr")
+    >>> q, v, h = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3]), 1e-6
+    >>> C = coriolis_matrix(robot, q, v)
+    >>> bool(np.allclose(C @ v + gravity(robot, q), nonlinear_effects(robot, q, v)))
+    True
+    >>> B_dot = (mass_matrix(robot, q + h * v) - mass_matrix(robot, q - h * v)) / (2 * h)
+    >>> N = B_dot - 2 * C
+    >>> bool(np.allclose(N, -N.T, atol=1e-6))
+    True
+    """
     q, v = robot.check_q(q), robot.check_v(v)
     return finite_result(np.array(pin.computeCoriolisMatrix(robot.model, _data(robot, data), q, v)), "C(q, v)", v=v)
 
 
 def gravity(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
-    """g(q) (nv,): joint torques that hold the arm still against gravity."""
+    """g(q) (nv,): joint torques that hold the arm still against gravity.
+
+    Examples
+    --------
+    g(q) is the gradient of the potential energy (a central difference here).
+
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import gravity, potential_energy
+    >>> robot = acs.load("rrr")
+    >>> q, h = np.array([0.0, np.pi / 4, -np.pi / 2]), 1e-6
+    >>> np.round(gravity(robot, q), 4) + 0.0
+    array([  0.    , 253.6758, 105.23  ])
+    >>> grad = [(potential_energy(robot, q + h * e) - potential_energy(robot, q - h * e)) / (2 * h) for e in np.eye(3)]
+    >>> bool(np.allclose(gravity(robot, q), grad, atol=1e-5))
+    True
+    """
     q = robot.check_q(q)
     return np.array(pin.computeGeneralizedGravity(robot.model, _data(robot, data), q))
 
@@ -53,7 +102,18 @@ def nonlinear_effects(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Dat
 
 def inverse_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *,
                      data: pin.Data | None = None) -> NDArray[np.float64]:
-    """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm."""
+    """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm.
+
+    Examples
+    --------
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import forward_dynamics, inverse_dynamics
+    >>> robot = acs.load("rrr")
+    >>> q, v, a = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3]), np.array([1.0, 0.0, -1.0])
+    >>> tau = inverse_dynamics(robot, q, v, a)
+    >>> bool(np.allclose(forward_dynamics(robot, q, v, tau), a))
+    True
+    """
     q, v, a = robot.check_q(q), robot.check_v(v), robot.check_v(a, "a")
     return finite_result(np.array(pin.rnea(robot.model, _data(robot, data), q, v, a)), "τ = RNEA(q, v, a)", v=v, a=a)
 

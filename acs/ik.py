@@ -489,6 +489,25 @@ def ik(robot: Robot, target: ArrayLike, *, q_ref: ArrayLike | None = None, all_t
     Returns
     -------
     IKResult
+
+    Examples
+    --------
+    The RRR arm reaches a position with the elbow up or down; each solution's forward kinematics
+    puts the end effector at the target.
+
+    >>> import numpy as np, acs
+    >>> from acs.ik import ik
+    >>> from acs.kinematics import fk
+    >>> robot = acs.load("rrr")
+    >>> target = fk(robot, [0.0, np.pi / 4, -np.pi / 2])[:3, 3]
+    >>> res = ik(robot, target)
+    >>> res.method, res.solutions.shape
+    ('closed-form rrr', (2, 3))
+    >>> np.round(res.solutions, 4) + 0.0
+    array([[ 0.    ,  0.7854, -1.5708],
+           [ 0.    , -1.3651,  1.5708]])
+    >>> all(np.allclose(fk(robot, q)[:3, 3], target) for q in res.solutions)
+    True
     """
     tgt = _parse_target(target)
     qr = None if q_ref is None else robot.check_q(q_ref, "q_ref")

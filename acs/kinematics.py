@@ -67,7 +67,22 @@ def frame_id(robot: Robot, frame: str | int | None) -> int:
 
 def fk(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
        data: pin.Data | None = None) -> NDArray[np.float64]:
-    """Pose ``T_WF`` (4×4) of ``frame`` (default: the end effector) at ``q``."""
+    """Pose ``T_WF`` (4×4) of ``frame`` (default: the end effector) at ``q``.
+
+    Examples
+    --------
+    The RRR arm of seed 000 stretched out (q = 0): the end effector is a2 + a3 + a4 = 1.2 + 2 + 3.7
+    = 6.9 m out along the world y axis, at the height d1 = 1 m of the fixed first row.
+
+    >>> import numpy as np, acs
+    >>> from acs.kinematics import fk
+    >>> robot = acs.load("rrr")
+    >>> T = fk(robot, [0.0, 0.0, 0.0])
+    >>> T.shape
+    (4, 4)
+    >>> np.round(T[:3, 3], 6) + 0.0
+    array([0. , 6.9, 1. ])
+    """
     q = robot.check_q(q)
     fid = frame_id(robot, frame)
     data = data if data is not None else robot.new_data()
@@ -103,7 +118,24 @@ def joint_frames(robot: Robot, q: ArrayLike) -> tuple[list[str], list[NDArray[np
 
 def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
              data: pin.Data | None = None) -> NDArray[np.float64]:
-    """Geometric Jacobian (6×nv) of ``frame`` in the world axes: rows ``[ṗ; ω]``."""
+    """Geometric Jacobian (6×nv) of ``frame`` in the world axes: rows ``[ṗ; ω]``.
+
+    Examples
+    --------
+    The linear rows map q̇ to the end effector's velocity: they agree with a central difference of
+    [`fk`][acs.kinematics.fk].
+
+    >>> import numpy as np, acs
+    >>> from acs.kinematics import fk, jacobian
+    >>> robot = acs.load("rrr")
+    >>> q, dq, h = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3]), 1e-6
+    >>> J = jacobian(robot, q)
+    >>> J.shape
+    (6, 3)
+    >>> p_rate = (fk(robot, q + h * dq)[:3, 3] - fk(robot, q - h * dq)[:3, 3]) / (2 * h)
+    >>> bool(np.allclose(J[:3] @ dq, p_rate, atol=1e-8))
+    True
+    """
     q = robot.check_q(q)
     fid = frame_id(robot, frame)
     data = data if data is not None else robot.new_data()
@@ -300,6 +332,21 @@ def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = No
 
     Near the representation singularity (``sin ϑ ≈ 0``) ``T(φ)`` is inverted with damping and
     a warning is issued (never NaN); with ``strict=True`` a [`SingularityError`][acs.errors.SingularityError] is raised.
+
+    Examples
+    --------
+    Its position rows are the geometric Jacobian's; the angular rows are the ZYZ rates.
+
+    >>> import numpy as np, acs
+    >>> from acs.kinematics import analytical_jacobian, jacobian, pose_vector
+    >>> robot = acs.load("rrr")
+    >>> q, dq, h = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3]), 1e-6
+    >>> J_A = analytical_jacobian(robot, q)
+    >>> bool(np.allclose(J_A[:3], jacobian(robot, q)[:3]))
+    True
+    >>> phi_rate = (pose_vector(robot, q + h * dq)[3:] - pose_vector(robot, q - h * dq)[3:]) / (2 * h)
+    >>> bool(np.allclose(J_A[3:] @ dq, phi_rate, atol=1e-7))
+    True
     """
     J = jacobian(robot, q, frame)
     T = fk(robot, q, frame)

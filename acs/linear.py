@@ -408,6 +408,28 @@ def linearize(plant: Any, controller: Any, *, q: ArrayLike, v: ArrayLike | None 
     Returns
     -------
     Linearization
+
+    Examples
+    --------
+    PD with gravity compensation at the measured q, linearized at its set point: the continuous
+    closed loop is ``B ë + Kd ė + Kp e = 0``, so its poles are the eigenvalues of
+    ``[[0, I], [−B⁻¹Kp, −B⁻¹Kd]]``.
+
+    >>> import numpy as np, acs
+    >>> from acs.control import PDGravity, Reference
+    >>> from acs.dynamics import mass_matrix
+    >>> from acs.linear import linearize
+    >>> from acs.sim import Plant
+    >>> robot = acs.load("rrr")
+    >>> q_d = np.array([0.0, 0.5, -0.5])
+    >>> lin = linearize(Plant(robot), PDGravity(robot, 400.0, 200.0), q=q_d,
+    ...                 reference=Reference(q_d, np.zeros(3), np.zeros(3)))
+    >>> bool(np.allclose(lin.residual, 0.0, atol=1e-9))
+    True
+    >>> Binv = np.linalg.inv(mass_matrix(robot, q_d))
+    >>> A = np.block([[np.zeros((3, 3)), np.eye(3)], [-400.0 * Binv, -200.0 * Binv]])
+    >>> bool(np.allclose(np.sort_complex(lin.poles), np.sort_complex(np.linalg.eigvals(A))))
+    True
     """
     ct = _control()
     q, v = _check_point(plant, q, v)

@@ -82,6 +82,19 @@ class Robot:
         Where ``package://`` mesh URIs resolve.
     locked : dict
         Joints of the URDF locked at a value to make this model (e.g. the Panda's fingers).
+
+    Examples
+    --------
+    >>> import numpy as np, acs
+    >>> robot = acs.load("rpr")
+    >>> robot.joint_types
+    ['revolute', 'prismatic', 'revolute']
+    >>> robot.nq == robot.nv == robot.model.nq
+    True
+    >>> robot.pose("home")
+    array([0., 0., 0.])
+    >>> bool(np.all(robot.within_limits(robot.home())))
+    True
     """
 
     name: str
@@ -872,6 +885,17 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
     UserWarning
         Mesh URIs that point outside the URDF's folder and the known package folders (never opened);
         joints locked because they do not move the end-effector frame.
+
+    Examples
+    --------
+    >>> import acs
+    >>> robot = acs.load("rrr")
+    >>> robot.nq, robot.ee_frame, robot.joint_types
+    (3, 'ee', ['revolute', 'revolute', 'revolute'])
+    >>> acs.load("rrx")
+    Traceback (most recent call last):
+    ...
+    acs.errors.UnknownNameError: ...
     """
     consistency = "strict" if as_bool(strict, "strict") else "warn"
     if ee_frame is not None and not isinstance(ee_frame, str):

@@ -165,6 +165,20 @@ class Plant:
         Natural frequency ω_s [rad/s] of the hard stops. Default: chosen by [`simulate`][acs.sim.simulate] from
         its integration step h as ``STOP_FRACTION[method] / h`` (RK4: ω_s h = 0.1, about 30 steps per
         contact), so the stop is as stiff as the step resolves.
+
+    Examples
+    --------
+    Without torque the arm falls: q̈ = −B(q)⁻¹ g(q).
+
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import gravity, mass_matrix
+    >>> from acs.sim import Plant
+    >>> robot = acs.load("rrr")
+    >>> plant = Plant(robot)
+    >>> q, v = np.array([0.0, np.pi / 4, -np.pi / 2]), np.zeros(3)
+    >>> a = plant.acceleration(0.0, q, v, np.zeros(3))
+    >>> bool(np.allclose(a, -np.linalg.solve(mass_matrix(robot, q), gravity(robot, q))))
+    True
     """
 
     def __init__(self, robot: Robot, *, motors: MotorModel | None = None, joint_friction: bool = True,
@@ -1007,6 +1021,23 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         A violated limit emits a [`JointLimitWarning`][acs.sim.JointLimitWarning] (unless ``plant.limits == "off"``), a
         step too large for the plant's fastest mode or an energy drift above
         `ENERGY_DRIFT_TOL` a [`StepSizeWarning`][acs.sim.StepSizeWarning].
+
+    Examples
+    --------
+    Computed torque on a perfect model tracks a quintic to the integration error.
+
+    >>> import numpy as np, acs
+    >>> from acs.control import InverseDynamics
+    >>> from acs.sim import Plant, simulate
+    >>> from acs.trajectory import quintic
+    >>> robot = acs.load("rrr")
+    >>> ref = quintic([0.0, 0.0, 0.0], [0.0, 0.5, -0.5], 1.0)
+    >>> res = simulate(Plant(robot), InverseDynamics(robot, 100.0, 20.0), q0=robot.home(), reference=ref,
+    ...                t_final=1.0, dt=1e-3)
+    >>> res.status, res.t.shape, res.q.shape
+    ('ok', (1001,), (1001, 3))
+    >>> bool(np.abs(res.q - res.q_ref).max() < 1e-4)
+    True
     """
     robot = plant.robot
     n = plant.nv

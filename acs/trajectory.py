@@ -276,6 +276,13 @@ def step(q0: ArrayLike, q1: ArrayLike, t_step: float = 0.0) -> Trajectory:
         Values before and after the step.
     t_step : float
         Time of the step [s] (the value at ``t_step`` is ``q1``).
+
+    Examples
+    --------
+    >>> from acs.trajectory import step
+    >>> traj = step([0.0, 0.0], [0.1, 0.2], t_step=0.5)
+    >>> traj(0.4).q, traj(0.5).q
+    (array([0., 0.]), array([0.1, 0.2]))
     """
     q0 = _vec(q0, "q0")
     q1 = _vec(q1, "q1", q0.size)
@@ -438,6 +445,18 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
         (see [`cubic`][acs.trajectory.cubic]).
     v_max : (n,) array_like, optional
         Velocity limits to check instead of the robot's.
+
+    Examples
+    --------
+    Rest to rest: at mid-time the position is halfway and the speed is its peak 15/8 · Δq / T.
+
+    >>> from acs.trajectory import quintic
+    >>> traj = quintic([0.0, 0.0], [1.0, -2.0], 2.0)
+    >>> ref = traj(1.0)
+    >>> ref.q, ref.v
+    (array([ 0.5, -1. ]), array([ 0.9375, -1.875 ]))
+    >>> traj(2.0).q, traj(2.0).v
+    (array([ 1., -2.]), array([0., 0.]))
     """
     c = quintic_coefficients(q0, qf, T, v0=v0, vf=vf, a0=a0, af=af)
     T = _positive(T, "T")

@@ -170,6 +170,16 @@ class PD:
         Proportional gains [N m/rad or N/m].
     kd : float or (n,)
         Derivative gains [N m s/rad or N s/m].
+
+    Examples
+    --------
+    >>> import numpy as np, acs
+    >>> from acs.control import PD, Reference, State
+    >>> robot = acs.load("rrr")
+    >>> law = PD(robot, kp=[100.0, 200.0, 300.0], kd=10.0)  # τ = Kp (q_d − q) + Kd (q̇_d − q̇)
+    >>> ref = Reference(np.array([0.1, 0.2, 0.3]), np.zeros(3), np.zeros(3))
+    >>> law(0.0, State(np.zeros(3), np.array([0.0, 1.0, 0.0])), ref)
+    array([10., 30., 90.])
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike) -> None:
@@ -210,6 +220,20 @@ class PDGravity(PD):
         constant once a set point is reached), or a fixed configuration (a constant torque).
     gravity_scale : float
         s_g, e.g. 0.95 for a 5 % underestimate.
+
+    Examples
+    --------
+    At the set point and at rest the torque is the gravity torque alone.
+
+    >>> import numpy as np, acs
+    >>> from acs.control import PDGravity, Reference, State
+    >>> from acs.dynamics import gravity
+    >>> robot = acs.load("rrr")
+    >>> q_d = np.array([0.0, 0.5, -0.5])
+    >>> law = PDGravity(robot, 400.0, 200.0)
+    >>> tau = law(0.0, State(q_d, np.zeros(3)), Reference(q_d, np.zeros(3), np.zeros(3)))
+    >>> bool(np.allclose(tau, gravity(robot, q_d)))
+    True
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, at: str | ArrayLike = "q",
@@ -452,6 +476,21 @@ class InverseDynamics:
         Reflected rotor inertia added to B̂'s diagonal [kg m²] (the plant's ``motors``).
     viscous : (n,), optional
         Viscous friction compensated, F̂ [N m s/rad].
+
+    Examples
+    --------
+    With an exact model the torque is RNEA at ``y = q̈_d + Kd ė + Kp e``.
+
+    >>> import numpy as np, acs
+    >>> from acs.control import InverseDynamics, Reference, State
+    >>> from acs.dynamics import inverse_dynamics
+    >>> robot = acs.load("rrr")
+    >>> law = InverseDynamics(robot, kp=100.0, kd=20.0)
+    >>> q, v = np.array([0.0, 0.5, -0.5]), np.array([0.1, 0.0, -0.1])
+    >>> ref = Reference(np.array([0.0, 0.6, -0.5]), np.zeros(3), np.array([0.0, 1.0, 0.0]))
+    >>> y = ref.a + 20.0 * (ref.v - v) + 100.0 * (ref.q - q)
+    >>> bool(np.allclose(law(0.0, State(q, v), ref), inverse_dynamics(robot, q, v, y)))
+    True
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, mass_matrix_scale: float = 1.0,
