@@ -301,6 +301,11 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
         Larger batches run as blocks of this many rollouts one after the other (the working set stays
         in cache; results identical); None: all in one lockstep.
 
+    Returns
+    -------
+    BatchResult
+        Per-rollout status, final states and metrics, and with ``log=True`` the (B, N, n) logs.
+
     Examples
     --------
     Two rollouts of PD + gravity compensation in lockstep, one per row of gains; the stiffer one

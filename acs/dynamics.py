@@ -28,6 +28,19 @@ def _data(robot: Robot, data: pin.Data | None) -> pin.Data:
 def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
     """B(q) (nv×nv), symmetric positive definite, by CRBA.
 
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv, nv) ndarray
+        The joint-space inertia matrix [kg m² | kg].
+
     Examples
     --------
     >>> import numpy as np, acs
@@ -53,6 +66,21 @@ def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> 
 def coriolis_matrix(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
     """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind).
 
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    v : (nv,) array_like
+        Joint velocity [rad/s | m/s].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv, nv) ndarray
+        C such that ``C(q, q̇) q̇`` is the Coriolis and centrifugal torque [N m | N].
+
     Examples
     --------
     C(q, q̇) q̇ + g(q) is RNEA's nonlinear term, and Ḃ − 2C is skew-symmetric.
@@ -75,6 +103,19 @@ def coriolis_matrix(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data 
 
 def gravity(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
     """g(q) (nv,): joint torques that hold the arm still against gravity.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv,) ndarray
+        The torque [N m | N] that holds the arm still against ``robot.model.gravity``.
 
     Examples
     --------
@@ -103,6 +144,21 @@ def nonlinear_effects(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Dat
 def inverse_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *,
                      data: pin.Data | None = None) -> NDArray[np.float64]:
     """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    v, a : (nv,) array_like
+        Joint velocity [rad/s | m/s] and acceleration [rad/s² | m/s²].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv,) ndarray
+        ``τ = B(q) q̈ + C(q, q̇) q̇ + g(q)`` [N m | N].
 
     Examples
     --------

@@ -69,6 +69,21 @@ def fk(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
        data: pin.Data | None = None) -> NDArray[np.float64]:
     """Pose ``T_WF`` (4×4) of ``frame`` (default: the end effector) at ``q``.
 
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    frame : str or int, optional
+        Frame name or Pinocchio frame index (default: ``robot.ee_frame``).
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (4, 4) ndarray
+        Homogeneous transform of the frame in the world: rotation ``T[:3, :3]``, origin ``T[:3, 3]`` [m].
+
     Examples
     --------
     The RRR arm of seed 000 stretched out (q = 0): the end effector is a2 + a3 + a4 = 1.2 + 2 + 3.7
@@ -119,6 +134,22 @@ def joint_frames(robot: Robot, q: ArrayLike) -> tuple[list[str], list[NDArray[np
 def jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = None, *,
              data: pin.Data | None = None) -> NDArray[np.float64]:
     """Geometric Jacobian (6×nv) of ``frame`` in the world axes: rows ``[ṗ; ω]``.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    frame : str or int, optional
+        Frame name or Pinocchio frame index (default: ``robot.ee_frame``).
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (6, nv) ndarray
+        ``[ṗ; ω] = J q̇``: the frame origin's linear velocity [m/s] and the angular velocity [rad/s],
+        both in the world axes (``LOCAL_WORLD_ALIGNED``).
 
     Examples
     --------
@@ -332,6 +363,30 @@ def analytical_jacobian(robot: Robot, q: ArrayLike, frame: str | int | None = No
 
     Near the representation singularity (``sin ϑ ≈ 0``) ``T(φ)`` is inverted with damping and
     a warning is issued (never NaN); with ``strict=True`` a [`SingularityError`][acs.errors.SingularityError] is raised.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    frame : str or int, optional
+        Frame name or Pinocchio frame index (default: ``robot.ee_frame``).
+    damping : float
+        Damping of the inverse of ``T(φ)`` near the ZYZ singularity.
+    warn : bool
+        Warn when the damped inverse is used.
+    strict : bool
+        Raise instead of damping at the singularity.
+
+    Returns
+    -------
+    (6, nv) ndarray
+        ``[ṗ; φ̇] = J_A q̇``: the frame origin's linear velocity [m/s] and the ZYZ angle rates [rad/s].
+
+    Raises
+    ------
+    SingularityError
+        ``strict=True`` and ``sin ϑ ≈ 0``.
 
     Examples
     --------

@@ -886,6 +886,11 @@ def load(name_or_path: str | os.PathLike[str], *, ee_frame: str | None = None, s
         Mesh URIs that point outside the URDF's folder and the known package folders (never opened);
         joints locked because they do not move the end-effector frame.
 
+    Returns
+    -------
+    Robot
+        The model with its end-effector frame, joint limits and named poses.
+
     Examples
     --------
     >>> import acs

@@ -277,6 +277,12 @@ def step(q0: ArrayLike, q1: ArrayLike, t_step: float = 0.0) -> Trajectory:
     t_step : float
         Time of the step [s] (the value at ``t_step`` is ``q1``).
 
+    Returns
+    -------
+    Trajectory
+        ``traj(t)`` is the [`Reference`][acs.control.base.Reference] ``(q0, 0, 0)`` before ``t_step`` and
+        ``(q1, 0, 0)`` from it on.
+
     Examples
     --------
     >>> from acs.trajectory import step
@@ -445,6 +451,12 @@ def quintic(q0: ArrayLike, qf: ArrayLike, T: float, *, t0: float = 0.0, v0: Arra
         (see [`cubic`][acs.trajectory.cubic]).
     v_max : (n,) array_like, optional
         Velocity limits to check instead of the robot's.
+
+    Returns
+    -------
+    Trajectory
+        ``traj(t)`` is the [`Reference`][acs.control.base.Reference] ``(q, q̇, q̈)`` at time t [s]; held at
+        the end points outside ``[t0, t0 + T]``.
 
     Examples
     --------
