@@ -34,6 +34,7 @@ EXAMPLES = {
     "acs.batch": ["simulate_batch"],
     "acs.linear": ["linearize"],
     "acs.control.joint": ["PD", "PDGravity", "InverseDynamics"],
+    "acs.control.task": ["OperationalSpacePD", "OperationalSpaceInverseDynamics"],
     "acs.trajectory": ["quintic", "step"],
 }
 FLAGS = doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS
@@ -121,7 +122,7 @@ def test_api_pages_show_annotations_crossrefs_sections_and_examples(site: Path) 
     # the numpydoc Raises section is a table whose cross-references resolved to the errors page
     assert "Raises" in load and 'href="../errors/#acs.errors.URDFError"' in load
     for module, names in EXAMPLES.items():
-        page = {"acs.robot": "robot", "acs.control.joint": "control"}.get(module, module.split(".")[-1])
+        page = {"acs.robot": "robot", "acs.control.joint": "control", "acs.control.task": "control"}.get(module, module.split(".")[-1])
         html = (site / "api" / page / "index.html").read_text()
         for name in names:
             part = html.split(f'id="{module}.{name}"', 1)[1].split('class="doc doc-object doc-', 1)[0]

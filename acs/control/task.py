@@ -211,6 +211,22 @@ class OperationalSpacePD(_TaskController):
         Add g(q).
     task : str or rows, optional
         See [`task_rows`][acs.task_space.task_rows].
+
+    Examples
+    --------
+    At rest the torque is ``g(q) + Jᵀ K_P x̃``: here 0.1 m of position error along y.
+
+    >>> import numpy as np, acs
+    >>> from acs.control import OperationalSpacePD, PoseReference, State
+    >>> from acs.dynamics import gravity
+    >>> from acs.kinematics import fk, jacobian
+    >>> robot = acs.load("rrr")
+    >>> q, x_err = np.array([0.0, 0.5, -0.5]), np.array([0.0, 0.1, 0.0])
+    >>> x_d = fk(robot, q)[:3, 3] + x_err
+    >>> law = OperationalSpacePD(robot, kp=500.0, kd=50.0, task="position")
+    >>> tau = law(0.0, State(q, np.zeros(3)), PoseReference(x_d, np.zeros(3), np.zeros(3)))
+    >>> bool(np.allclose(tau, gravity(robot, q) + jacobian(robot, q)[:3].T @ (500.0 * x_err)))
+    True
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, gravity_compensation: bool = True,
@@ -264,6 +280,23 @@ class OperationalSpaceInverseDynamics(_TaskController):
         Viscous joint friction compensated in n [N m s/rad] (the plant's robot.damping plus r² b_m).
     null_damping : float
         k_N [1/s] for redundant arms.
+
+    Examples
+    --------
+    On an exact model the end effector's acceleration is the commanded ``ẍ_d + K_D x̃̇ + K_P x̃``:
+    from rest with 0.1 m of error along y and K_P = 100 /s², 10 m/s² along y.
+
+    >>> import numpy as np, acs
+    >>> from acs.control import OperationalSpaceInverseDynamics, PoseReference, State
+    >>> from acs.dynamics import forward_dynamics
+    >>> from acs.kinematics import fk, jacobian
+    >>> robot = acs.load("rrr")
+    >>> q, v = np.array([0.0, 0.5, -0.5]), np.zeros(3)
+    >>> x_d = fk(robot, q)[:3, 3] + [0.0, 0.1, 0.0]
+    >>> law = OperationalSpaceInverseDynamics(robot, kp=100.0, kd=20.0, task="position")
+    >>> tau = law(0.0, State(q, v), PoseReference(x_d, np.zeros(3), np.zeros(3)))
+    >>> np.round(jacobian(robot, q)[:3] @ forward_dynamics(robot, q, v, tau), 9) + 0.0
+    array([ 0., 10.,  0.])
     """
 
     def __init__(self, robot: Robot, kp: ArrayLike, kd: ArrayLike, *, task: str | Sequence[int] | None = None,
