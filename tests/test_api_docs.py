@@ -121,8 +121,9 @@ def test_api_pages_show_annotations_crossrefs_sections_and_examples(site: Path) 
     assert "name_or_path" in load and "PathLike" in load and 'href="#acs.robot.Robot"' in load
     # the numpydoc Raises section is a table whose cross-references resolved to the errors page
     assert "Raises" in load and 'href="../errors/#acs.errors.URDFError"' in load
+    pages = {"acs.robot": "robot", "acs.control.joint": "control", "acs.control.task": "control"}
     for module, names in EXAMPLES.items():
-        page = {"acs.robot": "robot", "acs.control.joint": "control", "acs.control.task": "control"}.get(module, module.split(".")[-1])
+        page = pages.get(module, module.split(".")[-1])
         html = (site / "api" / page / "index.html").read_text()
         for name in names:
             part = html.split(f'id="{module}.{name}"', 1)[1].split('class="doc doc-object doc-', 1)[0]
