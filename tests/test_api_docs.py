@@ -6,7 +6,8 @@ every value an example prints is the value the code computes. The list below is 
 have one: a missing or empty section fails.
 
 **The built site.** ``mkdocs build --strict`` (autorefs fails on a cross-reference that does not
-resolve) into a temporary folder; every page under ``api/`` must show no reStructuredText role
+resolve) into a temporary folder; every module page under ``api/`` (the overview, which describes the
+markup, aside) must show no reStructuredText role
 (``:func:`` ``:class:`` ``:meth:`` ``:mod:`` ``:data:`` ``:attr:`` ``:exc:`` ``:obj:``) and no
 literal-block marker ``::`` outside code, must render signatures with their annotations, and the
 documented functions must show their Examples.
