@@ -38,6 +38,8 @@ EXAMPLES = {
     "acs.control.task": ["OperationalSpacePD", "OperationalSpaceInverseDynamics"],
     "acs.trajectory": ["quintic", "step"],
 }
+#: examples whose first run imports a heavy dependency (python-control: about 5 s cold)
+SLOW = {("acs.linear", "linearize")}
 FLAGS = doctest.NORMALIZE_WHITESPACE | doctest.ELLIPSIS
 ROLE = re.compile(r":(?:py:)?(?:func|class|meth|mod|data|attr|exc|obj):")
 
@@ -48,7 +50,8 @@ def _examples(obj: object) -> str:
     return rest if found else ""
 
 
-@pytest.mark.parametrize(("module", "name"), [(m, n) for m, names in EXAMPLES.items() for n in names])
+@pytest.mark.parametrize(("module", "name"), [pytest.param(m, n, marks=[pytest.mark.slow] if (m, n) in SLOW else [])
+                                             for m, names in EXAMPLES.items() for n in names])
 def test_example_runs_and_prints_what_the_code_computes(module: str, name: str) -> None:
     mod = importlib.import_module(module)
     obj = getattr(mod, name)
