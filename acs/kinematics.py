@@ -239,6 +239,20 @@ def zyz_from_rotation(R: ArrayLike, *, previous: ArrayLike | None = None) -> NDA
 
     At the singularity (``sin ϑ = 0``) only ``φ ± ψ`` is defined: ``ψ`` is then kept at its
     ``previous`` value (or 0) and ``φ`` takes the rest.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from acs.kinematics import rotation_from_zyz, zyz_from_rotation
+    >>> zyz_from_rotation(rotation_from_zyz([0.3, 1.2, -0.7]))
+    array([ 0.3,  1.2, -0.7])
+
+    A negative ϑ comes back in [0, π], the same rotation with φ and ψ turned by π:
+
+    >>> R = rotation_from_zyz([0.3, -1.2, -0.7])
+    >>> phi = zyz_from_rotation(R)
+    >>> bool(np.allclose(phi, [0.3 - np.pi, 1.2, -0.7 + np.pi])), bool(np.allclose(rotation_from_zyz(phi), R))
+    (True, True)
     """
     R = as_rotation(R, "R")
     return _zyz_from_rotation(R, None if previous is None else as_vector(previous, 3, "previous"))

@@ -801,6 +801,18 @@ def line(x0: ArrayLike, x1: ArrayLike, T: float, *, t0: float = 0.0, force: Arra
         Start time [s].
     force : (3,) or (6,) array_like, optional
         Desired wrench carried along (interaction control).
+
+    Examples
+    --------
+    At mid-time the point is halfway along the segment at the peak speed 15/8 · L / T.
+
+    >>> from acs.trajectory import line
+    >>> traj = line([1.0, 0.0, 0.5], [1.0, 0.4, 0.5], 2.0)
+    >>> ref = traj(1.0)
+    >>> ref.x, ref.xd
+    (array([1. , 0.2, 0.5]), array([0.   , 0.375, 0.   ]))
+    >>> traj(2.0).x, traj(2.0).xd
+    (array([1. , 0.4, 0.5]), array([0., 0., 0.]))
     """
     T = _positive(T, "T")
     a = _pose_vector(x0, "x0")

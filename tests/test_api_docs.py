@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: module → the public functions and classes whose docstring must hold a runnable Examples section
 EXAMPLES = {
     "acs.robot": ["load", "Robot"],
-    "acs.kinematics": ["fk", "jacobian", "analytical_jacobian"],
+    "acs.kinematics": ["fk", "jacobian", "analytical_jacobian", "zyz_from_rotation"],
     "acs.ik": ["ik"],
     "acs.dynamics": ["mass_matrix", "gravity", "coriolis_matrix", "inverse_dynamics"],
     "acs.sim": ["simulate", "Plant"],
@@ -36,7 +36,7 @@ EXAMPLES = {
     "acs.linear": ["linearize"],
     "acs.control.joint": ["PD", "PDGravity", "InverseDynamics"],
     "acs.control.task": ["OperationalSpacePD", "OperationalSpaceInverseDynamics"],
-    "acs.trajectory": ["quintic", "step"],
+    "acs.trajectory": ["quintic", "step", "line"],
 }
 #: examples whose first run imports a heavy dependency (python-control: about 5 s cold)
 SLOW = {("acs.linear", "linearize")}
