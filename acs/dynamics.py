@@ -26,7 +26,37 @@ def _data(robot: Robot, data: pin.Data | None) -> pin.Data:
 
 
 def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
-    """B(q) (nv×nv), symmetric positive definite, by CRBA."""
+    """B(q) (nv×nv), symmetric positive definite, by CRBA.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv, nv) ndarray
+        The joint-space inertia matrix [kg m² | kg].
+
+    Examples
+    --------
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import kinetic_energy, mass_matrix
+    >>> robot = acs.load("rrr")
+    >>> q, v = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3])
+    >>> B = mass_matrix(robot, q)
+    >>> np.round(B, 4) + 0.0
+    array([[154.6523,   0.    ,   0.    ],
+           [  0.    ,  76.886 ,  37.4193],
+           [  0.    ,  37.4193,  37.4193]])
+    >>> bool(np.allclose(B, B.T)) and bool(np.all(np.linalg.eigvalsh(B) > 0))
+    True
+    >>> bool(np.isclose(kinetic_energy(robot, q, v), 0.5 * v @ B @ v))
+    True
+    """
     q = robot.check_q(q)
     data = _data(robot, data)
     M = np.array(pin.crba(robot.model, data, q))
@@ -34,13 +64,73 @@ def mass_matrix(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> 
 
 
 def coriolis_matrix(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
-    """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind)."""
+    """C(q, q̇) (nv×nv) with Ḃ − 2C skew-symmetric (Christoffel symbols of the first kind).
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    v : (nv,) array_like
+        Joint velocity [rad/s | m/s].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv, nv) ndarray
+        C such that ``C(q, q̇) q̇`` is the Coriolis and centrifugal torque [N m | N].
+
+    Examples
+    --------
+    C(q, q̇) q̇ + g(q) is RNEA's nonlinear term, and Ḃ − 2C is skew-symmetric.
+
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import coriolis_matrix, gravity, mass_matrix, nonlinear_effects
+    >>> robot = acs.load("rrr")
+    >>> q, v, h = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3]), 1e-6
+    >>> C = coriolis_matrix(robot, q, v)
+    >>> bool(np.allclose(C @ v + gravity(robot, q), nonlinear_effects(robot, q, v)))
+    True
+    >>> B_dot = (mass_matrix(robot, q + h * v) - mass_matrix(robot, q - h * v)) / (2 * h)
+    >>> N = B_dot - 2 * C
+    >>> bool(np.allclose(N, -N.T, atol=1e-6))
+    True
+    """
     q, v = robot.check_q(q), robot.check_v(v)
     return finite_result(np.array(pin.computeCoriolisMatrix(robot.model, _data(robot, data), q, v)), "C(q, v)", v=v)
 
 
 def gravity(robot: Robot, q: ArrayLike, *, data: pin.Data | None = None) -> NDArray[np.float64]:
-    """g(q) (nv,): joint torques that hold the arm still against gravity."""
+    """g(q) (nv,): joint torques that hold the arm still against gravity.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv,) ndarray
+        The torque [N m | N] that holds the arm still against ``robot.model.gravity``.
+
+    Examples
+    --------
+    g(q) is the gradient of the potential energy (a central difference here).
+
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import gravity, potential_energy
+    >>> robot = acs.load("rrr")
+    >>> q, h = np.array([0.0, np.pi / 4, -np.pi / 2]), 1e-6
+    >>> np.round(gravity(robot, q), 4) + 0.0
+    array([  0.    , 253.6758, 105.23  ])
+    >>> grad = [(potential_energy(robot, q + h * e) - potential_energy(robot, q - h * e)) / (2 * h) for e in np.eye(3)]
+    >>> bool(np.allclose(gravity(robot, q), grad, atol=1e-5))
+    True
+    """
     q = robot.check_q(q)
     return np.array(pin.computeGeneralizedGravity(robot.model, _data(robot, data), q))
 
@@ -53,7 +143,33 @@ def nonlinear_effects(robot: Robot, q: ArrayLike, v: ArrayLike, *, data: pin.Dat
 
 def inverse_dynamics(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike, *,
                      data: pin.Data | None = None) -> NDArray[np.float64]:
-    """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm."""
+    """τ = B q̈ + C q̇ + g by the recursive Newton–Euler algorithm.
+
+    Parameters
+    ----------
+    robot : Robot
+    q : (nq,) array_like
+        Joint configuration [rad for revolute, m for prismatic joints].
+    v, a : (nv,) array_like
+        Joint velocity [rad/s | m/s] and acceleration [rad/s² | m/s²].
+    data : pinocchio.Data, optional
+        Pinocchio work space to reuse (default: a fresh one, [`Robot.new_data`][acs.robot.Robot.new_data]).
+
+    Returns
+    -------
+    (nv,) ndarray
+        ``τ = B(q) q̈ + C(q, q̇) q̇ + g(q)`` [N m | N].
+
+    Examples
+    --------
+    >>> import numpy as np, acs
+    >>> from acs.dynamics import forward_dynamics, inverse_dynamics
+    >>> robot = acs.load("rrr")
+    >>> q, v, a = np.array([0.0, np.pi / 4, -np.pi / 2]), np.array([0.1, -0.2, 0.3]), np.array([1.0, 0.0, -1.0])
+    >>> tau = inverse_dynamics(robot, q, v, a)
+    >>> bool(np.allclose(forward_dynamics(robot, q, v, tau), a))
+    True
+    """
     q, v, a = robot.check_q(q), robot.check_v(v), robot.check_v(a, "a")
     return finite_result(np.array(pin.rnea(robot.model, _data(robot, data), q, v, a)), "τ = RNEA(q, v, a)", v=v, a=a)
 
@@ -156,7 +272,8 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
     damping : float
         Relative damping λ² added to ``J B⁻¹ Jᵀ`` when its condition number exceeds 1e10.
     warn : bool
-        Warn when the ZYZ angles are singular (``kind="analytical"``: :func:`acs.kinematics.analytical_jacobian`).
+        Warn when the ZYZ angles are singular (``kind="analytical"``:
+        [`acs.kinematics.analytical_jacobian`][acs.kinematics.analytical_jacobian]).
     """
     q = robot.check_q(q)
     v = np.zeros(robot.nv) if v is None else robot.check_v(v)
@@ -193,7 +310,8 @@ def operational_space(robot: Robot, q: ArrayLike, v: ArrayLike | None = None, *,
 
 def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None = None, *,
                      floor: float = 1e-3) -> NDArray[np.float64]:
-    """The inertia the end effector shows along each task row: ``|Λ_ii|`` of :func:`operational_space`
+    """The inertia the end effector shows along each task row: ``|Λ_ii|`` of
+    [`operational_space`][acs.dynamics.operational_space]
     (analytical ZYZ Jacobian) at ``q`` [kg on position rows, kg m² on angle rows], each entry raised
     to at least ``floor`` times the largest (a scale for diagonal task-space gains ``K_P = Λ_ii ω²``,
     ``K_D = 2 Λ_ii ω``, which must not vanish on a row the arm barely moves). Near a ZYZ singularity
@@ -204,7 +322,7 @@ def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None 
     q : (nq,) array_like
         Configuration [rad | m].
     rows : slice or list of int, optional
-        Task rows (as :func:`operational_space`).
+        Task rows (as [`operational_space`][acs.dynamics.operational_space]).
     floor : float
         Smallest entry relative to the largest, in [0, 1].
     """
@@ -217,7 +335,7 @@ def apparent_inertia(robot: Robot, q: ArrayLike, rows: slice | list[int] | None 
 
 
 def gravity_stiffness(robot: Robot, q: ArrayLike, h: float = 1e-6) -> NDArray[np.float64]:
-    """``∂g/∂q`` (n×n) at ``q`` [N m/rad, N/m] by central differences of :func:`gravity` (the Hessian
+    """``∂g/∂q`` (n×n) at ``q`` [N m/rad, N/m] by central differences of [`gravity`][acs.dynamics.gravity] (the Hessian
     of the potential energy, symmetrised).
 
     Parameters
@@ -288,7 +406,7 @@ def potential_energy_maximum(robot: Robot, *, starts: int = 8, seed: int = 2) ->
     """The largest potential energy U(q) inside the joint limits and a configuration reaching it.
 
     A multi-start bounded quasi-Newton search (scipy's L-BFGS-B on −U with the exact gradient
-    −g(q), ``gtol`` 1e-12): ``starts`` starts drawn by :meth:`~acs.robot.Robot.random_q` from
+    −g(q), ``gtol`` 1e-12): ``starts`` starts drawn by [`random_q`][acs.robot.Robot.random_q] from
     ``numpy.random.default_rng(seed)``; an infinite limit is searched over [−π, π]. A local method:
     more starts make missing the global maximum less likely, never impossible.
 
@@ -297,7 +415,7 @@ def potential_energy_maximum(robot: Robot, *, starts: int = 8, seed: int = 2) ->
     q : (nq,) ndarray
         The best configuration found [rad or m], inside the limits (angles are not wrapped).
     U : float
-        U(q) there [J], with :func:`potential_energy`'s zero.
+        U(q) there [J], with [`potential_energy`][acs.dynamics.potential_energy]'s zero.
     """
     from scipy.optimize import minimize
 
