@@ -10,6 +10,7 @@ A test that needs to change a robot loads its own copy (``acs.load(name)``).
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -22,6 +23,8 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 
 import acs  # noqa: E402
+
+_CPU_KEY = pytest.StashKey[float]()
 
 #: every arm ``acs.load`` knows by name
 ARMS = ("rrr", "rpr", "irb1600", "link1", "ur5", "panda")
@@ -104,3 +107,57 @@ def report_arm(request: pytest.FixtureRequest) -> acs.Robot:
     """Each arm of the three reports in turn (test ids ``[rrr]``, ``[rpr]``, ``[irb1600]``)."""
     robot: acs.Robot = request.getfixturevalue(request.param)
     return robot
+
+
+# ---------------------------------------------------------------------------- the slow marker, checked
+
+#: a test without ``@pytest.mark.slow`` must stay below this CPU time [s] (CONTRIBUTING: "more than 5 s");
+#: the environment variable ACS_SLOW_LIMIT sets another (the check's own test uses a small one)
+SLOW_LIMIT = float(os.environ.get("ACS_SLOW_LIMIT", "5.0"))
+#: the check fails an unmarked test only above ``SLOW_MARGIN × SLOW_LIMIT`` of CPU time: CPU time does
+#: not count the waits of a loaded machine, but a busy core still runs slower (caches, clock), by up to
+#: about a third on the shared 2-core machines this suite runs on
+SLOW_MARGIN = 1.5
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process plus its finished children (the CLI subprocesses and browsers a test waits for)."""
+    import resource
+
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item: pytest.Item) -> Iterator[None]:
+    start = _cpu_seconds()
+    yield
+    item.stash[_CPU_KEY] = _cpu_seconds() - start
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_call(item: pytest.Item) -> Iterator[None]:
+    start = _cpu_seconds()
+    yield
+    item.stash[_CPU_KEY] = item.stash.get(_CPU_KEY, 0.0) + _cpu_seconds() - start
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Iterator[None]:
+    """Fail a passing test that is not marked ``slow`` but took more than the limit of CPU time.
+
+    The time is the test's setup (fixtures it is the first to use included) and call, measured with
+    :func:`time.process_time` in the process that runs it (an xdist worker or the main process), so
+    a machine loaded by other jobs does not make it fail: only the test's own work counts.
+    """
+    outcome = yield
+    report = outcome.get_result()
+    if call.when != "call" or not report.passed or item.get_closest_marker("slow") is not None:
+        return
+    cpu = item.stash.get(_CPU_KEY, 0.0)
+    item.user_properties.append(("cpu_seconds", round(cpu, 3)))  # in --junitxml, to find the slow ones
+    if cpu > SLOW_MARGIN * SLOW_LIMIT:
+        report.outcome = "failed"
+        report.longrepr = (f"{item.nodeid} took {cpu:.1f} s of CPU time (setup and call) without "
+                           f"@pytest.mark.slow: mark it slow, or make it check the same thing in less than "
+                           f"{SLOW_LIMIT:g} s (the check allows {SLOW_MARGIN:g}× for a loaded machine)")
