@@ -233,6 +233,20 @@ def step(q0: ArrayLike, q1: ArrayLike, t_step: float = 0.0) -> Trajectory:
     return _Step(q0, q1, _finite(t_step, "t_step"))
 
 
+def _reference(q: NDArray[np.float64], v: NDArray[np.float64], a: NDArray[np.float64]) -> Reference:
+    """``Reference.unchecked(q, v, a)`` in a third of its time: the fields written straight into the
+    frozen record's ``__dict__`` (a polynomial's output is finite by construction)."""
+    ref = _new_object(Reference)
+    fields = ref.__dict__
+    fields["q"] = q
+    fields["v"] = v
+    fields["a"] = a
+    return ref
+
+
+_new_object = object.__new__
+
+
 class _Polynomial(Trajectory):
     """``q(t0 + s) = Σ_k c[:, k] s^k`` for ``0 ≤ s ≤ T``; held constant outside."""
 
@@ -279,7 +293,8 @@ class _Polynomial(Trajectory):
         return q, v, a
 
     def __call__(self, t: float) -> Reference:
-        # the simulator's hot path: one small matrix-vector product per quantity (~3 µs), not Horner
+        # the simulator's hot path (~2 µs): one small matrix-vector product per quantity, not Horner (the
+        # three products stay separate: one stacked product sums in another order, other last bits)
         s = t - self.t0
         if not -MAX_MAGNITUDE <= s <= MAX_MAGNITUDE:  # also NaN
             _times(t)
@@ -287,11 +302,17 @@ class _Polynomial(Trajectory):
             return Reference.unchecked(self._start[0].copy(), np.zeros(self.n), np.zeros(self.n))
         if s > self.duration:
             return Reference.unchecked(self._end[0].copy(), np.zeros(self.n), np.zeros(self.n))
-        powers = [1.0]
-        for _ in range(self._deg):
-            powers.append(powers[-1] * s)
-        p = np.array(powers)
-        return Reference.unchecked(self.coeffs.dot(p), self._d1_full.dot(p), self._d2_full.dot(p))
+        if self._deg == 5:  # s^k by repeated products, as the loop below
+            s2 = s * s
+            s3 = s2 * s
+            s4 = s3 * s
+            p = np.array((1.0, s, s2, s3, s4, s4 * s))
+        else:
+            powers = [1.0]
+            for _ in range(self._deg):
+                powers.append(powers[-1] * s)
+            p = np.array(powers)
+        return _reference(self.coeffs.dot(p), self._d1_full.dot(p), self._d2_full.dot(p))
 
 
 def _endpoints(q0: ArrayLike, qf: ArrayLike, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
