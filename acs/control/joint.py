@@ -219,6 +219,9 @@ class PDGravity(PD):
             self.at = "fixed"
             self._g_fixed = self.gravity_scale * np.array(
                 pin.computeGeneralizedGravity(self.model, self.data, q_fixed))
+        self._shape = (self.n,)
+        #: __call__ inlines feedback() and gravity_term() unless a subclass overrides one of them
+        self._lean = type(self).feedback is PD.feedback and type(self).gravity_term is PDGravity.gravity_term
 
     def gravity_term(self, state: State, ref: Reference) -> NDArray[np.float64]:
         """The compensation torque ``s_g ĝ(q*)`` [N m]."""
@@ -229,8 +232,19 @@ class PDGravity(PD):
 
     def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
                  state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
-        ref = _joint_ref(ref, self.n, type(self).__name__)
-        return self.feedback(state, ref) + self.gravity_term(state, ref)
+        if not (ref.__class__ is Reference and ref.q.shape == ref.v.shape == ref.a.shape == self._shape):
+            ref = _joint_ref(ref, self.n, type(self).__name__)  # the exact checks, and their errors
+        if not self._lean:
+            return self.feedback(state, ref) + self.gravity_term(state, ref)
+        # feedback() + gravity_term() written out: the same operations in the same order, called every period
+        q = state.q
+        fb = self.kp * (ref.q - q) + self.kd * (ref.v - state.v)
+        g = self._g_fixed
+        if g is not None:
+            return fb + g
+        g = pin.computeGeneralizedGravity(self.model, self.data, q if self.at == "q" else ref.q)
+        s_g = self.gravity_scale
+        return fb + (g if s_g == 1.0 else s_g * g)  # 1.0 · g is g, bit for bit
 
 
 # ---------------------------------------------------------------------------- independent joint
@@ -419,6 +433,9 @@ class InverseDynamics:
         self._nominal = self.s_B == 1.0 and self.s_C == 1.0 and self.s_g == 1.0
         self._zero = np.zeros(n)
         self._has_viscous = bool(self.viscous.any())
+        self._shape = (n,)
+        #: __call__ inlines outer_loop() unless a subclass overrides it
+        self._lean = type(self).outer_loop is InverseDynamics.outer_loop
 
     def reset(self) -> None:
         """No internal state."""
@@ -429,9 +446,13 @@ class InverseDynamics:
 
     def __call__(self, t: float,  # noqa: ARG002 (the protocol's signature)
                  state: State, ref: Reference | PoseReference) -> NDArray[np.float64]:
-        ref = _joint_ref(ref, self.n, "InverseDynamics")
-        y = self.outer_loop(state, ref)
+        if not (ref.__class__ is Reference and ref.q.shape == ref.v.shape == ref.a.shape == self._shape):
+            ref = _joint_ref(ref, self.n, "InverseDynamics")  # the exact checks, and their errors
         model, data, q, v = self.model, self.data, state.q, state.v
+        if self._lean:  # outer_loop() written out (the same operations in the same order)
+            y = ref.a + self.kd * (ref.v - v) + self.kp * (ref.q - q)
+        else:
+            y = self.outer_loop(state, ref)
         if self._nominal:
             tau = pin.rnea(model, data, q, v, y)  # B y + C q̇ + g, armature included
         else:  # from RNEA pieces: B y = rnea(q, 0, y) − g, C q̇ = nle(q, q̇) − g
