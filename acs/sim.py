@@ -941,8 +941,19 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     # matrix products on the stacked Z = [q, v, a1, a2, a3, a4] (see _rk4_tables) instead of ~23
     # vector operations, and the guard is a single dot product (NaN and inf propagate into it).
     # benchmarks/sim_speed.py measures the result against a bare loop and MuJoCo.
-    advance = functools.partial(_advance, Z=np.zeros((6, n)), tables=_rk4_tables(h), h=h, substeps=substeps,
-                                rk4=method == "rk4")
+    Z, tables = np.zeros((6, n)), _rk4_tables(h)
+    advance = functools.partial(_advance, Z=Z, tables=tables, h=h, substeps=substeps, rk4=method == "rk4")
+    # one RK4 step per period (the common case): _advance's stages written out below, the stage
+    # function made once (it reads the period's t and tau), the log's rows written in place, the State
+    # filled without its dataclass __init__ — the same operations in the same order
+    single = method == "rk4" and substeps == 1
+    t, tau = 0.0, np.zeros(n)
+
+    def stage(q_: NDArray[np.float64], v_: NDArray[np.float64], s_: float) -> NDArray[np.float64]:
+        return acc(t + s_, q_, v_, tau)
+
+    Q, V, A, TAU, W, Q_REF, V_REF, A_REF = log.q, log.v, log.a, log.tau, log.wrench, log.q_ref, log.v_ref, log.a_ref
+    new_record, shape = object.__new__, (n,)
     has_wrench, zero6, vmax2 = plant.has_wrench, np.zeros(6), v_max * v_max
     failure: _Failure | None = None
     step_check: dict[str, float] = {}
@@ -951,19 +962,44 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
         t = k * dt
         wrench = plant.wrench(t, q, v) if has_wrench else zero6
         ref = ref_fn(t)
-        tau = np.asarray(controller(t, State(q, v, wrench), ref), dtype=float)
-        if tau.shape != (n,):
+        state = new_record(State)  # State(q, v, wrench): a frozen record without checks
+        fields = state.__dict__
+        fields["q"] = q
+        fields["v"] = v
+        fields["wrench"] = wrench
+        tau = np.asarray(controller(t, state, ref), dtype=float)
+        if tau.shape != shape:
             raise SimulationError(f"controller {type(controller).__name__} returned shape {tau.shape}, expected ({n},)")
-        log.record(k, q, v, tau, wrench if has_wrench else None, ref)
+        if ref.__class__ is Reference:  # log.record's joint-space case
+            Q[k] = q
+            V[k] = v
+            TAU[k] = tau
+            if has_wrench:
+                W[k] = wrench
+            Q_REF[k] = ref.q
+            V_REF[k] = ref.v
+            A_REF[k] = ref.a
+        else:
+            log.record(k, q, v, tau, wrench if has_wrench else None, ref)
         if k == 0:  # once: is the step small enough for the plant's fastest mode (torque held)?
             step_check = _check_step_size(acc, q, v, tau, method)
-        if k == N - 1:
-            log.a[k] = acc(t, q, v, tau)
+        if k == last:
+            A[k] = acc(t, q, v, tau)
             tt = float(tau.dot(tau))
             if tt != tt or tt == math.inf:
                 failure = _torque_failure(tau, t)
             break
-        q, v, log.a[k] = advance(acc, t, q, v, tau)
+        if single:
+            a = acc(t, q, v, tau)  # a non-finite τ shows up here, then in v
+            Z[0] = q
+            Z[1] = v
+            Z[2] = a
+            S = rk4_step(stage, Z, tables, h)
+            A[k] = a
+            q = S[0]
+            v = S[1]
+        else:
+            q, v, A[k] = advance(acc, t, q, v, tau)
         vv = float(v.dot(v))
         if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
             failure = _divergence(k, dt, q, v, tau, v_max, robot, log)
@@ -1109,8 +1145,16 @@ def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64]
             power += np.einsum("ij,ij->i", plant.coulomb * np.tanh(V / plant.coulomb_eps), V)
         loss[1:] = np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(t))
     idx = np.unique(np.linspace(0, N - 1, min(N, ENERGY_SAMPLES + 1)).round().astype(int))
-    TU = np.array([plant._energy_parts(Q[k], V[k]) for k in idx])
-    T, U = TU[:, 0], TU[:, 1]
+    # Plant._energy_parts sample by sample, its per-call conversions hoisted (the same operations, ~2 µs a sample)
+    rigid_model, rigid_data, model, data = plant._rigid_model, plant._rigid_data, plant.model, plant.data
+    kinetic_energy, potential_energy, dot = pin.computeKineticEnergy, pin.computePotentialEnergy, np.dot
+    armature = np.asarray(plant.model.armature)
+    T = np.empty(idx.size)
+    U = np.empty(idx.size)
+    for i, k in enumerate(idx.tolist()):
+        q, v = Q[k], V[k]
+        T[i] = kinetic_energy(rigid_model, rigid_data, q, v) + 0.5 * float(dot(armature * v, v))
+        U[i] = potential_energy(model, data, q)
     E = T + U
     resid = E - E[0] - work[idx] + loss[idx]
     scale = max(float(np.max(T)), float(np.max(np.abs(U - U[0]))), float(np.max(np.abs(work[idx]))),
