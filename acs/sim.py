@@ -308,6 +308,10 @@ class Plant:
             return pin.aba(self.model, self.data, q, v, tau, self._joint_forces(w))
         return pin.aba(self.model, self.data, q, v, tau)
 
+    def _aba_only(self) -> bool:
+        """Whether q̈ is ``pin.aba(model, data, q, v, τ)`` alone: no friction, hard stop or wrench."""
+        return not (self.has_wrench or self.has_coulomb or self.has_stops or self.has_friction)
+
     def _fast_acceleration(self) -> Callable[[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
                                              NDArray[np.float64]]:
         """``acc(t, q, v, tau)`` for the integrator: :meth:`acceleration` without its branches when the
@@ -949,8 +953,15 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     single = method == "rk4" and substeps == 1
     t, tau = 0.0, np.zeros(n)
 
-    def stage(q_: NDArray[np.float64], v_: NDArray[np.float64], s_: float) -> NDArray[np.float64]:
-        return acc(t + s_, q_, v_, tau)
+    if plant._aba_only():  # a stage is one pin.aba call
+        aba, model, data = pin.aba, plant.model, plant.data
+
+        def stage(q_: NDArray[np.float64], v_: NDArray[np.float64],
+                  s_: float) -> NDArray[np.float64]:  # noqa: ARG001 (rk4_step's signature; ABA has no time)
+            return aba(model, data, q_, v_, tau)
+    else:
+        def stage(q_: NDArray[np.float64], v_: NDArray[np.float64], s_: float) -> NDArray[np.float64]:
+            return acc(t + s_, q_, v_, tau)
 
     Q, V, A, TAU, W, Q_REF, V_REF, A_REF = log.q, log.v, log.a, log.tau, log.wrench, log.q_ref, log.v_ref, log.a_ref
     new_record, shape = object.__new__, (n,)
@@ -1147,13 +1158,16 @@ def _energy_balance(plant: Plant, t: NDArray[np.float64], Q: NDArray[np.float64]
     idx = np.unique(np.linspace(0, N - 1, min(N, ENERGY_SAMPLES + 1)).round().astype(int))
     # Plant._energy_parts sample by sample, its per-call conversions hoisted (the same operations, ~2 µs a sample)
     rigid_model, rigid_data, model, data = plant._rigid_model, plant._rigid_data, plant.model, plant.data
-    kinetic_energy, potential_energy, dot = pin.computeKineticEnergy, pin.computePotentialEnergy, np.dot
+    kinetic_energy, potential_energy = pin.computeKineticEnergy, pin.computePotentialEnergy
     armature = np.asarray(plant.model.armature)
+    rotors = bool(np.any(armature != 0))  # without rotors their term is + 0.0
     T = np.empty(idx.size)
     U = np.empty(idx.size)
     for i, k in enumerate(idx.tolist()):
         q, v = Q[k], V[k]
-        T[i] = kinetic_energy(rigid_model, rigid_data, q, v) + 0.5 * float(dot(armature * v, v))
+        T[i] = kinetic_energy(rigid_model, rigid_data, q, v)
+        if rotors:
+            T[i] += 0.5 * float((armature * v).dot(v))
         U[i] = potential_energy(model, data, q)
     E = T + U
     resid = E - E[0] - work[idx] + loss[idx]
