@@ -19,6 +19,10 @@ with ``Kp = ωn² diag B(q0)``, ``Kd = 2 ωn diag B(q0)`` (PD) or ``Kp = ωn²``
                    2×6 matrix products (the form acs.sim uses), q, v, τ logged — the floor for a
                    Python loop on Pinocchio. ``bare loop, vector RK4`` is the textbook form with ~23
                    vector operations per step (what acs.sim did first).
+``+ ...``          the bare loop with what acs.sim adds to it, one cost after the other (cumulative):
+                   the State record and a controller object, the reference and q̈ logged, the
+                   divergence guard, and the checks after the run (step size, limits, energy
+                   balance); the last of them does what ``acs.sim + minimal ctrl`` does.
 ``MuJoCo``         the same URDF loaded by MuJoCo (meshes, collisions stripped; contacts and limits
                    disabled), ``integrator = RK4``, ``timestep = 1 ms``, the in-file (Pinocchio)
                    controller called from Python before each ``mj_step``, τ through ``qfrc_applied``.
@@ -126,13 +130,25 @@ def run_acs(robot, law, traj, q0, T, *, minimal: bool, log_pose: bool = False):
     return wall, res.q[-1]
 
 
-def run_bare_matrix(robot, law, traj, q0, T):
+#: what acs.sim adds to the bare loop, one cost at a time (the rows "+ ..." add them cumulatively)
+ADDED_COSTS = (
+    ("state", "+ State, Controller call", "the State record and a controller object called as law(t, state, ref)"),
+    ("log", "+ q_d, q̇_d, q̈_d, q̈ logged", "the reference and the acceleration written to the log"),
+    ("guard", "+ divergence guard", "|q̇|² against v_max² (NaN included) after each period"),
+    ("checks", "+ step, limits, energy", "after the run: the fastest mode at the start, the limit record "
+                                         "and the energy balance at ≤ 1001 samples"),
+)
+
+
+def run_bare_matrix(robot, law, traj, q0, T, extras: frozenset[str] = frozenset()):
     """The Python floor: RK4 on pin.aba as four 2×6 products on Z = [q, v, a1..a4] (acs.sim's form),
-    ZOH, the in-file controller, q, v, τ logged."""
-    from acs.sim import _rk4_tables
+    ZOH, the in-file controller, q, v, τ logged. ``extras`` adds acs.sim's costs (:data:`ADDED_COSTS`)."""
+    from acs.control.base import State
+    from acs.sim import LimitViolations, _check_step_size, _energy_balance, _rk4_tables
 
     kp, kd = gains(robot, law, q0)
     f = minimal_controller(robot, law, kp, kd)
+    ctrl = MinimalController(f)
     model, data = robot.model, robot.model.createData()
     aba = pin.aba
     steps = int(round(T / DT))
@@ -140,16 +156,25 @@ def run_bare_matrix(robot, law, traj, q0, T):
     Q = np.empty((steps + 1, n))
     V = np.empty((steps + 1, n))
     TAU = np.empty((steps + 1, n))
+    A, Q_REF, V_REF, A_REF = (np.zeros((steps + 1, n)) for _ in range(4))
     q, v = q0.copy(), np.zeros(n)
     C2, C3, C4, CF = _rk4_tables(DT)
     Z = np.zeros((6, n))
+    with_state, with_log, with_guard = "state" in extras, "log" in extras, "guard" in extras
+    zero6 = np.zeros(6)
+    plant = Plant(robot, joint_friction=False) if "checks" in extras else None
     t0 = time.process_time()
     for k in range(steps + 1):
-        ref = traj(k * DT)
-        tau = f(q, v, ref.q, ref.v, ref.a)
+        t = k * DT
+        ref = traj(t)
+        tau = ctrl(t, State(q, v, zero6), ref) if with_state else f(q, v, ref.q, ref.v, ref.a)
         Q[k] = q
         V[k] = v
         TAU[k] = tau
+        if with_log:
+            Q_REF[k] = ref.q
+            V_REF[k] = ref.v
+            A_REF[k] = ref.a
         if k == steps:
             break
         Z[0] = q
@@ -162,8 +187,19 @@ def run_bare_matrix(robot, law, traj, q0, T):
         S = C4.dot(Z)
         Z[5] = aba(model, data, S[0], S[1], tau)
         S = CF.dot(Z)
+        if with_log:
+            A[k] = Z[2]
         q = S[0]
         v = S[1]
+        if with_guard:
+            vv = float(v.dot(v))
+            if vv > 1e6 or vv != vv:
+                raise RuntimeError(f"diverged at t = {t:.3f} s")
+    if plant is not None:
+        tt = np.arange(steps + 1) * DT
+        _check_step_size(plant._fast_acceleration(), Q[0], V[0], TAU[0], "rk4")
+        LimitViolations.from_log(tt, Q, V, plant.lower, plant.upper, plant.velocity_limit)
+        _energy_balance(plant, tt, Q, V, TAU)
     wall = time.process_time() - t0
     return wall, q
 
@@ -464,6 +500,11 @@ def main(argv=None) -> int:
             label = f"{robot_name} {'PD+g' if law == 'pd_g' else 'inv. dyn.'}"
             bare_wall, q_bare = best_of(partial(run_bare_matrix, robot, law, traj, q0, T), args.repeat)
             entries = [("bare loop (the floor)", bare_wall, steps, q_bare)]
+            extras: frozenset[str] = frozenset()
+            for key, row, _ in ADDED_COSTS:
+                extras = extras | {key}
+                w, q = best_of(partial(run_bare_matrix, robot, law, traj, q0, T, extras), args.repeat)
+                entries.append((row, w, steps, q))
             w, q = best_of(partial(run_bare, robot, law, traj, q0, T), args.repeat)
             entries.append(("bare loop, vector RK4", w, steps, q))
             w, q = best_of(partial(run_acs, robot, law, traj, q0, T, minimal=False), args.repeat)
@@ -491,7 +532,7 @@ def main(argv=None) -> int:
                     w, q = run_rtb_rk4(robot, law, traj, q0, Tp, slow)
                     _, q_short = run_bare(robot, law, traj, q0, Tp)
                     entries.append(("RTB pure-Python rne, RK4", w, int(round(Tp / DT)), q - q_short + q_bare))
-            acs_per = entries[2][1] / entries[2][2]  # acs.sim + acs.control
+            acs_per = next(e[1] / e[2] for e in entries if e[0] == "acs.sim + acs.control")
             for impl, wall, n_steps, q_end in entries:
                 per = wall / n_steps
                 rows.append((label, impl, per * 1e6, DT / per, per / (bare_wall / steps), per / acs_per,
