@@ -161,3 +161,18 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
         report.longrepr = (f"{item.nodeid} took {cpu:.1f} s of CPU time (setup and call) without "
                            f"@pytest.mark.slow: mark it slow, or make it check the same thing in less than "
                            f"{SLOW_LIMIT:g} s (the check allows {SLOW_MARGIN:g}× for a loaded machine)")
+
+
+# ---------------------------------------------------------------------------- xdist: expensive module fixtures once
+
+#: module fixtures that take seconds to build (a report, a wheel, a docs site, a browser, a set of runs):
+#: the tests of a module that use one form one xdist group, so that ``--dist loadgroup`` (pyproject's
+#: addopts) runs them on one worker and the fixture is built once, not once per worker
+SHARED_FIXTURES = ("quick_report", "earlier_report", "wheel", "site", "browser", "seed002_runs", "runs")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        used = [name for name in SHARED_FIXTURES if name in getattr(item, "fixturenames", ())]
+        if used:
+            item.add_marker(pytest.mark.xdist_group(f"{item.nodeid.split('::')[0]}:{used[0]}"))
