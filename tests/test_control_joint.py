@@ -435,3 +435,39 @@ def test_decoupled_pd_gains_make_a_one_joint_loop_critically_damped_at_wn(link1,
     assert abs(np.trace(L.A) + 2 * wn) <= 1e-9 * wn
     assert abs(np.linalg.det(L.A) - wn**2) <= 1e-9 * wn**2
     np.testing.assert_allclose(L.poles, [-wn, -wn], atol=1e-6 * wn)
+
+
+def test_lean_call_is_feedback_plus_gravity_bit_for_bit_and_respects_overrides(irb1600, rng):
+    """PDGravity and InverseDynamics write their pieces out in __call__; the torque is the documented
+    composition exactly (feedback + gravity_term, rnea of outer_loop), and a subclass that overrides
+    a piece gets its override."""
+    n = irb1600.nv
+    kp, kd = rng.uniform(10, 100, n), rng.uniform(1, 10, n)
+    for _ in range(20):
+        state = State(irb1600.random_q(rng), rng.normal(size=n))
+        ref = Reference(irb1600.random_q(rng), rng.normal(size=n), rng.normal(size=n))
+        for law in (PDGravity(irb1600, kp, kd), PDGravity(irb1600, kp, kd, at="q_d", gravity_scale=0.9),
+                    PDGravity(irb1600, kp, kd, at=irb1600.home())):
+            expected = law.feedback(state, ref) + law.gravity_term(state, ref)
+            assert law(0.0, state, ref).tobytes() == expected.tobytes()
+        law = InverseDynamics(irb1600, kp, kd)
+        y = law.outer_loop(state, ref)
+        expected = np.asarray(pin.rnea(law.model, law.data, state.q, state.v, y))
+        assert law(0.0, state, ref).tobytes() == expected.tobytes()
+
+    class NoGravity(PDGravity):
+        def gravity_term(self, state, ref):
+            return np.zeros(self.n)
+
+    class NoFeedforward(InverseDynamics):
+        def outer_loop(self, state, ref):
+            return self.kd * (ref.v - state.v) + self.kp * (ref.q - state.q)
+
+    state, ref = State(irb1600.home(), np.zeros(n)), Reference.at_rest(irb1600.home())
+    np.testing.assert_array_equal(NoGravity(irb1600, kp, kd)(0.0, state, ref), np.zeros(n))
+    a_ref = Reference(irb1600.home(), np.zeros(n), np.ones(n))
+    g = np.asarray(pin.computeGeneralizedGravity(irb1600.model, irb1600.new_data(), irb1600.home()))
+    np.testing.assert_allclose(NoFeedforward(irb1600, kp, kd)(0.0, state, a_ref), g, rtol=0, atol=1e-12)
+    # a reference of the wrong size is still refused by name
+    with pytest.raises(DimensionError, match="PDGravity on 6 joints"):
+        PDGravity(irb1600, kp, kd)(0.0, state, Reference.at_rest(np.zeros(3)))

@@ -691,3 +691,23 @@ def test_seed002_c_free_wrist_through_its_limits_is_warned_by_the_cli(irb1600, t
     for joint, t in expected:
         assert any(f"joint {joint} left its range" in w and f"at t = {t:.4g} s" in w for w in listed), (joint, listed)
         assert f"joint {joint} left its range" in captured.err  # and printed as a warning line
+
+
+def test_plain_plant_stages_equal_the_general_acceleration_bit_for_bit(rrr):
+    """A plant that is ABA alone integrates its RK4 stages with pin.aba directly; the same arm with hard
+    stops it never reaches (Plant.acceleration: zero stop torque added) gives the very same run."""
+    from acs.control.joint import PDGravity
+    from acs.trajectory import quintic
+
+    q_d = rrr.home() + np.array([0.3, -0.2, 0.25])
+    ref = quintic(rrr.home(), q_d, 0.5)
+    runs = []
+    for limits in ("warn", "stop"):
+        plant = Plant(rrr, joint_friction=False, limits=limits)
+        assert plant._aba_only() is (limits == "warn")
+        runs.append(simulate(plant, PDGravity(rrr, 400.0, 40.0), q0=rrr.home(), reference=ref, t_final=0.8, dt=1e-3))
+    plain, general = runs
+    assert not general.violations.any()
+    for field in ("q", "v", "a", "tau", "q_ref", "v_ref", "a_ref"):
+        assert getattr(plain, field).tobytes() == getattr(general, field).tobytes(), field
+    assert plain.metrics["energy_drift"] == general.metrics["energy_drift"]

@@ -302,3 +302,27 @@ def test_bad_input_error_types():
         tr.quintic([0], [1], 0.0)
     with pytest.raises(DimensionError, match=r"qf: expected shape \(2,\)"):
         tr.quintic([0, 0], [1, 1, 1], 1.0)
+
+
+def test_polynomial_reference_is_the_power_series_bit_for_bit():
+    """traj(t) of a quintic and a cubic: Σ c_k s^k with s^k by repeated products (the same bits as the
+    generic loop), a frozen Reference whose fields pass Reference's own checks."""
+    import dataclasses
+
+    rng = np.random.default_rng(7)
+    q0, qf = rng.normal(size=4), rng.normal(size=4)
+    for traj in (tr.quintic(q0, qf, 1.3, t0=0.2), tr.cubic(q0, qf, 1.3, t0=0.2)):
+        for t in rng.uniform(0.2, 1.5, 50):
+            s = t - 0.2
+            powers = [1.0]
+            for _ in range(traj.coeffs.shape[1] - 1):
+                powers.append(powers[-1] * s)
+            p = np.array(powers)
+            ref = traj(t)
+            assert type(ref) is Reference
+            for got, c in ((ref.q, traj.coeffs), (ref.v, traj._d1_full), (ref.a, traj._d2_full)):
+                assert got.tobytes() == c.dot(p).tobytes()
+            checked = Reference(ref.q.copy(), ref.v.copy(), ref.a.copy())
+            assert vars(ref).keys() == vars(checked).keys()
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                ref.q = q0
