@@ -953,7 +953,8 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     single = method == "rk4" and substeps == 1
     t, tau = 0.0, np.zeros(n)
 
-    if plant._aba_only():  # a stage is one pin.aba call
+    direct = plant._aba_only()
+    if direct:  # a stage is one pin.aba call
         aba, model, data = pin.aba, plant.model, plant.data
 
         def stage(q_: NDArray[np.float64], v_: NDArray[np.float64],
@@ -1001,7 +1002,7 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
                 failure = _torque_failure(tau, t)
             break
         if single:
-            a = acc(t, q, v, tau)  # a non-finite τ shows up here, then in v
+            a = aba(model, data, q, v, tau) if direct else acc(t, q, v, tau)  # a non-finite τ shows up here, then in v
             Z[0] = q
             Z[1] = v
             Z[2] = a

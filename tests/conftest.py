@@ -152,11 +152,16 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
     """
     outcome = yield
     report = outcome.get_result()
-    if call.when != "call" or not report.passed or item.get_closest_marker("slow") is not None:
+    if call.when != "call":
         return
     cpu = item.stash.get(_CPU_KEY, 0.0)
     item.user_properties.append(("cpu_seconds", round(cpu, 3)))  # in --junitxml, to find the slow ones
-    if cpu > SLOW_MARGIN * SLOW_LIMIT:
+    slow = item.get_closest_marker("slow") is not None
+    log = os.environ.get("ACS_TEST_CPU_LOG")  # or a line per test in this file, as the tests finish
+    if log:
+        with open(log, "a", encoding="utf-8") as f:
+            f.write(f"{cpu:.3f} {'slow' if slow else '-'} {item.nodeid}\n")
+    if report.passed and not slow and cpu > SLOW_MARGIN * SLOW_LIMIT:
         report.outcome = "failed"
         report.longrepr = (f"{item.nodeid} took {cpu:.1f} s of CPU time (setup and call) without "
                            f"@pytest.mark.slow: mark it slow, or make it check the same thing in less than "

@@ -296,10 +296,14 @@ def test_irb1600_joint_space_runs_include_the_rotor_inertia(irb1600):
     assert np.max(np.abs(100.0 * e95 - rhs0)) > 0.05
 
 
-@pytest.mark.slow  # > 5 s measured (issue 10)
-def test_hw6_draws_each_run_once(tmp_path):
-    """The PD + g(q) run is drawn on its own; the g(q) vs g(q_d) comparison adds only the g(q_d) run."""
-    out = _run("hw6", "rrr", quick=False, plots=True, out_dir=tmp_path)
+@pytest.mark.slow  # ~8 s of CPU time: it draws every figure of hw6
+def test_hw6_draws_each_run_once(tmp_path, monkeypatch):
+    """The PD + g(q) run is drawn on its own; the g(q) vs g(q_d) comparison adds only the g(q_d) run
+    (a --quick run, every figure drawn: the limit on a quick run's figures lifted)."""
+    from acs.experiments import joint_control
+
+    monkeypatch.setattr(joint_control, "QUICK_FIGURES", None)
+    out = _run("hw6", "rrr", plots=True, out_dir=tmp_path)
     tracking = [key for key in out.figures if "compare" not in key]
     assert "pd_gravity" in out.figures and "pd_g_vs_gqd__g_q_d" in out.figures
     assert "pd_g_vs_gqd__g_q" not in out.figures
