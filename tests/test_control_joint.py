@@ -169,6 +169,7 @@ def _fit_double_pole(t, y):
     return float(res.x[0]), float(np.sqrt(np.mean(res.fun**2)))
 
 
+@pytest.mark.slow  # ~4 s of CPU time
 def test_independent_joint_gains_place_a_double_pole_at_minus_wn(irb1600, rng):
     """Measured, not recomputed: on each joint's model J_eff q̈ = τ (J_eff = r² J_m + d_ii(q) from the
     robot's motors and CRBA), the loop closed by the law has (1) a numerically linearized state

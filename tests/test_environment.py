@@ -111,6 +111,7 @@ def test_check_step_warns_with_the_safe_step():
         assert env.check_step(0.9 * h_safe, s, 2.0) is True
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_stiff_contact_stable_up_to_1e6(rrr):
     """k_e = 1e6 N/m: with the planned substeps the contact settles at the spring/PD equilibrium (rrr, PD + g)."""
     from acs.control.interaction import ComplianceControl

@@ -97,6 +97,7 @@ def test_hw1_irb1600_seed002_study(irb1600):
     assert any("FK position error" in c.quantity for c in out.comparisons)
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_hw1_symbolic_matches_numbers(rrr):
     sympy = pytest.importorskip("sympy")
     out = run("rrr", symbolic=True)

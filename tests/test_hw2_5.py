@@ -129,6 +129,7 @@ def test_hw3_rpr_g16_and_b14(capsys):
     assert reproduced == {"B (14) B11: cos q3", "B (14) B22", "B (14) B23: cos q3"}
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_hw3_symbolic_closed_forms(capsys):
     js = run_json(capsys, "hw3", "--robot", "rrr", "--symbolic", "--q", "0.1", "0.2", "0.3")
     sym = js["metrics"]["symbolic"]
@@ -247,6 +248,7 @@ def test_bad_input_exit_2_one_line(capsys, argv, message):
     assert out == ""
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_script_end_to_end():
     out = subprocess.run([sys.executable, str(ROOT / "scripts" / "hw03_dynamic_model.py"), "--robot", "rrr",
                           "--json"], capture_output=True, text=True, timeout=120, cwd=ROOT)

@@ -225,6 +225,7 @@ def test_hw8_link1_adaptive_metrics():
     assert m["sin_theta0_0.7"]["predicted_slowest_rate"] < 1e-2 * m["pe_theta0_0.7"]["predicted_slowest_rate"]
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_plots_and_metrics_are_written(tmp_path):
     out = _run("hw8", "link1", plots=True, out_dir=tmp_path)
     pngs = [f for f in out.files if f.suffix == ".png"]
@@ -266,6 +267,7 @@ def test_scripts_are_thin_calls_into_the_cli():
             "import sys", "from acs.cli import main", f"sys.exit(main([{name!r}, *sys.argv[1:]]))"], fname
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_script_end_to_end(tmp_path):
     proc = subprocess.run([sys.executable, str(ROOT / "scripts" / "seed002_jsid.py"), "--quick", "--no-plots",
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)

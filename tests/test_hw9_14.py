@@ -30,6 +30,7 @@ def test_registered_with_their_seeds():
         assert reg[name].seed == "002" and reg[name].robots == ("irb1600",)
 
 
+@pytest.mark.slow  # ~4 s of CPU time
 def test_hw9_rpr_offset_without_gravity_is_predicted(tmp_path):
     out = _run("hw9", "rpr", tmp_path, plots=True)
     assert out.metrics["status"] == "warning"                                 # the runs finished, with warnings …
@@ -91,6 +92,7 @@ def seed002_runs():
     return irb, runs
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_seed002_id_reading_is_the_overdamped_closed_loop_and_alpha_independent(seed002_runs):
     irb, runs = seed002_runs
     goal = np.array([-0.5, 0.5, 0.5])
@@ -157,6 +159,7 @@ def test_seed002_pd_reading_dissipates_its_lyapunov_energy_and_depends_on_alpha(
     assert closest_error_difference(runs[("id", 0.1)][0], runs[("id", 1.0)][0], goal, band) < 5e-5
 
 
+@pytest.mark.slow  # ~4 s of CPU time
 def test_seed002_motor_damping_verdict_names_the_inverse_dynamics_reading():
     out = _run("seed002_motor_damping", "irb1600", alphas=[0.1, 1.0])
     v = out.metrics["verdict"]
@@ -171,6 +174,7 @@ def test_seed002_motor_damping_verdict_names_the_inverse_dynamics_reading():
     assert "ambiguous" in out.text
 
 
+@pytest.mark.slow  # ~7 s of CPU time
 def test_seed002_motor_damping_pd_transient_per_alpha():
     out = _run("seed002_motor_damping", "irb1600", t_final=12.0, alphas=[1.0, 100.0])
     runs = out.metrics["runs"]["pd"]
@@ -187,6 +191,7 @@ def test_seed002_motor_damping_pd_transient_per_alpha():
     assert "vanishes at rest" in out.text
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     out = _run("seed002_ts_pd", "irb1600")
     assert out.metrics["status"] == "warning"  # it finished; the wrist leaves its range (warned, not stopped)
@@ -202,6 +207,7 @@ def test_seed002_ts_pd_shows_both_readings_beside_the_report():
     assert "ambiguous" in out.text and "pd" in out.text and "id" in out.text
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_seed002_ts_pd_starts_at_the_printed_pose_and_the_id_law_reaches_the_goal(irb1600):
     """Recomputed independently: both readings start at FK(q0) = the printed initial position, and the
     inverse-dynamics reading (quick run) has covered 99.9 % of the way to the printed goal."""
@@ -249,6 +255,7 @@ def test_seed001_os_pd(rpr):
     np.testing.assert_allclose(m["pd_no_g"]["error"], x_d - kin.fk(rpr, q_eq)[:3, 3], atol=1e-6)
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_hw11_rrr_report_scenario_equilibria():
     out = _run("hw11", "rrr")
     assert out.metrics["status"] == "ok"
@@ -262,6 +269,7 @@ def test_hw11_rrr_report_scenario_equilibria():
     assert "substeps" in out.text
 
 
+@pytest.mark.slow  # ~6 s of CPU time
 def test_hw12_impedance(tmp_path):
     out = _run("hw12", "rrr")
     assert out.metrics["status"] == "ok"
@@ -275,6 +283,7 @@ def test_hw12_impedance(tmp_path):
 
 
 @pytest.mark.parametrize("name", ["hw13", "hw14"])
+@pytest.mark.slow  # ~4 s of CPU time
 def test_force_homeworks_regulate_the_force(name, tmp_path):
     out = _run(name, "rrr", tmp_path, plots=name == "hw13")
     if name == "hw13":
@@ -286,6 +295,7 @@ def test_force_homeworks_regulate_the_force(name, tmp_path):
     assert m["z_final"] == pytest.approx(m["z_predicted"], abs=1e-4)
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_interaction_on_the_irb_full_pose():
     out = _run("hw14", "irb1600")
     assert out.status.passed and out.metrics["force_relative_error"] < 0.01  # "warning": joint 5 passes its limit

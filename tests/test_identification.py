@@ -133,6 +133,7 @@ def test_bad_input(rpr, call):
         call(robot, idf.exciting_trajectory(robot))
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_ident_experiment_quick(tmp_path):
     from acs.experiments import Options, get
 

@@ -119,6 +119,7 @@ def _force_setup(rrr, ke=1e4):
     return x0, surface, md, md * wn**2, 2 * md * wn, 0.2 / ke, 4.0 / ke
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_force_control_with_inner_position_loop_regulates_the_force(rrr):
     x0, surface, md, kp, kd, kf, ki = _force_setup(rrr)
     h_d = np.array([0.0, 0.0, 100.0, 0.0, 0.0, 0.0])

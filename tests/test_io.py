@@ -174,6 +174,7 @@ def test_out_at_a_file_or_dev_full_is_one_error_line(tmp_path, capsys) -> None:
         "acs: error: cannot write the report into /dev/full: it exists and is not a folder"
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_a_command_on_a_full_disk_exits_2_with_one_line(tmp_path, full_disk, capsys) -> None:
     full_disk["match"] = ".png"
     out = tmp_path / "hw6"
@@ -200,6 +201,7 @@ def test_a_report_on_a_full_disk_keeps_the_earlier_report(tmp_path, full_disk, c
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
+@pytest.mark.slow  # ~6 s of CPU time
 def test_a_run_that_cannot_write_stops_the_report(tmp_path, full_disk, capsys) -> None:
     """The write fails inside a worker process (a plot): the report stops, exit 2, nothing at --out."""
     full_disk["match"] = ".png"

@@ -492,6 +492,7 @@ def test_linearization_along_a_trajectory_point(irb1600):
     _close(L.K_v, Kv, 1e-6)
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_impedance_control_in_contact_linearizes_through_the_measured_wrench(rrr):
     """Impedance control (hw12's law) pressing on an elastic plane k_e: differentiated through the
     measured wrench (the plant's environment), its poles are those of the designed impedance,

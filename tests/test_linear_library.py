@@ -131,6 +131,7 @@ def test_pole_spread_figure_plots_both_sets():
         assert list(star.get_xdata()) == [-10 * math.pi]
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_simulated_boundary_of_the_zoh_double_integrator(rrr):
     """hw7's exact inverse dynamics (Kp = ωn², Kd = 2ωn) at dt = 1 ms is the ZOH double integrator, whose
     sampled loop leaves the unit disc at ωn·dt = 1 (docs/linear.md): on the 1 % grid around 1000 rad/s the

@@ -66,6 +66,7 @@ def test_rne_equals_pin_rnea_and_lagrangian(arm):
     assert worst_lag < RTOL, f"{robot.name}: RNE vs Lagrangian {worst_lag:.2e}"
 
 
+@pytest.mark.slow  # ~4 s of CPU time
 def test_b_cv_g_from_rne_runs_equal_crba_and_lagrangian(arm):
     robot, ne, lag = arm
     data = robot.new_data()

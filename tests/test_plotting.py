@@ -325,6 +325,7 @@ def test_step_response_against_closed_forms():
     assert P.step_response(t, 0.5 * (1 - np.exp(-t)), np.ones_like(t))["t_settle"] == np.inf
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_joint_tracking_marks_the_step_and_zooms_on_the_transient(rpr):
     robot = rpr
     ref = tr.step(np.zeros(3), [0.3, 0.05, -0.2], 0.5)

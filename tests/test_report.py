@@ -211,6 +211,7 @@ def _interrupt(out: Path, signals: list[int], *, group: bool = False) -> tuple[i
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.slow  # ~2 s of CPU time
 def test_a_signal_stops_the_pool_and_keeps_the_earlier_report(earlier_report, sig, code) -> None:
     before = _tree(earlier_report)
     rc, seconds, workers, err = _interrupt(earlier_report, [sig])

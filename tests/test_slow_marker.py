@@ -14,6 +14,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 HERE = Path(__file__).resolve().parent
 
 INNER = '''
@@ -50,6 +52,7 @@ def test_quick():
 '''
 
 
+@pytest.mark.slow  # ~3 s of CPU time
 def test_unmarked_tests_over_the_cpu_limit_fail(tmp_path: Path) -> None:
     shutil.copy(HERE / "conftest.py", tmp_path / "conftest.py")
     (tmp_path / "test_inner.py").write_text(INNER, encoding="utf-8")

@@ -92,6 +92,7 @@ def test_hw7_map_matches_the_offset_theory():
         np.testing.assert_allclose(r["err_max"], r["pred_err_max"], rtol=1e-6)
 
 
+@pytest.mark.slow  # ~4 s of CPU time
 def test_hw6_pd_gqd_converges_exactly_where_kp_plus_dg_is_positive_definite():
     out = run_sweep("hw6", "rrr", grids=["law=pd_gqd", "wn=0.5:3:11"], workers=0, t_final=30.0)
     for r in out.rows:
@@ -101,6 +102,7 @@ def test_hw6_pd_gqd_converges_exactly_where_kp_plus_dg_is_positive_definite():
             assert r["err_max"] < 1e-6, r
 
 
+@pytest.mark.slow  # ~5 s of CPU time
 def test_hw6_mass_error_distribution_within_the_bound_and_the_linear_theory():
     out = run_sweep("hw6", "rrr", grids=["law=pd_g"], samples=30, mass_error="10%", workers=0, t_final=15.0)
     E = np.array([[r[f"e_J{i}"] for i in (1, 2, 3)] for r in out.rows])

@@ -356,6 +356,7 @@ def experiments_output(name: str, out_dir):
     return experiments.get(name).run(None, experiments.Options(out_dir=out_dir, quick=True, plots=False))
 
 
+@pytest.mark.slow  # ~2 s of CPU time
 def test_cli_live_serves_until_ctrl_c(tmp_path) -> None:
     import os
     import signal
