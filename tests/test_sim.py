@@ -719,3 +719,23 @@ def test_friction_derivative_is_the_derivative_of_the_friction(irb1600, rng):
     h = 1e-7
     fd = [(plant.friction(v + h * e) - plant.friction(v - h * e))[i] / (2 * h) for i, e in enumerate(np.eye(6))]
     np.testing.assert_allclose(plant.friction_derivative(v), fd, rtol=1e-6)
+
+
+def test_plain_plant_stages_equal_the_general_acceleration_bit_for_bit(rrr):
+    """A plant that is ABA alone integrates its RK4 stages with pin.aba directly; the same arm with hard
+    stops it never reaches (Plant.acceleration: zero stop torque added) gives the very same run."""
+    from acs.control.joint import PDGravity
+    from acs.trajectory import quintic
+
+    q_d = rrr.home() + np.array([0.3, -0.2, 0.25])
+    ref = quintic(rrr.home(), q_d, 0.5)
+    runs = []
+    for limits in ("warn", "stop"):
+        plant = Plant(rrr, joint_friction=False, limits=limits)
+        assert plant._aba_only() is (limits == "warn")
+        runs.append(simulate(plant, PDGravity(rrr, 400.0, 40.0), q0=rrr.home(), reference=ref, t_final=0.8, dt=1e-3))
+    plain, general = runs
+    assert not general.violations.any()
+    for field in ("q", "v", "a", "tau", "q_ref", "v_ref", "a_ref"):
+        assert getattr(plain, field).tobytes() == getattr(general, field).tobytes(), field
+    assert plain.metrics["energy_drift"] == general.metrics["energy_drift"]
