@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
 from .errors import AcsError, as_vector
+from .experiments import _run
 from .experiments._run import out_arg as _out_arg
 from .experiments._run import robot_arg as _robot_arg
 from .io import jsonable
@@ -81,7 +82,14 @@ def _add_common(p: argparse.ArgumentParser, exp) -> None:
     p.add_argument("--host", default="127.0.0.1", metavar="ADDRESS",
                    help="address the --live server binds (default 127.0.0.1, this machine only; 0.0.0.0 exposes "
                         "it to the network, with a warning)")
+    _run.add_lock_argument(p)
+    if exp.name in USER_LAW_COMMANDS:
+        _run.add_controller_arguments(p)
     _add_config_arguments(p, exp.config)
+
+
+#: the homeworks whose closed-loop records take the user's law (``--controller``)
+USER_LAW_COMMANDS = ("hw6", "hw7")
 
 
 def _add_config_arguments(parser: argparse.ArgumentParser, cls: type) -> None:
@@ -175,7 +183,8 @@ def _run_experiment(args: argparse.Namespace) -> int:
     from . import experiments
 
     exp = experiments.get(args.command)
-    common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live", "host"}
+    common = {"command", "robot", "q", "json", "symbolic", "out", "quick", "no_plots", "animate", "live", "host",
+              "lock", "controller", "param"}
     extra = {k: v for k, v in vars(args).items() if k not in common}
     from .robot import known_robots
     from .robots import canonical_name
@@ -193,15 +202,25 @@ def _run_experiment(args: argparse.Namespace) -> int:
         args.host = check_live_host(args.host)  # refused before the run, not after it
     elif args.host != "127.0.0.1":
         warnings.warn("--host is used only with --live; ignored", stacklevel=1)
+    from .user_law import parse_lock, parse_pairs
+
+    lock = parse_lock(args.lock)
+    controller = getattr(args, "controller", None)
+    params = parse_pairs(getattr(args, "param", None), "--param")
+    if params and controller is None:
+        from .errors import InputValueError
+
+        raise InputValueError("--param: sets a parameter of --controller's law; give --controller FILE.py:NAME")
     opts = experiments.Options(q=args.q, symbolic=args.symbolic,
                                out_dir=args.out or experiments.default_out_dir(exp.name, robot),
                                quick=args.quick, animate=args.animate, live=args.live,
-                               plots=not args.no_plots, extra=extra)
+                               plots=not args.no_plots, extra=extra, lock=lock, controller=controller,
+                               params=params)
     shown = robot
-    if robot not in known_robots():
+    if robot not in known_robots() or lock:
         from .robot import load
 
-        shown = load(robot).name  # a URDF's own name; an unknown name or a bad file: its error before the header
+        shown = load(robot, lock=lock).name  # a URDF's own name; an unknown name or a bad file: its error before the header
     if not args.json:  # the header at once: a run takes seconds to minutes
         print(f"== {exp.name} ({shown}): {exp.title}", flush=True)
     with _Spinner(f"{exp.name} on {shown}"):
@@ -335,7 +354,7 @@ def _animations(out: Any, opts: Any, robot_arg: str) -> dict:
     from . import viz
     from .robot import configuration_list, load
 
-    robot = load(robot_arg)
+    robot = load(robot_arg, lock=getattr(opts, "lock", None))
     if out.robot != robot.name:  # the experiment ran another arm than asked (one of its own)
         robot = viz.robot_by_name(str(out.robot))
     prefix = f"{out.name} ({Path(str(out.robot)).stem}): "

@@ -48,7 +48,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
                 "acs.dynamics", "acs.lagrange", "acs.newton_euler", "acs.symbolic")),
     ("presentation", ("acs.plotting", "acs.viz")),
     ("control and simulation", ("acs.control", "acs.trajectory", "acs.environment", "acs.sim", "acs.batch",
-                                "acs.linear", "acs.loop", "acs.identification")),
+                                "acs.linear", "acs.loop", "acs.identification", "acs.user_law")),
     ("experiments", ("acs.experiments",)),
     ("commands", ("acs.sweep", "acs.report", "acs.cli", "acs.__main__")),
 )

@@ -190,6 +190,22 @@ def out_arg(text: str) -> Path:
     return Path(text)
 
 
+def add_lock_argument(p: argparse.ArgumentParser) -> None:
+    """``--lock JOINT=VALUE`` (repeatable): a joint of a URDF file locked at a value [rad, m]."""
+    p.add_argument("--lock", action="append", default=None, metavar="JOINT=VALUE",
+                   help="lock a joint of a URDF file at a value [rad, m] (repeatable; acs.load(path, lock=...))")
+
+
+def add_controller_arguments(p: argparse.ArgumentParser) -> None:
+    """``--controller FILE.py:NAME`` and ``--param NAME=VALUE`` (:mod:`acs.user_law`)."""
+    p.add_argument("--controller", default=None, metavar="FILE.py:NAME",
+                   help="your own law (FILE.py:NAME or module:NAME): a class built as NAME(robot, **params) or a "
+                        "function f(t, state, ref, **params); it replaces the homework's law in its loop")
+    p.add_argument("--param", action="append", default=None, metavar="NAME=VALUE",
+                   help="a parameter of --controller's law (its dataclass fields or keyword arguments; repeatable)")
+
+
+
 # ------------------------------------------------------------------------------ options and outputs
 
 
@@ -200,7 +216,10 @@ class Options:
     q : configuration given with ``--q`` (or None); symbolic : print closed forms;
     out_dir : where plots and pages go (``out/<name>/<robot>`` by default); quick : a shortened
     run (tests, the report's smoke mode); animate : write the meshcat HTML page; live : serve
-    meshcat until Ctrl-C; plots : write PNGs; extra : the experiment's own flags by dest name.
+    meshcat until Ctrl-C; plots : write PNGs; extra : the experiment's own flags by dest name;
+    lock : joints of a URDF file locked at a value (``--lock``, :func:`acs.load`'s ``lock``);
+    controller : the user's law ``FILE.py:NAME`` or ``module:NAME`` (``--controller``, read by the
+    homeworks that run closed-loop records, :mod:`acs.user_law`); params : its ``--param`` texts.
     """
 
     q: list[float] | None = None
@@ -211,6 +230,9 @@ class Options:
     live: bool = False
     plots: bool = True
     extra: dict[str, Any] = field(default_factory=dict)
+    lock: dict[str, float] | None = None
+    controller: str | None = None
+    params: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -305,8 +327,8 @@ class Run:
     # -- inputs
     @cached_property
     def robot(self) -> Robot:
-        """The robot of the run (``--robot``), loaded once."""
-        rob = load(self.robot_name)
+        """The robot of the run (``--robot``, with the joints of ``--lock`` locked), loaded once."""
+        rob = load(self.robot_name, lock=self.opts.lock)
         self.out.robot = rob.name
         return rob
 

@@ -39,6 +39,7 @@ from ..ik import ik_branches
 from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
+from ..user_law import load_law, user_loop
 from . import Column, NoConfig, Run, Table, option, published, register
 from ._run import QUICK_FIGURES
 from .scenarios import (
@@ -134,6 +135,41 @@ def _rms(e: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.sqrt(np.mean(e**2, axis=0))
 
 
+def _user_law(run: Run, loops: dict[str, Any], key: str, t_step: float) -> bool:
+    """With ``--controller``: the user's law in place of the course's in loop ``key`` of the homework
+    (:func:`acs.user_law.user_loop`), simulated beside it — the final error, the settling time and the
+    peak torque of both, the same plots and the plant's limit checks; False without ``--controller``."""
+    if run.opts.controller is None:
+        return False
+    robot = run.robot
+    law = load_law(run.opts.controller)
+    course = loops[key]
+    lp = user_loop(course, law, run.opts.params)
+    tm = lp.timing
+    r_u = run.sim("user", lp.plant, lp.controller(), reference=lp.reference, q0=lp.q0, v0=lp.v0,
+                  t_final=tm.t_final, dt=tm.dt, name=law.name)
+    r_c = run.sim(key, course.plant, course.controller(), reference=course.reference, q0=course.q0, v0=course.v0,
+                  t_final=tm.t_final, dt=tm.dt)
+    u, _, tu = _units(robot)
+    run.print(f"robot {robot.name}: your law {law.label}, parameters "
+              + (", ".join(f"{k} = {v!r}" for k, v in lp.params.items()) or "none"),
+              f"on the loop {course.name!r} of {run.name} ({course.label}): {course.note}",
+              f"dt = {tm.dt:g} s (RK4, torque held), horizon {tm.t_final:g} s", "")
+    run.table(Table([_joints(robot),
+                     Column("e yours", r_u.final_error(), unit=u, key="error_user"),
+                     Column(f"e {key}", r_c.final_error(), unit=u, key=f"error_{key}"),
+                     Column("t_s yours", step_settling_time(r_u.t, r_u.q_ref - r_u.q, t_step), unit="s",
+                            key="settling_time_user"),
+                     Column(f"t_s {key}", step_settling_time(r_c.t, r_c.q_ref - r_c.q, t_step), unit="s"),
+                     Column("max|τ| yours", np.max(np.abs(r_u.tau), axis=0), unit=tu, key="peak_tau_user"),
+                     Column(f"max|τ| {key}", np.max(np.abs(r_c.tau), axis=0), unit=tu)],
+                    title=f"Your law beside the course's ({course.label}): e = q_d − q(t_final), 2 % settling time "
+                          "and peak torque"))
+    run.metrics.update({"controller": law.spec, "user_params": dict(lp.params), "q_d": lp.held_reference().q})
+    _tracking_figures(run, "user", [r_u, r_c], [law.name, course.label], f"your law {law.name} vs {course.label}")
+    return True
+
+
 # ============================================================================ hw6: PD laws
 
 
@@ -163,6 +199,8 @@ def hw6(run: Run, cfg: Hw6Config) -> None:
     kp, kd = _gain(cfg.kp, kp, n, "kp"), _gain(cfg.kd, kd, n, "kd")
     if cfg.kp is not None or cfg.kd is not None:
         loops = {key: lp.with_params(kp=kp, kd=kd) for key, lp in loops.items()}
+    if _user_law(run, loops, "pd_gravity", 1.0):
+        return
     t_step, t_final, dt = 1.0, loops["pd_gravity"].timing.t_final, loops["pd_gravity"].timing.dt
     r_g, r_pd, r_gd, r_noise = [run.sim(key, lp.plant, lp.controller(), reference=lp.reference, q0=lp.q0,
                                         t_final=lp.timing.t_final, dt=lp.timing.dt) for key, lp in loops.items()]
@@ -243,6 +281,8 @@ def hw7(run: Run, cfg: Hw7Config) -> None:
     wn, zeta = cfg.wn, cfg.zeta
     kp, kd = jc.critically_damped_gains(np.full(n, wn), zeta)
     loops = hw7_loops(robot, q_d=q_d, wn=wn, zeta=zeta, quick=run.quick)
+    if _user_law(run, loops, "nominal", 0.0):
+        return
     dt, t_final = loops["nominal"].timing.dt, loops["nominal"].timing.t_final
     plant = loops["nominal"].plant  # the IRB1600 with its rotors (r²J_m); the controllers model them too
     arm = plant.motors.reflected_inertia if plant.motors is not None else None

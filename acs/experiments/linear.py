@@ -34,7 +34,7 @@ from ..robot import Robot, load
 from ..sim import MotorModel, Plant
 from . import default_out_dir, get
 from . import scenarios as scn
-from ._run import out_arg, robot_arg
+from ._run import add_controller_arguments, add_lock_argument, out_arg, robot_arg
 
 # ------------------------------------------------------------------------------ the experiments' loops
 
@@ -191,12 +191,14 @@ ANALYSES: dict[str, Callable[[Robot, bool], Analysis]] = {
 }
 
 
-def analyse(experiment: str, robot_name: str | None = None, *, quick: bool = False) -> Analysis:
+def analyse(experiment: str, robot_name: str | None = None, *, quick: bool = False,
+            lock: dict[str, float] | None = None) -> Analysis:
     """The linear analysis of ``experiment``'s loops on ``robot_name`` (default the first robot of its
-    registration, whose robots are the ones the report shows it for)."""
+    registration, whose robots are the ones the report shows it for; ``lock``: joints of a URDF file
+    locked at a value, as :func:`acs.load`)."""
     if experiment not in ANALYSES:
         raise unknown_name("experiment for 'acs linear'", experiment, ANALYSES)
-    return ANALYSES[experiment](load(robot_name or get(experiment).robots[0]), quick)
+    return ANALYSES[experiment](load(robot_name or get(experiment).robots[0], lock=lock), quick)
 
 
 # ------------------------------------------------------------------------------ figures
@@ -279,11 +281,49 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--check", action="store_true",
                    help="also simulate: poles fitted from small-step responses (and, for hw6/hw7, the divergence "
                         "boundary on a 1 %% grid) against the linear model")
+    add_lock_argument(p)
+    add_controller_arguments(p)
+
+
+#: the course's loop the user's law takes the place of, per experiment (``--controller``)
+USER_LAW_LOOPS = {"hw6": "pd_gravity", "hw7": "nominal"}
+
+
+def user_analysis(experiment: str, robot_name: str | None, controller: str, params: dict[str, str] | None = None,
+                  *, lock: dict[str, float] | None = None) -> Analysis:
+    """The user's law (:mod:`acs.user_law`) in the loop of ``experiment`` (hw6: PD + g(q), hw7: the exact
+    inverse dynamics) linearized beside the course's law, at the set point (the law's Jacobians where it
+    writes them, else central differences)."""
+    from ..user_law import load_law, user_loop
+
+    if experiment not in USER_LAW_LOOPS:
+        raise InputValueError(f"--controller: acs linear takes your law on {', '.join(USER_LAW_LOOPS)}, "
+                              f"not on {experiment}")
+    robot = load(robot_name or get(experiment).robots[0], lock=lock)
+    loops = scn.hw6_loops(robot) if experiment == "hw6" else scn.hw7_loops(robot)
+    course = loops[USER_LAW_LOOPS[experiment]]
+    law = load_law(controller)
+    lp = user_loop(course, law, params)
+    an = Analysis(experiment, robot.name)
+    an.add_loop(lp, "at the set point (the residual says how far from rest that is)")
+    an.add_loop(course)
+    given = ", ".join(f"{k} = {v!r}" for k, v in lp.params.items()) or "no parameters"
+    an.notes.append(f"your law {law.label} ({given}) in the loop {course.name!r}: {course.note}")
+    return an
 
 
 def main(args: Any) -> int:
     """Run ``acs linear``; returns the exit code."""
-    an = analyse(args.experiment, args.robot, quick=args.quick)
+    from ..user_law import parse_lock, parse_pairs
+
+    lock = parse_lock(getattr(args, "lock", None))
+    params = parse_pairs(getattr(args, "param", None), "--param")
+    if params and getattr(args, "controller", None) is None:
+        raise InputValueError("--param: sets a parameter of --controller's law; give --controller FILE.py:NAME")
+    if getattr(args, "controller", None) is not None:
+        an = user_analysis(args.experiment, args.robot, args.controller, params, lock=lock)
+    else:
+        an = analyse(args.experiment, args.robot, quick=args.quick, lock=lock)
     checks = check(an) if getattr(args, "check", False) else {}
     files = [] if args.no_plots else _save_figures(an, args.out or default_out_dir(f"linear/{an.experiment}", an.robot))
     if args.json:
