@@ -220,7 +220,7 @@ def _run_experiment(args: argparse.Namespace) -> int:
     if robot not in known_robots() or lock:
         from .robot import load
 
-        shown = load(robot, lock=lock).name  # a URDF's own name; an unknown name or a bad file: its error before the header
+        shown = load(robot, lock=lock).name  # its own name; an unknown name or a bad file: its error before the header
     if not args.json:  # the header at once: a run takes seconds to minutes
         print(f"== {exp.name} ({shown}): {exp.title}", flush=True)
     with _Spinner(f"{exp.name} on {shown}"):
