@@ -106,13 +106,14 @@ class SweepSpec:
 _ROBOTS: dict[str, Any] = {}
 
 
-def _robot(name: str) -> Any:
-    """The robot, loaded once per process (workers keep theirs)."""
-    if name not in _ROBOTS:
+def _robot(name: str, lock: dict[str, float] | None = None) -> Any:
+    """The robot (with the joints of ``lock`` locked), loaded once per process (workers keep theirs)."""
+    key = name if not lock else f"{name} {sorted(lock.items())}"
+    if key not in _ROBOTS:
         from .robot import load
 
-        _ROBOTS[name] = load(name)
-    return _ROBOTS[name]
+        _ROBOTS[key] = load(name, lock=lock)
+    return _ROBOTS[key]
 
 
 def _mass_scales(rows: list[dict[str, Any]], n: int) -> NDArray[np.float64] | None:
@@ -494,7 +495,7 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
             marker.write_text("killed")
             os._exit(17)
     spec = get_spec(name)
-    robot = _robot(robot_name)
+    robot = _robot(robot_name, settings.get("lock"))
     n = robot.nv
     setup = spec.build(robot, rows, settings)
     res = simulate_batch(setup.plant, setup.controller, q0=setup.q0, v0=setup.v0, reference=setup.reference,
@@ -1328,7 +1329,7 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
               t_final: float | None = None, out_dir: str | Path | None = None, plots: bool = True,
               progress: bool = False, q: Sequence[float] | None = None, resume: bool = False,
               connect_timeout: float = CONNECT_TIMEOUT, stall_timeout: float | None = None,
-              _test_settings: dict[str, Any] | None = None) -> SweepOutput:
+              lock: dict[str, float] | None = None, _test_settings: dict[str, Any] | None = None) -> SweepOutput:
     """Run a sweep and (with ``out_dir``) write its table, figure and page. See the module.
 
     With ``out_dir`` the folder is checked writable before the first chunk, finished chunks are
@@ -1337,6 +1338,7 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     instead of computing them again. ``connect_timeout`` bounds the connection to ``scheduler``
     (its handshake and the first worker); ``stall_timeout`` the time without a finished chunk on
     Dask (default :data:`STALL_TIMEOUT`, at least :data:`STALL_FACTOR` × the first chunk's time).
+    ``lock`` locks joints of a URDF file at a value (:func:`acs.load`).
     """
     spec = get_spec(name)
     if robot_name is not None and not str(robot_name).strip():
@@ -1362,11 +1364,12 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
         out_dir = Path(out_dir)
     if resume and out_dir is None:
         raise InputValueError("--resume: needs the output folder of the sweep to finish")
-    robot = _robot(robot_name)
+    robot = _robot(robot_name, lock)
     delta = parse_percent(mass_error)
     rows = sample_table(spec, robot, grids=grids, samples=samples, mass_error=delta, seed=seed)
     settings = {"quick": quick, "t_final": t_final, "threads": threads, "mass_error": delta,
-                "q": None if q is None else list(map(float, q)), **(_test_settings or {})}
+                "q": None if q is None else list(map(float, q)), **({"lock": dict(lock)} if lock else {}),
+                **(_test_settings or {})}
     spec.build(robot, rows[:1], settings)  # bad settings (a robot the study is not for, --q) fail here, once
     if scheduler:  # a wrong or silent address is told before anything is computed
         check_scheduler_answers(scheduler, connect_s)
@@ -1531,6 +1534,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="shorter horizons and a 2 ms step (smoke runs)")
     p.add_argument("--no-plots", action="store_true", help="no figure")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
+    from .experiments._run import add_lock_argument
+
+    add_lock_argument(p)
     return p
 
 
@@ -1548,6 +1554,9 @@ def main(args: argparse.Namespace) -> int:
             workers = 0
             print("warning: Dask is not installed (pip install 'acs-manipulators[sweep]'); running in-process",
                   file=sys.stderr)
+    from .user_law import parse_lock
+
+    lock = parse_lock(getattr(args, "lock", None))
     spec = get_spec(args.experiment)
     robot = args.robot or spec.robots[0]
     out_dir = Path(args.out) if args.out is not None else Path("out") / "sweep" / args.experiment / Path(robot).stem
@@ -1555,7 +1564,7 @@ def main(args: argparse.Namespace) -> int:
                     seed=args.seed, workers=workers, scheduler=args.scheduler, chunk_size=args.chunk_size,
                     threads=args.threads, quick=args.quick, t_final=args.t_final, out_dir=out_dir,
                     plots=not args.no_plots, progress=not args.json, q=args.q, resume=args.resume,
-                    connect_timeout=args.connect_timeout, stall_timeout=args.stall_timeout)
+                    connect_timeout=args.connect_timeout, stall_timeout=args.stall_timeout, lock=lock)
     c = out.counts
     if args.json:
         from .io import jsonable
