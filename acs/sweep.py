@@ -365,6 +365,49 @@ def get_spec(name: str) -> SweepSpec:
     return SWEEPS[name]
 
 
+def user_spec(name: str, controller: str, params: dict[str, str] | None = None) -> SweepSpec:
+    """hw6's or hw7's sweep with the user's law (:mod:`acs.user_law`) in the homework's loop (hw6: PD +
+    g(q), hw7: the exact inverse dynamics): its numeric parameters are the sweepable ones (defaults its
+    own, or ``params``: ``--param`` texts); no theory is drawn. Workers rebuild it from the same texts."""
+    from .control.batch import BatchLoop
+    from .user_law import load_law, user_loop
+
+    if name not in ("hw6", "hw7"):
+        raise InputValueError(f"--controller: acs sweep takes your law on hw6 and hw7, not on {name}")
+    base = get_spec(name)
+    law = load_law(controller)
+    values = law.parameters(params)
+    swept = tuple(Param(k, "", float(v), f"{law.name}'s {k}") for k, v in values.items()
+                  if isinstance(v, (int, float)) and not isinstance(v, bool))
+    if not swept:
+        raise InputValueError(f"--controller: {law.label} has no numeric parameter to sweep")
+
+    def loop(robot: Any, settings: dict[str, Any] | None = None) -> Any:
+        s = settings or {}
+        course = _hw6_loops(robot, s)["pd_gravity"] if name == "hw6" else _hw7_loop(robot, s)
+        return user_loop(course, law, params)
+
+    def build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
+        lp = _timed(loop(robot, settings), settings,
+                    None if name == "hw6" else 4.0 if settings.get("quick", False) else 10.0)
+        ctl = BatchLoop([lp.controller(**{p.name: r[p.name] for p in swept}) for r in rows])
+        settle = min(1.0, lp.timing.t_final) if name == "hw6" else 0.0
+        return Setup(lp.plant, ctl, lp.q0, lp.v0, lp.reference, lp.timing.t_final, lp.timing.dt, settle_from=settle)
+
+    def theory(_robot: Any, rows: list[dict[str, Any]], _settings: dict[str, Any]) -> list[dict[str, float]]:
+        return [{} for _ in rows]
+
+    return SweepSpec(name, f"{base.title}: your law {law.label}", base.robots, swept, build, theory,
+                     notes=f"your law {law.label} in the loop of {name}", loop=loop)
+
+
+def _spec(name: str, settings: dict[str, Any]) -> SweepSpec:
+    """The sweep's spec: the registered one, or with ``settings["controller"]`` the user's law's."""
+    if settings.get("controller"):
+        return user_spec(name, settings["controller"], settings.get("params"))
+    return get_spec(name)
+
+
 # ----------------------------------------------------------------------------- the sample table
 
 #: most samples of a sweep (the product of the grids × --samples, checked before the table is built)
@@ -494,7 +537,7 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
         if rows[0]["sample"] == settings.get("_kill_sample", -1) and not marker.exists():
             marker.write_text("killed")
             os._exit(17)
-    spec = get_spec(name)
+    spec = _spec(name, settings)
     robot = _robot(robot_name, settings.get("lock"))
     n = robot.nv
     setup = spec.build(robot, rows, settings)
@@ -1329,7 +1372,8 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
               t_final: float | None = None, out_dir: str | Path | None = None, plots: bool = True,
               progress: bool = False, q: Sequence[float] | None = None, resume: bool = False,
               connect_timeout: float = CONNECT_TIMEOUT, stall_timeout: float | None = None,
-              lock: dict[str, float] | None = None, _test_settings: dict[str, Any] | None = None) -> SweepOutput:
+              lock: dict[str, float] | None = None, controller: str | None = None,
+              params: dict[str, str] | None = None, _test_settings: dict[str, Any] | None = None) -> SweepOutput:
     """Run a sweep and (with ``out_dir``) write its table, figure and page. See the module.
 
     With ``out_dir`` the folder is checked writable before the first chunk, finished chunks are
@@ -1338,9 +1382,11 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     instead of computing them again. ``connect_timeout`` bounds the connection to ``scheduler``
     (its handshake and the first worker); ``stall_timeout`` the time without a finished chunk on
     Dask (default :data:`STALL_TIMEOUT`, at least :data:`STALL_FACTOR` × the first chunk's time).
-    ``lock`` locks joints of a URDF file at a value (:func:`acs.load`).
+    ``lock`` locks joints of a URDF file at a value (:func:`acs.load`); ``controller`` (``FILE.py:NAME``)
+    puts the user's law into hw6's or hw7's loop, its parameters (``params``: texts) swept (:func:`user_spec`).
     """
-    spec = get_spec(name)
+    user = {"controller": controller, "params": dict(params or {})} if controller else {}
+    spec = _spec(name, user)
     if robot_name is not None and not str(robot_name).strip():
         raise InputValueError("--robot: must not be empty: give a robot name or the path of a URDF file")
     robot_name = robot_name or spec.robots[0]
@@ -1368,7 +1414,7 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     delta = parse_percent(mass_error)
     rows = sample_table(spec, robot, grids=grids, samples=samples, mass_error=delta, seed=seed)
     settings = {"quick": quick, "t_final": t_final, "threads": threads, "mass_error": delta,
-                "q": None if q is None else list(map(float, q)), **({"lock": dict(lock)} if lock else {}),
+                "q": None if q is None else list(map(float, q)), **({"lock": dict(lock)} if lock else {}), **user,
                 **(_test_settings or {})}
     spec.build(robot, rows[:1], settings)  # bad settings (a robot the study is not for, --q) fail here, once
     if scheduler:  # a wrong or silent address is told before anything is computed
@@ -1534,9 +1580,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="shorter horizons and a 2 ms step (smoke runs)")
     p.add_argument("--no-plots", action="store_true", help="no figure")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
-    from .experiments._run import add_lock_argument
+    from .experiments._run import add_controller_arguments, add_lock_argument
 
     add_lock_argument(p)
+    add_controller_arguments(p)
     return p
 
 
@@ -1554,9 +1601,12 @@ def main(args: argparse.Namespace) -> int:
             workers = 0
             print("warning: Dask is not installed (pip install 'acs-manipulators[sweep]'); running in-process",
                   file=sys.stderr)
-    from .user_law import parse_lock
+    from .user_law import parse_lock, parse_pairs
 
     lock = parse_lock(getattr(args, "lock", None))
+    params = parse_pairs(getattr(args, "param", None), "--param")
+    if params and getattr(args, "controller", None) is None:
+        raise InputValueError("--param: sets a parameter of --controller's law; give --controller FILE.py:NAME")
     spec = get_spec(args.experiment)
     robot = args.robot or spec.robots[0]
     out_dir = Path(args.out) if args.out is not None else Path("out") / "sweep" / args.experiment / Path(robot).stem
@@ -1564,7 +1614,8 @@ def main(args: argparse.Namespace) -> int:
                     seed=args.seed, workers=workers, scheduler=args.scheduler, chunk_size=args.chunk_size,
                     threads=args.threads, quick=args.quick, t_final=args.t_final, out_dir=out_dir,
                     plots=not args.no_plots, progress=not args.json, q=args.q, resume=args.resume,
-                    connect_timeout=args.connect_timeout, stall_timeout=args.stall_timeout, lock=lock)
+                    connect_timeout=args.connect_timeout, stall_timeout=args.stall_timeout, lock=lock,
+                    controller=getattr(args, "controller", None), params=params)
     c = out.counts
     if args.json:
         from .io import jsonable
