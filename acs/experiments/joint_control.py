@@ -160,9 +160,10 @@ def _user_law(run: Run, loops: dict[str, Any], key: str, t_step: float) -> bool:
                      Column(f"e {key}", r_c.final_error(), unit=u, key=f"error_{key}"),
                      Column("t_s yours", step_settling_time(r_u.t, r_u.q_ref - r_u.q, t_step), unit="s",
                             key="settling_time_user"),
-                     Column(f"t_s {key}", step_settling_time(r_c.t, r_c.q_ref - r_c.q, t_step), unit="s"),
+                     Column(f"t_s {key}", step_settling_time(r_c.t, r_c.q_ref - r_c.q, t_step), unit="s",
+                            key=f"settling_time_{key}"),
                      Column("max|τ| yours", np.max(np.abs(r_u.tau), axis=0), unit=tu, key="peak_tau_user"),
-                     Column(f"max|τ| {key}", np.max(np.abs(r_c.tau), axis=0), unit=tu)],
+                     Column(f"max|τ| {key}", np.max(np.abs(r_c.tau), axis=0), unit=tu, key=f"peak_tau_{key}")],
                     title=f"Your law beside the course's ({course.label}): e = q_d − q(t_final), 2 % settling time "
                           "and peak torque"))
     run.metrics.update({"controller": law.spec, "user_params": dict(lp.params), "q_d": lp.held_reference().q})
