@@ -64,6 +64,7 @@ nav:
   - Notation: notation.md
   - Performance: performance.md
   - Sweeps and Monte Carlo: sweeps.md
+  - Your own arm and law: own_law.md
   - Verification: verification.md
   - API reference:
       - Overview: api/index.md

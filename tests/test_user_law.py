@@ -264,13 +264,15 @@ def test_the_page_shows_the_shipped_law_file():
 
 
 @pytest.mark.slow
-def test_the_pages_commands_run(monkeypatch, capsys):
-    """Every ``acs …`` line of the page's bash blocks runs from the repository's root with exit 0."""
+def test_the_pages_commands_run(monkeypatch, capsys, tmp_path):
+    """Every ``acs …`` line of the page's bash blocks runs from the repository's root with exit 0 (its
+    ``--out`` folder moved under the test's temporary folder)."""
     monkeypatch.chdir(ROOT)
     lines = [ln for b in _blocks("bash") for ln in b.splitlines() if ln.startswith("acs ")]
     assert len(lines) >= 4
     for ln in lines:
         argv = shlex.split(ln.split("#", 1)[0])[1:]
+        argv = [str(tmp_path / a) if i and argv[i - 1] == "--out" else a for i, a in enumerate(argv)]
         assert main([*argv, "--no-plots"]) == 0, (ln, capsys.readouterr().err)
         capsys.readouterr()
 
