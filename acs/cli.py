@@ -14,10 +14,10 @@ from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
 from .errors import AcsError, as_vector
-from .experiments import _run
 from .experiments._run import out_arg as _out_arg
 from .experiments._run import robot_arg as _robot_arg
 from .io import jsonable
+from .user_law import add_controller_arguments, add_lock_argument
 
 
 class _Parser(argparse.ArgumentParser):
@@ -82,9 +82,9 @@ def _add_common(p: argparse.ArgumentParser, exp) -> None:
     p.add_argument("--host", default="127.0.0.1", metavar="ADDRESS",
                    help="address the --live server binds (default 127.0.0.1, this machine only; 0.0.0.0 exposes "
                         "it to the network, with a warning)")
-    _run.add_lock_argument(p)
+    add_lock_argument(p)
     if exp.name in USER_LAW_COMMANDS:
-        _run.add_controller_arguments(p)
+        add_controller_arguments(p)
     _add_config_arguments(p, exp.config)
 
 

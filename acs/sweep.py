@@ -1580,7 +1580,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="shorter horizons and a 2 ms step (smoke runs)")
     p.add_argument("--no-plots", action="store_true", help="no figure")
     p.add_argument("--json", action="store_true", help="print a JSON summary")
-    from .experiments._run import add_controller_arguments, add_lock_argument
+    from .user_law import add_controller_arguments, add_lock_argument
 
     add_lock_argument(p)
     add_controller_arguments(p)

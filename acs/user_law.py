@@ -19,6 +19,7 @@ naming the file and the problem on the command line, exit code 2).
 """
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import importlib
 import importlib.util
@@ -39,6 +40,23 @@ from .robot import Robot
 
 class UserLawError(AcsError, ValueError):
     """The user's law could not be loaded, built or run (the message names the file and the problem)."""
+
+
+def add_lock_argument(p: argparse.ArgumentParser) -> None:
+    """``--lock JOINT=VALUE`` (repeatable): a joint of a URDF file locked at a value [rad, m]."""
+    p.add_argument("--lock", action="append", default=None, metavar="JOINT=VALUE",
+                   help="lock a joint of a URDF file at a value [rad, m] (repeatable; acs.load(path, lock=...))")
+
+
+def add_controller_arguments(p: argparse.ArgumentParser) -> None:
+    """``--controller FILE.py:NAME`` and ``--param NAME=VALUE`` (:mod:`acs.user_law`)."""
+    p.add_argument("--controller", default=None, metavar="FILE.py:NAME",
+                   help="your own law (FILE.py:NAME or module:NAME): a class built as NAME(robot, **params) or a "
+                        "function f(t, state, ref, **params); it replaces the homework's law in its loop")
+    p.add_argument("--param", action="append", default=None, metavar="NAME=VALUE",
+                   help="a parameter of --controller's law (its dataclass fields or keyword arguments; repeatable)")
+
+
 
 
 def parse_pairs(items: Sequence[str] | None, flag: str) -> dict[str, str]:
@@ -324,4 +342,5 @@ def user_loop(loop: Any, law: UserLaw, values: Mapping[str, str] | None = None, 
                    note=f"{law.label} on the loop of {loop.name}: {loop.note}")
 
 
-__all__ = ["CheckedLaw", "UserLaw", "UserLawError", "load_law", "parse_lock", "parse_pairs", "user_loop"]
+__all__ = ["CheckedLaw", "UserLaw", "UserLawError", "add_controller_arguments", "add_lock_argument", "load_law",
+           "parse_lock", "parse_pairs", "user_loop"]

@@ -190,22 +190,6 @@ def out_arg(text: str) -> Path:
     return Path(text)
 
 
-def add_lock_argument(p: argparse.ArgumentParser) -> None:
-    """``--lock JOINT=VALUE`` (repeatable): a joint of a URDF file locked at a value [rad, m]."""
-    p.add_argument("--lock", action="append", default=None, metavar="JOINT=VALUE",
-                   help="lock a joint of a URDF file at a value [rad, m] (repeatable; acs.load(path, lock=...))")
-
-
-def add_controller_arguments(p: argparse.ArgumentParser) -> None:
-    """``--controller FILE.py:NAME`` and ``--param NAME=VALUE`` (:mod:`acs.user_law`)."""
-    p.add_argument("--controller", default=None, metavar="FILE.py:NAME",
-                   help="your own law (FILE.py:NAME or module:NAME): a class built as NAME(robot, **params) or a "
-                        "function f(t, state, ref, **params); it replaces the homework's law in its loop")
-    p.add_argument("--param", action="append", default=None, metavar="NAME=VALUE",
-                   help="a parameter of --controller's law (its dataclass fields or keyword arguments; repeatable)")
-
-
-
 # ------------------------------------------------------------------------------ options and outputs
 
 

@@ -32,9 +32,10 @@ from ..io import jsonable
 from ..linear import Analysis, pole_spread
 from ..robot import Robot, load
 from ..sim import MotorModel, Plant
+from ..user_law import add_controller_arguments, add_lock_argument
 from . import default_out_dir, get
 from . import scenarios as scn
-from ._run import add_controller_arguments, add_lock_argument, out_arg, robot_arg
+from ._run import out_arg, robot_arg
 
 # ------------------------------------------------------------------------------ the experiments' loops
 
