@@ -188,7 +188,8 @@ class Hw6Config:
           robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw6Config)
 def hw6(run: Run, cfg: Hw6Config) -> None:
     """Seed 000 §6: step at t = 1 s from the home pose to a set point, PD gains from ``--wn``
-    (default 4 rad/s, deliberately low as in the report) or ``--kp/--kd``."""
+    (default 4 rad/s, deliberately low as in the report) or ``--kp/--kd``. With ``--controller`` the
+    user's law runs in the loop of PD + g(q) beside it instead (:func:`_user_law`)."""
     robot = _start(run, "Joint-space PD control with and without gravity compensation")
     n, q0 = robot.nv, robot.home()
     q_d = _set_point(run, robot.random_q(np.random.default_rng(6), margin=0.3))
@@ -275,7 +276,8 @@ class Hw7Config:
 @register("hw7", "Joint-space inverse dynamics: double integrators, wrong B and n, 0.95 g, settling time vs torque",
           robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw7Config)
 def hw7(run: Run, cfg: Hw7Config) -> None:
-    """Seed 000 §7 (+ seed 002 (e)): a step from home to the hw6 set point at t = 0."""
+    """Seed 000 §7 (+ seed 002 (e)): a step from home to the hw6 set point at t = 0. With ``--controller``
+    the user's law runs in the loop of the exact inverse dynamics beside it instead (:func:`_user_law`)."""
     robot = _start(run, "Joint-space inverse dynamics control")
     n, q0 = robot.nv, robot.home()
     q_d = _set_point(run, q0 + 0.3)
