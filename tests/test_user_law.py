@@ -151,20 +151,22 @@ def test_a_function_law_with_params_rests_at_the_pd_offset(tmp_path, capsys):
     assert np.max(np.abs(e)) > 1e-2  # the offset is there: a law without g leaves one
 
 
-def test_the_linearization_of_the_users_law_has_its_double_poles(capsys):
-    """acs linear hw7 with the computed-torque law at ωn = 5 (--param): 6 poles at −5, by central
+@pytest.mark.parametrize("experiment", ["hw6", "hw7"])
+def test_the_linearization_of_the_users_law_has_its_double_poles(experiment, capsys):
+    """acs linear hw6|hw7 with the computed-torque law at ωn = 5 (--param): 6 poles at −5, by central
     differences (a double pole splits as the square root of their error: 1e-3 each; their mean, the
-    trace, to 1e-6); the course's law beside it keeps its −10."""
-    d = _json(["linear", "hw7", "--robot", str(RRR_URDF), "--controller", CT, "--param", "wn=5", "--no-plots"],
-              capsys)
-    user, course = d["metrics"]["user"], d["metrics"]["nominal"]
+    trace, to 1e-6); hw7's exact inverse dynamics beside it keeps its −10."""
+    d = _json(["linear", experiment, "--robot", str(RRR_URDF), "--controller", CT, "--param", "wn=5",
+               "--no-plots"], capsys)
+    user = d["metrics"]["user"]
     assert user["controller_derivative"].startswith("central")
     p = np.array(user["poles"])
     assert p.shape == (6, 2)
     np.testing.assert_allclose(p[:, 0], -5.0, atol=1e-3)
     np.testing.assert_allclose(p[:, 1], 0.0, atol=1e-3)
     assert abs(p[:, 0].mean() + 5.0) < 1e-6
-    np.testing.assert_allclose(np.array(course["poles"])[:, 0], -10.0, atol=1e-9)
+    if experiment == "hw7":
+        np.testing.assert_allclose(np.array(d["metrics"]["nominal"]["poles"])[:, 0], -10.0, atol=1e-9)
 
 
 @pytest.mark.slow
