@@ -203,7 +203,10 @@ class Options:
     q : configuration given with ``--q`` (or None); symbolic : print closed forms;
     out_dir : where plots and pages go (``out/<name>/<robot>`` by default); quick : a shortened
     run (tests, the report's smoke mode); animate : write the meshcat HTML page; live : serve
-    meshcat until Ctrl-C; plots : write PNGs; extra : the experiment's own flags by dest name.
+    meshcat until Ctrl-C; plots : write PNGs; extra : the experiment's own flags by dest name;
+    lock : joints of a URDF file locked at a value (``--lock``, `acs.load`'s ``lock``);
+    controller : the user's law ``FILE.py:NAME`` or ``module:NAME`` (``--controller``, read by the
+    homeworks that run closed-loop records, `acs.user_law`); params : its ``--param`` texts.
     """
 
     q: list[float] | None = None
@@ -214,6 +217,9 @@ class Options:
     live: bool = False
     plots: bool = True
     extra: dict[str, Any] = field(default_factory=dict)
+    lock: dict[str, float] | None = None
+    controller: str | None = None
+    params: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -309,8 +315,8 @@ class Run:
     # -- inputs
     @cached_property
     def robot(self) -> Robot:
-        """The robot of the run (``--robot``), loaded once."""
-        rob = load(self.robot_name)
+        """The robot of the run (``--robot``, with the joints of ``--lock`` locked), loaded once."""
+        rob = load(self.robot_name, lock=self.opts.lock)
         self.out.robot = rob.name
         return rob
 
