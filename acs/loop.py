@@ -33,7 +33,8 @@ from .errors import DimensionError, InputValueError, unknown_name
 from .robot import Robot
 from .sim import Plant, Result, SimConfig
 
-__all__ = ["Loop", "simulate", "simulate_batch", "linearize", "step_map_jacobian", "stability_boundary"]
+__all__ = ["Loop", "simulate", "simulate_batch", "linearize", "step_map_jacobian", "stability_boundary",
+           "largest_stable", "Param", "Setup", "SweepSpec"]
 
 Params = dict[str, Any]
 
@@ -227,3 +228,74 @@ def stability_boundary(loop: Loop, param: str, lo: float, hi: float, *, tol: flo
 
     loop.parameters(**{param: lo})  # an unknown name is refused here
     return linear.stability_boundary(lambda p: linearize(loop.with_params(**{param: p})), lo, hi, tol=tol)
+
+
+def largest_stable(loop: Loop, param: str, *, tol: float = 1e-7) -> float:
+    """The largest stable ``param`` of ``loop``'s sampled linearization, bisected in [1, 4/dt]."""
+    return stability_boundary(loop, param, 1.0, 4.0 / loop.timing.dt, tol=tol)
+
+
+# ------------------------------------------------------------------------------ sweep declarations
+
+
+@dataclass(frozen=True)
+class Param:
+    """A sweepable parameter: name, unit, default, help; ``choices`` for a categorical one."""
+
+    name: str
+    unit: str
+    default: float | str
+    help: str
+    choices: tuple[str, ...] | None = None
+    positive: bool = False
+
+
+@dataclass
+class Setup:
+    """One chunk's batched closed loop."""
+
+    plant: Any
+    controller: Any
+    q0: Any
+    v0: Any
+    reference: Any
+    t_final: float
+    dt: float
+    settle_from: float = 0.0
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What ``acs sweep NAME`` sweeps: given by the experiment's registration (``register(..., sweep=SPEC)``).
+
+    ``params`` are the sweepable parameters (units, defaults, help); ``build(robot, rows, settings)``
+    makes one chunk's batched closed loop (a :class:`Setup`) from the samples' parameter dicts
+    ``rows``; ``theory(robot, rows, settings)`` gives each sample's predicted numbers (dicts of
+    floats, the table's ``pred_*`` columns); ``loop(robot)`` is the declared loop whose parameters
+    give the defaults on an arm. ``mass_error``: ``--mass-error`` draws body-mass factors.
+    """
+
+    name: str
+    title: str
+    robots: tuple[str, ...]
+    params: tuple[Param, ...]
+    build: Callable[[Any, list[dict[str, Any]], dict[str, Any]], Setup]
+    theory: Callable[[Any, list[dict[str, Any]], dict[str, Any]], list[dict[str, float]]]
+    mass_error: bool = False
+    notes: str = ""
+    #: the loop whose declared parameters give the defaults on an arm (e.g. hw6's ωn = 8 on the RPR)
+    loop: Callable[[Any], Any] | None = None
+
+    def defaults(self, robot: Any) -> dict[str, Any]:
+        """Each parameter's value when it is not swept: the loop's own on this arm, else the spec's default."""
+        base: dict[str, Any] = {p.name: p.default for p in self.params}
+        if self.loop is not None:
+            declared = self.loop(robot).params
+            base.update({k: declared[k] for k in base if k in declared})
+        return base
+
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise unknown_name(f"parameter of {self.name}", name, [p.name for p in self.params])

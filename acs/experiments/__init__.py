@@ -26,7 +26,7 @@ import json
 import pkgutil
 import re
 from importlib import resources
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from ..errors import unknown_name
 from ..io import jsonable  # noqa: F401  (acs.experiments.jsonable, as before)
@@ -50,22 +50,66 @@ REGISTRY: dict[str, Experiment] = {}
 
 
 def register(name: str, title: str, *, robots: Sequence[str], group: str, config: type = NoConfig,
-             default_robot: str | None = None, seed: str = "000") -> Callable:
+             default_robot: str | None = None, seed: str = "000", loops: Callable[..., dict[str, Any]] | None = None,
+             linear: Callable[[Any, bool], Any] | None = None, sweep: Any = None) -> Callable:
     """Register ``func(run, cfg)`` as experiment ``name`` (a CLI subcommand and a report page).
 
     ``robots`` are the arms the report runs it on; any other robot name or URDF path is
     accepted on the command line where the experiment supports it. ``config`` is a frozen
     dataclass whose fields (declared with :func:`~acs.experiments._run.option`) become the
     command's own flags (:class:`~acs.experiments._run.NoConfig` when it has none).
+
+    The same registration names what the other commands read of the experiment (each optional):
+
+    ``loops``
+        ``loops(robot, **settings) -> {key: acs.loop.Loop}``: its closed loops, declared once
+        (:mod:`acs.experiments.scenarios`); the homework, its linear analysis and its sweep read them.
+    ``linear``
+        ``linear(robot, quick) -> acs.linear.Analysis``: what ``acs linear NAME`` prints (and the
+        report's pole section), built from those loops.
+    ``sweep``
+        an :class:`acs.loop.SweepSpec` named ``name``: what ``acs sweep NAME`` sweeps.
+
+    ``acs linear`` and ``acs sweep`` list exactly the experiments whose registration gives them
+    (:class:`RegistryView`)::
+
+        @register("hw6", "Joint-space PD", robots=("rrr", "rpr", "irb1600"), group="joint control",
+                  config=Hw6Config, loops=scenarios.hw6_loops, linear=hw6_linear, sweep=scenarios.HW6_SWEEP)
+        def hw6(run: Run, cfg: Hw6Config) -> None:
+            ...
     """
 
     def deco(func: Callable[..., Any]) -> Callable[..., Any]:
         if name in REGISTRY:
             raise ValueError(f"experiment {name!r} registered twice")
-        REGISTRY[name] = Experiment(name, title, func, tuple(robots), group, default_robot, seed, config)
+        if sweep is not None and getattr(sweep, "name", name) != name:
+            raise ValueError(f"experiment {name!r}: its sweep is named {sweep.name!r}")
+        REGISTRY[name] = Experiment(name, title, func, tuple(robots), group, default_robot, seed, config,
+                                    loops=loops, linear=linear, sweep=sweep)
         return func
 
     return deco
+
+
+class RegistryView(Mapping[str, Any]):
+    """``{name: what its registration gives as attr}`` over the experiments that give it, in the
+    registry's order: ``RegistryView("sweep")`` is ``acs sweep``'s subjects, ``RegistryView("linear")``
+    ``acs linear``'s. A view, read when used (the registry is loaded then), never a copy."""
+
+    def __init__(self, attr: str) -> None:
+        self.attr = attr
+
+    def _items(self) -> dict[str, Any]:
+        return {n: v for n, e in load_all().items() if (v := getattr(e, self.attr)) is not None}
+
+    def __getitem__(self, name: str) -> Any:
+        return self._items()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._items())
+
+    def __len__(self) -> int:
+        return len(self._items())
 
 
 _LOADED = False

@@ -455,6 +455,12 @@ class Experiment:
     default_robot: str | None = None
     seed: str = "000"
     config: type = NoConfig
+    #: ``loops(robot, **settings) -> {key: Loop}``: the experiment's closed loops (None: it declares none)
+    loops: Callable[..., dict[str, Any]] | None = None
+    #: ``linear(robot, quick) -> Analysis``: its ``acs linear`` analysis (None: it has none)
+    linear: Callable[[Robot, bool], Any] | None = None
+    #: its ``acs sweep`` spec (an :class:`acs.loop.SweepSpec`; None: not sweepable)
+    sweep: Any = None
 
     def help_epilog(self) -> str:
         """The end of ``acs <name> --help``: the default robot, the arms of the report, and examples."""

@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
+from .. import linear as lin
 from .. import plotting
 from .. import trajectory as tr
 from ..control import joint as jc
@@ -36,10 +37,13 @@ from ..control.base import Reference, State
 from ..control.joint import InverseDynamics, PDGravity
 from ..errors import InputValueError
 from ..ik import ik_branches
+from ..linear import Analysis, pole_spread
+from ..loop import largest_stable
 from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from . import Column, NoConfig, Run, Table, option, published, register
+from . import scenarios as scn
 from ._run import QUICK_FIGURES
 from .scenarios import (
     HW6_TARGETS,
@@ -137,6 +141,78 @@ def _rms(e: NDArray[np.float64]) -> NDArray[np.float64]:
 # ============================================================================ hw6: PD laws
 
 
+# ----------------------------------------------------------------------------- linear analyses (acs linear)
+
+
+def hw6_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear hw6``: hw6's PD loops at their rest points, and the PD + g boundary in ωn."""
+    loops = scn.hw6_loops(robot)
+    lp = loops["pd_gravity"]
+    q_d, wn, dt = np.asarray(lp.held_reference().q, dtype=float), lp.params["wn"], lp.timing.dt
+    kp = lp.controller().kp
+    an = Analysis("hw6", robot.name, boundary_loop=lp)
+    an.add_loop(lp)
+    try:
+        e = q_d - loops["pd"].rest()
+        an.add_loop(loops["pd"], f"at rest where Kp e = g(q_d − e), e = {np.round(e, 5).tolist()}")
+    except InputValueError as exc:
+        an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
+    c = an.add_loop(loops["pd_gravity_qd"]).lin
+    lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
+    J = "(B_ii(q_d) + r²J_m)" if lp.plant.motors is not None else "B_ii(q_d)"
+    an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
+                    f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
+                    f"{np.max(c.poles.real):.5g} ({'stable' if lin.is_stable(c, discrete=False) else 'unstable'})"
+                    f"; ωn = {wn:g} rad/s, Kp = ωn² {J}, Kd = 2 ωn {J}, dt = {dt:g} s")
+    return an
+
+
+def hw7_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear hw7``: hw7's inverse-dynamics loops, and the exact model's boundary in ωn."""
+    loops = scn.hw7_loops(robot)
+    lp = loops["nominal"]
+    wn, dt = lp.params["wn"], lp.timing.dt
+    an = Analysis("hw7", robot.name, boundary_loop=lp)
+    an.add_loop(lp)
+    try:
+        an.add_loop(loops["wrong_matrices"], "at its offset equilibrium")
+    except InputValueError as exc:
+        an.notes.append(f"wrong matrices: no equilibrium near q_d ({exc})")
+    an.add_loop(loops["gravity_0.95"], "at its offset equilibrium")
+    w_max = largest_stable(lp, "wn", tol=1e-6)
+    an.boundary = {"what": "largest stable ωn of the exact inverse dynamics", "value": w_max, "dt": dt}
+    an.notes.append(f"ωn = {wn:g} rad/s, ζ = 1 (Kp = ωn², Kd = 2ωn): the exact model's poles are the double "
+                    f"integrators' −ωn; the sampled loop is the ZOH double integrator with its boundary at "
+                    f"ωn·dt = {w_max * dt:.5g}")
+    return an
+
+
+def ijc_linear(robot: Robot, quick: bool) -> Analysis:
+    """``acs linear seed002_ijc``: the loops, per-joint transfer functions and the pole spread."""
+    loops = scn.ijc_loops(scn.irb_with_motors(robot))
+    lp = loops["independent_joint"]
+    plant, ctrl, dt, wn = lp.plant, lp.controller(), lp.timing.dt, lp.params["wn"]
+    q_f = np.asarray(lp.held_reference().q, dtype=float)
+    an = Analysis("seed002_ijc", robot.name, boundary_loop=lp)
+    an.add_loop(lp, lp.note)
+    an.add_loop(loops["pd_gravity"])
+    an.loops = lin.joint_loops(plant, ctrl, lp.rest(), dt=dt)
+    an.spread = pole_spread(robot, plant, wn=wn, q_design=q_f, samples=12 if quick else 60, dt=dt)
+    an.notes.append("The design: each joint's J_eff s² + K Kv s + K Kp = J_eff (s + ωn)², ωn = 10π; the full "
+                    "linearization adds the inertia coupling, the gravity stiffness ∂g/∂q and ∂Kp/∂q · e (gains "
+                    "updated at q while the arm sags by e).")
+    return an
+
+
+def jsid_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear seed002_jsid``: each declared loop at its rest point."""
+    loops = scn.jsid_loops(scn.irb_with_motors(robot))
+    an = Analysis("seed002_jsid", robot.name)
+    for lp in loops.values():
+        an.add_loop(lp, lp.note)
+    return an
+
+
 @dataclass(frozen=True)
 class Hw6Config:
     """The PD design (ωn, or the gains themselves) and the reference noise."""
@@ -148,7 +224,8 @@ class Hw6Config:
 
 
 @register("hw6", "Joint-space PD: with g(q), without g, with constant g(q_d), with a noisy reference",
-          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw6Config)
+          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw6Config, loops=hw6_loops,
+          linear=hw6_linear, sweep=scn.HW6_SWEEP)
 def hw6(run: Run, cfg: Hw6Config) -> None:
     """Seed 000 §6: step at t = 1 s from the home pose to a set point, PD gains from ``--wn``
     (default 4 rad/s, deliberately low as in the report) or ``--kp/--kd``."""
@@ -234,7 +311,8 @@ class Hw7Config:
 
 
 @register("hw7", "Joint-space inverse dynamics: double integrators, wrong B and n, 0.95 g, settling time vs torque",
-          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw7Config)
+          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw7Config, loops=hw7_loops,
+          linear=hw7_linear, sweep=scn.HW7_SWEEP)
 def hw7(run: Run, cfg: Hw7Config) -> None:
     """Seed 000 §7 (+ seed 002 (e)): a step from home to the hw6 set point at t = 0."""
     robot = _start(run, "Joint-space inverse dynamics control")
@@ -561,7 +639,8 @@ def report_ijc_table_consistency(rows: Sequence[Sequence[float]]) -> dict[str, A
 
 
 @register("seed002_ijc", "IRB1600: independent joint control vs PD + g from seed 002's states (ωn = 10π, ζ = 1)",
-          robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
+          robots=("irb1600",), group="joint control", seed="002", config=NoConfig, loops=ijc_loops,
+          linear=ijc_linear, sweep=scn.IJC_SWEEP)
 def ijc(run: Run, _cfg: NoConfig) -> None:
     robot = _start(run, "Independent joint control vs PD + g (seed 002 (a)–(c))", 6, IRB_STUDY)
     n = robot.nv
@@ -739,7 +818,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
 
 @register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g, from the IK of the "
           "report's goal poses and from its printed joint vectors (seed 002 (a)–(e))",
-          robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
+          robots=("irb1600",), group="joint control", seed="002", config=NoConfig, loops=jsid_loops,
+          linear=jsid_linear, sweep=scn.JSID_SWEEP)
 def jsid(run: Run, _cfg: NoConfig) -> None:
     """Seed 002 (a)–(e). (a): q_i, q_f by acs's closed-form IK from the report's printed goal poses
     (:func:`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs

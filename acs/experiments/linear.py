@@ -1,8 +1,9 @@
 """``acs linear EXPERIMENT --robot R``: the linear analysis of an experiment's closed loops.
 
-Not a homework (it registers none): it rebuilds the loops of hw6, hw7, hw9, hw10 and seed 002's
-studies with the experiments' own gains, set points and plants (:mod:`acs.experiments.scenarios`),
-linearizes each at its equilibrium (:mod:`acs.linear`) and prints the poles, ωn, ζ, the predicted
+Not a homework (it registers none): an experiment's registration gives its analysis
+(``register(..., linear=FN)``, :data:`ANALYSES` is a view of the registry); the analysis builds the
+experiment's own loops (:mod:`acs.experiments.scenarios`: its gains, set points and plants),
+linearizes each at its equilibrium (:mod:`acs.linear`) and this command prints the poles, ωn, ζ, the predicted
 2 % settling time and the sampled loop's largest |λ|. For seed 002's independent-joint loops it
 adds the per-joint transfer functions on the motor + link model, their gain and phase margins
 (continuous and sampled), Bode plots and the spread of the poles over sampled configurations.
@@ -14,181 +15,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import warnings
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
-import numpy as np
-from numpy.typing import NDArray
-
-from .. import dynamics as dyn
-from .. import kinematics as kin
 from .. import linear as lin
-from ..control import task as tc
-from ..control.base import PoseReference
-from ..errors import InputValueError, unknown_name
-from ..ik import task_ik
+from ..errors import unknown_name
 from ..io import jsonable
-from ..linear import Analysis, pole_spread
+from ..linear import Analysis
+from ..loop import largest_stable
 from ..robot import Robot, load
-from ..sim import MotorModel, Plant
-from . import default_out_dir, get
-from . import scenarios as scn
+from . import RegistryView, default_out_dir, get
 from ._run import out_arg, robot_arg
 
-# ------------------------------------------------------------------------------ the experiments' loops
-
-
-def _task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows: Any) -> NDArray[np.float64]:
-    with warnings.catch_warnings():  # a singular or limit warning of the target: the experiment says it
-        warnings.simplefilter("ignore", UserWarning)
-        return task_ik(robot, x, q0, task=rows)
-
-
-def _hw6(robot: Robot, _quick: bool) -> Analysis:
-    loops = scn.hw6_loops(robot)
-    lp = loops["pd_gravity"]
-    q_d, wn, dt = np.asarray(lp.held_reference().q, dtype=float), lp.params["wn"], lp.timing.dt
-    kp = lp.controller().kp
-    an = Analysis("hw6", robot.name, boundary_loop=lp)
-    an.add_loop(lp)
-    try:
-        e = q_d - loops["pd"].rest()
-        an.add_loop(loops["pd"], f"at rest where Kp e = g(q_d − e), e = {np.round(e, 5).tolist()}")
-    except InputValueError as exc:
-        an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
-    c = an.add_loop(loops["pd_gravity_qd"]).lin
-    lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
-    J = "(B_ii(q_d) + r²J_m)" if lp.plant.motors is not None else "B_ii(q_d)"
-    an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
-                    f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
-                    f"{np.max(c.poles.real):.5g} ({'stable' if lin.is_stable(c, discrete=False) else 'unstable'})"
-                    f"; ωn = {wn:g} rad/s, Kp = ωn² {J}, Kd = 2 ωn {J}, dt = {dt:g} s")
-    return an
-
-
-def _hw7(robot: Robot, _quick: bool) -> Analysis:
-    loops = scn.hw7_loops(robot)
-    lp = loops["nominal"]
-    wn, dt = lp.params["wn"], lp.timing.dt
-    an = Analysis("hw7", robot.name, boundary_loop=lp)
-    an.add_loop(lp)
-    try:
-        an.add_loop(loops["wrong_matrices"], "at its offset equilibrium")
-    except InputValueError as exc:
-        an.notes.append(f"wrong matrices: no equilibrium near q_d ({exc})")
-    an.add_loop(loops["gravity_0.95"], "at its offset equilibrium")
-    w_max = loop_boundary(lp, "wn", tol=1e-6)
-    an.boundary = {"what": "largest stable ωn of the exact inverse dynamics", "value": w_max, "dt": dt}
-    an.notes.append(f"ωn = {wn:g} rad/s, ζ = 1 (Kp = ωn², Kd = 2ωn): the exact model's poles are the double "
-                    f"integrators' −ωn; the sampled loop is the ZOH double integrator with its boundary at "
-                    f"ωn·dt = {w_max * dt:.5g}")
-    return an
-
-
-def _hw9(robot: Robot, _quick: bool) -> Analysis:
-    sc = scn.task_scenario(robot)
-    rows = tc.task_rows(robot, sc.task)
-    x_d = kin.pose_vector(robot, sc.q_target.tolist())[list(rows)]
-    q_t = _task_ik(robot, x_d, sc.q_target, list(rows))
-    an = Analysis("hw9", robot.name)
-    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_d), sc.dt)
-    add("pd_g", "operational-space PD + g",
-        tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=True, task=rows), q_t)
-    try:
-        q_eq = tc.pd_equilibrium_without_gravity(robot, x_d, sc.kp, q_t, task=rows)
-        add("pd_no_g", "operational-space PD without g",
-            tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=False, task=rows), q_eq,
-            "at rest where J_Aᵀ K_P x̃ = g(q)")
-    except Exception as exc:  # noqa: BLE001 - UnreachableError: no rest configuration nearby
-        an.notes.append(f"PD without g: {exc}")
-    an.notes.append(f"task {sc.task}, K_P = {np.round(sc.kp, 4).tolist()}, K_D = {np.round(sc.kd, 4).tolist()}, "
-                    f"dt = {sc.dt:g} s; {sc.note}")
-    return an
-
-
-def _hw10(robot: Robot, _quick: bool) -> Analysis:
-    sc = scn.task_scenario(robot)
-    rows = tc.task_rows(robot, sc.task)
-    m = len(rows)
-    x_sp = kin.pose_vector(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
-    kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
-    an = Analysis("hw10", robot.name)
-    ctrl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
-    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_sp), sc.dt)
-    add("setpoint", "operational-space inverse dynamics (set point)", ctrl, _task_ik(robot, x_sp, sc.q0, rows))
-    an.notes.append(f"K_P = ωn² = {kp:g}, K_D = 2ζωn = {kd:g} (ωn = {sc.wn:g}, ζ = {sc.zeta:g}), dt = {sc.dt:g} s: "
-                    f"the task error obeys x̃̈ + K_D x̃̇ + K_P x̃ = 0, {m} double poles at −ωn"
-                    + (f" and {robot.nv - m} null-space modes" if m < robot.nv else ""))
-    return an
-
-
-def _irb(robot: Robot) -> Robot:
-    if robot.nv != 6 or robot.motors is None:
-        raise InputValueError(f"seed 002's loops are for the 6-DoF IRB1600 with its motors; {robot.name} has "
-                              f"{robot.nv} joints{'' if robot.motors else ' and no motor data'} (use --robot irb1600)")
-    return robot
-
-
-def _seed002_ijc(robot: Robot, quick: bool) -> Analysis:
-    loops = scn.ijc_loops(_irb(robot))
-    lp = loops["independent_joint"]
-    plant, ctrl, dt, wn = lp.plant, lp.controller(), lp.timing.dt, lp.params["wn"]
-    q_f = np.asarray(lp.held_reference().q, dtype=float)
-    an = Analysis("seed002_ijc", robot.name, boundary_loop=lp)
-    an.add_loop(lp, lp.note)
-    an.add_loop(loops["pd_gravity"])
-    an.loops = lin.joint_loops(plant, ctrl, lp.rest(), dt=dt)
-    an.spread = pole_spread(robot, plant, wn=wn, q_design=q_f, samples=12 if quick else 60, dt=dt)
-    an.notes.append("The design: each joint's J_eff s² + K Kv s + K Kp = J_eff (s + ωn)², ωn = 10π; the full "
-                    "linearization adds the inertia coupling, the gravity stiffness ∂g/∂q and ∂Kp/∂q · e (gains "
-                    "updated at q while the arm sags by e).")
-    return an
-
-
-def _seed002_jsid(robot: Robot, _quick: bool) -> Analysis:
-    loops = scn.jsid_loops(_irb(robot))
-    an = Analysis("seed002_jsid", robot.name)
-    for lp in loops.values():
-        an.add_loop(lp, lp.note)
-    return an
-
-
-#: seed 002's task-space PD studies: the motor damping α values and the note of each
-TS_PD_STUDIES = {
-    "seed002_ts_pd": ((0.1,), "Position task on a 6-joint arm: 3 null-space directions. Their positions are neutral "
-                      "(3 poles at 0: any configuration with x(q) = x_goal is an equilibrium) and their velocities are "
-                      "damped only by the motors' r² α J_m: the slow wrist motion of seed002_motor_damping."),
-    "seed002_motor_damping": ((0.1, 1.0, 10.0, 100.0), "α moves only the velocity poles: viscous damping vanishes at "
-                              "rest, so the equilibrium and the 3 neutral null-space positions (poles at 0) are the "
-                              "same for every α."),
-}
-
-
-def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
-    alphas, note = TS_PD_STUDIES[experiment]
-
-    def analysis(robot: Robot, _quick: bool) -> Analysis:
-        robot = _irb(robot)
-        goal = np.array(scn.IRB_SEED_GOAL[:3])
-        q_goal = _task_ik(robot, goal, scn.irb_seed_start(robot), "position")
-        kp, kv = scn.SEED002_WN**2, 2 * scn.SEED002_ZETA * scn.SEED002_WN
-        an = Analysis(experiment, robot.name, notes=[note])
-        for a in alphas:
-            plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=a))
-            add = an.adder(plant, PoseReference.at_rest(goal), 2e-3)
-            add(f"alpha_{a:g}", f"task-space PD + g, α = {a:g}",
-                tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position"), q_goal,
-                "an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)")
-        return an
-
-    return analysis
-
-
-ANALYSES: dict[str, Callable[[Robot, bool], Analysis]] = {
-    "hw6": _hw6, "hw7": _hw7, "hw9": _hw9, "hw10": _hw10, "seed002_ijc": _seed002_ijc, "seed002_jsid": _seed002_jsid,
-    "seed002_ts_pd": _ts_pd("seed002_ts_pd"), "seed002_motor_damping": _ts_pd("seed002_motor_damping"),
-}
+#: every experiment with a linear analysis: the ``linear=`` of its registration
+#: (:func:`acs.experiments.register`), in the registry's order; a view of the registry, not a second table
+ANALYSES: Mapping[str, Callable[[Robot, bool], Analysis]] = RegistryView("linear")
 
 
 def analyse(experiment: str, robot_name: str | None = None, *, quick: bool = False) -> Analysis:
@@ -239,10 +80,9 @@ def report_section(experiment: str, robot_name: str, out: Any = None, out_dir: P
 
 
 def loop_boundary(loop: Any, param: str, *, tol: float = 1e-7) -> float:
-    """The largest stable ``param`` of ``loop``'s sampled linearization, bisected in [1, 4/dt]."""
-    from ..loop import stability_boundary
-
-    return stability_boundary(loop, param, 1.0, 4.0 / loop.timing.dt, tol=tol)
+    """The largest stable ``param`` of ``loop``'s sampled linearization, bisected in [1, 4/dt]
+    (:func:`acs.loop.largest_stable`)."""
+    return largest_stable(loop, param, tol=tol)
 
 
 def check(an: Analysis, *, steps: int = 150) -> dict[str, Any]:

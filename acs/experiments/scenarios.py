@@ -17,10 +17,12 @@ from numpy.typing import NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
+from ..control import joint as jc
 from ..control import task as tc
 from ..control.base import Reference
-from ..errors import InputValueError, as_positive
+from ..errors import AcsError, InputValueError, as_positive
 from ..ik import ik, ik_numeric, task_ik
+from ..loop import Param, Setup, SweepSpec
 from ..robot import Robot
 from ..sim import MotorModel, Plant
 from ..tables import fmt_vector
@@ -638,3 +640,247 @@ EULER_CONVENTIONS: dict[str, str] = {
     "xyz": "rotx·roty·rotz (RTB 9 rpy2tr default)",
     "zyz": "rotz·roty·rotz (eul2tr, the course's ZYZ)",
 }
+
+
+def quiet_task_ik(robot: Robot, x: NDArray[np.float64], q0: NDArray[np.float64], rows: Any) -> NDArray[np.float64]:
+    """:func:`acs.ik.task_ik` with its warnings (a singular or limit warning of the target) silenced: the
+    experiment itself says them; its linear analysis only needs the configuration."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return task_ik(robot, x, q0, task=rows)
+
+
+def irb_with_motors(robot: Robot) -> Robot:
+    """``robot`` if it is a 6-DoF arm with motor data (seed 002's loops), else a clear error."""
+    if robot.nv != 6 or robot.motors is None:
+        raise InputValueError(f"seed 002's loops are for the 6-DoF IRB1600 with its motors; {robot.name} has "
+                              f"{robot.nv} joints{'' if robot.motors else ' and no motor data'} (use --robot irb1600)")
+    return robot
+
+
+# ============================================================================== sweeps (acs sweep)
+# Each SweepSpec below is given to its experiment's registration (``register(..., sweep=...)``) and
+# read by acs.sweep from the registry: the builders batch the loops declared above, the theories give
+# each sample's predicted numbers.
+
+
+def _sample_mass_scales(rows: list[dict[str, Any]], n: int) -> NDArray[np.float64] | None:
+    if not any("mass_scale_1" in r for r in rows):
+        return None
+    return np.array([[r.get(f"mass_scale_{j + 1}", 1.0) for j in range(n)] for r in rows], dtype=float)
+
+
+
+# ============================================================================== sweeps (acs sweep)
+# Each SweepSpec is given to its experiment's registration (register(..., sweep=...)); acs.sweep reads
+# them from the registry. The builders batch the declared loops above; the theories are the samples'
+# predicted numbers.
+
+
+def body_gravity(robot: Any, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``G[:, j] = g_j(q)``: the gravity torque of body j alone (the body moved by joint j) [N m];
+    ``g(q) = Σ_j G[:, j]`` and a controller with body masses × s_j computes ``ĝ = G s``."""
+    one = np.eye(robot.nv)
+    return np.column_stack([dyn.gravity(jc.perturbed_robot(robot, mass_scale=one[j]), q) for j in range(robot.nv)])
+
+
+# -- hw6 -----------------------------------------------------------------------------------
+
+#: the sweep's law names → hw6's loops (acs.experiments.scenarios.hw6_loops)
+HW6_LOOP = {"pd": "pd", "pd_g": "pd_gravity", "pd_gqd": "pd_gravity_qd"}
+
+
+def _loop_rows(rows: list[dict[str, Any]], names: Sequence[str], n: int) -> list[dict[str, Any]]:
+    """The loop parameters of each sample: the swept ``names`` and the body-mass factors (None: nominal)."""
+    scales = _sample_mass_scales(rows, n)
+    return [{**{k: r[k] for k in names}, "mass_scale": None if scales is None else scales[b]}
+            for b, r in enumerate(rows)]
+
+
+def _timed(loop: Any, settings: dict[str, Any], default: float | None = None) -> Any:
+    """The loop with the sweep's ``--t-final`` (else ``default``, else the homework's horizon)."""
+    t_final = settings.get("t_final") or default
+    return loop.with_timing(t_final=t_final) if t_final else loop
+
+
+def _hw6_loops(robot: Any, settings: dict[str, Any]) -> dict[str, Any]:
+    return hw6_loops(robot, q_d=settings.get("q"), quick=settings.get("quick", False))
+
+
+def _hw6_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
+    law = {r["law"] for r in rows}
+    if len(law) != 1:
+        raise InputValueError("hw6 sweep: one law per chunk (the table is chunked by law)")
+    loop = _timed(_hw6_loops(robot, settings)[HW6_LOOP[law.pop()]], settings)
+    ctl = loop.batch_law([loop.parameters(**r) for r in _loop_rows(rows, ("wn", "zeta"), robot.nv)])
+    # settling is measured from the step at 1 s; a horizon shorter than that (a --t-final probe) measures none
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt,
+                 settle_from=min(1.0, loop.timing.t_final))
+
+
+def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
+    """PD + g(q_d): stable iff λ_min(Kp + ∂g/∂q(q_d)) > 0; PD (no g): Kp e = g(q_d − e);
+    mass errors: e ≈ M⁻¹ (g − ĝ)(q_d), M = Kp (g(q)) or Kp + ∂g/∂q (g(q_d)), |e_i| ≤ δ Σ_j |(M⁻¹ G)_ij|."""
+    loop = _hw6_loops(robot, settings)["pd_gravity"]
+    q_d = np.asarray(loop.held_reference().q, dtype=float)
+    J = loop.controller(wn=1.0, zeta=1.0).kp  # B_ii(q_d) (+ r² J_m), the loop's design
+    n = robot.nv
+    dG = dyn.gravity_stiffness(robot, q_d)
+    Gb = body_gravity(robot, q_d) if settings.get("mass_error") else None
+    out = []
+    for r in rows:
+        kp = r["wn"] ** 2 * J
+        lam = float(np.linalg.eigvalsh(np.diag(kp) + dG).min())
+        d: dict[str, float] = {"lambda_min": lam, "predicted_stable": float(lam > 0 if r["law"] == "pd_gqd" else 1.0)}
+        pred = np.zeros(n)
+        if r["law"] == "pd":
+            try:
+                pred = jc.pd_steady_state_error(robot, kp, q_d)
+            except AcsError:
+                pred = np.full(n, np.nan)
+        elif Gb is not None:
+            M = np.diag(kp) + (dG if r["law"] == "pd_gqd" else 0.0)
+            s = np.array([r.get(f"mass_scale_{j + 1}", 1.0) for j in range(n)])
+            W = np.linalg.solve(M, Gb)
+            pred = W @ (1.0 - s)
+            bound = settings["mass_error"] * np.abs(W).sum(axis=1)
+            for i in range(n):
+                d[f"bound_J{i + 1}"] = float(bound[i])
+        for i in range(n):
+            d[f"pred_e_J{i + 1}"] = float(pred[i])
+        d["pred_err_max"] = float(np.max(np.abs(pred)))
+        out.append(d)
+    return out
+
+
+# -- hw7 -----------------------------------------------------------------------------------
+
+HW7_SWEPT = ("wn", "zeta", "b_scale", "n_scale", "gravity_scale")
+
+
+def _hw7_loop(robot: Any, settings: dict[str, Any]) -> Any:
+    return hw7_loops(robot, q_d=settings.get("q"), quick=settings.get("quick", False))["nominal"]
+
+
+def _hw7_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
+    # hw7 runs its nominal loop 4 s and its wrong-matrix loop 30 s; the map over s_B, s_n runs 10 s
+    # (quick 4 s), between the two (docs/sweeps.md's map and its numbers are at 10 s)
+    loop = _timed(_hw7_loop(robot, settings), settings, 4.0 if settings.get("quick", False) else 10.0)
+    ctl = loop.batch_law([loop.parameters(**r) for r in _loop_rows(rows, HW7_SWEPT, robot.nv)])
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt)
+
+
+def _hw7_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
+    """Set point: ``Kp e = ((1 − s_g)/s_B) B(q)⁻¹ g(q)``, q = q_d − e (Newton; NaN where no equilibrium is near)."""
+    loop = _hw7_loop(robot, settings)
+    q_d = np.asarray(loop.held_reference().q, dtype=float)
+    arm = loop.plant.motors.reflected_inertia if loop.plant.motors is not None else None  # the loop's B̂
+    n = robot.nv
+    out = []
+    for r in rows:
+        sg = r["n_scale"] * r["gravity_scale"]
+        try:
+            e = jc.inverse_dynamics_gravity_offset(robot, np.full(n, r["wn"] ** 2), q_d, gravity_scale=sg,
+                                                mass_matrix_scale=r["b_scale"], armature=arm)
+        except AcsError:
+            e = np.full(n, np.nan)
+        d = {f"pred_e_J{i + 1}": float(e[i]) for i in range(n)}
+        d["pred_err_max"] = float(np.max(np.abs(e)))
+        out.append(d)
+    return out
+
+
+# -- seed 002 ---------------------------------------------------------------------------------
+
+
+def _ijc_loop(robot: Any, settings: dict[str, Any]) -> Any:
+    return ijc_loops(robot, quick=settings.get("quick", False))["independent_joint"]
+
+
+def _ijc_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
+    loop = _timed(_ijc_loop(robot, settings), settings)
+    ctl = loop.batch_law([loop.parameters(wn=r["wn"], zeta=r["zeta"]) for r in rows])
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt)
+
+
+def _ijc_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
+    """``K Kp(q) e = g(q)``, q = q_f − e: the steady error depends on ωn only (``e ≈ g / (ωn² J_eff)``)."""
+    loop = _ijc_loop(robot, settings)
+    q_f = np.asarray(loop.held_reference().q, dtype=float)
+    cache: dict[float, NDArray[np.float64]] = {}
+    out = []
+    for r in rows:
+        if r["wn"] not in cache:
+            try:
+                cache[r["wn"]] = jc.IndependentJoint(robot, wn=r["wn"], zeta=1.0).steady_state_error(q_f)
+            except AcsError:
+                cache[r["wn"]] = np.full(robot.nv, np.nan)
+        e = cache[r["wn"]]
+        d = {f"pred_e_J{i + 1}": float(e[i]) for i in range(robot.nv)}
+        d["pred_err_max"] = float(np.max(np.abs(e)))
+        out.append(d)
+    return out
+
+
+def _jsid_loop(robot: Any, settings: dict[str, Any]) -> Any:
+    return jsid_loops(robot, quick=settings.get("quick", False))["inverse_dynamics_0.95g"]
+
+
+def _jsid_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
+    loop = _timed(_jsid_loop(robot, settings), settings)
+    ctl = loop.batch_law([loop.parameters(wn=r["wn"], gravity_scale=r["gravity_scale"]) for r in rows])
+    T = float(seed002()["joint_space_inverse_dynamics"]["T"])  # the quintic's duration: settling from its end
+    return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt,
+                 settle_from=min(T, loop.timing.t_final))
+
+
+def _jsid_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
+    """``Kp e = (1 − s_g) B(q)⁻¹ g(q)`` at q = q_f − e (B with the rotors' r² J_m); first order (B Kp)⁻¹ (1 − s_g) g."""
+    loop = _jsid_loop(robot, settings)
+    q_f = np.asarray(loop.held_reference().q, dtype=float)
+    arm = loop.plant.motors.reflected_inertia
+    out = []
+    for r in rows:
+        kp = np.full(robot.nv, r["wn"] ** 2)
+        try:
+            e = jc.inverse_dynamics_gravity_offset(robot, kp, q_f, gravity_scale=r["gravity_scale"], armature=arm)
+        except AcsError:
+            e = np.full(robot.nv, np.nan)
+        d = {f"pred_e_J{i + 1}": float(e[i]) for i in range(robot.nv)}
+        d["pred_err_max"] = float(np.max(np.abs(e)))
+        out.append(d)
+    return out
+
+
+_WN = Param("wn", "rad/s", 4.0, "natural frequency of the design: Kp = ωn² B_ii(q_d), Kd = 2 ζ ωn B_ii(q_d)",
+            positive=True)
+HW6_SWEEP = SweepSpec("hw6", "Joint-space PD variants (seed 000 §6)", ("rrr", "rpr", "irb1600"),
+                      (_WN, Param("zeta", "", 1.0, "damping ratio ζ"),
+                       Param("law", "", "pd_g", "pd (no g), pd_g (+ g(q)), pd_gqd (+ g(q_d))",
+                             choices=("pd", "pd_g", "pd_gqd"))),
+                      _hw6_build, _hw6_theory, mass_error=True,
+                      notes="step at 1 s from home to the hw6 set point; --mass-error: ĝ from body masses × U(1 ± δ)",
+                      loop=lambda robot: _hw6_loops(robot, {})["pd_gravity"])
+HW7_SWEEP = SweepSpec("hw7", "Joint-space inverse dynamics with wrong B, n and g (seed 000 §7)",
+                      ("rrr", "rpr", "irb1600"),
+                      (Param("b_scale", "", 1.0, "s_B: B̂ = s_B B"),
+                       Param("n_scale", "", 1.0, "s_n: Ĉ = s_n C, ĝ = s_n g, F̂ = s_n F (hw7's 'n × 0.2')"),
+                       Param("gravity_scale", "", 1.0, "an extra factor on ĝ (0.95: seed 002 (e))"),
+                       Param("wn", "rad/s", 10.0, "outer loop Kp = ωn², Kd = 2 ζ ωn", positive=True),
+                       Param("zeta", "", 1.0, "damping ratio ζ")),
+                      _hw7_build, _hw7_theory, mass_error=True,
+                      notes="set point from home to the hw6 target; --mass-error: the controller's body masses "
+                            "× U(1 ± δ)", loop=lambda robot: _hw7_loop(robot, {}))
+IJC_SWEEP = SweepSpec("seed002_ijc", "IRB1600 independent joint control (seed 002 (a))", ("irb1600",),
+                      (Param("wn", "rad/s", 10 * math.pi, "closed-loop ωn", positive=True),
+                       Param("zeta", "", 1.0, "damping ratio ζ")),
+                      _ijc_build, _ijc_theory, notes="seed 002's states; plant with the rotors, friction zero",
+                      loop=lambda robot: _ijc_loop(robot, {}))
+JSID_SWEEP = SweepSpec("seed002_jsid", "IRB1600 quintic + inverse dynamics with ĝ = s_g g (seed 002 (e))",
+                       ("irb1600",),
+                       (Param("gravity_scale", "", 0.95, "s_g: ĝ = s_g g"),
+                        Param("wn", "rad/s", 10 * math.pi, "outer loop Kp = ωn², Kd = 2 ωn", positive=True)),
+                       _jsid_build, _jsid_theory, notes="seed 002's quintic in 1 s, horizon 3 s",
+                       loop=lambda robot: _jsid_loop(robot, {}))

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +33,7 @@ from ..control import task as tc
 from ..control.base import PoseReference
 from ..errors import InputValueError, SimulationError, SingularityError
 from ..ik import ik
+from ..linear import Analysis
 from ..robot import Robot
 from ..sim import MotorModel, Plant, Result, closest_error_difference, simulate, step_halving_deviation
 from ..trajectory import line
@@ -103,8 +104,82 @@ def _os_pd(run: Run, cfg: TaskConfig) -> None:
                               fmt="{:.5g}"))
 
 
+# ------------------------------------------------------------------------------ linear analyses (acs linear)
+
+
+def hw9_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear hw9``: the operational-space PD with and without g at their rest points."""
+    sc = scenarios.task_scenario(robot)
+    rows = tc.task_rows(robot, sc.task)
+    x_d = kin.pose_vector(robot, sc.q_target.tolist())[list(rows)]
+    q_t = scenarios.quiet_task_ik(robot, x_d, sc.q_target, list(rows))
+    an = Analysis("hw9", robot.name)
+    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_d), sc.dt)
+    add("pd_g", "operational-space PD + g",
+        tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=True, task=rows), q_t)
+    try:
+        q_eq = tc.pd_equilibrium_without_gravity(robot, x_d, sc.kp, q_t, task=rows)
+        add("pd_no_g", "operational-space PD without g",
+            tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=False, task=rows), q_eq,
+            "at rest where J_Aᵀ K_P x̃ = g(q)")
+    except Exception as exc:  # noqa: BLE001 - UnreachableError: no rest configuration nearby
+        an.notes.append(f"PD without g: {exc}")
+    an.notes.append(f"task {sc.task}, K_P = {np.round(sc.kp, 4).tolist()}, K_D = {np.round(sc.kd, 4).tolist()}, "
+                    f"dt = {sc.dt:g} s; {sc.note}")
+    return an
+
+
+def hw10_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear hw10``: the operational-space inverse dynamics at its set point."""
+    sc = scenarios.task_scenario(robot)
+    rows = tc.task_rows(robot, sc.task)
+    m = len(rows)
+    x_sp = kin.pose_vector(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
+    kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
+    an = Analysis("hw10", robot.name)
+    ctrl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
+    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_sp), sc.dt)
+    add("setpoint", "operational-space inverse dynamics (set point)", ctrl,
+        scenarios.quiet_task_ik(robot, x_sp, sc.q0, rows))
+    an.notes.append(f"K_P = ωn² = {kp:g}, K_D = 2ζωn = {kd:g} (ωn = {sc.wn:g}, ζ = {sc.zeta:g}), dt = {sc.dt:g} s: "
+                    f"the task error obeys x̃̈ + K_D x̃̇ + K_P x̃ = 0, {m} double poles at −ωn"
+                    + (f" and {robot.nv - m} null-space modes" if m < robot.nv else ""))
+    return an
+
+
+#: seed 002's task-space PD studies: the motor damping α values and the note of each
+TS_PD_STUDIES = {
+    "seed002_ts_pd": ((0.1,), "Position task on a 6-joint arm: 3 null-space directions. Their positions are neutral "
+                      "(3 poles at 0: any configuration with x(q) = x_goal is an equilibrium) and their velocities are "
+                      "damped only by the motors' r² α J_m: the slow wrist motion of seed002_motor_damping."),
+    "seed002_motor_damping": ((0.1, 1.0, 10.0, 100.0), "α moves only the velocity poles: viscous damping vanishes at "
+                              "rest, so the equilibrium and the 3 neutral null-space positions (poles at 0) are the "
+                              "same for every α."),
+}
+
+
+def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
+    alphas, note = TS_PD_STUDIES[experiment]
+
+    def analysis(robot: Robot, _quick: bool) -> Analysis:
+        robot = scenarios.irb_with_motors(robot)
+        goal = np.array(scenarios.IRB_SEED_GOAL[:3])
+        q_goal = scenarios.quiet_task_ik(robot, goal, scenarios.irb_seed_start(robot), "position")
+        kp, kv = scenarios.SEED002_WN**2, 2 * scenarios.SEED002_ZETA * scenarios.SEED002_WN
+        an = Analysis(experiment, robot.name, notes=[note])
+        for a in alphas:
+            plant = Plant(robot, motors=MotorModel.from_robot(robot, alpha=a))
+            add = an.adder(plant, PoseReference.at_rest(goal), 2e-3)
+            add(f"alpha_{a:g}", f"task-space PD + g, α = {a:g}",
+                tc.OperationalSpacePD(robot, kp, kv, gravity_compensation=True, task="position"), q_goal,
+                "an equilibrium of the 3-dimensional set x(q) = x_goal (IK from q0)")
+        return an
+
+    return analysis
+
+
 @register("hw9", "Operational-space PD with and without gravity compensation", robots=("rrr", "rpr", "irb1600"),
-          group=GROUP, default_robot="rrr", config=TaskConfig)
+          group=GROUP, default_robot="rrr", config=TaskConfig, linear=hw9_linear)
 def hw9(run: Run, cfg: TaskConfig) -> None:
     """Seed 000 §9: τ = g(q) + J_Aᵀ(K_P x̃ − K_D J_A q̇), then without g(q)."""
     _os_pd(run, cfg)
@@ -124,7 +199,7 @@ def seed001_os_pd(run: Run, cfg: TaskConfig) -> None:
 
 
 @register("hw10", "Operational-space inverse dynamics", robots=("rrr", "rpr", "irb1600"), group=GROUP,
-          default_robot="rrr", config=TaskConfig)
+          default_robot="rrr", config=TaskConfig, linear=hw10_linear)
 def hw10(run: Run, cfg: TaskConfig) -> None:
     """Seed 000 §10: y = J_A⁻¹(ẍ_d + K_D x̃̇ + K_P x̃ − J̇_A q̇), τ = B y + n.
 
@@ -371,7 +446,8 @@ def _seed002_setup(run: Run, title: str, t_final: float | None, default: float) 
 
 @register("seed002_ts_pd", "IRB1600: task-space law between the report's poses, α = 0.1 — both readings "
           "(inverse dynamics eq. (1)–(2), PD + g) (seed 002 (b))",
-          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002", config=Seed002Config)
+          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002", config=Seed002Config,
+          linear=_ts_pd("seed002_ts_pd"))
 def seed002_ts_pd(run: Run, cfg: Seed002Config) -> None:
     """Seed 002 (b): the end effector moved from (0.5, 1, 0.5) to (−0.5, 0.5, 0.5), position only,
     under both readings of the report's law (``id``: eq. (1)–(2); ``pd``: PD + g)."""
@@ -431,7 +507,8 @@ def _components(m: dict[str, Any]) -> str:
 
 @register("seed002_motor_damping", "IRB1600: motor damping b = αJ under both readings of the report's task-space law "
           "(seed 002 (c))",
-          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002", config=MotorDampingConfig)
+          robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002", config=MotorDampingConfig,
+          linear=_ts_pd("seed002_motor_damping"))
 def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
     """Seed 002 (c): error at t* and at the end, settling times, per α and per reading of the law;
     the verdict which reading makes the α = 0.1 and α = 1 tables identical, as the report prints them."""
