@@ -246,6 +246,7 @@ def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
     """(B,) largest |λ| [1/s] of each rollout's closed loop (plant + law) linearised at its final state
     (central differences of q̈(q, q̇, τ(q, q̇)), as :func:`acs.sim.fastest_mode` does for the plant alone);
     NaN for a rollout that diverged."""
+    from .control.base import Reference
     from .control.batch import BatchReference
 
     plant, ctl = setup.plant, setup.controller
@@ -254,7 +255,9 @@ def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
     n, B = Q.shape
     t = float(setup.t_final)
     r = setup.reference(t) if callable(setup.reference) else setup.reference
-    ref = BatchReference(*(np.asarray(x, dtype=float).reshape(n, 1) for x in (r.q, r.v, r.a)))
+    # a joint reference in lockstep; a task-space one (laws without a batched twin) per rollout
+    ref = (BatchReference(*(np.asarray(x, dtype=float).reshape(n, 1) for x in (r.q, r.v, r.a)))
+           if isinstance(r, Reference) else [r] * B)
     good = np.all(np.isfinite(Q), axis=0) & np.all(np.isfinite(V), axis=0) & (np.asarray(res.status) == "ok")
     if not good.any():
         return np.full(B, np.nan)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -480,6 +480,78 @@ def task_target(robot: Robot, sc: Scenario, rows: Sequence[int], target: Sequenc
     return x_d, tc.check_task_target(robot, x_d, sc.q_target, task=list(rows))
 
 
+
+def task_loops(robot: Robot, *, q: Sequence[float] | None = None, task: str | None = None,
+               target: Sequence[float] | None = None, quick: bool = False, t_final: float | None = None
+               ) -> dict[str, Any]:
+    """The task-space loops of hw9 and hw10 (seed 000 §9–10, seed 001 §4.3), declared once on
+    :func:`task_scenario` with the command-line overrides (:func:`task_overrides`): the homeworks,
+    ``acs linear`` and ``acs sweep`` read them.
+
+    * ``pd_g``, ``pd_no_g`` (hw9): operational-space PD with and without g(q), from ``q0`` to the target
+      ``x_d`` (:func:`task_target`), gains ``K_P = kp_scale · K_P⁰``, ``K_D = kd_scale · K_D⁰`` of the
+      scenario; at rest where x(q) = x_d (with g), where J_Aᵀ K_P x̃ = g(q) (without).
+    * ``setpoint``, ``line`` (hw10): operational-space inverse dynamics ``K_P = ωn²``, ``K_D = 2ζωn``
+      (parameters ``wn`` [rad/s], ``zeta``), from ``q0`` to ``x(q0) + x̃(0)`` held (1 s quick, else 2 s),
+      and along a straight line with quintic timing to ``x_d`` in 0.6 t_f.
+    """
+    from ..control.base import PoseReference
+    from ..loop import Loop
+    from ..sim import SimConfig
+    from ..trajectory import line
+
+    sc = task_overrides(robot, task_scenario(robot), q=q, task=task, target=target, quick=quick, t_final=t_final)
+    rows = tc.task_rows(robot, sc.task)
+    r = list(rows)
+    if target is not None:
+        x_d = tc.target_on_rows(target, rows, "--target")
+    else:
+        x_d = kin.pose_vector(robot, sc.q_target)[r]
+    plant = sc.plant(robot)
+    arm = sc.armature(robot)
+    pd_params = {"kp_scale": 1.0, "kd_scale": 1.0}
+    pd_units = {"kp_scale": "", "kd_scale": ""}
+    timing = SimConfig(sc.t_final, sc.dt)
+
+    def pd_law(grav: bool) -> Callable[[dict[str, Any]], Any]:
+        def build(p: dict[str, Any]) -> Any:
+            return tc.OperationalSpacePD(robot, p["kp_scale"] * sc.kp, p["kd_scale"] * sc.kd,
+                                         gravity_compensation=grav, task=rows)
+        return build
+
+    def at_target(_p: dict[str, Any]) -> NDArray[np.float64]:
+        return quiet_task_ik(robot, x_d, sc.q_target, r)
+
+    def no_g_rest(p: dict[str, Any]) -> NDArray[np.float64]:  # J_Aᵀ K_P x̃ = g(q)
+        return tc.pd_equilibrium_without_gravity(robot, x_d, p["kp_scale"] * sc.kp, at_target(p), task=rows)
+
+    ref_d = PoseReference.at_rest(x_d)
+    loops = {
+        "pd_g": Loop("pd_g", "operational-space PD + g", robot, plant, pd_law(True), pd_params, ref_d, sc.q0,
+                     timing, equilibrium=at_target, units=pd_units, note=sc.note),
+        "pd_no_g": Loop("pd_no_g", "operational-space PD without g", robot, plant, pd_law(False), pd_params, ref_d,
+                        sc.q0, timing, equilibrium=no_g_rest, units=pd_units, note=sc.note),
+    }
+    id_params = {"wn": sc.wn, "zeta": sc.zeta}
+    id_units = {"wn": "rad/s", "zeta": ""}
+
+    def id_law(p: dict[str, Any]) -> Any:
+        w = as_positive(p["wn"], "wn")
+        return tc.OperationalSpaceInverseDynamics(robot, w**2, 2 * as_positive(p["zeta"], "zeta", allow_zero=True) * w,
+                                                  task=rows, armature=arm)
+
+    x0 = kin.pose_vector(robot, sc.q0)[r]
+    x_sp = x0 + sc.offset[r]
+    loops["setpoint"] = Loop("setpoint", "operational-space inverse dynamics (set point)", robot, plant, id_law,
+                             id_params, PoseReference.at_rest(x_sp), sc.q0,
+                             SimConfig(1.0 if quick else 2.0, sc.dt),
+                             equilibrium=lambda _p: quiet_task_ik(robot, x_sp, sc.q0, r), units=id_units, note=sc.note)
+    T_move = 0.6 * sc.t_final
+    loops["line"] = Loop("line", "operational-space inverse dynamics (straight line)", robot, plant, id_law, id_params,
+                         line(x0, x_d, T_move) if len(r) in (3, 6) else ref_d, sc.q0, timing, set_point=ref_d,
+                         equilibrium=at_target, units=id_units, note=sc.note)
+    return loops
+
 # ============================================================================== interaction
 
 
@@ -854,6 +926,44 @@ def _jsid_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any
     return out
 
 
+def loop_sweep(name: str, title: str, robots: Sequence[str], loops: Callable[..., dict[str, Any]],
+               laws: Mapping[str, str], params: Sequence[Param], *, notes: str = "") -> SweepSpec:
+    """A sweep over declared loops' named parameters: no theory of its own, the table has the simulated
+    columns only.
+
+    ``loops(robot, q=..., quick=...)`` are the experiment's loops; ``laws`` maps the sweep's ``law``
+    values to their keys (one law: no ``law`` parameter); ``params`` are the swept parameters, each a
+    parameter of those loops (their defaults on an arm are the loop's own). A law with a batched twin
+    runs in lockstep, any other one per rollout (:func:`acs.loop.simulate_batch`'s fallback).
+    """
+    from ..control.batch import BatchLoop
+
+    keys = dict(laws)
+    first = next(iter(keys.values()))
+    names = tuple(p.name for p in params)
+    all_params = tuple(params) if len(keys) == 1 else (
+        *params, Param("law", "", next(iter(keys)), "one of " + ", ".join(f"{k} ({v})" for k, v in keys.items()),
+                       choices=tuple(keys)))
+
+    def loop_of(robot: Robot, settings: dict[str, Any], law: str | None) -> Any:
+        lp = loops(robot, q=settings.get("q"), quick=settings.get("quick", False))[keys[law] if law else first]
+        return _timed(lp, settings)
+
+    def build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
+        law = {r.get("law") for r in rows}
+        if len(law) != 1:
+            raise InputValueError(f"{name} sweep: one law per chunk (the table is chunked by law)")
+        loop = loop_of(robot, settings, law.pop() if len(keys) > 1 else None)
+        prm = [loop.parameters(**{k: r[k] for k in names}) for r in rows]
+        ctl = loop.batch_law(prm) if loop.batch_law is not None else BatchLoop([loop.law(p) for p in prm])
+        return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt)
+
+    def theory(_robot: Any, rows: list[dict[str, Any]], _settings: dict[str, Any]) -> list[dict[str, float]]:
+        return [{} for _ in rows]
+
+    return SweepSpec(name, title, tuple(robots), all_params, build, theory, notes=notes,
+                     loop=lambda robot: loop_of(robot, {}, None))
+
 _WN = Param("wn", "rad/s", 4.0, "natural frequency of the design: Kp = ωn² B_ii(q_d), Kd = 2 ζ ωn B_ii(q_d)",
             positive=True)
 HW6_SWEEP = SweepSpec("hw6", "Joint-space PD variants (seed 000 §6)", ("rrr", "rpr", "irb1600"),
@@ -884,3 +994,15 @@ JSID_SWEEP = SweepSpec("seed002_jsid", "IRB1600 quintic + inverse dynamics with 
                         Param("wn", "rad/s", 10 * math.pi, "outer loop Kp = ωn², Kd = 2 ωn", positive=True)),
                        _jsid_build, _jsid_theory, notes="seed 002's quintic in 1 s, horizon 3 s",
                        loop=lambda robot: _jsid_loop(robot, {}))
+
+HW9_SWEEP = loop_sweep("hw9", "Operational-space PD with and without g (seed 000 §9)", ("rrr", "rpr", "irb1600"),
+                       task_loops, {"pd_g": "pd_g", "pd_no_g": "pd_no_g"},
+                       (Param("kp_scale", "", 1.0, "factor on the scenario's K_P", positive=True),
+                        Param("kd_scale", "", 1.0, "factor on the scenario's K_D")),
+                       notes="from q0 to the task target x_d held; no batched twin: one rollout at a time")
+HW10_SWEEP = loop_sweep("hw10", "Operational-space inverse dynamics (seed 000 §10)", ("rrr", "rpr", "irb1600"),
+                        task_loops, {"setpoint": "setpoint", "line": "line"},
+                        (Param("wn", "rad/s", 10.0, "K_P = ωn², K_D = 2 ζ ωn", positive=True),
+                         Param("zeta", "", 1.0, "damping ratio ζ")),
+                        notes="set point x(q0) + x̃(0), or the straight line to x_d; no batched twin: one rollout "
+                              "at a time")

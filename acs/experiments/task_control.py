@@ -36,7 +36,6 @@ from ..ik import ik
 from ..linear import Analysis
 from ..robot import Robot
 from ..sim import MotorModel, Plant, Result, closest_error_difference, simulate, step_halving_deviation
-from ..trajectory import line
 from . import Column, Run, Table, option, register, scenarios
 from ._run import second_order_response, settling_text, settling_time
 from .scenarios import IRB_SEED_GOAL, IRB_SEED_START, SEED002_WN, SEED002_ZETA, irb_seed_start, vec
@@ -62,6 +61,12 @@ def _setup(run: Run, cfg: TaskConfig) -> tuple[scenarios.Scenario, tuple[int, ..
     return (sc, rows, *scenarios.task_target(run.robot, sc, rows, cfg.target))
 
 
+def _loops(run: Run, cfg: TaskConfig) -> dict[str, Any]:
+    """The task-space loops (:func:`~acs.experiments.scenarios.task_loops`) with the command-line overrides."""
+    return scenarios.task_loops(run.robot, q=run.q, task=cfg.task, target=cfg.target, quick=run.quick,
+                                t_final=cfg.t_final)
+
+
 def _plot(run: Run, key: str, res: Result, rows: Any, title: str) -> None:
     run.figure(f"{key}_task", lambda: plotting.task_tracking(
         res, rows=rows, title=plotting.run_title(run.name, run.robot.name, title)))
@@ -74,13 +79,14 @@ def _os_pd(run: Run, cfg: TaskConfig) -> None:
     robot = run.robot
     sc, rows, x_d, q_t = _setup(run, cfg)
     r, m = list(rows), len(rows)
-    ref = PoseReference.at_rest(x_d)
     run.metrics.update({"task": sc.task, "rows": [tc.ROW_NAMES[i] for i in rows], "x_d": vec(x_d, 6),
                         "kp": vec(sc.kp), "kd": vec(sc.kd), "q0": vec(sc.q0), "t_final": sc.t_final, "dt": sc.dt})
     lines = []
+    loops = _loops(run, cfg)
     for tag, grav in (("pd_g", True), ("pd_no_g", False)):
-        ctl = tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=grav, task=rows)
-        res = run.sim(tag, sc.plant(robot), ctl, q0=sc.q0, reference=ref, t_final=sc.t_final, dt=sc.dt)
+        lp = loops[tag]
+        res = run.sim(tag, lp.plant, lp.controller(), q0=lp.q0, reference=lp.reference, t_final=lp.timing.t_final,
+                      dt=lp.timing.dt)
         x_end = res.x[-1, r]
         e_end = tc.pose_error(x_d, x_end, rows)
         if grav:
@@ -110,18 +116,11 @@ def _os_pd(run: Run, cfg: TaskConfig) -> None:
 def hw9_linear(robot: Robot, _quick: bool) -> Analysis:
     """``acs linear hw9``: the operational-space PD with and without g at their rest points."""
     sc = scenarios.task_scenario(robot)
-    rows = tc.task_rows(robot, sc.task)
-    x_d = kin.pose_vector(robot, sc.q_target.tolist())[list(rows)]
-    q_t = scenarios.quiet_task_ik(robot, x_d, sc.q_target, list(rows))
+    loops = scenarios.task_loops(robot)
     an = Analysis("hw9", robot.name)
-    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_d), sc.dt)
-    add("pd_g", "operational-space PD + g",
-        tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=True, task=rows), q_t)
+    an.add_loop(loops["pd_g"])
     try:
-        q_eq = tc.pd_equilibrium_without_gravity(robot, x_d, sc.kp, q_t, task=rows)
-        add("pd_no_g", "operational-space PD without g",
-            tc.OperationalSpacePD(robot, sc.kp, sc.kd, gravity_compensation=False, task=rows), q_eq,
-            "at rest where J_Aᵀ K_P x̃ = g(q)")
+        an.add_loop(loops["pd_no_g"], "at rest where J_Aᵀ K_P x̃ = g(q)")
     except Exception as exc:  # noqa: BLE001 - UnreachableError: no rest configuration nearby
         an.notes.append(f"PD without g: {exc}")
     an.notes.append(f"task {sc.task}, K_P = {np.round(sc.kp, 4).tolist()}, K_D = {np.round(sc.kd, 4).tolist()}, "
@@ -132,15 +131,10 @@ def hw9_linear(robot: Robot, _quick: bool) -> Analysis:
 def hw10_linear(robot: Robot, _quick: bool) -> Analysis:
     """``acs linear hw10``: the operational-space inverse dynamics at its set point."""
     sc = scenarios.task_scenario(robot)
-    rows = tc.task_rows(robot, sc.task)
-    m = len(rows)
-    x_sp = kin.pose_vector(robot, sc.q0.tolist())[list(rows)] + sc.offset[list(rows)]
+    m = len(tc.task_rows(robot, sc.task))
     kp, kd = sc.wn**2, 2 * sc.zeta * sc.wn
     an = Analysis("hw10", robot.name)
-    ctrl = tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
-    add = an.adder(sc.plant(robot), PoseReference.at_rest(x_sp), sc.dt)
-    add("setpoint", "operational-space inverse dynamics (set point)", ctrl,
-        scenarios.quiet_task_ik(robot, x_sp, sc.q0, rows))
+    an.add_loop(scenarios.task_loops(robot)["setpoint"])
     an.notes.append(f"K_P = ωn² = {kp:g}, K_D = 2ζωn = {kd:g} (ωn = {sc.wn:g}, ζ = {sc.zeta:g}), dt = {sc.dt:g} s: "
                     f"the task error obeys x̃̈ + K_D x̃̇ + K_P x̃ = 0, {m} double poles at −ωn"
                     + (f" and {robot.nv - m} null-space modes" if m < robot.nv else ""))
@@ -179,7 +173,8 @@ def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
 
 
 @register("hw9", "Operational-space PD with and without gravity compensation", robots=("rrr", "rpr", "irb1600"),
-          group=GROUP, default_robot="rrr", config=TaskConfig, linear=hw9_linear)
+          group=GROUP, default_robot="rrr", config=TaskConfig, loops=scenarios.task_loops,
+          linear=hw9_linear, sweep=scenarios.HW9_SWEEP)
 def hw9(run: Run, cfg: TaskConfig) -> None:
     """Seed 000 §9: τ = g(q) + J_Aᵀ(K_P x̃ − K_D J_A q̇), then without g(q)."""
     _os_pd(run, cfg)
@@ -199,7 +194,8 @@ def seed001_os_pd(run: Run, cfg: TaskConfig) -> None:
 
 
 @register("hw10", "Operational-space inverse dynamics", robots=("rrr", "rpr", "irb1600"), group=GROUP,
-          default_robot="rrr", config=TaskConfig, linear=hw10_linear)
+          default_robot="rrr", config=TaskConfig, loops=scenarios.task_loops, linear=hw10_linear,
+          sweep=scenarios.HW10_SWEEP)
 def hw10(run: Run, cfg: TaskConfig) -> None:
     """Seed 000 §10: y = J_A⁻¹(ẍ_d + K_D x̃̇ + K_P x̃ − J̇_A q̇), τ = B y + n.
 
@@ -208,24 +204,21 @@ def hw10(run: Run, cfg: TaskConfig) -> None:
     2 x̃(dt/2) − x̃(dt), which removes the O(dt) effect of the zero-order hold);
     (2) a straight line with quintic timing from the start to the target.
     """
-    robot = run.robot
     sc, rows, x_d, _ = _setup(run, cfg)
     r, m = list(rows), len(rows)
     wn, zeta = sc.wn, sc.zeta
     kp, kd = wn**2, 2 * zeta * wn
     run.metrics.update({"task": sc.task, "wn": wn, "zeta": zeta, "kp": kp, "kd": kd, "dt": sc.dt})
 
-    def controller() -> Any:  # (its __call__ takes a PoseReference only: not a Controller to mypy)
-        return tc.OperationalSpaceInverseDynamics(robot, kp, kd, task=rows, armature=sc.armature(robot))
+    loops = _loops(run, cfg)
+    sp, ln_loop = loops["setpoint"], loops["line"]
 
     # (1) set point with an initial error; the dt/2 run is a convergence check (not kept as a result)
-    x0 = kin.pose_vector(robot, sc.q0)[r]
     e0 = sc.offset[r]
-    x_sp = x0 + e0
-    kw: dict[str, Any] = {"q0": sc.q0, "reference": PoseReference.at_rest(x_sp),
-                          "t_final": 1.0 if run.quick else 2.0}
-    r1 = run.sim("setpoint", sc.plant(robot), controller(), name="setpoint dt", stop=False, dt=sc.dt, **kw)
-    r2 = simulate(sc.plant(robot), controller(), name="setpoint dt/2", dt=sc.dt / 2, **kw)
+    x_sp = sp.held_reference().x
+    kw: dict[str, Any] = {"q0": sp.q0, "reference": sp.reference, "t_final": sp.timing.t_final}
+    r1 = run.sim("setpoint", sp.plant, sp.controller(), name="setpoint dt", stop=False, dt=sp.timing.dt, **kw)
+    r2 = simulate(sp.plant, sp.controller(), name="setpoint dt/2", dt=sp.timing.dt / 2, **kw)
     for res in (r1, r2):
         if res.status != "ok":  # e.g. --q at a singular configuration: the two runs end at different times
             raise SimulationError(f"hw10: the set-point run from q0 = {np.round(sc.q0, 4).tolist()} failed "
@@ -240,8 +233,8 @@ def hw10(run: Run, cfg: TaskConfig) -> None:
     _plot(run, "setpoint", r1, rows, "Operational-space inverse dynamics, set point")
     # (2) straight-line tracking
     T_move = 0.6 * sc.t_final
-    ref_line = line(x0, x_d, T_move) if m in (3, 6) else PoseReference.at_rest(x_d)
-    r3 = run.sim("line", sc.plant(robot), controller(), q0=sc.q0, reference=ref_line, t_final=sc.t_final, dt=sc.dt)
+    r3 = run.sim("line", ln_loop.plant, ln_loop.controller(), q0=ln_loop.q0, reference=ln_loop.reference,
+                 t_final=ln_loop.timing.t_final, dt=ln_loop.timing.dt)
     e3 = tc.pose_error(r3.x_ref[:, r], r3.x[:, r], rows)
     ln = run.metrics["line"] = {"T_move": T_move, "max_tracking_error": float(np.max(np.abs(e3))),
                                 "final_error": vec(e3[-1], 10), "final_error_norm": float(np.linalg.norm(e3[-1]))}
