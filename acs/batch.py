@@ -68,7 +68,8 @@ class BatchResult:
     ``status[b]`` is ``"ok"`` or ``"diverged"``, ``fail_time``/``fail_joint`` (NaN / −1 if ok,
     joints from 0), ``message[b]`` the single run's message. ``metrics`` holds (B, n) arrays:
 
-    - ``final_error``: ``q_d − q`` at the last valid row [rad | m];
+    - ``final_error``: ``q_d − q`` at the last valid row [rad | m] (a task-space reference: ``x_d − x``
+      on its m rows, in the first m columns, NaN in the others);
     - ``settling_time``: from ``settle_from``, the time after which ``|e_i|`` stays within
       ``settle_band`` × ``|e_i(settle_from)|`` (0 if it never leaves, inf if it is outside at the end) [s];
     - ``peak_torque``: ``max_t |τ_i|`` [N m | N];
@@ -254,6 +255,14 @@ def _reference_fn(reference: Any, B: int, n: int) -> Callable[[float], BatchRefe
                               np.asarray(r.a, dtype=float).reshape(n, 1))
 
     return shared
+
+
+def _task_error(res: Any, n: int) -> NDArray[np.float64]:
+    """(N, n) ``x_ref − x`` of a task-space run on its referenced rows (the first m columns; NaN beyond)."""
+    ex = (res.x_ref - res.x)[:, res.x_ref_mask]
+    out = np.full((ex.shape[0], n), np.nan)
+    out[:, : min(n, ex.shape[1])] = ex[:, :n]
+    return out
 
 
 def _is_pose_reference(reference: Any) -> bool:
@@ -545,8 +554,9 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
     refs = reference if isinstance(reference, (list, tuple)) else [reference] * B
     if len(refs) != B:
         raise DimensionError(f"reference: expected {B} references, got {len(refs)}")
+    pose = _is_pose_reference(refs)
     results = [simulate(plant, c, q0=Q0[b], v0=V0[b], reference=refs[b], t_final=t_final, dt=dt, substeps=substeps,
-                        method=method, v_max=v_max, name=name, log_pose=False)
+                        method=method, v_max=v_max, name=name, log_pose=pose)
                for b, c in enumerate(controller.controllers)]
     N = int(round(t_final / dt)) + 1
     t_log = np.asarray(np.arange(N) * dt, dtype=np.float64)
@@ -558,7 +568,7 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
     k0 = int(np.searchsorted(t_log, settle_from - 1e-12))
     metrics = {key: np.zeros((B, n)) for key in _METRICS}
     for b, r in enumerate(results):
-        e = r.q_ref - r.q
+        e = r.q_ref - r.q if r.ref_kind == "joint" else _task_error(r, n)
         metrics["final_error"][b] = e[-1]
         metrics["peak_torque"][b] = np.max(np.abs(r.tau), axis=0)
         if k0 < len(r.t):

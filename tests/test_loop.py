@@ -1,6 +1,6 @@
 """acs.loop: the closed loop as one record, and the analyses that must read the loop they claim to.
 
-* every loop of ``acs linear hw6`` / ``hw7`` / ``seed002_ijc`` / ``seed002_jsid``: its sampled
+* every loop of ``acs linear hw6`` / ``hw7`` / ``hw9`` / ``hw10`` / ``seed002_ijc`` / ``seed002_jsid``: its sampled
   linearization equals a central-difference Jacobian of the *simulated* one-period step map of the
   homework's declared loop (acs.sim.simulate over dt), to 1e-8 — a loop analysed with other gains
   (1.1 ωn moves entries by ~3e-3) or another plant (no rotors) fails;
@@ -11,6 +11,7 @@
 """
 from __future__ import annotations
 
+import argparse
 import math
 import warnings
 
@@ -18,9 +19,9 @@ import numpy as np
 import pytest
 
 import acs
+from acs import experiments, sweep
 from acs import linear as lin
 from acs import loop as acs_loop
-from acs import sweep
 from acs.control import joint as jc
 from acs.errors import UnknownNameError
 from acs.experiments import linear as el
@@ -29,7 +30,11 @@ from acs.sim import simulate
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 
-LOOPS = {"hw6": scn.hw6_loops, "hw7": scn.hw7_loops, "seed002_ijc": scn.ijc_loops, "seed002_jsid": scn.jsid_loops}
+
+def _loops(experiment: str, robot):
+    """The experiment's declared loops, as its registration gives them."""
+    return experiments.get(experiment).loops(robot)
+
 #: max |Φ_lin − ∂x₁/∂x₀| allowed (entries are O(1); the two agree to ~2e-10)
 STEP_MAP_ATOL = 1e-8
 
@@ -37,7 +42,7 @@ STEP_MAP_ATOL = 1e-8
 def _step_map_cases(experiment: str, robot_name: str) -> list[tuple[str, float]]:
     robot = acs.load(robot_name)
     an = el.analyse(experiment, robot_name)
-    loops = LOOPS[experiment](robot)
+    loops = _loops(experiment, robot)
     assert an.cases, "the analysis has loops"
     out = []
     for case in an.cases:
@@ -56,6 +61,10 @@ def _step_map_cases(experiment: str, robot_name: str) -> list[tuple[str, float]]
     pytest.param("hw7", "irb1600", marks=pytest.mark.slow),
     pytest.param("seed002_ijc", "irb1600", marks=pytest.mark.slow),
     pytest.param("seed002_jsid", "irb1600", marks=pytest.mark.slow),
+    ("hw9", "rrr"), ("hw9", "rpr"),
+    pytest.param("hw9", "irb1600", marks=pytest.mark.slow),
+    ("hw10", "rrr"), ("hw10", "rpr"),
+    pytest.param("hw10", "irb1600", marks=pytest.mark.slow),
 ])
 def test_linear_analysis_equals_the_simulated_step_map(experiment, robot_name):
     """``acs linear`` analyses the loops the homework runs: Φ + Γ K_x of each case equals the
@@ -201,3 +210,64 @@ def test_loop_records_name_bad_parameters(rrr):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert acs_loop.step_map_jacobian(loop).shape == (6, 6)
+
+
+# ----------------------------------------------------------------------------- sweeps of the declared loops
+
+
+@pytest.mark.parametrize("experiment, grids, law_key", [
+    ("hw9", ["kp_scale=0.5,1", "law=pd_g,pd_no_g"], {"pd_g": "pd_g", "pd_no_g": "pd_no_g"}),
+    ("hw10", ["wn=6,10", "law=setpoint,line"], {"setpoint": "setpoint", "line": "line"}),
+])
+def test_a_task_space_sweep_is_its_single_runs(rrr, experiment, grids, law_key):
+    """A sweep of a loop without a batched twin (per-rollout path): each sample's final task error
+    x_d − x and peak torque are acs.loop.simulate of the declared loop at the sample's parameters (1e-12)."""
+    t_final = 0.4
+    out = sweep.run_sweep(experiment, "rrr", grids=grids, workers=0, quick=True, t_final=t_final)
+    assert len(out.rows) == 4
+    loops = scn.task_loops(rrr, quick=True)
+    swept = [p.name for p in sweep.get_spec(experiment).params if p.name != "law"]
+    for r in out.rows:
+        assert r["status"] == "ok"
+        loop = loops[law_key[r["law"]]].with_timing(t_final=t_final)
+        one = acs_loop.simulate(loop, **{k: r[k] for k in swept})
+        e = np.array([r[f"e_J{i}"] for i in range(1, 4)])
+        np.testing.assert_allclose(e, one.final_error(), rtol=0, atol=1e-12)
+        assert abs(r["peak_torque"] - float(np.max(np.abs(one.tau)))) <= 1e-12 * float(np.max(np.abs(one.tau)))
+
+
+#: simulating experiments that have no loop declared yet, each with its reason; the list shrinks as they gain one
+NOT_YET_LOOPS = {
+    "hw8": "adaptive (Slotine–Li): the law's state is the parameter estimate, not declared as a loop yet",
+    "hw11": "interaction (compliance): environment contact, not declared as a loop yet",
+    "hw12": "interaction (impedance): not declared as a loop yet",
+    "hw13": "interaction (force control): not declared as a loop yet",
+    "hw14": "interaction (parallel force/position): not declared as a loop yet",
+    "seed001_joint": "seed 001's RPR joint-space runs: not declared as loops yet",
+    "seed001_os_pd": "seed 001 §4.3: runs hw9's task-space PD on the RPR (sweep hw9 --robot rpr); not its own subject",
+    "seed002_ts_pd": "task-space law between the report's poses: linearized (acs linear), its loops not declared yet",
+    "seed002_motor_damping": "motor damping per α: linearized (acs linear), its loops not declared yet",
+    "seed002_ts_equivalence": "compares two torque formulas on random states: simulates no closed loop",
+}
+#: experiments that simulate nothing (kinematics, dynamics, identification)
+NOT_SIMULATING = {"hw1", "hw2", "hw3", "hw4", "hw5", "ident"}
+
+
+def test_every_simulating_experiment_is_sweepable_and_linearizable():
+    """The registry is the one list: an experiment that declares loops is a subject of acs sweep and
+    acs linear (and their --help list it); every other one is named above with its reason."""
+    reg = experiments.load_all()
+    assert set(NOT_YET_LOOPS) | set(NOT_SIMULATING) <= set(reg), "the exclusions name registered experiments"
+    with_loops = {n for n, e in reg.items() if e.loops is not None}
+    assert with_loops == set(reg) - set(NOT_YET_LOOPS) - set(NOT_SIMULATING)
+    assert with_loops <= set(sweep.SWEEPS) and with_loops <= set(el.ANALYSES)
+    assert list(sweep.SWEEPS) == [n for n, e in reg.items() if e.sweep is not None]
+    assert list(el.ANALYSES) == [n for n, e in reg.items() if e.linear is not None]
+    for name in with_loops:
+        assert sweep.get_spec(name).name == name
+    epilog = sweep._help_epilog()  # acs sweep --help
+    assert all(f"  {n} [" in epilog for n in sweep.SWEEPS)
+    ap = argparse.ArgumentParser()
+    el.add_parser(ap.add_subparsers())
+    text = " ".join(ap._subparsers._group_actions[0].choices["linear"].format_help().split())  # acs linear --help
+    assert f"one of: {', '.join(el.ANALYSES)}" in text
