@@ -410,12 +410,11 @@ def test_inverse_dynamics_and_task_inverse_dynamics_poles_are_minus_wn(irb1600, 
 def test_pole_spread_of_the_design_and_of_fixed_gains(irb1600):
     """Gains fixed at q_f spread the decoupled poles (ζ < 1 somewhere, Re λ off −ωn); the coupled
     linearization's poles are all stable."""
-    from acs.experiments import linear as el
     from acs.experiments.scenarios import irb_plant as _irb_plant
 
     plant, _ = _irb_plant(irb1600)
     q_f = np.array([math.pi, math.pi, math.pi, math.pi / 4, math.pi / 12, 2 * math.pi])
-    s = el.pole_spread(irb1600, plant, wn=10 * math.pi, q_design=q_f, samples=4, dt=1e-3)
+    s = lin.pole_spread(irb1600, plant, wn=10 * math.pi, q_design=q_f, samples=4, dt=1e-3)
     assert s["fixed_zeta"][0] < 0.99 and s["fixed_re"][0] < -10 * math.pi < s["fixed_re"][1]
     assert s["coupled_re"][1] < 0
 

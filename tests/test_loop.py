@@ -1,6 +1,7 @@
 """acs.loop: the closed loop as one record, and the analyses that must read the loop they claim to.
 
-* every loop of ``acs linear hw6`` / ``hw7`` / ``hw9`` / ``hw10`` / ``seed002_ijc`` / ``seed002_jsid``: its sampled
+* every loop of ``acs linear hw6`` / ``hw7`` / ``hw9`` / ``hw10`` / ``seed001_joint`` / ``seed002_ijc`` /
+  ``seed002_jsid``: its sampled
   linearization equals a central-difference Jacobian of the *simulated* one-period step map of the
   homework's declared loop (acs.sim.simulate over dt), to 1e-8 — a loop analysed with other gains
   (1.1 ωn moves entries by ~3e-3) or another plant (no rotors) fails;
@@ -65,6 +66,7 @@ def _step_map_cases(experiment: str, robot_name: str) -> list[tuple[str, float]]
     pytest.param("hw9", "irb1600", marks=pytest.mark.slow),
     ("hw10", "rrr"), ("hw10", "rpr"),
     pytest.param("hw10", "irb1600", marks=pytest.mark.slow),
+    ("seed001_joint", "rpr"),
 ])
 def test_linear_analysis_equals_the_simulated_step_map(experiment, robot_name):
     """``acs linear`` analyses the loops the homework runs: Φ + Γ K_x of each case equals the
@@ -243,7 +245,6 @@ NOT_YET_LOOPS = {
     "hw12": "interaction (impedance): not declared as a loop yet",
     "hw13": "interaction (force control): not declared as a loop yet",
     "hw14": "interaction (parallel force/position): not declared as a loop yet",
-    "seed001_joint": "seed 001's RPR joint-space runs: not declared as loops yet",
     "seed001_os_pd": "seed 001 §4.3: runs hw9's task-space PD on the RPR (sweep hw9 --robot rpr); not its own subject",
     "seed002_ts_pd": "task-space law between the report's poses: linearized (acs linear), its loops not declared yet",
     "seed002_motor_damping": "motor damping per α: linearized (acs linear), its loops not declared yet",
@@ -271,3 +272,19 @@ def test_every_simulating_experiment_is_sweepable_and_linearizable():
     el.add_parser(ap.add_subparsers())
     text = " ".join(ap._subparsers._group_actions[0].choices["linear"].format_help().split())  # acs linear --help
     assert f"one of: {', '.join(el.ANALYSES)}" in text
+
+
+def test_a_seed001_joint_sweep_is_its_single_runs(rpr):
+    """seed001_joint's sweep (per-rollout path): each sample's final joint error and peak torque are
+    acs.loop.simulate of the declared loop (its own model masses) at the sample's ωn (1e-12)."""
+    t_final = 0.8
+    out = sweep.run_sweep("seed001_joint", "rpr", grids=["wn=6,10", "law=pd_gravity_wrong,inverse_dynamics"],
+                          workers=0, quick=True, t_final=t_final)
+    assert len(out.rows) == 4
+    loops = scn.seed001_joint_loops(rpr, quick=True)
+    for r in out.rows:
+        assert r["status"] == "ok"
+        one = acs_loop.simulate(loops[r["law"]].with_timing(t_final=t_final), wn=r["wn"])
+        e = np.array([r[f"e_J{i}"] for i in range(1, 4)])
+        np.testing.assert_allclose(e, one.final_error(), rtol=0, atol=1e-12)
+        assert abs(r["peak_torque"] - float(np.max(np.abs(one.tau)))) <= 1e-12 * float(np.max(np.abs(one.tau)))

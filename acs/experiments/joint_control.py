@@ -34,7 +34,6 @@ from .. import trajectory as tr
 from ..control import joint as jc
 from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
 from ..control.base import Reference, State
-from ..control.joint import InverseDynamics, PDGravity
 from ..errors import InputValueError
 from ..ik import ik_branches
 from ..linear import Analysis, pole_spread
@@ -210,6 +209,20 @@ def jsid_linear(robot: Robot, _quick: bool) -> Analysis:
     an = Analysis("seed002_jsid", robot.name)
     for lp in loops.values():
         an.add_loop(lp, lp.note)
+    return an
+
+
+def seed001_joint_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear seed001_joint``: the set-point loops of seed 001 §4.1 at their rest points (the
+    tracking loops follow a sinusoid: no rest point to linearize at)."""
+    loops = scn.seed001_joint_loops(robot)
+    an = Analysis("seed001_joint", robot.name)
+    for key in ("pd_gravity", "pd_gravity_qd"):
+        an.add_loop(loops[key])
+    try:
+        an.add_loop(loops["pd_gravity_wrong"], "at rest where Kp e = 0.2 g(q_d − e)")
+    except InputValueError as exc:
+        an.notes.append(f"PD + g′: no equilibrium near q_d ({exc})")
     return an
 
 
@@ -555,7 +568,8 @@ class Seed001JointConfig:
 
 @register("seed001_joint",
           "RPR (seed 001 §4.1–4.2): PD + g, wrong g′, g(q_d), tracking; inverse dynamics, matrices off",
-          robots=("rpr",), group="joint control", seed="001", config=Seed001JointConfig)
+          robots=("rpr",), group="joint control", seed="001", config=Seed001JointConfig,
+          loops=scn.seed001_joint_loops, linear=seed001_joint_linear, sweep=scn.SEED001_JOINT_SWEEP)
 def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     """Seed 001 prints figures only: acs chooses the set point, gains and the "off" models
     (g′: masses × 0.8; inverse dynamics with every mass × 1.5)."""
@@ -564,20 +578,11 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     q_d = _set_point(run, q0 + 0.2)
     wn = cfg.wn
     kp, kd = jc.decoupled_pd_gains(robot, q_d, wn)
-    dt, t_final = (2e-3, 3.0) if run.quick else (1e-3, 6.0)
-    plant = Plant(robot)
-    step = tr.step(q0, q_d, 0.5)
-    wrong = jc.perturbed_robot(robot, mass_scale=0.8, name="rpr (masses × 0.8)")
-    c: dict[str, Any] = dict(q0=q0, dt=dt, t_final=t_final)
-    r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=step, **c)
-    r_gw = run.sim("pd_gravity_wrong", plant, PDGravity(wrong, kp, kd), reference=step, **c)
-    r_gd = run.sim("pd_gravity_qd", plant, PDGravity(robot, kp, kd, at="q_d"), reference=step, **c)
-    track = tr.sinusoid([0.3, 0.1, 0.4], [1.0, 1.5, 2.0], offset=q0)
-    r_tr = run.sim("pd_gravity_tracking", plant, PDGravity(robot, kp, kd), reference=track, **c)
-    kp_id, kd_id = jc.critically_damped_gains(np.full(n, wn))
-    r_id = run.sim("inverse_dynamics", plant, InverseDynamics(robot, kp_id, kd_id), reference=track, **c)
-    off = jc.perturbed_robot(robot, mass_scale=1.5, name="rpr (masses × 1.5)")
-    r_off = run.sim("inverse_dynamics_off", plant, InverseDynamics(off, kp_id, kd_id), reference=track, **c)
+    loops = scn.seed001_joint_loops(robot, q_d=q_d, wn=wn, quick=run.quick)
+    dt = loops["pd_gravity"].timing.dt
+    r_g, r_gw, r_gd, r_tr, r_id, r_off = [
+        run.sim(key, lp.plant, lp.controller(), reference=lp.reference, q0=lp.q0, dt=lp.timing.dt,
+                t_final=lp.timing.t_final) for key, lp in loops.items()]
 
     last = r_tr.t >= r_tr.t[-1] - 2.0  # the tracking runs share one time grid
     rms = [_rms(r.q_ref[last] - r.q[last]) for r in (r_tr, r_id, r_off)]

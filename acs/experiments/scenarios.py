@@ -220,6 +220,58 @@ def hw7_loops(robot: Robot, *, q_d: Any = None, wn: float = 10.0, zeta: float = 
     return loops
 
 
+#: seed 001 §4.1–4.2's loops: name, label, the controller model's mass factor, and the law
+SEED001_LAWS = {"pd_gravity": ("PD + g(q)", 1.0, "pd"), "pd_gravity_wrong": ("PD + g′(q), masses × 0.8", 0.8, "pd"),
+                "pd_gravity_qd": ("PD + g(q_d)", 1.0, "pd_qd"),
+                "pd_gravity_tracking": ("PD + g(q), tracking", 1.0, "pd"),
+                "inverse_dynamics": ("inverse dynamics, tracking", 1.0, "id"),
+                "inverse_dynamics_off": ("inverse dynamics, masses × 1.5, tracking", 1.5, "id")}
+
+
+def seed001_joint_loops(robot: Robot, *, q_d: Any = None, wn: float = 10.0, quick: bool = False) -> dict[str, Any]:
+    """Seed 001 §4.1–4.2's joint-space loops on the RPR, declared once (the study, ``acs linear`` and
+    ``acs sweep`` read them): a step at 0.5 s from home to ``q_d`` (default the hw6 set point, else
+    home + 0.2) under PD + g(q) (gains ``Kp = ωn² B_ii(q_d)``, ``Kd = 2 ωn B_ii(q_d)``), under PD + g′
+    with the model's masses × 0.8 and under PD + g(q_d); the sinusoid q0 + (0.3, 0.1, 0.4) sin((1, 1.5, 2) t)
+    tracked by PD + g and by inverse dynamics (``Kp = ωn²``, ``Kd = 2 ωn``), exact and with masses × 1.5.
+    Parameters ``wn`` [rad/s] and ``mass_scale`` (the controller model's body masses); 6 s at 1 ms
+    (quick 3 s at 2 ms); rigid plant."""
+    from .. import trajectory as tr
+    from ..loop import Loop
+    from ..sim import SimConfig
+
+    n, q0 = robot.nv, robot.home()
+    q_d = robot.check_q(q_d if q_d is not None else HW6_TARGETS.get(robot.name, q0 + 0.2), "q_d")
+    plant = Plant(robot)
+    step = tr.step(q0, q_d, 0.5)
+    track = tr.sinusoid([0.3, 0.1, 0.4], [1.0, 1.5, 2.0], offset=q0)  # the study is for a 3-joint arm
+    timing = SimConfig(3.0, 2e-3) if quick else SimConfig(6.0, 1e-3)
+    units = {"wn": "rad/s", "mass_scale": ""}
+
+    def model(s: float) -> Robot:
+        return robot if s == 1.0 else jc.perturbed_robot(robot, mass_scale=s, name=f"{robot.name} (masses × {s:g})")
+
+    def law(kind: str) -> Callable[[dict[str, Any]], Any]:
+        def build(p: dict[str, Any]) -> Any:
+            m = model(p["mass_scale"])
+            if kind == "id":
+                return jc.InverseDynamics(m, *jc.critically_damped_gains(np.full(n, as_positive(p["wn"], "wn"))))
+            kp, kd = jc.decoupled_pd_gains(robot, q_d, as_positive(p["wn"], "wn"))
+            return jc.PDGravity(m, kp, kd, at="q_d" if kind == "pd_qd" else "q")
+        return build
+
+    def wrong_rest(p: dict[str, Any]) -> NDArray[np.float64]:  # Kp e = (1 − s) g(q_d − e)
+        kp = jc.decoupled_pd_gains(robot, q_d, p["wn"])[0]
+        return q_d - jc.pd_steady_state_error(robot, kp, q_d, residual_gravity=1.0 - p["mass_scale"])
+
+    loops = {}
+    for key, (label, s, kind) in SEED001_LAWS.items():
+        tracking = key.endswith("tracking") or kind == "id"
+        loops[key] = Loop(key, label, robot, plant, law(kind), {"wn": wn, "mass_scale": s}, track if tracking else step,
+                          q0, timing, set_point=None if tracking else Reference.at_rest(q_d),
+                          equilibrium=wrong_rest if s != 1.0 and not tracking else None, units=units)
+    return loops
+
 def irb_plant(robot: Robot) -> tuple[Plant, MotorModel]:
     """Seed 002's guideline 1: motor and link friction zero; the rotors' reflected inertia stays."""
     motors = MotorModel.from_robot(robot, alpha=0.0)
@@ -927,11 +979,12 @@ def _jsid_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any
 
 
 def loop_sweep(name: str, title: str, robots: Sequence[str], loops: Callable[..., dict[str, Any]],
-               laws: Mapping[str, str], params: Sequence[Param], *, notes: str = "") -> SweepSpec:
+               laws: Mapping[str, str], params: Sequence[Param], *, notes: str = "", q_arg: str = "q") -> SweepSpec:
     """A sweep over declared loops' named parameters: no theory of its own, the table has the simulated
     columns only.
 
-    ``loops(robot, q=..., quick=...)`` are the experiment's loops; ``laws`` maps the sweep's ``law``
+    ``loops(robot, quick=..., **{q_arg: --q})`` are the experiment's loops (``--q`` means what the
+    homework's own ``--q`` means: a start or a set point); ``laws`` maps the sweep's ``law``
     values to their keys (one law: no ``law`` parameter); ``params`` are the swept parameters, each a
     parameter of those loops (their defaults on an arm are the loop's own). A law with a batched twin
     runs in lockstep, any other one per rollout (:func:`acs.loop.simulate_batch`'s fallback).
@@ -946,7 +999,7 @@ def loop_sweep(name: str, title: str, robots: Sequence[str], loops: Callable[...
                        choices=tuple(keys)))
 
     def loop_of(robot: Robot, settings: dict[str, Any], law: str | None) -> Any:
-        lp = loops(robot, q=settings.get("q"), quick=settings.get("quick", False))[keys[law] if law else first]
+        lp = loops(robot, quick=settings.get("quick", False), **{q_arg: settings.get("q")})[keys[law] if law else first]
         return _timed(lp, settings)
 
     def build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> Setup:
@@ -1006,3 +1059,10 @@ HW10_SWEEP = loop_sweep("hw10", "Operational-space inverse dynamics (seed 000 §
                          Param("zeta", "", 1.0, "damping ratio ζ")),
                         notes="set point x(q0) + x̃(0), or the straight line to x_d; no batched twin: one rollout "
                               "at a time")
+SEED001_JOINT_SWEEP = loop_sweep(
+    "seed001_joint", "RPR joint-space PD + g, g′, g(q_d) and inverse dynamics (seed 001 §4.1–4.2)", ("rpr",),
+    seed001_joint_loops, {k: k for k in SEED001_LAWS},
+    (Param("wn", "rad/s", 10.0, "PD: Kp = ωn² B_ii(q_d), Kd = 2 ωn B_ii(q_d); inverse dynamics: Kp = ωn², Kd = 2 ωn",
+           positive=True),),
+    notes="the law names its model (pd_gravity_wrong: masses × 0.8, inverse_dynamics_off: × 1.5); the step at 0.5 s "
+          "or the sinusoid; no batched twin: one rollout at a time", q_arg="q_d")
