@@ -241,6 +241,8 @@ def seed001_joint_loops(robot: Robot, *, q_d: Any = None, wn: float = 10.0, quic
     from ..sim import SimConfig
 
     n, q0 = robot.nv, robot.home()
+    if n != 3:
+        raise InputValueError(f"seed 001's study is for the 3-DoF RPR arm; {robot.name} has {n} joints")
     q_d = robot.check_q(q_d if q_d is not None else HW6_TARGETS.get(robot.name, q0 + 0.2), "q_d")
     plant = Plant(robot)
     step = tr.step(q0, q_d, 0.5)
