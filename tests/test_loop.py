@@ -240,7 +240,8 @@ def test_a_task_space_sweep_is_its_single_runs(rrr, experiment, grids, law_key):
 
 #: simulating experiments that have no loop declared yet, each with its reason; the list shrinks as they gain one
 NOT_YET_LOOPS = {
-    "hw8": "adaptive (Slotine–Li): the law's state is the parameter estimate, not declared as a loop yet",
+    "hw8": "adaptive (Slotine–Li): the law carries the estimate θ̂ as state, outside the loop's (q, v); a "
+           "linearization in (q, v) would omit the adaptation, so its loops are not declared yet",
     "hw11": "interaction (compliance): environment contact, not declared as a loop yet",
     "hw12": "interaction (impedance): not declared as a loop yet",
     "hw13": "interaction (force control): not declared as a loop yet",

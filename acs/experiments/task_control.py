@@ -141,19 +141,8 @@ def hw10_linear(robot: Robot, _quick: bool) -> Analysis:
     return an
 
 
-#: seed 002's task-space PD studies: the motor damping α values and the note of each
-TS_PD_STUDIES = {
-    "seed002_ts_pd": ((0.1,), "Position task on a 6-joint arm: 3 null-space directions. Their positions are neutral "
-                      "(3 poles at 0: any configuration with x(q) = x_goal is an equilibrium) and their velocities are "
-                      "damped only by the motors' r² α J_m: the slow wrist motion of seed002_motor_damping."),
-    "seed002_motor_damping": ((0.1, 1.0, 10.0, 100.0), "α moves only the velocity poles: viscous damping vanishes at "
-                              "rest, so the equilibrium and the 3 neutral null-space positions (poles at 0) are the "
-                              "same for every α."),
-}
-
-
-def _ts_pd(experiment: str) -> Callable[[Robot, bool], Analysis]:
-    alphas, note = TS_PD_STUDIES[experiment]
+def _ts_pd(experiment: str, alphas: tuple[float, ...], note: str) -> Callable[[Robot, bool], Analysis]:
+    """The linear analysis of seed 002's task-space PD + g at the goal, one loop per motor damping α."""
 
     def analysis(robot: Robot, _quick: bool) -> Analysis:
         robot = scenarios.irb_with_motors(robot)
@@ -440,7 +429,10 @@ def _seed002_setup(run: Run, title: str, t_final: float | None, default: float) 
 @register("seed002_ts_pd", "IRB1600: task-space law between the report's poses, α = 0.1 — both readings "
           "(inverse dynamics eq. (1)–(2), PD + g) (seed 002 (b))",
           robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002", config=Seed002Config,
-          linear=_ts_pd("seed002_ts_pd"))
+          linear=_ts_pd("seed002_ts_pd", (0.1,), "Position task on a 6-joint arm: 3 null-space directions. Their "
+                        "positions are neutral (3 poles at 0: any configuration with x(q) = x_goal is an equilibrium) "
+                        "and their velocities are damped only by the motors' r² α J_m: the slow wrist motion of "
+                        "seed002_motor_damping."))
 def seed002_ts_pd(run: Run, cfg: Seed002Config) -> None:
     """Seed 002 (b): the end effector moved from (0.5, 1, 0.5) to (−0.5, 0.5, 0.5), position only,
     under both readings of the report's law (``id``: eq. (1)–(2); ``pd``: PD + g)."""
@@ -501,7 +493,9 @@ def _components(m: dict[str, Any]) -> str:
 @register("seed002_motor_damping", "IRB1600: motor damping b = αJ under both readings of the report's task-space law "
           "(seed 002 (c))",
           robots=("irb1600",), group=GROUP, default_robot="irb1600", seed="002", config=MotorDampingConfig,
-          linear=_ts_pd("seed002_motor_damping"))
+          linear=_ts_pd("seed002_motor_damping", (0.1, 1.0, 10.0, 100.0), "α moves only the velocity poles: viscous "
+                        "damping vanishes at rest, so the equilibrium and the 3 neutral null-space positions (poles at "
+                        "0) are the same for every α."))
 def seed002_motor_damping(run: Run, cfg: MotorDampingConfig) -> None:
     """Seed 002 (c): error at t* and at the end, settling times, per α and per reading of the law;
     the verdict which reading makes the α = 0.1 and α = 1 tables identical, as the report prints them."""
