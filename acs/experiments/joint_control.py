@@ -29,19 +29,22 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import dynamics as dyn
 from .. import kinematics as kin
+from .. import linear as lin
 from .. import plotting
 from .. import trajectory as tr
 from ..control import joint as jc
 from ..control.adaptive import ArmRegressor, Link1Regressor, SlotineLi, excitation
 from ..control.base import Reference, State
-from ..control.joint import InverseDynamics, PDGravity
 from ..errors import InputValueError
 from ..ik import ik_branches
+from ..linear import Analysis, pole_spread
+from ..loop import largest_stable
 from ..response import decay_rate, step_settling_time
 from ..robot import Robot
 from ..sim import Plant, Result, simulate
 from ..user_law import load_law, user_loop
 from . import Column, NoConfig, Run, Table, option, published, register
+from . import scenarios as scn
 from ._run import QUICK_FIGURES
 from .scenarios import (
     HW6_TARGETS,
@@ -176,6 +179,92 @@ def _user_law(run: Run, loops: dict[str, Any], key: str, t_step: float) -> bool:
 # ============================================================================ hw6: PD laws
 
 
+# ----------------------------------------------------------------------------- linear analyses (acs linear)
+
+
+def hw6_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear hw6``: hw6's PD loops at their rest points, and the PD + g boundary in ωn."""
+    loops = scn.hw6_loops(robot)
+    lp = loops["pd_gravity"]
+    q_d, wn, dt = np.asarray(lp.held_reference().q, dtype=float), lp.params["wn"], lp.timing.dt
+    kp = lp.controller().kp
+    an = Analysis("hw6", robot.name, boundary_loop=lp)
+    an.add_loop(lp)
+    try:
+        e = q_d - loops["pd"].rest()
+        an.add_loop(loops["pd"], f"at rest where Kp e = g(q_d − e), e = {np.round(e, 5).tolist()}")
+    except InputValueError as exc:
+        an.notes.append(f"PD without g: no equilibrium near q_d ({exc})")
+    c = an.add_loop(loops["pd_gravity_qd"]).lin
+    lam = float(np.linalg.eigvalsh(np.diag(kp) + dyn.gravity_stiffness(robot, q_d)).min())
+    J = "(B_ii(q_d) + r²J_m)" if lp.plant.motors is not None else "B_ii(q_d)"
+    an.notes.append(f"hw6's condition: smallest eigenvalue of Kp + ∂g/∂q(q_d) = {lam:.5g} "
+                    f"({'> 0' if lam > 0 else '< 0'}); the linear model of PD + g(q_d): max Re λ = "
+                    f"{np.max(c.poles.real):.5g} ({'stable' if lin.is_stable(c, discrete=False) else 'unstable'})"
+                    f"; ωn = {wn:g} rad/s, Kp = ωn² {J}, Kd = 2 ωn {J}, dt = {dt:g} s")
+    return an
+
+
+def hw7_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear hw7``: hw7's inverse-dynamics loops, and the exact model's boundary in ωn."""
+    loops = scn.hw7_loops(robot)
+    lp = loops["nominal"]
+    wn, dt = lp.params["wn"], lp.timing.dt
+    an = Analysis("hw7", robot.name, boundary_loop=lp)
+    an.add_loop(lp)
+    try:
+        an.add_loop(loops["wrong_matrices"], "at its offset equilibrium")
+    except InputValueError as exc:
+        an.notes.append(f"wrong matrices: no equilibrium near q_d ({exc})")
+    an.add_loop(loops["gravity_0.95"], "at its offset equilibrium")
+    w_max = largest_stable(lp, "wn", tol=1e-6)
+    an.boundary = {"what": "largest stable ωn of the exact inverse dynamics", "value": w_max, "dt": dt}
+    an.notes.append(f"ωn = {wn:g} rad/s, ζ = 1 (Kp = ωn², Kd = 2ωn): the exact model's poles are the double "
+                    f"integrators' −ωn; the sampled loop is the ZOH double integrator with its boundary at "
+                    f"ωn·dt = {w_max * dt:.5g}")
+    return an
+
+
+def ijc_linear(robot: Robot, quick: bool) -> Analysis:
+    """``acs linear seed002_ijc``: the loops, per-joint transfer functions and the pole spread."""
+    loops = scn.ijc_loops(scn.irb_with_motors(robot))
+    lp = loops["independent_joint"]
+    plant, ctrl, dt, wn = lp.plant, lp.controller(), lp.timing.dt, lp.params["wn"]
+    q_f = np.asarray(lp.held_reference().q, dtype=float)
+    an = Analysis("seed002_ijc", robot.name, boundary_loop=lp)
+    an.add_loop(lp, lp.note)
+    an.add_loop(loops["pd_gravity"])
+    an.loops = lin.joint_loops(plant, ctrl, lp.rest(), dt=dt)
+    an.spread = pole_spread(robot, plant, wn=wn, q_design=q_f, samples=12 if quick else 60, dt=dt)
+    an.notes.append("The design: each joint's J_eff s² + K Kv s + K Kp = J_eff (s + ωn)², ωn = 10π; the full "
+                    "linearization adds the inertia coupling, the gravity stiffness ∂g/∂q and ∂Kp/∂q · e (gains "
+                    "updated at q while the arm sags by e).")
+    return an
+
+
+def jsid_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear seed002_jsid``: each declared loop at its rest point."""
+    loops = scn.jsid_loops(scn.irb_with_motors(robot))
+    an = Analysis("seed002_jsid", robot.name)
+    for lp in loops.values():
+        an.add_loop(lp, lp.note)
+    return an
+
+
+def seed001_joint_linear(robot: Robot, _quick: bool) -> Analysis:
+    """``acs linear seed001_joint``: the set-point loops of seed 001 §4.1 at their rest points (the
+    tracking loops follow a sinusoid: no rest point to linearize at)."""
+    loops = scn.seed001_joint_loops(robot)
+    an = Analysis("seed001_joint", robot.name)
+    for key in ("pd_gravity", "pd_gravity_qd"):
+        an.add_loop(loops[key])
+    try:
+        an.add_loop(loops["pd_gravity_wrong"], "at rest where Kp e = 0.2 g(q_d − e)")
+    except InputValueError as exc:
+        an.notes.append(f"PD + g′: no equilibrium near q_d ({exc})")
+    return an
+
+
 @dataclass(frozen=True)
 class Hw6Config:
     """The PD design (ωn, or the gains themselves) and the reference noise."""
@@ -187,7 +276,8 @@ class Hw6Config:
 
 
 @register("hw6", "Joint-space PD: with g(q), without g, with constant g(q_d), with a noisy reference",
-          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw6Config)
+          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw6Config, loops=hw6_loops,
+          linear=hw6_linear, sweep=scn.HW6_SWEEP)
 def hw6(run: Run, cfg: Hw6Config) -> None:
     """Seed 000 §6: step at t = 1 s from the home pose to a set point, PD gains from ``--wn``
     (default 4 rad/s, deliberately low as in the report) or ``--kp/--kd``. With ``--controller`` the
@@ -276,7 +366,8 @@ class Hw7Config:
 
 
 @register("hw7", "Joint-space inverse dynamics: double integrators, wrong B and n, 0.95 g, settling time vs torque",
-          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw7Config)
+          robots=("rrr", "rpr", "irb1600"), group="joint control", config=Hw7Config, loops=hw7_loops,
+          linear=hw7_linear, sweep=scn.HW7_SWEEP)
 def hw7(run: Run, cfg: Hw7Config) -> None:
     """Seed 000 §7 (+ seed 002 (e)): a step from home to the hw6 set point at t = 0. With ``--controller``
     the user's law runs in the loop of the exact inverse dynamics beside it instead (`_user_law`)."""
@@ -522,7 +613,8 @@ class Seed001JointConfig:
 
 @register("seed001_joint",
           "RPR (seed 001 §4.1–4.2): PD + g, wrong g′, g(q_d), tracking; inverse dynamics, matrices off",
-          robots=("rpr",), group="joint control", seed="001", config=Seed001JointConfig)
+          robots=("rpr",), group="joint control", seed="001", config=Seed001JointConfig,
+          loops=scn.seed001_joint_loops, linear=seed001_joint_linear, sweep=scn.SEED001_JOINT_SWEEP)
 def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     """Seed 001 prints figures only: acs chooses the set point, gains and the "off" models
     (g′: masses × 0.8; inverse dynamics with every mass × 1.5)."""
@@ -531,20 +623,11 @@ def rpr_joint(run: Run, cfg: Seed001JointConfig) -> None:
     q_d = _set_point(run, q0 + 0.2)
     wn = cfg.wn
     kp, kd = jc.decoupled_pd_gains(robot, q_d, wn)
-    dt, t_final = (2e-3, 3.0) if run.quick else (1e-3, 6.0)
-    plant = Plant(robot)
-    step = tr.step(q0, q_d, 0.5)
-    wrong = jc.perturbed_robot(robot, mass_scale=0.8, name="rpr (masses × 0.8)")
-    c: dict[str, Any] = dict(q0=q0, dt=dt, t_final=t_final)
-    r_g = run.sim("pd_gravity", plant, PDGravity(robot, kp, kd), reference=step, **c)
-    r_gw = run.sim("pd_gravity_wrong", plant, PDGravity(wrong, kp, kd), reference=step, **c)
-    r_gd = run.sim("pd_gravity_qd", plant, PDGravity(robot, kp, kd, at="q_d"), reference=step, **c)
-    track = tr.sinusoid([0.3, 0.1, 0.4], [1.0, 1.5, 2.0], offset=q0)
-    r_tr = run.sim("pd_gravity_tracking", plant, PDGravity(robot, kp, kd), reference=track, **c)
-    kp_id, kd_id = jc.critically_damped_gains(np.full(n, wn))
-    r_id = run.sim("inverse_dynamics", plant, InverseDynamics(robot, kp_id, kd_id), reference=track, **c)
-    off = jc.perturbed_robot(robot, mass_scale=1.5, name="rpr (masses × 1.5)")
-    r_off = run.sim("inverse_dynamics_off", plant, InverseDynamics(off, kp_id, kd_id), reference=track, **c)
+    loops = scn.seed001_joint_loops(robot, q_d=q_d, wn=wn, quick=run.quick)
+    dt = loops["pd_gravity"].timing.dt
+    r_g, r_gw, r_gd, r_tr, r_id, r_off = [
+        run.sim(key, lp.plant, lp.controller(), reference=lp.reference, q0=lp.q0, dt=lp.timing.dt,
+                t_final=lp.timing.t_final) for key, lp in loops.items()]
 
     last = r_tr.t >= r_tr.t[-1] - 2.0  # the tracking runs share one time grid
     rms = [_rms(r.q_ref[last] - r.q[last]) for r in (r_tr, r_id, r_off)]
@@ -606,7 +689,8 @@ def report_ijc_table_consistency(rows: Sequence[Sequence[float]]) -> dict[str, A
 
 
 @register("seed002_ijc", "IRB1600: independent joint control vs PD + g from seed 002's states (ωn = 10π, ζ = 1)",
-          robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
+          robots=("irb1600",), group="joint control", seed="002", config=NoConfig, loops=ijc_loops,
+          linear=ijc_linear, sweep=scn.IJC_SWEEP)
 def ijc(run: Run, _cfg: NoConfig) -> None:
     robot = _start(run, "Independent joint control vs PD + g (seed 002 (a)–(c))", 6, IRB_STUDY)
     n = robot.nv
@@ -784,7 +868,8 @@ def _jsid_case(run: Run, case: str, q_i: NDArray[np.float64], q_f: NDArray[np.fl
 
 @register("seed002_jsid", "IRB1600: PD + g vs quintic + inverse dynamics, exact and with 0.95 g, from the IK of the "
           "report's goal poses and from its printed joint vectors (seed 002 (a)–(e))",
-          robots=("irb1600",), group="joint control", seed="002", config=NoConfig)
+          robots=("irb1600",), group="joint control", seed="002", config=NoConfig, loops=jsid_loops,
+          linear=jsid_linear, sweep=scn.JSID_SWEEP)
 def jsid(run: Run, _cfg: NoConfig) -> None:
     """Seed 002 (a)–(e). (a): q_i, q_f by acs's closed-form IK from the report's printed goal poses
     (`seed002_ik_configurations`: every solution, the chosen one named); the study (b)–(e) runs
