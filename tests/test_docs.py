@@ -120,7 +120,23 @@ def agrees(value: float, text: str, op: str) -> bool:
     return abs(value - printed) <= half_unit(text) * (1 + 1e-9) + 1e-12 * abs(printed)
 
 
-@pytest.mark.parametrize("page,lineno,cmd,path,op,num", MARKERS, ids=[f"{m[0]}:{m[1]}" for m in MARKERS])
+#: experiments whose run is a closed-loop simulation (seconds to a minute): their markers are slow tests
+SIMULATING_GROUPS = {"joint control", "operational space", "interaction", "identification"}
+
+
+def _simulates(cmd: str) -> bool:
+    from acs import experiments
+
+    first = shlex.split(cmd)[0]
+    if first in ("linear", "sweep", "report"):
+        return True
+    reg = experiments.load_all()
+    return first in reg and reg[first].group in SIMULATING_GROUPS
+
+
+@pytest.mark.parametrize("page,lineno,cmd,path,op,num",
+                         [pytest.param(*m, marks=[pytest.mark.slow] if _simulates(m[2]) else [], id=f"{m[0]}:{m[1]}")
+                          for m in MARKERS])
 def test_marked_number_is_what_the_command_prints(page, lineno, cmd, path, op, num):
     value = lookup(command_json(cmd), path)
     assert isinstance(value, (int, float)) and math.isfinite(value), f"{page}:{lineno}: {path} is {value!r}"
