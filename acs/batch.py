@@ -335,6 +335,7 @@ def simulate_batch(plant: Plant, controller: Any, *, q0: ArrayLike, v0: ArrayLik
                      settle_from=settle_from, settle_band=settle_band, name=name)
 
 
+@np.errstate(over="ignore", invalid="ignore")  # a state that overflows is caught by the guard and declared diverged
 def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArray[np.float64], reference: Any,
               cfg: SimConfig, *, threads: int, log: bool, log_pose: bool, settle_from: float, settle_band: float,
               name: str) -> BatchResult:

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .control.base import Controller, PoseReference, Reference
-from .errors import DimensionError, InputValueError, unknown_name
+from .errors import DimensionError, InputValueError, short_repr, unknown_name
 from .robot import Robot
 from .sim import Plant, Result, SimConfig
 
@@ -145,10 +145,16 @@ def simulate(loop: Loop, *, name: str | None = None, log_pose: bool = True, **pa
 
 def _rows(loop: Loop, params: Mapping[str, ArrayLike]) -> list[Params]:
     """One complete parameter dict per rollout from arrays of B values (scalars are shared)."""
+    if not isinstance(params, Mapping):
+        raise InputValueError(f"params: expected a mapping name -> values, got {short_repr(params)}")
     for key in params:
         if key not in loop.params:
             raise unknown_name(f"parameter of loop {loop.name!r}", key, loop.params)
-    cols = {k: np.asarray(v) for k, v in params.items()}
+    try:
+        cols = {k: np.asarray(v) for k, v in params.items()}
+    except ValueError:  # a ragged nesting
+        raise InputValueError(f"params: expected one value or a flat array of values per name, got "
+                              f"{short_repr(dict(params))}") from None
     sizes = {v.shape[0] for v in cols.values() if v.ndim >= 1}
     if len(sizes) > 1:
         raise DimensionError(f"params: every swept parameter needs the same number of values, got "

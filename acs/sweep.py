@@ -39,7 +39,7 @@ from typing import Any, Callable, Iterator, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import AcsError, InputValueError, short_repr, unknown_name
+from .errors import AcsError, InputValueError, as_real_array, short_repr, unknown_name
 from .io import OutputError, check_out_dir, describe_os_error, ensure_dir
 
 __all__ = ["Param", "SweepSpec", "SWEEPS", "parse_grid", "parse_percent", "sample_table", "run_chunk",
@@ -359,7 +359,7 @@ SWEEPS: dict[str, SweepSpec] = {
 
 
 def get_spec(name: str) -> SweepSpec:
-    if name not in SWEEPS:
+    if not isinstance(name, str) or name not in SWEEPS:
         raise unknown_name("sweepable experiment", name, SWEEPS)
     return SWEEPS[name]
 
@@ -378,6 +378,8 @@ MAX_SEED = 2**64 - 1
 
 def parse_grid(text: str, spec: SweepSpec) -> tuple[str, list[Any]]:
     """``name=lo:hi:n`` (n values, linspace, ends included), ``name=a,b,c`` or ``name=value``."""
+    if not isinstance(text, str):
+        raise InputValueError(f"--grid: expected a text name=lo:hi:n, got {short_repr(text)}")
     if "=" not in text:
         raise InputValueError(f"--grid {text!r}: expected name=lo:hi:n or name=v1,v2,… (e.g. wn=1:20:40)")
     name, _, val = text.partition("=")
@@ -440,6 +442,8 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
                  mass_error: float | None = None, seed: int = 0) -> list[dict[str, Any]]:
     """Every sample's parameters: the Cartesian product of the grids (defaults elsewhere), each point
     repeated ``samples`` times with its own seed's draws (``mass_scale_j ~ U(1 − δ, 1 + δ)``)."""
+    if isinstance(grids, (str, bytes)) or not isinstance(grids, (list, tuple)):
+        raise InputValueError(f"--grid: expected a list of texts name=lo:hi:n, got {short_repr(grids)}")
     axes: dict[str, list[Any]] = {}
     for g in grids:
         name, vals = parse_grid(g, spec)
@@ -448,6 +452,9 @@ def sample_table(spec: SweepSpec, robot: Any, *, grids: Sequence[str] = (), samp
         axes[name] = vals
     if mass_error is not None and not spec.mass_error:
         raise InputValueError(f"--mass-error: {spec.name}'s sweep has no model error to draw")
+    if mass_error is not None and not (isinstance(mass_error, (int, float)) and not isinstance(mass_error, bool)
+                                       and 0 <= mass_error < 1):
+        raise InputValueError(f"--mass-error: expected a fraction in [0, 1), got {short_repr(mass_error)}")
     if samples is not None and not (isinstance(samples, int) and 1 <= samples <= MAX_SAMPLES):
         raise InputValueError(f"--samples: expected a whole number in [1, {MAX_SAMPLES}], got {samples!r}")
     if samples is not None and mass_error is None:
@@ -951,17 +958,30 @@ def write_table(rows: list[dict[str, Any]], path: Path) -> Path:
 
 
 def read_table(path: str | Path) -> list[dict[str, Any]]:
-    """The CSV back, numbers as floats."""
+    """The CSV back, numbers as floats; a file that cannot be read, or a row longer or shorter than the
+    header, is refused naming the file (and the line)."""
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise InputValueError(f"read_table: expected the path of a sweep table, got {short_repr(path)}")
     out = []
-    with Path(path).open(newline="") as fh:
-        for r in csv.DictReader(fh):
-            d: dict[str, Any] = {}
-            for k, v in r.items():
-                try:
-                    d[k] = float(v)
-                except ValueError:
-                    d[k] = v
-            out.append(d)
+    try:
+        with Path(path).open(newline="", encoding="utf-8") as fh:
+            reader = csv.DictReader(fh)
+            for r in reader:
+                if None in r or None in r.values():  # DictReader's marks of a short row and a long one
+                    got = sum(v is not None for k, v in r.items() if k is not None) + len(r.get(None) or ())
+                    raise InputValueError(f"{path}: line {reader.line_num} has {got} fields, the header "
+                                          f"{len(reader.fieldnames or ())}")
+                d: dict[str, Any] = {}
+                for k, v in r.items():
+                    try:
+                        d[k] = float(v)
+                    except ValueError:
+                        d[k] = v
+                out.append(d)
+    except OSError as exc:
+        raise InputValueError(f"{path}: cannot read the table: {describe_os_error(exc)}") from None
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise InputValueError(f"{path}: not a sweep table (CSV, UTF-8): {exc}") from None
     return out
 
 
@@ -1339,6 +1359,9 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
     Dask (default :data:`STALL_TIMEOUT`, at least :data:`STALL_FACTOR` × the first chunk's time).
     """
     spec = get_spec(name)
+    if robot_name is not None and not isinstance(robot_name, (str, os.PathLike)):
+        raise InputValueError(f"--robot: expected a robot name or the path of a URDF file, got "
+                              f"{short_repr(robot_name)}")
     if robot_name is not None and not str(robot_name).strip():
         raise InputValueError("--robot: must not be empty: give a robot name or the path of a URDF file")
     robot_name = robot_name or spec.robots[0]
@@ -1348,10 +1371,14 @@ def run_sweep(name: str, robot_name: str | None = None, *, grids: Sequence[str] 
         raise InputValueError(f"--threads: expected a whole number in [1, {MAX_THREADS}], got {threads!r}")
     if workers is not None and (not isinstance(workers, int) or workers < 0):
         raise InputValueError(f"--workers: expected a whole number >= 0, got {workers!r}")
-    if t_final is not None and not (math.isfinite(t_final) and t_final > 0):
-        raise InputValueError(f"--t-final: must be positive, got {t_final}")
+    if t_final is not None and not (isinstance(t_final, (int, float)) and not isinstance(t_final, bool)
+                                    and math.isfinite(t_final) and t_final > 0):
+        raise InputValueError(f"--t-final: must be a positive number of seconds, got {short_repr(t_final)}")
     if q is not None and name not in ("hw6", "hw7"):
         raise InputValueError(f"--q: {name} runs seed 002's own states; only hw6 and hw7 take a set point")
+    if q is not None and (isinstance(q, (str, bytes, bool))
+                          or as_real_array(q, "--q", "a list of joint values").ndim != 1):
+        raise InputValueError(f"--q: expected a list of joint values, got {short_repr(q)}")
     connect_s = _positive_seconds(connect_timeout, "--connect-timeout") or CONNECT_TIMEOUT
     stall_s = _positive_seconds(stall_timeout, "--stall-timeout")
     if scheduler is not None:

@@ -44,17 +44,19 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import acs
+from acs import batch, sim, sweep
 from acs import dynamics as dyn
 from acs import environment as env
 from acs import identification as ident
 from acs import ik as ikm
 from acs import kinematics as kin
 from acs import linear as lin
-from acs import sim
 from acs import trajectory as traj
 from acs.control import adaptive, interaction, joint, task
+from acs.control import batch as cbatch
 from acs.control.base import PoseReference, Reference, State
 from acs.errors import AcsError, InputValueError
+from acs.experiments import scenarios
 from acs.lagrange import Lagrangian
 from acs.model_source import check_xml_shape
 from acs.newton_euler import NewtonEuler
@@ -228,6 +230,8 @@ class Target:
     aliases: dict[str, tuple[str, ...]] = field(default_factory=dict)
     #: a documented infinite return value is allowed (``effective_mass``: "the arm cannot move along n")
     allow_inf: bool = False
+    #: hostile values of an argument's own grammar, drawn beside :func:`hostile`'s (``--grid`` texts, CSV files)
+    extra: dict[str, list[Any]] = field(default_factory=dict)
 
     def fuzzable(self) -> list[str]:
         return [k for k, v in self.args.items() if not isinstance(v, _Unfuzzed)]
@@ -664,6 +668,123 @@ TARGETS: list[Target] = [
 ]
 
 
+# ------------------------------------------------------------------------------ batch, loops and sweeps
+
+Q3B = np.array([Q3, Q3 + 0.2])  # two rollouts
+V3B = np.array([V3, -V3])
+LOOP_RRR = scenarios.hw6_loops(RRR, quick=True)["pd_gravity"].with_timing(t_final=0.02)
+HW6 = sweep.get_spec("hw6")
+
+
+def _batch_summary(res: Any) -> Any:
+    """What a :class:`~acs.batch.BatchResult` asserts: each rollout ``ok`` with finite final state, metrics and
+    logs, or declared diverged (then its own rows may hold NaN). The settling time's documented ``inf`` ("outside
+    the band at the end") is kept out of the check; a NaN there is not."""
+    ok = np.asarray(res.status) == "ok"
+    out: dict[str, Any] = {"final_q": res.final_q[ok], "final_v": res.final_v[ok]}
+    for k, val in res.metrics.items():
+        val = np.asarray(val)[ok]
+        out[k] = np.where(np.isposinf(val), -1.0, val) if k == "settling_time" else val
+    for k in batch._LOGS:
+        log = getattr(res, k)
+        if log is not None:
+            out[k] = np.concatenate([log[b, : res.length[b]] for b in np.flatnonzero(ok)] or [np.zeros((0, 3))])
+    return out
+
+
+def _simulate_batch(*, kp: Any = 200.0, kd: Any = 30.0, **kw: Any) -> Any:
+    controller = cbatch.BatchPDGravity(RRR, np.full((2, 3), kp), np.full((2, 3), kd))
+    return _batch_summary(batch.simulate_batch(sim.Plant(RRR), controller, **kw))
+
+
+def _sweep_summary(out: Any) -> Any:
+    """A sweep's rows: every sample ``ok`` with finite numbers, or its status naming its failure (its
+    metric columns NaN by design: ``fail_time`` is NaN for an ``ok`` sample, the metrics for a failed one)."""
+    rows = out.rows if hasattr(out, "rows") else out
+    keep = []
+    for r in rows:
+        if r.get("status", "ok") != "ok":
+            continue
+        keep.append({k: (-1.0 if k == "settling_time" and v == math.inf else v) for k, v in r.items()
+                     if k != "fail_time" and not isinstance(v, str)})
+    return keep
+
+
+def _csv_file(text: Any) -> Any:
+    """``read_table`` of a file holding ``text`` (str or bytes as written); the row count and the columns."""
+    with tempfile.TemporaryDirectory(prefix="acs_fuzz_") as tmp:
+        path = Path(tmp) / "samples.csv"
+        if isinstance(text, bytes):
+            path.write_bytes(text)
+        elif isinstance(text, str):
+            path.write_text(text)
+        else:
+            return sweep.read_table(text)  # not file content: read_table's own argument, as given
+        rows = sweep.read_table(path)
+    return len(rows), sorted({k for r in rows for k in r})
+
+
+_CSV = "sample,wn,status,e_J1\n0,4.0,ok,0.001\n1,8.0,diverged,nan\n"
+
+_GRIDS = ["wn", "wn=", "wn=1:2", "wn=1:2:3:4", "wn=a:b:3", "wn=1:2:0", "wn=1:2:-5", "wn=1:2:1e9", "wn=nan",
+          "wn=inf", "wn=-1", "wn=0", "wn=1e300", "wn=2e6", "wn=1,,2", "wn=1:2:2.5", "law=pd_g", "law=nope",
+          "law=", "zeta=0:1:100001", "nonsense=1", "=1", "wn=１", "wn=1_0", "wn=0x10", " wn = 4 ", "wn=4\n",
+          "wn=4=5", "wn=4;rm", "wn=" + "9" * 400, "wn=1:1e308:3"]
+
+BATCH_TARGETS: list[Target] = [
+    # ----------------------------------------------------------------- acs.batch
+    Target("simulate_batch", _simulate_batch,
+           {"q0": Q3B, "v0": V3B, "reference": fixed(_joint_ref()), "t_final": 0.02, "dt": 1e-3, "substeps": 2,
+            "method": "rk4", "threads": 1, "v_max": 1e3, "log": True, "log_pose": True, "settle_from": 0.005,
+            "settle_band": 0.02, "name": "fuzz", "block": 1, "kp": 200.0, "kd": 30.0},
+           {"kp": ("kp",), "kd": ("kd",)}),
+    Target("simulate_batch/shared row, no logs", _simulate_batch,
+           {"q0": Q3, "v0": V3, "reference": fixed(_joint_ref()), "t_final": 0.01, "dt": 2e-3, "method": "euler",
+            "log": False, "block": None, "settle_from": 0.0}),
+    # ----------------------------------------------------------------- acs.loop
+    Target("loop.simulate", lambda **kw: acs.loop.simulate(LOOP_RRR, log_pose=False, **kw),
+           {"wn": 4.0, "zeta": 1.0, "name": "fuzz"}),
+    Target("loop.simulate_batch", lambda **kw: _batch_summary(acs.loop.simulate_batch(LOOP_RRR, **kw)),
+           {"params": {"wn": np.array([2.0, 4.0])}, "threads": 1, "log": True, "settle_from": 0.0,
+            "settle_band": 0.02, "block": 1}, {"params": ("wn", "params")}),
+    Target("loop.simulate_batch/wn", lambda wn, zeta: _batch_summary(acs.loop.simulate_batch(
+        LOOP_RRR, {"wn": wn, "zeta": zeta}, log=False)), {"wn": np.array([2.0, 4.0]), "zeta": 1.0},
+           {"wn": ("params",), "zeta": ("params",)}),
+    Target("Loop.with_timing", lambda **kw: acs.loop.simulate(LOOP_RRR.with_timing(**kw), log_pose=False),
+           {"t_final": 0.01, "dt": 2e-3, "substeps": 1, "method": "rk4", "v_max": 1e3}),
+    Target("loop.linearize", _reim(lambda **kw: acs.loop.linearize(LOOP_RRR, **kw).poles), {"wn": 4.0, "zeta": 1.0}),
+    # ----------------------------------------------------------------- acs.sweep
+    Target("sweep.parse_grid", lambda text: sweep.parse_grid(text, HW6), {"text": "wn=1:20:4"},
+           {"text": ("--grid", "of hw6", "of law")}, extra={"text": _GRIDS}),
+    Target("sweep.parse_percent", sweep.parse_percent, {"text": "10%"}, {"text": ("--mass-error",)},
+           extra={"text": ["%", "10%%", "100%", "-1%", "nan%", "inf", "1e400%", " 5 % ", "0x1%", "½%", "99.9999%"]}),
+    Target("sweep.sample_table", lambda **kw: sweep.sample_table(HW6, RRR, **kw),
+           {"grids": ["wn=2:8:3", "zeta=0.7,1.0"], "samples": None, "mass_error": None, "seed": 0},
+           {"grids": ("--grid", "of hw6", "of law", "samples"), "samples": ("--samples",),
+            "mass_error": ("--mass-error",), "seed": ("--seed",)},
+           extra={"grids": [[g] for g in _GRIDS] + [["wn=1:2:1000", "zeta=0:1:1001"], ["wn=2", "wn=3"], "wn=2"],
+                  "mass_error": [1.0, -0.1, math.nan, "10%"], "samples": [0, 10**7, 2.0]}),
+    Target("sweep.sample_table/mass error", lambda **kw: sweep.sample_table(sweep.get_spec("hw7"), RRR, **kw),
+           {"grids": [], "samples": 3, "mass_error": 0.1, "seed": 7},
+           {"grids": ("--grid",), "samples": ("--samples",), "mass_error": ("--mass-error",), "seed": ("--seed",)},
+           extra={"seed": [-1, 2**64, 2**64 - 1, 1.5, "7"], "mass_error": ["10%", "100%", "x%"]}),
+    Target("sweep.run_sweep", lambda **kw: _sweep_summary(sweep.run_sweep(workers=0, plots=False, **kw)),
+           {"name": "hw6", "robot_name": "rrr", "grids": ["wn=2,6"], "samples": None, "mass_error": None, "seed": 0,
+            "chunk_size": 1, "threads": 1, "quick": True, "t_final": 0.02, "q": None},
+           {"name": ("sweepable experiment",), "robot_name": ("--robot", "robot"), "grids": ("--grid",),
+            "samples": ("--samples",), "mass_error": ("--mass-error",), "seed": ("--seed",),
+            "chunk_size": ("chunk",), "threads": ("--threads", "threads"), "t_final": ("--t-final", "t_final"),
+            "q": ("--q", "q")},
+           extra={"t_final": [1e-9, 1e9, 0.0015, 1e-3], "q": [[0.1, 0.2], [math.nan, 0.0, 0.0], [100.0, 0.0, 0.0]],
+                  "threads": [0, 10**5, 300], "chunk_size": [0, 2**62]}),
+    Target("sweep.read_table", _csv_file, {"text": _CSV}, {"text": ("samples.csv", "text", "table")},
+           extra={"text": [b"\xff\xfe\x00garbage", "sample,wn\n0\n", "sample,wn\n0,1,2,3\n", "", "\n\n",
+                           "a" * 100_000, "\x00\x00", 'a,b\n"unclosed,1\n', "sample\n" + "1\n" * 1000,
+                           "/nonexistent/samples.csv", Path("/nonexistent/samples.csv"), Path("/")]}),
+]
+TARGETS += BATCH_TARGETS
+
+
 @pytest.mark.parametrize("target", TARGETS, ids=[t.name for t in TARGETS])
 def test_valid_arguments_give_finite_results(target: Target) -> None:
     """The valid arguments themselves must pass (otherwise the fuzzing below tests nothing)."""
@@ -675,7 +796,10 @@ def test_valid_arguments_give_finite_results(target: Target) -> None:
 @given(data=st.data())
 def test_hostile_argument_gives_acs_error_or_finite_result(target: Target, data: st.DataObject) -> None:
     corrupt = data.draw(st.sampled_from(target.fuzzable()), label="argument")
-    bad = data.draw(hostile(target.args[corrupt]), label="value")
+    strategy = hostile(target.args[corrupt])
+    if corrupt in target.extra:
+        strategy = st.one_of(st.sampled_from(target.extra[corrupt]), strategy)
+    bad = data.draw(strategy, label="value")
     check(target, corrupt, bad)
 
 
@@ -746,6 +870,55 @@ def test_match_poles_and_discrete_to_continuous_refuse_what_has_no_answer() -> N
     a, b = lin.match_poles([-1.0, -2.0, -3.0], [-3.1, -0.9, -2.2])
     np.testing.assert_array_equal(a, [-1.0, -2.0, -3.0])
     np.testing.assert_array_equal(b, [-0.9, -2.2, -3.1])
+
+
+# ------------------------------------------------------------------ what the fuzzing found in batch, loop, sweep
+
+
+def _table_file(tmp_path: Path, content: str | bytes) -> Path:
+    path = tmp_path / "samples.csv"
+    (path.write_bytes if isinstance(content, bytes) else path.write_text)(content)
+    return path
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda tmp: sweep.parse_grid(math.nan, HW6), "^--grid: expected a text"),
+    (lambda tmp: sweep.sample_table(HW6, RRR, grids="wn=2"), "^--grid: expected a list"),
+    (lambda tmp: sweep.sample_table(HW6, RRR, grids=None), "^--grid: expected a list"),
+    (lambda tmp: sweep.sample_table(sweep.get_spec("hw7"), RRR, samples=3, mass_error=-math.inf),
+     r"^--mass-error: expected a fraction in \[0, 1\)"),
+    (lambda tmp: sweep.read_table(1.5), "^read_table: expected the path"),
+    (lambda tmp: sweep.read_table(tmp / "missing.csv"), "missing.csv: cannot read the table"),
+    (lambda tmp: sweep.read_table(_table_file(tmp, b"\xff\xfe\x00garbage")), r"samples.csv: not a sweep table"),
+    (lambda tmp: sweep.read_table(_table_file(tmp, "sample,wn\n0\n")), "line 2 has 1 fields, the header 2"),
+    (lambda tmp: sweep.read_table(_table_file(tmp, "sample,wn\n0,1,2\n")), "line 2 has 3 fields, the header 2"),
+    (lambda tmp: sweep.run_sweep(["hw6"], workers=0), "sweepable experiment"),
+    (lambda tmp: sweep.run_sweep("hw6", ["rrr"], workers=0), "^--robot: expected a robot name"),
+    (lambda tmp: sweep.run_sweep("hw6", "rrr", t_final="1.0", workers=0), "^--t-final: must be a positive number"),
+    (lambda tmp: sweep.run_sweep("hw6", "rrr", q=1e308, workers=0), "^--q: expected a list of joint values"),
+    (lambda tmp: acs.loop.simulate_batch(LOOP_RRR, math.nan), "^params: expected a mapping"),
+    (lambda tmp: acs.loop.simulate_batch(LOOP_RRR, {"wn": [1.0, [2.0, 3.0]]}), "^params: expected one value"),
+    (lambda tmp: acs.loop.simulate_batch(LOOP_RRR, {"wn": [math.nan, 4.0]}), "^wn: must be"),
+    (lambda tmp: acs.loop.simulate_batch(LOOP_RRR, {"wn": [2.0, 4.0], "zeta": -1.0}), "^zeta: must be"),
+    (lambda tmp: _simulate_batch(q0=Q3B, reference=_joint_ref(), t_final=0.01, dt=1e-3, kd=1 + 1j),
+     "^kd: expected real numbers, got complex"),
+])
+def test_batch_loop_and_sweep_refuse_what_the_fuzzing_found(tmp_path: Path, call, match) -> None:
+    """Each was a TypeError, ValueError, OverflowError, UnicodeDecodeError or ComplexWarning (or, for the
+    batched law's ωn = NaN, an error naming the derived gain kp): now one InputValueError naming the argument."""
+    with pytest.raises(AcsError, match=match):
+        call(tmp_path)
+
+
+def test_batch_overflowing_state_is_declared_diverged_without_a_warning() -> None:
+    """ζ = 2⁷⁰ makes Kd ≈ 1e21: the rollouts overflow within a period; the lockstep guard declares them
+    diverged instead of numpy's "overflow encountered in dot" escaping."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        res = acs.loop.simulate_batch(LOOP_RRR, {"wn": np.array([2.0, 4.0]), "zeta": 2.0**70}, log=False)
+    assert list(res.status) == ["diverged", "diverged"]
+    assert all("simulation diverged" in m for m in res.message)
+    assert np.all(np.isfinite(res.final_q)) and np.all(np.isfinite(res.final_v))
 
 
 def test_zzz_tally() -> None:

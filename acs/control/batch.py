@@ -37,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import DimensionError, InputValueError
+from ..errors import DimensionError, InputValueError, as_real_array
 from ..robot import Robot
 from .base import Reference, State
 from .joint import IndependentJoint, check_gain, inertia_mode
@@ -69,9 +69,7 @@ def batch_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -
     A scalar or ``(n,)`` is shared (checked by :func:`acs.control.joint.check_gain`); ``(B, n)`` or
     ``(B, 1)`` gives one row per rollout.
     """
-    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-    if arr is None:
-        raise InputValueError(f"{name}: expected numbers, got {value!r}")
+    arr = as_real_array(value, name, "numbers")  # a complex gain is refused, not run as its real part
     if arr.ndim <= 1:
         return check_gain(arr, n, name, positive=positive)[:, None].copy()
     if arr.ndim != 2 or arr.shape[1] not in (1, n):

@@ -130,8 +130,8 @@ def hw6_loops(robot: Robot, *, q_d: Any = None, wn: float | None = None, quick: 
         def build(rows: list[dict[str, Any]]) -> Any:
             if any(r["kp"] is not None or r["kd"] is not None for r in rows):
                 return cb.BatchLoop([law(at)(r) for r in rows])
-            wn_ = np.array([r["wn"] for r in rows])[:, None]
-            zeta = np.array([r["zeta"] for r in rows])[:, None]
+            wn_ = np.array([as_positive(r["wn"], "wn") for r in rows])[:, None]  # refused as the single law does
+            zeta = np.array([as_positive(r["zeta"], "zeta", allow_zero=True) for r in rows])[:, None]
             kp, kd = wn_**2 * J[None, :], 2.0 * zeta * wn_ * J[None, :]
             if at is None:
                 return cb.BatchPD(robot, kp, kd)
