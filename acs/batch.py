@@ -23,6 +23,7 @@ are not kept in lockstep: ``result(i).violations`` is None and no JointLimitWarn
 from __future__ import annotations
 
 import json
+import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +38,7 @@ from .control.batch import BatchLoop, BatchReference
 from .errors import MAX_MAGNITUDE, DimensionError, InputValueError, SimulationError, as_int, as_positive, as_real_array
 from .robot import load, nearest_turn
 from .sim import (
+    ENERGY_SAMPLES,
     LIMIT_TOL,
     JointLimitWarning,
     Plant,
@@ -57,6 +59,7 @@ MAX_LOG_BYTES = 2 * 1024**3
 
 _LOGS = ("q", "v", "a", "tau", "q_ref", "v_ref", "a_ref")
 _METRICS = ("final_error", "settling_time", "peak_torque", "overshoot")
+_ENERGY = ("energy_residual", "energy_residual_relative")
 
 
 @dataclass
@@ -73,6 +76,13 @@ class BatchResult:
       ``settle_band`` × ``|e_i(settle_from)|`` (0 if it never leaves, inf if it is outside at the end) [s];
     - ``peak_torque``: ``max_t |τ_i|`` [N m | N];
     - ``overshoot``: ``max_t max(0, −e_i sign e_i(settle_from)) / |e_i(settle_from)|`` (0 when e_i(settle_from) = 0).
+
+    and two (B,) arrays, the energy balance ``E(T) − E(0) = W_τ(T) − D(T)`` of :func:`acs.sim.simulate` at the end
+    of each rollout (accumulated step by step, no logs needed; NaN for a rollout that diverged):
+
+    - ``energy_residual``: ``|E(T) − E(0) − W_τ(T) + D(T)|`` [J];
+    - ``energy_residual_relative``: that over the rollout's energy scale (the largest of T(0), T(T),
+      ``|U(T) − U(0)|``, ``max_t |W_τ|`` and ``D(T)``; 0 when all vanish).
     """
 
     t: NDArray[np.float64]
@@ -265,6 +275,26 @@ def _is_pose_reference(reference: Any) -> bool:
     return False
 
 
+def _end_balance(plant: Plant, Q0: NDArray[np.float64], V0: NDArray[np.float64], QN: NDArray[np.float64],
+                 VN: NDArray[np.float64], work: NDArray[np.float64], work_max: NDArray[np.float64],
+                 loss: NDArray[np.float64], ok: NDArray[np.bool_]) -> dict[str, NDArray[np.float64]]:
+    """``energy_residual`` [J] and ``energy_residual_relative`` (B,) from each rollout's start and end states,
+    the work of its held torques and its friction loss (the balance of :func:`acs.sim._energy_balance` at the
+    last sample); NaN where ``ok`` is False or a figure is not finite."""
+    B = Q0.shape[0]
+    drift, rel = np.full(B, np.nan), np.full(B, np.nan)
+    for b in np.flatnonzero(ok):
+        if not (np.all(np.isfinite(QN[b])) and np.all(np.isfinite(VN[b])) and math.isfinite(work[b])
+                and math.isfinite(loss[b])):
+            continue
+        T0, U0 = plant._energy_parts(Q0[b], V0[b])
+        TN, UN = plant._energy_parts(QN[b], VN[b])
+        drift[b] = abs(TN + UN - T0 - U0 - work[b] + loss[b])
+        scale = max(T0, TN, abs(UN - U0), float(work_max[b]), float(loss[b]))
+        rel[b] = drift[b] / scale if scale > 0 else 0.0
+    return {"energy_residual": drift, "energy_residual_relative": rel}
+
+
 # ----------------------------------------------------------------------------- simulate_batch
 
 
@@ -388,6 +418,15 @@ def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArra
     message = [""] * B
     final_q = np.zeros((B, n))
     final_v = np.zeros((B, n))
+    # the energy balance per rollout, as simulate's _energy_balance takes it from its logs: the exact work
+    # Σ τ·Δq of the held torques and the friction power f(q̇)·q̇, summed per joint in the hot loop (three
+    # in-place operations a period) and per rollout at the sampling stride of ENERGY_SAMPLES
+    work_j = np.zeros(m)
+    dq = np.empty(m)
+    work_max = np.zeros(B)
+    rubs = viscous is not None or coulomb is not None
+    power_j = np.zeros(m) if rubs else None
+    stride = max(1, (N - 1) // ENERGY_SAMPLES)
 
     h = dt / substeps
     tables = _rk4_tables(h)
@@ -464,6 +503,7 @@ def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArra
             final_q[active] = Qk[active]
             final_v[active] = Vk[active]
             break
+        q_start = q
         for sub in range(substeps):
             a1 = acc(q, v, tau)
             if sub == 0 and logs is not None:
@@ -477,6 +517,15 @@ def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArra
                 v = S[1]
             else:
                 q, v = euler_step(q, v, a1, h)
+        np.subtract(q, q_start, out=dq)
+        dq *= tau
+        work_j += dq
+        if k % stride == 0:
+            np.maximum(work_max, np.abs(work_j.reshape(B, n).sum(axis=1)), out=work_max)
+        if power_j is not None:
+            f = friction_torque(v, viscous, coulomb, eps)
+            f *= v
+            power_j += f  # the samples 1 … N − 1; the trapezoid's halves at the ends below
         total = float(v.dot(v))  # ≥ every rollout's |q̇|²: one dot product when nothing is near the guard
         if total > vmax2 or total != total:
             Vb = v.reshape(B, n)
@@ -511,7 +560,17 @@ def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArra
     settling[inside] = t_log[np.minimum(nxt, N - 1)][inside] - settle_from
     settling[band == 0] = 0.0
     final_e, settling, peak, overshoot = final_e.T.copy(), settling.T.copy(), peak.T.copy(), overshoot.T.copy()
-    metrics = {"final_error": final_e, "settling_time": settling, "peak_torque": peak, "overshoot": overshoot}
+    work = work_j.reshape(B, n).sum(axis=1)
+    np.maximum(work_max, np.abs(work), out=work_max)
+    loss = np.zeros(B)
+    if power_j is not None:
+        def end_power(V: NDArray[np.float64]) -> NDArray[np.float64]:
+            f = friction_torque(V.reshape(m), viscous, coulomb, eps)
+            return (f * V.reshape(m)).reshape(B, n).sum(axis=1)
+
+        loss = dt * (power_j.reshape(B, n).sum(axis=1) + 0.5 * end_power(V0) - 0.5 * end_power(final_v))
+    metrics = {"final_error": final_e, "settling_time": settling, "peak_torque": peak, "overshoot": overshoot,
+               **_end_balance(plant, Q0, V0, final_q, final_v, work, work_max, loss, status == "ok")}
     meta = {"robot": robot.name, "controller": type(controller).__name__, "dt": dt, "substeps": substeps,
             "method": method, "name": name, "t_final": t_final, "threads": int(threads), "log_pose": log_pose,
             "settle_from": settle_from, "settle_band": settle_band, "joint_types": robot.joint_types}
@@ -574,6 +633,19 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
                                                       else np.inf)
                 metrics["overshoot"][b, i] = (np.max(np.maximum(0.0, -e[k0:, i] * np.sign(e0[i]))) / abs(e0[i])
                                               if e0[i] != 0 else 0.0)
+    work, work_max, loss = np.zeros(B), np.zeros(B), np.zeros(B)
+    for b, r in enumerate(results):  # the balance from each run's logs, as the lockstep accumulates it
+        w = np.cumsum(np.einsum("ij,ij->i", r.tau[:-1], np.diff(r.q, axis=0)))
+        work[b], work_max[b] = (w[-1], np.max(np.abs(w))) if w.size else (0.0, 0.0)
+        f = friction_torque(r.v, plant.viscous if plant.has_friction else None,
+                            plant.coulomb if plant.has_coulomb else None, plant.coulomb_eps)
+        if f is not None:
+            p = np.einsum("ij,ij->i", f, r.v)
+            loss[b] = float(np.sum(0.5 * (p[1:] + p[:-1]) * dt))
+    ok = np.array([r.status == "ok" for r in results], dtype=bool)
+    metrics.update(_end_balance(plant, Q0, V0, np.array([r.q[-1] for r in results]),
+                                np.array([r.v[-1] for r in results]), work, work_max, loss,
+                                ok & (not plant.has_wrench)))
     res = BatchResult(t_log, length, np.array([r.status for r in results], dtype=str),
                       np.array([np.nan if r.fail_time is None else r.fail_time for r in results]),
                       np.array([-1 if r.fail_joint is None else r.fail_joint for r in results], dtype=np.int64),

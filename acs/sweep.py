@@ -524,6 +524,7 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
         d["overshoot"] = float(np.max(res.metrics["overshoot"][b])) if ok else math.nan
         d["peak_torque"] = float(np.max(res.metrics["peak_torque"][b])) if ok else math.nan
         d["step_omega_h"] = float(omega_h[b])
+        d["energy_residual"] = float(res.metrics["energy_residual_relative"][b])  # NaN if it diverged
         d.update(theory[b])
         out.append(d)
     return out
@@ -580,15 +581,18 @@ def _closed_loop_rates(setup: Setup, res: Any) -> NDArray[np.float64]:
 
 def _step_guard(spec: SweepSpec, robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any], setup: Setup,
                 res: Any) -> tuple[NDArray[np.float64], dict[int, tuple[float, int]]]:
-    """The single run's step-size rule per sample: ``|λ| h`` of the closed loop at the final state and,
-    for every sample that did not diverge with ``|λ| h`` above :data:`acs.sim.STEP_FRACTION` (RK4: 0.2),
-    a re-run with :data:`GUARD_SUBSTEPS` substeps. A sample that diverges there, or ends elsewhere, is
-    the integrator's artefact: ``{b: (fail_time, fail_joint)}`` (NaN, 0 when it ends elsewhere)."""
+    """The single run's physics guards per sample: ``|λ| h`` of the closed loop at the final state and the
+    energy balance (``energy_residual_relative``); every sample that did not diverge with ``|λ| h`` above
+    :data:`acs.sim.STEP_FRACTION` (RK4: 0.2) or a residual above :data:`acs.sim.ENERGY_DRIFT_TOL` is re-run
+    with :data:`GUARD_SUBSTEPS` substeps. A sample that diverges there, or ends elsewhere, is the
+    integrator's artefact: ``{b: (fail_time, fail_joint)}`` (NaN, 0 when it ends elsewhere)."""
     from .batch import simulate_batch
-    from .sim import STEP_FRACTION
+    from .sim import ENERGY_DRIFT_TOL, STEP_FRACTION
 
     omega_h = _closed_loop_rates(setup, res) * setup.dt
-    fast = [b for b in range(len(rows)) if res.status[b] == "ok" and omega_h[b] > STEP_FRACTION["rk4"]]
+    drift = res.metrics["energy_residual_relative"]
+    fast = [b for b in range(len(rows)) if res.status[b] == "ok"
+            and (omega_h[b] > STEP_FRACTION["rk4"] or drift[b] > ENERGY_DRIFT_TOL)]
     if not fast:
         return omega_h, {}
     sub = [rows[b] for b in fast]

@@ -588,3 +588,67 @@ def test_integrator_artefact_is_marked_and_a_resolved_fast_sample_stays_ok():
         res = sim.simulate(plant, PDGravity(robot, 200.0**2 * J, 2 * 0.05 * 200.0 * J), q0=robot.home(),
                            reference=trajectory.step(robot.home(), q_d, 1.0), t_final=2.0, dt=1e-3, substeps=16)
     assert res.status == "diverged"
+
+
+def _energy_from_logs(plant, res, b):
+    """|E(T) − E(0) − W_τ(T) + D(T)| of rollout b from its logs: Plant.energy at both ends, the work of
+    the held torques Σ τ_k·(q_{k+1} − q_k), and the friction loss by the trapezoidal rule."""
+    import numpy as np
+
+    q, v, tau, t = res.q[b], res.v[b], res.tau[b], res.t
+    work = float(np.sum(np.einsum("ij,ij->i", tau[:-1], np.diff(q, axis=0))))
+    f = plant.viscous * v + plant.coulomb * np.tanh(v / plant.coulomb_eps)
+    p = np.einsum("ij,ij->i", f, v)
+    loss = float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(t)))
+    return abs(plant.energy(q[-1], v[-1]) - plant.energy(q[0], v[0]) - work + loss)
+
+
+def test_batch_energy_balance_per_rollout_matches_the_logs_in_lockstep_and_per_rollout():
+    """The lockstep's per-rollout energy residual (accumulated without logs) equals the balance taken from
+    the logs with Plant.energy, viscous and Coulomb friction included; the per-rollout path (a BatchLoop of
+    single-run laws) gives the same figures; RK4 at 1 ms balances to < 1e-5 of the energy scale, semi-implicit
+    Euler at 5 ms does not (the single run's ENERGY_DRIFT_TOL tells them apart)."""
+    import numpy as np
+
+    from acs import load, sim
+    from acs.batch import simulate_batch
+    from acs.control import batch as cb
+    from acs.control.base import Reference
+    from acs.control.joint import PD
+
+    robot = load("rrr")
+    motors = sim.MotorModel(np.full(3, 1e-4), np.full(3, 50.0), np.full(3, 2e-4), np.full(3, 0.02), 1e-3)
+    plant = sim.Plant(robot, motors=motors)
+    assert plant.has_friction and plant.has_coulomb
+    kp, kd = np.array([[400.0] * 3, [900.0] * 3, [100.0] * 3]), np.array([[40.0] * 3, [60.0] * 3, [5.0] * 3])
+    q0 = np.array([[0.1, 0.5, -0.4], [0.2, 0.3, -0.2], [0.0, 0.8, -1.0]])
+    ref = Reference(np.array([0.4, 0.9, -0.6]), np.zeros(3), np.zeros(3))
+    kw = dict(q0=q0, reference=ref, t_final=0.6, dt=1e-3)
+    lock = simulate_batch(plant, cb.BatchPD(robot, kp, kd), **kw)
+    loop = simulate_batch(plant, cb.BatchLoop([PD(robot, kp[b], kd[b]) for b in range(3)]), **kw)
+    assert list(lock.status) == ["ok"] * 3 and list(loop.status) == ["ok"] * 3
+    for b in range(3):
+        ref_b = _energy_from_logs(plant, lock, b)
+        assert ref_b > 0
+        np.testing.assert_allclose(lock.metrics["energy_residual"][b], ref_b, rtol=1e-6, atol=1e-13)
+        np.testing.assert_allclose(loop.metrics["energy_residual"][b], _energy_from_logs(plant, loop, b),
+                                   rtol=1e-6, atol=1e-13)
+    np.testing.assert_allclose(loop.metrics["energy_residual_relative"], lock.metrics["energy_residual_relative"],
+                               rtol=1e-3, atol=1e-12)
+    assert np.all(lock.metrics["energy_residual_relative"] < 1e-5)  # 4e-8, 8e-7, 2e-8 (the stiff tanh's trapezoid)
+    coarse = simulate_batch(plant, cb.BatchPD(robot, kp, kd), q0=q0, reference=ref, t_final=0.6, dt=5e-3,
+                            method="euler", log=False)
+    assert np.all(coarse.metrics["energy_residual_relative"] > sim.ENERGY_DRIFT_TOL)
+
+
+def test_energy_balance_alone_marks_the_integrator_artefact(monkeypatch):
+    """hw6 PD + g at ωn = 200 rad/s, ζ = 0.05 (the artefact of the test above): its energy balance misses by
+    58 % of the run's energy scale, so with the step-size rule switched off the energy guard alone sends
+    it to the re-run with substeps, which marks it; ωn = 4 balances to 1e-9 and stays ok."""
+    from acs import sim
+
+    monkeypatch.setitem(sim.STEP_FRACTION, "rk4", math.inf)
+    out = run_sweep("hw6", "rrr", grids=["law=pd_g", "wn=4,200", "zeta=0.05"], t_final=2.0, workers=0)
+    by = {r["wn"]: r for r in out.rows}
+    assert by[200.0]["status"] == "step_too_large" and by[200.0]["energy_residual"] > 0.1
+    assert by[4.0]["status"] == "ok" and by[4.0]["energy_residual"] < 1e-8
