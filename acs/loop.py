@@ -162,7 +162,7 @@ def _rows(loop: Loop, params: Mapping[str, ArrayLike]) -> list[Params]:
     B = sizes.pop() if sizes else 1
     if B < 1:
         raise InputValueError("params: no values to run")
-    return [loop.parameters(**{k: (v[b].item() if v.ndim == 1 else (v[b] if v.ndim else v.item()))
+    return [loop.parameters(**{k: (np.asarray(v[b]).item() if v.ndim == 1 else (v[b] if v.ndim else v.item()))
                                for k, v in cols.items()}) for b in range(B)]
 
 

@@ -693,8 +693,17 @@ def _batch_summary(res: Any) -> Any:
 
 
 def _simulate_batch(*, kp: Any = 200.0, kd: Any = 30.0, **kw: Any) -> Any:
-    controller = cbatch.BatchPDGravity(RRR, np.full((2, 3), kp), np.full((2, 3), kd))
+    controller = cbatch.BatchPDGravity(RRR, kp, kd)  # (B, n) gains give B
     return _batch_summary(batch.simulate_batch(sim.Plant(RRR), controller, **kw))
+
+
+def _run_sweep(**kw: Any) -> Any:
+    """A tiny in-process sweep. A valid ``t_final`` above 0.05 s runs as 0.05 s: its cost grows with it (180 s
+    of hw6 is minutes of honest work, not a hang), and it takes the same checks as any valid value."""
+    t = kw.get("t_final")
+    if isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) and 0.05 < t <= 1e4:
+        kw["t_final"] = 0.05
+    return _sweep_summary(sweep.run_sweep(workers=0, plots=False, **kw))
 
 
 def _sweep_summary(out: Any) -> Any:
@@ -731,28 +740,32 @@ _GRIDS = ["wn", "wn=", "wn=1:2", "wn=1:2:3:4", "wn=a:b:3", "wn=1:2:0", "wn=1:2:-
           "law=", "zeta=0:1:100001", "nonsense=1", "=1", "wn=１", "wn=1_0", "wn=0x10", " wn = 4 ", "wn=4\n",
           "wn=4=5", "wn=4;rm", "wn=" + "9" * 400, "wn=1:1e308:3"]
 
+#: a finite ωn or ζ too large for the gains they make (Kp = ωn² J, Kd = 2 ζ ωn J) is refused by that gain's name
+_GAINS = {"wn": ("kp",), "zeta": ("kd",)}
+
 BATCH_TARGETS: list[Target] = [
     # ----------------------------------------------------------------- acs.batch
     Target("simulate_batch", _simulate_batch,
            {"q0": Q3B, "v0": V3B, "reference": fixed(_joint_ref()), "t_final": 0.02, "dt": 1e-3, "substeps": 2,
             "method": "rk4", "threads": 1, "v_max": 1e3, "log": True, "log_pose": True, "settle_from": 0.005,
-            "settle_band": 0.02, "name": "fuzz", "block": 1, "kp": 200.0, "kd": 30.0},
+            "settle_band": 0.02, "name": "fuzz", "block": 1, "kp": np.full((2, 3), 200.0), "kd": np.full((2, 3), 30.0)},
            {"kp": ("kp",), "kd": ("kd",)}),
     Target("simulate_batch/shared row, no logs", _simulate_batch,
            {"q0": Q3, "v0": V3, "reference": fixed(_joint_ref()), "t_final": 0.01, "dt": 2e-3, "method": "euler",
             "log": False, "block": None, "settle_from": 0.0}),
     # ----------------------------------------------------------------- acs.loop
     Target("loop.simulate", lambda **kw: acs.loop.simulate(LOOP_RRR, log_pose=False, **kw),
-           {"wn": 4.0, "zeta": 1.0, "name": "fuzz"}),
+           {"wn": 4.0, "zeta": 1.0, "name": "fuzz"}, _GAINS),
     Target("loop.simulate_batch", lambda **kw: _batch_summary(acs.loop.simulate_batch(LOOP_RRR, **kw)),
            {"params": {"wn": np.array([2.0, 4.0])}, "threads": 1, "log": True, "settle_from": 0.0,
             "settle_band": 0.02, "block": 1}, {"params": ("wn", "params")}),
     Target("loop.simulate_batch/wn", lambda wn, zeta: _batch_summary(acs.loop.simulate_batch(
         LOOP_RRR, {"wn": wn, "zeta": zeta}, log=False)), {"wn": np.array([2.0, 4.0]), "zeta": 1.0},
-           {"wn": ("params",), "zeta": ("params",)}),
+           {"wn": ("params", "kp"), "zeta": ("params", "kd")}),
     Target("Loop.with_timing", lambda **kw: acs.loop.simulate(LOOP_RRR.with_timing(**kw), log_pose=False),
            {"t_final": 0.01, "dt": 2e-3, "substeps": 1, "method": "rk4", "v_max": 1e3}),
-    Target("loop.linearize", _reim(lambda **kw: acs.loop.linearize(LOOP_RRR, **kw).poles), {"wn": 4.0, "zeta": 1.0}),
+    Target("loop.linearize", _reim(lambda **kw: acs.loop.linearize(LOOP_RRR, **kw).poles), {"wn": 4.0, "zeta": 1.0},
+           _GAINS),
     # ----------------------------------------------------------------- acs.sweep
     Target("sweep.parse_grid", lambda text: sweep.parse_grid(text, HW6), {"text": "wn=1:20:4"},
            {"text": ("--grid", "of hw6", "of law")}, extra={"text": _GRIDS}),
@@ -768,7 +781,7 @@ BATCH_TARGETS: list[Target] = [
            {"grids": [], "samples": 3, "mass_error": 0.1, "seed": 7},
            {"grids": ("--grid",), "samples": ("--samples",), "mass_error": ("--mass-error",), "seed": ("--seed",)},
            extra={"seed": [-1, 2**64, 2**64 - 1, 1.5, "7"], "mass_error": ["10%", "100%", "x%"]}),
-    Target("sweep.run_sweep", lambda **kw: _sweep_summary(sweep.run_sweep(workers=0, plots=False, **kw)),
+    Target("sweep.run_sweep", _run_sweep,
            {"name": "hw6", "robot_name": "rrr", "grids": ["wn=2,6"], "samples": None, "mass_error": None, "seed": 0,
             "chunk_size": 1, "threads": 1, "quick": True, "t_final": 0.02, "q": None},
            {"name": ("sweepable experiment",), "robot_name": ("--robot", "robot"), "grids": ("--grid",),
@@ -919,6 +932,14 @@ def test_batch_overflowing_state_is_declared_diverged_without_a_warning() -> Non
     assert list(res.status) == ["diverged", "diverged"]
     assert all("simulation diverged" in m for m in res.message)
     assert np.all(np.isfinite(res.final_q)) and np.all(np.isfinite(res.final_v))
+
+
+def test_loop_batch_takes_an_object_array_of_numbers_as_the_numbers() -> None:
+    """``{"wn": np.array([2.0, 4.0], dtype=object)}`` raised AttributeError (a float has no ``.item()``)."""
+    as_objects = acs.loop.simulate_batch(LOOP_RRR, {"wn": np.array([2.0, 4.0], dtype=object)}, log=False)
+    as_floats = acs.loop.simulate_batch(LOOP_RRR, {"wn": np.array([2.0, 4.0])}, log=False)
+    np.testing.assert_array_equal(as_objects.final_q, as_floats.final_q)
+    assert list(as_objects.status) == ["ok", "ok"]
 
 
 def test_zzz_tally() -> None:
