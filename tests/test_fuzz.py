@@ -7,14 +7,18 @@ either
 
 * raise an :class:`~acs.errors.AcsError` subclass whose message names the argument, or
 * return a result with no NaN or infinity anywhere (arrays, floats, dataclass fields; a
-  simulation :class:`~acs.sim.Result` that is not ``ok`` has declared its failure).
+  simulation :class:`~acs.sim.Result` that is not ``ok`` has declared its failure; a batch or a
+  sweep is judged by its rollouts or samples that are ``ok``, the others having declared theirs).
+
+Some arguments have a grammar of their own (``--grid`` texts, ``--mass-error`` percentages, CSV
+files for ``read_table``): their targets draw from a list of hostile texts besides the generic values.
 
 Any other exception (TypeError, IndexError, LinAlgError, a RuntimeWarning turned into an error,
 Boost.Python's ArgumentError, …) fails the test. Object arguments (the robot, a plant, a
 controller, a regressor) are not fuzzed: duck typing is by design.
 
 Hypothesis runs derandomized (a fixed seed, no example database) with ``ACS_FUZZ_EXAMPLES``
-examples per target (default 6: about 700 calls, well under a minute); e.g.
+examples per target (default 6: about 1000 calls, well under a minute); e.g.
 ``ACS_FUZZ_EXAMPLES=40 pytest tests/test_fuzz.py -s`` runs longer and prints the tally
 (calls / acs errors / non-acs exceptions / silent NaN / hangs). ``ACS_FUZZ_COLLECT=1`` records every
 failure instead of stopping at the first (for a probe re-run), and ``ACS_FUZZ_REPORT=path``
