@@ -82,7 +82,8 @@ class BatchResult:
 
     - ``energy_residual``: ``|E(T) − E(0) − W_τ(T) + D(T)|`` [J];
     - ``energy_residual_relative``: that over the rollout's energy scale (the largest of T(0), T(T),
-      ``|U(T) − U(0)|``, ``max_t |W_τ|`` and ``D(T)``; 0 when all vanish).
+      ``|U(T) − U(0)|``, ``max_t |W_τ|`` (sampled every max(8, N / ENERGY_SAMPLES) periods) and ``D(T)``;
+      0 when all vanish).
     """
 
     t: NDArray[np.float64]
@@ -275,6 +276,11 @@ def _is_pose_reference(reference: Any) -> bool:
     return False
 
 
+def _energy_stride(N: int) -> int:
+    """Periods between the samples of the running max |W_τ| (the energy scale) over a run of N samples."""
+    return max(8, (N - 1) // ENERGY_SAMPLES)
+
+
 def _end_balance(plant: Plant, Q0: NDArray[np.float64], V0: NDArray[np.float64], QN: NDArray[np.float64],
                  VN: NDArray[np.float64], work: NDArray[np.float64], work_max: NDArray[np.float64],
                  loss: NDArray[np.float64], ok: NDArray[np.bool_]) -> dict[str, NDArray[np.float64]]:
@@ -420,13 +426,14 @@ def _lockstep(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDArra
     final_v = np.zeros((B, n))
     # the energy balance per rollout, as simulate's _energy_balance takes it from its logs: the exact work
     # Σ τ·Δq of the held torques and the friction power f(q̇)·q̇, summed per joint in the hot loop (three
-    # in-place operations a period) and per rollout at the sampling stride of ENERGY_SAMPLES
+    # in-place operations a period) and per rollout, for the scale max |W_τ|, every `stride` periods (at most
+    # ENERGY_SAMPLES samples as the single run, and no closer than every 8 periods: the sum costs as much again)
     work_j = np.zeros(m)
     dq = np.empty(m)
     work_max = np.zeros(B)
     rubs = viscous is not None or coulomb is not None
     power_j = np.zeros(m) if rubs else None
-    stride = max(1, (N - 1) // ENERGY_SAMPLES)
+    stride = _energy_stride(N)
 
     h = dt / substeps
     tables = _rk4_tables(h)
@@ -636,7 +643,8 @@ def _per_rollout(plant: Plant, controller: Any, Q0: NDArray[np.float64], V0: NDA
     work, work_max, loss = np.zeros(B), np.zeros(B), np.zeros(B)
     for b, r in enumerate(results):  # the balance from each run's logs, as the lockstep accumulates it
         w = np.cumsum(np.einsum("ij,ij->i", r.tau[:-1], np.diff(r.q, axis=0)))
-        work[b], work_max[b] = (w[-1], np.max(np.abs(w))) if w.size else (0.0, 0.0)
+        stride = _energy_stride(len(r.t))  # the lockstep's samples of the scale
+        work[b], work_max[b] = (w[-1], max(np.max(np.abs(w[::stride])), abs(w[-1]))) if w.size else (0.0, 0.0)
         f = friction_torque(r.v, plant.viscous if plant.has_friction else None,
                             plant.coulomb if plant.has_coulomb else None, plant.coulomb_eps)
         if f is not None:
