@@ -1087,54 +1087,58 @@ def simulate(plant: Plant, controller: Controller, *, q0: ArrayLike, v0: ArrayLi
     failure: _Failure | None = None
     step_check: dict[str, float] = {}
     last = N - 1
-    for k in range(N):
-        t = k * dt
-        wrench = plant.wrench(t, q, v) if has_wrench else zero6
-        ref = ref_fn(t)
-        state = new_record(State)  # State(q, v, wrench): a frozen record without checks
-        fields = state.__dict__
-        fields["q"] = q
-        fields["v"] = v
-        fields["wrench"] = wrench
-        tau = np.asarray(controller(t, state, ref), dtype=float)
-        if tau.shape != shape:
-            raise SimulationError(f"controller {type(controller).__name__} returned shape {tau.shape}, expected ({n},)")
-        if ref.__class__ is Reference:  # log.record's joint-space case
-            Q[k] = q
-            V[k] = v
-            TAU[k] = tau
-            if has_wrench:
-                W[k] = wrench
-            Q_REF[k] = ref.q
-            V_REF[k] = ref.v
-            A_REF[k] = ref.a
-        else:
-            log.record(k, q, v, tau, wrench if has_wrench else None, ref)
-        if k == 0:  # once: is the step small enough for the plant's fastest mode (torque held)?
-            step_check = _check_step_size(acc, q, v, tau, method)
-        if k == last:
-            A[k] = acc(t, q, v, tau)
-            tt = float(tau.dot(tau))
-            if tt != tt or tt == math.inf:
-                failure = _torque_failure(tau, t)
-            break
-        if single:
-            a = aba(model, data, q, v, tau) if direct else acc(t, q, v, tau)  # a non-finite τ shows up here, then in v
-            Z[0] = q
-            Z[1] = v
-            Z[2] = a
-            S = rk4_step(stage, Z, tables, h)
-            A[k] = a
-            q = S[0]
-            v = S[1]
-        else:
-            q, v, A[k] = advance(acc, t, q, v, tau)
-        vv = float(v.dot(v))
-        if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
-            failure = _divergence(k, dt, q, v, tau, v_max, robot, log)
-            if failure is not None:
-                last = k
+    # an overflow (a state growing past 1e154) gives inf, which the divergence guard below reports
+    with np.errstate(over="ignore"):
+        for k in range(N):
+            t = k * dt
+            wrench = plant.wrench(t, q, v) if has_wrench else zero6
+            ref = ref_fn(t)
+            state = new_record(State)  # State(q, v, wrench): a frozen record without checks
+            fields = state.__dict__
+            fields["q"] = q
+            fields["v"] = v
+            fields["wrench"] = wrench
+            tau = np.asarray(controller(t, state, ref), dtype=float)
+            if tau.shape != shape:
+                raise SimulationError(f"controller {type(controller).__name__} returned shape {tau.shape}, "
+                                      f"expected ({n},)")
+            if ref.__class__ is Reference:  # log.record's joint-space case
+                Q[k] = q
+                V[k] = v
+                TAU[k] = tau
+                if has_wrench:
+                    W[k] = wrench
+                Q_REF[k] = ref.q
+                V_REF[k] = ref.v
+                A_REF[k] = ref.a
+            else:
+                log.record(k, q, v, tau, wrench if has_wrench else None, ref)
+            if k == 0:  # once: is the step small enough for the plant's fastest mode (torque held)?
+                step_check = _check_step_size(acc, q, v, tau, method)
+            if k == last:
+                A[k] = acc(t, q, v, tau)
+                tt = float(tau.dot(tau))
+                if tt != tt or tt == math.inf:
+                    failure = _torque_failure(tau, t)
                 break
+            if single:
+                # a non-finite τ shows up here, then in v
+                a = aba(model, data, q, v, tau) if direct else acc(t, q, v, tau)
+                Z[0] = q
+                Z[1] = v
+                Z[2] = a
+                S = rk4_step(stage, Z, tables, h)
+                A[k] = a
+                q = S[0]
+                v = S[1]
+            else:
+                q, v, A[k] = advance(acc, t, q, v, tau)
+            vv = float(v.dot(v))
+            if vv > vmax2 or vv != vv:  # cheap test first; the exact one only when it trips
+                failure = _divergence(k, dt, q, v, tau, v_max, robot, log)
+                if failure is not None:
+                    last = k
+                    break
     meta = _run_meta(plant, controller, dt=dt, substeps=substeps, method=method, name=name, t_final=t_final)
     result = _result(plant, log.head(last), failure, meta, step_check, log_pose=log_pose)
     label = f"{robot.name} {name!r}" if name else f"{robot.name} ({type(controller).__name__})"

@@ -739,3 +739,17 @@ def test_plain_plant_stages_equal_the_general_acceleration_bit_for_bit(rrr):
     for field in ("q", "v", "a", "tau", "q_ref", "v_ref", "a_ref"):
         assert getattr(plain, field).tobytes() == getattr(general, field).tobytes(), field
     assert plain.metrics["energy_drift"] == general.metrics["energy_drift"]
+
+
+def test_a_state_that_overflows_is_a_divergence_without_numpy_warnings(rrr):
+    """ζ = 7.5e61 (found by the fuzzer) drives q̇ past 1e154 within a few steps: v·v overflows to inf, which
+    the divergence guard reports (status 'diverged'), with no RuntimeWarning from numpy."""
+    from acs import experiments
+    from acs import loop as acs_loop
+
+    lp = experiments.get("hw6").loops(rrr)["pd_gravity"].with_timing(t_final=0.05)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        warnings.simplefilter("ignore", StepSizeWarning)
+        res = acs_loop.simulate(lp, zeta=7.5e61)
+    assert not res.ok and res.status == "diverged"
