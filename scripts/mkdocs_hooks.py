@@ -74,8 +74,9 @@ def _fetch(folder: Path) -> None:
     digest = "sha512-" + base64.b64encode(hashlib.sha512(data).digest()).decode()
     if digest != KATEX_INTEGRITY:
         raise KatexError(f"katex@{KATEX_VERSION}: integrity {digest} is not the pinned {KATEX_INTEGRITY}")
-    staging = folder.with_name(folder.name + ".tmp")
-    shutil.rmtree(staging, ignore_errors=True)
+    # a staging folder of this build's own: two builds fetching at once (parallel tests) never share one
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=folder.name + ".tmp-", dir=folder.parent))
     with tarfile.open(fileobj=io.BytesIO(data), mode="r:gz") as tar:
         for member in tar.getmembers():
             rel = member.name.removeprefix("package/dist/")
@@ -87,8 +88,12 @@ def _fetch(folder: Path) -> None:
                 src = tar.extractfile(member)
                 assert src is not None  # a regular file (checked above)
                 target.write_bytes(src.read())
-    shutil.rmtree(folder, ignore_errors=True)
-    staging.rename(folder)
+    try:
+        staging.rename(folder)  # atomic; where another build put a complete copy first, that one stays
+    except OSError:
+        shutil.rmtree(staging, ignore_errors=True)
+        if not all((folder / f).is_file() for f in KATEX_FILES):
+            raise
 
 
 def katex_files(folder: Path) -> list[str]:

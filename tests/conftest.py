@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,10 +175,49 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) ->
 #: the tests of a module that use one form one xdist group, so that ``--dist loadgroup`` (pyproject's
 #: addopts) runs them on one worker and the fixture is built once, not once per worker
 SHARED_FIXTURES = ("quick_report", "earlier_report", "wheel", "site", "browser", "seed002_runs", "runs")
+#: of those, the session fixtures (defined here, shared by several modules): one group across the modules
+SESSION_FIXTURES = ("site",)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     for item in items:
         used = [name for name in SHARED_FIXTURES if name in getattr(item, "fixturenames", ())]
-        if used:
-            item.add_marker(pytest.mark.xdist_group(f"{item.nodeid.split('::')[0]}:{used[0]}"))
+        if used:  # the session-wide docs site: one group for every module that reads it
+            group = used[0] if used[0] in SESSION_FIXTURES else f"{item.nodeid.split('::')[0]}:{used[0]}"
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
+#: the checkout (the docs site is built from its mkdocs.yml)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _katex_at_hand() -> bool:
+    """KaTeX for the docs' math: given (ACS_KATEX_DIR), fetched before (out/katex-*), or npm to fetch it."""
+    import shutil
+    import sys
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import mkdocs_hooks
+    finally:
+        sys.path.pop(0)
+    folder = ROOT / "out" / f"katex-{mkdocs_hooks.KATEX_VERSION}"
+    return bool(os.environ.get("ACS_KATEX_DIR") or (folder / "katex.min.js").is_file() or shutil.which("npm"))
+
+
+@pytest.fixture(scope="session")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The docs site, built once by ``mkdocs build --strict`` into a temporary folder (skipped with the reason
+    where the docs extra or KaTeX is missing); its tests share one xdist group (SHARED_FIXTURES)."""
+    import subprocess
+    import sys
+
+    pytest.importorskip("mkdocs", reason="the docs extra (mkdocs-material, mkdocstrings) builds the site")
+    pytest.importorskip("material", reason="the docs extra (mkdocs-material) builds the site")
+    if not _katex_at_hand():
+        pytest.skip("the docs' math needs KaTeX: install npm (apt-get install npm) or set ACS_KATEX_DIR")
+    out = tmp_path_factory.mktemp("site")
+    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(ROOT / "mkdocs.yml"),
+                           "-d", str(out)], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert proc.returncode == 0, f"mkdocs build --strict failed:\n{proc.stderr[-4000:]}"
+    return out

@@ -17,8 +17,6 @@ from __future__ import annotations
 import doctest
 import importlib
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -89,24 +87,6 @@ def test_raw_markup_finds_roles_and_literal_markers_but_not_code() -> None:
     assert raw_markup("<p>see :func:`acs.load`</p>") == [":func:"]
     assert raw_markup("<p>the loop obeys::</p><pre><code>x' = A x</code></pre>") == ["the loop obeys::"]
     assert raw_markup('<p>IPv6 <code>::1</code></p><a href="x" title="a::b">y</a>') == []
-
-
-@pytest.fixture(scope="module")
-def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    pytest.importorskip("mkdocs", reason="the docs extra (mkdocs-material, mkdocstrings) builds the site")
-    pytest.importorskip("material", reason="the docs extra (mkdocs-material) builds the site")
-    sys.path.insert(0, str(ROOT / "tests"))
-    try:
-        from test_docs_site import _katex_at_hand
-    finally:
-        sys.path.pop(0)
-    if not _katex_at_hand():
-        pytest.skip("the docs' math needs KaTeX: install npm (apt-get install npm) or set ACS_KATEX_DIR")
-    out = tmp_path_factory.mktemp("site")
-    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(ROOT / "mkdocs.yml"),
-                           "-d", str(out)], capture_output=True, text=True, timeout=600, cwd=ROOT)
-    assert proc.returncode == 0, f"mkdocs build --strict failed:\n{proc.stderr[-4000:]}"
-    return out
 
 
 @pytest.mark.slow

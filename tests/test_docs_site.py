@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import functools
 import http.server
-import os
 import shutil
 import subprocess
-import sys
 import threading
 from pathlib import Path
 
@@ -31,28 +29,6 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
          "--window-size=1280,900"]
 #: every test here needs the site: `mkdocs build --strict` takes > 5 s (issue 10)
 pytestmark = pytest.mark.slow
-
-
-def _katex_at_hand() -> bool:
-    """KaTeX for the math: given (ACS_KATEX_DIR), fetched before (out/katex-*), or npm to fetch it."""
-    sys.path.insert(0, str(ROOT / "scripts"))
-    try:
-        import mkdocs_hooks
-    finally:
-        sys.path.pop(0)
-    folder = ROOT / "out" / f"katex-{mkdocs_hooks.KATEX_VERSION}"
-    return bool(os.environ.get("ACS_KATEX_DIR") or (folder / "katex.min.js").is_file() or shutil.which("npm"))
-
-
-@pytest.fixture(scope="module")
-def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    if not _katex_at_hand():
-        pytest.skip("the docs' math needs KaTeX: install npm (apt-get install npm) or set ACS_KATEX_DIR")
-    out = tmp_path_factory.mktemp("site")
-    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(ROOT / "mkdocs.yml"),
-                           "-d", str(out)], capture_output=True, text=True, timeout=600, cwd=ROOT)
-    assert proc.returncode == 0, f"mkdocs build --strict failed:\n{proc.stderr[-4000:]}"
-    return out
 
 
 def test_strict_build_has_every_page_and_the_api_reference(site: Path) -> None:

@@ -21,6 +21,7 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
+from test_sweep import same_rows  # bit-identical tables, NaN equal to NaN
 
 from acs import cli, sweep
 from acs.errors import AcsError, InputValueError
@@ -32,17 +33,6 @@ REPO = Path(__file__).resolve().parents[1]
 SMALL = dict(grids=["b_scale=0.5,0.8,1.1,1.4"], quick=True, t_final=0.01, workers=0)
 
 
-def same_rows(a, b):
-    """Bit-identical tables (NaN equals NaN)."""
-    assert len(a) == len(b)
-    for ra, rb in zip(a, b):
-        assert ra.keys() == rb.keys()
-        for k in ra:
-            x, y = ra[k], rb[k]
-            if isinstance(x, float) and math.isnan(x):
-                assert isinstance(y, float) and math.isnan(y), k
-            else:
-                assert x == y, (k, x, y)
 
 
 def one_line_error(argv, capsys):
