@@ -91,6 +91,11 @@ def parameters_from_links(robot: Robot, masses: ArrayLike, coms: ArrayLike, iner
     inertias = _finite_array(inertias, (n, 3, 3), "inertias")
     if np.any(masses < 0):
         raise InputValueError(f"masses: must be ≥ 0 kg, got {masses.tolist()}")
+    for i, I in enumerate(inertias):
+        if not np.allclose(I, I.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(I).max()))):
+            raise InputValueError(f"inertias[{i}]: an inertia tensor must be symmetric, got {I.tolist()}")
+        if float(np.linalg.eigvalsh(I).min()) < -1e-12 * max(1.0, float(np.abs(I).max())):
+            raise InputValueError(f"inertias[{i}]: an inertia tensor must be positive semi-definite, got {I.tolist()}")
     model = robot.model
     out = []
     for i in range(1, model.njoints):

@@ -95,6 +95,8 @@ def _vec(x: ArrayLike, name: str, n: int | None = None) -> NDArray[np.float64]:
         arr = np.full(1 if n is None else n, float(arr))
     if arr.ndim != 1:
         raise DimensionError(f"{name}: expected a vector, got shape {arr.shape}")
+    if arr.size == 0:
+        raise DimensionError(f"{name}: expected at least one joint, got an empty vector")
     return as_vector(arr, arr.size if n is None else n, name)
 
 

@@ -957,3 +957,42 @@ def test_zzz_tally() -> None:
             json.dump({"tally": summary, "failures": FAILURES}, fh, indent=1)
     if COLLECT and FAILURES:
         pytest.fail(f"{len(FAILURES)} fuzz failures:\n" + "\n".join(FAILURES[:200]), pytrace=False)
+
+
+def _excitation_with_kd_zero(_robot):
+    return adaptive.excitation(adaptive.Link1Regressor(), traj.sinusoid(0.5, 1.0), t0=0.0, period=1.0, samples=4,
+                               kd=0.0, lam=1.0, gamma=1.0)
+
+
+@pytest.mark.parametrize("call, match", [
+    # numpy's overflow in dot (B̂ = 1e-180 B): the offset grows as 1/s_B
+    (lambda r: joint.inverse_dynamics_gravity_offset(r, 100.0, np.zeros(3), mass_matrix_scale=1e-180),
+     "^mass_matrix_scale: must be at least"),
+    # numpy's divide by zero: the s dynamics divide by K_D + F
+    (_excitation_with_kd_zero, "^kd: K_D"),
+    # Pinocchio's RuntimeError "The 3d inertia should be symmetric / positive"
+    (lambda r: ident.parameters_from_links(r, np.ones(3), np.zeros((3, 3)),
+                                           np.array([np.eye(3), [[1, 2, 0], [0, 1, 0], [0, 0, 1]], np.eye(3)])),
+     r"^inertias\[1\]: an inertia tensor must be symmetric"),
+    (lambda r: ident.parameters_from_links(r, np.ones(3), np.zeros((3, 3)),
+                                           np.array([np.eye(3), -np.eye(3), np.eye(3)])),
+     r"^inertias\[1\]: an inertia tensor must be positive semi-definite"),
+    # an error naming q1 for an empty q0, and a message over two lines
+    (lambda r: traj.step([], [0.0, 0.0, 0.0]), "^q0: expected at least one joint"),
+    (lambda r: joint.critically_damped_gains(np.zeros((2, 2))), r"^wn: must be positive[^\n]*$"),
+    # an error naming kp (K_P / M_d overflowing) for a desired mass of 1e-300 kg
+    (lambda r: interaction.ForceControlInnerPosition(r, 1e-300, 10.0, 100.0, 1.0, 1.0), "^md: the desired mass"),
+])
+def test_old_targets_refuse_what_the_long_fuzz_run_found(rrr, call, match) -> None:
+    """Found by ``ACS_FUZZ_EXAMPLES=60``: each raised a numpy or Pinocchio exception, or an AcsError naming
+    another argument or spread over lines; now one AcsError naming the argument, on one line."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with pytest.raises(AcsError, match=match):
+            call(rrr)
+
+
+def test_joint_path_pose_reference_takes_a_time_given_as_a_one_element_array(rrr) -> None:
+    """The fuzzer's t = array([1.]): the reference is evaluated at the checked float time (it was a ValueError)."""
+    ref = task.JointPathPoseReference(rrr, traj.quintic(rrr.home(), rrr.home() + 0.1, 2.0))
+    np.testing.assert_array_equal(ref(np.array([1.0])).x, ref(1.0).x)

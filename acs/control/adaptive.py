@@ -306,6 +306,9 @@ def excitation(regressor: Regressor, reference: Callable[[float], Reference], *,
     p = len(regressor.names)
     gamma = check_gain(gamma, p, "gamma")
     F = np.zeros(n) if friction is None else check_gain(friction, n, "friction")
+    if np.any(kd + F <= 0):
+        raise InputValueError(f"kd: K_D + F must be positive on every joint (the s dynamics divide by it), "
+                              f"got K_D = {kd.tolist()}, F = {F.tolist()}")
     period = as_positive(period, "period")
     t0 = as_finite_scalar(t0, "t0")
     samples = as_int(samples, "samples", minimum=1, maximum=10_000_000)

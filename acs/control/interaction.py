@@ -53,6 +53,9 @@ from .base import PoseReference, Reference, State
 from .joint import check_gain
 from .task import OperationalSpaceInverseDynamics, OperationalSpacePD, gain_matrix, reference_rows
 
+#: the least eigenvalue of a desired mass M_d [kg]: the law divides K_P and K_D by M_d
+MIN_DESIRED_MASS = 1e-12
+
 
 def task_wrench(h: ArrayLike, ts: TaskState, rows: Sequence[int]) -> NDArray[np.float64]:
     """``h_A`` on the task rows: ``[f; T(φ)ᵀ m]`` (so that ``J_Aᵀ h_A = Jᵀ h``)."""
@@ -172,8 +175,9 @@ class ImpedanceControl(OperationalSpaceInverseDynamics):
                  use_wrench: bool = True, name: str = "impedance control") -> None:
         rows_m = len(task_rows(robot, task))
         Md = gain_matrix(md, rows_m, "md")
-        if np.min(np.linalg.eigvalsh(0.5 * (Md + Md.T))) <= 0:
-            raise InputValueError("md: the desired mass M_d must be positive definite")
+        if np.min(np.linalg.eigvalsh(0.5 * (Md + Md.T))) < MIN_DESIRED_MASS:
+            raise InputValueError(f"md: the desired mass M_d must be positive definite, its eigenvalues at least "
+                                  f"{MIN_DESIRED_MASS:g} kg (K_P and K_D are divided by it)")
         self.md = Md
         self.md_inv = np.linalg.inv(Md)
         super().__init__(robot, self.md_inv @ gain_matrix(kp, rows_m, "kp"),

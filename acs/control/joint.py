@@ -48,6 +48,7 @@ from ..errors import (
     as_real_array,
     as_vector,
     finite_result,
+    short_repr,
 )
 from ..robot import Robot
 from .base import Jacobians, PoseReference, Reference, State, diag_mass_dq, gravity_dq, symmetric
@@ -94,6 +95,8 @@ def check_gain(value: ArrayLike, n: int, name: str, *, positive: bool = False) -
 
 #: largest model scale factor (s_B, s_C, s_g, mass scale) accepted
 MAX_SCALE = 1e6
+#: the least B̂ = s_B B for which a set-point offset of inverse dynamics is computed (it grows as 1/s_B)
+MIN_MODEL_SCALE = 1e-9
 
 
 def _check_scale(value: float, name: str) -> float:
@@ -114,7 +117,7 @@ def critically_damped_gains(wn: float | ArrayLike, zeta: float = 1.0) -> tuple[A
     """``(Kp, Kd) = (ωn², 2 ζ ωn)`` for the double integrator ``ë + Kd ė + Kp e = 0``."""
     wn_arr = as_real_array(wn, "wn", "a number or a vector")
     if not np.all(np.isfinite(wn_arr)) or np.any(wn_arr <= 0) or np.any(wn_arr > MAX_MAGNITUDE):
-        raise InputValueError(f"wn: must be positive, finite and at most {MAX_MAGNITUDE:g}, got {wn!r}")
+        raise InputValueError(f"wn: must be positive, finite and at most {MAX_MAGNITUDE:g}, got {short_repr(wn)}")
     zeta = as_finite_scalar(zeta, "zeta")
     if zeta < 0:
         raise InputValueError(f"zeta: must be non-negative and finite, got {zeta!r}")
@@ -734,8 +737,9 @@ def inverse_dynamics_gravity_offset(robot: Robot, kp: ArrayLike, q_d: ArrayLike,
     arm = np.zeros(n) if armature is None else check_gain(armature, n, "armature")
     data = robot.new_data()
     s_B = _check_scale(mass_matrix_scale, "mass_matrix_scale")
-    if s_B == 0:
-        raise InputValueError("mass_matrix_scale: must be positive for a set-point offset to exist")
+    if s_B < MIN_MODEL_SCALE:
+        raise InputValueError(f"mass_matrix_scale: must be at least {MIN_MODEL_SCALE:g} for a set-point offset to "
+                              f"exist (the offset grows as 1/s_B), got {s_B:g}")
     rho = (1.0 - _check_scale(gravity_scale, "gravity_scale")) / s_B
 
     def offset_rhs(q: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -498,7 +498,7 @@ class JointPathPoseReference:
         key = as_finite_scalar(t, "t")
         if key in self._cache:
             return self._cache[key]
-        r = self.joint_reference(t)
+        r = self.joint_reference(key)  # the checked time, a float
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             ts = self._kin(r.q, r.v)
