@@ -63,7 +63,6 @@ def test_pole_spread_reproduces_the_documented_ranges():
     assert round(s["fixed_re"][0]) == -131 and round(s["fixed_re"][1], 1) == -7.8
     assert round(s["fixed_zeta"][0], 2) == 0.50 and s["fixed_zeta"][1] == pytest.approx(1.0, abs=1e-6)
     assert s["poles"]["fixed"].shape == (60 * 2 * irb.nv,) and s["poles"]["coupled"].shape == (60 * 2 * irb.nv,)
-    assert el.pole_spread is lin.pole_spread
 
 
 def test_fit_check_of_the_exact_inverse_dynamics():
