@@ -403,12 +403,6 @@ _MOVING = {"revolute", "continuous", "prismatic"}
 _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 
-def _read_urdf(path: Path) -> bytes:
-    """The bytes of the URDF at ``path`` (at most `MAX_URDF_BYTES`, nesting and attributes within
-    `check_xml_shape`'s caps), or a clear error."""
-    return read_urdf_bytes(path)
-
-
 def _number(text: str | None, what: str, path: Path | str, *, default: float | None = None) -> float:
     """``text`` as a finite float, or a [`URDFError`][acs.errors.URDFError] naming ``what``."""
     if text is None:
@@ -546,7 +540,7 @@ def _parse_urdf(path: Path, locked: Sequence[str] = (), *, consistency: str = "i
     or refused (``"strict"``). ``defer_mimic`` accepts every mimic joint here: the caller refuses
     those it does not lock (`_check_mimic`).
     """
-    data = _read_urdf(path)
+    data = read_urdf_bytes(path)  # at most MAX_URDF_BYTES, within check_xml_shape's caps
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:

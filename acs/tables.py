@@ -66,22 +66,9 @@ def number_formatter(values: Any, digits: int = DIGITS) -> Callable[[Any], str]:
         decimals = min(decimals, max(0, digits + EXTRA_DIGITS - 1 - math.floor(math.log10(max(fixed)))))
 
     def fmt(v: Any) -> str:
-        if v is None:
-            return "—"
-        if isinstance(v, str):
-            return v
-        if isinstance(v, (bool, np.bool_)):
-            return "yes" if v else "no"
-        if isinstance(v, (list, tuple, np.ndarray)):
-            return "(" + ", ".join(fmt(x) for x in np.asarray(v, dtype=object).reshape(-1)) + ")"
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            return str(v)
-        if math.isnan(f):
-            return "—"
-        if math.isinf(f):
-            return "inf" if f > 0 else "-inf"
+        f = _text_or_float(v, fmt)
+        if isinstance(f, str):
+            return f
         if abs(f) <= tiny or f == 0.0:
             return "0"
         if whole or _is_integer_type(v):
@@ -133,7 +120,9 @@ class Column:
     fmt: str | None = None
 
 
-def _cell(v: Any, fmt: str) -> str:
+def _text_or_float(v: Any, each: Callable[[Any], str]) -> str | float:
+    """The cell of what is not a finite number — ``—`` for None and NaN, text as it is, ``yes``/``no``,
+    a vector as ``(a, b)`` with ``each`` entry formatted by ``each``, ``inf``/``-inf`` — else the number."""
     if v is None:
         return "—"
     if isinstance(v, str):
@@ -141,7 +130,7 @@ def _cell(v: Any, fmt: str) -> str:
     if isinstance(v, (bool, np.bool_)):
         return "yes" if v else "no"
     if isinstance(v, (list, tuple, np.ndarray)):
-        return "(" + ", ".join(_cell(x, fmt) for x in np.asarray(v, dtype=object).reshape(-1)) + ")"
+        return "(" + ", ".join(each(x) for x in np.asarray(v, dtype=object).reshape(-1)) + ")"
     try:
         f = float(v)
     except (TypeError, ValueError):
@@ -150,6 +139,13 @@ def _cell(v: Any, fmt: str) -> str:
         return "—"
     if math.isinf(f):
         return "inf" if f > 0 else "-inf"
+    return f
+
+
+def _cell(v: Any, fmt: str) -> str:
+    f = _text_or_float(v, functools.partial(_cell, fmt=fmt))
+    if isinstance(f, str):
+        return f
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     s = fmt.format(f)
