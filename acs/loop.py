@@ -270,6 +270,12 @@ class Setup:
     dt: float
     settle_from: float = 0.0
 
+    @property
+    def settle_start(self) -> float:
+        """Where a rollout's settling is measured from [s]: ``settle_from``, or the end of a horizon shorter
+        than that (a ``--t-final`` probe, which then measures none)."""
+        return min(self.settle_from, self.t_final)
+
 
 @dataclass(frozen=True)
 class SweepSpec:

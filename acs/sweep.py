@@ -104,7 +104,7 @@ def user_spec(name: str, controller: str, params: dict[str, str] | None = None) 
         lp = _timed(loop(robot, settings), settings,
                     None if name == "hw6" else 4.0 if settings.get("quick", False) else 10.0)
         ctl = BatchLoop([lp.controller(**{p.name: r[p.name] for p in swept}) for r in rows])
-        settle = min(1.0, lp.timing.t_final) if name == "hw6" else 0.0
+        settle = 1.0 if name == "hw6" else 0.0  # hw6 steps at 1 s
         return Setup(lp.plant, ctl, lp.q0, lp.v0, lp.reference, lp.timing.t_final, lp.timing.dt, settle_from=settle)
 
     def theory(_robot: Any, rows: list[dict[str, Any]], _settings: dict[str, Any]) -> list[dict[str, float]]:
@@ -263,7 +263,7 @@ def run_chunk(name: str, robot_name: str, rows: list[dict[str, Any]], settings: 
     setup = spec.build(robot, rows, settings)
     res = simulate_batch(setup.plant, setup.controller, q0=setup.q0, v0=setup.v0, reference=setup.reference,
                          t_final=setup.t_final, dt=setup.dt, threads=int(settings.get("threads", 1)), log=False,
-                         settle_from=setup.settle_from)
+                         settle_from=setup.settle_start)
     theory = spec.theory(robot, rows, settings)
     omega_h, artefact = _step_guard(spec, robot, rows, settings, setup, res)
     out = []
@@ -360,7 +360,7 @@ def _step_guard(spec: SweepSpec, robot: Any, rows: list[dict[str, Any]], setting
     s2 = spec.build(robot, sub, settings)
     fine = simulate_batch(s2.plant, s2.controller, q0=s2.q0, v0=s2.v0, reference=s2.reference, t_final=s2.t_final,
                           dt=s2.dt, substeps=GUARD_SUBSTEPS, threads=int(settings.get("threads", 1)), log=False,
-                          settle_from=s2.settle_from)
+                          settle_from=s2.settle_start)
     out: dict[int, tuple[float, int]] = {}
     for k, b in enumerate(fast):
         if fine.status[k] != "ok":

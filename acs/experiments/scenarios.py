@@ -845,9 +845,9 @@ def _hw6_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any])
         raise InputValueError("hw6 sweep: one law per chunk (the table is chunked by law)")
     loop = _timed(_hw6_loops(robot, settings)[HW6_LOOP[law.pop()]], settings)
     ctl = loop.batch_law([loop.parameters(**r) for r in _loop_rows(rows, ("wn", "zeta"), robot.nv)])
-    # settling is measured from the step at 1 s; a horizon shorter than that (a --t-final probe) measures none
+    # settling is measured from the step at 1 s (Setup.settle_start: at most the horizon)
     return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt,
-                 settle_from=min(1.0, loop.timing.t_final))
+                 settle_from=1.0)
 
 
 def _hw6_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
@@ -963,7 +963,7 @@ def _jsid_build(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]
     ctl = loop.batch_law([loop.parameters(wn=r["wn"], gravity_scale=r["gravity_scale"]) for r in rows])
     T = float(seed002()["joint_space_inverse_dynamics"]["T"])  # the quintic's duration: settling from its end
     return Setup(loop.plant, ctl, loop.q0, loop.v0, loop.reference, loop.timing.t_final, loop.timing.dt,
-                 settle_from=min(T, loop.timing.t_final))
+                 settle_from=T)
 
 
 def _jsid_theory(robot: Any, rows: list[dict[str, Any]], settings: dict[str, Any]) -> list[dict[str, float]]:
